@@ -1,0 +1,49 @@
+"""Entry point of the ``irb140`` command.
+
+Every error the library raises on purpose (:class:`irb140.errors.IRB140Error`)
+becomes one line on stderr and exit code 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import IRB140Error
+from . import plan, reproduce
+
+COMMANDS = (plan, reproduce)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with one sub-parser per command module."""
+    parser = argparse.ArgumentParser(
+        prog="irb140",
+        description="Time-optimal path-constrained motion of the ABB IRB140 (3-DOF), as FMI co-simulation units.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in COMMANDS:
+        module.add_parser(sub)
+    return parser
+
+
+class CommandError(IRB140Error):
+    """A command-line usage error found after parsing (bad option value)."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 success, 2 bad input)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.execute(args) or 0)
+    except IRB140Error as err:
+        print(f"irb140 {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"irb140 {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,73 @@
+"""``irb140 plan SCENARIO.toml [--json] [--plot FILE.png]``: plan and check a scenario."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..planning import Plan, plan
+from ..scenario import load_scenario
+from .output import print_json, table
+
+
+def add_parser(sub) -> None:
+    """Register the ``plan`` command."""
+    p = sub.add_parser("plan", help="plan a scenario: periods and velocity-bound checks")
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the bound curves and profiles (like Fig. 4.8)")
+    p.set_defaults(execute=execute)
+
+
+def plan_summary(result: Plan) -> dict:
+    """JSON-ready summary of a plan."""
+    return {
+        "scenario": result.scenario.name,
+        "planned_period_s": result.period,
+        "feasible": all(seg.bounds.feasible for seg in result.segments),
+        "segments": [
+            {
+                "index": k,
+                "path": seg.segment.path_label,
+                "s_range": [seg.segment.s_start, seg.segment.s_end],
+                "method": "spline",
+                "interpolant": seg.segment.profile.interpolant,
+                "planned_period_s": seg.period,
+                "max_bound_ratio": seg.bounds.max_ratio,
+                "binding_joint": seg.bounds.joint,
+                "at_s": seg.bounds.s,
+                "feasible": seg.bounds.feasible,
+            }
+            for k, seg in enumerate(result.segments)
+        ],
+    }
+
+
+def execute(args: argparse.Namespace) -> int:
+    """Run the command."""
+    result = plan(load_scenario(args.scenario))
+    summary = plan_summary(result)
+    if args.json:
+        print_json(summary)
+    else:
+        rows = []
+        for seg in summary["segments"]:
+            verdict = "ok" if seg["feasible"] else f"EXCEEDS by {100 * (seg['max_bound_ratio'] - 1):.2f}%"
+            rows.append(
+                [
+                    seg["index"],
+                    seg["path"],
+                    f"[{seg['s_range'][0]:.6g}, {seg['s_range'][1]:.6g}]",
+                    f"{seg['planned_period_s']:.10g}",
+                    f"{seg['max_bound_ratio']:.6f}",
+                    seg["binding_joint"],
+                    f"{seg['at_s']:.6g}",
+                    verdict,
+                ]
+            )
+        print(f"scenario {summary['scenario']}: planned period {summary['planned_period_s']:.10g} s")
+        print(table(["seg", "path", "s range", "T (s)", "max h/sd_max", "joint", "at s", "bound"], rows))
+    if args.plot:
+        from ..plotting import plot_plan
+
+        plot_plan(result, args.plot)
+    return 0

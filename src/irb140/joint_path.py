@@ -1,0 +1,121 @@
+"""Joint path Phi(s) = IK(p(s)) and its exact derivatives (thesis Section 4.2).
+
+``Phi'(s) = J^-1 p'(s)`` and ``Phi''(s) = J^-1 (p''(s) - (dJ/ds) Phi'(s))``,
+with ``dJ/ds`` the Jacobian rate along ``Phi'``: no finite differences.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import JointLimitError, KinematicsError, PathError, SingularityError
+from .kinematics import Elbow, check_joint_limits, ik, jacobian, jacobian_dot, solve3
+from .parameters import RobotParameters
+from .paths import Path
+
+Vec3 = tuple[float, float, float]
+
+#: Smallest admissible |det J| / (a2 a3 (a1 + a2 + a3)) = |r cos q3| / (a1 + a2 + a3) along a path.
+SINGULARITY_THRESHOLD = 1e-3
+
+
+def manipulability(params: RobotParameters, q) -> float:
+    """Normalised Jacobian determinant ``|r cos q3| / (a1 + a2 + a3)`` (dimensionless).
+
+    Zero at the shoulder singularity (tool point on the base axis, r = 0) and
+    at the elbow singularity (arm stretched or folded, cos q3 = 0).
+    """
+    a1, a2, a3 = params.a
+    r = a1 + a2 * math.sin(q[1]) + a3 * math.cos(q[1] + q[2])
+    return abs(r * math.cos(q[2])) / (a1 + a2 + a3)
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """The joint path of a task-space path for one elbow configuration.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    path : Path
+        Task-space path.
+    elbow : {"up", "down"}
+        Elbow configuration used by the inverse kinematics.
+    """
+
+    params: RobotParameters
+    path: Path
+    elbow: Elbow = "up"
+
+    def q(self, s: float) -> Vec3:
+        """Phi(s) (rad); joint limits are not checked (see :meth:`validate`)."""
+        return ik(self.params, self.path.point(s), self.elbow, check_limits=False)
+
+    def evaluate(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
+        """``Phi(s)``, ``Phi'(s)``, ``Phi''(s)`` (rad, rad/unit s, rad/unit s^2).
+
+        Raises
+        ------
+        KinematicsError
+            When p(s) is unreachable or the Jacobian is singular there.
+        """
+        p, dp, ddp = self.path.derivatives(s)
+        q = ik(self.params, p, self.elbow, check_limits=False)
+        jac = jacobian(self.params, q)
+        dq = solve3(jac, dp)
+        jdot = jacobian_dot(self.params, q, dq)
+        rhs = tuple(ddp[i] - (jdot[i][0] * dq[0] + jdot[i][1] * dq[1] + jdot[i][2] * dq[2]) for i in range(3))
+        ddq = solve3(jac, rhs)
+        return q, dq, ddq
+
+    def sample(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Phi, Phi', Phi'' on many path coordinates; arrays of shape (n, 3)."""
+        out = [self.evaluate(float(s)) for s in s_values]
+        return (
+            np.array([o[0] for o in out]),
+            np.array([o[1] for o in out]),
+            np.array([o[2] for o in out]),
+        )
+
+    def validate(self, s_lo: float, s_hi: float, samples: int = 2001) -> None:
+        """Check that the arm can follow the path on ``[s_lo, s_hi]``.
+
+        Every sample must be reachable, inside the joint limits, away from a
+        singularity, and the inverse kinematics must not jump between samples.
+
+        Raises
+        ------
+        PathError
+            Naming the path coordinate and the reason.
+        """
+        previous = None
+        step = (s_hi - s_lo) / (samples - 1)
+        for k in range(samples):
+            s = s_lo + k * step if k < samples - 1 else s_hi
+            where = f"at s = {s:.6g}"
+            try:
+                p = self.path.point(s)
+                q = ik(self.params, p, self.elbow, check_limits=False)
+                check_joint_limits(self.params, q, where)
+            except JointLimitError as err:
+                raise PathError(f"path crosses a joint limit: {err}") from None
+            except KinematicsError as err:
+                raise PathError(f"path leaves the workspace {where}: {err}") from None
+            if manipulability(self.params, q) < SINGULARITY_THRESHOLD:
+                raise PathError(
+                    f"path passes a singularity {where} (normalised det J = {manipulability(self.params, q):.3g})"
+                )
+            if previous is not None:
+                jump = max(abs(q[i] - previous[i]) for i in range(3))
+                if jump > 0.5:
+                    raise PathError(f"inverse kinematics jumps by {jump:.3g} rad {where} (branch change)")
+            previous = q
+        try:
+            self.evaluate(s_lo)
+            self.evaluate(s_hi)
+        except SingularityError as err:
+            raise PathError(f"path passes a singularity: {err}") from None

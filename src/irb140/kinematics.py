@@ -1,0 +1,295 @@
+"""Kinematics of the 3-DOF IRB140: DH frames, FK, IK, Jacobian and its rate.
+
+Joint angles follow Table 3.1: ``theta_i = q_i + theta_offset_i`` with
+offsets (0, -pi/2, +pi/2), so that at q = 0 link 2 is vertical and link 3
+horizontal. With ``r`` the horizontal distance of the tool point from the
+base axis and ``z`` its height,
+
+    r = a1 + a2 sin q2 + a3 cos(q2 + q3),   z = d1 + a2 cos q2 - a3 sin(q2 + q3),
+
+and ``x = r cos q1``, ``y = r sin q1``. The closed forms below are checked in
+the tests against the product of the DH matrices (:func:`link_frames`).
+
+The functions work on plain floats and tuples, because the co-simulation
+units call them every 4 ms and numpy's per-call overhead dominates for 3x3
+problems; :class:`irb140.robot.IRB140` wraps them with numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Sequence
+
+import numpy as np
+
+from .errors import JointLimitError, SingularityError, UnreachableError
+from .parameters import RobotParameters
+
+Elbow = Literal["up", "down"]
+
+#: Tolerance on the joint limits (rad): a configuration this close to a limit is accepted.
+LIMIT_TOLERANCE = 1e-9
+
+
+def dh_matrix(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
+    """Homogeneous DH transform ``Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)``.
+
+    Parameters
+    ----------
+    a, d : float
+        Link length and offset (m).
+    alpha, theta : float
+        Link twist and joint angle (rad).
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        The transform from frame i to frame i-1.
+    """
+    ct, st = math.cos(theta), math.sin(theta)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0.0, sa, ca, d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def link_frames(params: RobotParameters, q: Sequence[float]) -> list[np.ndarray]:
+    """Poses of frames 0..3 in the base frame, from the DH table.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q : sequence of 3 float
+        Joint angles (rad).
+
+    Returns
+    -------
+    list of ndarray, shape (4, 4)
+        ``[T_0^0, T_0^1, T_0^2, T_0^3]``; the origin of frame 3 is the tool point (m).
+    """
+    frames = [np.eye(4)]
+    for i in range(3):
+        a_i = dh_matrix(params.a[i], params.alpha[i], params.d[i], q[i] + params.theta_offset[i])
+        frames.append(frames[-1] @ a_i)
+    return frames
+
+
+def fk(params: RobotParameters, q: Sequence[float]) -> tuple[float, float, float]:
+    """Tool point of the arm (closed form of ``T_0^3``).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q : sequence of 3 float
+        Joint angles (rad).
+
+    Returns
+    -------
+    tuple of 3 float
+        Tool point (x, y, z) in the base frame (m).
+    """
+    a1, a2, a3 = params.a
+    q1, q2, q3 = q
+    r = a1 + a2 * math.sin(q2) + a3 * math.cos(q2 + q3)
+    z = params.d[0] + a2 * math.cos(q2) - a3 * math.sin(q2 + q3)
+    return (r * math.cos(q1), r * math.sin(q1), z)
+
+
+def _planar_partials(params: RobotParameters, q2: float, q3: float):
+    """r, z and their partial derivatives with respect to q2, q3 (m, m/rad)."""
+    a1, a2, a3 = params.a
+    s2, c2 = math.sin(q2), math.cos(q2)
+    u = a3 * math.cos(q2 + q3)
+    w = a3 * math.sin(q2 + q3)
+    r = a1 + a2 * s2 + u
+    r2, r3 = a2 * c2 - w, -w
+    z2, z3 = -a2 * s2 - u, -u
+    return r, r2, r3, z2, z3
+
+
+def jacobian(params: RobotParameters, q: Sequence[float]) -> tuple[tuple[float, float, float], ...]:
+    """Linear-velocity Jacobian ``J(q) = d fk / d q``.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q : sequence of 3 float
+        Joint angles (rad).
+
+    Returns
+    -------
+    tuple of 3 rows of 3 float
+        ``J`` (m/rad); the tool velocity is ``J @ qd`` (m/s).
+    """
+    q1, q2, q3 = q
+    s1, c1 = math.sin(q1), math.cos(q1)
+    r, r2, r3, z2, z3 = _planar_partials(params, q2, q3)
+    return (
+        (-s1 * r, c1 * r2, c1 * r3),
+        (c1 * r, s1 * r2, s1 * r3),
+        (0.0, z2, z3),
+    )
+
+
+def jacobian_dot(
+    params: RobotParameters, q: Sequence[float], qd: Sequence[float]
+) -> tuple[tuple[float, float, float], ...]:
+    """Time derivative of the Jacobian along a motion, ``dJ/dt = sum_k dJ/dq_k qd_k``.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q : sequence of 3 float
+        Joint angles (rad).
+    qd : sequence of 3 float
+        Joint velocities (rad/s); pass ``Phi'(s)`` to get ``dJ/ds``.
+
+    Returns
+    -------
+    tuple of 3 rows of 3 float
+        ``dJ/dt`` (m/(rad s)).
+    """
+    q1, q2, q3 = q
+    v1, v2, v3 = qd
+    s1, c1 = math.sin(q1), math.cos(q1)
+    r, r2, r3, z2, z3 = _planar_partials(params, q2, q3)
+    # Derivatives of the planar partials (see the module docstring):
+    # d(r2) = z2 v2 + z3 v3, d(r3) = z3 (v2 + v3), d(z2) = -(r2 v2 + r3 v3), d(z3) = -r3 (v2 + v3).
+    rd = r2 * v2 + r3 * v3
+    r2d = z2 * v2 + z3 * v3
+    r3d = z3 * (v2 + v3)
+    z2d = -(r2 * v2 + r3 * v3)
+    z3d = -r3 * (v2 + v3)
+    return (
+        (-c1 * v1 * r - s1 * rd, -s1 * v1 * r2 + c1 * r2d, -s1 * v1 * r3 + c1 * r3d),
+        (-s1 * v1 * r + c1 * rd, c1 * v1 * r2 + s1 * r2d, c1 * v1 * r3 + s1 * r3d),
+        (0.0, z2d, z3d),
+    )
+
+
+def check_joint_limits(params: RobotParameters, q: Sequence[float], where: str = "") -> None:
+    """Raise :class:`JointLimitError` if any joint is outside Table 4.1's limits.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model with its limits.
+    q : sequence of 3 float
+        Joint angles (rad).
+    where : str, optional
+        Context appended to the message (e.g. ``"at s = 0.3"``).
+    """
+    for i in range(3):
+        if not (params.q_min[i] - LIMIT_TOLERANCE <= q[i] <= params.q_max[i] + LIMIT_TOLERANCE):
+            raise JointLimitError(i + 1, q[i], params.q_min[i], params.q_max[i], where)
+
+
+def ik(
+    params: RobotParameters,
+    p: Sequence[float],
+    elbow: Elbow = "up",
+    check_limits: bool = True,
+) -> tuple[float, float, float]:
+    """Analytic inverse kinematics of the tool point.
+
+    The base joint faces the point (``q1 = atan2(y, x)``); the shoulder and
+    elbow solve the planar two-link problem in the arm plane, whose reach is
+    the radial distance ``sqrt(x^2 + y^2) - a1`` (the thesis's ``x - a1`` in
+    (4.20) is erratum 1).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    p : sequence of 3 float
+        Tool point (m).
+    elbow : {"up", "down"}
+        Elbow above (``q3`` in (-pi/2, pi/2)) or below the shoulder-wrist line.
+    check_limits : bool
+        Raise :class:`JointLimitError` when the solution violates Table 4.1.
+
+    Returns
+    -------
+    tuple of 3 float
+        Joint angles (rad).
+
+    Raises
+    ------
+    UnreachableError
+        The point is out of reach, or on the base axis where q1 is undefined.
+    JointLimitError
+        The solution violates a joint limit.
+    """
+    if elbow not in ("up", "down"):
+        raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
+    x, y, z = (float(v) for v in p)
+    if not all(math.isfinite(v) for v in (x, y, z)):
+        raise UnreachableError((x, y, z), "coordinates must be finite")
+    a1, a2, a3 = params.a
+    horizontal = math.hypot(x, y)
+    if horizontal < 1e-9:
+        raise UnreachableError((x, y, z), "the point is on the base axis, where q1 is undefined")
+    q1 = math.atan2(y, x)
+    rho = horizontal - a1
+    h = z - params.d[0]
+    cos_psi = (rho * rho + h * h - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+    if abs(cos_psi) > 1.0 + 1e-12:
+        dist = math.hypot(rho, h)
+        raise UnreachableError(
+            (x, y, z),
+            f"distance {dist:.6g} m from the shoulder is outside [{abs(a2 - a3):.6g}, {a2 + a3:.6g}] m",
+        )
+    psi = math.acos(max(-1.0, min(1.0, cos_psi)))
+    if elbow == "up":
+        psi = -psi
+    phi2 = math.atan2(h, rho) - math.atan2(a3 * math.sin(psi), a2 + a3 * math.cos(psi))
+    q2 = math.remainder(math.pi / 2 - phi2, 2.0 * math.pi)
+    q3 = -psi - math.pi / 2
+    q = (q1, q2, q3)
+    if check_limits:
+        check_joint_limits(params, q, f"at point ({x:.6g}, {y:.6g}, {z:.6g}) m")
+    return q
+
+
+def solve3(m, b) -> tuple[float, float, float]:
+    """Solve a 3x3 linear system by Cramer's rule (no numpy overhead).
+
+    Parameters
+    ----------
+    m : 3 rows of 3 float
+        Matrix.
+    b : sequence of 3 float
+        Right-hand side.
+
+    Returns
+    -------
+    tuple of 3 float
+        ``x`` with ``m @ x = b``.
+
+    Raises
+    ------
+    SingularityError
+        When the determinant is zero relative to the matrix scale.
+    """
+    (a, b_, c), (d, e, f), (g, h, i) = m
+    co0 = e * i - f * h
+    co1 = f * g - d * i
+    co2 = d * h - e * g
+    det = a * co0 + b_ * co1 + c * co2
+    scale = max(abs(v) for row in m for v in row)
+    if scale == 0.0 or abs(det) <= 1e-12 * scale**3:
+        raise SingularityError(f"matrix is singular (determinant {det:.3g})")
+    r0, r1, r2 = b
+    x0 = (r0 * co0 + b_ * (f * r2 - r1 * i) + c * (r1 * h - e * r2)) / det
+    x1 = (a * (r1 * i - f * r2) + r0 * co1 + c * (d * r2 - r1 * g)) / det
+    x2 = (a * (e * r2 - r1 * h) + b_ * (r1 * g - d * r2) + r0 * co2) / det
+    return (x0, x1, x2)

@@ -1,0 +1,79 @@
+"""Figures (matplotlib, Agg backend), imported only by the command line and reports."""
+
+from __future__ import annotations
+
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .errors import IRB140Error  # noqa: E402
+from .planning import Plan  # noqa: E402
+from .profiles import bound_curve  # noqa: E402
+
+#: Thesis colours for joints 1, 2, 3 (Fig. 4.8: black, blue, green).
+JOINT_COLOURS = ("black", "tab:blue", "tab:green")
+
+
+def save(fig, file: str | pathlib.Path) -> pathlib.Path:
+    """Save a figure as PNG and close it.
+
+    Raises
+    ------
+    IRB140Error
+        When the file cannot be written.
+    """
+    out = pathlib.Path(file)
+    try:
+        fig.savefig(out, dpi=120, bbox_inches="tight")
+    except (OSError, ValueError) as err:
+        raise IRB140Error(f"cannot write plot {str(out)!r}: {err}") from None
+    finally:
+        plt.close(fig)
+    return out
+
+
+def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500) -> pathlib.Path:
+    """Bound curve of each joint and the profile, per segment (like Fig. 4.8).
+
+    Parameters
+    ----------
+    result : Plan
+        Planned scenario.
+    file : str or Path
+        PNG file to write.
+    samples : int
+        Points per curve.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    n = len(result.segments)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 3.6 * n), squeeze=False)
+    qd_max = result.scenario.limits.qd_max
+    for ax, seg in zip(axes[:, 0], result.segments):
+        s = np.linspace(seg.segment.s_start, seg.segment.s_end, samples)
+        bc = bound_curve(seg.joint_path, s, qd_max)
+        h = seg.segment.profile(s)
+        top = 1.8 * float(np.nanmax(np.minimum(bc.sd_max, 1e9)))
+        for j in range(3):
+            ax.plot(s, np.minimum(bc.per_joint[j], top), color=JOINT_COLOURS[j], label=f"bound, joint {j + 1}")
+        ax.plot(s, h, "r--", label=f"profile ({seg.segment.profile.interpolant} spline)")
+        b = seg.bounds
+        if not b.feasible:
+            ax.plot([b.s], [float(seg.segment.profile(b.s))], "rx", ms=10,
+                    label=f"exceeds joint {b.joint} by {100 * (b.max_ratio - 1):.1f}% at s={b.s:.3f}")
+        ax.set_ylim(0.0, top)
+        ax.set_xlabel("s (path coordinate)")
+        ax.set_ylabel("ds/dt")
+        ax.set_title(f"{result.scenario.name}, segment {result.segments.index(seg)}: {seg.segment.path_label}, "
+                     f"T = {seg.period:.4f} s")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper center", ncol=3, framealpha=0.9)
+    fig.tight_layout()
+    return save(fig, file)

@@ -1,0 +1,33 @@
+"""Results published in the thesis, for comparison in reports and tests.
+
+Transcribed from M. N. Røv (NTNU 2014); the table or section is named beside
+each. The project never reads the thesis at run time.
+"""
+
+from __future__ import annotations
+
+#: Table 5.1 / eqs. (4.33)-(4.60): planned periods (s). Columns: f boundary/boundary,
+#: s zero/zero, v zero/boundary, r boundary/zero. Eq. 4.57 prints 0.1441163069 for
+#: sl-f, but the listed points integrate to 0.1428386517 (the Maple appendix agrees).
+TABLE_5_1 = {
+    "hc": {"f": 0.9178941914, "s": 1.559323510, "v": 1.238609000, "r": 1.238609000},
+    "vc": {"f": 0.6407211965, "s": 1.454589090, "v": 1.047656910, "r": 1.047656910},
+    "sl": {"f": 0.1428386517, "s": 0.3807147146, "v": 0.2546097936, "r": 0.2712823391},
+}
+
+#: Table 5.2: simulated periods (s), two decimals.
+TABLE_5_2 = {
+    "hc": {"f": 0.90, "s": 1.50, "v": 1.23, "r": 1.09},
+    "vc": {"f": 0.66, "s": 1.34, "v": 1.08, "r": 1.04},
+    "sl": {"f": 0.14, "s": 0.36, "v": 0.26, "r": 0.26},
+}
+
+#: Section 5.2: peak joint tracking errors (rad).
+TRACKING_5_2 = {"hc-s": 0.0002, "vc-s": 0.0008, "sl-s": 5e-05, "hc-f initial spike": 0.035, "sl-f joint 2": 0.03}
+
+#: Table A.1-A.5 (Appendix A.6): spline points (s, sd) with boundary-level ends;
+#: "zero" ends are entered as 0.001 (Maple appendix).
+ZERO_END_VELOCITY = 0.001
+
+CASES = ("f", "s", "v", "r")
+PATHS = ("hc", "vc", "sl")
