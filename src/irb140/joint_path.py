@@ -110,9 +110,18 @@ class JointPath:
                     f"path passes a singularity {where} (normalised det J = {manipulability(self.params, q):.3g})"
                 )
             if previous is not None:
-                jump = max(abs(q[i] - previous[i]) for i in range(3))
-                if jump > 0.5:
-                    raise PathError(f"inverse kinematics jumps by {jump:.3g} rad {where} (branch change)")
+                for i in range(3):
+                    jump = abs(q[i] - previous[i])
+                    if jump > math.pi:
+                        # The principal angle wrapped: the continuous joint angle passes +-pi,
+                        # beyond the limits of Table 4.1 for joints 1 and 2.
+                        raise PathError(
+                            f"path crosses a joint limit: joint {i + 1} passes +-pi between "
+                            f"s = {s - step:.6g} and s = {s:.6g} (limits [{self.params.q_min[i]:.6g}, "
+                            f"{self.params.q_max[i]:.6g}] rad)"
+                        )
+                    if jump > 0.5:
+                        raise PathError(f"inverse kinematics jumps by {jump:.3g} rad on joint {i + 1} {where}")
             previous = q
         try:
             self.evaluate(s_lo)

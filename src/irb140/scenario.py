@@ -206,10 +206,10 @@ def _path(value: Any, field: str) -> tuple[Path, str]:
 
 def _profile(value: Any, field: str) -> SplineProfile:
     table = _table(value, field)
+    _check_keys(table, _SPLINE_KEYS, field)
     method = table.get("method")
     if method not in PROFILE_METHODS:
         raise ScenarioError(f"{field}.method", method, f"must be one of {', '.join(PROFILE_METHODS)}")
-    _check_keys(table, _SPLINE_KEYS, field)
     interpolant = table.get("interpolant", "natural")
     if interpolant not in INTERPOLANTS:
         raise ScenarioError(f"{field}.interpolant", interpolant, f"must be one of {', '.join(INTERPOLANTS)}")

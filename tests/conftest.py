@@ -1,0 +1,39 @@
+"""Shared fixtures: the thesis robot and the thesis's published numbers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb140 import IRB140
+from irb140 import reference
+
+
+@pytest.fixture(scope="session")
+def robot() -> IRB140:
+    """The thesis IRB140 model."""
+    return IRB140()
+
+
+@pytest.fixture(scope="session")
+def thesis():
+    """The thesis's published results (transcribed in irb140.reference)."""
+    return reference
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator, fresh per test."""
+    return np.random.default_rng(20140601)
+
+
+def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndarray:
+    """A joint configuration inside the limits, away from singularities, for an elbow."""
+    while True:
+        q1 = rng.uniform(-3.0, 3.0)
+        q2 = rng.uniform(-1.4, 1.8)
+        q3 = rng.uniform(-1.45, 0.85) if elbow == "up" else rng.uniform(-3.9, -1.7)
+        q = np.array([q1, q2, q3])
+        r = 0.070 + 0.360 * np.sin(q2) + 0.445 * np.cos(q2 + q3)
+        if r > 0.05 and abs(np.cos(q3)) > 0.05:
+            return q

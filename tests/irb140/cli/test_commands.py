@@ -1,0 +1,110 @@
+"""The ``irb140`` command: outputs, JSON shapes and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[3]
+THESIS = ROOT / "scenarios" / "thesis"
+
+
+def run(*args: str, cwd: pathlib.Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
+
+
+def assert_one_line_error(proc: subprocess.CompletedProcess, *needles: str) -> None:
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+def test_plan_json_reports_the_thesis_spline_violation_on_the_true_circle(tmp_path):
+    png = tmp_path / "hc-f.png"
+    proc = run("plan", str(THESIS / "hc-f.toml"), "--json", "--plot", str(png))
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)  # exactly one JSON object
+    assert out["planned_period_s"] == pytest.approx(0.9178941914, rel=1e-6)
+    seg = out["segments"][0]
+    assert set(seg) >= {"planned_period_s", "max_bound_ratio", "binding_joint", "at_s"}
+    assert seg["max_bound_ratio"] > 1.08 and seg["binding_joint"] == 3
+    assert abs(abs(seg["at_s"]) - 2.1154) < 1e-3
+    assert png.stat().st_size > 10_000
+
+
+def test_plan_table_is_readable():
+    proc = run("plan", str(THESIS / "sl-s.toml"))
+    assert proc.returncode == 0, proc.stderr
+    assert "planned period 0.3807147146 s" in proc.stdout and "ok" in proc.stdout
+
+
+def test_reproduce_table_5_1_json_matches_the_thesis(thesis, tmp_path):
+    proc = run("reproduce", "--only", "table5.1", "--json", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)["table5.1"]
+    for path, row in thesis.TABLE_5_1.items():
+        for case, value in row.items():
+            assert out[path][case] == pytest.approx(value, rel=1e-6), (path, case)
+    assert (tmp_path / "table5.1.csv").read_text().count("\n") == 13
+    assert (tmp_path / "plan-hc-f.png").exists()
+
+
+def test_reproduce_human_table():
+    proc = run("reproduce", "--only", "table5.1")
+    assert proc.returncode == 0 and "hc-f  0.9178941914  0.9178941914" in proc.stdout
+
+
+BAD = {
+    "unknown key": ('colour = "red"\n[[segments]]\npath = "sl"\n', ["colour", "unknown key"]),
+    "malformed": ("[[segments]\n", ["not valid TOML"]),
+    "outside workspace": (
+        '[[segments]]\npath = { kind = "line", start = [0.5, 0.0, 0.3], end = [1.5, 0.0, 0.3] }\n'
+        '[segments.profile]\nmethod = "spline"\npoints = [[0.0, 0.5], [1.0, 0.5]]\n',
+        ["segments[0].path", "leaves the workspace"],
+    ),
+    "joint limit": (
+        '[[segments]]\npath = { kind = "line", start = [0.45, 0.0, 0.3], end = [-0.1, 0.0, 0.3] }\n'
+        '[segments.profile]\nmethod = "spline"\npoints = [[0.0, 0.5], [0.55, 0.5]]\n',
+        ["segments[0].path", "joint limit", "joint 3"],
+    ),
+    "not increasing": (
+        '[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "spline"\npoints = [[0.45, 1.0], [0.45, 1.0], [0.65, 1.0]]\n',
+        ["segments[0].profile.points", "strictly increasing"],
+    ),
+    "profile <= 0": (
+        '[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "spline"\n'
+        "points = [[0.45, 0.001], [0.46, 0.001], [0.48, 2.0], [0.65, 2.0]]\n",
+        ["segments[0].profile.points", "<= 0"],
+    ),
+    "negative limit": (
+        '[limits]\nqd_max = [1.0, -2.0, 1.0]\n[[segments]]\npath = "sl"\n',
+        ["limits.qd_max[1] = -2.0", "must be positive"],
+    ),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(BAD))
+def test_bad_scenario_gives_one_line_and_exit_code_2(tmp_path, kind):
+    text, needles = BAD[kind]
+    file = tmp_path / "bad.toml"
+    file.write_text(text)
+    assert_one_line_error(run("plan", str(file)), *needles)
+
+
+def test_missing_scenario_file(tmp_path):
+    assert_one_line_error(run("plan", str(tmp_path / "missing.toml")), "missing.toml", "file not found")
+
+
+def test_unwritable_plot_keeps_the_printed_results(tmp_path):
+    proc = run("plan", str(THESIS / "sl-s.toml"), "--json", "--plot", str(tmp_path / "no" / "dir" / "x.png"))
+    assert_one_line_error(proc, "cannot write plot")
+    assert json.loads(proc.stdout)["planned_period_s"] == pytest.approx(0.3807147146, rel=1e-9)
