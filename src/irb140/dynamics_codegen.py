@@ -8,7 +8,8 @@ same :func:`irb140.newton_euler.rnea` on sympy symbols, so nothing is pasted:
 * ``G(q)``: the torques at qd = qdd = 0;
 * ``C(q, qd)``: from the Christoffel symbols of M,
   ``C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qd_i``, the
-  factorisation for which ``dM/dt - 2C`` is skew-symmetric.
+  factorisation for which ``dM/dt - 2C`` is skew-symmetric;
+* ``M(q)`` together with the bias ``C(q, qd) qd + G(q)``, for forward dynamics.
 
 All inertial and geometric parameters stay symbolic (the 35-number vector of
 :meth:`RobotParameters.dynamic_vector`), so the generated code serves any
@@ -80,18 +81,42 @@ def _symbolic_model():
     return sp, q, qd, p, mass, cor, grav
 
 
+def rnea_bias(sp, q, qd, p):
+    """``C(q, qd) qd + G(q)`` as the recursion computes it (qdd = 0), symbolically."""
+    from .newton_euler import rnea
+
+    a1, a2, a3, d1, g = p[:5]
+    inertial = []
+    for i in range(3):
+        m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz = p[5 + 10 * i : 15 + 10 * i]
+        inertial.append((m, (cx, cy, cz), ((ixx, ixy, ixz), (ixy, iyy, iyz), (ixz, iyz, izz))))
+    offsets = (0, -sp.pi / 2, sp.pi / 2)
+    return rnea((a1, a2, a3, d1), inertial, q, qd, (0, 0, 0), g, sp.sin, sp.cos, theta_offset=offsets)
+
+
 def _function(sp, name: str, doc: str, args: str, unpack: list[str], exprs, shape) -> str:
-    flat = [e for row in exprs for e in row] if shape == "matrix" else list(exprs)
+    if shape == "matrix":
+        flat = [e for row in exprs for e in row]
+    elif shape == "matrix+vector":
+        flat = [e for row in exprs[0] for e in row] + list(exprs[1])
+    else:
+        flat = list(exprs)
     subs, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
     lines = [f"def {name}({args}):", f'    """{doc}"""']
     lines += [f"    {line}" for line in unpack]
     for sym, expr in subs:
         lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")
     out = [sp.pycode(e, fully_qualified_modules=False) for e in reduced]
-    if shape == "matrix":
+    if shape in ("matrix", "matrix+vector"):
         rows = [f"({out[3 * r]}, {out[3 * r + 1]}, {out[3 * r + 2]})" for r in range(3)]
         lines.append("    return (")
-        lines += [f"        {row}," for row in rows]
+        if shape == "matrix":
+            lines += [f"        {row}," for row in rows]
+        else:
+            lines.append("        (")
+            lines += [f"            {row}," for row in rows]
+            lines.append("        ),")
+            lines.append(f"        ({out[9]}, {out[10]}, {out[11]}),")
         lines.append("    )")
     else:
         lines.append(f"    return ({out[0]}, {out[1]}, {out[2]})")
@@ -125,6 +150,17 @@ def generate() -> str:
     )
     text += "\n\n" + _function(
         sp, "gravity", "Gravity torques G(q) (N m).", "q, p", unpack_q + unpack_p, grav, "vector"
+    )
+    # The bias straight from the recursion (qdd = 0), not expanded: the nested form is the cheap one.
+    bias = rnea_bias(sp, q, qd, p)
+    text += "\n\n" + _function(
+        sp,
+        "mass_matrix_and_bias",
+        "M(q) (kg m^2) and the bias C(q, qd) qd + G(q) (N m), sharing subexpressions.",
+        "q, qd, p",
+        unpack_q + unpack_qd + unpack_p,
+        (mass, bias),
+        "matrix+vector",
     )
     return text
 

@@ -195,3 +195,144 @@ def gravity(q, p):
     x4 = sin(q3)
     x5 = a2*m3*x0
     return (0, g*(-cx2*m2*x0 + cx3*m3*x0*x4 - cy2*m2*x1 + cy3*m3*x0*x2 + cy3*m3*x1*x4 - m3*x3 - x2**2*x5 - x4**2*x5), g*m3*(cx3*x0*x4 + cy3*x0*x2 + cy3*x1*x4 - x3))
+
+
+def mass_matrix_and_bias(q, qd, p):
+    """M(q) (kg m^2) and the bias C(q, qd) qd + G(q) (N m), sharing subexpressions."""
+    q1, q2, q3 = q
+    qd1, qd2, qd3 = qd
+    (a1, a2, a3, d1, g, m1, cx1, cy1, cz1, Ixx1, Ixy1, Ixz1, Iyy1, Iyz1, Izz1, m2, cx2, cy2, cz2, Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2, m3, cx3, cy3, cz3, Ixx3, Ixy3, Ixz3, Iyy3, Iyz3, Izz3) = p
+    x0 = a1**2
+    x1 = cos(q2)
+    x2 = x1**2
+    x3 = sin(q2)
+    x4 = x3**2
+    x5 = 2*x1
+    x6 = x3*x5
+    x7 = a2*x3
+    x8 = 2*a1
+    x9 = cx2*x3
+    x10 = m2*x8
+    x11 = cy2*x1
+    x12 = a2**2*m3
+    x13 = cx2**2*m2
+    x14 = cy2**2*m2
+    x15 = cz2**2*m2
+    x16 = sin(q3)
+    x17 = x16*x3
+    x18 = cx3*m3
+    x19 = x18*x8
+    x20 = cos(q3)
+    x21 = x1*x20
+    x22 = x20*x3
+    x23 = cy3*m3
+    x24 = x23*x8
+    x25 = x1*x16
+    x26 = x20**2
+    x27 = x26*x4
+    x28 = x16**2
+    x29 = x2*x28
+    x30 = x28*x4
+    x31 = x2*x26
+    x32 = Ixy3*x6
+    x33 = 2*x20
+    x34 = x33*x4
+    x35 = Ixy3*x16
+    x36 = x2*x33
+    x37 = 2*x21
+    x38 = x17*x37
+    x39 = x16*x18
+    x40 = a2*x4
+    x41 = 2*x40
+    x42 = x20*x23
+    x43 = a2*x5
+    x44 = cx3**2*m3
+    x45 = cy3**2*m3
+    x46 = cz3**2*m3
+    x47 = cy3*x18*x6
+    x48 = cy3*x39
+    x49 = Iyz2*x3
+    x50 = a2*cz3*m3*x1
+    x51 = Ixz3*x22 + Ixz3*x25 - Iyz3*x16*x3 + Iyz3*x21 - cx3*cz3*m3*x1*x16 - cx3*cz3*m3*x20*x3 - cy3*cz3*m3*x1*x20 + cz3*x17*x23
+    x52 = Ixz2*x1 - cx2*cz2*m2*x1 + cy2*cz2*m2*x3 - x26*x50 - x28*x50 - x49 - x51
+    x53 = -x51
+    x54 = a2*x39
+    x55 = a2*x42
+    x56 = Izz3 + x44 + x45
+    x57 = -x54 - x55 + x56
+    x58 = cx2*qd2
+    x59 = cy2*qd2
+    x60 = cz2*qd1
+    x61 = x1*x60
+    x62 = x58 - x61
+    x63 = x3*x60 + x59
+    x64 = x22 + x25
+    x65 = qd2*x22 + qd2*x25 + qd3*x64
+    x66 = x17 - x21
+    x67 = qd2*x17 - qd2*x21 + qd3*x66
+    x68 = qd2 + qd3
+    x69 = cz3*qd1
+    x70 = cx3*x68 + x64*x69
+    x71 = cy3*x68 - cz3*qd1*x66
+    x72 = m3*(-cx3*x65 + cy3*x67 + qd2*x43 - x64*x70 + x66*x71)
+    x73 = m2*(x1*x58 + x1*x62 - x3*x59 - x3*x63) + x72
+    x74 = qd1*x73
+    x75 = g*m2
+    x76 = qd1**2
+    x77 = x3*x76
+    x78 = a1*x77
+    x79 = x11 + x9
+    x80 = x76*(a1 + x7)
+    x81 = a2*qd2**2 + x40*x76 + x78
+    x82 = x76*(cx3*x66 + cy3*x64)
+    x83 = -cz3*qd1*x65 + g*x64 - x16*x81 + x21*x80 + x66*x82 + x68*x70
+    x84 = m3*x83
+    x85 = x25*x80
+    x86 = x20*x81
+    x87 = -x68*x71
+    x88 = x67*x69
+    x89 = x64*x82
+    x90 = -g*x66 - x85 - x86 - x87 + x88 + x89
+    x91 = m3*x90
+    x92 = -m2*(qd2*x61 + qd2*x62 + x77*x79 + x78) + x1*x75 + x16*x84 + x20*x91
+    x93 = x1*x76
+    x94 = -x83
+    x95 = x20*x94
+    x96 = -x90
+    x97 = x16*x96
+    x98 = -m2*(-a1*x93 + cz2*qd1*qd2*x3 - qd2*x63 - x79*x93) - m3*x95 + m3*x97 + x3*x75
+    x99 = x1*x98 - x3*x92
+    x100 = qd1*x3
+    x101 = Ixy2*x100
+    x102 = qd1*x1
+    x103 = Ixz2*qd2
+    x104 = Ixx2*x102 - x101 + x103
+    x105 = Ixz2*qd1*x1 + Izz2*qd2 - qd1*x49
+    x106 = a2 - cx2
+    x107 = qd1*x72
+    x108 = x16*x94 + x20*x96
+    x109 = cz2*m3
+    x110 = Iyy3*qd1
+    x111 = Ixy3*qd1
+    x112 = qd1*x64
+    x113 = -Ixx3*x112 + Ixz3*x68 + x111*x66
+    x114 = qd1*x66
+    x115 = -Ixz3*x112 + Iyz3*x114 + Izz3*x68
+    x116 = -cx3*x107 - cz3*x84 + x110*x65 + x111*x67 + x112*x115 + x113*x68
+    x117 = qd1*x67
+    x118 = Iyz3*x68 + x110*x66 - x111*x64
+    x119 = Ixx3*x117 + cy3*x107 + cz3*x91 + x111*x65 + x114*x115 - x118*x68
+    x120 = Ixy2*x102
+    x121 = Iyz2*qd2
+    x122 = -Iyy2*x100 + x120 + x121
+    x123 = -x95 + x97
+    x124 = x112*x118
+    x125 = x113*x114
+    return (
+        (
+            (Ixx2*x2 + Ixx3*x27 + Ixx3*x29 + Ixx3*x38 - Ixy2*x6 + Iyy1 + Iyy2*x4 + Iyy3*x30 + Iyy3*x31 - Iyy3*x38 + cx1**2*m1 + cz1**2*m1 + m2*x0 + 2*m2*x11*x9 + m3*x0 + m3*x7*x8 + x10*x11 + x10*x9 + x12*x4 + x13*x4 + x14*x2 + x15*x2 + x15*x4 - x17*x19 - x17*x23*x43 + x18*x37*x7 + x19*x21 - x22*x24 - x24*x25 + x26*x32 - x26*x47 + x27*x45 + x27*x46 - x28*x32 + x28*x47 + x29*x45 + x29*x46 + x30*x44 + x30*x46 + x31*x44 + x31*x46 - x34*x35 + x34*x48 + x35*x36 - x36*x48 - x38*x44 + x38*x45 - x39*x41 - x41*x42, x52, x53),
+            (x52, Izz2 + x12*x26 + x12*x28 + x13 + x14 - 2*x54 - 2*x55 + x56, x57),
+            (x53, x57, x56),
+        ),
+        (cx1*qd1*(-cz1*m1*qd1 + x73) - cz1*x99 + cz1*(cx1*m1*x76 + x99) - x1*(Ixx2*qd2*x100 + cy2*x107 - cy2*x74 - cz2*x98 + qd2*x120 + qd2*x122 + x100*x105 + x109*x123 + x116*x20 + x119*x16) + x3*(Iyy2*qd2*x102 + cx2*x74 - cz2*x92 + qd2*x101 - qd2*x104 + x102*x105 + x106*x107 - x108*x109 + x116*x16 - x119*x20) + x74*(a1 - cx1), Ixz3*qd1*x67 + Iyz3*qd1*x65 - cx2*x98 - cx3*x91 - cy2*m3*x108 - cy2*x92 + cy3*m3*x83 - m3*x106*x123 + qd1*x1*x122 + qd1*x104*x3 - x100*x103 - x102*x121 - x124 - x125, Ixz3*x117 + Iyz3*qd1*x65 + cy3*x84 - x124 - x125 - x18*(-g*x66 - x85 - x86 - x87 + x88 + x89)),
+    )

@@ -285,7 +285,7 @@ def solve3(m, b) -> tuple[float, float, float]:
     co1 = f * g - d * i
     co2 = d * h - e * g
     det = a * co0 + b_ * co1 + c * co2
-    scale = max(abs(v) for row in m for v in row)
+    scale = max(abs(a), abs(b_), abs(c), abs(d), abs(e), abs(f), abs(g), abs(h), abs(i))
     if scale == 0.0 or abs(det) <= 1e-12 * scale**3:
         raise SingularityError(f"matrix is singular (determinant {det:.3g})")
     r0, r1, r2 = b

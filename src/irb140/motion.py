@@ -1,0 +1,164 @@
+"""Motion generator: from the measured configuration to the reference (thesis Fig. 5.1, C.4, C.7).
+
+Every 4 ms the generator projects the measured tool point onto the path,
+``s = Pr(q)`` (closed form for circles and lines, continuous across the +-pi
+wrap of a circle), and returns
+
+    sd = h(s),  sdd = h'(s) h(s),
+    q* = Phi(s),  qd* = Phi'(s) sd,  qdd* = Phi''(s) sd^2 + Phi'(s) sdd.
+
+The reference therefore depends on where the arm is, not on time: this is
+what makes the controller of (5.9) orbitally stabilising. When ``s`` passes
+the end of a segment the generator moves to the next one and projects the
+same configuration onto it (no sample is lost or repeated); ``done`` is
+raised when ``s`` reaches the end of the last segment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .joint_path import JointPath
+from .kinematics import fk
+from .planning import Plan
+from .profiles import PiecewiseProfile
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class SegmentTrajectory:
+    """What the generator needs of one segment.
+
+    Attributes
+    ----------
+    joint_path : JointPath
+        Phi(s) and its derivatives.
+    profile : PiecewiseProfile
+        h(s) on ``[s_start, s_end]``.
+    """
+
+    joint_path: JointPath
+    profile: PiecewiseProfile
+
+    @property
+    def s_start(self) -> float:
+        """First path coordinate."""
+        return self.profile.s_start
+
+    @property
+    def s_end(self) -> float:
+        """Last path coordinate."""
+        return self.profile.s_end
+
+
+@dataclass(frozen=True)
+class GeneratorState:
+    """Memory of the generator between samples.
+
+    Attributes
+    ----------
+    segment : int
+        0-based index of the current segment.
+    s : float
+        Last projected path coordinate (keeps the projection continuous).
+    done : bool
+        The end of the last segment has been reached.
+    """
+
+    segment: int
+    s: float
+    done: bool = False
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The generator's output for one sample.
+
+    Attributes
+    ----------
+    q, qd, qdd : tuple of 3 float
+        ``Phi(s)`` (rad), ``Phi'(s) sd`` (rad/s), ``Phi''(s) sd^2 + Phi'(s) sdd`` (rad/s^2).
+    s, sd, sdd : float
+        Path coordinate, its rate ``h(s)`` and its acceleration ``h'(s) h(s)``.
+    segment : int
+        0-based segment index.
+    done : bool
+        The motion has reached the end of the last segment.
+    """
+
+    q: Vec3
+    qd: Vec3
+    qdd: Vec3
+    s: float
+    sd: float
+    sdd: float
+    segment: int
+    done: bool
+
+
+def segments_of(plan: Plan) -> tuple[SegmentTrajectory, ...]:
+    """The generator's segments of a plan."""
+    return tuple(SegmentTrajectory(seg.joint_path, seg.segment.profile) for seg in plan.segments)
+
+
+def initial_state(segments: tuple[SegmentTrajectory, ...]) -> GeneratorState:
+    """Generator state at the start of the first segment."""
+    return GeneratorState(segment=0, s=segments[0].s_start)
+
+
+def start_configuration(segments: tuple[SegmentTrajectory, ...]) -> tuple[Vec3, Vec3]:
+    """``Phi(s_start)`` and ``Phi'(s_start) h(s_start)`` of the first segment (rad, rad/s)."""
+    first = segments[0]
+    q, dq, _ = first.joint_path.evaluate(first.s_start)
+    h, _ = first.profile.evaluate(first.s_start)
+    return q, (dq[0] * h, dq[1] * h, dq[2] * h)
+
+
+def reference(
+    segments: tuple[SegmentTrajectory, ...], state: GeneratorState, q: Vec3
+) -> tuple[Reference, GeneratorState]:
+    """Reference for the measured configuration ``q`` (rad).
+
+    Parameters
+    ----------
+    segments : tuple of SegmentTrajectory
+        The motion.
+    state : GeneratorState
+        Memory from the previous sample.
+    q : tuple of 3 float
+        Measured joint angles (rad).
+
+    Returns
+    -------
+    Reference
+        The sample's reference.
+    GeneratorState
+        Memory for the next sample.
+    """
+    k = state.segment
+    seg = segments[k]
+    path = seg.joint_path.path
+    point = fk(seg.joint_path.params, q)
+    s = path.project(point, near=state.s)
+    while s >= seg.s_end and k < len(segments) - 1:
+        k += 1
+        seg = segments[k]
+        s = max(seg.joint_path.path.project(point, near=seg.s_start), seg.s_start)
+    done = state.done or (k == len(segments) - 1 and s >= seg.s_end)
+    s_eval = min(max(s, seg.s_start), seg.s_end)
+    h, dh = seg.profile.evaluate(s_eval)
+    sdd = dh * h
+    phi, dphi, ddphi = seg.joint_path.evaluate(s_eval)
+    h2 = h * h
+    ref = Reference(
+        q=phi,
+        qd=(dphi[0] * h, dphi[1] * h, dphi[2] * h),
+        qdd=(ddphi[0] * h2 + dphi[0] * sdd, ddphi[1] * h2 + dphi[1] * sdd, ddphi[2] * h2 + dphi[2] * sdd),
+        s=s,
+        sd=h,
+        sdd=sdd,
+        segment=k,
+        done=done,
+    )
+    return ref, GeneratorState(segment=k, s=s, done=done)

@@ -1,0 +1,355 @@
+"""The arm as a plant: M q'' + C q' + G + F(q') = tau, with exact stick–slip friction.
+
+Coulomb friction ``F_c sgn(q')`` is discontinuous at ``q' = 0``. Instead of
+regularising it (a stiff ``tanh``), the plant treats each joint as being in
+one of three *modes*:
+
+* ``+1`` / ``-1``: slipping forwards / backwards, friction ``+-F_c + beta q'``
+  (smooth while the mode holds);
+* ``0``: stuck, ``q'_i = 0`` and ``q''_i = 0``; the friction torque
+  ``lambda_i`` is whatever holds the joint, as long as ``|lambda_i| <= F_c,i``
+  (static and Coulomb levels are equal, as in (5.10)).
+
+Inside a mode the right-hand side is smooth and is integrated with the
+classical fourth-order Runge–Kutta method on fixed sub-steps. A mode ends at
+an *event*: a slipping joint's velocity reaches zero, or a stuck joint's
+holding torque reaches ``F_c``. Events are located inside the sub-step by
+regula falsi (Illinois variant) to a relative time tolerance of 1e-12, the
+state is advanced to the event, and :func:`settle_modes` chooses the new
+modes. Nothing chatters: a stuck joint stays exactly at rest, and a reversing
+joint passes through zero velocity at the right instant.
+
+Why a hand-written RK4 and not :func:`scipy.integrate.solve_ivp`: the plant
+advances one 4 ms communication step at a time, and ``solve_ivp``'s set-up
+cost per call (about 1 ms) is far over the step's budget (about 100 us for
+the 20x-real-time goal). ``solve_ivp`` at rtol 1e-10 is the reference the
+tests compare this integrator against.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from . import dynamics_generated as gen
+from .errors import IRB140Error
+from .kinematics import solve3
+from .parameters import RobotParameters
+
+Vec3 = tuple[float, float, float]
+Modes = tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """Configuration of the plant.
+
+    Attributes
+    ----------
+    params : RobotParameters
+        The true robot (its ``coulomb`` and ``viscous`` give the friction).
+    friction : bool
+        Include Coulomb + viscous friction.
+    tau_max : tuple of 3 float or None
+        Actuator saturation (N m); ``None`` or a non-positive entry means unlimited.
+    substeps : int
+        RK4 sub-steps per communication step.
+    """
+
+    params: RobotParameters
+    friction: bool = True
+    tau_max: Vec3 | None = None
+    substeps: int = 2
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.substeps, int) or self.substeps < 1:
+            raise IRB140Error(f"substeps must be a positive integer, got {self.substeps!r}")
+
+
+@dataclass(frozen=True)
+class PlantState:
+    """State of the plant.
+
+    Attributes
+    ----------
+    q : tuple of 3 float
+        Joint angles (rad).
+    qd : tuple of 3 float
+        Joint velocities (rad/s).
+    modes : tuple of 3 int
+        Friction mode per joint: +1/-1 slipping, 0 stuck.
+    """
+
+    q: Vec3
+    qd: Vec3
+    modes: Modes
+
+
+def _solve_subset(m, rows: list[int], rhs: list[float]) -> list[float]:
+    """Solve ``m[rows][:, rows] x = rhs`` for 0 to 3 rows."""
+    n = len(rows)
+    if n == 0:
+        return []
+    if n == 1:
+        return [rhs[0] / m[rows[0]][rows[0]]]
+    if n == 2:
+        a, b = m[rows[0]][rows[0]], m[rows[0]][rows[1]]
+        c, d = m[rows[1]][rows[0]], m[rows[1]][rows[1]]
+        det = a * d - b * c
+        return [(d * rhs[0] - b * rhs[1]) / det, (a * rhs[1] - c * rhs[0]) / det]
+    return list(solve3(m, rhs))
+
+
+def accelerations(
+    config: PlantConfig, q: Sequence[float], qd: Sequence[float], tau: Sequence[float], modes: Modes
+) -> tuple[list[float], list[float]]:
+    """Joint accelerations in a friction mode, and the holding torques of stuck joints.
+
+    Parameters
+    ----------
+    config : PlantConfig
+        Plant configuration.
+    q, qd : sequence of 3 float
+        State (rad, rad/s).
+    tau : sequence of 3 float
+        Applied torques (N m), already saturated.
+    modes : tuple of 3 int
+        +1/-1 slipping, 0 stuck (ignored without friction).
+
+    Returns
+    -------
+    qdd : list of 3 float
+        Accelerations (rad/s^2); zero for stuck joints.
+    holding : list of 3 float
+        Friction torque needed to keep each stuck joint at rest (N m); zero for
+        slipping joints.
+    """
+    m, bias = gen.mass_matrix_and_bias(q, qd, config.params.dynamic_vector())
+    drive = [tau[0] - bias[0], tau[1] - bias[1], tau[2] - bias[2]]
+    if not config.friction:
+        return list(solve3(m, drive)), [0.0, 0.0, 0.0]
+    fc, beta = config.params.coulomb, config.params.viscous
+    if modes[0] and modes[1] and modes[2]:  # every joint slipping: the common case
+        rhs3 = (
+            drive[0] - fc[0] * modes[0] - beta[0] * qd[0],
+            drive[1] - fc[1] * modes[1] - beta[1] * qd[1],
+            drive[2] - fc[2] * modes[2] - beta[2] * qd[2],
+        )
+        return list(solve3(m, rhs3)), [0.0, 0.0, 0.0]
+    free = [i for i in range(3) if modes[i] != 0]
+    stuck = [i for i in range(3) if modes[i] == 0]
+    rhs = [drive[i] - fc[i] * modes[i] - beta[i] * qd[i] for i in free]
+    sol = _solve_subset(m, free, rhs)
+    qdd = [0.0, 0.0, 0.0]
+    for k, i in enumerate(free):
+        qdd[i] = sol[k]
+    holding = [0.0, 0.0, 0.0]
+    for i in stuck:
+        holding[i] = drive[i] - (m[i][0] * qdd[0] + m[i][1] * qdd[1] + m[i][2] * qdd[2])
+    return qdd, holding
+
+
+def settle_modes(
+    config: PlantConfig,
+    q: Sequence[float],
+    qd: Sequence[float],
+    tau: Sequence[float],
+    released: dict[int, int] | None = None,
+) -> Modes:
+    """Consistent friction modes for a state.
+
+    Joints moving keep the sign of their velocity. Joints at rest start stuck;
+    while some stuck joint needs more holding torque than ``F_c``, the one
+    that exceeds it most (relative to its ``F_c``) breaks away in the
+    direction of its holding torque, and the others are re-examined.
+
+    Parameters
+    ----------
+    config : PlantConfig
+        Plant configuration.
+    q, qd : sequence of 3 float
+        State (rad, rad/s).
+    tau : sequence of 3 float
+        Applied torques (N m).
+    released : dict, optional
+        Joints at rest known to be breaking away, with their direction.
+
+    Returns
+    -------
+    tuple of 3 int
+        Modes (+1, -1 slipping; 0 stuck).
+    """
+    modes = [1 if v > 0.0 else (-1 if v < 0.0 else 0) for v in qd]
+    for i, sign in (released or {}).items():
+        modes[i] = sign
+    if not config.friction:
+        return (1, 1, 1)
+    fc = config.params.coulomb
+    while 0 in modes:
+        _, holding = accelerations(config, q, qd, tau, tuple(modes))  # type: ignore[arg-type]
+        worst, excess = -1, 1.0
+        for i in range(3):
+            if modes[i] == 0:
+                ratio = abs(holding[i]) / fc[i] if fc[i] > 0.0 else (math.inf if holding[i] != 0.0 else 0.0)
+                if ratio > excess:
+                    worst, excess = i, ratio
+        if worst < 0:
+            break
+        modes[worst] = 1 if holding[worst] > 0.0 else -1
+    return tuple(modes)  # type: ignore[return-value]
+
+
+def _rk4(config, q, qd, tau, modes, h):
+    k1v, _ = accelerations(config, q, qd, tau, modes)
+    q2 = [q[i] + 0.5 * h * qd[i] for i in range(3)]
+    v2 = [qd[i] + 0.5 * h * k1v[i] for i in range(3)]
+    k2v, _ = accelerations(config, q2, v2, tau, modes)
+    q3 = [q[i] + 0.5 * h * v2[i] for i in range(3)]
+    v3 = [qd[i] + 0.5 * h * k2v[i] for i in range(3)]
+    k3v, _ = accelerations(config, q3, v3, tau, modes)
+    q4 = [q[i] + h * v3[i] for i in range(3)]
+    v4 = [qd[i] + h * k3v[i] for i in range(3)]
+    k4v, _ = accelerations(config, q4, v4, tau, modes)
+    q_new = [q[i] + h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]) for i in range(3)]
+    v_new = [qd[i] + h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]) for i in range(3)]
+    for i in range(3):
+        if config.friction and modes[i] == 0:
+            v_new[i] = 0.0
+    return q_new, v_new
+
+
+def event_functions(config: PlantConfig, q, qd, tau, modes: Modes) -> list[float]:
+    """Signed distances to the end of the current friction modes (positive inside).
+
+    Slipping joint i: ``modes_i * qd_i`` (reaches zero when the joint stops).
+    Stuck joint i: ``F_c,i - |holding_i|`` (reaches zero at break-away).
+    """
+    if not config.friction:
+        return [1.0, 1.0, 1.0]
+    if 0 not in modes:
+        return [modes[0] * qd[0], modes[1] * qd[1], modes[2] * qd[2]]
+    _, holding = accelerations(config, q, qd, tau, modes)
+    fc = config.params.coulomb
+    return [modes[i] * qd[i] if modes[i] != 0 else fc[i] - abs(holding[i]) for i in range(3)]
+
+
+def saturate(config: PlantConfig, tau: Sequence[float]) -> Vec3:
+    """Apply the actuator limits ``tau_max`` (N m)."""
+    if config.tau_max is None:
+        return (float(tau[0]), float(tau[1]), float(tau[2]))
+    out = []
+    for i in range(3):
+        lim = config.tau_max[i]
+        out.append(min(max(tau[i], -lim), lim) if lim > 0.0 else float(tau[i]))
+    return tuple(out)  # type: ignore[return-value]
+
+
+def initial_state(config: PlantConfig, q0: Sequence[float], qd0: Sequence[float]) -> PlantState:
+    """Plant state at rest or moving; joints at rest start stuck (modes settle at the first step)."""
+    q = tuple(float(v) for v in q0)
+    qd = tuple(float(v) for v in qd0)
+    modes = tuple(1 if v > 0 else (-1 if v < 0 else 0) for v in qd) if config.friction else (1, 1, 1)
+    return PlantState(q, qd, modes)  # type: ignore[arg-type]
+
+
+def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float) -> PlantState:
+    """Advance the plant over one communication step with ``tau`` held.
+
+    Parameters
+    ----------
+    config : PlantConfig
+        Plant configuration.
+    state : PlantState
+        State at the start of the step.
+    tau : sequence of 3 float
+        Torques held over the step (N m), saturated by ``tau_max``.
+    dt : float
+        Step length (s).
+
+    Returns
+    -------
+    PlantState
+        State at the end of the step.
+    """
+    tau = saturate(config, tau)
+    q, qd = list(state.q), list(state.qd)
+    modes = settle_modes(config, q, qd, tau) if config.friction else (1, 1, 1)
+    h = dt / config.substeps
+    remaining = dt
+    guard = 0
+    while remaining > 1e-15 * dt:
+        guard += 1
+        if guard > 1000 * config.substeps:
+            raise IRB140Error("plant: too many friction events in one step (stick-slip chatter)")
+        hh = min(h, remaining)
+        q_new, v_new = _rk4(config, q, qd, tau, modes, hh)
+        g_new = event_functions(config, q_new, v_new, tau, modes)
+        if min(g_new) > 0.0:
+            q, qd, remaining = q_new, v_new, remaining - hh
+            continue
+        theta, q, qd, hit = _locate_event(config, q, qd, tau, modes, hh, g_new)
+        released = {}
+        for i in hit:
+            if modes[i] != 0:
+                qd[i] = 0.0  # the slipping joint stops exactly; settle_modes decides stick or reverse
+        _, holding = accelerations(config, q, qd, tau, modes)
+        for i in hit:
+            if modes[i] == 0:
+                released[i] = 1 if holding[i] > 0.0 else -1  # break-away in the holding torque's direction
+        remaining -= theta
+        modes = settle_modes(config, q, qd, tau, released)
+    return PlantState(tuple(q), tuple(qd), modes)  # type: ignore[arg-type]
+
+
+def _locate_event(config, q, qd, tau, modes, hh, g_end):
+    """Earliest event time in (0, hh].
+
+    Velocity events (a slipping joint stops) use Newton's method on
+    ``modes_i * qd_i(theta)`` with its exact derivative ``modes_i * qdd_i``;
+    holding events (a stuck joint breaks away) use Illinois regula falsi.
+    Each evaluation is one RK4 step of length theta from the sub-step start,
+    inside a bracket that always contains the crossing.
+    """
+    g0 = event_functions(config, q, qd, tau, modes)
+    crossing = [i for i in range(3) if g_end[i] <= 0.0]
+    fc = config.params.coulomb
+    best_theta = hh
+    for i in crossing:
+        a, fa = 0.0, max(g0[i], 0.0)
+        b, fb = hh, g_end[i]
+        if fa == 0.0:
+            best_theta = 0.0
+            continue
+        tol = 1e-13 if modes[i] != 0 else 1e-11 * fc[i]
+        theta = a - fa * (b - a) / (fb - fa)
+        side = 0
+        for _ in range(50):
+            qc, vc = _rk4(config, q, qd, tau, modes, theta)
+            gc = event_functions(config, qc, vc, tau, modes)[i]
+            if gc > 0.0:
+                a, fa = theta, gc
+                if side == -1:
+                    fb *= 0.5
+                side = -1
+            else:
+                b, fb = theta, gc
+                if side == 1:
+                    fa *= 0.5
+                side = 1
+            if abs(gc) <= tol or b - a <= 1e-14 * hh:
+                break
+            if modes[i] != 0:
+                qdd, _ = accelerations(config, qc, vc, tau, modes)
+                slope = modes[i] * qdd[i]
+                newton = theta - gc / slope if slope != 0.0 else -1.0
+                theta = newton if a < newton < b else a - fa * (b - a) / (fb - fa)
+            else:
+                theta = a - fa * (b - a) / (fb - fa)
+        best_theta = min(best_theta, theta if abs(gc) <= tol or gc <= 0.0 else b)
+    q_e, v_e = _rk4(config, q, qd, tau, modes, best_theta) if best_theta > 0.0 else (list(q), list(qd))
+    g_e = event_functions(config, q_e, v_e, tau, modes)
+    hit = [i for i in crossing if g_e[i] <= (1e-9 if modes[i] != 0 else 1e-9 * fc[i])]
+    if not hit:
+        hit = crossing[:1]
+    return best_theta, q_e, v_e, hit

@@ -1,0 +1,53 @@
+"""A reference integrator of the hybrid plant on scipy's solve_ivp (tests only).
+
+Same dynamics as :mod:`irb140.plant` (it reuses its mode equations and its
+mode selection), but integrated by DOP853 at tight tolerance with solve_ivp's
+own event location instead of the plant's RK4 and Newton/regula-falsi.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from irb140 import plant
+
+
+def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12):
+    """Advance (q, qd) over dt with tau held, by solve_ivp with events."""
+    tau = plant.saturate(config, tau)
+    t, x = 0.0, np.concatenate([q, qd])
+    modes = plant.settle_modes(config, x[:3], x[3:], tau)
+    while dt - t > 1e-15:
+        frozen = modes
+
+        def rhs(_t, y):
+            qdd, _ = plant.accelerations(config, y[:3], y[3:], tau, frozen)
+            return np.concatenate([y[3:], qdd])
+
+        def make_event(i):
+            def ev(_t, y):
+                return plant.event_functions(config, y[:3], y[3:], tau, frozen)[i]
+
+            ev.terminal = True
+            ev.direction = -1
+            return ev
+
+        events = [make_event(i) for i in range(3)] if config.friction else None
+        sol = solve_ivp(rhs, (t, dt), x, method="DOP853", rtol=rtol, atol=atol, events=events)
+        x = sol.y[:, -1].copy()
+        t = float(sol.t[-1])
+        for i in range(3):
+            if frozen[i] == 0:
+                x[3 + i] = 0.0
+        if sol.status == 1:
+            hit = [i for i in range(3) if sol.t_events[i].size]
+            _, holding = plant.accelerations(config, x[:3], x[3:], tau, frozen)
+            released = {}
+            for i in hit:
+                if frozen[i] != 0:
+                    x[3 + i] = 0.0
+                else:
+                    released[i] = 1 if holding[i] > 0 else -1
+            modes = plant.settle_modes(config, x[:3], x[3:], tau, released)
+    return x[:3], x[3:], modes
