@@ -77,3 +77,62 @@ def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500) -> pa
         ax.legend(fontsize=8, loc="upper center", ncol=3, framealpha=0.9)
     fig.tight_layout()
     return save(fig, file)
+
+
+def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> list[pathlib.Path]:
+    """Figures like the thesis's Figs. 5.4-5.6: joints, error vector, task space.
+
+    Parameters
+    ----------
+    trace : irb140.analysis.Trace
+        Recorded signals.
+    params : RobotParameters
+        Robot, for the task-space curves.
+    name : str
+        Title prefix.
+    out_dir : str or Path
+        Folder for ``joints.png``, ``errors.png``, ``task_space.png``.
+
+    Returns
+    -------
+    list of Path
+    """
+    from .kinematics import fk
+
+    out = pathlib.Path(out_dir)
+    t = trace.time
+    files = []
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j in range(3):
+        ax.plot(t, trace.q[:, j], color=JOINT_COLOURS[j], label=f"q{j + 1}")
+        ax.plot(t, trace.q_ref[:, j], "--", color=JOINT_COLOURS[j], alpha=0.7)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("joint angle (rad)")
+    ax.set_title(f"{name}: obtained (solid) and desired Phi(Pr(q)) (dashed), cf. Fig. 5.4")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    files.append(save(fig, out / "joints.png"))
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j, colour in enumerate(("tab:red", "tab:blue", "black")):
+        ax.plot(t, trace.q[:, j] - trace.q_ref[:, j], color=colour, label=f"y{j + 1}")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("y = q - Phi(s) (rad)")
+    ax.set_title(f"{name}: error vector, cf. Fig. 5.6")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    files.append(save(fig, out / "errors.png"))
+
+    p = np.array([fk(params, tuple(q)) for q in trace.q]) if len(t) else np.zeros((0, 3))
+    pr = np.array([fk(params, tuple(q)) for q in trace.q_ref]) if len(t) else np.zeros((0, 3))
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for k, (lab, colour) in enumerate((("x", "tab:red"), ("y", "tab:blue"), ("z", "black"))):
+        ax.plot(t, p[:, k], color=colour, label=lab)
+        ax.plot(t, pr[:, k], "--", color=colour, alpha=0.7)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("tool position (m)")
+    ax.set_title(f"{name}: task space, obtained (solid) and desired (dashed), cf. Fig. 5.5")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    files.append(save(fig, out / "task_space.png"))
+    return files

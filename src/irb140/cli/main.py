@@ -9,10 +9,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import IRB140Error
-from . import plan, reproduce
+from orchestrator.errors import OrchestratorError
 
-COMMANDS = (plan, reproduce)
+from ..errors import IRB140Error
+from . import build_fmus, plan, reproduce, simulate
+
+COMMANDS = (plan, simulate, build_fmus, reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -37,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.execute(args) or 0)
-    except IRB140Error as err:
+    except (IRB140Error, OrchestratorError) as err:
         print(f"irb140 {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -1,0 +1,111 @@
+"""Support shared by the IRB140 co-simulation units (bundled inside every FMU).
+
+* :func:`check_library`: refuse to run with an ``irb140`` library other than
+  the one the FMU was built with (two FMUs in one process share one module).
+* :func:`register`: declare a group of variables with the conventions the
+  units share (outputs ``initial=exact`` with their start value, discrete
+  variability for Integer and Boolean outputs, never ``initial`` on inputs).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Integer, Real, String
+
+BUILD_INFO = "irb140_build.json"
+#: This module's own source, read at import (the folder it came from may be deleted later).
+SOURCE = pathlib.Path(__file__).read_bytes()
+
+_CAUSALITY = {
+    "input": Fmi2Causality.input,
+    "output": Fmi2Causality.output,
+    "parameter": Fmi2Causality.parameter,
+}
+_TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
+
+
+class LibraryMismatch(RuntimeError):
+    """The irb140 library in this process is not the one the FMU was built with."""
+
+
+def build_info(resources) -> dict:
+    """The build record stored in the FMU's resources (empty while pythonfmu inspects the class)."""
+    if resources is None:
+        return {}
+    file = pathlib.Path(resources) / BUILD_INFO
+    if not file.exists():
+        return {}
+    return json.loads(file.read_text())
+
+
+def check_library(resources) -> dict:
+    """Raise :class:`LibraryMismatch` unless the imported irb140 is the one built in.
+
+    Returns
+    -------
+    dict
+        The build record (version, digest, defaults).
+    """
+    info = build_info(resources)
+    if not info:
+        return info
+    import irb140
+    from irb140.provenance import source_digest
+
+    digest = source_digest((SOURCE,))
+    if irb140.__version__ != info["version"] or digest != info["digest"]:
+        raise LibraryMismatch(
+            f"this FMU was built with irb140 {info['version']} (source {info['digest'][:12]}), but the process "
+            f"imports irb140 {irb140.__version__} (source {digest[:12]}) from {pathlib.Path(irb140.__file__).parent}: "
+            "rebuild the FMUs (irb140 build-fmus) or run them in a process without another irb140"
+        )
+    return info
+
+
+def register(slave, names, causality: str, kind=float, description: str = "") -> None:
+    """Register attributes of ``slave`` (already set to their start values) as FMI variables."""
+    for name in names:
+        var_type = _TYPES[kind]
+        kwargs = {"causality": _CAUSALITY[causality], "description": description}
+        if causality == "output":
+            kwargs["initial"] = Fmi2Initial.exact
+            kwargs["variability"] = Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete
+        elif causality == "parameter":
+            kwargs["variability"] = Fmi2Variability.fixed
+            kwargs["initial"] = Fmi2Initial.exact
+        else:
+            kwargs["variability"] = Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete
+        slave.register_variable(var_type(name, **kwargs))
+
+
+def vector(prefix: str, n: int = 3) -> list[str]:
+    """``[prefix1, prefix2, ...]``, the naming of the units' vector variables."""
+    return [f"{prefix}{i}" for i in range(1, n + 1)]
+
+
+def values(slave, prefix: str, n: int = 3) -> tuple:
+    """``(slave.<prefix>1, ..., slave.<prefix>n)`` as floats."""
+    return tuple(float(getattr(slave, f"{prefix}{i}")) for i in range(1, n + 1))
+
+
+def controller_setup(slave):
+    """Validated gains and model estimates of a controller unit (from its parameters).
+
+    Returns
+    -------
+    tuple
+        ``(Gains, RobotParameters)``.
+    """
+    import math
+
+    from irb140.controllers import Gains
+    from irb140.errors import IRB140Error
+    from irb140.parameters import RobotParameters
+
+    for name in ("kp", "kd"):
+        for i, v in enumerate(values(slave, name)):
+            if not (math.isfinite(v) and v >= 0.0):
+                raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be a finite, non-negative gain")
+    return Gains(values(slave, "kp"), values(slave, "kd")), RobotParameters().scaled(float(slave.model_scale))

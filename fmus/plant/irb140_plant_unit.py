@@ -1,0 +1,88 @@
+"""FMI 2.0 co-simulation unit: the IRB140 arm (thesis Appendix C, the S-function block).
+
+Inputs ``tau1..3`` (N m), held over each communication step. Outputs
+``q1..3`` (rad), ``qd1..3`` (rad/s): the state at the end of the last step
+(they do not depend on the inputs of the current step). It integrates
+M q'' + C q' + G + F(q') = tau with exact stick–slip friction
+(:mod:`irb140.plant`).
+
+Parameters: initial state ``q0_1..3`` (rad), ``qd0_1..3`` (rad/s);
+``friction`` (on/off), ``coulomb1..3`` (N m) and ``viscous1..3`` (N m s/rad),
+Appendix D by default; ``tau_max1..3`` (N m, 0 = unlimited); ``inertia_scale``
+on every mass and inertia (model-mismatch studies); ``substeps`` (RK4 steps
+per communication step).
+"""
+
+from __future__ import annotations
+
+import math
+
+from irb140_unit_support import check_library, register, values, vector
+from pythonfmu import Fmi2Slave
+
+from irb140 import plant
+from irb140.errors import IRB140Error
+from irb140.parameters import COULOMB, VISCOUS, RobotParameters
+
+
+class IRB140PlantUnit(Fmi2Slave):
+    """The 3-DOF IRB140 with Coulomb and viscous friction."""
+
+    author = "irb140-topp"
+    description = "ABB IRB140 (3 DOF): M q'' + C q' + G + F(q') = tau, stick-slip friction"
+    #: For every output, the inputs it depends on within a step (none: outputs are states).
+    output_dependencies = {name: [] for name in vector("q") + vector("qd")}
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.build = check_library(self.resources)
+        for i in range(1, 4):
+            setattr(self, f"tau{i}", 0.0)
+            setattr(self, f"q{i}", 0.0)
+            setattr(self, f"qd{i}", 0.0)
+            setattr(self, f"q0_{i}", 0.0)
+            setattr(self, f"qd0_{i}", 0.0)
+            setattr(self, f"coulomb{i}", COULOMB[i - 1])
+            setattr(self, f"viscous{i}", VISCOUS[i - 1])
+            setattr(self, f"tau_max{i}", 0.0)
+        self.friction = True
+        self.inertia_scale = 1.0
+        self.substeps = 2
+        register(self, vector("tau"), "input", description="joint torque, N m")
+        register(self, vector("q"), "output", description="joint angle, rad")
+        register(self, vector("qd"), "output", description="joint velocity, rad/s")
+        register(self, vector("q0_", 3), "parameter", description="initial joint angle, rad")
+        register(self, vector("qd0_", 3), "parameter", description="initial joint velocity, rad/s")
+        register(self, ["friction"], "parameter", kind=bool, description="Coulomb + viscous friction on")
+        register(self, vector("coulomb"), "parameter", description="Coulomb friction, N m")
+        register(self, vector("viscous"), "parameter", description="viscous friction, N m s/rad")
+        register(self, vector("tau_max"), "parameter", description="torque limit, N m (0: none)")
+        register(self, ["inertia_scale"], "parameter", description="scale on masses and inertias")
+        register(self, ["substeps"], "parameter", kind=int, description="RK4 sub-steps per step")
+        self.config = None
+        self.state = None
+
+    def exit_initialization_mode(self):
+        for name in ("q0_", "qd0_", "coulomb", "viscous", "tau_max"):
+            for i, v in enumerate(values(self, name)):
+                if not math.isfinite(v) or (name in ("coulomb", "viscous", "tau_max") and v < 0.0):
+                    raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be a finite, non-negative number")
+        params = RobotParameters(coulomb=values(self, "coulomb"), viscous=values(self, "viscous"))
+        params = params.scaled(float(self.inertia_scale))
+        tau_max = values(self, "tau_max")
+        self.config = plant.PlantConfig(
+            params,
+            friction=bool(self.friction),
+            tau_max=tau_max if any(v > 0.0 for v in tau_max) else None,
+            substeps=int(self.substeps),
+        )
+        self.state = plant.initial_state(self.config, values(self, "q0_"), values(self, "qd0_"))
+        self._publish()
+
+    def _publish(self):
+        (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3) = self.state.q, self.state.qd
+
+    def do_step(self, current_time, step_size):
+        self.state = plant.step(self.config, self.state, (self.tau1, self.tau2, self.tau3), step_size)
+        self._publish()
+        return True

@@ -1,0 +1,360 @@
+"""The fixed-step master: check, order, initialise, step, record, guard.
+
+What is held over a communication step ``[t_k, t_k + h]`` (Gauss–Seidel):
+
+1. Units whose outputs do not depend on their inputs within a step (their
+   model description says ``dependencies=""``; here the plant) publish their
+   state at ``t_k``.
+2. The other units are stepped in an order where every unit comes after the
+   units it reads (derived from the connections): each gets its inputs from
+   values of ``t_k`` and computes its outputs from them at once, as a sampled
+   block with no computation delay (the trajectory from ``q(t_k)``, then the
+   controller from ``q(t_k)`` and the reference).
+3. The units of step 1 are stepped last with those inputs held constant
+   (zero-order hold: the plant integrates with ``tau_k`` fixed) and publish
+   their state at ``t_{k+1}``.
+
+The recorded row of ``t_k`` holds the outputs of step 1 and 2. In Jacobi
+mode every unit reads the values published at the start of the step, so a
+feed-through chain gains one step of delay per unit, as in tools that only
+do Jacobi. Time is ``k * h`` with ``k`` an integer step count.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+from typing import Callable
+
+from .errors import DivergenceError, OrchestratorError, UnitError, WiringError
+from .system import SystemSpec
+from .units import ENGINES, Description, Unit, read_description
+
+
+@dataclass
+class RunResult:
+    """What a run produced.
+
+    Attributes
+    ----------
+    names : list of str
+        ``time`` then ``unit.variable`` for every output of every unit.
+    rows : list of list of float
+        One row per recorded sample (Booleans and Integers as floats).
+    step : float
+        Communication step (s).
+    steps : int
+        Communication steps taken.
+    completed : bool
+        True when the run ended at its stop condition or stop time.
+    stopped_by : str
+        ``stop_when``, ``stop_time`` or ``error``.
+    message : str
+        Why the run stopped early (empty when completed).
+    wall_time_s : float
+        Wall-clock time of the stepping loop (s).
+    order : list of str
+        The units in the order they were stepped.
+    """
+
+    names: list[str]
+    rows: list[list[float]]
+    step: float
+    steps: int = 0
+    completed: bool = False
+    stopped_by: str = ""
+    message: str = ""
+    wall_time_s: float = 0.0
+    order: list[str] = field(default_factory=list)
+
+    def column(self, name: str) -> list[float]:
+        """All recorded values of one column."""
+        k = self.names.index(name)
+        return [row[k] for row in self.rows]
+
+
+def check_wiring(system: SystemSpec, descriptions: dict[str, Description]) -> None:
+    """Check every connection, parameter, guard and the stop condition against the FMUs.
+
+    Raises
+    ------
+    WiringError
+        With one line per mistake.
+    """
+    problems: list[str] = []
+    sources: dict[tuple[str, str], str] = {}
+    for c in system.connections:
+        ok = True
+        for unit, var, role in ((c.src_unit, c.src_var, "source"), (c.dst_unit, c.dst_var, "destination")):
+            desc = descriptions.get(unit)
+            if desc is None:
+                problems.append(f"{c}: no unit named {unit!r}")
+                ok = False
+            elif var not in desc.variables:
+                problems.append(f"{c}: unit {unit} has no variable {var!r}")
+                ok = False
+        if not ok:
+            continue
+        src = descriptions[c.src_unit].variables[c.src_var]
+        dst = descriptions[c.dst_unit].variables[c.dst_var]
+        if src.causality != "output":
+            problems.append(f"{c}: {c.src_unit}.{c.src_var} is an {src.causality}, not an output")
+        if dst.causality != "input":
+            problems.append(f"{c}: {c.dst_unit}.{c.dst_var} is an {dst.causality}, not an input")
+        if src.type != "Real" or dst.type != "Real":
+            problems.append(f"{c}: only Real variables can be connected ({src.type} -> {dst.type})")
+        key = (c.dst_unit, c.dst_var)
+        if key in sources:
+            problems.append(f"{c}: {c.dst_unit}.{c.dst_var} already has a source ({sources[key]})")
+        sources[key] = str(c)
+    for spec in system.units:
+        desc = descriptions[spec.name]
+        for name in spec.parameters:
+            var = desc.variables.get(name)
+            if var is None:
+                problems.append(f"units.{spec.name}.parameters.{name}: unit {spec.name} has no variable {name!r}")
+            elif var.causality not in ("parameter", "input"):
+                problems.append(f"units.{spec.name}.parameters.{name}: {name} is an {var.causality}, it cannot be set")
+            elif var.causality == "input" and (spec.name, name) in sources:
+                problems.append(f"units.{spec.name}.parameters.{name}: input is both connected and given a value")
+        for var in desc.inputs():
+            if (spec.name, var.name) not in sources and var.name not in spec.parameters:
+                problems.append(f"{spec.name}.{var.name}: input is neither connected nor given a value")
+    refs = [("stop_when", system.stop_when)] + [("guards", (g.unit, g.variable)) for g in system.guards]
+    for what, ref in refs:
+        if ref is None:
+            continue
+        unit, var = ref
+        desc = descriptions.get(unit)
+        if desc is None or var not in desc.variables:
+            problems.append(f"{what}: {unit}.{var} does not exist")
+        elif desc.variables[var].causality != "output":
+            problems.append(f"{what}: {unit}.{var} is not an output")
+        elif what == "stop_when" and desc.variables[var].type != "Boolean":
+            problems.append(f"stop_when: {unit}.{var} is not a Boolean output")
+    if problems:
+        raise WiringError(problems)
+
+
+def has_feedthrough(desc: Description) -> bool:
+    """True if any output depends on an input within a step (unknown dependencies count)."""
+    if not desc.inputs():
+        return False
+    return any(deps is None or len(deps) > 0 for deps in desc.dependencies.values())
+
+
+def order_units(system: SystemSpec, descriptions: dict[str, Description]) -> list[str]:
+    """Gauss–Seidel order: feed-through units topologically sorted, then the state units.
+
+    Raises
+    ------
+    WiringError
+        On an algebraic loop among feed-through units.
+    """
+    names = [u.name for u in system.units]
+    through = [n for n in names if has_feedthrough(descriptions[n])]
+    edges: dict[str, set[str]] = {n: set() for n in through}
+    for c in system.connections:
+        if c.src_unit in edges and c.dst_unit in edges and c.src_unit != c.dst_unit:
+            deps = descriptions[c.src_unit].dependencies.get(c.src_var)
+            if deps is None or deps:
+                edges[c.dst_unit].add(c.src_unit)
+    ordered: list[str] = []
+    pending = list(through)
+    while pending:
+        ready = [n for n in pending if edges[n] <= set(ordered)]
+        if not ready:
+            raise WiringError([f"algebraic loop through units {', '.join(pending)}"])
+        ordered.append(ready[0])
+        pending.remove(ready[0])
+    return ordered + [n for n in names if n not in through]
+
+
+@dataclass
+class _Wired:
+    unit: Unit
+    feedthrough: bool
+    in_vrs: list[int]
+    in_src: list[tuple[int, int]]  # (unit index in order, position in its real outputs)
+    out_real: list[int]
+    out_int: list[int]
+    out_bool: list[int]
+
+
+def _check_values(name: str, names: list[str], values, t: float, guards: dict) -> None:
+    for var, v in zip(names, values):
+        if not math.isfinite(v):
+            raise DivergenceError(t, name, var, v, "not finite")
+        limit = guards.get(var)
+        if limit is not None and abs(v) > limit:
+            raise DivergenceError(t, name, var, v, f"beyond the guard |value| <= {limit:g}")
+
+
+def run(
+    system: SystemSpec,
+    engine: str = "fmu",
+    progress: Callable[[float], None] | None = None,
+) -> RunResult:
+    """Simulate a system.
+
+    Parameters
+    ----------
+    system : SystemSpec
+        The system description.
+    engine : {"fmu", "direct"}
+        Drive the FMUs through fmpy's FMI API, or run their Python classes in-process.
+    progress : callable, optional
+        Called with the fraction of the stop time reached, now and then.
+
+    Returns
+    -------
+    RunResult
+        Recorded outputs. A run stopped by a failing unit or by divergence
+        keeps what it recorded, with ``completed = False`` and a message.
+
+    Raises
+    ------
+    OrchestratorError
+        Before any step: missing FMU, wiring mistakes, failed instantiation or
+        initialisation.
+    """
+    if engine not in ENGINES:
+        raise OrchestratorError(f"engine {engine!r}: must be one of {', '.join(ENGINES)}")
+    descriptions = {u.name: read_description(u.fmu, u.name) for u in system.units}
+    check_wiring(system, descriptions)
+    order = order_units(system, descriptions)
+    specs = {u.name: u for u in system.units}
+    index = {name: k for k, name in enumerate(order)}
+    units: dict[str, Unit] = {}
+    try:
+        for name in order:
+            units[name] = ENGINES[engine](name, specs[name].fmu, descriptions[name])
+            units[name].instantiate()
+            units[name].set_parameters(specs[name].parameters)
+        wired = _wire(system, descriptions, order, units, index)
+        out = [[0.0] * len(w.out_real) for w in wired]
+        extra = [[0.0] * (len(w.out_int) + len(w.out_bool)) for w in wired]
+        # Initialise state units first (their outputs need no inputs), then the others in order,
+        # each with its inputs set from units already initialised.
+        init_order = [k for k, w in enumerate(wired) if not w.feedthrough] + [k for k, w in enumerate(wired) if w.feedthrough]
+        done_init: set[int] = set()
+        for k in init_order:
+            w = wired[k]
+            known = [(vr, src) for vr, src in zip(w.in_vrs, w.in_src) if src[0] in done_init]
+            if known:
+                w.unit.set_real([vr for vr, _ in known], [out[s][p] for _, (s, p) in known])
+            w.unit.initialize(0.0, system.stop_time)
+            out[k] = list(w.unit.get_real(w.out_real))
+            extra[k] = _discrete(w)
+            done_init.add(k)
+    except OrchestratorError:
+        for u in units.values():
+            u.close()
+        raise
+
+    names = ["time"]
+    for name in (u.name for u in system.units):
+        desc = descriptions[name]
+        w = wired[index[name]]
+        by_vr = {v.vr: v.name for v in desc.variables.values()}
+        names += [f"{name}.{by_vr[vr]}" for vr in w.out_real + w.out_int + w.out_bool]
+    layout = [index[u.name] for u in system.units]
+    guard_map: dict[int, dict[str, float]] = {}
+    for g in system.guards:
+        guard_map.setdefault(index[g.unit], {})[g.variable] = g.abs_max
+    out_names = []
+    for w, name in zip(wired, order):
+        by_vr = {v.vr: v.name for v in descriptions[name].variables.values()}
+        out_names.append([by_vr[vr] for vr in w.out_real])
+    stop_ref = None
+    if system.stop_when:
+        su, sv = system.stop_when
+        w = wired[index[su]]
+        stop_ref = (index[su], len(w.out_int) + w.out_bool.index(descriptions[su].variables[sv].vr))
+
+    result = RunResult(names=names, rows=[], step=system.step, order=order)
+    h = system.step
+    n_steps = int(math.floor(system.stop_time / h + 1e-9))
+    jacobi = system.mode == "jacobi"
+    k = 0
+    t0 = _time.perf_counter()
+    try:
+        while True:
+            t = k * h
+            snapshot = [list(o) for o in out] if jacobi else None
+            pre = {j: out[j] for j, w in enumerate(wired) if not w.feedthrough}
+            pre_extra = {j: extra[j] for j, w in enumerate(wired) if not w.feedthrough}
+            for j, w in enumerate(wired):
+                if w.in_vrs:
+                    src = snapshot if jacobi else out
+                    w.unit.set_real(w.in_vrs, [src[s][p] for s, p in w.in_src])
+                w.unit.do_step(t, h)
+                values = w.unit.get_real(w.out_real)
+                _check_values(order[j], out_names[j], values, t + h if not w.feedthrough else t, guard_map.get(j, {}))
+                out[j] = values
+                if w.out_int or w.out_bool:
+                    extra[j] = _discrete(w)
+            row = [t]
+            for j in layout:
+                if jacobi:
+                    row += snapshot[j] + extra[j] if wired[j].feedthrough else snapshot[j] + pre_extra[j]
+                elif wired[j].feedthrough:
+                    row += out[j] + extra[j]
+                else:
+                    row += pre[j] + pre_extra[j]
+            result.rows.append(row)
+            k += 1
+            result.steps = k
+            if stop_ref is not None and extra[stop_ref[0]][stop_ref[1]]:
+                result.completed, result.stopped_by = True, "stop_when"
+                break
+            if k >= n_steps:
+                result.completed, result.stopped_by = True, "stop_time"
+                break
+            if progress is not None and k % 250 == 0:
+                progress(k / n_steps)
+    except (UnitError, DivergenceError) as err:
+        result.completed, result.stopped_by, result.message = False, "error", str(err)
+    finally:
+        result.wall_time_s = _time.perf_counter() - t0
+        for u in units.values():
+            u.close()
+    return result
+
+
+def _discrete(w: _Wired) -> list[float]:
+    vals: list[float] = []
+    if w.out_int:
+        vals += [float(v) for v in w.unit.get_integer(w.out_int)]
+    if w.out_bool:
+        vals += [1.0 if v else 0.0 for v in w.unit.get_boolean(w.out_bool)]
+    return vals
+
+
+def _wire(system, descriptions, order, units, index) -> list[_Wired]:
+    wired = []
+    real_pos: dict[str, dict[str, int]] = {}
+    for name in order:
+        outs = [v for v in descriptions[name].outputs() if v.type == "Real"]
+        real_pos[name] = {v.name: k for k, v in enumerate(outs)}
+    for name in order:
+        desc = descriptions[name]
+        in_vrs, in_src = [], []
+        for c in system.connections:
+            if c.dst_unit == name:
+                in_vrs.append(desc.variables[c.dst_var].vr)
+                in_src.append((index[c.src_unit], real_pos[c.src_unit][c.src_var]))
+        outs = desc.outputs()
+        wired.append(
+            _Wired(
+                unit=units[name],
+                feedthrough=has_feedthrough(desc),
+                in_vrs=in_vrs,
+                in_src=in_src,
+                out_real=[v.vr for v in outs if v.type == "Real"],
+                out_int=[v.vr for v in outs if v.type == "Integer"],
+                out_bool=[v.vr for v in outs if v.type == "Boolean"],
+            )
+        )
+    return wired

@@ -1,0 +1,320 @@
+"""Units the master steps: an FMU through fmpy, or the same pythonfmu unit in-process.
+
+Both kinds expose the same small interface (:class:`Unit`), built from the
+FMU's model description, so the master cannot tell them apart:
+
+* :class:`FmuUnit` loads the FMU's binary through fmpy and calls the FMI 2.0
+  C API (the ``fmu`` engine);
+* :class:`DirectUnit` imports the Python class a pythonfmu FMU carries in its
+  resources and calls it directly, without the FMI layer (the ``direct``
+  engine, for speed comparisons and debugging: the numbers are identical).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import UnitError
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A scalar variable of a unit."""
+
+    name: str
+    vr: int
+    type: str  # Real | Integer | Boolean | String
+    causality: str
+    variability: str
+    start: Any = None
+
+
+@dataclass(frozen=True)
+class Description:
+    """What the master needs of a model description.
+
+    Attributes
+    ----------
+    variables : dict of str to Variable
+    dependencies : dict of str to tuple of str or None
+        For each output, the inputs it depends on within a step; None when
+        the FMU does not say (then it depends on all inputs).
+    guid, model_identifier : str
+    """
+
+    variables: dict[str, Variable]
+    dependencies: dict[str, tuple[str, ...] | None]
+    guid: str
+    model_identifier: str
+
+    def outputs(self) -> list[Variable]:
+        return [v for v in self.variables.values() if v.causality == "output"]
+
+    def inputs(self) -> list[Variable]:
+        return [v for v in self.variables.values() if v.causality == "input"]
+
+
+def read_description(fmu: pathlib.Path, unit: str) -> Description:
+    """Read an FMU's model description (FMI 2.0 co-simulation).
+
+    Raises
+    ------
+    UnitError
+        Missing or unreadable FMU, or not co-simulation.
+    """
+    from fmpy import read_model_description
+
+    if not pathlib.Path(fmu).is_file():
+        raise UnitError(f"unit {unit}: FMU file {str(fmu)!r} not found")
+    try:
+        md = read_model_description(str(fmu))
+    except Exception as err:  # fmpy raises bare exceptions for broken archives
+        raise UnitError(f"unit {unit}: cannot read {str(fmu)!r} as an FMU ({err})") from None
+    if md.coSimulation is None or md.fmiVersion != "2.0":
+        raise UnitError(f"unit {unit}: {str(fmu)!r} is not an FMI 2.0 co-simulation FMU")
+    variables = {
+        v.name: Variable(v.name, v.valueReference, v.type, v.causality, v.variability, v.start)
+        for v in md.modelVariables
+    }
+    deps: dict[str, tuple[str, ...] | None] = {}
+    for out in md.outputs:
+        deps[out.variable.name] = None if out.dependencies is None else tuple(d.name for d in out.dependencies)
+    return Description(variables, deps, md.guid, md.coSimulation.modelIdentifier)
+
+
+class Unit:
+    """Interface the master uses; values are lists in the order of ``vrs``."""
+
+    name: str
+    description: Description
+
+    def instantiate(self) -> None: ...
+    def set_parameters(self, values: dict) -> None: ...
+    def initialize(self, start_time: float, stop_time: float) -> None: ...
+    def set_real(self, vrs: list[int], values: list[float]) -> None: ...
+    def get_real(self, vrs: list[int]) -> list[float]: ...
+    def get_integer(self, vrs: list[int]) -> list[int]: ...
+    def get_boolean(self, vrs: list[int]) -> list[bool]: ...
+    def do_step(self, time: float, step: float) -> None: ...
+    def close(self) -> None: ...
+
+    def _typed_parameters(self, values: dict) -> dict[str, list]:
+        """Group parameter values by FMI type, checking names, causality and types."""
+        groups: dict[str, list] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
+        for name, value in values.items():
+            var = self.description.variables.get(name)
+            if var is None:
+                raise UnitError(f"unit {self.name}: no variable {name!r} to set")
+            if var.causality not in ("parameter", "input"):
+                raise UnitError(f"unit {self.name}: {name} is an {var.causality}, not a parameter")
+            ok = {
+                "Real": isinstance(value, (int, float)) and not isinstance(value, bool),
+                "Integer": isinstance(value, int) and not isinstance(value, bool),
+                "Boolean": isinstance(value, bool),
+                "String": isinstance(value, str),
+            }[var.type]
+            if not ok:
+                raise UnitError(f"unit {self.name}: parameter {name} = {value!r} is not a {var.type}")
+            groups[var.type].append((var.vr, value))
+        return groups
+
+
+class FmuUnit(Unit):
+    """An FMU instance driven through fmpy's FMI 2.0 API."""
+
+    def __init__(self, name: str, fmu: pathlib.Path, description: Description):
+        from fmpy import extract
+
+        self.name = name
+        self.description = description
+        self.messages: list[str] = []
+        try:
+            self._dir = extract(str(fmu))
+        except Exception as err:
+            raise UnitError(f"unit {name}: cannot extract {str(fmu)!r} ({err})") from None
+        self._fmu = None
+
+    def _call(self, what: str, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as err:
+            detail = self.messages[-1] if self.messages else str(err)
+            raise UnitError(f"unit {self.name}: {what} failed: {detail}") from None
+
+    def instantiate(self) -> None:
+        from ctypes import byref
+
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+        from fmpy.fmi1 import calloc, free
+
+        def log(_env, _instance, status, _category, message):
+            text = message.decode("utf-8", "replace").strip() if message else ""
+            if status >= 1 and text:
+                # Keep the last line of a traceback: it names the exception and its message.
+                self.messages.append(text.splitlines()[-1])
+
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(byref(self._callbacks))
+        except Exception:  # the proxy only formats variadic messages
+            pass
+        self._fmu = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=self._dir,
+            modelIdentifier=self.description.model_identifier,
+            instanceName=self.name,
+        )
+        self._call("instantiation", self._fmu.instantiate, False, self._callbacks, True)
+        self._get_real = self._fmu.getReal
+        self._set_real = self._fmu.setReal
+
+    def set_parameters(self, values: dict) -> None:
+        groups = self._typed_parameters(values)
+        for kind, pairs in groups.items():
+            if pairs:
+                vrs, vals = [p[0] for p in pairs], [p[1] for p in pairs]
+                setter = getattr(self._fmu, f"set{kind}")
+                self._call(f"setting parameters {sorted(values)}", setter, vrs, vals)
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        self._call("setupExperiment", self._fmu.setupExperiment, None, start_time, stop_time)
+        self._call("initialisation", self._fmu.enterInitializationMode)
+        self._call("initialisation", self._fmu.exitInitializationMode)
+
+    def set_real(self, vrs, values) -> None:
+        self._set_real(vrs, values)
+
+    def get_real(self, vrs):
+        return self._get_real(vrs)
+
+    def get_integer(self, vrs):
+        return self._fmu.getInteger(vrs)
+
+    def get_boolean(self, vrs):
+        return self._fmu.getBoolean(vrs)
+
+    def do_step(self, time: float, step: float) -> None:
+        try:
+            self._fmu.doStep(time, step)
+        except Exception as err:
+            detail = self.messages[-1] if self.messages else str(err)
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {detail}") from None
+
+    def close(self) -> None:
+        if self._fmu is not None:
+            try:
+                self._fmu.terminate()
+            except Exception:
+                pass
+            try:
+                self._fmu.freeInstance()
+            except Exception:
+                pass
+            self._fmu = None
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+
+class DirectUnit(Unit):
+    """The Python class inside a pythonfmu FMU, called in-process without FMI."""
+
+    def __init__(self, name: str, fmu: pathlib.Path, description: Description):
+        import zipfile
+
+        self.name = name
+        self.description = description
+        self._dir = pathlib.Path(tempfile.mkdtemp(prefix=f"irb140_direct_{name}_"))
+        try:
+            with zipfile.ZipFile(fmu) as z:
+                z.extractall(self._dir)
+        except (OSError, zipfile.BadZipFile) as err:
+            raise UnitError(f"unit {name}: cannot extract {str(fmu)!r} ({err})") from None
+        self._resources = self._dir / "resources"
+        module_file = self._resources / "slavemodule.txt"
+        if not module_file.exists():
+            raise UnitError(f"unit {name}: {str(fmu)!r} is not a pythonfmu FMU; use the fmu engine")
+        self._module_name = module_file.read_text().strip()
+        self._slave = None
+
+    def instantiate(self) -> None:
+        resources = str(self._resources)
+        sys.path.insert(0, resources)
+        try:
+            module = sys.modules.get(self._module_name)
+            if module is None:
+                spec = importlib.util.spec_from_file_location(self._module_name, self._resources / f"{self._module_name}.py")
+                module = importlib.util.module_from_spec(spec)
+                sys.modules[self._module_name] = module
+                spec.loader.exec_module(module)
+            cls = getattr(module, self.description.model_identifier)
+            self._slave = cls(instance_name=self.name, resources=resources)
+        except Exception as err:
+            raise UnitError(f"unit {self.name}: instantiation failed: {type(err).__name__}: {err}") from None
+        finally:
+            sys.path.remove(resources)
+
+    def set_parameters(self, values: dict) -> None:
+        groups = self._typed_parameters(values)
+        setters = {"Real": self._slave.set_real, "Integer": self._slave.set_integer,
+                   "Boolean": self._slave.set_boolean, "String": self._slave.set_string}
+        for kind, pairs in groups.items():
+            if pairs:
+                setters[kind]([p[0] for p in pairs], [p[1] for p in pairs])
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        try:
+            self._slave.setup_experiment(start_time, stop_time, None)
+            self._slave.enter_initialization_mode()
+            self._slave.exit_initialization_mode()
+        except Exception as err:
+            raise UnitError(f"unit {self.name}: initialisation failed: {type(err).__name__}: {err}") from None
+        self.set_real = self._slave.set_real  # type: ignore[method-assign]
+        self.get_real = self._slave.get_real  # type: ignore[method-assign]
+
+    def set_real(self, vrs, values) -> None:
+        self._slave.set_real(vrs, values)
+
+    def get_real(self, vrs):
+        return self._slave.get_real(vrs)
+
+    def get_integer(self, vrs):
+        return self._slave.get_integer(vrs)
+
+    def get_boolean(self, vrs):
+        return self._slave.get_boolean(vrs)
+
+    def do_step(self, time: float, step: float) -> None:
+        try:
+            ok = self._slave.do_step(time, step)
+        except Exception as err:
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {type(err).__name__}: {err}") from None
+        if ok is False:
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed")
+
+    def close(self) -> None:
+        if self._slave is not None:
+            try:
+                self._slave.terminate()
+            except Exception:
+                pass
+            self._slave = None
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+
+ENGINES = {"fmu": FmuUnit, "direct": DirectUnit}
