@@ -109,3 +109,37 @@ def controller_setup(slave):
             if not (math.isfinite(v) and v >= 0.0):
                 raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be a finite, non-negative gain")
     return Gains(values(slave, "kp"), values(slave, "kd")), RobotParameters().scaled(float(slave.model_scale))
+
+
+class FastRealAccess:
+    """Faster ``get_real``/``set_real`` for units whose variables are plain attributes.
+
+    pythonfmu looks every value reference up and calls a getter per variable;
+    this mixin checks a list of value references once (each must be a Real),
+    then reads with :func:`operator.attrgetter` and writes the instance dict.
+    """
+
+    def _real_names(self, vrs) -> tuple:
+        key = tuple(vrs)
+        cache = self.__dict__.setdefault("_real_access", {})
+        names = cache.get(key)
+        if names is None:
+            from operator import attrgetter
+
+            names = []
+            for vr in key:
+                var = self.vars[vr]
+                if not isinstance(var, Real):
+                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+                names.append(var.local_name)
+            getter = attrgetter(*names)
+            names = (tuple(names), (lambda obj: [getter(obj)]) if len(names) == 1 else (lambda obj: list(getter(obj))))
+            cache[key] = names
+        return names
+
+    def get_real(self, vrs):
+        return self._real_names(vrs)[1](self)
+
+    def set_real(self, vrs, values):
+        names = self._real_names(vrs)[0]
+        self.__dict__.update(zip(names, (float(v) for v in values)))

@@ -182,8 +182,14 @@ class FmuUnit(Unit):
             instanceName=self.name,
         )
         self._call("instantiation", self._fmu.instantiate, False, self._callbacks, True)
-        self._get_real = self._fmu.getReal
-        self._set_real = self._fmu.setReal
+        # The stepping loop calls the C functions directly with buffers made once per
+        # variable list: fmpy's getReal/setReal build new ctypes arrays at every call.
+        self._raw_get = self._fmu.dll.fmi2GetReal
+        self._raw_set = self._fmu.dll.fmi2SetReal
+        self._raw_step = self._fmu.dll.fmi2DoStep
+        self._raw_get_int = self._fmu.dll.fmi2GetInteger
+        self._raw_get_bool = self._fmu.dll.fmi2GetBoolean
+        self._buffers: dict[tuple, tuple] = {}
 
     def set_parameters(self, values: dict) -> None:
         groups = self._typed_parameters(values)
@@ -198,24 +204,49 @@ class FmuUnit(Unit):
         self._call("initialisation", self._fmu.enterInitializationMode)
         self._call("initialisation", self._fmu.exitInitializationMode)
 
+    def _buffer(self, key: tuple, vrs, ctype=None):
+        from ctypes import c_double, c_uint
+
+        buf = self._buffers.get(key)
+        if buf is None:
+            buf = ((c_uint * len(vrs))(*vrs), ((ctype or c_double) * len(vrs))(), len(vrs))
+            self._buffers[key] = buf
+        return buf
+
     def set_real(self, vrs, values) -> None:
-        self._set_real(vrs, values)
+        vr_arr, val_arr, n = self._buffer(("set", *vrs), vrs)
+        val_arr[:] = values
+        if self._raw_set(self._fmu.component, vr_arr, n, val_arr) > 1:
+            detail = self.messages[-1] if self.messages else "fmi2SetReal returned an error"
+            raise UnitError(f"unit {self.name}: setting inputs failed: {detail}")
 
     def get_real(self, vrs):
-        return self._get_real(vrs)
+        vr_arr, val_arr, n = self._buffer(("get", *vrs), vrs)
+        if self._raw_get(self._fmu.component, vr_arr, n, val_arr) > 1:
+            detail = self.messages[-1] if self.messages else "fmi2GetReal returned an error"
+            raise UnitError(f"unit {self.name}: reading outputs failed: {detail}")
+        return val_arr[:]
 
     def get_integer(self, vrs):
-        return self._fmu.getInteger(vrs)
+        from ctypes import c_int
+
+        vr_arr, val_arr, n = self._buffer(("int", *vrs), vrs, c_int)
+        if self._raw_get_int(self._fmu.component, vr_arr, n, val_arr) > 1:
+            raise UnitError(f"unit {self.name}: reading Integer outputs failed")
+        return val_arr[:]
 
     def get_boolean(self, vrs):
-        return self._fmu.getBoolean(vrs)
+        from ctypes import c_int
+
+        vr_arr, val_arr, n = self._buffer(("bool", *vrs), vrs, c_int)
+        if self._raw_get_bool(self._fmu.component, vr_arr, n, val_arr) > 1:
+            raise UnitError(f"unit {self.name}: reading Boolean outputs failed")
+        return [v != 0 for v in val_arr]
 
     def do_step(self, time: float, step: float) -> None:
-        try:
-            self._fmu.doStep(time, step)
-        except Exception as err:
-            detail = self.messages[-1] if self.messages else str(err)
-            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {detail}") from None
+        if self._raw_step(self._fmu.component, time, step, 1) > 1:
+            detail = self.messages[-1] if self.messages else "fmi2DoStep returned an error"
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {detail}")
 
     def close(self) -> None:
         if self._fmu is not None:

@@ -15,7 +15,7 @@ inertias (model-mismatch studies).
 
 from __future__ import annotations
 
-from irb140_unit_support import check_library, controller_setup, register, values, vector
+from irb140_unit_support import FastRealAccess, check_library, controller_setup, register, values, vector
 from pythonfmu import Fmi2Slave
 
 from irb140.controllers import orbital_torque
@@ -23,7 +23,7 @@ from irb140.controllers import orbital_torque
 INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
 
 
-class IRB140OrbitalControllerUnit(Fmi2Slave):
+class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
     """Orbital stabilisation with model-based feed-forward and friction compensation."""
 
     author = "irb140-topp"

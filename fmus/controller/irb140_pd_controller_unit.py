@@ -13,7 +13,7 @@ thesis's validation gains Kp = 150, Kd = 50 (Section 3.3);
 
 from __future__ import annotations
 
-from irb140_unit_support import check_library, controller_setup, register, values, vector
+from irb140_unit_support import FastRealAccess, check_library, controller_setup, register, values, vector
 from pythonfmu import Fmi2Slave
 
 from irb140.controllers import pd_gravity_torque
@@ -24,7 +24,7 @@ INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vecto
 THESIS_KP, THESIS_KD = 150.0, 50.0
 
 
-class IRB140PDControllerUnit(Fmi2Slave):
+class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
     """PD with gravity compensation."""
 
     author = "irb140-topp"

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from irb140_unit_support import check_library, register, values, vector
+from irb140_unit_support import FastRealAccess, check_library, register, values, vector
 from pythonfmu import Fmi2Slave
 
 from irb140 import plant
@@ -25,7 +25,7 @@ from irb140.errors import IRB140Error
 from irb140.parameters import COULOMB, VISCOUS, RobotParameters
 
 
-class IRB140PlantUnit(Fmi2Slave):
+class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
     """The 3-DOF IRB140 with Coulomb and viscous friction."""
 
     author = "irb140-topp"

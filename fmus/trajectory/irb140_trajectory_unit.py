@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import pathlib
 
-from irb140_unit_support import check_library, register, vector
+from irb140_unit_support import FastRealAccess, check_library, register, vector
 from pythonfmu import Fmi2Slave
 
 from irb140 import motion
@@ -27,7 +27,7 @@ from irb140.scenario import load_scenario, loads_scenario
 OUTPUTS_REAL = vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "sd"]
 
 
-class IRB140TrajectoryUnit(Fmi2Slave):
+class IRB140TrajectoryUnit(FastRealAccess, Fmi2Slave):
     """Path-constrained reference for the IRB140 from its measured configuration."""
 
     author = "irb140-topp"

@@ -86,6 +86,28 @@ class PlantState:
     modes: Modes
 
 
+_ZERO = (0.0, 0.0, 0.0)
+
+
+def _solve_spd3(m, b):
+    """Solve ``m x = b`` for a symmetric positive definite 3x3 ``m`` (the mass matrix)."""
+    (a, d, e), (_, f, g), (_, _, k) = m
+    c0 = f * k - g * g
+    c1 = e * g - d * k
+    c2 = d * g - e * f
+    det = a * c0 + d * c1 + e * c2
+    c4 = a * k - e * e
+    c5 = d * e - a * g
+    c8 = a * f - d * d
+    b0, b1, b2 = b
+    inv = 1.0 / det
+    return (
+        (c0 * b0 + c1 * b1 + c2 * b2) * inv,
+        (c1 * b0 + c4 * b1 + c5 * b2) * inv,
+        (c2 * b0 + c5 * b1 + c8 * b2) * inv,
+    )
+
+
 def _solve_subset(m, rows: list[int], rhs: list[float]) -> list[float]:
     """Solve ``m[rows][:, rows] x = rhs`` for 0 to 3 rows."""
     n = len(rows)
@@ -128,7 +150,7 @@ def accelerations(
     m, bias = gen.mass_matrix_and_bias(q, qd, config.params.dynamic_vector())
     drive = [tau[0] - bias[0], tau[1] - bias[1], tau[2] - bias[2]]
     if not config.friction:
-        return list(solve3(m, drive)), [0.0, 0.0, 0.0]
+        return _solve_spd3(m, drive), _ZERO
     fc, beta = config.params.coulomb, config.params.viscous
     if modes[0] and modes[1] and modes[2]:  # every joint slipping: the common case
         rhs3 = (
@@ -136,7 +158,7 @@ def accelerations(
             drive[1] - fc[1] * modes[1] - beta[1] * qd[1],
             drive[2] - fc[2] * modes[2] - beta[2] * qd[2],
         )
-        return list(solve3(m, rhs3)), [0.0, 0.0, 0.0]
+        return _solve_spd3(m, rhs3), _ZERO
     free = [i for i in range(3) if modes[i] != 0]
     stuck = [i for i in range(3) if modes[i] == 0]
     rhs = [drive[i] - fc[i] * modes[i] - beta[i] * qd[i] for i in free]
@@ -201,21 +223,33 @@ def settle_modes(
 
 
 def _rk4(config, q, qd, tau, modes, h):
-    k1v, _ = accelerations(config, q, qd, tau, modes)
-    q2 = [q[i] + 0.5 * h * qd[i] for i in range(3)]
-    v2 = [qd[i] + 0.5 * h * k1v[i] for i in range(3)]
-    k2v, _ = accelerations(config, q2, v2, tau, modes)
-    q3 = [q[i] + 0.5 * h * v2[i] for i in range(3)]
-    v3 = [qd[i] + 0.5 * h * k2v[i] for i in range(3)]
-    k3v, _ = accelerations(config, q3, v3, tau, modes)
-    q4 = [q[i] + h * v3[i] for i in range(3)]
-    v4 = [qd[i] + h * k3v[i] for i in range(3)]
-    k4v, _ = accelerations(config, q4, v4, tau, modes)
-    q_new = [q[i] + h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]) for i in range(3)]
-    v_new = [qd[i] + h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]) for i in range(3)]
-    for i in range(3):
-        if config.friction and modes[i] == 0:
-            v_new[i] = 0.0
+    """One classical Runge–Kutta step of length ``h`` in a fixed friction mode."""
+    acc = accelerations
+    hh = 0.5 * h
+    q0, q1, q2 = q
+    v0, v1, v2 = qd
+    a, _ = acc(config, q, qd, tau, modes)
+    b1 = (v0 + hh * a[0], v1 + hh * a[1], v2 + hh * a[2])
+    b, _ = acc(config, (q0 + hh * v0, q1 + hh * v1, q2 + hh * v2), b1, tau, modes)
+    c1 = (v0 + hh * b[0], v1 + hh * b[1], v2 + hh * b[2])
+    c, _ = acc(config, (q0 + hh * b1[0], q1 + hh * b1[1], q2 + hh * b1[2]), c1, tau, modes)
+    d1 = (v0 + h * c[0], v1 + h * c[1], v2 + h * c[2])
+    d, _ = acc(config, (q0 + h * c1[0], q1 + h * c1[1], q2 + h * c1[2]), d1, tau, modes)
+    k = h / 6.0
+    q_new = [
+        q0 + k * (v0 + 2.0 * b1[0] + 2.0 * c1[0] + d1[0]),
+        q1 + k * (v1 + 2.0 * b1[1] + 2.0 * c1[1] + d1[1]),
+        q2 + k * (v2 + 2.0 * b1[2] + 2.0 * c1[2] + d1[2]),
+    ]
+    v_new = [
+        v0 + k * (a[0] + 2.0 * b[0] + 2.0 * c[0] + d[0]),
+        v1 + k * (a[1] + 2.0 * b[1] + 2.0 * c[1] + d[1]),
+        v2 + k * (a[2] + 2.0 * b[2] + 2.0 * c[2] + d[2]),
+    ]
+    if config.friction:
+        for i in range(3):
+            if modes[i] == 0:
+                v_new[i] = 0.0
     return q_new, v_new
 
 
