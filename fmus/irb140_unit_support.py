@@ -112,34 +112,44 @@ def controller_setup(slave):
 
 
 class FastRealAccess:
-    """Faster ``get_real``/``set_real`` for units whose variables are plain attributes.
+    """Faster ``get_*``/``set_real`` for units whose variables are plain attributes.
 
     pythonfmu looks every value reference up and calls a getter per variable;
-    this mixin checks a list of value references once (each must be a Real),
-    then reads with :func:`operator.attrgetter` and writes the instance dict.
+    this mixin checks a list of value references once (each must be of the
+    requested type), then reads with :func:`operator.attrgetter` and writes
+    the instance dict.
     """
 
-    def _real_names(self, vrs) -> tuple:
-        key = tuple(vrs)
-        cache = self.__dict__.setdefault("_real_access", {})
-        names = cache.get(key)
-        if names is None:
+    def _access(self, vrs, kind, convert):
+        key = (kind, *vrs)
+        cache = self.__dict__.setdefault("_fast_access", {})
+        entry = cache.get(key)
+        if entry is None:
             from operator import attrgetter
 
             names = []
-            for vr in key:
+            for vr in vrs:
                 var = self.vars[vr]
-                if not isinstance(var, Real):
-                    raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+                if not isinstance(var, kind):
+                    raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
                 names.append(var.local_name)
             getter = attrgetter(*names)
-            names = (tuple(names), (lambda obj: [getter(obj)]) if len(names) == 1 else (lambda obj: list(getter(obj))))
-            cache[key] = names
-        return names
+            if len(names) == 1:
+                read = lambda obj: [convert(getter(obj))]  # noqa: E731
+            else:
+                read = lambda obj: [convert(v) for v in getter(obj)]  # noqa: E731
+            entry = cache[key] = (tuple(names), read)
+        return entry
 
     def get_real(self, vrs):
-        return self._real_names(vrs)[1](self)
+        return self._access(vrs, Real, float)[1](self)
+
+    def get_integer(self, vrs):
+        return self._access(vrs, Integer, int)[1](self)
+
+    def get_boolean(self, vrs):
+        return self._access(vrs, Boolean, bool)[1](self)
 
     def set_real(self, vrs, values):
-        names = self._real_names(vrs)[0]
-        self.__dict__.update(zip(names, (float(v) for v in values)))
+        names = self._access(vrs, Real, float)[0]
+        self.__dict__.update(zip(names, map(float, values)))

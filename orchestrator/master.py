@@ -182,13 +182,16 @@ class _Wired:
     out_bool: list[int]
 
 
-def _check_values(name: str, names: list[str], values, t: float, guards: dict) -> None:
-    for var, v in zip(names, values):
-        if not math.isfinite(v):
-            raise DivergenceError(t, name, var, v, "not finite")
-        limit = guards.get(var)
-        if limit is not None and abs(v) > limit:
-            raise DivergenceError(t, name, var, v, f"beyond the guard |value| <= {limit:g}")
+def _check_values(name: str, names: list[str], values, t: float, guards: list[tuple[int, float]]) -> None:
+    total = sum(values)
+    if total - total != 0.0:  # some value is NaN or infinite (or the sum overflowed)
+        for var, v in zip(names, values):
+            if not math.isfinite(v):
+                raise DivergenceError(t, name, var, v, "not finite")
+        raise DivergenceError(t, name, names[0], total, "outputs overflow")
+    for pos, limit in guards:
+        if abs(values[pos]) > limit:
+            raise DivergenceError(t, name, names[pos], values[pos], f"beyond the guard |value| <= {limit:g}")
 
 
 def run(
@@ -260,13 +263,15 @@ def run(
         by_vr = {v.vr: v.name for v in desc.variables.values()}
         names += [f"{name}.{by_vr[vr]}" for vr in w.out_real + w.out_int + w.out_bool]
     layout = [index[u.name] for u in system.units]
-    guard_map: dict[int, dict[str, float]] = {}
-    for g in system.guards:
-        guard_map.setdefault(index[g.unit], {})[g.variable] = g.abs_max
     out_names = []
     for w, name in zip(wired, order):
         by_vr = {v.vr: v.name for v in descriptions[name].variables.values()}
         out_names.append([by_vr[vr] for vr in w.out_real])
+    guard_map: dict[int, list[tuple[int, float]]] = {j: [] for j in range(len(wired))}
+    for g in system.guards:
+        j = index[g.unit]
+        if g.variable in out_names[j]:
+            guard_map[j].append((out_names[j].index(g.variable), g.abs_max))
     stop_ref = None
     if system.stop_when:
         su, sv = system.stop_when
@@ -278,31 +283,36 @@ def run(
     n_steps = int(math.floor(system.stop_time / h + 1e-9))
     jacobi = system.mode == "jacobi"
     k = 0
+    steps = list(enumerate(wired))
+    record = [(j, wired[j].feedthrough) for j in layout]
+    checks = [(order[j], out_names[j], guard_map[j], not w.feedthrough) for j, w in steps]
     t0 = _time.perf_counter()
     try:
         while True:
             t = k * h
-            snapshot = [list(o) for o in out] if jacobi else None
-            pre = {j: out[j] for j, w in enumerate(wired) if not w.feedthrough}
-            pre_extra = {j: extra[j] for j, w in enumerate(wired) if not w.feedthrough}
-            for j, w in enumerate(wired):
+            src = [list(o) for o in out] if jacobi else out
+            held = list(out), list(extra)  # the state units' values at t_k, before they step
+            for j, w in steps:
                 if w.in_vrs:
-                    src = snapshot if jacobi else out
                     w.unit.set_real(w.in_vrs, [src[s][p] for s, p in w.in_src])
                 w.unit.do_step(t, h)
                 values = w.unit.get_real(w.out_real)
-                _check_values(order[j], out_names[j], values, t + h if not w.feedthrough else t, guard_map.get(j, {}))
+                name, var_names, guards, is_state = checks[j]
+                _check_values(name, var_names, values, t + h if is_state else t, guards)
                 out[j] = values
                 if w.out_int or w.out_bool:
                     extra[j] = _discrete(w)
             row = [t]
-            for j in layout:
+            for j, through in record:
                 if jacobi:
-                    row += snapshot[j] + extra[j] if wired[j].feedthrough else snapshot[j] + pre_extra[j]
-                elif wired[j].feedthrough:
-                    row += out[j] + extra[j]
+                    row += src[j]
+                    row += extra[j] if through else held[1][j]
+                elif through:
+                    row += out[j]
+                    row += extra[j]
                 else:
-                    row += pre[j] + pre_extra[j]
+                    row += held[0][j]
+                    row += held[1][j]
             result.rows.append(row)
             k += 1
             result.steps = k

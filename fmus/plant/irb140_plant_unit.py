@@ -9,8 +9,8 @@ M q'' + C q' + G + F(q') = tau with exact stick–slip friction
 Parameters: initial state ``q0_1..3`` (rad), ``qd0_1..3`` (rad/s);
 ``friction`` (on/off), ``coulomb1..3`` (N m) and ``viscous1..3`` (N m s/rad),
 Appendix D by default; ``tau_max1..3`` (N m, 0 = unlimited); ``inertia_scale``
-on every mass and inertia (model-mismatch studies); ``substeps`` (RK4 steps
-per communication step).
+on every mass and inertia (model-mismatch studies); ``substeps`` (Dormand–Prince
+steps per communication step).
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
             setattr(self, f"tau_max{i}", 0.0)
         self.friction = True
         self.inertia_scale = 1.0
-        self.substeps = 2
+        self.substeps = 1
         register(self, vector("tau"), "input", description="joint torque, N m")
         register(self, vector("q"), "output", description="joint angle, rad")
         register(self, vector("qd"), "output", description="joint velocity, rad/s")
@@ -58,7 +58,7 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
         register(self, vector("viscous"), "parameter", description="viscous friction, N m s/rad")
         register(self, vector("tau_max"), "parameter", description="torque limit, N m (0: none)")
         register(self, ["inertia_scale"], "parameter", description="scale on masses and inertias")
-        register(self, ["substeps"], "parameter", kind=int, description="RK4 sub-steps per step")
+        register(self, ["substeps"], "parameter", kind=int, description="Dormand-Prince sub-steps per step")
         self.config = None
         self.state = None
 

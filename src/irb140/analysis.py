@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import IRB140Error
 from .kinematics import fk
 from .parameters import RobotParameters
 from .planning import Plan
@@ -54,7 +55,7 @@ class RunMetrics:
     segment_periods : tuple of float
         Time spent in each segment (s), from the interpolated crossings.
     max_joint_error : float
-        ``max_t max_i |q_i - Phi_i(Pr(q))|`` (rad).
+        ``max_t max_i |q_i - Phi_i(Pr(q))|`` (rad), with ``Pr(q)`` as recorded.
     max_task_error : float
         ``max_t |fk(q) - p(Pr(q))|``, the distance of the tool from the path (m).
     joint_error_by_joint : tuple of float
@@ -92,11 +93,21 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     RunMetrics
     """
     params = params or RobotParameters()
-    err = np.abs(trace.q - trace.q_ref)
+    # Phi(Pr(q)) with the recorded s, not clamped to the segment: in the sample where the arm
+    # passes the end of the motion, the reference unit holds q* at the end, but the error to
+    # the path is the distance to the path's continuation.
+    q_star = np.array(trace.q_ref, dtype=float, copy=True)
+    p_star = []
+    for k, (seg, s) in enumerate(zip(trace.segment, trace.s)):
+        jp = plan.segments[int(seg)].joint_path
+        p_star.append(jp.path.point(float(s)))
+        try:
+            q_star[k] = jp.q(float(s))
+        except IRB140Error:
+            pass  # beyond the workspace: keep the unit's clamped reference
+    err = np.abs(trace.q - q_star)
     by_joint = tuple(float(v) for v in err.max(axis=0)) if len(err) else (math.nan,) * 3
-    task = [
-        math.dist(fk(params, tuple(q)), fk(params, tuple(r))) for q, r in zip(trace.q, trace.q_ref)
-    ]
+    task = [math.dist(fk(params, tuple(q)), p) for q, p in zip(trace.q, p_star)]
     n_seg = len(plan.segments)
     starts = [0.0] + [math.nan] * n_seg
     t, s, seg = trace.time, trace.s, trace.segment

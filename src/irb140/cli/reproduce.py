@@ -8,11 +8,11 @@ import importlib.resources
 import pathlib
 
 from ..planning import plan
-from ..reference import CASES, PATHS, TABLE_5_1
+from ..reference import CASES, PATHS, TABLE_5_1, TABLE_5_2
 from ..scenario import loads_scenario
 from .output import output_dir, print_json, table
 
-PARTS = ("table5.1",)
+PARTS = ("table5.1", "table5.2")
 
 
 def add_parser(sub) -> None:
@@ -21,6 +21,8 @@ def add_parser(sub) -> None:
     p.add_argument("--only", choices=PARTS, help="run one part only")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--out", metavar="DIR", help="write CSV tables and figures to DIR")
+    p.add_argument("--engine", choices=("fmu", "direct"), default="fmu", help="co-simulation engine (table5.2)")
+    p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
     p.set_defaults(execute=execute)
 
 
@@ -49,6 +51,30 @@ def table_5_1(out: pathlib.Path | None) -> dict:
     return {"periods": periods, "details": details}
 
 
+def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
+    """Simulate the twelve single-segment cases in closed loop; returns per-case summaries."""
+    from .cosim import SimOptions, simulate, summary, write_results
+
+    results: dict = {}
+    for path in PATHS:
+        results[path] = {}
+        for case in CASES:
+            name = f"{path}-{case}"
+            text = thesis_scenario_text(name)
+            planned = plan(loads_scenario(text, name))
+            sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
+            data = summary(sim, planned)
+            results[path][case] = data
+            if out is not None:
+                case_dir = out / "table5.2" / name
+                case_dir.mkdir(parents=True, exist_ok=True)
+                write_results(case_dir, sim)
+                from ..plotting import plot_simulation
+
+                plot_simulation(sim.trace, planned.segments[0].joint_path.params, name, case_dir)
+    return results
+
+
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
     out = output_dir(args.out) if args.out else None
@@ -73,6 +99,43 @@ def execute(args: argparse.Namespace) -> int:
         if not args.json:
             print("Table 5.1: planned periods T = integral ds / h(s) (natural cubic spline through the thesis points)")
             print(table(["case", "thesis (s)", "ours (s)", "rel. diff", "max h/sd_max on the true path"], rows))
+    if "table5.2" in parts:
+        fmu_dir = pathlib.Path(args.fmu_dir) if args.fmu_dir else None
+        t52 = table_5_2(out, args.engine, fmu_dir)
+        results["table5.2"] = {
+            path: {
+                case: {
+                    "period_s": d["period_s"],
+                    "planned_period_s": d["planned_period_s"],
+                    "max_joint_error_rad": d["max_joint_error_rad"],
+                    "max_task_error_m": d["max_task_error_m"],
+                    "completed": d["completed"],
+                    "real_time_factor": d["real_time_factor"],
+                }
+                for case, d in row.items()
+            }
+            for path, row in t52.items()
+        }
+        rows = []
+        for path, row in t52.items():
+            for case, d in row.items():
+                thesis = TABLE_5_2[path][case]
+                rows.append([f"{path}-{case}", f"{thesis:.2f}", f"{d['period_s']:.4f}", f"{d['period_s'] / thesis - 1:+.1%}",
+                             f"{d['planned_period_s']:.4f}", f"{d['period_s'] / d['planned_period_s'] - 1:+.2%}",
+                             f"{d['max_joint_error_rad']:.2e}", f"{d['real_time_factor']:.1f}x"])
+        if out is not None:
+            with open(out / "table5.2.csv", "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["case", "thesis_period_s", "our_period_s", "our_planned_period_s", "max_joint_error_rad",
+                            "max_task_error_m", "real_time_factor"])
+                for path, row in t52.items():
+                    for case, d in row.items():
+                        w.writerow([f"{path}-{case}", TABLE_5_2[path][case], d["period_s"], d["planned_period_s"],
+                                    d["max_joint_error_rad"], d["max_task_error_m"], d["real_time_factor"]])
+        if not args.json:
+            print(f"\nTable 5.2: simulated periods, closed loop at 4 ms ({args.engine} engine)")
+            print(table(["case", "thesis (s)", "ours (s)", "vs thesis", "our plan (s)", "vs plan",
+                         "max |q - Phi(Pr q)| (rad)", "real time"], rows))
     if args.json:
         print_json(results)
     return 0
