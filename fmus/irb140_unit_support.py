@@ -153,3 +153,47 @@ class FastRealAccess:
     def set_real(self, vrs, values):
         names = self._access(vrs, Real, float)[0]
         self.__dict__.update(zip(names, map(float, values)))
+
+
+def guarded_step(step):
+    """Wrap a unit's ``do_step``: an exception is logged as an FMI error and the step fails.
+
+    pythonfmu turns an exception escaping ``do_step`` into a fatal error that
+    also releases the Python instance, after which ``fmi2FreeInstance``
+    crashes the host; a failed step (``False``, fmi2Discard) with a logged
+    message leaves the instance usable and freeable.
+    """
+    import functools
+
+    from pythonfmu.enums import Fmi2Status
+
+    @functools.wraps(step)
+    def wrapper(self, current_time, step_size):
+        try:
+            return step(self, current_time, step_size)
+        except Exception as err:  # noqa: BLE001 - reported to the host through the FMI logger
+            self.log(f"{type(err).__name__}: {err}", Fmi2Status.error)
+            return False
+
+    return wrapper
+
+
+def guarded_init(init):
+    """Wrap ``exit_initialization_mode``: log an exception as an FMI error, then re-raise.
+
+    Initialisation has no failure return in pythonfmu, so the exception must
+    escape (the host sees fmi2Fatal); the log line carries the readable message.
+    """
+    import functools
+
+    from pythonfmu.enums import Fmi2Status
+
+    @functools.wraps(init)
+    def wrapper(self):
+        try:
+            return init(self)
+        except Exception as err:
+            self.log(f"{type(err).__name__}: {err}", Fmi2Status.error)
+            raise
+
+    return wrapper

@@ -139,13 +139,21 @@ class FmuUnit(Unit):
         except Exception as err:
             raise UnitError(f"unit {name}: cannot extract {str(fmu)!r} ({err})") from None
         self._fmu = None
+        self._fatal = False
+
+    def _detail(self, since: int, fallback: str) -> str:
+        """The first error the FMU logged since message ``since`` (the unit's own words)."""
+        return self.messages[since] if len(self.messages) > since else fallback
 
     def _call(self, what: str, fn, *args):
+        since = len(self.messages)
         try:
             return fn(*args)
         except Exception as err:
-            detail = self.messages[-1] if self.messages else str(err)
-            raise UnitError(f"unit {self.name}: {what} failed: {detail}") from None
+            # pythonfmu releases its Python instance on such an error; freeing it again
+            # would crash the process, so the instance is abandoned instead.
+            self._fatal = True
+            raise UnitError(f"unit {self.name}: {what} failed: {self._detail(since, str(err))}") from None
 
     def instantiate(self) -> None:
         from ctypes import byref
@@ -161,8 +169,7 @@ class FmuUnit(Unit):
 
         def log(_env, _instance, status, _category, message):
             text = message.decode("utf-8", "replace").strip() if message else ""
-            if status >= 1 and text:
-                # Keep the last line of a traceback: it names the exception and its message.
+            if status >= 3 and text:  # fmi2Error, fmi2Fatal
                 self.messages.append(text.splitlines()[-1])
 
         self._callbacks = fmi2CallbackFunctions()
@@ -216,15 +223,17 @@ class FmuUnit(Unit):
     def set_real(self, vrs, values) -> None:
         vr_arr, val_arr, n = self._buffer(("set", *vrs), vrs)
         val_arr[:] = values
+        since = len(self.messages)
         if self._raw_set(self._fmu.component, vr_arr, n, val_arr) > 1:
-            detail = self.messages[-1] if self.messages else "fmi2SetReal returned an error"
-            raise UnitError(f"unit {self.name}: setting inputs failed: {detail}")
+            self._fatal = True
+            raise UnitError(f"unit {self.name}: setting inputs failed: {self._detail(since, 'fmi2SetReal failed')}")
 
     def get_real(self, vrs):
         vr_arr, val_arr, n = self._buffer(("get", *vrs), vrs)
+        since = len(self.messages)
         if self._raw_get(self._fmu.component, vr_arr, n, val_arr) > 1:
-            detail = self.messages[-1] if self.messages else "fmi2GetReal returned an error"
-            raise UnitError(f"unit {self.name}: reading outputs failed: {detail}")
+            self._fatal = True
+            raise UnitError(f"unit {self.name}: reading outputs failed: {self._detail(since, 'fmi2GetReal failed')}")
         return val_arr[:]
 
     def get_integer(self, vrs):
@@ -244,12 +253,14 @@ class FmuUnit(Unit):
         return [v != 0 for v in val_arr]
 
     def do_step(self, time: float, step: float) -> None:
-        if self._raw_step(self._fmu.component, time, step, 1) > 1:
-            detail = self.messages[-1] if self.messages else "fmi2DoStep returned an error"
-            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {detail}")
+        since = len(self.messages)
+        status = self._raw_step(self._fmu.component, time, step, 1)
+        if status > 1:
+            self._fatal = status > 2  # a fatal error released the instance
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {self._detail(since, 'fmi2DoStep failed')}")
 
     def close(self) -> None:
-        if self._fmu is not None:
+        if self._fmu is not None and self._fmu.component is not None and not self._fatal:
             try:
                 self._fmu.terminate()
             except Exception:
@@ -258,7 +269,7 @@ class FmuUnit(Unit):
                 self._fmu.freeInstance()
             except Exception:
                 pass
-            self._fmu = None
+        self._fmu = None
         shutil.rmtree(self._dir, ignore_errors=True)
 
 

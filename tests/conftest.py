@@ -37,3 +37,13 @@ def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndar
         r = 0.070 + 0.360 * np.sin(q2) + 0.445 * np.cos(q2 + q3)
         if r > 0.05 and abs(np.cos(q3)) > 0.05:
             return q
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    """The four units built once per test session."""
+    from fmus.build import build_all
+
+    out = tmp_path_factory.mktemp("fmus")
+    build_all(out)
+    return out

@@ -15,7 +15,7 @@ inertias (model-mismatch studies).
 
 from __future__ import annotations
 
-from irb140_unit_support import FastRealAccess, check_library, controller_setup, register, values, vector
+from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, controller_setup, register, values, vector
 from pythonfmu import Fmi2Slave
 
 from irb140.controllers import orbital_torque
@@ -55,6 +55,7 @@ class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
         self.model = None
         self.gains = None
 
+    @guarded_init
     def exit_initialization_mode(self):
         self.gains, self.model = controller_setup(self)
         self._update()
@@ -65,6 +66,7 @@ class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
             bool(self.friction_compensation),
         )
 
+    @guarded_step
     def do_step(self, current_time, step_size):
         self._update()
         return True

@@ -13,7 +13,7 @@ thesis's validation gains Kp = 150, Kd = 50 (Section 3.3);
 
 from __future__ import annotations
 
-from irb140_unit_support import FastRealAccess, check_library, controller_setup, register, values, vector
+from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, controller_setup, register, values, vector
 from pythonfmu import Fmi2Slave
 
 from irb140.controllers import pd_gravity_torque
@@ -55,6 +55,7 @@ class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
         self.model = None
         self.gains = None
 
+    @guarded_init
     def exit_initialization_mode(self):
         self.gains, self.model = controller_setup(self)
         self._update()
@@ -64,6 +65,7 @@ class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
             self.model, self.gains, values(self, "q"), values(self, "qd"), values(self, "q_ref"), values(self, "qd_ref"), bool(self.friction_compensation)
         )
 
+    @guarded_step
     def do_step(self, current_time, step_size):
         self._update()
         return True

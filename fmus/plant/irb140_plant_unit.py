@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 
-from irb140_unit_support import FastRealAccess, check_library, register, values, vector
+from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, register, values, vector
 from pythonfmu import Fmi2Slave
 
 from irb140 import plant
@@ -62,6 +62,7 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
         self.config = None
         self.state = None
 
+    @guarded_init
     def exit_initialization_mode(self):
         for name in ("q0_", "qd0_", "coulomb", "viscous", "tau_max"):
             for i, v in enumerate(values(self, name)):
@@ -82,6 +83,7 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
     def _publish(self):
         (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3) = self.state.q, self.state.qd
 
+    @guarded_step
     def do_step(self, current_time, step_size):
         self.state = plant.step(self.config, self.state, (self.tau1, self.tau2, self.tau3), step_size)
         self._publish()

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import pathlib
 
-from irb140_unit_support import FastRealAccess, check_library, register, vector
+from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, register, vector
 from pythonfmu import Fmi2Slave
 
 from irb140 import motion
@@ -57,6 +57,7 @@ class IRB140TrajectoryUnit(FastRealAccess, Fmi2Slave):
         self.segments = None
         self.generator = None
 
+    @guarded_init
     def exit_initialization_mode(self):
         if self.scenario.strip():
             scenario = loads_scenario(self.scenario, "scenario", source="parameter scenario")
@@ -82,6 +83,7 @@ class IRB140TrajectoryUnit(FastRealAccess, Fmi2Slave):
         self.qdd_ref1, self.qdd_ref2, self.qdd_ref3 = ref.qdd
         self.s, self.sd, self.segment, self.done = ref.s, ref.sd, ref.segment, ref.done
 
+    @guarded_step
     def do_step(self, current_time, step_size):
         self._update()
         return True

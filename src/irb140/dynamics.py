@@ -150,7 +150,7 @@ def friction(params: RobotParameters, qd: Sequence[float]) -> Vec3:
     """
     out = []
     for i in range(3):
-        v = qd[i]
+        v = float(qd[i])
         sign = (v > 0.0) - (v < 0.0)
         out.append(params.coulomb[i] * sign + params.viscous[i] * v)
     return tuple(out)  # type: ignore[return-value]
