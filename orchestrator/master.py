@@ -156,7 +156,7 @@ def order_units(system: SystemSpec, descriptions: dict[str, Description]) -> lis
     through = [n for n in names if has_feedthrough(descriptions[n])]
     edges: dict[str, set[str]] = {n: set() for n in through}
     for c in system.connections:
-        if c.src_unit in edges and c.dst_unit in edges and c.src_unit != c.dst_unit:
+        if c.src_unit in edges and c.dst_unit in edges:
             deps = descriptions[c.src_unit].dependencies.get(c.src_var)
             if deps is None or deps:
                 edges[c.dst_unit].add(c.src_unit)

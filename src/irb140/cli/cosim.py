@@ -67,6 +67,8 @@ class SimOptions:
         Friction in the plant (and its compensation in the controller).
     model_scale : float
         Scale on the controller's model estimates.
+    gain_scale : float
+        Scale on the LQR gains (robustness studies).
     stop_time : float or None
         Default: twice the planned period plus one second.
     """
@@ -77,6 +79,7 @@ class SimOptions:
     initial_velocity: str = "rest"
     friction: bool = True
     model_scale: float = 1.0
+    gain_scale: float = 1.0
     stop_time: float | None = None
 
 
@@ -84,6 +87,10 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, design: GainDesign,
     """System description (as a dict for :func:`orchestrator.system_from_dict`)."""
     if options.controller not in CONTROLLERS:
         raise IRB140Error(f"--controller {options.controller!r}: must be one of {', '.join(CONTROLLERS)}")
+    if not (options.gain_scale >= 0.0 and options.model_scale > 0.0):
+        raise IRB140Error(
+            f"--gain-scale {options.gain_scale!r} must be >= 0 and --model-scale {options.model_scale!r} > 0"
+        )
     if options.initial_velocity not in ("rest", "reference"):
         raise IRB140Error(f"initial velocity {options.initial_velocity!r}: must be 'rest' or 'reference'")
     q0, qd0 = start_configuration(segments_of(plan))
@@ -94,8 +101,8 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, design: GainDesign,
     controller: dict = {"friction_compensation": options.friction, "model_scale": options.model_scale}
     if options.controller == "orbital":
         for i in range(3):
-            controller[f"kp{i + 1}"] = design.gains.kp[i]
-            controller[f"kd{i + 1}"] = design.gains.kd[i]
+            controller[f"kp{i + 1}"] = design.gains.kp[i] * options.gain_scale
+            controller[f"kd{i + 1}"] = design.gains.kd[i] * options.gain_scale
     stop = options.stop_time if options.stop_time is not None else 2.0 * plan.period + 1.0
     return {
         "step": SAMPLE_TIME,
@@ -189,6 +196,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
     return {
         "scenario": plan.scenario.name,
         "completed": res.completed,
+        "reached_end": bool(len(sim.trace.done) and sim.trace.done[-1]),
         "message": res.message,
         "period_s": m.period,
         "planned_period_s": plan.period,

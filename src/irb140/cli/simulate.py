@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import pathlib
 import sys
 
 from ..planning import plan
@@ -27,6 +28,7 @@ def add_parser(sub) -> None:
                    help="start at rest (thesis) or with the reference velocity")
     p.add_argument("--no-friction", action="store_true", help="no friction in the plant (nor compensation)")
     p.add_argument("--model-scale", type=float, default=1.0, help="scale on the controller's model (mismatch)")
+    p.add_argument("--gain-scale", type=float, default=1.0, help="scale on the LQR feedback gains")
     p.add_argument("--stop-time", type=float, default=None, help="s (default: 2 x planned period + 1 s)")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -41,10 +43,11 @@ def execute(args: argparse.Namespace) -> int:
     out = output_dir(args.out)
     options = SimOptions(
         engine=args.engine, mode=args.mode, controller=args.controller, initial_velocity=args.initial_velocity,
-        friction=not args.no_friction, model_scale=args.model_scale, stop_time=args.stop_time,
+        friction=not args.no_friction, model_scale=args.model_scale, gain_scale=args.gain_scale,
+        stop_time=args.stop_time,
     )
-    text = open(args.scenario, encoding="utf-8").read()
-    sim = simulate(text, planned, options, args.fmu_dir and __import__("pathlib").Path(args.fmu_dir))
+    text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
+    sim = simulate(text, planned, options, pathlib.Path(args.fmu_dir) if args.fmu_dir else None)
     write_results(out, sim)
     data = summary(sim, planned)
     write_summary(out, data)
@@ -61,6 +64,8 @@ def execute(args: argparse.Namespace) -> int:
         rows = [[s["index"], s["path"], f"{s['planned_period_s']:.4f}", f"{s['period_s']:.4f}"] for s in data["segments"]]
         print(table(["seg", "path", "planned T (s)", "simulated T (s)"], rows))
         print(f"max joint error {data['max_joint_error_rad']:.3g} rad, max task error {data['max_task_error_m']:.3g} m")
+        if data["completed"] and not data["reached_end"]:
+            print(f"the arm did not reach the end of the path within {data['sim_time_s']:.3f} s")
         print(f"results in {out}")
     if not data["completed"]:
         print(f"irb140 simulate: run incomplete: {data['message']} (recorded samples kept in {out})", file=sys.stderr)

@@ -1,0 +1,97 @@
+"""``irb140 simulate``, ``build-fmus``, ``gains`` and ``reproduce --only table5.2``."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from .test_commands import THESIS, assert_one_line_error, run
+
+SIM_KEYS = {"period_s", "max_joint_error_rad", "max_task_error_m", "segments", "sim_time_s", "wall_time_s",
+            "steps", "completed"}
+
+
+def test_simulate_writes_results_figures_and_json(fmu_dir, tmp_path):
+    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir), "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert SIM_KEYS <= set(out) and out["completed"] and out["reached_end"]
+    assert out["segments"][0]["period_s"] == pytest.approx(out["period_s"])
+    assert out["period_s"] == pytest.approx(out["planned_period_s"], rel=0.03)
+    rows = list(csv.DictReader(open(tmp_path / "results.csv")))
+    assert len(rows) == out["steps"]
+    for column in ("time", "q1", "qd3", "q_ref2", "qd_ref1", "qdd_ref3", "tau1", "s", "sd", "segment"):
+        assert column in rows[0]
+    for png in ("joints.png", "errors.png", "task_space.png"):
+        assert (tmp_path / png).stat().st_size > 10_000
+    assert json.loads((tmp_path / "summary.json").read_text())["steps"] == out["steps"]
+
+
+def test_simulate_engines_write_identical_results(fmu_dir, tmp_path):
+    outs = []
+    for engine in ("fmu", "direct"):
+        d = tmp_path / engine
+        proc = run("simulate", str(THESIS / "sl-r.toml"), "--out", str(d), "--fmu-dir", str(fmu_dir),
+                   "--engine", engine, "--no-plots")
+        assert proc.returncode == 0, proc.stderr
+        outs.append((d / "results.csv").read_text())
+    assert outs[0] == outs[1]
+
+
+def test_diverging_simulation_keeps_its_samples_and_exits_3(fmu_dir, tmp_path):
+    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir),
+               "--gain-scale", "30", "--json")
+    assert proc.returncode == 3
+    out = json.loads(proc.stdout)
+    assert not out["completed"] and "diverged at t = " in out["message"]
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert len(list(csv.DictReader(open(tmp_path / "results.csv")))) == out["steps"] >= 1
+
+
+@pytest.mark.parametrize(
+    "args, needles",
+    [
+        (["--gain-scale", "-1"], ["--gain-scale -1.0"]),
+        (["--model-scale", "0"], ["--model-scale 0.0"]),
+    ],
+)
+def test_simulate_bad_options(fmu_dir, tmp_path, args, needles):
+    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir), *args)
+    assert_one_line_error(proc, *needles)
+
+
+def test_simulate_missing_scenario(tmp_path):
+    assert_one_line_error(run("simulate", str(tmp_path / "no.toml"), "--out", str(tmp_path)), "file not found")
+
+
+def test_build_fmus_validates(tmp_path):
+    proc = run("build-fmus", "--out", str(tmp_path), "--validate", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert set(out) == {"plant", "controller", "trajectory", "pd_controller"}
+    assert all(not r["problems"] for r in out.values())
+    assert all((tmp_path / f"{n}.fmu").exists() for n in out)
+
+
+def test_gains_command_prints_stable_poles():
+    proc = run("gains", str(THESIS / "hc-s.toml"), "--json")
+    assert proc.returncode == 0, proc.stderr
+    joints = json.loads(proc.stdout)["joints"]
+    assert len(joints) == 3
+    assert all(max(j["poles_abs_z"]) < 1.0 and j["kp_Nm_per_rad"] > 0 for j in joints)
+
+
+def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
+    proc = run("reproduce", "--only", "table5.2", "--json", "--fmu-dir", str(fmu_dir))
+    assert proc.returncode == 0, proc.stderr
+    table = json.loads(proc.stdout)["table5.2"]
+    for path, row in thesis.TABLE_5_2.items():
+        for case, value in row.items():
+            got = table[path][case]
+            assert got["completed"], (path, case)
+            assert got["period_s"] == pytest.approx(got["planned_period_s"], rel=0.03), (path, case)
+            assert got["period_s"] == pytest.approx(value, rel=0.15), (path, case)
+        # Zero start and zero end: the issue's goal of 1e-3 rad (the thesis reports 2e-4 on hc-s).
+        assert table[path]["s"]["max_joint_error_rad"] <= 1e-3
