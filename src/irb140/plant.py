@@ -180,13 +180,17 @@ def settle_modes(
     qd: Sequence[float],
     tau: Sequence[float],
     released: dict[int, int] | None = None,
+    pinned: frozenset[int] = frozenset(),
 ) -> Modes:
     """Consistent friction modes for a state.
 
     Joints moving keep the sign of their velocity. Joints at rest start stuck;
     while some stuck joint needs more holding torque than ``F_c``, the one
-    that exceeds it most (relative to its ``F_c``) breaks away in the
-    direction of its holding torque, and the others are re-examined.
+    that exceeds it most (relative to its ``F_c``) is released in the
+    direction of its holding torque, and the others are re-examined. A
+    released joint must then accelerate in its direction of motion; through
+    the coupling of M it may not, and then the opposite direction is tried,
+    and if neither is consistent the joint stays stuck.
 
     Parameters
     ----------
@@ -198,37 +202,55 @@ def settle_modes(
         Applied torques (N m).
     released : dict, optional
         Joints at rest known to be breaking away, with their direction.
+    pinned : frozenset of int
+        Joints at rest that must stay stuck (used to end Zeno-like event cascades).
 
     Returns
     -------
     tuple of 3 int
         Modes (+1, -1 slipping; 0 stuck).
     """
-    modes = [1 if v > 0.0 else (-1 if v < 0.0 else 0) for v in qd]
-    for i, sign in (released or {}).items():
-        modes[i] = sign
     if not config.friction:
         return (1, 1, 1)
+    modes = [1 if v > 0.0 else (-1 if v < 0.0 else 0) for v in qd]
+    for i in pinned:
+        if qd[i] == 0.0:
+            modes[i] = 0
     fc = config.params.coulomb
+    settled = set(pinned)
+
+    def release(i: int, sign: int) -> None:
+        for direction in (sign, -sign):
+            modes[i] = direction
+            qdd, _ = accelerations(config, q, qd, tau, tuple(modes))  # type: ignore[arg-type]
+            if direction * qdd[i] > 0.0:
+                return
+        modes[i] = 0
+        settled.add(i)
+
+    for i, sign in (released or {}).items():
+        if i not in pinned:
+            release(i, sign)
     while 0 in modes:
         _, holding = accelerations(config, q, qd, tau, tuple(modes))  # type: ignore[arg-type]
         worst, excess = -1, 1.0
         for i in range(3):
-            if modes[i] == 0:
+            if modes[i] == 0 and i not in settled:
                 ratio = abs(holding[i]) / fc[i] if fc[i] > 0.0 else (math.inf if holding[i] != 0.0 else 0.0)
                 if ratio > excess:
                     worst, excess = i, ratio
         if worst < 0:
             break
-        modes[worst] = 1 if holding[worst] > 0.0 else -1
+        release(worst, 1 if holding[worst] > 0.0 else -1)
     return tuple(modes)  # type: ignore[return-value]
 
 
-def event_functions(config: PlantConfig, q, qd, tau, modes: Modes) -> list[float]:
+def event_functions(config: PlantConfig, q, qd, tau, modes: Modes, quiet: frozenset[int] = frozenset()) -> list[float]:
     """Signed distances to the end of the current friction modes (positive inside).
 
     Slipping joint i: ``modes_i * qd_i`` (reaches zero when the joint stops).
     Stuck joint i: ``F_c,i - |holding_i|`` (reaches zero at break-away).
+    Joints in ``quiet`` (held stuck for the rest of the step) report +1.
     """
     if not config.friction:
         return [1.0, 1.0, 1.0]
@@ -236,7 +258,10 @@ def event_functions(config: PlantConfig, q, qd, tau, modes: Modes) -> list[float
         return [modes[0] * qd[0], modes[1] * qd[1], modes[2] * qd[2]]
     _, holding = accelerations(config, q, qd, tau, modes)
     fc = config.params.coulomb
-    return [modes[i] * qd[i] if modes[i] != 0 else fc[i] - abs(holding[i]) for i in range(3)]
+    return [
+        1.0 if i in quiet else (modes[i] * qd[i] if modes[i] != 0 else fc[i] - abs(holding[i]))
+        for i in range(3)
+    ]
 
 
 def saturate(config: PlantConfig, tau: Sequence[float]) -> Vec3:
@@ -283,17 +308,25 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
     h = dt / config.substeps
     remaining = dt
     guard = 0
+    instant: dict[int, int] = {}  # zero-length events per joint in this step
+    pinned: frozenset[int] = frozenset()
     while remaining > 1e-15 * dt:
         guard += 1
         if guard > 1000 * config.substeps:
             raise IRB140Error("plant: too many friction events in one step (stick-slip chatter)")
         hh = min(h, remaining)
         q_new, v_new = _dp5(config, q, qd, tau, modes, hh)
-        g_new = event_functions(config, q_new, v_new, tau, modes)
+        g_new = event_functions(config, q_new, v_new, tau, modes, pinned)
         if min(g_new) > 0.0:
             q, qd, remaining = q_new, v_new, remaining - hh
             continue
-        theta, q, qd, hit = _locate_event(config, q, qd, tau, modes, hh, g_new)
+        theta, q, qd, hit = _locate_event(config, q, qd, tau, modes, hh, g_new, pinned)
+        if theta <= 1e-12 * hh:
+            for i in hit:
+                instant[i] = instant.get(i, 0) + 1
+            # A joint that keeps ending its mode at once sits exactly on the stick-slip
+            # boundary: hold it stuck for the rest of the step instead of cycling.
+            pinned = frozenset(i for i, n in instant.items() if n >= 3)
         released = {}
         for i in hit:
             if modes[i] != 0:
@@ -303,11 +336,18 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
             if modes[i] == 0:
                 released[i] = 1 if holding[i] > 0.0 else -1  # break-away in the holding torque's direction
         remaining -= theta
-        modes = settle_modes(config, q, qd, tau, released)
+        for i in pinned:
+            qd[i] = 0.0
+        modes = settle_modes(config, q, qd, tau, released, pinned)
+        # A joint left stuck although its holding torque exceeds F_c (no direction of motion
+        # is consistent through the coupling of M) stays stuck until the end of the step.
+        _, holding = accelerations(config, q, qd, tau, modes)
+        fc = config.params.coulomb
+        pinned = pinned | frozenset(i for i in range(3) if modes[i] == 0 and abs(holding[i]) >= fc[i])
     return PlantState(tuple(q), tuple(qd), modes)  # type: ignore[arg-type]
 
 
-def _locate_event(config, q, qd, tau, modes, hh, g_end):
+def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset()):
     """Earliest event time in (0, hh].
 
     Velocity events (a slipping joint stops) use Newton's method on
@@ -316,7 +356,7 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end):
     Each evaluation is one Dormand–Prince step of length theta from the sub-step start,
     inside a bracket that always contains the crossing.
     """
-    g0 = event_functions(config, q, qd, tau, modes)
+    g0 = event_functions(config, q, qd, tau, modes, quiet)
     crossing = [i for i in range(3) if g_end[i] <= 0.0]
     fc = config.params.coulomb
     best_theta = hh
@@ -331,7 +371,7 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end):
         side = 0
         for _ in range(50):
             qc, vc = _dp5(config, q, qd, tau, modes, theta)
-            gc = event_functions(config, qc, vc, tau, modes)[i]
+            gc = event_functions(config, qc, vc, tau, modes, quiet)[i]
             if gc > 0.0:
                 a, fa = theta, gc
                 if side == -1:
@@ -353,7 +393,7 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end):
                 theta = a - fa * (b - a) / (fb - fa)
         best_theta = min(best_theta, theta if abs(gc) <= tol or gc <= 0.0 else b)
     q_e, v_e = _dp5(config, q, qd, tau, modes, best_theta) if best_theta > 0.0 else (list(q), list(qd))
-    g_e = event_functions(config, q_e, v_e, tau, modes)
+    g_e = event_functions(config, q_e, v_e, tau, modes, quiet)
     hit = [i for i in crossing if g_e[i] <= (1e-9 if modes[i] != 0 else 1e-9 * fc[i])]
     if not hit:
         hit = crossing[:1]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from irb140 import motion, plant
 from irb140.controllers import orbital_torque
@@ -105,3 +107,23 @@ def test_energy_is_conserved_without_friction_and_dissipated_with_it(robot):
 def test_torque_limits_saturate(robot):
     cfg = plant.PlantConfig(robot.params, friction=False, tau_max=(10.0, 10.0, 10.0))
     assert plant.saturate(cfg, (100.0, -100.0, 5.0)) == (10.0, -10.0, 5.0)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    q=st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), st.floats(-1.0, 0.8)),
+    rest=st.tuples(st.sampled_from([0.0, 1e-7, -1e-7, 1e-4, -1e-4]), st.sampled_from([0.0, 1e-4]), st.sampled_from([0.0, -1e-4])),
+    push=st.tuples(st.floats(-1.1, 1.1), st.floats(-1.1, 1.1), st.floats(-1.1, 1.1)),
+)
+def test_near_the_stick_slip_threshold_the_plant_never_chatters(q, rest, push):
+    """Torques within 10 % of the Coulomb level around gravity, from rest or creeping."""
+    from irb140 import IRB140
+
+    robot = IRB140()
+    cfg = plant.PlantConfig(robot.params)
+    tau = np.array(robot.gravity(q)) + np.array(robot.params.coulomb) * np.array(push)
+    state = plant.initial_state(cfg, q, rest)
+    for _ in range(5):
+        state = plant.step(cfg, state, tau, SAMPLE_TIME)  # raises on an event cascade
+        assert all(v == 0.0 for v, m in zip(state.qd, state.modes) if m == 0)
+        assert all(np.isfinite(state.q + state.qd))
