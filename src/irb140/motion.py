@@ -35,21 +35,15 @@ class SegmentTrajectory:
     joint_path : JointPath
         Phi(s) and its derivatives.
     profile : PiecewiseProfile
-        h(s) on ``[s_start, s_end]``.
+        h(s), defined on a range containing ``[s_start, s_end]``.
+    s_start, s_end : float
+        The motion's range of path coordinates.
     """
 
     joint_path: JointPath
     profile: PiecewiseProfile
-
-    @property
-    def s_start(self) -> float:
-        """First path coordinate."""
-        return self.profile.s_start
-
-    @property
-    def s_end(self) -> float:
-        """Last path coordinate."""
-        return self.profile.s_end
+    s_start: float
+    s_end: float
 
 
 @dataclass(frozen=True)
@@ -99,7 +93,10 @@ class Reference:
 
 def segments_of(plan: Plan) -> tuple[SegmentTrajectory, ...]:
     """The generator's segments of a plan."""
-    return tuple(SegmentTrajectory(seg.joint_path, seg.segment.profile) for seg in plan.segments)
+    return tuple(
+        SegmentTrajectory(seg.joint_path, seg.segment.profile, seg.segment.s_start, seg.segment.s_end)
+        for seg in plan.segments
+    )
 
 
 def initial_state(segments: tuple[SegmentTrajectory, ...]) -> GeneratorState:

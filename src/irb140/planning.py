@@ -75,8 +75,8 @@ def plan(scenario: Scenario, params: RobotParameters | None = None) -> Plan:
             SegmentPlan(
                 segment=seg,
                 joint_path=jp,
-                period=planned_period(seg.profile),
-                bounds=check_velocity_bounds(jp, seg.profile, scenario.limits.qd_max),
+                period=planned_period(seg.profile, seg.s_start, seg.s_end),
+                bounds=check_velocity_bounds(jp, seg.profile, scenario.limits.qd_max, s_range=(seg.s_start, seg.s_end)),
             )
         )
     return Plan(scenario=scenario, segments=tuple(plans))

@@ -249,6 +249,7 @@ def check_velocity_bounds(
     profile: PiecewiseProfile,
     qd_max: Sequence[float],
     samples: int = 4001,
+    s_range: tuple[float, float] | None = None,
 ) -> BoundCheck:
     """Largest ratio of the profile to the velocity bound, its joint and its s.
 
@@ -266,13 +267,16 @@ def check_velocity_bounds(
         Joint velocity limits (rad/s).
     samples : int
         Grid size before refinement.
+    s_range : pair of float, optional
+        The part of the profile's range to check (all of it by default).
 
     Returns
     -------
     BoundCheck
     """
     limits = np.asarray(qd_max, dtype=float)
-    s = np.linspace(profile.s_start, profile.s_end, samples)
+    lo, hi = s_range if s_range is not None else (profile.s_start, profile.s_end)
+    s = np.linspace(lo, hi, samples)
     _, dq, _ = joint_path.sample(s)
     ratio = np.abs(dq) * profile(s)[:, None] / limits[None, :]
     best = BoundCheck(-math.inf, 0, math.nan)

@@ -28,9 +28,16 @@ Format (every key is checked; unknown keys are errors)::
     method = "spline"
     interpolant = "natural"             # natural | not-a-knot | pchip
     points = [[-3.14159, 7.6], [0.0, 10.0], [3.14159, 7.6]]   # (s, sd)
+    start = "zero"                      # optional: replaces the first point's sd:
+    end = "boundary"                    #   "zero" (0.001), "boundary" (sd_max there) or a number
+
+    [segments.transition]               # optional: round the corner to the next segment
+    radius = 0.04                       # m
+    speed = "continue"                  # the arc keeps the incoming tool speed, or a number (m/s)
 
 The motion of a segment runs over its profile's range, which must lie inside
-the path's range.
+the path's range. Consecutive segments must meet (within 1e-6 m); a
+transition trims the two segments and inserts a tangent arc between them.
 """
 
 from __future__ import annotations
@@ -38,23 +45,29 @@ from __future__ import annotations
 import math
 import pathlib
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from .errors import IRB140Error, PathError, ProfileError, ScenarioError
 from .joint_path import JointPath
 from .parameters import QD_MAX, RobotParameters
 from .paths import CircleArc, Line, Path, preset
-from .profiles import INTERPOLANTS, SplineProfile
+from .profiles import INTERPOLANTS, SplineProfile, bound_curve
+from .transitions import Transition, corner_angle, round_corner
 
 Vec3 = tuple[float, float, float]
 
 _TOP_KEYS = {"name", "description", "limits", "segments"}
 _LIMIT_KEYS = {"qd_max"}
-_SEGMENT_KEYS = {"path", "elbow", "profile"}
+_SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
+_TRANSITION_KEYS = {"radius", "speed"}
+#: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
+ZERO_VELOCITY = 0.001
+#: Largest gap between consecutive segments (m).
+MEET_TOLERANCE = 1e-6
 _CIRCLE_KEYS = {"kind", "center", "radius", "normal", "zero_direction", "s_range"}
 _LINE_KEYS = {"kind", "start", "end", "s_range"}
-_SPLINE_KEYS = {"method", "interpolant", "points"}
+_SPLINE_KEYS = {"method", "interpolant", "points", "start", "end"}
 PROFILE_METHODS = ("spline",)
 
 
@@ -80,27 +93,55 @@ class Segment:
     path : Path
         Task-space path.
     path_label : str
-        Preset name or path kind, for reports.
+        Preset name or path kind, for reports (``transition`` for an inserted arc).
     elbow : {"up", "down"}
         Elbow configuration.
     profile : SplineProfile
-        Velocity profile h(s) on ``[profile.s_start, profile.s_end]``.
+        Velocity profile h(s), defined on a range containing the motion.
+    s_start, s_end : float
+        The motion's range of path coordinates (trimmed by transitions).
+    source : int
+        Index of the scenario's ``[[segments]]`` entry it comes from (for an
+        inserted arc: the entry before it).
+    transition : Transition or None
+        For an inserted arc, its geometry.
     """
 
     path: Path
     path_label: str
     elbow: str
     profile: SplineProfile
+    s_start: float
+    s_end: float
+    source: int
+    transition: Transition | None = None
 
     @property
-    def s_start(self) -> float:
-        """First path coordinate of the motion."""
-        return self.profile.s_start
+    def is_transition(self) -> bool:
+        """True for an arc inserted to round a corner."""
+        return self.transition is not None
 
-    @property
-    def s_end(self) -> float:
-        """Last path coordinate of the motion."""
-        return self.profile.s_end
+
+@dataclass(frozen=True)
+class ConnectionInfo:
+    """A connection between two consecutive scenario segments.
+
+    Attributes
+    ----------
+    after : int
+        Index of the incoming segment (``[[segments]]`` entry).
+    gap : float
+        Distance between the end of one and the start of the other (m).
+    corner_angle : float
+        Angle between their tangents (rad); 0 is smooth.
+    rounded : bool
+        A transition arc replaces the corner.
+    """
+
+    after: int
+    gap: float
+    corner_angle: float
+    rounded: bool
 
 
 @dataclass(frozen=True)
@@ -117,12 +158,18 @@ class Scenario:
         The motion, in order.
     limits : Limits
         Planning limits.
+    connections : tuple of ConnectionInfo
+        Each connection of the scenario's segments (before transitions).
+    original : tuple of Segment
+        The segments as written, before transitions trimmed them.
     """
 
     name: str
     description: str
     segments: tuple[Segment, ...]
     limits: Limits
+    connections: tuple["ConnectionInfo", ...] = ()
+    original: tuple[Segment, ...] = ()
 
 
 def _check_keys(table: dict, allowed: set[str], field: str) -> None:
@@ -204,7 +251,18 @@ def _path(value: Any, field: str) -> tuple[Path, str]:
     raise ScenarioError(f"{field}.kind", kind, "must be 'circle' or 'line'")
 
 
-def _profile(value: Any, field: str) -> SplineProfile:
+def _end_velocity(value: Any, field: str, jp: JointPath, s: float, qd_max) -> float:
+    if value == "zero":
+        return ZERO_VELOCITY
+    if value == "boundary":
+        return float(bound_curve(jp, [s], qd_max).sd_max[0])
+    number = _number(value, field)
+    if number <= 0.0:
+        raise ScenarioError(field, value, "must be 'zero', 'boundary' or a positive number")
+    return number
+
+
+def _profile(value: Any, field: str, jp: JointPath, qd_max) -> SplineProfile:
     table = _table(value, field)
     _check_keys(table, _SPLINE_KEYS, field)
     method = table.get("method")
@@ -218,14 +276,23 @@ def _profile(value: Any, field: str) -> SplineProfile:
     points = table["points"]
     if not isinstance(points, list) or len(points) < 2:
         raise ScenarioError(f"{field}.points", points, "must be a list of at least two [s, sd] pairs")
-    pairs = [_numbers(p, f"{field}.points[{k}]", 2) for k, p in enumerate(points)]
+    pairs = [list(_numbers(p, f"{field}.points[{k}]", 2)) for k, p in enumerate(points)]
+    try:
+        if "start" in table:
+            pairs[0][1] = _end_velocity(table["start"], f"{field}.start", jp, pairs[0][0], qd_max)
+        if "end" in table:
+            pairs[-1][1] = _end_velocity(table["end"], f"{field}.end", jp, pairs[-1][0], qd_max)
+    except IRB140Error as err:
+        if isinstance(err, ScenarioError):
+            raise
+        raise ScenarioError(f"{field}.points", points, str(err)) from None
     try:
         return SplineProfile(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs), interpolant)
     except ProfileError as err:
         raise ScenarioError(f"{field}.points", points, str(err)) from None
 
 
-def _segment(value: Any, index: int, params: RobotParameters) -> Segment:
+def _segment(value: Any, index: int, params: RobotParameters, limits: Limits) -> tuple[Segment, dict | None]:
     field = f"segments[{index}]"
     table = _table(value, field)
     _check_keys(table, _SEGMENT_KEYS, field)
@@ -236,7 +303,8 @@ def _segment(value: Any, index: int, params: RobotParameters) -> Segment:
     elbow = table.get("elbow", "up")
     if elbow not in ("up", "down"):
         raise ScenarioError(f"{field}.elbow", elbow, "must be 'up' or 'down'")
-    profile = _profile(table["profile"], f"{field}.profile")
+    jp = JointPath(params, path, elbow)  # type: ignore[arg-type]
+    profile = _profile(table["profile"], f"{field}.profile", jp, limits.qd_max)
     lo, hi = path.s_range  # type: ignore[misc]
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     if profile.s_start < lo - tol or profile.s_end > hi + tol:
@@ -246,10 +314,75 @@ def _segment(value: Any, index: int, params: RobotParameters) -> Segment:
             f"profile range [{profile.s_start:.6g}, {profile.s_end:.6g}] leaves the path range [{lo:.6g}, {hi:.6g}]",
         )
     try:
-        JointPath(params, path, elbow).validate(profile.s_start, profile.s_end)  # type: ignore[arg-type]
+        jp.validate(profile.s_start, profile.s_end)
     except PathError as err:
         raise ScenarioError(f"{field}.path", table["path"], str(err)) from None
-    return Segment(path=path, path_label=label, elbow=elbow, profile=profile)
+    transition = None
+    if "transition" in table:
+        transition = _table(table["transition"], f"{field}.transition")
+        _check_keys(transition, _TRANSITION_KEYS, f"{field}.transition")
+        if "radius" not in transition:
+            raise ScenarioError(f"{field}.transition.radius", None, "is required")
+        radius = _number(transition["radius"], f"{field}.transition.radius")
+        if radius <= 0.0:
+            raise ScenarioError(f"{field}.transition.radius", radius, "must be a positive number of metres")
+        speed = transition.get("speed", "continue")
+        if speed != "continue":
+            speed = _number(speed, f"{field}.transition.speed")
+            if speed <= 0.0:
+                raise ScenarioError(f"{field}.transition.speed", speed, "must be 'continue' or a positive speed (m/s)")
+        transition = {"radius": radius, "speed": speed}
+    segment = Segment(path=path, path_label=label, elbow=elbow, profile=profile,
+                      s_start=profile.s_start, s_end=profile.s_end, source=index)
+    return segment, transition
+
+
+def _connect(
+    segments: list[Segment], transitions: list[dict | None], params: RobotParameters
+) -> tuple[list[Segment], list[ConnectionInfo]]:
+    """Check that consecutive segments meet; insert the requested transition arcs."""
+    out: list[Segment] = [segments[0]]
+    infos: list[ConnectionInfo] = []
+    for k in range(1, len(segments)):
+        prev, nxt = out[-1], segments[k]
+        gap = math.dist(prev.path.point(prev.s_end), nxt.path.point(nxt.s_start))
+        if gap > MEET_TOLERANCE:
+            raise ScenarioError(
+                f"segments[{k}].path",
+                nxt.path_label,
+                f"does not start where segments[{k - 1}] ends: gap {gap:.3g} m (tolerance {MEET_TOLERANCE:g} m)",
+            )
+        angle = corner_angle(prev.path, prev.s_end, nxt.path, nxt.s_start)
+        spec = transitions[k - 1]
+        infos.append(ConnectionInfo(after=k - 1, gap=gap, corner_angle=angle, rounded=spec is not None))
+        if spec is None:
+            out.append(nxt)
+            continue
+        field = f"segments[{k - 1}].transition"
+        try:
+            tr = round_corner(prev.path, (prev.s_start, prev.s_end), nxt.path, (nxt.s_start, nxt.s_end), spec["radius"])
+        except PathError as err:
+            raise ScenarioError(f"{field}.radius", spec["radius"], str(err)) from None
+        if spec["speed"] == "continue":
+            h_end, _ = prev.profile.evaluate(tr.s_a)
+            speed = h_end * prev.path.speed(tr.s_a)
+        else:
+            speed = spec["speed"]
+        arc_rate = speed / tr.arc.radius
+        arc_profile = SplineProfile((0.0, tr.arc.s_range[1]), (arc_rate, arc_rate), "natural")
+        arc = Segment(path=tr.arc, path_label="transition", elbow=prev.elbow, profile=arc_profile,
+                      s_start=0.0, s_end=tr.arc.s_range[1], source=k - 1, transition=tr)
+        try:
+            JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
+        except PathError as err:
+            raise ScenarioError(f"{field}.radius", spec["radius"], f"the transition arc: {err}") from None
+        out[-1] = replace(prev, s_end=tr.s_a)
+        out.append(arc)
+        out.append(replace(nxt, s_start=tr.s_b))
+    if transitions[-1] is not None:
+        raise ScenarioError(f"segments[{len(segments) - 1}].transition", transitions[-1]["radius"],
+                            "the last segment has no next segment to connect to")
+    return out, infos
 
 
 def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParameters | None = None) -> Scenario:
@@ -285,8 +418,11 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
     segments = data.get("segments")
     if not isinstance(segments, list) or not segments:
         raise ScenarioError("segments", segments, "must be a non-empty list of [[segments]] tables")
-    parsed = tuple(_segment(seg, k, params) for k, seg in enumerate(segments))
-    return Scenario(name=title, description=description, segments=parsed, limits=limits)
+    parsed = [_segment(seg, k, params, limits) for k, seg in enumerate(segments)]
+    original = [p[0] for p in parsed]
+    final, infos = _connect(original, [p[1] for p in parsed], params)
+    return Scenario(name=title, description=description, segments=tuple(final), limits=limits,
+                    connections=tuple(infos), original=tuple(original))
 
 
 def load_scenario(path: str | pathlib.Path, params: RobotParameters | None = None) -> Scenario:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import pathlib
 
 import pytest
@@ -37,7 +38,7 @@ zero_direction = [1.0, 0.0, 0.0]
 s_range = [-3.14159, 3.14159]
 [segments.profile]
 method = "spline"
-points = [[-3.0, 1.0], [3.0, 1.0]]
+points = [[-3.14159, 1.0], [3.14159, 1.0]]
 [[segments]]
 [segments.path]
 kind = "line"
@@ -50,6 +51,8 @@ points = [[0.0, 1.0], [0.2, 1.0]]
     sc = loads_scenario(text)
     assert [s.path_label for s in sc.segments] == ["circle", "line"]
     assert sc.segments[1].path.s_range == pytest.approx((0.0, 0.2))
+    (conn,) = sc.connections
+    assert conn.gap < 1e-6 and conn.corner_angle == pytest.approx(math.pi / 2, abs=1e-5) and not conn.rounded
 
 
 def replace(old: str, new: str) -> str:
