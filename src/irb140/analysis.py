@@ -60,6 +60,10 @@ class RunMetrics:
         ``max_t |fk(q) - p(Pr(q))|``, the distance of the tool from the path (m).
     joint_error_by_joint : tuple of float
         Per-joint maximum (rad).
+    max_original_deviation : float
+        Deviation of the path the tool traced from the scenario's path as
+        written, before transitions rounded its corners (m); see
+        :func:`deviation_from_original`.
     """
 
     period: float
@@ -67,6 +71,68 @@ class RunMetrics:
     max_joint_error: float
     max_task_error: float
     joint_error_by_joint: tuple[float, float, float]
+    max_original_deviation: float = math.nan
+
+    def tracking_failed(self, threshold: float = 0.01) -> bool:
+        """The documented failure criterion: the end not reached, or a joint error above ``threshold`` rad.
+
+        10 mrad is about 5 mm at the tool (0.5 m reach) and twice the largest
+        error the thesis accepts as tracking (4.5 mrad, Section 6.2.3).
+        """
+        return not math.isfinite(self.period) or self.max_joint_error > threshold
+
+
+def _polyline_distances(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance from each point (n, 3) to a polyline (m, 3)."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    length2 = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    best = np.full(len(points), np.inf)
+    for start in range(0, len(points), 256):
+        p = points[start : start + 256, None, :]
+        t = np.clip(((p - a) * ab).sum(axis=2) / length2, 0.0, 1.0)
+        d = np.linalg.norm(p - (a + t[..., None] * ab), axis=2)
+        best[start : start + 256] = d.min(axis=1)
+    return best
+
+
+def deviation_from_original(plan: Plan, trace_segment: np.ndarray, tool: np.ndarray, samples: int = 400) -> float:
+    """Hausdorff-type deviation of the traced tool path from the path as written (m).
+
+    The larger of: the tool's farthest distance from the original path, and
+    the farthest distance of each corner's cut-away original pieces from the
+    tool's path near that corner (the samples on the transition arc and
+    100 ms either side). Measured locally because a path may pass a corner
+    point twice (a full circle starts where it ends).
+    """
+    original = plan.scenario.original or plan.scenario.segments
+    if len(tool) < 2:
+        return math.nan
+    worst = max(distance_to_segments(original, p) for p in tool)
+    for k, seg in enumerate(plan.segments):
+        tr = seg.segment.transition
+        if tr is None:
+            continue
+        incoming, outgoing = original[seg.segment.source], original[seg.segment.source + 1]
+        cut = [incoming.path.point(s) for s in np.linspace(tr.s_a, incoming.s_end, samples)]
+        cut += [outgoing.path.point(s) for s in np.linspace(outgoing.s_start, tr.s_b, samples)]
+        idx = np.flatnonzero(trace_segment == k)
+        if idx.size == 0:
+            continue
+        lo, hi = max(int(idx[0]) - 25, 0), min(int(idx[-1]) + 26, len(tool))
+        if hi - lo >= 2:
+            worst = max(worst, float(_polyline_distances(np.array(cut), tool[lo:hi]).max()))
+    return float(worst)
+
+
+def distance_to_segments(segments, point) -> float:
+    """Distance from a point to the union of segments over their motion ranges (m)."""
+    best = math.inf
+    for seg in segments:
+        near = 0.5 * (seg.s_start + seg.s_end)
+        s = min(max(seg.path.project(point, near=near), seg.s_start), seg.s_end)
+        best = min(best, math.dist(seg.path.point(s), point))
+    return best
 
 
 def _crossing(t0: float, t1: float, s0: float, s1: float, target: float) -> float:
@@ -125,10 +191,13 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
         period = float(t[k]) if k == 0 or seg[k - 1] != seg[k] else _crossing(t[k - 1], t[k], s[k - 1], s[k], end)
     starts[n_seg] = period
     seg_periods = tuple(starts[i + 1] - starts[i] for i in range(n_seg))
+    tool = np.array([fk(params, tuple(q)) for q in trace.q]) if len(trace.q) else np.zeros((0, 3))
+    deviation = deviation_from_original(plan, np.asarray(trace.segment), tool)
     return RunMetrics(
         period=float(period),
         segment_periods=tuple(float(v) for v in seg_periods),
         max_joint_error=float(max(by_joint)),
         max_task_error=float(max(task)) if task else math.nan,
         joint_error_by_joint=by_joint,  # type: ignore[arg-type]
+        max_original_deviation=deviation,
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import pathlib
 from dataclasses import dataclass
@@ -203,8 +204,23 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "max_joint_error_rad": m.max_joint_error,
         "max_joint_error_by_joint_rad": list(m.joint_error_by_joint),
         "max_task_error_m": m.max_task_error,
+        "max_deviation_from_original_path_m": m.max_original_deviation,
+        "tracking_failed": m.tracking_failed(),
+        "peak_torque_Nm": _peak_torques(res),
+        "connections": [
+            {"after_segment": c.after, "corner_angle_deg": math.degrees(c.corner_angle), "gap_m": c.gap, "rounded": c.rounded}
+            for c in plan.scenario.connections
+        ],
+        "transitions": [
+            {"radius_m": seg.segment.transition.arc.radius,
+             "corner_angle_deg": math.degrees(seg.segment.transition.corner_angle),
+             "turn_deg": math.degrees(seg.segment.transition.arc.s_range[1]),
+             "geometric_deviation_m": seg.segment.transition.max_deviation}
+            for seg in plan.segments if seg.segment.transition is not None
+        ],
         "segments": [
-            {"index": k, "path": seg.segment.path_label, "period_s": p, "planned_period_s": seg.period}
+            {"index": k, "path": seg.segment.path_label, "s_range": [seg.segment.s_start, seg.segment.s_end],
+             "period_s": p, "planned_period_s": seg.period}
             for k, (seg, p) in enumerate(zip(plan.segments, m.segment_periods))
         ],
         "sim_time_s": sim_time,
@@ -217,6 +233,12 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "gains": {"kp": list(sim.design.gains.kp), "kd": list(sim.design.gains.kd)},
         "order": res.order,
     }
+
+
+def _peak_torques(res) -> list[float]:
+    """Largest |tau_i| of a recorded run (N m)."""
+    cols = [res.names.index(f"controller.tau{i}") for i in (1, 2, 3)]
+    return [max((abs(row[c]) for row in res.rows), default=math.nan) for c in cols]
 
 
 def write_summary(out: pathlib.Path, data: dict) -> None:
