@@ -136,3 +136,16 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> li
     ax.legend()
     files.append(save(fig, out / "task_space.png"))
     return files
+
+
+def plot_tradeoff(values, periods, deviations, file, label: str = "transition radius r_t (m)") -> pathlib.Path:
+    """Deviation from the original path against the period, one point per parameter value (§7.2.2)."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(periods, [1000 * d for d in deviations], "o-", color="tab:blue")
+    for v, p, d in zip(values, periods, deviations):
+        ax.annotate(f"{v:g}" if isinstance(v, (int, float)) else str(v), (p, 1000 * d), textcoords="offset points", xytext=(5, 5))
+    ax.set_xlabel("period (s)")
+    ax.set_ylabel("max deviation from the original path (mm)")
+    ax.set_title(f"Trade-off over {label}")
+    ax.grid(alpha=0.3)
+    return save(fig, file)

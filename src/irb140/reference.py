@@ -31,3 +31,22 @@ ZERO_END_VELOCITY = 0.001
 
 CASES = ("f", "s", "v", "r")
 PATHS = ("hc", "vc", "sl")
+
+#: Section 6.2: connected segments, simulated and planned periods (s), peak error (rad) where stated.
+CHAPTER_6 = {
+    "hc+sl/zero": {"simulated": 1.728, "planned": 1.940, "tracking": "tracks (error spike 0.0022 rad on q2)"},
+    "hc+sl/boundary": {"simulated": 1.434, "planned": 1.509, "tracking": "fails: joint 1 leaves the path"},
+    "vc+sl/zero": {"simulated": 1.636, "planned": 1.835, "tracking": "tracks"},
+    "vc+sl/boundary": {"simulated": 1.262, "planned": 1.319, "tracking": "fails: joint 1 leaves the path"},
+    "hc+vc/zero": {"simulated": 2.909, "planned": 3.014, "tracking": "tracks (0.0002 rad)"},
+    "hc+vc/boundary": {"simulated": 2.057, "planned": 2.286, "tracking": "tracks (spike 0.0045 rad)"},
+}
+
+#: Section 7.2: hc -> transition arc -> sl. The thesis states the period (s) and the
+#: deviation (m) for r_t = 0.04 m only (zero start, zero end, boundary through the arc),
+#: and 1.045 s (planned 1.044 s) with boundary-level velocity everywhere.
+CHAPTER_7 = {
+    "r_t=0.04": {"simulated": 1.4476, "task_space_deviation_m": 0.04},
+    "r_t=0.04/boundary": {"simulated": 1.045, "planned": 1.044},
+}
+CHAPTER_7_RADII = ("0.03", "0.035", "0.04", "0.08")

@@ -12,9 +12,9 @@ import sys
 from orchestrator.errors import OrchestratorError
 
 from ..errors import IRB140Error
-from . import build_fmus, gains, plan, reproduce, simulate
+from . import build_fmus, gains, plan, reproduce, simulate, sweep
 
-COMMANDS = (plan, simulate, gains, build_fmus, reproduce)
+COMMANDS = (plan, simulate, sweep, gains, build_fmus, reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,11 +8,21 @@ import importlib.resources
 import pathlib
 
 from ..planning import plan
-from ..reference import CASES, PATHS, TABLE_5_1, TABLE_5_2
+from ..reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TABLE_5_1, TABLE_5_2
 from ..scenario import loads_scenario
 from .output import output_dir, print_json, table
 
-PARTS = ("table5.1", "table5.2")
+PARTS = ("table5.1", "table5.2", "chapter6", "chapter7")
+
+#: Chapter 6 keys -> shipped scenario files.
+CHAPTER_6_FILES = {
+    f"{a}+{b}/{kind}": f"chapter6/{a}-{b}-{kind}"
+    for a, b in (("hc", "sl"), ("vc", "sl"), ("hc", "vc"))
+    for kind in ("zero", "boundary")
+}
+CHAPTER_7_FILES = {f"r_t={r}": f"chapter7/hc-sl-rt{r}" for r in CHAPTER_7_RADII} | {
+    "r_t=0.04/boundary": "chapter7/hc-sl-rt0.04-boundary"
+}
 
 
 def add_parser(sub) -> None:
@@ -72,6 +82,26 @@ def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
                 from ..plotting import plot_simulation
 
                 plot_simulation(sim.trace, planned.segments[0].joint_path.params, name, case_dir)
+    return results
+
+
+def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: str, fmu_dir) -> dict:
+    """Simulate shipped scenarios by key; returns ``{key: (summary, planned)}``."""
+    from .cosim import SimOptions, simulate, summary, write_results
+
+    results = {}
+    for key, name in files.items():
+        text = thesis_scenario_text(name)
+        planned = plan(loads_scenario(text, name))
+        sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
+        results[key] = (summary(sim, planned), planned)
+        if out is not None:
+            case_dir = out / folder / key.replace("/", "-").replace("=", "")
+            case_dir.mkdir(parents=True, exist_ok=True)
+            write_results(case_dir, sim)
+            from ..plotting import plot_simulation
+
+            plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir)
     return results
 
 
@@ -136,6 +166,102 @@ def execute(args: argparse.Namespace) -> int:
             print(f"\nTable 5.2: simulated periods, closed loop at 4 ms ({args.engine} engine)")
             print(table(["case", "thesis (s)", "ours (s)", "vs thesis", "our plan (s)", "vs plan",
                          "max |q - Phi(Pr q)| (rad)", "real time"], rows))
+    fmu_dir = pathlib.Path(args.fmu_dir) if args.fmu_dir else None
+    report: list[str] = []
+    if "chapter6" in parts:
+        ch6 = simulate_cases(CHAPTER_6_FILES, out, "chapter6", args.engine, fmu_dir)
+        results["chapter6"] = {
+            key: {
+                "period_s": d["period_s"],
+                "planned_period_s": d["planned_period_s"],
+                "max_joint_error_rad": d["max_joint_error_rad"],
+                "tracking_failed": d["tracking_failed"],
+                "corner_angle_deg": d["connections"][0]["corner_angle_deg"],
+                "peak_torque_Nm": d["peak_torque_Nm"],
+            }
+            for key, (d, _) in ch6.items()
+        }
+        rows = [[key, f"{CHAPTER_6[key]['simulated']:.3f}", f"{r['period_s']:.4f}", f"{CHAPTER_6[key]['planned']:.3f}",
+                 f"{r['planned_period_s']:.4f}", f"{r['corner_angle_deg']:.1f}", f"{r['max_joint_error_rad']:.2e}",
+                 "FAILED" if r["tracking_failed"] else "tracks", CHAPTER_6[key]["tracking"],
+                 f"{max(r['peak_torque_Nm']):.0f}"]
+                for key, r in results["chapter6"].items()]
+        headers = ["case", "thesis T (s)", "ours T (s)", "thesis plan (s)", "our plan (s)", "corner (deg)",
+                   "max joint error (rad)", "ours", "thesis", "peak |tau| (N m)"]
+        report.append(_section("Chapter 6: connected segments", headers, rows))
+        if not args.json:
+            print("\n" + report[-1])
+    if "chapter7" in parts:
+        ch7 = simulate_cases(CHAPTER_7_FILES, out, "chapter7", args.engine, fmu_dir)
+        results["chapter7"] = {
+            key: {
+                "period_s": d["period_s"],
+                "planned_period_s": d["planned_period_s"],
+                "max_task_deviation_m": d["max_deviation_from_original_path_m"],
+                "geometric_deviation_m": d["transitions"][0]["geometric_deviation_m"],
+                "max_joint_error_rad": d["max_joint_error_rad"],
+                "tracking_failed": d["tracking_failed"],
+            }
+            for key, (d, _) in ch7.items()
+        }
+        rows = []
+        for key, r in results["chapter7"].items():
+            ref = CHAPTER_7.get(key, {})
+            rows.append([key, f"{ref['simulated']:.4f}" if "simulated" in ref else "-", f"{r['period_s']:.4f}",
+                         f"{r['planned_period_s']:.4f}",
+                         f"{ref['task_space_deviation_m']:.3f}" if "task_space_deviation_m" in ref else "-",
+                         f"{r['max_task_deviation_m']:.4f}", f"{r['geometric_deviation_m']:.4f}",
+                         f"{r['max_joint_error_rad']:.2e}"])
+        headers = ["case", "thesis T (s)", "ours T (s)", "our plan (s)", "thesis deviation (m)",
+                   "our deviation (m)", "arc vs corner (m)", "max joint error (rad)"]
+        report.append(_section("Chapter 7: corner transitions (hc -> arc -> sl)", headers, rows))
+        if not args.json:
+            print("\n" + report[-1])
+        if out is not None:
+            from ..plotting import plot_tradeoff
+
+            plot_tradeoff(
+                [float(k.split("=")[1]) for k in results["chapter7"] if "/" not in k],
+                [r["period_s"] for k, r in results["chapter7"].items() if "/" not in k],
+                [r["max_task_deviation_m"] for k, r in results["chapter7"].items() if "/" not in k],
+                out / "chapter7_tradeoff.png",
+            )
+    if out is not None and not args.only:
+        write_report(out, results, report)
     if args.json:
         print_json(results)
     return 0
+
+
+def _section(title: str, headers, rows) -> str:
+    """A markdown table with a title."""
+    lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_report(out: pathlib.Path, results: dict, sections: list[str]) -> pathlib.Path:
+    """``report.md``: each thesis table beside ours, with the figures."""
+    lines = ["# Reproduction of Røv (NTNU 2014), Chapters 4-7", ""]
+    t51 = results.get("table5.1", {})
+    if t51:
+        rows = [[f"{p}-{c}", f"{TABLE_5_1[p][c]:.10f}", f"{t51[p][c]:.10f}", f"{t51[p][c] / TABLE_5_1[p][c] - 1:+.1e}"]
+                for p in PATHS for c in CASES]
+        lines += [_section("Table 5.1: planned periods", ["case", "thesis (s)", "ours (s)", "rel. diff"], rows), ""]
+        lines += ["Bound curves and profiles: `plan-<case>.png`.", ""]
+    t52 = results.get("table5.2", {})
+    if t52:
+        rows = [[f"{p}-{c}", f"{TABLE_5_2[p][c]:.2f}", f"{t52[p][c]['period_s']:.4f}",
+                 f"{t52[p][c]['planned_period_s']:.4f}", f"{t52[p][c]['max_joint_error_rad']:.2e}"]
+                for p in PATHS for c in CASES]
+        lines += [_section("Table 5.2: simulated periods (closed loop, 4 ms, FMUs)",
+                           ["case", "thesis (s)", "ours (s)", "our plan (s)", "max joint error (rad)"], rows), ""]
+        lines += ["Per case: `table5.2/<case>/{results.csv,joints.png,errors.png,task_space.png}`.", ""]
+    for section in sections:
+        lines += [section, ""]
+    if "chapter7" in results:
+        lines += ["![deviation against period](chapter7_tradeoff.png)", ""]
+    lines += ["Tracking counts as failed when the end is not reached or a joint error exceeds 0.01 rad.", ""]
+    file = out / "report.md"
+    file.write_text("\n".join(lines))
+    return file
