@@ -95,3 +95,55 @@ def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
             assert got["period_s"] == pytest.approx(value, rel=0.15), (path, case)
         # Zero start and zero end: the goal of 1e-3 rad (the thesis reports 2e-4 on hc-s).
         assert table[path]["s"]["max_joint_error_rad"] <= 1e-3
+
+
+def test_sweep_runs_the_grid_in_parallel_and_records_failures(fmu_dir, tmp_path):
+    proc = run("sweep", str(THESIS / "chapter7" / "hc-sl-rt0.04.toml"),
+               "--param", "segments[0].transition.radius=0.03,0.08,0.5", "--workers", "2",
+               "--fmu-dir", str(fmu_dir), "--out", str(tmp_path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    cases = json.loads(proc.stdout)["cases"]
+    radius = "segments[0].transition.radius"
+    by_r = {c[radius]: c for c in cases}
+    assert set(by_r) == {0.03, 0.08, 0.5}
+    assert by_r[0.5]["failed"] and "too large" in by_r[0.5]["message"]
+    assert not by_r[0.03]["failed"] and not by_r[0.08]["failed"]
+    # The trade-off of Section 7.2.2: a larger arc is faster and deviates more.
+    assert by_r[0.08]["period_s"] < by_r[0.03]["period_s"]
+    assert by_r[0.08]["max_deviation_from_original_path_m"] > by_r[0.03]["max_deviation_from_original_path_m"]
+    assert len(list(csv.DictReader(open(tmp_path / "sweep.csv")))) == 3
+    assert (tmp_path / "sweep.png").stat().st_size > 10_000
+
+
+def test_sweep_bad_parameter_spec(tmp_path):
+    proc = run("sweep", str(THESIS / "sl-s.toml"), "--param", "no value", "--out", str(tmp_path))
+    assert_one_line_error(proc, "--param 'no value'")
+
+
+def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
+    proc = run("reproduce", "--json", "--out", str(tmp_path), "--fmu-dir", str(fmu_dir))
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert set(out) == {"table5.1", "table5.2", "chapter6", "chapter7"}
+    ch6 = out["chapter6"]
+    assert set(ch6) == {f"{p}/{k}" for p in ("hc+sl", "vc+sl", "hc+vc") for k in ("zero", "boundary")}
+    for key, r in ch6.items():
+        assert {"period_s", "planned_period_s", "max_joint_error_rad", "tracking_failed"} <= set(r)
+        assert r["period_s"] == pytest.approx(r["planned_period_s"], rel=0.03), key
+    # The thesis's findings: 90-degree corners fail at boundary velocity; hc+vc keeps it.
+    assert ch6["hc+sl/boundary"]["tracking_failed"] and ch6["vc+sl/boundary"]["tracking_failed"]
+    assert not ch6["hc+vc/boundary"]["tracking_failed"]
+    assert not any(ch6[f"{p}/zero"]["tracking_failed"] for p in ("hc+sl", "vc+sl", "hc+vc"))
+    ch7 = out["chapter7"]
+    for r_t in ("0.03", "0.035", "0.04", "0.08"):
+        r = ch7[f"r_t={r_t}"]
+        assert {"period_s", "max_task_deviation_m", "max_joint_error_rad"} <= set(r)
+        assert not r["tracking_failed"]
+    deviations = [ch7[f"r_t={r}"]["max_task_deviation_m"] for r in ("0.03", "0.035", "0.04", "0.08")]
+    assert deviations == sorted(deviations)
+    # The transition beats stopping at the corner (hc+sl/zero).
+    assert ch7["r_t=0.04"]["period_s"] < ch6["hc+sl/zero"]["period_s"]
+    report = (tmp_path / "report.md").read_text()
+    for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7"):
+        assert title in report
+    assert (tmp_path / "chapter7_tradeoff.png").exists()
