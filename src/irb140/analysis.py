@@ -13,6 +13,7 @@ import numpy as np
 
 from .errors import IRB140Error
 from .kinematics import fk
+from .motion import SegmentTrajectory, end_of_motion
 from .parameters import RobotParameters
 from .planning import Plan
 
@@ -187,7 +188,10 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     done_idx = np.flatnonzero(trace.done)
     if done_idx.size:
         k = int(done_idx[0])
-        end = plan.segments[-1].segment.s_end
+        last = plan.segments[-1]
+        # The end as the generator judges it (motion.end_of_motion).
+        end = min(end_of_motion(SegmentTrajectory(last.joint_path, last.segment.profile,
+                                                  last.segment.s_start, last.segment.s_end)), float(s[k]))
         period = float(t[k]) if k == 0 or seg[k - 1] != seg[k] else _crossing(t[k - 1], t[k], s[k - 1], s[k], end)
     starts[n_seg] = period
     seg_periods = tuple(starts[i + 1] - starts[i] for i in range(n_seg))

@@ -25,6 +25,14 @@ from .profiles import PiecewiseProfile
 
 Vec3 = tuple[float, float, float]
 
+#: Smallest path velocity the generator commands (the thesis's "zero", 0.001).
+CREEP_VELOCITY = 0.001
+
+#: The end of the motion counts as reached within this distance along the path (m): the
+#: IRB140's repeatability is 0.03 mm (Appendix E). A profile that brakes to rest at the end
+#: leaves the arm creeping, and Coulomb friction may stop it a few micrometres short.
+END_TOLERANCE = 5e-5
+
 
 @dataclass(frozen=True)
 class SegmentTrajectory:
@@ -91,6 +99,19 @@ class Reference:
     done: bool
 
 
+def end_of_motion(seg: SegmentTrajectory) -> float:
+    """Path coordinate at which the last segment counts as finished.
+
+    ``s_end`` itself, unless the profile brakes to rest there (an optimal
+    profile's "zero" end); then :data:`END_TOLERANCE` before it, since the
+    arm creeping to a halt may stop a few micrometres short.
+    """
+    h_end, _ = seg.profile.evaluate(seg.s_end)
+    if h_end > 0.5 * CREEP_VELOCITY:
+        return seg.s_end
+    return seg.s_end - END_TOLERANCE / seg.joint_path.path.speed(seg.s_end)
+
+
 def segments_of(plan: Plan) -> tuple[SegmentTrajectory, ...]:
     """The generator's segments of a plan."""
     return tuple(
@@ -142,10 +163,14 @@ def reference(
         k += 1
         seg = segments[k]
         s = max(seg.joint_path.path.project(point, near=seg.s_start), seg.s_start)
-    done = state.done or (k == len(segments) - 1 and s >= seg.s_end)
+    done = state.done or (k == len(segments) - 1 and s >= end_of_motion(seg))
     s_eval = min(max(s, seg.s_start), seg.s_end)
     h, dh = seg.profile.evaluate(s_eval)
     sdd = dh * h
+    if h < CREEP_VELOCITY:
+        # A profile that starts or ends at rest (optimal profiles reach sd = 0) would hold the
+        # reference still at that end: creep at the thesis's "zero" instead, without acceleration.
+        h, sdd = CREEP_VELOCITY, 0.0
     phi, dphi, ddphi = seg.joint_path.evaluate(s_eval)
     h2 = h * h
     ref = Reference(

@@ -167,6 +167,8 @@ def planned_period(profile: PiecewiseProfile, s_lo: float | None = None, s_hi: f
     """
     lo = profile.s_start if s_lo is None else s_lo
     hi = profile.s_end if s_hi is None else s_hi
+    if hasattr(profile, "period"):  # profiles with a closed-form period (optimal)
+        return float(profile.period(lo, hi))
     knots = [lo] + [k for k in profile.poly.x if lo < k < hi] + [hi]
     total = 0.0
     for a, b in zip(knots[:-1], knots[1:]):

@@ -58,7 +58,7 @@ from .transitions import Transition, corner_angle, round_corner
 Vec3 = tuple[float, float, float]
 
 _TOP_KEYS = {"name", "description", "limits", "segments"}
-_LIMIT_KEYS = {"qd_max"}
+_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max"}
 _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
@@ -68,7 +68,8 @@ MEET_TOLERANCE = 1e-6
 _CIRCLE_KEYS = {"kind", "center", "radius", "normal", "zero_direction", "s_range"}
 _LINE_KEYS = {"kind", "start", "end", "s_range"}
 _SPLINE_KEYS = {"method", "interpolant", "points", "start", "end"}
-PROFILE_METHODS = ("spline",)
+_OPTIMAL_KEYS = {"method", "start", "end", "intervals", "friction"}
+PROFILE_METHODS = ("spline", "optimal")
 
 
 @dataclass(frozen=True)
@@ -79,9 +80,15 @@ class Limits:
     ----------
     qd_max : tuple of 3 float
         Joint velocity limits (rad/s), Table 4.1 by default.
+    qdd_max : tuple of 3 float or None
+        Joint acceleration limits (rad/s^2), used by optimal profiles.
+    tau_max : tuple of 3 float or None
+        Joint torque limits (N m), used by optimal profiles.
     """
 
     qd_max: Vec3 = QD_MAX
+    qdd_max: Vec3 | None = None
+    tau_max: Vec3 | None = None
 
 
 @dataclass(frozen=True)
@@ -199,13 +206,15 @@ def _numbers(value: Any, field: str, n: int | None = None) -> tuple[float, ...]:
 def _limits(value: Any) -> Limits:
     table = _table(value, "limits")
     _check_keys(table, _LIMIT_KEYS, "limits")
-    qd_max = QD_MAX
-    if "qd_max" in table:
-        qd_max = _numbers(table["qd_max"], "limits.qd_max", 3)  # type: ignore[assignment]
-        for k, v in enumerate(qd_max):
-            if v <= 0.0:
-                raise ScenarioError(f"limits.qd_max[{k}]", v, "must be positive (rad/s)")
-    return Limits(qd_max=qd_max)
+    values: dict = {}
+    for key, unit in (("qd_max", "rad/s"), ("qdd_max", "rad/s^2"), ("tau_max", "N m")):
+        if key in table:
+            vec = _numbers(table[key], f"limits.{key}", 3)
+            for k, v in enumerate(vec):
+                if v <= 0.0:
+                    raise ScenarioError(f"limits.{key}[{k}]", v, f"must be positive ({unit})")
+            values[key] = vec
+    return Limits(**values)
 
 
 def _path(value: Any, field: str) -> tuple[Path, str]:
@@ -262,12 +271,42 @@ def _end_velocity(value: Any, field: str, jp: JointPath, s: float, qd_max) -> fl
     return number
 
 
-def _profile(value: Any, field: str, jp: JointPath, qd_max) -> SplineProfile:
+def _optimal_profile(table: dict, field: str, jp: JointPath, limits: Limits):
+    from .optimal import PathLimits, solve
+
+    _check_keys(table, _OPTIMAL_KEYS, field)
+    ends = []
+    for key in ("start", "end"):
+        value = table.get(key, "zero")
+        if value not in ("zero", "boundary"):
+            value = _number(value, f"{field}.{key}")
+            if value < 0.0:
+                raise ScenarioError(f"{field}.{key}", value, "must be 'zero', 'boundary' or a velocity >= 0")
+        ends.append(value)
+    intervals = table.get("intervals", 400)
+    if isinstance(intervals, bool) or not isinstance(intervals, int) or not 10 <= intervals <= 100_000:
+        raise ScenarioError(f"{field}.intervals", intervals, "must be an integer from 10 to 100000")
+    friction = table.get("friction", True)
+    if not isinstance(friction, bool):
+        raise ScenarioError(f"{field}.friction", friction, "must be true or false")
+    path_limits = PathLimits(qd_max=limits.qd_max, qdd_max=limits.qdd_max, tau_max=limits.tau_max, friction=friction)
+    lo, hi = jp.path.s_range  # type: ignore[misc]
+    try:
+        return solve(jp, (lo, hi), path_limits, ends[0], ends[1], intervals=intervals)
+    except IRB140Error as err:
+        raise ScenarioError(field, {"start": ends[0], "end": ends[1]}, str(err)) from None
+
+
+def _profile(value: Any, field: str, jp: JointPath, limits: Limits):
     table = _table(value, field)
-    _check_keys(table, _SPLINE_KEYS, field)
+    _check_keys(table, _SPLINE_KEYS | _OPTIMAL_KEYS, field)
     method = table.get("method")
     if method not in PROFILE_METHODS:
         raise ScenarioError(f"{field}.method", method, f"must be one of {', '.join(PROFILE_METHODS)}")
+    if method == "optimal":
+        return _optimal_profile(table, field, jp, limits)
+    _check_keys(table, _SPLINE_KEYS, field)
+    qd_max = limits.qd_max
     interpolant = table.get("interpolant", "natural")
     if interpolant not in INTERPOLANTS:
         raise ScenarioError(f"{field}.interpolant", interpolant, f"must be one of {', '.join(INTERPOLANTS)}")
@@ -304,7 +343,12 @@ def _segment(value: Any, index: int, params: RobotParameters, limits: Limits) ->
     if elbow not in ("up", "down"):
         raise ScenarioError(f"{field}.elbow", elbow, "must be 'up' or 'down'")
     jp = JointPath(params, path, elbow)  # type: ignore[arg-type]
-    profile = _profile(table["profile"], f"{field}.profile", jp, limits.qd_max)
+    if isinstance(table["profile"], dict) and table["profile"].get("method") == "optimal":
+        try:  # an optimal profile spans its path: check the path before planning on it
+            jp.validate(*path.s_range)  # type: ignore[misc]
+        except PathError as err:
+            raise ScenarioError(f"{field}.path", table["path"], str(err)) from None
+    profile = _profile(table["profile"], f"{field}.profile", jp, limits)
     lo, hi = path.s_range  # type: ignore[misc]
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     if profile.s_start < lo - tol or profile.s_end > hi + tol:

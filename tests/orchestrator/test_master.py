@@ -160,7 +160,7 @@ def test_controller_is_swapped_by_changing_only_the_fmu(sl_system, fmu_dir):
     # Kp = 150 N m/rad cannot beat Coulomb friction with millimetre errors: the arm barely
     # moves along the path, while the orbital controller finishes the line.
     s_pd, s_orb = pd.column("trajectory.s"), orbital.column("trajectory.s")
-    assert s_orb[-1] >= 0.65 and s_pd[-1] - s_pd[0] < 0.1 * (s_orb[-1] - s_orb[0])
+    assert s_orb[-1] >= 0.65 - 1e-4 and s_pd[-1] - s_pd[0] < 0.1 * (s_orb[-1] - s_orb[0])
 
 
 def test_system_file_with_relative_fmu_paths(sl_system, fmu_dir, tmp_path):

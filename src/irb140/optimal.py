@@ -1,0 +1,377 @@
+"""Time-optimal velocity profiles along a path: reachability analysis with exact stage sets.
+
+The path is cut into ``N`` intervals; on interval ``i`` the path acceleration
+``u_i = sdd`` is constant, so ``x = sd^2`` is linear in ``s``:
+``x(s) = x_i + 2 u_i (s - s_i)``. Every constraint is imposed on the sub-samples
+``s_i + k Delta / m`` (k = 0..m, m = ``subdivisions``) of each interval, where it
+is linear in ``(x_i, u_i)``:
+
+* joint velocity, ``phi'_j(s)^2 x(s) <= qd_max_j^2`` and ``x(s) >= 0``;
+* joint acceleration, ``|phi''_j(s) x(s) + phi'_j(s) u_i| <= qdd_max_j``;
+* joint torque, ``|alpha_j(s) u_i + beta_j(s) x(s) + gamma_j(s) + F_j| <= tau_max_j``
+  with (4.63) ``alpha = M phi'``, ``beta = M phi'' + C(phi, phi') phi'``, ``gamma = G``,
+  and friction ``F_j = F_c sgn(phi'_j) +- beta_v |phi'_j| sd_max(s)`` (the
+  viscous term bounded by its largest value, a safe side).
+
+A stage's constraints define a convex polygon in ``(x, u)``; eliminating ``u``
+pairwise (Fourier–Motzkin, exact for two variables) gives the interval of
+``x_i`` from which the next stage's set is reachable. A backward pass builds
+these controllable sets from the end condition, a forward pass then takes the
+largest ``u_i`` that stays inside them (TOPP-RA, Pham & Pham 2018, with the
+constraints imposed inside each interval rather than at its ends, so the
+profile respects the limits between gridpoints too).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from . import dynamics_generated as gen
+from .errors import InfeasibleError, ProfileError
+from .joint_path import JointPath
+
+#: Relative tolerance of the set computations (keeps rounding from emptying a set).
+EPS = 1e-12
+
+#: The limits are imposed tightened by this relative margin: between two sub-samples a
+#: constraint can exceed its sub-sample values by O((Delta/m)^2); the margin keeps the
+#: profile inside the true limits everywhere, at a cost of 1e-5 of the period.
+MARGIN = 1e-5
+
+
+@dataclass(frozen=True)
+class PathLimits:
+    """Limits the optimal profile respects.
+
+    Attributes
+    ----------
+    qd_max : tuple of 3 float
+        Joint velocity limits (rad/s).
+    qdd_max : tuple of 3 float or None
+        Joint acceleration limits (rad/s^2).
+    tau_max : tuple of 3 float or None
+        Joint torque limits (N m), with the dynamics of the model.
+    friction : bool
+        Include Coulomb and viscous friction in the torques.
+    """
+
+    qd_max: tuple[float, float, float]
+    qdd_max: tuple[float, float, float] | None = None
+    tau_max: tuple[float, float, float] | None = None
+    friction: bool = True
+
+
+@dataclass(frozen=True)
+class OptimalProfile:
+    """A profile ``sd = sqrt(x(s))`` with ``x`` piecewise linear on a grid (constant sdd per interval).
+
+    Attributes
+    ----------
+    grid : tuple of float
+        Gridpoints ``s_0 < ... < s_N``.
+    x : tuple of float
+        ``sd^2`` at the gridpoints (path units^2/s^2).
+    compute_time : float
+        Wall time of the planning (s).
+    """
+
+    grid: tuple[float, ...]
+    x: tuple[float, ...]
+    compute_time: float = 0.0
+    interpolant = "optimal"
+
+    def __post_init__(self) -> None:
+        g = np.asarray(self.grid, dtype=float)
+        x = np.maximum(np.asarray(self.x, dtype=float), 0.0)
+        object.__setattr__(self, "_g", g)
+        object.__setattr__(self, "_x", x)
+        object.__setattr__(self, "_u", np.diff(x) / (2.0 * np.diff(g)))
+        object.__setattr__(self, "_gl", [float(v) for v in g])
+        object.__setattr__(self, "_xl", [float(v) for v in x])
+        object.__setattr__(self, "_ul", [float(v) for v in self._u])  # type: ignore[attr-defined]
+
+    @property
+    def s_start(self) -> float:
+        """First gridpoint."""
+        return float(self.grid[0])
+
+    @property
+    def s_end(self) -> float:
+        """Last gridpoint."""
+        return float(self.grid[-1])
+
+    def _x_of(self, s):
+        g, x, u = self._g, self._x, self._u  # type: ignore[attr-defined]
+        s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
+        k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
+        return np.maximum(x[k] + 2.0 * u[k] * (s - g[k]), 0.0), u[k]
+
+    def __call__(self, s):
+        """h(s) = sqrt(x(s)) (path units/s); arrays are accepted."""
+        xs, _ = self._x_of(s)
+        return np.sqrt(xs)
+
+    def derivative(self, s):
+        """h'(s) = u / h (1/s); infinite where h = 0."""
+        xs, u = self._x_of(s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return u / np.sqrt(xs)
+
+    def evaluate(self, s: float) -> tuple[float, float]:
+        """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd is the interval's u."""
+        import bisect
+
+        g = self._gl  # type: ignore[attr-defined]
+        s = min(max(s, g[0]), g[-1])
+        k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
+        u = self._ul[k]  # type: ignore[attr-defined]
+        xs = max(self._xl[k] + 2.0 * u * (s - g[k]), 0.0)  # type: ignore[attr-defined]
+        h = math.sqrt(xs)
+        return h, (u / h if h > 0.0 else 0.0)
+
+    def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
+        """Exact traversal time ``sum 2 ds / (sd_i + sd_{i+1})`` between two path coordinates (s)."""
+        lo = self.s_start if s_lo is None else s_lo
+        hi = self.s_end if s_hi is None else s_hi
+        pts = [lo] + [g for g in self._gl if lo < g < hi] + [hi]  # type: ignore[attr-defined]
+        total = 0.0
+        for a, b in zip(pts[:-1], pts[1:]):
+            ha, hb = float(self(a)), float(self(b))
+            if ha + hb <= 0.0:
+                return math.inf
+            total += 2.0 * (b - a) / (ha + hb)
+        return total
+
+
+def _stage_constraints(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits):
+    """Rows ``lo <= P x + Q u + R <= hi`` per stage, and their labels."""
+    n = len(grid) - 1
+    frac = np.arange(m + 1) / m
+    rows_p, rows_q, rows_r, rows_lo, rows_hi, labels = [], [], [], [], [], []
+    params = jp.params
+    pvec = params.dynamic_vector()
+    shrink = 1.0 - MARGIN
+    qd_max = np.asarray(limits.qd_max, dtype=float) * shrink
+    qdd_max = None if limits.qdd_max is None else np.asarray(limits.qdd_max, dtype=float) * shrink
+    tau_max = None if limits.tau_max is None else np.asarray(limits.tau_max, dtype=float) * shrink
+    for i in range(n):
+        delta = grid[i + 1] - grid[i]
+        P, Q, R, LO, HI, LAB = [], [], [], [], [], []
+        for f in frac:
+            s = grid[i] + f * delta
+            d = f * delta
+            q, dq, ddq = jp.evaluate(float(s))
+            dq, ddq = np.asarray(dq), np.asarray(ddq)
+            # x(s) = x + 2 d u
+            for j in range(3):
+                P.append(dq[j] ** 2); Q.append(2 * d * dq[j] ** 2); R.append(0.0)
+                LO.append(-np.inf); HI.append(qd_max[j] ** 2); LAB.append(f"velocity {j + 1}")
+            P.append(1.0); Q.append(2 * d); R.append(0.0); LO.append(0.0); HI.append(np.inf); LAB.append("x >= 0")
+            if qdd_max is not None:
+                for j in range(3):
+                    P.append(ddq[j]); Q.append(dq[j] + 2 * d * ddq[j]); R.append(0.0)
+                    LO.append(-qdd_max[j]); HI.append(qdd_max[j]); LAB.append(f"acceleration {j + 1}")
+            if tau_max is not None:
+                mm = np.asarray(gen.mass_matrix(q, pvec))
+                cc = np.asarray(gen.coriolis_matrix(q, tuple(dq), pvec))
+                g = np.asarray(gen.gravity(q, pvec))
+                alpha = mm @ dq
+                beta = mm @ ddq + cc @ dq
+                sd_max = float(np.min(qd_max / np.maximum(np.abs(dq), 1e-300)))
+                for j in range(3):
+                    coulomb = params.coulomb[j] * np.sign(dq[j]) if limits.friction else 0.0
+                    viscous = params.viscous[j] * abs(dq[j]) * sd_max if limits.friction else 0.0
+                    P.append(beta[j]); Q.append(alpha[j] + 2 * d * beta[j]); R.append(g[j] + coulomb)
+                    LO.append(-tau_max[j] + viscous); HI.append(tau_max[j] - viscous)
+                    LAB.append(f"torque {j + 1}")
+        rows_p.append(P); rows_q.append(Q); rows_r.append(R); rows_lo.append(LO); rows_hi.append(HI)
+        labels = LAB
+    return (np.array(rows_p), np.array(rows_q), np.array(rows_r), np.array(rows_lo), np.array(rows_hi), labels)
+
+
+def _one_sided(P, Q, R, lo, hi):
+    """``a x + b u <= c`` rows from two-sided rows (finite sides only)."""
+    a = np.concatenate([P, -P])
+    b = np.concatenate([Q, -Q])
+    c = np.concatenate([hi - R, R - lo])
+    keep = np.isfinite(c)
+    return a[keep], b[keep], c[keep]
+
+
+def _x_interval(a, b, c) -> tuple[float, float]:
+    """The projection on x of ``{(x, u): a x + b u <= c}`` (exact, pairwise elimination of u)."""
+    scale = np.maximum(np.abs(a) + np.abs(b), 1e-300)
+    a, b, c = a / scale, b / scale, c / scale
+    up = b > EPS
+    dn = b < -EPS
+    zero = ~(up | dn)
+    xlo, xhi = -np.inf, np.inf
+    az, cz = a[zero], c[zero]
+    if az.size:
+        pos, neg = az > EPS, az < -EPS
+        if pos.any():
+            xhi = min(xhi, float(np.min(cz[pos] / az[pos])))
+        if neg.any():
+            xlo = max(xlo, float(np.max(cz[neg] / az[neg])))
+        if np.any((~pos & ~neg) & (cz < -EPS)):
+            return 1.0, 0.0
+    if up.any() and dn.any():
+        # u <= (c_j - a_j x) / b_j (b_j > 0), u >= (c_k - a_k x) / b_k (b_k < 0)
+        mu, nu = c[up] / b[up], -a[up] / b[up]
+        ell, em = c[dn] / b[dn], -a[dn] / b[dn]
+        D = em[:, None] - nu[None, :]
+        E = mu[None, :] - ell[:, None]
+        pos, neg = D > EPS, D < -EPS
+        if pos.any():
+            xhi = min(xhi, float(np.min(E[pos] / D[pos])))
+        if neg.any():
+            xlo = max(xlo, float(np.max(E[neg] / D[neg])))
+        if np.any(~pos & ~neg & (E < -1e-9)):
+            return 1.0, 0.0
+    return xlo, xhi
+
+
+def _u_range(a, b, c, x: float) -> tuple[float, float]:
+    rhs = c - a * x
+    up, dn = b > EPS, b < -EPS
+    u_hi = float(np.min(rhs[up] / b[up])) if up.any() else np.inf
+    u_lo = float(np.max(rhs[dn] / b[dn])) if dn.any() else -np.inf
+    return u_lo, u_hi
+
+
+def _velocity_label(value) -> str:
+    return value if isinstance(value, str) else f"{value!r}"
+
+
+def solve(
+    jp: JointPath,
+    s_range: tuple[float, float],
+    limits: PathLimits,
+    start="zero",
+    end="zero",
+    intervals: int = 400,
+    subdivisions: int = 10,
+) -> OptimalProfile:
+    """Time-optimal profile on ``s_range``.
+
+    Parameters
+    ----------
+    jp : JointPath
+        Phi(s).
+    s_range : pair of float
+        Path coordinates of the motion.
+    limits : PathLimits
+        Velocity, acceleration and torque limits.
+    start, end : "zero", "boundary" or float
+        Path velocity at the ends (path units/s); "boundary" is the largest feasible.
+    intervals : int
+        Number of grid intervals N.
+    subdivisions : int
+        Sub-samples per interval where the constraints are imposed.
+
+    Returns
+    -------
+    OptimalProfile
+
+    Raises
+    ------
+    InfeasibleError
+        When the requested end velocities cannot be met, with the largest feasible value.
+    """
+    t0 = time.perf_counter()
+    if intervals < 2 or subdivisions < 1:
+        raise ProfileError(f"grid of {intervals} intervals x {subdivisions} subdivisions is too coarse")
+    grid = np.linspace(s_range[0], s_range[1], intervals + 1)
+    P, Q, R, LO, HI, labels = _stage_constraints(jp, grid, subdivisions, limits)
+    n = intervals
+    stages = [_one_sided(P[i], Q[i], R[i], LO[i], HI[i]) for i in range(n)]
+    delta = np.diff(grid)
+    # The end set: the requested value, within the velocity bound at s_N (the last stage's
+    # rows at d = Delta bound x + 2 Delta u as well).
+    end_bound = float(np.min((np.asarray(limits.qd_max) * (1.0 - MARGIN)) ** 2
+                             / np.maximum(np.asarray(jp.evaluate(s_range[1])[1]) ** 2, 1e-300)))
+    if end == "zero":
+        k_lo, k_hi = 0.0, 0.0
+    elif end == "boundary":
+        k_lo, k_hi = 0.0, end_bound
+    else:
+        v2 = float(end) ** 2
+        if v2 > end_bound * (1 + 1e-9):
+            raise InfeasibleError(
+                f"end velocity {float(end):.6g} is infeasible: the largest feasible value is {math.sqrt(end_bound):.6g}"
+            )
+        k_lo, k_hi = v2, v2
+    sets = [(0.0, 0.0)] * (n + 1)
+    sets[n] = (k_lo, k_hi)
+    for i in range(n - 1, -1, -1):
+        a, b, c = stages[i]
+        lo_n, hi_n = sets[i + 1]
+        two_d = 2.0 * delta[i]
+        # lo_n <= x + 2 Delta u <= hi_n
+        a2 = np.concatenate([a, [1.0, -1.0]])
+        b2 = np.concatenate([b, [two_d, -two_d]])
+        c2 = np.concatenate([c, [hi_n * (1 + 1e-12) + 1e-15, -lo_n * (1 - 1e-12)]])
+        xlo, xhi = _x_interval(a2, b2, c2)
+        xlo = max(xlo, 0.0)
+        if xlo > xhi * (1 + 1e-9) + 1e-12:
+            raise InfeasibleError(
+                f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile from s = {grid[i]:.6g}"
+            )
+        sets[i] = (xlo, max(xhi, xlo))
+    k0_lo, k0_hi = sets[0]
+    if start == "zero":
+        x0 = 0.0
+        if k0_lo > 1e-12:
+            raise InfeasibleError(f"start velocity 0 is infeasible: the smallest feasible value is {math.sqrt(k0_lo):.6g}")
+    elif start == "boundary":
+        x0 = k0_hi
+    else:
+        x0 = float(start) ** 2
+        if x0 > k0_hi * (1 + 1e-9) or x0 < k0_lo * (1 - 1e-9):
+            raise InfeasibleError(
+                f"start velocity {float(start):.6g} is infeasible: the feasible range is "
+                f"[{math.sqrt(k0_lo):.6g}, {math.sqrt(k0_hi):.6g}] (the largest value that can still be braked is "
+                f"{math.sqrt(k0_hi):.6g})"
+            )
+    xs = [x0]
+    for i in range(n):
+        a, b, c = stages[i]
+        two_d = 2.0 * delta[i]
+        lo_n, hi_n = sets[i + 1]
+        u_lo, u_hi = _u_range(a, b, c, xs[-1])
+        u_hi = min(u_hi, (hi_n - xs[-1]) / two_d)
+        u_lo = max(u_lo, (lo_n - xs[-1]) / two_d)
+        u = u_hi if u_hi >= u_lo else u_lo
+        xs.append(max(min(max(xs[-1] + two_d * u, lo_n), hi_n), 0.0))
+    return OptimalProfile(tuple(float(v) for v in grid), tuple(xs), time.perf_counter() - t0)
+
+
+def constraint_ratios(jp: JointPath, profile: OptimalProfile, limits: PathLimits, s_values: Sequence[float]) -> dict:
+    """Largest ratio of each limit family on given path coordinates (1 means at the limit).
+
+    Evaluates the profile's actual joint velocities, accelerations and torques
+    (friction included when the limits say so, with the actual velocity).
+    """
+    pvec = jp.params.dynamic_vector()
+    out = {"velocity": 0.0, "acceleration": 0.0, "torque": 0.0}
+    for s in s_values:
+        q, dq, ddq = jp.evaluate(float(s))
+        h, dh = profile.evaluate(float(s))
+        sdd = dh * h
+        qd = np.asarray(dq) * h
+        qdd = np.asarray(ddq) * h * h + np.asarray(dq) * sdd
+        out["velocity"] = max(out["velocity"], float(np.max(np.abs(qd) / np.asarray(limits.qd_max))))
+        if limits.qdd_max is not None:
+            out["acceleration"] = max(out["acceleration"], float(np.max(np.abs(qdd) / np.asarray(limits.qdd_max))))
+        if limits.tau_max is not None:
+            tau = np.asarray(gen.mass_matrix(q, pvec)) @ qdd + np.asarray(gen.coriolis_matrix(q, tuple(qd), pvec)) @ qd
+            tau = tau + np.asarray(gen.gravity(q, pvec))
+            if limits.friction:
+                tau = tau + np.asarray(jp.params.coulomb) * np.sign(np.asarray(dq)) * (h > 0) + np.asarray(jp.params.viscous) * qd
+            out["torque"] = max(out["torque"], float(np.max(np.abs(tau) / np.asarray(limits.tau_max))))
+    return out
