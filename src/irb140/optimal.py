@@ -357,21 +357,53 @@ def constraint_ratios(jp: JointPath, profile: OptimalProfile, limits: PathLimits
     Evaluates the profile's actual joint velocities, accelerations and torques
     (friction included when the limits say so, with the actual velocity).
     """
-    pvec = jp.params.dynamic_vector()
     out = {"velocity": 0.0, "acceleration": 0.0, "torque": 0.0}
     for s in s_values:
-        q, dq, ddq = jp.evaluate(float(s))
-        h, dh = profile.evaluate(float(s))
-        sdd = dh * h
-        qd = np.asarray(dq) * h
-        qdd = np.asarray(ddq) * h * h + np.asarray(dq) * sdd
-        out["velocity"] = max(out["velocity"], float(np.max(np.abs(qd) / np.asarray(limits.qd_max))))
-        if limits.qdd_max is not None:
-            out["acceleration"] = max(out["acceleration"], float(np.max(np.abs(qdd) / np.asarray(limits.qdd_max))))
-        if limits.tau_max is not None:
-            tau = np.asarray(gen.mass_matrix(q, pvec)) @ qdd + np.asarray(gen.coriolis_matrix(q, tuple(qd), pvec)) @ qd
-            tau = tau + np.asarray(gen.gravity(q, pvec))
-            if limits.friction:
-                tau = tau + np.asarray(jp.params.coulomb) * np.sign(np.asarray(dq)) * (h > 0) + np.asarray(jp.params.viscous) * qd
-            out["torque"] = max(out["torque"], float(np.max(np.abs(tau) / np.asarray(limits.tau_max))))
+        for name, value in per_joint_ratios(jp, profile, limits, s).items():
+            family = name.split()[0]
+            out[family] = max(out[family], float(value))
+    return out
+
+
+def binding_constraints(jp: JointPath, profile: OptimalProfile, limits: PathLimits, tight: float = 1e-2) -> list[dict]:
+    """Runs of path where one limit is active: ``[{"constraint", "s_from", "s_to"}]``.
+
+    On each interval the limit with the largest ratio over its sub-samples
+    (where the planner imposes the limits) is active when within ``tight`` of
+    1; consecutive intervals with the same active limit form a run (``none``
+    where no limit is active).
+    """
+    runs: list[dict] = []
+    grid = profile.grid
+    for a, b in zip(grid[:-1], grid[1:]):
+        best: dict[str, float] = {}
+        for s in np.linspace(a, b, 11)[1:-1]:  # interior sub-samples: this interval's own (x, u)
+            for key, value in per_joint_ratios(jp, profile, limits, float(s)).items():
+                best[key] = max(best.get(key, 0.0), value)
+        name, value = max(best.items(), key=lambda kv: kv[1])
+        label = name if value >= 1.0 - tight else "none"
+        if runs and runs[-1]["constraint"] == label:
+            runs[-1]["s_to"] = b
+        else:
+            runs.append({"constraint": label, "s_from": a, "s_to": b})
+    return runs
+
+
+def per_joint_ratios(jp: JointPath, profile: OptimalProfile, limits: PathLimits, s: float) -> dict[str, float]:
+    """Ratio of every limit (``velocity 1`` ... ``torque 3``) to its bound at one path coordinate."""
+    pvec = jp.params.dynamic_vector()
+    q, dq, ddq = jp.evaluate(float(s))
+    h, dh = profile.evaluate(float(s))
+    sdd = dh * h
+    qd = np.asarray(dq) * h
+    qdd = np.asarray(ddq) * h * h + np.asarray(dq) * sdd
+    out = {f"velocity {j + 1}": abs(qd[j]) / limits.qd_max[j] for j in range(3)}
+    if limits.qdd_max is not None:
+        out |= {f"acceleration {j + 1}": abs(qdd[j]) / limits.qdd_max[j] for j in range(3)}
+    if limits.tau_max is not None:
+        tau = np.asarray(gen.mass_matrix(q, pvec)) @ qdd + np.asarray(gen.coriolis_matrix(q, tuple(qd), pvec)) @ qd
+        tau = tau + np.asarray(gen.gravity(q, pvec))
+        if limits.friction:
+            tau = tau + np.asarray(jp.params.coulomb) * np.sign(np.asarray(dq)) * (h > 0) + np.asarray(jp.params.viscous) * qd
+        out |= {f"torque {j + 1}": abs(tau[j]) / limits.tau_max[j] for j in range(3)}
     return out

@@ -18,8 +18,21 @@ def add_parser(sub) -> None:
     p.set_defaults(execute=execute)
 
 
+def _optimal_report(seg, limits) -> dict:
+    """Compute time and the binding constraint along s of an optimal segment."""
+    import numpy as np
+
+    from ..optimal import PathLimits, binding_constraints
+
+    prof = seg.segment.profile
+    path_limits = PathLimits(limits.qd_max, limits.qdd_max, limits.tau_max)
+    runs = binding_constraints(seg.joint_path, prof, path_limits)
+    return {"compute_time_s": prof.compute_time, "intervals": len(prof.grid) - 1, "binding": runs}
+
+
 def plan_summary(result: Plan) -> dict:
     """JSON-ready summary of a plan."""
+    limits = result.scenario.limits
     return {
         "scenario": result.scenario.name,
         "planned_period_s": result.period,
@@ -29,7 +42,7 @@ def plan_summary(result: Plan) -> dict:
                 "index": k,
                 "path": seg.segment.path_label,
                 "s_range": [seg.segment.s_start, seg.segment.s_end],
-                "method": "spline",
+                "method": "optimal" if seg.segment.profile.interpolant == "optimal" else "spline",
                 "interpolant": seg.segment.profile.interpolant,
                 "planned_period_s": seg.period,
                 "max_bound_ratio": seg.bounds.max_ratio,
@@ -37,6 +50,7 @@ def plan_summary(result: Plan) -> dict:
                 "at_s": seg.bounds.s,
                 "feasible": seg.bounds.feasible,
             }
+            | (_optimal_report(seg, limits) if seg.segment.profile.interpolant == "optimal" else {})
             for k, seg in enumerate(result.segments)
         ],
     }
@@ -66,6 +80,11 @@ def execute(args: argparse.Namespace) -> int:
             )
         print(f"scenario {summary['scenario']}: planned period {summary['planned_period_s']:.10g} s")
         print(table(["seg", "path", "s range", "T (s)", "max h/sd_max", "joint", "at s", "bound"], rows))
+        for seg in summary["segments"]:
+            if "binding" in seg:
+                parts = ", ".join(f"{r['constraint']} on [{r['s_from']:.4g}, {r['s_to']:.4g}]" for r in seg["binding"])
+                print(f"segment {seg['index']}: optimal profile on {seg['intervals']} intervals in "
+                      f"{seg['compute_time_s'] * 1000:.1f} ms; binding: {parts}")
     if args.plot:
         from ..plotting import plot_plan
 

@@ -1,0 +1,144 @@
+"""Time-optimal profiles against independent truths: closed forms, linprog, dense checks, symmetry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.optimize import linprog
+
+from irb140.errors import InfeasibleError, ScenarioError
+from irb140.joint_path import JointPath
+from irb140.optimal import PathLimits, _one_sided, _stage_constraints, constraint_ratios, solve
+from irb140.paths import CircleArc, Line, preset
+from irb140.profiles import bound_curve
+from irb140.scenario import loads_scenario
+
+QD = (3.4907, 3.4907, 4.5379)
+
+
+def velocity_lower_bound(jp, s_range):
+    """The velocity-only optimum's period: integral of 1 / sd_max(s), integrated adaptively."""
+    f = lambda s: 1.0 / bound_curve(jp, [s], QD).sd_max[0]  # noqa: E731
+    return quad(f, *s_range, limit=400, epsrel=1e-10)[0]
+
+
+@pytest.mark.parametrize(
+    "path, s_range",
+    [
+        (preset("hc"), (-math.pi, math.pi)),
+        (preset("vc"), (-math.pi, math.pi)),
+        (preset("sl"), (0.45, 0.65)),
+        (Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)), None),  # our own paths
+        (CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)), None),
+    ],
+)
+def test_velocity_only_boundary_ends_reach_the_closed_form(robot, path, s_range):
+    s_range = s_range or path.s_range
+    jp = JointPath(robot.params, path)
+    prof = solve(jp, s_range, PathLimits(QD), "boundary", "boundary", intervals=400)
+    lower = velocity_lower_bound(jp, s_range)
+    assert lower <= prof.period() <= 1.005 * lower  # the issue's goal: within 0.5 %
+    # Pointwise the profile is the velocity bound itself (up to the safety margin).
+    s = np.linspace(*s_range, 201)
+    assert np.all(prof(s) <= bound_curve(jp, s, QD).sd_max * (1 + 1e-9))
+    assert np.all(prof(s) >= bound_curve(jp, s, QD).sd_max * (1 - 2e-2))
+
+
+@pytest.mark.parametrize("limits", [
+    PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)),
+    PathLimits(QD, qdd_max=(80.0, 40.0, 80.0)),
+    PathLimits(QD, tau_max=(200.0, 400.0, 100.0)),
+])
+def test_limits_hold_on_a_grid_ten_times_finer_and_between(robot, limits):
+    jp = JointPath(robot.params, preset("hc"))
+    prof = solve(jp, (-math.pi, math.pi), limits, "zero", "zero", intervals=200)
+    fine = np.linspace(-math.pi, math.pi, 10 * 200 + 1)
+    ratios = constraint_ratios(jp, prof, limits, fine)
+    assert max(ratios.values()) <= 1.0 + 1e-6, ratios  # the issue's check
+    # Off the check grid the excess is second order in the sub-sample spacing.
+    between = fine[:-1] + 0.37 * np.diff(fine)
+    assert max(constraint_ratios(jp, prof, limits, between).values()) <= 1.0 + 1e-4
+    assert max(constraint_ratios(jp, prof, limits, fine).values()) > 0.999  # and it is at a limit somewhere
+
+
+@pytest.mark.parametrize("name, s_range", [("sl", (0.45, 0.65)), ("hc", (-math.pi, math.pi))])
+def test_against_an_independent_linear_program_on_a_coarse_grid(robot, name, s_range):
+    """linprog (HiGHS) on the same discretised constraints: our profile satisfies every row, and the
+    LP's profile (it maximises sum x) is not faster by more than the issue's 0.5 %.
+
+    With constraints imposed inside each interval the reachable set of a stage need not grow with
+    its start velocity, so the greedy forward pass of reachability analysis can lose a little: on
+    the 30-interval circle the LP's profile is 0.14 % faster (less on finer grids)."""
+    jp = JointPath(robot.params, preset(name))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    n = 30
+    prof = solve(jp, s_range, limits, "zero", "zero", intervals=n)
+    grid = np.linspace(*s_range, n + 1)
+    P, Q, R, LO, HI, _ = _stage_constraints(jp, grid, 10, limits)
+    rows, rhs = [], []
+    for i in range(n):
+        a, b, c = _one_sided(P[i], Q[i], R[i], LO[i], HI[i])
+        two_d = 2.0 * (grid[i + 1] - grid[i])
+        for ak, bk, ck in zip(a, b, c):  # a x_i + b (x_{i+1} - x_i) / 2 Delta <= c
+            row = np.zeros(n + 1)
+            row[i] += ak - bk / two_d
+            row[i + 1] += bk / two_d
+            rows.append(row)
+            rhs.append(ck)
+    bounds = [(0.0, 0.0)] + [(0.0, None)] * (n - 1) + [(0.0, 0.0)]
+    res = linprog(-np.ones(n + 1), A_ub=np.array(rows), b_ub=np.array(rhs), bounds=bounds, method="highs")
+    assert res.success
+    x = np.array(prof.x)
+    scale = np.abs(np.array(rhs)).max()
+    assert np.all(np.array(rows) @ x <= np.array(rhs) + 1e-9 * scale)
+    from irb140.optimal import OptimalProfile
+
+    lp_period = OptimalProfile(tuple(grid), tuple(res.x)).period()
+    assert prof.period() <= lp_period * 1.005
+    if name == "sl":  # here the LP's optimum is unique and is ours
+        assert np.allclose(x, res.x, atol=1e-7 * max(res.x))
+
+
+def test_symmetric_path_and_ends_give_a_symmetric_profile(robot):
+    jp = JointPath(robot.params, preset("hc"))  # the horizontal circle is symmetric about s = 0
+    prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero", intervals=400)
+    x = np.array(prof.x)
+    # Symmetric to the discretisation: the forward pass accelerates greedily, the backward sets brake.
+    assert np.max(np.abs(x - x[::-1])) <= 1e-3 * x.max()
+
+
+def test_infeasible_start_velocity_names_the_largest_feasible_value(robot):
+    jp = JointPath(robot.params, preset("sl"))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    with pytest.raises(InfeasibleError, match=r"start velocity 1.6 is infeasible: .*largest value that can still be braked is 1\.58"):
+        solve(jp, (0.45, 0.65), limits, 1.6, "zero", intervals=200)
+    short = (0.45, 0.47)  # 2 cm cannot brake 1.5 m/s at 20 rad/s^2
+    with pytest.raises(InfeasibleError, match=r"start velocity 1.5 is infeasible: .*braked is 0\.\d+"):
+        solve(jp, short, limits, 1.5, "zero", intervals=100)
+    with pytest.raises(InfeasibleError, match="end velocity 9 is infeasible: the largest feasible value is 1.25"):
+        solve(jp, (0.45, 0.65), PathLimits(QD), "zero", 9.0, intervals=200)
+
+
+def test_optimal_profiles_in_scenarios():
+    text = """
+[limits]
+qdd_max = [20.0, 20.0, 20.0]
+[[segments]]
+path = "sl"
+[segments.profile]
+method = "optimal"
+start = "zero"
+end = "boundary"
+intervals = 200
+"""
+    seg = loads_scenario(text).segments[0]
+    assert seg.profile.interpolant == "optimal" and seg.profile(0.45) == 0.0 and seg.profile(0.65) > 1.0
+    with pytest.raises(ScenarioError, match=r"limits.tau_max\[2\] = -1.0: must be positive"):
+        loads_scenario(text.replace("qdd_max = [20.0, 20.0, 20.0]", "tau_max = [1.0, 1.0, -1.0]"))
+    with pytest.raises(ScenarioError, match="start velocity 3 is infeasible"):
+        loads_scenario(text.replace('start = "zero"', "start = 3.0"))
+    with pytest.raises(ScenarioError, match="intervals = 5"):
+        loads_scenario(text.replace("intervals = 200", "intervals = 5"))
