@@ -197,3 +197,41 @@ def guarded_init(init):
             raise
 
     return wrapper
+
+
+#: Inputs of both controller units (the PD unit accepts qdd_ref and ignores it).
+CONTROLLER_INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
+
+
+def register_controller(slave, kp, kd, friction_compensation: bool, qdd_note: str = "") -> None:
+    """Declare the connectors and parameters the controller units share.
+
+    Parameters
+    ----------
+    slave : Fmi2Slave
+        The controller unit.
+    kp, kd : sequence of 3 float
+        Default gains (N m/rad, N m s/rad).
+    friction_compensation : bool
+        Its default.
+    qdd_note : str
+        Appended to the description of ``qdd_ref``.
+    """
+    for name in CONTROLLER_INPUTS:
+        setattr(slave, name, 0.0)
+    for i in range(1, 4):
+        setattr(slave, f"tau{i}", 0.0)
+        setattr(slave, f"kp{i}", float(kp[i - 1]))
+        setattr(slave, f"kd{i}", float(kd[i - 1]))
+    slave.friction_compensation = friction_compensation
+    slave.model_scale = 1.0
+    register(slave, vector("q"), "input", description="measured joint angle, rad")
+    register(slave, vector("qd"), "input", description="measured joint velocity, rad/s")
+    register(slave, vector("q_ref"), "input", description="reference Phi(s), rad")
+    register(slave, vector("qd_ref"), "input", description="reference Phi'(s) sd, rad/s")
+    register(slave, vector("qdd_ref"), "input", description=f"reference acceleration, rad/s^2{qdd_note}")
+    register(slave, vector("tau"), "output", description="joint torque, N m")
+    register(slave, vector("kp"), "parameter", description="position gain, N m/rad")
+    register(slave, vector("kd"), "parameter", description="velocity gain, N m s/rad")
+    register(slave, ["friction_compensation"], "parameter", kind=bool, description="add F^(qd*)")
+    register(slave, ["model_scale"], "parameter", description="scale on the model's masses and inertias")

@@ -15,12 +15,20 @@ inertias (model-mismatch studies).
 
 from __future__ import annotations
 
-from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, controller_setup, register, values, vector
+from irb140_unit_support import (
+    CONTROLLER_INPUTS,
+    FastRealAccess,
+    check_library,
+    controller_setup,
+    guarded_init,
+    guarded_step,
+    register_controller,
+    values,
+)
 from pythonfmu import Fmi2Slave
 
 from irb140.controllers import orbital_torque
 
-INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
 
 
 class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
@@ -28,30 +36,13 @@ class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
 
     author = "irb140-topp"
     description = "IRB140 orbital-stabilising controller, thesis eq. (5.9)"
-    output_dependencies = {name: INPUTS for name in vector("tau")}
+    output_dependencies = {f"tau{i}": CONTROLLER_INPUTS for i in (1, 2, 3)}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.build = check_library(self.resources)
         defaults = self.build.get("controller_defaults", {})
-        for name in INPUTS:
-            setattr(self, name, 0.0)
-        for i in range(1, 4):
-            setattr(self, f"tau{i}", 0.0)
-            setattr(self, f"kp{i}", float(defaults.get(f"kp{i}", 0.0)))
-            setattr(self, f"kd{i}", float(defaults.get(f"kd{i}", 0.0)))
-        self.friction_compensation = True
-        self.model_scale = 1.0
-        register(self, vector("q"), "input", description="measured joint angle, rad")
-        register(self, vector("qd"), "input", description="measured joint velocity, rad/s")
-        register(self, vector("q_ref"), "input", description="reference Phi(s), rad")
-        register(self, vector("qd_ref"), "input", description="reference Phi'(s) sd, rad/s")
-        register(self, vector("qdd_ref"), "input", description="reference acceleration, rad/s^2")
-        register(self, vector("tau"), "output", description="joint torque, N m")
-        register(self, vector("kp"), "parameter", description="position gain, N m/rad")
-        register(self, vector("kd"), "parameter", description="velocity gain, N m s/rad")
-        register(self, ["friction_compensation"], "parameter", kind=bool, description="add F^(qd*)")
-        register(self, ["model_scale"], "parameter", description="scale on the model's masses and inertias")
+        register_controller(self, [defaults.get(f"kp{i}", 0.0) for i in (1, 2, 3)], [defaults.get(f"kd{i}", 0.0) for i in (1, 2, 3)], friction_compensation=True)
         self.model = None
         self.gains = None
 

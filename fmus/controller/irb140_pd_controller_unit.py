@@ -13,12 +13,20 @@ thesis's validation gains Kp = 150, Kd = 50 (Section 3.3);
 
 from __future__ import annotations
 
-from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, controller_setup, register, values, vector
+from irb140_unit_support import (
+    CONTROLLER_INPUTS,
+    FastRealAccess,
+    check_library,
+    controller_setup,
+    guarded_init,
+    guarded_step,
+    register_controller,
+    values,
+)
 from pythonfmu import Fmi2Slave
 
 from irb140.controllers import pd_gravity_torque
 
-INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
 
 #: Section 3.3: Kp = diag(150), Kd = diag(50).
 THESIS_KP, THESIS_KD = 150.0, 50.0
@@ -29,29 +37,12 @@ class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
 
     author = "irb140-topp"
     description = "IRB140 PD controller with gravity compensation, thesis Section 2.4"
-    output_dependencies = {name: vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") for name in vector("tau")}
+    output_dependencies = {f"tau{i}": CONTROLLER_INPUTS[:12] for i in (1, 2, 3)}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.build = check_library(self.resources)
-        for name in INPUTS:
-            setattr(self, name, 0.0)
-        for i in range(1, 4):
-            setattr(self, f"tau{i}", 0.0)
-            setattr(self, f"kp{i}", THESIS_KP)
-            setattr(self, f"kd{i}", THESIS_KD)
-        self.friction_compensation = False
-        self.model_scale = 1.0
-        register(self, vector("q"), "input", description="measured joint angle, rad")
-        register(self, vector("qd"), "input", description="measured joint velocity, rad/s")
-        register(self, vector("q_ref"), "input", description="reference joint angle, rad")
-        register(self, vector("qd_ref"), "input", description="reference joint velocity, rad/s")
-        register(self, vector("qdd_ref"), "input", description="reference acceleration (unused), rad/s^2")
-        register(self, vector("tau"), "output", description="joint torque, N m")
-        register(self, vector("kp"), "parameter", description="position gain, N m/rad")
-        register(self, vector("kd"), "parameter", description="velocity gain, N m s/rad")
-        register(self, ["friction_compensation"], "parameter", kind=bool, description="add F^(qd*)")
-        register(self, ["model_scale"], "parameter", description="scale on the model's masses and inertias")
+        register_controller(self, (THESIS_KP,) * 3, (THESIS_KD,) * 3, friction_compensation=False, qdd_note=" (unused)")
         self.model = None
         self.gains = None
 

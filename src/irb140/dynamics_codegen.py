@@ -47,6 +47,15 @@ PARAM_NAMES = ["a1", "a2", "a3", "d1", "g"] + [
 OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.py")
 
 
+def _symbolic_inertial(p) -> list:
+    """Per-link ``(m, com, inertia)`` of the symbolic parameter vector, for :func:`rnea`."""
+    inertial = []
+    for i in range(3):
+        m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz = p[5 + 10 * i : 15 + 10 * i]
+        inertial.append((m, (cx, cy, cz), ((ixx, ixy, ixz), (ixy, iyy, iyz), (ixz, iyz, izz))))
+    return inertial
+
+
 def _symbolic_model():
     import sympy as sp
 
@@ -57,10 +66,7 @@ def _symbolic_model():
     qdd = sp.symbols("qdd1:4", real=True)
     p = sp.symbols(" ".join(PARAM_NAMES), real=True)
     a1, a2, a3, d1, g = p[:5]
-    inertial = []
-    for i in range(3):
-        m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz = p[5 + 10 * i : 15 + 10 * i]
-        inertial.append((m, (cx, cy, cz), ((ixx, ixy, ixz), (ixy, iyy, iyz), (ixz, iyz, izz))))
+    inertial = _symbolic_inertial(p)
     offsets = (0, -sp.pi / 2, sp.pi / 2)
     tau_acc = rnea((a1, a2, a3, d1), inertial, q, (0, 0, 0), qdd, 0, sp.sin, sp.cos, theta_offset=offsets)
     mass = [[sp.expand(sp.diff(tau_acc[i], qdd[j])) for j in range(3)] for i in range(3)]
@@ -86,12 +92,8 @@ def rnea_bias(sp, q, qd, p):
     from .newton_euler import rnea
 
     a1, a2, a3, d1, g = p[:5]
-    inertial = []
-    for i in range(3):
-        m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz = p[5 + 10 * i : 15 + 10 * i]
-        inertial.append((m, (cx, cy, cz), ((ixx, ixy, ixz), (ixy, iyy, iyz), (ixz, iyz, izz))))
     offsets = (0, -sp.pi / 2, sp.pi / 2)
-    return rnea((a1, a2, a3, d1), inertial, q, qd, (0, 0, 0), g, sp.sin, sp.cos, theta_offset=offsets)
+    return rnea((a1, a2, a3, d1), _symbolic_inertial(p), q, qd, (0, 0, 0), g, sp.sin, sp.cos, theta_offset=offsets)
 
 
 def _function(sp, name: str, doc: str, args: str, unpack: list[str], exprs, shape) -> str:
