@@ -149,49 +149,56 @@ class OptimalProfile:
 
 
 def _stage_constraints(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits):
-    """Rows ``lo <= P x + Q u + R <= hi`` per stage, and their labels."""
+    """Rows ``lo <= P x + Q u + R <= hi`` of every stage, shape (stages, rows), and their labels.
+
+    The path is evaluated once on the sub-sample grid (neighbouring intervals share their
+    end points); stage i uses sub-samples ``i m .. i m + m`` with ``d`` their distance from
+    ``s_i``, where ``x(s) = x_i + 2 d u_i``.
+    """
     n = len(grid) - 1
-    frac = np.arange(m + 1) / m
-    rows_p, rows_q, rows_r, rows_lo, rows_hi, labels = [], [], [], [], [], []
-    params = jp.params
-    pvec = params.dynamic_vector()
+    fine = np.concatenate([np.linspace(grid[i], grid[i + 1], m + 1)[:-1] for i in range(n)] + [grid[-1:]])
+    evaluated = [jp.evaluate(float(s)) for s in fine]
+    dq = np.array([e[1] for e in evaluated])  # (n m + 1, 3)
+    ddq = np.array([e[2] for e in evaluated])
+    idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1)
+    d = fine[idx] - grid[:-1, None]  # (n, m + 1)
+    D = d[..., None]  # broadcast over joints
+    dq_s, ddq_s = dq[idx], ddq[idx]  # (n, m + 1, 3)
     shrink = 1.0 - MARGIN
     qd_max = np.asarray(limits.qd_max, dtype=float) * shrink
-    qdd_max = None if limits.qdd_max is None else np.asarray(limits.qdd_max, dtype=float) * shrink
-    tau_max = None if limits.tau_max is None else np.asarray(limits.tau_max, dtype=float) * shrink
-    for i in range(n):
-        delta = grid[i + 1] - grid[i]
-        P, Q, R, LO, HI, LAB = [], [], [], [], [], []
-        for f in frac:
-            s = grid[i] + f * delta
-            d = f * delta
-            q, dq, ddq = jp.evaluate(float(s))
-            dq, ddq = np.asarray(dq), np.asarray(ddq)
-            # x(s) = x + 2 d u
-            for j in range(3):
-                P.append(dq[j] ** 2); Q.append(2 * d * dq[j] ** 2); R.append(0.0)
-                LO.append(-np.inf); HI.append(qd_max[j] ** 2); LAB.append(f"velocity {j + 1}")
-            P.append(1.0); Q.append(2 * d); R.append(0.0); LO.append(0.0); HI.append(np.inf); LAB.append("x >= 0")
-            if qdd_max is not None:
-                for j in range(3):
-                    P.append(ddq[j]); Q.append(dq[j] + 2 * d * ddq[j]); R.append(0.0)
-                    LO.append(-qdd_max[j]); HI.append(qdd_max[j]); LAB.append(f"acceleration {j + 1}")
-            if tau_max is not None:
-                mm = np.asarray(gen.mass_matrix(q, pvec))
-                cc = np.asarray(gen.coriolis_matrix(q, tuple(dq), pvec))
-                g = np.asarray(gen.gravity(q, pvec))
-                alpha = mm @ dq
-                beta = mm @ ddq + cc @ dq
-                sd_max = float(np.min(qd_max / np.maximum(np.abs(dq), 1e-300)))
-                for j in range(3):
-                    coulomb = params.coulomb[j] * np.sign(dq[j]) if limits.friction else 0.0
-                    viscous = params.viscous[j] * abs(dq[j]) * sd_max if limits.friction else 0.0
-                    P.append(beta[j]); Q.append(alpha[j] + 2 * d * beta[j]); R.append(g[j] + coulomb)
-                    LO.append(-tau_max[j] + viscous); HI.append(tau_max[j] - viscous)
-                    LAB.append(f"torque {j + 1}")
-        rows_p.append(P); rows_q.append(Q); rows_r.append(R); rows_lo.append(LO); rows_hi.append(HI)
-        labels = LAB
-    return (np.array(rows_p), np.array(rows_q), np.array(rows_r), np.array(rows_lo), np.array(rows_hi), labels)
+    ones = np.ones_like(dq_s)
+    blocks = [  # (P, Q, R, lo, hi, label)
+        (dq_s**2, 2 * D * dq_s**2, 0 * ones, -np.inf * ones, qd_max**2 * ones, "velocity"),
+        (np.ones_like(d)[..., None], 2 * D, np.zeros_like(D), np.zeros_like(D), np.full_like(D, np.inf), "x >= 0"),
+    ]
+    if limits.qdd_max is not None:
+        a = np.asarray(limits.qdd_max, dtype=float) * shrink
+        blocks.append((ddq_s, dq_s + 2 * D * ddq_s, 0 * ones, -a * ones, a * ones, "acceleration"))
+    if limits.tau_max is not None:
+        pvec = jp.params.dynamic_vector()
+        t = np.asarray(limits.tau_max, dtype=float) * shrink
+        alpha, beta, gamma = np.zeros_like(dq), np.zeros_like(dq), np.zeros_like(dq)
+        for k, e in enumerate(evaluated):
+            q, v, w = e
+            mm = np.asarray(gen.mass_matrix(q, pvec))
+            alpha[k] = mm @ v
+            beta[k] = mm @ w + np.asarray(gen.coriolis_matrix(q, v, pvec)) @ v
+            gamma[k] = gen.gravity(q, pvec)
+        if limits.friction:
+            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), 1e-300), axis=1)
+            gamma = gamma + np.asarray(jp.params.coulomb) * np.sign(dq)
+            viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]
+        else:
+            viscous = np.zeros_like(dq)
+        al, be, ga, vi = alpha[idx], beta[idx], gamma[idx], viscous[idx]
+        blocks.append((be, al + 2 * D * be, ga, -t + vi, t - vi, "torque"))
+    P, Q, R, LO, HI = (
+        np.concatenate([np.broadcast_to(blk[k], blocks[0][0].shape[:2] + blk[k].shape[2:]).reshape(n, -1)
+                        for blk in blocks], axis=1)
+        for k in range(5)
+    )
+    labels = [blk[5] for blk in blocks]
+    return P, Q, R, LO, HI, labels
 
 
 def _one_sided(P, Q, R, lo, hi):
