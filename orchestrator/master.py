@@ -86,7 +86,7 @@ def check_wiring(system: SystemSpec, descriptions: dict[str, Description]) -> No
     sources: dict[tuple[str, str], str] = {}
     for c in system.connections:
         ok = True
-        for unit, var, role in ((c.src_unit, c.src_var, "source"), (c.dst_unit, c.dst_var, "destination")):
+        for unit, var in ((c.src_unit, c.src_var), (c.dst_unit, c.dst_var)):
             desc = descriptions.get(unit)
             if desc is None:
                 problems.append(f"{c}: no unit named {unit!r}")

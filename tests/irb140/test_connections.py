@@ -11,7 +11,7 @@ from irb140 import motion
 from irb140.errors import ScenarioError
 from irb140.planning import plan
 from irb140.profiles import bound_curve
-from irb140.scenario import ZERO_VELOCITY, load_scenario, loads_scenario
+from irb140.scenario import ZERO_VELOCITY, loads_scenario
 
 from .test_profiles import SCENARIOS
 

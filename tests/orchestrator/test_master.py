@@ -13,7 +13,7 @@ from irb140.cli.cosim import SimOptions, build_system, trace_of
 from irb140.gains import gains_for_plan
 from irb140.planning import plan
 from irb140.scenario import load_scenario
-from orchestrator import DivergenceError, UnitError, WiringError, load_system, run, system_from_dict
+from orchestrator import UnitError, WiringError, load_system, run, system_from_dict
 from orchestrator.errors import SystemError_
 from orchestrator.master import check_wiring, order_units
 from orchestrator.units import read_description

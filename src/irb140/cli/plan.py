@@ -20,7 +20,6 @@ def add_parser(sub) -> None:
 
 def _optimal_report(seg, limits) -> dict:
     """Compute time and the binding constraint along s of an optimal segment."""
-    import numpy as np
 
     from ..optimal import PathLimits, binding_constraints
 
