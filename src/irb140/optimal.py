@@ -255,6 +255,47 @@ def _velocity_label(value) -> str:
     return value if isinstance(value, str) else f"{value!r}"
 
 
+def _end_bound(jp: JointPath, s: float, limits: PathLimits) -> float:
+    """Largest x = sd^2 the (tightened) velocity limits allow at ``s``."""
+    dq = np.asarray(jp.evaluate(float(s))[1])
+    return float(np.min((np.asarray(limits.qd_max) * (1.0 - MARGIN)) ** 2 / np.maximum(dq**2, 1e-300)))
+
+
+def _backward(stages, delta, end_set, grid) -> list[tuple[float, float]]:
+    """Controllable sets of x at every gridpoint, from the end set (exact stage projections)."""
+    n = len(stages)
+    sets = [(0.0, 0.0)] * (n + 1)
+    sets[n] = end_set
+    for i in range(n - 1, -1, -1):
+        a, b, c = stages[i]
+        lo_n, hi_n = sets[i + 1]
+        two_d = 2.0 * delta[i]
+        # lo_n <= x + 2 Delta u <= hi_n
+        a2 = np.concatenate([a, [1.0, -1.0]])
+        b2 = np.concatenate([b, [two_d, -two_d]])
+        c2 = np.concatenate([c, [hi_n * (1 + 1e-12) + 1e-15, -lo_n * (1 - 1e-12)]])
+        xlo, xhi = _x_interval(a2, b2, c2)
+        xlo = max(xlo, 0.0)
+        if xlo > xhi * (1 + 1e-9) + 1e-12:
+            raise InfeasibleError(f"no feasible profile from s = {grid[i]:.6g}")
+        sets[i] = (xlo, max(xhi, xlo))
+    return sets
+
+
+def _forward(stages, delta, sets, x0: float) -> list[float]:
+    """The largest path acceleration on each interval that stays in the controllable sets."""
+    xs = [x0]
+    for i, (a, b, c) in enumerate(stages):
+        two_d = 2.0 * delta[i]
+        lo_n, hi_n = sets[i + 1]
+        u_lo, u_hi = _u_range(a, b, c, xs[-1])
+        u_hi = min(u_hi, (hi_n - xs[-1]) / two_d)
+        u_lo = max(u_lo, (lo_n - xs[-1]) / two_d)
+        u = u_hi if u_hi >= u_lo else u_lo
+        xs.append(max(min(max(xs[-1] + two_d * u, lo_n), hi_n), 0.0))
+    return xs
+
+
 def solve(
     jp: JointPath,
     s_range: tuple[float, float],
@@ -290,47 +331,88 @@ def solve(
     InfeasibleError
         When the requested end velocities cannot be met, with the largest feasible value.
     """
+    return solve_chain([(jp, s_range)], limits, start, end, intervals, subdivisions)[0]
+
+
+def solve_chain(
+    pieces,
+    limits: PathLimits,
+    start="zero",
+    end="zero",
+    intervals: int = 400,
+    subdivisions: int = 10,
+    junctions=None,
+) -> list[OptimalProfile]:
+    """Time-optimal profiles along consecutive segments planned together.
+
+    At each junction the velocity is either carried through with the tool speed
+    continuous (``"continuous"``: ``sd_b |p_b'| = sd_a |p_a'|``), which gives the
+    largest feasible velocity through the connection, or brought to rest
+    (``"rest"``, needed at a corner under acceleration or torque limits, where
+    the joint velocities would jump).
+
+    Parameters
+    ----------
+    pieces : list of (JointPath, (s0, s1))
+        The segments in order.
+    limits : PathLimits
+        Limits, common to all pieces.
+    start, end : "zero", "boundary" or float
+        Path velocity at the first start and the last end.
+    intervals, subdivisions : int
+        Grid of each piece.
+    junctions : list of {"continuous", "rest"}, optional
+        One per connection; "continuous" by default.
+
+    Returns
+    -------
+    list of OptimalProfile
+        One per piece.
+    """
     t0 = time.perf_counter()
     if intervals < 2 or subdivisions < 1:
         raise ProfileError(f"grid of {intervals} intervals x {subdivisions} subdivisions is too coarse")
-    grid = np.linspace(s_range[0], s_range[1], intervals + 1)
-    P, Q, R, LO, HI, labels = _stage_constraints(jp, grid, subdivisions, limits)
-    n = intervals
-    stages = [_one_sided(P[i], Q[i], R[i], LO[i], HI[i]) for i in range(n)]
-    delta = np.diff(grid)
-    # The end set: the requested value, within the velocity bound at s_N (the last stage's
-    # rows at d = Delta bound x + 2 Delta u as well).
-    end_bound = float(np.min((np.asarray(limits.qd_max) * (1.0 - MARGIN)) ** 2
-                             / np.maximum(np.asarray(jp.evaluate(s_range[1])[1]) ** 2, 1e-300)))
+    junctions = junctions or ["continuous"] * (len(pieces) - 1)
+    built = []
+    for jp, s_range in pieces:
+        grid = np.linspace(s_range[0], s_range[1], intervals + 1)
+        P, Q, R, LO, HI, _ = _stage_constraints(jp, grid, subdivisions, limits)
+        stages = [_one_sided(P[i], Q[i], R[i], LO[i], HI[i]) for i in range(intervals)]
+        built.append((jp, s_range, grid, stages, np.diff(grid)))
+    # Tool-speed ratio at each junction: x_next_start = x_end * scale.
+    scales = []
+    for (jp_a, ra, *_), (jp_b, rb, *_) in zip(built[:-1], built[1:]):
+        scales.append((jp_a.path.speed(ra[1]) / jp_b.path.speed(rb[0])) ** 2)
+    jp_last, r_last = built[-1][0], built[-1][1]
+    end_bound = _end_bound(jp_last, r_last[1], limits)
     if end == "zero":
-        k_lo, k_hi = 0.0, 0.0
+        end_set = (0.0, 0.0)
     elif end == "boundary":
-        k_lo, k_hi = 0.0, end_bound
+        end_set = (0.0, end_bound)
     else:
         v2 = float(end) ** 2
         if v2 > end_bound * (1 + 1e-9):
             raise InfeasibleError(
                 f"end velocity {float(end):.6g} is infeasible: the largest feasible value is {math.sqrt(end_bound):.6g}"
             )
-        k_lo, k_hi = v2, v2
-    sets = [(0.0, 0.0)] * (n + 1)
-    sets[n] = (k_lo, k_hi)
-    for i in range(n - 1, -1, -1):
-        a, b, c = stages[i]
-        lo_n, hi_n = sets[i + 1]
-        two_d = 2.0 * delta[i]
-        # lo_n <= x + 2 Delta u <= hi_n
-        a2 = np.concatenate([a, [1.0, -1.0]])
-        b2 = np.concatenate([b, [two_d, -two_d]])
-        c2 = np.concatenate([c, [hi_n * (1 + 1e-12) + 1e-15, -lo_n * (1 - 1e-12)]])
-        xlo, xhi = _x_interval(a2, b2, c2)
-        xlo = max(xlo, 0.0)
-        if xlo > xhi * (1 + 1e-9) + 1e-12:
+        end_set = (v2, v2)
+    all_sets: list = [None] * len(built)
+    for k in range(len(built) - 1, -1, -1):
+        jp, s_range, grid, stages, delta = built[k]
+        if k < len(built) - 1:
+            lo_b, hi_b = all_sets[k + 1][0]
+            if junctions[k] == "rest":
+                end_set = (0.0, 0.0)
+            else:
+                cap = _end_bound(jp, s_range[1], limits)
+                end_set = (lo_b / scales[k], min(hi_b / scales[k], cap))
+        try:
+            all_sets[k] = _backward(stages, delta, end_set, grid)
+        except InfeasibleError:
             raise InfeasibleError(
-                f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile from s = {grid[i]:.6g}"
-            )
-        sets[i] = (xlo, max(xhi, xlo))
-    k0_lo, k0_hi = sets[0]
+                f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile on segment {k}"
+            ) from None
+    k0_lo, k0_hi = all_sets[0][0]
     if start == "zero":
         x0 = 0.0
         if k0_lo > 1e-12:
@@ -345,17 +427,16 @@ def solve(
                 f"[{math.sqrt(k0_lo):.6g}, {math.sqrt(k0_hi):.6g}] (the largest value that can still be braked is "
                 f"{math.sqrt(k0_hi):.6g})"
             )
-    xs = [x0]
-    for i in range(n):
-        a, b, c = stages[i]
-        two_d = 2.0 * delta[i]
-        lo_n, hi_n = sets[i + 1]
-        u_lo, u_hi = _u_range(a, b, c, xs[-1])
-        u_hi = min(u_hi, (hi_n - xs[-1]) / two_d)
-        u_lo = max(u_lo, (lo_n - xs[-1]) / two_d)
-        u = u_hi if u_hi >= u_lo else u_lo
-        xs.append(max(min(max(xs[-1] + two_d * u, lo_n), hi_n), 0.0))
-    return OptimalProfile(tuple(float(v) for v in grid), tuple(xs), time.perf_counter() - t0)
+    profiles = []
+    for k, (jp, s_range, grid, stages, delta) in enumerate(built):
+        if k > 0:
+            x0 = 0.0 if junctions[k - 1] == "rest" else profiles[-1].x[-1] * scales[k - 1]
+            lo, hi = all_sets[k][0]
+            x0 = min(max(x0, lo), hi)
+        xs = _forward(stages, delta, all_sets[k], x0)
+        profiles.append(OptimalProfile(tuple(float(v) for v in grid), tuple(xs), 0.0))
+    elapsed = time.perf_counter() - t0
+    return [OptimalProfile(p.grid, p.x, elapsed / len(profiles)) for p in profiles]
 
 
 def constraint_ratios(jp: JointPath, profile: OptimalProfile, limits: PathLimits, s_values: Sequence[float]) -> dict:

@@ -271,9 +271,8 @@ def _end_velocity(value: Any, field: str, jp: JointPath, s: float, qd_max) -> fl
     return number
 
 
-def _optimal_profile(table: dict, field: str, jp: JointPath, limits: Limits):
-    from .optimal import PathLimits, solve
-
+def _optimal_spec(table: dict, field: str) -> dict:
+    """The options of an optimal profile (it is solved once all segments are known)."""
     _check_keys(table, _OPTIMAL_KEYS, field)
     ends = []
     for key in ("start", "end"):
@@ -289,12 +288,45 @@ def _optimal_profile(table: dict, field: str, jp: JointPath, limits: Limits):
     friction = table.get("friction", True)
     if not isinstance(friction, bool):
         raise ScenarioError(f"{field}.friction", friction, "must be true or false")
-    path_limits = PathLimits(qd_max=limits.qd_max, qdd_max=limits.qdd_max, tau_max=limits.tau_max, friction=friction)
-    lo, hi = jp.path.s_range  # type: ignore[misc]
-    try:
-        return solve(jp, (lo, hi), path_limits, ends[0], ends[1], intervals=intervals)
-    except IRB140Error as err:
-        raise ScenarioError(field, {"start": ends[0], "end": ends[1]}, str(err)) from None
+    return {"start": ends[0], "end": ends[1], "intervals": intervals, "friction": friction, "field": field}
+
+
+def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Limits, params) -> list[Segment]:
+    """Solve the optimal profiles; a run of optimal segments joined end "boundary" to start
+    "boundary" is planned as one chain, so the velocity through each connection is the largest
+    feasible one (tool speed continuous; brought to rest at a corner when acceleration or
+    torque limits apply, since the joint velocities would jump there)."""
+    from .optimal import PathLimits, solve_chain
+
+    out = list(segments)
+    k = 0
+    while k < len(segments):
+        if specs[k] is None:
+            k += 1
+            continue
+        chain = [k]
+        while (chain[-1] + 1 < len(segments) and specs[chain[-1] + 1] is not None
+               and specs[chain[-1]]["end"] == "boundary" and specs[chain[-1] + 1]["start"] == "boundary"):
+            chain.append(chain[-1] + 1)
+        first, last = specs[chain[0]], specs[chain[-1]]
+        junctions = []
+        for a, b in zip(chain[:-1], chain[1:]):
+            sa, sb = segments[a], segments[b]
+            angle = corner_angle(sa.path, sa.s_end, sb.path, sb.s_start)
+            limited = limits.qdd_max is not None or limits.tau_max is not None
+            junctions.append("rest" if angle > 1e-6 and limited else "continuous")
+        path_limits = PathLimits(qd_max=limits.qd_max, qdd_max=limits.qdd_max, tau_max=limits.tau_max,
+                                 friction=first["friction"])
+        pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
+                  for i in chain]
+        try:
+            profiles = solve_chain(pieces, path_limits, first["start"], last["end"], first["intervals"], junctions=junctions)
+        except IRB140Error as err:
+            raise ScenarioError(first["field"], {"start": first["start"], "end": last["end"]}, str(err)) from None
+        for i, prof in zip(chain, profiles):
+            out[i] = replace(segments[i], profile=prof)
+        k = chain[-1] + 1
+    return out
 
 
 def _profile(value: Any, field: str, jp: JointPath, limits: Limits):
@@ -304,7 +336,7 @@ def _profile(value: Any, field: str, jp: JointPath, limits: Limits):
     if method not in PROFILE_METHODS:
         raise ScenarioError(f"{field}.method", method, f"must be one of {', '.join(PROFILE_METHODS)}")
     if method == "optimal":
-        return _optimal_profile(table, field, jp, limits)
+        return _optimal_spec(table, field)
     _check_keys(table, _SPLINE_KEYS, field)
     qd_max = limits.qd_max
     interpolant = table.get("interpolant", "natural")
@@ -331,7 +363,9 @@ def _profile(value: Any, field: str, jp: JointPath, limits: Limits):
         raise ScenarioError(f"{field}.points", points, str(err)) from None
 
 
-def _segment(value: Any, index: int, params: RobotParameters, limits: Limits) -> tuple[Segment, dict | None]:
+def _segment(
+    value: Any, index: int, params: RobotParameters, limits: Limits
+) -> tuple[Segment, dict | None, dict | None]:
     field = f"segments[{index}]"
     table = _table(value, field)
     _check_keys(table, _SEGMENT_KEYS, field)
@@ -349,7 +383,12 @@ def _segment(value: Any, index: int, params: RobotParameters, limits: Limits) ->
         except PathError as err:
             raise ScenarioError(f"{field}.path", table["path"], str(err)) from None
     profile = _profile(table["profile"], f"{field}.profile", jp, limits)
+    optimal = profile if isinstance(profile, dict) else None
     lo, hi = path.s_range  # type: ignore[misc]
+    if optimal is not None:
+        segment = Segment(path=path, path_label=label, elbow=elbow, profile=None,  # type: ignore[arg-type]
+                          s_start=lo, s_end=hi, source=index)
+        return segment, _transition_spec(table, field), optimal
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     if profile.s_start < lo - tol or profile.s_end > hi + tol:
         raise ScenarioError(
@@ -361,6 +400,12 @@ def _segment(value: Any, index: int, params: RobotParameters, limits: Limits) ->
         jp.validate(profile.s_start, profile.s_end)
     except PathError as err:
         raise ScenarioError(f"{field}.path", table["path"], str(err)) from None
+    segment = Segment(path=path, path_label=label, elbow=elbow, profile=profile,
+                      s_start=profile.s_start, s_end=profile.s_end, source=index)
+    return segment, _transition_spec(table, field), None
+
+
+def _transition_spec(table: dict, field: str) -> dict | None:
     transition = None
     if "transition" in table:
         transition = _table(table["transition"], f"{field}.transition")
@@ -376,9 +421,7 @@ def _segment(value: Any, index: int, params: RobotParameters, limits: Limits) ->
             if speed <= 0.0:
                 raise ScenarioError(f"{field}.transition.speed", speed, "must be 'continue' or a positive speed (m/s)")
         transition = {"radius": radius, "speed": speed}
-    segment = Segment(path=path, path_label=label, elbow=elbow, profile=profile,
-                      s_start=profile.s_start, s_end=profile.s_end, source=index)
-    return segment, transition
+    return transition
 
 
 def _connect(
@@ -463,7 +506,7 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
     if not isinstance(segments, list) or not segments:
         raise ScenarioError("segments", segments, "must be a non-empty list of [[segments]] tables")
     parsed = [_segment(seg, k, params, limits) for k, seg in enumerate(segments)]
-    original = [p[0] for p in parsed]
+    original = _solve_optimal([p[0] for p in parsed], [p[2] for p in parsed], limits, params)
     final, infos = _connect(original, [p[1] for p in parsed], params)
     return Scenario(name=title, description=description, segments=tuple(final), limits=limits,
                     connections=tuple(infos), original=tuple(original))

@@ -142,3 +142,45 @@ intervals = 200
         loads_scenario(text.replace('start = "zero"', "start = 3.0"))
     with pytest.raises(ScenarioError, match="intervals = 5"):
         loads_scenario(text.replace("intervals = 200", "intervals = 5"))
+
+
+CHAIN = """
+[limits]
+qdd_max = [20.0, 20.0, 20.0]
+[[segments]]
+path = "hc"
+[segments.profile]
+method = "optimal"
+start = "zero"
+end = "{end}"
+intervals = 200
+[[segments]]
+path = "{second}"
+[segments.profile]
+method = "optimal"
+start = "{start}"
+end = "zero"
+intervals = 200
+"""
+
+
+def test_connected_optimal_segments_carry_the_largest_feasible_velocity(robot):
+    from irb140.planning import plan
+
+    through = loads_scenario(CHAIN.format(end="boundary", second="vc", start="boundary"))
+    stop = loads_scenario(CHAIN.format(end="zero", second="vc", start="zero"))
+    a, b = through.segments
+    # The smooth hc -> vc connection is crossed at speed, the tool speed continuous.
+    v_a = a.profile(a.s_end) * a.path.speed(a.s_end)
+    v_b = b.profile(b.s_start) * b.path.speed(b.s_start)
+    assert v_a > 0.5 and v_b == pytest.approx(v_a, rel=1e-9)
+    assert plan(through).period < plan(stop).period - 0.1
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    for seg in through.segments:
+        jp = JointPath(robot.params, seg.path)
+        fine = np.linspace(seg.s_start, seg.s_end, 2001)
+        assert max(constraint_ratios(jp, seg.profile, limits, fine).values()) <= 1.0 + 1e-6
+    # Into the 90-degree corner of the line, under acceleration limits, the arm must stop.
+    corner = loads_scenario(CHAIN.format(end="boundary", second="sl", start="boundary"))
+    a, b = corner.segments
+    assert a.profile(a.s_end) == 0.0 and b.profile(b.s_start) == 0.0
