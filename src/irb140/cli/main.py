@@ -29,10 +29,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class CommandError(IRB140Error):
-    """A command-line usage error found after parsing (bad option value)."""
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 success, 2 bad input)."""
     parser = build_parser()
