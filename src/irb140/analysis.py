@@ -14,6 +14,7 @@ import numpy as np
 from .errors import IRB140Error
 from .kinematics import fk
 from .motion import SegmentTrajectory, end_of_motion
+from .paths import distance_to
 from .parameters import RobotParameters
 from .planning import Plan
 
@@ -128,12 +129,7 @@ def deviation_from_original(plan: Plan, trace_segment: np.ndarray, tool: np.ndar
 
 def distance_to_segments(segments, point) -> float:
     """Distance from a point to the union of segments over their motion ranges (m)."""
-    best = math.inf
-    for seg in segments:
-        near = 0.5 * (seg.s_start + seg.s_end)
-        s = min(max(seg.path.project(point, near=near), seg.s_start), seg.s_end)
-        best = min(best, math.dist(seg.path.point(s), point))
-    return best
+    return min(distance_to(seg.path, seg.s_start, seg.s_end, point) for seg in segments)
 
 
 def _crossing(t0: float, t1: float, s0: float, s1: float, target: float) -> float:

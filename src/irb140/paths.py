@@ -202,6 +202,16 @@ class Line:
 
 Path = Union[CircleArc, Line]
 
+
+def distance_to(path: Path, s_lo: float, s_hi: float, point: Sequence[float]) -> float:
+    """Distance from a point to the part ``[s_lo, s_hi]`` of a path (m).
+
+    The foot of the closed-form projection, clamped to the range (exact for
+    lines; for arcs shorter than a turn, which is how it is used).
+    """
+    s = min(max(path.project(point, near=0.5 * (s_lo + s_hi)), s_lo), s_hi)
+    return math.dist(path.point(s), point)
+
 #: Thesis path presets (Section 4.3), exactly the thesis's path coordinates.
 PRESETS: dict[str, Path] = {
     "hc": CircleArc(

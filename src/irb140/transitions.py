@@ -25,7 +25,7 @@ import numpy as np
 from scipy.optimize import root
 
 from .errors import PathError
-from .paths import CircleArc, Line, Path
+from .paths import CircleArc, Line, Path, distance_to
 
 #: Corners whose tangents differ by less than this (rad) are smooth: nothing to round.
 SMOOTH_ANGLE = 1e-6
@@ -86,11 +86,6 @@ def _check_in_plane(path: Path, k: np.ndarray, point: np.ndarray, which: str) ->
         normal = np.asarray(path.normal)
         if np.linalg.norm(np.cross(normal, k)) > 1e-9 or abs((np.asarray(path.center) - point) @ k) > 1e-9:
             raise PathError(f"cannot round the corner: the {which} arc is not in the plane of the corner")
-
-
-def _distance_to(path: Path, s_lo: float, s_hi: float, point: np.ndarray) -> float:
-    s = min(max(path.project(point, near=0.5 * (s_lo + s_hi)), s_lo), s_hi)
-    return float(np.linalg.norm(np.asarray(path.point(s)) - point))
 
 
 def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[float, float], radius: float) -> Transition:
@@ -170,12 +165,12 @@ def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[
     # Hausdorff distance between the rounded and the original corner: from the arc to the
     # original path, and from the cut-away pieces of the original path to the arc.
     to_original = max(
-        min(_distance_to(a, a_range[0], a_range[1], np.asarray(arc.point(s))),
-            _distance_to(b, b_range[0], b_range[1], np.asarray(arc.point(s))))
+        min(distance_to(a, a_range[0], a_range[1], np.asarray(arc.point(s))),
+            distance_to(b, b_range[0], b_range[1], np.asarray(arc.point(s))))
         for s in np.linspace(0.0, abs(turn), 201)
     )
     cut = [np.asarray(a.point(s)) for s in np.linspace(sa, a_range[1], 201)]
     cut += [np.asarray(b.point(s)) for s in np.linspace(b_range[0], sb, 201)]
-    to_rounded = max(_distance_to(arc, 0.0, abs(turn), x) for x in cut)
+    to_rounded = max(distance_to(arc, 0.0, abs(turn), x) for x in cut)
     deviation = max(to_original, to_rounded)
     return Transition(arc=arc, s_a=sa, s_b=sb, corner_angle=angle, max_deviation=float(deviation))
