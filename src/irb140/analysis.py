@@ -55,7 +55,7 @@ class RunMetrics:
         Time at which ``s`` reached the end of the last segment, interpolated
         between samples (s); NaN if it never did.
     segment_periods : tuple of float
-        Time spent in each segment (s), from the interpolated crossings.
+        Time spent in each segment (s): connections timed to the sample, the end interpolated.
     max_joint_error : float
         ``max_t max_i |q_i - Phi_i(Pr(q))|`` (rad), with ``Pr(q)`` as recorded.
     max_task_error : float
@@ -176,10 +176,9 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     t, s, seg = trace.time, trace.s, trace.segment
     for k in range(1, len(t)):
         if seg[k] > seg[k - 1]:
-            # Entered segment seg[k] between samples k-1 and k: interpolate the end of the previous one.
-            prev = int(seg[k - 1])
-            end = plan.segments[prev].segment.s_end
-            starts[int(seg[k])] = _crossing(t[k - 1], t[k], s[k - 1], end if s[k - 1] < end else s[k - 1], end)
+            # Entered segment seg[k] at sample k. Its s is in the new segment's coordinate, so the
+            # crossing is not interpolated: a connection is timed to the sample (4 ms).
+            starts[int(seg[k])] = float(t[k])
     period = math.nan
     done_idx = np.flatnonzero(trace.done)
     if done_idx.size:
