@@ -135,24 +135,28 @@ def execute(args: argparse.Namespace) -> int:
     ensure_built(fmu_dir)
     keys = [k for k, _ in grid]
     combos = list(itertools.product(*(values for _, values in grid)))
-    jobs = []
-    for combo in combos:
+    results: list[dict | None] = [None] * len(combos)
+    jobs = {}
+    for k, combo in enumerate(combos):
         case = copy.deepcopy(data)
         try:
             for key, value in zip(keys, combo):
                 set_key(case, key, value)
-        except ScenarioError:
-            pass  # reported by the worker, which validates the case
+        except ScenarioError as err:  # the key does not exist: this case fails, the others run
+            results[k] = {"failed": True, "completed": False, "message": f"ScenarioError: {err}"}
+            continue
         label = ",".join(f"{k}={v}" for k, v in zip(keys, combo))
-        jobs.append((case, f"{base.name}[{label}]", args.engine, str(fmu_dir)))
-    results: list[dict | None] = [None] * len(jobs)
+        jobs[k] = (case, f"{base.name}[{label}]", args.engine, str(fmu_dir))
     workers = args.workers or os.cpu_count() or 1
-    _progress(0, len(jobs))
-    with cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(run_case, job): k for k, job in enumerate(jobs)}
-        for n, fut in enumerate(cf.as_completed(futures), 1):
-            results[futures[fut]] = fut.result()
-            _progress(n, len(jobs))
+    done = len(combos) - len(jobs)
+    _progress(done, len(combos))
+    if jobs:
+        with cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(run_case, job): k for k, job in jobs.items()}
+            for fut in cf.as_completed(futures):
+                results[futures[fut]] = fut.result()
+                done += 1
+                _progress(done, len(combos))
     rows = []
     with open(out / "sweep.csv", "w", newline="") as fh:
         w = csv.writer(fh)

@@ -147,3 +147,11 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7"):
         assert title in report
     assert (tmp_path / "chapter7_tradeoff.png").exists()
+
+
+def test_sweep_key_that_does_not_exist_fails_that_case_only(fmu_dir, tmp_path):
+    proc = run("sweep", str(THESIS / "sl-s.toml"), "--param", "segments[3].elbow=up", "--fmu-dir", str(fmu_dir),
+               "--out", str(tmp_path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    (case,) = json.loads(proc.stdout)["cases"]
+    assert case["failed"] and "segments[3] does not exist" in case["message"]
