@@ -46,9 +46,9 @@ def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None):
 
     class Path(toppra.interpolator.AbstractGeometricPath):
         def __call__(self, ss, order=0):
-            ss = np.atleast_1d(ss)
-            out = np.array([jp.evaluate(float(s))[order] for s in ss])
-            return out if np.ndim(ss) else out[0]
+            if np.ndim(ss) == 0:
+                return np.array(jp.evaluate(float(ss))[order])
+            return jp.sample(ss)[order]  # the same vectorised evaluation as ours
 
         @property
         def dof(self):

@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import numpy as np
+
 from . import dynamics_generated as gen
 from .kinematics import link_frames, solve3
 from .parameters import RobotParameters
@@ -203,3 +205,40 @@ def potential_energy(params: RobotParameters, q: Sequence[float]) -> float:
         z_c = frame[2, 0] * r_ic[0] + frame[2, 1] * r_ic[1] + frame[2, 2] * r_ic[2] + frame[2, 3]
         energy += params.masses[i] * params.gravity * z_c
     return energy
+
+
+def path_dynamics(
+    params: RobotParameters, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Coefficients of the rigid-body torques along a path, eq. (4.63), at many samples.
+
+    On a joint path ``q = Phi(s)`` the torques are
+    ``tau = alpha(s) sdd + beta(s) sd^2 + gamma(s)`` with ``alpha = M Phi'``,
+    ``beta = M Phi'' + C(Phi, Phi') Phi'`` and ``gamma = G`` (friction excluded).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q, dq, ddq : ndarray, shape (n, 3)
+        ``Phi``, ``Phi'``, ``Phi''`` at the samples (rad, rad/unit, rad/unit^2).
+
+    Returns
+    -------
+    alpha, beta, gamma : ndarray, shape (n, 3)
+        Torque per unit of ``sdd`` and of ``sd^2`` (N m s^2 per path unit, or per
+        path unit squared) and the gravity torques (N m).
+    """
+    q, dq, ddq = (np.asarray(v, dtype=float) for v in (q, dq, ddq))
+    p = params.dynamic_vector()
+    qs, vs = tuple(q.T), tuple(dq.T)
+    mass, bias = gen.mass_matrix_and_bias(qs, vs, p, cos=np.cos, sin=np.sin)  # bias = C(Phi, Phi') Phi' + G
+    grav = gen.gravity(qs, p, cos=np.cos, sin=np.sin)
+    shape = q.shape[:1]
+
+    def times(v):
+        return np.column_stack([row[0] * v[:, 0] + row[1] * v[:, 1] + row[2] * v[:, 2] for row in mass])
+
+    gamma = np.column_stack([np.broadcast_to(g, shape) for g in grav])
+    beta = times(ddq) + np.column_stack([np.broadcast_to(b, shape) for b in bias]) - gamma
+    return times(dq), beta, gamma

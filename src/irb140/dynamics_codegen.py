@@ -31,7 +31,9 @@ GENERATED FILE, DO NOT EDIT. Regenerate with ``python -m irb140.dynamics_codegen
 algorithm in src/irb140/newton_euler.py; sympy {version}).
 
 Arguments: ``q``, ``qd`` sequences of 3 float (rad, rad/s); ``p`` the 35-number
-parameter vector of ``RobotParameters.dynamic_vector()`` (SI units).
+parameter vector of ``RobotParameters.dynamic_vector()`` (SI units). With
+``cos=numpy.cos, sin=numpy.sin`` the joint values may be arrays: every entry of
+the result is then an array (or a constant 0) over the samples.
 """
 
 from math import cos, sin
@@ -104,7 +106,8 @@ def _function(sp, name: str, doc: str, args: str, unpack: list[str], exprs, shap
     else:
         flat = list(exprs)
     subs, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    lines = [f"def {name}({args}):", f'    """{doc}"""']
+    # cos and sin are arguments (math's by default) so that numpy's can be passed for arrays.
+    lines = [f"def {name}({args}, cos=cos, sin=sin):", f'    """{doc}"""']
     lines += [f"    {line}" for line in unpack]
     for sym, expr in subs:
         lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")

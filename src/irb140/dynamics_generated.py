@@ -5,13 +5,15 @@ GENERATED FILE, DO NOT EDIT. Regenerate with ``python -m irb140.dynamics_codegen
 algorithm in src/irb140/newton_euler.py; sympy 1.14.0).
 
 Arguments: ``q``, ``qd`` sequences of 3 float (rad, rad/s); ``p`` the 35-number
-parameter vector of ``RobotParameters.dynamic_vector()`` (SI units).
+parameter vector of ``RobotParameters.dynamic_vector()`` (SI units). With
+``cos=numpy.cos, sin=numpy.sin`` the joint values may be arrays: every entry of
+the result is then an array (or a constant 0) over the samples.
 """
 
 from math import cos, sin
 
 
-def mass_matrix(q, p):
+def mass_matrix(q, p, cos=cos, sin=sin):
     """Joint-space inertia matrix M(q) (kg m^2)."""
     q1, q2, q3 = q
     (a1, a2, a3, d1, g, m1, cx1, cy1, cz1, Ixx1, Ixy1, Ixz1, Iyy1, Iyz1, Izz1, m2, cx2, cy2, cz2, Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2, m3, cx3, cy3, cz3, Ixx3, Ixy3, Ixz3, Iyy3, Iyz3, Izz3) = p
@@ -76,7 +78,7 @@ def mass_matrix(q, p):
     )
 
 
-def coriolis_matrix(q, qd, p):
+def coriolis_matrix(q, qd, p, cos=cos, sin=sin):
     """Christoffel-consistent Coriolis/centrifugal matrix C(q, qd) (kg m^2/s)."""
     q1, q2, q3 = q
     qd1, qd2, qd3 = qd
@@ -184,7 +186,7 @@ def coriolis_matrix(q, qd, p):
     )
 
 
-def gravity(q, p):
+def gravity(q, p, cos=cos, sin=sin):
     """Gravity torques G(q) (N m)."""
     q1, q2, q3 = q
     (a1, a2, a3, d1, g, m1, cx1, cy1, cz1, Ixx1, Ixy1, Ixz1, Iyy1, Iyz1, Izz1, m2, cx2, cy2, cz2, Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2, m3, cx3, cy3, cz3, Ixx3, Ixy3, Ixz3, Iyy3, Iyz3, Izz3) = p
@@ -197,7 +199,7 @@ def gravity(q, p):
     return (0, g*(-cx2*m2*x0 + cx3*m3*x0*x4 - cy2*m2*x1 + cy3*m3*x0*x2 + cy3*m3*x1*x4 - m3*x3 - x2**2*x5 - x4**2*x5), g*m3*(cx3*x0*x4 + cy3*x0*x2 + cy3*x1*x4 - x3))
 
 
-def mass_matrix_and_bias(q, qd, p):
+def mass_matrix_and_bias(q, qd, p, cos=cos, sin=sin):
     """M(q) (kg m^2) and the bias C(q, qd) qd + G(q) (N m), sharing subexpressions."""
     q1, q2, q3 = q
     qd1, qd2, qd3 = qd

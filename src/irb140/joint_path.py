@@ -12,7 +12,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import JointLimitError, KinematicsError, PathError, SingularityError
-from .kinematics import Elbow, check_joint_limits, ik, jacobian, jacobian_dot, solve3
+from .kinematics import (
+    Elbow,
+    check_joint_limits,
+    differential_ik_batch,
+    ik,
+    ik_batch,
+    jacobian,
+    jacobian_dot,
+    solve3,
+)
 from .parameters import RobotParameters
 from .paths import Path
 
@@ -73,13 +82,20 @@ class JointPath:
         return q, dq, ddq
 
     def sample(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Phi, Phi', Phi'' on many path coordinates; arrays of shape (n, 3)."""
-        out = [self.evaluate(float(s)) for s in s_values]
-        return (
-            np.array([o[0] for o in out]),
-            np.array([o[1] for o in out]),
-            np.array([o[2] for o in out]),
-        )
+        """Phi, Phi', Phi'' on many path coordinates at once; arrays of shape (n, 3).
+
+        The same quantities as :meth:`evaluate`, computed with numpy along the whole grid.
+
+        Raises
+        ------
+        KinematicsError
+            When a point is unreachable or the Jacobian is singular there.
+        """
+        s = np.atleast_1d(np.asarray(s_values, dtype=float))
+        p, dp, ddp = self.path.derivatives_batch(s)
+        q = ik_batch(self.params, p, self.elbow)
+        dq, ddq = differential_ik_batch(self.params, q, dp, ddp)
+        return q, dq, ddq
 
     def validate(self, s_lo: float, s_hi: float, samples: int = 2001) -> None:
         """Check that the arm can follow the path on ``[s_lo, s_hi]``.

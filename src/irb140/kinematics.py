@@ -102,16 +102,47 @@ def fk(params: RobotParameters, q: Sequence[float]) -> tuple[float, float, float
     return (r * math.cos(q1), r * math.sin(q1), z)
 
 
-def _planar_partials(params: RobotParameters, q2: float, q3: float):
-    """r, z and their partial derivatives with respect to q2, q3 (m, m/rad)."""
-    a1, a2, a3 = params.a
-    s2, c2 = math.sin(q2), math.cos(q2)
-    u = a3 * math.cos(q2 + q3)
-    w = a3 * math.sin(q2 + q3)
+def _partials(a, s2, c2, s23, c23):
+    """r, z's partial derivatives from the joint angles' sines and cosines (floats or arrays)."""
+    a1, a2, a3 = a
+    u = a3 * c23
+    w = a3 * s23
     r = a1 + a2 * s2 + u
     r2, r3 = a2 * c2 - w, -w
     z2, z3 = -a2 * s2 - u, -u
     return r, r2, r3, z2, z3
+
+
+def _planar_partials(params: RobotParameters, q2: float, q3: float):
+    """r, z and their partial derivatives with respect to q2, q3 (m, m/rad)."""
+    return _partials(params.a, math.sin(q2), math.cos(q2), math.sin(q2 + q3), math.cos(q2 + q3))
+
+
+def _jacobian_rows(s1, c1, partials):
+    """Rows of J from sin q1, cos q1 and the planar partials (floats or arrays)."""
+    r, r2, r3, z2, z3 = partials
+    return (
+        (-s1 * r, c1 * r2, c1 * r3),
+        (c1 * r, s1 * r2, s1 * r3),
+        (0.0, z2, z3),
+    )
+
+
+def _jacobian_dot_rows(s1, c1, partials, v1, v2, v3):
+    """Rows of dJ/dt (floats or arrays); see :func:`jacobian_dot`."""
+    r, r2, r3, z2, z3 = partials
+    # Derivatives of the planar partials (see the module docstring):
+    # d(r2) = z2 v2 + z3 v3, d(r3) = z3 (v2 + v3), d(z2) = -(r2 v2 + r3 v3), d(z3) = -r3 (v2 + v3).
+    rd = r2 * v2 + r3 * v3
+    r2d = z2 * v2 + z3 * v3
+    r3d = z3 * (v2 + v3)
+    z2d = -(r2 * v2 + r3 * v3)
+    z3d = -r3 * (v2 + v3)
+    return (
+        (-c1 * v1 * r - s1 * rd, -s1 * v1 * r2 + c1 * r2d, -s1 * v1 * r3 + c1 * r3d),
+        (-s1 * v1 * r + c1 * rd, c1 * v1 * r2 + s1 * r2d, c1 * v1 * r3 + s1 * r3d),
+        (0.0, z2d, z3d),
+    )
 
 
 def jacobian(params: RobotParameters, q: Sequence[float]) -> tuple[tuple[float, float, float], ...]:
@@ -130,13 +161,7 @@ def jacobian(params: RobotParameters, q: Sequence[float]) -> tuple[tuple[float, 
         ``J`` (m/rad); the tool velocity is ``J @ qd`` (m/s).
     """
     q1, q2, q3 = q
-    s1, c1 = math.sin(q1), math.cos(q1)
-    r, r2, r3, z2, z3 = _planar_partials(params, q2, q3)
-    return (
-        (-s1 * r, c1 * r2, c1 * r3),
-        (c1 * r, s1 * r2, s1 * r3),
-        (0.0, z2, z3),
-    )
+    return _jacobian_rows(math.sin(q1), math.cos(q1), _planar_partials(params, q2, q3))
 
 
 def jacobian_dot(
@@ -160,20 +185,7 @@ def jacobian_dot(
     """
     q1, q2, q3 = q
     v1, v2, v3 = qd
-    s1, c1 = math.sin(q1), math.cos(q1)
-    r, r2, r3, z2, z3 = _planar_partials(params, q2, q3)
-    # Derivatives of the planar partials (see the module docstring):
-    # d(r2) = z2 v2 + z3 v3, d(r3) = z3 (v2 + v3), d(z2) = -(r2 v2 + r3 v3), d(z3) = -r3 (v2 + v3).
-    rd = r2 * v2 + r3 * v3
-    r2d = z2 * v2 + z3 * v3
-    r3d = z3 * (v2 + v3)
-    z2d = -(r2 * v2 + r3 * v3)
-    z3d = -r3 * (v2 + v3)
-    return (
-        (-c1 * v1 * r - s1 * rd, -s1 * v1 * r2 + c1 * r2d, -s1 * v1 * r3 + c1 * r3d),
-        (-s1 * v1 * r + c1 * rd, c1 * v1 * r2 + s1 * r2d, c1 * v1 * r3 + s1 * r3d),
-        (0.0, z2d, z3d),
-    )
+    return _jacobian_dot_rows(math.sin(q1), math.cos(q1), _planar_partials(params, q2, q3), v1, v2, v3)
 
 
 def check_joint_limits(params: RobotParameters, q: Sequence[float], where: str = "") -> None:
@@ -293,3 +305,104 @@ def solve3(m, b) -> tuple[float, float, float]:
     x1 = (a * (r1 * i - f * r2) + r0 * co1 + c * (d * r2 - r1 * g)) / det
     x2 = (a * (e * r2 - r1 * h) + b_ * (r1 * g - d * r2) + r0 * co2) / det
     return (x0, x1, x2)
+
+
+# Batch versions along many configurations (planning evaluates whole grids at once).
+
+
+def _planar_partials_batch(params: RobotParameters, q: np.ndarray):
+    s1, c1 = np.sin(q[:, 0]), np.cos(q[:, 0])
+    q23 = q[:, 1] + q[:, 2]
+    return s1, c1, _partials(params.a, np.sin(q[:, 1]), np.cos(q[:, 1]), np.sin(q23), np.cos(q23))
+
+
+def differential_ik_batch(
+    params: RobotParameters, q: np.ndarray, dp: np.ndarray, ddp: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint rates of many tool-point motions: ``dq = J^-1 dp``, ``ddq = J^-1 (ddp - (dJ/dt) dq)``.
+
+    ``J = Rot_z(q1) A`` with ``A = [[0, r2, r3], [r, 0, 0], [0, z2, z3]]``: the base
+    rotation is undone and the remaining system splits into ``r dq1`` and a 2x2
+    problem in the arm plane (exact, as :func:`solve3` on :func:`jacobian`).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q : ndarray, shape (n, 3)
+        Joint angles (rad).
+    dp, ddp : ndarray, shape (n, 3)
+        Tool velocity and acceleration (m/s, m/s^2), or path derivatives ``p'``, ``p''``.
+
+    Returns
+    -------
+    dq, ddq : ndarray, shape (n, 3)
+        Joint velocities and accelerations (rad/s, rad/s^2), or ``Phi'``, ``Phi''``.
+
+    Raises
+    ------
+    SingularityError
+        When ``J`` is singular at one of the configurations.
+    """
+    q = np.asarray(q, dtype=float)
+    s1, c1, partials = _planar_partials_batch(params, q)
+    r, r2, r3, z2, z3 = partials
+    det2 = r2 * z3 - r3 * z2
+    det = r * det2
+    scale = np.max(np.abs([r, r2, r3, z2, z3]), axis=0)
+    singular = (scale == 0.0) | (np.abs(det) <= 1e-12 * scale**3)
+    if singular.any():
+        k = int(np.argmax(singular))
+        raise SingularityError(f"matrix is singular (determinant {det[k]:.3g})")
+
+    def solve(b):
+        bx, by = c1 * b[:, 0] + s1 * b[:, 1], c1 * b[:, 1] - s1 * b[:, 0]  # Rot_z(q1)^T b
+        bz = b[:, 2]
+        return np.column_stack([by / r, (z3 * bx - r3 * bz) / det2, (r2 * bz - z2 * bx) / det2])
+
+    dq = solve(np.asarray(dp, dtype=float))
+    rows = _jacobian_dot_rows(s1, c1, partials, dq[:, 0], dq[:, 1], dq[:, 2])
+    jdq = np.column_stack([row[0] * dq[:, 0] + row[1] * dq[:, 1] + row[2] * dq[:, 2] for row in rows])
+    return dq, solve(np.asarray(ddp, dtype=float) - jdq)
+
+
+def ik_batch(params: RobotParameters, points: np.ndarray, elbow: Elbow = "up") -> np.ndarray:
+    """:func:`ik` of many tool points (joint limits not checked).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    points : ndarray, shape (n, 3)
+        Tool points (m).
+    elbow : {"up", "down"}
+        Elbow configuration.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        Joint angles (rad), equal to :func:`ik` point by point.
+
+    Raises
+    ------
+    UnreachableError
+        For the first point out of reach or on the base axis.
+    """
+    if elbow not in ("up", "down"):
+        raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
+    p = np.asarray(points, dtype=float)
+    a1, a2, a3 = params.a
+    horizontal = np.hypot(p[:, 0], p[:, 1])
+    rho = horizontal - a1
+    h = p[:, 2] - params.d[0]
+    cos_psi = (rho * rho + h * h - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+    bad = ~np.isfinite(cos_psi) | (horizontal < 1e-9) | (np.abs(cos_psi) > 1.0 + 1e-12)
+    if bad.any():
+        ik(params, p[int(np.argmax(bad))], elbow, check_limits=False)  # raises with the scalar's message
+    psi = np.arccos(np.clip(cos_psi, -1.0, 1.0))
+    if elbow == "up":
+        psi = -psi
+    phi2 = np.arctan2(h, rho) - np.arctan2(a3 * np.sin(psi), a2 + a3 * np.cos(psi))
+    q2 = np.remainder(np.pi / 2 - phi2 + np.pi, 2.0 * np.pi) - np.pi
+    return np.column_stack([np.arctan2(p[:, 1], p[:, 0]), q2, -psi - np.pi / 2])
+

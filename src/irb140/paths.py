@@ -20,6 +20,8 @@ import math
 from dataclasses import dataclass
 from typing import Sequence, Union
 
+import numpy as np
+
 from .errors import PathError
 
 Vec3 = tuple[float, float, float]
@@ -118,6 +120,14 @@ class CircleArc:
         ddp = (-cs * u[0] - sn * v[0], -cs * u[1] - sn * v[1], -cs * u[2] - sn * v[2])
         return p, dp, ddp
 
+    def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
+        s = np.asarray(s, dtype=float)[:, None]
+        u, v = np.asarray(self.zero_direction), np.asarray(self._v)  # type: ignore[attr-defined]
+        cs, sn = self.radius * np.cos(s), self.radius * np.sin(s)
+        radial = cs * u + sn * v
+        return np.asarray(self.center) + radial, cs * v - sn * u, -radial
+
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|`` (m/rad)."""
         return self.radius
@@ -188,6 +198,12 @@ class Line:
     def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
         """``p(s)``, ``p'(s)`` and ``p''(s) = 0`` (m, m/m, m/m^2)."""
         return self.point(s), self._dp, (0.0, 0.0, 0.0)  # type: ignore[attr-defined]
+
+    def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
+        t = np.asarray(s, dtype=float)[:, None] - self.s_range[0]  # type: ignore[index]
+        dp = np.asarray(self._dp)  # type: ignore[attr-defined]
+        return np.asarray(self.start) + t * dp, np.broadcast_to(dp, t.shape[:1] + (3,)), np.zeros((len(t), 3))
 
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|``."""

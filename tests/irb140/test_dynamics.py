@@ -108,3 +108,25 @@ def test_overrides_reach_the_generated_code(rng):
     heavy = IRB140(masses=(34.655, 15.994, 30.0))
     for q, qd, qdd in states(rng, 5):
         assert np.allclose(heavy.inverse_dynamics(q, qd, qdd), rnea_float(heavy.params, q, qd, qdd), atol=1e-10)
+
+
+def test_path_dynamics_coefficients_equal_the_scalar_model(robot):
+    """alpha = M Phi', beta = M Phi'' + C(Phi, Phi') Phi', gamma = G on a whole joint path at once,
+    against the generated scalar functions, and tau = alpha sdd + beta sd^2 + gamma against the
+    recursive Newton-Euler torques of the same motion."""
+    from irb140.dynamics import path_dynamics
+    from irb140.joint_path import JointPath
+    from irb140.paths import preset
+
+    jp = JointPath(robot.params, preset("vc"))
+    s = np.linspace(-3.0, 3.0, 41)
+    q, dq, ddq = jp.sample(s)
+    alpha, beta, gamma = path_dynamics(robot.params, q, dq, ddq)
+    for k in range(len(s)):
+        m, c, g = robot.mass_matrix(q[k]), robot.coriolis_matrix(q[k], dq[k]), robot.gravity(q[k])
+        assert np.allclose(alpha[k], m @ dq[k], rtol=1e-12, atol=1e-12)
+        assert np.allclose(beta[k], m @ ddq[k] + c @ dq[k], rtol=1e-12, atol=1e-11)
+        assert np.allclose(gamma[k], g, rtol=1e-12, atol=1e-11)
+        sd, sdd = 1.7, -0.6
+        tau = rnea_float(robot.params, q[k], dq[k] * sd, ddq[k] * sd**2 + dq[k] * sdd)
+        assert np.allclose(alpha[k] * sdd + beta[k] * sd**2 + gamma[k], tau, rtol=1e-10, atol=1e-9)

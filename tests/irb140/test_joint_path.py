@@ -65,3 +65,38 @@ def test_path_through_a_singularity_is_reported(robot):
     stretched = Line((0.6, 0.0, 0.71), (0.95, 0.0, 0.71))  # reaches full stretch of links 2-3
     with pytest.raises(PathError, match="singularity|workspace"):
         JointPath(robot.params, stretched).validate(*stretched.s_range)
+
+
+@pytest.mark.parametrize("elbow", ["up", "down"])
+@pytest.mark.parametrize(
+    "path",
+    [preset("hc"), preset("vc"), preset("sl"), Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)),
+     CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0))],
+)
+def test_batch_sample_equals_point_by_point_evaluation(robot, path, elbow):
+    """The vectorised Phi, Phi', Phi'' (structured J^-1) against the scalar IK and Cramer solve."""
+    jp = JointPath(robot.params, path, elbow)
+    s = np.linspace(*path.s_range, 301)
+    batch = jp.sample(s)
+    scalar = [np.array(v) for v in zip(*(jp.evaluate(float(x)) for x in s))]
+    for b, one in zip(batch, scalar):
+        assert np.allclose(b, one, atol=1e-12, rtol=1e-12)
+
+
+def test_batch_sample_reports_unreachable_points_and_singularities(robot):
+    from irb140.errors import SingularityError, UnreachableError
+
+    far = JointPath(robot.params, Line((0.5, 0.0, 0.5), (1.5, 0.0, 0.5)))
+    with pytest.raises(UnreachableError, match="outside"):
+        far.sample(np.linspace(0.0, 1.0, 11))
+    # The elbow singularity (cos q3 = 0, arm stretched) and the shoulder one (tool on the base axis, r = 0).
+    from irb140.kinematics import differential_ik_batch
+
+    ones = np.ones((1, 3))
+    with pytest.raises(SingularityError, match="singular"):
+        differential_ik_batch(robot.params, np.array([[0.2, 0.3, -math.pi / 2]]), ones, ones)
+    a1, a2, a3 = robot.params.a
+    q2 = 0.3
+    q3 = math.acos(-(a1 + a2 * math.sin(q2)) / a3) - q2  # r = a1 + a2 sin q2 + a3 cos(q2 + q3) = 0
+    with pytest.raises(SingularityError, match="singular"):
+        differential_ik_batch(robot.params, np.array([[0.2, q2, q3]]), ones, ones)

@@ -11,7 +11,11 @@ from scipy.optimize import linprog
 
 from irb140.errors import InfeasibleError, ScenarioError
 from irb140.joint_path import JointPath
-from irb140.optimal import PathLimits, _one_sided, _stage_constraints, constraint_ratios, solve
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import irb140.optimal as optimal
+from irb140.optimal import OptimalProfile, PathLimits, constraint_ratios, joint_ratios, solve, stage_rows
 from irb140.paths import CircleArc, Line, preset
 from irb140.profiles import bound_curve
 from irb140.scenario import loads_scenario
@@ -38,7 +42,7 @@ def velocity_lower_bound(jp, s_range):
 def test_velocity_only_boundary_ends_reach_the_closed_form(robot, path, s_range):
     s_range = s_range or path.s_range
     jp = JointPath(robot.params, path)
-    prof = solve(jp, s_range, PathLimits(QD), "boundary", "boundary", intervals=400)
+    prof = solve(jp, s_range, PathLimits(QD), "boundary", "boundary")  # the default grid
     lower = velocity_lower_bound(jp, s_range)
     assert lower <= prof.period() <= 1.005 * lower  # the issue's goal: within 0.5 %
     # Pointwise the profile is the velocity bound itself (up to the safety margin).
@@ -47,21 +51,83 @@ def test_velocity_only_boundary_ends_reach_the_closed_form(robot, path, s_range)
     assert np.all(prof(s) >= bound_curve(jp, s, QD).sd_max * (1 - 2e-2))
 
 
-@pytest.mark.parametrize("limits", [
+LIMIT_SETS = [
+    PathLimits(QD),
     PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)),
     PathLimits(QD, qdd_max=(80.0, 40.0, 80.0)),
     PathLimits(QD, tau_max=(200.0, 400.0, 100.0)),
-])
-def test_limits_hold_on_a_grid_ten_times_finer_and_between(robot, limits):
+    PathLimits(QD, qdd_max=(40.0, 40.0, 40.0), tau_max=(300.0, 600.0, 150.0)),
+]
+
+
+@pytest.mark.parametrize("limits", LIMIT_SETS)
+@pytest.mark.parametrize("name", ["hc", "vc", "tilted arc"])
+def test_limits_hold_everywhere_not_only_at_the_sub_samples(robot, name, limits):
+    """The issue's check (10x the planning grid) and a grid 100x finer, offset from every sub-sample."""
+    path = CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)) if name == "tilted arc" else preset(name)
+    jp = JointPath(robot.params, path)
+    n = 200
+    ends = "boundary" if limits.qdd_max is None and limits.tau_max is None else "zero"
+    prof = solve(jp, path.s_range, limits, ends, ends, intervals=n)
+    fine = np.linspace(*path.s_range, 10 * n + 1)
+    assert max(constraint_ratios(jp, prof, limits, fine).values()) <= 1.0 + 1e-6
+    dense = np.linspace(*path.s_range, 100 * n + 1)
+    dense = dense[:-1] + 0.37 * np.diff(dense)
+    ratios = constraint_ratios(jp, prof, limits, dense)
+    assert max(ratios.values()) <= 1.0 + 1e-6, ratios
+    assert max(ratios.values()) > 0.999  # and it is at a limit somewhere
+
+
+def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch):
+    """The refinement is what keeps the limits between the sub-samples: switched off, the
+    velocity limit of the horizontal circle is exceeded by 1e-4 .. 1e-2 between them."""
     jp = JointPath(robot.params, preset("hc"))
-    prof = solve(jp, (-math.pi, math.pi), limits, "zero", "zero", intervals=200)
-    fine = np.linspace(-math.pi, math.pi, 10 * 200 + 1)
-    ratios = constraint_ratios(jp, prof, limits, fine)
-    assert max(ratios.values()) <= 1.0 + 1e-6, ratios  # the issue's check
-    # Off the check grid the excess is second order in the sub-sample spacing.
-    between = fine[:-1] + 0.37 * np.diff(fine)
-    assert max(constraint_ratios(jp, prof, limits, between).values()) <= 1.0 + 1e-4
-    assert max(constraint_ratios(jp, prof, limits, fine).values()) > 0.999  # and it is at a limit somewhere
+    dense = np.linspace(-math.pi, math.pi, 20001)
+    monkeypatch.setattr(optimal, "REFINEMENTS", 0)
+    rough = solve(jp, (-math.pi, math.pi), PathLimits(QD), "boundary", "boundary")
+    assert 1e-4 < constraint_ratios(jp, rough, PathLimits(QD), dense)["velocity"] - 1.0 < 1e-2
+    monkeypatch.undo()
+    exact = solve(jp, (-math.pi, math.pi), PathLimits(QD), "boundary", "boundary")
+    assert constraint_ratios(jp, exact, PathLimits(QD), dense)["velocity"] <= 1.0 + 1e-6
+    assert exact.period() <= rough.period() * 1.0005  # at a negligible cost in time
+
+
+def test_dense_check_torques_equal_the_recursive_newton_euler(robot):
+    """The checker's torques (alpha sdd + beta sd^2 + gamma + friction) against rnea on the motion."""
+    from irb140.newton_euler import rnea_float
+
+    jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0))
+    prof = solve(jp, (-math.pi, math.pi), limits, "zero", "zero")
+    s = np.linspace(-3.0, 3.0, 13) + 0.011
+    ratios = joint_ratios(jp, prof, limits, s)
+    for k, sk in enumerate(s):
+        q, dq, ddq = (np.array(v) for v in jp.evaluate(float(sk)))
+        h, dh = prof.evaluate(float(sk))
+        qd, qdd = dq * h, ddq * h * h + dq * h * dh
+        tau = np.array(rnea_float(robot.params, q, qd, qdd)) + np.array(robot.friction(qd))
+        for j in range(3):
+            assert ratios[f"torque {j + 1}"][k] == pytest.approx(abs(tau[j]) / limits.tau_max[j], rel=1e-9)
+            assert ratios[f"velocity {j + 1}"][k] == pytest.approx(abs(qd[j]) / QD[j], rel=1e-12)
+
+
+@given(st.integers(0, 10_000))
+@settings(max_examples=60, deadline=None)
+def test_stage_projection_equals_linprog(seed):
+    """The exact projection of a stage polygon on x (Newton on its concave boundary) against HiGHS."""
+    rng = np.random.default_rng(seed)
+    rows_n = int(rng.integers(3, 12))
+    a = rng.normal(size=(1, rows_n))
+    b = rng.normal(size=(1, rows_n))
+    c = rng.uniform(0.1, 2.0, size=(1, rows_n))  # (0, 0) is inside: the polygon is not empty
+    a, b, c = np.append(a, [[1.0, -1.0]], axis=1), np.append(b, [[0.0, 0.0]], axis=1), np.append(c, [[5.0, 5.0]], axis=1)
+    rows = optimal.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1)
+    st_ = optimal._split(rows)
+    lp = [linprog([sign, 0.0], A_ub=np.column_stack([a[0], b[0]]), b_ub=c[0], bounds=[(0.0, None), (None, None)],
+                  method="highs") for sign in (1.0, -1.0)]
+    assert all(r.success for r in lp)
+    assert st_.x_lo[0] == pytest.approx(lp[0].x[0], abs=1e-9)
+    assert st_.x_hi[0] == pytest.approx(lp[1].x[0], rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize("name, s_range", [("sl", (0.45, 0.65)), ("hc", (-math.pi, math.pi))])
@@ -70,19 +136,18 @@ def test_against_an_independent_linear_program_on_a_coarse_grid(robot, name, s_r
     LP's profile (it maximises sum x) is not faster by more than the issue's 0.5 %.
 
     With constraints imposed inside each interval the reachable set of a stage need not grow with
-    its start velocity, so the greedy forward pass of reachability analysis can lose a little: on
-    the 30-interval circle the LP's profile is 0.14 % faster (less on finer grids)."""
+    its start velocity, so the greedy forward pass of reachability analysis can lose a little; our
+    rows are also tightened where the limits would rise between sub-samples, the LP's are not."""
     jp = JointPath(robot.params, preset(name))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     n = 30
     prof = solve(jp, s_range, limits, "zero", "zero", intervals=n)
     grid = np.linspace(*s_range, n + 1)
-    P, Q, R, LO, HI, _ = _stage_constraints(jp, grid, 10, limits)
+    rows_ = stage_rows(jp, grid, optimal.DEFAULT_SUBDIVISIONS, limits)  # the rows before the refinement
     rows, rhs = [], []
     for i in range(n):
-        a, b, c = _one_sided(P[i], Q[i], R[i], LO[i], HI[i])
         two_d = 2.0 * (grid[i + 1] - grid[i])
-        for ak, bk, ck in zip(a, b, c):  # a x_i + b (x_{i+1} - x_i) / 2 Delta <= c
+        for ak, bk, ck in zip(rows_.a[i], rows_.b[i], rows_.c[i]):  # a x_i + b (x_{i+1} - x_i) / 2 Delta <= c
             row = np.zeros(n + 1)
             row[i] += ak - bk / two_d
             row[i + 1] += bk / two_d
@@ -94,8 +159,6 @@ def test_against_an_independent_linear_program_on_a_coarse_grid(robot, name, s_r
     x = np.array(prof.x)
     scale = np.abs(np.array(rhs)).max()
     assert np.all(np.array(rows) @ x <= np.array(rhs) + 1e-9 * scale)
-    from irb140.optimal import OptimalProfile
-
     lp_period = OptimalProfile(tuple(grid), tuple(res.x)).period()
     assert prof.period() <= lp_period * 1.005
     if name == "sl":  # here the LP's optimum is unique and is ours
@@ -104,7 +167,7 @@ def test_against_an_independent_linear_program_on_a_coarse_grid(robot, name, s_r
 
 def test_symmetric_path_and_ends_give_a_symmetric_profile(robot):
     jp = JointPath(robot.params, preset("hc"))  # the horizontal circle is symmetric about s = 0
-    prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero", intervals=400)
+    prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero")
     x = np.array(prof.x)
     # Symmetric to the discretisation: the forward pass accelerates greedily, the backward sets brake.
     assert np.max(np.abs(x - x[::-1])) <= 1e-3 * x.max()

@@ -79,3 +79,17 @@ def test_bad_circle_definitions(kwargs, match):
 def test_unknown_preset():
     with pytest.raises(PathError, match="unknown path preset 'xx'"):
         preset("xx")
+
+
+@pytest.mark.parametrize(
+    "path",
+    [preset("hc"), preset("vc"), preset("sl"), Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)),
+     CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0))],
+)
+def test_batch_derivatives_equal_the_scalar_ones(path):
+    s = np.linspace(*path.s_range, 37)
+    batch = path.derivatives_batch(s)
+    scalar = [np.array(v) for v in zip(*(path.derivatives(float(x)) for x in s))]
+    for b, one in zip(batch, scalar):
+        assert b.shape == (37, 3)
+        assert np.allclose(b, one, atol=1e-15, rtol=0)
