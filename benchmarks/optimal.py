@@ -1,15 +1,20 @@
 """Time-optimal profiles: optimality, constraint satisfaction and speed, beside toppra.
 
 Prints, per path and limit set:
-* velocity limits only, boundary ends: our period / the lower bound integral ds / sd_max(s);
-* acceleration limits (20, 40, 80 rad/s^2) and torque limits, zero ends: our period / toppra's at
-  2000 gridpoints, our worst constraint ratio and toppra's on a grid ten times finer than each
-  planner's grid, and our compute time / toppra's at its default grid.
 
+* velocity limits only, boundary ends: our period / the lower bound integral ds / sd_max(s);
+* acceleration limits (20, 40, 80 rad/s^2) and torque limits, zero ends: our period / toppra's
+  at 2000 gridpoints; the worst constraint ratio of each profile on a grid ten times finer than
+  its planner's grid and, for ours, on a grid a hundred times finer offset from every sample;
+  and our compute time / toppra's at its default grid.
+
+Both planners get the same vectorised path evaluation (``JointPath.sample``); both times are the
+whole planning (toppra: constructing the algorithm, which proposes its grid and evaluates the
+constraints, plus ``compute_parameterization``; ours: ``solve``), best of ``--repeat`` runs.
 toppra (``pip install -e ".[bench]"``) is optional: without it only our numbers are printed.
 The torque comparison is rigid-body (no friction), since toppra has no viscous friction.
 
-    python benchmarks/optimal.py [--intervals N]
+    python benchmarks/optimal.py [--intervals N] [--repeat K]
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from scipy.integrate import quad
 
 from irb140 import IRB140
 from irb140.joint_path import JointPath
-from irb140.optimal import OptimalProfile, PathLimits, constraint_ratios, solve
+from irb140.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, constraint_ratios, solve
 from irb140.paths import CircleArc, Line, preset
 from irb140.profiles import bound_curve
 
@@ -39,7 +44,18 @@ PATHS = {
 }
 
 
+def best_time(run, repeat: int):
+    """(result, best wall time in s) of ``run()`` over ``repeat`` calls."""
+    best, out = math.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = run()
+        best = min(best, time.perf_counter() - t0)
+    return out, best
+
+
 def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None):
+    """toppra's profile as an OptimalProfile (None when it fails)."""
     import toppra
     import toppra.algorithm
     import toppra.constraint
@@ -73,56 +89,68 @@ def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None):
             lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
     grid = None if gridpoints is None else np.linspace(*s_range, gridpoints)
     algo = toppra.algorithm.TOPPRA(constraints, Path(), gridpoints=grid)
-    t0 = time.perf_counter()
-    sdd, sd, _ = algo.compute_parameterization(0.0, 0.0)
-    elapsed = time.perf_counter() - t0
+    _, sd, _ = algo.compute_parameterization(0.0, 0.0)
     if sd is None:
-        return None, elapsed
-    grid = algo.problem_data.gridpoints
-    return OptimalProfile(tuple(grid), tuple(np.maximum(sd, 0.0) ** 2)), elapsed
+        return None
+    return OptimalProfile(tuple(algo.problem_data.gridpoints), tuple(np.maximum(sd, 0.0) ** 2))
 
 
-def worst(jp, prof: OptimalProfile, limits: PathLimits) -> float:
-    fine = np.linspace(prof.s_start, prof.s_end, 10 * (len(prof.grid) - 1) + 1)
+def worst(jp, prof: OptimalProfile, limits: PathLimits, factor: int = 10, offset: float = 0.0) -> float:
+    """Largest constraint ratio on a grid ``factor`` times finer than the profile's, shifted by ``offset``."""
+    fine = np.linspace(prof.s_start, prof.s_end, factor * (len(prof.grid) - 1) + 1)
+    if offset:
+        fine = fine[:-1] + offset * np.diff(fine)
     return max(constraint_ratios(jp, prof, limits, fine).values())
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--intervals", type=int, default=400)
+    parser.add_argument("--intervals", type=int, default=DEFAULT_INTERVALS)
+    parser.add_argument("--repeat", type=int, default=7, help="timing runs, the best is kept")
     args = parser.parse_args()
     robot = IRB140()
     try:
-        import toppra  # noqa: F401
+        import toppra
 
+        toppra.setup_logging("WARNING") if hasattr(toppra, "setup_logging") else None
         have_toppra = True
     except ImportError:
         have_toppra = False
         print("toppra not installed: printing our numbers only")
-    print("velocity limits only, boundary ends: our period / lower bound (goal <= 1.005)")
+
+    print(f"velocity limits only, boundary ends ({args.intervals} intervals): our period / lower bound (goal <= 1.005)")
+    print(f"  {'path':14s} {'T (s)':>8s} {'bound':>8s} {'ratio':>8s} {'worst 10x':>10s} {'worst 100x':>10s} {'ms':>6s}")
     for name, (path, rng) in PATHS.items():
         rng = rng or path.s_range
         jp = JointPath(robot.params, path)
-        prof = solve(jp, rng, PathLimits(QD), "boundary", "boundary", intervals=args.intervals)
+        prof, t_ours = best_time(lambda: solve(jp, rng, PathLimits(QD), "boundary", "boundary", intervals=args.intervals),
+                                 args.repeat)
         lower = quad(lambda s: 1.0 / bound_curve(jp, [s], QD).sd_max[0], *rng, limit=400, epsrel=1e-10)[0]
-        print(f"  {name:14s} T = {prof.period():.5f} s, bound {lower:.5f} s, ratio {prof.period() / lower:.5f}, "
-              f"worst ratio {worst(jp, prof, PathLimits(QD)):.7f}, {prof.compute_time * 1000:.0f} ms")
-    print("zero ends: ours vs toppra (2000 gridpoints); compute time vs toppra at its default grid")
+        print(f"  {name:14s} {prof.period():8.5f} {lower:8.5f} {prof.period() / lower:8.5f} "
+              f"{worst(jp, prof, PathLimits(QD)):10.7f} {worst(jp, prof, PathLimits(QD), 100, 0.37):10.7f} "
+              f"{t_ours * 1000:6.1f}")
+
+    print("zero ends: our period / toppra's at 2000 gridpoints (goal <= 1.005); worst ratios (goal <= 1 + 1e-6 "
+          "for ours); compute time / toppra's at its default grid (goal <= 1)")
+    print(f"  {'case':14s} {'ours T':>8s} {'toppra T':>8s} {'T ratio':>8s} {'ours 10x':>10s} {'ours 100x':>10s} "
+          f"{'tp 2000':>8s} {'tp dflt':>8s} {'ours ms':>8s} {'tp ms':>6s} {'t ratio':>8s}")
     cases = [(f"qdd {a:g}", PathLimits(QD, qdd_max=(a, a, a))) for a in (20.0, 40.0, 80.0)]
     cases.append(("torque", PathLimits(QD, tau_max=TAU, friction=False)))
     for name in ("hc", "vc", "sl"):
         path, rng = PATHS[name]
         jp = JointPath(robot.params, path)
         for label, limits in cases:
-            ours = solve(jp, rng, limits, "zero", "zero", intervals=args.intervals)
-            line = f"  {name} {label:9s} ours T = {ours.period():.5f} s (worst {worst(jp, ours, limits):.7f}, {ours.compute_time * 1000:.0f} ms)"
+            ours, t_ours = best_time(lambda: solve(jp, rng, limits, "zero", "zero", intervals=args.intervals), args.repeat)
+            line = (f"  {name + ' ' + label:14s} {ours.period():8.5f} ")
+            w10, w100 = worst(jp, ours, limits), worst(jp, ours, limits, 100, 0.37)
             if have_toppra:
-                fine, _ = toppra_run(jp, rng, limits, 2000)
-                default, t_default = toppra_run(jp, rng, limits, None)
-                if fine is not None and default is not None:
-                    line += (f" | toppra T = {fine.period():.5f} s, ratio {ours.period() / fine.period():.5f}, "
-                             f"toppra worst {worst(jp, fine, limits):.5f} (default grid {worst(jp, default, limits):.5f}), "
-                             f"time ratio {ours.compute_time / t_default:.1f}")
+                fine = toppra_run(jp, rng, limits, 2000)
+                default, t_default = best_time(lambda: toppra_run(jp, rng, limits, None), args.repeat)
+                line += (f"{fine.period():8.5f} {ours.period() / fine.period():8.5f} {w10:10.7f} {w100:10.7f} "
+                         f"{worst(jp, fine, limits):8.5f} {worst(jp, default, limits):8.5f} "
+                         f"{t_ours * 1000:8.2f} {t_default * 1000:6.2f} {t_ours / t_default:8.2f}")
+            else:
+                line += f"{'':8s} {'':8s} {w10:10.7f} {w100:10.7f} {'':8s} {'':8s} {t_ours * 1000:8.2f}"
             print(line)
     return 0
 

@@ -176,8 +176,11 @@ class StageRows:
     limit : ndarray, shape (n, rows)
         The (tightened) limit of each row in those units (0 for x >= 0).
     samples : int
-        Sub-samples per stage (m + 1). The first rows are blocks of ``samples x 3`` (sample,
-        joint) per limit family; the last two keep x >= 0.
+        Sub-samples per stage (m + 1). The first ``blocks`` columns are blocks of ``samples x 3``
+        (sample, joint) per limit family; then come the velocity rows between sub-samples and
+        the two rows that keep x >= 0.
+    blocks : int
+        Number of those leading columns.
     """
 
     grid: np.ndarray
@@ -187,6 +190,7 @@ class StageRows:
     scale: np.ndarray
     limit: np.ndarray
     samples: int
+    blocks: int
 
 
 def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits) -> StageRows:
@@ -246,15 +250,36 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits) -> S
         rows_b.append(2.0 * D * ps + qq[idx])
         rows_c.append(lim - r[idx])
         rows_lim.append(np.broadcast_to(lim, ps.shape))
+    # Between sub-samples the velocity limit is a line under a curve: x(s) <= f_j(s) = qd_max_j^2 / Phi'_j(s)^2.
+    # Where f_j is convex the tangents at both ends of a sub-interval lie below it, so the line
+    # must stay under them: one row at their intersection (no sampling error left there).
+    v_max = np.asarray(limits.qd_max, dtype=float) ** 2 * shrink
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        f = v_max / dq**2
+        df = -2.0 * f * ddq / dq
+        s_f = fine[:, None]
+        f0, f1, d0, d1, s0, s1 = f[:-1], f[1:], df[:-1], df[1:], s_f[:-1], s_f[1:]
+        s_star = (f1 - f0 + d0 * s0 - d1 * s1) / (d0 - d1)
+        value = f0 + d0 * (s_star - s0)
+        valid = np.isfinite(value) & np.isfinite(s_star) & (d0 < d1) & (s_star > s0) & (s_star < s1)
+        # Where f_j curves strongly (Phi'_j near zero, the limit far from binding) the tangents
+        # fall far below it; those sub-intervals are left to the refinement.
+        valid &= value > 0.5 * np.minimum(f0, f1)
+    sub = (np.arange(n)[:, None] * m + np.arange(m)[None, :])  # (n, m) sub-interval indices of each stage
+    t_a = np.where(valid, 1.0, 0.0)[sub]
+    t_b = np.where(valid, 2.0 * (s_star - np.repeat(grid[:-1], m)[:, None]), 0.0)[sub]
+    t_c = np.where(valid, value, 1.0)[sub]
+    t_lim = np.where(valid, value, 0.0)[sub]
     # x >= 0 at both ends of the interval (x is linear on it).
     two_d = 2.0 * np.diff(grid)[:, None]
-    a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [-np.ones((n, 2))], axis=1)
-    b = np.concatenate([r.reshape(n, -1) for r in rows_b] + [np.zeros((n, 1)), -two_d], axis=1)
-    c = np.concatenate([r.reshape(n, -1) for r in rows_c] + [np.zeros((n, 2))], axis=1)
+    a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
+    b = np.concatenate([r.reshape(n, -1) for r in rows_b] + [t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
+    c = np.concatenate([r.reshape(n, -1) for r in rows_c] + [t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
     scale = np.abs(a) + np.abs(b)
     scale = np.where(scale > 0.0, scale, 1.0)
-    limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [np.zeros((n, 2))], axis=1)
-    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1)
+    limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
+    blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
+    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks)
 
 
 def _overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
@@ -268,7 +293,7 @@ def _overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
     """
     n, k = len(rows.grid) - 1, rows.samples
     u = np.diff(x) / (2.0 * np.diff(rows.grid))
-    width = (rows.a.shape[1] - 2) // (3 * k) * 3 * k
+    width = rows.blocks
     slack = (rows.a[:, :width] * x[:-1, None] + rows.b[:, :width] * u[:, None] - rows.c[:, :width]) * rows.scale[:, :width]
     g = slack.reshape(n, -1, k, 3)  # (stage, family, sample, joint), g - bound in physical units
     g0, g1, g2 = g[:, :, :-2], g[:, :, 1:-1], g[:, :, 2:]
@@ -286,37 +311,71 @@ def _overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
 
 
 
-@dataclass(frozen=True)
-class _Stages:
-    """Rows split by the sign of their u coefficient, ``u <= cu - au x`` (up) and ``u >= cl - al x`` (down),
-    with each stage's exact projection ``[x_lo, x_hi]`` on x and ``two_d = 2 Delta``."""
+class _Lines:
+    """Per-stage lines ``s v - t`` selected by a mask, ordered once (the slopes do not depend on c)."""
 
-    cu: np.ndarray
-    au: np.ndarray
-    cl: np.ndarray
-    al: np.ndarray
-    x_lo: np.ndarray
-    x_hi: np.ndarray
-    two_d: np.ndarray
+    def __init__(self, mask: np.ndarray, slope: np.ndarray):
+        width = int(mask.sum(axis=1).max(initial=0))
+        self.empty = width == 0
+        if self.empty:
+            return
+        self.order = np.argsort(~mask, axis=1, kind="stable")[:, :width]
+        self.keep = np.take_along_axis(mask, self.order, axis=1)
+        self.slopes = np.where(self.keep, np.take_along_axis(slope, self.order, axis=1), 0.0).tolist()
+
+    def lists(self, offset: np.ndarray, idx):
+        """``(slopes, offsets)`` of the stages ``idx`` (a slice of all, or indices; ``offset`` holds
+        their rows) as Python lists, padded with the neutral ``(0, -inf)``; None if no stage has any."""
+        if self.empty:
+            return None
+        keep = self.keep[idx]
+        t = np.where(keep, np.take_along_axis(offset, self.order[idx], axis=1), -np.inf).tolist()
+        slopes = self.slopes if isinstance(idx, slice) else [self.slopes[i] for i in idx.tolist()]
+        return list(zip(slopes, t))
 
 
-def _split(rows: StageRows) -> _Stages:
-    a, b, c = rows.a, rows.b, rows.c
-    up, dn = b > EPS, b < -EPS
-    zero = ~(up | dn)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cu = np.where(up, c / b, np.inf)
-        au = np.where(up, a / b, 0.0)
-        cl = np.where(dn, c / b, -np.inf)
-        al = np.where(dn, a / b, 0.0)
-        z_hi = np.min(np.where(zero & (a > EPS), c / a, np.inf), axis=1)
-        z_lo = np.max(np.where(zero & (a < -EPS), c / a, -np.inf), axis=1)
-    z_lo = np.maximum(z_lo, 0.0)
-    empty = np.any(zero & (np.abs(a) <= EPS) & (c < -1e-9), axis=1) | (z_lo > z_hi)
-    x_hi = _newton_edge(cu, au, cl, al, z_hi, -1.0)
-    x_lo = _newton_edge(cu, au, cl, al, z_lo, +1.0)
-    empty |= ~np.isfinite(x_hi) | ~np.isfinite(x_lo) | (x_lo > x_hi * (1 + 1e-9) + 1e-12)
-    return _Stages(cu, au, cl, al, np.where(empty, np.inf, x_lo), np.where(empty, -np.inf, x_hi), 2.0 * np.diff(rows.grid))
+class _Structure:
+    """What the passes need from the rows' ``a`` and ``b`` (unchanged when the refinement tightens c).
+
+    Rows split by the sign of their u coefficient: ``u <= cu - au x`` (up), ``u >= cl - al x``
+    (down), ``a x <= c`` (zero). Stage i's controllable set given the next set ``[lo, hi]``
+    follows from ``L(x) <= (hi - x) / 2 Delta`` (down rows) and ``(lo - x) / 2 Delta <= U(x)``
+    (up rows), i.e. ``A x <= hi - B`` and ``A' x >= lo - B'`` with ``B = 2 Delta cl``,
+    ``B' = 2 Delta cu``: lines ``x <= s v - t`` (``-x <= s v - t`` for lower ends) in v = hi or lo.
+    """
+
+    def __init__(self, rows: StageRows):
+        a, b = rows.a, rows.b
+        self.up, self.dn = b > EPS, b < -EPS
+        self.zero = ~(self.up | self.dn)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.inv_b = np.where(self.up | self.dn, 1.0 / b, 0.0)
+            self.inv_a_zero = np.where(self.zero & (np.abs(a) > EPS), 1.0 / a, 0.0)
+            self.au = np.where(self.up, a * self.inv_b, 0.0)
+            self.al = np.where(self.dn, a * self.inv_b, 0.0)
+            self.two_d = 2.0 * np.diff(rows.grid)
+            td = self.two_d[:, None]
+            A, A2 = 1.0 - td * self.al, 1.0 - td * self.au
+            self.inv_a, self.inv_a2 = np.where(self.dn, 1.0 / A, 0.0), np.where(self.up, 1.0 / A2, 0.0)
+        self.m_hi_upper, self.m_hi_lower = self.dn & (A > EPS), self.dn & (A < -EPS)
+        self.m_lo_upper, self.m_lo_lower = self.up & (A2 < -EPS), self.up & (A2 > EPS)
+        self.m_b_max, self.m_b_min = self.dn & (np.abs(A) <= EPS), self.up & (np.abs(A2) <= EPS)
+        self.zero_pos, self.zero_neg = self.zero & (self.inv_a_zero > 0.0), self.zero & (self.inv_a_zero < 0.0)
+        self.zero_null = self.zero & (self.inv_a_zero == 0.0)
+        masks = (self.m_hi_upper, self.m_hi_lower, self.m_lo_upper, self.m_lo_lower, self.m_b_max, self.m_b_min)
+        self.any = {id(m): bool(m.any()) for m in masks}  # which masks select anything at all
+        self.hi_upper = _Lines(self.m_hi_upper, self.inv_a)
+        self.hi_lower = _Lines(self.m_hi_lower, -self.inv_a)
+        self.up_rows = _Lines(self.up, -self.au)  # u <= cu - au x = s x - t with t = -cu
+
+    @functools.cached_property
+    def lo_upper(self) -> _Lines:
+        """Lines in lo, needed only where the next set's lower end is above 0: built on first use."""
+        return _Lines(self.m_lo_upper, self.inv_a2)
+
+    @functools.cached_property
+    def lo_lower(self) -> _Lines:
+        return _Lines(self.m_lo_lower, -self.inv_a2)
 
 
 def _newton_edge(cu, au, cl, al, x, direction: float, iterations: int = 100) -> np.ndarray:
@@ -327,84 +386,135 @@ def _newton_edge(cu, au, cl, al, x, direction: float, iterations: int = 100) -> 
     on its edge after finitely many pieces. NaN where the set is empty.
     """
     x = np.array(x, dtype=float)
-    rows = np.arange(len(x))
-    active = np.ones(len(x), dtype=bool)
-    for _ in range(iterations):
-        upper = cu - au * x[:, None]
-        lower = cl - al * x[:, None]
+    todo = np.arange(len(x))  # stages still outside the set
+    for it in range(iterations):
+        full = it == 0  # all stages: use the arrays themselves, not copies
+        cu_, au_, cl_, al_ = (cu, au, cl, al) if full else (cu[todo], au[todo], cl[todo], al[todo])
+        xs = x[todo]
+        upper = cu_ - au_ * xs[:, None]
+        lower = cl_ - al_ * xs[:, None]
         j, k = np.argmin(upper, axis=1), np.argmax(lower, axis=1)
+        rows = np.arange(len(todo))
         u_hi, u_lo = upper[rows, j], lower[rows, k]
         phi = u_hi - u_lo
-        slope = al[rows, k] - au[rows, j]  # phi'(x)
+        slope = al_[rows, k] - au_[rows, j]  # phi'(x)
         finite = np.isfinite(u_hi) & np.isfinite(u_lo)
         # phi is known to rounding: its terms' size, and the slope times the resolution of x.
-        tol = np.where(finite, 1e-12 * (1.0 + np.abs(u_hi) + np.abs(u_lo)) + 1e-14 * np.abs(slope) * (1.0 + np.abs(x)), 0.0)
-        outside = active & (phi < -tol)
+        with np.errstate(invalid="ignore"):
+            tol = np.where(finite, 1e-12 * (1.0 + np.abs(u_hi) + np.abs(u_lo)) + 1e-14 * np.abs(slope) * (1.0 + np.abs(xs)), 0.0)
+        outside = phi < -tol
         if not outside.any():
-            return np.where(active, x, np.nan)
+            return x
         toward = slope * direction > 0.0  # moving toward the set raises phi
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = np.where(outside & toward, x - phi / slope, x)
-        active &= ~(outside & ~toward)
-    return np.where(active & ~outside, x, np.nan)
-
-
-def _compact(mask: np.ndarray, slope: np.ndarray, offset: np.ndarray):
-    """Per stage, the ``(slope, offset)`` entries where ``mask`` holds, as plain Python lists for
-    the sequential passes (padded with the neutral line ``(0, -inf)``); None when no stage has any."""
-    counts = mask.sum(axis=1)
-    width = int(counts.max(initial=0))
-    if width == 0:
-        return None
-    order = np.argsort(~mask, axis=1, kind="stable")[:, :width]
-    keep = np.take_along_axis(mask, order, axis=1)
-    s = np.where(keep, np.take_along_axis(slope, order, axis=1), 0.0)
-    t = np.where(keep, np.take_along_axis(offset, order, axis=1), -np.inf)
-    return list(zip(s.tolist(), t.tolist()))
+        x[todo[outside & ~toward]] = np.nan  # empty
+        move = outside & toward
+        x[todo[move]] = xs[move] - phi[move] / slope[move]
+        todo = todo[move]
+    x[todo] = np.nan
+    return x
 
 
 class _Passes:
-    """Stage data for the sequential passes, in plain floats.
+    """Stage data for the sequential passes, in plain floats, for one right-hand side c.
 
-    Stage i's controllable set given the next set ``[lo, hi]`` follows from
-    ``L(x) <= (hi - x) / 2 Delta`` (down rows) and ``(lo - x) / 2 Delta <= U(x)`` (up
-    rows), i.e. ``A x <= hi - B`` and ``A' x >= lo - B'``: lines ``x <= s v - t`` (or
-    ``-x <= s v - t`` for the lower ends) in ``v = hi`` or ``lo``.
+    With ``previous`` (the passes of a looser c of the same structure) and ``changed`` (the
+    stages whose rows were tightened since), only those stages are recomputed, their
+    projections' Newton iterations starting where they ended (the sets only shrink).
     """
 
-    def __init__(self, st: _Stages):
-        td = st.two_d[:, None]
-        dn, up = np.isfinite(st.cl), np.isfinite(st.cu)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            A, B = 1.0 - td * st.al, td * st.cl
-            A2, B2 = 1.0 - td * st.au, td * st.cu
-            inv_a, inv_a2 = 1.0 / A, 1.0 / A2
-            # Upper ends x <= s v - t; lower ends x >= s v - t stored negated as -x <= -s v + t.
-            self.hi_upper = _compact(dn & (A > EPS), inv_a, B * inv_a)
-            self.hi_lower = _compact(dn & (A < -EPS), -inv_a, -B * inv_a)
-            # The lo-terms are needed only where lo > 0: built on first use.
-            self._lo_terms = (up & (A2 < -EPS), up & (A2 > EPS), inv_a2, B2 * inv_a2)
-            self.b_max = np.max(np.where(dn & (np.abs(A) <= EPS), B, -np.inf), axis=1).tolist()  # needs B <= hi
-            self.b_min = np.min(np.where(up & (np.abs(A2) <= EPS), B2, np.inf), axis=1).tolist()  # needs B' >= lo
+    def __init__(self, sr: _Structure, c: np.ndarray, previous: "_Passes | None" = None, changed=None):
+        n = len(c)
+        # Rows of the stages computed here: all (a view) or the changed ones.
+        idx = slice(None) if previous is None else np.asarray(changed, dtype=int)
+        ci = c[idx]
+        cu = np.where(sr.up[idx], ci * sr.inv_b[idx], np.inf)
+        cl = np.where(sr.dn[idx], ci * sr.inv_b[idx], -np.inf)
+        au, al, inv_a_zero = sr.au[idx], sr.al[idx], sr.inv_a_zero[idx]
+        ca = ci * inv_a_zero
+        z_hi = np.min(np.where(sr.zero_pos[idx], ca, np.inf), axis=1)
+        z_lo = np.maximum(np.max(np.where(sr.zero_neg[idx], ca, -np.inf), axis=1), 0.0)
+        empty = np.any(sr.zero_null[idx] & (ci < -1e-9), axis=1) | (z_lo > z_hi)
+        if previous is not None:
+            z_hi, z_lo = np.minimum(z_hi, previous.x_hi_array[idx]), np.maximum(z_lo, previous.x_lo_array[idx])
+        x_hi = _newton_edge(cu, au, cl, al, z_hi, -1.0)
+        x_lo = _newton_edge(cu, au, cl, al, z_lo, +1.0)
+        empty |= ~np.isfinite(x_hi) | ~np.isfinite(x_lo) | (x_lo > x_hi * (1 + 1e-9) + 1e-12)
+        x_lo, x_hi = np.where(empty, np.inf, np.maximum(x_lo, 0.0)), np.where(empty, -np.inf, x_hi)
+        td = sr.two_d[idx, None]
+        inv_a, inv_a2 = sr.inv_a[idx], sr.inv_a2[idx]
+        with np.errstate(invalid="ignore"):
+            B, B2 = np.where(sr.dn[idx], td * cl, 0.0), np.where(sr.up[idx], td * cu, 0.0)
+            t_hi, t_lo = B * inv_a, B2 * inv_a2
+
+            def reduce(mask, values, fill, fn):
+                return fn(np.where(mask[idx], values, fill), axis=1) if sr.any[id(mask)] else np.full(len(ci), fill)
+
+            b_max = reduce(sr.m_b_max, B, -np.inf, np.max)  # needs B <= hi
+            b_min = reduce(sr.m_b_min, B2, np.inf, np.min)  # needs B' >= lo
             # With lo = 0 (the usual case) the lo-terms are constants of each stage.
-            lo0_upper = np.min(np.where(up & (A2 < -EPS), -B2 * inv_a2, np.inf), axis=1)
-            lo0_lower = np.max(np.where(up & (A2 > EPS), -B2 * inv_a2, -np.inf), axis=1)
-        self.up_rows = _compact(up, -st.au, -st.cu)  # u <= cu - au x = s x - t
-        self.x_lo = np.maximum(st.x_lo, 0.0).tolist()
-        self.x_hi = st.x_hi.tolist()
-        self.upper0 = np.minimum(st.x_hi, lo0_upper).tolist()
-        self.lower0 = np.maximum(np.maximum(st.x_lo, 0.0), lo0_lower).tolist()
-        self.cu, self.au = st.cu, st.au
+            upper0 = np.minimum(x_hi, reduce(sr.m_lo_upper, -t_lo, np.inf, np.min))
+            lower0 = np.maximum(x_lo, reduce(sr.m_lo_lower, -t_lo, -np.inf, np.max))
+        lines = [sr.hi_upper.lists(t_hi, idx), sr.hi_lower.lists(-t_hi, idx), sr.up_rows.lists(-cu, idx)]
+        if previous is None:
+            self.cu, self.t_hi, self.t_lo = cu, t_hi, t_lo
+            self.x_lo_array, self.x_hi_array, self.upper0_array = x_lo, x_hi, upper0
+            self.b_max, self.b_min = b_max.tolist(), b_min.tolist()
+            self.x_lo, self.x_hi = x_lo.tolist(), x_hi.tolist()
+            self.upper0, self.lower0 = upper0.tolist(), lower0.tolist()
+            self.hi_upper, self.hi_lower, self.up_rows = lines
+            near = slice(None)
+        else:  # patch copies of the previous stage data
+            self.cu, self.t_hi, self.t_lo = previous.cu.copy(), previous.t_hi.copy(), previous.t_lo.copy()
+            self.cu[idx], self.t_hi[idx], self.t_lo[idx] = cu, t_hi, t_lo
+            self.x_lo_array, self.x_hi_array = previous.x_lo_array.copy(), previous.x_hi_array.copy()
+            self.upper0_array = previous.upper0_array.copy()
+            self.x_lo_array[idx], self.x_hi_array[idx], self.upper0_array[idx] = x_lo, x_hi, upper0
+            for name, values in (("b_max", b_max), ("b_min", b_min), ("x_lo", x_lo), ("x_hi", x_hi),
+                                 ("upper0", upper0), ("lower0", lower0)):
+                setattr(self, name, _patched(getattr(previous, name), idx, values.tolist()))
+            for name, values in zip(("hi_upper", "hi_lower", "up_rows"), lines):
+                setattr(self, name, None if values is None else _patched(getattr(previous, name), idx, values))
+            near = np.unique(np.concatenate([idx, idx - 1]))
+            near = near[near >= 0]
+        # Where the next set is [0, upper0 of the next stage] (no braking ahead), at once:
+        ref = np.append(self.upper0_array[1:], np.nan)[near, None]  # near: stages whose inputs changed
+        inv_n, t_n = sr.inv_a[near], self.t_hi[near]
+        with np.errstate(invalid="ignore"):
+            fast_upper = np.minimum(self.upper0_array[near], _masked(sr, sr.m_hi_upper, near, ref * inv_n - t_n, np.inf, np.min))
+            lower0_all = lower0 if previous is None else np.asarray(self.lower0)
+            fast_lower = np.maximum(lower0_all[near], _masked(sr, sr.m_hi_lower, near, ref * inv_n - t_n, -np.inf, np.max))
+        if previous is None:
+            self.ref, self.fast_upper, self.fast_lower = ref[:, 0].tolist(), fast_upper.tolist(), fast_lower.tolist()
+        else:
+            self.ref = _patched(previous.ref, near, ref[:, 0].tolist())
+            self.fast_upper = _patched(previous.fast_upper, near, fast_upper.tolist())
+            self.fast_lower = _patched(previous.fast_lower, near, fast_lower.tolist())
+        self.au = sr.au
+        self._lo = sr
 
     @functools.cached_property
     def lo_upper(self):
-        mask, _, inv, off = self._lo_terms
-        return _compact(mask, inv, off)
+        """The lo-terms, needed only where lo > 0: built on first use."""
+        return self._lo.lo_upper.lists(self.t_lo, slice(None))
 
     @functools.cached_property
     def lo_lower(self):
-        _, mask, inv, off = self._lo_terms
-        return _compact(mask, -inv, -off)
+        return self._lo.lo_lower.lists(-self.t_lo, slice(None))
+
+
+def _patched(values: list, idx: np.ndarray, new: list) -> list:
+    """A copy of ``values`` with the entries ``idx`` replaced by ``new``."""
+    out = list(values)
+    for i, v in zip(idx.tolist(), new):
+        out[i] = v
+    return out
+
+
+def _masked(sr: _Structure, mask: np.ndarray, idx: np.ndarray, values: np.ndarray, fill: float, fn) -> np.ndarray:
+    """``fn`` over each row of ``values`` where ``mask[idx]`` holds (``fill`` where none)."""
+    if not sr.any[id(mask)]:
+        return np.full(len(values), fill)
+    return fn(np.where(mask[idx], values, fill), axis=1)
 
 
 def _lowest(lines, v: float) -> float:
@@ -420,8 +530,11 @@ def _backward(passes: _Passes, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
     lo[n], hi[n] = lo_n, hi_n
     p = passes
     hi_upper, hi_lower = p.hi_upper, p.hi_lower
+    ref, fast_upper, fast_lower = p.ref, p.fast_upper, p.fast_lower
     for i in range(n - 1, -1, -1):
-        if lo_n == 0.0:
+        if lo_n == 0.0 and hi_n == ref[i]:
+            upper, lower = fast_upper[i], fast_lower[i]
+        elif lo_n == 0.0:
             upper, lower = p.upper0[i], p.lower0[i]
         else:
             upper, lower = p.x_hi[i], p.x_lo[i]
@@ -429,10 +542,10 @@ def _backward(passes: _Passes, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
                 upper = min(upper, _lowest(p.lo_upper[i], lo_n))
             if p.lo_lower is not None:
                 lower = max(lower, -_lowest(p.lo_lower[i], lo_n))
-        if hi_upper is not None:
+        if hi_upper is not None and not (lo_n == 0.0 and hi_n == ref[i]):
             s, t = hi_upper[i]
             upper = min(upper, min([a * hi_n - b for a, b in zip(s, t)]))
-        if hi_lower is not None:
+        if hi_lower is not None and not (lo_n == 0.0 and hi_n == ref[i]):
             s, t = hi_lower[i]
             lower = max(lower, -min([a * hi_n - b for a, b in zip(s, t)]))
         ok = p.b_max[i] <= hi_n * (1 + 1e-12) + 1e-15 and p.b_min[i] >= lo_n * (1 - 1e-12) - 1e-15
@@ -572,13 +685,15 @@ def solve_chain(
         for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
     ]
     caps = [_end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
-    imposed = rows
+    structures = [_Structure(r) for r in rows]  # the refinement changes only c
+    imposed, passes, changed = rows, None, None
     for attempt in range(REFINEMENTS + 1):
-        xs = _solve_rows(imposed, grids, caps, scales, junctions, start, end)
+        xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start, end, passes, changed)
         excess = [_excess(r, x) for r, x in zip(rows, xs)]
         if attempt == REFINEMENTS or all(e is None for e in excess):
             break
         imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
+        changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
     elapsed = time.perf_counter() - t0
     return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces)) for g, x in zip(grids, xs)]
 
@@ -600,9 +715,13 @@ def _excess(rows: StageRows, x: np.ndarray):
     return e
 
 
-def _solve_rows(rows, grids, caps, scales, junctions, start, end) -> list[np.ndarray]:
-    """x at the gridpoints of every piece: backward controllable sets, then the greedy forward pass."""
-    passes = [_Passes(_split(r)) for r in rows]
+def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):
+    """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
+    pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c."""
+    previous = previous or [None] * len(rows)
+    changed = changed or [None] * len(rows)
+    passes = [p if p is not None and ch is not None and len(ch) == 0 else _Passes(sr, r.c, p, ch)
+              for sr, r, p, ch in zip(structures, rows, previous, changed)]
     end_bound = caps[-1]
     if end == "zero":
         end_set = (0.0, 0.0)
@@ -647,8 +766,8 @@ def _solve_rows(rows, grids, caps, scales, junctions, start, end) -> list[np.nda
         if k > 0:
             x0 = 0.0 if junctions[k - 1] == "rest" else float(xs[-1][-1]) * scales[k - 1]
             x0 = min(max(x0, float(lo[0])), float(hi[0]))
-        xs.append(_forward(p, 2.0 * np.diff(grid), lo, hi, x0))
-    return xs
+        xs.append(_forward(p, structures[k].two_d, lo, hi, x0))
+    return xs, passes
 
 
 def joint_ratios(jp: JointPath, profile, limits: PathLimits, s_values) -> dict[str, np.ndarray]:

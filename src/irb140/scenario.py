@@ -68,7 +68,7 @@ MEET_TOLERANCE = 1e-6
 _CIRCLE_KEYS = {"kind", "center", "radius", "normal", "zero_direction", "s_range"}
 _LINE_KEYS = {"kind", "start", "end", "s_range"}
 _SPLINE_KEYS = {"method", "interpolant", "points", "start", "end"}
-_OPTIMAL_KEYS = {"method", "start", "end", "intervals", "friction"}
+_OPTIMAL_KEYS = {"method", "start", "end", "intervals", "subdivisions", "friction"}
 PROFILE_METHODS = ("spline", "optimal")
 
 
@@ -282,13 +282,18 @@ def _optimal_spec(table: dict, field: str) -> dict:
             if value < 0.0:
                 raise ScenarioError(f"{field}.{key}", value, "must be 'zero', 'boundary' or a velocity >= 0")
         ends.append(value)
-    intervals = table.get("intervals", 400)
-    if isinstance(intervals, bool) or not isinstance(intervals, int) or not 10 <= intervals <= 100_000:
-        raise ScenarioError(f"{field}.intervals", intervals, "must be an integer from 10 to 100000")
+    from .optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS
+
+    grid = {}
+    for key, default, lo, hi in (("intervals", DEFAULT_INTERVALS, 10, 100_000), ("subdivisions", DEFAULT_SUBDIVISIONS, 2, 100)):
+        value = table.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ScenarioError(f"{field}.{key}", value, f"must be an integer from {lo} to {hi}")
+        grid[key] = value
     friction = table.get("friction", True)
     if not isinstance(friction, bool):
         raise ScenarioError(f"{field}.friction", friction, "must be true or false")
-    return {"start": ends[0], "end": ends[1], "intervals": intervals, "friction": friction, "field": field}
+    return {"start": ends[0], "end": ends[1], **grid, "friction": friction, "field": field}
 
 
 def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Limits, params) -> list[Segment]:
@@ -320,7 +325,8 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
         pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
                   for i in chain]
         try:
-            profiles = solve_chain(pieces, path_limits, first["start"], last["end"], first["intervals"], junctions=junctions)
+            profiles = solve_chain(pieces, path_limits, first["start"], last["end"], first["intervals"],
+                                   first["subdivisions"], junctions=junctions)
         except IRB140Error as err:
             raise ScenarioError(first["field"], {"start": first["start"], "end": last["end"]}, str(err)) from None
         for i, prof in zip(chain, profiles):

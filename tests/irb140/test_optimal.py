@@ -48,7 +48,8 @@ def test_velocity_only_boundary_ends_reach_the_closed_form(robot, path, s_range)
     # Pointwise the profile is the velocity bound itself (up to the safety margin).
     s = np.linspace(*s_range, 201)
     assert np.all(prof(s) <= bound_curve(jp, s, QD).sd_max * (1 + 1e-9))
-    assert np.all(prof(s) >= bound_curve(jp, s, QD).sd_max * (1 - 2e-2))
+    # (A piecewise-linear x passes under the sharp valleys of the bound, 3 % below it at s = +-0.2 on hc.)
+    assert np.all(prof(s) >= bound_curve(jp, s, QD).sd_max * (1 - 4e-2))
 
 
 LIMIT_SETS = [
@@ -79,16 +80,20 @@ def test_limits_hold_everywhere_not_only_at_the_sub_samples(robot, name, limits)
 
 
 def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch):
-    """The refinement is what keeps the limits between the sub-samples: switched off, the
-    velocity limit of the horizontal circle is exceeded by 1e-4 .. 1e-2 between them."""
+    """The refinement is what keeps acceleration and torque limits between the sub-samples:
+    switched off, the acceleration limit on the horizontal circle is exceeded between them.
+    (The velocity limit needs no refinement: its rows between sub-samples are exact.)"""
     jp = JointPath(robot.params, preset("hc"))
-    dense = np.linspace(-math.pi, math.pi, 20001)
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    dense = np.linspace(-math.pi, math.pi, 40001)
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
-    rough = solve(jp, (-math.pi, math.pi), PathLimits(QD), "boundary", "boundary")
-    assert 1e-4 < constraint_ratios(jp, rough, PathLimits(QD), dense)["velocity"] - 1.0 < 1e-2
+    rough = solve(jp, (-math.pi, math.pi), limits)
+    rough_ratios = constraint_ratios(jp, rough, limits, dense)
+    assert 1e-5 < rough_ratios["acceleration"] - 1.0 < 1e-2
+    assert rough_ratios["velocity"] <= 1.0 + 1e-6
     monkeypatch.undo()
-    exact = solve(jp, (-math.pi, math.pi), PathLimits(QD), "boundary", "boundary")
-    assert constraint_ratios(jp, exact, PathLimits(QD), dense)["velocity"] <= 1.0 + 1e-6
+    exact = solve(jp, (-math.pi, math.pi), limits)
+    assert max(constraint_ratios(jp, exact, limits, dense).values()) <= 1.0 + 1e-6
     assert exact.period() <= rough.period() * 1.0005  # at a negligible cost in time
 
 
@@ -121,8 +126,8 @@ def test_stage_projection_equals_linprog(seed):
     b = rng.normal(size=(1, rows_n))
     c = rng.uniform(0.1, 2.0, size=(1, rows_n))  # (0, 0) is inside: the polygon is not empty
     a, b, c = np.append(a, [[1.0, -1.0]], axis=1), np.append(b, [[0.0, 0.0]], axis=1), np.append(c, [[5.0, 5.0]], axis=1)
-    rows = optimal.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1)
-    st_ = optimal._split(rows)
+    rows = optimal.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1, 0)
+    st_ = optimal._Passes(optimal._Structure(rows), rows.c)
     lp = [linprog([sign, 0.0], A_ub=np.column_stack([a[0], b[0]]), b_ub=c[0], bounds=[(0.0, None), (None, None)],
                   method="highs") for sign in (1.0, -1.0)]
     assert all(r.success for r in lp)
@@ -205,6 +210,8 @@ intervals = 200
         loads_scenario(text.replace('start = "zero"', "start = 3.0"))
     with pytest.raises(ScenarioError, match="intervals = 5"):
         loads_scenario(text.replace("intervals = 200", "intervals = 5"))
+    with pytest.raises(ScenarioError, match="subdivisions = 1: must be an integer from 2 to 100"):
+        loads_scenario(text.replace("intervals = 200", "intervals = 200\nsubdivisions = 1"))
 
 
 CHAIN = """
