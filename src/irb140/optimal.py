@@ -86,11 +86,14 @@ class OptimalProfile:
         ``sd^2`` at the gridpoints (path units^2/s^2).
     compute_time : float
         Wall time of the planning (s).
+    limits : PathLimits or None
+        The limits it was planned for.
     """
 
     grid: tuple[float, ...]
     x: tuple[float, ...]
     compute_time: float = 0.0
+    limits: PathLimits | None = None
     interpolant = "optimal"
 
     def __post_init__(self) -> None:
@@ -695,7 +698,7 @@ def solve_chain(
         imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
         changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
     elapsed = time.perf_counter() - t0
-    return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces)) for g, x in zip(grids, xs)]
+    return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits) for g, x in zip(grids, xs)]
 
 
 def _excess(rows: StageRows, x: np.ndarray):

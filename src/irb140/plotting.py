@@ -36,7 +36,12 @@ def save(fig, file: str | pathlib.Path) -> pathlib.Path:
     return out
 
 
-def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500) -> pathlib.Path:
+def _profile_label(seg) -> str:
+    kind = seg.segment.profile.interpolant
+    return "time-optimal profile" if kind == "optimal" else f"profile ({kind} spline)"
+
+
+def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500, compare: Plan | None = None) -> pathlib.Path:
     """Bound curve of each joint and the profile, per segment (like Fig. 4.8).
 
     Parameters
@@ -47,6 +52,9 @@ def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500) -> pa
         PNG file to write.
     samples : int
         Points per curve.
+    compare : Plan, optional
+        Another plan of the same segments whose profiles are drawn beside (e.g. the thesis spline
+        beside the time-optimal profile).
 
     Returns
     -------
@@ -63,7 +71,10 @@ def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500) -> pa
         top = 1.8 * float(np.nanmax(np.minimum(bc.sd_max, 1e9)))
         for j in range(3):
             ax.plot(s, np.minimum(bc.per_joint[j], top), color=JOINT_COLOURS[j], label=f"bound, joint {j + 1}")
-        ax.plot(s, h, "r--", label=f"profile ({seg.segment.profile.interpolant} spline)")
+        ax.plot(s, h, "r--", label=_profile_label(seg))
+        if compare is not None:
+            other = compare.segments[result.segments.index(seg)]
+            ax.plot(s, other.segment.profile(s), ":", color="0.35", label=f"{_profile_label(other)}, T = {other.period:.4f} s")
         b = seg.bounds
         if not b.feasible:
             ax.plot([b.s], [float(seg.segment.profile(b.s))], "rx", ms=10,

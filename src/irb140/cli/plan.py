@@ -24,7 +24,7 @@ def _optimal_report(seg, limits) -> dict:
     from ..optimal import PathLimits, binding_constraints
 
     prof = seg.segment.profile
-    path_limits = PathLimits(limits.qd_max, limits.qdd_max, limits.tau_max)
+    path_limits = prof.limits or PathLimits(limits.qd_max, limits.qdd_max, limits.tau_max)
     runs = binding_constraints(seg.joint_path, prof, path_limits)
     return {"compute_time_s": prof.compute_time, "intervals": len(prof.grid) - 1, "binding": runs}
 

@@ -12,7 +12,7 @@ from ..reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TAB
 from ..scenario import loads_scenario
 from .output import output_dir, print_json, table
 
-PARTS = ("table5.1", "table5.2", "chapter6", "chapter7")
+PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal")
 
 #: Chapter 6 keys -> shipped scenario files.
 CHAPTER_6_FILES = {
@@ -36,10 +36,62 @@ def add_parser(sub) -> None:
     p.set_defaults(execute=execute)
 
 
-def thesis_scenario_text(case: str) -> str:
-    """Text of a shipped thesis scenario, e.g. ``thesis_scenario_text("hc-f")``."""
-    res = importlib.resources.files("irb140") / "scenarios" / "thesis" / f"{case}.toml"
+def thesis_scenario_text(case: str, folder: str = "thesis") -> str:
+    """Text of a shipped scenario, e.g. ``thesis_scenario_text("hc-f")`` or ``("hc-s", "optimal")``."""
+    res = importlib.resources.files("irb140") / "scenarios" / folder / f"{case}.toml"
     return res.read_text(encoding="utf-8")
+
+
+def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
+    """The twelve Table 5.1 cases with the thesis's splines and with time-optimal profiles.
+
+    For each case: the spline's planned period and its largest h/sd_max on the true path; the
+    optimal profile's period, limits, compute time and worst constraint ratio on a grid a
+    hundred times finer than its planning grid; and the optimal profile in closed loop through
+    the co-simulation (period, tracking error, peak torque).
+    """
+    import numpy as np
+
+    from ..optimal import constraint_ratios
+    from .cosim import SimOptions, simulate, summary, write_results
+
+    results: dict = {}
+    for path in PATHS:
+        for case in CASES:
+            name = f"{path}-{case}"
+            spline = plan(loads_scenario(thesis_scenario_text(name), name))
+            text = thesis_scenario_text(name, "optimal")
+            planned = plan(loads_scenario(text, f"optimal/{name}"))
+            seg = planned.segments[0]
+            prof = seg.segment.profile
+            dense = np.linspace(prof.s_start, prof.s_end, 100 * (len(prof.grid) - 1) + 1)
+            worst = max(constraint_ratios(seg.joint_path, prof, prof.limits, dense).values())
+            sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
+            d = summary(sim, planned)
+            lim = prof.limits
+            results[name] = {
+                "spline_period_s": spline.period,
+                "spline_max_bound_ratio": spline.segments[0].bounds.max_ratio,
+                "optimal_period_s": planned.period,
+                "qdd_max": list(lim.qdd_max) if lim.qdd_max else None,
+                "tau_max": list(lim.tau_max) if lim.tau_max else None,
+                "compute_time_s": prof.compute_time,
+                "intervals": len(prof.grid) - 1,
+                "worst_ratio_100x": worst,
+                "period_s": d["period_s"],
+                "completed": d["completed"],
+                "max_joint_error_rad": d["max_joint_error_rad"],
+                "peak_torque_Nm": max(d["peak_torque_Nm"]),
+            }
+            if out is not None:
+                case_dir = out / "optimal" / name
+                case_dir.mkdir(parents=True, exist_ok=True)
+                write_results(case_dir, sim)
+                from ..plotting import plot_plan, plot_simulation
+
+                plot_plan(planned, case_dir / "plan.png", compare=spline)
+                plot_simulation(sim.trace, seg.joint_path.params, f"optimal/{name}", case_dir)
+    return results
 
 
 def table_5_1(out: pathlib.Path | None) -> dict:
@@ -226,6 +278,30 @@ def execute(args: argparse.Namespace) -> int:
                 [r["max_task_deviation_m"] for k, r in results["chapter7"].items() if "/" not in k],
                 out / "chapter7_tradeoff.png",
             )
+    if "optimal" in parts:
+        opt = optimal_cases(out, args.engine, fmu_dir)
+        results["optimal"] = opt
+        rows = []
+        for name, r in opt.items():
+            limit = "velocity only" if r["qdd_max"] is None else f"qdd <= {r['qdd_max'][0]:g} rad/s^2"
+            rows.append([name, f"{r['spline_period_s']:.4f}", f"{r['spline_max_bound_ratio']:.4f}", limit,
+                         f"{r['optimal_period_s']:.4f}", f"{r['optimal_period_s'] / r['spline_period_s'] - 1:+.1%}",
+                         f"{r['worst_ratio_100x']:.7f}", f"{r['compute_time_s'] * 1000:.1f}", f"{r['period_s']:.4f}",
+                         f"{r['max_joint_error_rad']:.1e}", f"{r['peak_torque_Nm']:.0f}"])
+        headers = ["case", "spline T (s)", "spline max h/sd_max", "optimal limits", "optimal T (s)", "vs spline",
+                   "worst ratio (100x grid)", "plan (ms)", "closed loop T (s)", "max joint error (rad)",
+                   "peak |tau| (N m)"]
+        report.append(_section("Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
+                               headers, rows))
+        if not args.json:
+            print("\n" + report[-1])
+        if out is not None:
+            with open(out / "optimal.csv", "w", newline="") as fh:
+                w = csv.writer(fh)
+                keys = list(next(iter(opt.values())))
+                w.writerow(["case"] + keys)
+                for name, r in opt.items():
+                    w.writerow([name] + [r[k] for k in keys])
     if out is not None and not args.only:
         write_report(out, results, report)
     if args.json:

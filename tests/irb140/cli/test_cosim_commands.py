@@ -124,7 +124,7 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     proc = run("reproduce", "--json", "--out", str(tmp_path), "--fmu-dir", str(fmu_dir))
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert set(out) == {"table5.1", "table5.2", "chapter6", "chapter7"}
+    assert set(out) == {"table5.1", "table5.2", "chapter6", "chapter7", "optimal"}
     ch6 = out["chapter6"]
     assert set(ch6) == {f"{p}/{k}" for p in ("hc+sl", "vc+sl", "hc+vc") for k in ("zero", "boundary")}
     for key, r in ch6.items():
@@ -143,8 +143,17 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     assert deviations == sorted(deviations)
     # The transition beats stopping at the corner (hc+sl/zero).
     assert ch7["r_t=0.04"]["period_s"] < ch6["hc+sl/zero"]["period_s"]
+    opt = out["optimal"]
+    assert len(opt) == 12
+    for name, r in opt.items():
+        assert r["worst_ratio_100x"] <= 1.0 + 1e-6, name  # every limit holds between the gridpoints too
+        assert r["completed"] and r["period_s"] == pytest.approx(r["optimal_period_s"], rel=0.03), name
+        if name.endswith("-f"):  # velocity limits only: a feasible spline cannot be faster
+            assert (r["optimal_period_s"] <= r["spline_period_s"]) or r["spline_max_bound_ratio"] > 1.0, name
+    assert opt["hc-f"]["spline_max_bound_ratio"] > 1.08  # the thesis's hc spline breaks joint 3's limit
+    assert (tmp_path / "optimal" / "hc-s" / "plan.png").stat().st_size > 10_000
     report = (tmp_path / "report.md").read_text()
-    for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7"):
+    for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7", "Time-optimal profiles"):
         assert title in report
     assert (tmp_path / "chapter7_tradeoff.png").exists()
 
