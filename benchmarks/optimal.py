@@ -54,7 +54,7 @@ def best_time(run, repeat: int):
     return out, best
 
 
-def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None):
+def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None, sd_start: float = 0.0):
     """toppra's profile as an OptimalProfile (None when it fails)."""
     import toppra
     import toppra.algorithm
@@ -89,7 +89,7 @@ def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None):
             lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
     grid = None if gridpoints is None else np.linspace(*s_range, gridpoints)
     algo = toppra.algorithm.TOPPRA(constraints, Path(), gridpoints=grid)
-    _, sd, _ = algo.compute_parameterization(0.0, 0.0)
+    _, sd, _ = algo.compute_parameterization(sd_start, 0.0)
     if sd is None:
         return None
     return OptimalProfile(tuple(algo.problem_data.gridpoints), tuple(np.maximum(sd, 0.0) ** 2))
@@ -152,6 +152,22 @@ def main() -> int:
             else:
                 line += f"{'':8s} {'':8s} {w10:10.7f} {w100:10.7f} {'':8s} {'':8s} {t_ours * 1000:8.2f}"
             print(line)
+
+    print("start at the boundary velocity, q'' <= 20 rad/s^2, zero end: ours ('boundary' = the largest feasible "
+          "start) and toppra asked to start at the velocity bound")
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    for name in ("hc", "vc", "sl"):
+        path, rng = PATHS[name]
+        jp = JointPath(robot.params, path)
+        ours = solve(jp, rng, limits, "boundary", "zero", intervals=args.intervals)
+        bound = float(bound_curve(jp, [rng[0]], QD).sd_max[0])
+        line = (f"  {name}: velocity bound at the start {bound:.5f}, ours starts at {math.sqrt(ours.x[0]):.5f}, "
+                f"T = {ours.period():.5f} s (worst {worst(jp, ours, limits, 100, 0.37):.7f})")
+        if have_toppra:
+            tp = toppra_run(jp, rng, limits, None, bound)
+            line += " | toppra: " + ("no profile (returns None)" if tp is None else
+                                     f"T = {tp.period():.5f} s, worst {worst(jp, tp, limits):.5f}")
+        print(line)
     return 0
 
 

@@ -13,13 +13,23 @@ is linear in ``(x_i, u_i)``:
   and friction ``F_j = F_c sgn(phi'_j) +- beta_v |phi'_j| sd_max(s)`` (the
   viscous term bounded by its largest value, a safe side).
 
-A stage's constraints define a convex polygon in ``(x, u)``; eliminating ``u``
-pairwise (Fourier–Motzkin, exact for two variables) gives the interval of
-``x_i`` from which the next stage's set is reachable. A backward pass builds
-these controllable sets from the end condition, a forward pass then takes the
-largest ``u_i`` that stays inside them (TOPP-RA, Pham & Pham 2018, with the
-constraints imposed inside each interval rather than at its ends, so the
-profile respects the limits between gridpoints too).
+Between the sub-samples the limits must hold too:
+
+* the velocity limit is a line under a curve, ``x(s) <= f_j(s) = qd_max_j^2 / phi'_j(s)^2``;
+  where ``f_j`` is convex between two sub-samples, its tangents there (from ``phi''``) lie below
+  it, and one row at their intersection keeps the line under them (:func:`stage_rows`);
+* for the other limits, after a solve each limit is modelled between three consecutive
+  sub-samples by the quadratic through them; where it rises above the bound those rows are
+  tightened and the problem solved again (:func:`solve_chain`, usually one more round, only
+  the changed stages recomputed).
+
+A stage's rows define a convex polygon in ``(x, u)``; its projection on ``x`` is found exactly
+by Newton steps on the concave piecewise-linear boundary ``U(x) - L(x)`` (:func:`_newton_edge`),
+and the controllable set of stage i follows from the next one's ``[lo, hi]`` in closed form
+(:class:`_Structure`). A backward pass builds these controllable sets from the end condition,
+a forward pass then takes the largest ``u_i`` that stays inside them (TOPP-RA, Pham & Pham 2018,
+with the constraints imposed on whole intervals rather than at gridpoints). The passes run in
+plain Python floats over per-stage lists prepared with numpy, which is what makes them fast.
 """
 
 from __future__ import annotations
@@ -689,16 +699,37 @@ def solve_chain(
     ]
     caps = [_end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
     structures = [_Structure(r) for r in rows]  # the refinement changes only c
-    imposed, passes, changed = rows, None, None
-    for attempt in range(REFINEMENTS + 1):
-        xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start, end, passes, changed)
-        excess = [_excess(r, x) for r, x in zip(rows, xs)]
-        if attempt == REFINEMENTS or all(e is None for e in excess):
-            break
-        imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
-        changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
+
+    def refined(start_value):
+        imposed, passes, changed = rows, None, None
+        for attempt in range(REFINEMENTS + 1):
+            xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
+            excess = [_excess(r, x) for r, x in zip(rows, xs)]
+            if attempt == REFINEMENTS or all(e is None for e in excess):
+                return xs
+            imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
+            changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
+        return xs
+
+    try:
+        xs = refined(start)
+    except _StartOutOfRange as err:
+        # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
+        top = math.sqrt(refined("boundary")[0][0])
+        raise InfeasibleError(
+            f"start velocity {float(start):.6g} is infeasible: the feasible range is [{err.lowest:.6g}, {top:.6g}] "
+            f"(the largest value that can still be braked is {top:.6g})"
+        ) from None
     elapsed = time.perf_counter() - t0
     return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits) for g, x in zip(grids, xs)]
+
+
+class _StartOutOfRange(InfeasibleError):
+    """A numeric start velocity outside the first controllable set (message made by solve_chain)."""
+
+    def __init__(self, lowest: float):
+        super().__init__(f"start velocity below {lowest:.6g} or above the largest feasible value")
+        self.lowest = lowest
 
 
 def _excess(rows: StageRows, x: np.ndarray):
@@ -758,11 +789,7 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
     else:
         x0 = float(start) ** 2
         if x0 > k0_hi * (1 + 1e-9) or x0 < k0_lo * (1 - 1e-9):
-            raise InfeasibleError(
-                f"start velocity {float(start):.6g} is infeasible: the feasible range is "
-                f"[{math.sqrt(k0_lo):.6g}, {math.sqrt(k0_hi):.6g}] (the largest value that can still be braked is "
-                f"{math.sqrt(k0_hi):.6g})"
-            )
+            raise _StartOutOfRange(math.sqrt(k0_lo))
     xs: list[np.ndarray] = []
     for k, (p, grid) in enumerate(zip(passes, grids)):
         lo, hi = sets[k]

@@ -188,6 +188,15 @@ def test_infeasible_start_velocity_names_the_largest_feasible_value(robot):
         solve(jp, short, limits, 1.5, "zero", intervals=100)
     with pytest.raises(InfeasibleError, match="end velocity 9 is infeasible: the largest feasible value is 1.25"):
         solve(jp, (0.45, 0.65), PathLimits(QD), "zero", 9.0, intervals=200)
+    # The value named is the largest feasible one of the final (refined) problem: just below it plans.
+    circle = JointPath(robot.params, preset("hc"))
+    with pytest.raises(InfeasibleError) as info:
+        solve(circle, (-math.pi, math.pi), limits, 7.854, "zero")
+    top = float(str(info.value).rsplit(" ", 1)[1].rstrip(")"))
+    assert 4.0 < top < 7.854
+    assert solve(circle, (-math.pi, math.pi), limits, top * (1 - 1e-6), "zero").x[0] == pytest.approx(top**2, rel=1e-5)
+    with pytest.raises(InfeasibleError):
+        solve(circle, (-math.pi, math.pi), limits, top * (1 + 1e-4), "zero")
 
 
 def test_optimal_profiles_in_scenarios():
