@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..planning import Plan, plan
+from ..errors import IRB140Error
 from ..scenario import load_scenario
 from .output import print_json, table
 
@@ -15,6 +16,8 @@ def add_parser(sub) -> None:
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--plot", metavar="FILE.png", help="draw the bound curves and profiles (like Fig. 4.8)")
+    p.add_argument("--compare", metavar="OTHER.toml",
+                   help="with --plot: also draw the profiles of another scenario of the same segments")
     p.set_defaults(execute=execute)
 
 
@@ -58,6 +61,12 @@ def plan_summary(result: Plan) -> dict:
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
     result = plan(load_scenario(args.scenario))
+    other = None
+    if args.compare:  # checked before anything is printed
+        other = plan(load_scenario(args.compare))
+        if len(other.segments) != len(result.segments):
+            raise IRB140Error(f"--compare {args.compare}: has {len(other.segments)} segments, "
+                              f"{args.scenario} has {len(result.segments)}")
     summary = plan_summary(result)
     if args.json:
         print_json(summary)
@@ -87,5 +96,11 @@ def execute(args: argparse.Namespace) -> int:
     if args.plot:
         from ..plotting import plot_plan
 
-        plot_plan(result, args.plot)
+        other = None
+        if args.compare:
+            other = plan(load_scenario(args.compare))
+            if len(other.segments) != len(result.segments):
+                raise IRB140Error(f"--compare {args.compare}: has {len(other.segments)} segments, "
+                                 f"{args.scenario} has {len(result.segments)}")
+        plot_plan(result, args.plot, compare=other)
     return 0

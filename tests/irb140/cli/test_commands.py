@@ -41,6 +41,22 @@ def test_plan_json_reports_the_thesis_spline_violation_on_the_true_circle(tmp_pa
     assert png.stat().st_size > 10_000
 
 
+def test_plan_optimal_reports_binding_limits_and_compares_with_the_spline(tmp_path):
+    optimal = THESIS.parent / "optimal"
+    png = tmp_path / "hc-s.png"
+    proc = run("plan", str(optimal / "hc-s.toml"), "--json", "--plot", str(png), "--compare", str(THESIS / "hc-s.toml"))
+    assert proc.returncode == 0, proc.stderr
+    seg = json.loads(proc.stdout)["segments"][0]
+    assert seg["method"] == "optimal" and seg["intervals"] == 200 and 0.0 < seg["compute_time_s"] < 1.0
+    names = {run_["constraint"] for run_ in seg["binding"]}
+    assert {"acceleration 1", "acceleration 3", "velocity 3"} <= names  # accelerate, ride joint 3, brake
+    assert seg["binding"][0]["s_from"] == pytest.approx(-3.14159265) and seg["binding"][-1]["s_to"] == pytest.approx(3.14159265)
+    assert png.stat().st_size > 10_000
+    bad = run("plan", str(optimal / "hc-s.toml"), "--plot", str(png), "--compare", str(THESIS / "chapter6" / "hc-sl-zero.toml"))
+    assert_one_line_error(bad, "--compare", "has 2 segments")
+    assert bad.stdout == ""  # nothing printed before the error
+
+
 def test_plan_table_is_readable():
     proc = run("plan", str(THESIS / "sl-s.toml"))
     assert proc.returncode == 0, proc.stderr
