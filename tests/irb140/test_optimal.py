@@ -11,7 +11,7 @@ from scipy.optimize import linprog
 
 from irb140.errors import InfeasibleError, ScenarioError
 from irb140.joint_path import JointPath
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import irb140.optimal as optimal
@@ -263,3 +263,34 @@ def test_connected_optimal_segments_carry_the_largest_feasible_velocity(robot):
     corner = loads_scenario(CHAIN.format(end="boundary", second="sl", start="boundary"))
     a, b = corner.segments
     assert a.profile(a.s_end) == 0.0 and b.profile(b.s_start) == 0.0
+
+
+@given(
+    st.floats(-1.0, 1.0), st.floats(0.4, 1.2), st.floats(-1.2, -0.3),  # a start configuration (rad)
+    st.floats(-0.5, 0.5), st.floats(-0.3, 0.3), st.floats(-0.3, 0.3),  # its change to the end configuration
+    st.floats(5.0, 100.0), st.sampled_from(["zero", "boundary"]), st.sampled_from(["zero", "boundary"]),
+    st.booleans(),
+)
+@settings(max_examples=25, deadline=None)
+def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(q1, q2, q3, d1, d2, d3, qdd, start, end, torque):
+    """A property over random straight lines in the workspace, acceleration limits, optional torque
+    limits and end conditions: the profile never exceeds a limit on a grid 100x finer than its own,
+    and is no faster than the velocity-only optimum (the closed form)."""
+    from irb140 import IRB140
+    from irb140.errors import PathError
+
+    robot = IRB140()
+    a, b = robot.fk((q1, q2, q3)), robot.fk((q1 + d1, q2 + d2, q3 + d3))
+    assume(np.linalg.norm(np.subtract(b, a)) >= 0.05)
+    line = Line(tuple(a), tuple(b))
+    jp = JointPath(robot.params, line)
+    try:
+        jp.validate(*line.s_range, samples=201)
+    except PathError:
+        assume(False)  # leaves the workspace, crosses a limit or a singularity: not this test's subject
+    limits = PathLimits(QD, qdd_max=(qdd,) * 3, tau_max=(400.0, 800.0, 200.0) if torque else None)
+    prof = solve(jp, line.s_range, limits, start, end, intervals=100)
+    dense = np.linspace(*line.s_range, 100 * 100 + 1)
+    dense = dense[:-1] + 0.37 * np.diff(dense)
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0 + 1e-6
+    assert prof.period() >= velocity_lower_bound(jp, line.s_range) * (1 - 1e-9)
