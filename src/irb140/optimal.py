@@ -38,7 +38,6 @@ import functools
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Sequence
 
 import numpy as np
 
@@ -210,8 +209,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits) -> S
     """Build the rows of every stage from the path sampled at ``m`` sub-intervals per interval.
 
     Every limit is a constraint ``p(s) x(s) + q(s) u + r(s) <= lim`` at each sub-sample
-    ``s = s_i + D`` with ``x(s) = x_i + 2 D u``, a row linear in ``(x_i, u_i)``. (Between
-    sub-samples the planner checks and tightens the rows afterwards, see :func:`solve_chain`.)
+    ``s = s_i + D`` with ``x(s) = x_i + 2 D u``, a row linear in ``(x_i, u_i)``. Between two
+    sub-samples the velocity limit gets one more row, at the intersection of the tangents of its
+    bound curve where that is convex (the tangents come from ``Phi''``); the other limits are
+    checked and tightened between sub-samples after a solve (see :func:`solve_chain`).
     Coulomb friction's sign is taken at its worst over each sample's neighbours, so a joint
     velocity crossing zero between samples is covered; viscous friction is bounded by its
     value at the largest velocity the velocity limits allow.
@@ -436,7 +437,6 @@ class _Passes:
     """
 
     def __init__(self, sr: _Structure, c: np.ndarray, previous: "_Passes | None" = None, changed=None):
-        n = len(c)
         # Rows of the stages computed here: all (a view) or the changed ones.
         idx = slice(None) if previous is None else np.asarray(changed, dtype=int)
         ci = c[idx]
