@@ -290,7 +290,12 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits) -> S
     b = np.concatenate([r.reshape(n, -1) for r in rows_b] + [t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
     c = np.concatenate([r.reshape(n, -1) for r in rows_c] + [t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
     scale = np.abs(a) + np.abs(b)
-    scale = np.where(scale > 0.0, scale, 1.0)
+    # A row whose (x, u) terms vanish beside its bound (|a| + |b| <= 1e-100 |c|: x and u are far
+    # below 1e100) only says whether the bound holds at all. It keeps its physical right-hand side
+    # (the refinement compares rows of one limit in those units), and no scaled value can overflow.
+    null = (scale <= 1e-150) | (np.abs(c) * 1e-100 >= scale)
+    a, b = np.where(null, 0.0, a), np.where(null, 0.0, b)
+    scale = np.where(null, 1.0, scale)
     limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
     blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
     return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks)
