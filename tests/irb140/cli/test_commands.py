@@ -57,6 +57,14 @@ def test_plan_optimal_reports_binding_limits_and_compares_with_the_spline(tmp_pa
     assert bad.stdout == ""  # nothing printed before the error
 
 
+def test_plan_infeasible_optimal_start_is_one_line_naming_the_largest_value(tmp_path):
+    text = (THESIS.parent / "optimal" / "hc-s.toml").read_text().replace('start = "zero"', "start = 9.0")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    proc = run("plan", str(bad))
+    assert_one_line_error(proc, "segments[0].profile", "start velocity 9 is infeasible", "largest value that can still be braked is 4.910")
+
+
 def test_plan_table_is_readable():
     proc = run("plan", str(THESIS / "sl-s.toml"))
     assert proc.returncode == 0, proc.stderr
