@@ -28,7 +28,8 @@ from scipy.integrate import quad
 
 from irb140 import IRB140
 from irb140.joint_path import JointPath
-from irb140.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, constraint_ratios, solve
+from irb140.limit_ratios import constraint_ratios
+from irb140.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, solve
 from irb140.paths import CircleArc, Line, preset
 from irb140.profiles import bound_curve
 

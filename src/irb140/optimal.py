@@ -1,57 +1,25 @@
-"""Time-optimal velocity profiles along a path: reachability analysis with exact stage sets.
+"""Time-optimal velocity profiles along a path, under joint velocity, acceleration and torque limits.
 
-The path is cut into ``N`` intervals; on interval ``i`` the path acceleration
-``u_i = sdd`` is constant, so ``x = sd^2`` is linear in ``s``:
-``x(s) = x_i + 2 u_i (s - s_i)``. Every constraint is imposed on the sub-samples
-``s_i + k Delta / m`` (k = 0..m, m = ``subdivisions``) of each interval, where it
-is linear in ``(x_i, u_i)``:
-
-* joint velocity, ``phi'_j(s)^2 x(s) <= qd_max_j^2`` and ``x(s) >= 0``;
-* joint acceleration, ``|phi''_j(s) x(s) + phi'_j(s) u_i| <= qdd_max_j``;
-* joint torque, ``|alpha_j(s) u_i + beta_j(s) x(s) + gamma_j(s) + F_j| <= tau_max_j``
-  with (4.63) ``alpha = M phi'``, ``beta = M phi'' + C(phi, phi') phi'``, ``gamma = G``,
-  and friction ``F_j = F_c sgn(phi'_j) +- beta_v |phi'_j| sd_max(s)`` (the
-  viscous term bounded by its largest value, a safe side).
-
-Between the sub-samples the limits must hold too:
-
-* the velocity limit is a line under a curve, ``x(s) <= f_j(s) = qd_max_j^2 / phi'_j(s)^2``;
-  where ``f_j`` is convex between two sub-samples, its tangents there (from ``phi''``) lie below
-  it, and one row at their intersection keeps the line under them (:func:`stage_rows`);
-* for the other limits, after a solve each limit is modelled between three consecutive
-  sub-samples by the quadratic through them; where it rises above the bound those rows are
-  tightened and the problem solved again (:func:`solve_chain`, usually one more round, only
-  the changed stages recomputed).
-
-A stage's rows define a convex polygon in ``(x, u)``; its projection on ``x`` is found exactly
-by Newton steps on the concave piecewise-linear boundary ``U(x) - L(x)`` (:func:`_newton_edge`),
-and the controllable set of stage i follows from the next one's ``[lo, hi]`` in closed form
-(:class:`_Structure`). A backward pass builds these controllable sets from the end condition,
-a forward pass then takes the largest ``u_i`` that stays inside them (TOPP-RA, Pham & Pham 2018,
-with the constraints imposed on whole intervals rather than at gridpoints). The passes run in
-plain Python floats over per-stage lists prepared with numpy, which is what makes them fast.
+:func:`solve` and :func:`solve_chain` plan on the discretised problem of
+:mod:`irb140.reachability` (reachability analysis with exact stage sets, limits imposed on
+whole intervals) and refine it until the limits hold between the sub-samples too;
+:mod:`irb140.limit_ratios` checks a profile densely. The profile, :class:`OptimalProfile`,
+is ``sd = sqrt(x(s))`` with ``x`` piecewise linear (constant sdd per interval).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .dynamics import path_dynamics
 from .errors import InfeasibleError, ProfileError
 from .joint_path import JointPath
+from .reachability import MARGIN, Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows
 
-#: Relative tolerance of the set computations (keeps rounding from emptying a set).
-EPS = 1e-12
-
-#: The limits are imposed tightened by this relative margin: between two sub-samples a
-#: constraint can exceed its sub-sample values by O((Delta/m)^2); the margin keeps the
-#: profile inside the true limits everywhere, at a cost of 1e-5 of the period.
-MARGIN = 1e-5
+__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "OptimalProfile", "PathLimits", "solve", "solve_chain"]
 
 #: Default grid: intervals N and sub-intervals per interval where the limits are imposed.
 DEFAULT_INTERVALS = 200
@@ -172,434 +140,6 @@ class OptimalProfile:
         return total
 
 
-@dataclass(frozen=True)
-class StageRows:
-    """The discretised problem: one-sided rows ``a x_i + b u_i <= c`` of every stage.
-
-    Attributes
-    ----------
-    grid : ndarray, shape (n + 1,)
-        Gridpoints (path units).
-    a, b, c : ndarray, shape (n, rows)
-        Row coefficients of stage i (x_i = sd^2 at s_i, u_i = sdd on the interval),
-        each row scaled to ``|a| + |b| = 1``.
-    scale : ndarray, shape (n, rows)
-        The factor each row was divided by (back to physical units: rad^2/s^2, rad/s^2, N m).
-    limit : ndarray, shape (n, rows)
-        The (tightened) limit of each row in those units (0 for x >= 0).
-    samples : int
-        Sub-samples per stage (m + 1). The first ``blocks`` columns are blocks of ``samples x 3``
-        (sample, joint) per limit family; then come the velocity rows between sub-samples and
-        the two rows that keep x >= 0.
-    blocks : int
-        Number of those leading columns.
-    """
-
-    grid: np.ndarray
-    a: np.ndarray
-    b: np.ndarray
-    c: np.ndarray
-    scale: np.ndarray
-    limit: np.ndarray
-    samples: int
-    blocks: int
-
-
-def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits) -> StageRows:
-    """Build the rows of every stage from the path sampled at ``m`` sub-intervals per interval.
-
-    Every limit is a constraint ``p(s) x(s) + q(s) u + r(s) <= lim`` at each sub-sample
-    ``s = s_i + D`` with ``x(s) = x_i + 2 D u``, a row linear in ``(x_i, u_i)``. Between two
-    sub-samples the velocity limit gets one more row, at the intersection of the tangents of its
-    bound curve where that is convex (the tangents come from ``Phi''``); the other limits are
-    checked and tightened between sub-samples after a solve (see :func:`solve_chain`).
-    Coulomb friction's sign is taken at its worst over each sample's neighbours, so a joint
-    velocity crossing zero between samples is covered; viscous friction is bounded by its
-    value at the largest velocity the velocity limits allow.
-
-    Parameters
-    ----------
-    jp : JointPath
-        Phi(s).
-    grid : ndarray, shape (n + 1,)
-        Uniform gridpoints (path units).
-    m : int
-        Sub-intervals per interval.
-    limits : PathLimits
-        The limits.
-
-    Returns
-    -------
-    StageRows
-    """
-    n = len(grid) - 1
-    fine = np.linspace(grid[0], grid[-1], n * m + 1)
-    q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
-    shrink = 1.0 - MARGIN
-    zeros = np.zeros_like(dq)
-    families = [(dq**2, zeros, zeros, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink)]  # (p, q, r, lim)
-    if limits.qdd_max is not None:
-        a_max = np.asarray(limits.qdd_max, dtype=float) * shrink
-        families += [(ddq, dq, zeros, a_max), (-ddq, -dq, zeros, a_max)]
-    if limits.tau_max is not None:
-        t_max = np.asarray(limits.tau_max, dtype=float) * shrink
-        alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
-        if limits.friction:
-            sign = np.sign(dq)
-            padded = np.concatenate([sign[:1], sign, sign[-1:]])
-            neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
-            coulomb = np.asarray(jp.params.coulomb)
-            c_hi, c_lo = coulomb * neighbours.max(axis=0), coulomb * neighbours.min(axis=0)
-            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), 1e-300), axis=1)
-            viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
-        else:
-            c_hi = c_lo = viscous = zeros
-        families += [(beta, alpha, gamma + viscous + c_hi, t_max), (-beta, -alpha, viscous - gamma - c_lo, t_max)]
-    idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
-    D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
-    rows_a, rows_b, rows_c, rows_lim = [], [], [], []
-    for p, qq, r, lim in families:
-        ps = p[idx]
-        rows_a.append(ps)
-        rows_b.append(2.0 * D * ps + qq[idx])
-        rows_c.append(lim - r[idx])
-        rows_lim.append(np.broadcast_to(lim, ps.shape))
-    # Between sub-samples the velocity limit is a line under a curve: x(s) <= f_j(s) = qd_max_j^2 / Phi'_j(s)^2.
-    # Where f_j is convex the tangents at both ends of a sub-interval lie below it, so the line
-    # must stay under them: one row at their intersection (no sampling error left there).
-    v_max = np.asarray(limits.qd_max, dtype=float) ** 2 * shrink
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        f = v_max / dq**2
-        df = -2.0 * f * ddq / dq
-        s_f = fine[:, None]
-        f0, f1, d0, d1, s0, s1 = f[:-1], f[1:], df[:-1], df[1:], s_f[:-1], s_f[1:]
-        s_star = (f1 - f0 + d0 * s0 - d1 * s1) / (d0 - d1)
-        value = f0 + d0 * (s_star - s0)
-        valid = np.isfinite(value) & np.isfinite(s_star) & (d0 < d1) & (s_star > s0) & (s_star < s1)
-        # Where f_j curves strongly (Phi'_j near zero, the limit far from binding) the tangents
-        # fall far below it; those sub-intervals are left to the refinement.
-        valid &= value > 0.5 * np.minimum(f0, f1)
-    sub = (np.arange(n)[:, None] * m + np.arange(m)[None, :])  # (n, m) sub-interval indices of each stage
-    t_a = np.where(valid, 1.0, 0.0)[sub]
-    t_b = np.where(valid, 2.0 * (s_star - np.repeat(grid[:-1], m)[:, None]), 0.0)[sub]
-    t_c = np.where(valid, value, 1.0)[sub]
-    t_lim = np.where(valid, value, 0.0)[sub]
-    # x >= 0 at both ends of the interval (x is linear on it).
-    two_d = 2.0 * np.diff(grid)[:, None]
-    a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
-    b = np.concatenate([r.reshape(n, -1) for r in rows_b] + [t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
-    c = np.concatenate([r.reshape(n, -1) for r in rows_c] + [t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
-    scale = np.abs(a) + np.abs(b)
-    # A row whose (x, u) terms vanish beside its bound (|a| + |b| <= 1e-100 |c|: x and u are far
-    # below 1e100) only says whether the bound holds at all. It keeps its physical right-hand side
-    # (the refinement compares rows of one limit in those units), and no scaled value can overflow.
-    null = (scale <= 1e-150) | (np.abs(c) * 1e-100 >= scale)
-    a, b = np.where(null, 0.0, a), np.where(null, 0.0, b)
-    scale = np.where(null, 1.0, scale)
-    limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
-    blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
-    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks)
-
-
-def _overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
-    """How far each sampled limit may rise above its bound between the sub-samples (row units).
-
-    Along a stage the left side ``g(s)`` of each limit is smooth; through three consecutive
-    sub-samples it is modelled by the quadratic they define, whose maximum inside them is
-    exact for quadratics (the error is third order in the sub-sample spacing). Returns, per
-    row, the largest positive excess of that maximum over the bound among the triples the
-    row's sample belongs to (0 where the model stays within the bound).
-    """
-    n, k = len(rows.grid) - 1, rows.samples
-    u = np.diff(x) / (2.0 * np.diff(rows.grid))
-    width = rows.blocks
-    slack = (rows.a[:, :width] * x[:-1, None] + rows.b[:, :width] * u[:, None] - rows.c[:, :width]) * rows.scale[:, :width]
-    g = slack.reshape(n, -1, k, 3)  # (stage, family, sample, joint), g - bound in physical units
-    g0, g1, g2 = g[:, :, :-2], g[:, :, 1:-1], g[:, :, 2:]
-    curv = g0 - 2.0 * g1 + g2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        vertex = (g0 - g2) / (2.0 * curv)  # in sample spacings from the middle sample
-        peak = g1 - (g2 - g0) ** 2 / (8.0 * curv)
-    excess = np.where((curv < 0.0) & (np.abs(vertex) < 1.0), np.maximum(peak, 0.0), 0.0)  # (n, f, k - 2, 3)
-    per_sample = np.zeros_like(g)
-    for offset in range(3):  # a triple's excess applies to its three samples
-        per_sample[:, :, offset : offset + k - 2] = np.maximum(per_sample[:, :, offset : offset + k - 2], excess)
-    out = np.zeros_like(rows.a)
-    out[:, :width] = per_sample.reshape(n, width) / rows.scale[:, :width]
-    return out
-
-
-
-class _Lines:
-    """Per-stage lines ``s v - t`` selected by a mask, ordered once (the slopes do not depend on c)."""
-
-    def __init__(self, mask: np.ndarray, slope: np.ndarray):
-        width = int(mask.sum(axis=1).max(initial=0))
-        self.empty = width == 0
-        if self.empty:
-            return
-        self.order = np.argsort(~mask, axis=1, kind="stable")[:, :width]
-        self.keep = np.take_along_axis(mask, self.order, axis=1)
-        self.slopes = np.where(self.keep, np.take_along_axis(slope, self.order, axis=1), 0.0).tolist()
-
-    def lists(self, offset: np.ndarray, idx):
-        """``(slopes, offsets)`` of the stages ``idx`` (a slice of all, or indices; ``offset`` holds
-        their rows) as Python lists, padded with the neutral ``(0, -inf)``; None if no stage has any."""
-        if self.empty:
-            return None
-        keep = self.keep[idx]
-        t = np.where(keep, np.take_along_axis(offset, self.order[idx], axis=1), -np.inf).tolist()
-        slopes = self.slopes if isinstance(idx, slice) else [self.slopes[i] for i in idx.tolist()]
-        return list(zip(slopes, t))
-
-
-class _Structure:
-    """What the passes need from the rows' ``a`` and ``b`` (unchanged when the refinement tightens c).
-
-    Rows split by the sign of their u coefficient: ``u <= cu - au x`` (up), ``u >= cl - al x``
-    (down), ``a x <= c`` (zero). Stage i's controllable set given the next set ``[lo, hi]``
-    follows from ``L(x) <= (hi - x) / 2 Delta`` (down rows) and ``(lo - x) / 2 Delta <= U(x)``
-    (up rows), i.e. ``A x <= hi - B`` and ``A' x >= lo - B'`` with ``B = 2 Delta cl``,
-    ``B' = 2 Delta cu``: lines ``x <= s v - t`` (``-x <= s v - t`` for lower ends) in v = hi or lo.
-    """
-
-    def __init__(self, rows: StageRows):
-        a, b = rows.a, rows.b
-        self.up, self.dn = b > EPS, b < -EPS
-        self.zero = ~(self.up | self.dn)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            self.inv_b = np.where(self.up | self.dn, 1.0 / b, 0.0)
-            self.inv_a_zero = np.where(self.zero & (np.abs(a) > EPS), 1.0 / a, 0.0)
-            self.au = np.where(self.up, a * self.inv_b, 0.0)
-            self.al = np.where(self.dn, a * self.inv_b, 0.0)
-            self.two_d = 2.0 * np.diff(rows.grid)
-            td = self.two_d[:, None]
-            A, A2 = 1.0 - td * self.al, 1.0 - td * self.au
-            self.inv_a, self.inv_a2 = np.where(self.dn, 1.0 / A, 0.0), np.where(self.up, 1.0 / A2, 0.0)
-        self.m_hi_upper, self.m_hi_lower = self.dn & (A > EPS), self.dn & (A < -EPS)
-        self.m_lo_upper, self.m_lo_lower = self.up & (A2 < -EPS), self.up & (A2 > EPS)
-        self.m_b_max, self.m_b_min = self.dn & (np.abs(A) <= EPS), self.up & (np.abs(A2) <= EPS)
-        self.zero_pos, self.zero_neg = self.zero & (self.inv_a_zero > 0.0), self.zero & (self.inv_a_zero < 0.0)
-        self.zero_null = self.zero & (self.inv_a_zero == 0.0)
-        masks = (self.m_hi_upper, self.m_hi_lower, self.m_lo_upper, self.m_lo_lower, self.m_b_max, self.m_b_min)
-        self.any = {id(m): bool(m.any()) for m in masks}  # which masks select anything at all
-        self.hi_upper = _Lines(self.m_hi_upper, self.inv_a)
-        self.hi_lower = _Lines(self.m_hi_lower, -self.inv_a)
-        self.up_rows = _Lines(self.up, -self.au)  # u <= cu - au x = s x - t with t = -cu
-
-    @functools.cached_property
-    def lo_upper(self) -> _Lines:
-        """Lines in lo, needed only where the next set's lower end is above 0: built on first use."""
-        return _Lines(self.m_lo_upper, self.inv_a2)
-
-    @functools.cached_property
-    def lo_lower(self) -> _Lines:
-        return _Lines(self.m_lo_lower, -self.inv_a2)
-
-
-def _newton_edge(cu, au, cl, al, x, direction: float, iterations: int = 100) -> np.ndarray:
-    """An end of ``{x : max_k (cl_k - al_k x) <= min_j (cu_j - au_j x)}`` for every stage.
-
-    ``phi(x) = U(x) - L(x)`` is concave and piecewise linear; Newton steps from the start
-    value toward the set (``direction`` -1 from above, +1 from below) stay outside it and stop
-    on its edge after finitely many pieces. NaN where the set is empty.
-    """
-    x = np.array(x, dtype=float)
-    todo = np.arange(len(x))  # stages still outside the set
-    for it in range(iterations):
-        full = it == 0  # all stages: use the arrays themselves, not copies
-        cu_, au_, cl_, al_ = (cu, au, cl, al) if full else (cu[todo], au[todo], cl[todo], al[todo])
-        xs = x[todo]
-        upper = cu_ - au_ * xs[:, None]
-        lower = cl_ - al_ * xs[:, None]
-        j, k = np.argmin(upper, axis=1), np.argmax(lower, axis=1)
-        rows = np.arange(len(todo))
-        u_hi, u_lo = upper[rows, j], lower[rows, k]
-        phi = u_hi - u_lo
-        slope = al_[rows, k] - au_[rows, j]  # phi'(x)
-        finite = np.isfinite(u_hi) & np.isfinite(u_lo)
-        # phi is known to rounding: its terms' size, and the slope times the resolution of x.
-        with np.errstate(invalid="ignore"):
-            tol = np.where(finite, 1e-12 * (1.0 + np.abs(u_hi) + np.abs(u_lo)) + 1e-14 * np.abs(slope) * (1.0 + np.abs(xs)), 0.0)
-        outside = phi < -tol
-        if not outside.any():
-            return x
-        toward = slope * direction > 0.0  # moving toward the set raises phi
-        x[todo[outside & ~toward]] = np.nan  # empty
-        move = outside & toward
-        x[todo[move]] = xs[move] - phi[move] / slope[move]
-        todo = todo[move]
-    x[todo] = np.nan
-    return x
-
-
-class _Passes:
-    """Stage data for the sequential passes, in plain floats, for one right-hand side c.
-
-    With ``previous`` (the passes of a looser c of the same structure) and ``changed`` (the
-    stages whose rows were tightened since), only those stages are recomputed, their
-    projections' Newton iterations starting where they ended (the sets only shrink).
-    """
-
-    def __init__(self, sr: _Structure, c: np.ndarray, previous: "_Passes | None" = None, changed=None):
-        # Rows of the stages computed here: all (a view) or the changed ones.
-        idx = slice(None) if previous is None else np.asarray(changed, dtype=int)
-        ci = c[idx]
-        cu = np.where(sr.up[idx], ci * sr.inv_b[idx], np.inf)
-        cl = np.where(sr.dn[idx], ci * sr.inv_b[idx], -np.inf)
-        au, al, inv_a_zero = sr.au[idx], sr.al[idx], sr.inv_a_zero[idx]
-        ca = ci * inv_a_zero
-        z_hi = np.min(np.where(sr.zero_pos[idx], ca, np.inf), axis=1)
-        z_lo = np.maximum(np.max(np.where(sr.zero_neg[idx], ca, -np.inf), axis=1), 0.0)
-        empty = np.any(sr.zero_null[idx] & (ci < -1e-9), axis=1) | (z_lo > z_hi)
-        if previous is not None:
-            z_hi, z_lo = np.minimum(z_hi, previous.x_hi_array[idx]), np.maximum(z_lo, previous.x_lo_array[idx])
-        x_hi = _newton_edge(cu, au, cl, al, z_hi, -1.0)
-        x_lo = _newton_edge(cu, au, cl, al, z_lo, +1.0)
-        empty |= ~np.isfinite(x_hi) | ~np.isfinite(x_lo) | (x_lo > x_hi * (1 + 1e-9) + 1e-12)
-        x_lo, x_hi = np.where(empty, np.inf, np.maximum(x_lo, 0.0)), np.where(empty, -np.inf, x_hi)
-        td = sr.two_d[idx, None]
-        inv_a, inv_a2 = sr.inv_a[idx], sr.inv_a2[idx]
-        with np.errstate(invalid="ignore"):
-            B, B2 = np.where(sr.dn[idx], td * cl, 0.0), np.where(sr.up[idx], td * cu, 0.0)
-            t_hi, t_lo = B * inv_a, B2 * inv_a2
-
-            def reduce(mask, values, fill, fn):
-                return fn(np.where(mask[idx], values, fill), axis=1) if sr.any[id(mask)] else np.full(len(ci), fill)
-
-            b_max = reduce(sr.m_b_max, B, -np.inf, np.max)  # needs B <= hi
-            b_min = reduce(sr.m_b_min, B2, np.inf, np.min)  # needs B' >= lo
-            # With lo = 0 (the usual case) the lo-terms are constants of each stage.
-            upper0 = np.minimum(x_hi, reduce(sr.m_lo_upper, -t_lo, np.inf, np.min))
-            lower0 = np.maximum(x_lo, reduce(sr.m_lo_lower, -t_lo, -np.inf, np.max))
-        lines = [sr.hi_upper.lists(t_hi, idx), sr.hi_lower.lists(-t_hi, idx), sr.up_rows.lists(-cu, idx)]
-        if previous is None:
-            self.cu, self.t_hi, self.t_lo = cu, t_hi, t_lo
-            self.x_lo_array, self.x_hi_array, self.upper0_array = x_lo, x_hi, upper0
-            self.b_max, self.b_min = b_max.tolist(), b_min.tolist()
-            self.x_lo, self.x_hi = x_lo.tolist(), x_hi.tolist()
-            self.upper0, self.lower0 = upper0.tolist(), lower0.tolist()
-            self.hi_upper, self.hi_lower, self.up_rows = lines
-            near = slice(None)
-        else:  # patch copies of the previous stage data
-            self.cu, self.t_hi, self.t_lo = previous.cu.copy(), previous.t_hi.copy(), previous.t_lo.copy()
-            self.cu[idx], self.t_hi[idx], self.t_lo[idx] = cu, t_hi, t_lo
-            self.x_lo_array, self.x_hi_array = previous.x_lo_array.copy(), previous.x_hi_array.copy()
-            self.upper0_array = previous.upper0_array.copy()
-            self.x_lo_array[idx], self.x_hi_array[idx], self.upper0_array[idx] = x_lo, x_hi, upper0
-            for name, values in (("b_max", b_max), ("b_min", b_min), ("x_lo", x_lo), ("x_hi", x_hi),
-                                 ("upper0", upper0), ("lower0", lower0)):
-                setattr(self, name, _patched(getattr(previous, name), idx, values.tolist()))
-            for name, values in zip(("hi_upper", "hi_lower", "up_rows"), lines):
-                setattr(self, name, None if values is None else _patched(getattr(previous, name), idx, values))
-            near = np.unique(np.concatenate([idx, idx - 1]))
-            near = near[near >= 0]
-        # Where the next set is [0, upper0 of the next stage] (no braking ahead), at once:
-        ref = np.append(self.upper0_array[1:], np.nan)[near, None]  # near: stages whose inputs changed
-        inv_n, t_n = sr.inv_a[near], self.t_hi[near]
-        with np.errstate(invalid="ignore"):
-            fast_upper = np.minimum(self.upper0_array[near], _masked(sr, sr.m_hi_upper, near, ref * inv_n - t_n, np.inf, np.min))
-            lower0_all = lower0 if previous is None else np.asarray(self.lower0)
-            fast_lower = np.maximum(lower0_all[near], _masked(sr, sr.m_hi_lower, near, ref * inv_n - t_n, -np.inf, np.max))
-        if previous is None:
-            self.ref, self.fast_upper, self.fast_lower = ref[:, 0].tolist(), fast_upper.tolist(), fast_lower.tolist()
-        else:
-            self.ref = _patched(previous.ref, near, ref[:, 0].tolist())
-            self.fast_upper = _patched(previous.fast_upper, near, fast_upper.tolist())
-            self.fast_lower = _patched(previous.fast_lower, near, fast_lower.tolist())
-        self.au = sr.au
-        self._lo = sr
-
-    @functools.cached_property
-    def lo_upper(self):
-        """The lo-terms, needed only where lo > 0: built on first use."""
-        return self._lo.lo_upper.lists(self.t_lo, slice(None))
-
-    @functools.cached_property
-    def lo_lower(self):
-        return self._lo.lo_lower.lists(-self.t_lo, slice(None))
-
-
-def _patched(values: list, idx: np.ndarray, new: list) -> list:
-    """A copy of ``values`` with the entries ``idx`` replaced by ``new``."""
-    out = list(values)
-    for i, v in zip(idx.tolist(), new):
-        out[i] = v
-    return out
-
-
-def _masked(sr: _Structure, mask: np.ndarray, idx: np.ndarray, values: np.ndarray, fill: float, fn) -> np.ndarray:
-    """``fn`` over each row of ``values`` where ``mask[idx]`` holds (``fill`` where none)."""
-    if not sr.any[id(mask)]:
-        return np.full(len(values), fill)
-    return fn(np.where(mask[idx], values, fill), axis=1)
-
-
-def _lowest(lines, v: float) -> float:
-    s, t = lines
-    return min([a * v - b for a, b in zip(s, t)])
-
-
-def _backward(passes: _Passes, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
-    """Controllable sets [lo_i, hi_i] of x at every gridpoint, from the end set (exact)."""
-    n = len(grid) - 1
-    lo, hi = [0.0] * (n + 1), [0.0] * (n + 1)
-    lo_n, hi_n = (float(v) for v in end_set)
-    lo[n], hi[n] = lo_n, hi_n
-    p = passes
-    hi_upper, hi_lower = p.hi_upper, p.hi_lower
-    ref, fast_upper, fast_lower = p.ref, p.fast_upper, p.fast_lower
-    for i in range(n - 1, -1, -1):
-        if lo_n == 0.0 and hi_n == ref[i]:
-            upper, lower = fast_upper[i], fast_lower[i]
-        elif lo_n == 0.0:
-            upper, lower = p.upper0[i], p.lower0[i]
-        else:
-            upper, lower = p.x_hi[i], p.x_lo[i]
-            if p.lo_upper is not None:
-                upper = min(upper, _lowest(p.lo_upper[i], lo_n))
-            if p.lo_lower is not None:
-                lower = max(lower, -_lowest(p.lo_lower[i], lo_n))
-        if hi_upper is not None and not (lo_n == 0.0 and hi_n == ref[i]):
-            s, t = hi_upper[i]
-            upper = min(upper, min([a * hi_n - b for a, b in zip(s, t)]))
-        if hi_lower is not None and not (lo_n == 0.0 and hi_n == ref[i]):
-            s, t = hi_lower[i]
-            lower = max(lower, -min([a * hi_n - b for a, b in zip(s, t)]))
-        ok = p.b_max[i] <= hi_n * (1 + 1e-12) + 1e-15 and p.b_min[i] >= lo_n * (1 - 1e-12) - 1e-15
-        if not (ok and lower <= upper * (1 + 1e-9) + 1e-12):
-            raise InfeasibleError(f"no feasible profile from s = {grid[i]:.6g}")
-        lo[i], hi[i] = lo_n, hi_n = lower, max(upper, lower)
-    return np.array(lo), np.array(hi)
-
-
-def _forward(passes: _Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: float) -> np.ndarray:
-    """The largest path acceleration on each interval that stays in the controllable sets."""
-    his, los, tds = hi.tolist(), lo.tolist(), two_d.tolist()
-    rows = passes.up_rows
-    if rows is None:  # no row bounds u from above: ride the upper ends of the sets
-        return np.array([x0] + his[1:])
-    at_top = np.min(passes.cu - passes.au * hi[:-1, None], axis=1).tolist()  # u bound at x = hi_i
-    xs = [x0]
-    x = x0
-    for i in range(len(tds)):
-        if x == his[i]:
-            u = at_top[i]
-        else:
-            s, t = rows[i]
-            u = min([a * x - b for a, b in zip(s, t)])
-        nxt = x + tds[i] * u
-        x = his[i + 1] if nxt >= his[i + 1] else max(nxt, los[i + 1], 0.0)
-        xs.append(x)
-    return np.array(xs)
-
-
-def _end_bound(jp: JointPath, s: float, limits: PathLimits) -> float:
-    """Largest x = sd^2 the (tightened) velocity limits allow at ``s``."""
-    dq = np.asarray(jp.evaluate(float(s))[1])
-    return float(np.min((np.asarray(limits.qd_max) * (1.0 - MARGIN)) ** 2 / np.maximum(dq**2, 1e-300)))
-
-
 def _velocity_label(value) -> str:
     return value if isinstance(value, str) else f"{value!r}"
 
@@ -702,8 +242,8 @@ def solve_chain(
         (jp_a.path.speed(ra[1]) / jp_b.path.speed(rb[0])) ** 2
         for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
     ]
-    caps = [_end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
-    structures = [_Structure(r) for r in rows]  # the refinement changes only c
+    caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
+    structures = [Structure(r) for r in rows]  # the refinement changes only c
 
     def refined(start_value):
         imposed, passes, changed = rows, None, None
@@ -744,7 +284,7 @@ def _excess(rows: StageRows, x: np.ndarray):
     tightening is 1.25 times the excess, spread to the same limit in the neighbouring stages,
     whose sdd the re-solve changes too. None when nothing exceeds.
     """
-    over = _overshoot(rows, x)
+    over = overshoot(rows, x)
     bad = over * rows.scale > 0.5 * MARGIN * rows.limit
     if not bad.any():
         return None
@@ -759,7 +299,7 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
     pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c."""
     previous = previous or [None] * len(rows)
     changed = changed or [None] * len(rows)
-    passes = [p if p is not None and ch is not None and len(ch) == 0 else _Passes(sr, r.c, p, ch)
+    passes = [p if p is not None and ch is not None and len(ch) == 0 else Passes(sr, r.c, p, ch)
               for sr, r, p, ch in zip(structures, rows, previous, changed)]
     end_bound = caps[-1]
     if end == "zero":
@@ -779,7 +319,7 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
             lo_b, hi_b = sets[k + 1][0][0], sets[k + 1][1][0]
             end_set = (0.0, 0.0) if junctions[k] == "rest" else (lo_b / scales[k], min(hi_b / scales[k], caps[k]))
         try:
-            sets[k] = _backward(passes[k], end_set, grids[k])
+            sets[k] = backward(passes[k], end_set, grids[k])
         except InfeasibleError:
             raise InfeasibleError(
                 f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile on segment {k}"
@@ -801,105 +341,5 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
         if k > 0:
             x0 = 0.0 if junctions[k - 1] == "rest" else float(xs[-1][-1]) * scales[k - 1]
             x0 = min(max(x0, float(lo[0])), float(hi[0]))
-        xs.append(_forward(p, structures[k].two_d, lo, hi, x0))
+        xs.append(forward(p, structures[k].two_d, lo, hi, x0))
     return xs, passes
-
-
-def joint_ratios(jp: JointPath, profile, limits: PathLimits, s_values) -> dict[str, np.ndarray]:
-    """Ratio of every limit (``velocity 1`` ... ``torque 3``) to its bound on many path coordinates.
-
-    The profile's actual joint velocities ``Phi' sd``, accelerations
-    ``Phi'' sd^2 + Phi' sdd`` and torques ``M qdd + C qd + G`` (plus friction
-    ``F_c sgn(qd) + beta_v qd`` when the limits include it), evaluated along the
-    path at once.
-
-    Parameters
-    ----------
-    jp : JointPath
-        Phi(s).
-    profile : OptimalProfile or profile with ``__call__`` and ``derivative``
-        sd = h(s).
-    limits : PathLimits
-        The limits.
-    s_values : array_like
-        Path coordinates.
-
-    Returns
-    -------
-    dict of str to ndarray
-        One array of ratios (1 means at the limit) per limit and joint.
-    """
-    s = np.atleast_1d(np.asarray(s_values, dtype=float))
-    q, dq, ddq = jp.sample(s)
-    h = np.asarray(profile(s), dtype=float)
-    if isinstance(profile, OptimalProfile):
-        sdd = profile.acceleration(s)
-    else:
-        with np.errstate(invalid="ignore"):
-            sdd = np.where(h > 0.0, np.asarray(profile.derivative(s)) * h, 0.0)
-    qd = dq * h[:, None]
-    qdd = ddq * (h * h)[:, None] + dq * sdd[:, None]
-    out = {f"velocity {j + 1}": np.abs(qd[:, j]) / limits.qd_max[j] for j in range(3)}
-    if limits.qdd_max is not None:
-        out |= {f"acceleration {j + 1}": np.abs(qdd[:, j]) / limits.qdd_max[j] for j in range(3)}
-    if limits.tau_max is not None:
-        alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
-        tau = alpha * sdd[:, None] + beta * (h * h)[:, None] + gamma  # M qdd + C qd + G, eq. (4.63)
-        if limits.friction:  # Coulomb with the sign of the motion (also its limit at rest, h -> 0+)
-            tau = tau + np.asarray(jp.params.coulomb) * np.sign(dq) + np.asarray(jp.params.viscous) * qd
-        out |= {f"torque {j + 1}": np.abs(tau[:, j]) / limits.tau_max[j] for j in range(3)}
-    return out
-
-
-def constraint_ratios(jp: JointPath, profile, limits: PathLimits, s_values) -> dict[str, float]:
-    """Largest ratio of each limit family (``velocity``, ``acceleration``, ``torque``) on path coordinates.
-
-    See :func:`joint_ratios`; 1 means at the limit, families without a limit give 0.
-    """
-    out = {"velocity": 0.0, "acceleration": 0.0, "torque": 0.0}
-    for name, values in joint_ratios(jp, profile, limits, s_values).items():
-        family = name.split()[0]
-        out[family] = max(out[family], float(np.max(values)))
-    return out
-
-
-def binding_constraints(jp: JointPath, profile: OptimalProfile, limits: PathLimits, tight: float = 1e-2) -> list[dict]:
-    """Runs of path where one limit is active: ``[{"constraint", "s_from", "s_to"}]``.
-
-    On each interval the limit with the largest ratio over nine interior points
-    (this interval's own constant sdd) is active when within ``tight`` of 1;
-    consecutive intervals with the same active limit form a run (``none`` where
-    no limit is active).
-
-    Parameters
-    ----------
-    jp : JointPath
-        Phi(s).
-    profile : OptimalProfile
-        The profile.
-    limits : PathLimits
-        The limits it was planned for.
-    tight : float
-        Ratio distance from 1 within which a limit counts as active.
-
-    Returns
-    -------
-    list of dict
-        Runs in path order, with ``s_from``, ``s_to`` in path units.
-    """
-    grid = np.asarray(profile.grid)
-    n = len(grid) - 1
-    offsets = np.linspace(0.0, 1.0, 11)[1:-1]
-    s = (grid[:-1, None] + np.diff(grid)[:, None] * offsets[None, :]).ravel()
-    ratios = joint_ratios(jp, profile, limits, s)
-    names = list(ratios)
-    best = np.stack([ratios[k].reshape(n, -1).max(axis=1) for k in names])  # (limits, n)
-    which, value = np.argmax(best, axis=0), np.max(best, axis=0)
-    runs: list[dict] = []
-    for i in range(n):
-        label = names[which[i]] if value[i] >= 1.0 - tight else "none"
-        if runs and runs[-1]["constraint"] == label:
-            runs[-1]["s_to"] = float(grid[i + 1])
-        else:
-            runs.append({"constraint": label, "s_from": float(grid[i]), "s_to": float(grid[i + 1])})
-    return runs

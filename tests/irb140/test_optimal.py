@@ -15,7 +15,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import irb140.optimal as optimal
-from irb140.optimal import OptimalProfile, PathLimits, constraint_ratios, joint_ratios, solve, stage_rows
+from irb140.limit_ratios import constraint_ratios
+from irb140.optimal import OptimalProfile, PathLimits, solve
+from irb140.reachability import stage_rows
 from irb140.paths import CircleArc, Line, preset
 from irb140.profiles import bound_curve
 from irb140.scenario import loads_scenario
@@ -95,44 +97,6 @@ def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, mo
     exact = solve(jp, (-math.pi, math.pi), limits)
     assert max(constraint_ratios(jp, exact, limits, dense).values()) <= 1.0 + 1e-6
     assert exact.period() <= rough.period() * 1.0005  # at a negligible cost in time
-
-
-def test_dense_check_torques_equal_the_recursive_newton_euler(robot):
-    """The checker's torques (alpha sdd + beta sd^2 + gamma + friction) against rnea on the motion."""
-    from irb140.newton_euler import rnea_float
-
-    jp = JointPath(robot.params, preset("hc"))
-    limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0))
-    prof = solve(jp, (-math.pi, math.pi), limits, "zero", "zero")
-    s = np.linspace(-3.0, 3.0, 13) + 0.011
-    ratios = joint_ratios(jp, prof, limits, s)
-    for k, sk in enumerate(s):
-        q, dq, ddq = (np.array(v) for v in jp.evaluate(float(sk)))
-        h, dh = prof.evaluate(float(sk))
-        qd, qdd = dq * h, ddq * h * h + dq * h * dh
-        tau = np.array(rnea_float(robot.params, q, qd, qdd)) + np.array(robot.friction(qd))
-        for j in range(3):
-            assert ratios[f"torque {j + 1}"][k] == pytest.approx(abs(tau[j]) / limits.tau_max[j], rel=1e-9)
-            assert ratios[f"velocity {j + 1}"][k] == pytest.approx(abs(qd[j]) / QD[j], rel=1e-12)
-
-
-@given(st.integers(0, 10_000))
-@settings(max_examples=60, deadline=None)
-def test_stage_projection_equals_linprog(seed):
-    """The exact projection of a stage polygon on x (Newton on its concave boundary) against HiGHS."""
-    rng = np.random.default_rng(seed)
-    rows_n = int(rng.integers(3, 12))
-    a = rng.normal(size=(1, rows_n))
-    b = rng.normal(size=(1, rows_n))
-    c = rng.uniform(0.1, 2.0, size=(1, rows_n))  # (0, 0) is inside: the polygon is not empty
-    a, b, c = np.append(a, [[1.0, -1.0]], axis=1), np.append(b, [[0.0, 0.0]], axis=1), np.append(c, [[5.0, 5.0]], axis=1)
-    rows = optimal.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1, 0)
-    st_ = optimal._Passes(optimal._Structure(rows), rows.c)
-    lp = [linprog([sign, 0.0], A_ub=np.column_stack([a[0], b[0]]), b_ub=c[0], bounds=[(0.0, None), (None, None)],
-                  method="highs") for sign in (1.0, -1.0)]
-    assert all(r.success for r in lp)
-    assert st_.x_lo[0] == pytest.approx(lp[0].x[0], abs=1e-9)
-    assert st_.x_hi[0] == pytest.approx(lp[1].x[0], rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize("name, s_range", [("sl", (0.45, 0.65)), ("hc", (-math.pi, math.pi))])

@@ -24,7 +24,8 @@ def add_parser(sub) -> None:
 def _optimal_report(seg, limits) -> dict:
     """Compute time and the binding constraint along s of an optimal segment."""
 
-    from ..optimal import PathLimits, binding_constraints
+    from ..limit_ratios import binding_constraints
+    from ..optimal import PathLimits
 
     prof = seg.segment.profile
     path_limits = prof.limits or PathLimits(limits.qd_max, limits.qdd_max, limits.tau_max)

@@ -52,7 +52,7 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     """
     import numpy as np
 
-    from ..optimal import constraint_ratios
+    from ..limit_ratios import constraint_ratios
     from .cosim import SimOptions, simulate, summary, write_results
 
     results: dict = {}
