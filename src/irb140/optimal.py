@@ -301,16 +301,16 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
     changed = changed or [None] * len(rows)
     passes = [p if p is not None and ch is not None and len(ch) == 0 else Passes(sr, r.c, p, ch)
               for sr, r, p, ch in zip(structures, rows, previous, changed)]
-    end_bound = caps[-1]
+    end_cap = caps[-1]
     if end == "zero":
         end_set = (0.0, 0.0)
     elif end == "boundary":
-        end_set = (0.0, end_bound)
+        end_set = (0.0, end_cap)
     else:
         v2 = float(end) ** 2
-        if v2 > end_bound * (1 + 1e-9):
+        if v2 > end_cap * (1 + 1e-9):
             raise InfeasibleError(
-                f"end velocity {float(end):.6g} is infeasible: the largest feasible value is {math.sqrt(end_bound):.6g}"
+                f"end velocity {float(end):.6g} is infeasible: the largest feasible value is {math.sqrt(end_cap):.6g}"
             )
         end_set = (v2, v2)
     sets: list = [None] * len(rows)

@@ -42,6 +42,7 @@ import numpy as np
 from .dynamics import path_dynamics
 from .errors import InfeasibleError
 from .joint_path import JointPath
+from .profiles import bound_curve
 
 #: Relative tolerance of the set computations (keeps rounding from emptying a set).
 EPS = 1e-12
@@ -208,7 +209,6 @@ def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
     return out
 
 
-
 class _Lines:
     """Per-stage lines ``s v - t`` selected by a mask, ordered once (the slopes do not depend on c)."""
 
@@ -342,15 +342,11 @@ class Passes:
         with np.errstate(invalid="ignore"):
             B, B2 = np.where(sr.dn[idx], td * cl, 0.0), np.where(sr.up[idx], td * cu, 0.0)
             t_hi, t_lo = B * inv_a, B2 * inv_a2
-
-            def reduce(mask, values, fill, fn):
-                return fn(np.where(mask[idx], values, fill), axis=1) if sr.any[id(mask)] else np.full(len(ci), fill)
-
-            b_max = reduce(sr.m_b_max, B, -np.inf, np.max)  # needs B <= hi
-            b_min = reduce(sr.m_b_min, B2, np.inf, np.min)  # needs B' >= lo
+            b_max = _masked(sr, sr.m_b_max, idx, B, -np.inf, np.max)  # needs B <= hi
+            b_min = _masked(sr, sr.m_b_min, idx, B2, np.inf, np.min)  # needs B' >= lo
             # With lo = 0 (the usual case) the lo-terms are constants of each stage.
-            upper0 = np.minimum(x_hi, reduce(sr.m_lo_upper, -t_lo, np.inf, np.min))
-            lower0 = np.maximum(x_lo, reduce(sr.m_lo_lower, -t_lo, -np.inf, np.max))
+            upper0 = np.minimum(x_hi, _masked(sr, sr.m_lo_upper, idx, -t_lo, np.inf, np.min))
+            lower0 = np.maximum(x_lo, _masked(sr, sr.m_lo_lower, idx, -t_lo, -np.inf, np.max))
         lines = [sr.hi_upper.lists(t_hi, idx), sr.hi_lower.lists(-t_hi, idx), sr.up_rows.lists(-cu, idx)]
         if previous is None:
             self.cu, self.t_hi, self.t_lo = cu, t_hi, t_lo
@@ -387,16 +383,16 @@ class Passes:
             self.fast_upper = _patched(previous.fast_upper, near, fast_upper.tolist())
             self.fast_lower = _patched(previous.fast_lower, near, fast_lower.tolist())
         self.au = sr.au
-        self._lo = sr
+        self._structure = sr
 
     @functools.cached_property
     def lo_upper(self):
         """The lo-terms, needed only where lo > 0: built on first use."""
-        return self._lo.lo_upper.lists(self.t_lo, slice(None))
+        return self._structure.lo_upper.lists(self.t_lo, slice(None))
 
     @functools.cached_property
     def lo_lower(self):
-        return self._lo.lo_lower.lists(-self.t_lo, slice(None))
+        return self._structure.lo_lower.lists(-self.t_lo, slice(None))
 
 
 def _patched(values: list, idx: np.ndarray, new: list) -> list:
@@ -415,6 +411,7 @@ def _masked(sr: Structure, mask: np.ndarray, idx: np.ndarray, values: np.ndarray
 
 
 def _lowest(lines, v: float) -> float:
+    """The lowest of one stage's lines ``s v - t`` at ``v``."""
     s, t = lines
     return min([a * v - b for a, b in zip(s, t)])
 
@@ -429,22 +426,21 @@ def backward(passes: Passes, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
     hi_upper, hi_lower = p.hi_upper, p.hi_lower
     ref, fast_upper, fast_lower = p.ref, p.fast_upper, p.fast_lower
     for i in range(n - 1, -1, -1):
-        if lo_n == 0.0 and hi_n == ref[i]:
+        if lo_n == 0.0 and hi_n == ref[i]:  # no braking ahead: computed for all stages at once
             upper, lower = fast_upper[i], fast_lower[i]
-        elif lo_n == 0.0:
-            upper, lower = p.upper0[i], p.lower0[i]
         else:
-            upper, lower = p.x_hi[i], p.x_lo[i]
-            if p.lo_upper is not None:
-                upper = min(upper, _lowest(p.lo_upper[i], lo_n))
-            if p.lo_lower is not None:
-                lower = max(lower, -_lowest(p.lo_lower[i], lo_n))
-        if hi_upper is not None and not (lo_n == 0.0 and hi_n == ref[i]):
-            s, t = hi_upper[i]
-            upper = min(upper, min([a * hi_n - b for a, b in zip(s, t)]))
-        if hi_lower is not None and not (lo_n == 0.0 and hi_n == ref[i]):
-            s, t = hi_lower[i]
-            lower = max(lower, -min([a * hi_n - b for a, b in zip(s, t)]))
+            if lo_n == 0.0:
+                upper, lower = p.upper0[i], p.lower0[i]
+            else:
+                upper, lower = p.x_hi[i], p.x_lo[i]
+                if p.lo_upper is not None:
+                    upper = min(upper, _lowest(p.lo_upper[i], lo_n))
+                if p.lo_lower is not None:
+                    lower = max(lower, -_lowest(p.lo_lower[i], lo_n))
+            if hi_upper is not None:
+                upper = min(upper, _lowest(hi_upper[i], hi_n))
+            if hi_lower is not None:
+                lower = max(lower, -_lowest(hi_lower[i], hi_n))
         ok = p.b_max[i] <= hi_n * (1 + 1e-12) + 1e-15 and p.b_min[i] >= lo_n * (1 - 1e-12) - 1e-15
         if not (ok and lower <= upper * (1 + 1e-9) + 1e-12):
             raise InfeasibleError(f"no feasible profile from s = {grid[i]:.6g}")
@@ -462,11 +458,7 @@ def forward(passes: Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x
     xs = [x0]
     x = x0
     for i in range(len(tds)):
-        if x == his[i]:
-            u = at_top[i]
-        else:
-            s, t = rows[i]
-            u = min([a * x - b for a, b in zip(s, t)])
+        u = at_top[i] if x == his[i] else _lowest(rows[i], x)
         nxt = x + tds[i] * u
         x = his[i + 1] if nxt >= his[i + 1] else max(nxt, los[i + 1], 0.0)
         xs.append(x)
@@ -475,5 +467,4 @@ def forward(passes: Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x
 
 def end_bound(jp: JointPath, s: float, limits) -> float:
     """Largest x = sd^2 the (tightened) velocity limits allow at ``s``."""
-    dq = np.asarray(jp.evaluate(float(s))[1])
-    return float(np.min((np.asarray(limits.qd_max) * (1.0 - MARGIN)) ** 2 / np.maximum(dq**2, 1e-300)))
+    return float((bound_curve(jp, [s], limits.qd_max).sd_max[0] * (1.0 - MARGIN)) ** 2)

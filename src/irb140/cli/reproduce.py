@@ -36,8 +36,8 @@ def add_parser(sub) -> None:
     p.set_defaults(execute=execute)
 
 
-def thesis_scenario_text(case: str, folder: str = "thesis") -> str:
-    """Text of a shipped scenario, e.g. ``thesis_scenario_text("hc-f")`` or ``("hc-s", "optimal")``."""
+def shipped_scenario_text(case: str, folder: str = "thesis") -> str:
+    """Text of a shipped scenario, e.g. ``shipped_scenario_text("hc-f")`` or ``("hc-s", "optimal")``."""
     res = importlib.resources.files("irb140") / "scenarios" / folder / f"{case}.toml"
     return res.read_text(encoding="utf-8")
 
@@ -53,44 +53,35 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     import numpy as np
 
     from ..limit_ratios import constraint_ratios
-    from .cosim import SimOptions, simulate, summary, write_results
 
+    names = [f"{path}-{case}" for path in PATHS for case in CASES]
+    runs = simulate_cases({name: name for name in names}, out, "optimal", engine, fmu_dir, scenarios="optimal")
     results: dict = {}
-    for path in PATHS:
-        for case in CASES:
-            name = f"{path}-{case}"
-            spline = plan(loads_scenario(thesis_scenario_text(name), name))
-            text = thesis_scenario_text(name, "optimal")
-            planned = plan(loads_scenario(text, f"optimal/{name}"))
-            seg = planned.segments[0]
-            prof = seg.segment.profile
-            dense = np.linspace(prof.s_start, prof.s_end, 100 * (len(prof.grid) - 1) + 1)
-            worst = max(constraint_ratios(seg.joint_path, prof, prof.limits, dense).values())
-            sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
-            d = summary(sim, planned)
-            lim = prof.limits
-            results[name] = {
-                "spline_period_s": spline.period,
-                "spline_max_bound_ratio": spline.segments[0].bounds.max_ratio,
-                "optimal_period_s": planned.period,
-                "qdd_max": list(lim.qdd_max) if lim.qdd_max else None,
-                "tau_max": list(lim.tau_max) if lim.tau_max else None,
-                "compute_time_s": prof.compute_time,
-                "intervals": len(prof.grid) - 1,
-                "worst_ratio_100x": worst,
-                "period_s": d["period_s"],
-                "completed": d["completed"],
-                "max_joint_error_rad": d["max_joint_error_rad"],
-                "peak_torque_Nm": max(d["peak_torque_Nm"]),
-            }
-            if out is not None:
-                case_dir = out / "optimal" / name
-                case_dir.mkdir(parents=True, exist_ok=True)
-                write_results(case_dir, sim)
-                from ..plotting import plot_plan, plot_simulation
+    for name in names:
+        d, planned = runs[name]
+        spline = plan(loads_scenario(shipped_scenario_text(name), name))
+        seg = planned.segments[0]
+        prof = seg.segment.profile
+        dense = np.linspace(prof.s_start, prof.s_end, 100 * (len(prof.grid) - 1) + 1)
+        lim = prof.limits
+        results[name] = {
+            "spline_period_s": spline.period,
+            "spline_max_bound_ratio": spline.segments[0].bounds.max_ratio,
+            "optimal_period_s": planned.period,
+            "qdd_max": list(lim.qdd_max) if lim.qdd_max else None,
+            "tau_max": list(lim.tau_max) if lim.tau_max else None,
+            "compute_time_s": prof.compute_time,
+            "intervals": len(prof.grid) - 1,
+            "worst_ratio_100x": max(constraint_ratios(seg.joint_path, prof, lim, dense).values()),
+            "period_s": d["period_s"],
+            "completed": d["completed"],
+            "max_joint_error_rad": d["max_joint_error_rad"],
+            "peak_torque_Nm": max(d["peak_torque_Nm"]),
+        }
+        if out is not None:
+            from ..plotting import plot_plan
 
-                plot_plan(planned, case_dir / "plan.png", compare=spline)
-                plot_simulation(sim.trace, seg.joint_path.params, f"optimal/{name}", case_dir)
+            plot_plan(planned, out / "optimal" / name / "plan.png", compare=spline)
     return results
 
 
@@ -102,7 +93,7 @@ def table_5_1(out: pathlib.Path | None) -> dict:
         periods[path] = {}
         for case in CASES:
             name = f"{path}-{case}"
-            result = plan(loads_scenario(thesis_scenario_text(name), name))
+            result = plan(loads_scenario(shipped_scenario_text(name), name))
             periods[path][case] = result.period
             b = result.segments[0].bounds
             details.append((path, case, result.period, b))
@@ -122,7 +113,7 @@ def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
         results[path] = {}
         for case in CASES:
             name = f"{path}-{case}"
-            text = thesis_scenario_text(name)
+            text = shipped_scenario_text(name)
             planned = plan(loads_scenario(text, name))
             sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
             data = summary(sim, planned)
@@ -137,13 +128,14 @@ def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     return results
 
 
-def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: str, fmu_dir) -> dict:
-    """Simulate shipped scenarios by key; returns ``{key: (summary, planned)}``."""
+def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: str, fmu_dir,
+                   scenarios: str = "thesis") -> dict:
+    """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``."""
     from .cosim import SimOptions, simulate, summary, write_results
 
     results = {}
     for key, name in files.items():
-        text = thesis_scenario_text(name)
+        text = shipped_scenario_text(name, scenarios)
         planned = plan(loads_scenario(text, name))
         sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
         results[key] = (summary(sim, planned), planned)
