@@ -31,6 +31,7 @@ UNITS = {
     "trajectory": "trajectory/irb140_trajectory_unit.py",
     "controller": "controller/irb140_orbital_controller_unit.py",
     "pd_controller": "controller/irb140_pd_controller_unit.py",
+    "sensor": "sensor/irb140_sensor_unit.py",
 }
 
 BUILD_INFO = "irb140_build.json"
@@ -41,22 +42,29 @@ class BuildError(RuntimeError):
 
 
 def current_digest() -> str:
-    """Digest of the library and support sources the FMUs would bundle now."""
+    """Digest of the library and support sources the FMUs would bundle now (checked by each unit at run time)."""
     return source_digest((SUPPORT.read_bytes(),))
 
 
-def default_controller_gains() -> dict:
-    """Default gains of the orbital controller: the LQR design for the thesis hc-s case."""
-    from irb140.gains import gains_for_plan
-    from irb140.parameters import SAMPLE_TIME
-    from irb140.planning import plan
-    from irb140.scenario import load_scenario
+def build_digest() -> str:
+    """Digest of everything an FMU is built from: the library, the support module, every unit and this builder.
 
-    design = gains_for_plan(plan(load_scenario(PACKAGE_DIR / "scenarios" / "thesis" / "hc-s.toml")), SAMPLE_TIME)
-    out = {}
-    for i in range(3):
-        out[f"kp{i + 1}"] = design.gains.kp[i]
-        out[f"kd{i + 1}"] = design.gains.kd[i]
+    A cached FMU is reused only when its build record carries this digest.
+    """
+    scripts = tuple((HERE / script).read_bytes() for script in sorted(UNITS.values()))
+    return source_digest((SUPPORT.read_bytes(), pathlib.Path(__file__).read_bytes()) + scripts)
+
+
+def default_controller_gains() -> dict:
+    """Default gains of the orbital controller: the discrete LQR design for Gauss–Seidel timing."""
+    from irb140.gains import feedback_design
+    from irb140.parameters import SAMPLE_TIME
+
+    gains = feedback_design(SAMPLE_TIME).gains
+    out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max}
+    for name in ("wp", "wd", "wi", "wu"):
+        for i, v in enumerate(getattr(gains, name)):
+            out[f"{name}{i + 1}"] = v
     return out
 
 
@@ -140,23 +148,24 @@ def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, path
     info = {
         "version": irb140.__version__,
         "digest": current_digest(),
+        "build_digest": build_digest(),
         "controller_defaults": default_controller_gains(),
     }
     return {name: build_unit(name, out, info) for name in names}
 
 
-def fmu_digest(fmu: str | pathlib.Path) -> str | None:
-    """The source digest recorded in an FMU, or None if it has none."""
+def fmu_digest(fmu: str | pathlib.Path, key: str = "build_digest") -> str | None:
+    """A digest recorded in an FMU's build record (``build_digest`` or ``digest``), or None."""
     try:
         with zipfile.ZipFile(fmu) as z:
-            return json.loads(z.read(f"resources/{BUILD_INFO}"))["digest"]
+            return json.loads(z.read(f"resources/{BUILD_INFO}"))[key]
     except (OSError, KeyError, zipfile.BadZipFile, ValueError):
         return None
 
 
 def up_to_date(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> bool:
-    """True when every FMU in ``out_dir`` was built from the current sources."""
-    digest = current_digest()
+    """True when every FMU in ``out_dir`` was built from the current sources (library, units, builder)."""
+    digest = build_digest()
     return all(fmu_digest(pathlib.Path(out_dir) / f"{n}.fmu") == digest for n in names)
 
 

@@ -90,25 +90,31 @@ def values(slave, prefix: str, n: int = 3) -> tuple:
     return tuple(float(getattr(slave, f"{prefix}{i}")) for i in range(1, n + 1))
 
 
-def controller_setup(slave):
-    """Validated gains and model estimates of a controller unit (from its parameters).
+def controller_model(slave):
+    """The controller's model estimates (thesis parameters scaled by ``model_scale``)."""
+    import math
 
-    Returns
-    -------
-    tuple
-        ``(Gains, RobotParameters)``.
-    """
+    from irb140.errors import IRB140Error
+    from irb140.parameters import RobotParameters
+
+    scale = float(slave.model_scale)
+    if not (math.isfinite(scale) and scale > 0.0):
+        raise IRB140Error(f"parameter model_scale = {scale!r} must be a positive number")
+    return RobotParameters().scaled(scale)
+
+
+def diagonal_gains(slave):
+    """Validated ``kp1..3``, ``kd1..3`` of a unit as :class:`irb140.controllers.Gains`."""
     import math
 
     from irb140.controllers import Gains
     from irb140.errors import IRB140Error
-    from irb140.parameters import RobotParameters
 
     for name in ("kp", "kd"):
         for i, v in enumerate(values(slave, name)):
             if not (math.isfinite(v) and v >= 0.0):
                 raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be a finite, non-negative gain")
-    return Gains(values(slave, "kp"), values(slave, "kd")), RobotParameters().scaled(float(slave.model_scale))
+    return Gains(values(slave, "kp"), values(slave, "kd"))
 
 
 class FastRealAccess:
@@ -203,15 +209,13 @@ def guarded_init(init):
 CONTROLLER_INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
 
 
-def register_controller(slave, kp, kd, friction_compensation: bool, qdd_note: str = "") -> None:
+def register_controller(slave, friction_compensation: bool, qdd_note: str = "") -> None:
     """Declare the connectors and parameters the controller units share.
 
     Parameters
     ----------
     slave : Fmi2Slave
         The controller unit.
-    kp, kd : sequence of 3 float
-        Default gains (N m/rad, N m s/rad).
     friction_compensation : bool
         Its default.
     qdd_note : str
@@ -221,8 +225,6 @@ def register_controller(slave, kp, kd, friction_compensation: bool, qdd_note: st
         setattr(slave, name, 0.0)
     for i in range(1, 4):
         setattr(slave, f"tau{i}", 0.0)
-        setattr(slave, f"kp{i}", float(kp[i - 1]))
-        setattr(slave, f"kd{i}", float(kd[i - 1]))
     slave.friction_compensation = friction_compensation
     slave.model_scale = 1.0
     register(slave, vector("q"), "input", description="measured joint angle, rad")
@@ -231,7 +233,5 @@ def register_controller(slave, kp, kd, friction_compensation: bool, qdd_note: st
     register(slave, vector("qd_ref"), "input", description="reference Phi'(s) sd, rad/s")
     register(slave, vector("qdd_ref"), "input", description=f"reference acceleration, rad/s^2{qdd_note}")
     register(slave, vector("tau"), "output", description="joint torque, N m")
-    register(slave, vector("kp"), "parameter", description="position gain, N m/rad")
-    register(slave, vector("kd"), "parameter", description="velocity gain, N m s/rad")
     register(slave, ["friction_compensation"], "parameter", kind=bool, description="add F^(qd*)")
     register(slave, ["model_scale"], "parameter", description="scale on the model's masses and inertias")

@@ -50,6 +50,9 @@ class RunResult:
         True when the run ended at its stop condition or stop time.
     stopped_by : str
         ``stop_when``, ``stop_time`` or ``error``.
+    error : str
+        For ``stopped_by = "error"``: ``divergence`` (a non-finite or guarded
+        output) or ``unit`` (a unit's step failed); empty otherwise.
     message : str
         Why the run stopped early (empty when completed).
     wall_time_s : float
@@ -64,6 +67,7 @@ class RunResult:
     steps: int = 0
     completed: bool = False
     stopped_by: str = ""
+    error: str = ""
     message: str = ""
     wall_time_s: float = 0.0
     order: list[str] = field(default_factory=list)
@@ -121,10 +125,8 @@ def check_wiring(system: SystemSpec, descriptions: dict[str, Description]) -> No
         for var in desc.inputs():
             if (spec.name, var.name) not in sources and var.name not in spec.parameters:
                 problems.append(f"{spec.name}.{var.name}: input is neither connected nor given a value")
-    refs = [("stop_when", system.stop_when)] + [("guards", (g.unit, g.variable)) for g in system.guards]
+    refs = [("stop_when", ref) for ref in system.stop_when] + [("guards", (g.unit, g.variable)) for g in system.guards]
     for what, ref in refs:
-        if ref is None:
-            continue
         unit, var = ref
         desc = descriptions.get(unit)
         if desc is None or var not in desc.variables:
@@ -272,11 +274,9 @@ def run(
         j = index[g.unit]
         if g.variable in out_names[j]:
             guard_map[j].append((out_names[j].index(g.variable), g.abs_max))
-    stop_ref = None
-    if system.stop_when:
-        su, sv = system.stop_when
-        w = wired[index[su]]
-        stop_ref = (index[su], len(w.out_int) + w.out_bool.index(descriptions[su].variables[sv].vr))
+    # Stop conditions are read from the recorded row: a state unit's value there is the one of
+    # t_k (its state when the row's step began), so the row that shows the condition is kept.
+    stop_cols = [names.index(f"{su}.{sv}") for su, sv in system.stop_when]
 
     result = RunResult(names=names, rows=[], step=system.step, order=order)
     h = system.step
@@ -316,7 +316,7 @@ def run(
             result.rows.append(row)
             k += 1
             result.steps = k
-            if stop_ref is not None and extra[stop_ref[0]][stop_ref[1]]:
+            if any(row[c] for c in stop_cols):
                 result.completed, result.stopped_by = True, "stop_when"
                 break
             if k >= n_steps:
@@ -326,6 +326,7 @@ def run(
                 progress(k / n_steps)
     except (UnitError, DivergenceError) as err:
         result.completed, result.stopped_by, result.message = False, "error", str(err)
+        result.error = "divergence" if isinstance(err, DivergenceError) else "unit"
     finally:
         result.wall_time_s = _time.perf_counter() - t0
         for u in units.values():

@@ -4,7 +4,8 @@ Format::
 
     step = 0.004                    # communication step, s (default 0.004)
     stop_time = 10.0                # s
-    stop_when = "trajectory.done"   # optional: a Boolean output that ends the run
+    stop_when = "trajectory.done"   # optional: a Boolean output that ends the run, or a list
+                                    # of them (the run ends when any is true)
     mode = "gauss-seidel"           # or "jacobi"
 
     [[units]]
@@ -82,8 +83,8 @@ class SystemSpec:
         Communication step (s).
     stop_time : float
         Last time (s).
-    stop_when : tuple of (unit, variable) or None
-        Boolean output that ends the run when true.
+    stop_when : tuple of (unit, variable)
+        Boolean outputs that end the run when any is true (empty: none).
     mode : str
         ``gauss-seidel`` or ``jacobi``.
     guards : tuple of Guard
@@ -93,7 +94,7 @@ class SystemSpec:
     connections: tuple[Connection, ...]
     step: float = 0.004
     stop_time: float = 10.0
-    stop_when: tuple[str, str] | None = None
+    stop_when: tuple[tuple[str, str], ...] = ()
     mode: str = "gauss-seidel"
     guards: tuple[Guard, ...] = ()
 
@@ -138,7 +139,12 @@ def system_from_dict(data: dict, base_dir: pathlib.Path | str = ".") -> SystemSp
     mode = data.get("mode", "gauss-seidel")
     if mode not in MODES:
         raise SystemError_(f"mode = {mode!r}: must be one of {', '.join(MODES)}")
-    stop_when = _ref(data["stop_when"], "stop_when") if data.get("stop_when") else None
+    raw_stop = data.get("stop_when") or []
+    if isinstance(raw_stop, str):
+        raw_stop = [raw_stop]
+    if not isinstance(raw_stop, list):
+        raise SystemError_(f"stop_when = {raw_stop!r}: expected 'unit.variable' or a list of them")
+    stop_when = tuple(_ref(ref, f"stop_when[{k}]") for k, ref in enumerate(raw_stop))
     units = data.get("units")
     if not isinstance(units, list) or not units:
         raise SystemError_("units: at least one [[units]] table is required")

@@ -17,11 +17,14 @@ from irb140_unit_support import (
     CONTROLLER_INPUTS,
     FastRealAccess,
     check_library,
-    controller_setup,
+    controller_model,
+    diagonal_gains,
     guarded_init,
     guarded_step,
+    register,
     register_controller,
     values,
+    vector,
 )
 from pythonfmu import Fmi2Slave
 
@@ -42,13 +45,19 @@ class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.build = check_library(self.resources)
-        register_controller(self, (THESIS_KP,) * 3, (THESIS_KD,) * 3, friction_compensation=False, qdd_note=" (unused)")
+        register_controller(self, friction_compensation=False, qdd_note=" (unused)")
+        for i in (1, 2, 3):
+            setattr(self, f"kp{i}", THESIS_KP)
+            setattr(self, f"kd{i}", THESIS_KD)
+        register(self, vector("kp"), "parameter", description="position gain, N m/rad")
+        register(self, vector("kd"), "parameter", description="velocity gain, N m s/rad")
         self.model = None
         self.gains = None
 
     @guarded_init
     def exit_initialization_mode(self):
-        self.gains, self.model = controller_setup(self)
+        self.model = controller_model(self)
+        self.gains = diagonal_gains(self)
         self._update()
 
     def _update(self):

@@ -4,12 +4,15 @@ Inputs ``q1..3`` (rad), ``qd1..3`` (rad/s; accepted for a uniform contract,
 unused). Outputs, computed from the inputs of the current step:
 ``q_ref1..3`` = Phi(s) (rad), ``qd_ref1..3`` = Phi'(s) sd (rad/s),
 ``qdd_ref1..3`` = Phi''(s) sd^2 + Phi'(s) sdd (rad/s^2), ``s`` = Pr(q),
-``sd`` = h(s), ``segment`` (0-based), ``done`` (the end of the last segment
-was reached). See :mod:`irb140.motion`.
+``s_ref`` the reference's path coordinate s*, ``sd`` = h(s*), ``segment``
+(0-based), ``done`` (the end of the last segment was reached). See
+:mod:`irb140.motion`.
 
 Parameters: ``scenario``, the scenario as TOML text; or, when it is empty,
 ``scenario_file``, a path relative to the FMU's resources folder (e.g.
-``irb140/scenarios/thesis/hc-s.toml``) or absolute.
+``irb140/scenarios/thesis/hc-s.toml``) or absolute; ``phase_window`` (m),
+how far the reference may lead or lag the arm's projection along the path
+while it follows the planned time law (0: the thesis's s* = Pr(q)).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from irb140.errors import ScenarioError
 from irb140.planning import plan
 from irb140.scenario import load_scenario, loads_scenario
 
-OUTPUTS_REAL = vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "sd"]
+OUTPUTS_REAL = vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]
 
 
 class IRB140TrajectoryUnit(FastRealAccess, Fmi2Slave):
@@ -43,22 +46,30 @@ class IRB140TrajectoryUnit(FastRealAccess, Fmi2Slave):
         self.done = False
         self.scenario = ""
         self.scenario_file = ""
+        self.phase_window = motion.PHASE_WINDOW
         register(self, vector("q"), "input", description="measured joint angle, rad")
         register(self, vector("qd"), "input", description="measured joint velocity, rad/s (unused)")
         register(self, vector("q_ref"), "output", description="Phi(s), rad")
         register(self, vector("qd_ref"), "output", description="Phi'(s) sd, rad/s")
         register(self, vector("qdd_ref"), "output", description="Phi''(s) sd^2 + Phi'(s) sdd, rad/s^2")
         register(self, ["s"], "output", description="path coordinate Pr(q)")
-        register(self, ["sd"], "output", description="path velocity h(s)")
+        register(self, ["s_ref"], "output", description="the reference's path coordinate s*")
+        register(self, ["sd"], "output", description="path velocity h(s*)")
         register(self, ["segment"], "output", kind=int, description="current segment, 0-based")
         register(self, ["done"], "output", kind=bool, description="end of the last segment reached")
         register(self, ["scenario"], "parameter", kind=str, description="scenario, TOML text")
         register(self, ["scenario_file"], "parameter", kind=str, description="scenario file (resources-relative)")
+        register(self, ["phase_window"], "parameter", description="largest distance of s* from Pr(q) along the path, m")
         self.segments = None
         self.generator = None
 
     @guarded_init
     def exit_initialization_mode(self):
+        import math
+
+        window = float(self.phase_window)
+        if not (math.isfinite(window) and window >= 0.0):
+            raise ScenarioError("phase_window", window, "must be a non-negative distance in m")
         if self.scenario.strip():
             scenario = loads_scenario(self.scenario, "scenario", source="parameter scenario")
         elif self.scenario_file:
@@ -72,18 +83,19 @@ class IRB140TrajectoryUnit(FastRealAccess, Fmi2Slave):
         self.generator = motion.initial_state(self.segments)
         # Outputs for the inputs known at initialisation, without committing the generator's
         # memory: a host may initialise before it has propagated the measured q.
-        self._update(commit=False)
+        self._update(0.0, commit=False)
 
-    def _update(self, commit=True):
-        ref, state = motion.reference(self.segments, self.generator, (self.q1, self.q2, self.q3))
+    def _update(self, dt, commit=True):
+        ref, state = motion.reference(self.segments, self.generator, (self.q1, self.q2, self.q3), dt,
+                                      float(self.phase_window))
         if commit:
             self.generator = state
         self.q_ref1, self.q_ref2, self.q_ref3 = ref.q
         self.qd_ref1, self.qd_ref2, self.qd_ref3 = ref.qd
         self.qdd_ref1, self.qdd_ref2, self.qdd_ref3 = ref.qdd
-        self.s, self.sd, self.segment, self.done = ref.s, ref.sd, ref.segment, ref.done
+        self.s, self.s_ref, self.sd, self.segment, self.done = ref.s, ref.s_ref, ref.sd, ref.segment, ref.done
 
     @guarded_step
     def do_step(self, current_time, step_size):
-        self._update()
+        self._update(step_size)
         return True

@@ -1,11 +1,20 @@
-"""Metrics of a closed-loop run: periods, joint and task-space tracking errors.
+"""Metrics and outcome of a closed-loop run: periods, tracking errors, status.
 
 Works on recorded arrays (from any master), so the numbers do not depend on
-how the run was made.
+how the run was made. Errors are measured on the plant's true joint angles,
+projected anew onto the path: with a sensor in the loop the trajectory
+unit's own projection is of the measured angles.
+
+A run's :class:`Status` is one of ``completed`` (the end of the path reached
+with tracking within the threshold), ``tracking_failed``, ``not_reached``
+(the run stopped before the end), ``joint_limit`` (a joint reached a hard
+stop), ``diverged`` (a non-finite or out-of-bounds value) or
+``unit_failed`` (a unit's step failed).
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
@@ -17,6 +26,59 @@ from .motion import SegmentTrajectory, end_of_motion
 from .paths import distance_to
 from .parameters import RobotParameters
 from .planning import Plan
+from .profiles import planned_period
+
+
+class Status(str, enum.Enum):
+    """Outcome of a closed-loop run."""
+
+    COMPLETED = "completed"
+    TRACKING_FAILED = "tracking_failed"
+    NOT_REACHED = "not_reached"
+    JOINT_LIMIT = "joint_limit"
+    DIVERGED = "diverged"
+    UNIT_FAILED = "unit_failed"
+
+    @property
+    def failed_motion(self) -> bool:
+        """The motion ended without fault of the simulation but did not do its job."""
+        return self in (Status.TRACKING_FAILED, Status.NOT_REACHED, Status.JOINT_LIMIT)
+
+
+#: Joint error above which tracking counts as failed (rad): about 5 mm at the tool (0.5 m
+#: reach) and twice the largest error the thesis accepts as tracking (4.5 mrad, Section 6.2.3).
+TRACKING_THRESHOLD = 0.01
+
+
+def run_status(error: str, limit_joint: int, reached_end: bool, tracking_failed: bool) -> Status:
+    """The status of a run from what stopped it.
+
+    Parameters
+    ----------
+    error : str
+        The master's error kind: ``divergence``, ``unit`` or empty.
+    limit_joint : int
+        The first joint stop reached (signed, 1-based; 0 none).
+    reached_end : bool
+        The motion generator reported the end of the path.
+    tracking_failed : bool
+        The tracking error exceeded the threshold.
+
+    Returns
+    -------
+    Status
+    """
+    if error == "divergence":
+        return Status.DIVERGED
+    if error:
+        return Status.UNIT_FAILED
+    if limit_joint:
+        return Status.JOINT_LIMIT
+    if not reached_end:
+        return Status.NOT_REACHED
+    if tracking_failed:
+        return Status.TRACKING_FAILED
+    return Status.COMPLETED
 
 
 @dataclass(frozen=True)
@@ -35,6 +97,10 @@ class Trace:
         0-based segment index.
     done : ndarray of bool, shape (n,)
         End of the last segment reached.
+    limit_joint : ndarray of int, shape (n,) or None
+        The plant's first joint stop reached (signed, 1-based; 0 none), if recorded.
+    s_ref : ndarray, shape (n,) or None
+        The reference's path coordinate s* (the time law of the phase window), if recorded.
     """
 
     time: np.ndarray
@@ -43,6 +109,8 @@ class Trace:
     s: np.ndarray
     segment: np.ndarray
     done: np.ndarray
+    limit_joint: np.ndarray | None = None
+    s_ref: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -75,12 +143,8 @@ class RunMetrics:
     joint_error_by_joint: tuple[float, float, float]
     max_original_deviation: float = math.nan
 
-    def tracking_failed(self, threshold: float = 0.01) -> bool:
-        """The documented failure criterion: the end not reached, or a joint error above ``threshold`` rad.
-
-        10 mrad is about 5 mm at the tool (0.5 m reach) and twice the largest
-        error the thesis accepts as tracking (4.5 mrad, Section 6.2.3).
-        """
+    def tracking_failed(self, threshold: float = TRACKING_THRESHOLD) -> bool:
+        """The documented failure criterion: the end not reached, or a joint error above ``threshold`` rad."""
         return not math.isfinite(self.period) or self.max_joint_error > threshold
 
 
@@ -132,6 +196,27 @@ def distance_to_segments(segments, point) -> float:
     return min(distance_to(seg.path, seg.s_start, seg.s_end, point) for seg in segments)
 
 
+def _time_law_arrival(t: np.ndarray, s_ref: np.ndarray, seg: np.ndarray, k: int, target: float, profile) -> float:
+    """When the reference's time law reached ``target``: from its last sample before, the profile's own time."""
+    first = k
+    while first > 0 and seg[first - 1] == seg[k] and s_ref[first - 1] >= target:
+        first -= 1
+    if first == 0 or seg[first - 1] != seg[k]:
+        return float(t[first])
+    remaining = planned_period(profile, float(s_ref[first - 1]), target)
+    return float(min(t[first - 1] + remaining, t[first]))
+
+
+def _first_crossing(t: np.ndarray, s: np.ndarray, seg: np.ndarray, k: int, target: float) -> float:
+    """When ``s`` first reached ``target`` in the last segment, up to sample ``k`` (interpolated; t[k] at most)."""
+    first = k
+    while first > 0 and seg[first - 1] == seg[k] and s[first - 1] >= target:
+        first -= 1
+    if first == 0 or seg[first - 1] != seg[k]:
+        return float(t[first])
+    return _crossing(t[first - 1], t[first], s[first - 1], s[first], target)
+
+
 def _crossing(t0: float, t1: float, s0: float, s1: float, target: float) -> float:
     if s1 == s0:
         return t1
@@ -156,16 +241,19 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     RunMetrics
     """
     params = params or RobotParameters()
-    # Phi(Pr(q)) with the recorded s, not clamped to the segment: in the sample where the arm
-    # passes the end of the motion, the reference unit holds q* at the end, but the error to
-    # the path is the distance to the path's continuation.
+    # The true arm's projection (the recorded s is the generator's, of the measured angles), and
+    # Phi(Pr(q)) there, not clamped to the segment: in the sample where the arm passes the end of
+    # the motion, the reference unit holds q* at the end, but the error to the path is the
+    # distance to the path's continuation.
     q_star = np.array(trace.q_ref, dtype=float, copy=True)
-    p_star = []
-    for k, (seg, s) in enumerate(zip(trace.segment, trace.s)):
+    p_star, s_true = [], []
+    for k, (seg, s_rec, q) in enumerate(zip(trace.segment, trace.s, trace.q)):
         jp = plan.segments[int(seg)].joint_path
-        p_star.append(jp.path.point(float(s)))
+        s_k = jp.path.project(fk(params, tuple(q)), near=float(s_rec))
+        s_true.append(s_k)
+        p_star.append(jp.path.point(s_k))
         try:
-            q_star[k] = jp.q(float(s))
+            q_star[k] = jp.q(s_k)
         except IRB140Error:
             pass  # beyond the workspace: keep the unit's clamped reference
     err = np.abs(trace.q - q_star)
@@ -173,7 +261,7 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     task = [math.dist(fk(params, tuple(q)), p) for q, p in zip(trace.q, p_star)]
     n_seg = len(plan.segments)
     starts = [0.0] + [math.nan] * n_seg
-    t, s, seg = trace.time, trace.s, trace.segment
+    t, s, seg = trace.time, np.array(s_true), trace.segment
     for k in range(1, len(t)):
         if seg[k] > seg[k - 1]:
             # Entered segment seg[k] at sample k. Its s is in the new segment's coordinate, so the
@@ -184,10 +272,14 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     if done_idx.size:
         k = int(done_idx[0])
         last = plan.segments[-1]
-        # The end as the generator judges it (motion.end_of_motion).
-        end = min(end_of_motion(SegmentTrajectory(last.joint_path, last.segment.profile,
-                                                  last.segment.s_start, last.segment.s_end)), float(s[k]))
-        period = float(t[k]) if k == 0 or seg[k - 1] != seg[k] else _crossing(t[k - 1], t[k], s[k - 1], s[k], end)
+        # The end as the generator judges it (motion.end_of_motion), reached by the arm and, with
+        # a phase window, by the reference's time law: the later of the two crossings.
+        end = end_of_motion(SegmentTrajectory(last.joint_path, last.segment.profile,
+                                              last.segment.s_start, last.segment.s_end))
+        period = _first_crossing(t, s, seg, k, end)
+        if trace.s_ref is not None:
+            period = max(period, _time_law_arrival(t, np.asarray(trace.s_ref, dtype=float), seg, k,
+                                                   last.segment.s_end, last.segment.profile))
     starts[n_seg] = period
     seg_periods = tuple(starts[i + 1] - starts[i] for i in range(n_seg))
     tool = np.array([fk(params, tuple(q)) for q in trace.q]) if len(trace.q) else np.zeros((0, 3))

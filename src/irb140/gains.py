@@ -1,14 +1,26 @@
 """Feedback gains by discrete LQR on the sampled error dynamics (python-control).
 
-With the feed-forward of (5.9) cancelling the model, the tracking error of
-joint i obeys approximately ``m_i y'' = v_i`` with ``v = -Kp y - Kd y'``
-(the thesis does not state its gains: erratum 7). The torque is computed
-from the sample at t_k and held for 4 ms, so the design discretises the
-double integrator with a zero-order hold (``control.c2d``) and solves a
-discrete LQR (``control.dlqr``) per joint, with Bryson weights: an error of
-``y_max`` rad, an error rate of ``yd_max`` rad/s and a torque of
-``tau_max`` N m cost the same. ``m_i`` is the mean of ``M_ii(q)`` along the
-planned path.
+The thesis does not state its gains (erratum 7). With the feed-forward of
+(5.9) cancelling the model and the feedback shaped by the model's inertia
+(:mod:`irb140.controllers`), every joint's tracking error obeys
+``y'' = v``, a unit double integrator, wherever the arm is. The torque is
+computed from the sample at t_k and held for 4 ms, so the design
+discretises it with a zero-order hold (``control.c2d``), adds the integral
+``xi_{k+1} = xi_k + dt y_k`` and solves a discrete LQR (``control.dlqr``)
+with Bryson weights: an error of ``y_max`` rad, an error rate of ``yd_max``
+rad/s, an integral of ``xi_max`` rad s and a feedback acceleration of
+``a_max`` rad/s^2 cost the same. One design serves every joint and every
+path (:func:`feedback_design`).
+
+For a Jacobi master, whose controller output acts one step later, the same
+weights are applied to the system augmented with the command in flight,
+``z = (y, y', xi, v_k)`` with input ``v_{k+1}``: the design then feeds back
+the previous command too (``wu``).
+
+:func:`lqr_gains` is the earlier per-joint design of constant diagonal gains
+on ``m_i y'' = u`` (``m_i`` the mean of ``M_ii`` along a plan), kept for the
+PD controller and to show why the coupled arm needs the shaped design
+(:mod:`irb140.stability`).
 """
 
 from __future__ import annotations
@@ -18,9 +30,141 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from .controllers import Gains
+from .controllers import TIMINGS, FeedbackGains, Gains
 from .errors import IRB140Error
 from .planning import Plan
+
+
+@dataclass(frozen=True)
+class FeedbackWeights:
+    """Bryson weights of the shaped (unit-inertia) design.
+
+    Attributes
+    ----------
+    y_max : float
+        Acceptable position error (rad).
+    yd_max : float
+        Acceptable velocity error (rad/s).
+    xi_max : float
+        Acceptable integral of the position error (rad s).
+    a_max : float
+        Acceptable feedback acceleration (rad/s^2).
+    """
+
+    y_max: float = 3e-5
+    yd_max: float = 2e-2
+    xi_max: float = 5e-7
+    a_max: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("y_max", "yd_max", "xi_max", "a_max"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and value > 0.0 and np.isfinite(value)):
+                raise IRB140Error(f"LQR weight {name} must be a positive number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class FeedbackDesign:
+    """Result of :func:`feedback_design`.
+
+    Attributes
+    ----------
+    gains : FeedbackGains
+        Lp (1/s^2), Ld (1/s), Li (1/s^3), Lu, for every joint.
+    poles : tuple of complex
+        Closed-loop poles of the sampled unit-inertia error dynamics (z-plane).
+    dt : float
+        Sample time (s).
+    weights : FeedbackWeights
+        The weights used.
+    """
+
+    gains: FeedbackGains
+    poles: tuple[complex, ...]
+    dt: float
+    weights: FeedbackWeights
+
+    def continuous_poles(self) -> tuple[complex, ...]:
+        """The poles mapped to the s-plane, ``ln(z) / dt`` (1/s); poles at z = 0 are dropped."""
+        return tuple(complex(np.log(z) / self.dt) for z in self.poles if abs(z) > 1e-12)
+
+
+#: Default weights per master timing. Under Jacobi timing the torque acts one step late, which
+#: costs phase margin: with the Gauss–Seidel weights the delayed loop would go unstable with
+#: the rated 6 kg payload (its inertia gain 0.35 in the joint-3 direction), so the Jacobi
+#: design accepts three times larger errors (stable for inertia gains 0.3 to 1.5).
+DEFAULT_WEIGHTS = {
+    "gauss-seidel": FeedbackWeights(),
+    "jacobi": FeedbackWeights(y_max=1e-4, yd_max=2e-2, xi_max=3e-6, a_max=2.0),
+}
+
+
+def unit_error_dynamics(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sampled ``y'' = v`` with a zero-order hold, augmented with ``xi_{k+1} = xi_k + dt y_k``.
+
+    Returns
+    -------
+    a : ndarray, shape (3, 3)
+        State ``(y, y', xi)`` transition.
+    b : ndarray, shape (3, 1)
+        Input ``v`` (rad/s^2).
+    """
+    plant = control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2), np.zeros((2, 1)))
+    sampled = control.c2d(plant, dt, method="zoh")
+    a = np.zeros((3, 3))
+    a[:2, :2] = sampled.A
+    a[2, 0], a[2, 2] = dt, 1.0
+    b = np.zeros((3, 1))
+    b[:2, 0] = sampled.B[:, 0]
+    return a, b
+
+
+def feedback_design(
+    dt: float,
+    weights: FeedbackWeights | None = None,
+    timing: str = "gauss-seidel",
+    integral_max: float = 200.0,
+    tangential_max: float = 100.0,
+) -> FeedbackDesign:
+    """Discrete LQR feedback of the shaped orbital law, for a master timing.
+
+    Parameters
+    ----------
+    dt : float
+        Sample time (s).
+    weights : FeedbackWeights, optional
+        Bryson weights (default: :data:`DEFAULT_WEIGHTS` of the timing).
+    timing : {"gauss-seidel", "jacobi"}
+        Gauss–Seidel: the torque acts over the sample's own interval; Jacobi:
+        one interval later (the design includes the command in flight).
+    integral_max, tangential_max : float
+        Passed to :class:`FeedbackGains` (rad/s^2, m/s^2).
+
+    Returns
+    -------
+    FeedbackDesign
+    """
+    if not (dt > 0.0 and np.isfinite(dt)):
+        raise IRB140Error(f"sample time must be positive, got {dt!r}")
+    if timing not in TIMINGS:
+        raise IRB140Error(f"timing {timing!r}: must be one of {', '.join(TIMINGS)}")
+    weights = weights or DEFAULT_WEIGHTS[timing]
+    a, b = unit_error_dynamics(dt)
+    q = np.diag([1.0 / weights.y_max**2, 1.0 / weights.yd_max**2, 1.0 / weights.xi_max**2])
+    r = np.array([[1.0 / weights.a_max**2]])
+    if timing == "gauss-seidel":
+        k, _, eig = control.dlqr(a, b, q, r)
+        wp, wd, wi, wu = float(k[0, 0]), float(k[0, 1]), float(k[0, 2]), 0.0
+    else:
+        az = np.zeros((4, 4))
+        az[:3, :3], az[:3, 3:] = a, b
+        bz = np.array([[0.0], [0.0], [0.0], [1.0]])
+        qz = np.zeros((4, 4))
+        qz[:3, :3] = q
+        k, _, eig = control.dlqr(az, bz, qz, r)
+        wp, wd, wi, wu = float(k[0, 0]), float(k[0, 1]), float(k[0, 2]), float(k[0, 3])
+    gains = FeedbackGains((wp,) * 3, (wd,) * 3, (wi,) * 3, (wu,) * 3, timing, integral_max, tangential_max)
+    return FeedbackDesign(gains, tuple(complex(e) for e in eig), dt, weights)
 
 
 @dataclass(frozen=True)
@@ -122,3 +266,55 @@ def design_inertia(plan: Plan, samples: int = 101) -> tuple[float, float, float]
 def gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights()) -> GainDesign:
     """LQR gains designed on the mean inertias along a plan's paths."""
     return lqr_gains(design_inertia(plan), dt, weights)
+
+
+#: Largest spectral radius a design may have along its plan.
+MAX_SPECTRAL_RADIUS = 0.9
+
+
+def pd_gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights(), max_radius: float = MAX_SPECTRAL_RADIUS,
+                      samples: int = 31) -> GainDesign:
+    """Constant diagonal PD gains that keep the coupled arm's sampled loop stable along a plan.
+
+    A per-joint LQR on the mean inertias (:func:`gains_for_plan`) ignores the
+    coupling of M (``M_23`` reaches 1.8 ``M_33`` on hc): its coupled loop can
+    be unstable. This design over the path's range halves the design
+    inertias until the linearised loop of PD with gravity compensation
+    (:func:`irb140.stability.along_plan`) has a spectral radius of at most
+    ``max_radius`` at every point.
+
+    Parameters
+    ----------
+    plan : Plan
+        The motion.
+    dt : float
+        Sample time (s).
+    weights : Weights
+        Bryson weights of the per-joint design.
+    max_radius : float
+        Spectral radius to stay within.
+    samples : int
+        Points per segment at which the loop is checked.
+
+    Returns
+    -------
+    GainDesign
+        The gains, with the scaled design inertias.
+
+    Raises
+    ------
+    IRB140Error
+        If no scale down to 1/64 keeps the loop within ``max_radius``.
+    """
+    from .stability import along_plan, pd_law
+
+    base = design_inertia(plan)
+    params = plan.segments[0].joint_path.params
+    scale = 1.0
+    while scale >= 1.0 / 64.0:
+        design = lqr_gains([m * scale for m in base], dt, weights)
+        report = along_plan(plan, pd_law(params, design.gains), dt, samples=samples)
+        if report.max_radius <= max_radius:
+            return design
+        scale *= 0.5
+    raise IRB140Error(f"no diagonal PD design keeps the spectral radius below {max_radius} along the plan")

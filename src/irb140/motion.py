@@ -12,10 +12,28 @@ what makes the controller of (5.9) orbitally stabilising. When ``s`` passes
 the end of a segment the generator moves to the next one and projects the
 same configuration onto it (no sample is lost or repeated); ``done`` is
 raised when ``s`` reaches the end of the last segment.
+
+The phase window. With the reference at ``Pr(q)`` alone nothing holds the
+arm's position *along* the path: a deviation along it is neutral, so any
+force along the path that the feed-forward misses changes the speed for
+good (a Coulomb friction 30 % below the model's runs hc-s 17 % fast), and an
+arm held at rest by friction stays there for ever, since its projection,
+and so its reference, cannot advance. With a ``window`` of w metres the
+reference's path coordinate ``s*`` follows the planned time law
+``ds*/dt = h(s*)`` from sample to sample, but is held within ``w`` of the
+arm's projection, ``|s* - Pr(q)| |p'| <= w``. Within the window the
+controller therefore tracks the planned motion in time, with a position
+stiffness along the path (an arm stuck at rest is pulled with up to
+``Kp |Phi'| w / |p'|`` of torque until it breaks away); beyond it the
+reference stays ``w`` from the arm, so a blocked or saturated arm never
+builds up a larger lag to catch up (the orbital property, with a bounded
+phase error). ``window = 0`` is the thesis's law, ``s* = Pr(q)``. The end of
+the motion is reached when both the arm and the time law have reached it.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .joint_path import JointPath
@@ -27,6 +45,10 @@ Vec3 = tuple[float, float, float]
 
 #: Smallest path velocity the generator commands (the thesis's "zero", 0.001).
 CREEP_VELOCITY = 0.001
+
+#: Default phase window (m): the reference may run this far ahead of, or behind, the arm's
+#: projection along the path.
+PHASE_WINDOW = 5e-4
 
 #: The end of the motion counts as reached within this distance along the path (m): the
 #: IRB140's repeatability is 0.03 mm (Appendix E). A profile that brakes to rest at the end
@@ -66,11 +88,14 @@ class GeneratorState:
         Last projected path coordinate (keeps the projection continuous).
     done : bool
         The end of the last segment has been reached.
+    s_ref : float or None
+        Path coordinate of the last reference (None: not started).
     """
 
     segment: int
     s: float
     done: bool = False
+    s_ref: float | None = None
 
 
 @dataclass(frozen=True)
@@ -81,8 +106,10 @@ class Reference:
     ----------
     q, qd, qdd : tuple of 3 float
         ``Phi(s)`` (rad), ``Phi'(s) sd`` (rad/s), ``Phi''(s) sd^2 + Phi'(s) sdd`` (rad/s^2).
-    s, sd, sdd : float
-        Path coordinate, its rate ``h(s)`` and its acceleration ``h'(s) h(s)``.
+    s : float
+        The arm's projection ``Pr(q)`` on the current path.
+    sd, sdd : float
+        Path velocity ``h(s*)`` and acceleration ``h'(s*) h(s*)`` of the reference.
     segment : int
         0-based segment index.
     done : bool
@@ -97,6 +124,7 @@ class Reference:
     sdd: float
     segment: int
     done: bool
+    s_ref: float = math.nan
 
 
 def end_of_motion(seg: SegmentTrajectory) -> float:
@@ -134,7 +162,11 @@ def start_configuration(segments: tuple[SegmentTrajectory, ...]) -> tuple[Vec3, 
 
 
 def reference(
-    segments: tuple[SegmentTrajectory, ...], state: GeneratorState, q: Vec3
+    segments: tuple[SegmentTrajectory, ...],
+    state: GeneratorState,
+    q: Vec3,
+    dt: float = 0.0,
+    window: float = 0.0,
 ) -> tuple[Reference, GeneratorState]:
     """Reference for the measured configuration ``q`` (rad).
 
@@ -146,6 +178,10 @@ def reference(
         Memory from the previous sample.
     q : tuple of 3 float
         Measured joint angles (rad).
+    dt : float
+        Time since the previous sample (s), for the time law of the phase window.
+    window : float
+        Phase window (m); 0 (or ``dt = 0``) puts the reference at ``Pr(q)``.
 
     Returns
     -------
@@ -159,12 +195,24 @@ def reference(
     path = seg.joint_path.path
     point = fk(seg.joint_path.params, q)
     s = path.project(point, near=state.s)
+    s_prev_ref = state.s_ref
     while s >= seg.s_end and k < len(segments) - 1:
         k += 1
         seg = segments[k]
         s = max(seg.joint_path.path.project(point, near=seg.s_start), seg.s_start)
-    done = state.done or (k == len(segments) - 1 and s >= end_of_motion(seg))
-    s_eval = min(max(s, seg.s_start), seg.s_end)
+        s_prev_ref = None  # the time law restarts from the arm on the new segment
+    s_arm = min(max(s, seg.s_start), seg.s_end)
+    if window > 0.0 and dt > 0.0:
+        lead = seg.profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
+        band = window / seg.joint_path.path.speed(s_arm)
+        s_ref = min(max(lead, s_arm - band), s_arm + band)
+    else:
+        s_ref = s_arm
+    s_eval = min(max(s_ref, seg.s_start), seg.s_end)
+    last = k == len(segments) - 1
+    # The end: the arm within the end tolerance and, with a phase window, the time law arrived.
+    done = state.done or (last and min(s, s_eval) >= end_of_motion(seg)
+                          and (s_eval >= seg.s_end or not (window > 0.0 and dt > 0.0)))
     h, dh = seg.profile.evaluate(s_eval)
     sdd = dh * h
     if h < CREEP_VELOCITY:
@@ -182,5 +230,6 @@ def reference(
         sdd=sdd,
         segment=k,
         done=done,
+        s_ref=s_eval,
     )
-    return ref, GeneratorState(segment=k, s=s, done=done)
+    return ref, GeneratorState(segment=k, s=s, done=done, s_ref=s_eval)

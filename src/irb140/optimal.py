@@ -126,6 +126,32 @@ class OptimalProfile:
         h = math.sqrt(xs)
         return h, (u / h if h > 0.0 else 0.0)
 
+    def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
+        """Where the planned time law is ``dt`` seconds after ``s`` (exact: constant sdd per interval).
+
+        Within an interval ``s(t) = s_c + sd_c t + u t^2 / 2``; the time law
+        crosses gridpoints as it goes and stops at ``s_end``. Where the profile
+        is at rest and not accelerating it creeps at ``floor``.
+        """
+        import bisect
+
+        g, xl, ul = self._gl, self._xl, self._ul  # type: ignore[attr-defined]
+        s = min(max(s, g[0]), g[-1])
+        left = dt
+        while left > 0.0 and s < g[-1]:
+            k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
+            u = ul[k]
+            h = math.sqrt(max(xl[k] + 2.0 * u * (s - g[k]), 0.0))
+            if h <= 0.0 and u <= 0.0:
+                return min(s + floor * left, g[-1])
+            h_next = math.sqrt(max(xl[k + 1], 0.0))
+            # Time to the end of the interval (h reaches h_next there).
+            span = (h_next - h) / u if u != 0.0 else (g[k + 1] - s) / h
+            if span > left:
+                return min(s + h * left + 0.5 * u * left * left, g[k + 1])
+            s, left = g[k + 1], left - span
+        return s
+
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
         """Exact traversal time ``sum 2 ds / (sd_i + sd_{i+1})`` between two path coordinates (s)."""
         lo = self.s_start if s_lo is None else s_lo

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Sequence
 
 import numpy as np
 
@@ -199,6 +200,70 @@ class RobotParameters:
             self,
             masses=tuple(m * factor for m in self.masses),
             inertia=tuple(tuple(tuple(v * factor for v in row) for row in t) for t in self.inertia),
+        )
+
+    def link_scaled(self, factors: Sequence[float]) -> "RobotParameters":
+        """Copy with each link's mass and inertia multiplied by its own factor.
+
+        The centre of mass stays where it is, so the link's mass, first moment
+        (mass times centre of mass) and second moment (inertia) scale together.
+
+        Parameters
+        ----------
+        factors : sequence of 3 float
+            Positive scale per link (dimensionless).
+
+        Returns
+        -------
+        RobotParameters
+            The scaled parameters.
+        """
+        factors = tuple(float(f) for f in factors)
+        if len(factors) != 3 or not all(f > 0.0 and math.isfinite(f) for f in factors):
+            raise IRB140Error(f"link mass scales must be three positive numbers, got {factors!r}")
+        return replace(
+            self,
+            masses=tuple(m * f for m, f in zip(self.masses, factors)),
+            inertia=tuple(tuple(tuple(v * f for v in row) for row in t) for t, f in zip(self.inertia, factors)),
+        )
+
+    def with_payload(self, mass: float) -> "RobotParameters":
+        """Copy with a point mass at the tool point, merged into link 3.
+
+        The tool point is the origin of frame 3, at ``r_{2,3} = (a3, 0, 0)``
+        in frame 3. The merged link has mass ``m3 + m``, its centre of mass
+        at the mass-weighted mean, and its inertia about the new centre of
+        mass by the parallel-axis theorem (a point mass has no inertia of
+        its own).
+
+        Parameters
+        ----------
+        mass : float
+            Payload (kg), non-negative; the IRB140's rated payload is 6 kg.
+
+        Returns
+        -------
+        RobotParameters
+            The parameters with the payload.
+        """
+        mass = float(mass)
+        if not (mass >= 0.0 and math.isfinite(mass)):
+            raise IRB140Error(f"payload must be a non-negative mass in kg, got {mass!r}")
+        if mass == 0.0:
+            return self
+        m3 = self.masses[2]
+        c3 = np.asarray(self.com[2], dtype=float)
+        tool = np.array([self.a[2], 0.0, 0.0])
+        total = m3 + mass
+        com = (m3 * c3 + mass * tool) / total
+        inertia = np.asarray(self.inertia[2], dtype=float)
+        for m, r in ((m3, c3 - com), (mass, tool - com)):
+            inertia = inertia + m * (float(r @ r) * np.eye(3) - np.outer(r, r))
+        return replace(
+            self,
+            masses=(self.masses[0], self.masses[1], total),
+            com=(self.com[0], self.com[1], tuple(float(v) for v in com)),
+            inertia=(self.inertia[0], self.inertia[1], tuple(tuple(float(v) for v in row) for row in inertia)),
         )
 
     def dynamic_vector(self) -> tuple[float, ...]:

@@ -73,6 +73,23 @@ class PiecewiseProfile:
         t = s - knots[k]
         return ((c3 * t + c2) * t + c1) * t + c0, (3.0 * c3 * t + 2.0 * c2) * t + c1
 
+    def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
+        """Where the planned time law ``sd = max(h(s), floor)`` is ``dt`` seconds after ``s``.
+
+        One classical Runge–Kutta step (four evaluations of h); the profile
+        ends at ``s_end``, where the time law stops.
+        """
+        end = self._knots[-1]  # type: ignore[attr-defined]
+
+        def rate(x: float) -> float:
+            return max(self.evaluate(x)[0], floor)
+
+        k1 = rate(s)
+        k2 = rate(s + 0.5 * dt * k1)
+        k3 = rate(s + 0.5 * dt * k2)
+        k4 = rate(s + dt * k3)
+        return min(s + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, end)
+
     def check_positive(self) -> None:
         """Raise :class:`ProfileError` if ``h(s) <= 0`` anywhere on the range.
 

@@ -7,6 +7,9 @@ Format (every key is checked; unknown keys are errors)::
 
     [limits]                            # optional, Table 4.1 by default
     qd_max = [3.4907, 3.4907, 4.5379]   # rad/s, positive
+    # qdd_max, tau_max: optional (rad/s^2, N m), for optimal profiles
+    # margin = 0.9                      # optional: optimal profiles plan to this fraction of
+    #                                   # qd_max, qdd_max and tau_max, leaving the rest to feedback
 
     [[segments]]
     path = "hc"                         # preset: hc | vc | sl, or a table:
@@ -58,7 +61,7 @@ from .transitions import Transition, corner_angle, round_corner
 Vec3 = tuple[float, float, float]
 
 _TOP_KEYS = {"name", "description", "limits", "segments"}
-_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max"}
+_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin"}
 _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
@@ -83,12 +86,27 @@ class Limits:
     qdd_max : tuple of 3 float or None
         Joint acceleration limits (rad/s^2), used by optimal profiles.
     tau_max : tuple of 3 float or None
-        Joint torque limits (N m), used by optimal profiles.
+        Joint torque limits (N m), used by optimal profiles; also the
+        actuators' limits in closed-loop simulation.
+    margin : float
+        Fraction (0, 1] of every limit an optimal profile plans to, leaving
+        the rest for feedback.
     """
 
     qd_max: Vec3 = QD_MAX
     qdd_max: Vec3 | None = None
     tau_max: Vec3 | None = None
+    margin: float = 1.0
+
+    def planning_limits(self) -> "Limits":
+        """The limits an optimal profile plans to: each one times ``margin``."""
+        if self.margin == 1.0:
+            return self
+
+        def scaled(vec):
+            return None if vec is None else tuple(v * self.margin for v in vec)
+
+        return Limits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), 1.0)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -214,6 +232,11 @@ def _limits(value: Any) -> Limits:
                 if v <= 0.0:
                     raise ScenarioError(f"limits.{key}[{k}]", v, f"must be positive ({unit})")
             values[key] = vec
+    if "margin" in table:
+        margin = _number(table["margin"], "limits.margin")
+        if not 0.0 < margin <= 1.0:
+            raise ScenarioError("limits.margin", margin, "must lie in (0, 1]: the fraction of each limit to plan to")
+        values["margin"] = margin
     return Limits(**values)
 
 
@@ -303,6 +326,7 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
     torque limits apply, since the joint velocities would jump there)."""
     from .optimal import PathLimits, solve_chain
 
+    limits = limits.planning_limits()
     out = list(segments)
     k = 0
     while k < len(segments):

@@ -20,7 +20,6 @@ from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
 from irb140 import plant  # noqa: E402
 from irb140.cli.cosim import SimOptions, build_system  # noqa: E402
-from irb140.gains import gains_for_plan  # noqa: E402
 from irb140.planning import plan  # noqa: E402
 from irb140.scenario import load_scenario  # noqa: E402
 
@@ -73,9 +72,9 @@ def test_plant_in_libcosim_steps_like_the_domain_plant(fmu_dir, robot):
 def test_closed_loop_in_libcosim_follows_the_path_to_its_end(fmu_dir):
     planned = plan(load_scenario(SCENARIO))
     fmus = {n: fmu_dir / f"{n}.fmu" for n in ("plant", "trajectory", "controller")}
-    # libcosim's algorithm gives the loop one extra step of delay (Jacobi); the LQR gains are
-    # designed for the Gauss-Seidel timing, so they are halved here (stable with the delay).
-    system = build_system(SCENARIO.read_text(), planned, fmus, gains_for_plan(planned, 0.004), SimOptions(gain_scale=0.5))
+    # libcosim's algorithm gives the loop one extra step of delay (Jacobi): the gains designed
+    # for that timing.
+    system = build_system(SCENARIO.read_text(), planned, fmus, SimOptions(mode="jacobi"))
     ex, index, refs = execution({u["name"]: u["fmu"] for u in system["units"]})
     for unit in system["units"]:
         set_initial(ex, index, refs, unit["name"], unit["parameters"])

@@ -14,7 +14,8 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from irb140 import motion, plant
-from irb140.controllers import Gains, orbital_torque
+from irb140.controllers import ControllerState, FeedbackGains, orbital_torque
+from irb140.gains import feedback_design
 from irb140.planning import plan
 from irb140.scenario import loads_scenario
 
@@ -108,9 +109,9 @@ def test_trajectory_fmu_gives_the_domain_reference(fmu_dir):
             q = segs[0].joint_path.q(s)
             unit.set(q1=q[0], q2=q[1], q3=q[2])
             unit.fmu.doStep(k * 0.004, 0.004)
-            ref, gen = motion.reference(segs, gen, q)
-            names = [f"{p}{i}" for p in ("q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)] + ["s", "sd"]
-            assert unit.real(*names) == list(ref.q + ref.qd + ref.qdd + (ref.s, ref.sd))
+            ref, gen = motion.reference(segs, gen, q, 0.004, motion.PHASE_WINDOW)
+            names = [f"{p}{i}" for p in ("q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)] + ["s", "s_ref", "sd"]
+            assert unit.real(*names) == list(ref.q + ref.qd + ref.qdd + (ref.s, ref.s_ref, ref.sd))
     finally:
         unit.close()
 
@@ -127,11 +128,15 @@ def test_trajectory_fmu_reads_a_scenario_file_from_its_resources(fmu_dir):
         unit.close()
 
 
-def test_controller_fmu_applies_the_orbital_law(fmu_dir, robot):
-    gains = Gains((1000.0, 2000.0, 3000.0), (10.0, 20.0, 30.0))
+@pytest.mark.parametrize("timing", ["gauss-seidel", "jacobi"])
+def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, robot, timing):
+    gains = FeedbackGains((1000.0, 2000.0, 3000.0), (10.0, 20.0, 30.0), (5e3, 6e3, 7e3), (0.3, 0.2, 0.1), timing,
+                          integral_max=50.0, tangential_max=20.0)
     unit = Instance(fmu_dir / "controller.fmu", "ctrl")
+    memory = ControllerState()
     try:
-        unit.set(**{f"kp{i + 1}": gains.kp[i] for i in range(3)}, **{f"kd{i + 1}": gains.kd[i] for i in range(3)})
+        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "wu") for i in range(3)},
+                 timing=timing, integral_max=50.0, tangential_max=20.0)
         unit.init()
         rng = np.random.default_rng(3)
         for k in range(5):
@@ -139,18 +144,21 @@ def test_controller_fmu_applies_the_orbital_law(fmu_dir, robot):
             names = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)]
             unit.set(**{n: float(v) for n, v in zip(names, x)})
             unit.fmu.doStep(k * 0.004, 0.004)
-            expected = orbital_torque(robot.params, gains, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15])
+            expected, memory = orbital_torque(robot.params, gains, memory, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15], 0.004)
             assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
+        assert any(memory.xi) and any(memory.v)
     finally:
         unit.close()
 
 
 def test_default_controller_gains_are_recorded_at_build(fmu_dir):
     md = read_model_description(str(fmu_dir / "controller.fmu"))
-    start = {v.name: float(v.start) for v in md.modelVariables if v.name.startswith("k")}
+    start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
     with zipfile.ZipFile(fmu_dir / "controller.fmu") as z:
         info = json.loads(z.read("resources/irb140_build.json"))
-    assert start["kp1"] == pytest.approx(info["controller_defaults"]["kp1"]) and start["kp1"] > 1000.0
+    design = feedback_design(0.004).gains
+    assert float(start["wp1"]) == pytest.approx(info["controller_defaults"]["wp1"]) == pytest.approx(design.wp[0])
+    assert float(start["wi3"]) == pytest.approx(design.wi[2]) and start["timing"] == "gauss-seidel"
 
 
 def tampered_copy(fmu_dir, tmp_path, name) -> pathlib.Path:
@@ -183,7 +191,9 @@ def test_fmu_refuses_a_library_it_was_not_built_with(fmu_dir, tmp_path):
     [
         ("plant", {"coulomb1": -1.0}, "coulomb1 = -1.0"),
         ("plant", {"substeps": 0}, "substeps"),
-        ("controller", {"kd2": -5.0}, "kd2 = -5.0"),
+        ("controller", {"wd2": -5.0}, "wd must be non-negative"),
+        ("controller", {"timing": "sideways"}, "timing 'sideways'"),
+        ("pd_controller", {"kd2": -5.0}, "kd2 = -5.0"),
         ("trajectory", {"scenario": "[[segments]]\npath = 'zz'\n"}, r"ScenarioError: segments\[0\]"),
         ("trajectory", {}, "scenario"),
     ],

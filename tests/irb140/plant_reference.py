@@ -13,12 +13,23 @@ from scipy.integrate import solve_ivp
 from irb140 import plant
 
 
-def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12):
-    """Advance (q, qd) over dt with tau held, by solve_ivp with events."""
+def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12, max_events=100):
+    """Advance (q, qd) over dt with tau held, by solve_ivp with events.
+
+    A joint whose holding torque sits exactly at the Coulomb level ends its
+    stuck mode at once and is kept stuck (no consistent direction of motion):
+    its event would recur at the same instant for ever, so after two such
+    events it is held stuck for the rest of the step. More than
+    ``max_events`` events in one step fail the test instead of looping.
+    """
     tau = plant.saturate(config, tau)
     t, x = 0.0, np.concatenate([q, qd])
     modes = plant.settle_modes(config, x[:3], x[3:], tau)
-    while dt - t > 1e-15:
+    pinned: set[int] = set()
+    repeats: dict[int, int] = {}
+    for _ in range(max_events):
+        if dt - t <= 1e-15:
+            break
         frozen = modes
 
         def rhs(_t, y):
@@ -27,7 +38,7 @@ def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12):
 
         def make_event(i):
             def ev(_t, y):
-                return plant.event_functions(config, y[:3], y[3:], tau, frozen)[i]
+                return 1.0 if i in pinned else plant.event_functions(config, y[:3], y[3:], tau, frozen)[i]
 
             ev.terminal = True
             ev.direction = -1
@@ -49,5 +60,12 @@ def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12):
                     x[3 + i] = 0.0
                 else:
                     released[i] = 1 if holding[i] > 0 else -1
-            modes = plant.settle_modes(config, x[:3], x[3:], tau, released)
+            modes = plant.settle_modes(config, x[:3], x[3:], tau, released, frozenset(pinned))
+            for i in hit:
+                if modes[i] == 0 and frozen[i] == 0:
+                    repeats[i] = repeats.get(i, 0) + 1
+                    if repeats[i] >= 2:
+                        pinned.add(i)
+    else:
+        raise AssertionError(f"reference integrator: more than {max_events} events in one step")
     return x[:3], x[3:], modes

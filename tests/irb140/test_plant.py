@@ -8,9 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from irb140 import motion, plant
-from irb140.controllers import orbital_torque
+from irb140.controllers import ControllerState, orbital_torque
+from irb140.errors import IRB140Error
 from irb140.dynamics import kinetic_energy, potential_energy
-from irb140.gains import gains_for_plan
+from irb140.gains import feedback_design
 from irb140.parameters import SAMPLE_TIME
 from irb140.planning import plan
 from irb140.scenario import load_scenario
@@ -19,23 +20,25 @@ from .plant_reference import reference_step
 from .test_profiles import SCENARIOS
 
 
-def closed_loop(robot, case, substeps=1):
+def closed_loop(robot, case, substeps=1, max_steps=2000):
     """Run the domain blocks in a loop; return the plant states and the held torques."""
     planned = plan(load_scenario(SCENARIOS / f"{case}.toml"))
     segs = motion.segments_of(planned)
-    gains = gains_for_plan(planned, SAMPLE_TIME).gains
+    gains = feedback_design(SAMPLE_TIME).gains
     cfg = plant.PlantConfig(robot.params, friction=True, substeps=substeps)
     q0, _ = motion.start_configuration(segs)
     state, gen = plant.initial_state(cfg, q0, (0.0, 0.0, 0.0)), motion.initial_state(segs)
+    memory = ControllerState()
     states, taus = [state], []
-    while True:
-        ref, gen = motion.reference(segs, gen, state.q)
+    for _ in range(max_steps):
+        ref, gen = motion.reference(segs, gen, state.q, SAMPLE_TIME, motion.PHASE_WINDOW)
         if ref.done:
             return cfg, states, taus
-        tau = orbital_torque(robot.params, gains, state.q, state.qd, ref.q, ref.qd, ref.qdd)
+        tau, memory = orbital_torque(robot.params, gains, memory, state.q, state.qd, ref.q, ref.qd, ref.qdd, SAMPLE_TIME)
         state = plant.step(cfg, state, tau, SAMPLE_TIME)
         states.append(state)
         taus.append(tau)
+    raise AssertionError(f"{case} did not reach its end in {max_steps} steps")
 
 
 def test_plant_matches_solve_ivp_on_the_held_inputs_of_hc_s(robot):
@@ -91,7 +94,8 @@ def test_reversing_joint_stops_exactly_then_sticks_or_reverses(robot):
 
 def test_energy_is_conserved_without_friction_and_dissipated_with_it(robot):
     for friction in (False, True):
-        cfg = plant.PlantConfig(robot.params, friction=friction)
+        # No joint limits: this motion falls into joint 2's upper stop after 0.5 s.
+        cfg = plant.PlantConfig(robot.params, friction=friction, joint_limits=False)
         state = plant.initial_state(cfg, (0.3, 0.4, -0.2), (1.0, -0.5, 0.8))
         energies = []
         for _ in range(250):
@@ -102,6 +106,66 @@ def test_energy_is_conserved_without_friction_and_dissipated_with_it(robot):
         else:
             assert all(b <= a + 1e-9 for a, b in zip(energies, energies[1:]))
             assert energies[-1] < energies[0] - 10.0
+
+
+def energy(robot, state) -> float:
+    return kinetic_energy(robot.params, state.q, state.qd) + potential_energy(robot.params, state.q)
+
+
+def test_a_falling_arm_stops_at_its_joint_limit_losing_energy_only_at_the_impact(robot):
+    cfg = plant.PlantConfig(robot.params, friction=False)
+    state = plant.initial_state(cfg, (0.3, 0.4, -0.2), (1.0, -0.5, 0.8))
+    e0, drops = energy(robot, state), []
+    for _ in range(250):
+        before = state
+        state = plant.step(cfg, state, (0.0, 0.0, 0.0), SAMPLE_TIME)
+        if state.stops != before.stops:
+            drops.append(energy(robot, before) - energy(robot, state))
+        elif state.stops == (0, 1, 0):
+            # Held at the stop, the other joints move without friction: energy is conserved.
+            assert energy(robot, state) == pytest.approx(energy(robot, before), abs=1e-7 * e0)
+        assert robot.params.q_min[1] <= state.q[1] <= robot.params.q_max[1]
+    assert state.limit_hit == 2 and state.q[1] == robot.params.q_max[1] and state.qd[1] == 0.0
+    assert drops and drops[0] > 1.0  # the inelastic impact dissipates the joint's kinetic energy
+
+
+def test_the_impact_changes_only_the_stopped_joints_momentum(robot):
+    q, qd = (0.1, 1.2, -0.4), (0.7, 2.0, -1.1)
+    cfg = plant.PlantConfig(robot.params)
+    after = np.array(plant.impact(cfg, q, qd, (0, 1, 0)))
+    m = robot.mass_matrix(q)
+    dp = m @ after - m @ np.array(qd)
+    assert after[1] == 0.0
+    assert abs(dp[0]) < 1e-12 and abs(dp[2]) < 1e-12 and dp[1] < 0.0
+    assert after @ m @ after < np.array(qd) @ m @ np.array(qd)
+
+
+@pytest.mark.parametrize("friction", [False, True])
+def test_a_joint_stop_holds_a_push_and_releases_a_pull(robot, friction):
+    cfg = plant.PlantConfig(robot.params, friction=friction)
+    q0 = (0.2, 1.85, -0.3)
+    g = np.array(robot.gravity(q0))
+    state = plant.initial_state(cfg, q0, (0.0, 0.0, 0.0))
+    for _ in range(100):
+        state = plant.step(cfg, state, g + np.array([0.0, 80.0, 0.0]), SAMPLE_TIME)
+        assert state.q[1] <= robot.params.q_max[1]
+    assert state.stops == (0, 1, 0) and state.limit_hit == 2
+    assert state.q[1] == robot.params.q_max[1] and state.qd[1] == 0.0
+    # A pull below the Coulomb level keeps it (with friction); a strong pull releases it.
+    if friction:
+        weak = plant.step(cfg, state, np.array(robot.gravity(state.q)) - [0.0, 0.5 * robot.params.coulomb[1], 0.0],
+                          SAMPLE_TIME)
+        assert weak.stops == (0, 1, 0)
+    for _ in range(20):
+        state = plant.step(cfg, state, np.array(robot.gravity(state.q)) - [0.0, 80.0, 0.0], SAMPLE_TIME)
+    assert state.stops == (0, 0, 0) and state.qd[1] < 0.0 and state.q[1] < robot.params.q_max[1] - 0.01
+    assert state.limit_hit == 2  # the first stop reached is remembered
+
+
+def test_a_start_outside_the_joint_limits_is_refused(robot):
+    cfg = plant.PlantConfig(robot.params)
+    with pytest.raises(IRB140Error, match="q2 = 2.0 rad lies outside the joint limits"):
+        plant.initial_state(cfg, (0.0, 2.0, 0.0), (0.0, 0.0, 0.0))
 
 
 def test_torque_limits_saturate(robot):

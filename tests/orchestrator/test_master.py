@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from irb140.cli.cosim import SimOptions, build_system, trace_of
-from irb140.gains import gains_for_plan
 from irb140.planning import plan
 from irb140.scenario import load_scenario
 from orchestrator import UnitError, WiringError, load_system, run, system_from_dict
@@ -24,9 +23,8 @@ SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" 
 @pytest.fixture(scope="module")
 def sl_system(fmu_dir):
     planned = plan(load_scenario(SCENARIO))
-    fmus = {n: fmu_dir / f"{n}.fmu" for n in ("plant", "trajectory", "controller", "pd_controller")}
-    design = gains_for_plan(planned, 0.004)
-    return build_system(SCENARIO.read_text(), planned, fmus, design, SimOptions()), planned
+    fmus = {n: fmu_dir / f"{n}.fmu" for n in ("plant", "trajectory", "controller", "pd_controller", "sensor")}
+    return build_system(SCENARIO.read_text(), planned, fmus, SimOptions()), planned
 
 
 def descriptions(system):
@@ -140,8 +138,9 @@ def test_jacobi_mode_reads_the_values_of_the_previous_step(sl_system):
 def test_diverging_run_stops_and_keeps_what_it_recorded(sl_system):
     data = copy.deepcopy(sl_system[0])
     for i in (1, 2, 3):  # gains far beyond what a 4 ms loop can take: the sampled loop is unstable
-        data["units"][1]["parameters"][f"kp{i}"] = 5e7
-        data["units"][1]["parameters"][f"kd{i}"] = 0.0
+        data["units"][1]["parameters"][f"wp{i}"] = 5e7
+        data["units"][1]["parameters"][f"wd{i}"] = 0.0
+    data["units"][2]["parameters"]["joint_limits"] = False  # else a joint stop ends the run first
     result = run(system_from_dict(data), engine="fmu")
     assert not result.completed and result.stopped_by == "error"
     assert "diverged at t = " in result.message and "plant." in result.message

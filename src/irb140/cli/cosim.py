@@ -2,29 +2,44 @@
 
 This is the application layer: it knows the units' variable names (their
 contract) and the domain library, and hands a system description to the
-FMI master in :mod:`orchestrator`.
+FMI master in :mod:`orchestrator`. The sensor unit enters the system only
+when one of its parameters is set (``--set sensor.noise_q=1e-4``): the
+nominal loop reads the plant directly.
 """
 
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 import pathlib
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis import RunMetrics, Trace, metrics
+from ..analysis import TRACKING_THRESHOLD, RunMetrics, Status, Trace, metrics, run_status
 from ..errors import IRB140Error
-from ..gains import GainDesign, gains_for_plan
+from ..gains import feedback_design, pd_gains_for_plan
 from ..motion import segments_of, start_configuration
-from ..parameters import SAMPLE_TIME
+from ..parameters import Q_MAX, Q_MIN, SAMPLE_TIME
 from ..planning import Plan
+from .output import dumps
 
 CONTROLLERS = {"orbital": "controller", "pd": "pd_controller"}
 TRAJ_OUT = [f"q_ref{i}" for i in (1, 2, 3)] + [f"qd_ref{i}" for i in (1, 2, 3)] + [f"qdd_ref{i}" for i in (1, 2, 3)]
+
+#: Exit codes of ``simulate``.
+EXIT_CODES = {
+    Status.COMPLETED: 0,
+    Status.TRACKING_FAILED: 1,
+    Status.NOT_REACHED: 1,
+    Status.JOINT_LIMIT: 1,
+    Status.DIVERGED: 3,
+    Status.UNIT_FAILED: 3,
+}
+
+_OVERRIDE = re.compile(r"^\s*([A-Za-z_]\w*)\.([A-Za-z_]\w*)\s*=(.*)$")
 
 
 def default_fmu_dir() -> pathlib.Path:
@@ -36,21 +51,65 @@ def default_fmu_dir() -> pathlib.Path:
     return base / "irb140-topp" / "fmus"
 
 
-def connections() -> list[str]:
-    """The thesis's Fig. 5.1 wiring: plant -> trajectory -> controller -> plant."""
+def connections(sensor: bool = False) -> list[str]:
+    """The thesis's Fig. 5.1 wiring: plant -> trajectory -> controller -> plant (through the sensor, if any)."""
     out = []
     for i in (1, 2, 3):
+        q, qd = (f"sensor.q_meas{i}", f"sensor.qd_meas{i}") if sensor else (f"plant.q{i}", f"plant.qd{i}")
+        if sensor:
+            out += [f"plant.q{i} -> sensor.q{i}", f"plant.qd{i} -> sensor.qd{i}"]
         out += [
-            f"plant.q{i} -> trajectory.q{i}",
-            f"plant.qd{i} -> trajectory.qd{i}",
-            f"plant.q{i} -> controller.q{i}",
-            f"plant.qd{i} -> controller.qd{i}",
+            f"{q} -> trajectory.q{i}",
+            f"{qd} -> trajectory.qd{i}",
+            f"{q} -> controller.q{i}",
+            f"{qd} -> controller.qd{i}",
             f"trajectory.q_ref{i} -> controller.q_ref{i}",
             f"trajectory.qd_ref{i} -> controller.qd_ref{i}",
             f"trajectory.qdd_ref{i} -> controller.qdd_ref{i}",
             f"controller.tau{i} -> plant.tau{i}",
         ]
     return out
+
+
+def parse_override(text: str) -> tuple[str, str, str]:
+    """``"plant.payload=6"`` -> ``("plant", "payload", "6")``.
+
+    Raises
+    ------
+    IRB140Error
+        When the text is not ``UNIT.NAME=VALUE``.
+    """
+    match = _OVERRIDE.match(text)
+    if not match or not match.group(3).strip():
+        raise IRB140Error(f"--set {text!r}: expected UNIT.NAME=VALUE, e.g. plant.payload=6")
+    return match.group(1), match.group(2), match.group(3).strip()
+
+
+def typed_value(text: str, kind: str, where: str):
+    """Convert an override's text to the FMI type of its variable.
+
+    Raises
+    ------
+    IRB140Error
+        Naming the override and the value.
+    """
+    if kind == "Real":
+        try:
+            value = float(text)
+        except ValueError:
+            raise IRB140Error(f"--set {where}={text}: {text!r} is not a number") from None
+        if not math.isfinite(value):
+            raise IRB140Error(f"--set {where}={text}: must be a finite number")
+        return value
+    if kind == "Integer":
+        if not re.fullmatch(r"[+-]?\d+", text):
+            raise IRB140Error(f"--set {where}={text}: {text!r} is not a whole number")
+        return int(text)
+    if kind == "Boolean":
+        if text.lower() not in ("true", "false", "1", "0"):
+            raise IRB140Error(f"--set {where}={text}: {text!r} is not true or false")
+        return text.lower() in ("true", "1")
+    return text
 
 
 @dataclass(frozen=True)
@@ -61,6 +120,7 @@ class SimOptions:
     ----------
     engine : {"fmu", "direct"}
     mode : {"gauss-seidel", "jacobi"}
+        Master timing; the controller's gains are designed for it.
     controller : {"orbital", "pd"}
     initial_velocity : {"rest", "reference"}
         Start at rest (the thesis) or with the reference velocity.
@@ -69,9 +129,11 @@ class SimOptions:
     model_scale : float
         Scale on the controller's model estimates.
     gain_scale : float
-        Scale on the LQR gains (robustness studies).
+        Scale on the feedback gains (robustness studies).
     stop_time : float or None
         Default: twice the planned period plus one second.
+    overrides : tuple of (unit, name, text)
+        Parameter values of any unit (``--set UNIT.NAME=VALUE``), applied last.
     """
 
     engine: str = "fmu"
@@ -82,10 +144,56 @@ class SimOptions:
     model_scale: float = 1.0
     gain_scale: float = 1.0
     stop_time: float | None = None
+    overrides: tuple[tuple[str, str, str], ...] = ()
 
 
-def build_system(scenario_text: str, plan: Plan, fmus: dict, design: GainDesign, options: SimOptions) -> dict:
-    """System description (as a dict for :func:`orchestrator.system_from_dict`)."""
+def controller_parameters(plan: Plan, options: SimOptions) -> dict:
+    """The controller unit's gains for a plan: the shaped LQR design for the master's timing, or the PD design."""
+    if options.controller == "orbital":
+        timing = "jacobi" if options.mode == "jacobi" else "gauss-seidel"
+        gains = feedback_design(SAMPLE_TIME, timing=timing).gains
+        out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max}
+        for name in ("wp", "wd", "wi"):
+            for i, v in enumerate(getattr(gains, name)):
+                out[f"{name}{i + 1}"] = v * options.gain_scale
+        for i, v in enumerate(gains.wu):
+            out[f"wu{i + 1}"] = v
+        return out
+    pd = pd_gains_for_plan(plan, SAMPLE_TIME).gains
+    out = {}
+    for i in range(3):
+        out[f"kp{i + 1}"] = pd.kp[i] * options.gain_scale
+        out[f"kd{i + 1}"] = pd.kd[i] * options.gain_scale
+    return out
+
+
+def _overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
+    """Typed overrides per unit instance, checked against the units' model descriptions."""
+    from orchestrator.units import read_description
+
+    out: dict[str, dict] = {}
+    names = {"trajectory": "trajectory", "controller": CONTROLLERS[options.controller], "plant": "plant", "sensor": "sensor"}
+    for unit, name, text in options.overrides:
+        where = f"{unit}.{name}"
+        if unit not in names:
+            raise IRB140Error(f"--set {where}={text}: no unit {unit!r} (units: {', '.join(names)})")
+        desc = read_description(fmus[names[unit]], unit)
+        var = desc.variables.get(name)
+        if var is None or var.causality != "parameter":
+            known = sorted(v.name for v in desc.variables.values() if v.causality == "parameter")
+            raise IRB140Error(f"--set {where}={text}: unit {unit} has no parameter {name!r} (parameters: {', '.join(known)})")
+        out.setdefault(unit, {})[name] = typed_value(text, var.type, where)
+    return out
+
+
+def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions) -> dict:
+    """System description (as a dict for :func:`orchestrator.system_from_dict`).
+
+    Raises
+    ------
+    IRB140Error
+        On a bad option or override (one line naming it).
+    """
     if options.controller not in CONTROLLERS:
         raise IRB140Error(f"--controller {options.controller!r}: must be one of {', '.join(CONTROLLERS)}")
     if not (options.gain_scale >= 0.0 and options.model_scale > 0.0):
@@ -94,28 +202,35 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, design: GainDesign,
         )
     if options.initial_velocity not in ("rest", "reference"):
         raise IRB140Error(f"initial velocity {options.initial_velocity!r}: must be 'rest' or 'reference'")
+    overrides = _overrides_by_unit(options, fmus)
     q0, qd0 = start_configuration(segments_of(plan))
     if options.initial_velocity == "rest":
         qd0 = (0.0, 0.0, 0.0)
     plant = {f"q0_{i + 1}": q0[i] for i in range(3)} | {f"qd0_{i + 1}": qd0[i] for i in range(3)}
     plant["friction"] = options.friction
+    tau_max = plan.scenario.limits.tau_max
+    if tau_max is not None:  # the scenario's torque limits are the actuators'
+        plant |= {f"tau_max{i + 1}": float(tau_max[i]) for i in range(3)}
     controller: dict = {"friction_compensation": options.friction, "model_scale": options.model_scale}
-    if options.controller == "orbital":
-        for i in range(3):
-            controller[f"kp{i + 1}"] = design.gains.kp[i] * options.gain_scale
-            controller[f"kd{i + 1}"] = design.gains.kd[i] * options.gain_scale
+    controller |= controller_parameters(plan, options)
     stop = options.stop_time if options.stop_time is not None else 2.0 * plan.period + 1.0
+    units = [
+        {"name": "trajectory", "fmu": str(fmus["trajectory"]), "parameters": {"scenario": scenario_text}},
+        {"name": "controller", "fmu": str(fmus[CONTROLLERS[options.controller]]), "parameters": controller},
+        {"name": "plant", "fmu": str(fmus["plant"]), "parameters": plant},
+    ]
+    sensor = "sensor" in overrides
+    if sensor:
+        units.append({"name": "sensor", "fmu": str(fmus["sensor"]), "parameters": {}})
+    for unit in units:
+        unit["parameters"] |= overrides.get(unit["name"], {})
     return {
         "step": SAMPLE_TIME,
         "stop_time": stop,
-        "stop_when": "trajectory.done",
+        "stop_when": ["trajectory.done", "plant.at_limit"],
         "mode": options.mode,
-        "units": [
-            {"name": "trajectory", "fmu": str(fmus["trajectory"]), "parameters": {"scenario": scenario_text}},
-            {"name": "controller", "fmu": str(fmus[CONTROLLERS[options.controller]]), "parameters": controller},
-            {"name": "plant", "fmu": str(fmus["plant"]), "parameters": plant},
-        ],
-        "connections": connections(),
+        "units": units,
+        "connections": connections(sensor),
         "guards": [{"variable": f"plant.q{i}", "abs_max": 50.0} for i in (1, 2, 3)]
         + [{"variable": f"plant.qd{i}", "abs_max": 100.0} for i in (1, 2, 3)],
     }
@@ -123,14 +238,15 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, design: GainDesign,
 
 @dataclass
 class Simulation:
-    """A finished closed-loop run and its metrics."""
+    """A finished closed-loop run, its metrics and its outcome."""
 
     result: object  # orchestrator.RunResult
     trace: Trace
     metrics: RunMetrics
-    design: GainDesign
     system: dict
     options: SimOptions
+    status: Status
+    message: str
 
 
 def trace_of(result) -> Trace:
@@ -141,6 +257,9 @@ def trace_of(result) -> Trace:
     def cols(names):
         return data[:, [col[n] for n in names]] if len(data) else np.zeros((0, len(names)))
 
+    def optional(name, kind=float):
+        return data[:, col[name]].astype(kind) if name in col and len(data) else None
+
     return Trace(
         time=data[:, col["time"]] if len(data) else np.zeros(0),
         q=cols([f"plant.q{i}" for i in (1, 2, 3)]),
@@ -148,7 +267,43 @@ def trace_of(result) -> Trace:
         s=data[:, col["trajectory.s"]] if len(data) else np.zeros(0),
         segment=data[:, col["trajectory.segment"]].astype(int) if len(data) else np.zeros(0, int),
         done=data[:, col["trajectory.done"]] > 0.5 if len(data) else np.zeros(0, bool),
+        limit_joint=optional("plant.limit_joint", int),
+        s_ref=optional("trajectory.s_ref"),
     )
+
+
+def _plant_limits(system: dict) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    params = next(u for u in system["units"] if u["name"] == "plant")["parameters"]
+    lo = tuple(float(params.get(f"q_min{i}", Q_MIN[i - 1])) for i in (1, 2, 3))
+    hi = tuple(float(params.get(f"q_max{i}", Q_MAX[i - 1])) for i in (1, 2, 3))
+    return lo, hi
+
+
+def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict) -> tuple[Status, str]:
+    """The run's status and a one-line explanation (empty for a completed run)."""
+    limit = 0
+    limit_time = math.nan
+    if trace.limit_joint is not None and len(trace.limit_joint):
+        hits = np.flatnonzero(trace.limit_joint)
+        if hits.size:
+            limit = int(trace.limit_joint[hits[0]])
+            limit_time = float(trace.time[hits[0]])
+    reached = bool(len(trace.done) and trace.done[-1])
+    status = run_status(result.error, limit, reached, run_metrics.tracking_failed())
+    if status in (Status.DIVERGED, Status.UNIT_FAILED):
+        return status, result.message
+    if status is Status.JOINT_LIMIT:
+        lo, hi = _plant_limits(system)
+        j = abs(limit)
+        side, value = ("upper", hi[j - 1]) if limit > 0 else ("lower", lo[j - 1])
+        return status, f"joint {j} reached its {side} limit {value:g} rad at t = {limit_time:.3f} s"
+    if status is Status.NOT_REACHED:
+        end_time = float(trace.time[-1]) if len(trace.time) else 0.0
+        return status, f"the arm did not reach the end of the path by t = {end_time:.3f} s (stop time)"
+    if status is Status.TRACKING_FAILED:
+        return status, (f"the joint error reached {run_metrics.max_joint_error:.3g} rad, above the "
+                        f"{TRACKING_THRESHOLD:g} rad tracking threshold")
+    return status, ""
 
 
 def simulate(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> Simulation:
@@ -157,11 +312,12 @@ def simulate(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathl
     from orchestrator import run, system_from_dict
 
     fmus = ensure_built(fmu_dir or default_fmu_dir())
-    design = gains_for_plan(plan, SAMPLE_TIME)
-    system = build_system(scenario_text, plan, fmus, design, options)
+    system = build_system(scenario_text, plan, fmus, options)
     result = run(system_from_dict(system), engine=options.engine)
     trace = trace_of(result)
-    return Simulation(result, trace, metrics(trace, plan), design, system, options)
+    run_metrics = metrics(trace, plan)
+    status, message = outcome(result, trace, run_metrics, system)
+    return Simulation(result, trace, run_metrics, system, options, status, message)
 
 
 RESULT_COLUMNS = (
@@ -170,19 +326,21 @@ RESULT_COLUMNS = (
     + [(f"qd{i}", f"plant.qd{i}") for i in (1, 2, 3)]
     + [(n, f"trajectory.{n}") for n in TRAJ_OUT]
     + [(f"tau{i}", f"controller.tau{i}") for i in (1, 2, 3)]
-    + [("s", "trajectory.s"), ("sd", "trajectory.sd"), ("segment", "trajectory.segment"), ("done", "trajectory.done")]
+    + [("s", "trajectory.s"), ("s_ref", "trajectory.s_ref"), ("sd", "trajectory.sd"),
+       ("segment", "trajectory.segment"), ("done", "trajectory.done")]
 )
 
 
 def write_results(out: pathlib.Path, sim: Simulation) -> None:
-    """``results.csv`` (the thesis signals), ``recording.csv`` (every output) and ``summary.json``."""
+    """``results.csv`` (the thesis signals) and ``recording.csv`` (every output)."""
     res = sim.result
     col = {name: k for k, name in enumerate(res.names)}
+    columns = [(c, src) for c, src in RESULT_COLUMNS if src in col]
     with open(out / "results.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([c for c, _ in RESULT_COLUMNS])
+        w.writerow([c for c, _ in columns])
         for row in res.rows:
-            w.writerow([repr(row[col[src]]) for _, src in RESULT_COLUMNS])
+            w.writerow([repr(row[col[src]]) for _, src in columns])
     with open(out / "recording.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(res.names)
@@ -191,14 +349,18 @@ def write_results(out: pathlib.Path, sim: Simulation) -> None:
 
 
 def summary(sim: Simulation, plan: Plan) -> dict:
-    """JSON-ready summary of a run."""
+    """JSON-ready summary of a run (non-finite numbers are made null when written)."""
     res, m = sim.result, sim.metrics
     sim_time = res.steps * res.step
+    controller = next(u for u in sim.system["units"] if u["name"] == "controller")["parameters"]
+    gain_names = ("wp", "wd", "wi", "wu") if sim.options.controller == "orbital" else ("kp", "kd")
+    q0, _ = start_configuration(segments_of(plan))
     return {
         "scenario": plan.scenario.name,
-        "completed": res.completed,
+        "status": sim.status.value,
+        "completed": sim.status is Status.COMPLETED,
         "reached_end": bool(len(sim.trace.done) and sim.trace.done[-1]),
-        "message": res.message,
+        "message": sim.message,
         "period_s": m.period,
         "planned_period_s": plan.period,
         "max_joint_error_rad": m.max_joint_error,
@@ -207,6 +369,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "max_deviation_from_original_path_m": m.max_original_deviation,
         "tracking_failed": m.tracking_failed(),
         "peak_torque_Nm": _peak_torques(res),
+        "q0_rad": list(q0),
         "connections": [
             {"after_segment": c.after, "corner_angle_deg": math.degrees(c.corner_angle), "gap_m": c.gap, "rounded": c.rounded}
             for c in plan.scenario.connections
@@ -230,17 +393,20 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "engine": sim.options.engine,
         "mode": sim.options.mode,
         "controller": sim.options.controller,
-        "gains": {"kp": list(sim.design.gains.kp), "kd": list(sim.design.gains.kd)},
+        "gains": {name: [controller[f"{name}{i}"] for i in (1, 2, 3)] for name in gain_names},
+        "units": [u["name"] for u in sim.system["units"]],
+        "parameters": {u["name"]: {k: v for k, v in u["parameters"].items() if k != "scenario"}
+                       for u in sim.system["units"]},
         "order": res.order,
     }
 
 
 def _peak_torques(res) -> list[float]:
-    """Largest |tau_i| of a recorded run (N m)."""
+    """Largest |tau_i| commanded in a recorded run (N m)."""
     cols = [res.names.index(f"controller.tau{i}") for i in (1, 2, 3)]
     return [max((abs(row[c]) for row in res.rows), default=math.nan) for c in cols]
 
 
 def write_summary(out: pathlib.Path, data: dict) -> None:
-    """Write ``summary.json``."""
-    (out / "summary.json").write_text(json.dumps(data, indent=2, default=float) + "\n")
+    """Write ``summary.json`` (strict JSON: non-finite numbers as null)."""
+    (out / "summary.json").write_text(dumps(data) + "\n")

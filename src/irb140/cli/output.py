@@ -8,22 +8,32 @@ import pathlib
 import sys
 from typing import Any, Sequence
 
+import numpy as np
+
 from ..errors import IRB140Error
 
 
-def _clean(value: Any) -> Any:
+def strict_json(value: Any) -> Any:
+    """``value`` with every non-finite float made None and numpy scalars made Python ones (JSON has no NaN)."""
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
+        return {k: strict_json(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
+        return [strict_json(v) for v in value]
     return value
+
+
+def dumps(obj: Any) -> str:
+    """Strict JSON text of ``obj`` (never NaN or Infinity)."""
+    return json.dumps(strict_json(obj), indent=2, allow_nan=False)
 
 
 def print_json(obj: dict) -> None:
     """Print exactly one JSON object on stdout (non-finite numbers become null)."""
-    sys.stdout.write(json.dumps(_clean(obj), indent=2) + "\n")
+    sys.stdout.write(dumps(obj) + "\n")
 
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
