@@ -125,6 +125,29 @@ class Unit:
         return groups
 
 
+#: Units by instance name, for the one logger callback every instance gets. fmpy's native logger
+#: proxy (which formats the variadic message) keeps a single, process-wide Python callback: with a
+#: callback per unit, every unit's messages would reach the last unit instantiated.
+_LOG_TARGETS: dict[str, "FmuUnit"] = {}
+_LOGGER = None
+
+
+def _shared_logger():
+    global _LOGGER
+    if _LOGGER is None:
+        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
+
+        def log(_env, instance, status, _category, message):
+            text = message.decode("utf-8", "replace").strip() if message else ""
+            name = instance.decode("utf-8", "replace") if instance else ""
+            unit = _LOG_TARGETS.get(name)
+            if unit is not None and status >= 3 and text:  # fmi2Error, fmi2Fatal
+                unit.messages.append(text.splitlines()[-1])
+
+        _LOGGER = fmi2CallbackLoggerTYPE(log)
+    return _LOGGER
+
+
 class FmuUnit(Unit):
     """An FMU instance driven through fmpy's FMI 2.0 API."""
 
@@ -163,17 +186,12 @@ class FmuUnit(Unit):
             fmi2CallbackAllocateMemoryTYPE,
             fmi2CallbackFreeMemoryTYPE,
             fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
         )
         from fmpy.fmi1 import calloc, free
 
-        def log(_env, _instance, status, _category, message):
-            text = message.decode("utf-8", "replace").strip() if message else ""
-            if status >= 3 and text:  # fmi2Error, fmi2Fatal
-                self.messages.append(text.splitlines()[-1])
-
+        _LOG_TARGETS[self.name] = self
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        self._callbacks.logger = _shared_logger()
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:
@@ -270,6 +288,8 @@ class FmuUnit(Unit):
             except Exception:
                 pass
         self._fmu = None
+        if _LOG_TARGETS.get(self.name) is self:
+            del _LOG_TARGETS[self.name]
         shutil.rmtree(self._dir, ignore_errors=True)
 
 

@@ -131,11 +131,12 @@ def end_of_motion(seg: SegmentTrajectory) -> float:
     """Path coordinate at which the last segment counts as finished.
 
     ``s_end`` itself, unless the profile brakes to rest there (an optimal
-    profile's "zero" end); then :data:`END_TOLERANCE` before it, since the
-    arm creeping to a halt may stop a few micrometres short.
+    profile's zero end, or the thesis's "zero", 0.001); then
+    :data:`END_TOLERANCE` before it, since an arm brought to rest by friction
+    may stop a few micrometres short.
     """
     h_end, _ = seg.profile.evaluate(seg.s_end)
-    if h_end > 0.5 * CREEP_VELOCITY:
+    if h_end > 1.5 * CREEP_VELOCITY:
         return seg.s_end
     return seg.s_end - END_TOLERANCE / seg.joint_path.path.speed(seg.s_end)
 

@@ -160,3 +160,48 @@ def plot_tradeoff(values, periods, deviations, file, label: str = "transition ra
     ax.set_title(f"Trade-off over {label}")
     ax.grid(alpha=0.3)
     return save(fig, file)
+
+
+def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict, statuses: dict,
+                    file: str | pathlib.Path) -> pathlib.Path:
+    """Deviation from the path per case and perturbation, one panel per controller.
+
+    Parameters
+    ----------
+    cases, perturbations : list of str
+        Rows and columns.
+    deviations : dict
+        ``{controller: {(case, perturbation): deviation in m}}``.
+    statuses : dict
+        ``{controller: {(case, perturbation): status}}``; a run that did not
+        complete is marked with a cross.
+    file : path
+        PNG file.
+    """
+    controllers = list(deviations)
+    fig, axes = plt.subplots(1, len(controllers), figsize=(5.5 * len(controllers), 0.32 * len(cases) + 2.2),
+                             squeeze=False, sharey=True)
+    image = None
+    for ax, controller in zip(axes[0], controllers):
+        grid = np.full((len(cases), len(perturbations)), np.nan)
+        for i, case in enumerate(cases):
+            for j, label in enumerate(perturbations):
+                value = deviations[controller].get((case, label))
+                if value is not None and np.isfinite(value) and value > 0:
+                    grid[i, j] = np.log10(value * 1e3)
+        image = ax.imshow(grid, cmap="viridis", vmin=-3.0, vmax=2.0, aspect="auto")
+        for i, case in enumerate(cases):
+            for j, label in enumerate(perturbations):
+                value = deviations[controller].get((case, label))
+                status = statuses[controller].get((case, label), "")
+                if value is not None and np.isfinite(value):
+                    ax.text(j, i, f"{value * 1e3:.2g}", ha="center", va="center", fontsize=6,
+                            color="white" if grid[i, j] < 0.5 else "black")
+                if status != "completed":
+                    ax.plot(j, i, marker="x", color="red", markersize=11, markeredgewidth=1.5)
+        ax.set_xticks(range(len(perturbations)), perturbations, rotation=35, ha="right", fontsize=8)
+        ax.set_yticks(range(len(cases)), cases, fontsize=7)
+        ax.set_title(f"{controller} controller")
+    fig.colorbar(image, ax=axes[0].tolist(), label="log10 max deviation from the path (mm)", shrink=0.8)
+    fig.suptitle("Max task-space deviation from the path (mm); red cross: the motion did not complete")
+    return save(fig, file)

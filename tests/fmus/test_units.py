@@ -52,7 +52,7 @@ class Instance:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-@pytest.mark.parametrize("name", ["plant", "trajectory", "controller", "pd_controller"])
+@pytest.mark.parametrize("name", ["plant", "trajectory", "controller", "pd_controller", "sensor"])
 def test_fmus_validate_without_problems(fmu_dir, name):
     assert validate_fmu(str(fmu_dir / f"{name}.fmu")) == []
 
@@ -209,5 +209,75 @@ def test_bad_parameter_values_fail_initialisation_with_a_clear_message(fmu_dir, 
         unit.set_parameters(params)
         with pytest.raises(UnitError, match=match):
             unit.initialize(0.0, 1.0)
+    finally:
+        unit.close()
+
+
+def held_still(fmu_dir, name, tau, params, steps=10):
+    """Largest joint velocity of the frictionless plant FMU held at q0 with a constant torque."""
+    q0 = (0.1, 0.5, -0.2)
+    unit = Instance(fmu_dir / "plant.fmu", name)
+    try:
+        unit.set(friction=False, **{f"q0_{i + 1}": q0[i] for i in range(3)}, **params,
+                 **{f"tau{i + 1}": float(tau[i]) for i in range(3)})
+        unit.init()
+        for k in range(steps):
+            unit.fmu.doStep(k * 0.004, 0.004)
+        return max(abs(v) for v in unit.real("qd1", "qd2", "qd3"))
+    finally:
+        unit.close()
+
+
+def test_a_payloads_static_torque_is_its_weight_times_its_lever_arm(fmu_dir, robot):
+    """Independent of the dynamics: m g times the horizontal distance of the tool from each axis."""
+    from irb140.kinematics import link_frames
+
+    q0, m, g = (0.1, 0.5, -0.2), 6.0, 9.81
+    frames = link_frames(robot.params, q0)
+    tool = frames[3][:3, 3]
+    lever = []
+    for axis_frame in frames[:3]:  # joint i turns about z of frame i-1
+        axis, origin = axis_frame[:3, 2], axis_frame[:3, 3]
+        lever.append(float(np.dot(np.cross(tool - origin, [0.0, 0.0, -m * g]), axis)))
+    weight = np.array(robot.gravity(q0)) - np.array(lever)  # the torque that holds the payload's weight
+    assert held_still(fmu_dir, "payload", weight, {"payload": m}) < 1e-9
+    assert held_still(fmu_dir, "no_payload", robot.gravity(q0), {"payload": m}) > 1e-3
+    # The lever arms by hand: joint 2 and 3 hold m g times the tool's horizontal distance from them.
+    assert abs(lever[1]) > 10.0 and abs(lever[2]) > 5.0
+
+
+def test_a_link_mass_scale_scales_that_links_weight(fmu_dir, robot):
+    """Independent of the dynamics: the torque that holds link 2 is the gradient of its potential energy."""
+    from irb140.kinematics import link_frames
+
+    q0 = np.array([0.1, 0.5, -0.2])
+
+    def height_of_com2(q):
+        frame = link_frames(robot.params, q)[2]
+        return float((frame[:3, :3] @ (np.array(robot.params.com[1]) - [robot.params.a[1], 0.0, 0.0]) + frame[:3, 3])[2])
+
+    grad = np.array([(height_of_com2(q0 + e) - height_of_com2(q0 - e)) / 2e-7 for e in np.eye(3) * 1e-7])
+    extra = 0.5 * robot.params.masses[1] * robot.params.gravity * grad  # mass_scale2 = 1.5: half the link again
+    tau = np.array(robot.gravity(q0)) + extra
+    assert held_still(fmu_dir, "scaled", tau, {"mass_scale2": 1.5}) < 1e-8
+    assert held_still(fmu_dir, "unscaled", robot.gravity(q0), {"mass_scale2": 1.5}) > 1e-3
+
+
+def test_the_sensor_fmu_gives_the_domain_sensors_readings(fmu_dir):
+    from irb140.sensor import Sensor, SensorConfig
+
+    config = SensorConfig(resolution=1e-5, noise_q=1e-4, noise_qd=1e-2, seed=5, velocity="differenced", delay_steps=2)
+    domain = Sensor(config, 0.004)
+    unit = Instance(fmu_dir / "sensor.fmu", "sensor")
+    try:
+        unit.set(resolution=1e-5, noise_q=1e-4, noise_qd=1e-2, seed=5, velocity="differenced", delay_steps=2)
+        unit.init()
+        for k in range(6):
+            q, qd = (0.1 * k, 0.2, -0.3 * k), (1.0, 2.0, 3.0)
+            unit.set(**{f"q{i + 1}": q[i] for i in range(3)}, **{f"qd{i + 1}": qd[i] for i in range(3)})
+            unit.fmu.doStep(k * 0.004, 0.004)
+            qm, qdm = domain.measure(q, qd)
+            names = [f"q_meas{i}" for i in (1, 2, 3)] + [f"qd_meas{i}" for i in (1, 2, 3)]
+            assert unit.real(*names) == list(qm + qdm)
     finally:
         unit.close()

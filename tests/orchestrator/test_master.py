@@ -185,3 +185,34 @@ def test_recording_gives_the_metrics_their_signals(sl_system):
     trace = trace_of(result)
     assert trace.done[-1] and not trace.done[:-1].any()
     assert np.allclose(trace.q[0], trace.q_ref[0], atol=1e-12)
+
+
+def test_each_units_error_message_reaches_that_unit(fmu_dir):
+    """fmpy's native logger proxy keeps one callback per process: the messages are routed by instance."""
+    from orchestrator.units import FmuUnit
+
+    units = []
+    try:
+        for name in ("sensor", "plant"):  # the plant is instantiated last
+            unit = FmuUnit(name, fmu_dir / f"{name}.fmu", read_description(fmu_dir / f"{name}.fmu", name))
+            unit.instantiate()
+            units.append(unit)
+        units[0].set_parameters({"delay_steps": -2})
+        with pytest.raises(UnitError, match="unit sensor: initialisation failed: .*delay_steps = -2"):
+            units[0].initialize(0.0, 1.0)
+        assert units[1].messages == []
+    finally:
+        for unit in units:
+            unit.close()
+
+
+def test_a_run_stops_at_the_first_of_several_stop_conditions(sl_system):
+    data = copy.deepcopy(sl_system[0])
+    assert data["stop_when"] == ["trajectory.done", "plant.at_limit"]
+    data["units"][2]["parameters"]["q_max2"] = 0.5  # joint 2 passes 0.5 rad on the way
+    result = run(system_from_dict(data), engine="direct")
+    assert result.completed and result.stopped_by == "stop_when"
+    assert result.column("plant.at_limit")[-1] == 1.0 and result.column("trajectory.done")[-1] == 0.0
+    assert system_from_dict(dict(data, stop_when="trajectory.done")).stop_when == (("trajectory", "done"),)
+    with pytest.raises(SystemError_, match="stop_when = 3"):
+        system_from_dict(dict(data, stop_when=3))

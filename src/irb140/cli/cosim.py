@@ -167,8 +167,14 @@ def controller_parameters(plan: Plan, options: SimOptions) -> dict:
     return out
 
 
-def _overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
-    """Typed overrides per unit instance, checked against the units' model descriptions."""
+def overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
+    """Typed overrides per unit instance, checked against the units' model descriptions.
+
+    Raises
+    ------
+    IRB140Error
+        For an unknown unit, an unknown parameter or a value of the wrong type.
+    """
     from orchestrator.units import read_description
 
     out: dict[str, dict] = {}
@@ -202,7 +208,7 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
         )
     if options.initial_velocity not in ("rest", "reference"):
         raise IRB140Error(f"initial velocity {options.initial_velocity!r}: must be 'rest' or 'reference'")
-    overrides = _overrides_by_unit(options, fmus)
+    overrides = overrides_by_unit(options, fmus)
     q0, qd0 = start_configuration(segments_of(plan))
     if options.initial_velocity == "rest":
         qd0 = (0.0, 0.0, 0.0)

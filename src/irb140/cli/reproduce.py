@@ -12,7 +12,7 @@ from ..reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TAB
 from ..scenario import loads_scenario
 from .output import output_dir, print_json, table
 
-PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal")
+PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal", "robustness")
 
 #: Chapter 6 keys -> shipped scenario files.
 CHAPTER_6_FILES = {
@@ -28,11 +28,16 @@ CHAPTER_7_FILES = {f"r_t={r}": f"chapter7/hc-sl-rt{r}" for r in CHAPTER_7_RADII}
 def add_parser(sub) -> None:
     """Register the ``reproduce`` command."""
     p = sub.add_parser("reproduce", help="reproduce the thesis's tables and compare")
-    p.add_argument("--only", choices=PARTS, help="run one part only")
+    p.add_argument("--only", metavar="PART[,PART...]",
+                   help=f"run these parts only, comma-separated: {', '.join(PARTS)}")
+    p.add_argument("--cases", metavar="CASE[,CASE...]",
+                   help="robustness: only these of the twelve cases, e.g. sl-s,hc-f (default: all)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--out", metavar="DIR", help="write CSV tables and figures to DIR")
     p.add_argument("--engine", choices=("fmu", "direct"), default="fmu", help="co-simulation engine (table5.2)")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes for the robustness study (default: one per core)")
     p.set_defaults(execute=execute)
 
 
@@ -74,8 +79,10 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
             "intervals": len(prof.grid) - 1,
             "worst_ratio_100x": max(constraint_ratios(seg.joint_path, prof, lim, dense).values()),
             "period_s": d["period_s"],
+            "status": d["status"],
             "completed": d["completed"],
             "max_joint_error_rad": d["max_joint_error_rad"],
+            "max_task_error_m": d["max_task_error_m"],
             "peak_torque_Nm": max(d["peak_torque_Nm"]),
         }
         if out is not None:
@@ -152,7 +159,8 @@ def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: s
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
     out = output_dir(args.out) if args.out else None
-    parts = [args.only] if args.only else list(PARTS)
+    parts = _parts(args.only)
+    cases = _cases(args.cases)
     results: dict = {}
     if "table5.1" in parts:
         t51 = table_5_1(out)
@@ -183,6 +191,7 @@ def execute(args: argparse.Namespace) -> int:
                     "planned_period_s": d["planned_period_s"],
                     "max_joint_error_rad": d["max_joint_error_rad"],
                     "max_task_error_m": d["max_task_error_m"],
+                    "status": d["status"],
                     "completed": d["completed"],
                     "real_time_factor": d["real_time_factor"],
                 }
@@ -220,6 +229,7 @@ def execute(args: argparse.Namespace) -> int:
                 "planned_period_s": d["planned_period_s"],
                 "max_joint_error_rad": d["max_joint_error_rad"],
                 "tracking_failed": d["tracking_failed"],
+                "status": d["status"],
                 "corner_angle_deg": d["connections"][0]["corner_angle_deg"],
                 "peak_torque_Nm": d["peak_torque_Nm"],
             }
@@ -232,7 +242,7 @@ def execute(args: argparse.Namespace) -> int:
                 for key, r in results["chapter6"].items()]
         headers = ["case", "thesis T (s)", "ours T (s)", "thesis plan (s)", "our plan (s)", "corner (deg)",
                    "max joint error (rad)", "ours", "thesis", "peak |tau| (N m)"]
-        report.append(_section("Chapter 6: connected segments", headers, rows))
+        report.append(markdown_table("Chapter 6: connected segments", headers, rows))
         if not args.json:
             print("\n" + report[-1])
     if "chapter7" in parts:
@@ -258,7 +268,7 @@ def execute(args: argparse.Namespace) -> int:
                          f"{r['max_joint_error_rad']:.2e}"])
         headers = ["case", "thesis T (s)", "ours T (s)", "our plan (s)", "thesis deviation (m)",
                    "our deviation (m)", "arc vs corner (m)", "max joint error (rad)"]
-        report.append(_section("Chapter 7: corner transitions (hc -> arc -> sl)", headers, rows))
+        report.append(markdown_table("Chapter 7: corner transitions (hc -> arc -> sl)", headers, rows))
         if not args.json:
             print("\n" + report[-1])
         if out is not None:
@@ -283,7 +293,7 @@ def execute(args: argparse.Namespace) -> int:
         headers = ["case", "spline T (s)", "spline max h/sd_max", "optimal limits", "optimal T (s)", "vs spline",
                    "worst ratio (100x grid)", "plan (ms)", "closed loop T (s)", "max joint error (rad)",
                    "peak |tau| (N m)"]
-        report.append(_section("Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
+        report.append(markdown_table("Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
                                headers, rows))
         if not args.json:
             print("\n" + report[-1])
@@ -294,14 +304,84 @@ def execute(args: argparse.Namespace) -> int:
                 w.writerow(["case"] + keys)
                 for name, r in opt.items():
                     w.writerow([name] + [r[k] for k in keys])
-    if out is not None and not args.only:
+    if "robustness" in parts:
+        from . import robustness
+
+        if args.workers is not None and args.workers < 1:
+            from ..errors import IRB140Error
+
+            raise IRB140Error(f"--workers {args.workers}: must be at least 1")
+        from .cosim import default_fmu_dir
+
+        runs = robustness.run_study(args.engine, fmu_dir or default_fmu_dir(), args.workers, _progress, cases)
+        results["robustness"] = {"cases": robustness.nested(runs), "worst": robustness.worst_cases(runs)}
+        report.append(robustness.markdown(runs))
+        if not args.json:
+            print("\n" + report[-1])
+        if out is not None:
+            robustness.write_csv(out, runs)
+            _plot_robustness(runs, out / "robustness.png")
+    if out is not None:
         write_report(out, results, report)
     if args.json:
         print_json(results)
     return 0
 
 
-def _section(title: str, headers, rows) -> str:
+def _parts(text: str | None) -> list[str]:
+    """The parts named by ``--only`` (all by default)."""
+    from ..errors import IRB140Error
+
+    if not text:
+        return list(PARTS)
+    parts = [p.strip() for p in text.split(",") if p.strip()]
+    for part in parts:
+        if part not in PARTS:
+            raise IRB140Error(f"--only {text!r}: unknown part {part!r} (parts: {', '.join(PARTS)})")
+    return parts
+
+
+def _cases(text: str | None) -> tuple[str, ...] | None:
+    """The cases named by ``--cases`` (None: all twelve)."""
+    from ..errors import IRB140Error
+
+    if not text:
+        return None
+    names = tuple(c.strip() for c in text.split(",") if c.strip())
+    valid = [f"{p}-{c}" for p in PATHS for c in CASES]
+    for name in names:
+        if name not in valid:
+            raise IRB140Error(f"--cases {text!r}: unknown case {name!r} (cases: {', '.join(valid)})")
+    return names
+
+
+def _progress(done: int, total: int) -> None:
+    import sys
+
+    width = 30
+    filled = int(width * done / total)
+    sys.stderr.write(f"\rrobustness [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def _plot_robustness(runs: list[dict], file: pathlib.Path) -> None:
+    from ..plotting import plot_robustness
+    from .robustness import CONTROLLERS, PERTURBATIONS
+
+    cases = list(dict.fromkeys(r["case"] for r in runs))
+    labels = list(PERTURBATIONS)
+    deviations = {c: {} for c in CONTROLLERS}
+    statuses = {c: {} for c in CONTROLLERS}
+    for r in runs:
+        if r["perturbation"] in PERTURBATIONS:
+            deviations[r["controller"]][(r["case"], r["perturbation"])] = r.get("max_task_error_m")
+            statuses[r["controller"]][(r["case"], r["perturbation"])] = r["status"]
+    plot_robustness(cases, labels, deviations, statuses, file)
+
+
+def markdown_table(title: str, headers, rows) -> str:
     """A markdown table with a title."""
     lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
@@ -315,20 +395,22 @@ def write_report(out: pathlib.Path, results: dict, sections: list[str]) -> pathl
     if t51:
         rows = [[f"{p}-{c}", f"{TABLE_5_1[p][c]:.10f}", f"{t51[p][c]:.10f}", f"{t51[p][c] / TABLE_5_1[p][c] - 1:+.1e}"]
                 for p in PATHS for c in CASES]
-        lines += [_section("Table 5.1: planned periods", ["case", "thesis (s)", "ours (s)", "rel. diff"], rows), ""]
+        lines += [markdown_table("Table 5.1: planned periods", ["case", "thesis (s)", "ours (s)", "rel. diff"], rows), ""]
         lines += ["Bound curves and profiles: `plan-<case>.png`.", ""]
     t52 = results.get("table5.2", {})
     if t52:
         rows = [[f"{p}-{c}", f"{TABLE_5_2[p][c]:.2f}", f"{t52[p][c]['period_s']:.4f}",
                  f"{t52[p][c]['planned_period_s']:.4f}", f"{t52[p][c]['max_joint_error_rad']:.2e}"]
                 for p in PATHS for c in CASES]
-        lines += [_section("Table 5.2: simulated periods (closed loop, 4 ms, FMUs)",
+        lines += [markdown_table("Table 5.2: simulated periods (closed loop, 4 ms, FMUs)",
                            ["case", "thesis (s)", "ours (s)", "our plan (s)", "max joint error (rad)"], rows), ""]
         lines += ["Per case: `table5.2/<case>/{results.csv,joints.png,errors.png,task_space.png}`.", ""]
     for section in sections:
         lines += [section, ""]
     if "chapter7" in results:
         lines += ["![deviation against period](chapter7_tradeoff.png)", ""]
+    if "robustness" in results:
+        lines += ["![deviation per case and perturbation](robustness.png)", ""]
     lines += ["Tracking counts as failed when the end is not reached or a joint error exceeds 0.01 rad.", ""]
     file = out / "report.md"
     file.write_text("\n".join(lines))

@@ -26,8 +26,8 @@ import tomllib
 from ..errors import IRB140Error, ScenarioError
 from .output import output_dir, print_json, table
 
-METRICS = ("completed", "reached_end", "tracking_failed", "period_s", "planned_period_s", "max_joint_error_rad",
-           "max_task_error_m", "max_deviation_from_original_path_m")
+METRICS = ("status", "completed", "reached_end", "tracking_failed", "period_s", "planned_period_s",
+           "max_joint_error_rad", "max_task_error_m", "max_deviation_from_original_path_m")
 
 _KEY = re.compile(r"^[A-Za-z_]\w*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*$")
 
@@ -40,6 +40,8 @@ def add_parser(sub) -> None:
                    help="a scenario key and its values; repeat for a grid")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
     p.add_argument("--engine", choices=("fmu", "direct"), default="fmu")
+    p.add_argument("--set", action="append", default=[], metavar="UNIT.NAME=VALUE", dest="overrides",
+                   help="a unit parameter for every case, e.g. plant.payload=6 (repeatable)")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -91,7 +93,7 @@ def set_key(data: dict, key: str, value) -> None:
 
 def run_case(args: tuple) -> dict:
     """One grid point (in a worker process): scenario -> plan -> closed loop -> summary."""
-    data, name, engine, fmu_dir = args
+    data, name, engine, fmu_dir, overrides = args
     import tomli_w
 
     from ..planning import plan
@@ -101,12 +103,12 @@ def run_case(args: tuple) -> dict:
     try:
         text = tomli_w.dumps(data)
         planned = plan(loads_scenario(text, name))
-        sim = simulate(text, planned, SimOptions(engine=engine), pathlib.Path(fmu_dir))
+        sim = simulate(text, planned, SimOptions(engine=engine, overrides=overrides), pathlib.Path(fmu_dir))
         out = summary(sim, planned)
         out["failed"] = not out["completed"]
         return out
     except Exception as err:  # noqa: BLE001 - a failed case is a result, not a crash
-        return {"failed": True, "completed": False, "message": f"{type(err).__name__}: {err}"}
+        return {"failed": True, "completed": False, "status": "error", "message": f"{type(err).__name__}: {err}"}
 
 
 def _progress(done: int, total: int) -> None:
@@ -123,7 +125,7 @@ def execute(args: argparse.Namespace) -> int:
     from fmus.build import ensure_built
 
     from ..scenario import load_scenario
-    from .cosim import default_fmu_dir
+    from .cosim import SimOptions, default_fmu_dir, overrides_by_unit, parse_override
 
     base = load_scenario(args.scenario)  # the base case must be valid
     data = tomllib.loads(pathlib.Path(args.scenario).read_text(encoding="utf-8"))
@@ -131,8 +133,10 @@ def execute(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise IRB140Error(f"--workers {args.workers}: must be at least 1")
     out = output_dir(args.out)
+    overrides = tuple(parse_override(text) for text in args.overrides)
     fmu_dir = pathlib.Path(args.fmu_dir) if args.fmu_dir else default_fmu_dir()
-    ensure_built(fmu_dir)
+    fmus = ensure_built(fmu_dir)
+    overrides_by_unit(SimOptions(overrides=overrides), fmus)  # an unknown unit or parameter fails here
     keys = [k for k, _ in grid]
     combos = list(itertools.product(*(values for _, values in grid)))
     results: list[dict | None] = [None] * len(combos)
@@ -146,7 +150,7 @@ def execute(args: argparse.Namespace) -> int:
             results[k] = {"failed": True, "completed": False, "message": f"ScenarioError: {err}"}
             continue
         label = ",".join(f"{k}={v}" for k, v in zip(keys, combo))
-        jobs[k] = (case, f"{base.name}[{label}]", args.engine, str(fmu_dir))
+        jobs[k] = (case, f"{base.name}[{label}]", args.engine, str(fmu_dir), overrides)
     workers = args.workers or os.cpu_count() or 1
     done = len(combos) - len(jobs)
     _progress(done, len(combos))
@@ -178,11 +182,13 @@ def execute(args: argparse.Namespace) -> int:
     if args.json:
         print_json({"parameters": keys, "cases": [dict(zip(keys, c)) | r for c, r in rows]})
     else:
-        body = [list(c) + ["FAILED" if r["failed"] else "ok"]
-                + [f"{r['period_s']:.4f}" if not r["failed"] else "-",
-                   f"{r['max_deviation_from_original_path_m']:.4f}" if not r["failed"] else "-",
-                   f"{r['max_joint_error_rad']:.2e}" if not r["failed"] else "-",
-                   r.get("message", "")[:70]]
+        def number(r, key, fmt):
+            value = r.get(key)
+            return "-" if value is None or value != value else format(value, fmt)
+
+        body = [list(c) + [r.get("status", "error"), number(r, "period_s", ".4f"),
+                           number(r, "max_deviation_from_original_path_m", ".4f"),
+                           number(r, "max_joint_error_rad", ".2e"), r.get("message", "")[:70]]
                 for c, r in rows]
         print(table(keys + ["status", "period (s)", "deviation (m)", "max joint error (rad)", "message"], body))
         print(f"results in {out / 'sweep.csv'}")

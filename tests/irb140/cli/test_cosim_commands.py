@@ -70,17 +70,29 @@ def test_build_fmus_validates(tmp_path):
     proc = run("build-fmus", "--out", str(tmp_path), "--validate", "--json")
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert set(out) == {"plant", "controller", "trajectory", "pd_controller"}
+    assert set(out) == {"plant", "controller", "trajectory", "pd_controller", "sensor"}
     assert all(not r["problems"] for r in out.values())
     assert all((tmp_path / f"{n}.fmu").exists() for n in out)
 
 
-def test_gains_command_prints_stable_poles():
-    proc = run("gains", str(THESIS / "hc-s.toml"), "--json")
-    assert proc.returncode == 0, proc.stderr
-    joints = json.loads(proc.stdout)["joints"]
-    assert len(joints) == 3
-    assert all(max(j["poles_abs_z"]) < 1.0 and j["kp_Nm_per_rad"] > 0 for j in joints)
+def test_gains_command_reports_the_spectral_radii_along_the_path():
+    out = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--json").stdout)
+    assert out["design_max_abs_pole"] < 0.9 and out["max_spectral_radius"] <= 0.9
+    assert out["max_spectral_radius_jacobi"] > 1.0  # the Gauss-Seidel design cannot take the delay
+    jacobi = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--timing", "jacobi", "--json").stdout)
+    assert jacobi["max_spectral_radius_jacobi"] <= 0.9 and jacobi["gains"]["wu"][0] > 0.0
+    pd = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--controller", "pd", "--json").stdout)
+    assert pd["max_spectral_radius"] <= 0.9 and min(pd["gains"]["kp_Nm_per_rad"]) > 1000.0
+
+
+def assert_period_close(simulated: float, planned: float, zero_start: bool) -> None:
+    """A zero start follows the planned time law; a start from rest at the boundary velocity v costs
+    about v / (2 a), a = 100 m/s^2 (the feedback's tool acceleration along the path is limited to it):
+    at most 8 ms on these paths (1.6 m/s), 12 ms allowed with the settling."""
+    if zero_start:
+        assert simulated == pytest.approx(planned, rel=1e-3)
+    else:
+        assert planned - 1e-3 <= simulated <= planned + 0.012
 
 
 def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
@@ -90,8 +102,11 @@ def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
     for path, row in thesis.TABLE_5_2.items():
         for case, value in row.items():
             got = table[path][case]
-            assert got["completed"], (path, case)
-            assert got["period_s"] == pytest.approx(got["planned_period_s"], rel=0.03), (path, case)
+            assert got["completed"] and got["status"] == "completed", (path, case)
+            # Zero starts follow the planned time law; a start from rest at the boundary
+            # velocity costs a few milliseconds (the feedback's tool acceleration along the path
+            # is limited to 100 m/s^2).
+            assert_period_close(got["period_s"], got["planned_period_s"], zero_start=case in ("s", "v"))
             assert got["period_s"] == pytest.approx(value, rel=0.15), (path, case)
         # Zero start and zero end: the issue's goal of 1e-3 rad (the thesis reports 2e-4 on hc-s).
         assert table[path]["s"]["max_joint_error_rad"] <= 1e-3
@@ -121,18 +136,24 @@ def test_sweep_bad_parameter_spec(tmp_path):
 
 
 def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
-    proc = run("reproduce", "--json", "--out", str(tmp_path), "--fmu-dir", str(fmu_dir))
+    # Every part but the robustness study (its own test below runs it on one case).
+    parts = "table5.1,table5.2,chapter6,chapter7,optimal"
+    proc = run("reproduce", "--only", parts, "--json", "--out", str(tmp_path), "--fmu-dir", str(fmu_dir))
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert set(out) == {"table5.1", "table5.2", "chapter6", "chapter7", "optimal"}
+    assert set(out) == set(parts.split(","))
     ch6 = out["chapter6"]
     assert set(ch6) == {f"{p}/{k}" for p in ("hc+sl", "vc+sl", "hc+vc") for k in ("zero", "boundary")}
     for key, r in ch6.items():
         assert {"period_s", "planned_period_s", "max_joint_error_rad", "tracking_failed"} <= set(r)
         assert r["period_s"] == pytest.approx(r["planned_period_s"], rel=0.03), key
-    # The thesis's findings: 90-degree corners fail at boundary velocity; hc+vc keeps it.
-    assert ch6["hc+sl/boundary"]["tracking_failed"] and ch6["vc+sl/boundary"]["tracking_failed"]
-    assert not ch6["hc+vc/boundary"]["tracking_failed"]
+    # The thesis's findings: 90-degree corners at boundary velocity are where tracking breaks
+    # down (joint 1 worst); the smooth hc -> vc connection keeps its velocity.
+    for corner in ("hc+sl", "vc+sl"):
+        boundary, zero = ch6[f"{corner}/boundary"], ch6[f"{corner}/zero"]
+        assert boundary["max_joint_error_rad"] > 10 * zero["max_joint_error_rad"]
+        assert max(boundary["peak_torque_Nm"]) == boundary["peak_torque_Nm"][0] > 2000.0
+    assert ch6["hc+vc/boundary"]["max_joint_error_rad"] < 1e-3
     assert not any(ch6[f"{p}/zero"]["tracking_failed"] for p in ("hc+sl", "vc+sl", "hc+vc"))
     ch7 = out["chapter7"]
     for r_t in ("0.03", "0.035", "0.04", "0.08"):
@@ -147,7 +168,8 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     assert len(opt) == 12
     for name, r in opt.items():
         assert r["worst_ratio_100x"] <= 1.0 + 1e-6, name  # every limit holds between the gridpoints too
-        assert r["completed"] and r["period_s"] == pytest.approx(r["optimal_period_s"], rel=0.03), name
+        assert r["completed"], name
+        assert_period_close(r["period_s"], r["optimal_period_s"], zero_start=name[-1] in "sv")
         if name.endswith("-f"):  # velocity limits only: a feasible spline cannot be faster
             assert (r["optimal_period_s"] <= r["spline_period_s"]) or r["spline_max_bound_ratio"] > 1.0, name
     assert opt["hc-f"]["spline_max_bound_ratio"] > 1.08  # the thesis's hc spline breaks joint 3's limit
