@@ -5,6 +5,9 @@ Prints, for a scenario (default: the thesis hc-s case):
 * the ratio of the two loops,
 * the whole ``irb140 simulate`` command's wall time for each engine and their ratio.
 
+and the fmu engine's loop with the sensor unit in the system (encoder
+quantisation and noise), against the nominal loop without it.
+
 Goals on the 2-core reference machine: fmu engine >= 20x real time, and the
 fmu engine's whole command <= 3x the direct engine's.
 
@@ -23,10 +26,12 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
+SENSOR = (("sensor", "resolution", "5.99e-6"), ("sensor", "noise_q", "1e-4"), ("sensor", "noise_qd", "1e-2"))
+
+
 def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, tuple[float, float]]:
     from fmus.build import ensure_built
     from irb140.cli.cosim import SimOptions, build_system
-    from irb140.gains import gains_for_plan
     from irb140.parameters import SAMPLE_TIME
     from irb140.planning import plan
     from irb140.scenario import load_scenario
@@ -35,17 +40,19 @@ def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> di
     text = scenario.read_text()
     planned = plan(load_scenario(scenario))
     fmus = ensure_built(fmu_dir)
-    design = gains_for_plan(planned, SAMPLE_TIME)
     out = {}
-    for engine in ("fmu", "direct"):
-        system = system_from_dict(build_system(text, planned, fmus, design, SimOptions(engine=engine)))
+    cases = {"fmu": SimOptions(engine="fmu"), "direct": SimOptions(engine="direct"),
+             "fmu + sensor": SimOptions(engine="fmu", overrides=SENSOR)}
+    for label, options in cases.items():
+        engine = options.engine
+        system = system_from_dict(build_system(text, planned, fmus, options))
         best = None
         for _ in range(repeat):
             res = run(system, engine=engine)
             assert res.completed, res.message
             per_step = res.wall_time_s / res.steps
             best = per_step if best is None else min(best, per_step)
-        out[engine] = (best, SAMPLE_TIME / best)
+        out[label] = (best, SAMPLE_TIME / best)
     return out
 
 
@@ -75,8 +82,9 @@ def main() -> int:
         commands = {e: command_time(scenario, e, pathlib.Path(fmu_dir), max(2, args.repeat // 2)) for e in ("fmu", "direct")}
     print(f"scenario: {scenario.name}")
     for engine, (per_step, rtf) in loops.items():
-        print(f"  {engine:6s} loop: {per_step * 1e6:7.1f} us per 4 ms step, real-time factor {rtf:6.1f}x")
+        print(f"  {engine:12s} loop: {per_step * 1e6:7.1f} us per 4 ms step, real-time factor {rtf:6.1f}x")
     print(f"  loop ratio fmu/direct: {loops['fmu'][0] / loops['direct'][0]:.2f}")
+    print(f"  loop ratio (fmu + sensor)/fmu: {loops['fmu + sensor'][0] / loops['fmu'][0]:.2f}")
     for engine, seconds in commands.items():
         print(f"  {engine:6s} whole command: {seconds:.2f} s")
     print(f"  command ratio fmu/direct: {commands['fmu'] / commands['direct']:.2f} (goal <= 3)")

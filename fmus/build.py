@@ -61,7 +61,8 @@ def default_controller_gains() -> dict:
     from irb140.parameters import SAMPLE_TIME
 
     gains = feedback_design(SAMPLE_TIME).gains
-    out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max}
+    out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max,
+                 "position_filter": gains.position_filter}
     for name in ("wp", "wd", "wi", "wu"):
         for i, v in enumerate(getattr(gains, name)):
             out[f"{name}{i + 1}"] = v

@@ -13,6 +13,7 @@ the plant over the step (a 4 ms digital controller)::
 the discrete LQR design recorded at build time (``irb140 gains``);
 ``timing`` (``gauss-seidel`` or ``jacobi``: the master timing the gains are
 for); ``integral_max`` (rad/s^2), ``tangential_max`` (m/s^2);
+``position_filter`` (the gain L of the position filter, 1 for none);
 ``friction_compensation`` (on/off); ``model_scale`` on the model's masses
 and inertias (model-mismatch studies). The unit keeps the integral ``xi``
 and its last command between steps.
@@ -64,9 +65,11 @@ class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
         self.timing = str(defaults.get("timing", "gauss-seidel"))
         self.integral_max = float(defaults.get("integral_max", 200.0))
         self.tangential_max = float(defaults.get("tangential_max", 100.0))
+        self.position_filter = float(defaults.get("position_filter", 1.0))
         register(self, ["timing"], "parameter", kind=str, description="master timing of the gains: gauss-seidel | jacobi")
         register(self, ["integral_max"], "parameter", description="bound on the integral's acceleration, rad/s^2")
         register(self, ["tangential_max"], "parameter", description="bound on the feedback's tool acceleration along the path, m/s^2 (0: none)")
+        register(self, ["position_filter"], "parameter", description="gain of the position filter in (0, 1]; 1: none")
         self.model = None
         self.gains = None
         self.memory = ControllerState()
@@ -77,7 +80,8 @@ class IRB140OrbitalControllerUnit(FastRealAccess, Fmi2Slave):
         self.model = controller_model(self)
         try:
             self.gains = FeedbackGains(values(self, "wp"), values(self, "wd"), values(self, "wi"), values(self, "wu"),
-                                       self.timing, float(self.integral_max), float(self.tangential_max))
+                                       self.timing, float(self.integral_max), float(self.tangential_max),
+                                       float(self.position_filter))
         except IRB140Error as err:
             raise IRB140Error(f"parameters: {err}") from None
         self._update()

@@ -27,6 +27,14 @@ along the path's tangent is what makes the arm catch up with a reference
 that runs ahead (a start from rest at the boundary velocity), and a model
 error turns part of every such acceleration into a deviation from the path.
 
+Position filter. Joint encoders are noisy in position but the measured
+velocity is good; the law can estimate each joint angle by the steady-state
+Kalman filter of a random walk driven by the measured velocity,
+``q^_k = p + L (q_k - p)`` with ``p = q^_{k-1} + dt (qd_{k-1} + qd_k) / 2``
+(trapezoidal: exact while the acceleration is constant over a step, as it is
+under a held torque). ``L = 1`` uses the measurement as it is; the gain for
+given noise levels comes from :func:`irb140.gains.position_filter_gain`.
+
 Timing. Under a Gauss–Seidel master the torque computed from the sample at
 ``t_k`` acts over ``[t_k, t_k+1]``. Under a Jacobi master the controller
 reads the reference one step late and its torque acts one step later
@@ -96,6 +104,8 @@ class FeedbackGains:
         Bound on each joint's integral contribution ``|Li xi|`` (rad/s^2).
     tangential_max : float
         Bound on the feedback's tool acceleration along the path (m/s^2); 0: none.
+    position_filter : float
+        Gain L in (0, 1] of the position filter; 1: the measured angles as they are.
     """
 
     wp: Vec3
@@ -105,6 +115,7 @@ class FeedbackGains:
     timing: str = "gauss-seidel"
     integral_max: float = 200.0
     tangential_max: float = 100.0
+    position_filter: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("wp", "wd", "wi", "wu"):
@@ -120,6 +131,8 @@ class FeedbackGains:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
                 raise IRB140Error(f"{name} = {v!r}: must be a finite, non-negative number")
+        if not (isinstance(self.position_filter, (int, float)) and 0.0 < self.position_filter <= 1.0):
+            raise IRB140Error(f"position_filter = {self.position_filter!r}: must lie in (0, 1]")
 
 
 @dataclass(frozen=True)
@@ -132,25 +145,35 @@ class ControllerState:
         Integral of the position error (rad s).
     v : tuple of 3 float
         The last feedback acceleration commanded (rad/s^2).
+    q_hat : tuple of 3 float or None
+        The position filter's last estimate (rad); None before the first sample.
+    qd_last : tuple of 3 float
+        The last measured velocity (rad/s).
     """
 
     xi: Vec3 = (0.0, 0.0, 0.0)
     v: Vec3 = (0.0, 0.0, 0.0)
+    q_hat: Vec3 | None = None
+    qd_last: Vec3 = (0.0, 0.0, 0.0)
 
 
-def _limit_tangential(model: RobotParameters, q: Sequence[float], direction: Sequence[float], v: list[float],
-                      limit: float) -> list[float]:
+def _limit_tangential(model: RobotParameters, q: Sequence[float], direction: Sequence[float],
+                      v0: float, v1: float, v2: float, limit: float) -> tuple[float, float, float]:
     """Remove from ``v`` the part of its tool acceleration along the path beyond ``limit`` (m/s^2)."""
-    j = jacobian(model, q)
-    t = [j[r][0] * direction[0] + j[r][1] * direction[1] + j[r][2] * direction[2] for r in range(3)]
-    norm = math.sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2])
+    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = jacobian(model, q)
+    d0, d1, d2 = direction
+    t0 = j00 * d0 + j01 * d1 + j02 * d2
+    t1 = j10 * d0 + j11 * d1 + j12 * d2
+    t2 = j20 * d0 + j21 * d1 + j22 * d2
+    norm = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
     if norm == 0.0:
-        return v
-    a = sum((j[r][0] * v[0] + j[r][1] * v[1] + j[r][2] * v[2]) * t[r] for r in range(3)) / norm
+        return v0, v1, v2
+    a = ((j00 * v0 + j01 * v1 + j02 * v2) * t0 + (j10 * v0 + j11 * v1 + j12 * v2) * t1
+         + (j20 * v0 + j21 * v1 + j22 * v2) * t2) / norm
     if abs(a) <= limit:
-        return v
+        return v0, v1, v2
     excess = (a - math.copysign(limit, a)) / norm  # J direction / norm is the unit tangent
-    return [v[i] - excess * direction[i] for i in range(3)]
+    return v0 - excess * d0, v1 - excess * d1, v2 - excess * d2
 
 
 def orbital_torque(
@@ -195,46 +218,63 @@ def orbital_torque(
     state : ControllerState
         Memory for the next sample.
     """
+    q0, q1, q2 = q
+    qd0, qd1, qd2 = qd
+    gain = gains.position_filter
+    if gain < 1.0 and state.q_hat is not None:
+        (h0, h1, h2), (l0, l1, l2) = state.q_hat, state.qd_last
+        half = 0.5 * dt
+        p0, p1, p2 = h0 + half * (l0 + qd0), h1 + half * (l1 + qd1), h2 + half * (l2 + qd2)
+        q0, q1, q2 = p0 + gain * (q0 - p0), p1 + gain * (q1 - p1), p2 + gain * (q2 - p2)
+    r0, r1, r2 = q_ref
+    rd0, rd1, rd2 = qd_ref
+    a0, a1, a2 = qdd_ref
     jacobi = gains.timing == "jacobi"
     if jacobi:
         # The reference is one step old: bring it to the measurement's time.
-        h2 = 0.5 * dt * dt
-        q_ref = [q_ref[i] + dt * qd_ref[i] + h2 * qdd_ref[i] for i in range(3)]
-        qd_ref = [qd_ref[i] + dt * qdd_ref[i] for i in range(3)]
-    y = [q[i] - q_ref[i] for i in range(3)]
-    yd = [qd[i] - qd_ref[i] for i in range(3)]
-    xi = state.xi
+        h = 0.5 * dt * dt
+        r0, r1, r2 = r0 + dt * rd0 + h * a0, r1 + dt * rd1 + h * a1, r2 + dt * rd2 + h * a2
+        rd0, rd1, rd2 = rd0 + dt * a0, rd1 + dt * a1, rd2 + dt * a2
+    y0, y1, y2 = q0 - r0, q1 - r1, q2 - r2
+    x0, x1, x2 = state.xi
+    u0, u1, u2 = state.v
     wp, wd, wi, wu = gains.wp, gains.wd, gains.wi, gains.wu
-    v = [-wp[i] * y[i] - wd[i] * yd[i] - wi[i] * xi[i] - wu[i] * state.v[i] for i in range(3)]
+    v0 = -wp[0] * y0 - wd[0] * (qd0 - rd0) - wi[0] * x0 - wu[0] * u0
+    v1 = -wp[1] * y1 - wd[1] * (qd1 - rd1) - wi[1] * x1 - wu[1] * u1
+    v2 = -wp[2] * y2 - wd[2] * (qd2 - rd2) - wi[2] * x2 - wu[2] * u2
+    q_now = (q0, q1, q2)
     if gains.tangential_max > 0.0:
-        v = _limit_tangential(model, q, qd_ref, v, gains.tangential_max)
+        v0, v1, v2 = _limit_tangential(model, q_now, (rd0, rd1, rd2), v0, v1, v2, gains.tangential_max)
     if jacobi:
         # The torque acts over the next interval: evaluate the model there.
-        qp = [q[i] + dt * qd[i] for i in range(3)]
-        qdp = [qd[i] + dt * (qdd_ref[i] + state.v[i]) for i in range(3)]
-        qd_ff = [qd_ref[i] + dt * qdd_ref[i] for i in range(3)]
+        qp = (q0 + dt * qd0, q1 + dt * qd1, q2 + dt * qd2)
+        qdp = (qd0 + dt * (a0 + u0), qd1 + dt * (a1 + u1), qd2 + dt * (a2 + u2))
+        f0, f1, f2 = rd0 + dt * a0, rd1 + dt * a1, rd2 + dt * a2
     else:
-        qp, qdp, qd_ff = q, qd, qd_ref
+        qp, qdp = q_now, (qd0, qd1, qd2)
+        f0, f1, f2 = rd0, rd1, rd2
     p = model.dynamic_vector()
     m = gen.mass_matrix(qp, p)
     c = gen.coriolis_matrix(qp, qdp, p)
     g = gen.gravity(qp, p)
-    f = friction(model, qd_ff) if friction_compensation else (0.0, 0.0, 0.0)
-    a = [qdd_ref[i] + v[i] for i in range(3)]
-    tau = tuple(
-        m[i][0] * a[0] + m[i][1] * a[1] + m[i][2] * a[2]
-        + c[i][0] * qd_ff[0] + c[i][1] * qd_ff[1] + c[i][2] * qd_ff[2]
-        + g[i] + f[i]
-        for i in range(3)
+    fr = friction(model, (f0, f1, f2)) if friction_compensation else (0.0, 0.0, 0.0)
+    b0, b1, b2 = a0 + v0, a1 + v1, a2 + v2
+    tau = (
+        m[0][0] * b0 + m[0][1] * b1 + m[0][2] * b2 + c[0][0] * f0 + c[0][1] * f1 + c[0][2] * f2 + g[0] + fr[0],
+        m[1][0] * b0 + m[1][1] * b1 + m[1][2] * b2 + c[1][0] * f0 + c[1][1] * f1 + c[1][2] * f2 + g[1] + fr[1],
+        m[2][0] * b0 + m[2][1] * b1 + m[2][2] * b2 + c[2][0] * f0 + c[2][1] * f1 + c[2][2] * f2 + g[2] + fr[2],
     )
-    new_xi = []
-    for i in range(3):
-        x = xi[i] + dt * y[i]
-        if wi[i] > 0.0:
-            bound = gains.integral_max / wi[i]
-            x = min(max(x, -bound), bound)
-        new_xi.append(x)
-    return tau, ControllerState(tuple(new_xi), tuple(v))  # type: ignore[return-value, arg-type]
+    limit = gains.integral_max
+    xi = []
+    for x, y, k in ((x0, y0, wi[0]), (x1, y1, wi[1]), (x2, y2, wi[2])):
+        x = x + dt * y
+        if k > 0.0:
+            bound = limit / k
+            x = -bound if x < -bound else (bound if x > bound else x)
+        xi.append(x)
+    new = ControllerState((xi[0], xi[1], xi[2]), (v0, v1, v2), (float(q0), float(q1), float(q2)),
+                          (float(qd0), float(qd1), float(qd2)))
+    return tau, new
 
 
 def pd_gravity_torque(

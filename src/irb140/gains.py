@@ -99,6 +99,39 @@ DEFAULT_WEIGHTS = {
 }
 
 
+def position_filter_gain(dt: float, noise_q: float, noise_qd: float) -> float:
+    """Steady-state Kalman gain of the position filter of :func:`irb140.controllers.orbital_torque`.
+
+    Each joint angle is a random walk driven by the measured velocity: over a
+    step it moves by ``dt`` times the mean of two velocity readings, whose
+    noise gives the walk a variance ``dt^2 noise_qd^2 / 2``; the angle is
+    measured with variance ``noise_q^2``. ``control.dlqe`` gives the gain.
+
+    Parameters
+    ----------
+    dt : float
+        Sample time (s).
+    noise_q : float
+        Standard deviation of the measured angle (rad); 0 gives 1 (no filtering).
+    noise_qd : float
+        Standard deviation of the measured velocity (rad/s).
+
+    Returns
+    -------
+    float
+        L in (0, 1].
+    """
+    if not (noise_q >= 0.0 and noise_qd >= 0.0 and np.isfinite(noise_q) and np.isfinite(noise_qd)):
+        raise IRB140Error(f"filter noise levels must be non-negative, got {noise_q!r}, {noise_qd!r}")
+    if noise_q == 0.0:
+        return 1.0
+    walk = max((dt * noise_qd) ** 2 / 2.0, 1e-30)
+    # The estimate after the measurement: x+ = (1 - L) x- + L y, L = P-/(P- + R), from the
+    # predictor gain K = A L of dlqe (A = 1).
+    k, p_pred, _ = control.dlqe(np.eye(1), np.eye(1), np.eye(1), np.array([[walk]]), np.array([[noise_q**2]]))
+    return float(p_pred[0, 0] / (p_pred[0, 0] + noise_q**2))
+
+
 def unit_error_dynamics(dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Sampled ``y'' = v`` with a zero-order hold, augmented with ``xi_{k+1} = xi_k + dt y_k``.
 
@@ -125,6 +158,8 @@ def feedback_design(
     timing: str = "gauss-seidel",
     integral_max: float = 200.0,
     tangential_max: float = 100.0,
+    noise_q: float = 1e-4,
+    noise_qd: float = 1e-2,
 ) -> FeedbackDesign:
     """Discrete LQR feedback of the shaped orbital law, for a master timing.
 
@@ -139,6 +174,9 @@ def feedback_design(
         one interval later (the design includes the command in flight).
     integral_max, tangential_max : float
         Passed to :class:`FeedbackGains` (rad/s^2, m/s^2).
+    noise_q, noise_qd : float
+        Encoder noise the position filter is designed for (rad, rad/s);
+        ``noise_q = 0`` turns the filter off (:func:`position_filter_gain`).
 
     Returns
     -------
@@ -163,7 +201,8 @@ def feedback_design(
         qz[:3, :3] = q
         k, _, eig = control.dlqr(az, bz, qz, r)
         wp, wd, wi, wu = float(k[0, 0]), float(k[0, 1]), float(k[0, 2]), float(k[0, 3])
-    gains = FeedbackGains((wp,) * 3, (wd,) * 3, (wi,) * 3, (wu,) * 3, timing, integral_max, tangential_max)
+    gains = FeedbackGains((wp,) * 3, (wd,) * 3, (wi,) * 3, (wu,) * 3, timing, integral_max, tangential_max,
+                          position_filter_gain(dt, noise_q, noise_qd))
     return FeedbackDesign(gains, tuple(complex(e) for e in eig), dt, weights)
 
 

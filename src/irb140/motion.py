@@ -33,6 +33,7 @@ the motion is reached when both the arm and the time law have reached it.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -74,6 +75,11 @@ class SegmentTrajectory:
     profile: PiecewiseProfile
     s_start: float
     s_end: float
+
+    @functools.cached_property
+    def end(self) -> float:
+        """:func:`end_of_motion` of this segment (computed once)."""
+        return end_of_motion(self)
 
 
 @dataclass(frozen=True)
@@ -212,7 +218,7 @@ def reference(
     s_eval = min(max(s_ref, seg.s_start), seg.s_end)
     last = k == len(segments) - 1
     # The end: the arm within the end tolerance and, with a phase window, the time law arrived.
-    done = state.done or (last and min(s, s_eval) >= end_of_motion(seg)
+    done = state.done or (last and min(s, s_eval) >= seg.end
                           and (s_eval >= seg.s_end or not (window > 0.0 and dt > 0.0)))
     h, dh = seg.profile.evaluate(s_eval)
     sdd = dh * h

@@ -76,18 +76,18 @@ class PiecewiseProfile:
     def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
         """Where the planned time law ``sd = max(h(s), floor)`` is ``dt`` seconds after ``s``.
 
-        One classical Runge–Kutta step (four evaluations of h); the profile
-        ends at ``s_end``, where the time law stops.
+        One classical Runge–Kutta step (four evaluations of h): a second-order
+        step would reach the end of the thesis's zero-start profiles up to
+        0.4 ms late (their path speed grows nearly exponentially from 0.001),
+        this one within 0.02 ms. The profile ends at ``s_end``, where the time
+        law stops.
         """
         end = self._knots[-1]  # type: ignore[attr-defined]
-
-        def rate(x: float) -> float:
-            return max(self.evaluate(x)[0], floor)
-
-        k1 = rate(s)
-        k2 = rate(s + 0.5 * dt * k1)
-        k3 = rate(s + 0.5 * dt * k2)
-        k4 = rate(s + dt * k3)
+        evaluate = self.evaluate
+        k1 = max(evaluate(s)[0], floor)
+        k2 = max(evaluate(s + 0.5 * dt * k1)[0], floor)
+        k3 = max(evaluate(s + 0.5 * dt * k2)[0], floor)
+        k4 = max(evaluate(s + dt * k3)[0], floor)
         return min(s + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, end)
 
     def check_positive(self) -> None:

@@ -54,21 +54,34 @@ class LoopLaw:
         vectors; ``reference = (q*, qd*, qdd*)``.
     memory_size : int
         Length of ``memory``.
+    memory_point : callable, optional
+        ``memory_point(reference, dt)``: the memory on the reference motion
+        (zeros by default).
     """
 
     step: Law
     memory_size: int
+    memory_point: Callable | None = None
 
 
 def orbital_law(model: RobotParameters, gains: FeedbackGains, dt: float, friction_compensation: bool = True) -> LoopLaw:
-    """The shaped orbital law (:func:`irb140.controllers.orbital_torque`) with its integral and last command."""
+    """The shaped orbital law (:func:`irb140.controllers.orbital_torque`).
+
+    Its memory: the integral, the last command, and the position filter's
+    estimate and last velocity (on the reference motion, those of the
+    previous sample).
+    """
 
     def step(q, qd, memory, ref):
-        state = ControllerState(tuple(memory[:3]), tuple(memory[3:]))
+        state = ControllerState(tuple(memory[:3]), tuple(memory[3:6]), tuple(memory[6:9]), tuple(memory[9:12]))
         tau, new = orbital_torque(model, gains, state, q, qd, ref[0], ref[1], ref[2], dt, friction_compensation)
-        return np.array(tau), np.array(new.xi + new.v)
+        return np.array(tau), np.array(new.xi + new.v + new.q_hat + new.qd_last)
 
-    return LoopLaw(step, 6)
+    def point(ref, dt_):
+        q, qd, qdd = ref
+        return np.concatenate([np.zeros(6), q - dt_ * qd + 0.5 * dt_ * dt_ * qdd, qd - dt_ * qdd])
+
+    return LoopLaw(step, 12, point)
 
 
 def pd_law(model: RobotParameters, gains: Gains, friction_compensation: bool = False) -> LoopLaw:
@@ -167,7 +180,8 @@ def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: flo
         # A Jacobi master hands the controller the reference of the previous sample.
         ref = (ref[0] - dt * ref[1] + 0.5 * dt * dt * ref[2], ref[1] - dt * ref[2], ref[2])
     n_m = law.memory_size
-    z0 = np.concatenate([state_point[0], state_point[1], np.zeros(n_m)])
+    memory0 = law.memory_point((state_point[0], state_point[1], ref[2]), dt) if law.memory_point else np.zeros(n_m)
+    z0 = np.concatenate([state_point[0], state_point[1], memory0])
 
     def out(z):
         tau, mem = law.step(z[:3], z[3:6], z[6:], ref)

@@ -131,12 +131,12 @@ def test_trajectory_fmu_reads_a_scenario_file_from_its_resources(fmu_dir):
 @pytest.mark.parametrize("timing", ["gauss-seidel", "jacobi"])
 def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, robot, timing):
     gains = FeedbackGains((1000.0, 2000.0, 3000.0), (10.0, 20.0, 30.0), (5e3, 6e3, 7e3), (0.3, 0.2, 0.1), timing,
-                          integral_max=50.0, tangential_max=20.0)
+                          integral_max=50.0, tangential_max=20.0, position_filter=0.4)
     unit = Instance(fmu_dir / "controller.fmu", "ctrl")
     memory = ControllerState()
     try:
         unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "wu") for i in range(3)},
-                 timing=timing, integral_max=50.0, tangential_max=20.0)
+                 timing=timing, integral_max=50.0, tangential_max=20.0, position_filter=0.4)
         unit.init()
         rng = np.random.default_rng(3)
         for k in range(5):
@@ -146,7 +146,7 @@ def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, ro
             unit.fmu.doStep(k * 0.004, 0.004)
             expected, memory = orbital_torque(robot.params, gains, memory, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15], 0.004)
             assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
-        assert any(memory.xi) and any(memory.v)
+        assert any(memory.xi) and any(memory.v) and memory.q_hat is not None
     finally:
         unit.close()
 

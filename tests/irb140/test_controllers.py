@@ -131,3 +131,30 @@ def test_lqr_gains_solve_the_discrete_riccati_equation():
     assert design.gains.kp[0] == pytest.approx(k[0, 0], rel=1e-8)
     assert design.gains.kd[0] == pytest.approx(k[0, 1], rel=1e-8)
     assert max(abs(z) for pair in design.poles for z in pair) < 1.0
+
+
+def test_the_position_filter_is_exact_on_a_held_acceleration_and_halves_encoder_noise(robot):
+    from irb140.gains import position_filter_gain
+
+    gain = position_filter_gain(DT, 1e-4, 1e-2)
+    assert 0.2 < gain < 0.3
+    # Independent: the scalar Kalman filter in closed form, P- = (Q + sqrt(Q^2 + 4 Q R)) / 2.
+    walk, r = (DT * 1e-2) ** 2 / 2, 1e-8
+    prior = (walk + np.sqrt(walk**2 + 4 * walk * r)) / 2
+    assert gain == pytest.approx(prior / (prior + r), rel=1e-9)
+    filtered = dataclasses.replace(GAINS, position_filter=gain)
+    rng = np.random.default_rng(4)
+    q0, v0, a = np.array([0.1, 0.4, -0.2]), np.array([0.5, -0.3, 0.2]), np.array([2.0, -1.0, 3.0])
+    state, errors_exact, errors_noisy = ControllerState(), [], []
+    noisy_state = ControllerState()
+    for k in range(400):
+        t = k * DT
+        q, qd = q0 + v0 * t + 0.5 * a * t * t, v0 + a * t
+        _, state = law(robot, filtered, q, qd, q, qd, a, state)
+        errors_exact.append(np.abs(np.array(state.q_hat) - q).max())
+        _, noisy_state = law(robot, filtered, q + 1e-4 * rng.standard_normal(3), qd + 1e-2 * rng.standard_normal(3),
+                             q, qd, a, noisy_state)
+        errors_noisy.append(np.array(noisy_state.q_hat) - q)
+    assert max(errors_exact) < 1e-12  # a held acceleration: the trapezoid is exact
+    spread = np.std(np.array(errors_noisy[50:]), axis=0)
+    assert np.all(spread < 0.6e-4) and np.all(spread > 0.35e-4)  # about half the 1e-4 rad of the encoder

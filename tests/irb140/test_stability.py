@@ -29,15 +29,17 @@ def growth_rate(robot, law, q0, timing="gauss-seidel", steps=60, skip=30, size=1
     zero = np.zeros(3)
     rng = np.random.default_rng(1)
     state = plant.initial_state(cfg, np.array(q0) + size * rng.standard_normal(3), size * rng.standard_normal(3))
-    memory = np.zeros(law.memory_size)
-    held = law.step(np.array(q0), zero, memory, (np.array(q0), zero, zero))[0]
+    ref = (np.array(q0), zero, zero)
+    memory = law.memory_point(ref, DT) if law.memory_point else np.zeros(law.memory_size)
+    held = law.step(np.array(q0), zero, memory, ref)[0]
     norms = []
     for _ in range(steps):
         tau, memory = law.step(np.array(state.q), np.array(state.qd), memory, (np.array(q0), zero, zero))
         applied = held if timing == "jacobi" else tau
         held = tau
         state = plant.step(cfg, state, applied, DT)
-        norms.append(np.linalg.norm(np.concatenate([np.array(state.q) - q0, state.qd, memory])))
+        rest = law.memory_point(ref, DT) if law.memory_point else np.zeros(law.memory_size)
+        norms.append(np.linalg.norm(np.concatenate([np.array(state.q) - q0, state.qd, memory - rest])))
     # The slope of log |x| over the window (a least-squares fit averages out the oscillation of
     # the norm of a complex mode).
     k = np.arange(skip, steps)
@@ -59,7 +61,9 @@ def test_the_diagonal_design_is_unstable_on_the_coupled_arm_as_the_linearisation
 
 @pytest.mark.parametrize("timing", ["gauss-seidel", "jacobi"])
 def test_the_shaped_design_decays_at_its_linearised_rate(robot, timing):
-    gains = feedback_design(DT, timing=timing).gains
+    # Without the position filter, whose own pole (1 - L = 0.75) lies close to the slowest one
+    # of the loop (0.79) and would blur the measured rate.
+    gains = feedback_design(DT, timing=timing, noise_q=0.0).gains
     law = orbital_law(robot.params, gains, DT)
     rho = radius(robot, law, Q_HC0, timing)
     assert rho < 0.9
@@ -67,7 +71,7 @@ def test_the_shaped_design_decays_at_its_linearised_rate(robot, timing):
 
 
 def test_the_gauss_seidel_design_is_unstable_under_jacobi_timing(robot):
-    law = orbital_law(robot.params, feedback_design(DT).gains, DT)
+    law = orbital_law(robot.params, feedback_design(DT, noise_q=0.0).gains, DT)
     rho = radius(robot, law, Q_HC0, "jacobi")
     assert rho > 1.2
     assert growth_rate(robot, law, Q_HC0, "jacobi", size=1e-12, skip=20) == pytest.approx(rho, rel=5e-3)
@@ -100,5 +104,8 @@ def test_linearisation_of_the_orbital_law_matches_the_closed_form(robot):
     frictionless = type(robot.params)(viscous=(0.0, 0.0, 0.0))
     mat = closed_loop_matrix(frictionless, law, Q_HC0, zero, zero, DT)
     got = sorted(abs(np.linalg.eigvals(mat)))
-    expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 3)  # the last command: memory only
+    # The last command and the last velocity are memory only (poles at 0); the position filter's
+    # error decays on its own, by 1 - L per step.
+    filter_pole = 1.0 - design.gains.position_filter
+    expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 6 + [filter_pole] * 3)
     assert got == pytest.approx(expected, abs=2e-4)

@@ -152,7 +152,8 @@ def controller_parameters(plan: Plan, options: SimOptions) -> dict:
     if options.controller == "orbital":
         timing = "jacobi" if options.mode == "jacobi" else "gauss-seidel"
         gains = feedback_design(SAMPLE_TIME, timing=timing).gains
-        out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max}
+        out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max,
+                     "position_filter": gains.position_filter}
         for name in ("wp", "wd", "wi"):
             for i, v in enumerate(getattr(gains, name)):
                 out[f"{name}{i + 1}"] = v * options.gain_scale
@@ -375,6 +376,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "max_deviation_from_original_path_m": m.max_original_deviation,
         "tracking_failed": m.tracking_failed(),
         "peak_torque_Nm": _peak_torques(res),
+        "peak_joint_speed_ratio": _peak_speed_ratio(res, plan.scenario.limits.qd_max),
         "q0_rad": list(q0),
         "connections": [
             {"after_segment": c.after, "corner_angle_deg": math.degrees(c.corner_angle), "gap_m": c.gap, "rounded": c.rounded}
@@ -405,6 +407,12 @@ def summary(sim: Simulation, plan: Plan) -> dict:
                        for u in sim.system["units"]},
         "order": res.order,
     }
+
+
+def _peak_speed_ratio(res, qd_max) -> float:
+    """Largest |qd_i| / qd_max_i of the plant over a recorded run (1: at the limit)."""
+    cols = [res.names.index(f"plant.qd{i}") for i in (1, 2, 3)]
+    return max((abs(row[c]) / qd_max[i] for row in res.rows for i, c in enumerate(cols)), default=math.nan)
 
 
 def _peak_torques(res) -> list[float]:
