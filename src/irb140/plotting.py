@@ -7,6 +7,7 @@ import pathlib
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -174,7 +175,7 @@ def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict
         ``{controller: {(case, perturbation): deviation in m}}``.
     statuses : dict
         ``{controller: {(case, perturbation): status}}``; a run that did not
-        complete is marked with a cross.
+        complete is framed in red.
     file : path
         PNG file.
     """
@@ -198,10 +199,11 @@ def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict
                     ax.text(j, i, f"{value * 1e3:.2g}", ha="center", va="center", fontsize=6,
                             color="white" if grid[i, j] < 0.5 else "black")
                 if status != "completed":
-                    ax.plot(j, i, marker="x", color="red", markersize=11, markeredgewidth=1.5)
+                    ax.add_patch(matplotlib.patches.Rectangle((j - 0.45, i - 0.42), 0.9, 0.84, fill=False,
+                                                              edgecolor="red", linewidth=1.6))
         ax.set_xticks(range(len(perturbations)), perturbations, rotation=35, ha="right", fontsize=8)
         ax.set_yticks(range(len(cases)), cases, fontsize=7)
         ax.set_title(f"{controller} controller")
     fig.colorbar(image, ax=axes[0].tolist(), label="log10 max deviation from the path (mm)", shrink=0.8)
-    fig.suptitle("Max task-space deviation from the path (mm); red cross: the motion did not complete")
+    fig.suptitle("Max task-space deviation from the path (mm); framed in red: the motion did not complete")
     return save(fig, file)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 
 from ..controllers import TIMINGS
-from ..gains import FeedbackWeights, Weights, feedback_design, pd_gains_for_plan
+from ..gains import DEFAULT_WEIGHTS, Weights, feedback_design, pd_gains_for_plan
 from ..parameters import SAMPLE_TIME
 from ..planning import plan
 from ..scenario import load_scenario
@@ -47,8 +47,6 @@ def execute(args: argparse.Namespace) -> int:
     planned = plan(load_scenario(args.scenario))
     params = planned.segments[0].joint_path.params
     if args.controller == "orbital":
-        from ..gains import DEFAULT_WEIGHTS
-
         weights = _weights(args, DEFAULT_WEIGHTS[args.timing])
         design = feedback_design(SAMPLE_TIME, weights, timing=args.timing)
         law = orbital_law(params, design.gains, SAMPLE_TIME)
@@ -57,6 +55,9 @@ def execute(args: argparse.Namespace) -> int:
                  "integral_max_rad_s2": g.integral_max, "tangential_max_m_s2": g.tangential_max}
         poles = [complex(z) for z in design.poles]
         described = "inertia-shaped discrete LQR (Kp = M^(q) Lp, Kd = M^(q) Ld, Ki = M^(q) Li)"
+        unit = {"timing": g.timing, "integral_max": g.integral_max, "tangential_max": g.tangential_max,
+                "position_filter": g.position_filter}
+        unit |= {f"{n}{i + 1}": getattr(g, n)[i] for n in ("wp", "wd", "wi", "wu") for i in range(3)}
     else:
         weights = _weights(args, Weights())
         design = pd_gains_for_plan(planned, SAMPLE_TIME, weights)
@@ -65,6 +66,7 @@ def execute(args: argparse.Namespace) -> int:
                  "design_inertia_kg_m2": list(design.inertia)}
         poles = [complex(z) for pair in design.poles for z in pair]
         described = "per-joint discrete LQR on scaled mean inertias, checked along the path"
+        unit = {f"{n}{i + 1}": getattr(design.gains, n)[i] for n in ("kp", "kd") for i in range(3)}
     gs = along_plan(planned, law, SAMPLE_TIME, "gauss-seidel", samples=args.samples)
     jac = along_plan(planned, law, SAMPLE_TIME, "jacobi", samples=args.samples)
     data = {
@@ -73,6 +75,7 @@ def execute(args: argparse.Namespace) -> int:
         "sample_time_s": SAMPLE_TIME,
         "weights": vars(weights),
         "gains": gains,
+        "unit_parameters": unit,
         "design_poles_z": [[p.real, p.imag] for p in poles],
         "design_max_abs_pole": max(abs(p) for p in poles),
         "max_spectral_radius": gs.max_radius,

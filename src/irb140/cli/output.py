@@ -59,3 +59,13 @@ def output_dir(path: str | pathlib.Path) -> pathlib.Path:
     except OSError as err:
         raise IRB140Error(f"--out {str(out)!r}: cannot create the folder ({err.strerror})") from None
     return out
+
+
+def progress(label: str, done: int, total: int) -> None:
+    """A one-line progress bar on stderr, ``label [####......] done/total``, ended when done."""
+    width = 30
+    filled = int(width * done / total) if total else width
+    sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()

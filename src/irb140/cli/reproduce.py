@@ -10,7 +10,7 @@ import pathlib
 from ..planning import plan
 from ..reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TABLE_5_1, TABLE_5_2
 from ..scenario import loads_scenario
-from .output import output_dir, print_json, table
+from .output import output_dir, print_json, progress, table
 
 PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal", "robustness")
 
@@ -135,8 +135,12 @@ def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     return results
 
 
+#: Actuator torque limits (N m) of the Chapter 6 runs with limited actuators (the limits of the optimal study).
+ACTUATOR_LIMITS = (300.0, 600.0, 150.0)
+
+
 def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: str, fmu_dir,
-                   scenarios: str = "thesis") -> dict:
+                   scenarios: str = "thesis", overrides: tuple = ()) -> dict:
     """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``."""
     from .cosim import SimOptions, simulate, summary, write_results
 
@@ -144,7 +148,7 @@ def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: s
     for key, name in files.items():
         text = shipped_scenario_text(name, scenarios)
         planned = plan(loads_scenario(text, name))
-        sim = simulate(text, planned, SimOptions(engine=engine), fmu_dir)
+        sim = simulate(text, planned, SimOptions(engine=engine, overrides=overrides), fmu_dir)
         results[key] = (summary(sim, planned), planned)
         if out is not None:
             case_dir = out / folder / key.replace("/", "-").replace("=", "")
@@ -223,25 +227,31 @@ def execute(args: argparse.Namespace) -> int:
     report: list[str] = []
     if "chapter6" in parts:
         ch6 = simulate_cases(CHAPTER_6_FILES, out, "chapter6", args.engine, fmu_dir)
+        limited = tuple(("plant", f"tau_max{i + 1}", repr(v)) for i, v in enumerate(ACTUATOR_LIMITS))
+        ch6_limited = simulate_cases(CHAPTER_6_FILES, None, "chapter6", args.engine, fmu_dir, overrides=limited)
         results["chapter6"] = {
             key: {
                 "period_s": d["period_s"],
                 "planned_period_s": d["planned_period_s"],
                 "max_joint_error_rad": d["max_joint_error_rad"],
+                "max_task_error_m": d["max_task_error_m"],
                 "tracking_failed": d["tracking_failed"],
                 "status": d["status"],
                 "corner_angle_deg": d["connections"][0]["corner_angle_deg"],
                 "peak_torque_Nm": d["peak_torque_Nm"],
+                "actuator_limited": {k: ch6_limited[key][0][k] for k in
+                                     ("status", "period_s", "max_joint_error_rad", "max_task_error_m")},
             }
             for key, (d, _) in ch6.items()
         }
         rows = [[key, f"{CHAPTER_6[key]['simulated']:.3f}", f"{r['period_s']:.4f}", f"{CHAPTER_6[key]['planned']:.3f}",
                  f"{r['planned_period_s']:.4f}", f"{r['corner_angle_deg']:.1f}", f"{r['max_joint_error_rad']:.2e}",
-                 "FAILED" if r["tracking_failed"] else "tracks", CHAPTER_6[key]["tracking"],
-                 f"{max(r['peak_torque_Nm']):.0f}"]
+                 r["status"], CHAPTER_6[key]["tracking"], f"{max(r['peak_torque_Nm']):.0f}",
+                 f"{r['actuator_limited']['status']} ({r['actuator_limited']['max_task_error_m'] * 1e3:.1f} mm)"]
                 for key, r in results["chapter6"].items()]
         headers = ["case", "thesis T (s)", "ours T (s)", "thesis plan (s)", "our plan (s)", "corner (deg)",
-                   "max joint error (rad)", "ours", "thesis", "peak |tau| (N m)"]
+                   "max joint error (rad)", "ours", "thesis", "peak |tau| (N m)",
+                   "ours, torques limited to 300/600/150 N m"]
         report.append(markdown_table("Chapter 6: connected segments", headers, rows))
         if not args.json:
             print("\n" + report[-1])
@@ -356,14 +366,7 @@ def _cases(text: str | None) -> tuple[str, ...] | None:
 
 
 def _progress(done: int, total: int) -> None:
-    import sys
-
-    width = 30
-    filled = int(width * done / total)
-    sys.stderr.write(f"\rrobustness [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+    progress("robustness", done, total)
 
 
 def _plot_robustness(runs: list[dict], file: pathlib.Path) -> None:

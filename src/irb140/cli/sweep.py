@@ -20,11 +20,10 @@ import multiprocessing
 import os
 import pathlib
 import re
-import sys
 import tomllib
 
 from ..errors import IRB140Error, ScenarioError
-from .output import output_dir, print_json, table
+from .output import output_dir, print_json, progress, table
 
 METRICS = ("status", "completed", "reached_end", "tracking_failed", "period_s", "planned_period_s",
            "max_joint_error_rad", "max_task_error_m", "max_deviation_from_original_path_m")
@@ -112,12 +111,7 @@ def run_case(args: tuple) -> dict:
 
 
 def _progress(done: int, total: int) -> None:
-    width = 30
-    filled = int(width * done / total)
-    sys.stderr.write(f"\rsweep [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+    progress("sweep", done, total)
 
 
 def execute(args: argparse.Namespace) -> int:

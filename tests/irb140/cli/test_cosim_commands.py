@@ -148,11 +148,15 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
         assert {"period_s", "planned_period_s", "max_joint_error_rad", "tracking_failed"} <= set(r)
         assert r["period_s"] == pytest.approx(r["planned_period_s"], rel=0.03), key
     # The thesis's findings: 90-degree corners at boundary velocity are where tracking breaks
-    # down (joint 1 worst); the smooth hc -> vc connection keeps its velocity.
+    # down (joint 1 worst): with unlimited torque our loop forces the turn, with actuators limited
+    # to 300/600/150 N m it loses the path; the smooth hc -> vc connection keeps its velocity.
     for corner in ("hc+sl", "vc+sl"):
         boundary, zero = ch6[f"{corner}/boundary"], ch6[f"{corner}/zero"]
         assert boundary["max_joint_error_rad"] > 10 * zero["max_joint_error_rad"]
         assert max(boundary["peak_torque_Nm"]) == boundary["peak_torque_Nm"][0] > 2000.0
+        assert boundary["actuator_limited"]["status"] == "tracking_failed"
+        assert zero["actuator_limited"]["status"] == "completed"
+    assert ch6["hc+vc/boundary"]["actuator_limited"]["status"] == "completed"
     assert ch6["hc+vc/boundary"]["max_joint_error_rad"] < 1e-3
     assert not any(ch6[f"{p}/zero"]["tracking_failed"] for p in ("hc+sl", "vc+sl", "hc+vc"))
     ch7 = out["chapter7"]
