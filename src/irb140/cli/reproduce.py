@@ -385,9 +385,13 @@ def _plot_robustness(runs: list[dict], file: pathlib.Path) -> None:
 
 
 def markdown_table(title: str, headers, rows) -> str:
-    """A markdown table with a title."""
-    lines = [f"### {title}", "", "| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    """A markdown table with a title (a ``|`` inside a cell is escaped)."""
+
+    def cell(value) -> str:
+        return str(value).replace("|", "\\|")
+
+    lines = [f"### {title}", "", "| " + " | ".join(cell(h) for h in headers) + " |", "|" + "---|" * len(headers)]
+    lines += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
 
 
