@@ -39,11 +39,6 @@ class Status(str, enum.Enum):
     DIVERGED = "diverged"
     UNIT_FAILED = "unit_failed"
 
-    @property
-    def failed_motion(self) -> bool:
-        """The motion ended without fault of the simulation but did not do its job."""
-        return self in (Status.TRACKING_FAILED, Status.NOT_REACHED, Status.JOINT_LIMIT)
-
 
 #: Joint error above which tracking counts as failed (rad): about 5 mm at the tool (0.5 m
 #: reach) and twice the largest error the thesis accepts as tracking (4.5 mrad, Section 6.2.3).
