@@ -2,19 +2,35 @@
 
 Each FMU bundles the domain library (``irb140``), the units' support module
 and a build record (library version, source digest, default controller
-gains); it needs numpy, scipy and pythonfmu's runtime from its host. After
-pythonfmu has written an FMU, its model description is completed:
-``ModelStructure/Outputs`` gets each output's input ``dependencies`` (from
-the unit class's ``output_dependencies``), which is how a master knows that
-the plant's outputs are states and orders the units within a step.
+gains, the build environment's site-packages); it runs on the numpy, scipy
+and pythonfmu of its host's Python, or of the build environment.
+
+After pythonfmu has written an FMU:
+
+* its model description is completed: every output's input ``dependencies``
+  in ``ModelStructure/Outputs`` (from the unit class's
+  ``output_dependencies``: how a master knows that the plant's outputs are
+  states and orders the units), the outputs in ``InitialUnknowns`` with the
+  inputs and parameters they depend on, ``UnitDefinitions`` in SI base units
+  and a ``unit`` on every Real variable;
+* its Linux binary is replaced by the units' own C layer (``fmus/native``),
+  compiled here with the system C compiler against this Python: it loads in
+  a C host without LD_PRELOAD, refuses a wrong GUID and returns the FMI
+  status codes (an exception is an fmi2Error, not an fmi2Fatal). Without a C
+  compiler the FMU keeps pythonfmu's binary (Python hosts only) and the build
+  says so.
 """
 
 from __future__ import annotations
 
 import json
+import logging
+import os
 import pathlib
 import shutil
+import subprocess
 import sys
+import sysconfig
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
@@ -24,6 +40,27 @@ from irb140.provenance import PACKAGE_DIR, source_digest
 
 HERE = pathlib.Path(__file__).resolve().parent
 SUPPORT = HERE / "irb140_unit_support.py"
+NATIVE = HERE / "native"
+
+log = logging.getLogger(__name__)
+
+#: Physical units: their SI base-unit exponents (FMI 2.0 section 2.2.2; ``1`` is dimensionless).
+UNIT_DEFINITIONS: dict[str, dict[str, int]] = {
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "kg": {"kg": 1},
+    "m": {"m": 1},
+    "m/s2": {"m": 1, "s": -2},
+    "s": {"s": 1},
+    "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+    "1/s3": {"s": -3},
+    "1": {},
+}
 
 #: FMU name -> unit script, relative to this folder.
 UNITS = {
@@ -52,7 +89,8 @@ def build_digest() -> str:
     A cached FMU is reused only when its build record carries this digest.
     """
     scripts = tuple((HERE / script).read_bytes() for script in sorted(UNITS.values()))
-    return source_digest((SUPPORT.read_bytes(), pathlib.Path(__file__).read_bytes()) + scripts)
+    native = tuple(f.read_bytes() for f in sorted(NATIVE.glob("*.[ch]")))
+    return source_digest((SUPPORT.read_bytes(), pathlib.Path(__file__).read_bytes()) + scripts + native)
 
 
 def default_controller_gains() -> dict:
@@ -69,27 +107,125 @@ def default_controller_gains() -> dict:
     return out
 
 
-def _complete_model_description(fmu: pathlib.Path, dependencies: dict[str, list[str]]) -> None:
-    """Add ``dependencies`` to ``ModelStructure/Outputs`` inside an FMU archive."""
+def _complete_model_description(fmu: pathlib.Path, dependencies: dict[str, list[str]], units: dict[str, str]) -> None:
+    """Complete the model description inside an FMU archive (dependencies, initial unknowns, units)."""
     with zipfile.ZipFile(fmu) as zin:
         entries = {info.filename: zin.read(info.filename) for info in zin.infolist()}
     root = ET.fromstring(entries["modelDescription.xml"])
     variables = root.find("ModelVariables")
-    index = {sv.get("name"): k + 1 for k, sv in enumerate(variables.findall("ScalarVariable"))}
+    scalars = variables.findall("ScalarVariable")
+    index = {sv.get("name"): k + 1 for k, sv in enumerate(scalars)}
+    parameters = [k + 1 for k, sv in enumerate(scalars) if sv.get("causality") == "parameter"]
     structure = root.find("ModelStructure")
     outputs = structure.find("Outputs")
+    output_deps = {}
     for unknown in outputs.findall("Unknown"):
-        name = variables.findall("ScalarVariable")[int(unknown.get("index")) - 1].get("name")
+        name = scalars[int(unknown.get("index")) - 1].get("name")
         deps = dependencies.get(name)
         if deps is not None:
+            output_deps[unknown.get("index")] = [index[d] for d in deps]
             unknown.set("dependencies", " ".join(str(index[d]) for d in deps))
-            unknown.set("dependenciesKind", " ".join("dependent" for _ in deps))
-            if not deps:
-                del unknown.attrib["dependenciesKind"]
+            if deps:
+                unknown.set("dependenciesKind", " ".join("dependent" for _ in deps))
+    # Every output is calculated: in Initialization Mode it depends on the inputs it depends on
+    # within a step and on the parameters (FMI 2.0 section 2.2.8).
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for unknown in outputs.findall("Unknown"):
+        deps = sorted(set(output_deps.get(unknown.get("index"), [])) | set(parameters))
+        ET.SubElement(initial, "Unknown", {"index": unknown.get("index"), "dependencies": " ".join(map(str, deps))})
+    used = sorted({units[sv.get("name")] for sv in scalars if sv.get("name") in units})
+    if used:
+        definitions = ET.Element("UnitDefinitions")
+        for unit in used:
+            element = ET.SubElement(definitions, "Unit", {"name": unit})
+            if UNIT_DEFINITIONS[unit]:
+                ET.SubElement(element, "BaseUnit", {k: str(v) for k, v in UNIT_DEFINITIONS[unit].items()})
+        # The schema's order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, definitions)
+        for sv in scalars:
+            real = sv.find("Real")
+            if real is not None and sv.get("name") in units:
+                real.set("unit", units[sv.get("name")])
+    ET.indent(root)
     entries["modelDescription.xml"] = ET.tostring(root, encoding="utf-8", xml_declaration=True)
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zout:
         for name, data in entries.items():
             zout.writestr(name, data)
+
+
+def compiler() -> str | None:
+    """The C compiler for the units' native layer: ``$CC``, else ``cc`` or ``gcc`` on the PATH."""
+    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+
+
+def _python_library() -> tuple[str, str]:
+    """The absolute path and the file name of this Python's shared library ("", "" if it has none)."""
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        return "", ""
+    name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY") or ""
+    folder = sysconfig.get_config_var("LIBDIR") or ""
+    return (str(pathlib.Path(folder) / name) if folder and name else name), name
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def compile_native(out: pathlib.Path, model_identifier: str, module: str, guid: str) -> list[pathlib.Path]:
+    """Compile the C layer of one unit into ``out`` (the loader and the layer it opens).
+
+    Raises
+    ------
+    BuildError
+        When there is no compiler, no Python shared library, or the compiler fails.
+    """
+    cc = compiler()
+    if cc is None:
+        raise BuildError("no C compiler (cc, gcc or $CC) to build the units' native layer")
+    library, soname = _python_library()
+    if not library:
+        raise BuildError(f"this Python ({sys.executable}) has no shared library for a C host to load")
+    include = sysconfig.get_paths()["include"]
+    impl = f"{model_identifier}_impl.so"
+    loader = out / f"{model_identifier}.so"
+    commands = [
+        [cc, "-shared", "-fPIC", "-O2", "-o", str(out / impl), str(NATIVE / "irb140_fmi2.c"), f"-I{include}",
+         f"-I{NATIVE}", f"-DIRB140_GUID={_c_string(guid)}", f"-DIRB140_MODULE={_c_string(module)}",
+         f"-DIRB140_CLASS={_c_string(model_identifier)}"],
+        [cc, "-shared", "-fPIC", "-O2", "-o", str(loader), str(NATIVE / "irb140_fmi2_loader.c"), f"-I{NATIVE}",
+         f"-DIRB140_IMPL={_c_string(impl)}", f"-DIRB140_LIBPYTHON={_c_string(library)}",
+         f"-DIRB140_LIBPYTHON_NAME={_c_string(soname)}", "-ldl", "-lpthread"],
+    ]
+    for command in commands:
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise BuildError(f"compiling the native layer of {model_identifier} failed: {done.stderr.strip()[:500]}")
+    return [loader, out / impl]
+
+
+def _install_native(fmu: pathlib.Path, info: dict) -> str:
+    """Replace the FMU's Linux binary by the compiled C layer; returns what the FMU carries."""
+    if sys.platform != "linux":
+        return "pythonfmu (the C layer is built on Linux only)"
+    with zipfile.ZipFile(fmu) as zin:
+        entries = {item.filename: zin.read(item.filename) for item in zin.infolist()}
+    root = ET.fromstring(entries["modelDescription.xml"])
+    identifier = root.find("CoSimulation").get("modelIdentifier")
+    module = entries["resources/slavemodule.txt"].decode().strip()
+    with tempfile.TemporaryDirectory(prefix="irb140_native_") as tmp:
+        try:
+            built = compile_native(pathlib.Path(tmp), identifier, module, root.get("guid"))
+        except BuildError as err:
+            log.warning("%s: keeping pythonfmu's binary, which runs in Python hosts only (%s)", fmu.name, err)
+            return f"pythonfmu ({err})"
+        for file in built:
+            entries[f"binaries/linux64/{file.name}"] = file.read_bytes()
+    entries[f"resources/{BUILD_INFO}"] = json.dumps(info | {"native_layer": "irb140"}, indent=2).encode()
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zout:
+        for name, data in entries.items():
+            zout.writestr(name, data)
+    return "irb140"
 
 
 def _unit_class(script: pathlib.Path):
@@ -103,7 +239,8 @@ def _unit_class(script: pathlib.Path):
     spec = importlib.util.spec_from_file_location(script.stem, script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    classes = [c for c in vars(module).values() if isinstance(c, type) and issubclass(c, Fmi2Slave) and c is not Fmi2Slave]
+    classes = [c for c in vars(module).values()
+               if isinstance(c, type) and issubclass(c, Fmi2Slave) and c.__module__ == module.__name__]
     return classes[0]
 
 
@@ -139,17 +276,22 @@ def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
             FmuBuilder.build_FMU(script, dest=dest, project_files=[library, SUPPORT, record])
         except Exception as err:  # pythonfmu raises bare exceptions
             raise BuildError(f"building {name}.fmu failed: {err}") from err
-    _complete_model_description(dest, getattr(cls, "output_dependencies", {}))
+    units = cls(instance_name="build", resources=None).var_units
+    _complete_model_description(dest, getattr(cls, "output_dependencies", {}), units)
+    _install_native(dest, info)
     return dest
 
 
 def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, pathlib.Path]:
     """Build every unit into ``out_dir``; returns ``{name: fmu path}``."""
     out = pathlib.Path(out_dir)
+    import site
+
     info = {
         "version": irb140.__version__,
         "digest": current_digest(),
         "build_digest": build_digest(),
+        "site_packages": [p for p in site.getsitepackages() + [site.getusersitepackages()] if os.path.isdir(p)],
         "controller_defaults": default_controller_gains(),
     }
     return {name: build_unit(name, out, info) for name in names}

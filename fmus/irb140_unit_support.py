@@ -1,22 +1,63 @@
 """Support shared by the IRB140 co-simulation units (bundled inside every FMU).
 
-* :func:`check_library`: refuse to run with an ``irb140`` library other than
-  the one the FMU was built with (two FMUs in one process share one module).
-* :func:`register`: declare a group of variables with the conventions the
-  units share (outputs ``initial=exact`` with their start value, discrete
-  variability for Integer and Boolean outputs, never ``initial`` on inputs).
+* :class:`ContractUnit`: the FMI 2.0 rules every unit keeps, whatever host drives it: the
+  life cycle (instantiated, initialisation, stepping, terminated), values set only where the
+  standard allows (no outputs; fixed parameters only before initialisation ends; finite Reals),
+  outputs computed from the present inputs whenever they are read (``set`` then ``get`` at one
+  communication point is exact), step sizes and communication points checked. A broken rule
+  raises :class:`FmiError`, which the units' C layer (``fmus/native``) returns as fmi2Error
+  with the message logged; :class:`FmiDiscard` is fmi2Discard.
+* :func:`check_library`: refuse to run with an ``irb140`` library other than the one the FMU
+  was built with (two FMUs in one process share one module).
+* :func:`find_environment`: in a host that is not the Python the FMU was built with (a C
+  host embedding Python), make numpy, scipy and pythonfmu importable from the build
+  environment's site-packages, recorded in the build record.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import pathlib
-
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Integer, Real, String
+import sys
+from operator import attrgetter
 
 BUILD_INFO = "irb140_build.json"
 #: This module's own source, read at import (the folder it came from may be deleted later).
 SOURCE = pathlib.Path(__file__).read_bytes()
+
+
+def find_environment(resources: pathlib.Path = pathlib.Path(__file__).resolve().parent) -> list[str]:
+    """Append the build environment's site-packages to ``sys.path`` if numpy cannot be imported.
+
+    A C host embeds the Python library the FMU was built with, whose own site-packages may not
+    hold numpy, scipy and pythonfmu (they were in the build's virtual environment). The build
+    record lists that environment's site-packages; nothing is added when they import already.
+
+    Returns
+    -------
+    list of str
+        The folders added.
+    """
+    import importlib.util
+
+    if importlib.util.find_spec("numpy") is not None and importlib.util.find_spec("pythonfmu") is not None:
+        return []
+    file = resources / BUILD_INFO
+    if not file.exists():
+        return []
+    added = []
+    for folder in json.loads(file.read_text()).get("site_packages", []):
+        if folder not in sys.path and pathlib.Path(folder).is_dir():
+            sys.path.append(folder)
+            added.append(folder)
+    return added
+
+
+find_environment()
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String  # noqa: E402
+from pythonfmu.default_experiment import DefaultExperiment  # noqa: E402
 
 _CAUSALITY = {
     "input": Fmi2Causality.input,
@@ -24,10 +65,32 @@ _CAUSALITY = {
     "parameter": Fmi2Causality.parameter,
 }
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
+_TYPE_NAMES = {Real: "Real", Integer: "Integer", Boolean: "Boolean", String: "String"}
+
+#: Tolerance on a communication point against the unit's own time (s): libcosim counts time
+#: in nanoseconds and passes it as a double.
+TIME_TOLERANCE = 1e-9
+
+#: The default experiment of every unit: the ABB controller's 4 ms step.
+DEFAULT_EXPERIMENT = DefaultExperiment(start_time=0.0, step_size=0.004)
+
+
+class FmiError(Exception):
+    """A call that breaks an FMI rule or fails: returned to the host as fmi2Error."""
+
+    fmi_status = 3
+
+
+class FmiDiscard(Exception):
+    """A step that cannot be completed: returned as fmi2Discard."""
+
+    fmi_status = 2
 
 
 class LibraryMismatch(RuntimeError):
     """The irb140 library in this process is not the one the FMU was built with."""
+
+    fmi_status = 3
 
 
 def build_info(resources) -> dict:
@@ -64,22 +127,6 @@ def check_library(resources) -> dict:
     return info
 
 
-def register(slave, names, causality: str, kind=float, description: str = "") -> None:
-    """Register attributes of ``slave`` (already set to their start values) as FMI variables."""
-    for name in names:
-        var_type = _TYPES[kind]
-        kwargs = {"causality": _CAUSALITY[causality], "description": description}
-        if causality == "output":
-            kwargs["initial"] = Fmi2Initial.exact
-            kwargs["variability"] = Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete
-        elif causality == "parameter":
-            kwargs["variability"] = Fmi2Variability.fixed
-            kwargs["initial"] = Fmi2Initial.exact
-        else:
-            kwargs["variability"] = Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete
-        slave.register_variable(var_type(name, **kwargs))
-
-
 def vector(prefix: str, n: int = 3) -> list[str]:
     """``[prefix1, prefix2, ...]``, the naming of the units' vector variables."""
     return [f"{prefix}{i}" for i in range(1, n + 1)]
@@ -90,131 +137,251 @@ def values(slave, prefix: str, n: int = 3) -> tuple:
     return tuple(float(getattr(slave, f"{prefix}{i}")) for i in range(1, n + 1))
 
 
-def controller_model(slave):
-    """The controller's model estimates (thesis parameters scaled by ``model_scale``)."""
-    import math
-
-    from irb140.errors import IRB140Error
-    from irb140.parameters import RobotParameters
-
-    scale = float(slave.model_scale)
-    if not (math.isfinite(scale) and scale > 0.0):
-        raise IRB140Error(f"parameter model_scale = {scale!r} must be a positive number")
-    return RobotParameters().scaled(scale)
+def positive(slave, name: str, value: float) -> float:
+    """``value`` if it is a positive finite number, else :class:`FmiError` naming the parameter."""
+    if not (math.isfinite(value) and value > 0.0):
+        raise FmiError(f"parameter {name} = {value!r} must be a positive number")
+    return value
 
 
-def diagonal_gains(slave):
-    """Validated ``kp1..3``, ``kd1..3`` of a unit as :class:`irb140.controllers.Gains`."""
-    import math
-
-    from irb140.controllers import Gains
-    from irb140.errors import IRB140Error
-
-    for name in ("kp", "kd"):
-        for i, v in enumerate(values(slave, name)):
-            if not (math.isfinite(v) and v >= 0.0):
-                raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be a finite, non-negative gain")
-    return Gains(values(slave, "kp"), values(slave, "kd"))
+def finite(name: str, value: float, non_negative: bool = False) -> float:
+    """``value`` if finite (and non-negative when asked), else :class:`FmiError` naming the parameter."""
+    if not math.isfinite(value):
+        raise FmiError(f"parameter {name} = {value!r} must be a finite number")
+    if non_negative and value < 0.0:
+        raise FmiError(f"parameter {name} = {value!r} must be non-negative")
+    return value
 
 
-class FastRealAccess:
-    """Faster ``get_*``/``set_real`` for units whose variables are plain attributes.
+class ContractUnit(Fmi2Slave):
+    """Base of the IRB140 units: the FMI 2.0 co-simulation contract.
 
-    pythonfmu looks every value reference up and calls a getter per variable;
-    this mixin checks a list of value references once (each must be of the
-    requested type), then reads with :func:`operator.attrgetter` and writes
-    the instance dict.
+    Subclasses declare their variables with :meth:`declare` and implement
+
+    * :meth:`setup`: check the parameters and build the unit's configuration and initial state
+      (raise an exception with a message naming the parameter and the rule it breaks);
+    * :meth:`compute_outputs`: set the outputs from the present inputs and the committed state,
+      committing nothing (called whenever an output is read after an input changed);
+    * :meth:`advance`: commit one communication step ``[t, t + h]`` with the present inputs.
+
+    Class attributes: ``output_dependencies`` (for each output, the inputs it depends on within
+    a step; the build writes them into the model description) and ``default_experiment``.
     """
 
-    def _access(self, vrs, kind, convert):
-        key = (kind, *vrs)
-        cache = self.__dict__.setdefault("_fast_access", {})
-        entry = cache.get(key)
-        if entry is None:
-            from operator import attrgetter
+    output_dependencies: dict[str, list[str]] = {}
+    default_experiment = DEFAULT_EXPERIMENT
 
-            names = []
-            for vr in vrs:
-                var = self.vars[vr]
-                if not isinstance(var, kind):
-                    raise TypeError(f"Variable with valueReference={vr} is not of type {kind.__name__}!")
-                names.append(var.local_name)
-            getter = attrgetter(*names)
-            if len(names) == 1:
-                read = lambda obj: [convert(getter(obj))]  # noqa: E731
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.default_experiment = type(self).default_experiment  # pythonfmu sets None on the instance
+        self.build = check_library(self.resources)
+        self.var_units: dict[str, str] = {}
+        self._mode = "instantiated"
+        self._time = 0.0
+        self._stale = True
+        self._configured = False
+        self._error = ""
+        self._cache: dict = {}
+
+    # -- declaration -------------------------------------------------------------------------
+
+    def declare(self, names, causality: str, kind=float, unit: str = "", description: str = "") -> None:
+        """Register attributes (already set to their start values) as FMI variables.
+
+        Outputs are ``initial="calculated"`` (their value comes from the unit, not from a start
+        value); parameters are fixed and exact; inputs continuous (Real) or discrete.
+        """
+        for name in names:
+            var_type = _TYPES[kind]
+            kwargs = {"causality": _CAUSALITY[causality], "description": description}
+            if causality == "output":
+                kwargs["initial"] = Fmi2Initial.calculated
+                kwargs["variability"] = Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete
+            elif causality == "parameter":
+                kwargs["variability"] = Fmi2Variability.fixed
+                kwargs["initial"] = Fmi2Initial.exact
             else:
-                read = lambda obj: [convert(v) for v in getter(obj)]  # noqa: E731
-            entry = cache[key] = (tuple(names), read)
+                kwargs["variability"] = Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete
+            self.register_variable(var_type(name, **kwargs))
+            if unit and kind is float:
+                self.var_units[name] = unit
+
+    # -- what subclasses implement ----------------------------------------------------------
+
+    def setup(self) -> None:
+        """Check the parameters and build the configuration and the initial state."""
+
+    def compute_outputs(self) -> None:
+        """Set the outputs from the present inputs and the committed state."""
+
+    def advance(self, current_time: float, step_size: float) -> bool | None:
+        """Commit one communication step with the present inputs; False discards it."""
+        return True
+
+    # -- life cycle --------------------------------------------------------------------------
+
+    def _require(self, what: str, *modes: str) -> None:
+        if self._mode not in modes:
+            extra = f" ({self._error})" if self._mode == "error" and self._error else ""
+            raise FmiError(f"{what} is not allowed when the unit is {self._mode}{extra}")
+
+    def _configure(self) -> None:
+        if not self._configured:
+            try:
+                self.setup()
+            except FmiError:
+                raise
+            except Exception as err:  # the domain's typed errors, with their one-line messages
+                raise FmiError(str(err)) from None
+            self._configured = True
+            self._stale = True
+
+    def _refresh(self) -> None:
+        if self._mode not in ("initialization", "step", "error"):
+            return
+        self._configure()
+        if self._stale:
+            try:
+                self.compute_outputs()
+            except FmiError:
+                raise
+            except Exception as err:
+                raise FmiError(f"{type(err).__name__}: {err}") from None
+            self._stale = False
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._require("fmi2SetupExperiment", "instantiated")
+        if not math.isfinite(start_time):
+            raise FmiError(f"start time {start_time!r} is not finite")
+        self._time = float(start_time)
+
+    def enter_initialization_mode(self):
+        self._require("fmi2EnterInitializationMode", "instantiated")
+        self._mode = "initialization"
+        self._stale = True
+
+    def exit_initialization_mode(self):
+        self._require("fmi2ExitInitializationMode", "initialization")
+        self._configure()
+        self._mode = "step"
+        self._stale = True
+        self._refresh()
+
+    def do_step(self, current_time, step_size):
+        self._require("fmi2DoStep", "step")
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            raise FmiError(f"step size {step_size!r} must be a positive number of seconds")
+        if not (math.isfinite(current_time) and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(self._time))):
+            raise FmiError(f"communication point {current_time!r} is not the unit's time {self._time!r}")
+        self._refresh()
+        try:
+            ok = self.advance(current_time, step_size)
+        except (FmiError, FmiDiscard) as err:
+            self._mode, self._error = "error", str(err)
+            raise
+        except Exception as err:
+            self._mode, self._error = "error", f"{type(err).__name__}: {err}"
+            raise FmiError(self._error) from None
+        self._time = current_time + step_size
+        self._stale = True
+        if ok is False:
+            return False
+        return True
+
+    def terminate(self):
+        self._require("fmi2Terminate", "initialization", "step", "error")
+        self._mode = "terminated"
+
+    # -- values ------------------------------------------------------------------------------
+
+    def _variables(self, vrs, kind):
+        key = (kind, *vrs)
+        entry = self._cache.get(key)
+        if entry is None:
+            names, inputs_only, fixed = [], True, False
+            for vr in vrs:
+                var = self.vars.get(vr)
+                if var is None:
+                    raise FmiError(f"no variable has the value reference {vr}")
+                if not isinstance(var, kind):
+                    raise FmiError(f"{var.name} (value reference {vr}) is a {_TYPE_NAMES[type(var)]}, not a {_TYPE_NAMES[kind]}")
+                names.append(var.local_name)
+                inputs_only = inputs_only and var.causality == Fmi2Causality.input
+                fixed = fixed or var.causality == Fmi2Causality.parameter
+            getter = attrgetter(*names)
+            entry = self._cache[key] = (tuple(names), inputs_only, fixed, getter)
         return entry
 
+    def _get(self, vrs, kind, convert):
+        if not vrs:
+            return []
+        names, _, _, getter = self._variables(vrs, kind)
+        if self._stale:
+            self._refresh()
+        if len(names) == 1:
+            return [convert(getter(self))]
+        return [convert(v) for v in getter(self)]
+
     def get_real(self, vrs):
-        return self._access(vrs, Real, float)[1](self)
+        return self._get(vrs, Real, float)
 
     def get_integer(self, vrs):
-        return self._access(vrs, Integer, int)[1](self)
+        return self._get(vrs, Integer, int)
 
     def get_boolean(self, vrs):
-        return self._access(vrs, Boolean, bool)[1](self)
+        return self._get(vrs, Boolean, bool)
+
+    def get_string(self, vrs):
+        return self._get(vrs, String, str)
+
+    def _set(self, vrs, values, kind, convert):
+        if not vrs:
+            return
+        names, inputs_only, fixed, _ = self._variables(vrs, kind)
+        if self._mode == "terminated":
+            raise FmiError("setting a value is not allowed when the unit is terminated")
+        if not inputs_only:
+            for vr in vrs:
+                var = self.vars[vr]
+                if var.causality not in (Fmi2Causality.input, Fmi2Causality.parameter):
+                    raise FmiError(f"{var.name} is an {var.causality.name}: it cannot be set")
+                if var.causality == Fmi2Causality.parameter and self._mode not in ("instantiated", "initialization"):
+                    raise FmiError(f"{var.name} is a fixed parameter: it cannot be set after initialisation")
+        converted = [convert(v) for v in values]
+        if kind is Real:
+            total = sum(converted)
+            if total - total != 0.0:  # some value is NaN or infinite (or the sum overflowed)
+                for name, v in zip(names, converted):
+                    if not math.isfinite(v):
+                        raise FmiError(f"{name} = {v!r} is not a finite number")
+        self.__dict__.update(zip(names, converted))
+        if fixed:
+            self._configured = False
+        self._stale = True
 
     def set_real(self, vrs, values):
-        names = self._access(vrs, Real, float)[0]
-        self.__dict__.update(zip(names, map(float, values)))
+        self._set(vrs, values, Real, float)
 
+    def set_integer(self, vrs, values):
+        self._set(vrs, values, Integer, int)
 
-def guarded_step(step):
-    """Wrap a unit's ``do_step``: an exception is logged as an FMI error and the step fails.
+    def set_boolean(self, vrs, values):
+        self._set(vrs, values, Boolean, bool)
 
-    pythonfmu turns an exception escaping ``do_step`` into a fatal error that
-    also releases the Python instance, after which ``fmi2FreeInstance``
-    crashes the host; a failed step (``False``, fmi2Discard) with a logged
-    message leaves the instance usable and freeable.
-    """
-    import functools
-
-    from pythonfmu.enums import Fmi2Status
-
-    @functools.wraps(step)
-    def wrapper(self, current_time, step_size):
-        try:
-            return step(self, current_time, step_size)
-        except Exception as err:  # noqa: BLE001 - reported to the host through the FMI logger
-            self.log(f"{type(err).__name__}: {err}", Fmi2Status.error)
-            return False
-
-    return wrapper
-
-
-def guarded_init(init):
-    """Wrap ``exit_initialization_mode``: log an exception as an FMI error, then re-raise.
-
-    Initialisation has no failure return in pythonfmu, so the exception must
-    escape (the host sees fmi2Fatal); the log line carries the readable message.
-    """
-    import functools
-
-    from pythonfmu.enums import Fmi2Status
-
-    @functools.wraps(init)
-    def wrapper(self):
-        try:
-            return init(self)
-        except Exception as err:
-            self.log(f"{type(err).__name__}: {err}", Fmi2Status.error)
-            raise
-
-    return wrapper
+    def set_string(self, vrs, values):
+        self._set(vrs, values, String, str)
 
 
 #: Inputs of both controller units (the PD unit accepts qdd_ref and ignores it).
 CONTROLLER_INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
 
 
-def register_controller(slave, friction_compensation: bool, qdd_note: str = "") -> None:
+def declare_controller(slave, friction_compensation: bool, qdd_note: str = "") -> None:
     """Declare the connectors and parameters the controller units share.
 
     Parameters
     ----------
-    slave : Fmi2Slave
+    slave : ContractUnit
         The controller unit.
     friction_compensation : bool
         Its default.
@@ -227,11 +394,28 @@ def register_controller(slave, friction_compensation: bool, qdd_note: str = "") 
         setattr(slave, f"tau{i}", 0.0)
     slave.friction_compensation = friction_compensation
     slave.model_scale = 1.0
-    register(slave, vector("q"), "input", description="measured joint angle, rad")
-    register(slave, vector("qd"), "input", description="measured joint velocity, rad/s")
-    register(slave, vector("q_ref"), "input", description="reference Phi(s), rad")
-    register(slave, vector("qd_ref"), "input", description="reference Phi'(s) sd, rad/s")
-    register(slave, vector("qdd_ref"), "input", description=f"reference acceleration, rad/s^2{qdd_note}")
-    register(slave, vector("tau"), "output", description="joint torque, N m")
-    register(slave, ["friction_compensation"], "parameter", kind=bool, description="add F^(qd*)")
-    register(slave, ["model_scale"], "parameter", description="scale on the model's masses and inertias")
+    slave.declare(vector("q"), "input", unit="rad", description="measured joint angle")
+    slave.declare(vector("qd"), "input", unit="rad/s", description="measured joint velocity")
+    slave.declare(vector("q_ref"), "input", unit="rad", description="reference Phi(s)")
+    slave.declare(vector("qd_ref"), "input", unit="rad/s", description="reference Phi'(s) sd")
+    slave.declare(vector("qdd_ref"), "input", unit="rad/s2", description=f"reference acceleration{qdd_note}")
+    slave.declare(vector("tau"), "output", unit="N.m", description="joint torque")
+    slave.declare(["friction_compensation"], "parameter", kind=bool, description="add F^(qd*)")
+    slave.declare(["model_scale"], "parameter", unit="1", description="scale on the model's masses and inertias")
+
+
+def controller_model(slave):
+    """The controller's model estimates (thesis parameters scaled by ``model_scale``)."""
+    from irb140.parameters import RobotParameters
+
+    return RobotParameters().scaled(positive(slave, "model_scale", float(slave.model_scale)))
+
+
+def diagonal_gains(slave):
+    """Validated ``kp1..3``, ``kd1..3`` of a unit as :class:`irb140.controllers.Gains`."""
+    from irb140.controllers import Gains
+
+    for name in ("kp", "kd"):
+        for i, v in enumerate(values(slave, name)):
+            finite(f"{name}{i + 1}", v, non_negative=True)
+    return Gains(values(slave, "kp"), values(slave, "kd"))

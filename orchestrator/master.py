@@ -3,21 +3,22 @@
 What is held over a communication step ``[t_k, t_k + h]`` (Gauss–Seidel):
 
 1. Units whose outputs do not depend on their inputs within a step (their
-   model description says ``dependencies=""``; here the plant) publish their
+   model description says ``dependencies=""``; here the plant) show their
    state at ``t_k``.
-2. The other units are stepped in an order where every unit comes after the
+2. The other units are visited in an order where every unit comes after the
    units it reads (derived from the connections): each gets its inputs from
-   values of ``t_k`` and computes its outputs from them at once, as a sampled
-   block with no computation delay (the trajectory from ``q(t_k)``, then the
-   controller from ``q(t_k)`` and the reference).
-3. The units of step 1 are stepped last with those inputs held constant
-   (zero-order hold: the plant integrates with ``tau_k`` fixed) and publish
+   values of ``t_k``, its outputs are read at once (a feed-through unit
+   computes them from the inputs just set: a sampled block with no
+   computation delay), then it steps, which commits its memory.
+3. The units of step 1 are stepped last with their inputs held constant
+   (zero-order hold: the plant integrates with ``tau_k`` fixed) and show
    their state at ``t_{k+1}``.
 
 The recorded row of ``t_k`` holds the outputs of step 1 and 2. In Jacobi
-mode every unit reads the values published at the start of the step, so a
-feed-through chain gains one step of delay per unit, as in tools that only
-do Jacobi. Time is ``k * h`` with ``k`` an integer step count.
+mode every unit reads the values shown at the start of the step and is
+stepped, and what it shows afterwards is what the others read at the next
+step (as in tools that only do Jacobi, libcosim among them). Time is
+``k * h`` with ``k`` an integer step count.
 """
 
 from __future__ import annotations
@@ -291,22 +292,33 @@ def run(
         while True:
             t = k * h
             src = [list(o) for o in out] if jacobi else out
-            held = list(out), list(extra)  # the state units' values at t_k, before they step
+            held = list(out), list(extra)  # the values of t_k, before any unit steps
             for j, w in steps:
                 if w.in_vrs:
                     w.unit.set_real(w.in_vrs, [src[s][p] for s, p in w.in_src])
-                w.unit.do_step(t, h)
-                values = w.unit.get_real(w.out_real)
                 name, var_names, guards, is_state = checks[j]
-                _check_values(name, var_names, values, t + h if is_state else t, guards)
+                if is_state or jacobi:
+                    # A state unit's outputs after its step are its state at t_k+1; under Jacobi
+                    # every unit publishes what it shows after its step, for the next one.
+                    w.unit.do_step(t, h)
+                    values = w.unit.get_real(w.out_real)
+                    _check_values(name, var_names, values, t + h, guards)
+                else:
+                    # Gauss-Seidel, feed-through: the outputs of t_k from the inputs just set,
+                    # then the step that commits the unit's memory.
+                    values = w.unit.get_real(w.out_real)
+                    _check_values(name, var_names, values, t, guards)
+                    if w.out_int or w.out_bool:
+                        extra[j] = _discrete(w)
+                    w.unit.do_step(t, h)
                 out[j] = values
-                if w.out_int or w.out_bool:
+                if (is_state or jacobi) and (w.out_int or w.out_bool):
                     extra[j] = _discrete(w)
             row = [t]
             for j, through in record:
                 if jacobi:
                     row += src[j]
-                    row += extra[j] if through else held[1][j]
+                    row += held[1][j]
                 elif through:
                     row += out[j]
                     row += extra[j]

@@ -173,9 +173,8 @@ class FmuUnit(Unit):
         try:
             return fn(*args)
         except Exception as err:
-            # pythonfmu releases its Python instance on such an error; freeing it again
-            # would crash the process, so the instance is abandoned instead.
-            self._fatal = True
+            # After fmi2Fatal the instance may not be used again, not even freed.
+            self._fatal = getattr(err, "status", 4) >= 4
             raise UnitError(f"unit {self.name}: {what} failed: {self._detail(since, str(err))}") from None
 
     def instantiate(self) -> None:
@@ -242,15 +241,17 @@ class FmuUnit(Unit):
         vr_arr, val_arr, n = self._buffer(("set", *vrs), vrs)
         val_arr[:] = values
         since = len(self.messages)
-        if self._raw_set(self._fmu.component, vr_arr, n, val_arr) > 1:
-            self._fatal = True
+        status = self._raw_set(self._fmu.component, vr_arr, n, val_arr)
+        if status > 1:
+            self._fatal = status > 3
             raise UnitError(f"unit {self.name}: setting inputs failed: {self._detail(since, 'fmi2SetReal failed')}")
 
     def get_real(self, vrs):
         vr_arr, val_arr, n = self._buffer(("get", *vrs), vrs)
         since = len(self.messages)
-        if self._raw_get(self._fmu.component, vr_arr, n, val_arr) > 1:
-            self._fatal = True
+        status = self._raw_get(self._fmu.component, vr_arr, n, val_arr)
+        if status > 1:
+            self._fatal = status > 3
             raise UnitError(f"unit {self.name}: reading outputs failed: {self._detail(since, 'fmi2GetReal failed')}")
         return val_arr[:]
 
@@ -274,8 +275,9 @@ class FmuUnit(Unit):
         since = len(self.messages)
         status = self._raw_step(self._fmu.component, time, step, 1)
         if status > 1:
-            self._fatal = status > 2  # a fatal error released the instance
-            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {self._detail(since, 'fmi2DoStep failed')}")
+            self._fatal = status > 3  # after fmi2Fatal the instance may not even be freed
+            verb = "was discarded" if status == 2 else "failed"
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s {verb}: {self._detail(since, 'fmi2DoStep returned ' + str(status))}")
 
     def close(self) -> None:
         if self._fmu is not None and self._fmu.component is not None and not self._fatal:
@@ -337,37 +339,43 @@ class DirectUnit(Unit):
                    "Boolean": self._slave.set_boolean, "String": self._slave.set_string}
         for kind, pairs in groups.items():
             if pairs:
-                setters[kind]([p[0] for p in pairs], [p[1] for p in pairs])
+                self._guard(f"setting parameters {sorted(values)}", setters[kind], [p[0] for p in pairs],
+                            [p[1] for p in pairs])
+
+    def _guard(self, what: str, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as err:  # the unit's own FmiError, or a bug in it
+            detail = str(err) if type(err).__name__.startswith("Fmi") else f"{type(err).__name__}: {err}"
+            raise UnitError(f"unit {self.name}: {what} failed: {detail}") from None
 
     def initialize(self, start_time: float, stop_time: float) -> None:
-        try:
-            self._slave.setup_experiment(start_time, stop_time, None)
-            self._slave.enter_initialization_mode()
-            self._slave.exit_initialization_mode()
-        except Exception as err:
-            raise UnitError(f"unit {self.name}: initialisation failed: {type(err).__name__}: {err}") from None
-        self.set_real = self._slave.set_real  # type: ignore[method-assign]
-        self.get_real = self._slave.get_real  # type: ignore[method-assign]
+        self._guard("setupExperiment", self._slave.setup_experiment, start_time, stop_time, None)
+        self._guard("initialisation", self._slave.enter_initialization_mode)
+        self._guard("initialisation", self._slave.exit_initialization_mode)
 
     def set_real(self, vrs, values) -> None:
-        self._slave.set_real(vrs, values)
+        try:
+            self._slave.set_real(vrs, values)
+        except Exception as err:
+            raise UnitError(f"unit {self.name}: setting inputs failed: {err}") from None
 
     def get_real(self, vrs):
-        return self._slave.get_real(vrs)
+        try:
+            return self._slave.get_real(vrs)
+        except Exception as err:
+            raise UnitError(f"unit {self.name}: reading outputs failed: {err}") from None
 
     def get_integer(self, vrs):
-        return self._slave.get_integer(vrs)
+        return self._guard("reading Integer outputs", self._slave.get_integer, vrs)
 
     def get_boolean(self, vrs):
-        return self._slave.get_boolean(vrs)
+        return self._guard("reading Boolean outputs", self._slave.get_boolean, vrs)
 
     def do_step(self, time: float, step: float) -> None:
-        try:
-            ok = self._slave.do_step(time, step)
-        except Exception as err:
-            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed: {type(err).__name__}: {err}") from None
+        ok = self._guard(f"step at t = {time:.4f} s", self._slave.do_step, time, step)
         if ok is False:
-            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s failed")
+            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s was discarded")
 
     def close(self) -> None:
         if self._slave is not None:

@@ -6,27 +6,15 @@ are accepted and unused):
 
     tau = G^(q) + Kp (q* - q) + Kd (qd* - qd) [+ F^(qd*)]      ((2.32), erratum 5)
 
-Parameters: ``kp1..3`` (N m/rad) and ``kd1..3`` (N m s/rad), by default the
-thesis's validation gains Kp = 150, Kd = 50 (Section 3.3);
-``friction_compensation`` (off by default); ``model_scale``.
+computed from the inputs of the present communication point. Parameters:
+``kp1..3`` (N m/rad) and ``kd1..3`` (N m s/rad), by default the thesis's
+validation gains Kp = 150, Kd = 50 (Section 3.3); ``friction_compensation``
+(off by default); ``model_scale``.
 """
 
 from __future__ import annotations
 
-from irb140_unit_support import (
-    CONTROLLER_INPUTS,
-    FastRealAccess,
-    check_library,
-    controller_model,
-    diagonal_gains,
-    guarded_init,
-    guarded_step,
-    register,
-    register_controller,
-    values,
-    vector,
-)
-from pythonfmu import Fmi2Slave
+from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, controller_model, declare_controller, diagonal_gains, values, vector
 
 from irb140.controllers import pd_gravity_torque
 
@@ -35,7 +23,7 @@ from irb140.controllers import pd_gravity_torque
 THESIS_KP, THESIS_KD = 150.0, 50.0
 
 
-class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
+class IRB140PDControllerUnit(ContractUnit):
     """PD with gravity compensation."""
 
     author = "irb140-topp"
@@ -44,28 +32,21 @@ class IRB140PDControllerUnit(FastRealAccess, Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.build = check_library(self.resources)
-        register_controller(self, friction_compensation=False, qdd_note=" (unused)")
+        declare_controller(self, friction_compensation=False, qdd_note=" (unused)")
         for i in (1, 2, 3):
             setattr(self, f"kp{i}", THESIS_KP)
             setattr(self, f"kd{i}", THESIS_KD)
-        register(self, vector("kp"), "parameter", description="position gain, N m/rad")
-        register(self, vector("kd"), "parameter", description="velocity gain, N m s/rad")
+        self.declare(vector("kp"), "parameter", unit="N.m/rad", description="position gain")
+        self.declare(vector("kd"), "parameter", unit="N.m.s/rad", description="velocity gain")
         self.model = None
         self.gains = None
 
-    @guarded_init
-    def exit_initialization_mode(self):
+    def setup(self):
         self.model = controller_model(self)
         self.gains = diagonal_gains(self)
-        self._update()
 
-    def _update(self):
+    def compute_outputs(self):
         self.tau1, self.tau2, self.tau3 = pd_gravity_torque(
-            self.model, self.gains, values(self, "q"), values(self, "qd"), values(self, "q_ref"), values(self, "qd_ref"), bool(self.friction_compensation)
+            self.model, self.gains, values(self, "q"), values(self, "qd"), values(self, "q_ref"), values(self, "qd_ref"),
+            bool(self.friction_compensation),
         )
-
-    @guarded_step
-    def do_step(self, current_time, step_size):
-        self._update()
-        return True

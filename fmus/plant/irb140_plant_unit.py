@@ -1,12 +1,13 @@
 """FMI 2.0 co-simulation unit: the IRB140 arm (thesis Appendix C, the S-function block).
 
 Inputs ``tau1..3`` (N m), held over each communication step. Outputs
-``q1..3`` (rad), ``qd1..3`` (rad/s): the state at the end of the last step
+``q1..3`` (rad), ``qd1..3`` (rad/s): the state at the unit's present time
 (they do not depend on the inputs of the current step); ``at_limit``
 (Boolean: a joint is held at a stop) and ``limit_joint`` (Integer: the first
 stop reached, +j at joint j's upper limit, -j at its lower, 0 none). It
 integrates M q'' + C q' + G + F(q') = tau with exact stick–slip friction and
-hard joint stops (:mod:`irb140.plant`).
+hard joint stops (:mod:`irb140.plant`), with internal steps of at most
+4 ms whatever the communication step (``substeps`` per 4 ms).
 
 Parameters, all unknown to the controller: initial state ``q0_1..3`` (rad),
 ``qd0_1..3`` (rad/s); ``friction`` (on/off), ``coulomb1..3`` (N m) and
@@ -15,22 +16,20 @@ Parameters, all unknown to the controller: initial state ``q0_1..3`` (rad),
 ``mass_scale1..3`` on each link's mass and inertia; ``payload`` (kg, a point
 mass at the tool point); ``joint_limits`` (hard stops on/off) at
 ``q_min1..3`` / ``q_max1..3`` (rad, Table 4.1 by default); ``substeps``
-(Dormand–Prince steps per communication step).
+(Dormand–Prince steps per 4 ms).
 """
 
 from __future__ import annotations
 
 import math
 
-from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, register, values, vector
-from pythonfmu import Fmi2Slave
+from irb140_unit_support import ContractUnit, FmiError, finite, positive, values, vector
 
 from irb140 import plant
-from irb140.errors import IRB140Error
-from irb140.parameters import COULOMB, Q_MAX, Q_MIN, VISCOUS, RobotParameters
+from irb140.parameters import COULOMB, Q_MAX, Q_MIN, SAMPLE_TIME, VISCOUS, RobotParameters
 
 
-class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
+class IRB140PlantUnit(ContractUnit):
     """The 3-DOF IRB140 with Coulomb and viscous friction and joint stops."""
 
     author = "irb140-topp"
@@ -40,7 +39,6 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.build = check_library(self.resources)
         for i in range(1, 4):
             setattr(self, f"tau{i}", 0.0)
             setattr(self, f"q{i}", 0.0)
@@ -60,49 +58,47 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
         self.payload = 0.0
         self.joint_limits = True
         self.substeps = 1
-        register(self, vector("tau"), "input", description="joint torque, N m")
-        register(self, vector("q"), "output", description="joint angle, rad")
-        register(self, vector("qd"), "output", description="joint velocity, rad/s")
-        register(self, ["at_limit"], "output", kind=bool, description="a joint is held at a stop")
-        register(self, ["limit_joint"], "output", kind=int,
-                 description="first stop reached: +j upper, -j lower limit of joint j, 0 none")
-        register(self, vector("q0_", 3), "parameter", description="initial joint angle, rad")
-        register(self, vector("qd0_", 3), "parameter", description="initial joint velocity, rad/s")
-        register(self, ["friction"], "parameter", kind=bool, description="Coulomb + viscous friction on")
-        register(self, vector("coulomb"), "parameter", description="Coulomb friction, N m")
-        register(self, vector("viscous"), "parameter", description="viscous friction, N m s/rad")
-        register(self, vector("tau_max"), "parameter", description="torque limit, N m (0: none)")
-        register(self, ["inertia_scale"], "parameter", description="scale on every link's mass and inertia")
-        register(self, vector("mass_scale"), "parameter", description="scale on this link's mass and inertia")
-        register(self, ["payload"], "parameter", description="point mass at the tool point, kg")
-        register(self, ["joint_limits"], "parameter", kind=bool, description="hard stops at q_min / q_max")
-        register(self, vector("q_min"), "parameter", description="lower joint limit, rad")
-        register(self, vector("q_max"), "parameter", description="upper joint limit, rad")
-        register(self, ["substeps"], "parameter", kind=int, description="Dormand-Prince sub-steps per step")
+        self.declare(vector("tau"), "input", unit="N.m", description="joint torque")
+        self.declare(vector("q"), "output", unit="rad", description="joint angle")
+        self.declare(vector("qd"), "output", unit="rad/s", description="joint velocity")
+        self.declare(["at_limit"], "output", kind=bool, description="a joint is held at a stop")
+        self.declare(["limit_joint"], "output", kind=int,
+                     description="first stop reached: +j upper, -j lower limit of joint j, 0 none")
+        self.declare(vector("q0_", 3), "parameter", unit="rad", description="initial joint angle")
+        self.declare(vector("qd0_", 3), "parameter", unit="rad/s", description="initial joint velocity")
+        self.declare(["friction"], "parameter", kind=bool, description="Coulomb + viscous friction on")
+        self.declare(vector("coulomb"), "parameter", unit="N.m", description="Coulomb friction")
+        self.declare(vector("viscous"), "parameter", unit="N.m.s/rad", description="viscous friction")
+        self.declare(vector("tau_max"), "parameter", unit="N.m", description="torque limit (0: none)")
+        self.declare(["inertia_scale"], "parameter", unit="1", description="scale on every link's mass and inertia")
+        self.declare(vector("mass_scale"), "parameter", unit="1", description="scale on this link's mass and inertia")
+        self.declare(["payload"], "parameter", unit="kg", description="point mass at the tool point")
+        self.declare(["joint_limits"], "parameter", kind=bool, description="hard stops at q_min / q_max")
+        self.declare(vector("q_min"), "parameter", unit="rad", description="lower joint limit")
+        self.declare(vector("q_max"), "parameter", unit="rad", description="upper joint limit")
+        self.declare(["substeps"], "parameter", kind=int, description="Dormand-Prince steps per 4 ms")
         self.config = None
         self.state = None
 
-    @guarded_init
-    def exit_initialization_mode(self):
-        for name in ("q0_", "qd0_", "coulomb", "viscous", "tau_max", "q_min", "q_max"):
+    def setup(self):
+        for name in ("q0_", "qd0_", "q_min", "q_max"):
             for i, v in enumerate(values(self, name)):
-                if not math.isfinite(v):
-                    raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be a finite number")
-                if name in ("coulomb", "viscous", "tau_max") and v < 0.0:
-                    raise IRB140Error(f"parameter {name}{i + 1} = {v!r} must be non-negative")
+                finite(f"{name}{i + 1}", v)
+        for name in ("coulomb", "viscous", "tau_max"):
+            for i, v in enumerate(values(self, name)):
+                finite(f"{name}{i + 1}", v, non_negative=True)
         for name in ("inertia_scale",) + tuple(vector("mass_scale")):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v > 0.0):
-                raise IRB140Error(f"parameter {name} = {v!r} must be a positive number")
-        payload = float(self.payload)
-        if not (math.isfinite(payload) and payload >= 0.0):
-            raise IRB140Error(f"parameter payload = {payload!r} must be a non-negative mass in kg")
-        try:
-            params = RobotParameters(coulomb=values(self, "coulomb"), viscous=values(self, "viscous"),
-                                     q_min=values(self, "q_min"), q_max=values(self, "q_max"))
-        except IRB140Error as err:
-            raise IRB140Error(f"parameters: {err}") from None
-        params = params.scaled(float(self.inertia_scale)).link_scaled(values(self, "mass_scale")).with_payload(payload)
+            positive(self, name, float(getattr(self, name)))
+        if not (math.isfinite(float(self.payload)) and float(self.payload) >= 0.0):
+            raise FmiError(f"parameter payload = {float(self.payload)!r} must be a non-negative mass in kg")
+        if int(self.substeps) < 1:
+            raise FmiError(f"parameter substeps = {int(self.substeps)} must be a whole number >= 1")
+        for i, (lo, hi) in enumerate(zip(values(self, "q_min"), values(self, "q_max"))):
+            if not lo < hi:
+                raise FmiError(f"parameters q_min{i + 1} = {lo!r} and q_max{i + 1} = {hi!r}: the lower limit must be below the upper")
+        params = RobotParameters(coulomb=values(self, "coulomb"), viscous=values(self, "viscous"),
+                                 q_min=values(self, "q_min"), q_max=values(self, "q_max"))
+        params = params.scaled(float(self.inertia_scale)).link_scaled(values(self, "mass_scale")).with_payload(float(self.payload))
         tau_max = values(self, "tau_max")
         self.config = plant.PlantConfig(
             params,
@@ -112,15 +108,21 @@ class IRB140PlantUnit(FastRealAccess, Fmi2Slave):
             joint_limits=bool(self.joint_limits),
         )
         self.state = plant.initial_state(self.config, values(self, "q0_"), values(self, "qd0_"))
-        self._publish()
+        self._configs = {}
 
-    def _publish(self):
+    def compute_outputs(self):
         (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3) = self.state.q, self.state.qd
         self.at_limit = any(self.state.stops)
         self.limit_joint = self.state.limit_hit
 
-    @guarded_step
-    def do_step(self, current_time, step_size):
-        self.state = plant.step(self.config, self.state, (self.tau1, self.tau2, self.tau3), step_size)
-        self._publish()
+    def advance(self, current_time, step_size):
+        # Internal steps of at most 4 ms (substeps each), whatever the communication step:
+        # the accuracy the plant is tested for holds for any step size.
+        n = max(1, math.ceil(step_size / SAMPLE_TIME - 1e-9))
+        config = self._configs.get(n)
+        if config is None:
+            from dataclasses import replace
+
+            config = self._configs[n] = replace(self.config, substeps=self.config.substeps * n)
+        self.state = plant.step(config, self.state, (self.tau1, self.tau2, self.tau3), step_size)
         return True

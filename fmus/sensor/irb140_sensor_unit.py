@@ -2,8 +2,9 @@
 
 Inputs ``q1..3`` (rad), ``qd1..3`` (rad/s): the plant's true state. Outputs
 ``q_meas1..3`` (rad), ``qd_meas1..3`` (rad/s): what the controller and the
-trajectory unit see, computed from the inputs of the current step
-(:class:`irb140.sensor.Sensor`).
+trajectory unit see, computed from the inputs of the present communication
+point (:class:`irb140.sensor.Sensor`; reading them twice gives the same
+sample, the noise is drawn once per step).
 
 Parameters: ``resolution`` (encoder quantisation, rad; 0 none), ``noise_q``
 (rad) and ``noise_qd`` (rad/s), standard deviations of Gaussian noise;
@@ -13,16 +14,14 @@ measured positions); ``delay_steps`` (Integer, whole steps of delay).
 
 from __future__ import annotations
 
-from irb140_unit_support import FastRealAccess, check_library, guarded_init, guarded_step, register, values, vector
-from pythonfmu import Fmi2Slave
+from irb140_unit_support import ContractUnit, values, vector
 
-from irb140.errors import IRB140Error
 from irb140.sensor import Sensor, SensorConfig
 
 OUTPUTS = vector("q_meas") + vector("qd_meas")
 
 
-class IRB140SensorUnit(FastRealAccess, Fmi2Slave):
+class IRB140SensorUnit(ContractUnit):
     """Encoder quantisation, Gaussian noise, differenced velocity and delay."""
 
     author = "irb140-topp"
@@ -31,7 +30,6 @@ class IRB140SensorUnit(FastRealAccess, Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.build = check_library(self.resources)
         for name in vector("q") + vector("qd") + OUTPUTS:
             setattr(self, name, 0.0)
         self.resolution = 0.0
@@ -40,33 +38,28 @@ class IRB140SensorUnit(FastRealAccess, Fmi2Slave):
         self.seed = 0
         self.velocity = "measured"
         self.delay_steps = 0
-        register(self, vector("q"), "input", description="true joint angle, rad")
-        register(self, vector("qd"), "input", description="true joint velocity, rad/s")
-        register(self, vector("q_meas"), "output", description="measured joint angle, rad")
-        register(self, vector("qd_meas"), "output", description="measured joint velocity, rad/s")
-        register(self, ["resolution"], "parameter", description="encoder quantisation step, rad (0: none)")
-        register(self, ["noise_q"], "parameter", description="position noise standard deviation, rad")
-        register(self, ["noise_qd"], "parameter", description="velocity noise standard deviation, rad/s")
-        register(self, ["seed"], "parameter", kind=int, description="seed of the noise generator")
-        register(self, ["velocity"], "parameter", kind=str, description="measured | differenced")
-        register(self, ["delay_steps"], "parameter", kind=int, description="delay in whole steps")
+        self.declare(vector("q"), "input", unit="rad", description="true joint angle")
+        self.declare(vector("qd"), "input", unit="rad/s", description="true joint velocity")
+        self.declare(vector("q_meas"), "output", unit="rad", description="measured joint angle")
+        self.declare(vector("qd_meas"), "output", unit="rad/s", description="measured joint velocity")
+        self.declare(["resolution"], "parameter", unit="rad", description="encoder quantisation step (0: none)")
+        self.declare(["noise_q"], "parameter", unit="rad", description="position noise standard deviation")
+        self.declare(["noise_qd"], "parameter", unit="rad/s", description="velocity noise standard deviation")
+        self.declare(["seed"], "parameter", kind=int, description="seed of the noise generator")
+        self.declare(["velocity"], "parameter", kind=str, description="measured | differenced")
+        self.declare(["delay_steps"], "parameter", kind=int, description="delay in whole steps")
         self.sensor = None
 
-    @guarded_init
-    def exit_initialization_mode(self):
-        try:
-            config = SensorConfig(float(self.resolution), float(self.noise_q), float(self.noise_qd), int(self.seed),
-                                  str(self.velocity), int(self.delay_steps))
-        except IRB140Error as err:
-            raise IRB140Error(f"parameters: {err}") from None
-        self.sensor = Sensor(config, 0.004)
-        self._publish(self.sensor.peek(values(self, "q"), values(self, "qd")))
+    def setup(self):
+        config = SensorConfig(float(self.resolution), float(self.noise_q), float(self.noise_qd), int(self.seed),
+                              str(self.velocity), int(self.delay_steps))
+        self.sensor = Sensor(config, self.default_experiment.step_size)
 
-    def _publish(self, measurement):
+    def compute_outputs(self):
+        measurement = self.sensor.sample(values(self, "q"), values(self, "qd"))
         (self.q_meas1, self.q_meas2, self.q_meas3), (self.qd_meas1, self.qd_meas2, self.qd_meas3) = measurement
 
-    @guarded_step
-    def do_step(self, current_time, step_size):
+    def advance(self, current_time, step_size):
         self.sensor.dt = step_size
-        self._publish(self.sensor.measure(values(self, "q"), values(self, "qd")))
+        self.sensor.commit(values(self, "q"), values(self, "qd"))
         return True

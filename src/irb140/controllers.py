@@ -36,12 +36,13 @@ under a held torque). ``L = 1`` uses the measurement as it is; the gain for
 given noise levels comes from :func:`irb140.gains.position_filter_gain`.
 
 Timing. Under a Gauss–Seidel master the torque computed from the sample at
-``t_k`` acts over ``[t_k, t_k+1]``. Under a Jacobi master the controller
-reads the reference one step late and its torque acts one step later
-(``timing = "jacobi"``): the law then extrapolates the reference by one
-step, predicts the state at the start of the interval its torque acts on,
-and feeds back its own previous command (``Lu``, from a design on the
-delay-augmented system).
+``t_k`` acts over ``[t_k, t_k+1]``. Under a Jacobi master it acts one step
+later, over ``[t_k+1, t_k+2]`` (``timing = "jacobi"``): the law then
+evaluates the model where that interval starts (the state predicted one step
+ahead, the reference extrapolated one step) and feeds back its own previous
+command (``Lu``, from a design on the delay-augmented system). The reference
+itself is that of ``t_k`` in both timings: the trajectory unit's outputs, read
+after its step, are those of the next communication point.
 """
 
 from __future__ import annotations
@@ -230,11 +231,6 @@ def orbital_torque(
     rd0, rd1, rd2 = qd_ref
     a0, a1, a2 = qdd_ref
     jacobi = gains.timing == "jacobi"
-    if jacobi:
-        # The reference is one step old: bring it to the measurement's time.
-        h = 0.5 * dt * dt
-        r0, r1, r2 = r0 + dt * rd0 + h * a0, r1 + dt * rd1 + h * a1, r2 + dt * rd2 + h * a2
-        rd0, rd1, rd2 = rd0 + dt * a0, rd1 + dt * a1, rd2 + dt * a2
     y0, y1, y2 = q0 - r0, q1 - r1, q2 - r2
     x0, x1, x2 = state.xi
     u0, u1, u2 = state.v

@@ -94,6 +94,10 @@ def quantise(q: Sequence[float], resolution: float) -> Vec3:
 class Sensor:
     """A sensor with its memory (noise generator, previous position, delay line).
 
+    One sample per communication point: :meth:`sample` gives the measurement of the present
+    point (reading it again gives the same numbers: the noise is drawn once per point),
+    :meth:`commit` ends the point; :meth:`measure` does both.
+
     Parameters
     ----------
     config : SensorConfig
@@ -109,21 +113,26 @@ class Sensor:
         self.dt = float(dt)
         self._rng = np.random.default_rng(config.seed)
         self._previous: Vec3 | None = None
-        self._line: deque[tuple[Vec3, Vec3]] = deque(maxlen=config.delay_steps + 1)
+        self._line: deque[tuple[Vec3, Vec3]] = deque(maxlen=max(config.delay_steps, 1))
+        self._noise: tuple[np.ndarray, np.ndarray] | None = None
 
-    def peek(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
-        """The noise-free measurement of a state, without drawing noise or changing memory.
+    def _current(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
+        cfg = self.config
+        if self._noise is None:
+            self._noise = (self._rng.standard_normal(3), self._rng.standard_normal(3))
+        nq, nqd = self._noise
+        qm = quantise(q, cfg.resolution)
+        qm = (qm[0] + cfg.noise_q * nq[0], qm[1] + cfg.noise_q * nq[1], qm[2] + cfg.noise_q * nq[2])
+        if cfg.velocity == "measured":
+            qdm = (float(qd[0]) + cfg.noise_qd * nqd[0], float(qd[1]) + cfg.noise_qd * nqd[1],
+                   float(qd[2]) + cfg.noise_qd * nqd[2])
+        else:
+            prev = self._previous if self._previous is not None else qm
+            qdm = ((qm[0] - prev[0]) / self.dt, (qm[1] - prev[1]) / self.dt, (qm[2] - prev[2]) / self.dt)
+        return qm, qdm  # type: ignore[return-value]
 
-        What the sensor shows before its first sample (initialisation).
-        """
-        if self._line:
-            return self._line[0]
-        qm = quantise(q, self.config.resolution)
-        qdm = (float(qd[0]), float(qd[1]), float(qd[2])) if self.config.velocity == "measured" else (0.0, 0.0, 0.0)
-        return qm, qdm
-
-    def measure(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
-        """Take one sample of the true state.
+    def sample(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
+        """The measurement shown at the present point, without ending it.
 
         Parameters
         ----------
@@ -139,17 +148,23 @@ class Sensor:
         qd_meas : tuple of 3 float
             Measured velocities (rad/s), delayed likewise.
         """
-        cfg = self.config
-        nq = self._rng.standard_normal(3)
-        nqd = self._rng.standard_normal(3)
-        qm = quantise(q, cfg.resolution)
-        qm = (qm[0] + cfg.noise_q * nq[0], qm[1] + cfg.noise_q * nq[1], qm[2] + cfg.noise_q * nq[2])
-        if cfg.velocity == "measured":
-            qdm = (float(qd[0]) + cfg.noise_qd * nqd[0], float(qd[1]) + cfg.noise_qd * nqd[1],
-                   float(qd[2]) + cfg.noise_qd * nqd[2])
-        else:
-            prev = self._previous if self._previous is not None else qm
-            qdm = ((qm[0] - prev[0]) / self.dt, (qm[1] - prev[1]) / self.dt, (qm[2] - prev[2]) / self.dt)
-        self._previous = qm
-        self._line.append((qm, qdm))
-        return self._line[0]
+        now = self._current(q, qd)
+        d = self.config.delay_steps
+        if d == 0:
+            return now
+        history = list(self._line) + [now]
+        return history[-(d + 1)] if len(history) > d else history[0]
+
+    def commit(self, q: Sequence[float], qd: Sequence[float]) -> None:
+        """End the present point with the true state it was sampled at."""
+        now = self._current(q, qd)
+        if self.config.delay_steps:
+            self._line.append(now)
+        self._previous = now[0]
+        self._noise = None
+
+    def measure(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
+        """Take one sample of the true state and end the point (:meth:`sample` then :meth:`commit`)."""
+        out = self.sample(q, qd)
+        self.commit(q, qd)
+        return out

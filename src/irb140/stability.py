@@ -176,9 +176,6 @@ def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: flo
     ref = tuple(np.asarray(v, dtype=float) for v in (q, qd, qdd))
     a, b = sampled_plant(plant, ref[0], ref[1], ref[2], dt)
     state_point = (ref[0], ref[1])
-    if timing == "jacobi":
-        # A Jacobi master hands the controller the reference of the previous sample.
-        ref = (ref[0] - dt * ref[1] + 0.5 * dt * dt * ref[2], ref[1] - dt * ref[2], ref[2])
     n_m = law.memory_size
     memory0 = law.memory_point((state_point[0], state_point[1], ref[2]), dt) if law.memory_point else np.zeros(n_m)
     z0 = np.concatenate([state_point[0], state_point[1], memory0])

@@ -108,10 +108,12 @@ def test_trajectory_fmu_gives_the_domain_reference(fmu_dir):
         for k, s in enumerate(np.linspace(-3.1, 3.1, 15)):
             q = segs[0].joint_path.q(s)
             unit.set(q1=q[0], q2=q[1], q3=q[2])
-            unit.fmu.doStep(k * 0.004, 0.004)
-            ref, gen = motion.reference(segs, gen, q, 0.004, motion.PHASE_WINDOW)
+            # The outputs of this communication point, from the inputs just set (the time law
+            # moves by the step since the last point, none at the first), then the step.
+            ref, gen = motion.reference(segs, gen, q, 0.004 if k else 0.0, motion.PHASE_WINDOW)
             names = [f"{p}{i}" for p in ("q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)] + ["s", "s_ref", "sd"]
             assert unit.real(*names) == list(ref.q + ref.qd + ref.qdd + (ref.s, ref.s_ref, ref.sd))
+            unit.fmu.doStep(k * 0.004, 0.004)
     finally:
         unit.close()
 
@@ -122,7 +124,6 @@ def test_trajectory_fmu_reads_a_scenario_file_from_its_resources(fmu_dir):
         unit.set(scenario_file="irb140/scenarios/thesis/sl-s.toml")
         unit.init()
         unit.set(q1=0.0, q2=0.4249143345308146, q3=0.5985242200301899)  # Phi(0.45) on sl
-        unit.fmu.doStep(0.0, 0.004)
         assert unit.real("s")[0] == pytest.approx(0.45, abs=1e-9)
     finally:
         unit.close()
@@ -143,9 +144,12 @@ def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, ro
             x = rng.uniform(-1, 1, 15)
             names = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)]
             unit.set(**{n: float(v) for n, v in zip(names, x)})
-            unit.fmu.doStep(k * 0.004, 0.004)
             expected, memory = orbital_torque(robot.params, gains, memory, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15], 0.004)
-            assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
+            if timing == "gauss-seidel":  # the torque of this point, from the inputs just set
+                assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
+            unit.fmu.doStep(k * 0.004, 0.004)
+            if timing == "jacobi":  # the torque computed at the step, for the next interval
+                assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
         assert any(memory.xi) and any(memory.v) and memory.q_hat is not None
     finally:
         unit.close()
@@ -194,7 +198,7 @@ def test_fmu_refuses_a_library_it_was_not_built_with(fmu_dir, tmp_path):
         ("controller", {"wd2": -5.0}, "wd must be non-negative"),
         ("controller", {"timing": "sideways"}, "timing 'sideways'"),
         ("pd_controller", {"kd2": -5.0}, "kd2 = -5.0"),
-        ("trajectory", {"scenario": "[[segments]]\npath = 'zz'\n"}, r"ScenarioError: segments\[0\]"),
+        ("trajectory", {"scenario": "[[segments]]\npath = 'zz'\n"}, r"initialisation failed: fmi2ExitInitializationMode: segments\[0\]"),
         ("trajectory", {}, "scenario"),
     ],
 )
@@ -275,9 +279,10 @@ def test_the_sensor_fmu_gives_the_domain_sensors_readings(fmu_dir):
         for k in range(6):
             q, qd = (0.1 * k, 0.2, -0.3 * k), (1.0, 2.0, 3.0)
             unit.set(**{f"q{i + 1}": q[i] for i in range(3)}, **{f"qd{i + 1}": qd[i] for i in range(3)})
-            unit.fmu.doStep(k * 0.004, 0.004)
             qm, qdm = domain.measure(q, qd)
             names = [f"q_meas{i}" for i in (1, 2, 3)] + [f"qd_meas{i}" for i in (1, 2, 3)]
             assert unit.real(*names) == list(qm + qdm)
+            assert unit.real(*names) == list(qm + qdm)  # read again: the same sample
+            unit.fmu.doStep(k * 0.004, 0.004)
     finally:
         unit.close()

@@ -54,16 +54,19 @@ def test_integral_accumulates_the_error_and_is_bounded(robot):
     assert np.allclose(np.abs(np.array(state.xi) * tight.wi), 0.1)
 
 
-def test_jacobi_timing_brings_the_one_step_old_reference_to_the_measurement(robot):
-    # On a motion of constant acceleration, the reference of the previous sample, extrapolated
-    # by one step, is exactly the present one: no feedback, no integral.
+def test_jacobi_timing_evaluates_the_model_where_its_torque_will_act(robot):
+    # On the orbit, with no error and no memory, the Jacobi law's torque is the inverse dynamics
+    # of the reference one step later (the state and the reference predicted by one step).
     q, qd, qdd = np.array([0.2, 0.5, -0.1]), np.array([0.4, -0.3, 0.2]), np.array([2.0, 1.0, -3.0])
-    old_q, old_qd = q - DT * qd + 0.5 * DT * DT * qdd, qd - DT * qdd
     jacobi = dataclasses.replace(GAINS, timing="jacobi")
-    _, state = law(robot, jacobi, q, qd, old_q, old_qd, qdd)
-    assert np.allclose(state.v, 0.0, atol=1e-9) and np.allclose(state.xi, 0.0, atol=1e-15)
-    _, gs_state = law(robot, GAINS, q, qd, old_q, old_qd, qdd)
-    assert np.max(np.abs(gs_state.v)) > 10.0  # Gauss-Seidel timing would see a large error
+    tau, state = law(robot, jacobi, q, qd, q, qd, qdd, friction=False)
+    assert np.allclose(state.v, 0.0, atol=1e-12)
+    q1, qd1 = q + DT * qd, qd + DT * qdd
+    # Independent: M, C, G of the robot at the predicted point, C with the predicted velocity.
+    expected = robot.mass_matrix(q1) @ qdd + robot.coriolis_matrix(q1, qd1) @ qd1 + robot.gravity(q1)
+    assert np.allclose(tau, expected, atol=1e-9)
+    gauss_seidel, _ = law(robot, GAINS, q, qd, q, qd, qdd, friction=False)
+    assert np.allclose(gauss_seidel, robot.inverse_dynamics(q, qd, qdd), atol=1e-9)
 
 
 def test_tangential_feedback_is_limited_and_the_transversal_part_kept(robot):

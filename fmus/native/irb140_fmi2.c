@@ -1,0 +1,503 @@
+/*
+ * The FMI 2.0 co-simulation interface of the IRB140 units: a C layer over the unit's Python class.
+ *
+ * pythonfmu builds the FMU (model description, resources, the Python class); this file replaces
+ * its native export library on Linux, compiled for each unit at build time (fmus/build.py), to
+ * keep the FMI 2.0 contract in any host:
+ *
+ *  - it is opened by the loader (irb140_fmi2_loader.c), which has made the Python library's
+ *    symbols available first, so a C host needs no LD_PRELOAD;
+ *  - fmi2Instantiate refuses a GUID other than the model description's, and a model exchange
+ *    instance;
+ *  - an exception raised by the Python class is an fmi2Error (or the status the exception names:
+ *    FmiDiscard, FmiFatal), logged with its message; the instance stays usable, as the standard
+ *    allows after fmi2Error (get, terminate, reset, free);
+ *  - the embedded interpreter is never finalised: an interpreter that imported numpy cannot be
+ *    finalised and started again, and the process's own exit releases it.
+ *
+ * Compile-time definitions: IRB140_GUID, IRB140_MODULE (the slave module), IRB140_CLASS.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2_types.h"
+
+#ifndef IRB140_GUID
+#error "IRB140_GUID must be defined"
+#endif
+
+/* A copy of the host's callbacks (fmi2CallbackFunctions has const members). */
+typedef struct {
+    fmi2CallbackLogger logger;
+    fmi2CallbackAllocateMemory allocateMemory;
+    fmi2CallbackFreeMemory freeMemory;
+    fmi2StepFinished stepFinished;
+    fmi2ComponentEnvironment componentEnvironment;
+} Callbacks;
+
+typedef struct {
+    PyObject *slave;          /* the Python unit instance */
+    char *name;               /* instance name */
+    char *resources;          /* resources folder, a path */
+    int visible;
+    int logging;
+    Callbacks callbacks;
+} Instance;
+
+static int python_ready = 0;
+
+static void log_message(Instance *in, fmi2Status status, const char *category, const char *message) {
+    if (!in->callbacks.logger) return;
+    if (status == fmi2OK && !in->logging) return;
+    in->callbacks.logger(in->callbacks.componentEnvironment, in->name, status, category, "%s", message);
+}
+
+static int ensure_python(void) {
+    if (python_ready) return 1;
+    if (!Py_IsInitialized()) {
+        Py_InitializeEx(0);
+        PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
+    }
+    python_ready = 1;
+    return 1;
+}
+
+/* The exception in flight as a status and a one-line message (the exception is cleared). */
+static fmi2Status exception_status(Instance *in, const char *what) {
+    PyObject *type, *value, *traceback;
+    fmi2Status status = fmi2Error;
+    PyErr_Fetch(&type, &value, &traceback);
+    PyErr_NormalizeException(&type, &value, &traceback);
+    const char *kind = type ? ((PyTypeObject *)type)->tp_name : "error";
+    if (type) {
+        PyObject *fmi_status = PyObject_GetAttrString(type, "fmi_status");
+        if (fmi_status && PyLong_Check(fmi_status)) status = (fmi2Status)PyLong_AsLong(fmi_status);
+        Py_XDECREF(fmi_status);
+        PyErr_Clear();
+    }
+    PyObject *text = value ? PyObject_Str(value) : NULL;
+    const char *message = text ? PyUnicode_AsUTF8(text) : NULL;
+    char buffer[4096];
+    const char *dot = strrchr(kind, '.');
+    const char *short_kind = dot ? dot + 1 : kind;
+    if (strncmp(short_kind, "Fmi", 3) == 0) /* the units' own errors: their message says it all */
+        snprintf(buffer, sizeof buffer, "%s: %s", what, message ? message : "unknown error");
+    else
+        snprintf(buffer, sizeof buffer, "%s: %s: %s", what, short_kind, message ? message : "unknown error");
+    PyErr_Clear();
+    log_message(in, status, status == fmi2Fatal ? "logStatusFatal" : (status == fmi2Discard ? "logStatusDiscard" : "logStatusError"),
+                buffer);
+    Py_XDECREF(text);
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(traceback);
+    return status;
+}
+
+/* Forward the messages the Python unit queued with self.log(...) to the host's logger. */
+static void drain_log(Instance *in) {
+    if (!in->slave) return;
+    PyObject *queue = PyObject_GetAttrString(in->slave, "log_queue");
+    if (!queue || !PyList_Check(queue)) {
+        Py_XDECREF(queue);
+        PyErr_Clear();
+        return;
+    }
+    Py_ssize_t n = PyList_Size(queue);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *item = PyList_GetItem(queue, i); /* borrowed */
+        PyObject *status = PyObject_GetAttrString(item, "status");
+        PyObject *category = PyObject_GetAttrString(item, "category");
+        PyObject *msg = PyObject_GetAttrString(item, "msg");
+        PyObject *msg_text = msg ? PyObject_Str(msg) : NULL;
+        PyObject *cat_text = (category && category != Py_None) ? PyObject_Str(category) : NULL;
+        long level = status ? PyLong_AsLong(status) : 0;
+        const char *m = msg_text ? PyUnicode_AsUTF8(msg_text) : "";
+        const char *c = cat_text ? PyUnicode_AsUTF8(cat_text) : "logAll";
+        PyErr_Clear();
+        log_message(in, (fmi2Status)level, c ? c : "logAll", m ? m : "");
+        Py_XDECREF(status);
+        Py_XDECREF(category);
+        Py_XDECREF(msg);
+        Py_XDECREF(msg_text);
+        Py_XDECREF(cat_text);
+    }
+    PyList_SetSlice(queue, 0, n, NULL);
+    Py_DECREF(queue);
+    PyErr_Clear();
+}
+
+/* Call a method of the unit; NULL with the status in *status on an exception. */
+static PyObject *call(Instance *in, const char *what, const char *method, PyObject *args, fmi2Status *status) {
+    *status = fmi2OK;
+    if (!in->slave) {
+        log_message(in, fmi2Error, "logStatusError", "the instance has no unit (instantiation failed)");
+        *status = fmi2Error;
+        return NULL;
+    }
+    PyObject *f = PyObject_GetAttrString(in->slave, method);
+    PyObject *result = f ? PyObject_CallObject(f, args) : NULL;
+    Py_XDECREF(f);
+    if (!result) *status = exception_status(in, what);
+    drain_log(in);
+    return result;
+}
+
+static PyObject *new_slave(Instance *in) {
+    PyObject *sys_path = PySys_GetObject("path"); /* borrowed */
+    PyObject *folder = PyUnicode_FromString(in->resources);
+    if (sys_path && folder && !PySequence_Contains(sys_path, folder)) PyList_Insert(sys_path, 0, folder);
+    Py_XDECREF(folder);
+    PyObject *module = PyImport_ImportModule(IRB140_MODULE);
+    if (!module) return NULL;
+    PyObject *cls = PyObject_GetAttrString(module, IRB140_CLASS);
+    Py_DECREF(module);
+    if (!cls) return NULL;
+    PyObject *kwargs = Py_BuildValue("{s:s,s:s,s:O}", "instance_name", in->name, "resources", in->resources,
+                                     "visible", in->visible ? Py_True : Py_False);
+    PyObject *empty = PyTuple_New(0);
+    PyObject *slave = PyObject_Call(cls, empty, kwargs);
+    Py_DECREF(empty);
+    Py_DECREF(kwargs);
+    Py_DECREF(cls);
+    return slave;
+}
+
+static char *resource_path(const char *uri) {
+    const char *p = uri;
+    if (strncmp(p, "file://", 7) == 0) {
+        p += 7;
+        if (strncmp(p, "localhost/", 10) == 0) p += 9;
+    } else if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+    }
+    size_t n = strlen(p);
+    char *out = malloc(n + 1);
+    size_t j = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (p[i] == '%' && i + 2 < n + 1 && p[i + 1] && p[i + 2]) {
+            char hex[3] = {p[i + 1], p[i + 2], 0};
+            out[j++] = (char)strtol(hex, NULL, 16);
+            i += 2;
+        } else {
+            out[j++] = p[i];
+        }
+    }
+    while (j > 1 && out[j - 1] == '/') j--;
+    out[j] = 0;
+    return out;
+}
+
+/* ---------------------------------------------------------------------------------------------- */
+
+const char *fmi2GetTypesPlatform(void) { return "default"; }
+const char *fmi2GetVersion(void) { return "2.0"; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    const char *name = instanceName ? instanceName : "";
+    if (!functions) return NULL;
+    if (fmuType != fmi2CoSimulation) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: this FMU supports co-simulation only");
+        return NULL;
+    }
+    if (!fmuGUID || strcmp(fmuGUID, IRB140_GUID) != 0) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID ? fmuGUID : "(null)",
+                              IRB140_GUID);
+        return NULL;
+    }
+    if (!fmuResourceLocation) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: no resource location");
+        return NULL;
+    }
+    if (!ensure_python()) return NULL;
+    Instance *in = calloc(1, sizeof(Instance));
+    in->name = strdup(name);
+    in->resources = resource_path(fmuResourceLocation);
+    in->visible = visible;
+    in->logging = loggingOn;
+    memcpy(&in->callbacks, functions, sizeof in->callbacks);
+    PyGILState_STATE gil = PyGILState_Ensure();
+    in->slave = new_slave(in);
+    if (!in->slave) {
+        exception_status(in, "fmi2Instantiate");
+        PyGILState_Release(gil);
+        free(in->name);
+        free(in->resources);
+        free(in);
+        return NULL;
+    }
+    drain_log(in);
+    PyGILState_Release(gil);
+    return in;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    Instance *in = c;
+    if (!in) return;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    Py_XDECREF(in->slave);
+    PyGILState_Release(gil);
+    free(in->name);
+    free(in->resources);
+    free(in);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories, const fmi2String categories[]) {
+    Instance *in = c;
+    (void)nCategories;
+    (void)categories;
+    if (!in) return fmi2Error;
+    in->logging = loggingOn;
+    return fmi2OK;
+}
+
+static fmi2Status simple(fmi2Component c, const char *what, const char *method, PyObject *(*make)(void *), void *data) {
+    Instance *in = c;
+    if (!in) return fmi2Error;
+    fmi2Status status;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *args = make ? make(data) : PyTuple_New(0);
+    PyObject *result = call(in, what, method, args, &status);
+    Py_XDECREF(args);
+    if (result && status == fmi2OK && PyBool_Check(result) && result == Py_False) status = fmi2Discard;
+    Py_XDECREF(result);
+    PyGILState_Release(gil);
+    return status;
+}
+
+typedef struct { double start, stop, tolerance; int has_stop, has_tolerance; } Setup;
+
+static PyObject *setup_args(void *data) {
+    Setup *s = data;
+    PyObject *stop = s->has_stop ? PyFloat_FromDouble(s->stop) : (Py_INCREF(Py_None), Py_None);
+    PyObject *tol = s->has_tolerance ? PyFloat_FromDouble(s->tolerance) : (Py_INCREF(Py_None), Py_None);
+    PyObject *args = Py_BuildValue("(dNN)", s->start, stop, tol);
+    return args;
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
+                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    Setup s = {startTime, stopTime, tolerance, stopTimeDefined, toleranceDefined};
+    return simple(c, "fmi2SetupExperiment", "setup_experiment", setup_args, &s);
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    return simple(c, "fmi2EnterInitializationMode", "enter_initialization_mode", NULL, NULL);
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    return simple(c, "fmi2ExitInitializationMode", "exit_initialization_mode", NULL, NULL);
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) { return simple(c, "fmi2Terminate", "terminate", NULL, NULL); }
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    Instance *in = c;
+    if (!in) return fmi2Error;
+    fmi2Status status = fmi2OK;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *fresh = new_slave(in);
+    if (!fresh) {
+        status = exception_status(in, "fmi2Reset");
+    } else {
+        Py_XDECREF(in->slave);
+        in->slave = fresh;
+        drain_log(in);
+    }
+    PyGILState_Release(gil);
+    return status;
+}
+
+static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr) {
+    PyObject *list = PyList_New((Py_ssize_t)nvr);
+    for (size_t i = 0; i < nvr; i++) PyList_SET_ITEM(list, (Py_ssize_t)i, PyLong_FromUnsignedLong(vr[i]));
+    return list;
+}
+
+typedef enum { REAL, INTEGER, BOOLEAN, STRING } Kind;
+
+static fmi2Status get_values(fmi2Component c, const char *what, const char *method, const fmi2ValueReference vr[],
+                             size_t nvr, void *values, Kind kind) {
+    Instance *in = c;
+    if (!in) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    if (!vr || !values) {
+        log_message(in, fmi2Error, "logStatusError", "a value-reference or value array is NULL");
+        return fmi2Error;
+    }
+    fmi2Status status;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *args = Py_BuildValue("(N)", vr_list(vr, nvr));
+    PyObject *result = call(in, what, method, args, &status);
+    Py_DECREF(args);
+    if (result) {
+        PyObject *seq = PySequence_Fast(result, "the unit's get method must return a list");
+        if (!seq || (size_t)PySequence_Fast_GET_SIZE(seq) != nvr) {
+            if (!seq) PyErr_Clear();
+            log_message(in, fmi2Error, "logStatusError", "the unit returned the wrong number of values");
+            status = fmi2Error;
+        } else {
+            for (size_t i = 0; i < nvr; i++) {
+                PyObject *item = PySequence_Fast_GET_ITEM(seq, (Py_ssize_t)i);
+                if (kind == REAL) ((fmi2Real *)values)[i] = PyFloat_AsDouble(item);
+                else if (kind == INTEGER) ((fmi2Integer *)values)[i] = (fmi2Integer)PyLong_AsLong(item);
+                else if (kind == BOOLEAN) ((fmi2Boolean *)values)[i] = PyObject_IsTrue(item) ? fmi2True : fmi2False;
+                else {
+                    /* The strings stay valid until the next call on this instance (kept on the unit). */
+                    ((fmi2String *)values)[i] = PyUnicode_AsUTF8(item);
+                }
+            }
+            if (PyErr_Occurred()) status = exception_status(in, what);
+            if (kind == STRING) PyObject_SetAttrString(in->slave, "_c_strings", seq);
+        }
+        Py_XDECREF(seq);
+        Py_DECREF(result);
+    }
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status set_values(fmi2Component c, const char *what, const char *method, const fmi2ValueReference vr[],
+                             size_t nvr, const void *values, Kind kind) {
+    Instance *in = c;
+    if (!in) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    if (!vr || !values) {
+        log_message(in, fmi2Error, "logStatusError", "a value-reference or value array is NULL");
+        return fmi2Error;
+    }
+    fmi2Status status;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *list = PyList_New((Py_ssize_t)nvr);
+    for (size_t i = 0; i < nvr; i++) {
+        PyObject *item;
+        if (kind == REAL) item = PyFloat_FromDouble(((const fmi2Real *)values)[i]);
+        else if (kind == INTEGER) item = PyLong_FromLong(((const fmi2Integer *)values)[i]);
+        else if (kind == BOOLEAN) item = PyBool_FromLong(((const fmi2Boolean *)values)[i]);
+        else {
+            const char *s = ((const fmi2String *)values)[i];
+            item = PyUnicode_DecodeUTF8(s ? s : "", (Py_ssize_t)strlen(s ? s : ""), "replace");
+        }
+        PyList_SET_ITEM(list, (Py_ssize_t)i, item);
+    }
+    PyObject *args = Py_BuildValue("(NN)", vr_list(vr, nvr), list);
+    PyObject *result = call(in, what, method, args, &status);
+    Py_DECREF(args);
+    Py_XDECREF(result);
+    PyGILState_Release(gil);
+    return status;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    return get_values(c, "fmi2GetReal", "get_real", vr, nvr, value, REAL);
+}
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    return get_values(c, "fmi2GetInteger", "get_integer", vr, nvr, value, INTEGER);
+}
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    return get_values(c, "fmi2GetBoolean", "get_boolean", vr, nvr, value, BOOLEAN);
+}
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    return get_values(c, "fmi2GetString", "get_string", vr, nvr, value, STRING);
+}
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
+    return set_values(c, "fmi2SetReal", "set_real", vr, nvr, value, REAL);
+}
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    return set_values(c, "fmi2SetInteger", "set_integer", vr, nvr, value, INTEGER);
+}
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    return set_values(c, "fmi2SetBoolean", "set_boolean", vr, nvr, value, BOOLEAN);
+}
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
+    return set_values(c, "fmi2SetString", "set_string", vr, nvr, value, STRING);
+}
+
+typedef struct { double t, h; } Step;
+
+static PyObject *step_args(void *data) {
+    Step *s = data;
+    return Py_BuildValue("(dd)", s->t, s->h);
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2Real communicationStepSize,
+                      fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Step s = {currentCommunicationPoint, communicationStepSize};
+    (void)noSetFMUStatePriorToCurrentPoint;
+    return simple(c, "fmi2DoStep", "do_step", step_args, &s);
+}
+
+static fmi2Status unsupported(fmi2Component c, const char *what) {
+    Instance *in = c;
+    if (in) {
+        char buffer[256];
+        snprintf(buffer, sizeof buffer, "%s is not supported by this FMU", what);
+        log_message(in, fmi2Error, "logStatusError", buffer);
+    }
+    return fmi2Error;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { return unsupported(c, "fmi2CancelStep"); }
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)s; return unsupported(c, "fmi2GetFMUstate"); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)s; return unsupported(c, "fmi2SetFMUstate"); }
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)s; return unsupported(c, "fmi2FreeFMUstate"); }
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
+    (void)s; (void)n;
+    return unsupported(c, "fmi2SerializedFMUstateSize");
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
+    (void)s; (void)b; (void)n;
+    return unsupported(c, "fmi2SerializeFMUstate");
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
+    (void)b; (void)n; (void)s;
+    return unsupported(c, "fmi2DeSerializeFMUstate");
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                        const fmi2ValueReference z[], size_t nz, const fmi2Real du[], fmi2Real dz[]) {
+    (void)u; (void)nu; (void)z; (void)nz; (void)du; (void)dz;
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+}
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives (canInterpolateInputs is false)");
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives (maxOutputDerivativeOrder is 0)");
+}
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s; (void)value; (void)c;
+    return fmi2Discard; /* the steps are synchronous: there is no pending status to ask for */
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    (void)s; (void)value; (void)c;
+    return fmi2Discard;
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s; (void)value; (void)c;
+    return fmi2Discard;
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    (void)s; (void)value; (void)c;
+    return fmi2Discard;
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)s; (void)value; (void)c;
+    return fmi2Discard;
+}
