@@ -192,7 +192,7 @@ def compile_native(out: pathlib.Path, model_identifier: str, module: str, guid: 
     commands = [
         [cc, "-shared", "-fPIC", "-O2", "-o", str(out / impl), str(NATIVE / "irb140_fmi2.c"), f"-I{include}",
          f"-I{NATIVE}", f"-DIRB140_GUID={_c_string(guid)}", f"-DIRB140_MODULE={_c_string(module)}",
-         f"-DIRB140_CLASS={_c_string(model_identifier)}"],
+         f"-DIRB140_CLASS={_c_string(model_identifier)}", f"-DIRB140_PYTHON_HOME={_c_string(sys.base_prefix)}"],
         [cc, "-shared", "-fPIC", "-O2", "-o", str(loader), str(NATIVE / "irb140_fmi2_loader.c"), f"-I{NATIVE}",
          f"-DIRB140_IMPL={_c_string(impl)}", f"-DIRB140_LIBPYTHON={_c_string(library)}",
          f"-DIRB140_LIBPYTHON_NAME={_c_string(soname)}", "-ldl", "-lpthread"],

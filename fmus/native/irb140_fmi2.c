@@ -15,7 +15,8 @@
  *  - the embedded interpreter is never finalised: an interpreter that imported numpy cannot be
  *    finalised and started again, and the process's own exit releases it.
  *
- * Compile-time definitions: IRB140_GUID, IRB140_MODULE (the slave module), IRB140_CLASS.
+ * Compile-time definitions: IRB140_GUID, IRB140_MODULE (the slave module), IRB140_CLASS,
+ * IRB140_PYTHON_HOME (the prefix of the Python the FMU was built with).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -51,16 +52,62 @@ typedef struct {
 
 static int python_ready = 0;
 
+static void escaped_log(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name, fmi2Status status,
+                        const char *category, const char *message);
+
+/* A message for the host before an instance exists (instantiation): formatted here. */
+static void host_log(const fmi2CallbackFunctions *f, const char *name, fmi2Status status, const char *format, ...) {
+    char buffer[2048];
+    va_list args;
+    if (!f || !f->logger) return;
+    va_start(args, format);
+    vsnprintf(buffer, sizeof buffer, format, args);
+    va_end(args);
+    escaped_log(f->logger, f->componentEnvironment, name, status, status == fmi2Fatal ? "logStatusFatal" : "logStatusError",
+                buffer);
+}
+
+/* The message is the format string itself, with every % doubled: a host that formats it shows the
+   message, and one that cannot read the variadic arguments (a Python ctypes callback) still has it. */
 static void log_message(Instance *in, fmi2Status status, const char *category, const char *message) {
     if (!in->callbacks.logger) return;
     if (status == fmi2OK && !in->logging) return;
-    in->callbacks.logger(in->callbacks.componentEnvironment, in->name, status, category, "%s", message);
+    escaped_log(in->callbacks.logger, in->callbacks.componentEnvironment, in->name, status, category, message);
 }
 
-static int ensure_python(void) {
+static void escaped_log(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name, fmi2Status status,
+                        const char *category, const char *message) {
+    size_t n = strlen(message), extra = 0;
+    for (size_t i = 0; i < n; i++) extra += message[i] == '%';
+    char *format = malloc(n + extra + 1);
+    if (!format) return;
+    size_t j = 0;
+    for (size_t i = 0; i < n; i++) {
+        format[j++] = message[i];
+        if (message[i] == '%') format[j++] = '%';
+    }
+    format[j] = 0;
+    logger(env, name, status, category, format);
+    free(format);
+}
+
+/* Start the interpreter in a host that has none, at the home of the Python the FMU was built
+   with: left to itself an embedded interpreter looks for "python3" on the PATH and may take a
+   different installation's standard library. */
+static int ensure_python(const fmi2CallbackFunctions *callbacks, const char *name) {
     if (python_ready) return 1;
     if (!Py_IsInitialized()) {
-        Py_InitializeEx(0);
+        PyConfig config;
+        PyConfig_InitPythonConfig(&config);
+        config.install_signal_handlers = 0;
+        PyStatus status = PyConfig_SetBytesString(&config, &config.home, IRB140_PYTHON_HOME);
+        if (!PyStatus_Exception(status)) status = Py_InitializeFromConfig(&config);
+        PyConfig_Clear(&config);
+        if (PyStatus_Exception(status)) {
+            host_log(callbacks, name, fmi2Fatal, "cannot start Python (home %s): %s", IRB140_PYTHON_HOME,
+                     status.err_msg ? status.err_msg : "unknown error");
+            return 0;
+        }
         PyEval_SaveThread(); /* release the GIL: every call takes it with PyGILState_Ensure */
     }
     python_ready = 1;
@@ -204,25 +251,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     const char *name = instanceName ? instanceName : "";
     if (!functions) return NULL;
     if (fmuType != fmi2CoSimulation) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmi2Instantiate: this FMU supports co-simulation only");
+        host_log(functions, name, fmi2Error, "fmi2Instantiate: this FMU supports co-simulation only");
         return NULL;
     }
     if (!fmuGUID || strcmp(fmuGUID, IRB140_GUID) != 0) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmi2Instantiate: GUID %s does not match this FMU's %s", fmuGUID ? fmuGUID : "(null)",
-                              IRB140_GUID);
+        host_log(functions, name, fmi2Error, "fmi2Instantiate: GUID %s does not match this FMU's %s",
+                 fmuGUID ? fmuGUID : "(null)", IRB140_GUID);
         return NULL;
     }
     if (!fmuResourceLocation) {
-        if (functions->logger)
-            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                              "fmi2Instantiate: no resource location");
+        host_log(functions, name, fmi2Error, "fmi2Instantiate: no resource location");
         return NULL;
     }
-    if (!ensure_python()) return NULL;
+    if (!ensure_python(functions, name)) return NULL;
     Instance *in = calloc(1, sizeof(Instance));
     in->name = strdup(name);
     in->resources = resource_path(fmuResourceLocation);

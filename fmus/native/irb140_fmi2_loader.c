@@ -73,9 +73,19 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     typedef fmi2Component (*fn_t)(fmi2String, fmi2Type, fmi2String, fmi2String, const fmi2CallbackFunctions *,
                                   fmi2Boolean, fmi2Boolean);
     if (!impl && !load_impl()) {
-        if (functions && functions->logger)
+        if (functions && functions->logger) {
+            char message[2200];
+            size_t j = 0;
+            const char *prefix = "fmi2Instantiate: ";
+            for (const char *p = prefix; *p && j < sizeof message - 1; p++) message[j++] = *p;
+            for (const char *p = load_error; *p && j < sizeof message - 2; p++) { /* no format directives */
+                message[j++] = *p;
+                if (*p == '%') message[j++] = '%';
+            }
+            message[j] = 0;
             functions->logger(functions->componentEnvironment, instanceName ? instanceName : "", fmi2Fatal,
-                              "logStatusFatal", "fmi2Instantiate: %s", load_error);
+                              "logStatusFatal", message);
+        }
         return NULL;
     }
     fn_t fn = (fn_t)dlsym(impl, "fmi2Instantiate");

@@ -3,6 +3,10 @@
  * sets parameters, initialises them, steps a system in Gauss-Seidel order at a fixed step,
  * prints the outputs it is asked to record, then terminates and frees every instance.
  *
+ * Gauss-Seidel at each communication point t_k: the units of the order but the last
+ * (feed-through units) get their inputs, their outputs are read at once, then they step;
+ * the last unit (the state unit) is recorded at t_k, gets its inputs and steps.
+ *
  * Usage: fmi2_host SYSTEM.txt > recording.txt
  *
  * The system file, one directive per line (fields separated by single spaces):
@@ -239,20 +243,26 @@ int main(int argc, char **argv) {
     }
 
     /* Gauss-Seidel: each unit reads the latest outputs of its sources, then steps. */
+    fmi2Real value[MAX_CONN];
+    for (int j = 0; j < n_conns; j++) {
+        Unit *s = &units[conns[j].src];
+        check(s->getReal(s->c, &conns[j].svr, 1, &value[j]), "fmi2GetReal", s->name);
+    }
     long k;
     for (k = 0; k < max_steps; k++) {
         double t = k * h;
+        int done = 0;
         for (int m = 0; m < n_order; m++) {
             int i = order[m];
             Unit *u = &units[i];
-            for (int j = 0; j < n_conns; j++) {
-                if (conns[j].dst != i) continue;
-                Unit *s = &units[conns[j].src];
-                fmi2Real v;
-                check(s->getReal(s->c, &conns[j].svr, 1, &v), "fmi2GetReal", s->name);
-                check(u->setReal(u->c, &conns[j].dvr, 1, &v), "fmi2SetReal", u->name);
-            }
-            if (m == n_order - 1) { /* the state unit: record its state at t_k before it steps */
+            for (int j = 0; j < n_conns; j++)
+                if (conns[j].dst == i) check(u->setReal(u->c, &conns[j].dvr, 1, &value[j]), "fmi2SetReal", u->name);
+            if (m < n_order - 1) { /* feed-through: its outputs of t_k, then its step */
+                for (int j = 0; j < n_conns; j++)
+                    if (conns[j].src == i) check(u->getReal(u->c, &conns[j].svr, 1, &value[j]), "fmi2GetReal", u->name);
+                if (stop_unit == i) check(u->getBoolean(u->c, &stop_vr, 1, &done), "fmi2GetBoolean", u->name);
+                check(u->doStep(u->c, t, h, 1), "fmi2DoStep", u->name);
+            } else { /* the state unit: recorded at t_k, then it steps to t_k+1 */
                 printf("%.17g", t);
                 for (int r = 0; r < n_rec; r++) {
                     fmi2Real v;
@@ -260,13 +270,14 @@ int main(int argc, char **argv) {
                     printf(" %.17g", v);
                 }
                 printf("\n");
-                if (stop_unit >= 0) {
-                    fmi2Boolean done = 0;
-                    check(units[stop_unit].getBoolean(units[stop_unit].c, &stop_vr, 1, &done), "fmi2GetBoolean", "stop");
-                    if (done) goto finished;
-                }
+                check(u->doStep(u->c, t, h, 1), "fmi2DoStep", u->name);
+                for (int j = 0; j < n_conns; j++)
+                    if (conns[j].src == i) check(u->getReal(u->c, &conns[j].svr, 1, &value[j]), "fmi2GetReal", u->name);
             }
-            check(u->doStep(u->c, t, h, 1), "fmi2DoStep", u->name);
+        }
+        if (done) {
+            k++;
+            goto finished;
         }
     }
 finished:
