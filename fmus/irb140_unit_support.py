@@ -178,6 +178,7 @@ class ContractUnit(Fmi2Slave):
         self.var_units: dict[str, str] = {}
         self._mode = "instantiated"
         self._time = 0.0
+        self._input_time = 0.0
         self._stale = True
         self._configured = False
         self._error = ""
@@ -253,7 +254,7 @@ class ContractUnit(Fmi2Slave):
         self._require("fmi2SetupExperiment", "instantiated")
         if not math.isfinite(start_time):
             raise FmiError(f"start time {start_time!r} is not finite")
-        self._time = float(start_time)
+        self._time = self._input_time = float(start_time)
 
     def enter_initialization_mode(self):
         self._require("fmi2EnterInitializationMode", "instantiated")
@@ -291,6 +292,12 @@ class ContractUnit(Fmi2Slave):
     def terminate(self):
         self._require("fmi2Terminate", "initialization", "step", "error")
         self._mode = "terminated"
+
+    @property
+    def input_age(self) -> float:
+        """Time since the inputs were last set (s): 0 at the point they were set, the step size
+        when the outputs are read after a step with no new inputs (the Jacobi reading)."""
+        return self._time - self._input_time
 
     # -- values ------------------------------------------------------------------------------
 
@@ -355,6 +362,7 @@ class ContractUnit(Fmi2Slave):
                     if not math.isfinite(v):
                         raise FmiError(f"{name} = {v!r} is not a finite number")
         self.__dict__.update(zip(names, converted))
+        self._input_time = self._time
         if fixed:
             self._configured = False
         self._stale = True

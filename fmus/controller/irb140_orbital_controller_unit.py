@@ -87,10 +87,10 @@ class IRB140OrbitalControllerUnit(ContractUnit):
         if self.gains.timing == "jacobi" and self.command is not None:
             self.tau1, self.tau2, self.tau3 = self.command  # computed at the last step, for this interval
             return
+        # Gauss-Seidel, or Jacobi before the first step: the torque of the present inputs (under
+        # Jacobi, the first interval's, recomputed as long as the initial inputs change).
         tau, self.pending = self._law()
         self.tau1, self.tau2, self.tau3 = tau
-        if self.gains.timing == "jacobi":
-            self.command = tau  # the first interval's torque, from the initial inputs
 
     def advance(self, current_time, step_size):
         if self.gains.timing == "jacobi":

@@ -1,7 +1,9 @@
 """FMI 2.0 co-simulation unit: motion generator and trajectory blocks (thesis Figs. C.4–C.7).
 
-Inputs ``q1..3`` (rad), ``qd1..3`` (rad/s; accepted for a uniform contract,
-unused). Outputs, computed from the inputs of the present communication point:
+Inputs ``q1..3`` (rad), ``qd1..3`` (rad/s). Outputs, computed from the inputs
+of the present communication point (inputs set at an earlier point are
+extrapolated to the present one with ``q + (t - t_set) qd``, which only a
+Jacobi master's reading after a step uses):
 ``q_ref1..3`` = Phi(s*) (rad), ``qd_ref1..3`` = Phi'(s*) sd (rad/s),
 ``qdd_ref1..3`` = Phi''(s*) sd^2 + Phi'(s*) sdd (rad/s^2), ``s`` = Pr(q),
 ``s_ref`` the reference's path coordinate s*, ``sd`` = h(s*), ``segment``
@@ -36,7 +38,7 @@ class IRB140TrajectoryUnit(ContractUnit):
 
     author = "irb140-topp"
     description = "IRB140 motion generator: s = Pr(q), sd = h(s*), q* = Phi(s*) and derivatives"
-    output_dependencies = {name: vector("q") for name in OUTPUTS_REAL + ["segment", "done"]}
+    output_dependencies = {name: vector("q") + vector("qd") for name in OUTPUTS_REAL + ["segment", "done"]}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -48,7 +50,7 @@ class IRB140TrajectoryUnit(ContractUnit):
         self.scenario_file = ""
         self.phase_window = motion.PHASE_WINDOW
         self.declare(vector("q"), "input", unit="rad", description="measured joint angle")
-        self.declare(vector("qd"), "input", unit="rad/s", description="measured joint velocity (unused)")
+        self.declare(vector("qd"), "input", unit="rad/s", description="measured joint velocity (extrapolates q to the present point)")
         self.declare(vector("q_ref"), "output", unit="rad", description="Phi(s*)")
         self.declare(vector("qd_ref"), "output", unit="rad/s", description="Phi'(s*) sd")
         self.declare(vector("qdd_ref"), "output", unit="rad/s2", description="Phi''(s*) sd^2 + Phi'(s*) sdd")
@@ -83,8 +85,13 @@ class IRB140TrajectoryUnit(ContractUnit):
 
     def compute_outputs(self):
         # The time law moves s* by the time since the last communication point (none at the first).
-        ref, self.pending = motion.reference(self.segments, self.generator, (self.q1, self.q2, self.q3),
-                                             self.last_step, float(self.phase_window))
+        # Inputs are extrapolated to the unit's time with their derivative qd (as FMI input
+        # derivatives would be): a Jacobi master reads the next point's outputs before it sets
+        # that point's inputs; a Gauss-Seidel master sets them first (age 0).
+        age = self.input_age
+        q = (self.q1 + age * self.qd1, self.q2 + age * self.qd2, self.q3 + age * self.qd3) if age > 0.0 else \
+            (self.q1, self.q2, self.q3)
+        ref, self.pending = motion.reference(self.segments, self.generator, q, self.last_step, float(self.phase_window))
         self.q_ref1, self.q_ref2, self.q_ref3 = ref.q
         self.qd_ref1, self.qd_ref2, self.qd_ref3 = ref.qd
         self.qdd_ref1, self.qdd_ref2, self.qdd_ref3 = ref.qdd

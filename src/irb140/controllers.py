@@ -150,12 +150,16 @@ class ControllerState:
         The position filter's last estimate (rad); None before the first sample.
     qd_last : tuple of 3 float
         The last measured velocity (rad/s).
+    qdd_ref_last : tuple of 3 float or None
+        The last reference acceleration (rad/s^2), for the Jacobi timing's
+        extrapolation of the feed-forward; None before the first sample.
     """
 
     xi: Vec3 = (0.0, 0.0, 0.0)
     v: Vec3 = (0.0, 0.0, 0.0)
     q_hat: Vec3 | None = None
     qd_last: Vec3 = (0.0, 0.0, 0.0)
+    qdd_ref_last: Vec3 | None = None
 
 
 def _limit_tangential(model: RobotParameters, q: Sequence[float], direction: Sequence[float],
@@ -242,10 +246,14 @@ def orbital_torque(
     if gains.tangential_max > 0.0:
         v0, v1, v2 = _limit_tangential(model, q_now, (rd0, rd1, rd2), v0, v1, v2, gains.tangential_max)
     if jacobi:
-        # The torque acts over the next interval: evaluate the model there.
+        # The torque acts over the next interval: evaluate the model there, and the reference
+        # acceleration extrapolated to it from the last two samples.
         qp = (q0 + dt * qd0, q1 + dt * qd1, q2 + dt * qd2)
         qdp = (qd0 + dt * (a0 + u0), qd1 + dt * (a1 + u1), qd2 + dt * (a2 + u2))
         f0, f1, f2 = rd0 + dt * a0, rd1 + dt * a1, rd2 + dt * a2
+        if state.qdd_ref_last is not None:
+            l0, l1, l2 = state.qdd_ref_last
+            a0, a1, a2 = a0 + (a0 - l0), a1 + (a1 - l1), a2 + (a2 - l2)
     else:
         qp, qdp = q_now, (qd0, qd1, qd2)
         f0, f1, f2 = rd0, rd1, rd2
@@ -269,7 +277,7 @@ def orbital_torque(
             x = -bound if x < -bound else (bound if x > bound else x)
         xi.append(x)
     new = ControllerState((xi[0], xi[1], xi[2]), (v0, v1, v2), (float(q0), float(q1), float(q2)),
-                          (float(qd0), float(qd1), float(qd2)))
+                          (float(qd0), float(qd1), float(qd2)), (float(qdd_ref[0]), float(qdd_ref[1]), float(qdd_ref[2])))
     return tau, new
 
 

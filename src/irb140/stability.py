@@ -73,15 +73,16 @@ def orbital_law(model: RobotParameters, gains: FeedbackGains, dt: float, frictio
     """
 
     def step(q, qd, memory, ref):
-        state = ControllerState(tuple(memory[:3]), tuple(memory[3:6]), tuple(memory[6:9]), tuple(memory[9:12]))
+        state = ControllerState(tuple(memory[:3]), tuple(memory[3:6]), tuple(memory[6:9]), tuple(memory[9:12]),
+                                tuple(memory[12:15]))
         tau, new = orbital_torque(model, gains, state, q, qd, ref[0], ref[1], ref[2], dt, friction_compensation)
-        return np.array(tau), np.array(new.xi + new.v + new.q_hat + new.qd_last)
+        return np.array(tau), np.array(new.xi + new.v + new.q_hat + new.qd_last + new.qdd_ref_last)
 
     def point(ref, dt_):
         q, qd, qdd = ref
-        return np.concatenate([np.zeros(6), q - dt_ * qd + 0.5 * dt_ * dt_ * qdd, qd - dt_ * qdd])
+        return np.concatenate([np.zeros(6), q - dt_ * qd + 0.5 * dt_ * dt_ * qdd, qd - dt_ * qdd, qdd])
 
-    return LoopLaw(step, 12, point)
+    return LoopLaw(step, 15, point)
 
 
 def pd_law(model: RobotParameters, gains: Gains, friction_compensation: bool = False) -> LoopLaw:

@@ -155,6 +155,30 @@ def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, ro
         unit.close()
 
 
+def test_jacobi_controller_before_its_first_step_follows_the_initial_inputs(fmu_dir, robot):
+    # A Jacobi host (libcosim) exchanges values repeatedly while initialising: the torque of the
+    # first interval must be that of the last inputs set, not of the first ones read.
+    gains = feedback_design(0.004, timing="jacobi").gains
+    unit = Instance(fmu_dir / "controller.fmu", "ctrl")
+    names = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)]
+    try:
+        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "wu") for i in range(3)},
+                 timing="jacobi", position_filter=gains.position_filter)
+        unit.fmu.setupExperiment(startTime=0.0)
+        unit.fmu.enterInitializationMode()
+        rng = np.random.default_rng(5)
+        for _ in range(3):
+            x = rng.uniform(-1, 1, 15)
+            unit.set(**{n: float(v) for n, v in zip(names, x)})
+            expected, _ = orbital_torque(robot.params, gains, ControllerState(), x[0:3], x[3:6], x[6:9], x[9:12],
+                                         x[12:15], 0.004)
+            assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-12, abs=1e-12)
+        unit.fmu.exitInitializationMode()
+        assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-12, abs=1e-12)
+    finally:
+        unit.close()
+
+
 def test_default_controller_gains_are_recorded_at_build(fmu_dir):
     md = read_model_description(str(fmu_dir / "controller.fmu"))
     start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}

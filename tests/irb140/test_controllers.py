@@ -69,6 +69,22 @@ def test_jacobi_timing_evaluates_the_model_where_its_torque_will_act(robot):
     assert np.allclose(gauss_seidel, robot.inverse_dynamics(q, qd, qdd), atol=1e-9)
 
 
+def test_jacobi_timing_extrapolates_the_reference_acceleration_from_the_last_two_samples(robot):
+    # A reference whose acceleration changes at a constant rate (jerk): the torque for the next
+    # interval uses the acceleration of the next sample, extrapolated from the last two.
+    q, qd, qdd = np.array([0.2, 0.5, -0.1]), np.array([0.4, -0.3, 0.2]), np.array([2.0, 1.0, -3.0])
+    jerk = np.array([300.0, -200.0, 100.0])
+    jacobi = dataclasses.replace(GAINS, timing="jacobi")
+    state = ControllerState(qdd_ref_last=tuple(qdd - DT * jerk))
+    tau, new = law(robot, jacobi, q, qd, q, qd, qdd, state=state, friction=False)
+    q1, qd1 = q + DT * qd, qd + DT * qdd
+    expected = robot.mass_matrix(q1) @ (qdd + DT * jerk) + robot.coriolis_matrix(q1, qd1) @ qd1 + robot.gravity(q1)
+    assert np.allclose(tau, expected, atol=1e-9)
+    assert np.allclose(new.qdd_ref_last, qdd)  # the sample's own acceleration is remembered
+    gauss_seidel, _ = law(robot, GAINS, q, qd, q, qd, qdd, state=state, friction=False)
+    assert np.allclose(gauss_seidel, robot.inverse_dynamics(q, qd, qdd), atol=1e-9)  # no extrapolation
+
+
 def test_tangential_feedback_is_limited_and_the_transversal_part_kept(robot):
     q, qd_ref = np.array([0.1, 0.6, 0.2]), np.array([1.0, 0.5, -0.4])
     limited = dataclasses.replace(GAINS, tangential_max=50.0)

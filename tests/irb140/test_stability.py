@@ -104,8 +104,8 @@ def test_linearisation_of_the_orbital_law_matches_the_closed_form(robot):
     frictionless = type(robot.params)(viscous=(0.0, 0.0, 0.0))
     mat = closed_loop_matrix(frictionless, law, Q_HC0, zero, zero, DT)
     got = sorted(abs(np.linalg.eigvals(mat)))
-    # The last command and the last velocity are memory only (poles at 0); the position filter's
-    # error decays on its own, by 1 - L per step.
+    # The last command, the last velocity and the last reference acceleration are memory only
+    # (poles at 0); the position filter's error decays on its own, by 1 - L per step.
     filter_pole = 1.0 - design.gains.position_filter
-    expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 6 + [filter_pole] * 3)
+    expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 9 + [filter_pole] * 3)
     assert got == pytest.approx(expected, abs=2e-4)

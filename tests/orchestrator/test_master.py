@@ -125,14 +125,17 @@ def test_jacobi_mode_reads_the_values_of_the_previous_step(sl_system):
     path = sl_system[1].segments[0].joint_path
     from irb140.kinematics import fk
 
-    def projected(result, k):
-        q = [result.column(f"plant.q{i}")[k] for i in (1, 2, 3)]
+    def projected(result, k, ahead=0.0):
+        q = [result.column(f"plant.q{i}")[k] + ahead * result.column(f"plant.qd{i}")[k] for i in (1, 2, 3)]
         return path.path.project(fk(path.params, q))
 
     for k in range(2, 12):
-        # Gauss-Seidel: the reference of row k comes from q(t_k); Jacobi: from q(t_{k-1}).
+        # Gauss-Seidel: the reference of row k comes from q(t_k); Jacobi: from the state of
+        # t_{k-1}, which the trajectory extrapolates over the step to t_k with qd.
         assert gs.column("trajectory.s")[k] == pytest.approx(projected(gs, k), abs=1e-12)
-        assert jac.column("trajectory.s")[k] == pytest.approx(projected(jac, k - 1), abs=1e-12)
+        assert jac.column("trajectory.s")[k] == pytest.approx(projected(jac, k - 1, 0.004), abs=1e-12)
+    # and not the held input's
+    assert max(abs(jac.column("trajectory.s")[k] - projected(jac, k - 1)) for k in range(2, 12)) > 1e-6
 
 
 def test_diverging_run_stops_and_keeps_what_it_recorded(sl_system):
