@@ -9,16 +9,20 @@ dependencies, steps them, records every output and guards against divergence.
 
 from .errors import DivergenceError, OrchestratorError, UnitError, WiringError
 from .master import RunResult, run
+from .ssp import Package, read_ssp, write_ssp
 from .system import SystemSpec, load_system, system_from_dict
 
 __all__ = [
     "DivergenceError",
     "OrchestratorError",
+    "Package",
     "RunResult",
     "SystemSpec",
     "UnitError",
     "WiringError",
     "load_system",
+    "read_ssp",
     "run",
     "system_from_dict",
+    "write_ssp",
 ]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import pathlib
 
+import numpy as np
 import pytest
 
 libcosimpy = pytest.importorskip("libcosimpy")
@@ -19,9 +20,7 @@ from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
 from irb140 import plant  # noqa: E402
-from irb140.cli.cosim import SimOptions, build_system  # noqa: E402
-from irb140.planning import plan  # noqa: E402
-from irb140.scenario import load_scenario  # noqa: E402
+from irb140.cli.cosim import SimOptions  # noqa: E402
 
 STEP_NS = 4_000_000
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
@@ -69,26 +68,80 @@ def test_plant_in_libcosim_steps_like_the_domain_plant(fmu_dir, robot):
         assert got == pytest.approx(list(state.q + state.qd), rel=1e-12, abs=1e-15)
 
 
-def test_closed_loop_in_libcosim_follows_the_path_to_its_end(fmu_dir):
-    planned = plan(load_scenario(SCENARIO))
-    fmus = {n: fmu_dir / f"{n}.fmu" for n in ("plant", "trajectory", "controller")}
-    # libcosim's algorithm gives the loop one extra step of delay (Jacobi): the gains designed
-    # for that timing.
-    system = build_system(SCENARIO.read_text(), planned, fmus, SimOptions(mode="jacobi"))
-    ex, index, refs = execution({u["name"]: u["fmu"] for u in system["units"]})
-    for unit in system["units"]:
-        set_initial(ex, index, refs, unit["name"], unit["parameters"])
-    for c in system["connections"]:
-        (su, sv), (du, dv) = (side.strip().split(".") for side in c.split("->"))
-        ex.connect_real_variables(index[su], refs[su][sv], index[du], refs[du][dv])
+THESIS = SCENARIO.parent
+#: The issue's bound on libcosim's closed loop (rad); our master's Jacobi run of the same package
+#: is the reference the test compares with.
+LIBCOSIM_MAX_JOINT_ERROR = 2e-3
+
+
+@pytest.fixture(scope="module")
+def packages(fmu_dir, tmp_path_factory):
+    """hc-s, vc-s and sl-s exported as SSP packages (Jacobi gains, the export's default)."""
+    from irb140.cli.ssp import export
+
+    out = tmp_path_factory.mktemp("ssp")
+    return {name: export(THESIS / f"{name}.toml", SimOptions(mode="jacobi"), out, fmu_dir)[0]
+            for name in ("hc-s", "vc-s", "sl-s")}
+
+
+def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
+    """Load a package with ``CosimExecution.from_ssp_file`` (its own 4 ms annotation) and step to the end."""
+    log_output_level(CosimLogLevel.ERROR)
+    ex = CosimExecution.from_ssp_file(str(package))
+    index = {s.name.decode(): s.index for s in ex.slave_infos()}
+    refs = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in index.items()}
     observer = CosimObserver.create_last_value()
     ex.add_observer(observer)
-    done, steps, worst = False, 0, 0.0
-    while not done and steps < 400:
+
+    def real(unit, names):
+        return observer.last_real_values(index[unit], [refs[unit][n] for n in names])
+
+    rows, done = [], False
+    while not done and len(rows) < max_steps:
         assert ex.step(1)
-        steps += 1
         done = observer.last_boolean_values(index["trajectory"], [refs["trajectory"]["done"]])[0]
-        s = observer.last_real_values(index["trajectory"], [refs["trajectory"]["s"]])[0]
-        worst = max(worst, s)
-    assert done and worst >= 0.65 - 1e-4  # within the generator's end tolerance (0.05 mm)
-    assert 0.5 * planned.period < steps * 0.004 < 2.0 * planned.period
+        segment = observer.last_integer_values(index["trajectory"], [refs["trajectory"]["segment"]])[0]
+        rows.append((ex.status().current_time * 1e-9, *real("plant", ["q1", "q2", "q3"]),
+                     *real("trajectory", ["q_ref1", "q_ref2", "q_ref3", "s", "s_ref"]), segment, done))
+    return np.array(rows, dtype=float)
+
+
+@pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s"])
+def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
+    from irb140.analysis import Trace, metrics
+    from irb140.cli.ssp import load_package
+    from orchestrator import run, system_from_dict
+
+    data = run_in_libcosim(packages[name])
+    system, planned, _ = load_package(packages[name], tmp_path, "fmu")
+    trace = Trace(time=data[:, 0], q=data[:, 1:4], q_ref=data[:, 4:7], s=data[:, 7], segment=data[:, 9].astype(int),
+                  done=data[:, 10] > 0.5, s_ref=data[:, 8])
+    m = metrics(trace, planned)
+    assert trace.done[-1], "libcosim's run did not reach the end of the path"
+    assert np.allclose(trace.time, 0.004 * np.arange(1, len(trace.time) + 1), atol=1e-12)  # the package's 4 ms
+    assert m.max_joint_error <= LIBCOSIM_MAX_JOINT_ERROR
+    assert m.period == pytest.approx(planned.period, rel=0.01)
+    # Our master, Jacobi as libcosim is, runs the same package to the same motion: libcosim's
+    # nanosecond clock makes its step lengths differ from 0.004 in the last bits only.
+    ours = run(system_from_dict(system), engine="fmu")
+    col = {n: k for k, n in enumerate(ours.names)}
+    q = np.array([[row[col[f"plant.q{i}"]] for i in (1, 2, 3)] for row in ours.rows])
+    n = min(len(q) - 1, len(data))
+    assert n >= len(data) - 1
+    assert np.max(np.abs(q[1:n + 1] - data[:n, 1:4])) < 1e-9
+
+
+def test_fmpy_simulate_ssp_cannot_set_the_scenario_text(packages):
+    # fmpy's own SSP simulator takes one parameter set as an argument (it ignores the package's
+    # bindings) and has no String support in set_value: the trajectory unit cannot get its
+    # scenario. The README says so; this test notices when fmpy changes.
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(str(packages["sl-s"]))
+    trajectory = next(c for c in ssd.system.elements if c.name == "trajectory")
+    parameter_set = trajectory.parameterBindings[0].parameterValues[0]
+    for p in parameter_set.parameters:
+        p.name = f"trajectory.{p.name}"  # simulate_ssp matches parameters by their component path
+    with pytest.raises(Exception, match="Unsupported type: String"):
+        simulate_ssp(str(packages["sl-s"]), stop_time=0.008, step_size=0.004, parameter_set=parameter_set)

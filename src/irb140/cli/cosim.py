@@ -316,10 +316,15 @@ def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict) -> tupl
 def simulate(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> Simulation:
     """Run the closed loop of a planned scenario through the co-simulation units."""
     from fmus.build import ensure_built
-    from orchestrator import run, system_from_dict
 
     fmus = ensure_built(fmu_dir or default_fmu_dir())
-    system = build_system(scenario_text, plan, fmus, options)
+    return run_system(build_system(scenario_text, plan, fmus, options), plan, options)
+
+
+def run_system(system: dict, plan: Plan, options: SimOptions) -> Simulation:
+    """Run a closed-loop system description (built here or read from an SSP package) of a plan."""
+    from orchestrator import run, system_from_dict
+
     result = run(system_from_dict(system), engine=options.engine)
     trace = trace_of(result)
     run_metrics = metrics(trace, plan)

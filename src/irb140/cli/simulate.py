@@ -1,4 +1,7 @@
-"""``irb140 simulate SCENARIO.toml --out DIR``: the closed loop through the FMUs (or in-process).
+"""``irb140 simulate SCENARIO.toml|FILE.ssp --out DIR``: the closed loop through the FMUs (or in-process).
+
+A scenario file is planned and its closed loop built from the options; an SSP
+package (``irb140 export-ssp``) brings its own system, which runs as it is.
 
 Exit codes: 0 the motion completed, 1 it failed (tracking, not reached, joint
 limit), 2 bad input, 3 the run diverged or a unit failed. Whatever was
@@ -10,24 +13,25 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
+import tempfile
 
 from ..planning import plan
 from ..scenario import load_scenario
-from .cosim import EXIT_CODES, SimOptions, parse_override, simulate, summary, write_results, write_summary
+from .cosim import EXIT_CODES, SimOptions, parse_override, run_system, simulate, summary, write_results, write_summary
 from .output import output_dir, print_json, table
 
 
 def add_parser(sub) -> None:
     """Register the ``simulate`` command."""
     p = sub.add_parser("simulate", help="closed-loop co-simulation of a scenario at 4 ms")
-    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("scenario", help="scenario file (TOML), or an SSP package (.ssp) written by export-ssp")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for results.csv, figures and summary.json")
     p.add_argument("--engine", choices=("fmu", "direct"), default="fmu",
                    help="fmu: the FMUs through fmpy (default); direct: the same units in-process")
     add_loop_options(p)
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(execute=execute)
+    p.set_defaults(execute=execute, parser=p)
 
 
 def add_loop_options(p) -> None:
@@ -61,12 +65,27 @@ def loop_options(args: argparse.Namespace, engine: str | None = None) -> SimOpti
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
+    if pathlib.Path(args.scenario).suffix.lower() == ".ssp":
+        from .ssp import load_package, reject_loop_options
+
+        reject_loop_options(args, args.parser)
+        out = output_dir(args.out)
+        with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:
+            system, planned, options = load_package(args.scenario, pathlib.Path(tmp), args.engine)
+            sim = run_system(system, planned, options)
+        return report(args, out, sim, planned)
     scenario = load_scenario(args.scenario)
     planned = plan(scenario)
     options = loop_options(args)
     out = output_dir(args.out)
     text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
     sim = simulate(text, planned, options, pathlib.Path(args.fmu_dir) if args.fmu_dir else None)
+    return report(args, out, sim, planned)
+
+
+def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
+    """Write a run's results, summary and figures, print its outcome; the exit code."""
+    scenario = planned.scenario
     write_results(out, sim)
     data = summary(sim, planned)
     write_summary(out, data)
@@ -80,7 +99,8 @@ def execute(args: argparse.Namespace) -> int:
         print(f"scenario {scenario.name}: {data['status']}" + (f" ({data['message']})" if data["message"] else ""))
         rtf = data["real_time_factor"]
         print(f"{data['steps']} steps, {data['sim_time_s']:.3f} s simulated in {data['wall_time_s']:.3f} s"
-              + (f", {rtf:.1f}x real time" if rtf else "") + f", engine {args.engine}, units {', '.join(data['units'])}")
+              + (f", {rtf:.1f}x real time" if rtf else "") + f", engine {args.engine}, {data['mode']} master, "
+              f"units {', '.join(data['units'])}")
         rows = [[s["index"], s["path"], f"{s['planned_period_s']:.4f}",
                  "-" if s["period_s"] is None or s["period_s"] != s["period_s"] else f"{s['period_s']:.4f}"]
                 for s in data["segments"]]

@@ -1,0 +1,140 @@
+"""``irb140 export-ssp SCENARIO.toml --out DIR``: the closed loop as an SSP 1.0 package.
+
+The package holds the FMUs (``resources/``) and ``SystemStructure.ssd``: the
+units, their connections, every parameter the master sets (the plant's
+initial state, the scenario as text, the controller's gains), the default
+experiment (stop time; the 4 ms step as the OSP fixed-step annotation) and the
+master's timing. Gauss–Seidel and Jacobi masters need different gains; the
+default is ``--mode jacobi``, the timing of SSP tools (libcosim's and fmpy's
+algorithms are Jacobi-type), and the controller's ``timing`` parameter in the
+package says which timing its gains assume. ``irb140 simulate FILE.ssp`` runs
+a package in our master with the same numbers as the scenario run it was
+exported from.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+from ..errors import IRB140Error
+from ..planning import Plan, plan
+from ..scenario import load_scenario, loads_scenario
+from .cosim import SimOptions, build_system, default_fmu_dir
+from .output import output_dir, print_json
+
+#: The loop options of ``simulate`` that a package fixes (they cannot be given with an .ssp).
+PACKAGE_FIXES = {
+    "mode": "--mode", "controller": "--controller", "initial_velocity": "--initial-velocity",
+    "no_friction": "--no-friction", "model_scale": "--model-scale", "gain_scale": "--gain-scale",
+    "stop_time": "--stop-time", "overrides": "--set", "fmu_dir": "--fmu-dir",
+}
+
+
+def add_parser(sub) -> None:
+    """Register the ``export-ssp`` command."""
+    from .simulate import add_loop_options
+
+    p = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 package")
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--out", required=True, metavar="DIR", help="folder for <scenario name>.ssp")
+    add_loop_options(p)
+    p.set_defaults(mode="jacobi")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(execute=execute)
+
+
+def export(scenario_path: str | pathlib.Path, options: SimOptions, out: pathlib.Path,
+           fmu_dir: pathlib.Path | None = None) -> tuple[pathlib.Path, dict, Plan]:
+    """Plan a scenario, build its closed loop and write it as ``out/<name>.ssp``.
+
+    Returns
+    -------
+    path : pathlib.Path
+        The package.
+    system : dict
+        The system description it holds.
+    plan : Plan
+    """
+    from fmus.build import ensure_built
+    from orchestrator import system_from_dict
+    from orchestrator.ssp import write_ssp
+
+    from .. import __version__
+
+    scenario = load_scenario(scenario_path)
+    planned = plan(scenario)
+    fmus = ensure_built(fmu_dir or default_fmu_dir())
+    system = build_system(pathlib.Path(scenario_path).read_text(encoding="utf-8"), planned, fmus, options)
+    timing = "Jacobi" if options.mode == "jacobi" else "Gauss-Seidel"
+    description = (f"IRB140 closed loop of scenario {scenario.name} at 4 ms: "
+                   f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing")
+    path = write_ssp(system_from_dict(system), out / f"{scenario.name}.ssp", scenario.name, description,
+                     f"irb140-topp {__version__}")
+    return path, system, planned
+
+
+def execute(args: argparse.Namespace) -> int:
+    """Run the command."""
+    from .simulate import loop_options
+
+    options = loop_options(args, engine="fmu")
+    out = output_dir(args.out)
+    path, system, planned = export(args.scenario, options, out, pathlib.Path(args.fmu_dir) if args.fmu_dir else None)
+    data = {
+        "ssp": str(path),
+        "scenario": planned.scenario.name,
+        "mode": system["mode"],
+        "units": [u["name"] for u in system["units"]],
+        "connections": len(system["connections"]),
+        "step_s": system["step"],
+        "stop_time_s": system["stop_time"],
+        "planned_period_s": planned.period,
+    }
+    if args.json:
+        print_json(data)
+    else:
+        print(f"wrote {path}: units {', '.join(data['units'])}, {data['connections']} connections, "
+              f"step {data['step_s']:g} s, stop time {data['stop_time_s']:.3f} s, gains for {data['mode']} timing")
+    return 0
+
+
+def reject_loop_options(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
+    """A package fixes the system: refuse the loop options that would change it.
+
+    Raises
+    ------
+    IRB140Error
+        Naming the first such option.
+    """
+    for key, flag in PACKAGE_FIXES.items():
+        if getattr(args, key, None) != parser.get_default(key):
+            raise IRB140Error(f"{flag}: an .ssp package fixes the system; give loop options with a scenario file")
+
+
+def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str) -> tuple[dict, Plan, SimOptions]:
+    """Read a package exported by :func:`export`: its system, the plan of its scenario, and run options.
+
+    Raises
+    ------
+    IRB140Error, orchestrator.SystemError_
+        A package that is not SSP, or whose trajectory unit carries no scenario.
+    """
+    from orchestrator.ssp import read_ssp
+    from orchestrator.units import read_description
+
+    package = read_ssp(path, extract_to)
+    system = package.system
+    units = {u["name"]: u for u in system["units"]}
+    for needed in ("trajectory", "controller", "plant"):
+        if needed not in units:
+            raise IRB140Error(f"{path}: the package has no unit named {needed!r} (units: {', '.join(units)})")
+    text = units["trajectory"]["parameters"].get("scenario", "")
+    if not isinstance(text, str) or not text.strip():
+        raise IRB140Error(f"{path}: trajectory.scenario is empty; the package must carry the scenario as text")
+    name = package.name or pathlib.Path(path).stem
+    planned = plan(loads_scenario(text, name=name, source=f"{path}: trajectory.scenario"))
+    controller = read_description(pathlib.Path(units["controller"]["fmu"]), "controller")
+    kind = "pd" if "kp1" in controller.variables else "orbital"
+    options = SimOptions(engine=engine, mode=system.get("mode", "gauss-seidel"), controller=kind)
+    return system, planned, options

@@ -1,0 +1,72 @@
+"""``irb140 export-ssp`` and ``irb140 simulate FILE.ssp``: a package runs as the scenario it came from."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import pytest
+
+from .test_commands import THESIS, assert_one_line_error, run
+
+
+@pytest.mark.parametrize("scenario, mode", [("hc-s", "jacobi"), ("sl-s", "gauss-seidel")])
+def test_a_package_runs_bit_identically_to_its_scenario(fmu_dir, tmp_path, scenario, mode):
+    proc = run("export-ssp", str(THESIS / f"{scenario}.toml"), "--out", str(tmp_path), "--mode", mode,
+               "--fmu-dir", str(fmu_dir), "--json")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads(proc.stdout)
+    package = tmp_path / f"{scenario}.ssp"
+    assert info["ssp"] == str(package) and info["mode"] == mode and info["step_s"] == 0.004
+    assert info["units"] == ["trajectory", "controller", "plant"] and info["connections"] == 24
+    from_package = run("simulate", str(package), "--out", str(tmp_path / "ssp"), "--no-plots", "--json")
+    from_scenario = run("simulate", str(THESIS / f"{scenario}.toml"), "--out", str(tmp_path / "toml"), "--mode", mode,
+                        "--fmu-dir", str(fmu_dir), "--no-plots", "--json")
+    assert from_package.returncode == from_scenario.returncode == 0, from_package.stderr + from_scenario.stderr
+    for name in ("results.csv", "recording.csv"):
+        assert (tmp_path / "ssp" / name).read_bytes() == (tmp_path / "toml" / name).read_bytes()
+    a, b = json.loads(from_package.stdout), json.loads(from_scenario.stdout)
+    for key in ("wall_time_s", "real_time_factor"):
+        a.pop(key), b.pop(key)
+    assert a == b  # the same summary: scenario name, mode, controller, gains, parameters
+    assert a["scenario"] == scenario and a["mode"] == mode and a["completed"]
+
+
+def test_the_package_carries_the_gains_of_its_timing(fmu_dir, tmp_path):
+    for mode in ("jacobi", "gauss-seidel"):
+        proc = run("export-ssp", str(THESIS / "vc-s.toml"), "--out", str(tmp_path / mode), "--mode", mode,
+                   "--fmu-dir", str(fmu_dir))
+        assert proc.returncode == 0, proc.stderr
+        assert f"gains for {mode} timing" in proc.stdout
+        with zipfile.ZipFile(tmp_path / mode / "vc-s.ssp") as zf:
+            ssd = zf.read("SystemStructure.ssd").decode()
+        assert '<ssv:Parameter name="timing">\n' in ssd and f'<ssv:String value="{mode}" />' in ssd
+
+
+def test_export_uses_the_loop_options(fmu_dir, tmp_path):
+    proc = run("export-ssp", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--controller", "pd",
+               "--set", "sensor.noise_q=1e-4", "--fmu-dir", str(fmu_dir), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["units"] == ["trajectory", "controller", "plant", "sensor"]
+    sim = run("simulate", str(tmp_path / "sl-s.ssp"), "--out", str(tmp_path / "run"), "--no-plots", "--json")
+    out = json.loads(sim.stdout)
+    assert out["controller"] == "pd" and out["units"] == ["trajectory", "controller", "plant", "sensor"]
+    assert out["parameters"]["sensor"] == {"noise_q": 1e-4} and set(out["gains"]) == {"kp", "kd"}
+
+
+@pytest.mark.parametrize("option", [["--mode", "jacobi"], ["--set", "plant.payload=6"], ["--stop-time", "1"]])
+def test_loop_options_are_refused_with_a_package(fmu_dir, tmp_path, option):
+    assert run("export-ssp", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir)).returncode == 0
+    proc = run("simulate", str(tmp_path / "sl-s.ssp"), "--out", str(tmp_path / "run"), *option)
+    assert_one_line_error(proc, f"{option[0]}: an .ssp package fixes the system")
+
+
+def test_bad_packages_and_scenarios_give_one_line_errors(fmu_dir, tmp_path):
+    (tmp_path / "junk.ssp").write_text("junk")
+    assert_one_line_error(run("simulate", str(tmp_path / "junk.ssp"), "--out", str(tmp_path / "a")),
+                          "junk.ssp", "not a zip archive")
+    assert_one_line_error(run("simulate", str(tmp_path / "none.ssp"), "--out", str(tmp_path / "b")), "file not found")
+    (tmp_path / "bad.toml").write_text("[[segments]]\npath = 'spiral'\n")
+    assert_one_line_error(run("export-ssp", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "c"),
+                              "--fmu-dir", str(fmu_dir)), "segments[0].profile")
+    assert not (tmp_path / "c" / "bad.ssp").exists()
