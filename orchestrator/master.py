@@ -183,6 +183,17 @@ class _Wired:
     out_real: list[int]
     out_int: list[int]
     out_bool: list[int]
+    # Accessors bound to the lists above (made once, after instantiation).
+    set_inputs: Callable | None = None
+    get_outputs: Callable | None = None
+    get_int: Callable | None = None
+    get_bool: Callable | None = None
+
+    def bind(self) -> None:
+        self.set_inputs = self.unit.real_setter(self.in_vrs) if self.in_vrs else None
+        self.get_outputs = self.unit.real_getter(self.out_real)
+        self.get_int = self.unit.integer_getter(self.out_int) if self.out_int else None
+        self.get_bool = self.unit.boolean_getter(self.out_bool) if self.out_bool else None
 
 
 def _check_values(name: str, names: list[str], values, t: float, guards: list[tuple[int, float]]) -> None:
@@ -239,6 +250,8 @@ def run(
             units[name].instantiate()
             units[name].set_parameters(specs[name].parameters)
         wired = _wire(system, descriptions, order, units, index)
+        for w in wired:
+            w.bind()
         out = [[0.0] * len(w.out_real) for w in wired]
         extra = [[0.0] * (len(w.out_int) + len(w.out_bool)) for w in wired]
         # Initialise state units first (their outputs need no inputs), then the others in order,
@@ -294,19 +307,19 @@ def run(
             src = [list(o) for o in out] if jacobi else out
             held = list(out), list(extra)  # the values of t_k, before any unit steps
             for j, w in steps:
-                if w.in_vrs:
-                    w.unit.set_real(w.in_vrs, [src[s][p] for s, p in w.in_src])
+                if w.set_inputs is not None:
+                    w.set_inputs([src[s][p] for s, p in w.in_src])
                 name, var_names, guards, is_state = checks[j]
                 if is_state or jacobi:
                     # A state unit's outputs after its step are its state at t_k+1; under Jacobi
                     # every unit publishes what it shows after its step, for the next one.
                     w.unit.do_step(t, h)
-                    values = w.unit.get_real(w.out_real)
+                    values = w.get_outputs()
                     _check_values(name, var_names, values, t + h, guards)
                 else:
                     # Gauss-Seidel, feed-through: the outputs of t_k from the inputs just set,
                     # then the step that commits the unit's memory.
-                    values = w.unit.get_real(w.out_real)
+                    values = w.get_outputs()
                     _check_values(name, var_names, values, t, guards)
                     if w.out_int or w.out_bool:
                         extra[j] = _discrete(w)
@@ -348,10 +361,10 @@ def run(
 
 def _discrete(w: _Wired) -> list[float]:
     vals: list[float] = []
-    if w.out_int:
-        vals += [float(v) for v in w.unit.get_integer(w.out_int)]
-    if w.out_bool:
-        vals += [1.0 if v else 0.0 for v in w.unit.get_boolean(w.out_bool)]
+    if w.get_int is not None:
+        vals += [float(v) for v in w.get_int()]
+    if w.get_bool is not None:
+        vals += [1.0 if v else 0.0 for v in w.get_bool()]
     return vals
 
 

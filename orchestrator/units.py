@@ -17,8 +17,9 @@ import pathlib
 import shutil
 import sys
 import tempfile
+from ctypes import c_double, c_int, c_uint
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from .errors import UnitError
 
@@ -103,6 +104,20 @@ class Unit:
     def get_boolean(self, vrs: list[int]) -> list[bool]: ...
     def do_step(self, time: float, step: float) -> None: ...
     def close(self) -> None: ...
+
+    # Accessors bound to one list of value references, for the stepping loop (a unit may prepare
+    # them once: the FMU engine builds its C buffers here).
+    def real_setter(self, vrs: list[int]) -> Callable[[list[float]], None]:
+        return lambda values: self.set_real(vrs, values)
+
+    def real_getter(self, vrs: list[int]) -> Callable[[], list[float]]:
+        return lambda: self.get_real(vrs)
+
+    def integer_getter(self, vrs: list[int]) -> Callable[[], list[int]]:
+        return lambda: self.get_integer(vrs)
+
+    def boolean_getter(self, vrs: list[int]) -> Callable[[], list[bool]]:
+        return lambda: self.get_boolean(vrs)
 
     def _typed_parameters(self, values: dict) -> dict[str, list]:
         """Group parameter values by FMI type, checking names, causality and types."""
@@ -213,7 +228,6 @@ class FmuUnit(Unit):
         self._raw_step = self._fmu.dll.fmi2DoStep
         self._raw_get_int = self._fmu.dll.fmi2GetInteger
         self._raw_get_bool = self._fmu.dll.fmi2GetBoolean
-        self._buffers: dict[tuple, tuple] = {}
 
     def set_parameters(self, values: dict) -> None:
         groups = self._typed_parameters(values)
@@ -228,48 +242,59 @@ class FmuUnit(Unit):
         self._call("initialisation", self._fmu.enterInitializationMode)
         self._call("initialisation", self._fmu.exitInitializationMode)
 
-    def _buffer(self, key: tuple, vrs, ctype=None):
-        from ctypes import c_double, c_uint
+    def _failed(self, status: int, since: int, what: str, call: str) -> UnitError:
+        self._fatal = status > 3  # after fmi2Fatal the instance may not even be freed
+        return UnitError(f"unit {self.name}: {what} failed: {self._detail(since, call + ' failed')}")
 
-        buf = self._buffers.get(key)
-        if buf is None:
-            buf = ((c_uint * len(vrs))(*vrs), ((ctype or c_double) * len(vrs))(), len(vrs))
-            self._buffers[key] = buf
-        return buf
+    def real_setter(self, vrs):
+        n = len(vrs)
+        vr_arr, val_arr = (c_uint * n)(*vrs), (c_double * n)()
+        raw, component, messages = self._raw_set, self._fmu.component, self.messages
+
+        def set_values(values) -> None:
+            val_arr[:] = values
+            since = len(messages)
+            status = raw(component, vr_arr, n, val_arr)
+            if status > 1:
+                raise self._failed(status, since, "setting inputs", "fmi2SetReal")
+
+        return set_values
+
+    def _getter(self, raw, vrs, ctype, what: str, call: str):
+        n = len(vrs)
+        vr_arr, val_arr = (c_uint * n)(*vrs), (ctype * n)()
+        component, messages = self._fmu.component, self.messages
+
+        def get_values():
+            since = len(messages)
+            status = raw(component, vr_arr, n, val_arr)
+            if status > 1:
+                raise self._failed(status, since, what, call)
+            return val_arr[:]
+
+        return get_values
+
+    def real_getter(self, vrs):
+        return self._getter(self._raw_get, vrs, c_double, "reading outputs", "fmi2GetReal")
+
+    def integer_getter(self, vrs):
+        return self._getter(self._raw_get_int, vrs, c_int, "reading Integer outputs", "fmi2GetInteger")
+
+    def boolean_getter(self, vrs):
+        get = self._getter(self._raw_get_bool, vrs, c_int, "reading Boolean outputs", "fmi2GetBoolean")
+        return lambda: [v != 0 for v in get()]
 
     def set_real(self, vrs, values) -> None:
-        vr_arr, val_arr, n = self._buffer(("set", *vrs), vrs)
-        val_arr[:] = values
-        since = len(self.messages)
-        status = self._raw_set(self._fmu.component, vr_arr, n, val_arr)
-        if status > 1:
-            self._fatal = status > 3
-            raise UnitError(f"unit {self.name}: setting inputs failed: {self._detail(since, 'fmi2SetReal failed')}")
+        self.real_setter(vrs)(values)
 
     def get_real(self, vrs):
-        vr_arr, val_arr, n = self._buffer(("get", *vrs), vrs)
-        since = len(self.messages)
-        status = self._raw_get(self._fmu.component, vr_arr, n, val_arr)
-        if status > 1:
-            self._fatal = status > 3
-            raise UnitError(f"unit {self.name}: reading outputs failed: {self._detail(since, 'fmi2GetReal failed')}")
-        return val_arr[:]
+        return self.real_getter(vrs)()
 
     def get_integer(self, vrs):
-        from ctypes import c_int
-
-        vr_arr, val_arr, n = self._buffer(("int", *vrs), vrs, c_int)
-        if self._raw_get_int(self._fmu.component, vr_arr, n, val_arr) > 1:
-            raise UnitError(f"unit {self.name}: reading Integer outputs failed")
-        return val_arr[:]
+        return self.integer_getter(vrs)()
 
     def get_boolean(self, vrs):
-        from ctypes import c_int
-
-        vr_arr, val_arr, n = self._buffer(("bool", *vrs), vrs, c_int)
-        if self._raw_get_bool(self._fmu.component, vr_arr, n, val_arr) > 1:
-            raise UnitError(f"unit {self.name}: reading Boolean outputs failed")
-        return [v != 0 for v in val_arr]
+        return self.boolean_getter(vrs)()
 
     def do_step(self, time: float, step: float) -> None:
         since = len(self.messages)
