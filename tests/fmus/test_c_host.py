@@ -11,16 +11,14 @@ import os
 import pathlib
 import shutil
 import subprocess
-import zipfile
 
 import numpy as np
 import pytest
 
-from irb140.cli.cosim import SimOptions, build_system
-from irb140.planning import plan
-from irb140.scenario import load_scenario
 from orchestrator import run, system_from_dict
 from orchestrator.units import read_description
+
+from .c_host.system_file import ORDER, RECORD, STOP, host_system, scenario_system
 
 HOST_SOURCE = pathlib.Path(__file__).resolve().parent / "c_host" / "fmi2_host.c"
 THESIS = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
@@ -37,43 +35,6 @@ def c_host(tmp_path_factory) -> pathlib.Path:
     return exe
 
 
-def host_system(system: dict, work: pathlib.Path, order: list[str], record: list[tuple[str, str]],
-                stop: tuple[str, str] | None) -> pathlib.Path:
-    """The C host's system file for one of our system descriptions (FMUs extracted into ``work``)."""
-    lines, descriptions = [], {}
-    for unit in system["units"]:
-        folder = work / unit["name"]
-        with zipfile.ZipFile(unit["fmu"]) as z:
-            z.extractall(folder)
-        desc = descriptions[unit["name"]] = read_description(pathlib.Path(unit["fmu"]), unit["name"])
-        lines.append(f"unit {unit['name']} {folder} {desc.model_identifier} {desc.guid}")
-    for unit in system["units"]:
-        variables = descriptions[unit["name"]].variables
-        for name, value in unit["parameters"].items():
-            if name == "scenario":  # the host reads one line per value: the text goes through a file
-                file = work / f"{unit['name']}.toml"
-                file.write_text(value)
-                lines.append(f"string {unit['name']} {variables['scenario_file'].vr} {file}")
-                continue
-            var = variables[name]
-            convert = {"Real": lambda v: repr(float(v)), "Integer": lambda v: str(int(v)),
-                       "Boolean": lambda v: str(int(bool(v))), "String": str}[var.type]
-            text = convert(value)
-            lines.append(f"{var.type.lower()} {unit['name']} {var.vr} {text}")
-    for conn in system["connections"]:
-        (su, sv), (du, dv) = (side.strip().split(".") for side in conn.split("->"))
-        lines.append(f"connect {su} {descriptions[su].variables[sv].vr} {du} {descriptions[du].variables[dv].vr}")
-    lines.append("order " + " ".join(order))
-    for unit, var in record:
-        lines.append(f"record {unit} {descriptions[unit].variables[var].vr}")
-    if stop:
-        lines.append(f"stop {stop[0]} {descriptions[stop[0]].variables[stop[1]].vr}")
-    lines += [f"step {system['step']!r}", f"steps {int(system['stop_time'] / system['step'])}"]
-    file = work / "system.txt"
-    file.write_text("\n".join(lines) + "\n")
-    return file
-
-
 def bare_environment() -> dict:
     """No LD_PRELOAD, no PYTHONPATH, no virtual environment on the PATH: what a C host has."""
     return {"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", "/root")}
@@ -81,20 +42,16 @@ def bare_environment() -> dict:
 
 @pytest.mark.parametrize("case", ["hc-s", "vc-s", "sl-s"])
 def test_the_c_host_runs_the_closed_loop_like_our_master_and_exits_cleanly(c_host, fmu_dir, tmp_path, case):
-    scenario = THESIS / f"{case}.toml"
-    planned = plan(load_scenario(scenario))
-    fmus = {n: fmu_dir / f"{n}.fmu" for n in ("plant", "trajectory", "controller", "pd_controller", "sensor")}
-    system = build_system(scenario.read_text(), planned, fmus, SimOptions())
+    system = scenario_system(THESIS / f"{case}.toml", fmu_dir)
     ours = run(system_from_dict(system), engine="fmu")
     assert ours.completed
-    record = [("plant", f"q{i}") for i in (1, 2, 3)] + [("plant", f"qd{i}") for i in (1, 2, 3)]
-    file = host_system(system, tmp_path, ["trajectory", "controller", "plant"], record, ("trajectory", "done"))
+    file = host_system(system, tmp_path, ORDER, RECORD, STOP)
     done = subprocess.run([str(c_host), str(file)], capture_output=True, text=True, env=bare_environment(),
                           timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "0 failed calls" in done.stderr
     theirs = np.loadtxt(done.stdout.splitlines())
-    mine = np.array([[row[0]] + [row[ours.names.index(f"plant.{v}")] for _, v in record] for row in ours.rows])
+    mine = np.array([[row[0]] + [row[ours.names.index(f"plant.{v}")] for _, v in RECORD] for row in ours.rows])
     assert theirs.shape == mine.shape
     assert np.abs(theirs[:, 1:4] - mine[:, 1:4]).max() <= 1e-9
     assert np.abs(theirs[:, 4:] - mine[:, 4:]).max() <= 1e-7
@@ -120,3 +77,19 @@ def test_a_wrong_guid_is_refused_and_a_nan_input_is_an_error_in_the_c_host(c_hos
     assert failed.returncode == 1  # fmi2SetReal returned fmi2Error; the host carried on and exited
     assert "tau1 = nan is not a finite number" in failed.stderr
     assert "fmi2SetReal of plant returned status 3" in failed.stderr
+
+
+def test_the_readme_commands_for_the_c_host(c_host, fmu_dir, tmp_path):
+    # README, "A C host": write the system file with the helper script, run the host bare.
+    import sys
+
+    script = HOST_SOURCE.parent / "system_file.py"
+    made = subprocess.run([sys.executable, str(script), str(THESIS / "sl-s.toml"), "--out", str(tmp_path),
+                           "--fmu-dir", str(fmu_dir)], capture_output=True, text=True)
+    assert made.returncode == 0, made.stderr
+    assert made.stdout.strip() == str(tmp_path / "system.txt")
+    done = subprocess.run([str(c_host), str(tmp_path / "system.txt")], capture_output=True, text=True,
+                          env=bare_environment(), timeout=300)
+    assert done.returncode == 0 and "0 failed calls" in done.stderr, done.stderr[-2000:]
+    rows = np.loadtxt(done.stdout.splitlines())
+    assert rows.shape[1] == 7 and rows[-1, 0] > 0.3  # time, q1..3, qd1..3 to the end of the line

@@ -88,6 +88,23 @@ def test_plant_fmu_steps_like_the_domain_plant_and_two_instances_are_independent
             unit.close()
 
 
+def test_fmpy_simulate_fmu_runs_the_plant_like_the_domain_plant(fmu_dir, robot):
+    # fmpy's own single-FMU simulator as the host (README, "fmpy"): start values, a held input.
+    from fmpy import simulate_fmu
+
+    q0, tau = (0.1, 0.5, -0.2), (40.0, 250.0, 60.0)
+    signal = np.array([(0.0, *tau)], dtype=[("time", float), ("tau1", float), ("tau2", float), ("tau3", float)])
+    names = ["q1", "q2", "q3", "qd1", "qd2", "qd3"]
+    result = simulate_fmu(str(fmu_dir / "plant.fmu"), stop_time=0.1, step_size=0.004, output_interval=0.004,
+                          start_values={f"q0_{i + 1}": q0[i] for i in range(3)}, input=signal, output=names)
+    cfg = plant.PlantConfig(robot.params)
+    state = plant.initial_state(cfg, q0, (0.0, 0.0, 0.0))
+    assert len(result) == 26
+    for row in result:
+        assert [row[n] for n in names] == pytest.approx(list(state.q + state.qd), rel=1e-12, abs=1e-14)
+        state = plant.step(cfg, state, tau, 0.004)
+
+
 def test_free_and_reinstantiate(fmu_dir):
     for _ in range(3):
         unit = Instance(fmu_dir / "plant.fmu", "again")
