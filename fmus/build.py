@@ -23,6 +23,7 @@ After pythonfmu has written an FMU:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -265,21 +266,28 @@ def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
 
     script = HERE / UNITS[name]
     out_dir.mkdir(parents=True, exist_ok=True)
-    dest = out_dir / f"{name}.fmu"
+    final = out_dir / f"{name}.fmu"
+    # Built beside its final name and moved there at once: a process reading the folder (a study
+    # worker checking that its FMUs are current) never sees a half-written FMU.
+    dest = out_dir / f".{name}.{os.getpid()}.part.fmu"
     cls = _unit_class(script)
-    with tempfile.TemporaryDirectory(prefix="irb140_fmu_") as tmp:
-        record = pathlib.Path(tmp) / BUILD_INFO
-        record.write_text(json.dumps(info, indent=2))
-        library = pathlib.Path(tmp) / "irb140"
-        shutil.copytree(PACKAGE_DIR, library, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        try:
-            FmuBuilder.build_FMU(script, dest=dest, project_files=[library, SUPPORT, record])
-        except Exception as err:  # pythonfmu raises bare exceptions
-            raise BuildError(f"building {name}.fmu failed: {err}") from err
-    units = cls(instance_name="build", resources=None).var_units
-    _complete_model_description(dest, getattr(cls, "output_dependencies", {}), units)
-    _install_native(dest, info)
-    return dest
+    try:
+        with tempfile.TemporaryDirectory(prefix="irb140_fmu_") as tmp:
+            record = pathlib.Path(tmp) / BUILD_INFO
+            record.write_text(json.dumps(info, indent=2))
+            library = pathlib.Path(tmp) / "irb140"
+            shutil.copytree(PACKAGE_DIR, library, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+            try:
+                FmuBuilder.build_FMU(script, dest=dest, project_files=[library, SUPPORT, record])
+            except Exception as err:  # pythonfmu raises bare exceptions
+                raise BuildError(f"building {name}.fmu failed: {err}") from err
+        units = cls(instance_name="build", resources=None).var_units
+        _complete_model_description(dest, getattr(cls, "output_dependencies", {}), units)
+        _install_native(dest, info)
+        os.replace(dest, final)
+    finally:
+        dest.unlink(missing_ok=True)
+    return final
 
 
 def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, pathlib.Path]:
@@ -313,8 +321,29 @@ def up_to_date(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> bool:
 
 
 def ensure_built(out_dir: str | pathlib.Path) -> dict[str, pathlib.Path]:
-    """Reuse the FMUs in ``out_dir`` if current, else build them."""
+    """Reuse the FMUs in ``out_dir`` if current, else build them (one process at a time: the
+    workers of a study on one machine share the folder)."""
     out = pathlib.Path(out_dir)
     if up_to_date(out):
         return {name: out / f"{name}.fmu" for name in UNITS}
-    return build_all(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with _folder_lock(out / ".build.lock"):
+        if up_to_date(out):  # another process built them while this one waited
+            return {name: out / f"{name}.fmu" for name in UNITS}
+        return build_all(out)
+
+
+@contextlib.contextmanager
+def _folder_lock(path: pathlib.Path):
+    """An exclusive advisory lock on ``path`` (fcntl; no lock where fcntl does not exist)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        yield
+        return
+    with open(path, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)

@@ -12,6 +12,7 @@ FMU's model description, so the master cannot tell them apart:
 
 from __future__ import annotations
 
+import atexit
 import importlib.util
 import pathlib
 import shutil
@@ -61,8 +62,50 @@ class Description:
         return [v for v in self.variables.values() if v.causality == "input"]
 
 
+def _identity(fmu: pathlib.Path) -> tuple:
+    """What identifies an FMU file's content for this process's caches: path, size, mtime."""
+    st = fmu.stat()
+    return (str(fmu.resolve()), st.st_size, st.st_mtime_ns)
+
+
+#: Per process: FMU identity -> Description, and -> the folder it is extracted to (removed at exit).
+_DESCRIPTIONS: dict[tuple, Description] = {}
+_EXTRACTED: dict[tuple, pathlib.Path] = {}
+
+
+@atexit.register
+def _remove_extracted() -> None:
+    for folder in _EXTRACTED.values():
+        shutil.rmtree(folder, ignore_errors=True)
+    _EXTRACTED.clear()
+
+
+def extracted(fmu: pathlib.Path, unit: str) -> pathlib.Path:
+    """The folder an FMU is extracted to, once per process (a study's cases reuse it).
+
+    Raises
+    ------
+    UnitError
+        When the archive cannot be extracted.
+    """
+    import zipfile
+
+    key = _identity(pathlib.Path(fmu))
+    folder = _EXTRACTED.get(key)
+    if folder is None or not folder.is_dir():
+        folder = pathlib.Path(tempfile.mkdtemp(prefix=f"irb140_{unit}_"))
+        try:
+            with zipfile.ZipFile(fmu) as z:
+                z.extractall(folder)
+        except (OSError, zipfile.BadZipFile) as err:
+            shutil.rmtree(folder, ignore_errors=True)
+            raise UnitError(f"unit {unit}: cannot extract {str(fmu)!r} ({err})") from None
+        _EXTRACTED[key] = folder
+    return folder
+
+
 def read_description(fmu: pathlib.Path, unit: str) -> Description:
-    """Read an FMU's model description (FMI 2.0 co-simulation).
+    """Read an FMU's model description (FMI 2.0 co-simulation), once per process and file.
 
     Raises
     ------
@@ -73,6 +116,10 @@ def read_description(fmu: pathlib.Path, unit: str) -> Description:
 
     if not pathlib.Path(fmu).is_file():
         raise UnitError(f"unit {unit}: FMU file {str(fmu)!r} not found")
+    key = _identity(pathlib.Path(fmu))
+    known = _DESCRIPTIONS.get(key)
+    if known is not None:
+        return known
     try:
         md = read_model_description(str(fmu))
     except Exception as err:  # fmpy raises bare exceptions for broken archives
@@ -86,7 +133,8 @@ def read_description(fmu: pathlib.Path, unit: str) -> Description:
     deps: dict[str, tuple[str, ...] | None] = {}
     for out in md.outputs:
         deps[out.variable.name] = None if out.dependencies is None else tuple(d.name for d in out.dependencies)
-    return Description(variables, deps, md.guid, md.coSimulation.modelIdentifier)
+    desc = _DESCRIPTIONS[key] = Description(variables, deps, md.guid, md.coSimulation.modelIdentifier)
+    return desc
 
 
 class Unit:
@@ -167,15 +215,10 @@ class FmuUnit(Unit):
     """An FMU instance driven through fmpy's FMI 2.0 API."""
 
     def __init__(self, name: str, fmu: pathlib.Path, description: Description):
-        from fmpy import extract
-
         self.name = name
         self.description = description
         self.messages: list[str] = []
-        try:
-            self._dir = extract(str(fmu))
-        except Exception as err:
-            raise UnitError(f"unit {name}: cannot extract {str(fmu)!r} ({err})") from None
+        self._dir = str(extracted(pathlib.Path(fmu), name))
         self._fmu = None
         self._fatal = False
 
@@ -317,23 +360,15 @@ class FmuUnit(Unit):
         self._fmu = None
         if _LOG_TARGETS.get(self.name) is self:
             del _LOG_TARGETS[self.name]
-        shutil.rmtree(self._dir, ignore_errors=True)
 
 
 class DirectUnit(Unit):
     """The Python class inside a pythonfmu FMU, called in-process without FMI."""
 
     def __init__(self, name: str, fmu: pathlib.Path, description: Description):
-        import zipfile
-
         self.name = name
         self.description = description
-        self._dir = pathlib.Path(tempfile.mkdtemp(prefix=f"irb140_direct_{name}_"))
-        try:
-            with zipfile.ZipFile(fmu) as z:
-                z.extractall(self._dir)
-        except (OSError, zipfile.BadZipFile) as err:
-            raise UnitError(f"unit {name}: cannot extract {str(fmu)!r} ({err})") from None
+        self._dir = extracted(pathlib.Path(fmu), name)
         self._resources = self._dir / "resources"
         module_file = self._resources / "slavemodule.txt"
         if not module_file.exists():
@@ -409,7 +444,6 @@ class DirectUnit(Unit):
             except Exception:
                 pass
             self._slave = None
-        shutil.rmtree(self._dir, ignore_errors=True)
 
 
 ENGINES = {"fmu": FmuUnit, "direct": DirectUnit}

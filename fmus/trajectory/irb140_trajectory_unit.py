@@ -27,8 +27,8 @@ from irb140_unit_support import ContractUnit, finite, vector
 
 from irb140 import motion
 from irb140.errors import ScenarioError
-from irb140.planning import plan
-from irb140.scenario import load_scenario, loads_scenario
+from irb140.planning import plan, plan_text
+from irb140.scenario import load_scenario
 
 OUTPUTS_REAL = vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]
 
@@ -71,15 +71,17 @@ class IRB140TrajectoryUnit(ContractUnit):
     def setup(self):
         finite("phase_window", float(self.phase_window), non_negative=True)
         if self.scenario.strip():
-            scenario = loads_scenario(self.scenario, "scenario", source="parameter scenario")
+            # A plan of the same text made earlier in this process (an in-process host that
+            # planned it too) is reused.
+            planned = plan_text(self.scenario, "scenario", source="parameter scenario")
         elif self.scenario_file:
             file = pathlib.Path(self.scenario_file)
             if not file.is_absolute() and self.resources is not None:
                 file = pathlib.Path(self.resources) / file
-            scenario = load_scenario(file)
+            planned = plan(load_scenario(file))
         else:
             raise ScenarioError("scenario", "", "set the parameter 'scenario' (TOML text) or 'scenario_file'")
-        self.segments = motion.segments_of(plan(scenario))
+        self.segments = motion.segments_of(planned)
         self.generator = motion.initial_state(self.segments)
         self.last_step = 0.0
 

@@ -96,3 +96,7 @@ class ScenarioError(IRB140Error, ValueError):
         if len(text) > 80:
             text = text[:77] + "..."
         super().__init__(f"{field} = {text}: {reason}")
+
+
+class StudyError(IRB140Error, ValueError):
+    """A study (sweep, Monte Carlo) that cannot run as given: refused before any case runs."""

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from .controllers import TIMINGS, FeedbackGains, Gains
@@ -131,6 +130,8 @@ def position_filter_gain(dt: float, noise_q: float, noise_qd: float) -> float:
     walk = max((dt * noise_qd) ** 2 / 2.0, 1e-30)
     # The estimate after the measurement: x+ = (1 - L) x- + L y, L = P-/(P- + R), from the
     # predictor gain K = A L of dlqe (A = 1).
+    import control  # imported here: it takes a second
+
     k, p_pred, _ = control.dlqe(np.eye(1), np.eye(1), np.eye(1), np.array([[walk]]), np.array([[noise_q**2]]))
     return float(p_pred[0, 0] / (p_pred[0, 0] + noise_q**2))
 
@@ -145,6 +146,8 @@ def unit_error_dynamics(dt: float) -> tuple[np.ndarray, np.ndarray]:
     b : ndarray, shape (3, 1)
         Input ``v`` (rad/s^2).
     """
+    import control  # imported here: it takes a second
+
     plant = control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], np.eye(2), np.zeros((2, 1)))
     sampled = control.c2d(plant, dt, method="zoh")
     a = np.zeros((3, 3))
@@ -193,6 +196,8 @@ def feedback_design(
     a, b = unit_error_dynamics(dt)
     q = np.diag([1.0 / weights.y_max**2, 1.0 / weights.yd_max**2, 1.0 / weights.xi_max**2])
     r = np.array([[1.0 / weights.a_max**2]])
+    import control  # imported here: it takes a second
+
     if timing == "gauss-seidel":
         k, _, eig = control.dlqr(a, b, q, r)
         wp, wd, wi, wu = float(k[0, 0]), float(k[0, 1]), float(k[0, 2]), 0.0
@@ -280,6 +285,8 @@ def lqr_gains(inertia, dt: float, weights: Weights = Weights()) -> GainDesign:
     kp, kd, poles = [], [], []
     q_mat = np.diag([1.0 / weights.y_max**2, 1.0 / weights.yd_max**2])
     r_mat = np.array([[1.0 / weights.tau_max**2]])
+    import control  # imported here: it takes a second
+
     for m in inertia:
         if not m > 0.0:
             raise IRB140Error(f"design inertia must be positive, got {m!r}")

@@ -13,6 +13,7 @@ import numpy as np
 
 from .errors import JointLimitError, KinematicsError, PathError, SingularityError
 from .kinematics import (
+    LIMIT_TOLERANCE,
     Elbow,
     check_joint_limits,
     differential_ik_batch,
@@ -108,8 +109,35 @@ class JointPath:
         PathError
             Naming the path coordinate and the reason.
         """
-        previous = None
         step = (s_hi - s_lo) / (samples - 1)
+        if not self._passes_all(s_lo, s_hi, samples, step):
+            self._first_failure(s_lo, s_hi, step, samples)
+        try:
+            self.evaluate(s_lo)
+            self.evaluate(s_hi)
+        except SingularityError as err:
+            raise PathError(f"path passes a singularity: {err}") from None
+
+    def _passes_all(self, s_lo: float, s_hi: float, samples: int, step: float) -> bool:
+        """Every check of :meth:`validate` at once on arrays (True: the path passes them all)."""
+        s = s_lo + np.arange(samples) * step
+        s[-1] = s_hi
+        try:
+            q = ik_batch(self.params, self.path.derivatives_batch(s)[0], self.elbow)
+        except KinematicsError:
+            return False
+        lo, hi = np.array(self.params.q_min), np.array(self.params.q_max)
+        if not np.all((q >= lo - LIMIT_TOLERANCE) & (q <= hi + LIMIT_TOLERANCE)):
+            return False
+        a1, a2, a3 = self.params.a
+        r = a1 + a2 * np.sin(q[:, 1]) + a3 * np.cos(q[:, 1] + q[:, 2])
+        if np.any(np.abs(r * np.cos(q[:, 2])) / (a1 + a2 + a3) < SINGULARITY_THRESHOLD):
+            return False
+        return bool(np.all(np.abs(np.diff(q, axis=0)) <= 0.5))
+
+    def _first_failure(self, s_lo: float, s_hi: float, step: float, samples: int) -> None:
+        """Walk the samples one by one and raise the first failure's :class:`PathError`."""
+        previous = None
         for k in range(samples):
             s = s_lo + k * step if k < samples - 1 else s_hi
             where = f"at s = {s:.6g}"
@@ -139,8 +167,3 @@ class JointPath:
                     if jump > 0.5:
                         raise PathError(f"inverse kinematics jumps by {jump:.3g} rad on joint {i + 1} {where}")
             previous = q
-        try:
-            self.evaluate(s_lo)
-            self.evaluate(s_hi)
-        except SingularityError as err:
-            raise PathError(f"path passes a singularity: {err}") from None

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import collections
+import dataclasses
+import tomllib
 from dataclasses import dataclass
 
 from .joint_path import JointPath
@@ -80,3 +83,47 @@ def plan(scenario: Scenario, params: RobotParameters | None = None) -> Plan:
             )
         )
     return Plan(scenario=scenario, segments=tuple(plans))
+
+
+#: The last plans of scenario texts in this process (text -> Plan), most recent last.
+_PLANS: collections.OrderedDict[str, Plan] = collections.OrderedDict()
+_PLANS_KEPT = 16
+
+
+def plan_text(text: str, name: str = "scenario", source: str = "scenario text") -> Plan:
+    """Parse, validate and plan scenario text (TOML), remembering the last plans of a process.
+
+    The co-simulation's trajectory unit and the study workers plan the same text in one process
+    (an in-process host shares the library with its units): the second call is free.
+
+    Parameters
+    ----------
+    text : str
+        Scenario, TOML.
+    name : str
+        The scenario's name when the text has none (as :func:`irb140.scenario.loads_scenario`).
+    source : str
+        Where the text came from, for error messages.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    ScenarioError
+        As :func:`irb140.scenario.loads_scenario` (a text that fails is not remembered).
+    """
+    from .scenario import loads_scenario
+
+    planned = _PLANS.get(text)
+    if planned is None:
+        planned = plan(loads_scenario(text, name, source=source))
+        _PLANS[text] = planned
+        if len(_PLANS) > _PLANS_KEPT:
+            _PLANS.popitem(last=False)
+    else:
+        _PLANS.move_to_end(text)
+    if planned.scenario.name == name or "name" in tomllib.loads(text):
+        return planned
+    return dataclasses.replace(planned, scenario=dataclasses.replace(planned.scenario, name=name))

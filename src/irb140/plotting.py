@@ -163,6 +163,38 @@ def plot_tradeoff(values, periods, deviations, file, label: str = "transition ra
     return save(fig, file)
 
 
+def plot_histograms(rows: list[dict], columns: list[tuple[str, str]], file, title: str = "") -> pathlib.Path:
+    """One histogram per metric of a Monte Carlo study; runs that did not complete in red.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per sample, with the metrics and ``completed``.
+    columns : list of (str, str)
+        Metric key and axis label (with its unit).
+    file : path
+        PNG file.
+    title : str
+        Figure title.
+    """
+    fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.6), squeeze=False)
+    for ax, (key, label) in zip(axes[0], columns):
+        done = [r[key] for r in rows if r.get(key) is not None and r.get("completed")]
+        failed = [r[key] for r in rows if r.get(key) is not None and not r.get("completed")]
+        values = done + failed
+        bins = np.histogram_bin_edges(values, bins=30) if values else 10
+        ax.hist([done, failed], bins=bins, stacked=True, color=["tab:blue", "tab:red"],
+                label=[f"completed ({len(done)})", f"not completed ({len(failed)})"])
+        ax.set_xlabel(label)
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return save(fig, file)
+
+
 def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict, statuses: dict,
                     file: str | pathlib.Path) -> pathlib.Path:
     """Deviation from the path per case and perturbation, one panel per controller.

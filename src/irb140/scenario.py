@@ -60,7 +60,7 @@ from .transitions import Transition, corner_angle, round_corner
 
 Vec3 = tuple[float, float, float]
 
-_TOP_KEYS = {"name", "description", "limits", "segments"}
+_TOP_KEYS = {"name", "description", "limits", "segments", "uncertainty"}
 _LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin"}
 _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
@@ -531,6 +531,10 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ScenarioError("description", description, "must be a string")
+    if "uncertainty" in data:  # the Monte Carlo study's ranges (irb140 robustness); checked here, used there
+        from .study.uncertainty import parse_uncertainty
+
+        parse_uncertainty(data["uncertainty"])
     limits = _limits(data["limits"]) if "limits" in data else Limits()
     segments = data.get("segments")
     if not isinstance(segments, list) or not segments:

@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
-import control
 import numpy as np
 
 from . import dynamics_generated as gen
@@ -148,6 +147,8 @@ def sampled_plant(plant: RobotParameters, q: Sequence[float], qd: Sequence[float
     a_c = _jacobian(_plant_vector_field(plant, tau), np.concatenate([q, qd]))
     b_c = np.zeros((6, 3))
     b_c[3:, :] = np.linalg.inv(m)
+    import control  # imported here: it takes a second
+
     sampled = control.c2d(control.ss(a_c, b_c, np.eye(6), np.zeros((6, 3))), dt, method="zoh")
     return np.asarray(sampled.A), np.asarray(sampled.B)
 

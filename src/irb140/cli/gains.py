@@ -11,11 +11,6 @@ from __future__ import annotations
 import argparse
 
 from ..controllers import TIMINGS
-from ..gains import DEFAULT_WEIGHTS, Weights, feedback_design, pd_gains_for_plan
-from ..parameters import SAMPLE_TIME
-from ..planning import plan
-from ..scenario import load_scenario
-from ..stability import along_plan, orbital_law, pd_law
 from .output import print_json, table
 
 
@@ -44,6 +39,12 @@ def _weights(args: argparse.Namespace, default):
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
+    from ..gains import DEFAULT_WEIGHTS, Weights, feedback_design, pd_gains_for_plan
+    from ..parameters import SAMPLE_TIME
+    from ..planning import plan
+    from ..scenario import load_scenario
+    from ..stability import along_plan, orbital_law, pd_law
+
     planned = plan(load_scenario(args.scenario))
     params = planned.segments[0].joint_path.params
     if args.controller == "orbital":

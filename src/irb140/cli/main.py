@@ -12,9 +12,9 @@ import sys
 from orchestrator.errors import OrchestratorError
 
 from ..errors import IRB140Error
-from . import build_fmus, gains, plan, reproduce, simulate, ssp, sweep
+from . import build_fmus, gains, plan, reproduce, robustness, simulate, ssp, sweep
 
-COMMANDS = (plan, simulate, sweep, gains, build_fmus, ssp, reproduce)
+COMMANDS = (plan, simulate, sweep, robustness, gains, build_fmus, ssp, reproduce)
 
 
 def build_parser() -> argparse.ArgumentParser:

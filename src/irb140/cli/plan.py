@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from ..planning import Plan, plan
+from typing import TYPE_CHECKING
+
 from ..errors import IRB140Error
-from ..scenario import load_scenario
 from .output import print_json, table
+
+if TYPE_CHECKING:
+    from ..planning import Plan
 
 
 def add_parser(sub) -> None:
@@ -61,6 +64,9 @@ def plan_summary(result: Plan) -> dict:
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
+    from ..planning import plan
+    from ..scenario import load_scenario
+
     result = plan(load_scenario(args.scenario))
     other = None
     if args.compare:  # checked before anything is printed

@@ -7,9 +7,7 @@ import csv
 import importlib.resources
 import pathlib
 
-from ..planning import plan
 from ..reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TABLE_5_1, TABLE_5_2
-from ..scenario import loads_scenario
 from .output import output_dir, print_json, progress, table
 
 PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal", "robustness")
@@ -55,6 +53,9 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     hundred times finer than its planning grid; and the optimal profile in closed loop through
     the co-simulation (period, tracking error, peak torque).
     """
+    from ..planning import plan
+    from ..scenario import loads_scenario
+
     import numpy as np
 
     from ..limit_ratios import constraint_ratios
@@ -94,6 +95,9 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
 
 def table_5_1(out: pathlib.Path | None) -> dict:
     """Plan the twelve Table 5.1 cases; returns ``{path: {case: period}}`` and per-case details."""
+    from ..planning import plan
+    from ..scenario import loads_scenario
+
     periods: dict = {}
     details = []
     for path in PATHS:
@@ -113,6 +117,9 @@ def table_5_1(out: pathlib.Path | None) -> dict:
 
 def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     """Simulate the twelve single-segment cases in closed loop; returns per-case summaries."""
+    from ..planning import plan
+    from ..scenario import loads_scenario
+
     from .cosim import SimOptions, simulate, summary, write_results
 
     results: dict = {}
@@ -142,6 +149,9 @@ ACTUATOR_LIMITS = (300.0, 600.0, 150.0)
 def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: str, fmu_dir,
                    scenarios: str = "thesis", overrides: tuple = ()) -> dict:
     """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``."""
+    from ..planning import plan
+    from ..scenario import loads_scenario
+
     from .cosim import SimOptions, simulate, summary, write_results
 
     results = {}
@@ -315,7 +325,7 @@ def execute(args: argparse.Namespace) -> int:
                 for name, r in opt.items():
                     w.writerow([name] + [r[k] for k in keys])
     if "robustness" in parts:
-        from . import robustness
+        from . import reproduce_robustness as robustness
 
         if args.workers is not None and args.workers < 1:
             from ..errors import IRB140Error
@@ -371,7 +381,7 @@ def _progress(done: int, total: int) -> None:
 
 def _plot_robustness(runs: list[dict], file: pathlib.Path) -> None:
     from ..plotting import plot_robustness
-    from .robustness import CONTROLLERS, PERTURBATIONS
+    from .reproduce_robustness import CONTROLLERS, PERTURBATIONS
 
     cases = list(dict.fromkeys(r["case"] for r in runs))
     labels = list(PERTURBATIONS)

@@ -1,250 +1,164 @@
-"""The robustness study of ``irb140 reproduce --only robustness``.
+"""``irb140 robustness SCENARIO.toml --samples N --seed K --out DIR``: a Monte Carlo study on Dask.
 
-The twelve thesis cases (the thesis's splines) and the twelve optimal cases,
-each nominal and under each perturbation of :data:`PERTURBATIONS` (one at a
-time, set on the plant or the sensor unit and unknown to the controller),
-for the orbital controller and the PD controller; and the optimal cases
-planned with torque limits, simulated with the plant's actuators limited to
-them, with and without a planning margin. Every run goes through the FMUs.
+Each sample draws the plant and sensor the controller does not know (payload, per-link mass,
+inertia scale, per-joint friction, encoder noise and quantisation) from the ranges of an
+``[uncertainty]`` table (the scenario's, or ``--uncertainty FILE.toml``; defaults in
+:mod:`irb140.study.uncertainty`) and runs the closed loop through the FMUs as a Dask task.
+Sample ``i`` of seed ``K`` is the same on any number of workers. Writes ``robustness.csv`` (one
+row per sample, appended as each finishes: Ctrl-C keeps them, ``--resume`` runs the rest),
+``robustness.json`` (success rate, p50/p95/max of the period, the deviation from the path and
+the peak torque, the worst samples with their values) and ``robustness.png`` (histograms).
+
+Exit codes: 0 every sample completed; 1 some did not; 2 bad input; 3 samples lost with their
+workers; 130 interrupted.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
-import math
-import multiprocessing
-import os
+import argparse
+import hashlib
 import pathlib
 import tomllib
 
-from ..parameters import COULOMB
-from ..reference import CASES, PATHS
+from ..errors import StudyError
+from .output import output_dir, print_json, progress, table
 
-#: Encoder quantisation of the study: 2 pi / 2^20 rad (a 20-bit encoder on the joint).
-ENCODER_RESOLUTION = 2.0 * math.pi / 2**20
-
-#: Perturbation name -> unit parameters (``UNIT.NAME``, value text).
-PERTURBATIONS: dict[str, tuple[tuple[str, str, str], ...]] = {
-    "nominal": (),
-    "payload 6 kg": (("plant", "payload", "6"),),
-    "inertia x0.8": (("plant", "inertia_scale", "0.8"),),
-    "inertia x1.25": (("plant", "inertia_scale", "1.25"),),
-    "Coulomb +30%": tuple(("plant", f"coulomb{i + 1}", repr(1.3 * c)) for i, c in enumerate(COULOMB)),
-    "Coulomb -30%": tuple(("plant", f"coulomb{i + 1}", repr(0.7 * c)) for i, c in enumerate(COULOMB)),
-    "encoder + noise": (("sensor", "resolution", repr(ENCODER_RESOLUTION)), ("sensor", "noise_q", "1e-4"),
-                        ("sensor", "noise_qd", "1e-2"), ("sensor", "seed", "1")),
-}
-
-#: Torque limits of the actuator-limited optimal cases (N m), and the planning margins compared.
-TORQUE_LIMITS = (300.0, 600.0, 150.0)
-MARGINS = (1.0, 0.9)
-CONTROLLERS = ("orbital", "pd")
+#: The metrics the summary reports, and their names in the JSON.
+METRICS = (("period_s", "period_s"), ("max_task_error_m", "max_task_error_m"), ("peak_torque_Nm", "peak_torque_nm"))
 
 
-def zero_start(case: str) -> bool:
-    """The thesis's s and v columns start from rest (f and r start at the boundary velocity)."""
-    return case.rsplit("-", 1)[-1] in ("s", "v")
+def add_parser(sub) -> None:
+    """Register the ``robustness`` command."""
+    from .sweep import add_study_options
+
+    p = sub.add_parser("robustness", help="Monte Carlo study of the closed loop under plant uncertainty (Dask)")
+    p.add_argument("scenario", help="scenario file (TOML); its [uncertainty] table gives the ranges")
+    p.add_argument("--samples", type=int, default=100, help="number of samples (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the samples (default 0)")
+    p.add_argument("--uncertainty", default=None, metavar="FILE.toml",
+                   help="a file whose [uncertainty] table replaces the scenario's")
+    p.add_argument("--controller", choices=("orbital", "pd"), default="orbital",
+                   help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation")
+    p.add_argument("--engine", choices=("fmu", "direct"), default="fmu",
+                   help="fmu: the FMUs through fmpy (default); direct: the same units in-process")
+    p.add_argument("--out", required=True, metavar="DIR")
+    add_study_options(p)
+    p.add_argument("--no-plots", action="store_true", help="skip robustness.png")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(execute=execute)
 
 
-def _shipped(folder: str, name: str) -> str:
-    from .reproduce import shipped_scenario_text
+def uncertainty_table(scenario_path: str, file: str | None) -> tuple[dict | None, str]:
+    """The ``[uncertainty]`` table to use and where it came from.
 
-    return shipped_scenario_text(name, folder)
-
-
-def torque_limited_text(name: str, margin: float) -> str:
-    """An optimal case's scenario with :data:`TORQUE_LIMITS` (and the margin) added to its limits."""
-    import tomli_w
-
-    data = tomllib.loads(_shipped("optimal", name))
-    limits = data.setdefault("limits", {})
-    limits["tau_max"] = list(TORQUE_LIMITS)
-    if margin != 1.0:
-        limits["margin"] = margin
-    data["name"] = f"{name} tau-limited margin {margin:g}"
-    return tomli_w.dumps(data)
-
-
-def _names(only: tuple[str, ...] | None) -> list[str]:
-    return [f"{path}-{case}" for path in PATHS for case in CASES if only is None or f"{path}-{case}" in only]
-
-
-def study_cases(only: tuple[str, ...] | None = None) -> list[dict]:
-    """Every run of the study: case, scenario text, controller, perturbation and its overrides.
-
-    Parameters
-    ----------
-    only : tuple of str, optional
-        Case names (``hc-s``, ...) to keep; all twelve by default.
+    Raises
+    ------
+    StudyError
+        A file that cannot be read or has no ``[uncertainty]`` table.
     """
-    runs = []
-    for folder in ("thesis", "optimal"):
-        for name in _names(only):
-            text = _shipped(folder, name)
-            for controller in CONTROLLERS:
-                for label, overrides in PERTURBATIONS.items():
-                    runs.append({"case": f"{folder}/{name}", "text": text, "controller": controller,
-                                 "perturbation": label, "overrides": overrides})
-    for name in _names(only):
-        for margin in MARGINS:
-            runs.append({"case": f"optimal/{name}", "text": torque_limited_text(name, margin),
-                         "controller": "orbital", "perturbation": f"tau-limited, margin {margin:g}",
-                         "overrides": ()})
-    return runs
-
-
-def run_one(job: dict) -> dict:
-    """One run (in a worker process): the few numbers the study keeps."""
-    from ..planning import plan
-    from ..scenario import loads_scenario
-    from .cosim import SimOptions, simulate, summary
-
-    out = {k: job[k] for k in ("case", "controller", "perturbation")}
+    if file is None:
+        data = tomllib.loads(pathlib.Path(scenario_path).read_text(encoding="utf-8"))
+        return data.get("uncertainty"), ("the scenario's [uncertainty]" if "uncertainty" in data else "the defaults")
     try:
-        planned = plan(loads_scenario(job["text"], job["case"]))
-        options = SimOptions(engine=job["engine"], controller=job["controller"], overrides=job["overrides"])
-        data = summary(simulate(job["text"], planned, options, pathlib.Path(job["fmu_dir"])), planned)
-    except Exception as err:  # noqa: BLE001 - a failed run is a result of the study
-        return out | {"status": "error", "message": f"{type(err).__name__}: {err}"}
-    return out | {
-        "status": data["status"],
-        "message": data["message"],
-        "period_s": data["period_s"],
-        "planned_period_s": data["planned_period_s"],
-        "max_task_error_m": data["max_task_error_m"],
-        "max_joint_error_rad": data["max_joint_error_rad"],
-        "peak_torque_Nm": max(data["peak_torque_Nm"]),
-        "peak_torque_by_joint_Nm": data["peak_torque_Nm"],
-    }
+        data = tomllib.loads(pathlib.Path(file).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise StudyError(f"--uncertainty {file}: file not found") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise StudyError(f"--uncertainty {file}: cannot be read ({err})") from None
+    if "uncertainty" not in data:
+        raise StudyError(f"--uncertainty {file}: has no [uncertainty] table")
+    return data["uncertainty"], file
 
 
-def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, progress=None,
-              only: tuple[str, ...] | None = None) -> list[dict]:
-    """Run every case of :func:`study_cases` on local worker processes; results in the cases' order."""
-    from fmus.build import ensure_built
+def summarise(rows: list[dict], samples: int, worst_count: int = 5) -> dict:
+    """The study's numbers from its rows (see the module docstring for the JSON shape)."""
+    from ..study.statistics import percentiles, success_rate, worst
 
-    ensure_built(fmu_dir)
-    jobs = [job | {"engine": engine, "fmu_dir": str(fmu_dir)} for job in study_cases(only)]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    results: list[dict | None] = [None] * len(jobs)
-    if workers == 1:
-        for k, job in enumerate(jobs):
-            results[k] = run_one(job)
-            if progress:
-                progress(k + 1, len(jobs))
-        return results  # type: ignore[return-value]
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(run_one, job): k for k, job in enumerate(jobs)}
-        for n, fut in enumerate(cf.as_completed(futures), 1):
-            results[futures[fut]] = fut.result()
-            if progress:
-                progress(n, len(jobs))
-    return results  # type: ignore[return-value]
-
-
-def nested(results: list[dict]) -> dict:
-    """``{case: {controller: {perturbation: numbers}}}`` for the JSON output."""
-    out: dict = {}
-    for r in results:
-        cell = {k: v for k, v in r.items() if k not in ("case", "controller", "perturbation")}
-        out.setdefault(r["case"], {}).setdefault(r["controller"], {})[r["perturbation"]] = cell
+    out: dict = {"samples": samples, "finished": len(rows),
+                 "success_rate": success_rate([bool(r.get("completed")) for r in rows])}
+    for column, name in METRICS:
+        out[name] = percentiles([r.get(column) for r in rows if column != "period_s" or r.get("completed")])
+    out["counts"] = {}
+    for r in rows:
+        status = r.get("status") or "error"
+        out["counts"][status] = out["counts"].get(status, 0) + 1
+    out["worst"] = worst(rows, "max_task_error_m", worst_count)
     return out
 
 
-def worst_cases(results: list[dict]) -> list[dict]:
-    """Per controller and perturbation: the goals' numbers at their worst over the cases.
+def execute(args: argparse.Namespace) -> int:
+    """Run the command."""
+    from ..scenario import load_scenario
+    from ..study.runner import run_cases
+    from ..study.store import ResultStore
+    from ..study.uncertainty import draw, parse_uncertainty
+    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop
+    from .cosim import SimOptions, overrides_by_unit
+    from .sweep import report_outcome, study_fmus
 
-    For each: runs that did not complete, the largest deviation from the path on
-    zero-start cases, the largest rise of a boundary-start case's deviation over its
-    nominal run, the largest period change against the nominal run, and the largest
-    peak torque against the nominal run.
-    """
-    nominal = {(r["case"], r["controller"]): r for r in results if r["perturbation"] == "nominal"}
-    rows = []
-    for controller in CONTROLLERS:
-        labels = [label for label in PERTURBATIONS] + (
-            [f"tau-limited, margin {m:g}" for m in MARGINS] if controller == "orbital" else [])
-        for label in labels:
-            runs = [r for r in results if r["controller"] == controller and r["perturbation"] == label]
-            if not runs:
-                continue
-            failed = [r for r in runs if r["status"] != "completed"]
-            zero = [r.get("max_task_error_m", math.nan) for r in runs if zero_start(r["case"])]
-            rise, period_change, torque_ratio = [], [], []
-            for r in runs:
-                base = nominal.get((r["case"], controller))
-                if base is None or "period_s" not in r or "period_s" not in base:
-                    continue
-                if not zero_start(r["case"]):
-                    rise.append(r["max_task_error_m"] - base["max_task_error_m"])
-                if label.startswith("tau-limited"):
-                    continue
-                period_change.append(r["period_s"] / base["period_s"] - 1.0)
-                torque_ratio.append(r["peak_torque_Nm"] / base["peak_torque_Nm"])
-            rows.append({
-                "controller": controller,
-                "perturbation": label,
-                "runs": len(runs),
-                "not_completed": len(failed),
-                "not_completed_cases": [f"{r['case']} ({r['status']})" for r in failed],
-                "max_zero_start_deviation_m": _max(zero),
-                "max_boundary_start_deviation_rise_m": _max(rise),
-                "max_period_change": _max([abs(v) for v in period_change]),
-                "max_peak_torque_ratio": _max(torque_ratio),
-            })
-    return rows
+    if args.samples < 1:
+        raise StudyError(f"--samples {args.samples}: must be at least 1")
+    scenario = load_scenario(args.scenario)
+    text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
+    table_data, source = uncertainty_table(args.scenario, args.uncertainty)
+    uncertainty = parse_uncertainty(table_data, "uncertainty" if args.uncertainty is None else f"{args.uncertainty}: uncertainty")
+    fmus, shared = study_fmus(args)
+    samples = [draw(uncertainty, args.seed, i) for i in range(args.samples)]
+    overrides_by_unit(SimOptions(controller=args.controller, overrides=samples[0].overrides()), fmus)
+    out = output_dir(args.out)
+    sample_columns = list(samples[0].as_row())
+    description = {"scenario": scenario.name, "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
+                   "samples": args.samples, "seed": args.seed, "uncertainty": uncertainty.as_dict(),
+                   "controller": args.controller, "engine": args.engine}
+    store = ResultStore(out, "robustness", description, ["case", *sample_columns, *RESULT_COLUMNS],
+                        resume=args.resume, restart=args.restart)
+    todo = [(s.index, ClosedLoopCase(text, scenario.name, SimOptions(engine=args.engine, controller=args.controller,
+                                                                      overrides=s.overrides()), shared))
+            for s in samples if s.index not in store.done]
+    by_index = {s.index: s for s in samples}
 
+    def keep(index: int, result: dict) -> None:
+        store.append({"case": index} | by_index[index].as_row() | result)
 
-def _max(values) -> float:
-    finite = [v for v in values if v is not None and math.isfinite(v)]
-    return max(finite) if finite else math.nan
+    try:
+        outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
+                            lambda done, total: progress("robustness", done, total), study_key="robustness")
+    finally:
+        parquet = store.close()
+    rows = store.rows()
+    data = {"scenario": scenario.name, "controller": args.controller, "seed": args.seed, "uncertainty_from": source,
+            "uncertainty": uncertainty.as_dict()} | summarise(rows, args.samples)
+    data |= {"workers": outcome.workers, "wall_time_s": outcome.wall_time_s, "missing": outcome.missing,
+             "csv": str(store.csv_path), "parquet": str(parquet) if parquet else None}
+    from .output import dumps
 
+    (out / "robustness.json").write_text(dumps(data) + "\n")
+    if not args.no_plots and rows:
+        from ..plotting import plot_histograms
 
-def _mm(value) -> str:
-    return "-" if value is None or not math.isfinite(value) else f"{value * 1e3:.2f}"
-
-
-def markdown(results: list[dict]) -> str:
-    """The study's tables: the worst case per perturbation, then every run's deviation."""
-    from .reproduce import markdown_table
-
-    rows = []
-    for w in worst_cases(results):
-        rows.append([w["controller"], w["perturbation"], f"{w['runs'] - w['not_completed']}/{w['runs']}",
-                     _mm(w["max_zero_start_deviation_m"]), _mm(w["max_boundary_start_deviation_rise_m"]),
-                     "-" if not math.isfinite(w["max_period_change"]) else f"{w['max_period_change']:.1%}",
-                     "-" if not math.isfinite(w["max_peak_torque_ratio"]) else f"{w['max_peak_torque_ratio']:.2f}"])
-    lines = [markdown_table("Robustness: the worst case per perturbation (through the FMUs)",
-                            ["controller", "perturbation", "completed", "zero-start max deviation (mm)",
-                             "boundary-start rise over nominal (mm)", "max period change vs nominal",
-                             "max peak torque / nominal"], rows), ""]
-    labels = list(PERTURBATIONS)
-    for controller in CONTROLLERS:
-        by_case: dict = {}
-        for r in results:
-            if r["controller"] == controller and r["perturbation"] in PERTURBATIONS:
-                by_case.setdefault(r["case"], {})[r["perturbation"]] = r
+        plot_histograms(rows, [(c, label) for c, label in (
+            ("period_s", "period (s)"), ("max_task_error_m", "max deviation from the path (m)"),
+            ("peak_torque_Nm", "peak |torque| (N m)"))], out / "robustness.png",
+            title=f"{scenario.name}, {args.controller} controller: {len(rows)} samples, seed {args.seed}")
+    code = report_outcome("robustness", outcome, store, args.samples)
+    if args.json:
+        print_json(data)
+    else:
+        print(f"scenario {scenario.name}, {args.controller} controller, {len(rows)} of {args.samples} samples "
+              f"(seed {args.seed}, uncertainty from {source}): success rate "
+              + ("-" if data["success_rate"] is None else f"{data['success_rate']:.1%}"))
         body = []
-        for case, cells in by_case.items():
-            row = [case]
-            for label in labels:
-                r = cells.get(label, {})
-                text = _mm(r.get("max_task_error_m"))
-                row.append(text if r.get("status") == "completed" else f"**{r.get('status', '?')}** {text}")
-            body.append(row)
-        lines += [markdown_table(f"Robustness, {controller} controller: max deviation from the path (mm)",
-                                 ["case"] + labels, body), ""]
-    return "\n".join(lines)
-
-
-def write_csv(out: pathlib.Path, results: list[dict]) -> None:
-    """``robustness.csv``: one row per run."""
-    import csv
-
-    keys = ["case", "controller", "perturbation", "status", "period_s", "planned_period_s", "max_task_error_m",
-            "max_joint_error_rad", "peak_torque_Nm", "message"]
-    with open(out / "robustness.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(keys)
-        for r in results:
-            w.writerow([r.get(k, "") for k in keys])
+        for _, name in METRICS:
+            q = data[name]
+            body.append([name] + ["-" if q[k] is None else f"{q[k]:.4g}" for k in ("p50", "p95", "max")])
+        print(table(["metric", "p50", "p95", "max"], body))
+        if data["worst"]:
+            print("worst samples:")
+            print(table(["sample", "status", "deviation (m)", "payload (kg)", "inertia", "message"], [
+                [w["sample"], w.get("status") or "error", "-" if w.get("max_task_error_m") is None
+                 else f"{w['max_task_error_m']:.3g}", f"{w['payload_kg']:.2f}", f"{w['inertia_scale']:.3f}",
+                 (w.get("message") or "")[:60]] for w in data["worst"]]))
+        print(f"results in {store.csv_path}, {out / 'robustness.json'}")
+    if code is not None:
+        return code
+    return 0 if data["counts"].get("completed", 0) == args.samples else 1

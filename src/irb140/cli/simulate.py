@@ -15,9 +15,6 @@ import pathlib
 import sys
 import tempfile
 
-from ..planning import plan
-from ..scenario import load_scenario
-from .cosim import EXIT_CODES, SimOptions, parse_override, run_system, simulate, summary, write_results, write_summary
 from .output import output_dir, print_json, table
 
 
@@ -53,8 +50,10 @@ def add_loop_options(p) -> None:
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
 
 
-def loop_options(args: argparse.Namespace, engine: str | None = None) -> SimOptions:
-    """:class:`SimOptions` from the shared options."""
+def loop_options(args: argparse.Namespace, engine: str | None = None):
+    """:class:`irb140.cli.cosim.SimOptions` from the shared options."""
+    from .cosim import SimOptions, parse_override
+
     return SimOptions(
         engine=engine or args.engine, mode=args.mode, controller=args.controller,
         initial_velocity=args.initial_velocity, friction=not args.no_friction, model_scale=args.model_scale,
@@ -65,6 +64,9 @@ def loop_options(args: argparse.Namespace, engine: str | None = None) -> SimOpti
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
+    from ..planning import plan
+    from ..scenario import load_scenario
+    from .cosim import run_system, simulate
     if pathlib.Path(args.scenario).suffix.lower() == ".ssp":
         from .ssp import load_package, reject_loop_options
 
@@ -85,6 +87,8 @@ def execute(args: argparse.Namespace) -> int:
 
 def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
     """Write a run's results, summary and figures, print its outcome; the exit code."""
+    from .cosim import EXIT_CODES, summary, write_results, write_summary
+
     scenario = planned.scenario
     write_results(out, sim)
     data = summary(sim, planned)

@@ -17,11 +17,14 @@ from __future__ import annotations
 import argparse
 import pathlib
 
+from typing import TYPE_CHECKING
+
 from ..errors import IRB140Error
-from ..planning import Plan, plan
-from ..scenario import load_scenario, loads_scenario
-from .cosim import SimOptions, build_system, default_fmu_dir
 from .output import output_dir, print_json
+
+if TYPE_CHECKING:
+    from ..planning import Plan
+    from .cosim import SimOptions
 
 #: The loop options of ``simulate`` that a package fixes (they cannot be given with an .ssp).
 PACKAGE_FIXES = {
@@ -44,8 +47,8 @@ def add_parser(sub) -> None:
     p.set_defaults(execute=execute)
 
 
-def export(scenario_path: str | pathlib.Path, options: SimOptions, out: pathlib.Path,
-           fmu_dir: pathlib.Path | None = None) -> tuple[pathlib.Path, dict, Plan]:
+def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathlib.Path,
+           fmu_dir: pathlib.Path | None = None) -> tuple[pathlib.Path, dict, "Plan"]:
     """Plan a scenario, build its closed loop and write it as ``out/<name>.ssp``.
 
     Returns
@@ -61,6 +64,9 @@ def export(scenario_path: str | pathlib.Path, options: SimOptions, out: pathlib.
     from orchestrator.ssp import write_ssp
 
     from .. import __version__
+    from ..planning import plan
+    from ..scenario import load_scenario
+    from .cosim import build_system, default_fmu_dir
 
     scenario = load_scenario(scenario_path)
     planned = plan(scenario)
@@ -112,7 +118,7 @@ def reject_loop_options(args: argparse.Namespace, parser: argparse.ArgumentParse
             raise IRB140Error(f"{flag}: an .ssp package fixes the system; give loop options with a scenario file")
 
 
-def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str) -> tuple[dict, Plan, SimOptions]:
+def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str) -> tuple[dict, "Plan", "SimOptions"]:
     """Read a package exported by :func:`export`: its system, the plan of its scenario, and run options.
 
     Raises
@@ -122,6 +128,10 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
     """
     from orchestrator.ssp import read_ssp
     from orchestrator.units import read_description
+
+    from ..planning import plan
+    from ..scenario import loads_scenario
+    from .cosim import SimOptions
 
     package = read_ssp(path, extract_to)
     system = package.system

@@ -1,189 +1,170 @@
-"""``irb140 sweep SCENARIO.toml --param KEY=V1,V2 [...] [--workers N] --out DIR``: a grid of closed-loop runs.
+"""``irb140 sweep SCENARIO.toml --param KEY=V1,V2 [...] --out DIR``: a grid of closed-loop runs on Dask.
 
-``KEY`` is a dotted path into the scenario file, with ``[i]`` for list items,
-e.g. ``segments[0].transition.radius=0.03,0.035,0.04,0.08``. Every
-combination of the values is simulated through the FMUs on local processes
-(one per core by default); a case that fails (invalid value, diverging run)
-is recorded as failed with its message and does not stop the others.
-Writes ``sweep.csv`` and ``sweep.png`` (deviation from the original path
-against the period, the trade-off the thesis tunes by hand in §7.2.2).
+``KEY`` is a dotted path into the scenario file with ``[i]`` for list items, nested as deep as
+needed (``segments[0].profile.points[6][1]=9,10``); values are TOML (arrays too:
+``limits.qd_max=[3,3,4],[3.4,3.4,4.5]``). Every combination is simulated through the FMUs as a
+Dask task, on a local cluster (one worker per core, ``--workers N``) or an existing one
+(``--scheduler tcp://HOST:PORT``). Before any case runs, every key and value is checked against
+the scenario (one-line error, exit 2). Each finished case is appended to ``sweep.csv`` at once;
+Ctrl-C keeps them and ``--resume`` runs the missing ones. Writes ``sweep.png`` (deviation from
+the original path against the period, the trade-off the thesis tunes by hand in §7.2.2) and,
+with pyarrow, ``sweep.parquet``.
+
+Exit codes: 0 every case completed; 1 some case did not (tracking failed, not reached, joint
+limit, diverged, error); 2 bad input; 3 cases lost with their workers (``--resume``); 130
+interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
-import copy
-import csv
-import itertools
-import multiprocessing
-import os
+import hashlib
 import pathlib
-import re
+import sys
 import tomllib
 
-from ..errors import IRB140Error, ScenarioError
 from .output import output_dir, print_json, progress, table
 
-METRICS = ("status", "completed", "reached_end", "tracking_failed", "period_s", "planned_period_s",
-           "max_joint_error_rad", "max_task_error_m", "max_deviation_from_original_path_m")
 
-_KEY = re.compile(r"^[A-Za-z_]\w*(\[\d+\])?(\.[A-Za-z_]\w*(\[\d+\])?)*$")
+def add_study_options(p) -> None:
+    """Where a study runs and how it continues (``sweep`` and ``robustness``)."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None,
+                       help="worker processes of the local Dask cluster (default: one per core)")
+    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                       help="run on an existing dask.distributed cluster (its workers need the package only)")
+    again = p.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true", help="run only the cases missing from --out")
+    again.add_argument("--restart", action="store_true", help="discard the study already in --out")
+    p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
 
 
 def add_parser(sub) -> None:
     """Register the ``sweep`` command."""
-    p = sub.add_parser("sweep", help="simulate a grid of scenario parameters in parallel")
+    p = sub.add_parser("sweep", help="simulate a grid of scenario parameters as Dask tasks")
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--param", action="append", required=True, metavar="KEY=V1,V2,...",
-                   help="a scenario key and its values; repeat for a grid")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
-    p.add_argument("--engine", choices=("fmu", "direct"), default="fmu")
+                   help="a scenario key and its values (TOML); repeat for a grid")
+    p.add_argument("--engine", choices=("fmu", "direct"), default="fmu",
+                   help="fmu: the FMUs through fmpy (default); direct: the same units in-process")
+    p.add_argument("--controller", choices=("orbital", "pd"), default="orbital",
+                   help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation")
     p.add_argument("--set", action="append", default=[], metavar="UNIT.NAME=VALUE", dest="overrides",
                    help="a unit parameter for every case, e.g. plant.payload=6 (repeatable)")
-    p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
     p.add_argument("--out", required=True, metavar="DIR")
+    add_study_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(execute=execute)
 
 
-def _value(text: str):
-    text = text.strip()
-    if text.lower() in ("true", "false"):
-        return text.lower() == "true"
-    try:
-        return int(text) if re.fullmatch(r"[+-]?\d+", text) else float(text)
-    except ValueError:
-        return text
+def study_fmus(args: argparse.Namespace) -> tuple[dict, str | None]:
+    """The client's FMUs (to check overrides), and the folder local workers share (None: remote)."""
+    from fmus.build import ensure_built
+
+    from .cosim import default_fmu_dir
+
+    folder = pathlib.Path(args.fmu_dir) if args.fmu_dir else default_fmu_dir()
+    fmus = ensure_built(folder)
+    return fmus, None if args.scheduler else str(folder)
 
 
-def parse_param(spec: str) -> tuple[str, list]:
-    """``"a.b[0].c=1,2"`` -> ``("a.b[0].c", [1, 2])``."""
-    key, sep, values = spec.partition("=")
-    key = key.strip()
-    if not sep or not _KEY.match(key) or not values.strip():
-        raise IRB140Error(f"--param {spec!r}: expected KEY=V1,V2,... with KEY like segments[0].transition.radius")
-    return key, [_value(v) for v in values.split(",")]
+def counts(rows: list[dict]) -> dict[str, int]:
+    """How many rows have each status (``error``: the case raised)."""
+    out: dict[str, int] = {}
+    for row in rows:
+        status = row.get("status") or "error"
+        out[status] = out.get(status, 0) + 1
+    return out
 
 
-def set_key(data: dict, key: str, value) -> None:
-    """Set a dotted key (with ``[i]`` list items) in parsed TOML, creating tables as needed."""
-    parts = key.split(".")
-    node = data
-    for k, part in enumerate(parts):
-        name, _, index = part.partition("[")
-        last = k == len(parts) - 1
-        if index:
-            i = int(index.rstrip("]"))
-            seq = node.get(name)
-            if not isinstance(seq, list) or i >= len(seq):
-                raise ScenarioError(key, value, f"{name}[{i}] does not exist in the scenario")
-            if last:
-                seq[i] = value
-            else:
-                node = seq[i]
-        elif last:
-            node[name] = value
-        else:
-            node = node.setdefault(name, {})
-            if not isinstance(node, dict):
-                raise ScenarioError(key, value, f"{name} is not a table")
-
-
-def run_case(args: tuple) -> dict:
-    """One grid point (in a worker process): scenario -> plan -> closed loop -> summary."""
-    data, name, engine, fmu_dir, overrides = args
-    import tomli_w
-
-    from ..planning import plan
-    from ..scenario import loads_scenario
-    from .cosim import SimOptions, simulate, summary
-
-    try:
-        text = tomli_w.dumps(data)
-        planned = plan(loads_scenario(text, name))
-        sim = simulate(text, planned, SimOptions(engine=engine, overrides=overrides), pathlib.Path(fmu_dir))
-        out = summary(sim, planned)
-        out["failed"] = not out["completed"]
-        return out
-    except Exception as err:  # noqa: BLE001 - a failed case is a result, not a crash
-        return {"failed": True, "completed": False, "status": "error", "message": f"{type(err).__name__}: {err}"}
-
-
-def _progress(done: int, total: int) -> None:
-    progress("sweep", done, total)
+def report_outcome(kind: str, outcome, store, total: int) -> int | None:
+    """One line on stderr for an interrupted or incomplete study; its exit code (None: complete)."""
+    done = len(store.done)
+    if outcome.interrupted:
+        print(f"irb140 {kind}: interrupted: {done} of {total} cases finished and kept in {store.csv_path}; "
+              f"{total - done} missing: run again with --resume", file=sys.stderr)
+        return 130
+    if done < total:
+        why = next(iter(outcome.lost.values()), "")
+        print(f"irb140 {kind}: {total - done} of {total} cases did not finish ({why}); the {done} finished are "
+              f"in {store.csv_path}: run again with --resume", file=sys.stderr)
+        return 3
+    return None
 
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from fmus.build import ensure_built
+    import tomli_w
 
-    from ..scenario import load_scenario
-    from .cosim import SimOptions, default_fmu_dir, overrides_by_unit, parse_override
+    from ..scenario import load_scenario, scenario_from_dict
+    from ..study import grid
+    from ..study.runner import run_cases
+    from ..study.store import ResultStore
+    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop
+    from .cosim import SimOptions, overrides_by_unit, parse_override
 
     base = load_scenario(args.scenario)  # the base case must be valid
-    data = tomllib.loads(pathlib.Path(args.scenario).read_text(encoding="utf-8"))
-    grid = [parse_param(p) for p in args.param]
-    if args.workers is not None and args.workers < 1:
-        raise IRB140Error(f"--workers {args.workers}: must be at least 1")
+    text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
+    data = tomllib.loads(text)
+    params = [grid.parse_param(p) for p in args.param]
+    grid.check(data, params, lambda case: scenario_from_dict(case, base.name))
+    overrides = tuple(parse_override(t) for t in args.overrides)
+    options = SimOptions(engine=args.engine, controller=args.controller, overrides=overrides)
+    fmus, shared = study_fmus(args)
+    overrides_by_unit(options, fmus)  # an unknown unit or parameter fails here, before any case
+    keys = [p.key for p in params]
+    cases = grid.cases(data, params)
     out = output_dir(args.out)
-    overrides = tuple(parse_override(text) for text in args.overrides)
-    fmu_dir = pathlib.Path(args.fmu_dir) if args.fmu_dir else default_fmu_dir()
-    fmus = ensure_built(fmu_dir)
-    overrides_by_unit(SimOptions(overrides=overrides), fmus)  # an unknown unit or parameter fails here
-    keys = [k for k, _ in grid]
-    combos = list(itertools.product(*(values for _, values in grid)))
-    results: list[dict | None] = [None] * len(combos)
-    jobs = {}
-    for k, combo in enumerate(combos):
-        case = copy.deepcopy(data)
-        try:
-            for key, value in zip(keys, combo):
-                set_key(case, key, value)
-        except ScenarioError as err:  # the key does not exist: this case fails, the others run
-            results[k] = {"failed": True, "completed": False, "message": f"ScenarioError: {err}"}
-            continue
-        label = ",".join(f"{k}={v}" for k, v in zip(keys, combo))
-        jobs[k] = (case, f"{base.name}[{label}]", args.engine, str(fmu_dir), overrides)
-    workers = args.workers or os.cpu_count() or 1
-    done = len(combos) - len(jobs)
-    _progress(done, len(combos))
-    if jobs:
-        with cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(run_case, job): k for k, job in jobs.items()}
-            for fut in cf.as_completed(futures):
-                results[futures[fut]] = fut.result()
-                done += 1
-                _progress(done, len(combos))
-    rows = []
-    with open(out / "sweep.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(keys + ["failed", *METRICS, "message"])
-        for combo, res in zip(combos, results):
-            w.writerow(list(combo) + [res["failed"]] + [res.get(m, "") for m in METRICS] + [res.get("message", "")])
-            rows.append((combo, res))
-    ok = [(c, r) for c, r in rows if not r["failed"]]
-    if ok:
-        from ..plotting import plot_tradeoff
+    description = {"scenario": base.name, "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
+                   "parameters": [[p.key, [grid.format_value(v) for v in p.values]] for p in params],
+                   "overrides": [list(o) for o in overrides], "engine": args.engine, "controller": args.controller}
+    store = ResultStore(out, "sweep", description, ["case", *keys, *RESULT_COLUMNS],
+                        resume=args.resume, restart=args.restart)
+    todo = [(c.index, ClosedLoopCase(tomli_w.dumps(c.data), f"{base.name}[{c.label(keys)}]", options, shared))
+            for c in cases if c.index not in store.done]
+    values = {c.index: c.values for c in cases}
 
-        plot_tradeoff(
-            [",".join(str(v) for v in c) for c, _ in ok],
-            [r["period_s"] for _, r in ok],
-            [r["max_deviation_from_original_path_m"] for _, r in ok],
-            out / "sweep.png",
-            label=", ".join(keys),
-        )
+    def keep(index: int, result: dict) -> None:
+        store.append({"case": index} | dict(zip(keys, values[index])) | result)
+
+    try:
+        outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
+                            lambda done, total: progress("sweep", done, total), study_key="sweep")
+    finally:
+        parquet = store.close()
+    rows = store.rows()
+    _plot(rows, keys, out)
+    code = report_outcome("sweep", outcome, store, len(cases))
+    tally = counts(rows)
     if args.json:
-        print_json({"parameters": keys, "cases": [dict(zip(keys, c)) | r for c, r in rows]})
+        print_json({"parameters": keys, "cases": rows, "counts": tally, "missing": outcome.missing,
+                    "resumed": len(cases) - len(todo), "ran": outcome.finished, "workers": outcome.workers,
+                    "wall_time_s": outcome.wall_time_s, "csv": str(store.csv_path),
+                    "parquet": str(parquet) if parquet else None})
     else:
-        def number(r, key, fmt):
-            value = r.get(key)
-            return "-" if value is None or value != value else format(value, fmt)
+        def number(value, fmt):
+            return "-" if value is None else format(value, fmt)
 
-        body = [list(c) + [r.get("status", "error"), number(r, "period_s", ".4f"),
-                           number(r, "max_deviation_from_original_path_m", ".4f"),
-                           number(r, "max_joint_error_rad", ".2e"), r.get("message", "")[:70]]
-                for c, r in rows]
+        body = [[grid.format_value(r[k]) for k in keys] + [r.get("status") or "error", number(r.get("period_s"), ".4f"),
+                 number(r.get("max_deviation_from_original_path_m"), ".4f"), number(r.get("max_joint_error_rad"), ".2e"),
+                 (r.get("message") or "")[:70]] for r in rows]
         print(table(keys + ["status", "period (s)", "deviation (m)", "max joint error (rad)", "message"], body))
-        print(f"results in {out / 'sweep.csv'}")
-    return 0
+        resumed = len(cases) - len(todo)
+        print(f"{len(rows)} of {len(cases)} cases: " + ", ".join(f"{n} {s.replace('_', ' ')}" for s, n in sorted(tally.items()))
+              + (f" ({resumed} from the earlier run)" if resumed else "")
+              + f"; {outcome.workers} workers, {outcome.wall_time_s:.1f} s")
+        print(f"results in {store.csv_path}" + (f" and {parquet}" if parquet else ""))
+    if code is not None:
+        return code
+    return 0 if tally.get("completed", 0) == len(cases) else 1
+
+
+def _plot(rows: list[dict], keys: list[str], out: pathlib.Path) -> None:
+    ok = [r for r in rows if r.get("completed")]
+    if not ok:
+        return
+    from ..plotting import plot_tradeoff
+    from ..study.grid import format_value
+
+    plot_tradeoff([",".join(format_value(r[k]) for k in keys) for r in ok], [r["period_s"] for r in ok],
+                  [r["max_deviation_from_original_path_m"] for r in ok], out / "sweep.png", label=", ".join(keys))

@@ -140,7 +140,7 @@ def test_every_bad_override_is_one_line_exit_2_and_runs_nothing(capsys, fmu_dir,
 
 def test_the_scenario_torque_limits_are_the_actuators_and_a_margin_keeps_the_loop_on_the_path(
         capsys, fmu_dir, tmp_path):
-    from irb140.cli.robustness import TORQUE_LIMITS, torque_limited_text
+    from irb140.cli.reproduce_robustness import TORQUE_LIMITS, torque_limited_text
 
     scenario = tmp_path / "hc-s-tau.toml"
     scenario.write_text(torque_limited_text("hc-s", 0.9))

@@ -1,0 +1,233 @@
+"""The robustness study of ``irb140 reproduce --only robustness``.
+
+The twelve thesis cases (the thesis's splines) and the twelve optimal cases,
+each nominal and under each perturbation of :data:`PERTURBATIONS` (one at a
+time, set on the plant or the sensor unit and unknown to the controller),
+for the orbital controller and the PD controller; and the optimal cases
+planned with torque limits, simulated with the plant's actuators limited to
+them, with and without a planning margin. Every run goes through the FMUs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import tomllib
+
+from ..parameters import COULOMB
+from ..reference import CASES, PATHS
+
+#: Encoder quantisation of the study: 2 pi / 2^20 rad (a 20-bit encoder on the joint).
+ENCODER_RESOLUTION = 2.0 * math.pi / 2**20
+
+#: Perturbation name -> unit parameters (``UNIT.NAME``, value text).
+PERTURBATIONS: dict[str, tuple[tuple[str, str, str], ...]] = {
+    "nominal": (),
+    "payload 6 kg": (("plant", "payload", "6"),),
+    "inertia x0.8": (("plant", "inertia_scale", "0.8"),),
+    "inertia x1.25": (("plant", "inertia_scale", "1.25"),),
+    "Coulomb +30%": tuple(("plant", f"coulomb{i + 1}", repr(1.3 * c)) for i, c in enumerate(COULOMB)),
+    "Coulomb -30%": tuple(("plant", f"coulomb{i + 1}", repr(0.7 * c)) for i, c in enumerate(COULOMB)),
+    "encoder + noise": (("sensor", "resolution", repr(ENCODER_RESOLUTION)), ("sensor", "noise_q", "1e-4"),
+                        ("sensor", "noise_qd", "1e-2"), ("sensor", "seed", "1")),
+}
+
+#: Torque limits of the actuator-limited optimal cases (N m), and the planning margins compared.
+TORQUE_LIMITS = (300.0, 600.0, 150.0)
+MARGINS = (1.0, 0.9)
+CONTROLLERS = ("orbital", "pd")
+
+
+def zero_start(case: str) -> bool:
+    """The thesis's s and v columns start from rest (f and r start at the boundary velocity)."""
+    return case.rsplit("-", 1)[-1] in ("s", "v")
+
+
+def _shipped(folder: str, name: str) -> str:
+    from .reproduce import shipped_scenario_text
+
+    return shipped_scenario_text(name, folder)
+
+
+def torque_limited_text(name: str, margin: float) -> str:
+    """An optimal case's scenario with :data:`TORQUE_LIMITS` (and the margin) added to its limits."""
+    import tomli_w
+
+    data = tomllib.loads(_shipped("optimal", name))
+    limits = data.setdefault("limits", {})
+    limits["tau_max"] = list(TORQUE_LIMITS)
+    if margin != 1.0:
+        limits["margin"] = margin
+    data["name"] = f"{name} tau-limited margin {margin:g}"
+    return tomli_w.dumps(data)
+
+
+def _names(only: tuple[str, ...] | None) -> list[str]:
+    return [f"{path}-{case}" for path in PATHS for case in CASES if only is None or f"{path}-{case}" in only]
+
+
+def study_cases(only: tuple[str, ...] | None = None) -> list[dict]:
+    """Every run of the study: case, scenario text, controller, perturbation and its overrides.
+
+    Parameters
+    ----------
+    only : tuple of str, optional
+        Case names (``hc-s``, ...) to keep; all twelve by default.
+    """
+    runs = []
+    for folder in ("thesis", "optimal"):
+        for name in _names(only):
+            text = _shipped(folder, name)
+            for controller in CONTROLLERS:
+                for label, overrides in PERTURBATIONS.items():
+                    runs.append({"case": f"{folder}/{name}", "text": text, "controller": controller,
+                                 "perturbation": label, "overrides": overrides})
+    for name in _names(only):
+        for margin in MARGINS:
+            runs.append({"case": f"optimal/{name}", "text": torque_limited_text(name, margin),
+                         "controller": "orbital", "perturbation": f"tau-limited, margin {margin:g}",
+                         "overrides": ()})
+    return runs
+
+
+def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, progress=None,
+              only: tuple[str, ...] | None = None) -> list[dict]:
+    """Run every case of :func:`study_cases` as Dask tasks on a local cluster; results in the cases' order.
+
+    Raises
+    ------
+    IRB140Error
+        When the study was interrupted or lost cases (nothing partial is reported).
+    """
+    from fmus.build import ensure_built
+
+    from ..errors import IRB140Error
+    from ..study.runner import run_cases
+    from .cases import ClosedLoopCase, run_closed_loop
+    from .cosim import SimOptions
+
+    ensure_built(fmu_dir)
+    jobs = study_cases(only)
+    tasks = [(k, ClosedLoopCase(job["text"], job["case"], SimOptions(engine=engine, controller=job["controller"],
+                                                                     overrides=job["overrides"]), str(fmu_dir),
+                                {key: job[key] for key in ("case", "controller", "perturbation")}))
+             for k, job in enumerate(jobs)]
+    results: list[dict | None] = [None] * len(jobs)
+
+    def keep(index: int, result: dict) -> None:
+        results[index] = result
+
+    outcome = run_cases(run_closed_loop, tasks, keep, workers=min(workers or os.cpu_count() or 1, len(jobs)),
+                        progress=progress, study_key="robustness-table")
+    if outcome.interrupted or outcome.missing:
+        raise IRB140Error(f"the robustness study stopped with {len(outcome.missing)} of {len(jobs)} runs missing")
+    return results  # type: ignore[return-value]
+
+
+def nested(results: list[dict]) -> dict:
+    """``{case: {controller: {perturbation: numbers}}}`` for the JSON output."""
+    out: dict = {}
+    for r in results:
+        cell = {k: v for k, v in r.items() if k not in ("case", "controller", "perturbation")}
+        out.setdefault(r["case"], {}).setdefault(r["controller"], {})[r["perturbation"]] = cell
+    return out
+
+
+def worst_cases(results: list[dict]) -> list[dict]:
+    """Per controller and perturbation: the goals' numbers at their worst over the cases.
+
+    For each: runs that did not complete, the largest deviation from the path on
+    zero-start cases, the largest rise of a boundary-start case's deviation over its
+    nominal run, the largest period change against the nominal run, and the largest
+    peak torque against the nominal run.
+    """
+    nominal = {(r["case"], r["controller"]): r for r in results if r["perturbation"] == "nominal"}
+    rows = []
+    for controller in CONTROLLERS:
+        labels = [label for label in PERTURBATIONS] + (
+            [f"tau-limited, margin {m:g}" for m in MARGINS] if controller == "orbital" else [])
+        for label in labels:
+            runs = [r for r in results if r["controller"] == controller and r["perturbation"] == label]
+            if not runs:
+                continue
+            failed = [r for r in runs if r["status"] != "completed"]
+            zero = [r.get("max_task_error_m", math.nan) for r in runs if zero_start(r["case"])]
+            rise, period_change, torque_ratio = [], [], []
+            for r in runs:
+                base = nominal.get((r["case"], controller))
+                if base is None or r.get("period_s") is None or base.get("period_s") is None:
+                    continue
+                if not zero_start(r["case"]) and None not in (r.get("max_task_error_m"), base.get("max_task_error_m")):
+                    rise.append(r["max_task_error_m"] - base["max_task_error_m"])
+                if label.startswith("tau-limited"):
+                    continue
+                period_change.append(r["period_s"] / base["period_s"] - 1.0)
+                torque_ratio.append(r["peak_torque_Nm"] / base["peak_torque_Nm"])
+            rows.append({
+                "controller": controller,
+                "perturbation": label,
+                "runs": len(runs),
+                "not_completed": len(failed),
+                "not_completed_cases": [f"{r['case']} ({r['status']})" for r in failed],
+                "max_zero_start_deviation_m": _max(zero),
+                "max_boundary_start_deviation_rise_m": _max(rise),
+                "max_period_change": _max([abs(v) for v in period_change]),
+                "max_peak_torque_ratio": _max(torque_ratio),
+            })
+    return rows
+
+
+def _max(values) -> float:
+    finite = [v for v in values if v is not None and math.isfinite(v)]
+    return max(finite) if finite else math.nan
+
+
+def _mm(value) -> str:
+    return "-" if value is None or not math.isfinite(value) else f"{value * 1e3:.2f}"
+
+
+def markdown(results: list[dict]) -> str:
+    """The study's tables: the worst case per perturbation, then every run's deviation."""
+    from .reproduce import markdown_table
+
+    rows = []
+    for w in worst_cases(results):
+        rows.append([w["controller"], w["perturbation"], f"{w['runs'] - w['not_completed']}/{w['runs']}",
+                     _mm(w["max_zero_start_deviation_m"]), _mm(w["max_boundary_start_deviation_rise_m"]),
+                     "-" if not math.isfinite(w["max_period_change"]) else f"{w['max_period_change']:.1%}",
+                     "-" if not math.isfinite(w["max_peak_torque_ratio"]) else f"{w['max_peak_torque_ratio']:.2f}"])
+    lines = [markdown_table("Robustness: the worst case per perturbation (through the FMUs)",
+                            ["controller", "perturbation", "completed", "zero-start max deviation (mm)",
+                             "boundary-start rise over nominal (mm)", "max period change vs nominal",
+                             "max peak torque / nominal"], rows), ""]
+    labels = list(PERTURBATIONS)
+    for controller in CONTROLLERS:
+        by_case: dict = {}
+        for r in results:
+            if r["controller"] == controller and r["perturbation"] in PERTURBATIONS:
+                by_case.setdefault(r["case"], {})[r["perturbation"]] = r
+        body = []
+        for case, cells in by_case.items():
+            row = [case]
+            for label in labels:
+                r = cells.get(label, {})
+                text = _mm(r.get("max_task_error_m"))
+                row.append(text if r.get("status") == "completed" else f"**{r.get('status', '?')}** {text}")
+            body.append(row)
+        lines += [markdown_table(f"Robustness, {controller} controller: max deviation from the path (mm)",
+                                 ["case"] + labels, body), ""]
+    return "\n".join(lines)
+
+
+def write_csv(out: pathlib.Path, results: list[dict]) -> None:
+    """``robustness.csv``: one row per run."""
+    import csv
+
+    keys = ["case", "controller", "perturbation", "status", "period_s", "planned_period_s", "max_task_error_m",
+            "max_joint_error_rad", "peak_torque_Nm", "message"]
+    with open(out / "robustness.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(keys)
+        for r in results:
+            w.writerow([r.get(k, "") for k in keys])

@@ -1,0 +1,177 @@
+"""A study's cases as Dask tasks, on a local cluster or an existing ``dask.distributed`` one.
+
+:func:`run_cases` submits one task per case (``client.map``), hands each result to a callback
+as it arrives (the caller appends it to its :class:`~irb140.study.store.ResultStore`), and
+stops cleanly on Ctrl-C or when the cluster goes away: whatever finished is kept, and the
+outcome says how many cases are missing, for ``--resume``.
+
+Default cluster: ``LocalCluster`` with one single-threaded worker process per core (BLAS
+pinned to one thread in each, Dask's default for its workers). ``scheduler="tcp://HOST:PORT"``
+connects to a running cluster instead (``dask scheduler`` and ``dask worker`` on any machines,
+or one of Dask's deployments: SSH, Kubernetes, SLURM, clouds); its workers need the installed
+package only.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+from ..errors import StudyError
+
+
+@dataclass
+class Outcome:
+    """How a study's run ended.
+
+    Attributes
+    ----------
+    finished : int
+        Cases whose results arrived in this run.
+    missing : list of int
+        Case indexes that did not finish (interrupted, or lost with their worker).
+    interrupted : bool
+        Stopped by Ctrl-C.
+    lost : dict of int to str
+        Cases lost with their worker (or the cluster), and why.
+    workers : int
+        Workers of the cluster when the study started.
+    wall_time_s : float
+        From submitting the first case to the last result (s).
+    """
+
+    finished: int = 0
+    missing: list[int] = field(default_factory=list)
+    interrupted: bool = False
+    lost: dict[int, str] = field(default_factory=dict)
+    workers: int = 0
+    wall_time_s: float = 0.0
+
+
+def local_workers(requested: int | None) -> int:
+    """Workers of the default local cluster: ``requested``, else one per core."""
+    if requested is not None and requested < 1:
+        raise StudyError(f"--workers {requested}: must be at least 1")
+    return requested or os.cpu_count() or 1
+
+
+def _client(scheduler: str | None, workers: int | None):
+    import dask
+    from distributed import Client, LocalCluster
+
+    # BLAS and OpenMP threads: one per worker process, so that workers do not fight over cores
+    # (Dask's default for the processes its nannies spawn; set again in case a site config differs).
+    pinned = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
+    dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in pinned.items()})
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s"), None
+        except (OSError, TimeoutError) as err:
+            raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+    n = local_workers(workers)
+    # The worker processes inherit an ignored SIGINT: Ctrl-C at the terminal reaches the whole
+    # process group, and it is the client that stops the study (the workers are closed by it).
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
+    return Client(cluster), cluster
+
+
+def run_cases(
+    fn: Callable[[Any], dict],
+    cases: Sequence[tuple[int, Any]],
+    on_result: Callable[[int, dict], None],
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    study_key: str = "case",
+) -> Outcome:
+    """Run ``fn(payload)`` for each ``(index, payload)`` of ``cases`` as Dask tasks.
+
+    Parameters
+    ----------
+    fn : callable
+        Importable on the workers (a module-level function of this package); returns a dict.
+        A case that raises is reported to ``on_result`` as ``{"failed": True, "message": ...}``.
+    cases : sequence of (int, object)
+        The cases to run, with their study indexes.
+    on_result : callable
+        ``on_result(index, result)`` in the client as each result arrives.
+    scheduler : str, optional
+        Address of a running scheduler; default: a local cluster of ``workers`` processes.
+    workers : int, optional
+        Local cluster size (default: one per core).
+    progress : callable, optional
+        ``progress(done, total)`` after each result.
+    study_key : str
+        Prefix of the task keys.
+
+    Returns
+    -------
+    Outcome
+    """
+    from distributed import KilledWorker, as_completed
+
+    outcome = Outcome(missing=[i for i, _ in cases])
+    if not cases:
+        return outcome
+    client, cluster = _client(scheduler, workers)
+    pending = set(outcome.missing)
+    try:
+        outcome.workers = len(client.scheduler_info().get("workers", {}))
+        start = time.perf_counter()
+        keys = [f"{study_key}-{i}-{os.getpid()}-{int(start * 1e3)}" for i, _ in cases]
+        futures = client.map(fn, [p for _, p in cases], key=keys, pure=False)
+        index_of = {f.key: i for f, (i, _) in zip(futures, cases)}
+        total = len(cases)
+        if progress:
+            progress(0, total)
+        try:
+            for future in as_completed(futures):
+                index = index_of[future.key]
+                try:
+                    result = future.result()
+                except KilledWorker as err:
+                    outcome.lost[index] = f"lost with its worker ({err})"
+                    continue
+                except (OSError, TimeoutError) as err:  # the cluster went away
+                    outcome.lost[index] = f"{type(err).__name__}: {err}"
+                    break
+                except Exception as err:  # noqa: BLE001 - the case raised: a failed result
+                    result = {"failed": True, "completed": False, "status": "error",
+                              "message": f"{type(err).__name__}: {err}"}
+                on_result(index, result)
+                pending.discard(index)
+                outcome.finished += 1
+                if progress:
+                    progress(outcome.finished, total)
+        except KeyboardInterrupt:
+            outcome.interrupted = True
+            if progress:
+                sys.stderr.write("\n")  # end the progress bar's line
+            for future in futures:
+                future.cancel()
+        outcome.wall_time_s = time.perf_counter() - start
+    finally:
+        outcome.missing = sorted(pending)
+        try:
+            client.close(timeout=5)
+        except Exception:  # noqa: BLE001 - closing after an interrupt may race the workers
+            pass
+        if cluster is not None:
+            try:
+                cluster.close(timeout=5)
+            except Exception:  # noqa: BLE001
+                pass
+    return outcome
