@@ -58,10 +58,17 @@ def add_parser(sub) -> None:
 
 
 def study_fmus(args: argparse.Namespace) -> tuple[dict, str | None]:
-    """The client's FMUs (to check overrides), and the folder local workers share (None: remote)."""
+    """The client's FMUs (to check overrides), and the folder local workers share (None: remote).
+
+    Also checks ``--workers``, before anything is written.
+    """
     from fmus.build import ensure_built
 
+    from ..study.runner import local_workers
     from .cosim import default_fmu_dir
+
+    if args.workers is not None:
+        local_workers(args.workers)
 
     folder = pathlib.Path(args.fmu_dir) if args.fmu_dir else default_fmu_dir()
     fmus = ensure_built(folder)

@@ -71,7 +71,7 @@ def _client(scheduler: str | None, workers: int | None):
     dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in pinned.items()})
     if scheduler:
         try:
-            return Client(scheduler, timeout="10s"), None
+            return Client(scheduler, timeout="5s"), None
         except (OSError, TimeoutError) as err:
             raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     n = local_workers(workers)

@@ -83,6 +83,13 @@ class ResultStore:
             (self.folder / f"{kind}.parquet").unlink(missing_ok=True)
             self.meta_path.write_text(json.dumps(meta, indent=2) + "\n")
         new_file = not self.csv_path.exists()
+        if not new_file:
+            with open(self.csv_path, "rb") as fh:
+                fh.seek(0, os.SEEK_END)
+                cut = fh.tell() > 0 and (fh.seek(-1, os.SEEK_END) or fh.read(1)) != b"\n"
+            if cut:  # the last row was cut short by a crash: the next starts on a line of its own
+                with open(self.csv_path, "a", encoding="utf-8") as fh:
+                    fh.write("\n")
         self._fh = open(self.csv_path, "a", newline="", encoding="utf-8")
         self._writer = csv.writer(self._fh)
         if new_file:
@@ -98,10 +105,12 @@ class ResultStore:
                 raise StudyError(f"{self.csv_path}: its columns are not this study's")
             rows = {}
             for row in reader:
+                if None in row or any(v is None for v in row.values()):
+                    continue  # a row cut short (or run together) by a crash: the case runs again
                 try:
                     rows[int(row["case"])] = row
-                except (TypeError, ValueError):
-                    continue  # a row cut short by a crash: the case runs again
+                except ValueError:
+                    continue
         return rows
 
     def append(self, row: dict) -> None:

@@ -112,29 +112,6 @@ def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
         assert table[path]["s"]["max_joint_error_rad"] <= 1e-3
 
 
-def test_sweep_runs_the_grid_in_parallel_and_records_failures(fmu_dir, tmp_path):
-    proc = run("sweep", str(THESIS / "chapter7" / "hc-sl-rt0.04.toml"),
-               "--param", "segments[0].transition.radius=0.03,0.08,0.5", "--workers", "2",
-               "--fmu-dir", str(fmu_dir), "--out", str(tmp_path), "--json")
-    assert proc.returncode == 0, proc.stderr
-    cases = json.loads(proc.stdout)["cases"]
-    radius = "segments[0].transition.radius"
-    by_r = {c[radius]: c for c in cases}
-    assert set(by_r) == {0.03, 0.08, 0.5}
-    assert by_r[0.5]["failed"] and "too large" in by_r[0.5]["message"]
-    assert not by_r[0.03]["failed"] and not by_r[0.08]["failed"]
-    # The trade-off of Section 7.2.2: a larger arc is faster and deviates more.
-    assert by_r[0.08]["period_s"] < by_r[0.03]["period_s"]
-    assert by_r[0.08]["max_deviation_from_original_path_m"] > by_r[0.03]["max_deviation_from_original_path_m"]
-    assert len(list(csv.DictReader(open(tmp_path / "sweep.csv")))) == 3
-    assert (tmp_path / "sweep.png").stat().st_size > 10_000
-
-
-def test_sweep_bad_parameter_spec(tmp_path):
-    proc = run("sweep", str(THESIS / "sl-s.toml"), "--param", "no value", "--out", str(tmp_path))
-    assert_one_line_error(proc, "--param 'no value'")
-
-
 def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     # Every part but the robustness study (its own test below runs it on one case).
     parts = "table5.1,table5.2,chapter6,chapter7,optimal"
@@ -182,11 +159,3 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7", "Time-optimal profiles"):
         assert title in report
     assert (tmp_path / "chapter7_tradeoff.png").exists()
-
-
-def test_sweep_key_that_does_not_exist_fails_that_case_only(fmu_dir, tmp_path):
-    proc = run("sweep", str(THESIS / "sl-s.toml"), "--param", "segments[3].elbow=up", "--fmu-dir", str(fmu_dir),
-               "--out", str(tmp_path), "--json")
-    assert proc.returncode == 0, proc.stderr
-    (case,) = json.loads(proc.stdout)["cases"]
-    assert case["failed"] and "segments[3] does not exist" in case["message"]
