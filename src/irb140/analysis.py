@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import IRB140Error
-from .kinematics import fk
+from .kinematics import fk_batch, ik_batch
 from .motion import SegmentTrajectory, end_of_motion
-from .paths import distance_to
+from .paths import distance_to, distance_to_batch
 from .parameters import RobotParameters
 from .planning import Plan
 from .profiles import planned_period
@@ -169,7 +169,7 @@ def deviation_from_original(plan: Plan, trace_segment: np.ndarray, tool: np.ndar
     original = plan.scenario.original or plan.scenario.segments
     if len(tool) < 2:
         return math.nan
-    worst = max(distance_to_segments(original, p) for p in tool)
+    worst = float(np.min([distance_to_batch(seg.path, seg.s_start, seg.s_end, tool) for seg in original], axis=0).max())
     for k, seg in enumerate(plan.segments):
         tr = seg.segment.transition
         if tr is None:
@@ -241,19 +241,27 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
     # the motion, the reference unit holds q* at the end, but the error to the path is the
     # distance to the path's continuation.
     q_star = np.array(trace.q_ref, dtype=float, copy=True)
-    p_star, s_true = [], []
-    for k, (seg, s_rec, q) in enumerate(zip(trace.segment, trace.s, trace.q)):
-        jp = plan.segments[int(seg)].joint_path
-        s_k = jp.path.project(fk(params, tuple(q)), near=float(s_rec))
-        s_true.append(s_k)
-        p_star.append(jp.path.point(s_k))
+    q_meas = np.asarray(trace.q, dtype=float).reshape(-1, 3)
+    tool = fk_batch(params, q_meas)
+    segment = np.asarray(trace.segment, dtype=int)
+    s_true, p_star = np.zeros(len(tool)), np.zeros((len(tool), 3))
+    for index in np.unique(segment):
+        rows = np.flatnonzero(segment == index)
+        jp = plan.segments[int(index)].joint_path
+        s_k = jp.path.project_batch(tool[rows], near=np.asarray(trace.s, dtype=float)[rows])
+        s_true[rows] = s_k
+        p_star[rows] = jp.path.derivatives_batch(s_k)[0]
         try:
-            q_star[k] = jp.q(s_k)
-        except IRB140Error:
-            pass  # beyond the workspace: keep the unit's clamped reference
-    err = np.abs(trace.q - q_star)
+            q_star[rows] = ik_batch(jp.params, p_star[rows], jp.elbow)
+        except IRB140Error:  # some sample beyond the workspace: those keep the unit's clamped reference
+            for k in rows:
+                try:
+                    q_star[k] = jp.q(s_true[k])
+                except IRB140Error:
+                    pass
+    err = np.abs(q_meas - q_star)
     by_joint = tuple(float(v) for v in err.max(axis=0)) if len(err) else (math.nan,) * 3
-    task = [math.dist(fk(params, tuple(q)), p) for q, p in zip(trace.q, p_star)]
+    task = np.linalg.norm(tool - p_star, axis=1) if len(tool) else []
     n_seg = len(plan.segments)
     starts = [0.0] + [math.nan] * n_seg
     t, s, seg = trace.time, np.array(s_true), trace.segment
@@ -277,13 +285,12 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
                                                    last.segment.s_end, last.segment.profile))
     starts[n_seg] = period
     seg_periods = tuple(starts[i + 1] - starts[i] for i in range(n_seg))
-    tool = np.array([fk(params, tuple(q)) for q in trace.q]) if len(trace.q) else np.zeros((0, 3))
-    deviation = deviation_from_original(plan, np.asarray(trace.segment), tool)
+    deviation = deviation_from_original(plan, segment, tool)
     return RunMetrics(
         period=float(period),
         segment_periods=tuple(float(v) for v in seg_periods),
         max_joint_error=float(max(by_joint)),
-        max_task_error=float(max(task)) if task else math.nan,
+        max_task_error=float(np.max(task)) if len(task) else math.nan,
         joint_error_by_joint=by_joint,  # type: ignore[arg-type]
         max_original_deviation=deviation,
     )

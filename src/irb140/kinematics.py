@@ -102,6 +102,15 @@ def fk(params: RobotParameters, q: Sequence[float]) -> tuple[float, float, float
     return (r * math.cos(q1), r * math.sin(q1), z)
 
 
+def fk_batch(params: RobotParameters, q) -> np.ndarray:
+    """:func:`fk` of many configurations: ``q`` of shape (n, 3) (rad) -> tool points (n, 3) (m)."""
+    q = np.asarray(q, dtype=float).reshape(-1, 3)
+    a1, a2, a3 = params.a
+    r = a1 + a2 * np.sin(q[:, 1]) + a3 * np.cos(q[:, 1] + q[:, 2])
+    z = params.d[0] + a2 * np.cos(q[:, 1]) - a3 * np.sin(q[:, 1] + q[:, 2])
+    return np.column_stack([r * np.cos(q[:, 0]), r * np.sin(q[:, 0]), z])
+
+
 def _partials(a, s2, c2, s23, c23):
     """r, z's partial derivatives from the joint angles' sines and cosines (floats or arrays)."""
     a1, a2, a3 = a

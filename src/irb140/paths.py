@@ -156,6 +156,13 @@ class CircleArc:
         ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
         return angle + 2.0 * math.pi * round((ref - angle) / (2.0 * math.pi))
 
+    def project_batch(self, points, near=None) -> np.ndarray:
+        """:meth:`project` of many points (n, 3), each in the turn nearest its ``near`` (array or float)."""
+        d = np.asarray(points, dtype=float) - np.asarray(self.center)
+        angle = np.arctan2(d @ np.asarray(self._v), d @ np.asarray(self.zero_direction))  # type: ignore[attr-defined]
+        ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
+        return angle + 2.0 * np.pi * np.round((np.asarray(ref, dtype=float) - angle) / (2.0 * np.pi))
+
 
 @dataclass(frozen=True)
 class Line:
@@ -215,6 +222,12 @@ class Line:
         d = (p[0] - a[0], p[1] - a[1], p[2] - a[2])
         return self.s_range[0] + _dot(d, dp) / _dot(dp, dp)  # type: ignore[index]
 
+    def project_batch(self, points, near=None) -> np.ndarray:
+        """:meth:`project` of many points (n, 3)."""
+        dp = np.asarray(self._dp)  # type: ignore[attr-defined]
+        d = np.asarray(points, dtype=float) - np.asarray(self.start)
+        return self.s_range[0] + (d @ dp) / float(dp @ dp)  # type: ignore[index]
+
 
 Path = Union[CircleArc, Line]
 
@@ -227,6 +240,13 @@ def distance_to(path: Path, s_lo: float, s_hi: float, point: Sequence[float]) ->
     """
     s = min(max(path.project(point, near=0.5 * (s_lo + s_hi)), s_lo), s_hi)
     return math.dist(path.point(s), point)
+
+
+def distance_to_batch(path: Path, s_lo: float, s_hi: float, points) -> np.ndarray:
+    """:func:`distance_to` of many points (n, 3) (m)."""
+    points = np.asarray(points, dtype=float)
+    s = np.clip(path.project_batch(points, near=0.5 * (s_lo + s_hi)), s_lo, s_hi)
+    return np.linalg.norm(path.derivatives_batch(s)[0] - points, axis=1)
 
 #: Thesis path presets (Section 4.3), exactly the thesis's path coordinates.
 PRESETS: dict[str, Path] = {

@@ -187,9 +187,22 @@ def planned_period(profile: PiecewiseProfile, s_lo: float | None = None, s_hi: f
     if hasattr(profile, "period"):  # profiles with a closed-form period (optimal)
         return float(profile.period(lo, hi))
     knots = [lo] + [k for k in profile.poly.x if lo < k < hi] + [hi]
+    breaks = profile._knots  # type: ignore[attr-defined]
     total = 0.0
     for a, b in zip(knots[:-1], knots[1:]):
-        value, _ = quad(lambda x: 1.0 / profile.poly(x), a, b, epsabs=0.0, epsrel=1e-12, limit=200)
+        # The piece's cubic from scipy's coefficients, evaluated in Python (PPoly's per-call
+        # overhead is most of the cost of a scalar integrand).
+        piece = min(max(bisect.bisect_right(breaks, 0.5 * (a + b)) - 1, 0), len(breaks) - 2)
+        coef, x0 = profile._coef[piece], breaks[piece]  # type: ignore[attr-defined]
+
+        def inverse(x, coef=coef, x0=x0):
+            dx = x - x0
+            value = 0.0
+            for c in coef:
+                value = value * dx + c
+            return 1.0 / value
+
+        value, _ = quad(inverse, a, b, epsabs=0.0, epsrel=1e-12, limit=200)
         total += value
     return float(total)
 
@@ -304,7 +317,7 @@ def check_velocity_bounds(
         lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
 
         def neg(x: float, j: int = j) -> float:
-            return -abs(joint_path.evaluate(x)[1][j]) * float(profile(x)) / limits[j]
+            return -abs(joint_path.evaluate(x)[1][j]) * profile.evaluate(x)[0] / limits[j]
 
         res = minimize_scalar(neg, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
         value, where = (-res.fun, float(res.x)) if -res.fun > ratio[k, j] else (ratio[k, j], float(s[k]))

@@ -92,3 +92,10 @@ def test_solve3_matches_numpy(rng):
         assert np.allclose(solve3(m.tolist(), b.tolist()), np.linalg.solve(m, b), atol=1e-9)
     with pytest.raises(SingularityError):
         solve3([[1, 2, 3], [2, 4, 6], [0, 1, 0]], [1, 2, 3])
+
+
+def test_batch_forward_kinematics_equals_the_scalar_one(robot, rng):
+    from irb140.kinematics import fk, fk_batch
+
+    q = np.array([random_configuration(rng) for _ in range(50)])
+    assert np.allclose(fk_batch(robot.params, q), [fk(robot.params, tuple(x)) for x in q], atol=1e-15, rtol=0)

@@ -93,3 +93,21 @@ def test_batch_derivatives_equal_the_scalar_ones(path):
     for b, one in zip(batch, scalar):
         assert b.shape == (37, 3)
         assert np.allclose(b, one, atol=1e-15, rtol=0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=20),
+       st.floats(-20.0, 20.0))
+def test_batch_projection_and_distance_equal_the_scalar_ones(points, near):
+    from irb140.paths import distance_to, distance_to_batch
+
+    pts = np.array(points) + np.array([0.5, 0.0, 0.4])
+    for path in (preset("hc"), preset("vc"), preset("sl")):
+        nears = near + np.arange(len(pts)) * 0.1
+        batch = path.project_batch(pts, near=nears)
+        for p, n, b in zip(pts, nears, batch):
+            assert b == pytest.approx(path.project(tuple(p), near=float(n)), abs=1e-12)
+        lo, hi = path.s_range
+        dist = distance_to_batch(path, lo, hi, pts)
+        for p, d in zip(pts, dist):
+            assert d == pytest.approx(distance_to(path, lo, hi, tuple(p)), abs=1e-12)

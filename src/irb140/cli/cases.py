@@ -59,6 +59,22 @@ def worker_fmus(fmu_dir: str | None) -> dict[str, pathlib.Path]:
     return fmus
 
 
+def warm_up(fmu_dir: str | None) -> None:
+    """Prepare a worker for its cases: the FMUs (built if needed), the modules a case imports."""
+    from orchestrator.master import run  # noqa: F401
+    from orchestrator.units import extracted, read_description
+
+    from .. import analysis, transitions  # noqa: F401
+    from ..gains import feedback_design
+    from ..parameters import SAMPLE_TIME
+    from .cosim import build_system, run_system, summary  # noqa: F401
+
+    for name, fmu in worker_fmus(fmu_dir).items():
+        read_description(fmu, name)  # parsed and extracted once per process, kept for every case
+        extracted(fmu, name)
+    feedback_design(SAMPLE_TIME)  # imports python-control
+
+
 #: The columns a case reports (besides the study's own).
 RESULT_COLUMNS = ("status", "completed", "reached_end", "tracking_failed", "period_s", "planned_period_s",
                   "max_joint_error_rad", "max_task_error_m", "max_deviation_from_original_path_m",

@@ -10,6 +10,7 @@ them, with and without a planning margin. Every run goes through the FMUs.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import pathlib
@@ -104,7 +105,7 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
 
     from ..errors import IRB140Error
     from ..study.runner import run_cases
-    from .cases import ClosedLoopCase, run_closed_loop
+    from .cases import ClosedLoopCase, run_closed_loop, warm_up
     from .cosim import SimOptions
 
     ensure_built(fmu_dir)
@@ -119,7 +120,8 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
         results[index] = result
 
     outcome = run_cases(run_closed_loop, tasks, keep, workers=min(workers or os.cpu_count() or 1, len(jobs)),
-                        progress=progress, study_key="robustness-table")
+                        progress=progress, study_key="robustness-table",
+                        warm_up=functools.partial(warm_up, str(fmu_dir)))
     if outcome.interrupted or outcome.missing:
         raise IRB140Error(f"the robustness study stopped with {len(outcome.missing)} of {len(jobs)} runs missing")
     return results  # type: ignore[return-value]

@@ -16,6 +16,7 @@ workers; 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import pathlib
 import tomllib
@@ -92,7 +93,7 @@ def execute(args: argparse.Namespace) -> int:
     from ..study.runner import run_cases
     from ..study.store import ResultStore
     from ..study.uncertainty import draw, parse_uncertainty
-    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop
+    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
     from .cosim import SimOptions, overrides_by_unit
     from .sweep import report_outcome, study_fmus
 
@@ -122,7 +123,7 @@ def execute(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
-                            lambda done, total: progress("robustness", done, total), study_key="robustness")
+                            lambda done, total: progress("robustness", done, total), study_key="robustness", warm_up=functools.partial(warm_up, shared))
     finally:
         parquet = store.close()
     rows = store.rows()

@@ -18,6 +18,7 @@ interrupted.
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import pathlib
 import sys
@@ -107,7 +108,7 @@ def execute(args: argparse.Namespace) -> int:
     from ..study import grid
     from ..study.runner import run_cases
     from ..study.store import ResultStore
-    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop
+    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
     from .cosim import SimOptions, overrides_by_unit, parse_override
 
     base = load_scenario(args.scenario)  # the base case must be valid
@@ -136,7 +137,7 @@ def execute(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
-                            lambda done, total: progress("sweep", done, total), study_key="sweep")
+                            lambda done, total: progress("sweep", done, total), study_key="sweep", warm_up=functools.partial(warm_up, shared))
     finally:
         parquet = store.close()
     rows = store.rows()

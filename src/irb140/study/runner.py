@@ -96,6 +96,7 @@ def run_cases(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     study_key: str = "case",
+    warm_up: Callable[[], Any] | None = None,
 ) -> Outcome:
     """Run ``fn(payload)`` for each ``(index, payload)`` of ``cases`` as Dask tasks.
 
@@ -116,6 +117,9 @@ def run_cases(
         ``progress(done, total)`` after each result.
     study_key : str
         Prefix of the task keys.
+    warm_up : callable, optional
+        Run once on every worker before the cases are submitted (imports, FMU builds), so that
+        the first cases do not pay for it; not part of ``Outcome.wall_time_s``.
 
     Returns
     -------
@@ -130,6 +134,8 @@ def run_cases(
     pending = set(outcome.missing)
     try:
         outcome.workers = len(client.scheduler_info().get("workers", {}))
+        if warm_up is not None:
+            client.run(warm_up)
         start = time.perf_counter()
         keys = [f"{study_key}-{i}-{os.getpid()}-{int(start * 1e3)}" for i, _ in cases]
         futures = client.map(fn, [p for _, p in cases], key=keys, pure=False)
