@@ -151,8 +151,8 @@ def execute(args: argparse.Namespace) -> int:
         body = []
         for _, name in METRICS:
             q = data[name]
-            body.append([name] + ["-" if q[k] is None else f"{q[k]:.4g}" for k in ("p50", "p95", "max")])
-        print(table(["metric", "p50", "p95", "max"], body))
+            body.append([name] + ["-" if q[k] is None else f"{q[k]:.4g}" for k in ("min", "p50", "p95", "max")])
+        print(table(["metric", "min", "p50", "p95", "max"], body))
         if data["worst"]:
             print("worst samples:")
             print(table(["sample", "status", "deviation (m)", "payload (kg)", "inertia", "message"], [

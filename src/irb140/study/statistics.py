@@ -9,15 +9,15 @@ import numpy as np
 
 
 def percentiles(values: Sequence[float]) -> dict:
-    """``{"p50", "p95", "max", "count"}`` of the finite values (None when there are none).
+    """``{"p50", "p95", "max", "min", "count"}`` of the finite values (None when there are none).
 
     Percentiles by linear interpolation between order statistics (numpy's default).
     """
     finite = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
     if not finite.size:
-        return {"p50": None, "p95": None, "max": None, "count": 0}
+        return {"p50": None, "p95": None, "max": None, "min": None, "count": 0}
     return {"p50": float(np.percentile(finite, 50)), "p95": float(np.percentile(finite, 95)),
-            "max": float(finite.max()), "count": int(finite.size)}
+            "max": float(finite.max()), "min": float(finite.min()), "count": int(finite.size)}
 
 
 def success_rate(completed: Sequence[bool]) -> float | None:

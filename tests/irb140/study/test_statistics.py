@@ -16,12 +16,12 @@ from irb140.study.statistics import percentiles, success_rate, worst
 def test_percentiles_bracket_the_data_and_ignore_what_is_not_a_number(values):
     q = percentiles(values + [math.nan, None])
     assert q["count"] == len(values)
-    assert min(values) <= q["p50"] <= q["p95"] <= q["max"] == max(values)
+    assert q["min"] == min(values) <= q["p50"] <= q["p95"] <= q["max"] == max(values)
     assert q["p50"] == pytest.approx(np.median(values), rel=1e-12, abs=1e-9)
 
 
 def test_empty_studies_have_no_percentiles_and_no_rate():
-    assert percentiles([None, math.nan]) == {"p50": None, "p95": None, "max": None, "count": 0}
+    assert percentiles([None, math.nan]) == {"p50": None, "p95": None, "max": None, "min": None, "count": 0}
     assert success_rate([]) is None
     assert success_rate([True, False, True, True]) == 0.75
 
