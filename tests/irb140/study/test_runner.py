@@ -1,0 +1,38 @@
+"""The Dask runner on a real local cluster: results as they arrive, a raising case is a failed
+result, a case that kills its worker is reported missing (for --resume), the others finish."""
+
+from __future__ import annotations
+
+import os
+
+import dask
+
+from irb140.study.runner import run_cases
+
+
+def square_or_die(x: int) -> dict:
+    if x == 4:
+        os._exit(1)  # the worker process dies: as a machine lost mid-study
+    if x == 2:
+        raise ValueError("a case that raises")
+    return {"value": x * x, "pid": os.getpid()}
+
+
+def test_results_arrive_and_a_case_that_raises_is_a_failed_result():
+    got: dict[int, dict] = {}
+    progress = []
+    outcome = run_cases(square_or_die, [(i, i) for i in range(4)], got.__setitem__, workers=2,
+                        progress=lambda done, total: progress.append((done, total)))
+    assert outcome.workers == 2 and not outcome.interrupted and outcome.missing == [] and outcome.finished == 4
+    assert [got[i]["value"] for i in (0, 1, 3)] == [0, 1, 9]
+    assert got[2]["failed"] and got[2]["status"] == "error" and "ValueError: a case that raises" in got[2]["message"]
+    assert progress[0] == (0, 4) and progress[-1] == (4, 4)
+    assert os.getpid() not in {r.get("pid") for r in got.values()}  # the cases ran in worker processes
+
+
+def test_a_case_whose_worker_dies_is_reported_missing():
+    got: dict[int, dict] = {}
+    # No retries on other workers (Dask's default retries a case whose worker died three times).
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        outcome = run_cases(square_or_die, [(7, 4)], got.__setitem__, workers=1)
+    assert got == {} and outcome.missing == [7] and "lost with its worker" in outcome.lost[7]
