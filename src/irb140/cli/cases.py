@@ -59,8 +59,15 @@ def worker_fmus(fmu_dir: str | None) -> dict[str, pathlib.Path]:
     return fmus
 
 
-def warm_up(fmu_dir: str | None) -> None:
-    """Prepare a worker for its cases: the FMUs (built if needed), the modules a case imports."""
+def warm_up(fmu_dir: str | None) -> str:
+    """Prepare a worker for its cases: the FMUs (built if needed), the modules a case imports.
+
+    Returns
+    -------
+    str
+        The digest of the worker's library sources (:func:`irb140.provenance.source_digest`): a
+        study refuses workers whose library differs from the client's.
+    """
     from orchestrator.master import run  # noqa: F401
     from orchestrator.units import extracted, read_description
 
@@ -73,6 +80,9 @@ def warm_up(fmu_dir: str | None) -> None:
         read_description(fmu, name)  # parsed and extracted once per process, kept for every case
         extracted(fmu, name)
     feedback_design(SAMPLE_TIME)  # imports python-control
+    from ..provenance import source_digest
+
+    return source_digest()
 
 
 #: The columns a case reports (besides the study's own).

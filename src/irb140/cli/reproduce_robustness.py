@@ -104,6 +104,7 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
     from fmus.build import ensure_built
 
     from ..errors import IRB140Error
+    from ..provenance import source_digest
     from ..study.runner import run_cases
     from .cases import ClosedLoopCase, run_closed_loop, warm_up
     from .cosim import SimOptions
@@ -121,7 +122,7 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
 
     outcome = run_cases(run_closed_loop, tasks, keep, workers=min(workers or os.cpu_count() or 1, len(jobs)),
                         progress=progress, study_key="robustness-table",
-                        warm_up=functools.partial(warm_up, str(fmu_dir)))
+                        warm_up=functools.partial(warm_up, str(fmu_dir)), expect=source_digest())
     if outcome.interrupted or outcome.missing:
         raise IRB140Error(f"the robustness study stopped with {len(outcome.missing)} of {len(jobs)} runs missing")
     return results  # type: ignore[return-value]

@@ -90,6 +90,7 @@ def summarise(rows: list[dict], samples: int, worst_count: int = 5) -> dict:
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
     from ..scenario import load_scenario
+    from ..provenance import source_digest
     from ..study.runner import run_cases
     from ..study.store import ResultStore
     from ..study.uncertainty import draw, parse_uncertainty
@@ -123,7 +124,8 @@ def execute(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
-                            lambda done, total: progress("robustness", done, total), study_key="robustness", warm_up=functools.partial(warm_up, shared))
+                            lambda done, total: progress("robustness", done, total), study_key="robustness",
+                            warm_up=functools.partial(warm_up, shared), expect=source_digest())
     finally:
         parquet = store.close()
     rows = store.rows()

@@ -106,6 +106,7 @@ def execute(args: argparse.Namespace) -> int:
 
     from ..scenario import load_scenario, scenario_from_dict
     from ..study import grid
+    from ..provenance import source_digest
     from ..study.runner import run_cases
     from ..study.store import ResultStore
     from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
@@ -137,7 +138,8 @@ def execute(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
-                            lambda done, total: progress("sweep", done, total), study_key="sweep", warm_up=functools.partial(warm_up, shared))
+                            lambda done, total: progress("sweep", done, total), study_key="sweep",
+                            warm_up=functools.partial(warm_up, shared), expect=source_digest())
     finally:
         parquet = store.close()
     rows = store.rows()

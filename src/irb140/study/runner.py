@@ -97,6 +97,7 @@ def run_cases(
     progress: Callable[[int, int], None] | None = None,
     study_key: str = "case",
     warm_up: Callable[[], Any] | None = None,
+    expect: Any = None,
 ) -> Outcome:
     """Run ``fn(payload)`` for each ``(index, payload)`` of ``cases`` as Dask tasks.
 
@@ -120,6 +121,14 @@ def run_cases(
     warm_up : callable, optional
         Run once on every worker before the cases are submitted (imports, FMU builds), so that
         the first cases do not pay for it; not part of ``Outcome.wall_time_s``.
+    expect : object, optional
+        What ``warm_up`` must return on every worker (e.g. the digest of the library the client
+        runs); a worker that answers otherwise stops the study before any case is submitted.
+
+    Raises
+    ------
+    StudyError
+        A cluster that cannot be reached, or a worker whose ``warm_up`` answer is not ``expect``.
 
     Returns
     -------
@@ -135,7 +144,12 @@ def run_cases(
     try:
         outcome.workers = len(client.scheduler_info().get("workers", {}))
         if warm_up is not None:
-            client.run(warm_up)
+            answers = client.run(warm_up)
+            odd = {w: a for w, a in answers.items() if expect is not None and a != expect}
+            if odd:
+                worker, answer = next(iter(odd.items()))
+                raise StudyError(f"worker {worker} runs another irb140 (library digest {str(answer)[:12]}, this "
+                                 f"client's {str(expect)[:12]}): install the same version on every worker")
         start = time.perf_counter()
         keys = [f"{study_key}-{i}-{os.getpid()}-{int(start * 1e3)}" for i, _ in cases]
         futures = client.map(fn, [p for _, p in cases], key=keys, pure=False)

@@ -6,7 +6,9 @@ from __future__ import annotations
 import os
 
 import dask
+import pytest
 
+from irb140.errors import StudyError
 from irb140.study.runner import run_cases
 
 
@@ -36,3 +38,11 @@ def test_a_case_whose_worker_dies_is_reported_missing():
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         outcome = run_cases(square_or_die, [(7, 4)], got.__setitem__, workers=1)
     assert got == {} and outcome.missing == [7] and "lost with its worker" in outcome.lost[7]
+
+
+def test_a_worker_with_another_library_stops_the_study_before_any_case():
+    got: dict[int, dict] = {}
+    with pytest.raises(StudyError, match=r"runs another irb140 \(library digest 0123456789ab, this client's fedcba987654\)"):
+        run_cases(square_or_die, [(0, 0)], got.__setitem__, workers=1, warm_up=lambda: "0123456789abcdef",
+                  expect="fedcba9876543210")
+    assert got == {}
