@@ -27,11 +27,11 @@ import numpy as np
 from scipy.integrate import quad
 
 from irb140 import IRB140
-from irb140.joint_path import JointPath
-from irb140.limit_ratios import constraint_ratios
-from irb140.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, solve
-from irb140.paths import CircleArc, Line, preset
-from irb140.profiles import bound_curve
+from irb140.path.joint_path import JointPath
+from irb140.planning.topp.limit_ratios import constraint_ratios
+from irb140.planning.topp.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, solve
+from irb140.path.paths import CircleArc, Line, preset
+from irb140.planning.profiles import bound_curve
 
 QD = (3.4907, 3.4907, 4.5379)
 TAU = (300.0, 600.0, 150.0)  # our choice of torque limits for the comparison (N m)

@@ -30,12 +30,12 @@ SENSOR = (("sensor", "resolution", "5.99e-6"), ("sensor", "noise_q", "1e-4"), ("
 
 
 def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, tuple[float, float]]:
-    from fmus.build import ensure_built
+    from irb140_fmus.build import ensure_built
     from irb140.cli.cosim import SimOptions, build_system
-    from irb140.parameters import SAMPLE_TIME
-    from irb140.planning import plan
+    from irb140.model.parameters import SAMPLE_TIME
+    from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
-    from orchestrator import run, system_from_dict
+    from irb140_orchestrator import run, system_from_dict
 
     text = scenario.read_text()
     planned = plan(load_scenario(scenario))

@@ -8,5 +8,5 @@ Each unit is a thin adapter over the domain library :mod:`irb140`:
 * ``controller/irb140_pd_controller_unit.py``: PD with gravity compensation (Section 2.4);
 * ``sensor/irb140_sensor_unit.py``: encoders (quantisation, noise, differenced velocity, delay).
 
-:mod:`fmus.build` packs them into ``.fmu`` files.
+:mod:`irb140_fmus.build` packs them into ``.fmu`` files.
 """

@@ -96,8 +96,8 @@ def build_digest() -> str:
 
 def default_controller_gains() -> dict:
     """Default gains of the orbital controller: the discrete LQR design for Gauss–Seidel timing."""
-    from irb140.gains import feedback_design
-    from irb140.parameters import SAMPLE_TIME
+    from irb140.control.gains import feedback_design
+    from irb140.model.parameters import SAMPLE_TIME
 
     gains = feedback_design(SAMPLE_TIME).gains
     out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max,
@@ -234,12 +234,17 @@ def _unit_class(script: pathlib.Path):
 
     from pythonfmu import Fmi2Slave
 
-    for folder in (str(HERE), str(script.parent)):
-        if folder not in sys.path:
-            sys.path.insert(0, folder)
-    spec = importlib.util.spec_from_file_location(script.stem, script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    # The unit script imports its support module from beside it, as inside the FMU; the folders are
+    # on sys.path only while it loads.
+    added = [folder for folder in (str(HERE), str(script.parent)) if folder not in sys.path]
+    sys.path[:0] = added
+    try:
+        spec = importlib.util.spec_from_file_location(script.stem, script)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        for folder in added:
+            sys.path.remove(folder)
     classes = [c for c in vars(module).values()
                if isinstance(c, type) and issubclass(c, Fmi2Slave) and c.__module__ == module.__name__]
     return classes[0]

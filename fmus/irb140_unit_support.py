@@ -414,14 +414,14 @@ def declare_controller(slave, friction_compensation: bool, qdd_note: str = "") -
 
 def controller_model(slave):
     """The controller's model estimates (thesis parameters scaled by ``model_scale``)."""
-    from irb140.parameters import RobotParameters
+    from irb140.model.parameters import RobotParameters
 
     return RobotParameters().scaled(positive(slave, "model_scale", float(slave.model_scale)))
 
 
 def diagonal_gains(slave):
-    """Validated ``kp1..3``, ``kd1..3`` of a unit as :class:`irb140.controllers.Gains`."""
-    from irb140.controllers import Gains
+    """Validated ``kp1..3``, ``kd1..3`` of a unit as :class:`irb140.control.controllers.Gains`."""
+    from irb140.control.controllers import Gains
 
     for name in ("kp", "kd"):
         for i, v in enumerate(values(slave, name)):

@@ -2,10 +2,10 @@
 
 It knows FMI, not robotics: a system description names units (FMUs),
 parameters, connections ``unit.variable -> unit.variable``, a communication
-step and a stop condition; :func:`orchestrator.master.run` checks the wiring,
+step and a stop condition; :func:`irb140_orchestrator.master.run` checks the wiring,
 orders the units from the connections and the FMUs' declared output
 dependencies, steps them, records every output and guards against divergence.
-:mod:`orchestrator.ssp` writes and reads systems as SSP 1.0 packages.
+:mod:`irb140_orchestrator.ssp` writes and reads systems as SSP 1.0 packages.
 
 The names below are imported on first use (fmpy and the XML tooling are not
 needed to read an error class).

@@ -3,7 +3,7 @@
 An ``.ssp`` file is a zip archive holding ``SystemStructure.ssd`` and, under
 ``resources/``, the FMUs. :func:`write_ssp` writes a :class:`SystemSpec` as
 one; :func:`read_ssp` reads one back into the dictionary form of a system
-description (:func:`orchestrator.system.system_from_dict`), so a package runs
+description (:func:`irb140_orchestrator.system.system_from_dict`), so a package runs
 in this master exactly as the description it came from.
 
 What goes where in the SSD:
@@ -309,7 +309,7 @@ class Package:
     name, description : str
         Of its system.
     system : dict
-        The system description (for :func:`orchestrator.system.system_from_dict`), its FMUs
+        The system description (for :func:`irb140_orchestrator.system.system_from_dict`), its FMUs
         extracted.
     """
 

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from irb140 import IRB140
 from irb140 import reference
+
+#: The shipped thesis scenarios (the repository's ``scenarios/thesis``).
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios" / "thesis"
 
 
 @pytest.fixture(scope="session")
@@ -42,7 +47,7 @@ def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndar
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
     """The four units built once per test session."""
-    from fmus.build import build_all
+    from irb140_fmus.build import build_all
 
     out = tmp_path_factory.mktemp("fmus")
     build_all(out)

@@ -7,7 +7,7 @@ Inputs ``q1..3``, ``qd1..3`` (measured, rad and rad/s) and ``q_ref1..3``,
     tau = M^(q) (qdd* + v) + C^(q, qd) qd* + G^(q) + F^(qd*),
     v   = -wp (q - q*) - wd (qd - qd*) - wi xi [- wu v_prev]
 
-(:func:`irb140.controllers.orbital_torque`). With ``timing = "gauss-seidel"``
+(:func:`irb140.control.controllers.orbital_torque`). With ``timing = "gauss-seidel"``
 the torque is computed from the inputs of the present communication point
 (direct feedthrough, held by the plant over the step); with ``timing =
 "jacobi"`` the torque is the one computed at the last step from that step's
@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, controller_model, declare_controller, values, vector
 
-from irb140.controllers import ControllerState, FeedbackGains, orbital_torque
+from irb140.control.controllers import ControllerState, FeedbackGains, orbital_torque
 
 GAINS = {
     "wp": ("1/s2", "position gain Lp (times M^(q): N m/rad)"),

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, controller_model, declare_controller, diagonal_gains, values, vector
 
-from irb140.controllers import pd_gravity_torque
+from irb140.control.controllers import pd_gravity_torque
 
 
 #: Section 3.3: Kp = diag(150), Kd = diag(50).

@@ -6,7 +6,7 @@ Inputs ``tau1..3`` (N m), held over each communication step. Outputs
 (Boolean: a joint is held at a stop) and ``limit_joint`` (Integer: the first
 stop reached, +j at joint j's upper limit, -j at its lower, 0 none). It
 integrates M q'' + C q' + G + F(q') = tau with exact stick–slip friction and
-hard joint stops (:mod:`irb140.plant`), with internal steps of at most
+hard joint stops (:mod:`irb140.sim.plant`), with internal steps of at most
 4 ms whatever the communication step (``substeps`` per 4 ms).
 
 Parameters, all unknown to the controller: initial state ``q0_1..3`` (rad),
@@ -25,8 +25,8 @@ import math
 
 from irb140_unit_support import ContractUnit, FmiError, finite, positive, values, vector
 
-from irb140 import plant
-from irb140.parameters import COULOMB, Q_MAX, Q_MIN, SAMPLE_TIME, VISCOUS, RobotParameters
+from irb140.sim import plant
+from irb140.model.parameters import COULOMB, Q_MAX, Q_MIN, SAMPLE_TIME, VISCOUS, RobotParameters
 
 
 class IRB140PlantUnit(ContractUnit):

@@ -3,7 +3,7 @@
 Inputs ``q1..3`` (rad), ``qd1..3`` (rad/s): the plant's true state. Outputs
 ``q_meas1..3`` (rad), ``qd_meas1..3`` (rad/s): what the controller and the
 trajectory unit see, computed from the inputs of the present communication
-point (:class:`irb140.sensor.Sensor`; reading them twice gives the same
+point (:class:`irb140.sim.sensor.Sensor`; reading them twice gives the same
 sample, the noise is drawn once per step).
 
 Parameters: ``resolution`` (encoder quantisation, rad; 0 none), ``noise_q``
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from irb140_unit_support import ContractUnit, values, vector
 
-from irb140.sensor import Sensor, SensorConfig
+from irb140.sim.sensor import Sensor, SensorConfig
 
 OUTPUTS = vector("q_meas") + vector("qd_meas")
 

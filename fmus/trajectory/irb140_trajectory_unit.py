@@ -8,7 +8,7 @@ Jacobi master's reading after a step uses):
 ``qdd_ref1..3`` = Phi''(s*) sd^2 + Phi'(s*) sdd (rad/s^2), ``s`` = Pr(q),
 ``s_ref`` the reference's path coordinate s*, ``sd`` = h(s*), ``segment``
 (0-based), ``done`` (the end of the last segment was reached). See
-:mod:`irb140.motion`: the planned time law moves s* by one step from one
+:mod:`irb140.control.motion`: the planned time law moves s* by one step from one
 communication point to the next (read after a step, the outputs are those of
 the next point with the inputs held).
 
@@ -25,9 +25,9 @@ import pathlib
 
 from irb140_unit_support import ContractUnit, finite, vector
 
-from irb140 import motion
+from irb140.control import motion
 from irb140.errors import ScenarioError
-from irb140.planning import plan, plan_text
+from irb140.planning.plans import plan, plan_text
 from irb140.scenario import load_scenario
 
 OUTPUTS_REAL = vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]

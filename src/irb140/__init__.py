@@ -5,9 +5,9 @@ on numpy and scipy only (no FMI). The co-simulation units in ``fmus/`` and
 the master in ``orchestrator/`` are thin layers over it.
 """
 
-from .errors import IRB140Error
-from .parameters import RobotParameters
-from .robot import IRB140
+from irb140.errors import IRB140Error
+from irb140.model.parameters import RobotParameters
+from irb140.model.robot import IRB140
 
 __version__ = "0.1.0"
 

@@ -11,9 +11,9 @@ import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .errors import IRB140Error  # noqa: E402
-from .planning import Plan  # noqa: E402
-from .profiles import bound_curve  # noqa: E402
+from irb140.errors import IRB140Error  # noqa: E402
+from irb140.planning.plans import Plan  # noqa: E402
+from irb140.planning.profiles import bound_curve  # noqa: E402
 
 #: Thesis colours for joints 1, 2, 3 (Fig. 4.8: black, blue, green).
 JOINT_COLOURS = ("black", "tab:blue", "tab:green")
@@ -96,7 +96,7 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> li
 
     Parameters
     ----------
-    trace : irb140.analysis.Trace
+    trace : irb140.sim.analysis.Trace
         Recorded signals.
     params : RobotParameters
         Robot, for the task-space curves.
@@ -109,7 +109,7 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> li
     -------
     list of Path
     """
-    from .kinematics import fk
+    from irb140.model.kinematics import fk
 
     out = pathlib.Path(out_dir)
     t = trace.time

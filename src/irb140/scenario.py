@@ -51,12 +51,12 @@ import tomllib
 from dataclasses import dataclass, replace
 from typing import Any
 
-from .errors import IRB140Error, PathError, ProfileError, ScenarioError
-from .joint_path import JointPath
-from .parameters import QD_MAX, RobotParameters
-from .paths import CircleArc, Line, Path, preset
-from .profiles import INTERPOLANTS, SplineProfile, bound_curve
-from .transitions import Transition, corner_angle, round_corner
+from irb140.errors import IRB140Error, PathError, ProfileError, ScenarioError
+from irb140.path.joint_path import JointPath
+from irb140.model.parameters import QD_MAX, RobotParameters
+from irb140.path.paths import CircleArc, Line, Path, preset
+from irb140.planning.profiles import INTERPOLANTS, SplineProfile, bound_curve
+from irb140.path.transitions import Transition, corner_angle, round_corner
 
 Vec3 = tuple[float, float, float]
 
@@ -305,7 +305,7 @@ def _optimal_spec(table: dict, field: str) -> dict:
             if value < 0.0:
                 raise ScenarioError(f"{field}.{key}", value, "must be 'zero', 'boundary' or a velocity >= 0")
         ends.append(value)
-    from .optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS
+    from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS
 
     grid = {}
     for key, default, lo, hi in (("intervals", DEFAULT_INTERVALS, 10, 100_000), ("subdivisions", DEFAULT_SUBDIVISIONS, 2, 100)):
@@ -324,7 +324,7 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
     "boundary" is planned as one chain, so the velocity through each connection is the largest
     feasible one (tool speed continuous; brought to rest at a corner when acceleration or
     torque limits apply, since the joint velocities would jump there)."""
-    from .optimal import PathLimits, solve_chain
+    from irb140.planning.topp.optimal import PathLimits, solve_chain
 
     limits = limits.planning_limits()
     out = list(segments)
@@ -532,7 +532,7 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
     if not isinstance(description, str):
         raise ScenarioError("description", description, "must be a string")
     if "uncertainty" in data:  # the Monte Carlo study's ranges (irb140 robustness); checked here, used there
-        from .study.uncertainty import parse_uncertainty
+        from irb140.study.uncertainty import parse_uncertainty
 
         parse_uncertainty(data["uncertainty"])
     limits = _limits(data["limits"]) if "limits" in data else Limits()

@@ -15,8 +15,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from orchestrator import run, system_from_dict
-from orchestrator.units import read_description
+from irb140_orchestrator import run, system_from_dict
+from irb140_orchestrator.units import read_description
 
 from .c_host.system_file import ORDER, RECORD, STOP, host_system, scenario_system
 

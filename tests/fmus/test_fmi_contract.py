@@ -18,7 +18,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-from irb140 import plant
+from irb140.sim import plant
 
 UNITS = ["plant", "trajectory", "controller", "pd_controller", "sensor"]
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"

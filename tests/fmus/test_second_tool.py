@@ -19,7 +19,7 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E40
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
-from irb140 import plant  # noqa: E402
+from irb140.sim import plant  # noqa: E402
 from irb140.cli.cosim import SimOptions  # noqa: E402
 
 STEP_NS = 4_000_000
@@ -108,9 +108,9 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
 
 @pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s"])
 def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
-    from irb140.analysis import Trace, metrics
+    from irb140.sim.analysis import Trace, metrics
     from irb140.cli.ssp import load_package
-    from orchestrator import run, system_from_dict
+    from irb140_orchestrator import run, system_from_dict
 
     data = run_in_libcosim(packages[name])
     system, planned, _ = load_package(packages[name], tmp_path, "fmu")

@@ -13,10 +13,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from irb140 import motion, plant
-from irb140.controllers import ControllerState, FeedbackGains, orbital_torque
-from irb140.gains import feedback_design
-from irb140.planning import plan
+from irb140.control import motion
+
+from irb140.sim import plant
+from irb140.control.controllers import ControllerState, FeedbackGains, orbital_torque
+from irb140.control.gains import feedback_design
+from irb140.planning.plans import plan
 from irb140.scenario import loads_scenario
 
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "hc-s.toml"
@@ -221,8 +223,8 @@ def tampered_copy(fmu_dir, tmp_path, name) -> pathlib.Path:
 
 
 def test_fmu_refuses_a_library_it_was_not_built_with(fmu_dir, tmp_path):
-    from orchestrator.errors import UnitError
-    from orchestrator.units import FmuUnit, read_description
+    from irb140_orchestrator.errors import UnitError
+    from irb140_orchestrator.units import FmuUnit, read_description
 
     fmu = tampered_copy(fmu_dir, tmp_path, "plant")
     unit = FmuUnit("plant", fmu, read_description(fmu, "plant"))
@@ -244,8 +246,8 @@ def test_fmu_refuses_a_library_it_was_not_built_with(fmu_dir, tmp_path):
     ],
 )
 def test_bad_parameter_values_fail_initialisation_with_a_clear_message(fmu_dir, unit_name, params, match):
-    from orchestrator.errors import UnitError
-    from orchestrator.units import FmuUnit, read_description
+    from irb140_orchestrator.errors import UnitError
+    from irb140_orchestrator.units import FmuUnit, read_description
 
     fmu = fmu_dir / f"{unit_name}.fmu"
     unit = FmuUnit(unit_name, fmu, read_description(fmu, unit_name))
@@ -275,7 +277,7 @@ def held_still(fmu_dir, name, tau, params, steps=10):
 
 def test_a_payloads_static_torque_is_its_weight_times_its_lever_arm(fmu_dir, robot):
     """Independent of the dynamics: m g times the horizontal distance of the tool from each axis."""
-    from irb140.kinematics import link_frames
+    from irb140.model.kinematics import link_frames
 
     q0, m, g = (0.1, 0.5, -0.2), 6.0, 9.81
     frames = link_frames(robot.params, q0)
@@ -293,7 +295,7 @@ def test_a_payloads_static_torque_is_its_weight_times_its_lever_arm(fmu_dir, rob
 
 def test_a_link_mass_scale_scales_that_links_weight(fmu_dir, robot):
     """Independent of the dynamics: the torque that holds link 2 is the gradient of its potential energy."""
-    from irb140.kinematics import link_frames
+    from irb140.model.kinematics import link_frames
 
     q0 = np.array([0.1, 0.5, -0.2])
 
@@ -309,7 +311,7 @@ def test_a_link_mass_scale_scales_that_links_weight(fmu_dir, robot):
 
 
 def test_the_sensor_fmu_gives_the_domain_sensors_readings(fmu_dir):
-    from irb140.sensor import Sensor, SensorConfig
+    from irb140.sim.sensor import Sensor, SensorConfig
 
     config = SensorConfig(resolution=1e-5, noise_q=1e-4, noise_qd=1e-2, seed=5, velocity="differenced", delay_steps=2)
     domain = Sensor(config, 0.004)

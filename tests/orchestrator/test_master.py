@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from irb140.cli.cosim import SimOptions, build_system, trace_of
-from irb140.planning import plan
+from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
-from orchestrator import UnitError, WiringError, load_system, run, system_from_dict
-from orchestrator.errors import SystemError_
-from orchestrator.master import check_wiring, order_units
-from orchestrator.units import read_description
+from irb140_orchestrator import UnitError, WiringError, load_system, run, system_from_dict
+from irb140_orchestrator.errors import SystemError_
+from irb140_orchestrator.master import check_wiring, order_units
+from irb140_orchestrator.units import read_description
 
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
 
@@ -123,7 +123,7 @@ def test_jacobi_mode_reads_the_values_of_the_previous_step(sl_system):
     gs = run(system_from_dict(sl_system[0]), engine="direct")
     assert jac.completed
     path = sl_system[1].segments[0].joint_path
-    from irb140.kinematics import fk
+    from irb140.model.kinematics import fk
 
     def projected(result, k, ahead=0.0):
         q = [result.column(f"plant.q{i}")[k] + ahead * result.column(f"plant.qd{i}")[k] for i in (1, 2, 3)]
@@ -192,7 +192,7 @@ def test_recording_gives_the_metrics_their_signals(sl_system):
 
 def test_each_units_error_message_reaches_that_unit(fmu_dir):
     """fmpy's native logger proxy keeps one callback per process: the messages are routed by instance."""
-    from orchestrator.units import FmuUnit
+    from irb140_orchestrator.units import FmuUnit
 
     units = []
     try:

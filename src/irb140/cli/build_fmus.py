@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .output import output_dir, print_json
+from irb140.cli.output import output_dir, print_json
 
 
 def add_parser(sub) -> None:
@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from fmus.build import build_all
+    from irb140_fmus.build import build_all
 
     out = output_dir(args.out)
     built = build_all(out)

@@ -1,8 +1,8 @@
 """One closed-loop case of a study, as a Dask task runs it on a worker.
 
 A worker builds (or finds current) the FMUs once, in its own cache, and keeps them, their
-extracted folders and model descriptions (:mod:`orchestrator.units`) and the plans of the
-scenario texts it has seen (:func:`irb140.planning.plan_text`, which the trajectory unit shares
+extracted folders and model descriptions (:mod:`irb140_orchestrator.units`) and the plans of the
+scenario texts it has seen (:func:`irb140.planning.plans.plan_text`, which the trajectory unit shares
 in-process) for the cases that follow: per case only the loop itself, the unit instances and
 the plan of a new scenario text remain.
 """
@@ -14,7 +14,7 @@ import pathlib
 import time
 from dataclasses import dataclass, field
 
-from .cosim import SimOptions
+from irb140.cli.cosim import SimOptions
 
 #: Per worker process: FMU folder -> the FMUs built there.
 _FMUS: dict[str, dict[str, pathlib.Path]] = {}
@@ -48,9 +48,9 @@ class ClosedLoopCase:
 
 def worker_fmus(fmu_dir: str | None) -> dict[str, pathlib.Path]:
     """The FMUs of a folder, built if needed, once per process."""
-    from fmus.build import ensure_built
+    from irb140_fmus.build import ensure_built
 
-    from .cosim import default_fmu_dir
+    from irb140.cli.cosim import default_fmu_dir
 
     folder = fmu_dir or str(default_fmu_dir())
     fmus = _FMUS.get(folder)
@@ -68,19 +68,20 @@ def warm_up(fmu_dir: str | None) -> str:
         The digest of the worker's library sources (:func:`irb140.provenance.source_digest`): a
         study refuses workers whose library differs from the client's.
     """
-    from orchestrator.master import run  # noqa: F401
-    from orchestrator.units import extracted, read_description
+    from irb140_orchestrator.master import run  # noqa: F401
+    from irb140_orchestrator.units import extracted, read_description
 
-    from .. import analysis, transitions  # noqa: F401
-    from ..gains import feedback_design
-    from ..parameters import SAMPLE_TIME
-    from .cosim import build_system, run_system, summary  # noqa: F401
+    from irb140.path import transitions  # noqa: F401
+    from irb140.sim import analysis  # noqa: F401
+    from irb140.control.gains import feedback_design
+    from irb140.model.parameters import SAMPLE_TIME
+    from irb140.cli.cosim import build_system, run_system, summary  # noqa: F401
 
     for name, fmu in worker_fmus(fmu_dir).items():
         read_description(fmu, name)  # parsed and extracted once per process, kept for every case
         extracted(fmu, name)
     feedback_design(SAMPLE_TIME)  # imports python-control
-    from ..provenance import source_digest
+    from irb140.provenance import source_digest
 
     return source_digest()
 
@@ -93,8 +94,8 @@ RESULT_COLUMNS = ("status", "completed", "reached_end", "tracking_failed", "peri
 
 def run_closed_loop(case: ClosedLoopCase) -> dict:
     """Plan, build and run one case; its metrics (a failure is a result: ``status = "error"``)."""
-    from ..planning import plan_text
-    from .cosim import build_system, run_system, summary
+    from irb140.planning.plans import plan_text
+    from irb140.cli.cosim import build_system, run_system, summary
 
     start = time.perf_counter()
     try:

@@ -18,13 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis import TRACKING_THRESHOLD, RunMetrics, Status, Trace, metrics, run_status
-from ..errors import IRB140Error
-from ..gains import feedback_design, pd_gains_for_plan
-from ..motion import segments_of, start_configuration
-from ..parameters import Q_MAX, Q_MIN, SAMPLE_TIME
-from ..planning import Plan
-from .output import dumps
+from irb140.sim.analysis import TRACKING_THRESHOLD, RunMetrics, Status, Trace, metrics, run_status
+from irb140.errors import IRB140Error
+from irb140.control.gains import feedback_design, pd_gains_for_plan
+from irb140.control.motion import segments_of, start_configuration
+from irb140.model.parameters import Q_MAX, Q_MIN, SAMPLE_TIME
+from irb140.planning.plans import Plan
+from irb140.cli.output import dumps
 
 CONTROLLERS = {"orbital": "controller", "pd": "pd_controller"}
 TRAJ_OUT = [f"q_ref{i}" for i in (1, 2, 3)] + [f"qd_ref{i}" for i in (1, 2, 3)] + [f"qdd_ref{i}" for i in (1, 2, 3)]
@@ -176,7 +176,7 @@ def overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
     IRB140Error
         For an unknown unit, an unknown parameter or a value of the wrong type.
     """
-    from orchestrator.units import read_description
+    from irb140_orchestrator.units import read_description
 
     out: dict[str, dict] = {}
     names = {"trajectory": "trajectory", "controller": CONTROLLERS[options.controller], "plant": "plant", "sensor": "sensor"}
@@ -194,7 +194,7 @@ def overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
 
 
 def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions) -> dict:
-    """System description (as a dict for :func:`orchestrator.system_from_dict`).
+    """System description (as a dict for :func:`irb140_orchestrator.system_from_dict`).
 
     Raises
     ------
@@ -247,7 +247,7 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
 class Simulation:
     """A finished closed-loop run, its metrics and its outcome."""
 
-    result: object  # orchestrator.RunResult
+    result: object  # irb140_orchestrator.RunResult
     trace: Trace
     metrics: RunMetrics
     system: dict
@@ -315,7 +315,7 @@ def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict) -> tupl
 
 def simulate(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> Simulation:
     """Run the closed loop of a planned scenario through the co-simulation units."""
-    from fmus.build import ensure_built
+    from irb140_fmus.build import ensure_built
 
     fmus = ensure_built(fmu_dir or default_fmu_dir())
     return run_system(build_system(scenario_text, plan, fmus, options), plan, options)
@@ -323,7 +323,7 @@ def simulate(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathl
 
 def run_system(system: dict, plan: Plan, options: SimOptions) -> Simulation:
     """Run a closed-loop system description (built here or read from an SSP package) of a plan."""
-    from orchestrator import run, system_from_dict
+    from irb140_orchestrator import run, system_from_dict
 
     result = run(system_from_dict(system), engine=options.engine)
     trace = trace_of(result)

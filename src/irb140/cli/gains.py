@@ -2,7 +2,7 @@
 
 Prints the discrete-LQR gains, the closed-loop poles of the design, and the
 largest spectral radius, along the scenario's paths, of the sampled loop
-linearised with the full coupled M(q) (:mod:`irb140.stability`), for
+linearised with the full coupled M(q) (:mod:`irb140.control.stability`), for
 Gauss–Seidel timing and with the one-step delay of a Jacobi master.
 """
 
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..controllers import TIMINGS
-from .output import print_json, table
+from irb140.control.controllers import TIMINGS
+from irb140.cli.output import print_json, table
 
 
 def add_parser(sub) -> None:
@@ -39,11 +39,11 @@ def _weights(args: argparse.Namespace, default):
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from ..gains import DEFAULT_WEIGHTS, Weights, feedback_design, pd_gains_for_plan
-    from ..parameters import SAMPLE_TIME
-    from ..planning import plan
-    from ..scenario import load_scenario
-    from ..stability import along_plan, orbital_law, pd_law
+    from irb140.control.gains import DEFAULT_WEIGHTS, Weights, feedback_design, pd_gains_for_plan
+    from irb140.model.parameters import SAMPLE_TIME
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario
+    from irb140.control.stability import along_plan, orbital_law, pd_law
 
     planned = plan(load_scenario(args.scenario))
     params = planned.segments[0].joint_path.params

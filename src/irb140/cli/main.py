@@ -9,10 +9,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from orchestrator.errors import OrchestratorError
+from irb140_orchestrator.errors import OrchestratorError
 
-from ..errors import IRB140Error
-from . import build_fmus, gains, plan, reproduce, robustness, simulate, ssp, sweep
+from irb140.errors import IRB140Error
+from irb140.cli import build_fmus, gains, plan, reproduce, robustness, simulate, ssp, sweep
 
 COMMANDS = (plan, simulate, sweep, robustness, gains, build_fmus, ssp, reproduce)
 

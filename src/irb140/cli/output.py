@@ -10,7 +10,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..errors import IRB140Error
+from irb140.errors import IRB140Error
 
 
 def strict_json(value: Any) -> Any:

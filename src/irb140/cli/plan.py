@@ -6,11 +6,11 @@ import argparse
 
 from typing import TYPE_CHECKING
 
-from ..errors import IRB140Error
-from .output import print_json, table
+from irb140.errors import IRB140Error
+from irb140.cli.output import print_json, table
 
 if TYPE_CHECKING:
-    from ..planning import Plan
+    from irb140.planning.plans import Plan
 
 
 def add_parser(sub) -> None:
@@ -27,8 +27,8 @@ def add_parser(sub) -> None:
 def _optimal_report(seg, limits) -> dict:
     """Compute time and the binding constraint along s of an optimal segment."""
 
-    from ..limit_ratios import binding_constraints
-    from ..optimal import PathLimits
+    from irb140.planning.topp.limit_ratios import binding_constraints
+    from irb140.planning.topp.optimal import PathLimits
 
     prof = seg.segment.profile
     path_limits = prof.limits or PathLimits(limits.qd_max, limits.qdd_max, limits.tau_max)
@@ -64,8 +64,8 @@ def plan_summary(result: Plan) -> dict:
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from ..planning import plan
-    from ..scenario import load_scenario
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario
 
     result = plan(load_scenario(args.scenario))
     other = None
@@ -101,7 +101,7 @@ def execute(args: argparse.Namespace) -> int:
                 print(f"segment {seg['index']}: optimal profile on {seg['intervals']} intervals in "
                       f"{seg['compute_time_s'] * 1000:.1f} ms; binding: {parts}")
     if args.plot:
-        from ..plotting import plot_plan
+        from irb140.plotting import plot_plan
 
         other = None
         if args.compare:

@@ -7,8 +7,8 @@ import csv
 import importlib.resources
 import pathlib
 
-from ..reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TABLE_5_1, TABLE_5_2
-from .output import output_dir, print_json, progress, table
+from irb140.reference import CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, PATHS, TABLE_5_1, TABLE_5_2
+from irb140.cli.output import output_dir, print_json, progress, table
 
 PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal", "robustness")
 
@@ -53,12 +53,12 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     hundred times finer than its planning grid; and the optimal profile in closed loop through
     the co-simulation (period, tracking error, peak torque).
     """
-    from ..planning import plan
-    from ..scenario import loads_scenario
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
 
     import numpy as np
 
-    from ..limit_ratios import constraint_ratios
+    from irb140.planning.topp.limit_ratios import constraint_ratios
 
     names = [f"{path}-{case}" for path in PATHS for case in CASES]
     runs = simulate_cases({name: name for name in names}, out, "optimal", engine, fmu_dir, scenarios="optimal")
@@ -87,7 +87,7 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
             "peak_torque_Nm": max(d["peak_torque_Nm"]),
         }
         if out is not None:
-            from ..plotting import plot_plan
+            from irb140.plotting import plot_plan
 
             plot_plan(planned, out / "optimal" / name / "plan.png", compare=spline)
     return results
@@ -95,8 +95,8 @@ def optimal_cases(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
 
 def table_5_1(out: pathlib.Path | None) -> dict:
     """Plan the twelve Table 5.1 cases; returns ``{path: {case: period}}`` and per-case details."""
-    from ..planning import plan
-    from ..scenario import loads_scenario
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
 
     periods: dict = {}
     details = []
@@ -109,7 +109,7 @@ def table_5_1(out: pathlib.Path | None) -> dict:
             b = result.segments[0].bounds
             details.append((path, case, result.period, b))
             if out is not None:
-                from ..plotting import plot_plan
+                from irb140.plotting import plot_plan
 
                 plot_plan(result, out / f"plan-{name}.png")
     return {"periods": periods, "details": details}
@@ -117,10 +117,10 @@ def table_5_1(out: pathlib.Path | None) -> dict:
 
 def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
     """Simulate the twelve single-segment cases in closed loop; returns per-case summaries."""
-    from ..planning import plan
-    from ..scenario import loads_scenario
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
 
-    from .cosim import SimOptions, simulate, summary, write_results
+    from irb140.cli.cosim import SimOptions, simulate, summary, write_results
 
     results: dict = {}
     for path in PATHS:
@@ -136,7 +136,7 @@ def table_5_2(out: pathlib.Path | None, engine: str, fmu_dir) -> dict:
                 case_dir = out / "table5.2" / name
                 case_dir.mkdir(parents=True, exist_ok=True)
                 write_results(case_dir, sim)
-                from ..plotting import plot_simulation
+                from irb140.plotting import plot_simulation
 
                 plot_simulation(sim.trace, planned.segments[0].joint_path.params, name, case_dir)
     return results
@@ -149,10 +149,10 @@ ACTUATOR_LIMITS = (300.0, 600.0, 150.0)
 def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: str, fmu_dir,
                    scenarios: str = "thesis", overrides: tuple = ()) -> dict:
     """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``."""
-    from ..planning import plan
-    from ..scenario import loads_scenario
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
 
-    from .cosim import SimOptions, simulate, summary, write_results
+    from irb140.cli.cosim import SimOptions, simulate, summary, write_results
 
     results = {}
     for key, name in files.items():
@@ -164,7 +164,7 @@ def simulate_cases(files: dict, out: pathlib.Path | None, folder: str, engine: s
             case_dir = out / folder / key.replace("/", "-").replace("=", "")
             case_dir.mkdir(parents=True, exist_ok=True)
             write_results(case_dir, sim)
-            from ..plotting import plot_simulation
+            from irb140.plotting import plot_simulation
 
             plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir)
     return results
@@ -292,7 +292,7 @@ def execute(args: argparse.Namespace) -> int:
         if not args.json:
             print("\n" + report[-1])
         if out is not None:
-            from ..plotting import plot_tradeoff
+            from irb140.plotting import plot_tradeoff
 
             plot_tradeoff(
                 [float(k.split("=")[1]) for k in results["chapter7"] if "/" not in k],
@@ -325,13 +325,13 @@ def execute(args: argparse.Namespace) -> int:
                 for name, r in opt.items():
                     w.writerow([name] + [r[k] for k in keys])
     if "robustness" in parts:
-        from . import reproduce_robustness as robustness
+        from irb140.cli import reproduce_robustness as robustness
 
         if args.workers is not None and args.workers < 1:
-            from ..errors import IRB140Error
+            from irb140.errors import IRB140Error
 
             raise IRB140Error(f"--workers {args.workers}: must be at least 1")
-        from .cosim import default_fmu_dir
+        from irb140.cli.cosim import default_fmu_dir
 
         runs = robustness.run_study(args.engine, fmu_dir or default_fmu_dir(), args.workers, _progress, cases)
         results["robustness"] = {"cases": robustness.nested(runs), "worst": robustness.worst_cases(runs)}
@@ -350,7 +350,7 @@ def execute(args: argparse.Namespace) -> int:
 
 def _parts(text: str | None) -> list[str]:
     """The parts named by ``--only`` (all by default)."""
-    from ..errors import IRB140Error
+    from irb140.errors import IRB140Error
 
     if not text:
         return list(PARTS)
@@ -363,7 +363,7 @@ def _parts(text: str | None) -> list[str]:
 
 def _cases(text: str | None) -> tuple[str, ...] | None:
     """The cases named by ``--cases`` (None: all twelve)."""
-    from ..errors import IRB140Error
+    from irb140.errors import IRB140Error
 
     if not text:
         return None
@@ -380,8 +380,8 @@ def _progress(done: int, total: int) -> None:
 
 
 def _plot_robustness(runs: list[dict], file: pathlib.Path) -> None:
-    from ..plotting import plot_robustness
-    from .reproduce_robustness import CONTROLLERS, PERTURBATIONS
+    from irb140.plotting import plot_robustness
+    from irb140.cli.reproduce_robustness import CONTROLLERS, PERTURBATIONS
 
     cases = list(dict.fromkeys(r["case"] for r in runs))
     labels = list(PERTURBATIONS)

@@ -16,8 +16,8 @@ import os
 import pathlib
 import tomllib
 
-from ..parameters import COULOMB
-from ..reference import CASES, PATHS
+from irb140.model.parameters import COULOMB
+from irb140.reference import CASES, PATHS
 
 #: Encoder quantisation of the study: 2 pi / 2^20 rad (a 20-bit encoder on the joint).
 ENCODER_RESOLUTION = 2.0 * math.pi / 2**20
@@ -46,7 +46,7 @@ def zero_start(case: str) -> bool:
 
 
 def _shipped(folder: str, name: str) -> str:
-    from .reproduce import shipped_scenario_text
+    from irb140.cli.reproduce import shipped_scenario_text
 
     return shipped_scenario_text(name, folder)
 
@@ -101,13 +101,13 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
     IRB140Error
         When the study was interrupted or lost cases (nothing partial is reported).
     """
-    from fmus.build import ensure_built
+    from irb140_fmus.build import ensure_built
 
-    from ..errors import IRB140Error
-    from ..provenance import source_digest
-    from ..study.runner import run_cases
-    from .cases import ClosedLoopCase, run_closed_loop, warm_up
-    from .cosim import SimOptions
+    from irb140.errors import IRB140Error
+    from irb140.provenance import source_digest
+    from irb140.study.runner import run_cases
+    from irb140.cli.cases import ClosedLoopCase, run_closed_loop, warm_up
+    from irb140.cli.cosim import SimOptions
 
     ensure_built(fmu_dir)
     jobs = study_cases(only)
@@ -192,7 +192,7 @@ def _mm(value) -> str:
 
 def markdown(results: list[dict]) -> str:
     """The study's tables: the worst case per perturbation, then every run's deviation."""
-    from .reproduce import markdown_table
+    from irb140.cli.reproduce import markdown_table
 
     rows = []
     for w in worst_cases(results):

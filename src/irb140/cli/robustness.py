@@ -21,8 +21,8 @@ import hashlib
 import pathlib
 import tomllib
 
-from ..errors import StudyError
-from .output import output_dir, print_json, progress, table
+from irb140.errors import StudyError
+from irb140.cli.output import output_dir, print_json, progress, table
 
 #: The metrics the summary reports, and their names in the JSON.
 METRICS = (("period_s", "period_s"), ("max_task_error_m", "max_task_error_m"), ("peak_torque_Nm", "peak_torque_nm"))
@@ -30,7 +30,7 @@ METRICS = (("period_s", "period_s"), ("max_task_error_m", "max_task_error_m"), (
 
 def add_parser(sub) -> None:
     """Register the ``robustness`` command."""
-    from .sweep import add_study_options
+    from irb140.cli.sweep import add_study_options
 
     p = sub.add_parser("robustness", help="Monte Carlo study of the closed loop under plant uncertainty (Dask)")
     p.add_argument("scenario", help="scenario file (TOML); its [uncertainty] table gives the ranges")
@@ -73,7 +73,7 @@ def uncertainty_table(scenario_path: str, file: str | None) -> tuple[dict | None
 
 def summarise(rows: list[dict], samples: int, worst_count: int = 5) -> dict:
     """The study's numbers from its rows (see the module docstring for the JSON shape)."""
-    from ..study.statistics import percentiles, success_rate, worst
+    from irb140.study.statistics import percentiles, success_rate, worst
 
     out: dict = {"samples": samples, "finished": len(rows),
                  "success_rate": success_rate([bool(r.get("completed")) for r in rows])}
@@ -89,14 +89,14 @@ def summarise(rows: list[dict], samples: int, worst_count: int = 5) -> dict:
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from ..scenario import load_scenario
-    from ..provenance import source_digest
-    from ..study.runner import run_cases
-    from ..study.store import ResultStore
-    from ..study.uncertainty import draw, parse_uncertainty
-    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
-    from .cosim import SimOptions, overrides_by_unit
-    from .sweep import report_outcome, study_fmus
+    from irb140.scenario import load_scenario
+    from irb140.provenance import source_digest
+    from irb140.study.runner import run_cases
+    from irb140.study.store import ResultStore
+    from irb140.study.uncertainty import draw, parse_uncertainty
+    from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
+    from irb140.cli.cosim import SimOptions, overrides_by_unit
+    from irb140.cli.sweep import report_outcome, study_fmus
 
     if args.samples < 1:
         raise StudyError(f"--samples {args.samples}: must be at least 1")
@@ -133,11 +133,11 @@ def execute(args: argparse.Namespace) -> int:
             "uncertainty": uncertainty.as_dict()} | summarise(rows, args.samples)
     data |= {"workers": outcome.workers, "wall_time_s": outcome.wall_time_s, "missing": outcome.missing,
              "csv": str(store.csv_path), "parquet": str(parquet) if parquet else None}
-    from .output import dumps
+    from irb140.cli.output import dumps
 
     (out / "robustness.json").write_text(dumps(data) + "\n")
     if not args.no_plots and rows:
-        from ..plotting import plot_histograms
+        from irb140.plotting import plot_histograms
 
         plot_histograms(rows, [(c, label) for c, label in (
             ("period_s", "period (s)"), ("max_task_error_m", "max deviation from the path (m)"),

@@ -15,7 +15,7 @@ import pathlib
 import sys
 import tempfile
 
-from .output import output_dir, print_json, table
+from irb140.cli.output import output_dir, print_json, table
 
 
 def add_parser(sub) -> None:
@@ -52,7 +52,7 @@ def add_loop_options(p) -> None:
 
 def loop_options(args: argparse.Namespace, engine: str | None = None):
     """:class:`irb140.cli.cosim.SimOptions` from the shared options."""
-    from .cosim import SimOptions, parse_override
+    from irb140.cli.cosim import SimOptions, parse_override
 
     return SimOptions(
         engine=engine or args.engine, mode=args.mode, controller=args.controller,
@@ -64,11 +64,11 @@ def loop_options(args: argparse.Namespace, engine: str | None = None):
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from ..planning import plan
-    from ..scenario import load_scenario
-    from .cosim import run_system, simulate
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario
+    from irb140.cli.cosim import run_system, simulate
     if pathlib.Path(args.scenario).suffix.lower() == ".ssp":
-        from .ssp import load_package, reject_loop_options
+        from irb140.cli.ssp import load_package, reject_loop_options
 
         reject_loop_options(args, args.parser)
         out = output_dir(args.out)
@@ -87,14 +87,14 @@ def execute(args: argparse.Namespace) -> int:
 
 def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
     """Write a run's results, summary and figures, print its outcome; the exit code."""
-    from .cosim import EXIT_CODES, summary, write_results, write_summary
+    from irb140.cli.cosim import EXIT_CODES, summary, write_results, write_summary
 
     scenario = planned.scenario
     write_results(out, sim)
     data = summary(sim, planned)
     write_summary(out, data)
     if not args.no_plots and len(sim.trace.time):
-        from ..plotting import plot_simulation
+        from irb140.plotting import plot_simulation
 
         plot_simulation(sim.trace, planned.segments[0].joint_path.params, scenario.name, out)
     if args.json:

@@ -19,12 +19,12 @@ import pathlib
 
 from typing import TYPE_CHECKING
 
-from ..errors import IRB140Error
-from .output import output_dir, print_json
+from irb140.errors import IRB140Error
+from irb140.cli.output import output_dir, print_json
 
 if TYPE_CHECKING:
-    from ..planning import Plan
-    from .cosim import SimOptions
+    from irb140.planning.plans import Plan
+    from irb140.cli.cosim import SimOptions
 
 #: The loop options of ``simulate`` that a package fixes (they cannot be given with an .ssp).
 PACKAGE_FIXES = {
@@ -36,7 +36,7 @@ PACKAGE_FIXES = {
 
 def add_parser(sub) -> None:
     """Register the ``export-ssp`` command."""
-    from .simulate import add_loop_options
+    from irb140.cli.simulate import add_loop_options
 
     p = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 package")
     p.add_argument("scenario", help="scenario file (TOML)")
@@ -59,14 +59,14 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
         The system description it holds.
     plan : Plan
     """
-    from fmus.build import ensure_built
-    from orchestrator import system_from_dict
-    from orchestrator.ssp import write_ssp
+    from irb140_fmus.build import ensure_built
+    from irb140_orchestrator import system_from_dict
+    from irb140_orchestrator.ssp import write_ssp
 
-    from .. import __version__
-    from ..planning import plan
-    from ..scenario import load_scenario
-    from .cosim import build_system, default_fmu_dir
+    from irb140 import __version__
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario
+    from irb140.cli.cosim import build_system, default_fmu_dir
 
     scenario = load_scenario(scenario_path)
     planned = plan(scenario)
@@ -82,7 +82,7 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from .simulate import loop_options
+    from irb140.cli.simulate import loop_options
 
     options = loop_options(args, engine="fmu")
     out = output_dir(args.out)
@@ -123,15 +123,15 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
 
     Raises
     ------
-    IRB140Error, orchestrator.SystemError_
+    IRB140Error, irb140_orchestrator.SystemError_
         A package that is not SSP, or whose trajectory unit carries no scenario.
     """
-    from orchestrator.ssp import read_ssp
-    from orchestrator.units import read_description
+    from irb140_orchestrator.ssp import read_ssp
+    from irb140_orchestrator.units import read_description
 
-    from ..planning import plan
-    from ..scenario import loads_scenario
-    from .cosim import SimOptions
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
+    from irb140.cli.cosim import SimOptions
 
     package = read_ssp(path, extract_to)
     system = package.system

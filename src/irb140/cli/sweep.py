@@ -24,7 +24,7 @@ import pathlib
 import sys
 import tomllib
 
-from .output import output_dir, print_json, progress, table
+from irb140.cli.output import output_dir, print_json, progress, table
 
 
 def add_study_options(p) -> None:
@@ -63,10 +63,10 @@ def study_fmus(args: argparse.Namespace) -> tuple[dict, str | None]:
 
     Also checks ``--workers``, before anything is written.
     """
-    from fmus.build import ensure_built
+    from irb140_fmus.build import ensure_built
 
-    from ..study.runner import local_workers
-    from .cosim import default_fmu_dir
+    from irb140.study.runner import local_workers
+    from irb140.cli.cosim import default_fmu_dir
 
     if args.workers is not None:
         local_workers(args.workers)
@@ -104,13 +104,13 @@ def execute(args: argparse.Namespace) -> int:
     """Run the command."""
     import tomli_w
 
-    from ..scenario import load_scenario, scenario_from_dict
-    from ..study import grid
-    from ..provenance import source_digest
-    from ..study.runner import run_cases
-    from ..study.store import ResultStore
-    from .cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
-    from .cosim import SimOptions, overrides_by_unit, parse_override
+    from irb140.scenario import load_scenario, scenario_from_dict
+    from irb140.study import grid
+    from irb140.provenance import source_digest
+    from irb140.study.runner import run_cases
+    from irb140.study.store import ResultStore
+    from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
+    from irb140.cli.cosim import SimOptions, overrides_by_unit, parse_override
 
     base = load_scenario(args.scenario)  # the base case must be valid
     text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
@@ -173,8 +173,8 @@ def _plot(rows: list[dict], keys: list[str], out: pathlib.Path) -> None:
     ok = [r for r in rows if r.get("completed")]
     if not ok:
         return
-    from ..plotting import plot_tradeoff
-    from ..study.grid import format_value
+    from irb140.plotting import plot_tradeoff
+    from irb140.study.grid import format_value
 
     plot_tradeoff([",".join(format_value(r[k]) for k in keys) for r in ok], [r["period_s"] for r in ok],
                   [r["max_deviation_from_original_path_m"] for r in ok], out / "sweep.png", label=", ".join(keys))

@@ -16,7 +16,7 @@ import tomllib
 from dataclasses import dataclass
 from typing import Callable
 
-from ..errors import StudyError
+from irb140.errors import StudyError
 
 _NAME = re.compile(r"[A-Za-z_][\w-]*")
 _PART = re.compile(r"^([A-Za-z_][\w-]*)((?:\[\d+\])*)$")

@@ -23,7 +23,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from ..errors import StudyError
+from irb140.errors import StudyError
 
 
 @dataclass

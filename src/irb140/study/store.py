@@ -16,7 +16,7 @@ import math
 import os
 import pathlib
 
-from ..errors import StudyError
+from irb140.errors import StudyError
 
 
 def _cell(value) -> str:

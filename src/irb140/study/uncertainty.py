@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import StudyError
-from ..parameters import COULOMB, VISCOUS
+from irb140.errors import StudyError
+from irb140.model.parameters import COULOMB, VISCOUS
 
 #: Knob -> (default, lowest allowed, per joint/link?, unit).
 KNOBS: dict[str, tuple[object, float, bool, str]] = {

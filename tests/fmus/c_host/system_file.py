@@ -17,7 +17,7 @@ import argparse
 import pathlib
 import zipfile
 
-from orchestrator.units import read_description
+from irb140_orchestrator.units import read_description
 
 #: What the closed-loop host records and where it stops.
 RECORD = [("plant", f"q{i}") for i in (1, 2, 3)] + [("plant", f"qd{i}") for i in (1, 2, 3)]
@@ -63,9 +63,9 @@ def host_system(system: dict, work: pathlib.Path, order: list[str], record: list
 
 def scenario_system(scenario: pathlib.Path, fmu_dir: pathlib.Path | None = None) -> dict:
     """The Gauss–Seidel closed loop of a scenario, as ``irb140 simulate`` builds it."""
-    from fmus.build import ensure_built
+    from irb140_fmus.build import ensure_built
     from irb140.cli.cosim import SimOptions, build_system, default_fmu_dir
-    from irb140.planning import plan
+    from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
 
     planned = plan(load_scenario(scenario))

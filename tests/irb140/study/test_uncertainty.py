@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from irb140.errors import StudyError
-from irb140.parameters import COULOMB, VISCOUS
+from irb140.model.parameters import COULOMB, VISCOUS
 from irb140.study.uncertainty import DEFAULTS, draw, draw_all, parse_uncertainty
 
 

@@ -1,0 +1,242 @@
+"""Motion generator: from the measured configuration to the reference (thesis Fig. 5.1, C.4, C.7).
+
+Every 4 ms the generator projects the measured tool point onto the path,
+``s = Pr(q)`` (closed form for circles and lines, continuous across the +-pi
+wrap of a circle), and returns
+
+    sd = h(s),  sdd = h'(s) h(s),
+    q* = Phi(s),  qd* = Phi'(s) sd,  qdd* = Phi''(s) sd^2 + Phi'(s) sdd.
+
+The reference therefore depends on where the arm is, not on time: this is
+what makes the controller of (5.9) orbitally stabilising. When ``s`` passes
+the end of a segment the generator moves to the next one and projects the
+same configuration onto it (no sample is lost or repeated); ``done`` is
+raised when ``s`` reaches the end of the last segment.
+
+The phase window. With the reference at ``Pr(q)`` alone nothing holds the
+arm's position *along* the path: a deviation along it is neutral, so any
+force along the path that the feed-forward misses changes the speed for
+good (a Coulomb friction 30 % below the model's runs hc-s 17 % fast), and an
+arm held at rest by friction stays there for ever, since its projection,
+and so its reference, cannot advance. With a ``window`` of w metres the
+reference's path coordinate ``s*`` follows the planned time law
+``ds*/dt = h(s*)`` from sample to sample, but is held within ``w`` of the
+arm's projection, ``|s* - Pr(q)| |p'| <= w``. Within the window the
+controller therefore tracks the planned motion in time, with a position
+stiffness along the path (an arm stuck at rest is pulled with up to
+``Kp |Phi'| w / |p'|`` of torque until it breaks away); beyond it the
+reference stays ``w`` from the arm, so a blocked or saturated arm never
+builds up a larger lag to catch up (the orbital property, with a bounded
+phase error). ``window = 0`` is the thesis's law, ``s* = Pr(q)``. The end of
+the motion is reached when both the arm and the time law have reached it.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+from irb140.path.joint_path import JointPath
+from irb140.model.kinematics import fk
+from irb140.planning.plans import Plan
+from irb140.planning.profiles import PiecewiseProfile
+
+Vec3 = tuple[float, float, float]
+
+#: Smallest path velocity the generator commands (the thesis's "zero", 0.001).
+CREEP_VELOCITY = 0.001
+
+#: Default phase window (m): the reference may run this far ahead of, or behind, the arm's
+#: projection along the path.
+PHASE_WINDOW = 5e-4
+
+#: The end of the motion counts as reached within this distance along the path (m): the
+#: IRB140's repeatability is 0.03 mm (Appendix E). A profile that brakes to rest at the end
+#: leaves the arm creeping, and Coulomb friction may stop it a few micrometres short.
+END_TOLERANCE = 5e-5
+
+
+@dataclass(frozen=True)
+class SegmentTrajectory:
+    """What the generator needs of one segment.
+
+    Attributes
+    ----------
+    joint_path : JointPath
+        Phi(s) and its derivatives.
+    profile : PiecewiseProfile
+        h(s), defined on a range containing ``[s_start, s_end]``.
+    s_start, s_end : float
+        The motion's range of path coordinates.
+    """
+
+    joint_path: JointPath
+    profile: PiecewiseProfile
+    s_start: float
+    s_end: float
+
+    @functools.cached_property
+    def end(self) -> float:
+        """:func:`end_of_motion` of this segment (computed once)."""
+        return end_of_motion(self)
+
+
+@dataclass(frozen=True)
+class GeneratorState:
+    """Memory of the generator between samples.
+
+    Attributes
+    ----------
+    segment : int
+        0-based index of the current segment.
+    s : float
+        Last projected path coordinate (keeps the projection continuous).
+    done : bool
+        The end of the last segment has been reached.
+    s_ref : float or None
+        Path coordinate of the last reference (None: not started).
+    """
+
+    segment: int
+    s: float
+    done: bool = False
+    s_ref: float | None = None
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The generator's output for one sample.
+
+    Attributes
+    ----------
+    q, qd, qdd : tuple of 3 float
+        ``Phi(s)`` (rad), ``Phi'(s) sd`` (rad/s), ``Phi''(s) sd^2 + Phi'(s) sdd`` (rad/s^2).
+    s : float
+        The arm's projection ``Pr(q)`` on the current path.
+    sd, sdd : float
+        Path velocity ``h(s*)`` and acceleration ``h'(s*) h(s*)`` of the reference.
+    segment : int
+        0-based segment index.
+    done : bool
+        The motion has reached the end of the last segment.
+    """
+
+    q: Vec3
+    qd: Vec3
+    qdd: Vec3
+    s: float
+    sd: float
+    sdd: float
+    segment: int
+    done: bool
+    s_ref: float = math.nan
+
+
+def end_of_motion(seg: SegmentTrajectory) -> float:
+    """Path coordinate at which the last segment counts as finished.
+
+    ``s_end`` itself, unless the profile brakes to rest there (an optimal
+    profile's zero end, or the thesis's "zero", 0.001); then
+    :data:`END_TOLERANCE` before it, since an arm brought to rest by friction
+    may stop a few micrometres short.
+    """
+    h_end, _ = seg.profile.evaluate(seg.s_end)
+    if h_end > 1.5 * CREEP_VELOCITY:
+        return seg.s_end
+    return seg.s_end - END_TOLERANCE / seg.joint_path.path.speed(seg.s_end)
+
+
+def segments_of(plan: Plan) -> tuple[SegmentTrajectory, ...]:
+    """The generator's segments of a plan."""
+    return tuple(
+        SegmentTrajectory(seg.joint_path, seg.segment.profile, seg.segment.s_start, seg.segment.s_end)
+        for seg in plan.segments
+    )
+
+
+def initial_state(segments: tuple[SegmentTrajectory, ...]) -> GeneratorState:
+    """Generator state at the start of the first segment."""
+    return GeneratorState(segment=0, s=segments[0].s_start)
+
+
+def start_configuration(segments: tuple[SegmentTrajectory, ...]) -> tuple[Vec3, Vec3]:
+    """``Phi(s_start)`` and ``Phi'(s_start) h(s_start)`` of the first segment (rad, rad/s)."""
+    first = segments[0]
+    q, dq, _ = first.joint_path.evaluate(first.s_start)
+    h, _ = first.profile.evaluate(first.s_start)
+    return q, (dq[0] * h, dq[1] * h, dq[2] * h)
+
+
+def reference(
+    segments: tuple[SegmentTrajectory, ...],
+    state: GeneratorState,
+    q: Vec3,
+    dt: float = 0.0,
+    window: float = 0.0,
+) -> tuple[Reference, GeneratorState]:
+    """Reference for the measured configuration ``q`` (rad).
+
+    Parameters
+    ----------
+    segments : tuple of SegmentTrajectory
+        The motion.
+    state : GeneratorState
+        Memory from the previous sample.
+    q : tuple of 3 float
+        Measured joint angles (rad).
+    dt : float
+        Time since the previous sample (s), for the time law of the phase window.
+    window : float
+        Phase window (m); 0 (or ``dt = 0``) puts the reference at ``Pr(q)``.
+
+    Returns
+    -------
+    Reference
+        The sample's reference.
+    GeneratorState
+        Memory for the next sample.
+    """
+    k = state.segment
+    seg = segments[k]
+    path = seg.joint_path.path
+    point = fk(seg.joint_path.params, q)
+    s = path.project(point, near=state.s)
+    s_prev_ref = state.s_ref
+    while s >= seg.s_end and k < len(segments) - 1:
+        k += 1
+        seg = segments[k]
+        s = max(seg.joint_path.path.project(point, near=seg.s_start), seg.s_start)
+        s_prev_ref = None  # the time law restarts from the arm on the new segment
+    s_arm = min(max(s, seg.s_start), seg.s_end)
+    if window > 0.0 and dt > 0.0:
+        lead = seg.profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
+        band = window / seg.joint_path.path.speed(s_arm)
+        s_ref = min(max(lead, s_arm - band), s_arm + band)
+    else:
+        s_ref = s_arm
+    s_eval = min(max(s_ref, seg.s_start), seg.s_end)
+    last = k == len(segments) - 1
+    # The end: the arm within the end tolerance and, with a phase window, the time law arrived.
+    done = state.done or (last and min(s, s_eval) >= seg.end
+                          and (s_eval >= seg.s_end or not (window > 0.0 and dt > 0.0)))
+    h, dh = seg.profile.evaluate(s_eval)
+    sdd = dh * h
+    if h < CREEP_VELOCITY:
+        # A profile that starts or ends at rest (optimal profiles reach sd = 0) would hold the
+        # reference still at that end: creep at the thesis's "zero" instead, without acceleration.
+        h, sdd = CREEP_VELOCITY, 0.0
+    phi, dphi, ddphi = seg.joint_path.evaluate(s_eval)
+    h2 = h * h
+    ref = Reference(
+        q=phi,
+        qd=(dphi[0] * h, dphi[1] * h, dphi[2] * h),
+        qdd=(ddphi[0] * h2 + dphi[0] * sdd, ddphi[1] * h2 + dphi[1] * sdd, ddphi[2] * h2 + dphi[2] * sdd),
+        s=s,
+        sd=h,
+        sdd=sdd,
+        segment=k,
+        done=done,
+        s_ref=s_eval,
+    )
+    return ref, GeneratorState(segment=k, s=s, done=done, s_ref=s_eval)

@@ -1,0 +1,191 @@
+"""Generate :mod:`irb140.model.dynamics_generated` from the recursive Newton–Euler algorithm.
+
+Run ``python -m irb140.model.dynamics_codegen`` (needs the ``codegen`` extra,
+sympy) after changing :mod:`irb140.model.newton_euler`. The generator runs the very
+same :func:`irb140.model.newton_euler.rnea` on sympy symbols, so nothing is pasted:
+
+* ``M(q)``: the Jacobian of the torques with respect to ``qdd`` (qd = 0, g = 0);
+* ``G(q)``: the torques at qd = qdd = 0;
+* ``C(q, qd)``: from the Christoffel symbols of M,
+  ``C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qd_i``, the
+  factorisation for which ``dM/dt - 2C`` is skew-symmetric;
+* ``M(q)`` together with the bias ``C(q, qd) qd + G(q)``, for forward dynamics.
+
+All inertial and geometric parameters stay symbolic (the 35-number vector of
+:meth:`RobotParameters.dynamic_vector`), so the generated code serves any
+parameter override. Common subexpressions are shared with ``sympy.cse``.
+The test suite regenerates the text and checks that the committed file is
+current.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+HEADER = '''"""Closed-form M(q), C(q, qd), G(q) of the 3-DOF IRB140.
+
+GENERATED FILE, DO NOT EDIT. Regenerate with ``python -m irb140.model.dynamics_codegen``
+(generator: src/irb140/dynamics_codegen.py, from the recursive Newton-Euler
+algorithm in src/irb140/newton_euler.py; sympy {version}).
+
+Arguments: ``q``, ``qd`` sequences of 3 float (rad, rad/s); ``p`` the 35-number
+parameter vector of ``RobotParameters.dynamic_vector()`` (SI units). With
+``cos=numpy.cos, sin=numpy.sin`` the joint values may be arrays: every entry of
+the result is then an array (or a constant 0) over the samples.
+"""
+
+from math import cos, sin
+
+'''
+
+PARAM_NAMES = ["a1", "a2", "a3", "d1", "g"] + [
+    f"{name}{i}"
+    for i in (1, 2, 3)
+    for name in ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
+]
+
+OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.py")
+
+
+def _symbolic_inertial(p) -> list:
+    """Per-link ``(m, com, inertia)`` of the symbolic parameter vector, for :func:`rnea`."""
+    inertial = []
+    for i in range(3):
+        m, cx, cy, cz, ixx, ixy, ixz, iyy, iyz, izz = p[5 + 10 * i : 15 + 10 * i]
+        inertial.append((m, (cx, cy, cz), ((ixx, ixy, ixz), (ixy, iyy, iyz), (ixz, iyz, izz))))
+    return inertial
+
+
+def _symbolic_model():
+    import sympy as sp
+
+    from irb140.model.newton_euler import rnea
+
+    q = sp.symbols("q1:4", real=True)
+    qd = sp.symbols("qd1:4", real=True)
+    qdd = sp.symbols("qdd1:4", real=True)
+    p = sp.symbols(" ".join(PARAM_NAMES), real=True)
+    a1, a2, a3, d1, g = p[:5]
+    inertial = _symbolic_inertial(p)
+    offsets = (0, -sp.pi / 2, sp.pi / 2)
+    tau_acc = rnea((a1, a2, a3, d1), inertial, q, (0, 0, 0), qdd, 0, sp.sin, sp.cos, theta_offset=offsets)
+    mass = [[sp.expand(sp.diff(tau_acc[i], qdd[j])) for j in range(3)] for i in range(3)]
+    # M is symmetric: build it from the upper triangle so the generated matrix is exactly symmetric.
+    mass = [[mass[min(i, j)][max(i, j)] for j in range(3)] for i in range(3)]
+    grav = rnea((a1, a2, a3, d1), inertial, q, (0, 0, 0), (0, 0, 0), g, sp.sin, sp.cos, theta_offset=offsets)
+    grav = [sp.expand(v) for v in grav]
+    dm = [[[sp.diff(mass[i][j], q[k]) for k in range(3)] for j in range(3)] for i in range(3)]
+    cor = [
+        [
+            sp.expand(
+                sum(sp.Rational(1, 2) * (dm[k][j][i] + dm[k][i][j] - dm[i][j][k]) * qd[i] for i in range(3))
+            )
+            for j in range(3)
+        ]
+        for k in range(3)
+    ]
+    return sp, q, qd, p, mass, cor, grav
+
+
+def rnea_bias(sp, q, qd, p):
+    """``C(q, qd) qd + G(q)`` as the recursion computes it (qdd = 0), symbolically."""
+    from irb140.model.newton_euler import rnea
+
+    a1, a2, a3, d1, g = p[:5]
+    offsets = (0, -sp.pi / 2, sp.pi / 2)
+    return rnea((a1, a2, a3, d1), _symbolic_inertial(p), q, qd, (0, 0, 0), g, sp.sin, sp.cos, theta_offset=offsets)
+
+
+def _function(sp, name: str, doc: str, args: str, unpack: list[str], exprs, shape) -> str:
+    if shape == "matrix":
+        flat = [e for row in exprs for e in row]
+    elif shape == "matrix+vector":
+        flat = [e for row in exprs[0] for e in row] + list(exprs[1])
+    else:
+        flat = list(exprs)
+    subs, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    # cos and sin are arguments (math's by default) so that numpy's can be passed for arrays.
+    lines = [f"def {name}({args}, cos=cos, sin=sin):", f'    """{doc}"""']
+    lines += [f"    {line}" for line in unpack]
+    for sym, expr in subs:
+        lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")
+    out = [sp.pycode(e, fully_qualified_modules=False) for e in reduced]
+    if shape in ("matrix", "matrix+vector"):
+        rows = [f"({out[3 * r]}, {out[3 * r + 1]}, {out[3 * r + 2]})" for r in range(3)]
+        lines.append("    return (")
+        if shape == "matrix":
+            lines += [f"        {row}," for row in rows]
+        else:
+            lines.append("        (")
+            lines += [f"            {row}," for row in rows]
+            lines.append("        ),")
+            lines.append(f"        ({out[9]}, {out[10]}, {out[11]}),")
+        lines.append("    )")
+    else:
+        lines.append(f"    return ({out[0]}, {out[1]}, {out[2]})")
+    return "\n".join(lines) + "\n"
+
+
+def generate() -> str:
+    """Text of the generated module.
+
+    Returns
+    -------
+    str
+        Python source of :mod:`irb140.model.dynamics_generated`.
+    """
+    sp, q, qd, p, mass, cor, grav = _symbolic_model()
+    unpack_q = ["q1, q2, q3 = q"]
+    unpack_qd = ["qd1, qd2, qd3 = qd"]
+    unpack_p = [f"({', '.join(PARAM_NAMES)}) = p"]
+    text = HEADER.format(version=sp.__version__)
+    text += "\n" + _function(
+        sp, "mass_matrix", "Joint-space inertia matrix M(q) (kg m^2).", "q, p", unpack_q + unpack_p, mass, "matrix"
+    )
+    text += "\n\n" + _function(
+        sp,
+        "coriolis_matrix",
+        "Christoffel-consistent Coriolis/centrifugal matrix C(q, qd) (kg m^2/s).",
+        "q, qd, p",
+        unpack_q + unpack_qd + unpack_p,
+        cor,
+        "matrix",
+    )
+    text += "\n\n" + _function(
+        sp, "gravity", "Gravity torques G(q) (N m).", "q, p", unpack_q + unpack_p, grav, "vector"
+    )
+    # The bias straight from the recursion (qdd = 0), not expanded: the nested form is the cheap one.
+    bias = rnea_bias(sp, q, qd, p)
+    text += "\n\n" + _function(
+        sp,
+        "mass_matrix_and_bias",
+        "M(q) (kg m^2) and the bias C(q, qd) qd + G(q) (N m), sharing subexpressions.",
+        "q, qd, p",
+        unpack_q + unpack_qd + unpack_p,
+        (mass, bias),
+        "matrix+vector",
+    )
+    return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write (or with ``--check`` compare) the generated module."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 if the committed file is stale")
+    args = parser.parse_args(argv)
+    text = generate()
+    if args.check:
+        current = OUTPUT.read_text() if OUTPUT.exists() else ""
+        if current != text:
+            print(f"{OUTPUT} is stale: run python -m irb140.model.dynamics_codegen", file=sys.stderr)
+            return 1
+        return 0
+    OUTPUT.write_text(text)
+    print(f"wrote {OUTPUT}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

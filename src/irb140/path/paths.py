@@ -1,0 +1,276 @@
+"""Task-space paths p(s): circle arcs and straight lines (thesis Sections 4.1–4.3).
+
+A path maps a path coordinate ``s`` (rad for arcs, m for lines, as in the
+thesis) to a tool point, with exact first and second derivatives and a
+closed-form projection ``s = Pr(p)`` onto the path. Motion runs in the
+direction of increasing ``s``.
+
+Presets use exactly the thesis's path coordinates:
+
+* ``hc``: horizontal circle, centre (0.65, 0, 0.3) m, R = 0.2 m,
+  ``theta1 = atan2(y, x - xc)``, ``p = (R cos s + xc, R sin s, zc)`` (4.16);
+* ``vc``: vertical circle, centre (0.45, 0, 0.5) m, R = 0.2 m,
+  ``theta2 = atan2(y - yc, z - zc)``, ``p = (xc, R sin s, R cos s + zc)`` (4.37);
+* ``sl``: straight line from (0.45, 0, 0.3) to (0.65, 0, 0.3) m, ``s = x`` (4.50).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence, Union
+
+import numpy as np
+
+from irb140.errors import PathError
+
+Vec3 = tuple[float, float, float]
+
+
+def _vec3(v: Sequence[float], name: str) -> Vec3:
+    try:
+        out = tuple(float(c) for c in v)
+    except (TypeError, ValueError):
+        raise PathError(f"{name} must be three numbers, got {v!r}") from None
+    if len(out) != 3 or not all(math.isfinite(c) for c in out):
+        raise PathError(f"{name} must be three finite numbers, got {v!r}")
+    return out  # type: ignore[return-value]
+
+
+def _dot(u: Vec3, v: Vec3) -> float:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _cross(u: Vec3, v: Vec3) -> Vec3:
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def _norm(u: Vec3) -> float:
+    return math.sqrt(_dot(u, u))
+
+
+def _range(s_range: Sequence[float], name: str = "s_range") -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in s_range)
+    except (TypeError, ValueError):
+        raise PathError(f"{name} must be two numbers, got {s_range!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise PathError(f"{name} must be two finite increasing numbers, got {s_range!r}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class CircleArc:
+    """Circle arc ``p(s) = c + R (cos s u + sin s v)`` with ``v = n x u``.
+
+    Parameters
+    ----------
+    center : sequence of 3 float
+        Centre (m).
+    radius : float
+        Radius (m), positive.
+    normal : sequence of 3 float
+        Unit normal of the circle's plane; motion with increasing ``s`` turns
+        counter-clockwise about it.
+    zero_direction : sequence of 3 float
+        Unit direction from the centre to the point at ``s = 0``, normal to ``normal``.
+    s_range : pair of float
+        Angle range (rad), increasing; may span more than one turn.
+    """
+
+    center: Vec3
+    radius: float
+    normal: Vec3
+    zero_direction: Vec3
+    s_range: tuple[float, float]
+
+    kind = "circle"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vec3(self.center, "center"))
+        radius = float(self.radius)
+        if not (math.isfinite(radius) and radius > 0.0):
+            raise PathError(f"radius must be a positive number, got {self.radius!r}")
+        object.__setattr__(self, "radius", radius)
+        n = _vec3(self.normal, "normal")
+        u = _vec3(self.zero_direction, "zero_direction")
+        if abs(_norm(n) - 1.0) > 1e-9:
+            raise PathError(f"normal must be a unit vector, got {self.normal!r} (norm {_norm(n):.6g})")
+        if abs(_norm(u) - 1.0) > 1e-9:
+            raise PathError(f"zero_direction must be a unit vector, got {self.zero_direction!r}")
+        if abs(_dot(n, u)) > 1e-9:
+            raise PathError(f"zero_direction {self.zero_direction!r} is not normal to normal {self.normal!r}")
+        object.__setattr__(self, "normal", n)
+        object.__setattr__(self, "zero_direction", u)
+        object.__setattr__(self, "s_range", _range(self.s_range))
+        object.__setattr__(self, "_v", _cross(n, u))
+
+    def point(self, s: float) -> Vec3:
+        """Tool point p(s) (m)."""
+        c, r, u, v = self.center, self.radius, self.zero_direction, self._v  # type: ignore[attr-defined]
+        cs, sn = r * math.cos(s), r * math.sin(s)
+        return (c[0] + cs * u[0] + sn * v[0], c[1] + cs * u[1] + sn * v[1], c[2] + cs * u[2] + sn * v[2])
+
+    def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
+        """``p(s)``, ``p'(s)`` and ``p''(s)`` (m, m/rad, m/rad^2)."""
+        c, r, u, v = self.center, self.radius, self.zero_direction, self._v  # type: ignore[attr-defined]
+        cs, sn = r * math.cos(s), r * math.sin(s)
+        p = (c[0] + cs * u[0] + sn * v[0], c[1] + cs * u[1] + sn * v[1], c[2] + cs * u[2] + sn * v[2])
+        dp = (-sn * u[0] + cs * v[0], -sn * u[1] + cs * v[1], -sn * u[2] + cs * v[2])
+        ddp = (-cs * u[0] - sn * v[0], -cs * u[1] - sn * v[1], -cs * u[2] - sn * v[2])
+        return p, dp, ddp
+
+    def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
+        s = np.asarray(s, dtype=float)[:, None]
+        u, v = np.asarray(self.zero_direction), np.asarray(self._v)  # type: ignore[attr-defined]
+        cs, sn = self.radius * np.cos(s), self.radius * np.sin(s)
+        radial = cs * u + sn * v
+        return np.asarray(self.center) + radial, cs * v - sn * u, -radial
+
+    def speed(self, s: float) -> float:
+        """Task-space speed per unit path coordinate ``|p'(s)|`` (m/rad)."""
+        return self.radius
+
+    def project(self, p: Sequence[float], near: float | None = None) -> float:
+        """Path coordinate of the point of the circle nearest to ``p``.
+
+        Parameters
+        ----------
+        p : sequence of 3 float
+            A point (m).
+        near : float, optional
+            Previous path coordinate (rad). The angle is returned in the turn
+            nearest to it, so that ``s`` stays continuous across +-pi.
+            Without it the angle is in (-pi, pi] shifted by whole turns to the
+            range's turn where possible.
+
+        Returns
+        -------
+        float
+            Path coordinate (rad); not clamped to ``s_range``.
+        """
+        c, u, v = self.center, self.zero_direction, self._v  # type: ignore[attr-defined]
+        d = (p[0] - c[0], p[1] - c[1], p[2] - c[2])
+        angle = math.atan2(_dot(d, v), _dot(d, u))
+        ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
+        return angle + 2.0 * math.pi * round((ref - angle) / (2.0 * math.pi))
+
+    def project_batch(self, points, near=None) -> np.ndarray:
+        """:meth:`project` of many points (n, 3), each in the turn nearest its ``near`` (array or float)."""
+        d = np.asarray(points, dtype=float) - np.asarray(self.center)
+        angle = np.arctan2(d @ np.asarray(self._v), d @ np.asarray(self.zero_direction))  # type: ignore[attr-defined]
+        ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
+        return angle + 2.0 * np.pi * np.round((np.asarray(ref, dtype=float) - angle) / (2.0 * np.pi))
+
+
+@dataclass(frozen=True)
+class Line:
+    """Straight line from ``start`` (at ``s_range[0]``) to ``end`` (at ``s_range[1]``).
+
+    Parameters
+    ----------
+    start, end : sequence of 3 float
+        End points (m), distinct.
+    s_range : pair of float
+        Path coordinates of the end points, increasing. The default is the
+        arc length ``(0, |end - start|)``; the thesis's ``sl`` uses ``s = x``.
+    """
+
+    start: Vec3
+    end: Vec3
+    s_range: tuple[float, float] | None = None
+
+    kind = "line"
+
+    def __post_init__(self) -> None:
+        a = _vec3(self.start, "start")
+        b = _vec3(self.end, "end")
+        length = _norm((b[0] - a[0], b[1] - a[1], b[2] - a[2]))
+        if length < 1e-9:
+            raise PathError(f"start {self.start!r} and end {self.end!r} of a line must differ")
+        object.__setattr__(self, "start", a)
+        object.__setattr__(self, "end", b)
+        rng = (0.0, length) if self.s_range is None else _range(self.s_range)
+        object.__setattr__(self, "s_range", rng)
+        scale = 1.0 / (rng[1] - rng[0])
+        object.__setattr__(self, "_dp", tuple((b[k] - a[k]) * scale for k in range(3)))
+
+    def point(self, s: float) -> Vec3:
+        """Tool point p(s) (m)."""
+        t = s - self.s_range[0]  # type: ignore[index]
+        a, dp = self.start, self._dp  # type: ignore[attr-defined]
+        return (a[0] + t * dp[0], a[1] + t * dp[1], a[2] + t * dp[2])
+
+    def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
+        """``p(s)``, ``p'(s)`` and ``p''(s) = 0`` (m, m/m, m/m^2)."""
+        return self.point(s), self._dp, (0.0, 0.0, 0.0)  # type: ignore[attr-defined]
+
+    def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
+        t = np.asarray(s, dtype=float)[:, None] - self.s_range[0]  # type: ignore[index]
+        dp = np.asarray(self._dp)  # type: ignore[attr-defined]
+        return np.asarray(self.start) + t * dp, np.broadcast_to(dp, t.shape[:1] + (3,)), np.zeros((len(t), 3))
+
+    def speed(self, s: float) -> float:
+        """Task-space speed per unit path coordinate ``|p'(s)|``."""
+        return _norm(self._dp)  # type: ignore[attr-defined]
+
+    def project(self, p: Sequence[float], near: float | None = None) -> float:
+        """Path coordinate of the foot of the perpendicular from ``p`` (not clamped)."""
+        a, dp = self.start, self._dp  # type: ignore[attr-defined]
+        d = (p[0] - a[0], p[1] - a[1], p[2] - a[2])
+        return self.s_range[0] + _dot(d, dp) / _dot(dp, dp)  # type: ignore[index]
+
+    def project_batch(self, points, near=None) -> np.ndarray:
+        """:meth:`project` of many points (n, 3)."""
+        dp = np.asarray(self._dp)  # type: ignore[attr-defined]
+        d = np.asarray(points, dtype=float) - np.asarray(self.start)
+        return self.s_range[0] + (d @ dp) / float(dp @ dp)  # type: ignore[index]
+
+
+Path = Union[CircleArc, Line]
+
+
+def distance_to(path: Path, s_lo: float, s_hi: float, point: Sequence[float]) -> float:
+    """Distance from a point to the part ``[s_lo, s_hi]`` of a path (m).
+
+    The foot of the closed-form projection, clamped to the range (exact for
+    lines; for arcs shorter than a turn, which is how it is used).
+    """
+    s = min(max(path.project(point, near=0.5 * (s_lo + s_hi)), s_lo), s_hi)
+    return math.dist(path.point(s), point)
+
+
+def distance_to_batch(path: Path, s_lo: float, s_hi: float, points) -> np.ndarray:
+    """:func:`distance_to` of many points (n, 3) (m)."""
+    points = np.asarray(points, dtype=float)
+    s = np.clip(path.project_batch(points, near=0.5 * (s_lo + s_hi)), s_lo, s_hi)
+    return np.linalg.norm(path.derivatives_batch(s)[0] - points, axis=1)
+
+#: Thesis path presets (Section 4.3), exactly the thesis's path coordinates.
+PRESETS: dict[str, Path] = {
+    "hc": CircleArc(
+        center=(0.65, 0.0, 0.3), radius=0.2, normal=(0.0, 0.0, 1.0), zero_direction=(1.0, 0.0, 0.0),
+        s_range=(-math.pi, math.pi),
+    ),
+    "vc": CircleArc(
+        center=(0.45, 0.0, 0.5), radius=0.2, normal=(-1.0, 0.0, 0.0), zero_direction=(0.0, 0.0, 1.0),
+        s_range=(-math.pi, math.pi),
+    ),
+    "sl": Line(start=(0.45, 0.0, 0.3), end=(0.65, 0.0, 0.3), s_range=(0.45, 0.65)),
+}
+
+
+def preset(name: str) -> Path:
+    """Thesis path by name (``hc``, ``vc`` or ``sl``).
+
+    Raises
+    ------
+    PathError
+        For an unknown name.
+    """
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise PathError(f"unknown path preset {name!r} (known: {', '.join(sorted(PRESETS))})") from None

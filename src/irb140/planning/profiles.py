@@ -1,0 +1,326 @@
+"""Velocity profiles sd = h(s), their period and their feasibility (thesis Section 4.2.3).
+
+* :func:`bound_curve`: ``sd_max(s) = min_i qd_max_i / |phi'_i(s)|`` (4.14)
+  and the binding joint;
+* :class:`SplineProfile`: h(s) through (s, sd) points with the interpolants
+  the thesis compares (natural cubic, the one it used; not-a-knot; pchip),
+  all from :mod:`scipy.interpolate`;
+* :func:`planned_period`: ``T = integral ds / h(s)`` (4.9);
+* :func:`check_velocity_bounds`: the largest ``h(s) / sd_max(s)`` on a dense
+  grid refined by a bounded scalar maximisation, its joint and its ``s``.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import numpy as np
+from scipy.integrate import quad
+from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
+from scipy.optimize import minimize_scalar
+
+from irb140.errors import ProfileError
+from irb140.path.joint_path import JointPath
+
+Interpolant = Literal["natural", "not-a-knot", "pchip"]
+INTERPOLANTS: tuple[str, ...] = ("natural", "not-a-knot", "pchip")
+
+
+class PiecewiseProfile:
+    """A profile stored as a scipy :class:`~scipy.interpolate.PPoly` (cubic pieces).
+
+    Subclasses build the polynomial; this class evaluates it, its derivative,
+    its period, and checks it is positive on its range.
+    """
+
+    poly: PPoly
+
+    def _setup(self, poly: PPoly) -> None:
+        object.__setattr__(self, "poly", poly)
+        object.__setattr__(self, "_dpoly", poly.derivative())
+        object.__setattr__(self, "_knots", [float(x) for x in poly.x])
+        # Pure-Python copies of scipy's coefficients: the trajectory unit evaluates
+        # h(s) every 4 ms and scipy's per-call overhead is ~10 us.
+        object.__setattr__(self, "_coef", [[float(c) for c in poly.c[:, k]] for k in range(poly.c.shape[1])])
+
+    @property
+    def s_start(self) -> float:
+        """First path coordinate of the profile."""
+        return self._knots[0]  # type: ignore[attr-defined]
+
+    @property
+    def s_end(self) -> float:
+        """Last path coordinate of the profile."""
+        return self._knots[-1]  # type: ignore[attr-defined]
+
+    def __call__(self, s):
+        """h(s) (path units/s); arrays are accepted."""
+        return self.poly(s)
+
+    def derivative(self, s):
+        """h'(s) (1/s); arrays are accepted."""
+        return self._dpoly(s)  # type: ignore[attr-defined]
+
+    def evaluate(self, s: float) -> tuple[float, float]:
+        """``(h(s), h'(s))`` for one float, clamped to the profile's range (fast path)."""
+        knots = self._knots  # type: ignore[attr-defined]
+        s = min(max(s, knots[0]), knots[-1])
+        k = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
+        c3, c2, c1, c0 = self._coef[k]  # type: ignore[attr-defined]
+        t = s - knots[k]
+        return ((c3 * t + c2) * t + c1) * t + c0, (3.0 * c3 * t + 2.0 * c2) * t + c1
+
+    def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
+        """Where the planned time law ``sd = max(h(s), floor)`` is ``dt`` seconds after ``s``.
+
+        One classical Runge–Kutta step (four evaluations of h): a second-order
+        step would reach the end of the thesis's zero-start profiles up to
+        0.4 ms late (their path speed grows nearly exponentially from 0.001),
+        this one within 0.02 ms. The profile ends at ``s_end``, where the time
+        law stops.
+        """
+        end = self._knots[-1]  # type: ignore[attr-defined]
+        evaluate = self.evaluate
+        k1 = max(evaluate(s)[0], floor)
+        k2 = max(evaluate(s + 0.5 * dt * k1)[0], floor)
+        k3 = max(evaluate(s + 0.5 * dt * k2)[0], floor)
+        k4 = max(evaluate(s + dt * k3)[0], floor)
+        return min(s + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, end)
+
+    def check_positive(self) -> None:
+        """Raise :class:`ProfileError` if ``h(s) <= 0`` anywhere on the range.
+
+        Exact for piecewise polynomials: h can only change sign at a knot or
+        at a real root of a piece, and scipy finds both.
+        """
+        knots = np.asarray(self._knots)  # type: ignore[attr-defined]
+        values = self.poly(knots)
+        if np.any(values <= 0.0):
+            k = int(np.argmin(values))
+            raise ProfileError(f"profile is <= 0 at s = {knots[k]:.6g} (h = {values[k]:.3g})")
+        roots = self.poly.roots(extrapolate=False)
+        roots = roots[np.isfinite(roots)]
+        if roots.size:
+            raise ProfileError(f"profile is <= 0 inside its range, at s = {roots[0]:.6g}")
+
+
+@dataclass(frozen=True)
+class SplineProfile(PiecewiseProfile):
+    """Interpolating profile through ``(s, sd)`` points.
+
+    Parameters
+    ----------
+    s : sequence of float
+        Path coordinates, strictly increasing (rad or m).
+    sd : sequence of float
+        Path velocities at those points, positive (path units/s). The thesis
+        enters "zero" as 0.001.
+    interpolant : {"natural", "not-a-knot", "pchip"}
+        scipy ``CubicSpline(bc_type="natural")``, ``CubicSpline(bc_type="not-a-knot")``
+        or ``PchipInterpolator``.
+
+    Raises
+    ------
+    ProfileError
+        Points not strictly increasing, too few, non-finite, or h <= 0 inside the range.
+    """
+
+    s: tuple[float, ...]
+    sd: tuple[float, ...]
+    interpolant: Interpolant = "natural"
+
+    def __post_init__(self) -> None:
+        if self.interpolant not in INTERPOLANTS:
+            raise ProfileError(f"interpolant {self.interpolant!r} is not one of {', '.join(INTERPOLANTS)}")
+        s = tuple(float(v) for v in self.s)
+        sd = tuple(float(v) for v in self.sd)
+        if len(s) != len(sd):
+            raise ProfileError(f"{len(s)} path coordinates but {len(sd)} velocities")
+        if len(s) < 2 or (self.interpolant == "not-a-knot" and len(s) < 4 and len(s) != 2):
+            raise ProfileError(f"too few points ({len(s)}) for a {self.interpolant} interpolant")
+        if not all(math.isfinite(v) for v in s + sd):
+            raise ProfileError("profile points must be finite numbers")
+        for k in range(1, len(s)):
+            if s[k] <= s[k - 1]:
+                raise ProfileError(
+                    f"points must be strictly increasing in s: point {k + 1} has s = {s[k]:.6g} "
+                    f"after s = {s[k - 1]:.6g}"
+                )
+        for k, v in enumerate(sd):
+            if v <= 0.0:
+                raise ProfileError(f"velocity at point {k + 1} (s = {s[k]:.6g}) is {v:.6g}; it must be > 0")
+        object.__setattr__(self, "s", s)
+        object.__setattr__(self, "sd", sd)
+        if self.interpolant == "pchip":
+            spline = PchipInterpolator(s, sd)
+            poly = PPoly(spline.c, spline.x)
+        else:
+            spline = CubicSpline(s, sd, bc_type=self.interpolant)
+            poly = PPoly(spline.c, spline.x)
+        self._setup(poly)
+        self.check_positive()
+
+
+def planned_period(profile: PiecewiseProfile, s_lo: float | None = None, s_hi: float | None = None) -> float:
+    """Planned traversal time ``T = integral ds / h(s)`` (4.9).
+
+    Integrated piece by piece with adaptive Gauss–Kronrod quadrature
+    (:func:`scipy.integrate.quad`, relative tolerance 1e-12).
+
+    Parameters
+    ----------
+    profile : PiecewiseProfile
+        The profile h(s) > 0.
+    s_lo, s_hi : float, optional
+        Integration range; the profile's range by default.
+
+    Returns
+    -------
+    float
+        Period (s).
+    """
+    lo = profile.s_start if s_lo is None else s_lo
+    hi = profile.s_end if s_hi is None else s_hi
+    if hasattr(profile, "period"):  # profiles with a closed-form period (optimal)
+        return float(profile.period(lo, hi))
+    knots = [lo] + [k for k in profile.poly.x if lo < k < hi] + [hi]
+    breaks = profile._knots  # type: ignore[attr-defined]
+    total = 0.0
+    for a, b in zip(knots[:-1], knots[1:]):
+        # The piece's cubic from scipy's coefficients, evaluated in Python (PPoly's per-call
+        # overhead is most of the cost of a scalar integrand).
+        piece = min(max(bisect.bisect_right(breaks, 0.5 * (a + b)) - 1, 0), len(breaks) - 2)
+        coef, x0 = profile._coef[piece], breaks[piece]  # type: ignore[attr-defined]
+
+        def inverse(x, coef=coef, x0=x0):
+            dx = x - x0
+            value = 0.0
+            for c in coef:
+                value = value * dx + c
+            return 1.0 / value
+
+        value, _ = quad(inverse, a, b, epsabs=0.0, epsrel=1e-12, limit=200)
+        total += value
+    return float(total)
+
+
+@dataclass(frozen=True)
+class BoundCurve:
+    """Joint-velocity bound curves on a grid (4.14).
+
+    Attributes
+    ----------
+    s : ndarray, shape (n,)
+        Path coordinates.
+    per_joint : ndarray, shape (3, n)
+        ``qd_max_i / |phi'_i(s)|`` per joint (inf where phi'_i = 0).
+    sd_max : ndarray, shape (n,)
+        The minimum over joints.
+    binding_joint : ndarray of int, shape (n,)
+        1-based joint attaining the minimum.
+    """
+
+    s: np.ndarray
+    per_joint: np.ndarray
+    sd_max: np.ndarray
+    binding_joint: np.ndarray
+
+
+def bound_curve(joint_path: JointPath, s: Sequence[float], qd_max: Sequence[float]) -> BoundCurve:
+    """Velocity bound ``sd_max(s) = min_i qd_max_i / |phi'_i(s)|`` on a grid.
+
+    Parameters
+    ----------
+    joint_path : JointPath
+        Phi(s).
+    s : sequence of float
+        Path coordinates.
+    qd_max : sequence of 3 float
+        Joint velocity limits (rad/s).
+
+    Returns
+    -------
+    BoundCurve
+    """
+    s_arr = np.asarray(s, dtype=float)
+    _, dq, _ = joint_path.sample(s_arr)
+    with np.errstate(divide="ignore"):
+        per = np.asarray(qd_max, dtype=float)[:, None] / np.abs(dq.T)
+    return BoundCurve(s_arr, per, per.min(axis=0), per.argmin(axis=0) + 1)
+
+
+@dataclass(frozen=True)
+class BoundCheck:
+    """Result of :func:`check_velocity_bounds`.
+
+    Attributes
+    ----------
+    max_ratio : float
+        Largest ``h(s) / sd_max(s) = max_i h(s) |phi'_i(s)| / qd_max_i``; > 1 is a violation.
+    joint : int
+        1-based joint attaining it.
+    s : float
+        Path coordinate where it is attained.
+    """
+
+    max_ratio: float
+    joint: int
+    s: float
+
+    @property
+    def feasible(self) -> bool:
+        """True when no joint velocity exceeds its limit (ratio <= 1 + 1e-9)."""
+        return self.max_ratio <= 1.0 + 1e-9
+
+
+def check_velocity_bounds(
+    joint_path: JointPath,
+    profile: PiecewiseProfile,
+    qd_max: Sequence[float],
+    samples: int = 4001,
+    s_range: tuple[float, float] | None = None,
+) -> BoundCheck:
+    """Largest ratio of the profile to the velocity bound, its joint and its s.
+
+    The ratio is evaluated on a uniform grid of ``samples`` points over the
+    profile's range, then refined around the grid maximum of each joint with
+    :func:`scipy.optimize.minimize_scalar` (bounded, xatol 1e-10).
+
+    Parameters
+    ----------
+    joint_path : JointPath
+        Phi(s).
+    profile : PiecewiseProfile
+        h(s).
+    qd_max : sequence of 3 float
+        Joint velocity limits (rad/s).
+    samples : int
+        Grid size before refinement.
+    s_range : pair of float, optional
+        The part of the profile's range to check (all of it by default).
+
+    Returns
+    -------
+    BoundCheck
+    """
+    limits = np.asarray(qd_max, dtype=float)
+    lo, hi = s_range if s_range is not None else (profile.s_start, profile.s_end)
+    s = np.linspace(lo, hi, samples)
+    _, dq, _ = joint_path.sample(s)
+    ratio = np.abs(dq) * profile(s)[:, None] / limits[None, :]
+    best = BoundCheck(-math.inf, 0, math.nan)
+    for j in range(3):
+        k = int(np.argmax(ratio[:, j]))
+        lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
+
+        def neg(x: float, j: int = j) -> float:
+            return -abs(joint_path.evaluate(x)[1][j]) * profile.evaluate(x)[0] / limits[j]
+
+        res = minimize_scalar(neg, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        value, where = (-res.fun, float(res.x)) if -res.fun > ratio[k, j] else (ratio[k, j], float(s[k]))
+        if value > best.max_ratio:
+            best = BoundCheck(float(value), j + 1, where)
+    return best

@@ -1,0 +1,371 @@
+"""Time-optimal velocity profiles along a path, under joint velocity, acceleration and torque limits.
+
+:func:`solve` and :func:`solve_chain` plan on the discretised problem of
+:mod:`irb140.planning.topp.reachability` (reachability analysis with exact stage sets, limits imposed on
+whole intervals) and refine it until the limits hold between the sub-samples too;
+:mod:`irb140.planning.topp.limit_ratios` checks a profile densely. The profile, :class:`OptimalProfile`,
+is ``sd = sqrt(x(s))`` with ``x`` piecewise linear (constant sdd per interval).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from irb140.errors import InfeasibleError, ProfileError
+from irb140.path.joint_path import JointPath
+from irb140.planning.topp.reachability import MARGIN, Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows
+
+__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "OptimalProfile", "PathLimits", "solve", "solve_chain"]
+
+#: Default grid: intervals N and sub-intervals per interval where the limits are imposed.
+DEFAULT_INTERVALS = 200
+DEFAULT_SUBDIVISIONS = 2
+
+#: Re-solves with rows tightened where a limit rises above its bound between sub-samples.
+REFINEMENTS = 3
+
+
+@dataclass(frozen=True)
+class PathLimits:
+    """Limits the optimal profile respects.
+
+    Attributes
+    ----------
+    qd_max : tuple of 3 float
+        Joint velocity limits (rad/s).
+    qdd_max : tuple of 3 float or None
+        Joint acceleration limits (rad/s^2).
+    tau_max : tuple of 3 float or None
+        Joint torque limits (N m), with the dynamics of the model.
+    friction : bool
+        Include Coulomb and viscous friction in the torques.
+    """
+
+    qd_max: tuple[float, float, float]
+    qdd_max: tuple[float, float, float] | None = None
+    tau_max: tuple[float, float, float] | None = None
+    friction: bool = True
+
+
+@dataclass(frozen=True)
+class OptimalProfile:
+    """A profile ``sd = sqrt(x(s))`` with ``x`` piecewise linear on a grid (constant sdd per interval).
+
+    Attributes
+    ----------
+    grid : tuple of float
+        Gridpoints ``s_0 < ... < s_N``.
+    x : tuple of float
+        ``sd^2`` at the gridpoints (path units^2/s^2).
+    compute_time : float
+        Wall time of the planning (s).
+    limits : PathLimits or None
+        The limits it was planned for.
+    """
+
+    grid: tuple[float, ...]
+    x: tuple[float, ...]
+    compute_time: float = 0.0
+    limits: PathLimits | None = None
+    interpolant = "optimal"
+
+    def __post_init__(self) -> None:
+        g = np.asarray(self.grid, dtype=float)
+        x = np.maximum(np.asarray(self.x, dtype=float), 0.0)
+        object.__setattr__(self, "_g", g)
+        object.__setattr__(self, "_x", x)
+        object.__setattr__(self, "_u", np.diff(x) / (2.0 * np.diff(g)))
+        object.__setattr__(self, "_gl", [float(v) for v in g])
+        object.__setattr__(self, "_xl", [float(v) for v in x])
+        object.__setattr__(self, "_ul", [float(v) for v in self._u])  # type: ignore[attr-defined]
+
+    @property
+    def s_start(self) -> float:
+        """First gridpoint."""
+        return float(self.grid[0])
+
+    @property
+    def s_end(self) -> float:
+        """Last gridpoint."""
+        return float(self.grid[-1])
+
+    def _x_of(self, s):
+        g, x, u = self._g, self._x, self._u  # type: ignore[attr-defined]
+        s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
+        k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
+        return np.maximum(x[k] + 2.0 * u[k] * (s - g[k]), 0.0), u[k]
+
+    def __call__(self, s):
+        """h(s) = sqrt(x(s)) (path units/s); arrays are accepted."""
+        xs, _ = self._x_of(s)
+        return np.sqrt(xs)
+
+    def acceleration(self, s):
+        """Path acceleration sdd(s) = u of the interval holding s (path units/s^2); arrays accepted."""
+        return self._x_of(s)[1]
+
+    def derivative(self, s):
+        """h'(s) = u / h (1/s); infinite where h = 0."""
+        xs, u = self._x_of(s)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return u / np.sqrt(xs)
+
+    def evaluate(self, s: float) -> tuple[float, float]:
+        """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd is the interval's u."""
+        import bisect
+
+        g = self._gl  # type: ignore[attr-defined]
+        s = min(max(s, g[0]), g[-1])
+        k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
+        u = self._ul[k]  # type: ignore[attr-defined]
+        xs = max(self._xl[k] + 2.0 * u * (s - g[k]), 0.0)  # type: ignore[attr-defined]
+        h = math.sqrt(xs)
+        return h, (u / h if h > 0.0 else 0.0)
+
+    def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
+        """Where the planned time law is ``dt`` seconds after ``s`` (exact: constant sdd per interval).
+
+        Within an interval ``s(t) = s_c + sd_c t + u t^2 / 2``; the time law
+        crosses gridpoints as it goes and stops at ``s_end``. Where the profile
+        is at rest and not accelerating it creeps at ``floor``.
+        """
+        import bisect
+
+        g, xl, ul = self._gl, self._xl, self._ul  # type: ignore[attr-defined]
+        s = min(max(s, g[0]), g[-1])
+        left = dt
+        while left > 0.0 and s < g[-1]:
+            k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
+            u = ul[k]
+            h = math.sqrt(max(xl[k] + 2.0 * u * (s - g[k]), 0.0))
+            if h <= 0.0 and u <= 0.0:
+                return min(s + floor * left, g[-1])
+            h_next = math.sqrt(max(xl[k + 1], 0.0))
+            # Time to the end of the interval (h reaches h_next there).
+            span = (h_next - h) / u if u != 0.0 else (g[k + 1] - s) / h
+            if span > left:
+                return min(s + h * left + 0.5 * u * left * left, g[k + 1])
+            s, left = g[k + 1], left - span
+        return s
+
+    def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
+        """Exact traversal time ``sum 2 ds / (sd_i + sd_{i+1})`` between two path coordinates (s)."""
+        lo = self.s_start if s_lo is None else s_lo
+        hi = self.s_end if s_hi is None else s_hi
+        pts = [lo] + [g for g in self._gl if lo < g < hi] + [hi]  # type: ignore[attr-defined]
+        total = 0.0
+        for a, b in zip(pts[:-1], pts[1:]):
+            ha, hb = float(self(a)), float(self(b))
+            if ha + hb <= 0.0:
+                return math.inf
+            total += 2.0 * (b - a) / (ha + hb)
+        return total
+
+
+def _velocity_label(value) -> str:
+    return value if isinstance(value, str) else f"{value!r}"
+
+
+def solve(
+    jp: JointPath,
+    s_range: tuple[float, float],
+    limits: PathLimits,
+    start="zero",
+    end="zero",
+    intervals: int = DEFAULT_INTERVALS,
+    subdivisions: int = DEFAULT_SUBDIVISIONS,
+) -> OptimalProfile:
+    """Time-optimal profile on ``s_range``.
+
+    Parameters
+    ----------
+    jp : JointPath
+        Phi(s).
+    s_range : pair of float
+        Path coordinates of the motion.
+    limits : PathLimits
+        Velocity, acceleration and torque limits.
+    start, end : "zero", "boundary" or float
+        Path velocity at the ends (path units/s); "boundary" is the largest feasible.
+    intervals : int
+        Number of grid intervals N.
+    subdivisions : int
+        Sub-samples per interval where the constraints are imposed.
+
+    Returns
+    -------
+    OptimalProfile
+
+    Raises
+    ------
+    InfeasibleError
+        When the requested end velocities cannot be met, with the largest feasible value.
+    """
+    return solve_chain([(jp, s_range)], limits, start, end, intervals, subdivisions)[0]
+
+
+def solve_chain(
+    pieces,
+    limits: PathLimits,
+    start="zero",
+    end="zero",
+    intervals: int = DEFAULT_INTERVALS,
+    subdivisions: int = DEFAULT_SUBDIVISIONS,
+    junctions=None,
+) -> list[OptimalProfile]:
+    """Time-optimal profiles along consecutive segments planned together.
+
+    At each junction the velocity is either carried through with the tool speed
+    continuous (``"continuous"``: ``sd_b |p_b'| = sd_a |p_a'|``), which gives the
+    largest feasible velocity through the connection, or brought to rest
+    (``"rest"``, needed at a corner under acceleration or torque limits, where
+    the joint velocities would jump).
+
+    The limits are imposed at ``subdivisions + 1`` sub-samples of every interval.
+    After a solve, each limit's left side is modelled between the sub-samples by
+    the quadratic through three of them (:func:`_overshoot`); where the model rises
+    above a bound, those rows are tightened by the excess and the problem is solved
+    again (at most :data:`REFINEMENTS` times), so that the limits hold between the
+    sub-samples too, up to terms of third order in their spacing.
+
+    Parameters
+    ----------
+    pieces : list of (JointPath, (s0, s1))
+        The segments in order.
+    limits : PathLimits
+        Limits, common to all pieces.
+    start, end : "zero", "boundary" or float
+        Path velocity at the first start and the last end (path units/s).
+    intervals, subdivisions : int
+        Grid of each piece: intervals N, sub-intervals per interval (at least 2).
+    junctions : list of {"continuous", "rest"}, optional
+        One per connection; "continuous" by default.
+
+    Returns
+    -------
+    list of OptimalProfile
+        One per piece; each carries the chain's compute time shared out.
+
+    Raises
+    ------
+    InfeasibleError
+        When the start or end velocity cannot be met, with the feasible value.
+    ProfileError
+        For a grid too coarse to plan on.
+    """
+    t0 = time.perf_counter()
+    if intervals < 2 or subdivisions < 2:
+        raise ProfileError(f"grid of {intervals} intervals x {subdivisions} subdivisions is too coarse")
+    junctions = junctions or ["continuous"] * (len(pieces) - 1)
+    grids = [np.linspace(s_range[0], s_range[1], intervals + 1) for _, s_range in pieces]
+    rows = [stage_rows(jp, grid, subdivisions, limits) for (jp, _), grid in zip(pieces, grids)]
+    # Tool-speed ratio at each junction: x_next_start = x_end * scale.
+    scales = [
+        (jp_a.path.speed(ra[1]) / jp_b.path.speed(rb[0])) ** 2
+        for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
+    ]
+    caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
+    structures = [Structure(r) for r in rows]  # the refinement changes only c
+
+    def refined(start_value):
+        imposed, passes, changed = rows, None, None
+        for attempt in range(REFINEMENTS + 1):
+            xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
+            excess = [_excess(r, x) for r, x in zip(rows, xs)]
+            if attempt == REFINEMENTS or all(e is None for e in excess):
+                return xs
+            imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
+            changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
+        return xs
+
+    try:
+        xs = refined(start)
+    except _StartOutOfRange as err:
+        # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
+        top = math.sqrt(refined("boundary")[0][0])
+        raise InfeasibleError(
+            f"start velocity {float(start):.6g} is infeasible: the feasible range is [{err.lowest:.6g}, {top:.6g}] "
+            f"(the largest value that can still be braked is {top:.6g})"
+        ) from None
+    elapsed = time.perf_counter() - t0
+    return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits) for g, x in zip(grids, xs)]
+
+
+class _StartOutOfRange(InfeasibleError):
+    """A numeric start velocity outside the first controllable set (message made by solve_chain)."""
+
+    def __init__(self, lowest: float):
+        super().__init__(f"start velocity below {lowest:.6g} or above the largest feasible value")
+        self.lowest = lowest
+
+
+def _excess(rows: StageRows, x: np.ndarray):
+    """Tightening of the rows where the limits rise above their planned bounds between sub-samples.
+
+    Half of :data:`MARGIN` is tolerated (the planned bounds lie MARGIN inside the limits). The
+    tightening is 1.25 times the excess, spread to the same limit in the neighbouring stages,
+    whose sdd the re-solve changes too. None when nothing exceeds.
+    """
+    over = overshoot(rows, x)
+    bad = over * rows.scale > 0.5 * MARGIN * rows.limit
+    if not bad.any():
+        return None
+    e = np.where(bad, 1.25 * over, 0.0)
+    e[1:] = np.maximum(e[1:], e[:-1])
+    e[:-1] = np.maximum(e[:-1], np.where(bad[1:], 1.25 * over[1:], 0.0))
+    return e
+
+
+def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):
+    """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
+    pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c."""
+    previous = previous or [None] * len(rows)
+    changed = changed or [None] * len(rows)
+    passes = [p if p is not None and ch is not None and len(ch) == 0 else Passes(sr, r.c, p, ch)
+              for sr, r, p, ch in zip(structures, rows, previous, changed)]
+    end_cap = caps[-1]
+    if end == "zero":
+        end_set = (0.0, 0.0)
+    elif end == "boundary":
+        end_set = (0.0, end_cap)
+    else:
+        v2 = float(end) ** 2
+        if v2 > end_cap * (1 + 1e-9):
+            raise InfeasibleError(
+                f"end velocity {float(end):.6g} is infeasible: the largest feasible value is {math.sqrt(end_cap):.6g}"
+            )
+        end_set = (v2, v2)
+    sets: list = [None] * len(rows)
+    for k in range(len(rows) - 1, -1, -1):
+        if k < len(rows) - 1:
+            lo_b, hi_b = sets[k + 1][0][0], sets[k + 1][1][0]
+            end_set = (0.0, 0.0) if junctions[k] == "rest" else (lo_b / scales[k], min(hi_b / scales[k], caps[k]))
+        try:
+            sets[k] = backward(passes[k], end_set, grids[k])
+        except InfeasibleError:
+            raise InfeasibleError(
+                f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile on segment {k}"
+            ) from None
+    k0_lo, k0_hi = float(sets[0][0][0]), float(sets[0][1][0])
+    if start == "zero":
+        x0 = 0.0
+        if k0_lo > 1e-12:
+            raise InfeasibleError(f"start velocity 0 is infeasible: the smallest feasible value is {math.sqrt(k0_lo):.6g}")
+    elif start == "boundary":
+        x0 = k0_hi
+    else:
+        x0 = float(start) ** 2
+        if x0 > k0_hi * (1 + 1e-9) or x0 < k0_lo * (1 - 1e-9):
+            raise _StartOutOfRange(math.sqrt(k0_lo))
+    xs: list[np.ndarray] = []
+    for k, (p, grid) in enumerate(zip(passes, grids)):
+        lo, hi = sets[k]
+        if k > 0:
+            x0 = 0.0 if junctions[k - 1] == "rest" else float(xs[-1][-1]) * scales[k - 1]
+            x0 = min(max(x0, float(lo[0])), float(hi[0]))
+        xs.append(forward(p, structures[k].two_d, lo, hi, x0))
+    return xs, passes

@@ -1,0 +1,470 @@
+"""The discretised time-optimal problem: stage rows, their exact projections, the passes.
+
+The path is cut into ``N`` intervals; on interval ``i`` the path acceleration
+``u_i = sdd`` is constant, so ``x = sd^2`` is linear in ``s``:
+``x(s) = x_i + 2 u_i (s - s_i)``. Every constraint is imposed on the sub-samples
+``s_i + k Delta / m`` (k = 0..m, m = ``subdivisions``) of each interval, where it
+is linear in ``(x_i, u_i)`` (:func:`stage_rows`):
+
+* joint velocity, ``phi'_j(s)^2 x(s) <= qd_max_j^2`` and ``x(s) >= 0``;
+* joint acceleration, ``|phi''_j(s) x(s) + phi'_j(s) u_i| <= qdd_max_j``;
+* joint torque, ``|alpha_j(s) u_i + beta_j(s) x(s) + gamma_j(s) + F_j| <= tau_max_j``
+  with (4.63) ``alpha = M phi'``, ``beta = M phi'' + C(phi, phi') phi'``, ``gamma = G``,
+  and friction ``F_j = F_c sgn(phi'_j) +- beta_v |phi'_j| sd_max(s)`` (the
+  viscous term bounded by its largest value, a safe side).
+
+Between the sub-samples the limits must hold too:
+
+* the velocity limit is a line under a curve, ``x(s) <= f_j(s) = qd_max_j^2 / phi'_j(s)^2``;
+  where ``f_j`` is convex between two sub-samples, its tangents there (from ``phi''``) lie below
+  it, and one row at their intersection keeps the line under them (:func:`stage_rows`);
+* for the other limits, after a solve each limit is modelled between three consecutive
+  sub-samples by the quadratic through them (:func:`overshoot`); the planner
+  (:func:`irb140.planning.topp.optimal.solve_chain`) tightens the rows where it rises above the bound and
+  solves again.
+
+A stage's rows define a convex polygon in ``(x, u)``; its projection on ``x`` is found exactly
+by Newton steps on the concave piecewise-linear boundary ``U(x) - L(x)`` (:func:`_newton_edge`),
+and the controllable set of stage i follows from the next one's ``[lo, hi]`` in closed form
+(:class:`Structure`). A backward pass builds these controllable sets from the end condition,
+a forward pass then takes the largest ``u_i`` that stays inside them (TOPP-RA, Pham & Pham 2018,
+with the constraints imposed on whole intervals rather than at gridpoints). The passes run in
+plain Python floats over per-stage lists prepared with numpy, which is what makes them fast.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from irb140.model.dynamics import path_dynamics
+from irb140.errors import InfeasibleError
+from irb140.path.joint_path import JointPath
+from irb140.planning.profiles import bound_curve
+
+#: Relative tolerance of the set computations (keeps rounding from emptying a set).
+EPS = 1e-12
+
+#: The limits are planned this far (relative) inside their values: what the refinement leaves
+#: between sub-samples (third order in their spacing) stays within the true limits.
+MARGIN = 1e-5
+
+
+@dataclass(frozen=True)
+class StageRows:
+    """The discretised problem: one-sided rows ``a x_i + b u_i <= c`` of every stage.
+
+    Attributes
+    ----------
+    grid : ndarray, shape (n + 1,)
+        Gridpoints (path units).
+    a, b, c : ndarray, shape (n, rows)
+        Row coefficients of stage i (x_i = sd^2 at s_i, u_i = sdd on the interval),
+        each row scaled to ``|a| + |b| = 1``.
+    scale : ndarray, shape (n, rows)
+        The factor each row was divided by (back to physical units: rad^2/s^2, rad/s^2, N m).
+    limit : ndarray, shape (n, rows)
+        The (tightened) limit of each row in those units (0 for x >= 0).
+    samples : int
+        Sub-samples per stage (m + 1). The first ``blocks`` columns are blocks of ``samples x 3``
+        (sample, joint) per limit family; then come the velocity rows between sub-samples and
+        the two rows that keep x >= 0.
+    blocks : int
+        Number of those leading columns.
+    """
+
+    grid: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    scale: np.ndarray
+    limit: np.ndarray
+    samples: int
+    blocks: int
+
+
+def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
+    """Build the rows of every stage from the path sampled at ``m`` sub-intervals per interval.
+
+    Every limit is a constraint ``p(s) x(s) + q(s) u + r(s) <= lim`` at each sub-sample
+    ``s = s_i + D`` with ``x(s) = x_i + 2 D u``, a row linear in ``(x_i, u_i)``. Between two
+    sub-samples the velocity limit gets one more row, at the intersection of the tangents of its
+    bound curve where that is convex (the tangents come from ``Phi''``); the other limits are
+    checked and tightened between sub-samples after a solve (see :func:`irb140.planning.topp.optimal.solve_chain`).
+    Coulomb friction's sign is taken at its worst over each sample's neighbours, so a joint
+    velocity crossing zero between samples is covered; viscous friction is bounded by its
+    value at the largest velocity the velocity limits allow.
+
+    Parameters
+    ----------
+    jp : JointPath
+        Phi(s).
+    grid : ndarray, shape (n + 1,)
+        Uniform gridpoints (path units).
+    m : int
+        Sub-intervals per interval.
+    limits : irb140.planning.topp.optimal.PathLimits
+        The limits.
+
+    Returns
+    -------
+    StageRows
+    """
+    n = len(grid) - 1
+    fine = np.linspace(grid[0], grid[-1], n * m + 1)
+    q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
+    shrink = 1.0 - MARGIN
+    zeros = np.zeros_like(dq)
+    families = [(dq**2, zeros, zeros, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink)]  # (p, q, r, lim)
+    if limits.qdd_max is not None:
+        a_max = np.asarray(limits.qdd_max, dtype=float) * shrink
+        families += [(ddq, dq, zeros, a_max), (-ddq, -dq, zeros, a_max)]
+    if limits.tau_max is not None:
+        t_max = np.asarray(limits.tau_max, dtype=float) * shrink
+        alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
+        if limits.friction:
+            sign = np.sign(dq)
+            padded = np.concatenate([sign[:1], sign, sign[-1:]])
+            neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
+            coulomb = np.asarray(jp.params.coulomb)
+            c_hi, c_lo = coulomb * neighbours.max(axis=0), coulomb * neighbours.min(axis=0)
+            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), 1e-300), axis=1)
+            viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
+        else:
+            c_hi = c_lo = viscous = zeros
+        families += [(beta, alpha, gamma + viscous + c_hi, t_max), (-beta, -alpha, viscous - gamma - c_lo, t_max)]
+    idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
+    D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
+    rows_a, rows_b, rows_c, rows_lim = [], [], [], []
+    for p, qq, r, lim in families:
+        ps = p[idx]
+        rows_a.append(ps)
+        rows_b.append(2.0 * D * ps + qq[idx])
+        rows_c.append(lim - r[idx])
+        rows_lim.append(np.broadcast_to(lim, ps.shape))
+    # Between sub-samples the velocity limit is a line under a curve: x(s) <= f_j(s) = qd_max_j^2 / Phi'_j(s)^2.
+    # Where f_j is convex the tangents at both ends of a sub-interval lie below it, so the line
+    # must stay under them: one row at their intersection (no sampling error left there).
+    v_max = np.asarray(limits.qd_max, dtype=float) ** 2 * shrink
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        f = v_max / dq**2
+        df = -2.0 * f * ddq / dq
+        s_f = fine[:, None]
+        f0, f1, d0, d1, s0, s1 = f[:-1], f[1:], df[:-1], df[1:], s_f[:-1], s_f[1:]
+        s_star = (f1 - f0 + d0 * s0 - d1 * s1) / (d0 - d1)
+        value = f0 + d0 * (s_star - s0)
+        valid = np.isfinite(value) & np.isfinite(s_star) & (d0 < d1) & (s_star > s0) & (s_star < s1)
+        # Where f_j curves strongly (Phi'_j near zero, the limit far from binding) the tangents
+        # fall far below it; those sub-intervals are left to the refinement.
+        valid &= value > 0.5 * np.minimum(f0, f1)
+    sub = (np.arange(n)[:, None] * m + np.arange(m)[None, :])  # (n, m) sub-interval indices of each stage
+    t_a = np.where(valid, 1.0, 0.0)[sub]
+    t_b = np.where(valid, 2.0 * (s_star - np.repeat(grid[:-1], m)[:, None]), 0.0)[sub]
+    t_c = np.where(valid, value, 1.0)[sub]
+    t_lim = np.where(valid, value, 0.0)[sub]
+    # x >= 0 at both ends of the interval (x is linear on it).
+    two_d = 2.0 * np.diff(grid)[:, None]
+    a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
+    b = np.concatenate([r.reshape(n, -1) for r in rows_b] + [t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
+    c = np.concatenate([r.reshape(n, -1) for r in rows_c] + [t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
+    scale = np.abs(a) + np.abs(b)
+    # A row whose (x, u) terms vanish beside its bound (|a| + |b| <= 1e-100 |c|: x and u are far
+    # below 1e100) only says whether the bound holds at all. It keeps its physical right-hand side
+    # (the refinement compares rows of one limit in those units), and no scaled value can overflow.
+    null = (scale <= 1e-150) | (np.abs(c) * 1e-100 >= scale)
+    a, b = np.where(null, 0.0, a), np.where(null, 0.0, b)
+    scale = np.where(null, 1.0, scale)
+    limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
+    blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
+    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks)
+
+
+def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
+    """How far each sampled limit may rise above its bound between the sub-samples (row units).
+
+    Along a stage the left side ``g(s)`` of each limit is smooth; through three consecutive
+    sub-samples it is modelled by the quadratic they define, whose maximum inside them is
+    exact for quadratics (the error is third order in the sub-sample spacing). Returns, per
+    row, the largest positive excess of that maximum over the bound among the triples the
+    row's sample belongs to (0 where the model stays within the bound).
+    """
+    n, k = len(rows.grid) - 1, rows.samples
+    u = np.diff(x) / (2.0 * np.diff(rows.grid))
+    width = rows.blocks
+    slack = (rows.a[:, :width] * x[:-1, None] + rows.b[:, :width] * u[:, None] - rows.c[:, :width]) * rows.scale[:, :width]
+    g = slack.reshape(n, -1, k, 3)  # (stage, family, sample, joint), g - bound in physical units
+    g0, g1, g2 = g[:, :, :-2], g[:, :, 1:-1], g[:, :, 2:]
+    curv = g0 - 2.0 * g1 + g2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = (g0 - g2) / (2.0 * curv)  # in sample spacings from the middle sample
+        peak = g1 - (g2 - g0) ** 2 / (8.0 * curv)
+    excess = np.where((curv < 0.0) & (np.abs(vertex) < 1.0), np.maximum(peak, 0.0), 0.0)  # (n, f, k - 2, 3)
+    per_sample = np.zeros_like(g)
+    for offset in range(3):  # a triple's excess applies to its three samples
+        per_sample[:, :, offset : offset + k - 2] = np.maximum(per_sample[:, :, offset : offset + k - 2], excess)
+    out = np.zeros_like(rows.a)
+    out[:, :width] = per_sample.reshape(n, width) / rows.scale[:, :width]
+    return out
+
+
+class _Lines:
+    """Per-stage lines ``s v - t`` selected by a mask, ordered once (the slopes do not depend on c)."""
+
+    def __init__(self, mask: np.ndarray, slope: np.ndarray):
+        width = int(mask.sum(axis=1).max(initial=0))
+        self.empty = width == 0
+        if self.empty:
+            return
+        self.order = np.argsort(~mask, axis=1, kind="stable")[:, :width]
+        self.keep = np.take_along_axis(mask, self.order, axis=1)
+        self.slopes = np.where(self.keep, np.take_along_axis(slope, self.order, axis=1), 0.0).tolist()
+
+    def lists(self, offset: np.ndarray, idx):
+        """``(slopes, offsets)`` of the stages ``idx`` (a slice of all, or indices; ``offset`` holds
+        their rows) as Python lists, padded with the neutral ``(0, -inf)``; None if no stage has any."""
+        if self.empty:
+            return None
+        keep = self.keep[idx]
+        t = np.where(keep, np.take_along_axis(offset, self.order[idx], axis=1), -np.inf).tolist()
+        slopes = self.slopes if isinstance(idx, slice) else [self.slopes[i] for i in idx.tolist()]
+        return list(zip(slopes, t))
+
+
+class Structure:
+    """What the passes need from the rows' ``a`` and ``b`` (unchanged when the refinement tightens c).
+
+    Rows split by the sign of their u coefficient: ``u <= cu - au x`` (up), ``u >= cl - al x``
+    (down), ``a x <= c`` (zero). Stage i's controllable set given the next set ``[lo, hi]``
+    follows from ``L(x) <= (hi - x) / 2 Delta`` (down rows) and ``(lo - x) / 2 Delta <= U(x)``
+    (up rows), i.e. ``A x <= hi - B`` and ``A' x >= lo - B'`` with ``B = 2 Delta cl``,
+    ``B' = 2 Delta cu``: lines ``x <= s v - t`` (``-x <= s v - t`` for lower ends) in v = hi or lo.
+    """
+
+    def __init__(self, rows: StageRows):
+        a, b = rows.a, rows.b
+        self.up, self.dn = b > EPS, b < -EPS
+        self.zero = ~(self.up | self.dn)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.inv_b = np.where(self.up | self.dn, 1.0 / b, 0.0)
+            self.inv_a_zero = np.where(self.zero & (np.abs(a) > EPS), 1.0 / a, 0.0)
+            self.au = np.where(self.up, a * self.inv_b, 0.0)
+            self.al = np.where(self.dn, a * self.inv_b, 0.0)
+            self.two_d = 2.0 * np.diff(rows.grid)
+            td = self.two_d[:, None]
+            A, A2 = 1.0 - td * self.al, 1.0 - td * self.au
+            self.inv_a, self.inv_a2 = np.where(self.dn, 1.0 / A, 0.0), np.where(self.up, 1.0 / A2, 0.0)
+        self.m_hi_upper, self.m_hi_lower = self.dn & (A > EPS), self.dn & (A < -EPS)
+        self.m_lo_upper, self.m_lo_lower = self.up & (A2 < -EPS), self.up & (A2 > EPS)
+        self.m_b_max, self.m_b_min = self.dn & (np.abs(A) <= EPS), self.up & (np.abs(A2) <= EPS)
+        self.zero_pos, self.zero_neg = self.zero & (self.inv_a_zero > 0.0), self.zero & (self.inv_a_zero < 0.0)
+        self.zero_null = self.zero & (self.inv_a_zero == 0.0)
+        masks = (self.m_hi_upper, self.m_hi_lower, self.m_lo_upper, self.m_lo_lower, self.m_b_max, self.m_b_min)
+        self.any = {id(m): bool(m.any()) for m in masks}  # which masks select anything at all
+        self.hi_upper = _Lines(self.m_hi_upper, self.inv_a)
+        self.hi_lower = _Lines(self.m_hi_lower, -self.inv_a)
+        self.up_rows = _Lines(self.up, -self.au)  # u <= cu - au x = s x - t with t = -cu
+
+    @functools.cached_property
+    def lo_upper(self) -> _Lines:
+        """Lines in lo, needed only where the next set's lower end is above 0: built on first use."""
+        return _Lines(self.m_lo_upper, self.inv_a2)
+
+    @functools.cached_property
+    def lo_lower(self) -> _Lines:
+        return _Lines(self.m_lo_lower, -self.inv_a2)
+
+
+def _newton_edge(cu, au, cl, al, x, direction: float, iterations: int = 100) -> np.ndarray:
+    """An end of ``{x : max_k (cl_k - al_k x) <= min_j (cu_j - au_j x)}`` for every stage.
+
+    ``phi(x) = U(x) - L(x)`` is concave and piecewise linear; Newton steps from the start
+    value toward the set (``direction`` -1 from above, +1 from below) stay outside it and stop
+    on its edge after finitely many pieces. NaN where the set is empty.
+    """
+    x = np.array(x, dtype=float)
+    todo = np.arange(len(x))  # stages still outside the set
+    for it in range(iterations):
+        full = it == 0  # all stages: use the arrays themselves, not copies
+        cu_, au_, cl_, al_ = (cu, au, cl, al) if full else (cu[todo], au[todo], cl[todo], al[todo])
+        xs = x[todo]
+        upper = cu_ - au_ * xs[:, None]
+        lower = cl_ - al_ * xs[:, None]
+        j, k = np.argmin(upper, axis=1), np.argmax(lower, axis=1)
+        rows = np.arange(len(todo))
+        u_hi, u_lo = upper[rows, j], lower[rows, k]
+        phi = u_hi - u_lo
+        slope = al_[rows, k] - au_[rows, j]  # phi'(x)
+        finite = np.isfinite(u_hi) & np.isfinite(u_lo)
+        # phi is known to rounding: its terms' size, and the slope times the resolution of x.
+        with np.errstate(invalid="ignore"):
+            tol = np.where(finite, 1e-12 * (1.0 + np.abs(u_hi) + np.abs(u_lo)) + 1e-14 * np.abs(slope) * (1.0 + np.abs(xs)), 0.0)
+        outside = phi < -tol
+        if not outside.any():
+            return x
+        toward = slope * direction > 0.0  # moving toward the set raises phi
+        x[todo[outside & ~toward]] = np.nan  # empty
+        move = outside & toward
+        x[todo[move]] = xs[move] - phi[move] / slope[move]
+        todo = todo[move]
+    x[todo] = np.nan
+    return x
+
+
+class Passes:
+    """Stage data for the sequential passes, in plain floats, for one right-hand side c.
+
+    With ``previous`` (the passes of a looser c of the same structure) and ``changed`` (the
+    stages whose rows were tightened since), only those stages are recomputed, their
+    projections' Newton iterations starting where they ended (the sets only shrink).
+    """
+
+    def __init__(self, sr: Structure, c: np.ndarray, previous: "Passes | None" = None, changed=None):
+        # Rows of the stages computed here: all (a view) or the changed ones.
+        idx = slice(None) if previous is None else np.asarray(changed, dtype=int)
+        ci = c[idx]
+        cu = np.where(sr.up[idx], ci * sr.inv_b[idx], np.inf)
+        cl = np.where(sr.dn[idx], ci * sr.inv_b[idx], -np.inf)
+        au, al, inv_a_zero = sr.au[idx], sr.al[idx], sr.inv_a_zero[idx]
+        ca = ci * inv_a_zero
+        z_hi = np.min(np.where(sr.zero_pos[idx], ca, np.inf), axis=1)
+        z_lo = np.maximum(np.max(np.where(sr.zero_neg[idx], ca, -np.inf), axis=1), 0.0)
+        empty = np.any(sr.zero_null[idx] & (ci < -1e-9), axis=1) | (z_lo > z_hi)
+        if previous is not None:
+            z_hi, z_lo = np.minimum(z_hi, previous.x_hi_array[idx]), np.maximum(z_lo, previous.x_lo_array[idx])
+        x_hi = _newton_edge(cu, au, cl, al, z_hi, -1.0)
+        x_lo = _newton_edge(cu, au, cl, al, z_lo, +1.0)
+        empty |= ~np.isfinite(x_hi) | ~np.isfinite(x_lo) | (x_lo > x_hi * (1 + 1e-9) + 1e-12)
+        x_lo, x_hi = np.where(empty, np.inf, np.maximum(x_lo, 0.0)), np.where(empty, -np.inf, x_hi)
+        td = sr.two_d[idx, None]
+        inv_a, inv_a2 = sr.inv_a[idx], sr.inv_a2[idx]
+        with np.errstate(invalid="ignore"):
+            B, B2 = np.where(sr.dn[idx], td * cl, 0.0), np.where(sr.up[idx], td * cu, 0.0)
+            t_hi, t_lo = B * inv_a, B2 * inv_a2
+            b_max = _masked(sr, sr.m_b_max, idx, B, -np.inf, np.max)  # needs B <= hi
+            b_min = _masked(sr, sr.m_b_min, idx, B2, np.inf, np.min)  # needs B' >= lo
+            # With lo = 0 (the usual case) the lo-terms are constants of each stage.
+            upper0 = np.minimum(x_hi, _masked(sr, sr.m_lo_upper, idx, -t_lo, np.inf, np.min))
+            lower0 = np.maximum(x_lo, _masked(sr, sr.m_lo_lower, idx, -t_lo, -np.inf, np.max))
+        lines = [sr.hi_upper.lists(t_hi, idx), sr.hi_lower.lists(-t_hi, idx), sr.up_rows.lists(-cu, idx)]
+        if previous is None:
+            self.cu, self.t_hi, self.t_lo = cu, t_hi, t_lo
+            self.x_lo_array, self.x_hi_array, self.upper0_array = x_lo, x_hi, upper0
+            self.b_max, self.b_min = b_max.tolist(), b_min.tolist()
+            self.x_lo, self.x_hi = x_lo.tolist(), x_hi.tolist()
+            self.upper0, self.lower0 = upper0.tolist(), lower0.tolist()
+            self.hi_upper, self.hi_lower, self.up_rows = lines
+            near = slice(None)
+        else:  # patch copies of the previous stage data
+            self.cu, self.t_hi, self.t_lo = previous.cu.copy(), previous.t_hi.copy(), previous.t_lo.copy()
+            self.cu[idx], self.t_hi[idx], self.t_lo[idx] = cu, t_hi, t_lo
+            self.x_lo_array, self.x_hi_array = previous.x_lo_array.copy(), previous.x_hi_array.copy()
+            self.upper0_array = previous.upper0_array.copy()
+            self.x_lo_array[idx], self.x_hi_array[idx], self.upper0_array[idx] = x_lo, x_hi, upper0
+            for name, values in (("b_max", b_max), ("b_min", b_min), ("x_lo", x_lo), ("x_hi", x_hi),
+                                 ("upper0", upper0), ("lower0", lower0)):
+                setattr(self, name, _patched(getattr(previous, name), idx, values.tolist()))
+            for name, values in zip(("hi_upper", "hi_lower", "up_rows"), lines):
+                setattr(self, name, None if values is None else _patched(getattr(previous, name), idx, values))
+            near = np.unique(np.concatenate([idx, idx - 1]))
+            near = near[near >= 0]
+        # Where the next set is [0, upper0 of the next stage] (no braking ahead), at once:
+        ref = np.append(self.upper0_array[1:], np.nan)[near, None]  # near: stages whose inputs changed
+        inv_n, t_n = sr.inv_a[near], self.t_hi[near]
+        with np.errstate(invalid="ignore"):
+            fast_upper = np.minimum(self.upper0_array[near], _masked(sr, sr.m_hi_upper, near, ref * inv_n - t_n, np.inf, np.min))
+            lower0_all = lower0 if previous is None else np.asarray(self.lower0)
+            fast_lower = np.maximum(lower0_all[near], _masked(sr, sr.m_hi_lower, near, ref * inv_n - t_n, -np.inf, np.max))
+        if previous is None:
+            self.ref, self.fast_upper, self.fast_lower = ref[:, 0].tolist(), fast_upper.tolist(), fast_lower.tolist()
+        else:
+            self.ref = _patched(previous.ref, near, ref[:, 0].tolist())
+            self.fast_upper = _patched(previous.fast_upper, near, fast_upper.tolist())
+            self.fast_lower = _patched(previous.fast_lower, near, fast_lower.tolist())
+        self.au = sr.au
+        self._structure = sr
+
+    @functools.cached_property
+    def lo_upper(self):
+        """The lo-terms, needed only where lo > 0: built on first use."""
+        return self._structure.lo_upper.lists(self.t_lo, slice(None))
+
+    @functools.cached_property
+    def lo_lower(self):
+        return self._structure.lo_lower.lists(-self.t_lo, slice(None))
+
+
+def _patched(values: list, idx: np.ndarray, new: list) -> list:
+    """A copy of ``values`` with the entries ``idx`` replaced by ``new``."""
+    out = list(values)
+    for i, v in zip(idx.tolist(), new):
+        out[i] = v
+    return out
+
+
+def _masked(sr: Structure, mask: np.ndarray, idx: np.ndarray, values: np.ndarray, fill: float, fn) -> np.ndarray:
+    """``fn`` over each row of ``values`` where ``mask[idx]`` holds (``fill`` where none)."""
+    if not sr.any[id(mask)]:
+        return np.full(len(values), fill)
+    return fn(np.where(mask[idx], values, fill), axis=1)
+
+
+def _lowest(lines, v: float) -> float:
+    """The lowest of one stage's lines ``s v - t`` at ``v``."""
+    s, t = lines
+    return min([a * v - b for a, b in zip(s, t)])
+
+
+def backward(passes: Passes, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
+    """Controllable sets [lo_i, hi_i] of x at every gridpoint, from the end set (exact)."""
+    n = len(grid) - 1
+    lo, hi = [0.0] * (n + 1), [0.0] * (n + 1)
+    lo_n, hi_n = (float(v) for v in end_set)
+    lo[n], hi[n] = lo_n, hi_n
+    p = passes
+    hi_upper, hi_lower = p.hi_upper, p.hi_lower
+    ref, fast_upper, fast_lower = p.ref, p.fast_upper, p.fast_lower
+    for i in range(n - 1, -1, -1):
+        if lo_n == 0.0 and hi_n == ref[i]:  # no braking ahead: computed for all stages at once
+            upper, lower = fast_upper[i], fast_lower[i]
+        else:
+            if lo_n == 0.0:
+                upper, lower = p.upper0[i], p.lower0[i]
+            else:
+                upper, lower = p.x_hi[i], p.x_lo[i]
+                if p.lo_upper is not None:
+                    upper = min(upper, _lowest(p.lo_upper[i], lo_n))
+                if p.lo_lower is not None:
+                    lower = max(lower, -_lowest(p.lo_lower[i], lo_n))
+            if hi_upper is not None:
+                upper = min(upper, _lowest(hi_upper[i], hi_n))
+            if hi_lower is not None:
+                lower = max(lower, -_lowest(hi_lower[i], hi_n))
+        ok = p.b_max[i] <= hi_n * (1 + 1e-12) + 1e-15 and p.b_min[i] >= lo_n * (1 - 1e-12) - 1e-15
+        if not (ok and lower <= upper * (1 + 1e-9) + 1e-12):
+            raise InfeasibleError(f"no feasible profile from s = {grid[i]:.6g}")
+        lo[i], hi[i] = lo_n, hi_n = lower, max(upper, lower)
+    return np.array(lo), np.array(hi)
+
+
+def forward(passes: Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: float) -> np.ndarray:
+    """The largest path acceleration on each interval that stays in the controllable sets."""
+    his, los, tds = hi.tolist(), lo.tolist(), two_d.tolist()
+    rows = passes.up_rows
+    if rows is None:  # no row bounds u from above: ride the upper ends of the sets
+        return np.array([x0] + his[1:])
+    at_top = np.min(passes.cu - passes.au * hi[:-1, None], axis=1).tolist()  # u bound at x = hi_i
+    xs = [x0]
+    x = x0
+    for i in range(len(tds)):
+        u = at_top[i] if x == his[i] else _lowest(rows[i], x)
+        nxt = x + tds[i] * u
+        x = his[i + 1] if nxt >= his[i + 1] else max(nxt, los[i + 1], 0.0)
+        xs.append(x)
+    return np.array(xs)
+
+
+def end_bound(jp: JointPath, s: float, limits) -> float:
+    """Largest x = sd^2 the (tightened) velocity limits allow at ``s``."""
+    return float((bound_curve(jp, [s], limits.qd_max).sd_max[0] * (1.0 - MARGIN)) ** 2)

@@ -1,0 +1,111 @@
+"""The linearised sampled loop against simulations of small perturbations of the nonlinear plant."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from irb140.sim import plant
+from irb140.control.gains import feedback_design, gains_for_plan
+from irb140.model.parameters import SAMPLE_TIME
+from irb140.planning.plans import plan
+from irb140.scenario import load_scenario
+from irb140.control.stability import along_plan, closed_loop_matrix, diagonal_orbital_law, orbital_law
+
+from tests.conftest import SCENARIOS
+
+DT = SAMPLE_TIME
+#: hc at s = 0, where the earlier diagonal design's coupled loop is unstable.
+Q_HC0 = (0.0, 1.3690, -1.0860)
+
+
+def growth_rate(robot, law, q0, timing="gauss-seidel", steps=60, skip=30, size=1e-6):
+    """Per-step growth of a small perturbation of a held configuration, simulated on the true plant.
+
+    The torque is the law's (held over each 4 ms step; one step late under Jacobi timing); the
+    rate is measured after ``skip`` steps, when the slowest mode dominates.
+    """
+    cfg = plant.PlantConfig(robot.params, friction=False, joint_limits=False)
+    zero = np.zeros(3)
+    rng = np.random.default_rng(1)
+    state = plant.initial_state(cfg, np.array(q0) + size * rng.standard_normal(3), size * rng.standard_normal(3))
+    ref = (np.array(q0), zero, zero)
+    memory = law.memory_point(ref, DT) if law.memory_point else np.zeros(law.memory_size)
+    held = law.step(np.array(q0), zero, memory, ref)[0]
+    norms = []
+    for _ in range(steps):
+        tau, memory = law.step(np.array(state.q), np.array(state.qd), memory, (np.array(q0), zero, zero))
+        applied = held if timing == "jacobi" else tau
+        held = tau
+        state = plant.step(cfg, state, applied, DT)
+        rest = law.memory_point(ref, DT) if law.memory_point else np.zeros(law.memory_size)
+        norms.append(np.linalg.norm(np.concatenate([np.array(state.q) - q0, state.qd, memory - rest])))
+    # The slope of log |x| over the window (a least-squares fit averages out the oscillation of
+    # the norm of a complex mode).
+    k = np.arange(skip, steps)
+    return float(np.exp(np.polyfit(k, np.log(norms[skip:]), 1)[0]))
+
+
+def radius(robot, law, q0, timing="gauss-seidel"):
+    zero = np.zeros(3)
+    return max(abs(np.linalg.eigvals(closed_loop_matrix(robot.params, law, q0, zero, zero, DT, timing))))
+
+
+def test_the_diagonal_design_is_unstable_on_the_coupled_arm_as_the_linearisation_says(robot):
+    planned = plan(load_scenario(SCENARIOS / "hc-s.toml"))
+    law = diagonal_orbital_law(robot.params, gains_for_plan(planned, DT).gains)
+    rho = radius(robot, law, Q_HC0)
+    assert rho > 1.1  # its per-joint design claims 0.71
+    assert growth_rate(robot, law, Q_HC0, size=1e-12, skip=20) == pytest.approx(rho, rel=5e-3)
+
+
+@pytest.mark.parametrize("timing", ["gauss-seidel", "jacobi"])
+def test_the_shaped_design_decays_at_its_linearised_rate(robot, timing):
+    # Without the position filter, whose own pole (1 - L = 0.75) lies close to the slowest one
+    # of the loop (0.79) and would blur the measured rate.
+    gains = feedback_design(DT, timing=timing, noise_q=0.0).gains
+    law = orbital_law(robot.params, gains, DT)
+    rho = radius(robot, law, Q_HC0, timing)
+    assert rho < 0.9
+    assert growth_rate(robot, law, Q_HC0, timing) == pytest.approx(rho, rel=5e-3)
+
+
+def test_the_gauss_seidel_design_is_unstable_under_jacobi_timing(robot):
+    law = orbital_law(robot.params, feedback_design(DT, noise_q=0.0).gains, DT)
+    rho = radius(robot, law, Q_HC0, "jacobi")
+    assert rho > 1.2
+    assert growth_rate(robot, law, Q_HC0, "jacobi", size=1e-12, skip=20) == pytest.approx(rho, rel=5e-3)
+
+
+@pytest.mark.parametrize("case", ["hc-s", "vc-s", "sl-s"])
+def test_max_spectral_radius_is_within_0_9_on_every_thesis_path(robot, case):
+    planned = plan(load_scenario(SCENARIOS / f"{case}.toml"))
+    for timing in ("gauss-seidel", "jacobi"):
+        law = orbital_law(robot.params, feedback_design(DT, timing=timing).gains, DT)
+        assert along_plan(planned, law, DT, timing, samples=21).max_radius <= 0.9, timing
+
+
+def test_the_shaped_design_stays_stable_with_the_rated_payload_and_inertia_errors(robot):
+    planned = plan(load_scenario(SCENARIOS / "hc-s.toml"))
+    for timing in ("gauss-seidel", "jacobi"):
+        law = orbital_law(robot.params, feedback_design(DT, timing=timing).gains, DT)
+        for truth in (robot.params.with_payload(6.0), robot.params.scaled(0.8), robot.params.scaled(1.25)):
+            assert along_plan(planned, law, DT, timing, plant=truth, samples=11).max_radius < 1.0, timing
+
+
+def test_linearisation_of_the_orbital_law_matches_the_closed_form(robot):
+    """With M^ = M at rest the loop is three copies of the unit design: its poles, and zeros."""
+    design = feedback_design(DT)
+    law = orbital_law(robot.params, design.gains, DT)
+    zero = np.zeros(3)
+    mat = closed_loop_matrix(robot.params, law, Q_HC0, zero, zero, DT)
+    # The viscous friction of the plant is not in the unit design: compare without it. What
+    # remains differs by the gravity stiffness acting within each held step (of order 1e-4).
+    frictionless = type(robot.params)(viscous=(0.0, 0.0, 0.0))
+    mat = closed_loop_matrix(frictionless, law, Q_HC0, zero, zero, DT)
+    got = sorted(abs(np.linalg.eigvals(mat)))
+    # The last command, the last velocity and the last reference acceleration are memory only
+    # (poles at 0); the position filter's error decays on its own, by 1 - L per step.
+    filter_pole = 1.0 - design.gains.position_filter
+    expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 9 + [filter_pole] * 3)
+    assert got == pytest.approx(expected, abs=2e-4)

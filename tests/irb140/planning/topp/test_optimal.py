@@ -1,0 +1,260 @@
+"""Time-optimal profiles against independent truths: closed forms, linprog, dense checks, symmetry."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.optimize import linprog
+
+from irb140.errors import InfeasibleError, ScenarioError
+from irb140.path.joint_path import JointPath
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+import irb140.planning.topp.optimal as optimal
+from irb140.planning.topp.limit_ratios import constraint_ratios
+from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve
+from irb140.planning.topp.reachability import stage_rows
+from irb140.path.paths import CircleArc, Line, preset
+from irb140.planning.profiles import bound_curve
+from irb140.scenario import loads_scenario
+
+QD = (3.4907, 3.4907, 4.5379)
+
+
+def velocity_lower_bound(jp, s_range):
+    """The velocity-only optimum's period: integral of 1 / sd_max(s), integrated adaptively."""
+    f = lambda s: 1.0 / bound_curve(jp, [s], QD).sd_max[0]  # noqa: E731
+    return quad(f, *s_range, limit=400, epsrel=1e-10)[0]
+
+
+@pytest.mark.parametrize(
+    "path, s_range",
+    [
+        (preset("hc"), (-math.pi, math.pi)),
+        (preset("vc"), (-math.pi, math.pi)),
+        (preset("sl"), (0.45, 0.65)),
+        (Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)), None),  # our own paths
+        (CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)), None),
+    ],
+)
+def test_velocity_only_boundary_ends_reach_the_closed_form(robot, path, s_range):
+    s_range = s_range or path.s_range
+    jp = JointPath(robot.params, path)
+    prof = solve(jp, s_range, PathLimits(QD), "boundary", "boundary")  # the default grid
+    lower = velocity_lower_bound(jp, s_range)
+    assert lower <= prof.period() <= 1.005 * lower  # the issue's goal: within 0.5 %
+    # Pointwise the profile is the velocity bound itself (up to the safety margin).
+    s = np.linspace(*s_range, 201)
+    assert np.all(prof(s) <= bound_curve(jp, s, QD).sd_max * (1 + 1e-9))
+    # (A piecewise-linear x passes under the sharp valleys of the bound, 3 % below it at s = +-0.2 on hc.)
+    assert np.all(prof(s) >= bound_curve(jp, s, QD).sd_max * (1 - 4e-2))
+
+
+LIMIT_SETS = [
+    PathLimits(QD),
+    PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)),
+    PathLimits(QD, qdd_max=(80.0, 40.0, 80.0)),
+    PathLimits(QD, tau_max=(200.0, 400.0, 100.0)),
+    PathLimits(QD, qdd_max=(40.0, 40.0, 40.0), tau_max=(300.0, 600.0, 150.0)),
+]
+
+
+@pytest.mark.parametrize("limits", LIMIT_SETS)
+@pytest.mark.parametrize("name", ["hc", "vc", "tilted arc"])
+def test_limits_hold_everywhere_not_only_at_the_sub_samples(robot, name, limits):
+    """The issue's check (10x the planning grid) and a grid 100x finer, offset from every sub-sample."""
+    path = CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)) if name == "tilted arc" else preset(name)
+    jp = JointPath(robot.params, path)
+    n = 200
+    ends = "boundary" if limits.qdd_max is None and limits.tau_max is None else "zero"
+    prof = solve(jp, path.s_range, limits, ends, ends, intervals=n)
+    fine = np.linspace(*path.s_range, 10 * n + 1)
+    assert max(constraint_ratios(jp, prof, limits, fine).values()) <= 1.0 + 1e-6
+    dense = np.linspace(*path.s_range, 100 * n + 1)
+    dense = dense[:-1] + 0.37 * np.diff(dense)
+    ratios = constraint_ratios(jp, prof, limits, dense)
+    assert max(ratios.values()) <= 1.0 + 1e-6, ratios
+    assert max(ratios.values()) > 0.999  # and it is at a limit somewhere
+
+
+def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch):
+    """The refinement is what keeps acceleration and torque limits between the sub-samples:
+    switched off, the acceleration limit on the horizontal circle is exceeded between them.
+    (The velocity limit needs no refinement: its rows between sub-samples are exact.)"""
+    jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    dense = np.linspace(-math.pi, math.pi, 40001)
+    monkeypatch.setattr(optimal, "REFINEMENTS", 0)
+    rough = solve(jp, (-math.pi, math.pi), limits)
+    rough_ratios = constraint_ratios(jp, rough, limits, dense)
+    assert 1e-5 < rough_ratios["acceleration"] - 1.0 < 1e-2
+    assert rough_ratios["velocity"] <= 1.0 + 1e-6
+    monkeypatch.undo()
+    exact = solve(jp, (-math.pi, math.pi), limits)
+    assert max(constraint_ratios(jp, exact, limits, dense).values()) <= 1.0 + 1e-6
+    assert exact.period() <= rough.period() * 1.0005  # at a negligible cost in time
+
+
+@pytest.mark.parametrize("name, s_range", [("sl", (0.45, 0.65)), ("hc", (-math.pi, math.pi))])
+def test_against_an_independent_linear_program_on_a_coarse_grid(robot, name, s_range):
+    """linprog (HiGHS) on the same discretised constraints: our profile satisfies every row, and the
+    LP's profile (it maximises sum x) is not faster by more than the issue's 0.5 %.
+
+    With constraints imposed inside each interval the reachable set of a stage need not grow with
+    its start velocity, so the greedy forward pass of reachability analysis can lose a little; our
+    rows are also tightened where the limits would rise between sub-samples, the LP's are not."""
+    jp = JointPath(robot.params, preset(name))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    n = 30
+    prof = solve(jp, s_range, limits, "zero", "zero", intervals=n)
+    grid = np.linspace(*s_range, n + 1)
+    rows_ = stage_rows(jp, grid, optimal.DEFAULT_SUBDIVISIONS, limits)  # the rows before the refinement
+    rows, rhs = [], []
+    for i in range(n):
+        two_d = 2.0 * (grid[i + 1] - grid[i])
+        for ak, bk, ck in zip(rows_.a[i], rows_.b[i], rows_.c[i]):  # a x_i + b (x_{i+1} - x_i) / 2 Delta <= c
+            row = np.zeros(n + 1)
+            row[i] += ak - bk / two_d
+            row[i + 1] += bk / two_d
+            rows.append(row)
+            rhs.append(ck)
+    bounds = [(0.0, 0.0)] + [(0.0, None)] * (n - 1) + [(0.0, 0.0)]
+    res = linprog(-np.ones(n + 1), A_ub=np.array(rows), b_ub=np.array(rhs), bounds=bounds, method="highs")
+    assert res.success
+    x = np.array(prof.x)
+    scale = np.abs(np.array(rhs)).max()
+    assert np.all(np.array(rows) @ x <= np.array(rhs) + 1e-9 * scale)
+    lp_period = OptimalProfile(tuple(grid), tuple(res.x)).period()
+    assert prof.period() <= lp_period * 1.005
+    if name == "sl":  # here the LP's optimum is unique and is ours
+        assert np.allclose(x, res.x, atol=1e-7 * max(res.x))
+
+
+def test_symmetric_path_and_ends_give_a_symmetric_profile(robot):
+    jp = JointPath(robot.params, preset("hc"))  # the horizontal circle is symmetric about s = 0
+    prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero")
+    x = np.array(prof.x)
+    # Symmetric to the discretisation: the forward pass accelerates greedily, the backward sets brake.
+    assert np.max(np.abs(x - x[::-1])) <= 1e-3 * x.max()
+
+
+def test_infeasible_start_velocity_names_the_largest_feasible_value(robot):
+    jp = JointPath(robot.params, preset("sl"))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    with pytest.raises(InfeasibleError, match=r"start velocity 1.6 is infeasible: .*largest value that can still be braked is 1\.58"):
+        solve(jp, (0.45, 0.65), limits, 1.6, "zero", intervals=200)
+    short = (0.45, 0.47)  # 2 cm cannot brake 1.5 m/s at 20 rad/s^2
+    with pytest.raises(InfeasibleError, match=r"start velocity 1.5 is infeasible: .*braked is 0\.\d+"):
+        solve(jp, short, limits, 1.5, "zero", intervals=100)
+    with pytest.raises(InfeasibleError, match="end velocity 9 is infeasible: the largest feasible value is 1.25"):
+        solve(jp, (0.45, 0.65), PathLimits(QD), "zero", 9.0, intervals=200)
+    # The value named is the largest feasible one of the final (refined) problem: just below it plans.
+    circle = JointPath(robot.params, preset("hc"))
+    with pytest.raises(InfeasibleError) as info:
+        solve(circle, (-math.pi, math.pi), limits, 7.854, "zero")
+    top = float(str(info.value).rsplit(" ", 1)[1].rstrip(")"))
+    assert 4.0 < top < 7.854
+    assert solve(circle, (-math.pi, math.pi), limits, top * (1 - 1e-6), "zero").x[0] == pytest.approx(top**2, rel=1e-5)
+    with pytest.raises(InfeasibleError):
+        solve(circle, (-math.pi, math.pi), limits, top * (1 + 1e-4), "zero")
+
+
+def test_optimal_profiles_in_scenarios():
+    text = """
+[limits]
+qdd_max = [20.0, 20.0, 20.0]
+[[segments]]
+path = "sl"
+[segments.profile]
+method = "optimal"
+start = "zero"
+end = "boundary"
+intervals = 200
+"""
+    seg = loads_scenario(text).segments[0]
+    assert seg.profile.interpolant == "optimal" and seg.profile(0.45) == 0.0 and seg.profile(0.65) > 1.0
+    with pytest.raises(ScenarioError, match=r"limits.tau_max\[2\] = -1.0: must be positive"):
+        loads_scenario(text.replace("qdd_max = [20.0, 20.0, 20.0]", "tau_max = [1.0, 1.0, -1.0]"))
+    with pytest.raises(ScenarioError, match="start velocity 3 is infeasible"):
+        loads_scenario(text.replace('start = "zero"', "start = 3.0"))
+    with pytest.raises(ScenarioError, match="intervals = 5"):
+        loads_scenario(text.replace("intervals = 200", "intervals = 5"))
+    with pytest.raises(ScenarioError, match="subdivisions = 1: must be an integer from 2 to 100"):
+        loads_scenario(text.replace("intervals = 200", "intervals = 200\nsubdivisions = 1"))
+
+
+CHAIN = """
+[limits]
+qdd_max = [20.0, 20.0, 20.0]
+[[segments]]
+path = "hc"
+[segments.profile]
+method = "optimal"
+start = "zero"
+end = "{end}"
+intervals = 200
+[[segments]]
+path = "{second}"
+[segments.profile]
+method = "optimal"
+start = "{start}"
+end = "zero"
+intervals = 200
+"""
+
+
+def test_connected_optimal_segments_carry_the_largest_feasible_velocity(robot):
+    from irb140.planning.plans import plan
+
+    through = loads_scenario(CHAIN.format(end="boundary", second="vc", start="boundary"))
+    stop = loads_scenario(CHAIN.format(end="zero", second="vc", start="zero"))
+    a, b = through.segments
+    # The smooth hc -> vc connection is crossed at speed, the tool speed continuous.
+    v_a = a.profile(a.s_end) * a.path.speed(a.s_end)
+    v_b = b.profile(b.s_start) * b.path.speed(b.s_start)
+    assert v_a > 0.5 and v_b == pytest.approx(v_a, rel=1e-9)
+    assert plan(through).period < plan(stop).period - 0.1
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    for seg in through.segments:
+        jp = JointPath(robot.params, seg.path)
+        fine = np.linspace(seg.s_start, seg.s_end, 2001)
+        assert max(constraint_ratios(jp, seg.profile, limits, fine).values()) <= 1.0 + 1e-6
+    # Into the 90-degree corner of the line, under acceleration limits, the arm must stop.
+    corner = loads_scenario(CHAIN.format(end="boundary", second="sl", start="boundary"))
+    a, b = corner.segments
+    assert a.profile(a.s_end) == 0.0 and b.profile(b.s_start) == 0.0
+
+
+@given(
+    st.floats(-1.0, 1.0), st.floats(0.4, 1.2), st.floats(-1.2, -0.3),  # a start configuration (rad)
+    st.floats(-0.5, 0.5), st.floats(-0.3, 0.3), st.floats(-0.3, 0.3),  # its change to the end configuration
+    st.floats(5.0, 100.0), st.sampled_from(["zero", "boundary"]), st.sampled_from(["zero", "boundary"]),
+    st.booleans(),
+)
+@settings(max_examples=25, deadline=None)
+def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(q1, q2, q3, d1, d2, d3, qdd, start, end, torque):
+    """A property over random straight lines in the workspace, acceleration limits, optional torque
+    limits and end conditions: the profile never exceeds a limit on a grid 100x finer than its own,
+    and is no faster than the velocity-only optimum (the closed form)."""
+    from irb140 import IRB140
+    from irb140.errors import PathError
+
+    robot = IRB140()
+    a, b = robot.fk((q1, q2, q3)), robot.fk((q1 + d1, q2 + d2, q3 + d3))
+    assume(np.linalg.norm(np.subtract(b, a)) >= 0.05)
+    line = Line(tuple(a), tuple(b))
+    jp = JointPath(robot.params, line)
+    try:
+        jp.validate(*line.s_range, samples=201)
+    except PathError:
+        assume(False)  # leaves the workspace, crosses a limit or a singularity: not this test's subject
+    limits = PathLimits(QD, qdd_max=(qdd,) * 3, tau_max=(400.0, 800.0, 200.0) if torque else None)
+    prof = solve(jp, line.s_range, limits, start, end, intervals=100)
+    dense = np.linspace(*line.s_range, 100 * 100 + 1)
+    dense = dense[:-1] + 0.37 * np.diff(dense)
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0 + 1e-6
+    assert prof.period() >= velocity_lower_bound(jp, line.s_range) * (1 - 1e-9)

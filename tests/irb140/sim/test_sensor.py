@@ -1,0 +1,90 @@
+"""The sensor: quantisation, seeded noise statistics, differenced velocity, delay."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from irb140.errors import IRB140Error
+from irb140.sim.sensor import Sensor, SensorConfig, quantise
+
+DT = 0.004
+RES = 2 * math.pi / 2**20
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(*(st.floats(-4.0, 4.0, allow_nan=False) for _ in range(3))))
+def test_quantised_readings_are_whole_steps_within_half_a_step(q):
+    reading = quantise(q, RES)
+    for true, got in zip(q, reading):
+        steps = got / RES
+        assert abs(steps - round(steps)) < 1e-6
+        assert abs(got - true) <= 0.5 * RES * (1 + 1e-9)
+
+
+def test_the_ideal_sensor_passes_the_state_through():
+    sensor = Sensor(SensorConfig(), DT)
+    assert sensor.measure((0.1, 0.2, 0.3), (1.0, 2.0, 3.0)) == ((0.1, 0.2, 0.3), (1.0, 2.0, 3.0))
+    assert SensorConfig().is_ideal and not SensorConfig(noise_q=1e-4).is_ideal
+
+
+def test_noise_has_the_stated_standard_deviations_and_no_bias():
+    n = 20000
+    sensor = Sensor(SensorConfig(noise_q=1e-4, noise_qd=1e-2, seed=7), DT)
+    q0, qd0 = np.array([0.3, -0.2, 0.1]), np.array([0.5, 0.0, -1.0])
+    samples = [sensor.measure(q0, qd0) for _ in range(n)]
+    dq = np.array([s[0] for s in samples]) - q0
+    dqd = np.array([s[1] for s in samples]) - qd0
+    # Mean within 4 standard errors of zero, standard deviation within 4 % (4 standard errors).
+    assert np.all(np.abs(dq.mean(axis=0)) < 4 * 1e-4 / math.sqrt(n))
+    assert np.all(np.abs(dqd.mean(axis=0)) < 4 * 1e-2 / math.sqrt(n))
+    assert dq.std(axis=0) == pytest.approx([1e-4] * 3, rel=0.04)
+    assert dqd.std(axis=0) == pytest.approx([1e-2] * 3, rel=0.04)
+    # Independent joints and samples: no correlation between joints, nor from one sample to the next.
+    assert abs(np.corrcoef(dq[:, 0], dq[:, 1])[0, 1]) < 0.04
+    assert abs(np.corrcoef(dq[1:, 2], dq[:-1, 2])[0, 1]) < 0.04
+
+
+def test_the_seed_makes_the_noise_reproducible():
+    def run(seed):
+        sensor = Sensor(SensorConfig(noise_q=1e-4, seed=seed), DT)
+        return [sensor.measure((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[0] for _ in range(5)]
+
+    assert run(3) == run(3) and run(3) != run(4)
+
+
+def test_differenced_velocity_is_the_difference_of_the_measured_positions():
+    sensor = Sensor(SensorConfig(resolution=RES, noise_q=1e-5, velocity="differenced", noise_qd=5.0, seed=2), DT)
+    previous = None
+    for k in range(20):
+        q = (0.1 + 0.01 * k, -0.2 * math.sin(k), 0.3)
+        qm, qdm = sensor.measure(q, (99.0, 99.0, 99.0))  # the true velocity is not used
+        expected = (0.0, 0.0, 0.0) if previous is None else tuple((a - b) / DT for a, b in zip(qm, previous))
+        assert qdm == pytest.approx(expected, rel=1e-12, abs=1e-12)
+        previous = qm
+
+
+def test_delay_returns_the_measurement_of_delay_steps_before():
+    sensor = Sensor(SensorConfig(delay_steps=3), DT)
+    outs = [sensor.measure((float(k), 0.0, 0.0), (0.0, 0.0, 0.0))[0][0] for k in range(8)]
+    assert outs == [0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 4.0]
+
+
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        ({"resolution": -1.0}, "resolution = -1.0"),
+        ({"noise_q": math.nan}, "noise_q = nan"),
+        ({"velocity": "guessed"}, "velocity = 'guessed'"),
+        ({"delay_steps": -1}, "delay_steps = -1"),
+        ({"delay_steps": 1.5}, "delay_steps = 1.5"),
+        ({"seed": -3}, "seed = -3"),
+    ],
+)
+def test_bad_sensor_settings_are_refused_by_name(kwargs, needle):
+    with pytest.raises(IRB140Error, match=needle.replace("(", r"\(").replace(".", r"\.")):
+        SensorConfig(**kwargs)
