@@ -14,12 +14,16 @@ Format (every key is checked; unknown keys are errors)::
     [[segments]]
     path = "hc"                         # preset: hc | vc | sl, or a table:
     # [segments.path]
-    # kind = "circle"                   # centre, radius, unit normal, zero-angle direction
+    # kind = "circle"                   # centre, radius, normal, zero-angle direction
     # center = [0.65, 0.0, 0.3]         # m
     # radius = 0.2                      # m
-    # normal = [0.0, 0.0, 1.0]
-    # zero_direction = [1.0, 0.0, 0.0]
-    # s_range = [-3.14159, 3.14159]     # rad
+    # normal = [0.0, 0.0, 1.0]          # any length, normalised
+    # zero_direction = [1.0, 0.0, 0.0]  # optional: projected onto the plane, normalised;
+    #                                   #   default the world z (or x) axis in the plane
+    # s_range = [-3.14159, 3.14159]     # rad, optional: one turn (-pi, pi) by default
+    # -- or, taught by three points (s = 0 at the first, s_range up to the last) --
+    # kind = "circle"
+    # points = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]   # m: first, via, last
     # -- or --
     # kind = "line"
     # start = [0.45, 0.0, 0.3]          # m
@@ -39,7 +43,7 @@ Format (every key is checked; unknown keys are errors)::
     speed = "continue"                  # the arc keeps the incoming tool speed, or a number (m/s)
 
 The motion of a segment runs over its profile's range, which must lie inside
-the path's range. Consecutive segments must meet (within 1e-6 m); a
+the path's range. Consecutive segments must meet (within MEET_TOLERANCE, 1e-5 m); a
 transition trims the two segments and inserts a tangent arc between them.
 """
 
@@ -54,7 +58,7 @@ from typing import Any
 from irb140.errors import IRB140Error, PathError, ProfileError, ScenarioError
 from irb140.path.joint_path import JointPath
 from irb140.model.parameters import QD_MAX, RobotParameters
-from irb140.path.paths import CircleArc, Line, Path, preset
+from irb140.path.paths import CircleArc, Line, Path, circle_through, distance_to, preset
 from irb140.planning.profiles import INTERPOLANTS, SplineProfile, bound_curve
 from irb140.path.transitions import Transition, corner_angle, round_corner
 
@@ -66,9 +70,11 @@ _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
 ZERO_VELOCITY = 0.001
-#: Largest gap between consecutive segments (m).
-MEET_TOLERANCE = 1e-6
-_CIRCLE_KEYS = {"kind", "center", "radius", "normal", "zero_direction", "s_range"}
+#: Largest gap between consecutive segments (m): a third of the IRB140's 0.03 mm position
+#: repeatability, and ten times the 1.06e-6 m the thesis's own knots at +-3.14159 (not +-pi)
+#: leave between its circles, so that its presets join as written.
+MEET_TOLERANCE = 1e-5
+_CIRCLE_KEYS = {"kind", "center", "radius", "normal", "zero_direction", "s_range", "points"}
 _LINE_KEYS = {"kind", "start", "end", "s_range"}
 _SPLINE_KEYS = {"method", "interpolant", "points", "start", "end"}
 _OPTIMAL_KEYS = {"method", "start", "end", "intervals", "subdivisions", "friction"}
@@ -251,16 +257,34 @@ def _path(value: Any, field: str) -> tuple[Path, str]:
     try:
         if kind == "circle":
             _check_keys(table, _CIRCLE_KEYS, field)
-            for key in _CIRCLE_KEYS - {"kind"}:
+            if "points" in table:
+                extra = sorted(set(table) - {"kind", "points"})
+                if extra:
+                    raise ScenarioError(
+                        f"{field}.{extra[0]}", table[extra[0]],
+                        "cannot be given with points (the three points fix the circle and its range)",
+                    )
+                pts = table["points"]
+                if not isinstance(pts, list) or len(pts) != 3:
+                    raise ScenarioError(f"{field}.points", pts, "must be three points [x, y, z] (m): first, via, last")
+                return (
+                    circle_through(*(_numbers(pt, f"{field}.points[{k}]", 3) for k, pt in enumerate(pts))),
+                    "circle",
+                )
+            for key in ("center", "radius", "normal"):
                 if key not in table:
-                    raise ScenarioError(f"{field}.{key}", None, "is required for a circle")
+                    raise ScenarioError(f"{field}.{key}", None, "is required for a circle (or give points)")
+            optional = {}
+            if "zero_direction" in table:
+                optional["zero_direction"] = _numbers(table["zero_direction"], f"{field}.zero_direction", 3)
+            if "s_range" in table:
+                optional["s_range"] = _numbers(table["s_range"], f"{field}.s_range", 2)
             return (
                 CircleArc(
                     center=_numbers(table["center"], f"{field}.center", 3),
                     radius=_number(table["radius"], f"{field}.radius"),
                     normal=_numbers(table["normal"], f"{field}.normal", 3),
-                    zero_direction=_numbers(table["zero_direction"], f"{field}.zero_direction", 3),
-                    s_range=_numbers(table["s_range"], f"{field}.s_range", 2),
+                    **optional,
                 ),
                 "circle",
             )
@@ -454,6 +478,22 @@ def _transition_spec(table: dict, field: str) -> dict | None:
     return transition
 
 
+def _gap_advice(prev: Segment, nxt: Segment, k: int, gap: float) -> str:
+    """The gap message: how far apart the segments are and what to change."""
+    end = prev.path.point(prev.s_end)
+    where = "(" + ", ".join(f"{c:.6g}" for c in end) + ")"
+    text = (
+        f"does not start where segments[{k - 1}] ends at {where} m: gap {gap:.3g} m "
+        f"(tolerance {MEET_TOLERANCE:g} m); "
+    )
+    lo, hi = nxt.path.s_range
+    s = min(max(nxt.path.project(end, near=nxt.s_start), lo), hi)
+    if math.dist(nxt.path.point(s), end) <= MEET_TOLERANCE:
+        return text + f"start segments[{k}]'s profile at s = {s:.12g} (its first point's s is {nxt.s_start:.12g})"
+    nearest = distance_to(nxt.path, lo, hi, end)
+    return text + f"move segments[{k}].path to pass through that point (it passes {nearest:.3g} m away)"
+
+
 def _connect(
     segments: list[Segment], transitions: list[dict | None], params: RobotParameters
 ) -> tuple[list[Segment], list[ConnectionInfo]]:
@@ -464,11 +504,7 @@ def _connect(
         prev, nxt = out[-1], segments[k]
         gap = math.dist(prev.path.point(prev.s_end), nxt.path.point(nxt.s_start))
         if gap > MEET_TOLERANCE:
-            raise ScenarioError(
-                f"segments[{k}].path",
-                nxt.path_label,
-                f"does not start where segments[{k - 1}] ends: gap {gap:.3g} m (tolerance {MEET_TOLERANCE:g} m)",
-            )
+            raise ScenarioError(f"segments[{k}].path", nxt.path_label, _gap_advice(prev, nxt, k, gap))
         angle = corner_angle(prev.path, prev.s_end, nxt.path, nxt.s_start)
         spec = transitions[k - 1]
         infos.append(ConnectionInfo(after=k - 1, gap=gap, corner_angle=angle, rounded=spec is not None))

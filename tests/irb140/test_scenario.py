@@ -90,3 +90,89 @@ def test_bad_scenarios_name_the_field_and_the_value(text, match):
 def test_missing_file(tmp_path: pathlib.Path):
     with pytest.raises(ScenarioError, match="file not found"):
         load_scenario(tmp_path / "nope.toml")
+
+
+def _one_circle(path_table: str, points: str) -> str:
+    return f"""
+[[segments]]
+[segments.path]
+{path_table}
+[segments.profile]
+method = "spline"
+points = {points}
+"""
+
+
+def test_a_circle_written_by_hand_is_normalised_and_defaults_its_zero_direction():
+    sc = loads_scenario(_one_circle(
+        'kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.3, -0.2, 0.93]',
+        "[[-1.0, 1.0], [1.0, 1.0]]",
+    ))
+    arc = sc.segments[0].path
+    assert abs(math.hypot(*arc.normal) - 1.0) < 1e-15 and abs(math.hypot(*arc.zero_direction) - 1.0) < 1e-15
+    assert abs(sum(a * b for a, b in zip(arc.normal, arc.zero_direction))) < 1e-15
+    assert arc.s_range == pytest.approx((-math.pi, math.pi))
+
+
+def test_a_circle_taught_by_three_points():
+    sc = loads_scenario(_one_circle(
+        'kind = "circle"\npoints = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]',
+        "[[0.0, 1.0], [3.14159, 1.0]]",
+    ))
+    arc = sc.segments[0].path
+    assert arc.center == pytest.approx((0.6, 0.0, 0.3), abs=1e-12) and arc.radius == pytest.approx(0.05)
+    assert arc.s_range == pytest.approx((0.0, math.pi))
+    assert arc.point(math.pi / 2) == pytest.approx((0.6, 0.05, 0.3), abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "table, match",
+    [
+        ('kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.0, 0.0, 0.0]',
+         "normal must not be the zero vector"),
+        ('kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.0, 0.0, 1.0]\nzero_direction = [0.0, 0.0, 2.0]',
+         "zero_direction .* parallel to normal"),
+        ('kind = "circle"\npoints = [[0.5, 0.0, 0.3], [0.55, 0.0, 0.3], [0.6, 0.0, 0.3]]', "on one line"),
+        ('kind = "circle"\npoints = [[0.5, 0.0, 0.3], [0.55, 0.0, 0.3]]', r"segments\[0\].path.points = .*three points"),
+        ('kind = "circle"\npoints = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]\nradius = 0.2',
+         r"segments\[0\].path.radius = 0.2: cannot be given with points"),
+        ('kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1', r"segments\[0\].path.normal .*required"),
+    ],
+    ids=["zero normal", "parallel zero direction", "collinear points", "two points", "points and radius", "no normal"],
+)
+def test_bad_circle_tables_name_the_field(table, match):
+    with pytest.raises(ScenarioError, match=match):
+        loads_scenario(_one_circle(table, "[[0.1, 1.0], [0.2, 1.0]]"))
+
+
+def _join(first_end: float, second_start: float, second: str = "vc") -> str:
+    return f"""
+[[segments]]
+path = "hc"
+[segments.profile]
+method = "spline"
+points = [[-3.14159, 1.0], [{first_end!r}, 1.0]]
+[[segments]]
+path = "{second}"
+[segments.profile]
+method = "spline"
+points = [[{second_start!r}, 1.0], [3.14159, 1.0]]
+"""
+
+
+def test_the_thesis_knots_join_its_circles():
+    # hc ends at s = 3.14159 and vc starts at s = -3.14159: 1.06e-6 m apart, within the tolerance.
+    (conn,) = loads_scenario(_join(3.14159, -3.14159)).connections
+    assert conn.gap == pytest.approx(2 * 0.2 * math.sin(math.pi - 3.14159), rel=1e-6)
+
+
+def test_a_gap_message_says_where_to_start_the_next_profile():
+    with pytest.raises(ScenarioError) as err:
+        loads_scenario(_join(3.14159, -3.1))
+    message = str(err.value)
+    assert "does not start where segments[0] ends at (0.45, 5.30718e-07, 0.3) m: gap 0.00832 m" in message
+    s = float(message.split("profile at s = ")[1].split(" ")[0])
+    assert s == pytest.approx(-math.pi, abs=1e-12)  # the start of vc's range, 5.3e-7 m from hc's end
+    loads_scenario(_join(3.14159, s))  # following the advice joins the segments
+    with pytest.raises(ScenarioError, match=r"move segments\[1\].path to pass through that point \(it passes 0.4 m away"):
+        loads_scenario(_join(0.0, -3.1))

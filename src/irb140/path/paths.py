@@ -17,7 +17,7 @@ Presets use exactly the thesis's path coordinates:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence, Union
 
 import numpy as np
@@ -59,6 +59,56 @@ def _range(s_range: Sequence[float], name: str = "s_range") -> tuple[float, floa
     return lo, hi
 
 
+#: Shortest vector accepted as a direction (m or unitless); shorter ones are taken as zero.
+MIN_DIRECTION_NORM = 1e-9
+#: Smallest sine of the angle between ``zero_direction`` and ``normal`` (about 0.6 degree).
+MIN_DIRECTION_SINE = 1e-2
+#: Smallest sine of the angle at the first of three points on an arc; below it they are
+#: taken as one line (the circle's radius would exceed a million times their spacing).
+MIN_COLLINEAR_SINE = 1e-6
+
+
+def _unit(v: Vec3, name: str) -> Vec3:
+    norm = _norm(v)
+    if norm < MIN_DIRECTION_NORM:
+        raise PathError(f"{name} must not be the zero vector, got {list(v)!r}")
+    return (v[0] / norm, v[1] / norm, v[2] / norm)
+
+
+def _in_plane(u: Vec3, n: Vec3, name: str) -> Vec3:
+    """``u`` with its component along the unit normal ``n`` removed, normalised."""
+    norm = _norm(u)
+    if norm < MIN_DIRECTION_NORM:
+        raise PathError(f"{name} must not be the zero vector, got {list(u)!r}")
+    along = _dot(u, n)
+    w = (u[0] - along * n[0], u[1] - along * n[1], u[2] - along * n[2])
+    if _norm(w) < MIN_DIRECTION_SINE * norm:
+        raise PathError(f"{name} {list(u)!r} is (nearly) parallel to normal {list(n)!r}; it must lie in the circle's plane")
+    return _unit(w, name)
+
+
+def default_zero_direction(normal: Sequence[float]) -> Vec3:
+    """The direction of ``s = 0`` when none is given: the world z or x axis in the circle's plane.
+
+    Whichever of the two axes lies closer to the plane (z on a tie) is projected onto it,
+    so a vertical circle starts at its top (as the thesis's ``vc``) and a horizontal one at
+    +x (as ``hc``).
+
+    Parameters
+    ----------
+    normal : sequence of 3 float
+        Normal of the circle's plane (any length but zero).
+
+    Returns
+    -------
+    tuple of 3 float
+        Unit vector normal to ``normal``.
+    """
+    n = _unit(_vec3(normal, "normal"), "normal")
+    axis = (0.0, 0.0, 1.0) if abs(n[2]) <= abs(n[0]) else (1.0, 0.0, 0.0)
+    return _in_plane(axis, n, "zero_direction")
+
+
 @dataclass(frozen=True)
 class CircleArc:
     """Circle arc ``p(s) = c + R (cos s u + sin s v)`` with ``v = n x u``.
@@ -70,36 +120,40 @@ class CircleArc:
     radius : float
         Radius (m), positive.
     normal : sequence of 3 float
-        Unit normal of the circle's plane; motion with increasing ``s`` turns
-        counter-clockwise about it.
-    zero_direction : sequence of 3 float
-        Unit direction from the centre to the point at ``s = 0``, normal to ``normal``.
+        Normal of the circle's plane, any length but zero (it is normalised); motion with
+        increasing ``s`` turns counter-clockwise about it.
+    zero_direction : sequence of 3 float, optional
+        Direction from the centre to the point at ``s = 0``. Its component along ``normal``
+        is removed and the rest normalised; it must not be (nearly) parallel to ``normal``.
+        Default: :func:`default_zero_direction`.
     s_range : pair of float
-        Angle range (rad), increasing; may span more than one turn.
+        Angle range (rad), increasing; may span more than one turn. Default: one turn
+        ``(-pi, pi)``.
     """
 
     center: Vec3
     radius: float
     normal: Vec3
-    zero_direction: Vec3
-    s_range: tuple[float, float]
+    zero_direction: Vec3 | None = None
+    s_range: tuple[float, float] = (-math.pi, math.pi)
+    _v: Vec3 = field(init=False, repr=False, compare=False)
 
     kind = "circle"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vec3(self.center, "center"))
-        radius = float(self.radius)
+        try:
+            radius = float(self.radius)
+        except (TypeError, ValueError):
+            raise PathError(f"radius must be a positive number, got {self.radius!r}") from None
         if not (math.isfinite(radius) and radius > 0.0):
             raise PathError(f"radius must be a positive number, got {self.radius!r}")
         object.__setattr__(self, "radius", radius)
-        n = _vec3(self.normal, "normal")
-        u = _vec3(self.zero_direction, "zero_direction")
-        if abs(_norm(n) - 1.0) > 1e-9:
-            raise PathError(f"normal must be a unit vector, got {self.normal!r} (norm {_norm(n):.6g})")
-        if abs(_norm(u) - 1.0) > 1e-9:
-            raise PathError(f"zero_direction must be a unit vector, got {self.zero_direction!r}")
-        if abs(_dot(n, u)) > 1e-9:
-            raise PathError(f"zero_direction {self.zero_direction!r} is not normal to normal {self.normal!r}")
+        n = _unit(_vec3(self.normal, "normal"), "normal")
+        if self.zero_direction is None:
+            u = default_zero_direction(n)
+        else:
+            u = _in_plane(_vec3(self.zero_direction, "zero_direction"), n, "zero_direction")
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "zero_direction", u)
         object.__setattr__(self, "s_range", _range(self.s_range))
@@ -107,13 +161,13 @@ class CircleArc:
 
     def point(self, s: float) -> Vec3:
         """Tool point p(s) (m)."""
-        c, r, u, v = self.center, self.radius, self.zero_direction, self._v  # type: ignore[attr-defined]
+        c, r, u, v = self.center, self.radius, self.zero_direction, self._v
         cs, sn = r * math.cos(s), r * math.sin(s)
         return (c[0] + cs * u[0] + sn * v[0], c[1] + cs * u[1] + sn * v[1], c[2] + cs * u[2] + sn * v[2])
 
     def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
         """``p(s)``, ``p'(s)`` and ``p''(s)`` (m, m/rad, m/rad^2)."""
-        c, r, u, v = self.center, self.radius, self.zero_direction, self._v  # type: ignore[attr-defined]
+        c, r, u, v = self.center, self.radius, self.zero_direction, self._v
         cs, sn = r * math.cos(s), r * math.sin(s)
         p = (c[0] + cs * u[0] + sn * v[0], c[1] + cs * u[1] + sn * v[1], c[2] + cs * u[2] + sn * v[2])
         dp = (-sn * u[0] + cs * v[0], -sn * u[1] + cs * v[1], -sn * u[2] + cs * v[2])
@@ -123,7 +177,7 @@ class CircleArc:
     def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
         s = np.asarray(s, dtype=float)[:, None]
-        u, v = np.asarray(self.zero_direction), np.asarray(self._v)  # type: ignore[attr-defined]
+        u, v = np.asarray(self.zero_direction), np.asarray(self._v)
         cs, sn = self.radius * np.cos(s), self.radius * np.sin(s)
         radial = cs * u + sn * v
         return np.asarray(self.center) + radial, cs * v - sn * u, -radial
@@ -150,7 +204,7 @@ class CircleArc:
         float
             Path coordinate (rad); not clamped to ``s_range``.
         """
-        c, u, v = self.center, self.zero_direction, self._v  # type: ignore[attr-defined]
+        c, u, v = self.center, self.zero_direction, self._v
         d = (p[0] - c[0], p[1] - c[1], p[2] - c[2])
         angle = math.atan2(_dot(d, v), _dot(d, u))
         ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
@@ -159,10 +213,50 @@ class CircleArc:
     def project_batch(self, points, near=None) -> np.ndarray:
         """:meth:`project` of many points (n, 3), each in the turn nearest its ``near`` (array or float)."""
         d = np.asarray(points, dtype=float) - np.asarray(self.center)
-        angle = np.arctan2(d @ np.asarray(self._v), d @ np.asarray(self.zero_direction))  # type: ignore[attr-defined]
+        angle = np.arctan2(d @ np.asarray(self._v), d @ np.asarray(self.zero_direction))
         ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
         return angle + 2.0 * np.pi * np.round((np.asarray(ref, dtype=float) - angle) / (2.0 * np.pi))
 
+
+
+def circle_through(first: Sequence[float], via: Sequence[float], last: Sequence[float]) -> CircleArc:
+    """The arc from ``first`` through ``via`` to ``last`` (how a robot is taught an arc).
+
+    Parameters
+    ----------
+    first, via, last : sequence of 3 float
+        Three distinct points on the arc (m), not on one line, in the order of motion.
+
+    Returns
+    -------
+    CircleArc
+        The circle through the three points, with ``s = 0`` at ``first``, the normal
+        oriented so that ``s`` increases from ``first`` through ``via``, and ``s_range``
+        ``(0, angle of last)``, less than one turn.
+
+    Raises
+    ------
+    PathError
+        For points that coincide or lie (nearly) on one line.
+    """
+    a = np.asarray(_vec3(first, "points[0]"))
+    b = np.asarray(_vec3(via, "points[1]"))
+    c = np.asarray(_vec3(last, "points[2]"))
+    ab, ac = b - a, c - a
+    n = np.cross(ab, ac)
+    lengths = (float(np.linalg.norm(ab)), float(np.linalg.norm(ac)), float(np.linalg.norm(c - b)))
+    if min(lengths) < MIN_DIRECTION_NORM or float(np.linalg.norm(n)) < MIN_COLLINEAR_SINE * lengths[0] * lengths[1]:
+        raise PathError(
+            f"points {[list(map(float, x)) for x in (a, b, c)]!r} are (nearly) on one line or coincide; "
+            "three points on an arc are needed"
+        )
+    # Circumcentre: a + (|ab|^2 (ac x n) + |ac|^2 (n x ab)) / (2 |n|^2).
+    centre = a + (ab @ ab * np.cross(ac, n) + ac @ ac * np.cross(n, ab)) / (2.0 * (n @ n))
+    radius = float(np.linalg.norm(a - centre))
+    arc = CircleArc(tuple(centre), radius, tuple(n), tuple(a - centre), (0.0, 2.0 * math.pi))
+    end = arc.project(tuple(c), near=math.pi)
+    end = end % (2.0 * math.pi)
+    return CircleArc(arc.center, radius, arc.normal, arc.zero_direction, (0.0, end))
 
 @dataclass(frozen=True)
 class Line:
@@ -180,6 +274,7 @@ class Line:
     start: Vec3
     end: Vec3
     s_range: tuple[float, float] | None = None
+    _dp: Vec3 = field(init=False, repr=False, compare=False)
 
     kind = "line"
 
@@ -199,32 +294,32 @@ class Line:
     def point(self, s: float) -> Vec3:
         """Tool point p(s) (m)."""
         t = s - self.s_range[0]  # type: ignore[index]
-        a, dp = self.start, self._dp  # type: ignore[attr-defined]
+        a, dp = self.start, self._dp
         return (a[0] + t * dp[0], a[1] + t * dp[1], a[2] + t * dp[2])
 
     def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
         """``p(s)``, ``p'(s)`` and ``p''(s) = 0`` (m, m/m, m/m^2)."""
-        return self.point(s), self._dp, (0.0, 0.0, 0.0)  # type: ignore[attr-defined]
+        return self.point(s), self._dp, (0.0, 0.0, 0.0)
 
     def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
         t = np.asarray(s, dtype=float)[:, None] - self.s_range[0]  # type: ignore[index]
-        dp = np.asarray(self._dp)  # type: ignore[attr-defined]
+        dp = np.asarray(self._dp)
         return np.asarray(self.start) + t * dp, np.broadcast_to(dp, t.shape[:1] + (3,)), np.zeros((len(t), 3))
 
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|``."""
-        return _norm(self._dp)  # type: ignore[attr-defined]
+        return _norm(self._dp)
 
     def project(self, p: Sequence[float], near: float | None = None) -> float:
         """Path coordinate of the foot of the perpendicular from ``p`` (not clamped)."""
-        a, dp = self.start, self._dp  # type: ignore[attr-defined]
+        a, dp = self.start, self._dp
         d = (p[0] - a[0], p[1] - a[1], p[2] - a[2])
         return self.s_range[0] + _dot(d, dp) / _dot(dp, dp)  # type: ignore[index]
 
     def project_batch(self, points, near=None) -> np.ndarray:
         """:meth:`project` of many points (n, 3)."""
-        dp = np.asarray(self._dp)  # type: ignore[attr-defined]
+        dp = np.asarray(self._dp)
         d = np.asarray(points, dtype=float) - np.asarray(self.start)
         return self.s_range[0] + (d @ dp) / float(dp @ dp)  # type: ignore[index]
 

@@ -22,7 +22,7 @@ VC = '[[segments]]\npath = "vc"\n[segments.profile]\nmethod = "spline"\npoints =
 
 def test_segments_that_do_not_meet_are_rejected_with_the_gap():
     far_line = SL.replace('path = "sl"', 'path = { kind = "line", start = [0.5, 0.0, 0.3], end = [0.65, 0.0, 0.3], s_range = [0.45, 0.65] }')
-    with pytest.raises(ScenarioError, match=r"segments\[1\].path = 'line': does not start where segments\[0\] ends: gap 0.05 m"):
+    with pytest.raises(ScenarioError, match=r"segments\[1\].path = 'line': does not start where segments\[0\] ends at .*: gap 0.05 m .*move segments\[1\].path"):
         loads_scenario(HC.format(extra="") + far_line)
 
 
