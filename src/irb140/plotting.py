@@ -15,8 +15,10 @@ from irb140.errors import IRB140Error  # noqa: E402
 from irb140.planning.plans import Plan  # noqa: E402
 from irb140.planning.profiles import bound_curve  # noqa: E402
 
-#: Thesis colours for joints 1, 2, 3 (Fig. 4.8: black, blue, green).
+#: Thesis colours for joints 1, 2, 3 (Fig. 4.8: black, blue, green), in every figure.
 JOINT_COLOURS = ("black", "tab:blue", "tab:green")
+#: Colours of the tool's x, y, z: distinct from the joints' so that no curve is mistaken for a joint.
+TOOL_AXIS_COLOURS = ("tab:red", "tab:purple", "tab:orange")
 
 
 def save(fig, file: str | pathlib.Path) -> pathlib.Path:
@@ -38,8 +40,50 @@ def save(fig, file: str | pathlib.Path) -> pathlib.Path:
 
 
 def _profile_label(seg) -> str:
-    kind = seg.segment.profile.interpolant
-    return "time-optimal profile" if kind == "optimal" else f"profile ({kind} spline)"
+    return f"{seg.segment.profile.label} profile"
+
+
+def path_units(path) -> tuple[str, str]:
+    """Units of a path's coordinate and of its path velocity: ``("rad", "rad/s")`` or ``("m", "m/s")``."""
+    return ("rad", "rad/s") if path.kind == "circle" else ("m", "m/s")
+
+
+#: Legend outside the axes, below them, so that it never hides a curve.
+_LEGEND_BELOW = dict(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, frameon=False)
+
+
+def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
+    """The figure of :func:`plot_plan` (a matplotlib ``Figure``, not saved)."""
+    n = len(result.segments)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 4.4 * n), squeeze=False)
+    qd_max = result.scenario.limits.qd_max
+    for k, (ax, seg) in enumerate(zip(axes[:, 0], result.segments)):
+        s = np.linspace(seg.segment.s_start, seg.segment.s_end, samples)
+        bc = bound_curve(seg.joint_path, s, qd_max)
+        h = seg.segment.profile(s)
+        top = 1.8 * float(np.nanmax(np.minimum(bc.sd_max, 1e9)))
+        for j in range(3):
+            ax.plot(s, np.minimum(bc.per_joint[j], top), color=JOINT_COLOURS[j], label=f"bound, joint {j + 1}")
+        ax.plot(s, h, "--", color="tab:red", label=f"{_profile_label(seg)}, T = {seg.period:.4f} s")
+        if compare is not None:
+            other = compare.segments[k]
+            lo, hi = max(seg.segment.s_start, other.segment.s_start), min(seg.segment.s_end, other.segment.s_end)
+            so = np.linspace(lo, hi, samples)
+            ax.plot(so, other.segment.profile(so), ":", color="0.35", lw=1.6,
+                    label=f"{_profile_label(other)}, T = {other.period:.4f} s")
+        b = seg.bounds
+        if not b.feasible:
+            ax.plot([b.s], [float(seg.segment.profile(b.s))], "x", color="tab:red", ms=10,
+                    label=f"exceeds joint {b.joint} by {100 * (b.max_ratio - 1):.1f}% at s = {b.s:.3f}")
+        unit, speed = path_units(seg.segment.path)
+        ax.set_ylim(0.0, top)
+        ax.set_xlabel(f"s, path coordinate ({unit})")
+        ax.set_ylabel(f"ds/dt ({speed})")
+        ax.set_title(f"{result.scenario.name}, segment {k}: {seg.segment.path_label}")
+        ax.grid(alpha=0.3)
+        ax.legend(**_LEGEND_BELOW)
+    fig.tight_layout()
+    return fig
 
 
 def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500, compare: Plan | None = None) -> pathlib.Path:
@@ -54,45 +98,74 @@ def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500, compa
     samples : int
         Points per curve.
     compare : Plan, optional
-        Another plan of the same segments whose profiles are drawn beside (e.g. the thesis spline
-        beside the time-optimal profile).
+        Another plan of the same paths (checked by the caller) whose profiles are drawn
+        beside, over the part of each range the two share (e.g. the thesis spline beside the
+        time-optimal profile).
 
     Returns
     -------
     Path
         The written file.
     """
-    n = len(result.segments)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 3.6 * n), squeeze=False)
-    qd_max = result.scenario.limits.qd_max
-    for ax, seg in zip(axes[:, 0], result.segments):
-        s = np.linspace(seg.segment.s_start, seg.segment.s_end, samples)
-        bc = bound_curve(seg.joint_path, s, qd_max)
-        h = seg.segment.profile(s)
-        top = 1.8 * float(np.nanmax(np.minimum(bc.sd_max, 1e9)))
-        for j in range(3):
-            ax.plot(s, np.minimum(bc.per_joint[j], top), color=JOINT_COLOURS[j], label=f"bound, joint {j + 1}")
-        ax.plot(s, h, "r--", label=_profile_label(seg))
-        if compare is not None:
-            other = compare.segments[result.segments.index(seg)]
-            ax.plot(s, other.segment.profile(s), ":", color="0.35", label=f"{_profile_label(other)}, T = {other.period:.4f} s")
-        b = seg.bounds
-        if not b.feasible:
-            ax.plot([b.s], [float(seg.segment.profile(b.s))], "rx", ms=10,
-                    label=f"exceeds joint {b.joint} by {100 * (b.max_ratio - 1):.1f}% at s={b.s:.3f}")
-        ax.set_ylim(0.0, top)
-        ax.set_xlabel("s (path coordinate)")
-        ax.set_ylabel("ds/dt")
-        ax.set_title(f"{result.scenario.name}, segment {result.segments.index(seg)}: {seg.segment.path_label}, "
-                     f"T = {seg.period:.4f} s")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="upper center", ncol=3, framealpha=0.9)
+    return save(plan_figure(result, samples, compare), file)
+
+
+def _tool_points(params, q: np.ndarray) -> np.ndarray:
+    from irb140.model.kinematics import fk_batch
+
+    return fk_batch(params, q) if len(q) else np.zeros((0, 3))
+
+
+def simulation_figures(trace, params, name: str) -> dict:
+    """The figures of :func:`plot_simulation`, by file name (matplotlib ``Figure`` objects)."""
+    t = trace.time
+    figures = {}
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2))
+    for j in range(3):
+        # Desired as a wide pale band, obtained as a thin line on it: both stay visible.
+        ax.plot(t, trace.q_ref[:, j], "-", color=JOINT_COLOURS[j], lw=6, alpha=0.25, label=f"q{j + 1} desired")
+        ax.plot(t, trace.q[:, j], "-", color=JOINT_COLOURS[j], lw=1.2, label=f"q{j + 1} obtained")
+        ax_err.plot(t, 1e3 * (trace.q[:, j] - trace.q_ref[:, j]), color=JOINT_COLOURS[j], label=f"q{j + 1}")
+    ax.set_ylabel("joint angle (rad)")
+    ax.set_title(f"{name}: joint angles, obtained (line) and desired Phi(Pr(q)) (band), cf. Fig. 5.4")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.04), frameon=False)
+    ax_err.set_xlabel("t (s)")
+    ax_err.set_ylabel("q - Phi(Pr(q)) (mrad)")
+    ax_err.grid(alpha=0.3)
     fig.tight_layout()
-    return save(fig, file)
+    figures["joints.png"] = fig
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j in range(3):
+        ax.plot(t, trace.q[:, j] - trace.q_ref[:, j], color=JOINT_COLOURS[j], label=f"y{j + 1} (joint {j + 1})")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("y = q - Phi(s) (rad)")
+    ax.set_title(f"{name}: error vector, cf. Fig. 5.6")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    figures["errors.png"] = fig
+
+    p, pr = _tool_points(params, trace.q), _tool_points(params, trace.q_ref)
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2))
+    for k, (lab, colour) in enumerate(zip("xyz", TOOL_AXIS_COLOURS)):
+        ax.plot(t, pr[:, k], "-", color=colour, lw=6, alpha=0.25, label=f"{lab} desired")
+        ax.plot(t, p[:, k], "-", color=colour, lw=1.2, label=f"{lab} obtained")
+        ax_err.plot(t, 1e3 * (p[:, k] - pr[:, k]), color=colour, label=lab)
+    ax.set_ylabel("tool position (m)")
+    ax.set_title(f"{name}: task space, obtained (line) and desired (band), cf. Fig. 5.5")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.04), frameon=False)
+    ax_err.set_xlabel("t (s)")
+    ax_err.set_ylabel("obtained - desired (mm)")
+    ax_err.grid(alpha=0.3)
+    fig.tight_layout()
+    figures["task_space.png"] = fig
+    return figures
 
 
 def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> list[pathlib.Path]:
-    """Figures like the thesis's Figs. 5.4-5.6: joints, error vector, task space.
+    """Figures like the thesis's Figs. 5.4-5.6: joints (with their errors), error vector, task space.
 
     Parameters
     ----------
@@ -109,58 +182,156 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> li
     -------
     list of Path
     """
-    from irb140.model.kinematics import fk
-
     out = pathlib.Path(out_dir)
-    t = trace.time
-    files = []
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for j in range(3):
-        ax.plot(t, trace.q[:, j], color=JOINT_COLOURS[j], label=f"q{j + 1}")
-        ax.plot(t, trace.q_ref[:, j], "--", color=JOINT_COLOURS[j], alpha=0.7)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("joint angle (rad)")
-    ax.set_title(f"{name}: obtained (solid) and desired Phi(Pr(q)) (dashed), cf. Fig. 5.4")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    files.append(save(fig, out / "joints.png"))
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for j, colour in enumerate(("tab:red", "tab:blue", "black")):
-        ax.plot(t, trace.q[:, j] - trace.q_ref[:, j], color=colour, label=f"y{j + 1}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("y = q - Phi(s) (rad)")
-    ax.set_title(f"{name}: error vector, cf. Fig. 5.6")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    files.append(save(fig, out / "errors.png"))
-
-    p = np.array([fk(params, tuple(q)) for q in trace.q]) if len(t) else np.zeros((0, 3))
-    pr = np.array([fk(params, tuple(q)) for q in trace.q_ref]) if len(t) else np.zeros((0, 3))
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for k, (lab, colour) in enumerate((("x", "tab:red"), ("y", "tab:blue"), ("z", "black"))):
-        ax.plot(t, p[:, k], color=colour, label=lab)
-        ax.plot(t, pr[:, k], "--", color=colour, alpha=0.7)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("tool position (m)")
-    ax.set_title(f"{name}: task space, obtained (solid) and desired (dashed), cf. Fig. 5.5")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    files.append(save(fig, out / "task_space.png"))
-    return files
+    return [save(fig, out / file) for file, fig in simulation_figures(trace, params, name).items()]
 
 
-def plot_tradeoff(values, periods, deviations, file, label: str = "transition radius r_t (m)") -> pathlib.Path:
-    """Deviation from the original path against the period, one point per parameter value (§7.2.2)."""
+def animate_motion(trace, params, result: Plan, file: str | pathlib.Path, fps: int = 25,
+                   max_frames: int = 250) -> pathlib.Path:
+    """A GIF of the arm following the path: the three links, the path and the tool's trace (3-D).
+
+    Parameters
+    ----------
+    trace : irb140.sim.analysis.Trace
+        Recorded joint angles (rad) at the 4 ms samples.
+    params : RobotParameters
+        Robot, for the link frames.
+    result : Plan
+        The plan, whose paths are drawn for reference.
+    file : str or Path
+        GIF file to write (matplotlib's Pillow writer).
+    fps : int
+        Frames per second of the GIF.
+    max_frames : int
+        At most this many frames; samples are skipped evenly to keep to it, and the GIF plays
+        in real time when they allow (``fps`` frames per simulated second).
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    IRB140Error
+        When there is nothing to draw or the file cannot be written.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from irb140.model.kinematics import link_frames
+
+    n = len(trace.time)
+    if n == 0:
+        raise IRB140Error("cannot animate a run with no samples")
+    duration = float(trace.time[-1] - trace.time[0])
+    frames = max(2, min(max_frames, int(round(duration * fps)) + 1))
+    index = np.unique(np.linspace(0, n - 1, frames).round().astype(int))
+    joints = np.array([[f[:3, 3] for f in link_frames(params, q)] for q in trace.q[index]])  # (k, 4, 3)
+    tool = _tool_points(params, trace.q)
+    fig = plt.figure(figsize=(6, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    for seg in result.segments:
+        s = np.linspace(seg.segment.s_start, seg.segment.s_end, 300)
+        pts = seg.segment.path.derivatives_batch(s)[0]
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--", color="0.6", lw=1, label="path" if seg is result.segments[0] else None)
+    everything = np.vstack([joints.reshape(-1, 3), tool])
+    lo, hi = everything.min(axis=0), everything.max(axis=0)
+    centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) + 0.05
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(max(0.0, centre[2] - half), max(0.0, centre[2] - half) + 2 * half)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    links = [ax.plot([], [], [], "-o", color=JOINT_COLOURS[j], lw=4, ms=4, label=f"link {j + 1}")[0] for j in range(3)]
+    trail = ax.plot([], [], [], "-", color="tab:red", lw=1.2, label="tool")[0]
+    title = ax.set_title("")
+    ax.legend(fontsize=8, loc="upper left")
+
+    def draw(k: int):
+        frame = joints[k]
+        for j, line in enumerate(links):
+            line.set_data_3d(frame[j:j + 2, 0], frame[j:j + 2, 1], frame[j:j + 2, 2])
+        upto = tool[: index[k] + 1]
+        trail.set_data_3d(upto[:, 0], upto[:, 1], upto[:, 2])
+        title.set_text(f"{result.scenario.name}: t = {trace.time[index[k]]:.3f} s")
+        return [*links, trail, title]
+
+    animation = FuncAnimation(fig, draw, frames=len(index), blit=False)
+    out = pathlib.Path(file)
+    try:
+        animation.save(out, writer=PillowWriter(fps=fps))
+    except (OSError, ValueError) as err:
+        raise IRB140Error(f"cannot write animation {str(out)!r}: {err}") from None
+    finally:
+        plt.close(fig)
+    return out
+
+
+def tradeoff_figure(values, periods, deviations, label: str = "transition radius r_t (m)"):
+    """The figure of :func:`plot_tradeoff` (not saved)."""
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(periods, [1000 * d for d in deviations], "o-", color="tab:blue")
+    ax.plot(periods, [1000 * d for d in deviations], "o-", color="tab:red")
     for v, p, d in zip(values, periods, deviations):
         ax.annotate(f"{v:g}" if isinstance(v, (int, float)) else str(v), (p, 1000 * d), textcoords="offset points", xytext=(5, 5))
     ax.set_xlabel("period (s)")
     ax.set_ylabel("max deviation from the original path (mm)")
     ax.set_title(f"Trade-off over {label}")
     ax.grid(alpha=0.3)
-    return save(fig, file)
+    return fig
+
+
+def plot_tradeoff(values, periods, deviations, file, label: str = "transition radius r_t (m)") -> pathlib.Path:
+    """Deviation from the original path against the period, one point per parameter value (§7.2.2)."""
+    return save(tradeoff_figure(values, periods, deviations, label), file)
+
+
+def sweep_figure(rows: list[dict], keys: list[str]):
+    """The figure of :func:`plot_sweep` (not saved)."""
+    from irb140.study.grid import describe_key, format_value
+
+    fig, ax = plt.subplots(figsize=(7, 4.6))
+    first, others = keys[0], keys[1:]
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(tuple(format_value(row[k]) for k in others), []).append(row)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for g, (labels, members) in enumerate(groups.items()):
+        members = sorted(members, key=lambda r: r["period_s"])
+        periods = [r["period_s"] for r in members]
+        deviations = [1000 * r["max_deviation_from_original_path_m"] for r in members]
+        name = ", ".join(f"{k} = {v}" for k, v in zip(others, labels)) or None
+        ax.plot(periods, deviations, "o-", color=colours[g % len(colours)], label=name)
+        for r, p, d in zip(members, periods, deviations):
+            ax.annotate(format_value(r[first]), (p, d), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax.set_xlabel("period (s)")
+    ax.set_ylabel("max deviation from the original path (mm)")
+    ax.set_title(f"Sweep: points labelled by {describe_key(first)}", fontsize=10)
+    ax.grid(alpha=0.3)
+    if others:
+        ax.legend(title=", ".join(describe_key(k) for k in others), fontsize=8, title_fontsize=8,
+                  loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def plot_sweep(rows: list[dict], keys: list[str], file) -> pathlib.Path:
+    """Deviation from the original path against the period of a sweep's completed cases.
+
+    One line per combination of the second and later keys, its points labelled with the first
+    key's value (the thesis's §7.2.2 trade-off, over any grid).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Completed cases, with their key values, ``period_s`` (s) and
+        ``max_deviation_from_original_path_m`` (m).
+    keys : list of str
+        The swept scenario keys, in the order given.
+    file : path
+        PNG file.
+    """
+    return save(sweep_figure(rows, keys), file)
 
 
 def plot_histograms(rows: list[dict], columns: list[tuple[str, str]], file, title: str = "") -> pathlib.Path:

@@ -59,7 +59,7 @@ from irb140.errors import IRB140Error, PathError, ProfileError, ScenarioError
 from irb140.path.joint_path import JointPath
 from irb140.model.parameters import QD_MAX, RobotParameters
 from irb140.path.paths import CircleArc, Line, Path, circle_through, distance_to, preset
-from irb140.planning.profiles import INTERPOLANTS, SplineProfile, bound_curve
+from irb140.planning.profiles import INTERPOLANTS, SplineProfile, VelocityProfile, bound_curve
 from irb140.path.transitions import Transition, corner_angle, round_corner
 
 Vec3 = tuple[float, float, float]
@@ -127,8 +127,9 @@ class Segment:
         Preset name or path kind, for reports (``transition`` for an inserted arc).
     elbow : {"up", "down"}
         Elbow configuration.
-    profile : SplineProfile
-        Velocity profile h(s), defined on a range containing the motion.
+    profile : VelocityProfile
+        Velocity profile h(s) (a spline or a time-optimal profile), defined on a range
+        containing the motion.
     s_start, s_end : float
         The motion's range of path coordinates (trimmed by transitions).
     source : int
@@ -141,7 +142,7 @@ class Segment:
     path: Path
     path_label: str
     elbow: str
-    profile: SplineProfile
+    profile: VelocityProfile
     s_start: float
     s_end: float
     source: int

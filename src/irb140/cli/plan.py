@@ -1,9 +1,15 @@
-"""``irb140 plan SCENARIO.toml [--json] [--plot FILE.png]``: plan and check a scenario."""
+"""``irb140 plan SCENARIO.toml [--json] [--plot FILE.png [--compare OTHER.toml]] [--strict]``.
+
+Plans a scenario and checks it: periods, the largest ``h / sd_max`` and, for time-optimal
+profiles, which limit binds where. Exit code 0, or 1 with ``--strict`` when a profile exceeds a
+joint's velocity bound; 2 for bad input (including ``--compare`` without ``--plot``, or of
+other paths).
+"""
 
 from __future__ import annotations
 
 import argparse
-
+import sys
 from typing import TYPE_CHECKING
 
 from irb140.errors import IRB140Error
@@ -20,7 +26,9 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--plot", metavar="FILE.png", help="draw the bound curves and profiles (like Fig. 4.8)")
     p.add_argument("--compare", metavar="OTHER.toml",
-                   help="with --plot: also draw the profiles of another scenario of the same segments")
+                   help="with --plot: also draw the profiles of another scenario of the same paths")
+    p.add_argument("--strict", action="store_true",
+                   help="exit 1 when any profile exceeds a velocity bound (for scripts)")
     p.set_defaults(execute=execute)
 
 
@@ -48,18 +56,32 @@ def plan_summary(result: Plan) -> dict:
                 "index": k,
                 "path": seg.segment.path_label,
                 "s_range": [seg.segment.s_start, seg.segment.s_end],
-                "method": "optimal" if seg.segment.profile.interpolant == "optimal" else "spline",
-                "interpolant": seg.segment.profile.interpolant,
+                "method": seg.segment.profile.method,
+                "interpolant": getattr(seg.segment.profile, "interpolant", seg.segment.profile.method),
                 "planned_period_s": seg.period,
                 "max_bound_ratio": seg.bounds.max_ratio,
                 "binding_joint": seg.bounds.joint,
                 "at_s": seg.bounds.s,
                 "feasible": seg.bounds.feasible,
             }
-            | (_optimal_report(seg, limits) if seg.segment.profile.interpolant == "optimal" else {})
+            | (_optimal_report(seg, limits) if seg.segment.profile.method == "optimal" else {})
             for k, seg in enumerate(result.segments)
         ],
     }
+
+
+def _comparable(result: Plan, other: Plan, name: str, other_name: str) -> None:
+    """Refuse a ``--compare`` plan whose segments are not on the same paths (nothing could be drawn)."""
+    if len(other.segments) != len(result.segments):
+        raise IRB140Error(f"--compare {other_name}: has {len(other.segments)} segments, {name} has {len(result.segments)}")
+    for k, (mine, theirs) in enumerate(zip(result.segments, other.segments)):
+        a, b = mine.segment, theirs.segment
+        if a.path != b.path or a.elbow != b.elbow:
+            raise IRB140Error(f"--compare {other_name}: segment {k} is on path {b.path_label!r} (elbow {b.elbow}), "
+                              f"{name}'s on {a.path_label!r} (elbow {a.elbow}); compare profiles of the same path")
+        if min(a.s_end, b.s_end) <= max(a.s_start, b.s_start):
+            raise IRB140Error(f"--compare {other_name}: segment {k} runs over [{b.s_start:.6g}, {b.s_end:.6g}], "
+                              f"which does not overlap {name}'s [{a.s_start:.6g}, {a.s_end:.6g}]")
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -67,13 +89,13 @@ def execute(args: argparse.Namespace) -> int:
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
 
+    if args.compare and not args.plot:
+        raise IRB140Error(f"--compare {args.compare}: needs --plot FILE.png (it only adds curves to the figure)")
     result = plan(load_scenario(args.scenario))
     other = None
     if args.compare:  # checked before anything is printed
         other = plan(load_scenario(args.compare))
-        if len(other.segments) != len(result.segments):
-            raise IRB140Error(f"--compare {args.compare}: has {len(other.segments)} segments, "
-                              f"{args.scenario} has {len(result.segments)}")
+        _comparable(result, other, args.scenario, args.compare)
     summary = plan_summary(result)
     if args.json:
         print_json(summary)
@@ -103,11 +125,10 @@ def execute(args: argparse.Namespace) -> int:
     if args.plot:
         from irb140.plotting import plot_plan
 
-        other = None
-        if args.compare:
-            other = plan(load_scenario(args.compare))
-            if len(other.segments) != len(result.segments):
-                raise IRB140Error(f"--compare {args.compare}: has {len(other.segments)} segments, "
-                                 f"{args.scenario} has {len(result.segments)}")
         plot_plan(result, args.plot, compare=other)
+    if args.strict and not summary["feasible"]:
+        worst = max(summary["segments"], key=lambda s: s["max_bound_ratio"])
+        print(f"irb140 plan: --strict: segment {worst['index']} exceeds joint {worst['binding_joint']}'s velocity "
+              f"bound by {100 * (worst['max_bound_ratio'] - 1):.2f}% at s = {worst['at_s']:.6g}", file=sys.stderr)
+        return 1
     return 0

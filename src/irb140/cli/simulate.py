@@ -3,6 +3,9 @@
 A scenario file is planned and its closed loop built from the options; an SSP
 package (``irb140 export-ssp``) brings its own system, which runs as it is.
 
+Writes ``results.csv``, ``summary.json``, the figures (``joints.png``, ``errors.png``,
+``task_space.png``) and, with ``--animate``, ``motion.gif``.
+
 Exit codes: 0 the motion completed, 1 it failed (tracking, not reached, joint
 limit), 2 bad input, 3 the run diverged or a unit failed. Whatever was
 recorded is written in every case.
@@ -27,6 +30,8 @@ def add_parser(sub) -> None:
                    help="fmu: the FMUs through fmpy (default); direct: the same units in-process")
     add_loop_options(p)
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument("--animate", action="store_true",
+                   help="also write motion.gif: the arm's three links following the path, with the tool's trace (3-D)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(execute=execute, parser=p)
 
@@ -97,6 +102,12 @@ def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
         from irb140.plotting import plot_simulation
 
         plot_simulation(sim.trace, planned.segments[0].joint_path.params, scenario.name, out)
+    if getattr(args, "animate", False) and len(sim.trace.time):
+        from irb140.plotting import animate_motion
+
+        data["animation"] = str(animate_motion(sim.trace, planned.segments[0].joint_path.params, planned,
+                                               out / "motion.gif"))
+        write_summary(out, data)
     if args.json:
         print_json(data)
     else:

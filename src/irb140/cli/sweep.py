@@ -173,8 +173,6 @@ def _plot(rows: list[dict], keys: list[str], out: pathlib.Path) -> None:
     ok = [r for r in rows if r.get("completed")]
     if not ok:
         return
-    from irb140.plotting import plot_tradeoff
-    from irb140.study.grid import format_value
+    from irb140.plotting import plot_sweep
 
-    plot_tradeoff([",".join(format_value(r[k]) for k in keys) for r in ok], [r["period_s"] for r in ok],
-                  [r["max_deviation_from_original_path_m"] for r in ok], out / "sweep.png", label=", ".join(keys))
+    plot_sweep(ok, keys, out / "sweep.png")

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 from irb140.path.joint_path import JointPath
 from irb140.model.kinematics import fk
 from irb140.planning.plans import Plan
-from irb140.planning.profiles import PiecewiseProfile
+from irb140.planning.profiles import VelocityProfile
 
 Vec3 = tuple[float, float, float]
 
@@ -65,14 +65,14 @@ class SegmentTrajectory:
     ----------
     joint_path : JointPath
         Phi(s) and its derivatives.
-    profile : PiecewiseProfile
+    profile : VelocityProfile
         h(s), defined on a range containing ``[s_start, s_end]``.
     s_start, s_end : float
         The motion's range of path coordinates.
     """
 
     joint_path: JointPath
-    profile: PiecewiseProfile
+    profile: VelocityProfile
     s_start: float
     s_end: float
 

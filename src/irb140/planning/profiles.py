@@ -1,5 +1,7 @@
 """Velocity profiles sd = h(s), their period and their feasibility (thesis Section 4.2.3).
 
+* :class:`VelocityProfile`: what every profile offers (this module's splines and
+  :class:`irb140.planning.topp.optimal.OptimalProfile`), so that nothing dispatches on its kind;
 * :func:`bound_curve`: ``sd_max(s) = min_i qd_max_i / |phi'_i(s)|`` (4.14)
   and the binding joint;
 * :class:`SplineProfile`: h(s) through (s, sd) points with the interpolants
@@ -14,8 +16,8 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import dataclass
-from typing import Literal, Sequence
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 from scipy.integrate import quad
@@ -29,14 +31,60 @@ Interpolant = Literal["natural", "not-a-knot", "pchip"]
 INTERPOLANTS: tuple[str, ...] = ("natural", "not-a-knot", "pchip")
 
 
+@runtime_checkable
+class VelocityProfile(Protocol):
+    """A path velocity profile ``sd = h(s) > 0`` on ``[s_start, s_end]``.
+
+    Attributes
+    ----------
+    method : str
+        ``"spline"`` or ``"optimal"``, as in the scenario's ``[segments.profile]``.
+    label : str
+        A name for legends and tables (e.g. ``"natural spline"``).
+    """
+
+    method: ClassVar[str]
+
+    @property
+    def label(self) -> str: ...
+
+    @property
+    def s_start(self) -> float: ...
+
+    @property
+    def s_end(self) -> float: ...
+
+    def __call__(self, s):
+        """h(s) (path units/s); arrays are accepted."""
+
+    def derivative(self, s):
+        """h'(s) (1/s); arrays are accepted."""
+
+    def acceleration(self, s):
+        """Planned path acceleration ``sdd = h h'`` (path units/s^2); arrays are accepted."""
+
+    def evaluate(self, s: float) -> tuple[float, float]:
+        """``(h(s), h'(s))`` for one float, clamped to the range."""
+
+    def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
+        """Where the planned time law is ``dt`` seconds (s) after ``s``."""
+
+    def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
+        """Planned traversal time between two path coordinates (s)."""
+
+
 class PiecewiseProfile:
     """A profile stored as a scipy :class:`~scipy.interpolate.PPoly` (cubic pieces).
 
-    Subclasses build the polynomial; this class evaluates it, its derivative,
-    its period, and checks it is positive on its range.
+    Subclasses build the polynomial and call :meth:`_setup`; this class evaluates it, its
+    derivative, its period, and checks it is positive on its range.
     """
 
+    method: ClassVar[str] = "spline"
     poly: PPoly
+    _dpoly: PPoly
+    _knots: list[float]
+    _coef: list[list[float]]
 
     def _setup(self, poly: PPoly) -> None:
         object.__setattr__(self, "poly", poly)
@@ -47,14 +95,27 @@ class PiecewiseProfile:
         object.__setattr__(self, "_coef", [[float(c) for c in poly.c[:, k]] for k in range(poly.c.shape[1])])
 
     @property
+    def label(self) -> str:
+        """``"<interpolant> spline"``."""
+        return f"{getattr(self, 'interpolant', 'cubic')} spline"
+
+    def acceleration(self, s):
+        """Planned path acceleration ``sdd = h h'`` (path units/s^2); arrays are accepted."""
+        return self.poly(s) * self._dpoly(s)
+
+    def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
+        """:func:`planned_period` between two path coordinates (s)."""
+        return planned_period(self, s_lo, s_hi)
+
+    @property
     def s_start(self) -> float:
         """First path coordinate of the profile."""
-        return self._knots[0]  # type: ignore[attr-defined]
+        return self._knots[0]
 
     @property
     def s_end(self) -> float:
         """Last path coordinate of the profile."""
-        return self._knots[-1]  # type: ignore[attr-defined]
+        return self._knots[-1]
 
     def __call__(self, s):
         """h(s) (path units/s); arrays are accepted."""
@@ -62,14 +123,14 @@ class PiecewiseProfile:
 
     def derivative(self, s):
         """h'(s) (1/s); arrays are accepted."""
-        return self._dpoly(s)  # type: ignore[attr-defined]
+        return self._dpoly(s)
 
     def evaluate(self, s: float) -> tuple[float, float]:
         """``(h(s), h'(s))`` for one float, clamped to the profile's range (fast path)."""
-        knots = self._knots  # type: ignore[attr-defined]
+        knots = self._knots
         s = min(max(s, knots[0]), knots[-1])
         k = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
-        c3, c2, c1, c0 = self._coef[k]  # type: ignore[attr-defined]
+        c3, c2, c1, c0 = self._coef[k]
         t = s - knots[k]
         return ((c3 * t + c2) * t + c1) * t + c0, (3.0 * c3 * t + 2.0 * c2) * t + c1
 
@@ -82,7 +143,7 @@ class PiecewiseProfile:
         this one within 0.02 ms. The profile ends at ``s_end``, where the time
         law stops.
         """
-        end = self._knots[-1]  # type: ignore[attr-defined]
+        end = self._knots[-1]
         evaluate = self.evaluate
         k1 = max(evaluate(s)[0], floor)
         k2 = max(evaluate(s + 0.5 * dt * k1)[0], floor)
@@ -96,7 +157,7 @@ class PiecewiseProfile:
         Exact for piecewise polynomials: h can only change sign at a knot or
         at a real root of a piece, and scipy finds both.
         """
-        knots = np.asarray(self._knots)  # type: ignore[attr-defined]
+        knots = np.asarray(self._knots)
         values = self.poly(knots)
         if np.any(values <= 0.0):
             k = int(np.argmin(values))
@@ -131,6 +192,10 @@ class SplineProfile(PiecewiseProfile):
     s: tuple[float, ...]
     sd: tuple[float, ...]
     interpolant: Interpolant = "natural"
+    poly: PPoly = field(init=False, repr=False, compare=False)
+    _dpoly: PPoly = field(init=False, repr=False, compare=False)
+    _knots: list[float] = field(init=False, repr=False, compare=False)
+    _coef: list[list[float]] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.interpolant not in INTERPOLANTS:
@@ -164,7 +229,7 @@ class SplineProfile(PiecewiseProfile):
         self.check_positive()
 
 
-def planned_period(profile: PiecewiseProfile, s_lo: float | None = None, s_hi: float | None = None) -> float:
+def planned_period(profile: VelocityProfile, s_lo: float | None = None, s_hi: float | None = None) -> float:
     """Planned traversal time ``T = integral ds / h(s)`` (4.9).
 
     Integrated piece by piece with adaptive Gauss–Kronrod quadrature
@@ -172,8 +237,9 @@ def planned_period(profile: PiecewiseProfile, s_lo: float | None = None, s_hi: f
 
     Parameters
     ----------
-    profile : PiecewiseProfile
-        The profile h(s) > 0.
+    profile : VelocityProfile
+        The profile h(s) > 0. A spline is integrated here; other profiles give their own
+        (exact) :meth:`~VelocityProfile.period`.
     s_lo, s_hi : float, optional
         Integration range; the profile's range by default.
 
@@ -184,16 +250,16 @@ def planned_period(profile: PiecewiseProfile, s_lo: float | None = None, s_hi: f
     """
     lo = profile.s_start if s_lo is None else s_lo
     hi = profile.s_end if s_hi is None else s_hi
-    if hasattr(profile, "period"):  # profiles with a closed-form period (optimal)
+    if not isinstance(profile, PiecewiseProfile):
         return float(profile.period(lo, hi))
     knots = [lo] + [k for k in profile.poly.x if lo < k < hi] + [hi]
-    breaks = profile._knots  # type: ignore[attr-defined]
+    breaks = profile._knots
     total = 0.0
     for a, b in zip(knots[:-1], knots[1:]):
         # The piece's cubic from scipy's coefficients, evaluated in Python (PPoly's per-call
         # overhead is most of the cost of a scalar integrand).
         piece = min(max(bisect.bisect_right(breaks, 0.5 * (a + b)) - 1, 0), len(breaks) - 2)
-        coef, x0 = profile._coef[piece], breaks[piece]  # type: ignore[attr-defined]
+        coef, x0 = profile._coef[piece], breaks[piece]
 
         def inverse(x, coef=coef, x0=x0):
             dx = x - x0

@@ -75,6 +75,40 @@ def format_value(value) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
+#: Units of the scenario keys a study varies, by the key's last name (path velocities and
+#: coordinates depend on the path: "rad or m").
+KEY_UNITS = {
+    "radius": "m", "speed": "m/s", "qd_max": "rad/s", "qdd_max": "rad/s^2", "tau_max": "N m",
+    "margin": "fraction of the limits", "start": "path units/s", "end": "path units/s",
+    "intervals": "intervals", "center": "m", "normal": "", "zero_direction": "",
+}
+
+
+def unit_of(key: str) -> str:
+    """The unit of a study key, e.g. ``"m"`` for ``segments[0].transition.radius`` ("" if unknown).
+
+    A spline point's second entry (``points[k][1]``) is a path velocity, its first a path
+    coordinate: "rad/s or m/s" and "rad or m".
+    """
+    steps = parse_path(key, "key")
+    names = [step for step in steps if isinstance(step, str)]
+    last = names[-1] if names else ""
+    if last == "points":
+        tail = [step for step in steps[steps.index("points") + 1:] if isinstance(step, int)]
+        if len(tail) == 2:
+            return "rad/s or m/s" if tail[1] == 1 else "rad or m"
+        return ""
+    if last in ("start", "end") and "path" in names:  # a line's end points, not a profile's ends
+        return "m"
+    return KEY_UNITS.get(last, "")
+
+
+def describe_key(key: str) -> str:
+    """``key (unit)``, or ``key`` when its unit is unknown or none."""
+    unit = unit_of(key)
+    return f"{key} ({unit})" if unit else key
+
+
 def parse_path(key: str, where: str) -> tuple[Step, ...]:
     """``"a.b[0][1].c"`` -> ``("a", "b", 0, 1, "c")``.
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import io
 import json
 import pathlib
 import subprocess
@@ -9,17 +12,40 @@ import sys
 
 import pytest
 
+from irb140.cli.main import main
+
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 THESIS = ROOT / "scenarios" / "thesis"
 
 
-def run(*args: str, cwd: pathlib.Path | None = None) -> subprocess.CompletedProcess:
+@dataclasses.dataclass(frozen=True)
+class Completed:
+    """What a command run gave: its exit code and what it printed."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run(*args: str) -> Completed:
+    """Run ``irb140 ARGS`` in this process, through the entry function the installed script calls."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exit_:  # argparse's usage errors
+            code = exit_.code if isinstance(exit_.code, int) else 2
+    return Completed(code, out.getvalue(), err.getvalue())
+
+
+def run_subprocess(*args: str) -> subprocess.CompletedProcess:
+    """Run ``python -m irb140.cli.main ARGS`` in a new process (a few tests keep the real boundary)."""
     return subprocess.run(
-        [sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+        [sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, timeout=300
     )
 
 
-def assert_one_line_error(proc: subprocess.CompletedProcess, *needles: str) -> None:
+def assert_one_line_error(proc: Completed | subprocess.CompletedProcess, *needles: str) -> None:
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
@@ -125,7 +151,29 @@ def test_bad_scenario_gives_one_line_and_exit_code_2(tmp_path, kind):
 
 
 def test_missing_scenario_file(tmp_path):
-    assert_one_line_error(run("plan", str(tmp_path / "missing.toml")), "missing.toml", "file not found")
+    # Through a real process: the one-line error and the exit code are what a shell sees.
+    assert_one_line_error(run_subprocess("plan", str(tmp_path / "missing.toml")), "missing.toml", "file not found")
+
+
+def test_compare_needs_a_plot_and_the_same_paths(tmp_path):
+    optimal = THESIS.parent / "optimal"
+    alone = run("plan", str(optimal / "hc-s.toml"), "--compare", str(THESIS / "hc-s.toml"))
+    assert_one_line_error(alone, "--compare", "needs --plot")
+    png = tmp_path / "x.png"
+    other_path = run("plan", str(THESIS / "sl-s.toml"), "--plot", str(png), "--compare", str(THESIS / "hc-s.toml"))
+    assert_one_line_error(other_path, "--compare", "segment 0 is on path 'hc'", "'sl'", "same path")
+    assert other_path.stdout == "" and not png.exists()  # refused before anything is printed or drawn
+
+
+def test_strict_exits_1_when_a_bound_is_exceeded():
+    loose = run("plan", str(THESIS / "hc-f.toml"))
+    assert loose.returncode == 0 and "EXCEEDS by 8.54%" in loose.stdout
+    strict = run("plan", str(THESIS / "hc-f.toml"), "--strict", "--json")
+    assert strict.returncode == 1
+    assert json.loads(strict.stdout)["feasible"] is False  # the results are printed all the same
+    assert strict.stderr.strip().splitlines() == [
+        "irb140 plan: --strict: segment 0 exceeds joint 3's velocity bound by 8.54% at s = -2.11537"]
+    assert run("plan", str(THESIS / "sl-s.toml"), "--strict").returncode == 0
 
 
 def test_unwritable_plot_keeps_the_printed_results(tmp_path):

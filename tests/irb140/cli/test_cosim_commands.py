@@ -7,14 +7,15 @@ import json
 
 import pytest
 
-from .test_commands import THESIS, assert_one_line_error, run
+from .test_commands import THESIS, assert_one_line_error, run, run_subprocess
 
 SIM_KEYS = {"period_s", "max_joint_error_rad", "max_task_error_m", "segments", "sim_time_s", "wall_time_s",
             "steps", "completed"}
 
 
 def test_simulate_writes_results_figures_and_json(fmu_dir, tmp_path):
-    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir), "--json")
+    # The one closed-loop command run as a separate process, as a user's shell runs it.
+    proc = run_subprocess("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir), "--json")
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert SIM_KEYS <= set(out) and out["completed"] and out["reached_end"]
@@ -159,3 +160,16 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7", "Time-optimal profiles"):
         assert title in report
     assert (tmp_path / "chapter7_tradeoff.png").exists()
+
+
+def test_simulate_animate_writes_the_gif_and_names_it_in_the_summary(fmu_dir, tmp_path):
+    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir),
+               "--engine", "direct", "--no-plots", "--animate", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["animation"] == str(tmp_path / "motion.gif")
+    from PIL import Image
+
+    with Image.open(tmp_path / "motion.gif") as gif:  # one frame per 40 ms of the run, both ends
+        assert gif.n_frames == round(out["sim_time_s"] * 25) + 1
+    assert not (tmp_path / "joints.png").exists()  # --no-plots still skips the PNGs

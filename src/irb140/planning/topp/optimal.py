@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -62,26 +63,35 @@ class OptimalProfile:
     x : tuple of float
         ``sd^2`` at the gridpoints (path units^2/s^2).
     compute_time : float
-        Wall time of the planning (s).
+        Wall time of the planning (s); not part of the profile's equality.
     limits : PathLimits or None
         The limits it was planned for.
     """
 
     grid: tuple[float, ...]
     x: tuple[float, ...]
-    compute_time: float = 0.0
+    compute_time: float = field(default=0.0, compare=False)
     limits: PathLimits | None = None
-    interpolant = "optimal"
+    _g: np.ndarray = field(init=False, repr=False, compare=False)
+    _x: np.ndarray = field(init=False, repr=False, compare=False)
+    _u: np.ndarray = field(init=False, repr=False, compare=False)
+    _gl: list[float] = field(init=False, repr=False, compare=False)
+    _xl: list[float] = field(init=False, repr=False, compare=False)
+    _ul: list[float] = field(init=False, repr=False, compare=False)
+
+    method: ClassVar[str] = "optimal"
+    label: ClassVar[str] = "time-optimal"
 
     def __post_init__(self) -> None:
         g = np.asarray(self.grid, dtype=float)
         x = np.maximum(np.asarray(self.x, dtype=float), 0.0)
+        u = np.diff(x) / (2.0 * np.diff(g))
         object.__setattr__(self, "_g", g)
         object.__setattr__(self, "_x", x)
-        object.__setattr__(self, "_u", np.diff(x) / (2.0 * np.diff(g)))
+        object.__setattr__(self, "_u", u)
         object.__setattr__(self, "_gl", [float(v) for v in g])
         object.__setattr__(self, "_xl", [float(v) for v in x])
-        object.__setattr__(self, "_ul", [float(v) for v in self._u])  # type: ignore[attr-defined]
+        object.__setattr__(self, "_ul", [float(v) for v in u])
 
     @property
     def s_start(self) -> float:
@@ -94,7 +104,7 @@ class OptimalProfile:
         return float(self.grid[-1])
 
     def _x_of(self, s):
-        g, x, u = self._g, self._x, self._u  # type: ignore[attr-defined]
+        g, x, u = self._g, self._x, self._u
         s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
         return np.maximum(x[k] + 2.0 * u[k] * (s - g[k]), 0.0), u[k]
@@ -118,11 +128,11 @@ class OptimalProfile:
         """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd is the interval's u."""
         import bisect
 
-        g = self._gl  # type: ignore[attr-defined]
+        g = self._gl
         s = min(max(s, g[0]), g[-1])
         k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
-        u = self._ul[k]  # type: ignore[attr-defined]
-        xs = max(self._xl[k] + 2.0 * u * (s - g[k]), 0.0)  # type: ignore[attr-defined]
+        u = self._ul[k]
+        xs = max(self._xl[k] + 2.0 * u * (s - g[k]), 0.0)
         h = math.sqrt(xs)
         return h, (u / h if h > 0.0 else 0.0)
 
@@ -135,7 +145,7 @@ class OptimalProfile:
         """
         import bisect
 
-        g, xl, ul = self._gl, self._xl, self._ul  # type: ignore[attr-defined]
+        g, xl, ul = self._gl, self._xl, self._ul
         s = min(max(s, g[0]), g[-1])
         left = dt
         while left > 0.0 and s < g[-1]:
@@ -156,7 +166,7 @@ class OptimalProfile:
         """Exact traversal time ``sum 2 ds / (sd_i + sd_{i+1})`` between two path coordinates (s)."""
         lo = self.s_start if s_lo is None else s_lo
         hi = self.s_end if s_hi is None else s_hi
-        pts = [lo] + [g for g in self._gl if lo < g < hi] + [hi]  # type: ignore[attr-defined]
+        pts = [lo] + [g for g in self._gl if lo < g < hi] + [hi]
         total = 0.0
         for a, b in zip(pts[:-1], pts[1:]):
             ha, hb = float(self(a)), float(self(b))

@@ -176,7 +176,7 @@ end = "boundary"
 intervals = 200
 """
     seg = loads_scenario(text).segments[0]
-    assert seg.profile.interpolant == "optimal" and seg.profile(0.45) == 0.0 and seg.profile(0.65) > 1.0
+    assert seg.profile.method == "optimal" and seg.profile(0.45) == 0.0 and seg.profile(0.65) > 1.0
     with pytest.raises(ScenarioError, match=r"limits.tau_max\[2\] = -1.0: must be positive"):
         loads_scenario(text.replace("qdd_max = [20.0, 20.0, 20.0]", "tau_max = [1.0, 1.0, -1.0]"))
     with pytest.raises(ScenarioError, match="start velocity 3 is infeasible"):
