@@ -15,6 +15,9 @@ TABLE_5_1 = {
     "sl": {"f": 0.1428386517, "s": 0.3807147146, "v": 0.2546097936, "r": 0.2712823391},
 }
 
+#: Eq. 4.57 as printed (s): the sl-f period the text states, not the one its points give.
+EQ_4_57_PRINTED = 0.1441163069
+
 #: Table 5.2: simulated periods (s), two decimals.
 TABLE_5_2 = {
     "hc": {"f": 0.90, "s": 1.50, "v": 1.23, "r": 1.09},

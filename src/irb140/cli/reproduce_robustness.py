@@ -46,7 +46,7 @@ def zero_start(case: str) -> bool:
 
 
 def _shipped(folder: str, name: str) -> str:
-    from irb140.cli.reproduce import shipped_scenario_text
+    from irb140.cli.reproduce_parts import shipped_scenario_text
 
     return shipped_scenario_text(name, folder)
 
@@ -190,9 +190,9 @@ def _mm(value) -> str:
     return "-" if value is None or not math.isfinite(value) else f"{value * 1e3:.2f}"
 
 
-def markdown(results: list[dict]) -> str:
-    """The study's tables: the worst case per perturbation, then every run's deviation."""
-    from irb140.cli.reproduce import markdown_table
+def tables(results: list[dict]) -> list:
+    """The study's tables: the worst case per perturbation, then every run's deviation per controller."""
+    from irb140.cli.report import Table
 
     rows = []
     for w in worst_cases(results):
@@ -200,10 +200,10 @@ def markdown(results: list[dict]) -> str:
                      _mm(w["max_zero_start_deviation_m"]), _mm(w["max_boundary_start_deviation_rise_m"]),
                      "-" if not math.isfinite(w["max_period_change"]) else f"{w['max_period_change']:.1%}",
                      "-" if not math.isfinite(w["max_peak_torque_ratio"]) else f"{w['max_peak_torque_ratio']:.2f}"])
-    lines = [markdown_table("Robustness: the worst case per perturbation (through the FMUs)",
-                            ["controller", "perturbation", "completed", "zero-start max deviation (mm)",
-                             "boundary-start rise over nominal (mm)", "max period change vs nominal",
-                             "max peak torque / nominal"], rows), ""]
+    out = [Table("The worst case per perturbation (through the FMUs)",
+                 ["controller", "perturbation", "completed", "zero-start max deviation (mm)",
+                  "boundary-start rise over nominal (mm)", "max period change vs nominal",
+                  "max peak torque / nominal"], rows)]
     labels = list(PERTURBATIONS)
     for controller in CONTROLLERS:
         by_case: dict = {}
@@ -218,19 +218,30 @@ def markdown(results: list[dict]) -> str:
                 text = _mm(r.get("max_task_error_m"))
                 row.append(text if r.get("status") == "completed" else f"**{r.get('status', '?')}** {text}")
             body.append(row)
-        lines += [markdown_table(f"Robustness, {controller} controller: max deviation from the path (mm)",
-                                 ["case"] + labels, body), ""]
-    return "\n".join(lines)
+        out.append(Table(f"{controller} controller: max deviation from the path (mm)", ["case"] + labels, body))
+    return out
 
 
-def write_csv(out: pathlib.Path, results: list[dict]) -> None:
-    """``robustness.csv``: one row per run."""
-    import csv
+#: Columns of ``robustness.csv``, one row per run.
+CSV_KEYS = ("case", "controller", "perturbation", "status", "period_s", "planned_period_s", "max_task_error_m",
+            "max_joint_error_rad", "peak_torque_Nm", "message")
 
-    keys = ["case", "controller", "perturbation", "status", "period_s", "planned_period_s", "max_task_error_m",
-            "max_joint_error_rad", "peak_torque_Nm", "message"]
-    with open(out / "robustness.csv", "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(keys)
-        for r in results:
-            w.writerow([r.get(k, "") for k in keys])
+
+def csv_table(results: list[dict]) -> tuple[list[str], list[list]]:
+    """Header and rows of ``robustness.csv``: one row per run."""
+    return list(CSV_KEYS), [[r.get(k, "") for k in CSV_KEYS] for r in results]
+
+
+def plot(runs: list[dict], file: pathlib.Path) -> None:
+    """``robustness.png``: the deviation per case and perturbation, one panel per controller."""
+    from irb140.plotting import plot_robustness
+
+    cases = list(dict.fromkeys(r["case"] for r in runs))
+    labels = list(PERTURBATIONS)
+    deviations: dict = {c: {} for c in CONTROLLERS}
+    statuses: dict = {c: {} for c in CONTROLLERS}
+    for r in runs:
+        if r["perturbation"] in PERTURBATIONS:
+            deviations[r["controller"]][(r["case"], r["perturbation"])] = r.get("max_task_error_m")
+            statuses[r["controller"]][(r["case"], r["perturbation"])] = r["status"]
+    plot_robustness(cases, labels, deviations, statuses, file)

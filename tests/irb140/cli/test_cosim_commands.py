@@ -156,10 +156,46 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
             assert (r["optimal_period_s"] <= r["spline_period_s"]) or r["spline_max_bound_ratio"] > 1.0, name
     assert opt["hc-f"]["spline_max_bound_ratio"] > 1.08  # the thesis's hc spline breaks joint 3's limit
     assert (tmp_path / "optimal" / "hc-s" / "plan.png").stat().st_size > 10_000
-    report = (tmp_path / "report.md").read_text()
-    for title in ("Table 5.1", "Table 5.2", "Chapter 6", "Chapter 7", "Time-optimal profiles"):
+    check_report(tmp_path, out)
+
+
+def check_report(folder, out) -> None:
+    """report.md holds every section's table, notes and figures, and every figure it names exists."""
+    import re
+
+    report = (folder / "report.md").read_text()
+    for title in ("## Table 5.1", "## Table 5.2", "## Chapter 6", "## Chapter 7", "## Time-optimal profiles"):
         assert title in report
-    assert (tmp_path / "chapter7_tradeoff.png").exists()
+    # Table 5.1 keeps the max h/sd_max column: the 8.5 % finding, in bold where a bound is exceeded.
+    assert "max h/ṡ_max on the true path" in report and "| hc-f | 0.9178941914 | 0.9178941914 |" in report
+    assert "**1.0854** (joint 3, s = -2.1154)" in report
+    figures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert len(figures) >= 12 + 12 + 6 + 2 + 12
+    for figure in figures:
+        assert (folder / figure).stat().st_size > 10_000, figure
+    for part in ("table5.1", "table5.2", "chapter6", "chapter7", "optimal"):
+        assert f"`{part}.csv`" in report and (folder / f"{part}.csv").exists()
+    # Each difference is explained in a sentence carrying our measured numbers.
+    assert f"{out['chapter7']['r_t=0.04']['period_s']:.4f} s" in report
+    assert "erroneous inverse kinematics" in report and "below its own plans" in report
+    # The CSV holds what the JSON says, row by row.
+    import csv
+
+    rows = {r["case"]: r for r in csv.DictReader(open(folder / "chapter6.csv"))}
+    assert set(rows) == set(out["chapter6"])
+    for key, r in out["chapter6"].items():
+        assert float(rows[key]["period_s"]) == r["period_s"]
+        assert rows[key]["actuator_limited.status"] == r["actuator_limited"]["status"]
+        assert float(rows[key]["peak_torque_Nm_1"]) == r["peak_torque_Nm"][0]
+    rows = {r["case"]: r for r in csv.DictReader(open(folder / "chapter7.csv"))}
+    assert float(rows["r_t=0.04"]["max_task_deviation_m"]) == out["chapter7"]["r_t=0.04"]["max_task_deviation_m"]
+
+
+def test_reproduce_prints_plain_tables_not_markdown(fmu_dir):
+    proc = run("reproduce", "--only", "table5.1")
+    assert proc.returncode == 0, proc.stderr
+    assert "|" not in proc.stdout and "**" not in proc.stdout
+    assert "hc-f  0.9178941914  0.9178941914" in proc.stdout and "1.0854 (joint 3" in proc.stdout
 
 
 def test_simulate_animate_writes_the_gif_and_names_it_in_the_summary(fmu_dir, tmp_path):

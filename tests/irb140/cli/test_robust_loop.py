@@ -171,7 +171,9 @@ def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
     assert worst[("orbital", "nominal")]["not_completed"] == 0
     assert (tmp_path / "robustness.csv").read_text().count("\n") == 2 * 2 * 7 + 2 + 1
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
-    assert "Robustness: the worst case per perturbation" in (tmp_path / "report.md").read_text()
+    report = (tmp_path / "report.md").read_text()
+    assert "## Robustness" in report and "### The worst case per perturbation" in report
+    assert "![Max deviation from the path per case and perturbation](robustness.png)" in report
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,448 @@
+"""The parts of ``irb140 reproduce``: each runs the shipped scenarios and returns a :class:`Section`.
+
+Every part plans or simulates, measures, and states its differences from the thesis in
+sentences computed from the numbers (nothing is typed in by hand but the thesis's own values,
+from :mod:`irb140.reference`).
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import math
+import pathlib
+from dataclasses import dataclass
+
+from irb140.cli.report import Gallery, Section, Table, flat_rows
+from irb140.reference import (
+    CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, EQ_4_57_PRINTED, PATHS, TABLE_5_1, TABLE_5_2, TRACKING_5_2,
+)
+
+#: Chapter 6 keys -> shipped scenario files.
+CHAPTER_6_FILES = {
+    f"{a}+{b}/{kind}": f"chapter6/{a}-{b}-{kind}"
+    for a, b in (("hc", "sl"), ("vc", "sl"), ("hc", "vc"))
+    for kind in ("zero", "boundary")
+}
+CHAPTER_7_FILES = {f"r_t={r}": f"chapter7/hc-sl-rt{r}" for r in CHAPTER_7_RADII} | {
+    "r_t=0.04/boundary": "chapter7/hc-sl-rt0.04-boundary"
+}
+
+#: Actuator torque limits (N m) of the Chapter 6 runs with limited actuators (the limits of the optimal study).
+ACTUATOR_LIMITS = (300.0, 600.0, 150.0)
+
+CASE_NAMES = tuple(f"{path}-{case}" for path in PATHS for case in CASES)
+
+
+@dataclass(frozen=True)
+class Run:
+    """How the parts run: output folder (None: print only), engine, FMU folder, workers, cases."""
+
+    out: pathlib.Path | None
+    engine: str = "fmu"
+    fmu_dir: pathlib.Path | None = None
+    workers: int | None = None
+    cases: tuple[str, ...] | None = None
+
+
+def shipped_scenario_text(case: str, folder: str = "thesis") -> str:
+    """Text of a shipped scenario, e.g. ``shipped_scenario_text("hc-f")`` or ``("hc-s", "optimal")``."""
+    res = importlib.resources.files("irb140") / "scenarios" / folder / f"{case}.toml"
+    return res.read_text(encoding="utf-8")
+
+
+def case_folder(key: str) -> str:
+    """The output sub-folder of a case key (``hc+sl/zero`` -> ``hc+sl-zero``, ``r_t=0.04`` -> ``r_t0.04``)."""
+    return key.replace("/", "-").replace("=", "")
+
+
+def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "thesis",
+                   overrides: tuple = ()) -> dict:
+    """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``.
+
+    With an output folder and ``folder``, each case's ``results.csv`` and figures go to
+    ``out/folder/<case>/``.
+    """
+    from irb140.cli.cosim import SimOptions, simulate, summary, write_results
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
+
+    results = {}
+    for key, name in files.items():
+        text = shipped_scenario_text(name, scenarios)
+        planned = plan(loads_scenario(text, name))
+        sim = simulate(text, planned, SimOptions(engine=run.engine, overrides=overrides), run.fmu_dir)
+        results[key] = (summary(sim, planned), planned)
+        if run.out is not None and folder is not None:
+            from irb140.plotting import plot_simulation
+
+            case_dir = run.out / folder / case_folder(key)
+            case_dir.mkdir(parents=True, exist_ok=True)
+            write_results(case_dir, sim)
+            plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir)
+    return results
+
+
+def _case_gallery(title: str, file_of) -> Gallery:
+    return Gallery(title, list(CASES), [(path, [(f"{path}-{c}", file_of(f"{path}-{c}")) for c in CASES]) for path in PATHS])
+
+
+def _pct(value: float, digits: int = 1) -> str:
+    return f"{100 * value:+.{digits}f} %"
+
+
+# -- Table 5.1 -------------------------------------------------------------------------------
+
+def table_5_1(run: Run) -> Section:
+    """Plan the twelve Table 5.1 cases: periods and the largest h / sd_max on the true path."""
+    from irb140.planning.plans import plan
+    from irb140.scenario import loads_scenario
+
+    periods: dict = {path: {} for path in PATHS}
+    bounds = {}
+    for name in CASE_NAMES:
+        path, case = name.split("-")
+        result = plan(loads_scenario(shipped_scenario_text(name), name))
+        periods[path][case] = result.period
+        bounds[name] = result.segments[0].bounds
+        if run.out is not None:
+            from irb140.plotting import plot_plan
+
+            plot_plan(result, run.out / f"plan-{name}.png")
+    rows, csv_rows = [], []
+    for name in CASE_NAMES:
+        path, case = name.split("-")
+        thesis, ours, b = TABLE_5_1[path][case], periods[path][case], bounds[name]
+        mark = "**" if b.max_ratio > 1.0 else ""
+        rows.append([name, f"{thesis:.10f}", f"{ours:.10f}", f"{ours / thesis - 1:+.1e}",
+                     f"{mark}{b.max_ratio:.4f}{mark} (joint {b.joint}, s = {b.s:.4f})"])
+        csv_rows.append([name, thesis, ours, ours / thesis - 1, b.max_ratio, b.joint, b.s])
+    worst_rel = max(abs(periods[p][c] / TABLE_5_1[p][c] - 1) for p in PATHS for c in CASES)
+    over = {n: b for n, b in bounds.items() if b.max_ratio > 1.0}
+    notes = [f"Our planned periods agree with the thesis's to {worst_rel:.1e} (relative), the digits it prints."]
+    if over:
+        worst = max(over, key=lambda n: over[n].max_ratio)
+        b = over[worst]
+        within = [bounds[n].max_ratio for n in bounds if n not in over]
+        sentence = (
+            f"The thesis's {', '.join(sorted(over))} profiles exceed a joint's velocity bound on the true path, "
+            f"by up to {100 * (b.max_ratio - 1):.1f} % ({worst}: joint {b.joint} at s = {b.s:.4f}): the thesis "
+            "planned its horizontal-circle profiles against bound curves from its erroneous inverse kinematics "
+            "(x - a1 in place of the radial reach sqrt(x^2 + y^2) - a1)"
+        )
+        if within:
+            sentence += f"; the other profiles stay within their bounds (largest h/sd_max {max(within):.4f})"
+        notes.append(sentence + ".")
+    notes.append(f"Eq. 4.57 prints {EQ_4_57_PRINTED:.4f} s for sl-f; the points the thesis lists integrate to "
+                 f"{periods['sl']['f']:.5f} s, which its Maple appendix also gives (the table's value).")
+    return Section(
+        "table5.1", "Table 5.1: planned periods",
+        "The thesis's spline points (natural cubic splines, scipy), integrated as T = ∫ ds / h(s) over "
+        "s ∈ [−3.14159, 3.14159] (circles) or [0.45, 0.65] m (line); the last column is the largest "
+        "h(s)/ṡ_max(s) with the true inverse kinematics (above 1: the profile breaks a joint's limit).",
+        periods,
+        tables=[Table("", ["case", "thesis (s)", "ours (s)", "rel. diff", "max h/ṡ_max on the true path"], rows)],
+        notes=notes,
+        galleries=[_case_gallery("Bound curves and profiles (Fig. 4.8)", lambda n: f"plan-{n}.png")] if run.out else [],
+        csv={"table5.1.csv": (["case", "thesis_period_s", "our_period_s", "relative_difference", "max_bound_ratio",
+                               "binding_joint", "at_s"], csv_rows)},
+    )
+
+
+# -- Table 5.2 -------------------------------------------------------------------------------
+
+TABLE_5_2_KEYS = ("period_s", "planned_period_s", "max_joint_error_rad", "max_task_error_m", "status", "completed",
+                  "real_time_factor")
+
+
+def table_5_2(run: Run) -> Section:
+    """Simulate the twelve single-segment cases in closed loop through the units."""
+    runs = simulate_cases({name: name for name in CASE_NAMES}, run, "table5.2")
+    results = {path: {} for path in PATHS}
+    rows, csv_rows = [], []
+    for name in CASE_NAMES:
+        path, case = name.split("-")
+        d = runs[name][0]
+        results[path][case] = {k: d[k] for k in TABLE_5_2_KEYS}
+        thesis = TABLE_5_2[path][case]
+        rows.append([name, f"{thesis:.2f}", f"{d['period_s']:.4f}", _pct(d["period_s"] / thesis - 1),
+                     f"{d['planned_period_s']:.4f}", _pct(d["period_s"] / d["planned_period_s"] - 1, 2),
+                     f"{d['max_joint_error_rad']:.1e}", f"{d['max_task_error_m'] * 1e3:.2g}", d["status"]])
+        csv_rows.append([name, thesis, d["period_s"], d["planned_period_s"], d["max_joint_error_rad"],
+                         d["max_task_error_m"], d["status"], d["real_time_factor"]])
+    vs_plan = {n: runs[n][0]["period_s"] / runs[n][0]["planned_period_s"] - 1 for n in CASE_NAMES}
+    zero = [n for n in CASE_NAMES if n[-1] in "sv"]
+    boundary = [n for n in CASE_NAMES if n[-1] in "fr"]
+    thesis_vs_plan = {n: TABLE_5_2[n[:2]][n[-1]] / TABLE_5_1[n[:2]][n[-1]] - 1 for n in CASE_NAMES}
+    lowest = min(thesis_vs_plan, key=thesis_vs_plan.get)
+    vs_thesis = [abs(runs[n][0]["period_s"] / TABLE_5_2[n[:2]][n[-1]] - 1) for n in CASE_NAMES]
+    worst_error = max(CASE_NAMES, key=lambda n: runs[n][0]["max_joint_error_rad"])
+    notes = [
+        f"The zero-start cases (s, v) take their planned periods to within "
+        f"{1e3 * max(abs(runs[n][0]['period_s'] - runs[n][0]['planned_period_s']) for n in zero):.2f} ms: "
+        "within its phase window our reference follows the planned time law.",
+        f"The boundary-start cases (f, r) take {100 * min(vs_plan[n] for n in boundary):.2f}–"
+        f"{100 * max(vs_plan[n] for n in boundary):.2f} % longer than planned: the arm starts from rest, and "
+        "reaching the boundary velocity costs v / 2a with the feedback's path acceleration bounded at 100 m/s².",
+        f"The thesis's simulated periods run up to {-100 * thesis_vs_plan[lowest]:.1f} % below its own plans "
+        f"({lowest}: {TABLE_5_2[lowest[:2]][lowest[-1]]:.2f} s against {TABLE_5_1[lowest[:2]][lowest[-1]]:.3f} s "
+        "planned), so its arm did not follow the profiles it planned (plausibly its erroneous horizontal-circle "
+        f"kinematics and its unstated hand-tuned gains); ours are within {100 * max(vs_thesis):.1f} % of Table 5.2.",
+        f"The largest joint error is {runs[worst_error][0]['max_joint_error_rad']:.1e} rad ({worst_error}, a start "
+        f"from rest at boundary velocity); on hc-s it is {runs['hc-s'][0]['max_joint_error_rad']:.1e} rad, where "
+        f"the thesis reports {TRACKING_5_2['hc-s']:.0e} rad.",
+    ]
+    return Section(
+        "table5.2", "Table 5.2: simulated periods (closed loop at 4 ms)",
+        f"The orbital-stabilising controller (5.9) with friction compensation closes the loop on the plant "
+        f"({run.engine} engine), robot starting at rest on the path. The period is the time at which the arm "
+        "and the planned time law have both reached the end of the path; the deviation is the tool's largest "
+        "distance from the path.",
+        results,
+        tables=[Table("", ["case", "thesis (s)", "ours (s)", "vs thesis", "our plan (s)", "vs plan",
+                           "max |q − Φ(Pr q)| (rad)", "deviation (mm)", "status"], rows)],
+        notes=notes,
+        galleries=[_case_gallery("Joint angles and their errors (Fig. 5.4)",
+                                 lambda n: f"table5.2/{n}/joints.png")] if run.out else [],
+        csv={"table5.2.csv": (["case", "thesis_period_s", "our_period_s", "our_planned_period_s",
+                               "max_joint_error_rad", "max_task_error_m", "status", "real_time_factor"], csv_rows)},
+    )
+
+
+# -- Chapter 6 -------------------------------------------------------------------------------
+
+def chapter_6(run: Run) -> Section:
+    """Connected segments, with unlimited torque and with the actuators limited."""
+    ch6 = simulate_cases(CHAPTER_6_FILES, run, "chapter6")
+    limited = tuple(("plant", f"tau_max{i + 1}", repr(v)) for i, v in enumerate(ACTUATOR_LIMITS))
+    ch6_limited = simulate_cases(CHAPTER_6_FILES, run, None, overrides=limited)
+    results = {
+        key: {
+            "period_s": d["period_s"],
+            "planned_period_s": d["planned_period_s"],
+            "max_joint_error_rad": d["max_joint_error_rad"],
+            "max_task_error_m": d["max_task_error_m"],
+            "tracking_failed": d["tracking_failed"],
+            "status": d["status"],
+            "corner_angle_deg": d["connections"][0]["corner_angle_deg"],
+            "peak_torque_Nm": d["peak_torque_Nm"],
+            "actuator_limited": {k: ch6_limited[key][0][k] for k in
+                                 ("status", "period_s", "max_joint_error_rad", "max_task_error_m")},
+        }
+        for key, (d, _) in ch6.items()
+    }
+    rows = [[key, f"{CHAPTER_6[key]['simulated']:.3f}", f"{r['period_s']:.4f}", f"{CHAPTER_6[key]['planned']:.3f}",
+             f"{r['planned_period_s']:.4f}", f"{r['corner_angle_deg']:.0f}°", f"{r['max_joint_error_rad']:.1e}",
+             r["status"], CHAPTER_6[key]["tracking"], f"{max(r['peak_torque_Nm']):.0f}",
+             f"{r['actuator_limited']['status']} ({r['actuator_limited']['max_task_error_m'] * 1e3:.1f} mm)"]
+            for key, r in results.items()]
+    ours = [r["period_s"] / r["planned_period_s"] - 1 for r in results.values()]
+    theirs = [CHAPTER_6[k]["simulated"] / CHAPTER_6[k]["planned"] - 1 for k in results]
+    notes = [f"Our simulated periods sit {100 * min(ours):+.1f} to {100 * max(ours):+.1f} % from our plans; the "
+             f"thesis's are {100 * -max(theirs):.0f}–{100 * -min(theirs):.0f} % below its plans, as in Table 5.2."]
+    corners = [k for k in results if k.endswith("/boundary") and results[k]["corner_angle_deg"] > 45.0]
+    for key in corners:
+        r = results[key]
+        lim = r["actuator_limited"]
+        notes.append(
+            f"{key}: at boundary velocity through the {r['corner_angle_deg']:.0f}° corner our controller forces the "
+            f"turn with {max(r['peak_torque_Nm']):.0f} N m on joint {1 + r['peak_torque_Nm'].index(max(r['peak_torque_Nm']))} "
+            f"({r['status'].replace('_', ' ')}, {r['max_joint_error_rad']:.1e} rad); with the torques limited to "
+            f"{'/'.join(f'{v:g}' for v in ACTUATOR_LIMITS)} N m it is {lim['status'].replace('_', ' ')} "
+            f"({lim['max_task_error_m'] * 1e3:.0f} mm from the path), as the thesis's \"{CHAPTER_6[key]['tracking']}\".")
+    smooth = [k for k in results if results[k]["corner_angle_deg"] < 1.0]
+    if smooth:
+        notes.append(f"The smooth connection ({', '.join(smooth)}) keeps its velocity: "
+                     + ", ".join(f"{k} {results[k]['status']} ({results[k]['max_joint_error_rad']:.1e} rad)" for k in smooth)
+                     + ".")
+    header, csv_rows = flat_rows(results)
+    return Section(
+        "chapter6", "Chapter 6: connected segments",
+        "Two segments joined end to end, zero velocity or boundary velocity through the connection "
+        "(the thesis's s and v→r profiles); tracking counts as failed when a joint error exceeds 0.01 rad "
+        f"(about 5 mm at the tool). The last column runs the same case with the plant's torques limited "
+        f"to {' / '.join(f'{v:g}' for v in ACTUATOR_LIMITS)} N m.",
+        results,
+        tables=[Table("", ["case", "thesis T (s)", "ours T (s)", "thesis plan (s)", "our plan (s)", "corner",
+                           "max joint error (rad)", "ours", "thesis", "peak |τ| (N m)",
+                           "ours, torques limited"], rows)],
+        notes=notes,
+        galleries=[Gallery("Joint angles and their errors", [k.split("/")[1] for k in list(CHAPTER_6_FILES)[:2]],
+                           [(pair, [(f"{pair}/{kind}", f"chapter6/{case_folder(pair + '/' + kind)}/joints.png")
+                                    for kind in ("zero", "boundary")])
+                            for pair in dict.fromkeys(k.split("/")[0] for k in CHAPTER_6_FILES)])] if run.out else [],
+        csv={"chapter6.csv": (header, csv_rows)},
+    )
+
+
+# -- Chapter 7 -------------------------------------------------------------------------------
+
+def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
+    """hc -> transition arc -> sl for the thesis's radii, and the deviation-period trade-off."""
+    ch7 = simulate_cases(CHAPTER_7_FILES, run, "chapter7")
+    results = {
+        key: {
+            "period_s": d["period_s"],
+            "planned_period_s": d["planned_period_s"],
+            "max_task_deviation_m": d["max_deviation_from_original_path_m"],
+            "geometric_deviation_m": d["transitions"][0]["geometric_deviation_m"],
+            "turn_deg": d["transitions"][0]["turn_deg"],
+            "max_joint_error_rad": d["max_joint_error_rad"],
+            "tracking_failed": d["tracking_failed"],
+            "status": d["status"],
+        }
+        for key, (d, _) in ch7.items()
+    }
+    rows = []
+    for key, r in results.items():
+        ref = CHAPTER_7.get(key, {})
+        rows.append([key, f"{ref['simulated']:.4f}" if "simulated" in ref else "–", f"{r['period_s']:.4f}",
+                     f"{r['planned_period_s']:.4f}",
+                     f"≈ {ref['task_space_deviation_m'] * 1e3:.0f}" if "task_space_deviation_m" in ref else "–",
+                     f"{r['max_task_deviation_m'] * 1e3:.1f}", f"{r['geometric_deviation_m'] * 1e3:.1f}",
+                     f"{r['turn_deg']:.1f}°", f"{r['max_joint_error_rad']:.1e}", r["status"]])
+    follow = max(abs(r["max_task_deviation_m"] - r["geometric_deviation_m"]) for r in results.values())
+    r04 = results["r_t=0.04"]
+    notes = [
+        f"Our arcs are tangent to both the circle and the line (for r_t = 0.04 m it turns {r04['turn_deg']:.1f}°, "
+        "where the thesis draws a quarter circle whose ends are not tangent to the circle); the tool follows "
+        f"each arc within {follow * 1e3:.2f} mm, so our deviation is the arc's own: "
+        f"{r04['max_task_deviation_m'] * 1e3:.1f} mm at r_t = 0.04 m against the thesis's ≈ "
+        f"{CHAPTER_7['r_t=0.04']['task_space_deviation_m'] * 1e3:.0f} mm, which includes its tracking overshoot "
+        "(the \"crossover\" of §7.2.2).",
+        f"Our r_t = 0.04 m run takes {r04['period_s']:.4f} s, {_pct(r04['period_s'] / CHAPTER_7['r_t=0.04']['simulated'] - 1)} "
+        f"from the thesis's {CHAPTER_7['r_t=0.04']['simulated']:.4f} s, and {_pct(r04['period_s'] / r04['planned_period_s'] - 1, 2)} "
+        "from our plan: the thesis's arc is shorter than ours and its simulated periods run below its plans (Table 5.2).",
+    ]
+    if chapter6 and "hc+sl/zero" in chapter6:
+        stop = chapter6["hc+sl/zero"]["period_s"]
+        notes.append(f"Rounding the corner with r_t = 0.04 m is {stop - r04['period_s']:.2f} s faster than stopping "
+                     f"at it (hc+sl/zero, {stop:.4f} s), and tracks where keeping boundary velocity through the sharp "
+                     "corner fails under realistic torque limits (Chapter 6).")
+    radii = [k for k in results if "/" not in k]
+    if run.out is not None:
+        from irb140.plotting import plot_tradeoff
+
+        plot_tradeoff([float(k.split("=")[1]) for k in radii], [results[k]["period_s"] for k in radii],
+                      [results[k]["max_task_deviation_m"] for k in radii], run.out / "chapter7_tradeoff.png")
+    header, csv_rows = flat_rows(results)
+    return Section(
+        "chapter7", "Chapter 7: corner transitions (hc → arc → sl)",
+        "Zero start, boundary velocity through the arc, zero end. Deviation: the traced tool path against the "
+        "corner as written (Hausdorff-type); \"arc vs corner\": the same for the planned arc.",
+        results,
+        tables=[Table("", ["case", "thesis T (s)", "ours T (s)", "our plan (s)", "thesis deviation (mm)",
+                           "our deviation (mm)", "arc vs corner (mm)", "arc turn", "max joint error (rad)", "status"],
+                      rows)],
+        notes=notes,
+        figures=[("Deviation from the corner against the period, per transition radius (§7.2.2)", "chapter7_tradeoff.png"),
+                 ("Tool position along hc → arc → sl, r_t = 0.04 m (Fig. 7.6)", "chapter7/r_t0.04/task_space.png")]
+        if run.out else [],
+        csv={"chapter7.csv": (header, csv_rows)},
+    )
+
+
+# -- Time-optimal profiles -------------------------------------------------------------------
+
+def optimal(run: Run) -> Section:
+    """The twelve cases with the thesis's splines and with time-optimal profiles, in closed loop."""
+    import numpy as np
+
+    from irb140.planning.plans import plan
+    from irb140.planning.topp.limit_ratios import constraint_ratios
+    from irb140.scenario import loads_scenario
+
+    runs = simulate_cases({name: name for name in CASE_NAMES}, run, "optimal", scenarios="optimal")
+    results: dict = {}
+    for name in CASE_NAMES:
+        d, planned = runs[name]
+        spline = plan(loads_scenario(shipped_scenario_text(name), name))
+        seg = planned.segments[0]
+        prof = seg.segment.profile
+        dense = np.linspace(prof.s_start, prof.s_end, 100 * (len(prof.grid) - 1) + 1)
+        lim = prof.limits
+        results[name] = {
+            "spline_period_s": spline.period,
+            "spline_max_bound_ratio": spline.segments[0].bounds.max_ratio,
+            "optimal_period_s": planned.period,
+            "qdd_max": list(lim.qdd_max) if lim.qdd_max else None,
+            "tau_max": list(lim.tau_max) if lim.tau_max else None,
+            "compute_time_s": prof.compute_time,
+            "intervals": len(prof.grid) - 1,
+            "worst_ratio_100x": max(constraint_ratios(seg.joint_path, prof, lim, dense).values()),
+            "period_s": d["period_s"],
+            "status": d["status"],
+            "completed": d["completed"],
+            "max_joint_error_rad": d["max_joint_error_rad"],
+            "max_task_error_m": d["max_task_error_m"],
+            "peak_torque_Nm": max(d["peak_torque_Nm"]),
+        }
+        if run.out is not None:
+            from irb140.plotting import plot_plan
+
+            plot_plan(planned, run.out / "optimal" / name / "plan.png", compare=spline)
+    rows = []
+    for name, r in results.items():
+        limit = "velocity only" if r["qdd_max"] is None else f"q̈ ≤ {r['qdd_max'][0]:g} rad/s²"
+        rows.append([name, f"{r['spline_period_s']:.4f}", f"{r['spline_max_bound_ratio']:.4f}", limit,
+                     f"{r['optimal_period_s']:.4f}", _pct(r["optimal_period_s"] / r["spline_period_s"] - 1),
+                     f"{r['worst_ratio_100x']:.7f}", f"{r['compute_time_s'] * 1000:.1f}", f"{r['period_s']:.4f}",
+                     f"{r['max_joint_error_rad']:.1e}", f"{r['peak_torque_Nm']:.0f}", r["status"]])
+    velocity_only = [n for n, r in results.items() if r["qdd_max"] is None]
+    gains = [r["optimal_period_s"] / r["spline_period_s"] - 1 for n, r in results.items() if n in velocity_only]
+    done = sum(r["completed"] for r in results.values())
+    notes = [f"Every limit holds between the gridpoints too: the worst constraint ratio on a grid 100× finer than "
+             f"the planning grid is {max(r['worst_ratio_100x'] for r in results.values()):.7f}.",
+             f"{done} of {len(results)} optimal profiles complete in closed loop through the FMUs."]
+    if gains:
+        notes.insert(0, f"Under the velocity limits alone (the thesis's), the time-optimal profiles take "
+                        f"{-100 * max(gains):.0f}–{-100 * min(gains):.0f} % less time than the thesis's hand-tuned splines "
+                        f"({', '.join(velocity_only)}); the other cases add acceleration limits the splines ignore.")
+    header, csv_rows = flat_rows(results)
+    return Section(
+        "optimal", "Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
+        "Beyond the thesis: for each case, the time-optimal profile under the scenario's limits (reachability "
+        "analysis on 200 intervals, limits imposed on whole intervals and checked densely) beside the thesis's "
+        "spline, then simulated in closed loop.",
+        results,
+        tables=[Table("", ["case", "spline T (s)", "spline max h/ṡ_max", "optimal limits", "optimal T (s)", "vs spline",
+                           "worst ratio (100× grid)", "plan (ms)", "closed loop T (s)", "max joint error (rad)",
+                           "peak |τ| (N m)", "status"], rows)],
+        notes=notes,
+        galleries=[_case_gallery("Optimal profile (red) and the thesis's spline (grey) under the bound curves",
+                                 lambda n: f"optimal/{n}/plan.png")] if run.out else [],
+        csv={"optimal.csv": (header, csv_rows)},
+    )
+
+
+# -- Robustness -------------------------------------------------------------------------------
+
+def robustness(run: Run, progress) -> Section:
+    """The robustness study (model error, sensing, limits) as Dask tasks."""
+    from irb140.cli import reproduce_robustness as study
+    from irb140.cli.cosim import default_fmu_dir
+
+    runs = study.run_study(run.engine, run.fmu_dir or default_fmu_dir(), run.workers, progress, run.cases)
+    worst = study.worst_cases(runs)
+    tables = study.tables(runs)
+    if run.out is not None:
+        study.plot(runs, run.out / "robustness.png")
+    notes = []
+    for controller in study.CONTROLLERS:
+        mine = [w for w in worst if w["controller"] == controller]
+        total = sum(w["runs"] for w in mine)
+        failed = sum(w["not_completed"] for w in mine)
+        deviations = [w["max_zero_start_deviation_m"] for w in mine if math.isfinite(w["max_zero_start_deviation_m"])]
+        notes.append(f"{controller}: {total - failed} of {total} runs complete; the largest zero-start deviation over "
+                     f"every perturbation is {max(deviations) * 1e3:.2f} mm." if deviations else
+                     f"{controller}: {total - failed} of {total} runs complete.")
+    header, csv_rows = study.csv_table(runs)
+    return Section(
+        "robustness", "Robustness: model error, sensing and actuator limits",
+        "Beyond the thesis: each case under a perturbed plant (payload, inertia, friction), a sensor "
+        "(quantisation, noise) and torque limits, for the orbital controller and a PD baseline.",
+        {"cases": study.nested(runs), "worst": worst},
+        tables=tables,
+        notes=notes,
+        figures=[("Max deviation from the path per case and perturbation", "robustness.png")] if run.out else [],
+        csv={"robustness.csv": (header, csv_rows)},
+    )
