@@ -34,7 +34,7 @@ def rng() -> np.random.Generator:
 
 def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndarray:
     """A joint configuration inside the limits, away from singularities, for an elbow."""
-    while True:
+    for _ in range(MAX_DRAWS):
         q1 = rng.uniform(-3.0, 3.0)
         q2 = rng.uniform(-1.4, 1.8)
         q3 = rng.uniform(-1.45, 0.85) if elbow == "up" else rng.uniform(-3.9, -1.7)
@@ -42,6 +42,11 @@ def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndar
         r = 0.070 + 0.360 * np.sin(q2) + 0.445 * np.cos(q2 + q3)
         if r > 0.05 and abs(np.cos(q3)) > 0.05:
             return q
+    raise AssertionError(f"no configuration away from singularities in {MAX_DRAWS} draws")
+
+
+#: Every loop in test code has a cap: a bug must fail a test, never hang it.
+MAX_DRAWS = 1000
 
 
 @pytest.fixture(scope="session")

@@ -177,3 +177,42 @@ def test_the_position_filter_is_exact_on_a_held_acceleration_and_halves_encoder_
     assert max(errors_exact) < 1e-12  # a held acceleration: the trapezoid is exact
     spread = np.std(np.array(errors_noisy[50:]), axis=0)
     assert np.all(spread < 0.6e-4) and np.all(spread > 0.35e-4)  # about half the 1e-4 rad of the encoder
+
+
+def _christoffel_terms(params, q, qd, qd_ref, h=1e-6):
+    """``M(q)``, ``C(q, qd) qd_ref`` and ``G(q)`` from the recursive Newton-Euler algorithm alone.
+
+    ``C`` is the Christoffel matrix of ``M`` (differentiated by central differences):
+    ``C_ij = sum_k 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) qd_k``.
+    """
+    from irb140.model.newton_euler import rnea_float
+
+    def mass(qq):
+        return np.column_stack([rnea_float(params, qq, (0, 0, 0), tuple(np.eye(3)[j]), gravity=0.0) for j in range(3)])
+
+    dm = [(mass(q + h * np.eye(3)[k]) - mass(q - h * np.eye(3)[k])) / (2 * h) for k in range(3)]
+    c = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            c[i, j] = sum(0.5 * (dm[k][i, j] + dm[j][i, k] - dm[i][j, k]) * qd[k] for k in range(3))
+    gravity = np.array(rnea_float(params, q, (0, 0, 0), (0, 0, 0)))
+    return mass(q), c @ qd_ref, gravity
+
+
+def test_the_law_off_the_orbit_against_its_equation_built_from_newton_euler(robot, rng):
+    # Far off the orbit: measured and reference velocities differ by up to 1 rad/s and in sign
+    # (so Coulomb compensation of qd* and of qd differ), with an integral state, friction on.
+    p = robot.params
+    for _ in range(8):
+        q = rng.uniform(-1.0, 1.0, 3) * np.array([2.0, 0.8, 0.8]) + np.array([0.0, 0.5, 0.0])
+        q_ref = q + rng.uniform(-0.02, 0.02, 3)
+        qd_ref = rng.uniform(-1.5, 1.5, 3)
+        qd = -qd_ref + rng.uniform(-0.5, 0.5, 3)
+        qdd_ref = rng.uniform(-10.0, 10.0, 3)
+        state = ControllerState(xi=tuple(rng.uniform(-1e-4, 1e-4, 3)))
+        tau, _ = law(robot, GAINS, q, qd, q_ref, qd_ref, qdd_ref, state=state, friction=True)
+        m, c_qd_ref, g = _christoffel_terms(p, q, qd, qd_ref)
+        v = -np.array(GAINS.wp) * (q - q_ref) - np.array(GAINS.wd) * (qd - qd_ref) - np.array(GAINS.wi) * np.array(state.xi)
+        friction = np.array(p.coulomb) * np.sign(qd_ref) + np.array(p.viscous) * qd_ref  # F^(qd*)
+        expected = m @ (qdd_ref + v) + c_qd_ref + g + friction
+        assert np.allclose(tau, expected, rtol=1e-7, atol=1e-6), (tau, expected)

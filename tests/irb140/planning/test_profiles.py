@@ -102,3 +102,24 @@ def test_feasible_profile_reports_ratio_below_one(robot):
     seg = scenario.segments[0]
     check = check_velocity_bounds(JointPath(robot.params, seg.path), seg.profile, QD_MAX)
     assert check.feasible and check.max_ratio < 1.0
+
+
+SHIPPED = sorted(str(p.relative_to(SCENARIOS.parent)) for p in SCENARIOS.parent.rglob("*.toml"))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_the_velocity_check_of_every_shipped_scenario_matches_brute_force(name):
+    # Independent brute force on every shipped segment: |phi_i'(s)| h(s) / qd_max_i on 20001 points.
+    from irb140.planning.plans import plan
+
+    result = plan(load_scenario(SCENARIOS.parent / name))
+    qd_max = np.asarray(result.scenario.limits.qd_max)
+    for seg in result.segments:
+        s = np.linspace(seg.segment.s_start, seg.segment.s_end, 20001)
+        _, dq, _ = seg.joint_path.sample(s)
+        ratios = np.abs(dq) * np.asarray(seg.segment.profile(s))[:, None] / qd_max
+        brute = float(ratios.max())
+        check = seg.bounds
+        assert check.max_ratio >= brute - 1e-12, (name, check.max_ratio, brute)  # never under-reports
+        assert check.max_ratio <= brute * (1 + 1e-5), (name, check.max_ratio, brute)  # the grid misses little
+        assert check.joint == 1 + int(np.argmax(ratios.max(axis=0)))

@@ -13,6 +13,10 @@ from scipy.integrate import solve_ivp
 from irb140.sim import plant
 
 
+#: Most right-hand-side evaluations of one integration between events.
+MAX_RHS_CALLS = 200_000
+
+
 def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12, max_events=100):
     """Advance (q, qd) over dt with tau held, by solve_ivp with events.
 
@@ -32,7 +36,12 @@ def reference_step(config, q, qd, modes, tau, dt, rtol=1e-10, atol=1e-12, max_ev
             break
         frozen = modes
 
-        def rhs(_t, y):
+        calls = [0]
+
+        def rhs(_t, y, calls=calls):
+            calls[0] += 1
+            if calls[0] > MAX_RHS_CALLS:  # a diverging or stiff state must fail, not crawl for ever
+                raise AssertionError(f"reference integrator: more than {MAX_RHS_CALLS} evaluations in one step")
             qdd, _ = plant.accelerations(config, y[:3], y[3:], tau, frozen)
             return np.concatenate([y[3:], qdd])
 

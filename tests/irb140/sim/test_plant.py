@@ -193,3 +193,23 @@ def test_near_the_stick_slip_threshold_the_plant_never_chatters(q, rest, push):
         state = plant.step(cfg, state, tau, SAMPLE_TIME)  # raises on an event cascade
         assert all(v == 0.0 for v, m in zip(state.qd, state.modes) if m == 0)
         assert all(np.isfinite(state.q + state.qd))
+
+
+@pytest.mark.parametrize("case", ["hc-r", "sl-f"])
+def test_plant_matches_a_stick_slip_reference_written_from_the_equations(robot, case):
+    # hc-r and sl-f start from rest against friction and stop at their ends: joints stick,
+    # break away and stop during the run. The reference shares nothing with the plant's code.
+    from .stick_slip_reference import reference_step as independent_step
+
+    cfg, states, taus = closed_loop(robot, case)
+    worst_q = worst_qd = 0.0
+    events = 0
+    for k, tau in enumerate(taus):
+        q, qd = independent_step(robot.params, states[k].q, states[k].qd, np.asarray(tau), SAMPLE_TIME)
+        worst_q = max(worst_q, float(np.abs(q - states[k + 1].q).max()))
+        worst_qd = max(worst_qd, float(np.abs(qd - states[k + 1].qd).max()))
+        # A joint held at rest, or stopping and reversing within the sample: the stick law is exercised.
+        events += sum(1 for i in range(3) if states[k + 1].qd[i] == 0.0 or states[k].qd[i] * states[k + 1].qd[i] < 0)
+    assert events >= 4
+    assert worst_q <= 1e-6, worst_q
+    assert worst_qd <= 1e-4, worst_qd
