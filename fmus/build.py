@@ -38,6 +38,7 @@ import zipfile
 
 import irb140
 from irb140.provenance import PACKAGE_DIR, source_digest
+from irb140_fmus.irb140_unit_support import BUILD_INFO  # one name for the build record, in the FMU and here
 
 HERE = pathlib.Path(__file__).resolve().parent
 SUPPORT = HERE / "irb140_unit_support.py"
@@ -72,7 +73,6 @@ UNITS = {
     "sensor": "sensor/irb140_sensor_unit.py",
 }
 
-BUILD_INFO = "irb140_build.json"
 
 
 class BuildError(RuntimeError):

@@ -241,114 +241,19 @@ def run(
     descriptions = {u.name: read_description(u.fmu, u.name) for u in system.units}
     check_wiring(system, descriptions)
     order = order_units(system, descriptions)
-    specs = {u.name: u for u in system.units}
-    index = {name: k for k, name in enumerate(order)}
     units: dict[str, Unit] = {}
     try:
-        for name in order:
-            units[name] = ENGINES[engine](name, specs[name].fmu, descriptions[name])
-            units[name].instantiate()
-            units[name].set_parameters(specs[name].parameters)
-        wired = _wire(system, descriptions, order, units, index)
-        for w in wired:
-            w.bind()
-        out = [[0.0] * len(w.out_real) for w in wired]
-        extra = [[0.0] * (len(w.out_int) + len(w.out_bool)) for w in wired]
-        # Initialise state units first (their outputs need no inputs), then the others in order,
-        # each with its inputs set from units already initialised.
-        init_order = [k for k, w in enumerate(wired) if not w.feedthrough] + [k for k, w in enumerate(wired) if w.feedthrough]
-        done_init: set[int] = set()
-        for k in init_order:
-            w = wired[k]
-            known = [(vr, src) for vr, src in zip(w.in_vrs, w.in_src) if src[0] in done_init]
-            if known:
-                w.unit.set_real([vr for vr, _ in known], [out[s][p] for _, (s, p) in known])
-            w.unit.initialize(0.0, system.stop_time)
-            out[k] = list(w.unit.get_real(w.out_real))
-            extra[k] = _discrete(w)
-            done_init.add(k)
+        wired = _instantiate(system, engine, descriptions, order, units)
+        out, extra = _initialise(system, wired)
     except OrchestratorError:
         for u in units.values():
             u.close()
         raise
-
-    names = ["time"]
-    for name in (u.name for u in system.units):
-        desc = descriptions[name]
-        w = wired[index[name]]
-        by_vr = {v.vr: v.name for v in desc.variables.values()}
-        names += [f"{name}.{by_vr[vr]}" for vr in w.out_real + w.out_int + w.out_bool]
-    layout = [index[u.name] for u in system.units]
-    out_names = []
-    for w, name in zip(wired, order):
-        by_vr = {v.vr: v.name for v in descriptions[name].variables.values()}
-        out_names.append([by_vr[vr] for vr in w.out_real])
-    guard_map: dict[int, list[tuple[int, float]]] = {j: [] for j in range(len(wired))}
-    for g in system.guards:
-        j = index[g.unit]
-        if g.variable in out_names[j]:
-            guard_map[j].append((out_names[j].index(g.variable), g.abs_max))
-    # Stop conditions are read from the recorded row: a state unit's value there is the one of
-    # t_k (its state when the row's step began), so the row that shows the condition is kept.
-    stop_cols = [names.index(f"{su}.{sv}") for su, sv in system.stop_when]
-
-    result = RunResult(names=names, rows=[], step=system.step, order=order)
-    h = system.step
-    n_steps = int(math.floor(system.stop_time / h + 1e-9))
-    jacobi = system.mode == "jacobi"
-    k = 0
-    steps = list(enumerate(wired))
-    record = [(j, wired[j].feedthrough) for j in layout]
-    checks = [(order[j], out_names[j], guard_map[j], not w.feedthrough) for j, w in steps]
+    layout = _Layout.of(system, descriptions, order, wired)
+    result = RunResult(names=layout.names, rows=[], step=system.step, order=order)
     t0 = _time.perf_counter()
     try:
-        while True:
-            t = k * h
-            src = [list(o) for o in out] if jacobi else out
-            held = list(out), list(extra)  # the values of t_k, before any unit steps
-            for j, w in steps:
-                if w.set_inputs is not None:
-                    w.set_inputs([src[s][p] for s, p in w.in_src])
-                name, var_names, guards, is_state = checks[j]
-                if is_state or jacobi:
-                    # A state unit's outputs after its step are its state at t_k+1; under Jacobi
-                    # every unit publishes what it shows after its step, for the next one.
-                    w.unit.do_step(t, h)
-                    values = w.get_outputs()
-                    _check_values(name, var_names, values, t + h, guards)
-                else:
-                    # Gauss-Seidel, feed-through: the outputs of t_k from the inputs just set,
-                    # then the step that commits the unit's memory.
-                    values = w.get_outputs()
-                    _check_values(name, var_names, values, t, guards)
-                    if w.out_int or w.out_bool:
-                        extra[j] = _discrete(w)
-                    w.unit.do_step(t, h)
-                out[j] = values
-                if (is_state or jacobi) and (w.out_int or w.out_bool):
-                    extra[j] = _discrete(w)
-            row = [t]
-            for j, through in record:
-                if jacobi:
-                    row += src[j]
-                    row += held[1][j]
-                elif through:
-                    row += out[j]
-                    row += extra[j]
-                else:
-                    row += held[0][j]
-                    row += held[1][j]
-            result.rows.append(row)
-            k += 1
-            result.steps = k
-            if any(row[c] for c in stop_cols):
-                result.completed, result.stopped_by = True, "stop_when"
-                break
-            if k >= n_steps:
-                result.completed, result.stopped_by = True, "stop_time"
-                break
-            if progress is not None and k % 250 == 0:
-                progress(k / n_steps)
+        _step(system, wired, layout, out, extra, result, progress)
     except (UnitError, DivergenceError) as err:
         result.completed, result.stopped_by, result.message = False, "error", str(err)
         result.error = "divergence" if isinstance(err, DivergenceError) else "unit"
@@ -357,6 +262,143 @@ def run(
         for u in units.values():
             u.close()
     return result
+
+
+def _instantiate(system: SystemSpec, engine: str, descriptions: dict[str, Description], order: list[str],
+                 units: dict[str, Unit]) -> list[_Wired]:
+    """Instantiate the units in order (into ``units``, so that a failure can close them), set their
+    parameters, and wire them."""
+    specs = {u.name: u for u in system.units}
+    for name in order:
+        units[name] = ENGINES[engine](name, specs[name].fmu, descriptions[name])
+        units[name].instantiate()
+        units[name].set_parameters(specs[name].parameters)
+    wired = _wire(system, descriptions, order, units, {name: k for k, name in enumerate(order)})
+    for w in wired:
+        w.bind()
+    return wired
+
+
+def _initialise(system: SystemSpec, wired: list[_Wired]) -> tuple[list[list[float]], list[list[float]]]:
+    """Initialise the units; returns their real outputs and their integer/Boolean outputs at t = 0.
+
+    State units first (their outputs need no inputs), then the others in order, each with its
+    inputs set from units already initialised.
+    """
+    out = [[0.0] * len(w.out_real) for w in wired]
+    extra = [[0.0] * (len(w.out_int) + len(w.out_bool)) for w in wired]
+    init_order = [k for k, w in enumerate(wired) if not w.feedthrough] + [k for k, w in enumerate(wired) if w.feedthrough]
+    done_init: set[int] = set()
+    for k in init_order:
+        w = wired[k]
+        known = [(vr, src) for vr, src in zip(w.in_vrs, w.in_src) if src[0] in done_init]
+        if known:
+            w.unit.set_real([vr for vr, _ in known], [out[s][p] for _, (s, p) in known])
+        w.unit.initialize(0.0, system.stop_time)
+        out[k] = list(w.unit.get_real(w.out_real))
+        extra[k] = _discrete(w)
+        done_init.add(k)
+    return out, extra
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where things are in a recorded row, and what is checked after each unit's step.
+
+    ``names``: the row's columns; ``record``: ``(unit index in order, feedthrough)`` per unit in
+    the system's order; ``checks``: per unit in order, its name, its real outputs' names, its
+    guards ``(position, bound)`` and whether it is a state unit; ``stop_cols``: the columns of
+    the stop conditions.
+    """
+
+    names: list[str]
+    record: list[tuple[int, bool]]
+    checks: list[tuple[str, list[str], list[tuple[int, float]], bool]]
+    stop_cols: list[int]
+
+    @classmethod
+    def of(cls, system: SystemSpec, descriptions: dict[str, Description], order: list[str],
+           wired: list[_Wired]) -> "_Layout":
+        index = {name: k for k, name in enumerate(order)}
+        names = ["time"]
+        for name in (u.name for u in system.units):
+            w = wired[index[name]]
+            by_vr = {v.vr: v.name for v in descriptions[name].variables.values()}
+            names += [f"{name}.{by_vr[vr]}" for vr in w.out_real + w.out_int + w.out_bool]
+        out_names = []
+        for w, name in zip(wired, order):
+            by_vr = {v.vr: v.name for v in descriptions[name].variables.values()}
+            out_names.append([by_vr[vr] for vr in w.out_real])
+        guard_map: dict[int, list[tuple[int, float]]] = {j: [] for j in range(len(wired))}
+        for g in system.guards:
+            j = index[g.unit]
+            if g.variable in out_names[j]:
+                guard_map[j].append((out_names[j].index(g.variable), g.abs_max))
+        # Stop conditions are read from the recorded row: a state unit's value there is the one of
+        # t_k (its state when the row's step began), so the row that shows the condition is kept.
+        stop_cols = [names.index(f"{su}.{sv}") for su, sv in system.stop_when]
+        record = [(index[u.name], wired[index[u.name]].feedthrough) for u in system.units]
+        checks = [(order[j], out_names[j], guard_map[j], not w.feedthrough) for j, w in enumerate(wired)]
+        return cls(names, record, checks, stop_cols)
+
+
+def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[list[float]],
+          extra: list[list[float]], result: RunResult, progress: Callable[[float], None] | None) -> None:
+    """The master loop: step every unit at each communication point and record a row, until a stop
+    condition holds or the stop time is reached (``result`` is filled in place)."""
+    h = system.step
+    n_steps = int(math.floor(system.stop_time / h + 1e-9))
+    jacobi = system.mode == "jacobi"
+    steps = list(enumerate(wired))
+    record, checks, stop_cols = layout.record, layout.checks, layout.stop_cols
+    k = 0
+    while True:
+        t = k * h
+        src = [list(o) for o in out] if jacobi else out
+        held = list(out), list(extra)  # the values of t_k, before any unit steps
+        for j, w in steps:
+            if w.set_inputs is not None:
+                w.set_inputs([src[s][p] for s, p in w.in_src])
+            name, var_names, guards, is_state = checks[j]
+            if is_state or jacobi:
+                # A state unit's outputs after its step are its state at t_k+1; under Jacobi
+                # every unit publishes what it shows after its step, for the next one.
+                w.unit.do_step(t, h)
+                values = w.get_outputs()
+                _check_values(name, var_names, values, t + h, guards)
+            else:
+                # Gauss-Seidel, feed-through: the outputs of t_k from the inputs just set,
+                # then the step that commits the unit's memory.
+                values = w.get_outputs()
+                _check_values(name, var_names, values, t, guards)
+                if w.out_int or w.out_bool:
+                    extra[j] = _discrete(w)
+                w.unit.do_step(t, h)
+            out[j] = values
+            if (is_state or jacobi) and (w.out_int or w.out_bool):
+                extra[j] = _discrete(w)
+        row = [t]
+        for j, through in record:
+            if jacobi:
+                row += src[j]
+                row += held[1][j]
+            elif through:
+                row += out[j]
+                row += extra[j]
+            else:
+                row += held[0][j]
+                row += held[1][j]
+        result.rows.append(row)
+        k += 1
+        result.steps = k
+        if any(row[c] for c in stop_cols):
+            result.completed, result.stopped_by = True, "stop_when"
+            return
+        if k >= n_steps:
+            result.completed, result.stopped_by = True, "stop_time"
+            return
+        if progress is not None and k % 250 == 0:
+            progress(k / n_steps)
 
 
 def _discrete(w: _Wired) -> list[float]:

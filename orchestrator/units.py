@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import atexit
 import importlib.util
+import logging
 import pathlib
 import shutil
 import sys
@@ -23,6 +24,8 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from .errors import UnitError
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -255,8 +258,8 @@ class FmuUnit(Unit):
             from fmpy.logging import addLoggerProxy
 
             addLoggerProxy(byref(self._callbacks))
-        except Exception:  # the proxy only formats variadic messages
-            pass
+        except (ImportError, AttributeError, OSError) as err:  # the proxy only formats variadic messages
+            _log.debug("fmpy's logger proxy is not available: %s", err)
         self._fmu = FMU2Slave(
             guid=self.description.guid,
             unzipDirectory=self._dir,
@@ -349,14 +352,12 @@ class FmuUnit(Unit):
 
     def close(self) -> None:
         if self._fmu is not None and self._fmu.component is not None and not self._fatal:
-            try:
-                self._fmu.terminate()
-            except Exception:
-                pass
-            try:
-                self._fmu.freeInstance()
-            except Exception:
-                pass
+            # Closing must not hide the error that ended a run: a failure here is logged, not raised.
+            for what, call in (("terminate", self._fmu.terminate), ("freeInstance", self._fmu.freeInstance)):
+                try:
+                    call()
+                except Exception as err:  # noqa: BLE001 - fmpy raises bare Exceptions
+                    _log.warning("unit %s: fmi2%s failed while closing: %s", self.name, what[0].upper() + what[1:], err)
         self._fmu = None
         if _LOG_TARGETS.get(self.name) is self:
             del _LOG_TARGETS[self.name]
@@ -441,8 +442,8 @@ class DirectUnit(Unit):
         if self._slave is not None:
             try:
                 self._slave.terminate()
-            except Exception:
-                pass
+            except Exception as err:  # noqa: BLE001 - the unit's own error, or a bug in it
+                _log.warning("unit %s: terminate failed while closing: %s", self.name, err)
             self._slave = None
 
 

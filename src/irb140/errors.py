@@ -12,6 +12,10 @@ class IRB140Error(Exception):
     """Base class of every error raised on purpose by the library."""
 
 
+class ArgumentError(IRB140Error, ValueError):
+    """A bad argument to a library function: a vector of the wrong shape, an unknown option."""
+
+
 class KinematicsError(IRB140Error, ValueError):
     """A point or configuration the arm cannot take."""
 

@@ -23,6 +23,8 @@ import hashlib
 import pathlib
 import sys
 import tomllib
+from dataclasses import dataclass
+from typing import Any, Callable
 
 from irb140.cli.output import output_dir, print_json, progress, table
 
@@ -101,16 +103,59 @@ def report_outcome(kind: str, outcome, store, total: int) -> int | None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run the command."""
-    import tomli_w
-
-    from irb140.scenario import load_scenario, scenario_from_dict
-    from irb140.study import grid
+    """Run the command: check the whole grid, run the missing cases, report."""
+    from irb140.cli.cases import run_closed_loop, warm_up
     from irb140.provenance import source_digest
     from irb140.study.runner import run_cases
-    from irb140.study.store import ResultStore
-    from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
+
+    study = _prepare(args)
+    store, keys = study.store, study.keys
+    try:
+        outcome = run_cases(run_closed_loop, study.todo, study.keep, args.scheduler, args.workers,
+                            lambda done, total: progress("sweep", done, total), study_key="sweep",
+                            warm_up=functools.partial(warm_up, study.shared), expect=source_digest())
+    finally:
+        parquet = store.close()
+    rows = store.rows()
+    _plot(rows, keys, study.out)
+    total, resumed = study.total, study.total - len(study.todo)
+    code = report_outcome("sweep", outcome, store, total)
+    tally = counts(rows)
+    if args.json:
+        print_json({"parameters": keys, "cases": rows, "counts": tally, "missing": outcome.missing,
+                    "resumed": resumed, "ran": outcome.finished, "workers": outcome.workers,
+                    "wall_time_s": outcome.wall_time_s, "csv": str(store.csv_path),
+                    "parquet": str(parquet) if parquet else None})
+    else:
+        _print_table(rows, keys, total, resumed, tally, outcome, store.csv_path, parquet)
+    if code is not None:
+        return code
+    return 0 if tally.get("completed", 0) == total else 1
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    """A checked sweep: its store, keys, the cases still to run and how a result is kept."""
+
+    store: Any
+    keys: list[str]
+    total: int
+    todo: list
+    keep: Callable[[int, dict], None]
+    shared: str | None
+    out: pathlib.Path
+
+
+def _prepare(args: argparse.Namespace) -> _Sweep:
+    """Everything checked before a case runs: the scenario, every key and value, the overrides, the
+    FMUs; then the store (resumed or new) and the cases still to run."""
+    import tomli_w
+
+    from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase
     from irb140.cli.cosim import SimOptions, overrides_by_unit, parse_override
+    from irb140.scenario import load_scenario, scenario_from_dict
+    from irb140.study import grid
+    from irb140.study.store import ResultStore
 
     base = load_scenario(args.scenario)  # the base case must be valid
     text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
@@ -136,37 +181,23 @@ def execute(args: argparse.Namespace) -> int:
     def keep(index: int, result: dict) -> None:
         store.append({"case": index} | dict(zip(keys, values[index])) | result)
 
-    try:
-        outcome = run_cases(run_closed_loop, todo, keep, args.scheduler, args.workers,
-                            lambda done, total: progress("sweep", done, total), study_key="sweep",
-                            warm_up=functools.partial(warm_up, shared), expect=source_digest())
-    finally:
-        parquet = store.close()
-    rows = store.rows()
-    _plot(rows, keys, out)
-    code = report_outcome("sweep", outcome, store, len(cases))
-    tally = counts(rows)
-    if args.json:
-        print_json({"parameters": keys, "cases": rows, "counts": tally, "missing": outcome.missing,
-                    "resumed": len(cases) - len(todo), "ran": outcome.finished, "workers": outcome.workers,
-                    "wall_time_s": outcome.wall_time_s, "csv": str(store.csv_path),
-                    "parquet": str(parquet) if parquet else None})
-    else:
-        def number(value, fmt):
-            return "-" if value is None else format(value, fmt)
+    return _Sweep(store, keys, len(cases), todo, keep, shared, out)
 
-        body = [[grid.format_value(r[k]) for k in keys] + [r.get("status") or "error", number(r.get("period_s"), ".4f"),
-                 number(r.get("max_deviation_from_original_path_m"), ".4f"), number(r.get("max_joint_error_rad"), ".2e"),
-                 (r.get("message") or "")[:70]] for r in rows]
-        print(table(keys + ["status", "period (s)", "deviation (m)", "max joint error (rad)", "message"], body))
-        resumed = len(cases) - len(todo)
-        print(f"{len(rows)} of {len(cases)} cases: " + ", ".join(f"{n} {s.replace('_', ' ')}" for s, n in sorted(tally.items()))
-              + (f" ({resumed} from the earlier run)" if resumed else "")
-              + f"; {outcome.workers} workers, {outcome.wall_time_s:.1f} s")
-        print(f"results in {store.csv_path}" + (f" and {parquet}" if parquet else ""))
-    if code is not None:
-        return code
-    return 0 if tally.get("completed", 0) == len(cases) else 1
+
+def _print_table(rows, keys, total, resumed, tally, outcome, csv_path, parquet) -> None:
+    from irb140.study import grid
+
+    def number(value, fmt):
+        return "-" if value is None else format(value, fmt)
+
+    body = [[grid.format_value(r[k]) for k in keys] + [r.get("status") or "error", number(r.get("period_s"), ".4f"),
+             number(r.get("max_deviation_from_original_path_m"), ".4f"), number(r.get("max_joint_error_rad"), ".2e"),
+             (r.get("message") or "")[:70]] for r in rows]
+    print(table(keys + ["status", "period (s)", "deviation (m)", "max joint error (rad)", "message"], body))
+    print(f"{len(rows)} of {total} cases: " + ", ".join(f"{n} {s.replace('_', ' ')}" for s, n in sorted(tally.items()))
+          + (f" ({resumed} from the earlier run)" if resumed else "")
+          + f"; {outcome.workers} workers, {outcome.wall_time_s:.1f} s")
+    print(f"results in {csv_path}" + (f" and {parquet}" if parquet else ""))
 
 
 def _plot(rows: list[dict], keys: list[str], out: pathlib.Path) -> None:

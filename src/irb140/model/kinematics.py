@@ -22,7 +22,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-from irb140.errors import JointLimitError, SingularityError, UnreachableError
+from irb140.errors import ArgumentError, JointLimitError, SingularityError, UnreachableError
 from irb140.model.parameters import RobotParameters
 
 Elbow = Literal["up", "down"]
@@ -251,7 +251,7 @@ def ik(
         The solution violates a joint limit.
     """
     if elbow not in ("up", "down"):
-        raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
+        raise ArgumentError(f"elbow must be 'up' or 'down', got {elbow!r}")
     x, y, z = (float(v) for v in p)
     if not all(math.isfinite(v) for v in (x, y, z)):
         raise UnreachableError((x, y, z), "coordinates must be finite")
@@ -398,7 +398,7 @@ def ik_batch(params: RobotParameters, points: np.ndarray, elbow: Elbow = "up") -
         For the first point out of reach or on the base axis.
     """
     if elbow not in ("up", "down"):
-        raise ValueError(f"elbow must be 'up' or 'down', got {elbow!r}")
+        raise ArgumentError(f"elbow must be 'up' or 'down', got {elbow!r}")
     p = np.asarray(points, dtype=float)
     a1, a2, a3 = params.a
     horizontal = np.hypot(p[:, 0], p[:, 1])

@@ -7,9 +7,8 @@ from typing import Sequence
 
 import numpy as np
 
-from irb140.model import dynamics
-
-from irb140.model import kinematics
+from irb140.errors import ArgumentError
+from irb140.model import dynamics, kinematics
 from irb140.model.kinematics import Elbow
 from irb140.model.parameters import RobotParameters
 
@@ -17,7 +16,7 @@ from irb140.model.parameters import RobotParameters
 def _vec(x: Sequence[float], name: str) -> tuple[float, float, float]:
     arr = np.asarray(x, dtype=float)
     if arr.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got {arr.shape}")
+        raise ArgumentError(f"{name} must have shape (3,), got {arr.shape}")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 

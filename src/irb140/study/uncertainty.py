@@ -49,10 +49,17 @@ class Uncertainty:
     ranges: tuple[tuple[str, float, float], ...]
 
     def range(self, name: str) -> tuple[float, float]:
+        """The ``(low, high)`` range of a knob.
+
+        Raises
+        ------
+        StudyError
+            For a knob this uncertainty does not have.
+        """
         for knob, lo, hi in self.ranges:
             if knob == name:
                 return lo, hi
-        raise KeyError(name)
+        raise StudyError(f"uncertainty has no knob {name!r} (knobs: {', '.join(k for k, _, _ in self.ranges)})")
 
     def as_dict(self) -> dict:
         """``{knob: [low, high]}`` (JSON-ready)."""

@@ -99,3 +99,14 @@ def test_batch_forward_kinematics_equals_the_scalar_one(robot, rng):
 
     q = np.array([random_configuration(rng) for _ in range(50)])
     assert np.allclose(fk_batch(robot.params, q), [fk(robot.params, tuple(x)) for x in q], atol=1e-15, rtol=0)
+
+
+def test_bad_arguments_are_typed_library_errors(robot):
+    from irb140.errors import ArgumentError, IRB140Error
+    from irb140.model.kinematics import ik
+
+    with pytest.raises(ArgumentError, match="elbow must be 'up' or 'down', got 'sideways'"):
+        ik(robot.params, (0.6, 0.0, 0.4), "sideways")
+    with pytest.raises(ArgumentError, match=r"q must have shape \(3,\), got \(2,\)"):
+        robot.fk((0.1, 0.2))
+    assert issubclass(ArgumentError, IRB140Error)  # the CLI turns it into one line, exit 2
