@@ -61,6 +61,7 @@ from irb140.model.parameters import QD_MAX, RobotParameters
 from irb140.path.paths import CircleArc, Line, Path, circle_through, distance_to, preset
 from irb140.planning.profiles import INTERPOLANTS, SplineProfile, VelocityProfile, bound_curve
 from irb140.path.transitions import Transition, corner_angle, round_corner
+from irb140.tolerances import MEET_TOLERANCE, SMOOTH_ANGLE
 
 Vec3 = tuple[float, float, float]
 
@@ -70,10 +71,6 @@ _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
 ZERO_VELOCITY = 0.001
-#: Largest gap between consecutive segments (m): a third of the IRB140's 0.03 mm position
-#: repeatability, and ten times the 1.06e-6 m the thesis's own knots at +-3.14159 (not +-pi)
-#: leave between its circles, so that its presets join as written.
-MEET_TOLERANCE = 1e-5
 _CIRCLE_KEYS = {"kind", "center", "radius", "normal", "zero_direction", "s_range", "points"}
 _LINE_KEYS = {"kind", "start", "end", "s_range"}
 _SPLINE_KEYS = {"method", "interpolant", "points", "start", "end"}
@@ -83,7 +80,12 @@ PROFILE_METHODS = ("spline", "optimal")
 
 @dataclass(frozen=True)
 class Limits:
-    """Joint limits used for planning.
+    """The scenario's ``[limits]`` table.
+
+    The planner's own type is :class:`irb140.planning.topp.optimal.PathLimits` (the limits a
+    profile respects, and whether friction counts in the torques); :meth:`planned` gives it,
+    with the margin applied. The margin, and the actuators' torque limits of closed-loop
+    simulation, belong to the scenario only.
 
     Attributes
     ----------
@@ -104,15 +106,21 @@ class Limits:
     tau_max: Vec3 | None = None
     margin: float = 1.0
 
-    def planning_limits(self) -> "Limits":
-        """The limits an optimal profile plans to: each one times ``margin``."""
-        if self.margin == 1.0:
-            return self
+    def planned(self, friction: bool = True):
+        """The limits an optimal profile plans to (each one times ``margin``), as the planner's
+        :class:`~irb140.planning.topp.optimal.PathLimits`.
+
+        Parameters
+        ----------
+        friction : bool
+            Count Coulomb and viscous friction in the torques.
+        """
+        from irb140.planning.topp.optimal import PathLimits
 
         def scaled(vec):
             return None if vec is None else tuple(v * self.margin for v in vec)
 
-        return Limits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), 1.0)  # type: ignore[arg-type]
+        return PathLimits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), friction)
 
 
 @dataclass(frozen=True)
@@ -349,9 +357,9 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
     "boundary" is planned as one chain, so the velocity through each connection is the largest
     feasible one (tool speed continuous; brought to rest at a corner when acceleration or
     torque limits apply, since the joint velocities would jump there)."""
-    from irb140.planning.topp.optimal import PathLimits, solve_chain
+    from irb140.planning.topp.optimal import solve_chain
 
-    limits = limits.planning_limits()
+    planned = limits.planned()
     out = list(segments)
     k = 0
     while k < len(segments):
@@ -367,10 +375,9 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
         for a, b in zip(chain[:-1], chain[1:]):
             sa, sb = segments[a], segments[b]
             angle = corner_angle(sa.path, sa.s_end, sb.path, sb.s_start)
-            limited = limits.qdd_max is not None or limits.tau_max is not None
-            junctions.append("rest" if angle > 1e-6 and limited else "continuous")
-        path_limits = PathLimits(qd_max=limits.qd_max, qdd_max=limits.qdd_max, tau_max=limits.tau_max,
-                                 friction=first["friction"])
+            limited = planned.qdd_max is not None or planned.tau_max is not None
+            junctions.append("rest" if angle > SMOOTH_ANGLE and limited else "continuous")
+        path_limits = limits.planned(friction=first["friction"])
         pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
                   for i in chain]
         try:

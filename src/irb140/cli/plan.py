@@ -36,10 +36,9 @@ def _optimal_report(seg, limits) -> dict:
     """Compute time and the binding constraint along s of an optimal segment."""
 
     from irb140.planning.topp.limit_ratios import binding_constraints
-    from irb140.planning.topp.optimal import PathLimits
 
     prof = seg.segment.profile
-    path_limits = prof.limits or PathLimits(limits.qd_max, limits.qdd_max, limits.tau_max)
+    path_limits = prof.limits or limits.planned()
     runs = binding_constraints(seg.joint_path, prof, path_limits)
     return {"compute_time_s": prof.compute_time, "intervals": len(prof.grid) - 1, "binding": runs}
 

@@ -24,11 +24,10 @@ import numpy as np
 
 from irb140.errors import ArgumentError, JointLimitError, SingularityError, UnreachableError
 from irb140.model.parameters import RobotParameters
+from irb140.tolerances import LIMIT_TOLERANCE
 
 Elbow = Literal["up", "down"]
 
-#: Tolerance on the joint limits (rad): a configuration this close to a limit is accepted.
-LIMIT_TOLERANCE = 1e-9
 
 
 def dh_matrix(a: float, alpha: float, d: float, theta: float) -> np.ndarray:

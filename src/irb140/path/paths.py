@@ -23,6 +23,7 @@ from typing import Sequence, Union
 import numpy as np
 
 from irb140.errors import PathError
+from irb140.tolerances import MIN_COLLINEAR_SINE, MIN_DIRECTION_NORM, MIN_DIRECTION_SINE
 
 Vec3 = tuple[float, float, float]
 
@@ -59,13 +60,6 @@ def _range(s_range: Sequence[float], name: str = "s_range") -> tuple[float, floa
     return lo, hi
 
 
-#: Shortest vector accepted as a direction (m or unitless); shorter ones are taken as zero.
-MIN_DIRECTION_NORM = 1e-9
-#: Smallest sine of the angle between ``zero_direction`` and ``normal`` (about 0.6 degree).
-MIN_DIRECTION_SINE = 1e-2
-#: Smallest sine of the angle at the first of three points on an arc; below it they are
-#: taken as one line (the circle's radius would exceed a million times their spacing).
-MIN_COLLINEAR_SINE = 1e-6
 
 
 def _unit(v: Vec3, name: str) -> Vec3:
@@ -282,7 +276,7 @@ class Line:
         a = _vec3(self.start, "start")
         b = _vec3(self.end, "end")
         length = _norm((b[0] - a[0], b[1] - a[1], b[2] - a[2]))
-        if length < 1e-9:
+        if length < MIN_DIRECTION_NORM:
             raise PathError(f"start {self.start!r} and end {self.end!r} of a line must differ")
         object.__setattr__(self, "start", a)
         object.__setattr__(self, "end", b)

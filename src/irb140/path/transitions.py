@@ -26,9 +26,8 @@ from scipy.optimize import root
 
 from irb140.errors import PathError
 from irb140.path.paths import CircleArc, Line, Path, distance_to
+from irb140.tolerances import SMOOTH_ANGLE
 
-#: Corners whose tangents differ by less than this (rad) are smooth: nothing to round.
-SMOOTH_ANGLE = 1e-6
 
 
 def unit_tangent(path: Path, s: float) -> np.ndarray:

@@ -9,6 +9,7 @@ is ``sd = sqrt(x(s))`` with ``x`` piecewise linear (constant sdd per interval).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -18,7 +19,8 @@ import numpy as np
 
 from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
-from irb140.planning.topp.reachability import MARGIN, Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows
+from irb140.tolerances import MARGIN, REST, SET_REL
+from irb140.planning.topp.reachability import Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows
 
 __all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "OptimalProfile", "PathLimits", "solve", "solve_chain"]
 
@@ -28,6 +30,8 @@ DEFAULT_SUBDIVISIONS = 2
 
 #: Re-solves with rows tightened where a limit rises above its bound between sub-samples.
 REFINEMENTS = 3
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -286,7 +290,14 @@ def solve_chain(
         for attempt in range(REFINEMENTS + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
             excess = [_excess(r, x) for r, x in zip(rows, xs)]
-            if attempt == REFINEMENTS or all(e is None for e in excess):
+            if all(e is None for e in excess):
+                return xs
+            if attempt == REFINEMENTS:
+                stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
+                _log.warning(
+                    "time-optimal profile: a limit still rises above its planned bound between sub-samples "
+                    "in %d stages after %d refinements (within the %.0e margin of the true limit, or not: "
+                    "check it densely with limit_ratios, or plan on more intervals)", stages, REFINEMENTS, MARGIN)
                 return xs
             imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
             changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
@@ -335,7 +346,7 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
     pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c."""
     previous = previous or [None] * len(rows)
     changed = changed or [None] * len(rows)
-    passes = [p if p is not None and ch is not None and len(ch) == 0 else Passes(sr, r.c, p, ch)
+    passes = [p if p is not None and ch is not None and len(ch) == 0 else (Passes.of(sr, r.c) if p is None else p.tightened(r.c, ch))
               for sr, r, p, ch in zip(structures, rows, previous, changed)]
     end_cap = caps[-1]
     if end == "zero":
@@ -344,7 +355,7 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
         end_set = (0.0, end_cap)
     else:
         v2 = float(end) ** 2
-        if v2 > end_cap * (1 + 1e-9):
+        if v2 > end_cap * (1 + SET_REL):
             raise InfeasibleError(
                 f"end velocity {float(end):.6g} is infeasible: the largest feasible value is {math.sqrt(end_cap):.6g}"
             )
@@ -363,13 +374,13 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
     k0_lo, k0_hi = float(sets[0][0][0]), float(sets[0][1][0])
     if start == "zero":
         x0 = 0.0
-        if k0_lo > 1e-12:
+        if k0_lo > REST:
             raise InfeasibleError(f"start velocity 0 is infeasible: the smallest feasible value is {math.sqrt(k0_lo):.6g}")
     elif start == "boundary":
         x0 = k0_hi
     else:
         x0 = float(start) ** 2
-        if x0 > k0_hi * (1 + 1e-9) or x0 < k0_lo * (1 - 1e-9):
+        if x0 > k0_hi * (1 + SET_REL) or x0 < k0_lo * (1 - SET_REL):
             raise _StartOutOfRange(math.sqrt(k0_lo))
     xs: list[np.ndarray] = []
     for k, (p, grid) in enumerate(zip(passes, grids)):

@@ -43,13 +43,12 @@ from irb140.model.dynamics import path_dynamics
 from irb140.errors import InfeasibleError
 from irb140.path.joint_path import JointPath
 from irb140.planning.profiles import bound_curve
+from irb140.tolerances import (
+    EMPTY_ROW, EPS, MARGIN, NEWTON_REL, NEWTON_X, NULL_ROW, NULL_SCALE, SET_ABS, SET_REL, STEP_ABS, STEP_REL, TINY,
+)
 
-#: Relative tolerance of the set computations (keeps rounding from emptying a set).
-EPS = 1e-12
-
-#: The limits are planned this far (relative) inside their values: what the refinement leaves
-#: between sub-samples (third order in their spacing) stays within the true limits.
-MARGIN = 1e-5
+__all__ = ["EPS", "MARGIN", "Passes", "StageRows", "Structure", "backward", "end_bound", "forward", "overshoot",
+           "stage_rows"]
 
 
 @dataclass(frozen=True)
@@ -130,7 +129,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
             neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
             coulomb = np.asarray(jp.params.coulomb)
             c_hi, c_lo = coulomb * neighbours.max(axis=0), coulomb * neighbours.min(axis=0)
-            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), 1e-300), axis=1)
+            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), TINY), axis=1)
             viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
         else:
             c_hi = c_lo = viscous = zeros
@@ -173,7 +172,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     # A row whose (x, u) terms vanish beside its bound (|a| + |b| <= 1e-100 |c|: x and u are far
     # below 1e100) only says whether the bound holds at all. It keeps its physical right-hand side
     # (the refinement compares rows of one limit in those units), and no scaled value can overflow.
-    null = (scale <= 1e-150) | (np.abs(c) * 1e-100 >= scale)
+    null = (scale <= NULL_SCALE) | (np.abs(c) * NULL_ROW >= scale)
     a, b = np.where(null, 0.0, a), np.where(null, 0.0, b)
     scale = np.where(null, 1.0, scale)
     limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
@@ -260,8 +259,8 @@ class Structure:
         self.m_b_max, self.m_b_min = self.dn & (np.abs(A) <= EPS), self.up & (np.abs(A2) <= EPS)
         self.zero_pos, self.zero_neg = self.zero & (self.inv_a_zero > 0.0), self.zero & (self.inv_a_zero < 0.0)
         self.zero_null = self.zero & (self.inv_a_zero == 0.0)
-        masks = (self.m_hi_upper, self.m_hi_lower, self.m_lo_upper, self.m_lo_lower, self.m_b_max, self.m_b_min)
-        self.any = {id(m): bool(m.any()) for m in masks}  # which masks select anything at all
+        names = ("m_hi_upper", "m_hi_lower", "m_lo_upper", "m_lo_lower", "m_b_max", "m_b_min")
+        self.any = {name: bool(getattr(self, name).any()) for name in names}  # which masks select anything
         self.hi_upper = _Lines(self.m_hi_upper, self.inv_a)
         self.hi_lower = _Lines(self.m_hi_lower, -self.inv_a)
         self.up_rows = _Lines(self.up, -self.au)  # u <= cu - au x = s x - t with t = -cu
@@ -299,7 +298,7 @@ def _newton_edge(cu, au, cl, al, x, direction: float, iterations: int = 100) -> 
         finite = np.isfinite(u_hi) & np.isfinite(u_lo)
         # phi is known to rounding: its terms' size, and the slope times the resolution of x.
         with np.errstate(invalid="ignore"):
-            tol = np.where(finite, 1e-12 * (1.0 + np.abs(u_hi) + np.abs(u_lo)) + 1e-14 * np.abs(slope) * (1.0 + np.abs(xs)), 0.0)
+            tol = np.where(finite, NEWTON_REL * (1.0 + np.abs(u_hi) + np.abs(u_lo)) + NEWTON_X * np.abs(slope) * (1.0 + np.abs(xs)), 0.0)
         outside = phi < -tol
         if not outside.any():
             return x
@@ -312,78 +311,115 @@ def _newton_edge(cu, au, cl, al, x, direction: float, iterations: int = 100) -> 
     return x
 
 
+def _stage_arrays(sr: Structure, c: np.ndarray, idx, floor_hi=None, floor_lo=None) -> dict:
+    """The stage data of the stages ``idx`` (a slice of all, or indices) for the right-hand side ``c``.
+
+    ``floor_hi`` / ``floor_lo``: a looser c's projections of these stages, where Newton starts
+    (the sets only shrink as c tightens).
+    """
+    ci = c[idx]
+    cu = np.where(sr.up[idx], ci * sr.inv_b[idx], np.inf)
+    cl = np.where(sr.dn[idx], ci * sr.inv_b[idx], -np.inf)
+    au, al, inv_a_zero = sr.au[idx], sr.al[idx], sr.inv_a_zero[idx]
+    ca = ci * inv_a_zero
+    z_hi = np.min(np.where(sr.zero_pos[idx], ca, np.inf), axis=1)
+    z_lo = np.maximum(np.max(np.where(sr.zero_neg[idx], ca, -np.inf), axis=1), 0.0)
+    empty = np.any(sr.zero_null[idx] & (ci < -EMPTY_ROW), axis=1) | (z_lo > z_hi)
+    if floor_hi is not None:
+        z_hi, z_lo = np.minimum(z_hi, floor_hi), np.maximum(z_lo, floor_lo)
+    x_hi = _newton_edge(cu, au, cl, al, z_hi, -1.0)
+    x_lo = _newton_edge(cu, au, cl, al, z_lo, +1.0)
+    empty |= ~np.isfinite(x_hi) | ~np.isfinite(x_lo) | (x_lo > x_hi * (1 + SET_REL) + SET_ABS)
+    x_lo, x_hi = np.where(empty, np.inf, np.maximum(x_lo, 0.0)), np.where(empty, -np.inf, x_hi)
+    td = sr.two_d[idx, None]
+    inv_a, inv_a2 = sr.inv_a[idx], sr.inv_a2[idx]
+    with np.errstate(invalid="ignore"):
+        B, B2 = np.where(sr.dn[idx], td * cl, 0.0), np.where(sr.up[idx], td * cu, 0.0)
+        t_hi, t_lo = B * inv_a, B2 * inv_a2
+        b_max = _masked(sr, "m_b_max", idx, B, -np.inf, np.max)  # needs B <= hi
+        b_min = _masked(sr, "m_b_min", idx, B2, np.inf, np.min)  # needs B' >= lo
+        # With lo = 0 (the usual case) the lo-terms are constants of each stage.
+        upper0 = np.minimum(x_hi, _masked(sr, "m_lo_upper", idx, -t_lo, np.inf, np.min))
+        lower0 = np.maximum(x_lo, _masked(sr, "m_lo_lower", idx, -t_lo, -np.inf, np.max))
+    return {
+        "cu": cu, "t_hi": t_hi, "t_lo": t_lo, "x_lo": x_lo, "x_hi": x_hi, "upper0": upper0, "lower0": lower0,
+        "b_max": b_max, "b_min": b_min,
+        "lines": (sr.hi_upper.lists(t_hi, idx), sr.hi_lower.lists(-t_hi, idx), sr.up_rows.lists(-cu, idx)),
+    }
+
+
 class Passes:
     """Stage data for the sequential passes, in plain floats, for one right-hand side c.
 
-    With ``previous`` (the passes of a looser c of the same structure) and ``changed`` (the
-    stages whose rows were tightened since), only those stages are recomputed, their
-    projections' Newton iterations starting where they ended (the sets only shrink).
+    :meth:`of` computes every stage; :meth:`tightened` recomputes only the stages whose rows
+    were tightened since, from the passes of the looser c of the same structure.
     """
 
-    def __init__(self, sr: Structure, c: np.ndarray, previous: "Passes | None" = None, changed=None):
-        # Rows of the stages computed here: all (a view) or the changed ones.
-        idx = slice(None) if previous is None else np.asarray(changed, dtype=int)
-        ci = c[idx]
-        cu = np.where(sr.up[idx], ci * sr.inv_b[idx], np.inf)
-        cl = np.where(sr.dn[idx], ci * sr.inv_b[idx], -np.inf)
-        au, al, inv_a_zero = sr.au[idx], sr.al[idx], sr.inv_a_zero[idx]
-        ca = ci * inv_a_zero
-        z_hi = np.min(np.where(sr.zero_pos[idx], ca, np.inf), axis=1)
-        z_lo = np.maximum(np.max(np.where(sr.zero_neg[idx], ca, -np.inf), axis=1), 0.0)
-        empty = np.any(sr.zero_null[idx] & (ci < -1e-9), axis=1) | (z_lo > z_hi)
-        if previous is not None:
-            z_hi, z_lo = np.minimum(z_hi, previous.x_hi_array[idx]), np.maximum(z_lo, previous.x_lo_array[idx])
-        x_hi = _newton_edge(cu, au, cl, al, z_hi, -1.0)
-        x_lo = _newton_edge(cu, au, cl, al, z_lo, +1.0)
-        empty |= ~np.isfinite(x_hi) | ~np.isfinite(x_lo) | (x_lo > x_hi * (1 + 1e-9) + 1e-12)
-        x_lo, x_hi = np.where(empty, np.inf, np.maximum(x_lo, 0.0)), np.where(empty, -np.inf, x_hi)
-        td = sr.two_d[idx, None]
-        inv_a, inv_a2 = sr.inv_a[idx], sr.inv_a2[idx]
-        with np.errstate(invalid="ignore"):
-            B, B2 = np.where(sr.dn[idx], td * cl, 0.0), np.where(sr.up[idx], td * cu, 0.0)
-            t_hi, t_lo = B * inv_a, B2 * inv_a2
-            b_max = _masked(sr, sr.m_b_max, idx, B, -np.inf, np.max)  # needs B <= hi
-            b_min = _masked(sr, sr.m_b_min, idx, B2, np.inf, np.min)  # needs B' >= lo
-            # With lo = 0 (the usual case) the lo-terms are constants of each stage.
-            upper0 = np.minimum(x_hi, _masked(sr, sr.m_lo_upper, idx, -t_lo, np.inf, np.min))
-            lower0 = np.maximum(x_lo, _masked(sr, sr.m_lo_lower, idx, -t_lo, -np.inf, np.max))
-        lines = [sr.hi_upper.lists(t_hi, idx), sr.hi_lower.lists(-t_hi, idx), sr.up_rows.lists(-cu, idx)]
-        if previous is None:
-            self.cu, self.t_hi, self.t_lo = cu, t_hi, t_lo
-            self.x_lo_array, self.x_hi_array, self.upper0_array = x_lo, x_hi, upper0
-            self.b_max, self.b_min = b_max.tolist(), b_min.tolist()
-            self.x_lo, self.x_hi = x_lo.tolist(), x_hi.tolist()
-            self.upper0, self.lower0 = upper0.tolist(), lower0.tolist()
-            self.hi_upper, self.hi_lower, self.up_rows = lines
-            near = slice(None)
-        else:  # patch copies of the previous stage data
-            self.cu, self.t_hi, self.t_lo = previous.cu.copy(), previous.t_hi.copy(), previous.t_lo.copy()
-            self.cu[idx], self.t_hi[idx], self.t_lo[idx] = cu, t_hi, t_lo
-            self.x_lo_array, self.x_hi_array = previous.x_lo_array.copy(), previous.x_hi_array.copy()
-            self.upper0_array = previous.upper0_array.copy()
-            self.x_lo_array[idx], self.x_hi_array[idx], self.upper0_array[idx] = x_lo, x_hi, upper0
-            for name, values in (("b_max", b_max), ("b_min", b_min), ("x_lo", x_lo), ("x_hi", x_hi),
-                                 ("upper0", upper0), ("lower0", lower0)):
-                setattr(self, name, _patched(getattr(previous, name), idx, values.tolist()))
-            for name, values in zip(("hi_upper", "hi_lower", "up_rows"), lines):
-                setattr(self, name, None if values is None else _patched(getattr(previous, name), idx, values))
-            near = np.unique(np.concatenate([idx, idx - 1]))
-            near = near[near >= 0]
-        # Where the next set is [0, upper0 of the next stage] (no braking ahead), at once:
-        ref = np.append(self.upper0_array[1:], np.nan)[near, None]  # near: stages whose inputs changed
+    #: Stage data as arrays (for patching) and as lists (for the passes).
+    cu: np.ndarray
+    t_hi: np.ndarray
+    t_lo: np.ndarray
+    x_lo_array: np.ndarray
+    x_hi_array: np.ndarray
+    upper0_array: np.ndarray
+    lower0_array: np.ndarray
+
+    def __init__(self, sr: Structure):
+        self._structure = sr
+        self.au = sr.au
+
+    @classmethod
+    def of(cls, sr: Structure, c: np.ndarray) -> "Passes":
+        """Every stage's data for the right-hand side ``c``."""
+        out = cls(sr)
+        d = _stage_arrays(sr, c, slice(None))
+        out.cu, out.t_hi, out.t_lo = d["cu"], d["t_hi"], d["t_lo"]
+        out.x_lo_array, out.x_hi_array = d["x_lo"], d["x_hi"]
+        out.upper0_array, out.lower0_array = d["upper0"], d["lower0"]
+        out.b_max, out.b_min = d["b_max"].tolist(), d["b_min"].tolist()
+        out.x_lo, out.x_hi = d["x_lo"].tolist(), d["x_hi"].tolist()
+        out.upper0, out.lower0 = d["upper0"].tolist(), d["lower0"].tolist()
+        out.hi_upper, out.hi_lower, out.up_rows = d["lines"]
+        out._fast_sets(np.arange(len(out.x_lo)), None)
+        return out
+
+    def tightened(self, c: np.ndarray, changed) -> "Passes":
+        """The passes of a tighter ``c`` whose rows changed only at the stages ``changed``.
+
+        Only those stages are recomputed, their projections' Newton iterations starting where
+        this one's ended (the sets only shrink).
+        """
+        idx = np.asarray(changed, dtype=int)
+        sr = self._structure
+        out = type(self)(sr)
+        d = _stage_arrays(sr, c, idx, self.x_hi_array[idx], self.x_lo_array[idx])
+        for name, key in (("cu", "cu"), ("t_hi", "t_hi"), ("t_lo", "t_lo"), ("x_lo_array", "x_lo"),
+                          ("x_hi_array", "x_hi"), ("upper0_array", "upper0"), ("lower0_array", "lower0")):
+            values = getattr(self, name).copy()
+            values[idx] = d[key]
+            setattr(out, name, values)
+        for name in ("b_max", "b_min", "x_lo", "x_hi", "upper0", "lower0"):
+            setattr(out, name, _patched(getattr(self, name), idx, d[name].tolist()))
+        for name, values in zip(("hi_upper", "hi_lower", "up_rows"), d["lines"]):
+            setattr(out, name, None if values is None else _patched(getattr(self, name), idx, values))
+        near = np.unique(np.concatenate([idx, idx - 1]))  # stages whose own or next stage's data changed
+        out._fast_sets(near[near >= 0], self)
+        return out
+
+    def _fast_sets(self, near: np.ndarray, previous: "Passes | None") -> None:
+        """Where the next set is ``[0, upper0 of the next stage]`` (no braking ahead): the sets at once."""
+        sr = self._structure
+        ref = np.append(self.upper0_array[1:], np.nan)[near, None]
         inv_n, t_n = sr.inv_a[near], self.t_hi[near]
         with np.errstate(invalid="ignore"):
-            fast_upper = np.minimum(self.upper0_array[near], _masked(sr, sr.m_hi_upper, near, ref * inv_n - t_n, np.inf, np.min))
-            lower0_all = lower0 if previous is None else np.asarray(self.lower0)
-            fast_lower = np.maximum(lower0_all[near], _masked(sr, sr.m_hi_lower, near, ref * inv_n - t_n, -np.inf, np.max))
+            fast_upper = np.minimum(self.upper0_array[near], _masked(sr, "m_hi_upper", near, ref * inv_n - t_n, np.inf, np.min))
+            fast_lower = np.maximum(self.lower0_array[near], _masked(sr, "m_hi_lower", near, ref * inv_n - t_n, -np.inf, np.max))
         if previous is None:
             self.ref, self.fast_upper, self.fast_lower = ref[:, 0].tolist(), fast_upper.tolist(), fast_lower.tolist()
         else:
             self.ref = _patched(previous.ref, near, ref[:, 0].tolist())
             self.fast_upper = _patched(previous.fast_upper, near, fast_upper.tolist())
             self.fast_lower = _patched(previous.fast_lower, near, fast_lower.tolist())
-        self.au = sr.au
-        self._structure = sr
 
     @functools.cached_property
     def lo_upper(self):
@@ -403,11 +439,11 @@ def _patched(values: list, idx: np.ndarray, new: list) -> list:
     return out
 
 
-def _masked(sr: Structure, mask: np.ndarray, idx: np.ndarray, values: np.ndarray, fill: float, fn) -> np.ndarray:
-    """``fn`` over each row of ``values`` where ``mask[idx]`` holds (``fill`` where none)."""
-    if not sr.any[id(mask)]:
+def _masked(sr: Structure, mask: str, idx, values: np.ndarray, fill: float, fn) -> np.ndarray:
+    """``fn`` over each row of ``values`` where the structure's mask ``mask`` holds at ``idx`` (``fill`` where none)."""
+    if not sr.any[mask]:
         return np.full(len(values), fill)
-    return fn(np.where(mask[idx], values, fill), axis=1)
+    return fn(np.where(getattr(sr, mask)[idx], values, fill), axis=1)
 
 
 def _lowest(lines, v: float) -> float:
@@ -441,8 +477,8 @@ def backward(passes: Passes, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
                 upper = min(upper, _lowest(hi_upper[i], hi_n))
             if hi_lower is not None:
                 lower = max(lower, -_lowest(hi_lower[i], hi_n))
-        ok = p.b_max[i] <= hi_n * (1 + 1e-12) + 1e-15 and p.b_min[i] >= lo_n * (1 - 1e-12) - 1e-15
-        if not (ok and lower <= upper * (1 + 1e-9) + 1e-12):
+        ok = p.b_max[i] <= hi_n * (1 + STEP_REL) + STEP_ABS and p.b_min[i] >= lo_n * (1 - STEP_REL) - STEP_ABS
+        if not (ok and lower <= upper * (1 + SET_REL) + SET_ABS):
             raise InfeasibleError(f"no feasible profile from s = {grid[i]:.6g}")
         lo[i], hi[i] = lo_n, hi_n = lower, max(upper, lower)
     return np.array(lo), np.array(hi)

@@ -258,3 +258,16 @@ def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(q1, q2
     dense = dense[:-1] + 0.37 * np.diff(dense)
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0 + 1e-6
     assert prof.period() >= velocity_lower_bound(jp, line.s_range) * (1 - 1e-9)
+
+
+def test_the_refinement_cap_is_a_logged_warning_not_silence(robot, caplog, monkeypatch):
+    jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits((3.4907, 3.4907, 4.5379), qdd_max=(20.0, 20.0, 20.0))
+    with caplog.at_level("WARNING", logger="irb140.planning.topp.optimal"):
+        optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero")
+    assert not caplog.records  # the default refinements suffice
+    monkeypatch.setattr(optimal, "REFINEMENTS", 0)
+    with caplog.at_level("WARNING", logger="irb140.planning.topp.optimal"):
+        optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero")
+    (record,) = caplog.records
+    assert "after 0 refinements" in record.getMessage() and "stages" in record.getMessage()
