@@ -8,6 +8,8 @@ Format (every key is checked; unknown keys are errors)::
     [limits]                            # optional, Table 4.1 by default
     qd_max = [3.4907, 3.4907, 4.5379]   # rad/s, positive
     # qdd_max, tau_max: optional (rad/s^2, N m), for optimal profiles
+    # tool_speed_max, tool_acceleration_max: optional (m/s, m/s^2: the norms of the tool's
+    #                                   # velocity and acceleration), for optimal profiles
     # margin = 0.9                      # optional: optimal profiles plan to this fraction of
     #                                   # qd_max, qdd_max and tau_max, leaving the rest to feedback
 
@@ -66,7 +68,7 @@ from irb140.tolerances import MEET_TOLERANCE, SMOOTH_ANGLE
 Vec3 = tuple[float, float, float]
 
 _TOP_KEYS = {"name", "description", "limits", "segments", "uncertainty"}
-_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin"}
+_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin", "tool_speed_max", "tool_acceleration_max"}
 _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
@@ -99,12 +101,18 @@ class Limits:
     margin : float
         Fraction (0, 1] of every limit an optimal profile plans to, leaving
         the rest for feedback.
+    tool_speed_max : float or None
+        Tool speed limit (m/s), used by optimal profiles.
+    tool_acceleration_max : float or None
+        Tool acceleration limit (m/s^2, the norm of the vector), used by optimal profiles.
     """
 
     qd_max: Vec3 = QD_MAX
     qdd_max: Vec3 | None = None
     tau_max: Vec3 | None = None
     margin: float = 1.0
+    tool_speed_max: float | None = None
+    tool_acceleration_max: float | None = None
 
     def planned(self, friction: bool = True):
         """The limits an optimal profile plans to (each one times ``margin``), as the planner's
@@ -120,7 +128,11 @@ class Limits:
         def scaled(vec):
             return None if vec is None else tuple(v * self.margin for v in vec)
 
-        return PathLimits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), friction)
+        def one(value):
+            return None if value is None else value * self.margin
+
+        return PathLimits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), friction,
+                          one(self.tool_speed_max), one(self.tool_acceleration_max))
 
 
 @dataclass(frozen=True)
@@ -247,6 +259,12 @@ def _limits(value: Any) -> Limits:
                 if v <= 0.0:
                     raise ScenarioError(f"limits.{key}[{k}]", v, f"must be positive ({unit})")
             values[key] = vec
+    for key, unit in (("tool_speed_max", "m/s"), ("tool_acceleration_max", "m/s^2")):
+        if key in table:
+            value = _number(table[key], f"limits.{key}")
+            if value <= 0.0:
+                raise ScenarioError(f"limits.{key}", value, f"must be positive ({unit})")
+            values[key] = value
     if "margin" in table:
         margin = _number(table["margin"], "limits.margin")
         if not 0.0 < margin <= 1.0:
@@ -375,7 +393,7 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
         for a, b in zip(chain[:-1], chain[1:]):
             sa, sb = segments[a], segments[b]
             angle = corner_angle(sa.path, sa.s_end, sb.path, sb.s_start)
-            limited = planned.qdd_max is not None or planned.tau_max is not None
+            limited = planned.qdd_max is not None or planned.tau_max is not None or planned.tool_acceleration_max is not None
             junctions.append("rest" if angle > SMOOTH_ANGLE and limited else "continuous")
         path_limits = limits.planned(friction=first["friction"])
         pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]

@@ -176,3 +176,27 @@ def test_a_gap_message_says_where_to_start_the_next_profile():
     loads_scenario(_join(3.14159, s))  # following the advice joins the segments
     with pytest.raises(ScenarioError, match=r"move segments\[1\].path to pass through that point \(it passes 0.4 m away"):
         loads_scenario(_join(0.0, -3.1))
+
+
+def test_tool_limits_are_read_and_scaled_by_the_margin():
+    sc = load_scenario(pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "tool" / "hc-s.toml")
+    assert sc.limits.tool_speed_max == 2.5 and sc.limits.tool_acceleration_max == 20.0
+    planned = sc.limits.planned()
+    assert planned.tool_speed_max == 2.5 and planned.tool_acceleration_max == 20.0
+    text = GOOD.replace("qd_max = [3.0, 3.0, 4.0]", "qd_max = [3.0, 3.0, 4.0]\ntool_speed_max = 2.0\nmargin = 0.5")
+    half = loads_scenario(text).limits.planned()
+    assert half.tool_speed_max == 1.0 and half.tool_acceleration_max is None
+
+
+@pytest.mark.parametrize(
+    "line, match",
+    [
+        ("tool_speed_max = -1.0", r"limits.tool_speed_max = -1.0: must be positive \(m/s\)"),
+        ("tool_acceleration_max = 0", r"limits.tool_acceleration_max = 0.0: must be positive \(m/s\^2\)"),
+        ('tool_speed_max = "fast"', r"limits.tool_speed_max = 'fast': must be a finite number"),
+        ("tool_acceleration_max = [20.0]", r"limits.tool_acceleration_max = \[20.0\]: must be a finite number"),
+    ],
+)
+def test_bad_tool_limits_name_the_field(line, match):
+    with pytest.raises(ScenarioError, match=match):
+        loads_scenario(GOOD.replace("qd_max = [3.0, 3.0, 4.0]", f"qd_max = [3.0, 3.0, 4.0]\n{line}"))

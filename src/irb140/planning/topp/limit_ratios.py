@@ -13,7 +13,7 @@ from irb140.path.joint_path import JointPath
 
 
 def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarray]:
-    """Ratio of every limit (``velocity 1`` ... ``torque 3``) to its bound on many path coordinates.
+    """Ratio of every limit (``velocity 1`` ... ``torque 3``, ``tool speed``, ``tool acceleration``) to its bound.
 
     The profile's actual joint velocities ``Phi' sd``, accelerations
     ``Phi'' sd^2 + Phi' sdd`` and torques ``M qdd + C qd + G`` (plus friction
@@ -55,18 +55,26 @@ def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarr
         if limits.friction:  # Coulomb with the sign of the motion (also its limit at rest, h -> 0+)
             tau = tau + np.asarray(jp.params.coulomb) * np.sign(dq) + np.asarray(jp.params.viscous) * qd
         out |= {f"torque {j + 1}": np.abs(tau[:, j]) / limits.tau_max[j] for j in range(3)}
+    if getattr(limits, "tool_speed_max", None) is not None or getattr(limits, "tool_acceleration_max", None) is not None:
+        _, dp, ddp = jp.path.derivatives_batch(s)
+        if limits.tool_speed_max is not None:
+            out["tool speed"] = np.linalg.norm(dp, axis=1) * h / limits.tool_speed_max
+        if limits.tool_acceleration_max is not None:
+            accel = dp * sdd[:, None] + ddp * (h * h)[:, None]  # p_ddot = p' sdd + p'' sd^2
+            out["tool acceleration"] = np.linalg.norm(accel, axis=1) / limits.tool_acceleration_max
     return out
 
 
 def constraint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, float]:
-    """Largest ratio of each limit family (``velocity``, ``acceleration``, ``torque``) on path coordinates.
+    """Largest ratio of each limit family (``velocity``, ``acceleration``, ``torque``, and ``tool speed``,
+    ``tool acceleration`` where the limits have them) on path coordinates.
 
     See :func:`joint_ratios`; 1 means at the limit, families without a limit give 0.
     """
     out = {"velocity": 0.0, "acceleration": 0.0, "torque": 0.0}
     for name, values in joint_ratios(jp, profile, limits, s_values).items():
-        family = name.split()[0]
-        out[family] = max(out[family], float(np.max(values)))
+        family = name[:-2] if name[-1].isdigit() else name  # "velocity 2" -> "velocity"; "tool speed"
+        out[family] = max(out.get(family, 0.0), float(np.max(values)))
     return out
 
 

@@ -48,12 +48,19 @@ class PathLimits:
         Joint torque limits (N m), with the dynamics of the model.
     friction : bool
         Include Coulomb and viscous friction in the torques.
+    tool_speed_max : float or None
+        Tool speed limit |p_dot| = |p'(s)| sd (m/s).
+    tool_acceleration_max : float or None
+        Tool acceleration limit |p_ddot| = |p'(s) sdd + p''(s) sd^2| (m/s^2): the norm of the
+        vector, not each axis (see :func:`irb140.planning.topp.reachability.stage_rows`).
     """
 
     qd_max: tuple[float, float, float]
     qdd_max: tuple[float, float, float] | None = None
     tau_max: tuple[float, float, float] | None = None
     friction: bool = True
+    tool_speed_max: float | None = None
+    tool_acceleration_max: float | None = None
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,15 @@ is linear in ``(x_i, u_i)`` (:func:`stage_rows`):
 * joint torque, ``|alpha_j(s) u_i + beta_j(s) x(s) + gamma_j(s) + F_j| <= tau_max_j``
   with (4.63) ``alpha = M phi'``, ``beta = M phi'' + C(phi, phi') phi'``, ``gamma = G``,
   and friction ``F_j = F_c sgn(phi'_j) +- beta_v |phi'_j| sd_max(s)`` (the
-  viscous term bounded by its largest value, a safe side).
+  viscous term bounded by its largest value, a safe side);
+* tool speed, ``|p'(s)|^2 x(s) <= v_max^2``;
+* tool acceleration, ``|p'(s) u_i + p''(s) x(s)| <= a_max``: a norm of a vector affine in
+  ``(x, u)``, in the plane of ``p'`` and ``p''``. It is imposed as that vector lying in the regular
+  polygon of :data:`TOOL_FACETS` sides inscribed in the disk of radius ``a_max`` (its half with
+  the ``p''`` side, where the vector lies since ``x >= 0``): every row is linear, the norm bound
+  holds wherever the rows do, and the polygon gives away at most ``1 - cos(pi / TOOL_FACETS)``
+  (0.38 %) of the bound, only in directions between its vertices. On a line (``p'' = 0``) it is
+  exactly ``|p'| |u| <= a_max``.
 
 Between the sub-samples the limits must hold too:
 
@@ -49,6 +57,40 @@ from irb140.tolerances import (
 
 __all__ = ["EPS", "MARGIN", "Passes", "StageRows", "Structure", "backward", "end_bound", "forward", "overshoot",
            "stage_rows"]
+
+
+#: Sides of the polygon that imposes the tool acceleration's norm bound (a multiple of 6: half
+#: of them, in groups of three, make the rows).
+TOOL_FACETS = 36
+
+
+def _tool_families(path, fine: np.ndarray, limits, shrink: float) -> list:
+    """Row families ``(p, q, r, lim)`` of the tool speed and acceleration limits at ``fine``, in
+    groups of three columns like the joints' (unused columns are rows ``0 <= 1``)."""
+    families = []
+    if limits.tool_speed_max is None and limits.tool_acceleration_max is None:
+        return families
+    _, dp, ddp = path.derivatives_batch(fine)
+    n = len(fine)
+    zeros = np.zeros((n, 3))
+    if limits.tool_speed_max is not None:
+        p = zeros.copy()
+        p[:, 0] = np.sum(dp * dp, axis=1)
+        families.append((p, zeros, zeros, np.array([limits.tool_speed_max**2 * shrink, 1.0, 1.0])))
+    if limits.tool_acceleration_max is not None:
+        speed = np.linalg.norm(dp, axis=1)
+        e1 = dp / np.maximum(speed, TINY)[:, None]
+        along = np.sum(ddp * e1, axis=1)  # p'' . e1
+        across = np.linalg.norm(ddp - along[:, None] * e1, axis=1)  # |p'' - (p'' . e1) e1| >= 0
+        # In the basis (e1, e2) of the plane: v = (|p'| u + along x, across x), with x >= 0.
+        angles = (2.0 * np.arange(TOOL_FACETS // 2) + 1.0) * np.pi / TOOL_FACETS  # in (0, pi)
+        cos, sin = np.cos(angles)[None, :], np.sin(angles)[None, :]
+        p = cos * along[:, None] + sin * across[:, None]  # (n, facets): the x coefficient
+        q = cos * speed[:, None]  # the u coefficient
+        bound = limits.tool_acceleration_max * np.cos(np.pi / TOOL_FACETS) * shrink
+        for k in range(0, TOOL_FACETS // 2, 3):
+            families.append((p[:, k:k + 3], q[:, k:k + 3], zeros, np.full(3, bound)))
+    return families
 
 
 @dataclass(frozen=True)
@@ -134,6 +176,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
         else:
             c_hi = c_lo = viscous = zeros
         families += [(beta, alpha, gamma + viscous + c_hi, t_max), (-beta, -alpha, viscous - gamma - c_lo, t_max)]
+    families += _tool_families(jp.path, fine, limits, shrink)
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
     rows_a, rows_b, rows_c, rows_lim = [], [], [], []
@@ -502,5 +545,8 @@ def forward(passes: Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x
 
 
 def end_bound(jp: JointPath, s: float, limits) -> float:
-    """Largest x = sd^2 the (tightened) velocity limits allow at ``s``."""
-    return float((bound_curve(jp, [s], limits.qd_max).sd_max[0] * (1.0 - MARGIN)) ** 2)
+    """Largest x = sd^2 the (tightened) joint velocity and tool speed limits allow at ``s``."""
+    sd_max = bound_curve(jp, [s], limits.qd_max).sd_max[0]
+    if getattr(limits, "tool_speed_max", None) is not None:
+        sd_max = min(sd_max, limits.tool_speed_max / max(jp.path.speed(s), TINY))
+    return float((sd_max * (1.0 - MARGIN)) ** 2)

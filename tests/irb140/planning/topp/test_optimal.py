@@ -271,3 +271,111 @@ def test_the_refinement_cap_is_a_logged_warning_not_silence(robot, caplog, monke
         optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero")
     (record,) = caplog.records
     assert "after 0 refinements" in record.getMessage() and "stages" in record.getMessage()
+
+
+# -- Tool-space limits -------------------------------------------------------------------------
+
+LOOSE_JOINTS = (50.0, 50.0, 50.0)  # rad/s: the joints never bind, the tool does
+
+
+@pytest.mark.parametrize("v_max, a_max", [(0.5, 5.0), (1.0, 5.0), (2.5, 20.0)])
+def test_tool_limits_on_a_line_give_the_closed_form_trapezoid(robot, v_max, a_max):
+    # On a straight line |p'| = 1 (s = x, m) and p'' = 0: the fastest motion from rest to rest
+    # accelerates at a_max, cruises at v_max if it gets there, and brakes at a_max.
+    line = preset("sl")
+    length = 0.2
+    peak = math.sqrt(a_max * length)
+    exact = 2.0 * math.sqrt(length / a_max) if peak <= v_max else length / v_max + v_max / a_max
+    limits = PathLimits(LOOSE_JOINTS, tool_speed_max=v_max, tool_acceleration_max=a_max)
+    prof = solve(JointPath(robot.params, line), line.s_range, limits, start="zero", end="zero", intervals=400)
+    assert exact <= prof.period() <= exact * (1 + 2e-3)
+    s = np.linspace(*line.s_range, 40001)
+    ratios = constraint_ratios(JointPath(robot.params, line), prof, limits, s)
+    assert ratios["tool speed"] <= 1.0 and ratios["tool acceleration"] <= 1.0
+
+
+@pytest.mark.parametrize("qdd_max", [None, (20.0, 20.0, 20.0)], ids=["joint velocity", "joint velocity and acceleration"])
+@pytest.mark.parametrize("name", ["hc", "vc", "sl"])
+def test_the_data_sheet_tool_limits_hold_everywhere_and_are_reported_binding(robot, name, qdd_max):
+    from irb140.planning.topp.limit_ratios import binding_constraints
+
+    path = preset(name)
+    s_range = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
+    jp = JointPath(robot.params, path)
+    limits = PathLimits(robot.params.qd_max, qdd_max, tool_speed_max=2.5, tool_acceleration_max=20.0)
+    prof = solve(jp, s_range, limits, start="zero", end="zero")
+    dense = np.linspace(*s_range, 100 * (len(prof.grid) - 1) + 1)
+    ratios = constraint_ratios(jp, prof, limits, dense)
+    assert max(ratios.values()) <= 1.0, ratios
+    # The norm, not each axis: the tool's acceleration vector itself stays within 20 m/s^2.
+    _, dp, ddp = path.derivatives_batch(dense)
+    accel = dp * prof.acceleration(dense)[:, None] + ddp * (prof(dense) ** 2)[:, None]
+    assert np.linalg.norm(accel, axis=1).max() <= 20.0
+    if qdd_max is None:  # with the joints' accelerations free, the tool's binds
+        assert "tool acceleration" in {run["constraint"] for run in binding_constraints(jp, prof, limits)}
+        assert ratios["tool acceleration"] > 0.999
+    # Stricter tool limits only slow the motion down.
+    joint_only = solve(jp, s_range, PathLimits(robot.params.qd_max, qdd_max), start="zero", end="zero")
+    assert prof.period() >= joint_only.period() * (1 - 1e-9)
+
+
+def _slsqp_period(robot, path, s_range, n, qd_max, v_max, a_max):
+    """scipy's SLSQP on our discretisation (x at the gridpoints, constant sdd per interval, every
+    limit at the ends and the middle of each interval), with the tool acceleration's norm written
+    as the nonlinear constraint it is, ``|p' u + p'' x(s)|^2 <= a^2``, and zero ends."""
+    from scipy.optimize import minimize
+
+    jp = JointPath(robot.params, path)
+    grid = np.linspace(*s_range, n + 1)
+    delta = grid[1] - grid[0]
+    samples = [(i, f) for i in range(n) for f in (0.0, 0.5, 1.0)]
+    s = np.array([grid[i] + f * delta for i, f in samples])
+    _, dq, _ = jp.sample(s)
+    _, dp, ddp = path.derivatives_batch(s)
+    qd = np.asarray(qd_max)
+
+    def x_and_u(z):
+        x = np.concatenate([[0.0], z, [0.0]])
+        u = np.diff(x) / (2.0 * delta)
+        return x, np.array([x[i] + 2.0 * f * delta * u[i] for i, f in samples]), np.array([u[i] for i, _ in samples])
+
+    def period(z):
+        x = np.sqrt(np.maximum(x_and_u(z)[0], 0.0))
+        return float(np.sum(2.0 * delta / np.maximum(x[:-1] + x[1:], 1e-12)))
+
+    def constraints(z):
+        _, xs, us = x_and_u(z)
+        joint = (qd**2)[None, :] - dq**2 * xs[:, None]
+        speed = v_max**2 - np.sum(dp**2, axis=1) * xs
+        accel = a_max**2 - np.sum((dp * us[:, None] + ddp * xs[:, None]) ** 2, axis=1)
+        return np.concatenate([joint.ravel(), speed, accel, xs])
+
+    res = minimize(period, np.full(n - 1, 0.5), method="SLSQP", constraints=[{"type": "ineq", "fun": constraints}],
+                   bounds=[(1e-9, None)] * (n - 1), options={"maxiter": 1000, "ftol": 1e-12})
+    assert constraints(res.x).min() >= -1e-6  # a feasible point, whatever SLSQP's own verdict
+    return res.fun
+
+
+@pytest.mark.parametrize("name, v_max, a_max", [("hc", 2.5, 20.0), ("hc", 1.0, 5.0), ("vc", 2.5, 20.0), ("sl", 1.0, 5.0)])
+def test_tool_limits_against_an_independent_nonlinear_program_on_a_coarse_grid(robot, name, v_max, a_max):
+    path = preset(name)
+    s_range = (0.45, 0.65) if name == "sl" else (-3.0, 3.0)
+    n = 16
+    reference = _slsqp_period(robot, path, s_range, n, LOOSE_JOINTS, v_max, a_max)
+    limits = PathLimits(LOOSE_JOINTS, tool_speed_max=v_max, tool_acceleration_max=a_max)
+    ours = solve(JointPath(robot.params, path), s_range, limits, start="zero", end="zero", intervals=n).period()
+    # Ours also keeps the limits between the samples and imposes the norm through an inscribed
+    # polygon (at most 0.38 % of the bound): never faster than the exact program, within 0.2 %.
+    assert reference * (1 - 1e-6) <= ours <= reference * 1.002, (ours, reference)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known, issue 13: with rows at interior sub-samples the greedy forward pass is not optimal "
+    "(a higher x_i can force a lower x_i+1); hc with the thesis's joint velocity limits on 16 "
+    "intervals plans 14 % above the exact program"))
+def test_joint_and_tool_limits_against_the_nonlinear_program_where_the_greedy_pass_is_not_optimal(robot):
+    path = preset("hc")
+    reference = _slsqp_period(robot, path, (-3.0, 3.0), 16, robot.params.qd_max, 2.5, 1e3)
+    limits = PathLimits(robot.params.qd_max, tool_speed_max=2.5)
+    ours = solve(JointPath(robot.params, path), (-3.0, 3.0), limits, start="zero", end="zero", intervals=16).period()
+    assert ours <= reference * 1.01, (ours, reference)
