@@ -1,0 +1,279 @@
+"""Our time-optimal planner beside toppra, like for like: period error against compute time.
+
+For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque limits):
+
+* the converged period: Richardson extrapolation of our periods at 4000 and 8000 intervals
+  (both planners are first order, error ~ C / N), checked against toppra's own extrapolation;
+* both planners on the **same pre-evaluated path** (Phi, Phi', Phi'' computed once on each
+  planner's grid before the clock starts; only the solve is timed) and on the **whole planning**
+  (path evaluation included; toppra's grid proposal included at its default grid), at matched
+  grids and at each one's default (ours 200 intervals, toppra its own proposal);
+* a sweep of grid sizes for both, printed and drawn as period error against compute time
+  (log-log), ``benchmarks/topp_error_vs_time.png``;
+* the compute time each needs for a period error of 1e-4, interpolated on that sweep;
+* the worst limit ratio of each default profile on a grid 100 times finer than its own (ours
+  holds every limit between gridpoints; toppra imposes them at its gridpoints only).
+
+Times are the best of ``--repeat`` runs on this machine. toppra is optional (``pip install -e
+".[bench]"``); without it only our numbers are printed.
+
+    python benchmarks/topp_fair.py [--repeat K] [--plot FILE.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import pathlib
+import time
+
+import numpy as np
+
+from irb140 import IRB140
+from irb140.path.joint_path import JointPath
+from irb140.path.paths import preset
+from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS, OptimalProfile, PathLimits, solve
+
+QD = (3.4907, 3.4907, 4.5379)
+CASES = {
+    "hc qdd 20": ("hc", (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))),
+    "vc qdd 20": ("vc", (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))),
+    "sl qdd 20": ("sl", (0.45, 0.65), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))),
+    "hc torque": ("hc", (-math.pi, math.pi), PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False)),
+}
+SWEEP = (50, 100, 200, 400, 800, 1600, 3200)
+
+
+def best_time(run, repeat: int):
+    """(result, best wall time in s) of ``run()`` over ``repeat`` calls."""
+    best, out = math.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = run()
+        best = min(best, time.perf_counter() - t0)
+    return out, best
+
+
+class PreEvaluated:
+    """A JointPath whose ``sample`` answers from a table made before timing (same arrays, same values)."""
+
+    def __init__(self, jp: JointPath, grids):
+        self._jp, self.params, self.path, self.elbow = jp, jp.params, jp.path, jp.elbow
+        self._table = {}
+        for grid in grids:
+            grid = np.asarray(grid, dtype=float)
+            self._table[grid.tobytes()] = jp.sample(grid)
+
+    def sample(self, s_values):
+        s = np.atleast_1d(np.asarray(s_values, dtype=float))
+        hit = self._table.get(s.tobytes())
+        return hit if hit is not None else self._jp.sample(s)
+
+    def evaluate(self, s):
+        return self._jp.evaluate(s)
+
+
+def ours(jp, s_range, limits, intervals, pre: bool, repeat: int):
+    """Our profile and its time, on a pre-evaluated path or the whole planning."""
+    path = jp
+    if pre:
+        m = DEFAULT_SUBDIVISIONS
+        path = PreEvaluated(jp, [np.linspace(*s_range, intervals * m + 1), [s_range[1]]])
+    return best_time(lambda: solve(path, s_range, limits, "zero", "zero", intervals=intervals), repeat)
+
+
+def toppra_path(jp, s_range, cache: dict | None):
+    import toppra
+
+    class Path(toppra.interpolator.AbstractGeometricPath):
+        def __call__(self, ss, order=0):
+            if np.ndim(ss) == 0:
+                return np.array(jp.evaluate(float(ss))[order])
+            ss = np.asarray(ss, dtype=float)
+            if cache is not None and ss.tobytes() in cache:
+                return cache[ss.tobytes()][order]
+            return jp.sample(ss)[order]
+
+        @property
+        def dof(self):
+            return 3
+
+        @property
+        def path_interval(self):
+            return np.array(s_range)
+
+        @property
+        def waypoints(self):
+            return None
+
+    return Path()
+
+
+def toppra_constraints(limits: PathLimits):
+    import toppra.constraint
+
+    out = [toppra.constraint.JointVelocityConstraint(np.column_stack([-np.array(limits.qd_max), limits.qd_max]))]
+    if limits.qdd_max is not None:
+        a = np.array(limits.qdd_max)
+        out.append(toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
+    if limits.tau_max is not None:
+        robot = IRB140()
+        t = np.array(limits.tau_max)
+        out.append(toppra.constraint.JointTorqueConstraint(
+            lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
+    return out
+
+
+def toppra_default_grid(jp, s_range, limits) -> np.ndarray:
+    """The grid toppra proposes for this path (computed once, outside any timing)."""
+    import toppra.algorithm
+
+    algo = toppra.algorithm.TOPPRA(toppra_constraints(limits), toppra_path(jp, s_range, None))
+    return np.asarray(algo.problem_data.gridpoints, dtype=float)
+
+
+def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int):
+    """toppra's profile (an OptimalProfile) and its time; ``grid`` None: its own proposal, timed."""
+    import toppra.algorithm
+
+    cache = None
+    if pre:
+        g = np.asarray(grid, dtype=float)
+        q, dq, ddq = jp.sample(g)
+        cache = {g.tobytes(): (q, dq, ddq)}
+
+    def run():
+        algo = toppra.algorithm.TOPPRA(toppra_constraints(limits), toppra_path(jp, s_range, cache), gridpoints=grid)
+        _, sd, _ = algo.compute_parameterization(0.0, 0.0)
+        if sd is None:
+            return None
+        return OptimalProfile(tuple(algo.problem_data.gridpoints), tuple(np.maximum(sd, 0.0) ** 2))
+
+    return best_time(run, repeat)
+
+
+def worst(jp, prof: OptimalProfile, limits: PathLimits, factor: int = 100) -> float:
+    """Largest limit ratio of a profile on a grid ``factor`` times finer than its own (1: at a limit)."""
+    from irb140.planning.topp.limit_ratios import constraint_ratios
+
+    fine = np.linspace(prof.s_start, prof.s_end, factor * (len(prof.grid) - 1) + 1)
+    return max(constraint_ratios(jp, prof, limits, fine).values())
+
+
+def at_accuracy(points: list[tuple[float, float]], target: float) -> float:
+    """Compute time at which the error falls to ``target``, log-log interpolated (nan if never)."""
+    points = sorted(points)
+    for (t0, e0), (t1, e1) in zip(points[:-1], points[1:]):
+        if e0 >= target >= e1 > 0.0:
+            f = (math.log(target) - math.log(e0)) / (math.log(e1) - math.log(e0))
+            return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
+    return math.nan
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="timing runs, the best is kept")
+    parser.add_argument("--plot", default=str(pathlib.Path(__file__).with_name("topp_error_vs_time.png")))
+    args = parser.parse_args()
+    logging.disable(logging.WARNING)
+    try:
+        import toppra  # noqa: F401
+
+        have_toppra = True
+    except ImportError:
+        have_toppra = False
+        print("toppra not installed: printing our numbers only")
+    robot = IRB140()
+    curves = {}
+    print("converged period: Richardson 2 T(8000) - T(4000) of ours (toppra's the same way, where it runs)")
+    print(f"  {'case':10s} {'ours T_ref (s)':>15s} {'toppra T_ref (s)':>17s} {'rel. diff':>10s}")
+    refs = {}
+    for label, (name, rng, limits) in CASES.items():
+        jp = JointPath(robot.params, preset(name))
+        t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n).period() for n in (4000, 8000))
+        refs[label] = 2.0 * t8 - t4
+        line = f"  {label:10s} {refs[label]:15.9f}"
+        if have_toppra:
+            p4, p8 = (toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)[0].period() for n in (4000, 8000))
+            tref = 2.0 * p8 - p4
+            line += f" {tref:17.9f} {tref / refs[label] - 1:+10.1e}"
+        print(line)
+
+    print("\nat each planner's default: period error vs the converged period, compute time (ms) on the same "
+          "pre-evaluated path and for the whole planning")
+    header = f"  {'case':10s} {'ours err':>9s} {'worst':>9s} {'pre ms':>7s} {'whole ms':>8s}"
+    if have_toppra:
+        header += (f" {'tp grid':>7s} {'tp err':>9s} {'tp worst':>9s} {'pre ms':>7s} {'whole ms':>8s} {'pre ratio':>9s} "
+                   f"{'whole ratio':>11s} {'err ratio':>9s}")
+    print(header)
+    for label, (name, rng, limits) in CASES.items():
+        jp = JointPath(robot.params, preset(name))
+        prof, t_pre = ours(jp, rng, limits, DEFAULT_INTERVALS, True, args.repeat)
+        _, t_whole = ours(jp, rng, limits, DEFAULT_INTERVALS, False, args.repeat)
+        err = prof.period() / refs[label] - 1
+        line = f"  {label:10s} {err:9.2e} {worst(jp, prof, limits):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}"
+        if have_toppra:
+            grid = toppra_default_grid(jp, rng, limits)
+            tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, args.repeat)
+            _, tp_whole = toppra_solve(jp, rng, limits, None, False, args.repeat)
+            tp_err = tp.period() / refs[label] - 1
+            line += (f" {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits):9.6f} {tp_pre * 1e3:7.2f} {tp_whole * 1e3:8.2f} "
+                     f"{t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}")
+        print(line)
+
+    print("\nsweep over grid intervals N (pre-evaluated path): period error and compute time (ms)")
+    for label, (name, rng, limits) in CASES.items():
+        jp = JointPath(robot.params, preset(name))
+        mine, theirs = [], []
+        cells = []
+        for n in SWEEP:
+            prof, t = ours(jp, rng, limits, n, True, max(1, args.repeat // 2))
+            mine.append((t, abs(prof.period() / refs[label] - 1)))
+            cell = f"N={n}: ours {mine[-1][1]:.1e} in {t * 1e3:.1f}"
+            if have_toppra:
+                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, max(1, args.repeat // 2))
+                theirs.append((tt, abs(tp.period() / refs[label] - 1)))
+                cell += f", toppra {theirs[-1][1]:.1e} in {tt * 1e3:.1f}"
+            cells.append(cell)
+        curves[label] = (mine, theirs)
+        print(f"  {label}: " + "; ".join(cells))
+        def reach(points):
+            value = at_accuracy(points, 1e-4)
+            return f"not reached by N = {SWEEP[-1]}" if math.isnan(value) else f"{value * 1e3:.1f} ms"
+
+        line = f"    time to a 1e-4 period error: ours {reach(mine)}"
+        if have_toppra:
+            line += f", toppra {reach(theirs)}"
+            ratio = at_accuracy(theirs, 1e-4) / at_accuracy(mine, 1e-4)
+            if math.isfinite(ratio):
+                line += f", ratio toppra / ours {ratio:.2f}"
+        print(line)
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    fig, axes = plt.subplots(1, len(curves), figsize=(4.2 * len(curves), 3.8), squeeze=False)
+    for ax, (label, (mine, theirs)) in zip(axes[0], curves.items()):
+        ax.loglog([t * 1e3 for t, _ in mine], [e for _, e in mine], "o-", color="tab:red", label="ours")
+        if theirs:
+            ax.loglog([t * 1e3 for t, _ in theirs], [e for _, e in theirs], "s--", color="0.3", label="toppra")
+        ax.axhline(1e-4, color="0.6", lw=0.8, ls=":")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("compute time (ms)")
+        ax.set_ylabel("relative period error")
+        ax.set_title(label)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    fig.suptitle("Period error against compute time, same pre-evaluated path (grid N = 50 ... 3200)")
+    fig.tight_layout()
+    fig.savefig(args.plot, dpi=110)
+    print(f"\nplot: {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
