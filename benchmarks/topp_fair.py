@@ -2,7 +2,8 @@
 
 For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque limits):
 
-* the converged period: Richardson extrapolation of our periods at 4000 and 8000 intervals
+* the converged period: Richardson extrapolation of our first-order periods (constant sdd per
+  interval, ``slope_passes=0``) at 4000 and 8000 intervals
   (both planners are first order, error ~ C / N), checked against toppra's own extrapolation;
 * both planners on the **same pre-evaluated path** (Phi, Phi', Phi'' computed once on each
   planner's grid before the clock starts; only the solve is timed) and on the **whole planning**
@@ -191,7 +192,7 @@ def main() -> int:
     refs = {}
     for label, (name, rng, limits) in CASES.items():
         jp = JointPath(robot.params, preset(name))
-        t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n).period() for n in (4000, 8000))
+        t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
         refs[label] = 2.0 * t8 - t4
         line = f"  {label:10s} {refs[label]:15.9f}"
         if have_toppra:

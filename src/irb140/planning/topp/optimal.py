@@ -20,7 +20,9 @@ import numpy as np
 from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
-from irb140.planning.topp.reachability import Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows
+from irb140.planning.topp.reachability import (
+    Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows, with_slopes,
+)
 
 __all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "OptimalProfile", "PathLimits", "solve", "solve_chain"]
 
@@ -30,6 +32,10 @@ DEFAULT_SUBDIVISIONS = 2
 
 #: Re-solves with rows tightened where a limit rises above its bound between sub-samples.
 REFINEMENTS = 3
+
+#: Re-solves with sdd linear in s on each interval, its slope taken from the last solution: each
+#: pass is kept only if it shortens the period (0: constant sdd per interval, first order).
+SLOPE_PASSES = 2
 
 _log = logging.getLogger(__name__)
 
@@ -63,9 +69,19 @@ class PathLimits:
     tool_acceleration_max: float | None = None
 
 
+#: Gauss-Legendre nodes and weights on [0, 1] for the traversal time of an interval whose sdd varies.
+_GAUSS_T, _GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
+
+
 @dataclass(frozen=True)
 class OptimalProfile:
-    """A profile ``sd = sqrt(x(s))`` with ``x`` piecewise linear on a grid (constant sdd per interval).
+    """A profile ``sd = sqrt(x(s))`` on a grid, with sdd linear in s on each interval.
+
+    On interval ``i`` (``s_i <= s <= s_i+1``, length ``D_i``, middle ``m_i``) the path
+    acceleration is ``sdd(s) = u_i + w_i (s - m_i)``, so ``x = sd^2`` is quadratic:
+    ``x(s) = x_i + 2 u_i d + w_i (d^2 - D_i d)`` with ``d = s - s_i``, and
+    ``u_i = (x_i+1 - x_i) / (2 D_i)`` (the mean, the value at the middle). With ``w`` zero
+    (the default) sdd is constant per interval and ``x`` piecewise linear.
 
     Attributes
     ----------
@@ -77,18 +93,23 @@ class OptimalProfile:
         Wall time of the planning (s); not part of the profile's equality.
     limits : PathLimits or None
         The limits it was planned for.
+    w : tuple of float or None
+        The slope of sdd in s on each interval (1/s^2); None: zero everywhere.
     """
 
     grid: tuple[float, ...]
     x: tuple[float, ...]
     compute_time: float = field(default=0.0, compare=False)
     limits: PathLimits | None = None
+    w: tuple[float, ...] | None = None
     _g: np.ndarray = field(init=False, repr=False, compare=False)
     _x: np.ndarray = field(init=False, repr=False, compare=False)
     _u: np.ndarray = field(init=False, repr=False, compare=False)
+    _w: np.ndarray = field(init=False, repr=False, compare=False)
     _gl: list[float] = field(init=False, repr=False, compare=False)
     _xl: list[float] = field(init=False, repr=False, compare=False)
     _ul: list[float] = field(init=False, repr=False, compare=False)
+    _wl: list[float] = field(init=False, repr=False, compare=False)
 
     method: ClassVar[str] = "optimal"
     label: ClassVar[str] = "time-optimal"
@@ -97,12 +118,15 @@ class OptimalProfile:
         g = np.asarray(self.grid, dtype=float)
         x = np.maximum(np.asarray(self.x, dtype=float), 0.0)
         u = np.diff(x) / (2.0 * np.diff(g))
-        object.__setattr__(self, "_g", g)
-        object.__setattr__(self, "_x", x)
-        object.__setattr__(self, "_u", u)
+        w = np.zeros(len(u)) if self.w is None else np.asarray(self.w, dtype=float)
+        if w.shape != u.shape or not np.all(np.isfinite(w)):
+            raise ProfileError(f"w must hold {len(u)} finite slopes, one per interval")
+        for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w)):
+            object.__setattr__(self, name, value)
         object.__setattr__(self, "_gl", [float(v) for v in g])
         object.__setattr__(self, "_xl", [float(v) for v in x])
         object.__setattr__(self, "_ul", [float(v) for v in u])
+        object.__setattr__(self, "_wl", [float(v) for v in w])
 
     @property
     def s_start(self) -> float:
@@ -115,10 +139,14 @@ class OptimalProfile:
         return float(self.grid[-1])
 
     def _x_of(self, s):
-        g, x, u = self._g, self._x, self._u
+        """``x(s)`` and ``sdd(s)`` on many path coordinates (clamped to the range)."""
+        g, x, u, w = self._g, self._x, self._u, self._w
         s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
-        return np.maximum(x[k] + 2.0 * u[k] * (s - g[k]), 0.0), u[k]
+        d = s - g[k]
+        span = g[k + 1] - g[k]
+        xs = x[k] + 2.0 * u[k] * d + w[k] * (d * d - span * d)
+        return np.maximum(xs, 0.0), u[k] + w[k] * (d - 0.5 * span)
 
     def __call__(self, s):
         """h(s) = sqrt(x(s)) (path units/s); arrays are accepted."""
@@ -126,65 +154,137 @@ class OptimalProfile:
         return np.sqrt(xs)
 
     def acceleration(self, s):
-        """Path acceleration sdd(s) = u of the interval holding s (path units/s^2); arrays accepted."""
+        """Path acceleration sdd(s) (path units/s^2); arrays accepted."""
         return self._x_of(s)[1]
 
     def derivative(self, s):
-        """h'(s) = u / h (1/s); infinite where h = 0."""
+        """h'(s) = sdd / h (1/s); infinite where h = 0."""
         xs, u = self._x_of(s)
         with np.errstate(divide="ignore", invalid="ignore"):
             return u / np.sqrt(xs)
 
+    def _state(self, k: int, s: float) -> tuple[float, float]:
+        """``(x(s), sdd(s))`` on interval ``k``."""
+        g = self._gl
+        d, span = s - g[k], g[k + 1] - g[k]
+        u, w = self._ul[k], self._wl[k]
+        return max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d), 0.0), u + w * (d - 0.5 * span)
+
     def evaluate(self, s: float) -> tuple[float, float]:
-        """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd is the interval's u."""
+        """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd(s)."""
         import bisect
 
         g = self._gl
         s = min(max(s, g[0]), g[-1])
         k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
-        u = self._ul[k]
-        xs = max(self._xl[k] + 2.0 * u * (s - g[k]), 0.0)
+        xs, sdd = self._state(k, s)
         h = math.sqrt(xs)
-        return h, (u / h if h > 0.0 else 0.0)
+        return h, (sdd / h if h > 0.0 else 0.0)
 
     def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
-        """Where the planned time law is ``dt`` seconds after ``s`` (exact: constant sdd per interval).
+        """Where the planned time law is ``dt`` seconds after ``s`` (exact on every interval).
 
-        Within an interval ``s(t) = s_c + sd_c t + u t^2 / 2``; the time law
-        crosses gridpoints as it goes and stops at ``s_end``. Where the profile
-        is at rest and not accelerating it creeps at ``floor``.
+        With constant sdd on an interval ``s(t) = s_c + sd_c t + u t^2 / 2``; with sdd linear in
+        s, ``sdd = w (s - s_eq)`` is a linear ODE solved in closed form (cosh/sinh for w > 0,
+        cos/sin for w < 0). The time law crosses gridpoints as it goes and stops at ``s_end``.
+        Where the profile is at rest and not accelerating it creeps at ``floor``.
         """
         import bisect
 
-        g, xl, ul = self._gl, self._xl, self._ul
+        g, xl, ul, wl = self._gl, self._xl, self._ul, self._wl
         s = min(max(s, g[0]), g[-1])
         left = dt
         while left > 0.0 and s < g[-1]:
             k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
-            u = ul[k]
-            h = math.sqrt(max(xl[k] + 2.0 * u * (s - g[k]), 0.0))
-            if h <= 0.0 and u <= 0.0:
+            xs, sdd = self._state(k, s)
+            h = math.sqrt(xs)
+            if h <= 0.0 and sdd <= 0.0:
                 return min(s + floor * left, g[-1])
-            h_next = math.sqrt(max(xl[k + 1], 0.0))
-            # Time to the end of the interval (h reaches h_next there).
-            span = (h_next - h) / u if u != 0.0 else (g[k + 1] - s) / h
-            if span > left:
-                return min(s + h * left + 0.5 * u * left * left, g[k + 1])
+            w = wl[k]
+            if w == 0.0:
+                u = ul[k]
+                h_next = math.sqrt(max(xl[k + 1], 0.0))
+                span = (h_next - h) / u if u != 0.0 else (g[k + 1] - s) / h  # time to the interval's end
+                if span > left:
+                    return min(s + h * left + 0.5 * u * left * left, g[k + 1])
+            else:
+                span = self._crossing(k, s, h, sdd, left)
+                if span is None:
+                    return min(_linear_ode(s, h, sdd, w, left)[0], g[k + 1])
             s, left = g[k + 1], left - span
         return s
 
+    def _crossing(self, k: int, s: float, h: float, sdd: float, horizon: float) -> float | None:
+        """Time from ``s`` to the end of interval ``k`` under sdd linear in s (None if beyond ``horizon``)."""
+        end = self._gl[k + 1]
+        if _linear_ode(s, h, sdd, self._wl[k], horizon)[0] < end:
+            return None
+        lo, hi = 0.0, horizon  # s(t) increases: bisection, then Newton (sd > 0 on the way)
+        t = 0.5 * horizon
+        for _ in range(60):
+            pos, vel = _linear_ode(s, h, sdd, self._wl[k], t)
+            if abs(pos - end) <= 1e-15 * max(1.0, abs(end)):
+                return t
+            if pos < end:
+                lo = t
+            else:
+                hi = t
+            step = t - (pos - end) / vel if vel > 0.0 else 0.5 * (lo + hi)
+            t = step if lo < step < hi else 0.5 * (lo + hi)
+            if hi - lo <= 1e-15 * horizon:
+                break
+        return 0.5 * (lo + hi)
+
+    def _interval_times(self, k: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Traversal times ``integral ds / sqrt(x(s))`` over ``[a, b]`` within intervals ``k`` (s)."""
+        g, x, u, w = self._g, self._x, self._u, self._w
+        span = g[k + 1] - g[k]
+
+        def sd(s):
+            d = s - g[k][:, None]
+            xs = x[k][:, None] + 2.0 * u[k][:, None] * d + w[k][:, None] * (d * d - span[:, None] * d)
+            return np.sqrt(np.maximum(xs, 0.0))
+
+        h_a, h_b = sd(a[:, None])[:, 0], sd(b[:, None])[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            linear = 2.0 * (b - a) / (h_a + h_b)
+        curved = w[k] != 0.0
+        if not curved.any():
+            return linear
+        # From each end to the middle with s = end +- (L/2) t^2: smooth where x vanishes at an end.
+        half = 0.5 * (b - a)[:, None]
+        nodes = half * _GAUSS_T[None, :] ** 2
+        total = np.zeros(len(k))
+        for points in (a[:, None] + nodes, b[:, None] - nodes):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                total += np.sum(_GAUSS_W[None, :] * 2.0 * half * _GAUSS_T[None, :] / sd(points), axis=1)
+        return np.where(curved, total, linear)
+
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
-        """Exact traversal time ``sum 2 ds / (sd_i + sd_{i+1})`` between two path coordinates (s)."""
+        """Traversal time between two path coordinates (s): ``sum 2 ds / (sd_i + sd_i+1)`` where sdd is
+        constant, Gauss-Legendre (12 points from each end, exact to rounding) where it varies."""
         lo = self.s_start if s_lo is None else s_lo
         hi = self.s_end if s_hi is None else s_hi
-        pts = [lo] + [g for g in self._gl if lo < g < hi] + [hi]
-        total = 0.0
-        for a, b in zip(pts[:-1], pts[1:]):
-            ha, hb = float(self(a)), float(self(b))
-            if ha + hb <= 0.0:
-                return math.inf
-            total += 2.0 * (b - a) / (ha + hb)
-        return total
+        if hi <= lo:
+            return 0.0
+        g = self._g
+        pts = np.concatenate([[lo], g[(g > lo) & (g < hi)], [hi]])
+        a, b = pts[:-1], pts[1:]
+        k = np.clip(np.searchsorted(g, 0.5 * (a + b), side="right") - 1, 0, len(g) - 2)
+        times = self._interval_times(k, a, b)
+        total = float(np.sum(times))
+        return total if math.isfinite(total) else math.inf
+
+
+def _linear_ode(s: float, v: float, a: float, w: float, t: float) -> tuple[float, float]:
+    """Position and velocity after ``t`` under ``sdd = a + w (s' - s)`` from ``(s, v)`` (exact)."""
+    if w > 0.0:
+        r = math.sqrt(w)
+        c, sh = math.cosh(r * t), math.sinh(r * t)
+        return s + (a / w) * (c - 1.0) + v * sh / r, v * c + (a / r) * sh
+    r = math.sqrt(-w)
+    c, sn = math.cos(r * t), math.sin(r * t)
+    return s + (a / w) * (c - 1.0) + v * sn / r, v * c + (a / r) * sn
 
 
 def _velocity_label(value) -> str:
@@ -199,6 +299,7 @@ def solve(
     end="zero",
     intervals: int = DEFAULT_INTERVALS,
     subdivisions: int = DEFAULT_SUBDIVISIONS,
+    slope_passes: int | None = None,
 ) -> OptimalProfile:
     """Time-optimal profile on ``s_range``.
 
@@ -226,7 +327,7 @@ def solve(
     InfeasibleError
         When the requested end velocities cannot be met, with the largest feasible value.
     """
-    return solve_chain([(jp, s_range)], limits, start, end, intervals, subdivisions)[0]
+    return solve_chain([(jp, s_range)], limits, start, end, intervals, subdivisions, slope_passes=slope_passes)[0]
 
 
 def solve_chain(
@@ -237,6 +338,7 @@ def solve_chain(
     intervals: int = DEFAULT_INTERVALS,
     subdivisions: int = DEFAULT_SUBDIVISIONS,
     junctions=None,
+    slope_passes: int | None = None,
 ) -> list[OptimalProfile]:
     """Time-optimal profiles along consecutive segments planned together.
 
@@ -279,6 +381,7 @@ def solve_chain(
         For a grid too coarse to plan on.
     """
     t0 = time.perf_counter()
+    slope_passes = SLOPE_PASSES if slope_passes is None else slope_passes
     if intervals < 2 or subdivisions < 2:
         raise ProfileError(f"grid of {intervals} intervals x {subdivisions} subdivisions is too coarse")
     junctions = junctions or ["continuous"] * (len(pieces) - 1)
@@ -290,13 +393,13 @@ def solve_chain(
         for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
     ]
     caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
-    structures = [Structure(r) for r in rows]  # the refinement changes only c
+    structures = [Structure(r) for r in rows]  # the refinement and the slopes change only c
 
-    def refined(start_value):
-        imposed, passes, changed = rows, None, None
+    def refined(start_value, base):
+        imposed, passes, changed = base, None, None
         for attempt in range(REFINEMENTS + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
-            excess = [_excess(r, x) for r, x in zip(rows, xs)]
+            excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
                 return xs
             if attempt == REFINEMENTS:
@@ -311,16 +414,45 @@ def solve_chain(
         return xs
 
     try:
-        xs = refined(start)
+        xs = refined(start, rows)
     except _StartOutOfRange as err:
         # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
-        top = math.sqrt(refined("boundary")[0][0])
+        top = math.sqrt(refined("boundary", rows)[0][0])
         raise InfeasibleError(
             f"start velocity {float(start):.6g} is infeasible: the feasible range is [{err.lowest:.6g}, {top:.6g}] "
             f"(the largest value that can still be braked is {top:.6g})"
         ) from None
+    ws = [np.zeros(len(g) - 1) for g in grids]
+    best = sum(OptimalProfile(tuple(g), tuple(x)).period() for g, x in zip(grids, xs))
+    for _ in range(slope_passes):
+        # sdd linear in s on each interval, its slope from the last solution (van Leer's limited
+        # mean of the neighbouring differences: zero at a switch): a second-order time law.
+        trial_w = [_slopes(g, x) for g, x in zip(grids, xs)]
+        try:
+            trial = refined(start, [with_slopes(r, w) for r, w in zip(rows, trial_w)])
+        except InfeasibleError:
+            break
+        period = sum(OptimalProfile(tuple(g), tuple(x), w=tuple(w)).period() for g, x, w in zip(grids, trial, trial_w))
+        if not period < best:
+            break
+        xs, ws, best = trial, trial_w, period
     elapsed = time.perf_counter() - t0
-    return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits) for g, x in zip(grids, xs)]
+    return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits,
+                           None if not np.any(w) else tuple(w.tolist())) for g, x, w in zip(grids, xs, ws)]
+
+
+def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Per interval, the slope of sdd in s: van Leer's harmonic mean of the differences of the
+    intervals' mean sdd with their neighbours (zero where they differ in sign, and at the ends)."""
+    d = np.diff(grid)
+    u = np.diff(x) / (2.0 * d)
+    gaps = 0.5 * (d[1:] + d[:-1])
+    diff = np.diff(u) / gaps
+    w = np.zeros(len(u))
+    p, q = diff[:-1], diff[1:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w[1:-1] = np.where(p * q > 0.0, 2.0 * p * q / (p + q), 0.0)
+    return w
 
 
 class _StartOutOfRange(InfeasibleError):

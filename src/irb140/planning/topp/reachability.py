@@ -43,7 +43,7 @@ plain Python floats over per-stage lists prepared with numpy, which is what make
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -114,6 +114,10 @@ class StageRows:
         the two rows that keep x >= 0.
     blocks : int
         Number of those leading columns.
+    offset : ndarray, shape (n, rows)
+        Where in its interval each row holds: ``s - s_i`` (path units). With sdd linear in s,
+        ``sdd(s) = u_i + w_i (s - m_i)``, a row's right-hand side shifts by a term linear in
+        ``w_i`` (:func:`with_slopes`); its ``a`` and ``b`` do not change.
     """
 
     grid: np.ndarray
@@ -124,6 +128,7 @@ class StageRows:
     limit: np.ndarray
     samples: int
     blocks: int
+    offset: np.ndarray
 
 
 def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
@@ -179,13 +184,14 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     families += _tool_families(jp.path, fine, limits, shrink)
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
-    rows_a, rows_b, rows_c, rows_lim = [], [], [], []
+    rows_a, rows_b, rows_c, rows_lim, rows_d = [], [], [], [], []
     for p, qq, r, lim in families:
         ps = p[idx]
         rows_a.append(ps)
         rows_b.append(2.0 * D * ps + qq[idx])
         rows_c.append(lim - r[idx])
         rows_lim.append(np.broadcast_to(lim, ps.shape))
+        rows_d.append(np.broadcast_to(D, ps.shape))
     # Between sub-samples the velocity limit is a line under a curve: x(s) <= f_j(s) = qd_max_j^2 / Phi'_j(s)^2.
     # Where f_j is convex the tangents at both ends of a sub-interval lie below it, so the line
     # must stay under them: one row at their intersection (no sampling error left there).
@@ -206,6 +212,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     t_b = np.where(valid, 2.0 * (s_star - np.repeat(grid[:-1], m)[:, None]), 0.0)[sub]
     t_c = np.where(valid, value, 1.0)[sub]
     t_lim = np.where(valid, value, 0.0)[sub]
+    t_d = np.where(valid, s_star - np.repeat(grid[:-1], m)[:, None], 0.0)[sub]
     # x >= 0 at both ends of the interval (x is linear on it).
     two_d = 2.0 * np.diff(grid)[:, None]
     a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
@@ -220,7 +227,22 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     scale = np.where(null, 1.0, scale)
     limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
     blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
-    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks)
+    offset = np.concatenate([r.reshape(n, -1) for r in rows_d] + [t_d.reshape(n, -1), np.zeros((n, 1)), two_d / 2.0], axis=1)
+    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset)
+
+
+def with_slopes(rows: StageRows, w: np.ndarray) -> StageRows:
+    """The rows for sdd linear in s on each interval, ``sdd(s) = u_i + w_i (s - m_i)``.
+
+    A row ``p x(s) + q sdd(s) <= c`` at ``d = s - s_i`` has ``x(s) = x_i + 2 d u_i + w_i (d^2 - D d)``
+    and ``sdd(s) = u_i + w_i (d - D / 2)``: the same ``a = p``, ``b = 2 d p + q`` and the
+    right-hand side less ``w_i (a (d^2 - D d) + (b - 2 d a) (d - D / 2))``. The transition
+    ``x_i+1 = x_i + 2 D u_i`` is unchanged.
+    """
+    d = rows.offset
+    span = np.diff(rows.grid)[:, None]
+    shift = np.asarray(w, dtype=float)[:, None] * (rows.a * (d * d - span * d) + (rows.b - 2.0 * d * rows.a) * (d - 0.5 * span))
+    return replace(rows, c=rows.c - shift)
 
 
 def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:

@@ -110,7 +110,7 @@ def test_against_an_independent_linear_program_on_a_coarse_grid(robot, name, s_r
     jp = JointPath(robot.params, preset(name))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     n = 30
-    prof = solve(jp, s_range, limits, "zero", "zero", intervals=n)
+    prof = solve(jp, s_range, limits, "zero", "zero", intervals=n, slope_passes=0)  # the LP's discretisation
     grid = np.linspace(*s_range, n + 1)
     rows_ = stage_rows(jp, grid, optimal.DEFAULT_SUBDIVISIONS, limits)  # the rows before the refinement
     rows, rhs = [], []
@@ -138,8 +138,10 @@ def test_symmetric_path_and_ends_give_a_symmetric_profile(robot):
     jp = JointPath(robot.params, preset("hc"))  # the horizontal circle is symmetric about s = 0
     prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero")
     x = np.array(prof.x)
-    # Symmetric to the discretisation: the forward pass accelerates greedily, the backward sets brake.
-    assert np.max(np.abs(x - x[::-1])) <= 1e-3 * x.max()
+    # Symmetric to the discretisation: the forward pass accelerates greedily, the backward sets brake
+    # (with sdd linear in s the slopes come from the last solution, which differ by 0.2 % at a switch).
+    assert np.max(np.abs(x - x[::-1])) <= 2e-3 * x.max()
+    assert prof.period(-math.pi, 0.0) == pytest.approx(prof.period(0.0, math.pi), rel=1e-4)
 
 
 def test_infeasible_start_velocity_names_the_largest_feasible_value(robot):
@@ -269,8 +271,8 @@ def test_the_refinement_cap_is_a_logged_warning_not_silence(robot, caplog, monke
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
     with caplog.at_level("WARNING", logger="irb140.planning.topp.optimal"):
         optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero")
-    (record,) = caplog.records
-    assert "after 0 refinements" in record.getMessage() and "stages" in record.getMessage()
+    assert caplog.records  # one per solve that hit the cap (the first, and each slope pass)
+    assert all("after 0 refinements" in r.getMessage() and "stages" in r.getMessage() for r in caplog.records)
 
 
 # -- Tool-space limits -------------------------------------------------------------------------
@@ -363,10 +365,14 @@ def test_tool_limits_against_an_independent_nonlinear_program_on_a_coarse_grid(r
     n = 16
     reference = _slsqp_period(robot, path, s_range, n, LOOSE_JOINTS, v_max, a_max)
     limits = PathLimits(LOOSE_JOINTS, tool_speed_max=v_max, tool_acceleration_max=a_max)
-    ours = solve(JointPath(robot.params, path), s_range, limits, start="zero", end="zero", intervals=n).period()
-    # Ours also keeps the limits between the samples and imposes the norm through an inscribed
-    # polygon (at most 0.38 % of the bound): never faster than the exact program, within 0.2 %.
-    assert reference * (1 - 1e-6) <= ours <= reference * 1.002, (ours, reference)
+    jp = JointPath(robot.params, path)
+    same = solve(jp, s_range, limits, start="zero", end="zero", intervals=n, slope_passes=0).period()
+    # On the same discretisation (constant sdd per interval) ours also keeps the limits between
+    # the samples and imposes the norm through an inscribed polygon (at most 0.38 % of the bound):
+    # never faster than the exact program, within 0.2 %.
+    assert reference * (1 - 1e-6) <= same <= reference * 1.002, (same, reference)
+    # With sdd linear in s on each interval (the default) the profile is faster still.
+    assert solve(jp, s_range, limits, start="zero", end="zero", intervals=n).period() <= same
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -377,5 +383,77 @@ def test_joint_and_tool_limits_against_the_nonlinear_program_where_the_greedy_pa
     path = preset("hc")
     reference = _slsqp_period(robot, path, (-3.0, 3.0), 16, robot.params.qd_max, 2.5, 1e3)
     limits = PathLimits(robot.params.qd_max, tool_speed_max=2.5)
-    ours = solve(JointPath(robot.params, path), (-3.0, 3.0), limits, start="zero", end="zero", intervals=16).period()
+    ours = solve(JointPath(robot.params, path), (-3.0, 3.0), limits, start="zero", end="zero", intervals=16,
+                 slope_passes=0).period()
     assert ours <= reference * 1.01, (ours, reference)
+
+
+# -- Profiles whose path acceleration varies along each interval -------------------------------
+
+def _curved_profile(start_at_rest: bool = True) -> OptimalProfile:
+    grid = np.linspace(0.0, 2.0, 9)
+    x = np.array([0.0 if start_at_rest else 0.3, 0.8, 1.5, 2.0, 2.2, 2.1, 1.6, 0.9, 0.25])
+    w = np.array([3.0, -2.0, 1.5, -4.0, 0.0, 2.5, -1.0, 0.5])
+    return OptimalProfile(tuple(grid), tuple(x), w=tuple(w))
+
+
+def test_a_curved_profile_is_continuous_and_its_acceleration_is_half_the_slope_of_x():
+    prof = _curved_profile()
+    s = np.linspace(0.0, 2.0, 4001)[1:-1]
+    x = prof(s) ** 2
+    h = 1e-6
+    slope = (prof(s + h) ** 2 - prof(s - h) ** 2) / (4 * h)  # d(sd^2)/ds / 2 = sdd
+    inside = np.abs((s * 4.0) - np.round(s * 4.0)) > 1e-3  # away from the gridpoints (kinks of sdd)
+    assert np.allclose(prof.acceleration(s)[inside], slope[inside], atol=1e-6)
+    assert np.allclose(prof(np.asarray(prof.grid)) ** 2, prof.x)  # through the gridpoints
+    assert np.all(x >= 0.0)
+    for v in s[::97]:
+        h_, dh = prof.evaluate(float(v))
+        assert h_ == pytest.approx(float(prof(v))) and dh * h_ == pytest.approx(float(prof.acceleration(v)), abs=1e-12)
+
+
+def test_a_curved_profile_period_matches_adaptive_quadrature():
+    prof = _curved_profile()
+    for lo, hi in ((0.0, 2.0), (0.1, 1.37), (0.6, 0.61), (1.0, 2.0)):
+        exact = sum(quad(lambda s: 1.0 / float(prof(s)), a, b, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+                    for a, b in zip(*(lambda p: (p[:-1], p[1:]))(np.unique(np.clip(np.concatenate([[lo, hi], prof.grid]), lo, hi)))))
+        assert prof.period(lo, hi) == pytest.approx(exact, rel=1e-10), (lo, hi)
+
+
+@pytest.mark.parametrize("at_rest", [True, False])
+def test_a_curved_profile_time_law_matches_the_ode(at_rest):
+    # s'' = sdd(s) from the start, integrated by scipy at tight tolerance, against advance().
+    from scipy.integrate import solve_ivp
+
+    prof = _curved_profile(at_rest)
+    dt = 0.004
+    s, t = prof.s_start, 0.0
+    sol = solve_ivp(lambda _t, y: [y[1], float(prof.acceleration(y[0]))], (0.0, 2.5), [s, float(prof(s))],
+                    method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True, max_step=1e-3)
+    for _ in range(1000):
+        if s >= prof.s_end:
+            break
+        s, t = prof.advance(s, dt), t + dt
+        if t < sol.t[-1] and sol.sol(t)[0] < prof.s_end - 1e-6:
+            assert s == pytest.approx(sol.sol(t)[0], abs=2e-9), t
+    # The time law arrives at the end at the profile's period.
+    assert abs(t - prof.period()) <= dt + 1e-9
+
+
+@pytest.mark.parametrize("name", ["hc", "vc"])
+def test_sdd_linear_in_s_makes_the_period_converge_faster_than_first_order(robot, name):
+    # The converged period: Richardson extrapolation of the first-order discretisation (constant
+    # sdd per interval, error ~ C / N) at 4000 and 8000 intervals (toppra agrees to 5e-6).
+    jp = JointPath(robot.params, preset(name))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    rng = (-math.pi, math.pi)
+    t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
+    converged = 2.0 * t8 - t4
+
+    def error(n, passes=None):
+        return solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=passes).period() / converged - 1.0
+
+    first, second = error(200, 0), error(200)
+    assert 0.0 < second < first / 4.0  # 4.7x smaller at the default grid
+    assert second < 1e-3
+    assert error(200) / error(400) > 3.0  # first order would halve it

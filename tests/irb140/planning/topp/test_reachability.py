@@ -21,7 +21,7 @@ def test_stage_projection_equals_linprog(seed):
     b = rng.normal(size=(1, rows_n))
     c = rng.uniform(0.1, 2.0, size=(1, rows_n))  # (0, 0) is inside: the polygon is not empty
     a, b, c = np.append(a, [[1.0, -1.0]], axis=1), np.append(b, [[0.0, 0.0]], axis=1), np.append(c, [[5.0, 5.0]], axis=1)
-    rows = reachability.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1, 0)
+    rows = reachability.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1, 0, np.zeros_like(a))
     st_ = reachability.Passes.of(reachability.Structure(rows), rows.c)
     lp = [linprog([sign, 0.0], A_ub=np.column_stack([a[0], b[0]]), b_ub=c[0], bounds=[(0.0, None), (None, None)],
                   method="highs") for sign in (1.0, -1.0)]
