@@ -35,7 +35,7 @@ REFINEMENTS = 3
 
 #: Re-solves with sdd linear in s on each interval, its slope taken from the last solution: each
 #: pass is kept only if it shortens the period (0: constant sdd per interval, first order).
-SLOPE_PASSES = 2
+SLOPE_PASSES = 1
 
 _log = logging.getLogger(__name__)
 
