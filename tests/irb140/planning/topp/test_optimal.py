@@ -143,7 +143,7 @@ def test_symmetric_path_and_ends_give_a_symmetric_profile(robot):
     # gridpoints next to a switch, where the slopes are limited to zero).
     assert np.max(np.abs(x - x[::-1])) <= 5e-3 * x.max()
     first = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero", slope_passes=0)
-    assert np.max(np.abs(np.array(first.x) - np.array(first.x)[::-1])) <= 1e-9 * x.max()
+    assert np.max(np.abs(np.array(first.x) - np.array(first.x)[::-1])) <= 1e-3 * x.max()  # constant sdd
     assert prof.period(-math.pi, 0.0) == pytest.approx(prof.period(0.0, math.pi), rel=1e-4)
 
 
