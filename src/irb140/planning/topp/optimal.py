@@ -395,7 +395,9 @@ def solve_chain(
     caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
     structures = [Structure(r) for r in rows]  # the refinement and the slopes change only c
 
-    def refined(start_value, base):
+    def refined(start_value, base, strict=False):
+        """x at the gridpoints, refined until the limits hold between sub-samples; with ``strict``,
+        None when the refinement cap leaves an excess (instead of a warning)."""
         imposed, passes, changed = base, None, None
         for attempt in range(REFINEMENTS + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
@@ -403,6 +405,8 @@ def solve_chain(
             if all(e is None for e in excess):
                 return xs
             if attempt == REFINEMENTS:
+                if strict:
+                    return None
                 stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
                 _log.warning(
                     "time-optimal profile: a limit still rises above its planned bound between sub-samples "
@@ -429,8 +433,10 @@ def solve_chain(
         # mean of the neighbouring differences: zero at a switch): a second-order time law.
         trial_w = [_slopes(g, x) for g, x in zip(grids, xs)]
         try:
-            trial = refined(start, [with_slopes(r, w) for r, w in zip(rows, trial_w)])
+            trial = refined(start, [with_slopes(r, w) for r, w in zip(rows, trial_w)], strict=True)
         except InfeasibleError:
+            break
+        if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
             break
         period = sum(OptimalProfile(tuple(g), tuple(x), w=tuple(w)).period() for g, x, w in zip(grids, trial, trial_w))
         if not period < best:
