@@ -399,12 +399,13 @@ def solve_chain(
         """x at the gridpoints, refined until the limits hold between sub-samples; with ``strict``,
         None when the refinement cap leaves an excess (instead of a warning)."""
         imposed, passes, changed = base, None, None
-        for attempt in range(REFINEMENTS + 1):
+        cap = 2 * REFINEMENTS if strict else REFINEMENTS
+        for attempt in range(cap + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
                 return xs
-            if attempt == REFINEMENTS:
+            if attempt == cap:
                 if strict:
                     return None
                 stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
