@@ -164,7 +164,8 @@ def simulation_figures(trace, params, name: str) -> dict:
     return figures
 
 
-def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> list[pathlib.Path]:
+def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path,
+                    only: tuple[str, ...] | None = None) -> list[pathlib.Path]:
     """Figures like the thesis's Figs. 5.4-5.6: joints (with their errors), error vector, task space.
 
     Parameters
@@ -177,13 +178,21 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path) -> li
         Title prefix.
     out_dir : str or Path
         Folder for ``joints.png``, ``errors.png``, ``task_space.png``.
+    only : tuple of str, optional
+        Write only these of the three files (the others are not drawn).
 
     Returns
     -------
     list of Path
     """
     out = pathlib.Path(out_dir)
-    return [save(fig, out / file) for file, fig in simulation_figures(trace, params, name).items()]
+    written = []
+    for file, fig in simulation_figures(trace, params, name).items():
+        if only is None or file in only:
+            written.append(save(fig, out / file))
+        else:
+            plt.close(fig)
+    return written
 
 
 def animate_motion(trace, params, result: Plan, file: str | pathlib.Path, fps: int = 25,

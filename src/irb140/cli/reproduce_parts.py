@@ -78,7 +78,9 @@ def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "
             case_dir = run.out / folder / case_folder(key)
             case_dir.mkdir(parents=True, exist_ok=True)
             write_results(case_dir, sim)
-            plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir)
+            # The report shows the joints (with their errors, Fig. 5.4/5.6) and the task space (5.5).
+            plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir,
+                            only=("joints.png", "task_space.png"))
     return results
 
 

@@ -439,13 +439,31 @@ def solve_chain(
             break
         if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
             break
-        period = sum(OptimalProfile(tuple(g), tuple(x), w=tuple(w)).period() for g, x, w in zip(grids, trial, trial_w))
+        profiles = [OptimalProfile(tuple(g), tuple(x), w=tuple(w)) for g, x, w in zip(grids, trial, trial_w)]
+        if not all(_holds_densely(jp, prof, limits) for (jp, _), prof in zip(pieces, profiles)):
+            break
+        period = sum(prof.period() for prof in profiles)
         if not period < best:
             break
         xs, ws, best = trial, trial_w, period
     elapsed = time.perf_counter() - t0
     return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits,
                            None if not np.any(w) else tuple(w.tolist())) for g, x, w in zip(grids, xs, ws)]
+
+
+#: Points per interval of the dense check a slope pass must pass (its x is quadratic between
+#: sub-samples, where the rows' three-point model of each limit is not exact).
+SLOPE_CHECK_POINTS = 16
+
+
+def _holds_densely(jp, prof: OptimalProfile, limits: PathLimits) -> bool:
+    """Every limit at least a tenth of :data:`MARGIN` inside its true value on a grid of
+    :data:`SLOPE_CHECK_POINTS` points per interval (between those points a limit moves by far
+    less: 5e-7 at most on the thesis's paths against a grid a hundred times finer)."""
+    from irb140.planning.topp.limit_ratios import constraint_ratios
+
+    s = np.linspace(prof.s_start, prof.s_end, SLOPE_CHECK_POINTS * (len(prof.grid) - 1) + 1)
+    return max(constraint_ratios(jp, prof, limits, s).values()) <= 1.0 - 0.1 * MARGIN
 
 
 def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
