@@ -17,6 +17,9 @@ from irb140.planning.profiles import bound_curve  # noqa: E402
 
 #: Thesis colours for joints 1, 2, 3 (Fig. 4.8: black, blue, green), in every figure.
 JOINT_COLOURS = ("black", "tab:blue", "tab:green")
+#: Resolution of the PNG files (dots per inch): 800 x 640 pixels for a joints figure.
+DPI = 100
+
 #: Colours of the tool's x, y, z: distinct from the joints' so that no curve is mistaken for a joint.
 TOOL_AXIS_COLOURS = ("tab:red", "tab:purple", "tab:orange")
 
@@ -31,7 +34,7 @@ def save(fig, file: str | pathlib.Path) -> pathlib.Path:
     """
     out = pathlib.Path(file)
     try:
-        fig.savefig(out, dpi=120, bbox_inches="tight")
+        fig.savefig(out, dpi=DPI, bbox_inches="tight")
     except (OSError, ValueError) as err:
         raise IRB140Error(f"cannot write plot {str(out)!r}: {err}") from None
     finally:
