@@ -61,6 +61,10 @@ def local_workers(requested: int | None) -> int:
     return requested or os.cpu_count() or 1
 
 
+#: How long a client waits for an existing scheduler (Dask config ``irb140.connect-timeout`` overrides).
+CONNECT_TIMEOUT = "5s"
+
+
 def _client(scheduler: str | None, workers: int | None):
     import dask
     from distributed import Client, LocalCluster
@@ -71,7 +75,8 @@ def _client(scheduler: str | None, workers: int | None):
     dask.config.set({f"distributed.nanny.pre-spawn-environ.{k}": v for k, v in pinned.items()})
     if scheduler:
         try:
-            return Client(scheduler, timeout="5s"), None
+            # Dask config ``irb140.connect-timeout`` (env DASK_IRB140__CONNECT_TIMEOUT), 5 s by default.
+            return Client(scheduler, timeout=dask.config.get("irb140.connect-timeout", CONNECT_TIMEOUT)), None
         except (OSError, TimeoutError) as err:
             raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     n = local_workers(workers)

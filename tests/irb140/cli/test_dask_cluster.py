@@ -72,8 +72,11 @@ def test_a_sweep_on_a_remote_cluster_equals_the_local_run(cluster, fmu_dir, tmp_
 
 
 def test_an_unreachable_scheduler_is_a_one_line_error(fmu_dir, tmp_path):
-    proc = run("sweep", str(CH7), "--param", PARAM, "--scheduler", "tcp://127.0.0.1:9", "--fmu-dir", str(fmu_dir),
-               "--out", str(tmp_path))
+    import dask
+
+    with dask.config.set({"irb140.connect-timeout": "1s"}):  # the documented knob, 5 s by default
+        proc = run("sweep", str(CH7), "--param", PARAM, "--scheduler", "tcp://127.0.0.1:9", "--fmu-dir", str(fmu_dir),
+                   "--out", str(tmp_path))
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot connect" in lines[0]
