@@ -87,7 +87,7 @@ class ScenarioError(IRB140Error, ValueError):
     field : str
         Dotted name of the offending field, e.g. ``segments[0].profile.points``.
     value : object
-        The offending value (shown with ``repr``, shortened).
+        The offending value (shown with ``repr``; beyond 80 characters its middle is elided).
     reason : str
         What is wrong with it.
     """
@@ -97,8 +97,8 @@ class ScenarioError(IRB140Error, ValueError):
         self.value = value
         self.reason = reason
         text = repr(value)
-        if len(text) > 80:
-            text = text[:77] + "..."
+        if len(text) > 80:  # keep both ends: a file's name, a list's last items
+            text = text[:38] + "..." + text[-39:]
         super().__init__(f"{field} = {text}: {reason}")
 
 

@@ -200,3 +200,9 @@ def test_tool_limits_are_read_and_scaled_by_the_margin():
 def test_bad_tool_limits_name_the_field(line, match):
     with pytest.raises(ScenarioError, match=match):
         loads_scenario(GOOD.replace("qd_max = [3.0, 3.0, 4.0]", f"qd_max = [3.0, 3.0, 4.0]\n{line}"))
+
+
+def test_a_long_value_keeps_both_ends_in_the_message():
+    path = "/tmp/" + "a-very-long-folder-name/" * 6 + "missing.toml"
+    message = str(ScenarioError("scenario", path, "file not found"))
+    assert len(message) < 120 and "missing.toml'" in message and "'/tmp/a-very" in message and "..." in message
