@@ -11,8 +11,11 @@ one of three *modes*:
   (static and Coulomb levels are equal, as in (5.10)).
 
 Inside a mode the right-hand side is smooth and is integrated with the
-fifth-order Dormand–Prince formula (the solution of scipy's ``RK45``) on
-fixed sub-steps, one per communication step by default. A mode ends at
+classical fourth-order Runge–Kutta formula on fixed sub-steps, one per
+communication step by default (four evaluations of the dynamics: the
+fifth-order Dormand–Prince formula took six, for an accuracy far beyond the
+need: 3e-12 against 2.5e-9 rad per 4 ms step on hc-r, both against an
+independent reference). A mode ends at
 an *event*: a slipping joint's velocity reaches zero, or a stuck joint's
 holding torque reaches ``F_c``. Events are located inside the sub-step by
 regula falsi (Illinois variant) to a relative time tolerance of 1e-12, the
@@ -33,8 +36,8 @@ Why a fixed-step formula written here and not :func:`scipy.integrate.solve_ivp`:
 the plant advances one 4 ms communication step at a time, and ``solve_ivp``'s
 set-up cost per call (about 1 ms) is far over the step's budget (about 60 us
 for the 20x-real-time goal). ``solve_ivp`` (DOP853, rtol 1e-10) is the
-reference the tests compare this integrator against: on the hc-s closed loop
-the state differs by less than 1e-9 rad.
+reference the tests compare this integrator against: on the hc-s and hc-r
+closed loops the state differs by less than 1e-8 rad per step (the goal: 1e-6).
 """
 
 from __future__ import annotations
@@ -65,7 +68,7 @@ class PlantConfig:
     tau_max : tuple of 3 float or None
         Actuator saturation (N m); ``None`` or a non-positive entry means unlimited.
     substeps : int
-        Dormand–Prince sub-steps per communication step.
+        Runge–Kutta sub-steps per communication step.
     joint_limits : bool
         Hard stops at ``params.q_min`` / ``params.q_max`` (rad).
     """
@@ -485,7 +488,7 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
         if guard > 1000 * config.substeps:
             raise IRB140Error("plant: too many friction or stop events in one step (stick-slip chatter)")
         hh = min(h, remaining)
-        q_new, v_new = _dp5(config, q, qd, tau, modes, hh, stops)
+        q_new, v_new = _rk4(config, q, qd, tau, modes, hh, stops)
         g_new = event_functions(config, q_new, v_new, tau, modes, pinned, stops)
         if min(g_new) > 0.0:
             q, qd, remaining = q_new, v_new, remaining - hh
@@ -539,7 +542,7 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     Velocity events (a slipping joint stops) use Newton's method on
     ``modes_i * qd_i(theta)`` with its exact derivative ``modes_i * qdd_i``;
     holding, release and limit events use Illinois regula falsi.
-    Each evaluation is one Dormand–Prince step of length theta from the sub-step start,
+    Each evaluation is one Runge–Kutta step of length theta from the sub-step start,
     inside a bracket that always contains the crossing.
     """
     g0 = event_functions(config, q, qd, tau, modes, quiet, stops)
@@ -565,7 +568,7 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
         theta = a - fa * (b - a) / (fb - fa)
         side = 0
         for _ in range(50):
-            qc, vc = _dp5(config, q, qd, tau, modes, theta, stops)
+            qc, vc = _rk4(config, q, qd, tau, modes, theta, stops)
             gc = event_functions(config, qc, vc, tau, modes, quiet, stops)[i]
             if gc > 0.0:
                 a, fa = theta, gc
@@ -587,7 +590,7 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
             else:
                 theta = a - fa * (b - a) / (fb - fa)
         best_theta = min(best_theta, theta if abs(gc) <= tol or gc <= 0.0 else b)
-    q_e, v_e = _dp5(config, q, qd, tau, modes, best_theta, stops) if best_theta > 0.0 else (list(q), list(qd))
+    q_e, v_e = _rk4(config, q, qd, tau, modes, best_theta, stops) if best_theta > 0.0 else (list(q), list(qd))
     g_e = event_functions(config, q_e, v_e, tau, modes, quiet, stops)
     hit = [i for i in crossing if g_e[i] <= (1e-12 if i >= 3 else (1e-9 if moving(i) else 1e-9 * max(fc[i], 1.0)))]
     if not hit:
@@ -595,22 +598,15 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     return best_theta, q_e, v_e, hit
 
 
-# Dormand–Prince 5(4) coefficients (the fifth-order solution; b7 = 0, so 6 evaluations).
-_DP_A = (
-    (),
-    (1 / 5,),
-    (3 / 40, 9 / 40),
-    (44 / 45, -56 / 15, 32 / 9),
-    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
-    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
-)
-_DP_B = (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84)
+# The classical fourth-order Runge–Kutta tableau (four evaluations per step).
+_RK_A = ((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0))
+_RK_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
 
 
-def _dp5(config, q, qd, tau, modes, h, stops=_FREE):
-    """One fifth-order Dormand–Prince step of length ``h`` in a fixed friction mode."""
+def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
+    """One classical fourth-order Runge–Kutta step of length ``h`` in a fixed friction mode."""
     kq, kv = [], []
-    for a in _DP_A:
+    for a in _RK_A:
         qs = list(q)
         vs = list(qd)
         for aj, dq, dv in zip(a, kq, kv):
@@ -626,7 +622,7 @@ def _dp5(config, q, qd, tau, modes, h, stops=_FREE):
         kv.append(acc)
     q_new = list(q)
     v_new = list(qd)
-    for bj, dq, dv in zip(_DP_B, kq, kv):
+    for bj, dq, dv in zip(_RK_B, kq, kv):
         if bj:
             c = h * bj
             for i in range(3):
