@@ -42,7 +42,8 @@ def add_parser(sub) -> None:
                    help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation")
     p.add_argument("--engine", choices=("fmu", "direct"), default="fmu",
                    help="fmu: the FMUs through fmpy (default); direct: the same units in-process")
-    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for robustness.csv (a row per finished sample), robustness.json and robustness.png")
     add_study_options(p)
     p.add_argument("--no-plots", action="store_true", help="skip robustness.png")
     p.add_argument("--json", action="store_true", help="print one JSON object")

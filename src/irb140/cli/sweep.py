@@ -54,7 +54,8 @@ def add_parser(sub) -> None:
                    help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation")
     p.add_argument("--set", action="append", default=[], metavar="UNIT.NAME=VALUE", dest="overrides",
                    help="a unit parameter for every case, e.g. plant.payload=6 (repeatable)")
-    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for sweep.csv (a row per finished case), sweep.parquet and sweep.png")
     add_study_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(execute=execute)

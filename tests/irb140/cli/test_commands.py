@@ -180,3 +180,20 @@ def test_unwritable_plot_keeps_the_printed_results(tmp_path):
     proc = run("plan", str(THESIS / "sl-s.toml"), "--json", "--plot", str(tmp_path / "no" / "dir" / "x.png"))
     assert_one_line_error(proc, "cannot write plot")
     assert json.loads(proc.stdout)["planned_period_s"] == pytest.approx(0.3807147146, rel=1e-9)
+
+
+def test_every_option_of_every_command_has_help_text():
+    import argparse
+
+    from irb140.cli.main import build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    missing = []
+    for name, command in sub.choices.items():
+        for action in command._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            if not action.help:
+                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+    assert not missing, missing
