@@ -1,10 +1,12 @@
-"""Time-optimal velocity profiles along a path, under joint velocity, acceleration and torque limits.
+"""Time-optimal velocity profiles along a path, under joint velocity, acceleration, torque and tool limits.
 
 :func:`solve` and :func:`solve_chain` plan on the discretised problem of
 :mod:`irb140.planning.topp.reachability` (reachability analysis with exact stage sets, limits imposed on
-whole intervals) and refine it until the limits hold between the sub-samples too;
+whole intervals) and refine it until the limits hold between the sub-samples too; then, in
+:data:`SLOPE_PASSES` passes, plan again with sdd linear in s on each interval (its slope from the
+last solution), which makes the period error close to second order in the interval.
 :mod:`irb140.planning.topp.limit_ratios` checks a profile densely. The profile, :class:`OptimalProfile`,
-is ``sd = sqrt(x(s))`` with ``x`` piecewise linear (constant sdd per interval).
+is ``sd = sqrt(x(s))`` with ``x`` piecewise quadratic (piecewise linear where the slopes are zero).
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ from irb140.planning.topp.reachability import (
     Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows, with_slopes,
 )
 
-__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "OptimalProfile", "PathLimits", "solve", "solve_chain"]
+__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "SLOPE_PASSES", "OptimalProfile", "PathLimits", "solve",
+           "solve_chain"]
 
 #: Default grid: intervals N and sub-intervals per interval where the limits are imposed.
 DEFAULT_INTERVALS = 200
@@ -317,6 +320,9 @@ def solve(
         Number of grid intervals N.
     subdivisions : int
         Sub-samples per interval where the constraints are imposed.
+    slope_passes : int, optional
+        Passes with sdd linear in s on each interval (default :data:`SLOPE_PASSES`; 0: constant
+        sdd per interval, the first-order discretisation).
 
     Returns
     -------
@@ -367,6 +373,8 @@ def solve_chain(
         Grid of each piece: intervals N, sub-intervals per interval (at least 2).
     junctions : list of {"continuous", "rest"}, optional
         One per connection; "continuous" by default.
+    slope_passes : int, optional
+        As in :func:`solve`.
 
     Returns
     -------
