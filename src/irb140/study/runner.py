@@ -25,6 +25,8 @@ from typing import Any, Callable, Sequence
 
 from irb140.errors import StudyError
 
+_log = logging.getLogger(__name__)
+
 
 @dataclass
 class Outcome:
@@ -190,13 +192,15 @@ def run_cases(
         outcome.wall_time_s = time.perf_counter() - start
     finally:
         outcome.missing = sorted(pending)
+        # Closing after an interrupt may race the workers: a failure is logged, never raised over
+        # the study's own outcome (its finished cases are already kept).
         try:
             client.close(timeout=5)
-        except Exception:  # noqa: BLE001 - closing after an interrupt may race the workers
-            pass
+        except Exception as err:  # noqa: BLE001 - distributed raises many kinds here
+            _log.debug("closing the Dask client: %s", err)
         if cluster is not None:
             try:
                 cluster.close(timeout=5)
-            except Exception:  # noqa: BLE001
-                pass
+            except Exception as err:  # noqa: BLE001
+                _log.debug("closing the local cluster: %s", err)
     return outcome
