@@ -132,9 +132,17 @@ def vector(prefix: str, n: int = 3) -> list[str]:
     return [f"{prefix}{i}" for i in range(1, n + 1)]
 
 
+#: One attribute getter per vector (made on first use: the units read their inputs every step).
+_VECTOR_GETTERS: dict[tuple[str, int], attrgetter] = {}
+
+
 def values(slave, prefix: str, n: int = 3) -> tuple:
     """``(slave.<prefix>1, ..., slave.<prefix>n)`` as floats."""
-    return tuple(float(getattr(slave, f"{prefix}{i}")) for i in range(1, n + 1))
+    getter = _VECTOR_GETTERS.get((prefix, n))
+    if getter is None:
+        getter = _VECTOR_GETTERS[(prefix, n)] = attrgetter(*vector(prefix, n))
+    got = getter(slave)
+    return (float(got),) if n == 1 else tuple(map(float, got))
 
 
 def positive(slave, name: str, value: float) -> float:
