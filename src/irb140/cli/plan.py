@@ -1,8 +1,9 @@
 """``irb140 plan SCENARIO.toml [--json] [--plot FILE.png [--compare OTHER.toml]] [--strict]``.
 
 Plans a scenario and checks it: periods, the largest ``h / sd_max`` and, for time-optimal
-profiles, which limit binds where. Exit code 0, or 1 with ``--strict`` when a profile exceeds a
-joint's velocity bound; 2 for bad input (including ``--compare`` without ``--plot``, or of
+profiles, which limit binds where and the worst limit ratio on a grid ten times finer than the
+planning grid. Exit code 0, or 1 with ``--strict`` when a profile exceeds a joint's velocity
+bound or (an optimal one) any limit; 2 for bad input (including ``--compare`` without ``--plot``, or of
 other paths).
 """
 
@@ -33,39 +34,45 @@ def add_parser(sub) -> None:
 
 
 def _optimal_report(seg, limits) -> dict:
-    """Compute time and the binding constraint along s of an optimal segment."""
+    """Compute time, the binding constraint along s and the worst limit ratio (on a grid ten
+    times finer than the planning grid) of an optimal segment."""
+    import numpy as np
 
-    from irb140.planning.topp.limit_ratios import binding_constraints
+    from irb140.planning.topp.limit_ratios import binding_constraints, constraint_ratios
 
     prof = seg.segment.profile
     path_limits = prof.limits or limits.planned()
     runs = binding_constraints(seg.joint_path, prof, path_limits)
-    return {"compute_time_s": prof.compute_time, "intervals": len(prof.grid) - 1, "binding": runs}
+    dense = np.linspace(prof.s_start, prof.s_end, 10 * (len(prof.grid) - 1) + 1)
+    worst = max(constraint_ratios(seg.joint_path, prof, path_limits, dense).values())
+    return {"compute_time_s": prof.compute_time, "intervals": len(prof.grid) - 1, "binding": runs,
+            "worst_limit_ratio": worst, "feasible": seg.bounds.feasible and worst <= 1.0}
 
 
 def plan_summary(result: Plan) -> dict:
     """JSON-ready summary of a plan."""
     limits = result.scenario.limits
+    segments = [
+        {
+            "index": k,
+            "path": seg.segment.path_label,
+            "s_range": [seg.segment.s_start, seg.segment.s_end],
+            "method": seg.segment.profile.method,
+            "interpolant": getattr(seg.segment.profile, "interpolant", seg.segment.profile.method),
+            "planned_period_s": seg.period,
+            "max_bound_ratio": seg.bounds.max_ratio,
+            "binding_joint": seg.bounds.joint,
+            "at_s": seg.bounds.s,
+            "feasible": seg.bounds.feasible,
+        }
+        | (_optimal_report(seg, limits) if seg.segment.profile.method == "optimal" else {})
+        for k, seg in enumerate(result.segments)
+    ]
     return {
         "scenario": result.scenario.name,
         "planned_period_s": result.period,
-        "feasible": all(seg.bounds.feasible for seg in result.segments),
-        "segments": [
-            {
-                "index": k,
-                "path": seg.segment.path_label,
-                "s_range": [seg.segment.s_start, seg.segment.s_end],
-                "method": seg.segment.profile.method,
-                "interpolant": getattr(seg.segment.profile, "interpolant", seg.segment.profile.method),
-                "planned_period_s": seg.period,
-                "max_bound_ratio": seg.bounds.max_ratio,
-                "binding_joint": seg.bounds.joint,
-                "at_s": seg.bounds.s,
-                "feasible": seg.bounds.feasible,
-            }
-            | (_optimal_report(seg, limits) if seg.segment.profile.method == "optimal" else {})
-            for k, seg in enumerate(result.segments)
-        ],
+        "feasible": all(seg["feasible"] for seg in segments),
+        "segments": segments,
     }
 
 
@@ -126,8 +133,12 @@ def execute(args: argparse.Namespace) -> int:
 
         plot_plan(result, args.plot, compare=other)
     if args.strict and not summary["feasible"]:
-        worst = max(summary["segments"], key=lambda s: s["max_bound_ratio"])
-        print(f"irb140 plan: --strict: segment {worst['index']} exceeds joint {worst['binding_joint']}'s velocity "
-              f"bound by {100 * (worst['max_bound_ratio'] - 1):.2f}% at s = {worst['at_s']:.6g}", file=sys.stderr)
+        bad = next(s for s in summary["segments"] if not s["feasible"])
+        if bad["max_bound_ratio"] > 1.0 + 1e-9:
+            print(f"irb140 plan: --strict: segment {bad['index']} exceeds joint {bad['binding_joint']}'s velocity "
+                  f"bound by {100 * (bad['max_bound_ratio'] - 1):.2f}% at s = {bad['at_s']:.6g}", file=sys.stderr)
+        else:
+            print(f"irb140 plan: --strict: segment {bad['index']}'s optimal profile exceeds a limit by "
+                  f"{100 * (bad['worst_limit_ratio'] - 1):.2g}% between its gridpoints", file=sys.stderr)
         return 1
     return 0

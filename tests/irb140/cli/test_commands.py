@@ -197,3 +197,20 @@ def test_every_option_of_every_command_has_help_text():
             if not action.help:
                 missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
     assert not missing, missing
+
+
+def test_strict_exits_1_when_an_optimal_profile_exceeds_a_limit_between_its_gridpoints(monkeypatch, tmp_path):
+    # Without the between-sample refinement the acceleration limit on the circle is exceeded
+    # between sub-samples (tests/irb140/planning/topp): plan reports it and --strict fails.
+    import irb140.planning.plans as plans
+    from irb140.planning.topp import optimal
+
+    monkeypatch.setattr(optimal, "REFINEMENTS", 0)
+    monkeypatch.setattr(plans, "_PLANS", type(plans._PLANS)())  # no plan cached from other tests
+    scenario = tmp_path / "hc.toml"  # a text no other test plans, so nothing is cached
+    scenario.write_text((THESIS.parent / "optimal" / "hc-s.toml").read_text() + "\n# refinement off\n")
+    proc = run("plan", str(scenario), "--strict", "--json")
+    assert proc.returncode == 1, proc.stderr
+    seg = json.loads(proc.stdout)["segments"][0]
+    assert seg["worst_limit_ratio"] > 1.0 and seg["feasible"] is False
+    assert proc.stderr.strip().splitlines()[-1].startswith("irb140 plan: --strict: segment 0's optimal profile exceeds a limit by")
