@@ -119,56 +119,57 @@ def _tool_points(params, q: np.ndarray) -> np.ndarray:
     return fk_batch(params, q) if len(q) else np.zeros((0, 3))
 
 
-def simulation_figures(trace, params, name: str) -> dict:
-    """The figures of :func:`plot_simulation`, by file name (matplotlib ``Figure`` objects)."""
+def _band_figure(t, desired, obtained, names, colours, ylabel: str, error_ylabel: str, title: str):
+    """Desired (wide pale bands) and obtained (thin lines) over time, and their difference x 1000 below."""
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2))
+    for k, (name, colour) in enumerate(zip(names, colours)):
+        # Desired as a wide pale band, obtained as a thin line on it: both stay visible.
+        ax.plot(t, desired[:, k], "-", color=colour, lw=6, alpha=0.25, label=f"{name} desired")
+        ax.plot(t, obtained[:, k], "-", color=colour, lw=1.2, label=f"{name} obtained")
+        ax_err.plot(t, 1e3 * (obtained[:, k] - desired[:, k]), color=colour, label=name)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.04), frameon=False)
+    ax_err.set_xlabel("t (s)")
+    ax_err.set_ylabel(error_ylabel)
+    ax_err.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+#: The files of :func:`plot_simulation`.
+SIMULATION_FIGURES = ("joints.png", "errors.png", "task_space.png")
+
+
+def simulation_figures(trace, params, name: str, only: tuple[str, ...] = SIMULATION_FIGURES) -> dict:
+    """The figures of :func:`plot_simulation` named in ``only``, by file name (matplotlib ``Figure`` objects)."""
     t = trace.time
     figures = {}
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2))
-    for j in range(3):
-        # Desired as a wide pale band, obtained as a thin line on it: both stay visible.
-        ax.plot(t, trace.q_ref[:, j], "-", color=JOINT_COLOURS[j], lw=6, alpha=0.25, label=f"q{j + 1} desired")
-        ax.plot(t, trace.q[:, j], "-", color=JOINT_COLOURS[j], lw=1.2, label=f"q{j + 1} obtained")
-        ax_err.plot(t, 1e3 * (trace.q[:, j] - trace.q_ref[:, j]), color=JOINT_COLOURS[j], label=f"q{j + 1}")
-    ax.set_ylabel("joint angle (rad)")
-    ax.set_title(f"{name}: joint angles, obtained (line) and desired Phi(Pr(q)) (band), cf. Fig. 5.4")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.04), frameon=False)
-    ax_err.set_xlabel("t (s)")
-    ax_err.set_ylabel("q - Phi(Pr(q)) (mrad)")
-    ax_err.grid(alpha=0.3)
-    fig.tight_layout()
-    figures["joints.png"] = fig
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for j in range(3):
-        ax.plot(t, trace.q[:, j] - trace.q_ref[:, j], color=JOINT_COLOURS[j], label=f"y{j + 1} (joint {j + 1})")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("y = q - Phi(s) (rad)")
-    ax.set_title(f"{name}: error vector, cf. Fig. 5.6")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    figures["errors.png"] = fig
-
-    p, pr = _tool_points(params, trace.q), _tool_points(params, trace.q_ref)
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2))
-    for k, (lab, colour) in enumerate(zip("xyz", TOOL_AXIS_COLOURS)):
-        ax.plot(t, pr[:, k], "-", color=colour, lw=6, alpha=0.25, label=f"{lab} desired")
-        ax.plot(t, p[:, k], "-", color=colour, lw=1.2, label=f"{lab} obtained")
-        ax_err.plot(t, 1e3 * (p[:, k] - pr[:, k]), color=colour, label=lab)
-    ax.set_ylabel("tool position (m)")
-    ax.set_title(f"{name}: task space, obtained (line) and desired (band), cf. Fig. 5.5")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.04), frameon=False)
-    ax_err.set_xlabel("t (s)")
-    ax_err.set_ylabel("obtained - desired (mm)")
-    ax_err.grid(alpha=0.3)
-    fig.tight_layout()
-    figures["task_space.png"] = fig
+    if "joints.png" in only:
+        figures["joints.png"] = _band_figure(
+            t, trace.q_ref, trace.q, [f"q{j + 1}" for j in range(3)], JOINT_COLOURS, "joint angle (rad)",
+            "q - Phi(Pr(q)) (mrad)", f"{name}: joint angles, obtained (line) and desired Phi(Pr(q)) (band), cf. Fig. 5.4")
+    if "errors.png" in only:
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for j in range(3):
+            ax.plot(t, trace.q[:, j] - trace.q_ref[:, j], color=JOINT_COLOURS[j], label=f"y{j + 1} (joint {j + 1})")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("y = q - Phi(s) (rad)")
+        ax.set_title(f"{name}: error vector, cf. Fig. 5.6")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        figures["errors.png"] = fig
+    if "task_space.png" in only:
+        figures["task_space.png"] = _band_figure(
+            t, _tool_points(params, trace.q_ref), _tool_points(params, trace.q), list("xyz"), TOOL_AXIS_COLOURS,
+            "tool position (m)", "obtained - desired (mm)",
+            f"{name}: task space, obtained (line) and desired (band), cf. Fig. 5.5")
     return figures
 
 
 def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path,
-                    only: tuple[str, ...] | None = None) -> list[pathlib.Path]:
+                    only: tuple[str, ...] = SIMULATION_FIGURES) -> list[pathlib.Path]:
     """Figures like the thesis's Figs. 5.4-5.6: joints (with their errors), error vector, task space.
 
     Parameters
@@ -182,20 +183,14 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path,
     out_dir : str or Path
         Folder for ``joints.png``, ``errors.png``, ``task_space.png``.
     only : tuple of str, optional
-        Write only these of the three files (the others are not drawn).
+        Draw and write only these of the three files.
 
     Returns
     -------
     list of Path
     """
     out = pathlib.Path(out_dir)
-    written = []
-    for file, fig in simulation_figures(trace, params, name).items():
-        if only is None or file in only:
-            written.append(save(fig, out / file))
-        else:
-            plt.close(fig)
-    return written
+    return [save(fig, out / file) for file, fig in simulation_figures(trace, params, name, only).items()]
 
 
 def animate_motion(trace, params, result: Plan, file: str | pathlib.Path, fps: int = 25,

@@ -240,27 +240,18 @@ class OptimalProfile:
 
     def _interval_times(self, k: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Traversal times ``integral ds / sqrt(x(s))`` over ``[a, b]`` within intervals ``k`` (s)."""
-        g, x, u, w = self._g, self._x, self._u, self._w
-        span = g[k + 1] - g[k]
-
-        def sd(s):
-            d = s - g[k][:, None]
-            xs = x[k][:, None] + 2.0 * u[k][:, None] * d + w[k][:, None] * (d * d - span[:, None] * d)
-            return np.sqrt(np.maximum(xs, 0.0))
-
-        h_a, h_b = sd(a[:, None])[:, 0], sd(b[:, None])[:, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
-            linear = 2.0 * (b - a) / (h_a + h_b)
-        curved = w[k] != 0.0
+            linear = 2.0 * (b - a) / (self(a) + self(b))
+        curved = self._w[k] != 0.0
         if not curved.any():
             return linear
         # From each end to the middle with s = end +- (L/2) t^2: smooth where x vanishes at an end.
         half = 0.5 * (b - a)[:, None]
         nodes = half * _GAUSS_T[None, :] ** 2
         total = np.zeros(len(k))
-        for points in (a[:, None] + nodes, b[:, None] - nodes):
+        for points in (a[:, None] + nodes, b[:, None] - nodes):  # x is continuous: any interval's formula
             with np.errstate(divide="ignore", invalid="ignore"):
-                total += np.sum(_GAUSS_W[None, :] * 2.0 * half * _GAUSS_T[None, :] / sd(points), axis=1)
+                total += np.sum(_GAUSS_W[None, :] * 2.0 * half * _GAUSS_T[None, :] / self(points), axis=1)
         return np.where(curved, total, linear)
 
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:

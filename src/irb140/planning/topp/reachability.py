@@ -55,9 +55,6 @@ from irb140.tolerances import (
     EMPTY_ROW, EPS, MARGIN, NEWTON_REL, NEWTON_X, NULL_ROW, NULL_SCALE, SET_ABS, SET_REL, STEP_ABS, STEP_REL, TINY,
 )
 
-__all__ = ["EPS", "MARGIN", "Passes", "StageRows", "Structure", "backward", "end_bound", "forward", "overshoot",
-           "stage_rows"]
-
 
 #: Sides of the polygon that imposes the tool acceleration's norm bound (a multiple of 6: half
 #: of them, in groups of three, make the rows).
@@ -209,10 +206,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
         valid &= value > 0.5 * np.minimum(f0, f1)
     sub = (np.arange(n)[:, None] * m + np.arange(m)[None, :])  # (n, m) sub-interval indices of each stage
     t_a = np.where(valid, 1.0, 0.0)[sub]
-    t_b = np.where(valid, 2.0 * (s_star - np.repeat(grid[:-1], m)[:, None]), 0.0)[sub]
+    t_d = np.where(valid, s_star - np.repeat(grid[:-1], m)[:, None], 0.0)[sub]  # where in the interval
+    t_b = 2.0 * t_d  # x(s*) = x_i + 2 (s* - s_i) u_i
     t_c = np.where(valid, value, 1.0)[sub]
     t_lim = np.where(valid, value, 0.0)[sub]
-    t_d = np.where(valid, s_star - np.repeat(grid[:-1], m)[:, None], 0.0)[sub]
     # x >= 0 at both ends of the interval (x is linear on it).
     two_d = 2.0 * np.diff(grid)[:, None]
     a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
