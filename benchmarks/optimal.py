@@ -55,17 +55,19 @@ def best_time(run, repeat: int):
     return out, best
 
 
-def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None, sd_start: float = 0.0):
-    """toppra's profile as an OptimalProfile (None when it fails)."""
+def toppra_path(jp, s_range, cache: dict | None = None):
+    """Our path as a toppra geometric path: the same vectorised evaluation as ours (``JointPath.sample``),
+    or, for grids in ``cache`` (array bytes -> (q, q', q'')), values computed before the clock started."""
     import toppra
-    import toppra.algorithm
-    import toppra.constraint
 
     class Path(toppra.interpolator.AbstractGeometricPath):
         def __call__(self, ss, order=0):
             if np.ndim(ss) == 0:
                 return np.array(jp.evaluate(float(ss))[order])
-            return jp.sample(ss)[order]  # the same vectorised evaluation as ours
+            ss = np.asarray(ss, dtype=float)
+            if cache is not None and ss.tobytes() in cache:
+                return cache[ss.tobytes()][order]
+            return jp.sample(ss)[order]
 
         @property
         def dof(self):
@@ -79,17 +81,31 @@ def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None, sd_start
         def waypoints(self):
             return None
 
-    constraints = [toppra.constraint.JointVelocityConstraint(np.column_stack([-np.array(limits.qd_max), limits.qd_max]))]
+    return Path()
+
+
+def toppra_constraints(limits: PathLimits) -> list:
+    """Our limits as toppra constraints (torques rigid-body: toppra has no viscous friction)."""
+    import toppra.constraint
+
+    out = [toppra.constraint.JointVelocityConstraint(np.column_stack([-np.array(limits.qd_max), limits.qd_max]))]
     if limits.qdd_max is not None:
         a = np.array(limits.qdd_max)
-        constraints.append(toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
+        out.append(toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
     if limits.tau_max is not None:
         robot = IRB140()
         t = np.array(limits.tau_max)
-        constraints.append(toppra.constraint.JointTorqueConstraint(
+        out.append(toppra.constraint.JointTorqueConstraint(
             lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
+    return out
+
+
+def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None, sd_start: float = 0.0):
+    """toppra's profile as an OptimalProfile (None when it fails)."""
+    import toppra.algorithm
+
     grid = None if gridpoints is None else np.linspace(*s_range, gridpoints)
-    algo = toppra.algorithm.TOPPRA(constraints, Path(), gridpoints=grid)
+    algo = toppra.algorithm.TOPPRA(toppra_constraints(limits), toppra_path(jp, s_range), gridpoints=grid)
     _, sd, _ = algo.compute_parameterization(sd_start, 0.0)
     if sd is None:
         return None

@@ -27,7 +27,7 @@ import argparse
 import logging
 import math
 import pathlib
-import time
+import sys
 
 import numpy as np
 
@@ -35,6 +35,10 @@ from irb140 import IRB140
 from irb140.path.joint_path import JointPath
 from irb140.path.paths import preset
 from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS, OptimalProfile, PathLimits, solve
+
+# The toppra side and the timing, shared with benchmarks/optimal.py (run from this folder).
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from optimal import best_time, toppra_constraints, toppra_path, worst  # noqa: E402
 
 QD = (3.4907, 3.4907, 4.5379)
 CASES = {
@@ -44,16 +48,6 @@ CASES = {
     "hc torque": ("hc", (-math.pi, math.pi), PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False)),
 }
 SWEEP = (50, 100, 200, 400, 800, 1600, 3200)
-
-
-def best_time(run, repeat: int):
-    """(result, best wall time in s) of ``run()`` over ``repeat`` calls."""
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = run()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
 
 
 class PreEvaluated:
@@ -84,48 +78,6 @@ def ours(jp, s_range, limits, intervals, pre: bool, repeat: int):
     return best_time(lambda: solve(path, s_range, limits, "zero", "zero", intervals=intervals), repeat)
 
 
-def toppra_path(jp, s_range, cache: dict | None):
-    import toppra
-
-    class Path(toppra.interpolator.AbstractGeometricPath):
-        def __call__(self, ss, order=0):
-            if np.ndim(ss) == 0:
-                return np.array(jp.evaluate(float(ss))[order])
-            ss = np.asarray(ss, dtype=float)
-            if cache is not None and ss.tobytes() in cache:
-                return cache[ss.tobytes()][order]
-            return jp.sample(ss)[order]
-
-        @property
-        def dof(self):
-            return 3
-
-        @property
-        def path_interval(self):
-            return np.array(s_range)
-
-        @property
-        def waypoints(self):
-            return None
-
-    return Path()
-
-
-def toppra_constraints(limits: PathLimits):
-    import toppra.constraint
-
-    out = [toppra.constraint.JointVelocityConstraint(np.column_stack([-np.array(limits.qd_max), limits.qd_max]))]
-    if limits.qdd_max is not None:
-        a = np.array(limits.qdd_max)
-        out.append(toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
-    if limits.tau_max is not None:
-        robot = IRB140()
-        t = np.array(limits.tau_max)
-        out.append(toppra.constraint.JointTorqueConstraint(
-            lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
-    return out
-
-
 def toppra_default_grid(jp, s_range, limits) -> np.ndarray:
     """The grid toppra proposes for this path (computed once, outside any timing)."""
     import toppra.algorithm
@@ -152,14 +104,6 @@ def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int):
         return OptimalProfile(tuple(algo.problem_data.gridpoints), tuple(np.maximum(sd, 0.0) ** 2))
 
     return best_time(run, repeat)
-
-
-def worst(jp, prof: OptimalProfile, limits: PathLimits, factor: int = 100) -> float:
-    """Largest limit ratio of a profile on a grid ``factor`` times finer than its own (1: at a limit)."""
-    from irb140.planning.topp.limit_ratios import constraint_ratios
-
-    fine = np.linspace(prof.s_start, prof.s_end, factor * (len(prof.grid) - 1) + 1)
-    return max(constraint_ratios(jp, prof, limits, fine).values())
 
 
 def at_accuracy(points: list[tuple[float, float]], target: float) -> float:
@@ -213,13 +157,13 @@ def main() -> int:
         prof, t_pre = ours(jp, rng, limits, DEFAULT_INTERVALS, True, args.repeat)
         _, t_whole = ours(jp, rng, limits, DEFAULT_INTERVALS, False, args.repeat)
         err = prof.period() / refs[label] - 1
-        line = f"  {label:10s} {err:9.2e} {worst(jp, prof, limits):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}"
+        line = f"  {label:10s} {err:9.2e} {worst(jp, prof, limits, 100):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}"
         if have_toppra:
             grid = toppra_default_grid(jp, rng, limits)
             tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, args.repeat)
             _, tp_whole = toppra_solve(jp, rng, limits, None, False, args.repeat)
             tp_err = tp.period() / refs[label] - 1
-            line += (f" {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits):9.6f} {tp_pre * 1e3:7.2f} {tp_whole * 1e3:8.2f} "
+            line += (f" {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} {tp_whole * 1e3:8.2f} "
                      f"{t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}")
         print(line)
 
