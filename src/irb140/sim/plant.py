@@ -14,7 +14,7 @@ Inside a mode the right-hand side is smooth and is integrated with the
 classical fourth-order Runge–Kutta formula on fixed sub-steps, one per
 communication step by default (four evaluations of the dynamics: the
 fifth-order Dormand–Prince formula took six, for an accuracy far beyond the
-need: 3e-12 against 2.5e-9 rad per 4 ms step on hc-r, both against an
+need: 5e-12 against 2.5e-9 rad per 4 ms step on hc-r, both against an
 independent reference). A mode ends at
 an *event*: a slipping joint's velocity reaches zero, or a stuck joint's
 holding torque reaches ``F_c``. Events are located inside the sub-step by
