@@ -242,3 +242,51 @@ def path_dynamics(
     gamma = np.column_stack([np.broadcast_to(g, shape) for g in grav])
     beta = times(ddq) + np.column_stack([np.broadcast_to(b, shape) for b in bias]) - gamma
     return times(dq), beta, gamma
+
+
+def path_dynamics_rates(
+    params: RobotParameters, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, dddq: np.ndarray
+) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """The torque coefficients of :func:`path_dynamics` and their derivatives in s, exactly.
+
+    The generated closed forms are evaluated on first-order jets (:mod:`irb140.model.jets`)
+    along ``Phi(s + t)``: ``q = Phi + Phi' t``, the velocity argument ``Phi' + Phi'' t`` and
+    ``Phi'' + Phi''' t``. The torque rate along a motion is then
+    ``tau_dot = alpha' sd sdd + alpha sddd + beta' sd^3 + 2 beta sd sdd + gamma' sd``.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q, dq, ddq, dddq : ndarray, shape (n, 3)
+        ``Phi`` to ``Phi'''`` at the samples (rad, rad/unit, rad/unit^2, rad/unit^3).
+
+    Returns
+    -------
+    (alpha, alpha'), (beta, beta'), (gamma, gamma') : pairs of ndarray, shape (n, 3)
+        The coefficients (N m s^2 per path unit, per path unit squared; N m) and their
+        derivatives along s (the same per path unit).
+    """
+    from irb140.model.jets import Jet, jet_cos, jet_sin
+
+    q, dq, ddq, dddq = (np.asarray(v, dtype=float) for v in (q, dq, ddq, dddq))
+    p = params.dynamic_vector()
+    qs = tuple(Jet([q[:, k], dq[:, k]]) for k in range(3))
+    vs = tuple(Jet([dq[:, k], ddq[:, k]]) for k in range(3))
+    ws = tuple(Jet([ddq[:, k], dddq[:, k]]) for k in range(3))
+    mass, bias = gen.mass_matrix_and_bias(qs, vs, p, cos=jet_cos, sin=jet_sin)  # bias = C(Phi, Phi') Phi' + G
+    grav = gen.gravity(qs, p, cos=jet_cos, sin=jet_sin)
+    shape = q.shape[:1]
+
+    def lifted(v):
+        return v if isinstance(v, Jet) else Jet([v, 0.0])
+
+    def pair(jets):
+        jets = [lifted(j) for j in jets]
+        return (np.column_stack([np.broadcast_to(j.c[0], shape) for j in jets]),
+                np.column_stack([np.broadcast_to(j.c[1], shape) for j in jets]))
+
+    alpha = [lifted(row[0]) * vs[0] + lifted(row[1]) * vs[1] + lifted(row[2]) * vs[2] for row in mass]
+    m_ddq = [lifted(row[0]) * ws[0] + lifted(row[1]) * ws[1] + lifted(row[2]) * ws[2] for row in mass]
+    beta = [m + lifted(b) - lifted(g) for m, b, g in zip(m_ddq, bias, grav)]
+    return pair(alpha), pair(beta), pair(grav)

@@ -353,6 +353,22 @@ def differential_ik_batch(
         When ``J`` is singular at one of the configurations.
     """
     q = np.asarray(q, dtype=float)
+    solve, partials = _jacobian_solver(params, q)
+    dq = solve(np.asarray(dp, dtype=float))
+    s1, c1 = np.sin(q[:, 0]), np.cos(q[:, 0])
+    rows = _jacobian_dot_rows(s1, c1, partials, dq[:, 0], dq[:, 1], dq[:, 2])
+    jdq = np.column_stack([row[0] * dq[:, 0] + row[1] * dq[:, 1] + row[2] * dq[:, 2] for row in rows])
+    return dq, solve(np.asarray(ddp, dtype=float) - jdq)
+
+
+def _jacobian_solver(params: RobotParameters, q: np.ndarray):
+    """``b -> J(q)^-1 b`` for many configurations at once, and the planar partials.
+
+    Raises
+    ------
+    SingularityError
+        When ``J`` is singular at one of the configurations.
+    """
     s1, c1, partials = _planar_partials_batch(params, q)
     r, r2, r3, z2, z3 = partials
     det2 = r2 * z3 - r3 * z2
@@ -368,10 +384,48 @@ def differential_ik_batch(
         bz = b[:, 2]
         return np.column_stack([by / r, (z3 * bx - r3 * bz) / det2, (r2 * bz - z2 * bx) / det2])
 
-    dq = solve(np.asarray(dp, dtype=float))
-    rows = _jacobian_dot_rows(s1, c1, partials, dq[:, 0], dq[:, 1], dq[:, 2])
-    jdq = np.column_stack([row[0] * dq[:, 0] + row[1] * dq[:, 1] + row[2] * dq[:, 2] for row in rows])
-    return dq, solve(np.asarray(ddp, dtype=float) - jdq)
+    return solve, partials
+
+
+def _fk_terms(params: RobotParameters, q1, q2, q3, sin, cos):
+    """The tool point's x, y, z from joint values of any type ``sin``/``cos`` accept (jets too)."""
+    a1, a2, a3 = params.a
+    r = a1 + a2 * sin(q2) + a3 * cos(q2 + q3)
+    z = params.d[0] + a2 * cos(q2) - a3 * sin(q2 + q3)
+    return r * cos(q1), r * sin(q1), z
+
+
+def third_derivative_batch(
+    params: RobotParameters, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, dddp: np.ndarray
+) -> np.ndarray:
+    """Third derivative of the joint path, ``Phi''' = J^-1 (p''' - 6 c_3)``, at many samples.
+
+    Along ``Phi(s + t) = Phi + Phi' t + Phi'' t^2 / 2 + Phi''' t^3 / 6 + ...`` the tool point's
+    third Taylor coefficient is ``J Phi''' / 6 + c_3``, with ``c_3`` that of
+    ``fk(Phi + Phi' t + Phi'' t^2 / 2)`` computed exactly with jets (:mod:`irb140.model.jets`);
+    it must equal ``p''' / 6``.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q, dq, ddq : ndarray, shape (n, 3)
+        ``Phi``, ``Phi'``, ``Phi''`` (rad, rad/unit, rad/unit^2).
+    dddp : ndarray, shape (n, 3)
+        ``p'''`` of the tool path (m/unit^3).
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        ``Phi'''`` (rad/unit^3).
+    """
+    from irb140.model.jets import Jet, jet_cos, jet_sin
+
+    q, dq, ddq = (np.asarray(v, dtype=float) for v in (q, dq, ddq))
+    joints = [Jet([q[:, k], dq[:, k], 0.5 * ddq[:, k], 0.0]) for k in range(3)]
+    c3 = np.column_stack([term.c[3] for term in _fk_terms(params, *joints, sin=jet_sin, cos=jet_cos)])
+    solve, _ = _jacobian_solver(params, q)
+    return solve(np.asarray(dddp, dtype=float) - 6.0 * c3)
 
 
 def ik_batch(params: RobotParameters, points: np.ndarray, elbow: Elbow = "up") -> np.ndarray:

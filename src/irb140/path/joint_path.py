@@ -22,6 +22,7 @@ from irb140.model.kinematics import (
     jacobian,
     jacobian_dot,
     solve3,
+    third_derivative_batch,
 )
 from irb140.model.parameters import RobotParameters
 from irb140.path.paths import Path
@@ -97,6 +98,22 @@ class JointPath:
         q = ik_batch(self.params, p, self.elbow)
         dq, ddq = differential_ik_batch(self.params, q, dp, ddp)
         return q, dq, ddq
+
+    def sample3(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Phi, Phi', Phi'', Phi''' on many path coordinates at once; arrays of shape (n, 3).
+
+        ``Phi'''`` is exact, through the Jacobian
+        (:func:`irb140.model.kinematics.third_derivative_batch`); the jerk limits need it.
+
+        Raises
+        ------
+        KinematicsError
+            When a point is unreachable or the Jacobian is singular there.
+        """
+        s = np.atleast_1d(np.asarray(s_values, dtype=float))
+        q, dq, ddq = self.sample(s)
+        dddq = third_derivative_batch(self.params, q, dq, ddq, self.path.third_derivative_batch(s))
+        return q, dq, ddq, dddq
 
     def validate(self, s_lo: float, s_hi: float, samples: int = 2001) -> None:
         """Check that the arm can follow the path on ``[s_lo, s_hi]``.

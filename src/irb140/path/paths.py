@@ -176,6 +176,10 @@ class CircleArc:
         radial = cs * u + sn * v
         return np.asarray(self.center) + radial, cs * v - sn * u, -radial
 
+    def third_derivative_batch(self, s) -> np.ndarray:
+        """Third derivative ``p'''(s) = -p'(s)`` on many path coordinates, shape (n, 3) (m/rad^3)."""
+        return -self.derivatives_batch(s)[1]
+
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|`` (m/rad)."""
         return self.radius
@@ -300,6 +304,10 @@ class Line:
         t = np.asarray(s, dtype=float)[:, None] - self.s_range[0]  # type: ignore[index]
         dp = np.asarray(self._dp)
         return np.asarray(self.start) + t * dp, np.broadcast_to(dp, t.shape[:1] + (3,)), np.zeros((len(t), 3))
+
+    def third_derivative_batch(self, s) -> np.ndarray:
+        """Third derivative ``p'''(s) = 0`` on many path coordinates, shape (n, 3) (m/m^3)."""
+        return np.zeros((len(np.atleast_1d(s)), 3))
 
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|``."""
