@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from irb140.model.dynamics import path_dynamics
+from irb140.model.dynamics import path_dynamics, path_dynamics_rates
 from irb140.path.joint_path import JointPath
 
 
@@ -62,6 +62,28 @@ def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarr
         if limits.tool_acceleration_max is not None:
             accel = dp * sdd[:, None] + ddp * (h * h)[:, None]  # p_ddot = p' sdd + p'' sd^2
             out["tool acceleration"] = np.linalg.norm(accel, axis=1) / limits.tool_acceleration_max
+    if getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None:
+        out |= _rate_ratios(jp, profile, limits, s, h, sdd)
+    return out
+
+
+def _rate_ratios(jp: JointPath, profile, limits, s, h, sdd) -> dict[str, np.ndarray]:
+    """``jerk j`` and ``torque rate j``: ``qddd = Phi' sddd + 3 Phi'' sd sdd + Phi''' sd^3`` and
+    ``tau_dot = alpha' sd sdd + alpha sddd + beta' sd^3 + 2 beta sd sdd + gamma' sd`` (+ ``beta_v qdd``)."""
+    q, dq, ddq, dddq = jp.sample3(s)
+    sddd = np.asarray(profile.jerk(s), dtype=float)
+    hs = (h * sdd)[:, None]
+    h3 = (h**3)[:, None]
+    out = {}
+    if limits.qddd_max is not None:
+        jerk = dq * sddd[:, None] + 3.0 * ddq * hs + dddq * h3
+        out |= {f"jerk {j + 1}": np.abs(jerk[:, j]) / limits.qddd_max[j] for j in range(3)}
+    if limits.taud_max is not None:
+        (alpha, dalpha), (beta, dbeta), (_, dgamma) = path_dynamics_rates(jp.params, q, dq, ddq, dddq)
+        rate = dalpha * hs + alpha * sddd[:, None] + dbeta * h3 + 2.0 * beta * hs + dgamma * h[:, None]
+        if limits.friction:
+            rate = rate + np.asarray(jp.params.viscous) * (ddq * (h * h)[:, None] + dq * sdd[:, None])
+        out |= {f"torque rate {j + 1}": np.abs(rate[:, j]) / limits.taud_max[j] for j in range(3)}
     return out
 
 

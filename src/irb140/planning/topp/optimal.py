@@ -62,6 +62,11 @@ class PathLimits:
     tool_acceleration_max : float or None
         Tool acceleration limit |p_ddot| = |p'(s) sdd + p''(s) sd^2| (m/s^2): the norm of the
         vector, not each axis (see :func:`irb140.planning.topp.reachability.stage_rows`).
+    qddd_max : tuple of 3 float or None
+        Joint jerk limits (rad/s^3), planned by :func:`irb140.planning.topp.jerk.solve`.
+    taud_max : tuple of 3 float or None
+        Joint torque-rate limits (N m/s), with the dynamics of the model (and viscous
+        friction's rate when ``friction``), planned by :func:`irb140.planning.topp.jerk.solve`.
     """
 
     qd_max: tuple[float, float, float]
@@ -70,6 +75,17 @@ class PathLimits:
     friction: bool = True
     tool_speed_max: float | None = None
     tool_acceleration_max: float | None = None
+    qddd_max: tuple[float, float, float] | None = None
+    taud_max: tuple[float, float, float] | None = None
+
+    @property
+    def smooth(self) -> bool:
+        """True when a jerk or torque-rate limit is set (the profile must be planned by the jerk planner)."""
+        return self.qddd_max is not None or self.taud_max is not None
+
+    def second_order(self) -> "PathLimits":
+        """The same limits without the jerk and torque-rate ones."""
+        return replace(self, qddd_max=None, taud_max=None)
 
 
 #: Gauss-Legendre nodes and weights on [0, 1] for the traversal time of an interval whose sdd varies.
@@ -98,6 +114,12 @@ class OptimalProfile:
         The limits it was planned for.
     w : tuple of float or None
         The slope of sdd in s on each interval (1/s^2); None: zero everywhere.
+    rest_ends : pair of bool
+        Whether the first (last) interval leaves (comes to) rest under a constant path jerk
+        ``J``, from ``sd = sdd = 0``: ``s - s_0 = J t^3 / 6``, so ``x = x_1 (d / D)^(4/3)`` and
+        ``sdd = a (d / D)^(1/3)`` with ``a = 2 x_1 / (3 D)`` and ``J = sqrt(a^3 / (6 D))``
+        (mirrored at the end). Jerk-limited profiles (:mod:`irb140.planning.topp.jerk`) start and
+        end this way, at zero path velocity and acceleration; ``w`` is ignored there.
     """
 
     grid: tuple[float, ...]
@@ -105,6 +127,7 @@ class OptimalProfile:
     compute_time: float = field(default=0.0, compare=False)
     limits: PathLimits | None = None
     w: tuple[float, ...] | None = None
+    rest_ends: tuple[bool, bool] = (False, False)
     _g: np.ndarray = field(init=False, repr=False, compare=False)
     _x: np.ndarray = field(init=False, repr=False, compare=False)
     _u: np.ndarray = field(init=False, repr=False, compare=False)
@@ -124,6 +147,10 @@ class OptimalProfile:
         w = np.zeros(len(u)) if self.w is None else np.asarray(self.w, dtype=float)
         if w.shape != u.shape or not np.all(np.isfinite(w)):
             raise ProfileError(f"w must hold {len(u)} finite slopes, one per interval")
+        rest = tuple(bool(v) for v in self.rest_ends)
+        if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
+            raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
+        object.__setattr__(self, "rest_ends", rest)
         for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_gl", [float(v) for v in g])
@@ -149,7 +176,36 @@ class OptimalProfile:
         d = s - g[k]
         span = g[k + 1] - g[k]
         xs = x[k] + 2.0 * u[k] * d + w[k] * (d * d - span * d)
-        return np.maximum(xs, 0.0), u[k] + w[k] * (d - 0.5 * span)
+        sdd = u[k] + w[k] * (d - 0.5 * span)
+        for end in (0, 1):
+            if self.rest_ends[end]:
+                i = 0 if end == 0 else len(g) - 2
+                at = k == i
+                xr, sr = self._rest_state(i, s[at])
+                xs, sdd = np.where(at, 0.0, xs), np.where(at, 0.0, sdd)
+                xs[at], sdd[at] = xr, sr
+        return np.maximum(xs, 0.0), sdd
+
+    def _rest_state(self, k: int, s):
+        """``(x, sdd)`` on a rest interval ``k`` (the first or the last); floats or arrays."""
+        g, xl = self._gl, self._xl
+        span = g[k + 1] - g[k]
+        first = k == 0
+        top = xl[1] if first else xl[-2]
+        theta = np.clip(((s - g[0]) if first else (g[-1] - s)) / span, 0.0, 1.0)
+        cube = np.cbrt(theta)
+        a = 2.0 * top / (3.0 * span)
+        return top * theta * cube, (a if first else -a) * cube
+
+    def _rest_jerk(self, k: int) -> float:
+        """The constant path jerk ``J = sqrt(a^3 / (6 D))`` of rest interval ``k`` (1/s^3)."""
+        g, xl = self._gl, self._xl
+        span = g[k + 1] - g[k]
+        a = 2.0 * (xl[1] if k == 0 else xl[-2]) / (3.0 * span)
+        return math.sqrt(a**3 / (6.0 * span))
+
+    def _is_rest(self, k: int) -> bool:
+        return (k == 0 and self.rest_ends[0]) or (k == len(self._gl) - 2 and self.rest_ends[1])
 
     def __call__(self, s):
         """h(s) = sqrt(x(s)) (path units/s); arrays are accepted."""
@@ -160,6 +216,19 @@ class OptimalProfile:
         """Path acceleration sdd(s) (path units/s^2); arrays accepted."""
         return self._x_of(s)[1]
 
+    def jerk(self, s):
+        """Path jerk sddd(s) = d sdd / dt (path units/s^3): ``w sd`` where sdd is linear in s,
+        the constant ``J`` on a rest interval; arrays accepted."""
+        g = self._g
+        s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
+        k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
+        out = self._w[k] * np.sqrt(self._x_of(s)[0])
+        for end in (0, 1):
+            if self.rest_ends[end]:
+                i = 0 if end == 0 else len(g) - 2
+                out = np.where(k == i, self._rest_jerk(i), out)
+        return out
+
     def derivative(self, s):
         """h'(s) = sdd / h (1/s); infinite where h = 0."""
         xs, u = self._x_of(s)
@@ -169,6 +238,9 @@ class OptimalProfile:
     def _state(self, k: int, s: float) -> tuple[float, float]:
         """``(x(s), sdd(s))`` on interval ``k``."""
         g = self._gl
+        if self._is_rest(k):
+            xr, sr = self._rest_state(k, s)
+            return max(float(xr), 0.0), float(sr)
         d, span = s - g[k], g[k + 1] - g[k]
         u, w = self._ul[k], self._wl[k]
         return max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d), 0.0), u + w * (d - 0.5 * span)
@@ -199,6 +271,16 @@ class OptimalProfile:
         left = dt
         while left > 0.0 and s < g[-1]:
             k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
+            if self._is_rest(k) and xl[1 if k == 0 else -2] > 0.0:
+                jerk = self._rest_jerk(k)
+                if k == 0:  # s - s_0 = J t^3 / 6 from rest
+                    t_now, t_end = (6.0 * (s - g[0]) / jerk) ** (1.0 / 3.0), (6.0 * (g[1] - g[0]) / jerk) ** (1.0 / 3.0)
+                    if t_end - t_now > left:
+                        return min(g[0] + jerk * (t_now + left) ** 3 / 6.0, g[1])
+                    s, left = g[1], left - (t_end - t_now)
+                    continue
+                to_go = (6.0 * (g[-1] - s) / jerk) ** (1.0 / 3.0)  # s_N - s = J tau^3 / 6 to rest
+                return g[-1] if to_go <= left else max(g[-1] - jerk * (to_go - left) ** 3 / 6.0, s)
             xs, sdd = self._state(k, s)
             h = math.sqrt(xs)
             if h <= 0.0 and sdd <= 0.0:
@@ -266,6 +348,15 @@ class OptimalProfile:
         a, b = pts[:-1], pts[1:]
         k = np.clip(np.searchsorted(g, 0.5 * (a + b), side="right") - 1, 0, len(g) - 2)
         times = self._interval_times(k, a, b)
+        for end in (0, 1):
+            if self.rest_ends[end]:
+                i = 0 if end == 0 else len(g) - 2
+                at = k == i
+                if at.any():
+                    top, span = self._x[1 if end == 0 else -2], g[i + 1] - g[i]
+                    da, db = (a[at] - g[0], b[at] - g[0]) if end == 0 else (g[-1] - b[at], g[-1] - a[at])
+                    with np.errstate(divide="ignore"):
+                        times[at] = 3.0 * span ** (2.0 / 3.0) * (np.cbrt(db) - np.cbrt(da)) / np.sqrt(top)
         total = float(np.sum(times))
         return total if math.isfinite(total) else math.inf
 

@@ -128,6 +128,57 @@ class StageRows:
     offset: np.ndarray
 
 
+def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, limits,
+                   shrink: float) -> list:
+    """The limits as row families ``p(s) x(s) + q(s) sdd(s) + r(s) <= lim`` at the samples ``fine``.
+
+    Each family is ``(p, q, r, lim)`` with arrays of shape (n, 3) (three columns: the joints, or
+    groups of three tool rows) and ``lim`` of shape (3,): joint velocity, acceleration (both
+    signs), torque (both signs; Coulomb friction's sign at its worst over each sample's
+    neighbours, viscous friction bounded by its value at the largest velocity the velocity limits
+    allow), tool speed and acceleration (:func:`_tool_families`). Every limit is multiplied by
+    ``shrink``.
+
+    Parameters
+    ----------
+    jp : JointPath
+        Phi(s).
+    fine : ndarray, shape (n,)
+        Path coordinates of the samples (path units).
+    q, dq, ddq : ndarray, shape (n, 3)
+        ``Phi``, ``Phi'``, ``Phi''`` there.
+    limits : irb140.planning.topp.optimal.PathLimits
+        The limits.
+    shrink : float
+        Fraction of each limit to impose.
+
+    Returns
+    -------
+    list of tuple
+    """
+    zeros = np.zeros_like(dq)
+    families = [(dq**2, zeros, zeros, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink)]  # (p, q, r, lim)
+    if limits.qdd_max is not None:
+        a_max = np.asarray(limits.qdd_max, dtype=float) * shrink
+        families += [(ddq, dq, zeros, a_max), (-ddq, -dq, zeros, a_max)]
+    if limits.tau_max is not None:
+        t_max = np.asarray(limits.tau_max, dtype=float) * shrink
+        alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
+        if limits.friction:
+            sign = np.sign(dq)
+            padded = np.concatenate([sign[:1], sign, sign[-1:]])
+            neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
+            coulomb = np.asarray(jp.params.coulomb)
+            c_hi, c_lo = coulomb * neighbours.max(axis=0), coulomb * neighbours.min(axis=0)
+            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), TINY), axis=1)
+            viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
+        else:
+            c_hi = c_lo = viscous = zeros
+        families += [(beta, alpha, gamma + viscous + c_hi, t_max), (-beta, -alpha, viscous - gamma - c_lo, t_max)]
+    families += _tool_families(jp.path, fine, limits, shrink)
+    return families
+
+
 def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     """Build the rows of every stage from the path sampled at ``m`` sub-intervals per interval.
 
@@ -159,26 +210,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     fine = np.linspace(grid[0], grid[-1], n * m + 1)
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN
-    zeros = np.zeros_like(dq)
-    families = [(dq**2, zeros, zeros, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink)]  # (p, q, r, lim)
-    if limits.qdd_max is not None:
-        a_max = np.asarray(limits.qdd_max, dtype=float) * shrink
-        families += [(ddq, dq, zeros, a_max), (-ddq, -dq, zeros, a_max)]
-    if limits.tau_max is not None:
-        t_max = np.asarray(limits.tau_max, dtype=float) * shrink
-        alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
-        if limits.friction:
-            sign = np.sign(dq)
-            padded = np.concatenate([sign[:1], sign, sign[-1:]])
-            neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
-            coulomb = np.asarray(jp.params.coulomb)
-            c_hi, c_lo = coulomb * neighbours.max(axis=0), coulomb * neighbours.min(axis=0)
-            sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), TINY), axis=1)
-            viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
-        else:
-            c_hi = c_lo = viscous = zeros
-        families += [(beta, alpha, gamma + viscous + c_hi, t_max), (-beta, -alpha, viscous - gamma - c_lo, t_max)]
-    families += _tool_families(jp.path, fine, limits, shrink)
+    families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
     rows_a, rows_b, rows_c, rows_lim, rows_d = [], [], [], [], []

@@ -1,0 +1,481 @@
+"""Jerk- and torque-rate-limited time-optimal profiles: sequential linear programming.
+
+Joint jerk and torque rate along ``q = Phi(s)`` are
+
+    qddd    = Phi' sddd + 3 Phi'' sd sdd + Phi''' sd^3 = sd (Phi' a' + 3 Phi'' sdd + Phi''' x),
+    tau_dot = alpha sddd + (alpha' + 2 beta) sd sdd + beta' sd^3 + gamma' sd + beta_v qdd
+
+with ``x = sd^2``, ``a = sdd`` and ``a' = d sdd / ds = sddd / sd``: a factor ``sigma = sd = sqrt(x)``
+times an expression affine in ``(x, a, a')``, plus (viscous friction) one linear in ``(x, a)``. The
+constraint is not convex in ``(x, a)``. Following Debrouwere et al. (2013, "Time-optimal path
+following for robots with convex-concave constraints using sequential convex programming", IEEE
+TRO 29(6)), the problem is solved as a sequence of convex (here linear) programs, each a safe
+restriction around the last solution:
+
+* **Discretisation.** ``x`` and ``a`` at the gridpoints; ``a`` linear in s on each interval, so
+  ``x`` is piecewise quadratic, C1, with ``x_i+1 - x_i = D (a_i + a_i+1)`` (the profile is an
+  :class:`~irb140.planning.topp.optimal.OptimalProfile` with slopes ``w``). At a "zero" end the
+  first (last) interval leaves (reaches) rest at zero path acceleration under a constant path
+  jerk (``OptimalProfile.rest_ends``): sdd linear in s could never leave rest. Every limit is
+  imposed at ``subdivisions + 1`` samples of every interval (both ends included, the jerk
+  changing at a gridpoint), where each is linear in the variables, except for ``sigma``.
+* **The restriction.** With a trust bound ``x <= X`` at each sample, ``sigma l + k <= R`` holds
+  for every such ``x`` when ``sqrt(X) l + k <= R`` and ``k <= R`` (take ``l >= 0`` and ``l < 0``
+  apart): two linear rows per side, conservative, so every iterate is truly feasible at the
+  samples. ``X`` starts at the jerk-free optimum (no feasible profile is faster anywhere) and then
+  follows the last iterate, ``X = min(x_opt, (1 + delta) x_k)`` with ``delta`` shrinking
+  (:data:`TRUST_STEPS`): the restriction tightens towards the true constraint around the iterate.
+* **The objective.** The traversal time linearised at the last iterate, solved with HiGHS
+  (``scipy.optimize.linprog``); the shortest iterate is kept.
+* **Between the samples.** A dense check (:data:`CHECK_POINTS` per interval) of every limit; where
+  one rises above its bound, its rows on that interval are tightened by the excess and the last
+  program solved again (:data:`REFINEMENTS` times at most).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import sparse
+from scipy.optimize import linprog
+
+from irb140.errors import InfeasibleError, ProfileError
+from irb140.model.dynamics import path_dynamics_rates
+from irb140.path.joint_path import JointPath
+from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve as solve_second_order
+from irb140.planning.topp.reachability import limit_families
+from irb140.tolerances import MARGIN
+
+__all__ = ["CHECK_POINTS", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "TRUST_STEPS", "solve"]
+
+_log = logging.getLogger(__name__)
+
+#: Default grid of jerk-limited profiles: intervals, and samples per interval minus one.
+DEFAULT_INTERVALS = 100
+DEFAULT_SUBDIVISIONS = 2
+
+#: Trust-region growth factors of the successive programs after the first (whose bound is the
+#: jerk-free optimum): ``X = min(x_opt, (1 + delta) x_k)``.
+TRUST_STEPS = (0.2, 0.05, 0.02, 0.005, 0.001)
+
+#: The programs stop when the period improves by less than this (relative).
+CONVERGED = 1e-5
+
+#: HiGHS's feasibility tolerances: the shortest graded interval (D / 2^GRADING) turns an equality's
+#: residual into a path-acceleration error of residual / D, so they are tighter than its 1e-7.
+LP_TOLERANCE = 1e-10
+
+#: Re-solves with rows tightened where a limit rises above its bound between samples, and the
+#: points per interval of that check.
+REFINEMENTS = 5
+CHECK_POINTS = 16
+
+
+@dataclass(frozen=True)
+class _Samples:
+    """The variables' coefficients at every sample: ``value = coef . z`` over the columns ``cols``.
+
+    ``z = (x_0 .. x_N, a_0 .. a_N)``; each sample touches at most three columns. ``xd``, ``sd2``:
+    ``x`` and ``sdd`` there; ``e``, ``s``, ``x``: the jerk basis, ``sddd = sigma e``,
+    ``sd sdd = sigma s``, ``sd^3 = sigma x`` with ``one`` the number with ``sd = sigma one``;
+    ``sigma`` is ``sqrt(x)`` at the sample (``sqrt(a)`` of the end's variable on a rest interval),
+    ``trust_of`` maps it to the trust bound's sample.
+    """
+
+    cols: np.ndarray  # (n, 3) int
+    xd: np.ndarray  # (n, 3)
+    sdd: np.ndarray
+    e: np.ndarray
+    s: np.ndarray
+    x: np.ndarray
+    one: np.ndarray  # (n,)
+    rest: np.ndarray  # (n,) bool: sigma = sqrt(a) of a rest interval
+    interval: np.ndarray  # (n,) int
+    theta: np.ndarray  # (n,) fraction of the interval
+    where: np.ndarray  # (n,) path coordinate
+
+
+def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tuple[bool, bool]) -> _Samples:
+    """The samples at ``theta`` (fraction of the interval, 0..1) of intervals ``interval``."""
+    n = len(grid) - 1
+    span = np.diff(grid)[interval]
+    d = theta * span
+    xa = lambda i: i  # noqa: E731  (column of x_i)
+    aa = lambda i: n + 1 + i  # noqa: E731  (column of a_i)
+    cols = np.column_stack([xa(interval), aa(interval), aa(interval + 1)])
+    xd = np.column_stack([np.ones_like(d), 2.0 * d - d * d / span, d * d / span])
+    sdd = np.column_stack([np.zeros_like(d), 1.0 - theta, theta])
+    e = np.column_stack([np.zeros_like(d), -np.ones_like(d) / span, np.ones_like(d) / span])
+    s, x = sdd.copy(), xd.copy()
+    one = np.ones_like(d)
+    is_rest = np.zeros(len(d), dtype=bool)
+    for end in (0, 1):
+        if not rest[end]:
+            continue
+        i = 0 if end == 0 else n - 1
+        at = interval == i
+        root6 = math.sqrt(6.0 * (grid[i + 1] - grid[i]))
+        c15 = 1.5 * (grid[i + 1] - grid[i])
+        th = theta[at] if end == 0 else 1.0 - theta[at]  # distance from the rest end / D
+        col = aa(1) if end == 0 else aa(n - 1)  # a at the interval's other end (>= 0 first, <= 0 last)
+        sign = 1.0 if end == 0 else -1.0  # the end's "a" magnitude is sign * a_col
+        z3 = np.zeros((int(at.sum()), 3))
+        cols[at] = col
+        for arr, first in ((xd, c15 * th ** (4.0 / 3.0) * sign), (sdd, np.cbrt(th)),
+                           (e, np.full(len(th), sign / root6)), (s, math.sqrt(c15) * th),
+                           (x, c15**1.5 * th**2 * sign)):
+            block = z3.copy()
+            block[:, 0] = first
+            arr[at] = block
+        one[at] = math.sqrt(c15) * th ** (2.0 / 3.0)
+        is_rest[at] = True
+    return _Samples(cols, xd, sdd, e, s, x, one, is_rest, interval, theta, grid[interval] + d)
+
+
+def _dot_rows(samples: _Samples, weights: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """Per sample and joint, the row ``sum_k weights[:, j] basis[:, k]`` as (n, 3 joints, 3 cols)."""
+    return weights[:, :, None] * basis[:, None, :]
+
+
+class _Program:
+    """The linear programs of one path: rows that do not change, and the sigma rows rebuilt per trust bound."""
+
+    def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool]):
+        n = len(grid) - 1
+        self.jp, self.grid, self.n, self.rest, self.limits = jp, grid, n, rest, limits
+        self.spans = np.diff(grid)
+        self._build(np.repeat(np.arange(n), m + 1), np.tile(np.arange(m + 1) / m, n))
+
+    def add_samples(self, interval: np.ndarray, theta: np.ndarray) -> None:
+        """Impose every limit at more points (``theta`` of ``interval``): the refinement's cuts."""
+        sm = self.samples
+        self._build(np.concatenate([sm.interval, interval]), np.concatenate([sm.theta, theta]))
+
+    def _build(self, interval: np.ndarray, theta: np.ndarray) -> None:
+        jp, grid, limits = self.jp, self.grid, self.limits
+        sm = self.samples = _samples(grid, interval, theta, self.rest)
+        q, dq, ddq, dddq = jp.sample3(sm.where)
+        shrink = 1.0 - MARGIN
+        self.nvar = 2 * (self.n + 1)
+        # Convex rows: p x(s) + q sdd(s) + r <= lim.
+        fixed_rows, fixed_rhs, self.fixed_tag = [], [], []
+        for f, (p, qq, r, lim) in enumerate(limit_families(jp, sm.where, q, dq, ddq, limits.second_order(), shrink)):
+            rows = p[:, :, None] * sm.xd[:, None, :] + qq[:, :, None] * sm.sdd[:, None, :]  # (n, 3, 3)
+            fixed_rows.append(rows)
+            fixed_rhs.append(lim[None, :] - r)
+            self.fixed_tag.append(np.full(p.shape, f))
+        self.fixed = (np.concatenate(fixed_rows, axis=1), np.concatenate(fixed_rhs, axis=1))
+        # Sigma rows: sigma (l . z + l0) + k . z <= R, per joint, both signs.
+        sig_l, sig_l0, sig_k, sig_r = [], [], [], []
+        if limits.qddd_max is not None:
+            j_max = np.asarray(limits.qddd_max, dtype=float) * shrink
+            lin = (dq[:, :, None] * sm.e[:, None, :] + 3.0 * ddq[:, :, None] * sm.s[:, None, :]
+                   + dddq[:, :, None] * sm.x[:, None, :])
+            sig_l.append(lin)
+            sig_l0.append(np.zeros(dq.shape))
+            sig_k.append(np.zeros_like(lin))
+            sig_r.append(np.broadcast_to(j_max, dq.shape))
+        if limits.taud_max is not None:
+            r_max = np.asarray(limits.taud_max, dtype=float) * shrink
+            (alpha, dalpha), (beta, dbeta), (_, dgamma) = path_dynamics_rates(jp.params, q, dq, ddq, dddq)
+            lin = (alpha[:, :, None] * sm.e[:, None, :] + (dalpha + 2.0 * beta)[:, :, None] * sm.s[:, None, :]
+                   + dbeta[:, :, None] * sm.x[:, None, :])
+            sig_l.append(lin)
+            sig_l0.append(dgamma * sm.one[:, None])
+            if limits.friction:  # d/dt (beta_v qd) = beta_v qdd = beta_v (Phi' sdd + Phi'' x)
+                bv = np.asarray(jp.params.viscous)[None, :]
+                sig_k.append((bv * dq)[:, :, None] * sm.sdd[:, None, :] + (bv * ddq)[:, :, None] * sm.xd[:, None, :])
+            else:
+                sig_k.append(np.zeros_like(lin))
+            sig_r.append(np.broadcast_to(r_max, dq.shape))
+        self.sigma_parts = (
+            (np.concatenate(sig_l, axis=1), np.concatenate(sig_l0, axis=1), np.concatenate(sig_k, axis=1),
+             np.concatenate(sig_r, axis=1)) if sig_l else None)
+        self._eq = self._equalities()
+
+    def _equalities(self):
+        """``x_i+1 - x_i - D (a_i + a_i+1) = 0`` on the linear intervals; the rest intervals tie the
+        end's ``a`` to ``x``: ``a_1 = 2 x_1 / (3 D)`` (``a_N-1 = -2 x_N-1 / (3 D)``)."""
+        n = self.n
+        rows, cols, vals, count = [], [], [], 0
+        for i in range(n):
+            span = float(self.spans[i])
+            if (i == 0 and self.rest[0]) or (i == n - 1 and self.rest[1]):
+                k, sign = (1, 1.0) if i == 0 else (n - 1, -1.0)
+                rows += [count, count]
+                cols += [n + 1 + k, k]
+                vals += [1.0, -sign * 2.0 / (3.0 * span)]
+            else:
+                rows += [count] * 4
+                cols += [i + 1, i, n + 1 + i, n + 2 + i]
+                vals += [1.0, -1.0, -span, -span]
+            count += 1
+        return sparse.csr_matrix((vals, (rows, cols)), shape=(count, self.nvar)), np.zeros(count)
+
+    def _matrix(self, coef: np.ndarray) -> sparse.csr_matrix:
+        """Rows (n, joints, 3) over the samples' columns as a sparse matrix (rows without terms dropped
+        by the caller's right-hand side staying positive)."""
+        n, j, _ = coef.shape
+        cols = np.broadcast_to(self.samples.cols[:, None, :], coef.shape)
+        rows = np.broadcast_to(np.arange(n * j).reshape(n, j)[:, :, None], coef.shape)
+        return sparse.csr_matrix((coef.ravel(), (rows.ravel(), cols.ravel())), shape=(n * j, self.nvar))
+
+    def trust_sigma(self, bound: np.ndarray) -> np.ndarray:
+        """``sqrt`` of the trust bound of x at every sample (of the end's ``a`` on rest intervals)."""
+        sm = self.samples
+        sig = np.sqrt(np.maximum(bound, 0.0))
+        if sm.rest.any():  # the end's a is 2 x / (3 D) at the interval's other gridpoint
+            for end in (0, 1):
+                if self.rest[end]:
+                    i = 0 if end == 0 else self.n - 1
+                    at = sm.interval == i
+                    gp = 1 if end == 0 else self.n - 1
+                    top = bound[np.nonzero((sm.interval == gp) & np.isclose(sm.where, self.grid[gp]))[0][0]]
+                    sig[at] = math.sqrt(max(2.0 * top / (3.0 * self.spans[i]), 0.0))
+        return sig
+
+    def solve(self, bound: np.ndarray, weights: np.ndarray, ends: tuple[float, float]):
+        """One linear program: the trust bound ``x <= bound`` at the samples, maximise ``weights . x``.
+
+        Returns z or None when infeasible.
+        """
+        sm = self.samples
+        blocks, rhs = [self._matrix(self.fixed[0])], [self.fixed[1].ravel()]
+        # The trust bound on x at the linear samples (rest samples follow x_1 or x_N-1).
+        lin = ~sm.rest
+        trust = sparse.csr_matrix((sm.xd[lin].ravel(), (np.repeat(np.arange(lin.sum()), 3), sm.cols[lin].ravel())),
+                                  shape=(int(lin.sum()), self.nvar))
+        blocks.append(trust)
+        rhs.append(bound[lin])
+        if self.sigma_parts is not None:
+            l, l0, k, r = self.sigma_parts
+            sig = self.trust_sigma(bound)[:, None]
+            upper = sig[:, :, None] * l + k
+            pairs = [(upper, r - sig * l0), (-upper, r + sig * l0)]
+            if np.any(k):  # the companions k <= R hold trivially where k vanishes (jerk rows)
+                used = np.any(k != 0.0, axis=2)
+                pairs += [(np.where(used[:, :, None], k, 0.0), np.where(used, r, 1.0)),
+                          (np.where(used[:, :, None], -k, 0.0), np.where(used, r, 1.0))]
+            for rows, b in pairs:
+                blocks.append(self._matrix(rows))
+                rhs.append(b.ravel())
+        a_ub = sparse.vstack(blocks, format="csr")
+        b_ub = np.concatenate(rhs)
+        n = self.n
+        bounds = [(0.0, None)] * (n + 1) + [(None, None)] * (n + 1)
+        bounds[0], bounds[n] = (ends[0], ends[0]), (ends[1], ends[1])
+        if self.rest[0]:
+            bounds[n + 1] = (0.0, 0.0)
+        if self.rest[1]:
+            bounds[2 * n + 1] = (0.0, 0.0)
+        c = np.zeros(self.nvar)
+        c[: n + 1] = -weights
+        eq, eq_b = self._eq
+        res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=eq, b_eq=eq_b, bounds=bounds, method="highs-ds",
+                      options={"primal_feasibility_tolerance": LP_TOLERANCE, "dual_feasibility_tolerance": LP_TOLERANCE})
+        if res.status != 0:
+            return None
+        return np.asarray(res.x)
+
+    def x_at_samples(self, z: np.ndarray) -> np.ndarray:
+        """x at every sample."""
+        sm = self.samples
+        return np.sum(sm.xd * z[sm.cols], axis=1)
+
+    def profile(self, z: np.ndarray, limits: PathLimits, elapsed: float = 0.0) -> OptimalProfile:
+        n = self.n
+        x = np.maximum(z[: n + 1], 0.0)
+        a = z[n + 1:]
+        if self.rest[0]:
+            x[0] = 0.0
+        if self.rest[1]:
+            x[-1] = 0.0
+        w = np.diff(a) / np.diff(self.grid)
+        return OptimalProfile(tuple(self.grid.tolist()), tuple(x.tolist()), elapsed, limits, tuple(w.tolist()),
+                              rest_ends=self.rest)
+
+
+#: A rest end's interval is split into halves this many times (the last piece twice): the
+#: constant-jerk start covers only the shortest piece.
+GRADING = 12
+
+
+def _graded_grid(s_range, intervals: int, rest: tuple[bool, bool]) -> np.ndarray:
+    """``intervals`` equal intervals, the first (last) one at a rest end split geometrically."""
+    grid = np.linspace(s_range[0], s_range[1], intervals + 1)
+    span = grid[1] - grid[0]
+    pieces = span * 0.5 ** np.arange(1, GRADING + 1)  # D/2, D/4, ..., D/2^G from the end
+    parts = [grid]
+    if rest[0]:
+        parts.append(grid[0] + pieces)
+    if rest[1]:
+        parts.append(grid[-1] - pieces)
+    return np.unique(np.concatenate(parts))
+
+
+def _time_weights(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Minus the gradient of ``sum 2 D / (sd_i + sd_i+1)`` in x: the linearised traversal time."""
+    span = np.diff(grid)
+    root = np.sqrt(np.maximum(x, 1e-9 * max(float(np.max(x)), 1e-12)))
+    pair = (root[:-1] + root[1:]) ** 2
+    g = np.zeros(len(x))
+    g[:-1] += span / (pair * root[:-1])
+    g[1:] += span / (pair * root[1:])
+    return g / np.max(g)
+
+
+def _end_value(value, x_opt_end: float) -> tuple[float, bool]:
+    """``x`` at an end and whether it is a rest end."""
+    if value == "zero":
+        return 0.0, True
+    if value == "boundary":
+        return x_opt_end, False
+    return float(value) ** 2, False
+
+
+def solve(
+    jp: JointPath,
+    s_range: tuple[float, float],
+    limits: PathLimits,
+    start="zero",
+    end="zero",
+    intervals: int = DEFAULT_INTERVALS,
+    subdivisions: int = DEFAULT_SUBDIVISIONS,
+) -> OptimalProfile:
+    """Time-optimal profile under jerk and torque-rate limits (and every other limit), by SLP.
+
+    Parameters
+    ----------
+    jp : JointPath
+        Phi(s).
+    s_range : pair of float
+        Path coordinates of the motion.
+    limits : PathLimits
+        The limits, with ``qddd_max`` (rad/s^3) and/or ``taud_max`` (N m/s).
+    start, end : "zero", "boundary" or float
+        Path velocity at the ends (path units/s). "zero": at rest with zero path acceleration;
+        "boundary": the jerk-free optimum's end velocity (the largest feasible).
+    intervals : int
+        Grid intervals N.
+    subdivisions : int
+        Sub-intervals per interval where the limits are imposed.
+
+    Returns
+    -------
+    OptimalProfile
+        ``sdd`` continuous and linear in s on each interval, rest intervals at "zero" ends.
+
+    Raises
+    ------
+    InfeasibleError
+        When the end velocities cannot be met, with the largest feasible value.
+    """
+    t0 = time.perf_counter()
+    if intervals < 4 or subdivisions < 1:
+        raise ProfileError(f"grid of {intervals} intervals x {subdivisions} subdivisions is too coarse")
+    base = solve_second_order(jp, s_range, limits.second_order(), start, end)
+    x0, rest0 = _end_value(start, base.x[0])
+    x1, rest1 = _end_value(end, base.x[-1])
+    grid = _graded_grid(s_range, intervals, (rest0, rest1))
+    program = _Program(jp, grid, subdivisions, limits, (rest0, rest1))
+    def upper(s):  # no feasible profile is faster than the jerk-free optimum, anywhere
+        return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
+
+    z = program.solve(upper(program.samples.where), _time_weights(grid, np.asarray(base(grid)) ** 2), (x0, x1))
+    if z is None:
+        raise _infeasible(program, upper(program.samples.where), grid, start, end, x0, x1)
+    best, best_t, trust = z, program.profile(z, limits).period(), upper
+    for delta in TRUST_STEPS:
+        last = program.profile(best, limits)
+
+        def around(s, last=last, delta=delta):
+            return np.minimum(upper(s), (1.0 + delta) * np.asarray(last(s), dtype=float) ** 2)
+
+        trial = program.solve(around(program.samples.where), _time_weights(grid, best[: len(grid)]), (x0, x1))
+        if trial is None:
+            continue
+        period = program.profile(trial, limits).period()
+        if period < best_t:
+            gain = (best_t - period) / best_t
+            best, best_t, trust = trial, period, around
+            if gain < CONVERGED:
+                break
+    best = _refine(jp, program, best, trust, grid, limits, (x0, x1))
+    return program.profile(best, limits, time.perf_counter() - t0)
+
+
+def _refine(jp, program: _Program, z, bound, grid, limits, ends):
+    """Tighten the rows of the intervals where a limit rises above its bound between the samples."""
+    from irb140.planning.topp.limit_ratios import joint_ratios
+
+    n = len(grid) - 1
+    theta = np.append(np.arange(CHECK_POINTS) / CHECK_POINTS, 1.0 - 1e-12)  # each interval's own formula
+    s = (grid[:-1, None] + np.diff(grid)[:, None] * theta[None, :]).ravel()
+    for attempt in range(REFINEMENTS + 1):
+        values = joint_ratios(jp, program.profile(z, limits), limits, s)
+        peaks = {k: _peaks(v.reshape(n, -1)) for k, v in values.items()}
+        worst = max(float(np.max(v[0])) for v in peaks.values())
+        if worst <= 1.0 - 0.5 * MARGIN:  # what remains between the check's points is far smaller
+            return z
+        if attempt == REFINEMENTS:
+            break
+        # Cut: impose every limit also where one peaks above its bound.
+        where = [(np.nonzero(v > 1.0 - 0.5 * MARGIN)[0], at) for v, at in peaks.values()]
+        cut_i = np.concatenate([i for i, _ in where])
+        cut_t = np.concatenate([at[i] for i, at in where])
+        program.add_samples(cut_i, cut_t)
+        trial = program.solve(bound(program.samples.where), _time_weights(grid, z[: n + 1]), ends)
+        if trial is None:
+            break
+        z = trial
+    _log.warning("jerk-limited profile: a limit still exceeds its bound by %.2g between samples after %d "
+                 "refinements (plan on more intervals)", worst - 1.0, REFINEMENTS)
+    return z
+
+
+def _peaks(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per interval (rows of ``v``, values at ``theta = k / (columns - 1)``... the check's points):
+    the largest value, or the vertex of the parabola through a local maximum and its two
+    neighbours where larger, and where it lies (fraction of the interval)."""
+    cols = v.shape[1]
+    theta = np.append(np.arange(cols - 1) / (cols - 1), 1.0)
+    k = np.argmax(v, axis=1)
+    best = v[np.arange(len(v)), k]
+    at = theta[k]
+    inner = (k > 0) & (k < cols - 1)
+    r = np.arange(len(v))[inner]
+    left, mid, right = v[r, k[inner] - 1], best[inner], v[r, k[inner] + 1]
+    curve = 2.0 * mid - left - right
+    ok = curve > 0.0
+    step = np.where(ok, (right - left) / (2.0 * np.where(ok, curve, 1.0)), 0.0)  # in points, within +-1/2
+    best[inner] = np.where(ok, mid + (right - left) * step / 4.0, mid)
+    at[inner] = theta[k[inner]] + step / (cols - 1)
+    return best, np.clip(at, 0.0, 1.0)
+
+
+def _infeasible(program, upper, grid, start, end, x0, x1) -> InfeasibleError:
+    """The largest feasible value of the fixed (nonzero) end velocity, by bisection on the programs."""
+    for which, value, label in ((0, x0, "start"), (1, x1, "end")):
+        if value <= 0.0:
+            continue
+        other = (x0, x1)
+
+        def feasible(v):
+            ends = (v, other[1]) if which == 0 else (other[0], v)
+            return program.solve(upper, np.ones(len(grid)), ends) is not None
+
+        lo, hi = 0.0, value
+        if not feasible(lo):
+            continue
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+        return InfeasibleError(
+            f"{label} velocity {math.sqrt(value):.6g} is infeasible under the jerk and torque-rate limits: "
+            f"the largest feasible is {math.sqrt(lo):.6g}")
+    return InfeasibleError("the limits cannot be met along this path (even at rest: the static torques or "
+                           "their rates exceed them)")
