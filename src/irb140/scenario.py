@@ -10,6 +10,9 @@ Format (every key is checked; unknown keys are errors)::
     # qdd_max, tau_max: optional (rad/s^2, N m), for optimal profiles
     # tool_speed_max, tool_acceleration_max: optional (m/s, m/s^2: the norms of the tool's
     #                                   # velocity and acceleration), for optimal profiles
+    # qddd_max, taud_max: optional (rad/s^3, N m/s: joint jerk, torque rate), for optimal
+    #                                   # profiles: smooth ones, planned by sequential LP;
+    #                                   # "zero" ends then also start and end at zero sdd
     # margin = 0.9                      # optional: optimal profiles plan to this fraction of
     #                                   # qd_max, qdd_max and tau_max, leaving the rest to feedback
 
@@ -68,7 +71,8 @@ from irb140.tolerances import MEET_TOLERANCE, SMOOTH_ANGLE
 Vec3 = tuple[float, float, float]
 
 _TOP_KEYS = {"name", "description", "limits", "segments", "uncertainty"}
-_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin", "tool_speed_max", "tool_acceleration_max"}
+_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin", "tool_speed_max", "tool_acceleration_max", "qddd_max",
+               "taud_max"}
 _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
@@ -105,6 +109,10 @@ class Limits:
         Tool speed limit (m/s), used by optimal profiles.
     tool_acceleration_max : float or None
         Tool acceleration limit (m/s^2, the norm of the vector), used by optimal profiles.
+    qddd_max : tuple of 3 float or None
+        Joint jerk limits (rad/s^3), used by optimal profiles.
+    taud_max : tuple of 3 float or None
+        Joint torque-rate limits (N m/s), used by optimal profiles.
     """
 
     qd_max: Vec3 = QD_MAX
@@ -113,6 +121,8 @@ class Limits:
     margin: float = 1.0
     tool_speed_max: float | None = None
     tool_acceleration_max: float | None = None
+    qddd_max: Vec3 | None = None
+    taud_max: Vec3 | None = None
 
     def planned(self, friction: bool = True):
         """The limits an optimal profile plans to (each one times ``margin``), as the planner's
@@ -132,7 +142,8 @@ class Limits:
             return None if value is None else value * self.margin
 
         return PathLimits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), friction,
-                          one(self.tool_speed_max), one(self.tool_acceleration_max))
+                          one(self.tool_speed_max), one(self.tool_acceleration_max), scaled(self.qddd_max),
+                          scaled(self.taud_max))
 
 
 @dataclass(frozen=True)
@@ -252,7 +263,8 @@ def _limits(value: Any) -> Limits:
     table = _table(value, "limits")
     _check_keys(table, _LIMIT_KEYS, "limits")
     values: dict = {}
-    for key, unit in (("qd_max", "rad/s"), ("qdd_max", "rad/s^2"), ("tau_max", "N m")):
+    for key, unit in (("qd_max", "rad/s"), ("qdd_max", "rad/s^2"), ("tau_max", "N m"), ("qddd_max", "rad/s^3"),
+                      ("taud_max", "N m/s")):
         if key in table:
             vec = _numbers(table[key], f"limits.{key}", 3)
             for k, v in enumerate(vec):
@@ -364,6 +376,8 @@ def _optimal_spec(table: dict, field: str) -> dict:
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
             raise ScenarioError(f"{field}.{key}", value, f"must be an integer from {lo} to {hi}")
         grid[key] = value
+        if key in table:  # the jerk planner has its own defaults
+            grid[f"{key}_given"] = value
     friction = table.get("friction", True)
     if not isinstance(friction, bool):
         raise ScenarioError(f"{field}.friction", friction, "must be true or false")
@@ -396,6 +410,11 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
             limited = planned.qdd_max is not None or planned.tau_max is not None or planned.tool_acceleration_max is not None
             junctions.append("rest" if angle > SMOOTH_ANGLE and limited else "continuous")
         path_limits = limits.planned(friction=first["friction"])
+        if path_limits.smooth:
+            for i in chain:
+                out[i] = _solve_smooth(segments[i], specs[i], path_limits, params, len(chain) > 1)
+            k = chain[-1] + 1
+            continue
         pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
                   for i in chain]
         try:
@@ -407,6 +426,24 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
             out[i] = replace(segments[i], profile=prof)
         k = chain[-1] + 1
     return out
+
+
+def _solve_smooth(segment: Segment, spec: dict, path_limits, params, chained: bool) -> Segment:
+    """One jerk- or torque-rate-limited segment (:func:`irb140.planning.topp.jerk.solve`)."""
+    from irb140.planning.topp import jerk
+
+    if chained:
+        raise ScenarioError(f"{spec['field']}.end", spec["end"],
+                            "jerk and torque-rate limits plan each segment on its own: end it at \"zero\" or a number, "
+                            "not \"boundary\" into the next one")
+    jp = JointPath(params, segment.path, segment.elbow)  # type: ignore[arg-type]
+    grid = {"intervals": spec.get("intervals_given") or jerk.DEFAULT_INTERVALS,
+            "subdivisions": spec.get("subdivisions_given") or jerk.DEFAULT_SUBDIVISIONS}
+    try:
+        profile = jerk.solve(jp, (segment.s_start, segment.s_end), path_limits, spec["start"], spec["end"], **grid)
+    except IRB140Error as err:
+        raise ScenarioError(spec["field"], {"start": spec["start"], "end": spec["end"]}, str(err)) from None
+    return replace(segment, profile=profile)
 
 
 def _profile(value: Any, field: str, jp: JointPath, limits: Limits):

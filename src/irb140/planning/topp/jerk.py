@@ -50,7 +50,7 @@ from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve as so
 from irb140.planning.topp.reachability import limit_families
 from irb140.tolerances import MARGIN
 
-__all__ = ["CHECK_POINTS", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "TRUST_STEPS", "solve"]
+__all__ = ["CHECK_POINTS", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "solve"]
 
 _log = logging.getLogger(__name__)
 
@@ -58,12 +58,14 @@ _log = logging.getLogger(__name__)
 DEFAULT_INTERVALS = 100
 DEFAULT_SUBDIVISIONS = 2
 
-#: Trust-region growth factors of the successive programs after the first (whose bound is the
-#: jerk-free optimum): ``X = min(x_opt, (1 + delta) x_k)``.
-TRUST_STEPS = (0.2, 0.05, 0.02, 0.005, 0.001)
-
-#: The programs stop when the period improves by less than this (relative).
-CONVERGED = 1e-5
+#: Trust region of the programs after the first (whose bound is the jerk-free optimum):
+#: ``X = min(x_opt, (1 + delta) x_k)``; ``delta`` starts at TRUST_START, stays while the period
+#: falls by CONVERGED or more, shrinks by TRUST_SHRINK otherwise, down to TRUST_END.
+TRUST_START = 1.0
+TRUST_SHRINK = 0.2
+TRUST_END = 1e-3
+CONVERGED = 1e-4
+MAX_PROGRAMS = 40
 
 #: HiGHS's feasibility tolerances: the shortest graded interval (D / 2^GRADING) turns an equality's
 #: residual into a path-acceleration error of residual / D, so they are tighter than its 1e-7.
@@ -299,16 +301,21 @@ class _Program:
                               rest_ends=self.rest)
 
 
-#: A rest end's interval is split into halves this many times (the last piece twice): the
-#: constant-jerk start covers only the shortest piece.
-GRADING = 12
+#: At a rest end the grid is graded geometrically, from GRADING_SMALLEST of an interval up to a
+#: whole one, each piece GRADING_RATIO times the last: the constant-jerk start covers only the
+#: smallest piece, and after it sdd (~ s^(1/3) under constant jerk) is linear in s on pieces
+#: short against their distance from the end.
+GRADING_SMALLEST = 2.0**-12
+GRADING_RATIO = 1.25
 
 
 def _graded_grid(s_range, intervals: int, rest: tuple[bool, bool]) -> np.ndarray:
-    """``intervals`` equal intervals, the first (last) one at a rest end split geometrically."""
+    """``intervals`` equal intervals, the first (last) one at a rest end graded geometrically."""
     grid = np.linspace(s_range[0], s_range[1], intervals + 1)
     span = grid[1] - grid[0]
-    pieces = span * 0.5 ** np.arange(1, GRADING + 1)  # D/2, D/4, ..., D/2^G from the end
+    count = int(math.ceil(math.log(1.0 / GRADING_SMALLEST) / math.log(GRADING_RATIO)))
+    pieces = span * GRADING_SMALLEST * GRADING_RATIO ** np.arange(count)  # distances from the end
+    pieces = pieces[pieces < span * (1.0 - 0.5 * (1.0 - 1.0 / GRADING_RATIO))]
     parts = [grid]
     if rest[0]:
         parts.append(grid[0] + pieces)
@@ -385,25 +392,32 @@ def solve(
     def upper(s):  # no feasible profile is faster than the jerk-free optimum, anywhere
         return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
 
-    z = program.solve(upper(program.samples.where), _time_weights(grid, np.asarray(base(grid)) ** 2), (x0, x1))
+    weights = _time_weights(grid, np.asarray(base(grid)) ** 2)
+    z = program.solve(upper(program.samples.where), weights, (x0, x1))
+    if z is None and "boundary" in (start, end):
+        # "boundary": the largest feasible end velocity (the jerk-free one may not be, under jerk limits).
+        x0, x1 = (_largest(program, upper(program.samples.where), grid, 0, (x0, x1)) if start == "boundary" else x0,
+                  _largest(program, upper(program.samples.where), grid, 1, (x0, x1)) if end == "boundary" else x1)
+        z = program.solve(upper(program.samples.where), weights, (x0, x1))
     if z is None:
         raise _infeasible(program, upper(program.samples.where), grid, start, end, x0, x1)
     best, best_t, trust = z, program.profile(z, limits).period(), upper
-    for delta in TRUST_STEPS:
+    delta, programs = TRUST_START, 1
+    while delta >= TRUST_END and programs < MAX_PROGRAMS:
         last = program.profile(best, limits)
 
         def around(s, last=last, delta=delta):
             return np.minimum(upper(s), (1.0 + delta) * np.asarray(last(s), dtype=float) ** 2)
 
         trial = program.solve(around(program.samples.where), _time_weights(grid, best[: len(grid)]), (x0, x1))
-        if trial is None:
-            continue
-        period = program.profile(trial, limits).period()
+        programs += 1
+        period = math.inf if trial is None else program.profile(trial, limits).period()
         if period < best_t:
             gain = (best_t - period) / best_t
             best, best_t, trust = trial, period, around
-            if gain < CONVERGED:
-                break
+            if gain >= CONVERGED:
+                continue  # the same trust region while the period keeps falling
+        delta *= TRUST_SHRINK
     best = _refine(jp, program, best, trust, grid, limits, (x0, x1))
     return program.profile(best, limits, time.perf_counter() - t0)
 
@@ -419,7 +433,7 @@ def _refine(jp, program: _Program, z, bound, grid, limits, ends):
         values = joint_ratios(jp, program.profile(z, limits), limits, s)
         peaks = {k: _peaks(v.reshape(n, -1)) for k, v in values.items()}
         worst = max(float(np.max(v[0])) for v in peaks.values())
-        if worst <= 1.0 - 0.5 * MARGIN:  # what remains between the check's points is far smaller
+        if worst <= 1.0 - 0.1 * MARGIN:  # what remains between the check points is far smaller
             return z
         if attempt == REFINEMENTS:
             break
@@ -450,32 +464,44 @@ def _peaks(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     r = np.arange(len(v))[inner]
     left, mid, right = v[r, k[inner] - 1], best[inner], v[r, k[inner] + 1]
     curve = 2.0 * mid - left - right
-    ok = curve > 0.0
+    ok = (curve > 0.0) & (curve <= 1e-3 * np.abs(mid))  # a smooth local maximum, not a kink
     step = np.where(ok, (right - left) / (2.0 * np.where(ok, curve, 1.0)), 0.0)  # in points, within +-1/2
     best[inner] = np.where(ok, mid + (right - left) * step / 4.0, mid)
     at[inner] = theta[k[inner]] + step / (cols - 1)
     return best, np.clip(at, 0.0, 1.0)
 
 
+def _largest(program: _Program, upper: np.ndarray, grid: np.ndarray, which: int, ends: tuple[float, float]) -> float:
+    """The largest feasible x at end ``which`` (0 start, 1 end), the other end as given, by bisection
+    on the programs (below ``ends[which]``; 0 when even that is infeasible)."""
+    def feasible(value):
+        trial = (value, ends[1]) if which == 0 else (ends[0], value)
+        return program.solve(upper, np.ones(len(grid)), trial) is not None
+
+    lo, hi = 0.0, ends[which]
+    if not feasible(lo):
+        return 0.0
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    return lo
+
+
+#: Bisection steps on an end's x when the requested one is infeasible (1e-9 of it).
+BISECTIONS = 30
+
+
 def _infeasible(program, upper, grid, start, end, x0, x1) -> InfeasibleError:
-    """The largest feasible value of the fixed (nonzero) end velocity, by bisection on the programs."""
+    """The largest feasible value of the fixed (nonzero) end velocity."""
     for which, value, label in ((0, x0, "start"), (1, x1, "end")):
         if value <= 0.0:
             continue
-        other = (x0, x1)
-
-        def feasible(v):
-            ends = (v, other[1]) if which == 0 else (other[0], v)
-            return program.solve(upper, np.ones(len(grid)), ends) is not None
-
-        lo, hi = 0.0, value
-        if not feasible(lo):
-            continue
-        for _ in range(30):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+        other = (0.0, x1) if which == 0 else (x0, 0.0)
+        if program.solve(upper, np.ones(len(grid)), other) is None:
+            continue  # the other end is the trouble
+        top = _largest(program, upper, grid, which, (x0, x1))
         return InfeasibleError(
             f"{label} velocity {math.sqrt(value):.6g} is infeasible under the jerk and torque-rate limits: "
-            f"the largest feasible is {math.sqrt(lo):.6g}")
+            f"the largest feasible is {math.sqrt(top):.6g}")
     return InfeasibleError("the limits cannot be met along this path (even at rest: the static torques or "
                            "their rates exceed them)")

@@ -1,0 +1,205 @@
+"""Jerk- and torque-rate-limited profiles against independent truths.
+
+The classic seven-phase closed form where Phi is linear in s; scipy's SLSQP on a coarse grid with
+the exact (non-convex) jerk constraint; dense checks of every limit; the time law against the
+period; infeasible requests.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from irb140.errors import InfeasibleError, ScenarioError
+from irb140.model.parameters import QD_MAX, RobotParameters
+from irb140.path.joint_path import JointPath
+from irb140.path.paths import CircleArc, preset
+from irb140.planning.topp import jerk
+from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
+from irb140.planning.topp.optimal import PathLimits, solve
+from irb140.scenario import loads_scenario as parse_scenario
+
+#: A horizontal arc centred on joint 1's axis: q1 = s, q2 and q3 fixed (Phi' = (1, 0, 0)).
+ARC = CircleArc(center=(0.0, 0.0, 0.5), radius=0.6, normal=(0.0, 0.0, 1.0), zero_direction=(1.0, 0.0, 0.0),
+                s_range=(-2.5, 2.5))
+
+
+@pytest.fixture(scope="module")
+def arc() -> JointPath:
+    return JointPath(RobotParameters(), ARC)
+
+
+def seven_phase_time(distance: float, v: float, a: float, j: float) -> float:
+    """Rest-to-rest time of the jerk-limited double integrator reaching both a and v (a^2 / j <= v)."""
+    assert a * a / j <= v
+    ramp = v / a + a / j  # 0 -> v: jerk a/j, constant a, jerk a/j
+    assert v * ramp <= distance  # it cruises
+    return 2.0 * ramp + (distance - v * ramp) / v
+
+
+def test_the_arc_moves_joint_1_alone(arc):
+    _, dq, ddq, dddq = arc.sample3(np.linspace(-2.5, 2.5, 11))
+    assert np.allclose(dq, [1.0, 0.0, 0.0], atol=1e-12)
+    assert np.allclose(ddq, 0.0, atol=1e-12) and np.allclose(dddq, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("j_max", [200.0, 1000.0])
+def test_the_seven_phase_closed_form_where_phi_is_linear(arc, j_max):
+    v, a = QD_MAX[0], 20.0
+    exact = seven_phase_time(5.0, v, a, j_max)
+    limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
+    prof = jerk.solve(arc, ARC.s_range, limits)
+    # Never faster than the optimum; the discretisation gives away well under 1 %.
+    assert exact * (1.0 - 1e-6) <= prof.period() <= exact * 1.01
+    s = np.linspace(-2.5, 2.5, 50001)
+    ratios = joint_ratios(arc, prof, limits, s)
+    assert max(float(v.max()) for v in ratios.values()) <= 1.0
+    assert ratios["jerk 1"].max() > 0.99  # the jerk limit binds
+    # Zero ends: at rest and at zero path acceleration.
+    assert prof(-2.5) == 0.0 and prof.acceleration(-2.5) == 0.0 and prof.acceleration(2.5) == 0.0
+
+
+def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_faster(arc):
+    """The same discretisation (x and sdd at gridpoints, sdd linear in s), the exact constraint
+    |sqrt(x) sdd'| <= j at the samples, solved by SLSQP from our solution and from a slow start."""
+    n, m, v, a, j_max, ends = 12, 2, QD_MAX[0], 20.0, 100.0, 1.0
+    limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
+    ours = jerk.solve(arc, ARC.s_range, limits, start=ends, end=ends, intervals=n, subdivisions=m)
+    grid = np.linspace(*ARC.s_range, n + 1)
+    assert np.allclose(ours.grid, grid)
+    span = grid[1] - grid[0]
+    theta = np.arange(m + 1) / m
+
+    def unpack(z):
+        return z[: n + 1], z[n + 1:]
+
+    def samples(z):
+        x, u = unpack(z)
+        xi, ui, uj = x[:-1, None], u[:-1, None], u[1:, None]
+        d = theta[None, :] * span
+        xs = xi + 2.0 * ui * d + (uj - ui) * d * d / span
+        sdd = ui + (uj - ui) * theta[None, :]
+        return xs, sdd, np.broadcast_to((uj - ui) / span, xs.shape)
+
+    def period(z):
+        x, _ = unpack(z)
+        r = np.sqrt(np.maximum(x, 1e-12))
+        return float(np.sum(2.0 * span / (r[:-1] + r[1:])))
+
+    scale = 1e-3
+    cons = [
+        {"type": "eq", "fun": lambda z: np.diff(unpack(z)[0]) - span * (unpack(z)[1][:-1] + unpack(z)[1][1:])},
+        {"type": "eq", "fun": lambda z: np.array([z[0] - ends**2, z[n] - ends**2])},
+        {"type": "ineq", "fun": lambda z: (v**2 - samples(z)[0]).ravel()},
+        {"type": "ineq", "fun": lambda z: (a - np.abs(samples(z)[1])).ravel()},
+        {"type": "ineq", "fun": lambda z: scale * (j_max**2 - np.maximum(samples(z)[0], 0.0) * samples(z)[2] ** 2).ravel()},
+    ]
+    ours_z = np.concatenate([np.asarray(ours.x), np.interp(grid, grid[:-1] + 0.5 * span, ours._u)])
+    ours_period = ours.period()
+    for start in (ours_z, np.concatenate([np.full(n + 1, ends**2), np.zeros(n + 1)])):
+        res = minimize(period, start, constraints=cons, method="SLSQP", bounds=[(0.0, None)] * (n + 1) + [(None, None)] * (n + 1),
+                       options={"maxiter": 500, "ftol": 1e-12})
+        feasible = all(np.all(c["fun"](res.x) >= -1e-7) if c["type"] == "ineq" else np.allclose(c["fun"](res.x), 0.0, atol=1e-7)
+                       for c in cons)
+        if feasible:
+            # The exact-constraint optimum of the same grid is at most 1 % faster than ours.
+            assert period(res.x) >= ours_period * 0.99
+    # Our profile respects the exact constraint at the samples (its restriction is safe).
+    xs, _, slope = samples(np.concatenate([np.asarray(ours.x), np.asarray(ours_z[n + 1:])]))
+    assert np.max(np.sqrt(np.maximum(xs, 0.0)) * np.abs(slope)) <= j_max * (1.0 + 1e-6)
+
+
+@pytest.fixture(scope="module")
+def hc_smooth():
+    jp = JointPath(RobotParameters(), preset("hc"))
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(500.0,) * 3, taud_max=(1500.0, 1500.0, 500.0))
+    return jp, limits, jerk.solve(jp, preset("hc").s_range, limits)
+
+
+def test_every_limit_holds_densely_on_the_circle_with_jerk_and_torque_rate_limits(hc_smooth):
+    jp, limits, prof = hc_smooth
+    s = np.linspace(*preset("hc").s_range, 100 * (len(prof.grid) - 1) + 1)
+    ratios = constraint_ratios(jp, prof, limits, s)
+    assert set(ratios) >= {"velocity", "acceleration", "jerk", "torque rate"}
+    assert max(ratios.values()) <= 1.0
+    assert ratios["jerk"] > 0.999  # binding
+    base = solve(jp, preset("hc").s_range, limits.second_order())
+    assert prof.period() >= base.period()  # never faster than the jerk-free optimum
+
+
+def test_the_profile_is_symmetric_on_the_symmetric_circle(hc_smooth):
+    jp, limits, prof = hc_smooth
+    s = np.linspace(0.05, 3.0, 40)
+    assert np.allclose(prof(s), prof(-s), rtol=2e-3, atol=1e-3)
+
+
+def test_the_time_law_follows_the_period_through_the_rest_ends(hc_smooth):
+    _, _, prof = hc_smooth
+    s, t, dt = prof.s_start, 0.0, 1e-3
+    while s < prof.s_end and t < 10.0:
+        s = prof.advance(s, dt)
+        t += dt
+    assert abs(t - prof.period()) <= dt
+    # Inside the first (rest) interval: s - s0 = J t^3 / 6.
+    g = prof.grid
+    jerk0 = float(prof.jerk(g[0]))
+    t_first = (6.0 * (g[1] - g[0]) / jerk0) ** (1.0 / 3.0)
+    assert prof.advance(g[0], 0.5 * t_first) == pytest.approx(g[0] + jerk0 * (0.5 * t_first) ** 3 / 6.0, rel=1e-12)
+    assert prof.period(g[0], g[1]) == pytest.approx(t_first, rel=1e-9)
+
+
+def test_a_too_fast_end_velocity_is_refused_with_the_largest_feasible():
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(100.0,) * 3)
+    path = JointPath(RobotParameters(), preset("sl"))
+    with pytest.raises(InfeasibleError, match=r"start velocity 1.57 is infeasible .* the largest feasible is 1.54"):
+        jerk.solve(path, preset("sl").s_range, limits, start=1.57, end="zero")
+    # "boundary" is the largest feasible start under the jerk limit, below the jerk-free one.
+    prof = jerk.solve(path, preset("sl").s_range, limits, start="boundary", end="zero")
+    free = solve(path, preset("sl").s_range, limits.second_order(), start="boundary", end="zero")
+    assert 1.5 < prof(prof.s_start) < 1.545 < 1.58 < free(free.s_start)
+
+
+SCENARIO = """
+[limits]
+qdd_max = [20.0, 20.0, 20.0]
+qddd_max = [500.0, 500.0, 500.0]
+[[segments]]
+path = "sl"
+[segments.profile]
+method = "optimal"
+"""
+
+
+def test_scenario_jerk_limits_plan_a_smooth_profile():
+    scenario = parse_scenario(SCENARIO, "test")
+    prof = scenario.segments[0].profile
+    assert prof.rest_ends == (True, True)
+    assert prof.limits.qddd_max == (500.0,) * 3
+
+
+@pytest.mark.parametrize("text, field", [
+    (SCENARIO.replace("qddd_max = [500.0, 500.0, 500.0]", "qddd_max = [500.0, -1.0, 500.0]"), "limits.qddd_max[1]"),
+    (SCENARIO.replace("qddd_max = [500.0, 500.0, 500.0]", "taud_max = [1, 2]"), "limits.taud_max"),
+    (SCENARIO + '\n[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "optimal"\nstart = "boundary"\n'
+     .replace('path = "sl"', 'path = {kind = "line", start = [0.65, 0.0, 0.3], end = [0.65, 0.1, 0.3]}'),
+     "segments[0]"),
+])
+def test_bad_smooth_limits_name_the_field(text, field):
+    if "boundary" in text:
+        text = text.replace('method = "optimal"\n\n[[segments]]', 'method = "optimal"\nend = "boundary"\n\n[[segments]]', 1)
+        assert 'end = "boundary"' in text
+    with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
+        parse_scenario(text, "test")
+
+
+def test_rest_ends_need_zero_velocity_there():
+    from irb140.errors import ProfileError
+    from irb140.planning.topp.optimal import OptimalProfile
+
+    with pytest.raises(ProfileError, match="rest_ends"):
+        OptimalProfile((0.0, 1.0, 2.0), (1.0, 2.0, 0.0), rest_ends=(True, False))
+    prof = OptimalProfile((0.0, 1.0, 2.0), (0.0, 3.0, 0.0), rest_ends=(True, True))
+    assert math.isfinite(prof.period())
