@@ -58,9 +58,19 @@ _LEGEND_BELOW = dict(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2),
 def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
     """The figure of :func:`plot_plan` (a matplotlib ``Figure``, not saved)."""
     n = len(result.segments)
-    fig, axes = plt.subplots(n, 1, figsize=(8, 4.4 * n), squeeze=False)
+    smooth = [bool(getattr(getattr(seg.segment.profile, "limits", None), "smooth", False)) for seg in result.segments]
+    rows = n + sum(smooth)
+    fig, all_axes = plt.subplots(rows, 1, figsize=(8, 4.4 * n + 3.2 * sum(smooth)), squeeze=False,
+                                 gridspec_kw={"height_ratios": sum(([4.4, 3.2] if sm else [4.4] for sm in smooth), [])})
+    axes, extra, row = [], [], 0
+    for sm in smooth:
+        axes.append(all_axes[row, 0])
+        extra.append(all_axes[row + 1, 0] if sm else None)
+        row += 2 if sm else 1
     qd_max = result.scenario.limits.qd_max
-    for k, (ax, seg) in enumerate(zip(axes[:, 0], result.segments)):
+    for k, (ax, seg) in enumerate(zip(axes, result.segments)):
+        if extra[k] is not None:
+            _plot_jerk(extra[k], seg, samples, compare.segments[k] if compare is not None else None)
         s = np.linspace(seg.segment.s_start, seg.segment.s_end, samples)
         bc = bound_curve(seg.joint_path, s, qd_max)
         h = seg.segment.profile(s)
@@ -87,6 +97,24 @@ def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
         ax.legend(**_LEGEND_BELOW)
     fig.tight_layout()
     return fig
+
+
+def _plot_jerk(ax, seg, samples: int, other=None) -> None:
+    """Path acceleration (left axis) and path jerk (right axis) of a jerk-limited profile along s."""
+    prof = seg.segment.profile
+    s = np.linspace(prof.s_start, prof.s_end, samples)
+    unit, _ = path_units(seg.segment.path)
+    ax.plot(s, prof.acceleration(s), color="tab:red", label="path acceleration")
+    if other is not None and hasattr(other.segment.profile, "acceleration"):
+        ax.plot(s, other.segment.profile.acceleration(s), ":", color="0.35", label=f"{_profile_label(other)}, acceleration")
+    ax.set_ylabel(f"d²s/dt² ({unit}/s²)")
+    ax.set_xlabel(f"s, path coordinate ({unit})")
+    right = ax.twinx()
+    right.plot(s, prof.jerk(s), color="tab:purple", lw=0.9, label="path jerk")
+    right.set_ylabel(f"d³s/dt³ ({unit}/s³)")
+    ax.grid(alpha=0.3)
+    lines = ax.get_lines() + right.get_lines()
+    ax.legend(lines, [line.get_label() for line in lines], **_LEGEND_BELOW)
 
 
 def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500, compare: Plan | None = None) -> pathlib.Path:

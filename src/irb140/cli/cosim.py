@@ -381,6 +381,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "max_deviation_from_original_path_m": m.max_original_deviation,
         "tracking_failed": m.tracking_failed(),
         "peak_torque_Nm": _peak_torques(res),
+        "peak_torque_rate_Nm_s": _peak_torque_rates(res),
         "peak_joint_speed_ratio": _peak_speed_ratio(res, plan.scenario.limits.qd_max),
         "q0_rad": list(q0),
         "connections": [
@@ -424,6 +425,13 @@ def _peak_torques(res) -> list[float]:
     """Largest |tau_i| commanded in a recorded run (N m)."""
     cols = [res.names.index(f"controller.tau{i}") for i in (1, 2, 3)]
     return [max((abs(row[c]) for row in res.rows), default=math.nan) for c in cols]
+
+
+def _peak_torque_rates(res) -> list[float]:
+    """Largest |tau_i(k+1) - tau_i(k)| / step commanded in a recorded run (N m/s)."""
+    cols = [res.names.index(f"controller.tau{i}") for i in (1, 2, 3)]
+    rows = res.rows
+    return [max((abs(b[c] - a[c]) / res.step for a, b in zip(rows[:-1], rows[1:])), default=math.nan) for c in cols]
 
 
 def write_summary(out: pathlib.Path, data: dict) -> None:

@@ -399,7 +399,10 @@ def optimal(run: Run) -> Section:
         notes.insert(0, f"Under the velocity limits alone (the thesis's), the time-optimal profiles take "
                         f"{-100 * max(gains):.0f}–{-100 * min(gains):.0f} % less time than the thesis's hand-tuned splines "
                         f"({', '.join(velocity_only)}); the other cases add acceleration limits the splines ignore.")
-    header, csv_rows = flat_rows(results)
+    smooth, smooth_rows, smooth_notes = _smooth_cases(run, runs)
+    results["smooth"] = smooth
+    notes += smooth_notes
+    header, csv_rows = flat_rows({k: v for k, v in results.items() if k != "smooth"})
     return Section(
         "optimal", "Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
         "Beyond the thesis: for each case, the time-optimal profile under the scenario's limits (reachability "
@@ -408,12 +411,55 @@ def optimal(run: Run) -> Section:
         results,
         tables=[Table("", ["case", "spline T (s)", "spline max h/ṡ_max", "optimal limits", "optimal T (s)", "vs spline",
                            "worst ratio (100× grid)", "plan (ms)", "closed loop T (s)", "max joint error (rad)",
-                           "peak |τ| (N m)", "status"], rows)],
+                           "peak |τ| (N m)", "status"], rows),
+                Table("Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
+                      ["case", "profile", "planned T (s)", "closed loop T (s)", "plan (ms)", "peak |τ| (N m)",
+                       "peak |τ̇| (N m/s)", "max joint error (rad)", "max deviation (m)", "status"], smooth_rows)],
         notes=notes,
-        galleries=[_case_gallery("Optimal profile (red) and the thesis's spline (grey) under the bound curves",
-                                 lambda n: f"optimal/{n}/plan.png")] if run.out else [],
-        csv={"optimal.csv": (header, csv_rows)},
+        galleries=([_case_gallery("Optimal profile (red) and the thesis's spline (grey) under the bound curves",
+                                  lambda n: f"optimal/{n}/plan.png"),
+                    Gallery("Jerk-limited profiles (red) and the bang-bang ones (grey)", ["plan"],
+                            [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES])] if run.out else []),
+        csv={"optimal.csv": (header, csv_rows),
+             "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()})},
     )
+
+
+#: The cases planned with a jerk limit too (``scenarios/smooth/``).
+SMOOTH_CASES = ("hc-s", "hc-r", "vc-s", "sl-s")
+
+
+def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
+    """The jerk-limited cases beside their bang-bang runs: results, table rows and notes."""
+    runs = simulate_cases({n: n for n in SMOOTH_CASES}, run, "smooth", scenarios="smooth")
+    results, rows = {}, []
+    for name in SMOOTH_CASES:
+        pair = {}
+        for kind, (d, planned) in (("bang-bang", bang_bang[name]), ("jerk-limited", runs[name])):
+            prof = planned.segments[0].segment.profile
+            pair[kind] = {"planned_period_s": planned.period, "period_s": d["period_s"],
+                          "compute_time_s": prof.compute_time, "peak_torque_Nm": max(d["peak_torque_Nm"]),
+                          "peak_torque_rate_Nm_s": max(d["peak_torque_rate_Nm_s"]),
+                          "max_joint_error_rad": d["max_joint_error_rad"],
+                          "max_deviation_m": d["max_deviation_from_original_path_m"], "status": d["status"]}
+            r = pair[kind]
+            rows.append([name, kind, f"{r['planned_period_s']:.4f}", f"{r['period_s']:.4f}",
+                         f"{r['compute_time_s'] * 1000:.0f}", f"{r['peak_torque_Nm']:.0f}",
+                         f"{r['peak_torque_rate_Nm_s']:.0f}", f"{r['max_joint_error_rad']:.1e}",
+                         f"{r['max_deviation_m']:.1e}", r["status"]])
+        results[name] = pair
+        if run.out is not None:
+            from irb140.plotting import plot_plan
+
+            plot_plan(runs[name][1], run.out / "smooth" / name / "plan.png", compare=bang_bang[name][1])
+    slower = [r["jerk-limited"]["planned_period_s"] / r["bang-bang"]["planned_period_s"] - 1 for r in results.values()]
+    rate = [r["bang-bang"]["peak_torque_rate_Nm_s"] / r["jerk-limited"]["peak_torque_rate_Nm_s"] for r in results.values()]
+    notes = [f"With the jerk limited to 500 rad/s³ the planned periods are {100 * min(slower):.1f}–{100 * max(slower):.1f} % "
+             f"longer than the bang-bang optimum; the peak commanded torque rate in closed loop falls "
+             f"{min(rate):.1f}–{max(rate):.1f}× (with friction compensation on, its sign change at each joint "
+             f"velocity reversal steps the torque by the Coulomb level within one 4 ms step, which bounds that "
+             f"peak from below whatever the profile)."]
+    return results, rows, notes
 
 
 # -- Robustness -------------------------------------------------------------------------------

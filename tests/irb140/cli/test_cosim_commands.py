@@ -146,8 +146,14 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     assert deviations == sorted(deviations)
     # The transition beats stopping at the corner (hc+sl/zero).
     assert ch7["r_t=0.04"]["period_s"] < ch6["hc+sl/zero"]["period_s"]
-    opt = out["optimal"]
+    opt = dict(out["optimal"])
+    smooth = opt.pop("smooth")
     assert len(opt) == 12
+    for name, pair in smooth.items():  # jerk-limited beside bang-bang, both through the FMUs
+        bang, soft = pair["bang-bang"], pair["jerk-limited"]
+        assert soft["status"] == "completed", name
+        assert bang["planned_period_s"] <= soft["planned_period_s"] <= 1.15 * bang["planned_period_s"], name
+    assert (tmp_path / "smooth" / "hc-s" / "plan.png").stat().st_size > 10_000
     for name, r in opt.items():
         assert r["worst_ratio_100x"] <= 1.0 + 1e-6, name  # every limit holds between the gridpoints too
         assert r["completed"], name

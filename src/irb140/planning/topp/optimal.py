@@ -138,7 +138,11 @@ class OptimalProfile:
     _wl: list[float] = field(init=False, repr=False, compare=False)
 
     method: ClassVar[str] = "optimal"
-    label: ClassVar[str] = "time-optimal"
+
+    @property
+    def label(self) -> str:
+        """``time-optimal``, or ``jerk-limited`` when planned under jerk or torque-rate limits."""
+        return "jerk-limited" if self.limits is not None and self.limits.smooth else "time-optimal"
 
     def __post_init__(self) -> None:
         g = np.asarray(self.grid, dtype=float)
