@@ -27,9 +27,9 @@ restriction around the last solution:
   (:data:`TRUST_STEPS`): the restriction tightens towards the true constraint around the iterate.
 * **The objective.** The traversal time linearised at the last iterate, solved with HiGHS
   (``scipy.optimize.linprog``); the shortest iterate is kept.
-* **Between the samples.** A dense check (:data:`CHECK_POINTS` per interval) of every limit; where
-  one rises above its bound, its rows on that interval are tightened by the excess and the last
-  program solved again (:data:`REFINEMENTS` times at most).
+* **Between the samples.** A dense check (:data:`CHECK_POINTS` per interval, a parabola through
+  each local maximum) of every limit; where one peaks above its bound, every limit is imposed at
+  that point too (a cut) and the last program solved again (:data:`REFINEMENTS` times at most).
 """
 
 from __future__ import annotations
@@ -71,8 +71,8 @@ MAX_PROGRAMS = 40
 #: residual into a path-acceleration error of residual / D, so they are tighter than its 1e-7.
 LP_TOLERANCE = 1e-10
 
-#: Re-solves with rows tightened where a limit rises above its bound between samples, and the
-#: points per interval of that check.
+#: Re-solves with cuts where a limit peaks above its bound between samples, and the points per
+#: interval of that check.
 REFINEMENTS = 5
 CHECK_POINTS = 16
 
@@ -84,8 +84,7 @@ class _Samples:
     ``z = (x_0 .. x_N, a_0 .. a_N)``; each sample touches at most three columns. ``xd``, ``sd2``:
     ``x`` and ``sdd`` there; ``e``, ``s``, ``x``: the jerk basis, ``sddd = sigma e``,
     ``sd sdd = sigma s``, ``sd^3 = sigma x`` with ``one`` the number with ``sd = sigma one``;
-    ``sigma`` is ``sqrt(x)`` at the sample (``sqrt(a)`` of the end's variable on a rest interval),
-    ``trust_of`` maps it to the trust bound's sample.
+    ``sigma`` is ``sqrt(x)`` at the sample (``sqrt(|a|)`` of the end's variable on a rest interval).
     """
 
     cols: np.ndarray  # (n, 3) int
@@ -423,7 +422,7 @@ def solve(
 
 
 def _refine(jp, program: _Program, z, bound, grid, limits, ends):
-    """Tighten the rows of the intervals where a limit rises above its bound between the samples."""
+    """Impose every limit also where one peaks above its bound between the samples, and re-solve."""
     from irb140.planning.topp.limit_ratios import joint_ratios
 
     n = len(grid) - 1
