@@ -368,16 +368,12 @@ def _optimal_spec(table: dict, field: str) -> dict:
             if value < 0.0:
                 raise ScenarioError(f"{field}.{key}", value, "must be 'zero', 'boundary' or a velocity >= 0")
         ends.append(value)
-    from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS
-
-    grid = {}
-    for key, default, lo, hi in (("intervals", DEFAULT_INTERVALS, 10, 100_000), ("subdivisions", DEFAULT_SUBDIVISIONS, 2, 100)):
-        value = table.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+    grid = {}  # None: the planner's default (the jerk planner has its own)
+    for key, lo, hi in (("intervals", 10, 100_000), ("subdivisions", 2, 100)):
+        value = table.get(key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi):
             raise ScenarioError(f"{field}.{key}", value, f"must be an integer from {lo} to {hi}")
         grid[key] = value
-        if key in table:  # the jerk planner has its own defaults
-            grid[f"{key}_given"] = value
     friction = table.get("friction", True)
     if not isinstance(friction, bool):
         raise ScenarioError(f"{field}.friction", friction, "must be true or false")
@@ -389,7 +385,7 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
     "boundary" is planned as one chain, so the velocity through each connection is the largest
     feasible one (tool speed continuous; brought to rest at a corner when acceleration or
     torque limits apply, since the joint velocities would jump there)."""
-    from irb140.planning.topp.optimal import solve_chain
+    from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS, solve_chain
 
     planned = limits.planned()
     out = list(segments)
@@ -418,8 +414,8 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
         pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
                   for i in chain]
         try:
-            profiles = solve_chain(pieces, path_limits, first["start"], last["end"], first["intervals"],
-                                   first["subdivisions"], junctions=junctions)
+            profiles = solve_chain(pieces, path_limits, first["start"], last["end"], first["intervals"] or DEFAULT_INTERVALS,
+                                   first["subdivisions"] or DEFAULT_SUBDIVISIONS, junctions=junctions)
         except IRB140Error as err:
             raise ScenarioError(first["field"], {"start": first["start"], "end": last["end"]}, str(err)) from None
         for i, prof in zip(chain, profiles):
@@ -437,8 +433,8 @@ def _solve_smooth(segment: Segment, spec: dict, path_limits, params, chained: bo
                             "jerk and torque-rate limits plan each segment on its own: end it at \"zero\" or a number, "
                             "not \"boundary\" into the next one")
     jp = JointPath(params, segment.path, segment.elbow)  # type: ignore[arg-type]
-    grid = {"intervals": spec.get("intervals_given") or jerk.DEFAULT_INTERVALS,
-            "subdivisions": spec.get("subdivisions_given") or jerk.DEFAULT_SUBDIVISIONS}
+    grid = {"intervals": spec["intervals"] or jerk.DEFAULT_INTERVALS,
+            "subdivisions": spec["subdivisions"] or jerk.DEFAULT_SUBDIVISIONS}
     try:
         profile = jerk.solve(jp, (segment.s_start, segment.s_end), path_limits, spec["start"], spec["end"], **grid)
     except IRB140Error as err:

@@ -81,7 +81,7 @@ CHECK_POINTS = 16
 class _Samples:
     """The variables' coefficients at every sample: ``value = coef . z`` over the columns ``cols``.
 
-    ``z = (x_0 .. x_N, a_0 .. a_N)``; each sample touches at most three columns. ``xd``, ``sd2``:
+    ``z = (x_0 .. x_N, a_0 .. a_N)``; each sample touches at most three columns. ``xd``, ``sdd``:
     ``x`` and ``sdd`` there; ``e``, ``s``, ``x``: the jerk basis, ``sddd = sigma e``,
     ``sd sdd = sigma s``, ``sd^3 = sigma x`` with ``one`` the number with ``sd = sigma one``;
     ``sigma`` is ``sqrt(x)`` at the sample (``sqrt(|a|)`` of the end's variable on a rest interval).
@@ -137,11 +137,6 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
     return _Samples(cols, xd, sdd, e, s, x, one, is_rest, interval, theta, grid[interval] + d)
 
 
-def _dot_rows(samples: _Samples, weights: np.ndarray, basis: np.ndarray) -> np.ndarray:
-    """Per sample and joint, the row ``sum_k weights[:, j] basis[:, k]`` as (n, 3 joints, 3 cols)."""
-    return weights[:, :, None] * basis[:, None, :]
-
-
 class _Program:
     """The linear programs of one path: rows that do not change, and the sigma rows rebuilt per trust bound."""
 
@@ -149,6 +144,8 @@ class _Program:
         n = len(grid) - 1
         self.jp, self.grid, self.n, self.rest, self.limits = jp, grid, n, rest, limits
         self.spans = np.diff(grid)
+        self.nvar = 2 * (n + 1)
+        self._eq = self._equalities()
         self._build(np.repeat(np.arange(n), m + 1), np.tile(np.arange(m + 1) / m, n))
 
     def add_samples(self, interval: np.ndarray, theta: np.ndarray) -> None:
@@ -161,15 +158,16 @@ class _Program:
         sm = self.samples = _samples(grid, interval, theta, self.rest)
         q, dq, ddq, dddq = jp.sample3(sm.where)
         shrink = 1.0 - MARGIN
-        self.nvar = 2 * (self.n + 1)
-        # Convex rows: p x(s) + q sdd(s) + r <= lim.
-        fixed_rows, fixed_rhs, self.fixed_tag = [], [], []
-        for f, (p, qq, r, lim) in enumerate(limit_families(jp, sm.where, q, dq, ddq, limits.second_order(), shrink)):
-            rows = p[:, :, None] * sm.xd[:, None, :] + qq[:, :, None] * sm.sdd[:, None, :]  # (n, 3, 3)
-            fixed_rows.append(rows)
+        # Convex rows: p x(s) + q sdd(s) + r <= lim, and the trust rows' matrix (its right-hand
+        # side changes per program): built once per set of samples.
+        fixed_rows, fixed_rhs = [], []
+        for p, qq, r, lim in limit_families(jp, sm.where, q, dq, ddq, limits.second_order(), shrink):
+            fixed_rows.append(p[:, :, None] * sm.xd[:, None, :] + qq[:, :, None] * sm.sdd[:, None, :])  # (n, 3, 3)
             fixed_rhs.append(lim[None, :] - r)
-            self.fixed_tag.append(np.full(p.shape, f))
-        self.fixed = (np.concatenate(fixed_rows, axis=1), np.concatenate(fixed_rhs, axis=1))
+        self.fixed = (self._matrix(np.concatenate(fixed_rows, axis=1)), np.concatenate(fixed_rhs, axis=1).ravel())
+        lin = ~sm.rest  # rest samples follow x_1 or x_N-1
+        self.trust = sparse.csr_matrix(
+            (sm.xd[lin].ravel(), (np.repeat(np.arange(lin.sum()), 3), sm.cols[lin].ravel())), shape=(int(lin.sum()), self.nvar))
         # Sigma rows: sigma (l . z + l0) + k . z <= R, per joint, both signs.
         sig_l, sig_l0, sig_k, sig_r = [], [], [], []
         if limits.qddd_max is not None:
@@ -196,7 +194,6 @@ class _Program:
         self.sigma_parts = (
             (np.concatenate(sig_l, axis=1), np.concatenate(sig_l0, axis=1), np.concatenate(sig_k, axis=1),
              np.concatenate(sig_r, axis=1)) if sig_l else None)
-        self._eq = self._equalities()
 
     def _equalities(self):
         """``x_i+1 - x_i - D (a_i + a_i+1) = 0`` on the linear intervals; the rest intervals tie the
@@ -244,14 +241,7 @@ class _Program:
 
         Returns z or None when infeasible.
         """
-        sm = self.samples
-        blocks, rhs = [self._matrix(self.fixed[0])], [self.fixed[1].ravel()]
-        # The trust bound on x at the linear samples (rest samples follow x_1 or x_N-1).
-        lin = ~sm.rest
-        trust = sparse.csr_matrix((sm.xd[lin].ravel(), (np.repeat(np.arange(lin.sum()), 3), sm.cols[lin].ravel())),
-                                  shape=(int(lin.sum()), self.nvar))
-        blocks.append(trust)
-        rhs.append(bound[lin])
+        blocks, rhs = [self.fixed[0], self.trust], [self.fixed[1], bound[~self.samples.rest]]
         if self.sigma_parts is not None:
             l, l0, k, r = self.sigma_parts
             sig = self.trust_sigma(bound)[:, None]
@@ -281,11 +271,6 @@ class _Program:
         if res.status != 0:
             return None
         return np.asarray(res.x)
-
-    def x_at_samples(self, z: np.ndarray) -> np.ndarray:
-        """x at every sample."""
-        sm = self.samples
-        return np.sum(sm.xd * z[sm.cols], axis=1)
 
     def profile(self, z: np.ndarray, limits: PathLimits, elapsed: float = 0.0) -> OptimalProfile:
         n = self.n
@@ -364,7 +349,7 @@ def solve(
         The limits, with ``qddd_max`` (rad/s^3) and/or ``taud_max`` (N m/s).
     start, end : "zero", "boundary" or float
         Path velocity at the ends (path units/s). "zero": at rest with zero path acceleration;
-        "boundary": the jerk-free optimum's end velocity (the largest feasible).
+        "boundary": the largest feasible under the jerk limits (at most the jerk-free optimum's).
     intervals : int
         Grid intervals N.
     subdivisions : int
@@ -392,14 +377,15 @@ def solve(
         return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
 
     weights = _time_weights(grid, np.asarray(base(grid)) ** 2)
-    z = program.solve(upper(program.samples.where), weights, (x0, x1))
+    top = upper(program.samples.where)
+    z = program.solve(top, weights, (x0, x1))
     if z is None and "boundary" in (start, end):
         # "boundary": the largest feasible end velocity (the jerk-free one may not be, under jerk limits).
-        x0, x1 = (_largest(program, upper(program.samples.where), grid, 0, (x0, x1)) if start == "boundary" else x0,
-                  _largest(program, upper(program.samples.where), grid, 1, (x0, x1)) if end == "boundary" else x1)
-        z = program.solve(upper(program.samples.where), weights, (x0, x1))
+        x0, x1 = (_largest(program, top, grid, 0, (x0, x1)) if start == "boundary" else x0,
+                  _largest(program, top, grid, 1, (x0, x1)) if end == "boundary" else x1)
+        z = program.solve(top, weights, (x0, x1))
     if z is None:
-        raise _infeasible(program, upper(program.samples.where), grid, start, end, x0, x1)
+        raise _infeasible(program, top, grid, x0, x1)
     best, best_t, trust = z, program.profile(z, limits).period(), upper
     delta, programs = TRUST_START, 1
     while delta >= TRUST_END and programs < MAX_PROGRAMS:
@@ -490,7 +476,7 @@ def _largest(program: _Program, upper: np.ndarray, grid: np.ndarray, which: int,
 BISECTIONS = 30
 
 
-def _infeasible(program, upper, grid, start, end, x0, x1) -> InfeasibleError:
+def _infeasible(program, upper, grid, x0, x1) -> InfeasibleError:
     """The largest feasible value of the fixed (nonzero) end velocity."""
     for which, value, label in ((0, x0, "start"), (1, x1, "end")):
         if value <= 0.0:

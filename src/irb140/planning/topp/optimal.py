@@ -181,31 +181,36 @@ class OptimalProfile:
         span = g[k + 1] - g[k]
         xs = x[k] + 2.0 * u[k] * d + w[k] * (d * d - span * d)
         sdd = u[k] + w[k] * (d - 0.5 * span)
-        for end in (0, 1):
-            if self.rest_ends[end]:
-                i = 0 if end == 0 else len(g) - 2
-                at = k == i
-                xr, sr = self._rest_state(i, s[at])
-                xs, sdd = np.where(at, 0.0, xs), np.where(at, 0.0, sdd)
-                xs[at], sdd[at] = xr, sr
+        for i in self._rest_intervals():
+            at = k == i
+            xr, sr = self._rest_state(i, s[at])
+            xs, sdd = np.where(at, 0.0, xs), np.where(at, 0.0, sdd)
+            xs[at], sdd[at] = xr, sr
         return np.maximum(xs, 0.0), sdd
+
+    def _rest_intervals(self) -> list[int]:
+        """Indices of the rest intervals (see ``rest_ends``)."""
+        return [i for i, rest in zip((0, len(self._gl) - 2), self.rest_ends) if rest]
+
+    def _rest_top(self, k: int) -> tuple[float, float, float]:
+        """Rest interval ``k``'s ``x`` at its far end, its length ``D`` and ``a = 2 x / (3 D)``, the
+        magnitude of sdd there."""
+        g = self._gl
+        top, span = (self._xl[1] if k == 0 else self._xl[-2]), g[k + 1] - g[k]
+        return top, span, 2.0 * top / (3.0 * span)
 
     def _rest_state(self, k: int, s):
         """``(x, sdd)`` on a rest interval ``k`` (the first or the last); floats or arrays."""
-        g, xl = self._gl, self._xl
-        span = g[k + 1] - g[k]
+        g = self._gl
+        top, span, a = self._rest_top(k)
         first = k == 0
-        top = xl[1] if first else xl[-2]
         theta = np.clip(((s - g[0]) if first else (g[-1] - s)) / span, 0.0, 1.0)
         cube = np.cbrt(theta)
-        a = 2.0 * top / (3.0 * span)
         return top * theta * cube, (a if first else -a) * cube
 
     def _rest_jerk(self, k: int) -> float:
         """The constant path jerk ``J = sqrt(a^3 / (6 D))`` of rest interval ``k`` (1/s^3)."""
-        g, xl = self._gl, self._xl
-        span = g[k + 1] - g[k]
-        a = 2.0 * (xl[1] if k == 0 else xl[-2]) / (3.0 * span)
+        _, span, a = self._rest_top(k)
         return math.sqrt(a**3 / (6.0 * span))
 
     def _is_rest(self, k: int) -> bool:
@@ -227,10 +232,8 @@ class OptimalProfile:
         s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
         out = self._w[k] * np.sqrt(self._x_of(s)[0])
-        for end in (0, 1):
-            if self.rest_ends[end]:
-                i = 0 if end == 0 else len(g) - 2
-                out = np.where(k == i, self._rest_jerk(i), out)
+        for i in self._rest_intervals():
+            out = np.where(k == i, self._rest_jerk(i), out)
         return out
 
     def derivative(self, s):
@@ -352,15 +355,13 @@ class OptimalProfile:
         a, b = pts[:-1], pts[1:]
         k = np.clip(np.searchsorted(g, 0.5 * (a + b), side="right") - 1, 0, len(g) - 2)
         times = self._interval_times(k, a, b)
-        for end in (0, 1):
-            if self.rest_ends[end]:
-                i = 0 if end == 0 else len(g) - 2
-                at = k == i
-                if at.any():
-                    top, span = self._x[1 if end == 0 else -2], g[i + 1] - g[i]
-                    da, db = (a[at] - g[0], b[at] - g[0]) if end == 0 else (g[-1] - b[at], g[-1] - a[at])
-                    with np.errstate(divide="ignore"):
-                        times[at] = 3.0 * span ** (2.0 / 3.0) * (np.cbrt(db) - np.cbrt(da)) / np.sqrt(top)
+        for i in self._rest_intervals():  # x = top (d / D)^(4/3): integral of dd / sqrt(x) in closed form
+            at = k == i
+            if at.any():
+                top, span, _ = self._rest_top(i)
+                da, db = (a[at] - g[0], b[at] - g[0]) if i == 0 else (g[-1] - b[at], g[-1] - a[at])
+                with np.errstate(divide="ignore"):
+                    times[at] = 3.0 * span ** (2.0 / 3.0) * (np.cbrt(db) - np.cbrt(da)) / np.sqrt(top)
         total = float(np.sum(times))
         return total if math.isfinite(total) else math.inf
 
