@@ -99,6 +99,7 @@ def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_fas
     ]
     ours_z = np.concatenate([np.asarray(ours.x), np.interp(grid, grid[:-1] + 0.5 * span, ours._u)])
     ours_period = ours.period()
+    solved = 0
     for start in (ours_z, np.concatenate([np.full(n + 1, ends**2), np.zeros(n + 1)])):
         res = minimize(period, start, constraints=cons, method="SLSQP", bounds=[(0.0, None)] * (n + 1) + [(None, None)] * (n + 1),
                        options={"maxiter": 500, "ftol": 1e-12})
@@ -107,6 +108,8 @@ def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_fas
         if feasible:
             # The exact-constraint optimum of the same grid is at most 1 % faster than ours.
             assert period(res.x) >= ours_period * 0.99
+            solved += 1
+    assert solved >= 1  # the comparison was made
     # Our profile respects the exact constraint at the samples (its restriction is safe).
     xs, _, slope = samples(np.concatenate([np.asarray(ours.x), np.asarray(ours_z[n + 1:])]))
     assert np.max(np.sqrt(np.maximum(xs, 0.0)) * np.abs(slope)) <= j_max * (1.0 + 1e-6)
