@@ -41,11 +41,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import sparse
-from scipy.optimize import linprog
 
 from irb140.errors import InfeasibleError, ProfileError
 from irb140.model.dynamics import path_dynamics_rates
 from irb140.path.joint_path import JointPath
+from irb140.planning.topp.lp import WarmLP
 from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve as solve_second_order
 from irb140.planning.topp.reachability import limit_families
 from irb140.tolerances import MARGIN
@@ -137,63 +137,142 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
     return _Samples(cols, xd, sdd, e, s, x, one, is_rest, interval, theta, grid[interval] + d)
 
 
+@dataclass
+class _Block:
+    """One set of samples and where its rows sit in the program: fixed rows, trust rows (``x <= X``
+    at the samples off the rest intervals), sigma rows divided by sigma (constant coefficients
+    ``l``: bounds ``(-R / sigma - l0, R / sigma - l0)``), sigma rows with a term ``k`` outside
+    sigma (coefficients ``sigma l + k`` change per program) and their companions ``|k . z| <= R``."""
+
+    samples: _Samples
+    keep: np.ndarray  # the samples with fixed and trust rows
+    cap: np.ndarray  # the velocity limits' bound of x there
+    trust: np.ndarray  # row indices
+    divided: np.ndarray
+    divided_parts: tuple  # (l0, r) at the divided rows, each (rows,); the sample of each row
+    divided_sample: np.ndarray
+    mixed: np.ndarray
+    mixed_parts: tuple  # (l (rows, 3), l0, k (rows, 3), r, cols (rows, 3))
+    mixed_sample: np.ndarray
+
+
+def _new_points(sm: _Samples) -> np.ndarray:
+    """The samples that are not the end of an interval whose successor's start is sampled too."""
+    starts = set(sm.interval[sm.theta == 0.0].tolist())
+    return ~((sm.theta == 1.0) & np.isin(sm.interval + 1, list(starts)))
+
+
 class _Program:
-    """The linear programs of one path: rows that do not change, and the sigma rows rebuilt per trust bound."""
+    """The linear programs of one path, kept in one warm-started HiGHS model: the rows are built
+    once per set of samples; a program changes the trust and sigma rows' bounds (and the
+    coefficients of sigma rows with a term outside sigma), the end columns and the objective."""
 
     def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool]):
         n = len(grid) - 1
         self.jp, self.grid, self.n, self.rest, self.limits = jp, grid, n, rest, limits
         self.spans = np.diff(grid)
         self.nvar = 2 * (n + 1)
-        self._eq = self._equalities()
-        self._build(np.repeat(np.arange(n), m + 1), np.tile(np.arange(m + 1) / m, n))
+        lower = np.concatenate([np.zeros(n + 1), np.full(n + 1, -np.inf)])
+        upper = np.full(self.nvar, np.inf)
+        if rest[0]:
+            upper[n + 1] = lower[n + 1] = 0.0
+        if rest[1]:
+            upper[2 * n + 1] = lower[2 * n + 1] = 0.0
+        self.lp = WarmLP(lower, upper, LP_TOLERANCE)
+        eq, eq_b = self._equalities()
+        self.lp.add_rows(eq, eq_b, eq_b)
+        self.blocks: list[_Block] = []
+        self.add_samples(np.repeat(np.arange(n), m + 1), np.tile(np.arange(m + 1) / m, n))
+
+    @property
+    def where(self) -> np.ndarray:
+        """The path coordinate of every sample, block after block."""
+        return np.concatenate([b.samples.where for b in self.blocks])
 
     def add_samples(self, interval: np.ndarray, theta: np.ndarray) -> None:
         """Impose every limit at more points (``theta`` of ``interval``): the refinement's cuts."""
-        sm = self.samples
-        self._build(np.concatenate([sm.interval, interval]), np.concatenate([sm.theta, theta]))
-
-    def _build(self, interval: np.ndarray, theta: np.ndarray) -> None:
-        jp, grid, limits = self.jp, self.grid, self.limits
-        sm = self.samples = _samples(grid, interval, theta, self.rest)
+        jp, grid, limits, lp = self.jp, self.grid, self.limits, self.lp
+        sm = _samples(grid, interval, theta, self.rest)
         q, dq, ddq, dddq = jp.sample3(sm.where)
         shrink = 1.0 - MARGIN
-        # Convex rows: p x(s) + q sdd(s) + r <= lim, and the trust rows' matrix (its right-hand
-        # side changes per program): built once per set of samples.
-        fixed_rows, fixed_rhs = [], []
-        for p, qq, r, lim in limit_families(jp, sm.where, q, dq, ddq, limits.second_order(), shrink):
-            fixed_rows.append(p[:, :, None] * sm.xd[:, None, :] + qq[:, :, None] * sm.sdd[:, None, :])  # (n, 3, 3)
-            fixed_rhs.append(lim[None, :] - r)
-        self.fixed = (self._matrix(np.concatenate(fixed_rows, axis=1)), np.concatenate(fixed_rhs, axis=1).ravel())
-        lin = ~sm.rest  # rest samples follow x_1 or x_N-1
-        self.trust = sparse.csr_matrix(
-            (sm.xd[lin].ravel(), (np.repeat(np.arange(lin.sum()), 3), sm.cols[lin].ravel())), shape=(int(lin.sum()), self.nvar))
-        # Sigma rows: sigma (l . z + l0) + k . z <= R, per joint, both signs.
+        # Convex rows p x(s) + q sdd(s) + r <= lim, at the samples that are not a gridpoint already
+        # sampled (x and sdd are continuous: the end of an interval is the next one's start); a
+        # family and its negation (both signs of a limit) make one ranged row.
+        keep = _new_points(sm)
+        families = limit_families(jp, sm.where, q, dq, ddq, limits.second_order(), shrink)
+        (p_v, _, _, lim_v), rest_families = families[0], families[1:]
+        with np.errstate(divide="ignore"):
+            cap = np.min(np.where(p_v > 0.0, lim_v[None, :] / p_v, np.inf), axis=1)  # velocity: x <= cap
+        coef, lo, hi = [], [], []
+        k = 0
+        while k < len(rest_families):
+            p, qq, r, lim = rest_families[k]
+            coef.append(p[keep, :, None] * sm.xd[keep, None, :] + qq[keep, :, None] * sm.sdd[keep, None, :])
+            hi.append(lim[None, :] - r[keep])
+            pair = k + 1 < len(rest_families) and all(
+                np.array_equal(-a, b) for a, b in zip((p, qq), rest_families[k + 1][:2]))
+            if pair:
+                r2, lim2 = rest_families[k + 1][2:]
+                lo.append(r2[keep] - lim2[None, :])
+                k += 2
+            else:
+                lo.append(np.full(hi[-1].shape, -np.inf))
+                k += 1
+        if coef:
+            lp.add_rows(self._matrix(sm.cols[keep], np.concatenate(coef, axis=1)),
+                        np.concatenate(lo, axis=1).ravel(), np.concatenate(hi, axis=1).ravel())
+        # Trust rows x <= min(X, cap) (only the velocity cap at the rest samples, whose x follows
+        # the end's a).
+        count = int(keep.sum())
+        trust = lp.add_rows(
+            sparse.csr_matrix((sm.xd[keep].ravel(), (np.repeat(np.arange(count), 3), sm.cols[keep].ravel())),
+                              shape=(count, self.nvar)), np.full(count, -np.inf), np.full(count, np.inf))
+        # Sigma rows: sigma (l . z + l0) + k . z <= R in magnitude, per joint.
         sig_l, sig_l0, sig_k, sig_r = [], [], [], []
         if limits.qddd_max is not None:
             j_max = np.asarray(limits.qddd_max, dtype=float) * shrink
-            lin = (dq[:, :, None] * sm.e[:, None, :] + 3.0 * ddq[:, :, None] * sm.s[:, None, :]
-                   + dddq[:, :, None] * sm.x[:, None, :])
-            sig_l.append(lin)
+            lin3 = (dq[:, :, None] * sm.e[:, None, :] + 3.0 * ddq[:, :, None] * sm.s[:, None, :]
+                    + dddq[:, :, None] * sm.x[:, None, :])
+            sig_l.append(lin3)
             sig_l0.append(np.zeros(dq.shape))
-            sig_k.append(np.zeros_like(lin))
+            sig_k.append(np.zeros_like(lin3))
             sig_r.append(np.broadcast_to(j_max, dq.shape))
         if limits.taud_max is not None:
             r_max = np.asarray(limits.taud_max, dtype=float) * shrink
             (alpha, dalpha), (beta, dbeta), (_, dgamma) = path_dynamics_rates(jp.params, q, dq, ddq, dddq)
-            lin = (alpha[:, :, None] * sm.e[:, None, :] + (dalpha + 2.0 * beta)[:, :, None] * sm.s[:, None, :]
-                   + dbeta[:, :, None] * sm.x[:, None, :])
-            sig_l.append(lin)
+            lin3 = (alpha[:, :, None] * sm.e[:, None, :] + (dalpha + 2.0 * beta)[:, :, None] * sm.s[:, None, :]
+                    + dbeta[:, :, None] * sm.x[:, None, :])
+            sig_l.append(lin3)
             sig_l0.append(dgamma * sm.one[:, None])
             if limits.friction:  # d/dt (beta_v qd) = beta_v qdd = beta_v (Phi' sdd + Phi'' x)
                 bv = np.asarray(jp.params.viscous)[None, :]
                 sig_k.append((bv * dq)[:, :, None] * sm.sdd[:, None, :] + (bv * ddq)[:, :, None] * sm.xd[:, None, :])
             else:
-                sig_k.append(np.zeros_like(lin))
+                sig_k.append(np.zeros_like(lin3))
             sig_r.append(np.broadcast_to(r_max, dq.shape))
-        self.sigma_parts = (
-            (np.concatenate(sig_l, axis=1), np.concatenate(sig_l0, axis=1), np.concatenate(sig_k, axis=1),
-             np.concatenate(sig_r, axis=1)) if sig_l else None)
+        empty = np.zeros(0, dtype=np.int32)
+        divided, mixed = empty, empty
+        divided_parts: tuple = ()
+        mixed_parts: tuple = ()
+        divided_sample, mixed_sample = empty, empty
+        if sig_l:
+            l, l0, k, r = (np.concatenate(part, axis=1) for part in (sig_l, sig_l0, sig_k, sig_r))
+            sample = np.broadcast_to(np.arange(len(sm.where))[:, None], l0.shape)
+            cols = np.broadcast_to(sm.cols[:, None, :], l.shape)
+            used = np.any(k != 0.0, axis=2)
+            plain = ~used
+            if plain.any():
+                lp_rows = l[plain]
+                divided = lp.add_rows(self._rows(lp_rows, cols[plain]), np.full(len(lp_rows), -np.inf),
+                                      np.full(len(lp_rows), np.inf))
+                divided_parts, divided_sample = (l0[plain], r[plain]), sample[plain]
+            if used.any():
+                kk, rr = k[used], r[used]
+                mixed = lp.add_rows(self._rows(l[used] + kk, cols[used]), np.full(len(rr), -np.inf),
+                                    np.full(len(rr), np.inf))
+                lp.add_rows(self._rows(kk, cols[used]), -rr, rr)  # the companions k . z <= R
+                mixed_parts, mixed_sample = (l[used], l0[used], kk, rr, cols[used]), sample[used]
+        self.blocks.append(_Block(sm, keep, cap[keep], trust, divided, divided_parts, divided_sample, mixed, mixed_parts, mixed_sample))
 
     def _equalities(self):
         """``x_i+1 - x_i - D (a_i + a_i+1) = 0`` on the linear intervals; the rest intervals tie the
@@ -214,63 +293,60 @@ class _Program:
             count += 1
         return sparse.csr_matrix((vals, (rows, cols)), shape=(count, self.nvar)), np.zeros(count)
 
-    def _matrix(self, coef: np.ndarray) -> sparse.csr_matrix:
-        """Rows (n, joints, 3) over the samples' columns as a sparse matrix (rows without terms dropped
-        by the caller's right-hand side staying positive)."""
-        n, j, _ = coef.shape
-        cols = np.broadcast_to(self.samples.cols[:, None, :], coef.shape)
-        rows = np.broadcast_to(np.arange(n * j).reshape(n, j)[:, :, None], coef.shape)
-        return sparse.csr_matrix((coef.ravel(), (rows.ravel(), cols.ravel())), shape=(n * j, self.nvar))
+    def _matrix(self, cols: np.ndarray, coef: np.ndarray) -> sparse.csr_matrix:
+        """Rows (samples, joints, 3) over the samples' columns (samples, 3) as a sparse matrix."""
+        return self._rows(coef.reshape(-1, 3), np.broadcast_to(cols[:, None, :], coef.shape).reshape(-1, 3))
 
-    def trust_sigma(self, bound: np.ndarray) -> np.ndarray:
-        """``sqrt`` of the trust bound of x at every sample (of the end's ``a`` on rest intervals)."""
-        sm = self.samples
-        sig = np.sqrt(np.maximum(bound, 0.0))
-        if sm.rest.any():  # the end's a is 2 x / (3 D) at the interval's other gridpoint
-            for end in (0, 1):
-                if self.rest[end]:
-                    i = 0 if end == 0 else self.n - 1
-                    at = sm.interval == i
-                    gp = 1 if end == 0 else self.n - 1
-                    top = bound[np.nonzero((sm.interval == gp) & np.isclose(sm.where, self.grid[gp]))[0][0]]
-                    sig[at] = math.sqrt(max(2.0 * top / (3.0 * self.spans[i]), 0.0))
-        return sig
+    def _rows(self, coef: np.ndarray, cols: np.ndarray) -> sparse.csr_matrix:
+        """Rows (rows, 3) of coefficients on columns (rows, 3) as a sparse matrix (repeated columns summed)."""
+        rows = np.repeat(np.arange(len(coef)), 3)
+        return sparse.csr_matrix((coef.ravel(), (rows, cols.ravel())), shape=(len(coef), self.nvar))
 
-    def solve(self, bound: np.ndarray, weights: np.ndarray, ends: tuple[float, float]):
-        """One linear program: the trust bound ``x <= bound`` at the samples, maximise ``weights . x``.
+    def _rest_top(self, bound) -> list[tuple[int, float]]:
+        """On each rest interval, ``sqrt`` of the trust bound of the end's ``a`` (which is
+        ``2 x / (3 D)`` at the interval's other gridpoint): ``(interval, value)``."""
+        out = []
+        for end in (0, 1):
+            if self.rest[end]:
+                i, gp = (0, 1) if end == 0 else (self.n - 1, self.n - 1)
+                top = float(np.asarray(bound(self.grid[gp : gp + 1]))[0])
+                out.append((i, math.sqrt(max(2.0 * top / (3.0 * self.spans[i]), 0.0))))
+        return out
+
+    def solve(self, bound, weights: np.ndarray, ends: tuple[float, float]):
+        """One linear program: the trust bound ``x <= bound(s)`` at the samples, maximise ``weights . x``.
 
         Returns z or None when infeasible.
         """
-        blocks, rhs = [self.fixed[0], self.trust], [self.fixed[1], bound[~self.samples.rest]]
-        if self.sigma_parts is not None:
-            l, l0, k, r = self.sigma_parts
-            sig = self.trust_sigma(bound)[:, None]
-            upper = sig[:, :, None] * l + k
-            pairs = [(upper, r - sig * l0), (-upper, r + sig * l0)]
-            if np.any(k):  # the companions k <= R hold trivially where k vanishes (jerk rows)
-                used = np.any(k != 0.0, axis=2)
-                pairs += [(np.where(used[:, :, None], k, 0.0), np.where(used, r, 1.0)),
-                          (np.where(used[:, :, None], -k, 0.0), np.where(used, r, 1.0))]
-            for rows, b in pairs:
-                blocks.append(self._matrix(rows))
-                rhs.append(b.ravel())
-        a_ub = sparse.vstack(blocks, format="csr")
-        b_ub = np.concatenate(rhs)
+        lp = self.lp
+        rest_top = self._rest_top(bound)
+        for b in self.blocks:
+            sm = b.samples
+            x_top = np.asarray(bound(sm.where), dtype=float)
+            top = np.where(sm.rest[b.keep], np.inf, x_top[b.keep])
+            lp.row_bounds(b.trust, np.full(len(b.trust), -np.inf), np.minimum(top, b.cap))
+            if not (len(b.divided) or len(b.mixed)):
+                continue
+            sig = np.sqrt(np.maximum(x_top, 0.0))
+            for i, value in rest_top:
+                sig[sm.interval == i] = value
+            if len(b.divided):
+                l0, r = b.divided_parts
+                s = sig[b.divided_sample]
+                with np.errstate(divide="ignore"):
+                    reach = np.where(s > 0.0, r / s, np.inf)
+                lp.row_bounds(b.divided, -reach - l0, reach - l0)
+            if len(b.mixed):
+                l, l0, k, r, cols = b.mixed_parts
+                s = sig[b.mixed_sample]
+                m = self._rows(s[:, None] * l + k, cols)  # repeated columns (rest samples) summed
+                lp.coefficients(b.mixed[np.repeat(np.arange(len(b.mixed)), np.diff(m.indptr))], m.indices, m.data)
+                lp.row_bounds(b.mixed, -r - s * l0, r - s * l0)
         n = self.n
-        bounds = [(0.0, None)] * (n + 1) + [(None, None)] * (n + 1)
-        bounds[0], bounds[n] = (ends[0], ends[0]), (ends[1], ends[1])
-        if self.rest[0]:
-            bounds[n + 1] = (0.0, 0.0)
-        if self.rest[1]:
-            bounds[2 * n + 1] = (0.0, 0.0)
+        lp.col_bounds(np.array([0, n]), np.array(ends, dtype=float), np.array(ends, dtype=float))
         c = np.zeros(self.nvar)
         c[: n + 1] = -weights
-        eq, eq_b = self._eq
-        res = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=eq, b_eq=eq_b, bounds=bounds, method="highs-ds",
-                      options={"primal_feasibility_tolerance": LP_TOLERANCE, "dual_feasibility_tolerance": LP_TOLERANCE})
-        if res.status != 0:
-            return None
-        return np.asarray(res.x)
+        return lp.solve(c)
 
     def profile(self, z: np.ndarray, limits: PathLimits, elapsed: float = 0.0) -> OptimalProfile:
         n = self.n
@@ -377,15 +453,14 @@ def solve(
         return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
 
     weights = _time_weights(grid, np.asarray(base(grid)) ** 2)
-    top = upper(program.samples.where)
-    z = program.solve(top, weights, (x0, x1))
+    z = program.solve(upper, weights, (x0, x1))
     if z is None and "boundary" in (start, end):
         # "boundary": the largest feasible end velocity (the jerk-free one may not be, under jerk limits).
-        x0, x1 = (_largest(program, top, grid, 0, (x0, x1)) if start == "boundary" else x0,
-                  _largest(program, top, grid, 1, (x0, x1)) if end == "boundary" else x1)
-        z = program.solve(top, weights, (x0, x1))
+        x0, x1 = (_largest(program, upper, grid, 0, (x0, x1)) if start == "boundary" else x0,
+                  _largest(program, upper, grid, 1, (x0, x1)) if end == "boundary" else x1)
+        z = program.solve(upper, weights, (x0, x1))
     if z is None:
-        raise _infeasible(program, top, grid, x0, x1)
+        raise _infeasible(program, upper, grid, x0, x1)
     best, best_t, trust = z, program.profile(z, limits).period(), upper
     delta, programs = TRUST_START, 1
     while delta >= TRUST_END and programs < MAX_PROGRAMS:
@@ -394,7 +469,7 @@ def solve(
         def around(s, last=last, delta=delta):
             return np.minimum(upper(s), (1.0 + delta) * np.asarray(last(s), dtype=float) ** 2)
 
-        trial = program.solve(around(program.samples.where), _time_weights(grid, best[: len(grid)]), (x0, x1))
+        trial = program.solve(around, _time_weights(grid, best[: len(grid)]), (x0, x1))
         programs += 1
         period = math.inf if trial is None else program.profile(trial, limits).period()
         if period < best_t:
@@ -427,7 +502,7 @@ def _refine(jp, program: _Program, z, bound, grid, limits, ends):
         cut_i = np.concatenate([i for i, _ in where])
         cut_t = np.concatenate([at[i] for i, at in where])
         program.add_samples(cut_i, cut_t)
-        trial = program.solve(bound(program.samples.where), _time_weights(grid, z[: n + 1]), ends)
+        trial = program.solve(bound, _time_weights(grid, z[: n + 1]), ends)
         if trial is None:
             break
         z = trial
@@ -456,7 +531,7 @@ def _peaks(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return best, np.clip(at, 0.0, 1.0)
 
 
-def _largest(program: _Program, upper: np.ndarray, grid: np.ndarray, which: int, ends: tuple[float, float]) -> float:
+def _largest(program: _Program, upper, grid: np.ndarray, which: int, ends: tuple[float, float]) -> float:
     """The largest feasible x at end ``which`` (0 start, 1 end), the other end as given, by bisection
     on the programs (below ``ends[which]``; 0 when even that is infeasible)."""
     def feasible(value):
