@@ -489,8 +489,9 @@ def _refine(jp, program: _Program, z, bound, grid, limits, ends):
     n = len(grid) - 1
     theta = np.append(np.arange(CHECK_POINTS) / CHECK_POINTS, 1.0 - 1e-12)  # each interval's own formula
     s = (grid[:-1, None] + np.diff(grid)[:, None] * theta[None, :]).ravel()
+    derivatives = jp.sample3(s)
     for attempt in range(REFINEMENTS + 1):
-        values = joint_ratios(jp, program.profile(z, limits), limits, s)
+        values = joint_ratios(jp, program.profile(z, limits), limits, s, derivatives)
         peaks = {k: _peaks(v.reshape(n, -1)) for k, v in values.items()}
         worst = max(float(np.max(v[0])) for v in peaks.values())
         if worst <= 1.0 - 0.1 * MARGIN:  # what remains between the check points is far smaller

@@ -12,7 +12,7 @@ from irb140.model.dynamics import path_dynamics, path_dynamics_rates
 from irb140.path.joint_path import JointPath
 
 
-def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarray]:
+def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None) -> dict[str, np.ndarray]:
     """Ratio of every limit (``velocity 1`` ... ``torque 3``, ``tool speed``, ``tool acceleration``) to its bound.
 
     The profile's actual joint velocities ``Phi' sd``, accelerations
@@ -30,6 +30,9 @@ def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarr
         The limits.
     s_values : array_like
         Path coordinates.
+    derivatives : tuple of ndarray, optional
+        ``jp.sample3(s_values)`` (``Phi`` .. ``Phi'''``) when the caller already has them: a check
+        repeated on the same points for several profiles evaluates the path once.
 
     Returns
     -------
@@ -37,7 +40,10 @@ def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarr
         One array of ratios (1 means at the limit) per limit and joint.
     """
     s = np.atleast_1d(np.asarray(s_values, dtype=float))
-    q, dq, ddq = jp.sample(s)
+    if derivatives is None:
+        rates = getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None
+        derivatives = jp.sample3(s) if rates else jp.sample(s)
+    q, dq, ddq = derivatives[:3]
     h = np.asarray(profile(s), dtype=float)
     if hasattr(profile, "acceleration"):  # an OptimalProfile: sdd of the interval holding s
         sdd = profile.acceleration(s)
@@ -63,14 +69,14 @@ def joint_ratios(jp: JointPath, profile, limits, s_values) -> dict[str, np.ndarr
             accel = dp * sdd[:, None] + ddp * (h * h)[:, None]  # p_ddot = p' sdd + p'' sd^2
             out["tool acceleration"] = np.linalg.norm(accel, axis=1) / limits.tool_acceleration_max
     if getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None:
-        out |= _rate_ratios(jp, profile, limits, s, h, sdd)
+        out |= _rate_ratios(jp, profile, limits, s, h, sdd, derivatives)
     return out
 
 
-def _rate_ratios(jp: JointPath, profile, limits, s, h, sdd) -> dict[str, np.ndarray]:
+def _rate_ratios(jp: JointPath, profile, limits, s, h, sdd, derivatives) -> dict[str, np.ndarray]:
     """``jerk j`` and ``torque rate j``: ``qddd = Phi' sddd + 3 Phi'' sd sdd + Phi''' sd^3`` and
     ``tau_dot = alpha' sd sdd + alpha sddd + beta' sd^3 + 2 beta sd sdd + gamma' sd`` (+ ``beta_v qdd``)."""
-    q, dq, ddq, dddq = jp.sample3(s)
+    q, dq, ddq, dddq = derivatives
     sddd = np.asarray(profile.jerk(s), dtype=float)
     hs = (h * sdd)[:, None]
     h3 = (h**3)[:, None]
