@@ -37,7 +37,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import sparse
@@ -137,6 +137,15 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
     return _Samples(cols, xd, sdd, e, s, x, one, is_rest, interval, theta, grid[interval] + d)
 
 
+@dataclass(frozen=True)
+class _Trust:
+    """The trust bound of a program: ``X = min(x_opt, (1 + delta) x_k)`` at every sample, ``x_k``
+    the iterate ``z`` (``X = x_opt``, the jerk-free optimum, when ``z`` is None)."""
+
+    z: np.ndarray | None = None
+    delta: float = 0.0
+
+
 @dataclass
 class _Block:
     """One set of samples and where its rows sit in the program: fixed rows, trust rows (``x <= X``
@@ -146,6 +155,7 @@ class _Block:
 
     samples: _Samples
     keep: np.ndarray  # the samples with fixed and trust rows
+    upper: np.ndarray  # the jerk-free optimum's x at every sample (the first trust bound)
     cap: np.ndarray  # the velocity limits' bound of x there
     trust: np.ndarray  # row indices
     divided: np.ndarray
@@ -167,9 +177,11 @@ class _Program:
     once per set of samples; a program changes the trust and sigma rows' bounds (and the
     coefficients of sigma rows with a term outside sigma), the end columns and the objective."""
 
-    def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool]):
+    def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool], upper):
         n = len(grid) - 1
         self.jp, self.grid, self.n, self.rest, self.limits = jp, grid, n, rest, limits
+        self.upper = upper
+        self.upper_grid = np.asarray(upper(grid), dtype=float)
         self.spans = np.diff(grid)
         self.nvar = 2 * (n + 1)
         lower = np.concatenate([np.zeros(n + 1), np.full(n + 1, -np.inf)])
@@ -272,7 +284,8 @@ class _Program:
                                     np.full(len(rr), np.inf))
                 lp.add_rows(self._rows(kk, cols[used]), -rr, rr)  # the companions k . z <= R
                 mixed_parts, mixed_sample = (l[used], l0[used], kk, rr, cols[used]), sample[used]
-        self.blocks.append(_Block(sm, keep, cap[keep], trust, divided, divided_parts, divided_sample, mixed, mixed_parts, mixed_sample))
+        upper = np.asarray(self.upper(sm.where), dtype=float)
+        self.blocks.append(_Block(sm, keep, upper, cap[keep], trust, divided, divided_parts, divided_sample, mixed, mixed_parts, mixed_sample))
 
     def _equalities(self):
         """``x_i+1 - x_i - D (a_i + a_i+1) = 0`` on the linear intervals; the rest intervals tie the
@@ -302,27 +315,32 @@ class _Program:
         rows = np.repeat(np.arange(len(coef)), 3)
         return sparse.csr_matrix((coef.ravel(), (rows, cols.ravel())), shape=(len(coef), self.nvar))
 
-    def _rest_top(self, bound) -> list[tuple[int, float]]:
+    def _rest_top(self, trust: _Trust) -> list[tuple[int, float]]:
         """On each rest interval, ``sqrt`` of the trust bound of the end's ``a`` (which is
         ``2 x / (3 D)`` at the interval's other gridpoint): ``(interval, value)``."""
         out = []
         for end in (0, 1):
             if self.rest[end]:
                 i, gp = (0, 1) if end == 0 else (self.n - 1, self.n - 1)
-                top = float(np.asarray(bound(self.grid[gp : gp + 1]))[0])
+                top = float(self.upper_grid[gp])
+                if trust.z is not None:
+                    top = min(top, (1.0 + trust.delta) * max(float(trust.z[gp]), 0.0))
                 out.append((i, math.sqrt(max(2.0 * top / (3.0 * self.spans[i]), 0.0))))
         return out
 
-    def solve(self, bound, weights: np.ndarray, ends: tuple[float, float]):
-        """One linear program: the trust bound ``x <= bound(s)`` at the samples, maximise ``weights . x``.
+    def solve(self, trust: _Trust, weights: np.ndarray, ends: tuple[float, float]):
+        """One linear program under the trust bound ``x <= X`` at the samples, maximising ``weights . x``.
 
         Returns z or None when infeasible.
         """
         lp = self.lp
-        rest_top = self._rest_top(bound)
+        rest_top = self._rest_top(trust)
         for b in self.blocks:
             sm = b.samples
-            x_top = np.asarray(bound(sm.where), dtype=float)
+            x_top = b.upper
+            if trust.z is not None:  # x of the last iterate at the samples, through their linear map
+                last = np.maximum(np.sum(sm.xd * trust.z[sm.cols], axis=1), 0.0)
+                x_top = np.minimum(x_top, (1.0 + trust.delta) * last)
             top = np.where(sm.rest[b.keep], np.inf, x_top[b.keep])
             lp.row_bounds(b.trust, np.full(len(b.trust), -np.inf), np.minimum(top, b.cap))
             if not (len(b.divided) or len(b.mixed)):
@@ -332,16 +350,16 @@ class _Program:
                 sig[sm.interval == i] = value
             if len(b.divided):
                 l0, r = b.divided_parts
-                s = sig[b.divided_sample]
+                sg = sig[b.divided_sample]
                 with np.errstate(divide="ignore"):
-                    reach = np.where(s > 0.0, r / s, np.inf)
+                    reach = np.where(sg > 0.0, r / sg, np.inf)
                 lp.row_bounds(b.divided, -reach - l0, reach - l0)
             if len(b.mixed):
                 l, l0, k, r, cols = b.mixed_parts
-                s = sig[b.mixed_sample]
-                m = self._rows(s[:, None] * l + k, cols)  # repeated columns (rest samples) summed
+                sg = sig[b.mixed_sample]
+                m = self._rows(sg[:, None] * l + k, cols)  # repeated columns (rest samples) summed
                 lp.coefficients(b.mixed[np.repeat(np.arange(len(b.mixed)), np.diff(m.indptr))], m.indices, m.data)
-                lp.row_bounds(b.mixed, -r - s * l0, r - s * l0)
+                lp.row_bounds(b.mixed, -r - sg * l0, r - sg * l0)
         n = self.n
         lp.col_bounds(np.array([0, n]), np.array(ends, dtype=float), np.array(ends, dtype=float))
         c = np.zeros(self.nvar)
@@ -448,27 +466,24 @@ def solve(
     x0, rest0 = _end_value(start, base.x[0])
     x1, rest1 = _end_value(end, base.x[-1])
     grid = _graded_grid(s_range, intervals, (rest0, rest1))
-    program = _Program(jp, grid, subdivisions, limits, (rest0, rest1))
     def upper(s):  # no feasible profile is faster than the jerk-free optimum, anywhere
         return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
 
+    program = _Program(jp, grid, subdivisions, limits, (rest0, rest1), upper)
     weights = _time_weights(grid, np.asarray(base(grid)) ** 2)
-    z = program.solve(upper, weights, (x0, x1))
+    first = _Trust()
+    z = program.solve(first, weights, (x0, x1))
     if z is None and "boundary" in (start, end):
         # "boundary": the largest feasible end velocity (the jerk-free one may not be, under jerk limits).
-        x0, x1 = (_largest(program, upper, grid, 0, (x0, x1)) if start == "boundary" else x0,
-                  _largest(program, upper, grid, 1, (x0, x1)) if end == "boundary" else x1)
-        z = program.solve(upper, weights, (x0, x1))
+        x0, x1 = (_largest(program, grid, 0, (x0, x1)) if start == "boundary" else x0,
+                  _largest(program, grid, 1, (x0, x1)) if end == "boundary" else x1)
+        z = program.solve(first, weights, (x0, x1))
     if z is None:
-        raise _infeasible(program, upper, grid, x0, x1)
-    best, best_t, trust = z, program.profile(z, limits).period(), upper
+        raise _infeasible(program, grid, x0, x1)
+    best, best_t, trust = z, program.profile(z, limits).period(), first
     delta, programs = TRUST_START, 1
     while delta >= TRUST_END and programs < MAX_PROGRAMS:
-        last = program.profile(best, limits)
-
-        def around(s, last=last, delta=delta):
-            return np.minimum(upper(s), (1.0 + delta) * np.asarray(last(s), dtype=float) ** 2)
-
+        around = _Trust(best, delta)
         trial = program.solve(around, _time_weights(grid, best[: len(grid)]), (x0, x1))
         programs += 1
         period = math.inf if trial is None else program.profile(trial, limits).period()
@@ -482,7 +497,7 @@ def solve(
     return program.profile(best, limits, time.perf_counter() - t0)
 
 
-def _refine(jp, program: _Program, z, bound, grid, limits, ends):
+def _refine(jp, program: _Program, z, trust: _Trust, grid, limits, ends):
     """Impose every limit also where one peaks above its bound between the samples, and re-solve."""
     from irb140.planning.topp.limit_ratios import joint_ratios
 
@@ -503,7 +518,7 @@ def _refine(jp, program: _Program, z, bound, grid, limits, ends):
         cut_i = np.concatenate([i for i, _ in where])
         cut_t = np.concatenate([at[i] for i, at in where])
         program.add_samples(cut_i, cut_t)
-        trial = program.solve(bound, _time_weights(grid, z[: n + 1]), ends)
+        trial = program.solve(trust, _time_weights(grid, z[: n + 1]), ends)
         if trial is None:
             break
         z = trial
@@ -532,12 +547,12 @@ def _peaks(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return best, np.clip(at, 0.0, 1.0)
 
 
-def _largest(program: _Program, upper, grid: np.ndarray, which: int, ends: tuple[float, float]) -> float:
+def _largest(program: _Program, grid: np.ndarray, which: int, ends: tuple[float, float]) -> float:
     """The largest feasible x at end ``which`` (0 start, 1 end), the other end as given, by bisection
     on the programs (below ``ends[which]``; 0 when even that is infeasible)."""
     def feasible(value):
         trial = (value, ends[1]) if which == 0 else (ends[0], value)
-        return program.solve(upper, np.ones(len(grid)), trial) is not None
+        return program.solve(_Trust(), np.ones(len(grid)), trial) is not None
 
     lo, hi = 0.0, ends[which]
     if not feasible(lo):
@@ -552,15 +567,15 @@ def _largest(program: _Program, upper, grid: np.ndarray, which: int, ends: tuple
 BISECTIONS = 30
 
 
-def _infeasible(program, upper, grid, x0, x1) -> InfeasibleError:
+def _infeasible(program, grid, x0, x1) -> InfeasibleError:
     """The largest feasible value of the fixed (nonzero) end velocity."""
     for which, value, label in ((0, x0, "start"), (1, x1, "end")):
         if value <= 0.0:
             continue
         other = (0.0, x1) if which == 0 else (x0, 0.0)
-        if program.solve(upper, np.ones(len(grid)), other) is None:
+        if program.solve(_Trust(), np.ones(len(grid)), other) is None:
             continue  # the other end is the trouble
-        top = _largest(program, upper, grid, which, (x0, x1))
+        top = _largest(program, grid, which, (x0, x1))
         return InfeasibleError(
             f"{label} velocity {math.sqrt(value):.6g} is infeasible under the jerk and torque-rate limits: "
             f"the largest feasible is {math.sqrt(top):.6g}")

@@ -29,7 +29,7 @@ class WarmLP:
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, tolerance: float):
         self.h = h = highspy.Highs()
-        for name, value in (("output_flag", False), ("threads", 1), ("presolve", "off"),
+        for name, value in (("output_flag", False), ("threads", 1), ("presolve", "on"), ("simplex_dual_edge_weight_strategy", 1),
                             ("primal_feasibility_tolerance", tolerance),
                             ("dual_feasibility_tolerance", tolerance)):
             h.setOptionValue(name, value)
