@@ -40,6 +40,11 @@ EPS = 1e-12
 #: between sub-samples (third order in their spacing) stays within the true limits.
 MARGIN = 1e-5
 
+#: The jerk-limited planner's margin: its pieces (sdd linear, x quadratic in s) bulge between
+#: samples by up to about 1e-4 of a limit on long acceleration-limited stretches; planning that far
+#: inside keeps those bulges within the limits without a cut for each (the period pays < 5e-5).
+JERK_MARGIN = 1e-4
+
 #: Relative and absolute slack when two ends of a set, or a value and its set, are compared:
 #: the ends come from different sums of the same rows and differ by rounding (about 1e3 ulps).
 SET_REL = 1e-9

@@ -382,6 +382,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "tracking_failed": m.tracking_failed(),
         "peak_torque_Nm": _peak_torques(res),
         "peak_torque_rate_Nm_s": _peak_torque_rates(res),
+        "peak_torque_rate_off_reversals_Nm_s": _peak_torque_rates(res, REVERSAL_GUARD),
         "peak_joint_speed_ratio": _peak_speed_ratio(res, plan.scenario.limits.qd_max),
         "q0_rad": list(q0),
         "connections": [
@@ -427,11 +428,33 @@ def _peak_torques(res) -> list[float]:
     return [max((abs(row[c]) for row in res.rows), default=math.nan) for c in cols]
 
 
-def _peak_torque_rates(res) -> list[float]:
-    """Largest |tau_i(k+1) - tau_i(k)| / step commanded in a recorded run (N m/s)."""
-    cols = [res.names.index(f"controller.tau{i}") for i in (1, 2, 3)]
-    rows = res.rows
-    return [max((abs(b[c] - a[c]) / res.step for a, b in zip(rows[:-1], rows[1:])), default=math.nan) for c in cols]
+#: Steps on either side of a joint's reference velocity reversal left out of the "off reversals"
+#: torque rate: there Coulomb friction (its compensation's sign and the plant's own) steps the
+#: torque whatever the velocity profile.
+REVERSAL_GUARD = 2
+
+
+def _peak_torque_rates(res, guard: int | None = None) -> list[float]:
+    """Largest |tau_i(k+1) - tau_i(k)| / step commanded in a recorded run (N m/s).
+
+    With ``guard``, the steps within ``guard`` steps of a sign change of joint i's reference
+    velocity (``trajectory.qd_ref_i``) are left out for joint i (NaN when none is left).
+    """
+    out = []
+    if guard is not None and any(f"trajectory.qd_ref{i}" not in res.names for i in (1, 2, 3)):
+        return [math.nan] * 3  # a system whose trajectory unit does not record the reference velocity
+    for i in (1, 2, 3):
+        tau = np.array([row[res.names.index(f"controller.tau{i}")] for row in res.rows], dtype=float)
+        rate = np.abs(np.diff(tau)) / res.step
+        if guard is not None and len(rate):
+            qd = np.array([row[res.names.index(f"trajectory.qd_ref{i}")] for row in res.rows], dtype=float)
+            flip = np.flatnonzero(np.sign(qd[1:]) != np.sign(qd[:-1]))
+            near = np.zeros(len(rate), dtype=bool)
+            for k in range(-guard, guard + 1):
+                near[np.clip(flip + k, 0, len(rate) - 1)] = True
+            rate = rate[~near]
+        out.append(float(rate.max()) if len(rate) else math.nan)
+    return out
 
 
 def write_summary(out: pathlib.Path, data: dict) -> None:

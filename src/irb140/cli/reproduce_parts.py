@@ -414,7 +414,7 @@ def optimal(run: Run) -> Section:
                            "peak |τ| (N m)", "status"], rows),
                 Table("Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
                       ["case", "profile", "planned T (s)", "closed loop T (s)", "plan (ms)", "peak |τ| (N m)",
-                       "peak |τ̇| (N m/s)", "max joint error (rad)", "max deviation (m)", "status"], smooth_rows)],
+                       "peak |τ̇| (N m/s)", "off reversals (N m/s)", "max joint error (rad)", "max deviation (m)", "status"], smooth_rows)],
         notes=notes,
         galleries=([_case_gallery("Optimal profile (red) and the thesis's spline (grey) under the bound curves",
                                   lambda n: f"optimal/{n}/plan.png"),
@@ -440,12 +440,14 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
             pair[kind] = {"planned_period_s": planned.period, "period_s": d["period_s"],
                           "compute_time_s": prof.compute_time, "peak_torque_Nm": max(d["peak_torque_Nm"]),
                           "peak_torque_rate_Nm_s": max(d["peak_torque_rate_Nm_s"]),
+                          "peak_torque_rate_off_reversals_Nm_s": max(d["peak_torque_rate_off_reversals_Nm_s"]),
                           "max_joint_error_rad": d["max_joint_error_rad"],
                           "max_deviation_m": d["max_deviation_from_original_path_m"], "status": d["status"]}
             r = pair[kind]
             rows.append([name, kind, f"{r['planned_period_s']:.4f}", f"{r['period_s']:.4f}",
                          f"{r['compute_time_s'] * 1000:.0f}", f"{r['peak_torque_Nm']:.0f}",
-                         f"{r['peak_torque_rate_Nm_s']:.0f}", f"{r['max_joint_error_rad']:.1e}",
+                         f"{r['peak_torque_rate_Nm_s']:.0f}", f"{r['peak_torque_rate_off_reversals_Nm_s']:.0f}",
+                         f"{r['max_joint_error_rad']:.1e}",
                          f"{r['max_deviation_m']:.1e}", r["status"]])
         results[name] = pair
         if run.out is not None:
@@ -453,12 +455,16 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
 
             plot_plan(runs[name][1], run.out / "smooth" / name / "plan.png", compare=bang_bang[name][1])
     slower = [r["jerk-limited"]["planned_period_s"] / r["bang-bang"]["planned_period_s"] - 1 for r in results.values()]
-    rate = [r["bang-bang"]["peak_torque_rate_Nm_s"] / r["jerk-limited"]["peak_torque_rate_Nm_s"] for r in results.values()]
+    def fall(key):
+        return [r["bang-bang"][key] / r["jerk-limited"][key] for r in results.values()]
+
+    rate, off = fall("peak_torque_rate_Nm_s"), fall("peak_torque_rate_off_reversals_Nm_s")
     notes = [f"With the jerk limited to 500 rad/s³ the planned periods are {100 * min(slower):.1f}–{100 * max(slower):.1f} % "
-             f"longer than the bang-bang optimum; the peak commanded torque rate in closed loop falls "
-             f"{min(rate):.1f}–{max(rate):.1f}× (with friction compensation on, its sign change at each joint "
-             f"velocity reversal steps the torque by the Coulomb level within one 4 ms step, which bounds that "
-             f"peak from below whatever the profile)."]
+             f"longer than the bang-bang optimum. The peak commanded torque rate in closed loop falls "
+             f"{min(rate):.1f}–{max(rate):.1f}×, {min(off):.1f}–{max(off):.1f}× away from the joints' velocity "
+             f"reversals: at a reversal Coulomb friction (the compensation's sign and the plant's own, with the "
+             f"loop's answer to it) steps the torque within one 4 ms step whatever the profile, and hc-r's start "
+             f"from rest onto a moving reference sets its peak for both profiles."]
     return results, rows, notes
 
 

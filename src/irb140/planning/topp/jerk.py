@@ -48,9 +48,9 @@ from irb140.path.joint_path import JointPath
 from irb140.planning.topp.lp import WarmLP
 from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve as solve_second_order
 from irb140.planning.topp.reachability import limit_families
-from irb140.tolerances import MARGIN
+from irb140.tolerances import JERK_MARGIN as MARGIN
 
-__all__ = ["CHECK_POINTS", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "solve"]
+__all__ = ["CHECK_POINTS", "CUT_BRACKET", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "solve"]
 
 _log = logging.getLogger(__name__)
 
@@ -75,6 +75,9 @@ LP_TOLERANCE = 1e-10
 #: interval of that check.
 REFINEMENTS = 5
 CHECK_POINTS = 16
+#: A cut is imposed at a peak and this many check-point spacings on either side of it: the
+#: re-solved profile peaks beside a single cut.
+CUT_BRACKET = 0.5
 
 
 @dataclass(frozen=True)
@@ -517,6 +520,9 @@ def _refine(jp, program: _Program, z, trust: _Trust, grid, limits, ends):
         where = [(np.nonzero(v > 1.0 - 0.5 * MARGIN)[0], at) for v, at in peaks.values()]
         cut_i = np.concatenate([i for i, _ in where])
         cut_t = np.concatenate([at[i] for i, at in where])
+        h = CUT_BRACKET / CHECK_POINTS
+        cut_i = np.concatenate([cut_i, cut_i, cut_i])
+        cut_t = np.clip(np.concatenate([cut_t, cut_t - h, cut_t + h]), 0.0, 1.0)
         program.add_samples(cut_i, cut_t)
         trial = program.solve(trust, _time_weights(grid, z[: n + 1]), ends)
         if trial is None:
