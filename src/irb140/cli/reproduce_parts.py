@@ -456,15 +456,14 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
             plot_plan(runs[name][1], run.out / "smooth" / name / "plan.png", compare=bang_bang[name][1])
     slower = [r["jerk-limited"]["planned_period_s"] / r["bang-bang"]["planned_period_s"] - 1 for r in results.values()]
     def fall(key):
-        return [r["bang-bang"][key] / r["jerk-limited"][key] for r in results.values()]
+        return ", ".join(f"{n} {r['bang-bang'][key] / r['jerk-limited'][key]:.1f}×" for n, r in results.items())
 
-    rate, off = fall("peak_torque_rate_Nm_s"), fall("peak_torque_rate_off_reversals_Nm_s")
     notes = [f"With the jerk limited to 500 rad/s³ the planned periods are {100 * min(slower):.1f}–{100 * max(slower):.1f} % "
-             f"longer than the bang-bang optimum. The peak commanded torque rate in closed loop falls "
-             f"{min(rate):.1f}–{max(rate):.1f}×, {min(off):.1f}–{max(off):.1f}× away from the joints' velocity "
-             f"reversals: at a reversal Coulomb friction (the compensation's sign and the plant's own, with the "
-             f"loop's answer to it) steps the torque within one 4 ms step whatever the profile, and hc-r's start "
-             f"from rest onto a moving reference sets its peak for both profiles."]
+             f"longer than the bang-bang optimum. In closed loop the peak commanded torque rate falls by "
+             f"{fall('peak_torque_rate_Nm_s')}; away from the joints' velocity reversals by "
+             f"{fall('peak_torque_rate_off_reversals_Nm_s')}. At a reversal Coulomb friction (the compensation's "
+             f"sign and the plant's own, with the loop's answer to it) steps the torque within one 4 ms step "
+             f"whatever the profile; hc-r's start from rest onto a moving reference sets its peak for both profiles."]
     return results, rows, notes
 
 
