@@ -46,7 +46,8 @@ from irb140.errors import InfeasibleError, ProfileError
 from irb140.model.dynamics import path_dynamics_rates
 from irb140.path.joint_path import JointPath
 from irb140.planning.topp.lp import WarmLP
-from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve as solve_second_order
+from irb140.planning.topp.optimal import GAUSS_T, GAUSS_W, OptimalProfile, PathLimits
+from irb140.planning.topp.optimal import solve as solve_second_order
 from irb140.planning.topp.reachability import limit_families
 from irb140.tolerances import JERK_MARGIN as MARGIN
 
@@ -197,6 +198,7 @@ class _Program:
         eq, eq_b = self._equalities()
         self.lp.add_rows(eq, eq_b, eq_b)
         self.blocks: list[_Block] = []
+        self._period_nodes = None
         self.add_samples(np.repeat(np.arange(n), m + 1), np.tile(np.arange(m + 1) / m, n))
 
     @property
@@ -369,6 +371,28 @@ class _Program:
         c[: n + 1] = -weights
         return lp.solve(c)
 
+    def period(self, z: np.ndarray) -> float:
+        """The traversal time of iterate ``z`` (s): :meth:`OptimalProfile.period`'s Gauss rule and
+        closed-form rest intervals, with x at the nodes through their linear map (no profile built)."""
+        if self._period_nodes is None:
+            n = self.n
+            inner = np.array([i for i in range(n) if not ((i == 0 and self.rest[0]) or (i == n - 1 and self.rest[1]))])
+            theta = np.concatenate([0.5 * GAUSS_T**2, 1.0 - 0.5 * GAUSS_T**2])
+            sm = _samples(self.grid, np.repeat(inner, len(theta)), np.tile(theta, len(inner)), self.rest)
+            weight = np.tile(np.concatenate([GAUSS_W * GAUSS_T, GAUSS_W * GAUSS_T]), len(inner))
+            weight = weight * np.repeat(self.spans[inner], len(theta))  # 2 (D / 2) W t per node
+            self._period_nodes = (sm, weight)
+        sm, weight = self._period_nodes
+        x = np.maximum(np.sum(sm.xd * z[sm.cols], axis=1), 0.0)
+        with np.errstate(divide="ignore"):
+            total = float(np.sum(weight / np.sqrt(x)))
+        for end in (0, 1):  # x = top (d / D)^(4/3) on a rest interval: 3 D / sqrt(top)
+            if self.rest[end]:
+                i, gp = (0, 1) if end == 0 else (self.n - 1, self.n - 1)
+                top = max(float(z[gp]), 0.0)
+                total += 3.0 * self.spans[i] / math.sqrt(top) if top > 0.0 else math.inf
+        return total if math.isfinite(total) else math.inf
+
     def profile(self, z: np.ndarray, limits: PathLimits, elapsed: float = 0.0) -> OptimalProfile:
         n = self.n
         x = np.maximum(z[: n + 1], 0.0)
@@ -483,13 +507,13 @@ def solve(
         z = program.solve(first, weights, (x0, x1))
     if z is None:
         raise _infeasible(program, grid, x0, x1)
-    best, best_t, trust = z, program.profile(z, limits).period(), first
+    best, best_t, trust = z, program.period(z), first
     delta, programs = TRUST_START, 1
     while delta >= TRUST_END and programs < MAX_PROGRAMS:
         around = _Trust(best, delta)
         trial = program.solve(around, _time_weights(grid, best[: len(grid)]), (x0, x1))
         programs += 1
-        period = math.inf if trial is None else program.profile(trial, limits).period()
+        period = math.inf if trial is None else program.period(trial)
         if period < best_t:
             gain = (best_t - period) / best_t
             best, best_t, trust = trial, period, around

@@ -89,7 +89,7 @@ class PathLimits:
 
 
 #: Gauss-Legendre nodes and weights on [0, 1] for the traversal time of an interval whose sdd varies.
-_GAUSS_T, _GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
+GAUSS_T, GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
 
 
 @dataclass(frozen=True)
@@ -336,11 +336,11 @@ class OptimalProfile:
             return linear
         # From each end to the middle with s = end +- (L/2) t^2: smooth where x vanishes at an end.
         half = 0.5 * (b - a)[:, None]
-        nodes = half * _GAUSS_T[None, :] ** 2
+        nodes = half * GAUSS_T[None, :] ** 2
         total = np.zeros(len(k))
         for points in (a[:, None] + nodes, b[:, None] - nodes):  # x is continuous: any interval's formula
             with np.errstate(divide="ignore", invalid="ignore"):
-                total += np.sum(_GAUSS_W[None, :] * 2.0 * half * _GAUSS_T[None, :] / self(points), axis=1)
+                total += np.sum(GAUSS_W[None, :] * 2.0 * half * GAUSS_T[None, :] / self(points), axis=1)
         return np.where(curved, total, linear)
 
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:

@@ -133,6 +133,28 @@ def test_every_limit_holds_densely_on_the_circle_with_jerk_and_torque_rate_limit
     assert prof.period() >= base.period()  # never faster than the jerk-free optimum
 
 
+@pytest.mark.parametrize("start", ["zero", "boundary"])
+def test_the_programs_period_of_an_iterate_is_its_profiles(start):
+    # The planner times its iterates through the samples' linear map, not through a profile.
+    jp, limits = JointPath(RobotParameters(), preset("sl")), PathLimits(QD_MAX, (20.0,) * 3, qddd_max=(500.0,) * 3)
+    kept = []
+    original = jerk._Program.solve
+
+    def keep(self, *args):
+        z = original(self, *args)
+        kept.append((self, z))
+        return z
+
+    jerk._Program.solve = keep
+    try:
+        jerk.solve(jp, preset("sl").s_range, limits, start=start)
+    finally:
+        jerk._Program.solve = original
+    for program, z in kept[:: max(1, len(kept) // 4)]:
+        if z is not None:
+            assert program.period(z) == pytest.approx(program.profile(z, limits).period(), rel=1e-12)
+
+
 def test_the_profile_is_symmetric_on_the_symmetric_circle(hc_smooth):
     jp, limits, prof = hc_smooth
     s = np.linspace(0.05, 3.0, 40)
