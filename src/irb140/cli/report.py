@@ -59,6 +59,9 @@ class Section:
         File name -> (header, rows), written to the output folder.
     markdown : str
         Extra markdown (already formatted) placed after the tables.
+    failed : list of str
+        The cases that should have completed and did not, each ``"case (status)"``: the command
+        exits with 1 naming them, after everything is written.
     """
 
     key: str
@@ -71,6 +74,7 @@ class Section:
     galleries: list[Gallery] = field(default_factory=list)
     csv: dict = field(default_factory=dict)
     markdown: str = ""
+    failed: list[str] = field(default_factory=list)
 
 
 def _cell(value) -> str:

@@ -2,13 +2,17 @@
 
 Each part (:mod:`irb140.cli.reproduce_parts`) gives a section: plain-text tables on stdout (or
 one JSON object with ``--json``), and with ``--out`` its CSV files, its figures and its part of
-``report.md``, the thesis's results chapter in our numbers.
+``report.md``, the thesis's results chapter in our numbers. Exit status 1 (one stderr line naming
+them) when a case that should complete did not: Table 5.2's, Chapter 7's, the optimal and the
+jerk-limited profiles' (Chapter 6's torque-limited connections and the robustness study's PD runs
+are expected to fail some), after everything is printed and written.
 """
 
 from __future__ import annotations
 
 import argparse
 import pathlib
+import sys
 
 from irb140.cli.output import output_dir, print_json, progress
 from irb140.cli.reproduce_parts import (  # noqa: F401  (re-exported for the robustness study and tests)
@@ -72,6 +76,11 @@ def execute(args: argparse.Namespace) -> int:
             print(f"\nreport in {report}")
     if args.json:
         print_json({s.key: s.results for s in sections})
+    failed = [f"{s.key}/{case}" for s in sections for case in s.failed]
+    if failed:  # everything is written: a script can still tell that the reproduction fell short
+        print(f"irb140 reproduce: {len(failed)} case(s) that should complete did not: {', '.join(failed)}",
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -207,6 +207,7 @@ def table_5_2(run: Run) -> Section:
                                  lambda n: f"table5.2/{n}/joints.png")] if run.out else [],
         csv={"table5.2.csv": (["case", "thesis_period_s", "our_period_s", "our_planned_period_s",
                                "max_joint_error_rad", "max_task_error_m", "status", "real_time_factor"], csv_rows)},
+        failed=[f"{n} ({runs[n][0]['status']})" for n in CASE_NAMES if not runs[n][0]["completed"]],
     )
 
 
@@ -340,6 +341,7 @@ def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
                  ("Tool position along hc → arc → sl, r_t = 0.04 m (Fig. 7.6)", "chapter7/r_t0.04/task_space.png")]
         if run.out else [],
         csv={"chapter7.csv": (header, csv_rows)},
+        failed=[f"{k} ({r['status']})" for k, r in results.items() if r["status"] != "completed"],
     )
 
 
@@ -422,6 +424,9 @@ def optimal(run: Run) -> Section:
                             [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES])] if run.out else []),
         csv={"optimal.csv": (header, csv_rows),
              "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()})},
+        failed=[f"{k} ({r['status']})" for k, r in results.items() if k != "smooth" and not r["completed"]]
+        + [f"smooth/{n}/{kind} ({r['status']})" for n, pair in smooth.items() for kind, r in pair.items()
+           if r["status"] != "completed"],
     )
 
 

@@ -113,6 +113,26 @@ def test_reproduce_human_table():
     assert proc.returncode == 0 and "hc-f  0.9178941914  0.9178941914" in proc.stdout
 
 
+def test_reproduce_exits_1_naming_a_case_that_should_complete_and_did_not(monkeypatch):
+    from irb140.cli import reproduce_parts
+
+    real = reproduce_parts.simulate_cases
+
+    def one_stops(files, run_, folder, *args, **kwargs):  # the real runs, with hc-r's turned into a stop
+        runs = real(files, run_, folder, *args, **kwargs)
+        summary, planned = runs["hc-r"]
+        runs["hc-r"] = ({**summary, "status": "stopped", "completed": False}, planned)
+        return runs
+
+    monkeypatch.setattr(reproduce_parts, "simulate_cases", one_stops)
+    proc = run("reproduce", "--only", "table5.2", "--engine", "direct", "--json")
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert lines == ["irb140 reproduce: 1 case(s) that should complete did not: table5.2/hc-r (stopped)"]
+    out = json.loads(proc.stdout)["table5.2"]  # everything is still printed
+    assert out["hc"]["r"]["status"] == "stopped" and out["hc"]["s"]["completed"]
+
+
 BAD = {
     "unknown key": ('colour = "red"\n[[segments]]\npath = "sl"\n', ["colour", "unknown key"]),
     "malformed": ("[[segments]\n", ["not valid TOML"]),
