@@ -19,14 +19,22 @@ restriction around the last solution:
   jerk (``OptimalProfile.rest_ends``): sdd linear in s could never leave rest. Every limit is
   imposed at ``subdivisions + 1`` samples of every interval (both ends included, the jerk
   changing at a gridpoint), where each is linear in the variables, except for ``sigma``.
-* **The restriction.** With a trust bound ``x <= X`` at each sample, ``sigma l + k <= R`` holds
-  for every such ``x`` when ``sqrt(X) l + k <= R`` and ``k <= R`` (take ``l >= 0`` and ``l < 0``
-  apart): two linear rows per side, conservative, so every iterate is truly feasible at the
-  samples. ``X`` starts at the jerk-free optimum (no feasible profile is faster anywhere) and then
-  follows the last iterate, ``X = min(x_opt, (1 + delta) x_k)`` with ``delta`` shrinking
-  (:data:`TRUST_STEPS`): the restriction tightens towards the true constraint around the iterate.
-* **The objective.** The traversal time linearised at the last iterate, solved with HiGHS
-  (``scipy.optimize.linprog``); the shortest iterate is kept.
+* **The restriction.** A limit without a term outside sigma (joint jerk; torque rate without
+  viscous friction) reads ``|L . z + l0| <= R / sigma``, and ``R / sigma = R / sqrt(sigma^2)`` is
+  convex in ``sigma^2`` (linear in the variables): its tangent at any ``t > 0`` lies below it, so
+  the two rows ``+-(L . z + l0) + c sigma^2 <= b`` (``c = R / (2 t^1.5)``, ``b = 3 R / (2 sqrt t)``)
+  imply the limit for every sigma (the convex-concave procedure; exact at ``sigma^2 = t``). The
+  tangents start at the jerk-free optimum and move to each new iterate where their row is near its
+  bound (:class:`_Tangents`; any tangent point is safe, so the others stay). With viscous friction
+  the torque rate has a term ``k`` outside sigma; there a trust bound ``x <= X`` makes
+  ``sqrt(X) l + k <= R`` and ``k <= R`` imply ``sigma l + k <= R``. ``X`` starts at the jerk-free
+  optimum (no feasible profile is faster anywhere) and follows the last iterate,
+  ``X = min(x_opt, (1 + delta) x_k)``, ``delta`` shrinking (:data:`TRUST_SHRINK`) when the period stops
+  falling. Every iterate is truly feasible at the samples.
+* **The objective.** The traversal time linearised at the last iterate; the shortest iterate is
+  kept; the loop ends when the period falls by less than :data:`CONVERGED` (and, with trust-bound
+  rows, ``delta`` is below :data:`TRUST_END`). The programs share one HiGHS model
+  (:class:`~irb140.planning.topp.lp.WarmLP`), each re-solved from the last basis.
 * **Between the samples.** A dense check (:data:`CHECK_POINTS` per interval, a parabola through
   each local maximum) of every limit; where one peaks above its bound, every limit is imposed at
   that point too (a cut) and the last program solved again (:data:`REFINEMENTS` times at most).
@@ -80,6 +88,13 @@ CHECK_POINTS = 16
 #: re-solved profile peaks beside a single cut.
 CUT_BRACKET = 0.5
 
+#: Tangent rows (:class:`_Tangents`) move to a new iterate where within TANGENT_NEAR (relative)
+#: of their bound there and where sigma^2 moved by more than TANGENT_MOVED (relative); sigma^2 at
+#: or below TANGENT_FLOOR (relative) keeps its tangent.
+TANGENT_NEAR = 0.2
+TANGENT_MOVED = 1e-6
+TANGENT_FLOOR = 1e-12
+
 
 @dataclass(frozen=True)
 class _Samples:
@@ -102,6 +117,7 @@ class _Samples:
     interval: np.ndarray  # (n,) int
     theta: np.ndarray  # (n,) fraction of the interval
     where: np.ndarray  # (n,) path coordinate
+    sq: np.ndarray  # (n, 3): sigma^2 = sq . z (x, or the end's sign * a on a rest interval)
 
 
 def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tuple[bool, bool]) -> _Samples:
@@ -115,7 +131,7 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
     xd = np.column_stack([np.ones_like(d), 2.0 * d - d * d / span, d * d / span])
     sdd = np.column_stack([np.zeros_like(d), 1.0 - theta, theta])
     e = np.column_stack([np.zeros_like(d), -np.ones_like(d) / span, np.ones_like(d) / span])
-    s, x = sdd.copy(), xd.copy()
+    s, x, sq = sdd.copy(), xd.copy(), xd.copy()
     one = np.ones_like(d)
     is_rest = np.zeros(len(d), dtype=bool)
     for end in (0, 1):
@@ -130,7 +146,7 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
         sign = 1.0 if end == 0 else -1.0  # the end's "a" magnitude is sign * a_col
         z3 = np.zeros((int(at.sum()), 3))
         cols[at] = col
-        for arr, first in ((xd, c15 * th ** (4.0 / 3.0) * sign), (sdd, np.cbrt(th)),
+        for arr, first in ((xd, c15 * th ** (4.0 / 3.0) * sign), (sdd, np.cbrt(th)), (sq, np.full(len(th), sign)),
                            (e, np.full(len(th), sign / root6)), (s, math.sqrt(c15) * th),
                            (x, c15**1.5 * th**2 * sign)):
             block = z3.copy()
@@ -138,7 +154,7 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
             arr[at] = block
         one[at] = math.sqrt(c15) * th ** (2.0 / 3.0)
         is_rest[at] = True
-    return _Samples(cols, xd, sdd, e, s, x, one, is_rest, interval, theta, grid[interval] + d)
+    return _Samples(cols, xd, sdd, e, s, x, one, is_rest, interval, theta, grid[interval] + d, sq)
 
 
 @dataclass(frozen=True)
@@ -151,20 +167,35 @@ class _Trust:
 
 
 @dataclass
+class _Tangents:
+    """Sigma rows without a term outside sigma, ``|sigma (L . z + l0)| <= R``, as the convex-concave
+    restriction ``+-(L . z + l0) + c sigma^2 <= b`` with ``c = R / (2 t^1.5)``, ``b = 3 R / (2 sqrt t)``:
+    the tangent at ``sigma^2 = t`` of the convex ``R / sigma``, below it everywhere, so every row
+    holds the true limit for every sigma^2 > 0 (exact at ``t``). Two rows (``up``, ``down``) each."""
+
+    up: np.ndarray  # row indices
+    down: np.ndarray
+    l: np.ndarray  # (rows, 3) on cols
+    l0: np.ndarray  # (rows,)
+    r: np.ndarray
+    cols: np.ndarray  # (rows, 3)
+    sq: np.ndarray  # (rows, 3): sigma^2 on cols
+    t: np.ndarray  # (rows,) the tangent points
+
+
+@dataclass
 class _Block:
     """One set of samples and where its rows sit in the program: fixed rows, trust rows (``x <= X``
-    at the samples off the rest intervals), sigma rows divided by sigma (constant coefficients
-    ``l``: bounds ``(-R / sigma - l0, R / sigma - l0)``), sigma rows with a term ``k`` outside
-    sigma (coefficients ``sigma l + k`` change per program) and their companions ``|k . z| <= R``."""
+    at the samples off the rest intervals), tangent rows (:class:`_Tangents`), and sigma rows with a
+    term ``k`` outside sigma (coefficients ``sqrt(X) l + k`` change per program) with their
+    companions ``|k . z| <= R``."""
 
     samples: _Samples
     keep: np.ndarray  # the samples with fixed and trust rows
     upper: np.ndarray  # the jerk-free optimum's x at every sample (the first trust bound)
     cap: np.ndarray  # the velocity limits' bound of x there
     trust: np.ndarray  # row indices
-    divided: np.ndarray
-    divided_parts: tuple  # (l0, r) at the divided rows, each (rows,); the sample of each row
-    divided_sample: np.ndarray
+    tangents: _Tangents | None
     mixed: np.ndarray
     mixed_parts: tuple  # (l (rows, 3), l0, k (rows, 3), r, cols (rows, 3))
     mixed_sample: np.ndarray
@@ -268,10 +299,8 @@ class _Program:
                 sig_k.append(np.zeros_like(lin3))
             sig_r.append(np.broadcast_to(r_max, dq.shape))
         empty = np.zeros(0, dtype=np.int32)
-        divided, mixed = empty, empty
-        divided_parts: tuple = ()
-        mixed_parts: tuple = ()
-        divided_sample, mixed_sample = empty, empty
+        mixed, mixed_parts, mixed_sample, tangents = empty, (), empty, None
+        upper = np.asarray(self.upper(sm.where), dtype=float)
         if sig_l:
             l, l0, k, r = (np.concatenate(part, axis=1) for part in (sig_l, sig_l0, sig_k, sig_r))
             sample = np.broadcast_to(np.arange(len(sm.where))[:, None], l0.shape)
@@ -279,18 +308,57 @@ class _Program:
             used = np.any(k != 0.0, axis=2)
             plain = ~used
             if plain.any():
-                lp_rows = l[plain]
-                divided = lp.add_rows(self._rows(lp_rows, cols[plain]), np.full(len(lp_rows), -np.inf),
-                                      np.full(len(lp_rows), np.inf))
-                divided_parts, divided_sample = (l0[plain], r[plain]), sample[plain]
+                at = sample[plain]
+                top = upper.copy()  # sigma^2 of the jerk-free optimum: the first tangent points
+                for i, value in self._rest_top(_Trust()):
+                    top[sm.interval == i] = value**2
+                t = np.maximum(top[at], TANGENT_FLOOR * max(float(np.max(upper)), 1.0))
+                tangents = _Tangents(empty, empty, l[plain], l0[plain], r[plain], cols[plain], sm.sq[at], t)
+                lo = np.full(len(t), -np.inf)
+                up_m, down_m, b_up, b_down = self._tangent_rows(tangents, np.arange(len(t)))
+                tangents.up = lp.add_rows(up_m, lo, b_up)
+                tangents.down = lp.add_rows(down_m, lo, b_down)
             if used.any():
                 kk, rr = k[used], r[used]
                 mixed = lp.add_rows(self._rows(l[used] + kk, cols[used]), np.full(len(rr), -np.inf),
                                     np.full(len(rr), np.inf))
                 lp.add_rows(self._rows(kk, cols[used]), -rr, rr)  # the companions k . z <= R
                 mixed_parts, mixed_sample = (l[used], l0[used], kk, rr, cols[used]), sample[used]
-        upper = np.asarray(self.upper(sm.where), dtype=float)
-        self.blocks.append(_Block(sm, keep, upper, cap[keep], trust, divided, divided_parts, divided_sample, mixed, mixed_parts, mixed_sample))
+        self.blocks.append(_Block(sm, keep, upper, cap[keep], trust, tangents, mixed, mixed_parts, mixed_sample))
+
+    def _tangent_rows(self, tg: _Tangents, rows: np.ndarray):
+        """The up and down rows (matrices over all columns) and right-hand sides of tangents ``rows``."""
+        t, r = tg.t[rows], tg.r[rows]
+        c = 0.5 * r / t**1.5
+        b = 1.5 * r / np.sqrt(t)
+        cx = c[:, None] * tg.sq[rows]
+        return (self._rows(tg.l[rows] + cx, tg.cols[rows]), self._rows(cx - tg.l[rows], tg.cols[rows]),
+                b - tg.l0[rows], b + tg.l0[rows])
+
+    def _move_tangents(self, tg: _Tangents, z: np.ndarray) -> None:
+        """Place the tangents at iterate ``z`` where their row is within TANGENT_NEAR of its bound
+        there and sigma^2 moved (the others hold as they are: any tangent point is safe)."""
+        s2 = np.sum(tg.sq * z[tg.cols], axis=1)
+        ok = s2 > TANGENT_FLOOR * max(float(np.max(tg.t)), 1.0)
+        lz = np.sum(tg.l * z[tg.cols], axis=1) + tg.l0
+        c, b = 0.5 * tg.r / tg.t**1.5, 1.5 * tg.r / np.sqrt(tg.t)
+        near = np.abs(lz) + c * s2 >= (1.0 - TANGENT_NEAR) * b
+        move = ok & near & (np.abs(s2 - tg.t) > TANGENT_MOVED * tg.t)
+        rows = np.flatnonzero(move)
+        if not len(rows):
+            return
+        tg.t[rows] = s2[rows]
+        up_m, down_m, b_up, b_down = self._tangent_rows(tg, rows)
+        for index, m, b in ((tg.up[rows], up_m, b_up), (tg.down[rows], down_m, b_down)):
+            m = m.tocsr()
+            m.sort_indices()
+            self.lp.coefficients(index[np.repeat(np.arange(len(rows)), np.diff(m.indptr))], m.indices, m.data)
+            self.lp.row_bounds(index, np.full(len(rows), -np.inf), b)
+
+    @property
+    def has_mixed(self) -> bool:
+        """Whether some sigma rows rely on the trust bound (a term outside sigma: viscous friction's rate)."""
+        return any(len(b.mixed) for b in self.blocks)
 
     def _equalities(self):
         """``x_i+1 - x_i - D (a_i + a_i+1) = 0`` on the linear intervals; the rest intervals tie the
@@ -348,17 +416,13 @@ class _Program:
                 x_top = np.minimum(x_top, (1.0 + trust.delta) * last)
             top = np.where(sm.rest[b.keep], np.inf, x_top[b.keep])
             lp.row_bounds(b.trust, np.full(len(b.trust), -np.inf), np.minimum(top, b.cap))
-            if not (len(b.divided) or len(b.mixed)):
+            if b.tangents is not None and trust.z is not None:
+                self._move_tangents(b.tangents, trust.z)
+            if not len(b.mixed):
                 continue
             sig = np.sqrt(np.maximum(x_top, 0.0))
             for i, value in rest_top:
                 sig[sm.interval == i] = value
-            if len(b.divided):
-                l0, r = b.divided_parts
-                sg = sig[b.divided_sample]
-                with np.errstate(divide="ignore"):
-                    reach = np.where(sg > 0.0, r / sg, np.inf)
-                lp.row_bounds(b.divided, -reach - l0, reach - l0)
             if len(b.mixed):
                 l, l0, k, r, cols = b.mixed_parts
                 sg = sig[b.mixed_sample]
@@ -519,6 +583,8 @@ def solve(
             best, best_t, trust = trial, period, around
             if gain >= CONVERGED:
                 continue  # the same trust region while the period keeps falling
+            if not program.has_mixed:
+                break  # the tangent rows are exact at the iterate: converged
         delta *= TRUST_SHRINK
     best = _refine(jp, program, best, trust, grid, limits, (x0, x1))
     return program.profile(best, limits, time.perf_counter() - t0)

@@ -177,14 +177,17 @@ def test_the_time_law_follows_the_period_through_the_rest_ends(hc_smooth):
 
 
 def test_a_too_fast_end_velocity_is_refused_with_the_largest_feasible():
-    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(100.0,) * 3)
+    # From rest under a 30 rad/s^3 jerk limit the short line cannot reach the jerk-free boundary velocity.
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(30.0,) * 3)
     path = JointPath(RobotParameters(), preset("sl"))
-    with pytest.raises(InfeasibleError, match=r"start velocity 1.57 is infeasible .* the largest feasible is 1.54"):
-        jerk.solve(path, preset("sl").s_range, limits, start=1.57, end="zero")
-    # "boundary" is the largest feasible start under the jerk limit, below the jerk-free one.
-    prof = jerk.solve(path, preset("sl").s_range, limits, start="boundary", end="zero")
-    free = solve(path, preset("sl").s_range, limits.second_order(), start="boundary", end="zero")
-    assert 1.5 < prof(prof.s_start) < 1.545 < 1.58 < free(free.s_start)
+    with pytest.raises(InfeasibleError, match=r"end velocity 1 is infeasible .* the largest feasible is 0\.82"):
+        jerk.solve(path, preset("sl").s_range, limits, start="zero", end=1.0)
+    # "boundary" is the largest feasible end under the jerk limit, below the jerk-free one.
+    prof = jerk.solve(path, preset("sl").s_range, limits, start="zero", end="boundary")
+    free = solve(path, preset("sl").s_range, limits.second_order(), start="zero", end="boundary")
+    assert 0.815 < prof(prof.s_end) < 0.825 < 1.25 < free(free.s_end)
+    s = np.linspace(*preset("sl").s_range, 100 * (len(prof.grid) - 1) + 1)
+    assert max(constraint_ratios(path, prof, limits, s).values()) <= 1.0
 
 
 SCENARIO = """
