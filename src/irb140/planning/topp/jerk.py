@@ -209,8 +209,9 @@ def _new_points(sm: _Samples) -> np.ndarray:
 
 class _Program:
     """The linear programs of one path, kept in one warm-started HiGHS model: the rows are built
-    once per set of samples; a program changes the trust and sigma rows' bounds (and the
-    coefficients of sigma rows with a term outside sigma), the end columns and the objective."""
+    once per set of samples (a block); a program changes the trust rows' bounds, the tangent rows
+    near their bounds, the trust-bound sigma rows' coefficients and bounds, the end columns and the
+    objective. ``upper(s)`` is the jerk-free optimum's x (the first trust bound and tangent points)."""
 
     def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool], upper):
         n = len(grid) - 1
@@ -231,11 +232,6 @@ class _Program:
         self.blocks: list[_Block] = []
         self._period_nodes = None
         self.add_samples(np.repeat(np.arange(n), m + 1), np.tile(np.arange(m + 1) / m, n))
-
-    @property
-    def where(self) -> np.ndarray:
-        """The path coordinate of every sample, block after block."""
-        return np.concatenate([b.samples.where for b in self.blocks])
 
     def add_samples(self, interval: np.ndarray, theta: np.ndarray) -> None:
         """Impose every limit at more points (``theta`` of ``interval``): the refinement's cuts."""
