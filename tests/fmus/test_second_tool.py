@@ -76,12 +76,14 @@ LIBCOSIM_MAX_JOINT_ERROR = 2e-3
 
 @pytest.fixture(scope="module")
 def packages(fmu_dir, tmp_path_factory):
-    """hc-s, vc-s and sl-s exported as SSP packages (Jacobi gains, the export's default)."""
+    """hc-s, vc-s and sl-s exported as SSP packages (Jacobi gains, the export's default), and the
+    jerk-limited hc-s (its trajectory unit plans with HiGHS inside the host's embedded Python)."""
     from irb140.cli.ssp import export
 
     out = tmp_path_factory.mktemp("ssp")
-    return {name: export(THESIS / f"{name}.toml", SimOptions(mode="jacobi"), out, fmu_dir)[0]
-            for name in ("hc-s", "vc-s", "sl-s")}
+    files = {name: THESIS / f"{name}.toml" for name in ("hc-s", "vc-s", "sl-s")}
+    files["smooth/hc-s"] = THESIS.parent / "smooth" / "hc-s.toml"
+    return {name: export(file, SimOptions(mode="jacobi"), out, fmu_dir)[0] for name, file in files.items()}
 
 
 def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
@@ -106,7 +108,7 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
     return np.array(rows, dtype=float)
 
 
-@pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s"])
+@pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s", "smooth/hc-s"])
 def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
     from irb140.sim.analysis import Trace, metrics
     from irb140.cli.ssp import load_package

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import re
 
 from typing import TYPE_CHECKING
 
@@ -75,9 +76,16 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
     timing = "Jacobi" if options.mode == "jacobi" else "Gauss-Seidel"
     description = (f"IRB140 closed loop of scenario {scenario.name} at 4 ms: "
                    f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing")
-    path = write_ssp(system_from_dict(system), out / f"{scenario.name}.ssp", scenario.name, description,
+    path = write_ssp(system_from_dict(system), out / f"{package_stem(scenario.name)}.ssp", scenario.name, description,
                      f"irb140-topp {__version__}")
     return path, system, planned
+
+
+def package_stem(name: str) -> str:
+    """The package's file name (without ``.ssp``) for a scenario name: every character other than
+    letters, digits, ``.``, ``_`` and ``-`` becomes ``-`` (``smooth/hc-s`` -> ``smooth-hc-s``)."""
+    stem = re.sub(r"[^A-Za-z0-9._-]", "-", name).strip(".")
+    return stem or "scenario"
 
 
 def execute(args: argparse.Namespace) -> int:

@@ -32,6 +32,21 @@ def test_a_package_runs_bit_identically_to_its_scenario(fmu_dir, tmp_path, scena
     assert a["scenario"] == scenario and a["mode"] == mode and a["completed"]
 
 
+def test_a_scenario_named_with_a_slash_is_packaged_under_a_file_name(fmu_dir, tmp_path):
+    # The shipped optimal/, smooth/ and tool/ scenarios are named "smooth/hc-s" and so on.
+    from irb140.cli.ssp import package_stem
+
+    assert package_stem("smooth/hc-s") == "smooth-hc-s" and package_stem("../x y") == "-x-y"
+    proc = run("export-ssp", str(THESIS.parent / "smooth" / "sl-s.toml"), "--out", str(tmp_path),
+               "--fmu-dir", str(fmu_dir), "--json")
+    assert proc.returncode == 0, proc.stderr
+    info = json.loads(proc.stdout)
+    assert info["ssp"] == str(tmp_path / "smooth-sl-s.ssp") and info["scenario"] == "smooth/sl-s"
+    sim = run("simulate", info["ssp"], "--out", str(tmp_path / "run"), "--no-plots", "--json")
+    assert sim.returncode == 0, sim.stderr
+    assert json.loads(sim.stdout)["completed"]
+
+
 def test_the_package_carries_the_gains_of_its_timing(fmu_dir, tmp_path):
     for mode in ("jacobi", "gauss-seidel"):
         proc = run("export-ssp", str(THESIS / "vc-s.toml"), "--out", str(tmp_path / mode), "--mode", mode,
