@@ -15,6 +15,10 @@ from scipy import sparse
 
 __all__ = ["WarmLP"]
 
+#: HiGHS's ``simplex_strategy`` values: its default (the dual simplex) and the primal simplex.
+DEFAULT_SIMPLEX = 1
+PRIMAL_SIMPLEX = 4
+
 
 class WarmLP:
     """``min c . z`` subject to ``lo <= A z <= hi`` and column bounds, kept between solves.
@@ -71,8 +75,12 @@ class WarmLP:
         h.run()
         status = h.getModelStatus()
         if status not in (highspy.HighsModelStatus.kOptimal, highspy.HighsModelStatus.kInfeasible):
-            h.clearSolver()  # a warm start that ended undecided: solve this one from scratch
+            # Undecided (the dual simplex near a feasibility threshold): this one from scratch with
+            # the primal simplex, which decides there.
+            h.clearSolver()
+            h.setOptionValue("simplex_strategy", PRIMAL_SIMPLEX)
             h.run()
+            h.setOptionValue("simplex_strategy", DEFAULT_SIMPLEX)
             status = h.getModelStatus()
         if status != highspy.HighsModelStatus.kOptimal:
             return None
