@@ -10,7 +10,8 @@ For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque li
   (path evaluation included; toppra's grid proposal included at its default grid), at matched
   grids and at each one's default (ours 200 intervals, toppra its own proposal);
 * a sweep of grid sizes for both, printed and drawn as period error against compute time
-  (log-log), ``benchmarks/topp_error_vs_time.png``;
+  (log-log), ``benchmarks/topp_error_vs_time.png``; where toppra has not reached a 1e-4 error by N = 3200 it
+  runs on alone, doubling N, to 25600;
 * the compute time each needs for a period error of 1e-4, interpolated on that sweep;
 * the worst limit ratio of each default profile on a grid 100 times finer than its own (ours
   holds every limit between gridpoints; toppra imposes them at its gridpoints only).
@@ -48,6 +49,8 @@ CASES = {
     "hc torque": ("hc", (-math.pi, math.pi), PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False)),
 }
 SWEEP = (50, 100, 200, 400, 800, 1600, 3200)
+#: Where toppra has not reached a 1e-4 period error by the sweep's end, it runs on, doubling N, to here.
+TOPPRA_BEYOND = 25600
 
 
 class PreEvaluated:
@@ -185,8 +188,16 @@ def main() -> int:
         print(f"  {label}: " + "; ".join(cells))
         def reach(points):
             value = at_accuracy(points, 1e-4)
-            return f"not reached by N = {SWEEP[-1]}" if math.isnan(value) else f"{value * 1e3:.1f} ms"
+            return "not reached" if math.isnan(value) else f"{value * 1e3:.1f} ms"
 
+        if have_toppra and math.isnan(at_accuracy(theirs, 1e-4)):
+            # Beyond the sweep, toppra alone until it reaches 1e-4 (it is first order: about C / N).
+            n = SWEEP[-1]
+            while math.isnan(at_accuracy(theirs, 1e-4)) and n < TOPPRA_BEYOND:
+                n *= 2
+                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)
+                theirs.append((tt, abs(tp.period() / refs[label] - 1)))
+                print(f"    toppra N={n}: {theirs[-1][1]:.1e} in {tt * 1e3:.1f} ms")
         line = f"    time to a 1e-4 period error: ours {reach(mine)}"
         if have_toppra:
             line += f", toppra {reach(theirs)}"
