@@ -444,10 +444,12 @@ def _peak_torque_rates(res, guard: int | None = None) -> list[float]:
     if guard is not None and any(f"trajectory.qd_ref{i}" not in res.names for i in (1, 2, 3)):
         return [math.nan] * 3  # a system whose trajectory unit does not record the reference velocity
     for i in (1, 2, 3):
-        tau = np.array([row[res.names.index(f"controller.tau{i}")] for row in res.rows], dtype=float)
+        tau_col = res.names.index(f"controller.tau{i}")
+        tau = np.array([row[tau_col] for row in res.rows], dtype=float)
         rate = np.abs(np.diff(tau)) / res.step
         if guard is not None and len(rate):
-            qd = np.array([row[res.names.index(f"trajectory.qd_ref{i}")] for row in res.rows], dtype=float)
+            qd_col = res.names.index(f"trajectory.qd_ref{i}")
+            qd = np.array([row[qd_col] for row in res.rows], dtype=float)
             flip = np.flatnonzero(np.sign(qd[1:]) != np.sign(qd[:-1]))
             near = np.zeros(len(rate), dtype=bool)
             for k in range(-guard, guard + 1):

@@ -186,7 +186,7 @@ class _Tangents:
 @dataclass
 class _Block:
     """One set of samples and where its rows sit in the program: fixed rows, trust rows (``x <= X``
-    at the samples off the rest intervals), tangent rows (:class:`_Tangents`), and sigma rows with a
+    and the velocity limits' cap; the cap alone on the rest intervals), tangent rows (:class:`_Tangents`), and sigma rows with a
     term ``k`` outside sigma (coefficients ``sqrt(X) l + k`` change per program) with their
     companions ``|k . z| <= R``."""
 
