@@ -257,17 +257,11 @@ def orbital_torque(
     else:
         qp, qdp = q_now, (qd0, qd1, qd2)
         f0, f1, f2 = rd0, rd1, rd2
-    p = model.dynamic_vector()
-    m = gen.mass_matrix(qp, p)
-    c = gen.coriolis_matrix(qp, qdp, p)
-    g = gen.gravity(qp, p)
-    fr = friction(model, (f0, f1, f2)) if friction_compensation else (0.0, 0.0, 0.0)
-    b0, b1, b2 = a0 + v0, a1 + v1, a2 + v2
-    tau = (
-        m[0][0] * b0 + m[0][1] * b1 + m[0][2] * b2 + c[0][0] * f0 + c[0][1] * f1 + c[0][2] * f2 + g[0] + fr[0],
-        m[1][0] * b0 + m[1][1] * b1 + m[1][2] * b2 + c[1][0] * f0 + c[1][1] * f1 + c[1][2] * f2 + g[1] + fr[1],
-        m[2][0] * b0 + m[2][1] * b1 + m[2][2] * b2 + c[2][0] * f0 + c[2][1] * f1 + c[2][2] * f2 + g[2] + fr[2],
-    )
+    t0, t1, t2 = gen.torque_k(qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2), model.hoisted_vector())
+    if friction_compensation:
+        fr = friction(model, (f0, f1, f2))
+        t0, t1, t2 = t0 + fr[0], t1 + fr[1], t2 + fr[2]
+    tau = (t0, t1, t2)
     limit = gains.integral_max
     xi = []
     for x, y, k in ((x0, y0, wi[0]), (x1, y1, wi[1]), (x2, y2, wi[2])):

@@ -128,6 +128,109 @@ def _function(sp, name: str, doc: str, args: str, unpack: list[str], exprs, shap
     return "\n".join(lines) + "\n"
 
 
+def _trig_polynomial(sp, q, expr, gens):
+    """``expr`` as a polynomial in ``cos q2, sin q2, cos q3, sin q3`` and ``gens`` whose
+    coefficients depend on the parameters only, reduced by ``sin^2 = 1 - cos^2``: a dict
+    from exponent tuples (C2, S2, C3, S3, *gens) to coefficients."""
+    c2, s2, c3, s3 = sp.symbols("C2 S2 C3 S3")
+    trig = {sp.cos(q[1]): c2, sp.sin(q[1]): s2, sp.cos(q[2]): c3, sp.sin(q[2]): s3}
+    e = sp.expand(sp.expand(expr).subs(trig))
+    if e.has(*q):
+        raise RuntimeError(f"the dynamics depend on the joint angles other than through q2, q3: {e.free_symbols}")
+    out: dict = {}
+    work = list(sp.Poly(e, c2, s2, c3, s3, *gens).terms())
+    while work:
+        mon, coef = work.pop()
+        for sin_at in (1, 3):  # S^2 = 1 - C^2
+            if mon[sin_at] >= 2:
+                lower = list(mon)
+                lower[sin_at] -= 2
+                raised = list(lower)
+                raised[sin_at - 1] += 2
+                work += [(tuple(lower), coef), (tuple(raised), -coef)]
+                break
+        else:
+            out[mon] = sp.expand(out.get(mon, 0) + coef)
+    return {m: c for m, c in out.items() if c != 0}
+
+
+def _hoisted(sp, q, p, named_exprs, gens):
+    """Split expressions into parameter-only constants and the code that combines them.
+
+    Returns the constants (sympy expressions in ``p``, in a fixed order) and, per name, the
+    expressions rewritten with symbols ``k0, k1, ...`` for the constants, each a sum over its
+    product of ``gens`` of a Horner form in the sines and cosines.
+    """
+    c2, s2, c3, s3 = sp.symbols("C2 S2 C3 S3")
+    polys = {name: [_trig_polynomial(sp, q, e, gens) for e in exprs] for name, exprs in named_exprs.items()}
+    constants = sorted({c for ps in polys.values() for d in ps for c in d.values()}, key=sp.default_sort_key)
+    ks = sp.symbols(f"k0:{len(constants)}")
+    symbol_of = dict(zip(constants, ks))
+    rewritten = {}
+    for name, ps in polys.items():
+        out = []
+        for d in ps:
+            groups: dict = {}
+            for mon, coef in d.items():
+                angle = c2 ** mon[0] * s2 ** mon[1] * c3 ** mon[2] * s3 ** mon[3]
+                rest = sp.Mul(*[g ** e for g, e in zip(gens, mon[4:])])
+                groups[rest] = groups.get(rest, 0) + symbol_of[coef] * angle
+            out.append(sp.Add(*[rest * sp.horner(g, c2, s2, c3, s3) for rest, g in
+                                sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))]))
+        rewritten[name] = out
+    return constants, ks, rewritten
+
+
+HOISTED_DOC = '''
+# The hot paths (the plant's integrator, the controller's law) use the forms below: every
+# parameter-only product folded into the constants ``k = hoisted_constants(p)``, computed once
+# per parameter set, and the rest a polynomial in cos/sin of q2, q3 (the joint angle q1 does not
+# enter M, C, G: the arm turns about the vertical). Same values as the functions above to rounding.
+'''
+
+
+def _hoisted_functions(sp, q, qd, p, mass, cor, grav) -> str:
+    """Text of ``hoisted_constants``, ``mass_matrix_and_bias_k`` and ``torque_k``."""
+    w = sp.symbols("w1:4", real=True)
+    a = sp.symbols("dd1:4", real=True)  # not a1..a3: those are link lengths
+    bias = [sum(cor[i][j] * qd[j] for j in range(3)) + grav[i] for i in range(3)]
+    torque = [sum(mass[i][j] * a[j] + cor[i][j] * w[j] for j in range(3)) + grav[i] for i in range(3)]
+    upper = [mass[i][j] for i in range(3) for j in range(i, 3)]
+    constants, ks, rewritten = _hoisted(sp, q, p, {"mb": upper + bias, "torque": torque}, (*qd, *w, *a))
+    lines = [HOISTED_DOC, "", "def hoisted_constants(p):",
+             '    """The parameter-only constants of ``mass_matrix_and_bias_k`` and ``torque_k``',
+             '    (a tuple of float, SI units of their terms) from the 35-number vector ``p``."""',
+             f"    ({', '.join(PARAM_NAMES)}) = p"]
+    subs, reduced = sp.cse(constants, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    for sym, expr in subs:
+        lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")
+    lines.append("    return (")
+    lines += [f"        {sp.pycode(e, fully_qualified_modules=False)}," for e in reduced]
+    lines.append("    )")
+    unpack_k = f"    ({', '.join(map(str, ks))},) = k"
+    angles = ["    C2 = cos(q[1])", "    S2 = sin(q[1])", "    C3 = cos(q[2])", "    S3 = sin(q[2])"]
+
+    def body(exprs):
+        subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+        return [f"    {sym} = {sp.pycode(e, fully_qualified_modules=False)}" for sym, e in subs], \
+            [sp.pycode(e, fully_qualified_modules=False) for e in reduced]
+
+    code, o = body(rewritten["mb"])
+    lines += ["", "", "def mass_matrix_and_bias_k(q, qd, k, cos=cos, sin=sin):",
+              '    """``mass_matrix_and_bias`` from the constants ``k = hoisted_constants(p)``."""',
+              "    qd1, qd2, qd3 = qd", unpack_k] + angles + code
+    lines += ["    return (",
+              f"        (({o[0]}, {o[1]}, {o[2]}), ({o[1]}, {o[3]}, {o[4]}), ({o[2]}, {o[4]}, {o[5]})),",
+              f"        ({o[6]}, {o[7]}, {o[8]}),", "    )"]
+    code, o = body(rewritten["torque"])
+    lines += ["", "", "def torque_k(q, qd, w, a, k, cos=cos, sin=sin):",
+              '    """``M(q) a + C(q, qd) w + G(q)`` (N m) from the constants ``k = hoisted_constants(p)``',
+              '    (``a`` in rad/s^2, ``w`` in rad/s)."""',
+              "    qd1, qd2, qd3 = qd", "    w1, w2, w3 = w", "    dd1, dd2, dd3 = a", unpack_k] + angles + code
+    lines.append(f"    return ({o[0]}, {o[1]}, {o[2]})")
+    return "\n".join(lines) + "\n"
+
+
 def generate() -> str:
     """Text of the generated module.
 
@@ -167,6 +270,7 @@ def generate() -> str:
         (mass, bias),
         "matrix+vector",
     )
+    text += "\n" + _hoisted_functions(sp, q, qd, p, mass, cor, grav)
     return text
 
 

@@ -338,3 +338,209 @@ def mass_matrix_and_bias(q, qd, p, cos=cos, sin=sin):
         ),
         (cx1*qd1*(-cz1*m1*qd1 + x73) - cz1*x99 + cz1*(cx1*m1*x76 + x99) - x1*(Ixx2*qd2*x100 + cy2*x107 - cy2*x74 - cz2*x98 + qd2*x120 + qd2*x122 + x100*x105 + x109*x123 + x116*x20 + x119*x16) + x3*(Iyy2*qd2*x102 + cx2*x74 - cz2*x92 + qd2*x101 - qd2*x104 + x102*x105 + x106*x107 - x108*x109 + x116*x16 - x119*x20) + x74*(a1 - cx1), Ixz3*qd1*x67 + Iyz3*qd1*x65 - cx2*x98 - cx3*x91 - cy2*m3*x108 - cy2*x92 + cy3*m3*x83 - m3*x106*x123 + qd1*x1*x122 + qd1*x104*x3 - x100*x103 - x102*x121 - x124 - x125, Ixz3*x117 + Iyz3*qd1*x65 + cy3*x84 - x124 - x125 - x18*(-g*x66 - x85 - x86 - x87 + x88 + x89)),
     )
+
+
+# The hot paths (the plant's integrator, the controller's law) use the forms below: every
+# parameter-only product folded into the constants ``k = hoisted_constants(p)``, computed once
+# per parameter set, and the rest a polynomial in cos/sin of q2, q3 (the joint angle q1 does not
+# enter M, C, G: the arm turns about the vertical). Same values as the functions above to rounding.
+
+
+def hoisted_constants(p):
+    """The parameter-only constants of ``mass_matrix_and_bias_k`` and ``torque_k``
+    (a tuple of float, SI units of their terms) from the 35-number vector ``p``."""
+    (a1, a2, a3, d1, g, m1, cx1, cy1, cz1, Ixx1, Ixy1, Ixz1, Iyy1, Iyz1, Izz1, m2, cx2, cy2, cz2, Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2, m3, cx3, cy3, cz3, Ixx3, Ixy3, Ixz3, Iyy3, Iyz3, Izz3) = p
+    x0 = a1*m3
+    x1 = cx3*x0
+    x2 = 2*x1
+    x3 = cy2*m2
+    x4 = a1*x3
+    x5 = 2*x4
+    x6 = cy3*x0
+    x7 = 2*x6
+    x8 = a2*m3
+    x9 = cx3*x8
+    x10 = 4*x9
+    x11 = 2*x9
+    x12 = cy3*x8
+    x13 = 2*x12
+    x14 = g*m3
+    x15 = cx3*x14
+    x16 = Ixy3 - cx3*cy3*m3
+    x17 = -x16
+    x18 = Ixz3 - cx3*cz3*m3
+    x19 = -x18
+    x20 = Iyz3 - cy3*cz3*m3
+    x21 = cx2*m2
+    x22 = x21 + x8
+    x23 = a1*x22
+    x24 = -Ixz2 + cz2*x21 + cz3*x8
+    x25 = cx3**2*m3
+    x26 = cy3**2*m3
+    x27 = Izz3 + x25 + x26
+    x28 = Ixx3 - Iyy3 - x25 + x26
+    x29 = -x28
+    x30 = Ixy2 - cx2*cy2*m2 + x16
+    x31 = -x30
+    x32 = cy2**2*m2
+    x33 = a2**2*m3 + cx2**2*m2
+    x34 = Iyy2 + Iyy3 + x25 + x33
+    x35 = -Ixx2 - Ixx3 - x26 - x32 + x34
+    x36 = a1**2
+    return (
+        -x2,
+        -x1,
+        x1,
+        x2,
+        -x5,
+        -x4,
+        x4,
+        x5,
+        -x7,
+        -x6,
+        x6,
+        x7,
+        -x10,
+        -x11,
+        -x9,
+        x9,
+        x11,
+        x10,
+        -4*x12,
+        -x13,
+        -x12,
+        x12,
+        x13,
+        -x15,
+        x15,
+        -g*x3,
+        cy3*x14,
+        8*x17,
+        4*x17,
+        2*x17,
+        x17,
+        x16,
+        2*x16,
+        4*x16,
+        8*x16,
+        2*x19,
+        x19,
+        x18,
+        2*x18,
+        -Iyz2 + cy2*cz2*m2,
+        -x20,
+        x20,
+        2*x20,
+        -x23,
+        x23,
+        2*x23,
+        -g*x22,
+        x24,
+        -x24,
+        x27,
+        2*x29,
+        x29,
+        x28,
+        2*x28,
+        4*x28,
+        4*x31,
+        2*x31,
+        x31,
+        x30,
+        2*x30,
+        Izz2 + x27 + x32 + x33,
+        2*x35,
+        x35,
+        -x35,
+        Iyy1 + cx1**2*m1 + cz1**2*m1 + cz2**2*m2 + cz3**2*m3 + m2*x36 + m3*x36 + x34,
+    )
+
+
+def mass_matrix_and_bias_k(q, qd, k, cos=cos, sin=sin):
+    """``mass_matrix_and_bias`` from the constants ``k = hoisted_constants(p)``."""
+    qd1, qd2, qd3 = qd
+    (k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15, k16, k17, k18, k19, k20, k21, k22, k23, k24, k25, k26, k27, k28, k29, k30, k31, k32, k33, k34, k35, k36, k37, k38, k39, k40, k41, k42, k43, k44, k45, k46, k47, k48, k49, k50, k51, k52, k53, k54, k55, k56, k57, k58, k59, k60, k61, k62, k63, k64,) = k
+    C2 = cos(q[1])
+    S2 = sin(q[1])
+    C3 = cos(q[2])
+    S3 = sin(q[2])
+    x0 = S3*k13
+    x1 = C3*k8 + S3*k0
+    x2 = k45 + x1
+    x3 = C3*k50 + S3*k33
+    x4 = C3*(k22 + x3) + S3*k16 + k63
+    x5 = S3*k19
+    x6 = C3*k40 + S3*k36
+    x7 = C3*k36 + S3*k41
+    x8 = k39 + x7
+    x9 = qd2*qd3
+    x10 = qd3**2
+    x11 = C3*k41 + S3*k37
+    x12 = qd2**2
+    x13 = C3*k34 + S3*k54
+    x14 = C3*k54 + S3*k27
+    x15 = C3*k0 + S3*k11
+    x16 = S3*k22
+    x17 = C3*k28 + S3*k50
+    x18 = C3*(k13 + x17) + x16
+    x19 = k59 + x18
+    x20 = C3*k23 + S3*k26
+    x21 = C3*k26 + S3*k24
+    x22 = S3*k21
+    x23 = qd1**2
+    x24 = C3*k10 + S3*k2
+    x25 = C3*k2 + S3*k9
+    x26 = S3*k20
+    x27 = C3*(C3*k32 + S3*k52 + k15) + x26
+    return (
+        ((C2*(C2*x4 + C3*k3 + S2*(C3*(C3*k33 + S3*k53 + k16) + k56 + x5) + S3*k8 + k7) + C3*(C3*k52 + S3*k29 + k19) + S2*x2 + k64 + x0, C2*(k48 + x6) + S2*x8, C2*x6 + S2*x7), (C2*(k48 + x6) + S2*x8, C3*k19 + k60 + x0, C3*k20 + S3*k14 + k49), (C2*x6 + S2*x7, C3*k20 + S3*k14 + k49, k49)),
+        (qd1*qd2*(C2*(C2*(C3*(k17 + x13) + S3*k18 + k55) + S2*(C3*(k18 + x14) + S3*k12 + k61) + x2) + S2*(k4 + x15) + x19) + qd1*qd3*(C2*(C2*(C3*(k16 + x13) + k28 + x5) + S2*(C3*(k19 + x14) + k50 + x0) + x1) + S2*x15 + k32 + x18) + x10*(C2*x7 + S2*x11) + x12*(C2*x8 + S2*(k47 + x11)) + x9*(C2*(C3*k35 + S3*k42) + S2*(C3*k42 + S3*k38)), C2*(k25 + x20) + S2*(k46 + x21) + x10*(C3*k14 + x22) + x23*(C2*(C2*x19 + S2*x4 + k43 + x24) + S2*(k6 + x25) + k57 + x27) + x9*(C3*k13 + x16), C2*x20 + S2*x21 + x12*(C3*k15 + x26) + x23*(C2*(C2*(C3*(k14 + x17) + k32 + x22) + S2*(C3*(k21 + x3) + S3*k15 + k52) + x24) + S2*x25 + k30 + x27)),
+    )
+
+
+def torque_k(q, qd, w, a, k, cos=cos, sin=sin):
+    """``M(q) a + C(q, qd) w + G(q)`` (N m) from the constants ``k = hoisted_constants(p)``
+    (``a`` in rad/s^2, ``w`` in rad/s)."""
+    qd1, qd2, qd3 = qd
+    w1, w2, w3 = w
+    dd1, dd2, dd3 = a
+    (k0, k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15, k16, k17, k18, k19, k20, k21, k22, k23, k24, k25, k26, k27, k28, k29, k30, k31, k32, k33, k34, k35, k36, k37, k38, k39, k40, k41, k42, k43, k44, k45, k46, k47, k48, k49, k50, k51, k52, k53, k54, k55, k56, k57, k58, k59, k60, k61, k62, k63, k64,) = k
+    C2 = cos(q[1])
+    S2 = sin(q[1])
+    C3 = cos(q[2])
+    S3 = sin(q[2])
+    x0 = C3*k40 + S3*k36
+    x1 = C3*k36 + S3*k41
+    x2 = C2*x0 + S2*x1
+    x3 = C3*k41 + S3*k37
+    x4 = C2*x1 + S2*x3
+    x5 = w3*x4
+    x6 = qd3*w2
+    x7 = k39 + x1
+    x8 = C2*(k48 + x0) + S2*x7
+    x9 = qd2*w2
+    x10 = S3*k20
+    x11 = C3*k33 + S3*k53
+    x12 = S3*k14
+    x13 = C3*k53 + S3*k28
+    x14 = C3*k9 + S3*k1
+    x15 = C3*k1 + S3*k10
+    x16 = S3*k21
+    x17 = C3*(C3*k29 + S3*k51 + k14) + x16
+    x18 = C2*(C2*(C3*(k15 + x11) + k29 + x10) + S2*(C3*(k20 + x13) + k51 + x12) + x14) + S2*x15 + k31 + x17
+    x19 = S3*k13
+    x20 = C3*k50 + S3*k33
+    x21 = C3*(k22 + x20) + S3*k16 + k63
+    x22 = C3*(k16 + x11) + S3*k19 + k56
+    x23 = C2*(C2*x22 + S2*(C3*(k19 + x13) + k62 + x19) + k44 + x14) + S2*(k5 + x15) + k58 + x17
+    x24 = C3*k23 + S3*k26
+    x25 = C3*k26 + S3*k24
+    x26 = C3*k20 + k49 + x12
+    x27 = C3*k14 + x16
+    x28 = w3*x27
+    x29 = C3*k28 + S3*k50
+    x30 = C3*k10 + S3*k2
+    x31 = C3*k2 + S3*k9
+    x32 = C3*(C3*k32 + S3*k52 + k15) + x10
+    x33 = qd1*w1
+    return (dd1*(C2*(C2*x21 + C3*k3 + S2*x22 + S3*k8 + k7) + C3*(C3*k52 + S3*k29 + k19) + S2*(C3*k8 + S3*k0 + k45) + k64 + x19) + dd2*x8 + dd3*x2 + qd1*w2*x23 + qd1*w3*x18 + qd2*w1*x23 + qd2*x5 + qd3*w1*x18 + qd3*x5 + x4*x6 + x9*(C2*x7 + S2*(k47 + x3)), C2*(k25 + x24) + S2*(k46 + x25) + dd1*x8 + dd2*(C3*k19 + k60 + x19) + dd3*x26 + qd2*x28 + qd3*x28 + x27*x6 + x33*(C2*(C2*(C3*(k13 + x29) + S3*k22 + k59) + S2*x21 + k43 + x30) + S2*(k6 + x31) + k57 + x32), C2*x24 + S2*x25 + dd1*x2 + dd2*x26 + dd3*k49 + x33*(C2*(C2*(C3*(k14 + x29) + k32 + x16) + S2*(C3*(k21 + x20) + S3*k15 + k52) + x30) + S2*x31 + k30 + x32) + x9*(C3*k15 + x10))

@@ -276,6 +276,23 @@ class RobotParameters:
         """
         return self._vector  # type: ignore[attr-defined]
 
+    def hoisted_vector(self) -> tuple[float, ...]:
+        """The constants of the generated hot-path dynamics (``mass_matrix_and_bias_k``,
+        ``torque_k``): every parameter-only product of M, C, G, computed on first use and cached.
+
+        Returns
+        -------
+        tuple of float
+            ``dynamics_generated.hoisted_constants(self.dynamic_vector())``.
+        """
+        k = self.__dict__.get("_hoisted")
+        if k is None:
+            from irb140.model import dynamics_generated
+
+            k = dynamics_generated.hoisted_constants(self._vector)  # type: ignore[attr-defined]
+            object.__setattr__(self, "_hoisted", k)
+        return k
+
     def _build_vector(self) -> tuple[float, ...]:
         """Flat parameter vector used by the generated dynamics code.
 

@@ -180,7 +180,7 @@ def accelerations(
         at rest (N m, in the sense of the friction torque: it is subtracted
         from the drive); zero for moving joints.
     """
-    m, bias = gen.mass_matrix_and_bias(q, qd, config.params.dynamic_vector())
+    m, bias = gen.mass_matrix_and_bias_k(q, qd, config.params.hoisted_vector())
     drive = [tau[0] - bias[0], tau[1] - bias[1], tau[2] - bias[2]]
     friction = config.friction
     fc, beta = config.params.coulomb, config.params.viscous
@@ -598,36 +598,49 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     return best_theta, q_e, v_e, hit
 
 
-# The classical fourth-order Runge–Kutta tableau (four evaluations per step).
-_RK_A = ((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0))
-_RK_B = (1 / 6, 1 / 3, 1 / 3, 1 / 6)
+def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes):
+    """``(q, qd) -> qdd`` in a fixed friction mode with ``tau`` held: :func:`accelerations`, with
+    the common case (no joint held, every joint slipping or no friction) written out."""
+    if stops is _FREE and (not config.friction or (modes[0] and modes[1] and modes[2])):
+        k = config.params.hoisted_vector()
+        mmb = gen.mass_matrix_and_bias_k
+        if config.friction:
+            fc, beta = config.params.coulomb, config.params.viscous
+            d0, d1, d2 = tau[0] - fc[0] * modes[0], tau[1] - fc[1] * modes[1], tau[2] - fc[2] * modes[2]
+            b0, b1, b2 = beta
+        else:
+            (d0, d1, d2), b0, b1, b2 = tau, 0.0, 0.0, 0.0
+
+        def qdd(q, qd):
+            m, bias = mmb(q, qd, k)
+            return _solve_spd3(m, (d0 - bias[0] - b0 * qd[0], d1 - bias[1] - b1 * qd[1], d2 - bias[2] - b2 * qd[2]))
+
+        return qdd
+    return lambda q, qd: accelerations(config, q, qd, tau, modes, stops)[0]
 
 
 def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
-    """One classical fourth-order Runge–Kutta step of length ``h`` in a fixed friction mode."""
-    kq, kv = [], []
-    for a in _RK_A:
-        qs = list(q)
-        vs = list(qd)
-        for aj, dq, dv in zip(a, kq, kv):
-            c = h * aj
-            qs[0] += c * dq[0]
-            qs[1] += c * dq[1]
-            qs[2] += c * dq[2]
-            vs[0] += c * dv[0]
-            vs[1] += c * dv[1]
-            vs[2] += c * dv[2]
-        acc, _ = accelerations(config, qs, vs, tau, modes, stops)
-        kq.append(vs)
-        kv.append(acc)
-    q_new = list(q)
-    v_new = list(qd)
-    for bj, dq, dv in zip(_RK_B, kq, kv):
-        if bj:
-            c = h * bj
-            for i in range(3):
-                q_new[i] += c * dq[i]
-                v_new[i] += c * dv[i]
+    """One classical fourth-order Runge–Kutta step of length ``h`` in a fixed friction mode
+    (four evaluations of the accelerations)."""
+    f = _acceleration_function(config, tau, modes, stops)
+    q0, q1, q2 = q
+    v0, v1, v2 = qd
+    g = 0.5 * h
+    a0, a1, a2 = f(q, qd)  # stage 1: (q, qd), slope (qd, a)
+    p0, p1, p2 = q0 + g * v0, q1 + g * v1, q2 + g * v2
+    u0, u1, u2 = v0 + g * a0, v1 + g * a1, v2 + g * a2
+    b0, b1, b2 = f((p0, p1, p2), (u0, u1, u2))  # stage 2: slope (u, b)
+    r0, r1, r2 = q0 + g * u0, q1 + g * u1, q2 + g * u2
+    w0, w1, w2 = v0 + g * b0, v1 + g * b1, v2 + g * b2
+    c0, c1, c2 = f((r0, r1, r2), (w0, w1, w2))  # stage 3: slope (w, c)
+    s0, s1, s2 = q0 + h * w0, q1 + h * w1, q2 + h * w2
+    z0, z1, z2 = v0 + h * c0, v1 + h * c1, v2 + h * c2
+    e0, e1, e2 = f((s0, s1, s2), (z0, z1, z2))  # stage 4: slope (z, e)
+    k = h / 6.0
+    q_new = [q0 + k * (v0 + 2.0 * (u0 + w0) + z0), q1 + k * (v1 + 2.0 * (u1 + w1) + z1),
+             q2 + k * (v2 + 2.0 * (u2 + w2) + z2)]
+    v_new = [v0 + k * (a0 + 2.0 * (b0 + c0) + e0), v1 + k * (a1 + 2.0 * (b1 + c1) + e1),
+             v2 + k * (a2 + 2.0 * (b2 + c2) + e2)]
     if config.friction or stops is not _FREE:
         for i in range(3):
             if stops[i] or (config.friction and modes[i] == 0):
