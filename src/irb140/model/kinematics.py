@@ -196,6 +196,58 @@ def jacobian_dot(
     return _jacobian_dot_rows(math.sin(q1), math.cos(q1), _planar_partials(params, q2, q3), v1, v2, v3)
 
 
+def path_rates(
+    params: RobotParameters, q: Sequence[float], dp: Sequence[float], ddp: Sequence[float]
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Joint rates along a tool path: ``J q' = p'`` and ``J q'' = p'' - J'(q') q'``.
+
+    The Jacobian's structure solves both systems in closed form: the component of the tool
+    rate across the arm plane moves only ``q1`` (``r q1' = -sin q1 x' + cos q1 y'``) and the
+    in-plane components solve the 2 x 2 system of the planar partials. One set of sines and
+    cosines serves both solves.
+
+    Parameters
+    ----------
+    params : RobotParameters
+        Robot model.
+    q : sequence of 3 float
+        Joint angles at the path point (rad).
+    dp, ddp : sequence of 3 float
+        The tool path's first and second derivatives there (m/unit, m/unit^2); with time
+        derivatives, the joint velocities and accelerations.
+
+    Returns
+    -------
+    dq : tuple of 3 float
+        ``q'`` (rad/unit).
+    ddq : tuple of 3 float
+        ``q''`` (rad/unit^2).
+
+    Raises
+    ------
+    SingularityError
+        When ``J`` is singular (the test of :func:`solve3`).
+    """
+    q1, q2, q3 = q
+    s1, c1 = math.sin(q1), math.cos(q1)
+    partials = r, r2, r3, z2, z3 = _planar_partials(params, q2, q3)
+    det2 = r2 * z3 - r3 * z2
+    det = -r * det2
+    scale = max(abs(s1 * r), abs(c1 * r), abs(c1 * r2), abs(c1 * r3), abs(s1 * r2), abs(s1 * r3), abs(z2), abs(z3))
+    if scale == 0.0 or abs(det) <= 1e-12 * scale**3:
+        raise SingularityError(f"matrix is singular (determinant {det:.3g})")
+
+    def solve(b0: float, b1: float, b2: float) -> tuple[float, float, float]:
+        radial = c1 * b0 + s1 * b1
+        return ((c1 * b1 - s1 * b0) / r, (radial * z3 - r3 * b2) / det2, (r2 * b2 - z2 * radial) / det2)
+
+    dq = v1, v2, v3 = solve(dp[0], dp[1], dp[2])
+    (j00, j01, j02), (j10, j11, j12), (_, j21, j22) = _jacobian_dot_rows(s1, c1, partials, v1, v2, v3)
+    ddq = solve(ddp[0] - (j00 * v1 + j01 * v2 + j02 * v3), ddp[1] - (j10 * v1 + j11 * v2 + j12 * v3),
+                ddp[2] - (j21 * v2 + j22 * v3))
+    return dq, ddq
+
+
 def check_joint_limits(params: RobotParameters, q: Sequence[float], where: str = "") -> None:
     """Raise :class:`JointLimitError` if any joint is outside Table 4.1's limits.
 

@@ -19,9 +19,7 @@ from irb140.model.kinematics import (
     differential_ik_batch,
     ik,
     ik_batch,
-    jacobian,
-    jacobian_dot,
-    solve3,
+    path_rates,
     third_derivative_batch,
 )
 from irb140.model.parameters import RobotParameters
@@ -76,11 +74,7 @@ class JointPath:
         """
         p, dp, ddp = self.path.derivatives(s)
         q = ik(self.params, p, self.elbow, check_limits=False)
-        jac = jacobian(self.params, q)
-        dq = solve3(jac, dp)
-        jdot = jacobian_dot(self.params, q, dq)
-        rhs = tuple(ddp[i] - (jdot[i][0] * dq[0] + jdot[i][1] * dq[1] + jdot[i][2] * dq[2]) for i in range(3))
-        ddq = solve3(jac, rhs)
+        dq, ddq = path_rates(self.params, q, dp, ddp)
         return q, dq, ddq
 
     def sample(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

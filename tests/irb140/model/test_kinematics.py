@@ -94,6 +94,24 @@ def test_solve3_matches_numpy(rng):
         solve3([[1, 2, 3], [2, 4, 6], [0, 1, 0]], [1, 2, 3])
 
 
+def test_path_rates_solve_the_jacobian_systems(robot, rng):
+    """The closed-form rates equal numpy's solves of J q' = p', J q'' = p'' - J'(q') q'."""
+    from irb140.model.kinematics import path_rates
+
+    for _ in range(100):
+        q = np.array(random_configuration(rng))
+        dp, ddp = rng.normal(size=3), rng.normal(size=3)
+        jac = np.array(robot.jacobian(q))
+        dq_ref = np.linalg.solve(jac, dp)
+        ddq_ref = np.linalg.solve(jac, ddp - np.array(robot.jacobian_dot(q, dq_ref)) @ dq_ref)
+        dq, ddq = path_rates(robot.params, q, dp, ddp)
+        scale = 1.0 + np.abs(dq_ref).max() ** 2 + np.abs(ddq_ref).max()
+        assert np.allclose(dq, dq_ref, rtol=1e-9, atol=1e-12 * scale)
+        assert np.allclose(ddq, ddq_ref, rtol=1e-9, atol=1e-10 * scale)
+    with pytest.raises(SingularityError):
+        path_rates(robot.params, [0.3, 0.2, -math.pi / 2], dp, ddp)  # arm stretched
+
+
 def test_batch_forward_kinematics_equals_the_scalar_one(robot, rng):
     from irb140.model.kinematics import fk, fk_batch
 
