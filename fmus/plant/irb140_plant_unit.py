@@ -16,7 +16,7 @@ Parameters, all unknown to the controller: initial state ``q0_1..3`` (rad),
 ``mass_scale1..3`` on each link's mass and inertia; ``payload`` (kg, a point
 mass at the tool point); ``joint_limits`` (hard stops on/off) at
 ``q_min1..3`` / ``q_max1..3`` (rad, Table 4.1 by default); ``substeps``
-(Dormand–Prince steps per 4 ms).
+(classical Runge–Kutta steps per 4 ms).
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ class IRB140PlantUnit(ContractUnit):
         self.declare(["joint_limits"], "parameter", kind=bool, description="hard stops at q_min / q_max")
         self.declare(vector("q_min"), "parameter", unit="rad", description="lower joint limit")
         self.declare(vector("q_max"), "parameter", unit="rad", description="upper joint limit")
-        self.declare(["substeps"], "parameter", kind=int, description="Dormand-Prince steps per 4 ms")
+        self.declare(["substeps"], "parameter", kind=int, description="classical Runge-Kutta steps per 4 ms")
         self.config = None
         self.state = None
 
