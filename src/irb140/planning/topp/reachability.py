@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from irb140.model.dynamics import path_dynamics
-from irb140.errors import InfeasibleError
+from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.planning.profiles import bound_curve
 from irb140.tolerances import (
@@ -207,6 +207,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     StageRows
     """
     n = len(grid) - 1
+    step = np.diff(grid)
+    if n < 1 or not np.allclose(step, (grid[-1] - grid[0]) / n, rtol=1e-9, atol=0.0):
+        raise ProfileError(f"the stage rows need a uniform grid of at least one interval; spacings range "
+                           f"over [{step.min() if n else 0.0:.6g}, {step.max() if n else 0.0:.6g}]")
     fine = np.linspace(grid[0], grid[-1], n * m + 1)
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN

@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import linprog
 
-from irb140.errors import InfeasibleError, ScenarioError
+from irb140.errors import InfeasibleError, ProfileError, ScenarioError
 from irb140.path.joint_path import JointPath
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -460,3 +460,11 @@ def test_sdd_linear_in_s_makes_the_period_converge_faster_than_first_order(robot
     assert 0.0 < second < first / 3.5  # 4.2-4.5x smaller at the default grid
     assert second < 1e-3
     assert error(200) / error(400) > 3.0  # first order would halve it
+
+
+def test_stage_rows_refuse_a_non_uniform_grid(robot):
+    """The rows' sub-samples are spaced over the whole range: another grid would get wrong rows."""
+    jp = JointPath(robot.params, preset("sl"))
+    grid = np.array([0.45, 0.5, 0.6, 0.65])
+    with pytest.raises(ProfileError, match="uniform grid"):
+        stage_rows(jp, grid, 2, PathLimits((3.0, 3.0, 3.0), qdd_max=(20.0, 20.0, 20.0)))
