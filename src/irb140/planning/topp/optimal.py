@@ -563,7 +563,14 @@ def _holds_densely(jp, prof: OptimalProfile, limits: PathLimits) -> bool:
 
 def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Per interval, the slope of sdd in s: van Leer's harmonic mean of the differences of the
-    intervals' mean sdd with their neighbours (zero where they differ in sign, and at the ends)."""
+    intervals' mean sdd with their neighbours (zero where they differ in sign); the two end
+    intervals take the difference with their one neighbour.
+
+    The ends matter most: a profile starting (or ending) at rest has ``x = sd^2`` of the order of
+    the first interval's length there, so a zero slope in the first interval is a first-order
+    *relative* error of x, carried along the whole acceleration arc that follows (on sl it was
+    nearly all of the period error: 1.6e-4 with zero end slopes, 3.6e-6 without, at 200 intervals).
+    """
     d = np.diff(grid)
     u = np.diff(x) / (2.0 * d)
     gaps = 0.5 * (d[1:] + d[:-1])
@@ -572,6 +579,8 @@ def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
     p, q = diff[:-1], diff[1:]
     with np.errstate(divide="ignore", invalid="ignore"):
         w[1:-1] = np.where(p * q > 0.0, 2.0 * p * q / (p + q), 0.0)
+    if len(diff):
+        w[0], w[-1] = diff[0], diff[-1]
     return w
 
 
