@@ -10,7 +10,8 @@ For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque li
   (path evaluation included; toppra's grid proposal included at its default grid), at matched
   grids and at each one's default (ours 200 intervals, toppra its own proposal);
 * a sweep of grid sizes for both, printed and drawn as period error against compute time
-  (log-log), ``benchmarks/topp_error_vs_time.png``; where toppra has not reached a 1e-4 error by N = 3200 it
+  (log-log), ``benchmarks/topp_error_vs_time.png``; where ours is within 1e-4 already at N = 50 it runs on
+  coarser grids (halving N, down to 6 intervals) to bracket that accuracy; where toppra has not reached a 1e-4 error by N = 3200 it
   runs on alone, doubling N, to 25600;
 * the compute time each needs for a period error of 1e-4, interpolated on that sweep;
 * the worst limit ratio of each default profile on a grid 100 times finer than its own (ours
@@ -51,6 +52,8 @@ CASES = {
 SWEEP = (50, 100, 200, 400, 800, 1600, 3200)
 #: Where toppra has not reached a 1e-4 period error by the sweep's end, it runs on, doubling N, to here.
 TOPPRA_BEYOND = 25600
+#: Where ours is within 1e-4 already at the sweep's first grid, it runs on coarser grids, halving N, to here.
+OURS_BELOW = 6
 
 
 class PreEvaluated:
@@ -190,6 +193,13 @@ def main() -> int:
             value = at_accuracy(points, 1e-4)
             return "not reached" if math.isnan(value) else f"{value * 1e3:.1f} ms"
 
+        n = SWEEP[0]
+        while min(e for _, e in mine) <= 1e-4 and math.isnan(at_accuracy(mine, 1e-4)) and n > OURS_BELOW:
+            # Already within 1e-4 on the sweep's coarsest grid: ours on coarser grids, to bracket it.
+            n //= 2
+            prof, t = ours(jp, rng, limits, n, True, args.repeat)
+            mine.insert(0, (t, abs(prof.period() / refs[label] - 1)))  # the curve in the order of N
+            print(f"    ours N={n}: {mine[0][1]:.1e} in {t * 1e3:.1f} ms")
         if have_toppra and math.isnan(at_accuracy(theirs, 1e-4)):
             # Beyond the sweep, toppra alone until it reaches 1e-4 (it is first order: about C / N).
             n = SWEEP[-1]
@@ -224,7 +234,7 @@ def main() -> int:
         ax.set_title(label)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
-    fig.suptitle("Period error against compute time, same pre-evaluated path (grid N = 50 ... 3200)")
+    fig.suptitle("Period error against compute time, same pre-evaluated path (N = 50 ... 3200; coarser or finer to bracket 1e-4)")
     fig.tight_layout()
     fig.savefig(args.plot, dpi=110)
     print(f"\nplot: {args.plot}")
