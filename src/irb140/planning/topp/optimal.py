@@ -302,7 +302,13 @@ class OptimalProfile:
             else:
                 span = self._crossing(k, s, h, sdd, left)
                 if span is None:
-                    return min(_linear_ode(s, h, sdd, w, left)[0], g[k + 1])
+                    pos, vel = _linear_ode(s, h, sdd, w, left)
+                    if vel < 0.0:
+                        # The solution came to rest within dt and turned back: that rest point is
+                        # where x reaches 0, the interval's end (a profile braking to rest); the
+                        # time law stops there.
+                        return g[k + 1] if xl[k + 1] <= 0.0 else max(pos, s)
+                    return min(pos, g[k + 1])
             s, left = g[k + 1], left - span
         return s
 

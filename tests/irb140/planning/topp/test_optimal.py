@@ -484,3 +484,20 @@ def test_a_straight_line_from_rest_to_rest_is_planned_within_1e_4_at_the_default
     assert abs(profile.period() / converged - 1.0) <= 1e-4
     s = np.linspace(*rng, 100 * (len(profile.grid) - 1) + 1)
     assert max(constraint_ratios(jp, profile, limits, s).values()) <= 1.0
+
+
+@pytest.mark.parametrize("name, rng", [("sl", (0.45, 0.65)), ("hc", (-math.pi, math.pi))])
+def test_the_time_law_runs_forward_to_the_rest_end_at_the_planned_period(robot, name, rng):
+    """The slope pass brakes to rest with sdd linear in s on the last interval: the closed-form
+    time law (what the trajectory unit follows) must stop at the end, not turn back, and take
+    the planned period to get there."""
+    jp = JointPath(robot.params, preset(name))
+    profile = solve(jp, rng, PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), "zero", "zero")
+    assert profile.w is not None and profile.w[-1] != 0.0
+    dt, s, t = 0.004, profile.s_start, 0.0
+    while s < profile.s_end and t < 2.0 * profile.period():
+        nxt = profile.advance(s, dt)
+        assert nxt >= s
+        s, t = nxt, t + dt
+    assert s == profile.s_end
+    assert profile.period() <= t < profile.period() + dt
