@@ -23,9 +23,14 @@ integral ``xi``, its last command and the filter's estimate between steps.
 
 from __future__ import annotations
 
+from operator import attrgetter
+
 from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, controller_model, declare_controller, values, vector
 
 from irb140.control.controllers import ControllerState, FeedbackGains, orbital_torque
+
+#: The inputs in one read: q, qd, q_ref, qd_ref, qdd_ref (three each).
+_INPUTS = attrgetter(*CONTROLLER_INPUTS)
 
 GAINS = {
     "wp": ("1/s2", "position gain Lp (times M^(q): N m/rad)"),
@@ -78,9 +83,10 @@ class IRB140OrbitalControllerUnit(ContractUnit):
         self.command = None
 
     def _law(self):
+        v = _INPUTS(self)  # floats: the contract converts what it sets
         return orbital_torque(
-            self.model, self.gains, self.memory, values(self, "q"), values(self, "qd"), values(self, "q_ref"),
-            values(self, "qd_ref"), values(self, "qdd_ref"), self.step_size, bool(self.friction_compensation),
+            self.model, self.gains, self.memory, v[0:3], v[3:6], v[6:9], v[9:12], v[12:15], self.step_size,
+            bool(self.friction_compensation),
         )
 
     def compute_outputs(self):
