@@ -616,6 +616,40 @@ def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes)
             return _solve_spd3(m, (d0 - bias[0] - b0 * qd[0], d1 - bias[1] - b1 * qd[1], d2 - bias[2] - b2 * qd[2]))
 
         return qdd
+    if stops is _FREE and config.friction:
+        # Some joints stuck (their acceleration is zero; friction holds them): the others solve
+        # the sub-system of M on their rows, written out for one or two moving joints.
+        k = config.params.hoisted_vector()
+        mmb = gen.mass_matrix_and_bias_k
+        fc, beta = config.params.coulomb, config.params.viscous
+        free = [i for i in range(3) if modes[i]]
+        drive = [tau[i] - fc[i] * modes[i] for i in range(3)]
+        if len(free) == 2:
+            i, j = free
+            di, dj, bi, bj = drive[i], drive[j], beta[i], beta[j]
+
+            def qdd2(q, qd):
+                m, bias = mmb(q, qd, k)
+                ri, rj = di - bias[i] - bi * qd[i], dj - bias[j] - bj * qd[j]
+                a, b, d = m[i][i], m[i][j], m[j][j]
+                det = a * d - b * b
+                out = [0.0, 0.0, 0.0]
+                out[i], out[j] = (d * ri - b * rj) / det, (a * rj - b * ri) / det
+                return out
+
+            return qdd2
+        if len(free) == 1:
+            (i,) = free
+            di, bi = drive[i], beta[i]
+
+            def qdd1(q, qd):
+                m, bias = mmb(q, qd, k)
+                out = [0.0, 0.0, 0.0]
+                out[i] = (di - bias[i] - bi * qd[i]) / m[i][i]
+                return out
+
+            return qdd1
+        return lambda q, qd: [0.0, 0.0, 0.0]
     return lambda q, qd: accelerations(config, q, qd, tau, modes, stops)[0]
 
 

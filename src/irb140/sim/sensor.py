@@ -114,12 +114,14 @@ class Sensor:
         self._rng = np.random.default_rng(config.seed)
         self._previous: Vec3 | None = None
         self._line: deque[tuple[Vec3, Vec3]] = deque(maxlen=max(config.delay_steps, 1))
-        self._noise: tuple[np.ndarray, np.ndarray] | None = None
+        self._noise: tuple[list[float], list[float]] | None = None
 
     def _current(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
         cfg = self.config
         if self._noise is None:
-            self._noise = (self._rng.standard_normal(3), self._rng.standard_normal(3))
+            # As Python floats: the measurement's arithmetic (and every unit downstream) stays off
+            # numpy scalars, which are several times slower one by one.
+            self._noise = (self._rng.standard_normal(3).tolist(), self._rng.standard_normal(3).tolist())
         nq, nqd = self._noise
         qm = quantise(q, cfg.resolution)
         qm = (qm[0] + cfg.noise_q * nq[0], qm[1] + cfg.noise_q * nq[1], qm[2] + cfg.noise_q * nq[2])
