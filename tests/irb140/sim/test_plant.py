@@ -213,3 +213,22 @@ def test_plant_matches_a_stick_slip_reference_written_from_the_equations(robot, 
     assert events >= 4
     assert worst_q <= 1e-6, worst_q
     assert worst_qd <= 1e-4, worst_qd
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    q=st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)),
+    qd=st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
+    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    modes=st.tuples(st.sampled_from((-1, 0, 1)), st.sampled_from((-1, 0, 1)), st.sampled_from((-1, 0, 1))),
+    friction=st.booleans(),
+)
+def test_the_integrator_accelerations_equal_the_general_ones_in_every_mode(q, qd, tau, modes, friction):
+    """The Runge-Kutta stages' written-out accelerations (all slipping, one or two joints stuck,
+    no friction) against :func:`plant.accelerations`, the one the events and modes use."""
+    from irb140 import IRB140
+
+    cfg = plant.PlantConfig(IRB140().params, friction=friction)
+    fast = plant._acceleration_function(cfg, tau, modes, plant._FREE)(q, qd)
+    general, _ = plant.accelerations(cfg, q, qd, tau, modes)
+    assert np.allclose(fast, general, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(general).max()))
