@@ -599,8 +599,10 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
 
 
 def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes):
-    """``(q, qd) -> qdd`` in a fixed friction mode with ``tau`` held: :func:`accelerations`, with
-    the common case (no joint held, every joint slipping or no friction) written out."""
+    """``(q, qd) -> qdd`` (rad/s^2) in a fixed friction mode with ``tau`` (N m) held: the
+    accelerations of :func:`accelerations`, written out where no joint is at a stop (every joint
+    slipping or no friction; some joints stuck by friction, the others solving their sub-system
+    of M); with a joint at a stop, :func:`accelerations` itself."""
     if stops is _FREE and (not config.friction or (modes[0] and modes[1] and modes[2])):
         k = config.params.hoisted_vector()
         mmb = gen.mass_matrix_and_bias_k
