@@ -600,59 +600,53 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
 
 def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes):
     """``(q, qd) -> qdd`` (rad/s^2) in a fixed friction mode with ``tau`` (N m) held: the
-    accelerations of :func:`accelerations`, written out where no joint is at a stop (every joint
-    slipping or no friction; some joints stuck by friction, the others solving their sub-system
-    of M); with a joint at a stop, :func:`accelerations` itself."""
-    if stops is _FREE and (not config.friction or (modes[0] and modes[1] and modes[2])):
-        k = config.params.hoisted_vector()
-        mmb = gen.mass_matrix_and_bias_k
-        if config.friction:
-            fc, beta = config.params.coulomb, config.params.viscous
-            d0, d1, d2 = tau[0] - fc[0] * modes[0], tau[1] - fc[1] * modes[1], tau[2] - fc[2] * modes[2]
-            b0, b1, b2 = beta
-        else:
-            (d0, d1, d2), b0, b1, b2 = tau, 0.0, 0.0, 0.0
+    accelerations of :func:`accelerations`, written out where no joint is at a stop (the joints
+    that move, all three without friction, solve their sub-system of M; joints stuck by friction
+    stay at zero); with a joint at a stop, :func:`accelerations` itself."""
+    if stops is not _FREE:
+        return lambda q, qd: accelerations(config, q, qd, tau, modes, stops)[0]
+    k = config.params.hoisted_vector()
+    mmb = gen.mass_matrix_and_bias_k
+    if config.friction:
+        fc, beta = config.params.coulomb, config.params.viscous
+        drive = (tau[0] - fc[0] * modes[0], tau[1] - fc[1] * modes[1], tau[2] - fc[2] * modes[2])
+        free = (0, 1, 2) if modes[0] and modes[1] and modes[2] else [i for i in range(3) if modes[i]]
+    else:
+        drive, beta, free = tau, _ZERO, (0, 1, 2)
+    if len(free) == 3:
+        (d0, d1, d2), (b0, b1, b2) = drive, beta
 
-        def qdd(q, qd):
+        def qdd3(q, qd):
             m, bias = mmb(q, qd, k)
             return _solve_spd3(m, (d0 - bias[0] - b0 * qd[0], d1 - bias[1] - b1 * qd[1], d2 - bias[2] - b2 * qd[2]))
 
-        return qdd
-    if stops is _FREE and config.friction:
-        # Some joints stuck (their acceleration is zero; friction holds them): the others solve
-        # the sub-system of M on their rows, written out for one or two moving joints.
-        k = config.params.hoisted_vector()
-        mmb = gen.mass_matrix_and_bias_k
-        fc, beta = config.params.coulomb, config.params.viscous
-        free = [i for i in range(3) if modes[i]]
-        drive = [tau[i] - fc[i] * modes[i] for i in range(3)]
-        if len(free) == 2:
-            i, j = free
-            di, dj, bi, bj = drive[i], drive[j], beta[i], beta[j]
+        return qdd3
+    if len(free) == 2:
+        i, j = free
+        di, dj, bi, bj = drive[i], drive[j], beta[i], beta[j]
 
-            def qdd2(q, qd):
-                m, bias = mmb(q, qd, k)
-                ri, rj = di - bias[i] - bi * qd[i], dj - bias[j] - bj * qd[j]
-                a, b, d = m[i][i], m[i][j], m[j][j]
-                det = a * d - b * b
-                out = [0.0, 0.0, 0.0]
-                out[i], out[j] = (d * ri - b * rj) / det, (a * rj - b * ri) / det
-                return out
+        def qdd2(q, qd):
+            m, bias = mmb(q, qd, k)
+            ri, rj = di - bias[i] - bi * qd[i], dj - bias[j] - bj * qd[j]
+            a, b, d = m[i][i], m[i][j], m[j][j]
+            det = a * d - b * b
+            out = [0.0, 0.0, 0.0]
+            out[i], out[j] = (d * ri - b * rj) / det, (a * rj - b * ri) / det
+            return out
 
-            return qdd2
-        if len(free) == 1:
-            (i,) = free
-            di, bi = drive[i], beta[i]
+        return qdd2
+    if len(free) == 1:
+        (i,) = free
+        di, bi = drive[i], beta[i]
 
-            def qdd1(q, qd):
-                m, bias = mmb(q, qd, k)
-                out = [0.0, 0.0, 0.0]
-                out[i] = (di - bias[i] - bi * qd[i]) / m[i][i]
-                return out
+        def qdd1(q, qd):
+            m, bias = mmb(q, qd, k)
+            out = [0.0, 0.0, 0.0]
+            out[i] = (di - bias[i] - bi * qd[i]) / m[i][i]
+            return out
 
-            return qdd1
-        return lambda q, qd: [0.0, 0.0, 0.0]
-    return lambda q, qd: accelerations(config, q, qd, tau, modes, stops)[0]
+        return qdd1
+    return lambda q, qd: [0.0, 0.0, 0.0]
 
 
 def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
