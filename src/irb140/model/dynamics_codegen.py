@@ -197,23 +197,20 @@ def _hoisted_functions(sp, q, qd, p, mass, cor, grav) -> str:
     torque = [sum(mass[i][j] * a[j] + cor[i][j] * w[j] for j in range(3)) + grav[i] for i in range(3)]
     upper = [mass[i][j] for i in range(3) for j in range(i, 3)]
     constants, ks, rewritten = _hoisted(sp, q, p, {"mb": upper + bias, "torque": torque}, (*qd, *w, *a))
-    lines = [HOISTED_DOC, "", "def hoisted_constants(p):",
-             '    """The parameter-only constants of ``mass_matrix_and_bias_k`` and ``torque_k``',
-             '    (a tuple of float, SI units of their terms) from the 35-number vector ``p``."""',
-             f"    ({', '.join(PARAM_NAMES)}) = p"]
-    subs, reduced = sp.cse(constants, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    for sym, expr in subs:
-        lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")
-    lines.append("    return (")
-    lines += [f"        {sp.pycode(e, fully_qualified_modules=False)}," for e in reduced]
-    lines.append("    )")
-    unpack_k = f"    ({', '.join(map(str, ks))},) = k"
-    angles = ["    C2 = cos(q[1])", "    S2 = sin(q[1])", "    C3 = cos(q[2])", "    S3 = sin(q[2])"]
 
     def body(exprs):
+        """The shared subexpressions as assignment lines, and the expressions' code."""
         subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
         return [f"    {sym} = {sp.pycode(e, fully_qualified_modules=False)}" for sym, e in subs], \
             [sp.pycode(e, fully_qualified_modules=False) for e in reduced]
+
+    code, o = body(constants)
+    lines = [HOISTED_DOC, "", "def hoisted_constants(p):",
+             '    """The parameter-only constants of ``mass_matrix_and_bias_k`` and ``torque_k``',
+             '    (a tuple of float, SI units of their terms) from the 35-number vector ``p``."""',
+             f"    ({', '.join(PARAM_NAMES)}) = p"] + code + ["    return ("] + [f"        {e}," for e in o] + ["    )"]
+    unpack_k = f"    ({', '.join(map(str, ks))},) = k"
+    angles = ["    C2 = cos(q[1])", "    S2 = sin(q[1])", "    C3 = cos(q[2])", "    S3 = sin(q[2])"]
 
     code, o = body(rewritten["mb"])
     lines += ["", "", "def mass_matrix_and_bias_k(q, qd, k, cos=cos, sin=sin):",
