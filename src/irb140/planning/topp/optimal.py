@@ -2,11 +2,14 @@
 
 :func:`solve` and :func:`solve_chain` plan on the discretised problem of
 :mod:`irb140.planning.topp.reachability` (reachability analysis with exact stage sets, limits imposed on
-whole intervals) and refine it until the limits hold between the sub-samples too; then, in
-:data:`SLOPE_PASSES` passes, plan again with sdd linear in s on each interval (its slope from the
-last solution), which makes the period error close to second order in the interval.
-:mod:`irb140.planning.topp.limit_ratios` checks a profile densely. The profile, :class:`OptimalProfile`,
-is ``sd = sqrt(x(s))`` with ``x`` piecewise quadratic (piecewise linear where the slopes are zero).
+whole intervals) and refine it until the limits hold between the sub-samples too. Then they
+shape sdd along s on each interval (:data:`SLOPE_PASSES`): first linear, its slope from the
+first-order solution (second order in the interval); then, with gridpoints moved onto the
+switches of the binding limit (where sdd has a kink) and sdd of degree two following the
+binding limits (:mod:`irb140.planning.topp.switches`), third order away from the switches.
+Every shaped profile is checked on a dense grid (:data:`SLOPE_CHECK_POINTS` per interval) with
+:mod:`irb140.planning.topp.limit_ratios` before it is kept. The profile, :class:`OptimalProfile`,
+is ``sd = sqrt(x(s))`` with ``x`` piecewise cubic (piecewise linear where the shapes are zero).
 """
 
 from __future__ import annotations
@@ -23,8 +26,9 @@ from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.planning.topp.reachability import (
-    Passes, StageRows, Structure, backward, end_bound, forward, overshoot, stage_rows, with_slopes,
+    Passes, StageRows, Structure, backward, end_bound, forward, overshoot, shape_terms, stage_rows, with_slopes,
 )
+from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
 
 __all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "SLOPE_PASSES", "OptimalProfile", "PathLimits", "solve",
            "solve_chain"]
@@ -36,9 +40,11 @@ DEFAULT_SUBDIVISIONS = 2
 #: Re-solves with rows tightened where a limit rises above its bound between sub-samples.
 REFINEMENTS = 3
 
-#: Re-solves with sdd linear in s on each interval, its slope taken from the last solution: each
-#: pass is kept only if it shortens the period (0: constant sdd per interval, first order).
-SLOPE_PASSES = 1
+#: Passes that shape sdd along s on each interval (0: constant sdd per interval, first order; 1:
+#: linear, its slope from the first-order solution, second order; more: then gridpoints onto the
+#: switches and ``SLOPE_PASSES - 1`` passes with sdd of degree two along the binding limits, the
+#: last of them refined and checked densely). A shaped profile is kept only if it is shorter.
+SLOPE_PASSES = 4
 
 _log = logging.getLogger(__name__)
 
@@ -90,17 +96,21 @@ class PathLimits:
 
 #: Gauss-Legendre nodes and weights on [0, 1] for the traversal time of an interval whose sdd varies.
 GAUSS_T, GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
+GAUSS_T_LIST, GAUSS_W_LIST = GAUSS_T.tolist(), GAUSS_W.tolist()
+#: Longest Runge-Kutta step of the time law where sdd is quadratic in s (s).
+CURVED_STEP = 2e-3
 
 
 @dataclass(frozen=True)
 class OptimalProfile:
-    """A profile ``sd = sqrt(x(s))`` on a grid, with sdd linear in s on each interval.
+    """A profile ``sd = sqrt(x(s))`` on a grid, with sdd a polynomial of degree two in s on each interval.
 
-    On interval ``i`` (``s_i <= s <= s_i+1``, length ``D_i``, middle ``m_i``) the path
-    acceleration is ``sdd(s) = u_i + w_i (s - m_i)``, so ``x = sd^2`` is quadratic:
-    ``x(s) = x_i + 2 u_i d + w_i (d^2 - D_i d)`` with ``d = s - s_i``, and
-    ``u_i = (x_i+1 - x_i) / (2 D_i)`` (the mean, the value at the middle). With ``w`` zero
-    (the default) sdd is constant per interval and ``x`` piecewise linear.
+    On interval ``i`` (``s_i <= s <= s_i+1``, length ``D_i``, middle ``m_i``, ``t = s - m_i``) the
+    path acceleration is ``sdd(s) = u_i + w_i t + v_i (t^2 - D_i^2 / 12)``, so ``x = sd^2`` is
+    cubic: ``x(s) = x_i + 2 u_i d + w_i (d^2 - D_i d) + v_i X2(d)`` with ``d = s - s_i`` and
+    ``X2`` from :func:`irb140.planning.topp.reachability.shape_terms`; ``u_i = (x_i+1 - x_i) / (2 D_i)``
+    is the mean of sdd over the interval. With ``w`` and ``v`` zero (the default) sdd is constant
+    per interval and ``x`` piecewise linear; with ``v`` zero, sdd is linear and x quadratic.
 
     Attributes
     ----------
@@ -114,6 +124,10 @@ class OptimalProfile:
         The limits it was planned for.
     w : tuple of float or None
         The slope of sdd in s on each interval (1/s^2); None: zero everywhere.
+    v : tuple of float or None
+        The curvature of sdd in s on each interval (1/(path unit s^2)); None: zero everywhere.
+        Zero on an interval at rest at an end (x = 0 there); the rest intervals of ``rest_ends``
+        ignore it.
     rest_ends : pair of bool
         Whether the first (last) interval leaves (comes to) rest under a constant path jerk
         ``J``, from ``sd = sdd = 0``: ``s - s_0 = J t^3 / 6``, so ``x = x_1 (d / D)^(4/3)`` and
@@ -128,14 +142,17 @@ class OptimalProfile:
     limits: PathLimits | None = None
     w: tuple[float, ...] | None = None
     rest_ends: tuple[bool, bool] = (False, False)
+    v: tuple[float, ...] | None = None
     _g: np.ndarray = field(init=False, repr=False, compare=False)
     _x: np.ndarray = field(init=False, repr=False, compare=False)
     _u: np.ndarray = field(init=False, repr=False, compare=False)
     _w: np.ndarray = field(init=False, repr=False, compare=False)
+    _v: np.ndarray = field(init=False, repr=False, compare=False)
     _gl: list[float] = field(init=False, repr=False, compare=False)
     _xl: list[float] = field(init=False, repr=False, compare=False)
     _ul: list[float] = field(init=False, repr=False, compare=False)
     _wl: list[float] = field(init=False, repr=False, compare=False)
+    _vl: list[float] = field(init=False, repr=False, compare=False)
 
     method: ClassVar[str] = "optimal"
 
@@ -151,16 +168,24 @@ class OptimalProfile:
         w = np.zeros(len(u)) if self.w is None else np.asarray(self.w, dtype=float)
         if w.shape != u.shape or not np.all(np.isfinite(w)):
             raise ProfileError(f"w must hold {len(u)} finite slopes, one per interval")
+        v = np.zeros(len(u)) if self.v is None else np.asarray(self.v, dtype=float)
+        if v.shape != u.shape or not np.all(np.isfinite(v)):
+            raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
+        at_rest = (x[:-1] <= 0.0) | (x[1:] <= 0.0)
+        if np.any((v != 0.0) & at_rest):
+            raise ProfileError(f"v must be zero on an interval at rest at an end (interval "
+                               f"{int(np.nonzero((v != 0.0) & at_rest)[0][0])})")
         rest = tuple(bool(v) for v in self.rest_ends)
         if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
             raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
         object.__setattr__(self, "rest_ends", rest)
-        for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w)):
+        for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w), ("_v", v)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_gl", [float(v) for v in g])
         object.__setattr__(self, "_xl", [float(v) for v in x])
         object.__setattr__(self, "_ul", [float(v) for v in u])
-        object.__setattr__(self, "_wl", [float(v) for v in w])
+        object.__setattr__(self, "_wl", [float(c) for c in w])
+        object.__setattr__(self, "_vl", [float(c) for c in v])
 
     @property
     def s_start(self) -> float:
@@ -174,13 +199,14 @@ class OptimalProfile:
 
     def _x_of(self, s):
         """``x(s)`` and ``sdd(s)`` on many path coordinates (clamped to the range)."""
-        g, x, u, w = self._g, self._x, self._u, self._w
+        g, x, u, w, v = self._g, self._x, self._u, self._w, self._v
         s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
         d = s - g[k]
         span = g[k + 1] - g[k]
-        xs = x[k] + 2.0 * u[k] * d + w[k] * (d * d - span * d)
-        sdd = u[k] + w[k] * (d - 0.5 * span)
+        x1, y1, x2, y2 = shape_terms(d, span)
+        xs = x[k] + 2.0 * u[k] * d + w[k] * x1 + v[k] * x2
+        sdd = u[k] + w[k] * y1 + v[k] * y2
         for i in self._rest_intervals():
             at = k == i
             xr, sr = self._rest_state(i, s[at])
@@ -226,12 +252,13 @@ class OptimalProfile:
         return self._x_of(s)[1]
 
     def jerk(self, s):
-        """Path jerk sddd(s) = d sdd / dt (path units/s^3): ``w sd`` where sdd is linear in s,
+        """Path jerk sddd(s) = d sdd / dt (path units/s^3): ``(w + 2 v t) sd`` (``t = s - m_i``),
         the constant ``J`` on a rest interval; arrays accepted."""
         g = self._g
         s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
-        out = self._w[k] * np.sqrt(self._x_of(s)[0])
+        t = s - 0.5 * (g[k] + g[k + 1])
+        out = (self._w[k] + 2.0 * self._v[k] * t) * np.sqrt(self._x_of(s)[0])
         for i in self._rest_intervals():
             out = np.where(k == i, self._rest_jerk(i), out)
         return out
@@ -249,8 +276,13 @@ class OptimalProfile:
             xr, sr = self._rest_state(k, s)
             return max(float(xr), 0.0), float(sr)
         d, span = s - g[k], g[k + 1] - g[k]
-        u, w = self._ul[k], self._wl[k]
-        return max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d), 0.0), u + w * (d - 0.5 * span)
+        u, w, c = self._ul[k], self._wl[k], self._vl[k]
+        t = d - 0.5 * span
+        if c == 0.0:
+            return max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d), 0.0), u + w * t
+        x2 = 2.0 * ((t * t * t + span**3 / 8.0) / 3.0 - span * span * d / 12.0)
+        return (max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d) + c * x2, 0.0),
+                u + w * t + c * (t * t - span * span / 12.0))
 
     def evaluate(self, s: float) -> tuple[float, float]:
         """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd(s)."""
@@ -293,7 +325,12 @@ class OptimalProfile:
             if h <= 0.0 and sdd <= 0.0:
                 return min(s + floor * left, g[-1])
             w = wl[k]
-            if w == 0.0:
+            if self._vl[k] != 0.0:  # sdd quadratic in s: ds/dt = sqrt(x(s)), x cubic and positive
+                reached = self._curved_step(k, s, left)
+                if reached < g[k + 1]:
+                    return reached
+                span = self._curved_time(k, s)
+            elif w == 0.0:
                 u = ul[k]
                 h_next = math.sqrt(max(xl[k + 1], 0.0))
                 span = (h_next - h) / u if u != 0.0 else (g[k + 1] - s) / h  # time to the interval's end
@@ -311,6 +348,40 @@ class OptimalProfile:
                     return min(pos, g[k + 1])
             s, left = g[k + 1], left - span
         return s
+
+    def _curved_step(self, k: int, s: float, dt: float) -> float:
+        """``s`` after ``dt`` seconds of ``ds/dt = sqrt(x(s))`` under interval ``k``'s cubic x
+        (continued past its end), by classical Runge-Kutta steps of at most
+        :data:`CURVED_STEP` seconds (an error far below 1e-12 path units on the planner's grids)."""
+        n = max(1, math.ceil(dt / CURVED_STEP))
+        h = dt / n
+        g = self._gl
+        s0, span = g[k], g[k + 1] - g[k]
+        x0, u, w, c = self._xl[k], self._ul[k], self._wl[k], self._vl[k]
+
+        def rate(p: float) -> float:
+            d = p - s0
+            t = d - 0.5 * span
+            xs = x0 + 2.0 * u * d + w * (d * d - span * d) + c * 2.0 * ((t * t * t + span**3 / 8.0) / 3.0 - span * span * d / 12.0)
+            return math.sqrt(xs) if xs > 0.0 else 0.0
+
+        for _ in range(n):
+            k1 = rate(s)
+            k2 = rate(s + 0.5 * h * k1)
+            k3 = rate(s + 0.5 * h * k2)
+            k4 = rate(s + h * k3)
+            s += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+        return s
+
+    def _curved_time(self, k: int, s: float) -> float:
+        """Time from ``s`` to the end of interval ``k`` (where x is cubic and positive): Gauss-Legendre."""
+        end = self._gl[k + 1]
+        half = 0.5 * (end - s)
+        total = 0.0
+        for node, weight in zip(GAUSS_T_LIST, GAUSS_W_LIST):
+            xs, _ = self._state(k, s + 2.0 * half * node)
+            total += weight / math.sqrt(xs)
+        return 2.0 * half * total
 
     def _crossing(self, k: int, s: float, h: float, sdd: float, horizon: float) -> float | None:
         """Time from ``s`` to the end of interval ``k`` under sdd linear in s (None if beyond ``horizon``)."""
@@ -337,7 +408,7 @@ class OptimalProfile:
         """Traversal times ``integral ds / sqrt(x(s))`` over ``[a, b]`` within intervals ``k`` (s)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             linear = 2.0 * (b - a) / (self(a) + self(b))
-        curved = self._w[k] != 0.0
+        curved = (self._w[k] != 0.0) | (self._v[k] != 0.0)
         if not curved.any():
             return linear
         # From each end to the middle with s = end +- (L/2) t^2: smooth where x vanishes at an end.
@@ -414,8 +485,9 @@ def solve(
     subdivisions : int
         Sub-samples per interval where the constraints are imposed.
     slope_passes : int, optional
-        Passes with sdd linear in s on each interval (default :data:`SLOPE_PASSES`; 0: constant
-        sdd per interval, the first-order discretisation).
+        Passes that shape sdd along s on each interval (default :data:`SLOPE_PASSES`; 0: constant
+        sdd per interval, the first-order discretisation; 1: linear; more: with the grid's
+        switches aligned and sdd of degree two, see :data:`SLOPE_PASSES`).
 
     Returns
     -------
@@ -497,74 +569,183 @@ def solve_chain(
     structures = [Structure(r) for r in rows]  # the refinement and the slopes change only c
 
     def refined(start_value, base, strict=False):
-        """x at the gridpoints, refined until the limits hold between sub-samples; with ``strict``,
-        None when the refinement cap leaves an excess (instead of a warning)."""
+        """x at the gridpoints, refined until the limits hold between sub-samples, and the rows
+        imposed last; with ``strict``, x is None when the refinement cap leaves an excess (instead
+        of a warning)."""
         imposed, passes, changed = base, None, None
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for attempt in range(cap + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
-                return xs
+                return xs, imposed
             if attempt == cap:
                 if strict:
-                    return None
+                    return None, imposed
                 stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
                 _log.warning(
                     "time-optimal profile: a limit still rises above its planned bound between sub-samples "
                     "in %d stages after %d refinements (within the %.0e margin of the true limit, or not: "
                     "check it densely with limit_ratios, or plan on more intervals)", stages, REFINEMENTS, MARGIN)
-                return xs
-            imposed = [r if e is None else replace(r, c=r.c - e) for r, e in zip(imposed, excess)]
+                return xs, imposed
+            imposed = [r if e is None else r.with_c(r.c - e) for r, e in zip(imposed, excess)]
             changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
-        return xs
+        return xs, imposed
 
-    try:
-        xs = refined(start, rows)
-    except _StartOutOfRange as err:
-        # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
-        top = math.sqrt(refined("boundary", rows)[0][0])
-        raise InfeasibleError(
-            f"start velocity {float(start):.6g} is infeasible: the feasible range is [{err.lowest:.6g}, {top:.6g}] "
-            f"(the largest value that can still be braked is {top:.6g})"
-        ) from None
-    ws = [np.zeros(len(g) - 1) for g in grids]
-    best = sum(OptimalProfile(tuple(g), tuple(x)).period() for g, x in zip(grids, xs))
-    for _ in range(slope_passes):
-        # sdd linear in s on each interval, its slope from the last solution (van Leer's limited
-        # mean of the neighbouring differences: zero at a switch): a second-order time law.
-        trial_w = [_slopes(g, x) for g, x in zip(grids, xs)]
+    def first_order():
+        """The first-order profile, refined (the fallback, and the whole plan without slope passes)."""
         try:
-            trial = refined(start, [with_slopes(r, w) for r, w in zip(rows, trial_w)], strict=True)
-        except InfeasibleError:
-            break
-        if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
-            break
-        profiles = [OptimalProfile(tuple(g), tuple(x), w=tuple(w)) for g, x, w in zip(grids, trial, trial_w)]
-        if not all(_holds_densely(jp, prof, limits) for (jp, _), prof in zip(pieces, profiles)):
-            break
-        period = sum(prof.period() for prof in profiles)
-        if not period < best:
-            break
-        xs, ws, best = trial, trial_w, period
+            return refined(start, rows)[0]
+        except _StartOutOfRange as err:
+            # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
+            top = math.sqrt(refined("boundary", rows)[0][0][0])
+            raise InfeasibleError(
+                f"start velocity {float(start):.6g} is infeasible: the feasible range is [{err.lowest:.6g}, {top:.6g}] "
+                f"(the largest value that can still be braked is {top:.6g})"
+            ) from None
+
+    dense_path: dict = {}  # the path at each grid's dense points, sampled once
+
+    def attempt(trial_w, trial_v):
+        """``(x, period)`` of the profile with these shapes, refined, or None unless every limit
+        holds densely. Where the dense check finds a limit above its bound (x is not linear between
+        sub-samples, where the three-point model of each limit is not exact), that stage's rows are
+        tightened by the excess and the profile planned again, at most :data:`DENSE_RETRIES` times."""
+        base = [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)]
+        for _ in range(DENSE_RETRIES + 1):
+            try:
+                trial, _ = refined(start, base, strict=True)
+            except InfeasibleError:
+                return None
+            if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
+                return None
+            profiles = [OptimalProfile(tuple(g), tuple(x), w=tuple(w), v=tuple(v))
+                        for g, x, w, v in zip(grids, trial, trial_w, trial_v)]
+            over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
+            if all(o is None for o in over):
+                return trial, sum(prof.period() for prof in profiles)
+            base = [b if o is None else b.with_c(b.c - 1.5 * o[:, None] * b.limit / b.scale)
+                    for b, o in zip(base, over)]
+        return None
+
+    def plain(trial_w, trial_v):
+        """x with these shapes, planned without refinement or dense check (for the next shapes)."""
+        return _solve_rows(structures, [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)],
+                           grids, caps, scales, junctions, start, end)[0]
+
+    zeros = [np.zeros(len(g) - 1) for g in grids]
+    candidates = []  # (period, grids, x, w, v), each planned in full and checked densely
+    if slope_passes == 0:
+        xs = first_order()
+        candidates.append((math.inf, grids, xs, zeros, zeros))
+    else:
+        try:
+            x0 = plain(zeros, zeros)
+        except _StartOutOfRange:
+            first_order()  # raises the full message
+            raise
+        # sdd linear on each interval, its slope van Leer's limited mean of the neighbouring
+        # differences of the first-order solution (zero at an extremum): a second-order time law.
+        w1 = [_slopes(g, x) for g, x in zip(grids, x0)]
+        uniform = grids, rows, structures
+        lower = math.inf  # the period of that pass without refinement: no refined plan beats it
+        cur = None
+        if slope_passes > 1:
+            try:
+                x1 = plain(w1, zeros)
+                lower = sum(OptimalProfile(tuple(g), tuple(x), w=tuple(w)).period() for g, x, w in zip(grids, x1, w1))
+                cur = x1, w1, zeros, rows
+            except InfeasibleError:
+                cur = None
+        # Then rounds of: gridpoints moved onto the switches of the binding limits (where sdd has
+        # a kink), and passes whose sdd follows the binding limits' envelope, slope and curvature
+        # (switches.py): a third-order time law away from the switches. The passes before a
+        # round's last only bring the shapes closer; the last is planned and checked in full.
+        for _ in range(ALIGN_ROUNDS if cur is not None else 0):
+            x_c, w_c, v_c, un_c = cur
+            moved = [aligned_grid(g, switch_points(un, x, w, v)) for g, un, x, w, v in zip(grids, un_c, x_c, w_c, v_c)]
+            if any(not np.array_equal(a, b) for a, b in zip(moved, grids)):
+                rows = [r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits)
+                        for (jp, _), r, a, b in zip(pieces, rows, moved, grids)]
+                grids, structures = moved, [Structure(r) for r in rows]
+                un_c = rows  # x and shapes carried over to the moved grid (the same intervals)
+            got = None
+            for p in range(slope_passes - 1):
+                shapes = [binding_shapes(un, x, w, v, _slopes(g, x))
+                          for un, x, w, v, g in zip(un_c, x_c, w_c, v_c, grids)]
+                w_c, v_c = [sh[0] for sh in shapes], [sh[1] for sh in shapes]
+                if p < slope_passes - 2:
+                    try:
+                        x_c, un_c = plain(w_c, v_c), rows
+                    except InfeasibleError:
+                        break
+                else:
+                    got = attempt(w_c, v_c)
+            if got is None or (candidates and not got[1] < candidates[-1][0]):
+                break
+            candidates.append((got[1], grids, got[0], w_c, v_c))
+            cur = got[0], w_c, v_c, rows  # (the tightening of the refinement is small: the rows do)
+        if not candidates or not candidates[-1][0] < lower:
+            grids, rows, structures = uniform
+            got = attempt(w1, zeros)
+            if got is not None:
+                candidates.append((got[1], grids, got[0], w1, zeros))
+            else:
+                xs = first_order()
+                candidates.append((sum(OptimalProfile(tuple(g), tuple(x)).period() for g, x in zip(grids, xs)),
+                                   grids, xs, zeros, zeros))
+    _, grids, xs, ws, vs = min(candidates, key=lambda c: c[0])
     elapsed = time.perf_counter() - t0
     return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits,
-                           None if not np.any(w) else tuple(w.tolist())) for g, x, w in zip(grids, xs, ws)]
+                           None if not np.any(w) else tuple(w.tolist()), v=None if not np.any(v) else tuple(v.tolist()))
+            for g, x, w, v in zip(grids, xs, ws, vs)]
 
 
-#: Points per interval of the dense check a slope pass must pass (its x is quadratic between
+#: Rounds of moving gridpoints onto the binding limits' switches, each followed by the shape
+#: passes (a second round places them about 6x closer, for 1.5x less period error at 2x the time).
+ALIGN_ROUNDS = 1
+
+#: Re-plans of a shape pass whose dense check found a limit above its bound (rows tightened there).
+DENSE_RETRIES = 2
+
+#: Points per interval of the dense check a shaped profile must pass (its x is not linear between
 #: sub-samples, where the rows' three-point model of each limit is not exact).
 SLOPE_CHECK_POINTS = 16
 
 
-def _holds_densely(jp, prof: OptimalProfile, limits: PathLimits) -> bool:
-    """Every limit at least a tenth of :data:`MARGIN` inside its true value on a grid of
-    :data:`SLOPE_CHECK_POINTS` points per interval (between those points a limit moves by far
-    less: 5e-7 at most on the thesis's paths against a grid a hundred times finer)."""
-    from irb140.planning.topp.limit_ratios import constraint_ratios
+def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | None = None) -> np.ndarray | None:
+    """Per interval, how far the limits rise above ``1 - MARGIN`` of their true values (a fraction
+    of them) where some limit is less than a tenth of :data:`MARGIN` inside its true value, on
+    :data:`SLOPE_CHECK_POINTS` + 1 points per interval, its ends included (between those points a
+    limit moves by far less: 5e-7 at most on the thesis's paths against a grid a hundred times
+    finer); None where every limit holds there. ``cache`` keeps the path's derivatives at those
+    points per grid (a check repeated on one grid samples the path once)."""
+    from irb140.planning.topp.limit_ratios import joint_ratios
 
-    s = np.linspace(prof.s_start, prof.s_end, SLOPE_CHECK_POINTS * (len(prof.grid) - 1) + 1)
-    return max(constraint_ratios(jp, prof, limits, s).values()) <= 1.0 - 0.1 * MARGIN
+    g = np.asarray(prof.grid)
+    s = _dense_points(g, SLOPE_CHECK_POINTS)
+    key = (id(jp), g.tobytes())
+    derivatives = None if cache is None else cache.get(key)
+    if derivatives is None:
+        derivatives = jp.sample3(s) if limits.smooth else jp.sample(s)
+        if cache is not None:
+            cache[key] = derivatives
+    ratios = joint_ratios(jp, prof, limits, s, derivatives)
+    worst = np.max(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), axis=0)
+    if not worst.max() > 1.0 - 0.1 * MARGIN:
+        return None
+    per = worst.reshape(len(g) - 1, SLOPE_CHECK_POINTS + 1).max(axis=1)
+    return np.where(per > 1.0 - 0.1 * MARGIN, per - (1.0 - MARGIN), 0.0)
+
+
+def _dense_points(grid: np.ndarray, points: int) -> np.ndarray:
+    """``points + 1`` path coordinates in every interval of ``grid``, its ends included: the last a
+    hair (1e-12 of the interval) inside it, so that the profile is evaluated there on that
+    interval (sdd jumps at a gridpoint), shape ``(n (points + 1),)``."""
+    g = np.asarray(grid, dtype=float)
+    frac = np.linspace(0.0, 1.0, points + 1)
+    frac[-1] = 1.0 - 1e-12
+    return (g[:-1, None] + np.diff(g)[:, None] * frac[None, :]).ravel()
 
 
 def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -56,6 +56,9 @@ from irb140.tolerances import (
 )
 
 
+#: |q| at or below this (row units): a row of ``a x(s) + q sdd(s) <= c`` bounds x alone (a velocity limit).
+X_ROW = 1e-12
+
 #: Sides of the polygon that imposes the tool acceleration's norm bound (a multiple of 6: half
 #: of them, in groups of three, make the rows).
 TOOL_FACETS = 36
@@ -127,6 +130,44 @@ class StageRows:
     blocks: int
     offset: np.ndarray
 
+    @functools.cached_property
+    def shift_basis(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per row, the shifts of its right-hand side per unit slope and per unit curvature of
+        sdd (:func:`with_slopes`), computed once."""
+        d = self.offset
+        span = np.diff(self.grid)[:, None]
+        q = self.b - 2.0 * d * self.a
+        x1, y1, x2, y2 = shape_terms(d, span)
+        return self.a * x1 + q * y1, self.a * x2 + q * y2
+
+    @functools.cached_property
+    def sample_offsets(self) -> np.ndarray:
+        """``s - s_i`` of every interval's sub-samples, shape (n, samples) (the same for every family)."""
+        return self.offset[:, : self.blocks].reshape(len(self.grid) - 1, -1, self.samples, 3)[:, 0, :, 0]
+
+    def with_c(self, c: np.ndarray) -> "StageRows":
+        """The same rows with the right-hand side ``c``, keeping what was computed from the rest."""
+        out = replace(self, c=c)
+        for name in ("shift_basis", "sample_offsets", "sdd_coefficient", "row_kinds"):
+            if name in self.__dict__:
+                out.__dict__[name] = self.__dict__[name]
+        return out
+
+    @functools.cached_property
+    def row_kinds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per block limit (shape (n, families, 3)): whether its rows bound sdd from above (``q > 0``
+        at every sub-sample), from below (``q < 0``), or bound x alone (``q = 0``, ``a > 0``)."""
+        n = len(self.grid) - 1
+        q = self.sdd_coefficient.reshape(n, -1, self.samples, 3)
+        a = self.a[:, : self.blocks].reshape(q.shape)
+        return (np.all(q > X_ROW, axis=2), np.all(q < -X_ROW, axis=2),
+                np.all(np.abs(q) <= X_ROW, axis=2) & np.all(a > 0.0, axis=2))
+
+    @functools.cached_property
+    def sdd_coefficient(self) -> np.ndarray:
+        """Per block row, ``q`` of ``a x(s) + q sdd(s) <= c`` (``b = 2 (s - s_i) a + q``), shape (n, blocks)."""
+        return self.b[:, : self.blocks] - 2.0 * self.offset[:, : self.blocks] * self.a[:, : self.blocks]
+
 
 def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, limits,
                    shrink: float) -> list:
@@ -196,7 +237,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     jp : JointPath
         Phi(s).
     grid : ndarray, shape (n + 1,)
-        Uniform gridpoints (path units).
+        Increasing gridpoints (path units), uniform or with some moved onto switches.
     m : int
         Sub-intervals per interval.
     limits : irb140.planning.topp.optimal.PathLimits
@@ -207,11 +248,15 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     StageRows
     """
     n = len(grid) - 1
+    grid = np.asarray(grid, dtype=float)
     step = np.diff(grid)
-    if n < 1 or not np.allclose(step, (grid[-1] - grid[0]) / n, rtol=1e-9, atol=0.0):
-        raise ProfileError(f"the stage rows need a uniform grid of at least one interval; spacings range "
+    if n < 1 or not np.all(step > 0.0):
+        raise ProfileError(f"the stage rows need an increasing grid of at least one interval; spacings range "
                            f"over [{step.min() if n else 0.0:.6g}, {step.max() if n else 0.0:.6g}]")
-    fine = np.linspace(grid[0], grid[-1], n * m + 1)
+    if np.allclose(step, (grid[-1] - grid[0]) / n, rtol=1e-12, atol=0.0):
+        fine = np.linspace(grid[0], grid[-1], n * m + 1)
+    else:  # gridpoints moved onto switches (irb140.planning.topp.switches): m sub-intervals of each
+        fine = np.append((grid[:-1, None] + step[:, None] * (np.arange(m) / m)[None, :]).ravel(), grid[-1])
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN
     families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
@@ -264,18 +309,32 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset)
 
 
-def with_slopes(rows: StageRows, w: np.ndarray) -> StageRows:
-    """The rows for sdd linear in s on each interval, ``sdd(s) = u_i + w_i (s - m_i)``.
+def shape_terms(d: np.ndarray, span: np.ndarray):
+    """At ``d = s - s_i`` in an interval of length ``span``: the terms ``(X1, Y1, X2, Y2)`` by which
+    the slope ``w`` and the curvature ``v`` of sdd move ``x(s)`` and ``sdd(s)``, for
+    ``sdd(s) = u + w t + v (t^2 - span^2 / 12)`` with ``t = d - span / 2`` (the mean stays ``u``, so
+    ``x_i+1 = x_i + 2 span u`` still): ``x(s) = x_i + 2 u d + w X1 + v X2``, ``sdd = u + w Y1 + v Y2``."""
+    t = d - 0.5 * span
+    x1 = d * d - span * d
+    x2 = 2.0 * ((t**3 + span**3 / 8.0) / 3.0 - span * span * d / 12.0)
+    return x1, t, x2, t * t - span * span / 12.0
 
-    A row ``p x(s) + q sdd(s) <= c`` at ``d = s - s_i`` has ``x(s) = x_i + 2 d u_i + w_i (d^2 - D d)``
-    and ``sdd(s) = u_i + w_i (d - D / 2)``: the same ``a = p``, ``b = 2 d p + q`` and the
-    right-hand side less ``w_i (a (d^2 - D d) + (b - 2 d a) (d - D / 2))``. The transition
-    ``x_i+1 = x_i + 2 D u_i`` is unchanged.
+
+def with_slopes(rows: StageRows, w: np.ndarray, v: np.ndarray | None = None) -> StageRows:
+    """The rows for sdd of degree two in s on each interval, ``sdd(s) = u_i + w_i t + v_i (t^2 - D^2 / 12)``
+    with ``t = s - m_i`` (``v`` None: linear).
+
+    A row ``p x(s) + q sdd(s) <= c`` at ``d = s - s_i`` has ``x(s) = x_i + 2 d u_i + w_i X1(d) + v_i X2(d)``
+    and ``sdd(s) = u_i + w_i Y1(d) + v_i Y2(d)`` (:func:`shape_terms`): the same ``a = p``,
+    ``b = 2 d p + q`` and the right-hand side less ``w_i (a X1 + (b - 2 d a) Y1) + v_i (a X2 +
+    (b - 2 d a) Y2)`` (:attr:`StageRows.shift_basis`). The mean of sdd over the interval stays
+    ``u_i``, so the transition ``x_i+1 = x_i + 2 D u_i`` is unchanged.
     """
-    d = rows.offset
-    span = np.diff(rows.grid)[:, None]
-    shift = np.asarray(w, dtype=float)[:, None] * (rows.a * (d * d - span * d) + (rows.b - 2.0 * d * rows.a) * (d - 0.5 * span))
-    return replace(rows, c=rows.c - shift)
+    slope, curve = rows.shift_basis
+    shift = np.asarray(w, dtype=float)[:, None] * slope
+    if v is not None:
+        shift = shift + np.asarray(v, dtype=float)[:, None] * curve
+    return rows.with_c(rows.c - shift)
 
 
 def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:

@@ -89,12 +89,12 @@ def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, mo
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     dense = np.linspace(-math.pi, math.pi, 40001)
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
-    rough = solve(jp, (-math.pi, math.pi), limits)
+    rough = solve(jp, (-math.pi, math.pi), limits, slope_passes=0)  # (a slope pass is also checked densely)
     rough_ratios = constraint_ratios(jp, rough, limits, dense)
     assert 1e-5 < rough_ratios["acceleration"] - 1.0 < 1e-2
     assert rough_ratios["velocity"] <= 1.0 + 1e-6
     monkeypatch.undo()
-    exact = solve(jp, (-math.pi, math.pi), limits)
+    exact = solve(jp, (-math.pi, math.pi), limits, slope_passes=0)
     assert max(constraint_ratios(jp, exact, limits, dense).values()) <= 1.0 + 1e-6
     assert exact.period() <= rough.period() * 1.0005  # at a negligible cost in time
 
@@ -273,8 +273,8 @@ def test_the_refinement_cap_is_a_logged_warning_not_silence(robot, caplog, monke
     assert not caplog.records  # the default refinements suffice
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
     with caplog.at_level("WARNING", logger="irb140.planning.topp.optimal"):
-        optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero")
-    assert caplog.records  # one per solve that hit the cap (the first, and each slope pass)
+        optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero", slope_passes=0)
+    assert caplog.records  # the first-order plan hit the cap (a slope pass that does is dropped instead)
     assert all("after 0 refinements" in r.getMessage() and "stages" in r.getMessage() for r in caplog.records)
 
 
@@ -393,21 +393,34 @@ def test_joint_and_tool_limits_against_the_nonlinear_program_where_the_greedy_pa
 
 # -- Profiles whose path acceleration varies along each interval -------------------------------
 
-def _curved_profile(start_at_rest: bool = True) -> OptimalProfile:
+def _curved_profile(start_at_rest: bool = True, curvature: bool = False) -> OptimalProfile:
+    """sdd linear in s on each interval (``curvature``: of degree two, but on the first interval
+    when it starts at rest)."""
     grid = np.linspace(0.0, 2.0, 9)
     x = np.array([0.0 if start_at_rest else 0.3, 0.8, 1.5, 2.0, 2.2, 2.1, 1.6, 0.9, 0.25])
     w = np.array([3.0, -2.0, 1.5, -4.0, 0.0, 2.5, -1.0, 0.5])
-    return OptimalProfile(tuple(grid), tuple(x), w=tuple(w))
+    v = np.array([0.0 if start_at_rest else 6.0, -9.0, 12.0, 0.0, -15.0, 8.0, 20.0, -7.0])
+    return OptimalProfile(tuple(grid), tuple(x), w=tuple(w), v=tuple(v) if curvature else None)
 
 
-def test_a_curved_profile_is_continuous_and_its_acceleration_is_half_the_slope_of_x():
-    prof = _curved_profile()
+def test_curvature_on_an_interval_at_rest_is_refused():
+    grid, x = (0.0, 1.0, 2.0), (0.0, 1.0, 0.5)
+    with pytest.raises(ProfileError, match="v must be zero on an interval at rest at an end .interval 0"):
+        OptimalProfile(grid, x, v=(1.0, 0.0))
+    OptimalProfile(grid, x, v=(0.0, 1.0))
+
+
+@pytest.mark.parametrize("curvature", [False, True], ids=["sdd linear", "sdd quadratic"])
+def test_a_curved_profile_is_continuous_and_its_acceleration_is_half_the_slope_of_x(curvature):
+    prof = _curved_profile(curvature=curvature)
     s = np.linspace(0.0, 2.0, 4001)[1:-1]
     x = prof(s) ** 2
     h = 1e-6
     slope = (prof(s + h) ** 2 - prof(s - h) ** 2) / (4 * h)  # d(sd^2)/ds / 2 = sdd
     inside = np.abs((s * 4.0) - np.round(s * 4.0)) > 1e-3  # away from the gridpoints (kinks of sdd)
     assert np.allclose(prof.acceleration(s)[inside], slope[inside], atol=1e-6)
+    rate = (prof.acceleration(s + h) - prof.acceleration(s - h)) / (2 * h) * prof(s)  # d sdd / dt
+    assert np.allclose(prof.jerk(s)[inside], rate[inside], atol=1e-5)
     assert np.allclose(prof(np.asarray(prof.grid)) ** 2, prof.x)  # through the gridpoints
     assert np.all(x >= 0.0)
     for v in s[::97]:
@@ -415,20 +428,22 @@ def test_a_curved_profile_is_continuous_and_its_acceleration_is_half_the_slope_o
         assert h_ == pytest.approx(float(prof(v))) and dh * h_ == pytest.approx(float(prof.acceleration(v)), abs=1e-12)
 
 
-def test_a_curved_profile_period_matches_adaptive_quadrature():
-    prof = _curved_profile()
+@pytest.mark.parametrize("curvature", [False, True], ids=["sdd linear", "sdd quadratic"])
+def test_a_curved_profile_period_matches_adaptive_quadrature(curvature):
+    prof = _curved_profile(curvature=curvature)
     for lo, hi in ((0.0, 2.0), (0.1, 1.37), (0.6, 0.61), (1.0, 2.0)):
         exact = sum(quad(lambda s: 1.0 / float(prof(s)), a, b, epsabs=0.0, epsrel=1e-13, limit=200)[0]
                     for a, b in zip(*(lambda p: (p[:-1], p[1:]))(np.unique(np.clip(np.concatenate([[lo, hi], prof.grid]), lo, hi)))))
         assert prof.period(lo, hi) == pytest.approx(exact, rel=1e-10), (lo, hi)
 
 
+@pytest.mark.parametrize("curvature", [False, True], ids=["sdd linear", "sdd quadratic"])
 @pytest.mark.parametrize("at_rest", [True, False])
-def test_a_curved_profile_time_law_matches_the_ode(at_rest):
+def test_a_curved_profile_time_law_matches_the_ode(at_rest, curvature):
     # s'' = sdd(s) from the start, integrated by scipy at tight tolerance, against advance().
     from scipy.integrate import solve_ivp
 
-    prof = _curved_profile(at_rest)
+    prof = _curved_profile(at_rest, curvature)
     dt = 0.004
     s, t = prof.s_start, 0.0
     sol = solve_ivp(lambda _t, y: [y[1], float(prof.acceleration(y[0]))], (0.0, 2.5), [s, float(prof(s))],
@@ -444,7 +459,7 @@ def test_a_curved_profile_time_law_matches_the_ode(at_rest):
 
 
 @pytest.mark.parametrize("name", ["hc", "vc"])
-def test_sdd_linear_in_s_makes_the_period_converge_faster_than_first_order(robot, name):
+def test_the_default_plan_is_within_1e_4_of_the_converged_period_and_converges_fast(robot, name):
     # The converged period: Richardson extrapolation of the first-order discretisation (constant
     # sdd per interval, error ~ C / N) at 4000 and 8000 intervals (toppra agrees to 5e-6).
     jp = JointPath(robot.params, preset(name))
@@ -456,20 +471,28 @@ def test_sdd_linear_in_s_makes_the_period_converge_faster_than_first_order(robot
     def error(n, passes=None):
         return solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=passes).period() / converged - 1.0
 
-    first, second = error(200, 0), error(200)
-    assert 0.0 < second < first / 3.5  # 4.2-4.5x smaller at the default grid
-    assert second < 1e-3
-    assert error(200) / error(400) > 3.0  # first order would halve it
+    first, second, third = error(200, 0), error(200, 1), error(200)
+    assert 0.0 < second < first / 3.5  # sdd linear in s (van Leer's slopes): 4.2-4.5x smaller
+    assert 0.0 < third < 1e-4  # switches on gridpoints, sdd along the binding limits: 9e-5 (hc), 6e-5 (vc)
+    assert third / error(400) > 3.5  # first order would halve it, second order quarter it
 
 
-def test_stage_rows_refuse_a_non_uniform_grid(robot):
-    """The rows' sub-samples are spaced over the whole range: another grid would get wrong rows."""
+def test_stage_rows_on_a_non_uniform_grid_are_each_interval_s_own(robot):
+    """A grid with moved gridpoints (switches.aligned_grid): every stage's rows are those of its
+    interval planned alone (a one-interval grid, uniform); a grid that does not increase is refused."""
     jp = JointPath(robot.params, preset("sl"))
+    limits = PathLimits((3.0, 3.0, 3.0), qdd_max=(20.0, 20.0, 20.0), tau_max=(300.0, 600.0, 150.0))
     grid = np.array([0.45, 0.5, 0.6, 0.65])
-    with pytest.raises(ProfileError, match="uniform grid"):
-        stage_rows(jp, grid, 2, PathLimits((3.0, 3.0, 3.0), qdd_max=(20.0, 20.0, 20.0)))
-
-
+    rows = stage_rows(jp, grid, 3, limits)
+    for i in range(3):
+        alone = stage_rows(jp, grid[i:i + 2], 3, limits)
+        width = rows.blocks  # (the velocity rows between samples depend only on the interval too)
+        np.testing.assert_allclose(rows.a[i, :width], alone.a[0, :width], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(rows.b[i], alone.b[0], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(rows.c[i], alone.c[0], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(rows.offset[i], alone.offset[0], rtol=1e-12, atol=1e-15)
+    with pytest.raises(ProfileError, match="increasing grid"):
+        stage_rows(jp, np.array([0.45, 0.6, 0.5, 0.65]), 2, limits)
 def test_a_straight_line_from_rest_to_rest_is_planned_within_1e_4_at_the_default_grid(robot):
     """sl with q'' <= 20 rad/s^2 and zero ends: the default grid's period against the converged one
     (Richardson extrapolation of the first-order periods at 4000 and 8000 intervals). The end
