@@ -153,6 +153,7 @@ class OptimalProfile:
     _ul: list[float] = field(init=False, repr=False, compare=False)
     _wl: list[float] = field(init=False, repr=False, compare=False)
     _vl: list[float] = field(init=False, repr=False, compare=False)
+    _curved: bool = field(init=False, repr=False, compare=False)
 
     method: ClassVar[str] = "optimal"
 
@@ -179,6 +180,7 @@ class OptimalProfile:
         if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
             raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
         object.__setattr__(self, "rest_ends", rest)
+        object.__setattr__(self, "_curved", bool(np.any(v != 0.0)))
         for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w), ("_v", v)):
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_gl", [float(v) for v in g])
@@ -204,9 +206,11 @@ class OptimalProfile:
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
         d = s - g[k]
         span = g[k + 1] - g[k]
-        x1, y1, x2, y2 = shape_terms(d, span)
-        xs = x[k] + 2.0 * u[k] * d + w[k] * x1 + v[k] * x2
-        sdd = u[k] + w[k] * y1 + v[k] * y2
+        xs = x[k] + 2.0 * u[k] * d + w[k] * (d * d - span * d)
+        sdd = u[k] + w[k] * (d - 0.5 * span)
+        if self._curved:
+            _, _, x2, y2 = shape_terms(d, span)
+            xs, sdd = xs + v[k] * x2, sdd + v[k] * y2
         for i in self._rest_intervals():
             at = k == i
             xr, sr = self._rest_state(i, s[at])

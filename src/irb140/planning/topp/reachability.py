@@ -148,7 +148,7 @@ class StageRows:
     def with_c(self, c: np.ndarray) -> "StageRows":
         """The same rows with the right-hand side ``c``, keeping what was computed from the rest."""
         out = replace(self, c=c)
-        for name in ("shift_basis", "sample_offsets", "sdd_coefficient", "row_kinds"):
+        for name in ("shift_basis", "sample_offsets", "sample_shape_terms", "sdd_coefficient", "row_kinds"):
             if name in self.__dict__:
                 out.__dict__[name] = self.__dict__[name]
         return out
@@ -162,6 +162,11 @@ class StageRows:
         a = self.a[:, : self.blocks].reshape(q.shape)
         return (np.all(q > X_ROW, axis=2), np.all(q < -X_ROW, axis=2),
                 np.all(np.abs(q) <= X_ROW, axis=2) & np.all(a > 0.0, axis=2))
+
+    @functools.cached_property
+    def sample_shape_terms(self) -> tuple[np.ndarray, ...]:
+        """:func:`shape_terms` at :attr:`sample_offsets`, each shape (n, samples)."""
+        return shape_terms(self.sample_offsets, np.diff(self.grid)[:, None])
 
     @functools.cached_property
     def sdd_coefficient(self) -> np.ndarray:

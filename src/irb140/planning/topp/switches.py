@@ -37,10 +37,9 @@ MIN_SPACING = 0.5
 
 def _sample_state(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = None):
     """``(x(s), sdd(s))`` at every interval's sub-samples, shape (n, samples), for the profile ``(x, w, v)``."""
-    span = np.diff(rows.grid)[:, None]
     u = (np.diff(x) / (2.0 * np.diff(rows.grid)))[:, None]
     d = rows.sample_offsets
-    x1, y1, x2, y2 = shape_terms(d, span)
+    x1, y1, x2, y2 = rows.sample_shape_terms
     xs = x[:-1, None] + 2.0 * u * d + w[:, None] * x1
     sdd = u + w[:, None] * y1
     if v is not None:
