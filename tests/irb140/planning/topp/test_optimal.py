@@ -493,18 +493,20 @@ def test_stage_rows_on_a_non_uniform_grid_are_each_interval_s_own(robot):
         np.testing.assert_allclose(rows.offset[i], alone.offset[0], rtol=1e-12, atol=1e-15)
     with pytest.raises(ProfileError, match="increasing grid"):
         stage_rows(jp, np.array([0.45, 0.6, 0.5, 0.65]), 2, limits)
-def test_a_straight_line_from_rest_to_rest_is_planned_within_1e_4_at_the_default_grid(robot):
+def test_a_straight_line_from_rest_to_rest_is_planned_within_5e_7_at_the_default_grid(robot):
     """sl with q'' <= 20 rad/s^2 and zero ends: the default grid's period against the converged one
     (Richardson extrapolation of the first-order periods at 4000 and 8000 intervals). The end
-    intervals' sdd slopes carry it; with zero slopes there the error was 1.6e-4."""
+    intervals' sdd slopes carry it (with zero slopes there the error was 1.6e-4), and the braking
+    arc's last intervals, which no row of their own binds, follow that arc's limit (without, 2.4e-6).
+    The reference itself is good to about 1e-7."""
     jp = JointPath(robot.params, preset("sl"))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     rng = (0.45, 0.65)
     t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
     converged = 2.0 * t8 - t4
     profile = solve(jp, rng, limits, "zero", "zero")
-    assert profile.w is not None  # the second-order pass was kept
-    assert abs(profile.period() / converged - 1.0) <= 1e-4
+    assert profile.w is not None  # the shaped passes were kept
+    assert abs(profile.period() / converged - 1.0) <= 5e-7
     s = np.linspace(*rng, 100 * (len(profile.grid) - 1) + 1)
     assert max(constraint_ratios(jp, profile, limits, s).values()) <= 1.0
 
