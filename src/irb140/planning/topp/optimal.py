@@ -572,14 +572,17 @@ def solve_chain(
     caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
     structures = [Structure(r) for r in rows]  # the refinement and the slopes change only c
 
-    def refined(start_value, base, strict=False):
+    def refined(start_value, base, strict=False, resume=None):
         """x at the gridpoints, refined until the limits hold between sub-samples, and the rows
         imposed last; with ``strict``, x is None when the refinement cap leaves an excess (instead
-        of a warning)."""
-        imposed, passes, changed = base, None, None
+        of a warning). ``resume``: ``(imposed, passes, changed)`` to go on from tighter rows than
+        ``base`` whose passes differ from ``passes`` only at the stages ``changed``."""
+        imposed, passes, changed = (base, None, None) if resume is None else resume
+        last[0] = None
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for attempt in range(cap + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
+            last[0] = passes
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
                 return xs, imposed
@@ -609,6 +612,7 @@ def solve_chain(
             ) from None
 
     dense_path: dict = {}  # the path at each grid's dense points, sampled once
+    last = [None]  # the passes of the last refined solve
 
     def attempt(trial_w, trial_v):
         """``(x, period)`` of the profile with these shapes, refined, or None unless every limit
@@ -616,9 +620,10 @@ def solve_chain(
         sub-samples, where the three-point model of each limit is not exact), that stage's rows are
         tightened by the excess and the profile planned again, at most :data:`DENSE_RETRIES` times."""
         base = [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)]
+        resume = None
         for _ in range(DENSE_RETRIES + 1):
             try:
-                trial, _ = refined(start, base, strict=True)
+                trial, imposed_last = refined(start, base, strict=True, resume=resume)
             except InfeasibleError:
                 return None
             if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
@@ -628,8 +633,12 @@ def solve_chain(
             over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
             if all(o is None for o in over):
                 return trial, sum(prof.period() for prof in profiles)
-            base = [b if o is None else b.with_c(b.c - 1.5 * o[:, None] * b.limit / b.scale)
-                    for b, o in zip(base, over)]
+            # Tighten base and imposed rows alike, and go on from the last passes (only those stages change).
+            cut = [None if o is None else 1.5 * o[:, None] * b.limit / b.scale for b, o in zip(base, over)]
+            base = [b if d is None else b.with_c(b.c - d) for b, d in zip(base, cut)]
+            imposed_next = [r if d is None else r.with_c(r.c - d) for r, d in zip(imposed_last, cut)]
+            changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]
+            resume = imposed_next, last[0], changed
         return None
 
     def plain(trial_w, trial_v):
