@@ -97,10 +97,15 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     limit, kind = np.where(bound, best, -1), np.where(bound, kind, 0)
     # An interval no row of its own binds is on the braking arc of a later stage (the forward pass
     # there lands on the next controllable set's top): it follows that arc's limit.
-    dn_flat = dn.reshape(n, -1)
-    for i in range(n - 2, -1, -1):
-        if limit[i] < 0 and limit[i + 1] >= 0 and kind[i + 1] < 0 and dn_flat[i, limit[i + 1]]:
-            limit[i], kind[i] = limit[i + 1], -1
+    free = np.nonzero((limit[:-1] < 0) & (limit[1:] >= 0) & (kind[1:] < 0))[0]
+    if len(free):
+        dn_flat = dn.reshape(n, -1)
+        lim_l, kind_l = limit.tolist(), kind.tolist()
+        for i in range(int(free[-1]), -1, -1):
+            nxt = lim_l[i + 1]
+            if lim_l[i] < 0 and nxt >= 0 and kind_l[i + 1] < 0 and dn_flat[i, nxt]:
+                lim_l[i], kind_l[i] = nxt, -1
+        limit, kind = np.array(lim_l), np.array(kind_l)
     return _View(a, q, c, slack, rows.sample_offsets, limit, kind, xs, rows.row_kinds)
 
 
