@@ -74,14 +74,17 @@ def test_a_bad_study_fails_before_any_case_runs(fmu_dir, tmp_path, args, needles
     assert not (tmp_path / "out" / "study.json").exists() and not (tmp_path / "out" / "sweep.csv").exists()
 
 
-#: Ten transition radii (m): enough cases that some are always left when Ctrl-C arrives.
-TEN_RADII = ",".join(f"{0.03 + 0.003 * k:.3f}" for k in range(10))  # 0.030 ... 0.057
+#: Twenty transition radii (m): enough cases that some are always left when Ctrl-C arrives, even
+#: when a loaded machine (the suite's other worker) holds the test back for seconds (with ten, a
+#: CI run once saw the sweep finish first).
+CASES = 20
+RADII = ",".join(f"{0.03 + 0.0015 * k:.4f}" for k in range(CASES))  # 0.0300 ... 0.0585
 
 
 def interrupted_sweep(fmu_dir, out, after_rows: int):
     """A sweep sent Ctrl-C (SIGINT to its process group, as a terminal does) once it has ``after_rows`` rows."""
     cmd = [sys.executable, "-m", "irb140.cli.main", "sweep", str(CH7), "--param",
-           f"{RADIUS}={TEN_RADII}", "--workers", "1", "--fmu-dir", str(fmu_dir), "--out", str(out)]
+           f"{RADIUS}={RADII}", "--workers", "1", "--fmu-dir", str(fmu_dir), "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     deadline = time.monotonic() + 120
     csv_file = out / "sweep.csv"
@@ -98,25 +101,25 @@ def test_ctrl_c_keeps_the_finished_cases_and_resume_runs_exactly_the_missing_one
     code, stderr = interrupted_sweep(fmu_dir, tmp_path / "cut", after_rows=2)
     assert code == 130, stderr
     kept = rows_of(tmp_path / "cut" / "sweep.csv")
-    assert 2 <= len(kept) < 10
+    assert 2 <= len(kept) < CASES
     message = stderr.strip().splitlines()[-1]
-    assert f"interrupted: {len(kept)} of 10 cases finished and kept" in message and "--resume" in message
+    assert f"interrupted: {len(kept)} of {CASES} cases finished and kept" in message and "--resume" in message
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
-    again = run("sweep", str(CH7), "--param", f"{RADIUS}={TEN_RADII}", "--workers", "1",
+    again = run("sweep", str(CH7), "--param", f"{RADIUS}={RADII}", "--workers", "1",
                 "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "cut"), "--resume", "--json")
     assert again.returncode == 0, again.stderr
     out = json.loads(again.stdout)
-    assert out["resumed"] == len(kept) and out["ran"] == 10 - len(kept)
+    assert out["resumed"] == len(kept) and out["ran"] == CASES - len(kept)
     final = rows_of(tmp_path / "cut" / "sweep.csv")
-    assert sorted(final) == [str(i) for i in range(10)]
+    assert sorted(final, key=int) == [str(i) for i in range(CASES)]
     assert all(final[k] == v for k, v in kept.items())  # the kept rows were not rerun
-    whole = run("sweep", str(CH7), "--param", f"{RADIUS}={TEN_RADII}", "--workers", "2",
+    whole = run("sweep", str(CH7), "--param", f"{RADIUS}={RADII}", "--workers", "2",
                 "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "whole"))
     assert whole.returncode == 0, whole.stderr
     assert rows_of(tmp_path / "whole" / "sweep.csv") == final  # the same numbers as an uninterrupted run
     # Without --resume the folder's study is not overwritten.
     assert_one_line_error(run("sweep", str(CH7), "--param", f"{RADIUS}=0.03", "--fmu-dir", str(fmu_dir),
-                              "--out", str(tmp_path / "cut")), "holds a study (10 cases done)", "--resume")
+                              "--out", str(tmp_path / "cut")), f"holds a study ({CASES} cases done)", "--resume")
 
 
 def test_a_monte_carlo_study_is_the_same_on_one_and_two_workers(fmu_dir, tmp_path):

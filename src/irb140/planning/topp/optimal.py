@@ -697,7 +697,9 @@ def solve_chain(
             if got is None or (candidates and not got[1] < candidates[-1][0]):
                 break
             candidates.append((got[1], grids, got[0], w_c, v_c))
-            cur = got[0], w_c, v_c, rows  # (the tightening of the refinement is small: the rows do)
+            # The next round's shapes come from this refined x against the untightened rows (the
+            # refinement tightens them by little more than the planning margin).
+            cur = got[0], w_c, v_c, rows
         if not candidates or not candidates[-1][0] < lower:
             grids, rows, structures = uniform
             got = attempt(w1, zeros)
