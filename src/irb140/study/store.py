@@ -125,14 +125,17 @@ class ResultStore:
         return [{c: _value(row[c]) for c in self.columns} for _, row in sorted(self.done.items())]
 
     def close(self) -> pathlib.Path | None:
-        """Close the CSV; write ``<kind>.parquet`` of every row when pyarrow is installed (its path)."""
+        """Close the CSV and read back what it holds (a Ctrl-C between writing a row and recording
+        it leaves the file the truth); write ``<kind>.parquet`` of every row when pyarrow is
+        installed (its path)."""
         self._fh.close()
+        self.done = self._read()
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
             return None
-        rows = sorted(self._read().values(), key=lambda r: int(r["case"]))
+        rows = sorted(self.done.values(), key=lambda r: int(r["case"]))
         table = pa.table({c: _column([r[c] for r in rows]) for c in self.columns})
         path = self.folder / f"{self.kind}.parquet"
         pq.write_table(table, path)

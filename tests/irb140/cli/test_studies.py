@@ -85,7 +85,9 @@ def interrupted_sweep(fmu_dir, out, after_rows: int):
     """A sweep sent Ctrl-C (SIGINT to its process group, as a terminal does) once it has ``after_rows`` rows."""
     cmd = [sys.executable, "-m", "irb140.cli.main", "sweep", str(CH7), "--param",
            f"{RADIUS}={RADII}", "--workers", "1", "--fmu-dir", str(fmu_dir), "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # Started as a terminal starts it: with SIGINT's default action, whatever the test runner's.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     csv_file = out / "sweep.csv"
     while time.monotonic() < deadline and proc.poll() is None:
@@ -98,7 +100,16 @@ def interrupted_sweep(fmu_dir, out, after_rows: int):
 
 
 def test_ctrl_c_keeps_the_finished_cases_and_resume_runs_exactly_the_missing_ones(fmu_dir, tmp_path):
-    code, stderr = interrupted_sweep(fmu_dir, tmp_path / "cut", after_rows=2)
+    for attempt in range(3):
+        cut = tmp_path / ("cut" if attempt == 0 else f"cut{attempt}")
+        code, stderr = interrupted_sweep(fmu_dir, cut, after_rows=2)
+        if not (code == 0 and len(rows_of(cut / "sweep.csv")) == CASES):
+            break
+        # The sweep finished before Ctrl-C reached it (the test held back on a loaded machine):
+        # no case was left to interrupt, so that attempt says nothing; plan it again.
+    if cut.name != "cut":
+        (tmp_path / "cut").rename(tmp_path / "void")
+        cut.rename(tmp_path / "cut")
     assert code == 130, stderr
     kept = rows_of(tmp_path / "cut" / "sweep.csv")
     assert 2 <= len(kept) < CASES

@@ -64,3 +64,26 @@ def test_parquet_holds_the_same_rows(tmp_path):
     table = pq.read_table(path).to_pydict()
     assert table["case"] == [0.0, 1.0] and table["completed"] == [False, True]
     assert table["period_s"] == [None, 1.5] and table["message"] == ["slow", None]
+
+
+def test_ctrl_c_between_writing_a_row_and_recording_it_still_counts_the_row(tmp_path, monkeypatch):
+    """Ctrl-C can land after a row is on disk and before the store has recorded it (the sweep's
+    Ctrl-C test once caught it there: "1 of 20 cases finished and kept" beside two rows): once
+    closed, the store holds what the file holds."""
+    import os
+
+    store = ResultStore(tmp_path, "sweep", {"parameters": [1]}, COLUMNS)
+    store.append({"case": 0, "radius": 0.03, "status": "completed", "completed": True})
+    real_fsync = os.fsync
+
+    def fsync_then_interrupt(fd):
+        real_fsync(fd)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "fsync", fsync_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        store.append({"case": 1, "radius": 0.033, "status": "completed", "completed": True})
+    monkeypatch.setattr(os, "fsync", real_fsync)
+    assert set(store.done) == {0}  # what the interrupt left recorded
+    store.close()
+    assert set(store.done) == {0, 1} and [r["case"] for r in store.rows()] == [0, 1]
