@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.planning.topp.reachability import X_ROW, StageRows, shape_terms
+from irb140.planning.topp.reachability import StageRows, shape_terms
 
 #: A row binds when its slack is below this (row units: each row scaled to ``|a| + |b| = 1``).
 ACTIVE = 1e-6
@@ -233,7 +233,7 @@ def switch_points(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray |
         right = j + 1 if j + 1 <= n - 1 and lim[j + 1] == lim[j] else j
         k = len(s[i])
 
-        def on_both(limit, kk, xe):
+        def on_both(limit, kk, xe, span_idx=span_idx, k=k):
             """A limit's bound over the samples of intervals i..j (x = xe there)."""
             parts = [_row_bound(view, t, limit, kk, xe[r * (k - 1): r * (k - 1) + k]) for r, t in enumerate(span_idx)]
             return np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
