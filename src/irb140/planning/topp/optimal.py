@@ -359,15 +359,10 @@ class OptimalProfile:
         :data:`CURVED_STEP` seconds (an error far below 1e-12 path units on the planner's grids)."""
         n = max(1, math.ceil(dt / CURVED_STEP))
         h = dt / n
-        g = self._gl
-        s0, span = g[k], g[k + 1] - g[k]
-        x0, u, w, c = self._xl[k], self._ul[k], self._wl[k], self._vl[k]
+        state = self._state
 
         def rate(p: float) -> float:
-            d = p - s0
-            t = d - 0.5 * span
-            xs = x0 + 2.0 * u * d + w * (d * d - span * d) + c * 2.0 * ((t * t * t + span**3 / 8.0) / 3.0 - span * span * d / 12.0)
-            return math.sqrt(xs) if xs > 0.0 else 0.0
+            return math.sqrt(state(k, p)[0])  # (x clamped at zero)
 
         for _ in range(n):
             k1 = rate(s)
@@ -573,31 +568,29 @@ def solve_chain(
     structures = [Structure(r) for r in rows]  # the refinement and the slopes change only c
 
     def refined(start_value, base, strict=False, resume=None):
-        """x at the gridpoints, refined until the limits hold between sub-samples, and the rows
-        imposed last; with ``strict``, x is None when the refinement cap leaves an excess (instead
-        of a warning). ``resume``: ``(imposed, passes, changed)`` to go on from tighter rows than
-        ``base`` whose passes differ from ``passes`` only at the stages ``changed``."""
+        """x at the gridpoints, refined until the limits hold between sub-samples, with the rows
+        imposed last and their passes; with ``strict``, x is None when the refinement cap leaves an
+        excess (instead of a warning). ``resume``: ``(imposed, passes, changed)`` to go on from
+        tighter rows than ``base`` whose passes differ from ``passes`` only at the stages ``changed``."""
         imposed, passes, changed = (base, None, None) if resume is None else resume
-        last[0] = None
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for attempt in range(cap + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
-            last[0] = passes
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
-                return xs, imposed
+                return xs, imposed, passes
             if attempt == cap:
                 if strict:
-                    return None, imposed
+                    return None, imposed, passes
                 stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
                 _log.warning(
                     "time-optimal profile: a limit still rises above its planned bound between sub-samples "
                     "in %d stages after %d refinements (within the %.0e margin of the true limit, or not: "
                     "check it densely with limit_ratios, or plan on more intervals)", stages, REFINEMENTS, MARGIN)
-                return xs, imposed
+                return xs, imposed, passes
             imposed = [r if e is None else r.with_c(r.c - e) for r, e in zip(imposed, excess)]
             changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
-        return xs, imposed
+        return xs, imposed, passes
 
     def first_order():
         """The first-order profile, refined (the fallback, and the whole plan without slope passes)."""
@@ -612,7 +605,6 @@ def solve_chain(
             ) from None
 
     dense_path: dict = {}  # the path at each grid's dense points, sampled once
-    last = [None]  # the passes of the last refined solve
 
     def attempt(trial_w, trial_v):
         """``(x, period)`` of the profile with these shapes, refined, or None unless every limit
@@ -623,7 +615,7 @@ def solve_chain(
         resume = None
         for _ in range(DENSE_RETRIES + 1):
             try:
-                trial, imposed_last = refined(start, base, strict=True, resume=resume)
+                trial, imposed_last, passes_last = refined(start, base, strict=True, resume=resume)
             except InfeasibleError:
                 return None
             if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
@@ -638,7 +630,7 @@ def solve_chain(
             base = [b if d is None else b.with_c(b.c - d) for b, d in zip(base, cut)]
             imposed_next = [r if d is None else r.with_c(r.c - d) for r, d in zip(imposed_last, cut)]
             changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]
-            resume = imposed_next, last[0], changed
+            resume = imposed_next, passes_last, changed
         return None
 
     def plain(trial_w, trial_v):

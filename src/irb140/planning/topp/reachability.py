@@ -134,10 +134,8 @@ class StageRows:
     def shift_basis(self) -> tuple[np.ndarray, np.ndarray]:
         """Per row, the shifts of its right-hand side per unit slope and per unit curvature of
         sdd (:func:`with_slopes`), computed once."""
-        d = self.offset
-        span = np.diff(self.grid)[:, None]
-        q = self.b - 2.0 * d * self.a
-        x1, y1, x2, y2 = shape_terms(d, span)
+        q = self.sdd_coefficient
+        x1, y1, x2, y2 = shape_terms(self.offset, np.diff(self.grid)[:, None])
         return self.a * x1 + q * y1, self.a * x2 + q * y2
 
     @functools.cached_property
@@ -146,11 +144,12 @@ class StageRows:
         return self.offset[:, : self.blocks].reshape(len(self.grid) - 1, -1, self.samples, 3)[:, 0, :, 0]
 
     def with_c(self, c: np.ndarray) -> "StageRows":
-        """The same rows with the right-hand side ``c``, keeping what was computed from the rest."""
+        """The same rows with the right-hand side ``c``, keeping the cached properties (none of
+        them depends on ``c``)."""
         out = replace(self, c=c)
-        for name in ("shift_basis", "sample_offsets", "sample_shape_terms", "sdd_coefficient", "row_kinds"):
-            if name in self.__dict__:
-                out.__dict__[name] = self.__dict__[name]
+        for name, value in self.__dict__.items():
+            if isinstance(getattr(type(self), name, None), functools.cached_property):
+                out.__dict__[name] = value
         return out
 
     @functools.cached_property
@@ -158,7 +157,7 @@ class StageRows:
         """Per block limit (shape (n, families, 3)): whether its rows bound sdd from above (``q > 0``
         at every sub-sample), from below (``q < 0``), or bound x alone (``q = 0``, ``a > 0``)."""
         n = len(self.grid) - 1
-        q = self.sdd_coefficient.reshape(n, -1, self.samples, 3)
+        q = self.sdd_coefficient[:, : self.blocks].reshape(n, -1, self.samples, 3)
         a = self.a[:, : self.blocks].reshape(q.shape)
         return (np.all(q > X_ROW, axis=2), np.all(q < -X_ROW, axis=2),
                 np.all(np.abs(q) <= X_ROW, axis=2) & np.all(a > 0.0, axis=2))
@@ -170,8 +169,8 @@ class StageRows:
 
     @functools.cached_property
     def sdd_coefficient(self) -> np.ndarray:
-        """Per block row, ``q`` of ``a x(s) + q sdd(s) <= c`` (``b = 2 (s - s_i) a + q``), shape (n, blocks)."""
-        return self.b[:, : self.blocks] - 2.0 * self.offset[:, : self.blocks] * self.a[:, : self.blocks]
+        """Per row, ``q`` of ``a x(s) + q sdd(s) <= c`` at its offset (``b = 2 (s - s_i) a + q``), shape (n, rows)."""
+        return self.b - 2.0 * self.offset * self.a
 
 
 def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, limits,

@@ -47,8 +47,6 @@ def _sample_state(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray |
     return xs, sdd
 
 
-
-
 @dataclass(frozen=True)
 class _View:
     """The block rows at a profile, shaped ``(n, families, samples, 3)``: ``a x(s) + q sdd(s) <= c``."""
@@ -65,6 +63,10 @@ class _View:
 
 
 def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = None) -> _View:
+    """The rows at the profile ``(x, w, v)`` and, per interval, the limit that binds it (-1 where
+    none binds: at rest or inside every limit). An interval bound by no row of its own just before
+    a braking arc is on that arc (the forward pass lands on the next set's top there): it gets that
+    arc's limit (on sl this took the period error at 200 intervals from 2.4e-6 to 2.6e-8)."""
     n, k = len(rows.grid) - 1, rows.samples
     xs, _ = _sample_state(rows, x, w, v)
     u = np.diff(x) / (2.0 * np.diff(rows.grid))
@@ -76,7 +78,7 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     slack_all = rows.c - lhs
     shape = (n, -1, k, 3)
     a, c = rows.a[:, :rows.blocks].reshape(shape), rows.c[:, :rows.blocks].reshape(shape)
-    q = rows.sdd_coefficient.reshape(shape)
+    q = rows.sdd_coefficient[:, :rows.blocks].reshape(shape)
     slack = slack_all[:, :rows.blocks].reshape(shape)
     up, dn, xonly = rows.row_kinds
     f = slack.shape[1]
@@ -109,14 +111,6 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     return _View(a, q, c, slack, rows.sample_offsets, limit, kind, xs, rows.row_kinds)
 
 
-def active_limits(rows: StageRows, x: np.ndarray, w: np.ndarray, v=None) -> np.ndarray:
-    """Per interval, the binding limit as a flat index ``family * 3 + column`` (-1 where none
-    binds: at rest or inside every limit). An interval bound by no row of its own just before a
-    braking arc is on that arc (the forward pass lands on the next set's top there): it gets that
-    arc's limit (on sl this took the period error at 200 intervals from 2.4e-6 to 2.6e-8)."""
-    return _view(rows, x, w, v).limit
-
-
 def _envelopes(view: _View, xs: np.ndarray) -> np.ndarray:
     """At every interval's samples, shape (n, samples): the least upper bound on sdd where an upper
     bound binds, the greatest lower bound where a lower one does (with x(s) = ``xs``), the least
@@ -147,8 +141,8 @@ def _row_bound(view: _View, i: int, limit: int, kind: int, xs: np.ndarray) -> np
     return c / a if kind == 0 else (c - a * xs) / q
 
 
-def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray, fallback: np.ndarray,
-                   curved: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
+                   fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per interval, the slope ``w`` and curvature ``v`` of sdd along the limits that bind it.
 
     Where a bound on sdd binds: the quadratic through the envelope of those bounds at the
@@ -156,13 +150,12 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     a lower one does, with x from the profile ``(x, w, v)``), so that a sliver of a neighbouring
     limit's arc inside the interval is followed too. Where a bound on x alone binds (a velocity
     limit, ``x <= f(s)``): sdd = f'/2, whose slope is half the curvature of the parabola through
-    the envelope of f. Elsewhere the ``fallback`` slope and no curvature. Without ``curved``, and
-    in an interval at rest at an end (x = 0 there), the curvature is zero and the slope is the
-    envelope's end to end.
+    the envelope of f. Elsewhere the ``fallback`` slope and no curvature. In an interval at rest at
+    an end (x = 0 there) the curvature is zero and the slope is the envelope's end to end. The
+    rows have at least three sub-samples (``solve_chain`` refuses fewer).
     """
     view = _view(rows, x, w, v)
     env = _envelopes(view, view.xs)  # (n, k)
-    k = rows.samples
     out_w, out_v = np.array(fallback, dtype=float), np.zeros(len(view.limit))
     ok = np.all(np.isfinite(env), axis=1)
     # Next to an interval bound by nothing (the profile between two arcs, or where a bound on sdd
@@ -175,10 +168,10 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     chord = (env[:, -1] - env[:, 0]) / (d[:, -1] - d[:, 0])
     velocity = ok & (view.kind == 0)
     rest = (x[:-1] <= 0.0) | (x[1:] <= 0.0)  # at rest at an end: x may not be cubic there
-    straight = ok & (view.kind != 0) & (rest | (not curved) | (k < 3))
+    straight = ok & (view.kind != 0) & rest
     bent = ok & (view.kind != 0) & ~straight
     out_w[straight] = chord[straight]
-    if k >= 3 and velocity.any():  # x = A + B d + C d^2 along the velocity limit: sdd = B / 2 + C d
+    if velocity.any():  # x = A + B d + C d^2 along the velocity limit: sdd = B / 2 + C d
         dv = d[velocity]
         out_w[velocity] = _fit(np.stack([np.ones_like(dv), dv, dv * dv], axis=2), env[velocity])[:, 2]
     if bent.any():
