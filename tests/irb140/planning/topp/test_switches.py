@@ -57,9 +57,12 @@ def test_aligned_grid_moves_the_nearest_interior_point_keeping_half_the_spacing(
     expected = grid.copy()
     expected[3], expected[7] = 0.33, 0.71  # 0.01 and 0.999: the ends never move
     np.testing.assert_array_equal(moved, expected)
-    # A move that would leave an interval shorter than MIN_SPACING of the spacing is not made.
-    near = aligned_grid(grid, np.array([0.35 - 0.1 * (1.0 - MIN_SPACING) / 2 + 0.001]))
-    assert np.all(np.diff(near) >= MIN_SPACING * 0.1 - 1e-15)
+    # Two neighbours moved towards each other: the second move would leave an interval of 0.04,
+    # less than MIN_SPACING (0.5) of the spacing 0.1, and is not made.
+    assert MIN_SPACING == 0.5
+    close = aligned_grid(grid, np.array([0.33, 0.37]))
+    assert close[3] == 0.33 and close[4] == grid[4]
+    assert np.all(np.diff(close) >= MIN_SPACING * 0.1)
 
 
 def _fine_kinks(robot, name: str) -> np.ndarray:
@@ -96,16 +99,22 @@ def test_the_default_plan_puts_gridpoints_on_the_switches_of_a_fine_plan(robot, 
     assert moved[0] == pytest.approx(-moved[-1], abs=2.0 * fine_step)
 
 
-def test_switch_points_need_a_change_of_the_binding_limit(robot):
-    """On sl with only the velocity limit the profile follows joint velocity limits and rests at
-    the ends: where no sdd or x bound changes between consecutive intervals there is no switch."""
+def test_the_switch_from_accelerating_to_braking_on_sl_is_where_a_fine_plan_turns(robot):
+    """sl with q'' <= 20 rad/s^2 accelerates from rest and brakes to rest, one joint's limit at a
+    time: one switch, from the accelerating arc to the braking one, where the two arcs' x meet;
+    it lies within a fifth of the 40-interval spacing of where a 6400-interval plan's sdd changes
+    sign."""
     jp = JointPath(robot.params, preset("sl"))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     grid = np.linspace(0.45, 0.65, 41)
     rows = stage_rows(jp, grid, 2, limits)
     prof = solve(jp, (0.45, 0.65), limits, intervals=40, slope_passes=0)
     x = np.asarray(prof.x)
-    assert len(switch_points(rows, x, np.zeros(40))) <= 1  # accelerate, (velocity), brake: one switch at most
+    (switch,) = switch_points(rows, x, np.zeros(40))
+    fine = solve(jp, (0.45, 0.65), limits, intervals=6400, slope_passes=0)
+    mid = 0.5 * (np.asarray(fine.grid[:-1]) + np.asarray(fine.grid[1:]))
+    (turn,) = mid[np.nonzero(np.diff(np.sign(fine.acceleration(mid))))[0]]
+    assert abs(switch - turn) <= 0.2 * (0.2 / 40)
 
 
 def test_binding_shapes_follow_the_joint_acceleration_bound_at_the_sub_samples(robot):
