@@ -70,10 +70,8 @@ def error_map(jp: JointPath, s_range, limits, intervals: int, fine: int):
     rows = stage_rows(jp, g, DEFAULT_SUBDIVISIONS, limits)
     view = switches._view(rows, x, w, v)
     group = groups(view.limit, view.kind)
-    # The velocity limit at each interval's first sample: the least bound on x alone there.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = view.c / view.a
-    bound_x = np.where(view.kinds[2][:, :, None, :] & (view.a > 0.0), ratio, np.inf)[:, :, 0, :].min(axis=(1, 2))
+    # On a velocity-limited interval the envelope is the least bound on x alone: at its first sample.
+    bound_x = switches._envelopes(view, view.xs)[:, 0]
     on_velocity = np.nonzero(view.kind == 0)[0]
     on_velocity = on_velocity[view.limit[on_velocity] >= 0]
     below = int(np.sum(x[on_velocity] < (1.0 - BELOW) * bound_x[on_velocity]))

@@ -206,10 +206,10 @@ class OptimalProfile:
         k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
         d = s - g[k]
         span = g[k + 1] - g[k]
-        xs = x[k] + 2.0 * u[k] * d + w[k] * (d * d - span * d)
-        sdd = u[k] + w[k] * (d - 0.5 * span)
+        x1, y1, x2, y2 = shape_terms(d, span)
+        xs = x[k] + 2.0 * u[k] * d + w[k] * x1
+        sdd = u[k] + w[k] * y1
         if self._curved:
-            _, _, x2, y2 = shape_terms(d, span)
             xs, sdd = xs + v[k] * x2, sdd + v[k] * y2
         for i in self._rest_intervals():
             at = k == i
@@ -574,12 +574,12 @@ def solve_chain(
         tighter rows than ``base`` whose passes differ from ``passes`` only at the stages ``changed``."""
         imposed, passes, changed = (base, None, None) if resume is None else resume
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
-        for attempt in range(cap + 1):
+        for solves in range(cap + 1):
             xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
                 return xs, imposed, passes
-            if attempt == cap:
+            if solves == cap:
                 if strict:
                     return None, imposed, passes
                 stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
