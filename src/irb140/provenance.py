@@ -13,7 +13,8 @@ PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 def _package_digest() -> bytes:
     # Cached: an FMU may delete the folder it extracted this package to while the module lives on.
     digest = hashlib.sha256()
-    for file in sorted(PACKAGE_DIR.rglob("*.py")):
+    # The Python sources and the compiled kernel's C sources (model/_kernel.c, its generated header).
+    for file in sorted(f for pattern in ("*.py", "*.c", "*.h") for f in PACKAGE_DIR.rglob(pattern)):
         if "__pycache__" in file.parts:
             continue
         digest.update(file.relative_to(PACKAGE_DIR).as_posix().encode())
@@ -22,7 +23,7 @@ def _package_digest() -> bytes:
 
 
 def source_digest(extra: tuple[bytes, ...] = ()) -> str:
-    """SHA-256 over the package's Python sources (sorted by relative path) and extra contents.
+    """SHA-256 over the package's Python and C sources (sorted by relative path) and extra contents.
 
     Parameters
     ----------

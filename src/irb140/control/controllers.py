@@ -52,6 +52,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from irb140.model import dynamics_generated as gen
+from irb140.model import kernel as _kernel
 from irb140.model.dynamics import friction
 from irb140.errors import IRB140Error
 from irb140.model.kinematics import jacobian
@@ -257,7 +258,11 @@ def orbital_torque(
     else:
         qp, qdp = q_now, (qd0, qd1, qd2)
         f0, f1, f2 = rd0, rd1, rd2
-    t0, t1, t2 = gen.torque_k(qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2), model.hoisted_vector())
+    kernel = _kernel.KERNEL
+    if kernel is not None:  # the same expressions, compiled
+        t0, t1, t2 = kernel.torque(model.hoisted_bytes(), qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2))
+    else:
+        t0, t1, t2 = gen.torque_k(qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2), model.hoisted_vector())
     if friction_compensation:
         fr = friction(model, (f0, f1, f2))
         t0, t1, t2 = t0 + fr[0], t1 + fr[1], t2 + fr[2]

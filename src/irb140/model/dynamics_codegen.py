@@ -47,6 +47,8 @@ PARAM_NAMES = ["a1", "a2", "a3", "d1", "g"] + [
 ]
 
 OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.py")
+#: The same hot-path dynamics in C, for the compiled kernel (src/irb140.model._kernel.c).
+C_OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.h")
 
 
 def _symbolic_inertial(p) -> list:
@@ -189,14 +191,20 @@ HOISTED_DOC = '''
 '''
 
 
-def _hoisted_functions(sp, q, qd, p, mass, cor, grav) -> str:
-    """Text of ``hoisted_constants``, ``mass_matrix_and_bias_k`` and ``torque_k``."""
+def _hoisted_model(sp, q, qd, p, mass, cor, grav):
+    """The hoisted constants, their symbols and the rewritten ``mb`` (M's upper triangle row by
+    row, then the bias) and ``torque`` expressions, shared by the Python and the C emitters."""
     w = sp.symbols("w1:4", real=True)
     a = sp.symbols("dd1:4", real=True)  # not a1..a3: those are link lengths
     bias = [sum(cor[i][j] * qd[j] for j in range(3)) + grav[i] for i in range(3)]
     torque = [sum(mass[i][j] * a[j] + cor[i][j] * w[j] for j in range(3)) + grav[i] for i in range(3)]
     upper = [mass[i][j] for i in range(3) for j in range(i, 3)]
-    constants, ks, rewritten = _hoisted(sp, q, p, {"mb": upper + bias, "torque": torque}, (*qd, *w, *a))
+    return _hoisted(sp, q, p, {"mb": upper + bias, "torque": torque}, (*qd, *w, *a))
+
+
+def _hoisted_functions(sp, q, qd, p, mass, cor, grav, hoisted=None) -> str:
+    """Text of ``hoisted_constants``, ``mass_matrix_and_bias_k`` and ``torque_k``."""
+    constants, ks, rewritten = hoisted or _hoisted_model(sp, q, qd, p, mass, cor, grav)
 
     def body(exprs):
         """The shared subexpressions as assignment lines, and the expressions' code."""
@@ -226,6 +234,64 @@ def _hoisted_functions(sp, q, qd, p, mass, cor, grav) -> str:
               "    qd1, qd2, qd3 = qd", "    w1, w2, w3 = w", "    dd1, dd2, dd3 = a", unpack_k] + angles + code
     lines.append(f"    return ({o[0]}, {o[1]}, {o[2]})")
     return "\n".join(lines) + "\n"
+
+
+C_HEADER = """/* M(q), the bias C(q, qd) qd + G(q) and the inverse-dynamics torque of the 3-DOF IRB140, in C.
+
+   GENERATED FILE, DO NOT EDIT. Regenerate with `python -m irb140.model.dynamics_codegen`
+   (the same sympy expressions as mass_matrix_and_bias_k and torque_k in dynamics_generated.py,
+   from the recursive Newton-Euler algorithm in newton_euler.py; sympy {version}).
+
+   k: the {n} constants of RobotParameters.hoisted_vector(); q, qd, w (rad, rad/s) and
+   a (rad/s^2): 3 doubles each. Included by the compiled kernel src/irb140.model._kernel.c. */
+
+#ifndef IRB140_DYNAMICS_GENERATED_H
+#define IRB140_DYNAMICS_GENERATED_H
+
+#include <math.h>
+
+#define IRB140_HOISTED {n}
+"""
+
+
+def _c_function(sp, ks, name: str, doc: str, args: str, unpack: list[str], exprs, outputs: list[str]) -> str:
+    """A C function assigning ``exprs`` to ``outputs``, with the shared subexpressions as locals."""
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    used = set().union(*(e.free_symbols for _, e in subs), *(e.free_symbols for e in reduced))
+    index = {k: i for i, k in enumerate(ks)}
+    lines = [f"/* {doc} */", f"static void {name}({args})", "{"]
+    lines += [f"    {line}" for line in unpack]
+    lines += [f"    const double {k} = k[{index[k]}];" for k in ks if k in used]
+    lines += ["    const double C2 = cos(q[1]), S2 = sin(q[1]), C3 = cos(q[2]), S3 = sin(q[2]);"]
+    lines += [f"    const double {sym} = {sp.ccode(e)};" for sym, e in subs]
+    lines += [f"    {out} = {sp.ccode(e)};" for out, e in zip(outputs, reduced)]
+    return "\n".join(lines + ["}"]) + "\n"
+
+
+def generate_c() -> str:
+    """Text of the generated C header (the hot-path dynamics for the compiled kernel).
+
+    Returns
+    -------
+    str
+        C source of ``dynamics_generated.h``.
+    """
+    sp, q, qd, p, mass, cor, grav = _symbolic_model()
+    constants, ks, rewritten = _hoisted_model(sp, q, qd, p, mass, cor, grav)
+    text = C_HEADER.format(version=sp.__version__, n=len(ks))
+    text += "\n" + _c_function(
+        sp, ks, "irb140_mass_matrix_and_bias_k",
+        "m = the upper triangle of M(q) row by row, (m11, m12, m13, m22, m23, m33) (kg m^2); "
+        "b = C(q, qd) qd + G(q) (N m)",
+        "const double *k, const double *q, const double *qd, double *m, double *b",
+        ["const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];"], rewritten["mb"],
+        [f"m[{i}]" for i in range(6)] + [f"b[{i}]" for i in range(3)])
+    text += "\n" + _c_function(
+        sp, ks, "irb140_torque_k", "tau = M(q) a + C(q, qd) w + G(q) (N m)",
+        "const double *k, const double *q, const double *qd, const double *w, const double *a, double *tau",
+        ["const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];", "const double w1 = w[0], w2 = w[1], w3 = w[2];",
+         "const double dd1 = a[0], dd2 = a[1], dd3 = a[2];"], rewritten["torque"], [f"tau[{i}]" for i in range(3)])
+    return text + "\n#endif\n"
 
 
 def generate() -> str:
@@ -276,15 +342,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="exit 1 if the committed file is stale")
     args = parser.parse_args(argv)
-    text = generate()
+    texts = {OUTPUT: generate(), C_OUTPUT: generate_c()}
     if args.check:
-        current = OUTPUT.read_text() if OUTPUT.exists() else ""
-        if current != text:
-            print(f"{OUTPUT} is stale: run python -m irb140.model.dynamics_codegen", file=sys.stderr)
-            return 1
-        return 0
-    OUTPUT.write_text(text)
-    print(f"wrote {OUTPUT}")
+        stale = [path for path, text in texts.items() if (path.read_text() if path.exists() else "") != text]
+        for path in stale:
+            print(f"{path} is stale: run python -m irb140.model.dynamics_codegen", file=sys.stderr)
+        return 1 if stale else 0
+    for path, text in texts.items():
+        path.write_text(text)
+        print(f"wrote {path}")
     return 0
 
 

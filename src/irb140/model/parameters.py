@@ -18,6 +18,7 @@ verifies every tensor when a :class:`RobotParameters` is built.
 
 from __future__ import annotations
 
+import array
 import math
 from dataclasses import dataclass, field, replace
 from typing import Sequence
@@ -292,6 +293,20 @@ class RobotParameters:
             k = dynamics_generated.hoisted_constants(self._vector)  # type: ignore[attr-defined]
             object.__setattr__(self, "_hoisted", k)
         return k
+
+    def hoisted_bytes(self) -> bytes:
+        """:meth:`hoisted_vector` as the packed doubles the compiled kernel reads (cached).
+
+        Returns
+        -------
+        bytes
+            The constants in native byte order, 8 bytes each.
+        """
+        b = self.__dict__.get("_hoisted_bytes")
+        if b is None:
+            b = array.array("d", self.hoisted_vector()).tobytes()
+            object.__setattr__(self, "_hoisted_bytes", b)
+        return b
 
     def _build_vector(self) -> tuple[float, ...]:
         """Flat parameter vector used by the generated dynamics code.

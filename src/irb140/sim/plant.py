@@ -47,6 +47,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from irb140.model import dynamics_generated as gen
+from irb140.model import kernel as _kernel
 from irb140.errors import IRB140Error
 from irb140.model.kinematics import solve3
 from irb140.model.parameters import RobotParameters
@@ -180,7 +181,7 @@ def accelerations(
         at rest (N m, in the sense of the friction torque: it is subtracted
         from the drive); zero for moving joints.
     """
-    m, bias = gen.mass_matrix_and_bias_k(q, qd, config.params.hoisted_vector())
+    m, bias = _mass_matrix_and_bias(config, q, qd)
     drive = [tau[0] - bias[0], tau[1] - bias[1], tau[2] - bias[2]]
     friction = config.friction
     fc, beta = config.params.coulomb, config.params.viscous
@@ -598,6 +599,27 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     return best_theta, q_e, v_e, hit
 
 
+def _mass_matrix_and_bias(config: PlantConfig, q, qd):
+    """``M(q)`` (kg m^2) and the bias ``C(q, qd) qd + G(q)`` (N m): the compiled kernel's when it
+    is there, else the generated Python's (the same expressions)."""
+    kernel = _kernel.KERNEL
+    if kernel is not None:
+        return kernel.mass_matrix_and_bias(config.params.hoisted_bytes(), q, qd)
+    return gen.mass_matrix_and_bias_k(q, qd, config.params.hoisted_vector())
+
+
+def _mode_terms(config: PlantConfig, tau, modes: Modes):
+    """``(drive, beta, free)`` of a friction mode with ``tau`` (N m) held and no joint at a stop:
+    the drive torques less Coulomb friction (N m), the viscous coefficients (N m s/rad) and the
+    joints that move."""
+    if config.friction:
+        fc, beta = config.params.coulomb, config.params.viscous
+        drive = (tau[0] - fc[0] * modes[0], tau[1] - fc[1] * modes[1], tau[2] - fc[2] * modes[2])
+        free = (0, 1, 2) if modes[0] and modes[1] and modes[2] else [i for i in range(3) if modes[i]]
+        return drive, beta, free
+    return tau, _ZERO, (0, 1, 2)
+
+
 def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes):
     """``(q, qd) -> qdd`` (rad/s^2) in a fixed friction mode with ``tau`` (N m) held: the
     accelerations of :func:`accelerations`, written out where no joint is at a stop (the joints
@@ -607,12 +629,7 @@ def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes)
         return lambda q, qd: accelerations(config, q, qd, tau, modes, stops)[0]
     k = config.params.hoisted_vector()
     mmb = gen.mass_matrix_and_bias_k
-    if config.friction:
-        fc, beta = config.params.coulomb, config.params.viscous
-        drive = (tau[0] - fc[0] * modes[0], tau[1] - fc[1] * modes[1], tau[2] - fc[2] * modes[2])
-        free = (0, 1, 2) if modes[0] and modes[1] and modes[2] else [i for i in range(3) if modes[i]]
-    else:
-        drive, beta, free = tau, _ZERO, (0, 1, 2)
+    drive, beta, free = _mode_terms(config, tau, modes)
     if len(free) == 3:
         (d0, d1, d2), (b0, b1, b2) = drive, beta
 
@@ -651,7 +668,18 @@ def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes)
 
 def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
     """One classical fourth-order Runge–Kutta step of length ``h`` in a fixed friction mode
-    (four evaluations of the accelerations)."""
+    (four evaluations of the accelerations); the compiled kernel's where no joint is at a stop
+    and the kernel is there (the same formula, in the same order of operations)."""
+    kernel = _kernel.KERNEL
+    if kernel is not None and stops is _FREE:
+        drive, beta, free = _mode_terms(config, tau, modes)
+        mask = (1 if 0 in free else 0) | (2 if 1 in free else 0) | (4 if 2 in free else 0)
+        q_new, v_new = kernel.rk4(config.params.hoisted_bytes(), q, qd, drive, beta, mask, h)
+        if config.friction:
+            for i in range(3):
+                if modes[i] == 0:
+                    v_new[i] = 0.0
+        return q_new, v_new
     f = _acceleration_function(config, tau, modes, stops)
     q0, q1, q2 = q
     v0, v1, v2 = qd

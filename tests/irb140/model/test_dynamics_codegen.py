@@ -12,3 +12,11 @@ def test_generated_file_is_current():
 
     committed = dynamics_codegen.OUTPUT.read_text()
     assert dynamics_codegen.generate() == committed, "run: python -m irb140.model.dynamics_codegen"
+
+
+def test_generated_c_header_is_current():
+    """The compiled kernel's dynamics come from the same expressions, regenerated with the Python."""
+    from irb140.model import dynamics_codegen
+
+    committed = dynamics_codegen.C_OUTPUT.read_text()
+    assert dynamics_codegen.generate_c() == committed, "run: python -m irb140.model.dynamics_codegen"

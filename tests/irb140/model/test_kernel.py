@@ -1,0 +1,143 @@
+"""The compiled kernel against the pure-Python code it replaces on the hot paths."""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from irb140 import IRB140
+from irb140.control import motion
+from irb140.control.controllers import ControllerState, orbital_torque
+from irb140.control.gains import feedback_design
+from irb140.model import dynamics_generated as gen
+from irb140.model import kernel
+from irb140.model.parameters import SAMPLE_TIME
+from irb140.planning.plans import plan
+from irb140.scenario import load_scenario
+from irb140.sim import plant
+from tests.conftest import SCENARIOS
+
+PURE = os.environ.get("IRB140_PURE_PYTHON", "") not in ("", "0")
+needs_kernel = pytest.mark.skipif(kernel.KERNEL is None, reason="the compiled kernel is not built")
+
+angles = st.tuples(*[st.floats(-3.2, 3.2)] * 3)
+rates = st.tuples(*[st.floats(-5.0, 5.0)] * 3)
+
+
+def close(a, b, rel=1e-12):
+    """Equal to rounding: the compiler may contract a * b + c into one rounding (FMA)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.allclose(a, b, rtol=rel, atol=rel * (1.0 + np.abs(b).max()))
+
+
+@pytest.mark.skipif(PURE, reason="IRB140_PURE_PYTHON is set")
+def test_the_install_builds_the_kernel_where_there_is_a_c_compiler():
+    if not (os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")):
+        pytest.skip("no C compiler: the pure-Python code is the whole plant")
+    assert kernel.KERNEL is not None, "setup.py did not build irb140.model._kernel (or it is stale)"
+    assert kernel.KERNEL.DIGEST == kernel.sources_digest()
+    assert kernel.KERNEL.HOISTED == len(IRB140().params.hoisted_vector())
+
+
+@needs_kernel
+@settings(max_examples=300, deadline=None)
+@given(q=angles, qd=rates, w=rates, a=st.tuples(*[st.floats(-50.0, 50.0)] * 3))
+def test_kernel_dynamics_equal_the_generated_python(q, qd, w, a):
+    params = IRB140().params
+    k, kb = params.hoisted_vector(), params.hoisted_bytes()
+    m, b = kernel.KERNEL.mass_matrix_and_bias(kb, q, qd)
+    m_py, b_py = gen.mass_matrix_and_bias_k(q, qd, k)
+    assert close(m, m_py) and close(b, b_py)
+    assert np.array_equal(np.asarray(m), np.asarray(m).T)
+    assert close(kernel.KERNEL.torque(kb, q, qd, w, a), gen.torque_k(q, qd, w, a, k))
+
+
+@needs_kernel
+@settings(max_examples=300, deadline=None)
+@given(
+    q=st.tuples(st.floats(-2.0, 2.0), st.floats(-1.5, 1.5), st.floats(-2.0, 0.8)),
+    qd=rates,
+    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    modes=st.tuples(*[st.sampled_from((-1, 0, 1))] * 3),
+    friction=st.booleans(),
+)
+def test_kernel_runge_kutta_step_equals_the_python_one_in_every_mode(q, qd, tau, modes, friction):
+    """Every friction mode (0 to 3 joints moving) with and without friction, 4 ms and 0.1 ms."""
+    cfg = plant.PlantConfig(IRB140().params, friction=friction)
+    for h in (SAMPLE_TIME, 1e-4):
+        fast = plant._rk4(cfg, list(q), list(qd), tau, modes, h)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = plant._rk4(cfg, list(q), list(qd), tau, modes, h)
+        assert close(fast[0], slow[0]) and close(fast[1], slow[1])
+
+
+def _run(robot, case, steps):
+    """The plant and the orbital controller in a loop (with friction events on hc-r)."""
+    planned = plan(load_scenario(SCENARIOS / f"{case}.toml"))
+    segs = motion.segments_of(planned)
+    gains = feedback_design(SAMPLE_TIME).gains
+    cfg = plant.PlantConfig(robot.params, friction=True)
+    q0, _ = motion.start_configuration(segs)
+    state, ref_state = plant.initial_state(cfg, q0, (0.0, 0.0, 0.0)), motion.initial_state(segs)
+    memory = ControllerState()
+    out = []
+    for _ in range(steps):
+        ref, ref_state = motion.reference(segs, ref_state, state.q, SAMPLE_TIME, motion.PHASE_WINDOW)
+        if ref.done:
+            break
+        tau, memory = orbital_torque(robot.params, gains, memory, state.q, state.qd, ref.q, ref.qd, ref.qdd, SAMPLE_TIME)
+        state = plant.step(cfg, state, tau, SAMPLE_TIME)
+        out.append((state.q + state.qd, state.modes, tau))
+    return out
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["hc-s", "hc-r"])
+def test_closed_loop_with_the_kernel_follows_the_pure_python_loop(robot, monkeypatch, case):
+    """The whole loop (plant steps, friction events, controller torques) to the end of the path:
+    the same modes at every step and states equal to rounding."""
+    fast = _run(robot, case, 2000)
+    monkeypatch.setattr(kernel, "KERNEL", None)
+    slow = _run(robot, case, 2000)
+    assert len(fast) == len(slow) > 300
+    assert [m for _, m, _ in fast] == [m for _, m, _ in slow]
+    assert max(np.abs(np.subtract(a, b)).max() for (a, _, _), (b, _, _) in zip(fast, slow)) <= 1e-11
+    assert max(np.abs(np.subtract(a, b)).max() for (_, _, a), (_, _, b) in zip(fast, slow)) <= 1e-8
+    if case == "hc-r":  # a joint reverses within a step: an event located inside the Runge-Kutta step
+        qd = np.array([x[3:] for x, _, _ in fast])
+        assert np.any(qd[1:] * qd[:-1] < 0.0), "no joint reversed: the friction events were not exercised"
+
+
+def test_pure_python_is_chosen_by_the_environment(monkeypatch):
+    monkeypatch.setenv("IRB140_PURE_PYTHON", "1")
+    assert kernel.load() is None
+
+
+@needs_kernel
+def test_a_stale_kernel_is_not_used_and_says_so(monkeypatch, caplog):
+    """A kernel built from other sources (an edit of _kernel.c or a regeneration since the
+    install) is refused with a warning that says how to rebuild it."""
+    monkeypatch.delenv("IRB140_PURE_PYTHON", raising=False)
+    monkeypatch.setattr(kernel.KERNEL, "DIGEST", "0" * 64)
+    with caplog.at_level(logging.WARNING, logger="irb140.model.kernel"):
+        assert kernel.load() is None
+    assert "stale" in caplog.text and "pip install -e ." in caplog.text
+
+
+@needs_kernel
+def test_kernel_refuses_malformed_arguments():
+    params = IRB140().params
+    kb = params.hoisted_bytes()
+    with pytest.raises(TypeError, match="bytes of"):
+        kernel.KERNEL.mass_matrix_and_bias(kb[:-8], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="q must hold 3"):
+        kernel.KERNEL.torque(kb, (0.0, 0.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3)
+    with pytest.raises(TypeError):
+        kernel.KERNEL.rk4(kb, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, 7)
