@@ -38,6 +38,11 @@ set-up cost per call (about 1 ms) is far over the step's budget (about 60 us
 for the 20x-real-time goal). ``solve_ivp`` (DOP853, rtol 1e-10) is the
 reference the tests compare this integrator against: on the hc-s and hc-r
 closed loops the state differs by less than 1e-8 rad per step (the goal: 1e-6).
+
+Where the compiled kernel is built (:mod:`irb140.model.kernel`), the Runge–Kutta step of a
+mode with no joint at a stop runs there, and so does ``M`` with the bias. The formula is the
+same as :func:`_rk4`'s, on the same generated expressions, about 10x faster. Events, modes and
+stops stay in Python.
 """
 
 from __future__ import annotations
