@@ -342,6 +342,13 @@ class BoundCheck:
         return self.max_ratio <= 1.0 + 1e-9
 
 
+#: The highest grid peaks of each joint's ratio that :func:`check_velocity_bounds` samples again.
+PEAKS_REFINED = 16
+
+#: Points of that closer look across the two grid intervals around each peak.
+FINE_SAMPLES = 65
+
+
 def check_velocity_bounds(
     joint_path: JointPath,
     profile: PiecewiseProfile,
@@ -352,7 +359,9 @@ def check_velocity_bounds(
     """Largest ratio of the profile to the velocity bound, its joint and its s.
 
     The ratio is evaluated on a uniform grid of ``samples`` points over the
-    profile's range, then refined around the grid maximum of each joint with
+    profile's range; for each joint, again on :data:`FINE_SAMPLES` points around each of its
+    :data:`PEAKS_REFINED` highest grid peaks (a profile riding the bound has many near-equal
+    ones); then refined around the highest point found with
     :func:`scipy.optimize.minimize_scalar` (bounded, xatol 1e-10).
 
     Parameters
@@ -379,14 +388,29 @@ def check_velocity_bounds(
     ratio = np.abs(dq) * profile(s)[:, None] / limits[None, :]
     best = BoundCheck(-math.inf, 0, math.nan)
     for j in range(3):
-        k = int(np.argmax(ratio[:, j]))
-        lo, hi = s[max(k - 1, 0)], s[min(k + 1, samples - 1)]
+        # A profile that rides the bound has many near-equal peaks: look closer at the highest
+        # few (PEAKS_REFINED of them, on FINE_SAMPLES points each) before the final refinement.
+        r = ratio[:, j]
+        peaks = np.nonzero((r >= np.append(-np.inf, r[:-1])) & (r >= np.append(r[1:], -np.inf)))[0]
+        peaks = np.sort(peaks[np.argsort(-r[peaks], kind="stable")[:PEAKS_REFINED]])  # in order of s
+        left, right = s[np.maximum(peaks - 1, 0)], s[np.minimum(peaks + 1, samples - 1)]
+        fine = (left[:, None] + (right - left)[:, None] * np.linspace(0.0, 1.0, FINE_SAMPLES)[None, :]).ravel()
+        _, dq_fine, _ = joint_path.sample(fine)
+        r_fine = np.abs(dq_fine[:, j]) * profile(fine) / limits[j]
+        top = r_fine.max()
+        f = int(np.argmax(r_fine >= top - 1e-12 * abs(top)))  # equal peaks (a symmetric path): the first
+        if r_fine[f] > r[peaks].max():
+            step = (right[f // FINE_SAMPLES] - left[f // FINE_SAMPLES]) / (FINE_SAMPLES - 1)
+            lo, hi, k_value, k_s = max(fine[f] - step, s[0]), min(fine[f] + step, s[-1]), r_fine[f], fine[f]
+        else:
+            k = int(np.argmax(r))
+            lo, hi, k_value, k_s = s[max(k - 1, 0)], s[min(k + 1, samples - 1)], r[k], s[k]
 
         def neg(x: float, j: int = j) -> float:
             return -abs(joint_path.evaluate(x)[1][j]) * profile.evaluate(x)[0] / limits[j]
 
         res = minimize_scalar(neg, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
-        value, where = (-res.fun, float(res.x)) if -res.fun > ratio[k, j] else (ratio[k, j], float(s[k]))
+        value, where = (-res.fun, float(res.x)) if -res.fun > k_value else (float(k_value), float(k_s))
         if value > best.max_ratio:
             best = BoundCheck(float(value), j + 1, where)
     return best

@@ -712,8 +712,10 @@ def solve_chain(
 #: passes (a second round places them about 6x closer, for 1.5x less period error at 2x the time).
 ALIGN_ROUNDS = 1
 
-#: Re-plans of a shape pass whose dense check found a limit above its bound (rows tightened there).
-DENSE_RETRIES = 2
+#: Re-plans of a shape pass whose dense check found a limit above its bound (rows tightened there;
+#: each cut takes the excess down about tenfold: on hc under torque limits at 50 intervals the
+#: fourth plan passes where two retries fell back to the first-order profile).
+DENSE_RETRIES = 4
 
 #: Points per interval of the dense check a shaped profile must pass (its x is not linear between
 #: sub-samples, where the rows' three-point model of each limit is not exact).
@@ -800,7 +802,34 @@ def _excess(rows: StageRows, x: np.ndarray):
     e = np.where(bad, 1.25 * over, 0.0)
     e[1:] = np.maximum(e[1:], e[:-1])
     e[:-1] = np.maximum(e[:-1], np.where(bad[1:], 1.25 * over[1:], 0.0))
+    _tighten_between(rows, e)
     return e
+
+
+def _tighten_between(rows: StageRows, e: np.ndarray) -> None:
+    """Tighten a stage's velocity rows between sub-samples with its sampled velocity rows (in place).
+
+    Where x curves these rows hold it at the bound curve between the sub-samples
+    (:meth:`StageRows.shaped_c`): tightening only the sampled rows would push x down there and
+    leave it up between them, and the limit's three-point model would rise again (on hc under
+    torque limits the refinement did not converge). Each joint's between rows are lowered by the
+    largest tightening of its sampled velocity rows in that stage, in x (the velocity family comes
+    first). Where x is linear the same cut keeps the tangent rows in step with the samples.
+    """
+    n, k = len(rows.grid) - 1, rows.samples
+    between = 3 * (k - 1)
+    if rows.blocks + between > rows.a.shape[1]:
+        return
+    scale = rows.scale[:, : 3 * k].reshape(n, k, 3)
+    cut = e[:, : 3 * k].reshape(n, k, 3) * scale  # physical: phi'^2 x (rad^2/s^2)
+    phi2 = (rows.a[:, : 3 * k] * rows.scale[:, : 3 * k]).reshape(n, k, 3)  # phi'^2 at the sub-samples
+    with np.errstate(divide="ignore", invalid="ignore"):
+        in_x = np.where(cut > 0.0, cut / phi2, 0.0).max(axis=1)  # (n, 3): x units
+    in_x = np.where(np.isfinite(in_x), in_x, 0.0)
+    if not in_x.any():
+        return
+    cols = slice(rows.blocks, rows.blocks + between)
+    e[:, cols] = np.maximum(e[:, cols], np.tile(in_x, (1, k - 1)) / rows.scale[:, cols])
 
 
 def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):

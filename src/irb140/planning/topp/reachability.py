@@ -118,6 +118,10 @@ class StageRows:
         Where in its interval each row holds: ``s - s_i`` (path units). With sdd linear in s,
         ``sdd(s) = u_i + w_i (s - m_i)``, a row's right-hand side shifts by a term linear in
         ``w_i`` (:func:`with_slopes`); its ``a`` and ``b`` do not change.
+    curved_c : ndarray, shape (n, 3 (samples - 1)), optional
+        The right-hand sides of the velocity rows between sub-samples (the columns after the
+        blocks) for an interval whose x curves (sdd shaped): the bound curve's own value there,
+        not its tangents' (:meth:`shaped_c`).
     """
 
     grid: np.ndarray
@@ -129,6 +133,27 @@ class StageRows:
     samples: int
     blocks: int
     offset: np.ndarray
+    curved_c: np.ndarray | None = None
+
+    def shaped_c(self, w: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
+        """The right-hand sides for the shapes ``(w, v)`` before their shift (:func:`with_slopes`).
+
+        Where an interval's sdd is shaped, x curves between the sub-samples. The tangent rows
+        between them would then hold x below the bound curve by the curve's sag, every other
+        sub-sample, so there each such row takes the curve's own value at its point instead
+        (:attr:`curved_c`). Between the rows the curved x is checked densely, as any shaped profile.
+        """
+        if self.curved_c is None:
+            return self.c
+        shaped = np.asarray(w, dtype=float) != 0.0
+        if v is not None:
+            shaped = shaped | (np.asarray(v, dtype=float) != 0.0)
+        if not shaped.any():
+            return self.c
+        c = self.c.copy()
+        cols = slice(self.blocks, self.blocks + self.curved_c.shape[1])
+        c[shaped, cols] = self.curved_c[shaped]
+        return c
 
     @functools.cached_property
     def shift_basis(self) -> tuple[np.ndarray, np.ndarray]:
@@ -295,6 +320,14 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     t_b = 2.0 * t_d  # x(s*) = x_i + 2 (s* - s_i) u_i
     t_c = np.where(valid, value, 1.0)[sub]
     t_lim = np.where(valid, value, 0.0)[sub]
+    # Where x curves (shaped sdd) the rows take f_j itself at s*: its cubic Hermite interpolant
+    # from the values and slopes at the sub-samples (error f'''' h^4 / 384, far inside MARGIN).
+    with np.errstate(invalid="ignore", over="ignore"):
+        h = s1 - s0
+        t = (s_star - s0) / h
+        curve = (((2.0 * t - 3.0) * t * t + 1.0) * f0 + ((t - 2.0) * t + 1.0) * t * h * d0
+                 + (3.0 - 2.0 * t) * t * t * f1 + (t - 1.0) * t * t * h * d1)
+    t_h = np.where(valid, np.where(np.isfinite(curve), np.maximum(curve, value), value), 1.0)[sub]
     # x >= 0 at both ends of the interval (x is linear on it).
     two_d = 2.0 * np.diff(grid)[:, None]
     a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
@@ -310,7 +343,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
     blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
     offset = np.concatenate([r.reshape(n, -1) for r in rows_d] + [t_d.reshape(n, -1), np.zeros((n, 1)), two_d / 2.0], axis=1)
-    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset)
+    cols = slice(blocks, blocks + t_h.reshape(n, -1).shape[1])
+    curved_c = t_h.reshape(n, -1) / scale[:, cols]
+    return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset,
+                     curved_c)
 
 
 def shape_terms(d: np.ndarray, span: np.ndarray):
@@ -338,7 +374,7 @@ def with_slopes(rows: StageRows, w: np.ndarray, v: np.ndarray | None = None) -> 
     shift = np.asarray(w, dtype=float)[:, None] * slope
     if v is not None:
         shift = shift + np.asarray(v, dtype=float)[:, None] * curve
-    return rows.with_c(rows.c - shift)
+    return rows.with_c(rows.shaped_c(w, v) - shift)
 
 
 def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:

@@ -75,7 +75,7 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     lhs = rows.a * x[:-1, None] + rows.b * u[:, None] + w[:, None] * slope
     if v is not None:
         lhs = lhs + v[:, None] * curve
-    slack_all = rows.c - lhs
+    slack_all = rows.shaped_c(w, v) - lhs
     shape = (n, -1, k, 3)
     a, c = rows.a[:, :rows.blocks].reshape(shape), rows.c[:, :rows.blocks].reshape(shape)
     q = rows.sdd_coefficient[:, :rows.blocks].reshape(shape)
@@ -83,7 +83,10 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     up, dn, xonly = rows.row_kinds
     f = slack.shape[1]
     worst = np.where(up | dn | xonly, slack.min(axis=2), np.inf).reshape(n, f * 3)
-    best = np.argmin(worst, axis=1)
+    # Of the limits that bind somewhere in the interval, the one nearest its bound across the
+    # interval: at a switch one limit binds the whole interval and the next one touches at its end.
+    mean = np.where(worst <= ACTIVE, slack.mean(axis=2).reshape(n, f * 3), np.inf)
+    best = np.where(np.isfinite(mean).any(axis=1), np.argmin(mean, axis=1), np.argmin(worst, axis=1))
     pick = np.arange(n)
     bound = worst[pick, best] <= ACTIVE
     kind = np.select([up.reshape(n, -1)[pick, best], dn.reshape(n, -1)[pick, best]], [1, -1], 0)

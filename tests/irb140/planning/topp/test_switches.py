@@ -11,7 +11,7 @@ from scipy.integrate import fixed_quad
 
 from irb140.path.joint_path import JointPath
 from irb140.path.paths import preset
-from irb140.planning.topp.optimal import PathLimits, solve
+from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS, PathLimits, solve
 from irb140.planning.topp.reachability import stage_rows, with_slopes
 from irb140.planning.topp.switches import MIN_SPACING, aligned_grid, binding_shapes, switch_points
 from irb140.tolerances import MARGIN
@@ -46,9 +46,39 @@ def test_with_slopes_shifts_each_row_by_the_shape_at_its_sample(torque_rows, i, 
     d = rows.offset[i]
     x = np.array([x0 + 2.0 * fixed_quad(sdd, 0.0, dj, n=5)[0] for dj in d])
     q = rows.b[i] - 2.0 * d * rows.a[i]
-    direct = rows.a[i] * x + q * np.array([sdd(dj) for dj in d]) - rows.c[i]
+    # A shaped interval's velocity rows between sub-samples bound x by the curve itself (shaped_c).
+    base = rows.shaped_c(np.full(len(rows.grid) - 1, w), np.full(len(rows.grid) - 1, v))[i]
+    direct = rows.a[i] * x + q * np.array([sdd(dj) for dj in d]) - base
     via_shift = rows.a[i] * x0 + rows.b[i] * u - shifted.c[i]
     np.testing.assert_allclose(via_shift, direct, atol=1e-9 * (1.0 + np.abs(direct).max()))
+
+
+def test_shaped_rows_between_sub_samples_bound_x_by_the_velocity_curve_itself(robot):
+    """Where x curves, each velocity row between two sub-samples holds at the joint's bound curve
+    x <= (1 - MARGIN) qd_max^2 / phi'(s)^2 at its point, evaluated there from the path (the rows
+    interpolate it from the sub-samples; on the default grid to far inside MARGIN), not at its
+    tangents' intersection, which lies below it."""
+    jp = JointPath(robot.params, preset("hc"))
+    rows = stage_rows(jp, np.linspace(-math.pi, math.pi, DEFAULT_INTERVALS + 1), DEFAULT_SUBDIVISIONS, ACCEL)
+    n, k = len(rows.grid) - 1, rows.samples
+    cols = slice(rows.blocks, rows.blocks + 3 * (k - 1))
+    shaped = rows.shaped_c(np.ones(n))[:, cols] * rows.scale[:, cols]
+    tangent = rows.c[:, cols] * rows.scale[:, cols]
+    valid = rows.a[:, cols] > 0.0
+    assert valid.sum() >= 10 and np.array_equal(rows.shaped_c(np.zeros(n)), rows.c)  # unshaped: the tangents
+    s = (rows.grid[:-1, None] + rows.offset[:, cols])[valid]
+    joint = np.tile(np.arange(3), k - 1)[None, :].repeat(n, axis=0)[valid]
+    _, dq, _ = jp.sample(s)
+    curves = (1.0 - MARGIN) * np.asarray(QD) ** 2 / dq**2  # every joint's bound curve at s
+    curve = curves[np.arange(len(s)), joint]
+    binding = curve <= 1.01 * curves.min(axis=1)  # this joint's limit is the path's, or within 1 %
+    assert binding.sum() >= 100
+    rel, rel_tangent = shaped[valid][binding] / curve[binding] - 1.0, tangent[valid][binding] / curve[binding] - 1.0
+    # On the safe side of the curve, within MARGIN everywhere (8e-6 where it curves most), and
+    # typically 1e-8: the tangents' intersection lies 1e-4 below it (up to 3.6e-3).
+    assert rel.max() <= 1e-9 and rel.min() >= -MARGIN
+    assert np.median(np.abs(rel)) <= 1e-3 * np.median(np.abs(rel_tangent))
+    assert rel_tangent.max() <= 1e-12
 
 
 def test_aligned_grid_moves_the_nearest_interior_point_keeping_half_the_spacing():
