@@ -473,8 +473,27 @@ def test_the_default_plan_is_within_1e_4_of_the_converged_period_and_converges_f
 
     first, second, third = error(200, 0), error(200, 1), error(200)
     assert 0.0 < second < first / 3.5  # sdd linear in s (van Leer's slopes): 4.2-4.5x smaller
-    assert 0.0 < third < 1e-4  # switches on gridpoints, sdd along the binding limits: 9e-5 (hc), 6e-5 (vc)
+    assert 0.0 < third < 1e-4  # switches on gridpoints, sdd along the binding limits: 8.4e-5 (hc), 4.7e-5 (vc)
     assert third / error(400) > 3.5  # first order would halve it, second order quarter it
+
+
+def test_under_torque_limits_the_default_plan_is_within_1e_4_of_the_converged_period(robot):
+    """hc under rigid-body torque limits (the case of benchmarks/topp_fair.py): the default grid's
+    period within 1e-4 of the Richardson extrapolation of the first-order periods, every limit
+    held on a grid a hundred times finer, and both better than the first-order plan's. 168 of the
+    200 intervals ride a joint velocity limit there: the velocity rows between sub-samples must
+    bound the shaped x by the bound curve, not by its tangents (that took the error to 2e-4)."""
+    jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False)
+    rng = (-math.pi, math.pi)
+    t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
+    converged = 2.0 * t8 - t4
+    prof = solve(jp, rng, limits, "zero", "zero")
+    first = solve(jp, rng, limits, "zero", "zero", slope_passes=0)
+    assert 0.0 < prof.period() / converged - 1.0 < 1e-4  # 9.2e-5
+    assert prof.period() / converged - 1.0 < (first.period() / converged - 1.0) / 4.0  # first order: 5.4e-4
+    dense = np.linspace(*rng, 100 * len(prof.grid) + 1)
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
 def test_stage_rows_on_a_non_uniform_grid_are_each_interval_s_own(robot):
