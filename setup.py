@@ -1,7 +1,9 @@
-"""The one compiled part of the package: the plant's Runge–Kutta step (``irb140.model._kernel``).
+"""The one compiled part of the package (``irb140.model._kernel``): the plant's Runge–Kutta step,
+the hot-path dynamics and the time-optimal planner's passes.
 
 Everything else is in pyproject.toml. The extension is optional: without a C compiler the
-install goes on and the plant and the controller run their pure-Python code (same results).
+install goes on and the plant, the controller and the planner run their pure-Python code (the
+same results).
 The build writes the digest of the kernel's sources into it, so that a kernel left stale by an
 edit of those sources is noticed at import and not used (``irb140.model.kernel``).
 """

@@ -1,11 +1,13 @@
-/* The plant's hot path compiled: one classical Runge-Kutta step of the arm in a fixed friction
-   mode, and the generated dynamics it evaluates (dynamics_generated.h, from the same sympy
-   expressions as the Python functions mass_matrix_and_bias_k and torque_k).
+/* The hot paths compiled: one classical Runge-Kutta step of the arm in a fixed friction mode,
+   the generated dynamics it evaluates (dynamics_generated.h, from the same sympy expressions as
+   the Python functions mass_matrix_and_bias_k and torque_k), and the time-optimal planner's
+   backward and forward passes.
 
-   An optional CPython extension (setup.py builds it when a C compiler is there): plant.py and
-   controllers.py use it when it imports and fall back to the pure-Python code otherwise, which
-   stays the reference the tests compare it with. Every formula below is the Python one of
-   plant._rk4 / plant._acceleration_function, in the same order of operations. */
+   An optional CPython extension (setup.py builds it when a C compiler is there): plant.py,
+   controllers.py and the planner use it when it imports and fall back to the pure-Python code
+   otherwise, which stays the reference the tests compare it with. Every formula below is the
+   Python one (plant._rk4 / plant._acceleration_function; reachability's Structure, _newton_edge,
+   backward and forward), in the same order of operations. */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -192,7 +194,316 @@ static PyObject *torque(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return Py_BuildValue("(ddd)", tau[0], tau[1], tau[2]);
 }
 
+/* ---- The time-optimal planner's passes (irb140.planning.topp.reachability) ------------------
+
+   Stage i's rows a x_i + b u_i <= c (x_i = sd^2 at gridpoint i, u_i = sdd on the interval),
+   x_i+1 = x_i + two_d_i u_i. The same classification and formulas as reachability.Structure,
+   _stage_arrays, _newton_edge, backward and forward, stage by stage in plain doubles. */
+
+typedef struct {
+    double eps, set_rel, set_abs, step_rel, step_abs, empty_row, newton_rel, newton_x;
+} Tolerances;
+
+typedef struct {
+    Py_buffer view;
+    int held;
+} Buffer;
+
+static int get_buffer(PyObject *o, Buffer *b, int writable, const char *name)
+{
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    b->held = 0;
+    if (PyObject_GetBuffer(o, &b->view, flags) < 0)
+        return -1;
+    b->held = 1;
+    if (b->view.itemsize != (Py_ssize_t)sizeof(double) || b->view.format == NULL || strcmp(b->view.format, "d") != 0) {
+        PyErr_Format(PyExc_TypeError, "%s must be a contiguous float64 array", name);
+        return -1;
+    }
+    return 0;
+}
+
+static void release(Buffer *b, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (b[i].held)
+            PyBuffer_Release(&b[i].view);
+}
+
+static int read_tolerances(PyObject *o, Tolerances *t)
+{
+    double v[8];
+    PyObject *seq = PySequence_Fast(o, "tolerances");
+    if (seq == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(seq) != 8) {
+        Py_DECREF(seq);
+        PyErr_SetString(PyExc_ValueError, "tolerances must hold 8 numbers");
+        return -1;
+    }
+    for (int i = 0; i < 8; i++) {
+        v[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(seq, i));
+        if (v[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(seq);
+            return -1;
+        }
+    }
+    Py_DECREF(seq);
+    t->eps = v[0], t->set_rel = v[1], t->set_abs = v[2], t->step_rel = v[3];
+    t->step_abs = v[4], t->empty_row = v[5], t->newton_rel = v[6], t->newton_x = v[7];
+    return 0;
+}
+
+/* One end of {x : max_k (cl_k - al_k x) <= min_j (cu_j - au_j x)} by Newton steps from `x`
+   toward the set (direction -1 from above, +1 from below): reachability._newton_edge. NaN where
+   the set is empty. */
+static double newton_edge(const double *cu, const double *au, int nu, const double *cl, const double *al, int nl,
+                          double x, double direction, const Tolerances *t)
+{
+    for (int it = 0; it < 100; it++) {
+        double u_hi = INFINITY, u_lo = -INFINITY, s_up = 0.0, s_dn = 0.0;
+        for (int j = 0; j < nu; j++) { /* the first lowest up row, the first highest down row */
+            const double v = cu[j] - au[j] * x;
+            if (j == 0 || v < u_hi) {
+                u_hi = v;
+                s_up = au[j];
+            }
+        }
+        for (int k = 0; k < nl; k++) {
+            const double v = cl[k] - al[k] * x;
+            if (k == 0 || v > u_lo) {
+                u_lo = v;
+                s_dn = al[k];
+            }
+        }
+        const double phi = u_hi - u_lo, slope = s_dn - s_up;
+        const double tol = (isfinite(u_hi) && isfinite(u_lo))
+                               ? t->newton_rel * (1.0 + fabs(u_hi) + fabs(u_lo)) + t->newton_x * fabs(slope) * (1.0 + fabs(x))
+                               : 0.0;
+        if (!(phi < -tol))
+            return x;
+        if (!(slope * direction > 0.0))
+            return NAN;
+        x = x - phi / slope;
+    }
+    return NAN;
+}
+
+typedef struct {
+    double *cu, *au, *cl, *al, *inv_a, *t_hi, *inv_a2, *t_lo;
+    int nu, nl, empty;
+    double x_lo, x_hi, b_max, b_min;
+} Stage;
+
+/* Stage i's classification of its rows and the projection of its polygon on x. */
+static void stage_of(const double *a, const double *b, const double *c, int R, double two_d, const Tolerances *t,
+                     Stage *st)
+{
+    double z_hi = INFINITY, z_lo = -INFINITY;
+    int nu = 0, nl = 0, empty = 0;
+    for (int r = 0; r < R; r++) {
+        if (b[r] > t->eps) {
+            const double inv = 1.0 / b[r];
+            st->cu[nu] = c[r] * inv, st->au[nu] = a[r] * inv;
+            nu++;
+        } else if (b[r] < -t->eps) {
+            const double inv = 1.0 / b[r];
+            st->cl[nl] = c[r] * inv, st->al[nl] = a[r] * inv;
+            nl++;
+        } else if (fabs(a[r]) > t->eps) {
+            const double inv = 1.0 / a[r], ca = c[r] * inv;
+            if (inv > 0.0) {
+                if (ca < z_hi)
+                    z_hi = ca;
+            } else if (ca > z_lo) {
+                z_lo = ca;
+            }
+        } else if (c[r] < -t->empty_row) {
+            empty = 1;
+        }
+    }
+    if (z_lo < 0.0)
+        z_lo = 0.0;
+    if (z_lo > z_hi)
+        empty = 1;
+    double x_hi = newton_edge(st->cu, st->au, nu, st->cl, st->al, nl, z_hi, -1.0, t);
+    double x_lo = newton_edge(st->cu, st->au, nu, st->cl, st->al, nl, z_lo, +1.0, t);
+    if (!isfinite(x_hi) || !isfinite(x_lo) || x_lo > x_hi * (1.0 + t->set_rel) + t->set_abs)
+        empty = 1;
+    st->empty = empty;
+    st->x_lo = empty ? INFINITY : (x_lo > 0.0 ? x_lo : 0.0);
+    st->x_hi = empty ? -INFINITY : x_hi;
+    /* The transition to the next set: down rows give lines in hi, up rows lines in lo. */
+    st->b_max = -INFINITY, st->b_min = INFINITY;
+    for (int k = 0; k < nl; k++) {
+        const double A = 1.0 - two_d * st->al[k], B = two_d * st->cl[k];
+        if (fabs(A) <= t->eps) {
+            st->inv_a[k] = 0.0, st->t_hi[k] = 0.0;
+            if (B > st->b_max)
+                st->b_max = B;
+        } else {
+            st->inv_a[k] = 1.0 / A, st->t_hi[k] = B * st->inv_a[k];
+        }
+    }
+    for (int j = 0; j < nu; j++) {
+        const double A2 = 1.0 - two_d * st->au[j], B2 = two_d * st->cu[j];
+        if (fabs(A2) <= t->eps) {
+            st->inv_a2[j] = 0.0, st->t_lo[j] = 0.0;
+            if (B2 < st->b_min)
+                st->b_min = B2;
+        } else {
+            st->inv_a2[j] = 1.0 / A2, st->t_lo[j] = B2 * st->inv_a2[j];
+        }
+    }
+    st->nu = nu, st->nl = nl;
+}
+
+/* backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo_out, hi_out) -> -1, or the stage
+   whose set is empty: the controllable sets [lo_i, hi_i] of reachability.backward. */
+static PyObject *backward(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) takes 9 arguments");
+        return NULL;
+    }
+    Buffer buf[6];
+    memset(buf, 0, sizeof buf);
+    Tolerances tol;
+    const double lo_end = PyFloat_AsDouble(args[4]), hi_end = PyFloat_AsDouble(args[5]);
+    if (PyErr_Occurred() || read_tolerances(args[6], &tol) || get_buffer(args[0], &buf[0], 0, "a")
+        || get_buffer(args[1], &buf[1], 0, "b") || get_buffer(args[2], &buf[2], 0, "c")
+        || get_buffer(args[3], &buf[3], 0, "two_d") || get_buffer(args[7], &buf[4], 1, "lo")
+        || get_buffer(args[8], &buf[5], 1, "hi")) {
+        release(buf, 6);
+        return NULL;
+    }
+    const Py_ssize_t n = buf[3].view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t total = buf[0].view.len / (Py_ssize_t)sizeof(double);
+    if (n < 1 || total % n != 0 || buf[1].view.len != buf[0].view.len || buf[2].view.len != buf[0].view.len
+        || buf[4].view.len != (n + 1) * (Py_ssize_t)sizeof(double) || buf[5].view.len != buf[4].view.len) {
+        release(buf, 6);
+        PyErr_SetString(PyExc_ValueError, "backward: a, b, c must be (n, rows), two_d (n,), lo and hi (n + 1,)");
+        return NULL;
+    }
+    const int R = (int)(total / n);
+    const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *td = buf[3].view.buf;
+    double *lo = buf[4].view.buf, *hi = buf[5].view.buf;
+    double *scratch = PyMem_Malloc(8 * (size_t)R * sizeof(double));
+    if (scratch == NULL) {
+        release(buf, 6);
+        return PyErr_NoMemory();
+    }
+    Stage st = {scratch, scratch + R, scratch + 2 * R, scratch + 3 * R, scratch + 4 * R, scratch + 5 * R,
+                scratch + 6 * R, scratch + 7 * R, 0, 0, 0, 0.0, 0.0, 0.0, 0.0};
+    double lo_n = lo_end, hi_n = hi_end;
+    lo[n] = lo_n, hi[n] = hi_n;
+    long failed = -1;
+    for (Py_ssize_t i = n - 1; i >= 0; i--) {
+        stage_of(a + i * R, b + i * R, c + i * R, R, td[i], &tol, &st);
+        double upper = st.x_hi, lower = st.x_lo;
+        for (int k = 0; k < st.nl; k++) { /* down rows: x <= or >= (hi - B) / A */
+            if (st.inv_a[k] == 0.0)
+                continue;
+            const double v = hi_n * st.inv_a[k] - st.t_hi[k];
+            if (st.inv_a[k] > 0.0) {
+                if (v < upper)
+                    upper = v;
+            } else if (v > lower) {
+                lower = v;
+            }
+        }
+        for (int j = 0; j < st.nu; j++) { /* up rows: x >= or <= (lo - B') / A' */
+            if (st.inv_a2[j] == 0.0)
+                continue;
+            const double v = lo_n * st.inv_a2[j] - st.t_lo[j];
+            if (st.inv_a2[j] < 0.0) {
+                if (v < upper)
+                    upper = v;
+            } else if (v > lower) {
+                lower = v;
+            }
+        }
+        const int ok = st.b_max <= hi_n * (1.0 + tol.step_rel) + tol.step_abs
+                       && st.b_min >= lo_n * (1.0 - tol.step_rel) - tol.step_abs;
+        if (!(ok && lower <= upper * (1.0 + tol.set_rel) + tol.set_abs)) {
+            failed = (long)i;
+            break;
+        }
+        lo_n = lower, hi_n = upper > lower ? upper : lower;
+        lo[i] = lo_n, hi[i] = hi_n;
+    }
+    PyMem_Free(scratch);
+    release(buf, 6);
+    return PyLong_FromLong(failed);
+}
+
+/* forward(a, b, c, two_d, lo, hi, x0, x_out): the greedy forward pass of reachability.forward,
+   the largest sdd on each interval that its up rows allow, landing inside the next set. */
+static PyObject *forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "forward(a, b, c, two_d, lo, hi, x0, eps, x) takes 9 arguments");
+        return NULL;
+    }
+    Buffer buf[7];
+    memset(buf, 0, sizeof buf);
+    const double x0 = PyFloat_AsDouble(args[6]), eps = PyFloat_AsDouble(args[7]);
+    if (PyErr_Occurred() || get_buffer(args[0], &buf[0], 0, "a") || get_buffer(args[1], &buf[1], 0, "b")
+        || get_buffer(args[2], &buf[2], 0, "c") || get_buffer(args[3], &buf[3], 0, "two_d")
+        || get_buffer(args[4], &buf[4], 0, "lo") || get_buffer(args[5], &buf[5], 0, "hi")
+        || get_buffer(args[8], &buf[6], 1, "x")) {
+        release(buf, 7);
+        return NULL;
+    }
+    const Py_ssize_t n = buf[3].view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t total = buf[0].view.len / (Py_ssize_t)sizeof(double);
+    if (n < 1 || total % n != 0 || buf[1].view.len != buf[0].view.len || buf[2].view.len != buf[0].view.len
+        || buf[4].view.len != (n + 1) * (Py_ssize_t)sizeof(double) || buf[5].view.len != buf[4].view.len
+        || buf[6].view.len != buf[4].view.len) {
+        release(buf, 7);
+        PyErr_SetString(PyExc_ValueError, "forward: a, b, c must be (n, rows), two_d (n,), lo, hi and x (n + 1,)");
+        return NULL;
+    }
+    const int R = (int)(total / n);
+    const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *td = buf[3].view.buf;
+    const double *lo = buf[4].view.buf, *hi = buf[5].view.buf;
+    double *xs = buf[6].view.buf;
+    double x = x0;
+    xs[0] = x;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double u = INFINITY;
+        const double *ai = a + i * R, *bi = b + i * R, *ci = c + i * R;
+        for (int r = 0; r < R; r++) {
+            if (bi[r] > eps) {
+                const double inv = 1.0 / bi[r];
+                const double v = ci[r] * inv - ai[r] * inv * x;
+                if (v < u)
+                    u = v;
+            }
+        }
+        const double next = x + td[i] * u;
+        if (next >= hi[i + 1]) {
+            x = hi[i + 1];
+        } else {
+            x = next;
+            if (lo[i + 1] > x)
+                x = lo[i + 1];
+            if (x < 0.0)
+                x = 0.0;
+        }
+        xs[i + 1] = x;
+    }
+    release(buf, 7);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
+    {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
+     "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
+    {"forward", (PyCFunction)(void (*)(void))forward, METH_FASTCALL,
+     "forward(a, b, c, two_d, lo, hi, x0, eps, x): the greedy forward pass, into x."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"mass_matrix_and_bias", (PyCFunction)(void (*)(void))mass_matrix_and_bias, METH_FASTCALL,

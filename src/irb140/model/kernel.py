@@ -1,11 +1,12 @@
 """The compiled kernel of the hot paths, when it is built and current.
 
 ``irb140.model._kernel`` (``_kernel.c``, built by ``setup.py`` when the install finds a C
-compiler) holds the plant's Runge–Kutta step in a fixed friction mode and the generated
-dynamics ``mass_matrix_and_bias_k`` / ``torque_k`` (``dynamics_generated.h``, from the same
-sympy expressions as the Python functions). It computes what the Python code computes, in the
-same order of operations; the tests hold the two to each other. The plant (``plant.py``) and the
-orbital controller (``controllers.py``) use it through :data:`KERNEL`:
+compiler) holds the plant's Runge–Kutta step in a fixed friction mode, the generated dynamics
+``mass_matrix_and_bias_k`` / ``torque_k`` (``dynamics_generated.h``, from the same sympy
+expressions as the Python functions) and the time-optimal planner's backward and forward passes.
+It computes what the Python code computes, in the same order of operations; the tests hold the
+two to each other. The plant (``plant.py``), the orbital controller (``controllers.py``) and the
+planner (``planning/topp/optimal.py``) use it through :data:`KERNEL`:
 
 * None when the extension was not built (no compiler at install), when the environment sets
   ``IRB140_PURE_PYTHON=1``, or when the extension is stale: built from other sources than the
@@ -59,7 +60,7 @@ def load() -> ModuleType | None:
     current = sources_digest()
     if not current or _kernel.DIGEST != current:
         _log.warning("the compiled kernel irb140.model._kernel is stale (built from other sources than %s): "
-                     "running the pure-Python dynamics; reinstall (pip install -e .) to rebuild it", _HERE)
+                     "running the pure-Python code; reinstall (pip install -e .) to rebuild it", _HERE)
         return None
     return _kernel
 

@@ -25,8 +25,10 @@ import numpy as np
 from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
+from irb140.model import kernel as _kernel
 from irb140.planning.topp.reachability import (
-    Passes, StageRows, Structure, backward, end_bound, forward, overshoot, shape_terms, stage_rows, with_slopes,
+    Passes, StageRows, Structure, backward, compiled_backward, compiled_forward, end_bound, forward, overshoot,
+    shape_terms, stage_rows, with_slopes,
 )
 from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
 
@@ -565,7 +567,7 @@ def solve_chain(
         for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
     ]
     caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
-    structures = [Structure(r) for r in rows]  # the refinement and the slopes change only c
+    structures = [_structure(r) for r in rows]  # the refinement and the slopes change only c
 
     def refined(start_value, base, strict=False, resume=None):
         """x at the gridpoints, refined until the limits hold between sub-samples, with the rows
@@ -672,7 +674,7 @@ def solve_chain(
             if any(not np.array_equal(a, b) for a, b in zip(moved, grids)):
                 rows = [r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits)
                         for (jp, _), r, a, b in zip(pieces, rows, moved, grids)]
-                grids, structures = moved, [Structure(r) for r in rows]
+                grids, structures = moved, [_structure(r) for r in rows]
                 un_c = rows  # x and shapes carried over to the moved grid (the same intervals)
             got = None
             for p in range(slope_passes - 1):
@@ -832,13 +834,30 @@ def _tighten_between(rows: StageRows, e: np.ndarray) -> None:
     e[:, cols] = np.maximum(e[:, cols], np.tile(in_x, (1, k - 1)) / rows.scale[:, cols])
 
 
+@dataclass(frozen=True)
+class _Steps:
+    """What the compiled passes need beside the rows: ``2 (s_i+1 - s_i)`` per interval."""
+
+    two_d: np.ndarray
+
+
+def _structure(rows: StageRows):
+    """The passes' view of the rows' ``a`` and ``b``: a :class:`Structure` for the Python passes,
+    only the interval steps for the compiled ones (they classify the rows themselves)."""
+    return Structure(rows) if _kernel.KERNEL is None else _Steps(2.0 * np.diff(rows.grid))
+
+
 def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):
     """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
     pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c."""
+    compiled = _kernel.KERNEL is not None  # the passes in C, straight from the rows
     previous = previous or [None] * len(rows)
     changed = changed or [None] * len(rows)
-    passes = [p if p is not None and ch is not None and len(ch) == 0 else (Passes.of(sr, r.c) if p is None else p.tightened(r.c, ch))
-              for sr, r, p, ch in zip(structures, rows, previous, changed)]
+    if compiled:
+        passes = [None] * len(rows)
+    else:
+        passes = [p if p is not None and ch is not None and len(ch) == 0 else (Passes.of(sr, r.c) if p is None else p.tightened(r.c, ch))
+                  for sr, r, p, ch in zip(structures, rows, previous, changed)]
     end_cap = caps[-1]
     if end == "zero":
         end_set = (0.0, 0.0)
@@ -857,7 +876,10 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
             lo_b, hi_b = sets[k + 1][0][0], sets[k + 1][1][0]
             end_set = (0.0, 0.0) if junctions[k] == "rest" else (lo_b / scales[k], min(hi_b / scales[k], caps[k]))
         try:
-            sets[k] = backward(passes[k], end_set, grids[k])
+            if compiled:
+                sets[k] = compiled_backward(rows[k], structures[k].two_d, end_set, grids[k])
+            else:
+                sets[k] = backward(passes[k], end_set, grids[k])
         except InfeasibleError:
             raise InfeasibleError(
                 f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile on segment {k}"
@@ -879,5 +901,8 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
         if k > 0:
             x0 = 0.0 if junctions[k - 1] == "rest" else float(xs[-1][-1]) * scales[k - 1]
             x0 = min(max(x0, float(lo[0])), float(hi[0]))
-        xs.append(forward(p, structures[k].two_d, lo, hi, x0))
+        if compiled:
+            xs.append(compiled_forward(rows[k], structures[k].two_d, lo, hi, x0))
+        else:
+            xs.append(forward(p, structures[k].two_d, lo, hi, x0))
     return xs, passes

@@ -36,8 +36,10 @@ by Newton steps on the concave piecewise-linear boundary ``U(x) - L(x)`` (:func:
 and the controllable set of stage i follows from the next one's ``[lo, hi]`` in closed form
 (:class:`Structure`). A backward pass builds these controllable sets from the end condition,
 a forward pass then takes the largest ``u_i`` that stays inside them (TOPP-RA, Pham & Pham 2018,
-with the constraints imposed on whole intervals rather than at gridpoints). The passes run in
-plain Python floats over per-stage lists prepared with numpy, which is what makes them fast.
+with the constraints imposed on whole intervals rather than at gridpoints). Where the compiled
+kernel is built (:mod:`irb140.model.kernel`) both passes run in C straight from the rows
+(:func:`compiled_backward`, :func:`compiled_forward`: the same formulas, stage by stage);
+otherwise in plain Python floats over per-stage lists prepared with numpy (:class:`Passes`).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from irb140.model import kernel as _kernel
 from irb140.model.dynamics import path_dynamics
 from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
@@ -696,6 +699,37 @@ def forward(passes: Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x
         x = his[i + 1] if nxt >= his[i + 1] else max(nxt, los[i + 1], 0.0)
         xs.append(x)
     return np.array(xs)
+
+
+#: The tolerances of the passes, in the order the compiled kernel reads them.
+_KERNEL_TOLERANCES = (EPS, SET_REL, SET_ABS, STEP_REL, STEP_ABS, EMPTY_ROW, NEWTON_REL, NEWTON_X)
+
+
+def compiled_backward(rows: StageRows, two_d: np.ndarray, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`backward` by the compiled kernel, from the rows themselves (no :class:`Passes`).
+
+    The same classification of the rows, projections and sets, stage by stage in C
+    (:mod:`irb140.model.kernel`, which must be there); the sets agree with :func:`backward`'s
+    to rounding (its Newton iterations may start elsewhere: within their tolerance).
+    """
+    kernel = _kernel.KERNEL
+    n = len(two_d)
+    lo, hi = np.empty(n + 1), np.empty(n + 1)
+    failed = kernel.backward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),
+                             np.ascontiguousarray(two_d), float(end_set[0]), float(end_set[1]), _KERNEL_TOLERANCES,
+                             lo, hi)
+    if failed >= 0:
+        raise InfeasibleError(f"no feasible profile from s = {grid[failed]:.6g}")
+    return lo, hi
+
+
+def compiled_forward(rows: StageRows, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: float) -> np.ndarray:
+    """:func:`forward` by the compiled kernel (see :func:`compiled_backward`)."""
+    xs = np.empty(len(two_d) + 1)
+    _kernel.KERNEL.forward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),
+                           np.ascontiguousarray(two_d), np.ascontiguousarray(lo, dtype=float),
+                           np.ascontiguousarray(hi, dtype=float), float(x0), EPS, xs)
+    return xs
 
 
 def end_bound(jp: JointPath, s: float, limits) -> float:
