@@ -24,7 +24,7 @@ from irb140.sim import plant
 from tests.conftest import SCENARIOS
 
 PURE = os.environ.get("IRB140_PURE_PYTHON", "") not in ("", "0")
-needs_kernel = pytest.mark.skipif(kernel.KERNEL is None, reason="the compiled kernel is not built")
+needs_kernel = pytest.mark.skipif(kernel.KERNEL is None, reason="the compiled kernel is not built (or IRB140_PURE_PYTHON is set)")
 
 angles = st.tuples(*[st.floats(-3.2, 3.2)] * 3)
 rates = st.tuples(*[st.floats(-5.0, 5.0)] * 3)

@@ -358,9 +358,10 @@ def shape_terms(d: np.ndarray, span: np.ndarray):
     ``sdd(s) = u + w t + v (t^2 - span^2 / 12)`` with ``t = d - span / 2`` (the mean stays ``u``, so
     ``x_i+1 = x_i + 2 span u`` still): ``x(s) = x_i + 2 u d + w X1 + v X2``, ``sdd = u + w Y1 + v Y2``."""
     t = d - 0.5 * span
-    x1 = d * d - span * d
-    x2 = 2.0 * ((t**3 + span**3 / 8.0) / 3.0 - span * span * d / 12.0)
-    return x1, t, x2, t * t - span * span / 12.0
+    tt, sq = t * t, span * span
+    x1 = d * (d - span)
+    x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d  # 2 ((t^3 + D^3 / 8) / 3 - D^2 d / 12)
+    return x1, t, x2, tt - sq / 12.0
 
 
 def with_slopes(rows: StageRows, w: np.ndarray, v: np.ndarray | None = None) -> StageRows:

@@ -23,6 +23,7 @@ quadratic shape there 3.4e-5.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -256,11 +257,28 @@ def switch_points(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray |
         at = int(change[0])
         root = pts[at] + (pts[at + 1] - pts[at]) * gap[at] / (gap[at] - gap[at + 1])
         lo = min(max(at - 1, 0), len(pts) - 3)  # the quadratic through three samples around it
-        roots = np.roots(np.polyfit(pts[lo:lo + 3] - root, gap[lo:lo + 3], 2)) + root
-        roots = roots[np.isreal(roots)].real
-        roots = roots[(roots >= pts[at]) & (roots <= pts[at + 1])]
+        roots = [r + root for r in _quadratic_roots(pts[lo:lo + 3] - root, gap[lo:lo + 3])]
+        roots = [r for r in roots if pts[at] <= r <= pts[at + 1]]
         out.append(float(roots[0]) if len(roots) == 1 else root)
     return np.asarray(out, dtype=float)
+
+
+def _quadratic_roots(z: np.ndarray, g: np.ndarray) -> list[float]:
+    """The real roots of the quadratic through the three points ``(z_m, g_m)`` (Newton's divided
+    differences; the stable form of the quadratic formula); of the line where it is one."""
+    z0, z1, z2 = (float(v) for v in z)
+    g0, g1, g2 = (float(v) for v in g)
+    f01, f12 = (g1 - g0) / (z1 - z0), (g2 - g1) / (z2 - z1)
+    a = (f12 - f01) / (z2 - z0)
+    b = f01 - a * (z0 + z1)
+    c = g0 - f01 * z0 + a * z0 * z1
+    if a == 0.0:
+        return [] if b == 0.0 else [-c / b]
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        return []
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    return [q / a] if q == 0.0 else [q / a, c / q]
 
 
 def aligned_grid(grid: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -48,7 +48,7 @@ def _random_problem(seed: int, n: int = 12):
     return rows, two_d, rng
 
 
-@pytest.mark.skipif(reachability._kernel.KERNEL is None, reason="the compiled kernel is not built")
+@pytest.mark.skipif(reachability._kernel.KERNEL is None, reason="the compiled kernel is not built (or IRB140_PURE_PYTHON is set)")
 @given(st.integers(0, 10_000))
 @settings(max_examples=200, deadline=None)
 def test_compiled_passes_equal_the_python_passes(seed):
@@ -72,7 +72,7 @@ def test_compiled_passes_equal_the_python_passes(seed):
     np.testing.assert_allclose(reachability.compiled_forward(rows, two_d, lo, hi, x0), xs, rtol=1e-9, atol=1e-12)
 
 
-@pytest.mark.skipif(reachability._kernel.KERNEL is None, reason="the compiled kernel is not built")
+@pytest.mark.skipif(reachability._kernel.KERNEL is None, reason="the compiled kernel is not built (or IRB140_PURE_PYTHON is set)")
 def test_compiled_passes_refuse_malformed_arrays():
     rows, two_d, _ = _random_problem(1)
     lo, hi = np.empty(len(two_d) + 1), np.empty(len(two_d) + 1)

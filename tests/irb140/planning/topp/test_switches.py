@@ -179,3 +179,26 @@ def test_binding_shapes_follow_the_joint_acceleration_bound_at_the_sub_samples(r
         assert v[i] == pytest.approx(c2, rel=1e-6, abs=1e-3)
         checked += 1
     assert checked >= 5
+
+
+@settings(max_examples=200, deadline=None)
+@given(z=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3, unique=True),
+       g=st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=3))
+def test_the_switch_quadratic_roots_equal_numpys(z, g):
+    """The roots of the quadratic through three samples (where a switch is placed) against
+    numpy's polyfit and roots (the companion matrix's eigenvalues)."""
+    from irb140.planning.topp.switches import _quadratic_roots
+
+    z, g = np.array(z), np.array(g)
+    if np.min(np.abs(np.diff(np.sort(z)))) < 1e-3:
+        return  # nearly coincident samples: the fit itself is ill-conditioned
+    coef = np.polyfit(z, g, 2)
+    if abs(coef[0]) < 1e-6 * (1.0 + np.abs(coef).max()):
+        return  # (nearly) a line: numpy's leading coefficient is rounding
+    a, b, c = coef
+    if abs(b * b - 4.0 * a * c) <= 1e-9 * (b * b + abs(4.0 * a * c)):
+        return  # a (nearly) double root: real or complex by rounding
+    expected = np.sort(np.roots(coef)[np.abs(np.roots(coef).imag) <= 1e-12].real)
+    got = np.sort(_quadratic_roots(z, g))
+    assert len(got) == len(expected)
+    np.testing.assert_allclose(got, expected, rtol=1e-7, atol=1e-7)
