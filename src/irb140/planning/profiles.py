@@ -313,7 +313,7 @@ def bound_curve(joint_path: JointPath, s: Sequence[float], qd_max: Sequence[floa
     """
     s_arr = np.asarray(s, dtype=float)
     _, dq, _ = joint_path.sample(s_arr)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):  # |Phi'| = 0 or subnormal: no bound (inf)
         per = np.asarray(qd_max, dtype=float)[:, None] / np.abs(dq.T)
     return BoundCurve(s_arr, per, per.min(axis=0), per.argmin(axis=0) + 1)
 

@@ -44,10 +44,12 @@ def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | 
         rates = getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None
         derivatives = jp.sample3(s) if rates else jp.sample(s)
     q, dq, ddq = derivatives[:3]
-    h = np.asarray(profile(s), dtype=float)
-    if hasattr(profile, "acceleration"):  # an OptimalProfile: sdd of the interval holding s
-        sdd = profile.acceleration(s)
+    if hasattr(profile, "state"):  # an OptimalProfile: h and sdd of the interval holding s, at once
+        h, sdd = profile.state(s)
+    elif hasattr(profile, "acceleration"):
+        h, sdd = np.asarray(profile(s), dtype=float), profile.acceleration(s)
     else:
+        h = np.asarray(profile(s), dtype=float)
         with np.errstate(invalid="ignore"):
             sdd = np.where(h > 0.0, np.asarray(profile.derivative(s)) * h, 0.0)
     qd = dq * h[:, None]

@@ -257,6 +257,11 @@ class OptimalProfile:
         """Path acceleration sdd(s) (path units/s^2); arrays accepted."""
         return self._x_of(s)[1]
 
+    def state(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """``(h(s), sdd(s))`` at once (path units/s, path units/s^2); arrays accepted."""
+        xs, sdd = self._x_of(s)
+        return np.sqrt(xs), sdd
+
     def jerk(self, s):
         """Path jerk sddd(s) = d sdd / dt (path units/s^3): ``(w + 2 v t) sd`` (``t = s - m_i``),
         the constant ``J`` on a rest interval; arrays accepted."""
@@ -407,19 +412,21 @@ class OptimalProfile:
 
     def _interval_times(self, k: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Traversal times ``integral ds / sqrt(x(s))`` over ``[a, b]`` within intervals ``k`` (s)."""
-        with np.errstate(divide="ignore", invalid="ignore"):
-            linear = 2.0 * (b - a) / (self(a) + self(b))
         curved = (self._w[k] != 0.0) | (self._v[k] != 0.0)
-        if not curved.any():
-            return linear
+        if not curved.all():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                linear = 2.0 * (b - a) / (self(a) + self(b))
+            if not curved.any():
+                return linear
         # From each end to the middle with s = end +- (L/2) t^2: smooth where x vanishes at an end.
         half = 0.5 * (b - a)[:, None]
         nodes = half * GAUSS_T[None, :] ** 2
-        total = np.zeros(len(k))
-        for points in (a[:, None] + nodes, b[:, None] - nodes):  # x is continuous: any interval's formula
-            with np.errstate(divide="ignore", invalid="ignore"):
-                total += np.sum(GAUSS_W[None, :] * 2.0 * half * GAUSS_T[None, :] / self(points), axis=1)
-        return np.where(curved, total, linear)
+        # Both halves in one evaluation (x is continuous: any interval's formula at an end).
+        h = self(np.concatenate([a[:, None] + nodes, b[:, None] - nodes], axis=1))
+        weight = GAUSS_W[None, :] * 2.0 * half * GAUSS_T[None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            total = np.sum(np.concatenate([weight, weight], axis=1) / h, axis=1)
+        return total if curved.all() else np.where(curved, total, linear)
 
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
         """Traversal time between two path coordinates (s): ``sum 2 ds / (sd_i + sd_i+1)`` where sdd is
