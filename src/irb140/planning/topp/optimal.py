@@ -174,10 +174,17 @@ class OptimalProfile:
         v = np.zeros(len(u)) if self.v is None else np.asarray(self.v, dtype=float)
         if v.shape != u.shape or not np.all(np.isfinite(v)):
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
-        at_rest = (x[:-1] <= 0.0) | (x[1:] <= 0.0)
-        if np.any((v != 0.0) & at_rest):
-            raise ProfileError(f"v must be zero on an interval at rest at an end (interval "
-                               f"{int(np.nonzero((v != 0.0) & at_rest)[0][0])})")
+        # An interval at rest at an end with sdd curved must leave rest there (or come to rest):
+        # sdd > 0 at a start from rest, < 0 at an end at rest; at rest at both ends, no curvature.
+        span = np.diff(g)
+        sdd_start = u - 0.5 * w * span + v * span * span / 6.0
+        sdd_end = u + 0.5 * w * span + v * span * span / 6.0
+        wrong = (v != 0.0) & (((x[:-1] <= 0.0) & (x[1:] <= 0.0)) | ((x[:-1] <= 0.0) & ~(sdd_start > 0.0))
+                              | ((x[1:] <= 0.0) & ~(sdd_end < 0.0)))
+        if np.any(wrong):
+            raise ProfileError(f"v on an interval at rest at an end must leave or reach rest there (interval "
+                               f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
+                               f"{float(sdd_end[wrong][0]):.6g} at its end)")
         rest = tuple(bool(v) for v in self.rest_ends)
         if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
             raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
@@ -336,6 +343,14 @@ class OptimalProfile:
             if h <= 0.0 and sdd <= 0.0:
                 return min(s + floor * left, g[-1])
             w = wl[k]
+            if self._vl[k] != 0.0 and (xl[k] <= 0.0 or xl[k + 1] <= 0.0):
+                # Curved and at rest at an end, where ds/dt = sqrt(x) is singular: the time from s,
+                # integrated exactly (substitution at both ends), inverted by Brent's method.
+                to_end = self._time_between(k, s, g[k + 1])
+                if to_end > left:
+                    return self._reached_at(k, s, left)
+                s, left = g[k + 1], left - to_end
+                continue
             if self._vl[k] != 0.0:  # sdd quadratic in s: ds/dt = sqrt(x(s)), x cubic and positive
                 reached = self._curved_step(k, s, left)
                 if reached < g[k + 1]:
@@ -378,6 +393,21 @@ class OptimalProfile:
             k4 = rate(s + h * k3)
             s += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
         return s
+
+    def _time_between(self, k: int, a: float, b: float) -> float:
+        """Time from ``a`` to ``b`` within interval ``k`` (s): :meth:`_interval_times`, whose nodes
+        crowd to both ends (exact where x vanishes like the distance to an end)."""
+        if b <= a:
+            return 0.0
+        return float(self._interval_times(np.array([k]), np.array([a]), np.array([b]))[0])
+
+    def _reached_at(self, k: int, s: float, dt: float) -> float:
+        """Where the time law is ``dt`` seconds after ``s`` inside interval ``k`` (which it does
+        not leave in that time): the root of ``time(s, p) = dt`` in ``p``."""
+        from scipy.optimize import brentq
+
+        end = self._gl[k + 1]
+        return float(brentq(lambda p: self._time_between(k, s, p) - dt, s, end, xtol=1e-15, rtol=1e-15))
 
     def _curved_time(self, k: int, s: float) -> float:
         """Time from ``s`` to the end of interval ``k`` (where x is cubic and positive): Gauss-Legendre."""
@@ -629,8 +659,11 @@ def solve_chain(
                 return None
             if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
                 return None
-            profiles = [OptimalProfile(tuple(g), tuple(x), w=tuple(w), v=tuple(v))
-                        for g, x, w, v in zip(grids, trial, trial_w, trial_v)]
+            try:
+                profiles = [OptimalProfile(tuple(g), tuple(x), w=tuple(w), v=tuple(v))
+                            for g, x, w, v in zip(grids, trial, trial_w, trial_v)]
+            except ProfileError:  # a curved interval at rest that would not leave rest: not this shape
+                return None
             over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
             if all(o is None for o in over):
                 return trial, sum(prof.period() for prof in profiles)

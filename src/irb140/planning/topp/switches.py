@@ -171,8 +171,8 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     span = np.diff(rows.grid)[:, None]
     chord = (env[:, -1] - env[:, 0]) / (d[:, -1] - d[:, 0])
     velocity = ok & (view.kind == 0)
-    rest = (x[:-1] <= 0.0) | (x[1:] <= 0.0)  # at rest at an end: x may not be cubic there
-    straight = ok & (view.kind != 0) & rest
+    starts, ends = x[:-1] <= 0.0, x[1:] <= 0.0  # at rest at an end: x vanishes there
+    straight = ok & (view.kind != 0) & starts & ends
     bent = ok & (view.kind != 0) & ~straight
     out_w[straight] = chord[straight]
     if velocity.any():  # x = A + B d + C d^2 along the velocity limit: sdd = B / 2 + C d
@@ -182,6 +182,14 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
         _, y1, _, y2 = shape_terms(d[bent], span[bent])
         coef = _fit(np.stack([np.ones_like(y1), y1, y2], axis=2), env[bent])
         out_w[bent], out_v[bent] = coef[:, 1], coef[:, 2]
+        # At rest at an end the curved sdd must leave (reach) rest there: positive at a start from
+        # rest, negative at an end at rest (OptimalProfile refuses it otherwise); else the chord.
+        sp = span[:, 0]
+        u = np.diff(x) / (2.0 * sp)
+        at_start = u - 0.5 * out_w * sp + out_v * sp * sp / 6.0
+        at_end = u + 0.5 * out_w * sp + out_v * sp * sp / 6.0
+        unsafe = bent & ((starts & ~(at_start > 0.0)) | (ends & ~(at_end < 0.0)))
+        out_w[unsafe], out_v[unsafe] = chord[unsafe], 0.0
     return out_w, out_v
 
 

@@ -393,21 +393,28 @@ def test_joint_and_tool_limits_against_the_nonlinear_program_where_the_greedy_pa
 
 # -- Profiles whose path acceleration varies along each interval -------------------------------
 
-def _curved_profile(start_at_rest: bool = True, curvature: bool = False) -> OptimalProfile:
-    """sdd linear in s on each interval (``curvature``: of degree two, but on the first interval
-    when it starts at rest)."""
+def _curved_profile(start_at_rest: bool = True, curvature: bool = False, end_at_rest: bool = False) -> OptimalProfile:
+    """sdd linear in s on each interval (``curvature``: of degree two, on the intervals at rest
+    too, where sdd leaves and reaches rest)."""
     grid = np.linspace(0.0, 2.0, 9)
-    x = np.array([0.0 if start_at_rest else 0.3, 0.8, 1.5, 2.0, 2.2, 2.1, 1.6, 0.9, 0.25])
+    x = np.array([0.0 if start_at_rest else 0.3, 0.8, 1.5, 2.0, 2.2, 2.1, 1.6, 0.9, 0.0 if end_at_rest else 0.25])
     w = np.array([3.0, -2.0, 1.5, -4.0, 0.0, 2.5, -1.0, 0.5])
-    v = np.array([0.0 if start_at_rest else 6.0, -9.0, 12.0, 0.0, -15.0, 8.0, 20.0, -7.0])
+    v = np.array([6.0, -9.0, 12.0, 0.0, -15.0, 8.0, 20.0, -7.0])
     return OptimalProfile(tuple(grid), tuple(x), w=tuple(w), v=tuple(v) if curvature else None)
 
 
-def test_curvature_on_an_interval_at_rest_is_refused():
-    grid, x = (0.0, 1.0, 2.0), (0.0, 1.0, 0.5)
-    with pytest.raises(ProfileError, match="v must be zero on an interval at rest at an end .interval 0"):
-        OptimalProfile(grid, x, v=(1.0, 0.0))
-    OptimalProfile(grid, x, v=(0.0, 1.0))
+def test_curvature_on_an_interval_at_rest_must_leave_and_reach_rest():
+    """On an interval at rest at an end, curved sdd is allowed where the motion leaves rest
+    (sdd > 0 there) or comes to rest (sdd < 0 there); not where it would stay, nor at rest at both ends."""
+    grid = (0.0, 1.0, 2.0)
+    OptimalProfile(grid, (0.0, 1.0, 0.5), v=(1.0, 0.0))  # sdd(0) = 0.5 + 1/6 > 0
+    with pytest.raises(ProfileError, match=r"must leave or reach rest there \(interval 0: sdd -0.5 at its start"):
+        OptimalProfile(grid, (0.0, 1.0, 0.5), v=(-6.0, 0.0))
+    OptimalProfile(grid, (0.5, 1.0, 0.0), v=(0.0, -1.0))  # sdd(2) = -0.5 - 1/6 < 0
+    with pytest.raises(ProfileError, match="interval 1"):
+        OptimalProfile(grid, (0.5, 1.0, 0.0), v=(0.0, 6.0))
+    with pytest.raises(ProfileError, match="interval 0"):
+        OptimalProfile(grid, (0.0, 0.0, 0.5), v=(1.0, 0.0))  # at rest at both ends
 
 
 @pytest.mark.parametrize("curvature", [False, True], ids=["sdd linear", "sdd quadratic"])
@@ -439,11 +446,13 @@ def test_a_curved_profile_period_matches_adaptive_quadrature(curvature):
 
 @pytest.mark.parametrize("curvature", [False, True], ids=["sdd linear", "sdd quadratic"])
 @pytest.mark.parametrize("at_rest", [True, False])
-def test_a_curved_profile_time_law_matches_the_ode(at_rest, curvature):
-    # s'' = sdd(s) from the start, integrated by scipy at tight tolerance, against advance().
+@pytest.mark.parametrize("end_at_rest", [False, True], ids=["moving end", "end at rest"])
+def test_a_curved_profile_time_law_matches_the_ode(at_rest, curvature, end_at_rest):
+    # s'' = sdd(s) from the start, integrated by scipy at tight tolerance, against advance(); the
+    # intervals at rest curved too (the time law inverts their exact time there).
     from scipy.integrate import solve_ivp
 
-    prof = _curved_profile(at_rest, curvature)
+    prof = _curved_profile(at_rest, curvature, end_at_rest)
     dt = 0.004
     s, t = prof.s_start, 0.0
     sol = solve_ivp(lambda _t, y: [y[1], float(prof.acceleration(y[0]))], (0.0, 2.5), [s, float(prof(s))],
@@ -452,7 +461,8 @@ def test_a_curved_profile_time_law_matches_the_ode(at_rest, curvature):
         if s >= prof.s_end:
             break
         s, t = prof.advance(s, dt), t + dt
-        if t < sol.t[-1] and sol.sol(t)[0] < prof.s_end - 1e-6:
+        # (Where the profile ends at rest the ODE's solution turns back there after the period.)
+        if t < min(sol.t[-1], prof.period()) and sol.sol(t)[0] < prof.s_end - 1e-6:
             assert s == pytest.approx(sol.sol(t)[0], abs=2e-9), t
     # The time law arrives at the end at the profile's period.
     assert abs(t - prof.period()) <= dt + 1e-9
