@@ -483,7 +483,7 @@ def test_the_default_plan_is_within_1e_4_of_the_converged_period_and_converges_f
 
     first, second, third = error(200, 0), error(200, 1), error(200)
     assert 0.0 < second < first / 3.5  # sdd linear in s (van Leer's slopes): 4.2-4.5x smaller
-    assert 0.0 < third < 1e-4  # switches on gridpoints, sdd along the binding limits: 8.4e-5 (hc), 4.7e-5 (vc)
+    assert 0.0 < third < 1e-4  # switches on gridpoints, sdd along the binding limits: 4.4e-5 (hc), 1.9e-5 (vc)
     assert third / error(400) > 3.5  # first order would halve it, second order quarter it
 
 
@@ -500,7 +500,7 @@ def test_under_torque_limits_the_default_plan_is_within_1e_4_of_the_converged_pe
     converged = 2.0 * t8 - t4
     prof = solve(jp, rng, limits, "zero", "zero")
     first = solve(jp, rng, limits, "zero", "zero", slope_passes=0)
-    assert 0.0 < prof.period() / converged - 1.0 < 1e-4  # 9.2e-5
+    assert 0.0 < prof.period() / converged - 1.0 < 1e-4  # 7.5e-5
     assert prof.period() / converged - 1.0 < (first.period() / converged - 1.0) / 4.0  # first order: 5.4e-4
     dense = np.linspace(*rng, 100 * len(prof.grid) + 1)
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
