@@ -128,8 +128,9 @@ class OptimalProfile:
         The slope of sdd in s on each interval (1/s^2); None: zero everywhere.
     v : tuple of float or None
         The curvature of sdd in s on each interval (1/(path unit s^2)); None: zero everywhere.
-        Zero on an interval at rest at an end (x = 0 there); the rest intervals of ``rest_ends``
-        ignore it.
+        On an interval at rest at one end (x = 0 there) sdd must leave rest there (sdd > 0 at a
+        start from rest, < 0 at an end at rest) wherever v is not zero; zero on an interval at
+        rest at both ends; the rest intervals of ``rest_ends`` ignore it.
     rest_ends : pair of bool
         Whether the first (last) interval leaves (comes to) rest under a constant path jerk
         ``J``, from ``sd = sdd = 0``: ``s - s_0 = J t^3 / 6``, so ``x = x_1 (d / D)^(4/3)`` and

@@ -154,9 +154,10 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     a lower one does, with x from the profile ``(x, w, v)``), so that a sliver of a neighbouring
     limit's arc inside the interval is followed too. Where a bound on x alone binds (a velocity
     limit, ``x <= f(s)``): sdd = f'/2, whose slope is half the curvature of the parabola through
-    the envelope of f. Elsewhere the ``fallback`` slope and no curvature. In an interval at rest at
-    an end (x = 0 there) the curvature is zero and the slope is the envelope's end to end. The
-    rows have at least three sub-samples (``solve_chain`` refuses fewer).
+    the envelope of f. Elsewhere the ``fallback`` slope and no curvature. An interval at rest at
+    one end (x = 0 there) takes the quadratic too where its sdd leaves (reaches) rest there, else
+    the envelope's chord end to end; at rest at both ends, the chord. The rows have at least three
+    sub-samples (``solve_chain`` refuses fewer).
     """
     view = _view(rows, x, w, v)
     env = _envelopes(view, view.xs)  # (n, k)
