@@ -102,6 +102,10 @@ GAUSS_T_LIST, GAUSS_W_LIST = GAUSS_T.tolist(), GAUSS_W.tolist()
 #: Longest Runge-Kutta step of the time law where sdd is quadratic in s (s).
 CURVED_STEP = 2e-3
 
+#: Longest Runge-Kutta step (s) of the time law on a curved interval at rest at an end, where it
+#: integrates s'' = sdd(s) (smooth; ds/dt = sqrt(x) is not there): 1e-11 path units per 4 ms on hc.
+REST_STEP = 1e-3
+
 
 @dataclass(frozen=True)
 class OptimalProfile:
@@ -345,10 +349,13 @@ class OptimalProfile:
                 return min(s + floor * left, g[-1])
             w = wl[k]
             if self._vl[k] != 0.0 and (xl[k] <= 0.0 or xl[k + 1] <= 0.0):
-                # Curved and at rest at an end, where ds/dt = sqrt(x) is singular: the time from s,
-                # integrated exactly (substitution at both ends), inverted by Brent's method.
+                # Curved and at rest at an end, where ds/dt = sqrt(x) is singular: s'' = sdd(s),
+                # smooth; where that reaches the interval's end, the exact time to it.
+                reached = self._rest_step(k, s, left)
+                if reached is not None:
+                    return reached
                 to_end = self._time_between(k, s, g[k + 1])
-                if to_end > left:
+                if to_end > left:  # (the steps' error put the end within reach; it is not)
                     return self._reached_at(k, s, left)
                 s, left = g[k + 1], left - to_end
                 continue
@@ -394,6 +401,28 @@ class OptimalProfile:
             k4 = rate(s + h * k3)
             s += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
         return s
+
+    def _rest_step(self, k: int, s: float, dt: float) -> float | None:
+        """``s`` after ``dt`` seconds of ``s'' = sdd(s)`` from ``(s, sqrt(x(s)))`` on interval ``k``
+        (curved, at rest at an end), by classical Runge-Kutta steps of at most :data:`REST_STEP`
+        seconds; None where the motion reaches the interval's end (or rest) within ``dt``."""
+        end = self._gl[k + 1]
+        n = max(1, math.ceil(dt / REST_STEP))
+        h = dt / n
+        state = self._state
+        p, v = s, math.sqrt(state(k, s)[0])
+        for _ in range(n):
+            a1 = state(k, p)[1]
+            p2, v2 = p + 0.5 * h * v, v + 0.5 * h * a1
+            a2 = state(k, p2)[1]
+            p3, v3 = p + 0.5 * h * v2, v + 0.5 * h * a2
+            a3 = state(k, p3)[1]
+            p4, v4 = p + h * v3, v + h * a3
+            a4 = state(k, p4)[1]
+            p, v = p + h * (v + 2.0 * (v2 + v3) + v4) / 6.0, v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
+            if p >= end or v < 0.0:
+                return None
+        return p
 
     def _time_between(self, k: int, a: float, b: float) -> float:
         """Time from ``a`` to ``b`` within interval ``k`` (s): :meth:`_interval_times`, whose nodes
