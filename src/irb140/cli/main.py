@@ -7,6 +7,7 @@ becomes one line on stderr and exit code 2, without a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from irb140_orchestrator.errors import OrchestratorError
@@ -41,6 +42,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"irb140 {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader closed the pipe (`irb140 plan ... | head`): stop quietly, as the shell's tools
+        # do (128 + SIGPIPE). Python's flush at exit would fail again: stdout goes to devnull.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -236,3 +236,14 @@ def test_strict_exits_1_when_an_optimal_profile_exceeds_a_limit_between_its_grid
     seg = json.loads(proc.stdout)["segments"][0]
     assert seg["worst_limit_ratio"] > 1.0 and seg["feasible"] is False
     assert proc.stderr.strip().splitlines()[-1].startswith("irb140 plan: --strict: segment 0's optimal profile exceeds a limit by")
+
+
+def test_a_reader_closing_the_pipe_stops_the_command_quietly():
+    """`irb140 plan ... | head -0`: no traceback when the reader has gone before the command
+    writes (it plans for a second first), and the shell's exit code for it (128 + SIGPIPE)."""
+    proc = subprocess.Popen([sys.executable, "-m", "irb140.cli.main", "plan", str(THESIS / "hc-f.toml")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader leaves at once
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141
+    assert "Traceback" not in err and err.strip() == ""
