@@ -294,14 +294,11 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
-    rows_a, rows_b, rows_c, rows_lim, rows_d = [], [], [], [], []
-    for p, qq, r, lim in families:
-        ps = p[idx]
-        rows_a.append(ps)
-        rows_b.append(2.0 * D * ps + qq[idx])
-        rows_c.append(lim - r[idx])
-        rows_lim.append(np.broadcast_to(lim, ps.shape))
-        rows_d.append(np.broadcast_to(D, ps.shape))
+    # All families at once, shape (n, family, sample, column): the blocks' columns in that order.
+    P, Q, R = (np.stack([f[k] for f in families])[:, idx].transpose(1, 0, 2, 3) for k in range(3))
+    L = np.stack([f[3] for f in families])[None, :, None, :]  # (1, family, 1, column)
+    Db = D[:, None]  # (n, 1, samples, 1)
+    shape = P.shape
     # Between sub-samples the velocity limit is a line under a curve: x(s) <= f_j(s) = qd_max_j^2 / Phi'_j(s)^2.
     # Where f_j is convex the tangents at both ends of a sub-interval lie below it, so the line
     # must stay under them: one row at their intersection (no sampling error left there).
@@ -333,9 +330,9 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     t_h = np.where(valid, np.where(np.isfinite(curve), np.maximum(curve, value), value), 1.0)[sub]
     # x >= 0 at both ends of the interval (x is linear on it).
     two_d = 2.0 * np.diff(grid)[:, None]
-    a = np.concatenate([r.reshape(n, -1) for r in rows_a] + [t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
-    b = np.concatenate([r.reshape(n, -1) for r in rows_b] + [t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
-    c = np.concatenate([r.reshape(n, -1) for r in rows_c] + [t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
+    a = np.concatenate([P.reshape(n, -1), t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
+    b = np.concatenate([(2.0 * Db * P + Q).reshape(n, -1), t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
+    c = np.concatenate([(L - R).reshape(n, -1), t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
     scale = np.abs(a) + np.abs(b)
     # A row whose (x, u) terms vanish beside its bound (|a| + |b| <= 1e-100 |c|: x and u are far
     # below 1e100) only says whether the bound holds at all. It keeps its physical right-hand side
@@ -343,9 +340,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     null = (scale <= NULL_SCALE) | (np.abs(c) * NULL_ROW >= scale)
     a, b = np.where(null, 0.0, a), np.where(null, 0.0, b)
     scale = np.where(null, 1.0, scale)
-    limit = np.concatenate([r.reshape(n, -1) for r in rows_lim] + [t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
-    blocks = sum(r.reshape(n, -1).shape[1] for r in rows_a)
-    offset = np.concatenate([r.reshape(n, -1) for r in rows_d] + [t_d.reshape(n, -1), np.zeros((n, 1)), two_d / 2.0], axis=1)
+    limit = np.concatenate([np.broadcast_to(L, shape).reshape(n, -1), t_lim.reshape(n, -1), np.zeros((n, 2))], axis=1)
+    blocks = shape[1] * shape[2] * shape[3]
+    offset = np.concatenate([np.broadcast_to(Db, shape).reshape(n, -1), t_d.reshape(n, -1), np.zeros((n, 1)),
+                             two_d / 2.0], axis=1)
     cols = slice(blocks, blocks + t_h.reshape(n, -1).shape[1])
     curved_c = t_h.reshape(n, -1) / scale[:, cols]
     return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset,
