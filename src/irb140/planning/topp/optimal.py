@@ -28,7 +28,7 @@ from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.model import kernel as _kernel
 from irb140.planning.topp.reachability import (
     Passes, StageRows, Structure, backward, compiled_backward, compiled_forward, end_bound, forward, overshoot,
-    shape_terms, stage_rows, with_slopes,
+    rest_ends_held, shape_terms, stage_rows, with_slopes,
 )
 from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
 
@@ -181,11 +181,8 @@ class OptimalProfile:
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
         # An interval at rest at an end with sdd curved must leave rest there (or come to rest):
         # sdd > 0 at a start from rest, < 0 at an end at rest; at rest at both ends, no curvature.
-        span = np.diff(g)
-        sdd_start = u - 0.5 * w * span + v * span * span / 6.0
-        sdd_end = u + 0.5 * w * span + v * span * span / 6.0
-        wrong = (v != 0.0) & (((x[:-1] <= 0.0) & (x[1:] <= 0.0)) | ((x[:-1] <= 0.0) & ~(sdd_start > 0.0))
-                              | ((x[1:] <= 0.0) & ~(sdd_end < 0.0)))
+        held, sdd_start, sdd_end = rest_ends_held(x, w, v, np.diff(g))
+        wrong = (v != 0.0) & held
         if np.any(wrong):
             raise ProfileError(f"v on an interval at rest at an end must leave or reach rest there (interval "
                                f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "

@@ -321,7 +321,8 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     t_c = np.where(valid, value, 1.0)[sub]
     t_lim = np.where(valid, value, 0.0)[sub]
     # Where x curves (shaped sdd) the rows take f_j itself at s*: its cubic Hermite interpolant
-    # from the values and slopes at the sub-samples (error f'''' h^4 / 384, far inside MARGIN).
+    # from the values and slopes at the sub-samples (error f'''' h^4 / 384: where the limit binds,
+    # on hc's default grid, on the safe side of f_j and within MARGIN of it, typically 1e-8).
     with np.errstate(invalid="ignore", over="ignore"):
         h = s1 - s0
         t = (s_star - s0) / h
@@ -360,6 +361,33 @@ def shape_terms(d: np.ndarray, span: np.ndarray):
     x1 = d * (d - span)
     x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d  # 2 ((t^3 + D^3 / 8) / 3 - D^2 d / 12)
     return x1, t, x2, tt - sq / 12.0
+
+
+def rest_ends_held(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarray):
+    """Per interval, whether sdd shaped by ``(w, v)`` keeps a motion at rest at an end: sdd <= 0 at
+    a start from rest (x = 0 there), >= 0 at an end at rest, or x = 0 at both ends. Also sdd at
+    each interval's start and end (path units/s^2).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n + 1,)
+        x = sd^2 at the gridpoints ((path units/s)^2).
+    w, v : ndarray, shape (n,)
+        Slope and curvature of sdd on each interval (:func:`with_slopes`).
+    span : ndarray, shape (n,)
+        Interval lengths (path units).
+
+    Returns
+    -------
+    held : ndarray of bool, shape (n,)
+    sdd_start, sdd_end : ndarray, shape (n,)
+    """
+    u = np.diff(x) / (2.0 * span)
+    sdd_start = u - 0.5 * w * span + v * span * span / 6.0
+    sdd_end = u + 0.5 * w * span + v * span * span / 6.0
+    starts, ends = x[:-1] <= 0.0, x[1:] <= 0.0
+    held = (starts & ends) | (starts & ~(sdd_start > 0.0)) | (ends & ~(sdd_end < 0.0))
+    return held, sdd_start, sdd_end
 
 
 def with_slopes(rows: StageRows, w: np.ndarray, v: np.ndarray | None = None) -> StageRows:

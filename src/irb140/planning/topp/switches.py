@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.planning.topp.reachability import StageRows, shape_terms
+from irb140.planning.topp.reachability import StageRows, rest_ends_held, shape_terms
 
 #: A row binds when its slack is below this (row units: each row scaled to ``|a| + |b| = 1``).
 ACTIVE = 1e-6
@@ -185,11 +185,7 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
         out_w[bent], out_v[bent] = coef[:, 1], coef[:, 2]
         # At rest at an end the curved sdd must leave (reach) rest there: positive at a start from
         # rest, negative at an end at rest (OptimalProfile refuses it otherwise); else the chord.
-        sp = span[:, 0]
-        u = np.diff(x) / (2.0 * sp)
-        at_start = u - 0.5 * out_w * sp + out_v * sp * sp / 6.0
-        at_end = u + 0.5 * out_w * sp + out_v * sp * sp / 6.0
-        unsafe = bent & ((starts & ~(at_start > 0.0)) | (ends & ~(at_end < 0.0)))
+        unsafe = bent & rest_ends_held(x, out_w, out_v, span[:, 0])[0]
         out_w[unsafe], out_v[unsafe] = chord[unsafe], 0.0
     return out_w, out_v
 
