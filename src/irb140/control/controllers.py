@@ -258,11 +258,7 @@ def orbital_torque(
     else:
         qp, qdp = q_now, (qd0, qd1, qd2)
         f0, f1, f2 = rd0, rd1, rd2
-    kernel = _kernel.KERNEL
-    if kernel is not None:  # the same expressions, compiled
-        t0, t1, t2 = kernel.torque(model.hoisted_bytes(), qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2))
-    else:
-        t0, t1, t2 = gen.torque_k(qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2), model.hoisted_vector())
+    t0, t1, t2 = _kernel.torque(model, qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2))
     if friction_compensation:
         fr = friction(model, (f0, f1, f2))
         t0, t1, t2 = t0 + fr[0], t1 + fr[1], t2 + fr[2]

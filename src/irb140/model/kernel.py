@@ -22,6 +22,8 @@ import os
 import pathlib
 from types import ModuleType
 
+from irb140.model import dynamics_generated as gen
+
 _log = logging.getLogger(__name__)
 
 _HERE = pathlib.Path(__file__).resolve().parent
@@ -67,3 +69,47 @@ def load() -> ModuleType | None:
 
 #: The kernel the hot paths use, or None for the pure-Python code.
 KERNEL: ModuleType | None = load()
+
+
+def mass_matrix_and_bias(params, q, qd):
+    """``M(q)`` (kg m^2) and the bias ``C(q, qd) qd + G(q)`` (N m) of ``params``: the compiled
+    kernel's when it is there, else ``dynamics_generated.mass_matrix_and_bias_k`` (the same
+    expressions).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        The model.
+    q, qd : sequence of 3 float
+        Joint angles (rad) and rates (rad/s).
+
+    Returns
+    -------
+    tuple
+        ``(M, bias)``: three rows of three floats, and three floats.
+    """
+    if KERNEL is not None:
+        return KERNEL.mass_matrix_and_bias(params.hoisted_bytes(), q, qd)
+    return gen.mass_matrix_and_bias_k(q, qd, params.hoisted_vector())
+
+
+def torque(params, q, qd, w, a):
+    """``M(q) a + C(q, qd) w + G(q)`` (N m) of ``params``: the compiled kernel's when it is there,
+    else ``dynamics_generated.torque_k`` (the same expressions).
+
+    Parameters
+    ----------
+    params : RobotParameters
+        The model.
+    q, qd, w : sequence of 3 float
+        Joint angles (rad), rates and the rates C multiplies (rad/s).
+    a : sequence of 3 float
+        Joint accelerations (rad/s^2).
+
+    Returns
+    -------
+    tuple of 3 float
+    """
+    if KERNEL is not None:
+        return KERNEL.torque(params.hoisted_bytes(), q, qd, w, a)
+    return gen.torque_k(q, qd, w, a, params.hoisted_vector())

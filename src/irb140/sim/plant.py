@@ -186,7 +186,7 @@ def accelerations(
         at rest (N m, in the sense of the friction torque: it is subtracted
         from the drive); zero for moving joints.
     """
-    m, bias = _mass_matrix_and_bias(config, q, qd)
+    m, bias = _kernel.mass_matrix_and_bias(config.params, q, qd)
     drive = [tau[0] - bias[0], tau[1] - bias[1], tau[2] - bias[2]]
     friction = config.friction
     fc, beta = config.params.coulomb, config.params.viscous
@@ -604,15 +604,6 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     return best_theta, q_e, v_e, hit
 
 
-def _mass_matrix_and_bias(config: PlantConfig, q, qd):
-    """``M(q)`` (kg m^2) and the bias ``C(q, qd) qd + G(q)`` (N m): the compiled kernel's when it
-    is there, else the generated Python's (the same expressions)."""
-    kernel = _kernel.KERNEL
-    if kernel is not None:
-        return kernel.mass_matrix_and_bias(config.params.hoisted_bytes(), q, qd)
-    return gen.mass_matrix_and_bias_k(q, qd, config.params.hoisted_vector())
-
-
 def _mode_terms(config: PlantConfig, tau, modes: Modes):
     """``(drive, beta, free)`` of a friction mode with ``tau`` (N m) held and no joint at a stop:
     the drive torques less Coulomb friction (N m), the viscous coefficients (N m s/rad) and the
@@ -674,18 +665,24 @@ def _acceleration_function(config: PlantConfig, tau, modes: Modes, stops: Modes)
 def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
     """One classical fourth-order Runge–Kutta step of length ``h`` in a fixed friction mode
     (four evaluations of the accelerations); the compiled kernel's where no joint is at a stop
-    and the kernel is there (the same formula, in the same order of operations)."""
+    and the kernel is there (the same formula, in the same order of operations). Held joints
+    (at a stop, or stuck by friction) end the step at rest."""
     kernel = _kernel.KERNEL
     if kernel is not None and stops is _FREE:
         drive, beta, free = _mode_terms(config, tau, modes)
         mask = (1 if 0 in free else 0) | (2 if 1 in free else 0) | (4 if 2 in free else 0)
         q_new, v_new = kernel.rk4(config.params.hoisted_bytes(), q, qd, drive, beta, mask, h)
-        if config.friction:
-            for i in range(3):
-                if modes[i] == 0:
-                    v_new[i] = 0.0
-        return q_new, v_new
-    f = _acceleration_function(config, tau, modes, stops)
+    else:
+        q_new, v_new = _rk4_python(_acceleration_function(config, tau, modes, stops), q, qd, h)
+    if config.friction or stops is not _FREE:
+        for i in range(3):
+            if stops[i] or (config.friction and modes[i] == 0):
+                v_new[i] = 0.0
+    return q_new, v_new
+
+
+def _rk4_python(f, q, qd, h):
+    """The Runge–Kutta step of :func:`_rk4` with the accelerations ``f(q, qd)`` (rad/s^2)."""
     q0, q1, q2 = q
     v0, v1, v2 = qd
     g = 0.5 * h
@@ -704,8 +701,4 @@ def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
              q2 + k * (v2 + 2.0 * (u2 + w2) + z2)]
     v_new = [v0 + k * (a0 + 2.0 * (b0 + c0) + e0), v1 + k * (a1 + 2.0 * (b1 + c1) + e1),
              v2 + k * (a2 + 2.0 * (b2 + c2) + e2)]
-    if config.friction or stops is not _FREE:
-        for i in range(3):
-            if stops[i] or (config.friction and modes[i] == 0):
-                v_new[i] = 0.0
     return q_new, v_new
