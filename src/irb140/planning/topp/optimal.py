@@ -916,15 +916,16 @@ def _structure(rows: StageRows):
 
 def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):
     """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
-    pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c."""
-    compiled = _kernel.KERNEL is not None  # the passes in C, straight from the rows
+    pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c. The
+    compiled kernel's passes read the rows themselves: they are the passes then."""
     previous = previous or [None] * len(rows)
     changed = changed or [None] * len(rows)
-    if compiled:
-        passes = [None] * len(rows)
+    if _kernel.KERNEL is not None:
+        passes, run_backward, run_forward = list(rows), compiled_backward, compiled_forward
     else:
         passes = [p if p is not None and ch is not None and len(ch) == 0 else (Passes.of(sr, r.c) if p is None else p.tightened(r.c, ch))
                   for sr, r, p, ch in zip(structures, rows, previous, changed)]
+        run_backward, run_forward = backward, forward
     end_cap = caps[-1]
     if end == "zero":
         end_set = (0.0, 0.0)
@@ -943,10 +944,7 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
             lo_b, hi_b = sets[k + 1][0][0], sets[k + 1][1][0]
             end_set = (0.0, 0.0) if junctions[k] == "rest" else (lo_b / scales[k], min(hi_b / scales[k], caps[k]))
         try:
-            if compiled:
-                sets[k] = compiled_backward(rows[k], structures[k].two_d, end_set, grids[k])
-            else:
-                sets[k] = backward(passes[k], end_set, grids[k])
+            sets[k] = run_backward(passes[k], end_set, grids[k])
         except InfeasibleError:
             raise InfeasibleError(
                 f"end velocity {_velocity_label(end)} cannot be reached: no feasible profile on segment {k}"
@@ -968,8 +966,5 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
         if k > 0:
             x0 = 0.0 if junctions[k - 1] == "rest" else float(xs[-1][-1]) * scales[k - 1]
             x0 = min(max(x0, float(lo[0])), float(hi[0]))
-        if compiled:
-            xs.append(compiled_forward(rows[k], structures[k].two_d, lo, hi, x0))
-        else:
-            xs.append(forward(p, structures[k].two_d, lo, hi, x0))
+        xs.append(run_forward(p, structures[k].two_d, lo, hi, x0))
     return xs, passes

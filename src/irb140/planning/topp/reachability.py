@@ -732,14 +732,16 @@ def forward(passes: Passes, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x
 _KERNEL_TOLERANCES = (EPS, SET_REL, SET_ABS, STEP_REL, STEP_ABS, EMPTY_ROW, NEWTON_REL, NEWTON_X)
 
 
-def compiled_backward(rows: StageRows, two_d: np.ndarray, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`backward` by the compiled kernel, from the rows themselves (no :class:`Passes`).
+def compiled_backward(rows: StageRows, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`backward` by the compiled kernel, from the rows themselves in place of the
+    :class:`Passes` (the same arguments otherwise).
 
     The same classification of the rows, projections and sets, stage by stage in C
     (:mod:`irb140.model.kernel`, which must be there); the sets agree with :func:`backward`'s
     to rounding (its Newton iterations may start elsewhere: within their tolerance).
     """
     kernel = _kernel.KERNEL
+    two_d = 2.0 * np.diff(rows.grid)
     n = len(two_d)
     lo, hi = np.empty(n + 1), np.empty(n + 1)
     failed = kernel.backward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),
@@ -751,7 +753,8 @@ def compiled_backward(rows: StageRows, two_d: np.ndarray, end_set, grid) -> tupl
 
 
 def compiled_forward(rows: StageRows, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, x0: float) -> np.ndarray:
-    """:func:`forward` by the compiled kernel (see :func:`compiled_backward`)."""
+    """:func:`forward` by the compiled kernel, from the rows in place of the :class:`Passes`
+    (see :func:`compiled_backward`)."""
     xs = np.empty(len(two_d) + 1)
     _kernel.KERNEL.forward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),
                            np.ascontiguousarray(two_d), np.ascontiguousarray(lo, dtype=float),

@@ -61,10 +61,10 @@ def test_compiled_passes_equal_the_python_passes(seed):
         lo, hi = reachability.backward(passes, end, rows.grid)
     except reachability.InfeasibleError as err:
         with pytest.raises(reachability.InfeasibleError, match="no feasible profile from s") as got:
-            reachability.compiled_backward(rows, two_d, end, rows.grid)
+            reachability.compiled_backward(rows, end, rows.grid)
         assert str(got.value) == str(err)
         return
-    lo_c, hi_c = reachability.compiled_backward(rows, two_d, end, rows.grid)
+    lo_c, hi_c = reachability.compiled_backward(rows, end, rows.grid)
     np.testing.assert_allclose(lo_c, lo, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(hi_c, hi, rtol=1e-9, atol=1e-12)
     x0 = float(rng.uniform(lo[0], hi[0]))
