@@ -230,6 +230,21 @@ static void release(Buffer *b, int n)
             PyBuffer_Release(&b[i].view);
 }
 
+/* The passes' rows a, b, c (n x rows) and steps two_d (n,), args[0..3] into buf[0..3]: -1 with
+   an error set, 1 where their shapes do not fit (the caller says so), else 0 with n and the rows R. */
+static int rows_buffers(PyObject *const *args, Buffer *buf, Py_ssize_t *n, int *R)
+{
+    if (get_buffer(args[0], &buf[0], 0, "a") || get_buffer(args[1], &buf[1], 0, "b")
+        || get_buffer(args[2], &buf[2], 0, "c") || get_buffer(args[3], &buf[3], 0, "two_d"))
+        return -1;
+    *n = buf[3].view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t total = buf[0].view.len / (Py_ssize_t)sizeof(double);
+    if (*n < 1 || total % *n != 0 || buf[1].view.len != buf[0].view.len || buf[2].view.len != buf[0].view.len)
+        return 1;
+    *R = (int)(total / *n);
+    return 0;
+}
+
 static int read_tolerances(PyObject *o, Tolerances *t)
 {
     double v[8];
@@ -371,22 +386,18 @@ static PyObject *backward(PyObject *self, PyObject *const *args, Py_ssize_t narg
     memset(buf, 0, sizeof buf);
     Tolerances tol;
     const double lo_end = PyFloat_AsDouble(args[4]), hi_end = PyFloat_AsDouble(args[5]);
-    if (PyErr_Occurred() || read_tolerances(args[6], &tol) || get_buffer(args[0], &buf[0], 0, "a")
-        || get_buffer(args[1], &buf[1], 0, "b") || get_buffer(args[2], &buf[2], 0, "c")
-        || get_buffer(args[3], &buf[3], 0, "two_d") || get_buffer(args[7], &buf[4], 1, "lo")
-        || get_buffer(args[8], &buf[5], 1, "hi")) {
+    Py_ssize_t n = 0;
+    int R = 0, shapes = 0;
+    if (PyErr_Occurred() || read_tolerances(args[6], &tol) || (shapes = rows_buffers(args, buf, &n, &R)) < 0
+        || get_buffer(args[7], &buf[4], 1, "lo") || get_buffer(args[8], &buf[5], 1, "hi")) {
         release(buf, 6);
         return NULL;
     }
-    const Py_ssize_t n = buf[3].view.len / (Py_ssize_t)sizeof(double);
-    const Py_ssize_t total = buf[0].view.len / (Py_ssize_t)sizeof(double);
-    if (n < 1 || total % n != 0 || buf[1].view.len != buf[0].view.len || buf[2].view.len != buf[0].view.len
-        || buf[4].view.len != (n + 1) * (Py_ssize_t)sizeof(double) || buf[5].view.len != buf[4].view.len) {
+    if (shapes || buf[4].view.len != (n + 1) * (Py_ssize_t)sizeof(double) || buf[5].view.len != buf[4].view.len) {
         release(buf, 6);
         PyErr_SetString(PyExc_ValueError, "backward: a, b, c must be (n, rows), two_d (n,), lo and hi (n + 1,)");
         return NULL;
     }
-    const int R = (int)(total / n);
     const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *td = buf[3].view.buf;
     double *lo = buf[4].view.buf, *hi = buf[5].view.buf;
     double *scratch = PyMem_Malloc(8 * (size_t)R * sizeof(double));
@@ -450,23 +461,19 @@ static PyObject *forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     Buffer buf[7];
     memset(buf, 0, sizeof buf);
     const double x0 = PyFloat_AsDouble(args[6]), eps = PyFloat_AsDouble(args[7]);
-    if (PyErr_Occurred() || get_buffer(args[0], &buf[0], 0, "a") || get_buffer(args[1], &buf[1], 0, "b")
-        || get_buffer(args[2], &buf[2], 0, "c") || get_buffer(args[3], &buf[3], 0, "two_d")
-        || get_buffer(args[4], &buf[4], 0, "lo") || get_buffer(args[5], &buf[5], 0, "hi")
-        || get_buffer(args[8], &buf[6], 1, "x")) {
+    Py_ssize_t n = 0;
+    int R = 0, shapes = 0;
+    if (PyErr_Occurred() || (shapes = rows_buffers(args, buf, &n, &R)) < 0 || get_buffer(args[4], &buf[4], 0, "lo")
+        || get_buffer(args[5], &buf[5], 0, "hi") || get_buffer(args[8], &buf[6], 1, "x")) {
         release(buf, 7);
         return NULL;
     }
-    const Py_ssize_t n = buf[3].view.len / (Py_ssize_t)sizeof(double);
-    const Py_ssize_t total = buf[0].view.len / (Py_ssize_t)sizeof(double);
-    if (n < 1 || total % n != 0 || buf[1].view.len != buf[0].view.len || buf[2].view.len != buf[0].view.len
-        || buf[4].view.len != (n + 1) * (Py_ssize_t)sizeof(double) || buf[5].view.len != buf[4].view.len
+    if (shapes || buf[4].view.len != (n + 1) * (Py_ssize_t)sizeof(double) || buf[5].view.len != buf[4].view.len
         || buf[6].view.len != buf[4].view.len) {
         release(buf, 7);
         PyErr_SetString(PyExc_ValueError, "forward: a, b, c must be (n, rows), two_d (n,), lo, hi and x (n + 1,)");
         return NULL;
     }
-    const int R = (int)(total / n);
     const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *td = buf[3].view.buf;
     const double *lo = buf[4].view.buf, *hi = buf[5].view.buf;
     double *xs = buf[6].view.buf;
