@@ -19,7 +19,7 @@ import pathlib
 import shutil
 import sys
 import tempfile
-from ctypes import c_double, c_int, c_uint
+from ctypes import CDLL, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -267,13 +267,20 @@ class FmuUnit(Unit):
             instanceName=self.name,
         )
         self._call("instantiation", self._fmu.instantiate, False, self._callbacks, True)
-        # The stepping loop calls the C functions directly with buffers made once per
-        # variable list: fmpy's getReal/setReal build new ctypes arrays at every call.
-        self._raw_get = self._fmu.dll.fmi2GetReal
-        self._raw_set = self._fmu.dll.fmi2SetReal
-        self._raw_step = self._fmu.dll.fmi2DoStep
-        self._raw_get_int = self._fmu.dll.fmi2GetInteger
-        self._raw_get_bool = self._fmu.dll.fmi2GetBoolean
+        # The stepping loop calls the C functions directly with buffers and arguments made once
+        # per variable list: fmpy's getReal/setReal build new ctypes arrays at every call, and
+        # its prototypes convert every argument (a pointer type check per array). These are the
+        # same functions of the same loaded library, without prototypes: every argument is
+        # passed as the ctypes object made for it.
+        dll = self._fmu.dll
+        raw = CDLL(dll._name, handle=dll._handle)
+        self._component = c_void_p(self._fmu.component)
+        self._raw_get, self._raw_set = raw.fmi2GetReal, raw.fmi2SetReal
+        self._raw_get_int, self._raw_get_bool = raw.fmi2GetInteger, raw.fmi2GetBoolean
+        self._raw_step = raw.fmi2DoStep
+        for f in (self._raw_get, self._raw_set, self._raw_get_int, self._raw_get_bool, self._raw_step):
+            f.restype = c_int
+        self._raw_step.argtypes = [c_void_p, c_double, c_double, c_int]
 
     def set_parameters(self, values: dict) -> None:
         groups = self._typed_parameters(values)
@@ -294,13 +301,13 @@ class FmuUnit(Unit):
 
     def real_setter(self, vrs):
         n = len(vrs)
-        vr_arr, val_arr = (c_uint * n)(*vrs), (c_double * n)()
-        raw, component, messages = self._raw_set, self._fmu.component, self.messages
+        vr_arr, val_arr, size = (c_uint * n)(*vrs), (c_double * n)(), c_size_t(n)
+        raw, component, messages = self._raw_set, self._component, self.messages
 
         def set_values(values) -> None:
             val_arr[:] = values
             since = len(messages)
-            status = raw(component, vr_arr, n, val_arr)
+            status = raw(component, vr_arr, size, val_arr)
             if status > 1:
                 raise self._failed(status, since, "setting inputs", "fmi2SetReal")
 
@@ -308,12 +315,12 @@ class FmuUnit(Unit):
 
     def _getter(self, raw, vrs, ctype, what: str, call: str):
         n = len(vrs)
-        vr_arr, val_arr = (c_uint * n)(*vrs), (ctype * n)()
-        component, messages = self._fmu.component, self.messages
+        vr_arr, val_arr, size = (c_uint * n)(*vrs), (ctype * n)(), c_size_t(n)
+        component, messages = self._component, self.messages
 
         def get_values():
             since = len(messages)
-            status = raw(component, vr_arr, n, val_arr)
+            status = raw(component, vr_arr, size, val_arr)
             if status > 1:
                 raise self._failed(status, since, what, call)
             return val_arr[:]
@@ -344,7 +351,7 @@ class FmuUnit(Unit):
 
     def do_step(self, time: float, step: float) -> None:
         since = len(self.messages)
-        status = self._raw_step(self._fmu.component, time, step, 1)
+        status = self._raw_step(self._component, time, step, 1)
         if status > 1:
             self._fatal = status > 3  # after fmi2Fatal the instance may not even be freed
             verb = "was discarded" if status == 2 else "failed"

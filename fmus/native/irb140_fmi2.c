@@ -41,8 +41,23 @@ typedef struct {
     fmi2ComponentEnvironment componentEnvironment;
 } Callbacks;
 
+/* The unit's methods the C functions call, looked up once per unit instance (bind_slave). */
+typedef enum {
+    M_SETUP_EXPERIMENT, M_ENTER_INITIALIZATION, M_EXIT_INITIALIZATION, M_TERMINATE, M_DO_STEP,
+    M_GET_REAL, M_GET_INTEGER, M_GET_BOOLEAN, M_GET_STRING, M_SET_REAL, M_SET_INTEGER, M_SET_BOOLEAN,
+    M_SET_STRING, M_COUNT
+} Method;
+
+static const char *const METHOD_NAMES[M_COUNT] = {
+    "setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "terminate", "do_step",
+    "get_real", "get_integer", "get_boolean", "get_string", "set_real", "set_integer", "set_boolean",
+    "set_string",
+};
+
 typedef struct {
     PyObject *slave;          /* the Python unit instance */
+    PyObject *bound[M_COUNT]; /* its methods (NULL: looked up at each call) */
+    PyObject *log_queue;      /* the list pythonfmu's log() appends to (NULL: looked up) */
     char *name;               /* instance name */
     char *resources;          /* resources folder, a path */
     int visible;
@@ -149,7 +164,9 @@ static fmi2Status exception_status(Instance *in, const char *what) {
 /* Forward the messages the Python unit queued with self.log(...) to the host's logger. */
 static void drain_log(Instance *in) {
     if (!in->slave) return;
-    PyObject *queue = PyObject_GetAttrString(in->slave, "log_queue");
+    if (in->log_queue && PyList_GET_SIZE(in->log_queue) == 0) return; /* nothing queued: the common case */
+    PyObject *queue = in->log_queue ? (Py_INCREF(in->log_queue), in->log_queue)
+                                    : PyObject_GetAttrString(in->slave, "log_queue");
     if (!queue || !PyList_Check(queue)) {
         Py_XDECREF(queue);
         PyErr_Clear();
@@ -180,19 +197,42 @@ static void drain_log(Instance *in) {
 }
 
 /* Call a method of the unit; NULL with the status in *status on an exception. */
-static PyObject *call(Instance *in, const char *what, const char *method, PyObject *args, fmi2Status *status) {
+static PyObject *call(Instance *in, const char *what, Method method, PyObject *args, fmi2Status *status) {
     *status = fmi2OK;
     if (!in->slave) {
         log_message(in, fmi2Error, "logStatusError", "the instance has no unit (instantiation failed)");
         *status = fmi2Error;
         return NULL;
     }
-    PyObject *f = PyObject_GetAttrString(in->slave, method);
+    PyObject *f = in->bound[method];
+    if (f) Py_INCREF(f);
+    else f = PyObject_GetAttrString(in->slave, METHOD_NAMES[method]);
     PyObject *result = f ? PyObject_CallObject(f, args) : NULL;
     Py_XDECREF(f);
     if (!result) *status = exception_status(in, what);
     drain_log(in);
     return result;
+}
+
+/* Look up the unit's methods and its log queue once (the hot calls then skip the attribute
+   lookups); a failed lookup leaves the entry NULL and the call looks it up itself. */
+static void bind_slave(Instance *in) {
+    for (int m = 0; m < M_COUNT; m++) {
+        Py_CLEAR(in->bound[m]);
+        if (in->slave) in->bound[m] = PyObject_GetAttrString(in->slave, METHOD_NAMES[m]);
+    }
+    Py_CLEAR(in->log_queue);
+    if (in->slave) {
+        PyObject *queue = PyObject_GetAttrString(in->slave, "log_queue");
+        if (queue && PyList_Check(queue)) in->log_queue = queue;
+        else Py_XDECREF(queue);
+    }
+    PyErr_Clear();
+}
+
+static void unbind_slave(Instance *in) {
+    for (int m = 0; m < M_COUNT; m++) Py_CLEAR(in->bound[m]);
+    Py_CLEAR(in->log_queue);
 }
 
 static PyObject *new_slave(Instance *in) {
@@ -280,6 +320,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(in);
         return NULL;
     }
+    bind_slave(in);
     drain_log(in);
     PyGILState_Release(gil);
     return in;
@@ -289,6 +330,7 @@ void fmi2FreeInstance(fmi2Component c) {
     Instance *in = c;
     if (!in) return;
     PyGILState_STATE gil = PyGILState_Ensure();
+    unbind_slave(in);
     Py_XDECREF(in->slave);
     PyGILState_Release(gil);
     free(in->name);
@@ -305,7 +347,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     return fmi2OK;
 }
 
-static fmi2Status simple(fmi2Component c, const char *what, const char *method, PyObject *(*make)(void *), void *data) {
+static fmi2Status simple(fmi2Component c, const char *what, Method method, PyObject *(*make)(void *), void *data) {
     Instance *in = c;
     if (!in) return fmi2Error;
     fmi2Status status;
@@ -332,18 +374,18 @@ static PyObject *setup_args(void *data) {
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance, fmi2Real startTime,
                                fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     Setup s = {startTime, stopTime, tolerance, stopTimeDefined, toleranceDefined};
-    return simple(c, "fmi2SetupExperiment", "setup_experiment", setup_args, &s);
+    return simple(c, "fmi2SetupExperiment", M_SETUP_EXPERIMENT, setup_args, &s);
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    return simple(c, "fmi2EnterInitializationMode", "enter_initialization_mode", NULL, NULL);
+    return simple(c, "fmi2EnterInitializationMode", M_ENTER_INITIALIZATION, NULL, NULL);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    return simple(c, "fmi2ExitInitializationMode", "exit_initialization_mode", NULL, NULL);
+    return simple(c, "fmi2ExitInitializationMode", M_EXIT_INITIALIZATION, NULL, NULL);
 }
 
-fmi2Status fmi2Terminate(fmi2Component c) { return simple(c, "fmi2Terminate", "terminate", NULL, NULL); }
+fmi2Status fmi2Terminate(fmi2Component c) { return simple(c, "fmi2Terminate", M_TERMINATE, NULL, NULL); }
 
 fmi2Status fmi2Reset(fmi2Component c) {
     Instance *in = c;
@@ -354,8 +396,11 @@ fmi2Status fmi2Reset(fmi2Component c) {
     if (!fresh) {
         status = exception_status(in, "fmi2Reset");
     } else {
+        drain_log(in);
+        unbind_slave(in);
         Py_XDECREF(in->slave);
         in->slave = fresh;
+        bind_slave(in);
         drain_log(in);
     }
     PyGILState_Release(gil);
@@ -370,7 +415,7 @@ static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr) {
 
 typedef enum { REAL, INTEGER, BOOLEAN, STRING } Kind;
 
-static fmi2Status get_values(fmi2Component c, const char *what, const char *method, const fmi2ValueReference vr[],
+static fmi2Status get_values(fmi2Component c, const char *what, Method method, const fmi2ValueReference vr[],
                              size_t nvr, void *values, Kind kind) {
     Instance *in = c;
     if (!in) return fmi2Error;
@@ -411,7 +456,7 @@ static fmi2Status get_values(fmi2Component c, const char *what, const char *meth
     return status;
 }
 
-static fmi2Status set_values(fmi2Component c, const char *what, const char *method, const fmi2ValueReference vr[],
+static fmi2Status set_values(fmi2Component c, const char *what, Method method, const fmi2ValueReference vr[],
                              size_t nvr, const void *values, Kind kind) {
     Instance *in = c;
     if (!in) return fmi2Error;
@@ -443,28 +488,28 @@ static fmi2Status set_values(fmi2Component c, const char *what, const char *meth
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
-    return get_values(c, "fmi2GetReal", "get_real", vr, nvr, value, REAL);
+    return get_values(c, "fmi2GetReal", M_GET_REAL, vr, nvr, value, REAL);
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-    return get_values(c, "fmi2GetInteger", "get_integer", vr, nvr, value, INTEGER);
+    return get_values(c, "fmi2GetInteger", M_GET_INTEGER, vr, nvr, value, INTEGER);
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-    return get_values(c, "fmi2GetBoolean", "get_boolean", vr, nvr, value, BOOLEAN);
+    return get_values(c, "fmi2GetBoolean", M_GET_BOOLEAN, vr, nvr, value, BOOLEAN);
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    return get_values(c, "fmi2GetString", "get_string", vr, nvr, value, STRING);
+    return get_values(c, "fmi2GetString", M_GET_STRING, vr, nvr, value, STRING);
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-    return set_values(c, "fmi2SetReal", "set_real", vr, nvr, value, REAL);
+    return set_values(c, "fmi2SetReal", M_SET_REAL, vr, nvr, value, REAL);
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-    return set_values(c, "fmi2SetInteger", "set_integer", vr, nvr, value, INTEGER);
+    return set_values(c, "fmi2SetInteger", M_SET_INTEGER, vr, nvr, value, INTEGER);
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-    return set_values(c, "fmi2SetBoolean", "set_boolean", vr, nvr, value, BOOLEAN);
+    return set_values(c, "fmi2SetBoolean", M_SET_BOOLEAN, vr, nvr, value, BOOLEAN);
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-    return set_values(c, "fmi2SetString", "set_string", vr, nvr, value, STRING);
+    return set_values(c, "fmi2SetString", M_SET_STRING, vr, nvr, value, STRING);
 }
 
 typedef struct { double t, h; } Step;
@@ -478,7 +523,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Step s = {currentCommunicationPoint, communicationStepSize};
     (void)noSetFMUStatePriorToCurrentPoint;
-    return simple(c, "fmi2DoStep", "do_step", step_args, &s);
+    return simple(c, "fmi2DoStep", M_DO_STEP, step_args, &s);
 }
 
 static fmi2Status unsupported(fmi2Component c, const char *what) {
