@@ -1,7 +1,8 @@
 /* The hot paths compiled: one classical Runge-Kutta step of the arm in a fixed friction mode,
    the generated dynamics it evaluates (dynamics_generated.h, from the same sympy expressions as
-   the Python functions mass_matrix_and_bias_k and torque_k), and the time-optimal planner's
-   backward and forward passes.
+   the Python functions mass_matrix_and_bias_k and torque_k), the time-optimal planner's
+   backward and forward passes, and the motion generator's point evaluations (the joint path at
+   one tool point, a spline profile and its time law).
 
    An optional CPython extension (setup.py builds it when a C compiler is there): plant.py,
    controllers.py and the planner use it when it imports and fall back to the pure-Python code
@@ -11,6 +12,8 @@
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+
+#include <math.h>
 
 #include "dynamics_generated.h"
 
@@ -506,6 +509,194 @@ static PyObject *forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     Py_RETURN_NONE;
 }
 
+/* ---- The motion generator's point evaluations (irb140.control.motion, every 4 ms) ------------
+
+   joint_point: kinematics.ik then kinematics.path_rates (the joint path Phi, Phi', Phi'' at one
+   tool point); piece_evaluate / piece_advance: PiecewiseProfile.evaluate and .advance (a cubic
+   piecewise h(s) and one Runge-Kutta step of its time law). The same formulas, in the same order
+   of operations; where the Python code raises (an unreachable point, a singular Jacobian),
+   joint_point returns None and the caller runs the Python code for its message. */
+
+static int read_float(PyObject *o, double *out)
+{
+    *out = PyFloat_AsDouble(o);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static PyObject *tuple3(const double *v)
+{
+    return Py_BuildValue("(ddd)", v[0], v[1], v[2]);
+}
+
+/* joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None. */
+static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "joint_point(a1, a2, a3, d1, up, p, dp, ddp) takes 8 arguments");
+        return NULL;
+    }
+    double a1, a2, a3, d1, p[3], dp[3], ddp[3];
+    if (read_float(args[0], &a1) || read_float(args[1], &a2) || read_float(args[2], &a3) || read_float(args[3], &d1)
+        || read3(args[5], p, "p") || read3(args[6], dp, "dp") || read3(args[7], ddp, "ddp"))
+        return NULL;
+    const int up = PyObject_IsTrue(args[4]);
+    if (up < 0)
+        return NULL;
+    /* kinematics.ik */
+    const double x = p[0], y = p[1], z = p[2];
+    if (!(isfinite(x) && isfinite(y) && isfinite(z)))
+        Py_RETURN_NONE;
+    const double horizontal = hypot(x, y);
+    if (horizontal < 1e-9)
+        Py_RETURN_NONE;
+    double q[3];
+    q[0] = atan2(y, x);
+    const double rho = horizontal - a1;
+    const double hh = z - d1;
+    const double cos_psi = (rho * rho + hh * hh - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
+    if (fabs(cos_psi) > 1.0 + 1e-12)
+        Py_RETURN_NONE;
+    const double clipped = 1.0 < cos_psi ? 1.0 : cos_psi;
+    double psi = acos(clipped < -1.0 ? -1.0 : clipped);
+    if (up)
+        psi = -psi;
+    const double phi2 = atan2(hh, rho) - atan2(a3 * sin(psi), a2 + a3 * cos(psi));
+    q[1] = remainder(M_PI / 2 - phi2, 2.0 * M_PI);
+    q[2] = -psi - M_PI / 2;
+    /* kinematics.path_rates */
+    const double s1 = sin(q[0]), c1 = cos(q[0]);
+    const double s2 = sin(q[1]), c2 = cos(q[1]), s23 = sin(q[1] + q[2]), c23 = cos(q[1] + q[2]);
+    const double u = a3 * c23, w = a3 * s23;
+    const double r = a1 + a2 * s2 + u, r2 = a2 * c2 - w, r3 = -w, z2 = -a2 * s2 - u, z3 = -u;
+    const double det2 = r2 * z3 - r3 * z2;
+    const double det = -r * det2;
+    const double terms[8] = {fabs(s1 * r), fabs(c1 * r), fabs(c1 * r2), fabs(c1 * r3), fabs(s1 * r2), fabs(s1 * r3),
+                             fabs(z2), fabs(z3)};
+    double scale = terms[0];
+    for (int i = 1; i < 8; i++)
+        if (terms[i] > scale)
+            scale = terms[i];
+    if (scale == 0.0 || fabs(det) <= 1e-12 * pow(scale, 3.0))
+        Py_RETURN_NONE;
+    double dq[3], ddq[3];
+    {
+        const double radial = c1 * dp[0] + s1 * dp[1];
+        dq[0] = (c1 * dp[1] - s1 * dp[0]) / r;
+        dq[1] = (radial * z3 - r3 * dp[2]) / det2;
+        dq[2] = (r2 * dp[2] - z2 * radial) / det2;
+    }
+    const double v1 = dq[0], v2 = dq[1], v3 = dq[2];
+    const double rd = r2 * v2 + r3 * v3, r2d = z2 * v2 + z3 * v3, r3d = z3 * (v2 + v3);
+    const double z2d = -(r2 * v2 + r3 * v3), z3d = -r3 * (v2 + v3);
+    const double j00 = -c1 * v1 * r - s1 * rd, j01 = -s1 * v1 * r2 + c1 * r2d, j02 = -s1 * v1 * r3 + c1 * r3d;
+    const double j10 = -s1 * v1 * r + c1 * rd, j11 = c1 * v1 * r2 + s1 * r2d, j12 = c1 * v1 * r3 + s1 * r3d;
+    const double j21 = z2d, j22 = z3d;
+    const double b0 = ddp[0] - (j00 * v1 + j01 * v2 + j02 * v3);
+    const double b1 = ddp[1] - (j10 * v1 + j11 * v2 + j12 * v3);
+    const double b2 = ddp[2] - (j21 * v2 + j22 * v3);
+    {
+        const double radial = c1 * b0 + s1 * b1;
+        ddq[0] = (c1 * b1 - s1 * b0) / r;
+        ddq[1] = (radial * z3 - r3 * b2) / det2;
+        ddq[2] = (r2 * b2 - z2 * radial) / det2;
+    }
+    return Py_BuildValue("(NNN)", tuple3(q), tuple3(dq), tuple3(ddq));
+}
+
+/* A cubic piecewise polynomial: n + 1 knots and n pieces of 4 coefficients (c3, c2, c1, c0),
+   bytes of doubles (PiecewiseProfile._kernel_pieces). */
+typedef struct {
+    const double *x, *c;
+    Py_ssize_t n;
+} Pieces;
+
+static int read_pieces(PyObject *knots, PyObject *coef, Pieces *pp)
+{
+    if (!PyBytes_Check(knots) || !PyBytes_Check(coef)) {
+        PyErr_SetString(PyExc_TypeError, "knots and coefficients must be bytes of doubles");
+        return -1;
+    }
+    const Py_ssize_t nx = PyBytes_GET_SIZE(knots) / (Py_ssize_t)sizeof(double);
+    pp->n = nx - 1;
+    if (nx < 2 || PyBytes_GET_SIZE(coef) != 4 * pp->n * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_ValueError, "n + 1 knots need 4 n coefficients (n >= 1)");
+        return -1;
+    }
+    pp->x = (const double *)PyBytes_AS_STRING(knots);
+    pp->c = (const double *)PyBytes_AS_STRING(coef);
+    return 0;
+}
+
+/* PiecewiseProfile.evaluate: (h(s), h'(s)) with s clamped to the range. */
+static double piece_value(const Pieces *pp, double s, double *dh)
+{
+    const double *x = pp->x;
+    const double lo_x = x[0], hi_x = x[pp->n];
+    s = lo_x > s ? lo_x : s; /* min(max(s, knots[0]), knots[-1]) */
+    s = hi_x < s ? hi_x : s;
+    Py_ssize_t lo = 0, hi = pp->n + 1; /* bisect.bisect_right(knots, s) */
+    while (lo < hi) {
+        const Py_ssize_t mid = (lo + hi) / 2;
+        if (s < x[mid])
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    Py_ssize_t k = lo - 1;
+    if (k < 0)
+        k = 0;
+    if (k > pp->n - 1)
+        k = pp->n - 1;
+    const double *c = pp->c + 4 * k;
+    const double t = s - x[k];
+    if (dh)
+        *dh = (3.0 * c[0] * t + 2.0 * c[1]) * t + c[2];
+    return ((c[0] * t + c[1]) * t + c[2]) * t + c[3];
+}
+
+/* piece_evaluate(knots, coef, s) -> (h, dh). */
+static PyObject *piece_evaluate(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "piece_evaluate(knots, coef, s) takes 3 arguments");
+        return NULL;
+    }
+    Pieces pp;
+    double s, dh;
+    if (read_pieces(args[0], args[1], &pp) || read_float(args[2], &s))
+        return NULL;
+    const double h = piece_value(&pp, s, &dh);
+    return Py_BuildValue("(dd)", h, dh);
+}
+
+/* piece_advance(knots, coef, s, dt, floor) -> s after dt (s) on sd = max(h(s), floor). */
+static PyObject *piece_advance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "piece_advance(knots, coef, s, dt, floor) takes 5 arguments");
+        return NULL;
+    }
+    Pieces pp;
+    double s, dt, floor_;
+    if (read_pieces(args[0], args[1], &pp) || read_float(args[2], &s) || read_float(args[3], &dt)
+        || read_float(args[4], &floor_))
+        return NULL;
+    const double end = pp.x[pp.n];
+    double k1 = piece_value(&pp, s, NULL);
+    k1 = floor_ > k1 ? floor_ : k1; /* max(h, floor) */
+    double k2 = piece_value(&pp, s + 0.5 * dt * k1, NULL);
+    k2 = floor_ > k2 ? floor_ : k2;
+    double k3 = piece_value(&pp, s + 0.5 * dt * k2, NULL);
+    k3 = floor_ > k3 ? floor_ : k3;
+    double k4 = piece_value(&pp, s + dt * k3, NULL);
+    k4 = floor_ > k4 ? floor_ : k4;
+    const double next = s + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+    return PyFloat_FromDouble(end < next ? end : next); /* min(next, end) */
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -517,6 +708,12 @@ static PyMethodDef methods[] = {
      "mass_matrix_and_bias(k, q, qd) -> (M, bias) (kg m^2, N m)."},
     {"torque", (PyCFunction)(void (*)(void))torque, METH_FASTCALL,
      "torque(k, q, qd, w, a) -> M(q) a + C(q, qd) w + G(q) (N m)."},
+    {"joint_point", (PyCFunction)(void (*)(void))joint_point, METH_FASTCALL,
+     "joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None: ik and path_rates at one point."},
+    {"piece_evaluate", (PyCFunction)(void (*)(void))piece_evaluate, METH_FASTCALL,
+     "piece_evaluate(knots, coef, s) -> (h, dh): a cubic piecewise polynomial and its derivative."},
+    {"piece_advance", (PyCFunction)(void (*)(void))piece_advance, METH_FASTCALL,
+     "piece_advance(knots, coef, s, dt, floor) -> s after dt on sd = max(h(s), floor)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -3,10 +3,14 @@
 ``irb140.model._kernel`` (``_kernel.c``, built by ``setup.py`` when the install finds a C
 compiler) holds the plant's Runge–Kutta step in a fixed friction mode, the generated dynamics
 ``mass_matrix_and_bias_k`` / ``torque_k`` (``dynamics_generated.h``, from the same sympy
-expressions as the Python functions) and the time-optimal planner's backward and forward passes.
+expressions as the Python functions), the time-optimal planner's backward and forward passes, and
+the motion generator's point evaluations: ``joint_point`` (``ik`` and ``path_rates`` at one tool
+point, for ``JointPath.evaluate``) and ``piece_evaluate`` / ``piece_advance`` (a spline
+profile's ``evaluate`` and ``advance``).
 It computes what the Python code computes, in the same order of operations; the tests hold the
-two to each other. The plant (``plant.py``), the orbital controller (``controllers.py``) and the
-planner (``planning/topp/optimal.py``) use it through :data:`KERNEL`:
+two to each other. The plant (``plant.py``), the orbital controller (``controllers.py``), the
+planner (``planning/topp/optimal.py``), the joint path and the spline profiles use it through
+:data:`KERNEL`:
 
 * None when the extension was not built (no compiler at install), when the environment sets
   ``IRB140_PURE_PYTHON=1``, or when the extension is stale: built from other sources than the

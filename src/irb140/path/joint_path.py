@@ -6,6 +6,7 @@ with ``dJ/ds`` the Jacobian rate along ``Phi'``: no finite differences.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -22,6 +23,7 @@ from irb140.model.kinematics import (
     path_rates,
     third_derivative_batch,
 )
+from irb140.model import kernel as _kernel
 from irb140.model.parameters import RobotParameters
 from irb140.path.paths import Path
 
@@ -73,9 +75,25 @@ class JointPath:
             When p(s) is unreachable or the Jacobian is singular there.
         """
         p, dp, ddp = self.path.derivatives(s)
+        if _kernel.KERNEL is not None:
+            # ik and path_rates compiled (the same formulas); None where they would raise.
+            point = _kernel.KERNEL.joint_point(*self._kinematic_constants, p, dp, ddp)
+            if point is not None:
+                return point
+        return self._point_python(p, dp, ddp)
+
+    def _point_python(self, p: Vec3, dp: Vec3, ddp: Vec3) -> tuple[Vec3, Vec3, Vec3]:
+        """``Phi``, ``Phi'``, ``Phi''`` at the tool point ``p`` with the path's derivatives ``dp``,
+        ``ddp`` there, in Python (what the compiled kernel's ``joint_point`` computes)."""
         q = ik(self.params, p, self.elbow, check_limits=False)
         dq, ddq = path_rates(self.params, q, dp, ddp)
         return q, dq, ddq
+
+    @functools.cached_property
+    def _kinematic_constants(self) -> tuple[float, float, float, float, bool]:
+        """``(a1, a2, a3, d1, elbow up)`` (m), the arguments of the kernel's ``joint_point``."""
+        a1, a2, a3 = self.params.a
+        return float(a1), float(a2), float(a3), float(self.params.d[0]), self.elbow == "up"
 
     def sample(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Phi, Phi', Phi'' on many path coordinates at once; arrays of shape (n, 3).

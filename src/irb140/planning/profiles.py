@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import array
 import bisect
 import math
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
 from scipy.optimize import minimize_scalar
 
 from irb140.errors import ProfileError
+from irb140.model import kernel as _kernel
 from irb140.path.joint_path import JointPath
 
 Interpolant = Literal["natural", "not-a-knot", "pchip"]
@@ -85,6 +87,7 @@ class PiecewiseProfile:
     _dpoly: PPoly
     _knots: list[float]
     _coef: list[list[float]]
+    _pieces: tuple[bytes, bytes]
 
     def _setup(self, poly: PPoly) -> None:
         object.__setattr__(self, "poly", poly)
@@ -93,6 +96,10 @@ class PiecewiseProfile:
         # Pure-Python copies of scipy's coefficients: the trajectory unit evaluates
         # h(s) every 4 ms and scipy's per-call overhead is ~10 us.
         object.__setattr__(self, "_coef", [[float(c) for c in poly.c[:, k]] for k in range(poly.c.shape[1])])
+        # The same knots and coefficients as packed doubles, for the compiled kernel's
+        # piece_evaluate and piece_advance (the same formulas).
+        object.__setattr__(self, "_pieces", (array.array("d", self._knots).tobytes(),
+                                             array.array("d", [c for row in self._coef for c in row]).tobytes()))
 
     @property
     def label(self) -> str:
@@ -127,6 +134,12 @@ class PiecewiseProfile:
 
     def evaluate(self, s: float) -> tuple[float, float]:
         """``(h(s), h'(s))`` for one float, clamped to the profile's range (fast path)."""
+        if _kernel.KERNEL is not None:
+            return _kernel.KERNEL.piece_evaluate(*self._pieces, s)
+        return self._evaluate_python(s)
+
+    def _evaluate_python(self, s: float) -> tuple[float, float]:
+        """:meth:`evaluate` in Python (what the compiled kernel's ``piece_evaluate`` computes)."""
         knots = self._knots
         s = min(max(s, knots[0]), knots[-1])
         k = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
@@ -143,8 +156,14 @@ class PiecewiseProfile:
         this one within 0.02 ms. The profile ends at ``s_end``, where the time
         law stops.
         """
+        if _kernel.KERNEL is not None:
+            return _kernel.KERNEL.piece_advance(*self._pieces, s, dt, floor)
+        return self._advance_python(s, dt, floor)
+
+    def _advance_python(self, s: float, dt: float, floor: float = 0.0) -> float:
+        """:meth:`advance` in Python (what the compiled kernel's ``piece_advance`` computes)."""
         end = self._knots[-1]
-        evaluate = self.evaluate
+        evaluate = self._evaluate_python
         k1 = max(evaluate(s)[0], floor)
         k2 = max(evaluate(s + 0.5 * dt * k1)[0], floor)
         k3 = max(evaluate(s + 0.5 * dt * k2)[0], floor)
@@ -196,6 +215,7 @@ class SplineProfile(PiecewiseProfile):
     _dpoly: PPoly = field(init=False, repr=False, compare=False)
     _knots: list[float] = field(init=False, repr=False, compare=False)
     _coef: list[list[float]] = field(init=False, repr=False, compare=False)
+    _pieces: tuple[bytes, bytes] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.interpolant not in INTERPOLANTS:

@@ -141,3 +141,56 @@ def test_kernel_refuses_malformed_arguments():
         kernel.KERNEL.torque(kb, (0.0, 0.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3)
     with pytest.raises(TypeError):
         kernel.KERNEL.rk4(kb, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, (0.0,) * 3, 7)
+
+
+@needs_kernel
+@settings(max_examples=300, deadline=None)
+@given(
+    p=st.tuples(st.floats(-0.9, 0.9), st.floats(-0.9, 0.9), st.floats(-0.4, 1.3)),
+    dp=st.tuples(*[st.floats(-2.0, 2.0)] * 3),
+    ddp=st.tuples(*[st.floats(-20.0, 20.0)] * 3),
+    elbow=st.sampled_from(("up", "down")),
+)
+def test_kernel_joint_point_equals_ik_and_path_rates(robot, p, dp, ddp, elbow):
+    """Phi, Phi', Phi'' at a tool point: the compiled joint_point and the Python ik and path_rates
+    agree to rounding where the point is reachable and regular, and the kernel declines (None)
+    exactly where the Python code raises, so that the caller raises its error."""
+    from irb140.errors import KinematicsError
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import Line
+
+    joint_path = JointPath(robot.params, Line((0.5, 0.0, 0.6), (0.5, 0.1, 0.6)), elbow)
+    fast = kernel.KERNEL.joint_point(*joint_path._kinematic_constants, p, dp, ddp)
+    try:
+        slow = joint_path._point_python(p, dp, ddp)
+    except KinematicsError:
+        assert fast is None
+        return
+    assert fast is not None
+    for a, b in zip(fast, slow):
+        assert close(a, b, rel=1e-11)
+
+
+@needs_kernel
+@settings(max_examples=200, deadline=None)
+@given(
+    sd=st.lists(st.floats(0.001, 3.0), min_size=4, max_size=9),
+    where=st.lists(st.floats(-0.2, 1.2), min_size=1, max_size=8),
+    dt=st.floats(1e-4, 0.02),
+    floor=st.sampled_from((0.0, 0.001, 0.5)),
+    interpolant=st.sampled_from(("natural", "pchip")),
+)
+def test_kernel_piece_evaluation_equals_the_python_profile(sd, where, dt, floor, interpolant):
+    """h(s), h'(s) and one step of the time law of a spline profile, inside its range and beyond
+    both ends (clamped), and at its knots: the compiled and the Python code agree."""
+    from irb140.errors import ProfileError
+    from irb140.planning.profiles import SplineProfile
+
+    s = list(np.linspace(0.0, 1.0, len(sd)))
+    try:
+        profile = SplineProfile(s, sd, interpolant)
+    except ProfileError:  # a natural spline through these points dips below zero
+        return
+    for x in where + s:
+        assert close(profile.evaluate(x), profile._evaluate_python(x))
+        assert close(profile.advance(x, dt, floor), profile._advance_python(x, dt, floor))
