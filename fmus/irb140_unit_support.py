@@ -191,6 +191,9 @@ class ContractUnit(Fmi2Slave):
         self._configured = False
         self._error = ""
         self._cache: dict = {}
+        # Whether an input set changes the outputs of the present point: not for a unit whose
+        # outputs depend on no input within a step (its state, as the plant's).
+        self._feedthrough = any(self.output_dependencies.values()) or not self.output_dependencies
 
     # -- declaration -------------------------------------------------------------------------
 
@@ -373,7 +376,9 @@ class ContractUnit(Fmi2Slave):
         self._input_time = self._time
         if fixed:
             self._configured = False
-        self._stale = True
+            self._stale = True
+        elif self._feedthrough:
+            self._stale = True
 
     def set_real(self, vrs, values):
         self._set(vrs, values, Real, float)

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import time as _time
 from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import Callable
 
 from .errors import DivergenceError, OrchestratorError, UnitError, WiringError
@@ -349,51 +350,61 @@ def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[li
     h = system.step
     n_steps = int(math.floor(system.stop_time / h + 1e-9))
     jacobi = system.mode == "jacobi"
-    steps = list(enumerate(wired))
     record, checks, stop_cols = layout.record, layout.checks, layout.stop_cols
+    # Per unit in order, what the loop calls, bound once: its input gatherer and setter, step,
+    # output getter and discrete reader, what its outputs are checked against, and whether its
+    # outputs are read after its step (a state unit, or every unit under Jacobi).
+    plan = []
+    for j, w in enumerate(wired):
+        name, var_names, guards, is_state = checks[j]
+        plan.append((j, _gatherer(w.in_src), w.set_inputs, w.unit.do_step, w.get_outputs, _discrete_reader(w),
+                     name, var_names, guards, is_state or jacobi))
+    rows = result.rows
     k = 0
     while True:
         t = k * h
         src = [list(o) for o in out] if jacobi else out
-        held = list(out), list(extra)  # the values of t_k, before any unit steps
-        for j, w in steps:
-            if w.set_inputs is not None:
-                w.set_inputs([src[s][p] for s, p in w.in_src])
-            name, var_names, guards, is_state = checks[j]
-            if is_state or jacobi:
+        held_out, held_extra = list(out), list(extra)  # the values of t_k, before any unit steps
+        for j, gather, set_inputs, do_step, get_outputs, discrete, name, var_names, guards, after in plan:
+            if set_inputs is not None:
+                set_inputs(gather(src))
+            if after:
                 # A state unit's outputs after its step are its state at t_k+1; under Jacobi
                 # every unit publishes what it shows after its step, for the next one.
-                w.unit.do_step(t, h)
-                values = w.get_outputs()
+                do_step(t, h)
+                values = get_outputs()
                 _check_values(name, var_names, values, t + h, guards)
+                if discrete is not None:
+                    extra[j] = discrete()
             else:
                 # Gauss-Seidel, feed-through: the outputs of t_k from the inputs just set,
                 # then the step that commits the unit's memory.
-                values = w.get_outputs()
+                values = get_outputs()
                 _check_values(name, var_names, values, t, guards)
-                if w.out_int or w.out_bool:
-                    extra[j] = _discrete(w)
-                w.unit.do_step(t, h)
+                if discrete is not None:
+                    extra[j] = discrete()
+                do_step(t, h)
             out[j] = values
-            if (is_state or jacobi) and (w.out_int or w.out_bool):
-                extra[j] = _discrete(w)
         row = [t]
-        for j, through in record:
-            if jacobi:
+        if jacobi:
+            for j, _ in record:
                 row += src[j]
-                row += held[1][j]
-            elif through:
-                row += out[j]
-                row += extra[j]
-            else:
-                row += held[0][j]
-                row += held[1][j]
-        result.rows.append(row)
+                row += held_extra[j]
+        else:
+            for j, through in record:
+                if through:
+                    row += out[j]
+                    row += extra[j]
+                else:
+                    row += held_out[j]
+                    row += held_extra[j]
+        rows.append(row)
         k += 1
         result.steps = k
-        if any(row[c] for c in stop_cols):
-            result.completed, result.stopped_by = True, "stop_when"
-            return
+        for c in stop_cols:
+            if row[c]:
+                result.completed, result.stopped_by = True, "stop_when"
+                return
         if k >= n_steps:
             result.completed, result.stopped_by = True, "stop_time"
             return
@@ -401,13 +412,44 @@ def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[li
             progress(k / n_steps)
 
 
+def _gatherer(in_src: list[tuple[int, int]]) -> Callable | None:
+    """``src -> inputs``: a unit's input values from the real outputs of every unit (``src[unit]
+    [position]`` for each ``(unit, position)`` of ``in_src``), with one item getter per run of
+    inputs from the same unit; None for a unit without inputs."""
+    if not in_src:
+        return None
+    runs: list[tuple[int, list[int]]] = []
+    for unit, pos in in_src:
+        if runs and runs[-1][0] == unit:
+            runs[-1][1].append(pos)
+        else:
+            runs.append((unit, [pos]))
+    getters = [(unit, itemgetter(*pos) if len(pos) > 1 else (lambda values, p=pos[0]: (values[p],))) for unit, pos in runs]
+    if len(getters) == 1:
+        (u0, g0), = getters
+        return lambda src: g0(src[u0])
+    if len(getters) == 2:
+        (u0, g0), (u1, g1) = getters
+        return lambda src: g0(src[u0]) + g1(src[u1])
+    return lambda src: [v for unit, g in getters for v in g(src[unit])]
+
+
+def _discrete_reader(w: _Wired) -> Callable[[], list[float]] | None:
+    """``() -> values``: a unit's Integer then Boolean outputs as floats (Booleans 0 or 1); None for
+    a unit without them."""
+    get_int, get_bool = w.get_int, w.get_bool
+    if get_int is None and get_bool is None:
+        return None
+    if get_bool is None:
+        return lambda: [float(v) for v in get_int()]
+    if get_int is None:
+        return lambda: [1.0 if v else 0.0 for v in get_bool()]
+    return lambda: [float(v) for v in get_int()] + [1.0 if v else 0.0 for v in get_bool()]
+
+
 def _discrete(w: _Wired) -> list[float]:
-    vals: list[float] = []
-    if w.get_int is not None:
-        vals += [float(v) for v in w.get_int()]
-    if w.get_bool is not None:
-        vals += [1.0 if v else 0.0 for v in w.get_bool()]
-    return vals
+    reader = _discrete_reader(w)
+    return reader() if reader is not None else []
 
 
 def _wire(system, descriptions, order, units, index) -> list[_Wired]:

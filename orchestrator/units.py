@@ -414,8 +414,11 @@ class DirectUnit(Unit):
         try:
             return fn(*args)
         except Exception as err:  # the unit's own FmiError, or a bug in it
-            detail = str(err) if type(err).__name__.startswith("Fmi") else f"{type(err).__name__}: {err}"
-            raise UnitError(f"unit {self.name}: {what} failed: {detail}") from None
+            raise self._failure(what, err) from None
+
+    def _failure(self, what: str, err: Exception) -> UnitError:
+        detail = str(err) if type(err).__name__.startswith("Fmi") else f"{type(err).__name__}: {err}"
+        return UnitError(f"unit {self.name}: {what} failed: {detail}")
 
     def initialize(self, start_time: float, stop_time: float) -> None:
         self._guard("setupExperiment", self._slave.setup_experiment, start_time, stop_time, None)
@@ -441,7 +444,10 @@ class DirectUnit(Unit):
         return self._guard("reading Boolean outputs", self._slave.get_boolean, vrs)
 
     def do_step(self, time: float, step: float) -> None:
-        ok = self._guard(f"step at t = {time:.4f} s", self._slave.do_step, time, step)
+        try:
+            ok = self._slave.do_step(time, step)
+        except Exception as err:  # the unit's own FmiError, or a bug in it (the message is made only then)
+            raise self._failure(f"step at t = {time:.4f} s", err) from None
         if ok is False:
             raise UnitError(f"unit {self.name}: step at t = {time:.4f} s was discarded")
 

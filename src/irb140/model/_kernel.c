@@ -108,6 +108,62 @@ static void accelerations(const Mode *md, const double *q, const double *qd, dou
     }
 }
 
+/* One Runge-Kutta step of length h from (q, v) in the mode md, into (qn, vn). */
+static void rk4_step(const Mode *md, const double *q, const double *v, double h, double *qn, double *vn)
+{
+    double a[3], b[3], c[3], e[3], p[3], u[3], r[3], w[3], s[3], z[3];
+    const double g = 0.5 * h;
+    accelerations(md, q, v, a); /* stage 1: (q, qd), slope (qd, a) */
+    for (int i = 0; i < 3; i++) {
+        p[i] = q[i] + g * v[i];
+        u[i] = v[i] + g * a[i];
+    }
+    accelerations(md, p, u, b); /* stage 2: slope (u, b) */
+    for (int i = 0; i < 3; i++) {
+        r[i] = q[i] + g * u[i];
+        w[i] = v[i] + g * b[i];
+    }
+    accelerations(md, r, w, c); /* stage 3: slope (w, c) */
+    for (int i = 0; i < 3; i++) {
+        s[i] = q[i] + h * w[i];
+        z[i] = v[i] + h * c[i];
+    }
+    accelerations(md, s, z, e); /* stage 4: slope (z, e) */
+    const double kh = h / 6.0;
+    for (int i = 0; i < 3; i++) {
+        qn[i] = q[i] + kh * (v[i] + 2.0 * (u[i] + w[i]) + z[i]);
+        vn[i] = v[i] + kh * (a[i] + 2.0 * (b[i] + c[i]) + e[i]);
+    }
+}
+
+/* The arguments rk4 and rk4_events share: k, q, qd, drive, beta, free, h. */
+static int read_step(PyObject *const *args, Mode *md, double *q, double *v, double *h)
+{
+    if ((md->k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], v, "qd")
+        || read3(args[3], md->drive, "drive") || read3(args[4], md->beta, "beta"))
+        return -1;
+    const long mask = PyLong_AsLong(args[5]);
+    *h = PyFloat_AsDouble(args[6]);
+    if (PyErr_Occurred())
+        return -1;
+    md->n_free = 0;
+    for (int i = 0; i < 3; i++)
+        if (mask & (1L << i))
+            md->free[md->n_free++] = i;
+    return 0;
+}
+
+static PyObject *step_result(const double *qn, const double *vn)
+{
+    PyObject *lq = list3(qn), *lv = list3(vn);
+    if (lq == NULL || lv == NULL) {
+        Py_XDECREF(lq);
+        Py_XDECREF(lv);
+        return NULL;
+    }
+    return Py_BuildValue("(NN)", lq, lv); /* steals both references */
+}
+
 /* rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): plant._rk4's step of length h (s) with
    the drive torques tau - F_c mode (N m), the viscous coefficients beta (N m s/rad) and `free` a
    bit mask of the joints that move (bit i: joint i + 1). */
@@ -119,48 +175,61 @@ static PyObject *rk4(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         return NULL;
     }
     Mode md;
-    double q[3], v[3];
+    double q[3], v[3], h, qn[3], vn[3];
+    if (read_step(args, &md, q, v, &h))
+        return NULL;
+    rk4_step(&md, q, v, h, qn, vn);
+    return step_result(qn, vn);
+}
+
+/* rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) -> (q_new, v_new, g_min): where every
+   joint moves, plant._rk4's step of length h (s) with the torques tau (N m) and, with friction
+   (modes not None), the drive tau_i - fc_i modes_i and the viscous coefficients beta (N m s/rad)
+   (plant._mode_terms); and the least of plant.event_functions at its end: modes_i * qd_i (1 without
+   friction), then each joint's distance to its nearer limit min(hi_i - q_i, q_i - lo_i) (1 with lo
+   None, no limits), the least as Python's min takes it. */
+static PyObject *rk4_events(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 10) {
+        PyErr_SetString(PyExc_TypeError, "rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) takes 10 arguments");
+        return NULL;
+    }
+    Mode md;
+    double q[3], v[3], tau[3], modes[3], fc[3], lo[3], hi[3], qn[3], vn[3], g[6];
+    const int friction = args[4] != Py_None, limits = args[8] != Py_None;
     if ((md.k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], v, "qd")
-        || read3(args[3], md.drive, "drive") || read3(args[4], md.beta, "beta"))
+        || read3(args[3], tau, "tau")
+        || (friction && (read3(args[4], modes, "modes") || read3(args[5], fc, "fc") || read3(args[6], md.beta, "beta")))
+        || (limits && (read3(args[8], lo, "lo") || read3(args[9], hi, "hi"))))
         return NULL;
-    const long mask = PyLong_AsLong(args[5]);
-    const double h = PyFloat_AsDouble(args[6]);
-    if (PyErr_Occurred())
+    const double h = PyFloat_AsDouble(args[7]);
+    if (h == -1.0 && PyErr_Occurred())
         return NULL;
-    md.n_free = 0;
-    for (int i = 0; i < 3; i++)
-        if (mask & (1L << i))
-            md.free[md.n_free++] = i;
-    double a[3], b[3], c[3], e[3], p[3], u[3], r[3], w[3], s[3], z[3], qn[3], vn[3];
-    const double g = 0.5 * h;
-    accelerations(&md, q, v, a); /* stage 1: (q, qd), slope (qd, a) */
     for (int i = 0; i < 3; i++) {
-        p[i] = q[i] + g * v[i];
-        u[i] = v[i] + g * a[i];
+        md.drive[i] = friction ? tau[i] - fc[i] * modes[i] : tau[i];
+        if (!friction)
+            md.beta[i] = 0.0;
+        md.free[i] = i;
     }
-    accelerations(&md, p, u, b); /* stage 2: slope (u, b) */
+    md.n_free = 3;
+    rk4_step(&md, q, v, h, qn, vn);
     for (int i = 0; i < 3; i++) {
-        r[i] = q[i] + g * u[i];
-        w[i] = v[i] + g * b[i];
+        g[i] = friction ? modes[i] * vn[i] : 1.0;
+        const double up = hi[i] - qn[i], down = qn[i] - lo[i];
+        g[3 + i] = limits ? (down < up ? down : up) : 1.0; /* min(hi - q, q - lo) */
     }
-    accelerations(&md, r, w, c); /* stage 3: slope (w, c) */
-    for (int i = 0; i < 3; i++) {
-        s[i] = q[i] + h * w[i];
-        z[i] = v[i] + h * c[i];
-    }
-    accelerations(&md, s, z, e); /* stage 4: slope (z, e) */
-    const double kh = h / 6.0;
-    for (int i = 0; i < 3; i++) {
-        qn[i] = q[i] + kh * (v[i] + 2.0 * (u[i] + w[i]) + z[i]);
-        vn[i] = v[i] + kh * (a[i] + 2.0 * (b[i] + c[i]) + e[i]);
-    }
+    double least = g[0];
+    for (int i = 1; i < 6; i++)
+        if (g[i] < least)
+            least = g[i];
     PyObject *lq = list3(qn), *lv = list3(vn);
     if (lq == NULL || lv == NULL) {
         Py_XDECREF(lq);
         Py_XDECREF(lv);
         return NULL;
     }
-    return Py_BuildValue("(NN)", lq, lv); /* steals both references */
+    return Py_BuildValue("(NNd)", lq, lv, least);
 }
 
 /* mass_matrix_and_bias(k, q, qd) -> (M, bias): dynamics_generated.mass_matrix_and_bias_k. */
@@ -704,6 +773,8 @@ static PyMethodDef methods[] = {
      "forward(a, b, c, two_d, lo, hi, x0, eps, x): the greedy forward pass, into x."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
+    {"rk4_events", (PyCFunction)(void (*)(void))rk4_events, METH_FASTCALL,
+     "rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) -> (q_new, v_new, g_min): rk4 with every joint moving, and its least event function."},
     {"mass_matrix_and_bias", (PyCFunction)(void (*)(void))mass_matrix_and_bias, METH_FASTCALL,
      "mass_matrix_and_bias(k, q, qd) -> (M, bias) (kg m^2, N m)."},
     {"torque", (PyCFunction)(void (*)(void))torque, METH_FASTCALL,

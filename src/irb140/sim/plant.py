@@ -47,6 +47,7 @@ stops stay in Python.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Sequence
@@ -88,6 +89,15 @@ class PlantConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.substeps, int) or self.substeps < 1:
             raise IRB140Error(f"substeps must be a positive integer, got {self.substeps!r}")
+
+    @functools.cached_property
+    def kernel_constants(self) -> tuple:
+        """``(k, F_c, beta, q_min, q_max)``: the compiled kernel's constants of the model
+        (``RobotParameters.hoisted_bytes``), the friction coefficients (N m, N m s/rad) and the
+        joint limits (rad; None without joint limits), made once per configuration."""
+        p = self.params
+        lo, hi = (p.q_min, p.q_max) if self.joint_limits else (None, None)
+        return p.hoisted_bytes(), p.coulomb, p.viscous, lo, hi
 
 
 @dataclass(frozen=True)
@@ -489,12 +499,19 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
     instant: dict[int, int] = {}  # zero-length events per joint in this step
     pinned: frozenset[int] = frozenset()
     fc = config.params.coulomb
+    free_step = _free_step(config, tau, modes, stops)
     while remaining > 1e-15 * dt:
         guard += 1
         if guard > 1000 * config.substeps:
             raise IRB140Error("plant: too many friction or stop events in one step (stick-slip chatter)")
         hh = min(h, remaining)
-        q_new, v_new = _rk4(config, q, qd, tau, modes, hh, stops)
+        if free_step is not None:
+            q_new, v_new, g_min = free_step(q, qd, hh)
+            if g_min > 0.0:
+                q, qd, remaining = q_new, v_new, remaining - hh
+                continue
+        else:
+            q_new, v_new = _rk4(config, q, qd, tau, modes, hh, stops)
         g_new = event_functions(config, q_new, v_new, tau, modes, pinned, stops)
         if min(g_new) > 0.0:
             q, qd, remaining = q_new, v_new, remaining - hh
@@ -539,7 +556,22 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
             i for i in range(3)
             if config.friction and not stops[i] and modes[i] == 0 and abs(holding[i]) >= fc[i]
         )
+        free_step = _free_step(config, tau, modes, stops)
     return PlantState(tuple(q), tuple(qd), modes, stops, limit_hit)  # type: ignore[arg-type]
+
+
+def _free_step(config: PlantConfig, tau, modes: Modes, stops: Modes):
+    """Where every joint moves (no stop holds one, and with friction every joint slips), the
+    compiled kernel's ``rk4_events``: ``(q, qd, h) -> (q_new, v_new, g_min)``, the step of
+    :func:`_rk4` and the least of :func:`event_functions` at its end (the same formulas); None
+    elsewhere, or without the kernel."""
+    kernel = _kernel.KERNEL
+    if kernel is None or stops is not _FREE or (config.friction and 0 in modes):
+        return None
+    k, fc, beta, lo, hi = config.kernel_constants
+    signs = modes if config.friction else None
+    rk4_events = kernel.rk4_events
+    return lambda q, qd, h: rk4_events(k, q, qd, tau, signs, fc, beta, h, lo, hi)
 
 
 def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops=_FREE):
