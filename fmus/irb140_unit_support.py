@@ -66,6 +66,7 @@ _CAUSALITY = {
 }
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 _TYPE_NAMES = {Real: "Real", Integer: "Integer", Boolean: "Boolean", String: "String"}
+_CONVERT = {Real: float, Integer: int, Boolean: bool, String: str}
 
 #: Tolerance on a communication point against the unit's own time (s): libcosim counts time
 #: in nanoseconds and passes it as a double.
@@ -313,6 +314,9 @@ class ContractUnit(Fmi2Slave):
     # -- values ------------------------------------------------------------------------------
 
     def _variables(self, vrs, kind):
+        """``(names, inputs only, any fixed parameter, attribute getter, reader)`` of a list of value
+        references of one type (made once per list); ``reader(self)`` is the list of their values,
+        converted to the type."""
         key = (kind, *vrs)
         entry = self._cache.get(key)
         if entry is None:
@@ -327,35 +331,40 @@ class ContractUnit(Fmi2Slave):
                 inputs_only = inputs_only and var.causality == Fmi2Causality.input
                 fixed = fixed or var.causality == Fmi2Causality.parameter
             getter = attrgetter(*names)
-            entry = self._cache[key] = (tuple(names), inputs_only, fixed, getter)
+            convert = _CONVERT[kind]
+            if len(names) == 1:
+                def reader(slave, getter=getter, convert=convert):
+                    return [convert(getter(slave))]
+            else:
+                def reader(slave, getter=getter, convert=convert):
+                    return list(map(convert, getter(slave)))
+            entry = self._cache[key] = (tuple(names), inputs_only, fixed, getter, reader)
         return entry
 
-    def _get(self, vrs, kind, convert):
+    def _get(self, vrs, kind):
         if not vrs:
             return []
-        names, _, _, getter = self._variables(vrs, kind)
+        reader = self._variables(vrs, kind)[4]
         if self._stale:
             self._refresh()
-        if len(names) == 1:
-            return [convert(getter(self))]
-        return [convert(v) for v in getter(self)]
+        return reader(self)
 
     def get_real(self, vrs):
-        return self._get(vrs, Real, float)
+        return self._get(vrs, Real)
 
     def get_integer(self, vrs):
-        return self._get(vrs, Integer, int)
+        return self._get(vrs, Integer)
 
     def get_boolean(self, vrs):
-        return self._get(vrs, Boolean, bool)
+        return self._get(vrs, Boolean)
 
     def get_string(self, vrs):
-        return self._get(vrs, String, str)
+        return self._get(vrs, String)
 
     def _set(self, vrs, values, kind, convert):
         if not vrs:
             return
-        names, inputs_only, fixed, _ = self._variables(vrs, kind)
+        names, inputs_only, fixed = self._variables(vrs, kind)[:3]
         if self._mode == "terminated":
             raise FmiError("setting a value is not allowed when the unit is terminated")
         if not inputs_only:
@@ -365,7 +374,7 @@ class ContractUnit(Fmi2Slave):
                     raise FmiError(f"{var.name} is an {var.causality.name}: it cannot be set")
                 if var.causality == Fmi2Causality.parameter and self._mode not in ("instantiated", "initialization"):
                     raise FmiError(f"{var.name} is a fixed parameter: it cannot be set after initialisation")
-        converted = [convert(v) for v in values]
+        converted = list(map(convert, values))
         if kind is Real:
             total = sum(converted)
             if total - total != 0.0:  # some value is NaN or infinite (or the sum overflowed)

@@ -443,6 +443,47 @@ class DirectUnit(Unit):
     def get_boolean(self, vrs):
         return self._guard("reading Boolean outputs", self._slave.get_boolean, vrs)
 
+    # The stepping loop's accessors call the unit's own methods, bound once, with the messages
+    # of the methods above.
+    def real_setter(self, vrs):
+        put, vrs = self._slave.set_real, list(vrs)
+
+        def set_values(values) -> None:
+            try:
+                put(vrs, values)
+            except Exception as err:
+                raise UnitError(f"unit {self.name}: setting inputs failed: {err}") from None
+
+        return set_values
+
+    def real_getter(self, vrs):
+        get, vrs = self._slave.get_real, list(vrs)
+
+        def get_values():
+            try:
+                return get(vrs)
+            except Exception as err:
+                raise UnitError(f"unit {self.name}: reading outputs failed: {err}") from None
+
+        return get_values
+
+    def _bound_getter(self, get, vrs, what: str):
+        vrs = list(vrs)
+
+        def get_values():
+            try:
+                return get(vrs)
+            except Exception as err:
+                raise self._failure(what, err) from None
+
+        return get_values
+
+    def integer_getter(self, vrs):
+        return self._bound_getter(self._slave.get_integer, vrs, "reading Integer outputs")
+
+    def boolean_getter(self, vrs):
+        return self._bound_getter(self._slave.get_boolean, vrs, "reading Boolean outputs")
+
     def do_step(self, time: float, step: float) -> None:
         try:
             ok = self._slave.do_step(time, step)

@@ -36,6 +36,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from irb140.path.joint_path import JointPath
 from irb140.model.kinematics import fk
@@ -82,9 +83,8 @@ class SegmentTrajectory:
         return end_of_motion(self)
 
 
-@dataclass(frozen=True)
-class GeneratorState:
-    """Memory of the generator between samples.
+class GeneratorState(NamedTuple):
+    """Memory of the generator between samples (an immutable record, made every 4 ms).
 
     Attributes
     ----------
@@ -104,9 +104,8 @@ class GeneratorState:
     s_ref: float | None = None
 
 
-@dataclass(frozen=True)
-class Reference:
-    """The generator's output for one sample.
+class Reference(NamedTuple):
+    """The generator's output for one sample (an immutable record, made every 4 ms).
 
     Attributes
     ----------
@@ -197,46 +196,38 @@ def reference(
     GeneratorState
         Memory for the next sample.
     """
-    k = state.segment
+    k, s_near, was_done, s_prev_ref = state
     seg = segments[k]
-    path = seg.joint_path.path
-    point = fk(seg.joint_path.params, q)
-    s = path.project(point, near=state.s)
-    s_prev_ref = state.s_ref
-    while s >= seg.s_end and k < len(segments) - 1:
+    joint_path = seg.joint_path
+    point = fk(joint_path.params, q)
+    s = joint_path.path.project(point, s_near)
+    last_k = len(segments) - 1
+    while s >= seg.s_end and k < last_k:
         k += 1
         seg = segments[k]
-        s = max(seg.joint_path.path.project(point, near=seg.s_start), seg.s_start)
+        joint_path = seg.joint_path
+        s = max(joint_path.path.project(point, seg.s_start), seg.s_start)
         s_prev_ref = None  # the time law restarts from the arm on the new segment
-    s_arm = min(max(s, seg.s_start), seg.s_end)
-    if window > 0.0 and dt > 0.0:
-        lead = seg.profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
-        band = window / seg.joint_path.path.speed(s_arm)
+    s_start, s_end, profile = seg.s_start, seg.s_end, seg.profile
+    s_arm = min(max(s, s_start), s_end)
+    timed = window > 0.0 and dt > 0.0
+    if timed:
+        lead = profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
+        band = window / joint_path.path.speed(s_arm)
         s_ref = min(max(lead, s_arm - band), s_arm + band)
     else:
         s_ref = s_arm
-    s_eval = min(max(s_ref, seg.s_start), seg.s_end)
-    last = k == len(segments) - 1
+    s_eval = min(max(s_ref, s_start), s_end)
     # The end: the arm within the end tolerance and, with a phase window, the time law arrived.
-    done = state.done or (last and min(s, s_eval) >= seg.end
-                          and (s_eval >= seg.s_end or not (window > 0.0 and dt > 0.0)))
-    h, dh = seg.profile.evaluate(s_eval)
+    done = was_done or (k == last_k and min(s, s_eval) >= seg.end and (s_eval >= s_end or not timed))
+    h, dh = profile.evaluate(s_eval)
     sdd = dh * h
     if h < CREEP_VELOCITY:
         # A profile that starts or ends at rest (optimal profiles reach sd = 0) would hold the
         # reference still at that end: creep at the thesis's "zero" instead, without acceleration.
         h, sdd = CREEP_VELOCITY, 0.0
-    phi, dphi, ddphi = seg.joint_path.evaluate(s_eval)
+    phi, (d0, d1, d2), (e0, e1, e2) = joint_path.evaluate(s_eval)
     h2 = h * h
-    ref = Reference(
-        q=phi,
-        qd=(dphi[0] * h, dphi[1] * h, dphi[2] * h),
-        qdd=(ddphi[0] * h2 + dphi[0] * sdd, ddphi[1] * h2 + dphi[1] * sdd, ddphi[2] * h2 + dphi[2] * sdd),
-        s=s,
-        sd=h,
-        sdd=sdd,
-        segment=k,
-        done=done,
-        s_ref=s_eval,
-    )
-    return ref, GeneratorState(segment=k, s=s, done=done, s_ref=s_eval)
+    ref = Reference(phi, (d0 * h, d1 * h, d2 * h), (e0 * h2 + d0 * sdd, e1 * h2 + d1 * sdd, e2 * h2 + d2 * sdd),
+                    s, h, sdd, k, done, s_eval)
+    return ref, GeneratorState(k, s, done, s_eval)
