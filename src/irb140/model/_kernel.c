@@ -873,6 +873,64 @@ static PyObject *orbital_law(PyObject *self, PyObject *const *args, Py_ssize_t n
     return Py_BuildValue("(NNNN)", tuple3(tau), tuple3(xn), tuple3(v), tuple3(q));
 }
 
+/* free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) -> (q_new, v_new) or None:
+   plant.step over dt (s) where every joint moves and keeps moving: `substeps` Runge-Kutta steps
+   of rk4_events (the loop of plant.step, with its remaining-time arithmetic), or None as soon as
+   one ends with an event function <= 0 (the caller then runs plant.step's event handling). */
+static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) takes 11 arguments");
+        return NULL;
+    }
+    Mode md;
+    double q[3], v[3], tau[3], modes[3], fc[3], lo[3], hi[3], qn[3], vn[3], dt;
+    const int friction = args[4] != Py_None, limits = args[9] != Py_None;
+    if ((md.k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], v, "qd")
+        || read3(args[3], tau, "tau")
+        || (friction && (read3(args[4], modes, "modes") || read3(args[5], fc, "fc") || read3(args[6], md.beta, "beta")))
+        || read_float(args[7], &dt) || (limits && (read3(args[9], lo, "lo") || read3(args[10], hi, "hi"))))
+        return NULL;
+    const long substeps = PyLong_AsLong(args[8]);
+    if (substeps == -1 && PyErr_Occurred())
+        return NULL;
+    for (int i = 0; i < 3; i++) {
+        md.drive[i] = friction ? tau[i] - fc[i] * modes[i] : tau[i];
+        if (!friction)
+            md.beta[i] = 0.0;
+        md.free[i] = i;
+    }
+    md.n_free = 3;
+    const double h = dt / (double)substeps;
+    double remaining = dt;
+    long guard = 0;
+    while (remaining > 1e-15 * dt) {
+        if (++guard > 1000 * substeps)
+            Py_RETURN_NONE;
+        const double hh = remaining < h ? remaining : h; /* min(h, remaining) */
+        rk4_step(&md, q, v, hh, qn, vn);
+        double g[6];
+        for (int i = 0; i < 3; i++) {
+            g[i] = friction ? modes[i] * vn[i] : 1.0;
+            const double up = hi[i] - qn[i], down = qn[i] - lo[i];
+            g[3 + i] = limits ? (down < up ? down : up) : 1.0;
+        }
+        double least = g[0]; /* min(g_new), in its order */
+        for (int i = 1; i < 6; i++)
+            if (g[i] < least)
+                least = g[i];
+        if (!(least > 0.0))
+            Py_RETURN_NONE;
+        for (int i = 0; i < 3; i++) {
+            q[i] = qn[i];
+            v[i] = vn[i];
+        }
+        remaining -= hh;
+    }
+    return Py_BuildValue("(NN)", tuple3(q), tuple3(v));
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -880,6 +938,8 @@ static PyMethodDef methods[] = {
      "forward(a, b, c, two_d, lo, hi, x0, eps, x): the greedy forward pass, into x."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
+    {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,
+     "free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) -> (q, qd) or None: a plant step with no event."},
     {"rk4_events", (PyCFunction)(void (*)(void))rk4_events, METH_FASTCALL,
      "rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) -> (q_new, v_new, g_min): rk4 with every joint moving, and its least event function."},
     {"mass_matrix_and_bias", (PyCFunction)(void (*)(void))mass_matrix_and_bias, METH_FASTCALL,

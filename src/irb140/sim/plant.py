@@ -484,6 +484,23 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
         State at the end of the step.
     """
     tau = saturate(config, tau)
+    kernel = _kernel.KERNEL
+    if kernel is not None and state.stops == _FREE:
+        # Every joint moving and no event in the step (the common case): the whole step in the
+        # kernel, which declines (None) at the first event function <= 0.
+        v0, v1, v2 = state.qd
+        if not config.friction:
+            modes: Modes = (1, 1, 1)
+        elif (v0 > 0.0 or v0 < 0.0) and (v1 > 0.0 or v1 < 0.0) and (v2 > 0.0 or v2 < 0.0):
+            modes = (1 if v0 > 0.0 else -1, 1 if v1 > 0.0 else -1, 1 if v2 > 0.0 else -1)  # settle_modes'
+        else:
+            modes = _FREE  # a joint at rest: settle_modes decides
+        if modes is not _FREE:
+            k, fc, beta, lo, hi = config.kernel_constants
+            done = kernel.free_step(k, state.q, state.qd, tau, modes if config.friction else None, fc, beta, dt,
+                                    config.substeps, lo, hi)
+            if done is not None:
+                return PlantState(done[0], done[1], modes, _FREE, state.limit_hit)
     q, qd = list(state.q), list(state.qd)
     stops, limit_hit = state.stops, state.limit_hit
     if stops == _FREE:

@@ -229,3 +229,31 @@ def test_kernel_orbital_law_equals_the_python_law(robot, q, qd, offset, qdd_ref,
     assert close(tau, tau_py, rel=1e-11)
     for name in ("xi", "v", "q_hat", "qd_last", "qdd_ref_last"):
         assert close(getattr(new, name), getattr(new_py, name), rel=1e-11), name
+
+
+@needs_kernel
+@settings(max_examples=300, deadline=None)
+@given(
+    q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1)),
+    qd=st.tuples(*[st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 1e-3)] * 3),
+    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    friction=st.booleans(),
+    substeps=st.integers(1, 3),
+    dt=st.sampled_from((SAMPLE_TIME, 0.02)),
+)
+def test_kernel_plant_step_equals_the_python_step(robot, q, qd, tau, friction, substeps, dt):
+    """A whole plant step from a moving state, with friction or without, one to three sub-steps,
+    near the joint limits and across them (a stop) and with joints stopping (a friction event):
+    the kernel's free_step, or the Python events where it declines, give the state, modes, stops
+    and first limit of the pure-Python step, to rounding."""
+    cfg = plant.PlantConfig(robot.params, friction=friction, substeps=substeps)
+    try:
+        start = plant.initial_state(cfg, q, qd)
+    except Exception:  # outside the joint limits
+        return
+    fast = plant.step(cfg, start, tau, dt)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = plant.step(cfg, start, tau, dt)
+    assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
+    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
