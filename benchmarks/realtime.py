@@ -8,8 +8,9 @@ Prints, for a scenario (default: the thesis hc-s case):
 and the fmu engine's loop with the sensor unit in the system (encoder
 quantisation and noise), against the nominal loop without it.
 
-Goals on the 2-core reference machine: fmu engine >= 20x real time, and the
-fmu engine's whole command <= 3x the direct engine's.
+Goals on the 2-core reference machine: the fmu engine >= 40x real time on hc-s
+(>= 30x on hc-r, with its friction events), the direct engine >= 60x, and the fmu
+engine's whole command <= 3x the direct engine's.
 
     python benchmarks/realtime.py [--scenario FILE] [--repeat N]
 """
@@ -88,7 +89,11 @@ def main() -> int:
     for engine, seconds in commands.items():
         print(f"  {engine:6s} whole command: {seconds:.2f} s")
     print(f"  command ratio fmu/direct: {commands['fmu'] / commands['direct']:.2f} (goal <= 3)")
-    print(f"  fmu real-time factor goal >= 20x: {'met' if loops['fmu'][1] >= 20 else 'NOT met'}")
+    # Issue 13's goals: the fmu engine >= 40x on hc-s (>= 30x on hc-r, whose friction events
+    # cost more), the direct engine >= 60x.
+    fmu_goal = 30.0 if scenario.stem == "hc-r" else 40.0
+    for engine, goal in (("fmu", fmu_goal), ("direct", 60.0)):
+        print(f"  {engine} real-time factor goal >= {goal:.0f}x: {'met' if loops[engine][1] >= goal else 'NOT met'}")
     return 0
 
 
