@@ -27,8 +27,8 @@ from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.model import kernel as _kernel
 from irb140.planning.topp.reachability import (
-    Passes, StageRows, Structure, backward, compiled_backward, compiled_forward, end_bound, forward, overshoot,
-    rest_ends_held, shape_terms, stage_rows, with_slopes,
+    Passes, StageRows, Structure, backward, compiled_backward, compiled_forward, diff1, end_bound, forward,
+    overshoot, rest_ends_held, shape_terms, stage_rows, with_slopes,
 )
 from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
 
@@ -172,7 +172,7 @@ class OptimalProfile:
     def __post_init__(self) -> None:
         g = np.asarray(self.grid, dtype=float)
         x = np.maximum(np.asarray(self.x, dtype=float), 0.0)
-        u = np.diff(x) / (2.0 * np.diff(g))
+        u = diff1(x) / (2.0 * diff1(g))
         w = np.zeros(len(u)) if self.w is None else np.asarray(self.w, dtype=float)
         if w.shape != u.shape or not np.all(np.isfinite(w)):
             raise ProfileError(f"w must hold {len(u)} finite slopes, one per interval")
@@ -181,7 +181,7 @@ class OptimalProfile:
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
         # An interval at rest at an end with sdd curved must leave rest there (or come to rest):
         # sdd > 0 at a start from rest, < 0 at an end at rest; at rest at both ends, no curvature.
-        held, sdd_start, sdd_end = rest_ends_held(x, w, v, np.diff(g))
+        held, sdd_start, sdd_end = rest_ends_held(x, w, v, diff1(g))
         wrong = (v != 0.0) & held
         if np.any(wrong):
             raise ProfileError(f"v on an interval at rest at an end must leave or reach rest there (interval "
@@ -823,7 +823,7 @@ def _dense_points(grid: np.ndarray, points: int) -> np.ndarray:
     g = np.asarray(grid, dtype=float)
     frac = np.linspace(0.0, 1.0, points + 1)
     frac[-1] = 1.0 - 1e-12
-    return (g[:-1, None] + np.diff(g)[:, None] * frac[None, :]).ravel()
+    return (g[:-1, None] + diff1(g)[:, None] * frac[None, :]).ravel()
 
 
 def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -836,10 +836,10 @@ def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
     *relative* error of x, carried along the whole acceleration arc that follows (on sl it was
     nearly all of the period error: 1.6e-4 with zero end slopes, 3.6e-6 without, at 200 intervals).
     """
-    d = np.diff(grid)
-    u = np.diff(x) / (2.0 * d)
+    d = diff1(grid)
+    u = diff1(x) / (2.0 * d)
     gaps = 0.5 * (d[1:] + d[:-1])
-    diff = np.diff(u) / gaps
+    diff = diff1(u) / gaps
     w = np.zeros(len(u))
     p, q = diff[:-1], diff[1:]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -911,7 +911,7 @@ class _Steps:
 def _structure(rows: StageRows):
     """The passes' view of the rows' ``a`` and ``b``: a :class:`Structure` for the Python passes,
     only the interval steps for the compiled ones (they classify the rows themselves)."""
-    return Structure(rows) if _kernel.KERNEL is None else _Steps(2.0 * np.diff(rows.grid))
+    return Structure(rows) if _kernel.KERNEL is None else _Steps(2.0 * diff1(rows.grid))
 
 
 def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):

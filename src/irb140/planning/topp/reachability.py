@@ -67,6 +67,13 @@ X_ROW = 1e-12
 TOOL_FACETS = 36
 
 
+def diff1(a) -> np.ndarray:
+    """``np.diff`` of a 1-D float array (``a[1:] - a[:-1]``, the same values) without its
+    per-call overhead: the planner takes some sixty differences per solve."""
+    a = np.asarray(a)
+    return a[1:] - a[:-1]
+
+
 def _tool_families(path, fine: np.ndarray, limits, shrink: float) -> list:
     """Row families ``(p, q, r, lim)`` of the tool speed and acceleration limits at ``fine``, in
     groups of three columns like the joints' (unused columns are rows ``0 <= 1``)."""
@@ -163,7 +170,7 @@ class StageRows:
         """Per row, the shifts of its right-hand side per unit slope and per unit curvature of
         sdd (:func:`with_slopes`), computed once."""
         q = self.sdd_coefficient
-        x1, y1, x2, y2 = shape_terms(self.offset, np.diff(self.grid)[:, None])
+        x1, y1, x2, y2 = shape_terms(self.offset, diff1(self.grid)[:, None])
         return self.a * x1 + q * y1, self.a * x2 + q * y2
 
     @functools.cached_property
@@ -193,7 +200,7 @@ class StageRows:
     @functools.cached_property
     def sample_shape_terms(self) -> tuple[np.ndarray, ...]:
         """:func:`shape_terms` at :attr:`sample_offsets`, each shape (n, samples)."""
-        return shape_terms(self.sample_offsets, np.diff(self.grid)[:, None])
+        return shape_terms(self.sample_offsets, diff1(self.grid)[:, None])
 
     @functools.cached_property
     def sdd_coefficient(self) -> np.ndarray:
@@ -281,7 +288,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     """
     n = len(grid) - 1
     grid = np.asarray(grid, dtype=float)
-    step = np.diff(grid)
+    step = diff1(grid)
     if n < 1 or not np.all(step > 0.0):
         raise ProfileError(f"the stage rows need an increasing grid of at least one interval; spacings range "
                            f"over [{step.min() if n else 0.0:.6g}, {step.max() if n else 0.0:.6g}]")
@@ -330,7 +337,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
                  + (3.0 - 2.0 * t) * t * t * f1 + (t - 1.0) * t * t * h * d1)
     t_h = np.where(valid, np.where(np.isfinite(curve), np.maximum(curve, value), value), 1.0)[sub]
     # x >= 0 at both ends of the interval (x is linear on it).
-    two_d = 2.0 * np.diff(grid)[:, None]
+    two_d = 2.0 * diff1(grid)[:, None]
     a = np.concatenate([P.reshape(n, -1), t_a.reshape(n, -1), -np.ones((n, 2))], axis=1)
     b = np.concatenate([(2.0 * Db * P + Q).reshape(n, -1), t_b.reshape(n, -1), np.zeros((n, 1)), -two_d], axis=1)
     c = np.concatenate([(L - R).reshape(n, -1), t_c.reshape(n, -1), np.zeros((n, 2))], axis=1)
@@ -382,7 +389,7 @@ def rest_ends_held(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarray
     held : ndarray of bool, shape (n,)
     sdd_start, sdd_end : ndarray, shape (n,)
     """
-    u = np.diff(x) / (2.0 * span)
+    u = diff1(x) / (2.0 * span)
     sdd_start = u - 0.5 * w * span + v * span * span / 6.0
     sdd_end = u + 0.5 * w * span + v * span * span / 6.0
     starts, ends = x[:-1] <= 0.0, x[1:] <= 0.0
@@ -417,7 +424,7 @@ def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
     row's sample belongs to (0 where the model stays within the bound).
     """
     n, k = len(rows.grid) - 1, rows.samples
-    u = np.diff(x) / (2.0 * np.diff(rows.grid))
+    u = diff1(x) / (2.0 * diff1(rows.grid))
     width = rows.blocks
     slack = (rows.a[:, :width] * x[:-1, None] + rows.b[:, :width] * u[:, None] - rows.c[:, :width]) * rows.scale[:, :width]
     g = slack.reshape(n, -1, k, 3)  # (stage, family, sample, joint), g - bound in physical units
@@ -477,7 +484,7 @@ class Structure:
             self.inv_a_zero = np.where(self.zero & (np.abs(a) > EPS), 1.0 / a, 0.0)
             self.au = np.where(self.up, a * self.inv_b, 0.0)
             self.al = np.where(self.dn, a * self.inv_b, 0.0)
-            self.two_d = 2.0 * np.diff(rows.grid)
+            self.two_d = 2.0 * diff1(rows.grid)
             td = self.two_d[:, None]
             A, A2 = 1.0 - td * self.al, 1.0 - td * self.au
             self.inv_a, self.inv_a2 = np.where(self.dn, 1.0 / A, 0.0), np.where(self.up, 1.0 / A2, 0.0)
@@ -741,7 +748,7 @@ def compiled_backward(rows: StageRows, end_set, grid) -> tuple[np.ndarray, np.nd
     to rounding (its Newton iterations may start elsewhere: within their tolerance).
     """
     kernel = _kernel.KERNEL
-    two_d = 2.0 * np.diff(rows.grid)
+    two_d = 2.0 * diff1(rows.grid)
     n = len(two_d)
     lo, hi = np.empty(n + 1), np.empty(n + 1)
     failed = kernel.backward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.planning.topp.reachability import StageRows, rest_ends_held, shape_terms
+from irb140.planning.topp.reachability import StageRows, diff1, rest_ends_held, shape_terms
 
 #: A row binds when its slack is below this (row units: each row scaled to ``|a| + |b| = 1``).
 ACTIVE = 1e-6
@@ -38,7 +38,7 @@ MIN_SPACING = 0.5
 
 def _sample_state(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = None):
     """``(x(s), sdd(s))`` at every interval's sub-samples, shape (n, samples), for the profile ``(x, w, v)``."""
-    u = (np.diff(x) / (2.0 * np.diff(rows.grid)))[:, None]
+    u = (diff1(x) / (2.0 * diff1(rows.grid)))[:, None]
     d = rows.sample_offsets
     x1, y1, x2, y2 = rows.sample_shape_terms
     xs = x[:-1, None] + 2.0 * u * d + w[:, None] * x1
@@ -70,7 +70,7 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     arc's limit (on sl this took the period error at 200 intervals from 2.4e-6 to 2.6e-8)."""
     n, k = len(rows.grid) - 1, rows.samples
     xs, _ = _sample_state(rows, x, w, v)
-    u = np.diff(x) / (2.0 * np.diff(rows.grid))
+    u = diff1(x) / (2.0 * diff1(rows.grid))
     # Every row at the profile: a x(s) + q sdd(s) = a x_i + b u_i + w_i B1 + v_i B2 (with_slopes).
     slope, curve = rows.shift_basis
     lhs = rows.a * x[:-1, None] + rows.b * u[:, None] + w[:, None] * slope
@@ -169,7 +169,7 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     ok[1:] &= ~free[:-1]
     ok[:-1] &= ~free[1:]
     d = view.d
-    span = np.diff(rows.grid)[:, None]
+    span = diff1(rows.grid)[:, None]
     chord = (env[:, -1] - env[:, 0]) / (d[:, -1] - d[:, 0])
     velocity = ok & (view.kind == 0)
     starts, ends = x[:-1] <= 0.0, x[1:] <= 0.0  # at rest at an end: x vanishes there
