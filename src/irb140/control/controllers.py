@@ -233,36 +233,7 @@ def orbital_torque(
             state.qdd_ref_last, q, qd, q_ref, qd_ref, qdd_ref, dt, friction_compensation)
         return tau, ControllerState(xi, v, q_used, (float(qd[0]), float(qd[1]), float(qd[2])),
                                     (float(qdd_ref[0]), float(qdd_ref[1]), float(qdd_ref[2])))
-    return _orbital_torque_python(model, gains, state, q, qd, q_ref, qd_ref, qdd_ref, dt, friction_compensation)
-
-
-def _law_constants(model: RobotParameters, gains: FeedbackGains) -> bytes:
-    """The constants of the compiled ``orbital_law`` for a model and gains (packed doubles, made
-    once per pair and kept on the gains)."""
-    cached = gains.__dict__.get("_law_constants")
-    if cached is not None and cached[0] is model:
-        return cached[1]
-    values = [*model.a, model.d[0], *model.coulomb, *model.viscous, *gains.wp, *gains.wd, *gains.wi, *gains.wu,
-              1.0 if gains.timing == "jacobi" else 0.0, gains.integral_max, gains.tangential_max,
-              gains.position_filter]
-    packed = array.array("d", [float(x) for x in values]).tobytes()
-    object.__setattr__(gains, "_law_constants", (model, packed))
-    return packed
-
-
-def _orbital_torque_python(
-    model: RobotParameters,
-    gains: FeedbackGains,
-    state: ControllerState,
-    q: Sequence[float],
-    qd: Sequence[float],
-    q_ref: Sequence[float],
-    qd_ref: Sequence[float],
-    qdd_ref: Sequence[float],
-    dt: float,
-    friction_compensation: bool = True,
-) -> tuple[Vec3, ControllerState]:
-    """:func:`orbital_torque` in Python (what the compiled kernel's ``orbital_law`` computes)."""
+    # Without the kernel, the same law in Python:
     q0, q1, q2 = q
     qd0, qd1, qd2 = qd
     gain = gains.position_filter
@@ -313,6 +284,20 @@ def _orbital_torque_python(
     new = ControllerState((xi[0], xi[1], xi[2]), (v0, v1, v2), (float(q0), float(q1), float(q2)),
                           (float(qd0), float(qd1), float(qd2)), (float(qdd_ref[0]), float(qdd_ref[1]), float(qdd_ref[2])))
     return tau, new
+
+
+def _law_constants(model: RobotParameters, gains: FeedbackGains) -> bytes:
+    """The constants of the compiled ``orbital_law`` for a model and gains (packed doubles, made
+    once per pair and kept on the gains)."""
+    cached = gains.__dict__.get("_law_constants")
+    if cached is not None and cached[0] is model:
+        return cached[1]
+    values = [*model.a, model.d[0], *model.coulomb, *model.viscous, *gains.wp, *gains.wd, *gains.wi, *gains.wu,
+              1.0 if gains.timing == "jacobi" else 0.0, gains.integral_max, gains.tangential_max,
+              gains.position_filter]
+    packed = array.array("d", [float(x) for x in values]).tobytes()
+    object.__setattr__(gains, "_law_constants", (model, packed))
+    return packed
 
 
 def pd_gravity_torque(

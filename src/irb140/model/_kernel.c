@@ -70,6 +70,18 @@ static PyObject *list3(const double *v)
     return out;
 }
 
+/* A float argument. */
+static int read_float(PyObject *o, double *out)
+{
+    *out = PyFloat_AsDouble(o);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static PyObject *tuple3(const double *v)
+{
+    return Py_BuildValue("(ddd)", v[0], v[1], v[2]);
+}
+
 /* The accelerations of one friction mode: the joints in `free` solve their sub-system of M
    (drive - bias - beta qd), the others stay at zero (plant._acceleration_function). */
 typedef struct {
@@ -182,12 +194,59 @@ static PyObject *rk4(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return step_result(qn, vn);
 }
 
+/* A step where every joint moves: its mode (the drive tau_i - fc_i modes_i with friction, tau_i
+   without, plant._mode_terms), its state and what its event functions need. */
+typedef struct {
+    Mode md;
+    double q[3], v[3], modes[3], lo[3], hi[3];
+    int friction, limits;
+} Moving;
+
+/* Read k, q, qd, tau, modes, fc, beta (args 0-6; modes None: no friction) and lo, hi (args
+   at_lo, at_lo + 1; lo None: no joint limits). */
+static int read_moving(PyObject *const *args, int at_lo, Moving *m)
+{
+    double tau[3], fc[3];
+    m->friction = args[4] != Py_None;
+    m->limits = args[at_lo] != Py_None;
+    if ((m->md.k = constants(args[0])) == NULL || read3(args[1], m->q, "q") || read3(args[2], m->v, "qd")
+        || read3(args[3], tau, "tau")
+        || (m->friction
+            && (read3(args[4], m->modes, "modes") || read3(args[5], fc, "fc") || read3(args[6], m->md.beta, "beta")))
+        || (m->limits && (read3(args[at_lo], m->lo, "lo") || read3(args[at_lo + 1], m->hi, "hi"))))
+        return -1;
+    for (int i = 0; i < 3; i++) {
+        m->md.drive[i] = m->friction ? tau[i] - fc[i] * m->modes[i] : tau[i];
+        if (!m->friction)
+            m->md.beta[i] = 0.0;
+        m->md.free[i] = i;
+    }
+    m->md.n_free = 3;
+    return 0;
+}
+
+/* The least of plant.event_functions at (qn, vn) where every joint moves: modes_i * qd_i (1
+   without friction), then each joint's distance to its nearer limit min(hi_i - q_i, q_i - lo_i)
+   (1 without limits), the least as Python's min takes it (in that order). */
+static double least_event(const Moving *m, const double *qn, const double *vn)
+{
+    double g[6];
+    for (int i = 0; i < 3; i++) {
+        g[i] = m->friction ? m->modes[i] * vn[i] : 1.0;
+        const double up = m->hi[i] - qn[i], down = qn[i] - m->lo[i];
+        g[3 + i] = m->limits ? (down < up ? down : up) : 1.0;
+    }
+    double least = g[0];
+    for (int i = 1; i < 6; i++)
+        if (g[i] < least)
+            least = g[i];
+    return least;
+}
+
 /* rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) -> (q_new, v_new, g_min): where every
    joint moves, plant._rk4's step of length h (s) with the torques tau (N m) and, with friction
-   (modes not None), the drive tau_i - fc_i modes_i and the viscous coefficients beta (N m s/rad)
-   (plant._mode_terms); and the least of plant.event_functions at its end: modes_i * qd_i (1 without
-   friction), then each joint's distance to its nearer limit min(hi_i - q_i, q_i - lo_i) (1 with lo
-   None, no limits), the least as Python's min takes it. */
+   (modes not None), the Coulomb coefficients fc (N m) and the viscous beta (N m s/rad); and the
+   least of its event functions at the end (least_event). */
 static PyObject *rk4_events(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -195,41 +254,12 @@ static PyObject *rk4_events(PyObject *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_TypeError, "rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) takes 10 arguments");
         return NULL;
     }
-    Mode md;
-    double q[3], v[3], tau[3], modes[3], fc[3], lo[3], hi[3], qn[3], vn[3], g[6];
-    const int friction = args[4] != Py_None, limits = args[8] != Py_None;
-    if ((md.k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], v, "qd")
-        || read3(args[3], tau, "tau")
-        || (friction && (read3(args[4], modes, "modes") || read3(args[5], fc, "fc") || read3(args[6], md.beta, "beta")))
-        || (limits && (read3(args[8], lo, "lo") || read3(args[9], hi, "hi"))))
+    Moving m;
+    double h, qn[3], vn[3];
+    if (read_moving(args, 8, &m) || read_float(args[7], &h))
         return NULL;
-    const double h = PyFloat_AsDouble(args[7]);
-    if (h == -1.0 && PyErr_Occurred())
-        return NULL;
-    for (int i = 0; i < 3; i++) {
-        md.drive[i] = friction ? tau[i] - fc[i] * modes[i] : tau[i];
-        if (!friction)
-            md.beta[i] = 0.0;
-        md.free[i] = i;
-    }
-    md.n_free = 3;
-    rk4_step(&md, q, v, h, qn, vn);
-    for (int i = 0; i < 3; i++) {
-        g[i] = friction ? modes[i] * vn[i] : 1.0;
-        const double up = hi[i] - qn[i], down = qn[i] - lo[i];
-        g[3 + i] = limits ? (down < up ? down : up) : 1.0; /* min(hi - q, q - lo) */
-    }
-    double least = g[0];
-    for (int i = 1; i < 6; i++)
-        if (g[i] < least)
-            least = g[i];
-    PyObject *lq = list3(qn), *lv = list3(vn);
-    if (lq == NULL || lv == NULL) {
-        Py_XDECREF(lq);
-        Py_XDECREF(lv);
-        return NULL;
-    }
-    return Py_BuildValue("(NNd)", lq, lv, least);
+    rk4_step(&m.md, m.q, m.v, h, qn, vn);
+    return Py_BuildValue("(NNd)", list3(qn), list3(vn), least_event(&m, qn, vn));
 }
 
 /* mass_matrix_and_bias(k, q, qd) -> (M, bias): dynamics_generated.mass_matrix_and_bias_k. */
@@ -586,17 +616,6 @@ static PyObject *forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs
    of operations; where the Python code raises (an unreachable point, a singular Jacobian),
    joint_point returns None and the caller runs the Python code for its message. */
 
-static int read_float(PyObject *o, double *out)
-{
-    *out = PyFloat_AsDouble(o);
-    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
-}
-
-static PyObject *tuple3(const double *v)
-{
-    return Py_BuildValue("(ddd)", v[0], v[1], v[2]);
-}
-
 /* joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None. */
 static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -884,24 +903,13 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
         PyErr_SetString(PyExc_TypeError, "free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) takes 11 arguments");
         return NULL;
     }
-    Mode md;
-    double q[3], v[3], tau[3], modes[3], fc[3], lo[3], hi[3], qn[3], vn[3], dt;
-    const int friction = args[4] != Py_None, limits = args[9] != Py_None;
-    if ((md.k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], v, "qd")
-        || read3(args[3], tau, "tau")
-        || (friction && (read3(args[4], modes, "modes") || read3(args[5], fc, "fc") || read3(args[6], md.beta, "beta")))
-        || read_float(args[7], &dt) || (limits && (read3(args[9], lo, "lo") || read3(args[10], hi, "hi"))))
+    Moving m;
+    double dt, qn[3], vn[3];
+    if (read_moving(args, 9, &m) || read_float(args[7], &dt))
         return NULL;
     const long substeps = PyLong_AsLong(args[8]);
     if (substeps == -1 && PyErr_Occurred())
         return NULL;
-    for (int i = 0; i < 3; i++) {
-        md.drive[i] = friction ? tau[i] - fc[i] * modes[i] : tau[i];
-        if (!friction)
-            md.beta[i] = 0.0;
-        md.free[i] = i;
-    }
-    md.n_free = 3;
     const double h = dt / (double)substeps;
     double remaining = dt;
     long guard = 0;
@@ -909,26 +917,16 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
         if (++guard > 1000 * substeps)
             Py_RETURN_NONE;
         const double hh = remaining < h ? remaining : h; /* min(h, remaining) */
-        rk4_step(&md, q, v, hh, qn, vn);
-        double g[6];
-        for (int i = 0; i < 3; i++) {
-            g[i] = friction ? modes[i] * vn[i] : 1.0;
-            const double up = hi[i] - qn[i], down = qn[i] - lo[i];
-            g[3 + i] = limits ? (down < up ? down : up) : 1.0;
-        }
-        double least = g[0]; /* min(g_new), in its order */
-        for (int i = 1; i < 6; i++)
-            if (g[i] < least)
-                least = g[i];
-        if (!(least > 0.0))
+        rk4_step(&m.md, m.q, m.v, hh, qn, vn);
+        if (!(least_event(&m, qn, vn) > 0.0))
             Py_RETURN_NONE;
         for (int i = 0; i < 3; i++) {
-            q[i] = qn[i];
-            v[i] = vn[i];
+            m.q[i] = qn[i];
+            m.v[i] = vn[i];
         }
         remaining -= hh;
     }
-    return Py_BuildValue("(NN)", tuple3(q), tuple3(v));
+    return Py_BuildValue("(NN)", tuple3(m.q), tuple3(m.v));
 }
 
 static PyMethodDef methods[] = {

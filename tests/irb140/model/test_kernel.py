@@ -215,7 +215,7 @@ def test_kernel_orbital_law_equals_the_python_law(robot, q, qd, offset, qdd_ref,
     """The orbital law compiled and in Python, in both timings, with and without the position
     filter, the tangential limit (binding at 0.5 m/s^2), the friction compensation and the memory
     of a previous sample: the same torques and the same next state, to rounding."""
-    from irb140.control.controllers import FeedbackGains, _orbital_torque_python
+    from irb140.control.controllers import FeedbackGains
 
     base = feedback_design(SAMPLE_TIME, timing=timing).gains
     gains = FeedbackGains(base.wp, base.wd, base.wi, base.wu, timing, base.integral_max, tangential_max, position_filter)
@@ -225,7 +225,9 @@ def test_kernel_orbital_law_equals_the_python_law(robot, q, qd, offset, qdd_ref,
     qd_ref = tuple(0.9 * v for v in qd)
     args = (robot.params, gains, state, q, qd, q_ref, qd_ref, qdd_ref, SAMPLE_TIME, friction_compensation)
     tau, new = orbital_torque(*args)
-    tau_py, new_py = _orbital_torque_python(*args)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        tau_py, new_py = orbital_torque(*args)
     assert close(tau, tau_py, rel=1e-11)
     for name in ("xi", "v", "q_hat", "qd_last", "qdd_ref_last"):
         assert close(getattr(new, name), getattr(new_py, name), rel=1e-11), name
