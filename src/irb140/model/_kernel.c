@@ -929,6 +929,214 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
     return Py_BuildValue("(NN)", tuple3(m.q), tuple3(m.v));
 }
 
+/* ---- The time-optimal profile's time law (irb140.planning.topp.optimal.OptimalProfile) ---------
+
+   A profile of n intervals as bytes of doubles (OptimalProfile._kernel_data): the gridpoints
+   g[0..n], x = sd^2 there, x[0..n], and per interval the mean sdd u, its slope w and curvature v;
+   `rest` a bit mask of its rest intervals (1: the first, 2: the last). opt_state is
+   OptimalProfile._state; opt_curved_step, opt_rest_step and opt_curved_time its _curved_step,
+   _rest_step and _curved_time: the same formulas in the same order. */
+typedef struct {
+    const double *g, *x, *u, *w, *v;
+    Py_ssize_t n;
+    long rest;
+} Profile;
+
+static int read_profile(PyObject *data, PyObject *rest, Profile *pr)
+{
+    if (!PyBytes_Check(data) || (PyBytes_GET_SIZE(data) / (Py_ssize_t)sizeof(double) - 2) % 5 != 0
+        || PyBytes_GET_SIZE(data) % (Py_ssize_t)sizeof(double) != 0 || PyBytes_GET_SIZE(data) < 7 * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_TypeError, "the profile must be bytes of 5 n + 2 doubles (n >= 1)");
+        return -1;
+    }
+    const double *d = (const double *)PyBytes_AS_STRING(data);
+    pr->n = (PyBytes_GET_SIZE(data) / (Py_ssize_t)sizeof(double) - 2) / 5;
+    pr->g = d;
+    pr->x = d + pr->n + 1;
+    pr->u = d + 2 * (pr->n + 1);
+    pr->w = pr->u + pr->n;
+    pr->v = pr->w + pr->n;
+    pr->rest = PyLong_AsLong(rest);
+    return (pr->rest == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int read_interval(PyObject *o, const Profile *pr, Py_ssize_t *k)
+{
+    *k = PyLong_AsSsize_t(o);
+    if (*k == -1 && PyErr_Occurred())
+        return -1;
+    if (*k < 0 || *k >= pr->n) {
+        PyErr_SetString(PyExc_IndexError, "interval out of range");
+        return -1;
+    }
+    return 0;
+}
+
+/* OptimalProfile._state: (x(s), sdd(s)) on interval k. */
+static void profile_state(const Profile *pr, Py_ssize_t k, double s, double *xs, double *sdd)
+{
+    const double *g = pr->g;
+    const int first = k == 0;
+    if ((first && (pr->rest & 1)) || (k == pr->n - 1 && (pr->rest & 2))) { /* _rest_state */
+        const double top = first ? pr->x[1] : pr->x[pr->n - 1], span = g[k + 1] - g[k];
+        const double a = 2.0 * top / (3.0 * span);
+        double theta = (first ? (s - g[0]) : (g[pr->n] - s)) / span;
+        theta = theta < 0.0 ? 0.0 : (theta > 1.0 ? 1.0 : theta); /* np.clip */
+        const double cube = cbrt(theta);
+        const double xr = top * theta * cube;
+        *xs = 0.0 > xr ? 0.0 : xr; /* max(xr, 0.0) */
+        *sdd = (first ? a : -a) * cube;
+        return;
+    }
+    const double d = s - g[k], span = g[k + 1] - g[k];
+    const double u = pr->u[k], w = pr->w[k], c = pr->v[k];
+    const double t = d - 0.5 * span;
+    double xv;
+    if (c == 0.0) {
+        xv = pr->x[k] + 2.0 * u * d + w * (d * d - span * d);
+        *sdd = u + w * t;
+    } else {
+        const double x2 = 2.0 * ((t * t * t + pow(span, 3.0) / 8.0) / 3.0 - span * span * d / 12.0);
+        xv = pr->x[k] + 2.0 * u * d + w * (d * d - span * d) + c * x2;
+        *sdd = u + w * t + c * (t * t - span * span / 12.0);
+    }
+    *xs = 0.0 > xv ? 0.0 : xv;
+}
+
+/* opt_state(data, rest, k, s) -> (x, sdd). */
+static PyObject *opt_state(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "opt_state(data, rest, k, s) takes 4 arguments");
+        return NULL;
+    }
+    Profile pr;
+    Py_ssize_t k;
+    double s, xs, sdd;
+    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s))
+        return NULL;
+    profile_state(&pr, k, s, &xs, &sdd);
+    return Py_BuildValue("(dd)", xs, sdd);
+}
+
+static double profile_rate(const Profile *pr, Py_ssize_t k, double p)
+{
+    double xs, sdd;
+    profile_state(pr, k, p, &xs, &sdd);
+    return sqrt(xs);
+}
+
+/* opt_curved_step(data, rest, k, s, dt, longest) -> s after dt (s) of ds/dt = sqrt(x(s)) on
+   interval k, by Runge-Kutta steps of at most `longest` seconds. */
+static PyObject *opt_curved_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "opt_curved_step(data, rest, k, s, dt, longest) takes 6 arguments");
+        return NULL;
+    }
+    Profile pr;
+    Py_ssize_t k;
+    double s, dt, longest;
+    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s)
+        || read_float(args[4], &dt) || read_float(args[5], &longest))
+        return NULL;
+    if (!(isfinite(dt) && longest > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "dt must be finite and the longest step positive");
+        return NULL;
+    }
+    const double steps = ceil(dt / longest);
+    const long n = steps > 1.0 ? (long)steps : 1; /* max(1, math.ceil(dt / CURVED_STEP)) */
+    const double h = dt / (double)n;
+    for (long i = 0; i < n; i++) {
+        const double k1 = profile_rate(&pr, k, s);
+        const double k2 = profile_rate(&pr, k, s + 0.5 * h * k1);
+        const double k3 = profile_rate(&pr, k, s + 0.5 * h * k2);
+        const double k4 = profile_rate(&pr, k, s + h * k3);
+        s = s + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+    }
+    return PyFloat_FromDouble(s);
+}
+
+/* opt_rest_step(data, rest, k, s, dt, longest) -> s after dt of s'' = sdd(s) from
+   (s, sqrt(x(s))) on interval k, by Runge-Kutta steps of at most `longest` seconds; None where
+   the motion reaches the interval's end (or rest) within dt. */
+static PyObject *opt_rest_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "opt_rest_step(data, rest, k, s, dt, longest) takes 6 arguments");
+        return NULL;
+    }
+    Profile pr;
+    Py_ssize_t k;
+    double s, dt, longest, xs, a1, a2, a3, a4;
+    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s)
+        || read_float(args[4], &dt) || read_float(args[5], &longest))
+        return NULL;
+    if (!(isfinite(dt) && longest > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "dt must be finite and the longest step positive");
+        return NULL;
+    }
+    const double end = pr.g[k + 1];
+    const double steps = ceil(dt / longest);
+    const long n = steps > 1.0 ? (long)steps : 1;
+    const double h = dt / (double)n;
+    profile_state(&pr, k, s, &xs, &a1);
+    double p = s, v = sqrt(xs);
+    for (long i = 0; i < n; i++) {
+        profile_state(&pr, k, p, &xs, &a1);
+        const double p2 = p + 0.5 * h * v, v2 = v + 0.5 * h * a1;
+        profile_state(&pr, k, p2, &xs, &a2);
+        const double p3 = p + 0.5 * h * v2, v3 = v + 0.5 * h * a2;
+        profile_state(&pr, k, p3, &xs, &a3);
+        const double p4 = p + h * v3, v4 = v + h * a3;
+        profile_state(&pr, k, p4, &xs, &a4);
+        const double pn = p + h * (v + 2.0 * (v2 + v3) + v4) / 6.0;
+        v = v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0;
+        p = pn;
+        if (p >= end || v < 0.0)
+            Py_RETURN_NONE;
+    }
+    return PyFloat_FromDouble(p);
+}
+
+/* opt_curved_time(data, rest, k, s, nodes, weights) -> the time (s) from s to the end of interval
+   k by Gauss-Legendre (nodes and weights on [0, 1], bytes of doubles). */
+static PyObject *opt_curved_time(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "opt_curved_time(data, rest, k, s, nodes, weights) takes 6 arguments");
+        return NULL;
+    }
+    Profile pr;
+    Py_ssize_t k;
+    double s, xs, sdd;
+    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s))
+        return NULL;
+    if (!PyBytes_Check(args[4]) || !PyBytes_Check(args[5]) || PyBytes_GET_SIZE(args[4]) != PyBytes_GET_SIZE(args[5])) {
+        PyErr_SetString(PyExc_TypeError, "nodes and weights must be bytes of as many doubles");
+        return NULL;
+    }
+    const double *nodes = (const double *)PyBytes_AS_STRING(args[4]), *weights = (const double *)PyBytes_AS_STRING(args[5]);
+    const Py_ssize_t m = PyBytes_GET_SIZE(args[4]) / (Py_ssize_t)sizeof(double);
+    const double end = pr.g[k + 1];
+    const double half = 0.5 * (end - s);
+    double total = 0.0;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        profile_state(&pr, k, s + 2.0 * half * nodes[i], &xs, &sdd);
+        const double rate = sqrt(xs);
+        if (rate == 0.0) { /* as the Python division */
+            PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+            return NULL;
+        }
+        total += weights[i] / rate;
+    }
+    return PyFloat_FromDouble(2.0 * half * total);
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -947,6 +1155,14 @@ static PyMethodDef methods[] = {
     {"orbital_law", (PyCFunction)(void (*)(void))orbital_law, METH_FASTCALL,
      "orbital_law(k, constants, xi, v, q_hat, qd_last, qdd_ref_last, q, qd, q_ref, qd_ref, qdd_ref, dt, "
      "friction_compensation) -> (tau, xi, v, q): the orbital control law."},
+    {"opt_state", (PyCFunction)(void (*)(void))opt_state, METH_FASTCALL,
+     "opt_state(data, rest, k, s) -> (x, sdd): a time-optimal profile on interval k."},
+    {"opt_curved_step", (PyCFunction)(void (*)(void))opt_curved_step, METH_FASTCALL,
+     "opt_curved_step(data, rest, k, s, dt, longest) -> s after dt of ds/dt = sqrt(x(s))."},
+    {"opt_rest_step", (PyCFunction)(void (*)(void))opt_rest_step, METH_FASTCALL,
+     "opt_rest_step(data, rest, k, s, dt, longest) -> s after dt of s'' = sdd(s), or None at the end."},
+    {"opt_curved_time", (PyCFunction)(void (*)(void))opt_curved_time, METH_FASTCALL,
+     "opt_curved_time(data, rest, k, s, nodes, weights) -> time to the end of interval k."},
     {"joint_point", (PyCFunction)(void (*)(void))joint_point, METH_FASTCALL,
      "joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None: ik and path_rates at one point."},
     {"piece_evaluate", (PyCFunction)(void (*)(void))piece_evaluate, METH_FASTCALL,

@@ -259,3 +259,44 @@ def test_kernel_plant_step_equals_the_python_step(robot, q, qd, tau, friction, s
         slow = plant.step(cfg, start, tau, dt)
     assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
     assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def optimal_profiles(robot):
+    """Time-optimal profiles with every kind of interval: rest intervals at both ends, curved
+    intervals at rest at an end, curved, linear and constant sdd (hc, vc and sl, zero ends)."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve
+
+    limits = PathLimits((3.4907, 3.4907, 4.5379), qdd_max=(20.0, 20.0, 20.0))
+    out = []
+    for name, rng in (("hc", (-3.14159, 3.14159)), ("vc", (-3.14159, 3.14159)), ("sl", (0.45, 0.65))):
+        out.append(solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=40))
+    # Rest intervals at both ends (the jerk-limited planner's kind), linear sdd between.
+    grid = np.linspace(0.0, 1.0, 11)
+    x = 4.0 * grid * (1.0 - grid)
+    x[0] = x[-1] = 0.0
+    out.append(OptimalProfile(tuple(grid), tuple(x), w=tuple(np.linspace(-0.5, 0.5, 10)), rest_ends=(True, True)))
+    return out
+
+
+@needs_kernel
+@settings(max_examples=200, deadline=None)
+@given(which=st.integers(0, 3), where=st.floats(-0.05, 1.05), dt=st.sampled_from((1e-4, SAMPLE_TIME, 0.02, 0.3)),
+       floor=st.sampled_from((0.0, 0.001)))
+def test_kernel_optimal_time_law_equals_the_python_one(optimal_profiles, which, where, dt, floor):
+    """A time-optimal profile's h, h' and time law (its state, curved steps, steps at rest and
+    crossing times compiled) from anywhere on it, over short and long times: the same as the
+    pure-Python profile."""
+    profile = optimal_profiles[which]
+    if which < 3:  # curved intervals, the first and last at rest at their outer end
+        assert profile._curved and profile._vl[0] != 0.0 and profile._xl[0] == 0.0
+    else:
+        assert all(profile.rest_ends)
+    s = profile.s_start + where * (profile.s_end - profile.s_start)
+    fast = profile.evaluate(s), profile.advance(s, dt, floor)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = profile.evaluate(s), profile.advance(s, dt, floor)
+    assert close(fast[0], slow[0]) and close(fast[1], slow[1], rel=1e-11)

@@ -14,6 +14,7 @@ is ``sd = sqrt(x(s))`` with ``x`` piecewise cubic (piecewise linear where the sh
 
 from __future__ import annotations
 
+import array
 import logging
 import math
 import time
@@ -99,6 +100,8 @@ class PathLimits:
 #: Gauss-Legendre nodes and weights on [0, 1] for the traversal time of an interval whose sdd varies.
 GAUSS_T, GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
 GAUSS_T_LIST, GAUSS_W_LIST = GAUSS_T.tolist(), GAUSS_W.tolist()
+#: The same nodes and weights as packed doubles, for the compiled kernel's opt_curved_time.
+GAUSS_BYTES = (array.array("d", GAUSS_T_LIST).tobytes(), array.array("d", GAUSS_W_LIST).tobytes())
 #: Longest Runge-Kutta step of the time law where sdd is quadratic in s (s).
 CURVED_STEP = 2e-3
 
@@ -156,6 +159,7 @@ class OptimalProfile:
     _w: np.ndarray = field(init=False, repr=False, compare=False)
     _v: np.ndarray = field(init=False, repr=False, compare=False)
     _gl: list[float] = field(init=False, repr=False, compare=False)
+    _kernel_profile: tuple[bytes, int] = field(init=False, repr=False, compare=False)
     _xl: list[float] = field(init=False, repr=False, compare=False)
     _ul: list[float] = field(init=False, repr=False, compare=False)
     _wl: list[float] = field(init=False, repr=False, compare=False)
@@ -199,6 +203,10 @@ class OptimalProfile:
         object.__setattr__(self, "_ul", [float(v) for v in u])
         object.__setattr__(self, "_wl", [float(c) for c in w])
         object.__setattr__(self, "_vl", [float(c) for c in v])
+        # The same numbers for the compiled kernel's time law (opt_state, opt_curved_step, ...):
+        # g, x, u, w, v as packed doubles, and the rest intervals as a bit mask.
+        packed = array.array("d", self._gl + self._xl + self._ul + self._wl + self._vl).tobytes()
+        object.__setattr__(self, "_kernel_profile", (packed, int(rest[0]) | 2 * int(rest[1])))
 
     @property
     def s_start(self) -> float:
@@ -291,6 +299,8 @@ class OptimalProfile:
 
     def _state(self, k: int, s: float) -> tuple[float, float]:
         """``(x(s), sdd(s))`` on interval ``k``."""
+        if _kernel.KERNEL is not None:
+            return _kernel.KERNEL.opt_state(*self._kernel_profile, k, s)
         g = self._gl
         if self._is_rest(k):
             xr, sr = self._rest_state(k, s)
@@ -384,6 +394,8 @@ class OptimalProfile:
         """``s`` after ``dt`` seconds of ``ds/dt = sqrt(x(s))`` under interval ``k``'s cubic x
         (continued past its end), by classical Runge-Kutta steps of at most
         :data:`CURVED_STEP` seconds (an error far below 1e-12 path units on the planner's grids)."""
+        if _kernel.KERNEL is not None:
+            return _kernel.KERNEL.opt_curved_step(*self._kernel_profile, k, s, dt, CURVED_STEP)
         n = max(1, math.ceil(dt / CURVED_STEP))
         h = dt / n
         state = self._state
@@ -403,6 +415,8 @@ class OptimalProfile:
         """``s`` after ``dt`` seconds of ``s'' = sdd(s)`` from ``(s, sqrt(x(s)))`` on interval ``k``
         (curved, at rest at an end), by classical Runge-Kutta steps of at most :data:`REST_STEP`
         seconds; None where the motion reaches the interval's end (or rest) within ``dt``."""
+        if _kernel.KERNEL is not None:
+            return _kernel.KERNEL.opt_rest_step(*self._kernel_profile, k, s, dt, REST_STEP)
         end = self._gl[k + 1]
         n = max(1, math.ceil(dt / REST_STEP))
         h = dt / n
@@ -438,6 +452,8 @@ class OptimalProfile:
 
     def _curved_time(self, k: int, s: float) -> float:
         """Time from ``s`` to the end of interval ``k`` (where x is cubic and positive): Gauss-Legendre."""
+        if _kernel.KERNEL is not None:
+            return _kernel.KERNEL.opt_curved_time(*self._kernel_profile, k, s, *GAUSS_BYTES)
         end = self._gl[k + 1]
         half = 0.5 * (end - s)
         total = 0.0
