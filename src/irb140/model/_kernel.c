@@ -1027,6 +1027,241 @@ static double profile_rate(const Profile *pr, Py_ssize_t k, double p)
     return sqrt(xs);
 }
 
+/* _linear_ode: position and velocity after t under sdd = a + w (s' - s) from (s, v). */
+static void linear_ode(double s, double v, double a, double w, double t, double *pos, double *vel)
+{
+    if (w > 0.0) {
+        const double r = sqrt(w), c = cosh(r * t), sh = sinh(r * t);
+        *pos = s + (a / w) * (c - 1.0) + v * sh / r;
+        *vel = v * c + (a / r) * sh;
+        return;
+    }
+    const double r = sqrt(-w), c = cos(r * t), sn = sin(r * t);
+    *pos = s + (a / w) * (c - 1.0) + v * sn / r;
+    *vel = v * c + (a / r) * sn;
+}
+
+/* OptimalProfile._crossing: the time from s to the end of interval k under sdd linear in s; -1
+   (None) where that lies beyond horizon. */
+static double crossing(const Profile *pr, Py_ssize_t k, double s, double h, double sdd, double horizon)
+{
+    const double end = pr->g[k + 1], w = pr->w[k];
+    double pos, vel;
+    linear_ode(s, h, sdd, w, horizon, &pos, &vel);
+    if (pos < end)
+        return -1.0;
+    double lo = 0.0, hi = horizon, t = 0.5 * horizon;
+    const double aend = fabs(end), scale = 1.0 > aend ? 1.0 : aend; /* max(1.0, abs(end)) */
+    for (int i = 0; i < 60; i++) {
+        linear_ode(s, h, sdd, w, t, &pos, &vel);
+        if (fabs(pos - end) <= 1e-15 * scale)
+            return t;
+        if (pos < end)
+            lo = t;
+        else
+            hi = t;
+        const double step = vel > 0.0 ? t - (pos - end) / vel : 0.5 * (lo + hi);
+        t = (lo < step && step < hi) ? step : 0.5 * (lo + hi);
+        if (hi - lo <= 1e-15 * horizon)
+            break;
+    }
+    return 0.5 * (lo + hi);
+}
+
+static double rk4_rate_steps(const Profile *pr, Py_ssize_t k, double s, double dt, double longest)
+{
+    const double steps = ceil(dt / longest);
+    const long n = steps > 1.0 ? (long)steps : 1;
+    const double h = dt / (double)n;
+    for (long i = 0; i < n; i++) {
+        const double k1 = profile_rate(pr, k, s);
+        const double k2 = profile_rate(pr, k, s + 0.5 * h * k1);
+        const double k3 = profile_rate(pr, k, s + 0.5 * h * k2);
+        const double k4 = profile_rate(pr, k, s + h * k3);
+        s = s + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
+    }
+    return s;
+}
+
+/* Returns 1 with the position in *out, 0 where the motion reaches the end (or rest) in dt. */
+static int rest_steps(const Profile *pr, Py_ssize_t k, double s, double dt, double longest, double *out)
+{
+    double xs, a1, a2, a3, a4;
+    const double end = pr->g[k + 1];
+    const double steps = ceil(dt / longest);
+    const long n = steps > 1.0 ? (long)steps : 1;
+    const double h = dt / (double)n;
+    profile_state(pr, k, s, &xs, &a1);
+    double p = s, v = sqrt(xs);
+    for (long i = 0; i < n; i++) {
+        profile_state(pr, k, p, &xs, &a1);
+        const double p2 = p + 0.5 * h * v, v2 = v + 0.5 * h * a1;
+        profile_state(pr, k, p2, &xs, &a2);
+        const double p3 = p + 0.5 * h * v2, v3 = v + 0.5 * h * a2;
+        profile_state(pr, k, p3, &xs, &a3);
+        const double p4 = p + h * v3, v4 = v + h * a3;
+        profile_state(pr, k, p4, &xs, &a4);
+        const double pn = p + h * (v + 2.0 * (v2 + v3) + v4) / 6.0;
+        v = v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0;
+        p = pn;
+        if (p >= end || v < 0.0)
+            return 0;
+    }
+    *out = p;
+    return 1;
+}
+
+/* Gauss-Legendre time from s to the end of interval k; -1 where x vanishes at a node (the
+   Python division raises there). */
+static double curved_time(const Profile *pr, Py_ssize_t k, double s, const double *nodes, const double *weights, Py_ssize_t m)
+{
+    const double half = 0.5 * (pr->g[k + 1] - s);
+    double total = 0.0, xs, sdd;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        profile_state(pr, k, s + 2.0 * half * nodes[i], &xs, &sdd);
+        const double rate = sqrt(xs);
+        if (rate == 0.0)
+            return -1.0;
+        total += weights[i] / rate;
+    }
+    return 2.0 * half * total;
+}
+
+/* Gauss-Legendre nodes and weights on [0, 1], bytes of as many doubles. */
+static int read_nodes(PyObject *nodes, PyObject *weights, const double **t, const double **wt, Py_ssize_t *m)
+{
+    if (!PyBytes_Check(nodes) || !PyBytes_Check(weights) || PyBytes_GET_SIZE(nodes) != PyBytes_GET_SIZE(weights)) {
+        PyErr_SetString(PyExc_TypeError, "nodes and weights must be bytes of as many doubles");
+        return -1;
+    }
+    *t = (const double *)PyBytes_AS_STRING(nodes);
+    *wt = (const double *)PyBytes_AS_STRING(weights);
+    *m = PyBytes_GET_SIZE(nodes) / (Py_ssize_t)sizeof(double);
+    return 0;
+}
+
+/* opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights) -> the position
+   dt seconds after s (OptimalProfile.advance, every branch but one), or None where a curved
+   interval at rest at an end is left within dt (the caller runs the Python advance, whose exact
+   time to the interval's end integrates with numpy). */
+static PyObject *opt_advance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights) takes 9 arguments");
+        return NULL;
+    }
+    Profile pr;
+    double s, dt, floor_, curved_step_, rest_step_;
+    if (read_profile(args[0], args[1], &pr) || read_float(args[2], &s) || read_float(args[3], &dt)
+        || read_float(args[4], &floor_) || read_float(args[5], &curved_step_) || read_float(args[6], &rest_step_))
+        return NULL;
+    const double *nodes, *weights;
+    Py_ssize_t m;
+    if (read_nodes(args[7], args[8], &nodes, &weights, &m))
+        return NULL;
+    if (!(isfinite(dt) && curved_step_ > 0.0 && rest_step_ > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "dt must be finite and the longest steps positive");
+        return NULL;
+    }
+    const double *g = pr.g, *xl = pr.x;
+    const Py_ssize_t n = pr.n;
+    s = g[0] > s ? g[0] : s; /* min(max(s, g[0]), g[-1]) */
+    s = g[n] < s ? g[n] : s;
+    double left = dt;
+    while (left > 0.0 && s < g[n]) {
+        Py_ssize_t lo = 0, hi = n + 1; /* bisect.bisect_right(g, s) - 1, clamped */
+        while (lo < hi) {
+            const Py_ssize_t mid = (lo + hi) / 2;
+            if (s < g[mid])
+                hi = mid;
+            else
+                lo = mid + 1;
+        }
+        Py_ssize_t k = lo - 1;
+        k = k < 0 ? 0 : (k > n - 1 ? n - 1 : k);
+        const int is_rest = (k == 0 && (pr.rest & 1)) || (k == n - 1 && (pr.rest & 2));
+        if (is_rest && xl[k == 0 ? 1 : n - 1] > 0.0) { /* s - s_0 = J t^3 / 6 from rest, or to rest */
+            const double top = k == 0 ? xl[1] : xl[n - 1], span = g[k + 1] - g[k];
+            const double a = 2.0 * top / (3.0 * span);
+            const double jerk = sqrt(pow(a, 3.0) / (6.0 * span));
+            if (k == 0) {
+                const double t_now = pow(6.0 * (s - g[0]) / jerk, 1.0 / 3.0), t_end = pow(6.0 * (g[1] - g[0]) / jerk, 1.0 / 3.0);
+                if (t_end - t_now > left) {
+                    const double at = g[0] + jerk * pow(t_now + left, 3.0) / 6.0;
+                    return PyFloat_FromDouble(g[1] < at ? g[1] : at);
+                }
+                s = g[1];
+                left = left - (t_end - t_now);
+                continue;
+            }
+            const double to_go = pow(6.0 * (g[n] - s) / jerk, 1.0 / 3.0);
+            if (to_go <= left)
+                return PyFloat_FromDouble(g[n]);
+            const double at = g[n] - jerk * pow(to_go - left, 3.0) / 6.0;
+            return PyFloat_FromDouble(s > at ? s : at);
+        }
+        double xs, sdd;
+        profile_state(&pr, k, s, &xs, &sdd);
+        const double h = sqrt(xs);
+        if (h <= 0.0 && sdd <= 0.0) {
+            const double at = s + floor_ * left;
+            return PyFloat_FromDouble(g[n] < at ? g[n] : at);
+        }
+        const double w = pr.w[k];
+        double span;
+        if (pr.v[k] != 0.0 && (xl[k] <= 0.0 || xl[k + 1] <= 0.0)) { /* curved, at rest at an end */
+            double reached;
+            if (rest_steps(&pr, k, s, left, rest_step_, &reached))
+                return PyFloat_FromDouble(reached);
+            Py_RETURN_NONE;
+        }
+        if (pr.v[k] != 0.0) { /* sdd quadratic in s */
+            const double reached = rk4_rate_steps(&pr, k, s, left, curved_step_);
+            if (reached < g[k + 1])
+                return PyFloat_FromDouble(reached);
+            span = curved_time(&pr, k, s, nodes, weights, m);
+            if (span < 0.0) {
+                PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+                return NULL;
+            }
+        } else if (w == 0.0) {
+            const double u = pr.u[k];
+            const double h_next = sqrt(0.0 > xl[k + 1] ? 0.0 : xl[k + 1]); /* max(x, 0.0) */
+            span = u != 0.0 ? (h_next - h) / u : (g[k + 1] - s) / h;
+            if (span > left) {
+                const double at = s + h * left + 0.5 * u * left * left;
+                return PyFloat_FromDouble(g[k + 1] < at ? g[k + 1] : at);
+            }
+        } else {
+            span = crossing(&pr, k, s, h, sdd, left);
+            if (span == -1.0) {
+                double pos, vel;
+                linear_ode(s, h, sdd, w, left, &pos, &vel);
+                if (vel < 0.0)
+                    return PyFloat_FromDouble(xl[k + 1] <= 0.0 ? g[k + 1] : (s > pos ? s : pos));
+                return PyFloat_FromDouble(g[k + 1] < pos ? g[k + 1] : pos);
+            }
+        }
+        s = g[k + 1];
+        left = left - span;
+    }
+    return PyFloat_FromDouble(s);
+}
+
+/* The arguments the opt_* steps share: data, rest, k, s, dt, longest (a finite dt, a positive step). */
+static int read_profile_step(PyObject *const *args, Profile *pr, Py_ssize_t *k, double *s, double *dt, double *longest)
+{
+    if (read_profile(args[0], args[1], pr) || read_interval(args[2], pr, k) || read_float(args[3], s)
+        || read_float(args[4], dt) || read_float(args[5], longest))
+        return -1;
+    if (!(isfinite(*dt) && *longest > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "dt must be finite and the longest step positive");
+        return -1;
+    }
+    return 0;
+}
+
 /* opt_curved_step(data, rest, k, s, dt, longest) -> s after dt (s) of ds/dt = sqrt(x(s)) on
    interval k, by Runge-Kutta steps of at most `longest` seconds. */
 static PyObject *opt_curved_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1039,24 +1274,9 @@ static PyObject *opt_curved_step(PyObject *self, PyObject *const *args, Py_ssize
     Profile pr;
     Py_ssize_t k;
     double s, dt, longest;
-    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s)
-        || read_float(args[4], &dt) || read_float(args[5], &longest))
+    if (read_profile_step(args, &pr, &k, &s, &dt, &longest))
         return NULL;
-    if (!(isfinite(dt) && longest > 0.0)) {
-        PyErr_SetString(PyExc_ValueError, "dt must be finite and the longest step positive");
-        return NULL;
-    }
-    const double steps = ceil(dt / longest);
-    const long n = steps > 1.0 ? (long)steps : 1; /* max(1, math.ceil(dt / CURVED_STEP)) */
-    const double h = dt / (double)n;
-    for (long i = 0; i < n; i++) {
-        const double k1 = profile_rate(&pr, k, s);
-        const double k2 = profile_rate(&pr, k, s + 0.5 * h * k1);
-        const double k3 = profile_rate(&pr, k, s + 0.5 * h * k2);
-        const double k4 = profile_rate(&pr, k, s + h * k3);
-        s = s + h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
-    }
-    return PyFloat_FromDouble(s);
+    return PyFloat_FromDouble(rk4_rate_steps(&pr, k, s, dt, longest));
 }
 
 /* opt_rest_step(data, rest, k, s, dt, longest) -> s after dt of s'' = sdd(s) from
@@ -1071,39 +1291,16 @@ static PyObject *opt_rest_step(PyObject *self, PyObject *const *args, Py_ssize_t
     }
     Profile pr;
     Py_ssize_t k;
-    double s, dt, longest, xs, a1, a2, a3, a4;
-    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s)
-        || read_float(args[4], &dt) || read_float(args[5], &longest))
+    double s, dt, longest, reached;
+    if (read_profile_step(args, &pr, &k, &s, &dt, &longest))
         return NULL;
-    if (!(isfinite(dt) && longest > 0.0)) {
-        PyErr_SetString(PyExc_ValueError, "dt must be finite and the longest step positive");
-        return NULL;
-    }
-    const double end = pr.g[k + 1];
-    const double steps = ceil(dt / longest);
-    const long n = steps > 1.0 ? (long)steps : 1;
-    const double h = dt / (double)n;
-    profile_state(&pr, k, s, &xs, &a1);
-    double p = s, v = sqrt(xs);
-    for (long i = 0; i < n; i++) {
-        profile_state(&pr, k, p, &xs, &a1);
-        const double p2 = p + 0.5 * h * v, v2 = v + 0.5 * h * a1;
-        profile_state(&pr, k, p2, &xs, &a2);
-        const double p3 = p + 0.5 * h * v2, v3 = v + 0.5 * h * a2;
-        profile_state(&pr, k, p3, &xs, &a3);
-        const double p4 = p + h * v3, v4 = v + h * a3;
-        profile_state(&pr, k, p4, &xs, &a4);
-        const double pn = p + h * (v + 2.0 * (v2 + v3) + v4) / 6.0;
-        v = v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0;
-        p = pn;
-        if (p >= end || v < 0.0)
-            Py_RETURN_NONE;
-    }
-    return PyFloat_FromDouble(p);
+    if (rest_steps(&pr, k, s, dt, longest, &reached))
+        return PyFloat_FromDouble(reached);
+    Py_RETURN_NONE;
 }
 
 /* opt_curved_time(data, rest, k, s, nodes, weights) -> the time (s) from s to the end of interval
-   k by Gauss-Legendre (nodes and weights on [0, 1], bytes of doubles). */
+   k by Gauss-Legendre. */
 static PyObject *opt_curved_time(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1112,29 +1309,18 @@ static PyObject *opt_curved_time(PyObject *self, PyObject *const *args, Py_ssize
         return NULL;
     }
     Profile pr;
-    Py_ssize_t k;
-    double s, xs, sdd;
-    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s))
+    Py_ssize_t k, m;
+    double s;
+    const double *nodes, *weights;
+    if (read_profile(args[0], args[1], &pr) || read_interval(args[2], &pr, &k) || read_float(args[3], &s)
+        || read_nodes(args[4], args[5], &nodes, &weights, &m))
         return NULL;
-    if (!PyBytes_Check(args[4]) || !PyBytes_Check(args[5]) || PyBytes_GET_SIZE(args[4]) != PyBytes_GET_SIZE(args[5])) {
-        PyErr_SetString(PyExc_TypeError, "nodes and weights must be bytes of as many doubles");
+    const double span = curved_time(&pr, k, s, nodes, weights, m);
+    if (span < 0.0) { /* as the Python division */
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
         return NULL;
     }
-    const double *nodes = (const double *)PyBytes_AS_STRING(args[4]), *weights = (const double *)PyBytes_AS_STRING(args[5]);
-    const Py_ssize_t m = PyBytes_GET_SIZE(args[4]) / (Py_ssize_t)sizeof(double);
-    const double end = pr.g[k + 1];
-    const double half = 0.5 * (end - s);
-    double total = 0.0;
-    for (Py_ssize_t i = 0; i < m; i++) {
-        profile_state(&pr, k, s + 2.0 * half * nodes[i], &xs, &sdd);
-        const double rate = sqrt(xs);
-        if (rate == 0.0) { /* as the Python division */
-            PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
-            return NULL;
-        }
-        total += weights[i] / rate;
-    }
-    return PyFloat_FromDouble(2.0 * half * total);
+    return PyFloat_FromDouble(span);
 }
 
 static PyMethodDef methods[] = {
@@ -1155,6 +1341,8 @@ static PyMethodDef methods[] = {
     {"orbital_law", (PyCFunction)(void (*)(void))orbital_law, METH_FASTCALL,
      "orbital_law(k, constants, xi, v, q_hat, qd_last, qdd_ref_last, q, qd, q_ref, qd_ref, qdd_ref, dt, "
      "friction_compensation) -> (tau, xi, v, q): the orbital control law."},
+    {"opt_advance", (PyCFunction)(void (*)(void))opt_advance, METH_FASTCALL,
+     "opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights) -> s after dt, or None."},
     {"opt_state", (PyCFunction)(void (*)(void))opt_state, METH_FASTCALL,
      "opt_state(data, rest, k, s) -> (x, sdd): a time-optimal profile on interval k."},
     {"opt_curved_step", (PyCFunction)(void (*)(void))opt_curved_step, METH_FASTCALL,

@@ -333,6 +333,13 @@ class OptimalProfile:
         cos/sin for w < 0). The time law crosses gridpoints as it goes and stops at ``s_end``.
         Where the profile is at rest and not accelerating it creeps at ``floor``.
         """
+        if _kernel.KERNEL is not None:
+            # Compiled (the same branches and formulas), but for a curved interval at rest at an
+            # end left within dt, whose exact time to the end is numpy's: then the code below.
+            reached = _kernel.KERNEL.opt_advance(*self._kernel_profile, s, dt, floor, CURVED_STEP, REST_STEP,
+                                                 *GAUSS_BYTES)
+            if reached is not None:
+                return reached
         import bisect
 
         g, xl, ul, wl = self._gl, self._xl, self._ul, self._wl
