@@ -87,7 +87,10 @@ def _client(scheduler: str | None, workers: int | None):
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
+        # No dashboard, and the scheduler's HTTP server (which it starts anyway) on a free port of
+        # the loopback interface: two studies at once would otherwise both ask for port 8787.
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
                                silence_logs=logging.ERROR)
     finally:
         if main:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 
 import dask
+import distributed  # noqa: F401 - its config defaults load now, not inside a test's dask.config.set (which would drop them on exit)
 import pytest
 
 from irb140.errors import StudyError
@@ -46,3 +47,25 @@ def test_a_worker_with_another_library_stops_the_study_before_any_case():
         run_cases(square_or_die, [(0, 0)], got.__setitem__, workers=1, warm_up=lambda: "0123456789abcdef",
                   expect="fedcba9876543210")
     assert got == {}
+
+
+def test_two_studies_at_once_do_not_compete_for_a_port():
+    """The local cluster starts no dashboard, and its scheduler's HTTP server takes a free port:
+    with the default port 8787 taken (another study, or a Dask dashboard), a study runs without
+    Dask's "port already in use" warning."""
+    import socket
+    import warnings
+
+    with socket.socket() as taken:
+        try:
+            taken.bind(("127.0.0.1", 8787))
+        except OSError:
+            pass  # already taken by someone else: the same situation
+        else:
+            taken.listen()
+        got: dict[int, dict] = {}
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            outcome = run_cases(abs, [(0, -3)], got.__setitem__, workers=1)
+    assert outcome.finished == 1 and got == {0: 3}
+    assert not [w for w in caught if "already in use" in str(w.message)]
