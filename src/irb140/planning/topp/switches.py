@@ -90,13 +90,13 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     best = np.where(np.isfinite(mean).any(axis=1), np.argmin(mean, axis=1), np.argmin(worst, axis=1))
     pick = np.arange(n)
     bound = worst[pick, best] <= ACTIVE
-    kind = np.select([up.reshape(n, -1)[pick, best], dn.reshape(n, -1)[pick, best]], [1, -1], 0)
+    kind = np.where(up.reshape(n, -1)[pick, best], 1, np.where(dn.reshape(n, -1)[pick, best], -1, 0))
     # The velocity rows between sub-samples (after the blocks; columns: sub-interval, joint) bind
     # x alone too: they count as the first family's (the velocity limit's) joint.
     tangent = slice(rows.blocks, rows.blocks + 3 * (k - 1))
     t_worst = np.where(rows.a[:, tangent] > 0.0, slack_all[:, tangent], np.inf)
     if t_worst.shape[1]:
-        t_bound = (~bound) & (t_worst.min(axis=1) <= ACTIVE) & np.all(xonly[:, 0, :], axis=1)
+        t_bound = (~bound) & (t_worst.min(axis=1) <= ACTIVE) & xonly[:, 0, :].all(axis=1)
         best = np.where(t_bound, np.argmin(t_worst, axis=1) % 3, best)
         kind = np.where(t_bound, 0, kind)
         bound = bound | t_bound
