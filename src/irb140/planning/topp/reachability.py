@@ -292,7 +292,8 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     if n < 1 or not np.all(step > 0.0):
         raise ProfileError(f"the stage rows need an increasing grid of at least one interval; spacings range "
                            f"over [{step.min() if n else 0.0:.6g}, {step.max() if n else 0.0:.6g}]")
-    if np.allclose(step, (grid[-1] - grid[0]) / n, rtol=1e-12, atol=0.0):
+    uniform = (grid[-1] - grid[0]) / n
+    if (np.abs(step - uniform) <= 1e-12 * abs(uniform)).all():  # np.allclose(rtol=1e-12), without its overhead
         fine = np.linspace(grid[0], grid[-1], n * m + 1)
     else:  # gridpoints moved onto switches (irb140.planning.topp.switches): m sub-intervals of each
         fine = np.append((grid[:-1, None] + step[:, None] * (np.arange(m) / m)[None, :]).ravel(), grid[-1])
