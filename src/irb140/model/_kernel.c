@@ -1323,11 +1323,137 @@ static PyObject *opt_curved_time(PyObject *self, PyObject *const *args, Py_ssize
     return PyFloat_FromDouble(span);
 }
 
+/* ---- Which limit binds each interval (irb140.planning.topp.switches._view) ---------------------
+
+   binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) -> (limit, kind):
+   per interval, the limit that binds the profile (family * 3 + column; -1 where none binds) and
+   its kind (+1 an upper bound on sdd, -1 a lower one, 0 a bound on x alone), from the rows' slack
+   at the profile (n x rows, the block rows first: families x samples x 3), the block limits'
+   kinds (StageRows.selection_codes: 1 upper, -1 lower, 2 x alone, 0 neither; n x families * 3),
+   whether each velocity row between sub-samples bounds x (n x 3 (samples - 1)) and whether every
+   velocity limit of the interval bounds x alone (n). The same selection as _view's numpy, with
+   numpy's NaN rules (a NaN is the least in a minimum and an argmin), ending with its backward
+   walk onto the braking arcs. */
+static Py_ssize_t first_least(const double *v, Py_ssize_t n) /* np.argmin */
+{
+    Py_ssize_t best = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (isnan(v[i]))
+            return i;
+        if (v[i] < v[best])
+            best = i;
+    }
+    return best;
+}
+
+static PyObject *binding_limits(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) takes 6 arguments");
+        return NULL;
+    }
+    Buffer buf[4];
+    memset(buf, 0, sizeof buf);
+    PyObject *out = NULL, *limits = NULL, *kinds = NULL;
+    double active;
+    const long k = PyLong_AsLong(args[4]);
+    if ((k == -1 && PyErr_Occurred()) || read_float(args[5], &active))
+        return NULL;
+    if (get_buffer(args[0], &buf[0], 0, "slack") || get_buffer(args[1], &buf[1], 0, "codes")
+        || get_buffer(args[2], &buf[2], 0, "tangent_positive") || get_buffer(args[3], &buf[3], 0, "velocity_only"))
+        goto done;
+    const Py_ssize_t n = buf[3].view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t R = n ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    const Py_ssize_t F = n ? buf[1].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    const Py_ssize_t T = n ? buf[2].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    const Py_ssize_t blocks = F * k;
+    if (n < 1 || k < 1 || F % 3 != 0 || blocks + T > R || R * n * (Py_ssize_t)sizeof(double) != buf[0].view.len) {
+        PyErr_SetString(PyExc_ValueError, "binding_limits: the arrays' shapes do not fit");
+        goto done;
+    }
+    const double *slack = buf[0].view.buf, *codes = buf[1].view.buf, *tpos = buf[2].view.buf, *vel = buf[3].view.buf;
+    double *worst = PyMem_Malloc(sizeof(double) * (size_t)(2 * F + T + 1));
+    long *lim = PyMem_Malloc(sizeof(long) * (size_t)(2 * n));
+    if (worst == NULL || lim == NULL) {
+        PyMem_Free(worst);
+        PyMem_Free(lim);
+        PyErr_NoMemory();
+        goto done;
+    }
+    double *mean = worst + F, *tw = mean + F;
+    long *kind = lim + n;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *row = slack + i * R;
+        const double *code = codes + i * F;
+        int any_finite = 0;
+        for (Py_ssize_t j = 0; j < F; j++) {
+            const Py_ssize_t family = j / 3, column = j % 3;
+            double least = 0.0, sum = 0.0;
+            for (long s = 0; s < k; s++) {
+                const double value = row[family * 3 * k + 3 * s + column];
+                if (s == 0 || value < least || isnan(value))
+                    least = isnan(least) ? least : value;
+                sum += value;
+            }
+            worst[j] = code[j] != 0.0 ? least : INFINITY;
+            mean[j] = worst[j] <= active ? sum / (double)k : INFINITY;
+            any_finite |= isfinite(mean[j]);
+        }
+        Py_ssize_t best = any_finite ? first_least(mean, F) : first_least(worst, F);
+        int bound = worst[best] <= active;
+        long kd = code[best] == 1.0 ? 1 : (code[best] == -1.0 ? -1 : 0);
+        if (T > 0) {
+            for (Py_ssize_t c = 0; c < T; c++)
+                tw[c] = tpos[i * T + c] != 0.0 ? row[blocks + c] : INFINITY;
+            const Py_ssize_t at = first_least(tw, T);
+            if (!bound && tw[at] <= active && vel[i] != 0.0) {
+                best = at % 3;
+                kd = 0;
+                bound = 1;
+            }
+        }
+        lim[i] = bound ? (long)best : -1;
+        kind[i] = bound ? kd : 0;
+    }
+    /* An interval no row of its own binds is on the braking arc of a later stage: it follows that
+       arc's limit (from the last such interval back to the first). */
+    Py_ssize_t last = -1;
+    for (Py_ssize_t i = 0; i + 1 < n; i++)
+        if (lim[i] < 0 && lim[i + 1] >= 0 && kind[i + 1] < 0)
+            last = i;
+    for (Py_ssize_t i = last; i >= 0; i--) {
+        const long next = lim[i + 1];
+        if (lim[i] < 0 && next >= 0 && kind[i + 1] < 0 && codes[i * F + next] == -1.0) {
+            lim[i] = next;
+            kind[i] = -1;
+        }
+    }
+    limits = PyList_New(n);
+    kinds = PyList_New(n);
+    if (limits != NULL && kinds != NULL) {
+        for (Py_ssize_t i = 0; i < n; i++) {
+            PyList_SET_ITEM(limits, i, PyLong_FromLong(lim[i]));
+            PyList_SET_ITEM(kinds, i, PyLong_FromLong(kind[i]));
+        }
+        out = PyTuple_Pack(2, limits, kinds);
+    }
+    Py_XDECREF(limits);
+    Py_XDECREF(kinds);
+    PyMem_Free(worst);
+    PyMem_Free(lim);
+done:
+    release(buf, 4);
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
     {"forward", (PyCFunction)(void (*)(void))forward, METH_FASTCALL,
      "forward(a, b, c, two_d, lo, hi, x0, eps, x): the greedy forward pass, into x."},
+    {"binding_limits", (PyCFunction)(void (*)(void))binding_limits, METH_FASTCALL,
+     "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) -> (limit, kind) per interval."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,

@@ -300,3 +300,40 @@ def test_kernel_optimal_time_law_equals_the_python_one(optimal_profiles, which, 
         mp.setattr(kernel, "KERNEL", None)
         slow = profile.evaluate(s), profile.advance(s, dt, floor)
     assert close(fast[0], slow[0]) and close(fast[1], slow[1], rel=1e-11)
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
+def test_kernel_binding_limits_equal_the_python_selection(robot, case):
+    """Which limit binds each interval, and how (switches._view): the compiled selection and the
+    numpy one agree on every interval, along the planner's own passes (uniform and moved grids,
+    first-order and shaped profiles) on hc, vc and sl under acceleration limits and hc under
+    torque limits."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp import optimal, switches
+    from irb140.planning.topp.optimal import PathLimits, solve
+
+    name = "hc" if case == "torque" else case
+    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
+              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    seen = []
+    real_view = switches._view
+
+    def both(rows, x, w, v=None):
+        fast = real_view(rows, x, w, v)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = real_view(rows, x, w, v)
+        seen.append(len(x) - 1)
+        assert np.array_equal(fast.limit, slow.limit) and np.array_equal(fast.kind, slow.kind)
+        assert fast.limit.dtype == slow.limit.dtype and (fast.limit >= 0).any()
+        return fast
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(switches, "_view", both)
+        for n in (12, 60):
+            solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=n)
+    assert len(seen) >= 8 and optimal.SLOPE_PASSES > 1

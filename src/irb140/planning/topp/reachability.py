@@ -198,6 +198,19 @@ class StageRows:
                 np.all(np.abs(q) <= X_ROW, axis=2) & np.all(a > 0.0, axis=2))
 
     @functools.cached_property
+    def selection_codes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:attr:`row_kinds` as the compiled kernel's ``binding_limits`` reads them, float64: per block
+        limit (n, families * 3) 1 upper, -1 lower, 2 x alone, 0 neither; per velocity row between
+        sub-samples (n, 3 (samples - 1)) 1 where it bounds x (``a > 0``); per interval (n,) 1 where
+        every velocity limit bounds x alone."""
+        up, dn, xonly = self.row_kinds
+        n = len(self.grid) - 1
+        codes = np.where(up, 1.0, np.where(dn, -1.0, np.where(xonly, 2.0, 0.0))).reshape(n, -1)
+        tangent = slice(self.blocks, self.blocks + 3 * (self.samples - 1))
+        positive = (self.a[:, tangent] > 0.0).astype(float)
+        return np.ascontiguousarray(codes), np.ascontiguousarray(positive), xonly[:, 0, :].all(axis=1).astype(float)
+
+    @functools.cached_property
     def sample_shape_terms(self) -> tuple[np.ndarray, ...]:
         """:func:`shape_terms` at :attr:`sample_offsets`, each shape (n, samples)."""
         return shape_terms(self.sample_offsets, diff1(self.grid)[:, None])

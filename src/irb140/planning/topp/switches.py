@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from irb140.model import kernel as _kernel
 from irb140.planning.topp.reachability import StageRows, diff1, rest_ends_held, shape_terms
 
 #: A row binds when its slack is below this (row units: each row scaled to ``|a| + |b| = 1``).
@@ -81,6 +82,9 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     a, c = rows.a[:, :rows.blocks].reshape(shape), rows.c[:, :rows.blocks].reshape(shape)
     q = rows.sdd_coefficient[:, :rows.blocks].reshape(shape)
     slack = slack_all[:, :rows.blocks].reshape(shape)
+    if _kernel.KERNEL is not None:  # the selection below, compiled (the same rules)
+        limit, kind = _kernel.KERNEL.binding_limits(slack_all, *rows.selection_codes, k, ACTIVE)
+        return _View(a, q, c, slack, rows.sample_offsets, np.array(limit), np.array(kind), xs, rows.row_kinds)
     up, dn, xonly = rows.row_kinds
     f = slack.shape[1]
     worst = np.where(up | dn | xonly, slack.min(axis=2), np.inf).reshape(n, f * 3)
