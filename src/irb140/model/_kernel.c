@@ -1447,6 +1447,67 @@ done:
     return out;
 }
 
+/* envelopes(a, q, c, xs, codes, limit, kind, env): switches._envelopes into env (n x samples): at
+   every interval's samples the least upper bound on sdd (c - a x) / q over the limits bounding
+   sdd from above where an upper bound binds (kind > 0), the greatest lower bound where a lower one
+   does (kind < 0), the least bound c / a on x over the limits bounding x alone (a > 0) where such
+   a bound binds; NaN where nothing binds or the envelope is not finite. a, q, c: the block rows
+   (n x families x samples x 3), xs: x at the samples (n x samples), codes:
+   StageRows.selection_codes' first array, limit and kind: per interval (floats). Minimum and
+   maximum propagate NaN, as numpy's. */
+static double nan_min(double m, double v) { return (isnan(m) || v < m || isnan(v)) ? (isnan(m) ? m : v) : m; }
+static double nan_max(double m, double v) { return (isnan(m) || v > m || isnan(v)) ? (isnan(m) ? m : v) : m; }
+
+static PyObject *envelopes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "envelopes(a, q, c, xs, codes, limit, kind, env) takes 8 arguments");
+        return NULL;
+    }
+    Buffer buf[8];
+    memset(buf, 0, sizeof buf);
+    const char *names[8] = {"a", "q", "c", "xs", "codes", "limit", "kind", "env"};
+    for (int i = 0; i < 8; i++)
+        if (get_buffer(args[i], &buf[i], i == 7, names[i])) {
+            release(buf, 8);
+            return NULL;
+        }
+    const Py_ssize_t n = buf[5].view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t k = n ? buf[3].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    const Py_ssize_t F = n ? buf[4].view.len / (Py_ssize_t)sizeof(double) / n : 0; /* families * 3 */
+    const Py_ssize_t block = F * k; /* per interval */
+    if (n < 1 || k < 1 || F % 3 != 0 || buf[0].view.len != n * block * (Py_ssize_t)sizeof(double)
+        || buf[1].view.len != buf[0].view.len || buf[2].view.len != buf[0].view.len
+        || buf[6].view.len != buf[5].view.len || buf[7].view.len != buf[3].view.len) {
+        release(buf, 8);
+        PyErr_SetString(PyExc_ValueError, "envelopes: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *a = buf[0].view.buf, *q = buf[1].view.buf, *c = buf[2].view.buf, *xs = buf[3].view.buf;
+    const double *codes = buf[4].view.buf, *limit = buf[5].view.buf, *kind = buf[6].view.buf;
+    double *env = buf[7].view.buf;
+    const Py_ssize_t families = F / 3;
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (Py_ssize_t s = 0; s < k; s++) {
+            const double x = xs[i * k + s];
+            double up = INFINITY, lo = -INFINITY, xo = INFINITY;
+            for (Py_ssize_t f = 0; f < families; f++)
+                for (int col = 0; col < 3; col++) {
+                    const Py_ssize_t at = i * block + f * 3 * k + 3 * s + col; /* (i, f, s, col) */
+                    const double code = codes[i * F + 3 * f + col];
+                    const double b = (c[at] - a[at] * x) / q[at];
+                    up = nan_min(up, code == 1.0 ? b : INFINITY);
+                    lo = nan_max(lo, code == -1.0 ? b : -INFINITY);
+                    xo = nan_min(xo, code == 2.0 && a[at] > 0.0 ? c[at] / a[at] : INFINITY);
+                }
+            const double e = kind[i] > 0.0 ? up : (kind[i] < 0.0 ? lo : xo);
+            env[i * k + s] = limit[i] >= 0.0 && isfinite(e) ? e : NAN;
+        }
+    release(buf, 8);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -1454,6 +1515,8 @@ static PyMethodDef methods[] = {
      "forward(a, b, c, two_d, lo, hi, x0, eps, x): the greedy forward pass, into x."},
     {"binding_limits", (PyCFunction)(void (*)(void))binding_limits, METH_FASTCALL,
      "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) -> (limit, kind) per interval."},
+    {"envelopes", (PyCFunction)(void (*)(void))envelopes, METH_FASTCALL,
+     "envelopes(a, q, c, xs, codes, limit, kind, env): the binding limits' envelope at the samples, into env."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,

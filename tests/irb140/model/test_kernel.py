@@ -305,8 +305,9 @@ def test_kernel_optimal_time_law_equals_the_python_one(optimal_profiles, which, 
 @needs_kernel
 @pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
 def test_kernel_binding_limits_equal_the_python_selection(robot, case):
-    """Which limit binds each interval, and how (switches._view): the compiled selection and the
-    numpy one agree on every interval, along the planner's own passes (uniform and moved grids,
+    """Which limit binds each interval, and how (switches._view), and the envelope of the binding
+    limits at the samples (switches._envelopes): the compiled and the numpy code agree exactly on
+    every interval, along the planner's own passes (uniform and moved grids,
     first-order and shaped profiles) on hc, vc and sl under acceleration limits and hc under
     torque limits."""
     from irb140.path.joint_path import JointPath
@@ -330,6 +331,11 @@ def test_kernel_binding_limits_equal_the_python_selection(robot, case):
         seen.append(len(x) - 1)
         assert np.array_equal(fast.limit, slow.limit) and np.array_equal(fast.kind, slow.kind)
         assert fast.limit.dtype == slow.limit.dtype and (fast.limit >= 0).any()
+        env = switches._envelopes(fast, fast.xs)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            env_py = switches._envelopes(slow, slow.xs)
+        assert np.array_equal(env, env_py, equal_nan=True) and np.isfinite(env).any()
         return fast
 
     with pytest.MonkeyPatch.context() as mp:

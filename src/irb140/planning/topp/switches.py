@@ -62,6 +62,7 @@ class _View:
     kind: np.ndarray  # (n,): +1 an upper bound on sdd binds, -1 a lower one, 0 a bound on x alone
     xs: np.ndarray  # (n, samples): x(s) at the samples
     kinds: tuple  # StageRows.row_kinds: (upper, lower, x alone), each (n, families, 3)
+    codes: np.ndarray  # StageRows.selection_codes[0]: the same kinds as 1, -1, 2 (0 none), (n, families * 3)
 
 
 def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = None) -> _View:
@@ -84,7 +85,8 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     slack = slack_all[:, :rows.blocks].reshape(shape)
     if _kernel.KERNEL is not None:  # the selection below, compiled (the same rules)
         limit, kind = _kernel.KERNEL.binding_limits(slack_all, *rows.selection_codes, k, ACTIVE)
-        return _View(a, q, c, slack, rows.sample_offsets, np.array(limit), np.array(kind), xs, rows.row_kinds)
+        return _View(a, q, c, slack, rows.sample_offsets, np.array(limit), np.array(kind), xs, rows.row_kinds,
+                     rows.selection_codes[0])
     up, dn, xonly = rows.row_kinds
     f = slack.shape[1]
     worst = np.where(up | dn | xonly, slack.min(axis=2), np.inf).reshape(n, f * 3)
@@ -116,13 +118,19 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
             if lim_l[i] < 0 and nxt >= 0 and kind_l[i + 1] < 0 and dn_flat[i, nxt]:
                 lim_l[i], kind_l[i] = nxt, -1
         limit, kind = np.array(lim_l), np.array(kind_l)
-    return _View(a, q, c, slack, rows.sample_offsets, limit, kind, xs, rows.row_kinds)
+    return _View(a, q, c, slack, rows.sample_offsets, limit, kind, xs, rows.row_kinds, rows.selection_codes[0])
 
 
 def _envelopes(view: _View, xs: np.ndarray) -> np.ndarray:
     """At every interval's samples, shape (n, samples): the least upper bound on sdd where an upper
     bound binds, the greatest lower bound where a lower one does (with x(s) = ``xs``), the least
     bound on x alone where such a bound (a velocity limit) binds; nan where nothing binds."""
+    if _kernel.KERNEL is not None:  # compiled (the same arithmetic; minima and maxima are exact)
+        env = np.empty(np.shape(xs))
+        _kernel.KERNEL.envelopes(np.ascontiguousarray(view.a), np.ascontiguousarray(view.q), np.ascontiguousarray(view.c),
+                                 np.ascontiguousarray(xs, dtype=float), view.codes, view.limit.astype(float),
+                                 view.kind.astype(float), env)
+        return env
     a, q, c = view.a, view.q, view.c  # (n, f, k, 3)
     with np.errstate(divide="ignore", invalid="ignore"):
         b = (c - a * xs[:, None, :, None]) / q
