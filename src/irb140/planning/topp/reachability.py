@@ -45,7 +45,7 @@ otherwise in plain Python floats over per-stage lists prepared with numpy (:clas
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -180,11 +180,12 @@ class StageRows:
 
     def with_c(self, c: np.ndarray) -> "StageRows":
         """The same rows with the right-hand side ``c``, keeping the cached properties (none of
-        them depends on ``c``)."""
-        out = replace(self, c=c)
-        for name, value in self.__dict__.items():
-            if isinstance(getattr(type(self), name, None), functools.cached_property):
-                out.__dict__[name] = value
+        them depends on ``c``): a copy of the instance's fields and caches, ``c`` replaced (what
+        ``dataclasses.replace`` and a copy of the caches do, in a twentieth of the time; the
+        planner makes some ten of these per solve)."""
+        out = object.__new__(type(self))
+        out.__dict__.update(self.__dict__)
+        out.__dict__["c"] = c
         return out
 
     @functools.cached_property
