@@ -1508,6 +1508,81 @@ static PyObject *envelopes(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* fit3(design, values, out): switches._fit, the least-squares coefficients of design @ c = values
+   for a stack of small problems (design m x k x 3, values m x k, out m x 3), by the normal
+   equations solved with partial pivoting (numpy's matmul and LAPACK's gesv, to rounding). */
+static PyObject *fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "fit3(design, values, out) takes 3 arguments");
+        return NULL;
+    }
+    Buffer buf[3];
+    memset(buf, 0, sizeof buf);
+    if (get_buffer(args[0], &buf[0], 0, "design") || get_buffer(args[1], &buf[1], 0, "values")
+        || get_buffer(args[2], &buf[2], 1, "out")) {
+        release(buf, 3);
+        return NULL;
+    }
+    const Py_ssize_t m = buf[2].view.len / (Py_ssize_t)(3 * sizeof(double));
+    const Py_ssize_t k = m ? buf[1].view.len / (Py_ssize_t)sizeof(double) / m : 0;
+    if (buf[0].view.len != 3 * buf[1].view.len || buf[2].view.len != m * 3 * (Py_ssize_t)sizeof(double)
+        || (m && k * m * (Py_ssize_t)sizeof(double) != buf[1].view.len)) {
+        release(buf, 3);
+        PyErr_SetString(PyExc_ValueError, "fit3: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *d = buf[0].view.buf, *y = buf[1].view.buf;
+    double *out = buf[2].view.buf;
+    for (Py_ssize_t p = 0; p < m; p++) {
+        const double *dp = d + p * k * 3, *yp = y + p * k;
+        double A[3][4];
+        for (int i = 0; i < 3; i++) {
+            for (int j = 0; j < 3; j++) {
+                double sum = 0.0;
+                for (Py_ssize_t r = 0; r < k; r++)
+                    sum += dp[r * 3 + i] * dp[r * 3 + j];
+                A[i][j] = sum;
+            }
+            double sum = 0.0;
+            for (Py_ssize_t r = 0; r < k; r++)
+                sum += dp[r * 3 + i] * yp[r];
+            A[i][3] = sum;
+        }
+        for (int col = 0; col < 3; col++) { /* elimination with partial pivoting */
+            int pivot = col;
+            for (int r = col + 1; r < 3; r++)
+                if (fabs(A[r][col]) > fabs(A[pivot][col]))
+                    pivot = r;
+            if (pivot != col)
+                for (int j = 0; j < 4; j++) {
+                    const double t = A[col][j];
+                    A[col][j] = A[pivot][j];
+                    A[pivot][j] = t;
+                }
+            if (A[col][col] == 0.0) {
+                release(buf, 3);
+                PyErr_SetString(PyExc_ArithmeticError, "fit3: singular normal equations");
+                return NULL;
+            }
+            for (int r = col + 1; r < 3; r++) {
+                const double f = A[r][col] / A[col][col];
+                for (int j = col; j < 4; j++)
+                    A[r][j] -= f * A[col][j];
+            }
+        }
+        for (int i = 2; i >= 0; i--) {
+            double sum = A[i][3];
+            for (int j = i + 1; j < 3; j++)
+                sum -= A[i][j] * out[p * 3 + j];
+            out[p * 3 + i] = sum / A[i][i];
+        }
+    }
+    release(buf, 3);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -1517,6 +1592,8 @@ static PyMethodDef methods[] = {
      "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) -> (limit, kind) per interval."},
     {"envelopes", (PyCFunction)(void (*)(void))envelopes, METH_FASTCALL,
      "envelopes(a, q, c, xs, codes, limit, kind, env): the binding limits' envelope at the samples, into env."},
+    {"fit3", (PyCFunction)(void (*)(void))fit3, METH_FASTCALL,
+     "fit3(design, values, out): least-squares coefficients of stacked three-column problems, into out."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,

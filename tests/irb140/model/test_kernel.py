@@ -343,3 +343,39 @@ def test_kernel_binding_limits_equal_the_python_selection(robot, case):
         for n in (12, 60):
             solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=n)
     assert len(seen) >= 8 and optimal.SLOPE_PASSES > 1
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["hc", "sl", "torque"])
+def test_kernel_binding_shapes_follow_the_python_shapes(robot, case):
+    """The slopes and curvatures of sdd along the binding limits (switches.binding_shapes, whose
+    least-squares fits the kernel's fit3 solves): with the kernel and without it, to rounding
+    (the normal equations of [1, Y1(d), Y2(d)] over an interval are ill-conditioned: 1e-7
+    relative to the largest shape)."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp import optimal
+    from irb140.planning.topp.optimal import PathLimits, solve
+
+    name = "hc" if case == "torque" else case
+    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
+              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    real = optimal.binding_shapes
+    fitted = []
+
+    def both(rows, x, w, v, fallback):
+        fast = real(rows, x, w, v, fallback)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = real(rows, x, w, v, fallback)
+        for a, b in zip(fast, slow):
+            assert np.allclose(a, b, rtol=1e-7, atol=1e-7 * max(np.abs(b).max(), 1e-12))
+        fitted.append(int(np.count_nonzero(fast[1])))
+        return fast
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(optimal, "binding_shapes", both)
+        solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=40)
+    assert len(fitted) >= 2 and max(fitted) > 0  # curved shapes were fitted

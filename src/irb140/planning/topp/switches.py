@@ -146,6 +146,10 @@ def _envelopes(view: _View, xs: np.ndarray) -> np.ndarray:
 
 def _fit(design: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Least-squares coefficients of ``design @ c = values`` for a stack of small problems."""
+    if _kernel.KERNEL is not None and design.ndim == 3 and design.shape[2] == 3:
+        out = np.empty((design.shape[0], 3))  # the normal equations, compiled (to rounding)
+        _kernel.KERNEL.fit3(np.ascontiguousarray(design, dtype=float), np.ascontiguousarray(values, dtype=float), out)
+        return out
     dt = np.swapaxes(design, 1, 2)
     return np.linalg.solve(dt @ design, (dt @ values[..., None]))[..., 0]
 
