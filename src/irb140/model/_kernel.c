@@ -616,35 +616,24 @@ static PyObject *forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs
    of operations; where the Python code raises (an unreachable point, a singular Jacobian),
    joint_point returns None and the caller runs the Python code for its message. */
 
-/* joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None. */
-static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* ik then path_rates at one tool point p with the path's derivatives dp, ddp: 1 with q, dq, ddq
+   set, 0 where the Python code raises (an unreachable point, a singular Jacobian). */
+static int joint_point_at(double a1, double a2, double a3, double d1, int up, const double *p, const double *dp,
+                          const double *ddp, double *q, double *dq, double *ddq)
 {
-    (void)self;
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "joint_point(a1, a2, a3, d1, up, p, dp, ddp) takes 8 arguments");
-        return NULL;
-    }
-    double a1, a2, a3, d1, p[3], dp[3], ddp[3];
-    if (read_float(args[0], &a1) || read_float(args[1], &a2) || read_float(args[2], &a3) || read_float(args[3], &d1)
-        || read3(args[5], p, "p") || read3(args[6], dp, "dp") || read3(args[7], ddp, "ddp"))
-        return NULL;
-    const int up = PyObject_IsTrue(args[4]);
-    if (up < 0)
-        return NULL;
     /* kinematics.ik */
     const double x = p[0], y = p[1], z = p[2];
     if (!(isfinite(x) && isfinite(y) && isfinite(z)))
-        Py_RETURN_NONE;
+        return 0;
     const double horizontal = hypot(x, y);
     if (horizontal < 1e-9)
-        Py_RETURN_NONE;
-    double q[3];
+        return 0;
     q[0] = atan2(y, x);
     const double rho = horizontal - a1;
     const double hh = z - d1;
     const double cos_psi = (rho * rho + hh * hh - a2 * a2 - a3 * a3) / (2.0 * a2 * a3);
     if (fabs(cos_psi) > 1.0 + 1e-12)
-        Py_RETURN_NONE;
+        return 0;
     const double clipped = 1.0 < cos_psi ? 1.0 : cos_psi;
     double psi = acos(clipped < -1.0 ? -1.0 : clipped);
     if (up)
@@ -666,8 +655,7 @@ static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t n
         if (terms[i] > scale)
             scale = terms[i];
     if (scale == 0.0 || fabs(det) <= 1e-12 * pow(scale, 3.0))
-        Py_RETURN_NONE;
-    double dq[3], ddq[3];
+        return 0;
     {
         const double radial = c1 * dp[0] + s1 * dp[1];
         dq[0] = (c1 * dp[1] - s1 * dp[0]) / r;
@@ -689,7 +677,67 @@ static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t n
         ddq[1] = (radial * z3 - r3 * b2) / det2;
         ddq[2] = (r2 * b2 - z2 * radial) / det2;
     }
+    return 1;
+}
+
+/* joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None. */
+static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "joint_point(a1, a2, a3, d1, up, p, dp, ddp) takes 8 arguments");
+        return NULL;
+    }
+    double a1, a2, a3, d1, p[3], dp[3], ddp[3], q[3], dq[3], ddq[3];
+    if (read_float(args[0], &a1) || read_float(args[1], &a2) || read_float(args[2], &a3) || read_float(args[3], &d1)
+        || read3(args[5], p, "p") || read3(args[6], dp, "dp") || read3(args[7], ddp, "ddp"))
+        return NULL;
+    const int up = PyObject_IsTrue(args[4]);
+    if (up < 0)
+        return NULL;
+    if (!joint_point_at(a1, a2, a3, d1, up, p, dp, ddp, q, dq, ddq))
+        Py_RETURN_NONE;
     return Py_BuildValue("(NNN)", tuple3(q), tuple3(dq), tuple3(ddq));
+}
+
+/* joint_points(a1, a2, a3, d1, up, p, dp, ddp, out) -> True, or False at the first point where
+   the Python code raises: joint_point at every row of p, dp, ddp (n x 3), into out (3 x n x 3:
+   Phi, Phi', Phi''). */
+static PyObject *joint_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "joint_points(a1, a2, a3, d1, up, p, dp, ddp, out) takes 9 arguments");
+        return NULL;
+    }
+    double a1, a2, a3, d1;
+    if (read_float(args[0], &a1) || read_float(args[1], &a2) || read_float(args[2], &a3) || read_float(args[3], &d1))
+        return NULL;
+    const int up = PyObject_IsTrue(args[4]);
+    if (up < 0)
+        return NULL;
+    Buffer buf[4];
+    memset(buf, 0, sizeof buf);
+    if (get_buffer(args[5], &buf[0], 0, "p") || get_buffer(args[6], &buf[1], 0, "dp") || get_buffer(args[7], &buf[2], 0, "ddp")
+        || get_buffer(args[8], &buf[3], 1, "out")) {
+        release(buf, 4);
+        return NULL;
+    }
+    const Py_ssize_t n = buf[0].view.len / (Py_ssize_t)(3 * sizeof(double));
+    if (buf[0].view.len != n * 3 * (Py_ssize_t)sizeof(double) || buf[1].view.len != buf[0].view.len
+        || buf[2].view.len != buf[0].view.len || buf[3].view.len != 3 * buf[0].view.len) {
+        release(buf, 4);
+        PyErr_SetString(PyExc_ValueError, "joint_points: p, dp, ddp must be n x 3 and out 3 x n x 3");
+        return NULL;
+    }
+    const double *p = buf[0].view.buf, *dp = buf[1].view.buf, *ddp = buf[2].view.buf;
+    double *out = buf[3].view.buf;
+    int ok = 1;
+    for (Py_ssize_t i = 0; i < n && ok; i++)
+        ok = joint_point_at(a1, a2, a3, d1, up, p + 3 * i, dp + 3 * i, ddp + 3 * i, out + 3 * i, out + 3 * (n + i),
+                            out + 3 * (2 * n + i));
+    release(buf, 4);
+    return PyBool_FromLong(ok);
 }
 
 /* A cubic piecewise polynomial: n + 1 knots and n pieces of 4 coefficients (c3, c2, c1, c0),
@@ -1617,6 +1665,8 @@ static PyMethodDef methods[] = {
      "opt_rest_step(data, rest, k, s, dt, longest) -> s after dt of s'' = sdd(s), or None at the end."},
     {"opt_curved_time", (PyCFunction)(void (*)(void))opt_curved_time, METH_FASTCALL,
      "opt_curved_time(data, rest, k, s, nodes, weights) -> time to the end of interval k."},
+    {"joint_points", (PyCFunction)(void (*)(void))joint_points, METH_FASTCALL,
+     "joint_points(a1, a2, a3, d1, up, p, dp, ddp, out) -> True, or False where a point is unreachable or singular."},
     {"joint_point", (PyCFunction)(void (*)(void))joint_point, METH_FASTCALL,
      "joint_point(a1, a2, a3, d1, up, p, dp, ddp) -> (q, dq, ddq) or None: ik and path_rates at one point."},
     {"piece_evaluate", (PyCFunction)(void (*)(void))piece_evaluate, METH_FASTCALL,

@@ -107,6 +107,14 @@ class JointPath:
         """
         s = np.atleast_1d(np.asarray(s_values, dtype=float))
         p, dp, ddp = self.path.derivatives_batch(s)
+        if _kernel.KERNEL is not None:
+            # The kernel's joint_point at every point (the formulas of :meth:`evaluate`); where a
+            # point is unreachable or singular, the numpy code below raises its error.
+            out = np.empty((3, len(s), 3))
+            if _kernel.KERNEL.joint_points(*self._kinematic_constants, np.ascontiguousarray(p, dtype=float),
+                                           np.ascontiguousarray(dp, dtype=float),
+                                           np.ascontiguousarray(ddp, dtype=float), out):
+                return out[0], out[1], out[2]
         q = ik_batch(self.params, p, self.elbow)
         dq, ddq = differential_ik_batch(self.params, q, dp, ddp)
         return q, dq, ddq

@@ -379,3 +379,32 @@ def test_kernel_binding_shapes_follow_the_python_shapes(robot, case):
         mp.setattr(optimal, "binding_shapes", both)
         solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=40)
     assert len(fitted) >= 2 and max(fitted) > 0  # curved shapes were fitted
+
+
+@needs_kernel
+@pytest.mark.parametrize("name", ["hc", "vc", "sl"])
+def test_kernel_joint_path_samples_equal_the_numpy_batch(robot, name):
+    """Phi, Phi', Phi'' on a grid (JointPath.sample): the kernel's joint_points and the numpy batch
+    agree to rounding; on a path that leaves the workspace both raise the same error."""
+    from irb140.errors import KinematicsError
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import Line, preset
+
+    jp = JointPath(robot.params, preset(name))
+    s = np.linspace(0.45, 0.65, 401) if name == "sl" else np.linspace(-3.14, 3.14, 401)
+    fast = jp.sample(s)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = jp.sample(s)
+    for a, b in zip(fast, slow):
+        assert close(a, b, rel=1e-13)
+    away = JointPath(robot.params, Line((0.5, 0.0, 0.6), (3.0, 0.0, 0.6)))
+    errors = []
+    for off in (False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            if off:
+                mp.setattr(kernel, "KERNEL", None)
+            with pytest.raises(KinematicsError) as err:
+                away.sample(np.linspace(0.0, 1.0, 11))
+            errors.append(str(err.value))
+    assert errors[0] == errors[1]
