@@ -1631,6 +1631,54 @@ static PyObject *fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     Py_RETURN_NONE;
 }
 
+/* path_dynamics(k, q, dq, ddq, out): dynamics.path_dynamics at every row of q, dq, ddq (n x 3),
+   into out (3 x n x 3): alpha = M(q) dq, beta = M(q) ddq + C(q, dq) dq (the bias less gravity),
+   gamma = G(q), from the hoisted generated expressions (the numpy code's closed forms, to
+   rounding). */
+static PyObject *path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "path_dynamics(k, q, dq, ddq, out) takes 5 arguments");
+        return NULL;
+    }
+    const double *k = constants(args[0]);
+    if (k == NULL)
+        return NULL;
+    Buffer buf[4];
+    memset(buf, 0, sizeof buf);
+    if (get_buffer(args[1], &buf[0], 0, "q") || get_buffer(args[2], &buf[1], 0, "dq") || get_buffer(args[3], &buf[2], 0, "ddq")
+        || get_buffer(args[4], &buf[3], 1, "out")) {
+        release(buf, 4);
+        return NULL;
+    }
+    const Py_ssize_t n = buf[0].view.len / (Py_ssize_t)(3 * sizeof(double));
+    if (buf[0].view.len != n * 3 * (Py_ssize_t)sizeof(double) || buf[1].view.len != buf[0].view.len
+        || buf[2].view.len != buf[0].view.len || buf[3].view.len != 3 * buf[0].view.len) {
+        release(buf, 4);
+        PyErr_SetString(PyExc_ValueError, "path_dynamics: q, dq, ddq must be n x 3 and out 3 x n x 3");
+        return NULL;
+    }
+    const double *q = buf[0].view.buf, *dq = buf[1].view.buf, *ddq = buf[2].view.buf;
+    double *out = buf[3].view.buf;
+    static const double zero[3] = {0.0, 0.0, 0.0};
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *qi = q + 3 * i, *v = dq + 3 * i, *a = ddq + 3 * i;
+        double m[6], b[3], g[3];
+        irb140_mass_matrix_and_bias_k(k, qi, v, m, b);
+        irb140_torque_k(k, qi, zero, zero, zero, g); /* G(q) */
+        const double rows[3][3] = {{m[0], m[1], m[2]}, {m[1], m[3], m[4]}, {m[2], m[4], m[5]}};
+        double *alpha = out + 3 * i, *beta = out + 3 * (n + i), *gamma = out + 3 * (2 * n + i);
+        for (int j = 0; j < 3; j++) {
+            alpha[j] = rows[j][0] * v[0] + rows[j][1] * v[1] + rows[j][2] * v[2];
+            beta[j] = rows[j][0] * a[0] + rows[j][1] * a[1] + rows[j][2] * a[2] + b[j] - g[j];
+            gamma[j] = g[j];
+        }
+    }
+    release(buf, 4);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -1642,6 +1690,8 @@ static PyMethodDef methods[] = {
      "envelopes(a, q, c, xs, codes, limit, kind, env): the binding limits' envelope at the samples, into env."},
     {"fit3", (PyCFunction)(void (*)(void))fit3, METH_FASTCALL,
      "fit3(design, values, out): least-squares coefficients of stacked three-column problems, into out."},
+    {"path_dynamics", (PyCFunction)(void (*)(void))path_dynamics, METH_FASTCALL,
+     "path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma of the torques along a path, into out."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,

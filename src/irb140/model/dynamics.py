@@ -15,6 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from irb140.model import dynamics_generated as gen
+from irb140.model import kernel as _kernel
 from irb140.model.kinematics import link_frames, solve3
 from irb140.model.parameters import RobotParameters
 
@@ -230,6 +231,12 @@ def path_dynamics(
         path unit squared) and the gravity torques (N m).
     """
     q, dq, ddq = (np.asarray(v, dtype=float) for v in (q, dq, ddq))
+    if _kernel.KERNEL is not None and q.ndim == 2 and q.shape[1] == 3 and dq.shape == ddq.shape == q.shape:
+        # Compiled, point by point, from the hoisted generated expressions (the same closed forms).
+        out = np.empty((3,) + q.shape)
+        _kernel.KERNEL.path_dynamics(params.hoisted_bytes(), np.ascontiguousarray(q), np.ascontiguousarray(dq),
+                                     np.ascontiguousarray(ddq), out)
+        return out[0], out[1], out[2]
     p = params.dynamic_vector()
     qs, vs = tuple(q.T), tuple(dq.T)
     mass, bias = gen.mass_matrix_and_bias(qs, vs, p, cos=np.cos, sin=np.sin)  # bias = C(Phi, Phi') Phi' + G

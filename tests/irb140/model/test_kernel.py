@@ -408,3 +408,24 @@ def test_kernel_joint_path_samples_equal_the_numpy_batch(robot, name):
                 away.sample(np.linspace(0.0, 1.0, 11))
             errors.append(str(err.value))
     assert errors[0] == errors[1]
+
+
+@needs_kernel
+@pytest.mark.parametrize("name", ["hc", "vc", "sl"])
+def test_kernel_path_dynamics_equal_the_numpy_closed_forms(robot, name):
+    """alpha = M Phi', beta = M Phi'' + C(Phi, Phi') Phi', gamma = G along a path
+    (dynamics.path_dynamics): the kernel's hoisted expressions and the numpy closed forms agree
+    to rounding (beta is a difference of the bias and gravity: 1e-12 of its largest value)."""
+    from irb140.model.dynamics import path_dynamics
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+
+    jp = JointPath(robot.params, preset(name))
+    s = np.linspace(0.45, 0.65, 301) if name == "sl" else np.linspace(-3.14, 3.14, 301)
+    derivatives = jp.sample(s)
+    fast = path_dynamics(robot.params, *derivatives)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = path_dynamics(robot.params, *derivatives)
+    for a, b in zip(fast, slow):
+        assert np.allclose(a, b, rtol=0.0, atol=1e-12 * np.abs(b).max())

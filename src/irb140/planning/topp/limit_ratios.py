@@ -12,7 +12,8 @@ from irb140.model.dynamics import path_dynamics, path_dynamics_rates
 from irb140.path.joint_path import JointPath
 
 
-def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None) -> dict[str, np.ndarray]:
+def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None,
+                 dynamics: tuple | None = None) -> dict[str, np.ndarray]:
     """Ratio of every limit (``velocity 1`` ... ``torque 3``, ``tool speed``, ``tool acceleration``) to its bound.
 
     The profile's actual joint velocities ``Phi' sd``, accelerations
@@ -33,6 +34,8 @@ def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | 
     derivatives : tuple of ndarray, optional
         ``jp.sample3(s_values)`` (``Phi`` .. ``Phi'''``) when the caller already has them: a check
         repeated on the same points for several profiles evaluates the path once.
+    dynamics : tuple of ndarray, optional
+        ``path_dynamics`` at those points (``alpha``, ``beta``, ``gamma``), likewise.
 
     Returns
     -------
@@ -58,7 +61,7 @@ def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | 
     if limits.qdd_max is not None:
         out |= {f"acceleration {j + 1}": np.abs(qdd[:, j]) / limits.qdd_max[j] for j in range(3)}
     if limits.tau_max is not None:
-        alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
+        alpha, beta, gamma = dynamics if dynamics is not None else path_dynamics(jp.params, q, dq, ddq)
         tau = alpha * sdd[:, None] + beta * (h * h)[:, None] + gamma  # M qdd + C qd + G, eq. (4.63)
         if limits.friction:  # Coulomb with the sign of the motion (also its limit at rest, h -> 0+)
             tau = tau + np.asarray(jp.params.coulomb) * np.sign(dq) + np.asarray(jp.params.viscous) * qd

@@ -27,6 +27,7 @@ from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.model import kernel as _kernel
+from irb140.model.dynamics import path_dynamics
 from irb140.planning.topp.reachability import (
     Passes, StageRows, Structure, backward, compiled_backward, compiled_forward, diff1, end_bound, forward,
     overshoot, rest_ends_held, shape_terms, stage_rows, with_slopes,
@@ -826,12 +827,16 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
     g = np.asarray(prof.grid)
     s = _dense_points(g, SLOPE_CHECK_POINTS)
     key = (id(jp), g.tobytes())
-    derivatives = None if cache is None else cache.get(key)
-    if derivatives is None:
+    entry = None if cache is None else cache.get(key)
+    if entry is None:
         derivatives = jp.sample3(s) if limits.smooth else jp.sample(s)
+        # The torques' path coefficients depend on the path alone: kept with the derivatives.
+        dynamics = path_dynamics(jp.params, *derivatives[:3]) if limits.tau_max is not None else None
+        entry = derivatives, dynamics
         if cache is not None:
-            cache[key] = derivatives
-    ratios = joint_ratios(jp, prof, limits, s, derivatives)
+            cache[key] = entry
+    derivatives, dynamics = entry
+    ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
     worst = np.max(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), axis=0)
     if not worst.max() > 1.0 - 0.1 * MARGIN:
         return None
