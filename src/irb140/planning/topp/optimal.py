@@ -199,14 +199,15 @@ class OptimalProfile:
         object.__setattr__(self, "_curved", bool(np.any(v != 0.0)))
         for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w), ("_v", v)):
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "_gl", [float(v) for v in g])
-        object.__setattr__(self, "_xl", [float(v) for v in x])
-        object.__setattr__(self, "_ul", [float(v) for v in u])
-        object.__setattr__(self, "_wl", [float(c) for c in w])
-        object.__setattr__(self, "_vl", [float(c) for c in v])
+        # Python floats of the arrays, for the one-point evaluations (tolist: the same values).
+        object.__setattr__(self, "_gl", g.tolist())
+        object.__setattr__(self, "_xl", x.tolist())
+        object.__setattr__(self, "_ul", u.tolist())
+        object.__setattr__(self, "_wl", w.tolist())
+        object.__setattr__(self, "_vl", v.tolist())
         # The same numbers for the compiled kernel's time law (opt_state, opt_curved_step, ...):
         # g, x, u, w, v as packed doubles, and the rest intervals as a bit mask.
-        packed = array.array("d", self._gl + self._xl + self._ul + self._wl + self._vl).tobytes()
+        packed = np.concatenate([g, x, u, w, v]).tobytes()
         object.__setattr__(self, "_kernel_profile", (packed, int(rest[0]) | 2 * int(rest[1])))
 
     @property
