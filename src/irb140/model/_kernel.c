@@ -1679,6 +1679,82 @@ static PyObject *path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t
     Py_RETURN_NONE;
 }
 
+/* overshoot(a, b, c, scale, x, grid, samples, blocks, out): reachability.overshoot into out (n x
+   rows, zero beyond the block rows): per block row, the largest positive excess over its bound of
+   the quadratic through three consecutive sub-samples of its limit, among the triples its sample
+   belongs to (row units). The same formulas; numpy's NaN rules in its maxima. */
+static double nan_max0(double m, double v) { return (isnan(m) || v > m || isnan(v)) ? (isnan(m) ? m : v) : m; }
+
+static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "overshoot(a, b, c, scale, x, grid, samples, blocks, out) takes 9 arguments");
+        return NULL;
+    }
+    const long k = PyLong_AsLong(args[6]), width = PyLong_AsLong(args[7]);
+    if (PyErr_Occurred())
+        return NULL;
+    Buffer buf[7];
+    memset(buf, 0, sizeof buf);
+    const char *names[7] = {"a", "b", "c", "scale", "x", "grid", "out"};
+    PyObject *objs[7] = {args[0], args[1], args[2], args[3], args[4], args[5], args[8]};
+    for (int i = 0; i < 7; i++)
+        if (get_buffer(objs[i], &buf[i], i == 6, names[i])) {
+            release(buf, 7);
+            return NULL;
+        }
+    const Py_ssize_t n = buf[5].view.len / (Py_ssize_t)sizeof(double) - 1;
+    const Py_ssize_t R = n > 0 ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    if (n < 1 || k < 3 || width < 0 || width > R || width % (3 * k) != 0 || buf[4].view.len != buf[5].view.len
+        || R * n * (Py_ssize_t)sizeof(double) != buf[0].view.len || buf[1].view.len != buf[0].view.len
+        || buf[2].view.len != buf[0].view.len || buf[3].view.len != buf[0].view.len || buf[6].view.len != buf[0].view.len) {
+        release(buf, 7);
+        PyErr_SetString(PyExc_ValueError, "overshoot: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *sc = buf[3].view.buf;
+    const double *x = buf[4].view.buf, *grid = buf[5].view.buf;
+    double *out = buf[6].view.buf;
+    memset(out, 0, (size_t)buf[6].view.len);
+    double *g = PyMem_Malloc(sizeof(double) * (size_t)(2 * k));
+    if (g == NULL) {
+        release(buf, 7);
+        return PyErr_NoMemory();
+    }
+    double *per = g + k;
+    const Py_ssize_t families = width / (3 * k);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double u = (x[i + 1] - x[i]) / (2.0 * (grid[i + 1] - grid[i]));
+        const Py_ssize_t base = i * R;
+        for (Py_ssize_t f = 0; f < families; f++)
+            for (int col = 0; col < 3; col++) {
+                for (long s = 0; s < k; s++) { /* (stage, family, sample, joint) */
+                    const Py_ssize_t at = base + f * 3 * k + 3 * s + col;
+                    g[s] = (a[at] * x[i] + b[at] * u - c[at]) * sc[at];
+                    per[s] = 0.0;
+                }
+                for (long t = 0; t + 2 < k; t++) {
+                    const double g0 = g[t], g1 = g[t + 1], g2 = g[t + 2];
+                    const double curv = g0 - 2.0 * g1 + g2;
+                    const double vertex = (g0 - g2) / (2.0 * curv);
+                    const double d = g2 - g0;
+                    const double peak = g1 - d * d / (8.0 * curv);
+                    const double excess = (curv < 0.0 && fabs(vertex) < 1.0) ? nan_max0(peak, 0.0) : 0.0;
+                    for (int o = 0; o < 3; o++) /* the triple's excess applies to its three samples */
+                        per[t + o] = nan_max0(per[t + o], excess);
+                }
+                for (long s = 0; s < k; s++) {
+                    const Py_ssize_t at = base + f * 3 * k + 3 * s + col;
+                    out[at] = per[s] / sc[at];
+                }
+            }
+    }
+    PyMem_Free(g);
+    release(buf, 7);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -1692,6 +1768,8 @@ static PyMethodDef methods[] = {
      "fit3(design, values, out): least-squares coefficients of stacked three-column problems, into out."},
     {"path_dynamics", (PyCFunction)(void (*)(void))path_dynamics, METH_FASTCALL,
      "path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma of the torques along a path, into out."},
+    {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,
+     "overshoot(a, b, c, scale, x, grid, samples, blocks, out): the limits' rise between sub-samples, into out."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,

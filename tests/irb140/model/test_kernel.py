@@ -429,3 +429,36 @@ def test_kernel_path_dynamics_equal_the_numpy_closed_forms(robot, name):
         slow = path_dynamics(robot.params, *derivatives)
     for a, b in zip(fast, slow):
         assert np.allclose(a, b, rtol=0.0, atol=1e-12 * np.abs(b).max())
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["hc", "torque"])
+def test_kernel_overshoot_equals_the_python_model(robot, case):
+    """How far each limit rises above its bound between sub-samples (reachability.overshoot), at
+    every profile the planner refines: the compiled and the numpy model agree to rounding, and
+    some rows do rise (the model is exercised)."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp import optimal
+    from irb140.planning.topp.optimal import PathLimits, solve
+
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
+              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    real = optimal.overshoot
+    rose = []
+
+    def both(rows, x):
+        fast = real(rows, x)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = real(rows, x)
+        assert fast.shape == slow.shape
+        assert np.allclose(fast, slow, rtol=1e-12, atol=1e-15 * max(np.abs(slow).max(), 1.0))
+        rose.append(bool((slow > 0.0).any()))
+        return fast
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(optimal, "overshoot", both)
+        solve(JointPath(robot.params, preset("hc")), (-3.14159, 3.14159), limits, "zero", "zero", intervals=50)
+    assert rose and any(rose)

@@ -439,8 +439,13 @@ def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
     row's sample belongs to (0 where the model stays within the bound).
     """
     n, k = len(rows.grid) - 1, rows.samples
-    u = diff1(x) / (2.0 * diff1(rows.grid))
     width = rows.blocks
+    if _kernel.KERNEL is not None:  # compiled (the same formulas)
+        out = np.empty(rows.a.shape)
+        _kernel.KERNEL.overshoot(*(np.ascontiguousarray(v, dtype=float) for v in (rows.a, rows.b, rows.c, rows.scale, x, rows.grid)),
+                                 k, width, out)
+        return out
+    u = diff1(x) / (2.0 * diff1(rows.grid))
     slack = (rows.a[:, :width] * x[:-1, None] + rows.b[:, :width] * u[:, None] - rows.c[:, :width]) * rows.scale[:, :width]
     g = slack.reshape(n, -1, k, 3)  # (stage, family, sample, joint), g - bound in physical units
     g0, g1, g2 = g[:, :, :-2], g[:, :, 1:-1], g[:, :, 2:]
