@@ -1755,6 +1755,66 @@ static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only):
+   StageRows.selection_codes from the rows' sdd coefficients q and x coefficients a (n x rows):
+   per block limit (n x families * 3), 1 where q > x_row at every sub-sample (an upper bound on
+   sdd), -1 where q < -x_row at every one (a lower bound), 2 where |q| <= x_row and a > 0 at every
+   one (a bound on x alone), else 0 (StageRows.row_kinds); per velocity row between sub-samples
+   (n x 3 (samples - 1)) 1 where a > 0; per interval (n) 1 where all three velocity limits (the
+   first family) bound x alone. */
+static PyObject *row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only) takes 8 arguments");
+        return NULL;
+    }
+    const long blocks = PyLong_AsLong(args[2]), k = PyLong_AsLong(args[3]);
+    double x_row;
+    if (PyErr_Occurred() || read_float(args[4], &x_row))
+        return NULL;
+    Buffer buf[5];
+    memset(buf, 0, sizeof buf);
+    const char *names[5] = {"q", "a", "codes", "tangent_positive", "velocity_only"};
+    PyObject *objs[5] = {args[0], args[1], args[5], args[6], args[7]};
+    for (int i = 0; i < 5; i++)
+        if (get_buffer(objs[i], &buf[i], i >= 2, names[i])) {
+            release(buf, 5);
+            return NULL;
+        }
+    const Py_ssize_t n = buf[4].view.len / (Py_ssize_t)sizeof(double);
+    const Py_ssize_t R = n ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    const Py_ssize_t F = n ? buf[2].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    const Py_ssize_t T = n ? buf[3].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    if (n < 1 || k < 1 || F * k != blocks || F % 3 != 0 || blocks + T > R || buf[1].view.len != buf[0].view.len
+        || R * n * (Py_ssize_t)sizeof(double) != buf[0].view.len) {
+        release(buf, 5);
+        PyErr_SetString(PyExc_ValueError, "row_codes: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *q = buf[0].view.buf, *a = buf[1].view.buf;
+    double *codes = buf[2].view.buf, *tpos = buf[3].view.buf, *vel = buf[4].view.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        for (Py_ssize_t j = 0; j < F; j++) {
+            const Py_ssize_t family = j / 3, column = j % 3;
+            int up = 1, dn = 1, xq = 1, xa = 1;
+            for (long s = 0; s < k; s++) {
+                const Py_ssize_t at = i * R + family * 3 * k + 3 * s + column;
+                up &= q[at] > x_row;
+                dn &= q[at] < -x_row;
+                xq &= fabs(q[at]) <= x_row;
+                xa &= a[at] > 0.0;
+            }
+            codes[i * F + j] = up ? 1.0 : (dn ? -1.0 : (xq && xa ? 2.0 : 0.0));
+        }
+        for (Py_ssize_t c = 0; c < T; c++)
+            tpos[i * T + c] = a[i * R + blocks + c] > 0.0 ? 1.0 : 0.0;
+        vel[i] = (codes[i * F] == 2.0 && codes[i * F + 1] == 2.0 && codes[i * F + 2] == 2.0) ? 1.0 : 0.0;
+    }
+    release(buf, 5);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -1770,6 +1830,8 @@ static PyMethodDef methods[] = {
      "path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma of the torques along a path, into out."},
     {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,
      "overshoot(a, b, c, scale, x, grid, samples, blocks, out): the limits' rise between sub-samples, into out."},
+    {"row_codes", (PyCFunction)(void (*)(void))row_codes, METH_FASTCALL,
+     "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only): the rows' kinds, into the arrays."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,

@@ -462,3 +462,28 @@ def test_kernel_overshoot_equals_the_python_model(robot, case):
         mp.setattr(optimal, "overshoot", both)
         solve(JointPath(robot.params, preset("hc")), (-3.14159, 3.14159), limits, "zero", "zero", intervals=50)
     assert rose and any(rose)
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["acceleration", "torque", "tool"])
+def test_kernel_row_codes_equal_the_row_kinds(robot, case):
+    """The rows' kinds as the kernel reads them (StageRows.selection_codes): made by the kernel
+    from q and a, and by numpy from row_kinds, equal, under acceleration, torque and tool limits."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp.optimal import PathLimits
+    from irb140.planning.topp.reachability import stage_rows
+
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = {"acceleration": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)),
+              "torque": PathLimits(qd, tau_max=(300.0, 600.0, 150.0)),
+              "tool": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0), tool_speed_max=1.0, tool_acceleration_max=5.0)}[case]
+    jp = JointPath(robot.params, preset("hc"))
+    grid = np.linspace(-3.14159, 3.14159, 31)
+    fast = stage_rows(jp, grid, 4, limits).selection_codes
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = stage_rows(jp, grid, 4, limits).selection_codes
+    for a, b in zip(fast, slow):
+        assert a.shape == b.shape and np.array_equal(a, b)
+    assert set(np.unique(fast[0])) >= {1.0, -1.0}

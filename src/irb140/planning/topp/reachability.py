@@ -204,8 +204,16 @@ class StageRows:
         limit (n, families * 3) 1 upper, -1 lower, 2 x alone, 0 neither; per velocity row between
         sub-samples (n, 3 (samples - 1)) 1 where it bounds x (``a > 0``); per interval (n,) 1 where
         every velocity limit bounds x alone."""
-        up, dn, xonly = self.row_kinds
         n = len(self.grid) - 1
+        if _kernel.KERNEL is not None:  # compiled, from q and a directly (without row_kinds)
+            rows_total = self.a.shape[1]
+            families3 = self.blocks // self.samples
+            tangents = max(0, min(3 * (self.samples - 1), rows_total - self.blocks))
+            codes, positive, velocity = np.empty((n, families3)), np.empty((n, tangents)), np.empty(n)
+            _kernel.KERNEL.row_codes(np.ascontiguousarray(self.sdd_coefficient), np.ascontiguousarray(self.a), self.blocks,
+                                     self.samples, X_ROW, codes, positive, velocity)
+            return codes, positive, velocity
+        up, dn, xonly = self.row_kinds
         codes = np.where(up, 1.0, np.where(dn, -1.0, np.where(xonly, 2.0, 0.0))).reshape(n, -1)
         tangent = slice(self.blocks, self.blocks + 3 * (self.samples - 1))
         positive = (self.a[:, tangent] > 0.0).astype(float)

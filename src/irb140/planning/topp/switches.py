@@ -61,8 +61,13 @@ class _View:
     limit: np.ndarray  # (n,): the binding row's limit, family * 3 + column; -1 where none binds
     kind: np.ndarray  # (n,): +1 an upper bound on sdd binds, -1 a lower one, 0 a bound on x alone
     xs: np.ndarray  # (n, samples): x(s) at the samples
-    kinds: tuple  # StageRows.row_kinds: (upper, lower, x alone), each (n, families, 3)
-    codes: np.ndarray  # StageRows.selection_codes[0]: the same kinds as 1, -1, 2 (0 none), (n, families * 3)
+    rows: StageRows  # the rows viewed
+    codes: np.ndarray  # StageRows.selection_codes[0]: the block limits' kinds as 1, -1, 2 (0 none), (n, families * 3)
+
+    @property
+    def kinds(self) -> tuple:
+        """StageRows.row_kinds: (upper, lower, x alone), each (n, families, 3) (made when asked)."""
+        return self.rows.row_kinds
 
 
 def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = None) -> _View:
@@ -85,7 +90,7 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     slack = slack_all[:, :rows.blocks].reshape(shape)
     if _kernel.KERNEL is not None:  # the selection below, compiled (the same rules)
         limit, kind = _kernel.KERNEL.binding_limits(slack_all, *rows.selection_codes, k, ACTIVE)
-        return _View(a, q, c, slack, rows.sample_offsets, np.array(limit), np.array(kind), xs, rows.row_kinds,
+        return _View(a, q, c, slack, rows.sample_offsets, np.array(limit), np.array(kind), xs, rows,
                      rows.selection_codes[0])
     up, dn, xonly = rows.row_kinds
     f = slack.shape[1]
@@ -118,7 +123,7 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
             if lim_l[i] < 0 and nxt >= 0 and kind_l[i + 1] < 0 and dn_flat[i, nxt]:
                 lim_l[i], kind_l[i] = nxt, -1
         limit, kind = np.array(lim_l), np.array(kind_l)
-    return _View(a, q, c, slack, rows.sample_offsets, limit, kind, xs, rows.row_kinds, rows.selection_codes[0])
+    return _View(a, q, c, slack, rows.sample_offsets, limit, kind, xs, rows, rows.selection_codes[0])
 
 
 def _envelopes(view: _View, xs: np.ndarray) -> np.ndarray:
