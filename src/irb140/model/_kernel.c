@@ -1297,6 +1297,55 @@ static PyObject *opt_advance(PyObject *self, PyObject *const *args, Py_ssize_t n
     return PyFloat_FromDouble(s);
 }
 
+/* opt_period(data, rest, nodes, weights) -> OptimalProfile.period() over the whole profile (s):
+   2 D / (sd_i + sd_i+1) where sdd is constant, Gauss-Legendre from each end to the middle
+   (s = end +- (D/2) t^2) where it varies, the closed form on a rest interval; the same
+   quadrature as the numpy code, with the point formulas of opt_state (to rounding). */
+static PyObject *opt_period(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "opt_period(data, rest, nodes, weights) takes 4 arguments");
+        return NULL;
+    }
+    Profile pr;
+    const double *nodes, *weights;
+    Py_ssize_t m;
+    if (read_profile(args[0], args[1], &pr) || read_nodes(args[2], args[3], &nodes, &weights, &m))
+        return NULL;
+    const double *g = pr.g;
+    const Py_ssize_t n = pr.n;
+    double total = 0.0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double a = g[i], b = g[i + 1];
+        const int first = i == 0;
+        if ((first && (pr.rest & 1)) || (i == n - 1 && (pr.rest & 2))) { /* x = top (d / D)^(4/3) */
+            const double top = first ? pr.x[1] : pr.x[n - 1], span = b - a;
+            total += 3.0 * pow(span, 2.0 / 3.0) * cbrt(span) / sqrt(top);
+            continue;
+        }
+        if (pr.w[i] == 0.0 && pr.v[i] == 0.0) {
+            double xa, xb, sdd;
+            profile_state(&pr, i, a, &xa, &sdd);
+            profile_state(&pr, i, b, &xb, &sdd);
+            total += 2.0 * (b - a) / (sqrt(xa) + sqrt(xb));
+            continue;
+        }
+        const double half = 0.5 * (b - a);
+        double sum = 0.0;
+        for (Py_ssize_t j = 0; j < m; j++) {
+            const double node = half * nodes[j] * nodes[j], weight = weights[j] * 2.0 * half * nodes[j];
+            double xs, sdd;
+            profile_state(&pr, i, a + node, &xs, &sdd);
+            sum += weight / sqrt(xs);
+            profile_state(&pr, i, b - node, &xs, &sdd);
+            sum += weight / sqrt(xs);
+        }
+        total += sum;
+    }
+    return PyFloat_FromDouble(isfinite(total) ? total : INFINITY);
+}
+
 /* The arguments the opt_* steps share: data, rest, k, s, dt, longest (a finite dt, a positive step). */
 static int read_profile_step(PyObject *const *args, Profile *pr, Py_ssize_t *k, double *s, double *dt, double *longest)
 {
@@ -1847,6 +1896,8 @@ static PyMethodDef methods[] = {
      "friction_compensation) -> (tau, xi, v, q): the orbital control law."},
     {"opt_advance", (PyCFunction)(void (*)(void))opt_advance, METH_FASTCALL,
      "opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights) -> s after dt, or None."},
+    {"opt_period", (PyCFunction)(void (*)(void))opt_period, METH_FASTCALL,
+     "opt_period(data, rest, nodes, weights) -> the profile's traversal time (s)."},
     {"opt_state", (PyCFunction)(void (*)(void))opt_state, METH_FASTCALL,
      "opt_state(data, rest, k, s) -> (x, sdd): a time-optimal profile on interval k."},
     {"opt_curved_step", (PyCFunction)(void (*)(void))opt_curved_step, METH_FASTCALL,

@@ -487,3 +487,18 @@ def test_kernel_row_codes_equal_the_row_kinds(robot, case):
     for a, b in zip(fast, slow):
         assert a.shape == b.shape and np.array_equal(a, b)
     assert set(np.unique(fast[0])) >= {1.0, -1.0}
+
+
+@needs_kernel
+def test_kernel_optimal_period_equals_the_python_quadrature(optimal_profiles):
+    """A time-optimal profile's period (the whole profile): the compiled quadrature and the numpy
+    one agree to rounding on planned hc, vc, sl profiles and on one with rest intervals; a part
+    of a profile stays with the numpy code."""
+    for profile in optimal_profiles:
+        fast = profile.period()
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = profile.period()
+            part = profile.period(profile.s_start, 0.5 * (profile.s_start + profile.s_end))
+        assert fast == pytest.approx(slow, rel=1e-14) and 0.0 < part < slow
+        assert profile.period(profile.s_start, 0.5 * (profile.s_start + profile.s_end)) == part

@@ -513,6 +513,8 @@ class OptimalProfile:
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
         """Traversal time between two path coordinates (s): ``sum 2 ds / (sd_i + sd_i+1)`` where sdd is
         constant, Gauss-Legendre (12 points from each end, exact to rounding) where it varies."""
+        if s_lo is None and s_hi is None and _kernel.KERNEL is not None:  # the whole profile, compiled
+            return _kernel.KERNEL.opt_period(*self._kernel_profile, *GAUSS_BYTES)
         lo = self.s_start if s_lo is None else s_lo
         hi = self.s_end if s_hi is None else s_hi
         if hi <= lo:
