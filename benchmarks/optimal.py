@@ -45,13 +45,23 @@ PATHS = {
 }
 
 
+#: Least wall time (s) the calls of one timing span: a short call is repeated beyond ``repeat``
+#: until they do, so that a best-of spans more than one of the machine's speed phases (which
+#: last up to about a second) whatever the call's length. The same rule for both planners.
+MIN_SPAN = 0.3
+
+
 def best_time(run, repeat: int):
-    """(result, best wall time in s) of ``run()`` over ``repeat`` calls."""
+    """(result, best wall time in s) of ``run()`` over ``repeat`` calls, and more while the calls
+    span less than :data:`MIN_SPAN` seconds (at most 200)."""
     best, out = math.inf, None
-    for _ in range(repeat):
+    start = time.perf_counter()
+    calls = 0
+    while calls < repeat or (time.perf_counter() - start < MIN_SPAN and calls < 200):
         t0 = time.perf_counter()
         out = run()
         best = min(best, time.perf_counter() - t0)
+        calls += 1
     return out, best
 
 
