@@ -82,6 +82,45 @@ static PyObject *tuple3(const double *v)
     return Py_BuildValue("(ddd)", v[0], v[1], v[2]);
 }
 
+/* numpy's minimum and maximum of two values: NaN wins. */
+static double nan_min(double m, double v) { return (isnan(m) || v < m || isnan(v)) ? (isnan(m) ? m : v) : m; }
+static double nan_max(double m, double v) { return (isnan(m) || v > m || isnan(v)) ? (isnan(m) ? m : v) : m; }
+
+/* The interval of s among n + 1 increasing points x: bisect.bisect_right(x, s) - 1, clamped to
+   [0, n - 1]. */
+static Py_ssize_t interval_of(const double *x, Py_ssize_t n, double s)
+{
+    Py_ssize_t lo = 0, hi = n + 1;
+    while (lo < hi) {
+        const Py_ssize_t mid = (lo + hi) / 2;
+        if (s < x[mid])
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    const Py_ssize_t k = lo - 1;
+    return k < 0 ? 0 : (k > n - 1 ? n - 1 : k);
+}
+
+/* kinematics._planar_partials with sin q1, cos q1 at q: the reach r and its partials in q2, q3,
+   and z's (m, m/rad). */
+typedef struct {
+    double s1, c1, r, r2, r3, z2, z3;
+} Partials;
+
+static void planar_partials(double a1, double a2, double a3, const double *q, Partials *pp)
+{
+    pp->s1 = sin(q[0]);
+    pp->c1 = cos(q[0]);
+    const double s2 = sin(q[1]), c2 = cos(q[1]), s23 = sin(q[1] + q[2]), c23 = cos(q[1] + q[2]);
+    const double u = a3 * c23, w = a3 * s23;
+    pp->r = a1 + a2 * s2 + u;
+    pp->r2 = a2 * c2 - w;
+    pp->r3 = -w;
+    pp->z2 = -a2 * s2 - u;
+    pp->z3 = -u;
+}
+
 /* The accelerations of one friction mode: the joints in `free` solve their sub-system of M
    (drive - bias - beta qd), the others stay at zero (plant._acceleration_function). */
 typedef struct {
@@ -642,10 +681,9 @@ static int joint_point_at(double a1, double a2, double a3, double d1, int up, co
     q[1] = remainder(M_PI / 2 - phi2, 2.0 * M_PI);
     q[2] = -psi - M_PI / 2;
     /* kinematics.path_rates */
-    const double s1 = sin(q[0]), c1 = cos(q[0]);
-    const double s2 = sin(q[1]), c2 = cos(q[1]), s23 = sin(q[1] + q[2]), c23 = cos(q[1] + q[2]);
-    const double u = a3 * c23, w = a3 * s23;
-    const double r = a1 + a2 * s2 + u, r2 = a2 * c2 - w, r3 = -w, z2 = -a2 * s2 - u, z3 = -u;
+    Partials pp;
+    planar_partials(a1, a2, a3, q, &pp);
+    const double s1 = pp.s1, c1 = pp.c1, r = pp.r, r2 = pp.r2, r3 = pp.r3, z2 = pp.z2, z3 = pp.z3;
     const double det2 = r2 * z3 - r3 * z2;
     const double det = -r * det2;
     const double terms[8] = {fabs(s1 * r), fabs(c1 * r), fabs(c1 * r2), fabs(c1 * r3), fabs(s1 * r2), fabs(s1 * r3),
@@ -700,6 +738,27 @@ static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t n
     return Py_BuildValue("(NNN)", tuple3(q), tuple3(dq), tuple3(ddq));
 }
 
+/* Three n x 3 float64 arrays and an output of 3 x n x 3 (args[0..3], into buf[0..3]): n, or -1
+   with an error set (the buffers released). */
+static Py_ssize_t point_rows(PyObject *const *args, Buffer *buf, const char *const *names, const char *what)
+{
+    memset(buf, 0, 4 * sizeof(Buffer));
+    for (int i = 0; i < 4; i++)
+        if (get_buffer(args[i], &buf[i], i == 3, names[i])) {
+            release(buf, 4);
+            return -1;
+        }
+    const Py_ssize_t n = buf[0].view.len / (Py_ssize_t)(3 * sizeof(double));
+    if (buf[0].view.len != n * 3 * (Py_ssize_t)sizeof(double) || buf[1].view.len != buf[0].view.len
+        || buf[2].view.len != buf[0].view.len || buf[3].view.len != 3 * buf[0].view.len) {
+        release(buf, 4);
+        PyErr_Format(PyExc_ValueError, "%s: %s, %s, %s must be n x 3 and %s 3 x n x 3", what, names[0], names[1], names[2],
+                     names[3]);
+        return -1;
+    }
+    return n;
+}
+
 /* joint_points(a1, a2, a3, d1, up, p, dp, ddp, out) -> True, or False at the first point where
    the Python code raises: joint_point at every row of p, dp, ddp (n x 3), into out (3 x n x 3:
    Phi, Phi', Phi''). */
@@ -717,19 +776,10 @@ static PyObject *joint_points(PyObject *self, PyObject *const *args, Py_ssize_t 
     if (up < 0)
         return NULL;
     Buffer buf[4];
-    memset(buf, 0, sizeof buf);
-    if (get_buffer(args[5], &buf[0], 0, "p") || get_buffer(args[6], &buf[1], 0, "dp") || get_buffer(args[7], &buf[2], 0, "ddp")
-        || get_buffer(args[8], &buf[3], 1, "out")) {
-        release(buf, 4);
+    static const char *const names[4] = {"p", "dp", "ddp", "out"};
+    const Py_ssize_t n = point_rows(args + 5, buf, names, "joint_points");
+    if (n < 0)
         return NULL;
-    }
-    const Py_ssize_t n = buf[0].view.len / (Py_ssize_t)(3 * sizeof(double));
-    if (buf[0].view.len != n * 3 * (Py_ssize_t)sizeof(double) || buf[1].view.len != buf[0].view.len
-        || buf[2].view.len != buf[0].view.len || buf[3].view.len != 3 * buf[0].view.len) {
-        release(buf, 4);
-        PyErr_SetString(PyExc_ValueError, "joint_points: p, dp, ddp must be n x 3 and out 3 x n x 3");
-        return NULL;
-    }
     const double *p = buf[0].view.buf, *dp = buf[1].view.buf, *ddp = buf[2].view.buf;
     double *out = buf[3].view.buf;
     int ok = 1;
@@ -741,7 +791,7 @@ static PyObject *joint_points(PyObject *self, PyObject *const *args, Py_ssize_t 
 }
 
 /* A cubic piecewise polynomial: n + 1 knots and n pieces of 4 coefficients (c3, c2, c1, c0),
-   bytes of doubles (PiecewiseProfile._kernel_pieces). */
+   bytes of doubles (PiecewiseProfile._pieces). */
 typedef struct {
     const double *x, *c;
     Py_ssize_t n;
@@ -771,19 +821,7 @@ static double piece_value(const Pieces *pp, double s, double *dh)
     const double lo_x = x[0], hi_x = x[pp->n];
     s = lo_x > s ? lo_x : s; /* min(max(s, knots[0]), knots[-1]) */
     s = hi_x < s ? hi_x : s;
-    Py_ssize_t lo = 0, hi = pp->n + 1; /* bisect.bisect_right(knots, s) */
-    while (lo < hi) {
-        const Py_ssize_t mid = (lo + hi) / 2;
-        if (s < x[mid])
-            hi = mid;
-        else
-            lo = mid + 1;
-    }
-    Py_ssize_t k = lo - 1;
-    if (k < 0)
-        k = 0;
-    if (k > pp->n - 1)
-        k = pp->n - 1;
+    const Py_ssize_t k = interval_of(x, pp->n, s);
     const double *c = pp->c + 4 * k;
     const double t = s - x[k];
     if (dh)
@@ -887,11 +925,11 @@ static PyObject *orbital_law(PyObject *self, PyObject *const *args, Py_ssize_t n
         v[i] = -wp[i] * y[i] - wd[i] * (qd[i] - rd[i]) - wi[i] * xi[i] - wu[i] * u[i];
     }
     if (tangential_max > 0.0) { /* controllers._limit_tangential, with kinematics.jacobian */
-        const double s1 = sin(q[0]), c1 = cos(q[0]);
-        const double s2 = sin(q[1]), c2 = cos(q[1]), s23 = sin(q[1] + q[2]), c23 = cos(q[1] + q[2]);
-        const double uu = a3 * c23, w = a3 * s23;
-        const double rr = a1 + a2 * s2 + uu, r2 = a2 * c2 - w, r3 = -w, z2 = -a2 * s2 - uu, z3 = -uu;
-        const double j[3][3] = {{-s1 * rr, c1 * r2, c1 * r3}, {c1 * rr, s1 * r2, s1 * r3}, {0.0, z2, z3}};
+        Partials pp;
+        planar_partials(a1, a2, a3, q, &pp);
+        const double j[3][3] = {{-pp.s1 * pp.r, pp.c1 * pp.r2, pp.c1 * pp.r3},
+                                {pp.c1 * pp.r, pp.s1 * pp.r2, pp.s1 * pp.r3},
+                                {0.0, pp.z2, pp.z3}};
         double t[3];
         for (int i = 0; i < 3; i++)
             t[i] = j[i][0] * rd[0] + j[i][1] * rd[1] + j[i][2] * rd[2];
@@ -1218,16 +1256,7 @@ static PyObject *opt_advance(PyObject *self, PyObject *const *args, Py_ssize_t n
     s = g[n] < s ? g[n] : s;
     double left = dt;
     while (left > 0.0 && s < g[n]) {
-        Py_ssize_t lo = 0, hi = n + 1; /* bisect.bisect_right(g, s) - 1, clamped */
-        while (lo < hi) {
-            const Py_ssize_t mid = (lo + hi) / 2;
-            if (s < g[mid])
-                hi = mid;
-            else
-                lo = mid + 1;
-        }
-        Py_ssize_t k = lo - 1;
-        k = k < 0 ? 0 : (k > n - 1 ? n - 1 : k);
+        const Py_ssize_t k = interval_of(g, n, s);
         const int is_rest = (k == 0 && (pr.rest & 1)) || (k == n - 1 && (pr.rest & 2));
         if (is_rest && xl[k == 0 ? 1 : n - 1] > 0.0) { /* s - s_0 = J t^3 / 6 from rest, or to rest */
             const double top = k == 0 ? xl[1] : xl[n - 1], span = g[k + 1] - g[k];
@@ -1486,11 +1515,10 @@ static PyObject *binding_limits(PyObject *self, PyObject *const *args, Py_ssize_
         int any_finite = 0;
         for (Py_ssize_t j = 0; j < F; j++) {
             const Py_ssize_t family = j / 3, column = j % 3;
-            double least = 0.0, sum = 0.0;
+            double least = INFINITY, sum = 0.0;
             for (long s = 0; s < k; s++) {
                 const double value = row[family * 3 * k + 3 * s + column];
-                if (s == 0 || value < least || isnan(value))
-                    least = isnan(least) ? least : value;
+                least = nan_min(least, value); /* slack.min(axis=2) */
                 sum += value;
             }
             worst[j] = code[j] != 0.0 ? least : INFINITY;
@@ -1552,9 +1580,6 @@ done:
    (n x families x samples x 3), xs: x at the samples (n x samples), codes:
    StageRows.selection_codes' first array, limit and kind: per interval (floats). Minimum and
    maximum propagate NaN, as numpy's. */
-static double nan_min(double m, double v) { return (isnan(m) || v < m || isnan(v)) ? (isnan(m) ? m : v) : m; }
-static double nan_max(double m, double v) { return (isnan(m) || v > m || isnan(v)) ? (isnan(m) ? m : v) : m; }
-
 static PyObject *envelopes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1695,19 +1720,10 @@ static PyObject *path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t
     if (k == NULL)
         return NULL;
     Buffer buf[4];
-    memset(buf, 0, sizeof buf);
-    if (get_buffer(args[1], &buf[0], 0, "q") || get_buffer(args[2], &buf[1], 0, "dq") || get_buffer(args[3], &buf[2], 0, "ddq")
-        || get_buffer(args[4], &buf[3], 1, "out")) {
-        release(buf, 4);
+    static const char *const names[4] = {"q", "dq", "ddq", "out"};
+    const Py_ssize_t n = point_rows(args + 1, buf, names, "path_dynamics");
+    if (n < 0)
         return NULL;
-    }
-    const Py_ssize_t n = buf[0].view.len / (Py_ssize_t)(3 * sizeof(double));
-    if (buf[0].view.len != n * 3 * (Py_ssize_t)sizeof(double) || buf[1].view.len != buf[0].view.len
-        || buf[2].view.len != buf[0].view.len || buf[3].view.len != 3 * buf[0].view.len) {
-        release(buf, 4);
-        PyErr_SetString(PyExc_ValueError, "path_dynamics: q, dq, ddq must be n x 3 and out 3 x n x 3");
-        return NULL;
-    }
     const double *q = buf[0].view.buf, *dq = buf[1].view.buf, *ddq = buf[2].view.buf;
     double *out = buf[3].view.buf;
     static const double zero[3] = {0.0, 0.0, 0.0};
@@ -1732,8 +1748,6 @@ static PyObject *path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t
    rows, zero beyond the block rows): per block row, the largest positive excess over its bound of
    the quadratic through three consecutive sub-samples of its limit, among the triples its sample
    belongs to (row units). The same formulas; numpy's NaN rules in its maxima. */
-static double nan_max0(double m, double v) { return (isnan(m) || v > m || isnan(v)) ? (isnan(m) ? m : v) : m; }
-
 static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1789,9 +1803,9 @@ static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nar
                     const double vertex = (g0 - g2) / (2.0 * curv);
                     const double d = g2 - g0;
                     const double peak = g1 - d * d / (8.0 * curv);
-                    const double excess = (curv < 0.0 && fabs(vertex) < 1.0) ? nan_max0(peak, 0.0) : 0.0;
+                    const double excess = (curv < 0.0 && fabs(vertex) < 1.0) ? nan_max(peak, 0.0) : 0.0;
                     for (int o = 0; o < 3; o++) /* the triple's excess applies to its three samples */
-                        per[t + o] = nan_max0(per[t + o], excess);
+                        per[t + o] = nan_max(per[t + o], excess);
                 }
                 for (long s = 0; s < k; s++) {
                     const Py_ssize_t at = base + f * 3 * k + 3 * s + col;
