@@ -385,8 +385,7 @@ class ContractUnit(Fmi2Slave):
         self._input_time = self._time
         if fixed:
             self._configured = False
-            self._stale = True
-        elif self._feedthrough:
+        if fixed or self._feedthrough:
             self._stale = True
 
     def set_real(self, vrs, values):

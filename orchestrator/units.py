@@ -425,64 +425,45 @@ class DirectUnit(Unit):
         self._guard("initialisation", self._slave.enter_initialization_mode)
         self._guard("initialisation", self._slave.exit_initialization_mode)
 
-    def set_real(self, vrs, values) -> None:
-        try:
-            self._slave.set_real(vrs, values)
-        except Exception as err:
-            raise UnitError(f"unit {self.name}: setting inputs failed: {err}") from None
-
-    def get_real(self, vrs):
-        try:
-            return self._slave.get_real(vrs)
-        except Exception as err:
-            raise UnitError(f"unit {self.name}: reading outputs failed: {err}") from None
-
-    def get_integer(self, vrs):
-        return self._guard("reading Integer outputs", self._slave.get_integer, vrs)
-
-    def get_boolean(self, vrs):
-        return self._guard("reading Boolean outputs", self._slave.get_boolean, vrs)
-
-    # The stepping loop's accessors call the unit's own methods, bound once, with the messages
-    # of the methods above.
-    def real_setter(self, vrs):
-        put, vrs = self._slave.set_real, list(vrs)
-
-        def set_values(values) -> None:
-            try:
-                put(vrs, values)
-            except Exception as err:
-                raise UnitError(f"unit {self.name}: setting inputs failed: {err}") from None
-
-        return set_values
-
-    def real_getter(self, vrs):
-        get, vrs = self._slave.get_real, list(vrs)
-
-        def get_values():
-            try:
-                return get(vrs)
-            except Exception as err:
-                raise UnitError(f"unit {self.name}: reading outputs failed: {err}") from None
-
-        return get_values
-
-    def _bound_getter(self, get, vrs, what: str):
+    # The accessors call the unit's own method bound once to a list of value references (the
+    # stepping loop keeps them); the one-off reads and writes go through them too.
+    def _bound(self, method, vrs, failure: Callable[[Exception], UnitError]):
+        """``(*values) -> method(vrs, *values)``, an exception turned into ``failure(err)``."""
         vrs = list(vrs)
 
-        def get_values():
+        def call(*values):
             try:
-                return get(vrs)
+                return method(vrs, *values)
             except Exception as err:
-                raise self._failure(what, err) from None
+                raise failure(err) from None
 
-        return get_values
+        return call
+
+    def real_setter(self, vrs):
+        return self._bound(self._slave.set_real, vrs,
+                           lambda err: UnitError(f"unit {self.name}: setting inputs failed: {err}"))
+
+    def real_getter(self, vrs):
+        return self._bound(self._slave.get_real, vrs,
+                           lambda err: UnitError(f"unit {self.name}: reading outputs failed: {err}"))
 
     def integer_getter(self, vrs):
-        return self._bound_getter(self._slave.get_integer, vrs, "reading Integer outputs")
+        return self._bound(self._slave.get_integer, vrs, lambda err: self._failure("reading Integer outputs", err))
 
     def boolean_getter(self, vrs):
-        return self._bound_getter(self._slave.get_boolean, vrs, "reading Boolean outputs")
+        return self._bound(self._slave.get_boolean, vrs, lambda err: self._failure("reading Boolean outputs", err))
+
+    def set_real(self, vrs, values) -> None:
+        self.real_setter(vrs)(values)
+
+    def get_real(self, vrs):
+        return self.real_getter(vrs)()
+
+    def get_integer(self, vrs):
+        return self.integer_getter(vrs)()
+
+    def get_boolean(self, vrs):
+        return self.boolean_getter(vrs)()
 
     def do_step(self, time: float, step: float) -> None:
         try:

@@ -39,10 +39,11 @@ for the 20x-real-time goal). ``solve_ivp`` (DOP853, rtol 1e-10) is the
 reference the tests compare this integrator against: on the hc-s and hc-r
 closed loops the state differs by less than 1e-8 rad per step (the goal: 1e-6).
 
-Where the compiled kernel is built (:mod:`irb140.model.kernel`), the Runge–Kutta step of a
-mode with no joint at a stop runs there, and so does ``M`` with the bias. The formula is the
-same as :func:`_rk4`'s, on the same generated expressions, about 10x faster. Events, modes and
-stops stay in Python.
+Where the compiled kernel is built (:mod:`irb140.model.kernel`), a whole step in which every
+joint moves and no event comes runs there (``free_step``), and so do the Runge–Kutta step of a
+mode with no joint at a stop and ``M`` with the bias. The formulas are those of :func:`step`,
+:func:`_rk4` and :func:`event_functions`, on the same generated expressions. Events, modes and
+stops are located and settled in Python.
 """
 
 from __future__ import annotations

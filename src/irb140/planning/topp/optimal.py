@@ -14,7 +14,6 @@ is ``sd = sqrt(x(s))`` with ``x`` piecewise cubic (piecewise linear where the sh
 
 from __future__ import annotations
 
-import array
 import logging
 import math
 import time
@@ -102,7 +101,7 @@ class PathLimits:
 GAUSS_T, GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
 GAUSS_T_LIST, GAUSS_W_LIST = GAUSS_T.tolist(), GAUSS_W.tolist()
 #: The same nodes and weights as packed doubles, for the compiled kernel's opt_curved_time.
-GAUSS_BYTES = (array.array("d", GAUSS_T_LIST).tobytes(), array.array("d", GAUSS_W_LIST).tobytes())
+GAUSS_BYTES = (GAUSS_T.tobytes(), GAUSS_W.tobytes())
 #: Longest Runge-Kutta step of the time law where sdd is quadratic in s (s).
 CURVED_STEP = 2e-3
 
