@@ -1878,6 +1878,122 @@ static PyObject *row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit,
+   offset, curved_c): reachability.stage_rows's rows from the limit families p x + q sdd + r <= lim
+   (p, q, r: families x (n m + 1) x 3 at the sub-samples fine; lim: families x 3), the velocity
+   rows between sub-samples from Phi' and Phi'' (dq, ddq) and v_max = qd_max^2 shrunk, and the two
+   rows x >= 0, written scaled into a, b, c, scale, limit, offset (n x rows) and curved_c
+   (n x 3 m), with the same formulas in the same order of operations. */
+static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 19) {
+        PyErr_SetString(PyExc_TypeError, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, "
+                                         "a, b, c, scale, limit, offset, curved_c) takes 19 arguments");
+        return NULL;
+    }
+    const long m = PyLong_AsLong(args[2]);
+    double null_scale, null_row;
+    if (PyErr_Occurred() || read_float(args[10], &null_scale) || read_float(args[11], &null_row))
+        return NULL;
+    enum { NB = 16 };
+    Buffer buf[NB];
+    memset(buf, 0, sizeof buf);
+    const char *names[NB] = {"fine", "grid", "p", "q", "r", "lim", "dq", "ddq", "v_max",
+                             "a", "b", "c", "scale", "limit", "offset", "curved_c"};
+    PyObject *objs[NB] = {args[0], args[1], args[3], args[4], args[5], args[6], args[7], args[8], args[9],
+                          args[12], args[13], args[14], args[15], args[16], args[17], args[18]};
+    for (int i = 0; i < NB; i++)
+        if (get_buffer(objs[i], &buf[i], i >= 9, names[i])) {
+            release(buf, NB);
+            return NULL;
+        }
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double);
+    const Py_ssize_t nf = buf[0].view.len / D8, n = buf[1].view.len / D8 - 1;
+    const Py_ssize_t F = buf[5].view.len / D8 / 3;
+    const Py_ssize_t k = m + 1, blocks = F * 3 * k, T = 3 * m, R = blocks + T + 2;
+    int ok = n >= 1 && m >= 1 && nf == n * m + 1 && F >= 1 && buf[5].view.len == F * 3 * D8
+             && buf[8].view.len == 3 * D8 && buf[6].view.len == nf * 3 * D8 && buf[7].view.len == nf * 3 * D8
+             && buf[15].view.len == n * T * D8;
+    for (int i = 2; i < 5; i++)
+        ok = ok && buf[i].view.len == F * nf * 3 * D8;
+    for (int i = 9; i < 15; i++)
+        ok = ok && buf[i].view.len == n * R * D8;
+    if (!ok) {
+        release(buf, NB);
+        PyErr_SetString(PyExc_ValueError, "stage_assemble: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *fine = buf[0].view.buf, *grid = buf[1].view.buf, *P = buf[2].view.buf, *Q = buf[3].view.buf;
+    const double *Rf = buf[4].view.buf, *L = buf[5].view.buf, *dq = buf[6].view.buf, *ddq = buf[7].view.buf;
+    const double *vmax = buf[8].view.buf;
+    double *A = buf[9].view.buf, *B = buf[10].view.buf, *C = buf[11].view.buf, *S = buf[12].view.buf;
+    double *LIM = buf[13].view.buf, *OFF = buf[14].view.buf, *CC = buf[15].view.buf;
+    double th[3 * 64];
+    double *curve_h = m <= 64 ? th : PyMem_Malloc(sizeof(double) * (size_t)T);
+    if (curve_h == NULL) {
+        release(buf, NB);
+        return PyErr_NoMemory();
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double *a = A + i * R, *b = B + i * R, *c = C + i * R, *lim = LIM + i * R, *off = OFF + i * R;
+        for (Py_ssize_t f = 0; f < F; f++) /* (family, sample, column) */
+            for (long j = 0; j < k; j++) {
+                const Py_ssize_t fi = i * m + j;
+                const double d = fine[fi] - grid[i];
+                for (int col = 0; col < 3; col++) {
+                    const Py_ssize_t at = f * 3 * k + 3 * j + col, src = (f * nf + fi) * 3 + col;
+                    a[at] = P[src];
+                    b[at] = 2.0 * d * P[src] + Q[src];
+                    c[at] = L[f * 3 + col] - Rf[src];
+                    lim[at] = L[f * 3 + col];
+                    off[at] = d;
+                }
+            }
+        for (long j = 0; j < m; j++) { /* the velocity rows between sub-samples j and j + 1 */
+            const Py_ssize_t lo = i * m + j;
+            const double s0 = fine[lo], s1 = fine[lo + 1];
+            for (int col = 0; col < 3; col++) {
+                const double q0 = dq[lo * 3 + col], q1 = dq[(lo + 1) * 3 + col];
+                const double f0 = vmax[col] / (q0 * q0), f1 = vmax[col] / (q1 * q1);
+                const double d0 = -2.0 * f0 * ddq[lo * 3 + col] / q0, d1 = -2.0 * f1 * ddq[(lo + 1) * 3 + col] / q1;
+                const double s_star = (f1 - f0 + d0 * s0 - d1 * s1) / (d0 - d1);
+                const double value = f0 + d0 * (s_star - s0);
+                const int valid = isfinite(value) && isfinite(s_star) && d0 < d1 && s_star > s0 && s_star < s1
+                                  && value > 0.5 * (f1 < f0 ? f1 : f0);
+                const Py_ssize_t at = blocks + 3 * j + col;
+                const double h = s1 - s0, t = (s_star - s0) / h;
+                const double curve = (((2.0 * t - 3.0) * t * t + 1.0) * f0 + ((t - 2.0) * t + 1.0) * t * h * d0
+                                      + (3.0 - 2.0 * t) * t * t * f1 + (t - 1.0) * t * t * h * d1);
+                a[at] = valid ? 1.0 : 0.0;
+                off[at] = valid ? s_star - grid[i] : 0.0;
+                b[at] = 2.0 * off[at];
+                c[at] = valid ? value : 1.0;
+                lim[at] = valid ? value : 0.0;
+                curve_h[3 * j + col] = valid ? (isfinite(curve) ? nan_max(curve, value) : value) : 1.0;
+            }
+        }
+        const double two_d = 2.0 * (grid[i + 1] - grid[i]);
+        a[R - 2] = -1.0, b[R - 2] = 0.0, c[R - 2] = 0.0, lim[R - 2] = 0.0, off[R - 2] = 0.0;
+        a[R - 1] = -1.0, b[R - 1] = -two_d, c[R - 1] = 0.0, lim[R - 1] = 0.0, off[R - 1] = two_d / 2.0;
+        double *sc = S + i * R;
+        for (Py_ssize_t r = 0; r < R; r++) { /* scaled to |a| + |b| = 1; rows without (x, u) terms keep c */
+            double s = fabs(a[r]) + fabs(b[r]);
+            if (s <= null_scale || fabs(c[r]) * null_row >= s) {
+                a[r] = 0.0, b[r] = 0.0, s = 1.0;
+            }
+            sc[r] = s;
+            a[r] /= s, b[r] /= s, c[r] /= s;
+        }
+        for (Py_ssize_t t = 0; t < T; t++)
+            CC[i * T + t] = curve_h[t] / sc[blocks + t];
+    }
+    if (curve_h != th)
+        PyMem_Free(curve_h);
+    release(buf, NB);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -1893,6 +2009,9 @@ static PyMethodDef methods[] = {
      "path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma of the torques along a path, into out."},
     {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,
      "overshoot(a, b, c, scale, x, grid, samples, blocks, out): the limits' rise between sub-samples, into out."},
+    {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
+     "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
+     "curved_c): the stage rows, into the arrays."},
     {"row_codes", (PyCFunction)(void (*)(void))row_codes, METH_FASTCALL,
      "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only): the rows' kinds, into the arrays."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,

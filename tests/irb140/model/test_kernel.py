@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import os
 import shutil
+import types
 
 import numpy as np
 import pytest
@@ -487,6 +488,42 @@ def test_kernel_row_codes_equal_the_row_kinds(robot, case):
     for a, b in zip(fast, slow):
         assert a.shape == b.shape and np.array_equal(a, b)
     assert set(np.unique(fast[0])) >= {1.0, -1.0}
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["acceleration", "torque", "friction", "tool"])
+@pytest.mark.parametrize("moved", [False, True])
+def test_kernel_stage_rows_equal_the_numpy_rows(robot, case, moved):
+    """The discretised problem (reachability.stage_rows: the limit families' rows, the velocity rows
+    between sub-samples and their curved right-hand sides, x >= 0, all scaled) assembled by the
+    kernel and by numpy: equal (the same formulas in the same order), on a uniform grid and on one
+    with gridpoints moved, under acceleration, torque (with friction) and tool limits; some velocity
+    rows between sub-samples are set (the tangent construction is exercised)."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp.optimal import PathLimits
+    from irb140.planning.topp import reachability
+    from irb140.planning.topp.reachability import stage_rows
+
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = {"acceleration": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)),
+              "torque": PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False),
+              "friction": PathLimits(qd, tau_max=(300.0, 600.0, 150.0)),
+              "tool": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0), tool_speed_max=1.0, tool_acceleration_max=5.0)}[case]
+    jp = JointPath(robot.params, preset("hc"))
+    grid = np.linspace(-3.14159, 3.14159, 41)
+    if moved:
+        grid[7] += 0.3 * (grid[8] - grid[7])
+        grid[20] -= 0.45 * (grid[20] - grid[19])
+    fast = stage_rows(jp, grid, 3, limits)
+    with pytest.MonkeyPatch.context() as mp:  # the path and its dynamics still sampled by the kernel: only the assembly differs
+        mp.setattr(reachability, "_kernel", types.SimpleNamespace(KERNEL=None))
+        slow = stage_rows(jp, grid, 3, limits)
+    assert (fast.samples, fast.blocks) == (slow.samples, slow.blocks)
+    for name in ("grid", "a", "b", "c", "scale", "limit", "offset", "curved_c"):
+        got, want = getattr(fast, name), getattr(slow, name)
+        assert got.shape == want.shape and np.array_equal(got, want), name
+    assert slow.a[:, slow.blocks:slow.blocks + 9].any()
 
 
 @needs_kernel

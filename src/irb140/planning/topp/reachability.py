@@ -322,6 +322,8 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN
     families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
+    if _kernel.KERNEL is not None:  # compiled: the same rows, formulas and order of operations
+        return _compiled_rows(grid, fine, m, families, dq, ddq, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink)
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
     # All families at once, shape (n, family, sample, column): the blocks' columns in that order.
@@ -379,6 +381,21 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     curved_c = t_h.reshape(n, -1) / scale[:, cols]
     return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset,
                      curved_c)
+
+
+def _compiled_rows(grid: np.ndarray, fine: np.ndarray, m: int, families: list, dq: np.ndarray, ddq: np.ndarray,
+                   v_max: np.ndarray) -> StageRows:
+    """:func:`stage_rows`'s rows from the limit families, by the compiled kernel's ``stage_assemble``."""
+    n, k = len(grid) - 1, m + 1
+    blocks = len(families) * 3 * k
+    width = blocks + 3 * m + 2
+    p, q, r = (np.ascontiguousarray(np.stack([f[i] for f in families]), dtype=float) for i in range(3))
+    lim = np.ascontiguousarray(np.stack([f[3] for f in families]), dtype=float)
+    a, b, c, scale, limit, offset = (np.empty((n, width)) for _ in range(6))
+    curved_c = np.empty((n, 3 * m))
+    _kernel.KERNEL.stage_assemble(fine, grid, m, p, q, r, lim, np.ascontiguousarray(dq), np.ascontiguousarray(ddq),
+                                  np.ascontiguousarray(v_max), NULL_SCALE, NULL_ROW, a, b, c, scale, limit, offset, curved_c)
+    return StageRows(grid, a, b, c, scale, limit, k, blocks, offset, curved_c)
 
 
 def shape_terms(d: np.ndarray, span: np.ndarray):
