@@ -1994,6 +1994,79 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
     Py_RETURN_NONE;
 }
 
+/* dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, out):
+   limit_ratios.joint_ratios's largest ratio at each point s of the profile (data, rest): joint
+   velocity |Phi' sd| / qd_max, acceleration |Phi'' sd^2 + Phi' sdd| / qdd_max (qdd_max None: not
+   limited) and torque |alpha sdd + beta sd^2 + gamma (+ F_c sgn(Phi') + beta_v Phi' sd)| / tau_max
+   (tau_max None: not limited; dynamics the n x 9 bytes of alpha, beta, gamma; coulomb None:
+   without friction), into out (n); the profile is evaluated as OptimalProfile.state does (s
+   clamped to its range, the interval bisect_right's). NaN wins, as numpy's max. */
+static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError, "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, "
+                                         "tau_max, out) takes 12 arguments");
+        return NULL;
+    }
+    Profile pr;
+    if (read_profile(args[0], args[1], &pr))
+        return NULL;
+    double qd_max[3], qdd_max[3], tau_max[3], fc[3] = {0.0, 0.0, 0.0}, bv[3] = {0.0, 0.0, 0.0};
+    const int acc = args[9] != Py_None, trq = args[10] != Py_None, fric = args[6] != Py_None;
+    if (read3(args[8], qd_max, "qd_max") || (acc && read3(args[9], qdd_max, "qdd_max"))
+        || (trq && read3(args[10], tau_max, "tau_max")) || (fric && (read3(args[6], fc, "coulomb") || read3(args[7], bv, "viscous"))))
+        return NULL;
+    enum { NB = 5 };
+    Buffer buf[NB];
+    memset(buf, 0, sizeof buf);
+    const char *names[NB] = {"s", "dq", "ddq", "dynamics", "out"};
+    PyObject *objs[NB] = {args[2], args[3], args[4], trq ? args[5] : args[3], args[11]};
+    for (int i = 0; i < NB; i++)
+        if (get_buffer(objs[i], &buf[i], i == 4, names[i])) {
+            release(buf, NB);
+            return NULL;
+        }
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[0].view.len / D8;
+    if (buf[1].view.len != 3 * n * D8 || buf[2].view.len != 3 * n * D8 || buf[4].view.len != n * D8
+        || (trq && buf[3].view.len != 9 * n * D8)) {
+        release(buf, NB);
+        PyErr_SetString(PyExc_ValueError, "dense_worst: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *s = buf[0].view.buf, *dq = buf[1].view.buf, *ddq = buf[2].view.buf, *dyn = buf[3].view.buf;
+    double *out = buf[4].view.buf;
+    const double lo = pr.g[0], hi = pr.g[pr.n];
+    Py_ssize_t at = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double si = s[i] < lo ? lo : (s[i] > hi ? hi : s[i]);
+        if (si < pr.g[at]) /* bisect_right's interval: searched afresh, or walked on along increasing s */
+            at = interval_of(pr.g, pr.n, si);
+        else
+            while (at + 1 < pr.n && si >= pr.g[at + 1])
+                at++;
+        double xs, sdd;
+        profile_state(&pr, at, si, &xs, &sdd);
+        const double h = sqrt(xs), hh = h * h;
+        double worst = -INFINITY;
+        for (int j = 0; j < 3; j++) {
+            const double d1 = dq[3 * i + j], qd = d1 * h;
+            worst = nan_max(worst, fabs(qd) / qd_max[j]);
+            if (acc)
+                worst = nan_max(worst, fabs(ddq[3 * i + j] * hh + d1 * sdd) / qdd_max[j]);
+            if (trq) {
+                double tau = dyn[3 * i + j] * sdd + dyn[3 * (n + i) + j] * hh + dyn[3 * (2 * n + i) + j];
+                if (fric)
+                    tau = tau + fc[j] * (double)((d1 > 0.0) - (d1 < 0.0)) + bv[j] * qd;
+                worst = nan_max(worst, fabs(tau) / tau_max[j]);
+            }
+        }
+        out[i] = worst;
+    }
+    release(buf, NB);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -2009,6 +2082,9 @@ static PyMethodDef methods[] = {
      "path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma of the torques along a path, into out."},
     {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,
      "overshoot(a, b, c, scale, x, grid, samples, blocks, out): the limits' rise between sub-samples, into out."},
+    {"dense_worst", (PyCFunction)(void (*)(void))dense_worst, METH_FASTCALL,
+     "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, out): the largest "
+     "joint limit ratio at each point, into out."},
     {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
      "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
      "curved_c): the stage rows, into the arrays."},

@@ -834,12 +834,24 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
         derivatives = jp.sample3(s) if limits.smooth else jp.sample(s)
         # The torques' path coefficients depend on the path alone: kept with the derivatives.
         dynamics = path_dynamics(jp.params, *derivatives[:3]) if limits.tau_max is not None else None
-        entry = derivatives, dynamics
+        packed = None
+        if _kernel.KERNEL is not None:  # the arrays as the kernel's dense_worst reads them
+            packed = (np.ascontiguousarray(derivatives[1]), np.ascontiguousarray(derivatives[2]),
+                      None if dynamics is None else np.ascontiguousarray(np.stack(dynamics)))
+        entry = derivatives, dynamics, packed
         if cache is not None:
             cache[key] = entry
-    derivatives, dynamics = entry
-    ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
-    worst = np.max(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), axis=0)
+    derivatives, dynamics, packed = entry
+    if packed is not None and limits.tool_speed_max is None and limits.tool_acceleration_max is None and not limits.smooth:
+        # The joint limits' ratios compiled (joint_ratios's formulas, its largest at each point).
+        worst = np.empty(len(s))
+        friction = limits.tau_max is not None and limits.friction
+        _kernel.KERNEL.dense_worst(*prof._kernel_profile, s, packed[0], packed[1], packed[2],
+                                   jp.params.coulomb if friction else None, jp.params.viscous, limits.qd_max,
+                                   limits.qdd_max, limits.tau_max, worst)
+    else:
+        ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
+        worst = np.max(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), axis=0)
     if not worst.max() > 1.0 - 0.1 * MARGIN:
         return None
     per = worst.reshape(len(g) - 1, SLOPE_CHECK_POINTS + 1).max(axis=1)
