@@ -1994,19 +1994,22 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
     Py_RETURN_NONE;
 }
 
-/* dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, out):
-   limit_ratios.joint_ratios's largest ratio at each point s of the profile (data, rest): joint
-   velocity |Phi' sd| / qd_max, acceleration |Phi'' sd^2 + Phi' sdd| / qdd_max (qdd_max None: not
-   limited) and torque |alpha sdd + beta sd^2 + gamma (+ F_c sgn(Phi') + beta_v Phi' sd)| / tau_max
-   (tau_max None: not limited; dynamics the n x 9 bytes of alpha, beta, gamma; coulomb None:
-   without friction), into out (n); the profile is evaluated as OptimalProfile.state does (s
-   clamped to its range, the interval bisect_right's). NaN wins, as numpy's max. */
+/* dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out):
+   per interval of the dense check (points + 1 consecutive points s each, optimal._dense_points),
+   the largest ratio of a joint limit to its bound (limit_ratios.joint_ratios's ratios: velocity
+   |Phi' sd| / qd_max, acceleration |Phi'' sd^2 + Phi' sdd| / qdd_max (qdd_max None: not limited),
+   torque |alpha sdd + beta sd^2 + gamma (+ F_c sgn(Phi') + beta_v Phi' sd)| / tau_max (tau_max
+   None: not limited; dynamics the 3 x n x 3 doubles of alpha, beta, gamma; coulomb None: without
+   friction)) at its points and between them, each limit's ratio modelled through every three
+   consecutive points by their quadratic (its vertex where it lies between the outer two and the
+   quadratic is concave), into out (intervals); the profile evaluated as OptimalProfile.state does
+   (s clamped to its range, the interval bisect_right's). NaN wins, as numpy's max. */
 static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 12) {
+    if (nargs != 13) {
         PyErr_SetString(PyExc_TypeError, "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, "
-                                         "tau_max, out) takes 12 arguments");
+                                         "tau_max, points, out) takes 13 arguments");
         return NULL;
     }
     Profile pr;
@@ -2017,52 +2020,78 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
     if (read3(args[8], qd_max, "qd_max") || (acc && read3(args[9], qdd_max, "qdd_max"))
         || (trq && read3(args[10], tau_max, "tau_max")) || (fric && (read3(args[6], fc, "coulomb") || read3(args[7], bv, "viscous"))))
         return NULL;
+    const long points = PyLong_AsLong(args[11]);
+    if (points == -1 && PyErr_Occurred())
+        return NULL;
     enum { NB = 5 };
     Buffer buf[NB];
     memset(buf, 0, sizeof buf);
     const char *names[NB] = {"s", "dq", "ddq", "dynamics", "out"};
-    PyObject *objs[NB] = {args[2], args[3], args[4], trq ? args[5] : args[3], args[11]};
+    PyObject *objs[NB] = {args[2], args[3], args[4], trq ? args[5] : args[3], args[12]};
     for (int i = 0; i < NB; i++)
         if (get_buffer(objs[i], &buf[i], i == 4, names[i])) {
             release(buf, NB);
             return NULL;
         }
-    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[0].view.len / D8;
-    if (buf[1].view.len != 3 * n * D8 || buf[2].view.len != 3 * n * D8 || buf[4].view.len != n * D8
-        || (trq && buf[3].view.len != 9 * n * D8)) {
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[0].view.len / D8, per = points + 1;
+    const Py_ssize_t intervals = per > 0 ? n / per : 0;
+    if (points < 2 || intervals * per != n || buf[4].view.len != intervals * D8 || buf[1].view.len != 3 * n * D8
+        || buf[2].view.len != 3 * n * D8 || (trq && buf[3].view.len != 9 * n * D8)) {
         release(buf, NB);
         PyErr_SetString(PyExc_ValueError, "dense_worst: the arrays' shapes do not fit");
         return NULL;
     }
     const double *s = buf[0].view.buf, *dq = buf[1].view.buf, *ddq = buf[2].view.buf, *dyn = buf[3].view.buf;
     double *out = buf[4].view.buf;
+    double *r = PyMem_Malloc(sizeof(double) * 9 * (size_t)per); /* per point, the (up to) nine ratios */
+    if (r == NULL) {
+        release(buf, NB);
+        return PyErr_NoMemory();
+    }
+    const int L = 3 * (1 + acc + trq);
     const double lo = pr.g[0], hi = pr.g[pr.n];
     Py_ssize_t at = 0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        const double si = s[i] < lo ? lo : (s[i] > hi ? hi : s[i]);
-        if (si < pr.g[at]) /* bisect_right's interval: searched afresh, or walked on along increasing s */
-            at = interval_of(pr.g, pr.n, si);
-        else
-            while (at + 1 < pr.n && si >= pr.g[at + 1])
-                at++;
-        double xs, sdd;
-        profile_state(&pr, at, si, &xs, &sdd);
-        const double h = sqrt(xs), hh = h * h;
-        double worst = -INFINITY;
-        for (int j = 0; j < 3; j++) {
-            const double d1 = dq[3 * i + j], qd = d1 * h;
-            worst = nan_max(worst, fabs(qd) / qd_max[j]);
-            if (acc)
-                worst = nan_max(worst, fabs(ddq[3 * i + j] * hh + d1 * sdd) / qdd_max[j]);
-            if (trq) {
-                double tau = dyn[3 * i + j] * sdd + dyn[3 * (n + i) + j] * hh + dyn[3 * (2 * n + i) + j];
-                if (fric)
-                    tau = tau + fc[j] * (double)((d1 > 0.0) - (d1 < 0.0)) + bv[j] * qd;
-                worst = nan_max(worst, fabs(tau) / tau_max[j]);
+    for (Py_ssize_t iv = 0; iv < intervals; iv++) {
+        for (Py_ssize_t p = 0; p < per; p++) {
+            const Py_ssize_t i = iv * per + p;
+            const double si = s[i] < lo ? lo : (s[i] > hi ? hi : s[i]);
+            if (si < pr.g[at]) /* bisect_right's interval: searched afresh, or walked on along increasing s */
+                at = interval_of(pr.g, pr.n, si);
+            else
+                while (at + 1 < pr.n && si >= pr.g[at + 1])
+                    at++;
+            double xs, sdd;
+            profile_state(&pr, at, si, &xs, &sdd);
+            const double h = sqrt(xs), hh = h * h;
+            double *ri = r + p * L;
+            for (int j = 0; j < 3; j++) {
+                const double d1 = dq[3 * i + j], qd = d1 * h;
+                int col = 0;
+                ri[col++ * 3 + j] = fabs(qd) / qd_max[j];
+                if (acc)
+                    ri[col++ * 3 + j] = fabs(ddq[3 * i + j] * hh + d1 * sdd) / qdd_max[j];
+                if (trq) {
+                    double tau = dyn[3 * i + j] * sdd + dyn[3 * (n + i) + j] * hh + dyn[3 * (2 * n + i) + j];
+                    if (fric)
+                        tau = tau + fc[j] * (double)((d1 > 0.0) - (d1 < 0.0)) + bv[j] * qd;
+                    ri[col * 3 + j] = fabs(tau) / tau_max[j];
+                }
             }
         }
-        out[i] = worst;
+        double worst = -INFINITY;
+        for (int l = 0; l < L; l++) {
+            for (Py_ssize_t p = 0; p < per; p++)
+                worst = nan_max(worst, r[p * L + l]);
+            for (Py_ssize_t p = 1; p + 1 < per; p++) { /* the quadratic through points p - 1, p, p + 1 */
+                const double g0 = r[(p - 1) * L + l], g1 = r[p * L + l], g2 = r[(p + 1) * L + l];
+                const double curv = g0 - 2.0 * g1 + g2, d = g2 - g0;
+                if (curv < 0.0 && fabs((g0 - g2) / (2.0 * curv)) < 1.0)
+                    worst = nan_max(worst, g1 - d * d / (8.0 * curv));
+            }
+        }
+        out[iv] = worst;
     }
+    PyMem_Free(r);
     release(buf, NB);
     Py_RETURN_NONE;
 }
@@ -2083,8 +2112,8 @@ static PyMethodDef methods[] = {
     {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,
      "overshoot(a, b, c, scale, x, grid, samples, blocks, out): the limits' rise between sub-samples, into out."},
     {"dense_worst", (PyCFunction)(void (*)(void))dense_worst, METH_FASTCALL,
-     "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, out): the largest "
-     "joint limit ratio at each point, into out."},
+     "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out): per "
+     "interval, the largest joint limit ratio at the points and between them, into out."},
     {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
      "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
      "curved_c): the stage rows, into the arrays."},

@@ -528,42 +528,40 @@ def test_kernel_stage_rows_equal_the_numpy_rows(robot, case, moved):
 
 @needs_kernel
 @pytest.mark.parametrize("case", ["velocity", "acceleration", "torque", "friction"])
-def test_kernel_dense_worst_equals_the_largest_joint_ratio(robot, optimal_profiles, case):
-    """The planner's dense check (optimal._dense_excess): the kernel's largest joint limit ratio at
-    each point and limit_ratios.joint_ratios's largest, on profiles with every kind of interval
-    (rest, curved, linear), points on each interval's ends and inside, in order and shuffled,
-    under velocity, acceleration and torque limits with and without friction: equal to rounding,
-    and the limits bind somewhere (ratios near 1 are compared)."""
+def test_kernel_dense_worst_equals_the_numpy_check(robot, optimal_profiles, case):
+    """The planner's dense check (optimal._dense_excess): per interval, the kernel's largest joint
+    limit ratio at the points and between them, and numpy's (limit_ratios.joint_ratios modelled by
+    optimal._interval_peaks), on profiles with every kind of interval (rest, curved, linear), under
+    velocity, acceleration and torque limits with and without friction: equal to rounding; the
+    limits bind somewhere and the model between points raises some interval's worst."""
     from irb140.model.dynamics import path_dynamics
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
     from irb140.planning.topp.limit_ratios import joint_ratios
-    from irb140.planning.topp.optimal import PathLimits, _dense_points
+    from irb140.planning.topp.optimal import PathLimits, _dense_points, _interval_peaks
 
     qd = (3.4907, 3.4907, 4.5379)
     limits = {"velocity": PathLimits(qd), "acceleration": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)),
               "torque": PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False),
               "friction": PathLimits(qd, tau_max=(300.0, 600.0, 150.0))}[case]
     jp = JointPath(robot.params, preset("hc"))
-    peak = []
-    for profile in optimal_profiles:
-        g = np.asarray(profile.grid)
-        # The profile's points, mapped onto the circle (its path coordinates are the profile's).
-        s = _dense_points(g, 16)
-        s = np.concatenate([s, np.random.default_rng(1).permutation(s)[:200]])
+    peak, raised = [], []
+    for profile in optimal_profiles:  # their path coordinates taken as the circle's
+        s = _dense_points(np.asarray(profile.grid), 8)
         q, dq, ddq = jp.sample(s)
         dynamics = path_dynamics(robot.params, q, dq, ddq)
-        want = np.max(np.stack(list(joint_ratios(jp, profile, limits, s, (q, dq, ddq), dynamics).values())), axis=0)
-        got = np.empty(len(s))
-        friction = case == "friction"
+        ratios = np.stack(list(joint_ratios(jp, profile, limits, s, (q, dq, ddq), dynamics).values()))
+        want = _interval_peaks(ratios, 8)
+        got = np.empty(len(want))
         kernel.KERNEL.dense_worst(*profile._kernel_profile, s, dq, ddq, np.ascontiguousarray(np.stack(dynamics)),
-                                  robot.params.coulomb if friction else None, robot.params.viscous, limits.qd_max,
-                                  limits.qdd_max, limits.tau_max, got)
+                                  robot.params.coulomb if case == "friction" else None, robot.params.viscous,
+                                  limits.qd_max, limits.qdd_max, limits.tau_max, 8, got)
         # (at rest, x = 0 in one formula is 1e-19 in the other: sd = sqrt(x) differs by 3e-10)
         bad = ~np.isclose(got, want, rtol=1e-12, atol=1e-9)
         assert not bad.any(), (np.nonzero(bad)[0][:5], got[bad][:5], want[bad][:5])
         peak.append(want.max())
-    assert max(peak) > 0.5
+        raised.append(np.any(want > ratios.max(axis=0).reshape(len(want), 9).max(axis=1) + 1e-9))
+    assert max(peak) > 0.5 and any(raised)
 
 
 @needs_kernel

@@ -819,11 +819,13 @@ SLOPE_CHECK_POINTS = 16
 
 def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | None = None) -> np.ndarray | None:
     """Per interval, how far the limits rise above ``1 - MARGIN`` of their true values (a fraction
-    of them) where some limit is less than a tenth of :data:`MARGIN` inside its true value, on
-    :data:`SLOPE_CHECK_POINTS` + 1 points per interval, its ends included (between those points a
-    limit moves by far less: 5e-7 at most on the thesis's paths against a grid a hundred times
-    finer); None where every limit holds there. ``cache`` keeps the path's derivatives at those
-    points per grid (a check repeated on one grid samples the path once)."""
+    of them) where some limit comes within a tenth of :data:`MARGIN` of its true value, on
+    :data:`SLOPE_CHECK_POINTS` + 1 points per interval, its ends included, and between them: each
+    limit's ratio is modelled through every three consecutive points by their quadratic
+    (:func:`_interval_peaks`; on the four benchmark cases at 50 to 200 intervals it finds the
+    largest ratio of a grid 25 times finer to 1.1e-7, where the points alone missed up to 1.1e-4);
+    None where every limit holds. ``cache`` keeps the path's derivatives at those points per grid
+    (a check repeated on one grid samples the path once)."""
     from irb140.planning.topp.limit_ratios import joint_ratios
 
     g = np.asarray(prof.grid)
@@ -843,19 +845,34 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
             cache[key] = entry
     derivatives, dynamics, packed = entry
     if packed is not None and limits.tool_speed_max is None and limits.tool_acceleration_max is None and not limits.smooth:
-        # The joint limits' ratios compiled (joint_ratios's formulas, its largest at each point).
-        worst = np.empty(len(s))
+        # The joint limits' ratios and their model compiled (joint_ratios's formulas, _interval_peaks's).
+        per = np.empty(len(g) - 1)
         friction = limits.tau_max is not None and limits.friction
         _kernel.KERNEL.dense_worst(*prof._kernel_profile, s, packed[0], packed[1], packed[2],
                                    jp.params.coulomb if friction else None, jp.params.viscous, limits.qd_max,
-                                   limits.qdd_max, limits.tau_max, worst)
+                                   limits.qdd_max, limits.tau_max, SLOPE_CHECK_POINTS, per)
     else:
         ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
-        worst = np.max(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), axis=0)
-    if not worst.max() > 1.0 - 0.1 * MARGIN:
+        per = _interval_peaks(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), SLOPE_CHECK_POINTS)
+    if not per.max() > 1.0 - 0.1 * MARGIN:
         return None
-    per = worst.reshape(len(g) - 1, SLOPE_CHECK_POINTS + 1).max(axis=1)
     return np.where(per > 1.0 - 0.1 * MARGIN, per - (1.0 - MARGIN), 0.0)
+
+
+def _interval_peaks(ratios: np.ndarray, points: int) -> np.ndarray:
+    """Per interval, the largest of the limits' ratios (shape (limits, intervals (points + 1)), each
+    interval's points consecutive) at the points and between them: through every three consecutive
+    points of one limit in one interval, the quadratic they define, its vertex where that is a
+    maximum between the outer two (the error is third order in the spacing; sdd jumps at the
+    gridpoints, so the model stays inside each interval). Shape (intervals,)."""
+    g = ratios.reshape(ratios.shape[0], -1, points + 1)
+    g0, g1, g2 = g[..., :-2], g[..., 1:-1], g[..., 2:]
+    curv = g0 - 2.0 * g1 + g2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = (g0 - g2) / (2.0 * curv)
+        peak = g1 - (g2 - g0) ** 2 / (8.0 * curv)
+    peak = np.where((curv < 0.0) & (np.abs(vertex) < 1.0), peak, -np.inf)
+    return np.maximum(g.max(axis=2), peak.max(axis=2)).max(axis=0)
 
 
 def _dense_points(grid: np.ndarray, points: int) -> np.ndarray:

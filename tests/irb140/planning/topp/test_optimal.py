@@ -81,6 +81,22 @@ def test_limits_hold_everywhere_not_only_at_the_sub_samples(robot, name, limits)
     assert max(ratios.values()) > 0.999  # and it is at a limit somewhere
 
 
+@pytest.mark.parametrize("name, limits, n", [
+    ("vc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 50),
+    ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 50),
+    ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 100),
+])
+def test_on_coarse_grids_the_limits_hold_between_the_dense_check_s_points(robot, name, limits, n):
+    """The dense check models each limit between its points (a quadratic through three): on these
+    coarse grids a limit peaked between the check's points, 1.6e-5 to 5.8e-5 above its bound on a
+    grid 100x finer, when only the points were checked. Now it holds there, below 1."""
+    jp = JointPath(robot.params, preset(name))
+    prof = solve(jp, (-math.pi, math.pi), limits, intervals=n)
+    dense = np.linspace(-math.pi, math.pi, 100 * n + 1)
+    dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
+    assert 0.999 < max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+
+
 def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch):
     """The refinement is what keeps acceleration and torque limits between the sub-samples:
     switched off, the acceleration limit on the horizontal circle is exceeded between them.
