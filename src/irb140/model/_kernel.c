@@ -108,6 +108,20 @@ typedef struct {
     double s1, c1, r, r2, r3, z2, z3;
 } Partials;
 
+/* The same from the sines and cosines of q1, q2 and q2 + q3. */
+static void planar_partials_of(double a1, double a2, double a3, double s1, double c1, double s2, double c2, double s23,
+                               double c23, Partials *pp)
+{
+    pp->s1 = s1;
+    pp->c1 = c1;
+    const double u = a3 * c23, w = a3 * s23;
+    pp->r = a1 + a2 * s2 + u;
+    pp->r2 = a2 * c2 - w;
+    pp->r3 = -w;
+    pp->z2 = -a2 * s2 - u;
+    pp->z3 = -u;
+}
+
 static void planar_partials(double a1, double a2, double a3, const double *q, Partials *pp)
 {
     pp->s1 = sin(q[0]);
@@ -674,15 +688,26 @@ static int joint_point_at(double a1, double a2, double a3, double d1, int up, co
     if (fabs(cos_psi) > 1.0 + 1e-12)
         return 0;
     const double clipped = 1.0 < cos_psi ? 1.0 : cos_psi;
-    double psi = acos(clipped < -1.0 ? -1.0 : clipped);
+    const double cp = clipped < -1.0 ? -1.0 : clipped;
+    double psi = acos(cp), sp = sqrt((1.0 - cp) * (1.0 + cp)); /* sin psi, without sin(acos) */
     if (up)
-        psi = -psi;
-    const double phi2 = atan2(hh, rho) - atan2(a3 * sin(psi), a2 + a3 * cos(psi));
+        psi = -psi, sp = -sp;
+    /* phi2 = A - B with A = atan2(hh, rho), B = atan2(a3 sin psi, a2 + a3 cos psi); their sines and
+       cosines from the same vectors (the planar partials need sin and cos of q2 and q2 + q3, not
+       the angles: q2 = pi/2 - phi2, q2 + q3 = -(phi2 + psi) modulo 2 pi). */
+    const double bx = a2 + a3 * cp, by = a3 * sp;
+    const double la = sqrt(rho * rho + hh * hh), lb = sqrt(bx * bx + by * by);
+    if (!(la > 0.0 && lb > 0.0))
+        return 0;
+    const double phi2 = atan2(hh, rho) - atan2(by, bx);
     q[1] = remainder(M_PI / 2 - phi2, 2.0 * M_PI);
     q[2] = -psi - M_PI / 2;
+    const double ca = rho / la, sa = hh / la, cb = bx / lb, sb = by / lb;
+    const double cphi = ca * cb + sa * sb, sphi = sa * cb - ca * sb;
     /* kinematics.path_rates */
     Partials pp;
-    planar_partials(a1, a2, a3, q, &pp);
+    planar_partials_of(a1, a2, a3, y / horizontal, x / horizontal, cphi, sphi, -(sphi * cp + cphi * sp),
+                       cphi * cp - sphi * sp, &pp);
     const double s1 = pp.s1, c1 = pp.c1, r = pp.r, r2 = pp.r2, r3 = pp.r3, z2 = pp.z2, z3 = pp.z3;
     const double det2 = r2 * z3 - r3 * z2;
     const double det = -r * det2;
@@ -692,7 +717,7 @@ static int joint_point_at(double a1, double a2, double a3, double d1, int up, co
     for (int i = 1; i < 8; i++)
         if (terms[i] > scale)
             scale = terms[i];
-    if (scale == 0.0 || fabs(det) <= 1e-12 * pow(scale, 3.0))
+    if (scale == 0.0 || fabs(det) <= 1e-12 * (scale * scale * scale))
         return 0;
     {
         const double radial = c1 * dp[0] + s1 * dp[1];

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import os
 import shutil
 import types
@@ -168,8 +169,11 @@ def test_kernel_joint_point_equals_ik_and_path_rates(robot, p, dp, ddp, elbow):
         assert fast is None
         return
     assert fast is not None
+    # The kernel takes sin q1, cos q1 as y / r, x / r (r the distance from the axis), Python as
+    # sin, cos of atan2(y, x): rounding of 1e-16 divided by r in Phi' and Phi'' near the axis.
+    reach = min(1.0, math.hypot(p[0], p[1]))
     for a, b in zip(fast, slow):
-        assert close(a, b, rel=1e-11)
+        assert close(a, b, rel=1e-11 / reach)
 
 
 @needs_kernel
