@@ -2121,6 +2121,78 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
     Py_RETURN_NONE;
 }
 
+/* profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs): every row's
+   slack at the profile (x, w, v) (switches._view): c, with the velocity rows between sub-samples
+   taking curved_c on an interval whose sdd is shaped (StageRows.shaped_c; curved_c None: never),
+   less a x_i + b u_i + w_i slope + v_i curve (with_slopes's shift; v None: zero), into slack
+   (n x rows); and x(s) at the sub-samples offsets (n x samples, s - s_i) into xs
+   (switches._sample_state, shape_terms's formulas). The same operations in the same order. */
+static PyObject *profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 14) {
+        PyErr_SetString(PyExc_TypeError, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, "
+                                         "slack, xs) takes 14 arguments");
+        return NULL;
+    }
+    const long blocks = PyLong_AsLong(args[4]);
+    if (blocks == -1 && PyErr_Occurred())
+        return NULL;
+    const int curved = args[3] != Py_None, has_v = args[9] != Py_None;
+    enum { NB = 13 };
+    Buffer buf[NB];
+    memset(buf, 0, sizeof buf);
+    const char *names[NB] = {"a", "b", "c", "curved_c", "slope", "curve", "x", "w", "v", "grid", "offsets", "slack", "xs"};
+    PyObject *objs[NB] = {args[0], args[1], args[2], curved ? args[3] : args[2], args[5], args[6], args[7], args[8],
+                          has_v ? args[9] : args[8], args[10], args[11], args[12], args[13]};
+    for (int i = 0; i < NB; i++)
+        if (get_buffer(objs[i], &buf[i], i >= 11, names[i])) {
+            release(buf, NB);
+            return NULL;
+        }
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[9].view.len / D8 - 1;
+    const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0, T = curved && n > 0 ? buf[3].view.len / D8 / n : 0;
+    const Py_ssize_t k = n > 0 ? buf[10].view.len / D8 / n : 0;
+    int ok = n >= 1 && R * n * D8 == buf[0].view.len && blocks >= 0 && blocks + T <= R && k >= 1
+             && k * n * D8 == buf[10].view.len && buf[12].view.len == buf[10].view.len && buf[6].view.len == (n + 1) * D8
+             && buf[7].view.len == n * D8 && buf[8].view.len == n * D8 && (!curved || T * n * D8 == buf[3].view.len);
+    for (int i = 1; i < 6; i++)
+        ok = ok && (i == 3 || buf[i].view.len == buf[0].view.len);
+    ok = ok && buf[11].view.len == buf[0].view.len;
+    if (!ok) {
+        release(buf, NB);
+        PyErr_SetString(PyExc_ValueError, "profile_slack: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *cc = buf[3].view.buf;
+    const double *slope = buf[4].view.buf, *curve = buf[5].view.buf, *x = buf[6].view.buf, *w = buf[7].view.buf;
+    const double *v = buf[8].view.buf, *grid = buf[9].view.buf, *off = buf[10].view.buf;
+    double *slack = buf[11].view.buf, *xs = buf[12].view.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double span = grid[i + 1] - grid[i];
+        const double u = (x[i + 1] - x[i]) / (2.0 * span), wi = w[i], vi = has_v ? v[i] : 0.0;
+        const int shaped = curved && (wi != 0.0 || vi != 0.0);
+        for (Py_ssize_t r = 0; r < R; r++) {
+            const Py_ssize_t at = i * R + r;
+            double lhs = a[at] * x[i] + b[at] * u + wi * slope[at];
+            if (has_v)
+                lhs = lhs + vi * curve[at];
+            const double rhs = (shaped && r >= blocks && r < blocks + T) ? cc[i * T + r - blocks] : c[at];
+            slack[at] = rhs - lhs;
+        }
+        const double sq = span * span;
+        for (Py_ssize_t j = 0; j < k; j++) {
+            const double d = off[i * k + j], t = d - 0.5 * span;
+            double value = x[i] + 2.0 * u * d + wi * (d * (d - span));
+            if (has_v)
+                value = value + vi * ((2.0 / 3.0) * (t * t * t) + (sq * span) / 12.0 - (sq / 6.0) * d);
+            xs[i * k + j] = value;
+        }
+    }
+    release(buf, NB);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -2139,6 +2211,9 @@ static PyMethodDef methods[] = {
     {"dense_worst", (PyCFunction)(void (*)(void))dense_worst, METH_FASTCALL,
      "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out): per "
      "interval, the largest joint limit ratio at the points and between them, into out."},
+    {"profile_slack", (PyCFunction)(void (*)(void))profile_slack, METH_FASTCALL,
+     "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs): the rows' slack "
+     "and x at the sub-samples of a shaped profile, into slack and xs."},
     {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
      "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
      "curved_c): the stage rows, into the arrays."},

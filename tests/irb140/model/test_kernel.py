@@ -310,7 +310,8 @@ def test_kernel_optimal_time_law_equals_the_python_one(optimal_profiles, which, 
 @needs_kernel
 @pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
 def test_kernel_binding_limits_equal_the_python_selection(robot, case):
-    """Which limit binds each interval, and how (switches._view), and the envelope of the binding
+    """Which limit binds each interval, and how (switches._view, with the rows' slack and x at the
+    samples), and the envelope of the binding
     limits at the samples (switches._envelopes): the compiled and the numpy code agree exactly on
     every interval, along the planner's own passes (uniform and moved grids,
     first-order and shaped profiles) on hc, vc and sl under acceleration limits and hc under
@@ -336,6 +337,8 @@ def test_kernel_binding_limits_equal_the_python_selection(robot, case):
         seen.append(len(x) - 1)
         assert np.array_equal(fast.limit, slow.limit) and np.array_equal(fast.kind, slow.kind)
         assert fast.limit.dtype == slow.limit.dtype and (fast.limit >= 0).any()
+        # The rows' slack and x at the samples (profile_slack): the same operations, the same numbers.
+        assert np.array_equal(fast.slack, slow.slack) and np.array_equal(fast.xs, slow.xs)
         env = switches._envelopes(fast, fast.xs)
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(kernel, "KERNEL", None)

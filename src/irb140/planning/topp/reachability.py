@@ -175,8 +175,8 @@ class StageRows:
 
     @functools.cached_property
     def sample_offsets(self) -> np.ndarray:
-        """``s - s_i`` of every interval's sub-samples, shape (n, samples) (the same for every family)."""
-        return self.offset[:, : self.blocks].reshape(len(self.grid) - 1, -1, self.samples, 3)[:, 0, :, 0]
+        """``s - s_i`` of every interval's sub-samples, shape (n, samples) (the same for every family; contiguous)."""
+        return np.ascontiguousarray(self.offset[:, : self.blocks].reshape(len(self.grid) - 1, -1, self.samples, 3)[:, 0, :, 0])
 
     def with_c(self, c: np.ndarray) -> "StageRows":
         """The same rows with the right-hand side ``c``, keeping the cached properties (none of

@@ -76,6 +76,20 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     a braking arc is on that arc (the forward pass lands on the next set's top there): it gets that
     arc's limit (on sl this took the period error at 200 intervals from 2.4e-6 to 2.6e-8)."""
     n, k = len(rows.grid) - 1, rows.samples
+    shape = (n, -1, k, 3)
+    a, c = rows.a[:, :rows.blocks].reshape(shape), rows.c[:, :rows.blocks].reshape(shape)
+    q = rows.sdd_coefficient[:, :rows.blocks].reshape(shape)
+    if _kernel.KERNEL is not None:  # the slack, x at the samples and the selection below, compiled (the same rules)
+        slope, curve = rows.shift_basis
+        slack_all, xs = np.empty(rows.a.shape), np.empty((n, k))
+        as_doubles = np.ascontiguousarray
+        _kernel.KERNEL.profile_slack(rows.a, rows.b, as_doubles(rows.c), rows.curved_c, rows.blocks, slope, curve,
+                                     as_doubles(x, dtype=float), as_doubles(w, dtype=float),
+                                     None if v is None else as_doubles(v, dtype=float), rows.grid, rows.sample_offsets,
+                                     slack_all, xs)
+        limit, kind = _kernel.KERNEL.binding_limits(slack_all, *rows.selection_codes, k, ACTIVE)
+        return _View(a, q, c, slack_all[:, :rows.blocks].reshape(shape), rows.sample_offsets, np.array(limit),
+                     np.array(kind), xs, rows, rows.selection_codes[0])
     xs, _ = _sample_state(rows, x, w, v)
     u = diff1(x) / (2.0 * diff1(rows.grid))
     # Every row at the profile: a x(s) + q sdd(s) = a x_i + b u_i + w_i B1 + v_i B2 (with_slopes).
@@ -84,14 +98,7 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     if v is not None:
         lhs = lhs + v[:, None] * curve
     slack_all = rows.shaped_c(w, v) - lhs
-    shape = (n, -1, k, 3)
-    a, c = rows.a[:, :rows.blocks].reshape(shape), rows.c[:, :rows.blocks].reshape(shape)
-    q = rows.sdd_coefficient[:, :rows.blocks].reshape(shape)
     slack = slack_all[:, :rows.blocks].reshape(shape)
-    if _kernel.KERNEL is not None:  # the selection below, compiled (the same rules)
-        limit, kind = _kernel.KERNEL.binding_limits(slack_all, *rows.selection_codes, k, ACTIVE)
-        return _View(a, q, c, slack, rows.sample_offsets, np.array(limit), np.array(kind), xs, rows,
-                     rows.selection_codes[0])
     up, dn, xonly = rows.row_kinds
     f = slack.shape[1]
     worst = np.where(up | dn | xonly, slack.min(axis=2), np.inf).reshape(n, f * 3)
