@@ -1655,9 +1655,54 @@ static PyObject *envelopes(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
-/* fit3(design, values, out): switches._fit, the least-squares coefficients of design @ c = values
-   for a stack of small problems (design m x k x 3, values m x k, out m x 3), by the normal
-   equations solved with partial pivoting (numpy's matmul and LAPACK's gesv, to rounding). */
+/* The least-squares coefficients of design @ c = y (design k x 3, y k) by the normal equations
+   solved with partial pivoting (numpy's matmul and LAPACK's gesv, to rounding); -1 where they are
+   singular. */
+static int fit3_one(const double *dp, const double *yp, Py_ssize_t k, double *out)
+{
+    double A[3][4];
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++) {
+            double sum = 0.0;
+            for (Py_ssize_t r = 0; r < k; r++)
+                sum += dp[r * 3 + i] * dp[r * 3 + j];
+            A[i][j] = sum;
+        }
+        double sum = 0.0;
+        for (Py_ssize_t r = 0; r < k; r++)
+            sum += dp[r * 3 + i] * yp[r];
+        A[i][3] = sum;
+    }
+    for (int col = 0; col < 3; col++) { /* elimination with partial pivoting */
+        int pivot = col;
+        for (int r = col + 1; r < 3; r++)
+            if (fabs(A[r][col]) > fabs(A[pivot][col]))
+                pivot = r;
+        if (pivot != col)
+            for (int j = 0; j < 4; j++) {
+                const double t = A[col][j];
+                A[col][j] = A[pivot][j];
+                A[pivot][j] = t;
+            }
+        if (A[col][col] == 0.0)
+            return -1;
+        for (int r = col + 1; r < 3; r++) {
+            const double f = A[r][col] / A[col][col];
+            for (int j = col; j < 4; j++)
+                A[r][j] -= f * A[col][j];
+        }
+    }
+    for (int i = 2; i >= 0; i--) {
+        double sum = A[i][3];
+        for (int j = i + 1; j < 3; j++)
+            sum -= A[i][j] * out[j];
+        out[i] = sum / A[i][i];
+    }
+    return 0;
+}
+
+/* fit3(design, values, out): switches._fit, fit3_one for a stack of small problems (design
+   m x k x 3, values m x k, out m x 3). */
 static PyObject *fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1682,52 +1727,123 @@ static PyObject *fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     }
     const double *d = buf[0].view.buf, *y = buf[1].view.buf;
     double *out = buf[2].view.buf;
-    for (Py_ssize_t p = 0; p < m; p++) {
-        const double *dp = d + p * k * 3, *yp = y + p * k;
-        double A[3][4];
-        for (int i = 0; i < 3; i++) {
-            for (int j = 0; j < 3; j++) {
-                double sum = 0.0;
-                for (Py_ssize_t r = 0; r < k; r++)
-                    sum += dp[r * 3 + i] * dp[r * 3 + j];
-                A[i][j] = sum;
-            }
-            double sum = 0.0;
-            for (Py_ssize_t r = 0; r < k; r++)
-                sum += dp[r * 3 + i] * yp[r];
-            A[i][3] = sum;
+    for (Py_ssize_t p = 0; p < m; p++)
+        if (fit3_one(d + p * k * 3, y + p * k, k, out + p * 3)) {
+            release(buf, 3);
+            PyErr_SetString(PyExc_ArithmeticError, "fit3: singular normal equations");
+            return NULL;
         }
-        for (int col = 0; col < 3; col++) { /* elimination with partial pivoting */
-            int pivot = col;
-            for (int r = col + 1; r < 3; r++)
-                if (fabs(A[r][col]) > fabs(A[pivot][col]))
-                    pivot = r;
-            if (pivot != col)
-                for (int j = 0; j < 4; j++) {
-                    const double t = A[col][j];
-                    A[col][j] = A[pivot][j];
-                    A[pivot][j] = t;
-                }
-            if (A[col][col] == 0.0) {
-                release(buf, 3);
-                PyErr_SetString(PyExc_ArithmeticError, "fit3: singular normal equations");
-                return NULL;
-            }
-            for (int r = col + 1; r < 3; r++) {
-                const double f = A[r][col] / A[col][col];
-                for (int j = col; j < 4; j++)
-                    A[r][j] -= f * A[col][j];
-            }
-        }
-        for (int i = 2; i >= 0; i--) {
-            double sum = A[i][3];
-            for (int j = i + 1; j < 3; j++)
-                sum -= A[i][j] * out[p * 3 + j];
-            out[p * 3 + i] = sum / A[i][i];
-        }
-    }
     release(buf, 3);
     Py_RETURN_NONE;
+}
+
+/* shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, out_w, out_v):
+   switches.binding_shapes after its view: per interval, the envelope of the limits that bind it
+   at the sub-samples (switches._envelopes, from the rows' x and sdd coefficients a and q and right
+   sides c, n x rows, block columns first; xs the profile's x there, n x samples), and from it the
+   slope w and curvature v of sdd: the quadratic through the envelope in shape_terms's (1, t,
+   t^2 - D^2 / 12) where a bound on sdd binds, half the curvature of the parabola through it where a
+   bound on x does, the chord at rest at both ends or where a curved sdd would not leave (reach)
+   rest (reachability.rest_ends_held); out_w holds the fallback slopes on entry, kept elsewhere
+   (next to an unbound interval, or where the envelope is not finite), out_v zero there. */
+static PyObject *shapes_fit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 14) {
+        PyErr_SetString(PyExc_TypeError, "shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, "
+                                         "out_w, out_v) takes 14 arguments");
+        return NULL;
+    }
+    const long blocks = PyLong_AsLong(args[3]), k = PyLong_AsLong(args[4]);
+    if (PyErr_Occurred())
+        return NULL;
+    enum { NB = 12 };
+    Buffer buf[NB];
+    memset(buf, 0, sizeof buf);
+    const char *names[NB] = {"a", "q", "c", "xs", "codes", "limit", "kind", "x", "offsets", "grid", "out_w", "out_v"};
+    PyObject *objs[NB] = {args[0], args[1], args[2], args[5], args[6], args[7], args[8], args[9], args[10], args[11],
+                          args[12], args[13]};
+    for (int i = 0; i < NB; i++)
+        if (get_buffer(objs[i], &buf[i], i >= 10, names[i])) {
+            release(buf, NB);
+            return NULL;
+        }
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[9].view.len / D8 - 1;
+    const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0, F = n > 0 ? buf[4].view.len / D8 / n : 0;
+    int ok = n >= 1 && k >= 3 && k <= 64 && R * n * D8 == buf[0].view.len && buf[1].view.len == buf[0].view.len
+             && buf[2].view.len == buf[0].view.len && F % 3 == 0 && F * k == blocks && blocks <= R
+             && buf[3].view.len == n * k * D8 && buf[8].view.len == n * k * D8 && buf[5].view.len == n * D8
+             && buf[6].view.len == n * D8 && buf[7].view.len == (n + 1) * D8 && buf[10].view.len == n * D8
+             && buf[11].view.len == n * D8;
+    if (!ok) {
+        release(buf, NB);
+        PyErr_SetString(PyExc_ValueError, "shapes_fit: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *a = buf[0].view.buf, *q = buf[1].view.buf, *c = buf[2].view.buf, *xs = buf[3].view.buf;
+    const double *codes = buf[4].view.buf, *limit = buf[5].view.buf, *kind = buf[6].view.buf, *x = buf[7].view.buf;
+    const double *off = buf[8].view.buf, *grid = buf[9].view.buf;
+    double *out_w = buf[10].view.buf, *out_v = buf[11].view.buf;
+    const Py_ssize_t families = F / 3;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        out_v[i] = 0.0;
+        /* next to an interval bound by nothing the envelope is no arc's: the fallback there */
+        if (limit[i] < 0.0 || (i > 0 && limit[i - 1] < 0.0) || (i + 1 < n && limit[i + 1] < 0.0))
+            continue;
+        double env[64];
+        int finite = 1;
+        for (long s = 0; s < k; s++) { /* switches._envelopes */
+            const double xv = xs[i * k + s];
+            double up = INFINITY, lo = -INFINITY, xo = INFINITY;
+            for (Py_ssize_t f = 0; f < families; f++)
+                for (int col = 0; col < 3; col++) {
+                    const Py_ssize_t at = i * R + f * 3 * k + 3 * s + col;
+                    const double code = codes[i * F + 3 * f + col];
+                    const double b = (c[at] - a[at] * xv) / q[at];
+                    up = nan_min(up, code == 1.0 ? b : INFINITY);
+                    lo = nan_max(lo, code == -1.0 ? b : -INFINITY);
+                    xo = nan_min(xo, code == 2.0 && a[at] > 0.0 ? c[at] / a[at] : INFINITY);
+                }
+            env[s] = kind[i] > 0.0 ? up : (kind[i] < 0.0 ? lo : xo);
+            finite &= isfinite(env[s]) != 0;
+        }
+        if (!finite)
+            continue;
+        const double *d = off + i * k, span = grid[i + 1] - grid[i];
+        const double chord = (env[k - 1] - env[0]) / (d[k - 1] - d[0]);
+        const int starts = x[i] <= 0.0, ends = x[i + 1] <= 0.0;
+        double design[64 * 3], coef[3];
+        if (kind[i] == 0.0) { /* x = A + B d + C d^2 along the velocity limit: sdd = B / 2 + C d */
+            for (long s = 0; s < k; s++)
+                design[3 * s] = 1.0, design[3 * s + 1] = d[s], design[3 * s + 2] = d[s] * d[s];
+            if (fit3_one(design, env, k, coef))
+                goto singular;
+            out_w[i] = coef[2];
+        } else if (starts && ends) {
+            out_w[i] = chord;
+        } else {
+            for (long s = 0; s < k; s++) { /* shape_terms's y1 = t, y2 = t^2 - D^2 / 12 */
+                const double t = d[s] - 0.5 * span;
+                design[3 * s] = 1.0, design[3 * s + 1] = t, design[3 * s + 2] = t * t - (span * span) / 12.0;
+            }
+            if (fit3_one(design, env, k, coef))
+                goto singular;
+            const double w = coef[1], v = coef[2];
+            /* reachability.rest_ends_held: at rest at an end the curved sdd must leave (reach) rest there */
+            const double u = (x[i + 1] - x[i]) / (2.0 * span);
+            const double sdd_start = u - 0.5 * w * span + v * span * span / 6.0;
+            const double sdd_end = u + 0.5 * w * span + v * span * span / 6.0;
+            const int held = (starts && ends) || (starts && !(sdd_start > 0.0)) || (ends && !(sdd_end < 0.0));
+            out_w[i] = held ? chord : w;
+            out_v[i] = held ? 0.0 : v;
+        }
+    }
+    release(buf, NB);
+    Py_RETURN_NONE;
+singular:
+    release(buf, NB);
+    PyErr_SetString(PyExc_ArithmeticError, "shapes_fit: singular normal equations");
+    return NULL;
 }
 
 /* path_dynamics(k, q, dq, ddq, out): dynamics.path_dynamics at every row of q, dq, ddq (n x 3),
@@ -2204,6 +2320,9 @@ static PyMethodDef methods[] = {
      "envelopes(a, q, c, xs, codes, limit, kind, env): the binding limits' envelope at the samples, into env."},
     {"fit3", (PyCFunction)(void (*)(void))fit3, METH_FASTCALL,
      "fit3(design, values, out): least-squares coefficients of stacked three-column problems, into out."},
+    {"shapes_fit", (PyCFunction)(void (*)(void))shapes_fit, METH_FASTCALL,
+     "shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, out_w, out_v): the slope and "
+     "curvature of sdd along the binding limits' envelope, into out_w (the fallback on entry) and out_v."},
     {"path_dynamics", (PyCFunction)(void (*)(void))path_dynamics, METH_FASTCALL,
      "path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma of the torques along a path, into out."},
     {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,

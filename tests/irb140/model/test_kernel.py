@@ -498,6 +498,43 @@ def test_kernel_row_codes_equal_the_row_kinds(robot, case):
 
 
 @needs_kernel
+@pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
+def test_kernel_binding_shapes_equal_the_numpy_shapes(robot, case):
+    """The slope and curvature of sdd along the binding limits (switches.binding_shapes: envelope,
+    fits, chords, the rest rules) compiled (shapes_fit) and in numpy, along the planner's own passes
+    on hc, vc, sl (acceleration limits, from rest to rest) and hc under torque limits: equal to
+    rounding (the numpy fits solve with LAPACK); on the circles intervals of every kind are shaped
+    (curved, linear along a velocity limit or a chord, kept at the fallback), on sl all curved."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp import optimal, switches
+    from irb140.planning.topp.optimal import PathLimits, solve
+
+    name = "hc" if case == "torque" else case
+    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
+              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    real = switches.binding_shapes
+    kinds = set()
+
+    def both(rows, x, w, v, fallback):
+        fast = real(rows, x, w, v, fallback)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = real(rows, x, w, v, fallback)
+        for a, b in zip(fast, slow):
+            assert a.shape == b.shape and close(a, b, rel=1e-9)
+        kinds.update({"curved" if c else "linear" for c in slow[1] != 0.0} | {"fallback" for f in fast[0] == fallback if f})
+        return fast
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(optimal, "binding_shapes", both)
+        solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=80)
+    assert kinds == ({"curved"} if name == "sl" else {"curved", "linear", "fallback"})
+
+
+@needs_kernel
 @pytest.mark.parametrize("case", ["acceleration", "torque", "friction", "tool"])
 @pytest.mark.parametrize("moved", [False, True])
 def test_kernel_stage_rows_equal_the_numpy_rows(robot, case, moved):

@@ -188,6 +188,12 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     sub-samples (``solve_chain`` refuses fewer).
     """
     view = _view(rows, x, w, v)
+    if _kernel.KERNEL is not None:  # the envelopes, fits and rest rules below, compiled (the same formulas)
+        out_w, out_v = np.array(fallback, dtype=float), np.empty(len(view.limit))
+        _kernel.KERNEL.shapes_fit(rows.a, rows.sdd_coefficient, np.ascontiguousarray(rows.c), rows.blocks, rows.samples,
+                                  view.xs, view.codes, view.limit.astype(float), view.kind.astype(float),
+                                  np.ascontiguousarray(x, dtype=float), rows.sample_offsets, rows.grid, out_w, out_v)
+        return out_w, out_v
     env = _envelopes(view, view.xs)  # (n, k)
     out_w, out_v = np.array(fallback, dtype=float), np.zeros(len(view.limit))
     ok = np.all(np.isfinite(env), axis=1)
