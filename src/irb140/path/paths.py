@@ -170,11 +170,16 @@ class CircleArc:
 
     def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
-        s = np.asarray(s, dtype=float)[:, None]
+        s = np.asarray(s, dtype=float)
         u, v = np.asarray(self.zero_direction), np.asarray(self._v)
-        cs, sn = self.radius * np.cos(s), self.radius * np.sin(s)
-        radial = cs * u + sn * v
-        return np.asarray(self.center) + radial, cs * v - sn * u, -radial
+        # (r cos s, r sin s) times the plane's basis as one (n, 2) x (2, 3) product: half the time of
+        # broadcasting (n, 1) against (3,) (the planner's dense check evaluates 3400 points).
+        m = np.empty((len(s), 2))
+        np.cos(s, out=m[:, 0])
+        np.sin(s, out=m[:, 1])
+        m *= self.radius
+        radial = m @ np.array([u, v])
+        return np.asarray(self.center) + radial, m @ np.array([v, -u]), -radial
 
     def third_derivative_batch(self, s) -> np.ndarray:
         """Third derivative ``p'''(s) = -p'(s)`` on many path coordinates, shape (n, 3) (m/rad^3)."""
