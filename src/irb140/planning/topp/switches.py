@@ -255,50 +255,50 @@ def switch_points(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray |
     """
     n = len(rows.grid) - 1
     view = _view(rows, x, w, v)
-    lim, kind = view.limit, view.kind
+    lim, kind = view.limit.tolist(), view.kind.tolist()  # Python ints: the loop reads them one by one
     s = rows.grid[:-1, None] + view.d  # (n, k)
     out = []
-    bound = np.nonzero(lim >= 0)[0]
-    for i, j in zip(bound[:-1], bound[1:]):
-        if j - i > 2 or lim[i] == lim[j]:
-            continue  # (one unbound interval between is the switch's own: its sdd fits neither arc)
-        ka, kb = int(kind[i]), int(kind[j])
-        span_idx = list(range(i, j + 1))
-        pts = np.concatenate([s[span_idx[0]]] + [s[t][1:] for t in span_idx[1:]])
-        left = i - 1 if i >= 1 and lim[i - 1] == lim[i] else i
-        right = j + 1 if j + 1 <= n - 1 and lim[j + 1] == lim[j] else j
-        k = len(s[i])
+    bound = [i for i, limit in enumerate(lim) if limit >= 0]
+    with np.errstate(divide="ignore", invalid="ignore"):  # (a bound's q or a where it vanishes: not finite, skipped)
+        for i, j in zip(bound[:-1], bound[1:]):
+            if j - i > 2 or lim[i] == lim[j]:
+                continue  # (one unbound interval between is the switch's own: its sdd fits neither arc)
+            ka, kb = kind[i], kind[j]
+            span_idx = list(range(i, j + 1))
+            pts = np.concatenate([s[span_idx[0]]] + [s[t][1:] for t in span_idx[1:]])
+            left = i - 1 if i >= 1 and lim[i - 1] == lim[i] else i
+            right = j + 1 if j + 1 <= n - 1 and lim[j + 1] == lim[j] else j
+            k = len(s[i])
 
-        def on_both(limit, kk, xe, span_idx=span_idx, k=k):
-            """A limit's bound over the samples of intervals i..j (x = xe there)."""
-            parts = [_row_bound(view, t, limit, kk, xe[r * (k - 1): r * (k - 1) + k]) for r, t in enumerate(span_idx)]
-            return np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
+            def on_both(limit, kk, xe, span_idx=span_idx, k=k):
+                """A limit's bound over the samples of intervals i..j (x = xe there)."""
+                parts = [_row_bound(view, t, limit, kk, xe[r * (k - 1): r * (k - 1) + k]) for r, t in enumerate(span_idx)]
+                return np.concatenate([parts[0]] + [p[1:] for p in parts[1:]])
 
-        with np.errstate(divide="ignore", invalid="ignore"):
             if ka == kb and ka != 0:
                 xe = _continued_x(rows, x, w, v, left if ka > 0 else right, pts)
-                gap = on_both(int(lim[i]), ka, xe) - on_both(int(lim[j]), kb, xe)
+                gap = on_both(lim[i], ka, xe) - on_both(lim[j], kb, xe)
             elif ka > 0 and kb < 0:
                 gap = _continued_x(rows, x, w, v, left, pts) - _continued_x(rows, x, w, v, right, pts)
             elif ka > 0 and kb == 0:
-                gap = on_both(int(lim[j]), 0, pts) - _continued_x(rows, x, w, v, left, pts)
+                gap = on_both(lim[j], 0, pts) - _continued_x(rows, x, w, v, left, pts)
             elif ka == 0 and kb < 0:
-                gap = on_both(int(lim[i]), 0, pts) - _continued_x(rows, x, w, v, right, pts)
+                gap = on_both(lim[i], 0, pts) - _continued_x(rows, x, w, v, right, pts)
             elif ka == 0 and kb == 0:
-                gap = on_both(int(lim[i]), 0, pts) - on_both(int(lim[j]), 0, pts)
+                gap = on_both(lim[i], 0, pts) - on_both(lim[j], 0, pts)
             else:
                 continue
-        if not np.all(np.isfinite(gap)):
-            continue
-        change = np.nonzero(np.sign(gap[:-1]) * np.sign(gap[1:]) < 0.0)[0]
-        if len(change) != 1:
-            continue
-        at = int(change[0])
-        root = pts[at] + (pts[at + 1] - pts[at]) * gap[at] / (gap[at] - gap[at + 1])
-        lo = min(max(at - 1, 0), len(pts) - 3)  # the quadratic through three samples around it
-        roots = [r + root for r in _quadratic_roots(pts[lo:lo + 3] - root, gap[lo:lo + 3])]
-        roots = [r for r in roots if pts[at] <= r <= pts[at + 1]]
-        out.append(float(roots[0]) if len(roots) == 1 else root)
+            if not np.all(np.isfinite(gap)):
+                continue
+            change = np.nonzero(np.sign(gap[:-1]) * np.sign(gap[1:]) < 0.0)[0]
+            if len(change) != 1:
+                continue
+            at = int(change[0])
+            root = pts[at] + (pts[at + 1] - pts[at]) * gap[at] / (gap[at] - gap[at + 1])
+            lo = min(max(at - 1, 0), len(pts) - 3)  # the quadratic through three samples around it
+            roots = [r + root for r in _quadratic_roots(pts[lo:lo + 3] - root, gap[lo:lo + 3])]
+            roots = [r for r in roots if pts[at] <= r <= pts[at + 1]]
+            out.append(float(roots[0]) if len(roots) == 1 else root)
     return np.asarray(out, dtype=float)
 
 
