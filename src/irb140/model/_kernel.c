@@ -2020,30 +2020,32 @@ static PyObject *row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nar
 }
 
 /* stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit,
-   offset, curved_c): reachability.stage_rows's rows from the limit families p x + q sdd + r <= lim
-   (p, q, r: families x (n m + 1) x 3 at the sub-samples fine; lim: families x 3), the velocity
-   rows between sub-samples from Phi' and Phi'' (dq, ddq) and v_max = qd_max^2 shrunk, and the two
-   rows x >= 0, written scaled into a, b, c, scale, limit, offset (n x rows) and curved_c
-   (n x 3 m), with the same formulas in the same order of operations. */
+   offset, curved_c, sdd, slope, curve): reachability.stage_rows's rows from the limit families
+   p x + q sdd + r <= lim (p, q, r: families x (n m + 1) x 3 at the sub-samples fine; lim:
+   families x 3), the velocity rows between sub-samples from Phi' and Phi'' (dq, ddq) and
+   v_max = qd_max^2 shrunk, and the two rows x >= 0, written scaled into a, b, c, scale, limit,
+   offset (n x rows) and curved_c (n x 3 m), with the same formulas in the same order of
+   operations; and the rows' cached views: StageRows.sdd_coefficient (b - 2 offset a) and
+   shift_basis (a X1 + q Y1, a X2 + q Y2 at each row's offset, shape_terms) into sdd, slope, curve. */
 static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 19) {
+    if (nargs != 22) {
         PyErr_SetString(PyExc_TypeError, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, "
-                                         "a, b, c, scale, limit, offset, curved_c) takes 19 arguments");
+                                         "a, b, c, scale, limit, offset, curved_c, sdd, slope, curve) takes 22 arguments");
         return NULL;
     }
     const long m = PyLong_AsLong(args[2]);
     double null_scale, null_row;
     if (PyErr_Occurred() || read_float(args[10], &null_scale) || read_float(args[11], &null_row))
         return NULL;
-    enum { NB = 16 };
+    enum { NB = 19 };
     Buffer buf[NB];
     memset(buf, 0, sizeof buf);
     const char *names[NB] = {"fine", "grid", "p", "q", "r", "lim", "dq", "ddq", "v_max",
-                             "a", "b", "c", "scale", "limit", "offset", "curved_c"};
+                             "a", "b", "c", "scale", "limit", "offset", "curved_c", "sdd", "slope", "curve"};
     PyObject *objs[NB] = {args[0], args[1], args[3], args[4], args[5], args[6], args[7], args[8], args[9],
-                          args[12], args[13], args[14], args[15], args[16], args[17], args[18]};
+                          args[12], args[13], args[14], args[15], args[16], args[17], args[18], args[19], args[20], args[21]};
     for (int i = 0; i < NB; i++)
         if (get_buffer(objs[i], &buf[i], i >= 9, names[i])) {
             release(buf, NB);
@@ -2058,8 +2060,8 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
              && buf[15].view.len == n * T * D8;
     for (int i = 2; i < 5; i++)
         ok = ok && buf[i].view.len == F * nf * 3 * D8;
-    for (int i = 9; i < 15; i++)
-        ok = ok && buf[i].view.len == n * R * D8;
+    for (int i = 9; i < 19; i++)
+        ok = ok && (i == 15 || buf[i].view.len == n * R * D8);
     if (!ok) {
         release(buf, NB);
         PyErr_SetString(PyExc_ValueError, "stage_assemble: the arrays' shapes do not fit");
@@ -2070,6 +2072,7 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
     const double *vmax = buf[8].view.buf;
     double *A = buf[9].view.buf, *B = buf[10].view.buf, *C = buf[11].view.buf, *S = buf[12].view.buf;
     double *LIM = buf[13].view.buf, *OFF = buf[14].view.buf, *CC = buf[15].view.buf;
+    double *SDD = buf[16].view.buf, *SLOPE = buf[17].view.buf, *CURVE = buf[18].view.buf;
     double th[3 * 64];
     double *curve_h = m <= 64 ? th : PyMem_Malloc(sizeof(double) * (size_t)T);
     if (curve_h == NULL) {
@@ -2128,6 +2131,14 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
         }
         for (Py_ssize_t t = 0; t < T; t++)
             CC[i * T + t] = curve_h[t] / sc[blocks + t];
+        const double span = grid[i + 1] - grid[i], sq = span * span;
+        for (Py_ssize_t r = 0; r < R; r++) { /* sdd_coefficient and shift_basis, from the scaled rows */
+            const double d = off[r], q = b[r] - 2.0 * d * a[r], t = d - 0.5 * span, tt = t * t;
+            const double x1 = d * (d - span), x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d;
+            SDD[i * R + r] = q;
+            SLOPE[i * R + r] = a[r] * x1 + q * t;
+            CURVE[i * R + r] = a[r] * x2 + q * (tt - sq / 12.0);
+        }
     }
     if (curve_h != th)
         PyMem_Free(curve_h);
@@ -2309,6 +2320,57 @@ static PyObject *profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t
     Py_RETURN_NONE;
 }
 
+/* shifted_c(c, curved_c, blocks, slope, curve, w, v, out): reachability.with_slopes's right-hand
+   sides, StageRows.shaped_c (the velocity rows between sub-samples take curved_c on an interval
+   whose sdd is shaped; curved_c None: never) less w_i slope + v_i curve (v None: zero), into out. */
+static PyObject *shifted_c(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out) takes 8 arguments");
+        return NULL;
+    }
+    const long blocks = PyLong_AsLong(args[2]);
+    if (blocks == -1 && PyErr_Occurred())
+        return NULL;
+    const int curved = args[1] != Py_None, has_v = args[6] != Py_None;
+    enum { NB = 7 };
+    Buffer buf[NB];
+    memset(buf, 0, sizeof buf);
+    const char *names[NB] = {"c", "curved_c", "slope", "curve", "w", "v", "out"};
+    PyObject *objs[NB] = {args[0], curved ? args[1] : args[0], args[3], args[4], args[5], has_v ? args[6] : args[5], args[7]};
+    for (int i = 0; i < NB; i++)
+        if (get_buffer(objs[i], &buf[i], i == 6, names[i])) {
+            release(buf, NB);
+            return NULL;
+        }
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[4].view.len / D8;
+    const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0, T = curved && n > 0 ? buf[1].view.len / D8 / n : 0;
+    if (n < 1 || R * n * D8 != buf[0].view.len || buf[2].view.len != buf[0].view.len || buf[3].view.len != buf[0].view.len
+        || buf[6].view.len != buf[0].view.len || buf[5].view.len != n * D8 || blocks < 0 || blocks + T > R
+        || (curved && T * n * D8 != buf[1].view.len)) {
+        release(buf, NB);
+        PyErr_SetString(PyExc_ValueError, "shifted_c: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *c = buf[0].view.buf, *cc = buf[1].view.buf, *slope = buf[2].view.buf, *curve = buf[3].view.buf;
+    const double *w = buf[4].view.buf, *v = buf[5].view.buf;
+    double *out = buf[6].view.buf;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double wi = w[i], vi = has_v ? v[i] : 0.0;
+        const int shaped = curved && (wi != 0.0 || vi != 0.0);
+        for (Py_ssize_t r = 0; r < R; r++) {
+            const Py_ssize_t at = i * R + r;
+            double shift = wi * slope[at];
+            if (has_v)
+                shift = shift + vi * curve[at];
+            out[at] = ((shaped && r >= blocks && r < blocks + T) ? cc[i * T + r - blocks] : c[at]) - shift;
+        }
+    }
+    release(buf, NB);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -2333,9 +2395,11 @@ static PyMethodDef methods[] = {
     {"profile_slack", (PyCFunction)(void (*)(void))profile_slack, METH_FASTCALL,
      "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs): the rows' slack "
      "and x at the sub-samples of a shaped profile, into slack and xs."},
+    {"shifted_c", (PyCFunction)(void (*)(void))shifted_c, METH_FASTCALL,
+     "shifted_c(c, curved_c, blocks, slope, curve, w, v, out): the right-hand sides of shaped rows, into out."},
     {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
      "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
-     "curved_c): the stage rows, into the arrays."},
+     "curved_c, sdd, slope, curve): the stage rows and their sdd coefficients and shift basis, into the arrays."},
     {"row_codes", (PyCFunction)(void (*)(void))row_codes, METH_FASTCALL,
      "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only): the rows' kinds, into the arrays."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,

@@ -542,7 +542,9 @@ def test_kernel_stage_rows_equal_the_numpy_rows(robot, case, moved):
     between sub-samples and their curved right-hand sides, x >= 0, all scaled) assembled by the
     kernel and by numpy: equal (the same formulas in the same order), on a uniform grid and on one
     with gridpoints moved, under acceleration, torque (with friction) and tool limits; some velocity
-    rows between sub-samples are set (the tangent construction is exercised)."""
+    rows between sub-samples are set (the tangent construction is exercised). So are the rows'
+    sdd coefficients and shift basis the kernel makes with them, and the shaped right-hand sides
+    (with_slopes) of slopes and curvatures, some zero."""
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
     from irb140.planning.topp.optimal import PathLimits
@@ -564,10 +566,21 @@ def test_kernel_stage_rows_equal_the_numpy_rows(robot, case, moved):
         mp.setattr(reachability, "_kernel", types.SimpleNamespace(KERNEL=None))
         slow = stage_rows(jp, grid, 3, limits)
     assert (fast.samples, fast.blocks) == (slow.samples, slow.blocks)
-    for name in ("grid", "a", "b", "c", "scale", "limit", "offset", "curved_c"):
+    for name in ("grid", "a", "b", "c", "scale", "limit", "offset", "curved_c", "sdd_coefficient"):
         got, want = getattr(fast, name), getattr(slow, name)
         assert got.shape == want.shape and np.array_equal(got, want), name
     assert slow.a[:, slow.blocks:slow.blocks + 9].any()
+    # The shift basis the kernel made with the rows, and the shaped right-hand sides (with_slopes) from it.
+    for got, want in zip(fast.shift_basis, slow.shift_basis):
+        assert np.array_equal(got, want)
+    rng = np.random.default_rng(3)
+    n = len(grid) - 1
+    w = np.where(rng.random(n) < 0.3, 0.0, rng.normal(0.0, 5.0, n))
+    for v in (None, np.where(rng.random(n) < 0.3, 0.0, rng.normal(0.0, 50.0, n))):
+        shaped = reachability.with_slopes(fast, w, v).c
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(reachability, "_kernel", types.SimpleNamespace(KERNEL=None))
+            assert np.array_equal(shaped, reachability.with_slopes(slow, w, v).c)
 
 
 @needs_kernel

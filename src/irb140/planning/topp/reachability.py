@@ -391,11 +391,15 @@ def _compiled_rows(grid: np.ndarray, fine: np.ndarray, m: int, families: list, d
     width = blocks + 3 * m + 2
     p, q, r = (np.ascontiguousarray(np.stack([f[i] for f in families]), dtype=float) for i in range(3))
     lim = np.ascontiguousarray(np.stack([f[3] for f in families]), dtype=float)
-    a, b, c, scale, limit, offset = (np.empty((n, width)) for _ in range(6))
+    a, b, c, scale, limit, offset, sdd, slope, curve = (np.empty((n, width)) for _ in range(9))
     curved_c = np.empty((n, 3 * m))
     _kernel.KERNEL.stage_assemble(fine, grid, m, p, q, r, lim, np.ascontiguousarray(dq), np.ascontiguousarray(ddq),
-                                  np.ascontiguousarray(v_max), NULL_SCALE, NULL_ROW, a, b, c, scale, limit, offset, curved_c)
-    return StageRows(grid, a, b, c, scale, limit, k, blocks, offset, curved_c)
+                                  np.ascontiguousarray(v_max), NULL_SCALE, NULL_ROW, a, b, c, scale, limit, offset, curved_c,
+                                  sdd, slope, curve)
+    rows = StageRows(grid, a, b, c, scale, limit, k, blocks, offset, curved_c)
+    # The cached properties the kernel computed with the rows (the same formulas): set as computed.
+    rows.__dict__.update(sdd_coefficient=sdd, shift_basis=(slope, curve))
+    return rows
 
 
 def shape_terms(d: np.ndarray, span: np.ndarray):
@@ -448,6 +452,11 @@ def with_slopes(rows: StageRows, w: np.ndarray, v: np.ndarray | None = None) -> 
     ``u_i``, so the transition ``x_i+1 = x_i + 2 D u_i`` is unchanged.
     """
     slope, curve = rows.shift_basis
+    if _kernel.KERNEL is not None:  # compiled: shaped_c and the shift in one pass (the same operations)
+        c = np.empty(rows.c.shape)
+        _kernel.KERNEL.shifted_c(np.ascontiguousarray(rows.c), rows.curved_c, rows.blocks, slope, curve,
+                                 np.ascontiguousarray(w, dtype=float), None if v is None else np.ascontiguousarray(v, dtype=float), c)
+        return rows.with_c(c)
     shift = np.asarray(w, dtype=float)[:, None] * slope
     if v is not None:
         shift = shift + np.asarray(v, dtype=float)[:, None] * curve
