@@ -1885,47 +1885,13 @@ static PyObject *path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t
     Py_RETURN_NONE;
 }
 
-/* overshoot(a, b, c, scale, x, grid, samples, blocks, out): reachability.overshoot into out (n x
-   rows, zero beyond the block rows): per block row, the largest positive excess over its bound of
-   the quadratic through three consecutive sub-samples of its limit, among the triples its sample
-   belongs to (row units). The same formulas; numpy's NaN rules in its maxima. */
-static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* reachability.overshoot into out (n x rows, zero beyond the first width columns): for each sampled
+   limit, the largest positive excess over its bound of the quadratic through three consecutive
+   sub-samples (its vertex between the outer two), in row units; g holds 2 k doubles. */
+static void overshoot_rows(const double *a, const double *b, const double *c, const double *sc, const double *x,
+                           const double *grid, Py_ssize_t n, Py_ssize_t R, long k, long width, double *out, double *g)
 {
-    (void)self;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError, "overshoot(a, b, c, scale, x, grid, samples, blocks, out) takes 9 arguments");
-        return NULL;
-    }
-    const long k = PyLong_AsLong(args[6]), width = PyLong_AsLong(args[7]);
-    if (PyErr_Occurred())
-        return NULL;
-    Buffer buf[7];
-    memset(buf, 0, sizeof buf);
-    const char *names[7] = {"a", "b", "c", "scale", "x", "grid", "out"};
-    PyObject *objs[7] = {args[0], args[1], args[2], args[3], args[4], args[5], args[8]};
-    for (int i = 0; i < 7; i++)
-        if (get_buffer(objs[i], &buf[i], i == 6, names[i])) {
-            release(buf, 7);
-            return NULL;
-        }
-    const Py_ssize_t n = buf[5].view.len / (Py_ssize_t)sizeof(double) - 1;
-    const Py_ssize_t R = n > 0 ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
-    if (n < 1 || k < 3 || width < 0 || width > R || width % (3 * k) != 0 || buf[4].view.len != buf[5].view.len
-        || R * n * (Py_ssize_t)sizeof(double) != buf[0].view.len || buf[1].view.len != buf[0].view.len
-        || buf[2].view.len != buf[0].view.len || buf[3].view.len != buf[0].view.len || buf[6].view.len != buf[0].view.len) {
-        release(buf, 7);
-        PyErr_SetString(PyExc_ValueError, "overshoot: the arrays' shapes do not fit");
-        return NULL;
-    }
-    const double *a = buf[0].view.buf, *b = buf[1].view.buf, *c = buf[2].view.buf, *sc = buf[3].view.buf;
-    const double *x = buf[4].view.buf, *grid = buf[5].view.buf;
-    double *out = buf[6].view.buf;
-    memset(out, 0, (size_t)buf[6].view.len);
-    double *g = PyMem_Malloc(sizeof(double) * (size_t)(2 * k));
-    if (g == NULL) {
-        release(buf, 7);
-        return PyErr_NoMemory();
-    }
+    memset(out, 0, sizeof(double) * (size_t)(n * R));
     double *per = g + k;
     const Py_ssize_t families = width / (3 * k);
     for (Py_ssize_t i = 0; i < n; i++) {
@@ -1954,9 +1920,140 @@ static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nar
                 }
             }
     }
+}
+
+/* Check the shared arguments of overshoot and excess: a, b, c, scale, x, grid (objs[0..5]) and the
+   n x rows output (objs[last]); sets n and R. */
+static int overshoot_buffers(PyObject **objs, int count, Buffer *buf, const char **names, long k, long width,
+                             Py_ssize_t *n_out, Py_ssize_t *R_out, const char *who)
+{
+    for (int i = 0; i < count; i++)
+        if (get_buffer(objs[i], &buf[i], i == count - 1, names[i])) {
+            release(buf, count);
+            return -1;
+        }
+    const Py_ssize_t n = buf[5].view.len / (Py_ssize_t)sizeof(double) - 1;
+    const Py_ssize_t R = n > 0 ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
+    int ok = n >= 1 && k >= 3 && width >= 0 && width <= R && width % (3 * k) == 0 && buf[4].view.len == buf[5].view.len
+             && R * n * (Py_ssize_t)sizeof(double) == buf[0].view.len;
+    for (int i = 1; i < count; i++)
+        ok = ok && (i == 4 || i == 5 || buf[i].view.len == buf[0].view.len);
+    if (!ok) {
+        release(buf, count);
+        PyErr_Format(PyExc_ValueError, "%s: the arrays' shapes do not fit", who);
+        return -1;
+    }
+    *n_out = n, *R_out = R;
+    return 0;
+}
+
+/* overshoot(a, b, c, scale, x, grid, samples, blocks, out): reachability.overshoot, into out. */
+static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError, "overshoot(a, b, c, scale, x, grid, samples, blocks, out) takes 9 arguments");
+        return NULL;
+    }
+    const long k = PyLong_AsLong(args[6]), width = PyLong_AsLong(args[7]);
+    if (PyErr_Occurred())
+        return NULL;
+    Buffer buf[7];
+    memset(buf, 0, sizeof buf);
+    const char *names[7] = {"a", "b", "c", "scale", "x", "grid", "out"};
+    PyObject *objs[7] = {args[0], args[1], args[2], args[3], args[4], args[5], args[8]};
+    Py_ssize_t n, R;
+    if (overshoot_buffers(objs, 7, buf, names, k, width, &n, &R, "overshoot"))
+        return NULL;
+    double *g = PyMem_Malloc(sizeof(double) * (size_t)(2 * k));
+    if (g == NULL) {
+        release(buf, 7);
+        return PyErr_NoMemory();
+    }
+    overshoot_rows(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf, buf[4].view.buf, buf[5].view.buf,
+                   n, R, k, width, buf[6].view.buf, g);
     PyMem_Free(g);
     release(buf, 7);
     Py_RETURN_NONE;
+}
+
+/* excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out) -> bool: optimal._excess, the
+   rows' tightening where a limit rises above its planned bound between sub-samples by more than
+   margin / 2 of it (overshoot x limit): 1.25 times the overshoot, spread to the same row of the
+   neighbouring stages, and the velocity rows between sub-samples lowered with their sampled
+   rows (optimal._tighten_between), into out; False (out undefined) where nothing exceeds. */
+static PyObject *excess(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out) takes 11 arguments");
+        return NULL;
+    }
+    const long k = PyLong_AsLong(args[7]), width = PyLong_AsLong(args[8]);
+    double margin;
+    if (PyErr_Occurred() || read_float(args[9], &margin))
+        return NULL;
+    Buffer buf[8];
+    memset(buf, 0, sizeof buf);
+    const char *names[8] = {"a", "b", "c", "scale", "x", "grid", "limit", "out"};
+    PyObject *objs[8] = {args[0], args[1], args[2], args[3], args[5], args[6], args[4], args[10]};
+    Py_ssize_t n, R;
+    if (overshoot_buffers(objs, 8, buf, names, k, width, &n, &R, "excess"))
+        return NULL;
+    const double *a = buf[0].view.buf, *sc = buf[3].view.buf, *lim = buf[6].view.buf;
+    double *e = buf[7].view.buf;
+    double *over = PyMem_Malloc(sizeof(double) * (size_t)(n * R + 2 * k + 3 * n));
+    if (over == NULL) {
+        release(buf, 8);
+        return PyErr_NoMemory();
+    }
+    double *g = over + n * R, *in_x = g + 2 * k;
+    overshoot_rows(a, buf[1].view.buf, buf[2].view.buf, sc, buf[4].view.buf, buf[5].view.buf, n, R, k, width, over, g);
+    int any = 0;
+    for (Py_ssize_t at = 0; at < n * R; at++) { /* e0: 1.25 overshoot where it exceeds, in over */
+        const int bad = over[at] * sc[at] > 0.5 * margin * lim[at];
+        any |= bad;
+        over[at] = bad ? 1.25 * over[at] : 0.0;
+    }
+    if (!any) {
+        PyMem_Free(over);
+        release(buf, 8);
+        Py_RETURN_FALSE;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) /* spread to the neighbouring stages (from e0 on both sides) */
+        for (Py_ssize_t r = 0; r < R; r++) {
+            double v = over[i * R + r];
+            if (i > 0)
+                v = nan_max(v, over[(i - 1) * R + r]);
+            if (i + 1 < n)
+                v = nan_max(v, over[(i + 1) * R + r]);
+            e[i * R + r] = v;
+        }
+    const Py_ssize_t between = 3 * (k - 1);
+    if (width + between <= R) { /* optimal._tighten_between */
+        int cut_any = 0;
+        for (Py_ssize_t i = 0; i < n; i++)
+            for (int j = 0; j < 3; j++) {
+                double m = 0.0;
+                for (long s = 0; s < k; s++) {
+                    const Py_ssize_t at = i * R + 3 * s + j;
+                    const double cut = e[at] * sc[at], phi2 = a[at] * sc[at];
+                    const double val = cut > 0.0 ? cut / phi2 : 0.0;
+                    m = s == 0 ? val : nan_max(m, val);
+                }
+                in_x[3 * i + j] = isfinite(m) ? m : 0.0;
+                cut_any |= in_x[3 * i + j] != 0.0;
+            }
+        if (cut_any)
+            for (Py_ssize_t i = 0; i < n; i++)
+                for (Py_ssize_t t = 0; t < between; t++) {
+                    const Py_ssize_t at = i * R + width + t;
+                    e[at] = nan_max(e[at], in_x[3 * i + t % 3] / sc[at]);
+                }
+    }
+    PyMem_Free(over);
+    release(buf, 8);
+    Py_RETURN_TRUE;
 }
 
 /* row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only):
@@ -2400,6 +2497,9 @@ static PyMethodDef methods[] = {
     {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
      "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
      "curved_c, sdd, slope, curve): the stage rows and their sdd coefficients and shift basis, into the arrays."},
+    {"excess", (PyCFunction)(void (*)(void))excess, METH_FASTCALL,
+     "excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out) -> whether a limit exceeds; the rows' "
+     "tightening into out."},
     {"row_codes", (PyCFunction)(void (*)(void))row_codes, METH_FASTCALL,
      "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only): the rows' kinds, into the arrays."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,

@@ -441,10 +441,12 @@ def test_kernel_path_dynamics_equal_the_numpy_closed_forms(robot, name):
 
 @needs_kernel
 @pytest.mark.parametrize("case", ["hc", "torque"])
-def test_kernel_overshoot_equals_the_python_model(robot, case):
-    """How far each limit rises above its bound between sub-samples (reachability.overshoot), at
-    every profile the planner refines: the compiled and the numpy model agree to rounding, and
-    some rows do rise (the model is exercised)."""
+def test_kernel_excess_equals_the_python_refinement(robot, case):
+    """How far each limit rises above its bound between sub-samples (reachability.overshoot) and the
+    rows' tightening made of it (optimal._excess: spread to the neighbouring stages, the velocity
+    rows between sub-samples lowered with their samples), at every profile the planner refines: the
+    compiled (excess) and the numpy code agree to rounding, and some rows are tightened, under torque
+    limits velocity rows between sub-samples among them (the whole rule is exercised)."""
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
     from irb140.planning.topp import optimal
@@ -453,23 +455,26 @@ def test_kernel_overshoot_equals_the_python_model(robot, case):
     qd = (3.4907, 3.4907, 4.5379)
     limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
               else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
-    real = optimal.overshoot
-    rose = []
+    real = optimal._excess
+    cut, between = [], []
 
     def both(rows, x):
         fast = real(rows, x)
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(kernel, "KERNEL", None)
             slow = real(rows, x)
-        assert fast.shape == slow.shape
-        assert np.allclose(fast, slow, rtol=1e-12, atol=1e-15 * max(np.abs(slow).max(), 1.0))
-        rose.append(bool((slow > 0.0).any()))
+        assert (fast is None) == (slow is None)
+        if slow is not None:
+            assert fast.shape == slow.shape
+            assert np.allclose(fast, slow, rtol=1e-12, atol=1e-15 * max(np.abs(slow).max(), 1.0))
+            between.append(bool(slow[:, rows.blocks:rows.blocks + 3 * (rows.samples - 1)].any()))
+        cut.append(slow is not None)
         return fast
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(optimal, "overshoot", both)
+        mp.setattr(optimal, "_excess", both)
         solve(JointPath(robot.params, preset("hc")), (-3.14159, 3.14159), limits, "zero", "zero", intervals=50)
-    assert rose and any(rose)
+    assert any(cut) and not all(cut) and (any(between) or case == "hc")  # (on hc the velocity rows are not cut)
 
 
 @needs_kernel

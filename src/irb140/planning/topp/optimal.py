@@ -923,6 +923,13 @@ def _excess(rows: StageRows, x: np.ndarray):
     tightening is 1.25 times the excess, spread to the same limit in the neighbouring stages,
     whose sdd the re-solve changes too. None when nothing exceeds.
     """
+    if _kernel.KERNEL is not None:  # compiled: overshoot, tightening, spread and _tighten_between in one pass
+        e = np.empty(rows.a.shape)
+        as_doubles = np.ascontiguousarray
+        if not _kernel.KERNEL.excess(rows.a, rows.b, as_doubles(rows.c), rows.scale, rows.limit, as_doubles(x, dtype=float),
+                                     rows.grid, rows.samples, rows.blocks, MARGIN, e):
+            return None
+        return e
     over = overshoot(rows, x)
     bad = over * rows.scale > 0.5 * MARGIN * rows.limit
     if not bad.any():
