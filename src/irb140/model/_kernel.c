@@ -2328,16 +2328,18 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
             }
         }
         double worst = -INFINITY;
-        for (int l = 0; l < L; l++) {
-            for (Py_ssize_t p = 0; p < per; p++)
-                worst = nan_max(worst, r[p * L + l]);
-            for (Py_ssize_t p = 1; p + 1 < per; p++) { /* the quadratic through points p - 1, p, p + 1 */
-                const double g0 = r[(p - 1) * L + l], g1 = r[p * L + l], g2 = r[(p + 1) * L + l];
-                const double curv = g0 - 2.0 * g1 + g2, d = g2 - g0;
-                if (curv < 0.0 && fabs((g0 - g2) / (2.0 * curv)) < 1.0)
-                    worst = nan_max(worst, g1 - d * d / (8.0 * curv));
-            }
-        }
+        for (Py_ssize_t p = 0; p < per * L; p++)
+            worst = nan_max(worst, r[p]);
+        if (!isnan(worst))
+            for (int l = 0; l < L; l++)
+                for (Py_ssize_t p = 1; p + 1 < per; p++) { /* the quadratic through points p - 1, p, p + 1 */
+                    const double g0 = r[(p - 1) * L + l], g1 = r[p * L + l], g2 = r[(p + 1) * L + l];
+                    const double curv = g0 - 2.0 * g1 + g2, d = g2 - g0;
+                    /* with its vertex within one spacing of p, |d| < 2 |curv|: the peak is below g1 + |d| / 4
+                       (a triple that cannot raise the worst is skipped) */
+                    if (curv < 0.0 && g1 + 0.25 * fabs(d) > worst && fabs((g0 - g2) / (2.0 * curv)) < 1.0)
+                        worst = nan_max(worst, g1 - d * d / (8.0 * curv));
+                }
         out[iv] = worst;
     }
     PyMem_Free(r);

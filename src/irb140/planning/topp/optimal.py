@@ -713,7 +713,7 @@ def solve_chain(
             if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
                 return None
             try:
-                profiles = [OptimalProfile(tuple(g), tuple(x), w=tuple(w), v=tuple(v))
+                profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist()), v=tuple(v.tolist()))
                             for g, x, w, v in zip(grids, trial, trial_w, trial_v)]
             except ProfileError:  # a curved interval at rest that would not leave rest: not this shape
                 return None
@@ -753,7 +753,8 @@ def solve_chain(
         if slope_passes > 1:
             try:
                 x1 = plain(w1, zeros)
-                lower = sum(OptimalProfile(tuple(g), tuple(x), w=tuple(w)).period() for g, x, w in zip(grids, x1, w1))
+                lower = sum(OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist())).period()
+                            for g, x, w in zip(grids, x1, w1))
                 cur = x1, w1, zeros, rows
             except InfeasibleError:
                 cur = None
@@ -794,7 +795,7 @@ def solve_chain(
                 candidates.append((got[1], grids, got[0], w1, zeros))
             else:
                 xs = first_order()
-                candidates.append((sum(OptimalProfile(tuple(g), tuple(x)).period() for g, x in zip(grids, xs)),
+                candidates.append((sum(OptimalProfile(tuple(g.tolist()), tuple(x.tolist())).period() for g, x in zip(grids, xs)),
                                    grids, xs, zeros, zeros))
     _, grids, xs, ws, vs = min(candidates, key=lambda c: c[0])
     elapsed = time.perf_counter() - t0
