@@ -692,18 +692,17 @@ static int joint_point_at(double a1, double a2, double a3, double d1, int up, co
     double psi = acos(cp), sp = sqrt((1.0 - cp) * (1.0 + cp)); /* sin psi, without sin(acos) */
     if (up)
         psi = -psi, sp = -sp;
-    /* phi2 = A - B with A = atan2(hh, rho), B = atan2(a3 sin psi, a2 + a3 cos psi); their sines and
-       cosines from the same vectors (the planar partials need sin and cos of q2 and q2 + q3, not
-       the angles: q2 = pi/2 - phi2, q2 + q3 = -(phi2 + psi) modulo 2 pi). */
+    /* phi2 = A - B with A = atan2(hh, rho), B = atan2(a3 sin psi, a2 + a3 cos psi): its sine and
+       cosine from the two vectors, and the planar partials from those (they need sin and cos of
+       q2 = pi/2 - phi2 and q2 + q3 = -(phi2 + psi) modulo 2 pi, not the angles). */
     const double bx = a2 + a3 * cp, by = a3 * sp;
     const double la = sqrt(rho * rho + hh * hh), lb = sqrt(bx * bx + by * by);
     if (!(la > 0.0 && lb > 0.0))
         return 0;
-    const double phi2 = atan2(hh, rho) - atan2(by, bx);
-    q[1] = remainder(M_PI / 2 - phi2, 2.0 * M_PI);
-    q[2] = -psi - M_PI / 2;
     const double ca = rho / la, sa = hh / la, cb = bx / lb, sb = by / lb;
     const double cphi = ca * cb + sa * sb, sphi = sa * cb - ca * sb;
+    q[1] = remainder(M_PI / 2 - atan2(sphi, cphi), 2.0 * M_PI); /* phi2 = A - B modulo 2 pi: one atan2 */
+    q[2] = -psi - M_PI / 2;
     /* kinematics.path_rates */
     Partials pp;
     planar_partials_of(a1, a2, a3, y / horizontal, x / horizontal, cphi, sphi, -(sphi * cp + cphi * sp),
@@ -2299,7 +2298,9 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
     }
     const int L = 3 * (1 + acc + trq);
     const double lo = pr.g[0], hi = pr.g[pr.n];
-    Py_ssize_t at = 0;
+    Py_ssize_t at = 0, held = -1;
+    int rest = 0;
+    double g0 = 0.0, span = 0.0, sq = 0.0, p3 = 0.0, x0 = 0.0, u = 0.0, w = 0.0, cv = 0.0;
     for (Py_ssize_t iv = 0; iv < intervals; iv++) {
         for (Py_ssize_t p = 0; p < per; p++) {
             const Py_ssize_t i = iv * per + p;
@@ -2310,7 +2311,26 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
                 while (at + 1 < pr.n && si >= pr.g[at + 1])
                     at++;
             double xs, sdd;
-            profile_state(&pr, at, si, &xs, &sdd);
+            if (at != held) { /* the interval's constants, once (profile_state's formulas) */
+                held = at;
+                rest = (at == 0 && (pr.rest & 1)) || (at == pr.n - 1 && (pr.rest & 2));
+                g0 = pr.g[at], span = pr.g[at + 1] - pr.g[at], sq = span * span, p3 = pow(span, 3.0) / 8.0;
+                x0 = pr.x[at], u = pr.u[at], w = pr.w[at], cv = pr.v[at];
+            }
+            if (rest) {
+                profile_state(&pr, at, si, &xs, &sdd);
+            } else {
+                const double d = si - g0, t = d - 0.5 * span;
+                double xv;
+                if (cv == 0.0) {
+                    xv = x0 + 2.0 * u * d + w * (d * d - span * d);
+                    sdd = u + w * t;
+                } else {
+                    xv = x0 + 2.0 * u * d + w * (d * d - span * d) + cv * (2.0 * ((t * t * t + p3) / 3.0 - sq * d / 12.0));
+                    sdd = u + w * t + cv * (t * t - sq / 12.0);
+                }
+                xs = 0.0 > xv ? 0.0 : xv;
+            }
             const double h = sqrt(xs), hh = h * h;
             double *ri = r + p * L;
             for (int j = 0; j < 3; j++) {
