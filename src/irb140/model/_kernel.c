@@ -2490,6 +2490,189 @@ static PyObject *shifted_c(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* One limit's bound at interval i's sub-sample s (switches._row_bound): on x where kind is 0
+   (c / a), else on sdd with x = xv ((c - a x) / q). */
+static double row_bound_at(const double *a, const double *q, const double *c, Py_ssize_t R, long k, Py_ssize_t i,
+                           long limit, double kind, long s, double xv)
+{
+    const Py_ssize_t at = i * R + (limit / 3) * 3 * k + 3 * s + limit % 3;
+    return kind == 0.0 ? c[at] / a[at] : (c[at] - a[at] * xv) / q[at];
+}
+
+/* Interval i's polynomial x(s) continued to s (switches._continued_x, shape_terms's X1, X2). */
+static double continued_x(const double *x, const double *w, const double *v, const double *grid, Py_ssize_t i, double s)
+{
+    const double span = grid[i + 1] - grid[i], u = (x[i + 1] - x[i]) / (2.0 * span), d = s - grid[i];
+    const double t = d - 0.5 * span, tt = t * t, sq = span * span;
+    const double x1 = d * (d - span), x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d;
+    return x[i] + 2.0 * u * d + w[i] * x1 + (v == NULL ? 0.0 : v[i] * x2);
+}
+
+/* switches._quadratic_roots: the real roots of the quadratic through (z_m, g_m), m = 0, 1, 2. */
+static int quadratic_roots(const double *z, const double *g, double *roots)
+{
+    const double f01 = (g[1] - g[0]) / (z[1] - z[0]), f12 = (g[2] - g[1]) / (z[2] - z[1]);
+    const double a = (f12 - f01) / (z[2] - z[0]);
+    const double b = f01 - a * (z[0] + z[1]);
+    const double c = g[0] - f01 * z[0] + a * z[0] * z[1];
+    if (a == 0.0) {
+        if (b == 0.0)
+            return 0;
+        roots[0] = -c / b;
+        return 1;
+    }
+    const double disc = b * b - 4.0 * a * c;
+    if (disc < 0.0)
+        return 0;
+    const double qq = -0.5 * (b + copysign(sqrt(disc), b));
+    roots[0] = qq / a;
+    if (qq == 0.0)
+        return 1;
+    roots[1] = c / qq;
+    return 2;
+}
+
+/* switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets) -> list of float:
+   switches.switch_points after its view, the same rules and formulas: where the binding limit
+   (limit, kind per interval, limit < 0 where none binds) changes between consecutive bound
+   intervals (at most one unbound between), the sign change of the gap between the two arcs over
+   their sub-samples, refined by the quadratic through three samples around it. a, q, c: the
+   rows' x and sdd coefficients and right sides (n x rows, block columns first); x, w, v (None:
+   zero) the profile; offsets (n x samples) s - s_i of the sub-samples. */
+static PyObject *switch_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets) takes 11 arguments");
+        return NULL;
+    }
+    const long k = PyLong_AsLong(args[3]);
+    if (k == -1 && PyErr_Occurred())
+        return NULL;
+    const int has_v = args[8] != Py_None;
+    enum { NB = 10 };
+    Buffer buf[NB];
+    memset(buf, 0, sizeof buf);
+    const char *names[NB] = {"a", "q", "c", "limit", "kind", "x", "w", "v", "grid", "offsets"};
+    PyObject *objs[NB] = {args[0], args[1], args[2], args[4], args[5], args[6], args[7], has_v ? args[8] : args[7],
+                          args[9], args[10]};
+    for (int i = 0; i < NB; i++)
+        if (get_buffer(objs[i], &buf[i], 0, names[i])) {
+            release(buf, NB);
+            return NULL;
+        }
+    const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[8].view.len / D8 - 1;
+    const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0;
+    if (n < 1 || k < 3 || k > 64 || R * n * D8 != buf[0].view.len || buf[1].view.len != buf[0].view.len
+        || buf[2].view.len != buf[0].view.len || buf[3].view.len != n * D8 || buf[4].view.len != n * D8
+        || buf[5].view.len != (n + 1) * D8 || buf[6].view.len != n * D8 || buf[7].view.len != n * D8
+        || buf[9].view.len != n * k * D8) {
+        release(buf, NB);
+        PyErr_SetString(PyExc_ValueError, "switch_points: the arrays' shapes do not fit");
+        return NULL;
+    }
+    const double *a = buf[0].view.buf, *q = buf[1].view.buf, *c = buf[2].view.buf, *lim = buf[3].view.buf;
+    const double *kind = buf[4].view.buf, *x = buf[5].view.buf, *w = buf[6].view.buf;
+    const double *v = has_v ? buf[7].view.buf : NULL, *grid = buf[8].view.buf, *off = buf[9].view.buf;
+    PyObject *out = PyList_New(0);
+    if (out == NULL) {
+        release(buf, NB);
+        return NULL;
+    }
+    double pts[3 * 64], gap[3 * 64], xe[3 * 64];
+    Py_ssize_t prev = -1;
+    for (Py_ssize_t j = 0; j < n; j++) {
+        if (lim[j] < 0.0)
+            continue;
+        const Py_ssize_t i = prev;
+        prev = j;
+        if (i < 0 || j - i > 2 || lim[i] == lim[j])
+            continue; /* (one unbound interval between is the switch's own: its sdd fits neither arc) */
+        const double ka = kind[i], kb = kind[j];
+        Py_ssize_t m = 0; /* the samples of intervals i..j, shared ends once */
+        for (Py_ssize_t t = i; t <= j; t++)
+            for (long s = t == i ? 0 : 1; s < k; s++)
+                pts[m++] = grid[t] + off[t * k + s];
+        const Py_ssize_t left = (i >= 1 && lim[i - 1] == lim[i]) ? i - 1 : i;
+        const Py_ssize_t right = (j + 1 <= n - 1 && lim[j + 1] == lim[j]) ? j + 1 : j;
+        /* Each arc: 0 its x continued (from `from`), 1 a bound (limit, kind) with x = xe, 2 a bound on x. */
+        int kind_a, kind_b;
+        Py_ssize_t from_a = 0, from_b = 0;
+        if (ka == kb && ka != 0.0) {
+            kind_a = kind_b = 1;
+            const Py_ssize_t from = ka > 0.0 ? left : right;
+            for (Py_ssize_t p = 0; p < m; p++)
+                xe[p] = continued_x(x, w, v, grid, from, pts[p]);
+        } else if (ka > 0.0 && kb < 0.0) {
+            kind_a = kind_b = 0, from_a = left, from_b = right;
+        } else if (ka > 0.0 && kb == 0.0) {
+            kind_a = 2, kind_b = 0, from_b = left; /* the velocity limit's f less the arc's x */
+        } else if (ka == 0.0 && kb < 0.0) {
+            kind_a = 2, kind_b = 0, from_b = right;
+        } else if (ka == 0.0 && kb == 0.0) {
+            kind_a = kind_b = 2;
+        } else {
+            continue;
+        }
+        /* the limit of each side: ka > 0, kb == 0 takes the velocity limit of j; ka == 0, kb < 0 that of i */
+        const double limit_a = (ka > 0.0 && kb == 0.0) ? lim[j] : lim[i], limit_b = lim[j];
+        int finite = 1;
+        for (Py_ssize_t p = 0; p < m; p++) {
+            /* the interval holding sample p (a shared end belongs to the earlier one) and its sample index */
+            const Py_ssize_t r = p == 0 ? 0 : (p - 1) / (k - 1), t = i + r;
+            const long s = (long)(p - r * (k - 1));
+            double side[2];
+            for (int h = 0; h < 2; h++) {
+                const int kk = h == 0 ? kind_a : kind_b;
+                const double limit = h == 0 ? limit_a : limit_b;
+                if (kk == 0)
+                    side[h] = continued_x(x, w, v, grid, h == 0 ? from_a : from_b, pts[p]);
+                else if (kk == 1)
+                    side[h] = row_bound_at(a, q, c, R, k, t, (long)limit, h == 0 ? ka : kb, s, xe[p]);
+                else
+                    side[h] = row_bound_at(a, q, c, R, k, t, (long)limit, 0.0, s, 0.0);
+            }
+            gap[p] = side[0] - side[1];
+            finite &= isfinite(gap[p]) != 0;
+        }
+        if (!finite)
+            continue;
+        Py_ssize_t at = -1, changes = 0;
+        for (Py_ssize_t p = 0; p + 1 < m; p++) {
+            const double s0 = (gap[p] > 0.0) - (gap[p] < 0.0), s1 = (gap[p + 1] > 0.0) - (gap[p + 1] < 0.0);
+            if (s0 * s1 < 0.0)
+                at = p, changes++;
+        }
+        if (changes != 1)
+            continue;
+        const double root = pts[at] + (pts[at + 1] - pts[at]) * gap[at] / (gap[at] - gap[at + 1]);
+        Py_ssize_t lo = at - 1 < 0 ? 0 : at - 1;
+        if (lo > m - 3)
+            lo = m - 3;
+        double z[3], roots[2];
+        for (int e = 0; e < 3; e++)
+            z[e] = pts[lo + e] - root;
+        const int count = quadratic_roots(z, gap + lo, roots);
+        int inside = 0;
+        double found = root;
+        for (int e = 0; e < count; e++) {
+            const double rr = roots[e] + root;
+            if (pts[at] <= rr && rr <= pts[at + 1])
+                inside++, found = rr;
+        }
+        PyObject *value = PyFloat_FromDouble(inside == 1 ? found : root);
+        if (value == NULL || PyList_Append(out, value) < 0) {
+            Py_XDECREF(value);
+            Py_DECREF(out);
+            release(buf, NB);
+            return NULL;
+        }
+        Py_DECREF(value);
+    }
+    release(buf, NB);
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"backward", (PyCFunction)(void (*)(void))backward, METH_FASTCALL,
      "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty."},
@@ -2516,6 +2699,8 @@ static PyMethodDef methods[] = {
      "and x at the sub-samples of a shaped profile, into slack and xs."},
     {"shifted_c", (PyCFunction)(void (*)(void))shifted_c, METH_FASTCALL,
      "shifted_c(c, curved_c, blocks, slope, curve, w, v, out): the right-hand sides of shaped rows, into out."},
+    {"switch_points", (PyCFunction)(void (*)(void))switch_points, METH_FASTCALL,
+     "switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets) -> list of the binding limits' switches."},
     {"stage_assemble", (PyCFunction)(void (*)(void))stage_assemble, METH_FASTCALL,
      "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, "
      "curved_c, sdd, slope, curve): the stage rows and their sdd coefficients and shift basis, into the arrays."},

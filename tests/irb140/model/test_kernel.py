@@ -504,6 +504,42 @@ def test_kernel_row_codes_equal_the_row_kinds(robot, case):
 
 @needs_kernel
 @pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
+@pytest.mark.parametrize("intervals", [40, 200])
+def test_kernel_switch_points_equal_the_python_search(robot, case, intervals):
+    """Where the binding limit switches (switches.switch_points: the gap between the two arcs over
+    their sub-samples, its sign change refined by a quadratic), compiled and in Python, at the
+    planner's own profile on hc, vc, sl (acceleration limits) and hc under torque limits: the same
+    points, bit for bit; switches are found on the circles."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp import optimal, switches
+    from irb140.planning.topp.optimal import PathLimits, solve
+
+    name = "hc" if case == "torque" else case
+    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
+              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    real = switches.switch_points
+    found = []
+
+    def both(rows, x, w, v=None):
+        fast = real(rows, x, w, v)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(kernel, "KERNEL", None)
+            slow = real(rows, x, w, v)
+        assert fast.shape == slow.shape and np.array_equal(fast, slow)
+        found.append(len(slow))
+        return fast
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(optimal, "switch_points", both)
+        solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=intervals)
+    assert found and (name == "sl" or max(found) > 0)
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
 def test_kernel_binding_shapes_equal_the_numpy_shapes(robot, case):
     """The slope and curvature of sdd along the binding limits (switches.binding_shapes: envelope,
     fits, chords, the rest rules) compiled (shapes_fit) and in numpy, along the planner's own passes

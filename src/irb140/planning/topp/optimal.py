@@ -176,26 +176,30 @@ class OptimalProfile:
     def __post_init__(self) -> None:
         g = np.asarray(self.grid, dtype=float)
         x = np.maximum(np.asarray(self.x, dtype=float), 0.0)
-        u = diff1(x) / (2.0 * diff1(g))
+        span = diff1(g)
+        u = diff1(x) / (2.0 * span)
         w = np.zeros(len(u)) if self.w is None else np.asarray(self.w, dtype=float)
-        if w.shape != u.shape or not np.all(np.isfinite(w)):
+        if w.shape != u.shape or not np.isfinite(w).all():
             raise ProfileError(f"w must hold {len(u)} finite slopes, one per interval")
         v = np.zeros(len(u)) if self.v is None else np.asarray(self.v, dtype=float)
-        if v.shape != u.shape or not np.all(np.isfinite(v)):
+        if v.shape != u.shape or not np.isfinite(v).all():
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
-        # An interval at rest at an end with sdd curved must leave rest there (or come to rest):
-        # sdd > 0 at a start from rest, < 0 at an end at rest; at rest at both ends, no curvature.
-        held, sdd_start, sdd_end = rest_ends_held(x, w, v, diff1(g))
-        wrong = (v != 0.0) & held
-        if np.any(wrong):
-            raise ProfileError(f"v on an interval at rest at an end must leave or reach rest there (interval "
-                               f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
-                               f"{float(sdd_end[wrong][0]):.6g} at its end)")
+        curved = v != 0.0
+        any_curved = bool(curved.any())
+        if any_curved:
+            # An interval at rest at an end with sdd curved must leave rest there (or come to rest):
+            # sdd > 0 at a start from rest, < 0 at an end at rest; at rest at both ends, no curvature.
+            held, sdd_start, sdd_end = rest_ends_held(x, w, v, span)
+            wrong = curved & held
+            if wrong.any():
+                raise ProfileError(f"v on an interval at rest at an end must leave or reach rest there (interval "
+                                   f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
+                                   f"{float(sdd_end[wrong][0]):.6g} at its end)")
         rest = tuple(bool(v) for v in self.rest_ends)
         if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
             raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
         object.__setattr__(self, "rest_ends", rest)
-        object.__setattr__(self, "_curved", bool(np.any(v != 0.0)))
+        object.__setattr__(self, "_curved", any_curved)
         for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w), ("_v", v)):
             object.__setattr__(self, name, value)
         # Python floats of the arrays, for the one-point evaluations (tolist: the same values).

@@ -255,6 +255,12 @@ def switch_points(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray |
     """
     n = len(rows.grid) - 1
     view = _view(rows, x, w, v)
+    if _kernel.KERNEL is not None:  # compiled: the same rules and formulas
+        as_doubles = np.ascontiguousarray
+        return np.asarray(_kernel.KERNEL.switch_points(
+            rows.a, rows.sdd_coefficient, as_doubles(rows.c), rows.samples, view.limit.astype(float), view.kind.astype(float),
+            as_doubles(x, dtype=float), as_doubles(w, dtype=float), None if v is None else as_doubles(v, dtype=float),
+            rows.grid, rows.sample_offsets), dtype=float)
     lim, kind = view.limit.tolist(), view.kind.tolist()  # Python ints: the loop reads them one by one
     s = rows.grid[:-1, None] + view.d  # (n, k)
     out = []
