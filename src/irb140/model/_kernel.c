@@ -71,6 +71,15 @@ static PyObject *list3(const double *v)
 }
 
 /* A float argument. */
+/* The argument count of a METH_FASTCALL function: a TypeError naming its signature otherwise. */
+#define EXPECT_ARGS(count, signature)                                                              \
+    do {                                                                                           \
+        if (nargs != (count)) {                                                                    \
+            PyErr_SetString(PyExc_TypeError, signature " takes " #count " arguments");             \
+            return NULL;                                                                           \
+        }                                                                                          \
+    } while (0)
+
 static int read_float(PyObject *o, double *out)
 {
     *out = PyFloat_AsDouble(o);
@@ -235,10 +244,7 @@ static PyObject *step_result(const double *qn, const double *vn)
 static PyObject *rk4(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 7) {
-        PyErr_SetString(PyExc_TypeError, "rk4(k, q, qd, drive, beta, free, h) takes 7 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(7, "rk4(k, q, qd, drive, beta, free, h)");
     Mode md;
     double q[3], v[3], h, qn[3], vn[3];
     if (read_step(args, &md, q, v, &h))
@@ -303,10 +309,7 @@ static double least_event(const Moving *m, const double *qn, const double *vn)
 static PyObject *rk4_events(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 10) {
-        PyErr_SetString(PyExc_TypeError, "rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) takes 10 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(10, "rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi)");
     Moving m;
     double h, qn[3], vn[3];
     if (read_moving(args, 8, &m) || read_float(args[7], &h))
@@ -319,10 +322,7 @@ static PyObject *rk4_events(PyObject *self, PyObject *const *args, Py_ssize_t na
 static PyObject *mass_matrix_and_bias(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 3) {
-        PyErr_SetString(PyExc_TypeError, "mass_matrix_and_bias(k, q, qd) takes 3 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(3, "mass_matrix_and_bias(k, q, qd)");
     const double *k;
     double q[3], qd[3], m[6], b[3];
     if ((k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], qd, "qd"))
@@ -336,10 +336,7 @@ static PyObject *mass_matrix_and_bias(PyObject *self, PyObject *const *args, Py_
 static PyObject *torque(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "torque(k, q, qd, w, a) takes 5 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(5, "torque(k, q, qd, w, a)");
     const double *k;
     double q[3], qd[3], w[3], a[3], tau[3];
     if ((k = constants(args[0])) == NULL || read3(args[1], q, "q") || read3(args[2], qd, "qd")
@@ -383,6 +380,18 @@ static void release(Buffer *b, int n)
     for (int i = 0; i < n; i++)
         if (b[i].held)
             PyBuffer_Release(&b[i].view);
+}
+
+/* get_buffer for objs[0..count) into buf, writable from first_writable on: -1 (all released,
+   an error set) where one is not a contiguous float64 array. */
+static int get_buffers(PyObject *const *objs, int count, Buffer *buf, const char *const *names, int first_writable)
+{
+    for (int i = 0; i < count; i++)
+        if (get_buffer(objs[i], &buf[i], i >= first_writable, names[i])) {
+            release(buf, count);
+            return -1;
+        }
+    return 0;
 }
 
 /* The passes' rows a, b, c (n x rows) and steps two_d (n,), args[0..3] into buf[0..3]: -1 with
@@ -533,10 +542,7 @@ static void stage_of(const double *a, const double *b, const double *c, int R, d
 static PyObject *backward(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError, "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) takes 9 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(9, "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi)");
     Buffer buf[6];
     memset(buf, 0, sizeof buf);
     Tolerances tol;
@@ -609,10 +615,7 @@ static PyObject *backward(PyObject *self, PyObject *const *args, Py_ssize_t narg
 static PyObject *forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError, "forward(a, b, c, two_d, lo, hi, x0, eps, x) takes 9 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(9, "forward(a, b, c, two_d, lo, hi, x0, eps, x)");
     Buffer buf[7];
     memset(buf, 0, sizeof buf);
     const double x0 = PyFloat_AsDouble(args[6]), eps = PyFloat_AsDouble(args[7]);
@@ -746,10 +749,7 @@ static int joint_point_at(double a1, double a2, double a3, double d1, int up, co
 static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "joint_point(a1, a2, a3, d1, up, p, dp, ddp) takes 8 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(8, "joint_point(a1, a2, a3, d1, up, p, dp, ddp)");
     double a1, a2, a3, d1, p[3], dp[3], ddp[3], q[3], dq[3], ddq[3];
     if (read_float(args[0], &a1) || read_float(args[1], &a2) || read_float(args[2], &a3) || read_float(args[3], &d1)
         || read3(args[5], p, "p") || read3(args[6], dp, "dp") || read3(args[7], ddp, "ddp"))
@@ -767,11 +767,8 @@ static PyObject *joint_point(PyObject *self, PyObject *const *args, Py_ssize_t n
 static Py_ssize_t point_rows(PyObject *const *args, Buffer *buf, const char *const *names, const char *what)
 {
     memset(buf, 0, 4 * sizeof(Buffer));
-    for (int i = 0; i < 4; i++)
-        if (get_buffer(args[i], &buf[i], i == 3, names[i])) {
-            release(buf, 4);
-            return -1;
-        }
+    if (get_buffers(args, 4, buf, names, 3))
+        return -1;
     const Py_ssize_t n = buf[0].view.len / (Py_ssize_t)(3 * sizeof(double));
     if (buf[0].view.len != n * 3 * (Py_ssize_t)sizeof(double) || buf[1].view.len != buf[0].view.len
         || buf[2].view.len != buf[0].view.len || buf[3].view.len != 3 * buf[0].view.len) {
@@ -789,10 +786,7 @@ static Py_ssize_t point_rows(PyObject *const *args, Buffer *buf, const char *con
 static PyObject *joint_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError, "joint_points(a1, a2, a3, d1, up, p, dp, ddp, out) takes 9 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(9, "joint_points(a1, a2, a3, d1, up, p, dp, ddp, out)");
     double a1, a2, a3, d1;
     if (read_float(args[0], &a1) || read_float(args[1], &a2) || read_float(args[2], &a3) || read_float(args[3], &d1))
         return NULL;
@@ -857,10 +851,7 @@ static double piece_value(const Pieces *pp, double s, double *dh)
 static PyObject *piece_evaluate(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 3) {
-        PyErr_SetString(PyExc_TypeError, "piece_evaluate(knots, coef, s) takes 3 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(3, "piece_evaluate(knots, coef, s)");
     Pieces pp;
     double s, dh;
     if (read_pieces(args[0], args[1], &pp) || read_float(args[2], &s))
@@ -873,10 +864,7 @@ static PyObject *piece_evaluate(PyObject *self, PyObject *const *args, Py_ssize_
 static PyObject *piece_advance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "piece_advance(knots, coef, s, dt, floor) takes 5 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(5, "piece_advance(knots, coef, s, dt, floor)");
     Pieces pp;
     double s, dt, floor_;
     if (read_pieces(args[0], args[1], &pp) || read_float(args[2], &s) || read_float(args[3], &dt)
@@ -910,10 +898,7 @@ static PyObject *piece_advance(PyObject *self, PyObject *const *args, Py_ssize_t
 static PyObject *orbital_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 14) {
-        PyErr_SetString(PyExc_TypeError, "orbital_law takes 14 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(14, "orbital_law");
     const double *k = constants(args[0]);
     if (k == NULL)
         return NULL;
@@ -1009,10 +994,7 @@ static PyObject *orbital_law(PyObject *self, PyObject *const *args, Py_ssize_t n
 static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 11) {
-        PyErr_SetString(PyExc_TypeError, "free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) takes 11 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(11, "free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi)");
     Moving m;
     double dt, qn[3], vn[3];
     if (read_moving(args, 9, &m) || read_float(args[7], &dt))
@@ -1117,10 +1099,7 @@ static void profile_state(const Profile *pr, Py_ssize_t k, double s, double *xs,
 static PyObject *opt_state(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "opt_state(data, rest, k, s) takes 4 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(4, "opt_state(data, rest, k, s)");
     Profile pr;
     Py_ssize_t k;
     double s, xs, sdd;
@@ -1257,10 +1236,7 @@ static int read_nodes(PyObject *nodes, PyObject *weights, const double **t, cons
 static PyObject *opt_advance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError, "opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights) takes 9 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(9, "opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights)");
     Profile pr;
     double s, dt, floor_, curved_step_, rest_step_;
     if (read_profile(args[0], args[1], &pr) || read_float(args[2], &s) || read_float(args[3], &dt)
@@ -1357,10 +1333,7 @@ static PyObject *opt_advance(PyObject *self, PyObject *const *args, Py_ssize_t n
 static PyObject *opt_period(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "opt_period(data, rest, nodes, weights) takes 4 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(4, "opt_period(data, rest, nodes, weights)");
     Profile pr;
     const double *nodes, *weights;
     Py_ssize_t m;
@@ -1417,10 +1390,7 @@ static int read_profile_step(PyObject *const *args, Profile *pr, Py_ssize_t *k, 
 static PyObject *opt_curved_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "opt_curved_step(data, rest, k, s, dt, longest) takes 6 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(6, "opt_curved_step(data, rest, k, s, dt, longest)");
     Profile pr;
     Py_ssize_t k;
     double s, dt, longest;
@@ -1435,10 +1405,7 @@ static PyObject *opt_curved_step(PyObject *self, PyObject *const *args, Py_ssize
 static PyObject *opt_rest_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "opt_rest_step(data, rest, k, s, dt, longest) takes 6 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(6, "opt_rest_step(data, rest, k, s, dt, longest)");
     Profile pr;
     Py_ssize_t k;
     double s, dt, longest, reached;
@@ -1454,10 +1421,7 @@ static PyObject *opt_rest_step(PyObject *self, PyObject *const *args, Py_ssize_t
 static PyObject *opt_curved_time(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "opt_curved_time(data, rest, k, s, nodes, weights) takes 6 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(6, "opt_curved_time(data, rest, k, s, nodes, weights)");
     Profile pr;
     Py_ssize_t k, m;
     double s;
@@ -1499,10 +1463,7 @@ static Py_ssize_t first_least(const double *v, Py_ssize_t n) /* np.argmin */
 static PyObject *binding_limits(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) takes 6 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(6, "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active)");
     Buffer buf[4];
     memset(buf, 0, sizeof buf);
     PyObject *out = NULL, *limits = NULL, *kinds = NULL;
@@ -1607,18 +1568,12 @@ done:
 static PyObject *envelopes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "envelopes(a, q, c, xs, codes, limit, kind, env) takes 8 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(8, "envelopes(a, q, c, xs, codes, limit, kind, env)");
     Buffer buf[8];
     memset(buf, 0, sizeof buf);
     const char *names[8] = {"a", "q", "c", "xs", "codes", "limit", "kind", "env"};
-    for (int i = 0; i < 8; i++)
-        if (get_buffer(args[i], &buf[i], i == 7, names[i])) {
-            release(buf, 8);
-            return NULL;
-        }
+    if (get_buffers(args, 8, buf, names, 7))
+        return NULL;
     const Py_ssize_t n = buf[5].view.len / (Py_ssize_t)sizeof(double);
     const Py_ssize_t k = n ? buf[3].view.len / (Py_ssize_t)sizeof(double) / n : 0;
     const Py_ssize_t F = n ? buf[4].view.len / (Py_ssize_t)sizeof(double) / n : 0; /* families * 3 */
@@ -1705,10 +1660,7 @@ static int fit3_one(const double *dp, const double *yp, Py_ssize_t k, double *ou
 static PyObject *fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 3) {
-        PyErr_SetString(PyExc_TypeError, "fit3(design, values, out) takes 3 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(3, "fit3(design, values, out)");
     Buffer buf[3];
     memset(buf, 0, sizeof buf);
     if (get_buffer(args[0], &buf[0], 0, "design") || get_buffer(args[1], &buf[1], 0, "values")
@@ -1748,11 +1700,7 @@ static PyObject *fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 static PyObject *shapes_fit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 14) {
-        PyErr_SetString(PyExc_TypeError, "shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, "
-                                         "out_w, out_v) takes 14 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(14, "shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, out_w, out_v)");
     const long blocks = PyLong_AsLong(args[3]), k = PyLong_AsLong(args[4]);
     if (PyErr_Occurred())
         return NULL;
@@ -1762,11 +1710,8 @@ static PyObject *shapes_fit(PyObject *self, PyObject *const *args, Py_ssize_t na
     const char *names[NB] = {"a", "q", "c", "xs", "codes", "limit", "kind", "x", "offsets", "grid", "out_w", "out_v"};
     PyObject *objs[NB] = {args[0], args[1], args[2], args[5], args[6], args[7], args[8], args[9], args[10], args[11],
                           args[12], args[13]};
-    for (int i = 0; i < NB; i++)
-        if (get_buffer(objs[i], &buf[i], i >= 10, names[i])) {
-            release(buf, NB);
-            return NULL;
-        }
+    if (get_buffers(objs, NB, buf, names, 10))
+        return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[9].view.len / D8 - 1;
     const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0, F = n > 0 ? buf[4].view.len / D8 / n : 0;
     int ok = n >= 1 && k >= 3 && k <= 64 && R * n * D8 == buf[0].view.len && buf[1].view.len == buf[0].view.len
@@ -1852,10 +1797,7 @@ singular:
 static PyObject *path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "path_dynamics(k, q, dq, ddq, out) takes 5 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(5, "path_dynamics(k, q, dq, ddq, out)");
     const double *k = constants(args[0]);
     if (k == NULL)
         return NULL;
@@ -1926,11 +1868,8 @@ static void overshoot_rows(const double *a, const double *b, const double *c, co
 static int overshoot_buffers(PyObject **objs, int count, Buffer *buf, const char **names, long k, long width,
                              Py_ssize_t *n_out, Py_ssize_t *R_out, const char *who)
 {
-    for (int i = 0; i < count; i++)
-        if (get_buffer(objs[i], &buf[i], i == count - 1, names[i])) {
-            release(buf, count);
-            return -1;
-        }
+    if (get_buffers(objs, count, buf, names, count - 1))
+        return -1;
     const Py_ssize_t n = buf[5].view.len / (Py_ssize_t)sizeof(double) - 1;
     const Py_ssize_t R = n > 0 ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
     int ok = n >= 1 && k >= 3 && width >= 0 && width <= R && width % (3 * k) == 0 && buf[4].view.len == buf[5].view.len
@@ -1950,10 +1889,7 @@ static int overshoot_buffers(PyObject **objs, int count, Buffer *buf, const char
 static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 9) {
-        PyErr_SetString(PyExc_TypeError, "overshoot(a, b, c, scale, x, grid, samples, blocks, out) takes 9 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(9, "overshoot(a, b, c, scale, x, grid, samples, blocks, out)");
     const long k = PyLong_AsLong(args[6]), width = PyLong_AsLong(args[7]);
     if (PyErr_Occurred())
         return NULL;
@@ -1984,10 +1920,7 @@ static PyObject *overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nar
 static PyObject *excess(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 11) {
-        PyErr_SetString(PyExc_TypeError, "excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out) takes 11 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(11, "excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out)");
     const long k = PyLong_AsLong(args[7]), width = PyLong_AsLong(args[8]);
     double margin;
     if (PyErr_Occurred() || read_float(args[9], &margin))
@@ -2065,10 +1998,7 @@ static PyObject *excess(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 static PyObject *row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only) takes 8 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(8, "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only)");
     const long blocks = PyLong_AsLong(args[2]), k = PyLong_AsLong(args[3]);
     double x_row;
     if (PyErr_Occurred() || read_float(args[4], &x_row))
@@ -2077,11 +2007,8 @@ static PyObject *row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nar
     memset(buf, 0, sizeof buf);
     const char *names[5] = {"q", "a", "codes", "tangent_positive", "velocity_only"};
     PyObject *objs[5] = {args[0], args[1], args[5], args[6], args[7]};
-    for (int i = 0; i < 5; i++)
-        if (get_buffer(objs[i], &buf[i], i >= 2, names[i])) {
-            release(buf, 5);
-            return NULL;
-        }
+    if (get_buffers(objs, 5, buf, names, 2))
+        return NULL;
     const Py_ssize_t n = buf[4].view.len / (Py_ssize_t)sizeof(double);
     const Py_ssize_t R = n ? buf[0].view.len / (Py_ssize_t)sizeof(double) / n : 0;
     const Py_ssize_t F = n ? buf[2].view.len / (Py_ssize_t)sizeof(double) / n : 0;
@@ -2126,11 +2053,7 @@ static PyObject *row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nar
 static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 22) {
-        PyErr_SetString(PyExc_TypeError, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, "
-                                         "a, b, c, scale, limit, offset, curved_c, sdd, slope, curve) takes 22 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(22, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale, limit, offset, curved_c, sdd, slope, curve)");
     const long m = PyLong_AsLong(args[2]);
     double null_scale, null_row;
     if (PyErr_Occurred() || read_float(args[10], &null_scale) || read_float(args[11], &null_row))
@@ -2142,11 +2065,8 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
                              "a", "b", "c", "scale", "limit", "offset", "curved_c", "sdd", "slope", "curve"};
     PyObject *objs[NB] = {args[0], args[1], args[3], args[4], args[5], args[6], args[7], args[8], args[9],
                           args[12], args[13], args[14], args[15], args[16], args[17], args[18], args[19], args[20], args[21]};
-    for (int i = 0; i < NB; i++)
-        if (get_buffer(objs[i], &buf[i], i >= 9, names[i])) {
-            release(buf, NB);
-            return NULL;
-        }
+    if (get_buffers(objs, NB, buf, names, 9))
+        return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double);
     const Py_ssize_t nf = buf[0].view.len / D8, n = buf[1].view.len / D8 - 1;
     const Py_ssize_t F = buf[5].view.len / D8 / 3;
@@ -2255,11 +2175,7 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
 static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 13) {
-        PyErr_SetString(PyExc_TypeError, "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, "
-                                         "tau_max, points, out) takes 13 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(13, "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out)");
     Profile pr;
     if (read_profile(args[0], args[1], &pr))
         return NULL;
@@ -2276,11 +2192,8 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
     memset(buf, 0, sizeof buf);
     const char *names[NB] = {"s", "dq", "ddq", "dynamics", "out"};
     PyObject *objs[NB] = {args[2], args[3], args[4], trq ? args[5] : args[3], args[12]};
-    for (int i = 0; i < NB; i++)
-        if (get_buffer(objs[i], &buf[i], i == 4, names[i])) {
-            release(buf, NB);
-            return NULL;
-        }
+    if (get_buffers(objs, NB, buf, names, 4))
+        return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[0].view.len / D8, per = points + 1;
     const Py_ssize_t intervals = per > 0 ? n / per : 0;
     if (points < 2 || intervals * per != n || buf[4].view.len != intervals * D8 || buf[1].view.len != 3 * n * D8
@@ -2376,11 +2289,7 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
 static PyObject *profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 14) {
-        PyErr_SetString(PyExc_TypeError, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, "
-                                         "slack, xs) takes 14 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(14, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs)");
     const long blocks = PyLong_AsLong(args[4]);
     if (blocks == -1 && PyErr_Occurred())
         return NULL;
@@ -2391,11 +2300,8 @@ static PyObject *profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t
     const char *names[NB] = {"a", "b", "c", "curved_c", "slope", "curve", "x", "w", "v", "grid", "offsets", "slack", "xs"};
     PyObject *objs[NB] = {args[0], args[1], args[2], curved ? args[3] : args[2], args[5], args[6], args[7], args[8],
                           has_v ? args[9] : args[8], args[10], args[11], args[12], args[13]};
-    for (int i = 0; i < NB; i++)
-        if (get_buffer(objs[i], &buf[i], i >= 11, names[i])) {
-            release(buf, NB);
-            return NULL;
-        }
+    if (get_buffers(objs, NB, buf, names, 11))
+        return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[9].view.len / D8 - 1;
     const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0, T = curved && n > 0 ? buf[3].view.len / D8 / n : 0;
     const Py_ssize_t k = n > 0 ? buf[10].view.len / D8 / n : 0;
@@ -2445,10 +2351,7 @@ static PyObject *profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t
 static PyObject *shifted_c(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out) takes 8 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(8, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out)");
     const long blocks = PyLong_AsLong(args[2]);
     if (blocks == -1 && PyErr_Occurred())
         return NULL;
@@ -2458,11 +2361,8 @@ static PyObject *shifted_c(PyObject *self, PyObject *const *args, Py_ssize_t nar
     memset(buf, 0, sizeof buf);
     const char *names[NB] = {"c", "curved_c", "slope", "curve", "w", "v", "out"};
     PyObject *objs[NB] = {args[0], curved ? args[1] : args[0], args[3], args[4], args[5], has_v ? args[6] : args[5], args[7]};
-    for (int i = 0; i < NB; i++)
-        if (get_buffer(objs[i], &buf[i], i == 6, names[i])) {
-            release(buf, NB);
-            return NULL;
-        }
+    if (get_buffers(objs, NB, buf, names, 6))
+        return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[4].view.len / D8;
     const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0, T = curved && n > 0 ? buf[1].view.len / D8 / n : 0;
     if (n < 1 || R * n * D8 != buf[0].view.len || buf[2].view.len != buf[0].view.len || buf[3].view.len != buf[0].view.len
@@ -2542,10 +2442,7 @@ static int quadratic_roots(const double *z, const double *g, double *roots)
 static PyObject *switch_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 11) {
-        PyErr_SetString(PyExc_TypeError, "switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets) takes 11 arguments");
-        return NULL;
-    }
+    EXPECT_ARGS(11, "switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets)");
     const long k = PyLong_AsLong(args[3]);
     if (k == -1 && PyErr_Occurred())
         return NULL;
@@ -2556,11 +2453,8 @@ static PyObject *switch_points(PyObject *self, PyObject *const *args, Py_ssize_t
     const char *names[NB] = {"a", "q", "c", "limit", "kind", "x", "w", "v", "grid", "offsets"};
     PyObject *objs[NB] = {args[0], args[1], args[2], args[4], args[5], args[6], args[7], has_v ? args[8] : args[7],
                           args[9], args[10]};
-    for (int i = 0; i < NB; i++)
-        if (get_buffer(objs[i], &buf[i], 0, names[i])) {
-            release(buf, NB);
-            return NULL;
-        }
+    if (get_buffers(objs, NB, buf, names, NB))
+        return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[8].view.len / D8 - 1;
     const Py_ssize_t R = n > 0 ? buf[0].view.len / D8 / n : 0;
     if (n < 1 || k < 3 || k > 64 || R * n * D8 != buf[0].view.len || buf[1].view.len != buf[0].view.len

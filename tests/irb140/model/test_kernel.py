@@ -307,6 +307,19 @@ def test_kernel_optimal_time_law_equals_the_python_one(optimal_profiles, which, 
     assert close(fast[0], slow[0]) and close(fast[1], slow[1], rel=1e-11)
 
 
+def _planner_case(case: str):
+    """(path name, s range, limits) of a planner test case: "hc", "vc" or "sl" under q'' <= 20
+    rad/s^2, "torque" hc under the rigid-body torque limits."""
+    from irb140.planning.topp.optimal import PathLimits
+
+    name = "hc" if case == "torque" else case
+    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
+    qd = (3.4907, 3.4907, 4.5379)
+    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
+              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    return name, rng, limits
+
+
 @needs_kernel
 @pytest.mark.parametrize("case", ["hc", "vc", "sl", "torque"])
 def test_kernel_binding_limits_equal_the_python_selection(robot, case):
@@ -319,13 +332,9 @@ def test_kernel_binding_limits_equal_the_python_selection(robot, case):
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
     from irb140.planning.topp import optimal, switches
-    from irb140.planning.topp.optimal import PathLimits, solve
+    from irb140.planning.topp.optimal import solve
 
-    name = "hc" if case == "torque" else case
-    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
-    qd = (3.4907, 3.4907, 4.5379)
-    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
-              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    name, rng, limits = _planner_case(case)
     seen = []
     real_view = switches._view
 
@@ -351,42 +360,6 @@ def test_kernel_binding_limits_equal_the_python_selection(robot, case):
         for n in (12, 60):
             solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=n)
     assert len(seen) >= 8 and optimal.SLOPE_PASSES > 1
-
-
-@needs_kernel
-@pytest.mark.parametrize("case", ["hc", "sl", "torque"])
-def test_kernel_binding_shapes_follow_the_python_shapes(robot, case):
-    """The slopes and curvatures of sdd along the binding limits (switches.binding_shapes, whose
-    least-squares fits the kernel's fit3 solves): with the kernel and without it, to rounding
-    (the normal equations of [1, Y1(d), Y2(d)] over an interval are ill-conditioned: 1e-7
-    relative to the largest shape)."""
-    from irb140.path.joint_path import JointPath
-    from irb140.path.paths import preset
-    from irb140.planning.topp import optimal
-    from irb140.planning.topp.optimal import PathLimits, solve
-
-    name = "hc" if case == "torque" else case
-    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
-    qd = (3.4907, 3.4907, 4.5379)
-    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
-              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
-    real = optimal.binding_shapes
-    fitted = []
-
-    def both(rows, x, w, v, fallback):
-        fast = real(rows, x, w, v, fallback)
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(kernel, "KERNEL", None)
-            slow = real(rows, x, w, v, fallback)
-        for a, b in zip(fast, slow):
-            assert np.allclose(a, b, rtol=1e-7, atol=1e-7 * max(np.abs(b).max(), 1e-12))
-        fitted.append(int(np.count_nonzero(fast[1])))
-        return fast
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(optimal, "binding_shapes", both)
-        solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=40)
-    assert len(fitted) >= 2 and max(fitted) > 0  # curved shapes were fitted
 
 
 @needs_kernel
@@ -513,13 +486,9 @@ def test_kernel_switch_points_equal_the_python_search(robot, case, intervals):
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
     from irb140.planning.topp import optimal, switches
-    from irb140.planning.topp.optimal import PathLimits, solve
+    from irb140.planning.topp.optimal import solve
 
-    name = "hc" if case == "torque" else case
-    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
-    qd = (3.4907, 3.4907, 4.5379)
-    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
-              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    name, rng, limits = _planner_case(case)
     real = switches.switch_points
     found = []
 
@@ -543,19 +512,16 @@ def test_kernel_switch_points_equal_the_python_search(robot, case, intervals):
 def test_kernel_binding_shapes_equal_the_numpy_shapes(robot, case):
     """The slope and curvature of sdd along the binding limits (switches.binding_shapes: envelope,
     fits, chords, the rest rules) compiled (shapes_fit) and in numpy, along the planner's own passes
-    on hc, vc, sl (acceleration limits, from rest to rest) and hc under torque limits: equal to
-    rounding (the numpy fits solve with LAPACK); on the circles intervals of every kind are shaped
+    on hc, vc, sl (acceleration limits, from rest to rest) and hc under torque limits at 40 and 80
+    intervals: equal to rounding (the numpy fits solve with LAPACK, the normal equations are
+    ill-conditioned: 1e-7 relative to the largest shape); on the circles intervals of every kind are shaped
     (curved, linear along a velocity limit or a chord, kept at the fallback), on sl all curved."""
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
     from irb140.planning.topp import optimal, switches
-    from irb140.planning.topp.optimal import PathLimits, solve
+    from irb140.planning.topp.optimal import solve
 
-    name = "hc" if case == "torque" else case
-    rng = (0.45, 0.65) if name == "sl" else (-3.14159, 3.14159)
-    qd = (3.4907, 3.4907, 4.5379)
-    limits = (PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False) if case == "torque"
-              else PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)))
+    name, rng, limits = _planner_case(case)
     real = switches.binding_shapes
     kinds = set()
 
@@ -564,14 +530,15 @@ def test_kernel_binding_shapes_equal_the_numpy_shapes(robot, case):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(kernel, "KERNEL", None)
             slow = real(rows, x, w, v, fallback)
-        for a, b in zip(fast, slow):
-            assert a.shape == b.shape and close(a, b, rel=1e-9)
+        for a, b in zip(fast, slow):  # (the normal equations of [1, Y1(d), Y2(d)] are ill-conditioned)
+            assert a.shape == b.shape and np.allclose(a, b, rtol=1e-7, atol=1e-7 * max(np.abs(b).max(), 1e-12))
         kinds.update({"curved" if c else "linear" for c in slow[1] != 0.0} | {"fallback" for f in fast[0] == fallback if f})
         return fast
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(optimal, "binding_shapes", both)
-        solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=80)
+        for n in (40, 80):
+            solve(JointPath(robot.params, preset(name)), rng, limits, "zero", "zero", intervals=n)
     assert kinds == ({"curved"} if name == "sl" else {"curved", "linear", "fallback"})
 
 
