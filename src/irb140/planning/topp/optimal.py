@@ -8,7 +8,8 @@ first-order solution (second order in the interval); then, with gridpoints moved
 switches of the binding limit (where sdd has a kink) and sdd of degree two following the
 binding limits (:mod:`irb140.planning.topp.switches`), third order away from the switches.
 Every shaped profile is checked on a dense grid (:data:`SLOPE_CHECK_POINTS` per interval) with
-:mod:`irb140.planning.topp.limit_ratios` before it is kept. The profile, :class:`OptimalProfile`,
+the formulas of :mod:`irb140.planning.topp.limit_ratios`, and between its points (each limit's
+quadratic through three of them, :func:`_interval_peaks`), before it is kept. The profile, :class:`OptimalProfile`,
 is ``sd = sqrt(x(s))`` with ``x`` piecewise cubic (piecewise linear where the shapes are zero).
 """
 
