@@ -15,7 +15,10 @@ For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque li
   runs on alone, doubling N, to 25600;
 * the compute time each needs for a period error of 1e-4, interpolated on that sweep;
 * the worst limit ratio of each default profile on a grid 100 times finer than its own (ours
-  holds every limit between gridpoints; toppra imposes them at its gridpoints only).
+  holds every limit between gridpoints; toppra imposes them at its gridpoints only);
+* "limits held": toppra with its limits shrunk until its profile holds the true ones on that
+  finer grid (our guarantee), on 200, 800 and 3200 intervals, and the ratio of its time to a 1e-4
+  error to ours (a lower bound where it does not get there by 3200).
 
 Times are the best of ``--repeat`` runs on this machine. toppra is optional (``pip install -e
 ".[bench]"``); without it only our numbers are printed.
@@ -26,6 +29,7 @@ Times are the best of ``--repeat`` runs on this machine. toppra is optional (``p
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import math
 import pathlib
@@ -110,6 +114,32 @@ def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int):
         return OptimalProfile(tuple(algo.problem_data.gridpoints), tuple(np.maximum(sd, 0.0) ** 2))
 
     return best_time(run, repeat)
+
+
+def toppra_held(jp, s_range, limits, n: int, repeat: int):
+    """toppra on ``n`` intervals with every limit shrunk until its profile holds the true limits on
+    a grid 100 times finer (offset from its gridpoints): what it takes for toppra to give our
+    guarantee. ``(profile, time of the last solve, shrink)``; the shrink is found by at most
+    :data:`HOLD_ROUNDS` re-solves, each dividing the limits by the profile's worst ratio."""
+    grid = np.linspace(*s_range, n + 1)
+    shrink = 1.0
+    for _ in range(HOLD_ROUNDS):
+        scaled = dataclasses.replace(
+            limits, qd_max=tuple(v * shrink for v in limits.qd_max),
+            qdd_max=None if limits.qdd_max is None else tuple(v * shrink for v in limits.qdd_max),
+            tau_max=None if limits.tau_max is None else tuple(v * shrink for v in limits.tau_max))
+        prof, t = toppra_solve(jp, s_range, scaled, grid, True, repeat)
+        ratio = worst(jp, prof, limits, 100, 0.37)
+        if ratio <= 1.0:
+            break
+        shrink /= ratio
+    return prof, t, shrink
+
+
+#: Re-solves toppra_held may take to find the shrink (three sufficed on the four cases).
+HOLD_ROUNDS = 5
+#: Grids of the "limits held" comparison.
+HELD_SWEEP = (200, 800, 3200)
 
 
 def at_accuracy(points: list[tuple[float, float]], target: float) -> float:
@@ -215,6 +245,24 @@ def main() -> int:
             if math.isfinite(ratio):
                 line += f", ratio toppra / ours {ratio:.2f}"
         print(line)
+
+    if have_toppra:
+        print("\nlimits held: toppra with its limits shrunk until its profile holds them on a grid 100x finer "
+              "(what our plans guarantee), pre-evaluated path: period error and compute time (ms)")
+        for label, (name, rng, limits) in CASES.items():
+            jp = JointPath(robot.params, preset(name))
+            held, cells = [], []
+            for n in HELD_SWEEP:
+                tp, tt, shrink = toppra_held(jp, rng, limits, n, max(1, args.repeat // 2))
+                held.append((tt, abs(tp.period() / refs[label] - 1)))
+                cells.append(f"N={n}: {held[-1][1]:.1e} in {tt * 1e3:.1f} (limits x {shrink:.5f})")
+            mine_t = at_accuracy(curves[label][0], 1e-4)
+            value = at_accuracy(held, 1e-4)
+            if math.isfinite(value):
+                tail = f"1e-4 in {value * 1e3:.1f} ms, ratio toppra / ours {value / mine_t:.1f}"
+            else:  # its time only grows with N: the time at the last grid bounds the ratio from below
+                tail = f"1e-4 not reached by N={HELD_SWEEP[-1]}: ratio toppra / ours > {held[-1][0] / mine_t:.1f}"
+            print(f"  {label}: " + "; ".join(cells) + f"; {tail}")
 
     import matplotlib
 
