@@ -364,7 +364,11 @@ class ContractUnit(Fmi2Slave):
     def _set(self, vrs, values, kind, convert):
         if not vrs:
             return
-        names, inputs_only, fixed = self._variables(vrs, kind)[:3]
+        self._assign(vrs, self._variables(vrs, kind), values, kind, convert)
+
+    def _assign(self, vrs, entry, values, kind, convert):
+        """Set ``values`` to the variables ``vrs`` (their :meth:`_variables` ``entry``), by FMI's rules."""
+        names, inputs_only, fixed = entry[:3]
         if self._mode == "terminated":
             raise FmiError("setting a value is not allowed when the unit is terminated")
         if not inputs_only:
@@ -399,6 +403,39 @@ class ContractUnit(Fmi2Slave):
 
     def set_string(self, vrs, values):
         self._set(vrs, values, String, str)
+
+    # -- accessors bound to one list of value references, for an in-process master -----------
+
+    def bound_getter(self, vrs, kind=Real):
+        """``() -> values``: ``get_real(vrs)`` (``kind`` Integer, Boolean, String: the others) with the
+        list's variables looked up once, at the first call (the same checks, values and errors)."""
+        vrs = list(vrs)
+        entry = []
+
+        def get():
+            if not entry:
+                entry.append(self._variables(vrs, kind)[4] if vrs else (lambda slave: []))
+            if self._stale:
+                self._refresh()
+            return entry[0](self)
+
+        return get
+
+    def bound_setter(self, vrs, kind=Real):
+        """``(values) -> None``: ``set_real(vrs, values)`` (``kind`` as in :meth:`bound_getter`) with the
+        list's variables looked up once, at the first call (the same checks and errors)."""
+        vrs = list(vrs)
+        convert = _CONVERT[kind]
+        entry = []
+
+        def set_(values):
+            if not vrs:
+                return
+            if not entry:
+                entry.append(self._variables(vrs, kind))
+            self._assign(vrs, entry[0], values, kind, convert)
+
+        return set_
 
 
 #: Inputs of both controller units (the PD unit accepts qdd_ref and ignores it).

@@ -439,19 +439,38 @@ class DirectUnit(Unit):
 
         return call
 
+    def _accessor(self, kind: str, method_name: str, vrs, failure: Callable[[Exception], UnitError]):
+        """The slave's own accessor bound to ``vrs`` where it offers one (our units'
+        ``bound_getter`` / ``bound_setter``: the variables looked up once), else its FMI method
+        bound by :meth:`_bound`; an exception turned into ``failure(err)`` either way."""
+        bind = getattr(self._slave, "bound_setter" if method_name.startswith("set") else "bound_getter", None)
+        if bind is None:
+            return self._bound(getattr(self._slave, method_name), vrs, failure)
+        from pythonfmu import Boolean, Integer, Real
+
+        bound = bind(vrs, {"Real": Real, "Integer": Integer, "Boolean": Boolean}[kind])
+
+        def call(*values):
+            try:
+                return bound(*values)
+            except Exception as err:
+                raise failure(err) from None
+
+        return call
+
     def real_setter(self, vrs):
-        return self._bound(self._slave.set_real, vrs,
-                           lambda err: UnitError(f"unit {self.name}: setting inputs failed: {err}"))
+        return self._accessor("Real", "set_real", vrs,
+                              lambda err: UnitError(f"unit {self.name}: setting inputs failed: {err}"))
 
     def real_getter(self, vrs):
-        return self._bound(self._slave.get_real, vrs,
-                           lambda err: UnitError(f"unit {self.name}: reading outputs failed: {err}"))
+        return self._accessor("Real", "get_real", vrs,
+                              lambda err: UnitError(f"unit {self.name}: reading outputs failed: {err}"))
 
     def integer_getter(self, vrs):
-        return self._bound(self._slave.get_integer, vrs, lambda err: self._failure("reading Integer outputs", err))
+        return self._accessor("Integer", "get_integer", vrs, lambda err: self._failure("reading Integer outputs", err))
 
     def boolean_getter(self, vrs):
-        return self._bound(self._slave.get_boolean, vrs, lambda err: self._failure("reading Boolean outputs", err))
+        return self._accessor("Boolean", "get_boolean", vrs, lambda err: self._failure("reading Boolean outputs", err))
 
     def set_real(self, vrs, values) -> None:
         self.real_setter(vrs)(values)

@@ -219,3 +219,30 @@ def test_a_run_stops_at_the_first_of_several_stop_conditions(sl_system):
     assert system_from_dict(dict(data, stop_when="trajectory.done")).stop_when == (("trajectory", "done"),)
     with pytest.raises(SystemError_, match="stop_when = 3"):
         system_from_dict(dict(data, stop_when=3))
+
+
+def test_direct_units_bound_accessors_keep_the_fmi_rules_and_values(fmu_dir):
+    """The direct engine's accessors use our units' own bound ones (the variables looked up once):
+    the same values as the units' FMI methods and as a foreign unit's path (the method bound by
+    the master), and each broken rule still a one-line UnitError naming the unit."""
+    from irb140_orchestrator.units import DirectUnit
+
+    unit = DirectUnit("controller", fmu_dir / "controller.fmu", read_description(fmu_dir / "controller.fmu", "controller"))
+    unit.instantiate()
+    unit.initialize(0.0, 1.0)
+    by_name = {v.name: v.vr for v in unit.description.variables.values()}
+    inputs, outputs = [by_name[f"q_ref{i}"] for i in (1, 2, 3)], [by_name[f"tau{i}"] for i in (1, 2, 3)]
+    unit.real_setter(inputs)([0.1, -0.2, 0.3])
+    bound = unit.real_getter(outputs)()
+    assert bound == unit._slave.get_real(outputs) and any(v != 0.0 for v in bound)
+    foreign = unit._bound(unit._slave.get_real, outputs, lambda err: UnitError(str(err)))
+    assert foreign() == bound
+    with pytest.raises(UnitError, match=r"unit controller: setting inputs failed: q_ref1 = nan is not a finite number"):
+        unit.real_setter(inputs)([math.nan, 0.0, 0.0])
+    with pytest.raises(UnitError, match=r"unit controller: setting inputs failed: tau1 is an output: it cannot be set"):
+        unit.real_setter(outputs[:1])([1.0])
+    with pytest.raises(UnitError, match=r"unit controller: reading outputs failed: no variable has the value reference 99999"):
+        unit.real_getter([99999])()
+    with pytest.raises(UnitError, match=r"unit controller: reading Boolean outputs failed: .*is a Real"):
+        unit.boolean_getter(outputs[:1])()
+    unit.close()
