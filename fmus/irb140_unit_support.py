@@ -67,6 +67,7 @@ _CAUSALITY = {
 _TYPES = {float: Real, int: Integer, bool: Boolean, str: String}
 _TYPE_NAMES = {Real: "Real", Integer: "Integer", Boolean: "Boolean", String: "String"}
 _CONVERT = {Real: float, Integer: int, Boolean: bool, String: str}
+_KINDS = {name: kind for kind, name in _TYPE_NAMES.items()}  # the kinds by name (the C layer's)
 
 #: Tolerance on a communication point against the unit's own time (s): libcosim counts time
 #: in nanoseconds and passes it as a double.
@@ -407,9 +408,11 @@ class ContractUnit(Fmi2Slave):
     # -- accessors bound to one list of value references, for an in-process master -----------
 
     def bound_getter(self, vrs, kind=Real):
-        """``() -> values``: ``get_real(vrs)`` (``kind`` Integer, Boolean, String: the others) with the
-        list's variables looked up once, at the first call (the same checks, values and errors)."""
+        """``() -> values``: ``get_real(vrs)`` (``kind`` Integer, Boolean, String, or their names: the
+        others) with the list's variables looked up once, at the first call (the same checks,
+        values and errors). The units' C layer and the direct engine keep one per list they read."""
         vrs = list(vrs)
+        kind = _KINDS.get(kind, kind)
         entry = []
 
         def get():
@@ -425,6 +428,7 @@ class ContractUnit(Fmi2Slave):
         """``(values) -> None``: ``set_real(vrs, values)`` (``kind`` as in :meth:`bound_getter`) with the
         list's variables looked up once, at the first call (the same checks and errors)."""
         vrs = list(vrs)
+        kind = _KINDS.get(kind, kind)
         convert = _CONVERT[kind]
         entry = []
 

@@ -446,9 +446,7 @@ class DirectUnit(Unit):
         bind = getattr(self._slave, "bound_setter" if method_name.startswith("set") else "bound_getter", None)
         if bind is None:
             return self._bound(getattr(self._slave, method_name), vrs, failure)
-        from pythonfmu import Boolean, Integer, Real
-
-        bound = bind(vrs, {"Real": Real, "Integer": Integer, "Boolean": Boolean}[kind])
+        bound = bind(vrs, kind)
 
         def call(*values):
             try:

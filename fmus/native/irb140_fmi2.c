@@ -54,9 +54,23 @@ static const char *const METHOD_NAMES[M_COUNT] = {
     "set_string",
 };
 
+/* An accessor the unit bound to one list of value references (its bound_getter / bound_setter):
+   a host that reads and writes the same lists at every step skips building the list and the
+   unit's lookup of its variables. */
+enum { ACCESSORS = 12, ACCESSOR_VRS = 16 };
+typedef struct {
+    int method;                              /* M_GET_REAL ... M_SET_BOOLEAN; -1: empty */
+    size_t nvr;
+    fmi2ValueReference vr[ACCESSOR_VRS];
+    PyObject *fn;                            /* () -> values, or (values) -> None */
+} Accessor;
+
 typedef struct {
     PyObject *slave;          /* the Python unit instance */
     PyObject *bound[M_COUNT]; /* its methods (NULL: looked up at each call) */
+    Accessor accessors[ACCESSORS];
+    int next_accessor;        /* the slot the next new accessor takes (round robin) */
+    int no_accessors;         /* the unit has no bound_getter / bound_setter (a foreign unit) */
     PyObject *log_queue;      /* the list pythonfmu's log() appends to (NULL: looked up) */
     char *name;               /* instance name */
     char *resources;          /* resources folder, a path */
@@ -197,6 +211,15 @@ static void drain_log(Instance *in) {
 }
 
 /* Call a method of the unit; NULL with the status in *status on an exception. */
+/* fn(*args) with the unit's exceptions turned into a status and its log forwarded. */
+static PyObject *call_fn(Instance *in, const char *what, PyObject *fn, PyObject *args, fmi2Status *status) {
+    *status = fmi2OK;
+    PyObject *result = fn ? PyObject_CallObject(fn, args) : NULL;
+    if (!result) *status = exception_status(in, what);
+    drain_log(in);
+    return result;
+}
+
 static PyObject *call(Instance *in, const char *what, Method method, PyObject *args, fmi2Status *status) {
     *status = fmi2OK;
     if (!in->slave) {
@@ -207,16 +230,60 @@ static PyObject *call(Instance *in, const char *what, Method method, PyObject *a
     PyObject *f = in->bound[method];
     if (f) Py_INCREF(f);
     else f = PyObject_GetAttrString(in->slave, METHOD_NAMES[method]);
-    PyObject *result = f ? PyObject_CallObject(f, args) : NULL;
+    PyObject *result = call_fn(in, what, f, args, status);
     Py_XDECREF(f);
-    if (!result) *status = exception_status(in, what);
-    drain_log(in);
     return result;
+}
+
+static void clear_accessors(Instance *in) {
+    for (int i = 0; i < ACCESSORS; i++) {
+        Py_CLEAR(in->accessors[i].fn);
+        in->accessors[i].method = -1;
+    }
+    in->next_accessor = 0;
+    in->no_accessors = 0;
+}
+
+static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr);
+
+/* The unit's accessor bound to (method, vr) (a borrowed reference), made at the first call on that
+   list; NULL (no error set) where the unit has none, the list is long, or binding failed (the
+   caller then calls the unit's FMI method, which reports any error itself). */
+static PyObject *accessor(Instance *in, Method method, const fmi2ValueReference vr[], size_t nvr) {
+    if (!in->slave || in->no_accessors || nvr > ACCESSOR_VRS) return NULL;
+    for (int i = 0; i < ACCESSORS; i++) {
+        Accessor *a = &in->accessors[i];
+        if (a->method == (int)method && a->nvr == nvr && memcmp(a->vr, vr, nvr * sizeof vr[0]) == 0) return a->fn;
+    }
+    const int setter = method >= M_SET_REAL;
+    const char *kind = (method == M_GET_REAL || method == M_SET_REAL) ? "Real"
+                       : (method == M_GET_INTEGER || method == M_SET_INTEGER) ? "Integer" : "Boolean";
+    PyObject *bind = PyObject_GetAttrString(in->slave, setter ? "bound_setter" : "bound_getter");
+    if (!bind) {
+        PyErr_Clear();
+        in->no_accessors = 1;
+        return NULL;
+    }
+    PyObject *fn = PyObject_CallFunction(bind, "Ns", vr_list(vr, nvr), kind);
+    Py_DECREF(bind);
+    if (!fn) {
+        PyErr_Clear();
+        return NULL;
+    }
+    Accessor *a = &in->accessors[in->next_accessor];
+    in->next_accessor = (in->next_accessor + 1) % ACCESSORS;
+    Py_XDECREF(a->fn);
+    a->fn = fn;
+    a->method = (int)method;
+    a->nvr = nvr;
+    memcpy(a->vr, vr, nvr * sizeof vr[0]);
+    return fn;
 }
 
 /* Look up the unit's methods and its log queue once (the hot calls then skip the attribute
    lookups); a failed lookup leaves the entry NULL and the call looks it up itself. */
 static void bind_slave(Instance *in) {
+    clear_accessors(in);
     for (int m = 0; m < M_COUNT; m++) {
         Py_CLEAR(in->bound[m]);
         if (in->slave) in->bound[m] = PyObject_GetAttrString(in->slave, METHOD_NAMES[m]);
@@ -231,6 +298,7 @@ static void bind_slave(Instance *in) {
 }
 
 static void unbind_slave(Instance *in) {
+    clear_accessors(in);
     for (int m = 0; m < M_COUNT; m++) Py_CLEAR(in->bound[m]);
     Py_CLEAR(in->log_queue);
 }
@@ -426,9 +494,15 @@ static fmi2Status get_values(fmi2Component c, const char *what, Method method, c
     }
     fmi2Status status;
     PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *args = Py_BuildValue("(N)", vr_list(vr, nvr));
-    PyObject *result = call(in, what, method, args, &status);
-    Py_DECREF(args);
+    PyObject *fn = kind == STRING ? NULL : accessor(in, method, vr, nvr);
+    PyObject *result;
+    if (fn) {
+        result = call_fn(in, what, fn, NULL, &status);
+    } else {
+        PyObject *args = Py_BuildValue("(N)", vr_list(vr, nvr));
+        result = call(in, what, method, args, &status);
+        Py_DECREF(args);
+    }
     if (result) {
         PyObject *seq = PySequence_Fast(result, "the unit's get method must return a list");
         if (!seq || (size_t)PySequence_Fast_GET_SIZE(seq) != nvr) {
@@ -479,8 +553,9 @@ static fmi2Status set_values(fmi2Component c, const char *what, Method method, c
         }
         PyList_SET_ITEM(list, (Py_ssize_t)i, item);
     }
-    PyObject *args = Py_BuildValue("(NN)", vr_list(vr, nvr), list);
-    PyObject *result = call(in, what, method, args, &status);
+    PyObject *fn = kind == STRING ? NULL : accessor(in, method, vr, nvr);
+    PyObject *args = fn ? Py_BuildValue("(N)", list) : Py_BuildValue("(NN)", vr_list(vr, nvr), list);
+    PyObject *result = fn ? call_fn(in, what, fn, args, &status) : call(in, what, method, args, &status);
     Py_DECREF(args);
     Py_XDECREF(result);
     PyGILState_Release(gil);

@@ -298,3 +298,24 @@ def test_rule_a_variable_step_keeps_the_plants_accuracy(unit, robot):
     expected = plant.step(fine, plant.initial_state(fine, Q_SL, (0.0, 0.0, 0.0)), tau, 0.010).q
     assert np.abs(got - expected).max() < 1e-7
     assert p.md.coSimulation.canHandleVariableCommunicationStepSize
+
+
+@pytest.mark.parametrize("name", ["trajectory", "plant"])
+def test_rule_every_list_of_value_references_reads_its_own_values(unit, name):
+    """The C layer keeps the unit's accessor bound to each list of value references it is given
+    (twelve at a time, by content): lists in any order, subsets, repeats, more lists than it keeps
+    and a list of every Real variable all read the values of their own variables, and a write
+    through a kept list lands (a state read after it follows)."""
+    u = ready(unit, name)
+    vrs = [v.valueReference for v in u.md.modelVariables if v.type == "Real"]  # outputs, inputs, parameters
+    whole = u.fmu.getReal(vrs)
+    lists = [[vr] for vr in vrs] + [vrs[::-1], vrs[1:4], [vrs[0], vrs[0]]]
+    assert len(lists) > 12
+    for _ in range(2):
+        for vr_list in lists:
+            assert u.fmu.getReal(vr_list) == [whole[vrs.index(vr)] for vr in vr_list]
+    inputs = [v for v in u.md.modelVariables if v.causality == "input" and v.type == "Real"]
+    first = [inputs[0].valueReference]
+    for value in (0.25, -0.5):
+        u.fmu.setReal(first, [value])
+        assert u.fmu.getReal(first) == [value]
