@@ -3,8 +3,10 @@
 ``irb140.model._kernel`` (``_kernel.c``, built by ``setup.py`` when the install finds a C
 compiler) holds the plant's Runge–Kutta step in a fixed friction mode, the generated dynamics
 ``mass_matrix_and_bias_k`` / ``torque_k`` (``dynamics_generated.h``, from the same sympy
-expressions as the Python functions), the time-optimal planner's backward and forward passes, and
-the motion generator's point evaluations: ``joint_point`` (``ik`` and ``path_rates`` at one tool
+expressions as the Python functions), nearly every step of the time-optimal planner (the stage
+rows, the backward and forward passes, the binding limits' shapes and switches, the refinement's
+tightening, the joint path on a grid and the dense check), and the motion generator's point
+evaluations: ``joint_point`` (``ik`` and ``path_rates`` at one tool
 point, for ``JointPath.evaluate``) and ``piece_evaluate`` / ``piece_advance`` (a spline
 profile's ``evaluate`` and ``advance``).
 It computes what the Python code computes, in the same order of operations; the tests hold the
