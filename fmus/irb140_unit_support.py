@@ -413,11 +413,13 @@ class ContractUnit(Fmi2Slave):
         values and errors). The units' C layer and the direct engine keep one per list they read."""
         vrs = list(vrs)
         kind = _KINDS.get(kind, kind)
+        if not vrs:
+            return list  # as _get: nothing to read, nothing computed
         entry = []
 
         def get():
             if not entry:
-                entry.append(self._variables(vrs, kind)[4] if vrs else (lambda slave: []))
+                entry.append(self._variables(vrs, kind)[4])
             if self._stale:
                 self._refresh()
             return entry[0](self)
