@@ -2162,20 +2162,24 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
     Py_RETURN_NONE;
 }
 
-/* dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out):
+/* dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, tool_dp, tool_ddp,
+   tool_speed_max, tool_acceleration_max, points, out):
    per interval of the dense check (points + 1 consecutive points s each, optimal._dense_points),
    the largest ratio of a joint limit to its bound (limit_ratios.joint_ratios's ratios: velocity
    |Phi' sd| / qd_max, acceleration |Phi'' sd^2 + Phi' sdd| / qdd_max (qdd_max None: not limited),
    torque |alpha sdd + beta sd^2 + gamma (+ F_c sgn(Phi') + beta_v Phi' sd)| / tau_max (tau_max
    None: not limited; dynamics the 3 x n x 3 doubles of alpha, beta, gamma; coulomb None: without
-   friction)) at its points and between them, each limit's ratio modelled through every three
+   friction)) and of the tool's speed |p' sd| / tool_speed_max and acceleration |p' sdd + p'' sd^2| /
+   tool_acceleration_max (None: not limited; tool_dp, tool_ddp the path's p', p'' at the points, n x 3,
+   None without tool limits) at its points and between them, each limit's ratio modelled through every three
    consecutive points by their quadratic (its vertex where it lies between the outer two and the
    quadratic is concave), into out (intervals); the profile evaluated as OptimalProfile.state does
    (s clamped to its range, the interval bisect_right's). NaN wins, as numpy's max. */
 static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    EXPECT_ARGS(13, "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out)");
+    EXPECT_ARGS(17, "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, tool_dp, "
+                    "tool_ddp, tool_speed_max, tool_acceleration_max, points, out)");
     Profile pr;
     if (read_profile(args[0], args[1], &pr))
         return NULL;
@@ -2184,32 +2188,39 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
     if (read3(args[8], qd_max, "qd_max") || (acc && read3(args[9], qdd_max, "qdd_max"))
         || (trq && read3(args[10], tau_max, "tau_max")) || (fric && (read3(args[6], fc, "coulomb") || read3(args[7], bv, "viscous"))))
         return NULL;
-    const long points = PyLong_AsLong(args[11]);
+    const int tv = args[13] != Py_None, ta = args[14] != Py_None, tool = tv || ta;
+    double v_tool = 0.0, a_tool = 0.0;
+    if ((tv && read_float(args[13], &v_tool)) || (ta && read_float(args[14], &a_tool)))
+        return NULL;
+    const long points = PyLong_AsLong(args[15]);
     if (points == -1 && PyErr_Occurred())
         return NULL;
-    enum { NB = 5 };
+    enum { NB = 7 };
     Buffer buf[NB];
     memset(buf, 0, sizeof buf);
-    const char *names[NB] = {"s", "dq", "ddq", "dynamics", "out"};
-    PyObject *objs[NB] = {args[2], args[3], args[4], trq ? args[5] : args[3], args[12]};
-    if (get_buffers(objs, NB, buf, names, 4))
+    const char *names[NB] = {"s", "dq", "ddq", "dynamics", "tool_dp", "tool_ddp", "out"};
+    PyObject *objs[NB] = {args[2], args[3], args[4], trq ? args[5] : args[3], tool ? args[11] : args[3],
+                          tool ? args[12] : args[3], args[16]};
+    if (get_buffers(objs, NB, buf, names, 6))
         return NULL;
     const Py_ssize_t D8 = (Py_ssize_t)sizeof(double), n = buf[0].view.len / D8, per = points + 1;
     const Py_ssize_t intervals = per > 0 ? n / per : 0;
-    if (points < 2 || intervals * per != n || buf[4].view.len != intervals * D8 || buf[1].view.len != 3 * n * D8
-        || buf[2].view.len != 3 * n * D8 || (trq && buf[3].view.len != 9 * n * D8)) {
+    if (points < 2 || intervals * per != n || buf[6].view.len != intervals * D8 || buf[1].view.len != 3 * n * D8
+        || buf[2].view.len != 3 * n * D8 || (trq && buf[3].view.len != 9 * n * D8) || buf[4].view.len != 3 * n * D8
+        || buf[5].view.len != 3 * n * D8) {
         release(buf, NB);
         PyErr_SetString(PyExc_ValueError, "dense_worst: the arrays' shapes do not fit");
         return NULL;
     }
     const double *s = buf[0].view.buf, *dq = buf[1].view.buf, *ddq = buf[2].view.buf, *dyn = buf[3].view.buf;
-    double *out = buf[4].view.buf;
-    double *r = PyMem_Malloc(sizeof(double) * 9 * (size_t)per); /* per point, the (up to) nine ratios */
+    const double *tdp = buf[4].view.buf, *tddp = buf[5].view.buf;
+    double *out = buf[6].view.buf;
+    double *r = PyMem_Malloc(sizeof(double) * 11 * (size_t)per); /* per point, the (up to) eleven ratios */
     if (r == NULL) {
         release(buf, NB);
         return PyErr_NoMemory();
     }
-    const int L = 3 * (1 + acc + trq);
+    const int L = 3 * (1 + acc + trq) + tv + ta;
     const double lo = pr.g[0], hi = pr.g[pr.n];
     Py_ssize_t at = 0, held = -1;
     int rest = 0;
@@ -2258,6 +2269,14 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
                         tau = tau + fc[j] * (double)((d1 > 0.0) - (d1 < 0.0)) + bv[j] * qd;
                     ri[col * 3 + j] = fabs(tau) / tau_max[j];
                 }
+            }
+            int t = 3 * (1 + acc + trq); /* the tool's speed |p' sd| and acceleration |p' sdd + p'' sd^2| */
+            const double *d1 = tdp + 3 * i, *d2 = tddp + 3 * i;
+            if (tv)
+                ri[t++] = sqrt(d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]) * h / v_tool;
+            if (ta) {
+                const double e0 = d1[0] * sdd + d2[0] * hh, e1 = d1[1] * sdd + d2[1] * hh, e2 = d1[2] * sdd + d2[2] * hh;
+                ri[t] = sqrt(e0 * e0 + e1 * e1 + e2 * e2) / a_tool;
             }
         }
         double worst = -INFINITY;
@@ -2586,8 +2605,9 @@ static PyMethodDef methods[] = {
     {"overshoot", (PyCFunction)(void (*)(void))overshoot, METH_FASTCALL,
      "overshoot(a, b, c, scale, x, grid, samples, blocks, out): the limits' rise between sub-samples, into out."},
     {"dense_worst", (PyCFunction)(void (*)(void))dense_worst, METH_FASTCALL,
-     "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, points, out): per "
-     "interval, the largest joint limit ratio at the points and between them, into out."},
+     "dense_worst(data, rest, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, tool_dp, tool_ddp, "
+     "tool_speed_max, tool_acceleration_max, points, out): per interval, the largest joint or tool limit ratio at "
+     "the points and between them, into out."},
     {"profile_slack", (PyCFunction)(void (*)(void))profile_slack, METH_FASTCALL,
      "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs): the rows' slack "
      "and x at the sub-samples of a shaped profile, into slack and xs."},

@@ -170,10 +170,11 @@ def test_kernel_joint_point_equals_ik_and_path_rates(robot, p, dp, ddp, elbow):
         return
     assert fast is not None
     # The kernel takes sin q1, cos q1 as y / r, x / r (r the distance from the axis), Python as
-    # sin, cos of atan2(y, x): rounding of 1e-16 divided by r in Phi' and Phi'' near the axis.
+    # sin, cos of atan2(y, x): a rounding of 1e-16 that Phi' divides by r and Phi'' by r^2 (near
+    # the axis, where the Jacobian turns singular; there the kernel's cos q1 = 0 at x = 0 is exact).
     reach = min(1.0, math.hypot(p[0], p[1]))
-    for a, b in zip(fast, slow):
-        assert close(a, b, rel=1e-11 / reach)
+    for a, b, order in zip(fast, slow, (0, 1, 2)):
+        assert close(a, b, rel=1e-11 / reach**order)
 
 
 @needs_kernel
@@ -592,13 +593,14 @@ def test_kernel_stage_rows_equal_the_numpy_rows(robot, case, moved):
 
 
 @needs_kernel
-@pytest.mark.parametrize("case", ["velocity", "acceleration", "torque", "friction"])
+@pytest.mark.parametrize("case", ["velocity", "acceleration", "torque", "friction", "tool", "tool speed"])
 def test_kernel_dense_worst_equals_the_numpy_check(robot, optimal_profiles, case):
     """The planner's dense check (optimal._dense_excess): per interval, the kernel's largest joint
     limit ratio at the points and between them, and numpy's (limit_ratios.joint_ratios modelled by
     optimal._interval_peaks), on profiles with every kind of interval (rest, curved, linear), under
-    velocity, acceleration and torque limits with and without friction: equal to rounding; the
-    limits bind somewhere and the model between points raises some interval's worst."""
+    velocity, acceleration and torque limits with and without friction and tool speed and
+    acceleration limits: equal to rounding; the limits bind somewhere and the model between
+    points raises some interval's worst."""
     from irb140.model.dynamics import path_dynamics
     from irb140.path.joint_path import JointPath
     from irb140.path.paths import preset
@@ -608,7 +610,9 @@ def test_kernel_dense_worst_equals_the_numpy_check(robot, optimal_profiles, case
     qd = (3.4907, 3.4907, 4.5379)
     limits = {"velocity": PathLimits(qd), "acceleration": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0)),
               "torque": PathLimits(qd, tau_max=(300.0, 600.0, 150.0), friction=False),
-              "friction": PathLimits(qd, tau_max=(300.0, 600.0, 150.0))}[case]
+              "friction": PathLimits(qd, tau_max=(300.0, 600.0, 150.0)),
+              "tool": PathLimits(qd, qdd_max=(20.0, 20.0, 20.0), tool_speed_max=0.3, tool_acceleration_max=2.0),
+              "tool speed": PathLimits(qd, tool_speed_max=0.3)}[case]
     jp = JointPath(robot.params, preset("hc"))
     peak, raised = [], []
     for profile in optimal_profiles:  # their path coordinates taken as the circle's
@@ -618,15 +622,18 @@ def test_kernel_dense_worst_equals_the_numpy_check(robot, optimal_profiles, case
         ratios = np.stack(list(joint_ratios(jp, profile, limits, s, (q, dq, ddq), dynamics).values()))
         want = _interval_peaks(ratios, 8)
         got = np.empty(len(want))
+        tool = limits.tool_speed_max is not None
+        _, dp, ddp = jp.path.derivatives_batch(s)
         kernel.KERNEL.dense_worst(*profile._kernel_profile, s, dq, ddq, np.ascontiguousarray(np.stack(dynamics)),
                                   robot.params.coulomb if case == "friction" else None, robot.params.viscous,
-                                  limits.qd_max, limits.qdd_max, limits.tau_max, 8, got)
+                                  limits.qd_max, limits.qdd_max, limits.tau_max, dp if tool else None,
+                                  ddp if tool else None, limits.tool_speed_max, limits.tool_acceleration_max, 8, got)
         # (at rest, x = 0 in one formula is 1e-19 in the other: sd = sqrt(x) differs by 3e-10)
         bad = ~np.isclose(got, want, rtol=1e-12, atol=1e-9)
         assert not bad.any(), (np.nonzero(bad)[0][:5], got[bad][:5], want[bad][:5])
         peak.append(want.max())
         raised.append(np.any(want > ratios.max(axis=0).reshape(len(want), 9).max(axis=1) + 1e-9))
-    assert max(peak) > 0.5 and any(raised)
+    assert max(peak) > 0.5 and (any(raised) or case == "tool speed")  # (the tool speed peaks at the points here)
 
 
 @needs_kernel

@@ -843,20 +843,22 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
         # The torques' path coefficients depend on the path alone: kept with the derivatives.
         dynamics = path_dynamics(jp.params, *derivatives[:3]) if limits.tau_max is not None else None
         packed = None
-        if _kernel.KERNEL is not None:  # the arrays as the kernel's dense_worst reads them
-            packed = (np.ascontiguousarray(derivatives[1]), np.ascontiguousarray(derivatives[2]),
-                      None if dynamics is None else np.ascontiguousarray(np.stack(dynamics)))
+        if _kernel.KERNEL is not None and not limits.smooth:  # the arrays as the kernel's dense_worst reads them
+            tool = limits.tool_speed_max is not None or limits.tool_acceleration_max is not None
+            _, dp, ddp = jp.path.derivatives_batch(s) if tool else (None, None, None)
+            packed = tuple(None if a is None else np.ascontiguousarray(a, dtype=float) for a in (
+                derivatives[1], derivatives[2], None if dynamics is None else np.stack(dynamics), dp, ddp))
         entry = derivatives, dynamics, packed
         if cache is not None:
             cache[key] = entry
     derivatives, dynamics, packed = entry
-    if packed is not None and limits.tool_speed_max is None and limits.tool_acceleration_max is None and not limits.smooth:
-        # The joint limits' ratios and their model compiled (joint_ratios's formulas, _interval_peaks's).
+    if packed is not None:
+        # The joint and tool limits' ratios and their model compiled (joint_ratios's formulas, _interval_peaks's).
         per = np.empty(len(g) - 1)
         friction = limits.tau_max is not None and limits.friction
-        _kernel.KERNEL.dense_worst(*prof._kernel_profile, s, packed[0], packed[1], packed[2],
-                                   jp.params.coulomb if friction else None, jp.params.viscous, limits.qd_max,
-                                   limits.qdd_max, limits.tau_max, SLOPE_CHECK_POINTS, per)
+        _kernel.KERNEL.dense_worst(*prof._kernel_profile, s, *packed[:3], jp.params.coulomb if friction else None,
+                                   jp.params.viscous, limits.qd_max, limits.qdd_max, limits.tau_max, *packed[3:],
+                                   limits.tool_speed_max, limits.tool_acceleration_max, SLOPE_CHECK_POINTS, per)
     else:
         ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
         per = _interval_peaks(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), SLOPE_CHECK_POINTS)
