@@ -181,6 +181,7 @@ def main() -> int:
             line += f" {tref:17.9f} {tref / refs[label] - 1:+10.1e}"
         print(line)
 
+    goals: list[str] = []  # the issue's goals, printed at the end
     print("\nat each planner's default: period error vs the converged period, compute time (ms) on the same "
           "pre-evaluated path and for the whole planning")
     header = f"  {'case':10s} {'ours err':>9s} {'worst':>9s} {'pre ms':>7s} {'whole ms':>8s}"
@@ -201,6 +202,10 @@ def main() -> int:
             tp_err = tp.period() / refs[label] - 1
             line += (f" {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} {tp_whole * 1e3:8.2f} "
                      f"{t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}")
+            goals.append(f"  {label}: compute time at the defaults <= toppra's (pre-evaluated): "
+                         f"{'met' if t_pre <= tp_pre else 'NOT met'} ({t_pre / tp_pre:.2f})")
+        goals.append(f"  {label}: default plan within 1e-4 of the converged period: {'met' if abs(err) <= 1e-4 else 'NOT met'}"
+                     f" ({err:+.1e})")
         print(line)
 
     print("\nsweep over grid intervals N (pre-evaluated path): period error and compute time (ms)")
@@ -244,6 +249,8 @@ def main() -> int:
             ratio = at_accuracy(theirs, 1e-4) / at_accuracy(mine, 1e-4)
             if math.isfinite(ratio):
                 line += f", ratio toppra / ours {ratio:.2f}"
+            goals.append(f"  {label}: >= 10x toppra's speed at a 1e-4 error: "
+                         f"{'met' if ratio >= 10.0 else 'NOT met'} ({ratio:.2f})")
         print(line)
 
     if have_toppra:
@@ -263,6 +270,9 @@ def main() -> int:
             else:  # its time only grows with N: the time at the last grid bounds the ratio from below
                 tail = f"1e-4 not reached by N={HELD_SWEEP[-1]}: ratio toppra / ours > {held[-1][0] / mine_t:.1f}"
             print(f"  {label}: " + "; ".join(cells) + f"; {tail}")
+
+    print("\ngoals (issue 13):")
+    print("\n".join(goals))
 
     import matplotlib
 
