@@ -637,6 +637,25 @@ def test_kernel_dense_worst_equals_the_numpy_check(robot, optimal_profiles, case
 
 
 @needs_kernel
+@pytest.mark.parametrize("name", ["hc", "sl"])
+def test_the_planner_s_linear_period_is_the_profile_s_period(robot, name):
+    """optimal._linear_period (the kernel's quadrature of packed numbers, no profile built) and the
+    period of the OptimalProfile of the same grid, x and slopes: the same number; and with the
+    pure-Python code, the profile's own."""
+    from irb140.path.joint_path import JointPath
+    from irb140.path.paths import preset
+    from irb140.planning.topp import optimal
+
+    name_, rng, limits = _planner_case(name)
+    profile = optimal.solve(JointPath(robot.params, preset(name_)), rng, limits, intervals=40, slope_passes=1)
+    g, x, w = (np.asarray(v, dtype=float) for v in (profile.grid, profile.x, profile.w))
+    assert optimal._linear_period(g, x, w) == profile.period()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        assert optimal._linear_period(g, x, w) == profile.period()
+
+
+@needs_kernel
 def test_kernel_optimal_period_equals_the_python_quadrature(optimal_profiles):
     """A time-optimal profile's period (the whole profile): the compiled quadrature and the numpy
     one agree to rounding on planned hc, vc, sl profiles and on one with rest intervals; a part

@@ -550,6 +550,19 @@ def _linear_ode(s: float, v: float, a: float, w: float, t: float) -> tuple[float
     return s + (a / w) * (c - 1.0) + v * sn / r, v * c + (a / r) * sn
 
 
+def _linear_period(grid: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
+    """``OptimalProfile(grid, x, w=w).period()`` (s), sdd linear on each interval: by the compiled
+    kernel from the profile's packed numbers without building it (the same numbers, the same
+    value), else from the profile."""
+    if _kernel.KERNEL is None:
+        return OptimalProfile(tuple(grid.tolist()), tuple(x.tolist()), w=tuple(w.tolist())).period()
+    g = np.asarray(grid, dtype=float)
+    xs = np.maximum(np.asarray(x, dtype=float), 0.0)
+    u = diff1(xs) / (2.0 * diff1(g))
+    packed = np.concatenate([g, xs, u, np.asarray(w, dtype=float), np.zeros(len(u))]).tobytes()
+    return _kernel.KERNEL.opt_period(packed, 0, *GAUSS_BYTES)
+
+
 def _velocity_label(value) -> str:
     return value if isinstance(value, str) else f"{value!r}"
 
@@ -758,8 +771,7 @@ def solve_chain(
         if slope_passes > 1:
             try:
                 x1 = plain(w1, zeros)
-                lower = sum(OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist())).period()
-                            for g, x, w in zip(grids, x1, w1))
+                lower = sum(_linear_period(g, x, w) for g, x, w in zip(grids, x1, w1))
                 cur = x1, w1, zeros, rows
             except InfeasibleError:
                 cur = None
