@@ -1064,13 +1064,42 @@ static int read_interval(PyObject *o, const Profile *pr, Py_ssize_t *k)
     return 0;
 }
 
-/* OptimalProfile._state: (x(s), sdd(s)) on interval k. */
-static void profile_state(const Profile *pr, Py_ssize_t k, double s, double *xs, double *sdd)
+/* reachability.shape_terms at d = s - s_i in an interval of length span: the terms by which the
+   slope w and the curvature v of sdd move x(s) (x1, x2) and sdd(s) (y1 = t, y2), the same
+   operations in the same order. */
+static void shape_terms(double d, double span, double *x1, double *y1, double *x2, double *y2)
 {
-    const double *g = pr->g;
-    const int first = k == 0;
-    if ((first && (pr->rest & 1)) || (k == pr->n - 1 && (pr->rest & 2))) { /* _rest_state */
-        const double top = first ? pr->x[1] : pr->x[pr->n - 1], span = g[k + 1] - g[k];
+    const double t = d - 0.5 * span, tt = t * t, sq = span * span;
+    *x1 = d * (d - span);
+    *y1 = t;
+    *x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d;
+    *y2 = tt - sq / 12.0;
+}
+
+/* One interval's numbers for OptimalProfile._state's formulas (profile_piece), made once where
+   many points of the interval are evaluated (piece_state). */
+typedef struct {
+    Py_ssize_t k;
+    int rest;                                   /* a rest interval (rest_ends) */
+    double g0, span, sq, p3, x0, u, w, v;       /* sq = span^2, p3 = span^3 / 8 */
+} Piece;
+
+static void profile_piece(const Profile *pr, Py_ssize_t k, Piece *pc)
+{
+    pc->k = k;
+    pc->rest = (k == 0 && (pr->rest & 1)) || (k == pr->n - 1 && (pr->rest & 2));
+    pc->g0 = pr->g[k], pc->span = pr->g[k + 1] - pr->g[k];
+    pc->sq = pc->span * pc->span, pc->p3 = pow(pc->span, 3.0) / 8.0;
+    pc->x0 = pr->x[k], pc->u = pr->u[k], pc->w = pr->w[k], pc->v = pr->v[k];
+}
+
+/* OptimalProfile._state: (x(s), sdd(s)) on the interval of pc. */
+static void piece_state(const Profile *pr, const Piece *pc, double s, double *xs, double *sdd)
+{
+    const double *g = pr->g, span = pc->span;
+    if (pc->rest) { /* _rest_state */
+        const int first = pc->k == 0;
+        const double top = first ? pr->x[1] : pr->x[pr->n - 1];
         const double a = 2.0 * top / (3.0 * span);
         double theta = (first ? (s - g[0]) : (g[pr->n] - s)) / span;
         theta = theta < 0.0 ? 0.0 : (theta > 1.0 ? 1.0 : theta); /* np.clip */
@@ -1080,19 +1109,26 @@ static void profile_state(const Profile *pr, Py_ssize_t k, double s, double *xs,
         *sdd = (first ? a : -a) * cube;
         return;
     }
-    const double d = s - g[k], span = g[k + 1] - g[k];
-    const double u = pr->u[k], w = pr->w[k], c = pr->v[k];
+    const double d = s - pc->g0, u = pc->u, w = pc->w, c = pc->v;
     const double t = d - 0.5 * span;
     double xv;
     if (c == 0.0) {
-        xv = pr->x[k] + 2.0 * u * d + w * (d * d - span * d);
+        xv = pc->x0 + 2.0 * u * d + w * (d * d - span * d);
         *sdd = u + w * t;
     } else {
-        const double x2 = 2.0 * ((t * t * t + pow(span, 3.0) / 8.0) / 3.0 - span * span * d / 12.0);
-        xv = pr->x[k] + 2.0 * u * d + w * (d * d - span * d) + c * x2;
-        *sdd = u + w * t + c * (t * t - span * span / 12.0);
+        const double x2 = 2.0 * ((t * t * t + pc->p3) / 3.0 - pc->sq * d / 12.0);
+        xv = pc->x0 + 2.0 * u * d + w * (d * d - span * d) + c * x2;
+        *sdd = u + w * t + c * (t * t - pc->sq / 12.0);
     }
     *xs = 0.0 > xv ? 0.0 : xv;
+}
+
+/* OptimalProfile._state: (x(s), sdd(s)) on interval k. */
+static void profile_state(const Profile *pr, Py_ssize_t k, double s, double *xs, double *sdd)
+{
+    Piece pc;
+    profile_piece(pr, k, &pc);
+    piece_state(pr, &pc, s, xs, sdd);
 }
 
 /* opt_state(data, rest, k, s) -> (x, sdd). */
@@ -1766,9 +1802,10 @@ static PyObject *shapes_fit(PyObject *self, PyObject *const *args, Py_ssize_t na
         } else if (starts && ends) {
             out_w[i] = chord;
         } else {
-            for (long s = 0; s < k; s++) { /* shape_terms's y1 = t, y2 = t^2 - D^2 / 12 */
-                const double t = d[s] - 0.5 * span;
-                design[3 * s] = 1.0, design[3 * s + 1] = t, design[3 * s + 2] = t * t - (span * span) / 12.0;
+            for (long s = 0; s < k; s++) { /* the design (1, Y1, Y2) of shape_terms */
+                double x1, x2;
+                design[3 * s] = 1.0;
+                shape_terms(d[s], span, &x1, &design[3 * s + 1], &x2, &design[3 * s + 2]);
             }
             if (fit3_one(design, env, k, coef))
                 goto singular;
@@ -2147,13 +2184,14 @@ static PyObject *stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_
         }
         for (Py_ssize_t t = 0; t < T; t++)
             CC[i * T + t] = curve_h[t] / sc[blocks + t];
-        const double span = grid[i + 1] - grid[i], sq = span * span;
+        const double span = grid[i + 1] - grid[i];
         for (Py_ssize_t r = 0; r < R; r++) { /* sdd_coefficient and shift_basis, from the scaled rows */
-            const double d = off[r], q = b[r] - 2.0 * d * a[r], t = d - 0.5 * span, tt = t * t;
-            const double x1 = d * (d - span), x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d;
+            const double d = off[r], q = b[r] - 2.0 * d * a[r];
+            double x1, y1, x2, y2;
+            shape_terms(d, span, &x1, &y1, &x2, &y2);
             SDD[i * R + r] = q;
-            SLOPE[i * R + r] = a[r] * x1 + q * t;
-            CURVE[i * R + r] = a[r] * x2 + q * (tt - sq / 12.0);
+            SLOPE[i * R + r] = a[r] * x1 + q * y1;
+            CURVE[i * R + r] = a[r] * x2 + q * y2;
         }
     }
     if (curve_h != th)
@@ -2222,9 +2260,9 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
     }
     const int L = 3 * (1 + acc + trq) + tv + ta;
     const double lo = pr.g[0], hi = pr.g[pr.n];
-    Py_ssize_t at = 0, held = -1;
-    int rest = 0;
-    double g0 = 0.0, span = 0.0, sq = 0.0, p3 = 0.0, x0 = 0.0, u = 0.0, w = 0.0, cv = 0.0;
+    Py_ssize_t at = 0;
+    Piece piece;
+    piece.k = -1;
     for (Py_ssize_t iv = 0; iv < intervals; iv++) {
         for (Py_ssize_t p = 0; p < per; p++) {
             const Py_ssize_t i = iv * per + p;
@@ -2235,26 +2273,9 @@ static PyObject *dense_worst(PyObject *self, PyObject *const *args, Py_ssize_t n
                 while (at + 1 < pr.n && si >= pr.g[at + 1])
                     at++;
             double xs, sdd;
-            if (at != held) { /* the interval's constants, once (profile_state's formulas) */
-                held = at;
-                rest = (at == 0 && (pr.rest & 1)) || (at == pr.n - 1 && (pr.rest & 2));
-                g0 = pr.g[at], span = pr.g[at + 1] - pr.g[at], sq = span * span, p3 = pow(span, 3.0) / 8.0;
-                x0 = pr.x[at], u = pr.u[at], w = pr.w[at], cv = pr.v[at];
-            }
-            if (rest) {
-                profile_state(&pr, at, si, &xs, &sdd);
-            } else {
-                const double d = si - g0, t = d - 0.5 * span;
-                double xv;
-                if (cv == 0.0) {
-                    xv = x0 + 2.0 * u * d + w * (d * d - span * d);
-                    sdd = u + w * t;
-                } else {
-                    xv = x0 + 2.0 * u * d + w * (d * d - span * d) + cv * (2.0 * ((t * t * t + p3) / 3.0 - sq * d / 12.0));
-                    sdd = u + w * t + cv * (t * t - sq / 12.0);
-                }
-                xs = 0.0 > xv ? 0.0 : xv;
-            }
+            if (at != piece.k) /* the interval's numbers, once */
+                profile_piece(&pr, at, &piece);
+            piece_state(&pr, &piece, si, &xs, &sdd);
             const double h = sqrt(xs), hh = h * h;
             double *ri = r + p * L;
             for (int j = 0; j < 3; j++) {
@@ -2351,12 +2372,13 @@ static PyObject *profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t
             const double rhs = (shaped && r >= blocks && r < blocks + T) ? cc[i * T + r - blocks] : c[at];
             slack[at] = rhs - lhs;
         }
-        const double sq = span * span;
         for (Py_ssize_t j = 0; j < k; j++) {
-            const double d = off[i * k + j], t = d - 0.5 * span;
-            double value = x[i] + 2.0 * u * d + wi * (d * (d - span));
+            const double d = off[i * k + j];
+            double x1, y1, x2, y2;
+            shape_terms(d, span, &x1, &y1, &x2, &y2);
+            double value = x[i] + 2.0 * u * d + wi * x1;
             if (has_v)
-                value = value + vi * ((2.0 / 3.0) * (t * t * t) + (sq * span) / 12.0 - (sq / 6.0) * d);
+                value = value + vi * x2;
             xs[i * k + j] = value;
         }
     }
@@ -2422,8 +2444,8 @@ static double row_bound_at(const double *a, const double *q, const double *c, Py
 static double continued_x(const double *x, const double *w, const double *v, const double *grid, Py_ssize_t i, double s)
 {
     const double span = grid[i + 1] - grid[i], u = (x[i + 1] - x[i]) / (2.0 * span), d = s - grid[i];
-    const double t = d - 0.5 * span, tt = t * t, sq = span * span;
-    const double x1 = d * (d - span), x2 = (2.0 / 3.0) * (tt * t) + (sq * span) / 12.0 - (sq / 6.0) * d;
+    double x1, y1, x2, y2;
+    shape_terms(d, span, &x1, &y1, &x2, &y2);
     return x[i] + 2.0 * u * d + w[i] * x1 + (v == NULL ? 0.0 : v[i] * x2);
 }
 
