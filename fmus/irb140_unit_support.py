@@ -432,11 +432,11 @@ class ContractUnit(Fmi2Slave):
         vrs = list(vrs)
         kind = _KINDS.get(kind, kind)
         convert = _CONVERT[kind]
+        if not vrs:
+            return lambda values: None  # as _set: nothing to set, nothing checked
         entry = []
 
         def set_(values):
-            if not vrs:
-                return
             if not entry:
                 entry.append(self._variables(vrs, kind))
             self._assign(vrs, entry[0], values, kind, convert)

@@ -13,6 +13,7 @@ FMU's model description, so the master cannot tell them apart:
 from __future__ import annotations
 
 import atexit
+import functools
 import importlib.util
 import logging
 import pathlib
@@ -425,28 +426,14 @@ class DirectUnit(Unit):
         self._guard("initialisation", self._slave.enter_initialization_mode)
         self._guard("initialisation", self._slave.exit_initialization_mode)
 
-    # The accessors call the unit's own method bound once to a list of value references (the
+    # The accessors call the unit's own accessor bound once to a list of value references (the
     # stepping loop keeps them); the one-off reads and writes go through them too.
-    def _bound(self, method, vrs, failure: Callable[[Exception], UnitError]):
-        """``(*values) -> method(vrs, *values)``, an exception turned into ``failure(err)``."""
-        vrs = list(vrs)
-
-        def call(*values):
-            try:
-                return method(vrs, *values)
-            except Exception as err:
-                raise failure(err) from None
-
-        return call
-
     def _accessor(self, kind: str, method_name: str, vrs, failure: Callable[[Exception], UnitError]):
-        """The slave's own accessor bound to ``vrs`` where it offers one (our units'
-        ``bound_getter`` / ``bound_setter``: the variables looked up once), else its FMI method
-        bound by :meth:`_bound`; an exception turned into ``failure(err)`` either way."""
+        """``(*values) -> result``: the slave's own accessor bound to ``vrs`` where it offers one
+        (our units' ``bound_getter`` / ``bound_setter``: the variables looked up once), else its FMI
+        method with ``vrs`` bound (a foreign pythonfmu unit); an exception turned into ``failure(err)``."""
         bind = getattr(self._slave, "bound_setter" if method_name.startswith("set") else "bound_getter", None)
-        if bind is None:
-            return self._bound(getattr(self._slave, method_name), vrs, failure)
-        bound = bind(vrs, kind)
+        bound = functools.partial(getattr(self._slave, method_name), list(vrs)) if bind is None else bind(vrs, kind)
 
         def call(*values):
             try:

@@ -223,8 +223,8 @@ def test_a_run_stops_at_the_first_of_several_stop_conditions(sl_system):
 
 def test_direct_units_bound_accessors_keep_the_fmi_rules_and_values(fmu_dir):
     """The direct engine's accessors use our units' own bound ones (the variables looked up once):
-    the same values as the units' FMI methods and as a foreign unit's path (the method bound by
-    the master), and each broken rule still a one-line UnitError naming the unit."""
+    the same values as the units' FMI methods and as a foreign unit's path (its FMI method, bound
+    by the master), and each broken rule still a one-line UnitError naming the unit."""
     from irb140_orchestrator.units import DirectUnit
 
     unit = DirectUnit("controller", fmu_dir / "controller.fmu", read_description(fmu_dir / "controller.fmu", "controller"))
@@ -235,8 +235,9 @@ def test_direct_units_bound_accessors_keep_the_fmi_rules_and_values(fmu_dir):
     unit.real_setter(inputs)([0.1, -0.2, 0.3])
     bound = unit.real_getter(outputs)()
     assert bound == unit._slave.get_real(outputs) and any(v != 0.0 for v in bound)
-    foreign = unit._bound(unit._slave.get_real, outputs, lambda err: UnitError(str(err)))
-    assert foreign() == bound
+    with pytest.MonkeyPatch.context() as mp:  # a unit without bound accessors: its FMI methods
+        mp.setattr(type(unit._slave), "bound_getter", None)
+        assert unit.real_getter(outputs)() == bound
     with pytest.raises(UnitError, match=r"unit controller: setting inputs failed: q_ref1 = nan is not a finite number"):
         unit.real_setter(inputs)([math.nan, 0.0, 0.0])
     with pytest.raises(UnitError, match=r"unit controller: setting inputs failed: tau1 is an output: it cannot be set"):
