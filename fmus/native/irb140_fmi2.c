@@ -210,7 +210,6 @@ static void drain_log(Instance *in) {
     PyErr_Clear();
 }
 
-/* Call a method of the unit; NULL with the status in *status on an exception. */
 /* fn(*args) with the unit's exceptions turned into a status and its log forwarded. */
 static PyObject *call_fn(Instance *in, const char *what, PyObject *fn, PyObject *args, fmi2Status *status) {
     *status = fmi2OK;
@@ -220,6 +219,7 @@ static PyObject *call_fn(Instance *in, const char *what, PyObject *fn, PyObject 
     return result;
 }
 
+/* Call a method of the unit; NULL with the status in *status on an exception. */
 static PyObject *call(Instance *in, const char *what, Method method, PyObject *args, fmi2Status *status) {
     *status = fmi2OK;
     if (!in->slave) {
@@ -244,7 +244,12 @@ static void clear_accessors(Instance *in) {
     in->no_accessors = 0;
 }
 
-static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr);
+/* The value references as a Python list. */
+static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr) {
+    PyObject *list = PyList_New((Py_ssize_t)nvr);
+    for (size_t i = 0; i < nvr; i++) PyList_SET_ITEM(list, (Py_ssize_t)i, PyLong_FromUnsignedLong(vr[i]));
+    return list;
+}
 
 /* The unit's accessor bound to (method, vr) (a borrowed reference), made at the first call on that
    list; NULL (no error set) where the unit has none, the list is long, or binding failed (the
@@ -473,12 +478,6 @@ fmi2Status fmi2Reset(fmi2Component c) {
     }
     PyGILState_Release(gil);
     return status;
-}
-
-static PyObject *vr_list(const fmi2ValueReference vr[], size_t nvr) {
-    PyObject *list = PyList_New((Py_ssize_t)nvr);
-    for (size_t i = 0; i < nvr; i++) PyList_SET_ITEM(list, (Py_ssize_t)i, PyLong_FromUnsignedLong(vr[i]));
-    return list;
 }
 
 typedef enum { REAL, INTEGER, BOOLEAN, STRING } Kind;
