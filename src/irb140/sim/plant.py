@@ -490,13 +490,12 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
         # Every joint moving and no event in the step (the common case): the whole step in the
         # kernel, which declines (None) at the first event function <= 0.
         v0, v1, v2 = state.qd
+        modes: Modes | None = None  # None: a joint at rest, settle_modes decides below
         if not config.friction:
-            modes: Modes = (1, 1, 1)
+            modes = (1, 1, 1)
         elif (v0 > 0.0 or v0 < 0.0) and (v1 > 0.0 or v1 < 0.0) and (v2 > 0.0 or v2 < 0.0):
             modes = (1 if v0 > 0.0 else -1, 1 if v1 > 0.0 else -1, 1 if v2 > 0.0 else -1)  # settle_modes'
-        else:
-            modes = _FREE  # a joint at rest: settle_modes decides
-        if modes is not _FREE:
+        if modes is not None:
             k, fc, beta, lo, hi = config.kernel_constants
             done = kernel.free_step(k, state.q, state.qd, tau, modes if config.friction else None, fc, beta, dt,
                                     config.substeps, lo, hi)
