@@ -583,7 +583,7 @@ def _free_step(config: PlantConfig, tau, modes: Modes, stops: Modes):
     :func:`_rk4` and the least of :func:`event_functions` at its end (the same formulas); None
     elsewhere, or without the kernel."""
     kernel = _kernel.KERNEL
-    if kernel is None or stops is not _FREE or (config.friction and 0 in modes):
+    if kernel is None or stops != _FREE or (config.friction and 0 in modes):
         return None
     k, fc, beta, lo, hi = config.kernel_constants
     signs = modes if config.friction else None
