@@ -308,6 +308,15 @@ def test_kernel_optimal_time_law_equals_the_python_one(optimal_profiles, which, 
     assert close(fast[0], slow[0]) and close(fast[1], slow[1], rel=1e-11)
 
 
+def _with_and_without_kernel(fn, *args):
+    """``fn(*args)`` with the compiled kernel, and again with the pure-Python code."""
+    fast = fn(*args)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = fn(*args)
+    return fast, slow
+
+
 def _planner_case(case: str):
     """(path name, s range, limits) of a planner test case: "hc", "vc" or "sl" under q'' <= 20
     rad/s^2, "torque" hc under the rigid-body torque limits."""
@@ -340,10 +349,7 @@ def test_kernel_binding_limits_equal_the_python_selection(robot, case):
     real_view = switches._view
 
     def both(rows, x, w, v=None):
-        fast = real_view(rows, x, w, v)
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(kernel, "KERNEL", None)
-            slow = real_view(rows, x, w, v)
+        fast, slow = _with_and_without_kernel(real_view, rows, x, w, v)
         seen.append(len(x) - 1)
         assert np.array_equal(fast.limit, slow.limit) and np.array_equal(fast.kind, slow.kind)
         assert fast.limit.dtype == slow.limit.dtype and (fast.limit >= 0).any()
@@ -433,10 +439,7 @@ def test_kernel_excess_equals_the_python_refinement(robot, case):
     cut, between = [], []
 
     def both(rows, x):
-        fast = real(rows, x)
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(kernel, "KERNEL", None)
-            slow = real(rows, x)
+        fast, slow = _with_and_without_kernel(real, rows, x)
         assert (fast is None) == (slow is None)
         if slow is not None:
             assert fast.shape == slow.shape
@@ -494,10 +497,7 @@ def test_kernel_switch_points_equal_the_python_search(robot, case, intervals):
     found = []
 
     def both(rows, x, w, v=None):
-        fast = real(rows, x, w, v)
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(kernel, "KERNEL", None)
-            slow = real(rows, x, w, v)
+        fast, slow = _with_and_without_kernel(real, rows, x, w, v)
         assert fast.shape == slow.shape and np.array_equal(fast, slow)
         found.append(len(slow))
         return fast
@@ -527,10 +527,7 @@ def test_kernel_binding_shapes_equal_the_numpy_shapes(robot, case):
     kinds = set()
 
     def both(rows, x, w, v, fallback):
-        fast = real(rows, x, w, v, fallback)
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(kernel, "KERNEL", None)
-            slow = real(rows, x, w, v, fallback)
+        fast, slow = _with_and_without_kernel(real, rows, x, w, v, fallback)
         for a, b in zip(fast, slow):  # (the normal equations of [1, Y1(d), Y2(d)] are ill-conditioned)
             assert a.shape == b.shape and np.allclose(a, b, rtol=1e-7, atol=1e-7 * max(np.abs(b).max(), 1e-12))
         kinds.update({"curved" if c else "linear" for c in slow[1] != 0.0} | {"fallback" for f in fast[0] == fallback if f})
