@@ -221,12 +221,14 @@ def test_every_option_of_every_command_has_help_text():
 
 def test_strict_exits_1_when_an_optimal_profile_exceeds_a_limit_between_its_gridpoints(monkeypatch, tmp_path):
     # Without the between-sample refinement the first-order plan exceeds the acceleration limit on
-    # the circle between sub-samples (tests/irb140/planning/topp; the slope passes, checked densely,
-    # are switched off too): plan reports it and --strict fails.
+    # the circle between sub-samples (tests/irb140/planning/topp; the slope passes and the dense
+    # check's re-plans, which would keep the limits, are switched off too): plan reports it and
+    # --strict fails.
     import irb140.planning.plans as plans
     from irb140.planning.topp import optimal
 
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
+    monkeypatch.setattr(optimal, "DENSE_RETRIES", 0)
     monkeypatch.setattr(optimal, "SLOPE_PASSES", 0)
     monkeypatch.setattr(plans, "_PLANS", type(plans._PLANS)())  # no plan cached from other tests
     scenario = tmp_path / "hc.toml"  # a text no other test plans, so nothing is cached

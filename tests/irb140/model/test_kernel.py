@@ -644,7 +644,8 @@ def test_the_planner_s_linear_period_is_the_profile_s_period(robot, name):
     from irb140.planning.topp import optimal
 
     name_, rng, limits = _planner_case(name)
-    profile = optimal.solve(JointPath(robot.params, preset(name_)), rng, limits, intervals=40, slope_passes=1)
+    profile = optimal.solve(JointPath(robot.params, preset(name_)), rng, limits, intervals=100, slope_passes=1)
+    assert profile.w is not None  # the slope pass won
     g, x, w = (np.asarray(v, dtype=float) for v in (profile.grid, profile.x, profile.w))
     assert optimal._linear_period(g, x, w) == profile.period()
     with pytest.MonkeyPatch.context() as mp:

@@ -702,10 +702,52 @@ def solve_chain(
             changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
         return xs, imposed, passes
 
+    dense_path: dict = {}  # the path at each grid's dense points, sampled once
+
+    def held(base, shapes, strict):
+        """``(x, period)`` of the profile planned on the rows ``base`` (with the shapes ``(w, v)``
+        they were shifted by, or None: constant sdd), refined and checked densely. Where the dense
+        check finds a limit above its bound (the rows' three-point model of each limit is not exact:
+        on a coarse grid, and where x is not linear between sub-samples), that stage's rows are
+        tightened by the excess and the profile planned again, at most :data:`DENSE_RETRIES` times.
+        With ``strict``, None where the refinement or the retries leave an excess (or the shapes
+        give no profile); without, the last plan, with a logged warning."""
+        resume = None
+        for retry in range(DENSE_RETRIES + 1):
+            trial, imposed_last, passes_last = refined(start, base, strict=strict, resume=resume)
+            if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
+                return None
+            if shapes is None:
+                profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist())) for g, x in zip(grids, trial)]
+            else:
+                try:
+                    profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist()), v=tuple(v.tolist()))
+                                for g, x, w, v in zip(grids, trial, *shapes)]
+                except ProfileError:  # a curved interval at rest that would not leave rest: not this shape
+                    return None
+            over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
+            if all(o is None for o in over):
+                return trial, sum(prof.period() for prof in profiles)
+            if retry == DENSE_RETRIES:
+                if strict:
+                    return None
+                _log.warning(
+                    "time-optimal profile: a limit still rises above its bound (by %.1e of it) between the "
+                    "sub-samples after %d re-plans: plan on more intervals", max(float(o.max()) for o in over if o is not None) - MARGIN,
+                    DENSE_RETRIES)
+                return trial, sum(prof.period() for prof in profiles)
+            # Tighten base and imposed rows alike, and go on from the last passes (only those stages change).
+            cut = [None if o is None else 1.5 * o[:, None] * b.limit / b.scale for b, o in zip(base, over)]
+            base = [b if d is None else b.with_c(b.c - d) for b, d in zip(base, cut)]
+            imposed_next = [r if d is None else r.with_c(r.c - d) for r, d in zip(imposed_last, cut)]
+            changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]
+            resume = imposed_next, passes_last, changed
+
     def first_order():
-        """The first-order profile, refined (the fallback, and the whole plan without slope passes)."""
+        """``(x, period)`` of the first-order profile, refined and checked densely (the fallback, and
+        the whole plan without slope passes)."""
         try:
-            return refined(start, rows)[0]
+            return held(rows, None, False)
         except _StartOutOfRange as err:
             # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
             top = math.sqrt(refined("boundary", rows)[0][0][0])
@@ -714,37 +756,13 @@ def solve_chain(
                 f"(the largest value that can still be braked is {top:.6g})"
             ) from None
 
-    dense_path: dict = {}  # the path at each grid's dense points, sampled once
-
     def attempt(trial_w, trial_v):
         """``(x, period)`` of the profile with these shapes, refined, or None unless every limit
-        holds densely. Where the dense check finds a limit above its bound (x is not linear between
-        sub-samples, where the three-point model of each limit is not exact), that stage's rows are
-        tightened by the excess and the profile planned again, at most :data:`DENSE_RETRIES` times."""
-        base = [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)]
-        resume = None
-        for _ in range(DENSE_RETRIES + 1):
-            try:
-                trial, imposed_last, passes_last = refined(start, base, strict=True, resume=resume)
-            except InfeasibleError:
-                return None
-            if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
-                return None
-            try:
-                profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist()), v=tuple(v.tolist()))
-                            for g, x, w, v in zip(grids, trial, trial_w, trial_v)]
-            except ProfileError:  # a curved interval at rest that would not leave rest: not this shape
-                return None
-            over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
-            if all(o is None for o in over):
-                return trial, sum(prof.period() for prof in profiles)
-            # Tighten base and imposed rows alike, and go on from the last passes (only those stages change).
-            cut = [None if o is None else 1.5 * o[:, None] * b.limit / b.scale for b, o in zip(base, over)]
-            base = [b if d is None else b.with_c(b.c - d) for b, d in zip(base, cut)]
-            imposed_next = [r if d is None else r.with_c(r.c - d) for r, d in zip(imposed_last, cut)]
-            changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]
-            resume = imposed_next, passes_last, changed
-        return None
+        holds densely (:func:`held`, strict)."""
+        try:
+            return held([with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)], (trial_w, trial_v), True)
+        except InfeasibleError:
+            return None
 
     def plain(trial_w, trial_v):
         """x with these shapes, planned without refinement or dense check (for the next shapes)."""
@@ -754,8 +772,8 @@ def solve_chain(
     zeros = [np.zeros(len(g) - 1) for g in grids]
     candidates = []  # (period, grids, x, w, v), each planned in full and checked densely
     if slope_passes == 0:
-        xs = first_order()
-        candidates.append((math.inf, grids, xs, zeros, zeros))
+        xs, period = first_order()
+        candidates.append((period, grids, xs, zeros, zeros))
     else:
         try:
             x0 = plain(zeros, zeros)
@@ -811,9 +829,17 @@ def solve_chain(
             if got is not None:
                 candidates.append((got[1], grids, got[0], w1, zeros))
             else:
-                xs = first_order()
-                candidates.append((sum(OptimalProfile(tuple(g.tolist()), tuple(x.tolist())).period() for g, x in zip(grids, xs)),
-                                   grids, xs, zeros, zeros))
+                xs, period = first_order()
+                candidates.append((period, grids, xs, zeros, zeros))
+        # The shapes can lose to constant sdd where the binding limits change abruptly between
+        # gridpoints (near a zero-inertia point on a coarse grid). The refinement only tightens, so
+        # the unrefined first-order pass's period bounds the refined one's from below: plan that
+        # one in full only where it could win.
+        first_bound = sum(_linear_period(g, x, z) for g, x, z in zip(uniform[0], x0, zeros))
+        if first_bound < min(c[0] for c in candidates):
+            grids, rows, structures = uniform
+            xs, period = first_order()
+            candidates.append((period, grids, xs, zeros, zeros))
     _, grids, xs, ws, vs = min(candidates, key=lambda c: c[0])
     elapsed = time.perf_counter() - t0
     return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits,
@@ -897,12 +923,16 @@ def _interval_peaks(ratios: np.ndarray, points: int) -> np.ndarray:
 
 def _dense_points(grid: np.ndarray, points: int) -> np.ndarray:
     """``points + 1`` path coordinates in every interval of ``grid``, its ends included: the last a
-    hair (1e-12 of the interval) inside it, so that the profile is evaluated there on that
-    interval (sdd jumps at a gridpoint), shape ``(n (points + 1),)``."""
+    hair (1e-12 of the interval, and at least the next float down) inside it, so that the profile
+    is evaluated there on that interval (sdd jumps at a gridpoint), shape ``(n (points + 1),)``."""
     g = np.asarray(grid, dtype=float)
     frac = np.linspace(0.0, 1.0, points + 1)
     frac[-1] = 1.0 - 1e-12
-    return (g[:-1, None] + diff1(g)[:, None] * frac[None, :]).ravel()
+    s = g[:-1, None] + diff1(g)[:, None] * frac[None, :]
+    # On a fine grid 1e-12 of an interval is below the spacing of floats there: the point would
+    # round onto the next gridpoint and take the next interval's sdd.
+    s[:, -1] = np.minimum(s[:, -1], np.nextafter(g[1:], -np.inf))
+    return s.ravel()
 
 
 def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:

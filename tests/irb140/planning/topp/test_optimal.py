@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -97,15 +98,19 @@ def test_on_coarse_grids_the_limits_hold_between_the_dense_check_s_points(robot,
     assert 0.999 < max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
-def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch):
+def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch, caplog):
     """The refinement is what keeps acceleration and torque limits between the sub-samples:
-    switched off, the acceleration limit on the horizontal circle is exceeded between them.
-    (The velocity limit needs no refinement: its rows between sub-samples are exact.)"""
+    switched off, with the dense check's re-plans (which would catch it), the acceleration limit
+    on the horizontal circle is exceeded between them, and a warning says so. (The velocity limit
+    needs no refinement: its rows between sub-samples are exact.)"""
     jp = JointPath(robot.params, preset("hc"))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     dense = np.linspace(-math.pi, math.pi, 40001)
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
-    rough = solve(jp, (-math.pi, math.pi), limits, slope_passes=0)  # (a slope pass is also checked densely)
+    monkeypatch.setattr(optimal, "DENSE_RETRIES", 0)
+    with caplog.at_level(logging.WARNING):
+        rough = solve(jp, (-math.pi, math.pi), limits, slope_passes=0)
+    assert "still rises above its bound" in caplog.text
     rough_ratios = constraint_ratios(jp, rough, limits, dense)
     assert 1e-5 < rough_ratios["acceleration"] - 1.0 < 1e-2
     assert rough_ratios["velocity"] <= 1.0 + 1e-6
@@ -520,6 +525,51 @@ def test_under_torque_limits_the_default_plan_is_within_1e_4_of_the_converged_pe
     assert prof.period() / converged - 1.0 < (first.period() / converged - 1.0) / 4.0  # first order: 5.4e-4
     dense = np.linspace(*rng, 100 * len(prof.grid) + 1)
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+
+
+@pytest.mark.parametrize("name, limits, n", [
+    ("hc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 40),
+    ("vc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 16),
+    ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 50),
+])
+def test_on_coarse_grids_the_shaped_plan_is_never_slower_than_constant_sdd(robot, name, limits, n):
+    """Where the binding limits change abruptly between coarse gridpoints (hc's zero-inertia
+    point under torque limits), the shaped passes can plan slower than the first-order profile
+    (by 0.9 % on hc under torque limits at 50 intervals, before the first-order plan was kept as a
+    candidate); the default plan is the faster of the two, and holds every limit."""
+    jp = JointPath(robot.params, preset(name))
+    rng = (-math.pi, math.pi)
+    prof = solve(jp, rng, limits, "zero", "zero", intervals=n)
+    first = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0)
+    assert prof.period() <= first.period() * (1.0 + 1e-12)
+    dense = np.linspace(*rng, 100 * n + 1)
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+
+
+@pytest.mark.parametrize("name, n, passes", [("hc", 16, 0), ("vc", 8, 0), ("hc", 30, None)])
+def test_first_order_plans_hold_every_limit_on_coarse_grids_too(robot, name, n, passes):
+    """Constant sdd per interval, refined by the rows' three-point model of each limit, is exact
+    only to third order in the sub-samples' spacing: on coarse grids a joint acceleration peaked
+    between them above its bound (by 0.51 % on hc at 16 intervals, 0.26 % on vc at 8, and 0.074 %
+    in hc's default plan at 30 intervals, where the shaped passes fell back on it). The first-order
+    profile is checked densely like a shaped one, and holds every limit on a grid 100x finer."""
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    jp = JointPath(robot.params, preset(name))
+    rng = (-math.pi, math.pi)
+    prof = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=passes)
+    dense = np.linspace(*rng, 100 * n + 1)
+    dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+
+
+def test_the_dense_check_s_points_stay_in_their_interval_on_fine_grids():
+    """The last point of each interval sits a hair inside it (sdd jumps at a gridpoint). On 4000
+    intervals of sl, 1e-12 of an interval is below the floats' spacing: the point rounded onto the
+    next gridpoint, took the next interval's sdd, and the check saw a 4 % excess that is not there."""
+    grid = np.linspace(0.45, 0.65, 4001)
+    points = optimal._dense_points(grid, optimal.SLOPE_CHECK_POINTS)
+    owner = np.searchsorted(grid, points, side="right") - 1  # bisect_right's interval, as the profile finds it
+    np.testing.assert_array_equal(owner, np.repeat(np.arange(4000), optimal.SLOPE_CHECK_POINTS + 1))
 
 
 def test_stage_rows_on_a_non_uniform_grid_are_each_interval_s_own(robot):
