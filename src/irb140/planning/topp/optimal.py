@@ -796,7 +796,8 @@ def solve_chain(
         # Then rounds of: gridpoints moved onto the switches of the binding limits (where sdd has
         # a kink), and passes whose sdd follows the binding limits' envelope, slope and curvature
         # (switches.py): a third-order time law away from the switches. The passes before a
-        # round's last only bring the shapes closer; the last is planned and checked in full.
+        # round's last only bring the shapes closer; the last is planned and checked in full (and
+        # where it fails its checks, as on coarse grids it can, the pass before it).
         for _ in range(ALIGN_ROUNDS if cur is not None else 0):
             x_c, w_c, v_c, un_c = cur
             moved = [aligned_grid(g, switch_points(un, x, w, v)) for g, un, x, w, v in zip(grids, un_c, x_c, w_c, v_c)]
@@ -806,6 +807,7 @@ def solve_chain(
                 grids, structures = moved, [_structure(r) for r in rows]
                 un_c = rows  # x and shapes carried over to the moved grid (the same intervals)
             got = None
+            earlier = None  # the shapes of the last pass that planned
             for p in range(slope_passes - 1):
                 shapes = [binding_shapes(un, x, w, v, _slopes(g, x))
                           for un, x, w, v, g in zip(un_c, x_c, w_c, v_c, grids)]
@@ -813,10 +815,14 @@ def solve_chain(
                 if p < slope_passes - 2:
                     try:
                         x_c, un_c = plain(w_c, v_c), rows
+                        earlier = w_c, v_c
                     except InfeasibleError:
                         break
                 else:
                     got = attempt(w_c, v_c)
+                    if got is None and earlier is not None:
+                        w_c, v_c = earlier
+                        got = attempt(w_c, v_c)
             if got is None or (candidates and not got[1] < candidates[-1][0]):
                 break
             candidates.append((got[1], grids, got[0], w_c, v_c))

@@ -546,6 +546,19 @@ def test_on_coarse_grids_the_shaped_plan_is_never_slower_than_constant_sdd(robot
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
+def test_where_the_last_shape_pass_fails_its_checks_the_pass_before_it_is_planned(robot):
+    """hc at 60 intervals: the last pass's shapes exhaust the dense check's re-plans, and the plan
+    fell back to the slope pass alone (period error 9.0e-3, against 4.3e-3 at 50 intervals). The
+    pass before it is planned instead: the default plan is as short as three passes' (3.2e-3)."""
+    jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    rng = (-math.pi, math.pi)
+    default = solve(jp, rng, limits, "zero", "zero", intervals=60)
+    three = solve(jp, rng, limits, "zero", "zero", intervals=60, slope_passes=3)
+    assert default.period() <= three.period() * (1.0 + 1e-12)
+    assert default.period() < solve(jp, rng, limits, "zero", "zero", intervals=60, slope_passes=1).period() * (1.0 - 1e-3)
+
+
 @pytest.mark.parametrize("name, n, passes", [("hc", 16, 0), ("vc", 8, 0), ("hc", 30, None)])
 def test_first_order_plans_hold_every_limit_on_coarse_grids_too(robot, name, n, passes):
     """Constant sdd per interval, refined by the rows' three-point model of each limit, is exact
