@@ -7,7 +7,7 @@ shape sdd along s on each interval (:data:`SLOPE_PASSES`): first linear, its slo
 first-order solution (second order in the interval); then, with gridpoints moved onto the
 switches of the binding limit (where sdd has a kink) and sdd of degree two following the
 binding limits (:mod:`irb140.planning.topp.switches`), third order away from the switches.
-Every shaped profile is checked on a dense grid (:data:`SLOPE_CHECK_POINTS` per interval) with
+Every profile is checked on a dense grid (:data:`SLOPE_CHECK_POINTS` per interval, more on coarse grids) with
 the formulas of :mod:`irb140.planning.topp.limit_ratios`, and between its points (each limit's
 quadratic through three of them, :func:`_interval_peaks`), before it is kept. The profile, :class:`OptimalProfile`,
 is ``sd = sqrt(x(s))`` with ``x`` piecewise cubic (piecewise linear where the shapes are zero).
@@ -862,15 +862,27 @@ ALIGN_ROUNDS = 1
 #: fourth plan passes where two retries fell back to the first-order profile).
 DENSE_RETRIES = 4
 
-#: Points per interval of the dense check a shaped profile must pass (its x is not linear between
-#: sub-samples, where the rows' three-point model of each limit is not exact).
+#: Points per interval of the dense check a profile must pass (the rows' three-point model of each
+#: limit is not exact between sub-samples, nor where x is not linear there).
 SLOPE_CHECK_POINTS = 16
+
+#: Points of the dense check per path at the least: on a grid coarser than ``CHECK_POINTS_TOTAL /
+#: SLOPE_CHECK_POINTS`` (50) intervals each interval takes more, for the model between them to stay
+#: as close (on vc under torque limits at 12 intervals a joint velocity peaked 1.7e-6 above its
+#: bound between points 0.033 rad apart, where the quadratic through them saw it below).
+CHECK_POINTS_TOTAL = 800
+
+
+def _check_points(intervals: int) -> int:
+    """Points per interval of the dense check on a grid of ``intervals`` intervals (at least
+    :data:`SLOPE_CHECK_POINTS`, and :data:`CHECK_POINTS_TOTAL` on the whole grid)."""
+    return max(SLOPE_CHECK_POINTS, -(-CHECK_POINTS_TOTAL // intervals))
 
 
 def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | None = None) -> np.ndarray | None:
     """Per interval, how far the limits rise above ``1 - MARGIN`` of their true values (a fraction
     of them) where some limit comes within a tenth of :data:`MARGIN` of its true value, on
-    :data:`SLOPE_CHECK_POINTS` + 1 points per interval, its ends included, and between them: each
+    :func:`_check_points` + 1 points per interval, its ends included, and between them: each
     limit's ratio is modelled through every three consecutive points by their quadratic
     (:func:`_interval_peaks`; on the four benchmark cases at 50 to 200 intervals it finds the
     largest ratio of a grid 25 times finer to 1.1e-7, where the points alone missed up to 1.1e-4);
@@ -879,7 +891,8 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
     from irb140.planning.topp.limit_ratios import joint_ratios
 
     g = np.asarray(prof.grid)
-    s = _dense_points(g, SLOPE_CHECK_POINTS)
+    points = _check_points(len(g) - 1)
+    s = _dense_points(g, points)
     key = (id(jp), g.tobytes())
     entry = None if cache is None else cache.get(key)
     if entry is None:
@@ -902,10 +915,10 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
         friction = limits.tau_max is not None and limits.friction
         _kernel.KERNEL.dense_worst(*prof._kernel_profile, s, *packed[:3], jp.params.coulomb if friction else None,
                                    jp.params.viscous, limits.qd_max, limits.qdd_max, limits.tau_max, *packed[3:],
-                                   limits.tool_speed_max, limits.tool_acceleration_max, SLOPE_CHECK_POINTS, per)
+                                   limits.tool_speed_max, limits.tool_acceleration_max, points, per)
     else:
         ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
-        per = _interval_peaks(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), SLOPE_CHECK_POINTS)
+        per = _interval_peaks(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), points)
     if not per.max() > 1.0 - 0.1 * MARGIN:
         return None
     return np.where(per > 1.0 - 0.1 * MARGIN, per - (1.0 - MARGIN), 0.0)

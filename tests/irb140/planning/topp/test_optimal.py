@@ -575,6 +575,22 @@ def test_first_order_plans_hold_every_limit_on_coarse_grids_too(robot, name, n, 
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
+def test_on_a_very_coarse_grid_the_dense_check_takes_more_points_per_interval(robot):
+    """vc under torque limits with friction on 12 intervals (0.52 rad each): with 17 points per
+    interval, joint 1's velocity peaked between two of them, 1.7e-6 above its bound, where the
+    quadratic through three points stayed below. The check now takes at least 800 points on the
+    path, and the plan holds every limit on a grid 100x finer."""
+    limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=True)
+    jp = JointPath(robot.params, preset("vc"))
+    rng = (-math.pi, math.pi)
+    prof = solve(jp, rng, limits, "zero", "zero", intervals=12)
+    dense = np.linspace(*rng, 100 * 13 + 1)
+    dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+    assert optimal._check_points(12) * 12 >= optimal.CHECK_POINTS_TOTAL
+    assert optimal._check_points(200) == optimal.SLOPE_CHECK_POINTS  # the default grid's check is unchanged
+
+
 def test_the_dense_check_s_points_stay_in_their_interval_on_fine_grids():
     """The last point of each interval sits a hair inside it (sdd jumps at a gridpoint). On 4000
     intervals of sl, 1e-12 of an interval is below the floats' spacing: the point rounded onto the
