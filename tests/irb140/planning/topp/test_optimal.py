@@ -286,6 +286,36 @@ def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(q1, q2
     assert prof.period() >= velocity_lower_bound(jp, line.s_range) * (1 - 1e-9)
 
 
+@given(
+    st.sampled_from(["hc", "vc", "sl"]), st.sampled_from([6, 8, 12, 16, 25, 40, 60, 100, 150]),
+    st.floats(5.0, 80.0), st.one_of(st.none(), st.floats(0.3, 2.0)), st.booleans(),
+    st.one_of(st.none(), st.tuples(st.floats(0.5, 2.5), st.floats(2.0, 20.0))),
+)
+@settings(max_examples=20, deadline=None)
+def test_any_grid_and_limits_give_a_plan_within_every_limit_and_no_slower_than_constant_sdd(
+        name, n, qdd, torque, friction, tool):
+    """A property over the three paths, coarse to fine grids and random acceleration, torque (with
+    or without friction) and tool limits: the default plan never exceeds a limit on a grid 100x
+    finer than its own, nor does the first-order one, and the default is never the slower."""
+    from irb140 import IRB140
+
+    robot = IRB140()
+    rng = (0.45, 0.65) if name == "sl" else (-math.pi, math.pi)
+    limits = PathLimits(QD, qdd_max=(qdd,) * 3,
+                        tau_max=None if torque is None else (300.0 * torque, 600.0 * torque, 150.0 * torque),
+                        friction=friction,
+                        tool_speed_max=None if tool is None else tool[0],
+                        tool_acceleration_max=None if tool is None else tool[1])
+    jp = JointPath(robot.params, preset(name))
+    prof = solve(jp, rng, limits, "zero", "zero", intervals=n)
+    first = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0)
+    dense = np.linspace(*rng, 100 * n + 1)
+    dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
+    for plan in (prof, first):
+        assert max(constraint_ratios(jp, plan, limits, dense).values()) <= 1.0
+    assert prof.period() <= first.period() * (1.0 + 1e-12)
+
+
 def test_the_refinement_cap_is_a_logged_warning_not_silence(robot, caplog, monkeypatch):
     jp = JointPath(robot.params, preset("hc"))
     limits = PathLimits((3.4907, 3.4907, 4.5379), qdd_max=(20.0, 20.0, 20.0))
