@@ -253,45 +253,79 @@ static PyObject *rk4(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     return step_result(qn, vn);
 }
 
-/* A step where every joint moves: its mode (the drive tau_i - fc_i modes_i with friction, tau_i
-   without, plant._mode_terms), its state and what its event functions need. */
+/* A step in one friction mode with no joint at a stop: its mode (the drive tau_i - fc_i modes_i
+   with friction, tau_i without, plant._mode_terms; with friction the joints of mode 0 are at rest,
+   stuck), its state and what its event functions need. */
 typedef struct {
     Mode md;
-    double q[3], v[3], modes[3], lo[3], hi[3];
-    int friction, limits;
+    double q[3], v[3], modes[3], lo[3], hi[3], tau[3], fc[3];
+    int friction, limits, n_stuck;
 } Moving;
 
 /* Read k, q, qd, tau, modes, fc, beta (args 0-6; modes None: no friction) and lo, hi (args
    at_lo, at_lo + 1; lo None: no joint limits). */
 static int read_moving(PyObject *const *args, int at_lo, Moving *m)
 {
-    double tau[3], fc[3];
     m->friction = args[4] != Py_None;
     m->limits = args[at_lo] != Py_None;
     if ((m->md.k = constants(args[0])) == NULL || read3(args[1], m->q, "q") || read3(args[2], m->v, "qd")
-        || read3(args[3], tau, "tau")
+        || read3(args[3], m->tau, "tau")
         || (m->friction
-            && (read3(args[4], m->modes, "modes") || read3(args[5], fc, "fc") || read3(args[6], m->md.beta, "beta")))
+            && (read3(args[4], m->modes, "modes") || read3(args[5], m->fc, "fc") || read3(args[6], m->md.beta, "beta")))
         || (m->limits && (read3(args[at_lo], m->lo, "lo") || read3(args[at_lo + 1], m->hi, "hi"))))
         return -1;
+    m->md.n_free = m->n_stuck = 0;
     for (int i = 0; i < 3; i++) {
-        m->md.drive[i] = m->friction ? tau[i] - fc[i] * m->modes[i] : tau[i];
+        m->md.drive[i] = m->friction ? m->tau[i] - m->fc[i] * m->modes[i] : m->tau[i];
         if (!m->friction)
             m->md.beta[i] = 0.0;
-        m->md.free[i] = i;
+        if (m->friction && m->modes[i] == 0.0)
+            m->n_stuck++;
+        else
+            m->md.free[m->md.n_free++] = i;
     }
-    m->md.n_free = 3;
     return 0;
 }
 
-/* The least of plant.event_functions at (qn, vn) where every joint moves: modes_i * qd_i (1
-   without friction), then each joint's distance to its nearer limit min(hi_i - q_i, q_i - lo_i)
-   (1 without limits), the least as Python's min takes it (in that order). */
+/* The torques friction must supply to hold the stuck joints of m at rest at (q, qd), into
+   holding (zero for the moving joints): plant.accelerations' held joints, the same formulas in
+   the same order (drive tau - bias, the moving joints' sub-system of M as _solve_subset solves
+   it, holding_i = drive_i - M_i qdd). */
+static void holding_torques(const Moving *m, const double *q, const double *qd, double *holding)
+{
+    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}}; /* M[i][j] in the triangle */
+    double mm[6], b[3], drive[3], rhs[3], qdd[3] = {0.0, 0.0, 0.0};
+    irb140_mass_matrix_and_bias_k(m->md.k, q, qd, mm, b);
+    for (int i = 0; i < 3; i++)
+        drive[i] = m->tau[i] - b[i];
+    const int n = m->md.n_free, *f = m->md.free;
+    for (int r = 0; r < n; r++)
+        rhs[r] = drive[f[r]] - m->fc[f[r]] * m->modes[f[r]] - m->md.beta[f[r]] * qd[f[r]];
+    if (n == 1) {
+        qdd[f[0]] = rhs[0] / mm[at[f[0]][f[0]]];
+    } else if (n == 2) {
+        const double a = mm[at[f[0]][f[0]]], bb = mm[at[f[0]][f[1]]], c = mm[at[f[1]][f[0]]], d = mm[at[f[1]][f[1]]];
+        const double det = a * d - bb * c;
+        qdd[f[0]] = (d * rhs[0] - bb * rhs[1]) / det;
+        qdd[f[1]] = (a * rhs[1] - c * rhs[0]) / det;
+    }
+    for (int i = 0; i < 3; i++)
+        holding[i] = m->modes[i] == 0.0
+                         ? drive[i] - (mm[at[i][0]] * qdd[0] + mm[at[i][1]] * qdd[1] + mm[at[i][2]] * qdd[2])
+                         : 0.0;
+}
+
+/* The least of plant.event_functions at (qn, vn) with no joint at a stop: modes_i * qd_i for a
+   moving joint (1 without friction), F_c,i - |holding_i| for a stuck one, then each joint's
+   distance to its nearer limit min(hi_i - q_i, q_i - lo_i) (1 without limits), the least as
+   Python's min takes it (in that order). */
 static double least_event(const Moving *m, const double *qn, const double *vn)
 {
-    double g[6];
+    double g[6], holding[3];
+    if (m->n_stuck)
+        holding_torques(m, qn, vn, holding);
     for (int i = 0; i < 3; i++) {
-        g[i] = m->friction ? m->modes[i] * vn[i] : 1.0;
+        g[i] = !m->friction ? 1.0 : (m->modes[i] != 0.0 ? m->modes[i] * vn[i] : m->fc[i] - fabs(holding[i]));
         const double up = m->hi[i] - qn[i], down = qn[i] - m->lo[i];
         g[3 + i] = m->limits ? (down < up ? down : up) : 1.0;
     }
@@ -988,9 +1022,12 @@ static PyObject *orbital_law(PyObject *self, PyObject *const *args, Py_ssize_t n
 }
 
 /* free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) -> (q_new, v_new) or None:
-   plant.step over dt (s) where every joint moves and keeps moving: `substeps` Runge-Kutta steps
-   of rk4_events (the loop of plant.step, with its remaining-time arithmetic), or None as soon as
-   one ends with an event function <= 0 (the caller then runs plant.step's event handling). */
+   plant.step over dt (s) where no joint is at a stop and the friction modes hold: `substeps`
+   Runge-Kutta steps of rk4_events (the loop of plant.step, with its remaining-time arithmetic),
+   or None as soon as one ends with an event function <= 0 (the caller then runs plant.step's
+   event handling). With friction, a joint of mode 0 is at rest: it stays stuck where
+   plant.settle_modes would keep it so (its holding torque within F_c, _release_ratio's test),
+   else None at once; it ends each sub-step at rest, as plant._rk4 leaves it. */
 static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
@@ -1002,6 +1039,13 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
     const long substeps = PyLong_AsLong(args[8]);
     if (substeps == -1 && PyErr_Occurred())
         return NULL;
+    if (m.n_stuck) {
+        double holding[3];
+        holding_torques(&m, m.q, m.v, holding);
+        for (int i = 0; i < 3; i++)
+            if (m.modes[i] == 0.0 && (m.fc[i] > 0.0 ? fabs(holding[i]) / m.fc[i] > 1.0 : holding[i] != 0.0))
+                Py_RETURN_NONE; /* settle_modes releases it */
+    }
     const double h = dt / (double)substeps;
     double remaining = dt;
     long guard = 0;
@@ -1010,6 +1054,9 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
             Py_RETURN_NONE;
         const double hh = remaining < h ? remaining : h; /* min(h, remaining) */
         rk4_step(&m.md, m.q, m.v, hh, qn, vn);
+        for (int i = 0; i < 3; i++)
+            if (m.friction && m.modes[i] == 0.0)
+                vn[i] = 0.0;
         if (!(least_event(&m, qn, vn) > 0.0))
             Py_RETURN_NONE;
         for (int i = 0; i < 3; i++) {

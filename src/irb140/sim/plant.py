@@ -39,11 +39,12 @@ for the 20x-real-time goal). ``solve_ivp`` (DOP853, rtol 1e-10) is the
 reference the tests compare this integrator against: on the hc-s and hc-r
 closed loops the state differs by less than 1e-8 rad per step (the goal: 1e-6).
 
-Where the compiled kernel is built (:mod:`irb140.model.kernel`), a whole step in which every
-joint moves and no event comes runs there (``free_step``), and so do the Runge–Kutta step of a
-mode with no joint at a stop and ``M`` with the bias. The formulas are those of :func:`step`,
-:func:`_rk4` and :func:`event_functions`, on the same generated expressions. Events, modes and
-stops are located and settled in Python.
+Where the compiled kernel is built (:mod:`irb140.model.kernel`), a whole step in which no joint
+is at a stop and no event comes runs there (``free_step``: every joint moving, or some stuck by
+friction and staying so), and so do the Runge–Kutta step of a mode with no joint at a stop and
+``M`` with the bias. The formulas are those of :func:`step`, :func:`_rk4`, :func:`event_functions`
+and :func:`settle_modes`' test for a joint breaking away, on the same generated expressions.
+Events, modes and stops are located and settled in Python.
 """
 
 from __future__ import annotations
@@ -487,14 +488,16 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
     tau = saturate(config, tau)
     kernel = _kernel.KERNEL
     if kernel is not None and state.stops == _FREE:
-        # Every joint moving and no event in the step (the common case): the whole step in the
-        # kernel, which declines (None) at the first event function <= 0.
+        # No joint at a stop and no event in the step (the common case): the whole step in the
+        # kernel, which declines (None) at the first event function <= 0, and at once where a
+        # joint at rest breaks away (settle_modes decides then, below).
         v0, v1, v2 = state.qd
-        modes: Modes | None = None  # None: a joint at rest, settle_modes decides below
+        modes: Modes | None = None  # None: a velocity that is not a number, the Python step decides
         if not config.friction:
             modes = (1, 1, 1)
-        elif (v0 > 0.0 or v0 < 0.0) and (v1 > 0.0 or v1 < 0.0) and (v2 > 0.0 or v2 < 0.0):
-            modes = (1 if v0 > 0.0 else -1, 1 if v1 > 0.0 else -1, 1 if v2 > 0.0 else -1)  # settle_modes'
+        elif v0 == v0 and v1 == v1 and v2 == v2:  # settle_modes' modes where no joint breaks away
+            modes = (1 if v0 > 0.0 else (-1 if v0 < 0.0 else 0), 1 if v1 > 0.0 else (-1 if v1 < 0.0 else 0),
+                     1 if v2 > 0.0 else (-1 if v2 < 0.0 else 0))
         if modes is not None:
             k, fc, beta, lo, hi = config.kernel_constants
             done = kernel.free_step(k, state.q, state.qd, tau, modes if config.friction else None, fc, beta, dt,

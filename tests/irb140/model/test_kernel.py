@@ -267,6 +267,92 @@ def test_kernel_plant_step_equals_the_python_step(robot, q, qd, tau, friction, s
     assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
 
 
+@needs_kernel
+@settings(max_examples=300, deadline=None)
+@given(
+    q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1)),
+    qd=st.tuples(*[st.one_of(st.just(0.0), st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 1e-3))] * 3),
+    stuck=st.integers(0, 2),
+    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    hold=st.one_of(st.floats(0.0, 1.2), st.floats(0.97, 1.03)),  # near 1: breaking away during the step
+    substeps=st.integers(1, 3),
+    dt=st.sampled_from((SAMPLE_TIME, 0.02)),
+)
+def test_kernel_plant_step_with_joints_stuck_equals_the_python_step(robot, q, qd, stuck, tau, hold, substeps,
+                                                                     dt):
+    """A plant step from a state with one or more joints at rest: held by friction (the drive on
+    a stuck joint set to its gravity and coupling torque plus ``hold`` F_c: stuck through the step,
+    breaking away at its start, or during it), the others moving or at rest too. The kernel's
+    free_step, or the Python events where it declines, give the state, modes, stops and first
+    limit of the pure-Python step, to rounding."""
+    cfg = plant.PlantConfig(robot.params, friction=True, substeps=substeps)
+    qd = tuple(0.0 if i == stuck else v for i, v in enumerate(qd))
+    try:
+        start = plant.initial_state(cfg, q, qd)
+    except Exception:  # outside the joint limits
+        return
+    # The stuck joint's drive: what holds it at rest with the others free, plus hold * F_c.
+    modes = tuple(1 if v > 0.0 else (-1 if v < 0.0 else 0) for v in qd)
+    _, holding = plant.accelerations(cfg, q, qd, tau, modes)
+    tau = tuple(t - h + (hold * robot.params.coulomb[i] if i == stuck else 0.0) for i, (t, h) in
+                enumerate(zip(tau, holding)))
+    fast = plant.step(cfg, start, tau, dt)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = plant.step(cfg, start, tau, dt)
+    assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
+    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+
+
+def test_a_step_with_a_joint_stuck_throughout_runs_in_the_kernel(robot, monkeypatch):
+    """A joint held by friction through the whole step, the others moving: the kernel's
+    free_step takes the step (the Python event loop is not entered), and it is the pure-Python
+    step's to rounding, the stuck joint exactly at rest."""
+    if kernel.KERNEL is None:
+        pytest.skip("no compiled kernel")
+    cfg = plant.PlantConfig(robot.params, friction=True)
+    q, qd = (0.3, 0.2, -0.4), (0.5, 0.0, -0.3)
+    modes = (1, 0, -1)
+    _, holding = plant.accelerations(cfg, q, qd, (10.0, 0.0, 5.0), modes)
+    tau = (10.0, -holding[1] + 0.5 * robot.params.coulomb[1], 5.0)  # joint 2 held with F_c / 2 to spare
+    start = plant.initial_state(cfg, q, qd)
+    fast = plant.step(cfg, start, tau, SAMPLE_TIME)
+    slow_calls = []
+    monkeypatch.setattr(plant, "settle_modes", lambda *a, **k: slow_calls.append(a) or (1, 0, -1))
+    assert plant.step(cfg, start, tau, SAMPLE_TIME) == fast and not slow_calls
+    monkeypatch.undo()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = plant.step(cfg, start, tau, SAMPLE_TIME)
+    assert fast.modes == slow.modes == (1, 0, -1) and fast.qd[1] == 0.0 and fast.q[1] == q[1]
+    assert close(fast.q, slow.q, rel=1e-12) and close(fast.qd, slow.qd, rel=1e-10)
+
+
+def test_a_joint_breaking_away_at_the_start_of_a_step_gives_the_python_step_s_state(robot):
+    """Joint 2 at rest with a holding torque of 1.001 F_c at the start of the step, the arm's
+    motion taking it back to 0.97 F_c by the step's end had it stayed stuck: settle_modes releases
+    it at the start (it stops again at once, its coupling braking it). The kernel's step declines
+    at the start as settle_modes' test says, and the state is the pure-Python step's."""
+    if kernel.KERNEL is None:
+        pytest.skip("no compiled kernel")
+    cfg = plant.PlantConfig(robot.params, friction=True)
+    q, qd, modes = (0.8217701239287258, -0.636682515955615, -3.3156191422871237), (-2.9, 0.0, 2.48), (-1, 0, 1)
+    _, holding = plant.accelerations(cfg, q, qd, (0.0, 0.0, 0.0), modes)
+    tau = (0.0, -1.001 * robot.params.coulomb[1] - holding[1], 0.0)
+    assert plant.settle_modes(cfg, q, qd, tau) == (-1, -1, 1)  # released at the start
+    q_end, v_end = plant._rk4(cfg, q, qd, tau, modes, SAMPLE_TIME)
+    assert abs(plant.accelerations(cfg, q_end, v_end, tau, modes)[1][1]) < robot.params.coulomb[1]  # falls back
+    k, fc, beta, lo, hi = cfg.kernel_constants
+    assert kernel.KERNEL.free_step(k, q, qd, tau, modes, fc, beta, SAMPLE_TIME, 1, lo, hi) is None
+    start = plant.initial_state(cfg, q, qd)
+    fast = plant.step(cfg, start, tau, SAMPLE_TIME)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = plant.step(cfg, start, tau, SAMPLE_TIME)
+    assert fast.modes == slow.modes
+    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+
+
 @pytest.fixture(scope="module")
 def optimal_profiles(robot):
     """Time-optimal profiles with every kind of interval: rest intervals at both ends, curved
