@@ -152,6 +152,19 @@ typedef struct {
     int free[3], n_free;
 } Mode;
 
+/* plant._solve_spd3: M x = r for the triangle m of M (m00, m01, m02, m11, m12, m22). */
+static void solve_spd3(const double *m, const double *r, double *out)
+{
+    const double a = m[0], d = m[1], e = m[2], f = m[3], g = m[4], kk = m[5];
+    const double c0 = f * kk - g * g, c1 = e * g - d * kk, c2 = d * g - e * f;
+    const double det = a * c0 + d * c1 + e * c2;
+    const double c4 = a * kk - e * e, c5 = d * e - a * g, c8 = a * f - d * d;
+    const double inv = 1.0 / det;
+    out[0] = (c0 * r[0] + c1 * r[1] + c2 * r[2]) * inv;
+    out[1] = (c1 * r[0] + c4 * r[1] + c5 * r[2]) * inv;
+    out[2] = (c2 * r[0] + c5 * r[1] + c8 * r[2]) * inv;
+}
+
 static void accelerations(const Mode *md, const double *q, const double *qd, double *out)
 {
     double m[6], b[3], r[3];
@@ -159,15 +172,8 @@ static void accelerations(const Mode *md, const double *q, const double *qd, dou
     for (int i = 0; i < 3; i++)
         r[i] = md->drive[i] - b[i] - md->beta[i] * qd[i];
     out[0] = out[1] = out[2] = 0.0;
-    if (md->n_free == 3) { /* plant._solve_spd3 */
-        const double a = m[0], d = m[1], e = m[2], f = m[3], g = m[4], kk = m[5];
-        const double c0 = f * kk - g * g, c1 = e * g - d * kk, c2 = d * g - e * f;
-        const double det = a * c0 + d * c1 + e * c2;
-        const double c4 = a * kk - e * e, c5 = d * e - a * g, c8 = a * f - d * d;
-        const double inv = 1.0 / det;
-        out[0] = (c0 * r[0] + c1 * r[1] + c2 * r[2]) * inv;
-        out[1] = (c1 * r[0] + c4 * r[1] + c5 * r[2]) * inv;
-        out[2] = (c2 * r[0] + c5 * r[1] + c8 * r[2]) * inv;
+    if (md->n_free == 3) {
+        solve_spd3(m, r, out);
     } else if (md->n_free == 2) {
         static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}}; /* M[i][j] in the triangle */
         const int i = md->free[0], j = md->free[1];
@@ -278,7 +284,7 @@ static int read_moving(PyObject *const *args, int at_lo, Moving *m)
     for (int i = 0; i < 3; i++) {
         m->md.drive[i] = m->friction ? m->tau[i] - m->fc[i] * m->modes[i] : m->tau[i];
         if (!m->friction)
-            m->md.beta[i] = 0.0;
+            m->md.beta[i] = m->fc[i] = m->modes[i] = 0.0;
         if (m->friction && m->modes[i] == 0.0)
             m->n_stuck++;
         else
@@ -287,20 +293,31 @@ static int read_moving(PyObject *const *args, int at_lo, Moving *m)
     return 0;
 }
 
-/* The torques friction must supply to hold the stuck joints of m at rest at (q, qd), into
-   holding (zero for the moving joints): plant.accelerations' held joints, the same formulas in
-   the same order (drive tau - bias, the moving joints' sub-system of M as _solve_subset solves
-   it, holding_i = drive_i - M_i qdd). */
-static void holding_torques(const Moving *m, const double *q, const double *qd, double *holding)
+/* plant.accelerations with no joint at a stop: the accelerations of m's mode at (q, qd) and the
+   torques friction must supply to hold its stuck joints at rest (zero for the moving joints), the
+   same formulas in the same order (drive tau - bias; the moving joints' rows less Coulomb and
+   viscous friction; their sub-system of M as _solve_spd3 and _solve_subset solve it; holding_i =
+   drive_i - M_i qdd). */
+static void plant_accelerations(const Moving *m, const double *q, const double *qd, double *qdd, double *holding)
 {
     static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}}; /* M[i][j] in the triangle */
-    double mm[6], b[3], drive[3], rhs[3], qdd[3] = {0.0, 0.0, 0.0};
+    double mm[6], b[3], drive[3], rhs[3];
     irb140_mass_matrix_and_bias_k(m->md.k, q, qd, mm, b);
-    for (int i = 0; i < 3; i++)
+    for (int i = 0; i < 3; i++) {
         drive[i] = m->tau[i] - b[i];
+        qdd[i] = holding[i] = 0.0;
+    }
+    if (!m->friction) {
+        solve_spd3(mm, drive, qdd);
+        return;
+    }
     const int n = m->md.n_free, *f = m->md.free;
     for (int r = 0; r < n; r++)
         rhs[r] = drive[f[r]] - m->fc[f[r]] * m->modes[f[r]] - m->md.beta[f[r]] * qd[f[r]];
+    if (n == 3) {
+        solve_spd3(mm, rhs, qdd);
+        return;
+    }
     if (n == 1) {
         qdd[f[0]] = rhs[0] / mm[at[f[0]][f[0]]];
     } else if (n == 2) {
@@ -310,30 +327,51 @@ static void holding_torques(const Moving *m, const double *q, const double *qd, 
         qdd[f[1]] = (a * rhs[1] - c * rhs[0]) / det;
     }
     for (int i = 0; i < 3; i++)
-        holding[i] = m->modes[i] == 0.0
-                         ? drive[i] - (mm[at[i][0]] * qdd[0] + mm[at[i][1]] * qdd[1] + mm[at[i][2]] * qdd[2])
-                         : 0.0;
+        if (m->modes[i] == 0.0)
+            holding[i] = drive[i] - (mm[at[i][0]] * qdd[0] + mm[at[i][1]] * qdd[1] + mm[at[i][2]] * qdd[2]);
 }
 
-/* The least of plant.event_functions at (qn, vn) with no joint at a stop: modes_i * qd_i for a
-   moving joint (1 without friction), F_c,i - |holding_i| for a stuck one, then each joint's
-   distance to its nearer limit min(hi_i - q_i, q_i - lo_i) (1 without limits), the least as
-   Python's min takes it (in that order). */
-static double least_event(const Moving *m, const double *qn, const double *vn)
+/* plant.event_functions at (qn, vn) with no joint at a stop, into g (6): modes_i * qd_i for a
+   moving joint (1 without friction), F_c,i - |holding_i| for a stuck one (1 for a joint in the bit
+   mask quiet, where some joint is stuck), then each joint's distance to its nearer limit
+   min(hi_i - q_i, q_i - lo_i) (1 without limits). */
+static void event_values(const Moving *m, const double *qn, const double *vn, long quiet, double *g)
 {
-    double g[6], holding[3];
+    double qdd[3], holding[3];
     if (m->n_stuck)
-        holding_torques(m, qn, vn, holding);
+        plant_accelerations(m, qn, vn, qdd, holding);
     for (int i = 0; i < 3; i++) {
-        g[i] = !m->friction ? 1.0 : (m->modes[i] != 0.0 ? m->modes[i] * vn[i] : m->fc[i] - fabs(holding[i]));
+        if (!m->friction)
+            g[i] = 1.0;
+        else if (!m->n_stuck)
+            g[i] = m->modes[i] * vn[i];
+        else
+            g[i] = (quiet >> i) & 1 ? 1.0 : (m->modes[i] != 0.0 ? m->modes[i] * vn[i] : m->fc[i] - fabs(holding[i]));
         const double up = m->hi[i] - qn[i], down = qn[i] - m->lo[i];
         g[3 + i] = m->limits ? (down < up ? down : up) : 1.0;
     }
+}
+
+/* The least of event_values (no joint quiet), as Python's min takes it. */
+static double least_event(const Moving *m, const double *qn, const double *vn)
+{
+    double g[6];
+    event_values(m, qn, vn, 0, g);
     double least = g[0];
     for (int i = 1; i < 6; i++)
         if (g[i] < least)
             least = g[i];
     return least;
+}
+
+/* plant._rk4 with no joint at a stop: the Runge-Kutta step of m's mode, its stuck joints left at rest. */
+static void mode_rk4(const Moving *m, const double *q, const double *v, double h, double *qn, double *vn)
+{
+    rk4_step(&m->md, q, v, h, qn, vn);
+    if (m->friction)
+        for (int i = 0; i < 3; i++)
+            if (m->modes[i] == 0.0)
+                vn[i] = 0.0;
 }
 
 /* rk4_events(k, q, qd, tau, modes, fc, beta, h, lo, hi) -> (q_new, v_new, g_min): where every
@@ -1040,8 +1078,8 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
     if (substeps == -1 && PyErr_Occurred())
         return NULL;
     if (m.n_stuck) {
-        double holding[3];
-        holding_torques(&m, m.q, m.v, holding);
+        double qdd[3], holding[3];
+        plant_accelerations(&m, m.q, m.v, qdd, holding);
         for (int i = 0; i < 3; i++)
             if (m.modes[i] == 0.0 && (m.fc[i] > 0.0 ? fabs(holding[i]) / m.fc[i] > 1.0 : holding[i] != 0.0))
                 Py_RETURN_NONE; /* settle_modes releases it */
@@ -1053,10 +1091,7 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
         if (++guard > 1000 * substeps)
             Py_RETURN_NONE;
         const double hh = remaining < h ? remaining : h; /* min(h, remaining) */
-        rk4_step(&m.md, m.q, m.v, hh, qn, vn);
-        for (int i = 0; i < 3; i++)
-            if (m.friction && m.modes[i] == 0.0)
-                vn[i] = 0.0;
+        mode_rk4(&m, m.q, m.v, hh, qn, vn);
         if (!(least_event(&m, qn, vn) > 0.0))
             Py_RETURN_NONE;
         for (int i = 0; i < 3; i++) {
@@ -1066,6 +1101,147 @@ static PyObject *free_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
         remaining -= hh;
     }
     return Py_BuildValue("(NN)", tuple3(m.q), tuple3(m.v));
+}
+
+/* events(k, q, qd, tau, modes, fc, beta, quiet, lo, hi) -> list of 6: plant.event_functions with
+   no joint at a stop (event_values; quiet a bit mask of joints held for the rest of the step). */
+static PyObject *events(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(10, "events(k, q, qd, tau, modes, fc, beta, quiet, lo, hi)");
+    Moving m;
+    double g[6];
+    if (read_moving(args, 8, &m))
+        return NULL;
+    const long quiet = PyLong_AsLong(args[7]);
+    if (quiet == -1 && PyErr_Occurred())
+        return NULL;
+    event_values(&m, m.q, m.v, quiet, g);
+    return Py_BuildValue("[dddddd]", g[0], g[1], g[2], g[3], g[4], g[5]);
+}
+
+/* locate_event(k, q, qd, tau, modes, fc, beta, hh, g_end, quiet, lo, hi) -> (theta, q_e, v_e, hit):
+   plant._locate_event with no joint at a stop, the same iteration in the same order: for each
+   event function <= 0 at the end of the sub-step (g_end, 6 values), Illinois regula falsi on
+   the Runge-Kutta step of length theta from (q, qd), with Newton's steps on a slipping joint's
+   velocity; the earliest crossing, the state there and the events that hold there. */
+static PyObject *locate_event(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(12, "locate_event(k, q, qd, tau, modes, fc, beta, hh, g_end, quiet, lo, hi)");
+    Moving m;
+    double hh, g_end[6], g0[6], fc[3];
+    if (read_moving(args, 10, &m) || read_float(args[7], &hh))
+        return NULL;
+    PyObject *seq = PySequence_Fast(args[8], "g_end");
+    if (seq == NULL)
+        return NULL;
+    if (PySequence_Fast_GET_SIZE(seq) != 6) {
+        Py_DECREF(seq);
+        PyErr_SetString(PyExc_ValueError, "g_end must hold 6 numbers");
+        return NULL;
+    }
+    for (int i = 0; i < 6; i++) {
+        g_end[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(seq, i));
+        if (g_end[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(seq);
+            return NULL;
+        }
+    }
+    Py_DECREF(seq);
+    const long quiet = PyLong_AsLong(args[9]);
+    if ((quiet == -1 && PyErr_Occurred()) || read3(args[5], fc, "fc")) /* the tolerances take F_c with or without friction */
+        return NULL;
+    event_values(&m, m.q, m.v, quiet, g0);
+    int crossing[6], n_cross = 0, moving[3];
+    for (int i = 0; i < 6; i++)
+        if (g_end[i] <= 0.0)
+            crossing[n_cross++] = i;
+    for (int i = 0; i < 3; i++)
+        moving[i] = !m.friction || m.modes[i] != 0.0;
+    double best = hh, qc[3], vc[3], gc_all[6];
+    for (int c = 0; c < n_cross; c++) {
+        const int i = crossing[c];
+        double a = 0.0, fa = 0.0 > g0[i] ? 0.0 : g0[i]; /* max(g0[i], 0.0) */
+        double b = hh, fb = g_end[i];
+        if (fa == 0.0) {
+            best = 0.0;
+            continue;
+        }
+        const double scale = fc[i < 3 ? i : 0] > 1.0 ? fc[i < 3 ? i : 0] : 1.0; /* max(fc[i], 1.0) */
+        const double tol = i >= 3 ? 1e-13 : (moving[i] ? 1e-13 : 1e-11 * scale);
+        double theta = a - fa * (b - a) / (fb - fa), gc = 0.0;
+        int side = 0;
+        for (int it = 0; it < 50; it++) {
+            mode_rk4(&m, m.q, m.v, theta, qc, vc);
+            event_values(&m, qc, vc, quiet, gc_all);
+            gc = gc_all[i];
+            if (gc > 0.0) {
+                a = theta;
+                fa = gc;
+                if (side == -1)
+                    fb *= 0.5;
+                side = -1;
+            } else {
+                b = theta;
+                fb = gc;
+                if (side == 1)
+                    fa *= 0.5;
+                side = 1;
+            }
+            if (fabs(gc) <= tol || b - a <= 1e-14 * hh)
+                break;
+            if (i < 3 && moving[i] && m.friction) {
+                double qdd[3], holding[3];
+                plant_accelerations(&m, qc, vc, qdd, holding);
+                const double slope = m.modes[i] * qdd[i];
+                const double newton = slope != 0.0 ? theta - gc / slope : -1.0;
+                theta = (a < newton && newton < b) ? newton : a - fa * (b - a) / (fb - fa);
+            } else {
+                theta = a - fa * (b - a) / (fb - fa);
+            }
+        }
+        const double at = (fabs(gc) <= tol || gc <= 0.0) ? theta : b;
+        if (at < best) /* min(best_theta, at) */
+            best = at;
+    }
+    double qe[3], ve[3], ge[6];
+    if (best > 0.0) {
+        mode_rk4(&m, m.q, m.v, best, qe, ve);
+    } else {
+        for (int i = 0; i < 3; i++) {
+            qe[i] = m.q[i];
+            ve[i] = m.v[i];
+        }
+    }
+    event_values(&m, qe, ve, quiet, ge);
+    PyObject *hit = PyList_New(0);
+    if (hit == NULL)
+        return NULL;
+    for (int c = 0; c < n_cross; c++) {
+        const int i = crossing[c];
+        const double scale = fc[i < 3 ? i : 0] > 1.0 ? fc[i < 3 ? i : 0] : 1.0;
+        const double bound = i >= 3 ? 1e-12 : (moving[i] ? 1e-9 : 1e-9 * scale);
+        if (ge[i] <= bound) {
+            PyObject *o = PyLong_FromLong(i);
+            if (o == NULL || PyList_Append(hit, o) < 0) {
+                Py_XDECREF(o);
+                Py_DECREF(hit);
+                return NULL;
+            }
+            Py_DECREF(o);
+        }
+    }
+    if (PyList_GET_SIZE(hit) == 0 && n_cross > 0) {
+        PyObject *o = PyLong_FromLong(crossing[0]);
+        if (o == NULL || PyList_Append(hit, o) < 0) {
+            Py_XDECREF(o);
+            Py_DECREF(hit);
+            return NULL;
+        }
+        Py_DECREF(o);
+    }
+    return Py_BuildValue("(dNNN)", best, list3(qe), list3(ve), hit);
 }
 
 /* ---- The time-optimal profile's time law (irb140.planning.topp.optimal.OptimalProfile) ---------
@@ -2694,6 +2870,11 @@ static PyMethodDef methods[] = {
      "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only): the rows' kinds, into the arrays."},
     {"rk4", (PyCFunction)(void (*)(void))rk4, METH_FASTCALL,
      "rk4(k, q, qd, drive, beta, free, h) -> (q_new, v_new): one Runge-Kutta step in a friction mode."},
+    {"events", (PyCFunction)(void (*)(void))events, METH_FASTCALL,
+     "events(k, q, qd, tau, modes, fc, beta, quiet, lo, hi) -> list of 6: plant.event_functions with no joint at a stop."},
+    {"locate_event", (PyCFunction)(void (*)(void))locate_event, METH_FASTCALL,
+     "locate_event(k, q, qd, tau, modes, fc, beta, hh, g_end, quiet, lo, hi) -> (theta, q, qd, hit): plant._locate_event "
+     "with no joint at a stop."},
     {"free_step", (PyCFunction)(void (*)(void))free_step, METH_FASTCALL,
      "free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) -> (q, qd) or None: a plant step with no event."},
     {"rk4_events", (PyCFunction)(void (*)(void))rk4_events, METH_FASTCALL,

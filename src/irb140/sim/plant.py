@@ -42,9 +42,11 @@ closed loops the state differs by less than 1e-8 rad per step (the goal: 1e-6).
 Where the compiled kernel is built (:mod:`irb140.model.kernel`), a whole step in which no joint
 is at a stop and no event comes runs there (``free_step``: every joint moving, or some stuck by
 friction and staying so), and so do the Runge–Kutta step of a mode with no joint at a stop and
-``M`` with the bias. The formulas are those of :func:`step`, :func:`_rk4`, :func:`event_functions`
-and :func:`settle_modes`' test for a joint breaking away, on the same generated expressions.
-Events, modes and stops are located and settled in Python.
+``M`` with the bias; with no joint at a stop the event functions where a joint is stuck
+(``events``) and the location of an event (``locate_event``) run there too. The formulas are
+those of :func:`step`, :func:`_rk4`, :func:`event_functions`, :func:`_locate_event` and
+:func:`settle_modes`' test for a joint breaking away, on the same generated expressions. Modes
+and stops are settled in Python, and events where a joint is at a stop located there.
 """
 
 from __future__ import annotations
@@ -363,8 +365,13 @@ def event_functions(
     break-away); a joint at a stop, ``F_c,i + stop_i * holding_i`` (zero when
     the drive pulls it away). Entries 3-5, joint limits: a moving joint's
     distance to its nearer limit (rad). Joints in ``quiet`` (held for the rest
-    of the step) and inactive entries report +1.
+    of the step) and inactive entries report +1. With no joint at a stop, the compiled kernel's
+    ``events`` where it is built (the same formulas).
     """
+    kernel = _kernel.KERNEL
+    if kernel is not None and stops is _FREE and (config.friction and 0 in modes):
+        k, fc, beta, lo, hi = config.kernel_constants
+        return kernel.events(k, q, qd, tau, modes, fc, beta, _mask(quiet), lo, hi)
     if stops is _FREE:
         if config.joint_limits:
             lo, hi = config.params.q_min, config.params.q_max
@@ -603,6 +610,11 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     Each evaluation is one Runge–Kutta step of length theta from the sub-step start,
     inside a bracket that always contains the crossing.
     """
+    kernel = _kernel.KERNEL
+    if kernel is not None and stops is _FREE:
+        k, fc_, beta, lo, hi = config.kernel_constants
+        return kernel.locate_event(k, q, qd, tau, modes if config.friction else None, fc_, beta, hh, g_end, _mask(quiet),
+                                   lo, hi)
     g0 = event_functions(config, q, qd, tau, modes, quiet, stops)
     crossing = [i for i in range(6) if g_end[i] <= 0.0]
     fc = config.params.coulomb
@@ -654,6 +666,11 @@ def _locate_event(config, q, qd, tau, modes, hh, g_end, quiet=frozenset(), stops
     if not hit:
         hit = crossing[:1]
     return best_theta, q_e, v_e, hit
+
+
+def _mask(joints) -> int:
+    """The bit mask of a set of joint indices (bit i: joint i + 1)."""
+    return (1 if 0 in joints else 0) | (2 if 1 in joints else 0) | (4 if 2 in joints else 0)
 
 
 def _mode_terms(config: PlantConfig, tau, modes: Modes):

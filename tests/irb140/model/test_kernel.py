@@ -10,7 +10,7 @@ import types
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from irb140 import IRB140
@@ -302,6 +302,38 @@ def test_kernel_plant_step_with_joints_stuck_equals_the_python_step(robot, q, qd
         slow = plant.step(cfg, start, tau, dt)
     assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
     assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+
+
+@needs_kernel
+@settings(max_examples=300, deadline=None)
+@given(
+    q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1)),
+    qd=st.tuples(*[st.one_of(st.just(0.0), st.floats(-0.3, 0.3).filter(lambda v: abs(v) > 1e-6))] * 3),
+    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    friction=st.booleans(),
+    quiet=st.frozensets(st.integers(0, 2), max_size=2),
+    hh=st.sampled_from((1e-3, SAMPLE_TIME, 0.02)),
+)
+def test_kernel_event_location_equals_the_python_one(robot, q, qd, tau, friction, quiet, hh):
+    """Where a sub-step ends with an event function <= 0 (slipping joints stopping, stuck ones
+    breaking away, a joint limit), the kernel's event functions and its regula falsi with Newton's
+    steps give the earliest crossing, the state there and the events of the pure-Python code, to
+    rounding; joints held quiet for the rest of the step included."""
+    cfg = plant.PlantConfig(robot.params, friction=friction)
+    modes = tuple(1 if v > 0.0 else (-1 if v < 0.0 else 0) for v in qd) if friction else (1, 1, 1)
+    quiet = frozenset(i for i in quiet if friction and modes[i] == 0)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        q_end, v_end = plant._rk4(cfg, q, qd, tau, modes, hh)
+        g_end = plant.event_functions(cfg, q_end, v_end, tau, modes, quiet)
+        assume(min(g_end) <= 0.0)
+        slow = plant._locate_event(cfg, q, qd, tau, modes, hh, g_end, quiet)
+        g_slow = plant.event_functions(cfg, q, qd, tau, modes, quiet)
+    assert close(plant.event_functions(cfg, q, qd, tau, modes, quiet), g_slow, rel=1e-9)
+    fast = plant._locate_event(cfg, q, qd, tau, modes, hh, g_end, quiet)
+    assert fast[3] == slow[3]
+    assert fast[0] == pytest.approx(slow[0], rel=1e-7, abs=1e-12)
+    assert close(fast[1], slow[1], rel=1e-9) and close(fast[2], slow[2], rel=1e-7)
 
 
 def test_a_step_with_a_joint_stuck_throughout_runs_in_the_kernel(robot, monkeypatch):
