@@ -736,8 +736,10 @@ def solve_chain(
                     "sub-samples after %d re-plans: plan on more intervals", max(float(o.max()) for o in over if o is not None) - MARGIN,
                     DENSE_RETRIES)
                 return trial, sum(prof.period() for prof in profiles)
-            # Tighten base and imposed rows alike, and go on from the last passes (only those stages change).
-            cut = [None if o is None else 1.5 * o[:, None] * b.limit / b.scale for b, o in zip(base, over)]
+            # Tighten base and imposed rows alike, and go on from the last passes (only those stages
+            # change): by 1.5 times the excess, twice that on the rows of a squared rate (velocity).
+            cut = [None if o is None else 1.5 * o[:, None] * b.limit / b.scale * np.where(b.squared, 2.0, 1.0)
+                   for b, o in zip(base, over)]
             base = [b if d is None else b.with_c(b.c - d) for b, d in zip(base, cut)]
             imposed_next = [r if d is None else r.with_c(r.c - d) for r, d in zip(imposed_last, cut)]
             changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]

@@ -132,6 +132,10 @@ class StageRows:
         The right-hand sides of the velocity rows between sub-samples (the columns after the
         blocks) for an interval whose x curves (sdd shaped): the bound curve's own value there,
         not its tangents' (:meth:`shaped_c`).
+    squared : ndarray of bool, shape (rows,), optional
+        The columns whose left side is the square of the limited quantity, on x alone (joint
+        velocity and tool speed, and the velocity rows between sub-samples): where the limit's
+        ratio rises by a fraction e above its bound, such a row must come down by 2 e.
     """
 
     grid: np.ndarray
@@ -144,6 +148,7 @@ class StageRows:
     blocks: int
     offset: np.ndarray
     curved_c: np.ndarray | None = None
+    squared: np.ndarray | None = None
 
     def shaped_c(self, w: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
         """The right-hand sides for the shapes ``(w, v)`` before their shift (:func:`with_slopes`).
@@ -322,8 +327,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN
     families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
+    squared = _squared_columns(families, m)
     if _kernel.KERNEL is not None:  # compiled: the same rows, formulas and order of operations
-        return _compiled_rows(grid, fine, m, families, dq, ddq, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink)
+        return _compiled_rows(grid, fine, m, families, dq, ddq, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink,
+                              squared)
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
     # All families at once, shape (n, family, sample, column): the blocks' columns in that order.
@@ -380,11 +387,22 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     cols = slice(blocks, blocks + t_h.reshape(n, -1).shape[1])
     curved_c = t_h.reshape(n, -1) / scale[:, cols]
     return StageRows(np.asarray(grid, dtype=float), a / scale, b / scale, c / scale, scale, limit, m + 1, blocks, offset,
-                     curved_c)
+                     curved_c, squared)
+
+
+def _squared_columns(families: list, m: int) -> np.ndarray:
+    """:attr:`StageRows.squared` for the rows of ``families`` at ``m + 1`` sub-samples: a family's
+    column whose ``q`` and ``r`` vanish at every sample and whose ``p`` is not negative (``p x <=
+    lim``, p the square of the joint's or the tool's rate: velocity, tool speed), then the velocity
+    rows between sub-samples, then the two rows x >= 0 (not squared)."""
+    cols = np.array([[bool(np.all(f[1][:, j] == 0.0) and np.all(f[2][:, j] == 0.0) and np.all(f[0][:, j] >= 0.0))
+                      for j in range(3)] for f in families])  # (families, 3)
+    blocks = np.broadcast_to(cols[:, None, :], (len(families), m + 1, 3)).ravel()
+    return np.concatenate([blocks, np.ones(3 * m, dtype=bool), np.zeros(2, dtype=bool)])
 
 
 def _compiled_rows(grid: np.ndarray, fine: np.ndarray, m: int, families: list, dq: np.ndarray, ddq: np.ndarray,
-                   v_max: np.ndarray) -> StageRows:
+                   v_max: np.ndarray, squared: np.ndarray) -> StageRows:
     """:func:`stage_rows`'s rows from the limit families, by the compiled kernel's ``stage_assemble``."""
     n, k = len(grid) - 1, m + 1
     blocks = len(families) * 3 * k
@@ -396,7 +414,7 @@ def _compiled_rows(grid: np.ndarray, fine: np.ndarray, m: int, families: list, d
     _kernel.KERNEL.stage_assemble(fine, grid, m, p, q, r, lim, np.ascontiguousarray(dq), np.ascontiguousarray(ddq),
                                   np.ascontiguousarray(v_max), NULL_SCALE, NULL_ROW, a, b, c, scale, limit, offset, curved_c,
                                   sdd, slope, curve)
-    rows = StageRows(grid, a, b, c, scale, limit, k, blocks, offset, curved_c)
+    rows = StageRows(grid, a, b, c, scale, limit, k, blocks, offset, curved_c, squared)
     # The cached properties the kernel computed with the rows (the same formulas): set as computed.
     rows.__dict__.update(sdd_coefficient=sdd, shift_basis=(slope, curve))
     return rows

@@ -621,6 +621,42 @@ def test_on_a_very_coarse_grid_the_dense_check_takes_more_points_per_interval(ro
     assert optimal._check_points(200) == optimal.SLOPE_CHECK_POINTS  # the default grid's check is unchanged
 
 
+def test_a_velocity_limit_found_above_its_bound_densely_is_cut_enough_to_hold(robot, caplog):
+    """An arc passing near the base axis under torque limits with friction, from and to the
+    boundary velocity, on 8 intervals: the profile comes to rest mid-path, and after it joint 1's
+    velocity peaks between sub-samples where its bound curve dips. The dense check's re-plans cut
+    every row of the stage by 1.5 times the excess of the limit's ratio; a velocity row bounds
+    the square of the ratio, so that cut took only three quarters of the excess away each time,
+    and four re-plans left it 2.7e-5 above its bound (with a warning). It now holds, silently."""
+    from irb140.path.paths import circle_through
+
+    arc = circle_through((0.2053, 0.1458, 1.136), (0.1604, 0.187, 1.1108), (0.1816, -0.0104, 1.1205))
+    jp = JointPath(robot.params, arc)
+    limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=True)
+    with caplog.at_level(logging.WARNING):
+        prof = solve(jp, arc.s_range, limits, "boundary", "boundary", intervals=8)
+    assert "still rises" not in caplog.text
+    assert min(prof.x) == 0.0  # at rest mid-path
+    dense = np.linspace(*arc.s_range, 100 * 8 + 1)
+    dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+
+
+def test_the_squared_rows_are_the_velocity_and_tool_speed_rows(robot):
+    """StageRows.squared: the joint velocity rows, the tool speed row (its two unused columns are
+    rows 0 <= 1, left so too) and the velocity rows between sub-samples; not the acceleration,
+    torque or tool acceleration rows, nor x >= 0."""
+    jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits(QD, qdd_max=(20.0,) * 3, tau_max=(300.0, 600.0, 150.0), tool_speed_max=2.5,
+                        tool_acceleration_max=20.0)
+    rows = stage_rows(jp, np.linspace(-math.pi, math.pi, 11), 2, limits)
+    families = rows.blocks // (3 * rows.samples)
+    flags = rows.squared[: rows.blocks].reshape(families, rows.samples, 3)
+    assert flags.shape[0] == 1 + 2 + 2 + 1 + 6  # velocity, q'' +-, tau +-, tool speed, 18 facets in 6 groups
+    assert flags[0].all() and not flags[1:5].any() and flags[5].all() and not flags[6:].any()
+    assert rows.squared[rows.blocks:-2].all() and not rows.squared[-2:].any()
+
+
 def test_the_dense_check_s_points_stay_in_their_interval_on_fine_grids():
     """The last point of each interval sits a hair inside it (sdd jumps at a gridpoint). On 4000
     intervals of sl, 1e-12 of an interval is below the floats' spacing: the point rounded onto the
