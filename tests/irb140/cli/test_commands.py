@@ -54,6 +54,37 @@ def assert_one_line_error(proc: Completed | subprocess.CompletedProcess, *needle
         assert needle in lines[0], lines[0]
 
 
+def test_a_plan_that_cannot_reach_the_end_on_its_grid_fails_in_one_line(tmp_path):
+    """An arc ending 2.6 mm from the base axis, on 200 intervals: the plan came to rest near its
+    end for good and was reported feasible (period null); now plan and simulate fail in one line
+    that names the reason and the remedy. On 400 intervals it plans."""
+    scenario = tmp_path / "axis.toml"
+    text = """name = "axis"
+[limits]
+qd_max = [3.4907, 3.4907, 4.5379]
+tool_speed_max = 0.5
+tool_acceleration_max = 2.0
+[[segments]]
+[segments.path]
+kind = "circle"
+points = [[-0.0984, -0.1253, 1.1168], [-0.0052, -0.1986, 1.1212], [0.0009, 0.0024, 1.1381]]
+[segments.profile]
+method = "optimal"
+start = "zero"
+end = "zero"
+intervals = {n}
+"""
+    scenario.write_text(text.format(n=200))
+    for command in ("plan", "simulate"):
+        extra = ("--out", str(tmp_path / "out")) if command == "simulate" else ()
+        assert_one_line_error(run(command, str(scenario), *extra), "segments[0].profile", "never reaches its end",
+                              "plan on more intervals")
+    scenario.write_text(text.format(n=400))
+    proc = run("plan", str(scenario), "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["planned_period_s"] > 0.0
+
+
 def test_plan_json_reports_the_thesis_spline_violation_on_the_true_circle(tmp_path):
     png = tmp_path / "hc-f.png"
     proc = run("plan", str(THESIS / "hc-f.toml"), "--json", "--plot", str(png))

@@ -187,13 +187,15 @@ class OptimalProfile:
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
         curved = v != 0.0
         any_curved = bool(curved.any())
-        if any_curved:
-            # An interval at rest at an end with sdd curved must leave rest there (or come to rest):
-            # sdd > 0 at a start from rest, < 0 at an end at rest; at rest at both ends, no curvature.
+        shaped = curved | (w != 0.0)
+        if shaped.any():
+            # An interval at rest at an end with sdd shaped must leave rest there (or come to rest):
+            # sdd > 0 at a start from rest, < 0 at an end at rest (else x would dip below zero next
+            # to it, or touch it, and the motion never get there); at rest at both ends, no shape.
             held, sdd_start, sdd_end = rest_ends_held(x, w, v, span)
-            wrong = curved & held
+            wrong = shaped & held
             if wrong.any():
-                raise ProfileError(f"v on an interval at rest at an end must leave or reach rest there (interval "
+                raise ProfileError(f"w and v on an interval at rest at an end must leave or reach rest there (interval "
                                    f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
                                    f"{float(sdd_end[wrong][0]):.6g} at its end)")
         rest = tuple(bool(v) for v in self.rest_ends)
@@ -685,7 +687,17 @@ def solve_chain(
         imposed, passes, changed = (base, None, None) if resume is None else resume
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for solves in range(cap + 1):
-            xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed)
+            try:
+                xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes,
+                                         changed)
+            except _StartOutOfRange:
+                raise
+            except InfeasibleError:
+                if solves == 0 and resume is None:
+                    raise  # the untightened rows: the request itself
+                # The rows tightened where a limit rose between sub-samples left no profile: the
+                # grid is too coarse for a limit that changes steeply (near a singular point).
+                raise _CoarseGrid(_coarse_message(grids, "the limits cannot be held between its sub-samples")) from None
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
                 return xs, imposed, passes
@@ -763,7 +775,7 @@ def solve_chain(
         holds densely (:func:`held`, strict)."""
         try:
             return held([with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)], (trial_w, trial_v), True)
-        except InfeasibleError:
+        except (InfeasibleError, _CoarseGrid):
             return None
 
     def plain(trial_w, trial_v):
@@ -795,6 +807,8 @@ def solve_chain(
                 cur = x1, w1, zeros, rows
             except InfeasibleError:
                 cur = None
+            except ProfileError:  # slopes that would not leave or reach rest at an end: no bound
+                cur = x1, w1, zeros, rows
         # Then rounds of: gridpoints moved onto the switches of the binding limits (where sdd has
         # a kink), and passes whose sdd follows the binding limits' envelope, slope and curvature
         # (switches.py): a third-order time law away from the switches. The passes before a
@@ -848,7 +862,27 @@ def solve_chain(
             grids, rows, structures = uniform
             xs, period = first_order()
             candidates.append((period, grids, xs, zeros, zeros))
-    _, grids, xs, ws, vs = min(candidates, key=lambda c: c[0])
+    best_period, grids, xs, ws, vs = min(candidates, key=lambda c: c[0])
+    for k, (g, x) in enumerate(zip(grids, xs)):
+        # Inside a segment the optimum never rests (every velocity bound is positive there: the
+        # path keeps off singular points). A plan at rest there is the greedy pass's artifact: a
+        # velocity limit that falls steeply over a coarse interval, whose x, linear there, can
+        # only follow it by dropping to rest at the interval's start (a higher x_i forcing a lower
+        # x_i+1). Passing through rest, the motion goes on (a warning); at rest over a whole
+        # interval, or where shaped x would dip to rest inside one, it never gets to the end.
+        top = float(np.max(x))
+        if not top > 0.0:
+            raise _CoarseGrid(_coarse_message(grids, f"the profile cannot leave rest on segment {k}"))
+        still = x <= STUCK * top
+        held = np.nonzero(still[:-1] & still[1:])[0]
+        if len(held) or not math.isfinite(best_period):
+            at = f" at s = {float(g[held[0]]):.6g}" if len(held) else ""
+            raise _CoarseGrid(_coarse_message(grids, f"the profile comes to rest inside segment {k}{at} and never "
+                                                     f"reaches its end"))
+        inside = np.nonzero(still[1:-1])[0]
+        if len(inside):
+            _log.warning("time-optimal profile: segment %d comes to rest at s = %.6g and moves on (%s)", k,
+                         float(g[1 + inside[0]]), _coarse_message(grids, "a stop the optimum does not make"))
     elapsed = time.perf_counter() - t0
     return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits,
                            None if not np.any(w) else tuple(w.tolist()), v=None if not np.any(v) else tuple(v.tolist()))
@@ -977,6 +1011,20 @@ def _slopes(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
     if len(diff):
         w[0], w[-1] = diff[0], diff[-1]
     return w
+
+
+#: An interior gridpoint with x at most this fraction of the segment's largest x counts as at rest.
+STUCK = 1e-12
+
+
+class _CoarseGrid(ProfileError):
+    """The plan failed on this grid where a finer one would not (see :func:`_coarse_message`)."""
+
+
+def _coarse_message(grids, what: str) -> str:
+    """The one-line reason of a :class:`_CoarseGrid`: what failed, and the remedy."""
+    return (f"{what} on this grid of {len(grids[0]) - 1} intervals, where a limit changes too steeply over an "
+            f"interval (near a singular point of the path, or on too coarse a grid): plan on more intervals")
 
 
 class _StartOutOfRange(InfeasibleError):

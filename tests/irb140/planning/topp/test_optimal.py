@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 
 import numpy as np
 import pytest
@@ -464,6 +465,10 @@ def test_curvature_on_an_interval_at_rest_must_leave_and_reach_rest():
     OptimalProfile(grid, (0.5, 1.0, 0.0), v=(0.0, -1.0))  # sdd(2) = -0.5 - 1/6 < 0
     with pytest.raises(ProfileError, match="interval 1"):
         OptimalProfile(grid, (0.5, 1.0, 0.0), v=(0.0, 6.0))
+    # A slope alone obeys the same rule (x would dip below zero before the end, never reaching it).
+    OptimalProfile(grid, (0.5, 1.0, 0.0), w=(0.0, 0.5))  # sdd(2) = -0.5 + 0.25 < 0
+    with pytest.raises(ProfileError, match="interval 1"):
+        OptimalProfile(grid, (0.5, 1.0, 0.0), w=(0.0, 2.0))  # sdd(2) = -0.5 + 1 > 0
     with pytest.raises(ProfileError, match="interval 0"):
         OptimalProfile(grid, (0.0, 0.0, 0.5), v=(1.0, 0.0))  # at rest at both ends
 
@@ -655,6 +660,46 @@ def test_the_squared_rows_are_the_velocity_and_tool_speed_rows(robot):
     assert flags.shape[0] == 1 + 2 + 2 + 1 + 6  # velocity, q'' +-, tau +-, tool speed, 18 facets in 6 groups
     assert flags[0].all() and not flags[1:5].any() and flags[5].all() and not flags[6:].any()
     assert rows.squared[rows.blocks:-2].all() and not rows.squared[-2:].any()
+
+
+AXIS_ARC = ((-0.0984, -0.1253, 1.1168), (-0.0052, -0.1986, 1.1212), (0.0009, 0.0024, 1.1381))  # ends 2.6 mm off the axis
+
+
+@pytest.mark.parametrize("n, reason", [
+    (120, "the limits cannot be held between its sub-samples"),
+    (200, "the profile comes to rest inside segment 0 at s = 4.37791 and never reaches its end"),
+])
+def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(robot, n, reason):
+    """An arc ending 2.6 mm from the base axis (the path validates: its manipulability stays
+    above the threshold) under tool limits. Near the axis joint 1's velocity bound falls by two
+    orders of magnitude over the last intervals, and x, linear on them, cannot follow it: the
+    greedy pass takes x_i at its largest, which forces x_i+1 to rest. On 200 intervals the plan
+    came to rest there for good (a period of 4.8e6 s, reported feasible); on 120 the rows
+    tightened between sub-samples left no profile ("end velocity zero cannot be reached", which
+    was not the reason). Both now fail with the reason and the remedy; 400 intervals plan."""
+    from irb140.path.paths import circle_through
+
+    arc = circle_through(*AXIS_ARC)
+    jp = JointPath(robot.params, arc)
+    jp.validate(*arc.s_range)
+    limits = PathLimits(QD, tool_speed_max=0.5, tool_acceleration_max=2.0)
+    with pytest.raises(ProfileError, match=rf"{re.escape(reason)} on this grid of {n} intervals.*plan on more intervals"):
+        solve(jp, arc.s_range, limits, "zero", "zero", intervals=n)
+    prof = solve(jp, arc.s_range, limits, "zero", "zero", intervals=400)
+    assert math.isfinite(prof.period()) and min(prof.x[1:-1]) > 0.0
+    dense = np.linspace(*arc.s_range, 100 * 400 + 1)
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+
+
+def test_a_coarse_plan_that_stops_on_its_way_says_so(robot, caplog):
+    """hc under q'' <= 20 rad/s^2 on 8 intervals, constant sdd: the plan passes through rest at an
+    interior gridpoint (it goes on: the period is finite), which the optimum never does; a warning
+    says where, and what to do."""
+    jp = JointPath(robot.params, preset("hc"))
+    with caplog.at_level(logging.WARNING):
+        prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0,) * 3), intervals=8, slope_passes=0)
+    assert math.isfinite(prof.period()) and min(prof.x[1:-1]) <= optimal.STUCK * max(prof.x)  # 0 (4e-14 in numpy)
+    assert "segment 0 comes to rest at s = " in caplog.text and "plan on more intervals" in caplog.text
 
 
 def test_the_dense_check_s_points_stay_in_their_interval_on_fine_grids():
