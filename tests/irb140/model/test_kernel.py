@@ -32,6 +32,11 @@ angles = st.tuples(*[st.floats(-3.2, 3.2)] * 3)
 rates = st.tuples(*[st.floats(-5.0, 5.0)] * 3)
 
 
+#: Configurations near and across the joint limits (rad), and torques within the drives' (N m).
+CONFIGURATIONS = st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1))
+TORQUES = st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0))
+
+
 def close(a, b, rel=1e-12):
     """Equal to rounding: the compiler may contract a * b + c into one rounding (FMA)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
@@ -65,7 +70,7 @@ def test_kernel_dynamics_equal_the_generated_python(q, qd, w, a):
 @given(
     q=st.tuples(st.floats(-2.0, 2.0), st.floats(-1.5, 1.5), st.floats(-2.0, 0.8)),
     qd=rates,
-    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    tau=TORQUES,
     modes=st.tuples(*[st.sampled_from((-1, 0, 1))] * 3),
     friction=st.booleans(),
 )
@@ -239,12 +244,24 @@ def test_kernel_orbital_law_equals_the_python_law(robot, q, qd, offset, qdd_ref,
         assert close(getattr(new, name), getattr(new_py, name), rel=1e-11), name
 
 
+def _assert_the_python_step(cfg, start, tau, dt):
+    """plant.step with the kernel gives the pure-Python step's state, modes, stops and first limit
+    (to rounding); returns the kernel's."""
+    fast = plant.step(cfg, start, tau, dt)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(kernel, "KERNEL", None)
+        slow = plant.step(cfg, start, tau, dt)
+    assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
+    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+    return fast
+
+
 @needs_kernel
 @settings(max_examples=300, deadline=None)
 @given(
-    q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1)),
+    q=CONFIGURATIONS,
     qd=st.tuples(*[st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 1e-3)] * 3),
-    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    tau=TORQUES,
     friction=st.booleans(),
     substeps=st.integers(1, 3),
     dt=st.sampled_from((SAMPLE_TIME, 0.02)),
@@ -259,21 +276,16 @@ def test_kernel_plant_step_equals_the_python_step(robot, q, qd, tau, friction, s
         start = plant.initial_state(cfg, q, qd)
     except Exception:  # outside the joint limits
         return
-    fast = plant.step(cfg, start, tau, dt)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(kernel, "KERNEL", None)
-        slow = plant.step(cfg, start, tau, dt)
-    assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
-    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+    _assert_the_python_step(cfg, start, tau, dt)
 
 
 @needs_kernel
 @settings(max_examples=300, deadline=None)
 @given(
-    q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1)),
+    q=CONFIGURATIONS,
     qd=st.tuples(*[st.one_of(st.just(0.0), st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 1e-3))] * 3),
     stuck=st.integers(0, 2),
-    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    tau=TORQUES,
     hold=st.one_of(st.floats(0.0, 1.2), st.floats(0.97, 1.03)),  # near 1: breaking away during the step
     substeps=st.integers(1, 3),
     dt=st.sampled_from((SAMPLE_TIME, 0.02)),
@@ -296,20 +308,15 @@ def test_kernel_plant_step_with_joints_stuck_equals_the_python_step(robot, q, qd
     _, holding = plant.accelerations(cfg, q, qd, tau, modes)
     tau = tuple(t - h + (hold * robot.params.coulomb[i] if i == stuck else 0.0) for i, (t, h) in
                 enumerate(zip(tau, holding)))
-    fast = plant.step(cfg, start, tau, dt)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(kernel, "KERNEL", None)
-        slow = plant.step(cfg, start, tau, dt)
-    assert (fast.modes, fast.stops, fast.limit_hit) == (slow.modes, slow.stops, slow.limit_hit)
-    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+    _assert_the_python_step(cfg, start, tau, dt)
 
 
 @needs_kernel
 @settings(max_examples=300, deadline=None)
 @given(
-    q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.7, 1.9), st.floats(-3.9, 1.1)),
+    q=CONFIGURATIONS,
     qd=st.tuples(*[st.one_of(st.just(0.0), st.floats(-0.3, 0.3).filter(lambda v: abs(v) > 1e-6))] * 3),
-    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
+    tau=TORQUES,
     friction=st.booleans(),
     quiet=st.frozensets(st.integers(0, 2), max_size=2),
     hh=st.sampled_from((1e-3, SAMPLE_TIME, 0.02)),
@@ -376,13 +383,7 @@ def test_a_joint_breaking_away_at_the_start_of_a_step_gives_the_python_step_s_st
     assert abs(plant.accelerations(cfg, q_end, v_end, tau, modes)[1][1]) < robot.params.coulomb[1]  # falls back
     k, fc, beta, lo, hi = cfg.kernel_constants
     assert kernel.KERNEL.free_step(k, q, qd, tau, modes, fc, beta, SAMPLE_TIME, 1, lo, hi) is None
-    start = plant.initial_state(cfg, q, qd)
-    fast = plant.step(cfg, start, tau, SAMPLE_TIME)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(kernel, "KERNEL", None)
-        slow = plant.step(cfg, start, tau, SAMPLE_TIME)
-    assert fast.modes == slow.modes
-    assert close(fast.q, slow.q, rel=1e-10) and close(fast.qd, slow.qd, rel=1e-9)
+    _assert_the_python_step(cfg, plant.initial_state(cfg, q, qd), tau, SAMPLE_TIME)
 
 
 @pytest.fixture(scope="module")
