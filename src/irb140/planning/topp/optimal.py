@@ -187,7 +187,7 @@ class OptimalProfile:
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
         curved = v != 0.0
         any_curved = bool(curved.any())
-        shaped = curved | (w != 0.0)
+        shaped = ((x[:-1] <= 0.0) | (x[1:] <= 0.0)) & (curved | (w != 0.0))  # shaped and at rest at an end
         if shaped.any():
             # An interval at rest at an end with sdd shaped must leave rest there (or come to rest):
             # sdd > 0 at a start from rest, < 0 at an end at rest (else x would dip below zero next

@@ -327,13 +327,13 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN
     families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
-    squared = _squared_columns(families, m)
     if _kernel.KERNEL is not None:  # compiled: the same rows, formulas and order of operations
         return _compiled_rows(grid, fine, m, families, dq, ddq, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink,
-                              squared)
+                              _squared_columns(limits, len(families), m))
     idx = np.arange(n)[:, None] * m + np.arange(m + 1)[None, :]  # (n, m + 1) fine indices of each stage
     D = (fine[idx] - grid[:-1, None])[..., None]  # (n, m + 1, 1)
     # All families at once, shape (n, family, sample, column): the blocks' columns in that order.
+    squared = _squared_columns(limits, len(families), m)
     P, Q, R = (np.stack([f[k] for f in families])[:, idx].transpose(1, 0, 2, 3) for k in range(3))
     L = np.stack([f[3] for f in families])[None, :, None, :]  # (1, family, 1, column)
     Db = D[:, None]  # (n, 1, samples, 1)
@@ -390,15 +390,28 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
                      curved_c, squared)
 
 
-def _squared_columns(families: list, m: int) -> np.ndarray:
-    """:attr:`StageRows.squared` for the rows of ``families`` at ``m + 1`` sub-samples: a family's
-    column whose ``q`` and ``r`` vanish at every sample and whose ``p`` is not negative (``p x <=
-    lim``, p the square of the joint's or the tool's rate: velocity, tool speed), then the velocity
-    rows between sub-samples, then the two rows x >= 0 (not squared)."""
-    cols = np.array([[bool(np.all(f[1][:, j] == 0.0) and np.all(f[2][:, j] == 0.0) and np.all(f[0][:, j] >= 0.0))
-                      for j in range(3)] for f in families])  # (families, 3)
-    blocks = np.broadcast_to(cols[:, None, :], (len(families), m + 1, 3)).ravel()
-    return np.concatenate([blocks, np.ones(3 * m, dtype=bool), np.zeros(2, dtype=bool)])
+def _squared_columns(limits, families: int, m: int) -> np.ndarray:
+    """:attr:`StageRows.squared` for :func:`limit_families`' ``families`` families at ``m + 1``
+    sub-samples: the joint velocity family (the first) and the tool speed family (after the
+    acceleration and torque families, where there is one), then the velocity rows between
+    sub-samples, then the two rows x >= 0 (not squared)."""
+    speed = None
+    if limits.tool_speed_max is not None:
+        speed = 1 + 2 * (limits.qdd_max is not None) + 2 * (limits.tau_max is not None)
+    return _squared_layout(families, m, speed)
+
+
+@functools.lru_cache(maxsize=64)
+def _squared_layout(families: int, m: int, speed: int | None) -> np.ndarray:
+    """The mask of :func:`_squared_columns` (read-only, shared)."""
+    cols = np.zeros((families, 3), dtype=bool)
+    cols[0] = True
+    if speed is not None:
+        cols[speed] = True  # its unused columns are rows 0 <= 1, which no cut changes
+    blocks = np.repeat(cols[:, None, :], m + 1, axis=1).ravel()
+    out = np.concatenate([blocks, np.ones(3 * m, dtype=bool), np.zeros(2, dtype=bool)])
+    out.flags.writeable = False
+    return out
 
 
 def _compiled_rows(grid: np.ndarray, fine: np.ndarray, m: int, families: list, dq: np.ndarray, ddq: np.ndarray,
