@@ -739,8 +739,7 @@ def _rk4(config, q, qd, tau, modes, h, stops=_FREE):
     kernel = _kernel.KERNEL
     if kernel is not None and stops is _FREE:
         drive, beta, free = _mode_terms(config, tau, modes)
-        mask = (1 if 0 in free else 0) | (2 if 1 in free else 0) | (4 if 2 in free else 0)
-        q_new, v_new = kernel.rk4(config.params.hoisted_bytes(), q, qd, drive, beta, mask, h)
+        q_new, v_new = kernel.rk4(config.params.hoisted_bytes(), q, qd, drive, beta, _mask(free), h)
     else:
         q_new, v_new = _rk4_python(_acceleration_function(config, tau, modes, stops), q, qd, h)
     if config.friction or stops is not _FREE:

@@ -187,17 +187,7 @@ class OptimalProfile:
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
         curved = v != 0.0
         any_curved = bool(curved.any())
-        shaped = ((x[:-1] <= 0.0) | (x[1:] <= 0.0)) & (curved | (w != 0.0))  # shaped and at rest at an end
-        if shaped.any():
-            # An interval at rest at an end with sdd shaped must leave rest there (or come to rest):
-            # sdd > 0 at a start from rest, < 0 at an end at rest (else x would dip below zero next
-            # to it, or touch it, and the motion never get there); at rest at both ends, no shape.
-            held, sdd_start, sdd_end = rest_ends_held(x, w, v, span)
-            wrong = shaped & held
-            if wrong.any():
-                raise ProfileError(f"w and v on an interval at rest at an end must leave or reach rest there (interval "
-                                   f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
-                                   f"{float(sdd_end[wrong][0]):.6g} at its end)")
+        _check_rest_rule(x, w, v, span)
         rest = tuple(bool(v) for v in self.rest_ends)
         if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
             raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
@@ -552,16 +542,36 @@ def _linear_ode(s: float, v: float, a: float, w: float, t: float) -> tuple[float
     return s + (a / w) * (c - 1.0) + v * sn / r, v * c + (a / r) * sn
 
 
+def _check_rest_rule(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarray) -> None:
+    """Raise :class:`ProfileError` where an interval at rest at an end has sdd shaped (``w`` or
+    ``v`` not zero) that does not leave rest there (or come to rest): sdd must be > 0 at a start
+    from rest, < 0 at an end at rest (else x would dip below zero next to it, or touch it, and the
+    motion never get there); at rest at both ends, no shape. ``x`` clipped at zero."""
+    shaped = ((x[:-1] <= 0.0) | (x[1:] <= 0.0)) & ((v != 0.0) | (w != 0.0))  # shaped and at rest at an end
+    if not shaped.any():
+        return
+    held, sdd_start, sdd_end = rest_ends_held(x, w, v, span)
+    wrong = shaped & held
+    if wrong.any():
+        raise ProfileError(f"w and v on an interval at rest at an end must leave or reach rest there (interval "
+                           f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
+                           f"{float(sdd_end[wrong][0]):.6g} at its end)")
+
+
 def _linear_period(grid: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
     """``OptimalProfile(grid, x, w=w).period()`` (s), sdd linear on each interval: by the compiled
     kernel from the profile's packed numbers without building it (the same numbers, the same
-    value), else from the profile."""
+    value, and the same :class:`ProfileError` where the slopes break the rest rule), else from
+    the profile."""
     if _kernel.KERNEL is None:
         return OptimalProfile(tuple(grid.tolist()), tuple(x.tolist()), w=tuple(w.tolist())).period()
     g = np.asarray(grid, dtype=float)
     xs = np.maximum(np.asarray(x, dtype=float), 0.0)
-    u = diff1(xs) / (2.0 * diff1(g))
-    packed = np.concatenate([g, xs, u, np.asarray(w, dtype=float), np.zeros(len(u))]).tobytes()
+    w = np.asarray(w, dtype=float)
+    span = diff1(g)
+    _check_rest_rule(xs, w, np.zeros(len(w)), span)
+    u = diff1(xs) / (2.0 * span)
+    packed = np.concatenate([g, xs, u, w, np.zeros(len(u))]).tobytes()
     return _kernel.KERNEL.opt_period(packed, 0, *GAUSS_BYTES)
 
 
@@ -803,12 +813,12 @@ def solve_chain(
         if slope_passes > 1:
             try:
                 x1 = plain(w1, zeros)
-                lower = sum(_linear_period(g, x, w) for g, x, w in zip(grids, x1, w1))
                 cur = x1, w1, zeros, rows
+                lower = sum(_linear_period(g, x, w) for g, x, w in zip(grids, x1, w1))
             except InfeasibleError:
                 cur = None
             except ProfileError:  # slopes that would not leave or reach rest at an end: no bound
-                cur = x1, w1, zeros, rows
+                pass
         # Then rounds of: gridpoints moved onto the switches of the binding limits (where sdd has
         # a kink), and passes whose sdd follows the binding limits' envelope, slope and curvature
         # (switches.py): a third-order time law away from the switches. The passes before a
@@ -874,9 +884,9 @@ def solve_chain(
         if not top > 0.0:
             raise _CoarseGrid(_coarse_message(grids, f"the profile cannot leave rest on segment {k}"))
         still = x <= STUCK * top
-        held = np.nonzero(still[:-1] & still[1:])[0]
-        if len(held) or not math.isfinite(best_period):
-            at = f" at s = {float(g[held[0]]):.6g}" if len(held) else ""
+        resting = np.nonzero(still[:-1] & still[1:])[0]  # intervals at rest at both ends
+        if len(resting) or not math.isfinite(best_period):
+            at = f" at s = {float(g[resting[0]]):.6g}" if len(resting) else ""
             raise _CoarseGrid(_coarse_message(grids, f"the profile comes to rest inside segment {k}{at} and never "
                                                      f"reaches its end"))
         inside = np.nonzero(still[1:-1])[0]
