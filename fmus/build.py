@@ -95,14 +95,14 @@ def build_digest() -> str:
 
 
 def default_controller_gains() -> dict:
-    """Default gains of the orbital controller: the discrete LQR design for Gauss–Seidel timing."""
+    """Default gains of the orbital controller: the discrete LQR design, Gauss–Seidel timing."""
     from irb140.control.gains import feedback_design
     from irb140.model.parameters import SAMPLE_TIME
 
     gains = feedback_design(SAMPLE_TIME).gains
-    out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max,
-                 "position_filter": gains.position_filter}
-    for name in ("wp", "wd", "wi", "wu"):
+    out: dict = {"timing": 0, "delay_steps": 0, "integral_max": gains.integral_max,
+                 "tangential_max": gains.tangential_max, "position_filter": gains.position_filter}
+    for name in ("wp", "wd", "wi"):
         for i, v in enumerate(getattr(gains, name)):
             out[f"{name}{i + 1}"] = v
     return out

@@ -446,6 +446,8 @@ class ContractUnit(Fmi2Slave):
 
 #: Inputs of both controller units (the PD unit accepts qdd_ref and ignores it).
 CONTROLLER_INPUTS = vector("q") + vector("qd") + vector("q_ref") + vector("qd_ref") + vector("qdd_ref")
+#: The orbital controller's feed-forward inputs: the reference where its torque acts.
+FEEDFORWARD_INPUTS = vector("q_ff") + vector("qd_ff") + vector("qdd_ff")
 
 
 def declare_controller(slave, friction_compensation: bool, qdd_note: str = "") -> None:

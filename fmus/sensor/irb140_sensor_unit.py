@@ -4,7 +4,9 @@ Inputs ``q1..3`` (rad), ``qd1..3`` (rad/s): the plant's true state. Outputs
 ``q_meas1..3`` (rad), ``qd_meas1..3`` (rad/s): what the controller and the
 trajectory unit see, computed from the inputs of the present communication
 point (:class:`irb140.sim.sensor.Sensor`; reading them twice gives the same
-sample, the noise is drawn once per step).
+sample, the noise is drawn once per step). Read after a step, before new inputs
+(as a Jacobi master reads), they hold the measurement of the point just ended:
+a Jacobi master thus adds one sample to the sensor's ``delay_steps``.
 
 Parameters: ``resolution`` (encoder quantisation, rad; 0 none), ``noise_q``
 (rad) and ``noise_qd`` (rad/s), standard deviations of Gaussian noise;
@@ -56,7 +58,12 @@ class IRB140SensorUnit(ContractUnit):
         self.sensor = Sensor(config, self.default_experiment.step_size)
 
     def compute_outputs(self):
-        measurement = self.sensor.sample(values(self, "q"), values(self, "qd"))
+        if self.input_age > 0.0 and self.sensor.last is not None:
+            # Read after a step with no new inputs (a Jacobi master): the inputs are those of the
+            # point just ended, whose measurement stands until the next point's inputs arrive.
+            measurement = self.sensor.last
+        else:
+            measurement = self.sensor.sample(values(self, "q"), values(self, "qd"))
         (self.q_meas1, self.q_meas2, self.q_meas3), (self.qd_meas1, self.qd_meas2, self.qd_meas3) = measurement
 
     def advance(self, current_time, step_size):

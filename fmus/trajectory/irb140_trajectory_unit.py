@@ -7,7 +7,10 @@ Jacobi master's reading after a step uses):
 ``q_ref1..3`` = Phi(s*) (rad), ``qd_ref1..3`` = Phi'(s*) sd (rad/s),
 ``qdd_ref1..3`` = Phi''(s*) sd^2 + Phi'(s*) sdd (rad/s^2), ``s`` = Pr(q),
 ``s_ref`` the reference's path coordinate s*, ``sd`` = h(s*), ``segment``
-(0-based), ``done`` (the end of the last segment was reached). See
+(0-based), ``done`` (the end of the last segment was reached; the reference then
+holds the end point at rest); ``q_ff1..3``, ``qd_ff1..3``, ``qdd_ff1..3``, the same
+reference where the controller's torque will act: the planned time law followed
+from s* for ``lead_steps + 1/2`` steps (the middle of that interval). See
 :mod:`irb140.control.motion`: the planned time law moves s* by one step from one
 communication point to the next (read after a step, the outputs are those of
 the next point with the inputs held).
@@ -16,21 +19,24 @@ Parameters: ``scenario``, the scenario as TOML text; or, when it is empty,
 ``scenario_file``, a path relative to the FMU's resources folder (e.g.
 ``irb140/scenarios/thesis/hc-s.toml``) or absolute; ``phase_window`` (m),
 how far the reference may lead or lag the arm's projection along the path
-while it follows the planned time law (0: the thesis's s* = Pr(q)).
+while it follows the planned time law (0: the thesis's s* = Pr(q)); ``lead_steps``
+(Integer), the samples from the measurement to the interval the controller's torque
+acts over (its ``timing`` plus its ``delay_steps``).
 """
 
 from __future__ import annotations
 
 import pathlib
 
-from irb140_unit_support import ContractUnit, finite, vector
+from irb140_unit_support import ContractUnit, FmiError, finite, vector
 
 from irb140.control import motion
 from irb140.errors import ScenarioError
 from irb140.planning.plans import plan, plan_text
 from irb140.scenario import load_scenario
 
-OUTPUTS_REAL = vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]
+OUTPUTS_REAL = (vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]
+                + vector("q_ff") + vector("qd_ff") + vector("qdd_ff"))
 
 
 class IRB140TrajectoryUnit(ContractUnit):
@@ -49,6 +55,7 @@ class IRB140TrajectoryUnit(ContractUnit):
         self.scenario = ""
         self.scenario_file = ""
         self.phase_window = motion.PHASE_WINDOW
+        self.lead_steps = 0
         self.declare(vector("q"), "input", unit="rad", description="measured joint angle")
         self.declare(vector("qd"), "input", unit="rad/s", description="measured joint velocity (extrapolates q to the present point)")
         self.declare(vector("q_ref"), "output", unit="rad", description="Phi(s*)")
@@ -57,19 +64,27 @@ class IRB140TrajectoryUnit(ContractUnit):
         self.declare(["s"], "output", unit="1", description="path coordinate Pr(q) (rad on a circle, m on a line)")
         self.declare(["s_ref"], "output", unit="1", description="the reference's path coordinate s*")
         self.declare(["sd"], "output", unit="1/s", description="path velocity h(s*) (rad/s or m/s)")
+        self.declare(vector("q_ff"), "output", unit="rad", description="Phi at the planned time law lead_steps + 1/2 steps ahead")
+        self.declare(vector("qd_ff"), "output", unit="rad/s", description="its velocity")
+        self.declare(vector("qdd_ff"), "output", unit="rad/s2", description="its acceleration")
         self.declare(["segment"], "output", kind=int, description="current segment, 0-based")
         self.declare(["done"], "output", kind=bool, description="end of the last segment reached")
         self.declare(["scenario"], "parameter", kind=str, description="scenario, TOML text")
         self.declare(["scenario_file"], "parameter", kind=str, description="scenario file (resources-relative)")
         self.declare(["phase_window"], "parameter", unit="m",
                      description="largest distance of s* from Pr(q) along the path")
+        self.declare(["lead_steps"], "parameter", kind=int,
+                     description="samples from the measurement to the interval the torque acts over (controller timing + delay_steps)")
         self.segments = None
         self.generator = None
         self.pending = None
         self.last_step = 0.0
+        self.step_size = self.default_experiment.step_size
 
     def setup(self):
         finite("phase_window", float(self.phase_window), non_negative=True)
+        if not 0 <= int(self.lead_steps) <= 16:
+            raise FmiError(f"parameter lead_steps = {int(self.lead_steps)} must be a whole number of samples from 0 to 16")
         if self.scenario.strip():
             # A plan of the same text made earlier in this process (an in-process host that
             # planned it too) is reused.
@@ -93,13 +108,18 @@ class IRB140TrajectoryUnit(ContractUnit):
         age = self.input_age
         q = (self.q1 + age * self.qd1, self.q2 + age * self.qd2, self.q3 + age * self.qd3) if age > 0.0 else \
             (self.q1, self.q2, self.q3)
-        ref, self.pending = motion.reference(self.segments, self.generator, q, self.last_step, float(self.phase_window))
+        lead = (int(self.lead_steps) + 0.5) * self.step_size
+        ref, self.pending = motion.reference(self.segments, self.generator, q, self.last_step, float(self.phase_window),
+                                             lead)
         self.q_ref1, self.q_ref2, self.q_ref3 = ref.q
         self.qd_ref1, self.qd_ref2, self.qd_ref3 = ref.qd
         self.qdd_ref1, self.qdd_ref2, self.qdd_ref3 = ref.qdd
         self.s, self.s_ref, self.sd, self.segment, self.done = ref.s, ref.s_ref, ref.sd, ref.segment, ref.done
+        self.q_ff1, self.q_ff2, self.q_ff3 = ref.q_ff
+        self.qd_ff1, self.qd_ff2, self.qd_ff3 = ref.qd_ff
+        self.qdd_ff1, self.qdd_ff2, self.qdd_ff3 = ref.qdd_ff
 
     def advance(self, current_time, step_size):
         self.generator = self.pending  # the state of the point just computed (outputs are fresh)
-        self.last_step = step_size
+        self.last_step = self.step_size = step_size
         return True

@@ -20,6 +20,7 @@ import numpy as np
 
 from irb140.sim.analysis import TRACKING_THRESHOLD, RunMetrics, Status, Trace, metrics, run_status
 from irb140.errors import IRB140Error
+from irb140.control.controllers import TIMINGS
 from irb140.control.gains import feedback_design, pd_gains_for_plan
 from irb140.control.motion import segments_of, start_configuration
 from irb140.model.parameters import Q_MAX, Q_MIN, SAMPLE_TIME
@@ -51,8 +52,9 @@ def default_fmu_dir() -> pathlib.Path:
     return base / "irb140-topp" / "fmus"
 
 
-def connections(sensor: bool = False) -> list[str]:
-    """The thesis's Fig. 5.1 wiring: plant -> trajectory -> controller -> plant (through the sensor, if any)."""
+def connections(sensor: bool = False, feedforward: bool = True) -> list[str]:
+    """The thesis's Fig. 5.1 wiring: plant -> trajectory -> controller -> plant (through the sensor, if
+    any), and the feed-forward reference from the trajectory unit to the orbital controller."""
     out = []
     for i in (1, 2, 3):
         q, qd = (f"sensor.q_meas{i}", f"sensor.qd_meas{i}") if sensor else (f"plant.q{i}", f"plant.qd{i}")
@@ -68,6 +70,8 @@ def connections(sensor: bool = False) -> list[str]:
             f"trajectory.qdd_ref{i} -> controller.qdd_ref{i}",
             f"controller.tau{i} -> plant.tau{i}",
         ]
+    if feedforward:
+        out += [f"trajectory.{name}{i} -> controller.{name}{i}" for name in ("q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
     return out
 
 
@@ -147,18 +151,16 @@ class SimOptions:
     overrides: tuple[tuple[str, str, str], ...] = ()
 
 
-def controller_parameters(plan: Plan, options: SimOptions) -> dict:
-    """The controller unit's gains for a plan: the shaped LQR design for the master's timing, or the PD design."""
+def controller_parameters(plan: Plan, options: SimOptions, timing: int = 0, delay_steps: int = 0) -> dict:
+    """The controller unit's gains for a plan: the shaped LQR design for the loop's timing (0
+    Gauss–Seidel, 1 Jacobi) and measurement delay (samples), or the PD design."""
     if options.controller == "orbital":
-        timing = "jacobi" if options.mode == "jacobi" else "gauss-seidel"
-        gains = feedback_design(SAMPLE_TIME, timing=timing).gains
-        out: dict = {"timing": gains.timing, "integral_max": gains.integral_max, "tangential_max": gains.tangential_max,
-                     "position_filter": gains.position_filter}
+        gains = feedback_design(SAMPLE_TIME, timing=TIMINGS[timing], delay_steps=delay_steps).gains
+        out: dict = {"timing": timing, "delay_steps": delay_steps, "integral_max": gains.integral_max,
+                     "tangential_max": gains.tangential_max, "position_filter": gains.position_filter}
         for name in ("wp", "wd", "wi"):
             for i, v in enumerate(getattr(gains, name)):
                 out[f"{name}{i + 1}"] = v * options.gain_scale
-        for i, v in enumerate(gains.wu):
-            out[f"wu{i + 1}"] = v
         return out
     pd = pd_gains_for_plan(plan, SAMPLE_TIME).gains
     out = {}
@@ -218,29 +220,52 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
     tau_max = plan.scenario.limits.tau_max
     if tau_max is not None:  # the scenario's torque limits are the actuators'
         plant |= {f"tau_max{i + 1}": float(tau_max[i]) for i in range(3)}
+    sensor = "sensor" in overrides
+    orbital = options.controller == "orbital"
+    # The loop's delay as the controller is told it: from the master's timing and the sensor's
+    # delay, unless --set gives the controller's own.
+    told = overrides.get("controller", {})
+    timing = int(told.get("timing", 1 if options.mode == "jacobi" else 0)) if orbital else 0
+    delay = int(told.get("delay_steps", measurement_delay(options.mode, overrides.get("sensor") if sensor else None)))
     controller: dict = {"friction_compensation": options.friction, "model_scale": options.model_scale}
-    controller |= controller_parameters(plan, options)
+    controller |= controller_parameters(plan, options, timing, delay) if orbital else controller_parameters(plan, options)
     stop = options.stop_time if options.stop_time is not None else 2.0 * plan.period + 1.0
+    trajectory: dict = {"scenario": scenario_text}
     units = [
-        {"name": "trajectory", "fmu": str(fmus["trajectory"]), "parameters": {"scenario": scenario_text}},
+        {"name": "trajectory", "fmu": str(fmus["trajectory"]), "parameters": trajectory},
         {"name": "controller", "fmu": str(fmus[CONTROLLERS[options.controller]]), "parameters": controller},
         {"name": "plant", "fmu": str(fmus["plant"]), "parameters": plant},
     ]
-    sensor = "sensor" in overrides
     if sensor:
         units.append({"name": "sensor", "fmu": str(fmus["sensor"]), "parameters": {}})
     for unit in units:
         unit["parameters"] |= overrides.get(unit["name"], {})
+    if orbital:
+        # The feed-forward reference for where the torque acts, and the actuators' limits.
+        trajectory.setdefault("lead_steps", timing + delay)
+        for i in (1, 2, 3):
+            limit = plant.get(f"tau_max{i}", 0.0)
+            if limit:
+                controller.setdefault(f"tau_max{i}", limit)
     return {
         "step": SAMPLE_TIME,
         "stop_time": stop,
         "stop_when": ["trajectory.done", "plant.at_limit"],
         "mode": options.mode,
         "units": units,
-        "connections": connections(sensor),
+        "connections": connections(sensor, orbital),
         "guards": [{"variable": f"plant.q{i}", "abs_max": 50.0} for i in (1, 2, 3)]
         + [{"variable": f"plant.qd{i}", "abs_max": 100.0} for i in (1, 2, 3)],
     }
+
+
+def measurement_delay(mode: str, sensor: dict | None) -> int:
+    """Samples by which the controller's measurement is late in a system: the sensor unit's own
+    ``delay_steps``, and under a Jacobi master the sample a unit between the plant and the
+    controller adds (it shows its inputs one step later)."""
+    if sensor is None:
+        return 0
+    return int(sensor.get("delay_steps", 0)) + (1 if mode == "jacobi" else 0)
 
 
 @dataclass
@@ -365,7 +390,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
     res, m = sim.result, sim.metrics
     sim_time = res.steps * res.step
     controller = next(u for u in sim.system["units"] if u["name"] == "controller")["parameters"]
-    gain_names = ("wp", "wd", "wi", "wu") if sim.options.controller == "orbital" else ("kp", "kd")
+    gain_names = ("wp", "wd", "wi") if sim.options.controller == "orbital" else ("kp", "kd")
     q0, _ = start_configuration(segments_of(plan))
     return {
         "scenario": plan.scenario.name,

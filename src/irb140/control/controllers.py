@@ -35,14 +35,35 @@ Kalman filter of a random walk driven by the measured velocity,
 under a held torque). ``L = 1`` uses the measurement as it is; the gain for
 given noise levels comes from :func:`irb140.control.gains.position_filter_gain`.
 
-Timing. Under a Gauss–Seidel master the torque computed from the sample at
-``t_k`` acts over ``[t_k, t_k+1]``. Under a Jacobi master it acts one step
-later, over ``[t_k+1, t_k+2]`` (``timing = "jacobi"``): the law then
-evaluates the model where that interval starts (the state predicted one step
-ahead, the reference extrapolated one step) and feeds back its own previous
-command (``Lu``, from a design on the delay-augmented system). The reference
-itself is that of ``t_k`` in both timings: the trajectory unit's outputs, read
-after its step, are those of the next communication point.
+The loop's delay. A torque computed from a measurement acts ``D`` samples
+later: one under a Jacobi master (``timing = "jacobi"``: the master hands the
+torque to the plant one step after it was computed), plus ``delay_steps``, the
+samples by which the measurement itself is late (a sensor's delay). The law
+remembers the feedback accelerations of the ``D`` commands in flight and
+predicts the error where its torque will act by stepping the unit model
+``y'' = v`` with them (a state predictor, as in a Smith predictor); the
+feed-forward is evaluated there too, at the reference the motion generator
+gives for the middle of that interval (its ``q_ff``, ``qd_ff``, ``qdd_ff``) and
+``q^ = q_ff + y^``. With the model right, the delayed loop then behaves as the
+undelayed one, ``D`` samples later.
+
+Payload. The model's dynamics are linear in a point mass at the tool point
+(``RobotParameters.with_payload``), so the law carries a payload ``m^`` in its
+model, ``M^ + m^ M_1`` and so on (``M_1`` the mass matrix of 1 kg there alone),
+and fits it to what each interval's torque did: with ``Y`` the torque that
+1 kg needs for the measured motion over the interval (its mean position and
+velocity, its velocity difference over ``dt`` as the acceleration) and ``r`` the
+applied torque less the model's, ``m^ = sum(Y r) / sum(Y^2)`` over the joints
+that slide (their friction is the model's; a stuck joint's is unknown),
+exponentially forgotten over ``payload_window`` seconds. An unknown payload's
+weight and inertia are then in the model after a few samples (6 kg on hc-s:
+within 0.1 g after 24 ms), where feedback alone would leave them to the
+integral.
+
+Actuator limits. With ``tau_max`` the command is saturated at the actuators'
+limits. The prediction then uses the feedback acceleration that the saturated
+torque gives, and the integral of a saturated joint stands still
+(anti-windup).
 """
 
 from __future__ import annotations
@@ -99,44 +120,65 @@ class FeedbackGains:
         Velocity gains Ld (1/s).
     wi : tuple of 3 float
         Integral gains Li (1/s^3).
-    wu : tuple of 3 float
-        Gains on the previous feedback command (dimensionless), Jacobi timing only.
     timing : {"gauss-seidel", "jacobi"}
-        The master timing the gains were designed for.
+        The master timing the law runs under: under Jacobi its torque acts one sample later.
+    delay_steps : int
+        Whole samples by which the measurement is older than the law's sample (a sensor's delay).
     integral_max : float
         Bound on each joint's integral contribution ``|Li xi|`` (rad/s^2).
     tangential_max : float
         Bound on the feedback's tool acceleration along the path (m/s^2); 0: none.
     position_filter : float
         Gain L in (0, 1] of the position filter; 1: the measured angles as they are.
+    tau_max : tuple of 3 float or None
+        Actuator limits the command is saturated at (N m); None: none.
     """
 
     wp: Vec3
     wd: Vec3
     wi: Vec3 = (0.0, 0.0, 0.0)
-    wu: Vec3 = (0.0, 0.0, 0.0)
     timing: str = "gauss-seidel"
+    delay_steps: int = 0
     integral_max: float = 200.0
     tangential_max: float = 100.0
     position_filter: float = 1.0
+    tau_max: Vec3 | None = None
+    payload: float = 0.0
+    payload_window: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("wp", "wd", "wi", "wu"):
+        for name in ("wp", "wd", "wi"):
             values = tuple(float(v) for v in getattr(self, name))
             if len(values) != 3 or not all(math.isfinite(v) for v in values):
                 raise IRB140Error(f"feedback gains {name} must be three finite numbers, got {getattr(self, name)!r}")
-            if name != "wu" and min(values) < 0.0:
+            if min(values) < 0.0:
                 raise IRB140Error(f"feedback gains {name} must be non-negative, got {values!r}")
             object.__setattr__(self, name, values)
         if self.timing not in TIMINGS:
             raise IRB140Error(f"timing {self.timing!r}: must be one of {', '.join(TIMINGS)}")
+        d = self.delay_steps
+        if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= MAX_DELAY_STEPS:
+            raise IRB140Error(f"delay_steps = {d!r}: must be a whole number of samples from 0 to {MAX_DELAY_STEPS}")
         for name in ("integral_max", "tangential_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
                 raise IRB140Error(f"{name} = {v!r}: must be a finite, non-negative number")
         if not (isinstance(self.position_filter, (int, float)) and 0.0 < self.position_filter <= 1.0):
             raise IRB140Error(f"position_filter = {self.position_filter!r}: must lie in (0, 1]")
+        if self.tau_max is not None:
+            limits = tuple(float(v) for v in self.tau_max)
+            if len(limits) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in limits):
+                raise IRB140Error(f"tau_max = {self.tau_max!r}: must be three finite, non-negative torques (0: none)")
+            object.__setattr__(self, "tau_max", limits if any(limits) else None)
 
+    @property
+    def loop_delay(self) -> int:
+        """Samples from the measured state to the interval its torque acts over (0: at once)."""
+        return (1 if self.timing == "jacobi" else 0) + self.delay_steps
+
+
+#: Largest declared measurement delay (samples).
+MAX_DELAY_STEPS = 8
 
 @dataclass(frozen=True)
 class ControllerState:
@@ -145,23 +187,25 @@ class ControllerState:
     Attributes
     ----------
     xi : tuple of 3 float
-        Integral of the position error (rad s).
-    v : tuple of 3 float
-        The last feedback acceleration commanded (rad/s^2).
+        Integral of the measured position error (rad s).
+    history : tuple of tuple of 3 float
+        The feedback accelerations of the commands in flight (rad/s^2), oldest first: those
+        that act between the measured state and the interval of the next command
+        (``loop_delay`` of them; as applied, after the actuator limits).
     q_hat : tuple of 3 float or None
         The position filter's last estimate (rad); None before the first sample.
     qd_last : tuple of 3 float
         The last measured velocity (rad/s).
-    qdd_ref_last : tuple of 3 float or None
-        The last reference acceleration (rad/s^2), for the Jacobi timing's
-        extrapolation of the feed-forward; None before the first sample.
     """
 
     xi: Vec3 = (0.0, 0.0, 0.0)
-    v: Vec3 = (0.0, 0.0, 0.0)
+    history: tuple[Vec3, ...] = ()
     q_hat: Vec3 | None = None
     qd_last: Vec3 = (0.0, 0.0, 0.0)
-    qdd_ref_last: Vec3 | None = None
+    torques: tuple[Vec3, ...] = ()
+    measured: tuple[Vec3, Vec3] | None = None
+    payload: float | None = None
+    fit: tuple[float, float] = (0.0, 0.0)
 
 
 def _limit_tangential(model: RobotParameters, q: Sequence[float], direction: Sequence[float],
@@ -194,110 +238,187 @@ def orbital_torque(
     qdd_ref: Sequence[float],
     dt: float,
     friction_compensation: bool = True,
+    feedforward: tuple[Sequence[float], Sequence[float], Sequence[float]] | None = None,
 ) -> tuple[Vec3, ControllerState]:
-    """Orbitally stabilising law (5.9) with inertia-shaped feedback.
+    """Orbitally stabilising law (5.9) with inertia-shaped feedback, a known loop delay, a fitted
+    payload and actuator limits (see the module's docstring).
 
-    ``tau = M^(q) (qdd* + v) + C^(q, qd) qd* + G^(q) + F^(qd*)`` with
-    ``v = -Lp y - Ld y' - Li xi``, ``y = q - Phi(s)``, ``y' = qd - Phi'(s) sd``:
-    the reference comes from the motion generator at the measured configuration.
+    The measured error ``y = q - Phi(s)``, ``y' = qd - Phi'(s) sd`` is that of the measurement's
+    time; it is predicted ``loop_delay`` samples ahead with the commands in flight, and fed back,
+    ``v = -Lp y^ - Ld y^' - Li xi^``;
+    ``tau = M^(q^) (qdd*^ + v) + C^(q^, qd^) qd*^ + G^(q^) + F^(qd*^)`` with the reference
+    ``(q*^, qd*^, qdd*^)`` where the torque acts (``feedforward``) and ``q^ = q*^ + y^``,
+    ``qd^ = qd*^ + y^'``. With no delay and the measurement's reference as the feed-forward this
+    is (5.9) as it stands.
 
     Parameters
     ----------
     model : RobotParameters
-        Model estimates M^, C^, G^, F^.
+        Model estimates M^, C^, G^, F^ (without payload: ``gains.payload`` is its start).
     gains : FeedbackGains
-        Lp (1/s^2), Ld (1/s), Li (1/s^3), and for Jacobi timing Lu.
+        Lp (1/s^2), Ld (1/s), Li (1/s^3), the loop's timing and delay, the actuator limits.
     state : ControllerState
-        Integral and last command.
+        Integral, commands in flight, filter and payload-fit memory.
     q, qd : sequence of 3 float
         Measured state (rad, rad/s).
     q_ref, qd_ref, qdd_ref : sequence of 3 float
-        Reference (rad, rad/s, rad/s^2).
+        Reference at the measured state (rad, rad/s, rad/s^2).
     dt : float
         Sample time (s).
     friction_compensation : bool
         Add ``F^(qd*)``.
+    feedforward : tuple of three sequences of 3 float, optional
+        The reference where the torque acts (rad, rad/s, rad/s^2); by default the
+        measurement's.
 
     Returns
     -------
     tau : tuple of 3 float
-        Joint torques (N m).
+        Joint torques (N m), within ``tau_max``.
     state : ControllerState
         Memory for the next sample.
     """
-    kernel = _kernel.KERNEL
-    if kernel is not None:
-        # The same law compiled (the same formulas in the same order).
-        tau, xi, v, q_used = kernel.orbital_law(
-            model.hoisted_bytes(), _law_constants(model, gains), state.xi, state.v, state.q_hat, state.qd_last,
-            state.qdd_ref_last, q, qd, q_ref, qd_ref, qdd_ref, dt, friction_compensation)
-        return tau, ControllerState(xi, v, q_used, (float(qd[0]), float(qd[1]), float(qd[2])),
-                                    (float(qdd_ref[0]), float(qdd_ref[1]), float(qdd_ref[2])))
-    # Without the kernel, the same law in Python:
-    q0, q1, q2 = q
-    qd0, qd1, qd2 = qd
+    delay = gains.loop_delay
+    measured = ((float(q[0]), float(q[1]), float(q[2])), (float(qd[0]), float(qd[1]), float(qd[2])))
+    payload, fit = _fit_payload(model, gains, state, measured, dt)
+    q0, q1, q2 = measured[0]
+    qd0, qd1, qd2 = measured[1]
     gain = gains.position_filter
     if gain < 1.0 and state.q_hat is not None:
         (h0, h1, h2), (l0, l1, l2) = state.q_hat, state.qd_last
         half = 0.5 * dt
         p0, p1, p2 = h0 + half * (l0 + qd0), h1 + half * (l1 + qd1), h2 + half * (l2 + qd2)
         q0, q1, q2 = p0 + gain * (q0 - p0), p1 + gain * (q1 - p1), p2 + gain * (q2 - p2)
-    r0, r1, r2 = q_ref
-    rd0, rd1, rd2 = qd_ref
-    a0, a1, a2 = qdd_ref
-    jacobi = gains.timing == "jacobi"
-    y0, y1, y2 = q0 - r0, q1 - r1, q2 - r2
-    x0, x1, x2 = state.xi
-    u0, u1, u2 = state.v
-    wp, wd, wi, wu = gains.wp, gains.wd, gains.wi, gains.wu
-    v0 = -wp[0] * y0 - wd[0] * (qd0 - rd0) - wi[0] * x0 - wu[0] * u0
-    v1 = -wp[1] * y1 - wd[1] * (qd1 - rd1) - wi[1] * x1 - wu[1] * u1
-    v2 = -wp[2] * y2 - wd[2] * (qd2 - rd2) - wi[2] * x2 - wu[2] * u2
-    q_now = (q0, q1, q2)
+    y = [q0 - q_ref[0], q1 - q_ref[1], q2 - q_ref[2]]
+    x = list(state.xi)
+    # The error where the torque acts: the unit double integrator stepped with the commands in flight.
+    yp, ydp, xp = list(y), [qd0 - qd_ref[0], qd1 - qd_ref[1], qd2 - qd_ref[2]], list(x)
+    half_dt2 = 0.5 * dt * dt
+    for u in state.history:
+        for i in range(3):
+            xp[i] = xp[i] + dt * yp[i]
+            yp[i] = yp[i] + dt * ydp[i] + half_dt2 * u[i]
+            ydp[i] = ydp[i] + dt * u[i]
+    wp, wd, wi = gains.wp, gains.wd, gains.wi
+    v = [-wp[i] * yp[i] - wd[i] * ydp[i] - wi[i] * xp[i] for i in range(3)]
+    # The model where the torque acts, at the motion generator's reference for that interval.
+    ra, rda, aa = feedforward if feedforward is not None else (q_ref, qd_ref, qdd_ref)
+    qp = (ra[0] + yp[0], ra[1] + yp[1], ra[2] + yp[2])
+    qdp = (rda[0] + ydp[0], rda[1] + ydp[1], rda[2] + ydp[2])
     if gains.tangential_max > 0.0:
-        v0, v1, v2 = _limit_tangential(model, q_now, (rd0, rd1, rd2), v0, v1, v2, gains.tangential_max)
-    if jacobi:
-        # The torque acts over the next interval: evaluate the model there, and the reference
-        # acceleration extrapolated to it from the last two samples.
-        qp = (q0 + dt * qd0, q1 + dt * qd1, q2 + dt * qd2)
-        qdp = (qd0 + dt * (a0 + u0), qd1 + dt * (a1 + u1), qd2 + dt * (a2 + u2))
-        f0, f1, f2 = rd0 + dt * a0, rd1 + dt * a1, rd2 + dt * a2
-        if state.qdd_ref_last is not None:
-            l0, l1, l2 = state.qdd_ref_last
-            a0, a1, a2 = a0 + (a0 - l0), a1 + (a1 - l1), a2 + (a2 - l2)
-    else:
-        qp, qdp = q_now, (qd0, qd1, qd2)
-        f0, f1, f2 = rd0, rd1, rd2
-    t0, t1, t2 = _kernel.torque(model, qp, qdp, (f0, f1, f2), (a0 + v0, a1 + v1, a2 + v2))
+        v = list(_limit_tangential(model, qp, rda, v[0], v[1], v[2], gains.tangential_max))
+    acc = (aa[0] + v[0], aa[1] + v[1], aa[2] + v[2])
+    tau = list(_kernel.torque(model, qp, qdp, rda, acc))
+    if payload:
+        extra = _kernel.torque(UNIT_PAYLOAD, qp, qdp, rda, acc)
+        tau = [tau[i] + payload * extra[i] for i in range(3)]
     if friction_compensation:
-        fr = friction(model, (f0, f1, f2))
-        t0, t1, t2 = t0 + fr[0], t1 + fr[1], t2 + fr[2]
-    tau = (t0, t1, t2)
+        fr = friction(model, rda)
+        tau = [tau[i] + fr[i] for i in range(3)]
+    saturated = (False, False, False)
+    if gains.tau_max is not None:
+        tau, saturated, v = _saturate(model, payload, gains.tau_max, tau, v, qp)
     limit = gains.integral_max
     xi = []
-    for x, y, k in ((x0, y0, wi[0]), (x1, y1, wi[1]), (x2, y2, wi[2])):
-        x = x + dt * y
-        if k > 0.0:
-            bound = limit / k
-            x = -bound if x < -bound else (bound if x > bound else x)
-        xi.append(x)
-    new = ControllerState((xi[0], xi[1], xi[2]), (v0, v1, v2), (float(q0), float(q1), float(q2)),
-                          (float(qd0), float(qd1), float(qd2)), (float(qdd_ref[0]), float(qdd_ref[1]), float(qdd_ref[2])))
-    return tau, new
+    for i in range(3):
+        xn = x[i] if saturated[i] else x[i] + dt * y[i]  # anti-windup: a saturated joint's integral stands
+        if wi[i] > 0.0:
+            bound = limit / wi[i]
+            xn = -bound if xn < -bound else (bound if xn > bound else xn)
+        xi.append(xn)
+    out = (tau[0], tau[1], tau[2])
+    history = (state.history + ((v[0], v[1], v[2]),))[-delay:] if delay else ()
+    torques = (state.torques + (out,))[-(delay + 1):] if gains.payload_window > 0.0 else ()
+    new = ControllerState((xi[0], xi[1], xi[2]), history, (q0, q1, q2), measured[1], torques, measured, payload, fit)
+    return out, new
 
 
-def _law_constants(model: RobotParameters, gains: FeedbackGains) -> bytes:
-    """The constants of the compiled ``orbital_law`` for a model and gains (packed doubles, made
-    once per pair and kept on the gains)."""
-    cached = gains.__dict__.get("_law_constants")
-    if cached is not None and cached[0] is model:
-        return cached[1]
-    values = [*model.a, model.d[0], *model.coulomb, *model.viscous, *gains.wp, *gains.wd, *gains.wi, *gains.wu,
-              1.0 if gains.timing == "jacobi" else 0.0, gains.integral_max, gains.tangential_max,
-              gains.position_filter]
-    packed = array.array("d", [float(x) for x in values]).tobytes()
-    object.__setattr__(gains, "_law_constants", (model, packed))
-    return packed
+def _saturate(model: RobotParameters, payload: float, limits: Vec3, tau: list[float], v: list[float], q: Vec3):
+    """The torque within the actuators' limits, which joints were cut, and the feedback
+    acceleration the cut torque gives (``v + M^(q)^-1 (tau_cut - tau)``)."""
+    cut = [0.0, 0.0, 0.0]
+    saturated = [False, False, False]
+    for i in range(3):
+        limit = limits[i]
+        if limit > 0.0 and abs(tau[i]) > limit:
+            clipped = math.copysign(limit, tau[i])
+            cut[i], tau[i], saturated[i] = clipped - tau[i], clipped, True
+    if any(saturated):
+        m = _kernel.mass_matrix_and_bias(model, q, (0.0, 0.0, 0.0))[0]
+        if payload:
+            m1 = _kernel.mass_matrix_and_bias(UNIT_PAYLOAD, q, (0.0, 0.0, 0.0))[0]
+            m = [[m[r][c] + payload * m1[r][c] for c in range(3)] for r in range(3)]
+        dv = _solve3(m, cut)
+        v = [v[i] + dv[i] for i in range(3)]
+    return tau, tuple(saturated), v
+
+
+def _fit_payload(model: RobotParameters, gains: FeedbackGains, state: ControllerState,
+                 measured: tuple[Vec3, Vec3], dt: float) -> tuple[float, tuple[float, float]]:
+    """The payload estimate (kg) after one more interval's evidence, and the fit's sums
+    ``(sum Y^2, sum Y r)``; the estimate as it stood where there is none."""
+    payload = gains.payload if state.payload is None else state.payload
+    if not (gains.payload_window > 0.0 and state.measured is not None and len(state.torques) > gains.loop_delay):
+        return payload, state.fit
+    applied = state.torques[0]  # the torque that acted between the last measurement and this one
+    (pq, pqd), (nq, nqd) = state.measured, measured
+    qm = [0.5 * (pq[i] + nq[i]) for i in range(3)]
+    qdm = [0.5 * (pqd[i] + nqd[i]) for i in range(3)]
+    acc = [(nqd[i] - pqd[i]) / dt for i in range(3)]
+    base = _kernel.torque(model, qm, qdm, qdm, acc)
+    unit = _kernel.torque(UNIT_PAYLOAD, qm, qdm, qdm, acc)
+    fr = friction(model, qdm)
+    forget = math.exp(-dt / gains.payload_window)
+    syy, syr = forget * state.fit[0], forget * state.fit[1]
+    for i in range(3):
+        if pqd[i] * nqd[i] > 0.0 and abs(nqd[i]) > SLIDING and abs(pqd[i]) > SLIDING:
+            syy += unit[i] * unit[i]
+            syr += unit[i] * (applied[i] - base[i] - fr[i])
+    if syy > 0.0:
+        payload = min(max(syr / syy, 0.0), PAYLOAD_MAX)
+    return payload, (syy, syr)
+
+
+#: Joint speed above which a joint counts as sliding in the payload fit (rad/s): its friction
+#: is then the model's, not the unknown holding torque of a stuck joint.
+SLIDING = 0.02
+
+#: Largest payload the fit reports (kg).
+PAYLOAD_MAX = 30.0
+
+
+class _PointMass:
+    """The hoisted constants of a 1 kg point mass at the tool point alone, as the dynamics
+    functions take a model's (the dynamics are linear in them: a payload m adds m times these)."""
+
+    def __init__(self) -> None:
+        base = RobotParameters()
+        self._vector = tuple(b - a for a, b in zip(base.hoisted_vector(), base.with_payload(1.0).hoisted_vector()))
+        self._bytes = array.array("d", self._vector).tobytes()
+
+    def hoisted_vector(self) -> tuple[float, ...]:
+        return self._vector
+
+    def hoisted_bytes(self) -> bytes:
+        return self._bytes
+
+
+#: A 1 kg point mass at the tool point (:class:`_PointMass`).
+UNIT_PAYLOAD = _PointMass()
+
+
+def _solve3(m, b) -> list[float]:
+    """``m^-1 b`` for a symmetric positive definite 3 x 3 ``m`` (Cramer's rule)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = m
+    c00 = a11 * a22 - a12 * a21
+    c01 = a12 * a20 - a10 * a22
+    c02 = a10 * a21 - a11 * a20
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    b0, b1, b2 = b
+    x0 = (b0 * c00 + b1 * (a02 * a21 - a01 * a22) + b2 * (a01 * a12 - a02 * a11)) / det
+    x1 = (b0 * c01 + b1 * (a00 * a22 - a02 * a20) + b2 * (a02 * a10 - a00 * a12)) / det
+    x2 = (b0 * c02 + b1 * (a01 * a20 - a00 * a21) + b2 * (a00 * a11 - a01 * a10)) / det
+    return [x0, x1, x2]
 
 
 def pd_gravity_torque(

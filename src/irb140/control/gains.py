@@ -4,21 +4,30 @@ The thesis does not state its gains (erratum 7). With the feed-forward of
 (5.9) cancelling the model and the feedback shaped by the model's inertia
 (:mod:`irb140.control.controllers`), every joint's tracking error obeys
 ``y'' = v``, a unit double integrator, wherever the arm is. The torque is
-computed from the sample at t_k and held for 4 ms, so the design
-discretises it with a zero-order hold (``control.c2d``), adds the integral
-``xi_{k+1} = xi_k + dt y_k`` and solves a discrete LQR (``control.dlqr``)
-with Bryson weights: an error of ``y_max`` rad, an error rate of ``yd_max``
-rad/s, an integral of ``xi_max`` rad s and a feedback acceleration of
-``a_max`` rad/s^2 cost the same. One design serves every joint and every
-path (:func:`feedback_design`).
+held for 4 ms, so the design discretises it with a zero-order hold
+(``control.c2d``), adds the integral ``xi_{k+1} = xi_k + dt y_k`` and solves a
+discrete LQR (``control.dlqr``) with Bryson weights: an error of ``y_max`` rad,
+an error rate of ``yd_max`` rad/s, an integral of ``xi_max`` rad s and a
+feedback acceleration of ``a_max`` rad/s^2 cost the same. One design serves
+every joint and every path (:func:`feedback_design`).
 
-For a Jacobi master, whose controller output acts one step later, the design
-is made on the system augmented with the command in flight,
-``z = (y, y', xi, v_k)`` with input ``v_{k+1}``: it then feeds back the
-previous command too (``wu``). Its weights accept errors 1.7 times larger
-(``y_max`` 0.05 mrad, ``xi_max`` 1 µrad s): with the Gauss–Seidel weights the
-delayed loop's spectral radius reaches 1.19 under the rated 6 kg payload, with
-these 0.97.
+The loop's delay. A torque computed from a measurement acts ``D`` samples
+later (``D`` = 1 under a Jacobi master, plus the measurement's own delay).
+The law predicts the error over those ``D`` samples with the unit model and
+the commands in flight (a state predictor, as in a Smith predictor; the
+optimal LQR of the delayed system is the undelayed LQR gain applied to that
+prediction, K. J. Åström and B. Wittenmark, *Computer-Controlled Systems*,
+3rd ed., 1997, section 11.4). With the delay as declared the loop then has the
+undelayed design's poles and ``D`` poles at zero. An undeclared sample more
+(a host running Jacobi while the package says Gauss–Seidel, a sensor delay
+nobody set) is not predicted, and a fast design loses its stability to it
+(the 4 ms design of today's weights: spectral radius 1.35 with one sample
+more). The default design is therefore the LQR of :data:`DEFAULT_WEIGHTS`
+slowed in time by a factor ``b <= 1`` (``y_max / b^2``, ``yd_max / b``,
+``xi_max / b^3``), ``b`` the largest for which the unit loop's spectral
+radius stays within :data:`ROBUST_RADIUS` for the declared delay with the
+inertia misjudged by the factors :data:`INERTIA_GAINS`, and for one sample
+more (:func:`delay_scale`, :func:`unit_loop`).
 
 :func:`lqr_gains` is the earlier per-joint design of constant diagonal gains
 on ``m_i y'' = u`` (``m_i`` the mean of ``M_ii`` along a plan), kept for the
@@ -28,11 +37,12 @@ PD controller and to show why the coupled arm needs the shaped design
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.control.controllers import TIMINGS, FeedbackGains, Gains
+from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS, FeedbackGains, Gains
 from irb140.errors import IRB140Error
 from irb140.planning.plans import Plan
 
@@ -91,14 +101,110 @@ class FeedbackDesign:
         return tuple(complex(np.log(z) / self.dt) for z in self.poles if abs(z) > 1e-12)
 
 
-#: Default weights per master timing. Under Jacobi timing the torque acts one step late, which
-#: costs phase margin: with the Gauss–Seidel weights the delayed loop would go unstable with
-#: the rated 6 kg payload (its inertia gain 0.35 in the joint-3 direction), so the Jacobi
-#: design accepts three times larger errors (stable for inertia gains 0.3 to 1.5).
-DEFAULT_WEIGHTS = {
-    "gauss-seidel": FeedbackWeights(),
-    "jacobi": FeedbackWeights(y_max=5e-5, yd_max=2e-2, xi_max=1e-6, a_max=2.0),
-}
+#: The undelayed design's weights (scaled in time for a loop delay by :func:`delay_scale`).
+DEFAULT_WEIGHTS = FeedbackWeights()
+
+#: How much slower than the design itself the loop may decay with the inertia misjudged or
+#: one sample more of delay: its spectral radius at most the design's own to this power.
+ROBUST_DECAY = 0.5
+
+#: Ratios of the true to the modelled inertia the design must stay stable for at the declared
+#: delay (the payload fit brings an unknown payload back to 1 within a few samples).
+INERTIA_GAINS = (0.5, 1.0, 1.5)
+
+
+def unit_loop(gain: np.ndarray, dt: float, declared: int, actual: int, inertia_gain: float = 1.0) -> np.ndarray:
+    """Transition of the sampled unit loop with a predicting law: the design model's closed loop.
+
+    The plant ``e_{n+1} = A e_n + g B u_n`` (:func:`unit_error_dynamics`, ``e = (y, y', xi)``,
+    ``g`` the inertia gain) is driven by ``u_n = -K e^``, where ``e^`` is the error predicted
+    ``declared`` samples ahead of the measurement ``e_{n - actual}`` with the commands
+    ``u_{n-1}, ..., u_{n-declared}``.
+
+    Parameters
+    ----------
+    gain : ndarray, shape (1, 3)
+        ``K = (Lp, Ld, Li)``.
+    dt : float
+        Sample time (s).
+    declared, actual : int
+        The delay the law predicts over, and the loop's true delay (samples).
+    inertia_gain : float
+        True over modelled inertia.
+
+    Returns
+    -------
+    ndarray
+        Square transition of ``(e_n, ..., e_{n-actual}, u_{n-1}, ..., u_{n-declared})``.
+    """
+    a, b = unit_error_dynamics(dt)
+    n_e, n_u = 3 * (actual + 1), declared
+    row = np.zeros(n_e + n_u)
+    row[3 * actual:3 * actual + 3] = -(gain @ np.linalg.matrix_power(a, declared))[0]
+    for j in range(1, declared + 1):
+        row[n_e + j - 1] = -(gain @ np.linalg.matrix_power(a, j - 1) @ b)[0, 0]
+    out = np.zeros((n_e + n_u, n_e + n_u))
+    out[0:3, 0:3] = a
+    out[0:3, :] += inertia_gain * b @ row[None, :]
+    for i in range(1, actual + 1):
+        out[3 * i:3 * i + 3, 3 * (i - 1):3 * i] = np.eye(3)
+    if n_u:
+        out[n_e, :] = row
+        for j in range(1, n_u):
+            out[n_e + j, n_e + j - 1] = 1.0
+    return out
+
+
+def _lqr(dt: float, weights: FeedbackWeights) -> tuple[np.ndarray, np.ndarray]:
+    """The discrete LQR gain ``(1, 3)`` and closed-loop poles of the unit model."""
+    import control  # imported here: it takes a second
+
+    a, b = unit_error_dynamics(dt)
+    q = np.diag([1.0 / weights.y_max**2, 1.0 / weights.yd_max**2, 1.0 / weights.xi_max**2])
+    r = np.array([[1.0 / weights.a_max**2]])
+    k, _, eig = control.dlqr(a, b, q, r)
+    return np.asarray(k), np.asarray(eig)
+
+
+def slowed(weights: FeedbackWeights, scale: float) -> FeedbackWeights:
+    """The weights of a design slowed in time by ``scale`` <= 1 (its poles' frequencies times ``scale``)."""
+    return FeedbackWeights(weights.y_max / scale**2, weights.yd_max / scale, weights.xi_max / scale**3, weights.a_max)
+
+
+def robust_decay(gain: np.ndarray, dt: float, delay: int) -> float:
+    """How fast the unit loop still decays, relative to the design: ``log(rho) / log(rho_0)``, with
+    ``rho`` the largest spectral radius for ``delay`` as declared (inertia misjudged by
+    :data:`INERTIA_GAINS`) and with one undeclared sample more (the inertia right), ``rho_0``
+    the design's own (1: as fast, 0: not at all, negative: unstable)."""
+    a, b = unit_error_dynamics(dt)
+    own = max(abs(np.linalg.eigvals(a - b @ gain)))
+    radii = [max(abs(np.linalg.eigvals(unit_loop(gain, dt, delay, delay, g)))) for g in INERTIA_GAINS]
+    radii.append(max(abs(np.linalg.eigvals(unit_loop(gain, dt, delay, delay + 1)))))
+    return float(np.log(max(radii)) / np.log(own))
+
+
+@functools.lru_cache(maxsize=64)
+def delay_scale(dt: float, delay: int, weights: FeedbackWeights = DEFAULT_WEIGHTS) -> float:
+    """The largest time scale ``b`` in (0, 1] of ``weights`` whose design keeps
+    :func:`robust_decay` at least :data:`ROBUST_DECAY` (bisection, to 0.1 %).
+
+    Raises
+    ------
+    IRB140Error
+        If even ``b = 1/64`` does not.
+    """
+    def ok(scale: float) -> bool:
+        return robust_decay(_lqr(dt, slowed(weights, scale))[0], dt, delay) >= ROBUST_DECAY
+
+    if ok(1.0):
+        return 1.0
+    lo, hi = 1.0 / 64.0, 1.0
+    if not ok(lo):
+        raise IRB140Error(f"no slowed design keeps a loop delay of {delay} samples stable with one sample more")
+    while hi - lo > 1e-3 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
 
 
 def position_filter_gain(dt: float, noise_q: float, noise_qd: float) -> float:
@@ -162,27 +268,38 @@ def feedback_design(
     dt: float,
     weights: FeedbackWeights | None = None,
     timing: str = "gauss-seidel",
+    delay_steps: int = 0,
     integral_max: float = 200.0,
     tangential_max: float = 100.0,
     noise_q: float = 1e-4,
     noise_qd: float = 1e-2,
+    tau_max=None,
 ) -> FeedbackDesign:
-    """Discrete LQR feedback of the shaped orbital law, for a master timing.
+    """Discrete LQR feedback of the shaped orbital law for a loop delay.
+
+    The law predicts the error over the loop's delay
+    (:func:`irb140.control.controllers.orbital_torque`), so the gains are those of the
+    undelayed loop; by default slowed for that delay (:func:`delay_scale`) so that one
+    undeclared sample more keeps it stable.
 
     Parameters
     ----------
     dt : float
         Sample time (s).
     weights : FeedbackWeights, optional
-        Bryson weights (default: :data:`DEFAULT_WEIGHTS` of the timing).
+        Bryson weights, used as given (default: :data:`DEFAULT_WEIGHTS` slowed by
+        :func:`delay_scale` for the loop's delay).
     timing : {"gauss-seidel", "jacobi"}
-        Gauss–Seidel: the torque acts over the sample's own interval; Jacobi:
-        one interval later (the design includes the command in flight).
+        Gauss–Seidel: the torque acts over the sample's own interval; Jacobi: one interval later.
+    delay_steps : int
+        Whole samples by which the measurement is late.
     integral_max, tangential_max : float
         Passed to :class:`FeedbackGains` (rad/s^2, m/s^2).
     noise_q, noise_qd : float
         Encoder noise the position filter is designed for (rad, rad/s);
         ``noise_q = 0`` turns the filter off (:func:`position_filter_gain`).
+    tau_max : sequence of 3 float, optional
+        Actuator limits the command is saturated at (N m).
 
     Returns
     -------
@@ -192,25 +309,15 @@ def feedback_design(
         raise IRB140Error(f"sample time must be positive, got {dt!r}")
     if timing not in TIMINGS:
         raise IRB140Error(f"timing {timing!r}: must be one of {', '.join(TIMINGS)}")
-    weights = weights or DEFAULT_WEIGHTS[timing]
-    a, b = unit_error_dynamics(dt)
-    q = np.diag([1.0 / weights.y_max**2, 1.0 / weights.yd_max**2, 1.0 / weights.xi_max**2])
-    r = np.array([[1.0 / weights.a_max**2]])
-    import control  # imported here: it takes a second
-
-    if timing == "gauss-seidel":
-        k, _, eig = control.dlqr(a, b, q, r)
-        wp, wd, wi, wu = float(k[0, 0]), float(k[0, 1]), float(k[0, 2]), 0.0
-    else:
-        az = np.zeros((4, 4))
-        az[:3, :3], az[:3, 3:] = a, b
-        bz = np.array([[0.0], [0.0], [0.0], [1.0]])
-        qz = np.zeros((4, 4))
-        qz[:3, :3] = q
-        k, _, eig = control.dlqr(az, bz, qz, r)
-        wp, wd, wi, wu = float(k[0, 0]), float(k[0, 1]), float(k[0, 2]), float(k[0, 3])
-    gains = FeedbackGains((wp,) * 3, (wd,) * 3, (wi,) * 3, (wu,) * 3, timing, integral_max, tangential_max,
-                          position_filter_gain(dt, noise_q, noise_qd))
+    if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or not 0 <= delay_steps <= MAX_DELAY_STEPS:
+        raise IRB140Error(f"delay_steps = {delay_steps!r}: must be a whole number of samples from 0 to {MAX_DELAY_STEPS}")
+    delay = TIMINGS.index(timing) + delay_steps
+    if weights is None:
+        weights = slowed(DEFAULT_WEIGHTS, delay_scale(float(dt), delay))
+    k, eig = _lqr(dt, weights)
+    wp, wd, wi = float(k[0, 0]), float(k[0, 1]), float(k[0, 2])
+    gains = FeedbackGains((wp,) * 3, (wd,) * 3, (wi,) * 3, timing, delay_steps, integral_max, tangential_max,
+                          position_filter_gain(dt, noise_q, noise_qd), tau_max)
     return FeedbackDesign(gains, tuple(complex(e) for e in eig), dt, weights)
 
 
@@ -317,8 +424,11 @@ def gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights()) -> GainD
     return lqr_gains(design_inertia(plan), dt, weights)
 
 
-#: Largest spectral radius a design may have along its plan.
-MAX_SPECTRAL_RADIUS = 0.9
+#: Largest spectral radius a design may have along its plan (a PD design slow enough to keep a
+#: margin for one sample of delay decays more slowly than 0.9 per step on hc).
+MAX_SPECTRAL_RADIUS = 0.95
+#: ... and with one sample of delay it was not designed for (a Jacobi master, a sensor's delay).
+PD_RADIUS_ONE_MORE = 0.98
 
 
 def pd_gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights(), max_radius: float = MAX_SPECTRAL_RADIUS,
@@ -362,8 +472,10 @@ def pd_gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights(), max_r
     scale = 1.0
     while scale >= 1.0 / 64.0:
         design = lqr_gains([m * scale for m in base], dt, weights)
-        report = along_plan(plan, pd_law(params, design.gains), dt, samples=samples)
-        if report.max_radius <= max_radius:
+        law = pd_law(params, design.gains)
+        if (along_plan(plan, law, dt, samples=samples).max_radius <= max_radius
+                and along_plan(plan, law, dt, samples=samples, delay=1).max_radius <= PD_RADIUS_ONE_MORE):
             return design
         scale *= 0.5
-    raise IRB140Error(f"no diagonal PD design keeps the spectral radius below {max_radius} along the plan")
+    raise IRB140Error(f"no diagonal PD design keeps the spectral radius below {max_radius} along the plan "
+                      f"(and below {PD_RADIUS_ONE_MORE} with one sample of delay)")

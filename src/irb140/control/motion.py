@@ -130,6 +130,9 @@ class Reference(NamedTuple):
     segment: int
     done: bool
     s_ref: float = math.nan
+    q_ff: Vec3 | None = None
+    qd_ff: Vec3 | None = None
+    qdd_ff: Vec3 | None = None
 
 
 def end_of_motion(seg: SegmentTrajectory) -> float:
@@ -167,12 +170,50 @@ def start_configuration(segments: tuple[SegmentTrajectory, ...]) -> tuple[Vec3, 
     return q, (dq[0] * h, dq[1] * h, dq[2] * h)
 
 
+def _point(seg: SegmentTrajectory, s: float, rest: bool = False) -> tuple[Vec3, Vec3, Vec3]:
+    """``Phi(s)``, ``Phi'(s) sd``, ``Phi''(s) sd^2 + Phi'(s) sdd`` of a segment at ``s`` on its profile
+    (creeping at :data:`CREEP_VELOCITY` where the profile is slower; at rest with ``rest``)."""
+    if rest:
+        return seg.joint_path.evaluate(s)[0], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    h, dh = seg.profile.evaluate(s)
+    sdd = dh * h
+    if h < CREEP_VELOCITY:
+        # A profile that starts or ends at rest (optimal profiles reach sd = 0) would hold the
+        # reference still at that end: creep at the thesis's "zero" instead, without acceleration.
+        h, sdd = CREEP_VELOCITY, 0.0
+    phi, (d0, d1, d2), (e0, e1, e2) = seg.joint_path.evaluate(s)
+    h2 = h * h
+    return phi, (d0 * h, d1 * h, d2 * h), (e0 * h2 + d0 * sdd, e1 * h2 + d1 * sdd, e2 * h2 + d2 * sdd)
+
+
+def ahead(segments: tuple[SegmentTrajectory, ...], k: int, s: float, lead: float,
+          step: float = 0.004) -> tuple[int, float]:
+    """Where the planned time law is ``lead`` seconds after ``s`` on segment ``k``: ``(segment, s)``,
+    into the next segments where it passes an end, and at the end of the last one at most.
+
+    The time law is stepped in steps of at most ``step`` (s)."""
+    seg = segments[k]
+    while lead > 0.0:
+        n = max(1, math.ceil(lead / step - 1e-9))
+        s_next = s
+        for _ in range(n):
+            s_next = seg.profile.advance(s_next, lead / n, CREEP_VELOCITY)
+        if s_next < seg.s_end or k == len(segments) - 1:
+            return k, min(s_next, seg.s_end)
+        lead -= seg.profile.period(s, seg.s_end)
+        k += 1
+        seg = segments[k]
+        s = seg.s_start
+    return k, s
+
+
 def reference(
     segments: tuple[SegmentTrajectory, ...],
     state: GeneratorState,
     q: Vec3,
     dt: float = 0.0,
     window: float = 0.0,
+    lead: float = 0.0,
 ) -> tuple[Reference, GeneratorState]:
     """Reference for the measured configuration ``q`` (rad).
 
@@ -188,11 +229,15 @@ def reference(
         Time since the previous sample (s), for the time law of the phase window.
     window : float
         Phase window (m); 0 (or ``dt = 0``) puts the reference at ``Pr(q)``.
+    lead : float
+        How far ahead of the measurement the feed-forward reference ``q_ff``, ``qd_ff``,
+        ``qdd_ff`` is (s): the reference's time law followed for that long, where the
+        controller's torque will act.
 
     Returns
     -------
     Reference
-        The sample's reference.
+        The sample's reference. After the end of the motion it holds the end point at rest.
     GeneratorState
         Memory for the next sample.
     """
@@ -212,22 +257,25 @@ def reference(
     s_arm = min(max(s, s_start), s_end)
     timed = window > 0.0 and dt > 0.0
     if timed:
-        lead = profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
+        s_law = profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
         band = window / joint_path.path.speed(s_arm)
-        s_ref = min(max(lead, s_arm - band), s_arm + band)
+        s_ref = min(max(s_law, s_arm - band), s_arm + band)
     else:
         s_ref = s_arm
     s_eval = min(max(s_ref, s_start), s_end)
     # The end: the arm within the end tolerance and, with a phase window, the time law arrived.
     done = was_done or (k == last_k and min(s, s_eval) >= seg.end and (s_eval >= s_end or not timed))
-    h, dh = profile.evaluate(s_eval)
+    if done:
+        s_eval = s_end
+    phi, qd, qdd = _point(seg, s_eval, done)
+    h, dh = (0.0, 0.0) if done else profile.evaluate(s_eval)
     sdd = dh * h
-    if h < CREEP_VELOCITY:
-        # A profile that starts or ends at rest (optimal profiles reach sd = 0) would hold the
-        # reference still at that end: creep at the thesis's "zero" instead, without acceleration.
+    if not done and h < CREEP_VELOCITY:
         h, sdd = CREEP_VELOCITY, 0.0
-    phi, (d0, d1, d2), (e0, e1, e2) = joint_path.evaluate(s_eval)
-    h2 = h * h
-    ref = Reference(phi, (d0 * h, d1 * h, d2 * h), (e0 * h2 + d0 * sdd, e1 * h2 + d1 * sdd, e2 * h2 + d2 * sdd),
-                    s, h, sdd, k, done, s_eval)
+    if lead > 0.0 and not done:
+        k_ff, s_ff = ahead(segments, k, s_eval, lead)
+        ff = _point(segments[k_ff], s_ff)
+    else:
+        ff = (phi, qd, qdd)
+    ref = Reference(phi, qd, qdd, s, h, sdd, k, done, s_eval, *ff)
     return ref, GeneratorState(k, s, done, s_eval)

@@ -25,13 +25,14 @@ slowest mode shrinks per 4 ms step; below 1 the loop is locally stable.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
 from irb140.model import dynamics_generated as gen
-from irb140.control.controllers import ControllerState, FeedbackGains, Gains, orbital_torque, pd_gravity_torque
+from irb140.control.controllers import TIMINGS, ControllerState, FeedbackGains, Gains, orbital_torque, pd_gravity_torque
 from irb140.errors import IRB140Error
 from irb140.model.parameters import RobotParameters
 from irb140.planning.plans import Plan
@@ -64,24 +65,32 @@ class LoopLaw:
 
 
 def orbital_law(model: RobotParameters, gains: FeedbackGains, dt: float, friction_compensation: bool = True) -> LoopLaw:
-    """The shaped orbital law (:func:`irb140.control.controllers.orbital_torque`).
+    """The shaped orbital law (:func:`irb140.control.controllers.orbital_torque`), its payload
+    fit held at the model's payload (a slow loop around the fast one).
 
-    Its memory: the integral, the last command, and the position filter's
-    estimate and last velocity (on the reference motion, those of the
-    previous sample).
+    Its memory: the integral, the commands in flight, the position filter's estimate and last
+    velocity (on the reference motion, those of the previous sample) and the last measurement.
     """
+    gains = dataclasses.replace(gains, payload_window=0.0)
+    delay = gains.loop_delay
+
+    def unpack(memory):
+        history = tuple(tuple(memory[3 + 3 * j:6 + 3 * j]) for j in range(delay))
+        k = 3 + 3 * delay
+        return ControllerState(tuple(memory[:3]), history, tuple(memory[k:k + 3]), tuple(memory[k + 3:k + 6]),
+                               (), (tuple(memory[k + 6:k + 9]), tuple(memory[k + 9:k + 12])), gains.payload)
 
     def step(q, qd, memory, ref):
-        state = ControllerState(tuple(memory[:3]), tuple(memory[3:6]), tuple(memory[6:9]), tuple(memory[9:12]),
-                                tuple(memory[12:15]))
-        tau, new = orbital_torque(model, gains, state, q, qd, ref[0], ref[1], ref[2], dt, friction_compensation)
-        return np.array(tau), np.array(new.xi + new.v + new.q_hat + new.qd_last + new.qdd_ref_last)
+        tau, new = orbital_torque(model, gains, unpack(memory), q, qd, ref[0], ref[1], ref[2], dt, friction_compensation)
+        flat = new.xi + sum(new.history, ()) + new.q_hat + new.qd_last + new.measured[0] + new.measured[1]
+        return np.array(tau), np.array(flat)
 
     def point(ref, dt_):
         q, qd, qdd = ref
-        return np.concatenate([np.zeros(6), q - dt_ * qd + 0.5 * dt_ * dt_ * qdd, qd - dt_ * qdd, qdd])
+        return np.concatenate([np.zeros(3 + 3 * delay), q - dt_ * qd + 0.5 * dt_ * dt_ * qdd, qd - dt_ * qdd,
+                               q - dt_ * qd, qd - dt_ * qdd])
 
-    return LoopLaw(step, 15, point)
+    return LoopLaw(step, 3 + 3 * delay + 12, point)
 
 
 def pd_law(model: RobotParameters, gains: Gains, friction_compensation: bool = False) -> LoopLaw:
@@ -153,7 +162,8 @@ def sampled_plant(plant: RobotParameters, q: Sequence[float], qd: Sequence[float
     return np.asarray(sampled.A), np.asarray(sampled.B)
 
 
-def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: float, timing: str = "gauss-seidel") -> np.ndarray:
+def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: float, timing: str = "gauss-seidel",
+                       delay: int = 0) -> np.ndarray:
     """Transition of the linearised sampled loop at a point of the motion.
 
     Parameters
@@ -168,19 +178,22 @@ def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: flo
         Sample time (s).
     timing : {"gauss-seidel", "jacobi"}
         When the torque acts: over the sample's own interval, or over the next.
+    delay : int
+        Samples by which the measurement the law reads is late.
 
     Returns
     -------
     ndarray
-        Square transition of ``(dq, dqd, memory)`` (Gauss–Seidel) or
-        ``(dq, dqd, memory, torque in flight)`` (Jacobi).
+        Square transition of ``(dq, dqd, the states of the delay samples before, memory, torque
+        in flight)`` (no torque in flight under Gauss–Seidel).
     """
+    if timing not in TIMINGS:
+        raise IRB140Error(f"timing {timing!r}: must be gauss-seidel or jacobi")
     ref = tuple(np.asarray(v, dtype=float) for v in (q, qd, qdd))
     a, b = sampled_plant(plant, ref[0], ref[1], ref[2], dt)
-    state_point = (ref[0], ref[1])
     n_m = law.memory_size
-    memory0 = law.memory_point((state_point[0], state_point[1], ref[2]), dt) if law.memory_point else np.zeros(n_m)
-    z0 = np.concatenate([state_point[0], state_point[1], memory0])
+    memory0 = law.memory_point(ref, dt) if law.memory_point else np.zeros(n_m)
+    z0 = np.concatenate([ref[0], ref[1], memory0])
 
     def out(z):
         tau, mem = law.step(z[:3], z[3:6], z[6:], ref)
@@ -189,17 +202,22 @@ def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: flo
     jac = _jacobian(out, z0)
     t_x, t_c = jac[:3, :6], jac[:3, 6:]
     c_x, c_c = jac[3:, :6], jac[3:, 6:]
-    if timing == "gauss-seidel":
-        top = np.hstack([a + b @ t_x, b @ t_c])
-        bottom = np.hstack([c_x, c_c])
-        return np.vstack([top, bottom])
-    if timing != "jacobi":
-        raise IRB140Error(f"timing {timing!r}: must be gauss-seidel or jacobi")
-    n = 6 + n_m + 3
+    flight = 3 if timing == "jacobi" else 0
+    n_x = 6 * (delay + 1)
+    n = n_x + n_m + flight
+    seen = slice(6 * delay, 6 * delay + 6)  # the state the law reads
+    mem = slice(n_x, n_x + n_m)
     out_m = np.zeros((n, n))
-    out_m[:6, :6], out_m[:6, 6 + n_m:] = a, b
-    out_m[6:6 + n_m, :6], out_m[6:6 + n_m, 6:6 + n_m] = c_x, c_c
-    out_m[6 + n_m:, :6], out_m[6 + n_m:, 6:6 + n_m] = t_x, t_c
+    out_m[:6, :6] = a
+    for k in range(1, delay + 1):  # the older states move down the line
+        out_m[6 * k:6 * k + 6, 6 * (k - 1):6 * k] = np.eye(6)
+    out_m[mem, seen], out_m[mem, mem] = c_x, c_c
+    if flight:
+        out_m[:6, n_x + n_m:] = b
+        out_m[n_x + n_m:, seen], out_m[n_x + n_m:, mem] = t_x, t_c
+    else:
+        out_m[:6, seen] += b @ t_x
+        out_m[:6, mem] += b @ t_c
     return out_m
 
 
@@ -237,7 +255,7 @@ class StabilityReport:
 
 
 def along_plan(plan: Plan, law: LoopLaw, dt: float, timing: str = "gauss-seidel", plant: RobotParameters | None = None,
-               samples: int = 61) -> StabilityReport:
+               samples: int = 61, delay: int = 0) -> StabilityReport:
     """Spectral radius of the linearised sampled loop at ``samples`` points of every segment.
 
     Parameters
@@ -254,6 +272,8 @@ def along_plan(plan: Plan, law: LoopLaw, dt: float, timing: str = "gauss-seidel"
         The true robot (default: the plan's model, i.e. no mismatch).
     samples : int
         Points per segment.
+    delay : int
+        Samples by which the measurement is late (the law may be told another delay).
 
     Returns
     -------
@@ -268,7 +288,7 @@ def along_plan(plan: Plan, law: LoopLaw, dt: float, timing: str = "gauss-seidel"
             h, dh = prof.evaluate(float(s))
             qd = dphi * h
             qdd = ddphi * h * h + dphi * dh * h
-            mat = closed_loop_matrix(truth, law, phi, qd, qdd, dt, timing)
+            mat = closed_loop_matrix(truth, law, phi, qd, qdd, dt, timing, delay)
             radii.append(float(max(abs(np.linalg.eigvals(mat)))))
             segs.append(k)
             ss.append(float(s))

@@ -115,6 +115,8 @@ class Sensor:
         self._previous: Vec3 | None = None
         self._line: deque[tuple[Vec3, Vec3]] = deque(maxlen=max(config.delay_steps, 1))
         self._noise: tuple[list[float], list[float]] | None = None
+        #: The measurement of the last point ended (:meth:`commit`); None before the first.
+        self.last: tuple[Vec3, Vec3] | None = None
 
     def _current(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
         cfg = self.config
@@ -159,6 +161,7 @@ class Sensor:
 
     def commit(self, q: Sequence[float], qd: Sequence[float]) -> None:
         """End the present point with the true state it was sampled at."""
+        self.last = self.sample(q, qd)
         now = self._current(q, qd)
         if self.config.delay_steps:
             self._line.append(now)
