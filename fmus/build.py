@@ -310,6 +310,23 @@ def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, path
     return {name: build_unit(name, out, info) for name in names}
 
 
+def with_resource(fmu: pathlib.Path, name: str, data: bytes, dest: pathlib.Path) -> pathlib.Path:
+    """A copy of an FMU at ``dest`` with one more file, ``resources/<name>`` (a scenario for a
+    package's trajectory unit); the rest of the archive unchanged.
+
+    Returns
+    -------
+    pathlib.Path
+        ``dest``.
+    """
+    with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            if item.filename != f"resources/{name}":
+                zout.writestr(item, zin.read(item.filename))
+        zout.writestr(f"resources/{name}", data)
+    return dest
+
+
 def fmu_digest(fmu: str | pathlib.Path, key: str = "build_digest") -> str | None:
     """A digest recorded in an FMU's build record (``build_digest`` or ``digest``), or None."""
     try:

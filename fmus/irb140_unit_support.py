@@ -196,6 +196,9 @@ class ContractUnit(Fmi2Slave):
         # Whether an input set changes the outputs of the present point: not for a unit whose
         # outputs depend on no input within a step (its state, as the plant's).
         self._feedthrough = any(self.output_dependencies.values()) or not self.output_dependencies
+        # Under Jacobi timing (declare_timing, timing = 1) the outputs computed right after a step,
+        # for the next point, are held until the next step whatever inputs are set meanwhile.
+        self._held = False
 
     # -- declaration -------------------------------------------------------------------------
 
@@ -219,6 +222,25 @@ class ContractUnit(Fmi2Slave):
             self.register_variable(var_type(name, **kwargs))
             if unit and kind is float:
                 self.var_units[name] = unit
+
+    def declare_timing(self) -> None:
+        """Declare the Integer parameter ``timing``: 0 Gauss–Seidel (the outputs follow the inputs
+        set at each point), 1 Jacobi (the outputs are computed at each step, from that step's
+        inputs, for the next point, and held until the next step: the same in a master that
+        re-reads them after setting new inputs, as OMSimulator does, and in one that does not)."""
+        self.timing = 0
+        self.declare(["timing"], "parameter", kind=int,
+                     description="0 Gauss-Seidel: outputs follow the inputs; 1 Jacobi: computed at each step and held")
+
+    @property
+    def holds_outputs(self) -> bool:
+        """The unit runs under Jacobi timing (see :meth:`declare_timing`)."""
+        return int(getattr(self, "timing", 0)) == 1
+
+    def check_timing(self) -> None:
+        """Refuse a ``timing`` other than 0 or 1 (raises :class:`FmiError` naming it)."""
+        if int(getattr(self, "timing", 0)) not in (0, 1):
+            raise FmiError(f"parameter timing = {int(self.timing)}: must be 0 (Gauss-Seidel) or 1 (Jacobi)")
 
     # -- what subclasses implement ----------------------------------------------------------
 
@@ -287,6 +309,8 @@ class ContractUnit(Fmi2Slave):
             raise FmiError(f"step size {step_size!r} must be a positive number of seconds")
         if not (math.isfinite(current_time) and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(self._time))):
             raise FmiError(f"communication point {current_time!r} is not the unit's time {self._time!r}")
+        if self._held:  # the inputs set since the last step count now
+            self._held, self._stale = False, True
         self._refresh()
         try:
             ok = self.advance(current_time, step_size)
@@ -298,6 +322,9 @@ class ContractUnit(Fmi2Slave):
             raise FmiError(self._error) from None
         self._time = current_time + step_size
         self._stale = True
+        if self.holds_outputs:
+            self._refresh()  # the next point's outputs, from this step's inputs
+            self._held = True
         if ok is False:
             return False
         return True
@@ -388,6 +415,8 @@ class ContractUnit(Fmi2Slave):
                         raise FmiError(f"{name} = {v!r} is not a finite number")
         self.__dict__.update(zip(names, converted))
         self._input_time = self._time
+        if self._held and inputs_only:
+            return  # Jacobi timing: the outputs stand; the inputs count at the next step
         if fixed:
             self._configured = False
         if fixed or self._feedthrough:

@@ -265,6 +265,29 @@ def run(
     return result
 
 
+def check_units(system: SystemSpec, engine: str = "fmu") -> None:
+    """Instantiate every unit, set its parameters and initialise it, then close it: the checks the
+    units make of every value a run would give them, without running.
+
+    Raises
+    ------
+    OrchestratorError
+        Missing FMU, wiring mistakes, a refused parameter or a failed initialisation (the unit's
+        message).
+    """
+    if engine not in ENGINES:
+        raise OrchestratorError(f"engine {engine!r}: must be one of {', '.join(ENGINES)}")
+    descriptions = {u.name: read_description(u.fmu, u.name) for u in system.units}
+    check_wiring(system, descriptions)
+    order = order_units(system, descriptions)
+    units: dict[str, Unit] = {}
+    try:
+        _initialise(system, _instantiate(system, engine, descriptions, order, units))
+    finally:
+        for u in units.values():
+            u.close()
+
+
 def _instantiate(system: SystemSpec, engine: str, descriptions: dict[str, Description], order: list[str],
                  units: dict[str, Unit]) -> list[_Wired]:
     """Instantiate the units in order (into ``units``, so that a failure can close them), set their

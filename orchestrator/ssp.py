@@ -10,15 +10,21 @@ What goes where in the SSD:
 
 * every unit is an ``ssd:Component`` (``application/x-fmu-sharedlibrary``)
   with a connector for each of its FMU's inputs, outputs and parameters (type
-  and unit from the model description) and one inline ``ssd:ParameterBinding``
+  and unit from the model description; String parameters only where they are
+  set) and one inline ``ssd:ParameterBinding``
   holding one ``ssv:ParameterSet`` with every value the master sets (tools
   such as libcosim apply only a component's first set by default);
 * every connection is an ``ssd:Connection``; the units used are ``ssd:Units``;
 * ``ssd:DefaultExperiment`` holds the start and stop times; two annotations
   hold what SSP 1.0 has no element for: the communication step, as the Open
   Simulation Platform's ``osp:FixedStepAlgorithm`` (which libcosim reads), and
-  this master's own settings (``mode``, ``stop_when``, ``guards``) under the
-  type :data:`MASTER_ANNOTATION`.
+  this master's own settings (``mode``, ``stop_when``, ``guards``, the system's
+  name as given) under the type :data:`MASTER_ANNOTATION`;
+* the system's first annotation is OpenModelica's (:data:`OMS_ANNOTATION`): the
+  fixed-step master and its step, which OMSimulator reads (it matches the
+  ``oms:`` and ``ssc:`` prefixes literally, and takes only the first annotation);
+* the structure and the system are named by an identifier
+  (``[A-Za-z][A-Za-z0-9_]*``, :func:`identifier`), which OMSimulator requires.
 
 Reals are written with ``repr`` so that they read back bit for bit.
 """
@@ -28,6 +34,7 @@ from __future__ import annotations
 import datetime
 import math
 import pathlib
+import re
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
@@ -43,10 +50,13 @@ MASTER = "urn:irb140-topp:orchestrator:1"
 #: Annotation type of this master's settings (reverse domain name notation, as SSP asks).
 MASTER_ANNOTATION = "org.irb140-topp.orchestrator"
 OSP_ANNOTATION = "com.opensimulationplatform"
+OMS = "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"
+#: OpenModelica's annotation type (OMSimulator's system settings).
+OMS_ANNOTATION = "org.openmodelica"
 SSD_NAME = "SystemStructure.ssd"
 FMU_TYPE = "application/x-fmu-sharedlibrary"
 
-for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP), ("master", MASTER)):
+for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP), ("master", MASTER), ("oms", OMS)):
     ET.register_namespace(_prefix, _uri)
 
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter"}
@@ -55,6 +65,13 @@ _BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 def _q(ns: str, tag: str) -> str:
     return f"{{{ns}}}{tag}"
+
+
+def identifier(name: str) -> str:
+    """An identifier (``[A-Za-z][A-Za-z0-9_]*``) for a name: other characters become ``_``, and a
+    name that does not start with a letter gets an ``s_`` in front (``hc-s`` -> ``hc_s``)."""
+    out = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    return out if out[:1].isalpha() else f"s_{out}"
 
 
 def _value_element(parent: ET.Element, value, where: str) -> None:
@@ -109,7 +126,8 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
     system : SystemSpec
         The system; its FMUs are read for connectors and units.
     name : str
-        Name of the system structure and of its system.
+        Name of the system (kept in this master's annotation); the system structure and the
+        system are named :func:`identifier` of it.
     description : str
         One line shown by tools.
     generation_tool : str
@@ -123,6 +141,7 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
         An FMU that cannot be read, or a parameter value SSP cannot hold.
     """
     resources = resources or _resource_names(system)
+    title, name = name, identifier(name)
     root = ET.Element(_q(SSD, "SystemStructureDescription"), {
         "version": "1.0", "name": name,
         "generationDateAndTime": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -143,8 +162,8 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
         types = {}
         for var in md.modelVariables:
             kind = _KINDS.get(var.causality)
-            if kind is None:
-                continue
+            if kind is None or (var.type == "String" and var.name not in unit.parameters):
+                continue  # a String connector nobody sets is left out (OMSimulator cannot import one)
             types[var.name] = var.type
             conn = ET.SubElement(connectors, _q(SSD, "Connector"), {"name": var.name, "kind": kind})
             if var.description:
@@ -168,6 +187,10 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
         for c in system.connections:
             ET.SubElement(conns, _q(SSD, "Connection"), {"startElement": c.src_unit, "startConnector": c.src_var,
                                                           "endElement": c.dst_unit, "endConnector": c.dst_var})
+    annotations = ET.SubElement(sys_el, _q(SSD, "Annotations"))
+    oms = ET.SubElement(ET.SubElement(annotations, _q(SSC, "Annotation"), {"type": OMS_ANNOTATION}), _q(OMS, "Annotations"))
+    ET.SubElement(ET.SubElement(oms, _q(OMS, "SimulationInformation")), _q(OMS, "FixedStepMaster"),
+                  {"description": "oms-ma", "stepSize": repr(float(system.step))})
     if units_used:
         units_el = ET.SubElement(root, _q(SSD, "Units"))
         for unit_name, definition in sorted(units_used.items()):
@@ -188,7 +211,7 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
     ET.SubElement(ET.SubElement(osp, _q(OSP, "Algorithm")), _q(OSP, "FixedStepAlgorithm"),
                   {"baseStepSize": repr(float(system.step))})
     own = ET.SubElement(notes, _q(SSC, "Annotation"), {"type": MASTER_ANNOTATION})
-    master = ET.SubElement(own, _q(MASTER, "Master"), {"mode": system.mode})
+    master = ET.SubElement(own, _q(MASTER, "Master"), {"mode": system.mode, "name": title})
     for unit_name, var in system.stop_when:
         ET.SubElement(master, _q(MASTER, "StopWhen"), {"variable": f"{unit_name}.{var}"})
     for g in system.guards:
@@ -306,7 +329,9 @@ class Package:
 
     Attributes
     ----------
-    name, description : str
+    name : str
+        Of its system, as given when it was written (this master's annotation), else the SSD's.
+    description : str
         Of its system.
     system : dict
         The system description (for :func:`irb140_orchestrator.system.system_from_dict`), its FMUs
@@ -383,6 +408,7 @@ def read_ssp(path: str | pathlib.Path, extract_to: str | pathlib.Path) -> Packag
             raise SystemError_(f"connection {text}: transformations on connections are not supported")
         connections.append(text)
     out: dict = {"units": units, "connections": connections, "step": 0.004}
+    title = root.get("name", "")
     experiment = root.find(f"{{{SSD}}}DefaultExperiment")
     if experiment is not None:
         if experiment.get("stopTime") is not None:
@@ -400,7 +426,8 @@ def read_ssp(path: str | pathlib.Path, extract_to: str | pathlib.Path) -> Packag
                 if master is None:
                     continue
                 out["mode"] = master.get("mode", "gauss-seidel")
+                title = master.get("name", title)
                 out["stop_when"] = [s.get("variable") for s in master.findall(f"{{{MASTER}}}StopWhen")]
                 out["guards"] = [{"variable": g.get("variable"), "abs_max": _number(g.get("absMax"), "Guard.absMax")}
                                  for g in master.findall(f"{{{MASTER}}}Guard")]
-    return Package(root.get("name", ""), system.get("description", ""), out)
+    return Package(title, system.get("description", ""), out)

@@ -6,7 +6,8 @@ are accepted and unused):
 
     tau = G^(q) + Kp (q* - q) + Kd (qd* - qd) [+ F^(qd*)]      ((2.32), erratum 5)
 
-computed from the inputs of the present communication point. Parameters:
+computed from the inputs of the present communication point (with ``timing = 1``,
+Jacobi, from those of the last step, held until the next). Parameters:
 ``kp1..3`` (N m/rad) and ``kd1..3`` (N m s/rad), by default the thesis's
 validation gains Kp = 150, Kd = 50 (Section 3.3); ``friction_compensation``
 (off by default); ``model_scale``.
@@ -38,10 +39,12 @@ class IRB140PDControllerUnit(ContractUnit):
             setattr(self, f"kd{i}", THESIS_KD)
         self.declare(vector("kp"), "parameter", unit="N.m/rad", description="position gain")
         self.declare(vector("kd"), "parameter", unit="N.m.s/rad", description="velocity gain")
+        self.declare_timing()
         self.model = None
         self.gains = None
 
     def setup(self):
+        self.check_timing()
         self.model = controller_model(self)
         self.gains = diagonal_gains(self)
 

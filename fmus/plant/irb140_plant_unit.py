@@ -4,7 +4,9 @@ Inputs ``tau1..3`` (N m), held over each communication step. Outputs
 ``q1..3`` (rad), ``qd1..3`` (rad/s): the state at the unit's present time
 (they do not depend on the inputs of the current step); ``at_limit``
 (Boolean: a joint is held at a stop) and ``limit_joint`` (Integer: the first
-stop reached, +j at joint j's upper limit, -j at its lower, 0 none). It
+stop reached, +j at joint j's upper limit, -j at its lower, 0 none);
+``tau_applied1..3`` (N m), the torque the actuators applied over the last step
+(the input held, saturated at ``tau_max``; zero before the first step). It
 integrates M q'' + C q' + G + F(q') = tau with exact stick–slip friction and
 hard joint stops (:mod:`irb140.sim.plant`), with internal steps of at most
 4 ms whatever the communication step (``substeps`` per 4 ms).
@@ -35,7 +37,8 @@ class IRB140PlantUnit(ContractUnit):
     author = "irb140-topp"
     description = "ABB IRB140 (3 DOF): M q'' + C q' + G + F(q') = tau, stick-slip friction, joint stops"
     #: For every output, the inputs it depends on within a step (none: outputs are states).
-    output_dependencies = {name: [] for name in vector("q") + vector("qd") + ["at_limit", "limit_joint"]}
+    output_dependencies = {name: [] for name in vector("q") + vector("qd") + vector("tau_applied")
+                           + ["at_limit", "limit_joint"]}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -44,6 +47,7 @@ class IRB140PlantUnit(ContractUnit):
             setattr(self, f"q{i}", 0.0)
             setattr(self, f"qd{i}", 0.0)
             setattr(self, f"q0_{i}", 0.0)
+            setattr(self, f"tau_applied{i}", 0.0)
             setattr(self, f"qd0_{i}", 0.0)
             setattr(self, f"coulomb{i}", COULOMB[i - 1])
             setattr(self, f"viscous{i}", VISCOUS[i - 1])
@@ -61,6 +65,8 @@ class IRB140PlantUnit(ContractUnit):
         self.declare(vector("tau"), "input", unit="N.m", description="joint torque")
         self.declare(vector("q"), "output", unit="rad", description="joint angle")
         self.declare(vector("qd"), "output", unit="rad/s", description="joint velocity")
+        self.declare(vector("tau_applied"), "output", unit="N.m",
+                     description="torque applied over the last step (saturated at tau_max)")
         self.declare(["at_limit"], "output", kind=bool, description="a joint is held at a stop")
         self.declare(["limit_joint"], "output", kind=int,
                      description="first stop reached: +j upper, -j lower limit of joint j, 0 none")
@@ -108,12 +114,14 @@ class IRB140PlantUnit(ContractUnit):
             joint_limits=bool(self.joint_limits),
         )
         self.state = plant.initial_state(self.config, values(self, "q0_"), values(self, "qd0_"))
+        self.applied = (0.0, 0.0, 0.0)
         self._configs = {}
 
     def compute_outputs(self):
         (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3) = self.state.q, self.state.qd
         self.at_limit = any(self.state.stops)
         self.limit_joint = self.state.limit_hit
+        self.tau_applied1, self.tau_applied2, self.tau_applied3 = self.applied
 
     def advance(self, current_time, step_size):
         # Internal steps of at most 4 ms (substeps each), whatever the communication step:
@@ -124,5 +132,7 @@ class IRB140PlantUnit(ContractUnit):
             from dataclasses import replace
 
             config = self._configs[n] = replace(self.config, substeps=self.config.substeps * n)
-        self.state = plant.step(config, self.state, (self.tau1, self.tau2, self.tau3), step_size)
+        tau = (self.tau1, self.tau2, self.tau3)
+        self.state = plant.step(config, self.state, tau, step_size)
+        self.applied = plant.saturate(config, tau)
         return True

@@ -10,8 +10,10 @@ a Jacobi master thus adds one sample to the sensor's ``delay_steps``.
 
 Parameters: ``resolution`` (encoder quantisation, rad; 0 none), ``noise_q``
 (rad) and ``noise_qd`` (rad/s), standard deviations of Gaussian noise;
-``seed`` (Integer); ``velocity`` (``measured`` or ``differenced`` from the
-measured positions); ``delay_steps`` (Integer, whole steps of delay).
+``seed`` (Integer); ``differenced`` (Boolean: the velocity differenced from the
+measured positions instead of measured); ``delay_steps`` (Integer, whole steps
+of delay); ``timing`` (Integer: 1 Jacobi, the sample of each step is shown until
+the next step).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ class IRB140SensorUnit(ContractUnit):
         self.noise_q = 0.0
         self.noise_qd = 0.0
         self.seed = 0
-        self.velocity = "measured"
+        self.differenced = False
         self.delay_steps = 0
         self.declare(vector("q"), "input", unit="rad", description="true joint angle")
         self.declare(vector("qd"), "input", unit="rad/s", description="true joint velocity")
@@ -48,13 +50,16 @@ class IRB140SensorUnit(ContractUnit):
         self.declare(["noise_q"], "parameter", unit="rad", description="position noise standard deviation")
         self.declare(["noise_qd"], "parameter", unit="rad/s", description="velocity noise standard deviation")
         self.declare(["seed"], "parameter", kind=int, description="seed of the noise generator")
-        self.declare(["velocity"], "parameter", kind=str, description="measured | differenced")
+        self.declare(["differenced"], "parameter", kind=bool,
+                     description="velocity differenced from the measured positions (false: measured)")
         self.declare(["delay_steps"], "parameter", kind=int, description="delay in whole steps")
+        self.declare_timing()
         self.sensor = None
 
     def setup(self):
+        self.check_timing()
         config = SensorConfig(float(self.resolution), float(self.noise_q), float(self.noise_qd), int(self.seed),
-                              str(self.velocity), int(self.delay_steps))
+                              "differenced" if self.differenced else "measured", int(self.delay_steps))
         self.sensor = Sensor(config, self.default_experiment.step_size)
 
     def compute_outputs(self):

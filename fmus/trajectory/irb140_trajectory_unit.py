@@ -17,11 +17,15 @@ the next point with the inputs held).
 
 Parameters: ``scenario``, the scenario as TOML text; or, when it is empty,
 ``scenario_file``, a path relative to the FMU's resources folder (e.g.
-``irb140/scenarios/thesis/hc-s.toml``) or absolute; ``phase_window`` (m),
+``irb140/scenarios/thesis/hc-s.toml``) or absolute; with neither, the unit plans
+``resources/scenario.toml`` (a unit built for an SSP package carries its
+scenario there, for hosts that drop String parameters); ``phase_window`` (m),
 how far the reference may lead or lag the arm's projection along the path
 while it follows the planned time law (0: the thesis's s* = Pr(q)); ``lead_steps``
 (Integer), the samples from the measurement to the interval the controller's torque
-acts over (its ``timing`` plus its ``delay_steps``).
+acts over (its ``timing`` plus its ``delay_steps``); ``timing`` (Integer, 0
+Gauss–Seidel; 1 Jacobi: the outputs for the next point are computed at each step,
+from that step's inputs extrapolated to the next point, and held).
 """
 
 from __future__ import annotations
@@ -34,6 +38,10 @@ from irb140.control import motion
 from irb140.errors import ScenarioError
 from irb140.planning.plans import plan, plan_text
 from irb140.scenario import load_scenario
+
+#: The scenario a unit built for a package carries in its resources, used when neither ``scenario``
+#: nor ``scenario_file`` is set.
+PACKAGED_SCENARIO = "scenario.toml"
 
 OUTPUTS_REAL = (vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]
                 + vector("q_ff") + vector("qd_ff") + vector("qdd_ff"))
@@ -73,6 +81,7 @@ class IRB140TrajectoryUnit(ContractUnit):
         self.declare(["scenario_file"], "parameter", kind=str, description="scenario file (resources-relative)")
         self.declare(["phase_window"], "parameter", unit="m",
                      description="largest distance of s* from Pr(q) along the path")
+        self.declare_timing()
         self.declare(["lead_steps"], "parameter", kind=int,
                      description="samples from the measurement to the interval the torque acts over (controller timing + delay_steps)")
         self.segments = None
@@ -83,6 +92,7 @@ class IRB140TrajectoryUnit(ContractUnit):
 
     def setup(self):
         finite("phase_window", float(self.phase_window), non_negative=True)
+        self.check_timing()
         if not 0 <= int(self.lead_steps) <= 16:
             raise FmiError(f"parameter lead_steps = {int(self.lead_steps)} must be a whole number of samples from 0 to 16")
         if self.scenario.strip():
@@ -94,8 +104,13 @@ class IRB140TrajectoryUnit(ContractUnit):
             if not file.is_absolute() and self.resources is not None:
                 file = pathlib.Path(self.resources) / file
             planned = plan(load_scenario(file))
+        elif self.resources is not None and (pathlib.Path(self.resources) / PACKAGED_SCENARIO).is_file():
+            # A unit built for a package carries its scenario (hosts that drop String parameters).
+            file = pathlib.Path(self.resources) / PACKAGED_SCENARIO
+            planned = plan_text(file.read_text(encoding="utf-8"), "scenario", source=f"resources/{PACKAGED_SCENARIO}")
         else:
-            raise ScenarioError("scenario", "", "set the parameter 'scenario' (TOML text) or 'scenario_file'")
+            raise ScenarioError("scenario", "", "set the parameter 'scenario' (TOML text) or 'scenario_file', "
+                                f"or build the unit with resources/{PACKAGED_SCENARIO}")
         self.segments = motion.segments_of(planned)
         self.generator = motion.initial_state(self.segments)
         self.last_step = 0.0

@@ -63,7 +63,7 @@ def test_plant_outputs_declare_no_input_dependency(fmu_dir):
     md = read_model_description(str(fmu_dir / "plant.fmu"))
     assert md.outputs and all(out.dependencies == [] for out in md.outputs)
     md = read_model_description(str(fmu_dir / "controller.fmu"))
-    assert all(len(out.dependencies) == 15 for out in md.outputs)
+    assert all(len(out.dependencies) == 24 for out in md.outputs)
 
 
 def test_plant_fmu_steps_like_the_domain_plant_and_two_instances_are_independent(fmu_dir, robot):
@@ -122,16 +122,18 @@ def test_trajectory_fmu_gives_the_domain_reference(fmu_dir):
     gen = motion.initial_state(segs)
     unit = Instance(fmu_dir / "trajectory.fmu", "traj")
     try:
-        unit.set(scenario=text)
+        unit.set(scenario=text, lead_steps=2)
         unit.init()
         for k, s in enumerate(np.linspace(-3.1, 3.1, 15)):
             q = segs[0].joint_path.q(s)
             unit.set(q1=q[0], q2=q[1], q3=q[2])
             # The outputs of this communication point, from the inputs just set (the time law
-            # moves by the step since the last point, none at the first), then the step.
-            ref, gen = motion.reference(segs, gen, q, 0.004 if k else 0.0, motion.PHASE_WINDOW)
-            names = [f"{p}{i}" for p in ("q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)] + ["s", "s_ref", "sd"]
-            assert unit.real(*names) == list(ref.q + ref.qd + ref.qdd + (ref.s, ref.s_ref, ref.sd))
+            # moves by the step since the last point, none at the first), then the step; the
+            # feed-forward reference 2.5 steps ahead on the time law.
+            ref, gen = motion.reference(segs, gen, q, 0.004 if k else 0.0, motion.PHASE_WINDOW, 2.5 * 0.004)
+            names = [f"{p}{i}" for p in ("q_ref", "qd_ref", "qdd_ref", "q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
+            assert unit.real(*names, "s", "s_ref", "sd") == list(ref.q + ref.qd + ref.qdd + ref.q_ff + ref.qd_ff
+                                                                 + ref.qdd_ff + (ref.s, ref.s_ref, ref.sd))
             unit.fmu.doStep(k * 0.004, 0.004)
     finally:
         unit.close()
@@ -148,28 +150,36 @@ def test_trajectory_fmu_reads_a_scenario_file_from_its_resources(fmu_dir):
         unit.close()
 
 
-@pytest.mark.parametrize("timing", ["gauss-seidel", "jacobi"])
-def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, robot, timing):
-    gains = FeedbackGains((1000.0, 2000.0, 3000.0), (10.0, 20.0, 30.0), (5e3, 6e3, 7e3), (0.3, 0.2, 0.1), timing,
-                          integral_max=50.0, tangential_max=20.0, position_filter=0.4)
+INPUT_NAMES = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref", "q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
+
+
+@pytest.mark.parametrize("timing, delay", [("gauss-seidel", 0), ("jacobi", 0), ("gauss-seidel", 2), ("jacobi", 1)])
+def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, robot, timing, delay):
+    gains = FeedbackGains((1000.0, 2000.0, 3000.0), (10.0, 20.0, 30.0), (5e3, 6e3, 7e3), timing, delay,
+                          integral_max=50.0, tangential_max=20.0, position_filter=0.4, tau_max=(300.0, 600.0, 150.0),
+                          payload=1.5, payload_window=0.05)
     unit = Instance(fmu_dir / "controller.fmu", "ctrl")
     memory = ControllerState()
     try:
-        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "wu") for i in range(3)},
-                 timing=timing, integral_max=50.0, tangential_max=20.0, position_filter=0.4)
+        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "tau_max") for i in range(3)},
+                 timing=["gauss-seidel", "jacobi"].index(timing), delay_steps=delay, integral_max=50.0,
+                 tangential_max=20.0, position_filter=0.4, payload=1.5, payload_window=0.05)
         unit.init()
         rng = np.random.default_rng(3)
-        for k in range(5):
-            x = rng.uniform(-1, 1, 15)
-            names = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)]
-            unit.set(**{n: float(v) for n, v in zip(names, x)})
-            expected, memory = orbital_torque(robot.params, gains, memory, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15], 0.004)
+        for k in range(8):
+            x = rng.uniform(-1, 1, 24)
+            unit.set(**{n: float(v) for n, v in zip(INPUT_NAMES, x)})
+            expected, memory = orbital_torque(robot.params, gains, memory, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15],
+                                              0.004, True, (x[15:18], x[18:21], x[21:24]))
             if timing == "gauss-seidel":  # the torque of this point, from the inputs just set
                 assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
             unit.fmu.doStep(k * 0.004, 0.004)
-            if timing == "jacobi":  # the torque computed at the step, for the next interval
-                assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
+            # Under Jacobi the torque computed at the step, for the next interval; a Gauss-Seidel unit
+            # read after its step (by a Jacobi master) holds the torque of the inputs it stepped with.
+            assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
+            assert unit.real("payload_estimate") == pytest.approx([memory.payload], rel=1e-14)
         assert any(memory.xi) and any(memory.v) and memory.q_hat is not None
+        assert len(memory.history) == gains.loop_delay and len(memory.torques) == gains.loop_delay + 1
     finally:
         unit.close()
 
@@ -179,18 +189,17 @@ def test_jacobi_controller_before_its_first_step_follows_the_initial_inputs(fmu_
     # first interval must be that of the last inputs set, not of the first ones read.
     gains = feedback_design(0.004, timing="jacobi").gains
     unit = Instance(fmu_dir / "controller.fmu", "ctrl")
-    names = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref") for i in (1, 2, 3)]
     try:
-        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "wu") for i in range(3)},
-                 timing="jacobi", position_filter=gains.position_filter)
+        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi") for i in range(3)},
+                 timing=1, position_filter=gains.position_filter)
         unit.fmu.setupExperiment(startTime=0.0)
         unit.fmu.enterInitializationMode()
         rng = np.random.default_rng(5)
         for _ in range(3):
-            x = rng.uniform(-1, 1, 15)
-            unit.set(**{n: float(v) for n, v in zip(names, x)})
+            x = rng.uniform(-1, 1, 24)
+            unit.set(**{n: float(v) for n, v in zip(INPUT_NAMES, x)})
             expected, _ = orbital_torque(robot.params, gains, ControllerState(), x[0:3], x[3:6], x[6:9], x[9:12],
-                                         x[12:15], 0.004)
+                                         x[12:15], 0.004, True, (x[15:18], x[18:21], x[21:24]))
             assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-12, abs=1e-12)
         unit.fmu.exitInitializationMode()
         assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-12, abs=1e-12)
@@ -205,7 +214,8 @@ def test_default_controller_gains_are_recorded_at_build(fmu_dir):
         info = json.loads(z.read("resources/irb140_build.json"))
     design = feedback_design(0.004).gains
     assert float(start["wp1"]) == pytest.approx(info["controller_defaults"]["wp1"]) == pytest.approx(design.wp[0])
-    assert float(start["wi3"]) == pytest.approx(design.wi[2]) and start["timing"] == "gauss-seidel"
+    assert float(start["wi3"]) == pytest.approx(design.wi[2]) and int(start["timing"]) == 0
+    assert int(start["delay_steps"]) == 0
 
 
 def tampered_copy(fmu_dir, tmp_path, name) -> pathlib.Path:
@@ -239,7 +249,9 @@ def test_fmu_refuses_a_library_it_was_not_built_with(fmu_dir, tmp_path):
         ("plant", {"coulomb1": -1.0}, "coulomb1 = -1.0"),
         ("plant", {"substeps": 0}, "substeps"),
         ("controller", {"wd2": -5.0}, "wd must be non-negative"),
-        ("controller", {"timing": "sideways"}, "timing 'sideways'"),
+        ("controller", {"timing": 2}, "timing = 2: must be 0"),
+        ("controller", {"delay_steps": 9}, "delay_steps = 9"),
+        ("trajectory", {"lead_steps": -1}, "lead_steps = -1"),
         ("pd_controller", {"kd2": -5.0}, "kd2 = -5.0"),
         ("trajectory", {"scenario": "[[segments]]\npath = 'zz'\n"}, r"initialisation failed: fmi2ExitInitializationMode: segments\[0\]"),
         ("trajectory", {}, "scenario"),
@@ -317,7 +329,7 @@ def test_the_sensor_fmu_gives_the_domain_sensors_readings(fmu_dir):
     domain = Sensor(config, 0.004)
     unit = Instance(fmu_dir / "sensor.fmu", "sensor")
     try:
-        unit.set(resolution=1e-5, noise_q=1e-4, noise_qd=1e-2, seed=5, velocity="differenced", delay_steps=2)
+        unit.set(resolution=1e-5, noise_q=1e-4, noise_qd=1e-2, seed=5, differenced=True, delay_steps=2)
         unit.init()
         for k in range(6):
             q, qd = (0.1 * k, 0.2, -0.3 * k), (1.0, 2.0, 3.0)
@@ -327,5 +339,7 @@ def test_the_sensor_fmu_gives_the_domain_sensors_readings(fmu_dir):
             assert unit.real(*names) == list(qm + qdm)
             assert unit.real(*names) == list(qm + qdm)  # read again: the same sample
             unit.fmu.doStep(k * 0.004, 0.004)
+            # Read after the step, before the next inputs (a Jacobi master): still this point's sample.
+            assert unit.real(*names) == list(qm + qdm)
     finally:
         unit.close()

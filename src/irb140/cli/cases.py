@@ -87,7 +87,7 @@ def warm_up(fmu_dir: str | None) -> str:
 
 
 #: The columns a case reports (besides the study's own).
-RESULT_COLUMNS = ("status", "completed", "reached_end", "tracking_failed", "period_s", "planned_period_s",
+RESULT_COLUMNS = ("status", "completed", "as_planned", "reached_end", "tracking_failed", "period_s", "planned_period_s",
                   "max_joint_error_rad", "max_task_error_m", "max_deviation_from_original_path_m",
                   "peak_torque_Nm", "peak_joint_speed_ratio", "steps", "loop_time_s", "case_time_s", "message")
 
@@ -108,7 +108,7 @@ def run_closed_loop(case: ClosedLoopCase) -> dict:
         out["peak_torque_by_joint_Nm"] = data["peak_torque_Nm"]
         out["loop_time_s"] = data["wall_time_s"]
     except Exception as err:  # noqa: BLE001 - a failed case is a result, not a crash of the study
-        out = {"status": "error", "completed": False, "message": f"{type(err).__name__}: {err}"}
+        out = {"status": "error", "completed": False, "as_planned": False, "message": f"{type(err).__name__}: {err}"}
     out["case_time_s"] = time.perf_counter() - start
     for key, value in list(out.items()):
         if isinstance(value, float) and not math.isfinite(value):

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.sim.analysis import TRACKING_THRESHOLD, RunMetrics, Status, Trace, metrics, run_status
+from irb140.sim.analysis import (TRACKING_THRESHOLD, RunMetrics, Status, Trace, as_planned, limit_excess, metrics,
+                                 run_status)
 from irb140.errors import IRB140Error
 from irb140.control.controllers import TIMINGS
 from irb140.control.gains import feedback_design, pd_gains_for_plan
@@ -36,8 +37,10 @@ EXIT_CODES = {
     Status.TRACKING_FAILED: 1,
     Status.NOT_REACHED: 1,
     Status.JOINT_LIMIT: 1,
+    Status.LIMITS_EXCEEDED: 1,
     Status.DIVERGED: 3,
     Status.UNIT_FAILED: 3,
+    Status.INTERRUPTED: 130,
 }
 
 _OVERRIDE = re.compile(r"^\s*([A-Za-z_]\w*)\.([A-Za-z_]\w*)\s*=(.*)$")
@@ -240,6 +243,10 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
         units.append({"name": "sensor", "fmu": str(fmus["sensor"]), "parameters": {}})
     for unit in units:
         unit["parameters"] |= overrides.get(unit["name"], {})
+    # Under Jacobi timing every unit with inputs computes its outputs at its step and holds them.
+    jacobi = 1 if options.mode == "jacobi" else 0
+    for unit in units[:1] + units[1:2] * (not orbital) + units[3:]:
+        unit["parameters"].setdefault("timing", jacobi)
     if orbital:
         # The feed-forward reference for where the torque acts, and the actuators' limits.
         trajectory.setdefault("lead_steps", timing + delay)
@@ -279,6 +286,7 @@ class Simulation:
     options: SimOptions
     status: Status
     message: str
+    excess: object = None  # irb140.sim.analysis.LimitExcess or None
 
 
 def trace_of(result) -> Trace:
@@ -292,6 +300,10 @@ def trace_of(result) -> Trace:
     def optional(name, kind=float):
         return data[:, col[name]].astype(kind) if name in col and len(data) else None
 
+    def optional3(prefix):
+        names = [f"{prefix}{i}" for i in (1, 2, 3)]
+        return cols(names) if all(n in col for n in names) else None
+
     return Trace(
         time=data[:, col["time"]] if len(data) else np.zeros(0),
         q=cols([f"plant.q{i}" for i in (1, 2, 3)]),
@@ -301,6 +313,9 @@ def trace_of(result) -> Trace:
         done=data[:, col["trajectory.done"]] > 0.5 if len(data) else np.zeros(0, bool),
         limit_joint=optional("plant.limit_joint", int),
         s_ref=optional("trajectory.s_ref"),
+        qd=optional3("plant.qd"),
+        tau=optional3("controller.tau"),
+        qd_ref=optional3("trajectory.qd_ref"),
     )
 
 
@@ -311,7 +326,20 @@ def _plant_limits(system: dict) -> tuple[tuple[float, ...], tuple[float, ...]]:
     return lo, hi
 
 
-def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict) -> tuple[Status, str]:
+def _tau_max(system: dict) -> tuple[float, ...] | None:
+    params = next(u for u in system["units"] if u["name"] == "plant")["parameters"]
+    limits = tuple(float(params.get(f"tau_max{i}", 0.0)) for i in (1, 2, 3))
+    return limits if any(limits) else None
+
+
+def excess_of(trace: Trace, plan: Plan, system: dict):
+    """The run's worst excess of a joint speed or commanded torque limit (:func:`limit_excess`), or None."""
+    if trace.qd is None:
+        return None
+    return limit_excess(trace.time, trace.qd, plan.scenario.limits.qd_max, trace.tau, _tau_max(system), trace.qd_ref)
+
+
+def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict, excess=None) -> tuple[Status, str]:
     """The run's status and a one-line explanation (empty for a completed run)."""
     limit = 0
     limit_time = math.nan
@@ -321,8 +349,8 @@ def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict) -> tupl
             limit = int(trace.limit_joint[hits[0]])
             limit_time = float(trace.time[hits[0]])
     reached = bool(len(trace.done) and trace.done[-1])
-    status = run_status(result.error, limit, reached, run_metrics.tracking_failed())
-    if status in (Status.DIVERGED, Status.UNIT_FAILED):
+    status = run_status(result.error, limit, reached, run_metrics.tracking_failed(), excess is not None)
+    if status in (Status.DIVERGED, Status.UNIT_FAILED, Status.INTERRUPTED):
         return status, result.message
     if status is Status.JOINT_LIMIT:
         lo, hi = _plant_limits(system)
@@ -335,6 +363,8 @@ def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict) -> tupl
     if status is Status.TRACKING_FAILED:
         return status, (f"the joint error reached {run_metrics.max_joint_error:.3g} rad, above the "
                         f"{TRACKING_THRESHOLD:g} rad tracking threshold")
+    if status is Status.LIMITS_EXCEEDED:
+        return status, str(excess)
     return status, ""
 
 
@@ -353,8 +383,9 @@ def run_system(system: dict, plan: Plan, options: SimOptions) -> Simulation:
     result = run(system_from_dict(system), engine=options.engine)
     trace = trace_of(result)
     run_metrics = metrics(trace, plan)
-    status, message = outcome(result, trace, run_metrics, system)
-    return Simulation(result, trace, run_metrics, system, options, status, message)
+    excess = excess_of(trace, plan, system)
+    status, message = outcome(result, trace, run_metrics, system, excess)
+    return Simulation(result, trace, run_metrics, system, options, status, message, excess)
 
 
 RESULT_COLUMNS = (
@@ -363,6 +394,7 @@ RESULT_COLUMNS = (
     + [(f"qd{i}", f"plant.qd{i}") for i in (1, 2, 3)]
     + [(n, f"trajectory.{n}") for n in TRAJ_OUT]
     + [(f"tau{i}", f"controller.tau{i}") for i in (1, 2, 3)]
+    + [(f"tau_applied{i}", f"plant.tau_applied{i}") for i in (1, 2, 3)]
     + [("s", "trajectory.s"), ("s_ref", "trajectory.s_ref"), ("sd", "trajectory.sd"),
        ("segment", "trajectory.segment"), ("done", "trajectory.done")]
 )
@@ -392,10 +424,16 @@ def summary(sim: Simulation, plan: Plan) -> dict:
     controller = next(u for u in sim.system["units"] if u["name"] == "controller")["parameters"]
     gain_names = ("wp", "wd", "wi") if sim.options.controller == "orbital" else ("kp", "kd")
     q0, _ = start_configuration(segments_of(plan))
+    planned_ratio = max(seg.bounds.max_ratio for seg in plan.segments)
     return {
         "scenario": plan.scenario.name,
         "status": sim.status.value,
         "completed": sim.status is Status.COMPLETED,
+        "as_planned": as_planned(sim.status, sim.excess, planned_ratio),
+        "limit_excess": None if sim.excess is None else {
+            "quantity": sim.excess.quantity, "joint": sim.excess.joint, "peak": sim.excess.peak,
+            "limit": sim.excess.limit, "ratio": sim.excess.ratio, "time_s": sim.excess.time},
+        "planned_max_bound_ratio": planned_ratio,
         "reached_end": bool(len(sim.trace.done) and sim.trace.done[-1]),
         "message": sim.message,
         "period_s": m.period,
@@ -406,6 +444,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "max_deviation_from_original_path_m": m.max_original_deviation,
         "tracking_failed": m.tracking_failed(),
         "peak_torque_Nm": _peak_torques(res),
+        "peak_applied_torque_Nm": _peak_torques(res, "plant.tau_applied"),
         "peak_torque_rate_Nm_s": _peak_torque_rates(res),
         "peak_torque_rate_off_reversals_Nm_s": _peak_torque_rates(res, REVERSAL_GUARD),
         "peak_joint_speed_ratio": _peak_speed_ratio(res, plan.scenario.limits.qd_max),
@@ -447,9 +486,12 @@ def _peak_speed_ratio(res, qd_max) -> float:
     return max((abs(row[c]) / qd_max[i] for row in res.rows for i, c in enumerate(cols)), default=math.nan)
 
 
-def _peak_torques(res) -> list[float]:
-    """Largest |tau_i| commanded in a recorded run (N m)."""
-    cols = [res.names.index(f"controller.tau{i}") for i in (1, 2, 3)]
+def _peak_torques(res, prefix: str = "controller.tau") -> list[float]:
+    """Largest |tau_i| commanded (or, with ``prefix = "plant.tau_applied"``, applied) in a recorded
+    run (N m; NaN where not recorded)."""
+    if f"{prefix}1" not in res.names:
+        return [math.nan] * 3
+    cols = [res.names.index(f"{prefix}{i}") for i in (1, 2, 3)]
     return [max((abs(row[c]) for row in res.rows), default=math.nan) for c in cols]
 
 

@@ -153,7 +153,7 @@ def table_5_1(run: Run) -> Section:
 # -- Table 5.2 -------------------------------------------------------------------------------
 
 TABLE_5_2_KEYS = ("period_s", "planned_period_s", "max_joint_error_rad", "max_task_error_m", "status", "completed",
-                  "real_time_factor")
+                  "as_planned", "peak_joint_speed_ratio", "real_time_factor")
 
 
 def table_5_2(run: Run) -> Section:
@@ -189,6 +189,16 @@ def table_5_2(run: Run) -> Section:
         f"({lowest}: {TABLE_5_2[lowest[:2]][lowest[-1]]:.2f} s against {TABLE_5_1[lowest[:2]][lowest[-1]]:.3f} s "
         "planned), so its arm did not follow the profiles it planned (plausibly its erroneous horizontal-circle "
         f"kinematics and its unstated hand-tuned gains); ours are within {100 * max(vs_thesis):.1f} % of Table 5.2.",
+    ]
+    over = [n for n in CASE_NAMES if runs[n][0]["status"] == "limits_exceeded"]
+    if over:
+        notes.append(
+            f"{', '.join(over)} end limits_exceeded, as planned: on the true horizontal circle the thesis's splines "
+            "ask a joint for more than its speed limit (erratum 1), and the arm follows them to "
+            f"{min(runs[n][0]['peak_joint_speed_ratio'] for n in over):.3f}–"
+            f"{max(runs[n][0]['peak_joint_speed_ratio'] for n in over):.3f} times it (a run counts as completed only "
+            "within 1.05 times every limit).")
+    notes += [
         f"The largest joint error is {runs[worst_error][0]['max_joint_error_rad']:.1e} rad ({worst_error}, a start "
         f"from rest at boundary velocity); on hc-s it is {runs['hc-s'][0]['max_joint_error_rad']:.1e} rad, where "
         f"the thesis reports {TRACKING_5_2['hc-s']:.0e} rad.",
@@ -207,7 +217,7 @@ def table_5_2(run: Run) -> Section:
                                  lambda n: f"table5.2/{n}/joints.png")] if run.out else [],
         csv={"table5.2.csv": (["case", "thesis_period_s", "our_period_s", "our_planned_period_s",
                                "max_joint_error_rad", "max_task_error_m", "status", "real_time_factor"], csv_rows)},
-        failed=[f"{n} ({runs[n][0]['status']})" for n in CASE_NAMES if not runs[n][0]["completed"]],
+        failed=[f"{n} ({runs[n][0]['status']})" for n in CASE_NAMES if not runs[n][0]["as_planned"]],
     )
 
 
@@ -292,6 +302,7 @@ def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
             "max_joint_error_rad": d["max_joint_error_rad"],
             "tracking_failed": d["tracking_failed"],
             "status": d["status"],
+            "as_planned": d["as_planned"],
         }
         for key, (d, _) in ch7.items()
     }
@@ -341,7 +352,7 @@ def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
                  ("Tool position along hc → arc → sl, r_t = 0.04 m (Fig. 7.6)", "chapter7/r_t0.04/task_space.png")]
         if run.out else [],
         csv={"chapter7.csv": (header, csv_rows)},
-        failed=[f"{k} ({r['status']})" for k, r in results.items() if r["status"] != "completed"],
+        failed=[f"{k} ({r['status']})" for k, r in results.items() if not r["as_planned"]],
     )
 
 
@@ -376,6 +387,7 @@ def optimal(run: Run) -> Section:
             "period_s": d["period_s"],
             "status": d["status"],
             "completed": d["completed"],
+            "as_planned": d["as_planned"],
             "max_joint_error_rad": d["max_joint_error_rad"],
             "max_task_error_m": d["max_task_error_m"],
             "peak_torque_Nm": max(d["peak_torque_Nm"]),

@@ -154,7 +154,7 @@ def worst_cases(results: list[dict]) -> list[dict]:
             runs = [r for r in results if r["controller"] == controller and r["perturbation"] == label]
             if not runs:
                 continue
-            failed = [r for r in runs if r["status"] != "completed"]
+            failed = [r for r in runs if not r.get("as_planned", r["status"] == "completed")]
             zero = [r.get("max_task_error_m", math.nan) for r in runs if zero_start(r["case"])]
             rise, period_change, torque_ratio = [], [], []
             for r in runs:

@@ -27,6 +27,10 @@ if TYPE_CHECKING:
     from irb140.planning.plans import Plan
     from irb140.cli.cosim import SimOptions
 
+#: The resource a package's trajectory unit carries its scenario in (the unit plans it when neither
+#: its ``scenario`` nor its ``scenario_file`` parameter is set).
+PACKAGED_SCENARIO = "scenario.toml"
+
 #: The loop options of ``simulate`` that a package fixes (they cannot be given with an .ssp).
 PACKAGE_FIXES = {
     "mode": "--mode", "controller": "--controller", "initial_velocity": "--initial-velocity",
@@ -52,6 +56,10 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
            fmu_dir: pathlib.Path | None = None) -> tuple[pathlib.Path, dict, "Plan"]:
     """Plan a scenario, build its closed loop and write it as ``out/<name>.ssp``.
 
+    The trajectory unit in the package carries the scenario in its resources (``scenario.toml``),
+    not as a String parameter (which some tools drop); every value the package sets is first
+    checked by the units themselves (instantiated, set and initialised once).
+
     Returns
     -------
     path : pathlib.Path
@@ -59,9 +67,16 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
     system : dict
         The system description it holds.
     plan : Plan
+
+    Raises
+    ------
+    IRB140Error, irb140_orchestrator.OrchestratorError
+        A scenario that does not plan, a bad option, or a value a unit refuses.
     """
-    from irb140_fmus.build import ensure_built
-    from irb140_orchestrator import system_from_dict
+    import tempfile
+
+    from irb140_fmus.build import ensure_built, with_resource
+    from irb140_orchestrator import check_units, system_from_dict
     from irb140_orchestrator.ssp import write_ssp
 
     from irb140 import __version__
@@ -72,12 +87,20 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
     scenario = load_scenario(scenario_path)
     planned = plan(scenario)
     fmus = ensure_built(fmu_dir or default_fmu_dir())
-    system = build_system(pathlib.Path(scenario_path).read_text(encoding="utf-8"), planned, fmus, options)
+    text = pathlib.Path(scenario_path).read_text(encoding="utf-8")
+    system = build_system(text, planned, fmus, options)
     timing = "Jacobi" if options.mode == "jacobi" else "Gauss-Seidel"
     description = (f"IRB140 closed loop of scenario {scenario.name} at 4 ms: "
                    f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing")
-    path = write_ssp(system_from_dict(system), out / f"{package_stem(scenario.name)}.ssp", scenario.name, description,
-                     f"irb140-topp {__version__}")
+    with tempfile.TemporaryDirectory(prefix="irb140-export-") as tmp:
+        trajectory = next(u for u in system["units"] if u["name"] == "trajectory")
+        del trajectory["parameters"]["scenario"]
+        trajectory["fmu"] = str(with_resource(pathlib.Path(trajectory["fmu"]), PACKAGED_SCENARIO, text.encode(),
+                                              pathlib.Path(tmp) / "trajectory.fmu"))
+        spec = system_from_dict(system)
+        check_units(spec)
+        path = write_ssp(spec, out / f"{package_stem(scenario.name)}.ssp", scenario.name, description,
+                         f"irb140-topp {__version__}")
     return path, system, planned
 
 
@@ -134,6 +157,8 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
     IRB140Error, irb140_orchestrator.SystemError_
         A package that is not SSP, or whose trajectory unit carries no scenario.
     """
+    import zipfile
+
     from irb140_orchestrator.ssp import read_ssp
     from irb140_orchestrator.units import read_description
 
@@ -148,10 +173,17 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
         if needed not in units:
             raise IRB140Error(f"{path}: the package has no unit named {needed!r} (units: {', '.join(units)})")
     text = units["trajectory"]["parameters"].get("scenario", "")
-    if not isinstance(text, str) or not text.strip():
-        raise IRB140Error(f"{path}: trajectory.scenario is empty; the package must carry the scenario as text")
+    source = f"{path}: trajectory.scenario"
+    if not (isinstance(text, str) and text.strip()):
+        try:
+            with zipfile.ZipFile(units["trajectory"]["fmu"]) as fmu:
+                text = fmu.read(f"resources/{PACKAGED_SCENARIO}").decode("utf-8")
+            source = f"{path}: the trajectory unit's resources/{PACKAGED_SCENARIO}"
+        except (KeyError, OSError, zipfile.BadZipFile, UnicodeDecodeError):
+            raise IRB140Error(f"{path}: the trajectory unit carries no scenario (neither the parameter 'scenario' "
+                              f"nor resources/{PACKAGED_SCENARIO})") from None
     name = package.name or pathlib.Path(path).stem
-    planned = plan(loads_scenario(text, name=name, source=f"{path}: trajectory.scenario"))
+    planned = plan(loads_scenario(text, name=name, source=source))
     controller = read_description(pathlib.Path(units["controller"]["fmu"]), "controller")
     kind = "pd" if "kp1" in controller.variables else "orbital"
     options = SimOptions(engine=engine, mode=system.get("mode", "gauss-seidel"), controller=kind)

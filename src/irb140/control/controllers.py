@@ -196,6 +196,17 @@ class ControllerState:
         The position filter's last estimate (rad); None before the first sample.
     qd_last : tuple of 3 float
         The last measured velocity (rad/s).
+    torques : tuple of tuple of 3 float
+        The last ``loop_delay + 1`` torques commanded (N m), oldest first, for the payload fit
+        (the oldest acted between the last two measurements); empty without the fit.
+    measured : tuple of two tuples of 3 float or None
+        The last measurement ``(q, qd)`` (rad, rad/s); None before the first sample.
+    payload : float or None
+        The payload in the model (kg); None before the first sample (``gains.payload``).
+    fit : tuple of 2 float
+        The payload fit's forgotten sums ``(sum Y^2, sum Y r)`` (N^2 m^2 / kg^2, N^2 m^2 / kg).
+    v : tuple of 3 float
+        The feedback acceleration of the last command, as applied (rad/s^2).
     """
 
     xi: Vec3 = (0.0, 0.0, 0.0)
@@ -206,6 +217,7 @@ class ControllerState:
     measured: tuple[Vec3, Vec3] | None = None
     payload: float | None = None
     fit: tuple[float, float] = (0.0, 0.0)
+    v: Vec3 = (0.0, 0.0, 0.0)
 
 
 def _limit_tangential(model: RobotParameters, q: Sequence[float], direction: Sequence[float],
@@ -329,7 +341,8 @@ def orbital_torque(
     out = (tau[0], tau[1], tau[2])
     history = (state.history + ((v[0], v[1], v[2]),))[-delay:] if delay else ()
     torques = (state.torques + (out,))[-(delay + 1):] if gains.payload_window > 0.0 else ()
-    new = ControllerState((xi[0], xi[1], xi[2]), history, (q0, q1, q2), measured[1], torques, measured, payload, fit)
+    new = ControllerState((xi[0], xi[1], xi[2]), history, (q0, q1, q2), measured[1], torques, measured, payload, fit,
+                          (v[0], v[1], v[2]))
     return out, new
 
 

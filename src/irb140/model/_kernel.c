@@ -131,19 +131,6 @@ static void planar_partials_of(double a1, double a2, double a3, double s1, doubl
     pp->z3 = -u;
 }
 
-static void planar_partials(double a1, double a2, double a3, const double *q, Partials *pp)
-{
-    pp->s1 = sin(q[0]);
-    pp->c1 = cos(q[0]);
-    const double s2 = sin(q[1]), c2 = cos(q[1]), s23 = sin(q[1] + q[2]), c23 = cos(q[1] + q[2]);
-    const double u = a3 * c23, w = a3 * s23;
-    pp->r = a1 + a2 * s2 + u;
-    pp->r2 = a2 * c2 - w;
-    pp->r3 = -w;
-    pp->z2 = -a2 * s2 - u;
-    pp->z3 = -u;
-}
-
 /* The accelerations of one friction mode: the joints in `free` solve their sub-system of M
    (drive - bias - beta qd), the others stay at zero (plant._acceleration_function). */
 typedef struct {
@@ -953,110 +940,6 @@ static PyObject *piece_advance(PyObject *self, PyObject *const *args, Py_ssize_t
     k4 = floor_ > k4 ? floor_ : k4;
     const double next = s + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0;
     return PyFloat_FromDouble(end < next ? end : next); /* min(next, end) */
-}
-
-/* ---- The orbital control law (irb140.control.controllers.orbital_torque, every 4 ms) ----------
-
-   orbital_law(k, constants, xi, v, q_hat, qd_last, qdd_ref_last, q, qd, q_ref, qd_ref, qdd_ref, dt,
-   friction_compensation) -> (tau, xi_new, v_new, q_used): the law of orbital_torque, the same
-   formulas in the same order: the position filter (q_hat None: none yet), the feedback v, its
-   tangential limit, the Jacobi prediction (qdd_ref_last None: none yet), the model torque
-   (torque_k), the friction compensation and the bounded integral. `constants` is bytes of
-   LAW_CONSTANTS doubles (controllers._law_constants): a1, a2, a3, d1 (m); F_c, beta (N m,
-   N m s/rad); wp, wd, wi, wu; jacobi (0 or 1), integral_max (rad/s^2), tangential_max (m/s^2),
-   position_filter. */
-#define LAW_CONSTANTS 26
-
-static PyObject *orbital_law(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    (void)self;
-    EXPECT_ARGS(14, "orbital_law");
-    const double *k = constants(args[0]);
-    if (k == NULL)
-        return NULL;
-    if (!PyBytes_Check(args[1]) || PyBytes_GET_SIZE(args[1]) != (Py_ssize_t)(LAW_CONSTANTS * sizeof(double))) {
-        PyErr_Format(PyExc_TypeError, "constants must be bytes of %d doubles", LAW_CONSTANTS);
-        return NULL;
-    }
-    const double *c = (const double *)PyBytes_AS_STRING(args[1]);
-    const double a1 = c[0], a2 = c[1], a3 = c[2];
-    const double *fc = c + 4, *beta = c + 7, *wp = c + 10, *wd = c + 13, *wi = c + 16, *wu = c + 19;
-    const int jacobi = c[22] != 0.0;
-    const double integral_max = c[23], tangential_max = c[24], gain = c[25];
-    double xi[3], u[3], hat[3], last[3], a_last[3], q[3], qd[3], r[3], rd[3], a[3], dt;
-    const int has_hat = args[4] != Py_None, has_a_last = args[6] != Py_None;
-    if (read3(args[2], xi, "xi") || read3(args[3], u, "v") || (has_hat && read3(args[4], hat, "q_hat"))
-        || read3(args[5], last, "qd_last") || (has_a_last && read3(args[6], a_last, "qdd_ref_last"))
-        || read3(args[7], q, "q") || read3(args[8], qd, "qd") || read3(args[9], r, "q_ref")
-        || read3(args[10], rd, "qd_ref") || read3(args[11], a, "qdd_ref") || read_float(args[12], &dt))
-        return NULL;
-    const int compensate = PyObject_IsTrue(args[13]);
-    if (compensate < 0)
-        return NULL;
-    if (gain < 1.0 && has_hat) { /* the position filter */
-        const double half = 0.5 * dt;
-        for (int i = 0; i < 3; i++) {
-            const double p = hat[i] + half * (last[i] + qd[i]);
-            q[i] = p + gain * (q[i] - p);
-        }
-    }
-    double y[3], v[3];
-    for (int i = 0; i < 3; i++) {
-        y[i] = q[i] - r[i];
-        v[i] = -wp[i] * y[i] - wd[i] * (qd[i] - rd[i]) - wi[i] * xi[i] - wu[i] * u[i];
-    }
-    if (tangential_max > 0.0) { /* controllers._limit_tangential, with kinematics.jacobian */
-        Partials pp;
-        planar_partials(a1, a2, a3, q, &pp);
-        const double j[3][3] = {{-pp.s1 * pp.r, pp.c1 * pp.r2, pp.c1 * pp.r3},
-                                {pp.c1 * pp.r, pp.s1 * pp.r2, pp.s1 * pp.r3},
-                                {0.0, pp.z2, pp.z3}};
-        double t[3];
-        for (int i = 0; i < 3; i++)
-            t[i] = j[i][0] * rd[0] + j[i][1] * rd[1] + j[i][2] * rd[2];
-        const double norm = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-        if (norm != 0.0) {
-            const double along = ((j[0][0] * v[0] + j[0][1] * v[1] + j[0][2] * v[2]) * t[0]
-                                  + (j[1][0] * v[0] + j[1][1] * v[1] + j[1][2] * v[2]) * t[1]
-                                  + (j[2][0] * v[0] + j[2][1] * v[1] + j[2][2] * v[2]) * t[2]) / norm;
-            if (!(fabs(along) <= tangential_max)) {
-                const double excess = (along - copysign(tangential_max, along)) / norm;
-                for (int i = 0; i < 3; i++)
-                    v[i] = v[i] - excess * rd[i];
-            }
-        }
-    }
-    double qp[3], qdp[3], f[3], acc[3], tau[3];
-    for (int i = 0; i < 3; i++) {
-        if (jacobi) { /* the model where the next interval starts, the reference extrapolated */
-            qp[i] = q[i] + dt * qd[i];
-            qdp[i] = qd[i] + dt * (a[i] + u[i]);
-            f[i] = rd[i] + dt * a[i];
-            if (has_a_last)
-                a[i] = a[i] + (a[i] - a_last[i]);
-        } else {
-            qp[i] = q[i];
-            qdp[i] = qd[i];
-            f[i] = rd[i];
-        }
-        acc[i] = a[i] + v[i];
-    }
-    irb140_torque_k(k, qp, qdp, f, acc, tau);
-    if (compensate) /* dynamics.friction at the reference velocity */
-        for (int i = 0; i < 3; i++) {
-            const int sign = (f[i] > 0.0) - (f[i] < 0.0);
-            tau[i] = tau[i] + (fc[i] * sign + beta[i] * f[i]);
-        }
-    double xn[3];
-    for (int i = 0; i < 3; i++) {
-        double x = xi[i] + dt * y[i];
-        if (wi[i] > 0.0) {
-            const double bound = integral_max / wi[i];
-            x = x < -bound ? -bound : (x > bound ? bound : x);
-        }
-        xn[i] = x;
-    }
-    return Py_BuildValue("(NNNN)", tuple3(tau), tuple3(xn), tuple3(v), tuple3(q));
 }
 
 /* free_step(k, q, qd, tau, modes, fc, beta, dt, substeps, lo, hi) -> (q_new, v_new) or None:
@@ -2883,9 +2766,6 @@ static PyMethodDef methods[] = {
      "mass_matrix_and_bias(k, q, qd) -> (M, bias) (kg m^2, N m)."},
     {"torque", (PyCFunction)(void (*)(void))torque, METH_FASTCALL,
      "torque(k, q, qd, w, a) -> M(q) a + C(q, qd) w + G(q) (N m)."},
-    {"orbital_law", (PyCFunction)(void (*)(void))orbital_law, METH_FASTCALL,
-     "orbital_law(k, constants, xi, v, q_hat, qd_last, qdd_ref_last, q, qd, q_ref, qd_ref, qdd_ref, dt, "
-     "friction_compensation) -> (tau, xi, v, q): the orbital control law."},
     {"opt_advance", (PyCFunction)(void (*)(void))opt_advance, METH_FASTCALL,
      "opt_advance(data, rest, s, dt, floor, curved_step, rest_step, nodes, weights) -> s after dt, or None."},
     {"opt_period", (PyCFunction)(void (*)(void))opt_period, METH_FASTCALL,
@@ -2919,7 +2799,6 @@ PyMODINIT_FUNC PyInit__kernel(void)
 {
     PyObject *m = PyModule_Create(&module);
     if (m != NULL && (PyModule_AddIntConstant(m, "HOISTED", IRB140_HOISTED) < 0
-                      || PyModule_AddIntConstant(m, "LAW_CONSTANTS", LAW_CONSTANTS) < 0
                       || PyModule_AddStringConstant(m, "DIGEST", IRB140_KERNEL_DIGEST) < 0)) {
         Py_DECREF(m);
         return NULL;

@@ -6,10 +6,13 @@ projected anew onto the path: with a sensor in the loop the trajectory
 unit's own projection is of the measured angles.
 
 A run's :class:`Status` is one of ``completed`` (the end of the path reached
-with tracking within the threshold), ``tracking_failed``, ``not_reached``
-(the run stopped before the end), ``joint_limit`` (a joint reached a hard
-stop), ``diverged`` (a non-finite or out-of-bounds value) or
-``unit_failed`` (a unit's step failed).
+with tracking within the threshold and the robot within its limits),
+``tracking_failed``, ``limits_exceeded`` (a joint's speed, or a commanded
+torque, beyond :data:`LIMIT_TOLERANCE` times its limit: :func:`limit_excess`),
+``not_reached`` (the run stopped before the end), ``joint_limit`` (a joint
+reached a hard stop), ``diverged`` (a non-finite or out-of-bounds value),
+``unit_failed`` (a unit's step failed) or ``interrupted`` (stopped by the
+user).
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ class Status(str, enum.Enum):
     JOINT_LIMIT = "joint_limit"
     DIVERGED = "diverged"
     UNIT_FAILED = "unit_failed"
+    LIMITS_EXCEEDED = "limits_exceeded"
+    INTERRUPTED = "interrupted"
 
 
 #: Joint error above which tracking counts as failed (rad): about 5 mm at the tool (0.5 m
@@ -45,24 +50,33 @@ class Status(str, enum.Enum):
 TRACKING_THRESHOLD = 0.01
 
 
-def run_status(error: str, limit_joint: int, reached_end: bool, tracking_failed: bool) -> Status:
+#: How far beyond its limit a joint's speed or a commanded torque may go in a completed run.
+LIMIT_TOLERANCE = 1.05
+
+
+def run_status(error: str, limit_joint: int, reached_end: bool, tracking_failed: bool,
+               limits_exceeded: bool = False) -> Status:
     """The status of a run from what stopped it.
 
     Parameters
     ----------
     error : str
-        The master's error kind: ``divergence``, ``unit`` or empty.
+        The master's error kind: ``divergence``, ``unit``, ``interrupted`` or empty.
     limit_joint : int
         The first joint stop reached (signed, 1-based; 0 none).
     reached_end : bool
         The motion generator reported the end of the path.
     tracking_failed : bool
         The tracking error exceeded the threshold.
+    limits_exceeded : bool
+        A joint's speed or a commanded torque went beyond :data:`LIMIT_TOLERANCE` times its limit.
 
     Returns
     -------
     Status
     """
+    if error == "interrupted":
+        return Status.INTERRUPTED
     if error == "divergence":
         return Status.DIVERGED
     if error:
@@ -73,7 +87,119 @@ def run_status(error: str, limit_joint: int, reached_end: bool, tracking_failed:
         return Status.NOT_REACHED
     if tracking_failed:
         return Status.TRACKING_FAILED
+    if limits_exceeded:
+        return Status.LIMITS_EXCEEDED
     return Status.COMPLETED
+
+
+@dataclass(frozen=True)
+class LimitExcess:
+    """The worst excess of a robot limit in a run.
+
+    Attributes
+    ----------
+    quantity : str
+        ``joint speed`` or ``torque``.
+    joint : int
+        1-based.
+    peak : float
+        The largest absolute value (rad/s or N m).
+    limit : float
+        The limit (rad/s or N m).
+    time : float
+        When the peak was recorded (s).
+    """
+
+    quantity: str
+    joint: int
+    peak: float
+    limit: float
+    time: float
+
+    @property
+    def ratio(self) -> float:
+        """``peak / limit``."""
+        return self.peak / self.limit
+
+    def __str__(self) -> str:
+        unit = "rad/s" if self.quantity == "joint speed" else "N m"
+        return (f"joint {self.joint}'s {self.quantity} reached {self.peak:.4g} {unit}, {self.ratio:.3f} times its "
+                f"limit {self.limit:.4g} {unit}, at t = {self.time:.3f} s")
+
+
+def as_planned(status: Status, excess: "LimitExcess | None", planned_ratio: float,
+               tolerance: float = LIMIT_TOLERANCE) -> bool:
+    """The run did what its plan asked: it completed, or its only fault is a joint speed beyond its
+    limit that the plan itself asks for (``planned_ratio``, the plan's largest ``h(s) / sd_max(s)``,
+    above ``tolerance``; the run at most ``tolerance`` times that).
+
+    The thesis's splines on the true horizontal circle ask joint 3 for 1.058 to 1.085 times its
+    speed limit (erratum 1): their runs end ``limits_exceeded`` as planned.
+    """
+    if status is Status.COMPLETED:
+        return True
+    return (status is Status.LIMITS_EXCEEDED and excess is not None and excess.quantity == "joint speed"
+            and planned_ratio > tolerance and excess.ratio <= tolerance * planned_ratio)
+
+
+def limit_excess(time: np.ndarray, qd: np.ndarray, qd_max, tau: np.ndarray | None = None, tau_max=None,
+                 qd_ref: np.ndarray | None = None, tolerance: float = LIMIT_TOLERANCE) -> LimitExcess | None:
+    """The largest excess of a joint's speed or a commanded torque over ``tolerance`` times its
+    limit, or None.
+
+    A commanded torque beyond its limit in a single sample next to a reversal of that joint's
+    reference velocity (where the Coulomb compensation changes sign) is not counted.
+
+    Parameters
+    ----------
+    time : ndarray, shape (n,)
+        s.
+    qd : ndarray, shape (n, 3)
+        The plant's joint velocities (rad/s).
+    qd_max : sequence of 3 float
+        Joint speed limits (rad/s).
+    tau : ndarray, shape (n, 3), optional
+        Commanded torques (N m).
+    tau_max : sequence of 3 float, optional
+        Actuator limits (N m; 0 or None: none).
+    qd_ref : ndarray, shape (n, 3), optional
+        Reference joint velocities (rad/s), for the reversals.
+    tolerance : float
+        Allowed ratio.
+
+    Returns
+    -------
+    LimitExcess or None
+    """
+    worst: LimitExcess | None = None
+    if len(time) == 0:
+        return None
+    for j in range(3):
+        speed = np.abs(np.asarray(qd, dtype=float)[:, j])
+        k = int(np.argmax(speed))
+        if speed[k] > tolerance * qd_max[j] and (worst is None or speed[k] / qd_max[j] > worst.ratio):
+            worst = LimitExcess("joint speed", j + 1, float(speed[k]), float(qd_max[j]), float(time[k]))
+    if tau is None or tau_max is None:
+        return worst
+    for j in range(3):
+        limit = float(tau_max[j])
+        if not limit > 0.0:
+            continue
+        size = np.abs(np.asarray(tau, dtype=float)[:, j])
+        over = size > tolerance * limit
+        if qd_ref is not None and over.any():
+            sign = np.sign(np.asarray(qd_ref, dtype=float)[:, j])
+            reversal = np.zeros(len(sign), dtype=bool)
+            flips = np.flatnonzero(sign[1:] != sign[:-1])
+            for offset in (0, 1):
+                reversal[np.clip(flips + offset, 0, len(sign) - 1)] = True
+            alone = over & ~np.roll(over, 1) & ~np.roll(over, -1)
+            over = over & ~(alone & reversal)
+        if over.any():
+            k = int(np.flatnonzero(over)[np.argmax(size[over])])
+            if worst is None or size[k] / limit > worst.ratio:
+                worst = LimitExcess("torque", j + 1, float(size[k]), limit, float(time[k]))
+    return worst
 
 
 @dataclass(frozen=True)
@@ -96,6 +222,9 @@ class Trace:
         The plant's first joint stop reached (signed, 1-based; 0 none), if recorded.
     s_ref : ndarray, shape (n,) or None
         The reference's path coordinate s* (the time law of the phase window), if recorded.
+    qd, tau, qd_ref : ndarray, shape (n, 3) or None
+        The plant's velocities (rad/s), the commanded torques (N m) and the reference velocities
+        (rad/s), if recorded (for :func:`limit_excess`).
     """
 
     time: np.ndarray
@@ -106,6 +235,9 @@ class Trace:
     done: np.ndarray
     limit_joint: np.ndarray | None = None
     s_ref: np.ndarray | None = None
+    qd: np.ndarray | None = None
+    tau: np.ndarray | None = None
+    qd_ref: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -103,7 +103,9 @@ def test_a_failing_unit_is_its_own_status():
 def test_the_arm_breaks_away_and_follows_with_30_percent_coulomb_error(capsys, fmu_dir, tmp_path, scale):
     sets = [a for i, c in enumerate(COULOMB) for a in ("--set", f"plant.coulomb{i + 1}={c * scale!r}")]
     code, out, _ = simulate(capsys, fmu_dir, tmp_path, THESIS / "hc-s.toml", *sets)
-    assert code == 0 and out["status"] == "completed"
+    # The thesis's hc spline asks joint 3 for 1.058 times its speed limit: limits_exceeded, as planned.
+    assert code == 1 and out["status"] == "limits_exceeded" and out["as_planned"]
+    assert out["limit_excess"]["quantity"] == "joint speed" and out["limit_excess"]["joint"] == 3
     assert out["period_s"] == pytest.approx(out["planned_period_s"], rel=0.01)
     assert out["max_task_error_m"] < 1e-3
 

@@ -54,35 +54,70 @@ def test_integral_accumulates_the_error_and_is_bounded(robot):
     assert np.allclose(np.abs(np.array(state.xi) * tight.wi), 0.1)
 
 
-def test_jacobi_timing_evaluates_the_model_where_its_torque_will_act(robot):
-    # On the orbit, with no error and no memory, the Jacobi law's torque is the inverse dynamics
-    # of the reference one step later (the state and the reference predicted by one step).
+def test_with_a_delay_the_model_is_evaluated_at_the_feed_forward_reference(robot):
+    # On the orbit, with no error and no commands in flight, the delayed law's torque is the inverse
+    # dynamics of the feed-forward reference (where the torque acts), not of the measurement's.
     q, qd, qdd = np.array([0.2, 0.5, -0.1]), np.array([0.4, -0.3, 0.2]), np.array([2.0, 1.0, -3.0])
-    jacobi = dataclasses.replace(GAINS, timing="jacobi")
-    tau, state = law(robot, jacobi, q, qd, q, qd, qdd, friction=False)
-    assert np.allclose(state.v, 0.0, atol=1e-12)
-    q1, qd1 = q + DT * qd, qd + DT * qdd
-    # Independent: M, C, G of the robot at the predicted point, C with the predicted velocity.
-    expected = robot.mass_matrix(q1) @ qdd + robot.coriolis_matrix(q1, qd1) @ qd1 + robot.gravity(q1)
-    assert np.allclose(tau, expected, atol=1e-9)
-    gauss_seidel, _ = law(robot, GAINS, q, qd, q, qd, qdd, friction=False)
-    assert np.allclose(gauss_seidel, robot.inverse_dynamics(q, qd, qdd), atol=1e-9)
+    ff = (q + 0.006 * qd, qd + 0.006 * qdd, qdd + np.array([1.0, -2.0, 0.5]))
+    delayed = dataclasses.replace(GAINS, timing="jacobi", delay_steps=1)
+    tau, state = orbital_torque(robot.params, delayed, ControllerState(), q, qd, q, qd, qdd, DT, False, ff)
+    assert np.allclose(state.v, 0.0, atol=1e-12) and len(state.history) == 1
+    assert np.allclose(tau, robot.inverse_dynamics(*ff), atol=1e-9)
 
 
-def test_jacobi_timing_extrapolates_the_reference_acceleration_from_the_last_two_samples(robot):
-    # A reference whose acceleration changes at a constant rate (jerk): the torque for the next
-    # interval uses the acceleration of the next sample, extrapolated from the last two.
-    q, qd, qdd = np.array([0.2, 0.5, -0.1]), np.array([0.4, -0.3, 0.2]), np.array([2.0, 1.0, -3.0])
-    jerk = np.array([300.0, -200.0, 100.0])
-    jacobi = dataclasses.replace(GAINS, timing="jacobi")
-    state = ControllerState(qdd_ref_last=tuple(qdd - DT * jerk))
-    tau, new = law(robot, jacobi, q, qd, q, qd, qdd, state=state, friction=False)
-    q1, qd1 = q + DT * qd, qd + DT * qdd
-    expected = robot.mass_matrix(q1) @ (qdd + DT * jerk) + robot.coriolis_matrix(q1, qd1) @ qd1 + robot.gravity(q1)
-    assert np.allclose(tau, expected, atol=1e-9)
-    assert np.allclose(new.qdd_ref_last, qdd)  # the sample's own acceleration is remembered
-    gauss_seidel, _ = law(robot, GAINS, q, qd, q, qd, qdd, state=state, friction=False)
-    assert np.allclose(gauss_seidel, robot.inverse_dynamics(q, qd, qdd), atol=1e-9)  # no extrapolation
+def test_the_law_predicts_the_error_over_the_commands_in_flight(robot):
+    # The unit double integrator y'' = u stepped by hand over the commands in flight, the integral
+    # summing the predicted errors: the feedback acceleration is -K of that prediction.
+    delayed = dataclasses.replace(GAINS, delay_steps=3)
+    history = ((1.0, -2.0, 0.5), (3.0, 0.0, -1.0), (-2.0, 1.0, 2.0))
+    state = ControllerState(xi=(1e-6, -2e-6, 3e-6), history=history)
+    q = np.array([0.1, 0.4, -0.2])
+    y, yd = np.array([1e-4, -2e-4, 5e-5]), np.array([0.01, -0.02, 0.005])
+    _, new = orbital_torque(robot.params, delayed, state, q, np.zeros(3), q - y, -yd, np.zeros(3), DT, False)
+    e, xi = np.stack([y, yd]), np.array(state.xi)
+    for u in np.array(history):
+        xi = xi + DT * e[0]
+        e = np.stack([e[0] + DT * e[1] + 0.5 * DT**2 * u, e[1] + DT * u])
+    expected = -np.array(GAINS.wp) * e[0] - np.array(GAINS.wd) * e[1] - np.array(GAINS.wi) * xi
+    assert np.allclose(new.v, expected, rtol=1e-12)
+    assert new.history == history[1:] + (new.v,)  # the oldest command has acted, the new one joins
+    assert np.allclose(new.xi, np.array(state.xi) + DT * y, rtol=1e-12)  # the integral of what was measured
+
+
+def test_saturation_cuts_the_torque_feeds_the_prediction_what_acts_and_stops_the_integral(robot):
+    q, y = np.array([0.1, 0.4, -0.2]), np.array([2e-3, -1e-4, 1e-4])
+    free = dataclasses.replace(GAINS, delay_steps=1)
+    tau_free, s_free = orbital_torque(robot.params, free, ControllerState(), q, np.zeros(3), q - y, np.zeros(3),
+                                      np.zeros(3), DT, False)
+    limits = (0.5 * abs(tau_free[0]), 10 * abs(tau_free[1]), 10 * abs(tau_free[2]))  # joint 1 saturates
+    cut = dataclasses.replace(free, tau_max=limits)
+    tau, s_cut = orbital_torque(robot.params, cut, ControllerState(), q, np.zeros(3), q - y, np.zeros(3),
+                                np.zeros(3), DT, False)
+    # By hand: joint 1 at its limit with the law's sign, the others as computed.
+    assert tau[0] == pytest.approx(np.sign(tau_free[0]) * limits[0], rel=1e-15)
+    assert tau[1:] == pytest.approx(tau_free[1:], rel=1e-15)
+    # The feedback acceleration of the cut torque: v + M^-1 (tau_cut - tau), M at the measured point.
+    expected_v = np.array(s_free.v) + np.linalg.solve(robot.mass_matrix(q), np.array(tau) - np.array(tau_free))
+    assert np.allclose(s_cut.v, expected_v, rtol=1e-10) and s_cut.history == (s_cut.v,)
+    # Anti-windup: the saturated joint's integral stands, the others integrate.
+    assert s_cut.xi[0] == 0.0 and s_cut.xi[1:] == pytest.approx(tuple(DT * y[1:]), rel=1e-12)
+
+
+def test_the_payload_fit_finds_an_unknown_payload_from_the_motion(robot):
+    """The true arm with 4 kg at the tool, the law's model without: the fit recovers the plant's payload."""
+    from irb140.sim import plant
+
+    truth = robot.params.with_payload(4.0)
+    cfg = plant.PlantConfig(truth, friction=True)
+    gains = dataclasses.replace(GAINS, payload_window=0.05)
+    state = plant.initial_state(cfg, (0.1, 0.5, -0.3), (0.5, 0.4, -0.6))
+    memory = ControllerState()
+    for k in range(60):
+        t = k * DT
+        ref = (np.array([0.1, 0.5, -0.3]) + np.array([0.5, 0.4, -0.6]) * t, np.array([0.5, 0.4, -0.6]), np.zeros(3))
+        tau, memory = orbital_torque(robot.params, gains, memory, state.q, state.qd, *ref, DT)
+        state = plant.step(cfg, state, tau, DT)
+    assert memory.payload == pytest.approx(4.0, rel=2e-3)
 
 
 def test_tangential_feedback_is_limited_and_the_transversal_part_kept(robot):
@@ -132,12 +167,29 @@ def test_shaped_design_solves_the_riccati_equation_of_the_sampled_unit_double_in
     design = feedback_design(DT, w)
     assert (design.gains.wp[0], design.gains.wd[0], design.gains.wi[0]) == pytest.approx(tuple(k[0]), rel=1e-8)
     assert sorted(abs(z) for z in design.poles) == pytest.approx(sorted(abs(np.linalg.eigvals(a - b @ k))), rel=1e-8)
-    # Jacobi: the same weights on the system with the command in flight as a state.
-    az = np.block([[a, b], [np.zeros((1, 4))]])
-    bz = np.array([[0.0], [0.0], [0.0], [1.0]])
-    kz = riccati_gain(az, bz, scipy.linalg.block_diag(q, 0.0), r)
-    jacobi = feedback_design(DT, w, timing="jacobi").gains
-    assert (jacobi.wp[0], jacobi.wd[0], jacobi.wi[0], jacobi.wu[0]) == pytest.approx(tuple(kz[0]), rel=1e-8)
+    # The law predicts over the loop's delay: given weights give the same gains in any timing.
+    jacobi = feedback_design(DT, w, timing="jacobi", delay_steps=2).gains
+    assert (jacobi.wp, jacobi.wd, jacobi.wi) == (design.gains.wp, design.gains.wd, design.gains.wi)
+
+
+def test_the_default_design_is_the_lqr_slowed_for_its_delay_and_keeps_a_margin_for_one_more_sample():
+    from irb140.control.gains import DEFAULT_WEIGHTS, delay_scale, slowed, unit_loop
+
+    previous = np.inf
+    for delay in range(6):
+        scale = delay_scale(DT, delay)
+        w = slowed(DEFAULT_WEIGHTS, scale)
+        a = np.array([[1.0, DT, 0.0], [0.0, 1.0, 0.0], [DT, 0.0, 1.0]])
+        b = np.array([[DT**2 / 2], [DT], [0.0]])
+        k = riccati_gain(a, b, np.diag([1 / w.y_max**2, 1 / w.yd_max**2, 1 / w.xi_max**2]), np.array([[1 / w.a_max**2]]))
+        gains = feedback_design(DT, delay_steps=delay).gains
+        assert (gains.wp[0], gains.wd[0], gains.wi[0]) == pytest.approx(tuple(k[0]), rel=1e-8)
+        assert gains.wp[0] < previous  # a longer delay, a slower design
+        previous = gains.wp[0]
+        own = max(abs(np.linalg.eigvals(a - b @ k)))
+        # As declared the predicted loop has the design's poles (and zeros); one sample more decays.
+        assert max(abs(np.linalg.eigvals(unit_loop(k, DT, delay, delay)))) == pytest.approx(own, rel=1e-9)
+        assert max(abs(np.linalg.eigvals(unit_loop(k, DT, delay, delay + 1)))) < 1.0
 
 
 def test_lqr_gains_solve_the_discrete_riccati_equation():

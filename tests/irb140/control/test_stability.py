@@ -19,12 +19,15 @@ DT = SAMPLE_TIME
 Q_HC0 = (0.0, 1.3690, -1.0860)
 
 
-def growth_rate(robot, law, q0, timing="gauss-seidel", steps=60, skip=30, size=1e-6):
+def growth_rate(robot, law, q0, timing="gauss-seidel", steps=60, skip=30, size=1e-6, delay=0):
     """Per-step growth of a small perturbation of a held configuration, simulated on the true plant.
 
-    The torque is the law's (held over each 4 ms step; one step late under Jacobi timing); the
-    rate is measured after ``skip`` steps, when the slowest mode dominates.
+    The torque is the law's (held over each 4 ms step; one step late under Jacobi timing), from a
+    measurement ``delay`` steps old; the rate is measured after ``skip`` steps, when the slowest
+    mode dominates.
     """
+    from collections import deque
+
     cfg = plant.PlantConfig(robot.params, friction=False, joint_limits=False)
     zero = np.zeros(3)
     rng = np.random.default_rng(1)
@@ -32,9 +35,11 @@ def growth_rate(robot, law, q0, timing="gauss-seidel", steps=60, skip=30, size=1
     ref = (np.array(q0), zero, zero)
     memory = law.memory_point(ref, DT) if law.memory_point else np.zeros(law.memory_size)
     held = law.step(np.array(q0), zero, memory, ref)[0]
+    line = deque([(np.array(q0), zero)] * delay, maxlen=delay + 1)
     norms = []
     for _ in range(steps):
-        tau, memory = law.step(np.array(state.q), np.array(state.qd), memory, (np.array(q0), zero, zero))
+        line.append((np.array(state.q), np.array(state.qd)))
+        tau, memory = law.step(*line[0], memory, (np.array(q0), zero, zero))
         applied = held if timing == "jacobi" else tau
         held = tau
         state = plant.step(cfg, state, applied, DT)
@@ -46,9 +51,9 @@ def growth_rate(robot, law, q0, timing="gauss-seidel", steps=60, skip=30, size=1
     return float(np.exp(np.polyfit(k, np.log(norms[skip:]), 1)[0]))
 
 
-def radius(robot, law, q0, timing="gauss-seidel"):
+def radius(robot, law, q0, timing="gauss-seidel", delay=0):
     zero = np.zeros(3)
-    return max(abs(np.linalg.eigvals(closed_loop_matrix(robot.params, law, q0, zero, zero, DT, timing))))
+    return max(abs(np.linalg.eigvals(closed_loop_matrix(robot.params, law, q0, zero, zero, DT, timing, delay))))
 
 
 def test_the_diagonal_design_is_unstable_on_the_coupled_arm_as_the_linearisation_says(robot):
@@ -59,38 +64,47 @@ def test_the_diagonal_design_is_unstable_on_the_coupled_arm_as_the_linearisation
     assert growth_rate(robot, law, Q_HC0, size=1e-12, skip=20) == pytest.approx(rho, rel=5e-3)
 
 
-@pytest.mark.parametrize("timing", ["gauss-seidel", "jacobi"])
-def test_the_shaped_design_decays_at_its_linearised_rate(robot, timing):
+@pytest.mark.parametrize("timing, delay", [("gauss-seidel", 0), ("jacobi", 0), ("gauss-seidel", 2), ("jacobi", 2)])
+def test_the_shaped_design_decays_at_its_linearised_rate(robot, timing, delay):
     # Without the position filter, whose own pole (1 - L = 0.75) lies close to the slowest one
-    # of the loop (0.79) and would blur the measured rate.
-    gains = feedback_design(DT, timing=timing, noise_q=0.0).gains
+    # of the loop and would blur the measured rate. The nonlinear loop, simulated, against the
+    # spectral radius of its linearisation, as declared and with one sample more.
+    gains = feedback_design(DT, timing=timing, delay_steps=delay, noise_q=0.0).gains
     law = orbital_law(robot.params, gains, DT)
-    rho = radius(robot, law, Q_HC0, timing)
-    assert rho < 0.9
-    assert growth_rate(robot, law, Q_HC0, timing) == pytest.approx(rho, rel=5e-3)
+    for actual in (delay, delay + 1):
+        rho = radius(robot, law, Q_HC0, timing, actual)
+        assert rho < 0.97
+        steps = int(min(400, np.log(1e-6) / np.log(rho)))  # until 1e-6 of the start (1e-12 rad): close modes
+        assert growth_rate(robot, law, Q_HC0, timing, delay=actual, steps=steps, skip=steps // 2) == pytest.approx(
+            rho, rel=3e-3)
 
 
-def test_the_gauss_seidel_design_is_unstable_under_jacobi_timing(robot):
-    law = orbital_law(robot.params, feedback_design(DT, noise_q=0.0).gains, DT)
-    rho = radius(robot, law, Q_HC0, "jacobi")
+def test_the_faster_undelayed_design_is_unstable_with_one_sample_more(robot):
+    """Today's weights unslowed (the earlier default): one sample of delay more, and it diverges."""
+    from irb140.control.gains import DEFAULT_WEIGHTS
+
+    law = orbital_law(robot.params, feedback_design(DT, DEFAULT_WEIGHTS, noise_q=0.0).gains, DT)
+    rho = radius(robot, law, Q_HC0, "gauss-seidel", 1)
     assert rho > 1.2
-    assert growth_rate(robot, law, Q_HC0, "jacobi", size=1e-12, skip=20) == pytest.approx(rho, rel=5e-3)
+    assert growth_rate(robot, law, Q_HC0, delay=1, size=1e-12, skip=20) == pytest.approx(rho, rel=5e-3)
 
 
 @pytest.mark.parametrize("case", ["hc-s", "vc-s", "sl-s"])
-def test_max_spectral_radius_is_within_0_9_on_every_thesis_path(robot, case):
+def test_the_spectral_radius_stays_within_0_97_on_every_thesis_path_with_one_undeclared_sample(robot, case):
     planned = plan(load_scenario(SCENARIOS / f"{case}.toml"))
-    for timing in ("gauss-seidel", "jacobi"):
-        law = orbital_law(robot.params, feedback_design(DT, timing=timing).gains, DT)
-        assert along_plan(planned, law, DT, timing, samples=21).max_radius <= 0.9, timing
+    for timing, delay in (("gauss-seidel", 0), ("jacobi", 0), ("gauss-seidel", 3), ("jacobi", 3)):
+        law = orbital_law(robot.params, feedback_design(DT, timing=timing, delay_steps=delay).gains, DT)
+        for actual in (delay, delay + 1):
+            assert along_plan(planned, law, DT, timing, samples=11, delay=actual).max_radius < 0.97, (timing, actual)
 
 
 def test_the_shaped_design_stays_stable_with_the_rated_payload_and_inertia_errors(robot):
+    # The payload fit held: the feedback alone against the model error.
     planned = plan(load_scenario(SCENARIOS / "hc-s.toml"))
-    for timing in ("gauss-seidel", "jacobi"):
-        law = orbital_law(robot.params, feedback_design(DT, timing=timing).gains, DT)
+    for timing, delay in (("gauss-seidel", 0), ("jacobi", 0), ("jacobi", 3)):
+        law = orbital_law(robot.params, feedback_design(DT, timing=timing, delay_steps=delay).gains, DT)
         for truth in (robot.params.with_payload(6.0), robot.params.scaled(0.8), robot.params.scaled(1.25)):
-            assert along_plan(planned, law, DT, timing, plant=truth, samples=11).max_radius < 1.0, timing
+            assert along_plan(planned, law, DT, timing, plant=truth, samples=11, delay=delay).max_radius < 1.0, timing
 
 
 def test_linearisation_of_the_orbital_law_matches_the_closed_form(robot):
@@ -104,8 +118,8 @@ def test_linearisation_of_the_orbital_law_matches_the_closed_form(robot):
     frictionless = type(robot.params)(viscous=(0.0, 0.0, 0.0))
     mat = closed_loop_matrix(frictionless, law, Q_HC0, zero, zero, DT)
     got = sorted(abs(np.linalg.eigvals(mat)))
-    # The last command, the last velocity and the last reference acceleration are memory only
-    # (poles at 0); the position filter's error decays on its own, by 1 - L per step.
+    # The last velocity and the last measurement are memory only (poles at 0); the position
+    # filter's error decays on its own, by 1 - L per step.
     filter_pole = 1.0 - design.gains.position_filter
     expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 9 + [filter_pole] * 3)
     assert got == pytest.approx(expected, abs=2e-4)

@@ -207,43 +207,6 @@ def test_kernel_piece_evaluation_equals_the_python_profile(sd, where, dt, floor,
         assert close(profile.advance(x, dt, floor), profile._advance_python(x, dt, floor))
 
 
-@needs_kernel
-@settings(max_examples=300, deadline=None)
-@given(
-    q=st.tuples(st.floats(-2.0, 2.0), st.floats(-1.5, 1.5), st.floats(-2.0, 0.8)),
-    qd=rates,
-    offset=st.tuples(*[st.floats(-0.05, 0.05)] * 3),
-    qdd_ref=st.tuples(*[st.floats(-30.0, 30.0)] * 3),
-    xi=st.tuples(*[st.floats(-1e-3, 1e-3)] * 3),
-    timing=st.sampled_from(("gauss-seidel", "jacobi")),
-    position_filter=st.sampled_from((1.0, 0.25)),
-    tangential_max=st.sampled_from((0.0, 0.5, 100.0)),
-    started=st.booleans(),
-    friction_compensation=st.booleans(),
-)
-def test_kernel_orbital_law_equals_the_python_law(robot, q, qd, offset, qdd_ref, xi, timing, position_filter,
-                                                  tangential_max, started, friction_compensation):
-    """The orbital law compiled and in Python, in both timings, with and without the position
-    filter, the tangential limit (binding at 0.5 m/s^2), the friction compensation and the memory
-    of a previous sample: the same torques and the same next state, to rounding."""
-    from irb140.control.controllers import FeedbackGains
-
-    base = feedback_design(SAMPLE_TIME, timing=timing).gains
-    gains = FeedbackGains(base.wp, base.wd, base.wi, base.wu, timing, base.integral_max, tangential_max, position_filter)
-    state = ControllerState(xi, (0.3, -0.2, 0.1), tuple(x + 1e-4 for x in q) if started else None, qd,
-                            tuple(0.9 * a for a in qdd_ref) if started else None)
-    q_ref = tuple(a + b for a, b in zip(q, offset))
-    qd_ref = tuple(0.9 * v for v in qd)
-    args = (robot.params, gains, state, q, qd, q_ref, qd_ref, qdd_ref, SAMPLE_TIME, friction_compensation)
-    tau, new = orbital_torque(*args)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(kernel, "KERNEL", None)
-        tau_py, new_py = orbital_torque(*args)
-    assert close(tau, tau_py, rel=1e-11)
-    for name in ("xi", "v", "q_hat", "qd_last", "qdd_ref_last"):
-        assert close(getattr(new, name), getattr(new_py, name), rel=1e-11), name
-
-
 def _assert_the_python_step(cfg, start, tau, dt):
     """plant.step with the kernel gives the pure-Python step's state, modes, stops and first limit
     (to rounding); returns the kernel's."""

@@ -39,7 +39,8 @@ def _accelerations(params, q, qd, tau, stuck, direction):
     free = [i for i in range(3) if i not in stuck]
     friction = np.zeros(3)
     for i in free:
-        sign = np.sign(qd[i]) if qd[i] != 0.0 else direction[i]
+        # The direction it moves in over the integration (until its stop event): smooth up to the event.
+        sign = direction[i] if i in direction else np.sign(qd[i])
         friction[i] = fc[i] * sign + fv[i] * qd[i]
     rhs = np.asarray(tau) - h - friction
     qdd = np.zeros(3)
@@ -67,6 +68,10 @@ def _partition(params, q, qd, tau, candidates, moving_direction):
     raise AssertionError("reference: the joints at rest found no consistent partition")
 
 
+#: Joint speed below which a joint counts as at rest at the start of a step (rad/s).
+REST = 1e-9
+
+
 def reference_step(params, q, qd, tau, dt, rtol=1e-11, atol=1e-13):
     """Advance ``(q, qd)`` over ``dt`` with ``tau`` held; returns the new ``(q, qd)``.
 
@@ -75,13 +80,16 @@ def reference_step(params, q, qd, tau, dt, rtol=1e-11, atol=1e-13):
     params : RobotParameters
         Robot (dynamics and friction coefficients).
     q, qd : array of 3
-        State at the start (rad, rad/s); a joint with ``qd == 0`` exactly is at rest.
+        State at the start (rad, rad/s); a joint with ``|qd| < REST`` is at rest.
     tau : array of 3
         Joint torques held over the step (N m).
     dt : float
         Step (s).
     """
     t, q, qd = 0.0, np.array(q, float), np.array(qd, float)
+    # A joint creeping slower than REST (a sample that ended just as it stopped) starts at rest: its
+    # stop event would otherwise sit at the interval's start, where the integrator cannot resolve it.
+    qd[np.abs(qd) < REST] = 0.0
     direction = {i: float(np.sign(qd[i])) for i in range(3) if qd[i] != 0.0}
     stuck, direction = _partition(params, q, qd, tau, [i for i in range(3) if qd[i] == 0.0], direction)
     fc = np.asarray(params.coulomb)
