@@ -507,6 +507,15 @@ def declare_controller(slave, friction_compensation: bool, qdd_note: str = "") -
     slave.declare(["model_scale"], "parameter", unit="1", description="scale on the model's masses and inertias")
 
 
+def declare_feedforward(slave, note: str = "") -> None:
+    """Declare the feed-forward inputs (the reference where the torque acts) both controllers take."""
+    for name in FEEDFORWARD_INPUTS:
+        setattr(slave, name, 0.0)
+    slave.declare(vector("q_ff"), "input", unit="rad", description=f"reference where the torque acts{note}")
+    slave.declare(vector("qd_ff"), "input", unit="rad/s", description=f"its velocity{note}")
+    slave.declare(vector("qdd_ff"), "input", unit="rad/s2", description=f"its acceleration{note}")
+
+
 def controller_model(slave):
     """The controller's model estimates (thesis parameters scaled by ``model_scale``)."""
     from irb140.model.parameters import RobotParameters

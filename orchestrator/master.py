@@ -54,7 +54,8 @@ class RunResult:
         ``stop_when``, ``stop_time`` or ``error``.
     error : str
         For ``stopped_by = "error"``: ``divergence`` (a non-finite or guarded
-        output) or ``unit`` (a unit's step failed); empty otherwise.
+        output), ``unit`` (a unit's step failed) or ``interrupted`` (Ctrl-C);
+        empty otherwise.
     message : str
         Why the run stopped early (empty when completed).
     wall_time_s : float
@@ -253,8 +254,10 @@ def run(
     layout = _Layout.of(system, descriptions, order, wired)
     result = RunResult(names=layout.names, rows=[], step=system.step, order=order)
     t0 = _time.perf_counter()
+    stop = _Interrupt()
     try:
-        _step(system, wired, layout, out, extra, result, progress)
+        with stop:
+            _step(system, wired, layout, out, extra, result, progress, stop)
     except (UnitError, DivergenceError) as err:
         result.completed, result.stopped_by, result.message = False, "error", str(err)
         result.error = "divergence" if isinstance(err, DivergenceError) else "unit"
@@ -262,7 +265,37 @@ def run(
         result.wall_time_s = _time.perf_counter() - t0
         for u in units.values():
             u.close()
+    if stop.requested:
+        t = result.steps * system.step
+        result.completed, result.stopped_by, result.error = False, "error", "interrupted"
+        result.message = f"interrupted by the user at t = {t:.3f} s ({result.steps} steps recorded)"
     return result
+
+
+class _Interrupt:
+    """While a run steps (in the main thread), Ctrl-C (SIGINT) asks it to stop after the step in
+    progress instead of raising inside a unit: the run keeps what it recorded."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous = None
+
+    def __enter__(self) -> "_Interrupt":
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._request)
+        return self
+
+    def _request(self, _signum, _frame) -> None:
+        self.requested = True
+
+    def __exit__(self, *exc) -> None:
+        if self._previous is not None:
+            import signal
+
+            signal.signal(signal.SIGINT, self._previous)
 
 
 def check_units(system: SystemSpec, engine: str = "fmu") -> None:
@@ -367,7 +400,8 @@ class _Layout:
 
 
 def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[list[float]],
-          extra: list[list[float]], result: RunResult, progress: Callable[[float], None] | None) -> None:
+          extra: list[list[float]], result: RunResult, progress: Callable[[float], None] | None,
+          stop: "_Interrupt | None" = None) -> None:
     """The master loop: step every unit at each communication point and record a row, until a stop
     condition holds or the stop time is reached (``result`` is filled in place)."""
     h = system.step
@@ -430,6 +464,8 @@ def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[li
                 return
         if k >= n_steps:
             result.completed, result.stopped_by = True, "stop_time"
+            return
+        if stop is not None and stop.requested:
             return
         if progress is not None and k % 250 == 0:
             progress(k / n_steps)

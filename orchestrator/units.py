@@ -225,6 +225,7 @@ class FmuUnit(Unit):
         self._dir = str(extracted(pathlib.Path(fmu), name))
         self._fmu = None
         self._fatal = False
+        self._initialising = False  # fmi2EnterInitializationMode succeeded: fmi2Terminate may follow
 
     def _detail(self, since: int, fallback: str) -> str:
         """The first error the FMU logged since message ``since`` (the unit's own words)."""
@@ -294,6 +295,7 @@ class FmuUnit(Unit):
     def initialize(self, start_time: float, stop_time: float) -> None:
         self._call("setupExperiment", self._fmu.setupExperiment, None, start_time, stop_time)
         self._call("initialisation", self._fmu.enterInitializationMode)
+        self._initialising = True
         self._call("initialisation", self._fmu.exitInitializationMode)
 
     def _failed(self, status: int, since: int, what: str, call: str) -> UnitError:
@@ -361,7 +363,9 @@ class FmuUnit(Unit):
     def close(self) -> None:
         if self._fmu is not None and self._fmu.component is not None and not self._fatal:
             # Closing must not hide the error that ended a run: a failure here is logged, not raised.
-            for what, call in (("terminate", self._fmu.terminate), ("freeInstance", self._fmu.freeInstance)):
+            # An instance never initialised is freed without fmi2Terminate (FMI 2.0 allows none there).
+            calls = (("terminate", self._fmu.terminate),) if self._initialising else ()
+            for what, call in calls + (("freeInstance", self._fmu.freeInstance),):
                 try:
                     call()
                 except Exception as err:  # noqa: BLE001 - fmpy raises bare Exceptions
@@ -384,6 +388,7 @@ class DirectUnit(Unit):
             raise UnitError(f"unit {name}: {str(fmu)!r} is not a pythonfmu FMU; use the fmu engine")
         self._module_name = module_file.read_text().strip()
         self._slave = None
+        self._initialising = False
 
     def instantiate(self) -> None:
         resources = str(self._resources)
@@ -424,6 +429,7 @@ class DirectUnit(Unit):
     def initialize(self, start_time: float, stop_time: float) -> None:
         self._guard("setupExperiment", self._slave.setup_experiment, start_time, stop_time, None)
         self._guard("initialisation", self._slave.enter_initialization_mode)
+        self._initialising = True
         self._guard("initialisation", self._slave.exit_initialization_mode)
 
     # The accessors call the unit's own accessor bound once to a list of value references (the
@@ -478,12 +484,12 @@ class DirectUnit(Unit):
             raise UnitError(f"unit {self.name}: step at t = {time:.4f} s was discarded")
 
     def close(self) -> None:
-        if self._slave is not None:
+        if self._slave is not None and self._initialising:
             try:
                 self._slave.terminate()
             except Exception as err:  # noqa: BLE001 - the unit's own error, or a bug in it
                 _log.warning("unit %s: terminate failed while closing: %s", self.name, err)
-            self._slave = None
+        self._slave = None
 
 
 ENGINES = {"fmu": FmuUnit, "direct": DirectUnit}

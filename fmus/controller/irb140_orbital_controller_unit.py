@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from operator import attrgetter
 
-from irb140_unit_support import CONTROLLER_INPUTS, FEEDFORWARD_INPUTS, ContractUnit, FmiError, controller_model, declare_controller, values, vector
+from irb140_unit_support import CONTROLLER_INPUTS, FEEDFORWARD_INPUTS, ContractUnit, declare_feedforward, FmiError, controller_model, declare_controller, values, vector
 
 from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS, ControllerState, FeedbackGains, orbital_torque
 
@@ -57,11 +57,7 @@ class IRB140OrbitalControllerUnit(ContractUnit):
         super().__init__(**kwargs)
         defaults = self.build.get("controller_defaults", {})
         declare_controller(self, friction_compensation=True)
-        for name in FEEDFORWARD_INPUTS:
-            setattr(self, name, 0.0)
-        self.declare(vector("q_ff"), "input", unit="rad", description="reference where the torque acts")
-        self.declare(vector("qd_ff"), "input", unit="rad/s", description="its velocity")
-        self.declare(vector("qdd_ff"), "input", unit="rad/s2", description="its acceleration")
+        declare_feedforward(self)
         for name, (unit, description) in GAINS.items():
             for i in (1, 2, 3):
                 setattr(self, f"{name}{i}", float(defaults.get(f"{name}{i}", 0.0)))

@@ -1,8 +1,9 @@
 """FMI 2.0 co-simulation unit: PD control with gravity compensation (thesis Section 2.4).
 
 The same connectors as the orbital controller, so that one replaces the
-other by changing only the FMU in the system description (``qdd_ref1..3``
-are accepted and unused):
+other by changing only the FMU in the system description (``qdd_ref1..3`` and
+the feed-forward reference ``q_ff1..3``, ``qd_ff1..3``, ``qdd_ff1..3`` are
+accepted and unused):
 
     tau = G^(q) + Kp (q* - q) + Kd (qd* - qd) [+ F^(qd*)]      ((2.32), erratum 5)
 
@@ -15,7 +16,7 @@ validation gains Kp = 150, Kd = 50 (Section 3.3); ``friction_compensation``
 
 from __future__ import annotations
 
-from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, controller_model, declare_controller, diagonal_gains, values, vector
+from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, declare_feedforward, controller_model, declare_controller, diagonal_gains, values, vector
 
 from irb140.control.controllers import pd_gravity_torque
 
@@ -34,6 +35,7 @@ class IRB140PDControllerUnit(ContractUnit):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         declare_controller(self, friction_compensation=False, qdd_note=" (unused)")
+        declare_feedforward(self, note=" (unused)")
         for i in (1, 2, 3):
             setattr(self, f"kp{i}", THESIS_KP)
             setattr(self, f"kd{i}", THESIS_KD)

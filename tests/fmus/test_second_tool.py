@@ -133,10 +133,10 @@ def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, 
     assert np.max(np.abs(q[1:n + 1] - data[:n, 1:4])) < 1e-9
 
 
-def test_fmpy_simulate_ssp_cannot_set_the_scenario_text(packages):
+def test_fmpy_simulate_ssp_runs_the_package_its_trajectory_unit_carrying_its_scenario(packages):
     # fmpy's own SSP simulator takes one parameter set as an argument (it ignores the package's
-    # bindings) and has no String support in set_value: the trajectory unit cannot get its
-    # scenario. The README says so; this test notices when fmpy changes.
+    # bindings) and has no String support in set_value: the trajectory unit plans the scenario it
+    # carries in its resources. Given the trajectory unit's own bindings, the package steps.
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import read_ssd
 
@@ -145,5 +145,7 @@ def test_fmpy_simulate_ssp_cannot_set_the_scenario_text(packages):
     parameter_set = trajectory.parameterBindings[0].parameterValues[0]
     for p in parameter_set.parameters:
         p.name = f"trajectory.{p.name}"  # simulate_ssp matches parameters by their component path
-    with pytest.raises(Exception, match="Unsupported type: String"):
-        simulate_ssp(str(packages["sl-s"]), stop_time=0.008, step_size=0.004, parameter_set=parameter_set)
+    assert not any(p.type == "String" for p in parameter_set.parameters)
+    result = simulate_ssp(str(packages["sl-s"]), stop_time=0.012, step_size=0.004, parameter_set=parameter_set)
+    assert len(result) >= 3 and np.isfinite(result["trajectory.s"]).all()
+    assert 0.45 <= result["trajectory.s"][0] <= 0.65  # projected onto the line: its scenario was planned

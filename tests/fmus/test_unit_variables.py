@@ -30,14 +30,15 @@ CONTRACT = {
         "input": JOINT_STATE,
         "output": three("q_meas", unit="rad") | three("qd_meas", unit="rad/s"),
         "parameter": {"resolution": ("Real", "rad"), "noise_q": ("Real", "rad"), "noise_qd": ("Real", "rad/s"),
-                      "seed": ("Integer", None), "differenced": ("Boolean", None), "delay_steps": ("Integer", None)},
+                      "seed": ("Integer", None), "differenced": ("Boolean", None), "delay_steps": ("Integer", None),
+                      "timing": ("Integer", None)},
     },
     "trajectory": {
         "input": JOINT_STATE,
         "output": REFERENCE | FEEDFORWARD | {"s": ("Real", "1"), "s_ref": ("Real", "1"), "sd": ("Real", "1/s"),
                                              "segment": ("Integer", None), "done": ("Boolean", None)},
         "parameter": {"scenario": ("String", None), "scenario_file": ("String", None), "phase_window": ("Real", "m"),
-                      "lead_steps": ("Integer", None)},
+                      "lead_steps": ("Integer", None), "timing": ("Integer", None)},
     },
     "controller": {
         "input": JOINT_STATE | REFERENCE | FEEDFORWARD,
@@ -49,10 +50,10 @@ CONTRACT = {
            "payload_window": ("Real", "s")} | three("tau_max", unit="N.m"),
     },
     "pd_controller": {
-        "input": JOINT_STATE | REFERENCE,
+        "input": JOINT_STATE | REFERENCE | FEEDFORWARD,
         "output": three("tau", unit="N.m"),
         "parameter": {"friction_compensation": ("Boolean", None), "model_scale": ("Real", "1")}
-        | three("kp", unit="N.m/rad") | three("kd", unit="N.m.s/rad"),
+        | three("kp", unit="N.m/rad") | three("kd", unit="N.m.s/rad") | {"timing": ("Integer", None)},
     },
 }
 

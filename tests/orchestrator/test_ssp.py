@@ -36,12 +36,14 @@ def package(system_data, tmp_path_factory):
 
 def test_the_package_is_valid_ssp_1_0_as_fmpy_reads_it(package, system_data):
     ssd = read_ssd(str(package), validate=True)  # fmpy's reader, validating against its XSDs
-    assert ssd.version == "1.0" and ssd.name == "sl-s"
+    assert ssd.version == "1.0" and ssd.name == "sl_s"  # an identifier: OMSimulator takes no other
+    assert read_ssp(package, package.parent / "read").name == "sl-s"  # the name as given, kept
     components = {c.name: c for c in ssd.system.elements}
     assert set(components) == {u["name"] for u in system_data["units"]} == {"trajectory", "controller", "plant", "sensor"}
     for unit in system_data["units"]:
         md = read_model_description(unit["fmu"])
-        expected = {(v.name, v.causality) for v in md.modelVariables if v.causality in ("input", "output", "parameter")}
+        expected = {(v.name, v.causality) for v in md.modelVariables if v.causality in ("input", "output", "parameter")
+                    and (v.type != "String" or v.name in unit["parameters"])}  # a String nobody sets: left out
         comp = components[unit["name"]]
         assert {(c.name, c.kind) for c in comp.connectors} == expected
         assert comp.source == f"resources/{pathlib.Path(unit['fmu']).name}"
@@ -125,7 +127,7 @@ def _repack(package: pathlib.Path, out: pathlib.Path, edit) -> pathlib.Path:
         (lambda p, d: d / "missing.ssp", "file not found"),
         (lambda p, d: (d / "x.ssp").write_text("not a zip") and d / "x.ssp", "not a zip archive"),
         (lambda p, d: zipfile.ZipFile(d / "e.ssp", "w").close() or d / "e.ssp", "no SystemStructure.ssd inside"),
-        (lambda p, d: _repack(p, d / "v.ssp", lambda t: t.replace('version="1.0" name="sl-s"', 'name="sl-s"')),
+        (lambda p, d: _repack(p, d / "v.ssp", lambda t: t.replace('version="1.0" name="sl_s"', 'name="sl_s"')),
          "not valid SSP 1.0"),
         (lambda p, d: _repack(p, d / "t.ssp", lambda t: t.replace(
             'endElement="plant" endConnector="tau1" />',

@@ -92,6 +92,12 @@ RESULT_COLUMNS = ("status", "completed", "as_planned", "reached_end", "tracking_
                   "peak_torque_Nm", "peak_joint_speed_ratio", "steps", "loop_time_s", "case_time_s", "message")
 
 
+def went_as_planned(row: dict) -> bool:
+    """A study row's run did what its plan asked (``as_planned``: completed, or only the joint speed
+    excess the plan itself asks for; a row written before that column, ``completed``)."""
+    return bool(row.get("as_planned", row.get("completed")))
+
+
 def run_closed_loop(case: ClosedLoopCase) -> dict:
     """Plan, build and run one case; its metrics (a failure is a result: ``status = "error"``)."""
     from irb140.planning.plans import plan_text

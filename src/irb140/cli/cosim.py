@@ -21,7 +21,7 @@ import numpy as np
 from irb140.sim.analysis import (TRACKING_THRESHOLD, RunMetrics, Status, Trace, as_planned, limit_excess, metrics,
                                  run_status)
 from irb140.errors import IRB140Error
-from irb140.control.controllers import TIMINGS
+from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS
 from irb140.control.gains import feedback_design, pd_gains_for_plan
 from irb140.control.motion import segments_of, start_configuration
 from irb140.model.parameters import Q_MAX, Q_MIN, SAMPLE_TIME
@@ -55,7 +55,7 @@ def default_fmu_dir() -> pathlib.Path:
     return base / "irb140-topp" / "fmus"
 
 
-def connections(sensor: bool = False, feedforward: bool = True) -> list[str]:
+def connections(sensor: bool = False) -> list[str]:
     """The thesis's Fig. 5.1 wiring: plant -> trajectory -> controller -> plant (through the sensor, if
     any), and the feed-forward reference from the trajectory unit to the orbital controller."""
     out = []
@@ -73,8 +73,7 @@ def connections(sensor: bool = False, feedforward: bool = True) -> list[str]:
             f"trajectory.qdd_ref{i} -> controller.qdd_ref{i}",
             f"controller.tau{i} -> plant.tau{i}",
         ]
-    if feedforward:
-        out += [f"trajectory.{name}{i} -> controller.{name}{i}" for name in ("q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
+    out += [f"trajectory.{name}{i} -> controller.{name}{i}" for name in ("q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
     return out
 
 
@@ -230,6 +229,11 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
     told = overrides.get("controller", {})
     timing = int(told.get("timing", 1 if options.mode == "jacobi" else 0)) if orbital else 0
     delay = int(told.get("delay_steps", measurement_delay(options.mode, overrides.get("sensor") if sensor else None)))
+    if timing not in (0, 1):
+        raise IRB140Error(f"controller.timing = {timing}: must be 0 (Gauss-Seidel) or 1 (Jacobi)")
+    if orbital and not 0 <= delay <= MAX_DELAY_STEPS:
+        raise IRB140Error(f"controller.delay_steps = {delay}: must be a whole number of samples from 0 to "
+                          f"{MAX_DELAY_STEPS} (the sensor's delay, plus one under a Jacobi master)")
     controller: dict = {"friction_compensation": options.friction, "model_scale": options.model_scale}
     controller |= controller_parameters(plan, options, timing, delay) if orbital else controller_parameters(plan, options)
     stop = options.stop_time if options.stop_time is not None else 2.0 * plan.period + 1.0
@@ -260,7 +264,7 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
         "stop_when": ["trajectory.done", "plant.at_limit"],
         "mode": options.mode,
         "units": units,
-        "connections": connections(sensor, orbital),
+        "connections": connections(sensor),
         "guards": [{"variable": f"plant.q{i}", "abs_max": 50.0} for i in (1, 2, 3)]
         + [{"variable": f"plant.qd{i}", "abs_max": 100.0} for i in (1, 2, 3)],
     }

@@ -1,7 +1,8 @@
 """Entry point of the ``irb140`` command.
 
 Every error the library raises on purpose (:class:`irb140.errors.IRB140Error`)
-becomes one line on stderr and exit code 2, without a traceback.
+becomes one line on stderr and exit code 2, without a traceback; with ``--json``
+also one JSON object on stdout, ``{"status": "error", "message": ...}``.
 """
 
 from __future__ import annotations
@@ -32,15 +33,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 success, 2 bad input)."""
+    from irb140.cli import output
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    output.JSON_PRINTED = False
     try:
         return int(args.execute(args) or 0)
     except (IRB140Error, OrchestratorError) as err:
-        print(f"irb140 {args.command}: error: {err}", file=sys.stderr)
+        _failure(args, "error", str(err))
         return 2
     except KeyboardInterrupt:
-        print(f"irb140 {args.command}: interrupted", file=sys.stderr)
+        _failure(args, "interrupted", "interrupted by the user")
         return 130
     except BrokenPipeError:
         # The reader closed the pipe (`irb140 plan ... | head`): stop quietly, as the shell's tools
@@ -48,6 +52,16 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+
+
+def _failure(args: argparse.Namespace, status: str, message: str) -> None:
+    """One stderr line; with ``--json`` also one JSON object on stdout (what a script reads), unless
+    the command printed its own before it failed."""
+    print(f"irb140 {args.command}: {'error: ' if status == 'error' else ''}{message}", file=sys.stderr)
+    from irb140.cli import output
+
+    if getattr(args, "json", False) and not output.JSON_PRINTED:
+        output.print_json({"status": status, "message": message})
 
 
 if __name__ == "__main__":

@@ -31,9 +31,15 @@ def dumps(obj: Any) -> str:
     return json.dumps(strict_json(obj), indent=2, allow_nan=False)
 
 
+#: Whether this process has printed its JSON object (a command prints exactly one).
+JSON_PRINTED = False
+
+
 def print_json(obj: dict) -> None:
     """Print exactly one JSON object on stdout (non-finite numbers become null)."""
+    global JSON_PRINTED
     sys.stdout.write(dumps(obj) + "\n")
+    JSON_PRINTED = True
 
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:

@@ -9,7 +9,8 @@ row per sample, appended as each finishes: Ctrl-C keeps them, ``--resume`` runs 
 ``robustness.json`` (success rate, p50/p95/max of the period, the deviation from the path and
 the peak torque, the worst samples with their values) and ``robustness.png`` (histograms).
 
-Exit codes: 0 every sample completed; 1 some did not; 2 bad input; 3 samples lost with their
+Exit codes: 0 every sample went as planned (completed, or limits_exceeded only by the joint speed
+its own plan asks for); 1 some did not; 2 bad input; 3 samples lost with their
 workers; 130 interrupted.
 """
 
@@ -74,12 +75,13 @@ def uncertainty_table(scenario_path: str, file: str | None) -> tuple[dict | None
 
 def summarise(rows: list[dict], samples: int, worst_count: int = 5) -> dict:
     """The study's numbers from its rows (see the module docstring for the JSON shape)."""
+    from irb140.cli.cases import went_as_planned
     from irb140.study.statistics import percentiles, success_rate, worst
 
     out: dict = {"samples": samples, "finished": len(rows),
-                 "success_rate": success_rate([bool(r.get("completed")) for r in rows])}
+                 "success_rate": success_rate([went_as_planned(r) for r in rows])}
     for column, name in METRICS:
-        out[name] = percentiles([r.get(column) for r in rows if column != "period_s" or r.get("completed")])
+        out[name] = percentiles([r.get(column) for r in rows if column != "period_s" or went_as_planned(r)])
     out["counts"] = {}
     for r in rows:
         status = r.get("status") or "error"
@@ -165,4 +167,6 @@ def execute(args: argparse.Namespace) -> int:
         print(f"results in {store.csv_path}, {out / 'robustness.json'}")
     if code is not None:
         return code
-    return 0 if data["counts"].get("completed", 0) == args.samples else 1
+    from irb140.cli.cases import went_as_planned
+
+    return 0 if len(rows) == args.samples and all(went_as_planned(r) for r in rows) else 1

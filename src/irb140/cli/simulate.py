@@ -36,33 +36,57 @@ def add_parser(sub) -> None:
     p.set_defaults(execute=execute, parser=p)
 
 
-def add_loop_options(p) -> None:
-    """The closed-loop options ``simulate`` and ``sweep`` share."""
-    p.add_argument("--mode", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
-                   help="master timing: Gauss-Seidel (units in dependency order, default) or Jacobi "
-                        "(every unit reads the previous step's values); the gains are designed for it")
-    p.add_argument("--controller", choices=("orbital", "pd"), default="orbital",
+#: The loop options' defaults (None in the parser, so that an option given with its default value is
+#: still seen as given: an .ssp package refuses every loop option).
+LOOP_DEFAULTS = {"mode": "gauss-seidel", "controller": "orbital", "initial_velocity": "rest", "model_scale": 1.0,
+                 "gain_scale": 1.0}
+
+
+def add_loop_options(p, mode_default: str = "gauss-seidel") -> None:
+    """The closed-loop options ``simulate`` and ``export-ssp`` share."""
+    p.add_argument("--mode", choices=("gauss-seidel", "jacobi"), default=None,
+                   help="master timing: Gauss-Seidel (units in dependency order) or Jacobi (every unit reads the "
+                        f"previous step's values); the gains are designed for it (default {mode_default})")
+    p.add_argument("--controller", choices=("orbital", "pd"), default=None,
                    help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation (2.32)")
-    p.add_argument("--initial-velocity", choices=("rest", "reference"), default="rest",
-                   help="start at rest (thesis) or with the reference velocity")
+    p.add_argument("--initial-velocity", choices=("rest", "reference"), default=None,
+                   help="start at rest (thesis, default) or with the reference velocity")
     p.add_argument("--no-friction", action="store_true", help="no friction in the plant (nor compensation)")
-    p.add_argument("--model-scale", type=float, default=1.0, help="scale on the controller's model (mismatch)")
-    p.add_argument("--gain-scale", type=float, default=1.0, help="scale on the feedback gains")
+    p.add_argument("--model-scale", type=float, default=None, help="scale on the controller's model (mismatch; 1)")
+    p.add_argument("--gain-scale", type=float, default=None, help="scale on the feedback gains (1)")
     p.add_argument("--stop-time", type=float, default=None, help="s (default: 2 x planned period + 1 s)")
     p.add_argument("--set", action="append", default=[], metavar="UNIT.NAME=VALUE", dest="overrides",
                    help="a parameter of a unit, e.g. plant.payload=6 or sensor.noise_q=1e-4 (repeatable; "
                         "any sensor parameter adds the sensor unit)")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
+    p.set_defaults(mode_default=mode_default)
+
+
+def given_loop_options(args: argparse.Namespace) -> list[str]:
+    """The loop options given on the command line (their flags)."""
+    flags = {"mode": "--mode", "controller": "--controller", "initial_velocity": "--initial-velocity",
+             "model_scale": "--model-scale", "gain_scale": "--gain-scale", "stop_time": "--stop-time",
+             "fmu_dir": "--fmu-dir"}
+    out = [flag for key, flag in flags.items() if getattr(args, key, None) is not None]
+    if getattr(args, "no_friction", False):
+        out.append("--no-friction")
+    if getattr(args, "overrides", None):
+        out.append("--set")
+    return out
 
 
 def loop_options(args: argparse.Namespace, engine: str | None = None):
     """:class:`irb140.cli.cosim.SimOptions` from the shared options."""
     from irb140.cli.cosim import SimOptions, parse_override
 
+    def value(key):
+        got = getattr(args, key)
+        return got if got is not None else LOOP_DEFAULTS[key]
+
     return SimOptions(
-        engine=engine or args.engine, mode=args.mode, controller=args.controller,
-        initial_velocity=args.initial_velocity, friction=not args.no_friction, model_scale=args.model_scale,
-        gain_scale=args.gain_scale, stop_time=args.stop_time,
+        engine=engine or args.engine, mode=args.mode or args.mode_default, controller=value("controller"),
+        initial_velocity=value("initial_velocity"), friction=not args.no_friction, model_scale=value("model_scale"),
+        gain_scale=value("gain_scale"), stop_time=args.stop_time,
         overrides=tuple(parse_override(text) for text in args.overrides),
     )
 
@@ -75,7 +99,7 @@ def execute(args: argparse.Namespace) -> int:
     if pathlib.Path(args.scenario).suffix.lower() == ".ssp":
         from irb140.cli.ssp import load_package, reject_loop_options
 
-        reject_loop_options(args, args.parser)
+        reject_loop_options(args)
         out = output_dir(args.out)
         with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:
             system, planned, options = load_package(args.scenario, pathlib.Path(tmp), args.engine)

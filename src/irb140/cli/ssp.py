@@ -31,14 +31,6 @@ if TYPE_CHECKING:
 #: its ``scenario`` nor its ``scenario_file`` parameter is set).
 PACKAGED_SCENARIO = "scenario.toml"
 
-#: The loop options of ``simulate`` that a package fixes (they cannot be given with an .ssp).
-PACKAGE_FIXES = {
-    "mode": "--mode", "controller": "--controller", "initial_velocity": "--initial-velocity",
-    "no_friction": "--no-friction", "model_scale": "--model-scale", "gain_scale": "--gain-scale",
-    "stop_time": "--stop-time", "overrides": "--set", "fmu_dir": "--fmu-dir",
-}
-
-
 def add_parser(sub) -> None:
     """Register the ``export-ssp`` command."""
     from irb140.cli.simulate import add_loop_options
@@ -46,8 +38,7 @@ def add_parser(sub) -> None:
     p = sub.add_parser("export-ssp", help="write the closed loop of a scenario as an SSP 1.0 package")
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--out", required=True, metavar="DIR", help="folder for <scenario name>.ssp")
-    add_loop_options(p)
-    p.set_defaults(mode="jacobi")
+    add_loop_options(p, mode_default="jacobi")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(execute=execute)
 
@@ -136,17 +127,19 @@ def execute(args: argparse.Namespace) -> int:
     return 0
 
 
-def reject_loop_options(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
-    """A package fixes the system: refuse the loop options that would change it.
+def reject_loop_options(args: argparse.Namespace) -> None:
+    """A package fixes the system: refuse every loop option given (even at its default value).
 
     Raises
     ------
     IRB140Error
         Naming the first such option.
     """
-    for key, flag in PACKAGE_FIXES.items():
-        if getattr(args, key, None) != parser.get_default(key):
-            raise IRB140Error(f"{flag}: an .ssp package fixes the system; give loop options with a scenario file")
+    from irb140.cli.simulate import given_loop_options
+
+    given = given_loop_options(args)
+    if given:
+        raise IRB140Error(f"{given[0]}: an .ssp package fixes the system; give loop options with a scenario file")
 
 
 def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str) -> tuple[dict, "Plan", "SimOptions"]:

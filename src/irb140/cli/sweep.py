@@ -10,7 +10,8 @@ Ctrl-C keeps them and ``--resume`` runs the missing ones. Writes ``sweep.png`` (
 the original path against the period, the trade-off the thesis tunes by hand in §7.2.2) and,
 with pyarrow, ``sweep.parquet``.
 
-Exit codes: 0 every case completed; 1 some case did not (tracking failed, not reached, joint
+Exit codes: 0 every case went as planned (completed, or limits_exceeded only by the joint speed
+its own plan asks for); 1 some case did not (tracking failed, not reached, joint
 limit, diverged, error); 2 bad input; 3 cases lost with their workers (``--resume``); 130
 interrupted.
 """
@@ -131,7 +132,9 @@ def execute(args: argparse.Namespace) -> int:
         _print_table(rows, keys, total, resumed, tally, outcome, store.csv_path, parquet)
     if code is not None:
         return code
-    return 0 if tally.get("completed", 0) == total else 1
+    from irb140.cli.cases import went_as_planned
+
+    return 0 if len(rows) == total and all(went_as_planned(r) for r in rows) else 1
 
 
 @dataclass(frozen=True)
@@ -202,7 +205,9 @@ def _print_table(rows, keys, total, resumed, tally, outcome, csv_path, parquet) 
 
 
 def _plot(rows: list[dict], keys: list[str], out: pathlib.Path) -> None:
-    ok = [r for r in rows if r.get("completed")]
+    from irb140.cli.cases import went_as_planned
+
+    ok = [r for r in rows if went_as_planned(r)]
     if not ok:
         return
     from irb140.plotting import plot_sweep

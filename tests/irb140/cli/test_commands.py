@@ -152,7 +152,7 @@ def test_reproduce_exits_1_naming_a_case_that_should_complete_and_did_not(monkey
     def one_stops(files, run_, folder, *args, **kwargs):  # the real runs, with hc-r's turned into a stop
         runs = real(files, run_, folder, *args, **kwargs)
         summary, planned = runs["hc-r"]
-        runs["hc-r"] = ({**summary, "status": "stopped", "completed": False}, planned)
+        runs["hc-r"] = ({**summary, "status": "stopped", "completed": False, "as_planned": False}, planned)
         return runs
 
     monkeypatch.setattr(reproduce_parts, "simulate_cases", one_stops)
@@ -161,7 +161,9 @@ def test_reproduce_exits_1_naming_a_case_that_should_complete_and_did_not(monkey
     lines = proc.stderr.strip().splitlines()
     assert lines == ["irb140 reproduce: 1 case(s) that should complete did not: table5.2/hc-r (stopped)"]
     out = json.loads(proc.stdout)["table5.2"]  # everything is still printed
-    assert out["hc"]["r"]["status"] == "stopped" and out["hc"]["s"]["completed"]
+    assert out["hc"]["r"]["status"] == "stopped" and out["hc"]["s"]["as_planned"]
+    # The thesis's hc splines exceed joint 3's speed limit on the true circle: as planned, not completed.
+    assert out["hc"]["s"]["status"] == "limits_exceeded" and out["sl"]["s"]["completed"]
 
 
 BAD = {

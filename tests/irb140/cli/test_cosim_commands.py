@@ -77,13 +77,21 @@ def test_build_fmus_validates(tmp_path):
 
 
 def test_gains_command_reports_the_spectral_radii_along_the_path():
-    out = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--json").stdout)
+    out = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--json", "--samples", "21").stdout)
     assert out["design_max_abs_pole"] < 0.9 and out["max_spectral_radius"] <= 0.9
-    assert out["max_spectral_radius_jacobi"] > 1.0  # the Gauss-Seidel design cannot take the delay
-    jacobi = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--timing", "jacobi", "--json").stdout)
-    assert jacobi["max_spectral_radius_jacobi"] <= 0.9 and jacobi["gains"]["wu"][0] > 0.0
-    pd = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--controller", "pd", "--json").stdout)
-    assert pd["max_spectral_radius"] <= 0.9 and min(pd["gains"]["kp_Nm_per_rad"]) > 1000.0
+    assert out["loop_delay_steps"] == 0 and 0.9 < out["max_spectral_radius_one_sample_more"] < 0.97
+    jacobi = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--timing", "jacobi", "--delay-steps", "2",
+                            "--samples", "21", "--json").stdout)
+    assert jacobi["loop_delay_steps"] == 3 and jacobi["unit_parameters"]["delay_steps"] == 2
+    assert jacobi["max_spectral_radius"] < 0.97 and jacobi["max_spectral_radius_one_sample_more"] < 0.97
+    assert jacobi["gains"]["wp_per_s2"][0] < out["gains"]["wp_per_s2"][0]  # slowed for its longer delay
+    # Given weights are used as given: today's fast weights lose their stability to one sample more.
+    fast = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--y-max", "3e-5", "--samples", "21", "--json").stdout)
+    assert fast["time_scale"] is None and fast["max_spectral_radius_one_sample_more"] > 1.2
+    pd = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--controller", "pd", "--json", "--samples", "21").stdout)
+    assert pd["max_spectral_radius"] <= 0.95 and pd["max_spectral_radius_one_sample_more"] <= 0.98
+    assert min(pd["gains"]["kp_Nm_per_rad"]) > 1000.0
+    assert run("gains", str(THESIS / "hc-s.toml"), "--delay-steps", "9").returncode == 2
 
 
 def assert_period_close(simulated: float, planned: float, zero_start: bool) -> None:
@@ -103,7 +111,10 @@ def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
     for path, row in thesis.TABLE_5_2.items():
         for case, value in row.items():
             got = table[path][case]
-            assert got["completed"] and got["status"] == "completed", (path, case)
+            # The thesis's hc splines ask joint 3 for more than its speed limit (erratum 1): those
+            # runs end limits_exceeded, as planned; the others complete.
+            expected = "limits_exceeded" if path == "hc" else "completed"
+            assert got["as_planned"] and got["status"] == expected, (path, case)
             # Zero starts follow the planned time law; a start from rest at the boundary
             # velocity costs a few milliseconds (the feedback's tool acceleration along the path
             # is limited to 100 m/s^2).

@@ -61,7 +61,7 @@ def test_a_sweep_on_a_remote_cluster_equals_the_local_run(cluster, fmu_dir, tmp_
                  "--out", str(tmp_path / "remote"), "--json")
     assert remote.returncode == 0, remote.stderr
     out = json.loads(remote.stdout)
-    assert out["workers"] == 2 and out["counts"] == {"completed": 4}
+    assert out["workers"] == 2 and out["counts"] == {"limits_exceeded": 4}  # hc-v: as planned (erratum 1)
     local = run("sweep", str(CH7), "--param", PARAM, "--workers", "1", "--fmu-dir", str(fmu_dir),
                 "--out", str(tmp_path / "local"))
     assert local.returncode == 0, local.stderr

@@ -46,7 +46,7 @@ def test_a_sensor_parameter_adds_the_sensor_unit(capsys, fmu_dir, tmp_path):
                             "--set", "sensor.resolution=6e-6")
     assert code == 0 and out["status"] == "completed"
     assert out["units"][-1] == "sensor" and out["order"][0] == "sensor"
-    assert out["parameters"]["sensor"] == {"noise_q": 1e-4, "resolution": 6e-6}
+    assert out["parameters"]["sensor"] == {"noise_q": 1e-4, "resolution": 6e-6, "timing": 0}
     # The errors are those of the true arm, a noise-free 0.005 mm nominally.
     assert 1e-5 < out["max_task_error_m"] < 5e-4
 
@@ -129,12 +129,15 @@ def test_without_the_phase_window_an_arm_stuck_by_friction_never_starts(capsys, 
         ("plant.friction=maybe", "'maybe' is not true or false"),
         ("plant.payload", "expected UNIT.NAME=VALUE"),
         ("plant.payload=-2", "payload = -2.0 must be a non-negative mass in kg"),
-        ("sensor.velocity=guessed", "velocity = 'guessed'"),
+        ("sensor.velocity=guessed", "unit sensor has no parameter 'velocity'"),
+        ("sensor.differenced=maybe", "'maybe' is not true or false"),
+        ("controller.timing=2", "timing = 2: must be 0 (Gauss-Seidel) or 1 (Jacobi)"),
+        ("controller.wd1=-5", "feedback gains wd must be non-negative"),
     ],
 )
 def test_every_bad_override_is_one_line_exit_2_and_runs_nothing(capsys, fmu_dir, tmp_path, override, needle):
     code, out, err = simulate(capsys, fmu_dir, tmp_path, THESIS / "sl-s.toml", "--set", override)
-    assert code == 2 and out is None
+    assert code == 2 and out["status"] == "error" and needle in out["message"]  # --json: one object
     lines = err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], err
     assert not (tmp_path / "results.csv").exists()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import zipfile
 
 import pytest
@@ -18,18 +19,21 @@ def test_a_package_runs_bit_identically_to_its_scenario(fmu_dir, tmp_path, scena
     info = json.loads(proc.stdout)
     package = tmp_path / f"{scenario}.ssp"
     assert info["ssp"] == str(package) and info["mode"] == mode and info["step_s"] == 0.004
-    assert info["units"] == ["trajectory", "controller", "plant"] and info["connections"] == 24
+    # Fig. 5.1's 24 connections and the 9 of the feed-forward reference.
+    assert info["units"] == ["trajectory", "controller", "plant"] and info["connections"] == 33
     from_package = run("simulate", str(package), "--out", str(tmp_path / "ssp"), "--no-plots", "--json")
     from_scenario = run("simulate", str(THESIS / f"{scenario}.toml"), "--out", str(tmp_path / "toml"), "--mode", mode,
                         "--fmu-dir", str(fmu_dir), "--no-plots", "--json")
-    assert from_package.returncode == from_scenario.returncode == 0, from_package.stderr + from_scenario.stderr
+    # hc-s: the thesis's spline exceeds joint 3's speed limit on the true circle (limits_exceeded, 1).
+    expected = 1 if scenario == "hc-s" else 0
+    assert from_package.returncode == from_scenario.returncode == expected, from_package.stderr + from_scenario.stderr
     for name in ("results.csv", "recording.csv"):
         assert (tmp_path / "ssp" / name).read_bytes() == (tmp_path / "toml" / name).read_bytes()
     a, b = json.loads(from_package.stdout), json.loads(from_scenario.stdout)
     for key in ("wall_time_s", "real_time_factor"):
         a.pop(key), b.pop(key)
     assert a == b  # the same summary: scenario name, mode, controller, gains, parameters
-    assert a["scenario"] == scenario and a["mode"] == mode and a["completed"]
+    assert a["scenario"] == scenario and a["mode"] == mode and a["as_planned"]
 
 
 def test_a_scenario_named_with_a_slash_is_packaged_under_a_file_name(fmu_dir, tmp_path):
@@ -55,7 +59,12 @@ def test_the_package_carries_the_gains_of_its_timing(fmu_dir, tmp_path):
         assert f"gains for {mode} timing" in proc.stdout
         with zipfile.ZipFile(tmp_path / mode / "vc-s.ssp") as zf:
             ssd = zf.read("SystemStructure.ssd").decode()
-        assert '<ssv:Parameter name="timing">\n' in ssd and f'<ssv:String value="{mode}" />' in ssd
+            assert "resources/scenario.toml" in zipfile.ZipFile(zf.open("resources/trajectory.fmu")).namelist()
+        # Integers only (OMSimulator drops String parameters): the timing, on every unit with inputs.
+        timing = re.findall(r'<ssv:Parameter name="timing">\s*<ssv:(\w+) value="(\w+)"', ssd)
+        assert timing == [("Integer", str(int(mode == "jacobi")))] * 2  # the trajectory and the controller
+        assert "ssv:String" not in ssd
+        assert '<ssd:System name="vc_s"' in ssd and 'description="oms-ma" stepSize="0.004"' in ssd
 
 
 def test_export_uses_the_loop_options(fmu_dir, tmp_path):
@@ -66,7 +75,7 @@ def test_export_uses_the_loop_options(fmu_dir, tmp_path):
     sim = run("simulate", str(tmp_path / "sl-s.ssp"), "--out", str(tmp_path / "run"), "--no-plots", "--json")
     out = json.loads(sim.stdout)
     assert out["controller"] == "pd" and out["units"] == ["trajectory", "controller", "plant", "sensor"]
-    assert out["parameters"]["sensor"] == {"noise_q": 1e-4} and set(out["gains"]) == {"kp", "kd"}
+    assert out["parameters"]["sensor"] == {"noise_q": 1e-4, "timing": 1} and set(out["gains"]) == {"kp", "kd"}
 
 
 @pytest.mark.parametrize("option", [["--mode", "jacobi"], ["--set", "plant.payload=6"], ["--stop-time", "1"]])

@@ -30,7 +30,9 @@ def test_a_sweep_runs_its_grid_as_dask_tasks_and_writes_every_result(fmu_dir, tm
                "--fmu-dir", str(fmu_dir), "--out", str(tmp_path), "--json")
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    assert out["workers"] == 2 and out["ran"] == 3 and out["counts"] == {"completed": 3} and out["missing"] == []
+    # The thesis's hc-v spline into the arc asks joint 3 for more than its speed limit: as planned.
+    assert out["workers"] == 2 and out["ran"] == 3 and out["counts"] == {"limits_exceeded": 3} and out["missing"] == []
+    assert all(c["as_planned"] for c in out["cases"])
     by_r = {c[RADIUS]: c for c in out["cases"]}
     assert set(by_r) == {0.03, 0.04, 0.08}
     # The trade-off of Section 7.2.2: a larger arc is faster and deviates more.
