@@ -391,6 +391,12 @@ def optimal(run: Run) -> Section:
             "max_joint_error_rad": d["max_joint_error_rad"],
             "max_task_error_m": d["max_task_error_m"],
             "peak_torque_Nm": max(d["peak_torque_Nm"]),
+            "peak_joint_speed_ratio": d["peak_joint_speed_ratio"],
+            # Under velocity limits alone the profile is the bound curve, kinks included: the arm
+            # cannot take a kink within 5 % of the speed limit (an accepted outcome, in a note).
+            "velocity_only_overshoot": (lim.qdd_max is None and lim.tau_max is None
+                                        and d["status"] == "limits_exceeded"
+                                        and (d.get("limit_excess") or {}).get("quantity") == "joint speed"),
         }
         if run.out is not None:
             from irb140.plotting import plot_plan
@@ -409,6 +415,12 @@ def optimal(run: Run) -> Section:
     notes = [f"Every limit holds between the gridpoints too: the worst constraint ratio on a grid 100× finer than "
              f"the planning grid is {max(r['worst_ratio_100x'] for r in results.values()):.7f}.",
              f"{done} of {len(results)} optimal profiles complete in closed loop through the FMUs."]
+    kinked = [n for n, r in results.items() if r["velocity_only_overshoot"]]
+    if kinked:
+        notes.append(f"{', '.join(kinked)} (velocity limits only) end limits_exceeded: the profile is the velocity "
+                     "bound curve itself, with its kinks, and the arm overshoots the joint speed limit there, to "
+                     f"{max(results[n]['peak_joint_speed_ratio'] for n in kinked):.3f} times it; acceleration "
+                     "limits (the s, v and r cases) leave the loop the room it needs.")
     if gains:
         notes.insert(0, f"Under the velocity limits alone (the thesis's), the time-optimal profiles take "
                         f"{-100 * max(gains):.0f}–{-100 * min(gains):.0f} % less time than the thesis's hand-tuned splines "
@@ -436,7 +448,8 @@ def optimal(run: Run) -> Section:
                             [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES])] if run.out else []),
         csv={"optimal.csv": (header, csv_rows),
              "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()})},
-        failed=[f"{k} ({r['status']})" for k, r in results.items() if k != "smooth" and not r["completed"]]
+        failed=[f"{k} ({r['status']})" for k, r in results.items()
+                if k != "smooth" and not (r["completed"] or r["velocity_only_overshoot"])]
         + [f"smooth/{n}/{kind} ({r['status']})" for n, pair in smooth.items() for kind, r in pair.items()
            if r["status"] != "completed"],
     )

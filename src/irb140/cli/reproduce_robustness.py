@@ -223,8 +223,8 @@ def tables(results: list[dict]) -> list:
 
 
 #: Columns of ``robustness.csv``, one row per run.
-CSV_KEYS = ("case", "controller", "perturbation", "status", "period_s", "planned_period_s", "max_task_error_m",
-            "max_joint_error_rad", "peak_torque_Nm", "message")
+CSV_KEYS = ("case", "controller", "perturbation", "status", "as_planned", "period_s", "planned_period_s",
+            "max_task_error_m", "max_joint_error_rad", "peak_torque_Nm", "peak_joint_speed_ratio", "message")
 
 
 def csv_table(results: list[dict]) -> tuple[list[str], list[list]]:

@@ -155,9 +155,35 @@ def test_the_scenario_torque_limits_are_the_actuators_and_a_margin_keeps_the_loo
     assert out["max_task_error_m"] < 1e-3
 
 
+STRESS = {
+    "Jacobi, 9 kg, undeclared sensor delay": ("vc-s", ["--mode", "jacobi", "--set", "plant.payload=9",
+                                                       "--set", "sensor.delay_steps=2", "--set", "controller.delay_steps=0"]),
+    "gains x3": ("sl-s", ["--gain-scale", "3"]),
+    "gains x3, Jacobi": ("vc-s", ["--gain-scale", "3", "--mode", "jacobi"]),
+    "actuators weaker than the model knows": ("sl-s", ["--set", "plant.tau_max2=200", "--set", "plant.tau_max3=80",
+                                                        "--set", "controller.tau_max2=0", "--set", "controller.tau_max3=0"]),
+    "inertia x2 unknown": ("vc-s", ["--set", "plant.inertia_scale=2"]),
+    "undeclared 3 samples": ("sl-s", ["--set", "sensor.delay_steps=3", "--set", "controller.delay_steps=0"]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(STRESS))
+def test_a_run_built_to_break_the_loop_never_reports_completed_beyond_its_limits(capsys, fmu_dir, tmp_path, name):
+    case, args = STRESS[name]
+    code, out, _ = simulate(capsys, fmu_dir, tmp_path, THESIS / f"{case}.toml", *args)
+    if out["status"] == "completed":
+        assert code == 0 and out["peak_joint_speed_ratio"] <= 1.05
+        limits = [out["parameters"]["plant"].get(f"tau_max{i}", 0.0) for i in (1, 2, 3)]
+        assert all(t <= 1.05 * m for t, m in zip(out["peak_torque_Nm"], limits) if m)
+    else:
+        assert code != 0 and out["message"]
+
+
 def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
     code = main(["reproduce", "--only", "robustness", "--cases", "sl-s", "--json", "--out", str(tmp_path),
                  "--fmu-dir", str(fmu_dir), "--workers", "2"])
+    from irb140.cli.reproduce_robustness import TORQUE_LIMITS
+
     out = strict(capsys.readouterr().out)["robustness"]
     assert code == 0
     cases = out["cases"]
@@ -172,6 +198,12 @@ def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
         assert orbital["nominal"]["max_task_error_m"] <= 0.5e-3
         assert orbital["encoder + noise"]["peak_torque_Nm"] <= 1.6 * orbital["nominal"]["peak_torque_Nm"]
         assert case["pd"]["nominal"]["max_task_error_m"] > 10 * orbital["nominal"]["max_task_error_m"]
+        for controller in ("orbital", "pd"):  # a completed run kept within 1.05 x its limits
+            for label, run in case[controller].items():
+                if run["status"] == "completed":
+                    assert run["peak_joint_speed_ratio"] <= 1.05, (controller, label)
+                    if label.startswith("tau-limited"):
+                        assert all(t <= 1.05 * m for t, m in zip(run["peak_torque_by_joint_Nm"], TORQUE_LIMITS))
     worst = {(w["controller"], w["perturbation"]): w for w in out["worst"]}
     assert worst[("orbital", "nominal")]["not_completed"] == 0
     assert (tmp_path / "robustness.csv").read_text().count("\n") == 2 * 2 * 7 + 2 + 1
@@ -200,3 +232,52 @@ def test_nan_never_reaches_json():
 
     text = dumps({"a": math.nan, "b": [math.inf, 1.0], "c": {"d": -math.inf}})
     assert strict(text) == {"a": None, "b": [None, 1.0], "c": {"d": None}}
+
+
+@pytest.mark.parametrize("engine", ["fmu", "direct"])
+def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(fmu_dir, tmp_path, engine):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    # An arm held by friction that never starts (no phase window): it would run to its stop time.
+    args = [sys.executable, "-m", "irb140.cli.main", "simulate", str(THESIS / "hc-s.toml"), "--out", str(tmp_path),
+            "--fmu-dir", str(fmu_dir), "--engine", engine, "--no-plots", "--json", "--stop-time", "600",
+            "--set", "trajectory.phase_window=0", "--set", f"plant.coulomb1={1.1 * COULOMB[0]!r}"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(8.0)  # the units instantiated and stepping
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    data = strict(out)
+    assert data["status"] == "interrupted" and data["message"].startswith("interrupted by the user at t = ")
+    assert data["steps"] > 10 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    rows = (tmp_path / "results.csv").read_text().strip().splitlines()
+    assert len(rows) == data["steps"] + 1 and strict((tmp_path / "summary.json").read_text())["status"] == "interrupted"
+    assert os.path.getsize(tmp_path / "recording.csv") > 0
+
+
+def test_a_commanded_torque_beyond_the_actuators_limit_is_limits_exceeded(capsys, fmu_dir, tmp_path):
+    # The plant's joint 2 limited to 150 N m, the controller not told (it saturates at nothing): it
+    # commands what it wants, the actuator gives what it can.
+    code, out, err = simulate(capsys, fmu_dir, tmp_path, THESIS / "sl-s.toml", "--set", "plant.tau_max2=150",
+                              "--set", "controller.tau_max2=0")
+    assert code == 1 and out["status"] == "limits_exceeded" and not out["completed"] and not out["as_planned"]
+    excess = out["limit_excess"]
+    assert excess["quantity"] == "torque" and excess["joint"] == 2 and excess["ratio"] > 1.05
+    assert out["message"].startswith("joint 2's torque reached ") and "times its limit 150 N m, at t = " in out["message"]
+    assert out["peak_torque_Nm"][1] == pytest.approx(excess["peak"]) and out["peak_applied_torque_Nm"][1] <= 150.0
+    # Told its actuators' limits (the default), the controller saturates at them: within the limits.
+    code, out, _ = simulate(capsys, fmu_dir, tmp_path / "told", THESIS / "sl-s.toml", "--set", "plant.tau_max2=150")
+    assert out["peak_torque_Nm"][1] <= 150.0 + 1e-9 and out["limit_excess"] is None
+
+
+def test_a_run_faster_than_a_joint_allows_is_limits_exceeded(capsys, fmu_dir, tmp_path):
+    # The thesis's hc-f spline asks joint 3 for 1.085 times its speed limit on the true circle.
+    code, out, _ = simulate(capsys, fmu_dir, tmp_path, THESIS / "hc-f.toml")
+    assert code == 1 and out["status"] == "limits_exceeded" and out["as_planned"]
+    assert out["limit_excess"]["quantity"] == "joint speed" and out["limit_excess"]["joint"] == 3
+    assert out["peak_joint_speed_ratio"] == pytest.approx(out["limit_excess"]["ratio"])
+    assert out["peak_joint_speed_ratio"] == pytest.approx(out["planned_max_bound_ratio"], rel=0.01)
