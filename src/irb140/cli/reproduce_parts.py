@@ -238,8 +238,9 @@ def chapter_6(run: Run) -> Section:
             "status": d["status"],
             "corner_angle_deg": d["connections"][0]["corner_angle_deg"],
             "peak_torque_Nm": d["peak_torque_Nm"],
+            "as_planned": d["as_planned"],
             "actuator_limited": {k: ch6_limited[key][0][k] for k in
-                                 ("status", "period_s", "max_joint_error_rad", "max_task_error_m")},
+                                 ("status", "as_planned", "period_s", "max_joint_error_rad", "max_task_error_m")},
         }
         for key, (d, _) in ch6.items()
     }

@@ -142,10 +142,12 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     for corner in ("hc+sl", "vc+sl"):
         boundary, zero = ch6[f"{corner}/boundary"], ch6[f"{corner}/zero"]
         assert boundary["max_joint_error_rad"] > 10 * zero["max_joint_error_rad"]
-        assert max(boundary["peak_torque_Nm"]) == boundary["peak_torque_Nm"][0] > 2000.0
+        # forcing the turn takes several times joint 1's 300 N m
+        assert max(boundary["peak_torque_Nm"]) == boundary["peak_torque_Nm"][0] > 3 * 300.0
         assert boundary["actuator_limited"]["status"] == "tracking_failed"
-        assert zero["actuator_limited"]["status"] == "completed"
-    assert ch6["hc+vc/boundary"]["actuator_limited"]["status"] == "completed"
+        # (the hc spline asks joint 3 for more than its speed limit: limits_exceeded, as planned)
+        assert zero["actuator_limited"]["as_planned"] and zero["as_planned"]
+    assert ch6["hc+vc/boundary"]["actuator_limited"]["as_planned"]
     assert ch6["hc+vc/boundary"]["max_joint_error_rad"] < 1e-3
     assert not any(ch6[f"{p}/zero"]["tracking_failed"] for p in ("hc+sl", "vc+sl", "hc+vc"))
     ch7 = out["chapter7"]
@@ -166,7 +168,9 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
         assert bang["planned_period_s"] <= soft["planned_period_s"] <= 1.15 * bang["planned_period_s"], name
         # Away from the joints' velocity reversals (Coulomb steps) the profile sets the torque rate.
         if name != "hc-r":  # hc-r's start from rest onto a moving reference sets it for both
-            assert soft["peak_torque_rate_off_reversals_Nm_s"] * 5.0 <= bang["peak_torque_rate_off_reversals_Nm_s"], name
+            # (4.4x on vc-s, 7.9x on hc-s, 18x on sl-s with the delay-tolerant gains; the faster gains
+            # before them amplified the bang-bang jumps more)
+            assert soft["peak_torque_rate_off_reversals_Nm_s"] * 4.0 <= bang["peak_torque_rate_off_reversals_Nm_s"], name
     assert (tmp_path / "smooth" / "hc-s" / "plan.png").stat().st_size > 10_000
     for name, r in opt.items():
         assert r["worst_ratio_100x"] <= 1.0 + 1e-6, name  # every limit holds between the gridpoints too

@@ -28,9 +28,32 @@ QD = (3.4907, 3.4907, 4.5379)
 
 
 def velocity_lower_bound(jp, s_range):
-    """The velocity-only optimum's period: integral of 1 / sd_max(s), integrated adaptively."""
-    f = lambda s: 1.0 / bound_curve(jp, [s], QD).sd_max[0]  # noqa: E731
-    return quad(f, *s_range, limit=400, epsrel=1e-10)[0]
+    """The velocity-only optimum's period: integral of 1 / sd_max(s) = max_j |phi_j'(s)| / qd_max_j.
+
+    The integrand has kinks where the binding joint changes and where its phi' crosses zero; they
+    are located (a dense scan, then root finding) and integrated between adaptively (quad alone,
+    across a sharp kink, can miss its tolerance by 1e-5).
+    """
+    from scipy.optimize import brentq
+
+    def terms(s):
+        return np.abs(np.array(jp.evaluate(float(s))[1])) / np.array(QD)
+
+    scan = np.linspace(*s_range, 4001)
+    values = np.array([terms(x) for x in scan])
+    binding = values.argmax(axis=1)
+    signs = np.sign([jp.evaluate(float(x))[1][j] for x, j in zip(scan, binding)])
+    kinks = []
+    for k in np.flatnonzero((binding[1:] != binding[:-1]) | (signs[1:] != signs[:-1])):
+        lo, hi = scan[k], scan[k + 1]
+        i, j = binding[k], binding[k + 1]
+        if i != j:  # where the two joints' terms cross
+            kinks.append(brentq(lambda x: terms(x)[i] - terms(x)[j], lo, hi, xtol=1e-14))
+        else:  # where the binding joint's phi' crosses zero
+            kinks.append(brentq(lambda x: jp.evaluate(float(x))[1][i], lo, hi, xtol=1e-14))
+    f = lambda s: terms(s).max()  # noqa: E731
+    edges = [s_range[0], *sorted(kinks), s_range[1]]
+    return sum(quad(f, a, b, limit=200, epsrel=1e-12)[0] for a, b in zip(edges[:-1], edges[1:]) if b > a)
 
 
 @pytest.mark.parametrize(
