@@ -123,3 +123,48 @@ def test_linearisation_of_the_orbital_law_matches_the_closed_form(robot):
     filter_pole = 1.0 - design.gains.position_filter
     expected = sorted([abs(z) for z in design.poles] * 3 + [0.0] * 9 + [filter_pole] * 3)
     assert got == pytest.approx(expected, abs=2e-4)
+
+
+def one_step_matrix(robot, law, q0, timing, delay, h=1e-7):
+    """The Jacobian, by central differences, of one 4 ms step of the whole nonlinear loop held at a
+    configuration: the plant's own integrator (plant.step, friction off), the law, the line of
+    delayed measurements and, under Jacobi, the torque in flight. Independent of the linearisation
+    (c2d of the continuous plant, the law apart), which the plant's friction (viscous, with no
+    Coulomb friction, constant away from rest) is also in."""
+    # Viscous friction on, as in the linearisation; no Coulomb friction (it would stick the arm at rest).
+    import dataclasses
+
+    cfg = plant.PlantConfig(dataclasses.replace(robot.params, coulomb=(0.0, 0.0, 0.0)), joint_limits=False)
+    zero = np.zeros(3)
+    ref = (np.array(q0), zero, zero)
+    memory0 = law.memory_point(ref, DT)
+    held = law.step(np.array(q0), zero, memory0, ref)[0]
+    n_m = law.memory_size
+    flight = 3 if timing == "jacobi" else 0
+    z0 = np.concatenate([np.tile(np.concatenate([q0, zero]), delay + 1), memory0, held[:flight]])
+
+    def step(z):
+        states = [z[6 * k:6 * k + 6] for k in range(delay + 1)]  # now, one step ago, ...
+        memory = z[6 * (delay + 1):6 * (delay + 1) + n_m]
+        seen = states[delay]
+        tau, memory = law.step(seen[:3], seen[3:], memory, ref)
+        applied = z[6 * (delay + 1) + n_m:] if flight else tau
+        state = plant.initial_state(cfg, tuple(states[0][:3]), tuple(states[0][3:]))
+        state = plant.step(cfg, state, tuple(applied), DT)
+        now = np.concatenate([state.q, state.qd])
+        return np.concatenate([now, *states[:delay], memory, tau[:flight]])
+
+    cols = [(step(z0 + h * e) - step(z0 - h * e)) / (2 * h) for e in np.eye(len(z0))]
+    return np.array(cols).T
+
+
+@pytest.mark.parametrize("timing, delay", [("gauss-seidel", 0), ("jacobi", 0), ("gauss-seidel", 2), ("jacobi", 1)])
+def test_the_linearisation_equals_finite_differences_of_the_whole_one_step_loop(robot, timing, delay):
+    for actual in (delay, delay + 1):  # as declared, and one sample more
+        gains = feedback_design(DT, timing=timing, delay_steps=delay).gains
+        law = orbital_law(robot.params, gains, DT)
+        zero = np.zeros(3)
+        linear = closed_loop_matrix(robot.params, law, Q_HC0, zero, zero, DT, timing, actual)
+        numeric = one_step_matrix(robot, law, Q_HC0, timing, actual)
+        rho, rho_fd = (max(abs(np.linalg.eigvals(m))) for m in (linear, numeric))
+        assert rho_fd == pytest.approx(rho, rel=2e-4), (timing, delay, actual)
