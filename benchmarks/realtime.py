@@ -62,11 +62,14 @@ def command_time(scenario: pathlib.Path, engine: str, fmu_dir: pathlib.Path, rep
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            subprocess.run(
+            done = subprocess.run(
                 [sys.executable, "-m", "irb140.cli.main", "simulate", str(scenario), "--out", tmp,
                  "--engine", engine, "--fmu-dir", str(fmu_dir)],
-                check=True, capture_output=True,
+                capture_output=True, text=True,
             )
+            # 0 completed; 1 the thesis's hc splines' joint speed excess, as planned: a whole run either way.
+            if done.returncode not in (0, 1):
+                raise SystemExit(f"simulate failed: {done.stderr.strip()}")
             elapsed = time.perf_counter() - t0
         best = elapsed if best is None else min(best, elapsed)
     return best

@@ -94,3 +94,21 @@ def test_bad_packages_and_scenarios_give_one_line_errors(fmu_dir, tmp_path):
     assert_one_line_error(run("export-ssp", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "c"),
                               "--fmu-dir", str(fmu_dir)), "segments[0].profile")
     assert not (tmp_path / "c" / "bad.ssp").exists()
+
+
+@pytest.mark.parametrize("override, needle", [("controller.wp1=-1", "feedback gains wp must be non-negative"),
+                                              ("plant.q0_2=5", "initial q2 = 5.0 rad lies outside the joint limits"),
+                                              ("controller.timing=3", "timing = 3: must be 0")])
+def test_export_checks_every_value_it_writes_as_simulate_does(fmu_dir, tmp_path, override, needle):
+    proc = run("export-ssp", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--set", override,
+               "--fmu-dir", str(fmu_dir), "--json")
+    assert_one_line_error(proc, needle)
+    assert json.loads(proc.stdout) == {"status": "error", "message": proc.stderr.split("error: ", 1)[1].strip()}
+    assert not list(tmp_path.glob("*.ssp"))
+
+
+def test_a_loop_option_given_at_its_default_value_is_still_refused_with_a_package(fmu_dir, tmp_path):
+    assert run("export-ssp", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir)).returncode == 0
+    for option in (["--mode", "gauss-seidel"], ["--controller", "orbital"], ["--gain-scale", "1"]):
+        proc = run("simulate", str(tmp_path / "sl-s.ssp"), "--out", str(tmp_path / "run"), *option)
+        assert_one_line_error(proc, f"{option[0]}: an .ssp package fixes the system")
