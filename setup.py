@@ -1,11 +1,10 @@
-"""The one compiled part of the package (``irb140.model._kernel``): the plant's Runge–Kutta step,
-the hot-path dynamics and the time-optimal planner's passes.
+"""The compiled part of the package: ``irb140._core``, the Python face of the numeric core
+(``src/irb140/core``, plain C, which the native FMUs link too), and for now the planner's
+compiled passes ``irb140.model._kernel``.
 
-Everything else is in pyproject.toml. The extension is optional: without a C compiler the
-install goes on and the plant, the controller and the planner run their pure-Python code (the
-same results).
-The build writes the digest of the kernel's sources into it, so that a kernel left stale by an
-edit of those sources is noticed at import and not used (``irb140.model.kernel``).
+Everything else is in pyproject.toml. The build writes the digest of the core's sources into the
+extension, so that a build left stale by an edit of those sources is refused at import
+(``irb140.binding``) with the command that rebuilds it.
 """
 
 import hashlib
@@ -14,17 +13,30 @@ import pathlib
 from setuptools import Extension, setup
 
 HERE = pathlib.Path(__file__).resolve().parent
-SOURCES = ["src/irb140/model/_kernel.c", "src/irb140/model/dynamics_generated.h"]
-DIGEST = hashlib.sha256(b"".join((HERE / s).read_bytes() for s in SOURCES)).hexdigest()
+CORE = sorted(str(p.relative_to(HERE)) for p in (HERE / "src/irb140/core").glob("*.[ch]"))
+BINDING = ["src/irb140/_core.c"]
+DIGEST = hashlib.sha256(b"".join((HERE / s).read_bytes() for s in sorted(CORE + BINDING))).hexdigest()
+KERNEL = ["src/irb140/model/_kernel.c", "src/irb140/core/dynamics_generated.h"]
+KERNEL_DIGEST = hashlib.sha256(b"".join((HERE / s).read_bytes() for s in KERNEL)).hexdigest()
+FLAGS = ["-std=c99", "-O2", "-fno-fast-math", "-ffp-contract=off"]
 
 setup(
     ext_modules=[
         Extension(
+            "irb140._core",
+            sources=BINDING + [s for s in CORE if s.endswith(".c")],
+            depends=[s for s in CORE if s.endswith(".h")],
+            include_dirs=["src/irb140/core"],
+            define_macros=[("IRB140_CORE_DIGEST", f'"{DIGEST}"')],
+            extra_compile_args=FLAGS,
+        ),
+        Extension(
             "irb140.model._kernel",
-            sources=SOURCES[:1],
-            depends=SOURCES[1:],
-            define_macros=[("IRB140_KERNEL_DIGEST", f'"{DIGEST}"')],
+            sources=KERNEL[:1],
+            depends=KERNEL[1:],
+            include_dirs=["src/irb140/core"],
+            define_macros=[("IRB140_KERNEL_DIGEST", f'"{KERNEL_DIGEST}"')],
             optional=True,
-        )
+        ),
     ]
 )

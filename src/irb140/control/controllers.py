@@ -64,20 +64,20 @@ Actuator limits. With ``tau_max`` the command is saturated at the actuators'
 limits. The prediction then uses the feedback acceleration that the saturated
 torque gives, and the integral of a saturated joint stands still
 (anti-windup).
+
+Both laws are the numeric core's (``src/irb140/core/control.c``): the Python controller units
+and the native ones run the same code.
 """
 
 from __future__ import annotations
 
-import array
+import functools
 import math
 from dataclasses import dataclass
 from typing import Sequence
 
-from irb140.model import dynamics_generated as gen
-from irb140.model import kernel as _kernel
-from irb140.model.dynamics import friction
+from irb140.binding import core
 from irb140.errors import IRB140Error
-from irb140.model.kinematics import jacobian
 from irb140.model.parameters import RobotParameters
 
 Vec3 = tuple[float, float, float]
@@ -178,7 +178,8 @@ class FeedbackGains:
 
 
 #: Largest declared measurement delay (samples).
-MAX_DELAY_STEPS = 8
+MAX_DELAY_STEPS = core.MAX_LOOP_DELAY - 1
+
 
 @dataclass(frozen=True)
 class ControllerState:
@@ -219,24 +220,29 @@ class ControllerState:
     fit: tuple[float, float] = (0.0, 0.0)
     v: Vec3 = (0.0, 0.0, 0.0)
 
+    @functools.cached_property
+    def packed(self) -> bytes:
+        """The memory as the numeric core's law reads it."""
+        return core.orbital_state(self.xi, self.history, self.q_hat, self.qd_last, self.torques, self.measured,
+                                  self.payload, self.fit, self.v)
 
-def _limit_tangential(model: RobotParameters, q: Sequence[float], direction: Sequence[float],
-                      v0: float, v1: float, v2: float, limit: float) -> tuple[float, float, float]:
-    """Remove from ``v`` the part of its tool acceleration along the path beyond ``limit`` (m/s^2)."""
-    (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = jacobian(model, q)
-    d0, d1, d2 = direction
-    t0 = j00 * d0 + j01 * d1 + j02 * d2
-    t1 = j10 * d0 + j11 * d1 + j12 * d2
-    t2 = j20 * d0 + j21 * d1 + j22 * d2
-    norm = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-    if norm == 0.0:
-        return v0, v1, v2
-    a = ((j00 * v0 + j01 * v1 + j02 * v2) * t0 + (j10 * v0 + j11 * v1 + j12 * v2) * t1
-         + (j20 * v0 + j21 * v1 + j22 * v2) * t2) / norm
-    if abs(a) <= limit:
-        return v0, v1, v2
-    excess = (a - math.copysign(limit, a)) / norm  # J direction / norm is the unit tangent
-    return v0 - excess * d0, v1 - excess * d1, v2 - excess * d2
+    @classmethod
+    def unpack(cls, packed: bytes) -> "ControllerState":
+        """The memory the core's law left in ``packed``."""
+        state = cls(*core.orbital_state_fields(packed))
+        state.__dict__["packed"] = packed  # (cached_property's slot: the bytes it would make)
+        return state
+
+
+@functools.lru_cache(maxsize=64)
+def law_config(model: RobotParameters, gains: FeedbackGains, friction_compensation: bool = True) -> bytes:
+    """The orbital law's configuration as the numeric core reads it: the model's dynamics
+    constants and those of 1 kg at its tool point, its friction, and the gains (made once per
+    model, gains and friction compensation)."""
+    return core.orbital_config(model.dynamic_vector(), model.coulomb, model.viscous, gains.wp, gains.wd, gains.wi,
+                               gains.loop_delay, gains.integral_max, gains.tangential_max, gains.position_filter,
+                               gains.tau_max or (0.0, 0.0, 0.0), gains.payload, gains.payload_window,
+                               bool(friction_compensation))
 
 
 def orbital_torque(
@@ -253,7 +259,7 @@ def orbital_torque(
     feedforward: tuple[Sequence[float], Sequence[float], Sequence[float]] | None = None,
 ) -> tuple[Vec3, ControllerState]:
     """Orbitally stabilising law (5.9) with inertia-shaped feedback, a known loop delay, a fitted
-    payload and actuator limits (see the module's docstring).
+    payload and actuator limits (see the module's docstring; the numeric core's law).
 
     The measured error ``y = q - Phi(s)``, ``y' = qd - Phi'(s) sd`` is that of the measurement's
     time; it is predicted ``loop_delay`` samples ahead with the commands in flight, and fed back,
@@ -290,148 +296,18 @@ def orbital_torque(
     state : ControllerState
         Memory for the next sample.
     """
-    delay = gains.loop_delay
-    measured = ((float(q[0]), float(q[1]), float(q[2])), (float(qd[0]), float(qd[1]), float(qd[2])))
-    payload, fit = _fit_payload(model, gains, state, measured, dt)
-    q0, q1, q2 = measured[0]
-    qd0, qd1, qd2 = measured[1]
-    gain = gains.position_filter
-    if gain < 1.0 and state.q_hat is not None:
-        (h0, h1, h2), (l0, l1, l2) = state.q_hat, state.qd_last
-        half = 0.5 * dt
-        p0, p1, p2 = h0 + half * (l0 + qd0), h1 + half * (l1 + qd1), h2 + half * (l2 + qd2)
-        q0, q1, q2 = p0 + gain * (q0 - p0), p1 + gain * (q1 - p1), p2 + gain * (q2 - p2)
-    y = [q0 - q_ref[0], q1 - q_ref[1], q2 - q_ref[2]]
-    x = list(state.xi)
-    # The error where the torque acts: the unit double integrator stepped with the commands in flight.
-    yp, ydp, xp = list(y), [qd0 - qd_ref[0], qd1 - qd_ref[1], qd2 - qd_ref[2]], list(x)
-    half_dt2 = 0.5 * dt * dt
-    for u in state.history:
-        for i in range(3):
-            xp[i] = xp[i] + dt * yp[i]
-            yp[i] = yp[i] + dt * ydp[i] + half_dt2 * u[i]
-            ydp[i] = ydp[i] + dt * u[i]
-    wp, wd, wi = gains.wp, gains.wd, gains.wi
-    v = [-wp[i] * yp[i] - wd[i] * ydp[i] - wi[i] * xp[i] for i in range(3)]
-    # The model where the torque acts, at the motion generator's reference for that interval.
-    ra, rda, aa = feedforward if feedforward is not None else (q_ref, qd_ref, qdd_ref)
-    qp = (ra[0] + yp[0], ra[1] + yp[1], ra[2] + yp[2])
-    qdp = (rda[0] + ydp[0], rda[1] + ydp[1], rda[2] + ydp[2])
-    if gains.tangential_max > 0.0:
-        v = list(_limit_tangential(model, qp, rda, v[0], v[1], v[2], gains.tangential_max))
-    acc = (aa[0] + v[0], aa[1] + v[1], aa[2] + v[2])
-    tau = list(_kernel.torque(model, qp, qdp, rda, acc))
-    if payload:
-        extra = _kernel.torque(UNIT_PAYLOAD, qp, qdp, rda, acc)
-        tau = [tau[i] + payload * extra[i] for i in range(3)]
-    if friction_compensation:
-        fr = friction(model, rda)
-        tau = [tau[i] + fr[i] for i in range(3)]
-    saturated = (False, False, False)
-    if gains.tau_max is not None:
-        tau, saturated, v = _saturate(model, payload, gains.tau_max, tau, v, qp)
-    limit = gains.integral_max
-    xi = []
-    for i in range(3):
-        xn = x[i] if saturated[i] else x[i] + dt * y[i]  # anti-windup: a saturated joint's integral stands
-        if wi[i] > 0.0:
-            bound = limit / wi[i]
-            xn = -bound if xn < -bound else (bound if xn > bound else xn)
-        xi.append(xn)
-    out = (tau[0], tau[1], tau[2])
-    history = (state.history + ((v[0], v[1], v[2]),))[-delay:] if delay else ()
-    torques = (state.torques + (out,))[-(delay + 1):] if gains.payload_window > 0.0 else ()
-    new = ControllerState((xi[0], xi[1], xi[2]), history, (q0, q1, q2), measured[1], torques, measured, payload, fit,
-                          (v[0], v[1], v[2]))
-    return out, new
-
-
-def _saturate(model: RobotParameters, payload: float, limits: Vec3, tau: list[float], v: list[float], q: Vec3):
-    """The torque within the actuators' limits, which joints were cut, and the feedback
-    acceleration the cut torque gives (``v + M^(q)^-1 (tau_cut - tau)``)."""
-    cut = [0.0, 0.0, 0.0]
-    saturated = [False, False, False]
-    for i in range(3):
-        limit = limits[i]
-        if limit > 0.0 and abs(tau[i]) > limit:
-            clipped = math.copysign(limit, tau[i])
-            cut[i], tau[i], saturated[i] = clipped - tau[i], clipped, True
-    if any(saturated):
-        m = _kernel.mass_matrix_and_bias(model, q, (0.0, 0.0, 0.0))[0]
-        if payload:
-            m1 = _kernel.mass_matrix_and_bias(UNIT_PAYLOAD, q, (0.0, 0.0, 0.0))[0]
-            m = [[m[r][c] + payload * m1[r][c] for c in range(3)] for r in range(3)]
-        dv = _solve3(m, cut)
-        v = [v[i] + dv[i] for i in range(3)]
-    return tau, tuple(saturated), v
-
-
-def _fit_payload(model: RobotParameters, gains: FeedbackGains, state: ControllerState,
-                 measured: tuple[Vec3, Vec3], dt: float) -> tuple[float, tuple[float, float]]:
-    """The payload estimate (kg) after one more interval's evidence, and the fit's sums
-    ``(sum Y^2, sum Y r)``; the estimate as it stood where there is none."""
-    payload = gains.payload if state.payload is None else state.payload
-    if not (gains.payload_window > 0.0 and state.measured is not None and len(state.torques) > gains.loop_delay):
-        return payload, state.fit
-    applied = state.torques[0]  # the torque that acted between the last measurement and this one
-    (pq, pqd), (nq, nqd) = state.measured, measured
-    qm = [0.5 * (pq[i] + nq[i]) for i in range(3)]
-    qdm = [0.5 * (pqd[i] + nqd[i]) for i in range(3)]
-    acc = [(nqd[i] - pqd[i]) / dt for i in range(3)]
-    base = _kernel.torque(model, qm, qdm, qdm, acc)
-    unit = _kernel.torque(UNIT_PAYLOAD, qm, qdm, qdm, acc)
-    fr = friction(model, qdm)
-    forget = math.exp(-dt / gains.payload_window)
-    syy, syr = forget * state.fit[0], forget * state.fit[1]
-    for i in range(3):
-        if pqd[i] * nqd[i] > 0.0 and abs(nqd[i]) > SLIDING and abs(pqd[i]) > SLIDING:
-            syy += unit[i] * unit[i]
-            syr += unit[i] * (applied[i] - base[i] - fr[i])
-    if syy > 0.0:
-        payload = min(max(syr / syy, 0.0), PAYLOAD_MAX)
-    return payload, (syy, syr)
+    ff = None if feedforward is None else (*feedforward[0], *feedforward[1], *feedforward[2])
+    tau, _, packed = core.orbital_torque(law_config(model, gains, friction_compensation), state.packed, q, qd, q_ref,
+                                         qd_ref, qdd_ref, ff, dt)
+    return tau, ControllerState.unpack(packed)
 
 
 #: Joint speed above which a joint counts as sliding in the payload fit (rad/s): its friction
 #: is then the model's, not the unknown holding torque of a stuck joint.
-SLIDING = 0.02
+SLIDING = core.SLIDING
 
 #: Largest payload the fit reports (kg).
-PAYLOAD_MAX = 30.0
-
-
-class _PointMass:
-    """The hoisted constants of a 1 kg point mass at the tool point alone, as the dynamics
-    functions take a model's (the dynamics are linear in them: a payload m adds m times these)."""
-
-    def __init__(self) -> None:
-        base = RobotParameters()
-        self._vector = tuple(b - a for a, b in zip(base.hoisted_vector(), base.with_payload(1.0).hoisted_vector()))
-        self._bytes = array.array("d", self._vector).tobytes()
-
-    def hoisted_vector(self) -> tuple[float, ...]:
-        return self._vector
-
-    def hoisted_bytes(self) -> bytes:
-        return self._bytes
-
-
-#: A 1 kg point mass at the tool point (:class:`_PointMass`).
-UNIT_PAYLOAD = _PointMass()
-
-
-def _solve3(m, b) -> list[float]:
-    """``m^-1 b`` for a symmetric positive definite 3 x 3 ``m`` (Cramer's rule)."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = m
-    c00 = a11 * a22 - a12 * a21
-    c01 = a12 * a20 - a10 * a22
-    c02 = a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    b0, b1, b2 = b
-    x0 = (b0 * c00 + b1 * (a02 * a21 - a01 * a22) + b2 * (a01 * a12 - a02 * a11)) / det
-    x1 = (b0 * c01 + b1 * (a00 * a22 - a02 * a20) + b2 * (a02 * a10 - a00 * a12)) / det
-    x2 = (b0 * c02 + b1 * (a01 * a20 - a00 * a21) + b2 * (a00 * a11 - a01 * a10)) / det
-    return [x0, x1, x2]
+PAYLOAD_MAX = core.PAYLOAD_MAX
 
 
 def pd_gravity_torque(
@@ -445,7 +321,7 @@ def pd_gravity_torque(
 ) -> Vec3:
     """PD control with gravity compensation (Section 2.4, (2.32) with erratum 5).
 
-    ``tau = G(q) + Kp (q* - q) + Kd (qd* - qd) [+ F(qd*)]``.
+    ``tau = G(q) + Kp (q* - q) + Kd (qd* - qd) [+ F(qd*)]`` (the numeric core's).
 
     Parameters
     ----------
@@ -465,8 +341,5 @@ def pd_gravity_torque(
     tuple of 3 float
         Joint torques (N m).
     """
-    g = gen.gravity(q, model.dynamic_vector())
-    f = friction(model, qd_ref) if friction_compensation else (0.0, 0.0, 0.0)
-    return tuple(  # type: ignore[return-value]
-        g[i] + f[i] + gains.kp[i] * (q_ref[i] - q[i]) + gains.kd[i] * (qd_ref[i] - qd[i]) for i in range(3)
-    )
+    return core.pd_torque(model.hoisted_bytes(), model.coulomb, model.viscous, gains.kp, gains.kd,
+                          bool(friction_compensation), q, qd, q_ref, qd_ref)

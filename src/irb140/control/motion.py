@@ -38,24 +38,24 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from irb140.binding import core, raise_typed
 from irb140.path.joint_path import JointPath
-from irb140.model.kinematics import fk
 from irb140.planning.plans import Plan
 from irb140.planning.profiles import VelocityProfile
 
 Vec3 = tuple[float, float, float]
 
 #: Smallest path velocity the generator commands (the thesis's "zero", 0.001).
-CREEP_VELOCITY = 0.001
+CREEP_VELOCITY = core.CREEP_VELOCITY
 
 #: Default phase window (m): the reference may run this far ahead of, or behind, the arm's
 #: projection along the path.
-PHASE_WINDOW = 5e-4
+PHASE_WINDOW = core.PHASE_WINDOW
 
 #: The end of the motion counts as reached within this distance along the path (m): the
 #: IRB140's repeatability is 0.03 mm (Appendix E). A profile that brakes to rest at the end
 #: leaves the arm creeping, and Coulomb friction may stop it a few micrometres short.
-END_TOLERANCE = 5e-5
+END_TOLERANCE = core.END_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,47 @@ class SegmentTrajectory:
     s_end: float
 
     @functools.cached_property
+    def core_segment(self) -> tuple:
+        """The segment as the core's plan packs it: ``(path, arm, elbow up, s_start, s_end, profile)``."""
+        jp = self.joint_path
+        return (jp.path.core_path, jp.params.arm, jp.elbow == "up", float(self.s_start), float(self.s_end),
+                self.profile.core_profile)
+
+    @functools.cached_property
     def end(self) -> float:
         """:func:`end_of_motion` of this segment (computed once)."""
         return end_of_motion(self)
+
+
+class Segments(tuple):
+    """The generator's segments of a motion (a tuple of :class:`SegmentTrajectory`), with the
+    plan the numeric core packs of them (:attr:`plan`) and reads once (:attr:`motion`)."""
+
+    @functools.cached_property
+    def plan(self) -> bytes:
+        """The packed plan (doubles): what a native trajectory unit carries in its resources."""
+        return core.plan([seg.core_segment for seg in self])
+
+    @functools.cached_property
+    def motion(self):
+        """The core's reading of :attr:`plan`."""
+        return core.motion(self.plan)
+
+
+#: Segments made of plain tuples by :func:`_segments`, by identity (the tuple is kept alive).
+_MADE: dict[int, tuple[tuple, Segments]] = {}
+
+
+def _segments(segments) -> Segments:
+    """``segments`` as :class:`Segments` (made once per tuple)."""
+    if isinstance(segments, Segments):
+        return segments
+    made = _MADE.get(id(segments))
+    if made is None or made[0] is not segments:
+        if len(_MADE) > 64:
+            _MADE.clear()
+        made = _MADE[id(segments)] = (segments, Segments(segments))
+    return made[1]
 
 
 class GeneratorState(NamedTuple):
@@ -119,6 +157,10 @@ class Reference(NamedTuple):
         0-based segment index.
     done : bool
         The motion has reached the end of the last segment.
+    s_ref : float
+        The reference's path coordinate ``s*``.
+    q_ff, qd_ff, qdd_ff : tuple of 3 float
+        The same reference ``lead`` seconds later along the planned time law.
     """
 
     q: Vec3
@@ -143,15 +185,12 @@ def end_of_motion(seg: SegmentTrajectory) -> float:
     :data:`END_TOLERANCE` before it, since an arm brought to rest by friction
     may stop a few micrometres short.
     """
-    h_end, _ = seg.profile.evaluate(seg.s_end)
-    if h_end > 1.5 * CREEP_VELOCITY:
-        return seg.s_end
-    return seg.s_end - END_TOLERANCE / seg.joint_path.path.speed(seg.s_end)
+    return core.motion_ends(Segments((seg,)).motion)[0]
 
 
-def segments_of(plan: Plan) -> tuple[SegmentTrajectory, ...]:
+def segments_of(plan: Plan) -> Segments:
     """The generator's segments of a plan."""
-    return tuple(
+    return Segments(
         SegmentTrajectory(seg.joint_path, seg.segment.profile, seg.segment.s_start, seg.segment.s_end)
         for seg in plan.segments
     )
@@ -164,47 +203,27 @@ def initial_state(segments: tuple[SegmentTrajectory, ...]) -> GeneratorState:
 
 def start_configuration(segments: tuple[SegmentTrajectory, ...]) -> tuple[Vec3, Vec3]:
     """``Phi(s_start)`` and ``Phi'(s_start) h(s_start)`` of the first segment (rad, rad/s)."""
-    first = segments[0]
-    q, dq, _ = first.joint_path.evaluate(first.s_start)
-    h, _ = first.profile.evaluate(first.s_start)
-    return q, (dq[0] * h, dq[1] * h, dq[2] * h)
+    try:
+        return core.motion_start_state(_segments(segments).motion)
+    except core.CoreError as err:
+        raise_typed(err, "the start of the motion")
 
 
-def _point(seg: SegmentTrajectory, s: float, rest: bool = False) -> tuple[Vec3, Vec3, Vec3]:
-    """``Phi(s)``, ``Phi'(s) sd``, ``Phi''(s) sd^2 + Phi'(s) sdd`` of a segment at ``s`` on its profile
-    (creeping at :data:`CREEP_VELOCITY` where the profile is slower; at rest with ``rest``)."""
-    if rest:
-        return seg.joint_path.evaluate(s)[0], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
-    h, dh = seg.profile.evaluate(s)
-    sdd = dh * h
-    if h < CREEP_VELOCITY:
-        # A profile that starts or ends at rest (optimal profiles reach sd = 0) would hold the
-        # reference still at that end: creep at the thesis's "zero" instead, without acceleration.
-        h, sdd = CREEP_VELOCITY, 0.0
-    phi, (d0, d1, d2), (e0, e1, e2) = seg.joint_path.evaluate(s)
-    h2 = h * h
-    return phi, (d0 * h, d1 * h, d2 * h), (e0 * h2 + d0 * sdd, e1 * h2 + d1 * sdd, e2 * h2 + d2 * sdd)
+def point(segments: tuple[SegmentTrajectory, ...], k: int, s: float, rest: bool = False) -> tuple[Vec3, Vec3, Vec3]:
+    """``Phi(s)``, ``Phi'(s) sd``, ``Phi''(s) sd^2 + Phi'(s) sdd`` of segment ``k`` at ``s`` on its
+    profile (creeping at :data:`CREEP_VELOCITY` where the profile is slower; at rest with ``rest``)."""
+    try:
+        return core.motion_point(_segments(segments).motion, k, s, rest)
+    except core.CoreError as err:
+        raise_typed(err, f"segment {k + 1} at s = {s:.6g}")
 
 
-def ahead(segments: tuple[SegmentTrajectory, ...], k: int, s: float, lead: float,
-          step: float = 0.004) -> tuple[int, float]:
+def ahead(segments: tuple[SegmentTrajectory, ...], k: int, s: float, lead: float) -> tuple[int, float]:
     """Where the planned time law is ``lead`` seconds after ``s`` on segment ``k``: ``(segment, s)``,
     into the next segments where it passes an end, and at the end of the last one at most.
 
-    The time law is stepped in steps of at most ``step`` (s)."""
-    seg = segments[k]
-    while lead > 0.0:
-        n = max(1, math.ceil(lead / step - 1e-9))
-        s_next = s
-        for _ in range(n):
-            s_next = seg.profile.advance(s_next, lead / n, CREEP_VELOCITY)
-        if s_next < seg.s_end or k == len(segments) - 1:
-            return k, min(s_next, seg.s_end)
-        lead -= seg.profile.period(s, seg.s_end)
-        k += 1
-        seg = segments[k]
-        s = seg.s_start
-    return k, s
+    The time law is stepped in steps of at most 4 ms."""
+    return core.motion_ahead(_segments(segments).motion, k, s, lead)
 
 
 def reference(
@@ -220,7 +239,7 @@ def reference(
     Parameters
     ----------
     segments : tuple of SegmentTrajectory
-        The motion.
+        The motion (:func:`segments_of`).
     state : GeneratorState
         Memory from the previous sample.
     q : tuple of 3 float
@@ -241,41 +260,10 @@ def reference(
     GeneratorState
         Memory for the next sample.
     """
-    k, s_near, was_done, s_prev_ref = state
-    seg = segments[k]
-    joint_path = seg.joint_path
-    point = fk(joint_path.params, q)
-    s = joint_path.path.project(point, s_near)
-    last_k = len(segments) - 1
-    while s >= seg.s_end and k < last_k:
-        k += 1
-        seg = segments[k]
-        joint_path = seg.joint_path
-        s = max(joint_path.path.project(point, seg.s_start), seg.s_start)
-        s_prev_ref = None  # the time law restarts from the arm on the new segment
-    s_start, s_end, profile = seg.s_start, seg.s_end, seg.profile
-    s_arm = min(max(s, s_start), s_end)
-    timed = window > 0.0 and dt > 0.0
-    if timed:
-        s_law = profile.advance(s_prev_ref, dt, CREEP_VELOCITY) if s_prev_ref is not None else s_arm
-        band = window / joint_path.path.speed(s_arm)
-        s_ref = min(max(s_law, s_arm - band), s_arm + band)
-    else:
-        s_ref = s_arm
-    s_eval = min(max(s_ref, s_start), s_end)
-    # The end: the arm within the end tolerance and, with a phase window, the time law arrived.
-    done = was_done or (k == last_k and min(s, s_eval) >= seg.end and (s_eval >= s_end or not timed))
-    if done:
-        s_eval = s_end
-    phi, qd, qdd = _point(seg, s_eval, done)
-    h, dh = (0.0, 0.0) if done else profile.evaluate(s_eval)
-    sdd = dh * h
-    if not done and h < CREEP_VELOCITY:
-        h, sdd = CREEP_VELOCITY, 0.0
-    if lead > 0.0 and not done:
-        k_ff, s_ff = ahead(segments, k, s_eval, lead)
-        ff = _point(segments[k_ff], s_ff)
-    else:
-        ff = (phi, qd, qdd)
-    ref = Reference(phi, qd, qdd, s, h, sdd, k, done, s_eval, *ff)
-    return ref, GeneratorState(k, s, done, s_eval)
+    k, s_near, done, s_ref = state
+    memory = (k, s_near, done, s_ref is not None, 0.0 if s_ref is None else s_ref)
+    try:
+        ref, (k, s, done, _, s_ref) = core.motion_reference(_segments(segments).motion, memory, q, dt, window, lead)
+    except core.CoreError as err:
+        raise_typed(err, f"the reference at q = {tuple(q)!r}")
+    return Reference(*ref), GeneratorState(k, s, done, s_ref)

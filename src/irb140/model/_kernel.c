@@ -15,6 +15,7 @@
 
 #include <math.h>
 
+#define IRB140_DYNAMICS_IMPLEMENTATION
 #include "dynamics_generated.h"
 
 #ifndef IRB140_KERNEL_DIGEST

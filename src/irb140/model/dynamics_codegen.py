@@ -47,8 +47,8 @@ PARAM_NAMES = ["a1", "a2", "a3", "d1", "g"] + [
 ]
 
 OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.py")
-#: The same hot-path dynamics in C, for the compiled kernel (src/irb140.model._kernel.c).
-C_OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.h")
+#: The same hot-path dynamics in C, for the numeric core (src/irb140/core).
+C_OUTPUT = pathlib.Path(__file__).resolve().parents[1] / "core" / "dynamics_generated.h"
 
 
 def _symbolic_inertial(p) -> list:
@@ -242,8 +242,9 @@ C_HEADER = """/* M(q), the bias C(q, qd) qd + G(q) and the inverse-dynamics torq
    (the same sympy expressions as mass_matrix_and_bias_k and torque_k in dynamics_generated.py,
    from the recursive Newton-Euler algorithm in newton_euler.py; sympy {version}).
 
-   k: the {n} constants of RobotParameters.hoisted_vector(); q, qd, w (rad, rad/s) and
-   a (rad/s^2): 3 doubles each. Included by the compiled kernel src/irb140.model._kernel.c. */
+   p: the 35 numbers of RobotParameters.dynamic_vector(); k: the {n} constants
+   irb140_hoisted_constants makes of them (RobotParameters.hoisted_vector()); q, qd, w (rad, rad/s)
+   and a (rad/s^2): 3 doubles each. Included by the numeric core (src/irb140/core). */
 
 #ifndef IRB140_DYNAMICS_GENERATED_H
 #define IRB140_DYNAMICS_GENERATED_H
@@ -251,6 +252,10 @@ C_HEADER = """/* M(q), the bias C(q, qd) qd + G(q) and the inverse-dynamics torq
 #include <math.h>
 
 #define IRB140_HOISTED {n}
+
+/* The functions, in the one file that defines IRB140_DYNAMICS_IMPLEMENTATION before including
+   this header (robot.c); the others see the number of constants only. */
+#ifdef IRB140_DYNAMICS_IMPLEMENTATION
 """
 
 
@@ -279,6 +284,15 @@ def generate_c() -> str:
     sp, q, qd, p, mass, cor, grav = _symbolic_model()
     constants, ks, rewritten = _hoisted_model(sp, q, qd, p, mass, cor, grav)
     text = C_HEADER.format(version=sp.__version__, n=len(ks))
+    subs, reduced = sp.cse(constants, symbols=sp.numbered_symbols("x"), optimizations="basic")
+    names = [str(name) for name in PARAM_NAMES]
+    text += "\n/* k = the hoisted constants of the 35 parameters p (a1, a2, a3, d1, g, then per link m, c, I) */\n"
+    text += "static void irb140_hoisted_constants(const double *p, double *k)\n{\n"
+    used = set().union(*(e.free_symbols for _, e in subs), *(e.free_symbols for e in reduced))
+    text += "".join(f"    const double {name} = p[{i}];\n" for i, name in enumerate(names) if name in {str(s) for s in used})
+    text += "".join(f"    const double {sym} = {sp.ccode(e)};\n" for sym, e in subs)
+    text += "".join(f"    k[{i}] = {sp.ccode(e)};\n" for i, e in enumerate(reduced))
+    text += "}\n"
     text += "\n" + _c_function(
         sp, ks, "irb140_mass_matrix_and_bias_k",
         "m = the upper triangle of M(q) row by row, (m11, m12, m13, m22, m23, m33) (kg m^2); "
@@ -291,7 +305,7 @@ def generate_c() -> str:
         "const double *k, const double *q, const double *qd, const double *w, const double *a, double *tau",
         ["const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];", "const double w1 = w[0], w2 = w[1], w3 = w[2];",
          "const double dd1 = a[0], dd2 = a[1], dd3 = a[2];"], rewritten["torque"], [f"tau[{i}]" for i in range(3)])
-    return text + "\n#endif\n"
+    return text + "\n#endif /* IRB140_DYNAMICS_IMPLEMENTATION */\n\n#endif\n"
 
 
 def generate() -> str:

@@ -10,9 +10,11 @@ base axis and ``z`` its height,
 and ``x = r cos q1``, ``y = r sin q1``. The closed forms below are checked in
 the tests against the product of the DH matrices (:func:`link_frames`).
 
-The functions work on plain floats and tuples, because the co-simulation
-units call them every 4 ms and numpy's per-call overhead dominates for 3x3
-problems; :class:`irb140.model.robot.IRB140` wraps them with numpy arrays.
+FK, IK, the Jacobian, its rate and the joint rates along a tool path are the numeric core's
+(``src/irb140/core/robot.c``, through :mod:`irb140.binding`), one point at a time on plain
+floats and tuples or many at once on arrays; :class:`irb140.model.robot.IRB140` wraps them with
+numpy arrays. The DH frames (:func:`link_frames`) are written here, from the DH table, as the
+independent account the tests hold the closed forms to.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
+from irb140.binding import core
 from irb140.errors import ArgumentError, JointLimitError, SingularityError, UnreachableError
 from irb140.model.parameters import RobotParameters
 from irb140.tolerances import LIMIT_TOLERANCE
@@ -79,6 +82,12 @@ def link_frames(params: RobotParameters, q: Sequence[float]) -> list[np.ndarray]
     return frames
 
 
+def _up(elbow: str) -> bool:
+    if elbow not in ("up", "down"):
+        raise ArgumentError(f"elbow must be 'up' or 'down', got {elbow!r}")
+    return elbow == "up"
+
+
 def fk(params: RobotParameters, q: Sequence[float]) -> tuple[float, float, float]:
     """Tool point of the arm (closed form of ``T_0^3``).
 
@@ -94,63 +103,21 @@ def fk(params: RobotParameters, q: Sequence[float]) -> tuple[float, float, float
     tuple of 3 float
         Tool point (x, y, z) in the base frame (m).
     """
-    a1, a2, a3 = params.a
-    q1, q2, q3 = q
-    r = a1 + a2 * math.sin(q2) + a3 * math.cos(q2 + q3)
-    z = params.d[0] + a2 * math.cos(q2) - a3 * math.sin(q2 + q3)
-    return (r * math.cos(q1), r * math.sin(q1), z)
+    return core.fk(params.arm, q)
+
+
+def _many(kind: int, params: RobotParameters, up: bool, inputs, n_out: int):
+    """The core's point function ``kind`` (0 fk, 1 ik, 2 joint point, 3 joint rates) on (n, 3)
+    arrays: its outputs, and the first failing index with the core's status (or None)."""
+    arrays = [np.ascontiguousarray(np.asarray(a, dtype=float).reshape(-1, 3)) for a in inputs]
+    outs = [np.empty_like(arrays[0]) for _ in range(n_out)]
+    failed = core.many(kind, params.arm, up, *arrays, *outs)
+    return outs, (None if failed == -1 else failed)
 
 
 def fk_batch(params: RobotParameters, q) -> np.ndarray:
     """:func:`fk` of many configurations: ``q`` of shape (n, 3) (rad) -> tool points (n, 3) (m)."""
-    q = np.asarray(q, dtype=float).reshape(-1, 3)
-    a1, a2, a3 = params.a
-    r = a1 + a2 * np.sin(q[:, 1]) + a3 * np.cos(q[:, 1] + q[:, 2])
-    z = params.d[0] + a2 * np.cos(q[:, 1]) - a3 * np.sin(q[:, 1] + q[:, 2])
-    return np.column_stack([r * np.cos(q[:, 0]), r * np.sin(q[:, 0]), z])
-
-
-def _partials(a, s2, c2, s23, c23):
-    """r, z's partial derivatives from the joint angles' sines and cosines (floats or arrays)."""
-    a1, a2, a3 = a
-    u = a3 * c23
-    w = a3 * s23
-    r = a1 + a2 * s2 + u
-    r2, r3 = a2 * c2 - w, -w
-    z2, z3 = -a2 * s2 - u, -u
-    return r, r2, r3, z2, z3
-
-
-def _planar_partials(params: RobotParameters, q2: float, q3: float):
-    """r, z and their partial derivatives with respect to q2, q3 (m, m/rad)."""
-    return _partials(params.a, math.sin(q2), math.cos(q2), math.sin(q2 + q3), math.cos(q2 + q3))
-
-
-def _jacobian_rows(s1, c1, partials):
-    """Rows of J from sin q1, cos q1 and the planar partials (floats or arrays)."""
-    r, r2, r3, z2, z3 = partials
-    return (
-        (-s1 * r, c1 * r2, c1 * r3),
-        (c1 * r, s1 * r2, s1 * r3),
-        (0.0, z2, z3),
-    )
-
-
-def _jacobian_dot_rows(s1, c1, partials, v1, v2, v3):
-    """Rows of dJ/dt (floats or arrays); see :func:`jacobian_dot`."""
-    r, r2, r3, z2, z3 = partials
-    # Derivatives of the planar partials (see the module docstring):
-    # d(r2) = z2 v2 + z3 v3, d(r3) = z3 (v2 + v3), d(z2) = -(r2 v2 + r3 v3), d(z3) = -r3 (v2 + v3).
-    rd = r2 * v2 + r3 * v3
-    r2d = z2 * v2 + z3 * v3
-    r3d = z3 * (v2 + v3)
-    z2d = -(r2 * v2 + r3 * v3)
-    z3d = -r3 * (v2 + v3)
-    return (
-        (-c1 * v1 * r - s1 * rd, -s1 * v1 * r2 + c1 * r2d, -s1 * v1 * r3 + c1 * r3d),
-        (-s1 * v1 * r + c1 * rd, c1 * v1 * r2 + s1 * r2d, c1 * v1 * r3 + s1 * r3d),
-        (0.0, z2d, z3d),
-    )
+    return _many(0, params, True, [q], 1)[0][0]
 
 
 def jacobian(params: RobotParameters, q: Sequence[float]) -> tuple[tuple[float, float, float], ...]:
@@ -168,8 +135,7 @@ def jacobian(params: RobotParameters, q: Sequence[float]) -> tuple[tuple[float, 
     tuple of 3 rows of 3 float
         ``J`` (m/rad); the tool velocity is ``J @ qd`` (m/s).
     """
-    q1, q2, q3 = q
-    return _jacobian_rows(math.sin(q1), math.cos(q1), _planar_partials(params, q2, q3))
+    return core.jacobian(params.arm, q)
 
 
 def jacobian_dot(
@@ -191,9 +157,11 @@ def jacobian_dot(
     tuple of 3 rows of 3 float
         ``dJ/dt`` (m/(rad s)).
     """
-    q1, q2, q3 = q
-    v1, v2, v3 = qd
-    return _jacobian_dot_rows(math.sin(q1), math.cos(q1), _planar_partials(params, q2, q3), v1, v2, v3)
+    return core.jacobian_dot(params.arm, q, qd)
+
+
+def _singular(q) -> SingularityError:
+    return SingularityError(f"matrix is singular: the Jacobian at q = ({', '.join(f'{float(v):.6g}' for v in q)}) rad")
 
 
 def path_rates(
@@ -203,8 +171,7 @@ def path_rates(
 
     The Jacobian's structure solves both systems in closed form: the component of the tool
     rate across the arm plane moves only ``q1`` (``r q1' = -sin q1 x' + cos q1 y'``) and the
-    in-plane components solve the 2 x 2 system of the planar partials. One set of sines and
-    cosines serves both solves.
+    in-plane components solve the 2 x 2 system of the planar partials.
 
     Parameters
     ----------
@@ -226,26 +193,12 @@ def path_rates(
     Raises
     ------
     SingularityError
-        When ``J`` is singular (the test of :func:`solve3`).
+        When ``J`` is singular (``|det J| <= 1e-12`` times the cube of its largest entry).
     """
-    q1, q2, q3 = q
-    s1, c1 = math.sin(q1), math.cos(q1)
-    partials = r, r2, r3, z2, z3 = _planar_partials(params, q2, q3)
-    det2 = r2 * z3 - r3 * z2
-    det = -r * det2
-    scale = max(abs(s1 * r), abs(c1 * r), abs(c1 * r2), abs(c1 * r3), abs(s1 * r2), abs(s1 * r3), abs(z2), abs(z3))
-    if scale == 0.0 or abs(det) <= 1e-12 * scale**3:
-        raise SingularityError(f"matrix is singular (determinant {det:.3g})")
-
-    def solve(b0: float, b1: float, b2: float) -> tuple[float, float, float]:
-        radial = c1 * b0 + s1 * b1
-        return ((c1 * b1 - s1 * b0) / r, (radial * z3 - r3 * b2) / det2, (r2 * b2 - z2 * radial) / det2)
-
-    dq = v1, v2, v3 = solve(dp[0], dp[1], dp[2])
-    (j00, j01, j02), (j10, j11, j12), (_, j21, j22) = _jacobian_dot_rows(s1, c1, partials, v1, v2, v3)
-    ddq = solve(ddp[0] - (j00 * v1 + j01 * v2 + j02 * v3), ddp[1] - (j10 * v1 + j11 * v2 + j12 * v3),
-                ddp[2] - (j21 * v2 + j22 * v3))
-    return dq, ddq
+    out = core.path_rates(params.arm, q, dp, ddp)
+    if isinstance(out, int):
+        raise _singular(q)
+    return out
 
 
 def check_joint_limits(params: RobotParameters, q: Sequence[float], where: str = "") -> None:
@@ -263,6 +216,21 @@ def check_joint_limits(params: RobotParameters, q: Sequence[float], where: str =
     for i in range(3):
         if not (params.q_min[i] - LIMIT_TOLERANCE <= q[i] <= params.q_max[i] + LIMIT_TOLERANCE):
             raise JointLimitError(i + 1, q[i], params.q_min[i], params.q_max[i], where)
+
+
+def _unreachable(params: RobotParameters, p: Sequence[float]) -> UnreachableError:
+    """Why the core could not reach the tool point ``p`` (m)."""
+    x, y, z = (float(v) for v in p)
+    if not all(math.isfinite(v) for v in (x, y, z)):
+        return UnreachableError((x, y, z), "coordinates must be finite")
+    a1, a2, a3 = params.a
+    horizontal = math.hypot(x, y)
+    if horizontal < 1e-9:
+        return UnreachableError((x, y, z), "the point is on the base axis, where q1 is undefined")
+    dist = math.hypot(horizontal - a1, z - params.d[0])
+    return UnreachableError(
+        (x, y, z), f"distance {dist:.6g} m from the shoulder is outside [{abs(a2 - a3):.6g}, {a2 + a3:.6g}] m"
+    )
 
 
 def ik(
@@ -301,33 +269,11 @@ def ik(
     JointLimitError
         The solution violates a joint limit.
     """
-    if elbow not in ("up", "down"):
-        raise ArgumentError(f"elbow must be 'up' or 'down', got {elbow!r}")
-    x, y, z = (float(v) for v in p)
-    if not all(math.isfinite(v) for v in (x, y, z)):
-        raise UnreachableError((x, y, z), "coordinates must be finite")
-    a1, a2, a3 = params.a
-    horizontal = math.hypot(x, y)
-    if horizontal < 1e-9:
-        raise UnreachableError((x, y, z), "the point is on the base axis, where q1 is undefined")
-    q1 = math.atan2(y, x)
-    rho = horizontal - a1
-    h = z - params.d[0]
-    cos_psi = (rho * rho + h * h - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
-    if abs(cos_psi) > 1.0 + 1e-12:
-        dist = math.hypot(rho, h)
-        raise UnreachableError(
-            (x, y, z),
-            f"distance {dist:.6g} m from the shoulder is outside [{abs(a2 - a3):.6g}, {a2 + a3:.6g}] m",
-        )
-    psi = math.acos(max(-1.0, min(1.0, cos_psi)))
-    if elbow == "up":
-        psi = -psi
-    phi2 = math.atan2(h, rho) - math.atan2(a3 * math.sin(psi), a2 + a3 * math.cos(psi))
-    q2 = math.remainder(math.pi / 2 - phi2, 2.0 * math.pi)
-    q3 = -psi - math.pi / 2
-    q = (q1, q2, q3)
+    q = core.ik(params.arm, _up(elbow), p)
+    if isinstance(q, int):
+        raise _unreachable(params, p)
     if check_limits:
+        x, y, z = p
         check_joint_limits(params, q, f"at point ({x:.6g}, {y:.6g}, {z:.6g}) m")
     return q
 
@@ -370,20 +316,10 @@ def solve3(m, b) -> tuple[float, float, float]:
 # Batch versions along many configurations (planning evaluates whole grids at once).
 
 
-def _planar_partials_batch(params: RobotParameters, q: np.ndarray):
-    s1, c1 = np.sin(q[:, 0]), np.cos(q[:, 0])
-    q23 = q[:, 1] + q[:, 2]
-    return s1, c1, _partials(params.a, np.sin(q[:, 1]), np.cos(q[:, 1]), np.sin(q23), np.cos(q23))
-
-
 def differential_ik_batch(
     params: RobotParameters, q: np.ndarray, dp: np.ndarray, ddp: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Joint rates of many tool-point motions: ``dq = J^-1 dp``, ``ddq = J^-1 (ddp - (dJ/dt) dq)``.
-
-    ``J = Rot_z(q1) A`` with ``A = [[0, r2, r3], [r, 0, 0], [0, z2, z3]]``: the base
-    rotation is undone and the remaining system splits into ``r dq1`` and a 2x2
-    problem in the arm plane (exact, as :func:`solve3` on :func:`jacobian`).
 
     Parameters
     ----------
@@ -404,43 +340,15 @@ def differential_ik_batch(
     SingularityError
         When ``J`` is singular at one of the configurations.
     """
-    q = np.asarray(q, dtype=float)
-    solve, partials = _jacobian_solver(params, q)
-    dq = solve(np.asarray(dp, dtype=float))
-    s1, c1 = np.sin(q[:, 0]), np.cos(q[:, 0])
-    rows = _jacobian_dot_rows(s1, c1, partials, dq[:, 0], dq[:, 1], dq[:, 2])
-    jdq = np.column_stack([row[0] * dq[:, 0] + row[1] * dq[:, 1] + row[2] * dq[:, 2] for row in rows])
-    return dq, solve(np.asarray(ddp, dtype=float) - jdq)
-
-
-def _jacobian_solver(params: RobotParameters, q: np.ndarray):
-    """``b -> J(q)^-1 b`` for many configurations at once, and the planar partials.
-
-    Raises
-    ------
-    SingularityError
-        When ``J`` is singular at one of the configurations.
-    """
-    s1, c1, partials = _planar_partials_batch(params, q)
-    r, r2, r3, z2, z3 = partials
-    det2 = r2 * z3 - r3 * z2
-    det = r * det2
-    scale = np.max(np.abs([r, r2, r3, z2, z3]), axis=0)
-    singular = (scale == 0.0) | (np.abs(det) <= 1e-12 * scale**3)
-    if singular.any():
-        k = int(np.argmax(singular))
-        raise SingularityError(f"matrix is singular (determinant {det[k]:.3g})")
-
-    def solve(b):
-        bx, by = c1 * b[:, 0] + s1 * b[:, 1], c1 * b[:, 1] - s1 * b[:, 0]  # Rot_z(q1)^T b
-        bz = b[:, 2]
-        return np.column_stack([by / r, (z3 * bx - r3 * bz) / det2, (r2 * bz - z2 * bx) / det2])
-
-    return solve, partials
+    (dq, ddq), failed = _many(3, params, True, [q, dp, ddp], 2)
+    if failed is not None:
+        raise _singular(np.asarray(q, dtype=float).reshape(-1, 3)[failed[0]])
+    return dq, ddq
 
 
 def _fk_terms(params: RobotParameters, q1, q2, q3, sin, cos):
-    """The tool point's x, y, z from joint values of any type ``sin``/``cos`` accept (jets too)."""
+    """The tool point's x, y, z from joint values of any type ``sin``/``cos`` accept (the jets
+    whose Taylor coefficients :func:`third_derivative_batch` needs)."""
     a1, a2, a3 = params.a
     r = a1 + a2 * sin(q2) + a3 * cos(q2 + q3)
     z = params.d[0] + a2 * cos(q2) - a3 * sin(q2 + q3)
@@ -476,8 +384,8 @@ def third_derivative_batch(
     q, dq, ddq = (np.asarray(v, dtype=float) for v in (q, dq, ddq))
     joints = [Jet([q[:, k], dq[:, k], 0.5 * ddq[:, k], 0.0]) for k in range(3)]
     c3 = np.column_stack([term.c[3] for term in _fk_terms(params, *joints, sin=jet_sin, cos=jet_cos)])
-    solve, _ = _jacobian_solver(params, q)
-    return solve(np.asarray(dddp, dtype=float) - 6.0 * c3)
+    rhs = np.asarray(dddp, dtype=float) - 6.0 * c3
+    return differential_ik_batch(params, q, rhs, np.zeros_like(rhs))[0]  # J^-1 (p''' - 6 c_3)
 
 
 def ik_batch(params: RobotParameters, points: np.ndarray, elbow: Elbow = "up") -> np.ndarray:
@@ -502,21 +410,7 @@ def ik_batch(params: RobotParameters, points: np.ndarray, elbow: Elbow = "up") -
     UnreachableError
         For the first point out of reach or on the base axis.
     """
-    if elbow not in ("up", "down"):
-        raise ArgumentError(f"elbow must be 'up' or 'down', got {elbow!r}")
-    p = np.asarray(points, dtype=float)
-    a1, a2, a3 = params.a
-    horizontal = np.hypot(p[:, 0], p[:, 1])
-    rho = horizontal - a1
-    h = p[:, 2] - params.d[0]
-    cos_psi = (rho * rho + h * h - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
-    bad = ~np.isfinite(cos_psi) | (horizontal < 1e-9) | (np.abs(cos_psi) > 1.0 + 1e-12)
-    if bad.any():
-        ik(params, p[int(np.argmax(bad))], elbow, check_limits=False)  # raises with the scalar's message
-    psi = np.arccos(np.clip(cos_psi, -1.0, 1.0))
-    if elbow == "up":
-        psi = -psi
-    phi2 = np.arctan2(h, rho) - np.arctan2(a3 * np.sin(psi), a2 + a3 * np.cos(psi))
-    q2 = np.remainder(np.pi / 2 - phi2 + np.pi, 2.0 * np.pi) - np.pi
-    return np.column_stack([np.arctan2(p[:, 1], p[:, 0]), q2, -psi - np.pi / 2])
-
+    (q,), failed = _many(1, params, _up(elbow), [points], 1)
+    if failed is not None:
+        raise _unreachable(params, np.asarray(points, dtype=float).reshape(-1, 3)[failed[0]])
+    return q

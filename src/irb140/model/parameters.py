@@ -18,13 +18,13 @@ verifies every tensor when a :class:`RobotParameters` is built.
 
 from __future__ import annotations
 
-import array
 import math
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
 
+from irb140.binding import core
 from irb140.errors import IRB140Error
 
 Vec3 = tuple[float, float, float]
@@ -181,6 +181,19 @@ class RobotParameters:
         com = tuple(tuple(float(v) for v in c) for c in self.com)
         object.__setattr__(self, "com", com)
         object.__setattr__(self, "_vector", self._build_vector())
+        object.__setattr__(self, "arm", (self.a[0], self.a[1], self.a[2], self.d[0]))
+
+    def _with_vector(self, vector: Sequence[float]) -> "RobotParameters":
+        """A copy with the masses, centres of mass and inertias of a 35-parameter vector (the
+        layout of :meth:`dynamic_vector`)."""
+        links = [vector[5 + 10 * i:15 + 10 * i] for i in range(3)]
+        return replace(
+            self,
+            masses=tuple(float(link[0]) for link in links),
+            com=tuple((float(link[1]), float(link[2]), float(link[3])) for link in links),
+            inertia=tuple(((link[4], link[5], link[6]), (link[5], link[7], link[8]), (link[6], link[8], link[9]))
+                          for link in links),
+        )
 
     def scaled(self, factor: float) -> "RobotParameters":
         """Copy with masses and inertias multiplied by ``factor`` (model mismatch).
@@ -197,11 +210,7 @@ class RobotParameters:
         """
         if not (factor > 0.0 and math.isfinite(factor)):
             raise IRB140Error(f"inertial scale must be a positive number, got {factor!r}")
-        return replace(
-            self,
-            masses=tuple(m * factor for m in self.masses),
-            inertia=tuple(tuple(tuple(v * factor for v in row) for row in t) for t in self.inertia),
-        )
+        return self._with_vector(core.model_parameters(self._vector, float(factor), (1.0, 1.0, 1.0), 0.0))
 
     def link_scaled(self, factors: Sequence[float]) -> "RobotParameters":
         """Copy with each link's mass and inertia multiplied by its own factor.
@@ -222,11 +231,7 @@ class RobotParameters:
         factors = tuple(float(f) for f in factors)
         if len(factors) != 3 or not all(f > 0.0 and math.isfinite(f) for f in factors):
             raise IRB140Error(f"link mass scales must be three positive numbers, got {factors!r}")
-        return replace(
-            self,
-            masses=tuple(m * f for m, f in zip(self.masses, factors)),
-            inertia=tuple(tuple(tuple(v * f for v in row) for row in t) for t, f in zip(self.inertia, factors)),
-        )
+        return self._with_vector(core.model_parameters(self._vector, 1.0, factors, 0.0))
 
     def with_payload(self, mass: float) -> "RobotParameters":
         """Copy with a point mass at the tool point, merged into link 3.
@@ -252,20 +257,7 @@ class RobotParameters:
             raise IRB140Error(f"payload must be a non-negative mass in kg, got {mass!r}")
         if mass == 0.0:
             return self
-        m3 = self.masses[2]
-        c3 = np.asarray(self.com[2], dtype=float)
-        tool = np.array([self.a[2], 0.0, 0.0])
-        total = m3 + mass
-        com = (m3 * c3 + mass * tool) / total
-        inertia = np.asarray(self.inertia[2], dtype=float)
-        for m, r in ((m3, c3 - com), (mass, tool - com)):
-            inertia = inertia + m * (float(r @ r) * np.eye(3) - np.outer(r, r))
-        return replace(
-            self,
-            masses=(self.masses[0], self.masses[1], total),
-            com=(self.com[0], self.com[1], tuple(float(v) for v in com)),
-            inertia=(self.inertia[0], self.inertia[1], tuple(tuple(float(v) for v in row) for row in inertia)),
-        )
+        return self._with_vector(core.model_parameters(self._vector, 1.0, (1.0, 1.0, 1.0), mass))
 
     def dynamic_vector(self) -> tuple[float, ...]:
         """Flat parameter vector used by the generated dynamics code (cached).
@@ -278,24 +270,22 @@ class RobotParameters:
         return self._vector  # type: ignore[attr-defined]
 
     def hoisted_vector(self) -> tuple[float, ...]:
-        """The constants of the generated hot-path dynamics (``mass_matrix_and_bias_k``,
-        ``torque_k``): every parameter-only product of M, C, G, computed on first use and cached.
+        """The constants of the generated dynamics (``mass_matrix_and_bias_k``, ``torque_k``):
+        every parameter-only product of M, C, G, made by the numeric core on first use and cached.
 
         Returns
         -------
         tuple of float
-            ``dynamics_generated.hoisted_constants(self.dynamic_vector())``.
+            The constants (SI units).
         """
         k = self.__dict__.get("_hoisted")
         if k is None:
-            from irb140.model import dynamics_generated
-
-            k = dynamics_generated.hoisted_constants(self._vector)  # type: ignore[attr-defined]
+            k = tuple(np.frombuffer(self.hoisted_bytes()).tolist())
             object.__setattr__(self, "_hoisted", k)
         return k
 
     def hoisted_bytes(self) -> bytes:
-        """:meth:`hoisted_vector` as the packed doubles the compiled kernel reads (cached).
+        """:meth:`hoisted_vector` as the packed doubles the numeric core reads (cached).
 
         Returns
         -------
@@ -304,7 +294,7 @@ class RobotParameters:
         """
         b = self.__dict__.get("_hoisted_bytes")
         if b is None:
-            b = array.array("d", self.hoisted_vector()).tobytes()
+            b = core.model_constants(self._vector)
             object.__setattr__(self, "_hoisted_bytes", b)
         return b
 

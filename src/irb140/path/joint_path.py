@@ -1,7 +1,8 @@
 """Joint path Phi(s) = IK(p(s)) and its exact derivatives (thesis Section 4.2).
 
 ``Phi'(s) = J^-1 p'(s)`` and ``Phi''(s) = J^-1 (p''(s) - (dJ/ds) Phi'(s))``,
-with ``dJ/ds`` the Jacobian rate along ``Phi'``: no finite differences.
+with ``dJ/ds`` the Jacobian rate along ``Phi'``: no finite differences. Both are the numeric
+core's (``irb_joint_point``, the motion generator's own evaluation), one point or a grid at once.
 """
 
 from __future__ import annotations
@@ -13,17 +14,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from irb140.errors import JointLimitError, KinematicsError, PathError, SingularityError
+from irb140.binding import core
 from irb140.model.kinematics import (
     LIMIT_TOLERANCE,
     Elbow,
     check_joint_limits,
-    differential_ik_batch,
     ik,
     ik_batch,
     path_rates,
     third_derivative_batch,
 )
-from irb140.model import kernel as _kernel
 from irb140.model.parameters import RobotParameters
 from irb140.path.paths import Path
 
@@ -75,30 +75,21 @@ class JointPath:
             When p(s) is unreachable or the Jacobian is singular there.
         """
         p, dp, ddp = self.path.derivatives(s)
-        if _kernel.KERNEL is not None:
-            # ik and path_rates compiled (the same formulas); None where they would raise.
-            point = _kernel.KERNEL.joint_point(*self._kinematic_constants, p, dp, ddp)
-            if point is not None:
-                return point
-        return self._point_python(p, dp, ddp)
+        point = core.joint_point(self.params.arm, self.elbow == "up", p, dp, ddp)
+        if isinstance(point, int):
+            self._raise_at(p, dp, ddp)
+        return point
 
-    def _point_python(self, p: Vec3, dp: Vec3, ddp: Vec3) -> tuple[Vec3, Vec3, Vec3]:
-        """``Phi``, ``Phi'``, ``Phi''`` at the tool point ``p`` with the path's derivatives ``dp``,
-        ``ddp`` there, in Python (what the compiled kernel's ``joint_point`` computes)."""
-        q = ik(self.params, p, self.elbow, check_limits=False)
-        dq, ddq = path_rates(self.params, q, dp, ddp)
-        return q, dq, ddq
-
-    @functools.cached_property
-    def _kinematic_constants(self) -> tuple[float, float, float, float, bool]:
-        """``(a1, a2, a3, d1, elbow up)`` (m), the arguments of the kernel's ``joint_point``."""
-        a1, a2, a3 = self.params.a
-        return float(a1), float(a2), float(a3), float(self.params.d[0]), self.elbow == "up"
+    def _raise_at(self, p, dp, ddp) -> None:
+        """Raise the typed error of a tool point where the core's joint point failed."""
+        q = ik(self.params, p, self.elbow, check_limits=False)  # UnreachableError
+        path_rates(self.params, q, dp, ddp)  # SingularityError
+        raise KinematicsError(f"the joint path cannot be evaluated at the tool point {tuple(p)!r}")
 
     def sample(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Phi, Phi', Phi'' on many path coordinates at once; arrays of shape (n, 3).
 
-        The same quantities as :meth:`evaluate`, computed with numpy along the whole grid.
+        The same quantities as :meth:`evaluate`, point by point.
 
         Raises
         ------
@@ -106,18 +97,13 @@ class JointPath:
             When a point is unreachable or the Jacobian is singular there.
         """
         s = np.atleast_1d(np.asarray(s_values, dtype=float))
-        p, dp, ddp = self.path.derivatives_batch(s)
-        if _kernel.KERNEL is not None:
-            # The kernel's joint_point at every point (the formulas of :meth:`evaluate`); where a
-            # point is unreachable or singular, the numpy code below raises its error.
-            out = np.empty((3, len(s), 3))
-            if _kernel.KERNEL.joint_points(*self._kinematic_constants, np.ascontiguousarray(p, dtype=float),
-                                           np.ascontiguousarray(dp, dtype=float),
-                                           np.ascontiguousarray(ddp, dtype=float), out):
-                return out[0], out[1], out[2]
-        q = ik_batch(self.params, p, self.elbow)
-        dq, ddq = differential_ik_batch(self.params, q, dp, ddp)
-        return q, dq, ddq
+        p, dp, ddp = (np.ascontiguousarray(a) for a in self.path.derivatives_batch(s))
+        out = np.empty((3, len(s), 3))
+        failed = core.many(2, self.params.arm, self.elbow == "up", p, dp, ddp, out[0], out[1], out[2])
+        if failed != -1:
+            k = failed[0]
+            self._raise_at(p[k], dp[k], ddp[k])
+        return out[0], out[1], out[2]
 
     def sample3(self, s_values) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Phi, Phi', Phi'', Phi''' on many path coordinates at once; arrays of shape (n, 3).

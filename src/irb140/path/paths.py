@@ -3,7 +3,9 @@
 A path maps a path coordinate ``s`` (rad for arcs, m for lines, as in the
 thesis) to a tool point, with exact first and second derivatives and a
 closed-form projection ``s = Pr(p)`` onto the path. Motion runs in the
-direction of increasing ``s``.
+direction of increasing ``s``. The classes here check and hold a path's numbers; its
+evaluation and projection are the numeric core's (``src/irb140/core/path.c``), which the
+motion generator of every co-simulation unit runs.
 
 Presets use exactly the thesis's path coordinates:
 
@@ -22,6 +24,7 @@ from typing import Sequence, Union
 
 import numpy as np
 
+from irb140.binding import core
 from irb140.errors import PathError
 from irb140.tolerances import MIN_COLLINEAR_SINE, MIN_DIRECTION_NORM, MIN_DIRECTION_SINE
 
@@ -131,6 +134,7 @@ class CircleArc:
     zero_direction: Vec3 | None = None
     s_range: tuple[float, float] = (-math.pi, math.pi)
     _v: Vec3 = field(init=False, repr=False, compare=False)
+    core_path: bytes = field(init=False, repr=False, compare=False)
 
     kind = "circle"
 
@@ -152,38 +156,23 @@ class CircleArc:
         object.__setattr__(self, "zero_direction", u)
         object.__setattr__(self, "s_range", _range(self.s_range))
         object.__setattr__(self, "_v", _cross(n, u))
+        object.__setattr__(self, "core_path", core.circle(self.center, radius, u, self._v, *self.s_range))
 
     def point(self, s: float) -> Vec3:
         """Tool point p(s) (m)."""
-        c, r, u, v = self.center, self.radius, self.zero_direction, self._v
-        cs, sn = r * math.cos(s), r * math.sin(s)
-        return (c[0] + cs * u[0] + sn * v[0], c[1] + cs * u[1] + sn * v[1], c[2] + cs * u[2] + sn * v[2])
+        return core.path_derivatives(self.core_path, s)[0]
 
     def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
         """``p(s)``, ``p'(s)`` and ``p''(s)`` (m, m/rad, m/rad^2)."""
-        c, r, u, v = self.center, self.radius, self.zero_direction, self._v
-        cs, sn = r * math.cos(s), r * math.sin(s)
-        p = (c[0] + cs * u[0] + sn * v[0], c[1] + cs * u[1] + sn * v[1], c[2] + cs * u[2] + sn * v[2])
-        dp = (-sn * u[0] + cs * v[0], -sn * u[1] + cs * v[1], -sn * u[2] + cs * v[2])
-        ddp = (-cs * u[0] - sn * v[0], -cs * u[1] - sn * v[1], -cs * u[2] - sn * v[2])
-        return p, dp, ddp
+        return core.path_derivatives(self.core_path, s)
 
     def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
-        s = np.asarray(s, dtype=float)
-        u, v = np.asarray(self.zero_direction), np.asarray(self._v)
-        # (r cos s, r sin s) times the plane's basis as one (n, 2) x (2, 3) product: half the time of
-        # broadcasting (n, 1) against (3,) (the planner's dense check evaluates 3400 points).
-        m = np.empty((len(s), 2))
-        np.cos(s, out=m[:, 0])
-        np.sin(s, out=m[:, 1])
-        m *= self.radius
-        radial = m @ np.array([u, v])
-        return np.asarray(self.center) + radial, m @ np.array([v, -u]), -radial
+        return _batch(self.core_path, s)[:3]
 
     def third_derivative_batch(self, s) -> np.ndarray:
         """Third derivative ``p'''(s) = -p'(s)`` on many path coordinates, shape (n, 3) (m/rad^3)."""
-        return -self.derivatives_batch(s)[1]
+        return _batch(self.core_path, s)[3]
 
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|`` (m/rad)."""
@@ -207,19 +196,29 @@ class CircleArc:
         float
             Path coordinate (rad); not clamped to ``s_range``.
         """
-        c, u, v = self.center, self.zero_direction, self._v
-        d = (p[0] - c[0], p[1] - c[1], p[2] - c[2])
-        angle = math.atan2(_dot(d, v), _dot(d, u))
-        ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
-        return angle + 2.0 * math.pi * round((ref - angle) / (2.0 * math.pi))
+        return core.path_project(self.core_path, p, near)
 
     def project_batch(self, points, near=None) -> np.ndarray:
         """:meth:`project` of many points (n, 3), each in the turn nearest its ``near`` (array or float)."""
-        d = np.asarray(points, dtype=float) - np.asarray(self.center)
-        angle = np.arctan2(d @ np.asarray(self._v), d @ np.asarray(self.zero_direction))
-        ref = near if near is not None else 0.5 * (self.s_range[0] + self.s_range[1])
-        return angle + 2.0 * np.pi * np.round((np.asarray(ref, dtype=float) - angle) / (2.0 * np.pi))
+        return _project_batch(self.core_path, points, near)
 
+
+def _batch(packed: bytes, s) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """p, p', p'', p''' of a packed path on many path coordinates (the core's), shape (n, 3) each."""
+    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s, dtype=float)))
+    out = np.empty((4, len(s), 3))
+    core.path_many(packed, s, out[0], out[1], out[2], out[3])
+    return out[0], out[1], out[2], out[3]
+
+
+def _project_batch(packed: bytes, points, near) -> np.ndarray:
+    """The core's projection of many points (n, 3), each near its ``near`` (array, float or None)."""
+    points = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))
+    out = np.empty(len(points))
+    if near is not None:
+        near = np.ascontiguousarray(np.broadcast_to(np.asarray(near, dtype=float), out.shape))
+    core.path_project_many(packed, points, near, out)
+    return out
 
 
 def circle_through(first: Sequence[float], via: Sequence[float], last: Sequence[float]) -> CircleArc:
@@ -278,6 +277,7 @@ class Line:
     end: Vec3
     s_range: tuple[float, float] | None = None
     _dp: Vec3 = field(init=False, repr=False, compare=False)
+    core_path: bytes = field(init=False, repr=False, compare=False)
 
     kind = "line"
 
@@ -293,26 +293,23 @@ class Line:
         object.__setattr__(self, "s_range", rng)
         scale = 1.0 / (rng[1] - rng[0])
         object.__setattr__(self, "_dp", tuple((b[k] - a[k]) * scale for k in range(3)))
+        object.__setattr__(self, "core_path", core.line(a, self._dp, *rng))
 
     def point(self, s: float) -> Vec3:
         """Tool point p(s) (m)."""
-        t = s - self.s_range[0]  # type: ignore[index]
-        a, dp = self.start, self._dp
-        return (a[0] + t * dp[0], a[1] + t * dp[1], a[2] + t * dp[2])
+        return core.path_derivatives(self.core_path, s)[0]
 
     def derivatives(self, s: float) -> tuple[Vec3, Vec3, Vec3]:
         """``p(s)``, ``p'(s)`` and ``p''(s) = 0`` (m, m/m, m/m^2)."""
-        return self.point(s), self._dp, (0.0, 0.0, 0.0)
+        return core.path_derivatives(self.core_path, s)
 
     def derivatives_batch(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`derivatives` on many path coordinates: three arrays of shape (n, 3)."""
-        t = np.asarray(s, dtype=float)[:, None] - self.s_range[0]  # type: ignore[index]
-        dp = np.asarray(self._dp)
-        return np.asarray(self.start) + t * dp, np.broadcast_to(dp, t.shape[:1] + (3,)), np.zeros((len(t), 3))
+        return _batch(self.core_path, s)[:3]
 
     def third_derivative_batch(self, s) -> np.ndarray:
         """Third derivative ``p'''(s) = 0`` on many path coordinates, shape (n, 3) (m/m^3)."""
-        return np.zeros((len(np.atleast_1d(s)), 3))
+        return _batch(self.core_path, s)[3]
 
     def speed(self, s: float) -> float:
         """Task-space speed per unit path coordinate ``|p'(s)|``."""
@@ -320,15 +317,11 @@ class Line:
 
     def project(self, p: Sequence[float], near: float | None = None) -> float:
         """Path coordinate of the foot of the perpendicular from ``p`` (not clamped)."""
-        a, dp = self.start, self._dp
-        d = (p[0] - a[0], p[1] - a[1], p[2] - a[2])
-        return self.s_range[0] + _dot(d, dp) / _dot(dp, dp)  # type: ignore[index]
+        return core.path_project(self.core_path, p, near)
 
     def project_batch(self, points, near=None) -> np.ndarray:
         """:meth:`project` of many points (n, 3)."""
-        dp = np.asarray(self._dp)
-        d = np.asarray(points, dtype=float) - np.asarray(self.start)
-        return self.s_range[0] + (d @ dp) / float(dp @ dp)  # type: ignore[index]
+        return _project_batch(self.core_path, points, None)
 
 
 Path = Union[CircleArc, Line]

@@ -14,19 +14,16 @@
 
 from __future__ import annotations
 
-import array
-import bisect
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal, Protocol, Sequence, runtime_checkable
 
 import numpy as np
-from scipy.integrate import quad
 from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
 from scipy.optimize import minimize_scalar
 
 from irb140.errors import ProfileError
-from irb140.model import kernel as _kernel
+from irb140.binding import core
 from irb140.path.joint_path import JointPath
 
 Interpolant = Literal["natural", "not-a-knot", "pchip"]
@@ -78,28 +75,24 @@ class VelocityProfile(Protocol):
 class PiecewiseProfile:
     """A profile stored as a scipy :class:`~scipy.interpolate.PPoly` (cubic pieces).
 
-    Subclasses build the polynomial and call :meth:`_setup`; this class evaluates it, its
-    derivative, its period, and checks it is positive on its range.
+    Subclasses build the polynomial and call :meth:`_setup`; this class evaluates it (scipy on
+    arrays; the numeric core, which the motion generator runs, one point at a time, its time law
+    and its period), and checks it is positive on its range.
     """
 
     method: ClassVar[str] = "spline"
     poly: PPoly
     _dpoly: PPoly
     _knots: list[float]
-    _coef: list[list[float]]
-    _pieces: tuple[bytes, bytes]
+    core_profile: bytes
 
     def _setup(self, poly: PPoly) -> None:
         object.__setattr__(self, "poly", poly)
         object.__setattr__(self, "_dpoly", poly.derivative())
         object.__setattr__(self, "_knots", [float(x) for x in poly.x])
-        # Pure-Python copies of scipy's coefficients: the trajectory unit evaluates
-        # h(s) every 4 ms and scipy's per-call overhead is ~10 us.
-        object.__setattr__(self, "_coef", [[float(c) for c in poly.c[:, k]] for k in range(poly.c.shape[1])])
-        # The same knots and coefficients as packed doubles, for the compiled kernel's
-        # piece_evaluate and piece_advance (the same formulas).
-        object.__setattr__(self, "_pieces", (array.array("d", self._knots).tobytes(),
-                                             array.array("d", [c for row in self._coef for c in row]).tobytes()))
+        # The knots and scipy's coefficients (one row per piece), packed for the core.
+        object.__setattr__(self, "core_profile", core.spline_profile(np.ascontiguousarray(poly.x, dtype=float),
+                                                                     np.ascontiguousarray(poly.c.T, dtype=float)))
 
     @property
     def label(self) -> str:
@@ -133,19 +126,8 @@ class PiecewiseProfile:
         return self._dpoly(s)
 
     def evaluate(self, s: float) -> tuple[float, float]:
-        """``(h(s), h'(s))`` for one float, clamped to the profile's range (fast path)."""
-        if _kernel.KERNEL is not None:
-            return _kernel.KERNEL.piece_evaluate(*self._pieces, s)
-        return self._evaluate_python(s)
-
-    def _evaluate_python(self, s: float) -> tuple[float, float]:
-        """:meth:`evaluate` in Python (what the compiled kernel's ``piece_evaluate`` computes)."""
-        knots = self._knots
-        s = min(max(s, knots[0]), knots[-1])
-        k = min(max(bisect.bisect_right(knots, s) - 1, 0), len(knots) - 2)
-        c3, c2, c1, c0 = self._coef[k]
-        t = s - knots[k]
-        return ((c3 * t + c2) * t + c1) * t + c0, (3.0 * c3 * t + 2.0 * c2) * t + c1
+        """``(h(s), h'(s))`` for one float, clamped to the profile's range."""
+        return core.profile_evaluate(self.core_profile, s)
 
     def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
         """Where the planned time law ``sd = max(h(s), floor)`` is ``dt`` seconds after ``s``.
@@ -156,19 +138,7 @@ class PiecewiseProfile:
         this one within 0.02 ms. The profile ends at ``s_end``, where the time
         law stops.
         """
-        if _kernel.KERNEL is not None:
-            return _kernel.KERNEL.piece_advance(*self._pieces, s, dt, floor)
-        return self._advance_python(s, dt, floor)
-
-    def _advance_python(self, s: float, dt: float, floor: float = 0.0) -> float:
-        """:meth:`advance` in Python (what the compiled kernel's ``piece_advance`` computes)."""
-        end = self._knots[-1]
-        evaluate = self._evaluate_python
-        k1 = max(evaluate(s)[0], floor)
-        k2 = max(evaluate(s + 0.5 * dt * k1)[0], floor)
-        k3 = max(evaluate(s + 0.5 * dt * k2)[0], floor)
-        k4 = max(evaluate(s + dt * k3)[0], floor)
-        return min(s + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0, end)
+        return core.profile_advance(self.core_profile, s, dt, floor)
 
     def check_positive(self) -> None:
         """Raise :class:`ProfileError` if ``h(s) <= 0`` anywhere on the range.
@@ -214,8 +184,7 @@ class SplineProfile(PiecewiseProfile):
     poly: PPoly = field(init=False, repr=False, compare=False)
     _dpoly: PPoly = field(init=False, repr=False, compare=False)
     _knots: list[float] = field(init=False, repr=False, compare=False)
-    _coef: list[list[float]] = field(init=False, repr=False, compare=False)
-    _pieces: tuple[bytes, bytes] = field(init=False, repr=False, compare=False)
+    core_profile: bytes = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.interpolant not in INTERPOLANTS:
@@ -252,8 +221,9 @@ class SplineProfile(PiecewiseProfile):
 def planned_period(profile: VelocityProfile, s_lo: float | None = None, s_hi: float | None = None) -> float:
     """Planned traversal time ``T = integral ds / h(s)`` (4.9).
 
-    Integrated piece by piece with adaptive Gauss–Kronrod quadrature
-    (:func:`scipy.integrate.quad`, relative tolerance 1e-12).
+    Integrated piece by piece with adaptive Gauss–Kronrod quadrature (7-15 points, relative
+    tolerance 1e-12: the numeric core's, which the motion generator runs too; the tests hold it
+    to :func:`scipy.integrate.quad`).
 
     Parameters
     ----------
@@ -272,25 +242,7 @@ def planned_period(profile: VelocityProfile, s_lo: float | None = None, s_hi: fl
     hi = profile.s_end if s_hi is None else s_hi
     if not isinstance(profile, PiecewiseProfile):
         return float(profile.period(lo, hi))
-    knots = [lo] + [k for k in profile.poly.x if lo < k < hi] + [hi]
-    breaks = profile._knots
-    total = 0.0
-    for a, b in zip(knots[:-1], knots[1:]):
-        # The piece's cubic from scipy's coefficients, evaluated in Python (PPoly's per-call
-        # overhead is most of the cost of a scalar integrand).
-        piece = min(max(bisect.bisect_right(breaks, 0.5 * (a + b)) - 1, 0), len(breaks) - 2)
-        coef, x0 = profile._coef[piece], breaks[piece]
-
-        def inverse(x, coef=coef, x0=x0):
-            dx = x - x0
-            value = 0.0
-            for c in coef:
-                value = value * dx + c
-            return 1.0 / value
-
-        value, _ = quad(inverse, a, b, epsabs=0.0, epsrel=1e-12, limit=200)
-        total += value
-    return float(total)
+    return core.profile_period(profile.core_profile, lo, hi)
 
 
 @dataclass(frozen=True)

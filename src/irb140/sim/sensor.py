@@ -14,26 +14,29 @@ measurement:
 * the whole measurement delayed by ``delay_steps`` samples (the first samples
   repeat the first measurement).
 
-The noise comes from a :class:`numpy.random.Generator` seeded by ``seed``, so
-a run is reproducible, and each sample draws the same numbers whatever is
-measured (three for q, then three for qd).
+The sensor is the numeric core's (``src/irb140/core/sensor.c``), in the Python sensor unit and
+the native one alike. Its noise comes from the core's own generator (xoshiro256** seeded by
+``seed`` through splitmix64, normals by Box–Muller), so a run is reproducible on any machine and
+in either unit, and each sample draws the same numbers whatever is measured (three for q, then
+three for qd).
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
 from typing import Sequence
 
-import numpy as np
-
+from irb140.binding import core
 from irb140.errors import IRB140Error
 
 Vec3 = tuple[float, float, float]
 
 #: How the velocity is obtained.
 VELOCITY_SOURCES = ("measured", "differenced")
+
+#: Longest delay (samples).
+MAX_DELAY_STEPS = core.SENSOR_MAX_DELAY
 
 
 @dataclass(frozen=True)
@@ -49,11 +52,11 @@ class SensorConfig:
     noise_qd : float
         Standard deviation of the velocity noise (rad/s), for ``velocity = "measured"``.
     seed : int
-        Seed of the noise generator.
+        Seed of the noise generator (0 to 2^64 - 1).
     velocity : {"measured", "differenced"}
         Velocity measured (with ``noise_qd``) or differenced from the measured positions.
     delay_steps : int
-        Whole samples of delay (>= 0).
+        Whole samples of delay (0 to :data:`MAX_DELAY_STEPS`).
     """
 
     resolution: float = 0.0
@@ -70,10 +73,11 @@ class SensorConfig:
                 raise IRB140Error(f"sensor {name} = {value!r}: must be a finite, non-negative number")
         if self.velocity not in VELOCITY_SOURCES:
             raise IRB140Error(f"sensor velocity = {self.velocity!r}: must be one of {', '.join(VELOCITY_SOURCES)}")
-        if isinstance(self.delay_steps, bool) or not isinstance(self.delay_steps, int) or self.delay_steps < 0:
-            raise IRB140Error(f"sensor delay_steps = {self.delay_steps!r}: must be a whole number of steps >= 0")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise IRB140Error(f"sensor seed = {self.seed!r}: must be a non-negative integer")
+        d = self.delay_steps
+        if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= MAX_DELAY_STEPS:
+            raise IRB140Error(f"sensor delay_steps = {d!r}: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**64:
+            raise IRB140Error(f"sensor seed = {self.seed!r}: must be an integer from 0 to 2^64 - 1")
 
     @property
     def is_ideal(self) -> bool:
@@ -85,14 +89,14 @@ class SensorConfig:
 
 
 def quantise(q: Sequence[float], resolution: float) -> Vec3:
-    """Encoder reading ``resolution * round(q / resolution)`` (rad); unchanged for resolution 0."""
-    if resolution == 0.0:
-        return (float(q[0]), float(q[1]), float(q[2]))
-    return tuple(resolution * round(float(v) / resolution) for v in q)  # type: ignore[return-value]
+    """Encoder reading ``resolution * round(q / resolution)`` (rad, half to even); unchanged for
+    resolution 0."""
+    return core.sensor_quantise(resolution, q)
 
 
 class Sensor:
-    """A sensor with its memory (noise generator, previous position, delay line).
+    """A sensor with its memory (noise generator, previous position, delay line), the numeric
+    core's.
 
     One sample per communication point: :meth:`sample` gives the measurement of the present
     point (reading it again gives the same numbers: the noise is drawn once per point),
@@ -103,7 +107,7 @@ class Sensor:
     config : SensorConfig
         What it does.
     dt : float
-        Sample time (s), for differencing.
+        Sample time (s), for differencing; :attr:`dt` may change between samples.
     """
 
     def __init__(self, config: SensorConfig, dt: float) -> None:
@@ -111,29 +115,14 @@ class Sensor:
             raise IRB140Error(f"sensor sample time must be positive, got {dt!r}")
         self.config = config
         self.dt = float(dt)
-        self._rng = np.random.default_rng(config.seed)
-        self._previous: Vec3 | None = None
-        self._line: deque[tuple[Vec3, Vec3]] = deque(maxlen=max(config.delay_steps, 1))
-        self._noise: tuple[list[float], list[float]] | None = None
-        #: The measurement of the last point ended (:meth:`commit`); None before the first.
-        self.last: tuple[Vec3, Vec3] | None = None
+        self._core = core.sensor_config(config.resolution, config.noise_q, config.noise_qd, config.seed,
+                                        config.velocity == "differenced", config.delay_steps)
+        self._memory = core.sensor_start(self._core)
 
-    def _current(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
-        cfg = self.config
-        if self._noise is None:
-            # As Python floats: the measurement's arithmetic (and every unit downstream) stays off
-            # numpy scalars, which are several times slower one by one.
-            self._noise = (self._rng.standard_normal(3).tolist(), self._rng.standard_normal(3).tolist())
-        nq, nqd = self._noise
-        qm = quantise(q, cfg.resolution)
-        qm = (qm[0] + cfg.noise_q * nq[0], qm[1] + cfg.noise_q * nq[1], qm[2] + cfg.noise_q * nq[2])
-        if cfg.velocity == "measured":
-            qdm = (float(qd[0]) + cfg.noise_qd * nqd[0], float(qd[1]) + cfg.noise_qd * nqd[1],
-                   float(qd[2]) + cfg.noise_qd * nqd[2])
-        else:
-            prev = self._previous if self._previous is not None else qm
-            qdm = ((qm[0] - prev[0]) / self.dt, (qm[1] - prev[1]) / self.dt, (qm[2] - prev[2]) / self.dt)
-        return qm, qdm  # type: ignore[return-value]
+    @property
+    def last(self) -> tuple[Vec3, Vec3] | None:
+        """The measurement of the last point ended (:meth:`commit`); None before the first."""
+        return core.sensor_last(self._memory)
 
     def sample(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
         """The measurement shown at the present point, without ending it.
@@ -152,21 +141,11 @@ class Sensor:
         qd_meas : tuple of 3 float
             Measured velocities (rad/s), delayed likewise.
         """
-        now = self._current(q, qd)
-        d = self.config.delay_steps
-        if d == 0:
-            return now
-        history = list(self._line) + [now]
-        return history[-(d + 1)] if len(history) > d else history[0]
+        return core.sensor_sample(self._core, self._memory, q, qd, self.dt)
 
     def commit(self, q: Sequence[float], qd: Sequence[float]) -> None:
         """End the present point with the true state it was sampled at."""
-        self.last = self.sample(q, qd)
-        now = self._current(q, qd)
-        if self.config.delay_steps:
-            self._line.append(now)
-        self._previous = now[0]
-        self._noise = None
+        core.sensor_commit(self._core, self._memory, q, qd, self.dt)
 
     def measure(self, q: Sequence[float], qd: Sequence[float]) -> tuple[Vec3, Vec3]:
         """Take one sample of the true state and end the point (:meth:`sample` then :meth:`commit`)."""

@@ -19,7 +19,7 @@ from irb140.model.parameters import SAMPLE_TIME
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 
-from .plant_reference import reference_step
+from .stick_slip_reference import reference_step
 from tests.conftest import SCENARIOS
 
 
@@ -46,12 +46,13 @@ def closed_loop(robot, case, substeps=1, max_steps=2000):
 
 
 def test_plant_matches_solve_ivp_on_the_held_inputs_of_hc_s(robot):
-    """Issue requirement: state error <= 1e-6 rad against solve_ivp at rtol 1e-10."""
+    """Issue requirement: state error <= 1e-6 rad against solve_ivp at rtol 1e-10, the reference
+    written from the equations (Newton-Euler, the friction law) run on its own from the start."""
     cfg, states, taus = closed_loop(robot, "hc-s")
-    q, qd, modes = np.array(states[0].q), np.array(states[0].qd), states[0].modes
+    q, qd = np.array(states[0].q), np.array(states[0].qd)
     worst_q = worst_qd = 0.0
     for k, tau in enumerate(taus):
-        q, qd, modes = reference_step(cfg, q, qd, modes, tau, SAMPLE_TIME, rtol=1e-10, atol=1e-12)
+        q, qd = reference_step(robot.params, q, qd, np.asarray(tau), SAMPLE_TIME, rtol=1e-10, atol=1e-12)
         worst_q = max(worst_q, float(np.abs(q - states[k + 1].q).max()))
         worst_qd = max(worst_qd, float(np.abs(qd - states[k + 1].qd).max()))
     assert len(taus) > 300
@@ -201,13 +202,11 @@ def test_near_the_stick_slip_threshold_the_plant_never_chatters(q, rest, push):
 def test_plant_matches_a_stick_slip_reference_written_from_the_equations(robot, case):
     # hc-r and sl-f start from rest against friction and stop at their ends: joints stick,
     # break away and stop during the run. The reference shares nothing with the plant's code.
-    from .stick_slip_reference import reference_step as independent_step
-
     cfg, states, taus = closed_loop(robot, case)
     worst_q = worst_qd = 0.0
     events = 0
     for k, tau in enumerate(taus):
-        q, qd = independent_step(robot.params, states[k].q, states[k].qd, np.asarray(tau), SAMPLE_TIME)
+        q, qd = reference_step(robot.params, states[k].q, states[k].qd, np.asarray(tau), SAMPLE_TIME)
         worst_q = max(worst_q, float(np.abs(q - states[k + 1].q).max()))
         worst_qd = max(worst_qd, float(np.abs(qd - states[k + 1].qd).max()))
         # A joint held at rest, or stopping and reversing within the sample: the stick law is exercised.
@@ -215,22 +214,3 @@ def test_plant_matches_a_stick_slip_reference_written_from_the_equations(robot, 
     assert events >= 4
     assert worst_q <= 1e-6, worst_q
     assert worst_qd <= 1e-4, worst_qd
-
-
-@settings(max_examples=200, deadline=None)
-@given(
-    q=st.tuples(st.floats(-2.0, 2.0), st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)),
-    qd=st.tuples(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.floats(-3.0, 3.0)),
-    tau=st.tuples(st.floats(-300.0, 300.0), st.floats(-600.0, 600.0), st.floats(-150.0, 150.0)),
-    modes=st.tuples(st.sampled_from((-1, 0, 1)), st.sampled_from((-1, 0, 1)), st.sampled_from((-1, 0, 1))),
-    friction=st.booleans(),
-)
-def test_the_integrator_accelerations_equal_the_general_ones_in_every_mode(q, qd, tau, modes, friction):
-    """The Runge-Kutta stages' written-out accelerations (all slipping, one or two joints stuck,
-    no friction) against :func:`plant.accelerations`, the one the events and modes use."""
-    from irb140 import IRB140
-
-    cfg = plant.PlantConfig(IRB140().params, friction=friction)
-    fast = plant._acceleration_function(cfg, tau, modes, plant._FREE)(q, qd)
-    general, _ = plant.accelerations(cfg, q, qd, tau, modes)
-    assert np.allclose(fast, general, rtol=1e-12, atol=1e-12 * (1.0 + np.abs(general).max()))

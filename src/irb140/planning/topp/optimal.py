@@ -26,6 +26,7 @@ import numpy as np
 from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
+from irb140.binding import core
 from irb140.model import kernel as _kernel
 from irb140.model.dynamics import path_dynamics
 from irb140.planning.topp.reachability import (
@@ -98,17 +99,15 @@ class PathLimits:
         return replace(self, qddd_max=None, taud_max=None)
 
 
-#: Gauss-Legendre nodes and weights on [0, 1] for the traversal time of an interval whose sdd varies.
-GAUSS_T, GAUSS_W = (lambda g: ((g[0] + 1.0) / 2.0, g[1] / 2.0))(np.polynomial.legendre.leggauss(12))
-GAUSS_T_LIST, GAUSS_W_LIST = GAUSS_T.tolist(), GAUSS_W.tolist()
-#: The same nodes and weights as packed doubles, for the compiled kernel's opt_curved_time.
-GAUSS_BYTES = (GAUSS_T.tobytes(), GAUSS_W.tobytes())
+#: Gauss-Legendre nodes and weights on [0, 1] (12 points) for the traversal time of an interval
+#: whose sdd varies: the numeric core's, which its time law and period integrate with.
+GAUSS_T, GAUSS_W = np.array(core.GAUSS_T), np.array(core.GAUSS_W)
 #: Longest Runge-Kutta step of the time law where sdd is quadratic in s (s).
-CURVED_STEP = 2e-3
+CURVED_STEP = core.CURVED_STEP
 
 #: Longest Runge-Kutta step (s) of the time law on a curved interval at rest at an end, where it
 #: integrates s'' = sdd(s) (smooth; ds/dt = sqrt(x) is not there): 1e-11 path units per 4 ms on hc.
-REST_STEP = 1e-3
+REST_STEP = core.REST_STEP
 
 
 @dataclass(frozen=True)
@@ -121,6 +120,12 @@ class OptimalProfile:
     ``X2`` from :func:`irb140.planning.topp.reachability.shape_terms`; ``u_i = (x_i+1 - x_i) / (2 D_i)``
     is the mean of sdd over the interval. With ``w`` and ``v`` zero (the default) sdd is constant
     per interval and ``x`` piecewise linear; with ``v`` zero, sdd is linear and x quadratic.
+
+    Its evaluation, its time law (exact on every interval: closed forms where sdd is constant or
+    linear in s, Runge–Kutta steps of at most :data:`CURVED_STEP` where it is quadratic, of
+    ``s'' = sdd(s)`` near rest) and its period (``2 D / (sd_i + sd_i+1)`` where sdd is constant,
+    12-point Gauss–Legendre from both ends where it varies, closed form on a rest interval) are
+    the numeric core's (``src/irb140/core/profile.c``).
 
     Attributes
     ----------
@@ -159,13 +164,7 @@ class OptimalProfile:
     _u: np.ndarray = field(init=False, repr=False, compare=False)
     _w: np.ndarray = field(init=False, repr=False, compare=False)
     _v: np.ndarray = field(init=False, repr=False, compare=False)
-    _gl: list[float] = field(init=False, repr=False, compare=False)
-    _kernel_profile: tuple[bytes, int] = field(init=False, repr=False, compare=False)
-    _xl: list[float] = field(init=False, repr=False, compare=False)
-    _ul: list[float] = field(init=False, repr=False, compare=False)
-    _wl: list[float] = field(init=False, repr=False, compare=False)
-    _vl: list[float] = field(init=False, repr=False, compare=False)
-    _curved: bool = field(init=False, repr=False, compare=False)
+    core_profile: bytes = field(init=False, repr=False, compare=False)
 
     method: ClassVar[str] = "optimal"
 
@@ -185,26 +184,22 @@ class OptimalProfile:
         v = np.zeros(len(u)) if self.v is None else np.asarray(self.v, dtype=float)
         if v.shape != u.shape or not np.isfinite(v).all():
             raise ProfileError(f"v must hold {len(u)} finite curvatures, one per interval")
-        curved = v != 0.0
-        any_curved = bool(curved.any())
         _check_rest_rule(x, w, v, span)
         rest = tuple(bool(v) for v in self.rest_ends)
         if len(rest) != 2 or (rest[0] and x[0] != 0.0) or (rest[1] and x[-1] != 0.0) or (all(rest) and len(u) < 2):
             raise ProfileError("rest_ends needs x = 0 at those ends (and two intervals when both)")
         object.__setattr__(self, "rest_ends", rest)
-        object.__setattr__(self, "_curved", any_curved)
         for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w), ("_v", v)):
             object.__setattr__(self, name, value)
-        # Python floats of the arrays, for the one-point evaluations (tolist: the same values).
-        object.__setattr__(self, "_gl", g.tolist())
-        object.__setattr__(self, "_xl", x.tolist())
-        object.__setattr__(self, "_ul", u.tolist())
-        object.__setattr__(self, "_wl", w.tolist())
-        object.__setattr__(self, "_vl", v.tolist())
-        # The same numbers for the compiled kernel's time law (opt_state, opt_curved_step, ...):
-        # g, x, u, w, v as packed doubles, and the rest intervals as a bit mask.
-        packed = np.concatenate([g, x, u, w, v]).tobytes()
-        object.__setattr__(self, "_kernel_profile", (packed, int(rest[0]) | 2 * int(rest[1])))
+        object.__setattr__(self, "core_profile", core.optimal_profile(g, x, np.ascontiguousarray(w), np.ascontiguousarray(v),
+                                                                      int(rest[0]) | 2 * int(rest[1])))
+
+    @property
+    def _kernel_profile(self) -> tuple[bytes, int]:
+        """The profile as the planner's compiled dense check reads it (g, x, u, w, v packed, and
+        the rest intervals as a bit mask)."""
+        packed = np.concatenate([self._g, self._x, self._u, self._w, self._v]).tobytes()
+        return packed, int(self.rest_ends[0]) | 2 * int(self.rest_ends[1])
 
     @property
     def s_start(self) -> float:
@@ -217,51 +212,24 @@ class OptimalProfile:
         return float(self.grid[-1])
 
     def _x_of(self, s):
-        """``x(s)`` and ``sdd(s)`` on many path coordinates (clamped to the range)."""
-        g, x, u, w, v = self._g, self._x, self._u, self._w, self._v
-        s = np.clip(np.asarray(s, dtype=float), g[0], g[-1])
-        k = np.clip(np.searchsorted(g, s, side="right") - 1, 0, len(g) - 2)
-        d = s - g[k]
-        span = g[k + 1] - g[k]
-        x1, y1, x2, y2 = shape_terms(d, span)
-        xs = x[k] + 2.0 * u[k] * d + w[k] * x1
-        sdd = u[k] + w[k] * y1
-        if self._curved:
-            xs, sdd = xs + v[k] * x2, sdd + v[k] * y2
-        for i in self._rest_intervals():
-            at = k == i
-            xr, sr = self._rest_state(i, s[at])
-            xs, sdd = np.where(at, 0.0, xs), np.where(at, 0.0, sdd)
-            xs[at], sdd[at] = xr, sr
-        return np.maximum(xs, 0.0), sdd
+        """``x(s)`` and ``sdd(s)`` on many path coordinates (clamped to the range), the core's."""
+        s = np.asarray(s, dtype=float)
+        flat = np.ascontiguousarray(s.reshape(-1))
+        xs, sdd = np.empty_like(flat), np.empty_like(flat)
+        core.profile_states(self.core_profile, flat, xs, sdd)
+        return xs.reshape(s.shape), sdd.reshape(s.shape)
 
     def _rest_intervals(self) -> list[int]:
         """Indices of the rest intervals (see ``rest_ends``)."""
-        return [i for i, rest in zip((0, len(self._gl) - 2), self.rest_ends) if rest]
-
-    def _rest_top(self, k: int) -> tuple[float, float, float]:
-        """Rest interval ``k``'s ``x`` at its far end, its length ``D`` and ``a = 2 x / (3 D)``, the
-        magnitude of sdd there."""
-        g = self._gl
-        top, span = (self._xl[1] if k == 0 else self._xl[-2]), g[k + 1] - g[k]
-        return top, span, 2.0 * top / (3.0 * span)
-
-    def _rest_state(self, k: int, s):
-        """``(x, sdd)`` on a rest interval ``k`` (the first or the last); floats or arrays."""
-        g = self._gl
-        top, span, a = self._rest_top(k)
-        first = k == 0
-        theta = np.clip(((s - g[0]) if first else (g[-1] - s)) / span, 0.0, 1.0)
-        cube = np.cbrt(theta)
-        return top * theta * cube, (a if first else -a) * cube
+        return [i for i, rest in zip((0, len(self._g) - 2), self.rest_ends) if rest]
 
     def _rest_jerk(self, k: int) -> float:
-        """The constant path jerk ``J = sqrt(a^3 / (6 D))`` of rest interval ``k`` (1/s^3)."""
-        _, span, a = self._rest_top(k)
+        """The constant path jerk ``J = sqrt(a^3 / (6 D))`` of rest interval ``k`` (1/s^3), with
+        ``a = 2 x / (3 D)`` from the interval's ``x`` at its far end and its length ``D``."""
+        g = self._g
+        top, span = (self._x[1] if k == 0 else self._x[-2]), g[k + 1] - g[k]
+        a = 2.0 * top / (3.0 * span)
         return math.sqrt(a**3 / (6.0 * span))
-
-    def _is_rest(self, k: int) -> bool:
-        return (k == 0 and self.rest_ends[0]) or (k == len(self._gl) - 2 and self.rest_ends[1])
 
     def __call__(self, s):
         """h(s) = sqrt(x(s)) (path units/s); arrays are accepted."""
@@ -295,33 +263,9 @@ class OptimalProfile:
         with np.errstate(divide="ignore", invalid="ignore"):
             return u / np.sqrt(xs)
 
-    def _state(self, k: int, s: float) -> tuple[float, float]:
-        """``(x(s), sdd(s))`` on interval ``k``."""
-        if _kernel.KERNEL is not None:
-            return _kernel.KERNEL.opt_state(*self._kernel_profile, k, s)
-        g = self._gl
-        if self._is_rest(k):
-            xr, sr = self._rest_state(k, s)
-            return max(float(xr), 0.0), float(sr)
-        d, span = s - g[k], g[k + 1] - g[k]
-        u, w, c = self._ul[k], self._wl[k], self._vl[k]
-        t = d - 0.5 * span
-        if c == 0.0:
-            return max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d), 0.0), u + w * t
-        x2 = 2.0 * ((t * t * t + span**3 / 8.0) / 3.0 - span * span * d / 12.0)
-        return (max(self._xl[k] + 2.0 * u * d + w * (d * d - span * d) + c * x2, 0.0),
-                u + w * t + c * (t * t - span * span / 12.0))
-
     def evaluate(self, s: float) -> tuple[float, float]:
-        """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd(s)."""
-        import bisect
-
-        g = self._gl
-        s = min(max(s, g[0]), g[-1])
-        k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
-        xs, sdd = self._state(k, s)
-        h = math.sqrt(xs)
-        return h, (sdd / h if h > 0.0 else 0.0)
+        """``(h(s), h'(s))`` for one float, clamped to the range; h' h = sdd(s) (0 where h = 0)."""
+        return core.profile_evaluate(self.core_profile, s)
 
     def advance(self, s: float, dt: float, floor: float = 0.0) -> float:
         """Where the planned time law is ``dt`` seconds after ``s`` (exact on every interval).
@@ -331,215 +275,15 @@ class OptimalProfile:
         cos/sin for w < 0). The time law crosses gridpoints as it goes and stops at ``s_end``.
         Where the profile is at rest and not accelerating it creeps at ``floor``.
         """
-        if _kernel.KERNEL is not None:
-            # Compiled (the same branches and formulas), but for a curved interval at rest at an
-            # end left within dt, whose exact time to the end is numpy's: then the code below.
-            reached = _kernel.KERNEL.opt_advance(*self._kernel_profile, s, dt, floor, CURVED_STEP, REST_STEP,
-                                                 *GAUSS_BYTES)
-            if reached is not None:
-                return reached
-        import bisect
-
-        g, xl, ul, wl = self._gl, self._xl, self._ul, self._wl
-        s = min(max(s, g[0]), g[-1])
-        left = dt
-        while left > 0.0 and s < g[-1]:
-            k = min(max(bisect.bisect_right(g, s) - 1, 0), len(g) - 2)
-            if self._is_rest(k) and xl[1 if k == 0 else -2] > 0.0:
-                jerk = self._rest_jerk(k)
-                if k == 0:  # s - s_0 = J t^3 / 6 from rest
-                    t_now, t_end = (6.0 * (s - g[0]) / jerk) ** (1.0 / 3.0), (6.0 * (g[1] - g[0]) / jerk) ** (1.0 / 3.0)
-                    if t_end - t_now > left:
-                        return min(g[0] + jerk * (t_now + left) ** 3 / 6.0, g[1])
-                    s, left = g[1], left - (t_end - t_now)
-                    continue
-                to_go = (6.0 * (g[-1] - s) / jerk) ** (1.0 / 3.0)  # s_N - s = J tau^3 / 6 to rest
-                return g[-1] if to_go <= left else max(g[-1] - jerk * (to_go - left) ** 3 / 6.0, s)
-            xs, sdd = self._state(k, s)
-            h = math.sqrt(xs)
-            if h <= 0.0 and sdd <= 0.0:
-                return min(s + floor * left, g[-1])
-            w = wl[k]
-            if self._vl[k] != 0.0 and (xl[k] <= 0.0 or xl[k + 1] <= 0.0):
-                # Curved and at rest at an end, where ds/dt = sqrt(x) is singular: s'' = sdd(s),
-                # smooth; where that reaches the interval's end, the exact time to it.
-                reached = self._rest_step(k, s, left)
-                if reached is not None:
-                    return reached
-                to_end = self._time_between(k, s, g[k + 1])
-                if to_end > left:  # (the steps' error put the end within reach; it is not)
-                    return self._reached_at(k, s, left)
-                s, left = g[k + 1], left - to_end
-                continue
-            if self._vl[k] != 0.0:  # sdd quadratic in s: ds/dt = sqrt(x(s)), x cubic and positive
-                reached = self._curved_step(k, s, left)
-                if reached < g[k + 1]:
-                    return reached
-                span = self._curved_time(k, s)
-            elif w == 0.0:
-                u = ul[k]
-                h_next = math.sqrt(max(xl[k + 1], 0.0))
-                span = (h_next - h) / u if u != 0.0 else (g[k + 1] - s) / h  # time to the interval's end
-                if span > left:
-                    return min(s + h * left + 0.5 * u * left * left, g[k + 1])
-            else:
-                span = self._crossing(k, s, h, sdd, left)
-                if span is None:
-                    pos, vel = _linear_ode(s, h, sdd, w, left)
-                    if vel < 0.0:
-                        # The solution came to rest within dt and turned back: that rest point is
-                        # where x reaches 0, the interval's end (a profile braking to rest); the
-                        # time law stops there.
-                        return g[k + 1] if xl[k + 1] <= 0.0 else max(pos, s)
-                    return min(pos, g[k + 1])
-            s, left = g[k + 1], left - span
-        return s
-
-    def _curved_step(self, k: int, s: float, dt: float) -> float:
-        """``s`` after ``dt`` seconds of ``ds/dt = sqrt(x(s))`` under interval ``k``'s cubic x
-        (continued past its end), by classical Runge-Kutta steps of at most
-        :data:`CURVED_STEP` seconds (an error far below 1e-12 path units on the planner's grids)."""
-        if _kernel.KERNEL is not None:
-            return _kernel.KERNEL.opt_curved_step(*self._kernel_profile, k, s, dt, CURVED_STEP)
-        n = max(1, math.ceil(dt / CURVED_STEP))
-        h = dt / n
-        state = self._state
-
-        def rate(p: float) -> float:
-            return math.sqrt(state(k, p)[0])  # (x clamped at zero)
-
-        for _ in range(n):
-            k1 = rate(s)
-            k2 = rate(s + 0.5 * h * k1)
-            k3 = rate(s + 0.5 * h * k2)
-            k4 = rate(s + h * k3)
-            s += h * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
-        return s
-
-    def _rest_step(self, k: int, s: float, dt: float) -> float | None:
-        """``s`` after ``dt`` seconds of ``s'' = sdd(s)`` from ``(s, sqrt(x(s)))`` on interval ``k``
-        (curved, at rest at an end), by classical Runge-Kutta steps of at most :data:`REST_STEP`
-        seconds; None where the motion reaches the interval's end (or rest) within ``dt``."""
-        if _kernel.KERNEL is not None:
-            return _kernel.KERNEL.opt_rest_step(*self._kernel_profile, k, s, dt, REST_STEP)
-        end = self._gl[k + 1]
-        n = max(1, math.ceil(dt / REST_STEP))
-        h = dt / n
-        state = self._state
-        p, v = s, math.sqrt(state(k, s)[0])
-        for _ in range(n):
-            a1 = state(k, p)[1]
-            p2, v2 = p + 0.5 * h * v, v + 0.5 * h * a1
-            a2 = state(k, p2)[1]
-            p3, v3 = p + 0.5 * h * v2, v + 0.5 * h * a2
-            a3 = state(k, p3)[1]
-            p4, v4 = p + h * v3, v + h * a3
-            a4 = state(k, p4)[1]
-            p, v = p + h * (v + 2.0 * (v2 + v3) + v4) / 6.0, v + h * (a1 + 2.0 * (a2 + a3) + a4) / 6.0
-            if p >= end or v < 0.0:
-                return None
-        return p
-
-    def _time_between(self, k: int, a: float, b: float) -> float:
-        """Time from ``a`` to ``b`` within interval ``k`` (s): :meth:`_interval_times`, whose nodes
-        crowd to both ends (exact where x vanishes like the distance to an end)."""
-        if b <= a:
-            return 0.0
-        return float(self._interval_times(np.array([k]), np.array([a]), np.array([b]))[0])
-
-    def _reached_at(self, k: int, s: float, dt: float) -> float:
-        """Where the time law is ``dt`` seconds after ``s`` inside interval ``k`` (which it does
-        not leave in that time): the root of ``time(s, p) = dt`` in ``p``."""
-        from scipy.optimize import brentq
-
-        end = self._gl[k + 1]
-        return float(brentq(lambda p: self._time_between(k, s, p) - dt, s, end, xtol=1e-15, rtol=1e-15))
-
-    def _curved_time(self, k: int, s: float) -> float:
-        """Time from ``s`` to the end of interval ``k`` (where x is cubic and positive): Gauss-Legendre."""
-        if _kernel.KERNEL is not None:
-            return _kernel.KERNEL.opt_curved_time(*self._kernel_profile, k, s, *GAUSS_BYTES)
-        end = self._gl[k + 1]
-        half = 0.5 * (end - s)
-        total = 0.0
-        for node, weight in zip(GAUSS_T_LIST, GAUSS_W_LIST):
-            xs, _ = self._state(k, s + 2.0 * half * node)
-            total += weight / math.sqrt(xs)
-        return 2.0 * half * total
-
-    def _crossing(self, k: int, s: float, h: float, sdd: float, horizon: float) -> float | None:
-        """Time from ``s`` to the end of interval ``k`` under sdd linear in s (None if beyond ``horizon``)."""
-        end = self._gl[k + 1]
-        if _linear_ode(s, h, sdd, self._wl[k], horizon)[0] < end:
-            return None
-        lo, hi = 0.0, horizon  # s(t) increases: bisection, then Newton (sd > 0 on the way)
-        t = 0.5 * horizon
-        for _ in range(60):
-            pos, vel = _linear_ode(s, h, sdd, self._wl[k], t)
-            if abs(pos - end) <= 1e-15 * max(1.0, abs(end)):
-                return t
-            if pos < end:
-                lo = t
-            else:
-                hi = t
-            step = t - (pos - end) / vel if vel > 0.0 else 0.5 * (lo + hi)
-            t = step if lo < step < hi else 0.5 * (lo + hi)
-            if hi - lo <= 1e-15 * horizon:
-                break
-        return 0.5 * (lo + hi)
-
-    def _interval_times(self, k: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Traversal times ``integral ds / sqrt(x(s))`` over ``[a, b]`` within intervals ``k`` (s)."""
-        curved = (self._w[k] != 0.0) | (self._v[k] != 0.0)
-        if not curved.all():
-            with np.errstate(divide="ignore", invalid="ignore"):
-                linear = 2.0 * (b - a) / (self(a) + self(b))
-            if not curved.any():
-                return linear
-        # From each end to the middle with s = end +- (L/2) t^2: smooth where x vanishes at an end.
-        half = 0.5 * (b - a)[:, None]
-        nodes = half * GAUSS_T[None, :] ** 2
-        # Both halves in one evaluation (x is continuous: any interval's formula at an end).
-        h = self(np.concatenate([a[:, None] + nodes, b[:, None] - nodes], axis=1))
-        weight = GAUSS_W[None, :] * 2.0 * half * GAUSS_T[None, :]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            total = np.sum(np.concatenate([weight, weight], axis=1) / h, axis=1)
-        return total if curved.all() else np.where(curved, total, linear)
+        return core.profile_advance(self.core_profile, s, dt, floor)
 
     def period(self, s_lo: float | None = None, s_hi: float | None = None) -> float:
         """Traversal time between two path coordinates (s): ``sum 2 ds / (sd_i + sd_i+1)`` where sdd is
-        constant, Gauss-Legendre (12 points from each end, exact to rounding) where it varies."""
-        if s_lo is None and s_hi is None and _kernel.KERNEL is not None:  # the whole profile, compiled
-            return _kernel.KERNEL.opt_period(*self._kernel_profile, *GAUSS_BYTES)
+        constant, Gauss-Legendre (12 points from each end, exact to rounding) where it varies;
+        infinite where the profile rests inside."""
         lo = self.s_start if s_lo is None else s_lo
         hi = self.s_end if s_hi is None else s_hi
-        if hi <= lo:
-            return 0.0
-        g = self._g
-        pts = np.concatenate([[lo], g[(g > lo) & (g < hi)], [hi]])
-        a, b = pts[:-1], pts[1:]
-        k = np.clip(np.searchsorted(g, 0.5 * (a + b), side="right") - 1, 0, len(g) - 2)
-        times = self._interval_times(k, a, b)
-        for i in self._rest_intervals():  # x = top (d / D)^(4/3): integral of dd / sqrt(x) in closed form
-            at = k == i
-            if at.any():
-                top, span, _ = self._rest_top(i)
-                da, db = (a[at] - g[0], b[at] - g[0]) if i == 0 else (g[-1] - b[at], g[-1] - a[at])
-                with np.errstate(divide="ignore"):
-                    times[at] = 3.0 * span ** (2.0 / 3.0) * (np.cbrt(db) - np.cbrt(da)) / np.sqrt(top)
-        total = float(np.sum(times))
-        return total if math.isfinite(total) else math.inf
-
-
-def _linear_ode(s: float, v: float, a: float, w: float, t: float) -> tuple[float, float]:
-    """Position and velocity after ``t`` under ``sdd = a + w (s' - s)`` from ``(s, v)`` (exact)."""
-    if w > 0.0:
-        r = math.sqrt(w)
-        c, sh = math.cosh(r * t), math.sinh(r * t)
-        return s + (a / w) * (c - 1.0) + v * sh / r, v * c + (a / r) * sh
-    r = math.sqrt(-w)
-    c, sn = math.cos(r * t), math.sin(r * t)
-    return s + (a / w) * (c - 1.0) + v * sn / r, v * c + (a / r) * sn
+        return core.profile_period(self.core_profile, lo, hi)
 
 
 def _check_rest_rule(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarray) -> None:
@@ -559,20 +303,15 @@ def _check_rest_rule(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarr
 
 
 def _linear_period(grid: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
-    """``OptimalProfile(grid, x, w=w).period()`` (s), sdd linear on each interval: by the compiled
-    kernel from the profile's packed numbers without building it (the same numbers, the same
-    value, and the same :class:`ProfileError` where the slopes break the rest rule), else from
-    the profile."""
-    if _kernel.KERNEL is None:
-        return OptimalProfile(tuple(grid.tolist()), tuple(x.tolist()), w=tuple(w.tolist())).period()
-    g = np.asarray(grid, dtype=float)
+    """``OptimalProfile(grid, x, w=w).period()`` (s), sdd linear on each interval, from the
+    profile's packed numbers without building it (the same value, and the same
+    :class:`ProfileError` where the slopes break the rest rule)."""
+    g = np.ascontiguousarray(grid, dtype=float)
     xs = np.maximum(np.asarray(x, dtype=float), 0.0)
-    w = np.asarray(w, dtype=float)
-    span = diff1(g)
-    _check_rest_rule(xs, w, np.zeros(len(w)), span)
-    u = diff1(xs) / (2.0 * span)
-    packed = np.concatenate([g, xs, u, w, np.zeros(len(u))]).tobytes()
-    return _kernel.KERNEL.opt_period(packed, 0, *GAUSS_BYTES)
+    w = np.ascontiguousarray(w, dtype=float)
+    _check_rest_rule(xs, w, np.zeros(len(w)), diff1(g))
+    packed = core.optimal_profile(g, xs, w, np.zeros(len(w)), 0)
+    return core.profile_period(packed, g[0], g[-1])
 
 
 def _velocity_label(value) -> str:

@@ -4,8 +4,9 @@
    (the same sympy expressions as mass_matrix_and_bias_k and torque_k in dynamics_generated.py,
    from the recursive Newton-Euler algorithm in newton_euler.py; sympy 1.14.0).
 
-   k: the 65 constants of RobotParameters.hoisted_vector(); q, qd, w (rad, rad/s) and
-   a (rad/s^2): 3 doubles each. Included by the compiled kernel src/irb140.model._kernel.c. */
+   p: the 35 numbers of RobotParameters.dynamic_vector(); k: the 65 constants
+   irb140_hoisted_constants makes of them (RobotParameters.hoisted_vector()); q, qd, w (rad, rad/s)
+   and a (rad/s^2): 3 doubles each. Included by the numeric core (src/irb140/core). */
 
 #ifndef IRB140_DYNAMICS_GENERATED_H
 #define IRB140_DYNAMICS_GENERATED_H
@@ -13,6 +14,144 @@
 #include <math.h>
 
 #define IRB140_HOISTED 65
+
+/* The functions, in the one file that defines IRB140_DYNAMICS_IMPLEMENTATION before including
+   this header (robot.c); the others see the number of constants only. */
+#ifdef IRB140_DYNAMICS_IMPLEMENTATION
+
+/* k = the hoisted constants of the 35 parameters p (a1, a2, a3, d1, g, then per link m, c, I) */
+static void irb140_hoisted_constants(const double *p, double *k)
+{
+    const double a1 = p[0];
+    const double a2 = p[1];
+    const double g = p[4];
+    const double m1 = p[5];
+    const double cx1 = p[6];
+    const double cz1 = p[8];
+    const double Iyy1 = p[12];
+    const double m2 = p[15];
+    const double cx2 = p[16];
+    const double cy2 = p[17];
+    const double cz2 = p[18];
+    const double Ixx2 = p[19];
+    const double Ixy2 = p[20];
+    const double Ixz2 = p[21];
+    const double Iyy2 = p[22];
+    const double Iyz2 = p[23];
+    const double Izz2 = p[24];
+    const double m3 = p[25];
+    const double cx3 = p[26];
+    const double cy3 = p[27];
+    const double cz3 = p[28];
+    const double Ixx3 = p[29];
+    const double Ixy3 = p[30];
+    const double Ixz3 = p[31];
+    const double Iyy3 = p[32];
+    const double Iyz3 = p[33];
+    const double Izz3 = p[34];
+    const double x0 = a1*m3;
+    const double x1 = cx3*x0;
+    const double x2 = 2*x1;
+    const double x3 = cy2*m2;
+    const double x4 = a1*x3;
+    const double x5 = 2*x4;
+    const double x6 = cy3*x0;
+    const double x7 = 2*x6;
+    const double x8 = a2*m3;
+    const double x9 = cx3*x8;
+    const double x10 = 4*x9;
+    const double x11 = 2*x9;
+    const double x12 = cy3*x8;
+    const double x13 = 2*x12;
+    const double x14 = g*m3;
+    const double x15 = cx3*x14;
+    const double x16 = Ixy3 - cx3*cy3*m3;
+    const double x17 = -x16;
+    const double x18 = Ixz3 - cx3*cz3*m3;
+    const double x19 = -x18;
+    const double x20 = Iyz3 - cy3*cz3*m3;
+    const double x21 = cx2*m2;
+    const double x22 = x21 + x8;
+    const double x23 = a1*x22;
+    const double x24 = -Ixz2 + cz2*x21 + cz3*x8;
+    const double x25 = pow(cx3, 2)*m3;
+    const double x26 = pow(cy3, 2)*m3;
+    const double x27 = Izz3 + x25 + x26;
+    const double x28 = Ixx3 - Iyy3 - x25 + x26;
+    const double x29 = -x28;
+    const double x30 = Ixy2 - cx2*cy2*m2 + x16;
+    const double x31 = -x30;
+    const double x32 = pow(cy2, 2)*m2;
+    const double x33 = pow(a2, 2)*m3 + pow(cx2, 2)*m2;
+    const double x34 = Iyy2 + Iyy3 + x25 + x33;
+    const double x35 = -Ixx2 - Ixx3 - x26 - x32 + x34;
+    const double x36 = pow(a1, 2);
+    k[0] = -x2;
+    k[1] = -x1;
+    k[2] = x1;
+    k[3] = x2;
+    k[4] = -x5;
+    k[5] = -x4;
+    k[6] = x4;
+    k[7] = x5;
+    k[8] = -x7;
+    k[9] = -x6;
+    k[10] = x6;
+    k[11] = x7;
+    k[12] = -x10;
+    k[13] = -x11;
+    k[14] = -x9;
+    k[15] = x9;
+    k[16] = x11;
+    k[17] = x10;
+    k[18] = -4*x12;
+    k[19] = -x13;
+    k[20] = -x12;
+    k[21] = x12;
+    k[22] = x13;
+    k[23] = -x15;
+    k[24] = x15;
+    k[25] = -g*x3;
+    k[26] = cy3*x14;
+    k[27] = 8*x17;
+    k[28] = 4*x17;
+    k[29] = 2*x17;
+    k[30] = x17;
+    k[31] = x16;
+    k[32] = 2*x16;
+    k[33] = 4*x16;
+    k[34] = 8*x16;
+    k[35] = 2*x19;
+    k[36] = x19;
+    k[37] = x18;
+    k[38] = 2*x18;
+    k[39] = -Iyz2 + cy2*cz2*m2;
+    k[40] = -x20;
+    k[41] = x20;
+    k[42] = 2*x20;
+    k[43] = -x23;
+    k[44] = x23;
+    k[45] = 2*x23;
+    k[46] = -g*x22;
+    k[47] = x24;
+    k[48] = -x24;
+    k[49] = x27;
+    k[50] = 2*x29;
+    k[51] = x29;
+    k[52] = x28;
+    k[53] = 2*x28;
+    k[54] = 4*x28;
+    k[55] = 4*x31;
+    k[56] = 2*x31;
+    k[57] = x31;
+    k[58] = x30;
+    k[59] = 2*x30;
+    k[60] = Izz2 + x27 + x32 + x33;
+    k[61] = 2*x35;
+    k[62] = x35;
+    k[63] = -x35;
+    k[64] = Iyy1 + pow(cx1, 2)*m1 + pow(cz1, 2)*m1 + pow(cz2, 2)*m2 + pow(cz3, 2)*m3 + m2*x36 + m3*x36 + x34;
+}
 
 /* m = the upper triangle of M(q) row by row, (m11, m12, m13, m22, m23, m33) (kg m^2); b = C(q, qd) qd + G(q) (N m) */
 static void irb140_mass_matrix_and_bias_k(const double *k, const double *q, const double *qd, double *m, double *b)
@@ -213,5 +352,7 @@ static void irb140_torque_k(const double *k, const double *q, const double *qd, 
     tau[1] = C2*(k25 + x24) + S2*(k46 + x25) + dd1*x8 + dd2*(C3*k19 + k60 + x19) + dd3*x26 + qd2*x28 + qd3*x28 + x27*x6 + x33*(C2*(C2*(C3*(k13 + x29) + S3*k22 + k59) + S2*x21 + k43 + x30) + S2*(k6 + x31) + k57 + x32);
     tau[2] = C2*x24 + S2*x25 + dd1*x2 + dd2*x26 + dd3*k49 + x33*(C2*(C2*(C3*(k14 + x29) + k32 + x16) + S2*(C3*(k21 + x20) + S3*k15 + k52) + x30) + S2*x31 + k30 + x32) + x9*(C3*k15 + x10);
 }
+
+#endif /* IRB140_DYNAMICS_IMPLEMENTATION */
 
 #endif
