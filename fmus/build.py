@@ -108,8 +108,11 @@ def default_controller_gains() -> dict:
     return out
 
 
-def _complete_model_description(fmu: pathlib.Path, dependencies: dict[str, list[str]], units: dict[str, str]) -> None:
-    """Complete the model description inside an FMU archive (dependencies, initial unknowns, units)."""
+def _complete_model_description(fmu: pathlib.Path, dependencies: dict[str, list[str]], units: dict[str, str],
+                                starts: dict | None = None) -> None:
+    """Complete the model description inside an FMU archive (dependencies, initial unknowns, units,
+    and the Real start values written exactly: pythonfmu rounds them to 16 digits, and a host
+    that sets the start values would then run other numbers than the unit's own)."""
     with zipfile.ZipFile(fmu) as zin:
         entries = {info.filename: zin.read(info.filename) for info in zin.infolist()}
     root = ET.fromstring(entries["modelDescription.xml"])
@@ -148,6 +151,10 @@ def _complete_model_description(fmu: pathlib.Path, dependencies: dict[str, list[
             real = sv.find("Real")
             if real is not None and sv.get("name") in units:
                 real.set("unit", units[sv.get("name")])
+    for sv in scalars:
+        real = sv.find("Real")
+        if real is not None and real.get("start") is not None and starts and sv.get("name") in starts:
+            real.set("start", repr(float(starts[sv.get("name")])))
     ET.indent(root)
     entries["modelDescription.xml"] = ET.tostring(root, encoding="utf-8", xml_declaration=True)
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zout:
@@ -286,8 +293,10 @@ def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
                 FmuBuilder.build_FMU(script, dest=dest, project_files=[library, SUPPORT, record])
             except Exception as err:  # pythonfmu raises bare exceptions
                 raise BuildError(f"building {name}.fmu failed: {err}") from err
-        units = cls(instance_name="build", resources=None).var_units
-        _complete_model_description(dest, getattr(cls, "output_dependencies", {}), units)
+            # An instance with the build record (the controller's default gains): its start values, exact.
+            unit = cls(instance_name="build", resources=tmp)
+            starts = {var.name: getattr(unit, var.local_name) for var in unit.vars.values()}
+        _complete_model_description(dest, getattr(cls, "output_dependencies", {}), unit.var_units, starts)
         _install_native(dest, info)
         os.replace(dest, final)
     finally:
@@ -369,3 +378,237 @@ def _folder_lock(path: pathlib.Path):
             yield
         finally:
             fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+# -- native units: the numeric core and the FMI layer, no Python --------------------------------
+
+#: The native units' FMI layer (one library for the five units).
+NATIVE_LAYER = NATIVE / "irb140_native.c"
+#: The description a native unit reads at instantiation, in its resources.
+NATIVE_DESCRIPTION = "irb140_native.txt"
+NATIVE_GUID = "irb140_guid.txt"
+NATIVE_RECORD = "irb140_native.json"
+#: The trajectory unit's packed plan (little-endian doubles) and the scenario it was made from.
+PLAN_FILE = "plan.bin"
+
+#: Platform -> (binary suffix, compilers to try, flags). The core's symbols stay hidden: only the
+#: FMI functions are exported, so two FMUs in one process never share a core symbol.
+PLATFORMS = {
+    "linux64": (".so", ("CC", "cc", "gcc"), ["-shared", "-fPIC", "-fvisibility=hidden", "-lm"]),
+    "win64": (".dll", ("CC_WIN64", "x86_64-w64-mingw32-gcc"), ["-shared", "-static-libgcc"]),
+}
+NATIVE_FLAGS = ["-std=c99", "-O2", "-fno-fast-math", "-ffp-contract=off"]
+
+
+def core_sources() -> list[pathlib.Path]:
+    """The numeric core's C sources and headers (``src/irb140/core``)."""
+    return sorted((PACKAGE_DIR / "core").glob("*.[ch]"))
+
+
+def native_digest() -> str:
+    """Digest of what a native unit is built from: the core, the FMI layer, this builder."""
+    files = core_sources() + [NATIVE_LAYER, NATIVE / "fmi2_types.h", pathlib.Path(__file__)]
+    return source_digest(tuple(f.read_bytes() for f in files))
+
+
+def native_compiler(platform: str) -> str | None:
+    """The C compiler for ``platform`` (``$CC`` or cc/gcc for linux64 on Linux; ``$CC_WIN64`` or
+    mingw-w64's x86_64-w64-mingw32-gcc for win64), or None."""
+    if platform == "linux64" and sys.platform != "linux":
+        return None
+    for name in PLATFORMS[platform][1]:
+        found = os.environ.get(name) if name.isupper() else shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def native_library(platform: str, cache: pathlib.Path) -> pathlib.Path:
+    """The native layer compiled for ``platform`` (made once per digest, kept under ``cache``).
+
+    Raises
+    ------
+    BuildError
+        Without a compiler for the platform, or when it fails.
+    """
+    suffix, _, flags = PLATFORMS[platform]
+    folder = cache / f"native-{native_digest()[:16]}" / platform
+    library = folder / f"irb140_native{suffix}"
+    if library.exists():
+        return library
+    cc = native_compiler(platform)
+    if cc is None:
+        raise BuildError(f"no C compiler for {platform} (for win64: mingw-w64's x86_64-w64-mingw32-gcc, "
+                         "Debian package gcc-mingw-w64-x86-64)")
+    folder.mkdir(parents=True, exist_ok=True)
+    part = folder / f".{os.getpid()}{suffix}"
+    sources = [str(NATIVE_LAYER)] + [str(f) for f in core_sources() if f.suffix == ".c"]
+    command = [cc, *NATIVE_FLAGS, "-o", str(part), *sources, f"-I{PACKAGE_DIR / 'core'}", f"-I{NATIVE}", *flags]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        part.unlink(missing_ok=True)
+        raise BuildError(f"compiling the native units for {platform} failed: {done.stderr.strip()[:800]}")
+    os.replace(part, library)
+    return library
+
+
+def _hex_bits(value: float) -> str:
+    import struct
+
+    return struct.pack(">d", float(value)).hex()
+
+
+def _start_text(sv: ET.Element) -> tuple[str, str]:
+    """A variable's kind letter and start value as the native layer reads them."""
+    for tag, letter in (("Real", "r"), ("Integer", "i"), ("Boolean", "b"), ("String", "s")):
+        element = sv.find(tag)
+        if element is None:
+            continue
+        start = element.get("start")
+        if letter == "r":
+            return letter, _hex_bits(float(start) if start is not None else 0.0)
+        if letter == "i":
+            return letter, str(int(start) if start is not None else 0)
+        if letter == "b":
+            return letter, "1" if (start or "false").lower() in ("true", "1") else "0"
+        return letter, (start or "").encode("utf-8").hex() or "-"
+    raise BuildError(f"variable {sv.get('name')} has no type")
+
+
+def native_description(model_description: bytes, unit: str) -> tuple[bytes, str, str]:
+    """The native flavour of a Python unit's model description: the same variables (names, value
+    references, causality, variability, units, start values) and structure, a GUID of its own;
+    and the unit description the native layer reads (:data:`NATIVE_DESCRIPTION`).
+
+    Returns
+    -------
+    tuple
+        ``(model description, description text, guid)``.
+    """
+    import uuid
+
+    from irb140.model.parameters import COULOMB, VISCOUS, RobotParameters
+
+    root = ET.fromstring(model_description)
+    guid = "{" + str(uuid.uuid4()) + "}"
+    root.set("guid", guid)
+    root.set("generationTool", f"irb140-topp {irb140.__version__} native (numeric core {native_digest()[:12]})")
+    cosim = root.find("CoSimulation")
+    cosim.set("needsExecutionTool", "false")
+    model = list(RobotParameters().dynamic_vector()) + list(COULOMB) + list(VISCOUS)
+    lines = [f"unit {unit}", "model " + " ".join(_hex_bits(v) for v in model)]
+    causalities = {"parameter": "p", "input": "i", "output": "o"}
+    for sv in root.find("ModelVariables").findall("ScalarVariable"):
+        causality = causalities.get(sv.get("causality"))
+        if causality is None:
+            raise BuildError(f"{unit}: variable {sv.get('name')} has causality {sv.get('causality')!r}")
+        kind, start = _start_text(sv)
+        lines.append(f"var {sv.get('valueReference')} {kind} {causality} {sv.get('name')} {start}")
+    ET.indent(root)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True), "\n".join(lines) + "\n", guid
+
+
+def build_native_unit(name: str, python_fmu: pathlib.Path, out_dir: pathlib.Path, cache: pathlib.Path,
+                      scenario: str | None = None, plan: bytes | None = None,
+                      platforms: tuple[str, ...] | None = None) -> pathlib.Path:
+    """Build the native flavour of one unit into ``out_dir/<name>.fmu`` from its Python FMU's model
+    description: the core and the FMI layer for each platform (linux64 here, win64 where
+    mingw-w64 is installed), and for the trajectory unit the plan packed at export with the
+    scenario it was made from.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`UNITS`.
+    python_fmu : Path
+        The Python unit (its model description is the native one's).
+    out_dir, cache : Path
+        Destination; where the compiled layer is kept.
+    scenario : str, optional
+        The trajectory unit's scenario (TOML text), with ``plan`` the packed plan
+        (:attr:`irb140.control.motion.Segments.plan`).
+    platforms : tuple of str, optional
+        Which binaries; default every platform with a compiler here.
+
+    Returns
+    -------
+    Path
+        The FMU.
+
+    Raises
+    ------
+    BuildError
+        Without a compiler for a platform asked for, or a trajectory unit without its plan.
+    """
+    if name == "trajectory" and (scenario is None or plan is None):
+        raise BuildError("the native trajectory unit plays a plan made at export: give the scenario and its plan")
+    with zipfile.ZipFile(python_fmu) as z:
+        description, text, guid = native_description(z.read("modelDescription.xml"), name)
+    identifier = ET.fromstring(description).find("CoSimulation").get("modelIdentifier")
+    chosen = platforms or tuple(p for p in PLATFORMS if native_compiler(p) is not None)
+    if not chosen:
+        raise BuildError("no C compiler for any platform of the native units")
+    entries = {"modelDescription.xml": description, f"resources/{NATIVE_DESCRIPTION}": text.encode(),
+               f"resources/{NATIVE_GUID}": guid.encode() + b"\n"}
+    for platform in chosen:
+        library = native_library(platform, cache)
+        entries[f"binaries/{platform}/{identifier}{PLATFORMS[platform][0]}"] = library.read_bytes()
+    record = {"version": irb140.__version__, "native_digest": native_digest(), "platforms": list(chosen)}
+    if name == "trajectory":
+        import hashlib
+
+        entries[f"resources/{PLAN_FILE}"] = plan
+        entries["resources/scenario.toml"] = scenario.encode("utf-8")
+        record["scenario_digest"] = hashlib.sha256(scenario.encode("utf-8")).hexdigest()
+    entries[f"resources/{NATIVE_RECORD}"] = json.dumps(record, indent=2).encode()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    final = out_dir / f"{name}.fmu"
+    part = out_dir / f".{name}.{os.getpid()}.part.fmu"
+    try:
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as zout:
+            for entry, data in entries.items():
+                zout.writestr(entry, data)
+        os.replace(part, final)
+    finally:
+        part.unlink(missing_ok=True)
+    return final
+
+
+def native_record(fmu: str | pathlib.Path) -> dict | None:
+    """The build record of a native unit, or None (not one, or unreadable)."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            return json.loads(z.read(f"resources/{NATIVE_RECORD}"))
+    except (OSError, KeyError, zipfile.BadZipFile, ValueError):
+        return None
+
+
+def ensure_native(cache_dir: str | pathlib.Path, scenario: str | None = None, plan: bytes | None = None,
+                  names=tuple(UNITS)) -> dict[str, pathlib.Path]:
+    """The native units under ``cache_dir/native`` (built when missing or stale; the trajectory
+    unit once per scenario, under ``native/trajectory-<digest>``), from the Python units in
+    ``cache_dir`` (:func:`ensure_built`)."""
+    import hashlib
+
+    cache = pathlib.Path(cache_dir)
+    python = ensure_built(cache)
+    digest = native_digest()
+    out: dict[str, pathlib.Path] = {}
+    for name in names:
+        if name == "trajectory":
+            if scenario is None:
+                continue
+            key = hashlib.sha256(scenario.encode("utf-8")).hexdigest()
+            folder = cache / "native" / f"trajectory-{key[:16]}"
+        else:
+            folder = cache / "native"
+        fmu = folder / f"{name}.fmu"
+        record = native_record(fmu)
+        if record is None or record.get("native_digest") != digest:
+            folder.mkdir(parents=True, exist_ok=True)
+            with _folder_lock(folder / ".build.lock"):
+                record = native_record(fmu)
+                if record is None or record.get("native_digest") != digest:
+                    build_native_unit(name, python[name], folder, cache, scenario, plan)
+        out[name] = fmu
+    return out
