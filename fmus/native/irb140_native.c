@@ -60,7 +60,25 @@ typedef struct {
     char *start_string;
 } Variable;
 
-typedef enum { PLANT, SENSOR, CONTROLLER, PD_CONTROLLER, TRAJECTORY } UnitKind;
+/* Every variable a unit may have, by name: a vector's three in a row (r3 reads them so). */
+#define NAMES(X) \
+    X(tau1) X(tau2) X(tau3) X(q1) X(q2) X(q3) X(qd1) X(qd2) X(qd3) X(tau_applied1) X(tau_applied2) \
+    X(tau_applied3) X(at_limit) X(limit_joint) X(q0_1) X(q0_2) X(q0_3) X(qd0_1) X(qd0_2) X(qd0_3) X(friction) \
+    X(coulomb1) X(coulomb2) X(coulomb3) X(viscous1) X(viscous2) X(viscous3) X(tau_max1) X(tau_max2) \
+    X(tau_max3) X(inertia_scale) X(mass_scale1) X(mass_scale2) X(mass_scale3) X(payload) X(joint_limits) \
+    X(q_min1) X(q_min2) X(q_min3) X(q_max1) X(q_max2) X(q_max3) X(substeps) X(q_meas1) X(q_meas2) X(q_meas3) \
+    X(qd_meas1) X(qd_meas2) X(qd_meas3) X(resolution) X(noise_q) X(noise_qd) X(seed) X(differenced) \
+    X(delay_steps) X(timing) X(q_ref1) X(q_ref2) X(q_ref3) X(qd_ref1) X(qd_ref2) X(qd_ref3) X(qdd_ref1) \
+    X(qdd_ref2) X(qdd_ref3) X(friction_compensation) X(model_scale) X(q_ff1) X(q_ff2) X(q_ff3) X(qd_ff1) \
+    X(qd_ff2) X(qd_ff3) X(qdd_ff1) X(qdd_ff2) X(qdd_ff3) X(wp1) X(wp2) X(wp3) X(wd1) X(wd2) X(wd3) X(wi1) \
+    X(wi2) X(wi3) X(integral_max) X(tangential_max) X(position_filter) X(payload_window) X(payload_estimate) \
+    X(kp1) X(kp2) X(kp3) X(kd1) X(kd2) X(kd3) X(s) X(s_ref) X(sd) X(segment) X(done) X(scenario) \
+    X(scenario_file) X(phase_window) X(lead_steps)
+
+#define ENUM(name) V_##name,
+typedef enum { NAMES(ENUM) V_COUNT } Name;
+#define TEXT(name) #name,
+static const char *const NAME_TEXT[V_COUNT] = {NAMES(TEXT)};
 
 typedef struct Instance Instance;
 
@@ -83,6 +101,9 @@ struct Instance {
     int logging;
     Variable *vars;
     int n_vars;
+    Variable *slot[V_COUNT];  /* the unit's variables by name (NULL: not one of its own) */
+    Variable **by_vr;         /* and by value reference */
+    unsigned max_vr;
     double model[IRB_PARAMETERS + 6]; /* the thesis arm's 35 parameters, Coulomb and viscous friction */
     Mode mode;
     double time, input_time, step_size;
@@ -151,65 +172,47 @@ static fmi2Status fail(Instance *in, const char *what, const char *format, ...)
     return fmi2Error;
 }
 
-static Variable *named(Instance *in, const char *name)
+static double R(Instance *in, Name name)
 {
-    for (int i = 0; i < in->n_vars; i++)
-        if (strcmp(in->vars[i].name, name) == 0)
-            return &in->vars[i];
-    return NULL;
-}
-
-/* A unit's own variable by name: the table lists them all (the build checks), so a missing one
-   is a broken FMU; the setup reports it. */
-static double R(Instance *in, const char *name)
-{
-    Variable *v = named(in, name);
+    const Variable *v = in->slot[name];
     return v ? v->real : NAN;
 }
 
-static int I(Instance *in, const char *name)
+static int I(Instance *in, Name name)
 {
-    Variable *v = named(in, name);
+    const Variable *v = in->slot[name];
     return v ? v->integer : 0;
 }
 
-static const char *S(Instance *in, const char *name)
+static const char *S(Instance *in, Name name)
 {
-    Variable *v = named(in, name);
+    const Variable *v = in->slot[name];
     return v && v->string ? v->string : "";
 }
 
-static void set_r(Instance *in, const char *name, double value)
+static void set_r(Instance *in, Name name, double value)
 {
-    Variable *v = named(in, name);
-    if (v)
-        v->real = value;
+    if (in->slot[name])
+        in->slot[name]->real = value;
 }
 
-static void set_i(Instance *in, const char *name, int value)
+static void set_i(Instance *in, Name name, int value)
 {
-    Variable *v = named(in, name);
-    if (v)
-        v->integer = value;
+    if (in->slot[name])
+        in->slot[name]->integer = value;
 }
 
-/* name1..name3 into out. */
-static void r3(Instance *in, const char *prefix, double *out)
+/* A vector's three values (first its first name). */
+static void r3(Instance *in, Name first, double *out)
 {
-    char name[48];
-    for (int i = 0; i < 3; i++) {
-        snprintf(name, sizeof name, "%s%d", prefix, i + 1);
-        out[i] = R(in, name);
-    }
+    for (int i = 0; i < 3; i++)
+        out[i] = R(in, (Name)(first + i));
 }
 
-static void set_r3(Instance *in, const char *prefix, const double *values)
+static void set_r3(Instance *in, Name first, const double *values)
 {
-    char name[48];
-    for (int i = 0; i < 3; i++) {
-        snprintf(name, sizeof name, "%s%d", prefix, i + 1);
-        set_r(in, name, values[i]);
-    }
+    for (int i = 0; i < 3; i++)
+        set_r(in, (Name)(first + i), values[i]);
 }
 
 static double input_age(const Instance *in)
@@ -241,20 +244,17 @@ static int positive_param(Instance *in, const char *name, double v)
     return 0;
 }
 
-static int check_vector(Instance *in, const char *prefix, int non_negative)
+static int check_vector(Instance *in, Name first, int non_negative)
 {
-    char name[48];
-    for (int i = 0; i < 3; i++) {
-        snprintf(name, sizeof name, "%s%d", prefix, i + 1);
-        if (finite_param(in, name, R(in, name), non_negative))
+    for (int i = 0; i < 3; i++)
+        if (finite_param(in, NAME_TEXT[first + i], R(in, (Name)(first + i)), non_negative))
             return -1;
-    }
     return 0;
 }
 
 static int check_timing(Instance *in)
 {
-    const int timing = I(in, "timing");
+    const int timing = I(in, V_timing);
     if (timing != 0 && timing != 1) {
         snprintf(in->error, sizeof in->error, "parameter timing = %d: must be 0 (Gauss-Seidel) or 1 (Jacobi)", timing);
         return -1;
@@ -264,13 +264,13 @@ static int check_timing(Instance *in)
 
 static int holds_outputs(Instance *in)
 {
-    return named(in, "timing") && I(in, "timing") == 1;
+    return in->slot[V_timing] && I(in, V_timing) == 1;
 }
 
 /* The model's 35 parameters with every mass and inertia scaled by model_scale. */
 static int model_of(Instance *in, double *p35)
 {
-    const double scale = R(in, "model_scale"), ones[3] = {1.0, 1.0, 1.0};
+    const double scale = R(in, V_model_scale), ones[3] = {1.0, 1.0, 1.0};
     if (positive_param(in, "model_scale", scale))
         return -1;
     irb_model_parameters(in->model, scale, ones, 0.0, p35);
@@ -281,29 +281,29 @@ static int model_of(Instance *in, double *p35)
 
 static int plant_setup(Instance *in)
 {
-    const char *finite_vectors[] = {"q0_", "qd0_", "q_min", "q_max"};
+    const Name finite_vectors[] = {V_q0_1, V_qd0_1, V_q_min1, V_q_max1};
     for (int i = 0; i < 4; i++)
         if (check_vector(in, finite_vectors[i], 0))
             return -1;
-    const char *non_negative[] = {"coulomb", "viscous", "tau_max"};
+    const Name non_negative[] = {V_coulomb1, V_viscous1, V_tau_max1};
     for (int i = 0; i < 3; i++)
         if (check_vector(in, non_negative[i], 1))
             return -1;
-    if (positive_param(in, "inertia_scale", R(in, "inertia_scale")) || positive_param(in, "mass_scale1", R(in, "mass_scale1"))
-        || positive_param(in, "mass_scale2", R(in, "mass_scale2")) || positive_param(in, "mass_scale3", R(in, "mass_scale3")))
+    if (positive_param(in, "inertia_scale", R(in, V_inertia_scale)) || positive_param(in, "mass_scale1", R(in, V_mass_scale1))
+        || positive_param(in, "mass_scale2", R(in, V_mass_scale2)) || positive_param(in, "mass_scale3", R(in, V_mass_scale3)))
         return -1;
-    const double payload = R(in, "payload");
+    const double payload = R(in, V_payload);
     if (!(isfinite(payload) && payload >= 0.0)) {
         snprintf(in->error, sizeof in->error, "parameter payload = %.17g must be a non-negative mass in kg", payload);
         return -1;
     }
-    if (I(in, "substeps") < 1) {
-        snprintf(in->error, sizeof in->error, "parameter substeps = %d must be a whole number >= 1", I(in, "substeps"));
+    if (I(in, V_substeps) < 1) {
+        snprintf(in->error, sizeof in->error, "parameter substeps = %d must be a whole number >= 1", I(in, V_substeps));
         return -1;
     }
     double lo[3], hi[3], mass_scale[3], p[IRB_PARAMETERS], q0[3], qd0[3];
-    r3(in, "q_min", lo);
-    r3(in, "q_max", hi);
+    r3(in, V_q_min1, lo);
+    r3(in, V_q_max1, hi);
     for (int i = 0; i < 3; i++)
         if (!(lo[i] < hi[i])) {
             snprintf(in->error, sizeof in->error,
@@ -311,21 +311,21 @@ static int plant_setup(Instance *in)
                      lo[i], i + 1, hi[i]);
             return -1;
         }
-    r3(in, "mass_scale", mass_scale);
-    irb_model_parameters(in->model, R(in, "inertia_scale"), mass_scale, payload, p);
+    r3(in, V_mass_scale1, mass_scale);
+    irb_model_parameters(in->model, R(in, V_inertia_scale), mass_scale, payload, p);
     irb_plant_config *cfg = &in->plant;
     memset(cfg, 0, sizeof *cfg);
     irb_model_constants(p, cfg->k);
-    r3(in, "coulomb", cfg->fc);
-    r3(in, "viscous", cfg->beta);
-    r3(in, "tau_max", cfg->tau_max);
+    r3(in, V_coulomb1, cfg->fc);
+    r3(in, V_viscous1, cfg->beta);
+    r3(in, V_tau_max1, cfg->tau_max);
     memcpy(cfg->lo, lo, sizeof lo);
     memcpy(cfg->hi, hi, sizeof hi);
-    cfg->friction = I(in, "friction") != 0;
-    cfg->joint_limits = I(in, "joint_limits") != 0;
-    cfg->substeps = I(in, "substeps");
-    r3(in, "q0_", q0);
-    r3(in, "qd0_", qd0);
+    cfg->friction = I(in, V_friction) != 0;
+    cfg->joint_limits = I(in, V_joint_limits) != 0;
+    cfg->substeps = I(in, V_substeps);
+    r3(in, V_q0_1, q0);
+    r3(in, V_qd0_1, qd0);
     if (irb_plant_initial(cfg, q0, qd0, &in->plant_state) != IRB_OK) {
         for (int i = 0; i < 3; i++)
             if (!(lo[i] <= q0[i] && q0[i] <= hi[i]))
@@ -340,11 +340,11 @@ static int plant_setup(Instance *in)
 static int plant_compute(Instance *in)
 {
     const irb_plant_state *st = &in->plant_state;
-    set_r3(in, "q", st->q);
-    set_r3(in, "qd", st->qd);
-    set_r3(in, "tau_applied", in->applied);
-    set_i(in, "at_limit", st->stops[0] || st->stops[1] || st->stops[2]);
-    set_i(in, "limit_joint", st->limit_hit);
+    set_r3(in, V_q1, st->q);
+    set_r3(in, V_qd1, st->qd);
+    set_r3(in, V_tau_applied1, in->applied);
+    set_i(in, V_at_limit, st->stops[0] || st->stops[1] || st->stops[2]);
+    set_i(in, V_limit_joint, st->limit_hit);
     return 0;
 }
 
@@ -353,16 +353,17 @@ static int plant_advance(Instance *in, double t, double h)
     (void)t;
     /* internal steps of at most 4 ms (substeps each), whatever the communication step */
     const double steps = ceil(h / SAMPLE_TIME - 1e-9);
-    irb_plant_config cfg = in->plant;
-    cfg.substeps = in->plant.substeps * (steps > 1.0 ? (int)steps : 1);
+    const int substeps = in->plant.substeps;
+    in->plant.substeps = substeps * (steps > 1.0 ? (int)steps : 1);
     double tau[3];
-    r3(in, "tau", tau);
-    const int status = irb_plant_step(&cfg, &in->plant_state, tau, h);
+    r3(in, V_tau1, tau);
+    const int status = irb_plant_step(&in->plant, &in->plant_state, tau, h);
+    in->plant.substeps = substeps;
     if (status != IRB_OK) {
         snprintf(in->error, sizeof in->error, "%s", irb_status_text(status));
         return -1;
     }
-    irb_plant_saturate(&cfg, tau, in->applied);
+    irb_plant_saturate(&in->plant, tau, in->applied);
     return 0;
 }
 
@@ -372,15 +373,15 @@ static int sensor_setup(Instance *in)
 {
     if (check_timing(in))
         return -1;
-    const char *names[] = {"resolution", "noise_q", "noise_qd"};
+    const Name names[] = {V_resolution, V_noise_q, V_noise_qd};
     for (int i = 0; i < 3; i++) {
         const double v = R(in, names[i]);
         if (!(isfinite(v) && v >= 0.0)) {
-            snprintf(in->error, sizeof in->error, "sensor %s = %.17g: must be a finite, non-negative number", names[i], v);
+            snprintf(in->error, sizeof in->error, "sensor %s = %.17g: must be a finite, non-negative number", NAME_TEXT[names[i]], v);
             return -1;
         }
     }
-    const int delay = I(in, "delay_steps"), seed = I(in, "seed");
+    const int delay = I(in, V_delay_steps), seed = I(in, V_seed);
     if (delay < 0 || delay > IRB_SENSOR_MAX_DELAY) {
         snprintf(in->error, sizeof in->error, "sensor delay_steps = %d: must be a whole number of steps from 0 to %d", delay,
                  IRB_SENSOR_MAX_DELAY);
@@ -392,11 +393,11 @@ static int sensor_setup(Instance *in)
     }
     irb_sensor_config *cfg = &in->sensor;
     memset(cfg, 0, sizeof *cfg);
-    cfg->resolution = R(in, "resolution");
-    cfg->noise_q = R(in, "noise_q");
-    cfg->noise_qd = R(in, "noise_qd");
+    cfg->resolution = R(in, V_resolution);
+    cfg->noise_q = R(in, V_noise_q);
+    cfg->noise_qd = R(in, V_noise_qd);
     cfg->seed = (uint64_t)seed;
-    cfg->differenced = I(in, "differenced") != 0;
+    cfg->differenced = I(in, V_differenced) != 0;
     cfg->delay_steps = delay;
     if (!in->sensor_state && !(in->sensor_state = malloc(sizeof(irb_sensor_state)))) {
         snprintf(in->error, sizeof in->error, "out of memory");
@@ -414,12 +415,12 @@ static int sensor_compute(Instance *in)
         /* read after a step with no new inputs (a Jacobi master): the point just ended's measurement */
         memcpy(out, in->sensor_state->last, sizeof out);
     } else {
-        r3(in, "q", q);
-        r3(in, "qd", qd);
+        r3(in, V_q1, q);
+        r3(in, V_qd1, qd);
         irb_sensor_sample(&in->sensor, in->sensor_state, q, qd, in->sensor_dt, out);
     }
-    set_r3(in, "q_meas", out);
-    set_r3(in, "qd_meas", out + 3);
+    set_r3(in, V_q_meas1, out);
+    set_r3(in, V_qd_meas1, out + 3);
     return 0;
 }
 
@@ -428,8 +429,8 @@ static int sensor_advance(Instance *in, double t, double h)
     (void)t;
     double q[3], qd[3];
     in->sensor_dt = h;
-    r3(in, "q", q);
-    r3(in, "qd", qd);
+    r3(in, V_q1, q);
+    r3(in, V_qd1, qd);
     irb_sensor_commit(&in->sensor, in->sensor_state, q, qd, h);
     return 0;
 }
@@ -441,50 +442,52 @@ static int orbital_setup(Instance *in)
     double p[IRB_PARAMETERS];
     if (model_of(in, p))
         return -1;
-    const int timing = I(in, "timing");
+    const int timing = I(in, V_timing);
     if (timing != 0 && timing != 1) {
         snprintf(in->error, sizeof in->error, "parameter timing = %d: must be 0 (Gauss-Seidel) or 1 (Jacobi)", timing);
         return -1;
     }
     irb_orbital_config *cfg = &in->orbital;
     memset(cfg, 0, sizeof *cfg);
-    const char *gains[] = {"wp", "wd", "wi"};
+    const Name gains[] = {V_wp1, V_wd1, V_wi1};
+    const char *gain_names[] = {"wp", "wd", "wi"};
     double *into[] = {cfg->wp, cfg->wd, cfg->wi};
     for (int g = 0; g < 3; g++) {
         r3(in, gains[g], into[g]);
         for (int i = 0; i < 3; i++) {
             if (!isfinite(into[g][i])) {
                 snprintf(in->error, sizeof in->error, "parameters: feedback gains %s must be three finite numbers, got (%.17g, %.17g, %.17g)",
-                         gains[g], into[g][0], into[g][1], into[g][2]);
+                         gain_names[g], into[g][0], into[g][1], into[g][2]);
                 return -1;
             }
             if (into[g][i] < 0.0) {
                 snprintf(in->error, sizeof in->error, "parameters: feedback gains %s must be non-negative, got (%.17g, %.17g, %.17g)",
-                         gains[g], into[g][0], into[g][1], into[g][2]);
+                         gain_names[g], into[g][0], into[g][1], into[g][2]);
                 return -1;
             }
         }
     }
-    const int delay = I(in, "delay_steps");
+    const int delay = I(in, V_delay_steps);
     if (delay < 0 || delay > IRB_MAX_LOOP_DELAY - 1) {
         snprintf(in->error, sizeof in->error, "parameters: delay_steps = %d: must be a whole number of samples from 0 to %d", delay,
                  IRB_MAX_LOOP_DELAY - 1);
         return -1;
     }
-    const char *bounds[] = {"integral_max", "tangential_max"};
+    const Name bounds[] = {V_integral_max, V_tangential_max};
     for (int b = 0; b < 2; b++) {
         const double v = R(in, bounds[b]);
         if (!(isfinite(v) && v >= 0.0)) {
-            snprintf(in->error, sizeof in->error, "parameters: %s = %.17g: must be a finite, non-negative number", bounds[b], v);
+            snprintf(in->error, sizeof in->error, "parameters: %s = %.17g: must be a finite, non-negative number",
+                     NAME_TEXT[bounds[b]], v);
             return -1;
         }
     }
-    const double filter = R(in, "position_filter");
+    const double filter = R(in, V_position_filter);
     if (!(filter > 0.0 && filter <= 1.0)) {
         snprintf(in->error, sizeof in->error, "parameters: position_filter = %.17g: must lie in (0, 1]", filter);
         return -1;
     }
-    r3(in, "tau_max", cfg->tau_max);
+    r3(in, V_tau_max1, cfg->tau_max);
     for (int i = 0; i < 3; i++)
         if (!(isfinite(cfg->tau_max[i]) && cfg->tau_max[i] >= 0.0)) {
             snprintf(in->error, sizeof in->error, "parameters: tau_max = (%.17g, %.17g, %.17g): must be three finite, non-negative torques (0: none)",
@@ -495,12 +498,12 @@ static int orbital_setup(Instance *in)
     memcpy(cfg->fc, in->model + IRB_PARAMETERS, 3 * sizeof(double));
     memcpy(cfg->beta, in->model + IRB_PARAMETERS + 3, 3 * sizeof(double));
     cfg->loop_delay = timing + delay;
-    cfg->integral_max = R(in, "integral_max");
-    cfg->tangential_max = R(in, "tangential_max");
+    cfg->integral_max = R(in, V_integral_max);
+    cfg->tangential_max = R(in, V_tangential_max);
     cfg->position_filter = filter;
-    cfg->payload = R(in, "payload");
-    cfg->payload_window = R(in, "payload_window");
-    cfg->friction_compensation = I(in, "friction_compensation") != 0;
+    cfg->payload = R(in, V_payload);
+    cfg->payload_window = R(in, V_payload_window);
+    cfg->friction_compensation = I(in, V_friction_compensation) != 0;
     irb_orbital_start(&in->memory);
     in->has_command = 0;
     return 0;
@@ -510,14 +513,14 @@ static int orbital_setup(Instance *in)
 static void orbital_law(Instance *in, double *out, irb_orbital_state *next)
 {
     double q[3], qd[3], q_ref[3], qd_ref[3], qdd_ref[3], ff[9];
-    r3(in, "q", q);
-    r3(in, "qd", qd);
-    r3(in, "q_ref", q_ref);
-    r3(in, "qd_ref", qd_ref);
-    r3(in, "qdd_ref", qdd_ref);
-    r3(in, "q_ff", ff);
-    r3(in, "qd_ff", ff + 3);
-    r3(in, "qdd_ff", ff + 6);
+    r3(in, V_q1, q);
+    r3(in, V_qd1, qd);
+    r3(in, V_q_ref1, q_ref);
+    r3(in, V_qd_ref1, qd_ref);
+    r3(in, V_qdd_ref1, qdd_ref);
+    r3(in, V_q_ff1, ff);
+    r3(in, V_qd_ff1, ff + 3);
+    r3(in, V_qdd_ff1, ff + 6);
     irb_orbital_torque(&in->orbital, &in->memory, q, qd, q_ref, qd_ref, qdd_ref, ff, in->step_size, out, next);
     out[3] = next->payload;
 }
@@ -525,7 +528,7 @@ static void orbital_law(Instance *in, double *out, irb_orbital_state *next)
 static int orbital_compute(Instance *in)
 {
     double out[4];
-    const int jacobi = I(in, "timing") == 1;
+    const int jacobi = I(in, V_timing) == 1;
     if (in->has_command && (jacobi || input_age(in) > 0.0)) {
         /* Jacobi: the torque computed at the last step, for this interval; Gauss-Seidel read after
            a step with no new inputs: the torque of those inputs */
@@ -533,21 +536,21 @@ static int orbital_compute(Instance *in)
     } else {
         orbital_law(in, out, &in->pending);
     }
-    set_r3(in, "tau", out);
-    set_r(in, "payload_estimate", out[3]);
+    set_r3(in, V_tau1, out);
+    set_r(in, V_payload_estimate, out[3]);
     return 0;
 }
 
 static int orbital_advance(Instance *in, double t, double h)
 {
     (void)t;
-    if (I(in, "timing") == 1) {
+    if (I(in, V_timing) == 1) {
         double out[4];
         orbital_law(in, out, &in->pending); /* acts over the next interval */
         in->memory = in->pending;
         memcpy(in->command, out, sizeof out);
     } else {
-        r3(in, "tau", in->command); /* computed before the step */
+        r3(in, V_tau1, in->command); /* computed before the step */
         in->memory = in->pending;
         in->command[3] = in->memory.payload;
     }
@@ -559,26 +562,26 @@ static int orbital_advance(Instance *in, double t, double h)
 static int pd_setup(Instance *in)
 {
     double p[IRB_PARAMETERS];
-    if (check_timing(in) || model_of(in, p) || check_vector(in, "kp", 1) || check_vector(in, "kd", 1))
+    if (check_timing(in) || model_of(in, p) || check_vector(in, V_kp1, 1) || check_vector(in, V_kd1, 1))
         return -1;
     irb_model_constants(p, in->pd_k);
     memcpy(in->pd_fc, in->model + IRB_PARAMETERS, 3 * sizeof(double));
     memcpy(in->pd_beta, in->model + IRB_PARAMETERS + 3, 3 * sizeof(double));
-    r3(in, "kp", in->kp);
-    r3(in, "kd", in->kd);
-    in->pd_compensation = I(in, "friction_compensation") != 0;
+    r3(in, V_kp1, in->kp);
+    r3(in, V_kd1, in->kd);
+    in->pd_compensation = I(in, V_friction_compensation) != 0;
     return 0;
 }
 
 static int pd_compute(Instance *in)
 {
     double q[3], qd[3], q_ref[3], qd_ref[3], tau[3];
-    r3(in, "q", q);
-    r3(in, "qd", qd);
-    r3(in, "q_ref", q_ref);
-    r3(in, "qd_ref", qd_ref);
+    r3(in, V_q1, q);
+    r3(in, V_qd1, qd);
+    r3(in, V_q_ref1, q_ref);
+    r3(in, V_qd_ref1, qd_ref);
     irb_pd_torque(in->pd_k, in->pd_fc, in->pd_beta, in->kp, in->kd, in->pd_compensation, q, qd, q_ref, qd_ref, tau);
-    set_r3(in, "tau", tau);
+    set_r3(in, V_tau1, tau);
     return 0;
 }
 
@@ -630,10 +633,10 @@ static char *read_file(Instance *in, const char *relative, size_t *size)
 
 static int trajectory_setup(Instance *in)
 {
-    const double window = R(in, "phase_window");
+    const double window = R(in, V_phase_window);
     if (finite_param(in, "phase_window", window, 1) || check_timing(in))
         return -1;
-    const int lead = I(in, "lead_steps");
+    const int lead = I(in, V_lead_steps);
     if (lead < 0 || lead > 16) {
         snprintf(in->error, sizeof in->error, "parameter lead_steps = %d must be a whole number of samples from 0 to 16", lead);
         return -1;
@@ -642,7 +645,7 @@ static int trajectory_setup(Instance *in)
     if (!packaged)
         return -1;
     /* The plan was made at export from resources/scenario.toml: a scenario given by parameter must be that one. */
-    const char *given = S(in, "scenario"), *file = S(in, "scenario_file");
+    const char *given = S(in, V_scenario), *file = S(in, V_scenario_file);
     char *text = NULL;
     const char *what = NULL;
     if (given[0]) {
@@ -714,32 +717,32 @@ static int trajectory_setup(Instance *in)
 static int trajectory_compute(Instance *in)
 {
     double q[3], qd[3];
-    r3(in, "q", q);
-    r3(in, "qd", qd);
+    r3(in, V_q1, q);
+    r3(in, V_qd1, qd);
     const double age = input_age(in);
     if (age > 0.0) /* inputs set at an earlier point: extrapolated to this one with qd */
         for (int i = 0; i < 3; i++)
             q[i] = q[i] + age * qd[i];
-    const double lead = (I(in, "lead_steps") + 0.5) * in->step_size;
+    const double lead = (I(in, V_lead_steps) + 0.5) * in->step_size;
     irb_reference r;
-    const int status = irb_motion_reference(in->segs, in->n_segs, &in->generator, q, in->last_step, R(in, "phase_window"),
+    const int status = irb_motion_reference(in->segs, in->n_segs, &in->generator, q, in->last_step, R(in, V_phase_window),
                                             lead, &r, &in->next_generator);
     if (status != IRB_OK) {
         snprintf(in->error, sizeof in->error, "the reference at q = (%.17g, %.17g, %.17g): %s", q[0], q[1], q[2],
                  irb_status_text(status));
         return -1;
     }
-    set_r3(in, "q_ref", r.q);
-    set_r3(in, "qd_ref", r.qd);
-    set_r3(in, "qdd_ref", r.qdd);
-    set_r(in, "s", r.s);
-    set_r(in, "s_ref", r.s_ref);
-    set_r(in, "sd", r.sd);
-    set_i(in, "segment", r.segment);
-    set_i(in, "done", r.done);
-    set_r3(in, "q_ff", r.q_ff);
-    set_r3(in, "qd_ff", r.qd_ff);
-    set_r3(in, "qdd_ff", r.qdd_ff);
+    set_r3(in, V_q_ref1, r.q);
+    set_r3(in, V_qd_ref1, r.qd);
+    set_r3(in, V_qdd_ref1, r.qdd);
+    set_r(in, V_s, r.s);
+    set_r(in, V_s_ref, r.s_ref);
+    set_r(in, V_sd, r.sd);
+    set_i(in, V_segment, r.segment);
+    set_i(in, V_done, r.done);
+    set_r3(in, V_q_ff1, r.q_ff);
+    set_r3(in, V_qd_ff1, r.qd_ff);
+    set_r3(in, V_qdd_ff1, r.qdd_ff);
     return 0;
 }
 
@@ -858,6 +861,26 @@ static int describe(Instance *in, char *error, size_t size)
         snprintf(error, size, "resources/irb140_native.txt does not describe a unit (unit, model and variables)");
         return -1;
     }
+    for (int i = 0; i < in->n_vars; i++) {
+        Variable *v = &in->vars[i];
+        int known = -1;
+        for (int n = 0; n < V_COUNT; n++)
+            if (strcmp(NAME_TEXT[n], v->name) == 0)
+                known = n;
+        if (known < 0) {
+            snprintf(error, size, "resources/irb140_native.txt names variable %s, which no native unit has", v->name);
+            return -1;
+        }
+        in->slot[known] = v;
+        in->max_vr = v->vr > in->max_vr ? v->vr : in->max_vr;
+    }
+    in->by_vr = calloc((size_t)in->max_vr + 1, sizeof(Variable *));
+    if (!in->by_vr) {
+        snprintf(error, size, "out of memory");
+        return -1;
+    }
+    for (int i = 0; i < in->n_vars; i++)
+        in->by_vr[in->vars[i].vr] = &in->vars[i];
     return 0;
 }
 
@@ -980,6 +1003,7 @@ static void free_instance(Instance *in)
         free(in->vars[i].start_string);
     }
     free(in->vars);
+    free(in->by_vr);
     free(in->sensor_state);
     free(in->plan);
     free(in->segs);
@@ -1154,18 +1178,16 @@ FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c)
 static Variable *lookup(Instance *in, const char *what, fmi2ValueReference vr, int kind)
 {
     static const char *const KINDS[] = {"Real", "Integer", "Boolean", "String"};
-    for (int i = 0; i < in->n_vars; i++) {
-        Variable *v = &in->vars[i];
-        if (v->vr == vr) {
-            if (v->kind != kind) {
-                fail(in, what, "%s (value reference %u) is a %s, not a %s", v->name, vr, KINDS[v->kind], KINDS[kind]);
-                return NULL;
-            }
-            return v;
-        }
+    Variable *v = vr <= in->max_vr ? in->by_vr[vr] : NULL;
+    if (!v) {
+        fail(in, what, "no variable has the value reference %u", vr);
+        return NULL;
     }
-    fail(in, what, "no variable has the value reference %u", vr);
-    return NULL;
+    if (v->kind != kind) {
+        fail(in, what, "%s (value reference %u) is a %s, not a %s", v->name, vr, KINDS[v->kind], KINDS[kind]);
+        return NULL;
+    }
+    return v;
 }
 
 static fmi2Status get_values(fmi2Component c, const char *what, const fmi2ValueReference vr[], size_t n, void *values,

@@ -61,11 +61,12 @@ def ours(package: pathlib.Path, out: pathlib.Path) -> dict[str, np.ndarray]:
     return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
 
 
+@pytest.mark.parametrize("native", [False, True], ids=["python", "native"])
 @pytest.mark.parametrize("case", ["hc-s", "vc-s", "sl-s", "chapter7/hc-sl-rt0.04"])
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
-def test_an_exported_package_runs_as_written_in_omsimulator_as_in_our_master(fmu_dir, tmp_path, case, mode):
+def test_an_exported_package_runs_as_written_in_omsimulator_as_in_our_master(fmu_dir, tmp_path, case, mode, native):
     proc = run("export-ssp", str(SCENARIOS / f"{case}.toml"), "--out", str(tmp_path), "--mode", mode,
-               "--fmu-dir", str(fmu_dir), "--json")
+               "--fmu-dir", str(fmu_dir), "--json", *(["--native"] if native else []))
     assert proc.returncode == 0, proc.stderr
     package = next(tmp_path.glob("*.ssp"))
     done, theirs = omsimulator(package, f"--stopTime={stop_time(package)}")

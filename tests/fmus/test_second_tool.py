@@ -83,7 +83,12 @@ def packages(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("ssp")
     files = {name: THESIS / f"{name}.toml" for name in ("hc-s", "vc-s", "sl-s")}
     files["smooth/hc-s"] = THESIS.parent / "smooth" / "hc-s.toml"
-    return {name: export(file, SimOptions(mode="jacobi"), out, fmu_dir)[0] for name, file in files.items()}
+    made = {name: export(file, SimOptions(mode="jacobi"), out, fmu_dir)[0] for name, file in files.items()}
+    native = out / "native"
+    native.mkdir()
+    for name in ("hc-s", "smooth/hc-s"):  # the native units' packages: no Python in libcosim's process
+        made[f"native {name}"] = export(files[name], SimOptions(mode="jacobi", native=True), native, fmu_dir)[0]
+    return made
 
 
 def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
@@ -108,7 +113,7 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
     return np.array(rows, dtype=float)
 
 
-@pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s", "smooth/hc-s"])
+@pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s", "smooth/hc-s", "native hc-s", "native smooth/hc-s"])
 def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
     from irb140.sim.analysis import Trace, metrics
     from irb140.cli.ssp import load_package

@@ -140,6 +140,9 @@ class SimOptions:
         Default: twice the planned period plus one second.
     overrides : tuple of (unit, name, text)
         Parameter values of any unit (``--set UNIT.NAME=VALUE``), applied last.
+    native : bool
+        The native units (the numeric core and the FMI layer, no Python at run time) instead of
+        the Python ones; the FMU engine only.
     """
 
     engine: str = "fmu"
@@ -151,6 +154,27 @@ class SimOptions:
     gain_scale: float = 1.0
     stop_time: float | None = None
     overrides: tuple[tuple[str, str, str], ...] = ()
+    native: bool = False
+
+
+def unit_fmus(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> dict:
+    """The units' FMUs for a run: the Python ones, or with ``options.native`` the native ones
+    (the trajectory unit made for this scenario's plan), built or reused under ``fmu_dir``.
+
+    Raises
+    ------
+    IRB140Error
+        For the native units under the direct engine (which runs the Python units in-process).
+    """
+    from irb140_fmus.build import ensure_built, ensure_native
+
+    folder = fmu_dir or default_fmu_dir()
+    if not options.native:
+        return ensure_built(folder)
+    if options.engine != "fmu":
+        raise IRB140Error(f"--native: the {options.engine} engine runs the Python units in-process; "
+                          "the native units need --engine fmu")
+    return ensure_native(folder, scenario_text, segments_of(plan).plan)
 
 
 def controller_parameters(plan: Plan, options: SimOptions, timing: int = 0, delay_steps: int = 0) -> dict:
@@ -373,10 +397,8 @@ def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict, excess=
 
 
 def simulate(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> Simulation:
-    """Run the closed loop of a planned scenario through the co-simulation units."""
-    from irb140_fmus.build import ensure_built
-
-    fmus = ensure_built(fmu_dir or default_fmu_dir())
+    """Run the closed loop of a planned scenario through the co-simulation units (Python or native)."""
+    fmus = unit_fmus(scenario_text, plan, options, fmu_dir)
     return run_system(build_system(scenario_text, plan, fmus, options), plan, options)
 
 
@@ -474,6 +496,7 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "real_time_factor": sim_time / res.wall_time_s if res.wall_time_s > 0 else None,
         "steps": res.steps,
         "engine": sim.options.engine,
+        "native": sim.options.native,
         "mode": sim.options.mode,
         "controller": sim.options.controller,
         "gains": {name: [controller[f"{name}{i}"] for i in (1, 2, 3)] for name in gain_names},

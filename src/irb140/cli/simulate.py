@@ -59,6 +59,9 @@ def add_loop_options(p, mode_default: str = "gauss-seidel") -> None:
                    help="a parameter of a unit, e.g. plant.payload=6 or sensor.noise_q=1e-4 (repeatable; "
                         "any sensor parameter adds the sensor unit)")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
+    p.add_argument("--native", action="store_true",
+                   help="the native units: the numeric core and the FMI layer, no Python at run time (linux64 and, "
+                        "with mingw-w64, win64 binaries); the trajectory unit carries the plan made here")
     p.set_defaults(mode_default=mode_default)
 
 
@@ -70,6 +73,8 @@ def given_loop_options(args: argparse.Namespace) -> list[str]:
     out = [flag for key, flag in flags.items() if getattr(args, key, None) is not None]
     if getattr(args, "no_friction", False):
         out.append("--no-friction")
+    if getattr(args, "native", False):
+        out.append("--native")
     if getattr(args, "overrides", None):
         out.append("--set")
     return out
@@ -87,7 +92,7 @@ def loop_options(args: argparse.Namespace, engine: str | None = None):
         engine=engine or args.engine, mode=args.mode or args.mode_default, controller=value("controller"),
         initial_velocity=value("initial_velocity"), friction=not args.no_friction, model_scale=value("model_scale"),
         gain_scale=value("gain_scale"), stop_time=args.stop_time,
-        overrides=tuple(parse_override(text) for text in args.overrides),
+        overrides=tuple(parse_override(text) for text in args.overrides), native=bool(args.native),
     )
 
 

@@ -66,28 +66,30 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
     """
     import tempfile
 
-    from irb140_fmus.build import ensure_built, with_resource
+    from irb140_fmus.build import with_resource
     from irb140_orchestrator import check_units, system_from_dict
     from irb140_orchestrator.ssp import write_ssp
 
     from irb140 import __version__
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
-    from irb140.cli.cosim import build_system, default_fmu_dir
+    from irb140.cli.cosim import build_system, unit_fmus
 
     scenario = load_scenario(scenario_path)
     planned = plan(scenario)
-    fmus = ensure_built(fmu_dir or default_fmu_dir())
     text = pathlib.Path(scenario_path).read_text(encoding="utf-8")
+    fmus = unit_fmus(text, planned, options, fmu_dir)
     system = build_system(text, planned, fmus, options)
     timing = "Jacobi" if options.mode == "jacobi" else "Gauss-Seidel"
     description = (f"IRB140 closed loop of scenario {scenario.name} at 4 ms: "
-                   f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing")
+                   f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing"
+                   + ("; native units (no Python at run time)" if options.native else ""))
     with tempfile.TemporaryDirectory(prefix="irb140-export-") as tmp:
         trajectory = next(u for u in system["units"] if u["name"] == "trajectory")
         del trajectory["parameters"]["scenario"]
-        trajectory["fmu"] = str(with_resource(pathlib.Path(trajectory["fmu"]), PACKAGED_SCENARIO, text.encode(),
-                                              pathlib.Path(tmp) / "trajectory.fmu"))
+        if not options.native:  # (a native trajectory unit carries its scenario and plan already)
+            trajectory["fmu"] = str(with_resource(pathlib.Path(trajectory["fmu"]), PACKAGED_SCENARIO, text.encode(),
+                                                  pathlib.Path(tmp) / "trajectory.fmu"))
         spec = system_from_dict(system)
         check_units(spec)
         path = write_ssp(spec, out / f"{package_stem(scenario.name)}.ssp", scenario.name, description,
@@ -118,12 +120,14 @@ def execute(args: argparse.Namespace) -> int:
         "step_s": system["step"],
         "stop_time_s": system["stop_time"],
         "planned_period_s": planned.period,
+        "native": options.native,
     }
     if args.json:
         print_json(data)
     else:
         print(f"wrote {path}: units {', '.join(data['units'])}, {data['connections']} connections, "
-              f"step {data['step_s']:g} s, stop time {data['stop_time_s']:.3f} s, gains for {data['mode']} timing")
+              f"step {data['step_s']:g} s, stop time {data['stop_time_s']:.3f} s, gains for {data['mode']} timing"
+              + (", native units" if options.native else ""))
     return 0
 
 
@@ -179,5 +183,11 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
     planned = plan(loads_scenario(text, name=name, source=source))
     controller = read_description(pathlib.Path(units["controller"]["fmu"]), "controller")
     kind = "pd" if "kp1" in controller.variables else "orbital"
-    options = SimOptions(engine=engine, mode=system.get("mode", "gauss-seidel"), controller=kind)
+    from irb140_fmus.build import native_record
+
+    native = all(native_record(u["fmu"]) is not None for u in system["units"])
+    if native and engine != "fmu":
+        raise IRB140Error(f"{path}: the package's units are native; the {engine} engine runs Python units "
+                          "in-process: use --engine fmu")
+    options = SimOptions(engine=engine, mode=system.get("mode", "gauss-seidel"), controller=kind, native=native)
     return system, planned, options

@@ -20,13 +20,46 @@
  *   step H                                   the communication step (s)
  *   steps N                                  the largest number of steps
  *
- * Every FMI call is checked; the exit status is 0 only if every call returned fmi2OK.
+ * Every FMI call is checked; the exit status is 0 only if every call returned fmi2OK. The wall
+ * time of the stepping loop goes to stderr ("host: N steps in T s"): with nothing recorded, the
+ * loop's own speed (the benchmarks' C master). The same source builds for Linux (dlopen, the
+ * FMUs' binaries/linux64) and for Windows (LoadLibrary, binaries/win64; cross-compiled with
+ * mingw-w64 and run under wine in the tests).
  */
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+
+#if defined(_WIN32)
+#include <windows.h>
+#define PLATFORM "win64"
+#define SUFFIX "dll"
+typedef HMODULE Library;
+static Library open_library(const char *path) { return LoadLibraryA(path); }
+static void *library_symbol(Library lib, const char *name) { return (void *)GetProcAddress(lib, name); }
+static const char *library_error(void) { return "LoadLibrary failed"; }
+static double now(void) {
+    LARGE_INTEGER f, c;
+    QueryPerformanceFrequency(&f);
+    QueryPerformanceCounter(&c);
+    return (double)c.QuadPart / (double)f.QuadPart;
+}
+#else
+#include <dlfcn.h>
+#define PLATFORM "linux64"
+#define SUFFIX "so"
+typedef void *Library;
+static Library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *library_symbol(Library lib, const char *name) { return dlsym(lib, name); }
+static const char *library_error(void) { return dlerror(); }
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+#endif
 
 typedef void *fmi2Component;
 typedef void *fmi2ComponentEnvironment;
@@ -48,7 +81,7 @@ typedef struct {
 
 typedef struct {
     char name[64];
-    void *lib;
+    Library lib;
     fmi2Component c;
     fmi2Component (*instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String, const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
     fmi2Status (*setupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real);
@@ -100,7 +133,7 @@ static void check(fmi2Status status, const char *what, const char *unit) {
 }
 
 static void *symbol(Unit *u, const char *name) {
-    void *f = dlsym(u->lib, name);
+    void *f = library_symbol(u->lib, name);
     if (!f) {
         fprintf(stderr, "host: %s has no symbol %s\n", u->name, name);
         exit(2);
@@ -121,10 +154,10 @@ static void load(const char *name, const char *dir, const char *id, const char *
     char path[4096], uri[4200];
     Unit *u = &units[n_units];
     snprintf(u->name, sizeof u->name, "%s", name);
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
-    u->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    snprintf(path, sizeof path, "%s/binaries/" PLATFORM "/%s." SUFFIX, dir, id);
+    u->lib = open_library(path);
     if (!u->lib) {
-        fprintf(stderr, "host: cannot load %s: %s\n", path, dlerror());
+        fprintf(stderr, "host: cannot load %s: %s\n", path, library_error());
         exit(2);
     }
     u->instantiate = symbol(u, "fmi2Instantiate");
@@ -249,6 +282,7 @@ int main(int argc, char **argv) {
         check(s->getReal(s->c, &conns[j].svr, 1, &value[j]), "fmi2GetReal", s->name);
     }
     long k;
+    const double started = now();
     for (k = 0; k < max_steps; k++) {
         double t = k * h;
         int done = 0;
@@ -263,13 +297,15 @@ int main(int argc, char **argv) {
                 if (stop_unit == i) check(u->getBoolean(u->c, &stop_vr, 1, &done), "fmi2GetBoolean", u->name);
                 check(u->doStep(u->c, t, h, 1), "fmi2DoStep", u->name);
             } else { /* the state unit: recorded at t_k, then it steps to t_k+1 */
-                printf("%.17g", t);
-                for (int r = 0; r < n_rec; r++) {
-                    fmi2Real v;
-                    check(units[rec_unit[r]].getReal(units[rec_unit[r]].c, &rec_vr[r], 1, &v), "fmi2GetReal", "record");
-                    printf(" %.17g", v);
+                if (n_rec) {
+                    printf("%.17g", t);
+                    for (int r = 0; r < n_rec; r++) {
+                        fmi2Real v;
+                        check(units[rec_unit[r]].getReal(units[rec_unit[r]].c, &rec_vr[r], 1, &v), "fmi2GetReal", "record");
+                        printf(" %.17g", v);
+                    }
+                    printf("\n");
                 }
-                printf("\n");
                 check(u->doStep(u->c, t, h, 1), "fmi2DoStep", u->name);
                 for (int j = 0; j < n_conns; j++)
                     if (conns[j].src == i) check(u->getReal(u->c, &conns[j].svr, 1, &value[j]), "fmi2GetReal", u->name);
@@ -280,12 +316,13 @@ int main(int argc, char **argv) {
             goto finished;
         }
     }
-finished:
+finished:;
+    const double elapsed = now() - started;
     fflush(stdout);
     for (int i = 0; i < n_units; i++) {
         check(units[i].terminate(units[i].c), "fmi2Terminate", units[i].name);
         units[i].freeInstance(units[i].c);
     }
-    fprintf(stderr, "host: %ld steps, %d failed calls\n", k, failures);
+    fprintf(stderr, "host: %ld steps in %.6f s, %d failed calls\n", k, elapsed, failures);
     return failures ? 1 : 0;
 }

@@ -61,16 +61,17 @@ def host_system(system: dict, work: pathlib.Path, order: list[str], record: list
     return file
 
 
-def scenario_system(scenario: pathlib.Path, fmu_dir: pathlib.Path | None = None) -> dict:
-    """The Gauss–Seidel closed loop of a scenario, as ``irb140 simulate`` builds it."""
-    from irb140_fmus.build import ensure_built
-    from irb140.cli.cosim import SimOptions, build_system, default_fmu_dir
+def scenario_system(scenario: pathlib.Path, fmu_dir: pathlib.Path | None = None, native: bool = False) -> dict:
+    """The Gauss–Seidel closed loop of a scenario, as ``irb140 simulate`` builds it (``native``: of the
+    native units, as ``irb140 simulate --native`` does)."""
+    from irb140.cli.cosim import SimOptions, build_system, unit_fmus
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
 
     planned = plan(load_scenario(scenario))
-    fmus = ensure_built(fmu_dir or default_fmu_dir())
-    return build_system(scenario.read_text(encoding="utf-8"), planned, fmus, SimOptions())
+    text = scenario.read_text(encoding="utf-8")
+    options = SimOptions(native=native)
+    return build_system(text, planned, unit_fmus(text, planned, options, fmu_dir), options)
 
 
 def main() -> None:
@@ -78,9 +79,10 @@ def main() -> None:
     parser.add_argument("scenario", type=pathlib.Path)
     parser.add_argument("--out", type=pathlib.Path, required=True)
     parser.add_argument("--fmu-dir", type=pathlib.Path, default=None)
+    parser.add_argument("--native", action="store_true", help="the native units (no Python at run time)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    system = scenario_system(args.scenario, args.fmu_dir)
+    system = scenario_system(args.scenario, args.fmu_dir, args.native)
     print(host_system(system, args.out.resolve(), ORDER, RECORD, STOP))
 
 
