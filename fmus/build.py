@@ -84,14 +84,38 @@ def current_digest() -> str:
     return source_digest((SUPPORT.read_bytes(),))
 
 
+def environment() -> dict:
+    """The Python environment building the FMUs: its interpreter, prefix and version, and the
+    versions of the packages a Python unit runs on (a cached FMU is reused only in the same one)."""
+    import importlib.metadata
+    import platform
+
+    out = {"python": sys.executable, "prefix": sys.prefix, "version": platform.python_version()}
+    for name in ("numpy", "scipy", "pythonfmu"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = ""
+    return out
+
+
+def environment_key() -> str:
+    """A short digest of :func:`environment` (the default FMU cache keeps one folder per environment)."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(environment(), sort_keys=True).encode()).hexdigest()[:12]
+
+
 def build_digest() -> str:
-    """Digest of everything an FMU is built from: the library, the support module, every unit and this builder.
+    """Digest of everything an FMU is built from: the library, the support module, every unit, this
+    builder, and the Python environment it is built in.
 
     A cached FMU is reused only when its build record carries this digest.
     """
     scripts = tuple((HERE / script).read_bytes() for script in sorted(UNITS.values()))
     native = tuple(f.read_bytes() for f in sorted(NATIVE.glob("*.[ch]")))
-    return source_digest((SUPPORT.read_bytes(), pathlib.Path(__file__).read_bytes()) + scripts + native)
+    env = json.dumps(environment(), sort_keys=True).encode()
+    return source_digest((SUPPORT.read_bytes(), pathlib.Path(__file__).read_bytes(), env) + scripts + native)
 
 
 def default_controller_gains() -> dict:
@@ -191,19 +215,20 @@ def compile_native(out: pathlib.Path, model_identifier: str, module: str, guid: 
     cc = compiler()
     if cc is None:
         raise BuildError("no C compiler (cc, gcc or $CC) to build the units' native layer")
-    library, soname = _python_library()
+    library, _ = _python_library()
     if not library:
         raise BuildError(f"this Python ({sys.executable}) has no shared library for a C host to load")
     include = sysconfig.get_paths()["include"]
     impl = f"{model_identifier}_impl.so"
     loader = out / f"{model_identifier}.so"
+    version = f"{sys.version_info[0]}.{sys.version_info[1]}"
     commands = [
         [cc, "-shared", "-fPIC", "-O2", "-o", str(out / impl), str(NATIVE / "irb140_fmi2.c"), f"-I{include}",
          f"-I{NATIVE}", f"-DIRB140_GUID={_c_string(guid)}", f"-DIRB140_MODULE={_c_string(module)}",
          f"-DIRB140_CLASS={_c_string(model_identifier)}", f"-DIRB140_PYTHON_HOME={_c_string(sys.base_prefix)}"],
         [cc, "-shared", "-fPIC", "-O2", "-o", str(loader), str(NATIVE / "irb140_fmi2_loader.c"), f"-I{NATIVE}",
-         f"-DIRB140_IMPL={_c_string(impl)}", f"-DIRB140_LIBPYTHON={_c_string(library)}",
-         f"-DIRB140_LIBPYTHON_NAME={_c_string(soname)}", "-ldl", "-lpthread"],
+         f"-DIRB140_IMPL={_c_string(impl)}", f"-DIRB140_PYTHON_VERSION={_c_string(version)}",
+         f"-DIRB140_PYTHON_EXECUTABLE={_c_string(sys.executable)}", "-ldl", "-lpthread"],
     ]
     for command in commands:
         done = subprocess.run(command, capture_output=True, text=True)
@@ -314,6 +339,7 @@ def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, path
         "digest": current_digest(),
         "build_digest": build_digest(),
         "site_packages": [p for p in site.getsitepackages() + [site.getusersitepackages()] if os.path.isdir(p)],
+        "environment": environment(),
         "controller_defaults": default_controller_gains(),
     }
     return {name: build_unit(name, out, info) for name in names}

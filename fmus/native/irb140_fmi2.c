@@ -16,7 +16,8 @@
  *    finalised and started again, and the process's own exit releases it.
  *
  * Compile-time definitions: IRB140_GUID, IRB140_MODULE (the slave module), IRB140_CLASS,
- * IRB140_PYTHON_HOME (the prefix of the Python the FMU was built with).
+ * IRB140_PYTHON_HOME (the prefix of the Python the FMU was built with, where the loader chose no
+ * other interpreter).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -120,20 +121,46 @@ static void escaped_log(fmi2CallbackLogger logger, fmi2ComponentEnvironment env,
     free(format);
 }
 
-/* Start the interpreter in a host that has none, at the home of the Python the FMU was built
-   with: left to itself an embedded interpreter looks for "python3" on the PATH and may take a
-   different installation's standard library. */
+/* The interpreter the loader chose (irb140_fmi2_loader.c): its home and its module search path,
+   one entry per line; unset, the home of the Python the FMU was built with. */
+static char *chosen_home = NULL, *chosen_paths = NULL;
+
+void irb140_python_environment(const char *home, const char *paths) {
+    free(chosen_home);
+    free(chosen_paths);
+    chosen_home = home ? strdup(home) : NULL;
+    chosen_paths = paths ? strdup(paths) : NULL;
+}
+
+/* Start the interpreter in a host that has none, at the chosen interpreter's home with its
+   search path (a virtual environment's site-packages included): left to itself an embedded
+   interpreter looks for "python3" on the PATH and may take a different installation's standard
+   library. */
 static int ensure_python(const fmi2CallbackFunctions *callbacks, const char *name) {
     if (python_ready) return 1;
     if (!Py_IsInitialized()) {
         PyConfig config;
         PyConfig_InitPythonConfig(&config);
         config.install_signal_handlers = 0;
-        PyStatus status = PyConfig_SetBytesString(&config, &config.home, IRB140_PYTHON_HOME);
+        const char *home = chosen_home && *chosen_home ? chosen_home : IRB140_PYTHON_HOME;
+        PyStatus status = PyConfig_SetBytesString(&config, &config.home, home);
+        if (!PyStatus_Exception(status) && chosen_paths && *chosen_paths) {
+            config.module_search_paths_set = 1;
+            for (char *line = chosen_paths, *next; !PyStatus_Exception(status) && line && *line; line = next) {
+                next = strchr(line, '\n');
+                if (next) *next = 0;
+                wchar_t *entry = Py_DecodeLocale(line, NULL);
+                if (entry) {
+                    status = PyWideStringList_Append(&config.module_search_paths, entry);
+                    PyMem_RawFree(entry);
+                }
+                if (next) *next++ = '\n';
+            }
+        }
         if (!PyStatus_Exception(status)) status = Py_InitializeFromConfig(&config);
         PyConfig_Clear(&config);
         if (PyStatus_Exception(status)) {
-            host_log(callbacks, name, fmi2Fatal, "cannot start Python (home %s): %s", IRB140_PYTHON_HOME,
+            host_log(callbacks, name, fmi2Error, "cannot start Python (home %s): %s", home,
                      status.err_msg ? status.err_msg : "unknown error");
             return 0;
         }

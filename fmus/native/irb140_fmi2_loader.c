@@ -1,19 +1,30 @@
 /*
- * The binary a host loads: it exports the FMI 2.0 co-simulation functions and has no Python
- * symbols of its own, so it loads in any process. At the first fmi2Instantiate it makes the
- * Python library's symbols available (a Python host already has them; a C host gets the
- * library the FMU was built with, opened globally, so that numpy's and scipy's extension
- * modules find them), then opens the C layer over the Python unit (irb140_fmi2.c, built as
- * IRB140_IMPL next to this file) and forwards every call to it.
+ * The binary a host loads for a Python unit: it exports the FMI 2.0 co-simulation functions and
+ * has no Python symbols of its own, so it loads in any process. At the first fmi2Instantiate it
+ * makes a Python library's symbols available, then opens the C layer over the Python unit
+ * (irb140_fmi2.c, built as IRB140_IMPL next to this file) and forwards every call to it.
  *
- * Compile-time definitions: IRB140_IMPL (the layer's file name), IRB140_LIBPYTHON (the
- * Python library, an absolute path) and IRB140_LIBPYTHON_NAME (its soname).
+ * Which Python. A Python host already has one in the process: it is used if it is the version
+ * the unit was built for (IRB140_PYTHON_VERSION). A C host gets an interpreter found in this
+ * order: the environment variable IRB140_PYTHON (a python executable), the interpreter the unit
+ * was built with (IRB140_PYTHON_EXECUTABLE) if it still exists, then the python3 on the PATH.
+ * That interpreter is asked (one short run) for its version, its shared library, its home and
+ * its module search path, and whether numpy, scipy and pythonfmu import in it; its library is
+ * opened globally (numpy's extension modules need its symbols) and the embedded interpreter
+ * starts at its home with its search path (a virtual environment's site-packages included).
+ * Where none is suitable, fmi2Instantiate fails with one fmi2Error line that says what is
+ * missing and how to point the unit at a Python.
+ *
+ * Compile-time definitions: IRB140_IMPL (the layer's file name), IRB140_PYTHON_VERSION ("3.11"),
+ * IRB140_PYTHON_EXECUTABLE (the build's interpreter, an absolute path).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi2_types.h"
 
@@ -21,15 +32,133 @@ static void *impl = NULL;
 static char load_error[2048] = "";
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 
+/* What the chosen interpreter said about itself. */
+typedef struct {
+    char executable[2048], version[32], library[2048], home[2048], missing[256];
+    char *paths; /* its sys.path, one entry per line */
+} Interpreter;
+
+/* The question put to an interpreter: no single quotes (the command quotes it so). */
+static const char *QUESTION =
+    "import sys, os, sysconfig, importlib.util as u\n"
+    "v = sysconfig.get_config_var\n"
+    "name = v(\"INSTSONAME\") or v(\"LDLIBRARY\") or \"\"\n"
+    "print(\"EXECUTABLE\", sys.executable)\n"
+    "print(\"VERSION\", \"%d.%d\" % sys.version_info[:2])\n"
+    "print(\"LIBRARY\", os.path.join(v(\"LIBDIR\") or \"\", name) if v(\"Py_ENABLE_SHARED\") else \"\")\n"
+    "print(\"HOME\", sys.base_prefix)\n"
+    "print(\"MISSING\", \" \".join(m for m in (\"numpy\", \"scipy\", \"pythonfmu\") if u.find_spec(m) is None))\n"
+    "[print(\"PATH\", p) for p in sys.path if p]\n";
+
+/* Ask `python` about itself; 0 when it answered (*it filled), -1 when it could not be run. */
+static int ask(const char *python, Interpreter *it) {
+    if (strchr(python, '\'')) return -1;
+    size_t n = strlen(python) + strlen(QUESTION) + 64;
+    char *command = malloc(n);
+    if (!command) return -1;
+    snprintf(command, n, "'%s' -I -c '%s' 2>/dev/null", python, QUESTION);
+    FILE *pipe = popen(command, "r");
+    free(command);
+    if (!pipe) return -1;
+    memset(it, 0, sizeof *it);
+    size_t paths_len = 0;
+    char line[4096];
+    while (fgets(line, sizeof line, pipe)) {
+        line[strcspn(line, "\n")] = 0;
+        char *value = strchr(line, ' ');
+        if (!value) value = line + strlen(line);
+        else *value++ = 0;
+        if (strcmp(line, "EXECUTABLE") == 0) snprintf(it->executable, sizeof it->executable, "%s", value);
+        else if (strcmp(line, "VERSION") == 0) snprintf(it->version, sizeof it->version, "%s", value);
+        else if (strcmp(line, "LIBRARY") == 0) snprintf(it->library, sizeof it->library, "%s", value);
+        else if (strcmp(line, "HOME") == 0) snprintf(it->home, sizeof it->home, "%s", value);
+        else if (strcmp(line, "MISSING") == 0) snprintf(it->missing, sizeof it->missing, "%s", value);
+        else if (strcmp(line, "PATH") == 0) {
+            size_t add = strlen(value) + 1;
+            char *grown = realloc(it->paths, paths_len + add + 1);
+            if (!grown) break;
+            it->paths = grown;
+            memcpy(it->paths + paths_len, value, add - 1);
+            paths_len += add;
+            it->paths[paths_len - 1] = '\n';
+            it->paths[paths_len] = 0;
+        }
+    }
+    const int status = pclose(pipe);
+    if (status != 0 || !it->version[0]) {
+        free(it->paths);
+        it->paths = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+/* The first suitable interpreter of IRB140_PYTHON, the build's, the PATH's python3; 0 with *it
+   set, else -1 with load_error saying why each was refused. */
+static int find_interpreter(Interpreter *it) {
+    const char *env = getenv("IRB140_PYTHON");
+    const char *candidates[3] = {env && *env ? env : NULL, IRB140_PYTHON_EXECUTABLE, "python3"};
+    const char *labels[3] = {"IRB140_PYTHON", "the build's interpreter", "python3 on the PATH"};
+    char why[1500] = "";
+    for (int i = 0; i < 3; i++) {
+        if (!candidates[i]) continue;
+        if (i == 1 && access(candidates[i], X_OK) != 0) {
+            snprintf(why + strlen(why), sizeof why - strlen(why), "%s%s %s is gone", *why ? "; " : "", labels[i],
+                     candidates[i]);
+            continue;
+        }
+        if (ask(candidates[i], it) != 0) {
+            snprintf(why + strlen(why), sizeof why - strlen(why), "%s%s (%s) does not run", *why ? "; " : "", labels[i],
+                     candidates[i]);
+            continue;
+        }
+        if (strcmp(it->version, IRB140_PYTHON_VERSION) != 0) {
+            snprintf(why + strlen(why), sizeof why - strlen(why), "%s%s %s is Python %s, not %s", *why ? "; " : "",
+                     labels[i], it->executable, it->version, IRB140_PYTHON_VERSION);
+        } else if (!it->library[0]) {
+            snprintf(why + strlen(why), sizeof why - strlen(why), "%s%s %s has no shared Python library", *why ? "; " : "",
+                     labels[i], it->executable);
+        } else if (it->missing[0]) {
+            snprintf(why + strlen(why), sizeof why - strlen(why), "%s%s %s lacks %s", *why ? "; " : "", labels[i],
+                     it->executable, it->missing);
+        } else {
+            return 0;
+        }
+        free(it->paths);
+        it->paths = NULL;
+    }
+    snprintf(load_error, sizeof load_error,
+             "no Python %s with numpy, scipy and pythonfmu for this unit (%s): set IRB140_PYTHON to such a python "
+             "executable, or put one first on the PATH as python3",
+             IRB140_PYTHON_VERSION, *why ? why : "none found");
+    return -1;
+}
+
 static int load_impl(void) {
     pthread_mutex_lock(&lock);
     if (!impl) {
-        if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
-            void *py = dlopen(IRB140_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL);
-            if (!py) py = dlopen(IRB140_LIBPYTHON_NAME, RTLD_NOW | RTLD_GLOBAL);
-            if (!py) {
-                snprintf(load_error, sizeof load_error, "cannot load the Python library %s: %s", IRB140_LIBPYTHON,
-                         dlerror());
+        Interpreter it;
+        int started = 0;
+        const char *(*version)(void) = (const char *(*)(void))dlsym(RTLD_DEFAULT, "Py_GetVersion");
+        if (version && dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {
+            const char *v = version();
+            const size_t n = strlen(IRB140_PYTHON_VERSION);
+            if (strncmp(v, IRB140_PYTHON_VERSION, n) != 0 || (v[n] != '.' && v[n] != ' ')) {
+                snprintf(load_error, sizeof load_error, "this process runs Python %.20s; the unit was built for Python %s",
+                         v, IRB140_PYTHON_VERSION);
+                pthread_mutex_unlock(&lock);
+                return 0;
+            }
+            started = 1;
+        } else {
+            if (find_interpreter(&it) != 0) {
+                pthread_mutex_unlock(&lock);
+                return 0;
+            }
+            if (!dlopen(it.library, RTLD_NOW | RTLD_GLOBAL)) {
+                snprintf(load_error, sizeof load_error, "cannot load the Python library %s of %s: %s", it.library,
+                         it.executable, dlerror());
+                free(it.paths);
                 pthread_mutex_unlock(&lock);
                 return 0;
             }
@@ -46,7 +175,15 @@ static int load_impl(void) {
         if (slash) slash[1] = 0; else path[0] = 0;
         strncat(path, IRB140_IMPL, sizeof path - strlen(path) - 1);
         impl = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-        if (!impl) snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, dlerror());
+        if (!impl) {
+            snprintf(load_error, sizeof load_error, "cannot load %s: %s", path, dlerror());
+        } else if (!started) {
+            /* the interpreter to start: its home and its module search path */
+            void (*environment)(const char *, const char *) =
+                (void (*)(const char *, const char *))dlsym(impl, "irb140_python_environment");
+            if (environment) environment(it.home, it.paths ? it.paths : "");
+        }
+        if (!started) free(it.paths);
     }
     pthread_mutex_unlock(&lock);
     return impl != NULL;
@@ -83,8 +220,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                 if (*p == '%') message[j++] = '%';
             }
             message[j] = 0;
-            functions->logger(functions->componentEnvironment, instanceName ? instanceName : "", fmi2Fatal,
-                              "logStatusFatal", message);
+            functions->logger(functions->componentEnvironment, instanceName ? instanceName : "", fmi2Error,
+                              "logStatusError", message);
         }
         return NULL;
     }

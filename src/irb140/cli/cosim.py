@@ -47,12 +47,15 @@ _OVERRIDE = re.compile(r"^\s*([A-Za-z_]\w*)\.([A-Za-z_]\w*)\s*=(.*)$")
 
 
 def default_fmu_dir() -> pathlib.Path:
-    """Where built FMUs are cached: ``$IRB140_FMU_DIR`` or ``~/.cache/irb140-topp/fmus``."""
+    """Where built FMUs are cached: ``$IRB140_FMU_DIR``, or ``~/.cache/irb140-topp/fmus/<environment>``
+    (one folder per Python environment: a Python unit records the environment it was built in)."""
     env = os.environ.get("IRB140_FMU_DIR")
     if env:
         return pathlib.Path(env)
+    from irb140_fmus.build import environment_key
+
     base = pathlib.Path(os.environ.get("XDG_CACHE_HOME", pathlib.Path.home() / ".cache"))
-    return base / "irb140-topp" / "fmus"
+    return base / "irb140-topp" / "fmus" / environment_key()
 
 
 def connections(sensor: bool = False) -> list[str]:
