@@ -140,6 +140,40 @@ static char *copy_string(const char *s)
     return out;
 }
 
+/* A double as Python's repr writes it (the shortest digits that read back; fixed notation for
+   exponents from -4 to 15, with ".0" on a whole number): the messages read as the Python units'.
+   Eight at a time (a ring of buffers). */
+static const char *num(double v)
+{
+    static __thread char ring[8][40]; /* one ring per thread: hosts step units in threads */
+    static __thread int next = 0;
+    char *out = ring[next];
+    next = (next + 1) % 8;
+    if (isnan(v))
+        return "nan";
+    if (isinf(v))
+        return v > 0 ? "inf" : "-inf";
+    char tmp[40];
+    int digits = 1;
+    for (; digits < 17; digits++) {
+        snprintf(tmp, sizeof tmp, "%.*e", digits - 1, v);
+        if (strtod(tmp, NULL) == v)
+            break;
+    }
+    snprintf(tmp, sizeof tmp, "%.*e", digits - 1, v);
+    const char *e = strchr(tmp, 'e');
+    const int exponent = e ? atoi(e + 1) : 0;
+    if (exponent >= -4 && exponent < 16) {
+        const int decimals = digits - 1 - exponent > 0 ? digits - 1 - exponent : 0;
+        snprintf(out, 40, "%.*f", decimals, v);
+        if (!strchr(out, '.'))
+            strcat(out, ".0");
+    } else {
+        snprintf(out, 40, "%s", tmp);
+    }
+    return out;
+}
+
 static void log_line(Instance *in, fmi2Status status, const char *format, ...)
 {
     char message[1024], escaped[2100];
@@ -225,11 +259,11 @@ static double input_age(const Instance *in)
 static int finite_param(Instance *in, const char *name, double v, int non_negative)
 {
     if (!isfinite(v)) {
-        snprintf(in->error, sizeof in->error, "parameter %s = %.17g must be a finite number", name, v);
+        snprintf(in->error, sizeof in->error, "parameter %s = %s must be a finite number", name, num(v));
         return -1;
     }
     if (non_negative && v < 0.0) {
-        snprintf(in->error, sizeof in->error, "parameter %s = %.17g must be non-negative", name, v);
+        snprintf(in->error, sizeof in->error, "parameter %s = %s must be non-negative", name, num(v));
         return -1;
     }
     return 0;
@@ -238,7 +272,7 @@ static int finite_param(Instance *in, const char *name, double v, int non_negati
 static int positive_param(Instance *in, const char *name, double v)
 {
     if (!(isfinite(v) && v > 0.0)) {
-        snprintf(in->error, sizeof in->error, "parameter %s = %.17g must be a positive number", name, v);
+        snprintf(in->error, sizeof in->error, "parameter %s = %s must be a positive number", name, num(v));
         return -1;
     }
     return 0;
@@ -294,7 +328,7 @@ static int plant_setup(Instance *in)
         return -1;
     const double payload = R(in, V_payload);
     if (!(isfinite(payload) && payload >= 0.0)) {
-        snprintf(in->error, sizeof in->error, "parameter payload = %.17g must be a non-negative mass in kg", payload);
+        snprintf(in->error, sizeof in->error, "parameter payload = %s must be a non-negative mass in kg", num(payload));
         return -1;
     }
     if (I(in, V_substeps) < 1) {
@@ -307,8 +341,8 @@ static int plant_setup(Instance *in)
     for (int i = 0; i < 3; i++)
         if (!(lo[i] < hi[i])) {
             snprintf(in->error, sizeof in->error,
-                     "parameters q_min%d = %.17g and q_max%d = %.17g: the lower limit must be below the upper", i + 1,
-                     lo[i], i + 1, hi[i]);
+                     "parameters q_min%d = %s and q_max%d = %s: the lower limit must be below the upper", i + 1,
+                     num(lo[i]), i + 1, num(hi[i]));
             return -1;
         }
     r3(in, V_mass_scale1, mass_scale);
@@ -329,8 +363,8 @@ static int plant_setup(Instance *in)
     if (irb_plant_initial(cfg, q0, qd0, &in->plant_state) != IRB_OK) {
         for (int i = 0; i < 3; i++)
             if (!(lo[i] <= q0[i] && q0[i] <= hi[i]))
-                snprintf(in->error, sizeof in->error, "initial q%d = %.17g rad lies outside the joint limits [%.17g, %.17g] rad",
-                         i + 1, q0[i], lo[i], hi[i]);
+                snprintf(in->error, sizeof in->error, "initial q%d = %s rad lies outside the joint limits [%s, %s] rad",
+                         i + 1, num(q0[i]), num(lo[i]), num(hi[i]));
         return -1;
     }
     in->applied[0] = in->applied[1] = in->applied[2] = 0.0;
@@ -377,7 +411,7 @@ static int sensor_setup(Instance *in)
     for (int i = 0; i < 3; i++) {
         const double v = R(in, names[i]);
         if (!(isfinite(v) && v >= 0.0)) {
-            snprintf(in->error, sizeof in->error, "sensor %s = %.17g: must be a finite, non-negative number", NAME_TEXT[names[i]], v);
+            snprintf(in->error, sizeof in->error, "sensor %s = %s: must be a finite, non-negative number", NAME_TEXT[names[i]], num(v));
             return -1;
         }
     }
@@ -456,13 +490,13 @@ static int orbital_setup(Instance *in)
         r3(in, gains[g], into[g]);
         for (int i = 0; i < 3; i++) {
             if (!isfinite(into[g][i])) {
-                snprintf(in->error, sizeof in->error, "parameters: feedback gains %s must be three finite numbers, got (%.17g, %.17g, %.17g)",
-                         gain_names[g], into[g][0], into[g][1], into[g][2]);
+                snprintf(in->error, sizeof in->error, "parameters: feedback gains %s must be three finite numbers, got (%s, %s, %s)",
+                         gain_names[g], num(into[g][0]), num(into[g][1]), num(into[g][2]));
                 return -1;
             }
             if (into[g][i] < 0.0) {
-                snprintf(in->error, sizeof in->error, "parameters: feedback gains %s must be non-negative, got (%.17g, %.17g, %.17g)",
-                         gain_names[g], into[g][0], into[g][1], into[g][2]);
+                snprintf(in->error, sizeof in->error, "parameters: feedback gains %s must be non-negative, got (%s, %s, %s)",
+                         gain_names[g], num(into[g][0]), num(into[g][1]), num(into[g][2]));
                 return -1;
             }
         }
@@ -477,21 +511,21 @@ static int orbital_setup(Instance *in)
     for (int b = 0; b < 2; b++) {
         const double v = R(in, bounds[b]);
         if (!(isfinite(v) && v >= 0.0)) {
-            snprintf(in->error, sizeof in->error, "parameters: %s = %.17g: must be a finite, non-negative number",
-                     NAME_TEXT[bounds[b]], v);
+            snprintf(in->error, sizeof in->error, "parameters: %s = %s: must be a finite, non-negative number",
+                     NAME_TEXT[bounds[b]], num(v));
             return -1;
         }
     }
     const double filter = R(in, V_position_filter);
     if (!(filter > 0.0 && filter <= 1.0)) {
-        snprintf(in->error, sizeof in->error, "parameters: position_filter = %.17g: must lie in (0, 1]", filter);
+        snprintf(in->error, sizeof in->error, "parameters: position_filter = %s: must lie in (0, 1]", num(filter));
         return -1;
     }
     r3(in, V_tau_max1, cfg->tau_max);
     for (int i = 0; i < 3; i++)
         if (!(isfinite(cfg->tau_max[i]) && cfg->tau_max[i] >= 0.0)) {
-            snprintf(in->error, sizeof in->error, "parameters: tau_max = (%.17g, %.17g, %.17g): must be three finite, non-negative torques (0: none)",
-                     cfg->tau_max[0], cfg->tau_max[1], cfg->tau_max[2]);
+            snprintf(in->error, sizeof in->error, "parameters: tau_max = (%s, %s, %s): must be three finite, non-negative torques (0: none)",
+                     num(cfg->tau_max[0]), num(cfg->tau_max[1]), num(cfg->tau_max[2]));
             return -1;
         }
     irb_orbital_model(cfg, p);
@@ -728,7 +762,7 @@ static int trajectory_compute(Instance *in)
     const int status = irb_motion_reference(in->segs, in->n_segs, &in->generator, q, in->last_step, R(in, V_phase_window),
                                             lead, &r, &in->next_generator);
     if (status != IRB_OK) {
-        snprintf(in->error, sizeof in->error, "the reference at q = (%.17g, %.17g, %.17g): %s", q[0], q[1], q[2],
+        snprintf(in->error, sizeof in->error, "the reference at q = (%s, %s, %s): %s", num(q[0]), num(q[1]), num(q[2]),
                  irb_status_text(status));
         return -1;
     }
@@ -1087,7 +1121,7 @@ FMI2_EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranc
     if (require(in, "fmi2SetupExperiment", 1 << INSTANTIATED) != fmi2OK)
         return fmi2Error;
     if (!isfinite(startTime))
-        return fail(in, "fmi2SetupExperiment", "start time %.17g is not finite", startTime);
+        return fail(in, "fmi2SetupExperiment", "start time %s is not finite", num(startTime));
     in->time = in->input_time = startTime;
     return fmi2OK;
 }
@@ -1129,9 +1163,9 @@ FMI2_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2B
     if (require(in, "fmi2DoStep", 1 << STEP) != fmi2OK)
         return fmi2Error;
     if (!(isfinite(h) && h > 0.0))
-        return fail(in, "fmi2DoStep", "step size %.17g must be a positive number of seconds", h);
+        return fail(in, "fmi2DoStep", "step size %s must be a positive number of seconds", num(h));
     if (!(isfinite(t) && fabs(t - in->time) <= TIME_TOLERANCE * (fabs(in->time) > 1.0 ? fabs(in->time) : 1.0)))
-        return fail(in, "fmi2DoStep", "communication point %.17g is not the unit's time %.17g", t, in->time);
+        return fail(in, "fmi2DoStep", "communication point %s is not the unit's time %s", num(t), num(in->time));
     if (in->held) /* the inputs set since the last step count now */
         in->held = 0, in->stale = 1;
     if (refresh(in))
@@ -1241,7 +1275,7 @@ static fmi2Status set_values(fmi2Component c, const char *what, const fmi2ValueR
         if (v->causality == PARAMETER && in->mode != INSTANTIATED && in->mode != INITIALIZATION)
             return fail(in, what, "%s is a fixed parameter: it cannot be set after initialisation", v->name);
         if (kind == REAL && !isfinite(((const fmi2Real *)values)[i]))
-            return fail(in, what, "%s = %.17g is not a finite number", v->name, ((const fmi2Real *)values)[i]);
+            return fail(in, what, "%s = %s is not a finite number", v->name, num(((const fmi2Real *)values)[i]));
         inputs_only &= v->causality == INPUT;
         fixed |= v->causality == PARAMETER;
     }

@@ -1,7 +1,8 @@
 """The FMI 2.0 contract of every unit, one test per rule (so a regression names the rule).
 
 The units are driven through fmpy's FMI 2.0 API (the C interface of each FMU), not through our
-master: what any host sees.
+master: what any host sees. Every rule holds for both flavours: the Python units and the native
+ones (the native trajectory unit made for the scenario these tests give it).
 """
 
 from __future__ import annotations
@@ -87,12 +88,24 @@ class Unit:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-@pytest.fixture
-def unit(fmu_dir):
+@pytest.fixture(scope="session")
+def native_units(fmu_dir):
+    """The native flavour of the five units (the trajectory unit's plan: :data:`SCENARIO`'s)."""
+    from irb140.control.motion import segments_of
+    from irb140.planning.plans import plan_text
+    from irb140_fmus.build import ensure_native
+
+    text = SCENARIO.read_text()
+    return ensure_native(fmu_dir, text, segments_of(plan_text(text)).plan)
+
+
+@pytest.fixture(params=["python", "native"])
+def unit(request, fmu_dir):
     made = []
+    native = request.getfixturevalue("native_units") if request.param == "native" else None
 
     def make(name, instance=None, guid=None):
-        u = Unit(fmu_dir / f"{name}.fmu", instance or name, guid)
+        u = Unit(native[name] if native else fmu_dir / f"{name}.fmu", instance or name, guid)
         made.append(u)
         return u
 
@@ -277,6 +290,8 @@ def test_rule_a_bad_parameter_is_an_error_naming_it_and_the_instance_survives(un
     u.fmu.setupExperiment(startTime=0.0)
     u.fmu.enterInitializationMode()
     assert u.status_of(u.fmu.exitInitializationMode) == 3  # fmi2Error, not fmi2Fatal
+    if "native" in (u.md.generationTool or "") and message == "segments[0]":
+        message = "is not the scenario this native unit was exported with"  # it plays its plan, it does not plan
     assert any(s == 3 and message in m for s, m in u.messages), u.messages
     u.fmu.reset()  # the instance is still usable: it can be reset and initialised with good values
     if name == "trajectory":
