@@ -1,6 +1,5 @@
 """The compiled part of the package: ``irb140._core``, the Python face of the numeric core
-(``src/irb140/core``, plain C, which the native FMUs link too), and for now the planner's
-compiled passes ``irb140.model._kernel``.
+(``src/irb140/core``, plain C, which the native FMUs link too).
 
 Everything else is in pyproject.toml. The build writes the digest of the core's sources into the
 extension, so that a build left stale by an edit of those sources is refused at import
@@ -16,9 +15,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 CORE = sorted(str(p.relative_to(HERE)) for p in (HERE / "src/irb140/core").glob("*.[ch]"))
 BINDING = ["src/irb140/_core.c"]
 DIGEST = hashlib.sha256(b"".join((HERE / s).read_bytes() for s in sorted(CORE + BINDING))).hexdigest()
-KERNEL = ["src/irb140/model/_kernel.c", "src/irb140/core/dynamics_generated.h"]
-KERNEL_DIGEST = hashlib.sha256(b"".join((HERE / s).read_bytes() for s in KERNEL)).hexdigest()
-FLAGS = ["-std=c99", "-O2", "-fno-fast-math", "-ffp-contract=off"]
+FLAGS = ["-std=c99", "-O3", "-fno-fast-math", "-ffp-contract=off"]
 
 setup(
     ext_modules=[
@@ -29,14 +26,6 @@ setup(
             include_dirs=["src/irb140/core"],
             define_macros=[("IRB140_CORE_DIGEST", f'"{DIGEST}"')],
             extra_compile_args=FLAGS,
-        ),
-        Extension(
-            "irb140.model._kernel",
-            sources=KERNEL[:1],
-            depends=KERNEL[1:],
-            include_dirs=["src/irb140/core"],
-            define_macros=[("IRB140_KERNEL_DIGEST", f'"{KERNEL_DIGEST}"')],
-            optional=True,
         ),
     ]
 )

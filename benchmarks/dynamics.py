@@ -10,9 +10,8 @@ Times, on the same inputs and the same way (best of --repeat timeit runs):
 * ``Phi'``, ``Phi''`` at a path point: numpy-free Cramer solves of the Jacobian
   (``solve3`` twice, ``jacobian``, ``jacobian_dot``) against the closed-form ``path_rates``;
 
-and, where the compiled kernel is built (``irb140.model.kernel``), the generated Python against
-the same expressions compiled: ``mass_matrix_and_bias_k``, ``torque_k`` and the plant's whole
-Runge–Kutta step (``plant._rk4``, four evaluations of the dynamics, all joints slipping).
+and the generated Python against the same expressions in the numeric core (``irb140._core``):
+``mass_matrix_and_bias_k`` and ``torque_k``.
 
 Prints each ratio, with the largest difference of the two results.
 
@@ -26,10 +25,8 @@ import timeit
 
 import numpy as np
 
+from irb140.binding import core
 from irb140.model import dynamics_generated as gen
-from irb140.model import kernel
-from irb140.sim import plant
-from irb140.sim.plant import PlantConfig
 from irb140.model.kinematics import jacobian, jacobian_dot, path_rates, solve3
 from irb140.model.parameters import RobotParameters
 
@@ -64,28 +61,11 @@ def main() -> int:
         "M a + C w + G (controller)": (lambda: generic_torque(q, qd, w, a, p), lambda: gen.torque_k(q, qd, w, a, k)),
         "Phi', Phi'' (trajectory)": (lambda: generic_rates(params, q, dp, ddp), lambda: path_rates(params, q, dp, ddp)),
     }
-    compiled = kernel.KERNEL
-    if compiled is not None:
-        kb = params.hoisted_bytes()
-        cfg, tau, modes = PlantConfig(params), (10.0, 50.0, 5.0), (1, -1, 1)
-
-        def rk4_with(which):
-            def step():
-                kernel.KERNEL = which
-                try:
-                    return plant._rk4(cfg, list(q), list(qd), tau, modes, 0.004)
-                finally:
-                    kernel.KERNEL = compiled
-            return step
-
-        cases |= {
-            "M and bias, compiled": (lambda: gen.mass_matrix_and_bias_k(q, qd, k),
-                                     lambda: compiled.mass_matrix_and_bias(kb, q, qd)),
-            "M a + C w + G, compiled": (lambda: gen.torque_k(q, qd, w, a, k), lambda: compiled.torque(kb, q, qd, w, a)),
-            "plant RK4 step, compiled": (rk4_with(None), rk4_with(compiled)),
-        }
-    else:
-        print("the compiled kernel is not built (or IRB140_PURE_PYTHON is set): Python only")
+    kb = params.hoisted_bytes()
+    cases |= {
+        "M and bias, core": (lambda: gen.mass_matrix_and_bias_k(q, qd, k), lambda: core.mass_matrix_and_bias(kb, q, qd)),
+        "M a + C w + G, core": (lambda: gen.torque_k(q, qd, w, a, k), lambda: core.torque(kb, q, qd, w, a)),
+    }
     print(f"{'kernel':28s} {'before (us)':>12s} {'after (us)':>11s} {'ratio':>7s} {'max diff':>9s}")
     for label, (old, new) in cases.items():
         t_old, t_new = best(old, args.repeat), best(new, args.repeat)

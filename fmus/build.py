@@ -423,7 +423,9 @@ PLATFORMS = {
     "linux64": (".so", ("CC", "cc", "gcc"), ["-shared", "-fPIC", "-fvisibility=hidden", "-lm"]),
     "win64": (".dll", ("CC_WIN64", "x86_64-w64-mingw32-gcc"), ["-shared", "-static-libgcc"]),
 }
-NATIVE_FLAGS = ["-std=c99", "-O2", "-fno-fast-math", "-ffp-contract=off"]
+#: The core's compiler flags, the same as setup.py's for the Python face (the lockstep of the two
+#: flavours relies on the same code and the same arithmetic: no contraction into fused multiply-adds).
+NATIVE_FLAGS = ["-std=c99", "-O3", "-fno-fast-math", "-ffp-contract=off"]
 
 
 def core_sources() -> list[pathlib.Path]:

@@ -14,6 +14,7 @@
 
 #include "control.h"
 #include "motion.h"
+#include "planner.h"
 #include "plant.h"
 #include "sensor.h"
 
@@ -1259,6 +1260,498 @@ static PyObject *py_pd_torque(PyObject *self, PyObject *const *args, Py_ssize_t 
     return tuple3(tau);
 }
 
+/* ---- the planner's passes (planner.h) ------------------------------------------------------- */
+
+/* Float64 arrays objs[0..count) into buf (writable from first_writable on), their lengths in
+   doubles into len; -1 (all released, an error set) where one is not a contiguous float64 array. */
+static int get_arrays(PyObject *const *objs, int count, Buffer *buf, Py_ssize_t *len, int first_writable)
+{
+    memset(buf, 0, (size_t)count * sizeof(Buffer));
+    for (int i = 0; i < count; i++)
+        if (get_buffer(objs[i], &buf[i], i >= first_writable, "array", &len[i])) {
+            release(buf, count);
+            return -1;
+        }
+    return 0;
+}
+
+static PyObject *shapes_error(Buffer *buf, int count, const char *who)
+{
+    release(buf, count);
+    PyErr_Format(PyExc_ValueError, "%s: the arrays' shapes do not fit", who);
+    return NULL;
+}
+
+static int read_long(PyObject *o, long *out)
+{
+    *out = PyLong_AsLong(o);
+    return (*out == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the stage whose set is empty. */
+static PyObject *py_backward(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(9, "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi)");
+    double lo_end, hi_end, t8[8];
+    if (read_double(args[4], &lo_end) || read_double(args[5], &hi_end) || read_n(args[6], t8, 8, "tolerances"))
+        return NULL;
+    const irb_tolerances tol = {t8[0], t8[1], t8[2], t8[3], t8[4], t8[5], t8[6], t8[7]};
+    PyObject *objs[6] = {args[0], args[1], args[2], args[3], args[7], args[8]};
+    Buffer buf[6];
+    Py_ssize_t len[6];
+    if (get_arrays(objs, 6, buf, len, 4))
+        return NULL;
+    const Py_ssize_t n = len[3], R = n > 0 ? len[0] / n : 0;
+    if (n < 1 || R * n != len[0] || len[1] != len[0] || len[2] != len[0] || len[4] != n + 1 || len[5] != n + 1)
+        return shapes_error(buf, 6, "backward");
+    const long failed = irb_planner_backward(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf, n, R,
+                                             lo_end, hi_end, &tol, buf[4].view.buf, buf[5].view.buf);
+    release(buf, 6);
+    return failed == -2 ? PyErr_NoMemory() : PyLong_FromLong(failed);
+}
+
+/* forward(a, b, c, two_d, lo, hi, x0, eps, x): the greedy forward pass into x. */
+static PyObject *py_forward(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(9, "forward(a, b, c, two_d, lo, hi, x0, eps, x)");
+    double x0, eps;
+    if (read_double(args[6], &x0) || read_double(args[7], &eps))
+        return NULL;
+    PyObject *objs[7] = {args[0], args[1], args[2], args[3], args[4], args[5], args[8]};
+    Buffer buf[7];
+    Py_ssize_t len[7];
+    if (get_arrays(objs, 7, buf, len, 6))
+        return NULL;
+    const Py_ssize_t n = len[3], R = n > 0 ? len[0] / n : 0;
+    if (n < 1 || R * n != len[0] || len[1] != len[0] || len[2] != len[0] || len[4] != n + 1 || len[5] != n + 1
+        || len[6] != n + 1)
+        return shapes_error(buf, 7, "forward");
+    irb_planner_forward(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf, n, R, buf[4].view.buf,
+                        buf[5].view.buf, x0, eps, buf[6].view.buf);
+    release(buf, 7);
+    Py_RETURN_NONE;
+}
+
+/* binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) -> (limit, kind) lists. */
+static PyObject *py_binding_limits(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(6, "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active)");
+    long k;
+    double active;
+    if (read_long(args[4], &k) || read_double(args[5], &active))
+        return NULL;
+    Buffer buf[4];
+    Py_ssize_t len[4];
+    if (get_arrays(args, 4, buf, len, 4))
+        return NULL;
+    const Py_ssize_t n = len[3];
+    const Py_ssize_t R = n ? len[0] / n : 0, F = n ? len[1] / n : 0, T = n ? len[2] / n : 0;
+    if (n < 1 || k < 1 || F % 3 != 0 || F * k + T > R || R * n != len[0] || F * n != len[1] || T * n != len[2])
+        return shapes_error(buf, 4, "binding_limits");
+    long *lim = PyMem_Malloc(sizeof(long) * (size_t)(2 * n));
+    PyObject *out = NULL;
+    if (lim == NULL || irb_planner_binding_limits(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf,
+                                                  n, R, F, T, k, active, lim, lim + n)) {
+        PyErr_NoMemory();
+    } else {
+        PyObject *limits = PyList_New(n), *kinds = PyList_New(n);
+        if (limits && kinds) {
+            for (Py_ssize_t i = 0; i < n; i++) {
+                PyList_SET_ITEM(limits, i, PyLong_FromLong(lim[i]));
+                PyList_SET_ITEM(kinds, i, PyLong_FromLong(lim[n + i]));
+            }
+            out = PyTuple_Pack(2, limits, kinds);
+        }
+        Py_XDECREF(limits);
+        Py_XDECREF(kinds);
+    }
+    PyMem_Free(lim);
+    release(buf, 4);
+    return out;
+}
+
+/* envelopes(a, q, c, xs, codes, limit, kind, env): the binding limits' envelopes into env. */
+static PyObject *py_envelopes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(8, "envelopes(a, q, c, xs, codes, limit, kind, env)");
+    Buffer buf[8];
+    Py_ssize_t len[8];
+    if (get_arrays(args, 8, buf, len, 7))
+        return NULL;
+    const Py_ssize_t n = len[5], k = n ? len[3] / n : 0, F = n ? len[4] / n : 0;
+    if (n < 1 || k < 1 || F % 3 != 0 || len[0] != n * F * k || len[1] != len[0] || len[2] != len[0] || len[6] != n
+        || len[7] != len[3] || len[3] != n * k || len[4] != n * F)
+        return shapes_error(buf, 8, "envelopes");
+    irb_planner_envelopes(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf, buf[4].view.buf,
+                          buf[5].view.buf, buf[6].view.buf, n, k, F, buf[7].view.buf);
+    release(buf, 8);
+    Py_RETURN_NONE;
+}
+
+/* fit3(design, values, out): least squares of stacked 3-coefficient problems. */
+static PyObject *py_fit3(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(3, "fit3(design, values, out)");
+    Buffer buf[3];
+    Py_ssize_t len[3];
+    if (get_arrays(args, 3, buf, len, 2))
+        return NULL;
+    const Py_ssize_t m = len[2] / 3, k = m ? len[1] / m : 0;
+    if (len[0] != 3 * len[1] || len[2] != 3 * m || (m && k * m != len[1]))
+        return shapes_error(buf, 3, "fit3");
+    const int status = irb_planner_fit3(buf[0].view.buf, buf[1].view.buf, m, k, buf[2].view.buf);
+    release(buf, 3);
+    if (status) {
+        PyErr_SetString(PyExc_ArithmeticError, "fit3: singular normal equations");
+        return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
+/* shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, out_w, out_v). */
+static PyObject *py_shapes_fit(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(14, "shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, out_w, out_v)");
+    long blocks, k;
+    if (read_long(args[3], &blocks) || read_long(args[4], &k))
+        return NULL;
+    PyObject *objs[12] = {args[0], args[1], args[2], args[5], args[6], args[7], args[8], args[9], args[10], args[11],
+                          args[12], args[13]};
+    Buffer buf[12];
+    Py_ssize_t len[12];
+    if (get_arrays(objs, 12, buf, len, 10))
+        return NULL;
+    const Py_ssize_t n = len[9] - 1, R = n > 0 ? len[0] / n : 0, F = n > 0 ? len[4] / n : 0;
+    if (!(n >= 1 && k >= 3 && k <= 64 && R * n == len[0] && len[1] == len[0] && len[2] == len[0] && F % 3 == 0
+          && F * k == blocks && blocks <= R && len[3] == n * k && len[8] == n * k && len[5] == n && len[6] == n
+          && len[7] == n + 1 && len[10] == n && len[11] == n))
+        return shapes_error(buf, 12, "shapes_fit");
+    const int status = irb_planner_shapes_fit(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, blocks, k,
+                                              buf[3].view.buf, buf[4].view.buf, buf[5].view.buf, buf[6].view.buf,
+                                              buf[7].view.buf, buf[8].view.buf, buf[9].view.buf, n, R, F,
+                                              buf[10].view.buf, buf[11].view.buf);
+    release(buf, 12);
+    if (status) {
+        PyErr_SetString(PyExc_ArithmeticError, "shapes_fit: singular normal equations");
+        return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
+/* path_dynamics(k, q, dq, ddq, out): alpha, beta, gamma at every row into out (3 x n x 3). */
+static PyObject *py_path_dynamics(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(5, "path_dynamics(k, q, dq, ddq, out)");
+    const double *k = constants_of(args[0]);
+    if (k == NULL)
+        return NULL;
+    Buffer buf[4];
+    Py_ssize_t len[4];
+    if (get_arrays(args + 1, 4, buf, len, 3))
+        return NULL;
+    const Py_ssize_t n = len[0] / 3;
+    if (len[0] != 3 * n || len[1] != len[0] || len[2] != len[0] || len[3] != 3 * len[0])
+        return shapes_error(buf, 4, "path_dynamics");
+    irb_planner_path_dynamics(k, buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, n, buf[3].view.buf);
+    release(buf, 4);
+    Py_RETURN_NONE;
+}
+
+/* The shared shapes of overshoot and excess: a, b, c, scale (n x R), x and grid (n + 1). */
+static int rows_fit(const Py_ssize_t *len, int count, long k, long width, Py_ssize_t *n, Py_ssize_t *R)
+{
+    *n = len[5] - 1;
+    *R = *n > 0 ? len[0] / *n : 0;
+    int ok = *n >= 1 && k >= 3 && width >= 0 && width <= *R && width % (3 * k) == 0 && len[4] == len[5]
+             && *R * *n == len[0];
+    for (int i = 1; i < count; i++)
+        ok = ok && (i == 4 || i == 5 || len[i] == len[0]);
+    return ok;
+}
+
+/* overshoot(a, b, c, scale, x, grid, samples, blocks, out). */
+static PyObject *py_overshoot(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(9, "overshoot(a, b, c, scale, x, grid, samples, blocks, out)");
+    long k, width;
+    if (read_long(args[6], &k) || read_long(args[7], &width))
+        return NULL;
+    PyObject *objs[7] = {args[0], args[1], args[2], args[3], args[4], args[5], args[8]};
+    Buffer buf[7];
+    Py_ssize_t len[7], n, R;
+    if (get_arrays(objs, 7, buf, len, 6))
+        return NULL;
+    if (!rows_fit(len, 7, k, width, &n, &R))
+        return shapes_error(buf, 7, "overshoot");
+    const int status = irb_planner_overshoot(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf,
+                                             buf[4].view.buf, buf[5].view.buf, n, R, k, width, buf[6].view.buf);
+    release(buf, 7);
+    if (status)
+        return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
+/* excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out) -> whether a row is tightened. */
+static PyObject *py_excess(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(11, "excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out)");
+    long k, width;
+    double margin;
+    if (read_long(args[7], &k) || read_long(args[8], &width) || read_double(args[9], &margin))
+        return NULL;
+    PyObject *objs[8] = {args[0], args[1], args[2], args[3], args[5], args[6], args[4], args[10]};
+    Buffer buf[8];
+    Py_ssize_t len[8], n, R;
+    if (get_arrays(objs, 8, buf, len, 7))
+        return NULL;
+    if (!rows_fit(len, 8, k, width, &n, &R))
+        return shapes_error(buf, 8, "excess");
+    const int any = irb_planner_excess(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf,
+                                       buf[6].view.buf, buf[4].view.buf, buf[5].view.buf, n, R, k, width, margin,
+                                       buf[7].view.buf);
+    release(buf, 8);
+    if (any < 0)
+        return PyErr_NoMemory();
+    return PyBool_FromLong(any);
+}
+
+/* row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only). */
+static PyObject *py_row_codes(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(8, "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only)");
+    long blocks, k;
+    double x_row;
+    if (read_long(args[2], &blocks) || read_long(args[3], &k) || read_double(args[4], &x_row))
+        return NULL;
+    PyObject *objs[5] = {args[0], args[1], args[5], args[6], args[7]};
+    Buffer buf[5];
+    Py_ssize_t len[5];
+    if (get_arrays(objs, 5, buf, len, 2))
+        return NULL;
+    const Py_ssize_t n = len[4], R = n ? len[0] / n : 0, F = n ? len[2] / n : 0, T = n ? len[3] / n : 0;
+    if (n < 1 || k < 1 || F * k != blocks || F % 3 != 0 || blocks + T > R || len[1] != len[0] || R * n != len[0])
+        return shapes_error(buf, 5, "row_codes");
+    irb_planner_row_codes(buf[0].view.buf, buf[1].view.buf, blocks, k, x_row, n, R, F, T, buf[2].view.buf,
+                          buf[3].view.buf, buf[4].view.buf);
+    release(buf, 5);
+    Py_RETURN_NONE;
+}
+
+/* stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, scale,
+   limit, offset, curved_c, sdd, slope, curve). */
+static PyObject *py_stage_assemble(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(22, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, a, b, c, "
+                    "scale, limit, offset, curved_c, sdd, slope, curve)");
+    long m;
+    double null_scale, null_row;
+    if (read_long(args[2], &m) || read_double(args[10], &null_scale) || read_double(args[11], &null_row))
+        return NULL;
+    PyObject *objs[19] = {args[0], args[1], args[3], args[4], args[5], args[6], args[7], args[8], args[9], args[12],
+                          args[13], args[14], args[15], args[16], args[17], args[18], args[19], args[20], args[21]};
+    Buffer buf[19];
+    Py_ssize_t len[19];
+    if (get_arrays(objs, 19, buf, len, 9))
+        return NULL;
+    const Py_ssize_t nf = len[0], n = len[1] - 1, F = len[5] / 3;
+    const Py_ssize_t k = m + 1, T = 3 * m, R = F * 3 * k + T + 2;
+    int ok = n >= 1 && m >= 1 && nf == n * m + 1 && F >= 1 && len[5] == F * 3 && len[8] == 3 && len[6] == nf * 3
+             && len[7] == nf * 3 && len[15] == n * T;
+    for (int i = 2; i < 5; i++)
+        ok = ok && len[i] == F * nf * 3;
+    for (int i = 9; i < 19; i++)
+        ok = ok && (i == 15 || len[i] == n * R);
+    if (!ok)
+        return shapes_error(buf, 19, "stage_assemble");
+    double *v[19];
+    for (int i = 0; i < 19; i++)
+        v[i] = buf[i].view.buf;
+    const int status = irb_planner_stage_assemble(v[0], v[1], n, m, v[2], v[3], v[4], v[5], F, v[6], v[7], v[8],
+                                                  null_scale, null_row, v[9], v[10], v[11], v[12], v[13], v[14], v[15],
+                                                  v[16], v[17], v[18]);
+    release(buf, 19);
+    if (status)
+        return PyErr_NoMemory();
+    Py_RETURN_NONE;
+}
+
+/* ratios(profile, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, tool_dp, tool_ddp,
+   tool_speed_max, tool_acceleration_max, out): every limit's ratio to its bound at the points s into
+   out (L x n); None for a limit not imposed. */
+static PyObject *py_ratios(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(15, "ratios(profile, s, dq, ddq, dynamics, coulomb, viscous, qd_max, qdd_max, tau_max, tool_dp, "
+                    "tool_ddp, tool_speed_max, tool_acceleration_max, out)");
+    irb_profile pr;
+    double qd_max[3], qdd_max[3], tau_max[3], fc[3], bv[3], v_tool = 0.0, a_tool = 0.0;
+    const int acc = args[8] != Py_None, trq = args[9] != Py_None, fric = args[5] != Py_None;
+    const int tv = args[12] != Py_None, ta = args[13] != Py_None, tool = tv || ta;
+    if (profile_of(args[0], &pr) || read3(args[7], qd_max, "qd_max") || (acc && read3(args[8], qdd_max, "qdd_max"))
+        || (trq && read3(args[9], tau_max, "tau_max"))
+        || (fric && (read3(args[5], fc, "coulomb") || read3(args[6], bv, "viscous")))
+        || (tv && read_double(args[12], &v_tool)) || (ta && read_double(args[13], &a_tool)))
+        return NULL;
+    if ((tv && !(v_tool > 0.0)) || (ta && !(a_tool > 0.0))) {
+        PyErr_SetString(PyExc_ValueError, "ratios: the tool's bounds must be positive");
+        return NULL;
+    }
+    PyObject *objs[7] = {args[1], args[2], args[3], trq ? args[4] : args[2], tool ? args[10] : args[2],
+                         tool ? args[11] : args[2], args[14]};
+    Buffer buf[7];
+    Py_ssize_t len[7];
+    if (get_arrays(objs, 7, buf, len, 6))
+        return NULL;
+    const Py_ssize_t n = len[0];
+    const long L = irb_planner_ratio_count(acc ? qdd_max : NULL, trq ? tau_max : NULL, tv ? v_tool : 0.0,
+                                           ta ? a_tool : 0.0);
+    if (len[6] != L * n || len[1] != 3 * n || len[2] != 3 * n || (trq && len[3] != 9 * n) || len[4] != 3 * n
+        || len[5] != 3 * n)
+        return shapes_error(buf, 7, "ratios");
+    irb_planner_ratios(&pr, buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, trq ? buf[3].view.buf : NULL,
+                       fric ? fc : NULL, fric ? bv : NULL, qd_max, acc ? qdd_max : NULL, trq ? tau_max : NULL,
+                       tool ? buf[4].view.buf : NULL, tool ? buf[5].view.buf : NULL, tv ? v_tool : 0.0,
+                       ta ? a_tool : 0.0, n, buf[6].view.buf);
+    release(buf, 7);
+    Py_RETURN_NONE;
+}
+
+/* interval_peaks(ratios, points, out): per interval, the largest ratio at its points and between them. */
+static PyObject *py_interval_peaks(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(3, "interval_peaks(ratios, points, out)");
+    long points;
+    if (read_long(args[1], &points))
+        return NULL;
+    PyObject *objs[2] = {args[0], args[2]};
+    Buffer buf[2];
+    Py_ssize_t len[2];
+    if (get_arrays(objs, 2, buf, len, 1))
+        return NULL;
+    const Py_ssize_t per = points + 1, intervals = len[1], n = intervals * per;
+    if (points < 2 || n < 1 || len[0] % n != 0)
+        return shapes_error(buf, 2, "interval_peaks");
+    irb_planner_interval_peaks(buf[0].view.buf, len[0] / n, n, points, buf[1].view.buf);
+    release(buf, 2);
+    Py_RETURN_NONE;
+}
+
+/* profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs). */
+static PyObject *py_profile_slack(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(14, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs)");
+    long blocks;
+    if (read_long(args[4], &blocks))
+        return NULL;
+    const int curved = args[3] != Py_None, has_v = args[9] != Py_None;
+    PyObject *objs[13] = {args[0], args[1], args[2], curved ? args[3] : args[2], args[5], args[6], args[7], args[8],
+                          has_v ? args[9] : args[8], args[10], args[11], args[12], args[13]};
+    Buffer buf[13];
+    Py_ssize_t len[13];
+    if (get_arrays(objs, 13, buf, len, 11))
+        return NULL;
+    const Py_ssize_t n = len[9] - 1, R = n > 0 ? len[0] / n : 0, T = curved && n > 0 ? len[3] / n : 0;
+    const Py_ssize_t k = n > 0 ? len[10] / n : 0;
+    int ok = n >= 1 && R * n == len[0] && blocks >= 0 && blocks + T <= R && k >= 1 && k * n == len[10]
+             && len[12] == len[10] && len[6] == n + 1 && len[7] == n && len[8] == n && (!curved || T * n == len[3])
+             && len[11] == len[0];
+    for (int i = 1; i < 6; i++)
+        ok = ok && (i == 3 || len[i] == len[0]);
+    if (!ok)
+        return shapes_error(buf, 13, "profile_slack");
+    irb_planner_profile_slack(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, curved ? buf[3].view.buf : NULL,
+                              blocks, buf[4].view.buf, buf[5].view.buf, buf[6].view.buf, buf[7].view.buf,
+                              has_v ? buf[8].view.buf : NULL, buf[9].view.buf, buf[10].view.buf, n, R, T, k,
+                              buf[11].view.buf, buf[12].view.buf);
+    release(buf, 13);
+    Py_RETURN_NONE;
+}
+
+/* shifted_c(c, curved_c, blocks, slope, curve, w, v, out). */
+static PyObject *py_shifted_c(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(8, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out)");
+    long blocks;
+    if (read_long(args[2], &blocks))
+        return NULL;
+    const int curved = args[1] != Py_None, has_v = args[6] != Py_None;
+    PyObject *objs[7] = {args[0], curved ? args[1] : args[0], args[3], args[4], args[5], has_v ? args[6] : args[5],
+                         args[7]};
+    Buffer buf[7];
+    Py_ssize_t len[7];
+    if (get_arrays(objs, 7, buf, len, 6))
+        return NULL;
+    const Py_ssize_t n = len[4], R = n > 0 ? len[0] / n : 0, T = curved && n > 0 ? len[1] / n : 0;
+    if (n < 1 || R * n != len[0] || len[2] != len[0] || len[3] != len[0] || len[6] != len[0] || len[5] != n
+        || blocks < 0 || blocks + T > R || (curved && T * n != len[1]))
+        return shapes_error(buf, 7, "shifted_c");
+    irb_planner_shifted_c(buf[0].view.buf, curved ? buf[1].view.buf : NULL, blocks, buf[2].view.buf, buf[3].view.buf,
+                          buf[4].view.buf, has_v ? buf[5].view.buf : NULL, n, R, T, buf[6].view.buf);
+    release(buf, 7);
+    Py_RETURN_NONE;
+}
+
+/* quadratic_roots(z, g) -> the real roots of the quadratic through three points. */
+static PyObject *py_quadratic_roots(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(2, "quadratic_roots(z, g)");
+    double z[3], g[3], roots[2];
+    if (read3(args[0], z, "z") || read3(args[1], g, "g"))
+        return NULL;
+    return tuple_n(roots, irb_planner_quadratic_roots(z, g, roots));
+}
+
+/* switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets) -> list of the switches. */
+static PyObject *py_switch_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(11, "switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets)");
+    long k;
+    if (read_long(args[3], &k))
+        return NULL;
+    const int has_v = args[8] != Py_None;
+    PyObject *objs[10] = {args[0], args[1], args[2], args[4], args[5], args[6], args[7], has_v ? args[8] : args[7],
+                          args[9], args[10]};
+    Buffer buf[10];
+    Py_ssize_t len[10];
+    if (get_arrays(objs, 10, buf, len, 10))
+        return NULL;
+    const Py_ssize_t n = len[8] - 1, R = n > 0 ? len[0] / n : 0;
+    if (n < 1 || k < 3 || k > 64 || R * n != len[0] || len[1] != len[0] || len[2] != len[0] || len[3] != n
+        || len[4] != n || len[5] != n + 1 || len[6] != n || len[7] != n || len[9] != n * k)
+        return shapes_error(buf, 10, "switch_points");
+    double *found = PyMem_Malloc(sizeof(double) * (size_t)(n + 1));
+    if (found == NULL) {
+        release(buf, 10);
+        return PyErr_NoMemory();
+    }
+    const long count = irb_planner_switch_points(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, k, buf[3].view.buf,
+                                                 buf[4].view.buf, buf[5].view.buf, buf[6].view.buf,
+                                                 has_v ? buf[7].view.buf : NULL, buf[8].view.buf, buf[9].view.buf, n, R,
+                                                 found);
+    release(buf, 10);
+    PyObject *out = PyList_New(count);
+    for (long i = 0; out && i < count; i++)
+        PyList_SET_ITEM(out, i, PyFloat_FromDouble(found[i]));
+    PyMem_Free(found);
+    return out;
+}
+
 /* ---- the module ----------------------------------------------------------------------------- */
 
 #define FAST(name, doc) {#name, (PyCFunction)(void (*)(void))py_##name, METH_FASTCALL, doc}
@@ -1310,6 +1803,23 @@ static PyMethodDef methods[] = {
     FAST(orbital_state_fields, "orbital_state_fields(state) -> fields"),
     FAST(orbital_torque, "orbital_torque(config, state, q, qd, q_ref, qd_ref, qdd_ref, ff, dt) -> (tau, payload, state)"),
     FAST(pd_torque, "pd_torque(k, fc, beta, kp, kd, friction_compensation, q, qd, q_ref, qd_ref) -> tau"),
+    FAST(backward, "backward(a, b, c, two_d, lo_end, hi_end, tolerances, lo, hi) -> -1 or the empty stage"),
+    FAST(forward, "forward(a, b, c, two_d, lo, hi, x0, eps, x)"),
+    FAST(binding_limits, "binding_limits(slack, codes, tangent_positive, velocity_only, samples, active) -> (limit, kind)"),
+    FAST(envelopes, "envelopes(a, q, c, xs, codes, limit, kind, env)"),
+    FAST(fit3, "fit3(design, values, out)"),
+    FAST(shapes_fit, "shapes_fit(a, q, c, blocks, samples, xs, codes, limit, kind, x, offsets, grid, out_w, out_v)"),
+    FAST(path_dynamics, "path_dynamics(k, q, dq, ddq, out)"),
+    FAST(overshoot, "overshoot(a, b, c, scale, x, grid, samples, blocks, out)"),
+    FAST(excess, "excess(a, b, c, scale, limit, x, grid, samples, blocks, margin, out) -> bool"),
+    FAST(row_codes, "row_codes(q, a, blocks, samples, x_row, codes, tangent_positive, velocity_only)"),
+    FAST(stage_assemble, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, ...)"),
+    FAST(ratios, "ratios(profile, s, dq, ddq, dynamics, coulomb, viscous, qd_max, ..., out)"),
+    FAST(interval_peaks, "interval_peaks(ratios, points, out)"),
+    FAST(profile_slack, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs)"),
+    FAST(shifted_c, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out)"),
+    FAST(quadratic_roots, "quadratic_roots(z, g) -> roots"),
+    FAST(switch_points, "switch_points(a, q, c, samples, limit, kind, x, w, v, grid, offsets) -> switches"),
     {NULL, NULL, 0, NULL},
 };
 

@@ -13,7 +13,7 @@ PACKAGE_DIR = pathlib.Path(__file__).resolve().parent
 def _package_digest() -> bytes:
     # Cached: an FMU may delete the folder it extracted this package to while the module lives on.
     digest = hashlib.sha256()
-    # The Python sources and the compiled kernel's C sources (model/_kernel.c, its generated header).
+    # The Python sources and the numeric core's C sources (core/, _core.c).
     for file in sorted(f for pattern in ("*.py", "*.c", "*.h") for f in PACKAGE_DIR.rglob(pattern)):
         if "__pycache__" in file.parts:
             continue

@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from irb140.model import dynamics_generated as gen
-from irb140.model import kernel as _kernel
+from irb140.binding import core
 from irb140.model.kinematics import link_frames, solve3
 from irb140.model.parameters import RobotParameters
 
@@ -230,25 +230,10 @@ def path_dynamics(
         Torque per unit of ``sdd`` and of ``sd^2`` (N m s^2 per path unit, or per
         path unit squared) and the gravity torques (N m).
     """
-    q, dq, ddq = (np.asarray(v, dtype=float) for v in (q, dq, ddq))
-    if _kernel.KERNEL is not None and q.ndim == 2 and q.shape[1] == 3 and dq.shape == ddq.shape == q.shape:
-        # Compiled, point by point, from the hoisted generated expressions (the same closed forms).
-        out = np.empty((3,) + q.shape)
-        _kernel.KERNEL.path_dynamics(params.hoisted_bytes(), np.ascontiguousarray(q), np.ascontiguousarray(dq),
-                                     np.ascontiguousarray(ddq), out)
-        return out[0], out[1], out[2]
-    p = params.dynamic_vector()
-    qs, vs = tuple(q.T), tuple(dq.T)
-    mass, bias = gen.mass_matrix_and_bias(qs, vs, p, cos=np.cos, sin=np.sin)  # bias = C(Phi, Phi') Phi' + G
-    grav = gen.gravity(qs, p, cos=np.cos, sin=np.sin)
-    shape = q.shape[:1]
-
-    def times(v):
-        return np.column_stack([row[0] * v[:, 0] + row[1] * v[:, 1] + row[2] * v[:, 2] for row in mass])
-
-    gamma = np.column_stack([np.broadcast_to(g, shape) for g in grav])
-    beta = times(ddq) + np.column_stack([np.broadcast_to(b, shape) for b in bias]) - gamma
-    return times(dq), beta, gamma
+    q, dq, ddq = (np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1, 3)) for v in (q, dq, ddq))
+    out = np.empty((3,) + q.shape)
+    core.path_dynamics(params.hoisted_bytes(), q, dq, ddq, out)  # the numeric core's, point by point
+    return out[0], out[1], out[2]
 
 
 def path_dynamics_rates(

@@ -274,7 +274,7 @@ def _c_function(sp, ks, name: str, doc: str, args: str, unpack: list[str], exprs
 
 
 def generate_c() -> str:
-    """Text of the generated C header (the hot-path dynamics for the compiled kernel).
+    """Text of the generated C header (the dynamics of the numeric core, src/irb140/core).
 
     Returns
     -------

@@ -1,13 +1,16 @@
 """The ratio of every joint limit to its bound along a planned motion: the dense checks.
 
 Independent of how a profile was planned: the profile's actual joint velocities, accelerations
-and torques along the path, evaluated with the vectorised path and dynamics.
+and torques along the path. The velocity, acceleration, torque and tool limits' ratios are the
+numeric core's (``irb_planner_ratios``); the jerk and torque-rate ones are computed here, with
+jets.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from irb140.binding import core
 from irb140.model.dynamics import path_dynamics, path_dynamics_rates
 from irb140.path.joint_path import JointPath
 
@@ -25,8 +28,8 @@ def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | 
     ----------
     jp : JointPath
         Phi(s).
-    profile : OptimalProfile or profile with ``__call__`` and ``derivative``
-        sd = h(s).
+    profile : OptimalProfile or SplineProfile
+        sd = h(s) (its ``core_profile``; under jerk or torque-rate limits an OptimalProfile).
     limits : irb140.planning.topp.optimal.PathLimits
         The limits.
     s_values : array_like
@@ -42,40 +45,42 @@ def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | 
     dict of str to ndarray
         One array of ratios (1 means at the limit) per limit and joint.
     """
-    s = np.atleast_1d(np.asarray(s_values, dtype=float))
+    names, table = ratio_table(jp, profile, limits, s_values, derivatives, dynamics)
+    return dict(zip(names, table))
+
+
+def ratio_table(jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None,
+                dynamics: np.ndarray | tuple | None = None) -> tuple[list[str], np.ndarray]:
+    """:func:`joint_ratios` as one array: the limits' names and their ratios, shape (limits, n);
+    ``dynamics`` may be the three coefficients stacked (3, n, 3)."""
+    s = np.ascontiguousarray(np.atleast_1d(np.asarray(s_values, dtype=float)))
+    rates = getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None
     if derivatives is None:
-        rates = getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None
         derivatives = jp.sample3(s) if rates else jp.sample(s)
     q, dq, ddq = derivatives[:3]
-    if hasattr(profile, "state"):  # an OptimalProfile: h and sdd of the interval holding s, at once
+    if limits.tau_max is not None and dynamics is None:
+        dynamics = path_dynamics(jp.params, q, dq, ddq)
+    speed, accel = getattr(limits, "tool_speed_max", None), getattr(limits, "tool_acceleration_max", None)
+    tool = speed is not None or accel is not None
+    _, dp, ddp = jp.path.derivatives_batch(s) if tool else (None, None, None)
+    names = [f"velocity {j + 1}" for j in range(3)]
+    names += [f"acceleration {j + 1}" for j in range(3)] if limits.qdd_max is not None else []
+    names += [f"torque {j + 1}" for j in range(3)] if limits.tau_max is not None else []
+    names += (["tool speed"] if speed is not None else []) + (["tool acceleration"] if accel is not None else [])
+    table = np.empty((len(names), len(s)))
+    friction = limits.tau_max is not None and limits.friction
+    doubles = np.ascontiguousarray
+    stacked = None if dynamics is None else (dynamics if isinstance(dynamics, np.ndarray) else np.stack(dynamics))
+    core.ratios(profile.core_profile, s, doubles(dq, dtype=float), doubles(ddq, dtype=float),
+                None if stacked is None else doubles(stacked, dtype=float), jp.params.coulomb if friction else None,
+                jp.params.viscous, limits.qd_max, limits.qdd_max, limits.tau_max, None if dp is None else doubles(dp),
+                None if ddp is None else doubles(ddp), speed, accel, table)
+    if rates:
         h, sdd = profile.state(s)
-    elif hasattr(profile, "acceleration"):
-        h, sdd = np.asarray(profile(s), dtype=float), profile.acceleration(s)
-    else:
-        h = np.asarray(profile(s), dtype=float)
-        with np.errstate(invalid="ignore"):
-            sdd = np.where(h > 0.0, np.asarray(profile.derivative(s)) * h, 0.0)
-    qd = dq * h[:, None]
-    qdd = ddq * (h * h)[:, None] + dq * sdd[:, None]
-    out = {f"velocity {j + 1}": np.abs(qd[:, j]) / limits.qd_max[j] for j in range(3)}
-    if limits.qdd_max is not None:
-        out |= {f"acceleration {j + 1}": np.abs(qdd[:, j]) / limits.qdd_max[j] for j in range(3)}
-    if limits.tau_max is not None:
-        alpha, beta, gamma = dynamics if dynamics is not None else path_dynamics(jp.params, q, dq, ddq)
-        tau = alpha * sdd[:, None] + beta * (h * h)[:, None] + gamma  # M qdd + C qd + G, eq. (4.63)
-        if limits.friction:  # Coulomb with the sign of the motion (also its limit at rest, h -> 0+)
-            tau = tau + np.asarray(jp.params.coulomb) * np.sign(dq) + np.asarray(jp.params.viscous) * qd
-        out |= {f"torque {j + 1}": np.abs(tau[:, j]) / limits.tau_max[j] for j in range(3)}
-    if getattr(limits, "tool_speed_max", None) is not None or getattr(limits, "tool_acceleration_max", None) is not None:
-        _, dp, ddp = jp.path.derivatives_batch(s)
-        if limits.tool_speed_max is not None:
-            out["tool speed"] = np.linalg.norm(dp, axis=1) * h / limits.tool_speed_max
-        if limits.tool_acceleration_max is not None:
-            accel = dp * sdd[:, None] + ddp * (h * h)[:, None]  # p_ddot = p' sdd + p'' sd^2
-            out["tool acceleration"] = np.linalg.norm(accel, axis=1) / limits.tool_acceleration_max
-    if getattr(limits, "qddd_max", None) is not None or getattr(limits, "taud_max", None) is not None:
-        out |= _rate_ratios(jp, profile, limits, s, h, sdd, derivatives)
-    return out
+        extra = _rate_ratios(jp, profile, limits, s, h, sdd, derivatives)
+        names += list(extra)
+        table = np.vstack([table] + [v[None, :] for v in extra.values()])
+    return names, table
 
 
 def _rate_ratios(jp: JointPath, profile, limits, s, h, sdd, derivatives) -> dict[str, np.ndarray]:

@@ -27,11 +27,9 @@ from irb140.errors import InfeasibleError, ProfileError
 from irb140.path.joint_path import JointPath
 from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.binding import core
-from irb140.model import kernel as _kernel
 from irb140.model.dynamics import path_dynamics
 from irb140.planning.topp.reachability import (
-    Passes, StageRows, Structure, backward, compiled_backward, compiled_forward, diff1, end_bound, forward,
-    overshoot, rest_ends_held, shape_terms, stage_rows, with_slopes,
+    StageRows, backward, diff1, end_bound, forward, rest_ends_held, stage_rows, with_slopes,
 )
 from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
 
@@ -117,7 +115,7 @@ class OptimalProfile:
     On interval ``i`` (``s_i <= s <= s_i+1``, length ``D_i``, middle ``m_i``, ``t = s - m_i``) the
     path acceleration is ``sdd(s) = u_i + w_i t + v_i (t^2 - D_i^2 / 12)``, so ``x = sd^2`` is
     cubic: ``x(s) = x_i + 2 u_i d + w_i (d^2 - D_i d) + v_i X2(d)`` with ``d = s - s_i`` and
-    ``X2`` from :func:`irb140.planning.topp.reachability.shape_terms`; ``u_i = (x_i+1 - x_i) / (2 D_i)``
+    ``X2(d) = 2 ((t^3 + D^3 / 8) / 3 - D^2 d / 12)``; ``u_i = (x_i+1 - x_i) / (2 D_i)``
     is the mean of sdd over the interval. With ``w`` and ``v`` zero (the default) sdd is constant
     per interval and ``x`` piecewise linear; with ``v`` zero, sdd is linear and x quadratic.
 
@@ -193,13 +191,6 @@ class OptimalProfile:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "core_profile", core.optimal_profile(g, x, np.ascontiguousarray(w), np.ascontiguousarray(v),
                                                                       int(rest[0]) | 2 * int(rest[1])))
-
-    @property
-    def _kernel_profile(self) -> tuple[bytes, int]:
-        """The profile as the planner's compiled dense check reads it (g, x, u, w, v packed, and
-        the rest intervals as a bit mask)."""
-        packed = np.concatenate([self._g, self._x, self._u, self._w, self._v]).tobytes()
-        return packed, int(self.rest_ends[0]) | 2 * int(self.rest_ends[1])
 
     @property
     def s_start(self) -> float:
@@ -673,7 +664,7 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
     largest ratio of a grid 25 times finer to 1.1e-7, where the points alone missed up to 1.1e-4);
     None where every limit holds. ``cache`` keeps the path's derivatives at those points per grid
     (a check repeated on one grid samples the path once)."""
-    from irb140.planning.topp.limit_ratios import joint_ratios
+    from irb140.planning.topp.limit_ratios import ratio_table
 
     g = np.asarray(prof.grid)
     points = _check_points(len(g) - 1)
@@ -683,27 +674,12 @@ def _dense_excess(jp, prof: OptimalProfile, limits: PathLimits, cache: dict | No
     if entry is None:
         derivatives = jp.sample3(s) if limits.smooth else jp.sample(s)
         # The torques' path coefficients depend on the path alone: kept with the derivatives.
-        dynamics = path_dynamics(jp.params, *derivatives[:3]) if limits.tau_max is not None else None
-        packed = None
-        if _kernel.KERNEL is not None and not limits.smooth:  # the arrays as the kernel's dense_worst reads them
-            tool = limits.tool_speed_max is not None or limits.tool_acceleration_max is not None
-            _, dp, ddp = jp.path.derivatives_batch(s) if tool else (None, None, None)
-            packed = tuple(None if a is None else np.ascontiguousarray(a, dtype=float) for a in (
-                derivatives[1], derivatives[2], None if dynamics is None else np.stack(dynamics), dp, ddp))
-        entry = derivatives, dynamics, packed
+        dynamics = np.stack(path_dynamics(jp.params, *derivatives[:3])) if limits.tau_max is not None else None
+        entry = derivatives, dynamics
         if cache is not None:
             cache[key] = entry
-    derivatives, dynamics, packed = entry
-    if packed is not None:
-        # The joint and tool limits' ratios and their model compiled (joint_ratios's formulas, _interval_peaks's).
-        per = np.empty(len(g) - 1)
-        friction = limits.tau_max is not None and limits.friction
-        _kernel.KERNEL.dense_worst(*prof._kernel_profile, s, *packed[:3], jp.params.coulomb if friction else None,
-                                   jp.params.viscous, limits.qd_max, limits.qdd_max, limits.tau_max, *packed[3:],
-                                   limits.tool_speed_max, limits.tool_acceleration_max, points, per)
-    else:
-        ratios = joint_ratios(jp, prof, limits, s, derivatives, dynamics)
-        per = _interval_peaks(np.stack([np.asarray(v, dtype=float) for v in ratios.values()]), points)
+    derivatives, dynamics = entry
+    per = _interval_peaks(ratio_table(jp, prof, limits, s, derivatives, dynamics)[1], points)
     if not per.max() > 1.0 - 0.1 * MARGIN:
         return None
     return np.where(per > 1.0 - 0.1 * MARGIN, per - (1.0 - MARGIN), 0.0)
@@ -714,15 +690,11 @@ def _interval_peaks(ratios: np.ndarray, points: int) -> np.ndarray:
     interval's points consecutive) at the points and between them: through every three consecutive
     points of one limit in one interval, the quadratic they define, its vertex where that is a
     maximum between the outer two (the error is third order in the spacing; sdd jumps at the
-    gridpoints, so the model stays inside each interval). Shape (intervals,)."""
-    g = ratios.reshape(ratios.shape[0], -1, points + 1)
-    g0, g1, g2 = g[..., :-2], g[..., 1:-1], g[..., 2:]
-    curv = g0 - 2.0 * g1 + g2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        vertex = (g0 - g2) / (2.0 * curv)
-        peak = g1 - (g2 - g0) ** 2 / (8.0 * curv)
-    peak = np.where((curv < 0.0) & (np.abs(vertex) < 1.0), peak, -np.inf)
-    return np.maximum(g.max(axis=2), peak.max(axis=2)).max(axis=0)
+    gridpoints, so the model stays inside each interval; the numeric core's). Shape (intervals,)."""
+    ratios = np.ascontiguousarray(ratios, dtype=float)
+    out = np.empty(ratios.shape[1] // (points + 1))
+    core.interval_peaks(ratios, points, out)
+    return out
 
 
 def _dense_points(grid: np.ndarray, points: int) -> np.ndarray:
@@ -791,75 +763,31 @@ def _excess(rows: StageRows, x: np.ndarray):
     tightening is 1.25 times the excess, spread to the same limit in the neighbouring stages,
     whose sdd the re-solve changes too. None when nothing exceeds.
     """
-    if _kernel.KERNEL is not None:  # compiled: overshoot, tightening, spread and _tighten_between in one pass
-        e = np.empty(rows.a.shape)
-        as_doubles = np.ascontiguousarray
-        if not _kernel.KERNEL.excess(rows.a, rows.b, as_doubles(rows.c), rows.scale, rows.limit, as_doubles(x, dtype=float),
-                                     rows.grid, rows.samples, rows.blocks, MARGIN, e):
-            return None
-        return e
-    over = overshoot(rows, x)
-    bad = over * rows.scale > 0.5 * MARGIN * rows.limit
-    if not bad.any():
+    e = np.empty(rows.a.shape)
+    if not core.excess(rows.a, rows.b, np.ascontiguousarray(rows.c), rows.scale, rows.limit,
+                       np.ascontiguousarray(x, dtype=float), rows.grid, rows.samples, rows.blocks, MARGIN, e):
         return None
-    e = np.where(bad, 1.25 * over, 0.0)
-    e[1:] = np.maximum(e[1:], e[:-1])
-    e[:-1] = np.maximum(e[:-1], np.where(bad[1:], 1.25 * over[1:], 0.0))
-    _tighten_between(rows, e)
     return e
-
-
-def _tighten_between(rows: StageRows, e: np.ndarray) -> None:
-    """Tighten a stage's velocity rows between sub-samples with its sampled velocity rows (in place).
-
-    Where x curves these rows hold it at the bound curve between the sub-samples
-    (:meth:`StageRows.shaped_c`): tightening only the sampled rows would push x down there and
-    leave it up between them, and the limit's three-point model would rise again (on hc under
-    torque limits the refinement did not converge). Each joint's between rows are lowered by the
-    largest tightening of its sampled velocity rows in that stage, in x (the velocity family comes
-    first). Where x is linear the same cut keeps the tangent rows in step with the samples.
-    """
-    n, k = len(rows.grid) - 1, rows.samples
-    between = 3 * (k - 1)
-    if rows.blocks + between > rows.a.shape[1]:
-        return
-    scale = rows.scale[:, : 3 * k].reshape(n, k, 3)
-    cut = e[:, : 3 * k].reshape(n, k, 3) * scale  # physical: phi'^2 x (rad^2/s^2)
-    phi2 = (rows.a[:, : 3 * k] * rows.scale[:, : 3 * k]).reshape(n, k, 3)  # phi'^2 at the sub-samples
-    with np.errstate(divide="ignore", invalid="ignore"):
-        in_x = np.where(cut > 0.0, cut / phi2, 0.0).max(axis=1)  # (n, 3): x units
-    in_x = np.where(np.isfinite(in_x), in_x, 0.0)
-    if not in_x.any():
-        return
-    cols = slice(rows.blocks, rows.blocks + between)
-    e[:, cols] = np.maximum(e[:, cols], np.tile(in_x, (1, k - 1)) / rows.scale[:, cols])
 
 
 @dataclass(frozen=True)
 class _Steps:
-    """What the compiled passes need beside the rows: ``2 (s_i+1 - s_i)`` per interval."""
+    """What the passes need beside the rows: ``2 (s_i+1 - s_i)`` per interval (the rows' ``a`` and
+    ``b``, which the refinement and the slopes leave alone, are classified by the passes)."""
 
     two_d: np.ndarray
 
 
-def _structure(rows: StageRows):
-    """The passes' view of the rows' ``a`` and ``b``: a :class:`Structure` for the Python passes,
-    only the interval steps for the compiled ones (they classify the rows themselves)."""
-    return Structure(rows) if _kernel.KERNEL is None else _Steps(2.0 * diff1(rows.grid))
+def _structure(rows: StageRows) -> _Steps:
+    """The interval steps of the rows' grid."""
+    return _Steps(2.0 * diff1(rows.grid))
 
 
 def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):
     """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
-    pass) and the passes used; ``previous`` and ``changed`` update the passes of a looser c. The
-    compiled kernel's passes read the rows themselves: they are the passes then."""
-    previous = previous or [None] * len(rows)
-    changed = changed or [None] * len(rows)
-    if _kernel.KERNEL is not None:
-        passes, run_backward, run_forward = list(rows), compiled_backward, compiled_forward
-    else:
-        passes = [p if p is not None and ch is not None and len(ch) == 0 else (Passes.of(sr, r.c) if p is None else p.tightened(r.c, ch))
-                  for sr, r, p, ch in zip(structures, rows, previous, changed)]
-        run_backward, run_forward = backward, forward
+    pass) and the passes used (the rows themselves: the core's passes read them; ``previous`` and
+    ``changed``, what a looser c's passes were and where c changed, are not needed)."""
+    passes, run_backward, run_forward = list(rows), backward, forward
     end_cap = caps[-1]
     if end == "zero":
         end_set = (0.0, 0.0)

@@ -1,4 +1,4 @@
-"""The discretised problem: stage projections against linprog."""
+"""The discretised problem: the core's backward and forward passes against linprog, stage by stage."""
 
 from __future__ import annotations
 
@@ -8,26 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
+from irb140.binding import core
 from irb140.planning.topp import reachability
-
-
-@given(st.integers(0, 10_000))
-@settings(max_examples=60, deadline=None)
-def test_stage_projection_equals_linprog(seed):
-    """The exact projection of a stage polygon on x (Newton on its concave boundary) against HiGHS."""
-    rng = np.random.default_rng(seed)
-    rows_n = int(rng.integers(3, 12))
-    a = rng.normal(size=(1, rows_n))
-    b = rng.normal(size=(1, rows_n))
-    c = rng.uniform(0.1, 2.0, size=(1, rows_n))  # (0, 0) is inside: the polygon is not empty
-    a, b, c = np.append(a, [[1.0, -1.0]], axis=1), np.append(b, [[0.0, 0.0]], axis=1), np.append(c, [[5.0, 5.0]], axis=1)
-    rows = reachability.StageRows(np.array([0.0, 0.1]), a, b, c, np.ones_like(a), np.zeros_like(a), 1, 0, np.zeros_like(a))
-    st_ = reachability.Passes.of(reachability.Structure(rows), rows.c)
-    lp = [linprog([sign, 0.0], A_ub=np.column_stack([a[0], b[0]]), b_ub=c[0], bounds=[(0.0, None), (None, None)],
-                  method="highs") for sign in (1.0, -1.0)]
-    assert all(r.success for r in lp)
-    assert st_.x_lo[0] == pytest.approx(lp[0].x[0], abs=1e-9)
-    assert st_.x_hi[0] == pytest.approx(lp[1].x[0], rel=1e-9, abs=1e-9)
 
 
 def _random_problem(seed: int, n: int = 12):
@@ -48,41 +30,63 @@ def _random_problem(seed: int, n: int = 12):
     return rows, two_d, rng
 
 
-@pytest.mark.skipif(reachability._kernel.KERNEL is None, reason="the compiled kernel is not built (or IRB140_PURE_PYTHON is set)")
+def _stage_set(a, b, c, two_d, lo_next, hi_next):
+    """The controllable set of one stage by linprog: the x of (x, u) inside the stage's rows whose
+    next x = x + two_d u lands in [lo_next, hi_next]; None where it is empty."""
+    rows = np.column_stack([a, b])
+    rows = np.vstack([rows, [1.0, two_d], [-1.0, -two_d]])
+    rhs = np.concatenate([c, [hi_next, -lo_next]])
+    ends = [linprog([sign, 0.0], A_ub=rows, b_ub=rhs, bounds=[(0.0, None), (None, None)], method="highs")
+            for sign in (1.0, -1.0)]
+    if not all(r.success for r in ends):
+        return None
+    return ends[0].x[0], ends[1].x[0]
+
+
 @given(st.integers(0, 10_000))
 @settings(max_examples=200, deadline=None)
-def test_compiled_passes_equal_the_python_passes(seed):
-    """The kernel's backward sets and forward pass against the Python passes on random stages:
-    the same sets and profile to rounding, or the same stage found empty."""
+def test_backward_sets_are_the_linear_programs_stage_by_stage(seed):
+    """Every controllable set against HiGHS on random stages, the sets chained back from the end;
+    where the core finds a stage empty, the linear program of that stage is infeasible too."""
     rows, two_d, rng = _random_problem(seed)
     end = sorted(rng.uniform(0.0, 1.0, size=2)) if rng.random() < 0.7 else (0.0, 0.0)
-    passes = reachability.Passes.of(reachability.Structure(rows), rows.c)
-    try:
-        lo, hi = reachability.backward(passes, end, rows.grid)
-    except reachability.InfeasibleError as err:
-        with pytest.raises(reachability.InfeasibleError, match="no feasible profile from s") as got:
-            reachability.compiled_backward(rows, end, rows.grid)
-        assert str(got.value) == str(err)
+    n = len(two_d)
+    truth = [None] * (n + 1)
+    truth[n] = tuple(end)
+    empty_at = None
+    for i in range(n - 1, -1, -1):
+        got = _stage_set(rows.a[i], rows.b[i], rows.c[i], two_d[i], *truth[i + 1])
+        if got is None:
+            empty_at = i
+            break
+        truth[i] = got
+    if empty_at is not None:
+        with pytest.raises(reachability.InfeasibleError, match="no feasible profile from s"):
+            reachability.backward(rows, end, rows.grid)
         return
-    lo_c, hi_c = reachability.compiled_backward(rows, end, rows.grid)
-    np.testing.assert_allclose(lo_c, lo, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(hi_c, hi, rtol=1e-9, atol=1e-12)
+    lo, hi = reachability.backward(rows, end, rows.grid)
+    for i in range(n + 1):
+        assert lo[i] == pytest.approx(truth[i][0], rel=1e-7, abs=1e-9), i
+        assert hi[i] == pytest.approx(truth[i][1], rel=1e-7, abs=1e-9), i
+    # The forward pass stays inside the sets and inside every stage's rows.
     x0 = float(rng.uniform(lo[0], hi[0]))
-    xs = reachability.forward(passes, 2.0 * np.diff(rows.grid), lo, hi, x0)
-    np.testing.assert_allclose(reachability.compiled_forward(rows, two_d, lo, hi, x0), xs, rtol=1e-9, atol=1e-12)
+    xs = reachability.forward(rows, two_d, lo, hi, x0)
+    assert xs[0] == x0
+    for i in range(n):
+        u = (xs[i + 1] - xs[i]) / two_d[i]
+        assert np.all(rows.a[i] * xs[i] + rows.b[i] * u <= rows.c[i] + 1e-7 * (1.0 + np.abs(rows.c[i])))
+        assert lo[i + 1] - 1e-9 <= xs[i + 1] <= hi[i + 1] + 1e-9
 
 
-@pytest.mark.skipif(reachability._kernel.KERNEL is None, reason="the compiled kernel is not built (or IRB140_PURE_PYTHON is set)")
-def test_compiled_passes_refuse_malformed_arrays():
+def test_the_passes_refuse_malformed_arrays():
     rows, two_d, _ = _random_problem(1)
     lo, hi = np.empty(len(two_d) + 1), np.empty(len(two_d) + 1)
-    kernel = reachability._kernel.KERNEL
-    tol = reachability._KERNEL_TOLERANCES
-    with pytest.raises(ValueError, match="backward: a, b, c must be"):
-        kernel.backward(rows.a, rows.b, rows.c, two_d[:-1], 0.0, 0.0, tol, lo, hi)
+    tol = reachability._TOLERANCES
+    with pytest.raises(ValueError, match="backward: the arrays' shapes do not fit"):
+        core.backward(rows.a, rows.b, rows.c, two_d[:-1], 0.0, 0.0, tol, lo, hi)
     with pytest.raises(TypeError, match="contiguous float64"):
-        kernel.backward(rows.a.astype(np.float32), rows.b, rows.c, two_d, 0.0, 0.0, tol, lo, hi)
+        core.backward(rows.a.astype(np.float32), rows.b, rows.c, two_d, 0.0, 0.0, tol, lo, hi)
     with pytest.raises(ValueError, match="tolerances must hold 8"):
-        kernel.backward(rows.a, rows.b, rows.c, two_d, 0.0, 0.0, tol[:7], lo, hi)
-    with pytest.raises(ValueError, match="forward: a, b, c must be"):
-        kernel.forward(rows.a, rows.b, rows.c, two_d, lo[:-1], hi, 0.0, 1e-12, np.empty(len(two_d) + 1))
+        core.backward(rows.a, rows.b, rows.c, two_d, 0.0, 0.0, tol[:7], lo, hi)
+    with pytest.raises(ValueError, match="forward: the arrays' shapes do not fit"):
+        core.forward(rows.a, rows.b, rows.c, two_d, lo[:-1], hi, 0.0, 1e-12, np.empty(len(two_d) + 1))

@@ -187,7 +187,7 @@ def test_binding_shapes_follow_the_joint_acceleration_bound_at_the_sub_samples(r
 def test_the_switch_quadratic_roots_equal_numpys(z, g):
     """The roots of the quadratic through three samples (where a switch is placed) against
     numpy's polyfit and roots (the companion matrix's eigenvalues)."""
-    from irb140.planning.topp.switches import _quadratic_roots
+    from irb140.binding import core
 
     z, g = np.array(z), np.array(g)
     if np.min(np.abs(np.diff(np.sort(z)))) < 1e-3:
@@ -199,6 +199,6 @@ def test_the_switch_quadratic_roots_equal_numpys(z, g):
     if abs(b * b - 4.0 * a * c) <= 1e-9 * (b * b + abs(4.0 * a * c)):
         return  # a (nearly) double root: real or complex by rounding
     expected = np.sort(np.roots(coef)[np.abs(np.roots(coef).imag) <= 1e-12].real)
-    got = np.sort(_quadratic_roots(z, g))
+    got = np.sort(core.quadratic_roots(tuple(z), tuple(g)))
     assert len(got) == len(expected)
     np.testing.assert_allclose(got, expected, rtol=1e-7, atol=1e-7)
