@@ -1,16 +1,20 @@
-"""Real-time factors of the co-simulation: fmu engine vs direct engine (issue: speed goals).
+"""Real-time factors of the co-simulation: both flavours of units, in our master and C masters.
 
 Prints, for a scenario (default: the thesis hc-s case):
-* the stepping loop's real-time factor for each engine (best of --repeat runs),
-* the ratio of the two loops,
-* the whole ``irb140 simulate`` command's wall time for each engine and their ratio.
+* the stepping loop's real-time factor for each engine with the Python units (best of --repeat
+  runs), the ratio of the two loops, and the fmu engine's loop with the sensor unit in the
+  system (encoder quantisation and noise) against the nominal loop without it;
+* the whole ``irb140 simulate`` command's wall time for each engine and their ratio;
+* the native units (the numeric core, no Python): their loop through our master (fmu engine),
+  through our C host (tests/fmus/c_host/fmi2_host.c, Gauss-Seidel, nothing recorded, to the end
+  of the motion) and, where OMSimulator is found (``OMSIMULATOR_HOME``), through OMSimulator's
+  own stepping of the exported package (benchmarks/oms_host.c, ``oms_stepUntil`` alone), and the
+  Python units in the C host for comparison.
 
-and the fmu engine's loop with the sensor unit in the system (encoder
-quantisation and noise), against the nominal loop without it.
-
-Goals on the 2-core reference machine: the fmu engine >= 40x real time on hc-s
-(>= 30x on hc-r, with its friction events), the direct engine >= 60x, and the fmu
-engine's whole command <= 3x the direct engine's.
+Goals on the 2-core reference machine: the Python units through the fmu engine >= 51x real time
+on hc-s (issue 28; >= 30x on hc-r, with its friction events), the direct engine >= 60x, the fmu
+engine's whole command <= 3x the direct engine's; the native units >= 150x through our master
+and >= 1000x in a C master.
 
     python benchmarks/realtime.py [--scenario FILE] [--repeat N]
 """
@@ -18,7 +22,9 @@ engine's whole command <= 3x the direct engine's.
 from __future__ import annotations
 
 import argparse
+import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -57,6 +63,62 @@ def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> di
     return out
 
 
+def native_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, float]:
+    """The native units' (and for comparison the Python units') real-time factors in our master
+    and in C masters."""
+    from irb140.cli.cosim import SimOptions, build_system, unit_fmus
+    from irb140.model.parameters import SAMPLE_TIME
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario
+    from irb140_orchestrator import run, system_from_dict
+
+    sys.path.insert(0, str(ROOT / "tests" / "fmus" / "c_host"))
+    from system_file import ORDER, STOP, host_system
+
+    text = scenario.read_text()
+    planned = plan(load_scenario(scenario))
+    out: dict[str, float] = {}
+    systems = {}
+    for native in (True, False):
+        options = SimOptions(native=native)
+        systems[native] = build_system(text, planned, unit_fmus(text, planned, options, fmu_dir), options)
+    spec = system_from_dict(systems[True])
+    best = min(run(spec, engine="fmu").wall_time_s / max(1, run(spec, engine="fmu").steps) for _ in range(repeat))
+    out["native, our master (fmu engine)"] = SAMPLE_TIME / best
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    with tempfile.TemporaryDirectory() as tmp:
+        work = pathlib.Path(tmp)
+        host = work / "fmi2_host"
+        subprocess.run([cc, "-O2", "-o", str(host), str(ROOT / "tests" / "fmus" / "c_host" / "fmi2_host.c"), "-ldl"],
+                       check=True)
+        for native, label in ((True, "native, our C host"), (False, "python, our C host")):
+            folder = work / ("native" if native else "python")
+            folder.mkdir()
+            file = host_system(systems[native], folder, ORDER, [], STOP)
+            times = []
+            for _ in range(repeat):
+                done = subprocess.run([str(host), str(file)], capture_output=True, text=True, timeout=600)
+                words = done.stderr.strip().splitlines()[-1].split()  # host: N steps in T s, ...
+                times.append(float(words[4]) / int(words[1]))
+            out[label] = SAMPLE_TIME / min(times)
+        home = os.environ.get("OMSIMULATOR_HOME", "")
+        if home and (pathlib.Path(home) / "bin" / "OMSimulator").exists():
+            lib = pathlib.Path(home) / "lib" / "x86_64-linux-gnu"
+            oms_host = work / "oms_host"
+            subprocess.run([cc, "-O2", "-o", str(oms_host), str(ROOT / "benchmarks" / "oms_host.c"), f"-I{home}/include",
+                            f"-L{lib}", "-lOMSimulator", f"-Wl,-rpath,{lib}"], check=True)
+            from irb140.cli.ssp import export
+
+            (work / "ssp").mkdir()
+            package = export(scenario, SimOptions(native=True), work / "ssp", fmu_dir)[0]
+            motion = len(run(spec, engine="fmu").rows) * SAMPLE_TIME
+            elapsed = min(float(subprocess.run([str(oms_host), str(package), repr(motion)], capture_output=True,
+                                               text=True, cwd=package.parent, timeout=600).stdout.split()[-1])
+                          for _ in range(repeat))
+            out["native, OMSimulator's stepping"] = motion / elapsed
+    return out
+
+
 def command_time(scenario: pathlib.Path, engine: str, fmu_dir: pathlib.Path, repeat: int) -> float:
     best = None
     for _ in range(repeat):
@@ -84,6 +146,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as fmu_dir:
         loops = loop_times(scenario, pathlib.Path(fmu_dir), args.repeat)
         commands = {e: command_time(scenario, e, pathlib.Path(fmu_dir), max(2, args.repeat // 2)) for e in ("fmu", "direct")}
+        natives = native_times(scenario, pathlib.Path(fmu_dir), args.repeat)
     print(f"scenario: {scenario.name}")
     for engine, (per_step, rtf) in loops.items():
         print(f"  {engine:12s} loop: {per_step * 1e6:7.1f} us per 4 ms step, real-time factor {rtf:6.1f}x")
@@ -92,11 +155,18 @@ def main() -> int:
     for engine, seconds in commands.items():
         print(f"  {engine:6s} whole command: {seconds:.2f} s")
     print(f"  command ratio fmu/direct: {commands['fmu'] / commands['direct']:.2f} (goal <= 3)")
-    # Issue 13's goals: the fmu engine >= 40x on hc-s (>= 30x on hc-r, whose friction events
-    # cost more), the direct engine >= 60x.
-    fmu_goal = 30.0 if scenario.stem == "hc-r" else 40.0
+    for label, rtf in natives.items():
+        print(f"  {label:34s} real-time factor {rtf:8.1f}x")
+    # The goals: the Python units through the fmu engine >= 51x on hc-s (>= 30x on hc-r, whose
+    # friction events cost more), the direct engine >= 60x; the native units >= 150x through our
+    # master, >= 1000x in a C master (our C host, or OMSimulator's stepping).
+    fmu_goal = 30.0 if scenario.stem == "hc-r" else 51.0
     for engine, goal in (("fmu", fmu_goal), ("direct", 60.0)):
-        print(f"  {engine} real-time factor goal >= {goal:.0f}x: {'met' if loops[engine][1] >= goal else 'NOT met'}")
+        print(f"  python units, {engine} engine, goal >= {goal:.0f}x: {'met' if loops[engine][1] >= goal else 'NOT met'}")
+    ours = natives["native, our master (fmu engine)"]
+    c_master = max(v for k, v in natives.items() if k.startswith("native,") and "our master" not in k)
+    print(f"  native units, our master, goal >= 150x: {'met' if ours >= 150.0 else 'NOT met'}")
+    print(f"  native units, a C master, goal >= 1000x: {'met' if c_master >= 1000.0 else 'NOT met'}")
     return 0
 
 

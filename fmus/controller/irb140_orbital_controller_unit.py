@@ -34,7 +34,8 @@ from operator import attrgetter
 
 from irb140_unit_support import CONTROLLER_INPUTS, FEEDFORWARD_INPUTS, ContractUnit, declare_feedforward, FmiError, controller_model, declare_controller, values, vector
 
-from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS, ControllerState, FeedbackGains, orbital_torque
+from irb140.binding import core
+from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS, ControllerState, FeedbackGains, law_config
 
 #: The inputs in one read: q, qd, q_ref, qd_ref, qdd_ref, q_ff, qd_ff, qdd_ff (three each).
 _INPUTS = attrgetter(*CONTROLLER_INPUTS, *FEEDFORWARD_INPUTS)
@@ -87,7 +88,8 @@ class IRB140OrbitalControllerUnit(ContractUnit):
         self.declare(["payload_estimate"], "output", unit="kg", description="the payload the model carries")
         self.model = None
         self.gains = None
-        self.memory = ControllerState()
+        self.law = None  # the core's configuration of the law (made at setup)
+        self.memory = ControllerState().packed  # the law's memory, as the core keeps it
         self.pending = None
         self.command = (0.0, 0.0, 0.0)
         self.step_size = self.default_experiment.step_size
@@ -104,15 +106,15 @@ class IRB140OrbitalControllerUnit(ContractUnit):
                                        float(self.payload_window))
         except Exception as err:
             raise type(err)(f"parameters: {err}") from None
-        self.memory = ControllerState()
+        self.law = law_config(self.model, self.gains, bool(self.friction_compensation))
+        self.memory = ControllerState().packed
         self.command = None
 
     def _law(self):
+        """The core's law at the present inputs: ``(tau, payload, memory)``."""
         v = _INPUTS(self)  # floats: the contract converts what it sets
-        return orbital_torque(
-            self.model, self.gains, self.memory, v[0:3], v[3:6], v[6:9], v[9:12], v[12:15], self.step_size,
-            bool(self.friction_compensation), (v[15:18], v[18:21], v[21:24]),
-        )
+        return core.orbital_torque(self.law, self.memory, v[0:3], v[3:6], v[6:9], v[9:12], v[12:15], v[15:24],
+                                   self.step_size)
 
     def compute_outputs(self):
         if self.command is not None and (self.gains.timing == "jacobi" or self.input_age > 0.0):
@@ -122,15 +124,13 @@ class IRB140OrbitalControllerUnit(ContractUnit):
             return
         # Gauss-Seidel, or Jacobi before the first step: the torque of the present inputs (under
         # Jacobi, the first interval's, recomputed as long as the initial inputs change).
-        tau, self.pending = self._law()
-        self.tau1, self.tau2, self.tau3 = tau
-        self.payload_estimate = self.pending.payload
+        (self.tau1, self.tau2, self.tau3), self.payload_estimate, self.pending = self._law()
 
     def advance(self, current_time, step_size):
         if self.gains.timing == "jacobi":
-            tau, self.memory = self._law()  # acts over the next interval
-        else:
-            tau, self.memory = (self.tau1, self.tau2, self.tau3), self.pending  # computed before the step
-        self.command = (tau, self.memory.payload)
+            tau, payload, self.memory = self._law()  # acts over the next interval
+        else:  # computed before the step
+            tau, payload, self.memory = (self.tau1, self.tau2, self.tau3), self.payload_estimate, self.pending
+        self.command = (tau, payload)
         self.step_size = step_size  # the time between samples, for the integral and the filter
         return True

@@ -27,6 +27,7 @@ import math
 
 from irb140_unit_support import ContractUnit, FmiError, finite, positive, values, vector
 
+from irb140.binding import core, raise_typed
 from irb140.sim import plant
 from irb140.model.parameters import COULOMB, Q_MAX, Q_MIN, SAMPLE_TIME, VISCOUS, RobotParameters
 
@@ -104,7 +105,7 @@ class IRB140PlantUnit(ContractUnit):
                 raise FmiError(f"parameters q_min{i + 1} = {lo!r} and q_max{i + 1} = {hi!r}: the lower limit must be below the upper")
         params = RobotParameters(coulomb=values(self, "coulomb"), viscous=values(self, "viscous"),
                                  q_min=values(self, "q_min"), q_max=values(self, "q_max"))
-        params = params.scaled(float(self.inertia_scale)).link_scaled(values(self, "mass_scale")).with_payload(float(self.payload))
+        params = params.modified(float(self.inertia_scale), values(self, "mass_scale"), float(self.payload))
         tau_max = values(self, "tau_max")
         self.config = plant.PlantConfig(
             params,
@@ -113,14 +114,15 @@ class IRB140PlantUnit(ContractUnit):
             substeps=int(self.substeps),
             joint_limits=bool(self.joint_limits),
         )
-        self.state = plant.initial_state(self.config, values(self, "q0_"), values(self, "qd0_"))
+        start = plant.initial_state(self.config, values(self, "q0_"), values(self, "qd0_"))
+        # The core's state: (q, qd, modes, stops, limit_hit).
+        self.state = (start.q, start.qd, start.modes, start.stops, start.limit_hit)
         self.applied = (0.0, 0.0, 0.0)
         self._configs = {}
 
     def compute_outputs(self):
-        (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3) = self.state.q, self.state.qd
-        self.at_limit = any(self.state.stops)
-        self.limit_joint = self.state.limit_hit
+        (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3), _, stops, self.limit_joint = self.state
+        self.at_limit = any(stops)
         self.tau_applied1, self.tau_applied2, self.tau_applied3 = self.applied
 
     def advance(self, current_time, step_size):
@@ -131,8 +133,11 @@ class IRB140PlantUnit(ContractUnit):
         if config is None:
             from dataclasses import replace
 
-            config = self._configs[n] = replace(self.config, substeps=self.config.substeps * n)
+            config = self._configs[n] = replace(self.config, substeps=self.config.substeps * n).core_config
         tau = (self.tau1, self.tau2, self.tau3)
-        self.state = plant.step(config, self.state, tau, step_size)
-        self.applied = plant.saturate(config, tau)
+        try:
+            self.state = core.plant_step(config, self.state, tau, step_size)
+        except core.CoreError as err:
+            raise_typed(err)
+        self.applied = core.plant_saturate(config, tau)
         return True

@@ -34,6 +34,7 @@ import pathlib
 
 from irb140_unit_support import ContractUnit, FmiError, finite, vector
 
+from irb140.binding import core, raise_typed
 from irb140.control import motion
 from irb140.errors import ScenarioError
 from irb140.planning.plans import plan, plan_text
@@ -112,7 +113,8 @@ class IRB140TrajectoryUnit(ContractUnit):
             raise ScenarioError("scenario", "", "set the parameter 'scenario' (TOML text) or 'scenario_file', "
                                 f"or build the unit with resources/{PACKAGED_SCENARIO}")
         self.segments = motion.segments_of(planned)
-        self.generator = motion.initial_state(self.segments)
+        # The core's generator over the plan and its memory: (segment, s, done, timed, s_ref).
+        self.generator = (0, self.segments[0].s_start, False, False, 0.0)
         self.last_step = 0.0
 
     def compute_outputs(self):
@@ -124,15 +126,15 @@ class IRB140TrajectoryUnit(ContractUnit):
         q = (self.q1 + age * self.qd1, self.q2 + age * self.qd2, self.q3 + age * self.qd3) if age > 0.0 else \
             (self.q1, self.q2, self.q3)
         lead = (int(self.lead_steps) + 0.5) * self.step_size
-        ref, self.pending = motion.reference(self.segments, self.generator, q, self.last_step, float(self.phase_window),
-                                             lead)
-        self.q_ref1, self.q_ref2, self.q_ref3 = ref.q
-        self.qd_ref1, self.qd_ref2, self.qd_ref3 = ref.qd
-        self.qdd_ref1, self.qdd_ref2, self.qdd_ref3 = ref.qdd
-        self.s, self.s_ref, self.sd, self.segment, self.done = ref.s, ref.s_ref, ref.sd, ref.segment, ref.done
-        self.q_ff1, self.q_ff2, self.q_ff3 = ref.q_ff
-        self.qd_ff1, self.qd_ff2, self.qd_ff3 = ref.qd_ff
-        self.qdd_ff1, self.qdd_ff2, self.qdd_ff3 = ref.qdd_ff
+        try:
+            ref, self.pending = core.motion_reference(self.segments.motion, self.generator, q, self.last_step,
+                                                      float(self.phase_window), lead)
+        except core.CoreError as err:
+            raise_typed(err, f"the reference at q = {tuple(q)!r}")
+        (self.q_ref1, self.q_ref2, self.q_ref3), (self.qd_ref1, self.qd_ref2, self.qd_ref3), \
+            (self.qdd_ref1, self.qdd_ref2, self.qdd_ref3), self.s, self.sd, _, self.segment, self.done, self.s_ref, \
+            (self.q_ff1, self.q_ff2, self.q_ff3), (self.qd_ff1, self.qd_ff2, self.qd_ff3), \
+            (self.qdd_ff1, self.qdd_ff2, self.qdd_ff3) = ref
 
     def advance(self, current_time, step_size):
         self.generator = self.pending  # the state of the point just computed (outputs are fresh)

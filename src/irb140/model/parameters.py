@@ -259,6 +259,27 @@ class RobotParameters:
             return self
         return self._with_vector(core.model_parameters(self._vector, 1.0, (1.0, 1.0, 1.0), mass))
 
+    def modified(self, inertia_scale: float = 1.0, mass_scale: Sequence[float] = (1.0, 1.0, 1.0),
+                 payload: float = 0.0) -> "RobotParameters":
+        """:meth:`scaled`, :meth:`link_scaled` and :meth:`with_payload` at once (one pass of the
+        numeric core's, as a native plant unit makes its arm): every mass and inertia times
+        ``inertia_scale``, each link's also times its ``mass_scale``, then the payload (kg) at the
+        tool point.
+
+        Returns
+        -------
+        RobotParameters
+            The modified parameters.
+        """
+        factors = tuple(float(f) for f in mass_scale)
+        if not (inertia_scale > 0.0 and math.isfinite(inertia_scale)):
+            raise IRB140Error(f"inertial scale must be a positive number, got {inertia_scale!r}")
+        if len(factors) != 3 or not all(f > 0.0 and math.isfinite(f) for f in factors):
+            raise IRB140Error(f"link mass scales must be three positive numbers, got {factors!r}")
+        if not (payload >= 0.0 and math.isfinite(payload)):
+            raise IRB140Error(f"payload must be a non-negative mass in kg, got {payload!r}")
+        return self._with_vector(core.model_parameters(self._vector, float(inertia_scale), factors, float(payload)))
+
     def dynamic_vector(self) -> tuple[float, ...]:
         """Flat parameter vector used by the generated dynamics code (cached).
 
