@@ -435,7 +435,7 @@ def core_sources() -> list[pathlib.Path]:
 
 def native_digest() -> str:
     """Digest of what a native unit is built from: the core, the FMI layer, this builder."""
-    files = core_sources() + [NATIVE_LAYER, NATIVE / "fmi2_types.h", pathlib.Path(__file__)]
+    files = core_sources() + [NATIVE_LAYER, NATIVE / "fmi2_types.h", NATIVE / "fmi2_resources.h", pathlib.Path(__file__)]
     return source_digest(tuple(f.read_bytes() for f in files))
 
 

@@ -28,6 +28,7 @@
 #include <string.h>
 
 #include "fmi2_types.h"
+#include "fmi2_resources.h"
 
 #ifndef IRB140_GUID
 #error "IRB140_GUID must be defined"
@@ -355,30 +356,6 @@ static PyObject *new_slave(Instance *in) {
     return slave;
 }
 
-static char *resource_path(const char *uri) {
-    const char *p = uri;
-    if (strncmp(p, "file://", 7) == 0) {
-        p += 7;
-        if (strncmp(p, "localhost/", 10) == 0) p += 9;
-    } else if (strncmp(p, "file:", 5) == 0) {
-        p += 5;
-    }
-    size_t n = strlen(p);
-    char *out = malloc(n + 1);
-    size_t j = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (p[i] == '%' && i + 2 < n + 1 && p[i + 1] && p[i + 2]) {
-            char hex[3] = {p[i + 1], p[i + 2], 0};
-            out[j++] = (char)strtol(hex, NULL, 16);
-            i += 2;
-        } else {
-            out[j++] = p[i];
-        }
-    }
-    while (j > 1 && out[j - 1] == '/') j--;
-    out[j] = 0;
-    return out;
-}
 
 /* ---------------------------------------------------------------------------------------------- */
 

@@ -31,6 +31,7 @@
 #include "sensor.h"
 
 #include "fmi2_types.h"
+#include "fmi2_resources.h"
 
 #if defined(_WIN32)
 #define FMI2_EXPORT __declspec(dllexport)
@@ -985,38 +986,6 @@ static Instance *instance(fmi2Component c)
     return (Instance *)c;
 }
 
-static char *resource_path(const char *uri)
-{
-    const char *p = uri;
-    if (strncmp(p, "file://", 7) == 0) {
-        p += 7;
-        if (strncmp(p, "localhost/", 10) == 0)
-            p += 9;
-    } else if (strncmp(p, "file:", 5) == 0) {
-        p += 5;
-    }
-#if defined(_WIN32)
-    if (p[0] == '/' && p[1] && p[2] == ':') /* file:///C:/... */
-        p++;
-#endif
-    size_t n = strlen(p), j = 0;
-    char *out = malloc(n + 1);
-    if (!out)
-        return NULL;
-    for (size_t i = 0; i < n; i++) {
-        if (p[i] == '%' && i + 2 < n + 1 && p[i + 1] && p[i + 2]) {
-            char hex[3] = {p[i + 1], p[i + 2], 0};
-            out[j++] = (char)strtol(hex, NULL, 16);
-            i += 2;
-        } else {
-            out[j++] = p[i];
-        }
-    }
-    while (j > 1 && (out[j - 1] == '/' || out[j - 1] == '\\'))
-        j--;
-    out[j] = 0;
-    return out;
-}
 
 FMI2_EXPORT const char *fmi2GetTypesPlatform(void)
 {

@@ -21,20 +21,9 @@ from irb140_orchestrator import run, system_from_dict
 from irb140_orchestrator.units import read_description
 
 from .c_host.system_file import ORDER, RECORD, STOP, host_system, scenario_system
+from .conftest import HOST_SOURCE
 
-HOST_SOURCE = pathlib.Path(__file__).resolve().parent / "c_host" / "fmi2_host.c"
 THESIS = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
-
-
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory) -> pathlib.Path:
-    """The host, compiled with the system C compiler (this machine has one: the test does not skip)."""
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    assert cc, "the C host test needs a C compiler (cc or gcc)"
-    exe = tmp_path_factory.mktemp("c_host") / "fmi2_host"
-    done = subprocess.run([cc, "-O1", "-o", str(exe), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    return exe
 
 
 def bare_environment() -> dict:

@@ -17,19 +17,8 @@ import sysconfig
 import pytest
 
 from .c_host.system_file import host_system
-from .test_c_host import HOST_SOURCE
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory) -> pathlib.Path:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    assert cc, "the travel test needs a C compiler"
-    exe = tmp_path_factory.mktemp("host") / "fmi2_host"
-    done = subprocess.run([cc, "-O1", "-o", str(exe), str(HOST_SOURCE), "-ldl"], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    return exe
 
 
 @pytest.fixture(scope="module")

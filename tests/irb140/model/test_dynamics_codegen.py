@@ -15,7 +15,7 @@ def test_generated_file_is_current():
 
 
 def test_generated_c_header_is_current():
-    """The compiled kernel's dynamics come from the same expressions, regenerated with the Python."""
+    """The core's dynamics (dynamics_generated.h) come from the same expressions, regenerated with the Python."""
     from irb140.model import dynamics_codegen
 
     committed = dynamics_codegen.C_OUTPUT.read_text()
