@@ -1627,6 +1627,24 @@ static PyObject *py_ratios(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* rest_held(x, w, v, span, held, sdd_start, sdd_end): per interval, whether (w, v) keeps rest at an end. */
+static PyObject *py_rest_held(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(7, "rest_held(x, w, v, span, held, sdd_start, sdd_end)");
+    Buffer buf[7];
+    Py_ssize_t len[7];
+    if (get_arrays(args, 7, buf, len, 4))
+        return NULL;
+    const Py_ssize_t n = len[1];
+    if (n < 1 || len[0] != n + 1 || len[2] != n || len[3] != n || len[4] != n || len[5] != n || len[6] != n)
+        return shapes_error(buf, 7, "rest_held");
+    irb_planner_rest_held(buf[0].view.buf, buf[1].view.buf, buf[2].view.buf, buf[3].view.buf, (long)n,
+                          buf[4].view.buf, buf[5].view.buf, buf[6].view.buf);
+    release(buf, 7);
+    Py_RETURN_NONE;
+}
+
 /* interval_peaks(ratios, points, out): per interval, the largest ratio at its points and between them. */
 static PyObject *py_interval_peaks(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -1816,6 +1834,7 @@ static PyMethodDef methods[] = {
     FAST(stage_assemble, "stage_assemble(fine, grid, m, p, q, r, lim, dq, ddq, v_max, null_scale, null_row, ...)"),
     FAST(ratios, "ratios(profile, s, dq, ddq, dynamics, coulomb, viscous, qd_max, ..., out)"),
     FAST(interval_peaks, "interval_peaks(ratios, points, out)"),
+    FAST(rest_held, "rest_held(x, w, v, span, held, sdd_start, sdd_end)"),
     FAST(profile_slack, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs)"),
     FAST(shifted_c, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out)"),
     FAST(quadratic_roots, "quadratic_roots(z, g) -> roots"),

@@ -347,6 +347,25 @@ int irb_planner_fit3(const double *d, const double *y, long m, long k, double *o
     return 0;
 }
 
+/* Whether sdd shaped by (w, v) on an interval of length span keeps a motion at rest at an end
+   (x = sd^2 at its ends x0, x1): sdd <= 0 at a start from rest, >= 0 at an end at rest, or x = 0
+   at both ends; sdd at the interval's start and end. */
+static int rest_held(double x0, double x1, double w, double v, double span, double *sdd_start, double *sdd_end)
+{
+    const double u = (x1 - x0) / (2.0 * span);
+    *sdd_start = u - 0.5 * w * span + v * span * span / 6.0;
+    *sdd_end = u + 0.5 * w * span + v * span * span / 6.0;
+    const int starts = x0 <= 0.0, ends = x1 <= 0.0;
+    return (starts && ends) || (starts && !(*sdd_start > 0.0)) || (ends && !(*sdd_end < 0.0));
+}
+
+void irb_planner_rest_held(const double *x, const double *w, const double *v, const double *span, long n,
+                           double *held, double *sdd_start, double *sdd_end)
+{
+    for (long i = 0; i < n; i++)
+        held[i] = rest_held(x[i], x[i + 1], w[i], v[i], span[i], sdd_start + i, sdd_end + i) ? 1.0 : 0.0;
+}
+
 int irb_planner_shapes_fit(const double *a, const double *q, const double *c, long blocks, long k, const double *xs,
                            const double *codes, const double *limit, const double *kind, const double *x,
                            const double *off_all, const double *grid, long n, long R, long F, double *out_w,
@@ -387,11 +406,9 @@ int irb_planner_shapes_fit(const double *a, const double *q, const double *c, lo
             if (fit3_one(design, env, k, coef))
                 return -1;
             const double w = coef[1], v = coef[2];
-            /* reachability.rest_ends_held: at rest at an end the curved sdd must leave (reach) rest there */
-            const double u = (x[i + 1] - x[i]) / (2.0 * span);
-            const double sdd_start = u - 0.5 * w * span + v * span * span / 6.0;
-            const double sdd_end = u + 0.5 * w * span + v * span * span / 6.0;
-            const int held = (starts && ends) || (starts && !(sdd_start > 0.0)) || (ends && !(sdd_end < 0.0));
+            /* at rest at an end the curved sdd must leave (reach) rest there */
+            double sdd_start, sdd_end;
+            const int held = rest_held(x[i], x[i + 1], w, v, span, &sdd_start, &sdd_end);
             out_w[i] = held ? chord : w;
             out_v[i] = held ? 0.0 : v;
         }

@@ -52,6 +52,11 @@ void irb_planner_envelopes(const double *a, const double *q, const double *c, co
    by the normal equations with partial pivoting; -1 where one is singular. */
 int irb_planner_fit3(const double *design, const double *values, long m, long k, double *out);
 
+/* Per interval (n; x has n + 1 points), whether sdd shaped by (w, v) keeps a motion at rest at an
+   end (1.0) or not (0.0), and sdd at the interval's start and end. */
+void irb_planner_rest_held(const double *x, const double *w, const double *v, const double *span, long n,
+                           double *held, double *sdd_start, double *sdd_end);
+
 /* The slope w and curvature v of sdd on each interval from the envelope of its binding limits
    (switches.binding_shapes); out_w holds the fallback slopes on entry. -1 where a fit is
    singular. k at most 64. */

@@ -360,12 +360,10 @@ def rest_ends_held(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarray
     held : ndarray of bool, shape (n,)
     sdd_start, sdd_end : ndarray, shape (n,)
     """
-    u = diff1(x) / (2.0 * span)
-    sdd_start = u - 0.5 * w * span + v * span * span / 6.0
-    sdd_end = u + 0.5 * w * span + v * span * span / 6.0
-    starts, ends = x[:-1] <= 0.0, x[1:] <= 0.0
-    held = (starts & ends) | (starts & ~(sdd_start > 0.0)) | (ends & ~(sdd_end < 0.0))
-    return held, sdd_start, sdd_end
+    n = len(span)
+    held, sdd_start, sdd_end = np.empty(n), np.empty(n), np.empty(n)
+    core.rest_held(*(np.ascontiguousarray(a, dtype=float) for a in (x, w, v, span)), held, sdd_start, sdd_end)
+    return held > 0.5, sdd_start, sdd_end
 
 
 def with_slopes(rows: StageRows, w: np.ndarray, v: np.ndarray | None = None) -> StageRows:

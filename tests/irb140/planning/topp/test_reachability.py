@@ -90,3 +90,26 @@ def test_the_passes_refuse_malformed_arrays():
         core.backward(rows.a, rows.b, rows.c, two_d, 0.0, 0.0, tol[:7], lo, hi)
     with pytest.raises(ValueError, match="forward: the arrays' shapes do not fit"):
         core.forward(rows.a, rows.b, rows.c, two_d, lo[:-1], hi, 0.0, 1e-12, np.empty(len(two_d) + 1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_rest_ends_held_reads_sdd_at_the_ends_of_its_shape(seed):
+    """sdd(s) = u + w t + v (t^2 - D^2/12), t from -D/2 to D/2, u = (x1 - x0) / (2 D) (the shape of
+    ``with_slopes``), evaluated at both ends; rest held where it cannot leave (reach) x = 0."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 12))
+    x = rng.uniform(0.0, 4.0, n + 1)
+    x[rng.random(n + 1) < 0.4] = 0.0
+    w, v = rng.normal(0.0, 30.0, n), rng.normal(0.0, 300.0, n)
+    w[rng.random(n) < 0.2] = 0.0
+    span = rng.uniform(0.01, 0.2, n)
+    held, start, end = reachability.rest_ends_held(x, w, v, span)
+    u = np.diff(x) / (2.0 * span)
+    for t, got in ((-span / 2, start), (span / 2, end)):
+        assert np.allclose(got, u + w * t + v * (t * t - span * span / 12.0), rtol=1e-12, atol=1e-9)
+    at_start, at_end = x[:-1] == 0.0, x[1:] == 0.0
+    expected = (at_start & at_end) | (at_start & (start <= 0.0)) | (at_end & (end >= 0.0))
+    assert np.array_equal(held, expected)
+    with pytest.raises(ValueError, match="rest_held"):
+        core.rest_held(x[:-1], w, v, span, np.empty(n), np.empty(n), np.empty(n))
