@@ -1,19 +1,17 @@
 """Corner transitions: round a tangent discontinuity with an arc tangent to both segments (ch. 7).
 
-Given an incoming segment A that ends at a corner point P and an outgoing
-segment B that starts there, with a tangent discontinuity, find a circle of
-radius ``r`` in the plane of the two tangents that is tangent to A at
-``s_a`` and to B at ``s_b``:
-
-    c = p_A(s_a) + r n_A(s_a) = p_B(s_b) + r n_B(s_b),
-
-with ``n`` the unit normal of each curve, in that plane, pointing to the
-inside of the corner. For two lines this is the classical fillet; for arcs
-(any radius, either sense of turning) the two scalar unknowns are solved
-with :func:`scipy.optimize.root` from the line–line fillet of the corner
-tangents. The thesis's case (7.6)–(7.11) — the horizontal circle into the
-line along its radius — is one instance. Both segments must lie in the plane
-of the corner near it (a line always does; an arc must be in that plane).
+Given an incoming segment A that ends at a corner point P and an outgoing segment B that starts
+there, with a tangent discontinuity, find a circle of radius ``r`` in the plane of the two
+tangents that is tangent to A at ``s_a`` and to B at ``s_b``. Its centre lies on both *offset
+curves*, the curves at distance ``r`` beside A and B on the inside of the turn: a line beside a
+line, a concentric circle of radius ``R - r`` or ``R + r`` beside an arc of radius ``R`` (inside
+or outside it, as the turn bends towards its centre or away). So the centre is, in closed form,
+the intersection of two lines (the classical fillet), of a line and a circle, or of two circles;
+of the candidates, the one whose tangent points lie on the segments nearest the corner is the
+fillet. The thesis's case (7.6)–(7.11) — the horizontal circle into the line along its radius —
+is one instance. Both segments must lie in the plane of the corner near it (a line always does;
+an arc must be in that plane). A radius that does not fit is refused with the largest that does
+(:func:`largest_radius`).
 """
 
 from __future__ import annotations
@@ -22,7 +20,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import root
 
 from irb140.errors import PathError
 from irb140.path.paths import CircleArc, Line, Path, distance_to
@@ -69,13 +66,6 @@ class Transition:
     max_deviation: float
 
 
-def _in_plane_normal(path: Path, s: float, k: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    t = unit_tangent(path, s)
-    n = np.cross(k, t)
-    n /= np.linalg.norm(n)
-    return n if n @ inside >= 0.0 else -n
-
-
 def _check_in_plane(path: Path, k: np.ndarray, point: np.ndarray, which: str) -> None:
     if isinstance(path, Line):
         direction = np.asarray(path.end) - np.asarray(path.start)
@@ -85,6 +75,151 @@ def _check_in_plane(path: Path, k: np.ndarray, point: np.ndarray, which: str) ->
         normal = np.asarray(path.normal)
         if np.linalg.norm(np.cross(normal, k)) > 1e-9 or abs((np.asarray(path.center) - point) @ k) > 1e-9:
             raise PathError(f"cannot round the corner: the {which} arc is not in the plane of the corner")
+
+
+@dataclass(frozen=True)
+class _Corner:
+    """A corner in its plane: origin P, axes e1 (A's tangent at P) and e2 = k x e1, k the turn's axis."""
+
+    p: np.ndarray
+    k: np.ndarray
+    e1: np.ndarray
+    e2: np.ndarray
+
+    def flat(self, x) -> np.ndarray:
+        d = np.asarray(x, dtype=float) - self.p
+        return np.array([d @ self.e1, d @ self.e2])
+
+    def lift(self, x: np.ndarray) -> np.ndarray:
+        return self.p + x[0] * self.e1 + x[1] * self.e2
+
+
+def _offset(path: Path, corner: _Corner, radius: float):
+    """The curve of centres at ``radius`` beside ``path``, on the inside of the turn, in the
+    corner's plane: ``("line", point, direction)`` or ``("circle", centre, radius)``; None where
+    there is none (a fillet inside an arc no larger than it)."""
+    if isinstance(path, Line):
+        d = corner.flat(np.asarray(path.end)) - corner.flat(np.asarray(path.start))
+        d /= np.linalg.norm(d)
+        n = np.array([-d[1], d[0]])  # k x d: the inside of a turn about k
+        return "line", corner.flat(np.asarray(path.start)) + radius * n, d
+    o = corner.flat(np.asarray(path.center))
+    # Turning about k the inside is k x t; towards the centre where the arc turns about k too.
+    towards = float(np.asarray(path.normal) @ corner.k) > 0.0
+    rho = path.radius - radius if towards else path.radius + radius
+    return ("circle", o, rho) if rho > 0.0 else None
+
+
+def _intersections(u, v) -> list[np.ndarray]:
+    """The points common to two offset curves (lines or circles in the plane)."""
+    if u[0] == "circle" and v[0] == "line":
+        u, v = v, u
+    if u[0] == "line" and v[0] == "line":
+        (_, p, d), (_, q, e) = u, v
+        det = d[0] * (-e[1]) - d[1] * (-e[0])
+        if abs(det) < 1e-15:
+            return []
+        w = q - p
+        t = (w[0] * (-e[1]) - w[1] * (-e[0])) / det
+        return [p + t * d]
+    if u[0] == "line":  # a line and a circle: |p + t d - o|^2 = rho^2 with |d| = 1
+        (_, p, d), (_, o, rho) = u, v
+        w = p - o
+        half_b, c = float(d @ w), float(w @ w) - rho * rho
+        disc = half_b * half_b - c
+        if disc < 0.0:
+            return []
+        root = math.sqrt(disc)
+        return [p + (-half_b - root) * d, p + (-half_b + root) * d]
+    (_, o1, r1), (_, o2, r2) = u, v  # two circles
+    w = o2 - o1
+    dist = float(np.linalg.norm(w))
+    if dist < 1e-15 or dist > r1 + r2 or dist < abs(r1 - r2):
+        return []
+    along = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist)
+    across = math.sqrt(max(r1 * r1 - along * along, 0.0))
+    base, perp = o1 + along * w / dist, np.array([-w[1], w[0]]) / dist
+    return [base - across * perp, base + across * perp]
+
+
+def _foot(path: Path, corner: _Corner, centre: np.ndarray, radius: float) -> np.ndarray:
+    """Where a fillet centred at ``centre`` touches ``path`` (a point of the plane)."""
+    if isinstance(path, Line):
+        d = corner.flat(np.asarray(path.end)) - corner.flat(np.asarray(path.start))
+        d /= np.linalg.norm(d)
+        return centre - radius * np.array([-d[1], d[0]])
+    o = corner.flat(np.asarray(path.center))
+    w = centre - o
+    return o + path.radius * w / np.linalg.norm(w)
+
+
+def _fillets(a: Path, a_range, b: Path, b_range, radius: float, corner: _Corner):
+    """Candidate fillets ``(cut, s_a, s_b, centre)``: ``s_a`` at or before A's end, ``s_b`` at or
+    after B's start, ``cut`` the path length they trim; nearest the corner first."""
+    u, v = _offset(a, corner, radius), _offset(b, corner, radius)
+    if u is None or v is None:
+        return []
+    found = []
+    for c in _intersections(u, v):
+        # On an arc, the touching point's angle in the turn ending at A's end (starting at B's start).
+        sa = float(a.project(corner.lift(_foot(a, corner, c, radius)), near=a_range[1] - math.pi))
+        sb = float(b.project(corner.lift(_foot(b, corner, c, radius)), near=b_range[0] + math.pi))
+        back, ahead = (a_range[1] - sa) * a.speed(sa), (sb - b_range[0]) * b.speed(sb)
+        if back >= -1e-12 and ahead >= -1e-12:
+            found.append((back + ahead, sa, sb, c))
+    return sorted(found, key=lambda f: f[0])
+
+
+def _corner(a: Path, a_range, b: Path, b_range) -> tuple[_Corner, float]:
+    """The corner's plane and its angle, with the checks that a corner can be rounded."""
+    p = np.asarray(a.point(a_range[1]))
+    if np.linalg.norm(p - np.asarray(b.point(b_range[0]))) > 1e-6:
+        raise PathError("cannot round a corner between segments that do not meet")
+    ta, tb = unit_tangent(a, a_range[1]), unit_tangent(b, b_range[0])
+    angle = corner_angle(a, a_range[1], b, b_range[0])
+    if angle < SMOOTH_ANGLE:
+        raise PathError(f"the connection is already smooth (corner angle {math.degrees(angle):.3g} deg): no transition needed")
+    if angle > math.pi - 1e-6:
+        raise PathError("the path reverses at the connection (corner angle 180 deg): a tangent arc cannot round it")
+    k = np.cross(ta, tb)
+    k /= np.linalg.norm(k)
+    _check_in_plane(a, k, p, "incoming")
+    _check_in_plane(b, k, p, "outgoing")
+    return _Corner(p=p, k=k, e1=ta, e2=np.cross(k, ta)), angle
+
+
+def _fits(a, a_range, b, b_range, radius: float, corner: _Corner):
+    """The fillet of ``radius`` inside both ranges (strictly), or None."""
+    for cut, sa, sb, c in _fillets(a, a_range, b, b_range, radius, corner):
+        if a_range[0] < sa < a_range[1] and b_range[0] < sb < b_range[1]:
+            return sa, sb, c
+        return None  # the nearest candidate leaves a range: the others cut more
+    return None
+
+
+def largest_radius(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[float, float]) -> float:
+    """The largest transition radius that fits the corner between ``a`` and ``b`` (m).
+
+    Every radius from zero up to it has a fillet inside both motion ranges; it is found by
+    growing the radius until the fillet leaves a range, then bisection to 1e-12 m.
+
+    Raises
+    ------
+    PathError
+        Where the corner cannot be rounded at all (segments that do not meet, a smooth or
+        reversing connection, segments out of the corner's plane).
+    """
+    corner, _ = _corner(a, a_range, b, b_range)
+    scale = max((a_range[1] - a_range[0]) * a.speed(a_range[1]), (b_range[1] - b_range[0]) * b.speed(b_range[0]))
+    lo, hi = 0.0, 1e-9 * scale
+    while _fits(a, a_range, b, b_range, hi, corner) is not None:
+        lo, hi = hi, 2.0 * hi
+        if hi > 1e3 * scale:
+            return lo
+    while hi - lo > 1e-12 * max(1.0, hi):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _fits(a, a_range, b, b_range, mid, corner) is not None else (lo, mid)
+    return lo
 
 
 def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[float, float], radius: float) -> Transition:
@@ -111,65 +246,33 @@ def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[
     """
     if not (radius > 0.0 and math.isfinite(radius)):
         raise PathError(f"transition radius {radius!r} must be a positive number of metres")
-    p = np.asarray(a.point(a_range[1]))
-    if np.linalg.norm(p - np.asarray(b.point(b_range[0]))) > 1e-6:
-        raise PathError("cannot round a corner between segments that do not meet")
-    ta, tb = unit_tangent(a, a_range[1]), unit_tangent(b, b_range[0])
-    angle = corner_angle(a, a_range[1], b, b_range[0])
-    if angle < SMOOTH_ANGLE:
-        raise PathError(f"the connection is already smooth (corner angle {math.degrees(angle):.3g} deg): no transition needed")
-    if angle > math.pi - 1e-6:
-        raise PathError("the path reverses at the connection (corner angle 180 deg): a tangent arc cannot round it")
-    k = np.cross(ta, tb)
-    k /= np.linalg.norm(k)
-    inside = tb - ta  # points to the inside of the turn
-    inside /= np.linalg.norm(inside)
-    _check_in_plane(a, k, p, "incoming")
-    _check_in_plane(b, k, p, "outgoing")
-    # Line-line fillet of the corner tangents: the tangent points lie r / tan(phi/2) from P,
-    # phi the interior angle (pi - turning angle).
-    half_interior = 0.5 * (math.pi - angle)
-    back = radius / math.tan(half_interior)
-    guess = (a_range[1] - back / a.speed(a_range[1]), b_range[0] + back / b.speed(b_range[0]))
-
-    def residual(x):
-        sa, sb = x
-        ca = np.asarray(a.point(sa)) + radius * _in_plane_normal(a, sa, k, inside)
-        cb = np.asarray(b.point(sb)) + radius * _in_plane_normal(b, sb, k, inside)
-        d = ca - cb
-        e1 = ta
-        e2 = np.cross(k, ta)
-        return [d @ e1, d @ e2]
-
-    sol = root(residual, guess, method="hybr", options={"xtol": 1e-13})
-    sa, sb = (float(v) for v in sol.x)
-    if not sol.success or np.max(np.abs(residual(sol.x))) > 1e-9:
-        raise PathError(f"transition radius {radius:g} m: no arc tangent to both segments was found")
-    if not (a_range[0] < sa < a_range[1]) or not (b_range[0] < sb < b_range[1]):
-        raise PathError(
-            f"transition radius {radius:g} m is too large for the segments it trims "
-            f"(it would cut the incoming one at s = {sa:.6g}, outside [{a_range[0]:.6g}, {a_range[1]:.6g}], "
-            f"or the outgoing one at s = {sb:.6g}, outside [{b_range[0]:.6g}, {b_range[1]:.6g}])"
-        )
-    na = _in_plane_normal(a, sa, k, inside)
-    centre = np.asarray(a.point(sa)) + radius * na
-    start_dir = -na
-    end_dir = -_in_plane_normal(b, sb, k, inside)
+    corner, angle = _corner(a, a_range, b, b_range)
+    fit = _fits(a, a_range, b, b_range, radius, corner)
+    if fit is None:
+        largest = largest_radius(a, a_range, b, b_range)
+        raise PathError(f"transition radius {radius:g} m is too large for this corner: a radius must be below "
+                        f"{largest:.6g} m to fit both segments' ranges")
+    sa, sb, c = fit
+    k = corner.k
+    centre = corner.lift(c)
+    start_dir = (np.asarray(a.point(sa)) - centre) / radius
+    end_dir = (np.asarray(b.point(sb)) - centre) / radius
     turn = math.atan2(float(np.cross(start_dir, end_dir) @ k), float(start_dir @ end_dir))
-    normal = k if turn > 0.0 else -k
+    if turn <= 0.0:  # the fillet turns about k, as the corner does
+        turn += 2.0 * math.pi
     arc = CircleArc(
-        center=tuple(centre), radius=radius, normal=tuple(normal), zero_direction=tuple(start_dir),
-        s_range=(0.0, abs(turn)),
+        center=tuple(centre), radius=radius, normal=tuple(k), zero_direction=tuple(start_dir),
+        s_range=(0.0, turn),
     )
     # Hausdorff distance between the rounded and the original corner: from the arc to the
     # original path, and from the cut-away pieces of the original path to the arc.
     to_original = max(
         min(distance_to(a, a_range[0], a_range[1], np.asarray(arc.point(s))),
             distance_to(b, b_range[0], b_range[1], np.asarray(arc.point(s))))
-        for s in np.linspace(0.0, abs(turn), 201)
+        for s in np.linspace(0.0, turn, 201)
     )
     cut = [np.asarray(a.point(s)) for s in np.linspace(sa, a_range[1], 201)]
     cut += [np.asarray(b.point(s)) for s in np.linspace(b_range[0], sb, 201)]
-    to_rounded = max(distance_to(arc, 0.0, abs(turn), x) for x in cut)
+    to_rounded = max(distance_to(arc, 0.0, turn, x) for x in cut)
     deviation = max(to_original, to_rounded)
     return Transition(arc=arc, s_a=sa, s_b=sb, corner_angle=angle, max_deviation=float(deviation))

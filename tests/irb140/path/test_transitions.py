@@ -6,10 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from irb140.errors import PathError
 from irb140.path.paths import CircleArc, Line, preset
-from irb140.path.transitions import corner_angle, round_corner, unit_tangent
+from irb140.path.transitions import corner_angle, largest_radius, round_corner, unit_tangent
 
 
 def check_tangent_arc(a, a_range, b, b_range, tr, radius):
@@ -90,7 +92,7 @@ def test_smooth_connection_needs_no_transition():
 def test_radius_too_large_for_the_segments_it_trims():
     a = Line((0.0, 0.0, 0.0), (0.1, 0.0, 0.0))
     b = Line((0.1, 0.0, 0.0), (0.1, 0.1, 0.0))
-    with pytest.raises(PathError, match="too large for the segments it trims"):
+    with pytest.raises(PathError, match=r"0.2 m is too large for this corner: a radius must be below 0.1 m"):
         round_corner(a, (0.0, 0.1), b, (0.0, 0.1), 0.2)
 
 
@@ -102,3 +104,61 @@ def test_segments_that_do_not_meet_or_leave_the_plane():
     assert np.allclose(out_of_plane.point(0.0), a.point(0.1))
     with pytest.raises(PathError, match="not in the plane"):
         round_corner(a, (0.0, 0.1), out_of_plane, (0.0, 1.0), 0.01)
+
+
+def test_every_radius_up_to_the_largest_rounds_the_thesis_corner():
+    """hc into sl: the fillet's centre is r above the line and R - r from the circle's centre, so
+    x_c = 0.65 - sqrt(0.04 - 0.4 r); it touches the line at x_c < 0.65: every r below 0.1 m fits."""
+    hc, sl = preset("hc"), preset("sl")
+    assert largest_radius(hc, (-math.pi, math.pi), sl, (0.45, 0.65)) == pytest.approx(0.1, abs=1e-9)
+    for r in np.arange(0.005, 0.1, 0.005):
+        tr = round_corner(hc, (-math.pi, math.pi), sl, (0.45, 0.65), float(r))
+        check_tangent_arc(hc, (-math.pi, math.pi), sl, (0.45, 0.65), tr, float(r))
+        assert tr.s_b == pytest.approx(0.65 - math.sqrt(0.04 - 0.4 * r), abs=1e-12)
+    with pytest.raises(PathError, match=r"0.1001 m is too large for this corner: a radius must be below 0.1 m"):
+        round_corner(hc, (-math.pi, math.pi), sl, (0.45, 0.65), 0.1001)
+
+
+def segment(kind: str, incoming: bool, tangent: np.ndarray, p: np.ndarray, size: float, sense: int):
+    """A line or arc (in the plane z = p_z) that ends (incoming) or starts at ``p`` with ``tangent``."""
+    if kind == "line":
+        if incoming:
+            return Line(tuple(p - size * tangent), tuple(p)), (0.0, size)
+        return Line(tuple(p), tuple(p + size * tangent)), (0.0, size)
+    radius, span = size, 1.5
+    n = np.array([0.0, 0.0, float(sense)])
+    radial = np.cross(tangent, n)  # p - centre at p: the tangent is n x radial
+    arc_range = (-span, 0.0) if incoming else (0.0, span)
+    return CircleArc(tuple(p - radius * radial), radius, tuple(n), tuple(radial), arc_range), arc_range
+
+
+@settings(max_examples=80, deadline=None)
+@given(kinds=st.sampled_from([("line", "line"), ("line", "arc"), ("arc", "line"), ("arc", "arc")]),
+       heading=st.floats(-math.pi, math.pi), turn=st.floats(0.1, 2.9), left=st.booleans(),
+       sizes=st.tuples(st.floats(0.05, 0.4), st.floats(0.05, 0.4)), senses=st.tuples(st.sampled_from([-1, 1]),
+                                                                                    st.sampled_from([-1, 1])),
+       fraction=st.floats(0.02, 0.98))
+def test_fillets_in_closed_form_touch_both_curves_at_their_radius(kinds, heading, turn, left, sizes, senses, fraction):
+    """Lines and arcs of either sense, corners of either hand: every radius below the largest gives
+    an arc tangent to both (its centre at distance r from each curve, the tangents continuous);
+    just above the largest is refused."""
+    p = np.array([0.5, 0.1, 0.3])
+    ta = np.array([math.cos(heading), math.sin(heading), 0.0])
+    signed = turn if left else -turn
+    tb = np.array([math.cos(heading + signed), math.sin(heading + signed), 0.0])
+    a, a_range = segment(kinds[0], True, ta, p, sizes[0], senses[0])
+    b, b_range = segment(kinds[1], False, tb, p, sizes[1], senses[1])
+    assert np.allclose(a.point(a_range[1]), p) and np.allclose(b.point(b_range[0]), p)
+    largest = largest_radius(a, a_range, b, b_range)
+    assume(largest > 1e-4)
+    r = fraction * largest
+    tr = round_corner(a, a_range, b, b_range, r)
+    check_tangent_arc(a, a_range, b, b_range, tr, r)
+    centre = np.array(tr.arc.center)
+    for path, rng, s in ((a, a_range, tr.s_a), (b, b_range, tr.s_b)):
+        dense = np.array([path.point(x) for x in np.linspace(*rng, 4001)])
+        assert np.linalg.norm(dense - centre, axis=1).min() >= r - 1e-9  # the curve never enters the fillet
+        assert math.dist(path.point(s), centre) == pytest.approx(r, abs=1e-10)
+    if largest < 1.0:
+        with pytest.raises(PathError, match="too large for this corner"):
+            round_corner(a, a_range, b, b_range, largest * (1.0 + 1e-6))

@@ -48,7 +48,7 @@ def test_transition_is_inserted_and_trims_both_segments():
 @pytest.mark.parametrize(
     "extra, needle",
     [
-        ("[segments.transition]\nradius = 0.5\n", "too large for the segments it trims"),
+        ("[segments.transition]\nradius = 0.5\n", r"0.5 m is too large for this corner: a radius must be below 0.1 m"),
         ("[segments.transition]\nradius = -0.01\n", "must be a positive number"),
         ("[segments.transition]\nspeed = 1.0\n", r"transition.radius = None: is required"),
         ("[segments.transition]\nradius = 0.04\nshape = 'round'\n", "unknown key"),
