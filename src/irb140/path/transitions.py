@@ -16,6 +16,7 @@ an arc must be in that plane). A radius that does not fit is refused with the la
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -188,7 +189,7 @@ def _corner(a: Path, a_range, b: Path, b_range) -> tuple[_Corner, float]:
     return _Corner(p=p, k=k, e1=ta, e2=np.cross(k, ta)), angle
 
 
-def _fits(a, a_range, b, b_range, radius: float, corner: _Corner):
+def _fits(a, a_range, b, b_range, radius: float, *, corner: _Corner):
     """The fillet of ``radius`` inside both ranges (strictly), or None."""
     for cut, sa, sb, c in _fillets(a, a_range, b, b_range, radius, corner):
         if a_range[0] < sa < a_range[1] and b_range[0] < sb < b_range[1]:
@@ -200,8 +201,9 @@ def _fits(a, a_range, b, b_range, radius: float, corner: _Corner):
 def largest_radius(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[float, float]) -> float:
     """The largest transition radius that fits the corner between ``a`` and ``b`` (m).
 
-    Every radius from zero up to it has a fillet inside both motion ranges; it is found by
-    growing the radius until the fillet leaves a range, then bisection to 1e-12 m.
+    Every radius from 0.1 mm (or the smallest that fits, where segments meet with a small gap) up
+    to it has a fillet inside both motion ranges; it is found by doubling the radius until the
+    fillet leaves a range, then bisection to 1e-12 m. 0 where no radius fits.
 
     Raises
     ------
@@ -210,15 +212,20 @@ def largest_radius(a: Path, a_range: tuple[float, float], b: Path, b_range: tupl
         reversing connection, segments out of the corner's plane).
     """
     corner, _ = _corner(a, a_range, b, b_range)
-    scale = max((a_range[1] - a_range[0]) * a.speed(a_range[1]), (b_range[1] - b_range[0]) * b.speed(b_range[0]))
-    lo, hi = 0.0, 1e-9 * scale
-    while _fits(a, a_range, b, b_range, hi, corner) is not None:
+    fits = functools.partial(_fits, a, a_range, b, b_range, corner=corner)
+    lo = 1e-4  # 0.1 mm; below, radii comparable to the 1e-5 m a connection may leave open
+    while fits(lo) is None:
+        lo *= 0.5
+        if lo < 1e-9:
+            return 0.0
+    hi = 2.0 * lo
+    while fits(hi) is not None:
         lo, hi = hi, 2.0 * hi
-        if hi > 1e3 * scale:
+        if hi > 1e3:
             return lo
     while hi - lo > 1e-12 * max(1.0, hi):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _fits(a, a_range, b, b_range, mid, corner) is not None else (lo, mid)
+        lo, hi = (mid, hi) if fits(mid) is not None else (lo, mid)
     return lo
 
 
@@ -247,9 +254,12 @@ def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[
     if not (radius > 0.0 and math.isfinite(radius)):
         raise PathError(f"transition radius {radius!r} must be a positive number of metres")
     corner, angle = _corner(a, a_range, b, b_range)
-    fit = _fits(a, a_range, b, b_range, radius, corner)
+    fit = _fits(a, a_range, b, b_range, radius, corner=corner)
     if fit is None:
         largest = largest_radius(a, a_range, b, b_range)
+        if largest <= 0.0:
+            raise PathError(f"transition radius {radius:g} m: no arc of any radius fits this corner inside "
+                            "both segments' ranges")
         raise PathError(f"transition radius {radius:g} m is too large for this corner: a radius must be below "
                         f"{largest:.6g} m to fit both segments' ranges")
     sa, sb, c = fit
