@@ -107,3 +107,22 @@ def test_switching_loses_and_repeats_no_sample(fmu_dir):
     m = sim.metrics
     assert m.segment_periods[0] + m.segment_periods[1] == pytest.approx(m.period)
     assert m.segment_periods[0] == pytest.approx(planned.segments[0].period, rel=0.02)
+
+
+def test_chapter7_corner_plans_at_every_radius_that_fits():
+    """The thesis's hc -> sl corner in 5 mm steps up to the largest radius (0.1 m: the fillet
+    touches the line at x = 0.65 - sqrt(0.04 - 0.4 r)), each the whole scenario planned."""
+    import tomllib
+
+    from irb140.scenario import scenario_from_dict
+
+    file = SCENARIOS / "chapter7" / "hc-sl-rt0.04.toml"
+    base = tomllib.loads(file.read_text())
+    for r in np.arange(0.005, 0.1, 0.005):
+        base["segments"][0]["transition"]["radius"] = float(r)
+        hc, arc, sl = scenario_from_dict(base).segments
+        assert arc.transition.arc.radius == float(r)
+        assert sl.s_start == pytest.approx(0.65 - math.sqrt(0.04 - 0.4 * r), abs=2e-6)
+    base["segments"][0]["transition"]["radius"] = 0.1001
+    with pytest.raises(ScenarioError, match=r"radius = 0.1001: .* a radius must be below 0.1 m"):
+        scenario_from_dict(base)
