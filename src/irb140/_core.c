@@ -12,6 +12,7 @@
 
 #include <string.h>
 
+#include "chain.h"
 #include "control.h"
 #include "motion.h"
 #include "planner.h"
@@ -1627,6 +1628,63 @@ static PyObject *py_ratios(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_RETURN_NONE;
 }
 
+/* chain_time(span, x) -> the traversal time sum 2 D / (sqrt x_k + sqrt x_k+1) (s). */
+static PyObject *py_chain_time(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(2, "chain_time(span, x)");
+    Buffer buf[2];
+    Py_ssize_t len[2];
+    if (get_arrays(args, 2, buf, len, 2))
+        return NULL;
+    if (len[0] < 1 || len[1] != len[0] + 1)
+        return shapes_error(buf, 2, "chain_time");
+    const double t = irb_chain_time(buf[0].view.buf, (long)len[0], buf[1].view.buf);
+    release(buf, 2);
+    return PyFloat_FromDouble(t);
+}
+
+/* chain_optimum(span, stage, A, B, C, held, tol, max_iter, x) -> iterations, -1 or -2 (chain.h);
+   stage and held as float64 arrays (whole numbers; held 0 or 1). */
+static PyObject *py_chain_optimum(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    EXPECT_ARGS(9, "chain_optimum(span, stage, A, B, C, held, tol, max_iter, x)");
+    double tol;
+    long max_iter;
+    if (read_double(args[6], &tol) || read_long(args[7], &max_iter))
+        return NULL;
+    PyObject *objs[7] = {args[0], args[1], args[2], args[3], args[4], args[5], args[8]};
+    Buffer buf[7];
+    Py_ssize_t len[7];
+    if (get_arrays(objs, 7, buf, len, 6))
+        return NULL;
+    const Py_ssize_t n = len[0], m = len[1];
+    if (n < 1 || len[2] != m || len[3] != m || len[4] != m || len[5] != n + 1 || len[6] != n + 1)
+        return shapes_error(buf, 7, "chain_optimum");
+    long *stage = PyMem_Malloc(sizeof(long) * (size_t)(m ? m : 1));
+    unsigned char *held = PyMem_Malloc((size_t)(n + 1));
+    if (!stage || !held) {
+        PyMem_Free(stage), PyMem_Free(held), release(buf, 7);
+        return PyErr_NoMemory();
+    }
+    const double *st = buf[1].view.buf, *hd = buf[5].view.buf;
+    for (Py_ssize_t r = 0; r < m; r++) {
+        stage[r] = (long)st[r];
+        if (!(stage[r] >= 0 && stage[r] < n && (double)stage[r] == st[r])) {
+            PyMem_Free(stage), PyMem_Free(held), release(buf, 7);
+            PyErr_SetString(PyExc_ValueError, "chain_optimum: a stage index is not an interval of the chain");
+            return NULL;
+        }
+    }
+    for (Py_ssize_t k = 0; k <= n; k++)
+        held[k] = hd[k] != 0.0;
+    const long it = irb_chain_optimum(buf[0].view.buf, (long)n, stage, buf[2].view.buf, buf[3].view.buf,
+                                      buf[4].view.buf, (long)m, held, tol, max_iter, buf[6].view.buf);
+    PyMem_Free(stage), PyMem_Free(held), release(buf, 7);
+    return PyLong_FromLong(it);
+}
+
 /* rest_held(x, w, v, span, held, sdd_start, sdd_end): per interval, whether (w, v) keeps rest at an end. */
 static PyObject *py_rest_held(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -1835,6 +1893,8 @@ static PyMethodDef methods[] = {
     FAST(ratios, "ratios(profile, s, dq, ddq, dynamics, coulomb, viscous, qd_max, ..., out)"),
     FAST(interval_peaks, "interval_peaks(ratios, points, out)"),
     FAST(rest_held, "rest_held(x, w, v, span, held, sdd_start, sdd_end)"),
+    FAST(chain_time, "chain_time(span, x) -> s"),
+    FAST(chain_optimum, "chain_optimum(span, stage, A, B, C, held, tol, max_iter, x) -> iterations"),
     FAST(profile_slack, "profile_slack(a, b, c, curved_c, blocks, slope, curve, x, w, v, grid, offsets, slack, xs)"),
     FAST(shifted_c, "shifted_c(c, curved_c, blocks, slope, curve, w, v, out)"),
     FAST(quadratic_roots, "quadratic_roots(z, g) -> roots"),

@@ -29,7 +29,8 @@ from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.binding import core
 from irb140.model.dynamics import path_dynamics
 from irb140.planning.topp.reachability import (
-    StageRows, backward, diff1, end_bound, forward, rest_ends_held, stage_rows, with_slopes,
+    StageRows, backward, chain_optimum, diff1, end_bound, forward, rest_ends_held, reversal_points, stage_rows,
+    with_slopes,
 )
 from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
 
@@ -418,8 +419,24 @@ def solve_chain(
     ]
     caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
     structures = [_structure(r) for r in rows]  # the refinement and the slopes change only c
+    linear_at = [None] * len(pieces)  # where viscous friction's torque is linearised: (grid, x)
+    # Where a joint reverses, Coulomb friction's torque jumps: a gridpoint there (when the grid is
+    # aligned) lets the rows on either side take their own sign.
+    reversals = [np.zeros(0)] * len(pieces)
+    if limits.friction and limits.tau_max is not None:
+        reversals = [reversal_points(jp, s_range) for jp, s_range in pieces]
+        # Bounded by its largest value the viscous torque gives away up to ~10 % of the limit at
+        # low speed; linearised at the last solution, to a fixed point, it is exact there.
+        for _ in range(FRICTION_ROUNDS):
+            try:
+                xs = _solve_rows(structures, rows, grids, caps, scales, junctions, start, end)[0]
+            except InfeasibleError:
+                break  # the request itself: the passes below say why
+            linear_at = [(g, x) for g, x in zip(grids, xs)]
+            rows = [stage_rows(jp, g, subdivisions, limits, at) for (jp, _), g, at in zip(pieces, grids, linear_at)]
+            structures = [_structure(r) for r in rows]
 
-    def refined(start_value, base, strict=False, resume=None):
+    def refined(start_value, base, strict=False, resume=None, exact=False):
         """x at the gridpoints, refined until the limits hold between sub-samples, with the rows
         imposed last and their passes; with ``strict``, x is None when the refinement cap leaves an
         excess (instead of a warning). ``resume``: ``(imposed, passes, changed)`` to go on from
@@ -429,7 +446,7 @@ def solve_chain(
         for solves in range(cap + 1):
             try:
                 xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes,
-                                         changed)
+                                         changed, exact)
             except _StartOutOfRange:
                 raise
             except InfeasibleError:
@@ -466,7 +483,7 @@ def solve_chain(
         give no profile); without, the last plan, with a logged warning."""
         resume = None
         for retry in range(DENSE_RETRIES + 1):
-            trial, imposed_last, passes_last = refined(start, base, strict=strict, resume=resume)
+            trial, imposed_last, passes_last = refined(start, base, strict=strict, resume=resume, exact=shapes is None)
             if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
                 return None
             if shapes is None:
@@ -518,10 +535,10 @@ def solve_chain(
         except (InfeasibleError, _CoarseGrid):
             return None
 
-    def plain(trial_w, trial_v):
+    def plain(trial_w, trial_v, exact=False):
         """x with these shapes, planned without refinement or dense check (for the next shapes)."""
         return _solve_rows(structures, [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)],
-                           grids, caps, scales, junctions, start, end)[0]
+                           grids, caps, scales, junctions, start, end, exact=exact)[0]
 
     zeros = [np.zeros(len(g) - 1) for g in grids]
     candidates = []  # (period, grids, x, w, v), each planned in full and checked densely
@@ -530,7 +547,7 @@ def solve_chain(
         candidates.append((period, grids, xs, zeros, zeros))
     else:
         try:
-            x0 = plain(zeros, zeros)
+            x0 = plain(zeros, zeros, exact=intervals <= EXACT_FIRST_ORDER_INTERVALS)
         except _StartOutOfRange:
             first_order()  # raises the full message
             raise
@@ -556,10 +573,11 @@ def solve_chain(
         # where it fails its checks, as on coarse grids it can, the pass before it).
         for _ in range(ALIGN_ROUNDS if cur is not None else 0):
             x_c, w_c, v_c, un_c = cur
-            moved = [aligned_grid(g, switch_points(un, x, w, v)) for g, un, x, w, v in zip(grids, un_c, x_c, w_c, v_c)]
+            moved = [aligned_grid(g, np.concatenate([switch_points(un, x, w, v), rev]))
+                     for g, un, x, w, v, rev in zip(grids, un_c, x_c, w_c, v_c, reversals)]
             if any(not np.array_equal(a, b) for a, b in zip(moved, grids)):
-                rows = [r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits)
-                        for (jp, _), r, a, b in zip(pieces, rows, moved, grids)]
+                rows = [r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits, at)
+                        for (jp, _), r, a, b, at in zip(pieces, rows, moved, grids, linear_at)]
                 grids, structures = moved, [_structure(r) for r in rows]
                 un_c = rows  # x and shapes carried over to the moved grid (the same intervals)
             got = None
@@ -628,6 +646,18 @@ def solve_chain(
                            None if not np.any(w) else tuple(w.tolist()), v=None if not np.any(v) else tuple(v.tolist()))
             for g, x, w, v in zip(grids, xs, ws, vs)]
 
+
+#: Solves whose x the viscous friction's torque is linearised at, each on the rows of the one
+#: before (the first on rows with the viscous torque at its largest): with friction and torque limits.
+FRICTION_ROUNDS = 2
+
+#: Grids of at most this many intervals start the shape passes from the first-order problem's
+#: exact optimum (:func:`~irb140.planning.topp.reachability.chain_optimum`), not the greedy pass's
+#: x: there the greedy loses up to 27 % (vc under torque limits at 16 intervals) and the exact
+#: one may win outright; on finer grids it loses under 3e-4 of the first-order period, the shape
+#: passes gain more, and the exact solve would double the planning time. A first-order plan
+#: (``slope_passes = 0``, or where it wins) is always the exact optimum.
+EXACT_FIRST_ORDER_INTERVALS = 100
 
 #: Rounds of moving gridpoints onto the binding limits' switches, each followed by the shape
 #: passes (a second round places them about 6x closer, for 1.5x less period error at 2x the time).
@@ -700,9 +730,12 @@ def _interval_peaks(ratios: np.ndarray, points: int) -> np.ndarray:
 def _dense_points(grid: np.ndarray, points: int) -> np.ndarray:
     """``points + 1`` path coordinates in every interval of ``grid``, its ends included: the last a
     hair (1e-12 of the interval, and at least the next float down) inside it, so that the profile
-    is evaluated there on that interval (sdd jumps at a gridpoint), shape ``(n (points + 1),)``."""
+    is evaluated there on that interval (sdd jumps at a gridpoint), and the first 1e-9 of it inside
+    (Coulomb friction's torque jumps where a joint reverses, which may be a gridpoint), shape
+    ``(n (points + 1),)``."""
     g = np.asarray(grid, dtype=float)
     frac = np.linspace(0.0, 1.0, points + 1)
+    frac[0] = 1e-9  # inside too: at a joint's reversal on a gridpoint, the interval's own sign of friction
     frac[-1] = 1.0 - 1e-12
     s = g[:-1, None] + diff1(g)[:, None] * frac[None, :]
     # On a fine grid 1e-12 of an interval is below the spacing of floats there: the point would
@@ -783,10 +816,13 @@ def _structure(rows: StageRows) -> _Steps:
     return _Steps(2.0 * diff1(rows.grid))
 
 
-def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None):
+def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None,
+                exact=False):
     """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
-    pass) and the passes used (the rows themselves: the core's passes read them; ``previous`` and
-    ``changed``, what a looser c's passes were and where c changed, are not needed)."""
+    pass; with ``exact``, then the first-order problem's optimum on each piece, its ends held:
+    :func:`~irb140.planning.topp.reachability.chain_optimum`) and the passes used (the rows
+    themselves: the core's passes read them; ``previous`` and ``changed``, what a looser c's
+    passes were and where c changed, are not needed)."""
     passes, run_backward, run_forward = list(rows), backward, forward
     end_cap = caps[-1]
     if end == "zero":
@@ -829,4 +865,6 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
             x0 = 0.0 if junctions[k - 1] == "rest" else float(xs[-1][-1]) * scales[k - 1]
             x0 = min(max(x0, float(lo[0])), float(hi[0]))
         xs.append(run_forward(p, structures[k].two_d, lo, hi, x0))
+    if exact:
+        xs = [chain_optimum(p, x) for p, x in zip(passes, xs)]
     return xs, passes

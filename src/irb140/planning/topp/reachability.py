@@ -10,8 +10,9 @@ is linear in ``(x_i, u_i)`` (:func:`stage_rows`):
 * joint acceleration, ``|phi''_j(s) x(s) + phi'_j(s) u_i| <= qdd_max_j``;
 * joint torque, ``|alpha_j(s) u_i + beta_j(s) x(s) + gamma_j(s) + F_j| <= tau_max_j``
   with (4.63) ``alpha = M phi'``, ``beta = M phi'' + C(phi, phi') phi'``, ``gamma = G``,
-  and friction ``F_j = F_c sgn(phi'_j) +- beta_v |phi'_j| sd_max(s)`` (the
-  viscous term bounded by its largest value, a safe side);
+  and friction ``F_j = F_c sgn(phi'_j) + beta_v phi'_j sqrt(x)``: the viscous term bounded by its
+  largest value (a safe side) for a first solve, then linearised at that solution, to a fixed
+  point (:func:`_viscous_rows`);
 * tool speed, ``|p'(s)|^2 x(s) <= v_max^2``;
 * tool acceleration, ``|p'(s) u_i + p''(s) x(s)| <= a_max``: a norm of a vector affine in
   ``(x, u)``, in the plane of ``p'`` and ``p''``. It is imposed as that vector lying in the regular
@@ -200,15 +201,15 @@ class StageRows:
 
 
 def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, limits,
-                   shrink: float) -> list:
+                   shrink: float, x_hat: np.ndarray | None = None) -> list:
     """The limits as row families ``p(s) x(s) + q(s) sdd(s) + r(s) <= lim`` at the samples ``fine``.
 
     Each family is ``(p, q, r, lim)`` with arrays of shape (n, 3) (three columns: the joints, or
     groups of three tool rows) and ``lim`` of shape (3,): joint velocity, acceleration (both
     signs), torque (both signs; Coulomb friction's sign at its worst over each sample's
     neighbours, viscous friction bounded by its value at the largest velocity the velocity limits
-    allow), tool speed and acceleration (:func:`_tool_families`). Every limit is multiplied by
-    ``shrink``.
+    allow, or, given ``x_hat``, linearised there: :func:`_viscous_rows`), tool speed and
+    acceleration (:func:`_tool_families`). Every limit is multiplied by ``shrink``.
 
     Parameters
     ----------
@@ -222,6 +223,9 @@ def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarra
         The limits.
     shrink : float
         Fraction of each limit to impose.
+    x_hat : ndarray, shape (n,), optional
+        ``x = sd^2`` of a profile near the solution at the samples ((path units/s)^2), where
+        viscous friction's torque is linearised.
 
     Returns
     -------
@@ -236,21 +240,87 @@ def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarra
         t_max = np.asarray(limits.tau_max, dtype=float) * shrink
         alpha, beta, gamma = path_dynamics(jp.params, q, dq, ddq)
         if limits.friction:
-            sign = np.sign(dq)
-            padded = np.concatenate([sign[:1], sign, sign[-1:]])
-            neighbours = np.stack([padded[:-2], padded[1:-1], padded[2:]])
-            coulomb = np.asarray(jp.params.coulomb)
-            c_hi, c_lo = coulomb * neighbours.max(axis=0), coulomb * neighbours.min(axis=0)
+            c_hi, c_lo = _coulomb_bounds(dq, np.asarray(jp.params.coulomb))
             sd_max = np.min(np.asarray(limits.qd_max) / np.maximum(np.abs(dq), TINY), axis=1)
-            viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
+            if x_hat is None:
+                viscous = np.asarray(jp.params.viscous) * np.abs(dq) * sd_max[:, None]  # bound of beta_v qd
+                up_p = down_p = zeros
+                up_r = down_r = viscous
+            else:
+                k = np.asarray(jp.params.viscous) * dq  # viscous torque k sd = k sqrt(x)
+                up_p, up_r = _viscous_rows(k, x_hat, sd_max**2)
+                down_p, down_r = _viscous_rows(-k, x_hat, sd_max**2)
         else:
-            c_hi = c_lo = viscous = zeros
-        families += [(beta, alpha, gamma + viscous + c_hi, t_max), (-beta, -alpha, viscous - gamma - c_lo, t_max)]
+            c_hi = c_lo = up_p = down_p = up_r = down_r = zeros
+        families += [(beta + up_p, alpha, gamma + up_r + c_hi, t_max),
+                     (down_p - beta, -alpha, down_r - gamma - c_lo, t_max)]
     families += _tool_families(jp.path, fine, limits, shrink)
     return families
 
 
-def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
+#: A joint whose |phi'| is below this fraction of its largest on the path is at rest at that sample
+#: (a reversal of its motion lies there): its Coulomb friction may take either sign.
+REVERSAL = 1e-9
+
+
+def _coulomb_bounds(dq: np.ndarray, coulomb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The largest and smallest Coulomb torque ``F_c sgn(phi')`` each row at a sample must allow.
+
+    The sign of each sample's own joint velocity where no reversal is next to it; where one lies
+    between two samples (the signs differ), both take both signs, so the rows between them cover
+    the jump; at a sample where the joint is at rest (a reversal on the sample, as on a grid
+    aligned to it: :func:`reversal_points`) that sample takes both and its neighbours their own.
+    """
+    scale = np.abs(dq).max(axis=0)
+    sign = np.where(np.abs(dq) <= REVERSAL * scale, 0.0, np.sign(dq))
+    still = scale <= TINY  # a joint the path never moves: no friction torque to plan for
+    hi, lo = sign.copy(), sign.copy()
+    flip = sign[:-1] * sign[1:] < 0.0  # a reversal strictly between samples k and k + 1
+    for a, b in ((slice(None, -1), slice(1, None)), (slice(1, None), slice(None, -1))):
+        hi[a] = np.where(flip, np.maximum(hi[a], sign[b]), hi[a])
+        lo[a] = np.where(flip, np.minimum(lo[a], sign[b]), lo[a])
+    rest = (sign == 0.0) & ~still
+    hi, lo = np.where(rest, 1.0, hi), np.where(rest, -1.0, lo)
+    return coulomb * hi, coulomb * lo
+
+
+def reversal_points(jp: JointPath, s_range: tuple[float, float], samples: int = 2001) -> np.ndarray:
+    """Path coordinates inside ``s_range`` where a joint's velocity reverses (``phi'_j = 0``), where
+    Coulomb friction's torque jumps: sign changes on ``samples`` points, refined by Brent's method."""
+    from scipy.optimize import brentq
+
+    s = np.linspace(s_range[0], s_range[1], samples)
+    dq = jp.sample(s)[1]
+    found = []
+    for j in np.nonzero(np.abs(dq).max(axis=0) > TINY)[0]:  # the joints that move
+        for k in np.nonzero(dq[:-1, j] * dq[1:, j] < 0.0)[0]:
+            found.append(brentq(lambda x: float(jp.sample(np.array([x]))[1][0, j]), s[k], s[k + 1], xtol=1e-14))
+        found.extend(s[1:-1][dq[1:-1, j] == 0.0])
+    return np.unique(np.array(found, dtype=float))
+
+
+#: Where viscous friction is linearised, x is taken at least this fraction of its largest value
+#: (the velocity limits'): the tangent of sqrt(x) stays finite near rest, and its error there is
+#: at most half a percent of the largest viscous torque.
+VISCOUS_FLOOR = 1e-4
+
+
+def _viscous_rows(k: np.ndarray, x_hat: np.ndarray, x_max: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A term ``k sqrt(x)`` of a row, linear in x: its tangent at ``x_hat``, ``k sqrt(x0) / 2 + k x /
+    (2 sqrt(x0))``, returned as the coefficient of x and the constant.
+
+    Where ``k > 0`` (the friction the torque must overcome) the tangent of the concave term lies
+    above it at every x: the row is safe everywhere and exact at ``x_hat``. Where ``k < 0`` (friction
+    helping) it lies below: the row is exact at ``x_hat`` and off by ``|k| (sqrt(x) -
+    sqrt(x0))^2 / (2 sqrt(x0))`` elsewhere, which the planner takes to a fixed point (re-linearising
+    at its solution) and the dense check with the exact friction holds. ``x0`` is ``x_hat`` at least
+    :data:`VISCOUS_FLOOR` times ``x_max``.
+    """
+    root = np.sqrt(np.maximum(x_hat, VISCOUS_FLOOR * x_max))[:, None]
+    return k / (2.0 * root), 0.5 * k * root
+
+
+def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits, linearised_at=None) -> StageRows:
     """Build the rows of every stage from the path sampled at ``m`` sub-intervals per interval.
 
     Every limit is a constraint ``p(s) x(s) + q(s) u + r(s) <= lim`` at each sub-sample
@@ -260,7 +330,7 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
     checked and tightened between sub-samples after a solve (see :func:`irb140.planning.topp.optimal.solve_chain`).
     Coulomb friction's sign is taken at its worst over each sample's neighbours, so a joint
     velocity crossing zero between samples is covered; viscous friction is bounded by its
-    value at the largest velocity the velocity limits allow.
+    value at the largest velocity the velocity limits allow, or linearised at ``linearised_at``.
 
     Parameters
     ----------
@@ -272,6 +342,9 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
         Sub-intervals per interval.
     limits : irb140.planning.topp.optimal.PathLimits
         The limits.
+    linearised_at : pair of ndarray, optional
+        ``(grid, x)`` of a profile near the solution (x piecewise linear between its gridpoints):
+        viscous friction's torque is linearised there (:func:`_viscous_rows`) instead of bounded.
 
     Returns
     -------
@@ -290,7 +363,8 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits) -> StageRows:
         fine = np.append((grid[:-1, None] + step[:, None] * (np.arange(m) / m)[None, :]).ravel(), grid[-1])
     q, dq, ddq = jp.sample(fine)  # (n m + 1, 3)
     shrink = 1.0 - MARGIN
-    families = limit_families(jp, fine, q, dq, ddq, limits, shrink)
+    x_hat = None if linearised_at is None else np.interp(fine, *linearised_at)
+    families = limit_families(jp, fine, q, dq, ddq, limits, shrink, x_hat)
     return _assembled(grid, fine, m, families, dq, ddq, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink,
                       _squared_columns(limits, len(families), m))
 
@@ -449,3 +523,105 @@ def end_bound(jp: JointPath, s: float, limits) -> float:
     if getattr(limits, "tool_speed_max", None) is not None:
         sd_max = min(sd_max, limits.tool_speed_max / max(jp.path.speed(s), TINY))
     return float((sd_max * (1.0 - MARGIN)) ** 2)
+
+
+#: The exact chain optimum (:func:`chain_optimum`): the interior-point method's tolerance on the
+#: complementarity and dual residual (relative), its iterations at the most, and the rows'
+#: relative slack at the greedy pass's x below which a row enters the working set.
+CHAIN_TOL = 1e-11
+CHAIN_ITERATIONS = 200
+CHAIN_WORKING_SLACK = 0.05
+#: The tightening (relative to the largest x) of the rows for a strictly feasible start.
+CHAIN_INTERIOR = 1e-3
+
+
+def chain_optimum(rows: StageRows, x: np.ndarray) -> np.ndarray:
+    """The exact optimum of the first-order problem on ``rows`` with the ends of ``x`` held.
+
+    The greedy forward pass takes the largest path acceleration at each stage; where a higher
+    ``x_i`` forces a lower ``x_i+1`` (a row at an interior sub-sample, as the joint velocity's at
+    the middle of an interval, bounds ``x_i + x_i+1``), that is not the shortest profile. The
+    traversal time ``sum 2 D / (sqrt x_i + sqrt x_i+1)`` is convex in x and the rows are linear in
+    ``(x_i, x_i+1)``: the numeric core's interior-point method (``chain.c``) finds the optimum,
+    from a strictly feasible start (the greedy pass on rows tightened by :data:`CHAIN_INTERIOR`
+    of the largest x), on a working set of the rows (those x meets within a move of
+    :data:`CHAIN_WORKING_SLACK` of its largest value from the greedy x, and each stage's tightest
+    on either gridpoint), the rows it leaves out checked at the result and added where they fail. The greedy ``x`` where the method does not improve on it.
+
+    Parameters
+    ----------
+    rows : StageRows
+        The stage rows.
+    x : ndarray, shape (n + 1,)
+        The greedy pass's x (its ends are held).
+
+    Returns
+    -------
+    ndarray, shape (n + 1,)
+    """
+    x = np.asarray(x, dtype=float)
+    n = len(x) - 1
+    span = diff1(rows.grid)
+    two_d = 2.0 * span
+    a, b, c = rows.a, rows.b, rows.c
+    A = a - b / two_d[:, None]
+    B = b / two_d[:, None]
+    stage = np.broadcast_to(np.arange(n, dtype=float)[:, None], A.shape)
+    free_a = (A != 0.0) & (np.arange(n) > 0)[:, None]  # a coefficient on a free x_i (x_0 is held)
+    free_b = (B != 0.0) & (np.arange(n) < n - 1)[:, None]
+    live = free_a | free_b
+    if not live.any():
+        return x
+    # A strictly feasible start: the greedy pass on rows tightened where they touch a free x.
+    delta = CHAIN_INTERIOR * max(float(np.max(x)), 1.0)
+    try:
+        tight = rows.with_c(np.where(live, c - delta, c))
+        t_lo, t_hi = backward(tight, (float(x[-1]), float(x[-1])), rows.grid)
+        if not (t_lo[0] <= x[0] <= t_hi[0] * (1.0 + SET_REL) + SET_ABS):
+            return x
+        start = forward(tight, two_d, t_lo, t_hi, float(min(max(x[0], t_lo[0]), t_hi[0])))
+    except InfeasibleError:
+        return x
+    start[0], start[-1] = x[0], x[-1]
+    slack = c - A * start[:-1, None] - B * start[1:, None]
+    if not np.all(slack[live] > 0.0) or not np.all(start[1:-1] > 0.0):
+        return x
+    # The working set.
+    greedy_slack = c - A * x[:-1, None] - B * x[1:, None]
+    reach = greedy_slack / np.maximum(np.abs(A) + np.abs(B), TINY)  # how far x must move to meet the row
+    work = live & (reach <= CHAIN_WORKING_SLACK * max(float(np.max(x)), TINY))
+    for coef in (free_a, free_b):  # each stage's tightest row on either gridpoint
+        masked = np.where(coef, greedy_slack, np.inf)
+        k = np.argmin(masked, axis=1)
+        has = np.isfinite(masked[np.arange(n), k])
+        work[np.arange(n)[has], k[has]] = True
+    held = np.zeros(n + 1)
+    held[0] = held[-1] = 1.0
+    best = x
+    best_time = core.chain_time(span, x)
+    point = start
+    for _ in range(4):
+        trial = point.copy()
+        used = work
+        status = core.chain_optimum(span, np.ascontiguousarray(stage[used]), np.ascontiguousarray(A[used]),
+                                    np.ascontiguousarray(B[used]), np.ascontiguousarray(c[used]), held, CHAIN_TOL,
+                                    CHAIN_ITERATIONS, trial)
+        if status == -1:
+            break
+        out = c - A * trial[:-1, None] - B * trial[1:, None]
+        failed = live & (out < -1e-12 * max(float(np.max(trial)), 1.0)) & ~work
+        if not failed.any() and np.all(trial[1:-1] > 0.0):
+            t = core.chain_time(span, trial)
+            if t < best_time:
+                best, best_time = trial, t
+            break
+        # The rows left out that fail: added, and a new start on the segment towards the result.
+        work = work | failed
+        d = trial - start
+        rise = A * d[:-1, None] + B * d[1:, None]
+        up = live & (rise > 0.0)
+        shrink = np.full(rise.shape, np.inf)
+        shrink[up] = slack[up] / rise[up]
+        theta = min(1.0, 0.9 * float(shrink.min()))
+        point = start + theta * d
+    return best

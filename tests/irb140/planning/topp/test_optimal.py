@@ -17,7 +17,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import irb140.planning.topp.optimal as optimal
-from irb140.planning.topp.limit_ratios import constraint_ratios
+from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
 from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve
 from irb140.planning.topp.reachability import stage_rows
 from irb140.path.paths import CircleArc, Line, preset
@@ -453,17 +453,18 @@ def test_tool_limits_against_an_independent_nonlinear_program_on_a_coarse_grid(r
     assert solve(jp, s_range, limits, start="zero", end="zero", intervals=n).period() <= same
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known, issue 13: with rows at interior sub-samples the greedy forward pass is not optimal "
-    "(a higher x_i can force a lower x_i+1); hc with the thesis's joint velocity limits on 16 "
-    "intervals plans 14 % above the exact program"))
 def test_joint_and_tool_limits_against_the_nonlinear_program_where_the_greedy_pass_is_not_optimal(robot):
+    # With rows at interior sub-samples a higher x_i can force a lower x_i+1: the greedy forward
+    # pass planned this case 14 % above the exact program (issue 13); coarse grids now start from
+    # the first-order problem's exact optimum (issue 29).
     path = preset("hc")
     reference = _slsqp_period(robot, path, (-3.0, 3.0), 16, robot.params.qd_max, 2.5, 1e3)
     limits = PathLimits(robot.params.qd_max, tool_speed_max=2.5)
     ours = solve(JointPath(robot.params, path), (-3.0, 3.0), limits, start="zero", end="zero", intervals=16,
                  slope_passes=0).period()
-    assert ours <= reference * 1.01, (ours, reference)
+    # Ours also holds the limits between SLSQP's three samples per interval: never faster, and
+    # within 0.5 % of it.
+    assert reference * (1 - 1e-6) <= ours <= reference * 1.005, (ours, reference)
 
 
 # -- Profiles whose path acceleration varies along each interval -------------------------------
@@ -714,15 +715,21 @@ def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
-def test_a_coarse_plan_that_stops_on_its_way_says_so(robot, caplog):
-    """hc under q'' <= 20 rad/s^2 on 8 intervals, constant sdd: the plan passes through rest at an
-    interior gridpoint (it goes on: the period is finite), which the optimum never does; a warning
-    says where, and what to do."""
+def test_a_coarse_plan_that_stops_on_its_way_says_so(robot, caplog, monkeypatch):
+    """hc under q'' <= 20 rad/s^2 on 8 intervals, constant sdd: the greedy pass passes through rest
+    at an interior gridpoint (it goes on: the period is finite), which the optimum never does; a
+    warning says where, and what to do. The first-order problem's exact optimum (what a plan
+    without shape passes returns) does not stop, and is faster."""
     jp = JointPath(robot.params, preset("hc"))
+    limits = PathLimits(QD, qdd_max=(20.0,) * 3)
+    exact = solve(jp, (-math.pi, math.pi), limits, intervals=8, slope_passes=0)
+    assert min(exact.x[1:-1]) > 0.1 * max(exact.x)
+    monkeypatch.setattr(optimal, "chain_optimum", lambda rows, x: x)  # the greedy pass's x
     with caplog.at_level(logging.WARNING):
-        prof = solve(jp, (-math.pi, math.pi), PathLimits(QD, qdd_max=(20.0,) * 3), intervals=8, slope_passes=0)
+        prof = solve(jp, (-math.pi, math.pi), limits, intervals=8, slope_passes=0)
     assert math.isfinite(prof.period()) and min(prof.x[1:-1]) <= optimal.STUCK * max(prof.x)  # 0 (4e-14 in numpy)
     assert "segment 0 comes to rest at s = " in caplog.text and "plan on more intervals" in caplog.text
+    assert exact.period() < prof.period()
 
 
 def test_the_dense_check_s_points_stay_in_their_interval_on_fine_grids():
@@ -784,3 +791,24 @@ def test_the_time_law_runs_forward_to_the_rest_end_at_the_planned_period(robot, 
         s, t = nxt, t + dt
     assert s == profile.s_end
     assert profile.period() <= t < profile.period() + dt
+
+
+@pytest.mark.parametrize("name", ["hc", "vc", "tilted arc"])
+def test_with_friction_the_plan_is_at_a_limit_almost_everywhere(robot, name):
+    """Friction's torque is exact in the rows (the viscous term linearised at the solution, to a
+    fixed point; Coulomb's sign exact but at reversals): under torque limits with friction a
+    time-optimal plan is at some limit on every interval, within 1e-3 on at least 96 % of them
+    (the rest are switches and Coulomb reversals, where the torque limit jumps). With the viscous
+    torque at its largest (the safe side the rows had before issue 29) only 82-96 % were, some
+    13-17 % below their limit."""
+    path = CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)) if name == "tilted arc" else preset(name)
+    jp = JointPath(robot.params, path)
+    limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=True)
+    n = 200
+    prof = solve(jp, path.s_range, limits, "zero", "zero", intervals=n)
+    grid = np.asarray(prof.grid)
+    inside = np.linspace(grid[:-1], grid[1:], 101)[1:-1].T.ravel()  # 99 points inside each interval
+    ratios = joint_ratios(jp, prof, limits, inside)
+    tightest = np.max([np.asarray(v).reshape(n, 99).max(axis=1) for v in ratios.values()], axis=0)
+    assert tightest.max() <= 1.0 + 1e-6
+    assert np.mean(tightest >= 0.999) >= 0.96 and tightest.min() >= 0.94, np.sort(tightest)[:8]

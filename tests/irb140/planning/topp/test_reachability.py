@@ -113,3 +113,55 @@ def test_rest_ends_held_reads_sdd_at_the_ends_of_its_shape(seed):
     assert np.array_equal(held, expected)
     with pytest.raises(ValueError, match="rest_held"):
         core.rest_held(x[:-1], w, v, span, np.empty(n), np.empty(n), np.empty(n))
+
+
+def _chain_time(grid, x):
+    x = np.sqrt(np.maximum(x, 0.0))
+    return float(np.sum(2.0 * np.diff(grid) / np.maximum(x[:-1] + x[1:], 1e-300)))
+
+
+def _slsqp_chain(rows, x_start):
+    """scipy's SLSQP on the first-order problem: the time ``sum 2 D / (sqrt x_i + sqrt x_i+1)``
+    under every stage row ``a x_i + b (x_i+1 - x_i) / (2 D) <= c``, the ends of ``x_start`` held."""
+    from scipy.optimize import minimize
+
+    two_d = 2.0 * np.diff(rows.grid)
+    ends = x_start[0], x_start[-1]
+
+    def full(z):
+        return np.concatenate([[ends[0]], z, [ends[1]]])
+
+    def slack(z):
+        x = full(z)
+        u = np.diff(x) / two_d
+        return (rows.c - rows.a * x[:-1, None] - rows.b * u[:, None]).ravel()
+
+    res = minimize(lambda z: _chain_time(rows.grid, full(z)), x_start[1:-1], method="SLSQP",
+                   constraints=[{"type": "ineq", "fun": slack}], bounds=[(1e-9, None)] * (len(x_start) - 2),
+                   options={"maxiter": 500, "ftol": 1e-14})
+    return full(res.x), slack(res.x).min()
+
+
+@given(st.integers(0, 10_000))
+@settings(max_examples=60, deadline=None)
+def test_the_chain_optimum_is_feasible_never_slower_than_greedy_and_as_fast_as_slsqp(seed):
+    """On random stages (ends held at the greedy pass's): the core's interior-point optimum holds
+    every row, is never slower than the greedy x, and SLSQP started from it finds nothing faster
+    (nor does SLSQP from the greedy x)."""
+    rows, two_d, rng = _random_problem(seed)
+    end = float(rng.uniform(0.05, 1.0))
+    try:
+        lo, hi = reachability.backward(rows, (end, end), rows.grid)
+    except reachability.InfeasibleError:
+        return
+    greedy = reachability.forward(rows, two_d, lo, hi, float(rng.uniform(lo[0], hi[0])))
+    best = reachability.chain_optimum(rows, greedy)
+    assert best[0] == greedy[0] and best[-1] == greedy[-1]
+    u = np.diff(best) / two_d
+    assert np.all(rows.a * best[:-1, None] + rows.b * u[:, None] <= rows.c + 1e-9)
+    ours, greedy_time = _chain_time(rows.grid, best), _chain_time(rows.grid, greedy)
+    assert ours <= greedy_time * (1 + 1e-12)
+    for start in (best, greedy):
+        other, worst = _slsqp_chain(rows, start)
+        if worst >= -1e-9:  # a feasible point, whatever SLSQP's own verdict
+            assert ours <= _chain_time(rows.grid, other) * (1 + 1e-7), (ours, _chain_time(rows.grid, other))
