@@ -12,9 +12,15 @@ following for robots with convex-concave constraints using sequential convex pro
 TRO 29(6)), the problem is solved as a sequence of convex (here linear) programs, each a safe
 restriction around the last solution:
 
-* **Discretisation.** ``x`` and ``a`` at the gridpoints; ``a`` linear in s on each interval, so
-  ``x`` is piecewise quadratic, C1, with ``x_i+1 - x_i = D (a_i + a_i+1)`` (the profile is an
-  :class:`~irb140.planning.topp.optimal.OptimalProfile` with slopes ``w``). At a "zero" end the
+* **Discretisation.** ``x`` and ``a`` at the gridpoints; on each interval
+  ``a = a_i + (a_i+1 - a_i) psi(theta)`` with ``psi = theta + kappa theta (1 - theta)``, so ``x`` is
+  piecewise cubic, C1, with ``x_i+1 - x_i = D (a_i + a_i+1) + kappa D (a_i+1 - a_i) / 3`` (the
+  profile is an :class:`~irb140.planning.topp.optimal.OptimalProfile` with slopes ``w`` and
+  curvatures ``v``). ``kappa`` is fixed per solve from the last solution (:func:`_shape`: the
+  path jerk constant across an interval where sd varies as there; the first solve's from the
+  jerk-free optimum); after it the intervals where the binding limit changes are split
+  (:func:`_split_at_switches`) and the problem solved again. The grid is graded geometrically at
+  a rest end (:func:`_graded_grid`). At a "zero" end the
   first (last) interval leaves (reaches) rest at zero path acceleration under a constant path
   jerk (``OptimalProfile.rest_ends``): sdd linear in s could never leave rest. Every limit is
   imposed at ``subdivisions + 1`` samples of every interval (both ends included, the jerk
@@ -120,17 +126,23 @@ class _Samples:
     sq: np.ndarray  # (n, 3): sigma^2 = sq . z (x, or the end's sign * a on a rest interval)
 
 
-def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tuple[bool, bool]) -> _Samples:
-    """The samples at ``theta`` (fraction of the interval, 0..1) of intervals ``interval``."""
+def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tuple[bool, bool],
+             kappa: np.ndarray | None = None) -> _Samples:
+    """The samples at ``theta`` (fraction of the interval, 0..1) of intervals ``interval``, sdd
+    shaped by ``kappa`` (one per interval, :func:`_shape`; zero: linear in s)."""
     n = len(grid) - 1
     span = np.diff(grid)[interval]
-    d = theta * span
+    k = np.zeros(len(interval)) if kappa is None else np.asarray(kappa, dtype=float)[interval]
+    psi = theta + k * theta * (1.0 - theta)  # sdd = a_i + (a_i+1 - a_i) psi(theta)
+    dpsi = 1.0 + k * (1.0 - 2.0 * theta)
+    big_p = 0.5 * theta**2 + k * (0.5 * theta**2 - theta**3 / 3.0)  # the integral of psi
     xa = lambda i: i  # noqa: E731  (column of x_i)
     aa = lambda i: n + 1 + i  # noqa: E731  (column of a_i)
     cols = np.column_stack([xa(interval), aa(interval), aa(interval + 1)])
-    xd = np.column_stack([np.ones_like(d), 2.0 * d - d * d / span, d * d / span])
-    sdd = np.column_stack([np.zeros_like(d), 1.0 - theta, theta])
-    e = np.column_stack([np.zeros_like(d), -np.ones_like(d) / span, np.ones_like(d) / span])
+    d = theta * span
+    xd = np.column_stack([np.ones_like(d), 2.0 * span * (theta - big_p), 2.0 * span * big_p])
+    sdd = np.column_stack([np.zeros_like(d), 1.0 - psi, psi])
+    e = np.column_stack([np.zeros_like(d), -dpsi / span, dpsi / span])
     s, x, sq = sdd.copy(), xd.copy(), xd.copy()
     one = np.ones_like(d)
     is_rest = np.zeros(len(d), dtype=bool)
@@ -213,9 +225,11 @@ class _Program:
     near their bounds, the trust-bound sigma rows' coefficients and bounds, the end columns and the
     objective. ``upper(s)`` is the jerk-free optimum's x (the first trust bound and tangent points)."""
 
-    def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool], upper):
+    def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool], upper,
+                 kappa: np.ndarray | None = None):
         n = len(grid) - 1
         self.jp, self.grid, self.n, self.rest, self.limits = jp, grid, n, rest, limits
+        self.kappa = np.zeros(n) if kappa is None else np.asarray(kappa, dtype=float)
         self.upper = upper
         self.upper_grid = np.asarray(upper(grid), dtype=float)
         self.spans = np.diff(grid)
@@ -236,7 +250,7 @@ class _Program:
     def add_samples(self, interval: np.ndarray, theta: np.ndarray) -> None:
         """Impose every limit at more points (``theta`` of ``interval``): the refinement's cuts."""
         jp, grid, limits, lp = self.jp, self.grid, self.limits, self.lp
-        sm = _samples(grid, interval, theta, self.rest)
+        sm = _samples(grid, interval, theta, self.rest, self.kappa)
         q, dq, ddq, dddq = jp.sample3(sm.where)
         shrink = 1.0 - MARGIN
         # Convex rows p x(s) + q sdd(s) + r <= lim, at the samples that are not a gridpoint already
@@ -357,7 +371,8 @@ class _Program:
         return any(len(b.mixed) for b in self.blocks)
 
     def _equalities(self):
-        """``x_i+1 - x_i - D (a_i + a_i+1) = 0`` on the linear intervals; the rest intervals tie the
+        """``x_i+1 - x_i - D (a_i + a_i+1) - kappa_i D (a_i+1 - a_i) / 3 = 0`` on the shaped
+        intervals (the integral of sdd, :func:`_shape`); the rest intervals tie the
         end's ``a`` to ``x``: ``a_1 = 2 x_1 / (3 D)`` (``a_N-1 = -2 x_N-1 / (3 D)``)."""
         n = self.n
         rows, cols, vals, count = [], [], [], 0
@@ -369,9 +384,10 @@ class _Program:
                 cols += [n + 1 + k, k]
                 vals += [1.0, -sign * 2.0 / (3.0 * span)]
             else:
+                k3 = float(self.kappa[i]) / 3.0
                 rows += [count] * 4
                 cols += [i + 1, i, n + 1 + i, n + 2 + i]
-                vals += [1.0, -1.0, -span, -span]
+                vals += [1.0, -1.0, -span * (1.0 - k3), -span * (1.0 + k3)]
             count += 1
         return sparse.csr_matrix((vals, (rows, cols)), shape=(count, self.nvar)), np.zeros(count)
 
@@ -438,7 +454,7 @@ class _Program:
             n = self.n
             inner = np.array([i for i in range(n) if not ((i == 0 and self.rest[0]) or (i == n - 1 and self.rest[1]))])
             theta = np.concatenate([0.5 * GAUSS_T**2, 1.0 - 0.5 * GAUSS_T**2])
-            sm = _samples(self.grid, np.repeat(inner, len(theta)), np.tile(theta, len(inner)), self.rest)
+            sm = _samples(self.grid, np.repeat(inner, len(theta)), np.tile(theta, len(inner)), self.rest, self.kappa)
             weight = np.tile(np.concatenate([GAUSS_W * GAUSS_T, GAUSS_W * GAUSS_T]), len(inner))
             weight = weight * np.repeat(self.spans[inner], len(theta))  # 2 (D / 2) W t per node
             self._period_nodes = (sm, weight)
@@ -461,32 +477,46 @@ class _Program:
             x[0] = 0.0
         if self.rest[1]:
             x[-1] = 0.0
-        w = np.diff(a) / np.diff(self.grid)
+        span = np.diff(self.grid)
+        w = np.diff(a) / span
+        v = -self.kappa * np.diff(a) / span**2  # sdd = u + w t + v (t^2 - D^2 / 12), t from the middle
+        for i, end in ((0, 0), (n - 1, 1)):
+            if self.rest[end]:
+                v[i] = 0.0
         return OptimalProfile(tuple(self.grid.tolist()), tuple(x.tolist()), elapsed, limits, tuple(w.tolist()),
-                              rest_ends=self.rest)
+                              rest_ends=self.rest, v=tuple(v.tolist()))
 
 
-#: At a rest end the grid is graded geometrically, from GRADING_SMALLEST of an interval up to a
-#: whole one, each piece GRADING_RATIO times the last: the constant-jerk start covers only the
-#: smallest piece, and after it sdd (~ s^(1/3) under constant jerk) is linear in s on pieces
-#: short against their distance from the end.
+#: At a rest end the grid is graded geometrically, from GRADING_SMALLEST of an interval D, each
+#: interval ``1 + GRADING_SCALE / sqrt(N)`` times the last (1.25 at the default 100 intervals)
+#: until it reaches D: from rest sd grows as s^(2/3) under a jerk limit, and a shaped interval
+#: (:func:`_shape`) follows it the better the closer its ends' sd are. On the jerk-limited arc the
+#: period's excess over the closed form halves from N = 100 to 400 (1.6e-4, 0.8e-4).
 GRADING_SMALLEST = 2.0**-12
-GRADING_RATIO = 1.25
+GRADING_SCALE = 2.5
 
 
 def _graded_grid(s_range, intervals: int, rest: tuple[bool, bool]) -> np.ndarray:
-    """``intervals`` equal intervals, the first (last) one at a rest end graded geometrically."""
+    """``intervals`` equal intervals, graded geometrically at a rest end: gridpoints at distances
+    ``D GRADING_SMALLEST r^k`` from it (``r = 1 + GRADING_SCALE / sqrt(intervals)``) until their
+    spacing reaches ``D``, then the equal intervals."""
     grid = np.linspace(s_range[0], s_range[1], intervals + 1)
     span = grid[1] - grid[0]
-    count = int(math.ceil(math.log(1.0 / GRADING_SMALLEST) / math.log(GRADING_RATIO)))
-    pieces = span * GRADING_SMALLEST * GRADING_RATIO ** np.arange(count)  # distances from the end
-    pieces = pieces[pieces < span * (1.0 - 0.5 * (1.0 - 1.0 / GRADING_RATIO))]
-    parts = [grid]
+    ratio = 1.0 + GRADING_SCALE / math.sqrt(intervals)
+    reach = span / (1.0 - 1.0 / ratio)  # the distance where the spacing reaches D
+    count = int(math.ceil(math.log(reach / (span * GRADING_SMALLEST)) / math.log(ratio)))
+    pieces = span * GRADING_SMALLEST * ratio ** np.arange(count)  # distances from the end
+    pieces = pieces[pieces < 0.5 * (s_range[1] - s_range[0])]
+    keep = np.ones(len(grid), dtype=bool)
+    parts = []
     if rest[0]:
         parts.append(grid[0] + pieces)
+        keep &= grid - grid[0] >= reach - 0.5 * span
     if rest[1]:
         parts.append(grid[-1] - pieces)
-    return np.unique(np.concatenate(parts))
+        keep &= grid[-1] - grid >= reach - 0.5 * span
+    keep[[0, -1]] = True
+    return np.unique(np.concatenate([grid[keep], *parts]))
 
 
 def _time_weights(grid: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -556,22 +586,125 @@ def solve(
     def upper(s):  # no feasible profile is faster than the jerk-free optimum, anywhere
         return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
 
-    program = _Program(jp, grid, subdivisions, limits, (rest0, rest1), upper)
+    kappa, rounds, asked = _shape(base, grid, (rest0, rest1)), [], (x0, x1)
+    for round_ in range(SHAPE_ROUNDS + 1):
+        program = _Program(jp, grid, subdivisions, limits, (rest0, rest1), upper, kappa)
+        if "boundary" in (start, end):  # the largest feasible end velocity of this discretisation
+            x0, x1 = _boundary_ends(program, grid, asked, start, end, base)
+        best, best_t, trust = _sequence(program, grid, base, (x0, x1))
+        if best is None:
+            if rounds:
+                break  # a shape that admits no profile (not expected from a feasible one): keep the last
+            raise _infeasible(program, grid, x0, x1)
+        # "boundary" ends: the largest end velocity first, then the shortest period.
+        reach = (x0 if start == "boundary" else 0.0) + (x1 if end == "boundary" else 0.0)
+        rounds.append((-reach, best_t, program, best, trust, (x0, x1), grid))
+        _log.debug("jerk round %d on %d intervals: %.7f s", round_, len(grid) - 1, best_t)
+        last = program.profile(best, limits)
+        if round_ == SPLIT_ROUND:
+            grid = _split_at_switches(jp, last, limits, grid, (rest0, rest1))
+        kappa = _shape(last, grid, (rest0, rest1))
+    _, _, program, best, trust, ends, grid = min(rounds, key=lambda r: r[:2])
+    best = _refine(jp, program, best, trust, grid, limits, ends)
+    return program.profile(best, limits, time.perf_counter() - t0)
+
+
+#: Solves after the first, each with every interval's sdd shaped by the last solution
+#: (:func:`_shape`; the first is shaped by the jerk-free optimum); after round
+#: :data:`SPLIT_ROUND` the intervals where the binding limit changes are split
+#: (:func:`_split_at_switches`). On the jerk-limited arc (100 intervals) the shape takes the
+#: period from 3.7e-3 above its closed form to 3.8e-4, the split to 1.6e-4; more rounds gain
+#: under 1e-7.
+SHAPE_ROUNDS = 1
+SPLIT_ROUND = 0
+
+
+def _shape(profile: OptimalProfile, grid: np.ndarray, rest: tuple[bool, bool]) -> np.ndarray:
+    """Each interval's shape ``kappa`` for ``sdd = a_i + (a_i+1 - a_i) psi``, ``psi(theta) = theta
+    + kappa theta (1 - theta)``: ``psi'`` falls from ``1 + kappa`` to ``1 - kappa`` across the
+    interval, in the ratio ``sd_i / sd_i+1`` of ``profile``, so that the path jerk ``sd dsdd/ds``
+    is constant across it where sd varies as there. With sdd linear in s (kappa = 0) a jerk limit
+    binds only where sd is largest, at one end: from rest, where sd grows as s^(2/3), a uniform
+    grid gives away a share of the jerk that grows as the intervals shrink against the distance
+    from rest, and the period rose with N."""
+    root = np.asarray(profile(grid), dtype=float)
+    total = root[:-1] + root[1:]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        kappa = np.where(total > 0.0, (root[1:] - root[:-1]) / total, 0.0)
+    if rest[0]:
+        kappa[0] = 0.0
+    if rest[1]:
+        kappa[-1] = 0.0
+    return np.clip(kappa, -SHAPE_MAX, SHAPE_MAX)
+
+
+#: Points per interval where :func:`_split_at_switches` reads which limit binds, the ratio from
+#: which one does, and the pieces a switching interval is cut into.
+SWITCH_POINTS = 8
+SWITCH_TIGHT = 0.995
+SWITCH_PIECES = 4
+
+
+def _split_at_switches(jp: JointPath, profile: OptimalProfile, limits: PathLimits, grid: np.ndarray,
+                       rest: tuple[bool, bool]) -> np.ndarray:
+    """``grid`` with the intervals where the binding limit family changes (velocity, acceleration,
+    torque, tool, jerk, torque rate; through a stretch where none binds, or directly) cut into
+    :data:`SWITCH_PIECES`, and their neighbours too. A corner of sdd (jerk giving way to the
+    acceleration limit) inside an interval leaves a stretch below every limit, and the speed lost
+    there is lost for the whole phase that follows."""
+    from irb140.planning.topp.limit_ratios import ratio_table
+
+    n = len(grid) - 1
+    points = np.linspace(grid[:-1], grid[1:], SWITCH_POINTS + 1)[:-1].T.ravel()
+    names, table = ratio_table(jp, profile, limits, points)
+    families = sorted({name.rstrip(" 0123456789") for name in names})
+    ratio = np.zeros((len(families), len(points)))
+    for name, row in zip(names, table):
+        k = families.index(name.rstrip(" 0123456789"))
+        ratio[k] = np.maximum(ratio[k], row)
+    label = np.where(ratio.max(axis=0) >= SWITCH_TIGHT, ratio.argmax(axis=0), -1)
+    marked = np.zeros(n, dtype=bool)
+    bound = np.flatnonzero(label >= 0)
+    for a, b in zip(bound[:-1], bound[1:]):
+        if label[a] != label[b]:  # a switch between samples a and b (through none where b > a + 1)
+            lo, hi = a // SWITCH_POINTS, b // SWITCH_POINTS
+            marked[max(lo - 1, 0):min(hi + 2, n)] = True
+    if rest[0]:
+        marked[0] = False
+    if rest[1]:
+        marked[-1] = False
+    if not marked.any():
+        return grid
+    cuts = [np.linspace(grid[i], grid[i + 1], SWITCH_PIECES + 1)[1:-1] for i in np.flatnonzero(marked)]
+    return np.unique(np.concatenate([grid, *cuts]))
+
+
+#: The largest |kappa|: psi stays increasing (psi' >= 1 - SHAPE_MAX > 0).
+SHAPE_MAX = 0.9
+
+
+def _boundary_ends(program, grid, ends, start, end, base):
+    """"boundary" ends: the largest feasible end velocity (the jerk-free one may not be, under jerk limits)."""
+    x0, x1 = ends
     weights = _time_weights(grid, np.asarray(base(grid)) ** 2)
+    if program.solve(_Trust(), weights, (x0, x1)) is not None:
+        return x0, x1
+    return (_largest(program, grid, 0, (x0, x1)) if start == "boundary" else x0,
+            _largest(program, grid, 1, (x0, x1)) if end == "boundary" else x1)
+
+
+def _sequence(program: _Program, grid: np.ndarray, base, ends):
+    """The sequence of linear programs from the jerk-free optimum: the shortest iterate, its
+    period and trust region; ``(None, inf, None)`` when the first program is infeasible."""
     first = _Trust()
-    z = program.solve(first, weights, (x0, x1))
-    if z is None and "boundary" in (start, end):
-        # "boundary": the largest feasible end velocity (the jerk-free one may not be, under jerk limits).
-        x0, x1 = (_largest(program, grid, 0, (x0, x1)) if start == "boundary" else x0,
-                  _largest(program, grid, 1, (x0, x1)) if end == "boundary" else x1)
-        z = program.solve(first, weights, (x0, x1))
+    z = program.solve(first, _time_weights(grid, np.asarray(base(grid)) ** 2), ends)
     if z is None:
-        raise _infeasible(program, grid, x0, x1)
+        return None, math.inf, None
     best, best_t, trust = z, program.period(z), first
     delta, programs = TRUST_START, 1
     while delta >= TRUST_END and programs < MAX_PROGRAMS:
         around = _Trust(best, delta)
-        trial = program.solve(around, _time_weights(grid, best[: len(grid)]), (x0, x1))
+        trial = program.solve(around, _time_weights(grid, best[: len(grid)]), ends)
         programs += 1
         period = math.inf if trial is None else program.period(trial)
         if period < best_t:
@@ -582,8 +715,7 @@ def solve(
             if not program.has_mixed:
                 break  # the tangent rows are exact at the iterate: converged
         delta *= TRUST_SHRINK
-    best = _refine(jp, program, best, trust, grid, limits, (x0, x1))
-    return program.profile(best, limits, time.perf_counter() - t0)
+    return best, best_t, trust
 
 
 def _refine(jp, program: _Program, z, trust: _Trust, grid, limits, ends):
@@ -614,6 +746,10 @@ def _refine(jp, program: _Program, z, trust: _Trust, grid, limits, ends):
         if trial is None:
             break
         z = trial
+    if worst <= 1.0:  # inside every bound, only not yet by the planning margin's tenth
+        _log.debug("jerk-limited profile: a limit within %.2g of its bound after %d refinements", 1.0 - worst,
+                   REFINEMENTS)
+        return z
     _log.warning("jerk-limited profile: a limit still exceeds its bound by %.2g between samples after %d "
                  "refinements (plan on more intervals)", worst - 1.0, REFINEMENTS)
     return z

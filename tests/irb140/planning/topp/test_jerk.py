@@ -52,8 +52,9 @@ def test_the_seven_phase_closed_form_where_phi_is_linear(arc, j_max):
     exact = seven_phase_time(5.0, v, a, j_max)
     limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
     prof = jerk.solve(arc, ARC.s_range, limits)
-    # Never faster than the optimum; the discretisation gives away well under 1 %.
-    assert exact * (1.0 - 1e-6) <= prof.period() <= exact * 1.01
+    # Never faster than the optimum; the discretisation (and the 1e-4 planning margin) gives away
+    # under 5e-4 on the default grid (3.7e-3 with sdd linear in s on every interval, issue 29).
+    assert exact * (1.0 - 1e-6) <= prof.period() <= exact * 1.0005
     s = np.linspace(-2.5, 2.5, 50001)
     ratios = joint_ratios(arc, prof, limits, s)
     assert max(float(v.max()) for v in ratios.values()) <= 1.0
@@ -62,12 +63,28 @@ def test_the_seven_phase_closed_form_where_phi_is_linear(arc, j_max):
     assert prof(-2.5) == 0.0 and prof.acceleration(-2.5) == 0.0 and prof.acceleration(2.5) == 0.0
 
 
-def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_faster(arc):
-    """The same discretisation (x and sdd at gridpoints, sdd linear in s), the exact constraint
-    |sqrt(x) sdd'| <= j at the samples, solved by SLSQP from our solution and from a slow start."""
+def test_the_seven_phase_closed_form_is_approached_as_the_grid_is_refined(arc):
+    """The excess over the closed form falls with N (it rose, 3.7e-3 to 4.8e-3 from 100 to 800
+    intervals, with sdd linear in s); under 2e-4 at 400 intervals."""
+    v, a, j_max = QD_MAX[0], 20.0, 200.0
+    exact = seven_phase_time(5.0, v, a, j_max)
+    limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
+    excess = [jerk.solve(arc, ARC.s_range, limits, intervals=n).period() / exact - 1.0 for n in (100, 200, 400)]
+    assert all(0.0 < later < earlier for earlier, later in zip(excess, excess[1:])), excess
+    assert excess[-1] <= 2e-4, excess
+
+
+def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_faster(arc, monkeypatch):
+    """The same discretisation (x and sdd at gridpoints, sdd linear in s: the planner's sequence
+    of programs with its shapes and splits switched off), the exact constraint |sqrt(x) sdd'| <= j
+    at the samples, solved by SLSQP from our solution and from a slow start."""
     n, m, v, a, j_max, ends = 12, 2, QD_MAX[0], 20.0, 100.0, 1.0
     limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
+    shaped = jerk.solve(arc, ARC.s_range, limits, start=ends, end=ends, intervals=n, subdivisions=m)
+    monkeypatch.setattr(jerk, "_shape", lambda profile, grid, rest: np.zeros(len(grid) - 1))
+    monkeypatch.setattr(jerk, "_split_at_switches", lambda jp, profile, limits, grid, rest: grid)
     ours = jerk.solve(arc, ARC.s_range, limits, start=ends, end=ends, intervals=n, subdivisions=m)
+    assert shaped.period() <= ours.period()  # shaped and split, never slower
     grid = np.linspace(*ARC.s_range, n + 1)
     assert np.allclose(ours.grid, grid)
     span = grid[1] - grid[0]
@@ -180,12 +197,17 @@ def test_a_too_fast_end_velocity_is_refused_with_the_largest_feasible():
     # From rest under a 30 rad/s^3 jerk limit the short line cannot reach the jerk-free boundary velocity.
     limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(30.0,) * 3)
     path = JointPath(RobotParameters(), preset("sl"))
-    with pytest.raises(InfeasibleError, match=r"end velocity 1 is infeasible .* the largest feasible is 0\.82"):
+    with pytest.raises(InfeasibleError, match=r"end velocity 1 is infeasible .* the largest feasible is 0\.8") as refused:
         jerk.solve(path, preset("sl").s_range, limits, start="zero", end=1.0)
-    # "boundary" is the largest feasible end under the jerk limit, below the jerk-free one.
+    largest = float(str(refused.value).rsplit(" ", 1)[-1])
+    # "boundary" is the largest feasible end under the jerk limit (the refusal's number), below
+    # the jerk-free one; a finer grid reaches a little higher (0.830, 0.833, 0.834 on 50-200).
     prof = jerk.solve(path, preset("sl").s_range, limits, start="zero", end="boundary")
     free = solve(path, preset("sl").s_range, limits.second_order(), start="zero", end="boundary")
-    assert 0.815 < prof(prof.s_end) < 0.825 < 1.25 < free(free.s_end)
+    assert prof(prof.s_end) == pytest.approx(largest, rel=2e-3)
+    assert 0.8 < prof(prof.s_end) < 0.85 < 1.25 < free(free.s_end)
+    coarse = jerk.solve(path, preset("sl").s_range, limits, start="zero", end="boundary", intervals=50)
+    assert coarse(coarse.s_end) < prof(prof.s_end)
     s = np.linspace(*preset("sl").s_range, 100 * (len(prof.grid) - 1) + 1)
     assert max(constraint_ratios(path, prof, limits, s).values()) <= 1.0
 
