@@ -94,20 +94,30 @@ def toppra_path(jp, s_range, cache: dict | None = None):
     return Path()
 
 
-def toppra_constraints(limits: PathLimits) -> list:
-    """Our limits as toppra constraints (torques rigid-body: toppra has no viscous friction)."""
+def toppra_constraints(limits: PathLimits, scheme: str = "default") -> list:
+    """Our limits as toppra constraints (torques rigid-body: toppra has no viscous friction).
+
+    ``scheme``: "default" keeps toppra's own discretisation of each constraint (interpolation for
+    joint accelerations, collocation for torques); "interpolation" or "collocation" sets it on both.
+    """
     import toppra.constraint
 
+    kinds = {"interpolation": toppra.constraint.DiscretizationType.Interpolation,
+             "collocation": toppra.constraint.DiscretizationType.Collocation}
     out = [toppra.constraint.JointVelocityConstraint(np.column_stack([-np.array(limits.qd_max), limits.qd_max]))]
+    second = []
     if limits.qdd_max is not None:
         a = np.array(limits.qdd_max)
-        out.append(toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
+        second.append(toppra.constraint.JointAccelerationConstraint(np.column_stack([-a, a])))
     if limits.tau_max is not None:
         robot = IRB140()
         t = np.array(limits.tau_max)
-        out.append(toppra.constraint.JointTorqueConstraint(
+        second.append(toppra.constraint.JointTorqueConstraint(
             lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
-    return out
+    if scheme != "default":
+        for c in second:
+            c.set_discretization_type(kinds[scheme])
+    return out + second
 
 
 def toppra_run(jp, s_range, limits: PathLimits, gridpoints: int | None, sd_start: float = 0.0):

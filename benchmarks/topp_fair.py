@@ -20,6 +20,10 @@ For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque li
   finer grid (our guarantee), on 200, 800 and 3200 intervals, and the ratio of its time to a 1e-4
   error to ours (a lower bound where it does not get there by 3200).
 
+toppra runs with each of its discretisations (:data:`SCHEMES`): its defaults (joint accelerations
+interpolated, torques collocated) and its documented interpolation scheme on every second-order
+constraint, which reaches a given accuracy on far fewer gridpoints under torque limits.
+
 Times are the best of ``--repeat`` runs on this machine. toppra is optional (``pip install -e
 ".[bench]"``); without it only our numbers are printed.
 
@@ -88,15 +92,15 @@ def ours(jp, s_range, limits, intervals, pre: bool, repeat: int):
     return best_time(lambda: solve(path, s_range, limits, "zero", "zero", intervals=intervals), repeat)
 
 
-def toppra_default_grid(jp, s_range, limits) -> np.ndarray:
+def toppra_default_grid(jp, s_range, limits, scheme: str) -> np.ndarray:
     """The grid toppra proposes for this path (computed once, outside any timing)."""
     import toppra.algorithm
 
-    algo = toppra.algorithm.TOPPRA(toppra_constraints(limits), toppra_path(jp, s_range, None))
+    algo = toppra.algorithm.TOPPRA(toppra_constraints(limits, scheme), toppra_path(jp, s_range, None))
     return np.asarray(algo.problem_data.gridpoints, dtype=float)
 
 
-def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int):
+def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int, scheme: str = "default"):
     """toppra's profile (an OptimalProfile) and its time; ``grid`` None: its own proposal, timed."""
     import toppra.algorithm
 
@@ -107,7 +111,8 @@ def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int):
         cache = {g.tobytes(): (q, dq, ddq)}
 
     def run():
-        algo = toppra.algorithm.TOPPRA(toppra_constraints(limits), toppra_path(jp, s_range, cache), gridpoints=grid)
+        algo = toppra.algorithm.TOPPRA(toppra_constraints(limits, scheme), toppra_path(jp, s_range, cache),
+                                       gridpoints=grid)
         _, sd, _ = algo.compute_parameterization(0.0, 0.0)
         if sd is None:
             return None
@@ -116,7 +121,7 @@ def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int):
     return best_time(run, repeat)
 
 
-def toppra_held(jp, s_range, limits, n: int, repeat: int):
+def toppra_held(jp, s_range, limits, n: int, repeat: int, scheme: str):
     """toppra on ``n`` intervals with every limit shrunk until its profile holds the true limits on
     a grid 100 times finer (offset from its gridpoints): what it takes for toppra to give our
     guarantee. ``(profile, time of the last solve, shrink)``; the shrink is found by at most
@@ -128,7 +133,7 @@ def toppra_held(jp, s_range, limits, n: int, repeat: int):
             limits, qd_max=tuple(v * shrink for v in limits.qd_max),
             qdd_max=None if limits.qdd_max is None else tuple(v * shrink for v in limits.qdd_max),
             tau_max=None if limits.tau_max is None else tuple(v * shrink for v in limits.tau_max))
-        prof, t = toppra_solve(jp, s_range, scaled, grid, True, repeat)
+        prof, t = toppra_solve(jp, s_range, scaled, grid, True, repeat, scheme)
         ratio = worst(jp, prof, limits, 100, 0.37)
         if ratio <= 1.0:
             break
@@ -152,6 +157,17 @@ def at_accuracy(points: list[tuple[float, float]], target: float) -> float:
     return math.nan
 
 
+#: toppra's discretisations: its defaults (joint accelerations interpolated, torques collocated)
+#: and its documented interpolation scheme on every second-order constraint.
+SCHEMES = ("default", "interpolation")
+
+
+def _reach(points) -> str:
+    """The time to a 1e-4 period error, printed."""
+    value = at_accuracy(points, 1e-4)
+    return "not reached" if math.isnan(value) else f"{value * 1e3:.1f} ms"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="timing runs, the best is kept")
@@ -161,117 +177,111 @@ def main() -> int:
     try:
         import toppra  # noqa: F401
 
-        have_toppra = True
+        schemes = SCHEMES
     except ImportError:
-        have_toppra = False
+        schemes = ()
         print("toppra not installed: printing our numbers only")
     robot = IRB140()
-    curves = {}
-    print("converged period: Richardson 2 T(8000) - T(4000) of ours (toppra's the same way, where it runs)")
+    paths = {label: JointPath(robot.params, preset(name)) for label, (name, _, _) in CASES.items()}
+    print("converged period: Richardson 2 T(8000) - T(4000) of ours (toppra's the same way, default scheme)")
     print(f"  {'case':10s} {'ours T_ref (s)':>15s} {'toppra T_ref (s)':>17s} {'rel. diff':>10s}")
     refs = {}
-    for label, (name, rng, limits) in CASES.items():
-        jp = JointPath(robot.params, preset(name))
+    for label, (_, rng, limits) in CASES.items():
+        jp = paths[label]
         t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
         refs[label] = 2.0 * t8 - t4
         line = f"  {label:10s} {refs[label]:15.9f}"
-        if have_toppra:
+        if schemes:
             p4, p8 = (toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)[0].period() for n in (4000, 8000))
             tref = 2.0 * p8 - p4
             line += f" {tref:17.9f} {tref / refs[label] - 1:+10.1e}"
         print(line)
 
-    goals: list[str] = []  # the issue's goals, printed at the end
-    print("\nat each planner's default: period error vs the converged period, compute time (ms) on the same "
+    goals: list[str] = []  # the issues' goals, printed at the end
+    print("\nours at its default: period error vs the converged period, compute time (ms) on the same "
           "pre-evaluated path and for the whole planning")
-    header = f"  {'case':10s} {'ours err':>9s} {'worst':>9s} {'pre ms':>7s} {'whole ms':>8s}"
-    if have_toppra:
-        header += (f" {'tp grid':>7s} {'tp err':>9s} {'tp worst':>9s} {'pre ms':>7s} {'whole ms':>8s} {'pre ratio':>9s} "
-                   f"{'whole ratio':>11s} {'err ratio':>9s}")
-    print(header)
-    for label, (name, rng, limits) in CASES.items():
-        jp = JointPath(robot.params, preset(name))
+    print(f"  {'case':10s} {'ours err':>9s} {'worst':>9s} {'pre ms':>7s} {'whole ms':>8s}")
+    default = {}
+    for label, (_, rng, limits) in CASES.items():
+        jp = paths[label]
         prof, t_pre = ours(jp, rng, limits, DEFAULT_INTERVALS, True, args.repeat)
         _, t_whole = ours(jp, rng, limits, DEFAULT_INTERVALS, False, args.repeat)
         err = prof.period() / refs[label] - 1
-        line = f"  {label:10s} {err:9.2e} {worst(jp, prof, limits, 100):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}"
-        if have_toppra:
-            grid = toppra_default_grid(jp, rng, limits)
-            tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, args.repeat)
-            _, tp_whole = toppra_solve(jp, rng, limits, None, False, args.repeat)
-            tp_err = tp.period() / refs[label] - 1
-            line += (f" {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} {tp_whole * 1e3:8.2f} "
-                     f"{t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}")
-            goals.append(f"  {label}: compute time at the defaults <= toppra's (pre-evaluated): "
-                         f"{'met' if t_pre <= tp_pre else 'NOT met'} ({t_pre / tp_pre:.2f})")
+        default[label] = (err, t_pre, t_whole)
+        print(f"  {label:10s} {err:9.2e} {worst(jp, prof, limits, 100):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}")
         goals.append(f"  {label}: default plan within 1e-4 of the converged period: {'met' if abs(err) <= 1e-4 else 'NOT met'}"
                      f" ({err:+.1e})")
-        print(line)
 
-    print("\nsweep over grid intervals N (pre-evaluated path): period error and compute time (ms)")
-    for label, (name, rng, limits) in CASES.items():
-        jp = JointPath(robot.params, preset(name))
-        mine, theirs = [], []
-        cells = []
+    print("\nours, sweep over grid intervals N (pre-evaluated path): period error and compute time (ms)")
+    curves = {}
+    for label, (_, rng, limits) in CASES.items():
+        jp = paths[label]
+        mine = []
         for n in SWEEP:
             prof, t = ours(jp, rng, limits, n, True, max(1, args.repeat // 2))
             mine.append((t, abs(prof.period() / refs[label] - 1)))
-            cell = f"N={n}: ours {mine[-1][1]:.1e} in {t * 1e3:.1f}"
-            if have_toppra:
-                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, max(1, args.repeat // 2))
-                theirs.append((tt, abs(tp.period() / refs[label] - 1)))
-                cell += f", toppra {theirs[-1][1]:.1e} in {tt * 1e3:.1f}"
-            cells.append(cell)
-        curves[label] = (mine, theirs)
-        print(f"  {label}: " + "; ".join(cells))
-        def reach(points):
-            value = at_accuracy(points, 1e-4)
-            return "not reached" if math.isnan(value) else f"{value * 1e3:.1f} ms"
-
         n = SWEEP[0]
         while min(e for _, e in mine) <= 1e-4 and math.isnan(at_accuracy(mine, 1e-4)) and n > OURS_BELOW:
             # Already within 1e-4 on the sweep's coarsest grid: ours on coarser grids, to bracket it.
             n //= 2
             prof, t = ours(jp, rng, limits, n, True, args.repeat)
             mine.insert(0, (t, abs(prof.period() / refs[label] - 1)))  # the curve in the order of N
-            print(f"    ours N={n}: {mine[0][1]:.1e} in {t * 1e3:.1f} ms")
-        if have_toppra and math.isnan(at_accuracy(theirs, 1e-4)):
-            # Beyond the sweep, toppra alone until it reaches 1e-4 (it is first order: about C / N).
-            n = SWEEP[-1]
-            while math.isnan(at_accuracy(theirs, 1e-4)) and n < TOPPRA_BEYOND:
-                n *= 2
-                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)
-                theirs.append((tt, abs(tp.period() / refs[label] - 1)))
-                print(f"    toppra N={n}: {theirs[-1][1]:.1e} in {tt * 1e3:.1f} ms")
-        line = f"    time to a 1e-4 period error: ours {reach(mine)}"
-        if have_toppra:
-            line += f", toppra {reach(theirs)}"
-            ratio = at_accuracy(theirs, 1e-4) / at_accuracy(mine, 1e-4)
-            if math.isfinite(ratio):
-                line += f", ratio toppra / ours {ratio:.2f}"
-            goals.append(f"  {label}: >= 10x toppra's speed at a 1e-4 error: "
-                         f"{'met' if ratio >= 10.0 else 'NOT met'} ({ratio:.2f})")
-        print(line)
+        curves[label] = (mine, {})
+        cells = [f"{e:.1e} in {t * 1e3:.1f}" for t, e in mine]
+        print(f"  {label}: " + "; ".join(cells) + f"; 1e-4 in {_reach(mine)}")
 
-    if have_toppra:
-        print("\nlimits held: toppra with its limits shrunk until its profile holds them on a grid 100x finer "
-              "(what our plans guarantee), pre-evaluated path: period error and compute time (ms)")
-        for label, (name, rng, limits) in CASES.items():
-            jp = JointPath(robot.params, preset(name))
+    for scheme in schemes:
+        print(f"\n== toppra, {scheme} scheme ==")
+        print("at its default grid (its own proposal): period error, compute time (ms), ratios ours / toppra")
+        print(f"  {'case':10s} {'tp grid':>7s} {'tp err':>9s} {'tp worst':>9s} {'pre ms':>7s} {'whole ms':>8s} "
+              f"{'pre ratio':>9s} {'whole ratio':>11s} {'err ratio':>9s}")
+        for label, (_, rng, limits) in CASES.items():
+            jp = paths[label]
+            err, t_pre, t_whole = default[label]
+            grid = toppra_default_grid(jp, rng, limits, scheme)
+            tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, args.repeat, scheme)
+            _, tp_whole = toppra_solve(jp, rng, limits, None, False, args.repeat, scheme)
+            tp_err = tp.period() / refs[label] - 1
+            print(f"  {label:10s} {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} "
+                  f"{tp_whole * 1e3:8.2f} {t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}")
+        print("sweep over N (pre-evaluated path, its limits at its gridpoints only): period error, compute time (ms)")
+        for label, (_, rng, limits) in CASES.items():
+            jp = paths[label]
+            theirs = []
+            n = SWEEP[0]
+            for n in SWEEP:
+                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, max(1, args.repeat // 2), scheme)
+                theirs.append((tt, abs(tp.period() / refs[label] - 1)))
+            while math.isnan(at_accuracy(theirs, 1e-4)) and n < TOPPRA_BEYOND:
+                n *= 2  # beyond the sweep until it reaches 1e-4 (it is first order: about C / N)
+                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1, scheme)
+                theirs.append((tt, abs(tp.period() / refs[label] - 1)))
+            curves[label][1][scheme] = theirs
+            ratio = at_accuracy(theirs, 1e-4) / at_accuracy(curves[label][0], 1e-4)
+            cells = [f"{e:.1e} in {t * 1e3:.1f}" for t, e in theirs]
+            print(f"  {label}: " + "; ".join(cells) + f"; 1e-4 in {_reach(theirs)}, ratio toppra / ours {ratio:.2f}")
+        print("limits held: its limits shrunk until its profile holds them on a grid 100x finer (what our plans "
+              "guarantee): period error and compute time (ms)")
+        for label, (_, rng, limits) in CASES.items():
+            jp = paths[label]
             held, cells = [], []
             for n in HELD_SWEEP:
-                tp, tt, shrink = toppra_held(jp, rng, limits, n, max(1, args.repeat // 2))
+                tp, tt, shrink = toppra_held(jp, rng, limits, n, max(1, args.repeat // 2), scheme)
                 held.append((tt, abs(tp.period() / refs[label] - 1)))
                 cells.append(f"N={n}: {held[-1][1]:.1e} in {tt * 1e3:.1f} (limits x {shrink:.5f})")
             mine_t = at_accuracy(curves[label][0], 1e-4)
             value = at_accuracy(held, 1e-4)
             if math.isfinite(value):
                 tail = f"1e-4 in {value * 1e3:.1f} ms, ratio toppra / ours {value / mine_t:.1f}"
+                ratio = value / mine_t
             else:  # its time only grows with N: the time at the last grid bounds the ratio from below
                 tail = f"1e-4 not reached by N={HELD_SWEEP[-1]}: ratio toppra / ours > {held[-1][0] / mine_t:.1f}"
+                ratio = held[-1][0] / mine_t
             print(f"  {label}: " + "; ".join(cells) + f"; {tail}")
+            goals.append(f"  {label}, toppra {scheme}: >= 10x toppra's time to a 1e-4 error with every limit held: "
+                         f"{'met' if ratio >= 10.0 else 'NOT met'} ({ratio:.1f})")
 
-    print("\ngoals (issue 13):")
+    print("\ngoals (issues 13, 29):")
     print("\n".join(goals))
 
     import matplotlib
@@ -283,8 +293,9 @@ def main() -> int:
     fig, axes = plt.subplots(1, len(curves), figsize=(4.2 * len(curves), 3.8), squeeze=False)
     for ax, (label, (mine, theirs)) in zip(axes[0], curves.items()):
         ax.loglog([t * 1e3 for t, _ in mine], [e for _, e in mine], "o-", color="tab:red", label="ours")
-        if theirs:
-            ax.loglog([t * 1e3 for t, _ in theirs], [e for _, e in theirs], "s--", color="0.3", label="toppra")
+        for (scheme, points), style in zip(theirs.items(), ("s--", "^:")):
+            ax.loglog([t * 1e3 for t, _ in points], [e for _, e in points], style, color="0.3",
+                      label=f"toppra, {scheme}")
         ax.axhline(1e-4, color="0.6", lw=0.8, ls=":")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("compute time (ms)")

@@ -59,31 +59,32 @@ def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
     """The figure of :func:`plot_plan` (a matplotlib ``Figure``, not saved)."""
     n = len(result.segments)
     smooth = [bool(getattr(getattr(seg.segment.profile, "limits", None), "smooth", False)) for seg in result.segments]
-    rows = n + sum(smooth)
-    fig, all_axes = plt.subplots(rows, 1, figsize=(8, 4.4 * n + 3.2 * sum(smooth)), squeeze=False,
-                                 gridspec_kw={"height_ratios": sum(([4.4, 3.2] if sm else [4.4] for sm in smooth), [])})
-    axes, extra, row = [], [], 0
+    heights = sum(([4.4, 3.2, 3.2] if sm else [4.4, 3.2] for sm in smooth), [])
+    fig, all_axes = plt.subplots(len(heights), 1, figsize=(8, sum(heights)), squeeze=False,
+                                 gridspec_kw={"height_ratios": heights})
+    panels, row = [], 0
     for sm in smooth:
-        axes.append(all_axes[row, 0])
-        extra.append(all_axes[row + 1, 0] if sm else None)
-        row += 2 if sm else 1
+        panels.append((all_axes[row, 0], all_axes[row + 1, 0] if sm else None, all_axes[row + 1 + sm, 0]))
+        row += 2 + sm
+    names = _plan_names(result, compare)
     qd_max = result.scenario.limits.qd_max
-    for k, (ax, seg) in enumerate(zip(axes, result.segments)):
-        if extra[k] is not None:
-            _plot_jerk(extra[k], seg, samples, compare.segments[k] if compare is not None else None)
+    for k, ((ax, jerk_ax, ratio_ax), seg) in enumerate(zip(panels, result.segments)):
+        other = compare.segments[k] if compare is not None else None
+        if jerk_ax is not None:
+            _plot_jerk(jerk_ax, seg, samples, other, names)
         s = np.linspace(seg.segment.s_start, seg.segment.s_end, samples)
+        _plot_ratios(ratio_ax, seg, result.scenario.limits, s)
         bc = bound_curve(seg.joint_path, s, qd_max)
         h = seg.segment.profile(s)
         top = 1.8 * float(np.nanmax(np.minimum(bc.sd_max, 1e9)))
         for j in range(3):
             ax.plot(s, np.minimum(bc.per_joint[j], top), color=JOINT_COLOURS[j], label=f"bound, joint {j + 1}")
-        ax.plot(s, h, "--", color="tab:red", label=f"{_profile_label(seg)}, T = {seg.period:.4f} s")
-        if compare is not None:
-            other = compare.segments[k]
+        ax.plot(s, h, "--", color="tab:red", label=f"{names[0]}: {_profile_label(seg)}, T = {seg.period:.4f} s")
+        if other is not None:
             lo, hi = max(seg.segment.s_start, other.segment.s_start), min(seg.segment.s_end, other.segment.s_end)
             so = np.linspace(lo, hi, samples)
             ax.plot(so, other.segment.profile(so), ":", color="0.35", lw=1.6,
-                    label=f"{_profile_label(other)}, T = {other.period:.4f} s")
+                    label=f"{names[1]}: {_profile_label(other)}, T = {other.period:.4f} s")
         b = seg.bounds
         if not b.feasible:
             ax.plot([b.s], [float(seg.segment.profile(b.s))], "x", color="tab:red", ms=10,
@@ -99,14 +100,64 @@ def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
     return fig
 
 
-def _plot_jerk(ax, seg, samples: int, other=None) -> None:
+def _plan_names(result: Plan, compare: Plan | None) -> tuple[str, str]:
+    """The names the curves of a plan and of the one compared with it carry: their scenarios'."""
+    first = result.scenario.name
+    if compare is None:
+        return first, ""
+    second = compare.scenario.name
+    return (first, second) if second != first else (f"{first} (plotted)", f"{second} (compared)")
+
+
+#: Line style of each limit family in the ratio panel (joints in their colours, the tool's in its own).
+_RATIO_STYLES = {"velocity": "-", "acceleration": "--", "torque": "-.", "jerk": ":", "torque rate": (0, (5, 1, 1, 1)),
+                 "tool speed": "-", "tool acceleration": "--"}
+
+
+def _ratio_limits(seg, limits):
+    """The limits a segment's ratios are drawn against: the scenario's own (its margin undone: the
+    true bounds), friction as the profile was planned; a spline has no jerk to check."""
+    import dataclasses
+
+    planned = getattr(seg.segment.profile, "limits", None)
+    friction = planned.friction if planned is not None else True
+    true = dataclasses.replace(limits, margin=1.0).planned(friction)
+    if not hasattr(seg.segment.profile, "jerk"):
+        true = dataclasses.replace(true, qddd_max=None, taud_max=None)
+    return true
+
+
+def _plot_ratios(ax, seg, limits, s: np.ndarray) -> None:
+    """Each limit's ratio to its bound along s (1: at the limit), joints in their colours."""
+    from irb140.planning.topp.limit_ratios import joint_ratios
+
+    ratios = joint_ratios(seg.joint_path, seg.segment.profile, _ratio_limits(seg, limits), s)
+    for name, values in ratios.items():
+        family, _, joint = name.rpartition(" ")
+        if joint.isdigit():
+            colour = JOINT_COLOURS[int(joint) - 1]
+        else:
+            family, colour = name, TOOL_AXIS_COLOURS[0 if name == "tool speed" else 2]
+        ax.plot(s, values, color=colour, ls=_RATIO_STYLES.get(family, "-"), lw=1.0, label=name)
+    ax.axhline(1.0, color="0.45", lw=0.9, ls=(0, (4, 2)), zorder=0, label="limit (1.0)")
+    unit, _ = path_units(seg.segment.path)
+    top = max((float(np.nanmax(v)) for v in ratios.values()), default=1.0)
+    ax.set_ylim(0.0, max(1.1, 1.05 * top))
+    ax.set_xlabel(f"s, path coordinate ({unit})")
+    ax.set_ylabel("ratio to its limit")
+    ax.grid(alpha=0.3)
+    ax.legend(**(_LEGEND_BELOW | {"ncol": 4}))
+
+
+def _plot_jerk(ax, seg, samples: int, other=None, names: tuple[str, str] = ("", "")) -> None:
     """Path acceleration (left axis) and path jerk (right axis) of a jerk-limited profile along s."""
     prof = seg.segment.profile
     s = np.linspace(prof.s_start, prof.s_end, samples)
     unit, _ = path_units(seg.segment.path)
     ax.plot(s, prof.acceleration(s), color="tab:red", label="path acceleration")
     if other is not None and hasattr(other.segment.profile, "acceleration"):
-        ax.plot(s, other.segment.profile.acceleration(s), ":", color="0.35", label=f"{_profile_label(other)}, acceleration")
+        ax.plot(s, other.segment.profile.acceleration(s), ":", color="0.35",
+                label=f"{names[1]}: {_profile_label(other)}, acceleration")
     ax.set_ylabel(f"d²s/dt² ({unit}/s²)")
     ax.set_xlabel(f"s, path coordinate ({unit})")
     right = ax.twinx()
@@ -118,7 +169,8 @@ def _plot_jerk(ax, seg, samples: int, other=None) -> None:
 
 
 def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500, compare: Plan | None = None) -> pathlib.Path:
-    """Bound curve of each joint and the profile, per segment (like Fig. 4.8).
+    """Bound curve of each joint and the profile, per segment (like Fig. 4.8), with a panel of
+    every limit's ratio to its bound along s beneath (and, jerk-limited, s̈ and the path jerk).
 
     Parameters
     ----------
@@ -131,7 +183,7 @@ def plot_plan(result: Plan, file: str | pathlib.Path, samples: int = 1500, compa
     compare : Plan, optional
         Another plan of the same paths (checked by the caller) whose profiles are drawn
         beside, over the part of each range the two share (e.g. the thesis spline beside the
-        time-optimal profile).
+        time-optimal profile); each curve is labelled with its scenario's name.
 
     Returns
     -------

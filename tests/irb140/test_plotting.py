@@ -37,13 +37,13 @@ def inside(inner, outer) -> bool:
 def test_plan_figure_has_units_joint_colours_and_a_legend_clear_of_the_curves(case, unit):
     result = plan(load_scenario(SCENARIOS / f"{case}.toml"))
     fig = plotting.plan_figure(result, samples=200)
-    (ax,) = fig.axes
+    ax, ratios = fig.axes
     assert ax.get_xlabel() == f"s, path coordinate ({unit})"
     assert ax.get_ylabel() == f"ds/dt ({unit}/s)"
     lines = labelled(ax)
     for j in range(3):
         assert rgba(lines[f"bound, joint {j + 1}"]) == JOINTS[j]
-    (profile,) = [line for name, line in lines.items() if name.startswith("natural spline profile")]
+    (profile,) = [line for name, line in lines.items() if name.startswith(f"{result.scenario.name}: natural spline profile")]
     assert np.allclose(profile.get_ydata(), result.segments[0].segment.profile(profile.get_xdata()))
     fig.canvas.draw()
     legend = ax.get_legend().get_window_extent()
@@ -51,6 +51,39 @@ def test_plan_figure_has_units_joint_colours_and_a_legend_clear_of_the_curves(ca
     if case == "hc-f":  # the 8.5 % excess is marked where it is
         (mark,) = [line for name, line in lines.items() if name.startswith("exceeds joint 3 by 8.5%")]
         assert abs(abs(mark.get_xdata()[0]) - 2.1154) < 1e-3
+    # The ratio panel: each joint's velocity ratio in its colour, its peak the bound check's.
+    assert ratios.get_ylabel() == "ratio to its limit"
+    panel = labelled(ratios)
+    for j in range(3):
+        assert rgba(panel[f"velocity {j + 1}"]) == JOINTS[j]
+    peak = max(float(np.max(panel[f"velocity {j + 1}"].get_ydata())) for j in range(3))
+    assert peak == pytest.approx(result.segments[0].bounds.max_ratio, rel=2e-3)
+    assert list(panel["limit (1.0)"].get_ydata()) == [1.0, 1.0]
+    matplotlib.pyplot.close(fig)
+
+
+def _ratio_axes(fig):
+    (ax,) = [ax for ax in fig.axes if ax.get_ylabel() == "ratio to its limit"]
+    return ax
+
+
+def test_the_ratio_panel_shows_the_limits_an_optimal_plan_rides():
+    """An acceleration-limited plan: every family is drawn, none above 1, and the acceleration's
+    peak at its limit (the planner's margin, 1e-5); a jerk-limited plan adds the jerk, at its limit."""
+    for name, families, binding in (("hc-s", ("velocity", "acceleration"), "acceleration"),):
+        result = plan(load_scenario(SCENARIOS.parent / "optimal" / f"{name}.toml"))
+        fig = plotting.plan_figure(result, samples=400)
+        panel = labelled(_ratio_axes(fig))
+        for family in families:
+            assert all(f"{family} {j}" in panel for j in (1, 2, 3))
+        values = {k: float(np.max(v.get_ydata())) for k, v in panel.items() if k != "limit (1.0)"}
+        assert max(values.values()) <= 1.0 + 1e-9
+        assert max(v for k, v in values.items() if k.startswith(binding)) > 0.999
+        matplotlib.pyplot.close(fig)
+    smooth = plan(load_scenario(SCENARIOS.parent / "smooth" / "sl-s.toml"))
+    fig = plotting.plan_figure(smooth, samples=400)
+    panel = labelled(_ratio_axes(fig))
+    assert max(float(np.max(panel[f"jerk {j}"].get_ydata())) for j in (1, 2, 3)) > 0.99
     matplotlib.pyplot.close(fig)
 
 
@@ -59,7 +92,11 @@ def test_a_compared_profile_is_drawn_where_the_legend_says():
     spline = plan(load_scenario(SCENARIOS / "hc-s.toml"))
     fig = plotting.plan_figure(optimal, samples=200, compare=spline)
     lines = labelled(fig.axes[0])
-    (other,) = [line for name, line in lines.items() if name.startswith("natural spline profile, T = 1.5593")]
+    # Each curve carries its scenario's name.
+    assert optimal.scenario.name != spline.scenario.name
+    (other,) = [line for name, line in lines.items()
+                if name.startswith(f"{spline.scenario.name}: natural spline profile, T = 1.5593")]
+    assert [name for name in lines if name.startswith(f"{optimal.scenario.name}: time-optimal profile")]
     x = other.get_xdata()
     assert len(x) == 200 and x[0] == pytest.approx(-3.14159) and x[-1] == pytest.approx(3.14159)
     assert np.allclose(other.get_ydata(), spline.segments[0].segment.profile(x))
