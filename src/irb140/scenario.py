@@ -583,7 +583,7 @@ def _connect(
         arc_rate = speed / tr.arc.radius
         arc_profile = SplineProfile((0.0, tr.arc.s_range[1]), (arc_rate, arc_rate), "natural")
         arc = Segment(path=tr.arc, path_label="transition", elbow=prev.elbow, profile=arc_profile,
-                      s_start=0.0, s_end=tr.arc.s_range[1], source=k - 1, transition=tr)
+                      s_start=0.0, s_end=tr.arc.s_range[1], source=prev.source, transition=tr)
         try:
             JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
         except PathError as err:
@@ -635,10 +635,56 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
     if not isinstance(segments, list) or not segments:
         raise ScenarioError("segments", segments, "must be a non-empty list of [[segments]] tables")
     parsed = [_segment(seg, k, params, limits) for k, seg in enumerate(segments)]
-    original = _solve_optimal([p[0] for p in parsed], [p[2] for p in parsed], limits, params)
-    final, infos = _connect(original, [p[1] for p in parsed], params)
+    written, transitions, specs = ([p[i] for p in parsed] for i in range(3))
+    rounded, transitions, specs = _round_optimal_corners(written, transitions, specs, params)
+    solved = _solve_optimal(rounded, specs, limits, params)
+    final, infos = _connect(solved, transitions, params)
+    if len(rounded) != len(written):  # the connections as written, not between the pieces
+        infos = [ConnectionInfo(after=k, gap=math.dist(a.path.point(a.s_end), b.path.point(b.s_start)),
+                                corner_angle=corner_angle(a.path, a.s_end, b.path, b.s_start),
+                                rounded=parsed[k][1] is not None)
+                 for k, (a, b) in enumerate(zip(written, written[1:]))]
     return Scenario(name=title, description=description, segments=tuple(final), limits=limits,
-                    connections=tuple(infos), original=tuple(original))
+                    connections=tuple(infos), original=tuple(written))
+
+
+def _round_optimal_corners(segments: list[Segment], transitions: list[dict | None], specs: list[dict | None],
+                           params: RobotParameters):
+    """Round the corners inside a chain of optimal segments (end "boundary" into start "boundary")
+    before planning, so that the arc is planned with them: the velocity through it is the largest
+    feasible, tool speed continuous at both tangent points. (A spline's corner keeps the incoming
+    tool speed over the arc, after planning: :func:`_connect`.) The segments, transitions (None
+    where rounded here) and optimal specs of the pieces."""
+    chained = [transitions[k] is not None and specs[k] is not None and k + 1 < len(segments)
+               and specs[k + 1] is not None and specs[k]["end"] == "boundary" and specs[k + 1]["start"] == "boundary"
+               for k in range(len(segments))]
+    if not any(chained):
+        return segments, transitions, specs
+    out, out_tr, out_specs = [segments[0]], [], [specs[0]]
+    for k in range(1, len(segments)):
+        prev, nxt, spec = out[-1], segments[k], transitions[k - 1]
+        if not chained[k - 1]:
+            out_tr.append(spec)
+            out.append(nxt)
+            out_specs.append(specs[k])
+            continue
+        field = f"segments[{k - 1}].transition"
+        gap = math.dist(prev.path.point(prev.s_end), nxt.path.point(nxt.s_start))
+        if gap > MEET_TOLERANCE:
+            raise ScenarioError(f"segments[{k}].path", nxt.path_label, _gap_advice(prev, nxt, k, gap))
+        try:
+            tr = round_corner(prev.path, (prev.s_start, prev.s_end), nxt.path, (nxt.s_start, nxt.s_end), spec["radius"])
+            JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
+        except PathError as err:
+            raise ScenarioError(f"{field}.radius", spec["radius"], str(err)) from None
+        arc = Segment(path=tr.arc, path_label="transition", elbow=prev.elbow, profile=None,  # type: ignore[arg-type]
+                      s_start=0.0, s_end=tr.arc.s_range[1], source=prev.source, transition=tr)
+        out[-1] = replace(prev, s_end=tr.s_a)
+        out += [arc, replace(nxt, s_start=tr.s_b)]
+        out_tr += [None, None]
+        out_specs += [dict(specs[k - 1], start="boundary", end="boundary", field=field), specs[k]]
+    out_tr.append(transitions[-1])
+    return out, out_tr, out_specs
 
 
 def load_scenario(path: str | pathlib.Path, params: RobotParameters | None = None) -> Scenario:

@@ -129,13 +129,15 @@ def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, 
     assert m.max_joint_error <= LIBCOSIM_MAX_JOINT_ERROR
     assert m.period == pytest.approx(planned.period, rel=0.01)
     # Our master, Jacobi as libcosim is, runs the same package to the same motion: libcosim's
-    # nanosecond clock makes its step lengths differ from 0.004 in the last bits only.
+    # nanosecond clock makes its step lengths differ from 0.004 in the last bits only (a
+    # jerk-limited profile's curved intervals advance by Runge-Kutta steps whose count follows
+    # the step length: there the motions agree to 1e-8, elsewhere to 1e-9).
     ours = run(system_from_dict(system), engine="fmu")
     col = {n: k for k, n in enumerate(ours.names)}
     q = np.array([[row[col[f"plant.q{i}"]] for i in (1, 2, 3)] for row in ours.rows])
     n = min(len(q) - 1, len(data))
     assert n >= len(data) - 1
-    assert np.max(np.abs(q[1:n + 1] - data[:n, 1:4])) < 1e-9
+    assert np.max(np.abs(q[1:n + 1] - data[:n, 1:4])) < (1e-8 if "smooth" in name else 1e-9)
 
 
 def test_fmpy_simulate_ssp_runs_the_package_its_trajectory_unit_carrying_its_scenario(packages):

@@ -206,3 +206,38 @@ def test_a_long_value_keeps_both_ends_in_the_message():
     path = "/tmp/" + "a-very-long-folder-name/" * 6 + "missing.toml"
     message = str(ScenarioError("scenario", path, "file not found"))
     assert len(message) < 120 and "missing.toml'" in message and "'/tmp/a-very" in message and "..." in message
+
+
+def test_rounded_corners_inside_an_optimal_chain_are_planned_with_it():
+    """The shipped pick-and-place chain: each corner between optimal segments joined "boundary"
+    to "boundary" is rounded before planning and its arc planned in the chain, so the tool speed
+    is continuous at both of its tangent points (a spline's arc keeps the incoming speed after
+    planning instead: an optimal chain brought to rest at the corner would jump there), every
+    limit holds, and the connections are reported as written (rounded, at right angles)."""
+    import numpy as np
+
+    from irb140.planning.plans import plan
+    from irb140.planning.topp.limit_ratios import constraint_ratios
+
+    scenario = load_scenario(pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "optimal" / "pick-and-place.toml")
+    kinds = [seg.path_label for seg in scenario.segments]
+    assert len(kinds) == 20 and kinds.count("transition") == 8
+    result = plan(scenario)
+    segs = scenario.segments
+    for a, b in zip(segs, segs[1:]):
+        if "transition" not in (a.path_label, b.path_label):
+            continue  # a reversal at the pick or place point: at rest there
+        speed_a = float(a.profile(a.s_end)) * a.path.speed(a.s_end)
+        speed_b = float(b.profile(b.s_start)) * b.path.speed(b.s_start)
+        assert speed_a > 0.2 and speed_a == pytest.approx(speed_b, rel=1e-9)
+        assert np.allclose(a.path.point(a.s_end), b.path.point(b.s_start), atol=1e-9)
+    limits = scenario.limits.planned()
+    for seg in result.segments:
+        s = np.linspace(seg.segment.s_start, seg.segment.s_end, 2001)
+        assert max(constraint_ratios(seg.joint_path, seg.segment.profile, limits, s).values()) <= 1.0 + 1e-9
+    corners = [c for c in scenario.connections if c.rounded]
+    assert len(scenario.connections) == 11 and len(corners) == 8
+    assert all(c.corner_angle == pytest.approx(math.pi / 2) and c.gap < 1e-12 for c in corners)
+    # The arcs keep the deviation of a 90-degree fillet, r (sqrt 2 - 1).
+    arcs = [seg.transition for seg in segs if seg.transition is not None]
+    assert all(tr.max_deviation == pytest.approx(0.02 * (math.sqrt(2.0) - 1.0), rel=1e-3) for tr in arcs)

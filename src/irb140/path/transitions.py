@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from irb140.errors import PathError
-from irb140.path.paths import CircleArc, Line, Path, distance_to
+from irb140.path.paths import CircleArc, Line, Path, distance_to_batch
 from irb140.tolerances import SMOOTH_ANGLE
 
 
@@ -276,13 +276,11 @@ def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[
     )
     # Hausdorff distance between the rounded and the original corner: from the arc to the
     # original path, and from the cut-away pieces of the original path to the arc.
-    to_original = max(
-        min(distance_to(a, a_range[0], a_range[1], np.asarray(arc.point(s))),
-            distance_to(b, b_range[0], b_range[1], np.asarray(arc.point(s))))
-        for s in np.linspace(0.0, turn, 201)
-    )
-    cut = [np.asarray(a.point(s)) for s in np.linspace(sa, a_range[1], 201)]
-    cut += [np.asarray(b.point(s)) for s in np.linspace(b_range[0], sb, 201)]
-    to_rounded = max(distance_to(arc, 0.0, turn, x) for x in cut)
+    on_arc = arc.derivatives_batch(np.linspace(0.0, turn, 201))[0]
+    to_original = float(np.max(np.minimum(distance_to_batch(a, a_range[0], a_range[1], on_arc),
+                                          distance_to_batch(b, b_range[0], b_range[1], on_arc))))
+    cut = np.vstack([a.derivatives_batch(np.linspace(sa, a_range[1], 201))[0],
+                     b.derivatives_batch(np.linspace(b_range[0], sb, 201))[0]])
+    to_rounded = float(np.max(distance_to_batch(arc, 0.0, turn, cut)))
     deviation = max(to_original, to_rounded)
     return Transition(arc=arc, s_a=sa, s_b=sb, corner_angle=angle, max_deviation=float(deviation))

@@ -331,7 +331,8 @@ def check_velocity_bounds(
     """Largest ratio of the profile to the velocity bound, its joint and its s.
 
     The ratio is evaluated on a uniform grid of ``samples`` points over the
-    profile's range; for each joint, again on :data:`FINE_SAMPLES` points around each of its
+    profile's range and at an optimal profile's gridpoints (where it may peak at a kink, a switch
+    from speeding up to braking); for each joint, again on :data:`FINE_SAMPLES` points around each of its
     :data:`PEAKS_REFINED` highest grid peaks (a profile riding the bound has many near-equal
     ones); then refined around the highest point found with
     :func:`scipy.optimize.minimize_scalar` (bounded, xatol 1e-10).
@@ -356,6 +357,9 @@ def check_velocity_bounds(
     limits = np.asarray(qd_max, dtype=float)
     lo, hi = s_range if s_range is not None else (profile.s_start, profile.s_end)
     s = np.linspace(lo, hi, samples)
+    knots = np.asarray(getattr(profile, "grid", ()), dtype=float)  # an optimal profile's kinks
+    s = np.union1d(s, knots[(knots > lo) & (knots < hi)])
+    samples = len(s)
     _, dq, _ = joint_path.sample(s)
     ratio = np.abs(dq) * profile(s)[:, None] / limits[None, :]
     best = BoundCheck(-math.inf, 0, math.nan)

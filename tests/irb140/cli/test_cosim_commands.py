@@ -168,9 +168,10 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
         assert bang["planned_period_s"] <= soft["planned_period_s"] <= 1.15 * bang["planned_period_s"], name
         # Away from the joints' velocity reversals (Coulomb steps) the profile sets the torque rate.
         if name != "hc-r":  # hc-r's start from rest onto a moving reference sets it for both
-            # (4.4x on vc-s, 7.9x on hc-s, 18x on sl-s with the delay-tolerant gains; the faster gains
-            # before them amplified the bang-bang jumps more)
-            assert soft["peak_torque_rate_off_reversals_Nm_s"] * 4.0 <= bang["peak_torque_rate_off_reversals_Nm_s"], name
+            # (3.9x on vc-s with the jerk planner that rides its limit closer, issue 29, 4.4x before;
+            # 7.9x on hc-s, 18x on sl-s with the delay-tolerant gains; the faster gains before them
+            # amplified the bang-bang jumps more)
+            assert soft["peak_torque_rate_off_reversals_Nm_s"] * 3.5 <= bang["peak_torque_rate_off_reversals_Nm_s"], name
     assert (tmp_path / "smooth" / "hc-s" / "plan.png").stat().st_size > 10_000
     for name, r in opt.items():
         assert r["worst_ratio_100x"] <= 1.0 + 1e-6, name  # every limit holds between the gridpoints too

@@ -109,13 +109,18 @@ SHIPPED = sorted(str(p.relative_to(SCENARIOS.parent)) for p in SCENARIOS.parent.
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_the_velocity_check_of_every_shipped_scenario_matches_brute_force(name):
-    # Independent brute force on every shipped segment: |phi_i'(s)| h(s) / qd_max_i on 20001 points.
+    # Independent brute force on every shipped segment: |phi_i'(s)| h(s) / qd_max_i on 20001 points
+    # and at an optimal profile's gridpoints (its kinks: a switch from speeding up to braking sits
+    # on one, where the ratio peaks sharply; on pick-and-place's 8 cm lines the 20001 points alone
+    # miss 1.9e-5 of it).
     from irb140.planning.plans import plan
 
     result = plan(load_scenario(SCENARIOS.parent / name))
     qd_max = np.asarray(result.scenario.limits.qd_max)
     for seg in result.segments:
         s = np.linspace(seg.segment.s_start, seg.segment.s_end, 20001)
+        knots = np.asarray(getattr(seg.segment.profile, "grid", ()), dtype=float)
+        s = np.union1d(s, knots[(knots >= s[0]) & (knots <= s[-1])])
         _, dq, _ = seg.joint_path.sample(s)
         ratios = np.abs(dq) * np.asarray(seg.segment.profile(s))[:, None] / qd_max
         brute = float(ratios.max())
