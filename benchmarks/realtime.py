@@ -38,7 +38,7 @@ SENSOR = (("sensor", "resolution", "5.99e-6"), ("sensor", "noise_q", "1e-4"), ("
 
 def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, tuple[float, float]]:
     from irb140_fmus.build import ensure_built
-    from irb140.cli.cosim import SimOptions, build_system
+    from irb140.cosim import SimOptions, build_system
     from irb140.model.parameters import SAMPLE_TIME
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
@@ -66,7 +66,7 @@ def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> di
 def native_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, float]:
     """The native units' (and for comparison the Python units') real-time factors in our master
     and in C masters."""
-    from irb140.cli.cosim import SimOptions, build_system, unit_fmus
+    from irb140.cosim import SimOptions, build_system, unit_fmus
     from irb140.model.parameters import SAMPLE_TIME
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
@@ -107,7 +107,7 @@ def native_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> 
             oms_host = work / "oms_host"
             subprocess.run([cc, "-O2", "-o", str(oms_host), str(ROOT / "benchmarks" / "oms_host.c"), f"-I{home}/include",
                             f"-L{lib}", "-lOMSimulator", f"-Wl,-rpath,{lib}"], check=True)
-            from irb140.cli.ssp import export
+            from irb140.packages import export
 
             (work / "ssp").mkdir()
             package = export(scenario, SimOptions(native=True), work / "ssp", fmu_dir)[0]

@@ -11,4 +11,36 @@ from irb140.model.robot import IRB140
 
 __version__ = "0.1.0"
 
-__all__ = ["IRB140", "IRB140Error", "RobotParameters", "__version__"]
+__all__ = ["IRB140", "IRB140Error", "RobotParameters", "__version__", "export_ssp", "load", "plan", "simulate"]
+
+
+def load(scenario):
+    """Read and validate a scenario: a TOML file or a shipped name (``"thesis/hc-s"``).
+    See :func:`irb140.scenario.load_scenario`."""
+    from irb140.scenario import load_scenario
+
+    return load_scenario(scenario)
+
+
+def plan(scenario):
+    """Plan a scenario (a file, a shipped name or a loaded :class:`~irb140.scenario.Scenario`):
+    every segment's joint path, profile, period and bound check. See
+    :func:`irb140.planning.plans.plan`."""
+    from irb140.planning.plans import plan as plan_scenario
+    from irb140.scenario import Scenario, load_scenario
+
+    return plan_scenario(scenario if isinstance(scenario, Scenario) else load_scenario(scenario))
+
+
+def simulate(scenario, **options):
+    """Plan a scenario and run its closed loop through the FMUs: :func:`irb140.cosim.run_scenario`."""
+    from irb140.cosim import run_scenario
+
+    return run_scenario(scenario, **options)
+
+
+def export_ssp(scenario, out, **options):
+    """The closed loop as an SSP package ``out/<name>.ssp``: :func:`irb140.cosim.export_package`."""
+    from irb140.cosim import export_package
+
+    return export_package(scenario, out, **options)

@@ -687,13 +687,38 @@ def _round_optimal_corners(segments: list[Segment], transitions: list[dict | Non
     return out, out_tr, out_specs
 
 
+#: The scenarios shipped with the package (``scenarios/`` of the repository).
+SHIPPED = pathlib.Path(__file__).resolve().parent / "scenarios"
+
+
+def shipped_path(path: str | pathlib.Path) -> pathlib.Path:
+    """``path`` itself where it exists; otherwise the shipped scenario it names, from any folder:
+    ``thesis/hc-s``, ``thesis/hc-s.toml`` or ``scenarios/thesis/hc-s.toml`` (``path`` unchanged
+    where none matches)."""
+    file = pathlib.Path(path)
+    if file.exists():
+        return file
+    parts = file.parts[1:] if file.parts[:1] == ("scenarios",) else file.parts
+    if parts and not file.is_absolute():
+        candidate = SHIPPED.joinpath(*parts)
+        for option in (candidate, candidate.with_name(candidate.name + ".toml")):
+            if option.is_file():
+                return option
+    return file
+
+
+def shipped_scenario_text(case: str, folder: str = "thesis") -> str:
+    """Text of a shipped scenario, e.g. ``shipped_scenario_text("hc-f")`` or ``("hc-s", "optimal")``."""
+    return (SHIPPED / folder / f"{case}.toml").read_text(encoding="utf-8")
+
+
 def load_scenario(path: str | pathlib.Path, params: RobotParameters | None = None) -> Scenario:
     """Read and validate a scenario file.
 
     Parameters
     ----------
     path : str or Path
-        TOML file.
+        TOML file, or a shipped scenario's name (:func:`shipped_path`: ``thesis/hc-s``).
     params : RobotParameters, optional
         Robot used to validate the paths.
 
@@ -706,7 +731,7 @@ def load_scenario(path: str | pathlib.Path, params: RobotParameters | None = Non
     ScenarioError
         Missing or malformed file, or invalid content.
     """
-    file = pathlib.Path(path)
+    file = shipped_path(path)
     try:
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -17,7 +17,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from irb140.cli.cosim import SimOptions, build_system, run_system
+from irb140.cosim import SimOptions, build_system, run_system
 from irb140.control.motion import segments_of
 from irb140.planning.plans import plan_text
 from irb140_fmus.build import PLATFORMS, UNITS, ensure_native, native_compiler, native_record

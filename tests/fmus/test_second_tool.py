@@ -20,7 +20,7 @@ from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
 from irb140.sim import plant  # noqa: E402
-from irb140.cli.cosim import SimOptions  # noqa: E402
+from irb140.cosim import SimOptions  # noqa: E402
 
 STEP_NS = 4_000_000
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
@@ -78,7 +78,7 @@ LIBCOSIM_MAX_JOINT_ERROR = 2e-3
 def packages(fmu_dir, tmp_path_factory):
     """hc-s, vc-s and sl-s exported as SSP packages (Jacobi gains, the export's default), and the
     jerk-limited hc-s (its trajectory unit plans with HiGHS inside the host's embedded Python)."""
-    from irb140.cli.ssp import export
+    from irb140.packages import export
 
     out = tmp_path_factory.mktemp("ssp")
     files = {name: THESIS / f"{name}.toml" for name in ("hc-s", "vc-s", "sl-s")}
@@ -116,7 +116,7 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
 @pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s", "smooth/hc-s", "native hc-s", "native smooth/hc-s"])
 def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
     from irb140.sim.analysis import Trace, metrics
-    from irb140.cli.ssp import load_package
+    from irb140.packages import load_package
     from irb140_orchestrator import run, system_from_dict
 
     data = run_in_libcosim(packages[name])

@@ -87,7 +87,7 @@ def test_a_python_without_the_packages_is_named_with_what_it_lacks(c_host, moved
 def test_the_fmu_cache_is_keyed_on_the_environment():
     from irb140_fmus.build import build_digest, environment, environment_key
 
-    from irb140.cli.cosim import default_fmu_dir
+    from irb140.cosim import default_fmu_dir
 
     env = environment()
     assert env["python"] == sys.executable and env["numpy"]

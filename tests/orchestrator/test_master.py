@@ -9,7 +9,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from irb140.cli.cosim import SimOptions, build_system, trace_of
+from irb140.cosim import SimOptions, build_system, trace_of
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 from irb140_orchestrator import UnitError, WiringError, load_system, run, system_from_dict

@@ -10,7 +10,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 
-from irb140.cli.cosim import SimOptions, build_system
+from irb140.cosim import SimOptions, build_system
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 from irb140_orchestrator import read_ssp, run, system_from_dict, write_ssp

@@ -32,7 +32,7 @@ def add_parser(sub) -> None:
 def _native(args: argparse.Namespace, out: pathlib.Path) -> dict[str, pathlib.Path]:
     from irb140_fmus.build import UNITS, build_native_unit, ensure_built
 
-    from irb140.cli.cosim import default_fmu_dir
+    from irb140.cosim import default_fmu_dir
     from irb140.control.motion import segments_of
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario

@@ -14,7 +14,7 @@ import pathlib
 import time
 from dataclasses import dataclass, field
 
-from irb140.cli.cosim import SimOptions
+from irb140.cosim import SimOptions
 
 #: Per worker process: FMU folder -> the FMUs built there.
 _FMUS: dict[str, dict[str, pathlib.Path]] = {}
@@ -50,7 +50,7 @@ def worker_fmus(fmu_dir: str | None) -> dict[str, pathlib.Path]:
     """The FMUs of a folder, built if needed, once per process."""
     from irb140_fmus.build import ensure_built
 
-    from irb140.cli.cosim import default_fmu_dir
+    from irb140.cosim import default_fmu_dir
 
     folder = fmu_dir or str(default_fmu_dir())
     fmus = _FMUS.get(folder)
@@ -75,7 +75,7 @@ def warm_up(fmu_dir: str | None) -> str:
     from irb140.sim import analysis  # noqa: F401
     from irb140.control.gains import feedback_design
     from irb140.model.parameters import SAMPLE_TIME
-    from irb140.cli.cosim import build_system, run_system, summary  # noqa: F401
+    from irb140.cosim import build_system, run_system, summary  # noqa: F401
 
     for name, fmu in worker_fmus(fmu_dir).items():
         read_description(fmu, name)  # parsed and extracted once per process, kept for every case
@@ -101,7 +101,7 @@ def went_as_planned(row: dict) -> bool:
 def run_closed_loop(case: ClosedLoopCase) -> dict:
     """Plan, build and run one case; its metrics (a failure is a result: ``status = "error"``)."""
     from irb140.planning.plans import plan_text
-    from irb140.cli.cosim import build_system, run_system, summary
+    from irb140.cosim import build_system, run_system, summary
 
     start = time.perf_counter()
     try:

@@ -39,6 +39,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     output.JSON_PRINTED = False
     try:
+        for key in ("scenario", "compare"):  # a shipped scenario by name, from any folder
+            value = getattr(args, key, None)
+            if isinstance(value, str):
+                from irb140.scenario import shipped_path
+
+                setattr(args, key, str(shipped_path(value)))
         return int(args.execute(args) or 0)
     except (IRB140Error, OrchestratorError) as err:
         _failure(args, "error", str(err))

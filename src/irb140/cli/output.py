@@ -11,24 +11,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from irb140.errors import IRB140Error
-
-
-def strict_json(value: Any) -> Any:
-    """``value`` with every non-finite float made None and numpy scalars made Python ones (JSON has no NaN)."""
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: strict_json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [strict_json(v) for v in value]
-    return value
-
-
-def dumps(obj: Any) -> str:
-    """Strict JSON text of ``obj`` (never NaN or Infinity)."""
-    return json.dumps(strict_json(obj), indent=2, allow_nan=False)
+from irb140.strict_json import dumps, strict_json  # noqa: F401  (the commands' JSON)
 
 
 #: Whether this process has printed its JSON object (a command prints exactly one).

@@ -7,7 +7,6 @@ from :mod:`irb140.reference`).
 
 from __future__ import annotations
 
-import importlib.resources
 import math
 import pathlib
 from dataclasses import dataclass
@@ -16,6 +15,7 @@ from irb140.cli.report import Gallery, Section, Table, flat_rows
 from irb140.reference import (
     CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, EQ_4_57_PRINTED, PATHS, TABLE_5_1, TABLE_5_2, TRACKING_5_2,
 )
+from irb140.scenario import shipped_scenario_text
 
 #: Chapter 6 keys -> shipped scenario files.
 CHAPTER_6_FILES = {
@@ -44,12 +44,6 @@ class Run:
     cases: tuple[str, ...] | None = None
 
 
-def shipped_scenario_text(case: str, folder: str = "thesis") -> str:
-    """Text of a shipped scenario, e.g. ``shipped_scenario_text("hc-f")`` or ``("hc-s", "optimal")``."""
-    res = importlib.resources.files("irb140") / "scenarios" / folder / f"{case}.toml"
-    return res.read_text(encoding="utf-8")
-
-
 def case_folder(key: str) -> str:
     """The output sub-folder of a case key (``hc+sl/zero`` -> ``hc+sl-zero``, ``r_t=0.04`` -> ``r_t0.04``)."""
     return key.replace("/", "-").replace("=", "")
@@ -62,7 +56,7 @@ def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "
     With an output folder and ``folder``, each case's ``results.csv`` and figures go to
     ``out/folder/<case>/``.
     """
-    from irb140.cli.cosim import SimOptions, simulate, summary, write_results
+    from irb140.cosim import SimOptions, simulate_plan, summary, write_results
     from irb140.planning.plans import plan
     from irb140.scenario import loads_scenario
 
@@ -70,7 +64,7 @@ def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "
     for key, name in files.items():
         text = shipped_scenario_text(name, scenarios)
         planned = plan(loads_scenario(text, name))
-        sim = simulate(text, planned, SimOptions(engine=run.engine, overrides=overrides), run.fmu_dir)
+        sim = simulate_plan(text, planned, SimOptions(engine=run.engine, overrides=overrides), run.fmu_dir)
         results[key] = (summary(sim, planned), planned)
         if run.out is not None and folder is not None:
             from irb140.plotting import plot_simulation
@@ -503,7 +497,7 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
 def robustness(run: Run, progress) -> Section:
     """The robustness study (model error, sensing, limits) as Dask tasks."""
     from irb140.cli import reproduce_robustness as study
-    from irb140.cli.cosim import default_fmu_dir
+    from irb140.cosim import default_fmu_dir
 
     runs = study.run_study(run.engine, run.fmu_dir or default_fmu_dir(), run.workers, progress, run.cases)
     worst = study.worst_cases(runs)

@@ -46,7 +46,7 @@ def zero_start(case: str) -> bool:
 
 
 def _shipped(folder: str, name: str) -> str:
-    from irb140.cli.reproduce_parts import shipped_scenario_text
+    from irb140.scenario import shipped_scenario_text
 
     return shipped_scenario_text(name, folder)
 
@@ -107,7 +107,7 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
     from irb140.provenance import source_digest
     from irb140.study.runner import run_cases
     from irb140.cli.cases import ClosedLoopCase, run_closed_loop, warm_up
-    from irb140.cli.cosim import SimOptions
+    from irb140.cosim import SimOptions
 
     ensure_built(fmu_dir)
     jobs = study_cases(only)

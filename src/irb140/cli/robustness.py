@@ -98,7 +98,7 @@ def execute(args: argparse.Namespace) -> int:
     from irb140.study.store import ResultStore
     from irb140.study.uncertainty import draw, parse_uncertainty
     from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase, run_closed_loop, warm_up
-    from irb140.cli.cosim import SimOptions, overrides_by_unit
+    from irb140.cosim import SimOptions, overrides_by_unit
     from irb140.cli.sweep import report_outcome, study_fmus
 
     if args.samples < 1:

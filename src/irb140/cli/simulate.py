@@ -18,6 +18,7 @@ import pathlib
 import sys
 import tempfile
 
+from irb140.errors import IRB140Error
 from irb140.cli.output import output_dir, print_json, table
 
 
@@ -81,8 +82,8 @@ def given_loop_options(args: argparse.Namespace) -> list[str]:
 
 
 def loop_options(args: argparse.Namespace, engine: str | None = None):
-    """:class:`irb140.cli.cosim.SimOptions` from the shared options."""
-    from irb140.cli.cosim import SimOptions, parse_override
+    """:class:`irb140.cosim.SimOptions` from the shared options."""
+    from irb140.cosim import SimOptions, parse_override
 
     def value(key):
         got = getattr(args, key)
@@ -99,10 +100,10 @@ def loop_options(args: argparse.Namespace, engine: str | None = None):
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
     from irb140.planning.plans import plan
-    from irb140.scenario import load_scenario
-    from irb140.cli.cosim import run_system, simulate
+    from irb140.scenario import load_scenario, shipped_path
+    from irb140.cosim import run_system, simulate_plan
     if pathlib.Path(args.scenario).suffix.lower() == ".ssp":
-        from irb140.cli.ssp import load_package, reject_loop_options
+        from irb140.packages import load_package
 
         reject_loop_options(args)
         out = output_dir(args.out)
@@ -114,14 +115,14 @@ def execute(args: argparse.Namespace) -> int:
     planned = plan(scenario)
     options = loop_options(args)
     out = output_dir(args.out)
-    text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
-    sim = simulate(text, planned, options, pathlib.Path(args.fmu_dir) if args.fmu_dir else None)
+    text = shipped_path(args.scenario).read_text(encoding="utf-8")
+    sim = simulate_plan(text, planned, options, pathlib.Path(args.fmu_dir) if args.fmu_dir else None)
     return report(args, out, sim, planned)
 
 
 def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
     """Write a run's results, summary and figures, print its outcome; the exit code."""
-    from irb140.cli.cosim import EXIT_CODES, summary, write_results, write_summary
+    from irb140.cosim import EXIT_CODES, summary, write_results, write_summary
 
     scenario = planned.scenario
     write_results(out, sim)
@@ -156,3 +157,16 @@ def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
     if code:
         print(f"irb140 simulate: {data['status']}: {data['message']} (recorded samples kept in {out})", file=sys.stderr)
     return code
+
+
+def reject_loop_options(args: argparse.Namespace) -> None:
+    """A package fixes the system: refuse every loop option given (even at its default value).
+
+    Raises
+    ------
+    IRB140Error
+        Naming the first such option.
+    """
+    given = given_loop_options(args)
+    if given:
+        raise IRB140Error(f"{given[0]}: an .ssp package fixes the system; give loop options with a scenario file")

@@ -70,7 +70,7 @@ def study_fmus(args: argparse.Namespace) -> tuple[dict, str | None]:
     from irb140_fmus.build import ensure_built
 
     from irb140.study.runner import local_workers
-    from irb140.cli.cosim import default_fmu_dir
+    from irb140.cosim import default_fmu_dir
 
     if args.workers is not None:
         local_workers(args.workers)
@@ -156,7 +156,7 @@ def _prepare(args: argparse.Namespace) -> _Sweep:
     import tomli_w
 
     from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase
-    from irb140.cli.cosim import SimOptions, overrides_by_unit, parse_override
+    from irb140.cosim import SimOptions, overrides_by_unit, parse_override
     from irb140.scenario import load_scenario, scenario_from_dict
     from irb140.study import grid
     from irb140.study.store import ResultStore

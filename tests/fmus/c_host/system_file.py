@@ -64,7 +64,7 @@ def host_system(system: dict, work: pathlib.Path, order: list[str], record: list
 def scenario_system(scenario: pathlib.Path, fmu_dir: pathlib.Path | None = None, native: bool = False) -> dict:
     """The Gauss–Seidel closed loop of a scenario, as ``irb140 simulate`` builds it (``native``: of the
     native units, as ``irb140 simulate --native`` does)."""
-    from irb140.cli.cosim import SimOptions, build_system, unit_fmus
+    from irb140.cosim import SimOptions, build_system, unit_fmus
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
 

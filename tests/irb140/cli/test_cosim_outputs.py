@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from irb140.cli.cosim import RESULT_COLUMNS, SimOptions, simulate, summary, write_results
+from irb140.cosim import RESULT_COLUMNS, SimOptions, simulate_plan, summary, write_results
 from irb140.model.kinematics import ik
 from irb140.planning.plans import plan
 from irb140.scenario import loads_scenario
@@ -18,7 +18,7 @@ from tests.conftest import SCENARIOS
 def run(fmu_dir):
     text = (SCENARIOS / "vc-r.toml").read_text()
     planned = plan(loads_scenario(text, "vc-r"))
-    return simulate(text, planned, SimOptions(), fmu_dir), planned
+    return simulate_plan(text, planned, SimOptions(), fmu_dir), planned
 
 
 def test_results_csv_holds_the_masters_values_under_their_headers(run, tmp_path):
@@ -52,7 +52,7 @@ def test_q0_is_the_inverse_kinematics_of_the_path_start_and_the_first_recorded_a
 def test_the_torque_rate_off_reversals_leaves_out_the_steps_beside_a_reference_velocity_reversal():
     from types import SimpleNamespace
 
-    from irb140.cli.cosim import REVERSAL_GUARD, _peak_torque_rates
+    from irb140.cosim import REVERSAL_GUARD, _peak_torque_rates
 
     step, n = 0.004, 40
     names = [f"controller.tau{i}" for i in (1, 2, 3)] + [f"trajectory.qd_ref{i}" for i in (1, 2, 3)]

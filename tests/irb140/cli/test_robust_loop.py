@@ -91,7 +91,7 @@ def test_a_diverging_run_exits_3_and_keeps_its_samples(capsys, fmu_dir, tmp_path
 def test_a_failing_unit_is_its_own_status():
     """A unit whose step fails (not a divergence) maps to unit_failed, exit 3."""
     from irb140.sim.analysis import Status, run_status
-    from irb140.cli.cosim import EXIT_CODES
+    from irb140.cosim import EXIT_CODES
 
     assert run_status("unit", 0, False, False) is Status.UNIT_FAILED
     assert run_status("divergence", 2, True, True) is Status.DIVERGED

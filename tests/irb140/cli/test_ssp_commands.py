@@ -38,7 +38,7 @@ def test_a_package_runs_bit_identically_to_its_scenario(fmu_dir, tmp_path, scena
 
 def test_a_scenario_named_with_a_slash_is_packaged_under_a_file_name(fmu_dir, tmp_path):
     # The shipped optimal/, smooth/ and tool/ scenarios are named "smooth/hc-s" and so on.
-    from irb140.cli.ssp import package_stem
+    from irb140.packages import package_stem
 
     assert package_stem("smooth/hc-s") == "smooth-hc-s" and package_stem("../x y") == "-x-y"
     proc = run("export-ssp", str(THESIS.parent / "smooth" / "sl-s.toml"), "--out", str(tmp_path),

@@ -93,11 +93,11 @@ def test_reference_is_continuous_through_a_smooth_connection():
 
 def test_switching_loses_and_repeats_no_sample(fmu_dir):
     """Through the master: every 4 ms sample once, in one segment, s continuing on the next path."""
-    from irb140.cli.cosim import SimOptions, simulate
+    from irb140.cosim import SimOptions, simulate_plan
 
     text = (SCENARIOS / "chapter6" / "hc-sl-zero.toml").read_text()
     planned = plan(loads_scenario(text))
-    sim = simulate(text, planned, SimOptions(engine="direct"), fmu_dir)
+    sim = simulate_plan(text, planned, SimOptions(engine="direct"), fmu_dir)
     t, seg, s = sim.trace.time, sim.trace.segment, sim.trace.s
     assert np.array_equal(t, np.arange(len(t)) * 0.004)  # no sample lost or repeated
     switch = int(np.flatnonzero(np.diff(seg))[0]) + 1
