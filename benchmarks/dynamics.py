@@ -57,13 +57,19 @@ def main() -> int:
     q, qd, w, a = (0.3, -0.2, 0.4), (0.5, 0.6, -0.7), (0.1, 0.2, 0.3), (1.0, 2.0, 3.0)
     dp, ddp = (0.1, -0.3, 0.2), (0.5, 0.1, -0.4)
     cases = {
-        "M and bias (plant)": (lambda: gen.mass_matrix_and_bias(q, qd, p), lambda: gen.mass_matrix_and_bias_k(q, qd, k)),
+        "M and bias (plant)": (
+            lambda: gen.mass_matrix_and_bias(q, qd, p),
+            lambda: gen.mass_matrix_and_bias_k(q, qd, k),
+        ),
         "M a + C w + G (controller)": (lambda: generic_torque(q, qd, w, a, p), lambda: gen.torque_k(q, qd, w, a, k)),
         "Phi', Phi'' (trajectory)": (lambda: generic_rates(params, q, dp, ddp), lambda: path_rates(params, q, dp, ddp)),
     }
     kb = params.hoisted_bytes()
     cases |= {
-        "M and bias, core": (lambda: gen.mass_matrix_and_bias_k(q, qd, k), lambda: core.mass_matrix_and_bias(kb, q, qd)),
+        "M and bias, core": (
+            lambda: gen.mass_matrix_and_bias_k(q, qd, k),
+            lambda: core.mass_matrix_and_bias(kb, q, qd),
+        ),
         "M a + C w + G, core": (lambda: gen.torque_k(q, qd, w, a, k), lambda: core.torque(kb, q, qd, w, a)),
     }
     print(f"{'kernel':28s} {'before (us)':>12s} {'after (us)':>11s} {'ratio':>7s} {'max diff':>9s}")

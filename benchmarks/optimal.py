@@ -28,10 +28,10 @@ from scipy.integrate import quad
 
 from irb140 import IRB140
 from irb140.path.joint_path import JointPath
-from irb140.planning.topp.limit_ratios import constraint_ratios
-from irb140.planning.topp.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, solve
 from irb140.path.paths import CircleArc, Line, preset
 from irb140.planning.profiles import bound_curve
+from irb140.planning.topp.limit_ratios import constraint_ratios
+from irb140.planning.topp.optimal import DEFAULT_INTERVALS, OptimalProfile, PathLimits, solve
 
 QD = (3.4907, 3.4907, 4.5379)
 TAU = (300.0, 600.0, 150.0)  # our choice of torque limits for the comparison (N m)
@@ -102,8 +102,10 @@ def toppra_constraints(limits: PathLimits, scheme: str = "default") -> list:
     """
     import toppra.constraint
 
-    kinds = {"interpolation": toppra.constraint.DiscretizationType.Interpolation,
-             "collocation": toppra.constraint.DiscretizationType.Collocation}
+    kinds = {
+        "interpolation": toppra.constraint.DiscretizationType.Interpolation,
+        "collocation": toppra.constraint.DiscretizationType.Collocation,
+    }
     out = [toppra.constraint.JointVelocityConstraint(np.column_stack([-np.array(limits.qd_max), limits.qd_max]))]
     second = []
     if limits.qdd_max is not None:
@@ -112,8 +114,11 @@ def toppra_constraints(limits: PathLimits, scheme: str = "default") -> list:
     if limits.tau_max is not None:
         robot = IRB140()
         t = np.array(limits.tau_max)
-        second.append(toppra.constraint.JointTorqueConstraint(
-            lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)))
+        second.append(
+            toppra.constraint.JointTorqueConstraint(
+                lambda q, qd, qdd: robot.inverse_dynamics(q, qd, qdd), np.column_stack([-t, t]), np.zeros(3)
+            )
+        )
     if scheme != "default":
         for c in second:
             c.set_discretization_type(kinds[scheme])
@@ -160,50 +165,68 @@ def main() -> int:
     for name, (path, rng) in PATHS.items():
         rng = rng or path.s_range
         jp = JointPath(robot.params, path)
-        prof, t_ours = best_time(lambda: solve(jp, rng, PathLimits(QD), "boundary", "boundary", intervals=args.intervals),
-                                 args.repeat)
+        prof, t_ours = best_time(
+            lambda: solve(jp, rng, PathLimits(QD), "boundary", "boundary", intervals=args.intervals), args.repeat
+        )
         lower = quad(lambda s: 1.0 / bound_curve(jp, [s], QD).sd_max[0], *rng, limit=400, epsrel=1e-10)[0]
-        print(f"  {name:14s} {prof.period():8.5f} {lower:8.5f} {prof.period() / lower:8.5f} "
-              f"{worst(jp, prof, PathLimits(QD)):10.7f} {worst(jp, prof, PathLimits(QD), 100, 0.37):10.7f} "
-              f"{t_ours * 1000:6.1f}")
+        print(
+            f"  {name:14s} {prof.period():8.5f} {lower:8.5f} {prof.period() / lower:8.5f} "
+            f"{worst(jp, prof, PathLimits(QD)):10.7f} {worst(jp, prof, PathLimits(QD), 100, 0.37):10.7f} "
+            f"{t_ours * 1000:6.1f}"
+        )
 
-    print("zero ends: our period / toppra's at 2000 gridpoints (goal <= 1.005); worst ratios (goal <= 1 + 1e-6 "
-          "for ours); compute time / toppra's at its default grid (goal <= 1)")
-    print(f"  {'case':14s} {'ours T':>8s} {'toppra T':>8s} {'T ratio':>8s} {'ours 10x':>10s} {'ours 100x':>10s} "
-          f"{'tp 2000':>8s} {'tp dflt':>8s} {'ours ms':>8s} {'tp ms':>6s} {'t ratio':>8s}")
+    print(
+        "zero ends: our period / toppra's at 2000 gridpoints (goal <= 1.005); worst ratios (goal <= 1 + 1e-6 "
+        "for ours); compute time / toppra's at its default grid (goal <= 1)"
+    )
+    print(
+        f"  {'case':14s} {'ours T':>8s} {'toppra T':>8s} {'T ratio':>8s} {'ours 10x':>10s} {'ours 100x':>10s} "
+        f"{'tp 2000':>8s} {'tp dflt':>8s} {'ours ms':>8s} {'tp ms':>6s} {'t ratio':>8s}"
+    )
     cases = [(f"qdd {a:g}", PathLimits(QD, qdd_max=(a, a, a))) for a in (20.0, 40.0, 80.0)]
     cases.append(("torque", PathLimits(QD, tau_max=TAU, friction=False)))
     for name in ("hc", "vc", "sl"):
         path, rng = PATHS[name]
         jp = JointPath(robot.params, path)
         for label, limits in cases:
-            ours, t_ours = best_time(lambda: solve(jp, rng, limits, "zero", "zero", intervals=args.intervals), args.repeat)
-            line = (f"  {name + ' ' + label:14s} {ours.period():8.5f} ")
+            ours, t_ours = best_time(
+                lambda: solve(jp, rng, limits, "zero", "zero", intervals=args.intervals), args.repeat
+            )
+            line = f"  {name + ' ' + label:14s} {ours.period():8.5f} "
             w10, w100 = worst(jp, ours, limits), worst(jp, ours, limits, 100, 0.37)
             if have_toppra:
                 fine = toppra_run(jp, rng, limits, 2000)
                 default, t_default = best_time(lambda: toppra_run(jp, rng, limits, None), args.repeat)
-                line += (f"{fine.period():8.5f} {ours.period() / fine.period():8.5f} {w10:10.7f} {w100:10.7f} "
-                         f"{worst(jp, fine, limits):8.5f} {worst(jp, default, limits):8.5f} "
-                         f"{t_ours * 1000:8.2f} {t_default * 1000:6.2f} {t_ours / t_default:8.2f}")
+                line += (
+                    f"{fine.period():8.5f} {ours.period() / fine.period():8.5f} {w10:10.7f} {w100:10.7f} "
+                    f"{worst(jp, fine, limits):8.5f} {worst(jp, default, limits):8.5f} "
+                    f"{t_ours * 1000:8.2f} {t_default * 1000:6.2f} {t_ours / t_default:8.2f}"
+                )
             else:
                 line += f"{'':8s} {'':8s} {w10:10.7f} {w100:10.7f} {'':8s} {'':8s} {t_ours * 1000:8.2f}"
             print(line)
 
-    print("start at the boundary velocity, q'' <= 20 rad/s^2, zero end: ours ('boundary' = the largest feasible "
-          "start) and toppra asked to start at the velocity bound")
+    print(
+        "start at the boundary velocity, q'' <= 20 rad/s^2, zero end: ours ('boundary' = the largest feasible "
+        "start) and toppra asked to start at the velocity bound"
+    )
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     for name in ("hc", "vc", "sl"):
         path, rng = PATHS[name]
         jp = JointPath(robot.params, path)
         ours = solve(jp, rng, limits, "boundary", "zero", intervals=args.intervals)
         bound = float(bound_curve(jp, [rng[0]], QD).sd_max[0])
-        line = (f"  {name}: velocity bound at the start {bound:.5f}, ours starts at {math.sqrt(ours.x[0]):.5f}, "
-                f"T = {ours.period():.5f} s (worst {worst(jp, ours, limits, 100, 0.37):.7f})")
+        line = (
+            f"  {name}: velocity bound at the start {bound:.5f}, ours starts at {math.sqrt(ours.x[0]):.5f}, "
+            f"T = {ours.period():.5f} s (worst {worst(jp, ours, limits, 100, 0.37):.7f})"
+        )
         if have_toppra:
             tp = toppra_run(jp, rng, limits, None, bound)
-            line += " | toppra: " + ("no profile (returns None)" if tp is None else
-                                     f"T = {tp.period():.5f} s, worst {worst(jp, tp, limits):.5f}")
+            line += " | toppra: " + (
+                "no profile (returns None)"
+                if tp is None
+                else f"T = {tp.period():.5f} s, worst {worst(jp, tp, limits):.5f}"
+            )
         print(line)
     return 0
 

@@ -37,19 +37,22 @@ SENSOR = (("sensor", "resolution", "5.99e-6"), ("sensor", "noise_q", "1e-4"), ("
 
 
 def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, tuple[float, float]]:
-    from irb140_fmus.build import ensure_built
     from irb140.cosim import SimOptions, build_system
     from irb140.model.parameters import SAMPLE_TIME
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
+    from irb140_fmus.build import ensure_built
     from irb140_orchestrator import run, system_from_dict
 
     text = scenario.read_text()
     planned = plan(load_scenario(scenario))
     fmus = ensure_built(fmu_dir)
     out = {}
-    cases = {"fmu": SimOptions(engine="fmu"), "direct": SimOptions(engine="direct"),
-             "fmu + sensor": SimOptions(engine="fmu", overrides=SENSOR)}
+    cases = {
+        "fmu": SimOptions(engine="fmu"),
+        "direct": SimOptions(engine="direct"),
+        "fmu + sensor": SimOptions(engine="fmu", overrides=SENSOR),
+    }
     for label, options in cases.items():
         engine = options.engine
         system = system_from_dict(build_system(text, planned, fmus, options))
@@ -89,8 +92,9 @@ def native_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> 
     with tempfile.TemporaryDirectory() as tmp:
         work = pathlib.Path(tmp)
         host = work / "fmi2_host"
-        subprocess.run([cc, "-O2", "-o", str(host), str(ROOT / "tests" / "fmus" / "c_host" / "fmi2_host.c"), "-ldl"],
-                       check=True)
+        subprocess.run(
+            [cc, "-O2", "-o", str(host), str(ROOT / "tests" / "fmus" / "c_host" / "fmi2_host.c"), "-ldl"], check=True
+        )
         for native, label in ((True, "native, our C host"), (False, "python, our C host")):
             folder = work / ("native" if native else "python")
             folder.mkdir()
@@ -105,16 +109,37 @@ def native_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> 
         if home and (pathlib.Path(home) / "bin" / "OMSimulator").exists():
             lib = pathlib.Path(home) / "lib" / "x86_64-linux-gnu"
             oms_host = work / "oms_host"
-            subprocess.run([cc, "-O2", "-o", str(oms_host), str(ROOT / "benchmarks" / "oms_host.c"), f"-I{home}/include",
-                            f"-L{lib}", "-lOMSimulator", f"-Wl,-rpath,{lib}"], check=True)
+            subprocess.run(
+                [
+                    cc,
+                    "-O2",
+                    "-o",
+                    str(oms_host),
+                    str(ROOT / "benchmarks" / "oms_host.c"),
+                    f"-I{home}/include",
+                    f"-L{lib}",
+                    "-lOMSimulator",
+                    f"-Wl,-rpath,{lib}",
+                ],
+                check=True,
+            )
             from irb140.packages import export
 
             (work / "ssp").mkdir()
             package = export(scenario, SimOptions(native=True), work / "ssp", fmu_dir)[0]
             motion = len(run(spec, engine="fmu").rows) * SAMPLE_TIME
-            elapsed = min(float(subprocess.run([str(oms_host), str(package), repr(motion)], capture_output=True,
-                                               text=True, cwd=package.parent, timeout=600).stdout.split()[-1])
-                          for _ in range(repeat))
+            elapsed = min(
+                float(
+                    subprocess.run(
+                        [str(oms_host), str(package), repr(motion)],
+                        capture_output=True,
+                        text=True,
+                        cwd=package.parent,
+                        timeout=600,
+                    ).stdout.split()[-1]
+                )
+                for _ in range(repeat)
+            )
             out["native, OMSimulator's stepping"] = motion / elapsed
     return out
 
@@ -125,9 +150,21 @@ def command_time(scenario: pathlib.Path, engine: str, fmu_dir: pathlib.Path, rep
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             done = subprocess.run(
-                [sys.executable, "-m", "irb140.cli.main", "simulate", str(scenario), "--out", tmp,
-                 "--engine", engine, "--fmu-dir", str(fmu_dir)],
-                capture_output=True, text=True,
+                [
+                    sys.executable,
+                    "-m",
+                    "irb140.cli.main",
+                    "simulate",
+                    str(scenario),
+                    "--out",
+                    tmp,
+                    "--engine",
+                    engine,
+                    "--fmu-dir",
+                    str(fmu_dir),
+                ],
+                capture_output=True,
+                text=True,
             )
             # 0 completed; 1 the thesis's hc splines' joint speed excess, as planned: a whole run either way.
             if done.returncode not in (0, 1):
@@ -145,7 +182,9 @@ def main() -> int:
     scenario = pathlib.Path(args.scenario)
     with tempfile.TemporaryDirectory() as fmu_dir:
         loops = loop_times(scenario, pathlib.Path(fmu_dir), args.repeat)
-        commands = {e: command_time(scenario, e, pathlib.Path(fmu_dir), max(2, args.repeat // 2)) for e in ("fmu", "direct")}
+        commands = {
+            e: command_time(scenario, e, pathlib.Path(fmu_dir), max(2, args.repeat // 2)) for e in ("fmu", "direct")
+        }
         natives = native_times(scenario, pathlib.Path(fmu_dir), args.repeat)
     print(f"scenario: {scenario.name}")
     for engine, (per_step, rtf) in loops.items():
@@ -162,7 +201,9 @@ def main() -> int:
     # master, >= 1000x in a C master (our C host, or OMSimulator's stepping).
     fmu_goal = 30.0 if scenario.stem == "hc-r" else 51.0
     for engine, goal in (("fmu", fmu_goal), ("direct", 60.0)):
-        print(f"  python units, {engine} engine, goal >= {goal:.0f}x: {'met' if loops[engine][1] >= goal else 'NOT met'}")
+        print(
+            f"  python units, {engine} engine, goal >= {goal:.0f}x: {'met' if loops[engine][1] >= goal else 'NOT met'}"
+        )
     ours = natives["native, our master (fmu engine)"]
     c_master = max(v for k, v in natives.items() if k.startswith("native,") and "our master" not in k)
     print(f"  native units, our master, goal >= 150x: {'met' if ours >= 150.0 else 'NOT met'}")

@@ -74,10 +74,14 @@ def main() -> int:
     t_plan = best(lambda: plan(load_scenario(CHAIN)), args.repeat)
     kinds = [seg.path_label for seg in scenario.segments]
     result = plan(scenario)
-    print(f"{CHAIN.relative_to(ROOT)}: {len(kinds)} segments ({kinds.count('line')} lines, "
-          f"{kinds.count('transition')} rounded corners), period {result.period:.4f} s")
-    print(f"  read and plan (the optimal profiles): {t_load * 1e3:.1f} ms; with every segment's bound check "
-          f"(irb140 plan): {t_plan * 1e3:.1f} ms; goal <= 100 ms: {'met' if t_load <= 0.1 else 'NOT met'}")
+    print(
+        f"{CHAIN.relative_to(ROOT)}: {len(kinds)} segments ({kinds.count('line')} lines, "
+        f"{kinds.count('transition')} rounded corners), period {result.period:.4f} s"
+    )
+    print(
+        f"  read and plan (the optimal profiles): {t_load * 1e3:.1f} ms; with every segment's bound check "
+        f"(irb140 plan): {t_plan * 1e3:.1f} ms; goal <= 100 ms: {'met' if t_load <= 0.1 else 'NOT met'}"
+    )
 
     robot = IRB140()
     jp = JointPath(robot.params, preset("hc"))
@@ -92,7 +96,11 @@ def main() -> int:
             rows.append((n, t))
             print(f"  {label:22s} N = {n:6d}: {t * 1e3:9.1f} ms, {t / n * 1e6:6.2f} us per interval")
         fit = [(n, t) for n, t in rows if n >= FIT_FROM]
-        p = float(np.polyfit(np.log([n for n, _ in fit]), np.log([t for _, t in fit]), 1)[0]) if len(fit) >= 2 else math.nan
+        p = (
+            float(np.polyfit(np.log([n for n, _ in fit]), np.log([t for _, t in fit]), 1)[0])
+            if len(fit) >= 2
+            else math.nan
+        )
         curves[label] = (rows, p)
         print(f"  {label:22s} fitted exponent (N >= {FIT_FROM}): time ~ N^{p:.3f}")
 

@@ -43,7 +43,9 @@ def binding_time(jp: JointPath, prof, limits: PathLimits, within: float = 0.02) 
     grid = np.asarray(prof.grid)
     theta = (np.arange(16) + 0.5) / 16
     mid = (grid[:-1, None] + np.diff(grid)[:, None] * theta[None, :]).ravel()
-    edges = np.concatenate([(grid[:-1, None] + np.diff(grid)[:, None] * (np.arange(16) / 16)[None, :]).ravel(), grid[-1:]])
+    edges = np.concatenate(
+        [(grid[:-1, None] + np.diff(grid)[:, None] * (np.arange(16) / 16)[None, :]).ravel(), grid[-1:]]
+    )
     times = np.array([prof.period(a, b) for a, b in zip(edges[:-1], edges[1:])])
     ratios = joint_ratios(jp, prof, limits, mid)
     jerk_ratio = np.max([ratios[f"jerk {i}"] for i in (1, 2, 3)], axis=0)
@@ -52,8 +54,10 @@ def binding_time(jp: JointPath, prof, limits: PathLimits, within: float = 0.02) 
 
 def main() -> None:
     params = RobotParameters()
-    print("path  jerk limit  T jerk-free (s)  T jerk-limited (s)  ratio    jerk binding (time)  plan jerk-free (ms)  "
-          "plan jerk-limited (ms)  time ratio  worst limit ratio (100x grid)")
+    print(
+        "path  jerk limit  T jerk-free (s)  T jerk-limited (s)  ratio    jerk binding (time)  plan jerk-free (ms)  "
+        "plan jerk-limited (ms)  time ratio  worst limit ratio (100x grid)"
+    )
     for name in ("hc", "vc", "sl"):
         path = preset(name)
         jp = JointPath(params, path)
@@ -63,9 +67,11 @@ def main() -> None:
             prof, t_jerk = timed(lambda: jerk.solve(jp, path.s_range, limits), repeat=5)
             s = np.linspace(*path.s_range, 100 * (len(prof.grid) - 1) + 1)
             worst = max(constraint_ratios(jp, prof, limits, s).values())
-            print(f"{name:4s}  {j_max:10.0f}  {free.period():15.6f}  {prof.period():18.6f}  {prof.period() / free.period():.4f}"
-                  f"   {100 * binding_time(jp, prof, limits):17.1f} %  {1000 * t_free:18.1f}  {1000 * t_jerk:21.1f}"
-                  f"  {t_jerk / t_free:10.1f}  {worst:.7f}")
+            print(
+                f"{name:4s}  {j_max:10.0f}  {free.period():15.6f}  {prof.period():18.6f}  {prof.period() / free.period():.4f}"
+                f"   {100 * binding_time(jp, prof, limits):17.1f} %  {1000 * t_free:18.1f}  {1000 * t_jerk:21.1f}"
+                f"  {t_jerk / t_free:10.1f}  {worst:.7f}"
+            )
     path = preset("hc")
     jp = JointPath(params, path)
     free = solve(jp, path.s_range, PathLimits(QD_MAX, QDD)).period()

@@ -47,8 +47,17 @@ def radii(n: int) -> str:
 
 
 def sweep(n: int, workers: int, folder: pathlib.Path) -> tuple[dict, float]:
-    return irb140("sweep", str(CH7), "--param", f"segments[0].transition.radius={radii(n)}", "--workers", str(workers),
-                  "--out", str(folder), "--json")
+    return irb140(
+        "sweep",
+        str(CH7),
+        "--param",
+        f"segments[0].transition.radius={radii(n)}",
+        "--workers",
+        str(workers),
+        "--out",
+        str(folder),
+        "--json",
+    )
 
 
 def start_up(*args: str, repeat: int = 5) -> float:
@@ -74,32 +83,69 @@ def main() -> None:
         irb140("build-fmus", "--out", str(work / "warm"))  # FMUs current in the user cache too
         out, wall = sweep(16, 1, work / "s16")
         loops = sum(c["loop_time_s"] for c in out["cases"])
-        print(f"16-case chapter 7 sweep, 1 worker: study {out['wall_time_s']:.2f} s, sum of stepping loops "
-              f"{loops:.2f} s, ratio {out['wall_time_s'] / loops:.2f} (goal <= 1.5); whole command {wall:.2f} s "
-              f"({wall / loops:.2f}x the loops, the cluster's start included)")
+        print(
+            f"16-case chapter 7 sweep, 1 worker: study {out['wall_time_s']:.2f} s, sum of stepping loops "
+            f"{loops:.2f} s, ratio {out['wall_time_s'] / loops:.2f} (goal <= 1.5); whole command {wall:.2f} s "
+            f"({wall / loops:.2f}x the loops, the cluster's start included)"
+        )
         one, wall1 = sweep(64, 1, work / "s64-1")
         two, wall2 = sweep(64, 2, work / "s64-2")
-        print(f"64-case sweep: 1 worker {one['wall_time_s']:.2f} s, 2 workers {two['wall_time_s']:.2f} s, "
-              f"speed-up {one['wall_time_s'] / two['wall_time_s']:.2f} (goal >= 1.6); whole commands "
-              f"{wall1:.2f} s and {wall2:.2f} s, speed-up {wall1 / wall2:.2f}")
+        print(
+            f"64-case sweep: 1 worker {one['wall_time_s']:.2f} s, 2 workers {two['wall_time_s']:.2f} s, "
+            f"speed-up {one['wall_time_s'] / two['wall_time_s']:.2f} (goal >= 1.6); whole commands "
+            f"{wall1:.2f} s and {wall2:.2f} s, speed-up {wall1 / wall2:.2f}"
+        )
         assert rows(work / "s64-1" / "sweep.csv") == rows(work / "s64-2" / "sweep.csv")
-        print(f"start-up: irb140 --help {start_up('--help'):.2f} s, irb140 plan hc-s "
-              f"{start_up('plan', str(HC_S)):.2f} s (goal <= 0.6 s each, best of 5)")
+        print(
+            f"start-up: irb140 --help {start_up('--help'):.2f} s, irb140 plan hc-s "
+            f"{start_up('plan', str(HC_S)):.2f} s (goal <= 0.6 s each, best of 5)"
+        )
         if args.monte_carlo:
             n = str(args.monte_carlo)
             for controller in ("orbital", "pd"):
-                data, wall = irb140("robustness", str(HC_S), "--samples", n, "--seed", "2014", "--controller",
-                                    controller, "--workers", "2", "--out", str(work / f"mc-{controller}"), "--json",
-                                    "--no-plots")
-                print(f"{n}-sample robustness of hc-s, {controller}, 2 workers: {wall:.1f} s, success rate "
-                      f"{data['success_rate']:.3f}, counts {data['counts']}")
+                data, wall = irb140(
+                    "robustness",
+                    str(HC_S),
+                    "--samples",
+                    n,
+                    "--seed",
+                    "2014",
+                    "--controller",
+                    controller,
+                    "--workers",
+                    "2",
+                    "--out",
+                    str(work / f"mc-{controller}"),
+                    "--json",
+                    "--no-plots",
+                )
+                print(
+                    f"{n}-sample robustness of hc-s, {controller}, 2 workers: {wall:.1f} s, success rate "
+                    f"{data['success_rate']:.3f}, counts {data['counts']}"
+                )
                 for key in ("period_s", "max_task_error_m", "peak_torque_nm"):
                     q = data[key]
                     print(f"  {key}: p50 {q['p50']:.5g}, p95 {q['p95']:.5g}, max {q['max']:.5g}")
-                print("  worst: " + "; ".join(f"#{w['sample']} {w.get('status')} {w.get('max_task_error_m')}"
-                                              for w in data["worst"][:3]))
-            _, wall = irb140("robustness", str(HC_S), "--samples", n, "--seed", "2014", "--workers", "1",
-                             "--out", str(work / "mc-1"), "--json", "--no-plots")
+                print(
+                    "  worst: "
+                    + "; ".join(
+                        f"#{w['sample']} {w.get('status')} {w.get('max_task_error_m')}" for w in data["worst"][:3]
+                    )
+                )
+            _, wall = irb140(
+                "robustness",
+                str(HC_S),
+                "--samples",
+                n,
+                "--seed",
+                "2014",
+                "--workers",
+                "1",
+                "--out",
+                str(work / "mc-1"),
+                "--json",
+                "--no-plots",
+            )
             same = rows(work / "mc-1" / "robustness.csv") == rows(work / "mc-orbital" / "robustness.csv")
             print(f"the same {n} samples on 1 worker: {wall:.1f} s; rows identical to 2 workers: {same}")
 

@@ -86,16 +86,24 @@ def main() -> int:
     args = parser.parse_args()
     logging.disable(logging.WARNING)
     robot = IRB140()
-    print(f"period error on {args.intervals} intervals against {args.intervals * args.fine}, by what binds each interval")
-    print(f"  {'case':10s} {'vs fine':>10s} " + " ".join(f"{name:>12s}" for name in GROUPS)
-          + f" {'velocity gridpoints below the limit':>36s}")
+    print(
+        f"period error on {args.intervals} intervals against {args.intervals * args.fine}, by what binds each interval"
+    )
+    print(
+        f"  {'case':10s} {'vs fine':>10s} "
+        + " ".join(f"{name:>12s}" for name in GROUPS)
+        + f" {'velocity gridpoints below the limit':>36s}"
+    )
     details = []
     for label, (name, s_range, limits) in CASES.items():
         jp = JointPath(robot.params, preset(name))
         err, diff, group, g, below, on_velocity = error_map(jp, s_range, limits, args.intervals, args.fine)
         shares = [diff[group == k].sum() for k in range(len(GROUPS))]
-        print(f"  {label:10s} {err:10.2e} " + " ".join(f"{s:12.2e}" for s in shares)
-              + f" {f'{below} of {on_velocity}':>36s}")
+        print(
+            f"  {label:10s} {err:10.2e} "
+            + " ".join(f"{s:12.2e}" for s in shares)
+            + f" {f'{below} of {on_velocity}':>36s}"
+        )
         details.append((label, diff, group, g))
     for label, diff, group, g in details:
         print(f"{label}: the {args.top} intervals with the largest error (share of the period)")

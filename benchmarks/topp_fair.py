@@ -111,8 +111,9 @@ def toppra_solve(jp, s_range, limits, grid, pre: bool, repeat: int, scheme: str 
         cache = {g.tobytes(): (q, dq, ddq)}
 
     def run():
-        algo = toppra.algorithm.TOPPRA(toppra_constraints(limits, scheme), toppra_path(jp, s_range, cache),
-                                       gridpoints=grid)
+        algo = toppra.algorithm.TOPPRA(
+            toppra_constraints(limits, scheme), toppra_path(jp, s_range, cache), gridpoints=grid
+        )
         _, sd, _ = algo.compute_parameterization(0.0, 0.0)
         if sd is None:
             return None
@@ -130,9 +131,11 @@ def toppra_held(jp, s_range, limits, n: int, repeat: int, scheme: str):
     shrink = 1.0
     for _ in range(HOLD_ROUNDS):
         scaled = dataclasses.replace(
-            limits, qd_max=tuple(v * shrink for v in limits.qd_max),
+            limits,
+            qd_max=tuple(v * shrink for v in limits.qd_max),
             qdd_max=None if limits.qdd_max is None else tuple(v * shrink for v in limits.qdd_max),
-            tau_max=None if limits.tau_max is None else tuple(v * shrink for v in limits.tau_max))
+            tau_max=None if limits.tau_max is None else tuple(v * shrink for v in limits.tau_max),
+        )
         prof, t = toppra_solve(jp, s_range, scaled, grid, True, repeat, scheme)
         ratio = worst(jp, prof, limits, 100, 0.37)
         if ratio <= 1.0:
@@ -192,14 +195,18 @@ def main() -> int:
         refs[label] = 2.0 * t8 - t4
         line = f"  {label:10s} {refs[label]:15.9f}"
         if schemes:
-            p4, p8 = (toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)[0].period() for n in (4000, 8000))
+            p4, p8 = (
+                toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)[0].period() for n in (4000, 8000)
+            )
             tref = 2.0 * p8 - p4
             line += f" {tref:17.9f} {tref / refs[label] - 1:+10.1e}"
         print(line)
 
     goals: list[str] = []  # the issues' goals, printed at the end
-    print("\nours at its default: period error vs the converged period, compute time (ms) on the same "
-          "pre-evaluated path and for the whole planning")
+    print(
+        "\nours at its default: period error vs the converged period, compute time (ms) on the same "
+        "pre-evaluated path and for the whole planning"
+    )
     print(f"  {'case':10s} {'ours err':>9s} {'worst':>9s} {'pre ms':>7s} {'whole ms':>8s}")
     default = {}
     for label, (_, rng, limits) in CASES.items():
@@ -209,8 +216,10 @@ def main() -> int:
         err = prof.period() / refs[label] - 1
         default[label] = (err, t_pre, t_whole)
         print(f"  {label:10s} {err:9.2e} {worst(jp, prof, limits, 100):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}")
-        goals.append(f"  {label}: default plan within 1e-4 of the converged period: {'met' if abs(err) <= 1e-4 else 'NOT met'}"
-                     f" ({err:+.1e})")
+        goals.append(
+            f"  {label}: default plan within 1e-4 of the converged period: {'met' if abs(err) <= 1e-4 else 'NOT met'}"
+            f" ({err:+.1e})"
+        )
 
     print("\nours, sweep over grid intervals N (pre-evaluated path): period error and compute time (ms)")
     curves = {}
@@ -233,8 +242,10 @@ def main() -> int:
     for scheme in schemes:
         print(f"\n== toppra, {scheme} scheme ==")
         print("at its default grid (its own proposal): period error, compute time (ms), ratios ours / toppra")
-        print(f"  {'case':10s} {'tp grid':>7s} {'tp err':>9s} {'tp worst':>9s} {'pre ms':>7s} {'whole ms':>8s} "
-              f"{'pre ratio':>9s} {'whole ratio':>11s} {'err ratio':>9s}")
+        print(
+            f"  {'case':10s} {'tp grid':>7s} {'tp err':>9s} {'tp worst':>9s} {'pre ms':>7s} {'whole ms':>8s} "
+            f"{'pre ratio':>9s} {'whole ratio':>11s} {'err ratio':>9s}"
+        )
         for label, (_, rng, limits) in CASES.items():
             jp = paths[label]
             err, t_pre, t_whole = default[label]
@@ -242,8 +253,10 @@ def main() -> int:
             tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, args.repeat, scheme)
             _, tp_whole = toppra_solve(jp, rng, limits, None, False, args.repeat, scheme)
             tp_err = tp.period() / refs[label] - 1
-            print(f"  {label:10s} {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} "
-                  f"{tp_whole * 1e3:8.2f} {t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}")
+            print(
+                f"  {label:10s} {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} "
+                f"{tp_whole * 1e3:8.2f} {t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}"
+            )
         print("sweep over N (pre-evaluated path, its limits at its gridpoints only): period error, compute time (ms)")
         for label, (_, rng, limits) in CASES.items():
             jp = paths[label]
@@ -260,8 +273,10 @@ def main() -> int:
             ratio = at_accuracy(theirs, 1e-4) / at_accuracy(curves[label][0], 1e-4)
             cells = [f"{e:.1e} in {t * 1e3:.1f}" for t, e in theirs]
             print(f"  {label}: " + "; ".join(cells) + f"; 1e-4 in {_reach(theirs)}, ratio toppra / ours {ratio:.2f}")
-        print("limits held: its limits shrunk until its profile holds them on a grid 100x finer (what our plans "
-              "guarantee): period error and compute time (ms)")
+        print(
+            "limits held: its limits shrunk until its profile holds them on a grid 100x finer (what our plans "
+            "guarantee): period error and compute time (ms)"
+        )
         for label, (_, rng, limits) in CASES.items():
             jp = paths[label]
             held, cells = [], []
@@ -278,8 +293,10 @@ def main() -> int:
                 tail = f"1e-4 not reached by N={HELD_SWEEP[-1]}: ratio toppra / ours > {held[-1][0] / mine_t:.1f}"
                 ratio = held[-1][0] / mine_t
             print(f"  {label}: " + "; ".join(cells) + f"; {tail}")
-            goals.append(f"  {label}, toppra {scheme}: >= 10x toppra's time to a 1e-4 error with every limit held: "
-                         f"{'met' if ratio >= 10.0 else 'NOT met'} ({ratio:.1f})")
+            goals.append(
+                f"  {label}, toppra {scheme}: >= 10x toppra's time to a 1e-4 error with every limit held: "
+                f"{'met' if ratio >= 10.0 else 'NOT met'} ({ratio:.1f})"
+            )
 
     print("\ngoals (issues 13, 29):")
     print("\n".join(goals))
@@ -294,8 +311,9 @@ def main() -> int:
     for ax, (label, (mine, theirs)) in zip(axes[0], curves.items()):
         ax.loglog([t * 1e3 for t, _ in mine], [e for _, e in mine], "o-", color="tab:red", label="ours")
         for (scheme, points), style in zip(theirs.items(), ("s--", "^:")):
-            ax.loglog([t * 1e3 for t, _ in points], [e for _, e in points], style, color="0.3",
-                      label=f"toppra, {scheme}")
+            ax.loglog(
+                [t * 1e3 for t, _ in points], [e for _, e in points], style, color="0.3", label=f"toppra, {scheme}"
+            )
         ax.axhline(1e-4, color="0.6", lw=0.8, ls=":")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("compute time (ms)")
@@ -303,7 +321,9 @@ def main() -> int:
         ax.set_title(label)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
-    fig.suptitle("Period error against compute time, same pre-evaluated path (N = 50 ... 3200; coarser or finer to bracket 1e-4)")
+    fig.suptitle(
+        "Period error against compute time, same pre-evaluated path (N = 50 ... 3200; coarser or finer to bracket 1e-4)"
+    )
     fig.tight_layout()
     fig.savefig(args.plot, dpi=110)
     print(f"\nplot: {args.plot}")

@@ -74,7 +74,6 @@ UNITS = {
 }
 
 
-
 class BuildError(RuntimeError):
     """An FMU could not be built."""
 
@@ -124,16 +123,22 @@ def default_controller_gains() -> dict:
     from irb140.model.parameters import SAMPLE_TIME
 
     gains = feedback_design(SAMPLE_TIME).gains
-    out: dict = {"timing": 0, "delay_steps": 0, "integral_max": gains.integral_max,
-                 "tangential_max": gains.tangential_max, "position_filter": gains.position_filter}
+    out: dict = {
+        "timing": 0,
+        "delay_steps": 0,
+        "integral_max": gains.integral_max,
+        "tangential_max": gains.tangential_max,
+        "position_filter": gains.position_filter,
+    }
     for name in ("wp", "wd", "wi"):
         for i, v in enumerate(getattr(gains, name)):
             out[f"{name}{i + 1}"] = v
     return out
 
 
-def _complete_model_description(fmu: pathlib.Path, dependencies: dict[str, list[str]], units: dict[str, str],
-                                starts: dict | None = None) -> None:
+def _complete_model_description(
+    fmu: pathlib.Path, dependencies: dict[str, list[str]], units: dict[str, str], starts: dict | None = None
+) -> None:
     """Complete the model description inside an FMU archive (dependencies, initial unknowns, units,
     and the Real start values written exactly: pythonfmu rounds them to 16 digits, and a host
     that sets the start values would then run other numbers than the unit's own)."""
@@ -223,12 +228,36 @@ def compile_native(out: pathlib.Path, model_identifier: str, module: str, guid: 
     loader = out / f"{model_identifier}.so"
     version = f"{sys.version_info[0]}.{sys.version_info[1]}"
     commands = [
-        [cc, "-shared", "-fPIC", "-O2", "-o", str(out / impl), str(NATIVE / "irb140_fmi2.c"), f"-I{include}",
-         f"-I{NATIVE}", f"-DIRB140_GUID={_c_string(guid)}", f"-DIRB140_MODULE={_c_string(module)}",
-         f"-DIRB140_CLASS={_c_string(model_identifier)}", f"-DIRB140_PYTHON_HOME={_c_string(sys.base_prefix)}"],
-        [cc, "-shared", "-fPIC", "-O2", "-o", str(loader), str(NATIVE / "irb140_fmi2_loader.c"), f"-I{NATIVE}",
-         f"-DIRB140_IMPL={_c_string(impl)}", f"-DIRB140_PYTHON_VERSION={_c_string(version)}",
-         f"-DIRB140_PYTHON_EXECUTABLE={_c_string(sys.executable)}", "-ldl", "-lpthread"],
+        [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O2",
+            "-o",
+            str(out / impl),
+            str(NATIVE / "irb140_fmi2.c"),
+            f"-I{include}",
+            f"-I{NATIVE}",
+            f"-DIRB140_GUID={_c_string(guid)}",
+            f"-DIRB140_MODULE={_c_string(module)}",
+            f"-DIRB140_CLASS={_c_string(model_identifier)}",
+            f"-DIRB140_PYTHON_HOME={_c_string(sys.base_prefix)}",
+        ],
+        [
+            cc,
+            "-shared",
+            "-fPIC",
+            "-O2",
+            "-o",
+            str(loader),
+            str(NATIVE / "irb140_fmi2_loader.c"),
+            f"-I{NATIVE}",
+            f"-DIRB140_IMPL={_c_string(impl)}",
+            f"-DIRB140_PYTHON_VERSION={_c_string(version)}",
+            f"-DIRB140_PYTHON_EXECUTABLE={_c_string(sys.executable)}",
+            "-ldl",
+            "-lpthread",
+        ],
     ]
     for command in commands:
         done = subprocess.run(command, capture_output=True, text=True)
@@ -277,8 +306,11 @@ def _unit_class(script: pathlib.Path):
     finally:
         for folder in added:
             sys.path.remove(folder)
-    classes = [c for c in vars(module).values()
-               if isinstance(c, type) and issubclass(c, Fmi2Slave) and c.__module__ == module.__name__]
+    classes = [
+        c
+        for c in vars(module).values()
+        if isinstance(c, type) and issubclass(c, Fmi2Slave) and c.__module__ == module.__name__
+    ]
     return classes[0]
 
 
@@ -435,7 +467,12 @@ def core_sources() -> list[pathlib.Path]:
 
 def native_digest() -> str:
     """Digest of what a native unit is built from: the core, the FMI layer, this builder."""
-    files = core_sources() + [NATIVE_LAYER, NATIVE / "fmi2_types.h", NATIVE / "fmi2_resources.h", pathlib.Path(__file__)]
+    files = core_sources() + [
+        NATIVE_LAYER,
+        NATIVE / "fmi2_types.h",
+        NATIVE / "fmi2_resources.h",
+        pathlib.Path(__file__),
+    ]
     return source_digest(tuple(f.read_bytes() for f in files))
 
 
@@ -466,8 +503,10 @@ def native_library(platform: str, cache: pathlib.Path) -> pathlib.Path:
         return library
     cc = native_compiler(platform)
     if cc is None:
-        raise BuildError(f"no C compiler for {platform} (for win64: mingw-w64's x86_64-w64-mingw32-gcc, "
-                         "Debian package gcc-mingw-w64-x86-64)")
+        raise BuildError(
+            f"no C compiler for {platform} (for win64: mingw-w64's x86_64-w64-mingw32-gcc, "
+            "Debian package gcc-mingw-w64-x86-64)"
+        )
     folder.mkdir(parents=True, exist_ok=True)
     part = folder / f".{os.getpid()}{suffix}"
     sources = [str(NATIVE_LAYER)] + [str(f) for f in core_sources() if f.suffix == ".c"]
@@ -536,9 +575,15 @@ def native_description(model_description: bytes, unit: str) -> tuple[bytes, str,
     return ET.tostring(root, encoding="utf-8", xml_declaration=True), "\n".join(lines) + "\n", guid
 
 
-def build_native_unit(name: str, python_fmu: pathlib.Path, out_dir: pathlib.Path, cache: pathlib.Path,
-                      scenario: str | None = None, plan: bytes | None = None,
-                      platforms: tuple[str, ...] | None = None) -> pathlib.Path:
+def build_native_unit(
+    name: str,
+    python_fmu: pathlib.Path,
+    out_dir: pathlib.Path,
+    cache: pathlib.Path,
+    scenario: str | None = None,
+    plan: bytes | None = None,
+    platforms: tuple[str, ...] | None = None,
+) -> pathlib.Path:
     """Build the native flavour of one unit into ``out_dir/<name>.fmu`` from its Python FMU's model
     description: the core and the FMI layer for each platform (linux64 here, win64 where
     mingw-w64 is installed), and for the trajectory unit the plan packed at export with the
@@ -576,8 +621,11 @@ def build_native_unit(name: str, python_fmu: pathlib.Path, out_dir: pathlib.Path
     chosen = platforms or tuple(p for p in PLATFORMS if native_compiler(p) is not None)
     if not chosen:
         raise BuildError("no C compiler for any platform of the native units")
-    entries = {"modelDescription.xml": description, f"resources/{NATIVE_DESCRIPTION}": text.encode(),
-               f"resources/{NATIVE_GUID}": guid.encode() + b"\n"}
+    entries = {
+        "modelDescription.xml": description,
+        f"resources/{NATIVE_DESCRIPTION}": text.encode(),
+        f"resources/{NATIVE_GUID}": guid.encode() + b"\n",
+    }
     for platform in chosen:
         library = native_library(platform, cache)
         entries[f"binaries/{platform}/{identifier}{PLATFORMS[platform][0]}"] = library.read_bytes()
@@ -611,8 +659,9 @@ def native_record(fmu: str | pathlib.Path) -> dict | None:
         return None
 
 
-def ensure_native(cache_dir: str | pathlib.Path, scenario: str | None = None, plan: bytes | None = None,
-                  names=tuple(UNITS)) -> dict[str, pathlib.Path]:
+def ensure_native(
+    cache_dir: str | pathlib.Path, scenario: str | None = None, plan: bytes | None = None, names=tuple(UNITS)
+) -> dict[str, pathlib.Path]:
     """The native units under ``cache_dir/native`` (built when missing or stale; the trajectory
     unit once per scenario, under ``native/trajectory-<digest>``), from the Python units in
     ``cache_dir`` (:func:`ensure_built`)."""

@@ -229,8 +229,12 @@ class ContractUnit(Fmi2Slave):
         inputs, for the next point, and held until the next step: the same in a master that
         re-reads them after setting new inputs, as OMSimulator does, and in one that does not)."""
         self.timing = 0
-        self.declare(["timing"], "parameter", kind=int,
-                     description="0 Gauss-Seidel: outputs follow the inputs; 1 Jacobi: computed at each step and held")
+        self.declare(
+            ["timing"],
+            "parameter",
+            kind=int,
+            description="0 Gauss-Seidel: outputs follow the inputs; 1 Jacobi: computed at each step and held",
+        )
 
     @property
     def holds_outputs(self) -> bool:
@@ -307,7 +311,9 @@ class ContractUnit(Fmi2Slave):
         self._require("fmi2DoStep", "step")
         if not (math.isfinite(step_size) and step_size > 0.0):
             raise FmiError(f"step size {step_size!r} must be a positive number of seconds")
-        if not (math.isfinite(current_time) and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(self._time))):
+        if not (
+            math.isfinite(current_time) and abs(current_time - self._time) <= TIME_TOLERANCE * max(1.0, abs(self._time))
+        ):
             raise FmiError(f"communication point {current_time!r} is not the unit's time {self._time!r}")
         if self._held:  # the inputs set since the last step count now
             self._held, self._stale = False, True
@@ -354,18 +360,23 @@ class ContractUnit(Fmi2Slave):
                 if var is None:
                     raise FmiError(f"no variable has the value reference {vr}")
                 if not isinstance(var, kind):
-                    raise FmiError(f"{var.name} (value reference {vr}) is a {_TYPE_NAMES[type(var)]}, not a {_TYPE_NAMES[kind]}")
+                    raise FmiError(
+                        f"{var.name} (value reference {vr}) is a {_TYPE_NAMES[type(var)]}, not a {_TYPE_NAMES[kind]}"
+                    )
                 names.append(var.local_name)
                 inputs_only = inputs_only and var.causality == Fmi2Causality.input
                 fixed = fixed or var.causality == Fmi2Causality.parameter
             getter = attrgetter(*names)
             convert = _CONVERT[kind]
             if len(names) == 1:
+
                 def reader(slave, getter=getter, convert=convert):
                     return [convert(getter(slave))]
             else:
+
                 def reader(slave, getter=getter, convert=convert):
                     return list(map(convert, getter(slave)))
+
             entry = self._cache[key] = (tuple(names), inputs_only, fixed, getter, reader)
         return entry
 

@@ -18,9 +18,15 @@ import importlib
 from .errors import DivergenceError, OrchestratorError, UnitError, WiringError
 
 _LAZY = {
-    "RunResult": "master", "run": "master", "check_units": "master",
-    "Package": "ssp", "read_ssp": "ssp", "write_ssp": "ssp",
-    "SystemSpec": "system", "load_system": "system", "system_from_dict": "system",
+    "RunResult": "master",
+    "run": "master",
+    "check_units": "master",
+    "Package": "ssp",
+    "read_ssp": "ssp",
+    "write_ssp": "ssp",
+    "SystemSpec": "system",
+    "load_system": "system",
+    "system_from_dict": "system",
 }
 
 __all__ = ["DivergenceError", "OrchestratorError", "UnitError", "WiringError", *_LAZY]

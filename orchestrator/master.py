@@ -321,8 +321,9 @@ def check_units(system: SystemSpec, engine: str = "fmu") -> None:
             u.close()
 
 
-def _instantiate(system: SystemSpec, engine: str, descriptions: dict[str, Description], order: list[str],
-                 units: dict[str, Unit]) -> list[_Wired]:
+def _instantiate(
+    system: SystemSpec, engine: str, descriptions: dict[str, Description], order: list[str], units: dict[str, Unit]
+) -> list[_Wired]:
     """Instantiate the units in order (into ``units``, so that a failure can close them), set their
     parameters, and wire them."""
     specs = {u.name: u for u in system.units}
@@ -344,7 +345,9 @@ def _initialise(system: SystemSpec, wired: list[_Wired]) -> tuple[list[list[floa
     """
     out = [[0.0] * len(w.out_real) for w in wired]
     extra = [[0.0] * (len(w.out_int) + len(w.out_bool)) for w in wired]
-    init_order = [k for k, w in enumerate(wired) if not w.feedthrough] + [k for k, w in enumerate(wired) if w.feedthrough]
+    init_order = [k for k, w in enumerate(wired) if not w.feedthrough] + [
+        k for k, w in enumerate(wired) if w.feedthrough
+    ]
     done_init: set[int] = set()
     for k in init_order:
         w = wired[k]
@@ -374,8 +377,9 @@ class _Layout:
     stop_cols: list[int]
 
     @classmethod
-    def of(cls, system: SystemSpec, descriptions: dict[str, Description], order: list[str],
-           wired: list[_Wired]) -> "_Layout":
+    def of(
+        cls, system: SystemSpec, descriptions: dict[str, Description], order: list[str], wired: list[_Wired]
+    ) -> "_Layout":
         index = {name: k for k, name in enumerate(order)}
         names = ["time"]
         for name in (u.name for u in system.units):
@@ -399,9 +403,16 @@ class _Layout:
         return cls(names, record, checks, stop_cols)
 
 
-def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[list[float]],
-          extra: list[list[float]], result: RunResult, progress: Callable[[float], None] | None,
-          stop: "_Interrupt | None" = None) -> None:
+def _step(
+    system: SystemSpec,
+    wired: list[_Wired],
+    layout: _Layout,
+    out: list[list[float]],
+    extra: list[list[float]],
+    result: RunResult,
+    progress: Callable[[float], None] | None,
+    stop: "_Interrupt | None" = None,
+) -> None:
     """The master loop: step every unit at each communication point and record a row, until a stop
     condition holds or the stop time is reached (``result`` is filled in place)."""
     h = system.step
@@ -414,8 +425,20 @@ def _step(system: SystemSpec, wired: list[_Wired], layout: _Layout, out: list[li
     plan = []
     for j, w in enumerate(wired):
         name, var_names, guards, is_state = checks[j]
-        plan.append((j, _gatherer(w.in_src), w.set_inputs, w.unit.do_step, w.get_outputs, _discrete_reader(w),
-                     name, var_names, guards, is_state or jacobi))
+        plan.append(
+            (
+                j,
+                _gatherer(w.in_src),
+                w.set_inputs,
+                w.unit.do_step,
+                w.get_outputs,
+                _discrete_reader(w),
+                name,
+                var_names,
+                guards,
+                is_state or jacobi,
+            )
+        )
     rows = result.rows
     k = 0
     while True:
@@ -483,9 +506,11 @@ def _gatherer(in_src: list[tuple[int, int]]) -> Callable | None:
             runs[-1][1].append(pos)
         else:
             runs.append((unit, [pos]))
-    getters = [(unit, itemgetter(*pos) if len(pos) > 1 else (lambda values, p=pos[0]: (values[p],))) for unit, pos in runs]
+    getters = [
+        (unit, itemgetter(*pos) if len(pos) > 1 else (lambda values, p=pos[0]: (values[p],))) for unit, pos in runs
+    ]
     if len(getters) == 1:
-        (u0, g0), = getters
+        ((u0, g0),) = getters
         return lambda src: g0(src[u0])
     if len(getters) == 2:
         (u0, g0), (u1, g1) = getters

@@ -117,8 +117,13 @@ def _resource_names(system: SystemSpec) -> dict[str, str]:
     return out
 
 
-def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_tool: str = "",
-             resources: dict[str, str] | None = None) -> ET.Element:
+def ssd_tree(
+    system: SystemSpec,
+    name: str,
+    description: str = "",
+    generation_tool: str = "",
+    resources: dict[str, str] | None = None,
+) -> ET.Element:
     """The ``SystemStructure.ssd`` of a system, as an element tree.
 
     Parameters
@@ -142,10 +147,14 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
     """
     resources = resources or _resource_names(system)
     title, name = name, identifier(name)
-    root = ET.Element(_q(SSD, "SystemStructureDescription"), {
-        "version": "1.0", "name": name,
-        "generationDateAndTime": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-    })
+    root = ET.Element(
+        _q(SSD, "SystemStructureDescription"),
+        {
+            "version": "1.0",
+            "name": name,
+            "generationDateAndTime": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        },
+    )
     if generation_tool:
         root.set("generationTool", generation_tool)
     sys_el = ET.SubElement(root, _q(SSD, "System"), {"name": name})
@@ -156,8 +165,9 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
     for unit in system.units:
         md = _model(unit.fmu, unit.name)
         definitions = {u.name: u for u in md.unitDefinitions}
-        comp = ET.SubElement(elements, _q(SSD, "Component"), {"name": unit.name, "type": FMU_TYPE,
-                                                               "source": resources[unit.name]})
+        comp = ET.SubElement(
+            elements, _q(SSD, "Component"), {"name": unit.name, "type": FMU_TYPE, "source": resources[unit.name]}
+        )
         connectors = ET.SubElement(comp, _q(SSD, "Connectors"))
         types = {}
         for var in md.modelVariables:
@@ -185,12 +195,25 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
     if system.connections:
         conns = ET.SubElement(sys_el, _q(SSD, "Connections"))
         for c in system.connections:
-            ET.SubElement(conns, _q(SSD, "Connection"), {"startElement": c.src_unit, "startConnector": c.src_var,
-                                                          "endElement": c.dst_unit, "endConnector": c.dst_var})
+            ET.SubElement(
+                conns,
+                _q(SSD, "Connection"),
+                {
+                    "startElement": c.src_unit,
+                    "startConnector": c.src_var,
+                    "endElement": c.dst_unit,
+                    "endConnector": c.dst_var,
+                },
+            )
     annotations = ET.SubElement(sys_el, _q(SSD, "Annotations"))
-    oms = ET.SubElement(ET.SubElement(annotations, _q(SSC, "Annotation"), {"type": OMS_ANNOTATION}), _q(OMS, "Annotations"))
-    ET.SubElement(ET.SubElement(oms, _q(OMS, "SimulationInformation")), _q(OMS, "FixedStepMaster"),
-                  {"description": "oms-ma", "stepSize": repr(float(system.step))})
+    oms = ET.SubElement(
+        ET.SubElement(annotations, _q(SSC, "Annotation"), {"type": OMS_ANNOTATION}), _q(OMS, "Annotations")
+    )
+    ET.SubElement(
+        ET.SubElement(oms, _q(OMS, "SimulationInformation")),
+        _q(OMS, "FixedStepMaster"),
+        {"description": "oms-ma", "stepSize": repr(float(system.step))},
+    )
     if units_used:
         units_el = ET.SubElement(root, _q(SSD, "Units"))
         for unit_name, definition in sorted(units_used.items()):
@@ -204,12 +227,16 @@ def ssd_tree(system: SystemSpec, name: str, description: str = "", generation_to
                     base.set("factor", repr(float(b.factor)))
                 if b.offset != 0.0:
                     base.set("offset", repr(float(b.offset)))
-    experiment = ET.SubElement(root, _q(SSD, "DefaultExperiment"), {"startTime": "0.0",
-                                                                     "stopTime": repr(float(system.stop_time))})
+    experiment = ET.SubElement(
+        root, _q(SSD, "DefaultExperiment"), {"startTime": "0.0", "stopTime": repr(float(system.stop_time))}
+    )
     notes = ET.SubElement(experiment, _q(SSD, "Annotations"))
     osp = ET.SubElement(notes, _q(SSC, "Annotation"), {"type": OSP_ANNOTATION})
-    ET.SubElement(ET.SubElement(osp, _q(OSP, "Algorithm")), _q(OSP, "FixedStepAlgorithm"),
-                  {"baseStepSize": repr(float(system.step))})
+    ET.SubElement(
+        ET.SubElement(osp, _q(OSP, "Algorithm")),
+        _q(OSP, "FixedStepAlgorithm"),
+        {"baseStepSize": repr(float(system.step))},
+    )
     own = ET.SubElement(notes, _q(SSC, "Annotation"), {"type": MASTER_ANNOTATION})
     master = ET.SubElement(own, _q(MASTER, "Master"), {"mode": system.mode, "name": title})
     for unit_name, var in system.stop_when:
@@ -242,8 +269,9 @@ def validate_ssd(data: bytes) -> None:
         raise SystemError_(f"{SSD_NAME}, line {entry.line}: not valid SSP 1.0 ({entry.message})")
 
 
-def write_ssp(system: SystemSpec, path: str | pathlib.Path, name: str, description: str = "",
-              generation_tool: str = "") -> pathlib.Path:
+def write_ssp(
+    system: SystemSpec, path: str | pathlib.Path, name: str, description: str = "", generation_tool: str = ""
+) -> pathlib.Path:
     """Write a system as an SSP 1.0 package (validated against the SSP schemas).
 
     Parameters
@@ -397,7 +425,7 @@ def read_ssp(path: str | pathlib.Path, extract_to: str | pathlib.Path) -> Packag
                 params = _parameter_set(pset, name) if pset is not None else {}
             prefix = binding.get("prefix", "")
             if prefix:
-                params = {k[len(prefix):] if k.startswith(prefix) else k: v for k, v in params.items()}
+                params = {k[len(prefix) :] if k.startswith(prefix) else k: v for k, v in params.items()}
         units.append({"name": name, "fmu": str(base / source), "parameters": params})
     connections = []
     for c in system.findall(f"{{{SSD}}}Connections/{{{SSD}}}Connection"):
@@ -428,6 +456,8 @@ def read_ssp(path: str | pathlib.Path, extract_to: str | pathlib.Path) -> Packag
                 out["mode"] = master.get("mode", "gauss-seidel")
                 title = master.get("name", title)
                 out["stop_when"] = [s.get("variable") for s in master.findall(f"{{{MASTER}}}StopWhen")]
-                out["guards"] = [{"variable": g.get("variable"), "abs_max": _number(g.get("absMax"), "Guard.absMax")}
-                                 for g in master.findall(f"{{{MASTER}}}Guard")]
+                out["guards"] = [
+                    {"variable": g.get("variable"), "abs_max": _number(g.get("absMax"), "Guard.absMax")}
+                    for g in master.findall(f"{{{MASTER}}}Guard")
+                ]
     return Package(title, system.get("description", ""), out)

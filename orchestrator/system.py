@@ -134,7 +134,11 @@ def system_from_dict(data: dict, base_dir: pathlib.Path | str = ".") -> SystemSp
     if isinstance(step, bool) or not isinstance(step, (int, float)) or not (step > 0 and math.isfinite(step)):
         raise SystemError_(f"step = {step!r}: must be a positive number of seconds")
     stop_time = data.get("stop_time", 10.0)
-    if isinstance(stop_time, bool) or not isinstance(stop_time, (int, float)) or not (stop_time > 0 and math.isfinite(stop_time)):
+    if (
+        isinstance(stop_time, bool)
+        or not isinstance(stop_time, (int, float))
+        or not (stop_time > 0 and math.isfinite(stop_time))
+    ):
         raise SystemError_(f"stop_time = {stop_time!r}: must be a positive number of seconds")
     mode = data.get("mode", "gauss-seidel")
     if mode not in MODES:

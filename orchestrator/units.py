@@ -243,13 +243,13 @@ class FmuUnit(Unit):
     def instantiate(self) -> None:
         from ctypes import byref
 
+        from fmpy.fmi1 import calloc, free
         from fmpy.fmi2 import (
             FMU2Slave,
             fmi2CallbackAllocateMemoryTYPE,
             fmi2CallbackFreeMemoryTYPE,
             fmi2CallbackFunctions,
         )
-        from fmpy.fmi1 import calloc, free
 
         _LOG_TARGETS[self.name] = self
         self._callbacks = fmi2CallbackFunctions()
@@ -358,7 +358,9 @@ class FmuUnit(Unit):
         if status > 1:
             self._fatal = status > 3  # after fmi2Fatal the instance may not even be freed
             verb = "was discarded" if status == 2 else "failed"
-            raise UnitError(f"unit {self.name}: step at t = {time:.4f} s {verb}: {self._detail(since, 'fmi2DoStep returned ' + str(status))}")
+            raise UnitError(
+                f"unit {self.name}: step at t = {time:.4f} s {verb}: {self._detail(since, 'fmi2DoStep returned ' + str(status))}"
+            )
 
     def close(self) -> None:
         if self._fmu is not None and self._fmu.component is not None and not self._fatal:
@@ -396,7 +398,9 @@ class DirectUnit(Unit):
         try:
             module = sys.modules.get(self._module_name)
             if module is None:
-                spec = importlib.util.spec_from_file_location(self._module_name, self._resources / f"{self._module_name}.py")
+                spec = importlib.util.spec_from_file_location(
+                    self._module_name, self._resources / f"{self._module_name}.py"
+                )
                 module = importlib.util.module_from_spec(spec)
                 sys.modules[self._module_name] = module
                 spec.loader.exec_module(module)
@@ -409,12 +413,17 @@ class DirectUnit(Unit):
 
     def set_parameters(self, values: dict) -> None:
         groups = self._typed_parameters(values)
-        setters = {"Real": self._slave.set_real, "Integer": self._slave.set_integer,
-                   "Boolean": self._slave.set_boolean, "String": self._slave.set_string}
+        setters = {
+            "Real": self._slave.set_real,
+            "Integer": self._slave.set_integer,
+            "Boolean": self._slave.set_boolean,
+            "String": self._slave.set_string,
+        }
         for kind, pairs in groups.items():
             if pairs:
-                self._guard(f"setting parameters {sorted(values)}", setters[kind], [p[0] for p in pairs],
-                            [p[1] for p in pairs])
+                self._guard(
+                    f"setting parameters {sorted(values)}", setters[kind], [p[0] for p in pairs], [p[1] for p in pairs]
+                )
 
     def _guard(self, what: str, fn, *args):
         try:
@@ -450,12 +459,14 @@ class DirectUnit(Unit):
         return call
 
     def real_setter(self, vrs):
-        return self._accessor("Real", "set_real", vrs,
-                              lambda err: UnitError(f"unit {self.name}: setting inputs failed: {err}"))
+        return self._accessor(
+            "Real", "set_real", vrs, lambda err: UnitError(f"unit {self.name}: setting inputs failed: {err}")
+        )
 
     def real_getter(self, vrs):
-        return self._accessor("Real", "get_real", vrs,
-                              lambda err: UnitError(f"unit {self.name}: reading outputs failed: {err}"))
+        return self._accessor(
+            "Real", "get_real", vrs, lambda err: UnitError(f"unit {self.name}: reading outputs failed: {err}")
+        )
 
     def integer_getter(self, vrs):
         return self._accessor("Integer", "get_integer", vrs, lambda err: self._failure("reading Integer outputs", err))

@@ -7,8 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from irb140 import IRB140
-from irb140 import reference
+from irb140 import IRB140, reference
 
 #: The shipped thesis scenarios (the repository's ``scenarios/thesis``).
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios" / "thesis"

@@ -32,7 +32,17 @@ from __future__ import annotations
 
 from operator import attrgetter
 
-from irb140_unit_support import CONTROLLER_INPUTS, FEEDFORWARD_INPUTS, ContractUnit, declare_feedforward, FmiError, controller_model, declare_controller, values, vector
+from irb140_unit_support import (
+    CONTROLLER_INPUTS,
+    FEEDFORWARD_INPUTS,
+    ContractUnit,
+    FmiError,
+    controller_model,
+    declare_controller,
+    declare_feedforward,
+    values,
+    vector,
+)
 
 from irb140.binding import core
 from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS, ControllerState, FeedbackGains, law_config
@@ -52,7 +62,9 @@ class IRB140OrbitalControllerUnit(ContractUnit):
 
     author = "irb140-topp"
     description = "IRB140 orbital-stabilising controller, thesis eq. (5.9)"
-    output_dependencies = {name: CONTROLLER_INPUTS + FEEDFORWARD_INPUTS for name in vector("tau") + ["payload_estimate"]}
+    output_dependencies = {
+        name: CONTROLLER_INPUTS + FEEDFORWARD_INPUTS for name in vector("tau") + ["payload_estimate"]
+    }
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -70,21 +82,44 @@ class IRB140OrbitalControllerUnit(ContractUnit):
         self.position_filter = float(defaults.get("position_filter", 1.0))
         for i in (1, 2, 3):
             setattr(self, f"tau_max{i}", 0.0)
-        self.declare(["timing"], "parameter", kind=int,
-                     description="master timing: 0 Gauss-Seidel (the torque acts at once), 1 Jacobi (one step later)")
-        self.declare(["delay_steps"], "parameter", kind=int,
-                     description=f"samples by which the measurement is late (0-{MAX_DELAY_STEPS})")
+        self.declare(
+            ["timing"],
+            "parameter",
+            kind=int,
+            description="master timing: 0 Gauss-Seidel (the torque acts at once), 1 Jacobi (one step later)",
+        )
+        self.declare(
+            ["delay_steps"],
+            "parameter",
+            kind=int,
+            description=f"samples by which the measurement is late (0-{MAX_DELAY_STEPS})",
+        )
         self.declare(["integral_max"], "parameter", unit="rad/s2", description="bound on the integral's acceleration")
-        self.declare(["tangential_max"], "parameter", unit="m/s2",
-                     description="bound on the feedback's tool acceleration along the path (0: none)")
-        self.declare(["position_filter"], "parameter", unit="1", description="gain of the position filter in (0, 1]; 1: none")
-        self.declare(vector("tau_max"), "parameter", unit="N.m", description="actuator limit the command is saturated at (0: none)")
+        self.declare(
+            ["tangential_max"],
+            "parameter",
+            unit="m/s2",
+            description="bound on the feedback's tool acceleration along the path (0: none)",
+        )
+        self.declare(
+            ["position_filter"], "parameter", unit="1", description="gain of the position filter in (0, 1]; 1: none"
+        )
+        self.declare(
+            vector("tau_max"),
+            "parameter",
+            unit="N.m",
+            description="actuator limit the command is saturated at (0: none)",
+        )
         self.payload = 0.0
         self.payload_window = 0.1
         self.payload_estimate = 0.0
         self.declare(["payload"], "parameter", unit="kg", description="payload the model starts with")
-        self.declare(["payload_window"], "parameter", unit="s",
-                     description="averaging time of the payload fit (0: no fit, the payload as given)")
+        self.declare(
+            ["payload_window"],
+            "parameter",
+            unit="s",
+            description="averaging time of the payload fit (0: no fit, the payload as given)",
+        )
         self.declare(["payload_estimate"], "output", unit="kg", description="the payload the model carries")
         self.model = None
         self.gains = None
@@ -100,10 +135,19 @@ class IRB140OrbitalControllerUnit(ContractUnit):
         if timing not in (0, 1):
             raise FmiError(f"parameter timing = {timing}: must be 0 (Gauss-Seidel) or 1 (Jacobi)")
         try:
-            self.gains = FeedbackGains(values(self, "wp"), values(self, "wd"), values(self, "wi"), TIMINGS[timing],
-                                       int(self.delay_steps), float(self.integral_max), float(self.tangential_max),
-                                       float(self.position_filter), values(self, "tau_max"), float(self.payload),
-                                       float(self.payload_window))
+            self.gains = FeedbackGains(
+                values(self, "wp"),
+                values(self, "wd"),
+                values(self, "wi"),
+                TIMINGS[timing],
+                int(self.delay_steps),
+                float(self.integral_max),
+                float(self.tangential_max),
+                float(self.position_filter),
+                values(self, "tau_max"),
+                float(self.payload),
+                float(self.payload_window),
+            )
         except Exception as err:
             raise type(err)(f"parameters: {err}") from None
         self.law = law_config(self.model, self.gains, bool(self.friction_compensation))
@@ -113,8 +157,9 @@ class IRB140OrbitalControllerUnit(ContractUnit):
     def _law(self):
         """The core's law at the present inputs: ``(tau, payload, memory)``."""
         v = _INPUTS(self)  # floats: the contract converts what it sets
-        return core.orbital_torque(self.law, self.memory, v[0:3], v[3:6], v[6:9], v[9:12], v[12:15], v[15:24],
-                                   self.step_size)
+        return core.orbital_torque(
+            self.law, self.memory, v[0:3], v[3:6], v[6:9], v[9:12], v[12:15], v[15:24], self.step_size
+        )
 
     def compute_outputs(self):
         if self.command is not None and (self.gains.timing == "jacobi" or self.input_age > 0.0):

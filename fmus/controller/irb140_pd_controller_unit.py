@@ -16,10 +16,18 @@ validation gains Kp = 150, Kd = 50 (Section 3.3); ``friction_compensation``
 
 from __future__ import annotations
 
-from irb140_unit_support import CONTROLLER_INPUTS, ContractUnit, declare_feedforward, controller_model, declare_controller, diagonal_gains, values, vector
+from irb140_unit_support import (
+    CONTROLLER_INPUTS,
+    ContractUnit,
+    controller_model,
+    declare_controller,
+    declare_feedforward,
+    diagonal_gains,
+    values,
+    vector,
+)
 
 from irb140.control.controllers import pd_gravity_torque
-
 
 #: Section 3.3: Kp = diag(150), Kd = diag(50).
 THESIS_KP, THESIS_KD = 150.0, 50.0
@@ -52,6 +60,11 @@ class IRB140PDControllerUnit(ContractUnit):
 
     def compute_outputs(self):
         self.tau1, self.tau2, self.tau3 = pd_gravity_torque(
-            self.model, self.gains, values(self, "q"), values(self, "qd"), values(self, "q_ref"), values(self, "qd_ref"),
+            self.model,
+            self.gains,
+            values(self, "q"),
+            values(self, "qd"),
+            values(self, "q_ref"),
+            values(self, "qd_ref"),
             bool(self.friction_compensation),
         )

@@ -28,8 +28,8 @@ import math
 from irb140_unit_support import ContractUnit, FmiError, finite, positive, values, vector
 
 from irb140.binding import core, raise_typed
-from irb140.sim import plant
 from irb140.model.parameters import COULOMB, Q_MAX, Q_MIN, SAMPLE_TIME, VISCOUS, RobotParameters
+from irb140.sim import plant
 
 
 class IRB140PlantUnit(ContractUnit):
@@ -38,8 +38,9 @@ class IRB140PlantUnit(ContractUnit):
     author = "irb140-topp"
     description = "ABB IRB140 (3 DOF): M q'' + C q' + G + F(q') = tau, stick-slip friction, joint stops"
     #: For every output, the inputs it depends on within a step (none: outputs are states).
-    output_dependencies = {name: [] for name in vector("q") + vector("qd") + vector("tau_applied")
-                           + ["at_limit", "limit_joint"]}
+    output_dependencies = {
+        name: [] for name in vector("q") + vector("qd") + vector("tau_applied") + ["at_limit", "limit_joint"]
+    }
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -66,11 +67,19 @@ class IRB140PlantUnit(ContractUnit):
         self.declare(vector("tau"), "input", unit="N.m", description="joint torque")
         self.declare(vector("q"), "output", unit="rad", description="joint angle")
         self.declare(vector("qd"), "output", unit="rad/s", description="joint velocity")
-        self.declare(vector("tau_applied"), "output", unit="N.m",
-                     description="torque applied over the last step (saturated at tau_max)")
+        self.declare(
+            vector("tau_applied"),
+            "output",
+            unit="N.m",
+            description="torque applied over the last step (saturated at tau_max)",
+        )
         self.declare(["at_limit"], "output", kind=bool, description="a joint is held at a stop")
-        self.declare(["limit_joint"], "output", kind=int,
-                     description="first stop reached: +j upper, -j lower limit of joint j, 0 none")
+        self.declare(
+            ["limit_joint"],
+            "output",
+            kind=int,
+            description="first stop reached: +j upper, -j lower limit of joint j, 0 none",
+        )
         self.declare(vector("q0_", 3), "parameter", unit="rad", description="initial joint angle")
         self.declare(vector("qd0_", 3), "parameter", unit="rad/s", description="initial joint velocity")
         self.declare(["friction"], "parameter", kind=bool, description="Coulomb + viscous friction on")
@@ -102,9 +111,15 @@ class IRB140PlantUnit(ContractUnit):
             raise FmiError(f"parameter substeps = {int(self.substeps)} must be a whole number >= 1")
         for i, (lo, hi) in enumerate(zip(values(self, "q_min"), values(self, "q_max"))):
             if not lo < hi:
-                raise FmiError(f"parameters q_min{i + 1} = {lo!r} and q_max{i + 1} = {hi!r}: the lower limit must be below the upper")
-        params = RobotParameters(coulomb=values(self, "coulomb"), viscous=values(self, "viscous"),
-                                 q_min=values(self, "q_min"), q_max=values(self, "q_max"))
+                raise FmiError(
+                    f"parameters q_min{i + 1} = {lo!r} and q_max{i + 1} = {hi!r}: the lower limit must be below the upper"
+                )
+        params = RobotParameters(
+            coulomb=values(self, "coulomb"),
+            viscous=values(self, "viscous"),
+            q_min=values(self, "q_min"),
+            q_max=values(self, "q_max"),
+        )
         params = params.modified(float(self.inertia_scale), values(self, "mass_scale"), float(self.payload))
         tau_max = values(self, "tau_max")
         self.config = plant.PlantConfig(

@@ -50,16 +50,26 @@ class IRB140SensorUnit(ContractUnit):
         self.declare(["noise_q"], "parameter", unit="rad", description="position noise standard deviation")
         self.declare(["noise_qd"], "parameter", unit="rad/s", description="velocity noise standard deviation")
         self.declare(["seed"], "parameter", kind=int, description="seed of the noise generator")
-        self.declare(["differenced"], "parameter", kind=bool,
-                     description="velocity differenced from the measured positions (false: measured)")
+        self.declare(
+            ["differenced"],
+            "parameter",
+            kind=bool,
+            description="velocity differenced from the measured positions (false: measured)",
+        )
         self.declare(["delay_steps"], "parameter", kind=int, description="delay in whole steps")
         self.declare_timing()
         self.sensor = None
 
     def setup(self):
         self.check_timing()
-        config = SensorConfig(float(self.resolution), float(self.noise_q), float(self.noise_qd), int(self.seed),
-                              "differenced" if self.differenced else "measured", int(self.delay_steps))
+        config = SensorConfig(
+            float(self.resolution),
+            float(self.noise_q),
+            float(self.noise_qd),
+            int(self.seed),
+            "differenced" if self.differenced else "measured",
+            int(self.delay_steps),
+        )
         self.sensor = Sensor(config, self.default_experiment.step_size)
 
     def compute_outputs(self):

@@ -44,8 +44,15 @@ from irb140.scenario import load_scenario
 #: nor ``scenario_file`` is set.
 PACKAGED_SCENARIO = "scenario.toml"
 
-OUTPUTS_REAL = (vector("q_ref") + vector("qd_ref") + vector("qdd_ref") + ["s", "s_ref", "sd"]
-                + vector("q_ff") + vector("qd_ff") + vector("qdd_ff"))
+OUTPUTS_REAL = (
+    vector("q_ref")
+    + vector("qd_ref")
+    + vector("qdd_ref")
+    + ["s", "s_ref", "sd"]
+    + vector("q_ff")
+    + vector("qd_ff")
+    + vector("qdd_ff")
+)
 
 
 class IRB140TrajectoryUnit(ContractUnit):
@@ -66,25 +73,37 @@ class IRB140TrajectoryUnit(ContractUnit):
         self.phase_window = motion.PHASE_WINDOW
         self.lead_steps = 0
         self.declare(vector("q"), "input", unit="rad", description="measured joint angle")
-        self.declare(vector("qd"), "input", unit="rad/s", description="measured joint velocity (extrapolates q to the present point)")
+        self.declare(
+            vector("qd"),
+            "input",
+            unit="rad/s",
+            description="measured joint velocity (extrapolates q to the present point)",
+        )
         self.declare(vector("q_ref"), "output", unit="rad", description="Phi(s*)")
         self.declare(vector("qd_ref"), "output", unit="rad/s", description="Phi'(s*) sd")
         self.declare(vector("qdd_ref"), "output", unit="rad/s2", description="Phi''(s*) sd^2 + Phi'(s*) sdd")
         self.declare(["s"], "output", unit="1", description="path coordinate Pr(q) (rad on a circle, m on a line)")
         self.declare(["s_ref"], "output", unit="1", description="the reference's path coordinate s*")
         self.declare(["sd"], "output", unit="1/s", description="path velocity h(s*) (rad/s or m/s)")
-        self.declare(vector("q_ff"), "output", unit="rad", description="Phi at the planned time law lead_steps + 1/2 steps ahead")
+        self.declare(
+            vector("q_ff"), "output", unit="rad", description="Phi at the planned time law lead_steps + 1/2 steps ahead"
+        )
         self.declare(vector("qd_ff"), "output", unit="rad/s", description="its velocity")
         self.declare(vector("qdd_ff"), "output", unit="rad/s2", description="its acceleration")
         self.declare(["segment"], "output", kind=int, description="current segment, 0-based")
         self.declare(["done"], "output", kind=bool, description="end of the last segment reached")
         self.declare(["scenario"], "parameter", kind=str, description="scenario, TOML text")
         self.declare(["scenario_file"], "parameter", kind=str, description="scenario file (resources-relative)")
-        self.declare(["phase_window"], "parameter", unit="m",
-                     description="largest distance of s* from Pr(q) along the path")
+        self.declare(
+            ["phase_window"], "parameter", unit="m", description="largest distance of s* from Pr(q) along the path"
+        )
         self.declare_timing()
-        self.declare(["lead_steps"], "parameter", kind=int,
-                     description="samples from the measurement to the interval the torque acts over (controller timing + delay_steps)")
+        self.declare(
+            ["lead_steps"],
+            "parameter",
+            kind=int,
+            description="samples from the measurement to the interval the torque acts over (controller timing + delay_steps)",
+        )
         self.segments = None
         self.generator = None
         self.pending = None
@@ -95,7 +114,9 @@ class IRB140TrajectoryUnit(ContractUnit):
         finite("phase_window", float(self.phase_window), non_negative=True)
         self.check_timing()
         if not 0 <= int(self.lead_steps) <= 16:
-            raise FmiError(f"parameter lead_steps = {int(self.lead_steps)} must be a whole number of samples from 0 to 16")
+            raise FmiError(
+                f"parameter lead_steps = {int(self.lead_steps)} must be a whole number of samples from 0 to 16"
+            )
         if self.scenario.strip():
             # A plan of the same text made earlier in this process (an in-process host that
             # planned it too) is reused.
@@ -110,8 +131,12 @@ class IRB140TrajectoryUnit(ContractUnit):
             file = pathlib.Path(self.resources) / PACKAGED_SCENARIO
             planned = plan_text(file.read_text(encoding="utf-8"), "scenario", source=f"resources/{PACKAGED_SCENARIO}")
         else:
-            raise ScenarioError("scenario", "", "set the parameter 'scenario' (TOML text) or 'scenario_file', "
-                                f"or build the unit with resources/{PACKAGED_SCENARIO}")
+            raise ScenarioError(
+                "scenario",
+                "",
+                "set the parameter 'scenario' (TOML text) or 'scenario_file', "
+                f"or build the unit with resources/{PACKAGED_SCENARIO}",
+            )
         self.segments = motion.segments_of(planned)
         # The core's generator over the plan and its memory: (segment, s, done, timed, s_ref).
         self.generator = (0, self.segments[0].s_start, False, False, 0.0)
@@ -123,18 +148,32 @@ class IRB140TrajectoryUnit(ContractUnit):
         # derivatives would be): a Jacobi master reads the next point's outputs before it sets
         # that point's inputs; a Gauss-Seidel master sets them first (age 0).
         age = self.input_age
-        q = (self.q1 + age * self.qd1, self.q2 + age * self.qd2, self.q3 + age * self.qd3) if age > 0.0 else \
-            (self.q1, self.q2, self.q3)
+        q = (
+            (self.q1 + age * self.qd1, self.q2 + age * self.qd2, self.q3 + age * self.qd3)
+            if age > 0.0
+            else (self.q1, self.q2, self.q3)
+        )
         lead = (int(self.lead_steps) + 0.5) * self.step_size
         try:
-            ref, self.pending = core.motion_reference(self.segments.motion, self.generator, q, self.last_step,
-                                                      float(self.phase_window), lead)
+            ref, self.pending = core.motion_reference(
+                self.segments.motion, self.generator, q, self.last_step, float(self.phase_window), lead
+            )
         except core.CoreError as err:
             raise_typed(err, f"the reference at q = {tuple(q)!r}")
-        (self.q_ref1, self.q_ref2, self.q_ref3), (self.qd_ref1, self.qd_ref2, self.qd_ref3), \
-            (self.qdd_ref1, self.qdd_ref2, self.qdd_ref3), self.s, self.sd, _, self.segment, self.done, self.s_ref, \
-            (self.q_ff1, self.q_ff2, self.q_ff3), (self.qd_ff1, self.qd_ff2, self.qd_ff3), \
-            (self.qdd_ff1, self.qdd_ff2, self.qdd_ff3) = ref
+        (
+            (self.q_ref1, self.q_ref2, self.q_ref3),
+            (self.qd_ref1, self.qd_ref2, self.qd_ref3),
+            (self.qdd_ref1, self.qdd_ref2, self.qdd_ref3),
+            self.s,
+            self.sd,
+            _,
+            self.segment,
+            self.done,
+            self.s_ref,
+            (self.q_ff1, self.q_ff2, self.q_ff3),
+            (self.qd_ff1, self.qd_ff2, self.qd_ff3),
+            (self.qdd_ff1, self.qdd_ff2, self.qdd_ff3),
+        ) = ref
 
     def advance(self, current_time, step_size):
         self.generator = self.pending  # the state of the point just computed (outputs are fresh)

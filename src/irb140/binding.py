@@ -55,8 +55,9 @@ def _load() -> ModuleType:
         raise CoreMissing(f"the numeric core irb140._core is not built ({err}): {REBUILD}") from None
     current = sources_digest()
     if current and _core.DIGEST != current:
-        raise CoreMissing(f"the numeric core irb140._core was built from other sources than those in {CORE_DIR}: "
-                          f"{REBUILD}")
+        raise CoreMissing(
+            f"the numeric core irb140._core was built from other sources than those in {CORE_DIR}: {REBUILD}"
+        )
     return _core
 
 

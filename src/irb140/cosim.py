@@ -18,14 +18,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.sim.analysis import (TRACKING_THRESHOLD, RunMetrics, Status, Trace, as_planned, limit_excess, metrics,
-                                 run_status)
-from irb140.errors import IRB140Error
 from irb140.control.controllers import MAX_DELAY_STEPS, TIMINGS
 from irb140.control.gains import feedback_design, pd_gains_for_plan
 from irb140.control.motion import segments_of, start_configuration
+from irb140.errors import IRB140Error
 from irb140.model.parameters import Q_MAX, Q_MIN, SAMPLE_TIME
 from irb140.planning.plans import Plan
+from irb140.sim.analysis import (
+    TRACKING_THRESHOLD,
+    RunMetrics,
+    Status,
+    Trace,
+    as_planned,
+    limit_excess,
+    metrics,
+    run_status,
+)
 from irb140.strict_json import dumps
 
 CONTROLLERS = {"orbital": "controller", "pd": "pd_controller"}
@@ -175,8 +183,10 @@ def unit_fmus(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: path
     if not options.native:
         return ensure_built(folder)
     if options.engine != "fmu":
-        raise IRB140Error(f"--native: the {options.engine} engine runs the Python units in-process; "
-                          "the native units need --engine fmu")
+        raise IRB140Error(
+            f"--native: the {options.engine} engine runs the Python units in-process; "
+            "the native units need --engine fmu"
+        )
     return ensure_native(folder, scenario_text, segments_of(plan).plan)
 
 
@@ -185,8 +195,13 @@ def controller_parameters(plan: Plan, options: SimOptions, timing: int = 0, dela
     Gauss–Seidel, 1 Jacobi) and measurement delay (samples), or the PD design."""
     if options.controller == "orbital":
         gains = feedback_design(SAMPLE_TIME, timing=TIMINGS[timing], delay_steps=delay_steps).gains
-        out: dict = {"timing": timing, "delay_steps": delay_steps, "integral_max": gains.integral_max,
-                     "tangential_max": gains.tangential_max, "position_filter": gains.position_filter}
+        out: dict = {
+            "timing": timing,
+            "delay_steps": delay_steps,
+            "integral_max": gains.integral_max,
+            "tangential_max": gains.tangential_max,
+            "position_filter": gains.position_filter,
+        }
         for name in ("wp", "wd", "wi"):
             for i, v in enumerate(getattr(gains, name)):
                 out[f"{name}{i + 1}"] = v * options.gain_scale
@@ -210,7 +225,12 @@ def overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
     from irb140_orchestrator.units import read_description
 
     out: dict[str, dict] = {}
-    names = {"trajectory": "trajectory", "controller": CONTROLLERS[options.controller], "plant": "plant", "sensor": "sensor"}
+    names = {
+        "trajectory": "trajectory",
+        "controller": CONTROLLERS[options.controller],
+        "plant": "plant",
+        "sensor": "sensor",
+    }
     for unit, name, text in options.overrides:
         where = f"{unit}.{name}"
         if unit not in names:
@@ -219,7 +239,9 @@ def overrides_by_unit(options: SimOptions, fmus: dict) -> dict[str, dict]:
         var = desc.variables.get(name)
         if var is None or var.causality != "parameter":
             known = sorted(v.name for v in desc.variables.values() if v.causality == "parameter")
-            raise IRB140Error(f"--set {where}={text}: unit {unit} has no parameter {name!r} (parameters: {', '.join(known)})")
+            raise IRB140Error(
+                f"--set {where}={text}: unit {unit} has no parameter {name!r} (parameters: {', '.join(known)})"
+            )
         out.setdefault(unit, {})[name] = typed_value(text, var.type, where)
     return out
 
@@ -259,10 +281,14 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
     if timing not in (0, 1):
         raise IRB140Error(f"controller.timing = {timing}: must be 0 (Gauss-Seidel) or 1 (Jacobi)")
     if orbital and not 0 <= delay <= MAX_DELAY_STEPS:
-        raise IRB140Error(f"controller.delay_steps = {delay}: must be a whole number of samples from 0 to "
-                          f"{MAX_DELAY_STEPS} (the sensor's delay, plus one under a Jacobi master)")
+        raise IRB140Error(
+            f"controller.delay_steps = {delay}: must be a whole number of samples from 0 to "
+            f"{MAX_DELAY_STEPS} (the sensor's delay, plus one under a Jacobi master)"
+        )
     controller: dict = {"friction_compensation": options.friction, "model_scale": options.model_scale}
-    controller |= controller_parameters(plan, options, timing, delay) if orbital else controller_parameters(plan, options)
+    controller |= (
+        controller_parameters(plan, options, timing, delay) if orbital else controller_parameters(plan, options)
+    )
     stop = options.stop_time if options.stop_time is not None else 2.0 * plan.period + 1.0
     trajectory: dict = {"scenario": scenario_text}
     units = [
@@ -392,14 +418,18 @@ def outcome(result, trace: Trace, run_metrics: RunMetrics, system: dict, excess=
         end_time = float(trace.time[-1]) if len(trace.time) else 0.0
         return status, f"the arm did not reach the end of the path by t = {end_time:.3f} s (stop time)"
     if status is Status.TRACKING_FAILED:
-        return status, (f"the joint error reached {run_metrics.max_joint_error:.3g} rad, above the "
-                        f"{TRACKING_THRESHOLD:g} rad tracking threshold")
+        return status, (
+            f"the joint error reached {run_metrics.max_joint_error:.3g} rad, above the "
+            f"{TRACKING_THRESHOLD:g} rad tracking threshold"
+        )
     if status is Status.LIMITS_EXCEEDED:
         return status, str(excess)
     return status, ""
 
 
-def simulate_plan(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> Simulation:
+def simulate_plan(
+    scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None
+) -> Simulation:
     """Run the closed loop of a planned scenario through the co-simulation units (Python or native)."""
     fmus = unit_fmus(scenario_text, plan, options, fmu_dir)
     return run_system(build_system(scenario_text, plan, fmus, options), plan, options)
@@ -424,8 +454,13 @@ RESULT_COLUMNS = (
     + [(n, f"trajectory.{n}") for n in TRAJ_OUT]
     + [(f"tau{i}", f"controller.tau{i}") for i in (1, 2, 3)]
     + [(f"tau_applied{i}", f"plant.tau_applied{i}") for i in (1, 2, 3)]
-    + [("s", "trajectory.s"), ("s_ref", "trajectory.s_ref"), ("sd", "trajectory.sd"),
-       ("segment", "trajectory.segment"), ("done", "trajectory.done")]
+    + [
+        ("s", "trajectory.s"),
+        ("s_ref", "trajectory.s_ref"),
+        ("sd", "trajectory.sd"),
+        ("segment", "trajectory.segment"),
+        ("done", "trajectory.done"),
+    ]
 )
 
 
@@ -459,9 +494,16 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "status": sim.status.value,
         "completed": sim.status is Status.COMPLETED,
         "as_planned": as_planned(sim.status, sim.excess, planned_ratio),
-        "limit_excess": None if sim.excess is None else {
-            "quantity": sim.excess.quantity, "joint": sim.excess.joint, "peak": sim.excess.peak,
-            "limit": sim.excess.limit, "ratio": sim.excess.ratio, "time_s": sim.excess.time},
+        "limit_excess": None
+        if sim.excess is None
+        else {
+            "quantity": sim.excess.quantity,
+            "joint": sim.excess.joint,
+            "peak": sim.excess.peak,
+            "limit": sim.excess.limit,
+            "ratio": sim.excess.ratio,
+            "time_s": sim.excess.time,
+        },
         "planned_max_bound_ratio": planned_ratio,
         "reached_end": bool(len(sim.trace.done) and sim.trace.done[-1]),
         "message": sim.message,
@@ -479,19 +521,32 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "peak_joint_speed_ratio": _peak_speed_ratio(res, plan.scenario.limits.qd_max),
         "q0_rad": list(q0),
         "connections": [
-            {"after_segment": c.after, "corner_angle_deg": math.degrees(c.corner_angle), "gap_m": c.gap, "rounded": c.rounded}
+            {
+                "after_segment": c.after,
+                "corner_angle_deg": math.degrees(c.corner_angle),
+                "gap_m": c.gap,
+                "rounded": c.rounded,
+            }
             for c in plan.scenario.connections
         ],
         "transitions": [
-            {"radius_m": seg.segment.transition.arc.radius,
-             "corner_angle_deg": math.degrees(seg.segment.transition.corner_angle),
-             "turn_deg": math.degrees(seg.segment.transition.arc.s_range[1]),
-             "geometric_deviation_m": seg.segment.transition.max_deviation}
-            for seg in plan.segments if seg.segment.transition is not None
+            {
+                "radius_m": seg.segment.transition.arc.radius,
+                "corner_angle_deg": math.degrees(seg.segment.transition.corner_angle),
+                "turn_deg": math.degrees(seg.segment.transition.arc.s_range[1]),
+                "geometric_deviation_m": seg.segment.transition.max_deviation,
+            }
+            for seg in plan.segments
+            if seg.segment.transition is not None
         ],
         "segments": [
-            {"index": k, "path": seg.segment.path_label, "s_range": [seg.segment.s_start, seg.segment.s_end],
-             "period_s": p, "planned_period_s": seg.period}
+            {
+                "index": k,
+                "path": seg.segment.path_label,
+                "s_range": [seg.segment.s_start, seg.segment.s_end],
+                "period_s": p,
+                "planned_period_s": seg.period,
+            }
             for k, (seg, p) in enumerate(zip(plan.segments, m.segment_periods))
         ],
         "sim_time_s": sim_time,
@@ -504,8 +559,9 @@ def summary(sim: Simulation, plan: Plan) -> dict:
         "controller": sim.options.controller,
         "gains": {name: [controller[f"{name}{i}"] for i in (1, 2, 3)] for name in gain_names},
         "units": [u["name"] for u in sim.system["units"]],
-        "parameters": {u["name"]: {k: v for k, v in u["parameters"].items() if k != "scenario"}
-                       for u in sim.system["units"]},
+        "parameters": {
+            u["name"]: {k: v for k, v in u["parameters"].items() if k != "scenario"} for u in sim.system["units"]
+        },
         "order": res.order,
     }
 
@@ -562,6 +618,7 @@ def write_summary(out: pathlib.Path, data: dict) -> None:
 
 
 # -- The library's entry points for scripts ---------------------------------------------------
+
 
 @dataclass
 class Run:
@@ -631,19 +688,39 @@ class Run:
         return folder
 
 
-def loop_options(engine: str = "fmu", mode: str = "gauss-seidel", controller: str = "orbital",
-                 initial_velocity: str = "rest", friction: bool = True, set: dict | None = None,  # noqa: A002
-                 native: bool = False, stop_time: float | None = None, model_scale: float = 1.0,
-                 gain_scale: float = 1.0) -> SimOptions:
+def loop_options(
+    engine: str = "fmu",
+    mode: str = "gauss-seidel",
+    controller: str = "orbital",
+    initial_velocity: str = "rest",
+    friction: bool = True,
+    set: dict | None = None,  # noqa: A002
+    native: bool = False,
+    stop_time: float | None = None,
+    model_scale: float = 1.0,
+    gain_scale: float = 1.0,
+) -> SimOptions:
     """:class:`SimOptions` from keyword arguments; ``set`` maps ``"unit.name"`` to a value
     (``{"plant.payload": 6.0}``), as ``--set`` does."""
     overrides = tuple(parse_override(f"{key}={value}") for key, value in (set or {}).items())
-    options = SimOptions(engine=engine, mode=mode, controller=controller, initial_velocity=initial_velocity,
-                         friction=friction, model_scale=model_scale, gain_scale=gain_scale, stop_time=stop_time,
-                         overrides=overrides, native=native)
-    for field, value, allowed in (("engine", engine, ("fmu", "direct")), ("mode", mode, ("gauss-seidel", "jacobi")),
-                                  ("controller", controller, tuple(CONTROLLERS)),
-                                  ("initial_velocity", initial_velocity, ("rest", "reference"))):
+    options = SimOptions(
+        engine=engine,
+        mode=mode,
+        controller=controller,
+        initial_velocity=initial_velocity,
+        friction=friction,
+        model_scale=model_scale,
+        gain_scale=gain_scale,
+        stop_time=stop_time,
+        overrides=overrides,
+        native=native,
+    )
+    for field, value, allowed in (
+        ("engine", engine, ("fmu", "direct")),
+        ("mode", mode, ("gauss-seidel", "jacobi")),
+        ("controller", controller, tuple(CONTROLLERS)),
+        ("initial_velocity", initial_velocity, ("rest", "reference")),
+    ):
         if value not in allowed:
             raise IRB140Error(f"{field} {value!r} must be one of {', '.join(allowed)}")
     return options
@@ -695,8 +772,9 @@ def run_scenario(scenario: str | pathlib.Path, *, fmu_dir: str | pathlib.Path | 
     return Run(simulate_plan(text, planned, sim_options, pathlib.Path(fmu_dir) if fmu_dir else None), planned)
 
 
-def export_package(scenario: str | pathlib.Path, out: str | pathlib.Path, *, fmu_dir: str | pathlib.Path | None = None,
-                   **options) -> pathlib.Path:
+def export_package(
+    scenario: str | pathlib.Path, out: str | pathlib.Path, *, fmu_dir: str | pathlib.Path | None = None, **options
+) -> pathlib.Path:
     """Plan a scenario and write its closed loop as an SSP 1.0 package ``out/<name>.ssp``
     (``irb140.export_ssp``); ``options`` as :func:`run_scenario`'s (``mode`` "jacobi" by default,
     the timing of SSP tools). Returns the package's path."""

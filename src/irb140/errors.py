@@ -58,8 +58,7 @@ class JointLimitError(KinematicsError):
         self.upper = float(upper)
         suffix = f" {where}" if where else ""
         super().__init__(
-            f"joint {joint} angle {value:.6g} rad is outside its limits "
-            f"[{lower:.6g}, {upper:.6g}] rad{suffix}"
+            f"joint {joint} angle {value:.6g} rad is outside its limits [{lower:.6g}, {upper:.6g}] rad{suffix}"
         )
 
 

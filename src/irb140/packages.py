@@ -22,8 +22,10 @@ if TYPE_CHECKING:
 #: its ``scenario`` nor its ``scenario_file`` parameter is set).
 PACKAGED_SCENARIO = "scenario.toml"
 
-def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathlib.Path,
-           fmu_dir: pathlib.Path | None = None) -> tuple[pathlib.Path, dict, "Plan"]:
+
+def export(
+    scenario_path: str | pathlib.Path, options: "SimOptions", out: pathlib.Path, fmu_dir: pathlib.Path | None = None
+) -> tuple[pathlib.Path, dict, "Plan"]:
     """Plan a scenario, build its closed loop and write it as ``out/<name>.ssp``.
 
     The trajectory unit in the package carries the scenario in its resources (``scenario.toml``),
@@ -45,14 +47,13 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
     """
     import tempfile
 
+    from irb140 import __version__
+    from irb140.cosim import build_system, unit_fmus
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario, shipped_path
     from irb140_fmus.build import with_resource
     from irb140_orchestrator import check_units, system_from_dict
     from irb140_orchestrator.ssp import write_ssp
-
-    from irb140 import __version__
-    from irb140.planning.plans import plan
-    from irb140.scenario import load_scenario, shipped_path
-    from irb140.cosim import build_system, unit_fmus
 
     scenario = load_scenario(scenario_path)
     planned = plan(scenario)
@@ -60,19 +61,28 @@ def export(scenario_path: str | pathlib.Path, options: "SimOptions", out: pathli
     fmus = unit_fmus(text, planned, options, fmu_dir)
     system = build_system(text, planned, fmus, options)
     timing = "Jacobi" if options.mode == "jacobi" else "Gauss-Seidel"
-    description = (f"IRB140 closed loop of scenario {scenario.name} at 4 ms: "
-                   f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing"
-                   + ("; native units (no Python at run time)" if options.native else ""))
+    description = (
+        f"IRB140 closed loop of scenario {scenario.name} at 4 ms: "
+        f"{', '.join(u['name'] for u in system['units'])}; controller gains for {timing} timing"
+        + ("; native units (no Python at run time)" if options.native else "")
+    )
     with tempfile.TemporaryDirectory(prefix="irb140-export-") as tmp:
         trajectory = next(u for u in system["units"] if u["name"] == "trajectory")
         del trajectory["parameters"]["scenario"]
         if not options.native:  # (a native trajectory unit carries its scenario and plan already)
-            trajectory["fmu"] = str(with_resource(pathlib.Path(trajectory["fmu"]), PACKAGED_SCENARIO, text.encode(),
-                                                  pathlib.Path(tmp) / "trajectory.fmu"))
+            trajectory["fmu"] = str(
+                with_resource(
+                    pathlib.Path(trajectory["fmu"]),
+                    PACKAGED_SCENARIO,
+                    text.encode(),
+                    pathlib.Path(tmp) / "trajectory.fmu",
+                )
+            )
         spec = system_from_dict(system)
         check_units(spec)
-        path = write_ssp(spec, out / f"{package_stem(scenario.name)}.ssp", scenario.name, description,
-                         f"irb140-topp {__version__}")
+        path = write_ssp(
+            spec, out / f"{package_stem(scenario.name)}.ssp", scenario.name, description, f"irb140-topp {__version__}"
+        )
     return path, system, planned
 
 
@@ -93,12 +103,11 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
     """
     import zipfile
 
-    from irb140_orchestrator.ssp import read_ssp
-    from irb140_orchestrator.units import read_description
-
+    from irb140.cosim import SimOptions
     from irb140.planning.plans import plan
     from irb140.scenario import loads_scenario
-    from irb140.cosim import SimOptions
+    from irb140_orchestrator.ssp import read_ssp
+    from irb140_orchestrator.units import read_description
 
     package = read_ssp(path, extract_to)
     system = package.system
@@ -114,8 +123,10 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
                 text = fmu.read(f"resources/{PACKAGED_SCENARIO}").decode("utf-8")
             source = f"{path}: the trajectory unit's resources/{PACKAGED_SCENARIO}"
         except (KeyError, OSError, zipfile.BadZipFile, UnicodeDecodeError):
-            raise IRB140Error(f"{path}: the trajectory unit carries no scenario (neither the parameter 'scenario' "
-                              f"nor resources/{PACKAGED_SCENARIO})") from None
+            raise IRB140Error(
+                f"{path}: the trajectory unit carries no scenario (neither the parameter 'scenario' "
+                f"nor resources/{PACKAGED_SCENARIO})"
+            ) from None
     name = package.name or pathlib.Path(path).stem
     planned = plan(loads_scenario(text, name=name, source=source))
     controller = read_description(pathlib.Path(units["controller"]["fmu"]), "controller")
@@ -124,7 +135,9 @@ def load_package(path: str | pathlib.Path, extract_to: pathlib.Path, engine: str
 
     native = all(native_record(u["fmu"]) is not None for u in system["units"])
     if native and engine != "fmu":
-        raise IRB140Error(f"{path}: the package's units are native; the {engine} engine runs Python units "
-                          "in-process: use --engine fmu")
+        raise IRB140Error(
+            f"{path}: the package's units are native; the {engine} engine runs Python units "
+            "in-process: use --engine fmu"
+        )
     options = SimOptions(engine=engine, mode=system.get("mode", "gauss-seidel"), controller=kind, native=native)
     return system, planned, options

@@ -57,11 +57,11 @@ _LEGEND_BELOW = dict(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2),
 
 def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
     """The figure of :func:`plot_plan` (a matplotlib ``Figure``, not saved)."""
-    n = len(result.segments)
     smooth = [bool(getattr(getattr(seg.segment.profile, "limits", None), "smooth", False)) for seg in result.segments]
     heights = sum(([4.4, 3.2, 3.2] if sm else [4.4, 3.2] for sm in smooth), [])
-    fig, all_axes = plt.subplots(len(heights), 1, figsize=(8, sum(heights)), squeeze=False,
-                                 gridspec_kw={"height_ratios": heights})
+    fig, all_axes = plt.subplots(
+        len(heights), 1, figsize=(8, sum(heights)), squeeze=False, gridspec_kw={"height_ratios": heights}
+    )
     panels, row = [], 0
     for sm in smooth:
         panels.append((all_axes[row, 0], all_axes[row + 1, 0] if sm else None, all_axes[row + 1 + sm, 0]))
@@ -83,12 +83,24 @@ def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
         if other is not None:
             lo, hi = max(seg.segment.s_start, other.segment.s_start), min(seg.segment.s_end, other.segment.s_end)
             so = np.linspace(lo, hi, samples)
-            ax.plot(so, other.segment.profile(so), ":", color="0.35", lw=1.6,
-                    label=f"{names[1]}: {_profile_label(other)}, T = {other.period:.4f} s")
+            ax.plot(
+                so,
+                other.segment.profile(so),
+                ":",
+                color="0.35",
+                lw=1.6,
+                label=f"{names[1]}: {_profile_label(other)}, T = {other.period:.4f} s",
+            )
         b = seg.bounds
         if not b.feasible:
-            ax.plot([b.s], [float(seg.segment.profile(b.s))], "x", color="tab:red", ms=10,
-                    label=f"exceeds joint {b.joint} by {100 * (b.max_ratio - 1):.1f}% at s = {b.s:.3f}")
+            ax.plot(
+                [b.s],
+                [float(seg.segment.profile(b.s))],
+                "x",
+                color="tab:red",
+                ms=10,
+                label=f"exceeds joint {b.joint} by {100 * (b.max_ratio - 1):.1f}% at s = {b.s:.3f}",
+            )
         unit, speed = path_units(seg.segment.path)
         ax.set_ylim(0.0, top)
         ax.set_xlabel(f"s, path coordinate ({unit})")
@@ -110,8 +122,15 @@ def _plan_names(result: Plan, compare: Plan | None) -> tuple[str, str]:
 
 
 #: Line style of each limit family in the ratio panel (joints in their colours, the tool's in its own).
-_RATIO_STYLES = {"velocity": "-", "acceleration": "--", "torque": "-.", "jerk": ":", "torque rate": (0, (5, 1, 1, 1)),
-                 "tool speed": "-", "tool acceleration": "--"}
+_RATIO_STYLES = {
+    "velocity": "-",
+    "acceleration": "--",
+    "torque": "-.",
+    "jerk": ":",
+    "torque rate": (0, (5, 1, 1, 1)),
+    "tool speed": "-",
+    "tool acceleration": "--",
+}
 
 
 def _ratio_limits(seg, limits):
@@ -156,8 +175,13 @@ def _plot_jerk(ax, seg, samples: int, other=None, names: tuple[str, str] = ("", 
     unit, _ = path_units(seg.segment.path)
     ax.plot(s, prof.acceleration(s), color="tab:red", label="path acceleration")
     if other is not None and hasattr(other.segment.profile, "acceleration"):
-        ax.plot(s, other.segment.profile.acceleration(s), ":", color="0.35",
-                label=f"{names[1]}: {_profile_label(other)}, acceleration")
+        ax.plot(
+            s,
+            other.segment.profile.acceleration(s),
+            ":",
+            color="0.35",
+            label=f"{names[1]}: {_profile_label(other)}, acceleration",
+        )
     ax.set_ylabel(f"d²s/dt² ({unit}/s²)")
     ax.set_xlabel(f"s, path coordinate ({unit})")
     right = ax.twinx()
@@ -228,8 +252,15 @@ def simulation_figures(trace, params, name: str, only: tuple[str, ...] = SIMULAT
     figures = {}
     if "joints.png" in only:
         figures["joints.png"] = _band_figure(
-            t, trace.q_ref, trace.q, [f"q{j + 1}" for j in range(3)], JOINT_COLOURS, "joint angle (rad)",
-            "q - Phi(Pr(q)) (mrad)", f"{name}: joint angles, obtained (line) and desired Phi(Pr(q)) (band), cf. Fig. 5.4")
+            t,
+            trace.q_ref,
+            trace.q,
+            [f"q{j + 1}" for j in range(3)],
+            JOINT_COLOURS,
+            "joint angle (rad)",
+            "q - Phi(Pr(q)) (mrad)",
+            f"{name}: joint angles, obtained (line) and desired Phi(Pr(q)) (band), cf. Fig. 5.4",
+        )
     if "errors.png" in only:
         fig, ax = plt.subplots(figsize=(8, 4))
         for j in range(3):
@@ -242,14 +273,21 @@ def simulation_figures(trace, params, name: str, only: tuple[str, ...] = SIMULAT
         figures["errors.png"] = fig
     if "task_space.png" in only:
         figures["task_space.png"] = _band_figure(
-            t, _tool_points(params, trace.q_ref), _tool_points(params, trace.q), list("xyz"), TOOL_AXIS_COLOURS,
-            "tool position (m)", "obtained - desired (mm)",
-            f"{name}: task space, obtained (line) and desired (band), cf. Fig. 5.5")
+            t,
+            _tool_points(params, trace.q_ref),
+            _tool_points(params, trace.q),
+            list("xyz"),
+            TOOL_AXIS_COLOURS,
+            "tool position (m)",
+            "obtained - desired (mm)",
+            f"{name}: task space, obtained (line) and desired (band), cf. Fig. 5.5",
+        )
     return figures
 
 
-def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path,
-                    only: tuple[str, ...] = SIMULATION_FIGURES) -> list[pathlib.Path]:
+def plot_simulation(
+    trace, params, name: str, out_dir: str | pathlib.Path, only: tuple[str, ...] = SIMULATION_FIGURES
+) -> list[pathlib.Path]:
     """Figures like the thesis's Figs. 5.4-5.6: joints (with their errors), error vector, task space.
 
     Parameters
@@ -273,8 +311,9 @@ def plot_simulation(trace, params, name: str, out_dir: str | pathlib.Path,
     return [save(fig, out / file) for file, fig in simulation_figures(trace, params, name, only).items()]
 
 
-def animate_motion(trace, params, result: Plan, file: str | pathlib.Path, fps: int = 25,
-                   max_frames: int = 250) -> pathlib.Path:
+def animate_motion(
+    trace, params, result: Plan, file: str | pathlib.Path, fps: int = 25, max_frames: int = 250
+) -> pathlib.Path:
     """A GIF of the arm following the path: the three links, the path and the tool's trace (3-D).
 
     Parameters
@@ -320,7 +359,15 @@ def animate_motion(trace, params, result: Plan, file: str | pathlib.Path, fps: i
     for seg in result.segments:
         s = np.linspace(seg.segment.s_start, seg.segment.s_end, 300)
         pts = seg.segment.path.derivatives_batch(s)[0]
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--", color="0.6", lw=1, label="path" if seg is result.segments[0] else None)
+        ax.plot(
+            pts[:, 0],
+            pts[:, 1],
+            pts[:, 2],
+            "--",
+            color="0.6",
+            lw=1,
+            label="path" if seg is result.segments[0] else None,
+        )
     everything = np.vstack([joints.reshape(-1, 3), tool])
     lo, hi = everything.min(axis=0), everything.max(axis=0)
     centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) + 0.05
@@ -338,7 +385,7 @@ def animate_motion(trace, params, result: Plan, file: str | pathlib.Path, fps: i
     def draw(k: int):
         frame = joints[k]
         for j, line in enumerate(links):
-            line.set_data_3d(frame[j:j + 2, 0], frame[j:j + 2, 1], frame[j:j + 2, 2])
+            line.set_data_3d(frame[j : j + 2, 0], frame[j : j + 2, 1], frame[j : j + 2, 2])
         upto = tool[: index[k] + 1]
         trail.set_data_3d(upto[:, 0], upto[:, 1], upto[:, 2])
         title.set_text(f"{result.scenario.name}: t = {trace.time[index[k]]:.3f} s")
@@ -360,7 +407,12 @@ def tradeoff_figure(values, periods, deviations, label: str = "transition radius
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(periods, [1000 * d for d in deviations], "o-", color="tab:red")
     for v, p, d in zip(values, periods, deviations):
-        ax.annotate(f"{v:g}" if isinstance(v, (int, float)) else str(v), (p, 1000 * d), textcoords="offset points", xytext=(5, 5))
+        ax.annotate(
+            f"{v:g}" if isinstance(v, (int, float)) else str(v),
+            (p, 1000 * d),
+            textcoords="offset points",
+            xytext=(5, 5),
+        )
     ax.set_xlabel("period (s)")
     ax.set_ylabel("max deviation from the original path (mm)")
     ax.set_title(f"Trade-off over {label}")
@@ -396,8 +448,15 @@ def sweep_figure(rows: list[dict], keys: list[str]):
     ax.set_title(f"Sweep: points labelled by {describe_key(first)}", fontsize=10)
     ax.grid(alpha=0.3)
     if others:
-        ax.legend(title=", ".join(describe_key(k) for k in others), fontsize=8, title_fontsize=8,
-                  loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, frameon=False)
+        ax.legend(
+            title=", ".join(describe_key(k) for k in others),
+            fontsize=8,
+            title_fontsize=8,
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.15),
+            ncol=2,
+            frameon=False,
+        )
     fig.tight_layout()
     return fig
 
@@ -441,8 +500,13 @@ def plot_histograms(rows: list[dict], columns: list[tuple[str, str]], file, titl
         failed = [r[key] for r in rows if r.get(key) is not None and not r.get("completed")]
         values = done + failed
         bins = np.histogram_bin_edges(values, bins=30) if values else 10
-        ax.hist([done, failed], bins=bins, stacked=True, color=["tab:blue", "tab:red"],
-                label=[f"completed ({len(done)})", f"not completed ({len(failed)})"])
+        ax.hist(
+            [done, failed],
+            bins=bins,
+            stacked=True,
+            color=["tab:blue", "tab:red"],
+            label=[f"completed ({len(done)})", f"not completed ({len(failed)})"],
+        )
         ax.set_xlabel(label)
         ax.set_ylabel("samples")
         ax.grid(alpha=0.3)
@@ -453,8 +517,9 @@ def plot_histograms(rows: list[dict], columns: list[tuple[str, str]], file, titl
     return save(fig, file)
 
 
-def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict, statuses: dict,
-                    file: str | pathlib.Path) -> pathlib.Path:
+def plot_robustness(
+    cases: list[str], perturbations: list[str], deviations: dict, statuses: dict, file: str | pathlib.Path
+) -> pathlib.Path:
     """Deviation from the path per case and perturbation, one panel per controller.
 
     Parameters
@@ -470,8 +535,9 @@ def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict
         PNG file.
     """
     controllers = list(deviations)
-    fig, axes = plt.subplots(1, len(controllers), figsize=(5.5 * len(controllers), 0.32 * len(cases) + 2.2),
-                             squeeze=False, sharey=True)
+    fig, axes = plt.subplots(
+        1, len(controllers), figsize=(5.5 * len(controllers), 0.32 * len(cases) + 2.2), squeeze=False, sharey=True
+    )
     image = None
     for ax, controller in zip(axes[0], controllers):
         grid = np.full((len(cases), len(perturbations)), np.nan)
@@ -486,11 +552,21 @@ def plot_robustness(cases: list[str], perturbations: list[str], deviations: dict
                 value = deviations[controller].get((case, label))
                 status = statuses[controller].get((case, label), "")
                 if value is not None and np.isfinite(value):
-                    ax.text(j, i, f"{value * 1e3:.2g}", ha="center", va="center", fontsize=6,
-                            color="white" if grid[i, j] < 0.5 else "black")
+                    ax.text(
+                        j,
+                        i,
+                        f"{value * 1e3:.2g}",
+                        ha="center",
+                        va="center",
+                        fontsize=6,
+                        color="white" if grid[i, j] < 0.5 else "black",
+                    )
                 if status != "completed":
-                    ax.add_patch(matplotlib.patches.Rectangle((j - 0.45, i - 0.42), 0.9, 0.84, fill=False,
-                                                              edgecolor="red", linewidth=1.6))
+                    ax.add_patch(
+                        matplotlib.patches.Rectangle(
+                            (j - 0.45, i - 0.42), 0.9, 0.84, fill=False, edgecolor="red", linewidth=1.6
+                        )
+                    )
         ax.set_xticks(range(len(perturbations)), perturbations, rotation=35, ha="right", fontsize=8)
         ax.set_yticks(range(len(cases)), cases, fontsize=7)
         ax.set_title(f"{controller} controller")

@@ -61,18 +61,26 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from irb140.errors import IRB140Error, PathError, ProfileError, ScenarioError
-from irb140.path.joint_path import JointPath
 from irb140.model.parameters import QD_MAX, RobotParameters
+from irb140.path.joint_path import JointPath
 from irb140.path.paths import CircleArc, Line, Path, circle_through, distance_to, preset
-from irb140.planning.profiles import INTERPOLANTS, SplineProfile, VelocityProfile, bound_curve
 from irb140.path.transitions import Transition, corner_angle, round_corner
+from irb140.planning.profiles import INTERPOLANTS, SplineProfile, VelocityProfile, bound_curve
 from irb140.tolerances import MEET_TOLERANCE, SMOOTH_ANGLE
 
 Vec3 = tuple[float, float, float]
 
 _TOP_KEYS = {"name", "description", "limits", "segments", "uncertainty"}
-_LIMIT_KEYS = {"qd_max", "qdd_max", "tau_max", "margin", "tool_speed_max", "tool_acceleration_max", "qddd_max",
-               "taud_max"}
+_LIMIT_KEYS = {
+    "qd_max",
+    "qdd_max",
+    "tau_max",
+    "margin",
+    "tool_speed_max",
+    "tool_acceleration_max",
+    "qddd_max",
+    "taud_max",
+}
 _SEGMENT_KEYS = {"path", "elbow", "profile", "transition"}
 _TRANSITION_KEYS = {"radius", "speed"}
 #: How "zero" velocity is entered in spline points (the thesis's Maple code uses 0.001).
@@ -141,9 +149,16 @@ class Limits:
         def one(value):
             return None if value is None else value * self.margin
 
-        return PathLimits(scaled(self.qd_max), scaled(self.qdd_max), scaled(self.tau_max), friction,
-                          one(self.tool_speed_max), one(self.tool_acceleration_max), scaled(self.qddd_max),
-                          scaled(self.taud_max))
+        return PathLimits(
+            scaled(self.qd_max),
+            scaled(self.qdd_max),
+            scaled(self.tau_max),
+            friction,
+            one(self.tool_speed_max),
+            one(self.tool_acceleration_max),
+            scaled(self.qddd_max),
+            scaled(self.taud_max),
+        )
 
 
 @dataclass(frozen=True)
@@ -238,7 +253,9 @@ class Scenario:
 def _check_keys(table: dict, allowed: set[str], field: str) -> None:
     for key in table:
         if key not in allowed:
-            raise ScenarioError(f"{field}.{key}" if field else key, table[key], f"unknown key (allowed: {', '.join(sorted(allowed))})")
+            raise ScenarioError(
+                f"{field}.{key}" if field else key, table[key], f"unknown key (allowed: {', '.join(sorted(allowed))})"
+            )
 
 
 def _table(value: Any, field: str) -> dict:
@@ -263,8 +280,13 @@ def _limits(value: Any) -> Limits:
     table = _table(value, "limits")
     _check_keys(table, _LIMIT_KEYS, "limits")
     values: dict = {}
-    for key, unit in (("qd_max", "rad/s"), ("qdd_max", "rad/s^2"), ("tau_max", "N m"), ("qddd_max", "rad/s^3"),
-                      ("taud_max", "N m/s")):
+    for key, unit in (
+        ("qd_max", "rad/s"),
+        ("qdd_max", "rad/s^2"),
+        ("tau_max", "N m"),
+        ("qddd_max", "rad/s^3"),
+        ("taud_max", "N m/s"),
+    ):
         if key in table:
             vec = _numbers(table[key], f"limits.{key}", 3)
             for k, v in enumerate(vec):
@@ -300,7 +322,8 @@ def _path(value: Any, field: str) -> tuple[Path, str]:
                 extra = sorted(set(table) - {"kind", "points"})
                 if extra:
                     raise ScenarioError(
-                        f"{field}.{extra[0]}", table[extra[0]],
+                        f"{field}.{extra[0]}",
+                        table[extra[0]],
                         "cannot be given with points (the three points fix the circle and its range)",
                     )
                 pts = table["points"]
@@ -395,15 +418,21 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
             k += 1
             continue
         chain = [k]
-        while (chain[-1] + 1 < len(segments) and specs[chain[-1] + 1] is not None
-               and specs[chain[-1]]["end"] == "boundary" and specs[chain[-1] + 1]["start"] == "boundary"):
+        while (
+            chain[-1] + 1 < len(segments)
+            and specs[chain[-1] + 1] is not None
+            and specs[chain[-1]]["end"] == "boundary"
+            and specs[chain[-1] + 1]["start"] == "boundary"
+        ):
             chain.append(chain[-1] + 1)
         first, last = specs[chain[0]], specs[chain[-1]]
         junctions = []
         for a, b in zip(chain[:-1], chain[1:]):
             sa, sb = segments[a], segments[b]
             angle = corner_angle(sa.path, sa.s_end, sb.path, sb.s_start)
-            limited = planned.qdd_max is not None or planned.tau_max is not None or planned.tool_acceleration_max is not None
+            limited = (
+                planned.qdd_max is not None or planned.tau_max is not None or planned.tool_acceleration_max is not None
+            )
             junctions.append("rest" if angle > SMOOTH_ANGLE and limited else "continuous")
         path_limits = limits.planned(friction=first["friction"])
         if path_limits.smooth:
@@ -411,11 +440,20 @@ def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Li
                 out[i] = _solve_smooth(segments[i], specs[i], path_limits, params, len(chain) > 1)
             k = chain[-1] + 1
             continue
-        pieces = [(JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
-                  for i in chain]
+        pieces = [
+            (JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
+            for i in chain
+        ]
         try:
-            profiles = solve_chain(pieces, path_limits, first["start"], last["end"], first["intervals"] or DEFAULT_INTERVALS,
-                                   first["subdivisions"] or DEFAULT_SUBDIVISIONS, junctions=junctions)
+            profiles = solve_chain(
+                pieces,
+                path_limits,
+                first["start"],
+                last["end"],
+                first["intervals"] or DEFAULT_INTERVALS,
+                first["subdivisions"] or DEFAULT_SUBDIVISIONS,
+                junctions=junctions,
+            )
         except IRB140Error as err:
             raise ScenarioError(first["field"], {"start": first["start"], "end": last["end"]}, str(err)) from None
         for i, prof in zip(chain, profiles):
@@ -429,12 +467,17 @@ def _solve_smooth(segment: Segment, spec: dict, path_limits, params, chained: bo
     from irb140.planning.topp import jerk
 
     if chained:
-        raise ScenarioError(f"{spec['field']}.end", spec["end"],
-                            "jerk and torque-rate limits plan each segment on its own: end it at \"zero\" or a number, "
-                            "not \"boundary\" into the next one")
+        raise ScenarioError(
+            f"{spec['field']}.end",
+            spec["end"],
+            'jerk and torque-rate limits plan each segment on its own: end it at "zero" or a number, '
+            'not "boundary" into the next one',
+        )
     jp = JointPath(params, segment.path, segment.elbow)  # type: ignore[arg-type]
-    grid = {"intervals": spec["intervals"] or jerk.DEFAULT_INTERVALS,
-            "subdivisions": spec["subdivisions"] or jerk.DEFAULT_SUBDIVISIONS}
+    grid = {
+        "intervals": spec["intervals"] or jerk.DEFAULT_INTERVALS,
+        "subdivisions": spec["subdivisions"] or jerk.DEFAULT_SUBDIVISIONS,
+    }
     try:
         profile = jerk.solve(jp, (segment.s_start, segment.s_end), path_limits, spec["start"], spec["end"], **grid)
     except IRB140Error as err:
@@ -499,8 +542,15 @@ def _segment(
     optimal = profile if isinstance(profile, dict) else None
     lo, hi = path.s_range  # type: ignore[misc]
     if optimal is not None:
-        segment = Segment(path=path, path_label=label, elbow=elbow, profile=None,  # type: ignore[arg-type]
-                          s_start=lo, s_end=hi, source=index)
+        segment = Segment(
+            path=path,
+            path_label=label,
+            elbow=elbow,
+            profile=None,  # type: ignore[arg-type]
+            s_start=lo,
+            s_end=hi,
+            source=index,
+        )
         return segment, _transition_spec(table, field), optimal
     tol = 1e-9 * max(1.0, abs(lo), abs(hi))
     if profile.s_start < lo - tol or profile.s_end > hi + tol:
@@ -513,8 +563,15 @@ def _segment(
         jp.validate(profile.s_start, profile.s_end)
     except PathError as err:
         raise ScenarioError(f"{field}.path", table["path"], str(err)) from None
-    segment = Segment(path=path, path_label=label, elbow=elbow, profile=profile,
-                      s_start=profile.s_start, s_end=profile.s_end, source=index)
+    segment = Segment(
+        path=path,
+        path_label=label,
+        elbow=elbow,
+        profile=profile,
+        s_start=profile.s_start,
+        s_end=profile.s_end,
+        source=index,
+    )
     return segment, _transition_spec(table, field), None
 
 
@@ -542,8 +599,7 @@ def _gap_advice(prev: Segment, nxt: Segment, k: int, gap: float) -> str:
     end = prev.path.point(prev.s_end)
     where = "(" + ", ".join(f"{c:.6g}" for c in end) + ")"
     text = (
-        f"does not start where segments[{k - 1}] ends at {where} m: gap {gap:.3g} m "
-        f"(tolerance {MEET_TOLERANCE:g} m); "
+        f"does not start where segments[{k - 1}] ends at {where} m: gap {gap:.3g} m (tolerance {MEET_TOLERANCE:g} m); "
     )
     lo, hi = nxt.path.s_range
     s = min(max(nxt.path.project(end, near=nxt.s_start), lo), hi)
@@ -582,8 +638,16 @@ def _connect(
             speed = spec["speed"]
         arc_rate = speed / tr.arc.radius
         arc_profile = SplineProfile((0.0, tr.arc.s_range[1]), (arc_rate, arc_rate), "natural")
-        arc = Segment(path=tr.arc, path_label="transition", elbow=prev.elbow, profile=arc_profile,
-                      s_start=0.0, s_end=tr.arc.s_range[1], source=prev.source, transition=tr)
+        arc = Segment(
+            path=tr.arc,
+            path_label="transition",
+            elbow=prev.elbow,
+            profile=arc_profile,
+            s_start=0.0,
+            s_end=tr.arc.s_range[1],
+            source=prev.source,
+            transition=tr,
+        )
         try:
             JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
         except PathError as err:
@@ -592,8 +656,11 @@ def _connect(
         out.append(arc)
         out.append(replace(nxt, s_start=tr.s_b))
     if transitions[-1] is not None:
-        raise ScenarioError(f"segments[{len(segments) - 1}].transition", transitions[-1]["radius"],
-                            "the last segment has no next segment to connect to")
+        raise ScenarioError(
+            f"segments[{len(segments) - 1}].transition",
+            transitions[-1]["radius"],
+            "the last segment has no next segment to connect to",
+        )
     return out, infos
 
 
@@ -640,24 +707,42 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
     solved = _solve_optimal(rounded, specs, limits, params)
     final, infos = _connect(solved, transitions, params)
     if len(rounded) != len(written):  # the connections as written, not between the pieces
-        infos = [ConnectionInfo(after=k, gap=math.dist(a.path.point(a.s_end), b.path.point(b.s_start)),
-                                corner_angle=corner_angle(a.path, a.s_end, b.path, b.s_start),
-                                rounded=parsed[k][1] is not None)
-                 for k, (a, b) in enumerate(zip(written, written[1:]))]
-    return Scenario(name=title, description=description, segments=tuple(final), limits=limits,
-                    connections=tuple(infos), original=tuple(written))
+        infos = [
+            ConnectionInfo(
+                after=k,
+                gap=math.dist(a.path.point(a.s_end), b.path.point(b.s_start)),
+                corner_angle=corner_angle(a.path, a.s_end, b.path, b.s_start),
+                rounded=parsed[k][1] is not None,
+            )
+            for k, (a, b) in enumerate(zip(written, written[1:]))
+        ]
+    return Scenario(
+        name=title,
+        description=description,
+        segments=tuple(final),
+        limits=limits,
+        connections=tuple(infos),
+        original=tuple(written),
+    )
 
 
-def _round_optimal_corners(segments: list[Segment], transitions: list[dict | None], specs: list[dict | None],
-                           params: RobotParameters):
+def _round_optimal_corners(
+    segments: list[Segment], transitions: list[dict | None], specs: list[dict | None], params: RobotParameters
+):
     """Round the corners inside a chain of optimal segments (end "boundary" into start "boundary")
     before planning, so that the arc is planned with them: the velocity through it is the largest
     feasible, tool speed continuous at both tangent points. (A spline's corner keeps the incoming
     tool speed over the arc, after planning: :func:`_connect`.) The segments, transitions (None
     where rounded here) and optimal specs of the pieces."""
-    chained = [transitions[k] is not None and specs[k] is not None and k + 1 < len(segments)
-               and specs[k + 1] is not None and specs[k]["end"] == "boundary" and specs[k + 1]["start"] == "boundary"
-               for k in range(len(segments))]
+    chained = [
+        transitions[k] is not None
+        and specs[k] is not None
+        and k + 1 < len(segments)
+        and specs[k + 1] is not None
+        and specs[k]["end"] == "boundary"
+        and specs[k + 1]["start"] == "boundary"
+        for k in range(len(segments))
+    ]
     if not any(chained):
         return segments, transitions, specs
     out, out_tr, out_specs = [segments[0]], [], [specs[0]]
@@ -677,8 +762,16 @@ def _round_optimal_corners(segments: list[Segment], transitions: list[dict | Non
             JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
         except PathError as err:
             raise ScenarioError(f"{field}.radius", spec["radius"], str(err)) from None
-        arc = Segment(path=tr.arc, path_label="transition", elbow=prev.elbow, profile=None,  # type: ignore[arg-type]
-                      s_start=0.0, s_end=tr.arc.s_range[1], source=prev.source, transition=tr)
+        arc = Segment(
+            path=tr.arc,
+            path_label="transition",
+            elbow=prev.elbow,
+            profile=None,  # type: ignore[arg-type]
+            s_start=0.0,
+            s_end=tr.arc.s_range[1],
+            source=prev.source,
+            transition=tr,
+        )
         out[-1] = replace(prev, s_end=tr.s_a)
         out += [arc, replace(nxt, s_start=tr.s_b)]
         out_tr += [None, None]

@@ -30,8 +30,13 @@ def test_the_site_builds_without_a_warning(tmp_path):
     mkdocs = shutil.which("mkdocs", path=str(pathlib.Path(sys.executable).parent)) or shutil.which("mkdocs")
     if mkdocs is None:
         pytest.skip("mkdocs not installed: pip install -e '.[docs]'")
-    proc = subprocess.run([mkdocs, "build", "--strict", "-q", "-d", str(tmp_path / "site")], cwd=ROOT,
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [mkdocs, "build", "--strict", "-q", "-d", str(tmp_path / "site")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert (tmp_path / "site" / "reference" / "api" / "index.html").read_text().count("run_scenario") >= 1
 
@@ -51,8 +56,13 @@ def test_the_examples_run_as_written(page, tmp_path):
         if block["before"]:
             argv = shlex.split(block["before"])
             assert argv[0] == "irb140"
-            done = subprocess.run([sys.executable, "-m", "irb140.cli.main", *argv[1:]], cwd=tmp_path,
-                                  capture_output=True, text=True, timeout=600)
+            done = subprocess.run(
+                [sys.executable, "-m", "irb140.cli.main", *argv[1:]],
+                cwd=tmp_path,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
             assert done.returncode == 0, done.stderr
     script = "\n\n".join(block["code"] for block in blocks)
     proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=900)

@@ -38,8 +38,7 @@ def test_the_c_host_runs_the_closed_loop_like_our_master_and_exits_cleanly(c_hos
     ours = run(system_from_dict(system), engine="fmu")
     assert ours.completed
     file = host_system(system, tmp_path, ORDER, RECORD, STOP)
-    done = subprocess.run([str(c_host), str(file)], capture_output=True, text=True, env=bare_environment(),
-                          timeout=300)
+    done = subprocess.run([str(c_host), str(file)], capture_output=True, text=True, env=bare_environment(), timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert " 0 failed calls" in done.stderr
     theirs = np.loadtxt(done.stdout.splitlines())
@@ -51,7 +50,8 @@ def test_the_c_host_runs_the_closed_loop_like_our_master_and_exits_cleanly(c_hos
 
 def test_a_wrong_guid_is_refused_and_a_nan_input_is_an_error_in_the_c_host(c_host, fmu_dir, tmp_path):
     system = {
-        "step": 0.004, "stop_time": 0.008,
+        "step": 0.004,
+        "stop_time": 0.008,
         "units": [{"name": "plant", "fmu": str(fmu_dir / "plant.fmu"), "parameters": {"q0_2": 0.5}}],
         "connections": [],
     }
@@ -76,12 +76,16 @@ def test_the_readme_commands_for_the_c_host(c_host, fmu_dir, tmp_path):
     import sys
 
     script = HOST_SOURCE.parent / "system_file.py"
-    made = subprocess.run([sys.executable, str(script), str(THESIS / "sl-s.toml"), "--out", str(tmp_path),
-                           "--fmu-dir", str(fmu_dir)], capture_output=True, text=True)
+    made = subprocess.run(
+        [sys.executable, str(script), str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir)],
+        capture_output=True,
+        text=True,
+    )
     assert made.returncode == 0, made.stderr
     assert made.stdout.strip() == str(tmp_path / "system.txt")
-    done = subprocess.run([str(c_host), str(tmp_path / "system.txt")], capture_output=True, text=True,
-                          env=bare_environment(), timeout=300)
+    done = subprocess.run(
+        [str(c_host), str(tmp_path / "system.txt")], capture_output=True, text=True, env=bare_environment(), timeout=300
+    )
     assert done.returncode == 0 and " 0 failed calls" in done.stderr, done.stderr[-2000:]
     rows = np.loadtxt(done.stdout.splitlines())
     assert rows.shape[1] == 7 and rows[-1, 0] > 0.3  # time, q1..3, qd1..3 to the end of the line
@@ -113,9 +117,18 @@ def test_the_win64_plant_and_loop_run_under_wine_like_our_master(windows_host, f
     from irb140_fmus.build import ensure_native
 
     plant_fmu = ensure_native(fmu_dir, names=("plant",))["plant"]
-    alone = {"step": 0.004, "stop_time": 0.8, "connections": [],
-             "units": [{"name": "plant", "fmu": str(plant_fmu),
-                        "parameters": {"q0_2": 0.5, "tau1": 40.0, "tau2": 250.0, "tau3": 60.0}}]}
+    alone = {
+        "step": 0.004,
+        "stop_time": 0.8,
+        "connections": [],
+        "units": [
+            {
+                "name": "plant",
+                "fmu": str(plant_fmu),
+                "parameters": {"q0_2": 0.5, "tau1": 40.0, "tau2": 250.0, "tau3": 60.0},
+            }
+        ],
+    }
     system = scenario_system(THESIS / "hc-s.toml", fmu_dir, native=True)
     for name, spec, order, stop in (("plant", alone, ["plant"], None), ("loop", system, ORDER, STOP)):
         work = tmp_path / name

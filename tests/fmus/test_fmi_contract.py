@@ -35,14 +35,22 @@ class Unit:
         self.dir = extract(str(fmu))
         self.var = {v.name: v for v in self.md.modelVariables}
         self.messages: list[tuple[int, str]] = []
-        self.fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu = FMU2Slave(
+            guid=guid or self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         self.fmu.instantiate(loggingOn=True, callbacks=self._callbacks())
 
     def _callbacks(self):
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                               fmi2CallbackLoggerTYPE)
         from fmpy.fmi1 import calloc, free
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
 
         def log(_env, _name, status, _category, message):
             self.messages.append((status, message.decode() if message else ""))
@@ -262,8 +270,12 @@ def test_rule_a_wrong_guid_is_refused_at_instantiation(fmu_dir, name):
         u.dir = extract(str(fmu_dir / f"{name}.fmu"))
         u.messages = messages
         try:
-            u.fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=u.dir,
-                              modelIdentifier=u.md.coSimulation.modelIdentifier, instanceName="wrong")
+            u.fmu = FMU2Slave(
+                guid="{00000000-0000-0000-0000-000000000000}",
+                unzipDirectory=u.dir,
+                modelIdentifier=u.md.coSimulation.modelIdentifier,
+                instanceName="wrong",
+            )
             u.fmu.instantiate(loggingOn=True, callbacks=u._callbacks())
         finally:
             shutil.rmtree(u.dir, ignore_errors=True)
@@ -280,7 +292,11 @@ def test_rule_a_wrong_guid_is_refused_at_instantiation(fmu_dir, name):
         ("controller", {"model_scale": 0.0}, "model_scale = 0.0 must be a positive number"),
         ("pd_controller", {"kp1": -1.0}, "kp1 = -1.0 must be non-negative"),
         ("trajectory", {"scenario": "[[segments]]\npath = 'zz'\n"}, "segments[0]"),
-        ("trajectory", {"scenario": SCENARIO.read_text(), "phase_window": -1.0}, "phase_window = -1.0 must be non-negative"),
+        (
+            "trajectory",
+            {"scenario": SCENARIO.read_text(), "phase_window": -1.0},
+            "phase_window = -1.0 must be non-negative",
+        ),
         ("sensor", {"noise_q": -1.0}, "sensor noise_q = -1.0"),
     ],
 )

@@ -11,8 +11,8 @@ return the same status and the same values.
 from __future__ import annotations
 
 import ctypes
-import os
 import math
+import os
 import pathlib
 import shutil
 
@@ -48,7 +48,9 @@ def flavours(fmu_dir, tmp_path_factory):
     for name in UNITS:
         python = fmu_dir / f"{name}.fmu"
         if name == "trajectory":
-            python = with_resource(python, "scenario.toml", text.encode(), tmp_path_factory.mktemp("t") / "trajectory.fmu")
+            python = with_resource(
+                python, "scenario.toml", text.encode(), tmp_path_factory.mktemp("t") / "trajectory.fmu"
+            )
         out[name] = [(read_model_description(str(f)), extract(str(f))) for f in (python, native[name])]
     yield out
     for pair in out.values():
@@ -61,8 +63,9 @@ class Instance:
 
     def __init__(self, md, folder, name):
         self.md = md
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier,
-                             instanceName=name)
+        self.fmu = FMU2Slave(
+            guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name
+        )
         self.fmu.instantiate(loggingOn=False)
 
     def call(self, method, *args):
@@ -84,7 +87,8 @@ def values_equal(a, b) -> bool:
     if not isinstance(a, (list, tuple)) or not isinstance(b, (list, tuple)):
         return type(a) is type(b) or a == b
     return len(a) == len(b) and all(
-        (x == y) or (isinstance(x, float) and math.isnan(x) and math.isnan(y)) for x, y in zip(a, b))
+        (x == y) or (isinstance(x, float) and math.isnan(x) and math.isnan(y)) for x, y in zip(a, b)
+    )
 
 
 def machine_for(pair, name):
@@ -141,8 +145,9 @@ def machine_for(pair, name):
             elif var.type == "Boolean":
                 value = data.draw(st.booleans())
             else:
-                value = data.draw(st.sampled_from(["", text, "   ", "[[segments]]\npath = 'zz'\n", "scenario.toml",
-                                                   "missing.toml"]))
+                value = data.draw(
+                    st.sampled_from(["", text, "   ", "[[segments]]\npath = 'zz'\n", "scenario.toml", "missing.toml"])
+                )
             status = self.both(f"set{var.type}", [var.valueReference], [value])
             if self.mode == "terminated" or var.causality == "output":
                 assert status == ERROR
@@ -170,7 +175,9 @@ def machine_for(pair, name):
         def do_step(self, offset, h):
             t = self.time + offset
             status = self.both("doStep", t, h)
-            legal = self.mode == "step" and math.isfinite(h) and h > 0.0 and abs(offset) <= 1e-9 * max(1.0, abs(self.time))
+            legal = (
+                self.mode == "step" and math.isfinite(h) and h > 0.0 and abs(offset) <= 1e-9 * max(1.0, abs(self.time))
+            )
             if not legal:
                 assert status == ERROR
             elif status == OK:
@@ -202,8 +209,15 @@ def machine_for(pair, name):
 @pytest.mark.parametrize("name", UNITS)
 def test_random_fmi_call_sequences_keep_the_standard_in_both_flavours_alike(flavours, name):
     machine = machine_for(flavours[name], name)
-    run_state_machine_as_test(machine, settings=settings(max_examples=int(os.environ.get("IRB140_FUZZ_EXAMPLES", "30")), stateful_step_count=30, deadline=None,
-                                                         suppress_health_check=list(HealthCheck)))
+    run_state_machine_as_test(
+        machine,
+        settings=settings(
+            max_examples=int(os.environ.get("IRB140_FUZZ_EXAMPLES", "30")),
+            stateful_step_count=30,
+            deadline=None,
+            suppress_health_check=list(HealthCheck),
+        ),
+    )
 
 
 def test_a_ctypes_null_argument_is_an_error_not_a_crash(flavours):

@@ -17,8 +17,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from irb140.cosim import SimOptions, build_system, run_system
 from irb140.control.motion import segments_of
+from irb140.cosim import SimOptions, build_system, run_system
 from irb140.planning.plans import plan_text
 from irb140_fmus.build import PLATFORMS, UNITS, ensure_native, native_compiler, native_record
 
@@ -26,7 +26,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2] / "scenarios"
 
 #: The thesis's twelve cases, Chapter 6 and 7, and the time-optimal and jerk-limited cases.
 CASES = sorted(str(p.relative_to(ROOT).with_suffix("")) for p in ROOT.glob("*/*.toml")) + sorted(
-    str(p.relative_to(ROOT).with_suffix("")) for p in ROOT.glob("thesis/chapter*/*.toml"))
+    str(p.relative_to(ROOT).with_suffix("")) for p in ROOT.glob("thesis/chapter*/*.toml")
+)
 
 
 def closed_loop(fmu_dir, case: str, options: SimOptions) -> dict[str, np.ndarray]:
@@ -55,12 +56,20 @@ def test_native_and_python_units_step_in_lockstep(fmu_dir, case):
     assert got["python_status"] == got["native_status"]
 
 
-@pytest.mark.parametrize("overrides", [
-    (("sensor", "noise_q", "1e-5"), ("sensor", "noise_qd", "1e-3"), ("sensor", "delay_steps", "2"), ("sensor", "seed", "7")),
-    (("sensor", "resolution", "1e-5"), ("sensor", "differenced", "true")),
-    (("plant", "payload", "6"), ("plant", "mass_scale2", "1.2"), ("plant", "inertia_scale", "0.9")),
-    (("controller", "position_filter", "0.4"), ("plant", "tau_max2", "120")),
-])
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        (
+            ("sensor", "noise_q", "1e-5"),
+            ("sensor", "noise_qd", "1e-3"),
+            ("sensor", "delay_steps", "2"),
+            ("sensor", "seed", "7"),
+        ),
+        (("sensor", "resolution", "1e-5"), ("sensor", "differenced", "true")),
+        (("plant", "payload", "6"), ("plant", "mass_scale2", "1.2"), ("plant", "inertia_scale", "0.9")),
+        (("controller", "position_filter", "0.4"), ("plant", "tau_max2", "120")),
+    ],
+)
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
 def test_the_sensor_payload_and_limits_run_in_lockstep_too(fmu_dir, overrides, mode):
     got = closed_loop(fmu_dir, "thesis/hc-s", SimOptions(mode=mode, overrides=overrides))
@@ -77,8 +86,19 @@ def _variables(description: bytes) -> list[tuple]:
     out = []
     for sv in root.find("ModelVariables"):
         kind = sv[0]
-        out.append((sv.get("name"), sv.get("valueReference"), sv.get("causality"), sv.get("variability"),
-                    sv.get("initial"), kind.tag, kind.get("unit"), kind.get("start"), sv.get("description")))
+        out.append(
+            (
+                sv.get("name"),
+                sv.get("valueReference"),
+                sv.get("causality"),
+                sv.get("variability"),
+                sv.get("initial"),
+                kind.tag,
+                kind.get("unit"),
+                kind.get("start"),
+                sv.get("description"),
+            )
+        )
     structure = ET.tostring(root.find("ModelStructure"))
     return out + [structure, root.find("CoSimulation").get("modelIdentifier")]
 
@@ -132,8 +152,13 @@ def test_the_native_trajectory_unit_refuses_another_scenario(fmu_dir):
     fmu = ensure_native(fmu_dir, text, segments_of(plan_text(text)).plan, names=("trajectory",))["trajectory"]
     messages = []
     with pytest.raises(Exception):
-        simulate_fmu(str(fmu), stop_time=0.008, output_interval=0.004, start_values={"scenario": text + "\n# edited"},
-                     logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else str(a[-1])))
+        simulate_fmu(
+            str(fmu),
+            stop_time=0.008,
+            output_interval=0.004,
+            start_values={"scenario": text + "\n# edited"},
+            logger=lambda *a: messages.append(a[-1].decode() if isinstance(a[-1], bytes) else str(a[-1])),
+        )
     assert any("is not the scenario this native unit was exported with" in m for m in messages), messages
     # the scenario it carries is accepted as a parameter (the master sets it so)
     result = simulate_fmu(str(fmu), stop_time=0.008, output_interval=0.004, start_values={"scenario": text})

@@ -37,8 +37,13 @@ def omsimulator(package: pathlib.Path, *flags: str) -> tuple[subprocess.Complete
     """Run the OMSimulator command line on a package; its result file's columns by the last two
     parts of their names (``plant.q1``), one row per communication point (its last value)."""
     result = package.with_suffix(".csv")
-    proc = subprocess.run([str(EXECUTABLE), f"--resultFile={result.name}", *flags, package.name], cwd=package.parent,
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [str(EXECUTABLE), f"--resultFile={result.name}", *flags, package.name],
+        cwd=package.parent,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     with open(result, newline="") as fh:
         rows = list(csv.reader(fh))
     data = np.array([[float(x) for x in row] for row in rows[1:]])
@@ -65,8 +70,18 @@ def ours(package: pathlib.Path, out: pathlib.Path) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("case", ["hc-s", "vc-s", "sl-s", "chapter7/hc-sl-rt0.04"])
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
 def test_an_exported_package_runs_as_written_in_omsimulator_as_in_our_master(fmu_dir, tmp_path, case, mode, native):
-    proc = run("export-ssp", str(SCENARIOS / f"{case}.toml"), "--out", str(tmp_path), "--mode", mode,
-               "--fmu-dir", str(fmu_dir), "--json", *(["--native"] if native else []))
+    proc = run(
+        "export-ssp",
+        str(SCENARIOS / f"{case}.toml"),
+        "--out",
+        str(tmp_path),
+        "--mode",
+        mode,
+        "--fmu-dir",
+        str(fmu_dir),
+        "--json",
+        *(["--native"] if native else []),
+    )
     assert proc.returncode == 0, proc.stderr
     package = next(tmp_path.glob("*.ssp"))
     done, theirs = omsimulator(package, f"--stopTime={stop_time(package)}")
@@ -83,7 +98,10 @@ def test_an_exported_package_runs_as_written_in_omsimulator_as_in_our_master(fmu
 
 
 def test_two_threads_and_the_command_line_default_stop_time_give_the_same_angles(fmu_dir, tmp_path):
-    assert run("export-ssp", str(SCENARIOS / "hc-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir)).returncode == 0
+    assert (
+        run("export-ssp", str(SCENARIOS / "hc-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir)).returncode
+        == 0
+    )
     package = tmp_path / "hc-s.ssp"
     one, serial = omsimulator(package)
     two, parallel = omsimulator(package, "--numProcs=2")

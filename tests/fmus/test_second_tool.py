@@ -19,8 +19,8 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E40
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
-from irb140.sim import plant  # noqa: E402
 from irb140.cosim import SimOptions  # noqa: E402
+from irb140.sim import plant  # noqa: E402
 
 STEP_NS = 4_000_000
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
@@ -52,8 +52,13 @@ def set_initial(ex, index, refs, unit, values):
 def test_plant_in_libcosim_steps_like_the_domain_plant(fmu_dir, robot):
     ex, index, refs = execution({"plant": fmu_dir / "plant.fmu"})
     q0, tau = (0.1, 0.5, -0.2), (40.0, 250.0, 60.0)
-    set_initial(ex, index, refs, "plant", {"q0_1": q0[0], "q0_2": q0[1], "q0_3": q0[2]}
-                | {f"tau{i + 1}": tau[i] for i in range(3)})
+    set_initial(
+        ex,
+        index,
+        refs,
+        "plant",
+        {"q0_1": q0[0], "q0_2": q0[1], "q0_3": q0[2]} | {f"tau{i + 1}": tau[i] for i in range(3)},
+    )
     observer = CosimObserver.create_last_value()
     ex.add_observer(observer)
     cfg = plant.PlantConfig(robot.params)
@@ -108,21 +113,35 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
         assert ex.step(1)
         done = observer.last_boolean_values(index["trajectory"], [refs["trajectory"]["done"]])[0]
         segment = observer.last_integer_values(index["trajectory"], [refs["trajectory"]["segment"]])[0]
-        rows.append((ex.status().current_time * 1e-9, *real("plant", ["q1", "q2", "q3"]),
-                     *real("trajectory", ["q_ref1", "q_ref2", "q_ref3", "s", "s_ref"]), segment, done))
+        rows.append(
+            (
+                ex.status().current_time * 1e-9,
+                *real("plant", ["q1", "q2", "q3"]),
+                *real("trajectory", ["q_ref1", "q_ref2", "q_ref3", "s", "s_ref"]),
+                segment,
+                done,
+            )
+        )
     return np.array(rows, dtype=float)
 
 
 @pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s", "smooth/hc-s", "native hc-s", "native smooth/hc-s"])
 def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
-    from irb140.sim.analysis import Trace, metrics
     from irb140.packages import load_package
+    from irb140.sim.analysis import Trace, metrics
     from irb140_orchestrator import run, system_from_dict
 
     data = run_in_libcosim(packages[name])
     system, planned, _ = load_package(packages[name], tmp_path, "fmu")
-    trace = Trace(time=data[:, 0], q=data[:, 1:4], q_ref=data[:, 4:7], s=data[:, 7], segment=data[:, 9].astype(int),
-                  done=data[:, 10] > 0.5, s_ref=data[:, 8])
+    trace = Trace(
+        time=data[:, 0],
+        q=data[:, 1:4],
+        q_ref=data[:, 4:7],
+        s=data[:, 7],
+        segment=data[:, 9].astype(int),
+        done=data[:, 10] > 0.5,
+        s_ref=data[:, 8],
+    )
     m = metrics(trace, planned)
     assert trace.done[-1], "libcosim's run did not reach the end of the path"
     assert np.allclose(trace.time, 0.004 * np.arange(1, len(trace.time) + 1), atol=1e-12)  # the package's 4 ms
@@ -137,7 +156,7 @@ def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, 
     q = np.array([[row[col[f"plant.q{i}"]] for i in (1, 2, 3)] for row in ours.rows])
     n = min(len(q) - 1, len(data))
     assert n >= len(data) - 1
-    assert np.max(np.abs(q[1:n + 1] - data[:n, 1:4])) < (1e-8 if "smooth" in name else 1e-9)
+    assert np.max(np.abs(q[1 : n + 1] - data[:n, 1:4])) < (1e-8 if "smooth" in name else 1e-9)
 
 
 def test_fmpy_simulate_ssp_runs_the_package_its_trajectory_unit_carrying_its_scenario(packages):

@@ -29,13 +29,21 @@ def moved(tmp_path_factory) -> pathlib.Path:
     env = work / "first-environment"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(env)], check=True)
     python = env / "bin" / "python"
-    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                             capture_output=True, text=True, check=True).stdout.strip()
+    purelib = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     ours = sysconfig.get_paths()["purelib"]
     pathlib.Path(purelib, "project.pth").write_text(f"import site; site.addsitedir({ours!r})\n")
     out = work / "fmus"
-    built = subprocess.run([str(python), "-c", f"from irb140_fmus.build import build_all; build_all({str(out)!r}, "
-                            "names=('plant',))"], capture_output=True, text=True, cwd=work)
+    built = subprocess.run(
+        [str(python), "-c", f"from irb140_fmus.build import build_all; build_all({str(out)!r}, names=('plant',))"],
+        capture_output=True,
+        text=True,
+        cwd=work,
+    )
     assert built.returncode == 0, built.stderr[-2000:]
     shutil.rmtree(env)
     assert not env.exists()
@@ -43,8 +51,12 @@ def moved(tmp_path_factory) -> pathlib.Path:
 
 
 def run_host(c_host, fmu: pathlib.Path, work: pathlib.Path, env: dict) -> subprocess.CompletedProcess:
-    system = {"step": 0.004, "stop_time": 0.04, "connections": [],
-              "units": [{"name": "plant", "fmu": str(fmu), "parameters": {"q0_2": 0.5, "tau2": 250.0}}]}
+    system = {
+        "step": 0.004,
+        "stop_time": 0.04,
+        "connections": [],
+        "units": [{"name": "plant", "fmu": str(fmu), "parameters": {"q0_2": 0.5, "tau2": 250.0}}],
+    }
     work.mkdir()
     file = host_system(system, work, ["plant"], [("plant", "q2")], None)
     return subprocess.run([str(c_host), str(file)], capture_output=True, text=True, env=env, timeout=300)
@@ -78,23 +90,33 @@ def test_without_a_suitable_python_the_unit_says_what_is_missing_in_one_error_li
 def test_a_python_without_the_packages_is_named_with_what_it_lacks(c_host, moved, tmp_path):
     bare = tmp_path / "bare-environment"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(bare)], check=True)
-    done = run_host(c_host, moved, tmp_path / "bare", {"PATH": "/nonexistent", "IRB140_PYTHON": str(bare / "bin" / "python")})
+    done = run_host(
+        c_host, moved, tmp_path / "bare", {"PATH": "/nonexistent", "IRB140_PYTHON": str(bare / "bin" / "python")}
+    )
     assert done.returncode == 3
     line = next(line for line in done.stderr.splitlines() if "fmi2Instantiate:" in line)
     assert "lacks numpy scipy pythonfmu" in line, line
 
 
 def test_the_fmu_cache_is_keyed_on_the_environment():
-    from irb140_fmus.build import build_digest, environment, environment_key
-
     from irb140.cosim import default_fmu_dir
+    from irb140_fmus.build import build_digest, environment, environment_key
 
     env = environment()
     assert env["python"] == sys.executable and env["numpy"]
     assert environment_key() in str(default_fmu_dir()) or os.environ.get("IRB140_FMU_DIR")
     # another interpreter (the same sources) gives another digest
-    other = subprocess.run([sys.executable, "-I", "-c", "import sys; sys.executable = '/elsewhere/python'; "
-                            f"sys.path[:0] = {sys.path!r}; from irb140_fmus.build import build_digest; "
-                            "print(build_digest())"], capture_output=True, text=True)
+    other = subprocess.run(
+        [
+            sys.executable,
+            "-I",
+            "-c",
+            "import sys; sys.executable = '/elsewhere/python'; "
+            f"sys.path[:0] = {sys.path!r}; from irb140_fmus.build import build_digest; "
+            "print(build_digest())",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert other.returncode == 0, other.stderr
     assert other.stdout.strip() != build_digest()

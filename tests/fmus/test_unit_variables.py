@@ -18,42 +18,79 @@ FEEDFORWARD = three("q_ff", unit="rad") | three("qd_ff", unit="rad/s") | three("
 CONTRACT = {
     "plant": {
         "input": three("tau", unit="N.m"),
-        "output": JOINT_STATE | three("tau_applied", unit="N.m")
+        "output": JOINT_STATE
+        | three("tau_applied", unit="N.m")
         | {"at_limit": ("Boolean", None), "limit_joint": ("Integer", None)},
-        "parameter": three("q0", unit="rad", sep="_") | three("qd0", unit="rad/s", sep="_")
-        | {"friction": ("Boolean", None)} | three("coulomb", unit="N.m") | three("viscous", unit="N.m.s/rad")
-        | three("tau_max", unit="N.m") | {"inertia_scale": ("Real", "1")} | three("mass_scale", unit="1")
-        | {"payload": ("Real", "kg"), "joint_limits": ("Boolean", None)} | three("q_min", unit="rad")
-        | three("q_max", unit="rad") | {"substeps": ("Integer", None)},
+        "parameter": three("q0", unit="rad", sep="_")
+        | three("qd0", unit="rad/s", sep="_")
+        | {"friction": ("Boolean", None)}
+        | three("coulomb", unit="N.m")
+        | three("viscous", unit="N.m.s/rad")
+        | three("tau_max", unit="N.m")
+        | {"inertia_scale": ("Real", "1")}
+        | three("mass_scale", unit="1")
+        | {"payload": ("Real", "kg"), "joint_limits": ("Boolean", None)}
+        | three("q_min", unit="rad")
+        | three("q_max", unit="rad")
+        | {"substeps": ("Integer", None)},
     },
     "sensor": {
         "input": JOINT_STATE,
         "output": three("q_meas", unit="rad") | three("qd_meas", unit="rad/s"),
-        "parameter": {"resolution": ("Real", "rad"), "noise_q": ("Real", "rad"), "noise_qd": ("Real", "rad/s"),
-                      "seed": ("Integer", None), "differenced": ("Boolean", None), "delay_steps": ("Integer", None),
-                      "timing": ("Integer", None)},
+        "parameter": {
+            "resolution": ("Real", "rad"),
+            "noise_q": ("Real", "rad"),
+            "noise_qd": ("Real", "rad/s"),
+            "seed": ("Integer", None),
+            "differenced": ("Boolean", None),
+            "delay_steps": ("Integer", None),
+            "timing": ("Integer", None),
+        },
     },
     "trajectory": {
         "input": JOINT_STATE,
-        "output": REFERENCE | FEEDFORWARD | {"s": ("Real", "1"), "s_ref": ("Real", "1"), "sd": ("Real", "1/s"),
-                                             "segment": ("Integer", None), "done": ("Boolean", None)},
-        "parameter": {"scenario": ("String", None), "scenario_file": ("String", None), "phase_window": ("Real", "m"),
-                      "lead_steps": ("Integer", None), "timing": ("Integer", None)},
+        "output": REFERENCE
+        | FEEDFORWARD
+        | {
+            "s": ("Real", "1"),
+            "s_ref": ("Real", "1"),
+            "sd": ("Real", "1/s"),
+            "segment": ("Integer", None),
+            "done": ("Boolean", None),
+        },
+        "parameter": {
+            "scenario": ("String", None),
+            "scenario_file": ("String", None),
+            "phase_window": ("Real", "m"),
+            "lead_steps": ("Integer", None),
+            "timing": ("Integer", None),
+        },
     },
     "controller": {
         "input": JOINT_STATE | REFERENCE | FEEDFORWARD,
         "output": three("tau", unit="N.m") | {"payload_estimate": ("Real", "kg")},
         "parameter": {"friction_compensation": ("Boolean", None), "model_scale": ("Real", "1")}
-        | three("wp", unit="1/s2") | three("wd", unit="1/s") | three("wi", unit="1/s3")
-        | {"timing": ("Integer", None), "delay_steps": ("Integer", None), "integral_max": ("Real", "rad/s2"),
-           "tangential_max": ("Real", "m/s2"), "position_filter": ("Real", "1"), "payload": ("Real", "kg"),
-           "payload_window": ("Real", "s")} | three("tau_max", unit="N.m"),
+        | three("wp", unit="1/s2")
+        | three("wd", unit="1/s")
+        | three("wi", unit="1/s3")
+        | {
+            "timing": ("Integer", None),
+            "delay_steps": ("Integer", None),
+            "integral_max": ("Real", "rad/s2"),
+            "tangential_max": ("Real", "m/s2"),
+            "position_filter": ("Real", "1"),
+            "payload": ("Real", "kg"),
+            "payload_window": ("Real", "s"),
+        }
+        | three("tau_max", unit="N.m"),
     },
     "pd_controller": {
         "input": JOINT_STATE | REFERENCE | FEEDFORWARD,
         "output": three("tau", unit="N.m"),
         "parameter": {"friction_compensation": ("Boolean", None), "model_scale": ("Real", "1")}
-        | three("kp", unit="N.m/rad") | three("kd", unit="N.m.s/rad") | {"timing": ("Integer", None)},
+        | three("kp", unit="N.m/rad")
+        | three("kd", unit="N.m.s/rad")
+        | {"timing": ("Integer", None)},
     },
 }
 

@@ -14,12 +14,11 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from irb140.control import motion
-
-from irb140.sim import plant
 from irb140.control.controllers import ControllerState, FeedbackGains, orbital_torque
 from irb140.control.gains import feedback_design
 from irb140.planning.plans import plan
 from irb140.scenario import loads_scenario
+from irb140.sim import plant
 
 SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "hc-s.toml"
 
@@ -31,8 +30,12 @@ class Instance:
         self.md = read_model_description(str(fmu))
         self.dir = extract(str(fmu))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         self.fmu.instantiate()
 
     def set(self, **values):
@@ -97,8 +100,15 @@ def test_fmpy_simulate_fmu_runs_the_plant_like_the_domain_plant(fmu_dir, robot):
     q0, tau = (0.1, 0.5, -0.2), (40.0, 250.0, 60.0)
     signal = np.array([(0.0, *tau)], dtype=[("time", float), ("tau1", float), ("tau2", float), ("tau3", float)])
     names = ["q1", "q2", "q3", "qd1", "qd2", "qd3"]
-    result = simulate_fmu(str(fmu_dir / "plant.fmu"), stop_time=0.1, step_size=0.004, output_interval=0.004,
-                          start_values={f"q0_{i + 1}": q0[i] for i in range(3)}, input=signal, output=names)
+    result = simulate_fmu(
+        str(fmu_dir / "plant.fmu"),
+        stop_time=0.1,
+        step_size=0.004,
+        output_interval=0.004,
+        start_values={f"q0_{i + 1}": q0[i] for i in range(3)},
+        input=signal,
+        output=names,
+    )
     cfg = plant.PlantConfig(robot.params)
     state = plant.initial_state(cfg, q0, (0.0, 0.0, 0.0))
     assert len(result) == 26
@@ -132,8 +142,9 @@ def test_trajectory_fmu_gives_the_domain_reference(fmu_dir):
             # feed-forward reference 2.5 steps ahead on the time law.
             ref, gen = motion.reference(segs, gen, q, 0.004 if k else 0.0, motion.PHASE_WINDOW, 2.5 * 0.004)
             names = [f"{p}{i}" for p in ("q_ref", "qd_ref", "qdd_ref", "q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
-            assert unit.real(*names, "s", "s_ref", "sd") == list(ref.q + ref.qd + ref.qdd + ref.q_ff + ref.qd_ff
-                                                                 + ref.qdd_ff + (ref.s, ref.s_ref, ref.sd))
+            assert unit.real(*names, "s", "s_ref", "sd") == list(
+                ref.q + ref.qd + ref.qdd + ref.q_ff + ref.qd_ff + ref.qdd_ff + (ref.s, ref.s_ref, ref.sd)
+            )
             unit.fmu.doStep(k * 0.004, 0.004)
     finally:
         unit.close()
@@ -150,27 +161,57 @@ def test_trajectory_fmu_reads_a_scenario_file_from_its_resources(fmu_dir):
         unit.close()
 
 
-INPUT_NAMES = [f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref", "q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)]
+INPUT_NAMES = [
+    f"{p}{i}" for p in ("q", "qd", "q_ref", "qd_ref", "qdd_ref", "q_ff", "qd_ff", "qdd_ff") for i in (1, 2, 3)
+]
 
 
 @pytest.mark.parametrize("timing, delay", [("gauss-seidel", 0), ("jacobi", 0), ("gauss-seidel", 2), ("jacobi", 1)])
 def test_controller_fmu_applies_the_orbital_law_and_keeps_its_memory(fmu_dir, robot, timing, delay):
-    gains = FeedbackGains((1000.0, 2000.0, 3000.0), (10.0, 20.0, 30.0), (5e3, 6e3, 7e3), timing, delay,
-                          integral_max=50.0, tangential_max=20.0, position_filter=0.4, tau_max=(300.0, 600.0, 150.0),
-                          payload=1.5, payload_window=0.05)
+    gains = FeedbackGains(
+        (1000.0, 2000.0, 3000.0),
+        (10.0, 20.0, 30.0),
+        (5e3, 6e3, 7e3),
+        timing,
+        delay,
+        integral_max=50.0,
+        tangential_max=20.0,
+        position_filter=0.4,
+        tau_max=(300.0, 600.0, 150.0),
+        payload=1.5,
+        payload_window=0.05,
+    )
     unit = Instance(fmu_dir / "controller.fmu", "ctrl")
     memory = ControllerState()
     try:
-        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "tau_max") for i in range(3)},
-                 timing=["gauss-seidel", "jacobi"].index(timing), delay_steps=delay, integral_max=50.0,
-                 tangential_max=20.0, position_filter=0.4, payload=1.5, payload_window=0.05)
+        unit.set(
+            **{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi", "tau_max") for i in range(3)},
+            timing=["gauss-seidel", "jacobi"].index(timing),
+            delay_steps=delay,
+            integral_max=50.0,
+            tangential_max=20.0,
+            position_filter=0.4,
+            payload=1.5,
+            payload_window=0.05,
+        )
         unit.init()
         rng = np.random.default_rng(3)
         for k in range(8):
             x = rng.uniform(-1, 1, 24)
             unit.set(**{n: float(v) for n, v in zip(INPUT_NAMES, x)})
-            expected, memory = orbital_torque(robot.params, gains, memory, x[0:3], x[3:6], x[6:9], x[9:12], x[12:15],
-                                              0.004, True, (x[15:18], x[18:21], x[21:24]))
+            expected, memory = orbital_torque(
+                robot.params,
+                gains,
+                memory,
+                x[0:3],
+                x[3:6],
+                x[6:9],
+                x[9:12],
+                x[12:15],
+                0.004,
+                True,
+                (x[15:18], x[18:21], x[21:24]),
+            )
             if timing == "gauss-seidel":  # the torque of this point, from the inputs just set
                 assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-14, abs=1e-12)
             unit.fmu.doStep(k * 0.004, 0.004)
@@ -190,16 +231,30 @@ def test_jacobi_controller_before_its_first_step_follows_the_initial_inputs(fmu_
     gains = feedback_design(0.004, timing="jacobi").gains
     unit = Instance(fmu_dir / "controller.fmu", "ctrl")
     try:
-        unit.set(**{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi") for i in range(3)},
-                 timing=1, position_filter=gains.position_filter)
+        unit.set(
+            **{f"{name}{i + 1}": getattr(gains, name)[i] for name in ("wp", "wd", "wi") for i in range(3)},
+            timing=1,
+            position_filter=gains.position_filter,
+        )
         unit.fmu.setupExperiment(startTime=0.0)
         unit.fmu.enterInitializationMode()
         rng = np.random.default_rng(5)
         for _ in range(3):
             x = rng.uniform(-1, 1, 24)
             unit.set(**{n: float(v) for n, v in zip(INPUT_NAMES, x)})
-            expected, _ = orbital_torque(robot.params, gains, ControllerState(), x[0:3], x[3:6], x[6:9], x[9:12],
-                                         x[12:15], 0.004, True, (x[15:18], x[18:21], x[21:24]))
+            expected, _ = orbital_torque(
+                robot.params,
+                gains,
+                ControllerState(),
+                x[0:3],
+                x[3:6],
+                x[6:9],
+                x[9:12],
+                x[12:15],
+                0.004,
+                True,
+                (x[15:18], x[18:21], x[21:24]),
+            )
             assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-12, abs=1e-12)
         unit.fmu.exitInitializationMode()
         assert unit.real("tau1", "tau2", "tau3") == pytest.approx(list(expected), rel=1e-12, abs=1e-12)
@@ -253,7 +308,11 @@ def test_fmu_refuses_a_library_it_was_not_built_with(fmu_dir, tmp_path):
         ("controller", {"delay_steps": 9}, "delay_steps = 9"),
         ("trajectory", {"lead_steps": -1}, "lead_steps = -1"),
         ("pd_controller", {"kd2": -5.0}, "kd2 = -5.0"),
-        ("trajectory", {"scenario": "[[segments]]\npath = 'zz'\n"}, r"initialisation failed: fmi2ExitInitializationMode: segments\[0\]"),
+        (
+            "trajectory",
+            {"scenario": "[[segments]]\npath = 'zz'\n"},
+            r"initialisation failed: fmi2ExitInitializationMode: segments\[0\]",
+        ),
         ("trajectory", {}, "scenario"),
     ],
 )
@@ -277,8 +336,12 @@ def held_still(fmu_dir, name, tau, params, steps=10):
     q0 = (0.1, 0.5, -0.2)
     unit = Instance(fmu_dir / "plant.fmu", name)
     try:
-        unit.set(friction=False, **{f"q0_{i + 1}": q0[i] for i in range(3)}, **params,
-                 **{f"tau{i + 1}": float(tau[i]) for i in range(3)})
+        unit.set(
+            friction=False,
+            **{f"q0_{i + 1}": q0[i] for i in range(3)},
+            **params,
+            **{f"tau{i + 1}": float(tau[i]) for i in range(3)},
+        )
         unit.init()
         for k in range(steps):
             unit.fmu.doStep(k * 0.004, 0.004)
@@ -313,7 +376,9 @@ def test_a_link_mass_scale_scales_that_links_weight(fmu_dir, robot):
 
     def height_of_com2(q):
         frame = link_frames(robot.params, q)[2]
-        return float((frame[:3, :3] @ (np.array(robot.params.com[1]) - [robot.params.a[1], 0.0, 0.0]) + frame[:3, 3])[2])
+        return float(
+            (frame[:3, :3] @ (np.array(robot.params.com[1]) - [robot.params.a[1], 0.0, 0.0]) + frame[:3, 3])[2]
+        )
 
     grad = np.array([(height_of_com2(q0 + e) - height_of_com2(q0 - e)) / 2e-7 for e in np.eye(3) * 1e-7])
     extra = 0.5 * robot.params.masses[1] * robot.params.gravity * grad  # mass_scale2 = 1.5: half the link again

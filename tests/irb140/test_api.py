@@ -30,9 +30,25 @@ def test_a_ten_line_script_plans_simulates_and_plots(tmp_path):
     assert status == "completed" and float(period) > 0.0 and float(error) < 1e-3
     assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == ["errors.png", "joints.png", "task_space.png"]
     # The same run from the command line: the same numbers.
-    cli = subprocess.run([sys.executable, "-m", "irb140.cli.main", "simulate", "optimal/sl-s", "--mode", "jacobi",
-                          "--json", "--no-plots", "--out", str(tmp_path / "cli")], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=600)
+    cli = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "irb140.cli.main",
+            "simulate",
+            "optimal/sl-s",
+            "--mode",
+            "jacobi",
+            "--json",
+            "--no-plots",
+            "--out",
+            str(tmp_path / "cli"),
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert cli.returncode == 0, cli.stderr
     assert json.loads(cli.stdout)["max_task_error_m"] == pytest.approx(float(error), rel=1e-12)
 
@@ -59,11 +75,14 @@ def test_export_ssp_and_run_the_package(tmp_path):
         irb140.simulate(path, mode="jacobi")
 
 
-@pytest.mark.parametrize("options, message", [
-    ({"mode": "fast"}, "mode 'fast' must be one of gauss-seidel, jacobi"),
-    ({"engine": "gpu"}, "engine 'gpu' must be one of fmu, direct"),
-    ({"set": {"plant": 1.0}}, "plant"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"mode": "fast"}, "mode 'fast' must be one of gauss-seidel, jacobi"),
+        ({"engine": "gpu"}, "engine 'gpu' must be one of fmu, direct"),
+        ({"set": {"plant": 1.0}}, "plant"),
+    ],
+)
 def test_bad_options_are_one_line_errors(options, message):
     with pytest.raises(IRB140Error, match=message) as err:
         irb140.simulate("optimal/sl-s", **options)

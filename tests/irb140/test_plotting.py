@@ -29,8 +29,12 @@ def labelled(ax) -> dict:
 
 
 def inside(inner, outer) -> bool:
-    return (inner.x0 >= outer.x0 - 1e-9 and inner.x1 <= outer.x1 + 1e-9
-            and inner.y0 >= outer.y0 - 1e-9 and inner.y1 <= outer.y1 + 1e-9)
+    return (
+        inner.x0 >= outer.x0 - 1e-9
+        and inner.x1 <= outer.x1 + 1e-9
+        and inner.y0 >= outer.y0 - 1e-9
+        and inner.y1 <= outer.y1 + 1e-9
+    )
 
 
 @pytest.mark.parametrize("case, unit", [("hc-f", "rad"), ("sl-s", "m")])
@@ -43,7 +47,9 @@ def test_plan_figure_has_units_joint_colours_and_a_legend_clear_of_the_curves(ca
     lines = labelled(ax)
     for j in range(3):
         assert rgba(lines[f"bound, joint {j + 1}"]) == JOINTS[j]
-    (profile,) = [line for name, line in lines.items() if name.startswith(f"{result.scenario.name}: natural spline profile")]
+    (profile,) = [
+        line for name, line in lines.items() if name.startswith(f"{result.scenario.name}: natural spline profile")
+    ]
     assert np.allclose(profile.get_ydata(), result.segments[0].segment.profile(profile.get_xdata()))
     fig.canvas.draw()
     legend = ax.get_legend().get_window_extent()
@@ -94,8 +100,11 @@ def test_a_compared_profile_is_drawn_where_the_legend_says():
     lines = labelled(fig.axes[0])
     # Each curve carries its scenario's name.
     assert optimal.scenario.name != spline.scenario.name
-    (other,) = [line for name, line in lines.items()
-                if name.startswith(f"{spline.scenario.name}: natural spline profile, T = 1.5593")]
+    (other,) = [
+        line
+        for name, line in lines.items()
+        if name.startswith(f"{spline.scenario.name}: natural spline profile, T = 1.5593")
+    ]
     assert [name for name in lines if name.startswith(f"{optimal.scenario.name}: time-optimal profile")]
     x = other.get_xdata()
     assert len(x) == 200 and x[0] == pytest.approx(-3.14159) and x[-1] == pytest.approx(3.14159)
@@ -140,8 +149,11 @@ def test_simulation_figures_show_desired_and_obtained_and_the_error_in_joint_col
 
 
 def test_the_sweep_figure_draws_one_line_per_value_of_the_second_key_with_units():
-    rows = [{"a.radius": r, "a.speed": v, "period_s": 1.0 + r + v, "max_deviation_from_original_path_m": r / 10}
-            for r in (0.02, 0.04, 0.08) for v in (0.5, 1.0)]
+    rows = [
+        {"a.radius": r, "a.speed": v, "period_s": 1.0 + r + v, "max_deviation_from_original_path_m": r / 10}
+        for r in (0.02, 0.04, 0.08)
+        for v in (0.5, 1.0)
+    ]
     fig = plotting.sweep_figure(rows, ["a.radius", "a.speed"])
     (ax,) = fig.axes
     lines = labelled(ax)

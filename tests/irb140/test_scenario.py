@@ -69,12 +69,18 @@ BAD = [
     (replace("[0.55, 1.0]", "[0.55, -1.0]"), "must be > 0"),
     (replace('path = "sl"', 'path = "zz"'), "unknown path preset"),
     (replace('interpolant = "pchip"', 'interpolant = "linear"'), "interpolant = 'linear'"),
-    (replace('path = "sl"', 'path = { kind = "line", start = [0.5, 0.0, 0.3], end = [1.5, 0.0, 0.3] }')
-     .replace("[[0.45, 0.5], [0.55, 1.0], [0.65, 0.5]]", "[[0.0, 0.5], [1.0, 0.5]]"),
-     r"segments\[0\].path = .*leaves the workspace at s = "),
-    (replace('path = "sl"', 'path = { kind = "line", start = [0.45, 0.0, 0.3], end = [-0.1, 0.0, 0.3] }')
-     .replace("[[0.45, 0.5], [0.55, 1.0], [0.65, 0.5]]", "[[0.0, 0.5], [0.55, 0.5]]"),
-     r"segments\[0\].path = .*crosses a joint limit: joint 3"),
+    (
+        replace('path = "sl"', 'path = { kind = "line", start = [0.5, 0.0, 0.3], end = [1.5, 0.0, 0.3] }').replace(
+            "[[0.45, 0.5], [0.55, 1.0], [0.65, 0.5]]", "[[0.0, 0.5], [1.0, 0.5]]"
+        ),
+        r"segments\[0\].path = .*leaves the workspace at s = ",
+    ),
+    (
+        replace('path = "sl"', 'path = { kind = "line", start = [0.45, 0.0, 0.3], end = [-0.1, 0.0, 0.3] }').replace(
+            "[[0.45, 0.5], [0.55, 1.0], [0.65, 0.5]]", "[[0.0, 0.5], [0.55, 0.5]]"
+        ),
+        r"segments\[0\].path = .*crosses a joint limit: joint 3",
+    ),
     (replace("[0.65, 0.5]]", "[0.75, 0.5]]"), "leaves the path range"),
     ("segments = []", "segments = \\[\\]: must be a non-empty list"),
     ("[[segments]\npath = 1", "not valid TOML"),
@@ -104,10 +110,12 @@ points = {points}
 
 
 def test_a_circle_written_by_hand_is_normalised_and_defaults_its_zero_direction():
-    sc = loads_scenario(_one_circle(
-        'kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.3, -0.2, 0.93]',
-        "[[-1.0, 1.0], [1.0, 1.0]]",
-    ))
+    sc = loads_scenario(
+        _one_circle(
+            'kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.3, -0.2, 0.93]',
+            "[[-1.0, 1.0], [1.0, 1.0]]",
+        )
+    )
     arc = sc.segments[0].path
     assert abs(math.hypot(*arc.normal) - 1.0) < 1e-15 and abs(math.hypot(*arc.zero_direction) - 1.0) < 1e-15
     assert abs(sum(a * b for a, b in zip(arc.normal, arc.zero_direction))) < 1e-15
@@ -115,10 +123,12 @@ def test_a_circle_written_by_hand_is_normalised_and_defaults_its_zero_direction(
 
 
 def test_a_circle_taught_by_three_points():
-    sc = loads_scenario(_one_circle(
-        'kind = "circle"\npoints = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]',
-        "[[0.0, 1.0], [3.14159, 1.0]]",
-    ))
+    sc = loads_scenario(
+        _one_circle(
+            'kind = "circle"\npoints = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]',
+            "[[0.0, 1.0], [3.14159, 1.0]]",
+        )
+    )
     arc = sc.segments[0].path
     assert arc.center == pytest.approx((0.6, 0.0, 0.3), abs=1e-12) and arc.radius == pytest.approx(0.05)
     assert arc.s_range == pytest.approx((0.0, math.pi))
@@ -128,14 +138,23 @@ def test_a_circle_taught_by_three_points():
 @pytest.mark.parametrize(
     "table, match",
     [
-        ('kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.0, 0.0, 0.0]',
-         "normal must not be the zero vector"),
-        ('kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.0, 0.0, 1.0]\nzero_direction = [0.0, 0.0, 2.0]',
-         "zero_direction .* parallel to normal"),
+        (
+            'kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.0, 0.0, 0.0]',
+            "normal must not be the zero vector",
+        ),
+        (
+            'kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1\nnormal = [0.0, 0.0, 1.0]\nzero_direction = [0.0, 0.0, 2.0]',
+            "zero_direction .* parallel to normal",
+        ),
         ('kind = "circle"\npoints = [[0.5, 0.0, 0.3], [0.55, 0.0, 0.3], [0.6, 0.0, 0.3]]', "on one line"),
-        ('kind = "circle"\npoints = [[0.5, 0.0, 0.3], [0.55, 0.0, 0.3]]', r"segments\[0\].path.points = .*three points"),
-        ('kind = "circle"\npoints = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]\nradius = 0.2',
-         r"segments\[0\].path.radius = 0.2: cannot be given with points"),
+        (
+            'kind = "circle"\npoints = [[0.5, 0.0, 0.3], [0.55, 0.0, 0.3]]',
+            r"segments\[0\].path.points = .*three points",
+        ),
+        (
+            'kind = "circle"\npoints = [[0.65, 0.0, 0.3], [0.6, 0.05, 0.3], [0.55, 0.0, 0.3]]\nradius = 0.2',
+            r"segments\[0\].path.radius = 0.2: cannot be given with points",
+        ),
         ('kind = "circle"\ncenter = [0.6, 0.0, 0.4]\nradius = 0.1', r"segments\[0\].path.normal .*required"),
     ],
     ids=["zero normal", "parallel zero direction", "collinear points", "two points", "points and radius", "no normal"],
@@ -174,7 +193,9 @@ def test_a_gap_message_says_where_to_start_the_next_profile():
     s = float(message.split("profile at s = ")[1].split(" ")[0])
     assert s == pytest.approx(-math.pi, abs=1e-12)  # the start of vc's range, 5.3e-7 m from hc's end
     loads_scenario(_join(3.14159, s))  # following the advice joins the segments
-    with pytest.raises(ScenarioError, match=r"move segments\[1\].path to pass through that point \(it passes 0.4 m away"):
+    with pytest.raises(
+        ScenarioError, match=r"move segments\[1\].path to pass through that point \(it passes 0.4 m away"
+    ):
         loads_scenario(_join(0.0, -3.1))
 
 
@@ -219,7 +240,9 @@ def test_rounded_corners_inside_an_optimal_chain_are_planned_with_it():
     from irb140.planning.plans import plan
     from irb140.planning.topp.limit_ratios import constraint_ratios
 
-    scenario = load_scenario(pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "optimal" / "pick-and-place.toml")
+    scenario = load_scenario(
+        pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "optimal" / "pick-and-place.toml"
+    )
     kinds = [seg.path_label for seg in scenario.segments]
     assert len(kinds) == 20 and kinds.count("transition") == 8
     result = plan(scenario)

@@ -95,7 +95,10 @@ def test_missing_fmu_file(sl_system, tmp_path):
         ({"units": [], "connections": []}, "at least one"),
         ({"step": -1, "units": [{"name": "a", "fmu": "x"}]}, "step = -1"),
         ({"mode": "parallel", "units": [{"name": "a", "fmu": "x"}]}, "mode = 'parallel'"),
-        ({"units": [{"name": "a", "fmu": "x"}], "connections": ["a.x => b.y"]}, "expected 'unit.variable -> unit.variable'"),
+        (
+            {"units": [{"name": "a", "fmu": "x"}], "connections": ["a.x => b.y"]},
+            "expected 'unit.variable -> unit.variable'",
+        ),
         ({"units": [{"name": "a", "fmu": "x"}, {"name": "a", "fmu": "y"}]}, "used twice"),
         ({"colour": 1, "units": []}, "colour = 1: unknown key"),
     ],
@@ -171,13 +174,20 @@ def test_system_file_with_relative_fmu_paths(sl_system, fmu_dir, tmp_path):
     for name in ("plant", "trajectory", "controller"):
         shutil.copy(fmu_dir / f"{name}.fmu", tmp_path / f"{name}.fmu")
     data = sl_system[0]
-    lines = ["step = 0.004", "stop_time = 0.1", 'stop_when = "trajectory.done"',
-             "connections = [" + ", ".join(f'"{c}"' for c in data["connections"]) + "]"]
+    lines = [
+        "step = 0.004",
+        "stop_time = 0.1",
+        'stop_when = "trajectory.done"',
+        "connections = [" + ", ".join(f'"{c}"' for c in data["connections"]) + "]",
+    ]
     for unit in data["units"]:
         lines += ["[[units]]", f'name = "{unit["name"]}"', f'fmu = "{unit["name"]}.fmu"', "[units.parameters]"]
         for key, value in unit["parameters"].items():
-            lines.append(f"{key} = {repr(value).lower() if isinstance(value, bool) else repr(value)}"
-                         if not isinstance(value, str) else f"{key} = '''{value}'''")
+            lines.append(
+                f"{key} = {repr(value).lower() if isinstance(value, bool) else repr(value)}"
+                if not isinstance(value, str)
+                else f"{key} = '''{value}'''"
+            )
     (tmp_path / "system.toml").write_text("\n".join(lines) + "\n")
     result = run(load_system(tmp_path / "system.toml"), engine="fmu")
     assert result.completed and result.steps == 25
@@ -227,7 +237,9 @@ def test_direct_units_bound_accessors_keep_the_fmi_rules_and_values(fmu_dir):
     by the master), and each broken rule still a one-line UnitError naming the unit."""
     from irb140_orchestrator.units import DirectUnit
 
-    unit = DirectUnit("controller", fmu_dir / "controller.fmu", read_description(fmu_dir / "controller.fmu", "controller"))
+    unit = DirectUnit(
+        "controller", fmu_dir / "controller.fmu", read_description(fmu_dir / "controller.fmu", "controller")
+    )
     unit.instantiate()
     unit.initialize(0.0, 1.0)
     by_name = {v.name: v.vr for v in unit.description.variables.values()}
@@ -242,7 +254,9 @@ def test_direct_units_bound_accessors_keep_the_fmi_rules_and_values(fmu_dir):
         unit.real_setter(inputs)([math.nan, 0.0, 0.0])
     with pytest.raises(UnitError, match=r"unit controller: setting inputs failed: tau1 is an output: it cannot be set"):
         unit.real_setter(outputs[:1])([1.0])
-    with pytest.raises(UnitError, match=r"unit controller: reading outputs failed: no variable has the value reference 99999"):
+    with pytest.raises(
+        UnitError, match=r"unit controller: reading outputs failed: no variable has the value reference 99999"
+    ):
         unit.real_getter([99999])()
     with pytest.raises(UnitError, match=r"unit controller: reading Boolean outputs failed: .*is a Real"):
         unit.boolean_getter(outputs[:1])()

@@ -39,11 +39,16 @@ def test_the_package_is_valid_ssp_1_0_as_fmpy_reads_it(package, system_data):
     assert ssd.version == "1.0" and ssd.name == "sl_s"  # an identifier: OMSimulator takes no other
     assert read_ssp(package, package.parent / "read").name == "sl-s"  # the name as given, kept
     components = {c.name: c for c in ssd.system.elements}
-    assert set(components) == {u["name"] for u in system_data["units"]} == {"trajectory", "controller", "plant", "sensor"}
+    assert (
+        set(components) == {u["name"] for u in system_data["units"]} == {"trajectory", "controller", "plant", "sensor"}
+    )
     for unit in system_data["units"]:
         md = read_model_description(unit["fmu"])
-        expected = {(v.name, v.causality) for v in md.modelVariables if v.causality in ("input", "output", "parameter")
-                    and (v.type != "String" or v.name in unit["parameters"])}  # a String nobody sets: left out
+        expected = {
+            (v.name, v.causality)
+            for v in md.modelVariables
+            if v.causality in ("input", "output", "parameter") and (v.type != "String" or v.name in unit["parameters"])
+        }  # a String nobody sets: left out
         comp = components[unit["name"]]
         assert {(c.name, c.kind) for c in comp.connectors} == expected
         assert comp.source == f"resources/{pathlib.Path(unit['fmu']).name}"
@@ -66,13 +71,16 @@ def test_the_experiment_and_step_are_where_tools_look_for_them(package):
 
     with zipfile.ZipFile(package) as zf:
         root = etree.fromstring(zf.read(SSD_NAME))
-    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-          "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+    ns = {
+        "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+        "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+        "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    }
     experiment = root.find("ssd:DefaultExperiment", ns)
     assert float(experiment.get("startTime")) == 0.0 and float(experiment.get("stopTime")) > 1.0
-    algorithm = experiment.find("ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']"
-                                "/osp:Algorithm/osp:FixedStepAlgorithm", ns)
+    algorithm = experiment.find(
+        "ssd:Annotations/ssc:Annotation[@type='com.opensimulationplatform']/osp:Algorithm/osp:FixedStepAlgorithm", ns
+    )
     assert float(algorithm.get("baseStepSize")) == 0.004
 
 
@@ -86,8 +94,11 @@ def test_a_package_reads_back_into_the_same_system(package, system_data, tmp_pat
         assert [type(v) for v in b.parameters.values()] == [type(v) for v in a.parameters.values()]
         assert b.fmu.read_bytes() == a.fmu.read_bytes()
     assert read.connections == original.connections
-    assert (read.step, read.stop_time, read.mode) == (original.step, original.stop_time, original.mode) == (
-        0.004, original.stop_time, "jacobi")
+    assert (
+        (read.step, read.stop_time, read.mode)
+        == (original.step, original.stop_time, original.mode)
+        == (0.004, original.stop_time, "jacobi")
+    )
     assert read.stop_when == original.stop_when and read.guards == original.guards
     # The scenario text, newlines and quotes included, survives the XML attribute.
     assert back.system["units"][0]["parameters"]["scenario"] == SCENARIO.read_text()
@@ -127,14 +138,26 @@ def _repack(package: pathlib.Path, out: pathlib.Path, edit) -> pathlib.Path:
         (lambda p, d: d / "missing.ssp", "file not found"),
         (lambda p, d: (d / "x.ssp").write_text("not a zip") and d / "x.ssp", "not a zip archive"),
         (lambda p, d: zipfile.ZipFile(d / "e.ssp", "w").close() or d / "e.ssp", "no SystemStructure.ssd inside"),
-        (lambda p, d: _repack(p, d / "v.ssp", lambda t: t.replace('version="1.0" name="sl_s"', 'name="sl_s"')),
-         "not valid SSP 1.0"),
-        (lambda p, d: _repack(p, d / "t.ssp", lambda t: t.replace(
-            'endElement="plant" endConnector="tau1" />',
-            'endElement="plant" endConnector="tau1"><ssc:LinearTransformation factor="2" /></ssd:Connection>', 1)),
-         "transformations on connections are not supported"),
-        (lambda p, d: _repack(p, d / "s.ssp", lambda t: t.replace('startTime="0.0"', 'startTime="1.5"')),
-         "startTime = '1.5': this master starts at 0"),
+        (
+            lambda p, d: _repack(p, d / "v.ssp", lambda t: t.replace('version="1.0" name="sl_s"', 'name="sl_s"')),
+            "not valid SSP 1.0",
+        ),
+        (
+            lambda p, d: _repack(
+                p,
+                d / "t.ssp",
+                lambda t: t.replace(
+                    'endElement="plant" endConnector="tau1" />',
+                    'endElement="plant" endConnector="tau1"><ssc:LinearTransformation factor="2" /></ssd:Connection>',
+                    1,
+                ),
+            ),
+            "transformations on connections are not supported",
+        ),
+        (
+            lambda p, d: _repack(p, d / "s.ssp", lambda t: t.replace('startTime="0.0"', 'startTime="1.5"')),
+            "startTime = '1.5': this master starts at 0",
+        ),
     ],
 )
 def test_packages_that_cannot_be_read_get_a_one_line_error(package, tmp_path, make, needle):

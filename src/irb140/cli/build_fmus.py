@@ -20,22 +20,28 @@ def add_parser(sub) -> None:
     """Register the ``build-fmus`` command."""
     p = sub.add_parser("build-fmus", help="build the co-simulation units as FMI 2.0 FMUs")
     p.add_argument("--out", required=True, metavar="DIR", help="destination folder")
-    p.add_argument("--native", action="store_true",
-                   help="the native units: the numeric core and the FMI layer, no Python at run time")
-    p.add_argument("--scenario", metavar="FILE", default=None,
-                   help="with --native: the scenario (TOML) the trajectory unit is built for (its plan is made here)")
+    p.add_argument(
+        "--native",
+        action="store_true",
+        help="the native units: the numeric core and the FMI layer, no Python at run time",
+    )
+    p.add_argument(
+        "--scenario",
+        metavar="FILE",
+        default=None,
+        help="with --native: the scenario (TOML) the trajectory unit is built for (its plan is made here)",
+    )
     p.add_argument("--validate", action="store_true", help="run fmpy's validation on each FMU")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(execute=execute)
 
 
 def _native(args: argparse.Namespace, out: pathlib.Path) -> dict[str, pathlib.Path]:
-    from irb140_fmus.build import UNITS, build_native_unit, ensure_built
-
-    from irb140.cosim import default_fmu_dir
     from irb140.control.motion import segments_of
+    from irb140.cosim import default_fmu_dir
     from irb140.planning.plans import plan
     from irb140.scenario import load_scenario
+    from irb140_fmus.build import UNITS, build_native_unit, ensure_built
 
     cache = default_fmu_dir()
     python = ensure_built(cache)
@@ -53,8 +59,10 @@ def execute(args: argparse.Namespace) -> int:
     from irb140.errors import ArgumentError
 
     if args.scenario is not None and not args.native:
-        raise ArgumentError(f"--scenario {args.scenario}: only the native trajectory unit is built for a scenario "
-                            "(give --native); the Python one plans the scenario it is given at run time")
+        raise ArgumentError(
+            f"--scenario {args.scenario}: only the native trajectory unit is built for a scenario "
+            "(give --native); the Python one plans the scenario it is given at run time"
+        )
     out = output_dir(args.out)
     if args.native:
         built = _native(args, out)
@@ -74,7 +82,9 @@ def execute(args: argparse.Namespace) -> int:
         print_json(report)
     else:
         for name, r in report.items():
-            status = "" if not args.validate else (" (valid)" if not r["problems"] else f" ({len(r['problems'])} problems)")
+            status = (
+                "" if not args.validate else (" (valid)" if not r["problems"] else f" ({len(r['problems'])} problems)")
+            )
             print(f"{name}: {r['fmu']}{status}")
             for prob in r["problems"]:
                 print(f"  {prob}")

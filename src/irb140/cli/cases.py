@@ -48,9 +48,8 @@ class ClosedLoopCase:
 
 def worker_fmus(fmu_dir: str | None) -> dict[str, pathlib.Path]:
     """The FMUs of a folder, built if needed, once per process."""
-    from irb140_fmus.build import ensure_built
-
     from irb140.cosim import default_fmu_dir
+    from irb140_fmus.build import ensure_built
 
     folder = fmu_dir or str(default_fmu_dir())
     fmus = _FMUS.get(folder)
@@ -68,14 +67,13 @@ def warm_up(fmu_dir: str | None) -> str:
         The digest of the worker's library sources (:func:`irb140.provenance.source_digest`): a
         study refuses workers whose library differs from the client's.
     """
-    from irb140_orchestrator.master import run  # noqa: F401
-    from irb140_orchestrator.units import extracted, read_description
-
+    from irb140.control.gains import feedback_design
+    from irb140.cosim import build_system, run_system, summary  # noqa: F401
+    from irb140.model.parameters import SAMPLE_TIME
     from irb140.path import transitions  # noqa: F401
     from irb140.sim import analysis  # noqa: F401
-    from irb140.control.gains import feedback_design
-    from irb140.model.parameters import SAMPLE_TIME
-    from irb140.cosim import build_system, run_system, summary  # noqa: F401
+    from irb140_orchestrator.master import run  # noqa: F401
+    from irb140_orchestrator.units import extracted, read_description
 
     for name, fmu in worker_fmus(fmu_dir).items():
         read_description(fmu, name)  # parsed and extracted once per process, kept for every case
@@ -87,9 +85,24 @@ def warm_up(fmu_dir: str | None) -> str:
 
 
 #: The columns a case reports (besides the study's own).
-RESULT_COLUMNS = ("status", "completed", "as_planned", "reached_end", "tracking_failed", "period_s", "planned_period_s",
-                  "max_joint_error_rad", "max_task_error_m", "max_deviation_from_original_path_m",
-                  "peak_torque_Nm", "peak_joint_speed_ratio", "steps", "loop_time_s", "case_time_s", "message")
+RESULT_COLUMNS = (
+    "status",
+    "completed",
+    "as_planned",
+    "reached_end",
+    "tracking_failed",
+    "period_s",
+    "planned_period_s",
+    "max_joint_error_rad",
+    "max_task_error_m",
+    "max_deviation_from_original_path_m",
+    "peak_torque_Nm",
+    "peak_joint_speed_ratio",
+    "steps",
+    "loop_time_s",
+    "case_time_s",
+    "message",
+)
 
 
 def went_as_planned(row: dict) -> bool:
@@ -100,8 +113,8 @@ def went_as_planned(row: dict) -> bool:
 
 def run_closed_loop(case: ClosedLoopCase) -> dict:
     """Plan, build and run one case; its metrics (a failure is a result: ``status = "error"``)."""
-    from irb140.planning.plans import plan_text
     from irb140.cosim import build_system, run_system, summary
+    from irb140.planning.plans import plan_text
 
     start = time.perf_counter()
     try:

@@ -11,10 +11,9 @@ import argparse
 import os
 import sys
 
-from irb140_orchestrator.errors import OrchestratorError
-
-from irb140.errors import IRB140Error
 from irb140.cli import build_fmus, gains, plan, reproduce, robustness, simulate, ssp, sweep
+from irb140.errors import IRB140Error
+from irb140_orchestrator.errors import OrchestratorError
 
 COMMANDS = (plan, simulate, sweep, robustness, gains, build_fmus, ssp, reproduce)
 

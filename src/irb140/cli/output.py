@@ -2,17 +2,12 @@
 
 from __future__ import annotations
 
-import json
-import math
 import pathlib
 import sys
 from typing import Any, Sequence
 
-import numpy as np
-
 from irb140.errors import IRB140Error
 from irb140.strict_json import dumps, strict_json  # noqa: F401  (the commands' JSON)
-
 
 #: Whether this process has printed its JSON object (a command prints exactly one).
 JSON_PRINTED = False

@@ -13,8 +13,8 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from irb140.errors import IRB140Error
 from irb140.cli.output import print_json, table
+from irb140.errors import IRB140Error
 
 if TYPE_CHECKING:
     from irb140.planning.plans import Plan
@@ -26,10 +26,14 @@ def add_parser(sub) -> None:
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.add_argument("--plot", metavar="FILE.png", help="draw the bound curves and profiles (like Fig. 4.8)")
-    p.add_argument("--compare", metavar="OTHER.toml",
-                   help="with --plot: also draw the profiles of another scenario of the same paths")
-    p.add_argument("--strict", action="store_true",
-                   help="exit 1 when any profile exceeds a velocity bound (for scripts)")
+    p.add_argument(
+        "--compare",
+        metavar="OTHER.toml",
+        help="with --plot: also draw the profiles of another scenario of the same paths",
+    )
+    p.add_argument(
+        "--strict", action="store_true", help="exit 1 when any profile exceeds a velocity bound (for scripts)"
+    )
     p.set_defaults(execute=execute)
 
 
@@ -45,8 +49,13 @@ def _optimal_report(seg, limits) -> dict:
     runs = binding_constraints(seg.joint_path, prof, path_limits)
     dense = np.linspace(prof.s_start, prof.s_end, 10 * (len(prof.grid) - 1) + 1)
     worst = max(constraint_ratios(seg.joint_path, prof, path_limits, dense).values())
-    return {"compute_time_s": prof.compute_time, "intervals": len(prof.grid) - 1, "binding": runs,
-            "worst_limit_ratio": worst, "feasible": seg.bounds.feasible and worst <= 1.0}
+    return {
+        "compute_time_s": prof.compute_time,
+        "intervals": len(prof.grid) - 1,
+        "binding": runs,
+        "worst_limit_ratio": worst,
+        "feasible": seg.bounds.feasible and worst <= 1.0,
+    }
 
 
 def plan_summary(result: Plan) -> dict:
@@ -79,15 +88,21 @@ def plan_summary(result: Plan) -> dict:
 def _comparable(result: Plan, other: Plan, name: str, other_name: str) -> None:
     """Refuse a ``--compare`` plan whose segments are not on the same paths (nothing could be drawn)."""
     if len(other.segments) != len(result.segments):
-        raise IRB140Error(f"--compare {other_name}: has {len(other.segments)} segments, {name} has {len(result.segments)}")
+        raise IRB140Error(
+            f"--compare {other_name}: has {len(other.segments)} segments, {name} has {len(result.segments)}"
+        )
     for k, (mine, theirs) in enumerate(zip(result.segments, other.segments)):
         a, b = mine.segment, theirs.segment
         if a.path != b.path or a.elbow != b.elbow:
-            raise IRB140Error(f"--compare {other_name}: segment {k} is on path {b.path_label!r} (elbow {b.elbow}), "
-                              f"{name}'s on {a.path_label!r} (elbow {a.elbow}); compare profiles of the same path")
+            raise IRB140Error(
+                f"--compare {other_name}: segment {k} is on path {b.path_label!r} (elbow {b.elbow}), "
+                f"{name}'s on {a.path_label!r} (elbow {a.elbow}); compare profiles of the same path"
+            )
         if min(a.s_end, b.s_end) <= max(a.s_start, b.s_start):
-            raise IRB140Error(f"--compare {other_name}: segment {k} runs over [{b.s_start:.6g}, {b.s_end:.6g}], "
-                              f"which does not overlap {name}'s [{a.s_start:.6g}, {a.s_end:.6g}]")
+            raise IRB140Error(
+                f"--compare {other_name}: segment {k} runs over [{b.s_start:.6g}, {b.s_end:.6g}], "
+                f"which does not overlap {name}'s [{a.s_start:.6g}, {a.s_end:.6g}]"
+            )
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -126,8 +141,10 @@ def execute(args: argparse.Namespace) -> int:
         for seg in summary["segments"]:
             if "binding" in seg:
                 parts = ", ".join(f"{r['constraint']} on [{r['s_from']:.4g}, {r['s_to']:.4g}]" for r in seg["binding"])
-                print(f"segment {seg['index']}: optimal profile on {seg['intervals']} intervals in "
-                      f"{seg['compute_time_s'] * 1000:.1f} ms; binding: {parts}")
+                print(
+                    f"segment {seg['index']}: optimal profile on {seg['intervals']} intervals in "
+                    f"{seg['compute_time_s'] * 1000:.1f} ms; binding: {parts}"
+                )
     if args.plot:
         from irb140.plotting import plot_plan
 
@@ -135,10 +152,16 @@ def execute(args: argparse.Namespace) -> int:
     if args.strict and not summary["feasible"]:
         bad = next(s for s in summary["segments"] if not s["feasible"])
         if bad["max_bound_ratio"] > 1.0 + 1e-9:
-            print(f"irb140 plan: --strict: segment {bad['index']} exceeds joint {bad['binding_joint']}'s velocity "
-                  f"bound by {100 * (bad['max_bound_ratio'] - 1):.2f}% at s = {bad['at_s']:.6g}", file=sys.stderr)
+            print(
+                f"irb140 plan: --strict: segment {bad['index']} exceeds joint {bad['binding_joint']}'s velocity "
+                f"bound by {100 * (bad['max_bound_ratio'] - 1):.2f}% at s = {bad['at_s']:.6g}",
+                file=sys.stderr,
+            )
         else:
-            print(f"irb140 plan: --strict: segment {bad['index']}'s optimal profile exceeds a limit by "
-                  f"{100 * (bad['worst_limit_ratio'] - 1):.2g}% between its gridpoints", file=sys.stderr)
+            print(
+                f"irb140 plan: --strict: segment {bad['index']}'s optimal profile exceeds a limit by "
+                f"{100 * (bad['worst_limit_ratio'] - 1):.2g}% between its gridpoints",
+                file=sys.stderr,
+            )
         return 1
     return 0

@@ -109,7 +109,9 @@ def write_csv_files(out: pathlib.Path, section: Section) -> list[pathlib.Path]:
         with open(file, "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(header)
-            writer.writerows([["" if isinstance(v, float) and not math.isfinite(v) else v for v in row] for row in rows])
+            writer.writerows(
+                [["" if isinstance(v, float) and not math.isfinite(v) else v for v in row] for row in rows]
+            )
         files.append(file)
     return files
 

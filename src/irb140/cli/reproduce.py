@@ -16,7 +16,13 @@ import sys
 
 from irb140.cli.output import output_dir, print_json, progress
 from irb140.cli.reproduce_parts import (  # noqa: F401  (re-exported for the robustness study and tests)
-    ACTUATOR_LIMITS, CASE_NAMES, CHAPTER_6_FILES, CHAPTER_7_FILES, Run, shipped_scenario_text, simulate_cases,
+    ACTUATOR_LIMITS,
+    CASE_NAMES,
+    CHAPTER_6_FILES,
+    CHAPTER_7_FILES,
+    Run,
+    shipped_scenario_text,
+    simulate_cases,
 )
 from irb140.errors import IRB140Error
 
@@ -26,16 +32,21 @@ PARTS = ("table5.1", "table5.2", "chapter6", "chapter7", "optimal", "robustness"
 def add_parser(sub) -> None:
     """Register the ``reproduce`` command."""
     p = sub.add_parser("reproduce", help="reproduce the thesis's tables and compare")
-    p.add_argument("--only", metavar="PART[,PART...]",
-                   help=f"run these parts only, comma-separated: {', '.join(PARTS)}")
-    p.add_argument("--cases", metavar="CASE[,CASE...]",
-                   help="robustness: only these of the twelve cases, e.g. sl-s,hc-f (default: all)")
+    p.add_argument(
+        "--only", metavar="PART[,PART...]", help=f"run these parts only, comma-separated: {', '.join(PARTS)}"
+    )
+    p.add_argument(
+        "--cases",
+        metavar="CASE[,CASE...]",
+        help="robustness: only these of the twelve cases, e.g. sl-s,hc-f (default: all)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--out", metavar="DIR", help="write report.md, CSV tables and figures to DIR")
     p.add_argument("--engine", choices=("fmu", "direct"), default="fmu", help="co-simulation engine")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
-    p.add_argument("--workers", type=int, default=None,
-                   help="worker processes for the robustness study (default: one per core)")
+    p.add_argument(
+        "--workers", type=int, default=None, help="worker processes for the robustness study (default: one per core)"
+    )
     p.set_defaults(execute=execute)
 
 
@@ -47,9 +58,13 @@ def execute(args: argparse.Namespace) -> int:
     chosen = _parts(args.only)
     if args.workers is not None and args.workers < 1:
         raise IRB140Error(f"--workers {args.workers}: must be at least 1")
-    run = Run(out=output_dir(args.out) if args.out else None, engine=args.engine,
-              fmu_dir=pathlib.Path(args.fmu_dir) if args.fmu_dir else None, workers=args.workers,
-              cases=_cases(args.cases))
+    run = Run(
+        out=output_dir(args.out) if args.out else None,
+        engine=args.engine,
+        fmu_dir=pathlib.Path(args.fmu_dir) if args.fmu_dir else None,
+        workers=args.workers,
+        cases=_cases(args.cases),
+    )
     sections = []
     for part in chosen:
         if part == "table5.1":
@@ -78,8 +93,10 @@ def execute(args: argparse.Namespace) -> int:
         print_json({s.key: s.results for s in sections})
     failed = [f"{s.key}/{case}" for s in sections for case in s.failed]
     if failed:  # everything is written: a script can still tell that the reproduction fell short
-        print(f"irb140 reproduce: {len(failed)} case(s) that should complete did not: {', '.join(failed)}",
-              file=sys.stderr)
+        print(
+            f"irb140 reproduce: {len(failed)} case(s) that should complete did not: {', '.join(failed)}",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

@@ -13,7 +13,15 @@ from dataclasses import dataclass
 
 from irb140.cli.report import Gallery, Section, Table, flat_rows
 from irb140.reference import (
-    CASES, CHAPTER_6, CHAPTER_7, CHAPTER_7_RADII, EQ_4_57_PRINTED, PATHS, TABLE_5_1, TABLE_5_2, TRACKING_5_2,
+    CASES,
+    CHAPTER_6,
+    CHAPTER_7,
+    CHAPTER_7_RADII,
+    EQ_4_57_PRINTED,
+    PATHS,
+    TABLE_5_1,
+    TABLE_5_2,
+    TRACKING_5_2,
 )
 from irb140.scenario import shipped_scenario_text
 
@@ -49,8 +57,7 @@ def case_folder(key: str) -> str:
     return key.replace("/", "-").replace("=", "")
 
 
-def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "thesis",
-                   overrides: tuple = ()) -> dict:
+def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "thesis", overrides: tuple = ()) -> dict:
     """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``.
 
     With an output folder and ``folder``, each case's ``results.csv`` and figures go to
@@ -73,13 +80,16 @@ def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "
             case_dir.mkdir(parents=True, exist_ok=True)
             write_results(case_dir, sim)
             # The report shows the joints (with their errors, Fig. 5.4/5.6) and the task space (5.5).
-            plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir,
-                            only=("joints.png", "task_space.png"))
+            plot_simulation(
+                sim.trace, planned.segments[0].joint_path.params, key, case_dir, only=("joints.png", "task_space.png")
+            )
     return results
 
 
 def _case_gallery(title: str, file_of) -> Gallery:
-    return Gallery(title, list(CASES), [(path, [(f"{path}-{c}", file_of(f"{path}-{c}")) for c in CASES]) for path in PATHS])
+    return Gallery(
+        title, list(CASES), [(path, [(f"{path}-{c}", file_of(f"{path}-{c}")) for c in CASES]) for path in PATHS]
+    )
 
 
 def _pct(value: float, digits: int = 1) -> str:
@@ -87,6 +97,7 @@ def _pct(value: float, digits: int = 1) -> str:
 
 
 # -- Table 5.1 -------------------------------------------------------------------------------
+
 
 def table_5_1(run: Run) -> Section:
     """Plan the twelve Table 5.1 cases: periods and the largest h / sd_max on the true path."""
@@ -109,8 +120,15 @@ def table_5_1(run: Run) -> Section:
         path, case = name.split("-")
         thesis, ours, b = TABLE_5_1[path][case], periods[path][case], bounds[name]
         mark = "**" if b.max_ratio > 1.0 else ""
-        rows.append([name, f"{thesis:.10f}", f"{ours:.10f}", f"{ours / thesis - 1:+.1e}",
-                     f"{mark}{b.max_ratio:.4f}{mark} (joint {b.joint}, s = {b.s:.4f})"])
+        rows.append(
+            [
+                name,
+                f"{thesis:.10f}",
+                f"{ours:.10f}",
+                f"{ours / thesis - 1:+.1e}",
+                f"{mark}{b.max_ratio:.4f}{mark} (joint {b.joint}, s = {b.s:.4f})",
+            ]
+        )
         csv_rows.append([name, thesis, ours, ours / thesis - 1, b.max_ratio, b.joint, b.s])
     worst_rel = max(abs(periods[p][c] / TABLE_5_1[p][c] - 1) for p in PATHS for c in CASES)
     over = {n: b for n, b in bounds.items() if b.max_ratio > 1.0}
@@ -128,10 +146,13 @@ def table_5_1(run: Run) -> Section:
         if within:
             sentence += f"; the other profiles stay within their bounds (largest h/sd_max {max(within):.4f})"
         notes.append(sentence + ".")
-    notes.append(f"Eq. 4.57 prints {EQ_4_57_PRINTED:.4f} s for sl-f; the points the thesis lists integrate to "
-                 f"{periods['sl']['f']:.5f} s, which its Maple appendix also gives (the table's value).")
+    notes.append(
+        f"Eq. 4.57 prints {EQ_4_57_PRINTED:.4f} s for sl-f; the points the thesis lists integrate to "
+        f"{periods['sl']['f']:.5f} s, which its Maple appendix also gives (the table's value)."
+    )
     return Section(
-        "table5.1", "Table 5.1: planned periods",
+        "table5.1",
+        "Table 5.1: planned periods",
         "The thesis's spline points (natural cubic splines, scipy), integrated as T = ∫ ds / h(s) over "
         "s ∈ [−3.14159, 3.14159] (circles) or [0.45, 0.65] m (line); the last column is the largest "
         "h(s)/ṡ_max(s) with the true inverse kinematics (above 1: the profile breaks a joint's limit).",
@@ -139,15 +160,36 @@ def table_5_1(run: Run) -> Section:
         tables=[Table("", ["case", "thesis (s)", "ours (s)", "rel. diff", "max h/ṡ_max on the true path"], rows)],
         notes=notes,
         galleries=[_case_gallery("Bound curves and profiles (Fig. 4.8)", lambda n: f"plan-{n}.png")] if run.out else [],
-        csv={"table5.1.csv": (["case", "thesis_period_s", "our_period_s", "relative_difference", "max_bound_ratio",
-                               "binding_joint", "at_s"], csv_rows)},
+        csv={
+            "table5.1.csv": (
+                [
+                    "case",
+                    "thesis_period_s",
+                    "our_period_s",
+                    "relative_difference",
+                    "max_bound_ratio",
+                    "binding_joint",
+                    "at_s",
+                ],
+                csv_rows,
+            )
+        },
     )
 
 
 # -- Table 5.2 -------------------------------------------------------------------------------
 
-TABLE_5_2_KEYS = ("period_s", "planned_period_s", "max_joint_error_rad", "max_task_error_m", "status", "completed",
-                  "as_planned", "peak_joint_speed_ratio", "real_time_factor")
+TABLE_5_2_KEYS = (
+    "period_s",
+    "planned_period_s",
+    "max_joint_error_rad",
+    "max_task_error_m",
+    "status",
+    "completed",
+    "as_planned",
+    "peak_joint_speed_ratio",
+    "real_time_factor",
+)
 
 
 def table_5_2(run: Run) -> Section:
@@ -160,11 +202,31 @@ def table_5_2(run: Run) -> Section:
         d = runs[name][0]
         results[path][case] = {k: d[k] for k in TABLE_5_2_KEYS}
         thesis = TABLE_5_2[path][case]
-        rows.append([name, f"{thesis:.2f}", f"{d['period_s']:.4f}", _pct(d["period_s"] / thesis - 1),
-                     f"{d['planned_period_s']:.4f}", _pct(d["period_s"] / d["planned_period_s"] - 1, 2),
-                     f"{d['max_joint_error_rad']:.1e}", f"{d['max_task_error_m'] * 1e3:.2g}", d["status"]])
-        csv_rows.append([name, thesis, d["period_s"], d["planned_period_s"], d["max_joint_error_rad"],
-                         d["max_task_error_m"], d["status"], d["real_time_factor"]])
+        rows.append(
+            [
+                name,
+                f"{thesis:.2f}",
+                f"{d['period_s']:.4f}",
+                _pct(d["period_s"] / thesis - 1),
+                f"{d['planned_period_s']:.4f}",
+                _pct(d["period_s"] / d["planned_period_s"] - 1, 2),
+                f"{d['max_joint_error_rad']:.1e}",
+                f"{d['max_task_error_m'] * 1e3:.2g}",
+                d["status"],
+            ]
+        )
+        csv_rows.append(
+            [
+                name,
+                thesis,
+                d["period_s"],
+                d["planned_period_s"],
+                d["max_joint_error_rad"],
+                d["max_task_error_m"],
+                d["status"],
+                d["real_time_factor"],
+            ]
+        )
     vs_plan = {n: runs[n][0]["period_s"] / runs[n][0]["planned_period_s"] - 1 for n in CASE_NAMES}
     zero = [n for n in CASE_NAMES if n[-1] in "sv"]
     boundary = [n for n in CASE_NAMES if n[-1] in "fr"]
@@ -191,31 +253,63 @@ def table_5_2(run: Run) -> Section:
             "ask a joint for more than its speed limit (erratum 1), and the arm follows them to "
             f"{min(runs[n][0]['peak_joint_speed_ratio'] for n in over):.3f}–"
             f"{max(runs[n][0]['peak_joint_speed_ratio'] for n in over):.3f} times it (a run counts as completed only "
-            "within 1.05 times every limit).")
+            "within 1.05 times every limit)."
+        )
     notes += [
         f"The largest joint error is {runs[worst_error][0]['max_joint_error_rad']:.1e} rad ({worst_error}, a start "
         f"from rest at boundary velocity); on hc-s it is {runs['hc-s'][0]['max_joint_error_rad']:.1e} rad, where "
         f"the thesis reports {TRACKING_5_2['hc-s']:.0e} rad.",
     ]
     return Section(
-        "table5.2", "Table 5.2: simulated periods (closed loop at 4 ms)",
+        "table5.2",
+        "Table 5.2: simulated periods (closed loop at 4 ms)",
         f"The orbital-stabilising controller (5.9) with friction compensation closes the loop on the plant "
         f"({run.engine} engine), robot starting at rest on the path. The period is the time at which the arm "
         "and the planned time law have both reached the end of the path; the deviation is the tool's largest "
         "distance from the path.",
         results,
-        tables=[Table("", ["case", "thesis (s)", "ours (s)", "vs thesis", "our plan (s)", "vs plan",
-                           "max |q − Φ(Pr q)| (rad)", "deviation (mm)", "status"], rows)],
+        tables=[
+            Table(
+                "",
+                [
+                    "case",
+                    "thesis (s)",
+                    "ours (s)",
+                    "vs thesis",
+                    "our plan (s)",
+                    "vs plan",
+                    "max |q − Φ(Pr q)| (rad)",
+                    "deviation (mm)",
+                    "status",
+                ],
+                rows,
+            )
+        ],
         notes=notes,
-        galleries=[_case_gallery("Joint angles and their errors (Fig. 5.4)",
-                                 lambda n: f"table5.2/{n}/joints.png")] if run.out else [],
-        csv={"table5.2.csv": (["case", "thesis_period_s", "our_period_s", "our_planned_period_s",
-                               "max_joint_error_rad", "max_task_error_m", "status", "real_time_factor"], csv_rows)},
+        galleries=[_case_gallery("Joint angles and their errors (Fig. 5.4)", lambda n: f"table5.2/{n}/joints.png")]
+        if run.out
+        else [],
+        csv={
+            "table5.2.csv": (
+                [
+                    "case",
+                    "thesis_period_s",
+                    "our_period_s",
+                    "our_planned_period_s",
+                    "max_joint_error_rad",
+                    "max_task_error_m",
+                    "status",
+                    "real_time_factor",
+                ],
+                csv_rows,
+            )
+        },
         failed=[f"{n} ({runs[n][0]['status']})" for n in CASE_NAMES if not runs[n][0]["as_planned"]],
     )
 
 
 # -- Chapter 6 -------------------------------------------------------------------------------
+
 
 def chapter_6(run: Run) -> Section:
     """Connected segments, with unlimited torque and with the actuators limited."""
@@ -233,20 +327,35 @@ def chapter_6(run: Run) -> Section:
             "corner_angle_deg": d["connections"][0]["corner_angle_deg"],
             "peak_torque_Nm": d["peak_torque_Nm"],
             "as_planned": d["as_planned"],
-            "actuator_limited": {k: ch6_limited[key][0][k] for k in
-                                 ("status", "as_planned", "period_s", "max_joint_error_rad", "max_task_error_m")},
+            "actuator_limited": {
+                k: ch6_limited[key][0][k]
+                for k in ("status", "as_planned", "period_s", "max_joint_error_rad", "max_task_error_m")
+            },
         }
         for key, (d, _) in ch6.items()
     }
-    rows = [[key, f"{CHAPTER_6[key]['simulated']:.3f}", f"{r['period_s']:.4f}", f"{CHAPTER_6[key]['planned']:.3f}",
-             f"{r['planned_period_s']:.4f}", f"{r['corner_angle_deg']:.0f}°", f"{r['max_joint_error_rad']:.1e}",
-             r["status"], CHAPTER_6[key]["tracking"], f"{max(r['peak_torque_Nm']):.0f}",
-             f"{r['actuator_limited']['status']} ({r['actuator_limited']['max_task_error_m'] * 1e3:.1f} mm)"]
-            for key, r in results.items()]
+    rows = [
+        [
+            key,
+            f"{CHAPTER_6[key]['simulated']:.3f}",
+            f"{r['period_s']:.4f}",
+            f"{CHAPTER_6[key]['planned']:.3f}",
+            f"{r['planned_period_s']:.4f}",
+            f"{r['corner_angle_deg']:.0f}°",
+            f"{r['max_joint_error_rad']:.1e}",
+            r["status"],
+            CHAPTER_6[key]["tracking"],
+            f"{max(r['peak_torque_Nm']):.0f}",
+            f"{r['actuator_limited']['status']} ({r['actuator_limited']['max_task_error_m'] * 1e3:.1f} mm)",
+        ]
+        for key, r in results.items()
+    ]
     ours = [r["period_s"] / r["planned_period_s"] - 1 for r in results.values()]
     theirs = [CHAPTER_6[k]["simulated"] / CHAPTER_6[k]["planned"] - 1 for k in results]
-    notes = [f"Our simulated periods sit {100 * min(ours):+.1f} to {100 * max(ours):+.1f} % from our plans; the "
-             f"thesis's are {100 * -max(theirs):.0f}–{100 * -min(theirs):.0f} % below its plans, as in Table 5.2."]
+    notes = [
+        f"Our simulated periods sit {100 * min(ours):+.1f} to {100 * max(ours):+.1f} % from our plans; the "
+        f"thesis's are {100 * -max(theirs):.0f}–{100 * -min(theirs):.0f} % below its plans, as in Table 5.2."
+    ]
     corners = [k for k in results if k.endswith("/boundary") and results[k]["corner_angle_deg"] > 45.0]
     for key in corners:
         r = results[key]
@@ -256,33 +365,68 @@ def chapter_6(run: Run) -> Section:
             f"turn with {max(r['peak_torque_Nm']):.0f} N m on joint {1 + r['peak_torque_Nm'].index(max(r['peak_torque_Nm']))} "
             f"({r['status'].replace('_', ' ')}, {r['max_joint_error_rad']:.1e} rad); with the torques limited to "
             f"{'/'.join(f'{v:g}' for v in ACTUATOR_LIMITS)} N m it is {lim['status'].replace('_', ' ')} "
-            f"({lim['max_task_error_m'] * 1e3:.0f} mm from the path), as the thesis's \"{CHAPTER_6[key]['tracking']}\".")
+            f'({lim["max_task_error_m"] * 1e3:.0f} mm from the path), as the thesis\'s "{CHAPTER_6[key]["tracking"]}".'
+        )
     smooth = [k for k in results if results[k]["corner_angle_deg"] < 1.0]
     if smooth:
-        notes.append(f"The smooth connection ({', '.join(smooth)}) keeps its velocity: "
-                     + ", ".join(f"{k} {results[k]['status']} ({results[k]['max_joint_error_rad']:.1e} rad)" for k in smooth)
-                     + ".")
+        notes.append(
+            f"The smooth connection ({', '.join(smooth)}) keeps its velocity: "
+            + ", ".join(f"{k} {results[k]['status']} ({results[k]['max_joint_error_rad']:.1e} rad)" for k in smooth)
+            + "."
+        )
     header, csv_rows = flat_rows(results)
     return Section(
-        "chapter6", "Chapter 6: connected segments",
+        "chapter6",
+        "Chapter 6: connected segments",
         "Two segments joined end to end, zero velocity or boundary velocity through the connection "
         "(the thesis's s and v→r profiles); tracking counts as failed when a joint error exceeds 0.01 rad "
         f"(about 5 mm at the tool). The last column runs the same case with the plant's torques limited "
         f"to {' / '.join(f'{v:g}' for v in ACTUATOR_LIMITS)} N m.",
         results,
-        tables=[Table("", ["case", "thesis T (s)", "ours T (s)", "thesis plan (s)", "our plan (s)", "corner",
-                           "max joint error (rad)", "ours", "thesis", "peak |τ| (N m)",
-                           "ours, torques limited"], rows)],
+        tables=[
+            Table(
+                "",
+                [
+                    "case",
+                    "thesis T (s)",
+                    "ours T (s)",
+                    "thesis plan (s)",
+                    "our plan (s)",
+                    "corner",
+                    "max joint error (rad)",
+                    "ours",
+                    "thesis",
+                    "peak |τ| (N m)",
+                    "ours, torques limited",
+                ],
+                rows,
+            )
+        ],
         notes=notes,
-        galleries=[Gallery("Joint angles and their errors", [k.split("/")[1] for k in list(CHAPTER_6_FILES)[:2]],
-                           [(pair, [(f"{pair}/{kind}", f"chapter6/{case_folder(pair + '/' + kind)}/joints.png")
-                                    for kind in ("zero", "boundary")])
-                            for pair in dict.fromkeys(k.split("/")[0] for k in CHAPTER_6_FILES)])] if run.out else [],
+        galleries=[
+            Gallery(
+                "Joint angles and their errors",
+                [k.split("/")[1] for k in list(CHAPTER_6_FILES)[:2]],
+                [
+                    (
+                        pair,
+                        [
+                            (f"{pair}/{kind}", f"chapter6/{case_folder(pair + '/' + kind)}/joints.png")
+                            for kind in ("zero", "boundary")
+                        ],
+                    )
+                    for pair in dict.fromkeys(k.split("/")[0] for k in CHAPTER_6_FILES)
+                ],
+            )
+        ]
+        if run.out
+        else [],
         csv={"chapter6.csv": (header, csv_rows)},
     )
 
 
 # -- Chapter 7 -------------------------------------------------------------------------------
+
 
 def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
     """hc -> transition arc -> sl for the thesis's radii, and the deviation-period trade-off."""
@@ -304,11 +448,20 @@ def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
     rows = []
     for key, r in results.items():
         ref = CHAPTER_7.get(key, {})
-        rows.append([key, f"{ref['simulated']:.4f}" if "simulated" in ref else "–", f"{r['period_s']:.4f}",
-                     f"{r['planned_period_s']:.4f}",
-                     f"≈ {ref['task_space_deviation_m'] * 1e3:.0f}" if "task_space_deviation_m" in ref else "–",
-                     f"{r['max_task_deviation_m'] * 1e3:.1f}", f"{r['geometric_deviation_m'] * 1e3:.1f}",
-                     f"{r['turn_deg']:.1f}°", f"{r['max_joint_error_rad']:.1e}", r["status"]])
+        rows.append(
+            [
+                key,
+                f"{ref['simulated']:.4f}" if "simulated" in ref else "–",
+                f"{r['period_s']:.4f}",
+                f"{r['planned_period_s']:.4f}",
+                f"≈ {ref['task_space_deviation_m'] * 1e3:.0f}" if "task_space_deviation_m" in ref else "–",
+                f"{r['max_task_deviation_m'] * 1e3:.1f}",
+                f"{r['geometric_deviation_m'] * 1e3:.1f}",
+                f"{r['turn_deg']:.1f}°",
+                f"{r['max_joint_error_rad']:.1e}",
+                r["status"],
+            ]
+        )
     follow = max(abs(r["max_task_deviation_m"] - r["geometric_deviation_m"]) for r in results.values())
     r04 = results["r_t=0.04"]
     notes = [
@@ -317,41 +470,67 @@ def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
         f"each arc within {follow * 1e3:.2f} mm, so our deviation is the arc's own: "
         f"{r04['max_task_deviation_m'] * 1e3:.1f} mm at r_t = 0.04 m against the thesis's ≈ "
         f"{CHAPTER_7['r_t=0.04']['task_space_deviation_m'] * 1e3:.0f} mm, which includes its tracking overshoot "
-        "(the \"crossover\" of §7.2.2).",
+        '(the "crossover" of §7.2.2).',
         f"Our r_t = 0.04 m run takes {r04['period_s']:.4f} s, {_pct(r04['period_s'] / CHAPTER_7['r_t=0.04']['simulated'] - 1)} "
         f"from the thesis's {CHAPTER_7['r_t=0.04']['simulated']:.4f} s, and {_pct(r04['period_s'] / r04['planned_period_s'] - 1, 2)} "
         "from our plan: the thesis's arc is shorter than ours and its simulated periods run below its plans (Table 5.2).",
     ]
     if chapter6 and "hc+sl/zero" in chapter6:
         stop = chapter6["hc+sl/zero"]["period_s"]
-        notes.append(f"Rounding the corner with r_t = 0.04 m is {stop - r04['period_s']:.2f} s faster than stopping "
-                     f"at it (hc+sl/zero, {stop:.4f} s), and tracks where keeping boundary velocity through the sharp "
-                     "corner fails under realistic torque limits (Chapter 6).")
+        notes.append(
+            f"Rounding the corner with r_t = 0.04 m is {stop - r04['period_s']:.2f} s faster than stopping "
+            f"at it (hc+sl/zero, {stop:.4f} s), and tracks where keeping boundary velocity through the sharp "
+            "corner fails under realistic torque limits (Chapter 6)."
+        )
     radii = [k for k in results if "/" not in k]
     if run.out is not None:
         from irb140.plotting import plot_tradeoff
 
-        plot_tradeoff([float(k.split("=")[1]) for k in radii], [results[k]["period_s"] for k in radii],
-                      [results[k]["max_task_deviation_m"] for k in radii], run.out / "chapter7_tradeoff.png")
+        plot_tradeoff(
+            [float(k.split("=")[1]) for k in radii],
+            [results[k]["period_s"] for k in radii],
+            [results[k]["max_task_deviation_m"] for k in radii],
+            run.out / "chapter7_tradeoff.png",
+        )
     header, csv_rows = flat_rows(results)
     return Section(
-        "chapter7", "Chapter 7: corner transitions (hc → arc → sl)",
+        "chapter7",
+        "Chapter 7: corner transitions (hc → arc → sl)",
         "Zero start, boundary velocity through the arc, zero end. Deviation: the traced tool path against the "
-        "corner as written (Hausdorff-type); \"arc vs corner\": the same for the planned arc.",
+        'corner as written (Hausdorff-type); "arc vs corner": the same for the planned arc.',
         results,
-        tables=[Table("", ["case", "thesis T (s)", "ours T (s)", "our plan (s)", "thesis deviation (mm)",
-                           "our deviation (mm)", "arc vs corner (mm)", "arc turn", "max joint error (rad)", "status"],
-                      rows)],
+        tables=[
+            Table(
+                "",
+                [
+                    "case",
+                    "thesis T (s)",
+                    "ours T (s)",
+                    "our plan (s)",
+                    "thesis deviation (mm)",
+                    "our deviation (mm)",
+                    "arc vs corner (mm)",
+                    "arc turn",
+                    "max joint error (rad)",
+                    "status",
+                ],
+                rows,
+            )
+        ],
         notes=notes,
-        figures=[("Deviation from the corner against the period, per transition radius (§7.2.2)", "chapter7_tradeoff.png"),
-                 ("Tool position along hc → arc → sl, r_t = 0.04 m (Fig. 7.6)", "chapter7/r_t0.04/task_space.png")]
-        if run.out else [],
+        figures=[
+            ("Deviation from the corner against the period, per transition radius (§7.2.2)", "chapter7_tradeoff.png"),
+            ("Tool position along hc → arc → sl, r_t = 0.04 m (Fig. 7.6)", "chapter7/r_t0.04/task_space.png"),
+        ]
+        if run.out
+        else [],
         csv={"chapter7.csv": (header, csv_rows)},
         failed=[f"{k} ({r['status']})" for k, r in results.items() if not r["as_planned"]],
     )
 
 
 # -- Time-optimal profiles -------------------------------------------------------------------
+
 
 def optimal(run: Run) -> Section:
     """The twelve cases with the thesis's splines and with time-optimal profiles, in closed loop."""
@@ -389,9 +568,12 @@ def optimal(run: Run) -> Section:
             "peak_joint_speed_ratio": d["peak_joint_speed_ratio"],
             # Under velocity limits alone the profile is the bound curve, kinks included: the arm
             # cannot take a kink within 5 % of the speed limit (an accepted outcome, in a note).
-            "velocity_only_overshoot": (lim.qdd_max is None and lim.tau_max is None
-                                        and d["status"] == "limits_exceeded"
-                                        and (d.get("limit_excess") or {}).get("quantity") == "joint speed"),
+            "velocity_only_overshoot": (
+                lim.qdd_max is None
+                and lim.tau_max is None
+                and d["status"] == "limits_exceeded"
+                and (d.get("limit_excess") or {}).get("quantity") == "joint speed"
+            ),
         }
         if run.out is not None:
             from irb140.plotting import plot_plan
@@ -400,53 +582,124 @@ def optimal(run: Run) -> Section:
     rows = []
     for name, r in results.items():
         limit = "velocity only" if r["qdd_max"] is None else f"q̈ ≤ {r['qdd_max'][0]:g} rad/s²"
-        rows.append([name, f"{r['spline_period_s']:.4f}", f"{r['spline_max_bound_ratio']:.4f}", limit,
-                     f"{r['optimal_period_s']:.4f}", _pct(r["optimal_period_s"] / r["spline_period_s"] - 1),
-                     f"{r['worst_ratio_100x']:.7f}", f"{r['compute_time_s'] * 1000:.1f}", f"{r['period_s']:.4f}",
-                     f"{r['max_joint_error_rad']:.1e}", f"{r['peak_torque_Nm']:.0f}", r["status"]])
+        rows.append(
+            [
+                name,
+                f"{r['spline_period_s']:.4f}",
+                f"{r['spline_max_bound_ratio']:.4f}",
+                limit,
+                f"{r['optimal_period_s']:.4f}",
+                _pct(r["optimal_period_s"] / r["spline_period_s"] - 1),
+                f"{r['worst_ratio_100x']:.7f}",
+                f"{r['compute_time_s'] * 1000:.1f}",
+                f"{r['period_s']:.4f}",
+                f"{r['max_joint_error_rad']:.1e}",
+                f"{r['peak_torque_Nm']:.0f}",
+                r["status"],
+            ]
+        )
     velocity_only = [n for n, r in results.items() if r["qdd_max"] is None]
     gains = [r["optimal_period_s"] / r["spline_period_s"] - 1 for n, r in results.items() if n in velocity_only]
     done = sum(r["completed"] for r in results.values())
-    notes = [f"Every limit holds between the gridpoints too: the worst constraint ratio on a grid 100× finer than "
-             f"the planning grid is {max(r['worst_ratio_100x'] for r in results.values()):.7f}.",
-             f"{done} of {len(results)} optimal profiles complete in closed loop through the FMUs."]
+    notes = [
+        f"Every limit holds between the gridpoints too: the worst constraint ratio on a grid 100× finer than "
+        f"the planning grid is {max(r['worst_ratio_100x'] for r in results.values()):.7f}.",
+        f"{done} of {len(results)} optimal profiles complete in closed loop through the FMUs.",
+    ]
     kinked = [n for n, r in results.items() if r["velocity_only_overshoot"]]
     if kinked:
-        notes.append(f"{', '.join(kinked)} (velocity limits only) end limits_exceeded: the profile is the velocity "
-                     "bound curve itself, with its kinks, and the arm overshoots the joint speed limit there, to "
-                     f"{max(results[n]['peak_joint_speed_ratio'] for n in kinked):.3f} times it; acceleration "
-                     "limits (the s, v and r cases) leave the loop the room it needs.")
+        notes.append(
+            f"{', '.join(kinked)} (velocity limits only) end limits_exceeded: the profile is the velocity "
+            "bound curve itself, with its kinks, and the arm overshoots the joint speed limit there, to "
+            f"{max(results[n]['peak_joint_speed_ratio'] for n in kinked):.3f} times it; acceleration "
+            "limits (the s, v and r cases) leave the loop the room it needs."
+        )
     if gains:
-        notes.insert(0, f"Under the velocity limits alone (the thesis's), the time-optimal profiles take "
-                        f"{-100 * max(gains):.0f}–{-100 * min(gains):.0f} % less time than the thesis's hand-tuned splines "
-                        f"({', '.join(velocity_only)}); the other cases add acceleration limits the splines ignore.")
+        notes.insert(
+            0,
+            f"Under the velocity limits alone (the thesis's), the time-optimal profiles take "
+            f"{-100 * max(gains):.0f}–{-100 * min(gains):.0f} % less time than the thesis's hand-tuned splines "
+            f"({', '.join(velocity_only)}); the other cases add acceleration limits the splines ignore.",
+        )
     smooth, smooth_rows, smooth_notes = _smooth_cases(run, runs)
     results["smooth"] = smooth
     notes += smooth_notes
     header, csv_rows = flat_rows({k: v for k, v in results.items() if k != "smooth"})
     return Section(
-        "optimal", "Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
+        "optimal",
+        "Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
         "Beyond the thesis: for each case, the time-optimal profile under the scenario's limits (reachability "
         "analysis on 200 intervals, limits imposed on whole intervals and checked densely) beside the thesis's "
         "spline, then simulated in closed loop.",
         results,
-        tables=[Table("", ["case", "spline T (s)", "spline max h/ṡ_max", "optimal limits", "optimal T (s)", "vs spline",
-                           "worst ratio (100× grid)", "plan (ms)", "closed loop T (s)", "max joint error (rad)",
-                           "peak |τ| (N m)", "status"], rows),
-                Table("Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
-                      ["case", "profile", "planned T (s)", "closed loop T (s)", "plan (ms)", "peak |τ| (N m)",
-                       "peak |τ̇| (N m/s)", "off reversals (N m/s)", "max joint error (rad)", "max deviation (m)", "status"], smooth_rows)],
+        tables=[
+            Table(
+                "",
+                [
+                    "case",
+                    "spline T (s)",
+                    "spline max h/ṡ_max",
+                    "optimal limits",
+                    "optimal T (s)",
+                    "vs spline",
+                    "worst ratio (100× grid)",
+                    "plan (ms)",
+                    "closed loop T (s)",
+                    "max joint error (rad)",
+                    "peak |τ| (N m)",
+                    "status",
+                ],
+                rows,
+            ),
+            Table(
+                "Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
+                [
+                    "case",
+                    "profile",
+                    "planned T (s)",
+                    "closed loop T (s)",
+                    "plan (ms)",
+                    "peak |τ| (N m)",
+                    "peak |τ̇| (N m/s)",
+                    "off reversals (N m/s)",
+                    "max joint error (rad)",
+                    "max deviation (m)",
+                    "status",
+                ],
+                smooth_rows,
+            ),
+        ],
         notes=notes,
-        galleries=([_case_gallery("Optimal profile (red) and the thesis's spline (grey) under the bound curves",
-                                  lambda n: f"optimal/{n}/plan.png"),
-                    Gallery("Jerk-limited profiles (red) and the bang-bang ones (grey)", ["plan"],
-                            [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES])] if run.out else []),
-        csv={"optimal.csv": (header, csv_rows),
-             "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()})},
-        failed=[f"{k} ({r['status']})" for k, r in results.items()
-                if k != "smooth" and not (r["completed"] or r["velocity_only_overshoot"])]
-        + [f"smooth/{n}/{kind} ({r['status']})" for n, pair in smooth.items() for kind, r in pair.items()
-           if r["status"] != "completed"],
+        galleries=(
+            [
+                _case_gallery(
+                    "Optimal profile (red) and the thesis's spline (grey) under the bound curves",
+                    lambda n: f"optimal/{n}/plan.png",
+                ),
+                Gallery(
+                    "Jerk-limited profiles (red) and the bang-bang ones (grey)",
+                    ["plan"],
+                    [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES],
+                ),
+            ]
+            if run.out
+            else []
+        ),
+        csv={
+            "optimal.csv": (header, csv_rows),
+            "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()}),
+        },
+        failed=[
+            f"{k} ({r['status']})"
+            for k, r in results.items()
+            if k != "smooth" and not (r["completed"] or r["velocity_only_overshoot"])
+        ]
+        + [
+            f"smooth/{n}/{kind} ({r['status']})"
+            for n, pair in smooth.items()
+            for kind, r in pair.items()
+            if r["status"] != "completed"
+        ],
     )
 
 
@@ -462,37 +715,56 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
         pair = {}
         for kind, (d, planned) in (("bang-bang", bang_bang[name]), ("jerk-limited", runs[name])):
             prof = planned.segments[0].segment.profile
-            pair[kind] = {"planned_period_s": planned.period, "period_s": d["period_s"],
-                          "compute_time_s": prof.compute_time, "peak_torque_Nm": max(d["peak_torque_Nm"]),
-                          "peak_torque_rate_Nm_s": max(d["peak_torque_rate_Nm_s"]),
-                          "peak_torque_rate_off_reversals_Nm_s": max(d["peak_torque_rate_off_reversals_Nm_s"]),
-                          "max_joint_error_rad": d["max_joint_error_rad"],
-                          "max_deviation_m": d["max_deviation_from_original_path_m"], "status": d["status"]}
+            pair[kind] = {
+                "planned_period_s": planned.period,
+                "period_s": d["period_s"],
+                "compute_time_s": prof.compute_time,
+                "peak_torque_Nm": max(d["peak_torque_Nm"]),
+                "peak_torque_rate_Nm_s": max(d["peak_torque_rate_Nm_s"]),
+                "peak_torque_rate_off_reversals_Nm_s": max(d["peak_torque_rate_off_reversals_Nm_s"]),
+                "max_joint_error_rad": d["max_joint_error_rad"],
+                "max_deviation_m": d["max_deviation_from_original_path_m"],
+                "status": d["status"],
+            }
             r = pair[kind]
-            rows.append([name, kind, f"{r['planned_period_s']:.4f}", f"{r['period_s']:.4f}",
-                         f"{r['compute_time_s'] * 1000:.0f}", f"{r['peak_torque_Nm']:.0f}",
-                         f"{r['peak_torque_rate_Nm_s']:.0f}", f"{r['peak_torque_rate_off_reversals_Nm_s']:.0f}",
-                         f"{r['max_joint_error_rad']:.1e}",
-                         f"{r['max_deviation_m']:.1e}", r["status"]])
+            rows.append(
+                [
+                    name,
+                    kind,
+                    f"{r['planned_period_s']:.4f}",
+                    f"{r['period_s']:.4f}",
+                    f"{r['compute_time_s'] * 1000:.0f}",
+                    f"{r['peak_torque_Nm']:.0f}",
+                    f"{r['peak_torque_rate_Nm_s']:.0f}",
+                    f"{r['peak_torque_rate_off_reversals_Nm_s']:.0f}",
+                    f"{r['max_joint_error_rad']:.1e}",
+                    f"{r['max_deviation_m']:.1e}",
+                    r["status"],
+                ]
+            )
         results[name] = pair
         if run.out is not None:
             from irb140.plotting import plot_plan
 
             plot_plan(runs[name][1], run.out / "smooth" / name / "plan.png", compare=bang_bang[name][1])
     slower = [r["jerk-limited"]["planned_period_s"] / r["bang-bang"]["planned_period_s"] - 1 for r in results.values()]
+
     def fall(key):
         return ", ".join(f"{n} {r['bang-bang'][key] / r['jerk-limited'][key]:.1f}×" for n, r in results.items())
 
-    notes = [f"With the jerk limited to 500 rad/s³ the planned periods are {100 * min(slower):.1f}–{100 * max(slower):.1f} % "
-             f"longer than the bang-bang optimum. In closed loop the peak commanded torque rate falls by "
-             f"{fall('peak_torque_rate_Nm_s')}; away from the joints' velocity reversals by "
-             f"{fall('peak_torque_rate_off_reversals_Nm_s')}. At a reversal Coulomb friction (the compensation's "
-             f"sign and the plant's own, with the loop's answer to it) steps the torque within one 4 ms step "
-             f"whatever the profile; hc-r's start from rest onto a moving reference sets its peak for both profiles."]
+    notes = [
+        f"With the jerk limited to 500 rad/s³ the planned periods are {100 * min(slower):.1f}–{100 * max(slower):.1f} % "
+        f"longer than the bang-bang optimum. In closed loop the peak commanded torque rate falls by "
+        f"{fall('peak_torque_rate_Nm_s')}; away from the joints' velocity reversals by "
+        f"{fall('peak_torque_rate_off_reversals_Nm_s')}. At a reversal Coulomb friction (the compensation's "
+        f"sign and the plant's own, with the loop's answer to it) steps the torque within one 4 ms step "
+        f"whatever the profile; hc-r's start from rest onto a moving reference sets its peak for both profiles."
+    ]
     return results, rows, notes
 
 
 # -- Robustness -------------------------------------------------------------------------------
+
 
 def robustness(run: Run, progress) -> Section:
     """The robustness study (model error, sensing, limits) as Dask tasks."""
@@ -510,12 +782,16 @@ def robustness(run: Run, progress) -> Section:
         total = sum(w["runs"] for w in mine)
         failed = sum(w["not_completed"] for w in mine)
         deviations = [w["max_zero_start_deviation_m"] for w in mine if math.isfinite(w["max_zero_start_deviation_m"])]
-        notes.append(f"{controller}: {total - failed} of {total} runs complete; the largest zero-start deviation over "
-                     f"every perturbation is {max(deviations) * 1e3:.2f} mm." if deviations else
-                     f"{controller}: {total - failed} of {total} runs complete.")
+        notes.append(
+            f"{controller}: {total - failed} of {total} runs complete; the largest zero-start deviation over "
+            f"every perturbation is {max(deviations) * 1e3:.2f} mm."
+            if deviations
+            else f"{controller}: {total - failed} of {total} runs complete."
+        )
     header, csv_rows = study.csv_table(runs)
     return Section(
-        "robustness", "Robustness: model error, sensing and actuator limits",
+        "robustness",
+        "Robustness: model error, sensing and actuator limits",
         "Beyond the thesis: each case under a perturbed plant (payload, inertia, friction), a sensor "
         "(quantisation, noise) and torque limits, for the orbital controller and a PD baseline.",
         {"cases": study.nested(runs), "worst": worst},

@@ -30,8 +30,12 @@ PERTURBATIONS: dict[str, tuple[tuple[str, str, str], ...]] = {
     "inertia x1.25": (("plant", "inertia_scale", "1.25"),),
     "Coulomb +30%": tuple(("plant", f"coulomb{i + 1}", repr(1.3 * c)) for i, c in enumerate(COULOMB)),
     "Coulomb -30%": tuple(("plant", f"coulomb{i + 1}", repr(0.7 * c)) for i, c in enumerate(COULOMB)),
-    "encoder + noise": (("sensor", "resolution", repr(ENCODER_RESOLUTION)), ("sensor", "noise_q", "1e-4"),
-                        ("sensor", "noise_qd", "1e-2"), ("sensor", "seed", "1")),
+    "encoder + noise": (
+        ("sensor", "resolution", repr(ENCODER_RESOLUTION)),
+        ("sensor", "noise_q", "1e-4"),
+        ("sensor", "noise_qd", "1e-2"),
+        ("sensor", "seed", "1"),
+    ),
 }
 
 #: Torque limits of the actuator-limited optimal cases (N m), and the planning margins compared.
@@ -82,18 +86,32 @@ def study_cases(only: tuple[str, ...] | None = None) -> list[dict]:
             text = _shipped(folder, name)
             for controller in CONTROLLERS:
                 for label, overrides in PERTURBATIONS.items():
-                    runs.append({"case": f"{folder}/{name}", "text": text, "controller": controller,
-                                 "perturbation": label, "overrides": overrides})
+                    runs.append(
+                        {
+                            "case": f"{folder}/{name}",
+                            "text": text,
+                            "controller": controller,
+                            "perturbation": label,
+                            "overrides": overrides,
+                        }
+                    )
     for name in _names(only):
         for margin in MARGINS:
-            runs.append({"case": f"optimal/{name}", "text": torque_limited_text(name, margin),
-                         "controller": "orbital", "perturbation": f"tau-limited, margin {margin:g}",
-                         "overrides": ()})
+            runs.append(
+                {
+                    "case": f"optimal/{name}",
+                    "text": torque_limited_text(name, margin),
+                    "controller": "orbital",
+                    "perturbation": f"tau-limited, margin {margin:g}",
+                    "overrides": (),
+                }
+            )
     return runs
 
 
-def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, progress=None,
-              only: tuple[str, ...] | None = None) -> list[dict]:
+def run_study(
+    engine: str, fmu_dir: pathlib.Path, workers: int | None = None, progress=None, only: tuple[str, ...] | None = None
+) -> list[dict]:
     """Run every case of :func:`study_cases` as Dask tasks on a local cluster; results in the cases' order.
 
     Raises
@@ -101,28 +119,43 @@ def run_study(engine: str, fmu_dir: pathlib.Path, workers: int | None = None, pr
     IRB140Error
         When the study was interrupted or lost cases (nothing partial is reported).
     """
-    from irb140_fmus.build import ensure_built
-
+    from irb140.cli.cases import ClosedLoopCase, run_closed_loop, warm_up
+    from irb140.cosim import SimOptions
     from irb140.errors import IRB140Error
     from irb140.provenance import source_digest
     from irb140.study.runner import run_cases
-    from irb140.cli.cases import ClosedLoopCase, run_closed_loop, warm_up
-    from irb140.cosim import SimOptions
+    from irb140_fmus.build import ensure_built
 
     ensure_built(fmu_dir)
     jobs = study_cases(only)
-    tasks = [(k, ClosedLoopCase(job["text"], job["case"], SimOptions(engine=engine, controller=job["controller"],
-                                                                     overrides=job["overrides"]), str(fmu_dir),
-                                {key: job[key] for key in ("case", "controller", "perturbation")}))
-             for k, job in enumerate(jobs)]
+    tasks = [
+        (
+            k,
+            ClosedLoopCase(
+                job["text"],
+                job["case"],
+                SimOptions(engine=engine, controller=job["controller"], overrides=job["overrides"]),
+                str(fmu_dir),
+                {key: job[key] for key in ("case", "controller", "perturbation")},
+            ),
+        )
+        for k, job in enumerate(jobs)
+    ]
     results: list[dict | None] = [None] * len(jobs)
 
     def keep(index: int, result: dict) -> None:
         results[index] = result
 
-    outcome = run_cases(run_closed_loop, tasks, keep, workers=min(workers or os.cpu_count() or 1, len(jobs)),
-                        progress=progress, study_key="robustness-table",
-                        warm_up=functools.partial(warm_up, str(fmu_dir)), expect=source_digest())
+    outcome = run_cases(
+        run_closed_loop,
+        tasks,
+        keep,
+        workers=min(workers or os.cpu_count() or 1, len(jobs)),
+        progress=progress,
+        study_key="robustness-table",
+        warm_up=functools.partial(warm_up, str(fmu_dir)),
+        expect=source_digest(),
+    )
     if outcome.interrupted or outcome.missing:
         raise IRB140Error(f"the robustness study stopped with {len(outcome.missing)} of {len(jobs)} runs missing")
     return results  # type: ignore[return-value]
@@ -149,7 +182,8 @@ def worst_cases(results: list[dict]) -> list[dict]:
     rows = []
     for controller in CONTROLLERS:
         labels = [label for label in PERTURBATIONS] + (
-            [f"tau-limited, margin {m:g}" for m in MARGINS] if controller == "orbital" else [])
+            [f"tau-limited, margin {m:g}" for m in MARGINS] if controller == "orbital" else []
+        )
         for label in labels:
             runs = [r for r in results if r["controller"] == controller and r["perturbation"] == label]
             if not runs:
@@ -167,17 +201,19 @@ def worst_cases(results: list[dict]) -> list[dict]:
                     continue
                 period_change.append(r["period_s"] / base["period_s"] - 1.0)
                 torque_ratio.append(r["peak_torque_Nm"] / base["peak_torque_Nm"])
-            rows.append({
-                "controller": controller,
-                "perturbation": label,
-                "runs": len(runs),
-                "not_completed": len(failed),
-                "not_completed_cases": [f"{r['case']} ({r['status']})" for r in failed],
-                "max_zero_start_deviation_m": _max(zero),
-                "max_boundary_start_deviation_rise_m": _max(rise),
-                "max_period_change": _max([abs(v) for v in period_change]),
-                "max_peak_torque_ratio": _max(torque_ratio),
-            })
+            rows.append(
+                {
+                    "controller": controller,
+                    "perturbation": label,
+                    "runs": len(runs),
+                    "not_completed": len(failed),
+                    "not_completed_cases": [f"{r['case']} ({r['status']})" for r in failed],
+                    "max_zero_start_deviation_m": _max(zero),
+                    "max_boundary_start_deviation_rise_m": _max(rise),
+                    "max_period_change": _max([abs(v) for v in period_change]),
+                    "max_peak_torque_ratio": _max(torque_ratio),
+                }
+            )
     return rows
 
 
@@ -196,14 +232,32 @@ def tables(results: list[dict]) -> list:
 
     rows = []
     for w in worst_cases(results):
-        rows.append([w["controller"], w["perturbation"], f"{w['runs'] - w['not_completed']}/{w['runs']}",
-                     _mm(w["max_zero_start_deviation_m"]), _mm(w["max_boundary_start_deviation_rise_m"]),
-                     "-" if not math.isfinite(w["max_period_change"]) else f"{w['max_period_change']:.1%}",
-                     "-" if not math.isfinite(w["max_peak_torque_ratio"]) else f"{w['max_peak_torque_ratio']:.2f}"])
-    out = [Table("The worst case per perturbation (through the FMUs)",
-                 ["controller", "perturbation", "completed", "zero-start max deviation (mm)",
-                  "boundary-start rise over nominal (mm)", "max period change vs nominal",
-                  "max peak torque / nominal"], rows)]
+        rows.append(
+            [
+                w["controller"],
+                w["perturbation"],
+                f"{w['runs'] - w['not_completed']}/{w['runs']}",
+                _mm(w["max_zero_start_deviation_m"]),
+                _mm(w["max_boundary_start_deviation_rise_m"]),
+                "-" if not math.isfinite(w["max_period_change"]) else f"{w['max_period_change']:.1%}",
+                "-" if not math.isfinite(w["max_peak_torque_ratio"]) else f"{w['max_peak_torque_ratio']:.2f}",
+            ]
+        )
+    out = [
+        Table(
+            "The worst case per perturbation (through the FMUs)",
+            [
+                "controller",
+                "perturbation",
+                "completed",
+                "zero-start max deviation (mm)",
+                "boundary-start rise over nominal (mm)",
+                "max period change vs nominal",
+                "max peak torque / nominal",
+            ],
+            rows,
+        )
+    ]
     labels = list(PERTURBATIONS)
     for controller in CONTROLLERS:
         by_case: dict = {}
@@ -223,8 +277,20 @@ def tables(results: list[dict]) -> list:
 
 
 #: Columns of ``robustness.csv``, one row per run.
-CSV_KEYS = ("case", "controller", "perturbation", "status", "as_planned", "period_s", "planned_period_s",
-            "max_task_error_m", "max_joint_error_rad", "peak_torque_Nm", "peak_joint_speed_ratio", "message")
+CSV_KEYS = (
+    "case",
+    "controller",
+    "perturbation",
+    "status",
+    "as_planned",
+    "period_s",
+    "planned_period_s",
+    "max_task_error_m",
+    "max_joint_error_rad",
+    "peak_torque_Nm",
+    "peak_joint_speed_ratio",
+    "message",
+)
 
 
 def csv_table(results: list[dict]) -> tuple[list[str], list[list]]:

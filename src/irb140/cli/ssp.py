@@ -20,6 +20,7 @@ import pathlib
 from irb140.cli.output import output_dir, print_json
 from irb140.packages import export
 
+
 def add_parser(sub) -> None:
     """Register the ``export-ssp`` command."""
     from irb140.cli.simulate import add_loop_options
@@ -53,7 +54,9 @@ def execute(args: argparse.Namespace) -> int:
     if args.json:
         print_json(data)
     else:
-        print(f"wrote {path}: units {', '.join(data['units'])}, {data['connections']} connections, "
-              f"step {data['step_s']:g} s, stop time {data['stop_time_s']:.3f} s, gains for {data['mode']} timing"
-              + (", native units" if options.native else ""))
+        print(
+            f"wrote {path}: units {', '.join(data['units'])}, {data['connections']} connections, "
+            f"step {data['step_s']:g} s, stop time {data['stop_time_s']:.3f} s, gains for {data['mode']} timing"
+            + (", native units" if options.native else "")
+        )
     return 0

@@ -33,10 +33,15 @@ from irb140.cli.output import output_dir, print_json, progress, table
 def add_study_options(p) -> None:
     """Where a study runs and how it continues (``sweep`` and ``robustness``)."""
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None,
-                       help="worker processes of the local Dask cluster (default: one per core)")
-    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                       help="run on an existing dask.distributed cluster (its workers need the package only)")
+    where.add_argument(
+        "--workers", type=int, default=None, help="worker processes of the local Dask cluster (default: one per core)"
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run on an existing dask.distributed cluster (its workers need the package only)",
+    )
     again = p.add_mutually_exclusive_group()
     again.add_argument("--resume", action="store_true", help="run only the cases missing from --out")
     again.add_argument("--restart", action="store_true", help="discard the study already in --out")
@@ -47,16 +52,39 @@ def add_parser(sub) -> None:
     """Register the ``sweep`` command."""
     p = sub.add_parser("sweep", help="simulate a grid of scenario parameters as Dask tasks")
     p.add_argument("scenario", help="scenario file (TOML)")
-    p.add_argument("--param", action="append", required=True, metavar="KEY=V1,V2,...",
-                   help="a scenario key and its values (TOML); repeat for a grid")
-    p.add_argument("--engine", choices=("fmu", "direct"), default="fmu",
-                   help="fmu: the FMUs through fmpy (default); direct: the same units in-process")
-    p.add_argument("--controller", choices=("orbital", "pd"), default="orbital",
-                   help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation")
-    p.add_argument("--set", action="append", default=[], metavar="UNIT.NAME=VALUE", dest="overrides",
-                   help="a unit parameter for every case, e.g. plant.payload=6 (repeatable)")
-    p.add_argument("--out", required=True, metavar="DIR",
-                   help="folder for sweep.csv (a row per finished case), sweep.parquet and sweep.png")
+    p.add_argument(
+        "--param",
+        action="append",
+        required=True,
+        metavar="KEY=V1,V2,...",
+        help="a scenario key and its values (TOML); repeat for a grid",
+    )
+    p.add_argument(
+        "--engine",
+        choices=("fmu", "direct"),
+        default="fmu",
+        help="fmu: the FMUs through fmpy (default); direct: the same units in-process",
+    )
+    p.add_argument(
+        "--controller",
+        choices=("orbital", "pd"),
+        default="orbital",
+        help="orbital: the thesis's (5.9), default; pd: PD with gravity compensation",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="UNIT.NAME=VALUE",
+        dest="overrides",
+        help="a unit parameter for every case, e.g. plant.payload=6 (repeatable)",
+    )
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="folder for sweep.csv (a row per finished case), sweep.parquet and sweep.png",
+    )
     add_study_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(execute=execute)
@@ -67,10 +95,9 @@ def study_fmus(args: argparse.Namespace) -> tuple[dict, str | None]:
 
     Also checks ``--workers``, before anything is written.
     """
-    from irb140_fmus.build import ensure_built
-
-    from irb140.study.runner import local_workers
     from irb140.cosim import default_fmu_dir
+    from irb140.study.runner import local_workers
+    from irb140_fmus.build import ensure_built
 
     if args.workers is not None:
         local_workers(args.workers)
@@ -93,13 +120,19 @@ def report_outcome(kind: str, outcome, store, total: int) -> int | None:
     """One line on stderr for an interrupted or incomplete study; its exit code (None: complete)."""
     done = len(store.done)
     if outcome.interrupted:
-        print(f"irb140 {kind}: interrupted: {done} of {total} cases finished and kept in {store.csv_path}; "
-              f"{total - done} missing: run again with --resume", file=sys.stderr)
+        print(
+            f"irb140 {kind}: interrupted: {done} of {total} cases finished and kept in {store.csv_path}; "
+            f"{total - done} missing: run again with --resume",
+            file=sys.stderr,
+        )
         return 130
     if done < total:
         why = next(iter(outcome.lost.values()), "")
-        print(f"irb140 {kind}: {total - done} of {total} cases did not finish ({why}); the {done} finished are "
-              f"in {store.csv_path}: run again with --resume", file=sys.stderr)
+        print(
+            f"irb140 {kind}: {total - done} of {total} cases did not finish ({why}); the {done} finished are "
+            f"in {store.csv_path}: run again with --resume",
+            file=sys.stderr,
+        )
         return 3
     return None
 
@@ -113,9 +146,17 @@ def execute(args: argparse.Namespace) -> int:
     study = _prepare(args)
     store, keys = study.store, study.keys
     try:
-        outcome = run_cases(run_closed_loop, study.todo, study.keep, args.scheduler, args.workers,
-                            lambda done, total: progress("sweep", done, total), study_key="sweep",
-                            warm_up=functools.partial(warm_up, study.shared), expect=source_digest())
+        outcome = run_cases(
+            run_closed_loop,
+            study.todo,
+            study.keep,
+            args.scheduler,
+            args.workers,
+            lambda done, total: progress("sweep", done, total),
+            study_key="sweep",
+            warm_up=functools.partial(warm_up, study.shared),
+            expect=source_digest(),
+        )
     finally:
         parquet = store.close()
     rows = store.rows()
@@ -124,10 +165,20 @@ def execute(args: argparse.Namespace) -> int:
     code = report_outcome("sweep", outcome, store, total)
     tally = counts(rows)
     if args.json:
-        print_json({"parameters": keys, "cases": rows, "counts": tally, "missing": outcome.missing,
-                    "resumed": resumed, "ran": outcome.finished, "workers": outcome.workers,
-                    "wall_time_s": outcome.wall_time_s, "csv": str(store.csv_path),
-                    "parquet": str(parquet) if parquet else None})
+        print_json(
+            {
+                "parameters": keys,
+                "cases": rows,
+                "counts": tally,
+                "missing": outcome.missing,
+                "resumed": resumed,
+                "ran": outcome.finished,
+                "workers": outcome.workers,
+                "wall_time_s": outcome.wall_time_s,
+                "csv": str(store.csv_path),
+                "parquet": str(parquet) if parquet else None,
+            }
+        )
     else:
         _print_table(rows, keys, total, resumed, tally, outcome, store.csv_path, parquet)
     if code is not None:
@@ -173,13 +224,22 @@ def _prepare(args: argparse.Namespace) -> _Sweep:
     keys = [p.key for p in params]
     cases = grid.cases(data, params)
     out = output_dir(args.out)
-    description = {"scenario": base.name, "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
-                   "parameters": [[p.key, [grid.format_value(v) for v in p.values]] for p in params],
-                   "overrides": [list(o) for o in overrides], "engine": args.engine, "controller": args.controller}
-    store = ResultStore(out, "sweep", description, ["case", *keys, *RESULT_COLUMNS],
-                        resume=args.resume, restart=args.restart)
-    todo = [(c.index, ClosedLoopCase(tomli_w.dumps(c.data), f"{base.name}[{c.label(keys)}]", options, shared))
-            for c in cases if c.index not in store.done]
+    description = {
+        "scenario": base.name,
+        "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
+        "parameters": [[p.key, [grid.format_value(v) for v in p.values]] for p in params],
+        "overrides": [list(o) for o in overrides],
+        "engine": args.engine,
+        "controller": args.controller,
+    }
+    store = ResultStore(
+        out, "sweep", description, ["case", *keys, *RESULT_COLUMNS], resume=args.resume, restart=args.restart
+    )
+    todo = [
+        (c.index, ClosedLoopCase(tomli_w.dumps(c.data), f"{base.name}[{c.label(keys)}]", options, shared))
+        for c in cases
+        if c.index not in store.done
+    ]
     values = {c.index: c.values for c in cases}
 
     def keep(index: int, result: dict) -> None:
@@ -194,13 +254,24 @@ def _print_table(rows, keys, total, resumed, tally, outcome, csv_path, parquet) 
     def number(value, fmt):
         return "-" if value is None else format(value, fmt)
 
-    body = [[grid.format_value(r[k]) for k in keys] + [r.get("status") or "error", number(r.get("period_s"), ".4f"),
-             number(r.get("max_deviation_from_original_path_m"), ".4f"), number(r.get("max_joint_error_rad"), ".2e"),
-             (r.get("message") or "")[:70]] for r in rows]
+    body = [
+        [grid.format_value(r[k]) for k in keys]
+        + [
+            r.get("status") or "error",
+            number(r.get("period_s"), ".4f"),
+            number(r.get("max_deviation_from_original_path_m"), ".4f"),
+            number(r.get("max_joint_error_rad"), ".2e"),
+            (r.get("message") or "")[:70],
+        ]
+        for r in rows
+    ]
     print(table(keys + ["status", "period (s)", "deviation (m)", "max joint error (rad)", "message"], body))
-    print(f"{len(rows)} of {total} cases: " + ", ".join(f"{n} {s.replace('_', ' ')}" for s, n in sorted(tally.items()))
-          + (f" ({resumed} from the earlier run)" if resumed else "")
-          + f"; {outcome.workers} workers, {outcome.wall_time_s:.1f} s")
+    print(
+        f"{len(rows)} of {total} cases: "
+        + ", ".join(f"{n} {s.replace('_', ' ')}" for s, n in sorted(tally.items()))
+        + (f" ({resumed} from the earlier run)" if resumed else "")
+        + f"; {outcome.workers} workers, {outcome.wall_time_s:.1f} s"
+    )
     print(f"results in {csv_path}" + (f" and {parquet}" if parquet else ""))
 
 

@@ -223,8 +223,9 @@ class ControllerState:
     @functools.cached_property
     def packed(self) -> bytes:
         """The memory as the numeric core's law reads it."""
-        return core.orbital_state(self.xi, self.history, self.q_hat, self.qd_last, self.torques, self.measured,
-                                  self.payload, self.fit, self.v)
+        return core.orbital_state(
+            self.xi, self.history, self.q_hat, self.qd_last, self.torques, self.measured, self.payload, self.fit, self.v
+        )
 
     @classmethod
     def unpack(cls, packed: bytes) -> "ControllerState":
@@ -239,10 +240,22 @@ def law_config(model: RobotParameters, gains: FeedbackGains, friction_compensati
     """The orbital law's configuration as the numeric core reads it: the model's dynamics
     constants and those of 1 kg at its tool point, its friction, and the gains (made once per
     model, gains and friction compensation)."""
-    return core.orbital_config(model.dynamic_vector(), model.coulomb, model.viscous, gains.wp, gains.wd, gains.wi,
-                               gains.loop_delay, gains.integral_max, gains.tangential_max, gains.position_filter,
-                               gains.tau_max or (0.0, 0.0, 0.0), gains.payload, gains.payload_window,
-                               bool(friction_compensation))
+    return core.orbital_config(
+        model.dynamic_vector(),
+        model.coulomb,
+        model.viscous,
+        gains.wp,
+        gains.wd,
+        gains.wi,
+        gains.loop_delay,
+        gains.integral_max,
+        gains.tangential_max,
+        gains.position_filter,
+        gains.tau_max or (0.0, 0.0, 0.0),
+        gains.payload,
+        gains.payload_window,
+        bool(friction_compensation),
+    )
 
 
 def orbital_torque(
@@ -297,8 +310,9 @@ def orbital_torque(
         Memory for the next sample.
     """
     ff = None if feedforward is None else (*feedforward[0], *feedforward[1], *feedforward[2])
-    tau, _, packed = core.orbital_torque(law_config(model, gains, friction_compensation), state.packed, q, qd, q_ref,
-                                         qd_ref, qdd_ref, ff, dt)
+    tau, _, packed = core.orbital_torque(
+        law_config(model, gains, friction_compensation), state.packed, q, qd, q_ref, qd_ref, qdd_ref, ff, dt
+    )
     return tau, ControllerState.unpack(packed)
 
 
@@ -341,5 +355,15 @@ def pd_gravity_torque(
     tuple of 3 float
         Joint torques (N m).
     """
-    return core.pd_torque(model.hoisted_bytes(), model.coulomb, model.viscous, gains.kp, gains.kd,
-                          bool(friction_compensation), q, qd, q_ref, qd_ref)
+    return core.pd_torque(
+        model.hoisted_bytes(),
+        model.coulomb,
+        model.viscous,
+        gains.kp,
+        gains.kd,
+        bool(friction_compensation),
+        q,
+        qd,
+        q_ref,
+        qd_ref,
+    )

@@ -140,14 +140,14 @@ def unit_loop(gain: np.ndarray, dt: float, declared: int, actual: int, inertia_g
     a, b = unit_error_dynamics(dt)
     n_e, n_u = 3 * (actual + 1), declared
     row = np.zeros(n_e + n_u)
-    row[3 * actual:3 * actual + 3] = -(gain @ np.linalg.matrix_power(a, declared))[0]
+    row[3 * actual : 3 * actual + 3] = -(gain @ np.linalg.matrix_power(a, declared))[0]
     for j in range(1, declared + 1):
         row[n_e + j - 1] = -(gain @ np.linalg.matrix_power(a, j - 1) @ b)[0, 0]
     out = np.zeros((n_e + n_u, n_e + n_u))
     out[0:3, 0:3] = a
     out[0:3, :] += inertia_gain * b @ row[None, :]
     for i in range(1, actual + 1):
-        out[3 * i:3 * i + 3, 3 * (i - 1):3 * i] = np.eye(3)
+        out[3 * i : 3 * i + 3, 3 * (i - 1) : 3 * i] = np.eye(3)
     if n_u:
         out[n_e, :] = row
         for j in range(1, n_u):
@@ -193,6 +193,7 @@ def delay_scale(dt: float, delay: int, weights: FeedbackWeights = DEFAULT_WEIGHT
     IRB140Error
         If even ``b = 1/64`` does not.
     """
+
     def ok(scale: float) -> bool:
         return robust_decay(_lqr(dt, slowed(weights, scale))[0], dt, delay) >= ROBUST_DECAY
 
@@ -310,14 +311,25 @@ def feedback_design(
     if timing not in TIMINGS:
         raise IRB140Error(f"timing {timing!r}: must be one of {', '.join(TIMINGS)}")
     if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or not 0 <= delay_steps <= MAX_DELAY_STEPS:
-        raise IRB140Error(f"delay_steps = {delay_steps!r}: must be a whole number of samples from 0 to {MAX_DELAY_STEPS}")
+        raise IRB140Error(
+            f"delay_steps = {delay_steps!r}: must be a whole number of samples from 0 to {MAX_DELAY_STEPS}"
+        )
     delay = TIMINGS.index(timing) + delay_steps
     if weights is None:
         weights = slowed(DEFAULT_WEIGHTS, delay_scale(float(dt), delay))
     k, eig = _lqr(dt, weights)
     wp, wd, wi = float(k[0, 0]), float(k[0, 1]), float(k[0, 2])
-    gains = FeedbackGains((wp,) * 3, (wd,) * 3, (wi,) * 3, timing, delay_steps, integral_max, tangential_max,
-                          position_filter_gain(dt, noise_q, noise_qd), tau_max)
+    gains = FeedbackGains(
+        (wp,) * 3,
+        (wd,) * 3,
+        (wi,) * 3,
+        timing,
+        delay_steps,
+        integral_max,
+        tangential_max,
+        position_filter_gain(dt, noise_q, noise_qd),
+        tau_max,
+    )
     return FeedbackDesign(gains, tuple(complex(e) for e in eig), dt, weights)
 
 
@@ -431,8 +443,9 @@ MAX_SPECTRAL_RADIUS = 0.95
 PD_RADIUS_ONE_MORE = 0.98
 
 
-def pd_gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights(), max_radius: float = MAX_SPECTRAL_RADIUS,
-                      samples: int = 31) -> GainDesign:
+def pd_gains_for_plan(
+    plan: Plan, dt: float, weights: Weights = Weights(), max_radius: float = MAX_SPECTRAL_RADIUS, samples: int = 31
+) -> GainDesign:
     """Constant diagonal PD gains that keep the coupled arm's sampled loop stable along a plan.
 
     A per-joint LQR on the mean inertias (:func:`gains_for_plan`) ignores the
@@ -473,9 +486,13 @@ def pd_gains_for_plan(plan: Plan, dt: float, weights: Weights = Weights(), max_r
     while scale >= 1.0 / 64.0:
         design = lqr_gains([m * scale for m in base], dt, weights)
         law = pd_law(params, design.gains)
-        if (along_plan(plan, law, dt, samples=samples).max_radius <= max_radius
-                and along_plan(plan, law, dt, samples=samples, delay=1).max_radius <= PD_RADIUS_ONE_MORE):
+        if (
+            along_plan(plan, law, dt, samples=samples).max_radius <= max_radius
+            and along_plan(plan, law, dt, samples=samples, delay=1).max_radius <= PD_RADIUS_ONE_MORE
+        ):
             return design
         scale *= 0.5
-    raise IRB140Error(f"no diagonal PD design keeps the spectral radius below {max_radius} along the plan "
-                      f"(and below {PD_RADIUS_ONE_MORE} with one sample of delay)")
+    raise IRB140Error(
+        f"no diagonal PD design keeps the spectral radius below {max_radius} along the plan "
+        f"(and below {PD_RADIUS_ONE_MORE} with one sample of delay)"
+    )

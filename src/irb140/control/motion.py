@@ -81,8 +81,14 @@ class SegmentTrajectory:
     def core_segment(self) -> tuple:
         """The segment as the core's plan packs it: ``(path, arm, elbow up, s_start, s_end, profile)``."""
         jp = self.joint_path
-        return (jp.path.core_path, jp.params.arm, jp.elbow == "up", float(self.s_start), float(self.s_end),
-                self.profile.core_profile)
+        return (
+            jp.path.core_path,
+            jp.params.arm,
+            jp.elbow == "up",
+            float(self.s_start),
+            float(self.s_end),
+            self.profile.core_profile,
+        )
 
     @functools.cached_property
     def end(self) -> float:

@@ -31,9 +31,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from irb140.model import dynamics_generated as gen
 from irb140.control.controllers import TIMINGS, ControllerState, FeedbackGains, Gains, orbital_torque, pd_gravity_torque
 from irb140.errors import IRB140Error
+from irb140.model import dynamics_generated as gen
 from irb140.model.parameters import RobotParameters
 from irb140.planning.plans import Plan
 
@@ -75,20 +75,36 @@ def orbital_law(model: RobotParameters, gains: FeedbackGains, dt: float, frictio
     delay = gains.loop_delay
 
     def unpack(memory):
-        history = tuple(tuple(memory[3 + 3 * j:6 + 3 * j]) for j in range(delay))
+        history = tuple(tuple(memory[3 + 3 * j : 6 + 3 * j]) for j in range(delay))
         k = 3 + 3 * delay
-        return ControllerState(tuple(memory[:3]), history, tuple(memory[k:k + 3]), tuple(memory[k + 3:k + 6]),
-                               (), (tuple(memory[k + 6:k + 9]), tuple(memory[k + 9:k + 12])), gains.payload)
+        return ControllerState(
+            tuple(memory[:3]),
+            history,
+            tuple(memory[k : k + 3]),
+            tuple(memory[k + 3 : k + 6]),
+            (),
+            (tuple(memory[k + 6 : k + 9]), tuple(memory[k + 9 : k + 12])),
+            gains.payload,
+        )
 
     def step(q, qd, memory, ref):
-        tau, new = orbital_torque(model, gains, unpack(memory), q, qd, ref[0], ref[1], ref[2], dt, friction_compensation)
+        tau, new = orbital_torque(
+            model, gains, unpack(memory), q, qd, ref[0], ref[1], ref[2], dt, friction_compensation
+        )
         flat = new.xi + sum(new.history, ()) + new.q_hat + new.qd_last + new.measured[0] + new.measured[1]
         return np.array(tau), np.array(flat)
 
     def point(ref, dt_):
         q, qd, qdd = ref
-        return np.concatenate([np.zeros(3 + 3 * delay), q - dt_ * qd + 0.5 * dt_ * dt_ * qdd, qd - dt_ * qdd,
-                               q - dt_ * qd, qd - dt_ * qdd])
+        return np.concatenate(
+            [
+                np.zeros(3 + 3 * delay),
+                q - dt_ * qd + 0.5 * dt_ * dt_ * qdd,
+                qd - dt_ * qdd,
+                q - dt_ * qd,
+                qd - dt_ * qdd,
+            ]
+        )
 
     return LoopLaw(step, 3 + 3 * delay + 12, point)
 
@@ -137,8 +153,9 @@ def _jacobian(fun, x0: np.ndarray) -> np.ndarray:
     return np.array(cols).T
 
 
-def sampled_plant(plant: RobotParameters, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float],
-                  dt: float) -> tuple[np.ndarray, np.ndarray]:
+def sampled_plant(
+    plant: RobotParameters, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float], dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The plant linearised about a motion ``(q, qd, qdd)`` and sampled with a zero-order hold.
 
     Returns
@@ -162,8 +179,9 @@ def sampled_plant(plant: RobotParameters, q: Sequence[float], qd: Sequence[float
     return np.asarray(sampled.A), np.asarray(sampled.B)
 
 
-def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: float, timing: str = "gauss-seidel",
-                       delay: int = 0) -> np.ndarray:
+def closed_loop_matrix(
+    plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: float, timing: str = "gauss-seidel", delay: int = 0
+) -> np.ndarray:
     """Transition of the linearised sampled loop at a point of the motion.
 
     Parameters
@@ -210,11 +228,11 @@ def closed_loop_matrix(plant: RobotParameters, law: LoopLaw, q, qd, qdd, dt: flo
     out_m = np.zeros((n, n))
     out_m[:6, :6] = a
     for k in range(1, delay + 1):  # the older states move down the line
-        out_m[6 * k:6 * k + 6, 6 * (k - 1):6 * k] = np.eye(6)
+        out_m[6 * k : 6 * k + 6, 6 * (k - 1) : 6 * k] = np.eye(6)
     out_m[mem, seen], out_m[mem, mem] = c_x, c_c
     if flight:
-        out_m[:6, n_x + n_m:] = b
-        out_m[n_x + n_m:, seen], out_m[n_x + n_m:, mem] = t_x, t_c
+        out_m[:6, n_x + n_m :] = b
+        out_m[n_x + n_m :, seen], out_m[n_x + n_m :, mem] = t_x, t_c
     else:
         out_m[:6, seen] += b @ t_x
         out_m[:6, mem] += b @ t_c
@@ -254,8 +272,15 @@ class StabilityReport:
         return self.segments[k], self.s[k]
 
 
-def along_plan(plan: Plan, law: LoopLaw, dt: float, timing: str = "gauss-seidel", plant: RobotParameters | None = None,
-               samples: int = 61, delay: int = 0) -> StabilityReport:
+def along_plan(
+    plan: Plan,
+    law: LoopLaw,
+    dt: float,
+    timing: str = "gauss-seidel",
+    plant: RobotParameters | None = None,
+    samples: int = 61,
+    delay: int = 0,
+) -> StabilityReport:
     """Spectral radius of the linearised sampled loop at ``samples`` points of every segment.
 
     Parameters

@@ -14,8 +14,8 @@ from typing import Sequence
 
 import numpy as np
 
-from irb140.model import dynamics_generated as gen
 from irb140.binding import core
+from irb140.model import dynamics_generated as gen
 from irb140.model.kinematics import link_frames, solve3
 from irb140.model.parameters import RobotParameters
 
@@ -86,9 +86,7 @@ def _matvec(m, v) -> Vec3:
     )
 
 
-def inverse_dynamics(
-    params: RobotParameters, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float]
-) -> Vec3:
+def inverse_dynamics(params: RobotParameters, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float]) -> Vec3:
     """Rigid-body torques ``M qdd + C qd + G`` (no friction).
 
     Parameters
@@ -110,9 +108,7 @@ def inverse_dynamics(
     return (m[0] + c[0] + g[0], m[1] + c[1] + g[1], m[2] + c[2] + g[2])
 
 
-def forward_dynamics(
-    params: RobotParameters, q: Sequence[float], qd: Sequence[float], tau: Sequence[float]
-) -> Vec3:
+def forward_dynamics(params: RobotParameters, q: Sequence[float], qd: Sequence[float], tau: Sequence[float]) -> Vec3:
     """Joint accelerations ``M^-1 (tau - C qd - G)`` (no friction).
 
     Parameters
@@ -275,8 +271,10 @@ def path_dynamics_rates(
 
     def pair(jets):
         jets = [lifted(j) for j in jets]
-        return (np.column_stack([np.broadcast_to(j.c[0], shape) for j in jets]),
-                np.column_stack([np.broadcast_to(j.c[1], shape) for j in jets]))
+        return (
+            np.column_stack([np.broadcast_to(j.c[0], shape) for j in jets]),
+            np.column_stack([np.broadcast_to(j.c[1], shape) for j in jets]),
+        )
 
     alpha = [lifted(row[0]) * vs[0] + lifted(row[1]) * vs[1] + lifted(row[2]) * vs[2] for row in mass]
     m_ddq = [lifted(row[0]) * ws[0] + lifted(row[1]) * ws[1] + lifted(row[2]) * ws[2] for row in mass]

@@ -41,9 +41,7 @@ from math import cos, sin
 '''
 
 PARAM_NAMES = ["a1", "a2", "a3", "d1", "g"] + [
-    f"{name}{i}"
-    for i in (1, 2, 3)
-    for name in ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
+    f"{name}{i}" for i in (1, 2, 3) for name in ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz")
 ]
 
 OUTPUT = pathlib.Path(__file__).with_name("dynamics_generated.py")
@@ -81,9 +79,7 @@ def _symbolic_model():
     dm = [[[sp.diff(mass[i][j], q[k]) for k in range(3)] for j in range(3)] for i in range(3)]
     cor = [
         [
-            sp.expand(
-                sum(sp.Rational(1, 2) * (dm[k][j][i] + dm[k][i][j] - dm[i][j][k]) * qd[i] for i in range(3))
-            )
+            sp.expand(sum(sp.Rational(1, 2) * (dm[k][j][i] + dm[k][i][j] - dm[i][j][k]) * qd[i] for i in range(3)))
             for j in range(3)
         ]
         for k in range(3)
@@ -175,20 +171,26 @@ def _hoisted(sp, q, p, named_exprs, gens):
             groups: dict = {}
             for mon, coef in d.items():
                 angle = c2 ** mon[0] * s2 ** mon[1] * c3 ** mon[2] * s3 ** mon[3]
-                rest = sp.Mul(*[g ** e for g, e in zip(gens, mon[4:])])
+                rest = sp.Mul(*[g**e for g, e in zip(gens, mon[4:])])
                 groups[rest] = groups.get(rest, 0) + symbol_of[coef] * angle
-            out.append(sp.Add(*[rest * sp.horner(g, c2, s2, c3, s3) for rest, g in
-                                sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))]))
+            out.append(
+                sp.Add(
+                    *[
+                        rest * sp.horner(g, c2, s2, c3, s3)
+                        for rest, g in sorted(groups.items(), key=lambda kv: sp.default_sort_key(kv[0]))
+                    ]
+                )
+            )
         rewritten[name] = out
     return constants, ks, rewritten
 
 
-HOISTED_DOC = '''
+HOISTED_DOC = """
 # The hot paths (the plant's integrator, the controller's law) use the forms below: every
 # parameter-only product folded into the constants ``k = hoisted_constants(p)``, computed once
 # per parameter set, and the rest a polynomial in cos/sin of q2, q3 (the joint angle q1 does not
 # enter M, C, G: the arm turns about the vertical). Same values as the functions above to rounding.
-'''
+"""
 
 
 def _hoisted_model(sp, q, qd, p, mass, cor, grav):
@@ -209,29 +211,63 @@ def _hoisted_functions(sp, q, qd, p, mass, cor, grav, hoisted=None) -> str:
     def body(exprs):
         """The shared subexpressions as assignment lines, and the expressions' code."""
         subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-        return [f"    {sym} = {sp.pycode(e, fully_qualified_modules=False)}" for sym, e in subs], \
-            [sp.pycode(e, fully_qualified_modules=False) for e in reduced]
+        return [f"    {sym} = {sp.pycode(e, fully_qualified_modules=False)}" for sym, e in subs], [
+            sp.pycode(e, fully_qualified_modules=False) for e in reduced
+        ]
 
     code, o = body(constants)
-    lines = [HOISTED_DOC, "", "def hoisted_constants(p):",
-             '    """The parameter-only constants of ``mass_matrix_and_bias_k`` and ``torque_k``',
-             '    (a tuple of float, SI units of their terms) from the 35-number vector ``p``."""',
-             f"    ({', '.join(PARAM_NAMES)}) = p"] + code + ["    return ("] + [f"        {e}," for e in o] + ["    )"]
+    lines = (
+        [
+            HOISTED_DOC,
+            "",
+            "def hoisted_constants(p):",
+            '    """The parameter-only constants of ``mass_matrix_and_bias_k`` and ``torque_k``',
+            '    (a tuple of float, SI units of their terms) from the 35-number vector ``p``."""',
+            f"    ({', '.join(PARAM_NAMES)}) = p",
+        ]
+        + code
+        + ["    return ("]
+        + [f"        {e}," for e in o]
+        + ["    )"]
+    )
     unpack_k = f"    ({', '.join(map(str, ks))},) = k"
     angles = ["    C2 = cos(q[1])", "    S2 = sin(q[1])", "    C3 = cos(q[2])", "    S3 = sin(q[2])"]
 
     code, o = body(rewritten["mb"])
-    lines += ["", "", "def mass_matrix_and_bias_k(q, qd, k, cos=cos, sin=sin):",
-              '    """``mass_matrix_and_bias`` from the constants ``k = hoisted_constants(p)``."""',
-              "    qd1, qd2, qd3 = qd", unpack_k] + angles + code
-    lines += ["    return (",
-              f"        (({o[0]}, {o[1]}, {o[2]}), ({o[1]}, {o[3]}, {o[4]}), ({o[2]}, {o[4]}, {o[5]})),",
-              f"        ({o[6]}, {o[7]}, {o[8]}),", "    )"]
+    lines += (
+        [
+            "",
+            "",
+            "def mass_matrix_and_bias_k(q, qd, k, cos=cos, sin=sin):",
+            '    """``mass_matrix_and_bias`` from the constants ``k = hoisted_constants(p)``."""',
+            "    qd1, qd2, qd3 = qd",
+            unpack_k,
+        ]
+        + angles
+        + code
+    )
+    lines += [
+        "    return (",
+        f"        (({o[0]}, {o[1]}, {o[2]}), ({o[1]}, {o[3]}, {o[4]}), ({o[2]}, {o[4]}, {o[5]})),",
+        f"        ({o[6]}, {o[7]}, {o[8]}),",
+        "    )",
+    ]
     code, o = body(rewritten["torque"])
-    lines += ["", "", "def torque_k(q, qd, w, a, k, cos=cos, sin=sin):",
-              '    """``M(q) a + C(q, qd) w + G(q)`` (N m) from the constants ``k = hoisted_constants(p)``',
-              '    (``a`` in rad/s^2, ``w`` in rad/s)."""',
-              "    qd1, qd2, qd3 = qd", "    w1, w2, w3 = w", "    dd1, dd2, dd3 = a", unpack_k] + angles + code
+    lines += (
+        [
+            "",
+            "",
+            "def torque_k(q, qd, w, a, k, cos=cos, sin=sin):",
+            '    """``M(q) a + C(q, qd) w + G(q)`` (N m) from the constants ``k = hoisted_constants(p)``',
+            '    (``a`` in rad/s^2, ``w`` in rad/s)."""',
+            "    qd1, qd2, qd3 = qd",
+            "    w1, w2, w3 = w",
+            "    dd1, dd2, dd3 = a",
+            unpack_k,
+        ]
+        + angles
+        + code
+    )
     lines.append(f"    return ({o[0]}, {o[1]}, {o[2]})")
     return "\n".join(lines) + "\n"
 
@@ -289,22 +325,37 @@ def generate_c() -> str:
     text += "\n/* k = the hoisted constants of the 35 parameters p (a1, a2, a3, d1, g, then per link m, c, I) */\n"
     text += "static void irb140_hoisted_constants(const double *p, double *k)\n{\n"
     used = set().union(*(e.free_symbols for _, e in subs), *(e.free_symbols for e in reduced))
-    text += "".join(f"    const double {name} = p[{i}];\n" for i, name in enumerate(names) if name in {str(s) for s in used})
+    text += "".join(
+        f"    const double {name} = p[{i}];\n" for i, name in enumerate(names) if name in {str(s) for s in used}
+    )
     text += "".join(f"    const double {sym} = {sp.ccode(e)};\n" for sym, e in subs)
     text += "".join(f"    k[{i}] = {sp.ccode(e)};\n" for i, e in enumerate(reduced))
     text += "}\n"
     text += "\n" + _c_function(
-        sp, ks, "irb140_mass_matrix_and_bias_k",
+        sp,
+        ks,
+        "irb140_mass_matrix_and_bias_k",
         "m = the upper triangle of M(q) row by row, (m11, m12, m13, m22, m23, m33) (kg m^2); "
         "b = C(q, qd) qd + G(q) (N m)",
         "const double *k, const double *q, const double *qd, double *m, double *b",
-        ["const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];"], rewritten["mb"],
-        [f"m[{i}]" for i in range(6)] + [f"b[{i}]" for i in range(3)])
+        ["const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];"],
+        rewritten["mb"],
+        [f"m[{i}]" for i in range(6)] + [f"b[{i}]" for i in range(3)],
+    )
     text += "\n" + _c_function(
-        sp, ks, "irb140_torque_k", "tau = M(q) a + C(q, qd) w + G(q) (N m)",
+        sp,
+        ks,
+        "irb140_torque_k",
+        "tau = M(q) a + C(q, qd) w + G(q) (N m)",
         "const double *k, const double *q, const double *qd, const double *w, const double *a, double *tau",
-        ["const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];", "const double w1 = w[0], w2 = w[1], w3 = w[2];",
-         "const double dd1 = a[0], dd2 = a[1], dd3 = a[2];"], rewritten["torque"], [f"tau[{i}]" for i in range(3)])
+        [
+            "const double qd1 = qd[0], qd2 = qd[1], qd3 = qd[2];",
+            "const double w1 = w[0], w2 = w[1], w3 = w[2];",
+            "const double dd1 = a[0], dd2 = a[1], dd3 = a[2];",
+        ],
+        rewritten["torque"],
+        [f"tau[{i}]" for i in range(3)],
+    )
     return text + "\n#endif /* IRB140_DYNAMICS_IMPLEMENTATION */\n\n#endif\n"
 
 

@@ -32,7 +32,6 @@ from irb140.tolerances import LIMIT_TOLERANCE
 Elbow = Literal["up", "down"]
 
 
-
 def dh_matrix(a: float, alpha: float, d: float, theta: float) -> np.ndarray:
     """Homogeneous DH transform ``Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)``.
 

@@ -50,9 +50,21 @@ COM_FROM_PREVIOUS: Mat3 = (
 #: Appendix A.3–A.5 as printed (kg m^2, about the centre of mass, frame i
 #: axes). Non-symmetric: see the module docstring.
 INERTIA_AS_PRINTED = (
-    ((0.51205253974, 0.00136134, 0.051305), (0.00136134, 0.46407468859, 0.0703356), (0.051305, -0.0627205, 0.55411384358)),
-    ((0.0948179, -0.00385971, 0.037932), (-0.00385971, 0.32860416324, -0.00108897), (0.037932, -0.00108897, 0.27746300488)),
-    ((0.50006091595, -0.00186325, 0.000934876), (-0.00186325, 0.0751527, -0.0152041), (0.000934876, -0.0152041, 0.51542475434)),
+    (
+        (0.51205253974, 0.00136134, 0.051305),
+        (0.00136134, 0.46407468859, 0.0703356),
+        (0.051305, -0.0627205, 0.55411384358),
+    ),
+    (
+        (0.0948179, -0.00385971, 0.037932),
+        (-0.00385971, 0.32860416324, -0.00108897),
+        (0.037932, -0.00108897, 0.27746300488),
+    ),
+    (
+        (0.50006091595, -0.00186325, 0.000934876),
+        (-0.00186325, 0.0751527, -0.0152041),
+        (0.000934876, -0.0152041, 0.51542475434),
+    ),
 )
 
 #: Section 3.2.4: gravity (m/s^2), along -z of frame 0.
@@ -146,9 +158,7 @@ class RobotParameters:
     theta_offset: Vec3 = DH_THETA_OFFSET
     masses: Vec3 = MASSES
     com: Mat3 = COM_FROM_PREVIOUS
-    inertia: tuple[Mat3, Mat3, Mat3] = field(
-        default_factory=lambda: tuple(symmetrised(t) for t in INERTIA_AS_PRINTED)
-    )
+    inertia: tuple[Mat3, Mat3, Mat3] = field(default_factory=lambda: tuple(symmetrised(t) for t in INERTIA_AS_PRINTED))
     gravity: float = GRAVITY
     coulomb: Vec3 = COULOMB
     viscous: Vec3 = VISCOUS
@@ -186,13 +196,15 @@ class RobotParameters:
     def _with_vector(self, vector: Sequence[float]) -> "RobotParameters":
         """A copy with the masses, centres of mass and inertias of a 35-parameter vector (the
         layout of :meth:`dynamic_vector`)."""
-        links = [vector[5 + 10 * i:15 + 10 * i] for i in range(3)]
+        links = [vector[5 + 10 * i : 15 + 10 * i] for i in range(3)]
         return replace(
             self,
             masses=tuple(float(link[0]) for link in links),
             com=tuple((float(link[1]), float(link[2]), float(link[3])) for link in links),
-            inertia=tuple(((link[4], link[5], link[6]), (link[5], link[7], link[8]), (link[6], link[8], link[9]))
-                          for link in links),
+            inertia=tuple(
+                ((link[4], link[5], link[6]), (link[5], link[7], link[8]), (link[6], link[8], link[9]))
+                for link in links
+            ),
         )
 
     def scaled(self, factor: float) -> "RobotParameters":
@@ -259,8 +271,9 @@ class RobotParameters:
             return self
         return self._with_vector(core.model_parameters(self._vector, 1.0, (1.0, 1.0, 1.0), mass))
 
-    def modified(self, inertia_scale: float = 1.0, mass_scale: Sequence[float] = (1.0, 1.0, 1.0),
-                 payload: float = 0.0) -> "RobotParameters":
+    def modified(
+        self, inertia_scale: float = 1.0, mass_scale: Sequence[float] = (1.0, 1.0, 1.0), payload: float = 0.0
+    ) -> "RobotParameters":
         """:meth:`scaled`, :meth:`link_scaled` and :meth:`with_payload` at once (one pass of the
         numeric core's, as a native plant unit makes its arm): every mass and inertia times
         ``inertia_scale``, each link's also times its ``mass_scale``, then the payload (kg) at the

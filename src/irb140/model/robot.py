@@ -82,15 +82,11 @@ class IRB140:
 
     def inverse_dynamics(self, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float]) -> np.ndarray:
         """Rigid-body torques ``M qdd + C qd + G`` (N m), no friction."""
-        return np.array(
-            dynamics.inverse_dynamics(self.params, _vec(q, "q"), _vec(qd, "qd"), _vec(qdd, "qdd"))
-        )
+        return np.array(dynamics.inverse_dynamics(self.params, _vec(q, "q"), _vec(qd, "qd"), _vec(qdd, "qdd")))
 
     def forward_dynamics(self, q: Sequence[float], qd: Sequence[float], tau: Sequence[float]) -> np.ndarray:
         """Accelerations ``M^-1 (tau - C qd - G)`` (rad/s^2), no friction."""
-        return np.array(
-            dynamics.forward_dynamics(self.params, _vec(q, "q"), _vec(qd, "qd"), _vec(tau, "tau"))
-        )
+        return np.array(dynamics.forward_dynamics(self.params, _vec(q, "q"), _vec(qd, "qd"), _vec(tau, "tau")))
 
     def friction(self, qd: Sequence[float]) -> np.ndarray:
         """Friction ``F_c sgn(qd) + beta qd`` (N m) at velocities ``qd`` (rad/s)."""

@@ -7,14 +7,13 @@ core's (``irb_joint_point``, the motion generator's own evaluation), one point o
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from irb140.errors import JointLimitError, KinematicsError, PathError, SingularityError
 from irb140.binding import core
+from irb140.errors import JointLimitError, KinematicsError, PathError, SingularityError
 from irb140.model.kinematics import (
     LIMIT_TOLERANCE,
     Elbow,

@@ -63,8 +63,6 @@ def _range(s_range: Sequence[float], name: str = "s_range") -> tuple[float, floa
     return lo, hi
 
 
-
-
 def _unit(v: Vec3, name: str) -> Vec3:
     norm = _norm(v)
     if norm < MIN_DIRECTION_NORM:
@@ -80,7 +78,9 @@ def _in_plane(u: Vec3, n: Vec3, name: str) -> Vec3:
     along = _dot(u, n)
     w = (u[0] - along * n[0], u[1] - along * n[1], u[2] - along * n[2])
     if _norm(w) < MIN_DIRECTION_SINE * norm:
-        raise PathError(f"{name} {list(u)!r} is (nearly) parallel to normal {list(n)!r}; it must lie in the circle's plane")
+        raise PathError(
+            f"{name} {list(u)!r} is (nearly) parallel to normal {list(n)!r}; it must lie in the circle's plane"
+        )
     return _unit(w, name)
 
 
@@ -260,6 +260,7 @@ def circle_through(first: Sequence[float], via: Sequence[float], last: Sequence[
     end = end % (2.0 * math.pi)
     return CircleArc(arc.center, radius, arc.normal, arc.zero_direction, (0.0, end))
 
+
 @dataclass(frozen=True)
 class Line:
     """Straight line from ``start`` (at ``s_range[0]``) to ``end`` (at ``s_range[1]``).
@@ -343,14 +344,21 @@ def distance_to_batch(path: Path, s_lo: float, s_hi: float, points) -> np.ndarra
     s = np.clip(path.project_batch(points, near=0.5 * (s_lo + s_hi)), s_lo, s_hi)
     return np.linalg.norm(path.derivatives_batch(s)[0] - points, axis=1)
 
+
 #: Thesis path presets (Section 4.3), exactly the thesis's path coordinates.
 PRESETS: dict[str, Path] = {
     "hc": CircleArc(
-        center=(0.65, 0.0, 0.3), radius=0.2, normal=(0.0, 0.0, 1.0), zero_direction=(1.0, 0.0, 0.0),
+        center=(0.65, 0.0, 0.3),
+        radius=0.2,
+        normal=(0.0, 0.0, 1.0),
+        zero_direction=(1.0, 0.0, 0.0),
         s_range=(-math.pi, math.pi),
     ),
     "vc": CircleArc(
-        center=(0.45, 0.0, 0.5), radius=0.2, normal=(-1.0, 0.0, 0.0), zero_direction=(0.0, 0.0, 1.0),
+        center=(0.45, 0.0, 0.5),
+        radius=0.2,
+        normal=(-1.0, 0.0, 0.0),
+        zero_direction=(0.0, 0.0, 1.0),
         s_range=(-math.pi, math.pi),
     ),
     "sl": Line(start=(0.45, 0.0, 0.3), end=(0.65, 0.0, 0.3), s_range=(0.45, 0.65)),

@@ -27,7 +27,6 @@ from irb140.path.paths import CircleArc, Line, Path, distance_to_batch
 from irb140.tolerances import SMOOTH_ANGLE
 
 
-
 def unit_tangent(path: Path, s: float) -> np.ndarray:
     """Unit tangent ``p'(s) / |p'(s)|`` of a path."""
     _, dp, _ = path.derivatives(s)
@@ -179,7 +178,9 @@ def _corner(a: Path, a_range, b: Path, b_range) -> tuple[_Corner, float]:
     ta, tb = unit_tangent(a, a_range[1]), unit_tangent(b, b_range[0])
     angle = corner_angle(a, a_range[1], b, b_range[0])
     if angle < SMOOTH_ANGLE:
-        raise PathError(f"the connection is already smooth (corner angle {math.degrees(angle):.3g} deg): no transition needed")
+        raise PathError(
+            f"the connection is already smooth (corner angle {math.degrees(angle):.3g} deg): no transition needed"
+        )
     if angle > math.pi - 1e-6:
         raise PathError("the path reverses at the connection (corner angle 180 deg): a tangent arc cannot round it")
     k = np.cross(ta, tb)
@@ -229,7 +230,9 @@ def largest_radius(a: Path, a_range: tuple[float, float], b: Path, b_range: tupl
     return lo
 
 
-def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[float, float], radius: float) -> Transition:
+def round_corner(
+    a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[float, float], radius: float
+) -> Transition:
     """Transition arc of ``radius`` between the end of ``a`` and the start of ``b``.
 
     Parameters
@@ -258,10 +261,13 @@ def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[
     if fit is None:
         largest = largest_radius(a, a_range, b, b_range)
         if largest <= 0.0:
-            raise PathError(f"transition radius {radius:g} m: no arc of any radius fits this corner inside "
-                            "both segments' ranges")
-        raise PathError(f"transition radius {radius:g} m is too large for this corner: a radius must be below "
-                        f"{largest:.6g} m to fit both segments' ranges")
+            raise PathError(
+                f"transition radius {radius:g} m: no arc of any radius fits this corner inside both segments' ranges"
+            )
+        raise PathError(
+            f"transition radius {radius:g} m is too large for this corner: a radius must be below "
+            f"{largest:.6g} m to fit both segments' ranges"
+        )
     sa, sb, c = fit
     k = corner.k
     centre = corner.lift(c)
@@ -271,16 +277,29 @@ def round_corner(a: Path, a_range: tuple[float, float], b: Path, b_range: tuple[
     if turn <= 0.0:  # the fillet turns about k, as the corner does
         turn += 2.0 * math.pi
     arc = CircleArc(
-        center=tuple(centre), radius=radius, normal=tuple(k), zero_direction=tuple(start_dir),
+        center=tuple(centre),
+        radius=radius,
+        normal=tuple(k),
+        zero_direction=tuple(start_dir),
         s_range=(0.0, turn),
     )
     # Hausdorff distance between the rounded and the original corner: from the arc to the
     # original path, and from the cut-away pieces of the original path to the arc.
     on_arc = arc.derivatives_batch(np.linspace(0.0, turn, 201))[0]
-    to_original = float(np.max(np.minimum(distance_to_batch(a, a_range[0], a_range[1], on_arc),
-                                          distance_to_batch(b, b_range[0], b_range[1], on_arc))))
-    cut = np.vstack([a.derivatives_batch(np.linspace(sa, a_range[1], 201))[0],
-                     b.derivatives_batch(np.linspace(b_range[0], sb, 201))[0]])
+    to_original = float(
+        np.max(
+            np.minimum(
+                distance_to_batch(a, a_range[0], a_range[1], on_arc),
+                distance_to_batch(b, b_range[0], b_range[1], on_arc),
+            )
+        )
+    )
+    cut = np.vstack(
+        [
+            a.derivatives_batch(np.linspace(sa, a_range[1], 201))[0],
+            b.derivatives_batch(np.linspace(b_range[0], sb, 201))[0],
+        ]
+    )
     to_rounded = float(np.max(distance_to_batch(arc, 0.0, turn, cut)))
     deviation = max(to_original, to_rounded)
     return Transition(arc=arc, s_a=sa, s_b=sb, corner_angle=angle, max_deviation=float(deviation))

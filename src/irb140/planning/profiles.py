@@ -22,8 +22,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator, PPoly
 from scipy.optimize import minimize_scalar
 
-from irb140.errors import ProfileError
 from irb140.binding import core
+from irb140.errors import ProfileError
 from irb140.path.joint_path import JointPath
 
 Interpolant = Literal["natural", "not-a-knot", "pchip"]
@@ -91,8 +91,11 @@ class PiecewiseProfile:
         object.__setattr__(self, "_dpoly", poly.derivative())
         object.__setattr__(self, "_knots", [float(x) for x in poly.x])
         # The knots and scipy's coefficients (one row per piece), packed for the core.
-        object.__setattr__(self, "core_profile", core.spline_profile(np.ascontiguousarray(poly.x, dtype=float),
-                                                                     np.ascontiguousarray(poly.c.T, dtype=float)))
+        object.__setattr__(
+            self,
+            "core_profile",
+            core.spline_profile(np.ascontiguousarray(poly.x, dtype=float), np.ascontiguousarray(poly.c.T, dtype=float)),
+        )
 
     @property
     def label(self) -> str:

@@ -23,11 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from irb140.control.motion import SegmentTrajectory, end_of_motion
 from irb140.errors import IRB140Error
 from irb140.model.kinematics import fk_batch, ik_batch
-from irb140.control.motion import SegmentTrajectory, end_of_motion
-from irb140.path.paths import distance_to, distance_to_batch
 from irb140.model.parameters import RobotParameters
+from irb140.path.paths import distance_to, distance_to_batch
 from irb140.planning.plans import Plan
 from irb140.planning.profiles import planned_period
 
@@ -54,8 +54,9 @@ TRACKING_THRESHOLD = 0.01
 LIMIT_TOLERANCE = 1.05
 
 
-def run_status(error: str, limit_joint: int, reached_end: bool, tracking_failed: bool,
-               limits_exceeded: bool = False) -> Status:
+def run_status(
+    error: str, limit_joint: int, reached_end: bool, tracking_failed: bool, limits_exceeded: bool = False
+) -> Status:
     """The status of a run from what stopped it.
 
     Parameters
@@ -123,12 +124,15 @@ class LimitExcess:
 
     def __str__(self) -> str:
         unit = "rad/s" if self.quantity == "joint speed" else "N m"
-        return (f"joint {self.joint}'s {self.quantity} reached {self.peak:.4g} {unit}, {self.ratio:.3f} times its "
-                f"limit {self.limit:.4g} {unit}, at t = {self.time:.3f} s")
+        return (
+            f"joint {self.joint}'s {self.quantity} reached {self.peak:.4g} {unit}, {self.ratio:.3f} times its "
+            f"limit {self.limit:.4g} {unit}, at t = {self.time:.3f} s"
+        )
 
 
-def as_planned(status: Status, excess: "LimitExcess | None", planned_ratio: float,
-               tolerance: float = LIMIT_TOLERANCE) -> bool:
+def as_planned(
+    status: Status, excess: "LimitExcess | None", planned_ratio: float, tolerance: float = LIMIT_TOLERANCE
+) -> bool:
     """The run did what its plan asked: it completed, or its only fault is a joint speed beyond its
     limit that the plan itself asks for (``planned_ratio``, the plan's largest ``h(s) / sd_max(s)``,
     above ``tolerance``; the run at most ``tolerance`` times that).
@@ -138,12 +142,24 @@ def as_planned(status: Status, excess: "LimitExcess | None", planned_ratio: floa
     """
     if status is Status.COMPLETED:
         return True
-    return (status is Status.LIMITS_EXCEEDED and excess is not None and excess.quantity == "joint speed"
-            and planned_ratio > tolerance and excess.ratio <= tolerance * planned_ratio)
+    return (
+        status is Status.LIMITS_EXCEEDED
+        and excess is not None
+        and excess.quantity == "joint speed"
+        and planned_ratio > tolerance
+        and excess.ratio <= tolerance * planned_ratio
+    )
 
 
-def limit_excess(time: np.ndarray, qd: np.ndarray, qd_max, tau: np.ndarray | None = None, tau_max=None,
-                 qd_ref: np.ndarray | None = None, tolerance: float = LIMIT_TOLERANCE) -> LimitExcess | None:
+def limit_excess(
+    time: np.ndarray,
+    qd: np.ndarray,
+    qd_max,
+    tau: np.ndarray | None = None,
+    tau_max=None,
+    qd_ref: np.ndarray | None = None,
+    tolerance: float = LIMIT_TOLERANCE,
+) -> LimitExcess | None:
     """The largest excess of a joint's speed or a commanded torque over ``tolerance`` times its
     limit, or None.
 
@@ -409,12 +425,17 @@ def metrics(trace: Trace, plan: Plan, params: RobotParameters | None = None) -> 
         last = plan.segments[-1]
         # The end as the generator judges it (motion.end_of_motion), reached by the arm and, with
         # a phase window, by the reference's time law: the later of the two crossings.
-        end = end_of_motion(SegmentTrajectory(last.joint_path, last.segment.profile,
-                                              last.segment.s_start, last.segment.s_end))
+        end = end_of_motion(
+            SegmentTrajectory(last.joint_path, last.segment.profile, last.segment.s_start, last.segment.s_end)
+        )
         period = _first_crossing(t, s, seg, k, end)
         if trace.s_ref is not None:
-            period = max(period, _time_law_arrival(t, np.asarray(trace.s_ref, dtype=float), seg, k,
-                                                   last.segment.s_end, last.segment.profile))
+            period = max(
+                period,
+                _time_law_arrival(
+                    t, np.asarray(trace.s_ref, dtype=float), seg, k, last.segment.s_end, last.segment.profile
+                ),
+            )
     starts[n_seg] = period
     seg_periods = tuple(starts[i + 1] - starts[i] for i in range(n_seg))
     deviation = deviation_from_original(plan, segment, tool)

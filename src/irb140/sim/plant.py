@@ -96,8 +96,17 @@ class PlantConfig:
         """The configuration as the numeric core's plant reads it (made once)."""
         p = self.params
         tau_max = (0.0, 0.0, 0.0) if self.tau_max is None else tuple(float(v) for v in self.tau_max)
-        return core.plant_config(p.hoisted_bytes(), p.coulomb, p.viscous, p.q_min, p.q_max, tau_max,
-                                 bool(self.friction), bool(self.joint_limits), int(self.substeps))
+        return core.plant_config(
+            p.hoisted_bytes(),
+            p.coulomb,
+            p.viscous,
+            p.q_min,
+            p.q_max,
+            tau_max,
+            bool(self.friction),
+            bool(self.joint_limits),
+            int(self.substeps),
+        )
 
 
 @dataclass(frozen=True)
@@ -204,7 +213,9 @@ def initial_state(config: PlantConfig, q0: Sequence[float], qd0: Sequence[float]
         lo, hi = config.params.q_min, config.params.q_max
         for i in range(3):
             if not lo[i] <= q[i] <= hi[i]:
-                raise IRB140Error(f"initial q{i + 1} = {q[i]!r} rad lies outside the joint limits [{lo[i]}, {hi[i]}] rad")
+                raise IRB140Error(
+                    f"initial q{i + 1} = {q[i]!r} rad lies outside the joint limits [{lo[i]}, {hi[i]}] rad"
+                )
     modes = tuple(1 if v > 0 else (-1 if v < 0 else 0) for v in qd) if config.friction else (1, 1, 1)
     return PlantState(q, qd, modes)  # type: ignore[arg-type]
 
@@ -235,7 +246,8 @@ def step(config: PlantConfig, state: PlantState, tau: Sequence[float], dt: float
     """
     try:
         q, qd, modes, stops, limit_hit = core.plant_step(
-            config.core_config, (state.q, state.qd, state.modes, state.stops, state.limit_hit), tau, dt)
+            config.core_config, (state.q, state.qd, state.modes, state.stops, state.limit_hit), tau, dt
+        )
     except core.CoreError as err:
         raise_typed(err)
     return PlantState(q, qd, modes, stops, limit_hit)

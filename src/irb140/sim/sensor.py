@@ -69,13 +69,19 @@ class SensorConfig:
     def __post_init__(self) -> None:
         for name in ("resolution", "noise_q", "noise_qd"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value >= 0.0):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not (math.isfinite(value) and value >= 0.0)
+            ):
                 raise IRB140Error(f"sensor {name} = {value!r}: must be a finite, non-negative number")
         if self.velocity not in VELOCITY_SOURCES:
             raise IRB140Error(f"sensor velocity = {self.velocity!r}: must be one of {', '.join(VELOCITY_SOURCES)}")
         d = self.delay_steps
         if isinstance(d, bool) or not isinstance(d, int) or not 0 <= d <= MAX_DELAY_STEPS:
-            raise IRB140Error(f"sensor delay_steps = {d!r}: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}")
+            raise IRB140Error(
+                f"sensor delay_steps = {d!r}: must be a whole number of steps from 0 to {MAX_DELAY_STEPS}"
+            )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or not 0 <= self.seed < 2**64:
             raise IRB140Error(f"sensor seed = {self.seed!r}: must be an integer from 0 to 2^64 - 1")
 
@@ -83,7 +89,9 @@ class SensorConfig:
     def is_ideal(self) -> bool:
         """True when the measurement equals the true state."""
         return (
-            self.resolution == 0.0 and self.noise_q == 0.0 and self.delay_steps == 0
+            self.resolution == 0.0
+            and self.noise_q == 0.0
+            and self.delay_steps == 0
             and (self.velocity == "measured" and self.noise_qd == 0.0)
         )
 
@@ -115,8 +123,14 @@ class Sensor:
             raise IRB140Error(f"sensor sample time must be positive, got {dt!r}")
         self.config = config
         self.dt = float(dt)
-        self._core = core.sensor_config(config.resolution, config.noise_q, config.noise_qd, config.seed,
-                                        config.velocity == "differenced", config.delay_steps)
+        self._core = core.sensor_config(
+            config.resolution,
+            config.noise_q,
+            config.noise_qd,
+            config.seed,
+            config.velocity == "differenced",
+            config.delay_steps,
+        )
         self._memory = core.sensor_start(self._core)
 
     @property

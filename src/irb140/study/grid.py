@@ -78,9 +78,18 @@ def format_value(value) -> str:
 #: Units of the scenario keys a study varies, by the key's last name (path velocities and
 #: coordinates depend on the path: "rad or m").
 KEY_UNITS = {
-    "radius": "m", "speed": "m/s", "qd_max": "rad/s", "qdd_max": "rad/s^2", "tau_max": "N m",
-    "margin": "fraction of the limits", "start": "path units/s", "end": "path units/s",
-    "intervals": "intervals", "center": "m", "normal": "", "zero_direction": "",
+    "radius": "m",
+    "speed": "m/s",
+    "qd_max": "rad/s",
+    "qdd_max": "rad/s^2",
+    "tau_max": "N m",
+    "margin": "fraction of the limits",
+    "start": "path units/s",
+    "end": "path units/s",
+    "intervals": "intervals",
+    "center": "m",
+    "normal": "",
+    "zero_direction": "",
 }
 
 
@@ -94,7 +103,7 @@ def unit_of(key: str) -> str:
     names = [step for step in steps if isinstance(step, str)]
     last = names[-1] if names else ""
     if last == "points":
-        tail = [step for step in steps[steps.index("points") + 1:] if isinstance(step, int)]
+        tail = [step for step in steps[steps.index("points") + 1 :] if isinstance(step, int)]
         if len(tail) == 2:
             return "rad/s or m/s" if tail[1] == 1 else "rad or m"
         return ""

@@ -89,9 +89,14 @@ def _client(scheduler: str | None, workers: int | None):
     try:
         # No dashboard, and the scheduler's HTTP server (which it starts anyway) on a free port of
         # the loopback interface: two studies at once would otherwise both ask for port 8787.
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-                               silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+            silence_logs=logging.ERROR,
+        )
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
@@ -158,8 +163,10 @@ def run_cases(
             odd = {w: a for w, a in answers.items() if expect is not None and a != expect}
             if odd:
                 worker, answer = next(iter(odd.items()))
-                raise StudyError(f"worker {worker} runs another irb140 (library digest {str(answer)[:12]}, this "
-                                 f"client's {str(expect)[:12]}): install the same version on every worker")
+                raise StudyError(
+                    f"worker {worker} runs another irb140 (library digest {str(answer)[:12]}, this "
+                    f"client's {str(expect)[:12]}): install the same version on every worker"
+                )
         start = time.perf_counter()
         keys = [f"{study_key}-{i}-{os.getpid()}-{int(start * 1e3)}" for i, _ in cases]
         futures = client.map(fn, [p for _, p in cases], key=keys, pure=False)
@@ -179,8 +186,12 @@ def run_cases(
                     outcome.lost[index] = f"{type(err).__name__}: {err}"
                     break
                 except Exception as err:  # noqa: BLE001 - the case raised: a failed result
-                    result = {"failed": True, "completed": False, "status": "error",
-                              "message": f"{type(err).__name__}: {err}"}
+                    result = {
+                        "failed": True,
+                        "completed": False,
+                        "status": "error",
+                        "message": f"{type(err).__name__}: {err}",
+                    }
                 on_result(index, result)
                 pending.discard(index)
                 outcome.finished += 1

@@ -16,8 +16,13 @@ def percentiles(values: Sequence[float]) -> dict:
     finite = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
     if not finite.size:
         return {"p50": None, "p95": None, "max": None, "min": None, "count": 0}
-    return {"p50": float(np.percentile(finite, 50)), "p95": float(np.percentile(finite, 95)),
-            "max": float(finite.max()), "min": float(finite.min()), "count": int(finite.size)}
+    return {
+        "p50": float(np.percentile(finite, 50)),
+        "p95": float(np.percentile(finite, 95)),
+        "max": float(finite.max()),
+        "min": float(finite.min()),
+        "count": int(finite.size),
+    }
 
 
 def success_rate(completed: Sequence[bool]) -> float | None:
@@ -27,6 +32,7 @@ def success_rate(completed: Sequence[bool]) -> float | None:
 
 def worst(rows: Sequence[dict], key: str, count: int = 5) -> list[dict]:
     """The rows that failed first (by index), then the largest ``key``; at most ``count``."""
+
     def rank(row):
         value = row.get(key)
         bad = value is None or not math.isfinite(value)

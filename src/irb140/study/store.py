@@ -55,8 +55,15 @@ class ResultStore:
         A folder that holds another study, or a study when neither ``resume`` nor ``restart``.
     """
 
-    def __init__(self, folder: pathlib.Path, kind: str, description: dict, columns: list[str],
-                 resume: bool = False, restart: bool = False):
+    def __init__(
+        self,
+        folder: pathlib.Path,
+        kind: str,
+        description: dict,
+        columns: list[str],
+        resume: bool = False,
+        restart: bool = False,
+    ):
         self.folder = pathlib.Path(folder)
         self.kind = kind
         self.columns = list(columns)
@@ -71,13 +78,17 @@ class ResultStore:
             old = json.loads(self.meta_path.read_text())
             for key in sorted(set(old) | set(meta)):
                 if old.get(key) != meta.get(key):
-                    raise StudyError(f"--resume: the study in {self.folder} differs in {key!r} "
-                                     f"({_short(old.get(key))} there, {_short(meta.get(key))} now)")
+                    raise StudyError(
+                        f"--resume: the study in {self.folder} differs in {key!r} "
+                        f"({_short(old.get(key))} there, {_short(meta.get(key))} now)"
+                    )
             self.done = self._read()
         elif existing and not restart:
             count = len(self._read()) if self.csv_path.exists() else 0
-            raise StudyError(f"--out {self.folder}: holds a study ({count} cases done); "
-                             "give --resume to complete it or --restart to discard it")
+            raise StudyError(
+                f"--out {self.folder}: holds a study ({count} cases done); "
+                "give --resume to complete it or --restart to discard it"
+            )
         else:
             self.csv_path.unlink(missing_ok=True)
             (self.folder / f"{kind}.parquet").unlink(missing_ok=True)

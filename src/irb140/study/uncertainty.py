@@ -148,8 +148,12 @@ class Sample:
         out += [("plant", f"coulomb{i + 1}", repr(v)) for i, v in enumerate(self.coulomb)]
         out += [("plant", f"viscous{i + 1}", repr(v)) for i, v in enumerate(self.viscous)]
         if self.sensed:
-            out += [("sensor", "resolution", repr(self.resolution)), ("sensor", "noise_q", repr(self.noise_q)),
-                    ("sensor", "noise_qd", repr(self.noise_qd)), ("sensor", "seed", str(self.sensor_seed))]
+            out += [
+                ("sensor", "resolution", repr(self.resolution)),
+                ("sensor", "noise_q", repr(self.noise_q)),
+                ("sensor", "noise_qd", repr(self.noise_qd)),
+                ("sensor", "seed", str(self.sensor_seed)),
+            ]
         return tuple(out)
 
     def as_row(self) -> dict:
@@ -158,8 +162,12 @@ class Sample:
         row |= {f"mass_scale{i + 1}": v for i, v in enumerate(self.mass_scale)}
         row |= {f"coulomb{i + 1}_Nm": v for i, v in enumerate(self.coulomb)}
         row |= {f"viscous{i + 1}_Nms": v for i, v in enumerate(self.viscous)}
-        row |= {"noise_q_rad": self.noise_q, "noise_qd_rad_s": self.noise_qd, "resolution_rad": self.resolution,
-                "sensor_seed": self.sensor_seed}
+        row |= {
+            "noise_q_rad": self.noise_q,
+            "noise_qd_rad_s": self.noise_qd,
+            "resolution_rad": self.resolution,
+            "sensor_seed": self.sensor_seed,
+        }
         return row
 
 
@@ -181,8 +189,18 @@ def draw(uncertainty: Uncertainty, seed: int, index: int) -> Sample:
     noise_qd = uniform("noise_qd")
     resolution = uniform("resolution")
     sensor_seed = int(rng.integers(0, 2**31 - 1))
-    return Sample(index, payload, mass, inertia, coulomb, viscous, noise_q, noise_qd, resolution,  # type: ignore[arg-type]
-                  sensor_seed)
+    return Sample(
+        index,
+        payload,
+        mass,
+        inertia,
+        coulomb,
+        viscous,
+        noise_q,
+        noise_qd,
+        resolution,  # type: ignore[arg-type]
+        sensor_seed,
+    )
 
 
 def draw_all(uncertainty: Uncertainty, seed: int, samples: int) -> list[Sample]:

@@ -25,8 +25,9 @@ STOP = ("trajectory", "done")
 ORDER = ["trajectory", "controller", "plant"]
 
 
-def host_system(system: dict, work: pathlib.Path, order: list[str], record: list[tuple[str, str]],
-                stop: tuple[str, str] | None) -> pathlib.Path:
+def host_system(
+    system: dict, work: pathlib.Path, order: list[str], record: list[tuple[str, str]], stop: tuple[str, str] | None
+) -> pathlib.Path:
     """The C host's system file for one of our system descriptions (FMUs extracted into ``work``)."""
     lines, descriptions = [], {}
     for unit in system["units"]:
@@ -44,8 +45,12 @@ def host_system(system: dict, work: pathlib.Path, order: list[str], record: list
                 lines.append(f"string {unit['name']} {variables['scenario_file'].vr} {file}")
                 continue
             var = variables[name]
-            convert = {"Real": lambda v: repr(float(v)), "Integer": lambda v: str(int(v)),
-                       "Boolean": lambda v: str(int(bool(v))), "String": str}[var.type]
+            convert = {
+                "Real": lambda v: repr(float(v)),
+                "Integer": lambda v: str(int(v)),
+                "Boolean": lambda v: str(int(bool(v))),
+                "String": str,
+            }[var.type]
             lines.append(f"{var.type.lower()} {unit['name']} {var.vr} {convert(value)}")
     for conn in system["connections"]:
         (su, sv), (du, dv) = (side.strip().split(".") for side in conn.split("->"))

@@ -40,9 +40,7 @@ def run(*args: str) -> Completed:
 
 def run_subprocess(*args: str) -> subprocess.CompletedProcess:
     """Run ``python -m irb140.cli.main ARGS`` in a new process (a few tests keep the real boundary)."""
-    return subprocess.run(
-        [sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, timeout=300
-    )
+    return subprocess.run([sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, timeout=300)
 
 
 def assert_one_line_error(proc: Completed | subprocess.CompletedProcess, *needles: str) -> None:
@@ -77,8 +75,12 @@ intervals = {n}
     scenario.write_text(text.format(n=200))
     for command in ("plan", "simulate"):
         extra = ("--out", str(tmp_path / "out")) if command == "simulate" else ()
-        assert_one_line_error(run(command, str(scenario), *extra), "segments[0].profile", "never reaches its end",
-                              "plan on more intervals")
+        assert_one_line_error(
+            run(command, str(scenario), *extra),
+            "segments[0].profile",
+            "never reaches its end",
+            "plan on more intervals",
+        )
     scenario.write_text(text.format(n=400))
     proc = run("plan", str(scenario), "--json")
     assert proc.returncode == 0, proc.stderr
@@ -107,9 +109,18 @@ def test_plan_optimal_reports_binding_limits_and_compares_with_the_spline(tmp_pa
     assert seg["method"] == "optimal" and seg["intervals"] == 200 and 0.0 < seg["compute_time_s"] < 1.0
     names = {run_["constraint"] for run_ in seg["binding"]}
     assert {"acceleration 1", "acceleration 3", "velocity 3"} <= names  # accelerate, ride joint 3, brake
-    assert seg["binding"][0]["s_from"] == pytest.approx(-3.14159265) and seg["binding"][-1]["s_to"] == pytest.approx(3.14159265)
+    assert seg["binding"][0]["s_from"] == pytest.approx(-3.14159265) and seg["binding"][-1]["s_to"] == pytest.approx(
+        3.14159265
+    )
     assert png.stat().st_size > 10_000
-    bad = run("plan", str(optimal / "hc-s.toml"), "--plot", str(png), "--compare", str(THESIS / "chapter6" / "hc-sl-zero.toml"))
+    bad = run(
+        "plan",
+        str(optimal / "hc-s.toml"),
+        "--plot",
+        str(png),
+        "--compare",
+        str(THESIS / "chapter6" / "hc-sl-zero.toml"),
+    )
     assert_one_line_error(bad, "--compare", "has 2 segments")
     assert bad.stdout == ""  # nothing printed before the error
 
@@ -119,7 +130,9 @@ def test_plan_infeasible_optimal_start_is_one_line_naming_the_largest_value(tmp_
     bad = tmp_path / "bad.toml"
     bad.write_text(text)
     proc = run("plan", str(bad))
-    assert_one_line_error(proc, "segments[0].profile", "start velocity 9 is infeasible", "largest value that can still be braked is 4.910")
+    assert_one_line_error(
+        proc, "segments[0].profile", "start velocity 9 is infeasible", "largest value that can still be braked is 4.910"
+    )
 
 
 def test_plan_table_is_readable():
@@ -225,7 +238,8 @@ def test_strict_exits_1_when_a_bound_is_exceeded():
     assert strict.returncode == 1
     assert json.loads(strict.stdout)["feasible"] is False  # the results are printed all the same
     assert strict.stderr.strip().splitlines() == [
-        "irb140 plan: --strict: segment 0 exceeds joint 3's velocity bound by 8.54% at s = -2.11537"]
+        "irb140 plan: --strict: segment 0 exceeds joint 3's velocity bound by 8.54% at s = -2.11537"
+    ]
     assert run("plan", str(THESIS / "sl-s.toml"), "--strict").returncode == 0
 
 
@@ -270,14 +284,21 @@ def test_strict_exits_1_when_an_optimal_profile_exceeds_a_limit_between_its_grid
     assert proc.returncode == 1, proc.stderr
     seg = json.loads(proc.stdout)["segments"][0]
     assert seg["worst_limit_ratio"] > 1.0 and seg["feasible"] is False
-    assert proc.stderr.strip().splitlines()[-1].startswith("irb140 plan: --strict: segment 0's optimal profile exceeds a limit by")
+    assert (
+        proc.stderr.strip()
+        .splitlines()[-1]
+        .startswith("irb140 plan: --strict: segment 0's optimal profile exceeds a limit by")
+    )
 
 
 def test_a_reader_closing_the_pipe_stops_the_command_quietly():
     """`irb140 plan ... | head -0`: no traceback when the reader has gone before the command
     writes (it plans for a second first), and the shell's exit code for it (128 + SIGPIPE)."""
-    proc = subprocess.Popen([sys.executable, "-m", "irb140.cli.main", "plan", str(THESIS / "hc-f.toml")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "irb140.cli.main", "plan", str(THESIS / "hc-f.toml")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     proc.stdout.close()  # the reader leaves at once
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141

@@ -9,13 +9,23 @@ import pytest
 
 from .test_commands import THESIS, assert_one_line_error, run, run_subprocess
 
-SIM_KEYS = {"period_s", "max_joint_error_rad", "max_task_error_m", "segments", "sim_time_s", "wall_time_s",
-            "steps", "completed"}
+SIM_KEYS = {
+    "period_s",
+    "max_joint_error_rad",
+    "max_task_error_m",
+    "segments",
+    "sim_time_s",
+    "wall_time_s",
+    "steps",
+    "completed",
+}
 
 
 def test_simulate_writes_results_figures_and_json(fmu_dir, tmp_path):
     # The one closed-loop command run as a separate process, as a user's shell runs it.
-    proc = run_subprocess("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir), "--json")
+    proc = run_subprocess(
+        "simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir), "--json"
+    )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert SIM_KEYS <= set(out) and out["completed"] and out["reached_end"]
@@ -34,16 +44,34 @@ def test_simulate_engines_write_identical_results(fmu_dir, tmp_path):
     outs = []
     for engine in ("fmu", "direct"):
         d = tmp_path / engine
-        proc = run("simulate", str(THESIS / "sl-r.toml"), "--out", str(d), "--fmu-dir", str(fmu_dir),
-                   "--engine", engine, "--no-plots")
+        proc = run(
+            "simulate",
+            str(THESIS / "sl-r.toml"),
+            "--out",
+            str(d),
+            "--fmu-dir",
+            str(fmu_dir),
+            "--engine",
+            engine,
+            "--no-plots",
+        )
         assert proc.returncode == 0, proc.stderr
         outs.append((d / "results.csv").read_text())
     assert outs[0] == outs[1]
 
 
 def test_diverging_simulation_keeps_its_samples_and_exits_3(fmu_dir, tmp_path):
-    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir),
-               "--gain-scale", "30", "--json")
+    proc = run(
+        "simulate",
+        str(THESIS / "sl-s.toml"),
+        "--out",
+        str(tmp_path),
+        "--fmu-dir",
+        str(fmu_dir),
+        "--gain-scale",
+        "30",
+        "--json",
+    )
     assert proc.returncode == 3
     out = json.loads(proc.stdout)
     assert not out["completed"] and "diverged at t = " in out["message"]
@@ -80,8 +108,11 @@ def test_gains_command_reports_the_spectral_radii_along_the_path():
     out = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--json", "--samples", "21").stdout)
     assert out["design_max_abs_pole"] < 0.9 and out["max_spectral_radius"] <= 0.9
     assert out["loop_delay_steps"] == 0 and 0.9 < out["max_spectral_radius_one_sample_more"] < 0.97
-    jacobi = json.loads(run("gains", str(THESIS / "hc-s.toml"), "--timing", "jacobi", "--delay-steps", "2",
-                            "--samples", "21", "--json").stdout)
+    jacobi = json.loads(
+        run(
+            "gains", str(THESIS / "hc-s.toml"), "--timing", "jacobi", "--delay-steps", "2", "--samples", "21", "--json"
+        ).stdout
+    )
     assert jacobi["loop_delay_steps"] == 3 and jacobi["unit_parameters"]["delay_steps"] == 2
     assert jacobi["max_spectral_radius"] < 0.97 and jacobi["max_spectral_radius_one_sample_more"] < 0.97
     assert jacobi["gains"]["wp_per_s2"][0] < out["gains"]["wp_per_s2"][0]  # slowed for its longer delay
@@ -171,7 +202,9 @@ def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
             # (3.9x on vc-s with the jerk planner that rides its limit closer, issue 29, 4.4x before;
             # 7.9x on hc-s, 18x on sl-s with the delay-tolerant gains; the faster gains before them
             # amplified the bang-bang jumps more)
-            assert soft["peak_torque_rate_off_reversals_Nm_s"] * 3.5 <= bang["peak_torque_rate_off_reversals_Nm_s"], name
+            assert soft["peak_torque_rate_off_reversals_Nm_s"] * 3.5 <= bang["peak_torque_rate_off_reversals_Nm_s"], (
+                name
+            )
     assert (tmp_path / "smooth" / "hc-s" / "plan.png").stat().st_size > 10_000
     for name, r in opt.items():
         assert r["worst_ratio_100x"] <= 1.0 + 1e-6, name  # every limit holds between the gridpoints too
@@ -225,8 +258,19 @@ def test_reproduce_prints_plain_tables_not_markdown(fmu_dir):
 
 
 def test_simulate_animate_writes_the_gif_and_names_it_in_the_summary(fmu_dir, tmp_path):
-    proc = run("simulate", str(THESIS / "sl-s.toml"), "--out", str(tmp_path), "--fmu-dir", str(fmu_dir),
-               "--engine", "direct", "--no-plots", "--animate", "--json")
+    proc = run(
+        "simulate",
+        str(THESIS / "sl-s.toml"),
+        "--out",
+        str(tmp_path),
+        "--fmu-dir",
+        str(fmu_dir),
+        "--engine",
+        "direct",
+        "--no-plots",
+        "--animate",
+        "--json",
+    )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["animation"] == str(tmp_path / "motion.gif")

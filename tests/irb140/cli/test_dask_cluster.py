@@ -28,16 +28,51 @@ def cluster(tmp_path):
     file = tmp_path / "scheduler.json"
     env = os.environ | {"IRB140_FMU_DIR": str(tmp_path / "worker-fmus")}  # an empty cache: the workers build
     logs = open(tmp_path / "cluster.log", "w")
-    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
-                               "--no-dashboard", "--scheduler-file", str(file)], stdout=logs, stderr=logs, env=env)]
+    procs = [
+        subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "dask",
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                "0",
+                "--no-dashboard",
+                "--scheduler-file",
+                str(file),
+            ],
+            stdout=logs,
+            stderr=logs,
+            env=env,
+        )
+    ]
     try:
         deadline = time.monotonic() + 60
         while not file.exists() and time.monotonic() < deadline:
             time.sleep(0.1)
         address = json.loads(file.read_text())["address"]
         for _ in range(2):
-            procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", address, "--nworkers", "1",
-                                           "--nthreads", "1", "--no-dashboard"], stdout=logs, stderr=logs, env=env))
+            procs.append(
+                subprocess.Popen(
+                    [
+                        sys.executable,
+                        "-m",
+                        "dask",
+                        "worker",
+                        address,
+                        "--nworkers",
+                        "1",
+                        "--nthreads",
+                        "1",
+                        "--no-dashboard",
+                    ],
+                    stdout=logs,
+                    stderr=logs,
+                    env=env,
+                )
+            )
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=60)
             blas = client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS"))
@@ -57,26 +92,62 @@ def test_a_sweep_on_a_remote_cluster_equals_the_local_run(cluster, fmu_dir, tmp_
     address, blas = cluster
     assert address.startswith("tcp://127.0.0.1:")
     assert set(blas.values()) == {"1"}  # BLAS pinned to one thread in each worker
-    remote = run("sweep", str(CH7), "--param", PARAM, "--scheduler", address, "--fmu-dir", str(fmu_dir),
-                 "--out", str(tmp_path / "remote"), "--json")
+    remote = run(
+        "sweep",
+        str(CH7),
+        "--param",
+        PARAM,
+        "--scheduler",
+        address,
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(tmp_path / "remote"),
+        "--json",
+    )
     assert remote.returncode == 0, remote.stderr
     out = json.loads(remote.stdout)
     assert out["workers"] == 2 and out["counts"] == {"limits_exceeded": 4}  # hc-v: as planned (erratum 1)
-    local = run("sweep", str(CH7), "--param", PARAM, "--workers", "1", "--fmu-dir", str(fmu_dir),
-                "--out", str(tmp_path / "local"))
+    local = run(
+        "sweep",
+        str(CH7),
+        "--param",
+        PARAM,
+        "--workers",
+        "1",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(tmp_path / "local"),
+    )
     assert local.returncode == 0, local.stderr
     assert rows_of(tmp_path / "remote" / "sweep.csv") == rows_of(tmp_path / "local" / "sweep.csv")
     # The workers built their FMUs in their own cache (not the client's).
     assert sorted(p.name for p in (tmp_path / "worker-fmus").glob("*.fmu")) == [
-        "controller.fmu", "pd_controller.fmu", "plant.fmu", "sensor.fmu", "trajectory.fmu"]
+        "controller.fmu",
+        "pd_controller.fmu",
+        "plant.fmu",
+        "sensor.fmu",
+        "trajectory.fmu",
+    ]
 
 
 def test_an_unreachable_scheduler_is_a_one_line_error(fmu_dir, tmp_path):
     import dask
 
     with dask.config.set({"irb140.connect-timeout": "1s"}):  # the documented knob, 5 s by default
-        proc = run("sweep", str(CH7), "--param", PARAM, "--scheduler", "tcp://127.0.0.1:9", "--fmu-dir", str(fmu_dir),
-                   "--out", str(tmp_path))
+        proc = run(
+            "sweep",
+            str(CH7),
+            "--param",
+            PARAM,
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "--fmu-dir",
+            str(fmu_dir),
+            "--out",
+            str(tmp_path),
+        )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "--scheduler tcp://127.0.0.1:9: cannot connect" in lines[0]

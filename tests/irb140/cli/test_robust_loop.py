@@ -21,6 +21,7 @@ OPTIMAL = ROOT / "scenarios" / "optimal"
 
 def strict(text: str):
     """Parse JSON refusing NaN and Infinity."""
+
     def refuse(name):
         raise ValueError(f"non-standard JSON constant {name}")
 
@@ -28,7 +29,9 @@ def strict(text: str):
 
 
 def simulate(capsys, fmu_dir, out, scenario, *args):
-    code = main(["simulate", str(scenario), "--out", str(out), "--fmu-dir", str(fmu_dir), "--no-plots", "--json", *args])
+    code = main(
+        ["simulate", str(scenario), "--out", str(out), "--fmu-dir", str(fmu_dir), "--no-plots", "--json", *args]
+    )
     captured = capsys.readouterr()
     return code, (strict(captured.out) if captured.out.strip() else None), captured.err
 
@@ -42,8 +45,16 @@ def test_a_nominal_run_completes_without_the_sensor_unit(capsys, fmu_dir, tmp_pa
 
 
 def test_a_sensor_parameter_adds_the_sensor_unit(capsys, fmu_dir, tmp_path):
-    code, out, _ = simulate(capsys, fmu_dir, tmp_path, THESIS / "sl-s.toml", "--set", "sensor.noise_q=1e-4",
-                            "--set", "sensor.resolution=6e-6")
+    code, out, _ = simulate(
+        capsys,
+        fmu_dir,
+        tmp_path,
+        THESIS / "sl-s.toml",
+        "--set",
+        "sensor.noise_q=1e-4",
+        "--set",
+        "sensor.resolution=6e-6",
+    )
     assert code == 0 and out["status"] == "completed"
     assert out["units"][-1] == "sensor" and out["order"][0] == "sensor"
     assert out["parameters"]["sensor"] == {"noise_q": 1e-4, "resolution": 6e-6, "timing": 0}
@@ -90,8 +101,8 @@ def test_a_diverging_run_exits_3_and_keeps_its_samples(capsys, fmu_dir, tmp_path
 
 def test_a_failing_unit_is_its_own_status():
     """A unit whose step fails (not a divergence) maps to unit_failed, exit 3."""
-    from irb140.sim.analysis import Status, run_status
     from irb140.cosim import EXIT_CODES
+    from irb140.sim.analysis import Status, run_status
 
     assert run_status("unit", 0, False, False) is Status.UNIT_FAILED
     assert run_status("divergence", 2, True, True) is Status.DIVERGED
@@ -112,8 +123,18 @@ def test_the_arm_breaks_away_and_follows_with_30_percent_coulomb_error(capsys, f
 
 def test_without_the_phase_window_an_arm_stuck_by_friction_never_starts(capsys, fmu_dir, tmp_path):
     """The thesis's law s* = Pr(q), with joint 1's Coulomb friction 10 % above the model's."""
-    code, out, _ = simulate(capsys, fmu_dir, tmp_path, THESIS / "hc-s.toml", "--set", "trajectory.phase_window=0",
-                            "--set", f"plant.coulomb1={1.1 * COULOMB[0]!r}", "--stop-time", "1.0")
+    code, out, _ = simulate(
+        capsys,
+        fmu_dir,
+        tmp_path,
+        THESIS / "hc-s.toml",
+        "--set",
+        "trajectory.phase_window=0",
+        "--set",
+        f"plant.coulomb1={1.1 * COULOMB[0]!r}",
+        "--stop-time",
+        "1.0",
+    )
     assert code == 1 and out["status"] == "not_reached" and out["period_s"] is None
 
 
@@ -144,7 +165,8 @@ def test_every_bad_override_is_one_line_exit_2_and_runs_nothing(capsys, fmu_dir,
 
 
 def test_the_scenario_torque_limits_are_the_actuators_and_a_margin_keeps_the_loop_on_the_path(
-        capsys, fmu_dir, tmp_path):
+    capsys, fmu_dir, tmp_path
+):
     from irb140.cli.reproduce_robustness import TORQUE_LIMITS, torque_limited_text
 
     scenario = tmp_path / "hc-s-tau.toml"
@@ -156,12 +178,34 @@ def test_the_scenario_torque_limits_are_the_actuators_and_a_margin_keeps_the_loo
 
 
 STRESS = {
-    "Jacobi, 9 kg, undeclared sensor delay": ("vc-s", ["--mode", "jacobi", "--set", "plant.payload=9",
-                                                       "--set", "sensor.delay_steps=2", "--set", "controller.delay_steps=0"]),
+    "Jacobi, 9 kg, undeclared sensor delay": (
+        "vc-s",
+        [
+            "--mode",
+            "jacobi",
+            "--set",
+            "plant.payload=9",
+            "--set",
+            "sensor.delay_steps=2",
+            "--set",
+            "controller.delay_steps=0",
+        ],
+    ),
     "gains x3": ("sl-s", ["--gain-scale", "3"]),
     "gains x3, Jacobi": ("vc-s", ["--gain-scale", "3", "--mode", "jacobi"]),
-    "actuators weaker than the model knows": ("sl-s", ["--set", "plant.tau_max2=200", "--set", "plant.tau_max3=80",
-                                                        "--set", "controller.tau_max2=0", "--set", "controller.tau_max3=0"]),
+    "actuators weaker than the model knows": (
+        "sl-s",
+        [
+            "--set",
+            "plant.tau_max2=200",
+            "--set",
+            "plant.tau_max3=80",
+            "--set",
+            "controller.tau_max2=0",
+            "--set",
+            "controller.tau_max3=0",
+        ],
+    ),
     "inertia x2 unknown": ("vc-s", ["--set", "plant.inertia_scale=2"]),
     "undeclared 3 samples": ("sl-s", ["--set", "sensor.delay_steps=3", "--set", "controller.delay_steps=0"]),
 }
@@ -180,8 +224,22 @@ def test_a_run_built_to_break_the_loop_never_reports_completed_beyond_its_limits
 
 
 def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
-    code = main(["reproduce", "--only", "robustness", "--cases", "sl-s", "--json", "--out", str(tmp_path),
-                 "--fmu-dir", str(fmu_dir), "--workers", "2"])
+    code = main(
+        [
+            "reproduce",
+            "--only",
+            "robustness",
+            "--cases",
+            "sl-s",
+            "--json",
+            "--out",
+            str(tmp_path),
+            "--fmu-dir",
+            str(fmu_dir),
+            "--workers",
+            "2",
+        ]
+    )
     from irb140.cli.reproduce_robustness import TORQUE_LIMITS
 
     out = strict(capsys.readouterr().out)["robustness"]
@@ -190,8 +248,15 @@ def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
     assert set(cases) == {"thesis/sl-s", "optimal/sl-s"}
     for case in cases.values():
         orbital = case["orbital"]
-        assert set(orbital) >= {"nominal", "payload 6 kg", "inertia x0.8", "inertia x1.25", "Coulomb +30%",
-                                "Coulomb -30%", "encoder + noise"}
+        assert set(orbital) >= {
+            "nominal",
+            "payload 6 kg",
+            "inertia x0.8",
+            "inertia x1.25",
+            "Coulomb +30%",
+            "Coulomb -30%",
+            "encoder + noise",
+        }
         for label, run in orbital.items():
             assert run["status"] == "completed", label
             assert run["max_task_error_m"] <= 1e-3, label
@@ -243,9 +308,27 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
     import time
 
     # An arm held by friction that never starts (no phase window): it would run to its stop time.
-    args = [sys.executable, "-m", "irb140.cli.main", "simulate", str(THESIS / "hc-s.toml"), "--out", str(tmp_path),
-            "--fmu-dir", str(fmu_dir), "--engine", engine, "--no-plots", "--json", "--stop-time", "600",
-            "--set", "trajectory.phase_window=0", "--set", f"plant.coulomb1={1.1 * COULOMB[0]!r}"]
+    args = [
+        sys.executable,
+        "-m",
+        "irb140.cli.main",
+        "simulate",
+        str(THESIS / "hc-s.toml"),
+        "--out",
+        str(tmp_path),
+        "--fmu-dir",
+        str(fmu_dir),
+        "--engine",
+        engine,
+        "--no-plots",
+        "--json",
+        "--stop-time",
+        "600",
+        "--set",
+        "trajectory.phase_window=0",
+        "--set",
+        f"plant.coulomb1={1.1 * COULOMB[0]!r}",
+    ]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(8.0)  # the units instantiated and stepping
     proc.send_signal(signal.SIGINT)
@@ -262,12 +345,15 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
 def test_a_commanded_torque_beyond_the_actuators_limit_is_limits_exceeded(capsys, fmu_dir, tmp_path):
     # The plant's joint 2 limited to 150 N m, the controller not told (it saturates at nothing): it
     # commands what it wants, the actuator gives what it can.
-    code, out, err = simulate(capsys, fmu_dir, tmp_path, THESIS / "sl-s.toml", "--set", "plant.tau_max2=150",
-                              "--set", "controller.tau_max2=0")
+    code, out, err = simulate(
+        capsys, fmu_dir, tmp_path, THESIS / "sl-s.toml", "--set", "plant.tau_max2=150", "--set", "controller.tau_max2=0"
+    )
     assert code == 1 and out["status"] == "limits_exceeded" and not out["completed"] and not out["as_planned"]
     excess = out["limit_excess"]
     assert excess["quantity"] == "torque" and excess["joint"] == 2 and excess["ratio"] > 1.05
-    assert out["message"].startswith("joint 2's torque reached ") and "times its limit 150 N m, at t = " in out["message"]
+    assert (
+        out["message"].startswith("joint 2's torque reached ") and "times its limit 150 N m, at t = " in out["message"]
+    )
     assert out["peak_torque_Nm"][1] == pytest.approx(excess["peak"]) and out["peak_applied_torque_Nm"][1] <= 150.0
     # Told its actuators' limits (the default), the controller saturates at them: within the limits.
     code, out, _ = simulate(capsys, fmu_dir, tmp_path / "told", THESIS / "sl-s.toml", "--set", "plant.tau_max2=150")

@@ -26,8 +26,19 @@ def rows_of(path) -> dict[str, dict]:
 
 
 def test_a_sweep_runs_its_grid_as_dask_tasks_and_writes_every_result(fmu_dir, tmp_path):
-    proc = run("sweep", str(CH7), "--param", f"{RADIUS}=0.03,0.04,0.08", "--workers", "2",
-               "--fmu-dir", str(fmu_dir), "--out", str(tmp_path), "--json")
+    proc = run(
+        "sweep",
+        str(CH7),
+        "--param",
+        f"{RADIUS}=0.03,0.04,0.08",
+        "--workers",
+        "2",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     # The thesis's hc-v spline into the arc asks joint 3 for more than its speed limit: as planned.
@@ -48,8 +59,20 @@ def test_a_sweep_runs_its_grid_as_dask_tasks_and_writes_every_result(fmu_dir, tm
 def test_nested_indexes_are_swept_and_a_failed_case_gives_exit_1(fmu_dir, tmp_path):
     # Point 6 of hc-s's spline is (0, 10): its velocity swept; with joint 2's drive limited to
     # 60 N m the arm cannot follow, and the text output counts it.
-    proc = run("sweep", str(THESIS / "hc-s.toml"), "--param", "segments[0].profile.points[6][1]=9.5,10",
-               "--set", "plant.tau_max2=60", "--workers", "1", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path))
+    proc = run(
+        "sweep",
+        str(THESIS / "hc-s.toml"),
+        "--param",
+        "segments[0].profile.points[6][1]=9.5,10",
+        "--set",
+        "plant.tau_max2=60",
+        "--workers",
+        "1",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(tmp_path),
+    )
     assert proc.returncode == 1, proc.stderr
     rows = rows_of(tmp_path / "sweep.csv")
     assert sorted(r["segments[0].profile.points[6][1]"] for r in rows.values()) == ["10", "9.5"]
@@ -85,11 +108,30 @@ RADII = ",".join(f"{0.03 + 0.0015 * k:.4f}" for k in range(CASES))  # 0.0300 ...
 
 def interrupted_sweep(fmu_dir, out, after_rows: int):
     """A sweep sent Ctrl-C (SIGINT to its process group, as a terminal does) once it has ``after_rows`` rows."""
-    cmd = [sys.executable, "-m", "irb140.cli.main", "sweep", str(CH7), "--param",
-           f"{RADIUS}={RADII}", "--workers", "1", "--fmu-dir", str(fmu_dir), "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "irb140.cli.main",
+        "sweep",
+        str(CH7),
+        "--param",
+        f"{RADIUS}={RADII}",
+        "--workers",
+        "1",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(out),
+    ]
     # Started as a terminal starts it: with SIGINT's default action, whatever the test runner's.
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.monotonic() + 120
     csv_file = out / "sweep.csv"
     while time.monotonic() < deadline and proc.poll() is None:
@@ -118,28 +160,66 @@ def test_ctrl_c_keeps_the_finished_cases_and_resume_runs_exactly_the_missing_one
     message = stderr.strip().splitlines()[-1]
     assert f"interrupted: {len(kept)} of {CASES} cases finished and kept" in message and "--resume" in message
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
-    again = run("sweep", str(CH7), "--param", f"{RADIUS}={RADII}", "--workers", "1",
-                "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "cut"), "--resume", "--json")
+    again = run(
+        "sweep",
+        str(CH7),
+        "--param",
+        f"{RADIUS}={RADII}",
+        "--workers",
+        "1",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(tmp_path / "cut"),
+        "--resume",
+        "--json",
+    )
     assert again.returncode == 0, again.stderr
     out = json.loads(again.stdout)
     assert out["resumed"] == len(kept) and out["ran"] == CASES - len(kept)
     final = rows_of(tmp_path / "cut" / "sweep.csv")
     assert sorted(final, key=int) == [str(i) for i in range(CASES)]
     assert all(final[k] == v for k, v in kept.items())  # the kept rows were not rerun
-    whole = run("sweep", str(CH7), "--param", f"{RADIUS}={RADII}", "--workers", "2",
-                "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "whole"))
+    whole = run(
+        "sweep",
+        str(CH7),
+        "--param",
+        f"{RADIUS}={RADII}",
+        "--workers",
+        "2",
+        "--fmu-dir",
+        str(fmu_dir),
+        "--out",
+        str(tmp_path / "whole"),
+    )
     assert whole.returncode == 0, whole.stderr
     assert rows_of(tmp_path / "whole" / "sweep.csv") == final  # the same numbers as an uninterrupted run
     # Without --resume the folder's study is not overwritten.
-    assert_one_line_error(run("sweep", str(CH7), "--param", f"{RADIUS}=0.03", "--fmu-dir", str(fmu_dir),
-                              "--out", str(tmp_path / "cut")), f"holds a study ({CASES} cases done)", "--resume")
+    assert_one_line_error(
+        run("sweep", str(CH7), "--param", f"{RADIUS}=0.03", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "cut")),
+        f"holds a study ({CASES} cases done)",
+        "--resume",
+    )
 
 
 def test_a_monte_carlo_study_is_the_same_on_one_and_two_workers(fmu_dir, tmp_path):
     results = {}
     for workers in ("1", "2"):
-        proc = run("robustness", str(THESIS / "sl-s.toml"), "--samples", "6", "--seed", "11", "--workers", workers,
-                   "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / workers), "--json")
+        proc = run(
+            "robustness",
+            str(THESIS / "sl-s.toml"),
+            "--samples",
+            "6",
+            "--seed",
+            "11",
+            "--workers",
+            workers,
+            "--fmu-dir",
+            str(fmu_dir),
+            "--out",
+            str(tmp_path / workers),
+            "--json",
+        )
         assert proc.returncode in (0, 1), proc.stderr
         results[workers] = json.loads(proc.stdout)
     assert rows_of(tmp_path / "1" / "robustness.csv") == rows_of(tmp_path / "2" / "robustness.csv")

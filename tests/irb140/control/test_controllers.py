@@ -87,12 +87,14 @@ def test_the_law_predicts_the_error_over_the_commands_in_flight(robot):
 def test_saturation_cuts_the_torque_feeds_the_prediction_what_acts_and_stops_the_integral(robot):
     q, y = np.array([0.1, 0.4, -0.2]), np.array([2e-3, -1e-4, 1e-4])
     free = dataclasses.replace(GAINS, delay_steps=1)
-    tau_free, s_free = orbital_torque(robot.params, free, ControllerState(), q, np.zeros(3), q - y, np.zeros(3),
-                                      np.zeros(3), DT, False)
+    tau_free, s_free = orbital_torque(
+        robot.params, free, ControllerState(), q, np.zeros(3), q - y, np.zeros(3), np.zeros(3), DT, False
+    )
     limits = (0.5 * abs(tau_free[0]), 10 * abs(tau_free[1]), 10 * abs(tau_free[2]))  # joint 1 saturates
     cut = dataclasses.replace(free, tau_max=limits)
-    tau, s_cut = orbital_torque(robot.params, cut, ControllerState(), q, np.zeros(3), q - y, np.zeros(3),
-                                np.zeros(3), DT, False)
+    tau, s_cut = orbital_torque(
+        robot.params, cut, ControllerState(), q, np.zeros(3), q - y, np.zeros(3), np.zeros(3), DT, False
+    )
     # By hand: joint 1 at its limit with the law's sign, the others as computed.
     assert tau[0] == pytest.approx(np.sign(tau_free[0]) * limits[0], rel=1e-15)
     assert tau[1:] == pytest.approx(tau_free[1:], rel=1e-15)
@@ -181,7 +183,9 @@ def test_the_default_design_is_the_lqr_slowed_for_its_delay_and_keeps_a_margin_f
         w = slowed(DEFAULT_WEIGHTS, scale)
         a = np.array([[1.0, DT, 0.0], [0.0, 1.0, 0.0], [DT, 0.0, 1.0]])
         b = np.array([[DT**2 / 2], [DT], [0.0]])
-        k = riccati_gain(a, b, np.diag([1 / w.y_max**2, 1 / w.yd_max**2, 1 / w.xi_max**2]), np.array([[1 / w.a_max**2]]))
+        k = riccati_gain(
+            a, b, np.diag([1 / w.y_max**2, 1 / w.yd_max**2, 1 / w.xi_max**2]), np.array([[1 / w.a_max**2]])
+        )
         gains = feedback_design(DT, delay_steps=delay).gains
         assert (gains.wp[0], gains.wd[0], gains.wi[0]) == pytest.approx(tuple(k[0]), rel=1e-8)
         assert gains.wp[0] < previous  # a longer delay, a slower design
@@ -223,8 +227,16 @@ def test_the_position_filter_is_exact_on_a_held_acceleration_and_halves_encoder_
         q, qd = q0 + v0 * t + 0.5 * a * t * t, v0 + a * t
         _, state = law(robot, filtered, q, qd, q, qd, a, state)
         errors_exact.append(np.abs(np.array(state.q_hat) - q).max())
-        _, noisy_state = law(robot, filtered, q + 1e-4 * rng.standard_normal(3), qd + 1e-2 * rng.standard_normal(3),
-                             q, qd, a, noisy_state)
+        _, noisy_state = law(
+            robot,
+            filtered,
+            q + 1e-4 * rng.standard_normal(3),
+            qd + 1e-2 * rng.standard_normal(3),
+            q,
+            qd,
+            a,
+            noisy_state,
+        )
         errors_noisy.append(np.array(noisy_state.q_hat) - q)
     assert max(errors_exact) < 1e-12  # a held acceleration: the trapezoid is exact
     spread = np.std(np.array(errors_noisy[50:]), axis=0)
@@ -264,7 +276,11 @@ def test_the_law_off_the_orbit_against_its_equation_built_from_newton_euler(robo
         state = ControllerState(xi=tuple(rng.uniform(-1e-4, 1e-4, 3)))
         tau, _ = law(robot, GAINS, q, qd, q_ref, qd_ref, qdd_ref, state=state, friction=True)
         m, c_qd_ref, g = _christoffel_terms(p, q, qd, qd_ref)
-        v = -np.array(GAINS.wp) * (q - q_ref) - np.array(GAINS.wd) * (qd - qd_ref) - np.array(GAINS.wi) * np.array(state.xi)
+        v = (
+            -np.array(GAINS.wp) * (q - q_ref)
+            - np.array(GAINS.wd) * (qd - qd_ref)
+            - np.array(GAINS.wi) * np.array(state.xi)
+        )
         friction = np.array(p.coulomb) * np.sign(qd_ref) + np.array(p.viscous) * qd_ref  # F^(qd*)
         expected = m @ (qdd_ref + v) + c_qd_ref + g + friction
         assert np.allclose(tau, expected, rtol=1e-7, atol=1e-6), (tau, expected)

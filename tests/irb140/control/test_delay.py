@@ -21,7 +21,6 @@ from irb140.model.parameters import SAMPLE_TIME
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 from irb140.sim import plant
-
 from tests.conftest import SCENARIOS
 
 DT = SAMPLE_TIME
@@ -45,8 +44,19 @@ def run_loop(robot, case, gains, delay=0, jacobi=False, friction=False, truth=No
         ref, gen = motion.reference(segs, gen, q_meas, DT if k else 0.0, motion.PHASE_WINDOW, lead)
         if ref.done:
             return worst
-        tau, memory = orbital_torque(robot.params, gains, memory, q_meas, qd_meas, ref.q, ref.qd, ref.qdd, DT,
-                                     friction, (ref.q_ff, ref.qd_ff, ref.qdd_ff))
+        tau, memory = orbital_torque(
+            robot.params,
+            gains,
+            memory,
+            q_meas,
+            qd_meas,
+            ref.q,
+            ref.qd,
+            ref.qdd,
+            DT,
+            friction,
+            (ref.q_ff, ref.qd_ff, ref.qdd_ff),
+        )
         applied = (pending if pending is not None else tau) if jacobi else tau
         pending = tau
         state = plant.step(cfg, state, applied, DT)

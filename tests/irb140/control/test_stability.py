@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from irb140.sim import plant
 from irb140.control.gains import feedback_design, gains_for_plan
+from irb140.control.stability import along_plan, closed_loop_matrix, diagonal_orbital_law, orbital_law
 from irb140.model.parameters import SAMPLE_TIME
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
-from irb140.control.stability import along_plan, closed_loop_matrix, diagonal_orbital_law, orbital_law
-
+from irb140.sim import plant
 from tests.conftest import SCENARIOS
 
 DT = SAMPLE_TIME
@@ -76,7 +75,8 @@ def test_the_shaped_design_decays_at_its_linearised_rate(robot, timing, delay):
         assert rho < 0.97
         steps = int(min(400, np.log(1e-6) / np.log(rho)))  # until 1e-6 of the start (1e-12 rad): close modes
         assert growth_rate(robot, law, Q_HC0, timing, delay=actual, steps=steps, skip=steps // 2) == pytest.approx(
-            rho, rel=3e-3)
+            rho, rel=3e-3
+        )
 
 
 def test_the_faster_undelayed_design_is_unstable_with_one_sample_more(robot):
@@ -144,11 +144,11 @@ def one_step_matrix(robot, law, q0, timing, delay, h=1e-7):
     z0 = np.concatenate([np.tile(np.concatenate([q0, zero]), delay + 1), memory0, held[:flight]])
 
     def step(z):
-        states = [z[6 * k:6 * k + 6] for k in range(delay + 1)]  # now, one step ago, ...
-        memory = z[6 * (delay + 1):6 * (delay + 1) + n_m]
+        states = [z[6 * k : 6 * k + 6] for k in range(delay + 1)]  # now, one step ago, ...
+        memory = z[6 * (delay + 1) : 6 * (delay + 1) + n_m]
         seen = states[delay]
         tau, memory = law.step(seen[:3], seen[3:], memory, ref)
-        applied = z[6 * (delay + 1) + n_m:] if flight else tau
+        applied = z[6 * (delay + 1) + n_m :] if flight else tau
         state = plant.initial_state(cfg, tuple(states[0][:3]), tuple(states[0][3:]))
         state = plant.step(cfg, state, tuple(applied), DT)
         now = np.concatenate([state.q, state.qd])

@@ -23,7 +23,11 @@ def test_hoisted_forms_equal_the_closed_form_dynamics(q, qd, w, a, which):
     p, k = params.dynamic_vector(), params.hoisted_vector()
     m, c, g = np.array(gen.mass_matrix(q, p)), np.array(gen.coriolis_matrix(q, qd, p)), np.array(gen.gravity(q, p))
     m_k, bias_k = gen.mass_matrix_and_bias_k(q, qd, k)
-    scale = 1.0 + np.abs(m).max() * (1.0 + max(map(abs, qd)) ** 2 + max(map(abs, a)) + max(map(abs, w)) ** 2) + np.abs(g).max()
+    scale = (
+        1.0
+        + np.abs(m).max() * (1.0 + max(map(abs, qd)) ** 2 + max(map(abs, a)) + max(map(abs, w)) ** 2)
+        + np.abs(g).max()
+    )
     assert np.abs(np.array(m_k) - m).max() <= 1e-13 * scale
     assert np.abs(np.array(bias_k) - (c @ np.array(qd) + g)).max() <= 1e-13 * scale
     tau = m @ np.array(a) + c @ np.array(w) + g

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from irb140.model.dynamics import path_dynamics, path_dynamics_rates
 from irb140.model.jets import Jet, jet_cos, jet_sin
@@ -46,7 +47,11 @@ def test_torque_coefficient_rates_against_central_differences(name):
     s = np.linspace(path.s_range[0] + 0.01, path.s_range[1] - 0.01, 9)
     pairs = path_dynamics_rates(params, *jp.sample3(s))
     h = 1e-5
-    plus, minus, here = path_dynamics(params, *jp.sample(s + h)), path_dynamics(params, *jp.sample(s - h)), path_dynamics(params, *jp.sample(s))
+    plus, minus, here = (
+        path_dynamics(params, *jp.sample(s + h)),
+        path_dynamics(params, *jp.sample(s - h)),
+        path_dynamics(params, *jp.sample(s)),
+    )
     for (value, rate), p, m, v in zip(pairs, plus, minus, here):
         assert np.allclose(value, v, rtol=0, atol=1e-12)
         fd = (p - m) / (2 * h)

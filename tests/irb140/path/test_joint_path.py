@@ -70,8 +70,13 @@ def test_path_through_a_singularity_is_reported(robot):
 @pytest.mark.parametrize("elbow", ["up", "down"])
 @pytest.mark.parametrize(
     "path",
-    [preset("hc"), preset("vc"), preset("sl"), Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)),
-     CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0))],
+    [
+        preset("hc"),
+        preset("vc"),
+        preset("sl"),
+        Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)),
+        CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)),
+    ],
 )
 def test_batch_sample_equals_point_by_point_evaluation(robot, path, elbow):
     """The vectorised Phi, Phi', Phi'' (structured J^-1) against the scalar IK and Cramer solve."""

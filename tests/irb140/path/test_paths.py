@@ -114,8 +114,14 @@ def test_default_zero_direction_is_a_unit_vector_in_the_plane(x, y, z):
     assert u @ axis > 0.0 and np.linalg.norm(np.cross(u, axis - (axis @ n) * n)) < 1e-12
 
 
-@given(st.floats(0.05, 0.3), st.floats(0.2, 2.0 * math.pi - 0.2), st.floats(0.05, 0.95),
-       st.floats(-1, 1), st.floats(-1, 1), st.floats(0.2, 1))
+@given(
+    st.floats(0.05, 0.3),
+    st.floats(0.2, 2.0 * math.pi - 0.2),
+    st.floats(0.05, 0.95),
+    st.floats(-1, 1),
+    st.floats(-1, 1),
+    st.floats(0.2, 1),
+)
 @settings(max_examples=150, deadline=None)
 def test_a_circle_through_three_points_passes_through_them_in_order(radius, sweep, via_at, nx, ny, nz):
     truth = CircleArc((0.55, 0.05, 0.4), radius, (nx, ny, nz), None, (0.3, 0.3 + sweep))
@@ -147,8 +153,13 @@ def test_unknown_preset():
 
 @pytest.mark.parametrize(
     "path",
-    [preset("hc"), preset("vc"), preset("sl"), Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)),
-     CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0))],
+    [
+        preset("hc"),
+        preset("vc"),
+        preset("sl"),
+        Line((0.4, -0.3, 0.5), (0.6, 0.3, 0.2)),
+        CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)),
+    ],
 )
 def test_batch_derivatives_equal_the_scalar_ones(path):
     s = np.linspace(*path.s_range, 37)
@@ -160,8 +171,10 @@ def test_batch_derivatives_equal_the_scalar_ones(path):
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=20),
-       st.floats(-20.0, 20.0))
+@given(
+    st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=20),
+    st.floats(-20.0, 20.0),
+)
 def test_batch_projection_and_distance_equal_the_scalar_ones(points, near):
     from irb140.path.paths import distance_to, distance_to_batch
 

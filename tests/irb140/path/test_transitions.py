@@ -58,13 +58,25 @@ def test_the_thesis_corner_circle_into_its_radius():
     "a, a_range, b, b_range",
     [
         # line -> arc, turning left into a circle tangent at an angle
-        (Line((0.3, -0.2, 0.4), (0.5, 0.0, 0.4)), (0.0, math.hypot(0.2, 0.2)),
-         CircleArc((0.6, 0.0, 0.4), 0.1, (0, 0, 1), (-1, 0, 0), (0.0, 3.0)), (0.0, 3.0)),
+        (
+            Line((0.3, -0.2, 0.4), (0.5, 0.0, 0.4)),
+            (0.0, math.hypot(0.2, 0.2)),
+            CircleArc((0.6, 0.0, 0.4), 0.1, (0, 0, 1), (-1, 0, 0), (0.0, 3.0)),
+            (0.0, 3.0),
+        ),
         # arc -> arc with opposite senses of turning, meeting at a 60 degree corner
-        (CircleArc((0.6, 0.0, 0.4), 0.1, (0, 0, 1), (1, 0, 0), (0.0, math.pi / 2)), (0.0, math.pi / 2),
-         CircleArc((0.6 + 0.15 * math.cos(math.radians(60)), 0.1 + 0.15 * math.sin(math.radians(60)), 0.4),
-                   0.15, (0, 0, -1), (-math.cos(math.radians(60)), -math.sin(math.radians(60)), 0.0), (0.0, 2.0)),
-         (0.0, 2.0)),
+        (
+            CircleArc((0.6, 0.0, 0.4), 0.1, (0, 0, 1), (1, 0, 0), (0.0, math.pi / 2)),
+            (0.0, math.pi / 2),
+            CircleArc(
+                (0.6 + 0.15 * math.cos(math.radians(60)), 0.1 + 0.15 * math.sin(math.radians(60)), 0.4),
+                0.15,
+                (0, 0, -1),
+                (-math.cos(math.radians(60)), -math.sin(math.radians(60)), 0.0),
+                (0.0, 2.0),
+            ),
+            (0.0, 2.0),
+        ),
     ],
 )
 def test_arcs_and_lines_in_any_combination(a, a_range, b, b_range):
@@ -74,9 +86,13 @@ def test_arcs_and_lines_in_any_combination(a, a_range, b, b_range):
     check_tangent_arc(a, a_range, b, b_range, tr, 0.02)
     # Brute-force Hausdorff distance between the rounded and the original corner on dense samples.
     arc = np.array([tr.arc.point(s) for s in np.linspace(0, tr.arc.s_range[1], 3001)])
-    original = np.array([a.point(s) for s in np.linspace(*a_range, 6001)] + [b.point(s) for s in np.linspace(*b_range, 6001)])
-    cut = np.array([a.point(s) for s in np.linspace(tr.s_a, a_range[1], 2001)]
-                   + [b.point(s) for s in np.linspace(b_range[0], tr.s_b, 2001)])
+    original = np.array(
+        [a.point(s) for s in np.linspace(*a_range, 6001)] + [b.point(s) for s in np.linspace(*b_range, 6001)]
+    )
+    cut = np.array(
+        [a.point(s) for s in np.linspace(tr.s_a, a_range[1], 2001)]
+        + [b.point(s) for s in np.linspace(b_range[0], tr.s_b, 2001)]
+    )
     d1 = max(np.linalg.norm(original - x, axis=1).min() for x in arc[::10])
     d2 = max(np.linalg.norm(arc - x, axis=1).min() for x in cut[::10])
     assert tr.max_deviation == pytest.approx(max(d1, d2), abs=2e-5)
@@ -133,11 +149,15 @@ def segment(kind: str, incoming: bool, tangent: np.ndarray, p: np.ndarray, size:
 
 
 @settings(max_examples=80, deadline=None)
-@given(kinds=st.sampled_from([("line", "line"), ("line", "arc"), ("arc", "line"), ("arc", "arc")]),
-       heading=st.floats(-math.pi, math.pi), turn=st.floats(0.1, 2.9), left=st.booleans(),
-       sizes=st.tuples(st.floats(0.05, 0.4), st.floats(0.05, 0.4)), senses=st.tuples(st.sampled_from([-1, 1]),
-                                                                                    st.sampled_from([-1, 1])),
-       fraction=st.floats(0.02, 0.98))
+@given(
+    kinds=st.sampled_from([("line", "line"), ("line", "arc"), ("arc", "line"), ("arc", "arc")]),
+    heading=st.floats(-math.pi, math.pi),
+    turn=st.floats(0.1, 2.9),
+    left=st.booleans(),
+    sizes=st.tuples(st.floats(0.05, 0.4), st.floats(0.05, 0.4)),
+    senses=st.tuples(st.sampled_from([-1, 1]), st.sampled_from([-1, 1])),
+    fraction=st.floats(0.02, 0.98),
+)
 def test_fillets_in_closed_form_touch_both_curves_at_their_radius(kinds, heading, turn, left, sizes, senses, fraction):
     """Lines and arcs of either sense, corners of either hand: every radius below the largest gives
     an arc tangent to both (its centre at distance r from each curve, the tangents continuous);

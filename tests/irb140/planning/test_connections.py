@@ -12,7 +12,6 @@ from irb140.errors import ScenarioError
 from irb140.planning.plans import plan
 from irb140.planning.profiles import bound_curve
 from irb140.scenario import ZERO_VELOCITY, loads_scenario
-
 from tests.conftest import SCENARIOS
 
 HC = '[[segments]]\npath = "hc"\n{extra}[segments.profile]\nmethod = "spline"\npoints = [[-3.14159, 0.001], [0.0, 5.0], [3.14159, 5.0]]\n'
@@ -21,8 +20,14 @@ VC = '[[segments]]\npath = "vc"\n[segments.profile]\nmethod = "spline"\npoints =
 
 
 def test_segments_that_do_not_meet_are_rejected_with_the_gap():
-    far_line = SL.replace('path = "sl"', 'path = { kind = "line", start = [0.5, 0.0, 0.3], end = [0.65, 0.0, 0.3], s_range = [0.45, 0.65] }')
-    with pytest.raises(ScenarioError, match=r"segments\[1\].path = 'line': does not start where segments\[0\] ends at .*: gap 0.05 m .*move segments\[1\].path"):
+    far_line = SL.replace(
+        'path = "sl"',
+        'path = { kind = "line", start = [0.5, 0.0, 0.3], end = [0.65, 0.0, 0.3], s_range = [0.45, 0.65] }',
+    )
+    with pytest.raises(
+        ScenarioError,
+        match=r"segments\[1\].path = 'line': does not start where segments\[0\] ends at .*: gap 0.05 m .*move segments\[1\].path",
+    ):
         loads_scenario(HC.format(extra="") + far_line)
 
 
@@ -66,7 +71,10 @@ def test_transition_where_the_connection_is_smooth_is_rejected():
 
 
 def test_end_velocities_zero_boundary_or_number(robot):
-    text = SL.replace('points = [[0.45, 1.0], [0.65, 0.001]]', 'points = [[0.45, 1.0], [0.55, 1.2], [0.65, 1.0]]\nstart = "zero"\nend = "boundary"')
+    text = SL.replace(
+        "points = [[0.45, 1.0], [0.65, 0.001]]",
+        'points = [[0.45, 1.0], [0.55, 1.2], [0.65, 1.0]]\nstart = "zero"\nend = "boundary"',
+    )
     seg = loads_scenario(text).segments[0]
     assert seg.profile(0.45) == pytest.approx(ZERO_VELOCITY)
     from irb140.path.joint_path import JointPath

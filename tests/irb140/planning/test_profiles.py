@@ -7,10 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from tests.conftest import SCENARIOS
 from irb140.errors import ProfileError
-from irb140.path.joint_path import JointPath
 from irb140.model.parameters import QD_MAX
+from irb140.path.joint_path import JointPath
 from irb140.path.paths import preset
 from irb140.planning.plans import plan
 from irb140.planning.profiles import (
@@ -19,9 +18,9 @@ from irb140.planning.profiles import (
     check_velocity_bounds,
     planned_period,
 )
-from irb140.scenario import load_scenario
 from irb140.reference import CASES, PATHS
-
+from irb140.scenario import load_scenario
+from tests.conftest import SCENARIOS
 
 
 @pytest.mark.parametrize("path", PATHS)

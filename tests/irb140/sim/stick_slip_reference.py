@@ -109,18 +109,29 @@ def reference_step(params, q, qd, tau, dt, rtol=1e-11, atol=1e-13):
 
         def make_event(i, frozen=frozen, dirs=dirs):
             if i in frozen:  # breaks away when the needed friction reaches Coulomb
+
                 def ev(_t, y):
                     return fc[i] - abs(_accelerations(params, y[:3], y[3:], tau, frozen, dirs)[1][i])
+
                 ev.direction = -1
             else:  # stops when its velocity crosses zero against its direction of motion
+
                 def ev(_t, y):
                     return y[3 + i] * dirs.get(i, 1.0)
+
                 ev.direction = -1
             ev.terminal = True
             return ev
 
-        sol = solve_ivp(rhs, (t, dt), np.concatenate([q, qd]), method="DOP853", rtol=rtol, atol=atol,
-                        events=[make_event(i) for i in range(3)])
+        sol = solve_ivp(
+            rhs,
+            (t, dt),
+            np.concatenate([q, qd]),
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            events=[make_event(i) for i in range(3)],
+        )
         q, qd, t = sol.y[:3, -1].copy(), sol.y[3:, -1].copy(), float(sol.t[-1])
         for i in frozen:
             qd[i] = 0.0

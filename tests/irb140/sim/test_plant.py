@@ -3,24 +3,24 @@
 from __future__ import annotations
 
 import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from irb140.control import motion
-
-from irb140.sim import plant
 from irb140.control.controllers import ControllerState, orbital_torque
+from irb140.control.gains import feedback_design
 from irb140.errors import IRB140Error
 from irb140.model.dynamics import kinetic_energy, potential_energy
-from irb140.control.gains import feedback_design
 from irb140.model.parameters import SAMPLE_TIME
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
+from irb140.sim import plant
+from tests.conftest import SCENARIOS
 
 from .stick_slip_reference import reference_step
-from tests.conftest import SCENARIOS
 
 
 def closed_loop(robot, case, substeps=1, max_steps=2000):
@@ -38,7 +38,9 @@ def closed_loop(robot, case, substeps=1, max_steps=2000):
         ref, gen = motion.reference(segs, gen, state.q, SAMPLE_TIME, motion.PHASE_WINDOW)
         if ref.done:
             return cfg, states, taus
-        tau, memory = orbital_torque(robot.params, gains, memory, state.q, state.qd, ref.q, ref.qd, ref.qdd, SAMPLE_TIME)
+        tau, memory = orbital_torque(
+            robot.params, gains, memory, state.q, state.qd, ref.q, ref.qd, ref.qdd, SAMPLE_TIME
+        )
         state = plant.step(cfg, state, tau, SAMPLE_TIME)
         states.append(state)
         taus.append(tau)
@@ -158,8 +160,9 @@ def test_a_joint_stop_holds_a_push_and_releases_a_pull(robot, friction):
     assert state.q[1] == robot.params.q_max[1] and state.qd[1] == 0.0
     # A pull below the Coulomb level keeps it (with friction); a strong pull releases it.
     if friction:
-        weak = plant.step(cfg, state, np.array(robot.gravity(state.q)) - [0.0, 0.5 * robot.params.coulomb[1], 0.0],
-                          SAMPLE_TIME)
+        weak = plant.step(
+            cfg, state, np.array(robot.gravity(state.q)) - [0.0, 0.5 * robot.params.coulomb[1], 0.0], SAMPLE_TIME
+        )
         assert weak.stops == (0, 1, 0)
     for _ in range(20):
         state = plant.step(cfg, state, np.array(robot.gravity(state.q)) - [0.0, 80.0, 0.0], SAMPLE_TIME)
@@ -181,7 +184,9 @@ def test_torque_limits_saturate(robot):
 @settings(max_examples=150, deadline=None)
 @given(
     q=st.tuples(st.floats(-1.0, 1.0), st.floats(-1.0, 1.0), st.floats(-1.0, 0.8)),
-    rest=st.tuples(st.sampled_from([0.0, 1e-7, -1e-7, 1e-4, -1e-4]), st.sampled_from([0.0, 1e-4]), st.sampled_from([0.0, -1e-4])),
+    rest=st.tuples(
+        st.sampled_from([0.0, 1e-7, -1e-7, 1e-4, -1e-4]), st.sampled_from([0.0, 1e-4]), st.sampled_from([0.0, -1e-4])
+    ),
     push=st.tuples(st.floats(-1.1, 1.1), st.floats(-1.1, 1.1), st.floats(-1.1, 1.1)),
 )
 def test_near_the_stick_slip_threshold_the_plant_never_chatters(q, rest, push):

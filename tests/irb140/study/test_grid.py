@@ -24,7 +24,7 @@ def scenario(name: str) -> dict:
         ("segments[0].transition.radius=0.03,0.04", ("segments", 0, "transition", "radius"), (0.03, 0.04)),
         ("segments[0].profile.points[6][1]=9,10", ("segments", 0, "profile", "points", 6, 1), (9, 10)),
         ("limits.qd_max=[3,3,4],[3.4, 3.4, 4.5]", ("limits", "qd_max"), ([3, 3, 4], [3.4, 3.4, 4.5])),
-        ("segments[0].profile.method=optimal,\"spline\"", ("segments", 0, "profile", "method"), ("optimal", "spline")),
+        ('segments[0].profile.method=optimal,"spline"', ("segments", 0, "profile", "method"), ("optimal", "spline")),
         ("segments[0].elbow='up','down'", ("segments", 0, "elbow"), ("up", "down")),
         ("x=true,1e-3", ("x",), (True, 1e-3)),
     ],
@@ -34,12 +34,15 @@ def test_keys_nest_and_values_are_toml(spec, path, values):
     assert param.path == path and param.values == values
 
 
-@pytest.mark.parametrize("spec, needle", [
-    ("no value", "expected KEY=V1,V2"),
-    ("a..b=1", "is not a key like"),
-    ("a[x]=1", "is not a key like"),
-    ("a=1,,2", "an empty value"),
-])
+@pytest.mark.parametrize(
+    "spec, needle",
+    [
+        ("no value", "expected KEY=V1,V2"),
+        ("a..b=1", "is not a key like"),
+        ("a[x]=1", "is not a key like"),
+        ("a=1,,2", "an empty value"),
+    ],
+)
 def test_malformed_parameters(spec, needle):
     with pytest.raises(StudyError, match=needle):
         grid.parse_param(spec)
@@ -51,23 +54,29 @@ def test_values_are_set_where_the_key_points():
     assert data["segments"][0]["profile"]["points"][6] == [0, 9]
 
 
-@pytest.mark.parametrize("spec, needle", [
-    ("limits.qd_max[2]=4", "limits does not exist in the scenario"),
-    ("segments[3].elbow=up", r"segments\[3\] does not exist \(the list has 1 items\)"),
-    ("segments[0].profile.points[13][1]=1", r"points\[13\] does not exist \(the list has 13 items\)"),
-    ("name[0]=1", "name is not a list"),
-])
+@pytest.mark.parametrize(
+    "spec, needle",
+    [
+        ("limits.qd_max[2]=4", "limits does not exist in the scenario"),
+        ("segments[3].elbow=up", r"segments\[3\] does not exist \(the list has 1 items\)"),
+        ("segments[0].profile.points[13][1]=1", r"points\[13\] does not exist \(the list has 13 items\)"),
+        ("name[0]=1", "name is not a list"),
+    ],
+)
 def test_a_key_the_scenario_does_not_have_is_refused(spec, needle):
     param = grid.parse_param(spec)
     with pytest.raises(StudyError, match=needle):
         grid.check(scenario("hc-s.toml"), [param], scenario_from_dict)
 
 
-@pytest.mark.parametrize("spec, needle", [
-    ("nosuchkey=1,2", r"nosuchkey=1: nosuchkey = 1: unknown key"),
-    ("segments[0].profile.points[6][1]=fast", r"points\[6\]\[1\]=fast"),
-    ("segments[0].elbow=sideways", "elbow"),
-])
+@pytest.mark.parametrize(
+    "spec, needle",
+    [
+        ("nosuchkey=1,2", r"nosuchkey=1: nosuchkey = 1: unknown key"),
+        ("segments[0].profile.points[6][1]=fast", r"points\[6\]\[1\]=fast"),
+        ("segments[0].elbow=sideways", "elbow"),
+    ],
+)
 def test_a_value_the_scenario_refuses_stops_the_study(spec, needle):
     with pytest.raises(StudyError, match=needle):
         grid.check(scenario("hc-s.toml"), [grid.parse_param(spec)], scenario_from_dict)

@@ -24,8 +24,13 @@ def square_or_die(x: int) -> dict:
 def test_results_arrive_and_a_case_that_raises_is_a_failed_result():
     got: dict[int, dict] = {}
     progress = []
-    outcome = run_cases(square_or_die, [(i, i) for i in range(4)], got.__setitem__, workers=2,
-                        progress=lambda done, total: progress.append((done, total)))
+    outcome = run_cases(
+        square_or_die,
+        [(i, i) for i in range(4)],
+        got.__setitem__,
+        workers=2,
+        progress=lambda done, total: progress.append((done, total)),
+    )
     assert outcome.workers == 2 and not outcome.interrupted and outcome.missing == [] and outcome.finished == 4
     assert [got[i]["value"] for i in (0, 1, 3)] == [0, 1, 9]
     assert got[2]["failed"] and got[2]["status"] == "error" and "ValueError: a case that raises" in got[2]["message"]
@@ -43,9 +48,17 @@ def test_a_case_whose_worker_dies_is_reported_missing():
 
 def test_a_worker_with_another_library_stops_the_study_before_any_case():
     got: dict[int, dict] = {}
-    with pytest.raises(StudyError, match=r"runs another irb140 \(library digest 0123456789ab, this client's fedcba987654\)"):
-        run_cases(square_or_die, [(0, 0)], got.__setitem__, workers=1, warm_up=lambda: "0123456789abcdef",
-                  expect="fedcba9876543210")
+    with pytest.raises(
+        StudyError, match=r"runs another irb140 \(library digest 0123456789ab, this client's fedcba987654\)"
+    ):
+        run_cases(
+            square_or_die,
+            [(0, 0)],
+            got.__setitem__,
+            workers=1,
+            warm_up=lambda: "0123456789abcdef",
+            expect="fedcba9876543210",
+        )
     assert got == {}
 
 

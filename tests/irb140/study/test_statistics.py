@@ -27,6 +27,10 @@ def test_empty_studies_have_no_percentiles_and_no_rate():
 
 
 def test_the_worst_are_the_failed_first_then_the_largest():
-    rows = [{"sample": 0, "completed": True, "e": 1.0}, {"sample": 1, "completed": False, "e": None},
-            {"sample": 2, "completed": True, "e": 3.0}, {"sample": 3, "completed": False, "e": 0.5}]
+    rows = [
+        {"sample": 0, "completed": True, "e": 1.0},
+        {"sample": 1, "completed": False, "e": None},
+        {"sample": 2, "completed": True, "e": 3.0},
+        {"sample": 3, "completed": False, "e": 0.5},
+    ]
     assert [r["sample"] for r in worst(rows, "e", 3)] == [1, 3, 2]

@@ -14,8 +14,9 @@ COLUMNS = ["case", "radius", "status", "period_s", "completed", "qd_max", "messa
 
 def test_rows_survive_a_crash_and_resume_reads_them(tmp_path):
     store = ResultStore(tmp_path, "sweep", {"parameters": [1]}, COLUMNS)
-    store.append({"case": 2, "radius": 0.04, "status": "completed", "period_s": 1.25, "completed": True,
-                  "qd_max": [3, 3, 4]})
+    store.append(
+        {"case": 2, "radius": 0.04, "status": "completed", "period_s": 1.25, "completed": True, "qd_max": [3, 3, 4]}
+    )
     store.append({"case": 0, "radius": 0.03, "status": "error", "completed": False, "message": "boom"})
     # No close: the process died. The rows are on disk already.
     with open(tmp_path / "sweep.csv", newline="") as fh:

@@ -20,16 +20,19 @@ def test_defaults_fill_what_a_table_does_not_give():
     assert u.range("resolution") == (DEFAULTS["resolution"],) * 2  # a number is a fixed value
 
 
-@pytest.mark.parametrize("table, needle", [
-    ({"payload": [2.0, 1.0]}, "low must not exceed high"),
-    ({"payload": [-1.0, 1.0]}, "must be at least 0"),
-    ({"mass_scale": 0.0}, "must be at least 1e-06"),
-    ({"payload": [1.0]}, r"a range is two numbers"),
-    ({"payload": "heavy"}, "expected a number or a range"),
-    ({"noise_q": [0.0, math.inf]}, "must be finite"),
-    ({"colour": 1}, "unknown knob"),
-    ([], "must be a table"),
-])
+@pytest.mark.parametrize(
+    "table, needle",
+    [
+        ({"payload": [2.0, 1.0]}, "low must not exceed high"),
+        ({"payload": [-1.0, 1.0]}, "must be at least 0"),
+        ({"mass_scale": 0.0}, "must be at least 1e-06"),
+        ({"payload": [1.0]}, r"a range is two numbers"),
+        ({"payload": "heavy"}, "expected a number or a range"),
+        ({"noise_q": [0.0, math.inf]}, "must be finite"),
+        ({"colour": 1}, "unknown knob"),
+        ([], "must be a table"),
+    ],
+)
 def test_bad_tables_name_the_knob(table, needle):
     with pytest.raises(StudyError, match=needle):
         parse_uncertainty(table)
@@ -45,11 +48,17 @@ def test_a_seed_gives_the_same_samples_in_any_order():
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), index=st.integers(0, 10**6),
-       lo=st.floats(0.5, 1.0), width=st.floats(0.0, 0.5))
+@given(seed=st.integers(0, 2**32 - 1), index=st.integers(0, 10**6), lo=st.floats(0.5, 1.0), width=st.floats(0.0, 0.5))
 def test_every_sample_lies_in_its_ranges(seed, index, lo, width):
-    u = parse_uncertainty({"coulomb_scale": [lo, lo + width], "payload": 3.0, "noise_q": [0.0, 0.0],
-                           "noise_qd": [0.0, 0.0], "resolution": 0.0})
+    u = parse_uncertainty(
+        {
+            "coulomb_scale": [lo, lo + width],
+            "payload": 3.0,
+            "noise_q": [0.0, 0.0],
+            "noise_qd": [0.0, 0.0],
+            "resolution": 0.0,
+        }
+    )
     s = draw(u, seed, index)
     assert s.payload == 3.0 and not s.sensed
     for c, nominal in zip(s.coulomb, COULOMB):

@@ -126,8 +126,9 @@ class _Samples:
     sq: np.ndarray  # (n, 3): sigma^2 = sq . z (x, or the end's sign * a on a rest interval)
 
 
-def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tuple[bool, bool],
-             kappa: np.ndarray | None = None) -> _Samples:
+def _samples(
+    grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tuple[bool, bool], kappa: np.ndarray | None = None
+) -> _Samples:
     """The samples at ``theta`` (fraction of the interval, 0..1) of intervals ``interval``, sdd
     shaped by ``kappa`` (one per interval, :func:`_shape`; zero: linear in s)."""
     n = len(grid) - 1
@@ -158,9 +159,14 @@ def _samples(grid: np.ndarray, interval: np.ndarray, theta: np.ndarray, rest: tu
         sign = 1.0 if end == 0 else -1.0  # the end's "a" magnitude is sign * a_col
         z3 = np.zeros((int(at.sum()), 3))
         cols[at] = col
-        for arr, first in ((xd, c15 * th ** (4.0 / 3.0) * sign), (sdd, np.cbrt(th)), (sq, np.full(len(th), sign)),
-                           (e, np.full(len(th), sign / root6)), (s, math.sqrt(c15) * th),
-                           (x, c15**1.5 * th**2 * sign)):
+        for arr, first in (
+            (xd, c15 * th ** (4.0 / 3.0) * sign),
+            (sdd, np.cbrt(th)),
+            (sq, np.full(len(th), sign)),
+            (e, np.full(len(th), sign / root6)),
+            (s, math.sqrt(c15) * th),
+            (x, c15**1.5 * th**2 * sign),
+        ):
             block = z3.copy()
             block[:, 0] = first
             arr[at] = block
@@ -225,8 +231,16 @@ class _Program:
     near their bounds, the trust-bound sigma rows' coefficients and bounds, the end columns and the
     objective. ``upper(s)`` is the jerk-free optimum's x (the first trust bound and tangent points)."""
 
-    def __init__(self, jp: JointPath, grid: np.ndarray, m: int, limits: PathLimits, rest: tuple[bool, bool], upper,
-                 kappa: np.ndarray | None = None):
+    def __init__(
+        self,
+        jp: JointPath,
+        grid: np.ndarray,
+        m: int,
+        limits: PathLimits,
+        rest: tuple[bool, bool],
+        upper,
+        kappa: np.ndarray | None = None,
+    ):
         n = len(grid) - 1
         self.jp, self.grid, self.n, self.rest, self.limits = jp, grid, n, rest, limits
         self.kappa = np.zeros(n) if kappa is None else np.asarray(kappa, dtype=float)
@@ -268,7 +282,8 @@ class _Program:
             coef.append(p[keep, :, None] * sm.xd[keep, None, :] + qq[keep, :, None] * sm.sdd[keep, None, :])
             hi.append(lim[None, :] - r[keep])
             pair = k + 1 < len(rest_families) and all(
-                np.array_equal(-a, b) for a, b in zip((p, qq), rest_families[k + 1][:2]))
+                np.array_equal(-a, b) for a, b in zip((p, qq), rest_families[k + 1][:2])
+            )
             if pair:
                 r2, lim2 = rest_families[k + 1][2:]
                 lo.append(r2[keep] - lim2[None, :])
@@ -277,20 +292,30 @@ class _Program:
                 lo.append(np.full(hi[-1].shape, -np.inf))
                 k += 1
         if coef:
-            lp.add_rows(self._matrix(sm.cols[keep], np.concatenate(coef, axis=1)),
-                        np.concatenate(lo, axis=1).ravel(), np.concatenate(hi, axis=1).ravel())
+            lp.add_rows(
+                self._matrix(sm.cols[keep], np.concatenate(coef, axis=1)),
+                np.concatenate(lo, axis=1).ravel(),
+                np.concatenate(hi, axis=1).ravel(),
+            )
         # Trust rows x <= min(X, cap) (only the velocity cap at the rest samples, whose x follows
         # the end's a).
         count = int(keep.sum())
         trust = lp.add_rows(
-            sparse.csr_matrix((sm.xd[keep].ravel(), (np.repeat(np.arange(count), 3), sm.cols[keep].ravel())),
-                              shape=(count, self.nvar)), np.full(count, -np.inf), np.full(count, np.inf))
+            sparse.csr_matrix(
+                (sm.xd[keep].ravel(), (np.repeat(np.arange(count), 3), sm.cols[keep].ravel())), shape=(count, self.nvar)
+            ),
+            np.full(count, -np.inf),
+            np.full(count, np.inf),
+        )
         # Sigma rows: sigma (l . z + l0) + k . z <= R in magnitude, per joint.
         sig_l, sig_l0, sig_k, sig_r = [], [], [], []
         if limits.qddd_max is not None:
             j_max = np.asarray(limits.qddd_max, dtype=float) * shrink
-            lin3 = (dq[:, :, None] * sm.e[:, None, :] + 3.0 * ddq[:, :, None] * sm.s[:, None, :]
-                    + dddq[:, :, None] * sm.x[:, None, :])
+            lin3 = (
+                dq[:, :, None] * sm.e[:, None, :]
+                + 3.0 * ddq[:, :, None] * sm.s[:, None, :]
+                + dddq[:, :, None] * sm.x[:, None, :]
+            )
             sig_l.append(lin3)
             sig_l0.append(np.zeros(dq.shape))
             sig_k.append(np.zeros_like(lin3))
@@ -298,8 +323,11 @@ class _Program:
         if limits.taud_max is not None:
             r_max = np.asarray(limits.taud_max, dtype=float) * shrink
             (alpha, dalpha), (beta, dbeta), (_, dgamma) = path_dynamics_rates(jp.params, q, dq, ddq, dddq)
-            lin3 = (alpha[:, :, None] * sm.e[:, None, :] + (dalpha + 2.0 * beta)[:, :, None] * sm.s[:, None, :]
-                    + dbeta[:, :, None] * sm.x[:, None, :])
+            lin3 = (
+                alpha[:, :, None] * sm.e[:, None, :]
+                + (dalpha + 2.0 * beta)[:, :, None] * sm.s[:, None, :]
+                + dbeta[:, :, None] * sm.x[:, None, :]
+            )
             sig_l.append(lin3)
             sig_l0.append(dgamma * sm.one[:, None])
             if limits.friction:  # d/dt (beta_v qd) = beta_v qdd = beta_v (Phi' sdd + Phi'' x)
@@ -330,8 +358,9 @@ class _Program:
                 tangents.down = lp.add_rows(down_m, lo, b_down)
             if used.any():
                 kk, rr = k[used], r[used]
-                mixed = lp.add_rows(self._rows(l[used] + kk, cols[used]), np.full(len(rr), -np.inf),
-                                    np.full(len(rr), np.inf))
+                mixed = lp.add_rows(
+                    self._rows(l[used] + kk, cols[used]), np.full(len(rr), -np.inf), np.full(len(rr), np.inf)
+                )
                 lp.add_rows(self._rows(kk, cols[used]), -rr, rr)  # the companions k . z <= R
                 mixed_parts, mixed_sample = (l[used], l0[used], kk, rr, cols[used]), sample[used]
         self.blocks.append(_Block(sm, keep, upper, cap[keep], trust, tangents, mixed, mixed_parts, mixed_sample))
@@ -342,8 +371,12 @@ class _Program:
         c = 0.5 * r / t**1.5
         b = 1.5 * r / np.sqrt(t)
         cx = c[:, None] * tg.sq[rows]
-        return (self._rows(tg.l[rows] + cx, tg.cols[rows]), self._rows(cx - tg.l[rows], tg.cols[rows]),
-                b - tg.l0[rows], b + tg.l0[rows])
+        return (
+            self._rows(tg.l[rows] + cx, tg.cols[rows]),
+            self._rows(cx - tg.l[rows], tg.cols[rows]),
+            b - tg.l0[rows],
+            b + tg.l0[rows],
+        )
 
     def _move_tangents(self, tg: _Tangents, z: np.ndarray) -> None:
         """Place the tangents at iterate ``z`` where their row is within TANGENT_NEAR of its bound
@@ -472,7 +505,7 @@ class _Program:
     def profile(self, z: np.ndarray, limits: PathLimits, elapsed: float = 0.0) -> OptimalProfile:
         n = self.n
         x = np.maximum(z[: n + 1], 0.0)
-        a = z[n + 1:]
+        a = z[n + 1 :]
         if self.rest[0]:
             x[0] = 0.0
         if self.rest[1]:
@@ -483,8 +516,15 @@ class _Program:
         for i, end in ((0, 0), (n - 1, 1)):
             if self.rest[end]:
                 v[i] = 0.0
-        return OptimalProfile(tuple(self.grid.tolist()), tuple(x.tolist()), elapsed, limits, tuple(w.tolist()),
-                              rest_ends=self.rest, v=tuple(v.tolist()))
+        return OptimalProfile(
+            tuple(self.grid.tolist()),
+            tuple(x.tolist()),
+            elapsed,
+            limits,
+            tuple(w.tolist()),
+            rest_ends=self.rest,
+            v=tuple(v.tolist()),
+        )
 
 
 #: At a rest end the grid is graded geometrically, from GRADING_SMALLEST of an interval D, each
@@ -583,6 +623,7 @@ def solve(
     x0, rest0 = _end_value(start, base.x[0])
     x1, rest1 = _end_value(end, base.x[-1])
     grid = _graded_grid(s_range, intervals, (rest0, rest1))
+
     def upper(s):  # no feasible profile is faster than the jerk-free optimum, anywhere
         return np.asarray(base(s), dtype=float) ** 2 * (1.0 + 1e-6)
 
@@ -645,8 +686,9 @@ SWITCH_TIGHT = 0.995
 SWITCH_PIECES = 4
 
 
-def _split_at_switches(jp: JointPath, profile: OptimalProfile, limits: PathLimits, grid: np.ndarray,
-                       rest: tuple[bool, bool]) -> np.ndarray:
+def _split_at_switches(
+    jp: JointPath, profile: OptimalProfile, limits: PathLimits, grid: np.ndarray, rest: tuple[bool, bool]
+) -> np.ndarray:
     """``grid`` with the intervals where the binding limit family changes (velocity, acceleration,
     torque, tool, jerk, torque rate; through a stretch where none binds, or directly) cut into
     :data:`SWITCH_PIECES`, and their neighbours too. A corner of sdd (jerk giving way to the
@@ -668,7 +710,7 @@ def _split_at_switches(jp: JointPath, profile: OptimalProfile, limits: PathLimit
     for a, b in zip(bound[:-1], bound[1:]):
         if label[a] != label[b]:  # a switch between samples a and b (through none where b > a + 1)
             lo, hi = a // SWITCH_POINTS, b // SWITCH_POINTS
-            marked[max(lo - 1, 0):min(hi + 2, n)] = True
+            marked[max(lo - 1, 0) : min(hi + 2, n)] = True
     if rest[0]:
         marked[0] = False
     if rest[1]:
@@ -684,13 +726,15 @@ SHAPE_MAX = 0.9
 
 
 def _boundary_ends(program, grid, ends, start, end, base):
-    """"boundary" ends: the largest feasible end velocity (the jerk-free one may not be, under jerk limits)."""
+    """ "boundary" ends: the largest feasible end velocity (the jerk-free one may not be, under jerk limits)."""
     x0, x1 = ends
     weights = _time_weights(grid, np.asarray(base(grid)) ** 2)
     if program.solve(_Trust(), weights, (x0, x1)) is not None:
         return x0, x1
-    return (_largest(program, grid, 0, (x0, x1)) if start == "boundary" else x0,
-            _largest(program, grid, 1, (x0, x1)) if end == "boundary" else x1)
+    return (
+        _largest(program, grid, 0, (x0, x1)) if start == "boundary" else x0,
+        _largest(program, grid, 1, (x0, x1)) if end == "boundary" else x1,
+    )
 
 
 def _sequence(program: _Program, grid: np.ndarray, base, ends):
@@ -747,11 +791,16 @@ def _refine(jp, program: _Program, z, trust: _Trust, grid, limits, ends):
             break
         z = trial
     if worst <= 1.0:  # inside every bound, only not yet by the planning margin's tenth
-        _log.debug("jerk-limited profile: a limit within %.2g of its bound after %d refinements", 1.0 - worst,
-                   REFINEMENTS)
+        _log.debug(
+            "jerk-limited profile: a limit within %.2g of its bound after %d refinements", 1.0 - worst, REFINEMENTS
+        )
         return z
-    _log.warning("jerk-limited profile: a limit still exceeds its bound by %.2g between samples after %d "
-                 "refinements (plan on more intervals)", worst - 1.0, REFINEMENTS)
+    _log.warning(
+        "jerk-limited profile: a limit still exceeds its bound by %.2g between samples after %d "
+        "refinements (plan on more intervals)",
+        worst - 1.0,
+        REFINEMENTS,
+    )
     return z
 
 
@@ -778,6 +827,7 @@ def _peaks(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _largest(program: _Program, grid: np.ndarray, which: int, ends: tuple[float, float]) -> float:
     """The largest feasible x at end ``which`` (0 start, 1 end), the other end as given, by bisection
     on the programs (below ``ends[which]``; 0 when even that is infeasible)."""
+
     def feasible(value):
         trial = (value, ends[1]) if which == 0 else (ends[0], value)
         return program.solve(_Trust(), np.ones(len(grid)), trial) is not None
@@ -806,6 +856,8 @@ def _infeasible(program, grid, x0, x1) -> InfeasibleError:
         top = _largest(program, grid, which, (x0, x1))
         return InfeasibleError(
             f"{label} velocity {math.sqrt(value):.6g} is infeasible under the jerk and torque-rate limits: "
-            f"the largest feasible is {math.sqrt(top):.6g}")
-    return InfeasibleError("the limits cannot be met along this path (even at rest: the static torques or "
-                           "their rates exceed them)")
+            f"the largest feasible is {math.sqrt(top):.6g}"
+        )
+    return InfeasibleError(
+        "the limits cannot be met along this path (even at rest: the static torques or their rates exceed them)"
+    )

@@ -15,8 +15,9 @@ from irb140.model.dynamics import path_dynamics, path_dynamics_rates
 from irb140.path.joint_path import JointPath
 
 
-def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None,
-                 dynamics: tuple | None = None) -> dict[str, np.ndarray]:
+def joint_ratios(
+    jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None, dynamics: tuple | None = None
+) -> dict[str, np.ndarray]:
     """Ratio of every limit (``velocity 1`` ... ``torque 3``, ``tool speed``, ``tool acceleration``) to its bound.
 
     The profile's actual joint velocities ``Phi' sd``, accelerations
@@ -49,8 +50,14 @@ def joint_ratios(jp: JointPath, profile, limits, s_values, derivatives: tuple | 
     return dict(zip(names, table))
 
 
-def ratio_table(jp: JointPath, profile, limits, s_values, derivatives: tuple | None = None,
-                dynamics: np.ndarray | tuple | None = None) -> tuple[list[str], np.ndarray]:
+def ratio_table(
+    jp: JointPath,
+    profile,
+    limits,
+    s_values,
+    derivatives: tuple | None = None,
+    dynamics: np.ndarray | tuple | None = None,
+) -> tuple[list[str], np.ndarray]:
     """:func:`joint_ratios` as one array: the limits' names and their ratios, shape (limits, n);
     ``dynamics`` may be the three coefficients stacked (3, n, 3)."""
     s = np.ascontiguousarray(np.atleast_1d(np.asarray(s_values, dtype=float)))
@@ -71,10 +78,23 @@ def ratio_table(jp: JointPath, profile, limits, s_values, derivatives: tuple | N
     friction = limits.tau_max is not None and limits.friction
     doubles = np.ascontiguousarray
     stacked = None if dynamics is None else (dynamics if isinstance(dynamics, np.ndarray) else np.stack(dynamics))
-    core.ratios(profile.core_profile, s, doubles(dq, dtype=float), doubles(ddq, dtype=float),
-                None if stacked is None else doubles(stacked, dtype=float), jp.params.coulomb if friction else None,
-                jp.params.viscous, limits.qd_max, limits.qdd_max, limits.tau_max, None if dp is None else doubles(dp),
-                None if ddp is None else doubles(ddp), speed, accel, table)
+    core.ratios(
+        profile.core_profile,
+        s,
+        doubles(dq, dtype=float),
+        doubles(ddq, dtype=float),
+        None if stacked is None else doubles(stacked, dtype=float),
+        jp.params.coulomb if friction else None,
+        jp.params.viscous,
+        limits.qd_max,
+        limits.qdd_max,
+        limits.tau_max,
+        None if dp is None else doubles(dp),
+        None if ddp is None else doubles(ddp),
+        speed,
+        accel,
+        table,
+    )
     if rates:
         h, sdd = profile.state(s)
         extra = _rate_ratios(jp, profile, limits, s, h, sdd, derivatives)

@@ -33,9 +33,14 @@ class WarmLP:
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, tolerance: float):
         self.h = h = highspy.Highs()
-        for name, value in (("output_flag", False), ("threads", 1), ("presolve", "on"), ("simplex_dual_edge_weight_strategy", 1),
-                            ("primal_feasibility_tolerance", tolerance),
-                            ("dual_feasibility_tolerance", tolerance)):
+        for name, value in (
+            ("output_flag", False),
+            ("threads", 1),
+            ("presolve", "on"),
+            ("simplex_dual_edge_weight_strategy", 1),
+            ("primal_feasibility_tolerance", tolerance),
+            ("dual_feasibility_tolerance", tolerance),
+        ):
             h.setOptionValue(name, value)
         self.ncol = len(lower)
         lower, upper = _finite(lower), _finite(upper)
@@ -47,8 +52,15 @@ class WarmLP:
         m = sparse.csr_matrix(matrix)
         m.sort_indices()
         count = m.shape[0]
-        self.h.addRows(count, _finite(lo), _finite(hi), m.nnz, m.indptr[:-1].astype(np.int32),
-                       m.indices.astype(np.int32), m.data.astype(float))
+        self.h.addRows(
+            count,
+            _finite(lo),
+            _finite(hi),
+            m.nnz,
+            m.indptr[:-1].astype(np.int32),
+            m.indices.astype(np.int32),
+            m.data.astype(float),
+        )
         index = np.arange(self.nrow, self.nrow + count, dtype=np.int32)
         self.nrow += count
         return index

@@ -23,19 +23,35 @@ from typing import ClassVar
 
 import numpy as np
 
-from irb140.errors import InfeasibleError, ProfileError
-from irb140.path.joint_path import JointPath
-from irb140.tolerances import MARGIN, REST, SET_REL
 from irb140.binding import core
+from irb140.errors import InfeasibleError, ProfileError
 from irb140.model.dynamics import path_dynamics
+from irb140.path.joint_path import JointPath
 from irb140.planning.topp.reachability import (
-    StageRows, backward, chain_optimum, diff1, end_bound, forward, rest_ends_held, reversal_points, stage_rows,
+    StageRows,
+    backward,
+    chain_optimum,
+    diff1,
+    end_bound,
+    forward,
+    rest_ends_held,
+    reversal_points,
+    stage_rows,
     with_slopes,
 )
 from irb140.planning.topp.switches import aligned_grid, binding_shapes, switch_points
+from irb140.tolerances import MARGIN, REST, SET_REL
 
-__all__ = ["DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "SLOPE_PASSES", "OptimalProfile", "PathLimits", "solve",
-           "solve_chain"]
+__all__ = [
+    "DEFAULT_INTERVALS",
+    "DEFAULT_SUBDIVISIONS",
+    "REFINEMENTS",
+    "SLOPE_PASSES",
+    "OptimalProfile",
+    "PathLimits",
+    "solve",
+    "solve_chain",
+]
 
 #: Default grid: intervals N and sub-intervals per interval where the limits are imposed.
 DEFAULT_INTERVALS = 200
@@ -190,8 +206,13 @@ class OptimalProfile:
         object.__setattr__(self, "rest_ends", rest)
         for name, value in (("_g", g), ("_x", x), ("_u", u), ("_w", w), ("_v", v)):
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "core_profile", core.optimal_profile(g, x, np.ascontiguousarray(w), np.ascontiguousarray(v),
-                                                                      int(rest[0]) | 2 * int(rest[1])))
+        object.__setattr__(
+            self,
+            "core_profile",
+            core.optimal_profile(
+                g, x, np.ascontiguousarray(w), np.ascontiguousarray(v), int(rest[0]) | 2 * int(rest[1])
+            ),
+        )
 
     @property
     def s_start(self) -> float:
@@ -289,9 +310,11 @@ def _check_rest_rule(x: np.ndarray, w: np.ndarray, v: np.ndarray, span: np.ndarr
     held, sdd_start, sdd_end = rest_ends_held(x, w, v, span)
     wrong = shaped & held
     if wrong.any():
-        raise ProfileError(f"w and v on an interval at rest at an end must leave or reach rest there (interval "
-                           f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
-                           f"{float(sdd_end[wrong][0]):.6g} at its end)")
+        raise ProfileError(
+            f"w and v on an interval at rest at an end must leave or reach rest there (interval "
+            f"{int(np.nonzero(wrong)[0][0])}: sdd {float(sdd_start[wrong][0]):.6g} at its start, "
+            f"{float(sdd_end[wrong][0]):.6g} at its end)"
+        )
 
 
 def _linear_period(grid: np.ndarray, x: np.ndarray, w: np.ndarray) -> float:
@@ -445,8 +468,9 @@ def solve_chain(
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for solves in range(cap + 1):
             try:
-                xs, passes = _solve_rows(structures, imposed, grids, caps, scales, junctions, start_value, end, passes,
-                                         changed, exact)
+                xs, passes = _solve_rows(
+                    structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed, exact
+                )
             except _StartOutOfRange:
                 raise
             except InfeasibleError:
@@ -465,7 +489,11 @@ def solve_chain(
                 _log.warning(
                     "time-optimal profile: a limit still rises above its planned bound between sub-samples "
                     "in %d stages after %d refinements (within the %.0e margin of the true limit, or not: "
-                    "check it densely with limit_ratios, or plan on more intervals)", stages, REFINEMENTS, MARGIN)
+                    "check it densely with limit_ratios, or plan on more intervals)",
+                    stages,
+                    REFINEMENTS,
+                    MARGIN,
+                )
                 return xs, imposed, passes
             imposed = [r if e is None else r.with_c(r.c - e) for r, e in zip(imposed, excess)]
             changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
@@ -490,8 +518,10 @@ def solve_chain(
                 profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist())) for g, x in zip(grids, trial)]
             else:
                 try:
-                    profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist()), v=tuple(v.tolist()))
-                                for g, x, w, v in zip(grids, trial, *shapes)]
+                    profiles = [
+                        OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist()), v=tuple(v.tolist()))
+                        for g, x, w, v in zip(grids, trial, *shapes)
+                    ]
                 except ProfileError:  # a curved interval at rest that would not leave rest: not this shape
                     return None
             over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
@@ -502,13 +532,17 @@ def solve_chain(
                     return None
                 _log.warning(
                     "time-optimal profile: a limit still rises above its bound (by %.1e of it) between the "
-                    "sub-samples after %d re-plans: plan on more intervals", max(float(o.max()) for o in over if o is not None) - MARGIN,
-                    DENSE_RETRIES)
+                    "sub-samples after %d re-plans: plan on more intervals",
+                    max(float(o.max()) for o in over if o is not None) - MARGIN,
+                    DENSE_RETRIES,
+                )
                 return trial, sum(prof.period() for prof in profiles)
             # Tighten base and imposed rows alike, and go on from the last passes (only those stages
             # change): by 1.5 times the excess, twice that on the rows of a squared rate (velocity).
-            cut = [None if o is None else 1.5 * o[:, None] * b.limit / b.scale * np.where(b.squared, 2.0, 1.0)
-                   for b, o in zip(base, over)]
+            cut = [
+                None if o is None else 1.5 * o[:, None] * b.limit / b.scale * np.where(b.squared, 2.0, 1.0)
+                for b, o in zip(base, over)
+            ]
             base = [b if d is None else b.with_c(b.c - d) for b, d in zip(base, cut)]
             imposed_next = [r if d is None else r.with_c(r.c - d) for r, d in zip(imposed_last, cut)]
             changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]
@@ -537,8 +571,17 @@ def solve_chain(
 
     def plain(trial_w, trial_v, exact=False):
         """x with these shapes, planned without refinement or dense check (for the next shapes)."""
-        return _solve_rows(structures, [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)],
-                           grids, caps, scales, junctions, start, end, exact=exact)[0]
+        return _solve_rows(
+            structures,
+            [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)],
+            grids,
+            caps,
+            scales,
+            junctions,
+            start,
+            end,
+            exact=exact,
+        )[0]
 
     zeros = [np.zeros(len(g) - 1) for g in grids]
     candidates = []  # (period, grids, x, w, v), each planned in full and checked densely
@@ -573,18 +616,23 @@ def solve_chain(
         # where it fails its checks, as on coarse grids it can, the pass before it).
         for _ in range(ALIGN_ROUNDS if cur is not None else 0):
             x_c, w_c, v_c, un_c = cur
-            moved = [aligned_grid(g, np.concatenate([switch_points(un, x, w, v), rev]))
-                     for g, un, x, w, v, rev in zip(grids, un_c, x_c, w_c, v_c, reversals)]
+            moved = [
+                aligned_grid(g, np.concatenate([switch_points(un, x, w, v), rev]))
+                for g, un, x, w, v, rev in zip(grids, un_c, x_c, w_c, v_c, reversals)
+            ]
             if any(not np.array_equal(a, b) for a, b in zip(moved, grids)):
-                rows = [r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits, at)
-                        for (jp, _), r, a, b, at in zip(pieces, rows, moved, grids, linear_at)]
+                rows = [
+                    r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits, at)
+                    for (jp, _), r, a, b, at in zip(pieces, rows, moved, grids, linear_at)
+                ]
                 grids, structures = moved, [_structure(r) for r in rows]
                 un_c = rows  # x and shapes carried over to the moved grid (the same intervals)
             got = None
             earlier = None  # the shapes of the last pass that planned
             for p in range(slope_passes - 1):
-                shapes = [binding_shapes(un, x, w, v, _slopes(g, x))
-                          for un, x, w, v, g in zip(un_c, x_c, w_c, v_c, grids)]
+                shapes = [
+                    binding_shapes(un, x, w, v, _slopes(g, x)) for un, x, w, v, g in zip(un_c, x_c, w_c, v_c, grids)
+                ]
                 w_c, v_c = [sh[0] for sh in shapes], [sh[1] for sh in shapes]
                 if p < slope_passes - 2:
                     try:
@@ -635,16 +683,29 @@ def solve_chain(
         resting = np.nonzero(still[:-1] & still[1:])[0]  # intervals at rest at both ends
         if len(resting) or not math.isfinite(best_period):
             at = f" at s = {float(g[resting[0]]):.6g}" if len(resting) else ""
-            raise _CoarseGrid(_coarse_message(grids, f"the profile comes to rest inside segment {k}{at} and never "
-                                                     f"reaches its end"))
+            raise _CoarseGrid(
+                _coarse_message(grids, f"the profile comes to rest inside segment {k}{at} and never reaches its end")
+            )
         inside = np.nonzero(still[1:-1])[0]
         if len(inside):
-            _log.warning("time-optimal profile: segment %d comes to rest at s = %.6g and moves on (%s)", k,
-                         float(g[1 + inside[0]]), _coarse_message(grids, "a stop the optimum does not make"))
+            _log.warning(
+                "time-optimal profile: segment %d comes to rest at s = %.6g and moves on (%s)",
+                k,
+                float(g[1 + inside[0]]),
+                _coarse_message(grids, "a stop the optimum does not make"),
+            )
     elapsed = time.perf_counter() - t0
-    return [OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), elapsed / len(pieces), limits,
-                           None if not np.any(w) else tuple(w.tolist()), v=None if not np.any(v) else tuple(v.tolist()))
-            for g, x, w, v in zip(grids, xs, ws, vs)]
+    return [
+        OptimalProfile(
+            tuple(g.tolist()),
+            tuple(x.tolist()),
+            elapsed / len(pieces),
+            limits,
+            None if not np.any(w) else tuple(w.tolist()),
+            v=None if not np.any(v) else tuple(v.tolist()),
+        )
+        for g, x, w, v in zip(grids, xs, ws, vs)
+    ]
 
 
 #: Solves whose x the viscous friction's torque is linearised at, each on the rows of the one
@@ -777,8 +838,10 @@ class _CoarseGrid(ProfileError):
 
 def _coarse_message(grids, what: str) -> str:
     """The one-line reason of a :class:`_CoarseGrid`: what failed, and the remedy."""
-    return (f"{what} on this grid of {len(grids[0]) - 1} intervals, where a limit changes too steeply over an "
-            f"interval (near a singular point of the path, or on too coarse a grid): plan on more intervals")
+    return (
+        f"{what} on this grid of {len(grids[0]) - 1} intervals, where a limit changes too steeply over an "
+        f"interval (near a singular point of the path, or on too coarse a grid): plan on more intervals"
+    )
 
 
 class _StartOutOfRange(InfeasibleError):
@@ -797,8 +860,19 @@ def _excess(rows: StageRows, x: np.ndarray):
     whose sdd the re-solve changes too. None when nothing exceeds.
     """
     e = np.empty(rows.a.shape)
-    if not core.excess(rows.a, rows.b, np.ascontiguousarray(rows.c), rows.scale, rows.limit,
-                       np.ascontiguousarray(x, dtype=float), rows.grid, rows.samples, rows.blocks, MARGIN, e):
+    if not core.excess(
+        rows.a,
+        rows.b,
+        np.ascontiguousarray(rows.c),
+        rows.scale,
+        rows.limit,
+        np.ascontiguousarray(x, dtype=float),
+        rows.grid,
+        rows.samples,
+        rows.blocks,
+        MARGIN,
+        e,
+    ):
         return None
     return e
 
@@ -816,8 +890,7 @@ def _structure(rows: StageRows) -> _Steps:
     return _Steps(2.0 * diff1(rows.grid))
 
 
-def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None,
-                exact=False):
+def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, previous=None, changed=None, exact=False):
     """x at the gridpoints of every piece (backward controllable sets, then the greedy forward
     pass; with ``exact``, then the first-order problem's optimum on each piece, its ends held:
     :func:`~irb140.planning.topp.reachability.chain_optimum`) and the passes used (the rows
@@ -851,7 +924,9 @@ def _solve_rows(structures, rows, grids, caps, scales, junctions, start, end, pr
     if start == "zero":
         x0 = 0.0
         if k0_lo > REST:
-            raise InfeasibleError(f"start velocity 0 is infeasible: the smallest feasible value is {math.sqrt(k0_lo):.6g}")
+            raise InfeasibleError(
+                f"start velocity 0 is infeasible: the smallest feasible value is {math.sqrt(k0_lo):.6g}"
+            )
     elif start == "boundary":
         x0 = k0_hi
     else:

@@ -50,14 +50,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from irb140.binding import core
-from irb140.model.dynamics import path_dynamics
 from irb140.errors import InfeasibleError, ProfileError
+from irb140.model.dynamics import path_dynamics
 from irb140.path.joint_path import JointPath
 from irb140.planning.profiles import bound_curve
 from irb140.tolerances import (
-    EMPTY_ROW, EPS, MARGIN, NEWTON_REL, NEWTON_X, NULL_ROW, NULL_SCALE, SET_ABS, SET_REL, STEP_ABS, STEP_REL, TINY,
+    EMPTY_ROW,
+    EPS,
+    MARGIN,
+    NEWTON_REL,
+    NEWTON_X,
+    NULL_ROW,
+    NULL_SCALE,
+    SET_ABS,
+    SET_REL,
+    STEP_ABS,
+    STEP_REL,
+    TINY,
 )
-
 
 #: |q| at or below this (row units): a row of ``a x(s) + q sdd(s) <= c`` bounds x alone (a velocity limit).
 X_ROW = 1e-12
@@ -99,7 +109,7 @@ def _tool_families(path, fine: np.ndarray, limits, shrink: float) -> list:
         q = cos * speed[:, None]  # the u coefficient
         bound = limits.tool_acceleration_max * np.cos(np.pi / TOOL_FACETS) * shrink
         for k in range(0, TOOL_FACETS // 2, 3):
-            families.append((p[:, k:k + 3], q[:, k:k + 3], zeros, np.full(3, bound)))
+            families.append((p[:, k : k + 3], q[:, k : k + 3], zeros, np.full(3, bound)))
     return families
 
 
@@ -171,7 +181,9 @@ class StageRows:
     @functools.cached_property
     def sample_offsets(self) -> np.ndarray:
         """``s - s_i`` of every interval's sub-samples, shape (n, samples) (the same for every family; contiguous)."""
-        return np.ascontiguousarray(self.offset[:, : self.blocks].reshape(len(self.grid) - 1, -1, self.samples, 3)[:, 0, :, 0])
+        return np.ascontiguousarray(
+            self.offset[:, : self.blocks].reshape(len(self.grid) - 1, -1, self.samples, 3)[:, 0, :, 0]
+        )
 
     def with_c(self, c: np.ndarray) -> "StageRows":
         """The same rows with the right-hand side ``c``, keeping the cached properties (none of
@@ -195,13 +207,29 @@ class StageRows:
         families3 = self.blocks // self.samples
         tangents = max(0, min(3 * (self.samples - 1), rows_total - self.blocks))
         codes, positive, velocity = np.empty((n, families3)), np.empty((n, tangents)), np.empty(n)
-        core.row_codes(np.ascontiguousarray(self.sdd_coefficient), np.ascontiguousarray(self.a), self.blocks,
-                       self.samples, X_ROW, codes, positive, velocity)
+        core.row_codes(
+            np.ascontiguousarray(self.sdd_coefficient),
+            np.ascontiguousarray(self.a),
+            self.blocks,
+            self.samples,
+            X_ROW,
+            codes,
+            positive,
+            velocity,
+        )
         return codes, positive, velocity
 
 
-def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, limits,
-                   shrink: float, x_hat: np.ndarray | None = None) -> list:
+def limit_families(
+    jp: JointPath,
+    fine: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    limits,
+    shrink: float,
+    x_hat: np.ndarray | None = None,
+) -> list:
     """The limits as row families ``p(s) x(s) + q(s) sdd(s) + r(s) <= lim`` at the samples ``fine``.
 
     Each family is ``(p, q, r, lim)`` with arrays of shape (n, 3) (three columns: the joints, or
@@ -252,8 +280,10 @@ def limit_families(jp: JointPath, fine: np.ndarray, q: np.ndarray, dq: np.ndarra
                 down_p, down_r = _viscous_rows(-k, x_hat, sd_max**2)
         else:
             c_hi = c_lo = up_p = down_p = up_r = down_r = zeros
-        families += [(beta + up_p, alpha, gamma + up_r + c_hi, t_max),
-                     (down_p - beta, -alpha, down_r - gamma - c_lo, t_max)]
+        families += [
+            (beta + up_p, alpha, gamma + up_r + c_hi, t_max),
+            (down_p - beta, -alpha, down_r - gamma - c_lo, t_max),
+        ]
     families += _tool_families(jp.path, fine, limits, shrink)
     return families
 
@@ -354,8 +384,10 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits, linearised_at=No
     grid = np.asarray(grid, dtype=float)
     step = diff1(grid)
     if n < 1 or not np.all(step > 0.0):
-        raise ProfileError(f"the stage rows need an increasing grid of at least one interval; spacings range "
-                           f"over [{step.min() if n else 0.0:.6g}, {step.max() if n else 0.0:.6g}]")
+        raise ProfileError(
+            f"the stage rows need an increasing grid of at least one interval; spacings range "
+            f"over [{step.min() if n else 0.0:.6g}, {step.max() if n else 0.0:.6g}]"
+        )
     uniform = (grid[-1] - grid[0]) / n
     if (np.abs(step - uniform) <= 1e-12 * abs(uniform)).all():  # np.allclose(rtol=1e-12), without its overhead
         fine = np.linspace(grid[0], grid[-1], n * m + 1)
@@ -365,8 +397,16 @@ def stage_rows(jp: JointPath, grid: np.ndarray, m: int, limits, linearised_at=No
     shrink = 1.0 - MARGIN
     x_hat = None if linearised_at is None else np.interp(fine, *linearised_at)
     families = limit_families(jp, fine, q, dq, ddq, limits, shrink, x_hat)
-    return _assembled(grid, fine, m, families, dq, ddq, np.asarray(limits.qd_max, dtype=float) ** 2 * shrink,
-                      _squared_columns(limits, len(families), m))
+    return _assembled(
+        grid,
+        fine,
+        m,
+        families,
+        dq,
+        ddq,
+        np.asarray(limits.qd_max, dtype=float) ** 2 * shrink,
+        _squared_columns(limits, len(families), m),
+    )
 
 
 def _squared_columns(limits, families: int, m: int) -> np.ndarray:
@@ -393,8 +433,16 @@ def _squared_layout(families: int, m: int, speed: int | None) -> np.ndarray:
     return out
 
 
-def _assembled(grid: np.ndarray, fine: np.ndarray, m: int, families: list, dq: np.ndarray, ddq: np.ndarray,
-               v_max: np.ndarray, squared: np.ndarray) -> StageRows:
+def _assembled(
+    grid: np.ndarray,
+    fine: np.ndarray,
+    m: int,
+    families: list,
+    dq: np.ndarray,
+    ddq: np.ndarray,
+    v_max: np.ndarray,
+    squared: np.ndarray,
+) -> StageRows:
     """:func:`stage_rows`'s rows from the limit families (the core's assembly): at each sub-sample
     ``s_i + D`` a family's row ``p x_i + (2 D p + q) u_i <= lim - r``; between two sub-samples, where
     the velocity limit's bound curve ``f_j = qd_max_j^2 / Phi'_j^2`` is convex, one row at the
@@ -409,9 +457,30 @@ def _assembled(grid: np.ndarray, fine: np.ndarray, m: int, families: list, dq: n
     lim = np.ascontiguousarray(np.stack([f[3] for f in families]), dtype=float)
     a, b, c, scale, limit, offset, sdd, slope, curve = (np.empty((n, width)) for _ in range(9))
     curved_c = np.empty((n, 3 * m))
-    core.stage_assemble(fine, grid, m, p, q, r, lim, np.ascontiguousarray(dq), np.ascontiguousarray(ddq),
-                        np.ascontiguousarray(v_max), NULL_SCALE, NULL_ROW, a, b, c, scale, limit, offset, curved_c,
-                        sdd, slope, curve)
+    core.stage_assemble(
+        fine,
+        grid,
+        m,
+        p,
+        q,
+        r,
+        lim,
+        np.ascontiguousarray(dq),
+        np.ascontiguousarray(ddq),
+        np.ascontiguousarray(v_max),
+        NULL_SCALE,
+        NULL_ROW,
+        a,
+        b,
+        c,
+        scale,
+        limit,
+        offset,
+        curved_c,
+        sdd,
+        slope,
+        curve,
+    )
     return StageRows(grid, a, b, c, scale, limit, k, blocks, offset, curved_c, squared, sdd, (slope, curve))
 
 
@@ -458,9 +527,16 @@ def _shifted(rows: StageRows, slope: np.ndarray, curve: np.ndarray, w, v) -> np.
     """The right-hand sides shaped by ``(w, v)``: :attr:`StageRows.curved_c` on the velocity rows
     between sub-samples of a shaped interval, less ``w slope + v curve``."""
     c = np.empty(rows.c.shape)
-    core.shifted_c(np.ascontiguousarray(rows.c), rows.curved_c, rows.blocks, np.ascontiguousarray(slope),
-                   np.ascontiguousarray(curve), np.ascontiguousarray(w, dtype=float),
-                   None if v is None else np.ascontiguousarray(v, dtype=float), c)
+    core.shifted_c(
+        np.ascontiguousarray(rows.c),
+        rows.curved_c,
+        rows.blocks,
+        np.ascontiguousarray(slope),
+        np.ascontiguousarray(curve),
+        np.ascontiguousarray(w, dtype=float),
+        None if v is None else np.ascontiguousarray(v, dtype=float),
+        c,
+    )
     return c
 
 
@@ -474,8 +550,12 @@ def overshoot(rows: StageRows, x: np.ndarray) -> np.ndarray:
     row's sample belongs to (0 where the model stays within the bound).
     """
     out = np.empty(rows.a.shape)
-    core.overshoot(*(np.ascontiguousarray(v, dtype=float) for v in (rows.a, rows.b, rows.c, rows.scale, x, rows.grid)),
-                   rows.samples, rows.blocks, out)
+    core.overshoot(
+        *(np.ascontiguousarray(v, dtype=float) for v in (rows.a, rows.b, rows.c, rows.scale, x, rows.grid)),
+        rows.samples,
+        rows.blocks,
+        out,
+    )
     return out
 
 
@@ -500,8 +580,17 @@ def backward(rows: StageRows, end_set, grid) -> tuple[np.ndarray, np.ndarray]:
     two_d = 2.0 * diff1(rows.grid)
     n = len(two_d)
     lo, hi = np.empty(n + 1), np.empty(n + 1)
-    failed = core.backward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),
-                           np.ascontiguousarray(two_d), float(end_set[0]), float(end_set[1]), _TOLERANCES, lo, hi)
+    failed = core.backward(
+        np.ascontiguousarray(rows.a),
+        np.ascontiguousarray(rows.b),
+        np.ascontiguousarray(rows.c),
+        np.ascontiguousarray(two_d),
+        float(end_set[0]),
+        float(end_set[1]),
+        _TOLERANCES,
+        lo,
+        hi,
+    )
     if failed >= 0:
         raise InfeasibleError(f"no feasible profile from s = {grid[failed]:.6g}")
     return lo, hi
@@ -511,9 +600,17 @@ def forward(rows: StageRows, two_d: np.ndarray, lo: np.ndarray, hi: np.ndarray, 
     """The largest path acceleration on each interval that stays in the controllable sets (the
     greedy forward pass from ``x0``; the numeric core's)."""
     xs = np.empty(len(two_d) + 1)
-    core.forward(np.ascontiguousarray(rows.a), np.ascontiguousarray(rows.b), np.ascontiguousarray(rows.c),
-                 np.ascontiguousarray(two_d), np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float),
-                 float(x0), EPS, xs)
+    core.forward(
+        np.ascontiguousarray(rows.a),
+        np.ascontiguousarray(rows.b),
+        np.ascontiguousarray(rows.c),
+        np.ascontiguousarray(two_d),
+        np.ascontiguousarray(lo, dtype=float),
+        np.ascontiguousarray(hi, dtype=float),
+        float(x0),
+        EPS,
+        xs,
+    )
     return xs
 
 
@@ -546,7 +643,8 @@ def chain_optimum(rows: StageRows, x: np.ndarray) -> np.ndarray:
     from a strictly feasible start (the greedy pass on rows tightened by :data:`CHAIN_INTERIOR`
     of the largest x), on a working set of the rows (those x meets within a move of
     :data:`CHAIN_WORKING_SLACK` of its largest value from the greedy x, and each stage's tightest
-    on either gridpoint), the rows it leaves out checked at the result and added where they fail. The greedy ``x`` where the method does not improve on it.
+    on either gridpoint), the rows it leaves out checked at the result and added where they fail.
+    The greedy ``x`` where the method does not improve on it.
 
     Parameters
     ----------
@@ -588,7 +686,8 @@ def chain_optimum(rows: StageRows, x: np.ndarray) -> np.ndarray:
         return x
     # The working set.
     greedy_slack = c - A * x[:-1, None] - B * x[1:, None]
-    reach = greedy_slack / np.maximum(np.abs(A) + np.abs(B), TINY)  # how far x must move to meet the row
+    with np.errstate(over="ignore"):  # rows of an infinite bound never meet x
+        reach = greedy_slack / np.maximum(np.abs(A) + np.abs(B), TINY)  # how far x must move to meet the row
     work = live & (reach <= CHAIN_WORKING_SLACK * max(float(np.max(x)), TINY))
     for coef in (free_a, free_b):  # each stage's tightest row on either gridpoint
         masked = np.where(coef, greedy_slack, np.inf)
@@ -603,9 +702,17 @@ def chain_optimum(rows: StageRows, x: np.ndarray) -> np.ndarray:
     for _ in range(4):
         trial = point.copy()
         used = work
-        status = core.chain_optimum(span, np.ascontiguousarray(stage[used]), np.ascontiguousarray(A[used]),
-                                    np.ascontiguousarray(B[used]), np.ascontiguousarray(c[used]), held, CHAIN_TOL,
-                                    CHAIN_ITERATIONS, trial)
+        status = core.chain_optimum(
+            span,
+            np.ascontiguousarray(stage[used]),
+            np.ascontiguousarray(A[used]),
+            np.ascontiguousarray(B[used]),
+            np.ascontiguousarray(c[used]),
+            held,
+            CHAIN_TOL,
+            CHAIN_ITERATIONS,
+            trial,
+        )
         if status == -1:
             break
         out = c - A * trial[:-1, None] - B * trial[1:, None]

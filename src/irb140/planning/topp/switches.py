@@ -72,15 +72,39 @@ def _view(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray | None = 
     this took the period error at 200 intervals from 2.4e-6 to 2.6e-8)."""
     n, k = len(rows.grid) - 1, rows.samples
     shape = (n, -1, k, 3)
-    a, c = rows.a[:, :rows.blocks].reshape(shape), rows.c[:, :rows.blocks].reshape(shape)
-    q = rows.sdd_coefficient[:, :rows.blocks].reshape(shape)
+    a, c = rows.a[:, : rows.blocks].reshape(shape), rows.c[:, : rows.blocks].reshape(shape)
+    q = rows.sdd_coefficient[:, : rows.blocks].reshape(shape)
     slope, curve = rows.shift_basis
     slack_all, xs = np.empty(rows.a.shape), np.empty((n, k))
-    core.profile_slack(rows.a, rows.b, _doubles(rows.c), rows.curved_c, rows.blocks, slope, curve, _doubles(x),
-                       _doubles(w), _doubles(v), rows.grid, rows.sample_offsets, slack_all, xs)
+    core.profile_slack(
+        rows.a,
+        rows.b,
+        _doubles(rows.c),
+        rows.curved_c,
+        rows.blocks,
+        slope,
+        curve,
+        _doubles(x),
+        _doubles(w),
+        _doubles(v),
+        rows.grid,
+        rows.sample_offsets,
+        slack_all,
+        xs,
+    )
     limit, kind = core.binding_limits(slack_all, *rows.selection_codes, k, ACTIVE)
-    return _View(a, q, c, slack_all[:, :rows.blocks].reshape(shape), rows.sample_offsets, np.array(limit),
-                 np.array(kind), xs, rows, rows.selection_codes[0])
+    return _View(
+        a,
+        q,
+        c,
+        slack_all[:, : rows.blocks].reshape(shape),
+        rows.sample_offsets,
+        np.array(limit),
+        np.array(kind),
+        xs,
+        rows,
+        rows.selection_codes[0],
+    )
 
 
 def _envelopes(view: _View, xs: np.ndarray) -> np.ndarray:
@@ -88,13 +112,22 @@ def _envelopes(view: _View, xs: np.ndarray) -> np.ndarray:
     bound binds, the greatest lower bound where a lower one does (with x(s) = ``xs``), the least
     bound on x alone where such a bound (a velocity limit) binds; nan where nothing binds."""
     env = np.empty(np.shape(xs))
-    core.envelopes(_doubles(view.a), _doubles(view.q), _doubles(view.c), _doubles(xs), view.codes,
-                   view.limit.astype(float), view.kind.astype(float), env)
+    core.envelopes(
+        _doubles(view.a),
+        _doubles(view.q),
+        _doubles(view.c),
+        _doubles(xs),
+        view.codes,
+        view.limit.astype(float),
+        view.kind.astype(float),
+        env,
+    )
     return env
 
 
-def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
-                   fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def binding_shapes(
+    rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray, fallback: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Per interval, the slope ``w`` and curvature ``v`` of sdd along the limits that bind it.
 
     Where a bound on sdd binds: the quadratic through the envelope of those bounds at the
@@ -110,9 +143,22 @@ def binding_shapes(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray,
     """
     view = _view(rows, x, w, v)
     out_w, out_v = np.array(fallback, dtype=float), np.empty(len(view.limit))
-    core.shapes_fit(rows.a, rows.sdd_coefficient, _doubles(rows.c), rows.blocks, rows.samples, view.xs, view.codes,
-                    view.limit.astype(float), view.kind.astype(float), _doubles(x), rows.sample_offsets, rows.grid,
-                    out_w, out_v)
+    core.shapes_fit(
+        rows.a,
+        rows.sdd_coefficient,
+        _doubles(rows.c),
+        rows.blocks,
+        rows.samples,
+        view.xs,
+        view.codes,
+        view.limit.astype(float),
+        view.kind.astype(float),
+        _doubles(x),
+        rows.sample_offsets,
+        rows.grid,
+        out_w,
+        out_v,
+    )
     return out_w, out_v
 
 
@@ -137,9 +183,22 @@ def switch_points(rows: StageRows, x: np.ndarray, w: np.ndarray, v: np.ndarray |
     the kind a gridpoint mends, and pairs with no single crossing are left alone.
     """
     view = _view(rows, x, w, v)
-    return np.asarray(core.switch_points(rows.a, rows.sdd_coefficient, _doubles(rows.c), rows.samples,
-                                         view.limit.astype(float), view.kind.astype(float), _doubles(x), _doubles(w),
-                                         _doubles(v), rows.grid, rows.sample_offsets), dtype=float)
+    return np.asarray(
+        core.switch_points(
+            rows.a,
+            rows.sdd_coefficient,
+            _doubles(rows.c),
+            rows.samples,
+            view.limit.astype(float),
+            view.kind.astype(float),
+            _doubles(x),
+            _doubles(w),
+            _doubles(v),
+            rows.grid,
+            rows.sample_offsets,
+        ),
+        dtype=float,
+    )
 
 
 def aligned_grid(grid: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -23,8 +23,9 @@ from irb140.planning.topp.optimal import PathLimits, solve
 from irb140.scenario import loads_scenario as parse_scenario
 
 #: A horizontal arc centred on joint 1's axis: q1 = s, q2 and q3 fixed (Phi' = (1, 0, 0)).
-ARC = CircleArc(center=(0.0, 0.0, 0.5), radius=0.6, normal=(0.0, 0.0, 1.0), zero_direction=(1.0, 0.0, 0.0),
-                s_range=(-2.5, 2.5))
+ARC = CircleArc(
+    center=(0.0, 0.0, 0.5), radius=0.6, normal=(0.0, 0.0, 1.0), zero_direction=(1.0, 0.0, 0.0), s_range=(-2.5, 2.5)
+)
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +92,7 @@ def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_fas
     theta = np.arange(m + 1) / m
 
     def unpack(z):
-        return z[: n + 1], z[n + 1:]
+        return z[: n + 1], z[n + 1 :]
 
     def samples(z):
         x, u = unpack(z)
@@ -112,23 +113,34 @@ def test_slsqp_with_the_exact_jerk_constraint_on_a_coarse_grid_finds_nothing_fas
         {"type": "eq", "fun": lambda z: np.array([z[0] - ends**2, z[n] - ends**2])},
         {"type": "ineq", "fun": lambda z: (v**2 - samples(z)[0]).ravel()},
         {"type": "ineq", "fun": lambda z: (a - np.abs(samples(z)[1])).ravel()},
-        {"type": "ineq", "fun": lambda z: scale * (j_max**2 - np.maximum(samples(z)[0], 0.0) * samples(z)[2] ** 2).ravel()},
+        {
+            "type": "ineq",
+            "fun": lambda z: scale * (j_max**2 - np.maximum(samples(z)[0], 0.0) * samples(z)[2] ** 2).ravel(),
+        },
     ]
     ours_z = np.concatenate([np.asarray(ours.x), np.interp(grid, grid[:-1] + 0.5 * span, ours._u)])
     ours_period = ours.period()
     solved = 0
     for start in (ours_z, np.concatenate([np.full(n + 1, ends**2), np.zeros(n + 1)])):
-        res = minimize(period, start, constraints=cons, method="SLSQP", bounds=[(0.0, None)] * (n + 1) + [(None, None)] * (n + 1),
-                       options={"maxiter": 500, "ftol": 1e-12})
-        feasible = all(np.all(c["fun"](res.x) >= -1e-7) if c["type"] == "ineq" else np.allclose(c["fun"](res.x), 0.0, atol=1e-7)
-                       for c in cons)
+        res = minimize(
+            period,
+            start,
+            constraints=cons,
+            method="SLSQP",
+            bounds=[(0.0, None)] * (n + 1) + [(None, None)] * (n + 1),
+            options={"maxiter": 500, "ftol": 1e-12},
+        )
+        feasible = all(
+            np.all(c["fun"](res.x) >= -1e-7) if c["type"] == "ineq" else np.allclose(c["fun"](res.x), 0.0, atol=1e-7)
+            for c in cons
+        )
         if feasible:
             # The exact-constraint optimum of the same grid is at most 1 % faster than ours.
             assert period(res.x) >= ours_period * 0.99
             solved += 1
     assert solved >= 1  # the comparison was made
     # Our profile respects the exact constraint at the samples (its restriction is safe).
-    xs, _, slope = samples(np.concatenate([np.asarray(ours.x), np.asarray(ours_z[n + 1:])]))
+    xs, _, slope = samples(np.concatenate([np.asarray(ours.x), np.asarray(ours_z[n + 1 :])]))
     assert np.max(np.sqrt(np.maximum(xs, 0.0)) * np.abs(slope)) <= j_max * (1.0 + 1e-6)
 
 
@@ -197,7 +209,9 @@ def test_a_too_fast_end_velocity_is_refused_with_the_largest_feasible():
     # From rest under a 30 rad/s^3 jerk limit the short line cannot reach the jerk-free boundary velocity.
     limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(30.0,) * 3)
     path = JointPath(RobotParameters(), preset("sl"))
-    with pytest.raises(InfeasibleError, match=r"end velocity 1 is infeasible .* the largest feasible is 0\.8") as refused:
+    with pytest.raises(
+        InfeasibleError, match=r"end velocity 1 is infeasible .* the largest feasible is 0\.8"
+    ) as refused:
         jerk.solve(path, preset("sl").s_range, limits, start="zero", end=1.0)
     largest = float(str(refused.value).rsplit(" ", 1)[-1])
     # "boundary" is the largest feasible end under the jerk limit (the refusal's number), below
@@ -230,16 +244,25 @@ def test_scenario_jerk_limits_plan_a_smooth_profile():
     assert prof.limits.qddd_max == (500.0,) * 3
 
 
-@pytest.mark.parametrize("text, field", [
-    (SCENARIO.replace("qddd_max = [500.0, 500.0, 500.0]", "qddd_max = [500.0, -1.0, 500.0]"), "limits.qddd_max[1]"),
-    (SCENARIO.replace("qddd_max = [500.0, 500.0, 500.0]", "taud_max = [1, 2]"), "limits.taud_max"),
-    (SCENARIO + '\n[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "optimal"\nstart = "boundary"\n'
-     .replace('path = "sl"', 'path = {kind = "line", start = [0.65, 0.0, 0.3], end = [0.65, 0.1, 0.3]}'),
-     "segments[0]"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        (SCENARIO.replace("qddd_max = [500.0, 500.0, 500.0]", "qddd_max = [500.0, -1.0, 500.0]"), "limits.qddd_max[1]"),
+        (SCENARIO.replace("qddd_max = [500.0, 500.0, 500.0]", "taud_max = [1, 2]"), "limits.taud_max"),
+        (
+            SCENARIO
+            + '\n[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "optimal"\nstart = "boundary"\n'.replace(
+                'path = "sl"', 'path = {kind = "line", start = [0.65, 0.0, 0.3], end = [0.65, 0.1, 0.3]}'
+            ),
+            "segments[0]",
+        ),
+    ],
+)
 def test_bad_smooth_limits_name_the_field(text, field):
     if "boundary" in text:
-        text = text.replace('method = "optimal"\n\n[[segments]]', 'method = "optimal"\nend = "boundary"\n\n[[segments]]', 1)
+        text = text.replace(
+            'method = "optimal"\n\n[[segments]]', 'method = "optimal"\nend = "boundary"\n\n[[segments]]', 1
+        )
         assert 'end = "boundary"' in text
     with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
         parse_scenario(text, "test")

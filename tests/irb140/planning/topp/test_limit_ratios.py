@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from irb140.path.joint_path import JointPath
-from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
-from tests.conftest import SCENARIOS
-from irb140.planning.topp.optimal import PathLimits, solve
 from irb140.path.paths import preset
+from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
+from irb140.planning.topp.optimal import PathLimits, solve
+from tests.conftest import SCENARIOS
 
 QD = (3.4907, 3.4907, 4.5379)
 
@@ -58,8 +58,9 @@ def test_every_shipped_optimal_profile_keeps_its_limits_between_the_gridpoints_b
         _, dq, ddq = seg.joint_path.sample(s)
         h = np.asarray(prof(s))
         step = 1e-7
-        sdd = (np.asarray(prof(np.minimum(s + step, grid[-1]))) ** 2 - np.asarray(prof(np.maximum(s - step, grid[0]))) ** 2) / (
-            2.0 * (np.minimum(s + step, grid[-1]) - np.maximum(s - step, grid[0])))
+        sdd = (
+            np.asarray(prof(np.minimum(s + step, grid[-1]))) ** 2 - np.asarray(prof(np.maximum(s - step, grid[0]))) ** 2
+        ) / (2.0 * (np.minimum(s + step, grid[-1]) - np.maximum(s - step, grid[0])))
         qd = dq * h[:, None]
         worst = float(np.max(np.abs(qd) / np.asarray(lim.qd_max)))
         if lim.qdd_max is not None:

@@ -8,20 +8,19 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.optimize import linprog
 
+import irb140.planning.topp.optimal as optimal
 from irb140.errors import InfeasibleError, ProfileError, ScenarioError
 from irb140.path.joint_path import JointPath
-from hypothesis import assume, given, settings
-from hypothesis import strategies as st
-
-import irb140.planning.topp.optimal as optimal
+from irb140.path.paths import CircleArc, Line, preset
+from irb140.planning.profiles import bound_curve
 from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
 from irb140.planning.topp.optimal import OptimalProfile, PathLimits, solve
 from irb140.planning.topp.reachability import stage_rows
-from irb140.path.paths import CircleArc, Line, preset
-from irb140.planning.profiles import bound_curve
 from irb140.scenario import loads_scenario
 
 QD = (3.4907, 3.4907, 4.5379)
@@ -92,7 +91,11 @@ LIMIT_SETS = [
 @pytest.mark.parametrize("name", ["hc", "vc", "tilted arc"])
 def test_limits_hold_everywhere_not_only_at_the_sub_samples(robot, name, limits):
     """The issue's check (10x the planning grid) and a grid 100x finer, offset from every sub-sample."""
-    path = CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)) if name == "tilted arc" else preset(name)
+    path = (
+        CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0))
+        if name == "tilted arc"
+        else preset(name)
+    )
     jp = JointPath(robot.params, path)
     n = 200
     ends = "boundary" if limits.qdd_max is None and limits.tau_max is None else "zero"
@@ -106,11 +109,14 @@ def test_limits_hold_everywhere_not_only_at_the_sub_samples(robot, name, limits)
     assert max(ratios.values()) > 0.999  # and it is at a limit somewhere
 
 
-@pytest.mark.parametrize("name, limits, n", [
-    ("vc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 50),
-    ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 50),
-    ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 100),
-])
+@pytest.mark.parametrize(
+    "name, limits, n",
+    [
+        ("vc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 50),
+        ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 50),
+        ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 100),
+    ],
+)
 def test_on_coarse_grids_the_limits_hold_between_the_dense_check_s_points(robot, name, limits, n):
     """The dense check models each limit between its points (a quadratic through three): on these
     coarse grids a limit peaked between the check's points, 1.6e-5 to 5.8e-5 above its bound on a
@@ -195,7 +201,9 @@ def test_symmetric_path_and_ends_give_a_symmetric_profile(robot):
 def test_infeasible_start_velocity_names_the_largest_feasible_value(robot):
     jp = JointPath(robot.params, preset("sl"))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
-    with pytest.raises(InfeasibleError, match=r"start velocity 1.6 is infeasible: .*largest value that can still be braked is 1\.58"):
+    with pytest.raises(
+        InfeasibleError, match=r"start velocity 1.6 is infeasible: .*largest value that can still be braked is 1\.58"
+    ):
         solve(jp, (0.45, 0.65), limits, 1.6, "zero", intervals=200)
     short = (0.45, 0.47)  # 2 cm cannot brake 1.5 m/s at 20 rad/s^2
     with pytest.raises(InfeasibleError, match=r"start velocity 1.5 is infeasible: .*braked is 0\.\d+"):
@@ -280,13 +288,21 @@ def test_connected_optimal_segments_carry_the_largest_feasible_velocity(robot):
 
 
 @given(
-    st.floats(-1.0, 1.0), st.floats(0.4, 1.2), st.floats(-1.2, -0.3),  # a start configuration (rad)
-    st.floats(-0.5, 0.5), st.floats(-0.3, 0.3), st.floats(-0.3, 0.3),  # its change to the end configuration
-    st.floats(5.0, 100.0), st.sampled_from(["zero", "boundary"]), st.sampled_from(["zero", "boundary"]),
+    st.floats(-1.0, 1.0),
+    st.floats(0.4, 1.2),
+    st.floats(-1.2, -0.3),  # a start configuration (rad)
+    st.floats(-0.5, 0.5),
+    st.floats(-0.3, 0.3),
+    st.floats(-0.3, 0.3),  # its change to the end configuration
+    st.floats(5.0, 100.0),
+    st.sampled_from(["zero", "boundary"]),
+    st.sampled_from(["zero", "boundary"]),
     st.booleans(),
 )
 @settings(max_examples=25, deadline=None)
-def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(q1, q2, q3, d1, d2, d3, qdd, start, end, torque):
+def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(
+    q1, q2, q3, d1, d2, d3, qdd, start, end, torque
+):
     """A property over random straight lines in the workspace, acceleration limits, optional torque
     limits and end conditions: the profile never exceeds a limit on a grid 100x finer than its own,
     and is no faster than the velocity-only optimum (the closed form)."""
@@ -311,13 +327,17 @@ def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(q1, q2
 
 
 @given(
-    st.sampled_from(["hc", "vc", "sl"]), st.sampled_from([6, 8, 12, 16, 25, 40, 60, 100, 150]),
-    st.floats(5.0, 80.0), st.one_of(st.none(), st.floats(0.3, 2.0)), st.booleans(),
+    st.sampled_from(["hc", "vc", "sl"]),
+    st.sampled_from([6, 8, 12, 16, 25, 40, 60, 100, 150]),
+    st.floats(5.0, 80.0),
+    st.one_of(st.none(), st.floats(0.3, 2.0)),
+    st.booleans(),
     st.one_of(st.none(), st.tuples(st.floats(0.5, 2.5), st.floats(2.0, 20.0))),
 )
 @settings(max_examples=20, deadline=None)
 def test_any_grid_and_limits_give_a_plan_within_every_limit_and_no_slower_than_constant_sdd(
-        name, n, qdd, torque, friction, tool):
+    name, n, qdd, torque, friction, tool
+):
     """A property over the three paths, coarse to fine grids and random acceleration, torque (with
     or without friction) and tool limits: the default plan never exceeds a limit on a grid 100x
     finer than its own, nor does the first-order one, and the default is never the slower."""
@@ -325,11 +345,14 @@ def test_any_grid_and_limits_give_a_plan_within_every_limit_and_no_slower_than_c
 
     robot = IRB140()
     rng = (0.45, 0.65) if name == "sl" else (-math.pi, math.pi)
-    limits = PathLimits(QD, qdd_max=(qdd,) * 3,
-                        tau_max=None if torque is None else (300.0 * torque, 600.0 * torque, 150.0 * torque),
-                        friction=friction,
-                        tool_speed_max=None if tool is None else tool[0],
-                        tool_acceleration_max=None if tool is None else tool[1])
+    limits = PathLimits(
+        QD,
+        qdd_max=(qdd,) * 3,
+        tau_max=None if torque is None else (300.0 * torque, 600.0 * torque, 150.0 * torque),
+        friction=friction,
+        tool_speed_max=None if tool is None else tool[0],
+        tool_acceleration_max=None if tool is None else tool[1],
+    )
     jp = JointPath(robot.params, preset(name))
     prof = solve(jp, rng, limits, "zero", "zero", intervals=n)
     first = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0)
@@ -374,7 +397,9 @@ def test_tool_limits_on_a_line_give_the_closed_form_trapezoid(robot, v_max, a_ma
     assert ratios["tool speed"] <= 1.0 and ratios["tool acceleration"] <= 1.0
 
 
-@pytest.mark.parametrize("qdd_max", [None, (20.0, 20.0, 20.0)], ids=["joint velocity", "joint velocity and acceleration"])
+@pytest.mark.parametrize(
+    "qdd_max", [None, (20.0, 20.0, 20.0)], ids=["joint velocity", "joint velocity and acceleration"]
+)
 @pytest.mark.parametrize("name", ["hc", "vc", "sl"])
 def test_the_data_sheet_tool_limits_hold_everywhere_and_are_reported_binding(robot, name, qdd_max):
     from irb140.planning.topp.limit_ratios import binding_constraints
@@ -430,13 +455,21 @@ def _slsqp_period(robot, path, s_range, n, qd_max, v_max, a_max):
         accel = a_max**2 - np.sum((dp * us[:, None] + ddp * xs[:, None]) ** 2, axis=1)
         return np.concatenate([joint.ravel(), speed, accel, xs])
 
-    res = minimize(period, np.full(n - 1, 0.5), method="SLSQP", constraints=[{"type": "ineq", "fun": constraints}],
-                   bounds=[(1e-9, None)] * (n - 1), options={"maxiter": 1000, "ftol": 1e-12})
+    res = minimize(
+        period,
+        np.full(n - 1, 0.5),
+        method="SLSQP",
+        constraints=[{"type": "ineq", "fun": constraints}],
+        bounds=[(1e-9, None)] * (n - 1),
+        options={"maxiter": 1000, "ftol": 1e-12},
+    )
     assert constraints(res.x).min() >= -1e-6  # a feasible point, whatever SLSQP's own verdict
     return res.fun
 
 
-@pytest.mark.parametrize("name, v_max, a_max", [("hc", 2.5, 20.0), ("hc", 1.0, 5.0), ("vc", 2.5, 20.0), ("sl", 1.0, 5.0)])
+@pytest.mark.parametrize(
+    "name, v_max, a_max", [("hc", 2.5, 20.0), ("hc", 1.0, 5.0), ("vc", 2.5, 20.0), ("sl", 1.0, 5.0)]
+)
 def test_tool_limits_against_an_independent_nonlinear_program_on_a_coarse_grid(robot, name, v_max, a_max):
     path = preset(name)
     s_range = (0.45, 0.65) if name == "sl" else (-3.0, 3.0)
@@ -460,14 +493,16 @@ def test_joint_and_tool_limits_against_the_nonlinear_program_where_the_greedy_pa
     path = preset("hc")
     reference = _slsqp_period(robot, path, (-3.0, 3.0), 16, robot.params.qd_max, 2.5, 1e3)
     limits = PathLimits(robot.params.qd_max, tool_speed_max=2.5)
-    ours = solve(JointPath(robot.params, path), (-3.0, 3.0), limits, start="zero", end="zero", intervals=16,
-                 slope_passes=0).period()
+    ours = solve(
+        JointPath(robot.params, path), (-3.0, 3.0), limits, start="zero", end="zero", intervals=16, slope_passes=0
+    ).period()
     # Ours also holds the limits between SLSQP's three samples per interval: never faster, and
     # within 0.5 % of it.
     assert reference * (1 - 1e-6) <= ours <= reference * 1.005, (ours, reference)
 
 
 # -- Profiles whose path acceleration varies along each interval -------------------------------
+
 
 def _curved_profile(start_at_rest: bool = True, curvature: bool = False, end_at_rest: bool = False) -> OptimalProfile:
     """sdd linear in s on each interval (``curvature``: of degree two, on the intervals at rest
@@ -519,8 +554,12 @@ def test_a_curved_profile_is_continuous_and_its_acceleration_is_half_the_slope_o
 def test_a_curved_profile_period_matches_adaptive_quadrature(curvature):
     prof = _curved_profile(curvature=curvature)
     for lo, hi in ((0.0, 2.0), (0.1, 1.37), (0.6, 0.61), (1.0, 2.0)):
-        exact = sum(quad(lambda s: 1.0 / float(prof(s)), a, b, epsabs=0.0, epsrel=1e-13, limit=200)[0]
-                    for a, b in zip(*(lambda p: (p[:-1], p[1:]))(np.unique(np.clip(np.concatenate([[lo, hi], prof.grid]), lo, hi)))))
+        exact = sum(
+            quad(lambda s: 1.0 / float(prof(s)), a, b, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+            for a, b in zip(
+                *(lambda p: (p[:-1], p[1:]))(np.unique(np.clip(np.concatenate([[lo, hi], prof.grid]), lo, hi)))
+            )
+        )
         assert prof.period(lo, hi) == pytest.approx(exact, rel=1e-10), (lo, hi)
 
 
@@ -535,8 +574,16 @@ def test_a_curved_profile_time_law_matches_the_ode(at_rest, curvature, end_at_re
     prof = _curved_profile(at_rest, curvature, end_at_rest)
     dt = 0.004
     s, t = prof.s_start, 0.0
-    sol = solve_ivp(lambda _t, y: [y[1], float(prof.acceleration(y[0]))], (0.0, 2.5), [s, float(prof(s))],
-                    method="DOP853", rtol=1e-12, atol=1e-13, dense_output=True, max_step=1e-3)
+    sol = solve_ivp(
+        lambda _t, y: [y[1], float(prof.acceleration(y[0]))],
+        (0.0, 2.5),
+        [s, float(prof(s))],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-13,
+        dense_output=True,
+        max_step=1e-3,
+    )
     for _ in range(1000):
         if s >= prof.s_end:
             break
@@ -586,11 +633,14 @@ def test_under_torque_limits_the_default_plan_is_within_1e_4_of_the_converged_pe
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
-@pytest.mark.parametrize("name, limits, n", [
-    ("hc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 40),
-    ("vc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 16),
-    ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 50),
-])
+@pytest.mark.parametrize(
+    "name, limits, n",
+    [
+        ("hc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 40),
+        ("vc", PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)), 16),
+        ("hc", PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=False), 50),
+    ],
+)
 def test_on_coarse_grids_the_shaped_plan_is_never_slower_than_constant_sdd(robot, name, limits, n):
     """Where the binding limits change abruptly between coarse gridpoints (hc's zero-inertia
     point under torque limits), the shaped passes can plan slower than the first-order profile
@@ -615,7 +665,9 @@ def test_where_the_last_shape_pass_fails_its_checks_the_pass_before_it_is_planne
     default = solve(jp, rng, limits, "zero", "zero", intervals=60)
     three = solve(jp, rng, limits, "zero", "zero", intervals=60, slope_passes=3)
     assert default.period() <= three.period() * (1.0 + 1e-12)
-    assert default.period() < solve(jp, rng, limits, "zero", "zero", intervals=60, slope_passes=1).period() * (1.0 - 1e-3)
+    assert default.period() < solve(jp, rng, limits, "zero", "zero", intervals=60, slope_passes=1).period() * (
+        1.0 - 1e-3
+    )
 
 
 @pytest.mark.parametrize("name, n, passes", [("hc", 16, 0), ("vc", 8, 0), ("hc", 30, None)])
@@ -676,23 +728,31 @@ def test_the_squared_rows_are_the_velocity_and_tool_speed_rows(robot):
     rows 0 <= 1, left so too) and the velocity rows between sub-samples; not the acceleration,
     torque or tool acceleration rows, nor x >= 0."""
     jp = JointPath(robot.params, preset("hc"))
-    limits = PathLimits(QD, qdd_max=(20.0,) * 3, tau_max=(300.0, 600.0, 150.0), tool_speed_max=2.5,
-                        tool_acceleration_max=20.0)
+    limits = PathLimits(
+        QD, qdd_max=(20.0,) * 3, tau_max=(300.0, 600.0, 150.0), tool_speed_max=2.5, tool_acceleration_max=20.0
+    )
     rows = stage_rows(jp, np.linspace(-math.pi, math.pi, 11), 2, limits)
     families = rows.blocks // (3 * rows.samples)
     flags = rows.squared[: rows.blocks].reshape(families, rows.samples, 3)
     assert flags.shape[0] == 1 + 2 + 2 + 1 + 6  # velocity, q'' +-, tau +-, tool speed, 18 facets in 6 groups
     assert flags[0].all() and not flags[1:5].any() and flags[5].all() and not flags[6:].any()
-    assert rows.squared[rows.blocks:-2].all() and not rows.squared[-2:].any()
+    assert rows.squared[rows.blocks : -2].all() and not rows.squared[-2:].any()
 
 
-AXIS_ARC = ((-0.0984, -0.1253, 1.1168), (-0.0052, -0.1986, 1.1212), (0.0009, 0.0024, 1.1381))  # ends 2.6 mm off the axis
+AXIS_ARC = (
+    (-0.0984, -0.1253, 1.1168),
+    (-0.0052, -0.1986, 1.1212),
+    (0.0009, 0.0024, 1.1381),
+)  # ends 2.6 mm off the axis
 
 
-@pytest.mark.parametrize("n, reason", [
-    (120, "the limits cannot be held between its sub-samples"),
-    (200, "the profile comes to rest inside segment 0 at s = 4.37791 and never reaches its end"),
-])
+@pytest.mark.parametrize(
+    "n, reason",
+    [
+        (120, "the limits cannot be held between its sub-samples"),
+        (200, "the profile comes to rest inside segment 0 at s = 4.37791 and never reaches its end"),
+    ],
+)
 def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(robot, n, reason):
     """An arc ending 2.6 mm from the base axis (the path validates: its manipulability stays
     above the threshold) under tool limits. Near the axis joint 1's velocity bound falls by two
@@ -707,7 +767,9 @@ def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(
     jp = JointPath(robot.params, arc)
     jp.validate(*arc.s_range)
     limits = PathLimits(QD, tool_speed_max=0.5, tool_acceleration_max=2.0)
-    with pytest.raises(ProfileError, match=rf"{re.escape(reason)} on this grid of {n} intervals.*plan on more intervals"):
+    with pytest.raises(
+        ProfileError, match=rf"{re.escape(reason)} on this grid of {n} intervals.*plan on more intervals"
+    ):
         solve(jp, arc.s_range, limits, "zero", "zero", intervals=n)
     prof = solve(jp, arc.s_range, limits, "zero", "zero", intervals=400)
     assert math.isfinite(prof.period()) and min(prof.x[1:-1]) > 0.0
@@ -750,7 +812,7 @@ def test_stage_rows_on_a_non_uniform_grid_are_each_interval_s_own(robot):
     grid = np.array([0.45, 0.5, 0.6, 0.65])
     rows = stage_rows(jp, grid, 3, limits)
     for i in range(3):
-        alone = stage_rows(jp, grid[i:i + 2], 3, limits)
+        alone = stage_rows(jp, grid[i : i + 2], 3, limits)
         width = rows.blocks  # (the velocity rows between samples depend only on the interval too)
         np.testing.assert_allclose(rows.a[i, :width], alone.a[0, :width], rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(rows.b[i], alone.b[0], rtol=1e-12, atol=1e-14)
@@ -758,6 +820,8 @@ def test_stage_rows_on_a_non_uniform_grid_are_each_interval_s_own(robot):
         np.testing.assert_allclose(rows.offset[i], alone.offset[0], rtol=1e-12, atol=1e-15)
     with pytest.raises(ProfileError, match="increasing grid"):
         stage_rows(jp, np.array([0.45, 0.6, 0.5, 0.65]), 2, limits)
+
+
 def test_a_straight_line_from_rest_to_rest_is_planned_within_5e_7_at_the_default_grid(robot):
     """sl with q'' <= 20 rad/s^2 and zero ends: the default grid's period against the converged one
     (Richardson extrapolation of the first-order periods at 4000 and 8000 intervals). The end
@@ -801,7 +865,11 @@ def test_with_friction_the_plan_is_at_a_limit_almost_everywhere(robot, name):
     (the rest are switches and Coulomb reversals, where the torque limit jumps). With the viscous
     torque at its largest (the safe side the rows had before issue 29) only 82-96 % were, some
     13-17 % below their limit."""
-    path = CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0)) if name == "tilted arc" else preset(name)
+    path = (
+        CircleArc((0.55, 0.1, 0.45), 0.15, (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), (0.0, 4.0))
+        if name == "tilted arc"
+        else preset(name)
+    )
     jp = JointPath(robot.params, path)
     limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=True)
     n = 200

@@ -36,8 +36,10 @@ def _stage_set(a, b, c, two_d, lo_next, hi_next):
     rows = np.column_stack([a, b])
     rows = np.vstack([rows, [1.0, two_d], [-1.0, -two_d]])
     rhs = np.concatenate([c, [hi_next, -lo_next]])
-    ends = [linprog([sign, 0.0], A_ub=rows, b_ub=rhs, bounds=[(0.0, None), (None, None)], method="highs")
-            for sign in (1.0, -1.0)]
+    ends = [
+        linprog([sign, 0.0], A_ub=rows, b_ub=rhs, bounds=[(0.0, None), (None, None)], method="highs")
+        for sign in (1.0, -1.0)
+    ]
     if not all(r.success for r in ends):
         return None
     return ends[0].x[0], ends[1].x[0]
@@ -136,9 +138,14 @@ def _slsqp_chain(rows, x_start):
         u = np.diff(x) / two_d
         return (rows.c - rows.a * x[:-1, None] - rows.b * u[:, None]).ravel()
 
-    res = minimize(lambda z: _chain_time(rows.grid, full(z)), x_start[1:-1], method="SLSQP",
-                   constraints=[{"type": "ineq", "fun": slack}], bounds=[(1e-9, None)] * (len(x_start) - 2),
-                   options={"maxiter": 500, "ftol": 1e-14})
+    res = minimize(
+        lambda z: _chain_time(rows.grid, full(z)),
+        x_start[1:-1],
+        method="SLSQP",
+        constraints=[{"type": "ineq", "fun": slack}],
+        bounds=[(1e-9, None)] * (len(x_start) - 2),
+        options={"maxiter": 500, "ftol": 1e-14},
+    )
     return full(res.x), slack(res.x).min()
 
 

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import fixed_quad
 
 from irb140.path.joint_path import JointPath
@@ -28,8 +29,13 @@ def torque_rows(robot):
 
 
 @settings(max_examples=40, deadline=None)
-@given(i=st.integers(0, 11), x0=st.floats(0.0, 30.0), u=st.floats(-40.0, 40.0), w=st.floats(-300.0, 300.0),
-       v=st.floats(-3000.0, 3000.0))
+@given(
+    i=st.integers(0, 11),
+    x0=st.floats(0.0, 30.0),
+    u=st.floats(-40.0, 40.0),
+    w=st.floats(-300.0, 300.0),
+    v=st.floats(-3000.0, 3000.0),
+)
 def test_with_slopes_shifts_each_row_by_the_shape_at_its_sample(torque_rows, i, x0, u, w, v):
     """A row of the shifted stage, ``a x_i + b u <= c'``, is the original row at its sample with x(s)
     and sdd(s) of the shaped interval: ``a x(s) + q sdd(s) <= c``, x integrated by Gauss-Legendre
@@ -182,8 +188,10 @@ def test_binding_shapes_follow_the_joint_acceleration_bound_at_the_sub_samples(r
 
 
 @settings(max_examples=200, deadline=None)
-@given(z=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3, unique=True),
-       g=st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=3))
+@given(
+    z=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3, unique=True),
+    g=st.lists(st.floats(-10.0, 10.0), min_size=3, max_size=3),
+)
 def test_the_switch_quadratic_roots_equal_numpys(z, g):
     """The roots of the quadratic through three samples (where a switch is placed) against
     numpy's polyfit and roots (the companion matrix's eigenvalues)."""
