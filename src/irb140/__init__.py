@@ -33,14 +33,14 @@ def plan(scenario):
 
 
 def simulate(scenario, **options):
-    """Plan a scenario and run its closed loop through the FMUs: :func:`irb140.cosim.run_scenario`."""
-    from irb140.cosim import run_scenario
+    """Plan a scenario and run its closed loop through the FMUs: :func:`irb140.runs.run_scenario`."""
+    from irb140.runs import run_scenario
 
     return run_scenario(scenario, **options)
 
 
 def export_ssp(scenario, out, **options):
-    """The closed loop as an SSP package ``out/<name>.ssp``: :func:`irb140.cosim.export_package`."""
-    from irb140.cosim import export_package
+    """The closed loop as an SSP package ``out/<name>.ssp``: :func:`irb140.runs.export_package`."""
+    from irb140.runs import export_package
 
     return export_package(scenario, out, **options)
