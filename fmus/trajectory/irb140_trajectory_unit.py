@@ -117,6 +117,12 @@ class IRB140TrajectoryUnit(ContractUnit):
             raise FmiError(
                 f"parameter lead_steps = {int(self.lead_steps)} must be a whole number of samples from 0 to 16"
             )
+        if self.scenario.strip() and self.scenario_file:
+            raise ScenarioError(
+                "scenario_file",
+                self.scenario_file,
+                "is set beside the parameter 'scenario' (the TOML text): set one of them",
+            )
         if self.scenario.strip():
             # A plan of the same text made earlier in this process (an in-process host that
             # planned it too) is reused.

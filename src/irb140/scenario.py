@@ -374,6 +374,8 @@ def _end_velocity(value: Any, field: str, jp: JointPath, s: float, qd_max) -> fl
         return ZERO_VELOCITY
     if value == "boundary":
         return float(bound_curve(jp, [s], qd_max).sd_max[0])
+    if isinstance(value, str):
+        raise ScenarioError(field, value, "must be 'zero', 'boundary' or a positive number")
     number = _number(value, field)
     if number <= 0.0:
         raise ScenarioError(field, value, "must be 'zero', 'boundary' or a positive number")
@@ -386,6 +388,8 @@ def _optimal_spec(table: dict, field: str) -> dict:
     ends = []
     for key in ("start", "end"):
         value = table.get(key, "zero")
+        if isinstance(value, str) and value not in ("zero", "boundary"):
+            raise ScenarioError(f"{field}.{key}", value, "must be 'zero', 'boundary' or a velocity >= 0 (a number)")
         if value not in ("zero", "boundary"):
             value = _number(value, f"{field}.{key}")
             if value < 0.0:
@@ -829,7 +833,10 @@ def load_scenario(path: str | pathlib.Path, params: RobotParameters | None = Non
         text = file.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ScenarioError("scenario", str(file), "file not found") from None
-    except (OSError, UnicodeDecodeError) as err:
+    except UnicodeDecodeError:
+        kind = "an SSP package (run it with irb140 simulate)" if file.suffix.lower() == ".ssp" else "not UTF-8 text"
+        raise ScenarioError("scenario", str(file), f"is not a scenario (TOML): {kind}") from None
+    except OSError as err:
         raise ScenarioError("scenario", str(file), f"cannot be read ({err})") from None
     return loads_scenario(text, file.stem, params, source=str(file))
 

@@ -37,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     output.JSON_PRINTED = False
+    output.CREATED.clear()
     try:
         for key in ("scenario", "compare"):  # a shipped scenario by name, from any folder
             value = getattr(args, key, None)
@@ -46,9 +47,11 @@ def main(argv: list[str] | None = None) -> int:
                 setattr(args, key, str(shipped_path(value)))
         return int(args.execute(args) or 0)
     except (IRB140Error, OrchestratorError) as err:
+        output.remove_empty_outputs()  # a refused run leaves no folder behind
         _failure(args, "error", str(err))
         return 2
     except KeyboardInterrupt:
+        output.remove_empty_outputs()
         _failure(args, "interrupted", "interrupted by the user")
         return 130
     except BrokenPipeError:

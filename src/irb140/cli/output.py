@@ -29,6 +29,21 @@ def table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
+#: The folders :func:`output_dir` made in this process, innermost first: a command that fails
+#: removes those it left empty (:func:`remove_empty_outputs`).
+CREATED: list[pathlib.Path] = []
+
+
+def remove_empty_outputs() -> None:
+    """Remove the output folders this process made and left empty (a refused or failed run)."""
+    while CREATED:
+        folder = CREATED.pop(0)
+        try:
+            folder.rmdir()  # only if empty
+        except OSError:
+            pass
+
+
 def output_dir(path: str | pathlib.Path) -> pathlib.Path:
     """Create (if needed) and return an output folder.
 
@@ -38,18 +53,36 @@ def output_dir(path: str | pathlib.Path) -> pathlib.Path:
         When the folder cannot be created or is a file.
     """
     out = pathlib.Path(path)
+    missing = [folder for folder in (out, *out.parents) if not folder.exists()]
     try:
         out.mkdir(parents=True, exist_ok=True)
+        CREATED.extend(missing)  # innermost first
     except OSError as err:
         raise IRB140Error(f"--out {str(out)!r}: cannot create the folder ({err.strerror})") from None
     return out
 
 
 def progress(label: str, done: int, total: int) -> None:
-    """A one-line progress bar on stderr, ``label [####......] done/total``, ended when done."""
+    """Progress on stderr: on a terminal a one-line bar, ``label [####......] done/total``, redrawn
+    in place and ended when done; elsewhere (a log file, a pipe) a plain line at each tenth of the
+    way and at the end, never a carriage return."""
+    stream = sys.stderr
+    if not (hasattr(stream, "isatty") and stream.isatty()):
+        tenth = (10 * done) // total if total else 10
+        if done == total or tenth > _LOGGED.get(label, -1):
+            _LOGGED[label] = tenth
+            stream.write(f"{label}: {done}/{total}\n")
+            stream.flush()
+        if done == total:
+            _LOGGED.pop(label, None)
+        return
     width = 30
     filled = int(width * done / total) if total else width
-    sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
+    stream.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}")
     if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+        stream.write("\n")
+    stream.flush()
+
+
+#: The last tenth :func:`progress` logged per label, off a terminal.
+_LOGGED: dict[str, int] = {}

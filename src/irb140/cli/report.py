@@ -62,6 +62,9 @@ class Section:
     failed : list of str
         The cases that should have completed and did not, each ``"case (status)"``: the command
         exits with 1 naming them, after everything is written.
+    verdict : str
+        One sentence for the report's opening verdict: what was reproduced and how closely (a
+        generic one from ``failed`` and ``notes`` where empty).
     """
 
     key: str
@@ -75,6 +78,7 @@ class Section:
     csv: dict = field(default_factory=dict)
     markdown: str = ""
     failed: list[str] = field(default_factory=list)
+    verdict: str = ""
 
 
 def _cell(value) -> str:
@@ -144,14 +148,53 @@ def _gallery(g: Gallery) -> str:
     return f"**{g.title}**\n\n" + markdown_table(None, headers, rows)
 
 
+def _provenance() -> str:
+    """``irb140-topp X, commit Y, <UTC date>``: what wrote a report, and when."""
+    import datetime
+    import subprocess
+
+    from irb140 import __version__
+
+    root = pathlib.Path(__file__).resolve().parents[3]
+    try:
+        commit = (
+            subprocess.run(
+                ["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True, timeout=10
+            ).stdout.strip()
+            or "not a git checkout"
+        )
+    except (OSError, subprocess.SubprocessError):
+        commit = "not a git checkout"
+    date = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    return f"irb140-topp {__version__}, commit {commit}, {date}"
+
+
+def _verdict(section: Section) -> str:
+    """The section's line of the opening verdict: its own, or its first note (how close it came),
+    and the cases that did not complete."""
+    parts = [section.verdict or (section.notes[0].rstrip(".") if section.notes else "every case ran to its end")]
+    if section.failed:
+        parts.append(f"{len(section.failed)} case(s) did not complete: {', '.join(section.failed)}")
+    more = len(section.notes) - (0 if section.verdict else 1)
+    if more > 0:
+        parts.append(f"{more} more difference(s) explained below")
+    return f"- **{section.title}**: {'; '.join(parts)}."
+
+
 def write_report(out: pathlib.Path, sections: Sequence[Section]) -> pathlib.Path:
-    """``report.md``: every section with its tables, figures and explained differences."""
+    """``report.md``: a verdict, then every section with its tables, figures and explained differences."""
+    failed = [case for section in sections for case in section.failed]
     lines = [
         "# Reproduction of Røv (NTNU 2014), Chapters 4-7, in our numbers",
         "",
-        "Written by `irb140 reproduce --out`. Each section gives the thesis's numbers beside ours, "
-        "the figures, and one sentence per difference saying why. CSV files of every table are "
-        "beside this file.",
+        f"Written by `irb140 reproduce --out` ({_provenance()}).",
+        "",
+        "**Verdict.** " + ("Every part reproduced." if not failed else f"{len(failed)} case(s) did not complete."),
+        "",
+        *[_verdict(section) for section in sections],
+        "",
+        "Each section gives the thesis's numbers beside ours, the figures, and one sentence per "
+        "difference saying why. CSV files of every table are beside this file.",
         "",
     ]
     for section in sections:

@@ -205,6 +205,15 @@ BAD = {
         '[limits]\nqd_max = [1.0, -2.0, 1.0]\n[[segments]]\npath = "sl"\n',
         ["limits.qd_max[1] = -2.0", "must be positive"],
     ),
+    "an end velocity that is a word": (
+        '[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "optimal"\nstart = "fast"\n',
+        ["segments[0].profile.start = 'fast'", "must be 'zero', 'boundary' or a velocity"],
+    ),
+    "a spline end that is a word": (
+        '[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "spline"\npoints = [[0.45, 1.0], [0.65, 1.0]]\n'
+        'end = "slow"\n',
+        ["segments[0].profile.end = 'slow'", "must be 'zero', 'boundary' or a positive number"],
+    ),
 }
 
 
@@ -219,6 +228,32 @@ def test_bad_scenario_gives_one_line_and_exit_code_2(tmp_path, kind):
 def test_missing_scenario_file(tmp_path):
     # Through a real process: the one-line error and the exit code are what a shell sees.
     assert_one_line_error(run_subprocess("plan", str(tmp_path / "missing.toml")), "missing.toml", "file not found")
+
+
+def test_a_refused_command_leaves_no_output_folder_behind(tmp_path):
+    """export-ssp given a package (not a scenario) says so in one line; the --out folder it would
+    have written is not left behind, nor its missing parents."""
+    package = tmp_path / "loop.ssp"
+    package.write_bytes(b"PK\x03\x04\x14\x00\x00\x00\x08\x00\x8f\xff binary")
+    out = tmp_path / "new" / "out"
+    proc = run("export-ssp", str(package), "--out", str(out))
+    assert_one_line_error(proc, "loop.ssp", "is not a scenario (TOML): an SSP package (run it with irb140 simulate)")
+    assert not (tmp_path / "new").exists()
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    assert_one_line_error(run("export-ssp", str(package), "--out", str(kept)), "is not a scenario")
+    assert kept.is_dir()  # a folder the user had is never removed
+
+
+def test_progress_off_a_terminal_is_plain_lines(capsys):
+    from irb140.cli.output import progress
+
+    for done in range(0, 51):
+        progress("sweep", done, 50)
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    lines = err.splitlines()
+    assert lines[0] == "sweep: 0/50" and lines[-1] == "sweep: 50/50" and len(lines) == 11
 
 
 def test_compare_needs_a_plot_and_the_same_paths(tmp_path):
@@ -303,3 +338,22 @@ def test_a_reader_closing_the_pipe_stops_the_command_quietly():
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141
     assert "Traceback" not in err and err.strip() == ""
+
+
+def test_a_scenario_file_set_beside_the_scenario_text_is_an_error_not_ignored(tmp_path):
+    """The system gives the trajectory unit its scenario as text; a ``scenario_file`` set as
+    well was ignored without a word. Now the unit refuses the pair, naming both."""
+    out = tmp_path / "run"
+    proc = run(
+        "simulate",
+        "optimal/sl-s",
+        "--engine",
+        "direct",
+        "--no-plots",
+        "--out",
+        str(out),
+        "--set",
+        "trajectory.scenario_file=other.toml",
+    )
+    assert_one_line_error(proc, "scenario_file = 'other.toml'", "set one of them")
+    assert not out.exists()

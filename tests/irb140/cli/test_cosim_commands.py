@@ -225,6 +225,13 @@ def check_report(folder, out) -> None:
     report = (folder / "report.md").read_text()
     for title in ("## Table 5.1", "## Table 5.2", "## Chapter 6", "## Chapter 7", "## Time-optimal profiles"):
         assert title in report
+    # It opens with what wrote it and a verdict: one line per part, how close it came.
+    from irb140 import __version__
+
+    head = report.split("\n## ", 1)[0]
+    assert f"irb140-topp {__version__}, commit " in head and " UTC)" in head
+    assert "**Verdict.** Every part reproduced." in head
+    assert "- **Table 5.1: planned periods**: Our planned periods agree with the thesis's to" in head
     # Table 5.1 keeps the max h/sd_max column: the 8.5 % finding, in bold where a bound is exceeded.
     assert "max h/ṡ_max on the true path" in report and "| hc-f | 0.9178941914 | 0.9178941914 |" in report
     assert "**1.0854** (joint 3, s = -2.1154)" in report
