@@ -38,8 +38,11 @@ def import_graph() -> dict[str, set[str]]:
             for name in names:
                 while name and name not in mods:
                     name = name.rpartition(".")[0]
-                if name and name != module and not module.startswith(name + ".") and name != "irb140":
-                    graph[module].add(name)
+                # importing a.b.c runs the packages a.b's __init__ too
+                while name and name != "irb140":
+                    if name != module and not module.startswith(name + "."):
+                        graph[module].add(name)
+                    name = name.rpartition(".")[0]
     return graph
 
 

@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 import pathlib
 import tomllib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 from irb140.errors import IRB140Error, PathError, ProfileError, ScenarioError
@@ -66,7 +66,7 @@ from irb140.path.joint_path import JointPath
 from irb140.path.paths import CircleArc, Line, Path, circle_through, distance_to, preset
 from irb140.path.transitions import Transition, corner_angle, round_corner
 from irb140.planning.profiles import INTERPOLANTS, SplineProfile, VelocityProfile, bound_curve
-from irb140.tolerances import MEET_TOLERANCE, SMOOTH_ANGLE
+from irb140.tolerances import MEET_TOLERANCE
 
 Vec3 = tuple[float, float, float]
 
@@ -240,6 +240,16 @@ class Scenario:
         Each connection of the scenario's segments (before transitions).
     original : tuple of Segment
         The segments as written, before transitions trimmed them.
+    transitions : tuple of (dict or None)
+        Per written segment, the transition to round its corner to the next with (``radius``,
+        ``speed``); empty once planned (:func:`irb140.planning.plans.plan` rounds them).
+    optimal : tuple of (dict or None)
+        Per written segment, the options of its optimal profile (solved by planning; the
+        segment's ``profile`` is None until then); empty once planned.
+
+    A loaded scenario is as written: its optimal profiles are not solved and its corners not
+    rounded. :func:`irb140.planning.plans.plan` does both, and its ``Plan.scenario`` is the
+    scenario as planned (``segments`` trimmed, with their arcs and profiles).
     """
 
     name: str
@@ -248,6 +258,13 @@ class Scenario:
     limits: Limits
     connections: tuple["ConnectionInfo", ...] = ()
     original: tuple[Segment, ...] = ()
+    transitions: tuple = ()
+    optimal: tuple = ()
+
+    @property
+    def planned(self) -> bool:
+        """Whether every segment has its profile and every corner its arc."""
+        return not any(t is not None for t in self.transitions) and not any(o is not None for o in self.optimal)
 
 
 def _check_keys(table: dict, allowed: set[str], field: str) -> None:
@@ -407,88 +424,6 @@ def _optimal_spec(table: dict, field: str) -> dict:
     return {"start": ends[0], "end": ends[1], **grid, "friction": friction, "field": field}
 
 
-def _solve_optimal(segments: list[Segment], specs: list[dict | None], limits: Limits, params) -> list[Segment]:
-    """Solve the optimal profiles; a run of optimal segments joined end "boundary" to start
-    "boundary" is planned as one chain, so the velocity through each connection is the largest
-    feasible one (tool speed continuous; brought to rest at a corner when acceleration or
-    torque limits apply, since the joint velocities would jump there)."""
-    from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS, solve_chain
-
-    planned = limits.planned()
-    out = list(segments)
-    k = 0
-    while k < len(segments):
-        if specs[k] is None:
-            k += 1
-            continue
-        chain = [k]
-        while (
-            chain[-1] + 1 < len(segments)
-            and specs[chain[-1] + 1] is not None
-            and specs[chain[-1]]["end"] == "boundary"
-            and specs[chain[-1] + 1]["start"] == "boundary"
-        ):
-            chain.append(chain[-1] + 1)
-        first, last = specs[chain[0]], specs[chain[-1]]
-        junctions = []
-        for a, b in zip(chain[:-1], chain[1:]):
-            sa, sb = segments[a], segments[b]
-            angle = corner_angle(sa.path, sa.s_end, sb.path, sb.s_start)
-            limited = (
-                planned.qdd_max is not None or planned.tau_max is not None or planned.tool_acceleration_max is not None
-            )
-            junctions.append("rest" if angle > SMOOTH_ANGLE and limited else "continuous")
-        path_limits = limits.planned(friction=first["friction"])
-        if path_limits.smooth:
-            for i in chain:
-                out[i] = _solve_smooth(segments[i], specs[i], path_limits, params, len(chain) > 1)
-            k = chain[-1] + 1
-            continue
-        pieces = [
-            (JointPath(params, segments[i].path, segments[i].elbow), (segments[i].s_start, segments[i].s_end))  # type: ignore[arg-type]
-            for i in chain
-        ]
-        try:
-            profiles = solve_chain(
-                pieces,
-                path_limits,
-                first["start"],
-                last["end"],
-                first["intervals"] or DEFAULT_INTERVALS,
-                first["subdivisions"] or DEFAULT_SUBDIVISIONS,
-                junctions=junctions,
-            )
-        except IRB140Error as err:
-            raise ScenarioError(first["field"], {"start": first["start"], "end": last["end"]}, str(err)) from None
-        for i, prof in zip(chain, profiles):
-            out[i] = replace(segments[i], profile=prof)
-        k = chain[-1] + 1
-    return out
-
-
-def _solve_smooth(segment: Segment, spec: dict, path_limits, params, chained: bool) -> Segment:
-    """One jerk- or torque-rate-limited segment (:func:`irb140.planning.topp.jerk.solve`)."""
-    from irb140.planning.topp import jerk
-
-    if chained:
-        raise ScenarioError(
-            f"{spec['field']}.end",
-            spec["end"],
-            'jerk and torque-rate limits plan each segment on its own: end it at "zero" or a number, '
-            'not "boundary" into the next one',
-        )
-    jp = JointPath(params, segment.path, segment.elbow)  # type: ignore[arg-type]
-    grid = {
-        "intervals": spec["intervals"] or jerk.DEFAULT_INTERVALS,
-        "subdivisions": spec["subdivisions"] or jerk.DEFAULT_SUBDIVISIONS,
-    }
-    try:
-        profile = jerk.solve(jp, (segment.s_start, segment.s_end), path_limits, spec["start"], spec["end"], **grid)
-    except IRB140Error as err:
-        raise ScenarioError(spec["field"], {"start": spec["start"], "end": spec["end"]}, str(err)) from None
-    return replace(segment, profile=profile)
-
-
 def _profile(value: Any, field: str, jp: JointPath, limits: Limits):
     table = _table(value, field)
     _check_keys(table, _SPLINE_KEYS | _OPTIMAL_KEYS, field)
@@ -598,7 +533,7 @@ def _transition_spec(table: dict, field: str) -> dict | None:
     return transition
 
 
-def _gap_advice(prev: Segment, nxt: Segment, k: int, gap: float) -> str:
+def gap_advice(prev: Segment, nxt: Segment, k: int, gap: float) -> str:
     """The gap message: how far apart the segments are and what to change."""
     end = prev.path.point(prev.s_end)
     where = "(" + ", ".join(f"{c:.6g}" for c in end) + ")"
@@ -611,61 +546,6 @@ def _gap_advice(prev: Segment, nxt: Segment, k: int, gap: float) -> str:
         return text + f"start segments[{k}]'s profile at s = {s:.12g} (its first point's s is {nxt.s_start:.12g})"
     nearest = distance_to(nxt.path, lo, hi, end)
     return text + f"move segments[{k}].path to pass through that point (it passes {nearest:.3g} m away)"
-
-
-def _connect(
-    segments: list[Segment], transitions: list[dict | None], params: RobotParameters
-) -> tuple[list[Segment], list[ConnectionInfo]]:
-    """Check that consecutive segments meet; insert the requested transition arcs."""
-    out: list[Segment] = [segments[0]]
-    infos: list[ConnectionInfo] = []
-    for k in range(1, len(segments)):
-        prev, nxt = out[-1], segments[k]
-        gap = math.dist(prev.path.point(prev.s_end), nxt.path.point(nxt.s_start))
-        if gap > MEET_TOLERANCE:
-            raise ScenarioError(f"segments[{k}].path", nxt.path_label, _gap_advice(prev, nxt, k, gap))
-        angle = corner_angle(prev.path, prev.s_end, nxt.path, nxt.s_start)
-        spec = transitions[k - 1]
-        infos.append(ConnectionInfo(after=k - 1, gap=gap, corner_angle=angle, rounded=spec is not None))
-        if spec is None:
-            out.append(nxt)
-            continue
-        field = f"segments[{k - 1}].transition"
-        try:
-            tr = round_corner(prev.path, (prev.s_start, prev.s_end), nxt.path, (nxt.s_start, nxt.s_end), spec["radius"])
-        except PathError as err:
-            raise ScenarioError(f"{field}.radius", spec["radius"], str(err)) from None
-        if spec["speed"] == "continue":
-            h_end, _ = prev.profile.evaluate(tr.s_a)
-            speed = h_end * prev.path.speed(tr.s_a)
-        else:
-            speed = spec["speed"]
-        arc_rate = speed / tr.arc.radius
-        arc_profile = SplineProfile((0.0, tr.arc.s_range[1]), (arc_rate, arc_rate), "natural")
-        arc = Segment(
-            path=tr.arc,
-            path_label="transition",
-            elbow=prev.elbow,
-            profile=arc_profile,
-            s_start=0.0,
-            s_end=tr.arc.s_range[1],
-            source=prev.source,
-            transition=tr,
-        )
-        try:
-            JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
-        except PathError as err:
-            raise ScenarioError(f"{field}.radius", spec["radius"], f"the transition arc: {err}") from None
-        out[-1] = replace(prev, s_end=tr.s_a)
-        out.append(arc)
-        out.append(replace(nxt, s_start=tr.s_b))
-    if transitions[-1] is not None:
-        raise ScenarioError(
-            f"segments[{len(segments) - 1}].transition",
-            transitions[-1]["radius"],
-            "the last segment has no next segment to connect to",
-        )
-    return out, infos
 
 
 def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParameters | None = None) -> Scenario:
@@ -707,81 +587,58 @@ def scenario_from_dict(data: dict, name: str = "scenario", params: RobotParamete
         raise ScenarioError("segments", segments, "must be a non-empty list of [[segments]] tables")
     parsed = [_segment(seg, k, params, limits) for k, seg in enumerate(segments)]
     written, transitions, specs = ([p[i] for p in parsed] for i in range(3))
-    rounded, transitions, specs = _round_optimal_corners(written, transitions, specs, params)
-    solved = _solve_optimal(rounded, specs, limits, params)
-    final, infos = _connect(solved, transitions, params)
-    if len(rounded) != len(written):  # the connections as written, not between the pieces
-        infos = [
-            ConnectionInfo(
-                after=k,
-                gap=math.dist(a.path.point(a.s_end), b.path.point(b.s_start)),
-                corner_angle=corner_angle(a.path, a.s_end, b.path, b.s_start),
-                rounded=parsed[k][1] is not None,
-            )
-            for k, (a, b) in enumerate(zip(written, written[1:]))
-        ]
+    infos = _check_connections(written, transitions, params)
     return Scenario(
         name=title,
         description=description,
-        segments=tuple(final),
+        segments=tuple(written),
         limits=limits,
         connections=tuple(infos),
         original=tuple(written),
+        transitions=tuple(transitions),
+        optimal=tuple(specs),
     )
 
 
-def _round_optimal_corners(
-    segments: list[Segment], transitions: list[dict | None], specs: list[dict | None], params: RobotParameters
-):
-    """Round the corners inside a chain of optimal segments (end "boundary" into start "boundary")
-    before planning, so that the arc is planned with them: the velocity through it is the largest
-    feasible, tool speed continuous at both tangent points. (A spline's corner keeps the incoming
-    tool speed over the arc, after planning: :func:`_connect`.) The segments, transitions (None
-    where rounded here) and optimal specs of the pieces."""
-    chained = [
-        transitions[k] is not None
-        and specs[k] is not None
-        and k + 1 < len(segments)
-        and specs[k + 1] is not None
-        and specs[k]["end"] == "boundary"
-        and specs[k + 1]["start"] == "boundary"
-        for k in range(len(segments))
-    ]
-    if not any(chained):
-        return segments, transitions, specs
-    out, out_tr, out_specs = [segments[0]], [], [specs[0]]
+def _check_connections(segments: list[Segment], transitions: list[dict | None], params: RobotParameters):
+    """Every connection as written: the segments meet, and each transition's arc fits its corner
+    and stays in the workspace (planning rounds it: :mod:`irb140.planning.segments`)."""
+    infos = []
     for k in range(1, len(segments)):
-        prev, nxt, spec = out[-1], segments[k], transitions[k - 1]
-        if not chained[k - 1]:
-            out_tr.append(spec)
-            out.append(nxt)
-            out_specs.append(specs[k])
-            continue
-        field = f"segments[{k - 1}].transition"
+        prev, nxt, spec = segments[k - 1], segments[k], transitions[k - 1]
         gap = math.dist(prev.path.point(prev.s_end), nxt.path.point(nxt.s_start))
         if gap > MEET_TOLERANCE:
-            raise ScenarioError(f"segments[{k}].path", nxt.path_label, _gap_advice(prev, nxt, k, gap))
-        try:
-            tr = round_corner(prev.path, (prev.s_start, prev.s_end), nxt.path, (nxt.s_start, nxt.s_end), spec["radius"])
-            JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
-        except PathError as err:
-            raise ScenarioError(f"{field}.radius", spec["radius"], str(err)) from None
-        arc = Segment(
-            path=tr.arc,
-            path_label="transition",
-            elbow=prev.elbow,
-            profile=None,  # type: ignore[arg-type]
-            s_start=0.0,
-            s_end=tr.arc.s_range[1],
-            source=prev.source,
-            transition=tr,
+            raise ScenarioError(f"segments[{k}].path", nxt.path_label, gap_advice(prev, nxt, k, gap))
+        angle = corner_angle(prev.path, prev.s_end, nxt.path, nxt.s_start)
+        infos.append(ConnectionInfo(after=k - 1, gap=gap, corner_angle=angle, rounded=spec is not None))
+        if spec is not None:
+            rounded_corner(prev, nxt, spec, f"segments[{k - 1}].transition", params)
+    if transitions[-1] is not None:
+        raise ScenarioError(
+            f"segments[{len(segments) - 1}].transition",
+            transitions[-1]["radius"],
+            "the last segment has no next segment to connect to",
         )
-        out[-1] = replace(prev, s_end=tr.s_a)
-        out += [arc, replace(nxt, s_start=tr.s_b)]
-        out_tr += [None, None]
-        out_specs += [dict(specs[k - 1], start="boundary", end="boundary", field=field), specs[k]]
-    out_tr.append(transitions[-1])
-    return out, out_tr, out_specs
+    return infos
+
+
+def rounded_corner(prev: Segment, nxt: Segment, spec: dict, field: str, params: RobotParameters) -> Transition:
+    """The transition arc of ``spec`` between two segments, checked in the workspace.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``field.radius``: a radius that does not fit, or an arc the arm cannot follow.
+    """
+    try:
+        tr = round_corner(prev.path, (prev.s_start, prev.s_end), nxt.path, (nxt.s_start, nxt.s_end), spec["radius"])
+    except PathError as err:
+        raise ScenarioError(f"{field}.radius", spec["radius"], str(err)) from None
+    try:
+        JointPath(params, tr.arc, prev.elbow).validate(0.0, tr.arc.s_range[1], samples=201)  # type: ignore[arg-type]
+    except PathError as err:
+        raise ScenarioError(f"{field}.radius", spec["radius"], f"the transition arc: {err}") from None
+    return tr
 
 
 #: The scenarios shipped with the package (``scenarios/`` of the repository).

@@ -240,12 +240,14 @@ def test_rounded_corners_inside_an_optimal_chain_are_planned_with_it():
     from irb140.planning.plans import plan
     from irb140.planning.topp.limit_ratios import constraint_ratios
 
-    scenario = load_scenario(
+    written = load_scenario(
         pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "optimal" / "pick-and-place.toml"
     )
+    assert len(written.segments) == 12 and not written.planned  # as written: lines, no profiles yet
+    result = plan(written)
+    scenario = result.scenario
     kinds = [seg.path_label for seg in scenario.segments]
-    assert len(kinds) == 20 and kinds.count("transition") == 8
-    result = plan(scenario)
+    assert len(kinds) == 20 and kinds.count("transition") == 8 and scenario.planned
     segs = scenario.segments
     for a, b in zip(segs, segs[1:]):
         if "transition" not in (a.path_label, b.path_label):

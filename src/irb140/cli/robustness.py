@@ -122,7 +122,9 @@ def execute(args: argparse.Namespace) -> int:
 
     if args.samples < 1:
         raise StudyError(f"--samples {args.samples}: must be at least 1")
-    scenario = load_scenario(args.scenario)
+    from irb140.planning.plans import plan
+
+    scenario = plan(load_scenario(args.scenario)).scenario  # it must plan before any case runs
     text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
     table_data, source = uncertainty_table(args.scenario, args.uncertainty)
     uncertainty = parse_uncertainty(

@@ -208,15 +208,16 @@ def _prepare(args: argparse.Namespace) -> _Sweep:
 
     from irb140.cli.cases import RESULT_COLUMNS, ClosedLoopCase
     from irb140.cosim import SimOptions, overrides_by_unit, parse_override
+    from irb140.planning.plans import plan
     from irb140.scenario import load_scenario, scenario_from_dict
     from irb140.study import grid
     from irb140.study.store import ResultStore
 
-    base = load_scenario(args.scenario)  # the base case must be valid
+    base = plan(load_scenario(args.scenario)).scenario  # the base case must plan
     text = pathlib.Path(args.scenario).read_text(encoding="utf-8")
     data = tomllib.loads(text)
     params = [grid.parse_param(p) for p in args.param]
-    grid.check(data, params, lambda case: scenario_from_dict(case, base.name))
+    grid.check(data, params, lambda case: plan(scenario_from_dict(case, base.name)))
     overrides = tuple(parse_override(t) for t in args.overrides)
     options = SimOptions(engine=args.engine, controller=args.controller, overrides=overrides)
     fmus, shared = study_fmus(args)

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 from irb140.model.parameters import RobotParameters
 from irb140.path.joint_path import JointPath
 from irb140.planning.profiles import BoundCheck, check_velocity_bounds, planned_period
+from irb140.planning.segments import build
 
 if TYPE_CHECKING:  # the scenario module imports the planning package (profiles): no cycle at run time
     from irb140.scenario import Scenario, Segment
@@ -65,7 +66,8 @@ def plan(scenario: Scenario, params: RobotParameters | None = None) -> Plan:
     Parameters
     ----------
     scenario : Scenario
-        Validated scenario.
+        Validated scenario, as written (its optimal profiles are solved and its corners rounded
+        here) or as planned.
     params : RobotParameters, optional
         Robot model (thesis values by default).
 
@@ -74,6 +76,7 @@ def plan(scenario: Scenario, params: RobotParameters | None = None) -> Plan:
     Plan
     """
     params = params or RobotParameters()
+    scenario = build(scenario, params)  # optimal profiles solved, corners rounded
     plans = []
     for seg in scenario.segments:
         jp = JointPath(params, seg.path, seg.elbow)  # type: ignore[arg-type]

@@ -39,7 +39,9 @@ def test_corner_angles_are_reported():
 
 
 def test_transition_is_inserted_and_trims_both_segments():
-    sc = loads_scenario(HC.format(extra="[segments.transition]\nradius = 0.04\n") + SL)
+    from irb140.planning.plans import plan
+
+    sc = plan(loads_scenario(HC.format(extra="[segments.transition]\nradius = 0.04\n") + SL)).scenario
     labels = [s.path_label for s in sc.segments]
     assert labels == ["hc", "transition", "sl"]
     hc, arc, sl = sc.segments
@@ -122,13 +124,14 @@ def test_chapter7_corner_plans_at_every_radius_that_fits():
     touches the line at x = 0.65 - sqrt(0.04 - 0.4 r)), each the whole scenario planned."""
     import tomllib
 
+    from irb140.planning.plans import plan
     from irb140.scenario import scenario_from_dict
 
     file = SCENARIOS / "chapter7" / "hc-sl-rt0.04.toml"
     base = tomllib.loads(file.read_text())
     for r in np.arange(0.005, 0.1, 0.005):
         base["segments"][0]["transition"]["radius"] = float(r)
-        hc, arc, sl = scenario_from_dict(base).segments
+        hc, arc, sl = plan(scenario_from_dict(base)).scenario.segments
         assert arc.transition.arc.radius == float(r)
         assert sl.s_start == pytest.approx(0.65 - math.sqrt(0.04 - 0.4 * r), abs=2e-6)
     base["segments"][0]["transition"]["radius"] = 0.1001

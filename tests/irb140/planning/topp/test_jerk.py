@@ -238,7 +238,9 @@ method = "optimal"
 
 
 def test_scenario_jerk_limits_plan_a_smooth_profile():
-    scenario = parse_scenario(SCENARIO, "test")
+    from irb140.planning.plans import plan
+
+    scenario = plan(parse_scenario(SCENARIO, "test")).scenario
     prof = scenario.segments[0].profile
     assert prof.rest_ends == (True, True)
     assert prof.limits.qddd_max == (500.0,) * 3
@@ -264,8 +266,10 @@ def test_bad_smooth_limits_name_the_field(text, field):
             'method = "optimal"\n\n[[segments]]', 'method = "optimal"\nend = "boundary"\n\n[[segments]]', 1
         )
         assert 'end = "boundary"' in text
+    from irb140.planning.plans import plan
+
     with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
-        parse_scenario(text, "test")
+        plan(parse_scenario(text, "test"))  # a chained jerk-limited end is refused as it plans
 
 
 def test_rest_ends_need_zero_velocity_there():

@@ -233,12 +233,14 @@ start = "zero"
 end = "boundary"
 intervals = 200
 """
-    seg = loads_scenario(text).segments[0]
+    from irb140.planning.plans import plan
+
+    seg = plan(loads_scenario(text)).scenario.segments[0]
     assert seg.profile.method == "optimal" and seg.profile(0.45) == 0.0 and seg.profile(0.65) > 1.0
     with pytest.raises(ScenarioError, match=r"limits.tau_max\[2\] = -1.0: must be positive"):
         loads_scenario(text.replace("qdd_max = [20.0, 20.0, 20.0]", "tau_max = [1.0, 1.0, -1.0]"))
     with pytest.raises(ScenarioError, match="start velocity 3 is infeasible"):
-        loads_scenario(text.replace('start = "zero"', "start = 3.0"))
+        plan(loads_scenario(text.replace('start = "zero"', "start = 3.0")))  # found as it plans
     with pytest.raises(ScenarioError, match="intervals = 5"):
         loads_scenario(text.replace("intervals = 200", "intervals = 5"))
     with pytest.raises(ScenarioError, match="subdivisions = 1: must be an integer from 2 to 100"):
@@ -268,8 +270,8 @@ intervals = 200
 def test_connected_optimal_segments_carry_the_largest_feasible_velocity(robot):
     from irb140.planning.plans import plan
 
-    through = loads_scenario(CHAIN.format(end="boundary", second="vc", start="boundary"))
-    stop = loads_scenario(CHAIN.format(end="zero", second="vc", start="zero"))
+    through = plan(loads_scenario(CHAIN.format(end="boundary", second="vc", start="boundary"))).scenario
+    stop = plan(loads_scenario(CHAIN.format(end="zero", second="vc", start="zero"))).scenario
     a, b = through.segments
     # The smooth hc -> vc connection is crossed at speed, the tool speed continuous.
     v_a = a.profile(a.s_end) * a.path.speed(a.s_end)
@@ -282,7 +284,7 @@ def test_connected_optimal_segments_carry_the_largest_feasible_velocity(robot):
         fine = np.linspace(seg.s_start, seg.s_end, 2001)
         assert max(constraint_ratios(jp, seg.profile, limits, fine).values()) <= 1.0 + 1e-6
     # Into the 90-degree corner of the line, under acceleration limits, the arm must stop.
-    corner = loads_scenario(CHAIN.format(end="boundary", second="sl", start="boundary"))
+    corner = plan(loads_scenario(CHAIN.format(end="boundary", second="sl", start="boundary"))).scenario
     a, b = corner.segments
     assert a.profile(a.s_end) == 0.0 and b.profile(b.s_start) == 0.0
 
