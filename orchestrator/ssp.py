@@ -163,35 +163,7 @@ def ssd_tree(
     elements = ET.SubElement(sys_el, _q(SSD, "Elements"))
     units_used: dict[str, object] = {}
     for unit in system.units:
-        md = _model(unit.fmu, unit.name)
-        definitions = {u.name: u for u in md.unitDefinitions}
-        comp = ET.SubElement(
-            elements, _q(SSD, "Component"), {"name": unit.name, "type": FMU_TYPE, "source": resources[unit.name]}
-        )
-        connectors = ET.SubElement(comp, _q(SSD, "Connectors"))
-        types = {}
-        for var in md.modelVariables:
-            kind = _KINDS.get(var.causality)
-            if kind is None or (var.type == "String" and var.name not in unit.parameters):
-                continue  # a String connector nobody sets is left out (OMSimulator cannot import one)
-            types[var.name] = var.type
-            conn = ET.SubElement(connectors, _q(SSD, "Connector"), {"name": var.name, "kind": kind})
-            if var.description:
-                conn.set("description", var.description)
-            type_el = ET.SubElement(conn, _q(SSC, var.type if var.type != "Enumeration" else "Integer"))
-            if var.type == "Real" and var.unit:
-                type_el.set("unit", var.unit)
-                units_used.setdefault(var.unit, definitions.get(var.unit))
-        if unit.parameters:
-            bindings = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
-            values = ET.SubElement(ET.SubElement(bindings, _q(SSD, "ParameterBinding")), _q(SSD, "ParameterValues"))
-            pset = ET.SubElement(values, _q(SSV, "ParameterSet"), {"version": "1.0", "name": unit.name})
-            params = ET.SubElement(pset, _q(SSV, "Parameters"))
-            for key, value in unit.parameters.items():
-                where = f"units.{unit.name}.parameters.{key}"
-                if types.get(key) == "Real" and isinstance(value, int) and not isinstance(value, bool):
-                    value = float(value)
-                _value_element(ET.SubElement(params, _q(SSV, "Parameter"), {"name": key}), value, where)
+        _component(elements, unit, resources[unit.name], units_used)
     if system.connections:
         conns = ET.SubElement(sys_el, _q(SSD, "Connections"))
         for c in system.connections:
@@ -215,18 +187,7 @@ def ssd_tree(
         {"description": "oms-ma", "stepSize": repr(float(system.step))},
     )
     if units_used:
-        units_el = ET.SubElement(root, _q(SSD, "Units"))
-        for unit_name, definition in sorted(units_used.items()):
-            base = ET.SubElement(ET.SubElement(units_el, _q(SSC, "Unit"), {"name": unit_name}), _q(SSC, "BaseUnit"))
-            b = getattr(definition, "baseUnit", None)
-            if b is not None:
-                for key in _BASE_UNITS:
-                    if getattr(b, key, 0):
-                        base.set(key, str(getattr(b, key)))
-                if b.factor != 1.0:
-                    base.set("factor", repr(float(b.factor)))
-                if b.offset != 0.0:
-                    base.set("offset", repr(float(b.offset)))
+        _units_element(root, units_used)
     experiment = ET.SubElement(
         root, _q(SSD, "DefaultExperiment"), {"startTime": "0.0", "stopTime": repr(float(system.stop_time))}
     )
@@ -245,6 +206,54 @@ def ssd_tree(
         ET.SubElement(master, _q(MASTER, "Guard"), {"variable": f"{g.unit}.{g.variable}", "absMax": repr(g.abs_max)})
     ET.indent(root)
     return root
+
+
+def _component(elements: ET.Element, unit, source: str, units_used: dict) -> None:
+    """One unit's ``Component``: its connectors (a String nobody sets left out), their types and
+    units (collected in ``units_used``), and the parameter values the system sets."""
+    md = _model(unit.fmu, unit.name)
+    definitions = {u.name: u for u in md.unitDefinitions}
+    comp = ET.SubElement(elements, _q(SSD, "Component"), {"name": unit.name, "type": FMU_TYPE, "source": source})
+    connectors = ET.SubElement(comp, _q(SSD, "Connectors"))
+    types = {}
+    for var in md.modelVariables:
+        kind = _KINDS.get(var.causality)
+        if kind is None or (var.type == "String" and var.name not in unit.parameters):
+            continue  # a String connector nobody sets is left out (OMSimulator cannot import one)
+        types[var.name] = var.type
+        conn = ET.SubElement(connectors, _q(SSD, "Connector"), {"name": var.name, "kind": kind})
+        if var.description:
+            conn.set("description", var.description)
+        type_el = ET.SubElement(conn, _q(SSC, var.type if var.type != "Enumeration" else "Integer"))
+        if var.type == "Real" and var.unit:
+            type_el.set("unit", var.unit)
+            units_used.setdefault(var.unit, definitions.get(var.unit))
+    if unit.parameters:
+        bindings = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
+        values = ET.SubElement(ET.SubElement(bindings, _q(SSD, "ParameterBinding")), _q(SSD, "ParameterValues"))
+        pset = ET.SubElement(values, _q(SSV, "ParameterSet"), {"version": "1.0", "name": unit.name})
+        params = ET.SubElement(pset, _q(SSV, "Parameters"))
+        for key, value in unit.parameters.items():
+            where = f"units.{unit.name}.parameters.{key}"
+            if types.get(key) == "Real" and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            _value_element(ET.SubElement(params, _q(SSV, "Parameter"), {"name": key}), value, where)
+
+
+def _units_element(root: ET.Element, units_used: dict) -> None:
+    """The ``Units`` of the connectors, each with its base unit from the FMU's definition."""
+    units_el = ET.SubElement(root, _q(SSD, "Units"))
+    for unit_name, definition in sorted(units_used.items()):
+        base = ET.SubElement(ET.SubElement(units_el, _q(SSC, "Unit"), {"name": unit_name}), _q(SSC, "BaseUnit"))
+        b = getattr(definition, "baseUnit", None)
+        if b is not None:
+            for key in _BASE_UNITS:
+                if getattr(b, key, 0):
+                    base.set(key, str(getattr(b, key)))
+            if b.factor != 1.0:
+                base.set("factor", repr(float(b.factor)))
+            if b.offset != 0.0:
+                base.set("offset", repr(float(b.offset)))
 
 
 def validate_ssd(data: bytes) -> None:

@@ -86,3 +86,33 @@ def test_no_import_cycle():
     graph = import_graph()
     assert len(graph) > 50
     assert cycles(graph) == []
+
+
+#: The longest a hand-written module may grow (lines); generated code is exempt.
+MODULE_LINES = 800
+
+
+def test_no_hand_written_module_is_longer_than_800_lines():
+    long = {
+        module: n
+        for module, file in modules().items()
+        if "generated" not in file.name and (n := len(file.read_text(encoding="utf-8").splitlines())) > MODULE_LINES
+    }
+    assert long == {}
+
+
+#: The longest a hand-written function may grow (lines, its docstring included).
+FUNCTION_LINES = 120
+
+
+def test_no_hand_written_function_is_longer_than_120_lines():
+    long = []
+    for module, file in modules().items():
+        if "generated" in file.name:
+            continue
+        for node in ast.walk(ast.parse(file.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > FUNCTION_LINES:
+                    long.append(f"{module}.{node.name}: {lines}")
+    assert long == []

@@ -79,7 +79,9 @@ def execute(args: argparse.Namespace) -> int:
         elif part == "optimal":
             section = parts.optimal(run)
         else:
-            section = parts.robustness(run, lambda done, total: progress("robustness", done, total))
+            from irb140.cli import reproduce_robustness
+
+            section = reproduce_robustness.section(run, lambda done, total: progress("robustness", done, total))
         sections.append(section)
         if run.out is not None:
             write_csv_files(run.out, section)  # each part's data is kept as soon as it is done

@@ -7,7 +7,6 @@ from :mod:`irb140.reference`).
 
 from __future__ import annotations
 
-import math
 import pathlib
 from dataclasses import dataclass
 
@@ -532,15 +531,108 @@ def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
 # -- Time-optimal profiles -------------------------------------------------------------------
 
 
+#: The columns of the optimal part's tables.
+OPTIMAL_COLUMNS = (
+    "case",
+    "spline T (s)",
+    "spline max h/ṡ_max",
+    "optimal limits",
+    "optimal T (s)",
+    "vs spline",
+    "worst ratio (100× grid)",
+    "plan (ms)",
+    "closed loop T (s)",
+    "max joint error (rad)",
+    "peak |τ| (N m)",
+    "status",
+)
+SMOOTH_COLUMNS = (
+    "case",
+    "profile",
+    "planned T (s)",
+    "closed loop T (s)",
+    "plan (ms)",
+    "peak |τ| (N m)",
+    "peak |τ̇| (N m/s)",
+    "off reversals (N m/s)",
+    "max joint error (rad)",
+    "max deviation (m)",
+    "status",
+)
+
+
 def optimal(run: Run) -> Section:
     """The twelve cases with the thesis's splines and with time-optimal profiles, in closed loop."""
+    runs = simulate_cases({name: name for name in CASE_NAMES}, run, "optimal", scenarios="optimal")
+    results = _optimal_results(run, runs)
+    rows = _optimal_rows(results)
+    notes = _optimal_notes(results)
+    smooth, smooth_rows, smooth_notes = _smooth_cases(run, runs)
+    results["smooth"] = smooth
+    notes += smooth_notes
+    header, csv_rows = flat_rows({k: v for k, v in results.items() if k != "smooth"})
+    return Section(
+        "optimal",
+        "Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
+        "Beyond the thesis: for each case, the time-optimal profile under the scenario's limits (reachability "
+        "analysis on 200 intervals, limits imposed on whole intervals and checked densely) beside the thesis's "
+        "spline, then simulated in closed loop.",
+        results,
+        tables=[
+            Table(
+                "",
+                OPTIMAL_COLUMNS,
+                rows,
+            ),
+            Table(
+                "Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
+                SMOOTH_COLUMNS,
+                smooth_rows,
+            ),
+        ],
+        notes=notes,
+        galleries=(
+            [
+                _case_gallery(
+                    "Optimal profile (red) and the thesis's spline (grey) under the bound curves",
+                    lambda n: f"optimal/{n}/plan.png",
+                ),
+                Gallery(
+                    "Jerk-limited profiles (red) and the bang-bang ones (grey)",
+                    ["plan"],
+                    [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES],
+                ),
+            ]
+            if run.out
+            else []
+        ),
+        csv={
+            "optimal.csv": (header, csv_rows),
+            "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()}),
+        },
+        failed=[
+            f"{k} ({r['status']})"
+            for k, r in results.items()
+            if k != "smooth" and not (r["completed"] or r["velocity_only_overshoot"])
+        ]
+        + [
+            f"smooth/{n}/{kind} ({r['status']})"
+            for n, pair in smooth.items()
+            for kind, r in pair.items()
+            if r["status"] != "completed"
+        ],
+    )
+
+
+def _optimal_results(run: Run, runs: dict) -> dict:
+    """Per case: the spline's and the optimal profile's periods and bounds, the plan's limits and
+    worst ratio on a grid 100x finer, and the closed loop's outcome."""
     import numpy as np
 
     from irb140.planning.plans import plan
     from irb140.planning.topp.limit_ratios import constraint_ratios
     from irb140.scenario import loads_scenario
 
-    runs = simulate_cases({name: name for name in CASE_NAMES}, run, "optimal", scenarios="optimal")
     results: dict = {}
     for name in CASE_NAMES:
         d, planned = runs[name]
@@ -579,6 +671,11 @@ def optimal(run: Run) -> Section:
             from irb140.plotting import plot_plan
 
             plot_plan(planned, run.out / "optimal" / name / "plan.png", compare=spline)
+    return results
+
+
+def _optimal_rows(results: dict) -> list:
+    """The optimal part's table rows."""
     rows = []
     for name, r in results.items():
         limit = "velocity only" if r["qdd_max"] is None else f"q̈ ≤ {r['qdd_max'][0]:g} rad/s²"
@@ -598,6 +695,11 @@ def optimal(run: Run) -> Section:
                 r["status"],
             ]
         )
+    return rows
+
+
+def _optimal_notes(results: dict) -> list[str]:
+    """One sentence per finding of the optimal part."""
     velocity_only = [n for n, r in results.items() if r["qdd_max"] is None]
     gains = [r["optimal_period_s"] / r["spline_period_s"] - 1 for n, r in results.items() if n in velocity_only]
     done = sum(r["completed"] for r in results.values())
@@ -621,86 +723,7 @@ def optimal(run: Run) -> Section:
             f"{-100 * max(gains):.0f}–{-100 * min(gains):.0f} % less time than the thesis's hand-tuned splines "
             f"({', '.join(velocity_only)}); the other cases add acceleration limits the splines ignore.",
         )
-    smooth, smooth_rows, smooth_notes = _smooth_cases(run, runs)
-    results["smooth"] = smooth
-    notes += smooth_notes
-    header, csv_rows = flat_rows({k: v for k, v in results.items() if k != "smooth"})
-    return Section(
-        "optimal",
-        "Time-optimal profiles against the thesis's splines (closed loop through the FMUs)",
-        "Beyond the thesis: for each case, the time-optimal profile under the scenario's limits (reachability "
-        "analysis on 200 intervals, limits imposed on whole intervals and checked densely) beside the thesis's "
-        "spline, then simulated in closed loop.",
-        results,
-        tables=[
-            Table(
-                "",
-                [
-                    "case",
-                    "spline T (s)",
-                    "spline max h/ṡ_max",
-                    "optimal limits",
-                    "optimal T (s)",
-                    "vs spline",
-                    "worst ratio (100× grid)",
-                    "plan (ms)",
-                    "closed loop T (s)",
-                    "max joint error (rad)",
-                    "peak |τ| (N m)",
-                    "status",
-                ],
-                rows,
-            ),
-            Table(
-                "Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
-                [
-                    "case",
-                    "profile",
-                    "planned T (s)",
-                    "closed loop T (s)",
-                    "plan (ms)",
-                    "peak |τ| (N m)",
-                    "peak |τ̇| (N m/s)",
-                    "off reversals (N m/s)",
-                    "max joint error (rad)",
-                    "max deviation (m)",
-                    "status",
-                ],
-                smooth_rows,
-            ),
-        ],
-        notes=notes,
-        galleries=(
-            [
-                _case_gallery(
-                    "Optimal profile (red) and the thesis's spline (grey) under the bound curves",
-                    lambda n: f"optimal/{n}/plan.png",
-                ),
-                Gallery(
-                    "Jerk-limited profiles (red) and the bang-bang ones (grey)",
-                    ["plan"],
-                    [(n, [(n, f"smooth/{n}/plan.png")]) for n in SMOOTH_CASES],
-                ),
-            ]
-            if run.out
-            else []
-        ),
-        csv={
-            "optimal.csv": (header, csv_rows),
-            "smooth.csv": flat_rows({f"{n}/{kind}": r for n, pair in smooth.items() for kind, r in pair.items()}),
-        },
-        failed=[
-            f"{k} ({r['status']})"
-            for k, r in results.items()
-            if k != "smooth" and not (r["completed"] or r["velocity_only_overshoot"])
-        ]
-        + [
-            f"smooth/{n}/{kind} ({r['status']})"
-            for n, pair in smooth.items()
-            for kind, r in pair.items()
-            if r["status"] != "completed"
-        ],
-    )
+    return notes
 
 
 #: The cases planned with a jerk limit too (``scenarios/smooth/``).
@@ -764,39 +787,3 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
 
 
 # -- Robustness -------------------------------------------------------------------------------
-
-
-def robustness(run: Run, progress) -> Section:
-    """The robustness study (model error, sensing, limits) as Dask tasks."""
-    from irb140.cli import reproduce_robustness as study
-    from irb140.cosim import default_fmu_dir
-
-    runs = study.run_study(run.engine, run.fmu_dir or default_fmu_dir(), run.workers, progress, run.cases)
-    worst = study.worst_cases(runs)
-    tables = study.tables(runs)
-    if run.out is not None:
-        study.plot(runs, run.out / "robustness.png")
-    notes = []
-    for controller in study.CONTROLLERS:
-        mine = [w for w in worst if w["controller"] == controller]
-        total = sum(w["runs"] for w in mine)
-        failed = sum(w["not_completed"] for w in mine)
-        deviations = [w["max_zero_start_deviation_m"] for w in mine if math.isfinite(w["max_zero_start_deviation_m"])]
-        notes.append(
-            f"{controller}: {total - failed} of {total} runs complete; the largest zero-start deviation over "
-            f"every perturbation is {max(deviations) * 1e3:.2f} mm."
-            if deviations
-            else f"{controller}: {total - failed} of {total} runs complete."
-        )
-    header, csv_rows = study.csv_table(runs)
-    return Section(
-        "robustness",
-        "Robustness: model error, sensing and actuator limits",
-        "Beyond the thesis: each case under a perturbed plant (payload, inertia, friction), a sensor "
-        "(quantisation, noise) and torque limits, for the orbital controller and a PD baseline.",
-        {"cases": study.nested(runs), "worst": worst},
-        tables=tables,
-        notes=notes,
-        figures=[("Max deviation from the path per case and perturbation", "robustness.png")] if run.out else [],
-        csv={"robustness.csv": (header, csv_rows)},
-    )

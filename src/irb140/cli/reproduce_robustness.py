@@ -16,6 +16,8 @@ import os
 import pathlib
 import tomllib
 
+from irb140.cli.report import Section
+from irb140.cli.reproduce_parts import Run
 from irb140.model.parameters import COULOMB
 from irb140.reference import CASES, PATHS
 
@@ -311,3 +313,38 @@ def plot(runs: list[dict], file: pathlib.Path) -> None:
             deviations[r["controller"]][(r["case"], r["perturbation"])] = r.get("max_task_error_m")
             statuses[r["controller"]][(r["case"], r["perturbation"])] = r["status"]
     plot_robustness(cases, labels, deviations, statuses, file)
+
+
+def section(run: Run, progress) -> Section:
+    """The robustness study (model error, sensing, limits) as Dask tasks."""
+    from irb140.cosim import default_fmu_dir
+
+    runs = run_study(run.engine, run.fmu_dir or default_fmu_dir(), run.workers, progress, run.cases)
+    worst = worst_cases(runs)
+    made = tables(runs)
+    if run.out is not None:
+        plot(runs, run.out / "robustness.png")
+    notes = []
+    for controller in CONTROLLERS:
+        mine = [w for w in worst if w["controller"] == controller]
+        total = sum(w["runs"] for w in mine)
+        failed = sum(w["not_completed"] for w in mine)
+        deviations = [w["max_zero_start_deviation_m"] for w in mine if math.isfinite(w["max_zero_start_deviation_m"])]
+        notes.append(
+            f"{controller}: {total - failed} of {total} runs complete; the largest zero-start deviation over "
+            f"every perturbation is {max(deviations) * 1e3:.2f} mm."
+            if deviations
+            else f"{controller}: {total - failed} of {total} runs complete."
+        )
+    header, csv_rows = csv_table(runs)
+    return Section(
+        "robustness",
+        "Robustness: model error, sensing and actuator limits",
+        "Beyond the thesis: each case under a perturbed plant (payload, inertia, friction), a sensor "
+        "(quantisation, noise) and torque limits, for the orbital controller and a PD baseline.",
+        {"cases": nested(runs), "worst": worst},
+        tables=made,
+        notes=notes,
+        figures=[("Max deviation from the path per case and perturbation", "robustness.png")] if run.out else [],
+        csv={"robustness.csv": (header, csv_rows)},
+    )

@@ -203,56 +203,66 @@ def execute(args: argparse.Namespace) -> int:
 
     (out / "robustness.json").write_text(dumps(data) + "\n")
     if not args.no_plots and rows:
-        from irb140.plotting import plot_histograms
-
-        plot_histograms(
-            rows,
-            [
-                (c, label)
-                for c, label in (
-                    ("period_s", "period (s)"),
-                    ("max_task_error_m", "max deviation from the path (m)"),
-                    ("peak_torque_Nm", "peak |torque| (N m)"),
-                )
-            ],
-            out / "robustness.png",
-            title=f"{scenario.name}, {args.controller} controller: {len(rows)} samples, seed {args.seed}",
-        )
+        _plot(rows, out, f"{scenario.name}, {args.controller} controller: {len(rows)} samples, seed {args.seed}")
     code = report_outcome("robustness", outcome, store, args.samples)
     if args.json:
         print_json(data)
     else:
-        print(
-            f"scenario {scenario.name}, {args.controller} controller, {len(rows)} of {args.samples} samples "
-            f"(seed {args.seed}, uncertainty from {source}): success rate "
-            + ("-" if data["success_rate"] is None else f"{data['success_rate']:.1%}")
-        )
-        body = []
-        for _, name in METRICS:
-            q = data[name]
-            body.append([name] + ["-" if q[k] is None else f"{q[k]:.4g}" for k in ("min", "p50", "p95", "max")])
-        print(table(["metric", "min", "p50", "p95", "max"], body))
-        if data["worst"]:
-            print("worst samples:")
-            print(
-                table(
-                    ["sample", "status", "deviation (m)", "payload (kg)", "inertia", "message"],
-                    [
-                        [
-                            w["sample"],
-                            w.get("status") or "error",
-                            "-" if w.get("max_task_error_m") is None else f"{w['max_task_error_m']:.3g}",
-                            f"{w['payload_kg']:.2f}",
-                            f"{w['inertia_scale']:.3f}",
-                            (w.get("message") or "")[:60],
-                        ]
-                        for w in data["worst"]
-                    ],
-                )
-            )
+        _print(data, scenario.name, args, len(rows), source)
         print(f"results in {store.csv_path}, {out / 'robustness.json'}")
     if code is not None:
         return code
     from irb140.cli.cases import went_as_planned
 
     return 0 if len(rows) == args.samples and all(went_as_planned(r) for r in rows) else 1
+
+
+def _plot(rows: list[dict], out: pathlib.Path, title: str) -> None:
+    """Histograms of the period, the deviation and the peak torque over the samples."""
+    from irb140.plotting import plot_histograms
+
+    plot_histograms(
+        rows,
+        [
+            (c, label)
+            for c, label in (
+                ("period_s", "period (s)"),
+                ("max_task_error_m", "max deviation from the path (m)"),
+                ("peak_torque_Nm", "peak |torque| (N m)"),
+            )
+        ],
+        out / "robustness.png",
+        title=title,
+    )
+
+
+def _print(data: dict, name: str, args: argparse.Namespace, count: int, source: str) -> None:
+    """The study's outcome as plain text: success rate, the metrics' quantiles, the worst samples."""
+    print(
+        f"scenario {name}, {args.controller} controller, {count} of {args.samples} samples "
+        f"(seed {args.seed}, uncertainty from {source}): success rate "
+        + ("-" if data["success_rate"] is None else f"{data['success_rate']:.1%}")
+    )
+    body = []
+    for _, metric in METRICS:
+        q = data[metric]
+        body.append([metric] + ["-" if q[k] is None else f"{q[k]:.4g}" for k in ("min", "p50", "p95", "max")])
+    print(table(["metric", "min", "p50", "p95", "max"], body))
+    if data["worst"]:
+        print("worst samples:")
+        print(
+            table(
+                ["sample", "status", "deviation (m)", "payload (kg)", "inertia", "message"],
+                [
+                    [
+                        w["sample"],
+                        w.get("status") or "error",
+                        "-" if w.get("max_task_error_m") is None else f"{w['max_task_error_m']:.3g}",
+                        f"{w['payload_kg']:.2f}",
+                        f"{w['inertia_scale']:.3f}",
+                        (w.get("message") or "")[:60],
+                    ]
+                    for w in data["worst"]
+                ],
+            )
+        )

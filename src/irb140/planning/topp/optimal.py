@@ -179,34 +179,80 @@ def solve_chain(
     slope_passes = SLOPE_PASSES if slope_passes is None else slope_passes
     if intervals < 2 or subdivisions < 2:
         raise ProfileError(f"grid of {intervals} intervals x {subdivisions} subdivisions is too coarse")
-    junctions = junctions or ["continuous"] * (len(pieces) - 1)
-    grids = [np.linspace(s_range[0], s_range[1], intervals + 1) for _, s_range in pieces]
-    rows = [stage_rows(jp, grid, subdivisions, limits) for (jp, _), grid in zip(pieces, grids)]
-    # Tool-speed ratio at each junction: x_next_start = x_end * scale.
-    scales = [
-        (jp_a.path.speed(ra[1]) / jp_b.path.speed(rb[0])) ** 2
-        for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
+    chain = _Chain(pieces, limits, start, end, intervals, subdivisions, junctions or ["continuous"] * (len(pieces) - 1))
+    best_period, grids, xs, ws, vs = min(chain.candidates(slope_passes), key=lambda c: c[0])
+    _check_rests(grids, xs, best_period)
+    elapsed = time.perf_counter() - t0
+    return [
+        OptimalProfile(
+            tuple(g.tolist()),
+            tuple(x.tolist()),
+            elapsed / len(pieces),
+            limits,
+            None if not np.any(w) else tuple(w.tolist()),
+            v=None if not np.any(v) else tuple(v.tolist()),
+        )
+        for g, x, w, v in zip(grids, xs, ws, vs)
     ]
-    caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
-    structures = [_structure(r) for r in rows]  # the refinement and the slopes change only c
-    linear_at = [None] * len(pieces)  # where viscous friction's torque is linearised: (grid, x)
-    # Where a joint reverses, Coulomb friction's torque jumps: a gridpoint there (when the grid is
-    # aligned) lets the rows on either side take their own sign.
-    reversals = [np.zeros(0)] * len(pieces)
-    if limits.friction and limits.tau_max is not None:
-        reversals = [reversal_points(jp, s_range) for jp, s_range in pieces]
-        # Bounded by its largest value the viscous torque gives away up to ~10 % of the limit at
-        # low speed; linearised at the last solution, to a fixed point, it is exact there.
+
+
+class _Chain:
+    """The discretised problem of a chain of pieces and the ways of planning on it: the grids,
+    their stage rows (friction's torque linearised, :data:`FRICTION_ROUNDS`), and the passes
+    of :func:`solve_chain` (``grids``, ``rows`` and ``structures`` change as gridpoints move)."""
+
+    def __init__(self, pieces, limits: PathLimits, start, end, intervals: int, subdivisions: int, junctions):
+        self.pieces, self.limits, self.start, self.end = pieces, limits, start, end
+        self.intervals, self.subdivisions, self.junctions = intervals, subdivisions, junctions
+        self.grids = [np.linspace(s_range[0], s_range[1], intervals + 1) for _, s_range in pieces]
+        self.rows = [stage_rows(jp, grid, subdivisions, limits) for (jp, _), grid in zip(pieces, self.grids)]
+        # Tool-speed ratio at each junction: x_next_start = x_end * scale.
+        self.scales = [
+            (jp_a.path.speed(ra[1]) / jp_b.path.speed(rb[0])) ** 2
+            for (jp_a, ra), (jp_b, rb) in zip(pieces[:-1], pieces[1:])
+        ]
+        self.caps = [end_bound(jp, s_range[1], limits) for jp, s_range in pieces]
+        self.structures = [_structure(r) for r in self.rows]  # the refinement and the slopes change only c
+        self.linear_at = [None] * len(pieces)  # where viscous friction's torque is linearised: (grid, x)
+        self.dense_path: dict = {}  # the path at each grid's dense points, sampled once
+        # Where a joint reverses, Coulomb friction's torque jumps: a gridpoint there (when the grid
+        # is aligned) lets the rows on either side take their own sign.
+        self.reversals = [np.zeros(0)] * len(pieces)
+        if limits.friction and limits.tau_max is not None:
+            self.reversals = [reversal_points(jp, s_range) for jp, s_range in pieces]
+            self._linearise_friction()
+
+    def _linearise_friction(self) -> None:
+        """Bounded by its largest value the viscous torque gives away up to ~10 % of the limit at
+        low speed; linearised at the last solution, to a fixed point, it is exact there."""
         for _ in range(FRICTION_ROUNDS):
             try:
-                xs = _solve_rows(structures, rows, grids, caps, scales, junctions, start, end)[0]
+                xs = self._solve(self.rows)[0]
             except InfeasibleError:
-                break  # the request itself: the passes below say why
-            linear_at = [(g, x) for g, x in zip(grids, xs)]
-            rows = [stage_rows(jp, g, subdivisions, limits, at) for (jp, _), g, at in zip(pieces, grids, linear_at)]
-            structures = [_structure(r) for r in rows]
+                break  # the request itself: the passes say why
+            self.linear_at = [(g, x) for g, x in zip(self.grids, xs)]
+            self.rows = [
+                stage_rows(jp, g, self.subdivisions, self.limits, at)
+                for (jp, _), g, at in zip(self.pieces, self.grids, self.linear_at)
+            ]
+            self.structures = [_structure(r) for r in self.rows]
 
-    def refined(start_value, base, strict=False, resume=None, exact=False):
+    def _solve(self, rows, start_value=None, previous=None, changed=None, exact=False):
+        return _solve_rows(
+            self.structures,
+            rows,
+            self.grids,
+            self.caps,
+            self.scales,
+            self.junctions,
+            self.start if start_value is None else start_value,
+            self.end,
+            previous,
+            changed,
+            exact,
+        )
+
+    def refined(self, start_value, base, strict=False, resume=None, exact=False):
         """x at the gridpoints, refined until the limits hold between sub-samples, with the rows
         imposed last and their passes; with ``strict``, x is None when the refinement cap leaves an
         excess (instead of a warning). ``resume``: ``(imposed, passes, changed)`` to go on from
@@ -215,9 +261,7 @@ def solve_chain(
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for solves in range(cap + 1):
             try:
-                xs, passes = _solve_rows(
-                    structures, imposed, grids, caps, scales, junctions, start_value, end, passes, changed, exact
-                )
+                xs, passes = self._solve(imposed, start_value, passes, changed, exact)
             except _StartOutOfRange:
                 raise
             except InfeasibleError:
@@ -225,7 +269,9 @@ def solve_chain(
                     raise  # the untightened rows: the request itself
                 # The rows tightened where a limit rose between sub-samples left no profile: the
                 # grid is too coarse for a limit that changes steeply (near a singular point).
-                raise _CoarseGrid(_coarse_message(grids, "the limits cannot be held between its sub-samples")) from None
+                raise _CoarseGrid(
+                    _coarse_message(self.grids, "the limits cannot be held between its sub-samples")
+                ) from None
             excess = [_excess(r, x) for r, x in zip(base, xs)]
             if all(e is None for e in excess):
                 return xs, imposed, passes
@@ -246,9 +292,7 @@ def solve_chain(
             changed = [np.zeros(0, dtype=int) if e is None else np.nonzero(e.any(axis=1))[0] for e in excess]
         return xs, imposed, passes
 
-    dense_path: dict = {}  # the path at each grid's dense points, sampled once
-
-    def held(base, shapes, strict):
+    def held(self, base, shapes, strict):
         """``(x, period)`` of the profile planned on the rows ``base`` (with the shapes ``(w, v)``
         they were shifted by, or None: constant sdd), refined and checked densely. Where the dense
         check finds a limit above its bound (the rows' three-point model of each limit is not exact:
@@ -258,20 +302,24 @@ def solve_chain(
         give no profile); without, the last plan, with a logged warning."""
         resume = None
         for retry in range(DENSE_RETRIES + 1):
-            trial, imposed_last, passes_last = refined(start, base, strict=strict, resume=resume, exact=shapes is None)
+            trial, imposed_last, passes_last = self.refined(
+                self.start, base, strict=strict, resume=resume, exact=shapes is None
+            )
             if trial is None:  # a pass is kept only when every limit holds between the sub-samples too
                 return None
             if shapes is None:
-                profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist())) for g, x in zip(grids, trial)]
+                profiles = [OptimalProfile(tuple(g.tolist()), tuple(x.tolist())) for g, x in zip(self.grids, trial)]
             else:
                 try:
                     profiles = [
                         OptimalProfile(tuple(g.tolist()), tuple(x.tolist()), w=tuple(w.tolist()), v=tuple(v.tolist()))
-                        for g, x, w, v in zip(grids, trial, *shapes)
+                        for g, x, w, v in zip(self.grids, trial, *shapes)
                     ]
                 except ProfileError:  # a curved interval at rest that would not leave rest: not this shape
                     return None
-            over = [_dense_excess(jp, prof, limits, dense_path) for (jp, _), prof in zip(pieces, profiles)]
+            over = [
+                _dense_excess(jp, prof, self.limits, self.dense_path) for (jp, _), prof in zip(self.pieces, profiles)
+            ]
             if all(o is None for o in over):
                 return trial, sum(prof.period() for prof in profiles)
             if retry == DENSE_RETRIES:
@@ -295,140 +343,146 @@ def solve_chain(
             changed = [np.zeros(0, dtype=int) if o is None else np.nonzero(o > 0.0)[0] for o in over]
             resume = imposed_next, passes_last, changed
 
-    def first_order():
+    def first_order(self):
         """``(x, period)`` of the first-order profile, refined and checked densely (the fallback, and
         the whole plan without slope passes)."""
         try:
-            return held(rows, None, False)
+            return self.held(self.rows, None, False)
         except _StartOutOfRange as err:
             # The refinement only shrinks the sets: the largest feasible start is where "boundary" starts.
-            top = math.sqrt(refined("boundary", rows)[0][0][0])
+            top = math.sqrt(self.refined("boundary", self.rows)[0][0][0])
             raise InfeasibleError(
-                f"start velocity {float(start):.6g} is infeasible: the feasible range is [{err.lowest:.6g}, {top:.6g}] "
-                f"(the largest value that can still be braked is {top:.6g})"
+                f"start velocity {float(self.start):.6g} is infeasible: the feasible range is "
+                f"[{err.lowest:.6g}, {top:.6g}] (the largest value that can still be braked is {top:.6g})"
             ) from None
 
-    def attempt(trial_w, trial_v):
+    def _shifted(self, trial_w, trial_v):
+        return [with_slopes(r, w, v) for r, w, v in zip(self.rows, trial_w, trial_v)]
+
+    def attempt(self, trial_w, trial_v):
         """``(x, period)`` of the profile with these shapes, refined, or None unless every limit
-        holds densely (:func:`held`, strict)."""
+        holds densely (:meth:`held`, strict)."""
         try:
-            return held([with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)], (trial_w, trial_v), True)
+            return self.held(self._shifted(trial_w, trial_v), (trial_w, trial_v), True)
         except (InfeasibleError, _CoarseGrid):
             return None
 
-    def plain(trial_w, trial_v, exact=False):
+    def plain(self, trial_w, trial_v, exact=False):
         """x with these shapes, planned without refinement or dense check (for the next shapes)."""
-        return _solve_rows(
-            structures,
-            [with_slopes(r, w, v) for r, w, v in zip(rows, trial_w, trial_v)],
-            grids,
-            caps,
-            scales,
-            junctions,
-            start,
-            end,
-            exact=exact,
-        )[0]
+        return self._solve(self._shifted(trial_w, trial_v), exact=exact)[0]
 
-    zeros = [np.zeros(len(g) - 1) for g in grids]
-    candidates = []  # (period, grids, x, w, v), each planned in full and checked densely
-    if slope_passes == 0:
-        xs, period = first_order()
-        candidates.append((period, grids, xs, zeros, zeros))
-    else:
+    def candidates(self, slope_passes: int) -> list:
+        """``(period, grids, x, w, v)`` of every plan made in full and checked densely: the
+        first-order one without slope passes; with them, the shaped ones (and the first-order
+        one where it could win)."""
+        zeros = [np.zeros(len(g) - 1) for g in self.grids]
+        candidates: list = []
+        if slope_passes == 0:
+            xs, period = self.first_order()
+            return [(period, self.grids, xs, zeros, zeros)]
         try:
-            x0 = plain(zeros, zeros, exact=intervals <= EXACT_FIRST_ORDER_INTERVALS)
+            x0 = self.plain(zeros, zeros, exact=True)
         except _StartOutOfRange:
-            first_order()  # raises the full message
+            self.first_order()  # raises the full message
             raise
         # sdd linear on each interval, its slope van Leer's limited mean of the neighbouring
         # differences of the first-order solution (zero at an extremum): a second-order time law.
-        w1 = [_slopes(g, x) for g, x in zip(grids, x0)]
-        uniform = grids, rows, structures
+        w1 = [_slopes(g, x) for g, x in zip(self.grids, x0)]
+        uniform = self.grids, self.rows, self.structures
         lower = math.inf  # the period of that pass without refinement: no refined plan beats it
         cur = None
         if slope_passes > 1:
             try:
-                x1 = plain(w1, zeros)
-                cur = x1, w1, zeros, rows
-                lower = sum(linear_period(g, x, w) for g, x, w in zip(grids, x1, w1))
+                x1 = self.plain(w1, zeros)
+                cur = x1, w1, zeros, self.rows
+                lower = sum(linear_period(g, x, w) for g, x, w in zip(self.grids, x1, w1))
             except InfeasibleError:
                 cur = None
             except ProfileError:  # slopes that would not leave or reach rest at an end: no bound
                 pass
-        # Then rounds of: gridpoints moved onto the switches of the binding limits (where sdd has
-        # a kink), and passes whose sdd follows the binding limits' envelope, slope and curvature
-        # (switches.py): a third-order time law away from the switches. The passes before a
-        # round's last only bring the shapes closer; the last is planned and checked in full (and
-        # where it fails its checks, as on coarse grids it can, the pass before it).
-        for _ in range(ALIGN_ROUNDS if cur is not None else 0):
-            x_c, w_c, v_c, un_c = cur
-            moved = [
-                aligned_grid(g, np.concatenate([switch_points(un, x, w, v), rev]))
-                for g, un, x, w, v, rev in zip(grids, un_c, x_c, w_c, v_c, reversals)
-            ]
-            if any(not np.array_equal(a, b) for a, b in zip(moved, grids)):
-                rows = [
-                    r if np.array_equal(a, b) else stage_rows(jp, a, subdivisions, limits, at)
-                    for (jp, _), r, a, b, at in zip(pieces, rows, moved, grids, linear_at)
-                ]
-                grids, structures = moved, [_structure(r) for r in rows]
-                un_c = rows  # x and shapes carried over to the moved grid (the same intervals)
-            got = None
-            earlier = None  # the shapes of the last pass that planned
-            for p in range(slope_passes - 1):
-                shapes = [
-                    binding_shapes(un, x, w, v, _slopes(g, x)) for un, x, w, v, g in zip(un_c, x_c, w_c, v_c, grids)
-                ]
-                w_c, v_c = [sh[0] for sh in shapes], [sh[1] for sh in shapes]
-                if p < slope_passes - 2:
-                    try:
-                        x_c, un_c = plain(w_c, v_c), rows
-                        earlier = w_c, v_c
-                    except InfeasibleError:
-                        break
-                else:
-                    got = attempt(w_c, v_c)
-                    if got is None and earlier is not None:
-                        w_c, v_c = earlier
-                        got = attempt(w_c, v_c)
-            if got is None or (candidates and not got[1] < candidates[-1][0]):
-                break
-            candidates.append((got[1], grids, got[0], w_c, v_c))
-            # The next round's shapes come from this refined x against the untightened rows (the
-            # refinement tightens them by little more than the planning margin).
-            cur = got[0], w_c, v_c, rows
+        if cur is not None:
+            self._aligned_rounds(cur, slope_passes, candidates)
         if not candidates or not candidates[-1][0] < lower:
-            grids, rows, structures = uniform
-            got = attempt(w1, zeros)
+            self.grids, self.rows, self.structures = uniform
+            got = self.attempt(w1, zeros)
             if got is not None:
-                candidates.append((got[1], grids, got[0], w1, zeros))
+                candidates.append((got[1], self.grids, got[0], w1, zeros))
             else:
-                xs, period = first_order()
-                candidates.append((period, grids, xs, zeros, zeros))
+                xs, period = self.first_order()
+                candidates.append((period, self.grids, xs, zeros, zeros))
         # The shapes can lose to constant sdd where the binding limits change abruptly between
         # gridpoints (near a zero-inertia point on a coarse grid). The refinement only tightens, so
         # the unrefined first-order pass's period bounds the refined one's from below: plan that
         # one in full only where it could win.
+        best = min(c[0] for c in candidates)
         first_bound = sum(linear_period(g, x, z) for g, x, z in zip(uniform[0], x0, zeros))
-        if first_bound < min(c[0] for c in candidates):
-            grids, rows, structures = uniform
-            xs, period = first_order()
-            candidates.append((period, grids, xs, zeros, zeros))
-    best_period, grids, xs, ws, vs = min(candidates, key=lambda c: c[0])
+        if first_bound < best:
+            self.grids, self.rows, self.structures = uniform
+            xs, period = self.first_order()
+            candidates.append((period, self.grids, xs, zeros, zeros))
+        return candidates
+
+    def _aligned_rounds(self, cur, slope_passes: int, candidates: list) -> None:
+        """Rounds of: gridpoints moved onto the switches of the binding limits (where sdd has a
+        kink), and passes whose sdd follows the binding limits' envelope, slope and curvature
+        (switches.py): a third-order time law away from the switches. The passes before a round's
+        last only bring the shapes closer; the last is planned and checked in full (and where it
+        fails its checks, as on coarse grids it can, the pass before it); each round's plan joins
+        ``candidates`` where it is shorter than the last."""
+        for _ in range(ALIGN_ROUNDS):
+            x_c, w_c, v_c, un_c = cur
+            moved = [
+                aligned_grid(g, np.concatenate([switch_points(un, x, w, v), rev]))
+                for g, un, x, w, v, rev in zip(self.grids, un_c, x_c, w_c, v_c, self.reversals)
+            ]
+            if any(not np.array_equal(a, b) for a, b in zip(moved, self.grids)):
+                self.rows = [
+                    r if np.array_equal(a, b) else stage_rows(jp, a, self.subdivisions, self.limits, at)
+                    for (jp, _), r, a, b, at in zip(self.pieces, self.rows, moved, self.grids, self.linear_at)
+                ]
+                self.grids, self.structures = moved, [_structure(r) for r in self.rows]
+                un_c = self.rows  # x and shapes carried over to the moved grid (the same intervals)
+            got = None
+            earlier = None  # the shapes of the last pass that planned
+            for p in range(slope_passes - 1):
+                shapes = [
+                    binding_shapes(un, x, w, v, _slopes(g, x))
+                    for un, x, w, v, g in zip(un_c, x_c, w_c, v_c, self.grids)
+                ]
+                w_c, v_c = [sh[0] for sh in shapes], [sh[1] for sh in shapes]
+                if p < slope_passes - 2:
+                    try:
+                        x_c, un_c = self.plain(w_c, v_c), self.rows
+                        earlier = w_c, v_c
+                    except InfeasibleError:
+                        break
+                else:
+                    got = self.attempt(w_c, v_c)
+                    if got is None and earlier is not None:
+                        w_c, v_c = earlier
+                        got = self.attempt(w_c, v_c)
+            if got is None or (candidates and not got[1] < candidates[-1][0]):
+                return
+            candidates.append((got[1], self.grids, got[0], w_c, v_c))
+            # The next round's shapes come from this refined x against the untightened rows (the
+            # refinement tightens them by little more than the planning margin).
+            cur = got[0], w_c, v_c, self.rows
+
+
+def _check_rests(grids, xs, period: float) -> None:
+    """Inside a segment the optimum never rests (every velocity bound is positive there: the path
+    keeps off singular points). A plan at rest there is the greedy pass's artifact: a velocity limit
+    that falls steeply over a coarse interval, whose x, linear there, can only follow it by dropping
+    to rest at the interval's start (a higher x_i forcing a lower x_i+1). Passing through rest, the
+    motion goes on (a warning); at rest over a whole interval, or where shaped x would dip to rest
+    inside one, it never gets to the end (:class:`_CoarseGrid`)."""
     for k, (g, x) in enumerate(zip(grids, xs)):
-        # Inside a segment the optimum never rests (every velocity bound is positive there: the
-        # path keeps off singular points). A plan at rest there is the greedy pass's artifact: a
-        # velocity limit that falls steeply over a coarse interval, whose x, linear there, can
-        # only follow it by dropping to rest at the interval's start (a higher x_i forcing a lower
-        # x_i+1). Passing through rest, the motion goes on (a warning); at rest over a whole
-        # interval, or where shaped x would dip to rest inside one, it never gets to the end.
         top = float(np.max(x))
         if not top > 0.0:
             raise _CoarseGrid(_coarse_message(grids, f"the profile cannot leave rest on segment {k}"))
         still = x <= STUCK * top
         resting = np.nonzero(still[:-1] & still[1:])[0]  # intervals at rest at both ends
-        if len(resting) or not math.isfinite(best_period):
+        if len(resting) or not math.isfinite(period):
             at = f" at s = {float(g[resting[0]]):.6g}" if len(resting) else ""
             raise _CoarseGrid(
                 _coarse_message(grids, f"the profile comes to rest inside segment {k}{at} and never reaches its end")
@@ -441,32 +495,18 @@ def solve_chain(
                 float(g[1 + inside[0]]),
                 _coarse_message(grids, "a stop the optimum does not make"),
             )
-    elapsed = time.perf_counter() - t0
-    return [
-        OptimalProfile(
-            tuple(g.tolist()),
-            tuple(x.tolist()),
-            elapsed / len(pieces),
-            limits,
-            None if not np.any(w) else tuple(w.tolist()),
-            v=None if not np.any(v) else tuple(v.tolist()),
-        )
-        for g, x, w, v in zip(grids, xs, ws, vs)
-    ]
 
 
 #: Solves whose x the viscous friction's torque is linearised at, each on the rows of the one
 #: before (the first on rows with the viscous torque at its largest): with friction and torque limits.
 FRICTION_ROUNDS = 2
 
-#: Grids of at most this many intervals start the shape passes from the first-order problem's
-#: exact optimum (:func:`~irb140.planning.topp.reachability.chain_optimum`), not the greedy pass's
-#: x: there the greedy loses up to 27 % (vc under torque limits at 16 intervals) and the exact
-#: one may win outright; on finer grids it loses under 3e-4 of the first-order period, the shape
-#: passes gain more, and the exact solve would double the planning time. A first-order plan
-#: (``slope_passes = 0``, or where it wins) is always the exact optimum.
-EXACT_FIRST_ORDER_INTERVALS = 100
-
+#: The shape passes start from the first-order problem's exact optimum
+#: (:func:`~irb140.planning.topp.reachability.chain_optimum`), not the greedy pass's x: there the
+#: greedy loses up to 27 % on coarse grids (vc under torque limits at 16 intervals) and up to
+#: 2.8e-3 on fine ones (hc under low torque limits with friction at 150 intervals), and its
+#: unrefined period bounds the first-order plan's from below (the default is never the slower):
+#: about 1.5 ms a plan at 200 intervals. A first-order plan (``slope_passes = 0``) is that optimum.
 #: Rounds of moving gridpoints onto the binding limits' switches, each followed by the shape
 #: passes (a second round places them about 6x closer, for 1.5x less period error at 2x the time).
 ALIGN_ROUNDS = 1

@@ -17,7 +17,7 @@ from irb140.errors import InfeasibleError, ScenarioError
 from irb140.model.parameters import QD_MAX, RobotParameters
 from irb140.path.joint_path import JointPath
 from irb140.path.paths import CircleArc, preset
-from irb140.planning.topp import jerk
+from irb140.planning.topp import jerk, jerk_program
 from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
 from irb140.planning.topp.optimal import PathLimits, solve
 from irb140.scenario import loads_scenario as parse_scenario
@@ -167,18 +167,18 @@ def test_the_programs_period_of_an_iterate_is_its_profiles(start):
     # The planner times its iterates through the samples' linear map, not through a profile.
     jp, limits = JointPath(RobotParameters(), preset("sl")), PathLimits(QD_MAX, (20.0,) * 3, qddd_max=(500.0,) * 3)
     kept = []
-    original = jerk._Program.solve
+    original = jerk_program.Program.solve
 
     def keep(self, *args):
         z = original(self, *args)
         kept.append((self, z))
         return z
 
-    jerk._Program.solve = keep
+    jerk_program.Program.solve = keep
     try:
         jerk.solve(jp, preset("sl").s_range, limits, start=start)
     finally:
-        jerk._Program.solve = original
+        jerk_program.Program.solve = original
     for program, z in kept[:: max(1, len(kept) // 4)]:
         if z is not None:
             assert program.period(z) == pytest.approx(program.profile(z, limits).period(), rel=1e-12)
