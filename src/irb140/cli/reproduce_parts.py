@@ -421,7 +421,19 @@ def chapter_6(run: Run) -> Section:
         if run.out
         else [],
         csv={"chapter6.csv": (header, csv_rows)},
+        failed=[f"{k} ({r['status']})" for k, r in results.items() if _should_complete(k, r) and not r["as_planned"]]
+        + [
+            f"{k} with limited actuators ({r['actuator_limited']['status']})"
+            for k, r in results.items()
+            if _should_complete(k, r) and not r["actuator_limited"]["as_planned"]
+        ],
     )
+
+
+def _should_complete(key: str, result: dict) -> bool:
+    """Every Chapter 6 case should run as planned but those that keep their velocity through a
+    sharp corner: there the tool cannot follow (the thesis's point, and its tracking failures)."""
+    return not (key.endswith("/boundary") and result["corner_angle_deg"] > 1.0)
 
 
 # -- Chapter 7 -------------------------------------------------------------------------------

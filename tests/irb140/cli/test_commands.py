@@ -357,3 +357,29 @@ def test_a_scenario_file_set_beside_the_scenario_text_is_an_error_not_ignored(tm
     )
     assert_one_line_error(proc, "scenario_file = 'other.toml'", "set one of them")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("part", ["table5.2", "chapter6", "chapter7"])
+def test_every_reproduce_part_exits_1_naming_its_case_that_did_not_complete(monkeypatch, part):
+    """In each part that runs closed loops, the first case made to stop: the command exits 1 and
+    its one stderr line names that case (a part that forgot to list its failures exits 0)."""
+    from irb140.cli import reproduce_parts
+
+    real = reproduce_parts.simulate_cases
+    stopped = []
+
+    def first_stops(files, run_, folder, *args, **kwargs):
+        runs = real(files, run_, folder, *args, **kwargs)
+        key = next(iter(runs))
+        summary, planned = runs[key]
+        runs[key] = ({**summary, "status": "stopped", "completed": False, "as_planned": False}, planned)
+        stopped.append(key)
+        return runs
+
+    monkeypatch.setattr(reproduce_parts, "simulate_cases", first_stops)
+    proc = run("reproduce", "--only", part, "--engine", "direct", "--json")
+    assert proc.returncode == 1, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    # (chapter 6 runs its cases twice, with unlimited and with limited actuators: both stop)
+    assert line.startswith(f"irb140 reproduce: {len(stopped)} case(s) that should complete did not: ")
+    assert f"{part}/{stopped[0]}" in line and "(stopped)" in line

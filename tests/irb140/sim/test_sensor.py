@@ -88,3 +88,68 @@ def test_delay_returns_the_measurement_of_delay_steps_before():
 def test_bad_sensor_settings_are_refused_by_name(kwargs, needle):
     with pytest.raises(IRB140Error, match=needle.replace("(", r"\(").replace(".", r"\.")):
         SensorConfig(**kwargs)
+
+
+def _reference_normals(seed: int, count: int) -> list[float]:
+    """The documented stream, written here from the algorithms' definitions: xoshiro256** seeded
+    by splitmix64, uniforms from the top 53 bits, normals by Box-Muller in pairs (cos, sin)."""
+    mask = 2**64 - 1
+
+    def splitmix(x):
+        x = (x + 0x9E3779B97F4A7C15) & mask
+        z = x
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        return x, z ^ (z >> 31)
+
+    def rotl(v, k):
+        return ((v << k) | (v >> (64 - k))) & mask
+
+    x, s = seed, []
+    for _ in range(4):
+        x, out = splitmix(x)
+        s.append(out)
+
+    def following():
+        result = (rotl((s[1] * 5) & mask, 7) * 9) & mask
+        t = (s[1] << 17) & mask
+        s[2] ^= s[0]
+        s[3] ^= s[1]
+        s[1] ^= s[2]
+        s[0] ^= s[3]
+        s[2] ^= t
+        s[3] = rotl(s[3], 45)
+        return (result >> 11) * 2.0**-53
+
+    normals = []
+    while len(normals) < count:
+        u1, u2 = following(), following()
+        radius, angle = math.sqrt(-2.0 * math.log(1.0 - u1)), 2.0 * math.pi * u2
+        normals += [radius * math.cos(angle), radius * math.sin(angle)]
+    return normals[:count]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 12345, 2**64 - 1])
+def test_the_noise_is_the_documented_stream_in_its_documented_order(seed):
+    """Each sample draws six normals: the first three go to q (joints 1-3), the next three to qd.
+    A swap of the two draws, or of the joints, changes every noisy study: pinned here against a
+    generator written from the algorithms' definitions."""
+    sensor = Sensor(SensorConfig(noise_q=1.0, noise_qd=1.0, seed=seed), DT)
+    expected = _reference_normals(seed, 18)
+    for k in range(3):
+        q, qd = sensor.measure((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        assert q == pytest.approx(expected[6 * k : 6 * k + 3], abs=1e-15)
+        assert qd == pytest.approx(expected[6 * k + 3 : 6 * k + 6], abs=1e-15)
+
+
+def test_neighbouring_seeds_share_no_samples():
+    """Seeds K and K + 1 (a study's neighbouring samples) give unrelated streams: no value in
+    common, and no correlation between them."""
+    n = 3000
+    a = np.array(_reference_normals(41, n))
+    b = np.array(_reference_normals(42, n))
+    assert len(set(a.tolist()) & set(b.tolist())) == 0
+    assert abs(np.corrcoef(a, b)[0, 1]) < 4.0 / math.sqrt(n)
+    # and the sensor's own stream for seed 42 is that reference
+    sensor = Sensor(SensorConfig(noise_q=1.0, seed=42), DT)
+    assert sensor.measure((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[0] == pytest.approx(b[:3].tolist(), abs=1e-15)
