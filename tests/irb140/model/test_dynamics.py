@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from irb140 import IRB140, IRB140Error, RobotParameters
@@ -130,3 +132,31 @@ def test_path_dynamics_coefficients_equal_the_scalar_model(robot):
         sd, sdd = 1.7, -0.6
         tau = rnea_float(robot.params, q[k], dq[k] * sd, ddq[k] * sd**2 + dq[k] * sdd)
         assert np.allclose(alpha[k] * sdd + beta[k] * sd**2 + gamma[k], tau, rtol=1e-10, atol=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.tuples(st.floats(-2.5, 2.5), st.floats(-1.2, 1.2), st.floats(-2.5, 0.8)),
+    st.tuples(*(st.floats(-2.0, 2.0) for _ in range(3))),
+    st.tuples(*(st.floats(-10.0, 10.0) for _ in range(3))),
+    st.floats(0.5, 8.0),
+)
+def test_a_payload_is_a_point_mass_at_the_tool_point(q, qd, qdd, mass):
+    """The merged link 3 (mass, centre of mass and inertia shifted by the parallel-axis theorem)
+    against the physics of a point mass m at the tool point: it adds J^T m (a - g) to the torques,
+    with the tool point's acceleration a = J qdd + (dJ/dt) qd from the kinematics alone (dJ/dt by
+    a central difference). A link 3 whose own inertia stayed about its old centre of mass, or a
+    centre of mass not moved, fails this."""
+    from irb140 import IRB140
+
+    bare = IRB140()
+    loaded = IRB140(bare.params.with_payload(mass))
+    q, qd, qdd = np.array(q), np.array(qd), np.array(qdd)
+    jac = np.array(bare.jacobian(q))
+    h = 1e-6
+    jac_dot = (np.array(bare.jacobian(q + h * qd)) - np.array(bare.jacobian(q - h * qd))) / (2.0 * h)
+    accel = jac @ qdd + jac_dot @ qd
+    gravity = np.array([0.0, 0.0, -bare.params.gravity])
+    extra = jac.T @ (mass * (accel - gravity))
+    added = np.array(loaded.inverse_dynamics(q, qd, qdd)) - np.array(bare.inverse_dynamics(q, qd, qdd))
+    assert np.allclose(added, extra, rtol=1e-6, atol=1e-6 * (1.0 + np.abs(extra).max()))

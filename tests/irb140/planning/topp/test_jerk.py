@@ -280,3 +280,19 @@ def test_rest_ends_need_zero_velocity_there():
         OptimalProfile((0.0, 1.0, 2.0), (1.0, 2.0, 0.0), rest_ends=(True, False))
     prof = OptimalProfile((0.0, 1.0, 2.0), (0.0, 3.0, 0.0), rest_ends=(True, True))
     assert math.isfinite(prof.period())
+
+
+@pytest.mark.parametrize("friction", [True, False])
+@pytest.mark.parametrize("name", ["hc", "vc", "sl"])
+def test_jerk_and_torque_rate_limits_hold_with_friction_on_and_off(name, friction):
+    """The torque rate's viscous term (beta_v qdd) is in the rows only with friction: both ways,
+    every limit holds on a grid 100x finer than the plan's, and the jerk limit binds."""
+    jp = JointPath(RobotParameters(), preset(name))
+    limits = PathLimits(
+        QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(500.0,) * 3, taud_max=(1500.0, 1500.0, 500.0), friction=friction
+    )
+    prof = jerk.solve(jp, preset(name).s_range, limits)
+    s = np.linspace(*preset(name).s_range, 100 * (len(prof.grid) - 1) + 1)
+    ratios = constraint_ratios(jp, prof, limits, s)
+    assert max(ratios.values()) <= 1.0, ratios
+    assert ratios["jerk"] > 0.999
