@@ -96,8 +96,10 @@ class ResultStore:
         new_file = not self.csv_path.exists()
         if not new_file:
             with open(self.csv_path, "rb") as fh:
-                fh.seek(0, os.SEEK_END)
-                cut = fh.tell() > 0 and (fh.seek(-1, os.SEEK_END) or fh.read(1)) != b"\n"
+                cut = False
+                if fh.seek(0, os.SEEK_END) > 0:
+                    fh.seek(-1, os.SEEK_END)
+                    cut = fh.read(1) != b"\n"  # (seek returns the position: never `seek() or read()`)
             if cut:  # the last row was cut short by a crash: the next starts on a line of its own
                 with open(self.csv_path, "a", encoding="utf-8") as fh:
                     fh.write("\n")

@@ -253,3 +253,24 @@ def test_a_bad_uncertainty_table_in_the_scenario_is_refused(fmu_dir, tmp_path):
     scenario.write_text((THESIS / "sl-s.toml").read_text() + "\n[uncertainty]\npayload = [3.0, 1.0]\n")
     proc = run("robustness", str(scenario), "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "out"))
     assert_one_line_error(proc, "uncertainty.payload = [3.0, 1.0]: low must not exceed high")
+
+
+def test_a_resumed_monte_carlo_study_equals_an_uninterrupted_one_row_for_row(fmu_dir, tmp_path):
+    """A robustness study cut after two of five samples (its CSV holding only those, as a crash
+    leaves it) and resumed runs exactly the three missing samples: no sample twice, no blank
+    line, and every row as the uninterrupted study's."""
+    common = ["--samples", "5", "--seed", "3", "--workers", "1", "--fmu-dir", str(fmu_dir), "--no-plots", "--json"]
+    whole = run("robustness", str(THESIS / "sl-s.toml"), *common, "--out", str(tmp_path / "whole"))
+    assert whole.returncode == 0, whole.stderr
+    cut = tmp_path / "cut"
+    assert run("robustness", str(THESIS / "sl-s.toml"), *common, "--out", str(cut)).returncode == 0
+    lines = (cut / "robustness.csv").read_text().splitlines(keepends=True)
+    (cut / "robustness.csv").write_text("".join(lines[:3]))  # the header and two samples
+    again = run("robustness", str(THESIS / "sl-s.toml"), *common, "--out", str(cut), "--resume")
+    assert again.returncode == 0, again.stderr
+    text = (cut / "robustness.csv").read_text()
+    assert "\n\n" not in text.replace("\r\n", "\n")
+    with open(cut / "robustness.csv", newline="") as fh:
+        cases = [r["case"] for r in csv.DictReader(fh)]
+    assert sorted(cases, key=int) == ["0", "1", "2", "3", "4"]  # each sample once
+    assert rows_of(cut / "robustness.csv") == rows_of(tmp_path / "whole" / "robustness.csv")
