@@ -77,7 +77,9 @@ def execute(args: argparse.Namespace) -> int:
             earlier = next((s.results for s in sections if s.key == "chapter6"), None)
             section = parts.chapter_7(run, earlier)
         elif part == "optimal":
-            section = parts.optimal(run)
+            from irb140.cli import reproduce_optimal
+
+            section = reproduce_optimal.optimal(run)
         else:
             from irb140.cli import reproduce_robustness
 
