@@ -272,6 +272,15 @@ class StabilityReport:
         return self.segments[k], self.s[k]
 
 
+def reference_state(joint_path, profile, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The reference where the path is at ``s``: ``q* = Phi(s)`` (rad), ``qd* = Phi'(s) h``
+    (rad/s) and ``qdd* = Phi''(s) h^2 + Phi'(s) sdd`` (rad/s^2), with ``h = sd`` and
+    ``sdd = h h'`` (the chain rule: ``d h / dt = h' sd``)."""
+    phi, dphi, ddphi = (np.array(v) for v in joint_path.evaluate(float(s)))
+    h, dh = profile.evaluate(float(s))
+    return phi, dphi * h, ddphi * h * h + dphi * dh * h
+
+
 def along_plan(
     plan: Plan,
     law: LoopLaw,
@@ -309,10 +318,7 @@ def along_plan(
         jp, prof = seg.joint_path, seg.segment.profile
         truth = plant or jp.params
         for s in np.linspace(seg.segment.s_start, seg.segment.s_end, samples):
-            phi, dphi, ddphi = (np.array(v) for v in jp.evaluate(float(s)))
-            h, dh = prof.evaluate(float(s))
-            qd = dphi * h
-            qdd = ddphi * h * h + dphi * dh * h
+            phi, qd, qdd = reference_state(jp, prof, float(s))
             mat = closed_loop_matrix(truth, law, phi, qd, qdd, dt, timing, delay)
             radii.append(float(max(abs(np.linalg.eigvals(mat)))))
             segs.append(k)

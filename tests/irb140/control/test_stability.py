@@ -168,3 +168,26 @@ def test_the_linearisation_equals_finite_differences_of_the_whole_one_step_loop(
         numeric = one_step_matrix(robot, law, Q_HC0, timing, actual)
         rho, rho_fd = (max(abs(np.linalg.eigvals(m))) for m in (linear, numeric))
         assert rho_fd == pytest.approx(rho, rel=2e-4), (timing, delay, actual)
+
+
+@pytest.mark.parametrize("case", ["thesis/hc-s", "optimal/vc-s", "optimal/sl-s"])
+def test_the_reference_the_loop_is_linearised_about_is_the_motion_in_time(case):
+    """qd* and qdd* against the time law itself: central differences over time of q* and qd* along
+    the profile's own advance (s(t +- dt)), independent of the chain rule the formula uses."""
+    from irb140.control.stability import reference_state
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario
+
+    seg = plan(load_scenario(case)).segments[0]
+    jp, prof = seg.joint_path, seg.segment.profile
+    span = seg.segment.s_end - seg.segment.s_start
+    dt = 1e-5
+    for start in seg.segment.s_start + span * np.array([0.2, 0.37, 0.5, 0.81]):
+        behind = float(start)  # s(t - dt), s(t), s(t + dt) along the time law
+        s = prof.advance(behind, dt)
+        ahead = prof.advance(s, dt)
+        q, qd, qdd = reference_state(jp, prof, s)
+        q_a, qd_a, _ = reference_state(jp, prof, ahead)
+        q_b, qd_b, _ = reference_state(jp, prof, behind)
+        assert np.allclose((q_a - q_b) / (2 * dt), qd, rtol=1e-5, atol=1e-6)
+        assert np.allclose((qd_a - qd_b) / (2 * dt), qdd, rtol=2e-3, atol=1e-3 * (1 + np.abs(qdd).max()))
