@@ -350,3 +350,29 @@ def test_rule_every_list_of_value_references_reads_its_own_values(unit, name):
     for value in (0.25, -0.5):
         u.fmu.setReal(first, [value])
         assert u.fmu.getReal(first) == [value]
+
+
+@pytest.mark.parametrize("flavour", ["python", "native"])
+@pytest.mark.parametrize("name", UNITS)
+def test_rule_a_null_guid_is_refused_at_instantiation(request, fmu_dir, name, flavour):
+    """fmi2Instantiate with a NULL GUID (a host that read no model description) returns NULL and
+    logs an error, in the Python units' C layer and in the native units alike."""
+    import ctypes
+
+    fmu = (request.getfixturevalue("native_units")[name]) if flavour == "native" else fmu_dir / f"{name}.fmu"
+    u = object.__new__(Unit)
+    u.md = read_model_description(str(fmu))
+    u.dir = extract(str(fmu))
+    u.messages = []
+    try:
+        slave = FMU2Slave(
+            guid=u.md.guid, unzipDirectory=u.dir, modelIdentifier=u.md.coSimulation.modelIdentifier, instanceName="x"
+        )
+        callbacks = u._callbacks()
+        resources = pathlib.Path(u.dir, "resources").as_uri().encode()
+        component = slave.fmi2Instantiate(b"null-guid", 1, None, resources, ctypes.byref(callbacks), 0, 1)
+        assert not component  # NULL: no instance
+        slave.freeLibrary()
+    finally:
+        shutil.rmtree(u.dir, ignore_errors=True)
+    assert any(s == 3 and "GUID (null) does not match" in m for s, m in u.messages), u.messages
