@@ -18,6 +18,7 @@ nav:
   - The thesis: thesis.md
   - Errata: errata.md
   - Design: design.md
+  - Testing: testing.md
   - Benchmarks: benchmarks.md
   - API reference:
       - Scripts: reference/api.md
