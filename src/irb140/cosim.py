@@ -168,6 +168,31 @@ class SimOptions:
     native: bool = False
 
 
+#: The engines and master timings a run may use.
+ENGINES = ("fmu", "direct")
+MODES = TIMINGS
+
+
+def check_options(options: SimOptions) -> None:
+    """Refuse an option out of its range, in one line naming it.
+
+    Raises
+    ------
+    IRB140Error
+    """
+    for field, value, allowed in (("engine", options.engine, ENGINES), ("mode", options.mode, MODES)):
+        if value not in allowed:
+            raise IRB140Error(f"{field} {value!r} must be one of {', '.join(allowed)}")
+    if options.controller not in CONTROLLERS:
+        raise IRB140Error(f"--controller {options.controller!r}: must be one of {', '.join(CONTROLLERS)}")
+    if not (options.gain_scale >= 0.0 and options.model_scale > 0.0):
+        raise IRB140Error(
+            f"--gain-scale {options.gain_scale!r} must be >= 0 and --model-scale {options.model_scale!r} > 0"
+        )
+    if options.initial_velocity not in ("rest", "reference"):
+        raise IRB140Error(f"initial velocity {options.initial_velocity!r}: must be 'rest' or 'reference'")
+
+
 def unit_fmus(scenario_text: str, plan: Plan, options: SimOptions, fmu_dir: pathlib.Path | None = None) -> dict:
     """The units' FMUs for a run: the Python ones, or with ``options.native`` the native ones
     (the trajectory unit made for this scenario's plan), built or reused under ``fmu_dir``.
@@ -254,14 +279,7 @@ def build_system(scenario_text: str, plan: Plan, fmus: dict, options: SimOptions
     IRB140Error
         On a bad option or override (one line naming it).
     """
-    if options.controller not in CONTROLLERS:
-        raise IRB140Error(f"--controller {options.controller!r}: must be one of {', '.join(CONTROLLERS)}")
-    if not (options.gain_scale >= 0.0 and options.model_scale > 0.0):
-        raise IRB140Error(
-            f"--gain-scale {options.gain_scale!r} must be >= 0 and --model-scale {options.model_scale!r} > 0"
-        )
-    if options.initial_velocity not in ("rest", "reference"):
-        raise IRB140Error(f"initial velocity {options.initial_velocity!r}: must be 'rest' or 'reference'")
+    check_options(options)
     overrides = overrides_by_unit(options, fmus)
     q0, qd0 = start_configuration(segments_of(plan))
     if options.initial_velocity == "rest":

@@ -6,15 +6,16 @@
 
 from __future__ import annotations
 
+import functools
 import pathlib
 from dataclasses import dataclass
 
 import numpy as np
 
 from irb140.cosim import (
-    CONTROLLERS,
     SimOptions,
     Simulation,
+    check_options,
     parse_override,
     run_system,
     simulate_plan,
@@ -52,9 +53,10 @@ class Run:
         """Why, where the run did not complete ("" where it did)."""
         return self.simulation.message
 
-    @property
+    @functools.cached_property
     def summary(self) -> dict:
-        """What ``irb140 simulate --json`` prints: periods, errors (rad, m), peak torques (N m)…"""
+        """What ``irb140 simulate --json`` prints: periods, errors (rad, m), peak torques (N m)…
+        (computed once)."""
         return summary(self.simulation, self.plan)
 
     @property
@@ -62,7 +64,7 @@ class Run:
         """The recorded signals, ``unit.variable`` (and ``time``, s)."""
         return list(self.simulation.result.names)
 
-    @property
+    @functools.cached_property
     def frame(self) -> np.ndarray:
         """The recording as a numpy structured array, one field per signal (``run.frame["plant.q1"]``)."""
         rows = self.simulation.result.rows
@@ -121,14 +123,7 @@ def loop_options(
         overrides=overrides,
         native=native,
     )
-    for field, value, allowed in (
-        ("engine", engine, ("fmu", "direct")),
-        ("mode", mode, ("gauss-seidel", "jacobi")),
-        ("controller", controller, tuple(CONTROLLERS)),
-        ("initial_velocity", initial_velocity, ("rest", "reference")),
-    ):
-        if value not in allowed:
-            raise IRB140Error(f"{field} {value!r} must be one of {', '.join(allowed)}")
+    check_options(options)  # before anything is planned or built
     return options
 
 
@@ -157,25 +152,46 @@ def run_scenario(scenario: str | pathlib.Path, *, fmu_dir: str | pathlib.Path | 
     IRB140Error
         A scenario that does not plan or an option out of its range, in one line.
     """
-    import tempfile
-
-    from irb140.planning.plans import plan
-    from irb140.scenario import load_scenario, shipped_path
+    from irb140.scenario import shipped_path
 
     file = shipped_path(scenario)
     if file.suffix.lower() == ".ssp":
-        from irb140.packages import load_package
+        refuse_package_options(sorted(set(options) - {"engine"}))
+        return run_package(file, options.get("engine", "fmu"))
+    return run_file(file, loop_options(**options), fmu_dir)
 
-        extra = sorted(set(options) - {"engine"})
-        if extra:
-            raise IRB140Error(f"{extra[0]}: an .ssp package fixes the system; give loop options with a scenario file")
-        with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:
-            system, planned, sim_options = load_package(file, pathlib.Path(tmp), options.get("engine", "fmu"))
-            return Run(run_system(system, planned, sim_options), planned)
-    sim_options = loop_options(**options)
-    planned = plan(load_scenario(file))
-    text = file.read_text(encoding="utf-8")
-    return Run(simulate_plan(text, planned, sim_options, pathlib.Path(fmu_dir) if fmu_dir else None), planned)
+
+def run_file(scenario: str | pathlib.Path, options: SimOptions, fmu_dir: str | pathlib.Path | None = None) -> Run:
+    """Plan a scenario file (or a shipped name) and run its closed loop with ``options``."""
+    from irb140.planning.plans import plan
+    from irb140.scenario import load_scenario, shipped_path
+
+    planned = plan(load_scenario(scenario))
+    text = shipped_path(scenario).read_text(encoding="utf-8")
+    return Run(simulate_plan(text, planned, options, pathlib.Path(fmu_dir) if fmu_dir else None), planned)
+
+
+def run_package(package: str | pathlib.Path, engine: str = "fmu") -> Run:
+    """Run an SSP package exported by :func:`export_package` as it is (its FMUs extracted to a
+    temporary folder for the run)."""
+    import tempfile
+
+    from irb140.packages import load_package
+
+    with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:
+        system, planned, options = load_package(package, pathlib.Path(tmp), engine)
+        return Run(run_system(system, planned, options), planned)
+
+
+def refuse_package_options(given: list[str]) -> None:
+    """A package fixes the system: refuse the loop options ``given`` with it (the first named).
+
+    Raises
+    ------
+    IRB140Error
+    """
+    if given:
+        raise IRB140Error(f"{given[0]}: an .ssp package fixes the system; give loop options with a scenario file")
 
 
 def export_package(

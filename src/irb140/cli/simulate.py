@@ -16,10 +16,8 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
-import tempfile
 
 from irb140.cli.output import output_dir, print_json, table
-from irb140.errors import IRB140Error
 
 
 def add_parser(sub) -> None:
@@ -144,26 +142,17 @@ def loop_options(args: argparse.Namespace, engine: str | None = None):
 
 def execute(args: argparse.Namespace) -> int:
     """Run the command."""
-    from irb140.cosim import run_system, simulate_plan
-    from irb140.planning.plans import plan
-    from irb140.scenario import load_scenario, shipped_path
+    from irb140.runs import run_file, run_package
 
     if pathlib.Path(args.scenario).suffix.lower() == ".ssp":
-        from irb140.packages import load_package
-
         reject_loop_options(args)
         out = output_dir(args.out)
-        with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:
-            system, planned, options = load_package(args.scenario, pathlib.Path(tmp), args.engine)
-            sim = run_system(system, planned, options)
-        return report(args, out, sim, planned)
-    scenario = load_scenario(args.scenario)
-    planned = plan(scenario)
-    options = loop_options(args)
-    out = output_dir(args.out)
-    text = shipped_path(args.scenario).read_text(encoding="utf-8")
-    sim = simulate_plan(text, planned, options, pathlib.Path(args.fmu_dir) if args.fmu_dir else None)
-    return report(args, out, sim, planned)
+        run = run_package(args.scenario, args.engine)
+    else:
+        options = loop_options(args)
+        out = output_dir(args.out)  # made before the run; a failure removes it (main)
+        run = run_file(args.scenario, options, args.fmu_dir)
+    return report(args, out, run.simulation, run.plan)
 
 
 def report(args: argparse.Namespace, out: pathlib.Path, sim, planned) -> int:
@@ -225,6 +214,6 @@ def reject_loop_options(args: argparse.Namespace) -> None:
     IRB140Error
         Naming the first such option.
     """
-    given = given_loop_options(args)
-    if given:
-        raise IRB140Error(f"{given[0]}: an .ssp package fixes the system; give loop options with a scenario file")
+    from irb140.runs import refuse_package_options
+
+    refuse_package_options(given_loop_options(args))

@@ -8,7 +8,6 @@ rounded with arcs that keep the incoming tool speed.
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 from irb140.errors import IRB140Error, ScenarioError
@@ -16,7 +15,7 @@ from irb140.model.parameters import RobotParameters
 from irb140.path.joint_path import JointPath
 from irb140.path.transitions import corner_angle
 from irb140.planning.profiles import SplineProfile
-from irb140.scenario import ConnectionInfo, Limits, Scenario, Segment, rounded_corner
+from irb140.scenario import Limits, Scenario, Segment, rounded_corner
 from irb140.tolerances import SMOOTH_ANGLE
 
 
@@ -30,7 +29,7 @@ def build(scenario: Scenario, params: RobotParameters) -> Scenario:
     specs = list(scenario.optimal) or [None] * len(written)
     rounded, transitions, specs = round_optimal_corners(written, transitions, specs, params)
     solved = solve_profiles(rounded, specs, scenario.limits, params)
-    final, _ = connect(solved, transitions, params)
+    final = connect(solved, transitions, params)
     return replace(scenario, segments=tuple(final), original=tuple(written), transitions=(), optimal=())
 
 
@@ -163,19 +162,13 @@ def round_optimal_corners(
     return out, out_tr, out_specs
 
 
-def connect(
-    segments: list[Segment], transitions: list[dict | None], params: RobotParameters
-) -> tuple[list[Segment], list[ConnectionInfo]]:
-    """Insert the requested transition arcs (the connections were checked as the scenario was
-    loaded): each trims its two segments and keeps the incoming tool speed (``speed =
-    "continue"``) or a given one; the connections between the pieces."""
+def connect(segments: list[Segment], transitions: list[dict | None], params: RobotParameters) -> list[Segment]:
+    """Insert the requested transition arcs (the connections were checked, and reported, as the
+    scenario was loaded): each trims its two segments and keeps the incoming tool speed (``speed
+    = "continue"``) or a given one."""
     out: list[Segment] = [segments[0]]
-    infos: list[ConnectionInfo] = []
     for k in range(1, len(segments)):
         prev, nxt, spec = out[-1], segments[k], transitions[k - 1]
-        gap = math.dist(prev.path.point(prev.s_end), nxt.path.point(nxt.s_start))
-        angle = corner_angle(prev.path, prev.s_end, nxt.path, nxt.s_start)
-        infos.append(ConnectionInfo(after=k - 1, gap=gap, corner_angle=angle, rounded=spec is not None))
         if spec is None:
             out.append(nxt)
             continue
@@ -200,4 +193,4 @@ def connect(
         out[-1] = replace(prev, s_end=tr.s_a)
         out.append(arc)
         out.append(replace(nxt, s_start=tr.s_b))
-    return out, infos
+    return out
