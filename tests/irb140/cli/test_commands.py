@@ -52,10 +52,15 @@ def assert_one_line_error(proc: Completed | subprocess.CompletedProcess, *needle
         assert needle in lines[0], lines[0]
 
 
-def test_a_plan_that_cannot_reach_the_end_on_its_grid_fails_in_one_line(tmp_path):
-    """An arc ending 2.6 mm from the base axis, on 200 intervals: the plan came to rest near its
-    end for good and was reported feasible (period null); now plan and simulate fail in one line
-    that names the reason and the remedy. On 400 intervals it plans."""
+def test_a_plan_that_cannot_reach_the_end_on_its_grid_fails_in_one_line(tmp_path, monkeypatch):
+    """An arc ending 2.6 mm from the base axis, on 200 intervals: from the greedy pass's start the
+    plan came to rest near its end for good and was reported feasible (period null); now plan and
+    simulate fail in one line that names the reason and the remedy. On 400 intervals it plans.
+    (The planner starts from the first-order problem's exact optimum, which plans this grid: the
+    greedy start is put back here to hold the failure path.)"""
+    from irb140.planning.topp import optimal
+
+    monkeypatch.setattr(optimal, "chain_optimum", lambda rows, x: x)
     scenario = tmp_path / "axis.toml"
     text = """name = "axis"
 [limits]

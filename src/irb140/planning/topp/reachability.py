@@ -632,6 +632,33 @@ CHAIN_WORKING_SLACK = 0.05
 CHAIN_INTERIOR = 1e-3
 
 
+def _interior_start(rows: StageRows, x: np.ndarray, two_d, A, B, live) -> np.ndarray | None:
+    """A strictly feasible start for the interior-point method, the ends of ``x`` held: the greedy
+    pass on the rows tightened where they touch a free x, by :data:`CHAIN_INTERIOR` of the largest
+    x, or by a hundred, ten thousand, a million times less where a held end sits at the top of its
+    set and a wider margin leaves it outside; None where none is strictly feasible."""
+    c = rows.c
+    for shrink in CHAIN_INTERIOR_SHRINKS:
+        delta = CHAIN_INTERIOR * shrink * max(float(np.max(x)), 1.0)
+        try:
+            tight = rows.with_c(np.where(live, c - delta, c))
+            t_lo, t_hi = backward(tight, (float(x[-1]), float(x[-1])), rows.grid)
+            if not (t_lo[0] <= x[0] <= t_hi[0] * (1.0 + SET_REL) + SET_ABS):
+                continue
+            start = forward(tight, two_d, t_lo, t_hi, float(min(max(x[0], t_lo[0]), t_hi[0])))
+        except InfeasibleError:
+            continue
+        start[0], start[-1] = x[0], x[-1]
+        slack = c - A * start[:-1, None] - B * start[1:, None]
+        if np.all(slack[live] > 0.0) and np.all(start[1:-1] > 0.0):
+            return start
+    return None
+
+
+#: The margins :func:`_interior_start` tries, as fractions of :data:`CHAIN_INTERIOR`.
+CHAIN_INTERIOR_SHRINKS = (1.0, 1e-2, 1e-4, 1e-6)
+
+
 def chain_optimum(rows: StageRows, x: np.ndarray) -> np.ndarray:
     """The exact optimum of the first-order problem on ``rows`` with the ends of ``x`` held.
 
@@ -670,20 +697,10 @@ def chain_optimum(rows: StageRows, x: np.ndarray) -> np.ndarray:
     live = free_a | free_b
     if not live.any():
         return x
-    # A strictly feasible start: the greedy pass on rows tightened where they touch a free x.
-    delta = CHAIN_INTERIOR * max(float(np.max(x)), 1.0)
-    try:
-        tight = rows.with_c(np.where(live, c - delta, c))
-        t_lo, t_hi = backward(tight, (float(x[-1]), float(x[-1])), rows.grid)
-        if not (t_lo[0] <= x[0] <= t_hi[0] * (1.0 + SET_REL) + SET_ABS):
-            return x
-        start = forward(tight, two_d, t_lo, t_hi, float(min(max(x[0], t_lo[0]), t_hi[0])))
-    except InfeasibleError:
+    start = _interior_start(rows, x, two_d, A, B, live)
+    if start is None:
         return x
-    start[0], start[-1] = x[0], x[-1]
     slack = c - A * start[:-1, None] - B * start[1:, None]
-    if not np.all(slack[live] > 0.0) or not np.all(start[1:-1] > 0.0):
-        return x
     # The working set.
     greedy_slack = c - A * x[:-1, None] - B * x[1:, None]
     with np.errstate(over="ignore"):  # rows of an infinite bound never meet x

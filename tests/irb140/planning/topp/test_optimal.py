@@ -704,7 +704,7 @@ def test_on_a_very_coarse_grid_the_dense_check_takes_more_points_per_interval(ro
     assert optimal._check_points(200) == optimal.SLOPE_CHECK_POINTS  # the default grid's check is unchanged
 
 
-def test_a_velocity_limit_found_above_its_bound_densely_is_cut_enough_to_hold(robot, caplog):
+def test_a_velocity_limit_found_above_its_bound_densely_is_cut_enough_to_hold(robot, caplog, monkeypatch):
     """An arc passing near the base axis under torque limits with friction, from and to the
     boundary velocity, on 8 intervals: the profile comes to rest mid-path, and after it joint 1's
     velocity peaks between sub-samples where its bound curve dips. The dense check's re-plans cut
@@ -716,6 +716,9 @@ def test_a_velocity_limit_found_above_its_bound_densely_is_cut_enough_to_hold(ro
     arc = circle_through((0.2053, 0.1458, 1.136), (0.1604, 0.187, 1.1108), (0.1816, -0.0104, 1.1205))
     jp = JointPath(robot.params, arc)
     limits = PathLimits(QD, tau_max=(300.0, 600.0, 150.0), friction=True)
+    # The greedy pass's start (the exact first-order optimum does not rest mid-path, and holds too)
+    exact = solve(jp, arc.s_range, limits, "boundary", "boundary", intervals=8)
+    monkeypatch.setattr(optimal, "chain_optimum", lambda rows, x: x)
     with caplog.at_level(logging.WARNING):
         prof = solve(jp, arc.s_range, limits, "boundary", "boundary", intervals=8)
     assert "still rises" not in caplog.text
@@ -723,6 +726,7 @@ def test_a_velocity_limit_found_above_its_bound_densely_is_cut_enough_to_hold(ro
     dense = np.linspace(*arc.s_range, 100 * 8 + 1)
     dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
     assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
+    assert max(constraint_ratios(jp, exact, limits, dense).values()) <= 1.0 and exact.period() <= prof.period()
 
 
 def test_the_squared_rows_are_the_velocity_and_tool_speed_rows(robot):
@@ -755,7 +759,7 @@ AXIS_ARC = (
         (200, "the profile comes to rest inside segment 0 at s = 4.37791 and never reaches its end"),
     ],
 )
-def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(robot, n, reason):
+def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(robot, n, reason, monkeypatch):
     """An arc ending 2.6 mm from the base axis (the path validates: its manipulability stays
     above the threshold) under tool limits. Near the axis joint 1's velocity bound falls by two
     orders of magnitude over the last intervals, and x, linear on them, cannot follow it: the
@@ -769,6 +773,12 @@ def test_a_plan_that_cannot_reach_the_end_on_its_grid_is_an_error_not_a_profile(
     jp = JointPath(robot.params, arc)
     jp.validate(*arc.s_range)
     limits = PathLimits(QD, tool_speed_max=0.5, tool_acceleration_max=2.0)
+    # From the first-order problem's exact optimum (the planner's start) these grids plan and
+    # hold every limit; the greedy pass's start shows the failures, which must be errors.
+    exact = solve(jp, arc.s_range, limits, "zero", "zero", intervals=n)
+    fine = np.linspace(*arc.s_range, 100 * n + 1)
+    assert math.isfinite(exact.period()) and max(constraint_ratios(jp, exact, limits, fine).values()) <= 1.0
+    monkeypatch.setattr(optimal, "chain_optimum", lambda rows, x: x)
     with pytest.raises(
         ProfileError, match=rf"{re.escape(reason)} on this grid of {n} intervals.*plan on more intervals"
     ):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
@@ -150,6 +150,7 @@ def _slsqp_chain(rows, x_start):
 
 
 @given(st.integers(0, 10_000))
+@example(3778)  # a held end at the top of its set: the first interior margin left it outside
 @settings(max_examples=60, deadline=None)
 def test_the_chain_optimum_is_feasible_never_slower_than_greedy_and_as_fast_as_slsqp(seed):
     """On random stages (ends held at the greedy pass's): the core's interior-point optimum holds
