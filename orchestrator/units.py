@@ -142,34 +142,54 @@ def read_description(fmu: pathlib.Path, unit: str) -> Description:
 
 
 class Unit:
-    """Interface the master uses; values are lists in the order of ``vrs``."""
+    """What the master uses of a unit; values are lists in the order of ``vrs``.
+
+    A concrete unit provides the lifecycle calls and the accessors bound to one list of value
+    references (the stepping loop keeps them; the FMU engine builds its C buffers there). The
+    one-off reads and writes go through those accessors, here, once for both engines.
+    """
 
     name: str
     description: Description
 
-    def instantiate(self) -> None: ...
-    def set_parameters(self, values: dict) -> None: ...
-    def initialize(self, start_time: float, stop_time: float) -> None: ...
-    def set_real(self, vrs: list[int], values: list[float]) -> None: ...
-    def get_real(self, vrs: list[int]) -> list[float]: ...
-    def get_integer(self, vrs: list[int]) -> list[int]: ...
-    def get_boolean(self, vrs: list[int]) -> list[bool]: ...
-    def do_step(self, time: float, step: float) -> None: ...
-    def close(self) -> None: ...
+    def instantiate(self) -> None:
+        raise NotImplementedError
 
-    # Accessors bound to one list of value references, for the stepping loop (a unit may prepare
-    # them once: the FMU engine builds its C buffers here).
+    def set_parameters(self, values: dict) -> None:
+        raise NotImplementedError
+
+    def initialize(self, start_time: float, stop_time: float) -> None:
+        raise NotImplementedError
+
+    def do_step(self, time: float, step: float) -> None:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
     def real_setter(self, vrs: list[int]) -> Callable[[list[float]], None]:
-        return lambda values: self.set_real(vrs, values)
+        raise NotImplementedError
 
     def real_getter(self, vrs: list[int]) -> Callable[[], list[float]]:
-        return lambda: self.get_real(vrs)
+        raise NotImplementedError
 
     def integer_getter(self, vrs: list[int]) -> Callable[[], list[int]]:
-        return lambda: self.get_integer(vrs)
+        raise NotImplementedError
 
     def boolean_getter(self, vrs: list[int]) -> Callable[[], list[bool]]:
-        return lambda: self.get_boolean(vrs)
+        raise NotImplementedError
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        self.real_setter(vrs)(values)
+
+    def get_real(self, vrs: list[int]) -> list[float]:
+        return self.real_getter(vrs)()
+
+    def get_integer(self, vrs: list[int]) -> list[int]:
+        return self.integer_getter(vrs)()
+
+    def get_boolean(self, vrs: list[int]) -> list[bool]:
+        return self.boolean_getter(vrs)()
 
     def _typed_parameters(self, values: dict) -> dict[str, list]:
         """Group parameter values by FMI type, checking names, causality and types."""
@@ -340,18 +360,6 @@ class FmuUnit(Unit):
         get = self._getter(self._raw_get_bool, vrs, c_int, "reading Boolean outputs", "fmi2GetBoolean")
         return lambda: [v != 0 for v in get()]
 
-    def set_real(self, vrs, values) -> None:
-        self.real_setter(vrs)(values)
-
-    def get_real(self, vrs):
-        return self.real_getter(vrs)()
-
-    def get_integer(self, vrs):
-        return self.integer_getter(vrs)()
-
-    def get_boolean(self, vrs):
-        return self.boolean_getter(vrs)()
-
     def do_step(self, time: float, step: float) -> None:
         since = len(self.messages)
         status = self._raw_step(self._component, time, step, 1)
@@ -473,18 +481,6 @@ class DirectUnit(Unit):
 
     def boolean_getter(self, vrs):
         return self._accessor("Boolean", "get_boolean", vrs, lambda err: self._failure("reading Boolean outputs", err))
-
-    def set_real(self, vrs, values) -> None:
-        self.real_setter(vrs)(values)
-
-    def get_real(self, vrs):
-        return self.real_getter(vrs)()
-
-    def get_integer(self, vrs):
-        return self.integer_getter(vrs)()
-
-    def get_boolean(self, vrs):
-        return self.boolean_getter(vrs)()
 
     def do_step(self, time: float, step: float) -> None:
         try:

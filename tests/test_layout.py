@@ -116,3 +116,16 @@ def test_no_hand_written_function_is_longer_than_120_lines():
                 if lines > FUNCTION_LINES:
                     long.append(f"{module}.{node.name}: {lines}")
     assert long == []
+
+
+def test_test_modules_share_helpers_through_one_module():
+    """No test module imports another test module: what tests share is in ``tests/helpers.py``
+    (or a fixture in a ``conftest.py``)."""
+    offenders = []
+    for file in (ROOT / "tests").rglob("test_*.py"):
+        for node in ast.walk(ast.parse(file.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                last = node.module.rsplit(".", 1)[-1]
+                if last.startswith("test_"):
+                    offenders.append(f"{file.relative_to(ROOT)}: from {'.' * node.level}{node.module}")
+    assert not offenders, offenders

@@ -180,7 +180,7 @@ def test_a_native_unit_without_its_description_fails_to_instantiate_with_one_lin
 
 
 def test_the_command_line_builds_simulates_and_exports_the_native_units(fmu_dir, tmp_path):
-    from ..irb140.cli.test_commands import run
+    from tests.helpers import run
 
     scenario = str(ROOT / "thesis/sl-s.toml")
     env = {"IRB140_FMU_DIR": str(fmu_dir)}

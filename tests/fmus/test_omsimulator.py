@@ -20,9 +20,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from tests.conftest import SCENARIOS
-
-from ..irb140.cli.test_commands import run
+from tests.helpers import SCENARIOS, export_package, run
 
 HOME = os.environ.get("OMSIMULATOR_HOME", "")
 EXECUTABLE = pathlib.Path(HOME) / "bin" / "OMSimulator" if HOME else None
@@ -70,18 +68,7 @@ def ours(package: pathlib.Path, out: pathlib.Path) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("case", ["hc-s", "vc-s", "sl-s", "chapter7/hc-sl-rt0.04"])
 @pytest.mark.parametrize("mode", ["gauss-seidel", "jacobi"])
 def test_an_exported_package_runs_as_written_in_omsimulator_as_in_our_master(fmu_dir, tmp_path, case, mode, native):
-    proc = run(
-        "export-ssp",
-        str(SCENARIOS / f"{case}.toml"),
-        "--out",
-        str(tmp_path),
-        "--mode",
-        mode,
-        "--fmu-dir",
-        str(fmu_dir),
-        "--json",
-        *(["--native"] if native else []),
-    )
+    proc = export_package(SCENARIOS / f"{case}.toml", tmp_path, mode, fmu_dir, *(["--native"] if native else []))
     assert proc.returncode == 0, proc.stderr
     package = next(tmp_path.glob("*.ssp"))
     done, theirs = omsimulator(package, f"--stopTime={stop_time(package)}")

@@ -13,7 +13,7 @@ from irb140.model.kinematics import fk_batch
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 from irb140.sim.analysis import Trace
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 matplotlib.use("Agg")
 

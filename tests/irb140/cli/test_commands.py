@@ -2,54 +2,13 @@
 
 from __future__ import annotations
 
-import contextlib
-import dataclasses
-import io
 import json
-import pathlib
 import subprocess
 import sys
 
 import pytest
 
-from irb140.cli.main import main
-
-ROOT = pathlib.Path(__file__).resolve().parents[3]
-THESIS = ROOT / "scenarios" / "thesis"
-
-
-@dataclasses.dataclass(frozen=True)
-class Completed:
-    """What a command run gave: its exit code and what it printed."""
-
-    returncode: int
-    stdout: str
-    stderr: str
-
-
-def run(*args: str) -> Completed:
-    """Run ``irb140 ARGS`` in this process, through the entry function the installed script calls."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = main(list(args))
-        except SystemExit as exit_:  # argparse's usage errors
-            code = exit_.code if isinstance(exit_.code, int) else 2
-    return Completed(code, out.getvalue(), err.getvalue())
-
-
-def run_subprocess(*args: str) -> subprocess.CompletedProcess:
-    """Run ``python -m irb140.cli.main ARGS`` in a new process (a few tests keep the real boundary)."""
-    return subprocess.run([sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, timeout=300)
-
-
-def assert_one_line_error(proc: Completed | subprocess.CompletedProcess, *needles: str) -> None:
-    assert proc.returncode == 2, proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
-    assert "Traceback" not in proc.stderr
-    for needle in needles:
-        assert needle in lines[0], lines[0]
+from tests.helpers import ROOT, THESIS, assert_one_line_error, run, run_subprocess  # noqa: F401
 
 
 def test_a_plan_that_cannot_reach_the_end_on_its_grid_fails_in_one_line(tmp_path, monkeypatch):

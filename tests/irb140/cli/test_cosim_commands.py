@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from .test_commands import THESIS, assert_one_line_error, run, run_subprocess
+from tests.helpers import THESIS, assert_one_line_error, run, run_subprocess
 
 SIM_KEYS = {
     "period_s",

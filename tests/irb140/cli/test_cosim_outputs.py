@@ -11,7 +11,7 @@ from irb140.cosim import RESULT_COLUMNS, SimOptions, simulate_plan, summary, wri
 from irb140.model.kinematics import ik
 from irb140.planning.plans import plan
 from irb140.scenario import loads_scenario
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,7 @@ import time
 
 import pytest
 
-from .test_commands import THESIS, run
-from .test_studies import rows_of
+from tests.helpers import THESIS, rows_of, run
 
 CH7 = THESIS / "chapter7" / "hc-sl-rt0.04.toml"
 PARAM = "segments[0].transition.radius=0.03,0.04,0.06,0.08"

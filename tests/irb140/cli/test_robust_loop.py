@@ -13,8 +13,7 @@ import pytest
 
 from irb140.cli.main import main
 from irb140.model.parameters import COULOMB
-
-from .test_commands import ROOT, THESIS
+from tests.helpers import ROOT, THESIS
 
 OPTIMAL = ROOT / "scenarios" / "optimal"
 

@@ -8,22 +8,12 @@ import zipfile
 
 import pytest
 
-from .test_commands import THESIS, assert_one_line_error, run
+from tests.helpers import THESIS, assert_one_line_error, export_package, run
 
 
 @pytest.mark.parametrize("scenario, mode", [("hc-s", "jacobi"), ("sl-s", "gauss-seidel")])
 def test_a_package_runs_bit_identically_to_its_scenario(fmu_dir, tmp_path, scenario, mode):
-    proc = run(
-        "export-ssp",
-        str(THESIS / f"{scenario}.toml"),
-        "--out",
-        str(tmp_path),
-        "--mode",
-        mode,
-        "--fmu-dir",
-        str(fmu_dir),
-        "--json",
-    )
+    proc = export_package(THESIS / f"{scenario}.toml", tmp_path, mode, fmu_dir)
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout)
     package = tmp_path / f"{scenario}.ssp"

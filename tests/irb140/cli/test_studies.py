@@ -12,17 +12,10 @@ import time
 
 import pytest
 
-from .test_commands import THESIS, assert_one_line_error, run
+from tests.helpers import THESIS, assert_one_line_error, rows_of, run
 
 CH7 = THESIS / "chapter7" / "hc-sl-rt0.04.toml"
 RADIUS = "segments[0].transition.radius"
-#: Columns that are wall-clock times: the only ones two runs of a case may differ in.
-TIMES = {"loop_time_s", "case_time_s"}
-
-
-def rows_of(path) -> dict[str, dict]:
-    with open(path, newline="") as fh:
-        return {r["case"]: {k: v for k, v in r.items() if k not in TIMES} for r in csv.DictReader(fh)}
 
 
 def test_a_sweep_runs_its_grid_as_dask_tasks_and_writes_every_result(fmu_dir, tmp_path):

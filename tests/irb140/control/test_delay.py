@@ -21,7 +21,7 @@ from irb140.model.parameters import SAMPLE_TIME
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 from irb140.sim import plant
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 DT = SAMPLE_TIME
 

@@ -10,7 +10,7 @@ import pytest
 from irb140.control import motion
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario, loads_scenario
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 
 @pytest.fixture(scope="module")

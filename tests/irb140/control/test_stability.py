@@ -11,7 +11,7 @@ from irb140.model.parameters import SAMPLE_TIME
 from irb140.planning.plans import plan
 from irb140.scenario import load_scenario
 from irb140.sim import plant
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 DT = SAMPLE_TIME
 #: hc at s = 0, where the earlier diagonal design's coupled loop is unstable.

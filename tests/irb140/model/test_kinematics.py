@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from irb140 import IRB140
 from irb140.errors import JointLimitError, SingularityError, UnreachableError
 from irb140.model.kinematics import solve3
-from tests.conftest import random_configuration
+from tests.helpers import random_configuration
 
 angles = st.tuples(st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi))
 ROBOT = IRB140()

@@ -12,7 +12,7 @@ from irb140.errors import ScenarioError
 from irb140.planning.plans import plan
 from irb140.planning.profiles import bound_curve
 from irb140.scenario import ZERO_VELOCITY, loads_scenario
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 HC = '[[segments]]\npath = "hc"\n{extra}[segments.profile]\nmethod = "spline"\npoints = [[-3.14159, 0.001], [0.0, 5.0], [3.14159, 5.0]]\n'
 SL = '[[segments]]\npath = "sl"\n[segments.profile]\nmethod = "spline"\npoints = [[0.45, 1.0], [0.65, 0.001]]\n'

@@ -20,7 +20,7 @@ from irb140.planning.profiles import (
 )
 from irb140.reference import CASES, PATHS
 from irb140.scenario import load_scenario
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 
 @pytest.mark.parametrize("path", PATHS)

@@ -11,7 +11,7 @@ from irb140.path.joint_path import JointPath
 from irb140.path.paths import preset
 from irb140.planning.topp.limit_ratios import constraint_ratios, joint_ratios
 from irb140.planning.topp.optimal import PathLimits, solve
-from tests.conftest import SCENARIOS
+from tests.helpers import SCENARIOS
 
 QD = (3.4907, 3.4907, 4.5379)
 

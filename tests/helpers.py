@@ -1,0 +1,93 @@
+"""Helpers the tests share: where the shipped scenarios are, running the command, reading its outputs.
+
+Fixtures (the robot, the thesis numbers, the built units) are in ``conftest.py``; what a test
+calls directly is here, in one module, so that no test module imports another.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import dataclasses
+import io
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+
+from irb140.cli.main import main
+
+#: The repository's root, its shipped scenarios, and the thesis's among them.
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios" / "thesis"
+THESIS = SCENARIOS
+
+#: Every loop in test code has a cap: a bug must fail a test, never hang it.
+MAX_DRAWS = 1000
+
+#: Study columns that are wall-clock times: the only ones two runs of a case may differ in.
+TIMES = {"loop_time_s", "case_time_s"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Completed:
+    """What a command run gave: its exit code and what it printed."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run(*args: str) -> Completed:
+    """Run ``irb140 ARGS`` in this process, through the entry function the installed script calls."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exit_:  # argparse's usage errors
+            code = exit_.code if isinstance(exit_.code, int) else 2
+    return Completed(code, out.getvalue(), err.getvalue())
+
+
+def run_subprocess(*args: str) -> subprocess.CompletedProcess:
+    """Run ``python -m irb140.cli.main ARGS`` in a new process (a few tests keep the real boundary)."""
+    return subprocess.run([sys.executable, "-m", "irb140.cli.main", *args], capture_output=True, text=True, timeout=300)
+
+
+def assert_one_line_error(proc: Completed | subprocess.CompletedProcess, *needles: str) -> None:
+    """The command failed with exit code 2 and one line on stderr holding every needle, no traceback."""
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+def export_package(
+    scenario: pathlib.Path, out: pathlib.Path, mode: str, fmu_dir: pathlib.Path, *extra: str
+) -> Completed:
+    """``irb140 export-ssp SCENARIO --out OUT --mode MODE --fmu-dir FMU_DIR --json EXTRA``."""
+    return run(
+        "export-ssp", str(scenario), "--out", str(out), "--mode", mode, "--fmu-dir", str(fmu_dir), "--json", *extra
+    )
+
+
+def rows_of(path: pathlib.Path) -> dict[str, dict]:
+    """A study CSV's rows by case, without the wall-clock columns."""
+    with open(path, newline="") as fh:
+        return {r["case"]: {k: v for k, v in r.items() if k not in TIMES} for r in csv.DictReader(fh)}
+
+
+def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndarray:
+    """A joint configuration (rad) inside the limits, away from singularities, for an elbow."""
+    for _ in range(MAX_DRAWS):
+        q1 = rng.uniform(-3.0, 3.0)
+        q2 = rng.uniform(-1.4, 1.8)
+        q3 = rng.uniform(-1.45, 0.85) if elbow == "up" else rng.uniform(-3.9, -1.7)
+        q = np.array([q1, q2, q3])
+        r = 0.070 + 0.360 * np.sin(q2) + 0.445 * np.cos(q2 + q3)
+        if r > 0.05 and abs(np.cos(q3)) > 0.05:
+            return q
+    raise AssertionError(f"no configuration away from singularities in {MAX_DRAWS} draws")
