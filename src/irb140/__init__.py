@@ -11,7 +11,7 @@ from irb140.model.robot import IRB140
 
 __version__ = "0.1.0"
 
-__all__ = ["IRB140", "IRB140Error", "RobotParameters", "__version__", "export_ssp", "load", "plan", "simulate"]
+__all__ = ["IRB140", "IRB140Error", "RobotParameters", "__version__", "export_ssp", "load", "plan", "robustness", "simulate", "sweep"]
 
 
 def load(scenario):
@@ -44,3 +44,19 @@ def export_ssp(scenario, out, **options):
     from irb140.runs import export_package
 
     return export_package(scenario, out, **options)
+
+
+def sweep(scenario, params, out, **options):
+    """Simulate every combination of scenario values as Dask tasks; the :class:`~irb140.studies.Study`
+    (rows, ``.frame``, ``.summary``). See :func:`irb140.studies.sweep`."""
+    from irb140.studies import sweep as run_sweep
+
+    return run_sweep(scenario, params, out, **options)
+
+
+def robustness(scenario, out, **options):
+    """A Monte Carlo study of the closed loop under plant uncertainty; the
+    :class:`~irb140.studies.Study`. See :func:`irb140.studies.robustness`."""
+    from irb140.studies import robustness as run_robustness
+
+    return run_robustness(scenario, out, **options)

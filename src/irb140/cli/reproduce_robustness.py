@@ -121,10 +121,10 @@ def run_study(
     IRB140Error
         When the study was interrupted or lost cases (nothing partial is reported).
     """
-    from irb140.cli.cases import ClosedLoopCase, run_closed_loop, warm_up
     from irb140.cosim import SimOptions
     from irb140.errors import IRB140Error
     from irb140.provenance import source_digest
+    from irb140.study.cases import ClosedLoopCase, run_closed_loop, warm_up
     from irb140.study.runner import run_cases
     from irb140_fmus.build import ensure_built
 

@@ -233,7 +233,7 @@ def test_a_monte_carlo_study_is_the_same_on_one_and_two_workers(fmu_dir, tmp_pat
     "args, needles",
     [
         (["--samples", "0"], ["--samples 0: must be at least 1"]),
-        (["--uncertainty", "missing.toml"], ["--uncertainty missing.toml: file not found"]),
+        (["--uncertainty", "missing.toml"], ["uncertainty file 'missing.toml': not found"]),
     ],
 )
 def test_bad_monte_carlo_studies(fmu_dir, tmp_path, args, needles):
