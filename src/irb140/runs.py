@@ -178,9 +178,25 @@ def run_package(package: str | pathlib.Path, engine: str = "fmu") -> Run:
 
     from irb140.packages import load_package
 
+    from irb140_orchestrator.errors import OrchestratorError
+
     with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:
-        system, planned, options = load_package(package, pathlib.Path(tmp), engine)
-        return Run(run_system(system, planned, options), planned)
+        try:
+            system, planned, options = load_package(package, pathlib.Path(tmp), engine)
+            run = Run(run_system(system, planned, options), planned)
+        except (IRB140Error, OrchestratorError) as err:
+            err.args = (_in_package(str(err), tmp, package), *err.args[1:])
+            raise
+        run.simulation.message = _in_package(run.simulation.message, tmp, package)
+        return run
+
+
+def _in_package(text: str, folder: str, package: str | pathlib.Path) -> str:
+    """``text`` with the temporary folder a package was extracted to written as the package:
+    ``/tmp/irb140-ssp-x/resources/plant.fmu`` -> ``sl-s.ssp:resources/plant.fmu`` (the user's path)."""
+    for prefix in {folder, str(pathlib.Path(folder).resolve())}:
+        text = text.replace(prefix + "/", f"{package}:").replace(prefix, str(package))
+    return text
 
 
 def refuse_package_options(given: list[str]) -> None:

@@ -168,3 +168,32 @@ def test_a_loop_option_given_at_its_default_value_is_still_refused_with_a_packag
     for option in (["--mode", "gauss-seidel"], ["--controller", "orbital"], ["--gain-scale", "1"]):
         proc = run("simulate", str(tmp_path / "sl-s.ssp"), "--out", str(tmp_path / "run"), *option)
         assert_one_line_error(proc, f"{option[0]}: an .ssp package fixes the system")
+
+
+def _damaged(package, out, drop: str | None = None, replace: tuple[str, bytes] | None = None):
+    """A copy of ``package`` without the member ``drop`` or with one member's bytes replaced."""
+    with zipfile.ZipFile(package) as src, zipfile.ZipFile(out, "w") as dst:
+        for name in src.namelist():
+            if name == drop:
+                continue
+            dst.writestr(name, replace[1] if replace and replace[0] == name else src.read(name))
+    return out
+
+
+def test_a_damaged_package_is_named_by_its_own_path_not_a_temporary_one(fmu_dir, tmp_path):
+    """The FMUs of a package are extracted to a temporary folder to run: an error names the file
+    as the user knows it, ``PACKAGE:resources/unit.fmu``."""
+    assert export_package(THESIS / "sl-s.toml", tmp_path, "jacobi", fmu_dir).returncode == 0
+    package = tmp_path / "sl-s.ssp"
+    cases = [
+        (_damaged(package, tmp_path / "a.ssp", drop="resources/plant.fmu"), "resources/plant.fmu' not found"),
+        (
+            _damaged(package, tmp_path / "b.ssp", replace=("resources/controller.fmu", b"junk")),
+            "resources/controller.fmu' as an FMU",
+        ),
+    ]
+    for damaged, needle in cases:
+        proc = run("simulate", str(damaged), "--out", str(tmp_path / "out"), "--no-plots")
+        assert_one_line_error(proc, f"'{damaged}:", needle)
+        assert "irb140-ssp-" not in proc.stderr
+    assert not (tmp_path / "out").exists()
