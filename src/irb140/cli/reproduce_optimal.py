@@ -32,7 +32,7 @@ SMOOTH_COLUMNS = (
     "peak |τ̇| (N m/s)",
     "off reversals (N m/s)",
     "max joint error (rad)",
-    "max deviation (m)",
+    "max deviation (mm)",
     "status",
 )
 
@@ -237,7 +237,7 @@ def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
                     f"{r['peak_torque_rate_Nm_s']:.0f}",
                     f"{r['peak_torque_rate_off_reversals_Nm_s']:.0f}",
                     f"{r['max_joint_error_rad']:.1e}",
-                    f"{r['max_deviation_m']:.1e}",
+                    f"{r['max_deviation_m'] * 1e3:.2g}",
                     r["status"],
                 ]
             )

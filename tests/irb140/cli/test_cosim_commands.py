@@ -235,6 +235,9 @@ def check_report(folder, out) -> None:
     # Table 5.1 keeps the max h/sd_max column: the 8.5 % finding, in bold where a bound is exceeded.
     assert "max h/ṡ_max on the true path" in report and "| hc-f | 0.9178941914 | 0.9178941914 |" in report
     assert "**1.0854** (joint 3, s = -2.1154)" in report
+    # One unit per column and mm for every length: no table header in metres.
+    rows = [line for line in report.splitlines() if line.startswith("|")]
+    assert any("(mm)" in line for line in rows) and not any("(m)" in line for line in rows)
     figures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
     assert len(figures) >= 12 + 12 + 6 + 2 + 12
     for figure in figures:
