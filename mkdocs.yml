@@ -2,6 +2,8 @@ site_name: irb140-topp
 site_description: Time-optimal, path-constrained motion of an ABB IRB140 (3-DOF), as FMI co-simulation units
 repo_url: https://example.invalid/irb140-topp
 docs_dir: docs
+exclude_docs: |
+  generated/
 site_dir: site
 strict: true
 nav:
@@ -47,6 +49,9 @@ markdown_extensions:
   - toc:
       permalink: true
   - admonition
+  - pymdownx.snippets:
+      base_path: [docs/generated]
+      check_paths: true
 validation:
   links:
     not_found: warn

@@ -11,7 +11,18 @@ from irb140.model.robot import IRB140
 
 __version__ = "0.1.0"
 
-__all__ = ["IRB140", "IRB140Error", "RobotParameters", "__version__", "export_ssp", "load", "plan", "robustness", "simulate", "sweep"]
+__all__ = [
+    "IRB140",
+    "IRB140Error",
+    "RobotParameters",
+    "__version__",
+    "export_ssp",
+    "load",
+    "plan",
+    "robustness",
+    "simulate",
+    "sweep",
+]
 
 
 def load(scenario):

@@ -177,7 +177,6 @@ def run_package(package: str | pathlib.Path, engine: str = "fmu") -> Run:
     import tempfile
 
     from irb140.packages import load_package
-
     from irb140_orchestrator.errors import OrchestratorError
 
     with tempfile.TemporaryDirectory(prefix="irb140-ssp-") as tmp:

@@ -42,6 +42,11 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--out", metavar="DIR", help="write report.md, CSV tables and figures to DIR")
+    p.add_argument(
+        "--docs",
+        metavar="DIR",
+        help="write each part's section as the documentation includes it, DIR/<part>.md (no timings)",
+    )
     p.add_argument("--engine", choices=("fmu", "direct"), default="fmu", help="co-simulation engine")
     p.add_argument("--fmu-dir", default=None, help="where FMUs are built/reused (default: user cache)")
     p.add_argument(
@@ -53,7 +58,7 @@ def add_parser(sub) -> None:
 def execute(args: argparse.Namespace) -> int:
     """Run the command: every requested part, then the report."""
     from irb140.cli import reproduce_parts as parts
-    from irb140.cli.report import print_section, write_csv_files, write_report
+    from irb140.cli.report import print_section, write_csv_files, write_docs, write_report
 
     chosen = _parts(args.only)
     if args.workers is not None and args.workers < 1:
@@ -65,6 +70,7 @@ def execute(args: argparse.Namespace) -> int:
         workers=args.workers,
         cases=_cases(args.cases),
     )
+    docs = output_dir(args.docs) if args.docs else None
     sections = []
     for part in chosen:
         if part == "table5.1":
@@ -87,6 +93,8 @@ def execute(args: argparse.Namespace) -> int:
         sections.append(section)
         if run.out is not None:
             write_csv_files(run.out, section)  # each part's data is kept as soon as it is done
+        if docs is not None:
+            write_docs(docs, section)
         if not args.json:
             print_section(section)
     if run.out is not None:

@@ -55,15 +55,12 @@ def optimal(run: Run) -> Section:
         "spline, then simulated in closed loop.",
         results,
         tables=[
-            Table(
-                "",
-                OPTIMAL_COLUMNS,
-                rows,
-            ),
+            Table("", OPTIMAL_COLUMNS, rows, timed=("plan (ms)",)),
             Table(
                 "Jerk-limited (q⃛ ≤ 500 rad/s³) against bang-bang profiles, closed loop through the FMUs",
                 SMOOTH_COLUMNS,
                 smooth_rows,
+                timed=("plan (ms)",),
             ),
         ],
         notes=notes,
