@@ -1925,6 +1925,7 @@ PyMODINIT_FUNC PyInit__core(void)
         || PyModule_AddObject(m, "END_TOLERANCE", PyFloat_FromDouble(IRB_END_TOLERANCE)) < 0
         || PyModule_AddObject(m, "SLIDING", PyFloat_FromDouble(IRB_SLIDING)) < 0
         || PyModule_AddObject(m, "PAYLOAD_MAX", PyFloat_FromDouble(IRB_PAYLOAD_MAX)) < 0
+        || PyModule_AddObject(m, "PAYLOAD_EVIDENCE", PyFloat_FromDouble(IRB_PAYLOAD_EVIDENCE)) < 0
         || PyModule_AddObject(m, "CURVED_STEP", PyFloat_FromDouble(IRB_CURVED_STEP)) < 0
         || PyModule_AddObject(m, "REST_STEP", PyFloat_FromDouble(IRB_REST_STEP)) < 0
         || PyModule_AddObject(m, "GAUSS_T", gauss_t) < 0 || PyModule_AddObject(m, "GAUSS_W", gauss_w) < 0) {

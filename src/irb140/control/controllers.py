@@ -55,7 +55,9 @@ and fits it to what each interval's torque did: with ``Y`` the torque that
 velocity, its velocity difference over ``dt`` as the acceleration) and ``r`` the
 applied torque less the model's, ``m^ = sum(Y r) / sum(Y^2)`` over the joints
 that slide (their friction is the model's; a stuck joint's is unknown),
-exponentially forgotten over ``payload_window`` seconds. An unknown payload's
+exponentially forgotten over ``payload_window`` seconds, and held while that
+evidence ``sum(Y^2)`` is below ``PAYLOAD_EVIDENCE`` (a joint creeping past
+``SLIDING`` under velocity noise is no evidence of a mass). An unknown payload's
 weight and inertia are then in the model after a few samples (6 kg on hc-s:
 within 0.1 g after 24 ms), where feedback alone would leave them to the
 integral.
@@ -322,6 +324,10 @@ SLIDING = core.SLIDING
 
 #: Largest payload the fit reports (kg).
 PAYLOAD_MAX = core.PAYLOAD_MAX
+
+#: The fit's evidence sum(Y^2) ((N m/kg)^2) below which it holds its estimate: with at least this
+#: much, a torque residual of 1 N m moves the estimate by at most 0.5 kg.
+PAYLOAD_EVIDENCE = core.PAYLOAD_EVIDENCE
 
 
 def pd_gravity_torque(

@@ -81,7 +81,7 @@ static double fit_payload(const irb_orbital_config *cfg, const irb_orbital_state
             syr += unit[i] * (applied[i] - base[i] - fr[i]);
         }
     }
-    if (syy > 0.0) {
+    if (syy >= IRB_PAYLOAD_EVIDENCE) { /* else too little evidence: the estimate holds */
         payload = syr / syy;
         payload = payload > 0.0 ? payload : 0.0;
         payload = payload < IRB_PAYLOAD_MAX ? payload : IRB_PAYLOAD_MAX;

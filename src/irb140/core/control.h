@@ -14,7 +14,8 @@
    (L = 1: none); the feedback's tool acceleration along the path bounded by tangential_max
    (m/s^2); the integral's contribution |Li xi| bounded by integral_max; a payload m^ in the model
    (M^ + m^ M_1 and so on, M_1 of 1 kg at the tool point alone) fitted to what each interval's
-   torque did on the joints that slide, exponentially forgotten over payload_window seconds;
+   torque did on the joints that slide, exponentially forgotten over payload_window seconds (held
+   while that evidence is below IRB_PAYLOAD_EVIDENCE);
    actuator limits tau_max, the prediction then using the feedback the saturated torque gives and
    a saturated joint's integral standing still (anti-windup). */
 
@@ -27,6 +28,10 @@
 #define IRB_MAX_LOOP_DELAY 9
 /* Joint speed above which a joint counts as sliding in the payload fit (rad/s). */
 #define IRB_SLIDING 0.02
+/* The evidence sum(Y^2) below which the payload fit holds its estimate ((N m/kg)^2): with at least
+   this much, a torque residual of 1 N m moves the estimate by at most 0.5 kg. A sliver of motion
+   (one joint creeping past IRB_SLIDING under velocity noise, Y^2 = 0.02) otherwise gave 17 kg. */
+#define IRB_PAYLOAD_EVIDENCE 4.0
 /* Largest payload the fit reports (kg). */
 #define IRB_PAYLOAD_MAX 30.0
 

@@ -122,6 +122,44 @@ def test_the_payload_fit_finds_an_unknown_payload_from_the_motion(robot):
     assert memory.payload == pytest.approx(4.0, rel=2e-3)
 
 
+def test_the_payload_fit_holds_on_a_sliver_of_evidence(robot):
+    """A joint creeping past the sliding speed under velocity noise is no evidence of a mass.
+
+    Joint 1 measured at 0.021 then 0.0215 rad/s, the others still: the 1 kg regressor is tiny and the
+    residual is what the noise made of it. Fitted as least squares alone that would be a payload of
+    several kg (an encoder-and-noise hc-s run found 17 kg this way and diverged); the fit holds.
+    """
+    from irb140.control.controllers import PAYLOAD_EVIDENCE, SLIDING
+    from irb140.model.robot import IRB140
+
+    gains = dataclasses.replace(GAINS, payload_window=0.1)
+    q0 = np.array([0.0, 0.42, 0.6])
+    qd0, qd1 = np.array([1.05 * SLIDING, 0.0, 0.0]), np.array([1.075 * SLIDING, 0.0, 0.0])
+    q1 = q0 + DT * 0.5 * (qd0 + qd1)
+    ahead = q0 + np.array([1e-4, 0.0, 0.0])  # a reference a little ahead: the torque pushes joint 1 on
+    tau0, memory = law(robot, gains, q0, qd0, ahead, qd0, np.zeros(3))
+    _, memory = law(robot, gains, q1, qd1, ahead, qd0, np.zeros(3), state=memory)
+    # Independently, from the Newton-Euler model: the regressor and the residual of that interval.
+    qm, qdm, acc = 0.5 * (q0 + q1), 0.5 * (qd0 + qd1), (qd1 - qd0) / DT
+    one_kg = IRB140(robot.params.with_payload(1.0))
+    y = one_kg.inverse_dynamics(qm, qdm, acc) - robot.inverse_dynamics(qm, qdm, acc)
+    r = tau0 - robot.inverse_dynamics(qm, qdm, acc) - robot.friction(qdm)
+    assert memory.payload == 0.0
+    assert y[0] ** 2 < PAYLOAD_EVIDENCE and r[0] / y[0] > 1.0  # least squares alone: over 1 kg
+
+
+def test_an_encoder_and_noise_find_no_payload_on_an_empty_arm():
+    """thesis hc-s with the encoder's resolution and noise, seed 1: its first sliver of evidence made
+    17 kg, the model's inertia four times joint 3's and the loop diverged in 72 ms. The arm carries
+    nothing: the estimate stays 0 kg and the run ends as planned (the plan's own speed excess)."""
+    import irb140
+
+    noisy = {"sensor.resolution": 2 * np.pi / 2**20, "sensor.noise_q": 1e-4, "sensor.noise_qd": 1e-2, "sensor.seed": 1}
+    run = irb140.simulate("thesis/hc-s", engine="direct", set=noisy)
+    assert run.status == "limits_exceeded" and run.summary["as_planned"], run.summary["message"]
+    assert np.max(run.frame["controller.payload_estimate"]) == 0.0
+
+
 def test_tangential_feedback_is_limited_and_the_transversal_part_kept(robot):
     q, qd_ref = np.array([0.1, 0.6, 0.2]), np.array([1.0, 0.5, -0.4])
     limited = dataclasses.replace(GAINS, tangential_max=50.0)
