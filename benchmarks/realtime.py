@@ -30,6 +30,8 @@ import sys
 import tempfile
 import time
 
+from irb140.scenario import SHIPPED
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
@@ -176,7 +178,7 @@ def command_time(scenario: pathlib.Path, engine: str, fmu_dir: pathlib.Path, rep
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "thesis" / "hc-s.toml"))
+    parser.add_argument("--scenario", default=str(SHIPPED / "thesis" / "hc-s.toml"))
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     scenario = pathlib.Path(args.scenario)

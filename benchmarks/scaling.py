@@ -29,10 +29,10 @@ from irb140.path.joint_path import JointPath
 from irb140.path.paths import preset
 from irb140.planning.plans import plan
 from irb140.planning.topp.optimal import PathLimits, solve
-from irb140.scenario import load_scenario
+from irb140.scenario import SHIPPED, load_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-CHAIN = ROOT / "scenarios" / "optimal" / "pick-and-place.toml"
+CHAIN = SHIPPED / "optimal" / "pick-and-place.toml"
 QD = (3.4907, 3.4907, 4.5379)
 CASES = {
     "hc, q'' <= 20": PathLimits(QD, qdd_max=(20.0, 20.0, 20.0)),
@@ -75,7 +75,7 @@ def main() -> int:
     kinds = [seg.path_label for seg in scenario.segments]
     result = plan(scenario)
     print(
-        f"{CHAIN.relative_to(ROOT)}: {len(kinds)} segments ({kinds.count('line')} lines, "
+        f"{CHAIN.relative_to(SHIPPED.parent)}: {len(kinds)} segments ({kinds.count('line')} lines, "
         f"{kinds.count('transition')} rounded corners), period {result.period:.4f} s"
     )
     print(

@@ -27,9 +27,11 @@ import sys
 import tempfile
 import time
 
+from irb140.scenario import SHIPPED
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-CH7 = ROOT / "scenarios" / "thesis" / "chapter7" / "hc-sl-rt0.04.toml"
-HC_S = ROOT / "scenarios" / "thesis" / "hc-s.toml"
+CH7 = SHIPPED / "thesis" / "chapter7" / "hc-sl-rt0.04.toml"
+HC_S = SHIPPED / "thesis" / "hc-s.toml"
 TIMES = {"loop_time_s", "case_time_s"}
 
 

@@ -17,11 +17,14 @@ import sys
 import numpy as np
 
 from irb140.cli.main import main
+from irb140.scenario import SHIPPED
 
 #: The repository's root, its shipped scenarios, and the thesis's among them.
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SCENARIOS = ROOT / "scenarios" / "thesis"
+SCENARIOS = SHIPPED / "thesis"
 THESIS = SCENARIOS
+#: The tables the documentation includes, written by ``irb140 reproduce --docs``.
+GENERATED = ROOT / "docs" / "generated"
 
 #: Every loop in test code has a cap: a bug must fail a test, never hang it.
 MAX_DRAWS = 1000
@@ -91,3 +94,11 @@ def random_configuration(rng: np.random.Generator, elbow: str = "up") -> np.ndar
         if r > 0.05 and abs(np.cos(q3)) > 0.05:
             return q
     raise AssertionError(f"no configuration away from singularities in {MAX_DRAWS} draws")
+
+
+def assert_docs_current(folder, parts) -> None:
+    """The documentation's generated tables (docs/generated) are this fresh run's, byte for byte."""
+    for part in parts:
+        fresh = (folder / f"{part}.md").read_text(encoding="utf-8")
+        committed = (GENERATED / f"{part}.md").read_text(encoding="utf-8")
+        assert fresh == committed, f"docs/generated/{part}.md is stale: run `irb140 reproduce --docs docs/generated`"

@@ -129,3 +129,16 @@ def test_test_modules_share_helpers_through_one_module():
                 if last.startswith("test_"):
                     offenders.append(f"{file.relative_to(ROOT)}: from {'.' * node.level}{node.module}")
     assert not offenders, offenders
+
+
+def test_the_tree_needs_no_symlink():
+    """A clone on any system (Windows has no symlinks by default) is the tree as committed."""
+    import subprocess
+
+    import pytest
+
+    if not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    files = subprocess.run(["git", "ls-files", "-s"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    links = [line.split("\t", 1)[1] for line in files.splitlines() if line.startswith("120000")]
+    assert links == []

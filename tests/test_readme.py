@@ -27,7 +27,8 @@ def test_the_readme_example_runs_in_an_empty_folder(tmp_path):
 def test_the_api_pages_library_example_keeps_its_comments_promises(fmu_dir, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("IRB140_FMU_DIR", str(fmu_dir))
-    _, code = python_blocks((ROOT / "docs" / "guide" / "python-api.md").read_text(encoding="utf-8"))
+    blocks = python_blocks((ROOT / "docs" / "guide" / "python-api.md").read_text(encoding="utf-8"))
+    (code,) = [b for b in blocks if "from irb140 import IRB140" in b]  # the library below the scripts' API
     namespace: dict = {"__name__": "docs"}
     exec(compile(code, "python-api.md", "exec"), namespace)  # noqa: S102 - the page's own code
     assert 1.085 < namespace["seg"].bounds.max_ratio < 1.086  # hc-f's 8.5 %

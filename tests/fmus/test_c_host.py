@@ -17,13 +17,14 @@ import subprocess
 import numpy as np
 import pytest
 
+from irb140.scenario import SHIPPED
 from irb140_orchestrator import run, system_from_dict
 from irb140_orchestrator.units import read_description
 
 from .c_host.system_file import ORDER, RECORD, STOP, host_system, scenario_system
 from .conftest import HOST_SOURCE
 
-THESIS = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis"
+THESIS = SHIPPED / "thesis"
 
 
 def bare_environment() -> dict:

@@ -19,10 +19,11 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from irb140.scenario import SHIPPED
 from irb140.sim import plant
 
 UNITS = ["plant", "trajectory", "controller", "pd_controller", "sensor"]
-SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
+SCENARIO = SHIPPED / "thesis" / "sl-s.toml"
 #: Joint angles on sl at s = 0.45 (Phi(0.45)).
 Q_SL = (0.0, 0.4249143345308146, 0.5985242200301899)
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import ctypes
 import math
 import os
-import pathlib
 import shutil
 
 import pytest
@@ -24,8 +23,10 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, precondition, rule, run_state_machine_as_test
 
+from irb140.scenario import SHIPPED
+
 OK, ERROR = 0, 3
-SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
+SCENARIO = SHIPPED / "thesis" / "sl-s.toml"
 UNITS = ["plant", "sensor", "controller", "pd_controller", "trajectory"]
 
 REALS = st.one_of(st.floats(-2.0, 2.0), st.sampled_from([0.0, -1.0, 1e3, -1e6, 0.004, math.nan, math.inf, -math.inf]))

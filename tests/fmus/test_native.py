@@ -8,7 +8,6 @@ cannot do with one line.
 from __future__ import annotations
 
 import os
-import pathlib
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -20,9 +19,10 @@ import pytest
 from irb140.control.motion import segments_of
 from irb140.cosim import SimOptions, build_system, run_system
 from irb140.planning.plans import plan_text
+from irb140.scenario import SHIPPED
 from irb140_fmus.build import PLATFORMS, UNITS, ensure_native, native_compiler, native_record
 
-ROOT = pathlib.Path(__file__).resolve().parents[2] / "scenarios"
+ROOT = SHIPPED
 
 #: The thesis's twelve cases, Chapter 6 and 7, and the time-optimal and jerk-limited cases.
 CASES = sorted(str(p.relative_to(ROOT).with_suffix("")) for p in ROOT.glob("*/*.toml")) + sorted(

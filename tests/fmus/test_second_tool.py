@@ -20,10 +20,11 @@ from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
 from irb140.cosim import SimOptions  # noqa: E402
+from irb140.scenario import SHIPPED  # noqa: E402
 from irb140.sim import plant  # noqa: E402
 
 STEP_NS = 4_000_000
-SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
+SCENARIO = SHIPPED / "thesis" / "sl-s.toml"
 
 
 def execution(units: dict[str, pathlib.Path]):

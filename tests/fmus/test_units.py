@@ -17,10 +17,10 @@ from irb140.control import motion
 from irb140.control.controllers import ControllerState, FeedbackGains, orbital_torque
 from irb140.control.gains import feedback_design
 from irb140.planning.plans import plan
-from irb140.scenario import loads_scenario
+from irb140.scenario import SHIPPED, loads_scenario
 from irb140.sim import plant
 
-SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "hc-s.toml"
+SCENARIO = SHIPPED / "thesis" / "hc-s.toml"
 
 
 class Instance:

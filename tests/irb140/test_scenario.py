@@ -8,7 +8,7 @@ import pathlib
 import pytest
 
 from irb140.errors import ScenarioError
-from irb140.scenario import load_scenario, loads_scenario
+from irb140.scenario import SHIPPED, load_scenario, loads_scenario
 
 GOOD = """
 name = "custom"
@@ -200,7 +200,7 @@ def test_a_gap_message_says_where_to_start_the_next_profile():
 
 
 def test_tool_limits_are_read_and_scaled_by_the_margin():
-    sc = load_scenario(pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "tool" / "hc-s.toml")
+    sc = load_scenario(SHIPPED / "tool" / "hc-s.toml")
     assert sc.limits.tool_speed_max == 2.5 and sc.limits.tool_acceleration_max == 20.0
     planned = sc.limits.planned()
     assert planned.tool_speed_max == 2.5 and planned.tool_acceleration_max == 20.0
@@ -240,9 +240,7 @@ def test_rounded_corners_inside_an_optimal_chain_are_planned_with_it():
     from irb140.planning.plans import plan
     from irb140.planning.topp.limit_ratios import constraint_ratios
 
-    written = load_scenario(
-        pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "optimal" / "pick-and-place.toml"
-    )
+    written = load_scenario(SHIPPED / "optimal" / "pick-and-place.toml")
     assert len(written.segments) == 12 and not written.planned  # as written: lines, no profiles yet
     result = plan(written)
     scenario = result.scenario

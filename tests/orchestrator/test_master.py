@@ -4,20 +4,19 @@ from __future__ import annotations
 
 import copy
 import math
-import pathlib
 
 import numpy as np
 import pytest
 
 from irb140.cosim import SimOptions, build_system, trace_of
 from irb140.planning.plans import plan
-from irb140.scenario import load_scenario
+from irb140.scenario import SHIPPED, load_scenario
 from irb140_orchestrator import UnitError, WiringError, load_system, run, system_from_dict
 from irb140_orchestrator.errors import SystemError_
 from irb140_orchestrator.master import check_wiring, order_units
 from irb140_orchestrator.units import read_description
 
-SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
+SCENARIO = SHIPPED / "thesis" / "sl-s.toml"
 
 
 @pytest.fixture(scope="module")

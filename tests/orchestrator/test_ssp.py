@@ -12,12 +12,12 @@ from fmpy.ssp.ssd import read_ssd
 
 from irb140.cosim import SimOptions, build_system
 from irb140.planning.plans import plan
-from irb140.scenario import load_scenario
+from irb140.scenario import SHIPPED, load_scenario
 from irb140_orchestrator import read_ssp, run, system_from_dict, write_ssp
 from irb140_orchestrator.errors import SystemError_
 from irb140_orchestrator.ssp import SSD_NAME, validate_ssd
 
-SCENARIO = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "thesis" / "sl-s.toml"
+SCENARIO = SHIPPED / "thesis" / "sl-s.toml"
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tests.helpers import THESIS, assert_one_line_error, run, run_subprocess
+from tests.helpers import THESIS, assert_docs_current, assert_one_line_error, run, run_subprocess
 
 SIM_KEYS = {
     "period_s",
@@ -158,10 +158,14 @@ def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
 def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
     # Every part but the robustness study (its own test below runs it on one case).
     parts = "table5.1,table5.2,chapter6,chapter7,optimal"
-    proc = run("reproduce", "--only", parts, "--json", "--out", str(tmp_path), "--fmu-dir", str(fmu_dir))
+    docs = tmp_path / "docs"
+    proc = run(
+        "reproduce", "--only", parts, "--json", "--out", str(tmp_path), "--docs", str(docs), "--fmu-dir", str(fmu_dir)
+    )
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert set(out) == set(parts.split(","))
+    assert_docs_current(docs, parts.split(","))
     ch6 = out["chapter6"]
     assert set(ch6) == {f"{p}/{k}" for p in ("hc+sl", "vc+sl", "hc+vc") for k in ("zero", "boundary")}
     for key, r in ch6.items():

@@ -13,9 +13,10 @@ import pytest
 
 from irb140.cli.main import main
 from irb140.model.parameters import COULOMB
-from tests.helpers import ROOT, THESIS
+from irb140.scenario import SHIPPED
+from tests.helpers import THESIS, assert_docs_current
 
-OPTIMAL = ROOT / "scenarios" / "optimal"
+OPTIMAL = SHIPPED / "optimal"
 
 
 def strict(text: str):
@@ -220,6 +221,14 @@ def test_a_run_built_to_break_the_loop_never_reports_completed_beyond_its_limits
         assert all(t <= 1.05 * m for t, m in zip(out["peak_torque_Nm"], limits) if m)
     else:
         assert code != 0 and out["message"]
+
+
+def test_the_robustness_tables_in_the_docs_are_a_fresh_runs(capsys, fmu_dir, tmp_path):
+    """The whole study (360 runs through the FMUs) writes the tables the robustness guide includes."""
+    args = ["reproduce", "--only", "robustness", "--docs", str(tmp_path), "--fmu-dir", str(fmu_dir), "--workers", "2"]
+    assert main(args) == 0
+    capsys.readouterr()
+    assert_docs_current(tmp_path, ["robustness"])
 
 
 def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):

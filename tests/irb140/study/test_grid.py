@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import pathlib
 import tomllib
 
 import pytest
 
 from irb140.errors import StudyError
-from irb140.scenario import scenario_from_dict
+from irb140.scenario import SHIPPED, scenario_from_dict
 from irb140.study import grid
 
-THESIS = pathlib.Path(__file__).resolve().parents[3] / "scenarios" / "thesis"
+THESIS = SHIPPED / "thesis"
 
 
 def scenario(name: str) -> dict:
