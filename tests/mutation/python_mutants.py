@@ -1,0 +1,143 @@
+"""Mutation-test the Python modules of ``python_mutants.toml`` with cosmic-ray, each against its
+focused tests, and print each module's score and its survivors.
+
+A mutant is *killed* when its tests fail (or time out); one that survives is a gap in the tests
+unless the configuration lists it as equivalent (it changes no behaviour, with the reason). The
+score counts the mutants that change behaviour: killed / (all - equivalent). cosmic-ray edits
+the module in place and restores it after each mutant; run this in a checkout you are not
+editing::
+
+    pip install -e ".[mutation]"
+    python tests/mutation/python_mutants.py [--only PATH_SUBSTRING] [--keep DIR]
+
+Exit code 0 when every module reaches ``--goal`` (default 0.9), 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import tomllib
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CONFIG = pathlib.Path(__file__).with_name("python_mutants.toml")
+
+
+def cosmic_ray_config(module: dict) -> str:
+    """The cosmic-ray session configuration of one module (TOML text)."""
+    tests = " ".join(module["tests"])
+    command = f"{sys.executable} -m pytest -x -q -p no:xdist -p no:cacheprovider -o addopts= {tests}"
+    return (
+        "[cosmic-ray]\n"
+        f"module-path = {json.dumps(module['path'])}\n"
+        f"timeout = {float(module.get('timeout', 120.0))}\n"
+        "excluded-modules = []\n"
+        f"test-command = {json.dumps(command)}\n\n"
+        "[cosmic-ray.distributor]\n"
+        'name = "local"\n'
+    )
+
+
+def keep_only(db: pathlib.Path, functions: list[str]) -> None:
+    """Drop the session's mutants outside ``functions`` (cosmic-ray's definition names)."""
+    with sqlite3.connect(db) as con:
+        marks = ",".join("?" * len(functions))
+        drop = [
+            r[0]
+            for r in con.execute(
+                f"SELECT job_id FROM mutation_specs WHERE definition_name IS NULL OR definition_name NOT IN ({marks})",
+                functions,
+            )
+        ]
+        con.executemany("DELETE FROM mutation_specs WHERE job_id = ?", [(j,) for j in drop])
+        con.executemany("DELETE FROM work_items WHERE job_id = ?", [(j,) for j in drop])
+
+
+def results(db: pathlib.Path) -> list[dict]:
+    """Every mutant of the session: where, which operator, what it changed, how it ended."""
+    with sqlite3.connect(db) as con:
+        rows = con.execute(
+            "SELECT s.definition_name, s.start_pos_row, s.operator_name, s.occurrence, r.test_outcome, r.diff "
+            "FROM mutation_specs s JOIN work_results r ON r.job_id = s.job_id ORDER BY s.start_pos_row"
+        ).fetchall()
+    return [
+        {
+            "function": f,
+            "line": line,
+            "operator": op.removeprefix("core/"),
+            "occurrence": occ,
+            "outcome": out,
+            "diff": d,
+        }
+        for f, line, op, occ, out, d in rows
+    ]
+
+
+def changed_line(diff: str) -> str:
+    """The mutated line of a unified diff."""
+    added = [line[1:].strip() for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
+    return added[0] if added else ""
+
+
+def survivor_key(r: dict) -> str:
+    """How ``equivalent`` names a mutant: its function, its operator and the line it makes
+    (which stays the same while the code around it moves)."""
+    return f"{r['function']} | {r['operator']} | {changed_line(r['diff'])}"
+
+
+def run_module(module: dict, folder: pathlib.Path) -> tuple[int, int, list[dict]]:
+    """Mutate one module; (killed, counted, survivors not listed as equivalent)."""
+    name = pathlib.Path(module["path"]).stem
+    config, db = folder / f"{name}.toml", folder / f"{name}.sqlite"
+    config.write_text(cosmic_ray_config(module), encoding="utf-8")
+    db.unlink(missing_ok=True)
+    subprocess.run(["cosmic-ray", "init", str(config), str(db)], cwd=ROOT, check=True)
+    if module.get("functions"):
+        keep_only(db, module["functions"])
+    subprocess.run(["cosmic-ray", "exec", str(config), str(db)], cwd=ROOT, check=True)
+    equivalent = set(module.get("equivalent", {}))
+    killed = counted = 0
+    survivors = []
+    for r in results(db):
+        if r["outcome"] == "incompetent":  # the mutant does not even import: not a test's job
+            continue
+        key = survivor_key(r)
+        if r["outcome"] == "survived" and key in equivalent:
+            continue
+        counted += 1
+        if r["outcome"] == "killed":
+            killed += 1
+        else:
+            survivors.append(r)
+    return killed, counted, survivors
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", help="the modules whose path contains this")
+    parser.add_argument("--keep", help="keep the sessions (configuration and sqlite) in this folder")
+    parser.add_argument("--goal", type=float, default=0.9, help="the score every module must reach (0 to 1)")
+    args = parser.parse_args()
+    modules = tomllib.loads(CONFIG.read_text(encoding="utf-8"))["module"]
+    if args.only:
+        modules = [m for m in modules if args.only in m["path"]]
+    folder = pathlib.Path(args.keep or tempfile.mkdtemp(prefix="mutants-"))
+    folder.mkdir(parents=True, exist_ok=True)
+    short = False
+    for module in modules:
+        killed, counted, survivors = run_module(module, folder)
+        score = killed / counted if counted else 1.0
+        short |= score < args.goal
+        print(f"{module['path']}: {killed}/{counted} killed, score {score:.1%}")
+        for r in survivors:
+            print(f"  survived (line {r['line']})  {survivor_key(r)!r}")
+    return 1 if short else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
