@@ -8,7 +8,7 @@ the module in place and restores it after each mutant; run this in a checkout yo
 editing::
 
     pip install -e ".[mutation]"
-    python tests/mutation/python_mutants.py [--only PATH_SUBSTRING] [--keep DIR]
+    python tests/mutation/python_mutants.py [--only PATH_SUBSTRING] [--keep DIR] [--report]
 
 Exit code 0 when every module reaches ``--goal`` (default 0.9), 1 otherwise.
 """
@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import pathlib
+import re
 import sqlite3
 import subprocess
 import sys
@@ -43,16 +44,17 @@ def cosmic_ray_config(module: dict) -> str:
     )
 
 
-def keep_only(db: pathlib.Path, functions: list[str]) -> None:
-    """Drop the session's mutants outside ``functions`` (cosmic-ray's definition names)."""
+def keep_only(db: pathlib.Path, operators: list[str], functions: list[str] | None) -> None:
+    """Drop the session's mutants but those of ``operators`` (regular expressions matched against
+    cosmic-ray's operator names) inside ``functions`` (its definition names; None: anywhere)."""
+    patterns = [re.compile(p) for p in operators]
     with sqlite3.connect(db) as con:
-        marks = ",".join("?" * len(functions))
         drop = [
-            r[0]
-            for r in con.execute(
-                f"SELECT job_id FROM mutation_specs WHERE definition_name IS NULL OR definition_name NOT IN ({marks})",
-                functions,
+            job
+            for job, operator, function in con.execute(
+                "SELECT job_id, operator_name, definition_name FROM mutation_specs"
             )
+            if not any(p.search(operator) for p in patterns) or (functions is not None and function not in functions)
         ]
         con.executemany("DELETE FROM mutation_specs WHERE job_id = ?", [(j,) for j in drop])
         con.executemany("DELETE FROM work_items WHERE job_id = ?", [(j,) for j in drop])
@@ -71,7 +73,7 @@ def results(db: pathlib.Path) -> list[dict]:
             "line": line,
             "operator": op.removeprefix("core/"),
             "occurrence": occ,
-            "outcome": out,
+            "outcome": (out or "").lower(),
             "diff": d,
         }
         for f, line, op, occ, out, d in rows
@@ -90,16 +92,19 @@ def survivor_key(r: dict) -> str:
     return f"{r['function']} | {r['operator']} | {changed_line(r['diff'])}"
 
 
-def run_module(module: dict, folder: pathlib.Path) -> tuple[int, int, list[dict]]:
-    """Mutate one module; (killed, counted, survivors not listed as equivalent)."""
+def run_module(
+    module: dict, operators: list[str], folder: pathlib.Path, report_only: bool = False
+) -> tuple[int, int, list[dict]]:
+    """Mutate one module (or, ``report_only``, read its kept session); (killed, counted, survivors
+    not listed as equivalent)."""
     name = pathlib.Path(module["path"]).stem
     config, db = folder / f"{name}.toml", folder / f"{name}.sqlite"
-    config.write_text(cosmic_ray_config(module), encoding="utf-8")
-    db.unlink(missing_ok=True)
-    subprocess.run(["cosmic-ray", "init", str(config), str(db)], cwd=ROOT, check=True)
-    if module.get("functions"):
-        keep_only(db, module["functions"])
-    subprocess.run(["cosmic-ray", "exec", str(config), str(db)], cwd=ROOT, check=True)
+    if not report_only:
+        config.write_text(cosmic_ray_config(module), encoding="utf-8")
+        db.unlink(missing_ok=True)
+        subprocess.run(["cosmic-ray", "init", str(config), str(db)], cwd=ROOT, check=True)
+        keep_only(db, operators, module.get("functions"))
+        subprocess.run(["cosmic-ray", "exec", str(config), str(db)], cwd=ROOT, check=True)
     equivalent = set(module.get("equivalent", {}))
     killed = counted = 0
     survivors = []
@@ -121,16 +126,18 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", help="the modules whose path contains this")
     parser.add_argument("--keep", help="keep the sessions (configuration and sqlite) in this folder")
+    parser.add_argument("--report", action="store_true", help="only score the sessions kept in --keep (no run)")
     parser.add_argument("--goal", type=float, default=0.9, help="the score every module must reach (0 to 1)")
     args = parser.parse_args()
-    modules = tomllib.loads(CONFIG.read_text(encoding="utf-8"))["module"]
+    config = tomllib.loads(CONFIG.read_text(encoding="utf-8"))
+    modules = config["module"]
     if args.only:
         modules = [m for m in modules if args.only in m["path"]]
     folder = pathlib.Path(args.keep or tempfile.mkdtemp(prefix="mutants-"))
     folder.mkdir(parents=True, exist_ok=True)
     short = False
     for module in modules:
-        killed, counted, survivors = run_module(module, folder)
+        killed, counted, survivors = run_module(module, config["operators"], folder, args.report)
         score = killed / counted if counted else 1.0
         short |= score < args.goal
         print(f"{module['path']}: {killed}/{counted} killed, score {score:.1%}")

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from irb140.errors import IRB140Error
-from irb140.sim.sensor import Sensor, SensorConfig, quantise
+from irb140.sim.sensor import MAX_DELAY_STEPS, Sensor, SensorConfig, quantise
 
 DT = 0.004
 RES = 2 * math.pi / 2**20
@@ -83,11 +83,48 @@ def test_delay_returns_the_measurement_of_delay_steps_before():
         ({"delay_steps": -1}, "delay_steps = -1"),
         ({"delay_steps": 1.5}, "delay_steps = 1.5"),
         ({"seed": -3}, "seed = -3"),
+        ({"seed": -1}, "seed = -1"),
+        ({"seed": 2**64}, "seed = 18446744073709551616"),
+        ({"seed": True}, "seed = True"),
+        ({"seed": 1.0}, "seed = 1.0"),
+        ({"noise_qd": "0.01"}, "noise_qd = '0.01'"),
+        ({"noise_q": True}, "noise_q = True"),
+        ({"resolution": math.inf}, "resolution = inf"),
+        ({"delay_steps": MAX_DELAY_STEPS + 1}, f"delay_steps = {MAX_DELAY_STEPS + 1}"),
+        ({"delay_steps": True}, "delay_steps = True"),
     ],
 )
 def test_bad_sensor_settings_are_refused_by_name(kwargs, needle):
     with pytest.raises(IRB140Error, match=needle.replace("(", r"\(").replace(".", r"\.")):
         SensorConfig(**kwargs)
+
+
+def test_the_settings_edges_are_accepted():
+    """The ranges as documented, their ends included: seeds 0 to 2^64 - 1, delays 0 to the most."""
+    for kwargs in ({"seed": 0}, {"seed": 2**64 - 1}, {"delay_steps": 0}, {"delay_steps": MAX_DELAY_STEPS}):
+        SensorConfig(**kwargs)
+    assert SensorConfig(resolution=0, noise_q=0.0).resolution == 0  # zero is no quantisation, no noise
+
+
+def test_the_default_seed_is_zero_and_a_config_is_frozen():
+    import dataclasses
+
+    a, b = Sensor(SensorConfig(noise_q=1e-3), DT), Sensor(SensorConfig(noise_q=1e-3, seed=0), DT)
+    assert a.measure((0.0,) * 3, (0.0,) * 3) == b.measure((0.0,) * 3, (0.0,) * 3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        SensorConfig().seed = 3
+
+
+def test_a_differenced_velocity_is_not_ideal():
+    # With no noise and no quantisation the positions pass through, but the velocity is differenced.
+    assert not SensorConfig(velocity="differenced").is_ideal
+    assert not SensorConfig(noise_qd=0.01).is_ideal and not SensorConfig(delay_steps=1).is_ideal
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.5, math.inf, math.nan])
+def test_a_sample_time_that_is_not_positive_and_finite_is_refused(dt):
+    with pytest.raises(IRB140Error, match="sensor sample time must be positive"):
+        Sensor(SensorConfig(), dt)
 
 
 def _reference_normals(seed: int, count: int) -> list[float]:

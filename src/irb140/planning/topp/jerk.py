@@ -322,7 +322,9 @@ def _sequence(program: Program, grid: np.ndarray, base, ends):
 
 
 def _refine(jp, program: Program, z, trust: Trust, grid, limits, ends):
-    """Impose every limit also where one peaks above its bound between the samples, and re-solve."""
+    """Impose every limit also where one peaks above its bound between the samples, and re-solve;
+    :class:`~irb140.errors.ProfileError` where a limit still exceeds its true value after
+    :data:`REFINEMENTS` re-solves (a plan never breaks a limit)."""
     from irb140.planning.topp.limit_ratios import joint_ratios
 
     n = len(grid) - 1
@@ -354,13 +356,10 @@ def _refine(jp, program: Program, z, trust: Trust, grid, limits, ends):
             "jerk-limited profile: a limit within %.2g of its bound after %d refinements", 1.0 - worst, REFINEMENTS
         )
         return z
-    _log.warning(
-        "jerk-limited profile: a limit still exceeds its bound by %.2g between samples after %d "
-        "refinements (plan on more intervals)",
-        worst - 1.0,
-        REFINEMENTS,
+    raise ProfileError(
+        f"jerk-limited profile: a limit still exceeds its true value by {worst - 1.0:.2g} of it between the "
+        f"samples after {REFINEMENTS} refinements on this grid of {n} intervals: plan on more intervals"
     )
-    return z
 
 
 def _peaks(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -255,7 +255,7 @@ class _Chain:
     def refined(self, start_value, base, strict=False, resume=None, exact=False):
         """x at the gridpoints, refined until the limits hold between sub-samples, with the rows
         imposed last and their passes; with ``strict``, x is None when the refinement cap leaves an
-        excess (instead of a warning). ``resume``: ``(imposed, passes, changed)`` to go on from
+        excess (without, the last x: :meth:`held`'s dense check judges it). ``resume``: ``(imposed, passes, changed)`` to go on from
         tighter rows than ``base`` whose passes differ from ``passes`` only at the stages ``changed``."""
         imposed, passes, changed = (base, None, None) if resume is None else resume
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
@@ -278,14 +278,11 @@ class _Chain:
             if solves == cap:
                 if strict:
                     return None, imposed, passes
+                # Above the planned bounds between sub-samples, perhaps within the margin of the
+                # true limits: the dense check that follows (:meth:`held`) decides.
                 stages = sum(int(e.any(axis=1).sum()) for e in excess if e is not None)
-                _log.warning(
-                    "time-optimal profile: a limit still rises above its planned bound between sub-samples "
-                    "in %d stages after %d refinements (within the %.0e margin of the true limit, or not: "
-                    "check it densely with limit_ratios, or plan on more intervals)",
-                    stages,
-                    REFINEMENTS,
-                    MARGIN,
+                _log.debug(
+                    "time-optimal profile: %d stages above their planned bounds after %d refinements", stages, cap
                 )
                 return xs, imposed, passes
             imposed = [r if e is None else r.with_c(r.c - e) for r, e in zip(imposed, excess)]
@@ -299,7 +296,8 @@ class _Chain:
         on a coarse grid, and where x is not linear between sub-samples), that stage's rows are
         tightened by the excess and the profile planned again, at most :data:`DENSE_RETRIES` times.
         With ``strict``, None where the refinement or the retries leave an excess (or the shapes
-        give no profile); without, the last plan, with a logged warning."""
+        give no profile); without, the last plan where it is within the true limits (inside their
+        margin only), else :class:`_CoarseGrid`: a plan never breaks a limit."""
         resume = None
         for retry in range(DENSE_RETRIES + 1):
             trial, imposed_last, passes_last = self.refined(
@@ -325,12 +323,16 @@ class _Chain:
             if retry == DENSE_RETRIES:
                 if strict:
                     return None
-                _log.warning(
-                    "time-optimal profile: a limit still rises above its bound (by %.1e of it) between the "
-                    "sub-samples after %d re-plans: plan on more intervals",
-                    max(float(o.max()) for o in over if o is not None) - MARGIN,
-                    DENSE_RETRIES,
-                )
+                worst = max(float(o.max()) for o in over if o is not None) - MARGIN  # above the true limit
+                if worst > 0.0:  # a plan never breaks a limit
+                    raise _CoarseGrid(
+                        _coarse_message(
+                            self.grids,
+                            f"a limit still rises {worst:.1e} of it above its true value between the sub-samples "
+                            f"after {DENSE_RETRIES} re-plans",
+                        )
+                    )
+                _log.debug("time-optimal profile: within the limits, inside their %.0e margin", MARGIN)
                 return trial, sum(prof.period() for prof in profiles)
             # Tighten base and imposed rows alike, and go on from the last passes (only those stages
             # change): by 1.5 times the excess, twice that on the rows of a squared rate (velocity).

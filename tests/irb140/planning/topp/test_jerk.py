@@ -296,3 +296,16 @@ def test_jerk_and_torque_rate_limits_hold_with_friction_on_and_off(name, frictio
     ratios = constraint_ratios(jp, prof, limits, s)
     assert max(ratios.values()) <= 1.0, ratios
     assert ratios["jerk"] > 0.999
+
+
+def test_a_limit_left_above_its_value_between_samples_is_an_error_never_a_warning(monkeypatch):
+    """Without the re-solves that impose a limit where it peaks between the samples, the circle's
+    jerk-limited plan would break a limit between them: the planner refuses it (naming the excess
+    and the remedy) instead of returning it with a logged warning."""
+    from irb140.errors import ProfileError
+
+    jp = JointPath(RobotParameters(), preset("hc"))
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(500.0,) * 3, taud_max=(1500.0, 1500.0, 500.0))
+    monkeypatch.setattr(jerk, "REFINEMENTS", 0)
+    with pytest.raises(ProfileError, match=r"exceeds its true value by .* between the samples.*plan on more intervals"):
+        jerk.solve(jp, preset("hc").s_range, limits)

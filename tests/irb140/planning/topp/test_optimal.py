@@ -128,26 +128,28 @@ def test_on_coarse_grids_the_limits_hold_between_the_dense_check_s_points(robot,
     assert 0.999 < max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0
 
 
-def test_without_the_between_sample_refinement_the_limits_are_exceeded(robot, monkeypatch, caplog):
+def test_without_the_between_sample_refinement_the_plan_is_refused(robot, monkeypatch):
     """The refinement is what keeps acceleration and torque limits between the sub-samples:
     switched off, with the dense check's re-plans (which would catch it), the acceleration limit
-    on the horizontal circle is exceeded between them, and a warning says so. (The velocity limit
-    needs no refinement: its rows between sub-samples are exact.)"""
+    on the horizontal circle would be exceeded between them, and the plan is refused, saying by
+    how much (a plan never breaks a limit). (The velocity limit needs no refinement: its rows
+    between sub-samples are exact.)"""
+    import re
+
     jp = JointPath(robot.params, preset("hc"))
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     dense = np.linspace(-math.pi, math.pi, 40001)
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
     monkeypatch.setattr(optimal, "DENSE_RETRIES", 0)
-    with caplog.at_level(logging.WARNING):
-        rough = solve(jp, (-math.pi, math.pi), limits, slope_passes=0)
-    assert "still rises above its bound" in caplog.text
-    rough_ratios = constraint_ratios(jp, rough, limits, dense)
-    assert 1e-5 < rough_ratios["acceleration"] - 1.0 < 1e-2
-    assert rough_ratios["velocity"] <= 1.0 + 1e-6
+    with pytest.raises(
+        ProfileError, match="above its true value between the sub-samples.*plan on more intervals"
+    ) as err:
+        solve(jp, (-math.pi, math.pi), limits, slope_passes=0)
+    named = float(re.search(r"rises ([0-9.e+-]+) of it", str(err.value)).group(1))
+    assert 1e-5 < named < 1e-2
     monkeypatch.undo()
     exact = solve(jp, (-math.pi, math.pi), limits, slope_passes=0)
     assert max(constraint_ratios(jp, exact, limits, dense).values()) <= 1.0 + 1e-6
-    assert exact.period() <= rough.period() * 1.0005  # at a negligible cost in time
 
 
 @pytest.mark.parametrize("name, s_range", [("sl", (0.45, 0.65)), ("hc", (-math.pi, math.pi))])
@@ -365,17 +367,17 @@ def test_any_grid_and_limits_give_a_plan_within_every_limit_and_no_slower_than_c
     assert prof.period() <= first.period() * (1.0 + 1e-12)
 
 
-def test_the_refinement_cap_is_a_logged_warning_not_silence(robot, caplog, monkeypatch):
+def test_the_refinement_cap_leaves_the_judgement_to_the_dense_check(robot, caplog, monkeypatch):
+    """With no refinement the dense check's re-plans still bring every limit within its true value:
+    the plan holds densely, and nothing is logged as a warning (a plan is within its limits or refused)."""
     jp = JointPath(robot.params, preset("hc"))
     limits = PathLimits((3.4907, 3.4907, 4.5379), qdd_max=(20.0, 20.0, 20.0))
-    with caplog.at_level("WARNING", logger="irb140.planning.topp.optimal"):
-        optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero")
-    assert not caplog.records  # the default refinements suffice
     monkeypatch.setattr(optimal, "REFINEMENTS", 0)
     with caplog.at_level("WARNING", logger="irb140.planning.topp.optimal"):
-        optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero", slope_passes=0)
-    assert caplog.records  # the first-order plan hit the cap (a slope pass that does is dropped instead)
-    assert all("after 0 refinements" in r.getMessage() and "stages" in r.getMessage() for r in caplog.records)
+        prof = optimal.solve(jp, (-3.14159, 3.14159), limits, start="zero", end="zero", slope_passes=0)
+    assert not caplog.records
+    dense = np.linspace(-3.14159, 3.14159, 40001)
+    assert max(constraint_ratios(jp, prof, limits, dense).values()) <= 1.0 + 1e-9
 
 
 # -- Tool-space limits -------------------------------------------------------------------------
