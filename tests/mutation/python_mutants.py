@@ -142,7 +142,7 @@ def main() -> int:
         short |= score < args.goal
         print(f"{module['path']}: {killed}/{counted} killed, score {score:.1%}")
         for r in survivors:
-            print(f"  survived (line {r['line']})  {survivor_key(r)!r}")
+            print(f"  survived (line {r['line']})  {survivor_key(r)}")
     return 1 if short else 0
 
 

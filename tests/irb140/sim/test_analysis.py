@@ -115,3 +115,59 @@ def test_as_planned_only_for_the_speed_excess_the_plan_asks_for():
     assert not as_planned(Status.LIMITS_EXCEEDED, None, 1.085)
     for status in set(Status) - {Status.COMPLETED, Status.LIMITS_EXCEEDED}:
         assert not as_planned(status, speed, 1.085), status
+
+
+def test_without_a_limit_flag_a_run_that_reached_its_end_completed():
+    assert run_status("", 0, True, False) is Status.COMPLETED
+
+
+def test_the_worst_excess_is_the_largest_ratio_not_the_largest_value_and_ties_keep_the_first():
+    time, qd, tau, qd_ref = trace()
+    qd[3, 0], qd[4, 2] = 2.4, 4.4  # joint 1 at 1.2 x its 2 rad/s, joint 3 at 1.1 x its 4 rad/s
+    assert limit_excess(time, qd, QD_MAX).joint == 1
+    qd[4, 1] = 3.6  # joint 2 at 1.2 x too: the first joint of a tie is kept
+    assert limit_excess(time, qd, QD_MAX).joint == 1
+    tau[10, 0], tau[11, 1] = 150.0, 720.0  # 1.5 x 100 on joint 1, 1.2 x 600 on joint 2
+    got = limit_excess(time, qd, QD_MAX, tau, (100.0, 600.0, 0.0), qd_ref)
+    assert (got.quantity, got.joint) == ("torque", 1)
+    tau[10, 0] = 120.0  # 1.2 x: a torque tying the speed's ratio does not replace it
+    assert limit_excess(time, qd, QD_MAX, tau, (100.0, 600.0, 0.0), qd_ref).quantity == "joint speed"
+
+
+def test_every_joints_torque_is_checked_and_a_joint_without_a_limit_is_skipped():
+    time, qd, tau, qd_ref = trace()
+    tau[10, 2] = 2.0  # joint 3 over a limit of 1 N m
+    assert limit_excess(time, qd, QD_MAX, tau, (0.0, 0.0, 1.0), qd_ref).joint == 3
+    tau[10, 1] = 400.0  # joint 2 past 300 N m, after joint 1 without a limit
+    assert limit_excess(time, qd, QD_MAX, tau, (0.0, 300.0, 0.0), qd_ref).joint == 2
+
+
+def test_a_torque_within_its_tolerance_is_no_excess():
+    time, qd, tau, qd_ref = trace()
+    tau[10] = [50.0, -LIMIT_TOLERANCE * 100.0, 99.0]  # below, at the tolerance exactly, below
+    assert limit_excess(time, qd, QD_MAX, tau, (100.0, 100.0, 100.0), qd_ref) is None
+
+
+@pytest.mark.parametrize(
+    "first, last, spike",
+    [(0, 1, 0), (48, 49, 49)],  # a reversal at either end of the recording, the spike beside it
+)
+def test_a_reversal_at_an_end_of_the_recording_excuses_its_lone_sample(first, last, spike):
+    time, qd, tau, qd_ref = trace()
+    qd_ref[last:, 0] = -1.0  # reverses between samples `first` and `last`
+    tau[spike, 0] = 200.0
+    assert limit_excess(time, qd, QD_MAX, tau, (100.0, 100.0, 100.0), qd_ref) is None
+
+
+@pytest.mark.parametrize(
+    "pair, values",
+    [((24, 25), (300.0, 200.0)), ((23, 24), (200.0, 300.0)), ((25, 26), (300.0, 200.0))],
+)
+def test_an_excess_of_two_samples_beside_a_reversal_counts_at_its_peak(pair, values):
+    # Joint 1's reference reverses between samples 24 and 25 (24 and 25 are "at" it): a pair is
+    # no lone sample, whichever of its samples is at the reversal, and its peak is reported.
+    time, qd, tau, qd_ref = trace()
+    qd_ref[25:, 0] = -1.0
+    tau[list(pair), 0] = values
+    got = limit_excess(time, qd, QD_MAX, tau, (100.0, 100.0, 100.0), qd_ref)
+    assert got.peak == 300.0 and got.time == time[pair[values.index(300.0)]]
