@@ -238,6 +238,14 @@ def test_rule_a_step_size_that_is_not_positive_is_an_error(unit, name, step):
 
 
 @pytest.mark.parametrize("name", UNITS)
+@pytest.mark.parametrize("start", [math.inf, -math.inf, math.nan])
+def test_rule_a_start_time_that_is_not_finite_is_an_error(unit, name, start):
+    u = unit(name)
+    assert u.status_of(u.fmu.setupExperiment, None, start) == 3
+    assert any("start time" in m and "not finite" in m for _, m in u.messages)
+
+
+@pytest.mark.parametrize("name", UNITS)
 def test_rule_a_communication_point_that_is_not_the_units_time_is_an_error(unit, name):
     u = ready(unit, name)
     assert u.status_of(u.fmu.doStep, 0.0, 0.004) == 0
