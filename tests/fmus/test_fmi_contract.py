@@ -263,6 +263,24 @@ def test_rule_a_fixed_parameter_cannot_be_set_after_initialisation(unit, name):
 
 
 @pytest.mark.parametrize("name", UNITS)
+def test_rule_a_variable_is_read_and_set_only_as_its_own_type(unit, name):
+    u = ready(unit, name)
+    real = next(v for v in u.md.modelVariables if v.causality == "output" and v.type == "Real")
+    assert u.status_of(u.fmu.getInteger, [real.valueReference]) == 3
+    assert u.status_of(u.fmu.getBoolean, [real.valueReference]) == 3
+    parameter = next(v for v in u.md.modelVariables if v.causality == "parameter" and v.type == "Real")
+    fresh = unit(name, instance=f"{name}-2")
+    assert fresh.status_of(fresh.fmu.setInteger, [parameter.valueReference], [1]) == 3
+    said = [m for _, m in u.messages + fresh.messages]
+    assert f"fmi2GetInteger: {real.name} (value reference {real.valueReference}) is a Real, not a Integer" in said
+    assert f"fmi2GetBoolean: {real.name} (value reference {real.valueReference}) is a Real, not a Boolean" in said
+    assert (
+        f"fmi2SetInteger: {parameter.name} (value reference {parameter.valueReference}) is a Real, not a Integer"
+        in said
+    )
+
+
+@pytest.mark.parametrize("name", UNITS)
 def test_rule_an_output_cannot_be_set(unit, name):
     u = unit(name)
     output = next(v for v in u.md.modelVariables if v.causality == "output" and v.type == "Real")
