@@ -281,6 +281,25 @@ def test_rule_a_variable_is_read_and_set_only_as_its_own_type(unit, name):
 
 
 @pytest.mark.parametrize("name", UNITS)
+@pytest.mark.parametrize("call", ["fmi2GetReal", "fmi2SetReal", "fmi2GetInteger", "fmi2SetInteger"])
+@pytest.mark.parametrize("null", ["references", "values", "both"])
+def test_rule_a_null_array_is_an_error_not_a_crash(unit, name, call, null):
+    """Called as a C host calls it (ctypes): a NULL value-reference or value array with a nonzero
+    count is refused, each alone and both together."""
+    import ctypes
+
+    from fmpy.fmi2 import fmi2Integer, fmi2Real, fmi2ValueReference
+
+    u = ready(unit, name)
+    kind = "Real" if "Real" in call else "Integer"
+    var = next(v for v in u.md.modelVariables if v.type == kind and v.causality in ("input", "output", "parameter"))
+    vr = None if null in ("references", "both") else (fmi2ValueReference * 1)(var.valueReference)
+    values = None if null in ("values", "both") else ((fmi2Real if kind == "Real" else fmi2Integer) * 1)()
+    assert u.status_of(getattr(u.fmu, call), u.fmu.component, vr, ctypes.c_size_t(1), values) == 3
+    assert any("a value-reference or value array is NULL" in m for _, m in u.messages)
+
+
+@pytest.mark.parametrize("name", UNITS)
 def test_rule_an_output_cannot_be_set(unit, name):
     u = unit(name)
     output = next(v for v in u.md.modelVariables if v.causality == "output" and v.type == "Real")
