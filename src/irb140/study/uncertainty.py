@@ -28,16 +28,17 @@ import numpy as np
 from irb140.errors import StudyError
 from irb140.model.parameters import COULOMB, VISCOUS
 
-#: Knob -> (default, lowest allowed, per joint/link?, unit).
-KNOBS: dict[str, tuple[object, float, bool, str]] = {
-    "payload": ((0.0, 6.0), 0.0, False, "kg"),
-    "mass_scale": ((0.9, 1.1), 1e-6, True, "1"),
-    "inertia_scale": ((0.9, 1.1), 1e-6, False, "1"),
-    "coulomb_scale": ((0.7, 1.3), 0.0, True, "1"),
-    "viscous_scale": ((0.7, 1.3), 0.0, True, "1"),
-    "noise_q": ((0.0, 1e-4), 0.0, False, "rad"),
-    "noise_qd": ((0.0, 1e-2), 0.0, False, "rad/s"),
-    "resolution": (2.0 * math.pi / 2**20, 0.0, False, "rad"),
+#: Knob -> (default, lowest allowed); the module's docstring gives each knob's unit and whether
+#: it is drawn per joint or link.
+KNOBS: dict[str, tuple[object, float]] = {
+    "payload": ((0.0, 6.0), 0.0),
+    "mass_scale": ((0.9, 1.1), 1e-6),
+    "inertia_scale": ((0.9, 1.1), 1e-6),
+    "coulomb_scale": ((0.7, 1.3), 0.0),
+    "viscous_scale": ((0.7, 1.3), 0.0),
+    "noise_q": ((0.0, 1e-4), 0.0),
+    "noise_qd": ((0.0, 1e-2), 0.0),
+    "resolution": (2.0 * math.pi / 2**20, 0.0),
 }
 DEFAULTS = {name: spec[0] for name, spec in KNOBS.items()}
 
@@ -100,7 +101,7 @@ def parse_uncertainty(table: dict | None, field: str = "uncertainty") -> Uncerta
         if key not in KNOBS:
             raise StudyError(f"{field}.{key} = {table[key]!r}: unknown knob (knobs: {', '.join(KNOBS)})")
     ranges = []
-    for name, (default, _, _, _) in KNOBS.items():
+    for name, (default, _) in KNOBS.items():
         value = table.get(name, list(default) if isinstance(default, tuple) else default)
         ranges.append((name, *_range(name, value, field)))
     return Uncertainty(tuple(ranges))

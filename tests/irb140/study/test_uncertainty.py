@@ -137,6 +137,16 @@ def test_a_sample_is_the_documented_stream_in_its_documented_order(table, seed, 
     assert got == reference_sample(table, seed, index) and s.index == index
 
 
+def test_an_uncertainty_and_its_samples_are_frozen():
+    import dataclasses
+
+    u = parse_uncertainty(None)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        u.ranges = ()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        draw(u, 1, 0).payload = 1.0
+
+
 def test_neighbouring_seeds_share_no_sample():
     u = parse_uncertainty(None)
     a, b = draw_all(u, 7, 50), draw_all(u, 8, 50)
