@@ -300,6 +300,60 @@ def test_rule_a_null_array_is_an_error_not_a_crash(unit, name, call, null):
 
 
 @pytest.mark.parametrize("name", UNITS)
+def test_rule_an_unknown_value_reference_is_an_error(unit, name):
+    u = ready(unit, name)
+    unknown = max(v.valueReference for v in u.md.modelVariables) + 1000
+    for call in (u.fmu.getReal, u.fmu.getInteger):
+        assert u.status_of(call, [unknown]) == 3
+    assert u.status_of(u.fmu.setReal, [unknown], [1.0]) == 3
+    assert all(m.endswith(f"no variable has the value reference {unknown}") for _, m in u.messages)
+
+
+def test_rule_an_exception_no_unit_expects_is_an_error_not_a_warning(fmu_dir, monkeypatch):
+    """A bug in a Python unit (an exception of no FMI kind, outside the units' own wrappers) is
+    fmi2Error with its type and message: the C layer's default, which a host must not take for a
+    warning and step on. The unit's module runs in this process, so the bug is placed in it."""
+    import sys
+
+    first = Unit(fmu_dir / "plant.fmu", "plant")  # loads the unit's modules into this process
+    support = sys.modules["irb140_unit_support"]  # the FMU's own copy, which its C layer calls
+
+    def bug(self):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(support.ContractUnit, "enter_initialization_mode", bug)
+    u = Unit(fmu_dir / "plant.fmu", "plant-2")  # its methods bound now: the bug among them
+    try:
+        u.fmu.setupExperiment(startTime=0.0)
+        assert u.status_of(u.fmu.enterInitializationMode) == 3
+        assert (3, "fmi2EnterInitializationMode: ZeroDivisionError: a bug") in u.messages
+    finally:
+        monkeypatch.undo()
+        u.close()
+        first.close()
+
+
+def test_rule_a_string_that_is_not_utf8_is_an_error(unit):
+    """The scenario String set to bytes that are no UTF-8: fmi2Error, when set or when the unit
+    initialises with it (never a unit that runs on a scenario it misread)."""
+    import ctypes
+
+    from fmpy.fmi2 import fmi2String, fmi2ValueReference
+
+    u = unit("trajectory")
+    var = u.var["scenario"]
+    vr = (fmi2ValueReference * 1)(var.valueReference)
+    bad = (fmi2String * 1)(b'name = "\xff\xfe"')
+    status = u.status_of(u.fmu.fmi2SetString, u.fmu.component, vr, ctypes.c_size_t(1), bad)
+    if status == 0:  # a unit may take the bytes: then initialisation refuses the scenario
+        u.set(**{f"q{i + 1}": Q_SL[i] for i in range(3)})
+        u.fmu.setupExperiment(startTime=0.0)
+        u.fmu.enterInitializationMode()
+        status = u.status_of(u.fmu.exitInitializationMode)
+    assert status == 3, u.messages
+
+
+@pytest.mark.parametrize("name", UNITS)
 def test_rule_an_output_cannot_be_set(unit, name):
     u = unit(name)
     output = next(v for v in u.md.modelVariables if v.causality == "output" and v.type == "Real")
