@@ -45,6 +45,18 @@ TORQUE_LIMITS = (300.0, 600.0, 150.0)
 MARGINS = (1.0, 0.9)
 CONTROLLERS = ("orbital", "pd")
 
+#: The loop-delay table (orbital controller): cases, masters, the sensor unit's delay (samples)
+#: and an unknown payload (kg).
+DELAY_CASES = ("thesis/hc-s", "thesis/vc-s", "thesis/sl-s", "optimal/hc-s")
+DELAY_MODES = ("gauss-seidel", "jacobi")
+DELAY_STEPS = (0, 1, 2, 3)
+DELAY_PAYLOADS = (0.0, 6.0)
+
+
+def delay_label(mode: str, steps: int, payload: float) -> str:
+    """The perturbation name of a loop-delay run."""
+    return f"{mode}, sensor delay {steps}" + (f", payload {payload:g} kg" if payload else "")
+
 
 def zero_start(case: str) -> bool:
     """The thesis's s and v columns start from rest (f and r start at the boundary velocity)."""
@@ -97,6 +109,25 @@ def study_cases(only: tuple[str, ...] | None = None) -> list[dict]:
                             "overrides": overrides,
                         }
                     )
+    names = set(_names(only))
+    for case in DELAY_CASES:
+        if case.split("/")[1] not in names:
+            continue
+        for mode in DELAY_MODES:
+            for payload in DELAY_PAYLOADS:
+                for steps in DELAY_STEPS:
+                    overrides = (("sensor", "delay_steps", str(steps)),) if steps else ()
+                    overrides += (("plant", "payload", f"{payload:g}"),) if payload else ()
+                    runs.append(
+                        {
+                            "case": case,
+                            "text": _shipped(*case.split("/")),
+                            "controller": "orbital",
+                            "perturbation": delay_label(mode, steps, payload),
+                            "overrides": overrides,
+                            "mode": mode,
+                        }
+                    )
     for name in _names(only):
         for margin in MARGINS:
             runs.append(
@@ -136,7 +167,12 @@ def run_study(
             ClosedLoopCase(
                 job["text"],
                 job["case"],
-                SimOptions(engine=engine, controller=job["controller"], overrides=job["overrides"]),
+                SimOptions(
+                    engine=engine,
+                    controller=job["controller"],
+                    overrides=job["overrides"],
+                    mode=job.get("mode", "gauss-seidel"),
+                ),
                 str(fmu_dir),
                 {key: job[key] for key in ("case", "controller", "perturbation")},
             ),
@@ -275,7 +311,32 @@ def tables(results: list[dict]) -> list:
                 row.append(text if r.get("status") == "completed" else f"**{r.get('status', '?')}** {text}")
             body.append(row)
         out.append(Table(f"{controller} controller: max deviation from the path (mm)", ["case"] + labels, body))
-    return out
+    return out + delay_tables(results)
+
+
+def delay_tables(results: list[dict]) -> list:
+    """The loop-delay table: per case and master, the deviation for each sensor delay, without
+    and with an unknown payload (a cell in bold where the run did not go as planned)."""
+    from irb140.cli.report import Table
+
+    by_label = {(r["case"], r["perturbation"]): r for r in results if r["controller"] == "orbital"}
+    body = []
+    for case in DELAY_CASES:
+        for mode in DELAY_MODES:
+            cells = [by_label.get((case, delay_label(mode, d, m))) for m in DELAY_PAYLOADS for d in DELAY_STEPS]
+            if not any(cells):
+                continue
+            row = [case, mode]
+            for r in cells:
+                text = _mm(None if r is None else r.get("max_task_error_m"))
+                planned = r is not None and r.get("as_planned", r.get("status") == "completed")
+                row.append(text if planned else f"**{'?' if r is None else r['status']}** {text}")
+            body.append(row)
+    if not body:
+        return []
+    steps = [f"d = {d}" for d in DELAY_STEPS]
+    header = ["case", "master", *steps, *(f"{s}, {m:g} kg payload" for m in DELAY_PAYLOADS[1:] for s in steps)]
+    return [Table("Loop delay: max deviation from the path (mm), sensor delay d samples", header, body)]
 
 
 #: Columns of ``robustness.csv``, one row per run.

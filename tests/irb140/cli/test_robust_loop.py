@@ -267,7 +267,12 @@ def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
         }
         for label, run in orbital.items():
             assert run["status"] == "completed", label
-            assert run["max_task_error_m"] <= 1e-3, label
+            if "sensor delay" not in label:
+                assert run["max_task_error_m"] <= 1e-3, label
+            elif "payload" not in label:  # a declared delay with the model right: the undelayed loop, later
+                assert run["max_task_error_m"] <= 0.1e-3, label
+            else:  # the unknown payload's start, held for the loop delay before the fit sees it
+                assert run["max_task_error_m"] <= 2e-3, label
         assert orbital["nominal"]["max_task_error_m"] <= 0.5e-3
         assert orbital["encoder + noise"]["peak_torque_Nm"] <= 1.6 * orbital["nominal"]["peak_torque_Nm"]
         assert case["pd"]["nominal"]["max_task_error_m"] > 10 * orbital["nominal"]["max_task_error_m"]
@@ -279,7 +284,13 @@ def test_the_robustness_study_on_one_case(capsys, fmu_dir, tmp_path):
                         assert all(t <= 1.05 * m for t, m in zip(run["peak_torque_by_joint_Nm"], TORQUE_LIMITS))
     worst = {(w["controller"], w["perturbation"]): w for w in out["worst"]}
     assert worst[("orbital", "nominal")]["not_completed"] == 0
-    assert (tmp_path / "robustness.csv").read_text().count("\n") == 2 * 2 * 7 + 2 + 1
+    delays = 2 * 2 * 4  # thesis/sl-s: two masters, four sensor delays, without and with the payload
+    assert set(cases["thesis/sl-s"]["orbital"]) >= {
+        "jacobi, sensor delay 3, payload 6 kg",
+        "gauss-seidel, sensor delay 0",
+    }
+    assert (tmp_path / "robustness.csv").read_text().count("\n") == 2 * 2 * 7 + 2 + delays + 1
+    assert "### Loop delay" in (tmp_path / "report.md").read_text()
     assert (tmp_path / "robustness.png").stat().st_size > 10_000
     report = (tmp_path / "report.md").read_text()
     assert "## Robustness" in report and "### The worst case per perturbation" in report
