@@ -191,3 +191,115 @@ def test_the_reference_the_loop_is_linearised_about_is_the_motion_in_time(case):
         q_b, qd_b, _ = reference_state(jp, prof, behind)
         assert np.allclose((q_a - q_b) / (2 * dt), qd, rtol=1e-5, atol=1e-6)
         assert np.allclose((qd_a - qd_b) / (2 * dt), qdd, rtol=2e-3, atol=1e-3 * (1 + np.abs(qdd).max()))
+
+
+# -- The laws on their reference motion, and what the linearisation is made of ----------------
+
+#: A moving reference: an arbitrary point of a motion (rad, rad/s, rad/s^2).
+MOVING = (np.array(Q_HC0), np.array([0.5, -0.3, 0.8]), np.array([1.0, 2.0, -1.5]))
+
+
+def test_the_orbital_law_on_its_reference_motion_is_the_models_inverse_dynamics(robot):
+    """Measured exactly on the reference, with the memory the reference motion leaves (the filter's
+    last estimate a sample back along it), the law's error is zero: its torque is the model's
+    inverse dynamics plus the friction compensation, whatever the delay."""
+    for timing, delay in (("gauss-seidel", 0), ("jacobi", 2)):
+        gains = feedback_design(DT, timing=timing, delay_steps=delay).gains
+        assert gains.position_filter < 1.0  # the filter in use: its memory matters
+        law = orbital_law(robot.params, gains, DT)
+        tau, _ = law.step(*MOVING[:2], law.memory_point(MOVING, DT), MOVING)
+        expected = robot.inverse_dynamics(*MOVING) + robot.friction(MOVING[1])
+        assert np.allclose(tau, expected, rtol=1e-9, atol=1e-6), (timing, delay)
+
+
+def test_the_pd_law_on_its_reference_is_gravity_and_off_it_the_pd_terms(robot):
+    from irb140.control.controllers import Gains
+    from irb140.control.stability import pd_law
+
+    gains = Gains(kp=(100.0, 200.0, 300.0), kd=(10.0, 20.0, 30.0))
+    law = pd_law(robot.params, gains)
+    tau, memory = law.step(*MOVING[:2], np.zeros(0), MOVING)
+    assert np.allclose(tau, robot.gravity(MOVING[0]), rtol=1e-12) and memory.shape == (0,)
+    e, ed = np.array([1e-3, -2e-3, 5e-4]), np.array([0.01, 0.0, -0.02])
+    tau, _ = law.step(MOVING[0] + e, MOVING[1] + ed, np.zeros(0), MOVING)
+    pd = -np.array(gains.kp) * e - np.array(gains.kd) * ed
+    assert np.allclose(tau, robot.gravity(MOVING[0] + e) + pd, rtol=1e-10)
+
+
+def test_the_diagonal_law_is_the_model_on_its_reference_less_its_gains_off_it(robot):
+    from irb140.control.controllers import Gains
+
+    gains = Gains(kp=(100.0, 200.0, 300.0), kd=(10.0, 20.0, 30.0))
+    law = diagonal_orbital_law(robot.params, gains)
+    q, qd, qdd = MOVING
+    tau, _ = law.step(q, qd, np.zeros(0), MOVING)
+    c = robot.coriolis_matrix(q, qd)
+    assert np.allclose(tau, robot.mass_matrix(q) @ qdd + c @ qd + robot.gravity(q), rtol=1e-10)
+    e, ed = np.array([1e-3, -2e-3, 5e-4]), np.array([0.01, 0.0, -0.02])
+    tau, _ = law.step(q + e, qd + ed, np.zeros(0), MOVING)
+    m, c, g = robot.mass_matrix(q + e), robot.coriolis_matrix(q + e, qd + ed), robot.gravity(q + e)
+    expected = m @ qdd + c @ qd + g - np.array(gains.kp) * e - np.array(gains.kd) * ed
+    assert np.allclose(tau, expected, rtol=1e-10)
+
+
+def test_a_memoryless_law_gives_the_plants_own_six_states(robot):
+    from irb140.control.controllers import Gains
+    from irb140.control.stability import pd_law
+
+    gains = Gains(kp=(100.0, 200.0, 300.0), kd=(10.0, 20.0, 30.0))
+    for law in (pd_law(robot.params, gains), diagonal_orbital_law(robot.params, gains)):
+        assert closed_loop_matrix(robot.params, law, *MOVING, DT).shape == (6, 6)
+        assert closed_loop_matrix(robot.params, law, *MOVING, DT, "jacobi").shape == (9, 9)  # + the torque in flight
+
+
+def test_a_loop_law_is_frozen(robot):
+    import dataclasses
+
+    law = orbital_law(robot.params, feedback_design(DT).gains, DT)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        law.memory_size = 0
+
+
+def test_along_a_plan_61_points_per_segment_with_no_delay_by_default(robot):
+    planned = plan(load_scenario(SCENARIOS / "sl-s.toml"))
+    law = orbital_law(robot.params, feedback_design(DT).gains, DT)
+    report = along_plan(planned, law, DT)
+    assert len(report.radii) == 61 * len(planned.segments)
+    assert report.radii == along_plan(planned, law, DT, delay=0, samples=61).radii
+
+
+def test_the_sampled_plant_is_the_flow_of_the_arm_under_the_torque_that_keeps_the_motion(robot):
+    """A and B against the flow of the nonlinear arm (solve_ivp, tight tolerances) from perturbed
+    states, under the torque that gives the reference motion (the inverse dynamics with viscous
+    friction): the ZOH sample of the linearisation about that motion, to the motion's own
+    curvature over one step."""
+    from scipy.integrate import solve_ivp
+
+    from irb140.control.stability import sampled_plant
+
+    q, qd, qdd = MOVING
+    a, b = sampled_plant(robot.params, q, qd, qdd, DT)
+    beta = np.array(robot.params.viscous)
+    tau = robot.inverse_dynamics(q, qd, qdd) + beta * qd
+
+    def flow(x0, torque):
+        def f(_t, x):
+            return np.concatenate(
+                [
+                    x[3:],
+                    np.linalg.solve(
+                        robot.mass_matrix(x[:3]),
+                        torque - robot.inverse_dynamics(x[:3], x[3:], np.zeros(3)) - beta * x[3:],
+                    ),
+                ]
+            )
+
+        return solve_ivp(f, (0.0, DT), x0, rtol=1e-12, atol=1e-14, method="DOP853").y[:, -1]
+
+    x0, h = np.concatenate([q, qd]), 1e-5
+    a_fd = np.array([(flow(x0 + h * e, tau) - flow(x0 - h * e, tau)) / (2 * h) for e in np.eye(6)]).T
+    b_fd = np.array([(flow(x0, tau + h * e) - flow(x0, tau - h * e)) / (2 * h) for e in np.eye(3)]).T
+    # About 2e-4 is the motion's own curvature over the step (the linearisation is about its start);
+    # a torque wrong by the viscous friction's 2 beta qd errs by 2e-2.
+    assert np.abs(a - a_fd).max() < 1e-3
+    assert np.allclose(b, b_fd, rtol=0, atol=2e-3 * np.abs(b_fd).max())
