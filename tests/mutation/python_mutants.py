@@ -44,18 +44,23 @@ def cosmic_ray_config(module: dict) -> str:
     )
 
 
-def keep_only(db: pathlib.Path, operators: list[str], functions: list[str] | None) -> None:
+def keep_only(db: pathlib.Path, operators: list[str], functions: list[str] | None, every: int = 1) -> None:
     """Drop the session's mutants but those of ``operators`` (regular expressions matched against
-    cosmic-ray's operator names) inside ``functions`` (its definition names; None: anywhere)."""
+    cosmic-ray's operator names) inside ``functions`` (its definition names; None: anywhere), and
+    of those every ``every``-th in the order of their place in the file (a deterministic sample)."""
     patterns = [re.compile(p) for p in operators]
     with sqlite3.connect(db) as con:
-        drop = [
+        rows = con.execute(
+            "SELECT job_id, operator_name, definition_name FROM mutation_specs "
+            "ORDER BY start_pos_row, start_pos_col, operator_name, occurrence"
+        ).fetchall()
+        wanted = [
             job
-            for job, operator, function in con.execute(
-                "SELECT job_id, operator_name, definition_name FROM mutation_specs"
-            )
-            if not any(p.search(operator) for p in patterns) or (functions is not None and function not in functions)
+            for job, operator, function in rows
+            if any(p.search(operator) for p in patterns) and (functions is None or function in functions)
         ]
+        kept = set(wanted[::every])
+        drop = [job for job, _, _ in rows if job not in kept]
         con.executemany("DELETE FROM mutation_specs WHERE job_id = ?", [(j,) for j in drop])
         con.executemany("DELETE FROM work_items WHERE job_id = ?", [(j,) for j in drop])
 
@@ -103,7 +108,7 @@ def run_module(
         config.write_text(cosmic_ray_config(module), encoding="utf-8")
         db.unlink(missing_ok=True)
         subprocess.run(["cosmic-ray", "init", str(config), str(db)], cwd=ROOT, check=True)
-        keep_only(db, operators, module.get("functions"))
+        keep_only(db, operators, module.get("functions"), int(module.get("sample_every", 1)))
         subprocess.run(["cosmic-ray", "exec", str(config), str(db)], cwd=ROOT, check=True)
     equivalent = set(module.get("equivalent", {}))
     killed = counted = 0
