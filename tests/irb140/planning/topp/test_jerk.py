@@ -307,5 +307,77 @@ def test_a_limit_left_above_its_value_between_samples_is_an_error_never_a_warnin
     jp = JointPath(RobotParameters(), preset("hc"))
     limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(500.0,) * 3, taud_max=(1500.0, 1500.0, 500.0))
     monkeypatch.setattr(jerk, "REFINEMENTS", 0)
-    with pytest.raises(ProfileError, match=r"exceeds its true value by .* between the samples.*plan on more intervals"):
+    with pytest.raises(
+        ProfileError, match=r"exceeds its true value by .* between the samples.*plan on more intervals"
+    ) as err:
         jerk.solve(jp, preset("hc").s_range, limits)
+    import re
+
+    excess = float(re.search(r"by ([0-9.e+-]+) of it", str(err.value)).group(1))
+    assert 0.0 < excess < 0.1  # the excess over the limit, a fraction of it (not the ratio)
+
+
+# -- The planner's parts against their definitions ---------------------------------------------
+
+
+@pytest.mark.parametrize("intervals", [25, 100])
+def test_the_grid_is_graded_geometrically_from_a_rest_end_as_documented(intervals):
+    """From a rest end: the first interval GRADING_SMALLEST of the equal interval D, each next one
+    r = 1 + GRADING_SCALE / sqrt(N) times the last until the spacing reaches D; beyond, the equal
+    grid's points. A moving end keeps the equal grid; a range graded at both ends is symmetric."""
+    s_range = (-2.0, 3.0)
+    equal = np.linspace(*s_range, intervals + 1)
+    span = equal[1] - equal[0]
+    assert np.array_equal(jerk._graded_grid(s_range, intervals, (False, False)), equal)
+    grid = jerk._graded_grid(s_range, intervals, (True, False))
+    d = np.diff(grid)
+    r = 1.0 + jerk.GRADING_SCALE / math.sqrt(intervals)
+    assert grid[0] == s_range[0] and grid[-1] == s_range[1]
+    assert d[0] == pytest.approx(span * jerk.GRADING_SMALLEST, rel=1e-9)
+    graded = np.flatnonzero(np.isclose(d[1:] / d[:-1], r, rtol=1e-9, atol=0.0))
+    # gridpoints at D s r^k from the end: after the first interval (D s) one geometric run
+    assert d[1] == pytest.approx(span * jerk.GRADING_SMALLEST * (r - 1.0), rel=1e-9)
+    assert len(graded) >= 10 and np.array_equal(graded, 1 + np.arange(len(graded)))
+    reach = span / (1.0 - 1.0 / r)
+    assert np.all(d < span * (1 + 1e-9))  # the spacing never exceeds D
+    tail = equal[equal - s_range[0] >= reach - 0.5 * span]
+    assert np.all(np.isin(tail, grid)) and np.allclose(np.diff(grid[grid >= tail[0]]), span)
+    both = jerk._graded_grid((-2.5, 2.5), intervals, (True, True))
+    assert np.allclose(both, -both[::-1], atol=1e-12)
+    mirrored = jerk._graded_grid((-2.5, 2.5), intervals, (False, True))
+    assert np.allclose(mirrored, -jerk._graded_grid((-2.5, 2.5), intervals, (True, False))[::-1], atol=1e-12)
+
+
+def test_a_short_range_is_graded_over_at_most_half_of_it():
+    grid = jerk._graded_grid((0.0, 1.0), 4, (True, False))
+    assert np.all(np.diff(grid) > 0.0) and grid[0] == 0.0 and grid[-1] == 1.0
+    graded = grid[(grid > 0.0) & ~np.isin(grid, np.linspace(0.0, 1.0, 5))]
+    assert graded.max() < 0.5
+
+
+def test_the_time_weights_are_the_normalised_gradient_of_the_traversal_time():
+    """-d/dx of sum 2 D_i / (sqrt(x_i) + sqrt(x_i+1)), by central differences, scaled to a largest of 1."""
+    rng = np.random.default_rng(3)
+    grid = np.cumsum(rng.uniform(0.05, 0.2, 12))
+    x = rng.uniform(0.5, 4.0, 12)
+
+    def traversal(x):
+        return float(np.sum(2.0 * np.diff(grid) / (np.sqrt(x[:-1]) + np.sqrt(x[1:]))))
+
+    h = 1e-6
+    grad = np.array([-(traversal(x + h * e) - traversal(x - h * e)) / (2 * h) for e in np.eye(len(x))])
+    assert np.allclose(jerk._time_weights(grid, x), grad / grad.max(), rtol=1e-6)
+
+
+def test_the_peak_of_each_interval_is_the_vertex_of_a_smooth_maximum_else_the_largest_sample():
+    theta = np.append(np.arange(16) / 16, 1.0)  # the check's points: 16 spacings, both ends
+    cols = len(theta)
+    vertex = 0.53  # between two points
+    smooth = 0.9 - 1e-5 * (theta - vertex) ** 2  # a flat parabola: its three-point fit is exact
+    kink = 0.9 - 0.5 * np.abs(theta - vertex)  # a corner: no vertex to fit
+    rising = 0.5 + 0.3 * theta  # largest at the interval's end
+    best, at = jerk._peaks(np.stack([smooth, kink, rising]))
+    assert best[0] == pytest.approx(0.9, abs=1e-13) and at[0] == pytest.approx(vertex, abs=1e-9)
+    k = int(np.argmax(kink))
+    assert best[1] == kink[k] and at[1] == pytest.approx(k / (cols - 1))
+    assert best[2] == rising[-1] and at[2] == 1.0
