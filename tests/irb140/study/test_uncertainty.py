@@ -167,6 +167,11 @@ def test_the_edges_of_the_allowed_values_are_accepted(table):
     [
         ({"mass_scale": 0.5e-6}, "mass_scale = 5e-07: must be at least 1e-06"),
         ({"viscous_scale": [-0.1, 1.0]}, "viscous_scale = [-0.1, 1.0]: must be at least 0"),
+        ({"inertia_scale": 0.0}, "inertia_scale = 0.0: must be at least 1e-06"),
+        ({"coulomb_scale": [-0.5, 1.0]}, "coulomb_scale = [-0.5, 1.0]: must be at least 0"),
+        ({"noise_q": -1e-6}, "noise_q = -1e-06: must be at least 0"),
+        ({"noise_qd": [-0.5, 0.0]}, "noise_qd = [-0.5, 0.0]: must be at least 0"),
+        ({"resolution": -0.5}, "resolution = -0.5: must be at least 0"),
         ({"payload": True}, "payload = True: expected a number or a range"),
         ({"payload": [True, 2.0]}, "a range is two numbers"),
         ({"payload": [1.0, "2"]}, "a range is two numbers"),
