@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from irb140.errors import InfeasibleError, ScenarioError
+from irb140.errors import InfeasibleError, ProfileError, ScenarioError
 from irb140.model.parameters import QD_MAX, RobotParameters
 from irb140.path.joint_path import JointPath
 from irb140.path.paths import CircleArc, preset
@@ -381,3 +381,42 @@ def test_the_peak_of_each_interval_is_the_vertex_of_a_smooth_maximum_else_the_la
     k = int(np.argmax(kink))
     assert best[1] == kink[k] and at[1] == pytest.approx(k / (cols - 1))
     assert best[2] == rising[-1] and at[2] == 1.0
+
+
+def test_the_largest_feasible_end_it_names_is_feasible_and_a_little_more_is_not():
+    """From a moving start the refusal's number is the edge of what the planner can do: just below
+    it plans, a little above it is refused (each a plan of its own, not the bisection's)."""
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(30.0,) * 3)
+    path = JointPath(RobotParameters(), preset("sl"))
+    with pytest.raises(InfeasibleError, match=r"end velocity 1\.5 is infeasible") as refused:
+        jerk.solve(path, preset("sl").s_range, limits, start=0.3, end=1.5, intervals=40)
+    largest = float(str(refused.value).rsplit(" ", 1)[-1])
+    assert 0.3 < largest < 1.5
+    below = jerk.solve(path, preset("sl").s_range, limits, start=0.3, end=largest * (1 - 1e-3), intervals=40)
+    assert below(below.s_end) == pytest.approx(largest * (1 - 1e-3), rel=1e-9)
+    with pytest.raises(InfeasibleError):
+        jerk.solve(path, preset("sl").s_range, limits, start=0.3, end=largest * 1.02, intervals=40)
+
+
+def test_the_shape_of_an_interval_follows_the_ratio_of_its_ends_velocities():
+    """kappa = (sd_i+1 - sd_i) / (sd_i + sd_i+1), zero at a rest end and where both ends rest,
+    within +-SHAPE_MAX."""
+    grid = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
+    sd = np.array([0.0, 0.0, 1.0, 3.0, 3.0, 0.01])
+
+    def profile(s):
+        return np.interp(s, grid, sd)
+
+    kappa = jerk._shape(profile, grid, (False, False))
+    expected = np.clip([0.0, 1.0, 0.5, 0.0, (0.01 - 3.0) / 3.01], -jerk.SHAPE_MAX, jerk.SHAPE_MAX)
+    assert np.allclose(kappa, expected, rtol=1e-12, atol=0.0)
+    rest = jerk._shape(profile, grid, (True, True))
+    assert rest[0] == 0.0 and rest[-1] == 0.0 and np.array_equal(rest[1:-1], kappa[1:-1])
+
+
+def test_a_grid_too_coarse_is_refused():
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(500.0,) * 3)
+    path = JointPath(RobotParameters(), preset("sl"))
+    for intervals, subdivisions in ((3, 2), (10, 0)):
+        with pytest.raises(ProfileError, match="too coarse"):
+            jerk.solve(path, preset("sl").s_range, limits, intervals=intervals, subdivisions=subdivisions)
