@@ -265,11 +265,11 @@ def test_every_option_of_every_command_has_help_text():
     assert not missing, missing
 
 
-def test_strict_exits_1_when_an_optimal_profile_exceeds_a_limit_between_its_gridpoints(monkeypatch, tmp_path):
+def test_an_optimal_profile_that_would_exceed_a_limit_between_its_gridpoints_is_refused(monkeypatch, tmp_path):
     # Without the between-sample refinement the first-order plan exceeds the acceleration limit on
     # the circle between sub-samples (tests/irb140/planning/topp; the slope passes and the dense
-    # check's re-plans, which would keep the limits, are switched off too): plan reports it and
-    # --strict fails.
+    # check's re-plans, which would keep the limits, are switched off too): plan refuses it in one
+    # line naming the field, the excess and the remedy (a plan never breaks a limit).
     import irb140.planning.plans as plans
     from irb140.planning.topp import optimal
 
@@ -280,14 +280,11 @@ def test_strict_exits_1_when_an_optimal_profile_exceeds_a_limit_between_its_grid
     scenario = tmp_path / "hc.toml"  # a text no other test plans, so nothing is cached
     scenario.write_text((THESIS.parent / "optimal" / "hc-s.toml").read_text() + "\n# refinement off\n")
     proc = run("plan", str(scenario), "--strict", "--json")
-    assert proc.returncode == 1, proc.stderr
-    seg = json.loads(proc.stdout)["segments"][0]
-    assert seg["worst_limit_ratio"] > 1.0 and seg["feasible"] is False
-    assert (
-        proc.stderr.strip()
-        .splitlines()[-1]
-        .startswith("irb140 plan: --strict: segment 0's optimal profile exceeds a limit by")
-    )
+    assert proc.returncode == 2, proc.stderr
+    assert json.loads(proc.stdout)["status"] == "error"
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith("irb140 plan: error: segments[0].profile = ")
+    assert "above its true value between the sub-samples" in line and line.endswith("plan on more intervals")
 
 
 def test_a_reader_closing_the_pipe_stops_the_command_quietly():
