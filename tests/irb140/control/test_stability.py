@@ -252,12 +252,15 @@ def test_a_memoryless_law_gives_the_plants_own_six_states(robot):
         assert closed_loop_matrix(robot.params, law, *MOVING, DT, "jacobi").shape == (9, 9)  # + the torque in flight
 
 
-def test_a_loop_law_is_frozen(robot):
+def test_a_loop_law_and_a_report_are_frozen(robot):
     import dataclasses
 
     law = orbital_law(robot.params, feedback_design(DT).gains, DT)
     with pytest.raises(dataclasses.FrozenInstanceError):
         law.memory_size = 0
+    report = along_plan(plan(load_scenario(SCENARIOS / "sl-s.toml")), law, DT, samples=3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        report.radii = ()
 
 
 def test_along_a_plan_61_points_per_segment_with_no_delay_by_default(robot):

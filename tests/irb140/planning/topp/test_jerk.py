@@ -47,15 +47,16 @@ def test_the_arc_moves_joint_1_alone(arc):
     assert np.allclose(ddq, 0.0, atol=1e-12) and np.allclose(dddq, 0.0, atol=1e-12)
 
 
-@pytest.mark.parametrize("j_max", [200.0, 1000.0])
-def test_the_seven_phase_closed_form_where_phi_is_linear(arc, j_max):
+@pytest.mark.parametrize("j_max, gives_away", [(200.0, 2.5e-4), (1000.0, 1.5e-4)])
+def test_the_seven_phase_closed_form_where_phi_is_linear(arc, j_max, gives_away):
     v, a = QD_MAX[0], 20.0
     exact = seven_phase_time(5.0, v, a, j_max)
     limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
     prof = jerk.solve(arc, ARC.s_range, limits)
     # Never faster than the optimum; the discretisation (and the 1e-4 planning margin) gives away
-    # under 5e-4 on the default grid (3.7e-3 with sdd linear in s on every interval, issue 29).
-    assert exact * (1.0 - 1e-6) <= prof.period() <= exact * 1.0005
+    # 1.6e-4 and 0.8e-4 on the default grid: 3.4e-4 and 2.0e-4 without the split at the switches,
+    # 3.7e-3 with sdd linear in s on every interval.
+    assert exact * (1.0 - 1e-6) <= prof.period() <= exact * (1.0 + gives_away)
     s = np.linspace(-2.5, 2.5, 50001)
     ratios = joint_ratios(arc, prof, limits, s)
     assert max(float(v.max()) for v in ratios.values()) <= 1.0
