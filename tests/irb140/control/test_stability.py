@@ -306,3 +306,15 @@ def test_the_sampled_plant_is_the_flow_of_the_arm_under_the_torque_that_keeps_th
     # a torque wrong by the viscous friction's 2 beta qd errs by 2e-2.
     assert np.abs(a - a_fd).max() < 1e-3
     assert np.allclose(b, b_fd, rtol=0, atol=2e-3 * np.abs(b_fd).max())
+
+
+def test_the_loop_is_linearised_about_the_references_own_acceleration(robot):
+    """Under Jacobi the plant's block of the loop matrix is the sampled plant itself, held by the
+    torque of the reference motion (q*, qd*, qdd*)."""
+    from irb140.control.controllers import Gains
+    from irb140.control.stability import pd_law, sampled_plant
+
+    law = pd_law(robot.params, Gains(kp=(100.0, 200.0, 300.0), kd=(10.0, 20.0, 30.0)))
+    mat = closed_loop_matrix(robot.params, law, *MOVING, DT, "jacobi")
+    a, b = sampled_plant(robot.params, *MOVING, DT)
+    assert np.allclose(mat[:6, :6], a, rtol=0, atol=1e-12) and np.allclose(mat[:6, 6:], b, rtol=0, atol=1e-15)

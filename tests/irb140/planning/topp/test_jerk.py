@@ -387,12 +387,13 @@ def test_the_peak_of_each_interval_is_the_vertex_of_a_smooth_maximum_else_the_la
 def test_the_largest_feasible_end_it_names_is_feasible_and_a_little_more_is_not():
     """From a moving start the refusal's number is the edge of what the planner can do: just below
     it plans, a little above it is refused (each a plan of its own, not the bisection's)."""
-    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(30.0,) * 3)
+    limits = PathLimits(QD_MAX, qdd_max=(20.0,) * 3, qddd_max=(5.0,) * 3)
     path = JointPath(RobotParameters(), preset("sl"))
-    with pytest.raises(InfeasibleError, match=r"end velocity 1\.5 is infeasible") as refused:
-        jerk.solve(path, preset("sl").s_range, limits, start=0.3, end=1.5, intervals=40)
+    # 1.2 is within the jerk-free planner's reach from 0.3 (1.25) but not under this jerk limit.
+    with pytest.raises(InfeasibleError, match=r"end velocity 1\.2 is infeasible under the jerk") as refused:
+        jerk.solve(path, preset("sl").s_range, limits, start=0.3, end=1.2, intervals=40)
     largest = float(str(refused.value).rsplit(" ", 1)[-1])
-    assert 0.3 < largest < 1.5
+    assert 0.3 < largest < 1.2
     below = jerk.solve(path, preset("sl").s_range, limits, start=0.3, end=largest * (1 - 1e-3), intervals=40)
     assert below(below.s_end) == pytest.approx(largest * (1 - 1e-3), rel=1e-9)
     with pytest.raises(InfeasibleError):
