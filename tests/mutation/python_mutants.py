@@ -69,7 +69,7 @@ def results(db: pathlib.Path) -> list[dict]:
     """Every mutant of the session: where, which operator, what it changed, how it ended."""
     with sqlite3.connect(db) as con:
         rows = con.execute(
-            "SELECT s.definition_name, s.start_pos_row, s.operator_name, s.occurrence, r.test_outcome, r.diff "
+            "SELECT s.definition_name, s.start_pos_row, s.operator_name, r.test_outcome, r.diff "
             "FROM mutation_specs s JOIN work_results r ON r.job_id = s.job_id ORDER BY s.start_pos_row"
         ).fetchall()
     return [
@@ -77,11 +77,10 @@ def results(db: pathlib.Path) -> list[dict]:
             "function": f,
             "line": line,
             "operator": op.removeprefix("core/"),
-            "occurrence": occ,
             "outcome": (out or "").lower(),
             "diff": d,
         }
-        for f, line, op, occ, out, d in rows
+        for f, line, op, out, d in rows
     ]
 
 

@@ -20,6 +20,7 @@ from irb140.cli.report import Section
 from irb140.cli.reproduce_parts import Run
 from irb140.model.parameters import COULOMB
 from irb140.reference import CASES, PATHS
+from irb140.study.cases import went_as_planned
 
 #: Encoder quantisation of the study: 2 pi / 2^20 rad (a 20-bit encoder on the joint).
 ENCODER_RESOLUTION = 2.0 * math.pi / 2**20
@@ -113,6 +114,7 @@ def study_cases(only: tuple[str, ...] | None = None) -> list[dict]:
     for case in DELAY_CASES:
         if case.split("/")[1] not in names:
             continue
+        text = _shipped(*case.split("/"))
         for mode in DELAY_MODES:
             for payload in DELAY_PAYLOADS:
                 for steps in DELAY_STEPS:
@@ -121,7 +123,7 @@ def study_cases(only: tuple[str, ...] | None = None) -> list[dict]:
                     runs.append(
                         {
                             "case": case,
-                            "text": _shipped(*case.split("/")),
+                            "text": text,
                             "controller": "orbital",
                             "perturbation": delay_label(mode, steps, payload),
                             "overrides": overrides,
@@ -226,7 +228,7 @@ def worst_cases(results: list[dict]) -> list[dict]:
             runs = [r for r in results if r["controller"] == controller and r["perturbation"] == label]
             if not runs:
                 continue
-            failed = [r for r in runs if not r.get("as_planned", r["status"] == "completed")]
+            failed = [r for r in runs if not went_as_planned(r)]
             zero = [r.get("max_task_error_m", math.nan) for r in runs if zero_start(r["case"])]
             rise, period_change, torque_ratio = [], [], []
             for r in runs:
@@ -329,7 +331,7 @@ def delay_tables(results: list[dict]) -> list:
             row = [case, mode]
             for r in cells:
                 text = _mm(None if r is None else r.get("max_task_error_m"))
-                planned = r is not None and r.get("as_planned", r.get("status") == "completed")
+                planned = r is not None and went_as_planned(r)
                 row.append(text if planned else f"**{'?' if r is None else r['status']}** {text}")
             body.append(row)
     if not body:

@@ -255,8 +255,9 @@ class _Chain:
     def refined(self, start_value, base, strict=False, resume=None, exact=False):
         """x at the gridpoints, refined until the limits hold between sub-samples, with the rows
         imposed last and their passes; with ``strict``, x is None when the refinement cap leaves an
-        excess (without, the last x: :meth:`held`'s dense check judges it). ``resume``: ``(imposed, passes, changed)`` to go on from
-        tighter rows than ``base`` whose passes differ from ``passes`` only at the stages ``changed``."""
+        excess (without, the last x: :meth:`held`'s dense check judges it). ``resume``:
+        ``(imposed, passes, changed)`` to go on from tighter rows than ``base`` whose passes differ
+        from ``passes`` only at the stages ``changed``."""
         imposed, passes, changed = (base, None, None) if resume is None else resume
         cap = 2 * REFINEMENTS if strict else REFINEMENTS
         for solves in range(cap + 1):
