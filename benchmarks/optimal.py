@@ -14,7 +14,7 @@ constraints, plus ``compute_parameterization``; ours: ``solve``), best of ``--re
 toppra (``pip install -e ".[bench]"``) is optional: without it only our numbers are printed.
 The torque comparison is rigid-body (no friction), since toppra has no viscous friction.
 
-    python benchmarks/optimal.py [--intervals N] [--repeat K]
+    python benchmarks/optimal.py [--intervals N] [--repeat K] [--docs docs/generated]
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import math
 import time
 
 import numpy as np
+from doctables import TIMED, docs_argument, table, write
 from scipy.integrate import quad
 
 from irb140 import IRB140
@@ -51,9 +52,15 @@ PATHS = {
 MIN_SPAN = 0.3
 
 
+#: The command that writes this benchmark's page of the docs.
+COMMAND = "python benchmarks/optimal.py --docs docs/generated"
+
+
 def best_time(run, repeat: int):
     """(result, best wall time in s) of ``run()`` over ``repeat`` calls, and more while the calls
-    span less than :data:`MIN_SPAN` seconds (at most 200)."""
+    span less than :data:`MIN_SPAN` seconds (at most 200); ``repeat=0``: one call, timed 0."""
+    if repeat <= 0:  # untimed: one call
+        return run(), 0.0
     best, out = math.inf, None
     start = time.perf_counter()
     calls = 0
@@ -145,89 +152,183 @@ def worst(jp, prof: OptimalProfile, limits: PathLimits, factor: int = 10, offset
     return max(constraint_ratios(jp, prof, limits, fine).values())
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--intervals", type=int, default=DEFAULT_INTERVALS)
-    parser.add_argument("--repeat", type=int, default=7, help="timing runs, the best is kept")
-    args = parser.parse_args()
-    robot = IRB140()
+def _toppra():
+    """toppra's module, or None when it is not installed."""
     try:
         import toppra
-
-        toppra.setup_logging("WARNING") if hasattr(toppra, "setup_logging") else None
-        have_toppra = True
     except ImportError:
-        have_toppra = False
-        print("toppra not installed: printing our numbers only")
+        return None
+    toppra.setup_logging("WARNING") if hasattr(toppra, "setup_logging") else None
+    return toppra
 
-    print(f"velocity limits only, boundary ends ({args.intervals} intervals): our period / lower bound (goal <= 1.005)")
-    print(f"  {'path':14s} {'T (s)':>8s} {'bound':>8s} {'ratio':>8s} {'worst 10x':>10s} {'worst 100x':>10s} {'ms':>6s}")
+
+def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
+    """The benchmark's tables and findings as Markdown sections (``repeat=0``: one untimed call each)."""
+    robot = IRB140()
+    tp = _toppra()
+    out = []
+
+    rows = []
     for name, (path, rng) in PATHS.items():
         rng = rng or path.s_range
         jp = JointPath(robot.params, path)
         prof, t_ours = best_time(
-            lambda: solve(jp, rng, PathLimits(QD), "boundary", "boundary", intervals=args.intervals), args.repeat
+            lambda: solve(jp, rng, PathLimits(QD), "boundary", "boundary", intervals=intervals), repeat
         )
         lower = quad(lambda s: 1.0 / bound_curve(jp, [s], QD).sd_max[0], *rng, limit=400, epsrel=1e-10)[0]
-        print(
-            f"  {name:14s} {prof.period():8.5f} {lower:8.5f} {prof.period() / lower:8.5f} "
-            f"{worst(jp, prof, PathLimits(QD)):10.7f} {worst(jp, prof, PathLimits(QD), 100, 0.37):10.7f} "
-            f"{t_ours * 1000:6.1f}"
+        rows.append(
+            [
+                name,
+                f"{prof.period():.5f}",
+                f"{lower:.5f}",
+                f"{prof.period() / lower:.5f}",
+                f"{worst(jp, prof, PathLimits(QD)):.7f}",
+                f"{worst(jp, prof, PathLimits(QD), 100, 0.37):.7f}",
+                f"{t_ours * 1000:.1f}",
+            ]
         )
+    out.append(
+        f"### Velocity limits only, boundary ends ({intervals} intervals)\n\n"
+        + table(
+            [
+                "path",
+                "T (s)",
+                "∫ds/ṡ_max (s)",
+                "ratio",
+                "worst ratio, 10× grid",
+                "worst ratio, 100× grid",
+                f"ours (ms){TIMED}",
+            ],
+            rows,
+        )
+    )
 
-    print(
-        "zero ends: our period / toppra's at 2000 gridpoints (goal <= 1.005); worst ratios (goal <= 1 + 1e-6 "
-        "for ours); compute time / toppra's at its default grid (goal <= 1)"
-    )
-    print(
-        f"  {'case':14s} {'ours T':>8s} {'toppra T':>8s} {'T ratio':>8s} {'ours 10x':>10s} {'ours 100x':>10s} "
-        f"{'tp 2000':>8s} {'tp dflt':>8s} {'ours ms':>8s} {'tp ms':>6s} {'t ratio':>8s}"
-    )
-    cases = [(f"qdd {a:g}", PathLimits(QD, qdd_max=(a, a, a))) for a in (20.0, 40.0, 80.0)]
-    cases.append(("torque", PathLimits(QD, tau_max=TAU, friction=False)))
+    cases = [(f"q̈ ≤ {a:g}", PathLimits(QD, qdd_max=(a, a, a))) for a in (20.0, 40.0, 80.0)]
+    cases.append(("τ ≤ (300, 600, 150) N m", PathLimits(QD, tau_max=TAU, friction=False)))
+    rows, ratios, ours_worst, tp_torque, speed = [], [], [], [], []
     for name in ("hc", "vc", "sl"):
         path, rng = PATHS[name]
         jp = JointPath(robot.params, path)
         for label, limits in cases:
-            ours, t_ours = best_time(
-                lambda: solve(jp, rng, limits, "zero", "zero", intervals=args.intervals), args.repeat
-            )
-            line = f"  {name + ' ' + label:14s} {ours.period():8.5f} "
+            ours, t_ours = best_time(lambda: solve(jp, rng, limits, "zero", "zero", intervals=intervals), repeat)
             w10, w100 = worst(jp, ours, limits), worst(jp, ours, limits, 100, 0.37)
-            if have_toppra:
-                fine = toppra_run(jp, rng, limits, 2000)
-                default, t_default = best_time(lambda: toppra_run(jp, rng, limits, None), args.repeat)
-                line += (
-                    f"{fine.period():8.5f} {ours.period() / fine.period():8.5f} {w10:10.7f} {w100:10.7f} "
-                    f"{worst(jp, fine, limits):8.5f} {worst(jp, default, limits):8.5f} "
-                    f"{t_ours * 1000:8.2f} {t_default * 1000:6.2f} {t_ours / t_default:8.2f}"
-                )
-            else:
-                line += f"{'':8s} {'':8s} {w10:10.7f} {w100:10.7f} {'':8s} {'':8s} {t_ours * 1000:8.2f}"
-            print(line)
-
-    print(
-        "start at the boundary velocity, q'' <= 20 rad/s^2, zero end: ours ('boundary' = the largest feasible "
-        "start) and toppra asked to start at the velocity bound"
+            ours_worst.append(w100)
+            row = [f"{name}, {label}", f"{ours.period():.5f}"]
+            if tp is None:
+                rows.append(row + ["–", "–", f"{w10:.7f}", f"{w100:.7f}", "–", "–", f"{t_ours * 1000:.2f}", "–", "–"])
+                continue
+            fine = toppra_run(jp, rng, limits, 2000)
+            default, t_default = best_time(lambda: toppra_run(jp, rng, limits, None), repeat)
+            tw_fine, tw_default = worst(jp, fine, limits), worst(jp, default, limits)
+            ratios.append(ours.period() / fine.period())
+            if limits.tau_max is not None:
+                tp_torque.append((tw_fine, tw_default))
+            speed.append(t_ours / t_default if t_default else 0.0)
+            rows.append(
+                row
+                + [
+                    f"{fine.period():.5f}",
+                    f"{ratios[-1]:.5f}",
+                    f"{w10:.7f}",
+                    f"{w100:.7f}",
+                    f"{tw_fine:.5f}",
+                    f"{tw_default:.5f}",
+                    f"{t_ours * 1000:.2f}",
+                    f"{t_default * 1000:.2f}",
+                    f"{speed[-1]:.2f}",
+                ]
+            )
+    findings = [
+        f"- Every limit holds on a grid 100× finer than ours, offset from every sample: the worst ratio is "
+        f"{max(ours_worst):.7f} (the planner keeps 1e-5 inside every limit)."
+    ]
+    if tp is not None:
+        findings += [
+            f"- At {intervals} intervals our periods are within {max(abs(r - 1) for r in ratios):.1e} of toppra's at "
+            f"2000 gridpoints (whose own error is first order in the spacing).",
+            f"- toppra imposes its limits at its gridpoints only: between them its profiles exceed the torque limits "
+            f"by up to {max(f for f, _ in tp_torque) - 1:.2%} at 2000 points and "
+            f"{max(d for _, d in tp_torque) - 1:.2%} at its default grid.",
+            f"- {TIMED} Our whole planning took {min(speed):.2f}–{max(speed):.2f}× toppra's time at its default grid.",
+        ]
+    out.append(
+        f"### Zero ends: ours at {intervals} intervals, toppra at 2000 gridpoints and at its default grid\n\n"
+        + table(
+            [
+                "case",
+                "ours T (s)",
+                "toppra@2000 T (s)",
+                "ratio",
+                "ours worst, 10×",
+                "ours worst, 100×",
+                "toppra@2000 worst",
+                "toppra default worst",
+                f"ours (ms){TIMED}",
+                f"toppra default (ms){TIMED}",
+                f"time ratio{TIMED}",
+            ],
+            rows,
+        )
+        + "\n\n"
+        + "\n".join(findings)
     )
+
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
+    rows = []
     for name in ("hc", "vc", "sl"):
         path, rng = PATHS[name]
         jp = JointPath(robot.params, path)
-        ours = solve(jp, rng, limits, "boundary", "zero", intervals=args.intervals)
+        ours = solve(jp, rng, limits, "boundary", "zero", intervals=intervals)
         bound = float(bound_curve(jp, [rng[0]], QD).sd_max[0])
-        line = (
-            f"  {name}: velocity bound at the start {bound:.5f}, ours starts at {math.sqrt(ours.x[0]):.5f}, "
-            f"T = {ours.period():.5f} s (worst {worst(jp, ours, limits, 100, 0.37):.7f})"
-        )
-        if have_toppra:
-            tp = toppra_run(jp, rng, limits, None, bound)
-            line += " | toppra: " + (
-                "no profile (returns None)"
-                if tp is None
-                else f"T = {tp.period():.5f} s, worst {worst(jp, tp, limits):.5f}"
+        theirs = "–"
+        if tp is not None:
+            other = toppra_run(jp, rng, limits, None, bound)
+            theirs = (
+                "no profile, no reason"
+                if other is None
+                else f"T = {other.period():.5f} s, worst {worst(jp, other, limits):.5f}"
             )
-        print(line)
+        rows.append(
+            [
+                name,
+                f"{bound:.5f}",
+                f"{math.sqrt(ours.x[0]):.5f}",
+                f"{ours.period():.5f}",
+                f"{worst(jp, ours, limits, 100, 0.37):.7f}",
+                theirs,
+            ]
+        )
+    out.append(
+        "### Starting at the velocity bound (q̈ ≤ 20 rad/s², zero end)\n\n"
+        'Ours with `start = "boundary"` starts at the largest feasible velocity; toppra is asked to start at the '
+        "bound.\n\n"
+        + table(
+            [
+                "path",
+                "velocity bound at the start (rad/s)",
+                "ours starts at (rad/s)",
+                "ours T (s)",
+                "ours worst, 100×",
+                "toppra",
+            ],
+            rows,
+        )
+    )
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--intervals", type=int, default=DEFAULT_INTERVALS)
+    parser.add_argument("--repeat", type=int, default=7, help="timing runs, the best is kept")
+    docs_argument(parser)
+    args = parser.parse_args()
+    if _toppra() is None:
+        print("toppra not installed: printing our numbers only")
+    parts = sections(args.intervals, args.repeat)
+    print("\n\n".join(parts))
+    if args.docs:
+        print(f"wrote {write(args.docs, 'optimal', COMMAND, parts)}")
     return 0
 
 

@@ -16,7 +16,7 @@ on hc-s (issue 28; >= 30x on hc-r, with its friction events), the direct engine 
 engine's whole command <= 3x the direct engine's; the native units >= 150x through our master
 and >= 1000x in a C master.
 
-    python benchmarks/realtime.py [--scenario FILE] [--repeat N]
+    python benchmarks/realtime.py [--scenario FILE] [--repeat N] [--docs docs/generated]
 """
 
 from __future__ import annotations
@@ -30,12 +30,18 @@ import sys
 import tempfile
 import time
 
+from doctables import TIMED, docs_argument, table, write
+
 from irb140.scenario import SHIPPED
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 SENSOR = (("sensor", "resolution", "5.99e-6"), ("sensor", "noise_q", "1e-4"), ("sensor", "noise_qd", "1e-2"))
+
+
+#: The command that writes this benchmark's page of the docs.
+COMMAND = "python benchmarks/realtime.py --docs docs/generated"
 
 
 def loop_times(scenario: pathlib.Path, fmu_dir: pathlib.Path, repeat: int) -> dict[str, tuple[float, float]]:
@@ -180,6 +186,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default=str(SHIPPED / "thesis" / "hc-s.toml"))
     parser.add_argument("--repeat", type=int, default=5)
+    docs_argument(parser)
     args = parser.parse_args()
     scenario = pathlib.Path(args.scenario)
     with tempfile.TemporaryDirectory() as fmu_dir:
@@ -210,7 +217,50 @@ def main() -> int:
     c_master = max(v for k, v in natives.items() if k.startswith("native,") and "our master" not in k)
     print(f"  native units, our master, goal >= 150x: {'met' if ours >= 150.0 else 'NOT met'}")
     print(f"  native units, a C master, goal >= 1000x: {'met' if c_master >= 1000.0 else 'NOT met'}")
+    if args.docs:
+        path = write(
+            args.docs,
+            "realtime",
+            COMMAND,
+            page_sections(scenario, loops, commands, natives),
+        )
+        print(f"wrote {path}")
     return 0
+
+
+#: The loops as the page names them.
+LOOP_NAMES = {
+    "fmu": "Python units, our master (fmu engine)",
+    "direct": "the same classes without FMI (direct engine)",
+    "fmu + sensor": "Python units with the sensor unit, our master",
+    "python, our C host": "Python units, our C host",
+    "native, our master (fmu engine)": "native units, our master (fmu engine)",
+    "native, OMSimulator's stepping": "native units, OMSimulator's own stepping (`benchmarks/oms_host.c`, its C API)",
+    "native, our C host": "native units, our C host",
+}
+
+
+def page_sections(scenario, loops, commands, natives) -> list[str]:
+    """The measured factors as a Markdown section."""
+    from irb140.model.parameters import SAMPLE_TIME
+
+    factors = {k: v[1] for k, v in loops.items()} | natives
+    rows = [
+        [LOOP_NAMES[k], f"{SAMPLE_TIME / factors[k] * 1e6:.3g}", f"{factors[k]:.4g}×"]
+        for k in LOOP_NAMES
+        if k in factors
+    ]
+    text = (
+        f"### Real-time factors ({scenario.stem}, the stepping loop, best of the repeats)\n\n"
+        + table(["loop", f"µs per 4 ms step{TIMED}", f"real time{TIMED}"], rows)
+        + "\n\n"
+        + "\n".join(
+            f"- {TIMED} The whole `irb140 simulate` command ({engine} engine: planning, building or finding the FMUs, "
+            f"recording) took {seconds:.2f} s."
+            for engine, seconds in commands.items()
+        )
+    )
+    return [text]
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ For hc, vc and sl with q'' <= 20 rad/s^2 and zero ends (and rigid-body torque li
   (path evaluation included; toppra's grid proposal included at its default grid), at matched
   grids and at each one's default (ours 200 intervals, toppra its own proposal);
 * a sweep of grid sizes for both, printed and drawn as period error against compute time
-  (log-log), ``benchmarks/topp_error_vs_time.png``; where ours is within 1e-4 already at N = 50 it runs on
+  (log-log), ``docs/topp-error-vs-time.png``; where ours is within 1e-4 already at N = 50 it runs on
   coarser grids (halving N, down to 6 intervals) to bracket that accuracy; where toppra has not reached a 1e-4 error by N = 3200 it
   runs on alone, doubling N, to 25600;
 * the compute time each needs for a period error of 1e-4, interpolated on that sweep;
@@ -27,7 +27,7 @@ constraint, which reaches a given accuracy on far fewer gridpoints under torque 
 Times are the best of ``--repeat`` runs on this machine. toppra is optional (``pip install -e
 ".[bench]"``); without it only our numbers are printed.
 
-    python benchmarks/topp_fair.py [--repeat K] [--plot FILE.png]
+    python benchmarks/topp_fair.py [--repeat K] [--plot FILE.png] [--docs docs/generated]
 """
 
 from __future__ import annotations
@@ -48,6 +48,7 @@ from irb140.planning.topp.optimal import DEFAULT_INTERVALS, DEFAULT_SUBDIVISIONS
 
 # The toppra side and the timing, shared with benchmarks/optimal.py (run from this folder).
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from doctables import TIMED, docs_argument, table, write  # noqa: E402
 from optimal import best_time, toppra_constraints, toppra_path, worst  # noqa: E402
 
 QD = (3.4907, 3.4907, 4.5379)
@@ -81,6 +82,10 @@ class PreEvaluated:
 
     def evaluate(self, s):
         return self._jp.evaluate(s)
+
+
+#: The command that writes this benchmark's page of the docs.
+COMMAND = "python benchmarks/topp_fair.py --docs docs/generated"
 
 
 def ours(jp, s_range, limits, intervals, pre: bool, repeat: int):
@@ -171,135 +176,172 @@ def _reach(points) -> str:
     return "not reached" if math.isnan(value) else f"{value * 1e3:.1f} ms"
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=5, help="timing runs, the best is kept")
-    parser.add_argument("--plot", default=str(pathlib.Path(__file__).with_name("topp_error_vs_time.png")))
-    args = parser.parse_args()
+def _ms(seconds: float) -> str:
+    return "–" if not math.isfinite(seconds) else f"{seconds * 1e3:.1f}"
+
+
+def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]:
+    """The tables as Markdown sections and the curves of the plot (``repeat=0``: one untimed call
+    each, the timed columns then meaningless). Without toppra (not installed, or ``use_toppra``
+    false: its side takes nine tenths of the time) its cells are "–"."""
     logging.disable(logging.WARNING)
     try:
         import toppra  # noqa: F401
-
-        schemes = SCHEMES
     except ImportError:
-        schemes = ()
-        print("toppra not installed: printing our numbers only")
+        use_toppra = False
+    schemes = SCHEMES
     robot = IRB140()
     paths = {label: JointPath(robot.params, preset(name)) for label, (name, _, _) in CASES.items()}
-    print("converged period: Richardson 2 T(8000) - T(4000) of ours (toppra's the same way, default scheme)")
-    print(f"  {'case':10s} {'ours T_ref (s)':>15s} {'toppra T_ref (s)':>17s} {'rel. diff':>10s}")
-    refs = {}
+    half = max(1, repeat // 2) if repeat else 0
+    out, rows, refs = [], [], {}
     for label, (_, rng, limits) in CASES.items():
         jp = paths[label]
         t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
         refs[label] = 2.0 * t8 - t4
-        line = f"  {label:10s} {refs[label]:15.9f}"
-        if schemes:
+        row = [label, f"{refs[label]:.9f}", "–", "–"]
+        if use_toppra:
             p4, p8 = (
-                toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1)[0].period() for n in (4000, 8000)
+                toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 0)[0].period() for n in (4000, 8000)
             )
-            tref = 2.0 * p8 - p4
-            line += f" {tref:17.9f} {tref / refs[label] - 1:+10.1e}"
-        print(line)
-
-    goals: list[str] = []  # the issues' goals, printed at the end
-    print(
-        "\nours at its default: period error vs the converged period, compute time (ms) on the same "
-        "pre-evaluated path and for the whole planning"
+            row[2:] = [f"{2.0 * p8 - p4:.9f}", f"{(2.0 * p8 - p4) / refs[label] - 1:+.1e}"]
+        rows.append(row)
+    out.append(
+        "### The converged period\n\n"
+        "Richardson extrapolation 2 T(8000) − T(4000) of each planner's first-order periods (both are first "
+        "order, error ~ C / N): the reference of every error below.\n\n"
+        + table(["case", "ours T_ref (s)", "toppra T_ref (s)", "difference"], rows)
     )
-    print(f"  {'case':10s} {'ours err':>9s} {'worst':>9s} {'pre ms':>7s} {'whole ms':>8s}")
-    default = {}
-    for label, (_, rng, limits) in CASES.items():
-        jp = paths[label]
-        prof, t_pre = ours(jp, rng, limits, DEFAULT_INTERVALS, True, args.repeat)
-        _, t_whole = ours(jp, rng, limits, DEFAULT_INTERVALS, False, args.repeat)
-        err = prof.period() / refs[label] - 1
-        default[label] = (err, t_pre, t_whole)
-        print(f"  {label:10s} {err:9.2e} {worst(jp, prof, limits, 100):9.6f} {t_pre * 1e3:7.2f} {t_whole * 1e3:8.2f}")
-        goals.append(
-            f"  {label}: default plan within 1e-4 of the converged period: {'met' if abs(err) <= 1e-4 else 'NOT met'}"
-            f" ({err:+.1e})"
-        )
 
-    print("\nours, sweep over grid intervals N (pre-evaluated path): period error and compute time (ms)")
-    curves = {}
+    default, rows = {}, []
     for label, (_, rng, limits) in CASES.items():
         jp = paths[label]
-        mine = []
+        prof, t_pre = ours(jp, rng, limits, DEFAULT_INTERVALS, True, repeat)
+        _, t_whole = ours(jp, rng, limits, DEFAULT_INTERVALS, False, repeat)
+        default[label] = err = prof.period() / refs[label] - 1
+        row = [label, f"{err:.1e}", f"{worst(jp, prof, limits, 100):.6f}", _ms(t_pre), _ms(t_whole)]
+        for scheme in schemes:
+            if not use_toppra:
+                row += ["–"] * 5
+                continue
+            grid = toppra_default_grid(jp, rng, limits, scheme)
+            tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, repeat, scheme)
+            _, tp_whole = toppra_solve(jp, rng, limits, None, False, repeat, scheme)
+            row += [
+                str(len(grid) - 1),
+                f"{tp.period() / refs[label] - 1:.1e}",
+                f"{worst(jp, tp, limits, 100):.4f}",
+                _ms(tp_pre),
+                _ms(tp_whole),
+            ]
+        rows.append(row)
+    header = [
+        "case",
+        f"ours at {DEFAULT_INTERVALS}: error",
+        "worst ratio, 100×",
+        f"pre-evaluated (ms){TIMED}",
+        f"whole (ms){TIMED}",
+    ]
+    for scheme in schemes:
+        header += [
+            f"toppra {scheme}: intervals",
+            "error",
+            "worst ratio, 100×",
+            f"pre-evaluated (ms){TIMED}",
+            f"whole (ms){TIMED}",
+        ]
+    out.append(
+        "### Each planner at its default grid\n\n"
+        "Ours on 200 intervals; toppra on the grid it proposes, with its default discretisation (joint "
+        "accelerations interpolated, torques collocated) and with its interpolation scheme on every "
+        'second-order constraint. "Pre-evaluated": Φ, Φ′, Φ″ computed before the clock starts; '
+        '"whole": the whole planning.\n\n' + table(header, rows)
+    )
+
+    curves, err_rows, time_rows = {}, [], []
+    for label, (_, rng, limits) in CASES.items():
+        jp = paths[label]
+        mine, grids = [], list(SWEEP)
         for n in SWEEP:
-            prof, t = ours(jp, rng, limits, n, True, max(1, args.repeat // 2))
+            prof, t = ours(jp, rng, limits, n, True, half)
             mine.append((t, abs(prof.period() / refs[label] - 1)))
         n = SWEEP[0]
-        while min(e for _, e in mine) <= 1e-4 and math.isnan(at_accuracy(mine, 1e-4)) and n > OURS_BELOW:
-            # Already within 1e-4 on the sweep's coarsest grid: ours on coarser grids, to bracket it.
-            n //= 2
-            prof, t = ours(jp, rng, limits, n, True, args.repeat)
-            mine.insert(0, (t, abs(prof.period() / refs[label] - 1)))  # the curve in the order of N
+        while min(e for _, e in mine) <= 1e-4 and not _brackets(mine) and n > OURS_BELOW:
+            n //= 2  # already within 1e-4 on the sweep's coarsest grid: coarser grids, to bracket it
+            prof, t = ours(jp, rng, limits, n, True, repeat)
+            mine.insert(0, (t, abs(prof.period() / refs[label] - 1)))
+            grids.insert(0, n)
         curves[label] = (mine, {})
-        cells = [f"{e:.1e} in {t * 1e3:.1f}" for t, e in mine]
-        print(f"  {label}: " + "; ".join(cells) + f"; 1e-4 in {_reach(mine)}")
+        by_n = dict(zip(grids, mine))
+        err_rows.append([label] + [f"{by_n[n][1]:.1e}" for n in SWEEP])
+        time_rows.append([label, _ms(at_accuracy(mine, 1e-4))])
+    out.append("### Our period error against the grid\n\n" + table(["case"] + [f"N = {n}" for n in SWEEP], err_rows))
 
+    held_rows = []
     for scheme in schemes:
-        print(f"\n== toppra, {scheme} scheme ==")
-        print("at its default grid (its own proposal): period error, compute time (ms), ratios ours / toppra")
-        print(
-            f"  {'case':10s} {'tp grid':>7s} {'tp err':>9s} {'tp worst':>9s} {'pre ms':>7s} {'whole ms':>8s} "
-            f"{'pre ratio':>9s} {'whole ratio':>11s} {'err ratio':>9s}"
-        )
-        for label, (_, rng, limits) in CASES.items():
+        for row, (label, (_, rng, limits)) in zip(time_rows, CASES.items()):
+            if not use_toppra:
+                held_rows.append([label, scheme] + ["–"] * (2 * len(HELD_SWEEP)))
+                row += ["–", "–"]
+                continue
             jp = paths[label]
-            err, t_pre, t_whole = default[label]
-            grid = toppra_default_grid(jp, rng, limits, scheme)
-            tp, tp_pre = toppra_solve(jp, rng, limits, grid, True, args.repeat, scheme)
-            _, tp_whole = toppra_solve(jp, rng, limits, None, False, args.repeat, scheme)
-            tp_err = tp.period() / refs[label] - 1
-            print(
-                f"  {label:10s} {len(grid) - 1:7d} {tp_err:9.2e} {worst(jp, tp, limits, 100):9.6f} {tp_pre * 1e3:7.2f} "
-                f"{tp_whole * 1e3:8.2f} {t_pre / tp_pre:9.2f} {t_whole / tp_whole:11.2f} {abs(tp_err) / abs(err):9.1f}"
-            )
-        print("sweep over N (pre-evaluated path, its limits at its gridpoints only): period error, compute time (ms)")
-        for label, (_, rng, limits) in CASES.items():
-            jp = paths[label]
-            theirs = []
-            n = SWEEP[0]
+            theirs, n = [], SWEEP[0]
             for n in SWEEP:
-                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, max(1, args.repeat // 2), scheme)
+                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, half, scheme)
                 theirs.append((tt, abs(tp.period() / refs[label] - 1)))
-            while math.isnan(at_accuracy(theirs, 1e-4)) and n < TOPPRA_BEYOND:
+            while not _brackets(theirs) and n < TOPPRA_BEYOND:
                 n *= 2  # beyond the sweep until it reaches 1e-4 (it is first order: about C / N)
-                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, 1, scheme)
+                tp, tt = toppra_solve(jp, rng, limits, np.linspace(*rng, n + 1), True, min(1, repeat), scheme)
                 theirs.append((tt, abs(tp.period() / refs[label] - 1)))
             curves[label][1][scheme] = theirs
-            ratio = at_accuracy(theirs, 1e-4) / at_accuracy(curves[label][0], 1e-4)
-            cells = [f"{e:.1e} in {t * 1e3:.1f}" for t, e in theirs]
-            print(f"  {label}: " + "; ".join(cells) + f"; 1e-4 in {_reach(theirs)}, ratio toppra / ours {ratio:.2f}")
-        print(
-            "limits held: its limits shrunk until its profile holds them on a grid 100x finer (what our plans "
-            "guarantee): period error and compute time (ms)"
-        )
-        for label, (_, rng, limits) in CASES.items():
-            jp = paths[label]
-            held, cells = [], []
+            held, cells = [], [label, scheme]
             for n in HELD_SWEEP:
-                tp, tt, shrink = toppra_held(jp, rng, limits, n, max(1, args.repeat // 2), scheme)
+                tp, tt, shrink = toppra_held(jp, rng, limits, n, half, scheme)
                 held.append((tt, abs(tp.period() / refs[label] - 1)))
-                cells.append(f"N={n}: {held[-1][1]:.1e} in {tt * 1e3:.1f} (limits x {shrink:.5f})")
+                cells += [f"{shrink:.5f}", f"{held[-1][1]:.1e}"]
+            held_rows.append(cells)
             mine_t = at_accuracy(curves[label][0], 1e-4)
             value = at_accuracy(held, 1e-4)
-            if math.isfinite(value):
-                tail = f"1e-4 in {value * 1e3:.1f} ms, ratio toppra / ours {value / mine_t:.1f}"
-                ratio = value / mine_t
-            else:  # its time only grows with N: the time at the last grid bounds the ratio from below
-                tail = f"1e-4 not reached by N={HELD_SWEEP[-1]}: ratio toppra / ours > {held[-1][0] / mine_t:.1f}"
-                ratio = held[-1][0] / mine_t
-            print(f"  {label}: " + "; ".join(cells) + f"; {tail}")
-            goals.append(
-                f"  {label}, toppra {scheme}: >= 10x toppra's time to a 1e-4 error with every limit held: "
-                f"{'met' if ratio >= 10.0 else 'NOT met'} ({ratio:.1f})"
-            )
+            if not math.isfinite(value):  # its time only grows with N: the last grid's bounds the ratio
+                held_text = f"> {held[-1][0] / mine_t:.1f}×" if repeat else "–"
+            else:
+                held_text = f"{value / mine_t:.1f}×" if repeat else "–"
+            own = at_accuracy(theirs, 1e-4)
+            row += [f"{own / mine_t:.1f}×" if repeat else "–", held_text]
+    out.append(
+        "### toppra with the limits held\n\n"
+        "toppra imposes its limits at its gridpoints only. Here every limit is shrunk (by re-solving, "
+        f"at most {HOLD_ROUNDS} times) until its profile holds the true limits on a grid 100× finer, which "
+        "is what our plans guarantee: the shrink factor and the period error, per grid.\n\n"
+        + table(["case", "scheme"] + [c for n in HELD_SWEEP for c in (f"N = {n}: limits ×", "error")], held_rows)
+    )
+    header = ["case", f"ours (ms){TIMED}"]
+    for scheme in schemes:
+        header += [f"toppra {scheme}, own limits / ours{TIMED}", f"toppra {scheme}, limits held / ours{TIMED}"]
+    out.append(
+        "### Time to a 1e-4 period error\n\n"
+        'Interpolated (log-log) on each planner\'s sweep of grids, on the same pre-evaluated path; "> x" where '
+        f"toppra with its limits held has not reached 1e-4 at N = {HELD_SWEEP[-1]} (its time there bounds the "
+        "ratio).\n\n" + table(header, time_rows)
+    )
+    return out, curves
 
-    print("\ngoals (issues 13, 29):")
-    print("\n".join(goals))
+
+def _brackets(points) -> bool:
+    return math.isfinite(at_accuracy(points, 1e-4))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="timing runs, the best is kept")
+    parser.add_argument(
+        "--plot", default=str(pathlib.Path(__file__).resolve().parent.parent / "docs" / "topp-error-vs-time.png")
+    )
+    docs_argument(parser)
+    args = parser.parse_args()
+    parts, curves = sections(args.repeat)
+    print("\n\n".join(parts))
+    if args.docs:
+        print(f"wrote {write(args.docs, 'topp-fair', COMMAND, parts)}")
 
     import matplotlib
 

@@ -102,3 +102,39 @@ def assert_docs_current(folder, parts) -> None:
         fresh = (folder / f"{part}.md").read_text(encoding="utf-8")
         committed = (GENERATED / f"{part}.md").read_text(encoding="utf-8")
         assert fresh == committed, f"docs/generated/{part}.md is stale: run `irb140 reproduce --docs docs/generated`"
+
+
+#: The benchmark scripts (``benchmarks/``), which write the docs' bench-*.md pages.
+BENCHMARKS = ROOT / "benchmarks"
+
+
+def load_benchmark(name: str):
+    """A benchmark script as a module (``benchmarks/`` put on the import path, as when it is run)."""
+    import importlib
+
+    if str(BENCHMARKS) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS))
+    return importlib.import_module(name)
+
+
+def assert_bench_page_current(name: str, fresh: str) -> None:
+    """A benchmark's page in docs/generated equals a fresh run's in every column not timed (a fresh
+    "–", a side the test does not run, matches anything)."""
+    doctables = load_benchmark("doctables")
+    committed = (GENERATED / f"bench-{name}.md").read_text(encoding="utf-8")
+    wrong = doctables.differences(fresh, committed)
+    assert not wrong, (
+        f"docs/generated/bench-{name}.md is stale: run `python benchmarks/{name.replace('-', '_')}.py "
+        f"--docs docs/generated`\n" + "\n".join(wrong[:5])
+    )
+
+
+def bench_row(name: str, first_cell: str) -> list[str]:
+    """The untimed cells of the row of docs/generated/bench-<name>.md that opens with ``first_cell``."""
+    doctables = load_benchmark("doctables")
+    text = doctables.untimed((GENERATED / f"bench-{name}.md").read_text(encoding="utf-8"))
+    for row in text.splitlines():
+        cells = [c.strip() for c in row.split("|")[1:-1]]
+        if cells and cells[0] == first_cell:
+            return cells
+    raise AssertionError(f"docs/generated/bench-{name}.md has no row {first_cell!r}")

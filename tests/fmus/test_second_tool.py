@@ -19,9 +19,9 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E40
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
 
-from irb140.cosim import SimOptions  # noqa: E402
 from irb140.scenario import SHIPPED  # noqa: E402
 from irb140.sim import plant  # noqa: E402
+from tests.helpers import bench_row, load_benchmark  # noqa: E402
 
 STEP_NS = 4_000_000
 SCENARIO = SHIPPED / "thesis" / "sl-s.toml"
@@ -80,70 +80,25 @@ THESIS = SCENARIO.parent
 LIBCOSIM_MAX_JOINT_ERROR = 2e-3
 
 
+HOSTS = load_benchmark("hosts")  # the page docs/generated/bench-hosts.md is written by it
+
+
 @pytest.fixture(scope="module")
 def packages(fmu_dir, tmp_path_factory):
     """hc-s, vc-s and sl-s exported as SSP packages (Jacobi gains, the export's default), and the
-    jerk-limited hc-s (its trajectory unit plans with HiGHS inside the host's embedded Python)."""
-    from irb140.packages import export
-
+    jerk-limited hc-s (its trajectory unit plans with HiGHS inside the host's embedded Python);
+    the native units' packages of two of them (no Python in libcosim's process)."""
     out = tmp_path_factory.mktemp("ssp")
-    files = {name: THESIS / f"{name}.toml" for name in ("hc-s", "vc-s", "sl-s")}
-    files["smooth/hc-s"] = THESIS.parent / "smooth" / "hc-s.toml"
-    made = {name: export(file, SimOptions(mode="jacobi"), out, fmu_dir)[0] for name, file in files.items()}
-    native = out / "native"
-    native.mkdir()
-    for name in ("hc-s", "smooth/hc-s"):  # the native units' packages: no Python in libcosim's process
-        made[f"native {name}"] = export(files[name], SimOptions(mode="jacobi", native=True), native, fmu_dir)[0]
+    made = HOSTS.export_all(out, fmu_dir)
+    native = HOSTS.export_all(out / "native", fmu_dir, native=True)
+    made |= {f"native {name}": native[name] for name in ("hc-s", "smooth/hc-s")}
     return made
-
-
-def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000):
-    """Load a package with ``CosimExecution.from_ssp_file`` (its own 4 ms annotation) and step to the end."""
-    log_output_level(CosimLogLevel.ERROR)
-    ex = CosimExecution.from_ssp_file(str(package))
-    index = {s.name.decode(): s.index for s in ex.slave_infos()}
-    refs = {n: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for n, i in index.items()}
-    observer = CosimObserver.create_last_value()
-    ex.add_observer(observer)
-
-    def real(unit, names):
-        return observer.last_real_values(index[unit], [refs[unit][n] for n in names])
-
-    rows, done = [], False
-    while not done and len(rows) < max_steps:
-        assert ex.step(1)
-        done = observer.last_boolean_values(index["trajectory"], [refs["trajectory"]["done"]])[0]
-        segment = observer.last_integer_values(index["trajectory"], [refs["trajectory"]["segment"]])[0]
-        rows.append(
-            (
-                ex.status().current_time * 1e-9,
-                *real("plant", ["q1", "q2", "q3"]),
-                *real("trajectory", ["q_ref1", "q_ref2", "q_ref3", "s", "s_ref"]),
-                segment,
-                done,
-            )
-        )
-    return np.array(rows, dtype=float)
 
 
 @pytest.mark.parametrize("name", ["hc-s", "vc-s", "sl-s", "smooth/hc-s", "native hc-s", "native smooth/hc-s"])
 def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, tmp_path, name):
-    from irb140.packages import load_package
-    from irb140.sim.analysis import Trace, metrics
-    from irb140_orchestrator import run, system_from_dict
-
-    data = run_in_libcosim(packages[name])
-    system, planned, _ = load_package(packages[name], tmp_path, "fmu")
-    trace = Trace(
-        time=data[:, 0],
-        q=data[:, 1:4],
-        q_ref=data[:, 4:7],
-        s=data[:, 7],
-        segment=data[:, 9].astype(int),
-        done=data[:, 10] > 0.5,
-        s_ref=data[:, 8],
-    )
-    m = metrics(trace, planned)
+    row, got = HOSTS.compare(packages[name], tmp_path)
+    trace, m, planned = got["trace"], got["metrics"], got["planned"]
     assert trace.done[-1], "libcosim's run did not reach the end of the path"
     assert np.allclose(trace.time, 0.004 * np.arange(1, len(trace.time) + 1), atol=1e-12)  # the package's 4 ms
     assert m.max_joint_error <= LIBCOSIM_MAX_JOINT_ERROR
@@ -152,12 +107,19 @@ def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, 
     # nanosecond clock makes its step lengths differ from 0.004 in the last bits only (a
     # jerk-limited profile's curved intervals advance by Runge-Kutta steps whose count follows
     # the step length: there the motions agree to 1e-8, elsewhere to 1e-9).
-    ours = run(system_from_dict(system), engine="fmu")
-    col = {n: k for k, n in enumerate(ours.names)}
-    q = np.array([[row[col[f"plant.q{i}"]] for i in (1, 2, 3)] for row in ours.rows])
-    n = min(len(q) - 1, len(data))
-    assert n >= len(data) - 1
-    assert np.max(np.abs(q[1 : n + 1] - data[:n, 1:4])) < (1e-8 if "smooth" in name else 1e-9)
+    assert got["ours_steps"] >= len(trace.time) - 1
+    assert got["difference"] < (1e-8 if "smooth" in name else 1e-9)
+    # The guide's table (docs/generated/bench-hosts.md) is this run's in every untimed column but
+    # the difference from our master (its last bits, bounded above); the native units give the
+    # Python units' row.
+    case = name.removeprefix("native ")
+    committed = bench_row("hosts", case)
+    timed = [c.endswith("†") for c in HOSTS.HEADER[1:]]
+    fresh = [case] + ["" if t else c for c, t in zip(row, timed)]
+    fresh[6] = committed[6] = ""
+    assert fresh == committed, (
+        "docs/generated/bench-hosts.md is stale: run `python benchmarks/hosts.py --docs docs/generated`"
+    )
 
 
 def test_fmpy_simulate_ssp_runs_the_package_its_trajectory_unit_carrying_its_scenario(packages):

@@ -61,7 +61,7 @@ from irb140.planning.topp.optimal import OptimalProfile, PathLimits
 from irb140.planning.topp.optimal import solve as solve_second_order
 from irb140.tolerances import JERK_MARGIN as MARGIN
 
-__all__ = ["CHECK_POINTS", "CUT_BRACKET", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "solve"]
+__all__ = ["CHECK_POINTS", "CUT_BRACKET", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "seven_phase_period", "solve"]
 
 _log = logging.getLogger(__name__)
 
@@ -93,6 +93,35 @@ CUT_BRACKET = 0.5
 #: period's excess over the closed form halves from N = 100 to 400 (1.6e-4, 0.8e-4).
 GRADING_SMALLEST = 2.0**-12
 GRADING_SCALE = 2.5
+
+
+def seven_phase_period(distance: float, v_max: float, a_max: float, j_max: float) -> float:
+    """Rest-to-rest time of the jerk-limited double integrator that reaches both limits (the classic
+    seven-phase profile): the optimum on a path whose Φ is linear in s with one joint binding.
+
+    Parameters
+    ----------
+    distance : float
+        Path length, rad (or m).
+    v_max, a_max, j_max : float
+        Velocity (rad/s), acceleration (rad/s²) and jerk (rad/s³) limits of the path coordinate.
+
+    Returns
+    -------
+    float
+        The period, s: two ramps ``v/a + a/j`` long and a cruise at ``v_max``.
+
+    Raises
+    ------
+    ValueError
+        Where the profile does not reach ``a_max`` (``a²/j > v``) or does not cruise.
+    """
+    if a_max * a_max / j_max > v_max:
+        raise ValueError(f"a_max^2 / j_max = {a_max * a_max / j_max:g} > v_max = {v_max:g}: a_max is never reached")
+    ramp = v_max / a_max + a_max / j_max  # 0 -> v: jerk up, constant a, jerk down
+    if v_max * ramp > distance:
+        raise ValueError(f"distance {distance:g} is shorter than the two ramps' {v_max * ramp:g}: it never cruises")
+    return 2.0 * ramp + (distance - v_max * ramp) / v_max
 
 
 def _graded_grid(s_range, intervals: int, rest: tuple[bool, bool]) -> np.ndarray:

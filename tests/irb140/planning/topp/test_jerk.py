@@ -33,12 +33,18 @@ def arc() -> JointPath:
     return JointPath(RobotParameters(), ARC)
 
 
-def seven_phase_time(distance: float, v: float, a: float, j: float) -> float:
-    """Rest-to-rest time of the jerk-limited double integrator reaching both a and v (a^2 / j <= v)."""
-    assert a * a / j <= v
-    ramp = v / a + a / j  # 0 -> v: jerk a/j, constant a, jerk a/j
-    assert v * ramp <= distance  # it cruises
-    return 2.0 * ramp + (distance - v * ramp) / v
+seven_phase_time = jerk.seven_phase_period
+
+
+def test_the_seven_phase_period_is_the_trapezoid_without_a_jerk_limit_and_refuses_what_it_cannot_be():
+    # j -> infinity: the trapezoid d/v + v/a; the jerk ramps add a/j (each ramp's middle speed is
+    # the trapezoid's, shifted by half a jerk phase).
+    assert seven_phase_time(5.0, 3.0, 20.0, 1e12) == pytest.approx(5.0 / 3.0 + 3.0 / 20.0, rel=1e-10)
+    assert seven_phase_time(5.0, 3.0, 20.0, 400.0) == pytest.approx(5.0 / 3.0 + 3.0 / 20.0 + 20.0 / 400.0)
+    with pytest.raises(ValueError, match="never reached"):
+        seven_phase_time(5.0, 3.0, 20.0, 100.0)
+    with pytest.raises(ValueError, match="never cruises"):
+        seven_phase_time(0.3, 3.0, 20.0, 400.0)
 
 
 def test_the_arc_moves_joint_1_alone(arc):
