@@ -148,7 +148,7 @@ def main() -> None:
                 )
                 for key in ("period_s", "max_task_error_m", "peak_torque_nm"):
                     q = data[key]
-                    print(f"  {key}: p50 {q['p50']:.5g}, p95 {q['p95']:.5g}, max {q['max']:.5g}")
+                    print(f"  {key}: p50 / p95 / max {_three(q, 1.0, 5)}")
                 print(
                     "  worst: "
                     + "; ".join(
@@ -183,7 +183,8 @@ CONTROLLER_NAMES = {"orbital": "orbital (5.9), shaped LQR", "pd": "PD with gravi
 
 
 def _three(q: dict, scale: float = 1.0, digits: int = 3) -> str:
-    return " / ".join(f"{q[k] * scale:.{digits}g}" for k in ("p50", "p95", "max"))
+    """p50 / p95 / max, or "–" where no sample gave a value (a period of no completed sample)."""
+    return " / ".join("–" if q[k] is None else f"{q[k] * scale:.{digits}g}" for k in ("p50", "p95", "max"))
 
 
 def monte_carlo_section(n: int, studies: dict, same: bool) -> str:

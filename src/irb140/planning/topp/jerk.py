@@ -61,7 +61,15 @@ from irb140.planning.topp.optimal import OptimalProfile, PathLimits
 from irb140.planning.topp.optimal import solve as solve_second_order
 from irb140.tolerances import JERK_MARGIN as MARGIN
 
-__all__ = ["CHECK_POINTS", "CUT_BRACKET", "DEFAULT_INTERVALS", "DEFAULT_SUBDIVISIONS", "REFINEMENTS", "seven_phase_period", "solve"]
+__all__ = [
+    "CHECK_POINTS",
+    "CUT_BRACKET",
+    "DEFAULT_INTERVALS",
+    "DEFAULT_SUBDIVISIONS",
+    "REFINEMENTS",
+    "seven_phase_period",
+    "solve",
+]
 
 _log = logging.getLogger(__name__)
 
