@@ -348,13 +348,20 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
         "--set",
         f"plant.coulomb1={1.1 * COULOMB[0]!r}",
     ]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(8.0)  # the units instantiated and stepping
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    data = strict(out)
-    assert data["status"] == "interrupted" and data["message"].startswith("interrupted by the user at t = ")
+    # The run prints nothing before its end, so the test cannot see when stepping has begun: on a
+    # loaded machine the start (imports, plan, gains, units) can outlast a wait. An interrupt that
+    # came before the loop is refused in one line too; then the test waits twice as long.
+    for wait in (8.0, 16.0, 32.0):
+        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(wait)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        assert proc.returncode == 130, err
+        data = strict(out)
+        assert data["status"] == "interrupted" and data["message"].startswith("interrupted by the user"), data
+        if data["message"].startswith("interrupted by the user at t = "):
+            break
+    assert data["message"].startswith("interrupted by the user at t = "), data
     assert data["steps"] > 10 and "Traceback" not in err and len(err.strip().splitlines()) == 1
     rows = (tmp_path / "results.csv").read_text().strip().splitlines()
     assert len(rows) == data["steps"] + 1 and strict((tmp_path / "summary.json").read_text())["status"] == "interrupted"
