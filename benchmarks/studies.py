@@ -192,10 +192,10 @@ def monte_carlo_section(n: int, studies: dict, same: bool) -> str:
     import irb140
 
     planned = irb140.plan(HC_S).period
-    rows, worst = [], []
+    summary, worst = [], []
     for controller, (data, _, _) in studies.items():
         counts = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in sorted(data["counts"].items()))
-        rows.append(
+        summary.append(
             [
                 CONTROLLER_NAMES[controller],
                 f"{round(data['success_rate'] * n)} of {n} ({counts})",
@@ -214,8 +214,15 @@ def monte_carlo_section(n: int, studies: dict, same: bool) -> str:
                     f"{w['payload_kg']:.3f}",
                 ]
             )
-    with open(studies["orbital"][2], newline="") as fh:
-        done = [float(r["period_s"]) for r in csv.DictReader(fh) if r["status"] == "completed"]
+    from irb140.study.cases import went_as_planned
+
+    # The summary's rule for the periods: the samples that went as planned (the CSV writes true/false).
+    flags = ("as_planned", "completed")
+    done = [
+        float(r["period_s"])
+        for r in rows(studies["orbital"][2]).values()
+        if went_as_planned({k: r[k] == "true" for k in flags if k in r})
+    ]
     early = [p for p in done if p < planned - 0.002]
     bullets = [
         f"- The orbital loop keeps every sample within {studies['orbital'][0]['max_task_error_m']['max'] * 1e3:.2f} mm "
@@ -234,7 +241,7 @@ def monte_carlo_section(n: int, studies: dict, same: bool) -> str:
                 "max deviation (mm) p50 / p95 / max",
                 "peak |τ| (N·m) p50 / p95 / max",
             ],
-            rows,
+            summary,
         )
         + "\n\n"
         + "\n".join(bullets)
