@@ -47,9 +47,10 @@ HEADER = [
 COMMAND = "python benchmarks/hosts.py --docs docs/generated"
 
 
-def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000) -> np.ndarray:
+def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000) -> tuple[np.ndarray, float]:
     """Load a package with ``CosimExecution.from_ssp_file`` (its own 4 ms annotation) and step to the
-    end of the path: rows of (t, q1..3, q_ref1..3, s, s_ref, segment, done)."""
+    end of the path: rows of (t, q1..3, q_ref1..3, s, s_ref, segment, done), and the stepping loop's
+    wall time (s; loading and instantiating left out, as our master's ``wall_time_s`` does)."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -65,6 +66,7 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000) -> np.ndarray:
         return observer.last_real_values(index[unit], [refs[unit][n] for n in names])
 
     rows, done = [], False
+    t0 = time.perf_counter()
     while not done and len(rows) < max_steps:
         assert ex.step(1)
         done = observer.last_boolean_values(index["trajectory"], [refs["trajectory"]["done"]])[0]
@@ -78,7 +80,7 @@ def run_in_libcosim(package: pathlib.Path, max_steps: int = 2000) -> np.ndarray:
                 done,
             )
         )
-    return np.array(rows, dtype=float)
+    return np.array(rows, dtype=float), time.perf_counter() - t0
 
 
 def compare(package: pathlib.Path, work: pathlib.Path, repeat: int = 0) -> tuple[list[str], dict]:
@@ -89,13 +91,10 @@ def compare(package: pathlib.Path, work: pathlib.Path, repeat: int = 0) -> tuple
     from irb140.sim.analysis import Trace, metrics
     from irb140_orchestrator import run, system_from_dict
 
-    t0 = time.perf_counter()
-    data = run_in_libcosim(package)
-    t_cosim = (time.perf_counter() - t0) / len(data)
+    data, loop = run_in_libcosim(package)
     for _ in range(repeat - 1):
-        t0 = time.perf_counter()
-        run_in_libcosim(package)
-        t_cosim = min(t_cosim, (time.perf_counter() - t0) / len(data))
+        loop = min(loop, run_in_libcosim(package)[1])
+    t_cosim = loop / len(data)
     system, planned, _ = load_package(package, work, "fmu")
     trace = Trace(
         time=data[:, 0],
