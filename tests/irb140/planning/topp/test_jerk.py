@@ -33,18 +33,27 @@ def arc() -> JointPath:
     return JointPath(RobotParameters(), ARC)
 
 
-seven_phase_time = jerk.seven_phase_period
-
-
-def test_the_seven_phase_period_is_the_trapezoid_without_a_jerk_limit_and_refuses_what_it_cannot_be():
-    # j -> infinity: the trapezoid d/v + v/a; the jerk ramps add a/j (each ramp's middle speed is
-    # the trapezoid's, shifted by half a jerk phase).
-    assert seven_phase_time(5.0, 3.0, 20.0, 1e12) == pytest.approx(5.0 / 3.0 + 3.0 / 20.0, rel=1e-10)
-    assert seven_phase_time(5.0, 3.0, 20.0, 400.0) == pytest.approx(5.0 / 3.0 + 3.0 / 20.0 + 20.0 / 400.0)
+def test_the_seven_phase_period_is_its_jerk_signal_integrated_and_refuses_what_it_cannot_be():
+    # Independent of the closed form's algebra: the jerk signal +j, 0, -j (reaching a, then v),
+    # integrated twice on a fine grid; the cruise covers what the two (mirror) ramps leave.
+    d, v, a, j = 5.0, 3.0, 20.0, 400.0
+    dt = 1e-6
+    t_jerk, t_const = a / j, v / a - a / j
+    jerk_signal = np.concatenate(
+        [np.full(round(t_jerk / dt), j), np.zeros(round(t_const / dt)), np.full(round(t_jerk / dt), -j)]
+    )
+    acc = np.cumsum(jerk_signal) * dt
+    vel = np.cumsum(acc) * dt
+    assert vel[-1] == pytest.approx(v, rel=1e-4) and acc[-1] == pytest.approx(0.0, abs=1e-6 * a)
+    ramp_distance, ramp_time = float(np.sum(vel) * dt), len(jerk_signal) * dt
+    integrated = 2.0 * ramp_time + (d - 2.0 * ramp_distance) / v
+    assert jerk.seven_phase_period(d, v, a, j) == pytest.approx(integrated, rel=1e-5)
+    # j -> infinity: the trapezoid d/v + v/a.
+    assert jerk.seven_phase_period(d, v, a, 1e12) == pytest.approx(d / v + v / a, rel=1e-10)
     with pytest.raises(ValueError, match="never reached"):
-        seven_phase_time(5.0, 3.0, 20.0, 100.0)
+        jerk.seven_phase_period(d, v, a, 100.0)
     with pytest.raises(ValueError, match="never cruises"):
-        seven_phase_time(0.3, 3.0, 20.0, 400.0)
+        jerk.seven_phase_period(0.3, v, a, j)
 
 
 def test_the_arc_moves_joint_1_alone(arc):
@@ -56,7 +65,7 @@ def test_the_arc_moves_joint_1_alone(arc):
 @pytest.mark.parametrize("j_max, gives_away", [(200.0, 2.5e-4), (1000.0, 1.5e-4)])
 def test_the_seven_phase_closed_form_where_phi_is_linear(arc, j_max, gives_away):
     v, a = QD_MAX[0], 20.0
-    exact = seven_phase_time(5.0, v, a, j_max)
+    exact = jerk.seven_phase_period(5.0, v, a, j_max)
     limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
     prof = jerk.solve(arc, ARC.s_range, limits)
     # Never faster than the optimum; the discretisation (and the 1e-4 planning margin) gives away
@@ -75,7 +84,7 @@ def test_the_seven_phase_closed_form_is_approached_as_the_grid_is_refined(arc):
     """The excess over the closed form falls with N (it rose, 3.7e-3 to 4.8e-3 from 100 to 800
     intervals, with sdd linear in s); under 2e-4 at 400 intervals."""
     v, a, j_max = QD_MAX[0], 20.0, 200.0
-    exact = seven_phase_time(5.0, v, a, j_max)
+    exact = jerk.seven_phase_period(5.0, v, a, j_max)
     limits = PathLimits(QD_MAX, qdd_max=(a,) * 3, qddd_max=(j_max,) * 3)
     excess = [jerk.solve(arc, ARC.s_range, limits, intervals=n).period() / exact - 1.0 for n in (100, 200, 400)]
     assert all(0.0 < later < earlier for earlier, later in zip(excess, excess[1:])), excess
