@@ -65,6 +65,11 @@ def write(folder: str | os.PathLike, name: str, command: str, sections: list[str
     return path
 
 
+def cells(row: str) -> list[str]:
+    """The cells of a Markdown table row, unstripped (a ``\\|`` inside a cell kept)."""
+    return re.split(r"(?<!\\)\|", row)[1:-1]
+
+
 def untimed(text: str) -> str:
     """The page without its machine line, its timed bullets and the cells of its timed columns."""
     out, timed_columns = [], None
@@ -72,12 +77,12 @@ def untimed(text: str) -> str:
         if row.startswith(_MEASURED) or row.startswith(f"- {TIMED}"):
             continue
         if row.startswith("|"):
-            cells = re.split(r"(?<!\\)\|", row)[1:-1]
+            parts = cells(row)
             if timed_columns is None:  # a header
-                timed_columns = [c.strip().endswith(TIMED) for c in cells]
+                timed_columns = [c.strip().endswith(TIMED) for c in parts]
             elif not set(row) <= set("|-"):
-                cells = ["" if t else c for c, t in zip(cells, timed_columns)]
-            row = "|" + "|".join(cells) + "|"
+                parts = ["" if t else c for c, t in zip(parts, timed_columns)]
+            row = "|" + "|".join(parts) + "|"
         else:
             timed_columns = None
         out.append(row)
@@ -100,7 +105,7 @@ def differences(fresh: str, committed: str) -> list[str]:
     out = []
     for x, y in zip(a, b):
         if x.startswith("|") and y.startswith("|"):
-            xs, ys = re.split(r"(?<!\\)\|", x), re.split(r"(?<!\\)\|", y)
+            xs, ys = cells(x), cells(y)
             if len(xs) == len(ys) and all(c == d or c.strip() == "–" for c, d in zip(xs, ys)):
                 continue
         if x != y:

@@ -166,8 +166,15 @@ def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
     """The benchmark's tables and findings as Markdown sections (``repeat=0``: one untimed call each)."""
     robot = IRB140()
     tp = _toppra()
-    out = []
+    return [
+        _velocity_only(robot, intervals, repeat),
+        _zero_ends(robot, tp, intervals, repeat),
+        _boundary_start(robot, tp, intervals),
+    ]
 
+
+def _velocity_only(robot, intervals: int, repeat: int) -> str:
+    """Velocity limits only, boundary ends: our period against the bound curve's integral."""
     rows = []
     for name, (path, rng) in PATHS.items():
         rng = rng or path.s_range
@@ -187,22 +194,22 @@ def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
                 f"{t_ours * 1000:.1f}",
             ]
         )
-    out.append(
-        f"### Velocity limits only, boundary ends ({intervals} intervals)\n\n"
-        + table(
-            [
-                "path",
-                "T (s)",
-                "∫ds/ṡ_max (s)",
-                "ratio",
-                "worst ratio, 10× grid",
-                "worst ratio, 100× grid",
-                f"ours (ms){TIMED}",
-            ],
-            rows,
-        )
+    return f"### Velocity limits only, boundary ends ({intervals} intervals)\n\n" + table(
+        [
+            "path",
+            "T (s)",
+            "∫ds/ṡ_max (s)",
+            "ratio",
+            "worst ratio, 10× grid",
+            "worst ratio, 100× grid",
+            f"ours (ms){TIMED}",
+        ],
+        rows,
     )
 
+
+def _zero_ends(robot, tp, intervals: int, repeat: int) -> str:
+    """Acceleration and torque limits, zero ends: ours beside toppra at 2000 points and its default grid."""
     cases = [(f"q̈ ≤ {a:g}", PathLimits(QD, qdd_max=(a, a, a))) for a in (20.0, 40.0, 80.0)]
     cases.append(("τ ≤ (300, 600, 150) N m", PathLimits(QD, tau_max=TAU, friction=False)))
     rows, ratios, ours_worst, tp_torque, speed = [], [], [], [], []
@@ -251,7 +258,7 @@ def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
             f"{max(d for _, d in tp_torque) - 1:.2%} at its default grid.",
             f"- {TIMED} Our whole planning took {min(speed):.2f}–{max(speed):.2f}× toppra's time at its default grid.",
         ]
-    out.append(
+    return (
         f"### Zero ends: ours at {intervals} intervals, toppra at 2000 gridpoints and at its default grid\n\n"
         + table(
             [
@@ -273,6 +280,9 @@ def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
         + "\n".join(findings)
     )
 
+
+def _boundary_start(robot, tp, intervals: int) -> str:
+    """A start at the velocity bound: ours from the largest feasible velocity, toppra asked for the bound."""
     limits = PathLimits(QD, qdd_max=(20.0, 20.0, 20.0))
     rows = []
     for name in ("hc", "vc", "sl"):
@@ -298,7 +308,7 @@ def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
                 theirs,
             ]
         )
-    out.append(
+    return (
         "### Starting at the velocity bound (q̈ ≤ 20 rad/s², zero end)\n\n"
         'Ours with `start = "boundary"` starts at the largest feasible velocity; toppra is asked to start at the '
         "bound.\n\n"
@@ -314,7 +324,6 @@ def sections(intervals: int = DEFAULT_INTERVALS, repeat: int = 7) -> list[str]:
             rows,
         )
     )
-    return out
 
 
 def main() -> int:

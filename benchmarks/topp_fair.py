@@ -170,12 +170,6 @@ def at_accuracy(points: list[tuple[float, float]], target: float) -> float:
 SCHEMES = ("default", "interpolation")
 
 
-def _reach(points) -> str:
-    """The time to a 1e-4 period error, printed."""
-    value = at_accuracy(points, 1e-4)
-    return "not reached" if math.isnan(value) else f"{value * 1e3:.1f} ms"
-
-
 def _ms(seconds: float) -> str:
     return "–" if not math.isfinite(seconds) else f"{seconds * 1e3:.1f}"
 
@@ -189,11 +183,26 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
         import toppra  # noqa: F401
     except ImportError:
         use_toppra = False
-    schemes = SCHEMES
     robot = IRB140()
     paths = {label: JointPath(robot.params, preset(name)) for label, (name, _, _) in CASES.items()}
-    half = max(1, repeat // 2) if repeat else 0
-    out, rows, refs = [], [], {}
+    converged, refs = _converged(paths, use_toppra)
+    sweep, curves, time_rows = _our_sweep(paths, refs, repeat)
+    held = _toppra_sweeps(paths, refs, curves, time_rows, repeat, use_toppra)
+    header = ["case", f"ours (ms){TIMED}"]
+    for scheme in SCHEMES:
+        header += [f"toppra {scheme}, own limits / ours{TIMED}", f"toppra {scheme}, limits held / ours{TIMED}"]
+    reach = (
+        "### Time to a 1e-4 period error\n\n"
+        'Interpolated (log-log) on each planner\'s sweep of grids, on the same pre-evaluated path; "> x" where '
+        f"toppra with its limits held has not reached 1e-4 at N = {HELD_SWEEP[-1]} (its time there bounds the "
+        "ratio).\n\n" + table(header, time_rows)
+    )
+    return [converged, _at_defaults(paths, refs, repeat, use_toppra), sweep, held, reach], curves
+
+
+def _converged(paths, use_toppra: bool) -> tuple[str, dict]:
+    """The converged period of each case (the reference of every error) and its section."""
+    rows, refs = [], {}
     for label, (_, rng, limits) in CASES.items():
         jp = paths[label]
         t4, t8 = (solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0).period() for n in (4000, 8000))
@@ -205,21 +214,24 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
             )
             row[2:] = [f"{2.0 * p8 - p4:.9f}", f"{(2.0 * p8 - p4) / refs[label] - 1:+.1e}"]
         rows.append(row)
-    out.append(
+    return (
         "### The converged period\n\n"
         "Richardson extrapolation 2 T(8000) − T(4000) of each planner's first-order periods (both are first "
         "order, error ~ C / N): the reference of every error below.\n\n"
         + table(["case", "ours T_ref (s)", "toppra T_ref (s)", "difference"], rows)
-    )
+    ), refs
 
-    default, rows = {}, []
+
+def _at_defaults(paths, refs: dict, repeat: int, use_toppra: bool) -> str:
+    """Each planner at its default grid: error, worst ratio, times."""
+    rows = []
     for label, (_, rng, limits) in CASES.items():
         jp = paths[label]
         prof, t_pre = ours(jp, rng, limits, DEFAULT_INTERVALS, True, repeat)
         _, t_whole = ours(jp, rng, limits, DEFAULT_INTERVALS, False, repeat)
-        default[label] = err = prof.period() / refs[label] - 1
+        err = prof.period() / refs[label] - 1
         row = [label, f"{err:.1e}", f"{worst(jp, prof, limits, 100):.6f}", _ms(t_pre), _ms(t_whole)]
-        for scheme in schemes:
+        for scheme in SCHEMES:
             if not use_toppra:
                 row += ["–"] * 5
                 continue
@@ -241,7 +253,7 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
         f"pre-evaluated (ms){TIMED}",
         f"whole (ms){TIMED}",
     ]
-    for scheme in schemes:
+    for scheme in SCHEMES:
         header += [
             f"toppra {scheme}: intervals",
             "error",
@@ -249,7 +261,7 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
             f"pre-evaluated (ms){TIMED}",
             f"whole (ms){TIMED}",
         ]
-    out.append(
+    return (
         "### Each planner at its default grid\n\n"
         "Ours on 200 intervals; toppra on the grid it proposes, with its default discretisation (joint "
         "accelerations interpolated, torques collocated) and with its interpolation scheme on every "
@@ -257,6 +269,11 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
         '"whole": the whole planning.\n\n' + table(header, rows)
     )
 
+
+def _our_sweep(paths, refs: dict, repeat: int) -> tuple[str, dict, list]:
+    """Our period error over the grids (its section), the curves of the plot and the rows of the
+    time to 1e-4 (ours so far; :func:`_toppra_sweeps` adds toppra's)."""
+    half = max(1, repeat // 2) if repeat else 0
     curves, err_rows, time_rows = {}, [], []
     for label, (_, rng, limits) in CASES.items():
         jp = paths[label]
@@ -274,10 +291,16 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
         by_n = dict(zip(grids, mine))
         err_rows.append([label] + [f"{by_n[n][1]:.1e}" for n in SWEEP])
         time_rows.append([label, _ms(at_accuracy(mine, 1e-4))])
-    out.append("### Our period error against the grid\n\n" + table(["case"] + [f"N = {n}" for n in SWEEP], err_rows))
+    section = "### Our period error against the grid\n\n" + table(["case"] + [f"N = {n}" for n in SWEEP], err_rows)
+    return section, curves, time_rows
 
+
+def _toppra_sweeps(paths, refs: dict, curves: dict, time_rows: list, repeat: int, use_toppra: bool) -> str:
+    """toppra's sweeps with its own limits and with them held (its section); its curves go into
+    ``curves``, its times to 1e-4 over ours into ``time_rows``."""
+    half = max(1, repeat // 2) if repeat else 0
     held_rows = []
-    for scheme in schemes:
+    for scheme in SCHEMES:
         for row, (label, (_, rng, limits)) in zip(time_rows, CASES.items()):
             if not use_toppra:
                 held_rows.append([label, scheme] + ["–"] * (2 * len(HELD_SWEEP)))
@@ -307,23 +330,13 @@ def sections(repeat: int = 5, use_toppra: bool = True) -> tuple[list[str], dict]
                 held_text = f"{value / mine_t:.1f}×" if repeat else "–"
             own = at_accuracy(theirs, 1e-4)
             row += [f"{own / mine_t:.1f}×" if repeat else "–", held_text]
-    out.append(
+    return (
         "### toppra with the limits held\n\n"
         "toppra imposes its limits at its gridpoints only. Here every limit is shrunk (by re-solving, "
         f"at most {HOLD_ROUNDS} times) until its profile holds the true limits on a grid 100× finer, which "
         "is what our plans guarantee: the shrink factor and the period error, per grid.\n\n"
         + table(["case", "scheme"] + [c for n in HELD_SWEEP for c in (f"N = {n}: limits ×", "error")], held_rows)
     )
-    header = ["case", f"ours (ms){TIMED}"]
-    for scheme in schemes:
-        header += [f"toppra {scheme}, own limits / ours{TIMED}", f"toppra {scheme}, limits held / ours{TIMED}"]
-    out.append(
-        "### Time to a 1e-4 period error\n\n"
-        'Interpolated (log-log) on each planner\'s sweep of grids, on the same pre-evaluated path; "> x" where '
-        f"toppra with its limits held has not reached 1e-4 at N = {HELD_SWEEP[-1]} (its time there bounds the "
-        "ratio).\n\n" + table(header, time_rows)
-    )
-    return out, curves
 
 
 def _brackets(points) -> bool:

@@ -117,16 +117,14 @@ def load_benchmark(name: str):
     return importlib.import_module(name)
 
 
-def assert_bench_page_current(name: str, fresh: str) -> None:
-    """A benchmark's page in docs/generated equals a fresh run's in every column not timed (a fresh
-    "–", a side the test does not run, matches anything)."""
+def assert_bench_page_current(name: str, benchmark, sections: list[str]) -> None:
+    """A benchmark's page in docs/generated (``bench-<name>.md``) equals the page of ``sections``, a
+    fresh run of ``benchmark``, in every column not timed (a fresh "–", a side the test does not
+    run, matches anything)."""
     doctables = load_benchmark("doctables")
     committed = (GENERATED / f"bench-{name}.md").read_text(encoding="utf-8")
-    wrong = doctables.differences(fresh, committed)
-    assert not wrong, (
-        f"docs/generated/bench-{name}.md is stale: run `python benchmarks/{name.replace('-', '_')}.py "
-        f"--docs docs/generated`\n" + "\n".join(wrong[:5])
-    )
+    wrong = doctables.differences(doctables.page(benchmark.COMMAND, sections), committed)
+    assert not wrong, f"docs/generated/bench-{name}.md is stale: run `{benchmark.COMMAND}`\n" + "\n".join(wrong[:5])
 
 
 def bench_row(name: str, first_cell: str) -> list[str]:
@@ -134,7 +132,7 @@ def bench_row(name: str, first_cell: str) -> list[str]:
     doctables = load_benchmark("doctables")
     text = doctables.untimed((GENERATED / f"bench-{name}.md").read_text(encoding="utf-8"))
     for row in text.splitlines():
-        cells = [c.strip() for c in row.split("|")[1:-1]]
+        cells = [c.strip() for c in doctables.cells(row)] if row.startswith("|") else []
         if cells and cells[0] == first_cell:
             return cells
     raise AssertionError(f"docs/generated/bench-{name}.md has no row {first_cell!r}")

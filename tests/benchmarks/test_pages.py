@@ -36,27 +36,27 @@ def test_untimed_blanks_the_timed_columns_and_lines_and_differences_finds_the_re
 def test_the_time_optimal_benchmark_page_is_a_fresh_runs():
     pytest.importorskip("toppra")  # the test extra installs it; the cheap comparison runs it too
     optimal = load_benchmark("optimal")
-    assert_bench_page_current("optimal", doctables.page(optimal.COMMAND, optimal.sections(repeat=0)))
+    assert_bench_page_current("optimal", optimal, optimal.sections(repeat=0))
 
 
 def test_the_jerk_benchmark_page_is_a_fresh_runs():
     smooth = load_benchmark("smooth")
-    assert_bench_page_current("smooth", doctables.page(smooth.COMMAND, smooth.sections(repeat=0)[0]))
+    assert_bench_page_current("smooth", smooth, smooth.sections(repeat=0)[0])
 
 
 def test_the_like_for_like_page_is_a_fresh_runs_on_our_side():
     # toppra's side of this benchmark (its sweeps to 25,600 points and its limits held) takes nine
     # tenths of its minute: here only our side runs, toppra's cells match anything.
     fair = load_benchmark("topp_fair")
-    assert_bench_page_current("topp-fair", doctables.page(fair.COMMAND, fair.sections(repeat=0, use_toppra=False)[0]))
+    assert_bench_page_current("topp-fair", fair, fair.sections(repeat=0, use_toppra=False)[0])
 
 
 def test_the_real_time_page_holds_timings_only():
     text = doctables.untimed((GENERATED / "bench-realtime.md").read_text(encoding="utf-8"))
-    rows = [row for row in text.splitlines() if row.startswith("|")][2:]  # under the header
-    cells = [c for row in rows for c in row.split("|")[2:-1]]
+    rows = [doctables.cells(row) for row in text.splitlines() if row.startswith("|")][2:]  # under the header
+    cells = [c for row in rows for c in row[1:]]
     assert cells and not any(re.search(r"\d", c) for c in cells)
-    names = [row.split("|")[1].strip() for row in text.splitlines() if row.startswith("|")][2:]
+    names = [row[0].strip() for row in rows]
     assert names == [n for n in load_benchmark("realtime").LOOP_NAMES.values() if n in names]
     assert len(names) >= 6
 

@@ -74,7 +74,7 @@ def test_every_generated_page_names_its_command_and_is_compared_by_a_test():
     reproduce tests) and the benchmarks' bench-*.md (compared by tests/benchmarks and the hosts
     test), each page opening with the command that writes it."""
     from irb140.cli.reproduce import PARTS
-    from tests.helpers import BENCHMARKS, GENERATED
+    from tests.helpers import BENCHMARKS, GENERATED, load_benchmark
 
     for page in sorted(GENERATED.glob("*.md")):
         first = page.read_text(encoding="utf-8").splitlines()[0]
@@ -82,12 +82,6 @@ def test_every_generated_page_names_its_command_and_is_compared_by_a_test():
         if page.name.startswith("bench-"):
             script = BENCHMARKS / (page.stem.removeprefix("bench-").replace("-", "_") + ".py")
             assert script.exists(), page.name
-            assert f"`{_command(script)}`" in first, page.name
+            assert f"`{load_benchmark(script.stem).COMMAND}`" in first, page.name
         else:
             assert page.stem in PARTS, page.name
-
-
-def _command(script):
-    import re
-
-    return re.search(r'^COMMAND = "([^"]+)"', script.read_text(encoding="utf-8"), re.M).group(1)

@@ -116,7 +116,8 @@ def test_the_exported_package_runs_in_libcosim_to_the_end_of_its_path(packages, 
     committed = bench_row("hosts", case)
     timed = [c.endswith("†") for c in HOSTS.HEADER[1:]]
     fresh = [case] + ["" if t else c for c, t in zip(row, timed)]
-    fresh[6] = committed[6] = ""
+    k = HOSTS.HEADER.index("largest difference from our master (rad)")
+    fresh[k] = committed[k] = ""
     assert fresh == committed, (
         "docs/generated/bench-hosts.md is stale: run `python benchmarks/hosts.py --docs docs/generated`"
     )
