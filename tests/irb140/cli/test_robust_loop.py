@@ -342,7 +342,7 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
         "--no-plots",
         "--json",
         "--stop-time",
-        "600",
+        "36000",  # ten hours: at the direct engine's ~90x no wait below reaches it
         "--set",
         "trajectory.phase_window=0",
         "--set",
