@@ -443,6 +443,7 @@ MAX_SPECTRAL_RADIUS = 0.95
 PD_RADIUS_ONE_MORE = 0.98
 
 
+@functools.lru_cache(maxsize=32)
 def pd_gains_for_plan(
     plan: Plan, dt: float, weights: Weights = Weights(), max_radius: float = MAX_SPECTRAL_RADIUS, samples: int = 31
 ) -> GainDesign:
@@ -453,7 +454,8 @@ def pd_gains_for_plan(
     be unstable. This design over the path's range halves the design
     inertias until the linearised loop of PD with gravity compensation
     (:func:`irb140.control.stability.along_plan`) has a spectral radius of at most
-    ``max_radius`` at every point.
+    ``max_radius`` at every point. A process remembers the designs of its last plans (a study
+    runs one plan under many perturbations).
 
     Parameters
     ----------
