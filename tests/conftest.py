@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -29,9 +31,13 @@ def rng() -> np.random.Generator:
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
-    """The four units built once per test session."""
-    from irb140_fmus.build import build_all
+    """The units built once per test session, in one folder the xdist workers share: its builds
+    (the Python units, the native ones per scenario) are locked, as a study's workers share theirs."""
+    from irb140_fmus.build import ensure_built
 
-    out = tmp_path_factory.mktemp("fmus")
-    build_all(out)
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # the session's folder, above each worker's own
+    out = root / "fmus"
+    ensure_built(out)
     return out

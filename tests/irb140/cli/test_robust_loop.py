@@ -350,8 +350,9 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
     ]
     # The run prints nothing before its end, so the test cannot see when stepping has begun: on a
     # loaded machine the start (imports, plan, gains, units) can outlast a wait. An interrupt that
-    # came before the loop is refused in one line too; then the test waits twice as long.
-    for wait in (8.0, 16.0, 32.0):
+    # came before the loop is refused in one line too; then the test waits twice as long (the
+    # start takes some 2.5 s on an idle machine).
+    for wait in (4.0, 8.0, 16.0, 32.0):
         proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(wait)
         proc.send_signal(signal.SIGINT)

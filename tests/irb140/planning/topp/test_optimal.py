@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 from scipy.optimize import linprog
@@ -338,13 +338,16 @@ def test_any_line_and_limits_give_a_profile_within_every_limit_everywhere(
     st.booleans(),
     st.one_of(st.none(), st.tuples(st.floats(0.5, 2.5), st.floats(2.0, 20.0))),
 )
+@example("hc", 6, 21.0, 0.3046875, True, None)  # refused on 6 intervals, planned on 24
 @settings(max_examples=20, deadline=None)
 def test_any_grid_and_limits_give_a_plan_within_every_limit_and_no_slower_than_constant_sdd(
     name, n, qdd, torque, friction, tool
 ):
     """A property over the three paths, coarse to fine grids and random acceleration, torque (with
     or without friction) and tool limits: the default plan never exceeds a limit on a grid 100x
-    finer than its own, nor does the first-order one, and the default is never the slower."""
+    finer than its own, nor does the first-order one, and the default is never the slower. A grid
+    too coarse for a limit that changes steeply (hc on 6 intervals with torque limits near the
+    arm's static needs) is refused, saying to plan on more intervals: four times as many plan."""
     from irb140 import IRB140
 
     robot = IRB140()
@@ -358,8 +361,14 @@ def test_any_grid_and_limits_give_a_plan_within_every_limit_and_no_slower_than_c
         tool_acceleration_max=None if tool is None else tool[1],
     )
     jp = JointPath(robot.params, preset(name))
-    prof = solve(jp, rng, limits, "zero", "zero", intervals=n)
-    first = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0)
+    try:
+        prof = solve(jp, rng, limits, "zero", "zero", intervals=n)
+        first = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0)
+    except ProfileError as err:
+        assert "plan on more intervals" in str(err) and not isinstance(err, InfeasibleError), err
+        n *= 4
+        prof = solve(jp, rng, limits, "zero", "zero", intervals=n)
+        first = solve(jp, rng, limits, "zero", "zero", intervals=n, slope_passes=0)
     dense = np.linspace(*rng, 100 * n + 1)
     dense = np.concatenate([dense, dense[:-1] + 0.37 * np.diff(dense)])
     for plan in (prof, first):
