@@ -6,7 +6,8 @@ stops cleanly on Ctrl-C or when the cluster goes away: whatever finished is kept
 outcome says how many cases are missing, for ``--resume``.
 
 Default cluster: ``LocalCluster`` with one single-threaded worker process per core (BLAS
-pinned to one thread in each, Dask's default for its workers). ``scheduler="tcp://HOST:PORT"``
+pinned to one thread in each, Dask's default for its workers), forked from a server process that
+has imported the library once (where multiprocessing has a ``forkserver``: not on Windows). ``scheduler="tcp://HOST:PORT"``
 connects to a running cluster instead (``dask scheduler`` and ``dask worker`` on any machines,
 or one of Dask's deployments: SSH, Kubernetes, SLURM, clouds); its workers need the installed
 package only.
@@ -63,6 +64,57 @@ def local_workers(requested: int | None) -> int:
     return requested or os.cpu_count() or 1
 
 
+#: What the process that forks a local cluster's nannies and workers imports once, before forking
+#: (a spawned worker imports it again, some 3 s of a core each): a case's modules and python-control.
+WORKER_MODULES = (
+    "distributed",
+    "irb140.study.cases",
+    "irb140.cosim",
+    "irb140.control.gains",
+    "irb140.sim.analysis",
+    "irb140_orchestrator.master",
+    "control",
+)
+
+
+def _fork_workers_from_a_server() -> None:
+    """Have the local cluster's processes forked by a server that has imported :data:`WORKER_MODULES`
+    (multiprocessing's ``forkserver``; where it does not exist, Windows, they are spawned).
+
+    The server starts once per process, with SIGINT ignored (which its children keep, as spawned
+    workers do) and the environment the nannies would give a spawned worker (one BLAS thread,
+    Dask's fixed hash seed); each worker sets the client's environment again as it starts.
+    """
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    import dask
+    from distributed.utils import get_mp_context
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():  # pragma: no cover - Windows
+        return
+    dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"})
+    context = get_mp_context()  # distributed's own preload set first, replaced here
+    env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
+    if env.get("PYTHONHASHSEED") in (None, "0"):
+        env["PYTHONHASHSEED"] = "6640"  # what a nanny sets for the workers it spawns
+    saved = {k: os.environ.get(k) for k in env}
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        os.environ.update(env)
+        context.set_forkserver_preload(list(WORKER_MODULES))
+        forkserver.ensure_running()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        if main:
+            signal.signal(signal.SIGINT, previous)
+
+
 #: How long a client waits for an existing scheduler (Dask config ``irb140.connect-timeout`` overrides).
 CONNECT_TIMEOUT = "5s"
 
@@ -82,6 +134,7 @@ def _client(scheduler: str | None, workers: int | None):
         except (OSError, TimeoutError) as err:
             raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     n = local_workers(workers)
+    _fork_workers_from_a_server()
     # The worker processes inherit an ignored SIGINT: Ctrl-C at the terminal reaches the whole
     # process group, and it is the client that stops the study (the workers are closed by it).
     main = threading.current_thread() is threading.main_thread()
@@ -96,6 +149,7 @@ def _client(scheduler: str | None, workers: int | None):
             dashboard_address=None,
             scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             silence_logs=logging.ERROR,
+            env=dict(os.environ),  # a forked worker's environment is the client's now, as a spawned one's
         )
     finally:
         if main:

@@ -326,6 +326,8 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
     import sys
     import time
 
+    import psutil  # distributed's dependency
+
     # An arm held by friction that never starts (no phase window): it would run to its stop time.
     args = [
         sys.executable,
@@ -348,13 +350,16 @@ def test_ctrl_c_during_a_run_is_interrupted_exit_130_keeping_what_was_recorded(f
         "--set",
         f"plant.coulomb1={1.1 * COULOMB[0]!r}",
     ]
-    # The run prints nothing before its end, so the test cannot see when stepping has begun: on a
-    # loaded machine the start (imports, plan, gains, units) can outlast a wait. An interrupt that
-    # came before the loop is refused in one line too; then the test waits twice as long (the
-    # start takes some 2.5 s on an idle machine).
-    for wait in (4.0, 8.0, 16.0, 32.0):
+    # The run prints nothing before its end, so the test waits for the CPU time its start takes
+    # (imports, plan, gains, units: some 2.5 s, however loaded the machine, where a wall-clock
+    # wait would depend on the suite's other worker). An interrupt that came before the loop is
+    # refused in one line too; then the test waits for twice as much.
+    for cpu_s in (4.0, 8.0, 16.0):
         proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(wait)
+        used = psutil.Process(proc.pid)
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None and sum(used.cpu_times()[:2]) < cpu_s:
+            time.sleep(0.05)
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=120)
         assert proc.returncode == 130, err

@@ -82,3 +82,21 @@ def test_two_studies_at_once_do_not_compete_for_a_port():
             outcome = run_cases(abs, [(0, -3)], got.__setitem__, workers=1)
     assert outcome.finished == 1 and got == {0: 3}
     assert not [w for w in caught if "already in use" in str(w.message)]
+
+
+def what_a_worker_has(name: str) -> dict:
+    import sys
+
+    return {"env": os.environ.get(name), "control": "control" in sys.modules, "threads": os.environ.get("OMP_NUM_THREADS")}
+
+
+@pytest.mark.skipif(os.name != "posix", reason="workers are spawned where multiprocessing has no forkserver")
+def test_workers_come_with_the_library_imported_and_the_clients_environment_now(monkeypatch):
+    """The local cluster's workers are forked from a server that imported a case's modules once
+    (python-control among them: a spawned worker imports only what unpickling a task needs), and
+    each sees the client's environment as it is when its study starts, not when the server did."""
+    for mark in ("first", "second"):
+        monkeypatch.setenv("IRB140_TEST_MARK", mark)
+        got: dict[int, dict] = {}
+        run_cases(what_a_worker_has, [(0, "IRB140_TEST_MARK")], got.__setitem__, workers=1)
+        assert got[0] == {"env": mark, "control": True, "threads": "1"}
