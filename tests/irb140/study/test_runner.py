@@ -87,7 +87,11 @@ def test_two_studies_at_once_do_not_compete_for_a_port():
 def what_a_worker_has(name: str) -> dict:
     import sys
 
-    return {"env": os.environ.get(name), "control": "control" in sys.modules, "threads": os.environ.get("OMP_NUM_THREADS")}
+    return {
+        "env": os.environ.get(name),
+        "control": "control" in sys.modules,
+        "threads": os.environ.get("OMP_NUM_THREADS"),
+    }
 
 
 @pytest.mark.skipif(os.name != "posix", reason="workers are spawned where multiprocessing has no forkserver")
