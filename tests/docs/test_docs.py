@@ -3,6 +3,7 @@ Python example of the guide run as written in a fresh folder."""
 
 from __future__ import annotations
 
+import os
 import pathlib
 import re
 import shlex
@@ -46,9 +47,11 @@ def test_every_guide_page_with_examples_is_found():
 
 
 @pytest.mark.parametrize("page", python_pages())
-def test_the_examples_run_as_written(page, tmp_path):
+def test_the_examples_run_as_written(page, tmp_path, fmu_dir):
     """Each page's Python blocks, in order, as one script in an empty folder (after the shell
-    command a ``docs-test: before:`` comment gives, as a reader would have run it)."""
+    command a ``docs-test: before:`` comment gives, as a reader would have run it), with the
+    session's units as the reader's cache (``IRB140_FMU_DIR``: built once, not once per page)."""
+    env = os.environ | {"IRB140_FMU_DIR": str(fmu_dir)}
     text = (DOCS / page).read_text(encoding="utf-8")
     blocks = list(BLOCK.finditer(text))
     assert blocks
@@ -59,13 +62,16 @@ def test_the_examples_run_as_written(page, tmp_path):
             done = subprocess.run(
                 [sys.executable, "-m", "irb140.cli.main", *argv[1:]],
                 cwd=tmp_path,
+                env=env,
                 capture_output=True,
                 text=True,
                 timeout=600,
             )
             assert done.returncode == 0, done.stderr
     script = "\n\n".join(block["code"] for block in blocks)
-    proc = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    proc = subprocess.run(
+        [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900
+    )
     assert proc.returncode == 0, f"{page}:\n{proc.stderr[-3000:]}"
 
 
