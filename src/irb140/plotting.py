@@ -25,7 +25,8 @@ TOOL_AXIS_COLOURS = ("tab:red", "tab:purple", "tab:orange")
 
 
 def save(fig, file: str | pathlib.Path) -> pathlib.Path:
-    """Save a figure as PNG and close it.
+    """Save a figure as PNG and close it: laid out by its layout engine when it has one (one
+    layout, one drawing), else cropped to what it draws.
 
     Raises
     ------
@@ -34,7 +35,7 @@ def save(fig, file: str | pathlib.Path) -> pathlib.Path:
     """
     out = pathlib.Path(file)
     try:
-        fig.savefig(out, dpi=DPI, bbox_inches="tight")
+        fig.savefig(out, dpi=DPI, bbox_inches=None if fig.get_layout_engine() is not None else "tight")
     except (OSError, ValueError) as err:
         raise IRB140Error(f"cannot write plot {str(out)!r}: {err}") from None
     finally:
@@ -60,7 +61,12 @@ def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
     smooth = [bool(getattr(getattr(seg.segment.profile, "limits", None), "smooth", False)) for seg in result.segments]
     heights = sum(([4.4, 3.2, 3.2] if sm else [4.4, 3.2] for sm in smooth), [])
     fig, all_axes = plt.subplots(
-        len(heights), 1, figsize=(8, sum(heights)), squeeze=False, gridspec_kw={"height_ratios": heights}
+        len(heights),
+        1,
+        figsize=(8, sum(heights)),
+        squeeze=False,
+        gridspec_kw={"height_ratios": heights},
+        layout="tight",
     )
     panels, row = [], 0
     for sm in smooth:
@@ -108,7 +114,6 @@ def plan_figure(result: Plan, samples: int = 1500, compare: Plan | None = None):
         ax.set_title(f"{result.scenario.name}, segment {k}: {seg.segment.path_label}")
         ax.grid(alpha=0.3)
         ax.legend(**_LEGEND_BELOW)
-    fig.tight_layout()
     return fig
 
 
@@ -225,7 +230,7 @@ def _tool_points(params, q: np.ndarray) -> np.ndarray:
 
 def _band_figure(t, desired, obtained, names, colours, ylabel: str, error_ylabel: str, title: str):
     """Desired (wide pale bands) and obtained (thin lines) over time, and their difference x 1000 below."""
-    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2))
+    fig, (ax, ax_err) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, height_ratios=(3, 2), layout="tight")
     for k, (name, colour) in enumerate(zip(names, colours)):
         # Desired as a wide pale band, obtained as a thin line on it: both stay visible.
         ax.plot(t, desired[:, k], "-", color=colour, lw=6, alpha=0.25, label=f"{name} desired")
@@ -238,7 +243,6 @@ def _band_figure(t, desired, obtained, names, colours, ylabel: str, error_ylabel
     ax_err.set_xlabel("t (s)")
     ax_err.set_ylabel(error_ylabel)
     ax_err.grid(alpha=0.3)
-    fig.tight_layout()
     return fig
 
 
@@ -262,7 +266,7 @@ def simulation_figures(trace, params, name: str, only: tuple[str, ...] = SIMULAT
             f"{name}: joint angles, obtained (line) and desired Phi(Pr(q)) (band), cf. Fig. 5.4",
         )
     if "errors.png" in only:
-        fig, ax = plt.subplots(figsize=(8, 4))
+        fig, ax = plt.subplots(figsize=(8, 4), layout="tight")
         for j in range(3):
             ax.plot(t, trace.q[:, j] - trace.q_ref[:, j], color=JOINT_COLOURS[j], label=f"y{j + 1} (joint {j + 1})")
         ax.set_xlabel("t (s)")
@@ -404,7 +408,7 @@ def animate_motion(
 
 def tradeoff_figure(values, periods, deviations, label: str = "transition radius r_t (m)"):
     """The figure of :func:`plot_tradeoff` (not saved)."""
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(6, 4), layout="tight")
     ax.plot(periods, [1000 * d for d in deviations], "o-", color="tab:red")
     for v, p, d in zip(values, periods, deviations):
         ax.annotate(
@@ -429,7 +433,7 @@ def sweep_figure(rows: list[dict], keys: list[str]):
     """The figure of :func:`plot_sweep` (not saved)."""
     from irb140.study.grid import describe_key, format_value
 
-    fig, ax = plt.subplots(figsize=(7, 4.6))
+    fig, ax = plt.subplots(figsize=(7, 4.6), layout="tight")
     first, others = keys[0], keys[1:]
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
@@ -457,7 +461,6 @@ def sweep_figure(rows: list[dict], keys: list[str]):
             ncol=2,
             frameon=False,
         )
-    fig.tight_layout()
     return fig
 
 
@@ -494,7 +497,7 @@ def plot_histograms(rows: list[dict], columns: list[tuple[str, str]], file, titl
     title : str
         Figure title.
     """
-    fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.6), squeeze=False, layout="tight")
     for ax, (key, label) in zip(axes[0], columns):
         done = [r[key] for r in rows if r.get(key) is not None and r.get("completed")]
         failed = [r[key] for r in rows if r.get(key) is not None and not r.get("completed")]
@@ -513,7 +516,6 @@ def plot_histograms(rows: list[dict], columns: list[tuple[str, str]], file, titl
     axes[0][0].legend(fontsize=8)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
     return save(fig, file)
 
 
