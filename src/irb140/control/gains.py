@@ -155,15 +155,20 @@ def unit_loop(gain: np.ndarray, dt: float, declared: int, actual: int, inertia_g
     return out
 
 
+@functools.lru_cache(maxsize=256)
 def _lqr(dt: float, weights: FeedbackWeights) -> tuple[np.ndarray, np.ndarray]:
-    """The discrete LQR gain ``(1, 3)`` and closed-loop poles of the unit model."""
+    """The discrete LQR gain ``(1, 3)`` and closed-loop poles of the unit model (remembered per
+    process, read-only: every run of a study designs the same loop)."""
     import control  # imported here: it takes a second
 
     a, b = unit_error_dynamics(dt)
     q = np.diag([1.0 / weights.y_max**2, 1.0 / weights.yd_max**2, 1.0 / weights.xi_max**2])
     r = np.array([[1.0 / weights.a_max**2]])
     k, _, eig = control.dlqr(a, b, q, r)
-    return np.asarray(k), np.asarray(eig)
+    k, eig = np.array(k), np.array(eig)
+    k.setflags(write=False)
+    eig.setflags(write=False)
+    return k, eig
 
 
 def slowed(weights: FeedbackWeights, scale: float) -> FeedbackWeights:
