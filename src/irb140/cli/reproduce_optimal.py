@@ -39,7 +39,7 @@ SMOOTH_COLUMNS = (
 
 def optimal(run: Run) -> Section:
     """The twelve cases with the thesis's splines and with time-optimal profiles, in closed loop."""
-    runs = simulate_cases({name: name for name in CASE_NAMES}, run, "optimal", scenarios="optimal")
+    runs = simulate_cases({name: name for name in CASE_NAMES}, run, "optimal", scenarios="optimal", figures=())
     results = _optimal_results(run, runs)
     rows = _optimal_rows(results)
     notes = _optimal_notes(results)
@@ -205,7 +205,7 @@ SMOOTH_CASES = ("hc-s", "hc-r", "vc-s", "sl-s")
 
 def _smooth_cases(run: Run, bang_bang: dict) -> tuple[dict, list, list]:
     """The jerk-limited cases beside their bang-bang runs: results, table rows and notes."""
-    runs = simulate_cases({n: n for n in SMOOTH_CASES}, run, "smooth", scenarios="smooth")
+    runs = simulate_cases({n: n for n in SMOOTH_CASES}, run, "smooth", scenarios="smooth", figures=())
     results, rows = {}, []
     for name in SMOOTH_CASES:
         pair = {}

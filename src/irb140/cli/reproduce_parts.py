@@ -56,11 +56,20 @@ def case_folder(key: str) -> str:
     return key.replace("/", "-").replace("=", "")
 
 
-def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "thesis", overrides: tuple = ()) -> dict:
+def simulate_cases(
+    files: dict,
+    run: Run,
+    folder: str | None,
+    scenarios: str = "thesis",
+    overrides: tuple = (),
+    figures=("joints.png",),
+) -> dict:
     """Simulate shipped scenarios (of ``scenarios/<scenarios>/``) by key; returns ``{key: (summary, planned)}``.
 
-    With an output folder and ``folder``, each case's ``results.csv`` and figures go to
-    ``out/folder/<case>/``.
+    With an output folder and ``folder``, each case's ``results.csv`` and ``recording.csv`` go to
+    ``out/folder/<case>/``, with the figures the report shows: ``figures``, the files of
+    :func:`irb140.plotting.plot_simulation` for every case, or ``{key: files}`` per case (each
+    figure takes a quarter of a second to draw; ``irb140 simulate`` draws all of a case's).
     """
     from irb140.cosim import SimOptions, simulate_plan, summary, write_results
     from irb140.planning.plans import plan
@@ -78,10 +87,9 @@ def simulate_cases(files: dict, run: Run, folder: str | None, scenarios: str = "
             case_dir = run.out / folder / case_folder(key)
             case_dir.mkdir(parents=True, exist_ok=True)
             write_results(case_dir, sim)
-            # The report shows the joints (with their errors, Fig. 5.4/5.6) and the task space (5.5).
-            plot_simulation(
-                sim.trace, planned.segments[0].joint_path.params, key, case_dir, only=("joints.png", "task_space.png")
-            )
+            only = figures.get(key, ()) if isinstance(figures, dict) else figures
+            if only:  # the joints with their errors (Figs. 5.4, 5.6), the task space (5.5)
+                plot_simulation(sim.trace, planned.segments[0].joint_path.params, key, case_dir, only=tuple(only))
     return results
 
 
@@ -441,7 +449,7 @@ def _should_complete(key: str, result: dict) -> bool:
 
 def chapter_7(run: Run, chapter6: dict | None = None) -> Section:
     """hc -> transition arc -> sl for the thesis's radii, and the deviation-period trade-off."""
-    ch7 = simulate_cases(CHAPTER_7_FILES, run, "chapter7")
+    ch7 = simulate_cases(CHAPTER_7_FILES, run, "chapter7", figures={"r_t=0.04": ("task_space.png",)})
     results = {
         key: {
             "period_s": d["period_s"],
