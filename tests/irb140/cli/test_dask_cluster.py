@@ -77,6 +77,12 @@ def cluster(tmp_path):
             blas = client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS"))
         yield address, blas
     finally:
+        if file.exists():  # the scheduler closes its workers and itself at once (SIGTERM: seconds each)
+            try:
+                with Client(json.loads(file.read_text())["address"], timeout="5s") as client:
+                    client.shutdown()
+            except Exception:  # noqa: BLE001 - stopped below in any case
+                pass
         for p in reversed(procs):
             p.terminate()
         for p in procs:
