@@ -105,17 +105,6 @@ def test_plan_table_is_readable():
     assert "planned period 0.3807147146 s" in proc.stdout and "ok" in proc.stdout
 
 
-def test_reproduce_table_5_1_json_matches_the_thesis(thesis, tmp_path):
-    proc = run("reproduce", "--only", "table5.1", "--json", "--out", str(tmp_path))
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)["table5.1"]
-    for path, row in thesis.TABLE_5_1.items():
-        for case, value in row.items():
-            assert out[path][case] == pytest.approx(value, rel=1e-6), (path, case)
-    assert (tmp_path / "table5.1.csv").read_text().count("\n") == 13
-    assert (tmp_path / "plan-hc-f.png").exists()
-
-
 def test_reproduce_human_table():
     proc = run("reproduce", "--only", "table5.1")
     assert proc.returncode == 0 and "hc-f  0.9178941914  0.9178941914" in proc.stdout

@@ -135,10 +135,48 @@ def assert_period_close(simulated: float, planned: float, zero_start: bool) -> N
         assert planned - 1e-3 <= simulated <= planned + 0.012
 
 
-def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
-    proc = run("reproduce", "--only", "table5.2", "--json", "--fmu-dir", str(fmu_dir))
+#: The five thesis parts (every part but the robustness study, whose own tests run it).
+PARTS = "table5.1,table5.2,chapter6,chapter7,optimal"
+
+
+@pytest.fixture(scope="module")
+def reproduction(fmu_dir, tmp_path_factory):
+    """``irb140 reproduce --only PARTS --json --out DIR --docs DIR/docs`` through the FMUs, run once
+    for the tests of its parts: its folder and its JSON output."""
+    folder = tmp_path_factory.mktemp("reproduction")
+    proc = run(
+        "reproduce",
+        "--only",
+        PARTS,
+        "--json",
+        "--out",
+        str(folder),
+        "--docs",
+        str(folder / "docs"),
+        "--fmu-dir",
+        str(fmu_dir),
+    )
     assert proc.returncode == 0, proc.stderr
-    table = json.loads(proc.stdout)["table5.2"]
+    return folder, json.loads(proc.stdout)
+
+
+#: The tests of the one reproduction run on one xdist worker (``--dist loadgroup``): it runs once.
+ON_THE_REPRODUCTION = pytest.mark.xdist_group("reproduction")
+
+
+@ON_THE_REPRODUCTION
+def test_reproduce_table_5_1_json_matches_the_thesis(reproduction, thesis):
+    folder, out = reproduction
+    for path, row in thesis.TABLE_5_1.items():
+        for case, value in row.items():
+            assert out["table5.1"][path][case] == pytest.approx(value, rel=1e-6), (path, case)
+    assert (folder / "table5.1.csv").read_text().count("\n") == 13
+    assert (folder / "plan-hc-f.png").exists()
+
+
+@ON_THE_REPRODUCTION
+def test_reproduce_table_5_2_through_the_fmus(reproduction, thesis):
+    table = reproduction[1]["table5.2"]
     for path, row in thesis.TABLE_5_2.items():
         for case, value in row.items():
             got = table[path][case]
@@ -155,17 +193,11 @@ def test_reproduce_table_5_2_through_the_fmus(fmu_dir, thesis):
         assert table[path]["s"]["max_joint_error_rad"] <= 1e-3
 
 
-def test_reproduce_everything_writes_the_report(fmu_dir, tmp_path):
-    # Every part but the robustness study (its own test below runs it on one case).
-    parts = "table5.1,table5.2,chapter6,chapter7,optimal"
-    docs = tmp_path / "docs"
-    proc = run(
-        "reproduce", "--only", parts, "--json", "--out", str(tmp_path), "--docs", str(docs), "--fmu-dir", str(fmu_dir)
-    )
-    assert proc.returncode == 0, proc.stderr
-    out = json.loads(proc.stdout)
-    assert set(out) == set(parts.split(","))
-    assert_docs_current(docs, parts.split(","))
+@ON_THE_REPRODUCTION
+def test_reproduce_everything_writes_the_report(reproduction):
+    tmp_path, out = reproduction
+    assert set(out) == set(PARTS.split(","))
+    assert_docs_current(tmp_path / "docs", PARTS.split(","))
     ch6 = out["chapter6"]
     assert set(ch6) == {f"{p}/{k}" for p in ("hc+sl", "vc+sl", "hc+vc") for k in ("zero", "boundary")}
     for key, r in ch6.items():
