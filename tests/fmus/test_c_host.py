@@ -107,8 +107,9 @@ def windows_host(tmp_path_factory) -> pathlib.Path:
     return exe
 
 
-def under_wine(host: pathlib.Path, system_txt: pathlib.Path) -> subprocess.CompletedProcess:
-    env = bare_environment() | {"WINEDEBUG": "-all", "WINEPREFIX": str(system_txt.parent / "wineprefix")}
+def under_wine(host: pathlib.Path, system_txt: pathlib.Path, prefix: pathlib.Path) -> subprocess.CompletedProcess:
+    """The win64 host under wine, in the wine prefix ``prefix`` (made at its first run, seconds)."""
+    env = bare_environment() | {"WINEDEBUG": "-all", "WINEPREFIX": str(prefix)}
     return subprocess.run([WINE, str(host), str(system_txt)], capture_output=True, text=True, env=env, timeout=600)
 
 
@@ -136,7 +137,7 @@ def test_the_win64_plant_and_loop_run_under_wine_like_our_master(windows_host, f
         work.mkdir()
         ours = run(system_from_dict(spec), engine="fmu")
         file = host_system(spec, work, order, RECORD, stop)
-        done = under_wine(windows_host, file)
+        done = under_wine(windows_host, file, tmp_path / "wineprefix")
         assert done.returncode == 0 and " 0 failed calls" in done.stderr, done.stderr[-2000:]
         theirs = np.loadtxt(done.stdout.splitlines())
         mine = np.array([[row[0]] + [row[ours.names.index(f"plant.{v}")] for _, v in RECORD] for row in ours.rows])
