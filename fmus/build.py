@@ -519,6 +519,16 @@ def native_library(platform: str, cache: pathlib.Path) -> pathlib.Path:
     return library
 
 
+def native_libraries(platforms: tuple[str, ...], cache: pathlib.Path) -> list[pathlib.Path]:
+    """:func:`native_library` for several platforms, their compilers run at once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    if len(platforms) < 2:
+        return [native_library(p, cache) for p in platforms]
+    with ThreadPoolExecutor(len(platforms)) as pool:
+        return list(pool.map(lambda p: native_library(p, cache), platforms))
+
+
 def _hex_bits(value: float) -> str:
     import struct
 
@@ -626,8 +636,7 @@ def build_native_unit(
         f"resources/{NATIVE_DESCRIPTION}": text.encode(),
         f"resources/{NATIVE_GUID}": guid.encode() + b"\n",
     }
-    for platform in chosen:
-        library = native_library(platform, cache)
+    for platform, library in zip(chosen, native_libraries(chosen, cache)):
         entries[f"binaries/{platform}/{identifier}{PLATFORMS[platform][0]}"] = library.read_bytes()
     record = {"version": irb140.__version__, "native_digest": native_digest(), "platforms": list(chosen)}
     if name == "trajectory":
