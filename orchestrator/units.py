@@ -235,6 +235,13 @@ def _shared_logger():
     return _LOGGER
 
 
+#: Loaded FMU libraries whose instance was freed, by extracted folder and model identifier: the
+#: next instance of the same unit in the process reuses one (fmpy's freeInstance also unloads the
+#: library, and loading it again binds every FMI function anew, some 4 ms an instance; FMI 2.0
+#: lets one loaded library instantiate again).
+_IDLE: dict[tuple[str, str], list] = {}
+
+
 class FmuUnit(Unit):
     """An FMU instance driven through fmpy's FMI 2.0 API."""
 
@@ -282,12 +289,17 @@ class FmuUnit(Unit):
             addLoggerProxy(byref(self._callbacks))
         except (ImportError, AttributeError, OSError) as err:  # the proxy only formats variadic messages
             _log.debug("fmpy's logger proxy is not available: %s", err)
-        self._fmu = FMU2Slave(
-            guid=self.description.guid,
-            unzipDirectory=self._dir,
-            modelIdentifier=self.description.model_identifier,
-            instanceName=self.name,
-        )
+        idle = _IDLE.get((self._dir, self.description.model_identifier))
+        if idle:
+            self._fmu = idle.pop()
+            self._fmu.instanceName = self.name
+        else:
+            self._fmu = FMU2Slave(
+                guid=self.description.guid,
+                unzipDirectory=self._dir,
+                modelIdentifier=self.description.model_identifier,
+                instanceName=self.name,
+            )
         self._call("instantiation", self._fmu.instantiate, False, self._callbacks, True)
         # The stepping loop calls the C functions directly with buffers and arguments made once
         # per variable list: fmpy's getReal/setReal build new ctypes arrays at every call, and
@@ -374,12 +386,18 @@ class FmuUnit(Unit):
         if self._fmu is not None and self._fmu.component is not None and not self._fatal:
             # Closing must not hide the error that ended a run: a failure here is logged, not raised.
             # An instance never initialised is freed without fmi2Terminate (FMI 2.0 allows none there).
-            calls = (("terminate", self._fmu.terminate),) if self._initialising else ()
-            for what, call in calls + (("freeInstance", self._fmu.freeInstance),):
+            fmu = self._fmu
+            calls = (("terminate", fmu.terminate),) if self._initialising else ()
+            freed = False
+            for what, call in calls + (("freeInstance", lambda: fmu.fmi2FreeInstance(fmu.component)),):
                 try:
                     call()
+                    freed = what == "freeInstance"
                 except Exception as err:  # noqa: BLE001 - fmpy raises bare Exceptions
                     _log.warning("unit %s: fmi2%s failed while closing: %s", self.name, what[0].upper() + what[1:], err)
+            if freed:  # its library stays loaded for the next instance
+                fmu.component = None
+                _IDLE.setdefault((self._dir, self.description.model_identifier), []).append(fmu)
         self._fmu = None
         if _LOG_TARGETS.get(self.name) is self:
             del _LOG_TARGETS[self.name]

@@ -260,3 +260,18 @@ def test_direct_units_bound_accessors_keep_the_fmi_rules_and_values(fmu_dir):
     with pytest.raises(UnitError, match=r"unit controller: reading Boolean outputs failed: .*is a Real"):
         unit.boolean_getter(outputs[:1])()
     unit.close()
+
+
+def test_a_freed_units_library_serves_its_next_instance_with_the_same_results(sl_system):
+    """A closed run leaves its units' libraries loaded (FMI 2.0: one library instantiates again):
+    the next run of the same FMUs takes them, and steps to the same recording."""
+    from irb140_orchestrator import units
+
+    first = run(system_from_dict(sl_system[0]), engine="fmu")
+    idle = {key: list(slaves) for key, slaves in units._IDLE.items()}
+    assert {key[1] for key in idle} >= {"IRB140PlantUnit", "IRB140TrajectoryUnit", "IRB140OrbitalControllerUnit"}
+    second = run(system_from_dict(sl_system[0]), engine="fmu")
+    again = {key: list(slaves) for key, slaves in units._IDLE.items()}
+    for key, slaves in idle.items():  # the same loaded libraries, back in the pool
+        assert {id(s) for s in slaves} <= {id(s) for s in again[key]}, key
+    assert second.rows == first.rows and second.stopped_by == first.stopped_by == "stop_when"
