@@ -309,10 +309,11 @@ def test_a_scenario_file_set_beside_the_scenario_text_is_an_error_not_ignored(tm
     assert not out.exists()
 
 
-@pytest.mark.parametrize("part", ["table5.2", "chapter6", "chapter7"])
+@pytest.mark.parametrize("part", ["chapter6", "chapter7"])
 def test_every_reproduce_part_exits_1_naming_its_case_that_did_not_complete(monkeypatch, part):
     """In each part that runs closed loops, the first case made to stop: the command exits 1 and
-    its one stderr line names that case (a part that forgot to list its failures exits 0)."""
+    its one stderr line names that case (a part that forgot to list its failures exits 0; Table
+    5.2's is the test above)."""
     from irb140.cli import reproduce_parts
 
     real = reproduce_parts.simulate_cases
