@@ -81,12 +81,13 @@ def _fork_workers_from_a_server() -> None:
     """Have the local cluster's processes forked by a server that has imported :data:`WORKER_MODULES`
     (multiprocessing's ``forkserver``; where it does not exist, Windows, they are spawned).
 
-    The server starts once per process, with SIGINT ignored (which its children keep, as spawned
-    workers do) and the environment the nannies would give a spawned worker (one BLAS thread,
-    Dask's fixed hash seed); each worker sets the client's environment again as it starts.
+    The server starts once per process, called where SIGINT is ignored (which its children keep,
+    as spawned workers do), with the environment the nannies would give a spawned worker (one BLAS
+    thread, Dask's fixed hash seed); each worker sets the client's environment again as it starts.
     """
     import multiprocessing
     from multiprocessing import forkserver
+    from unittest import mock
 
     import dask
     from distributed.utils import get_mp_context
@@ -98,21 +99,9 @@ def _fork_workers_from_a_server() -> None:
     env = {k: str(v) for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()}
     if env.get("PYTHONHASHSEED") in (None, "0"):
         env["PYTHONHASHSEED"] = "6640"  # what a nanny sets for the workers it spawns
-    saved = {k: os.environ.get(k) for k in env}
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    try:
-        os.environ.update(env)
+    with mock.patch.dict(os.environ, env):
         context.set_forkserver_preload(list(WORKER_MODULES))
         forkserver.ensure_running()
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-        if main:
-            signal.signal(signal.SIGINT, previous)
 
 
 #: How long a client waits for an existing scheduler (Dask config ``irb140.connect-timeout`` overrides).
@@ -134,12 +123,12 @@ def _client(scheduler: str | None, workers: int | None):
         except (OSError, TimeoutError) as err:
             raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     n = local_workers(workers)
-    _fork_workers_from_a_server()
     # The worker processes inherit an ignored SIGINT: Ctrl-C at the terminal reaches the whole
     # process group, and it is the client that stops the study (the workers are closed by it).
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
+        _fork_workers_from_a_server()
         # No dashboard, and the scheduler's HTTP server (which it starts anyway) on a free port of
         # the loopback interface: two studies at once would otherwise both ask for port 8787.
         cluster = LocalCluster(
