@@ -7,7 +7,6 @@ cannot do with one line.
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -179,34 +178,25 @@ def test_a_native_unit_without_its_description_fails_to_instantiate_with_one_lin
     assert any("irb140_native.txt" in m for m in messages), messages
 
 
-def test_the_command_line_builds_simulates_and_exports_the_native_units(fmu_dir, tmp_path):
+def test_the_command_line_builds_simulates_and_exports_the_native_units(fmu_dir, tmp_path, monkeypatch):
     from tests.helpers import run
 
     scenario = str(ROOT / "thesis/sl-s.toml")
-    env = {"IRB140_FMU_DIR": str(fmu_dir)}
-    old = {k: os.environ.get(k) for k in env}
-    os.environ.update(env)
-    try:
-        built = run("build-fmus", "--native", "--scenario", scenario, "--out", str(tmp_path / "fmus"), "--validate")
-        assert built.returncode == 0, built.stderr
-        assert sorted(p.name for p in (tmp_path / "fmus").glob("*.fmu")) == sorted(f"{n}.fmu" for n in UNITS)
-        python = run("simulate", scenario, "--out", str(tmp_path / "py"), "--no-plots", "--json")
-        native = run("simulate", scenario, "--native", "--out", str(tmp_path / "nat"), "--no-plots", "--json")
-        assert python.returncode == native.returncode == 0, native.stderr
-        a = np.genfromtxt(tmp_path / "py" / "results.csv", delimiter=",", names=True)
-        b = np.genfromtxt(tmp_path / "nat" / "results.csv", delimiter=",", names=True)
-        assert np.abs(a["q1"] - b["q1"]).max() <= 1e-12 and len(a) == len(b)
-        exported = run("export-ssp", scenario, "--native", "--out", str(tmp_path / "ssp"), "--json")
-        assert exported.returncode == 0, exported.stderr
-        package = next((tmp_path / "ssp").glob("*.ssp"))
-        again = run("simulate", str(package), "--out", str(tmp_path / "again"), "--no-plots")
-        assert again.returncode == 0, again.stderr
-        refused = run("simulate", scenario, "--native", "--engine", "direct", "--out", str(tmp_path / "x"))
-        assert refused.returncode == 2 and "the native units need --engine fmu" in refused.stderr
-        assert refused.stderr.count("\n") == 1
-    finally:
-        for k, v in old.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    monkeypatch.setenv("IRB140_FMU_DIR", str(fmu_dir))
+    built = run("build-fmus", "--native", "--scenario", scenario, "--out", str(tmp_path / "fmus"), "--validate")
+    assert built.returncode == 0, built.stderr
+    assert sorted(p.name for p in (tmp_path / "fmus").glob("*.fmu")) == sorted(f"{n}.fmu" for n in UNITS)
+    python = run("simulate", scenario, "--out", str(tmp_path / "py"), "--no-plots", "--json")
+    native = run("simulate", scenario, "--native", "--out", str(tmp_path / "nat"), "--no-plots", "--json")
+    assert python.returncode == native.returncode == 0, native.stderr
+    a = np.genfromtxt(tmp_path / "py" / "results.csv", delimiter=",", names=True)
+    b = np.genfromtxt(tmp_path / "nat" / "results.csv", delimiter=",", names=True)
+    assert np.abs(a["q1"] - b["q1"]).max() <= 1e-12 and len(a) == len(b)
+    exported = run("export-ssp", scenario, "--native", "--out", str(tmp_path / "ssp"), "--json")
+    assert exported.returncode == 0, exported.stderr
+    package = next((tmp_path / "ssp").glob("*.ssp"))
+    again = run("simulate", str(package), "--out", str(tmp_path / "again"), "--no-plots")
+    assert again.returncode == 0, again.stderr
+    refused = run("simulate", scenario, "--native", "--engine", "direct", "--out", str(tmp_path / "x"))
+    assert refused.returncode == 2 and "the native units need --engine fmu" in refused.stderr
+    assert refused.stderr.count("\n") == 1
