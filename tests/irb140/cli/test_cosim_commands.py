@@ -279,9 +279,7 @@ def check_report(folder, out) -> None:
     for figure in figures:
         assert (folder / figure).stat().st_size > 10_000, figure
     # and the run drew no figure the report does not show (each takes a quarter of a second)
-    drawn = {str(p.relative_to(folder)) for p in folder.rglob("*.png")} - {
-        str(p.relative_to(folder)) for p in (folder / "docs").rglob("*.png")
-    }
+    drawn = {str(p.relative_to(folder)) for p in folder.rglob("*.png")}
     assert drawn == set(figures)
     for part in ("table5.1", "table5.2", "chapter6", "chapter7", "optimal"):
         assert f"`{part}.csv`" in report and (folder / f"{part}.csv").exists()
