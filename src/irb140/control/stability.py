@@ -8,7 +8,7 @@ the loop is linear:
   torque held over the step, is linearised about the reference at the torque
   that keeps it there (central differences of the generated dynamics; the
   Coulomb term is constant away from zero velocity) and sampled with a
-  zero-order hold (``control.c2d``): ``x_{k+1} = A x_k + B tau_k``;
+  zero-order hold (``scipy.signal.cont2discrete``): ``x_{k+1} = A x_k + B tau_k``;
 * the control law, with its memory ``c`` (the integral and the last command
   of the orbital law), is linearised the same way around the reference,
   by central differences of the law's own code: ``tau_k = T_x x_k + T_c c_k``,
@@ -26,6 +26,7 @@ slowest mode shrinks per 4 ms step; below 1 the loop is locally stable.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -158,6 +159,9 @@ def sampled_plant(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The plant linearised about a motion ``(q, qd, qdd)`` and sampled with a zero-order hold.
 
+    A process remembers its last points (read-only arrays): a design checks the same points of a
+    plan for every gain scale and delay it tries.
+
     Returns
     -------
     a : ndarray, shape (6, 6)
@@ -165,7 +169,13 @@ def sampled_plant(
     b : ndarray, shape (6, 3)
         Effect of a torque deviation held over the step (rad / N m, rad/s / N m).
     """
-    q, qd, qdd = (np.asarray(v, dtype=float) for v in (q, qd, qdd))
+    key = tuple(tuple(float(x) for x in np.asarray(v, dtype=float)) for v in (q, qd, qdd))
+    return _sampled_plant(plant, *key, float(dt))
+
+
+@functools.lru_cache(maxsize=4096)
+def _sampled_plant(plant: RobotParameters, q: tuple, qd: tuple, qdd: tuple, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    q, qd, qdd = (np.array(v) for v in (q, qd, qdd))
     p = plant.dynamic_vector()
     m, bias = gen.mass_matrix_and_bias(q, qd, p)
     m = np.array(m)
@@ -173,10 +183,12 @@ def sampled_plant(
     a_c = _jacobian(_plant_vector_field(plant, tau), np.concatenate([q, qd]))
     b_c = np.zeros((6, 3))
     b_c[3:, :] = np.linalg.inv(m)
-    import control  # imported here: it takes a second
+    from scipy.signal import cont2discrete  # imported here: scipy.signal takes a second
 
-    sampled = control.c2d(control.ss(a_c, b_c, np.eye(6), np.zeros((6, 3))), dt, method="zoh")
-    return np.asarray(sampled.A), np.asarray(sampled.B)
+    a, b, *_ = cont2discrete((a_c, b_c, np.eye(6), np.zeros((6, 3))), dt, method="zoh")
+    a.setflags(write=False)
+    b.setflags(write=False)
+    return a, b
 
 
 def closed_loop_matrix(
