@@ -331,11 +331,16 @@ def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
     Path
         The FMU file.
     """
+    return _finish_unit(_python_unit(name, out_dir, info), out_dir / f"{name}.fmu", info)
+
+
+def _python_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
+    """The unit as pythonfmu builds it, with its completed model description, beside its final name
+    (``.<name>.<pid>.part.fmu``): the part of a build that runs Python code, one unit at a time."""
     from pythonfmu.builder import FmuBuilder
 
     script = HERE / UNITS[name]
     out_dir.mkdir(parents=True, exist_ok=True)
-    final = out_dir / f"{name}.fmu"
     # Built beside its final name and moved there at once: a process reading the folder (a study
     # worker checking that its FMUs are current) never sees a half-written FMU.
     dest = out_dir / f".{name}.{os.getpid()}.part.fmu"
@@ -354,6 +359,16 @@ def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
             unit = cls(instance_name="build", resources=tmp)
             starts = {var.name: getattr(unit, var.local_name) for var in unit.vars.values()}
         _complete_model_description(dest, getattr(cls, "output_dependencies", {}), unit.var_units, starts)
+    except BaseException:
+        dest.unlink(missing_ok=True)
+        raise
+    return dest
+
+
+def _finish_unit(dest: pathlib.Path, final: pathlib.Path, info: dict) -> pathlib.Path:
+    """Compile a built unit's C layer into it and move it to its final name (a compiler's work:
+    several units' at once)."""
+    try:
         _install_native(dest, info)
         os.replace(dest, final)
     finally:
@@ -362,9 +377,14 @@ def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
 
 
 def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, pathlib.Path]:
-    """Build every unit into ``out_dir``; returns ``{name: fmu path}``."""
+    """Build every unit into ``out_dir``; returns ``{name: fmu path}``.
+
+    The units' Python parts are built one after the other, their C layers compiled meanwhile, as
+    many at once as there are cores.
+    """
     out = pathlib.Path(out_dir)
     import site
+    from concurrent.futures import ThreadPoolExecutor
 
     info = {
         "version": irb140.__version__,
@@ -374,7 +394,11 @@ def build_all(out_dir: str | pathlib.Path, names=tuple(UNITS)) -> dict[str, path
         "environment": environment(),
         "controller_defaults": default_controller_gains(),
     }
-    return {name: build_unit(name, out, info) for name in names}
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:  # leaving it waits for every compile
+        futures = {
+            name: pool.submit(_finish_unit, _python_unit(name, out, info), out / f"{name}.fmu", info) for name in names
+        }
+    return {name: future.result() for name, future in futures.items()}
 
 
 def with_resource(fmu: pathlib.Path, name: str, data: bytes, dest: pathlib.Path) -> pathlib.Path:
