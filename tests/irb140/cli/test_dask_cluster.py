@@ -77,15 +77,22 @@ def cluster(tmp_path):
             blas = client.run(lambda: os.environ.get("OPENBLAS_NUM_THREADS"))
         yield address, blas
     finally:
-        if file.exists():  # the scheduler closes its workers and itself at once (SIGTERM: seconds each)
+        # The scheduler closes its workers and itself (some 2.5 s); a SIGTERM on top of that close
+        # makes a nanny wait 8 s for its worker before killing it: only what is left is stopped.
+        left = procs
+        if file.exists():
             try:
                 with Client(json.loads(file.read_text())["address"], timeout="5s") as client:
                     client.shutdown()
+                deadline = time.monotonic() + 15
+                while any(p.poll() is None for p in procs) and time.monotonic() < deadline:
+                    time.sleep(0.1)
+                left = [p for p in procs if p.poll() is None]
             except Exception:  # noqa: BLE001 - stopped below in any case
                 pass
-        for p in reversed(procs):
+        for p in reversed(left):
             p.terminate()
-        for p in procs:
+        for p in left:
             try:
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
