@@ -1,12 +1,13 @@
-"""The discretised problem: the core's backward and forward passes against linprog, stage by stage."""
+"""The discretised problem: the core's backward and forward passes against HiGHS's linear programs,
+stage by stage."""
 
 from __future__ import annotations
 
+import highspy
 import numpy as np
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from scipy.optimize import linprog
 
 from irb140.binding import core
 from irb140.planning.topp import reachability
@@ -31,18 +32,32 @@ def _random_problem(seed: int, n: int = 12):
 
 
 def _stage_set(a, b, c, two_d, lo_next, hi_next):
-    """The controllable set of one stage by linprog: the x of (x, u) inside the stage's rows whose
-    next x = x + two_d u lands in [lo_next, hi_next]; None where it is empty."""
-    rows = np.column_stack([a, b])
-    rows = np.vstack([rows, [1.0, two_d], [-1.0, -two_d]])
+    """The controllable set of one stage by HiGHS: the x of (x, u) inside the stage's rows whose
+    next x = x + two_d u lands in [lo_next, hi_next]; None where it is empty.
+
+    HiGHS through its own interface (highspy), not scipy's linprog: the same solver, a sixth of the
+    time a program (0.4 ms against 2.6 ms), and the test solves some 4,000."""
+    rows = np.vstack([np.column_stack([a, b]), [1.0, two_d], [-1.0, -two_d]])
     rhs = np.concatenate([c, [hi_next, -lo_next]])
-    ends = [
-        linprog([sign, 0.0], A_ub=rows, b_ub=rhs, bounds=[(0.0, None), (None, None)], method="highs")
-        for sign in (1.0, -1.0)
-    ]
-    if not all(r.success for r in ends):
-        return None
-    return ends[0].x[0], ends[1].x[0]
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = 2, len(rhs)
+    lp.col_lower_, lp.col_upper_ = np.array([0.0, -highspy.kHighsInf]), np.full(2, highspy.kHighsInf)
+    lp.row_lower_, lp.row_upper_ = np.full(len(rhs), -highspy.kHighsInf), rhs
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+    lp.a_matrix_.start_ = np.arange(0, 2 * len(rhs) + 1, 2, dtype=np.int32)
+    lp.a_matrix_.index_ = np.tile(np.array([0, 1], dtype=np.int32), len(rhs))
+    lp.a_matrix_.value_ = rows.ravel()
+    ends = []
+    for sign in (1.0, -1.0):  # the least x, then the largest
+        lp.col_cost_ = np.array([sign, 0.0])
+        solver = highspy.Highs()
+        solver.setOptionValue("output_flag", False)
+        solver.passModel(lp)
+        solver.run()
+        if solver.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        ends.append(solver.getSolution().col_value[0])
+    return ends[0], ends[1]
 
 
 @given(st.integers(0, 10_000))
