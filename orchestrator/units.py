@@ -16,6 +16,7 @@ import atexit
 import functools
 import importlib.util
 import logging
+import os
 import pathlib
 import shutil
 import sys
@@ -72,16 +73,37 @@ def _identity(fmu: pathlib.Path) -> tuple:
     return (str(fmu.resolve()), st.st_size, st.st_mtime_ns)
 
 
-#: Per process: FMU identity -> Description, and -> the folder it is extracted to (removed at exit).
+#: Per process: FMU identity -> Description, and -> the folder it is extracted to (removed at exit
+#: by the process that made it).
 _DESCRIPTIONS: dict[tuple, Description] = {}
 _EXTRACTED: dict[tuple, pathlib.Path] = {}
+#: Extracted folder -> the process that made it (a forked child inherits the table, not the folders).
+_MADE_BY: dict[pathlib.Path, int] = {}
+#: The process whose exit hooks are in place.
+_HOOKED: list[int] = []
 
 
 @atexit.register
 def _remove_extracted() -> None:
-    for folder in _EXTRACTED.values():
-        shutil.rmtree(folder, ignore_errors=True)
-    _EXTRACTED.clear()
+    """Remove the folders this process extracted (not those of a parent it was forked from)."""
+    pid = os.getpid()
+    for key, folder in list(_EXTRACTED.items()):
+        if _MADE_BY.get(folder) == pid:
+            shutil.rmtree(folder, ignore_errors=True)
+        _EXTRACTED.pop(key, None)
+        _MADE_BY.pop(folder, None)
+
+
+def _remove_at_exit() -> None:
+    """Have this process remove its folders when it ends: ``atexit`` for a process that returns
+    from its main, multiprocessing's exit finalizers for one of its children (which end with
+    ``os._exit``, skipping ``atexit``: a study's Dask workers)."""
+    if _HOOKED and _HOOKED[0] == os.getpid():
+        return
+    from multiprocessing import util
+
+    _HOOKED[:] = [os.getpid()]
+    util.Finalize(None, _remove_extracted, exitpriority=0)
 
 
 def extracted(fmu: pathlib.Path, unit: str) -> pathlib.Path:
@@ -105,6 +127,8 @@ def extracted(fmu: pathlib.Path, unit: str) -> pathlib.Path:
             shutil.rmtree(folder, ignore_errors=True)
             raise UnitError(f"unit {unit}: cannot extract {str(fmu)!r} ({err})") from None
         _EXTRACTED[key] = folder
+        _MADE_BY[folder] = os.getpid()
+        _remove_at_exit()
     return folder
 
 
