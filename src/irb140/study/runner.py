@@ -104,6 +104,25 @@ def _fork_workers_from_a_server() -> None:
         forkserver.ensure_running()
 
 
+def _check_main_script() -> None:
+    """Refuse a main script that a local cluster's workers cannot run again: multiprocessing
+    starts each one by running the client's ``__main__`` from its file, and a script read from
+    standard input (``python -``) has none (Dask's nannies then fail with a traceback).
+
+    Raises
+    ------
+    StudyError
+        When ``__main__`` names a file that does not exist.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if getattr(main, "__spec__", None) is None and path is not None and not os.path.isfile(path):
+        raise StudyError(
+            f"a local study's workers run the main script again, and {path!r} is not a file: "
+            "run the script from a file or with python -c"
+        )
+
+
 #: How long a client waits for an existing scheduler (Dask config ``irb140.connect-timeout`` overrides).
 CONNECT_TIMEOUT = "5s"
 
@@ -123,6 +142,7 @@ def _client(scheduler: str | None, workers: int | None):
         except (OSError, TimeoutError) as err:
             raise StudyError(f"--scheduler {scheduler}: cannot connect ({err})") from None
     n = local_workers(workers)
+    _check_main_script()
     # The worker processes inherit an ignored SIGINT: Ctrl-C at the terminal reaches the whole
     # process group, and it is the client that stops the study (the workers are closed by it).
     main = threading.current_thread() is threading.main_thread()

@@ -4,6 +4,8 @@ result, a case that kills its worker is reported missing (for --resume), the oth
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import dask
 import distributed  # noqa: F401 - its config defaults load now, not inside a test's dask.config.set (which would drop them on exit)
@@ -104,3 +106,23 @@ def test_workers_come_with_the_library_imported_and_the_clients_environment_now(
         got: dict[int, dict] = {}
         run_cases(what_a_worker_has, [(0, "IRB140_TEST_MARK")], got.__setitem__, workers=1)
         assert got[0] == {"env": mark, "control": True, "threads": "1"}
+
+
+def test_a_study_from_a_script_on_standard_input_is_refused_in_one_line():
+    """``python -`` gives ``__main__`` the file name ``<stdin>``, which a local cluster's workers
+    would run again: refused before any worker starts."""
+    script = (
+        "from irb140.errors import StudyError\n"
+        "from irb140.study.runner import run_cases\n"
+        "try:\n"
+        "    run_cases(abs, [(0, -1.0)], lambda i, r: None, workers=1)\n"
+        "except StudyError as err:\n"
+        "    print(err)\n"
+    )
+    done = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == (
+        "a local study's workers run the main script again, and '<stdin>' is not a file: "
+        "run the script from a file or with python -c"
+    )
+    assert "Traceback" not in done.stderr
