@@ -314,29 +314,11 @@ def _unit_class(script: pathlib.Path):
     return classes[0]
 
 
-def build_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
-    """Build one unit into ``out_dir/<name>.fmu``.
-
-    Parameters
-    ----------
-    name : str
-        A key of :data:`UNITS`.
-    out_dir : Path
-        Destination folder.
-    info : dict
-        The build record written into the FMU's resources.
-
-    Returns
-    -------
-    Path
-        The FMU file.
-    """
-    return _finish_unit(_python_unit(name, out_dir, info), out_dir / f"{name}.fmu", info)
-
-
 def _python_unit(name: str, out_dir: pathlib.Path, info: dict) -> pathlib.Path:
-    """The unit as pythonfmu builds it, with its completed model description, beside its final name
-    (``.<name>.<pid>.part.fmu``): the part of a build that runs Python code, one unit at a time."""
+    """Build one unit (a key of :data:`UNITS`) as pythonfmu does, with its completed model
+    description and the build record ``info``, beside its final name in ``out_dir``
+    (``.<name>.<pid>.part.fmu``): the part of a build that runs Python code, one unit at a time;
+    :func:`_finish_unit` completes it."""
     from pythonfmu.builder import FmuBuilder
 
     script = HERE / UNITS[name]

@@ -73,37 +73,34 @@ def _identity(fmu: pathlib.Path) -> tuple:
     return (str(fmu.resolve()), st.st_size, st.st_mtime_ns)
 
 
-#: Per process: FMU identity -> Description, and -> the folder it is extracted to (removed at exit
-#: by the process that made it).
+#: Per process: FMU identity -> Description, and -> the folder it is extracted to with the process
+#: that made it (a forked child inherits the table, not the folders), removed at exit by that process.
 _DESCRIPTIONS: dict[tuple, Description] = {}
-_EXTRACTED: dict[tuple, pathlib.Path] = {}
-#: Extracted folder -> the process that made it (a forked child inherits the table, not the folders).
-_MADE_BY: dict[pathlib.Path, int] = {}
-#: The process whose exit hooks are in place.
-_HOOKED: list[int] = []
+_EXTRACTED: dict[tuple, tuple[pathlib.Path, int]] = {}
+#: The process whose multiprocessing exit finalizer is in place (0: none).
+_HOOKED_PID = 0
 
 
 @atexit.register
 def _remove_extracted() -> None:
     """Remove the folders this process extracted (not those of a parent it was forked from)."""
     pid = os.getpid()
-    for key, folder in list(_EXTRACTED.items()):
-        if _MADE_BY.get(folder) == pid:
+    for folder, made_by in _EXTRACTED.values():
+        if made_by == pid:
             shutil.rmtree(folder, ignore_errors=True)
-        _EXTRACTED.pop(key, None)
-        _MADE_BY.pop(folder, None)
+    _EXTRACTED.clear()
 
 
 def _remove_at_exit() -> None:
     """Have this process remove its folders when it ends: ``atexit`` for a process that returns
     from its main, multiprocessing's exit finalizers for one of its children (which end with
     ``os._exit``, skipping ``atexit``: a study's Dask workers)."""
-    if _HOOKED and _HOOKED[0] == os.getpid():
-        return
-    from multiprocessing import util
+    global _HOOKED_PID
+    if _HOOKED_PID != os.getpid():
+        from multiprocessing import util
 
-    _HOOKED[:] = [os.getpid()]
-    util.Finalize(None, _remove_extracted, exitpriority=0)
+        _HOOKED_PID = os.getpid()
+        util.Finalize(None, _remove_extracted, exitpriority=0)
 
 
 def extracted(fmu: pathlib.Path, unit: str) -> pathlib.Path:
@@ -117,7 +114,7 @@ def extracted(fmu: pathlib.Path, unit: str) -> pathlib.Path:
     import zipfile
 
     key = _identity(pathlib.Path(fmu))
-    folder = _EXTRACTED.get(key)
+    folder, _ = _EXTRACTED.get(key, (None, 0))
     if folder is None or not folder.is_dir():
         folder = pathlib.Path(tempfile.mkdtemp(prefix=f"irb140_{unit}_"))
         try:
@@ -126,8 +123,7 @@ def extracted(fmu: pathlib.Path, unit: str) -> pathlib.Path:
         except (OSError, zipfile.BadZipFile) as err:
             shutil.rmtree(folder, ignore_errors=True)
             raise UnitError(f"unit {unit}: cannot extract {str(fmu)!r} ({err})") from None
-        _EXTRACTED[key] = folder
-        _MADE_BY[folder] = os.getpid()
+        _EXTRACTED[key] = (folder, os.getpid())
         _remove_at_exit()
     return folder
 
