@@ -466,7 +466,9 @@ def _slsqp_period(robot, path, s_range, n, qd_max, v_max, a_max):
         joint = (qd**2)[None, :] - dq**2 * xs[:, None]
         speed = v_max**2 - np.sum(dp**2, axis=1) * xs
         accel = a_max**2 - np.sum((dp * us[:, None] + ddp * xs[:, None]) ** 2, axis=1)
-        return np.concatenate([joint.ravel(), speed, accel, xs])
+        # (x >= 0 at the samples follows from the bounds; at the two ends it is a row of zeros,
+        # whose gradient is zero too: SLSQP's subproblem then fails on the rounding of its BLAS.)
+        return np.concatenate([joint.ravel(), speed, accel])
 
     res = minimize(
         period,
