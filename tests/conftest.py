@@ -11,6 +11,16 @@ from irb140 import IRB140, reference
 from tests.helpers import SCENARIOS  # noqa: F401 - the shipped thesis scenarios, for fixtures
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _one_blas_thread():
+    """One BLAS thread in each test process, as the commands and the library's entry functions
+    run (:mod:`irb140.blas`): xdist already runs one worker per core."""
+    from irb140.blas import one_blas_thread
+
+    with one_blas_thread():
+        yield
+
+
 @pytest.fixture(scope="session")
 def robot() -> IRB140:
     """The thesis IRB140 model."""

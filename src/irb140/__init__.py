@@ -5,6 +5,7 @@ on numpy and scipy only (no FMI). The co-simulation units in ``fmus/`` and
 the master in ``orchestrator/`` are thin layers over it.
 """
 
+from irb140.blas import one_blas_thread
 from irb140.errors import IRB140Error
 from irb140.model.parameters import RobotParameters
 from irb140.model.robot import IRB140
@@ -33,6 +34,7 @@ def load(scenario):
     return load_scenario(scenario)
 
 
+@one_blas_thread()
 def plan(scenario):
     """Plan a scenario (a file, a shipped name or a loaded :class:`~irb140.scenario.Scenario`):
     every segment's joint path, profile, period and bound check. See
@@ -43,6 +45,7 @@ def plan(scenario):
     return plan_scenario(scenario if isinstance(scenario, Scenario) else load_scenario(scenario))
 
 
+@one_blas_thread()
 def simulate(scenario, **options):
     """Plan a scenario and run its closed loop through the FMUs: :func:`irb140.runs.run_scenario`."""
     from irb140.runs import run_scenario
@@ -50,6 +53,7 @@ def simulate(scenario, **options):
     return run_scenario(scenario, **options)
 
 
+@one_blas_thread()
 def export_ssp(scenario, out, **options):
     """The closed loop as an SSP package ``out/<name>.ssp``: :func:`irb140.runs.export_package`."""
     from irb140.runs import export_package
@@ -57,6 +61,7 @@ def export_ssp(scenario, out, **options):
     return export_package(scenario, out, **options)
 
 
+@one_blas_thread()
 def sweep(scenario, params, out, **options):
     """Simulate every combination of scenario values as Dask tasks; the :class:`~irb140.studies.Study`
     (rows, ``.frame``, ``.summary``). See :func:`irb140.studies.sweep`."""
@@ -65,6 +70,7 @@ def sweep(scenario, params, out, **options):
     return run_sweep(scenario, params, out, **options)
 
 
+@one_blas_thread()
 def robustness(scenario, out, **options):
     """A Monte Carlo study of the closed loop under plant uncertainty; the
     :class:`~irb140.studies.Study`. See :func:`irb140.studies.robustness`."""

@@ -11,6 +11,7 @@ import argparse
 import os
 import sys
 
+from irb140.blas import one_blas_thread
 from irb140.cli import build_fmus, gains, plan, reproduce, robustness, simulate, ssp, sweep
 from irb140.errors import IRB140Error
 from irb140_orchestrator.errors import OrchestratorError
@@ -45,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
                 from irb140.scenario import shipped_path
 
                 setattr(args, key, str(shipped_path(value)))
-        return int(args.execute(args) or 0)
+        with one_blas_thread():  # the library's matrices are small: see irb140.blas
+            return int(args.execute(args) or 0)
     except (IRB140Error, OrchestratorError) as err:
         output.remove_empty_outputs()  # a refused run leaves no folder behind
         _failure(args, "error", str(err))
