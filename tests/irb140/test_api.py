@@ -12,6 +12,7 @@ import pytest
 
 import irb140
 from irb140.errors import IRB140Error
+from tests.helpers import run as run_command
 
 SCRIPT = """
 import irb140
@@ -29,25 +30,9 @@ def test_a_ten_line_script_plans_simulates_and_plots(tmp_path):
     status, period, error = proc.stdout.split()
     assert status == "completed" and float(period) > 0.0 and float(error) < 1e-3
     assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == ["errors.png", "joints.png", "task_space.png"]
-    # The same run from the command line: the same numbers.
-    cli = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "irb140.cli.main",
-            "simulate",
-            "optimal/sl-s",
-            "--mode",
-            "jacobi",
-            "--json",
-            "--no-plots",
-            "--out",
-            str(tmp_path / "cli"),
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    # The same run from the command line (its entry function, in this process): the same numbers.
+    cli = run_command(
+        "simulate", "optimal/sl-s", "--mode", "jacobi", "--json", "--no-plots", "--out", str(tmp_path / "cli")
     )
     assert cli.returncode == 0, cli.stderr
     assert json.loads(cli.stdout)["max_task_error_m"] == pytest.approx(float(error), rel=1e-12)
