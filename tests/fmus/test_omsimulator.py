@@ -34,7 +34,7 @@ pytestmark = pytest.mark.skipif(
 def omsimulator(package: pathlib.Path, *flags: str) -> tuple[subprocess.CompletedProcess, dict[str, np.ndarray]]:
     """Run the OMSimulator command line on a package; its result file's columns by the last two
     parts of their names (``plant.q1``), one row per communication point (its last value)."""
-    result = package.with_suffix(".csv")
+    result = package.with_suffix(".mat")
     proc = subprocess.run(
         [str(EXECUTABLE), f"--resultFile={result.name}", *flags, package.name],
         cwd=package.parent,
@@ -42,12 +42,29 @@ def omsimulator(package: pathlib.Path, *flags: str) -> tuple[subprocess.Complete
         text=True,
         timeout=600,
     )
-    with open(result, newline="") as fh:
-        rows = list(csv.reader(fh))
-    data = np.array([[float(x) for x in row] for row in rows[1:]])
-    keep = np.append(np.diff(data[:, 0]) > 1e-12, True)  # a point is written before and after its inputs
-    names = [".".join(h.split(".")[-2:]) for h in rows[0]]
-    return proc, {name: data[keep, k] for k, name in enumerate(names)}
+    columns = read_mat_result(result)
+    keep = np.append(np.diff(columns["time"]) > 1e-12, True)  # a point is written before and after its inputs
+    return proc, {".".join(name.split(".")[-2:]): values[keep] for name, values in columns.items()}
+
+
+def read_mat_result(file: pathlib.Path) -> dict[str, np.ndarray]:
+    """The signals of a Modelica result file (MAT v4, ``Aclass`` = ``Atrajectory 1.1 binTrans``, what
+    OMSimulator writes for ``.mat``: its doubles exactly, where its CSV rounds them to ten digits, some
+    5e-10 rad on hc-s, half the 1e-9 rad the tests allow): ``name`` and ``dataInfo`` hold one column per signal, ``dataInfo``
+    row 0 the matrix (1: ``data_1``, constants; 2 or 0: ``data_2``, one column per sample) and row 1
+    the signed, 1-based row of the signal in it (negative: the signal is that row negated)."""
+    import scipy.io
+
+    mat = scipy.io.loadmat(file, chars_as_strings=False)
+    assert "".join(mat["Aclass"][3]).strip("\x00 ") == "binTrans", mat["Aclass"]
+    names = ["".join(chars).rstrip("\x00 ") for chars in mat["name"].T]
+    info, samples = mat["dataInfo"], mat["data_2"].shape[1]
+    out = {}
+    for k, name in enumerate(names):
+        which, row = int(info[0, k]), int(info[1, k])
+        values = mat["data_1" if which == 1 else "data_2"][abs(row) - 1] * np.sign(row)
+        out[name] = np.full(samples, values[0]) if which == 1 else values
+    return out
 
 
 def stop_time(package: pathlib.Path) -> str:
