@@ -123,6 +123,14 @@ def _check_main_script() -> None:
         )
 
 
+def _quiet_at_close() -> None:
+    """Run on a local cluster's workers when its study is over: what they log while the cluster
+    closes is noise, not news (a heartbeat in flight when the scheduler closes logs "Failed to
+    communicate with scheduler during heartbeat" and its traceback: dask/distributed#7192). The
+    study's own failures are in its outcome; a remote cluster's workers are left as they are."""
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
 #: How long a client waits for an existing scheduler (Dask config ``irb140.connect-timeout`` overrides).
 CONNECT_TIMEOUT = "5s"
 
@@ -269,6 +277,11 @@ def run_cases(
         outcome.wall_time_s = time.perf_counter() - start
     finally:
         outcome.missing = sorted(pending)
+        if cluster is not None:
+            try:
+                client.run(_quiet_at_close)
+            except Exception as err:  # noqa: BLE001 - a worker already gone has nothing to say
+                _log.debug("quieting the local workers: %s", err)
         # Closing after an interrupt may race the workers: a failure is logged, never raised over
         # the study's own outcome (its finished cases are already kept).
         try:

@@ -3,6 +3,7 @@ result, a case that kills its worker is reported missing (for --resume), the oth
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -126,3 +127,45 @@ def test_a_study_from_a_script_on_standard_input_is_refused_in_one_line():
         "run the script from a file or with python -c"
     )
     assert "Traceback" not in done.stderr
+
+
+class _LogsWhenClosing:
+    """A worker plugin whose teardown (the worker's close calls it) logs an ERROR from
+    ``distributed.worker``, as a heartbeat racing the scheduler's close does, after leaving a mark."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def teardown(self, worker) -> None:
+        import logging
+
+        with open(self.path + ".closed", "w") as fh:
+            fh.write(str(worker.status))
+        logging.getLogger("distributed.worker").error("Failed to communicate with scheduler during heartbeat.")
+
+
+def log_while_closing(path: str) -> dict:
+    """On the worker: the ERROR records of ``distributed.worker`` go to ``path``, and the worker
+    logs one as it closes (:class:`_LogsWhenClosing`)."""
+    import logging
+
+    from distributed import get_worker
+
+    handler = logging.FileHandler(path)
+    handler.setLevel(logging.ERROR)
+    logging.getLogger("distributed.worker").addHandler(handler)
+    get_worker().plugins["irb140-test-logs-when-closing"] = _LogsWhenClosing(path)
+    return {"pid": os.getpid()}
+
+
+def test_what_a_local_worker_logs_while_the_cluster_closes_is_not_shown(tmp_path):
+    log = tmp_path / "worker.log"
+    got: dict[int, dict] = {}
+    outcome = run_cases(log_while_closing, [(0, str(log))], got.__setitem__, workers=1)
+    assert outcome.finished == 1 and got[0]["pid"] != os.getpid()
+    import psutil  # distributed's dependency
+
+    with contextlib.suppress(psutil.NoSuchProcess):
+        psutil.Process(got[0]["pid"]).wait(timeout=30)  # the worker has closed: its log is complete
+    assert (tmp_path / "worker.log.closed").exists()  # the worker closed and logged its ERROR ...
+    assert log.read_text() == ""  # ... which was dropped: below CRITICAL
