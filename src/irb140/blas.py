@@ -16,19 +16,25 @@ time with OpenBLAS's two threads, 17.3 s for 17.3 s with one; the reproduction o
 from __future__ import annotations
 
 import contextlib
+import functools
 from collections.abc import Iterator
+
+
+@functools.lru_cache(maxsize=1)
+def _controller():
+    """threadpoolctl's view of the BLAS libraries numpy and scipy load (each wheel has its own
+    OpenBLAS), found once per process: finding them takes about a millisecond, limiting them with
+    the view kept some 30 us. Both libraries are imported first: a view holds only those loaded."""
+    import numpy  # noqa: F401 - loads numpy's BLAS
+    import scipy.linalg  # noqa: F401 - loads scipy's
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
 
 
 @contextlib.contextmanager
 def one_blas_thread() -> Iterator[None]:
-    """Limit the BLAS libraries numpy and scipy load (each wheel has its own OpenBLAS) to one
-    thread while the block runs; the previous limits are restored after it. Usable as a decorator.
-
-    Both libraries are imported first: threadpoolctl limits only the libraries already loaded.
-    """
-    import numpy  # noqa: F401 - loads numpy's BLAS
-    import scipy.linalg  # noqa: F401 - loads scipy's
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
+    """Limit the BLAS libraries of numpy and scipy to one thread while the block runs; the previous
+    limits are restored after it. Usable as a decorator."""
+    with _controller().limit(limits=1, user_api="blas"):
         yield
